@@ -1,0 +1,103 @@
+"""Rotations, affine transforms and bounding boxes (VRML conventions).
+
+All matrices are 4×4 float64 acting on column vectors: ``p' = M @ [x, y, z, 1]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rotation_matrix(rotation) -> np.ndarray:
+    """3×3 matrix of a VRML SFRotation ``(ax, ay, az, angle_rad)``.
+
+    A zero axis means no rotation (VRML's ``0 0 0 0`` is common in exported files).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> R = rotation_matrix((0, 0, 1, np.pi / 2))
+    >>> np.round(R @ [1, 0, 0], 6).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    ax, ay, az, angle = (float(v) for v in rotation)
+    n = np.sqrt(ax * ax + ay * ay + az * az)
+    if n < 1e-12 or angle == 0.0:
+        return np.eye(3)
+    x, y, z = ax / n, ay / n, az / n
+    c, s = np.cos(angle), np.sin(angle)
+    t = 1.0 - c
+    return np.array([
+        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+    ])
+
+
+def rotation_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Axis-angle ``(x, y, z, angle)`` of a 3×3 rotation matrix (inverse of :func:`rotation_matrix`)."""
+    R = np.asarray(R, dtype=np.float64)
+    angle = np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
+    if angle < 1e-12:
+        return np.array([0.0, 0.0, 1.0, 0.0])
+    if np.pi - angle < 1e-6:
+        # axis from the largest diagonal entry of (R + I)/2 = a a^T
+        B = (R + np.eye(3)) / 2.0
+        k = int(np.argmax(np.diag(B)))
+        axis = B[:, k] / np.sqrt(B[k, k])
+    else:
+        axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+        axis /= 2.0 * np.sin(angle)
+    return np.array([*axis, angle])
+
+
+def translation(t) -> np.ndarray:
+    """4×4 translation matrix."""
+    m = np.eye(4)
+    m[:3, 3] = np.asarray(t, dtype=np.float64)
+    return m
+
+
+def affine(R3: np.ndarray | None = None, t=None) -> np.ndarray:
+    """4×4 matrix from a 3×3 linear part and a translation."""
+    m = np.eye(4)
+    if R3 is not None:
+        m[:3, :3] = R3
+    if t is not None:
+        m[:3, 3] = t
+    return m
+
+
+def transform_matrix(translation_=(0, 0, 0), rotation=(0, 0, 1, 0), scale=(1, 1, 1),
+                     scale_orientation=(0, 0, 1, 0), center=(0, 0, 0)) -> np.ndarray:
+    """The VRML97 Transform matrix ``T·C·R·SR·S·SR⁻¹·C⁻¹``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M = transform_matrix(translation_=(1, 0, 0), scale=(2, 2, 2))
+    >>> (M @ [1, 1, 1, 1]).tolist()
+    [3.0, 2.0, 2.0, 1.0]
+    """
+    T = translation(translation_)
+    C = translation(center)
+    Ci = translation(-np.asarray(center, dtype=np.float64))
+    R = affine(rotation_matrix(rotation))
+    SR = affine(rotation_matrix(scale_orientation))
+    S = np.diag([*np.asarray(scale, dtype=np.float64), 1.0])
+    return T @ C @ R @ SR @ S @ SR.T @ Ci
+
+
+def apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Apply a 4×4 affine matrix to ``(N, 3)`` points."""
+    p = np.asarray(points, dtype=np.float64)
+    return p @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(min (3,), max (3,))`` of finite points, or None when there are none."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    p = p[np.isfinite(p).all(axis=1)]
+    if len(p) == 0:
+        return None
+    return p.min(axis=0), p.max(axis=0)

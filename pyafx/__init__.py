@@ -1,0 +1,24 @@
+"""pyafx — MPEG-4 AFX Amendment 1 (ISO/IEC 14496-16:2004/Amd 1): MorphShape, DIBR v2
+(DepthImageV2, SimpleTextureV2, PointTextureV2) and MultiTexture.
+
+Read, validate, evaluate, render and convert scenes that use these nodes::
+
+    import pyafx
+    scene = pyafx.load("scene.bt")
+    pyafx.validate(scene)
+    text = pyafx.dumps(scene, format="x3d")
+"""
+
+from __future__ import annotations
+
+from .errors import PyafxError, ParseError, ValidationError, ValidationErrors
+from .formats import dump, dumps, load, loads
+from .scene import nodes as _nodes  # noqa: F401  (registers node tables)
+from .scene.node import Node
+from .scene.scene import Scene
+from .scene.validate import validate, check
+
+__version__ = "0.1.0"
+
+__all__ = ["load", "loads", "dump", "dumps", "validate", "check", "Node", "Scene",
+           "PyafxError", "ParseError", "ValidationError", "ValidationErrors", "__version__"]

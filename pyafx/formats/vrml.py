@@ -1,0 +1,875 @@
+"""Reader for the VRML97 family of text encodings: MPEG-4 BT, VRML97 and X3D classic.
+
+One tokenizer (:mod:`.lexer`) and one grammar serve all three dialects; the few
+differences are switches on :class:`Dialect`. PROTOs are expanded at load (each
+instance re-parses the PROTO body with the instance's field values bound to
+``IS``), so the scene graph only ever holds built-in nodes.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import warnings
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import Location, ParseError, PyafxError
+from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
+from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
+from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
+from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
+from .lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
+
+#: Node nesting deeper than this is refused (real scenes stay far below it).
+MAX_NESTING = 200
+#: Largest PixelTexture (SFImage) accepted, in pixels, unless the caller allows more.
+DEFAULT_MAX_IMAGE_PIXELS = 64 * 1024 * 1024
+
+_HEADERS = (
+    (re.compile(r"#VRML V2\.0 utf8"), "vrml"),
+    (re.compile(r"#X3D V(\d+\.\d+) utf8"), "x3d"),
+    (re.compile(r"#VRML V1\.0"), "vrml1"),
+)
+_ACCESS_WORDS = {"field", "exposedField", "eventIn", "eventOut", *ACCESS_ALIASES}
+
+
+@dataclass(frozen=True)
+class Dialect:
+    """What differs between BT, VRML97 and X3D classic."""
+
+    name: str
+    lowercase_bool: bool       # 'true'/'false' accepted
+    commands: bool             # AT blocks, InitialObjectDescriptor
+    x3d_statements: bool       # PROFILE, COMPONENT, META, UNIT, IMPORT, EXPORT
+
+
+DIALECTS = {
+    "bt": Dialect("bt", True, True, False),
+    "vrml": Dialect("vrml", False, False, False),
+    "x3d": Dialect("x3d", False, False, True),
+}
+
+
+@dataclass
+class ProtoDecl:
+    """A PROTO (or resolved EXTERNPROTO): its interface and where its body is."""
+
+    name: str
+    interface: dict[str, FieldDecl]
+    lexer: Lexer | None          # the text holding the body
+    body_start: int = 0
+    body_end: int = 0
+    protos: dict[str, "ProtoDecl"] = field(default_factory=dict)   # visible inside the body
+    builtin: str | None = None   # EXTERNPROTO aliasing a built-in node (urn:mpeg:...)
+
+
+@dataclass
+class _Scope:
+    defs: dict[str, Node]
+    protos: dict[str, ProtoDecl]
+    is_env: dict[str, object] | None = None    # PROTO field values bound to IS
+    in_proto_decl: bool = False
+    open_defs: set[str] = field(default_factory=set)
+    route_sink: list | None = None
+
+
+@contextmanager
+def _recursion_room(limit: int):
+    old = sys.getrecursionlimit()
+    if old < limit:
+        sys.setrecursionlimit(limit)
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(old)
+
+
+def detect_format(text: str, filename: str | None = None) -> str:
+    """``'bt'``, ``'vrml'`` or ``'x3d'`` from the header line (or the file extension)."""
+    head = text.lstrip("\ufeff")[:64]
+    for rx, name in _HEADERS:
+        if rx.match(head):
+            if name == "vrml1":
+                raise ParseError("VRML 1.0 files are not supported (VRML97 '#VRML V2.0 utf8' is)",
+                                 Location(filename, 1, 1))
+            return name
+    if filename:
+        ext = Path(filename).suffix.lower()
+        if ext in (".wrl", ".vrml"):
+            return "vrml"
+        if ext in (".x3dv",):
+            return "x3d"
+    return "bt"
+
+
+class Parser:
+    """Recursive-descent parser producing a :class:`~pyafx.scene.scene.Scene`.
+
+    Parameters
+    ----------
+    text : str
+    filename : str, optional
+    format : str, optional
+        ``'bt' 'vrml' 'x3d'``; detected from the header when omitted.
+    base_dir : Path, optional
+        Where EXTERNPROTO URLs are resolved.
+    allow_outside : bool
+        Let EXTERNPROTO read files outside ``base_dir``'s tree.
+    max_image_pixels : int
+        Limit for PixelTexture images.
+    """
+
+    def __init__(self, text: str, filename: str | None = None, format: str | None = None,
+                 base_dir: Path | None = None, allow_outside: bool = False,
+                 max_image_pixels: int = DEFAULT_MAX_IMAGE_PIXELS):
+        self.text = text.lstrip("\ufeff")
+        self.filename = filename
+        self.format = format or detect_format(self.text, filename)
+        if self.format not in DIALECTS:
+            raise ValueError(f"unknown text format {self.format!r} (bt, vrml, x3d)")
+        self.dialect = DIALECTS[self.format]
+        self.lex = Lexer(self.text, filename)
+        self.base_dir = base_dir
+        self.allow_outside = allow_outside
+        self.max_image_pixels = max_image_pixels
+        self.scene = Scene(format=self.format, path=Path(filename) if filename else None)
+        self._warned: set[str] = set()
+        self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
+
+    # ================================================================ entry
+    def parse(self) -> Scene:
+        self._header()
+        scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
+        with _recursion_room(MAX_NESTING * 8 + 2000):
+            while True:
+                kind, tok, start = self.lex.peek()
+                if kind == EOF:
+                    break
+                self._statement(scope, self.scene.roots, top=True)
+        self._global_defs = scope.defs
+        return self.scene
+
+    def _header(self) -> None:
+        first = self.text.split("\n", 1)[0]
+        if self.format == "x3d":
+            m = re.match(r"#X3D V(\d+\.\d+)", first)
+            if m:
+                self.scene.x3d_version = m.group(1)
+
+    # =========================================================== statements
+    def _statement(self, scope: _Scope, out: list, top: bool = False) -> None:
+        lex = self.lex
+        kind, tok, start = lex.peek()
+        if kind != IDENT:
+            raise lex.error(f"expected a node or statement, found {self._describe(kind, tok)}", start)
+        if tok == "PROTO":
+            self._proto(scope)
+        elif tok == "EXTERNPROTO":
+            self._externproto(scope)
+        elif tok == "ROUTE":
+            self._route(scope)
+        elif top and self.dialect.x3d_statements and tok in ("PROFILE", "COMPONENT", "META", "UNIT",
+                                                               "IMPORT", "EXPORT"):
+            self._x3d_statement(tok)
+        elif top and self.dialect.commands and tok in ("AT", "RT"):
+            self._command_block(scope)
+        elif top and self.dialect.commands and tok in ("InitialObjectDescriptor", "ObjectDescriptorUpdate"):
+            lex.next()
+            d = self._descriptor_body(tok)
+            if tok == "InitialObjectDescriptor":
+                self.scene.iod = d
+        else:
+            node = self._node_statement(scope, depth=0)
+            if node is not None:
+                out.append(node)
+
+    def _x3d_statement(self, tok: str) -> None:
+        lex = self.lex
+        lex.next()
+        if tok == "PROFILE":
+            kind, name, s = lex.next()
+            if kind != IDENT:
+                raise lex.error("PROFILE needs a profile name", s)
+            self.scene.profile = name
+        elif tok == "COMPONENT":
+            kind, name, s = lex.next()
+            if kind != IDENT or ":" not in name:
+                # COMPONENT Name : level   (spaces around ':')
+                if kind == IDENT and lex.at(":"):
+                    lex.next()
+                    _, level, _ = lex.next()
+                    self.scene.components.append((name, level))
+                    return
+                raise lex.error("COMPONENT needs 'Name:level'", s)
+            cname, level = name.split(":", 1)
+            if not level:
+                _, level, _ = lex.next()
+            self.scene.components.append((cname, level))
+        elif tok == "META":
+            k1, a, s1 = lex.next()
+            k2, b, s2 = lex.next()
+            if k1 != STRING or k2 != STRING:
+                raise lex.error("META needs two strings", s1)
+            self.scene.metas.append((Lexer.unquote(a), Lexer.unquote(b)))
+        elif tok == "UNIT":
+            for _ in range(3):
+                lex.next()
+            self._warn("UNIT", "UNIT statements are ignored")
+        else:  # IMPORT / EXPORT: consume 'A.b AS c' or 'A AS b'
+            lex.next()
+            if lex.at("AS"):
+                lex.next()
+                lex.next()
+            self._warn(tok, f"{tok} statements are ignored")
+
+    # ----------------------------------------------------------- BT headers
+    def _descriptor_body(self, type_name: str) -> Descriptor:
+        """``{ key value ... }`` of an object descriptor, kept as raw tokens."""
+        lex = self.lex
+        lex.expect("{", f"after {type_name}")
+        d = Descriptor(type_name)
+        while True:
+            kind, tok, start = lex.next()
+            if tok == "}" and kind == PUNCT:
+                return d
+            if kind != IDENT:
+                raise lex.error(f"expected a descriptor field name, found {self._describe(kind, tok)}", start)
+            d.items.append((tok, self._descriptor_value()))
+
+    def _descriptor_value(self):
+        lex = self.lex
+        kind, tok, start = lex.peek()
+        if kind == PUNCT and tok == "[":
+            lex.next()
+            items = []
+            while not lex.at("]"):
+                if lex.peek()[0] == EOF:
+                    raise lex.error("unterminated '[' in descriptor", start)
+                items.append(self._descriptor_value())
+            lex.next()
+            return items
+        if kind == IDENT:
+            lex.next()
+            if lex.at("{"):
+                return self._descriptor_body(tok)
+            return tok
+        if kind in (NUMBER, STRING):
+            lex.next()
+            return tok
+        raise lex.error(f"unexpected {self._describe(kind, tok)} in descriptor", start)
+
+    # ------------------------------------------------------------ commands
+    def _command_block(self, scope: _Scope) -> None:
+        lex = self.lex
+        kind, tok, start = lex.next()
+        relative = tok == "RT"
+        k, t, s = lex.next()
+        if k != NUMBER:
+            raise lex.error(f"{tok} needs a time in milliseconds, found {self._describe(k, t)}", s)
+        time_ms = float(t)
+        if relative and self.scene.commands:
+            time_ms += self.scene.commands[-1].time_ms
+        block = CommandBlock(time_ms, [], lex.location(start))
+        lex.expect("{", f"after {tok} {t}")
+        while not lex.at("}"):
+            if lex.peek()[0] == EOF:
+                raise lex.error(f"unterminated command block opened", start)
+            block.commands.append(self._command(scope))
+        lex.next()
+        self.scene.commands.append(block)
+
+    def _target(self, scope: _Scope, text: str, pos: int):
+        """``N``, ``N.field`` or ``N.field[i]`` → (node, field, index)."""
+        m = re.fullmatch(r"([^.\[\]]+)(?:\.([A-Za-z_][\w]*))?", text)
+        if not m:
+            raise self.lex.error(f"bad command target {text!r}", pos)
+        name, fname = m.group(1), m.group(2)
+        node = scope.defs.get(name)
+        if node is None:
+            raise self.lex.error(f"command names {name!r}, which no DEF defines", pos)
+        index = None
+        if fname is not None:
+            fd = node.decl.fields.get(fname)
+            if fd is None:
+                raise self.lex.error(f"{node.label()} has no field {fname!r}", pos)
+            if self.lex.at("["):
+                self.lex.next()
+                k, t, s = self.lex.next()
+                if k == IDENT and t == "END":
+                    index = -1
+                elif k == NUMBER:
+                    index = int(t, 0)
+                else:
+                    raise self.lex.error(f"expected an index, found {self._describe(k, t)}", s)
+                self.lex.expect("]")
+        return node, fname, index
+
+    def _command(self, scope: _Scope) -> Command:
+        lex = self.lex
+        kind, verb, start = lex.next()
+        loc = lex.location(start)
+        if verb == "REPLACE":
+            k, t, s = lex.next()
+            if t == "SCENE":
+                lex.expect("BY")
+                body: list[Node] = []
+                self._statement(scope, body)
+                return Command("replace_scene", value=body, location=loc)
+            if t == "ROUTE":
+                k2, name, s2 = lex.next()
+                lex.expect("BY")
+                route = self._route_body(scope, s2)
+                return Command("replace_route", value=route, route_name=name, location=loc)
+            node, fname, index = self._target(scope, t, s)
+            lex.expect("BY")
+            if fname is None:
+                new = self._node_statement(scope, 0)
+                return Command("replace_node", target=node, value=new, location=loc)
+            fd = node.decl.fields[fname]
+            self._check_settable(node, fd, s)
+            if index is not None:
+                value = self._value(fd.type.sf, fd, scope, 0, s)
+                return Command("replace_indexed", node, fname, index, value, loc)
+            value = self._value(fd.type, fd, scope, 0, s)
+            return Command("replace_field", node, fname, None, value, loc)
+        if verb in ("INSERT", "APPEND"):
+            k, t, s = lex.next()
+            if verb == "INSERT" and t == "ROUTE":
+                k2, t2, s2 = lex.peek()
+                route = self._route_body(scope, s2)
+                return Command("insert_route", value=route, location=loc)
+            if t not in ("AT", "TO"):
+                raise lex.error(f"expected AT or TO after {verb}, found {t!r}", s)
+            k, t, s = lex.next()
+            node, fname, index = self._target(scope, t, s)
+            if fname is None:
+                raise lex.error(f"{verb} needs a field (N.children)", s)
+            fd = node.decl.fields[fname]
+            self._check_settable(node, fd, s)
+            if verb == "APPEND" or index is None:
+                index = -1
+            if fd.type.kind == "node":
+                value = self._node_statement(scope, 0)
+            else:
+                value = self._value(fd.type.sf, fd, scope, 0, s)
+            return Command("insert", node, fname, index, value, loc)
+        if verb == "DELETE":
+            k, t, s = lex.next()
+            if t == "ROUTE":
+                k2, name, _ = lex.next()
+                return Command("delete_route", route_name=name, location=loc)
+            node, fname, index = self._target(scope, t, s)
+            if fname is None:
+                return Command("delete", target=node, location=loc)
+            fd = node.decl.fields[fname]
+            self._check_settable(node, fd, s)
+            return Command("delete_indexed", node, fname, -1 if index is None else index, None, loc)
+        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE)", start)
+
+    def _check_settable(self, node: Node, fd: FieldDecl, pos: int) -> None:
+        if not fd.settable:
+            raise self.lex.error(
+                f"{node.label()}.{fd.name} is a '{fd.access}' (set once at creation); "
+                f"commands may only change exposedFields", pos)
+
+    # ---------------------------------------------------------------- ROUTE
+    def _route(self, scope: _Scope) -> None:
+        lex = self.lex
+        _, _, start = lex.next()
+        route = self._route_body(scope, start)
+        if scope.route_sink is not None:
+            scope.route_sink.append(route)
+
+    def _route_body(self, scope: _Scope, start: int) -> Route:
+        lex = self.lex
+        k1, a, s1 = lex.next()
+        lex.expect("TO", "in ROUTE")
+        k2, b, s2 = lex.next()
+        ends = []
+        for tok, pos, out in ((a, s1, True), (b, s2, False)):
+            if "." not in tok:
+                raise lex.error(f"ROUTE end {tok!r} must be NodeName.fieldName", pos)
+            name, fname = tok.split(".", 1)
+            node = scope.defs.get(name)
+            if node is None:
+                raise lex.error(f"ROUTE names {name!r}, which no DEF defines", pos)
+            fname = self._event_field(node, fname, out, pos)
+            ends.append((node, fname))
+        (n1, f1), (n2, f2) = ends
+        t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
+        if t1 is not t2:
+            raise lex.error(f"ROUTE {a} TO {b}: types differ ({t1.name} vs {t2.name})", s1)
+        return Route(n1, f1, n2, f2, lex.location(start))
+
+    def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
+        """Resolve ``set_x`` / ``x_changed`` aliases of exposedFields."""
+        fields = node.decl.fields
+        cands = [fname]
+        if out and fname.endswith("_changed"):
+            cands.append(fname[:-8])
+        if not out and fname.startswith("set_"):
+            cands.append(fname[4:])
+        for c in cands:
+            fd = fields.get(c)
+            if fd is None:
+                continue
+            ok = fd.access == "exposedField" or fd.access == ("eventOut" if out else "eventIn")
+            if ok:
+                return c
+            raise self.lex.error(f"{node.label()}.{c} is a '{fd.access}', it cannot be a ROUTE "
+                                 f"{'source' if out else 'destination'}", pos)
+        raise self.lex.error(f"{node.label()} has no field or event {fname!r}", pos)
+
+    # ---------------------------------------------------------------- PROTO
+    def _interface(self, external: bool) -> dict[str, FieldDecl]:
+        lex = self.lex
+        lex.expect("[", "to open the PROTO interface")
+        out: dict[str, FieldDecl] = {}
+        while not lex.at("]"):
+            k, acc, s = lex.next()
+            if acc not in _ACCESS_WORDS:
+                raise lex.error(f"expected an interface declaration (field, exposedField, ...), "
+                                f"found {self._describe(k, acc)}", s)
+            access = ACCESS_ALIASES.get(acc, acc)
+            k, tname, s = lex.next()
+            try:
+                ft, ndt = field_type(tname)
+            except KeyError:
+                raise lex.error(f"unknown field type {tname!r}", s) from None
+            k, fname, s = lex.next()
+            if k != IDENT:
+                raise lex.error(f"expected a field name, found {self._describe(k, fname)}", s)
+            default = None
+            if not external and access in ("field", "exposedField"):
+                fd0 = FieldDecl(access, ft, fname, None, ndt)
+                default = self._value(ft, fd0, _Scope({}, {}, in_proto_decl=True), 0, s)
+            out[fname] = FieldDecl(access, ft, fname, default, ndt)
+        lex.next()
+        return out
+
+    def _proto(self, scope: _Scope) -> None:
+        lex = self.lex
+        _, _, start = lex.next()
+        k, name, s = lex.next()
+        if k != IDENT:
+            raise lex.error("PROTO needs a name", s)
+        interface = self._interface(external=False)
+        body_open = lex.expect("{", f"to open the body of PROTO {name}")
+        decl = ProtoDecl(name, interface, lex, lex.pos, 0, dict(scope.protos))
+        # Parse the body once now, with defaults, to report errors at declaration and
+        # to find where it ends.
+        inner = _Scope({}, decl.protos, is_env=None, in_proto_decl=True, route_sink=[])
+        body: list[Node] = []
+        while not lex.at("}"):
+            if lex.peek()[0] == EOF:
+                raise lex.error(f"unterminated body of PROTO {name}", body_open)
+            self._statement(inner, body)
+        decl.body_end = lex.peek()[2]
+        lex.next()
+        if not body:
+            raise lex.error(f"PROTO {name} has an empty body", body_open)
+        scope.protos[name] = decl
+
+    def _externproto(self, scope: _Scope) -> None:
+        lex = self.lex
+        _, _, start = lex.next()
+        k, name, s = lex.next()
+        interface = self._interface(external=True)
+        k, tok, s2 = lex.peek()
+        urls = self._value(FIELD_TYPES["MFString"], None, scope, 0, s2)
+        scope.protos[name] = self._resolve_externproto(name, interface, urls, start)
+
+    def _resolve_externproto(self, name: str, interface, urls: list[str], pos: int) -> ProtoDecl:
+        from .images import resolve_url  # the security rules live with URL resolution
+
+        tried = []
+        for url in urls:
+            if url.startswith("urn:"):
+                if name in NODE_TYPES:
+                    return ProtoDecl(name, interface, None, builtin=name)
+                tried.append(url)
+                continue
+            path_part, _, frag = url.partition("#")
+            try:
+                path = resolve_url(path_part, self.base_dir or Path.cwd(), allow_outside=self.allow_outside)
+            except PyafxError as e:
+                tried.append(f"{url} ({e.message})")
+                continue
+            if not path.is_file():
+                tried.append(f"{url} (no such file)")
+                continue
+            text = path.read_text(encoding="utf-8", errors="replace")
+            sub = Parser(text, str(path), base_dir=path.parent, allow_outside=self.allow_outside)
+            sub._header()
+            subscope = _Scope({}, {}, route_sink=[])
+            with _recursion_room(MAX_NESTING * 8 + 2000):
+                while sub.lex.peek()[0] != EOF:
+                    sub._statement(subscope, [], top=True)
+            if frag and frag in subscope.protos:
+                return subscope.protos[frag]
+            if not frag and subscope.protos:
+                return subscope.protos.get(name) or next(iter(subscope.protos.values()))
+            tried.append(f"{url} (no PROTO {frag or name} in it)")
+        raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
+                             + ("; ".join(tried) or "no URL given"), pos)
+
+    def _instantiate(self, proto: ProtoDecl, scope: _Scope, def_name: str | None,
+                     depth: int, start: int) -> Node:
+        """Parse a PROTO instance's fields, then re-parse the body with them bound to IS."""
+        lex = self.lex
+        values: dict[str, object] = {}
+        lex.expect("{", f"after {proto.name}")
+        while True:
+            k, tok, s = lex.next()
+            if tok == "}" and k == PUNCT:
+                break
+            if k != IDENT:
+                raise lex.error(f"expected a field of {proto.name}, found {self._describe(k, tok)}", s)
+            fd = proto.interface.get(tok)
+            if fd is None:
+                raise lex.error(f"PROTO {proto.name} has no field {tok!r} "
+                                f"(fields: {', '.join(proto.interface) or 'none'})", s)
+            if fd.is_event:
+                raise lex.error(f"{proto.name}.{tok} is an {fd.access}; it cannot be given a value", s)
+            values[tok] = self._field_value(fd, scope, depth, s)
+        if proto.builtin is not None:
+            node = Node(proto.builtin, def_name)
+            node.location = lex.location(start)
+            for k_, v in values.items():
+                if k_ in node.decl.fields:
+                    node.set(k_, v)
+            return node
+        env = {k_: (values[k_] if k_ in values else fd.default) for k_, fd in proto.interface.items()}
+        sub = Parser.__new__(Parser)
+        sub.__dict__.update(self.__dict__)
+        sub.lex = Lexer(proto.lexer.text, proto.lexer.filename)
+        sub.lex.pos = proto.body_start
+        sub.depth_offset = self.depth_offset + depth + 1
+        inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
+                       route_sink=[])
+        body: list[Node] = []
+        try:
+            while sub.lex.pos < proto.body_end and sub.lex.peek()[2] < proto.body_end:
+                sub._statement(inner, body, top=False)
+        except ParseError as e:
+            raise ParseError(f"in instance of PROTO {proto.name} at {lex.location(start)}: {e.message}",
+                             e.location) from None
+        node = body[0]
+        node.proto_name = proto.name
+        node.location = lex.location(start)
+        if def_name:
+            node.def_name = def_name
+        return node
+
+    # ----------------------------------------------------------------- nodes
+    def _node_statement(self, scope: _Scope, depth: int) -> Node | None:
+        lex = self.lex
+        kind, tok, start = lex.next()
+        if kind != IDENT:
+            raise lex.error(f"expected a node, found {self._describe(kind, tok)}", start)
+        if tok == "NULL":
+            return None
+        if tok == "USE":
+            k, name, s = lex.next()
+            if k != IDENT:
+                raise lex.error("USE needs a name", s)
+            if name in scope.open_defs:
+                raise lex.error(f"USE {name} inside the definition of {name} (a node cannot contain itself)", s)
+            node = scope.defs.get(name)
+            if node is None:
+                raise lex.error(f"USE of {name!r}, which no DEF before it defines", s)
+            return node
+        def_name = None
+        if tok == "DEF":
+            k, def_name, s = lex.next()
+            if k != IDENT:
+                raise lex.error("DEF needs a name", s)
+            kind, tok, start = lex.next()
+            if kind != IDENT:
+                raise lex.error(f"expected a node type after DEF {def_name}, found {self._describe(kind, tok)}", start)
+        if depth + self.depth_offset >= MAX_NESTING:
+            raise lex.error(f"nodes nested deeper than {MAX_NESTING} levels", start)
+        if def_name:
+            scope.open_defs.add(def_name)
+        try:
+            proto = scope.protos.get(tok)
+            if proto is not None:
+                node = self._instantiate(proto, scope, def_name, depth, start)
+            else:
+                node = self._node_body(tok, def_name, scope, depth, start)
+        finally:
+            if def_name:
+                scope.open_defs.discard(def_name)
+        if def_name:
+            scope.defs[def_name] = node
+        return node
+
+    def _node_body(self, type_name: str, def_name: str | None, scope: _Scope, depth: int,
+                   start: int) -> Node:
+        lex = self.lex
+        decl = NODE_TYPES.get(type_name)
+        if decl is None:
+            hint = ""
+            if type_name in ("Script", "Inline", "Anchor", "Billboard", "LOD", "Switch", "Collision"):
+                hint = " (not supported by pyafx)"
+            raise lex.error(f"unknown node type {type_name!r}{hint}; declare it with PROTO or "
+                            f"EXTERNPROTO", start)
+        if decl.ignored:
+            self._warn(type_name, f"{type_name} nodes are accepted and ignored")
+        node = Node(type_name, def_name)
+        node.location = lex.location(start)
+        lex.expect("{", f"after {type_name}")
+        while True:
+            kind, tok, s = lex.next()
+            if kind == PUNCT and tok == "}":
+                return node
+            if kind != IDENT:
+                if kind == EOF:
+                    raise lex.error(f"file ends inside {type_name} (missing '}}')", start)
+                raise lex.error(f"expected a field name of {type_name}, found {self._describe(kind, tok)}", s)
+            if tok in ("ROUTE", "PROTO", "EXTERNPROTO"):
+                lex._peeked = None
+                lex.pos = s
+                self._statement(scope, [])
+                continue
+            fd = decl.fields.get(tok)
+            if fd is None:
+                raise lex.error(f"{type_name} has no field {tok!r}", s)
+            if fd.is_event:
+                if lex.at("IS"):
+                    lex.next()
+                    lex.next()
+                    continue
+                raise lex.error(f"{type_name}.{tok} is an {fd.access}; it cannot be given a value", s)
+            value = self._field_value(fd, scope, depth, s, node)
+            try:
+                node.set(tok, value, lex.location(s))
+            except (TypeError, ValueError) as e:
+                raise lex.error(f"{type_name}.{tok}: {e}", s) from None
+
+    def _field_value(self, fd: FieldDecl, scope: _Scope, depth: int, pos: int, node: Node | None = None):
+        lex = self.lex
+        if lex.at("IS"):
+            lex.next()
+            k, name, s = lex.next()
+            if scope.is_env is None:
+                if scope.in_proto_decl:
+                    # Declaration-time check parse: the value comes at instantiation.
+                    return fd.default if fd.default is not None else coerce(fd.type, [] if fd.type.multi else _zero(fd.type))
+                raise lex.error("IS outside a PROTO body", s)
+            if name not in scope.is_env:
+                raise lex.error(f"IS {name}: the PROTO has no field {name!r}", s)
+            value = scope.is_env[name]
+            try:
+                return coerce(fd.type, value)
+            except (TypeError, ValueError) as e:
+                raise lex.error(f"IS {name}: {e}", s) from None
+        return self._value(fd.type, fd, scope, depth, pos)
+
+    # ---------------------------------------------------------------- values
+    def _value(self, ft: FieldType, fd: FieldDecl | None, scope: _Scope, depth: int, pos: int):
+        lex = self.lex
+        if ft.kind == "node":
+            return self._node_value(ft, fd, scope, depth, pos)
+        if ft.multi:
+            kind, tok, start = lex.peek()
+            if kind == PUNCT and tok == "[":
+                lex.next()
+                if ft.numeric and not (fd is not None and fd.enum is not None and lex.peek()[0] == STRING):
+                    arr = lex.bulk_numbers(ft.dtype)
+                    if arr is not None:
+                        return self._finish_numbers(ft, arr, start)
+                items = []
+                while True:
+                    kind, tok, s = lex.peek()
+                    if kind == PUNCT and tok == "]":
+                        lex.next()
+                        break
+                    if kind == EOF:
+                        raise lex.error(f"unterminated '[' of a {ft.name} value", start)
+                    items.append(self._single(ft.sf, fd, s))
+                return self._assemble(ft, items, start)
+            return self._assemble(ft, [self._single(ft.sf, fd, start)], start)
+        return self._single(ft, fd, pos)
+
+    def _finish_numbers(self, ft: FieldType, arr: np.ndarray, start: int):
+        if ft.kind == "int":
+            if arr.size and (arr.min() < -2**31 or arr.max() >= 2**31):
+                raise lex_error(self.lex, f"{ft.name} value does not fit in 32 bits", start)
+            return arr.astype(np.int32)
+        if ft.kind == "bool":
+            raise lex_error(self.lex, f"{ft.name} needs TRUE/FALSE, found numbers", start)
+        if ft.width > 1:
+            if arr.size % ft.width:
+                raise lex_error(self.lex, f"{ft.name} needs a multiple of {ft.width} numbers, "
+                                          f"found {arr.size}", start)
+            arr = arr.reshape(-1, ft.width)
+        return arr.astype(ft.dtype)
+
+    def _assemble(self, ft: FieldType, items: list, start: int):
+        if ft.kind in ("string",):
+            return items
+        if not items:
+            return coerce(ft, [])
+        if ft.width == 1:
+            return np.array(items, dtype=ft.dtype)
+        return np.array(items, dtype=ft.dtype).reshape(-1, ft.width)
+
+    def _single(self, ft: FieldType, fd: FieldDecl | None, pos: int):
+        """One SF value, token by token."""
+        lex = self.lex
+        if ft.kind == "string":
+            kind, tok, s = lex.next()
+            if kind != STRING:
+                raise lex.error(f"expected a string (in double quotes) for {ft.name}, "
+                                f"found {self._describe(kind, tok)}", s)
+            return Lexer.unquote(tok)
+        if ft.kind == "bool":
+            kind, tok, s = lex.next()
+            if tok in ("TRUE", "FALSE"):
+                return tok == "TRUE"
+            if tok in ("true", "false"):
+                if self.dialect.lowercase_bool:
+                    return tok == "true"
+                raise lex.error(f"{self.format.upper()} spells booleans TRUE/FALSE, found {tok!r}", s)
+            raise lex.error(f"expected TRUE or FALSE, found {self._describe(kind, tok)}", s)
+        if ft.kind == "image":
+            return self._image(pos)
+        if ft.kind == "int":
+            kind, tok, s = lex.next()
+            if kind == STRING and fd is not None and fd.enum is not None:
+                try:
+                    return fd.enum.decode(Lexer.unquote(tok))
+                except ValueError as e:
+                    raise lex.error(str(e), s) from None
+            return self._int(kind, tok, s)
+        # float vectors
+        vals = []
+        for _ in range(ft.width):
+            kind, tok, s = lex.next()
+            if kind != NUMBER:
+                what = f"{ft.name} needs {ft.width} number{'s' if ft.width > 1 else ''}"
+                raise lex.error(f"{what}, found {self._describe(kind, tok)}", s)
+            vals.append(float(int(tok, 16)) if tok.lower().lstrip("+-").startswith("0x") else float(tok))
+        if ft.width == 1 and not ft.multi:
+            return vals[0]
+        return vals if ft.width > 1 else vals[0]
+
+    def _int(self, kind: str, tok: str, s: int) -> int:
+        if kind != NUMBER:
+            raise self.lex.error(f"expected an integer, found {self._describe(kind, tok)}", s)
+        try:
+            v = int(tok, 0) if not re.match(r"[+-]?0\d", tok) else int(tok, 10)
+        except ValueError:
+            raise self.lex.error(f"expected an integer, found {tok!r}", s) from None
+        if not -2**31 <= v < 2**32:
+            raise self.lex.error(f"integer {tok} does not fit in 32 bits", s)
+        if v >= 2**31:  # hex literals such as 0xFFFFFFFF are unsigned bit patterns
+            v -= 2**32
+        return v
+
+    def _image(self, pos: int) -> np.ndarray:
+        lex = self.lex
+        dims = []
+        for what in ("width", "height", "components"):
+            kind, tok, s = lex.next()
+            dims.append(self._int(kind, tok, s))
+        w, h, c = dims
+        if w < 0 or h < 0 or not 0 <= c <= 4:
+            raise lex.error(f"SFImage {w} {h} {c}: width/height must be ≥ 0 and components 0..4", pos)
+        if w * h > self.max_image_pixels:
+            raise lex.error(f"SFImage claims {w}x{h} = {w * h} pixels, over the limit of "
+                            f"{self.max_image_pixels}", pos)
+        n = w * h
+        if n == 0 or c == 0:
+            return np.zeros((h, w, max(c, 1)), np.uint8)
+        # Pixel values: integers (usually hex); read them with one regex scan.
+        rx = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*)*([+-]?(?:0[xX][0-9a-fA-F]+|\d+))")
+        vals = np.empty(n, np.int64)
+        p = lex.pos
+        lex._peeked = None
+        text = lex.text
+        for i in range(n):
+            m = rx.match(text, p)
+            if m is None:
+                raise lex.error(f"SFImage {w}x{h} needs {n} pixel values, found {i}", p)
+            vals[i] = int(m.group(1), 0)
+            p = m.end()
+        lex.pos = p
+        if vals.min() < 0 or vals.max() >= 1 << (8 * c):
+            raise lex.error(f"SFImage pixel value out of range for {c} component(s)", pos)
+        shifts = np.arange(c - 1, -1, -1) * 8
+        px = ((vals[:, None] >> shifts) & 0xFF).astype(np.uint8)
+        return px.reshape(h, w, c)
+
+    def _node_value(self, ft: FieldType, fd: FieldDecl | None, scope: _Scope, depth: int, pos: int):
+        lex = self.lex
+        if ft.multi:
+            kind, tok, start = lex.peek()
+            if kind == PUNCT and tok == "[":
+                lex.next()
+                out = []
+                while True:
+                    kind, tok, s = lex.peek()
+                    if kind == PUNCT and tok == "]":
+                        lex.next()
+                        return out
+                    if kind == EOF:
+                        raise lex.error("unterminated '[' of a node list", start)
+                    if kind == IDENT and tok in ("ROUTE", "PROTO", "EXTERNPROTO"):
+                        self._statement(scope, [])
+                        continue
+                    child = self._node_statement(scope, depth + 1)
+                    if child is not None:
+                        self._check_ndt(fd, child, s)
+                        out.append(child)
+            kind, tok, s = lex.peek()
+            child = self._node_statement(scope, depth + 1)
+            if child is None:
+                return []
+            self._check_ndt(fd, child, s)
+            return [child]
+        kind, tok, s = lex.peek()
+        child = self._node_statement(scope, depth + 1)
+        if child is not None:
+            self._check_ndt(fd, child, s)
+        return child
+
+    def _check_ndt(self, fd: FieldDecl | None, child: Node, pos: int) -> None:
+        if fd is not None and not node_data_type_ok(fd, child):
+            raise self.lex.error(f"a {child.decl.name} node cannot be the value of "
+                                 f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)", pos)
+
+    # --------------------------------------------------------------- helpers
+    def _warn(self, key: str, message: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.scene.warnings.append(message)
+
+    @staticmethod
+    def _describe(kind: str, tok: str) -> str:
+        return "end of file" if kind == EOF else repr(tok)
+
+
+def lex_error(lex: Lexer, message: str, pos: int) -> ParseError:
+    return lex.error(message, pos)
+
+
+def _zero(ft: FieldType):
+    if ft.kind == "bool":
+        return False
+    if ft.kind == "string":
+        return ""
+    if ft.kind == "image":
+        return np.zeros((0, 0, 1), np.uint8)
+    return 0 if ft.width == 1 else [0] * ft.width
+
+
+def parse(text: str, filename: str | None = None, format: str | None = None, **options) -> Scene:
+    """Parse VRML-family text into a Scene (see :class:`Parser` for options)."""
+    p = Parser(text, filename, format, **options)
+    return p.parse()

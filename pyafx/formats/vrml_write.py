@@ -1,0 +1,310 @@
+"""Writer for MPEG-4 BT, VRML97 and X3D classic text.
+
+Floats are written with the fewest digits that read back to the identical
+float32 (or float64 for SFTime), so ``loads(dumps(scene)) == scene`` holds
+exactly. Shared nodes are written once with ``DEF`` and then ``USE``d; shared
+nodes without a name get one (``N0``, ``N1``, …).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ..scene.fields import FieldType, format_floats, quote_string, values_equal
+from ..scene.node import FieldDecl, Node, walk
+from ..scene.scene import Command, Descriptor, Scene
+
+_ROW_WRAP = 8       # tuples per line in long MF lists
+_INT_WRAP = 24      # integers per line
+
+#: The InitialObjectDescriptor written for BT files that have none (as GPAC's examples).
+DEFAULT_IOD = Descriptor("InitialObjectDescriptor", [
+    ("objectDescriptorID", "1"),
+    ("ODProfileLevelIndication", "0xFF"),
+    ("sceneProfileLevelIndication", "0xFE"),
+    ("audioProfileLevelIndication", "0xFF"),
+    ("visualProfileLevelIndication", "0xFF"),
+    ("graphicsProfileLevelIndication", "0xFE"),
+    ("esdescr", [Descriptor("ES_Descriptor", [
+        ("es_id", "1"),
+        ("decConfigDescr", Descriptor("DecoderConfigDescriptor", [
+            ("streamType", "3"),
+            ("decSpecificInfo", Descriptor("BIFSConfig", [
+                ("isCommandStream", "true"),
+                ("pixelMetric", "false"),
+                ("pixelWidth", "400"),
+                ("pixelHeight", "400"),
+            ])),
+        ])),
+    ])]),
+])
+
+
+class Writer:
+    """Serialise a :class:`Scene` in one dialect (``'bt' 'vrml' 'x3d'``)."""
+
+    def __init__(self, format: str, indent: str = "  "):
+        if format not in ("bt", "vrml", "x3d"):
+            raise ValueError(f"unknown text format {format!r} (bt, vrml, x3d)")
+        self.format = format
+        self.indent = indent
+        self.out: list[str] = []
+        self.written: set[int] = set()
+        self.names: dict[int, str] = {}
+
+    # ------------------------------------------------------------------ api
+    def dumps(self, scene: Scene) -> str:
+        self._assign_names(scene)
+        o = self.out
+        if self.format == "vrml":
+            o.append("#VRML V2.0 utf8\n\n")
+        elif self.format == "x3d":
+            o.append(f"#X3D V{scene.x3d_version or '3.0'} utf8\n")
+            o.append(f"PROFILE {scene.profile or 'Interchange'}\n")
+            for name, level in scene.components:
+                o.append(f"COMPONENT {name}:{level}\n")
+            for k, v in scene.metas:
+                o.append(f"META {quote_string(k)} {quote_string(v)}\n")
+            o.append("\n")
+        else:
+            self._descriptor(scene.iod or DEFAULT_IOD, 0)
+            o.append("\n\n")
+        for root in scene.roots:
+            self._node(root, 0)
+            o.append("\n")
+        for r in scene.routes:
+            o.append(f"ROUTE {self._name(r.from_node)}.{r.from_field} TO "
+                     f"{self._name(r.to_node)}.{r.to_field}\n")
+        if scene.commands:
+            if self.format == "bt":
+                for block in scene.commands:
+                    o.append(f"\nAT {_fmt_time(block.time_ms)} {{\n")
+                    for c in block.commands:
+                        self._command(c, 1)
+                    o.append("}\n")
+            else:
+                n = sum(len(b.commands) for b in scene.commands)
+                warnings.warn(f"{n} timed BIFS command(s) cannot be expressed in "
+                              f"{self.format.upper()} and were not written", stacklevel=3)
+        return "".join(o)
+
+    # -------------------------------------------------------------- naming
+    def _assign_names(self, scene: Scene) -> None:
+        """Name every node that is referenced twice, or by a ROUTE/command."""
+        counts: dict[int, int] = {}
+        nodes: dict[int, Node] = {}
+        stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
+                                      if isinstance(c.value, Node)]
+        while stack:
+            n = stack.pop()
+            if n is None:
+                continue
+            counts[id(n)] = counts.get(id(n), 0) + 1
+            nodes[id(n)] = n
+            if counts[id(n)] == 1:
+                stack.extend(c for _, _, c in n.children_nodes())
+        need = {i for i, c in counts.items() if c > 1}
+        need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
+        need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
+        used = {n.def_name for n in nodes.values() if n.def_name}
+        k = 0
+        for i, n in nodes.items():
+            if n.def_name:
+                self.names[i] = n.def_name
+            elif i in need:
+                while f"N{k}" in used:
+                    k += 1
+                self.names[i] = f"N{k}"
+                used.add(f"N{k}")
+
+    def _name(self, node: Node) -> str:
+        return self.names.get(id(node)) or node.def_name or "UNNAMED"
+
+    # ---------------------------------------------------------------- nodes
+    def _node(self, node: Node | None, level: int) -> None:
+        o = self.out
+        if node is None:
+            o.append("NULL")
+            return
+        name = self.names.get(id(node))
+        if id(node) in self.written and name:
+            o.append(f"USE {name}")
+            return
+        self.written.add(id(node))
+        if name:
+            o.append(f"DEF {name} ")
+        o.append(node.decl.name + " {")
+        pad = self.indent * (level + 1)
+        rows = [fd for fd in node.decl.data_fields() if self._should_write(node, fd)]
+        if not rows:
+            o.append("}")
+            return
+        o.append("\n")
+        for fd in rows:
+            o.append(f"{pad}{fd.name} ")
+            self._value(fd.type, fd, node.get(fd.name), level + 1)
+            o.append("\n")
+        o.append(self.indent * level + "}")
+
+    @staticmethod
+    def _should_write(node: Node, fd: FieldDecl) -> bool:
+        if fd.always_write:
+            return True
+        if fd.name not in node.values:
+            return False
+        return not values_equal(fd.type, node.values[fd.name], fd.default)
+
+    # --------------------------------------------------------------- values
+    def _value(self, ft: FieldType, fd: FieldDecl | None, v, level: int) -> None:
+        o = self.out
+        if ft.kind == "node":
+            if ft.multi:
+                if not v:
+                    o.append("[]")
+                    return
+                pad = self.indent * (level + 1)
+                o.append("[\n")
+                for child in v:
+                    o.append(pad)
+                    self._node(child, level + 1)
+                    o.append("\n")
+                o.append(self.indent * level + "]")
+            else:
+                self._node(v, level)
+            return
+        o.append(self.format_value(ft, v, fd))
+
+    def format_value(self, ft: FieldType, v, fd: FieldDecl | None = None) -> str:
+        """The text of one field value in this dialect."""
+        if ft.kind == "string":
+            if ft.multi:
+                return "[" + " ".join(quote_string(s) for s in v) + "]"
+            return quote_string(v)
+        if ft.kind == "bool":
+            if ft.multi:
+                return "[" + " ".join("TRUE" if b else "FALSE" for b in v) + "]"
+            return "TRUE" if v else "FALSE"
+        if ft.kind == "image":
+            return _format_image(v)
+        if ft.kind == "int":
+            if fd is not None and fd.enum is not None and self.format == "x3d" and ft.multi:
+                try:
+                    return "[" + " ".join(quote_string(fd.enum.encode(int(c))) for c in v) + "]"
+                except ValueError:
+                    pass  # out-of-range codes stay numeric (validation reports them)
+            if not ft.multi:
+                return str(int(v))
+            return "[" + _wrap(np.asarray(v).astype(str).tolist(), _INT_WRAP, " ") + "]"
+        # floats
+        dtype = ft.dtype
+        if not ft.multi:
+            arr = np.atleast_1d(np.asarray(v, dtype=dtype))
+            return " ".join(format_floats(arr))
+        arr = np.asarray(v, dtype=dtype)
+        if arr.size == 0:
+            return "[]"
+        strs = format_floats(arr)
+        if ft.width == 1:
+            return "[" + _wrap(strs, _INT_WRAP, " ") + "]"
+        w = ft.width
+        rows = [" ".join(strs[i:i + w]) for i in range(0, len(strs), w)]
+        return "[" + _wrap(rows, _ROW_WRAP, ", ") + "]"
+
+    # ------------------------------------------------------------- commands
+    def _command(self, c: Command, level: int) -> None:
+        o = self.out
+        pad = self.indent * level
+        tgt = self._name(c.target) if c.target is not None else ""
+        if c.kind == "replace_field":
+            fd = c.target.decl.fields[c.field]
+            o.append(f"{pad}REPLACE {tgt}.{c.field} BY ")
+            self._value(fd.type, fd, c.value, level)
+        elif c.kind == "replace_indexed":
+            fd = c.target.decl.fields[c.field]
+            o.append(f"{pad}REPLACE {tgt}.{c.field}[{c.index}] BY ")
+            self._value(fd.type.sf, fd, c.value, level)
+        elif c.kind == "replace_node":
+            o.append(f"{pad}REPLACE {tgt} BY ")
+            self._node(c.value, level)
+        elif c.kind == "insert":
+            fd = c.target.decl.fields[c.field]
+            where = f"AT {tgt}.{c.field}[{c.index}]" if c.index is not None and c.index >= 0 \
+                else f"TO {tgt}.{c.field}"
+            o.append(f"{pad}{'INSERT' if 'AT' in where else 'APPEND'} {where} ")
+            if fd.type.kind == "node":
+                self._node(c.value, level)
+            else:
+                self._value(fd.type.sf, fd, c.value, level)
+        elif c.kind == "delete":
+            o.append(f"{pad}DELETE {tgt}")
+        elif c.kind == "delete_indexed":
+            idx = "END" if c.index is None or c.index < 0 else str(c.index)
+            o.append(f"{pad}DELETE {tgt}.{c.field}[{idx}]")
+        elif c.kind == "replace_scene":
+            o.append(f"{pad}REPLACE SCENE BY ")
+            for n in c.value:
+                self._node(n, level)
+        elif c.kind in ("insert_route", "replace_route"):
+            r = c.value
+            head = "INSERT ROUTE" if c.kind == "insert_route" else f"REPLACE ROUTE {c.route_name} BY"
+            o.append(f"{pad}{head} {self._name(r.from_node)}.{r.from_field} TO "
+                     f"{self._name(r.to_node)}.{r.to_field}")
+        elif c.kind == "delete_route":
+            o.append(f"{pad}DELETE ROUTE {c.route_name}")
+        else:  # pragma: no cover - all kinds listed above
+            raise ValueError(f"unknown command kind {c.kind!r}")
+        o.append("\n")
+
+    # ----------------------------------------------------------- descriptors
+    def _descriptor(self, d: Descriptor, level: int) -> None:
+        o = self.out
+        pad = self.indent * (level + 1)
+        o.append(d.type_name + " {\n")
+        for key, v in d.items:
+            o.append(f"{pad}{key} ")
+            self._descriptor_value(v, level + 1)
+            o.append("\n")
+        o.append(self.indent * level + "}")
+
+    def _descriptor_value(self, v, level: int) -> None:
+        o = self.out
+        if isinstance(v, Descriptor):
+            self._descriptor(v, level)
+        elif isinstance(v, list):
+            o.append("[\n")
+            for item in v:
+                o.append(self.indent * (level + 1))
+                self._descriptor_value(item, level + 1)
+                o.append("\n")
+            o.append(self.indent * level + "]")
+        else:
+            o.append(str(v))
+
+
+def _wrap(items: list[str], per_line: int, sep: str) -> str:
+    if len(items) <= per_line:
+        return sep.join(items)
+    lines = [sep.join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
+    return (sep.rstrip() + "\n").join(lines)
+
+
+def _format_image(img: np.ndarray) -> str:
+    h, w, c = img.shape
+    if h == 0 or w == 0:
+        return f"{w} {h} {c if img.size else 0}"
+    shifts = np.arange(c - 1, -1, -1) * 8
+    vals = (img.reshape(-1, c).astype(np.int64) << shifts).sum(axis=1)
+    digits = 2 * c
+    hexes = [f"0x{v:0{digits}X}" for v in vals.tolist()]
+    return f"{w} {h} {c} " + _wrap(hexes, 16, " ")
+
+
+def _fmt_time(ms: float) -> str:
+    return str(int(ms)) if float(ms).is_integer() else repr(float(ms))
+
+
+def dumps(scene: Scene, format: str | None = None) -> str:
+    """Serialise ``scene`` as text; ``format`` defaults to the scene's own."""
+    return Writer(format or scene.format).dumps(scene)

@@ -1,0 +1,651 @@
+"""EWA surface splatting of :class:`~pyafx.drawables.Surfels` into a :class:`Framebuffer`.
+
+The method is Zwicker, Pfister, van Baar & Gross, "Surface Splatting" (SIGGRAPH 2001),
+with the perspective-correct kernel evaluation of Botsch, Hornung, Zwicker & Kobbelt,
+"High-quality surface splatting on today's GPUs" (PBG 2005). SPEC.md §2 fixes the
+kernel: a surfel's axes ``axis_u, axis_v`` span the *cutoff* ellipse
+``{p + a·axis_u + b·axis_v : a² + b² <= 1}`` and the Gaussian inside has σ = ½ (in
+``(a, b)`` units), so the cutoff sits at 2σ.
+
+The maths, per surfel k (camera space, everything float64)
+--------------------------------------------------------
+* ``J`` (2×2, px per unit of ``(a, b)``): Jacobian of the screen projection applied
+  to the tangent axes at the centre.
+* Screen-space resampling filter (Zwicker 2001 eq. 13): covariance
+  ``S = σ² J Jᵀ + λ I`` with λ = ``lowpass_var_px2``.
+* Perspective-correct evaluation (Botsch 2005): each pixel's ray is intersected
+  with the surfel's tangent plane, giving exact tangent coordinates ``d = (a, b)``
+  and the fragment depth. The screen-space filter is pulled back into the tangent
+  plane, ``M = Jᵀ S⁻¹ J``, and ``r² = dᵀ M d``. Where the projection is affine
+  (orthographic, or small splats) this equals Zwicker's ``xᵀ S⁻¹ x`` exactly,
+  because ``x = J d``; for large or close splats the ray/plane intersection keeps
+  the reconstruction kernel where the surface really is, while ``M`` stays finite
+  even for edge-on splats (``J`` singular), where the pull-back of a plain
+  object-space evaluation would blow up.
+* Weight ``w = A·exp(-r²/2)`` inside the cutoff ``r² <= 1/σ_rel²`` (= 4), with
+  ``A = σ²|det J| / sqrt(det S)``: the 2-D Gaussian's normalisation relative to a
+  splat much larger than a pixel (``A → 1``), so sub-pixel splats weigh in by their
+  screen area and the accumulated colour is an area-weighted average.
+
+Passes (all deterministic: the screen is cut into tiles, each tile is owned by one
+thread, and within a tile the surfels are visited in input order)
+* setup: per surfel coefficients, culling, bounding box; binning into tiles;
+* pass 1, visibility: nearest tangent-plane depth per pixel (in front of what
+  ``fb.depth`` already holds), taken from the kernel cores (inside the cutoff
+  ellipse) where any reach the pixel, so that extrapolated low-pass fringes of
+  tilted splats cannot pull the surface forward;
+* pass 2, accumulation of ``w``, ``w·rgba``, ``w·normal`` over the fragments within
+  the depth tolerance of that front surface;
+* pass 3, normalisation (divide by ``w``), optional deferred shading, compositing.
+
+``quality="basic"`` draws screen-aligned opaque discs with a z-buffer instead (the
+standard's basic rendering).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from ..drawables import Surfels
+from ..errors import RenderError
+from .camera import Camera
+from .framebuffer import Framebuffer
+
+#: Side of the square screen tiles that the threads own (pixels).
+TILE_PX = 32
+
+#: Default Gaussian σ relative to the cutoff radius (SPEC.md §2.2: cutoff at 2σ).
+KERNEL_SIGMA_REL = 0.5
+
+#: Per-surfel status codes written by the setup kernel.
+STATUS_DRAWN, STATUS_CULLED, STATUS_INVALID = 0, 1, 2
+
+# Column layout of the per-surfel coefficient table (float64). Module constants are
+# compile-time constants to numba.
+_MX, _MY = 0, 1          # projected centre (px)
+_SCALE = 2               # camera units per pixel offset at the centre (persp: D/f)
+_TC = 3                  # centre depth
+_NX, _NY, _DEN0 = 4, 5, 6        # tangent-plane normal terms of the ray/plane solve
+_UDX, _UDY, _CA = 7, 8, 9        # dual axis for a
+_VDX, _VDY, _CB = 10, 11, 12     # dual axis for b
+_M00, _M01, _M11 = 13, 14, 15    # pulled-back resampling filter
+_AMP = 16                # Gaussian normalisation A
+_ZLO, _ZHI = 17, 18      # depth range of the cutoff ellipse (clamps the plane depth)
+_TOL = 19                # depth tolerance of pass 2 (camera units)
+_SIGN = 20               # +1 / -1: flips the shading normal towards the viewer
+_CZ = 21                 # depth term of the ray/plane solve
+_R2PX = 22               # basic: squared disc radius (px²)
+_NCOEF = 23
+
+
+@dataclass
+class SplatStats:
+    """What one :func:`splat` call did.
+
+    Attributes
+    ----------
+    n_splats : int
+        Surfels rasterised.
+    n_culled : int
+        Surfels dropped by clipping (behind the eye, outside near/far, off-screen),
+        back-face culling, or as edge-on.
+    n_invalid : int
+        Surfels with NaN/inf values, zero-length or parallel axes.
+    n_fragments : int
+        (surfel, pixel) pairs inside the kernel cutoff and in front of the near plane.
+    t_setup_s, t_depth_s, t_accum_s, t_resolve_s : float
+        Wall time of setup + binning, pass 1, pass 2 and pass 3 (seconds).
+    """
+
+    n_splats: int = 0
+    n_culled: int = 0
+    n_invalid: int = 0
+    n_fragments: int = 0
+    t_setup_s: float = 0.0
+    t_depth_s: float = 0.0
+    t_accum_s: float = 0.0
+    t_resolve_s: float = 0.0
+
+    @property
+    def t_total_s(self) -> float:
+        """Sum of the pass times (seconds)."""
+        return self.t_setup_s + self.t_depth_s + self.t_accum_s + self.t_resolve_s
+
+
+# --------------------------------------------------------------------------- setup
+
+@njit(cache=True)
+def _finite_row(a, k):
+    for j in range(a.shape[1]):
+        if not math.isfinite(a[k, j]):
+            return False
+    return True
+
+
+@njit(cache=True, parallel=True)
+def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
+                  width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
+                  depth_tolerance, two_sided, basic):
+    """Per-surfel coefficients ``(N, _NCOEF) f64``, pixel boxes ``(N, 4) i32`` and status."""
+    n = pos.shape[0]
+    coef = np.zeros((n, _NCOEF), np.float64)
+    box = np.zeros((n, 4), np.int32)            # x0, x1, y0, y1 inclusive
+    status = np.full(n, STATUS_CULLED, np.int8)
+    sig2 = sigma_rel * sigma_rel
+    cut2 = 1.0 / sig2
+    for k in prange(n):
+        if not (_finite_row(pos, k) and _finite_row(au, k) and _finite_row(av, k)
+                and _finite_row(col, k) and (not has_nrm or _finite_row(nrm, k))):
+            status[k] = STATUS_INVALID
+            continue
+        # world -> camera
+        px = view[0, 0] * pos[k, 0] + view[0, 1] * pos[k, 1] + view[0, 2] * pos[k, 2] + view[0, 3]
+        py = view[1, 0] * pos[k, 0] + view[1, 1] * pos[k, 1] + view[1, 2] * pos[k, 2] + view[1, 3]
+        pz = view[2, 0] * pos[k, 0] + view[2, 1] * pos[k, 1] + view[2, 2] * pos[k, 2] + view[2, 3]
+        ux = view[0, 0] * au[k, 0] + view[0, 1] * au[k, 1] + view[0, 2] * au[k, 2]
+        uy = view[1, 0] * au[k, 0] + view[1, 1] * au[k, 1] + view[1, 2] * au[k, 2]
+        uz = view[2, 0] * au[k, 0] + view[2, 1] * au[k, 1] + view[2, 2] * au[k, 2]
+        vx = view[0, 0] * av[k, 0] + view[0, 1] * av[k, 1] + view[0, 2] * av[k, 2]
+        vy = view[1, 0] * av[k, 0] + view[1, 1] * av[k, 1] + view[1, 2] * av[k, 2]
+        vz = view[2, 0] * av[k, 0] + view[2, 1] * av[k, 1] + view[2, 2] * av[k, 2]
+        nx = uy * vz - uz * vy
+        ny = uz * vx - ux * vz
+        nz = ux * vy - uy * vx
+        lu2 = ux * ux + uy * uy + uz * uz
+        lv2 = vx * vx + vy * vy + vz * vz
+        n2 = nx * nx + ny * ny + nz * nz
+        # zero or (nearly) parallel axes span no ellipse; 1e-6 rad of opening angle
+        if not (lu2 > 0.0 and lv2 > 0.0 and n2 > 1e-12 * lu2 * lv2 and math.isfinite(n2)):
+            status[k] = STATUS_INVALID
+            continue
+        tc = -pz
+        if not (tc >= near and tc <= far):
+            continue                                   # clipped (incl. behind the eye)
+        # view vector, surface point -> eye
+        if ortho:
+            ex, ey, ez = 0.0, 0.0, 1.0
+        else:
+            ex, ey, ez = -px, -py, -pz
+        if has_nrm:
+            fx = view[0, 0] * nrm[k, 0] + view[0, 1] * nrm[k, 1] + view[0, 2] * nrm[k, 2]
+            fy = view[1, 0] * nrm[k, 0] + view[1, 1] * nrm[k, 1] + view[1, 2] * nrm[k, 2]
+            fz = view[2, 0] * nrm[k, 0] + view[2, 1] * nrm[k, 1] + view[2, 2] * nrm[k, 2]
+        else:
+            fx, fy, fz = nx, ny, nz
+        facing = fx * ex + fy * ey + fz * ez
+        if not two_sided and not facing > 0.0:
+            continue                                   # back face
+        le = math.sqrt(ex * ex + ey * ey + ez * ez)
+        cos_view = abs(nx * ex + ny * ey + nz * ez) / (math.sqrt(n2) * le)
+        if cos_view < 1e-9:
+            continue                                   # edge-on: plane contains the rays
+        radius = math.sqrt(max(lu2, lv2))
+        # Jacobian of the projection applied to the axes (px per unit of a, b)
+        if ortho:
+            mx = cx + s_px * px
+            my = cy - s_px * py
+            scale = 1.0 / s_px
+            j00, j01 = s_px * ux, s_px * vx
+            j10, j11 = -s_px * uy, -s_px * vy
+            r_px = s_px * radius
+        else:
+            inv = 1.0 / tc
+            mx = cx + f_px * px * inv
+            my = cy - f_px * py * inv
+            scale = tc / f_px
+            j00 = f_px * inv * (ux + px * uz * inv)
+            j01 = f_px * inv * (vx + px * vz * inv)
+            j10 = -f_px * inv * (uy + py * uz * inv)
+            j11 = -f_px * inv * (vy + py * vz * inv)
+            r_px = f_px * radius * inv
+        c = coef[k]
+        c[_MX] = mx
+        c[_MY] = my
+        c[_SCALE] = scale
+        c[_TC] = tc
+        c[_SIGN] = 1.0 if facing >= 0.0 else -1.0
+        if basic:
+            c[_R2PX] = r_px * r_px
+            bx0, bx1 = mx - r_px, mx + r_px
+            by0, by1 = my - r_px, my + r_px
+            # the pixel holding the centre is always drawn (no holes from tiny discs)
+            bx0 = min(bx0, math.floor(mx) + 0.5)
+            bx1 = max(bx1, math.floor(mx) + 0.5)
+            by0 = min(by0, math.floor(my) + 0.5)
+            by1 = max(by1, math.floor(my) + 0.5)
+        else:
+            s00 = sig2 * (j00 * j00 + j01 * j01) + lowpass_var_px2
+            s01 = sig2 * (j00 * j10 + j01 * j11)
+            s11 = sig2 * (j10 * j10 + j11 * j11) + lowpass_var_px2
+            det_s = s00 * s11 - s01 * s01
+            if not (det_s > 0.0 and math.isfinite(det_s)):
+                continue                               # edge-on without low-pass
+            i00, i01, i11 = s11 / det_s, -s01 / det_s, s00 / det_s
+            c[_M00] = j00 * (i00 * j00 + i01 * j10) + j10 * (i01 * j00 + i11 * j10)
+            c[_M01] = j00 * (i00 * j01 + i01 * j11) + j10 * (i01 * j01 + i11 * j11)
+            c[_M11] = j01 * (i00 * j01 + i01 * j11) + j11 * (i01 * j01 + i11 * j11)
+            c[_AMP] = sig2 * abs(j00 * j11 - j01 * j10) / math.sqrt(det_s)
+            # ray/plane solve: dual axes (dot(U, Ud) = 1, dot(V, Ud) = 0, dot(n, Ud) = 0)
+            udx = (vy * nz - vz * ny) / n2
+            udy = (vz * nx - vx * nz) / n2
+            udz = (vx * ny - vy * nx) / n2
+            vdx = (ny * uz - nz * uy) / n2
+            vdy = (nz * ux - nx * uz) / n2
+            vdz = (nx * uy - ny * ux) / n2
+            c[_NX], c[_NY] = nx, ny
+            c[_UDX], c[_UDY] = udx, udy
+            c[_VDX], c[_VDY] = vdx, vdy
+            if ortho:
+                c[_DEN0] = nz
+                c[_CA] = udz
+                c[_CB] = vdz
+                c[_CZ] = -1.0
+            else:
+                c[_DEN0] = px * nx + py * ny + pz * nz
+                c[_CA] = px * udx + py * udy + pz * udz
+                c[_CB] = px * vdx + py * vdy + pz * vdz
+                c[_CZ] = tc
+            ext = math.sqrt(uz * uz + vz * vz)
+            c[_ZLO] = tc - ext
+            c[_ZHI] = tc + ext
+            # Tolerance = depth_tolerance cutoff radii, measured along the view ray:
+            # a sheet sampled at spacing h (radius ~h..2h) cannot hold features
+            # thinner than ~h, so surfaces closer than one radius are one surface,
+            # while neighbouring tangent planes disagree by much less (~R²·curvature).
+            # Both the sheet separation and that disagreement grow as 1/cos(view
+            # angle) along the ray, hence the division (capped at 4: grazing views).
+            c[_TOL] = depth_tolerance * radius / max(cos_view, 0.25)
+            # box: affine ellipse of the resampling filter, united (perspective) with
+            # the projected corners of the cutoff parallelogram, which bound the
+            # true (non-affine) footprint of large, close or tilted splats
+            hx = math.sqrt(cut2 * s00)
+            hy = math.sqrt(cut2 * s11)
+            bx0, bx1, by0, by1 = mx - hx, mx + hx, my - hy, my + hy
+            if not ortho:
+                for corner in range(4):
+                    su = 1.0 if corner & 1 else -1.0
+                    sv = 1.0 if corner & 2 else -1.0
+                    qx = px + su * ux + sv * vx
+                    qy = py + su * uy + sv * vy
+                    qd = -(pz + su * uz + sv * vz)
+                    if qd < near:
+                        # the ellipse crosses the near plane: its projection is
+                        # unbounded; pixels are clipped one by one instead
+                        bx0, bx1, by0, by1 = -1.0, width_px + 1.0, -1.0, height_px + 1.0
+                        break
+                    qsx = cx + f_px * qx / qd
+                    qsy = cy - f_px * qy / qd
+                    bx0, bx1 = min(bx0, qsx), max(bx1, qsx)
+                    by0, by1 = min(by0, qsy), max(by1, qsy)
+        # pixel centres (x + 0.5) inside the box, clipped to the screen
+        bx0 = max(bx0, -1.0)
+        by0 = max(by0, -1.0)
+        bx1 = min(bx1, width_px + 1.0)
+        by1 = min(by1, height_px + 1.0)
+        x0 = max(int(math.ceil(bx0 - 0.5)), 0)
+        x1 = min(int(math.floor(bx1 - 0.5)), width_px - 1)
+        y0 = max(int(math.ceil(by0 - 0.5)), 0)
+        y1 = min(int(math.floor(by1 - 0.5)), height_px - 1)
+        if x0 > x1 or y0 > y1:
+            continue                                   # off-screen
+        box[k, 0], box[k, 1], box[k, 2], box[k, 3] = x0, x1, y0, y1
+        status[k] = STATUS_DRAWN
+    return coef, box, status
+
+
+@njit(cache=True)
+def _bin_kernel(box, status, tiles_x, tiles_y):
+    """Tile lists in input order: ``offsets (T+1,) i64`` and ``items (sum,) i32``."""
+    n_tiles = tiles_x * tiles_y
+    count = np.zeros(n_tiles + 1, np.int64)
+    for k in range(box.shape[0]):
+        if status[k] != STATUS_DRAWN:
+            continue
+        for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
+            for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
+                count[ty * tiles_x + tx + 1] += 1
+    for t in range(n_tiles):
+        count[t + 1] += count[t]
+    items = np.empty(count[n_tiles], np.int32)
+    fill = count[:n_tiles].copy()
+    for k in range(box.shape[0]):
+        if status[k] != STATUS_DRAWN:
+            continue
+        for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
+            for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
+                t = ty * tiles_x + tx
+                items[fill[t]] = k
+                fill[t] += 1
+    return count, items
+
+
+# ------------------------------------------------------------------ passes 1 and 2
+
+@njit(cache=True, parallel=True)
+def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
+                   z_prior, z_front, z_any, acc, col, nrm, has_nrm, accumulate):
+    """Pass 1 (``accumulate=False``) or pass 2 of the EWA splatting.
+
+    Pass 1 lowers ``z_front`` to the nearest depth of a fragment inside a kernel's
+    cutoff ellipse (``a² + b² <= 1``: there the tangent plane *is* the surface) and
+    ``z_any`` to the nearest fragment of any kind (the low-pass fringe included,
+    whose depth is an extrapolation of the plane, clamped to the ellipse's depth
+    range). Pass 2 adds ``w, w·rgba, w·normal`` into ``acc (H, W, 8) f32`` for fragments with
+    ``z <= z_front + tol`` and in front of ``z_prior`` (what was in the framebuffer).
+    Returns the fragment count of each tile.
+    """
+    n_tiles = offsets.shape[0] - 1
+    cut2 = 1.0 / (sigma_rel * sigma_rel)
+    kappa = 0.0 if ortho else 1.0
+    frags = np.zeros(n_tiles, np.int64)
+    for t in prange(n_tiles):
+        tx0 = (t % tiles_x) * TILE_PX
+        ty0 = (t // tiles_x) * TILE_PX
+        nfr = 0
+        for idx in range(offsets[t], offsets[t + 1]):
+            k = items[idx]
+            x0 = max(box[k, 0], tx0)
+            x1 = min(box[k, 1], tx0 + TILE_PX - 1)
+            y0 = max(box[k, 2], ty0)
+            y1 = min(box[k, 3], ty0 + TILE_PX - 1)
+            c = coef[k]
+            mx, my, scale, tc = c[_MX], c[_MY], c[_SCALE], c[_TC]
+            nx, ny, den0 = c[_NX], c[_NY], c[_DEN0]
+            udx, udy, ca = c[_UDX], c[_UDY], c[_CA]
+            vdx, vdy, cb = c[_VDX], c[_VDY], c[_CB]
+            m00, m01, m11 = c[_M00], c[_M01], c[_M11]
+            zlo, zhi, cz = c[_ZLO], c[_ZHI], c[_CZ]
+            tol, amp = c[_TOL], c[_AMP]
+            # relative ray/plane solve: offsets from the centre's own ray, so that
+            # nothing cancels when the splat is tiny compared with its distance
+            tiny = 1e-12 * abs(den0)
+            for y in range(y0, y1 + 1):
+                dy = -(y + 0.5 - my) * scale
+                ua_y = dy * udy
+                vb_y = dy * vdy
+                dn_y = dy * ny
+                for x in range(x0, x1 + 1):
+                    dx = (x + 0.5 - mx) * scale
+                    ua = ua_y + dx * udx
+                    vb = vb_y + dx * vdx
+                    dn = dn_y + dx * nx
+                    den = den0 + kappa * dn
+                    if abs(den) <= tiny:
+                        continue                       # ray parallel to the plane
+                    s = dn / den
+                    a = ua - s * (kappa * ua + ca)
+                    b = vb - s * (kappa * vb + cb)
+                    r2 = m00 * a * a + 2.0 * m01 * a * b + m11 * b * b
+                    if r2 > cut2:
+                        continue
+                    z = tc - s * cz
+                    if z < near:
+                        continue                       # near-plane clip, per pixel
+                    z = min(max(z, zlo), zhi)
+                    nfr += 1
+                    if not accumulate:
+                        if z < z_any[y, x]:
+                            z_any[y, x] = z
+                        if z < z_front[y, x] and a * a + b * b <= 1.0:
+                            z_front[y, x] = z
+                    elif z <= z_front[y, x] + tol and z < z_prior[y, x]:
+                        w = amp * math.exp(-0.5 * r2)
+                        acc[y, x, 0] += w
+                        for j in range(4):
+                            acc[y, x, 1 + j] += w * col[k, j]
+                        if has_nrm:
+                            ws = w * c[_SIGN]
+                            for j in range(3):
+                                acc[y, x, 5 + j] += ws * nrm[k, j]
+        frags[t] = nfr
+    return frags
+
+
+@njit(cache=True, parallel=True)
+def _basic_kernel(coef, box, offsets, items, tiles_x, z_front, winner):
+    """Opaque screen-aligned discs at the centre depth, nearest wins (z-buffer)."""
+    n_tiles = offsets.shape[0] - 1
+    frags = np.zeros(n_tiles, np.int64)
+    for t in prange(n_tiles):
+        tx0 = (t % tiles_x) * TILE_PX
+        ty0 = (t // tiles_x) * TILE_PX
+        nfr = 0
+        for idx in range(offsets[t], offsets[t + 1]):
+            k = items[idx]
+            c = coef[k]
+            mx, my, tc, r2px = c[_MX], c[_MY], c[_TC], c[_R2PX]
+            cxp, cyp = math.floor(mx), math.floor(my)
+            for y in range(max(box[k, 2], ty0), min(box[k, 3], ty0 + TILE_PX - 1) + 1):
+                dy = y + 0.5 - my
+                for x in range(max(box[k, 0], tx0), min(box[k, 1], tx0 + TILE_PX - 1) + 1):
+                    dx = x + 0.5 - mx
+                    if dx * dx + dy * dy <= r2px or (x == cxp and y == cyp):
+                        nfr += 1
+                        if tc < z_front[y, x]:
+                            z_front[y, x] = tc
+                            winner[y, x] = k
+        frags[t] = nfr
+    return frags
+
+
+@njit(cache=True, parallel=True)
+def _winner_to_acc(winner, coef, col, nrm, has_nrm, acc):
+    """Basic mode: the winning surfel's colour and normal with weight 1."""
+    for y in prange(winner.shape[0]):
+        for x in range(winner.shape[1]):
+            k = winner[y, x]
+            if k < 0:
+                continue
+            acc[y, x, 0] = 1.0
+            for j in range(4):
+                acc[y, x, 1 + j] = col[k, j]
+            if has_nrm:
+                for j in range(3):
+                    acc[y, x, 5 + j] = coef[k, _SIGN] * nrm[k, j]
+
+
+# ------------------------------------------------------------------------ pass 3
+
+@njit(cache=True, parallel=True)
+def _resolve_kernel(acc, z_front, color, depth):
+    """Normalise ``acc`` and composite it (straight-alpha "over") into the framebuffer."""
+    for y in prange(acc.shape[0]):
+        for x in range(acc.shape[1]):
+            w = acc[y, x, 0]
+            if not w > 0.0:
+                continue
+            a = acc[y, x, 4] / w
+            for j in range(3):
+                color[y, x, j] = acc[y, x, 1 + j] / w * a + color[y, x, j] * (1.0 - a)
+            color[y, x, 3] = a + color[y, x, 3] * (1.0 - a)
+            depth[y, x] = z_front[y, x]
+
+
+def _shade_in_place(acc: np.ndarray, z_front: np.ndarray, camera: Camera,
+                    shade: Callable) -> None:
+    """Deferred shading: replace the accumulated colour by ``shade(...)`` × weight."""
+    ys, xs = np.nonzero(acc[..., 0] > 0.0)
+    if len(ys) == 0:
+        return
+    w = acc[ys, xs, 0].astype(np.float64)
+    colors = (acc[ys, xs, 1:5] / w[:, None]).astype(np.float32)
+    normals = acc[ys, xs, 5:8].astype(np.float64)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
+    positions = pixel_points_world(camera, xs, ys, z_front[ys, xs])
+    shaded = np.asarray(shade(positions.astype(np.float32), normals.astype(np.float32), colors),
+                        dtype=np.float32).reshape(-1, 4)
+    acc[ys, xs, 1:5] = shaded * w[:, None].astype(np.float32)
+
+
+def pixel_points_world(camera: Camera, xs: np.ndarray, ys: np.ndarray,
+                       depth: np.ndarray) -> np.ndarray:
+    """World points seen at pixel centres ``(xs, ys)`` at view depth ``depth``.
+
+    Parameters
+    ----------
+    camera : Camera
+    xs, ys : (M,) int
+        Pixel columns and rows (row 0 at the top).
+    depth : (M,) float
+        Positive distance along the view axis.
+
+    Returns
+    -------
+    (M, 3) float64
+
+    Examples
+    --------
+    >>> cam = Camera(position=(0, 0, 10), width_px=64, height_px=64)
+    >>> pixel_points_world(cam, np.array([32]), np.array([32]), np.array([10.0])).shape
+    (1, 3)
+    """
+    x = np.asarray(xs, np.float64) + 0.5 - 0.5 * camera.width_px
+    y = np.asarray(ys, np.float64) + 0.5 - 0.5 * camera.height_px
+    z = np.asarray(depth, np.float64)
+    if camera.orthographic:
+        s = camera.px_per_unit
+        pc = np.stack([x / s, -y / s, -z], axis=1)
+    else:
+        f = camera.focal_px
+        pc = np.stack([x / f * z, -y / f * z, -z], axis=1)
+    return pc @ camera.rotation.T + np.asarray(camera.position, np.float64)
+
+
+# ---------------------------------------------------------------------- public API
+
+def _check_args(surfels: Surfels, camera: Camera, fb: Framebuffer, quality: str,
+                lowpass_var_px2: float, depth_tolerance: float, sigma_rel: float) -> None:
+    if quality not in ("ewa", "basic"):
+        raise RenderError(f"splat quality must be 'ewa' or 'basic', got {quality!r}")
+    if (fb.width_px, fb.height_px) != (camera.width_px, camera.height_px):
+        raise RenderError(f"camera is {camera.width_px}x{camera.height_px} but the "
+                          f"framebuffer is {fb.width_px}x{fb.height_px}")
+    for name, v in (("lowpass_var_px2", lowpass_var_px2), ("depth_tolerance", depth_tolerance)):
+        if not (math.isfinite(v) and v >= 0.0):
+            raise RenderError(f"{name} must be finite and >= 0, got {v}")
+    if not (math.isfinite(sigma_rel) and sigma_rel > 0.0):
+        raise RenderError(f"kernel_sigma_rel must be > 0, got {sigma_rel}")
+    if not (0.0 < camera.near < camera.far):
+        raise RenderError(f"camera needs 0 < near < far, got {camera.near}, {camera.far}")
+
+
+def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "ewa",
+          lowpass_var_px2: float = 1.0, two_sided: bool = False,
+          depth_tolerance: float = 1.0, shade: Callable | None = None,
+          kernel_sigma_rel: float = KERNEL_SIGMA_REL,
+          weight_out: np.ndarray | None = None) -> SplatStats:
+    """Render surfels into ``fb`` by EWA surface splatting (or basic discs).
+
+    Colour is composited and ``fb.depth`` updated wherever this surfel object is in
+    front of what ``fb`` already holds, so meshes and other objects drawn before or
+    after occlude correctly. All surfels of one call blend into one surface.
+
+    Parameters
+    ----------
+    surfels : Surfels
+        World-space samples; ``axis_u, axis_v`` span the cutoff ellipse.
+    camera : Camera
+        Perspective or orthographic; its size must match ``fb``.
+    fb : Framebuffer
+        Written in place.
+    quality : {"ewa", "basic"}
+        ``"basic"``: opaque screen-aligned discs of the projected cutoff radius (at
+        least the pixel holding the centre), z-buffered, no blending.
+    lowpass_var_px2 : float
+        Variance of the screen-space low-pass (anti-aliasing) filter, px². 0 turns
+        the resampling filter into plain object-space reconstruction.
+    two_sided : bool
+        Draw back-facing surfels too (their shading normals are flipped).
+    depth_tolerance : float
+        Pass-2 tolerance in cutoff radii (along the ray: divided by the cosine of the
+        view angle, capped at 4×): fragments this close behind the front surface blend.
+    shade : callable, optional
+        ``shade(positions (M,3) f32 world, normals (M,3) f32, colors (M,4) f32) ->
+        (M,4)``, applied per pixel after normalisation when the surfels have normals.
+        Default: unlit (DIBR colours are the captured appearance).
+    kernel_sigma_rel : float
+        Gaussian σ relative to the cutoff radius (SPEC.md §2.2 default ½).
+    weight_out : (H, W) float32 array, optional
+        Receives the accumulated pass-2 weight (diagnostics, tests).
+
+    Returns
+    -------
+    SplatStats
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pyafx.drawables import Surfels
+    >>> from pyafx.render.camera import Camera
+    >>> from pyafx.render.framebuffer import Framebuffer
+    >>> s = Surfels(positions=[[0, 0, 0]], colors=[[1, 0, 0, 1]],
+    ...             axis_u=[[0.5, 0, 0]], axis_v=[[0, 0.5, 0]])
+    >>> cam = Camera(position=(0, 0, 5), width_px=32, height_px=32)
+    >>> fb = Framebuffer.create(32, 32)
+    >>> stats = splat(s, cam, fb)
+    >>> stats.n_splats, fb.color[16, 16].tolist()
+    (1, [1.0, 0.0, 0.0, 1.0])
+    """
+    _check_args(surfels, camera, fb, quality, lowpass_var_px2, depth_tolerance, kernel_sigma_rel)
+    stats = SplatStats()
+    h, w = fb.height_px, fb.width_px
+    if weight_out is not None:
+        weight_out[...] = 0.0
+    n = len(surfels)
+    if n == 0:
+        return stats
+    t0 = time.perf_counter()
+    has_nrm = surfels.normals is not None
+    nrm = surfels.normals if has_nrm else np.zeros((1, 3), np.float32)
+    basic = quality == "basic"
+    view = np.ascontiguousarray(camera.view_matrix()[:3, :4])
+    coef, box, status = _setup_kernel(
+        surfels.positions, surfels.colors, surfels.axis_u, surfels.axis_v, nrm, has_nrm,
+        view, bool(camera.orthographic), float(camera.focal_px), float(camera.px_per_unit),
+        0.5 * w, 0.5 * h, w, h, float(camera.near), float(camera.far),
+        float(lowpass_var_px2), float(kernel_sigma_rel), float(depth_tolerance),
+        bool(two_sided), basic)
+    counts = np.bincount(status, minlength=3)
+    stats.n_splats = int(counts[STATUS_DRAWN])
+    stats.n_culled = int(counts[STATUS_CULLED])
+    stats.n_invalid = int(counts[STATUS_INVALID])
+    tiles_x, tiles_y = -(-w // TILE_PX), -(-h // TILE_PX)
+    offsets, items = _bin_kernel(box, status, tiles_x, tiles_y)
+    z_prior = fb.depth
+    z_front = z_prior.copy()
+    z_any = z_prior.copy()
+    acc = np.zeros((h, w, 8), np.float32)
+    t1 = time.perf_counter()
+    stats.t_setup_s = t1 - t0
+    if basic:
+        winner = np.full((h, w), -1, np.int32)
+        frags = _basic_kernel(coef, box, offsets, items, tiles_x, z_front, winner)
+        t2 = time.perf_counter()
+        _winner_to_acc(winner, coef, surfels.colors, nrm, has_nrm, acc)
+    else:
+        args = (coef, box, offsets, items, tiles_x, bool(camera.orthographic),
+                float(camera.near), float(kernel_sigma_rel), z_prior, z_front, z_any, acc,
+                surfels.colors, nrm, has_nrm)
+        frags = _raster_kernel(*args, False)
+        # the front surface is the nearest kernel core; pixels reached only by the
+        # low-pass fringe (sparse sub-pixel splats) fall back to the nearest fringe
+        np.copyto(z_front, z_any, where=~(z_front < z_prior))
+        t2 = time.perf_counter()
+        _raster_kernel(*args, True)
+    t3 = time.perf_counter()
+    stats.n_fragments = int(frags.sum())
+    stats.t_depth_s, stats.t_accum_s = t2 - t1, t3 - t2
+    if weight_out is not None:
+        weight_out[...] = acc[..., 0]
+    if shade is not None and has_nrm:
+        _shade_in_place(acc, z_front, camera, shade)
+    _resolve_kernel(acc, z_front, fb.color, fb.depth)
+    stats.t_resolve_s = time.perf_counter() - t3
+    return stats

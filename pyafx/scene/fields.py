@@ -1,0 +1,274 @@
+"""VRML97 / MPEG-4 BIFS field types and their numpy representation.
+
+One table (:data:`FIELD_TYPES`) describes every type; conversion, equality,
+finiteness checks and text formatting all read it.
+
+Representation
+--------------
+======================  =====================================================
+``SFBool``              ``bool``
+``SFInt32``             ``int``
+``SFFloat``/``SFTime``  ``float``
+``SFVec2f`` … ``SFColorRGBA``  ``(k,) float32`` array
+``SFString``            ``str``
+``SFImage``             ``(H, W, C) uint8`` array, row 0 = **bottom** (VRML order)
+``SFNode``              :class:`~pyafx.scene.node.Node` or ``None``
+``MFBool``/``MFInt32``  ``(N,) bool`` / ``(N,) int32``
+``MFFloat``             ``(N,) float32``; ``MFTime`` ``(N,) float64``
+``MFVec3f`` …           ``(N, k) float32``
+``MFString``            ``list[str]``; ``MFNode`` ``list[Node]``
+======================  =====================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FieldType:
+    """One VRML field type.
+
+    Attributes
+    ----------
+    name : str
+        ``'MFVec3f'``.
+    kind : str
+        ``'bool' 'int' 'float' 'string' 'node' 'image'``.
+    width : int
+        Numbers per value (3 for a Vec3f, 1 for scalars).
+    multi : bool
+        MF (list) type.
+    dtype : numpy dtype or None
+        Storage dtype of numeric values.
+    """
+
+    name: str
+    kind: str
+    width: int
+    multi: bool
+    dtype: np.dtype | None
+
+    @property
+    def numeric(self) -> bool:
+        return self.kind in ("bool", "int", "float")
+
+    @property
+    def sf(self) -> "FieldType":
+        """The single-valued type of an MF type (itself for SF types)."""
+        return FIELD_TYPES["SF" + self.name[2:]] if self.multi else self
+
+
+def _table() -> dict[str, FieldType]:
+    rows = [
+        # name       kind      width dtype
+        ("Bool", "bool", 1, np.bool_),
+        ("Int32", "int", 1, np.int32),
+        ("Float", "float", 1, np.float32),
+        ("Time", "float", 1, np.float64),
+        ("Vec2f", "float", 2, np.float32),
+        ("Vec3f", "float", 3, np.float32),
+        ("Vec4f", "float", 4, np.float32),
+        ("Rotation", "float", 4, np.float32),
+        ("Color", "float", 3, np.float32),
+        ("ColorRGBA", "float", 4, np.float32),
+        ("String", "string", 1, None),
+        ("Node", "node", 1, None),
+    ]
+    out: dict[str, FieldType] = {}
+    for name, kind, width, dtype in rows:
+        dt = np.dtype(dtype) if dtype is not None else None
+        out["SF" + name] = FieldType("SF" + name, kind, width, False, dt)
+        out["MF" + name] = FieldType("MF" + name, kind, width, True, dt)
+    out["SFImage"] = FieldType("SFImage", "image", 1, False, np.dtype(np.uint8))
+    return out
+
+
+#: Every field type by name.
+FIELD_TYPES: dict[str, FieldType] = _table()
+
+#: X3D access keywords → VRML97 ones.
+ACCESS_ALIASES = {
+    "inputOutput": "exposedField",
+    "initializeOnly": "field",
+    "inputOnly": "eventIn",
+    "outputOnly": "eventOut",
+}
+ACCESS_X3D = {v: k for k, v in ACCESS_ALIASES.items()}
+
+
+def field_type(name: str) -> tuple[FieldType, str | None]:
+    """Resolve a type name as the MPEG-4 templates write it.
+
+    ``SFTextureNode`` → (SFNode, ``'SFTextureNode'``); ``MF3DNode`` → (MFNode,
+    ``'SF3DNode'``); plain types → (type, None).
+
+    Examples
+    --------
+    >>> field_type("MF3DNode")[0].name, field_type("MF3DNode")[1]
+    ('MFNode', 'SF3DNode')
+    """
+    if name in FIELD_TYPES:
+        return FIELD_TYPES[name], None
+    if name.endswith("Node") and name[:2] in ("SF", "MF"):
+        return FIELD_TYPES[name[:2] + "Node"], "SF" + name[2:]
+    raise KeyError(f"unknown field type {name!r}")
+
+
+def empty_value(ft: FieldType):
+    """The empty value of an MF type (``[]``) or ``None`` for SFNode."""
+    if ft.kind == "node":
+        return [] if ft.multi else None
+    if ft.kind == "string":
+        return []
+    shape = (0,) if ft.width == 1 else (0, ft.width)
+    return np.zeros(shape, ft.dtype)
+
+
+def coerce(ft: FieldType, value):
+    """Convert a user-supplied value to the canonical representation of ``ft``.
+
+    Raises ``TypeError``/``ValueError`` with a short reason when impossible.
+
+    Examples
+    --------
+    >>> coerce(FIELD_TYPES["MFVec3f"], [[0, 0, 0], [1, 2, 3]]).shape
+    (2, 3)
+    >>> coerce(FIELD_TYPES["SFBool"], True)
+    True
+    """
+    if ft.kind == "node":
+        from .node import Node  # local import: node.py imports this module
+
+        if ft.multi:
+            items = [] if value is None else (list(value) if isinstance(value, (list, tuple)) else [value])
+            for it in items:
+                if not isinstance(it, Node):
+                    raise TypeError(f"expected nodes, got {type(it).__name__}")
+            return items
+        if value is not None and not isinstance(value, Node):
+            raise TypeError(f"expected a node or None, got {type(value).__name__}")
+        return value
+    if ft.kind == "string":
+        if ft.multi:
+            if isinstance(value, str):
+                return [value]
+            items = list(value)
+            if not all(isinstance(s, str) for s in items):
+                raise TypeError("expected strings")
+            return items
+        if not isinstance(value, str):
+            raise TypeError(f"expected a string, got {type(value).__name__}")
+        return value
+    if ft.kind == "image":
+        arr = np.asarray(value)
+        if arr.ndim == 2:
+            arr = arr[:, :, None]
+        if arr.ndim != 3 or not (1 <= arr.shape[2] <= 4 or arr.size == 0):
+            raise ValueError("SFImage must be an (H, W, C) array with C in 1..4")
+        return np.ascontiguousarray(arr, dtype=np.uint8)
+    # numeric
+    if not ft.multi:
+        if ft.width == 1:
+            if ft.kind == "bool":
+                if not isinstance(value, (bool, np.bool_)):
+                    raise TypeError(f"expected a boolean, got {value!r}")
+                return bool(value)
+            if ft.kind == "int":
+                if isinstance(value, (bool, np.bool_)) or not float(value).is_integer():
+                    raise TypeError(f"expected an integer, got {value!r}")
+                v = int(value)
+                if not -2**31 <= v < 2**31:
+                    raise ValueError(f"{v} does not fit in 32 bits")
+                return v
+            # Stored at the field's precision so writing and re-reading is exact.
+            return float(ft.dtype.type(value))
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+        if arr.shape != (ft.width,):
+            raise ValueError(f"{ft.name} needs {ft.width} numbers, got {arr.size}")
+        return arr.astype(ft.dtype)
+    arr = np.asarray(value)
+    if ft.kind == "int":
+        if arr.size and arr.dtype.kind == "f" and not np.all(np.mod(arr, 1) == 0):
+            raise TypeError(f"{ft.name} needs integers")
+        if arr.size and (arr.min() < -2**31 or arr.max() >= 2**31):
+            raise ValueError(f"{ft.name} value does not fit in 32 bits")
+    if ft.kind == "bool" and arr.size and arr.dtype != np.bool_:
+        raise TypeError(f"{ft.name} needs booleans")
+    arr = np.ascontiguousarray(arr, dtype=ft.dtype)
+    if ft.width == 1:
+        return arr.reshape(-1)
+    if arr.size % ft.width:
+        raise ValueError(f"{ft.name} needs a multiple of {ft.width} numbers, got {arr.size}")
+    return arr.reshape(-1, ft.width)
+
+
+def values_equal(ft: FieldType, a, b) -> bool:
+    """Equality of two canonical values (nodes compared structurally)."""
+    if ft.kind == "node":
+        from .node import nodes_equal
+
+        if ft.multi:
+            return len(a) == len(b) and all(nodes_equal(x, y) for x, y in zip(a, b))
+        return nodes_equal(a, b)
+    if ft.kind == "string" or (ft.numeric and not ft.multi and ft.width == 1):
+        return a == b
+    a = np.asarray(a)
+    b = np.asarray(b)
+    return a.shape == b.shape and bool(np.array_equal(a, b))
+
+
+def finite(ft: FieldType, value) -> bool:
+    """True when a float-valued field holds no NaN or infinity."""
+    if ft.kind != "float":
+        return True
+    return bool(np.all(np.isfinite(np.asarray(value, dtype=np.float64))))
+
+
+def count(ft: FieldType, value) -> int:
+    """Number of values in an MF field (1 for SF)."""
+    if not ft.multi:
+        return 1
+    return len(value)
+
+
+# ---------------------------------------------------------------- formatting
+def format_floats(arr: np.ndarray) -> list[str]:
+    """Shortest decimal strings that read back to exactly the same float32/float64.
+
+    Tries 6 significant digits first (what most tools print), then more only
+    for the values that need them.
+
+    Examples
+    --------
+    >>> format_floats(np.array([0.1, 1.0, 1/3], np.float32))
+    ['0.1', '1', '0.333333']
+    """
+    flat = np.asarray(arr).reshape(-1)
+    if flat.size == 0:
+        return []
+    digits = (6, 7, 8, 9) if flat.dtype == np.float32 else (6, 9, 12, 15, 17)
+    out = np.char.mod("%.6g", flat).astype("<U32")  # wide enough for the redone ones
+    bad = out.astype(flat.dtype) != flat
+    for d in digits[1:]:
+        if not bad.any():
+            break
+        idx = np.nonzero(bad)[0]
+        redo = np.char.mod(f"%.{d}g", flat[idx])
+        out[idx] = redo
+        bad[idx] = redo.astype(flat.dtype) != flat[idx]
+    res = out.tolist()
+    # NaN/inf keep numpy's spelling ('nan', 'inf'); validation rejects them anyway.
+    return res
+
+
+def format_float(x: float, dtype=np.float32) -> str:
+    """One float with round-trip precision for ``dtype``."""
+    return format_floats(np.array([x], dtype=dtype))[0]
+
+
+def quote_string(s: str) -> str:
+    """A VRML string literal: double quotes, with ``"`` and ``\\`` escaped."""
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -1,0 +1,9 @@
+"""The node interface tables, one module per family. Importing this registers them all."""
+
+from . import core, geometry, texture, morph, dibr, x3d  # noqa: F401  (registration)
+from ..node import NODE_TYPES
+
+#: The five nodes of AFX Amendment 1.
+AFX_NODES = ("MorphShape", "DepthImageV2", "SimpleTextureV2", "PointTextureV2", "MultiTexture")
+
+__all__ = ["NODE_TYPES", "AFX_NODES"]

@@ -1,0 +1,184 @@
+"""The :class:`Scene`: root nodes, ROUTEs, timed BIFS commands and file header data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+from ..errors import Location
+from .fields import values_equal
+from .node import Node, nodes_equal, walk
+
+
+@dataclass
+class Route:
+    """``ROUTE from_node.from_field TO to_node.to_field``."""
+
+    from_node: Node
+    from_field: str
+    to_node: Node
+    to_field: str
+    location: Location | None = None
+
+
+@dataclass
+class Command:
+    """One BIFS command of a timed block (``AT <ms> { ... }``).
+
+    Attributes
+    ----------
+    kind : str
+        ``'replace_field'`` (``REPLACE N.f BY value``), ``'replace_indexed'``
+        (``REPLACE N.f[i] BY value``), ``'replace_node'`` (``REPLACE N BY node``),
+        ``'insert'`` (``INSERT AT N.f[i] node``; index -1 appends, as ``APPEND TO``),
+        ``'delete'`` (``DELETE N``), ``'delete_indexed'`` (``DELETE N.f[i]``),
+        ``'insert_route'`` / ``'delete_route'``, ``'replace_scene'``.
+    target : Node or None
+        The node named by the command.
+    field : str or None
+    index : int or None
+    value : Any
+        The field value (canonical form), a node, a Route, or a Scene body.
+    """
+
+    kind: str
+    target: Node | None = None
+    field: str | None = None
+    index: int | None = None
+    value: Any = None
+    location: Location | None = None
+    route_name: str | None = None
+
+
+@dataclass
+class CommandBlock:
+    """Commands that apply together at ``time_ms`` (milliseconds of scene time)."""
+
+    time_ms: float
+    commands: list[Command]
+    location: Location | None = None
+
+
+@dataclass
+class Descriptor:
+    """An MPEG-4 object descriptor in BT text (``InitialObjectDescriptor { ... }``).
+
+    Kept as an ordered tree of ``(key, value)`` items, where a value is a raw token
+    string, a nested :class:`Descriptor`, or a list of descriptors / tokens, so it
+    can be written back unchanged.
+    """
+
+    type_name: str
+    items: list[tuple[str, Any]] = field(default_factory=list)
+
+    def get(self, key: str, default=None):
+        for k, v in self.items:
+            if k.lower() == key.lower():
+                return v
+        return default
+
+
+@dataclass
+class Scene:
+    """A parsed scene.
+
+    Attributes
+    ----------
+    roots : list of Node
+        Top-level nodes, in file order.
+    routes : list of Route
+    commands : list of CommandBlock
+        Timed BIFS commands (BT), sorted by time as read.
+    format : str
+        ``'bt'``, ``'vrml'`` or ``'x3d'`` (the dialect it was read from).
+    path : Path or None
+        The file it came from (URLs resolve relative to its folder).
+    x3d_version, profile, components, metas :
+        X3D header statements (kept for writing back).
+    iod : Descriptor or None
+        The BT ``InitialObjectDescriptor``.
+    warnings : list of str
+        Things accepted but ignored (``Text`` nodes, dropped commands, ...).
+    """
+
+    roots: list[Node] = field(default_factory=list)
+    routes: list[Route] = field(default_factory=list)
+    commands: list[CommandBlock] = field(default_factory=list)
+    format: str = "vrml"
+    path: Path | None = None
+    x3d_version: str = "3.0"
+    profile: str | None = None
+    components: list[tuple[str, str]] = field(default_factory=list)
+    metas: list[tuple[str, str]] = field(default_factory=list)
+    iod: Descriptor | None = None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def base_dir(self) -> Path:
+        """The folder URLs in the scene are relative to."""
+        return self.path.parent if self.path is not None else Path.cwd()
+
+    def nodes(self) -> Iterator[Node]:
+        """Every node of the scene graph (each shared node once), depth first.
+
+        Nodes that only appear in timed commands are included after the graph.
+        """
+        yield from walk(self.roots + [c.value for b in self.commands for c in b.commands
+                                      if isinstance(c.value, Node)])
+
+    def defs(self) -> dict[str, Node]:
+        """DEF name → node, for every named node."""
+        return {n.def_name: n for n in self.nodes() if n.def_name}
+
+    def find(self, def_name: str) -> Node:
+        """The node with this DEF name (``KeyError`` if none)."""
+        d = self.defs()
+        if def_name not in d:
+            raise KeyError(f"no node named {def_name!r} (DEF names: {', '.join(sorted(d)) or 'none'})")
+        return d[def_name]
+
+    def __eq__(self, other: object) -> bool:
+        """Same graph, routes and commands (values compared exactly; DEF names not)."""
+        if not isinstance(other, Scene):
+            return NotImplemented
+        if len(self.roots) != len(other.roots) or not all(
+                nodes_equal(a, b) for a, b in zip(self.roots, other.roots)):
+            return False
+        if len(self.routes) != len(other.routes):
+            return False
+        for a, b in zip(self.routes, other.routes):
+            if (a.from_field, a.to_field) != (b.from_field, b.to_field) or not (
+                    nodes_equal(a.from_node, b.from_node) and nodes_equal(a.to_node, b.to_node)):
+                return False
+        if len(self.commands) != len(other.commands):
+            return False
+        for ba, bb in zip(self.commands, other.commands):
+            if ba.time_ms != bb.time_ms or len(ba.commands) != len(bb.commands):
+                return False
+            for ca, cb in zip(ba.commands, bb.commands):
+                if (ca.kind, ca.field, ca.index) != (cb.kind, cb.field, cb.index):
+                    return False
+                if not nodes_equal(ca.target, cb.target):
+                    return False
+                if not _command_values_equal(ca, cb):
+                    return False
+        return True
+
+    __hash__ = None  # mutable
+
+
+def _command_values_equal(a: Command, b: Command) -> bool:
+    va, vb = a.value, b.value
+    if isinstance(va, Node) or isinstance(vb, Node):
+        return nodes_equal(va, vb)
+    if isinstance(va, list) and va and isinstance(va[0], Node):
+        return len(va) == len(vb) and all(nodes_equal(x, y) for x, y in zip(va, vb))
+    if a.target is not None and a.field and a.field in a.target.decl.fields:
+        fd = a.target.decl.fields[a.field]
+        ft = fd.type.sf if a.kind == "replace_indexed" else fd.type
+        try:
+            return values_equal(ft, va, vb)
+        except Exception:
+            return False
+    return va == vb

@@ -1,0 +1,324 @@
+"""Every "must" of SPEC.md that can be checked without rendering.
+
+:func:`check` returns all problems; :func:`validate` raises them together as
+:class:`~pyafx.errors.ValidationErrors`. Each problem names the file:line:col
+(when parsed from text), the node path with DEF names
+(``Group.children[0]/MorphShape 'FACE'.weights``) and the rule broken.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PyafxError, ValidationError, ValidationErrors
+from .fields import values_equal
+from .node import Node, node_data_type_ok
+from .nodes.texture import MODE_NAMES, split_mode
+from .scene import Scene
+
+
+@dataclass
+class Report:
+    """The result of :func:`check`: errors (rules broken) and warnings (things not checkable)."""
+
+    errors: list[ValidationError] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.errors
+
+
+class _Checker:
+    def __init__(self, scene: Scene, check_files: bool, max_pixels: int):
+        self.scene = scene
+        self.report = Report(warnings=list(scene.warnings))
+        self.check_files = check_files
+        self.max_pixels = max_pixels
+        self.seen: set[int] = set()
+
+    # ------------------------------------------------------------- helpers
+    def error(self, node: Node, path: str, fname: str | None, rule: str) -> None:
+        loc = (node.field_locations.get(fname) if fname else None) or node.location
+        where = f"{path}.{fname}" if fname else path
+        self.report.errors.append(ValidationError(rule, loc, where))
+
+    # ---------------------------------------------------------------- walk
+    def run(self) -> Report:
+        for i, root in enumerate(self.scene.roots):
+            self.visit(root, root.label() if len(self.scene.roots) == 1 else f"[{i}]/{root.label()}")
+        for b in self.scene.commands:
+            for c in b.commands:
+                self.command(b, c)
+        return self.report
+
+    def visit(self, node: Node, path: str) -> None:
+        if id(node) in self.seen:
+            return
+        self.seen.add(id(node))
+        self.generic(node, path)
+        rule = _RULES.get(node.decl.name)
+        if rule is not None:
+            rule(self, node, path)
+        for fname, idx, child in node.children_nodes():
+            fd = node.decl.fields[fname]
+            cpath = f"{path}.{fname}{'' if idx is None else f'[{idx}]'}/{child.label()}"
+            if not node_data_type_ok(fd, child):
+                self.error(node, path, fname, f"a {child.decl.name} node cannot be a value of "
+                                              f"{fname} (needs {fd.ndt})")
+            self.visit(child, cpath)
+
+    def generic(self, node: Node, path: str) -> None:
+        """Table-driven rules: ranges and finiteness of every numeric field."""
+        for fname, v in node.values.items():
+            fd = node.decl.fields[fname]
+            ft = fd.type
+            if ft.kind == "float":
+                a = np.asarray(v, dtype=np.float64)
+                if a.size and not np.all(np.isfinite(a)):
+                    self.error(node, path, fname, "contains NaN or infinity")
+                    continue
+            if fd.range is not None and ft.numeric and ft.kind != "bool":
+                a = np.asarray(v, dtype=np.float64).reshape(-1)
+                if fd.enum is not None:
+                    continue  # code ranges are checked by the node's own rule
+                ok = fd.range.contains(a)
+                if not np.all(ok):
+                    bad = a[~ok][0]
+                    self.error(node, path, fname, f"value {bad:g} is outside the range {fd.range}")
+
+    # ------------------------------------------------------------ commands
+    def command(self, block, c) -> None:
+        if c.kind == "replace_field" and c.target is not None and c.target.decl.name == "MorphShape" \
+                and c.field == "weights":
+            n = len(c.target.get("targetShapes"))
+            w = np.asarray(c.value)
+            path = f"AT {block.time_ms:g}/REPLACE {c.target.label()}"
+            if len(w) != n:
+                self.report.errors.append(ValidationError(
+                    f"replaces weights with {len(w)} value(s) but the MorphShape has {n} target(s)",
+                    c.location, path + ".weights"))
+            elif not np.all(np.isfinite(w)):
+                self.report.errors.append(ValidationError("weights contain NaN or infinity",
+                                                          c.location, path + ".weights"))
+
+
+# ====================================================================== rules
+def _morph(ck: _Checker, node: Node, path: str) -> None:
+    targets = node.get("targetShapes")
+    weights = node.get("weights")
+    if len(weights) != len(targets):
+        ck.error(node, path, "weights", f"has {len(weights)} weight(s) for {len(targets)} target "
+                                        f"shape(s); there must be one weight per target")
+    base = node.get("baseShape")
+    if base is None:
+        if targets:
+            ck.error(node, path, "baseShape", "is NULL but targetShapes are given")
+        return
+    for i, t in enumerate(targets):
+        _same_tools(ck, node, f"{path}.targetShapes[{i}]", base, t, f"targetShapes[{i}]")
+
+
+def _same_tools(ck: _Checker, morph: Node, tpath: str, b: Node, t: Node, label: str) -> None:
+    """A target must be built with the same node types as the base (SPEC.md §1), with
+    equal-length morphed arrays and equal non-morphable fields."""
+    if b.decl is not t.decl:
+        ck.error(morph, tpath.rsplit(".", 1)[0], label.split("/")[0],
+                 f"{label} is a {t.decl.name} but the base there is a {b.decl.name}; targets must "
+                 f"use the same node types as the base")
+        return
+    for fname, fd in t.decl.fields.items():
+        if fd.is_event or fname not in t.values:
+            continue
+        tv, bv = t.values[fname], b.get(fname)
+        ft = fd.type
+        if ft.kind == "node":
+            if ft.multi:
+                if len(tv) != len(bv):
+                    ck.error(morph, tpath, None, f"{label}.{fname} has {len(tv)} node(s), the base "
+                                                 f"has {len(bv)}")
+                    continue
+                pairs = list(zip(bv, tv))
+                for k, (bn, tn) in enumerate(pairs):
+                    _same_tools(ck, morph, tpath, bn, tn, f"{label}.{fname}[{k}]")
+            elif tv is not None:
+                if bv is None:
+                    ck.error(morph, tpath, None, f"{label}.{fname} is a {tv.decl.name} but the base "
+                                                 f"has none there")
+                else:
+                    _same_tools(ck, morph, tpath, bv, tv, f"{label}.{fname}")
+        elif ft.kind == "float":
+            if ft.multi and len(tv) and len(tv) != len(bv):
+                ck.error(morph, tpath, None, f"{label}.{fname} has {len(tv)} values, the base has "
+                                             f"{len(bv)}; morphed arrays must have equal length")
+        elif not values_equal(ft, tv, bv):
+            ck.error(morph, tpath, None, f"{label}.{fname} differs from the base; {ft.name} fields are "
+                                         f"not morphed and must be equal in every target (or absent)")
+
+
+def _depth_image(ck: _Checker, node: Node, path: str) -> None:
+    near, far = node.get("nearPlane"), node.get("farPlane")
+    if not near < far:
+        ck.error(node, path, "farPlane", f"nearPlane ({near:g}) must be less than farPlane ({far:g})")
+    fov = node.get("fieldOfView")
+    if not node.get("orthographic") and np.any(fov >= np.pi):
+        ck.error(node, path, "fieldOfView", f"perspective view angles must be below pi, got "
+                                           f"{fov[0]:g} {fov[1]:g}")
+    smm = node.get("splatMinMax")
+    if smm[0] > smm[1]:
+        ck.error(node, path, "splatMinMax", f"min {smm[0]:g} is greater than max {smm[1]:g}")
+
+
+def _simple_texture(ck: _Checker, node: Node, path: str) -> None:
+    if node.get("depth") is None and node.get("texture") is None:
+        ck.error(node, path, "depth", "depth is undefined: neither a depth image nor a texture "
+                                      "(whose alpha would carry depth) is given")
+    if node.get("splatV") is not None and node.get("splatU") is None:
+        ck.error(node, path, "splatV", "splatV is given without splatU")
+    if ck.check_files:
+        _simple_texture_sizes(ck, node, path)
+
+
+def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
+    from ..formats.images import first_existing, read_image_size
+
+    sizes = {}
+    for fname in ("texture", "depth", "normal", "splatU", "splatV"):
+        tex = node.get(fname)
+        if tex is None:
+            continue
+        if tex.decl.name == "PixelTexture":
+            img = tex.get("image")
+            sizes[fname] = (img.shape[1], img.shape[0])
+        elif tex.decl.name == "ImageTexture":
+            try:
+                p = first_existing(tex.get("url"), ck.scene.base_dir)
+            except PyafxError as e:
+                ck.report.warnings.append(f"{path}.{fname}: image not checked: {e.message}")
+                continue
+            try:
+                sizes[fname] = read_image_size(p)
+            except PyafxError as e:
+                ck.error(node, path, fname, e.message)
+    if len(set(sizes.values())) > 1:
+        desc = ", ".join(f"{k} {w}x{h}" for k, (w, h) in sizes.items())
+        ck.error(node, path, None, f"images must all have the same size: {desc}")
+
+
+def _point_texture(ck: _Checker, node: Node, path: str) -> None:
+    from ..dibr.layout import LayoutError, check_layout
+
+    w, h, bits = node.get("width"), node.get("height"), node.get("depthNbBits")
+    if not 0 <= bits <= 31 or w < 1 or h < 1:
+        return  # range rules already reported
+    depth = node.get("depth")
+    try:
+        total = check_layout(depth, w, h, ck.max_pixels)
+    except LayoutError as e:
+        ck.error(node, path, "depth", str(e))
+        return
+    from ..dibr.layout import split_layout
+
+    _, _, values = split_layout(depth, w, h, ck.max_pixels)
+    d_max = (1 << (bits + 1)) - 1
+    if values.size and values.max() > d_max:
+        ck.error(node, path, "depth", f"depth value {int(values.max())} exceeds d_max = "
+                                      f"2^(depthNbBits+1) - 1 = {d_max}")
+    for fname, arr in (("color", node.get("color")), ("splatU", node.get("splatU")),
+                       ("splatV", node.get("splatV"))):
+        if len(arr) and len(arr) != total:
+            ck.error(node, path, fname, f"has {len(arr)} values for {total} depth values; there must "
+                                        f"be one per depth value")
+    nrm = node.get("normal")
+    if nrm is not None and len(nrm.get("vector")) != total:
+        ck.error(node, path, "normal", f"Normal has {len(nrm.get('vector'))} vectors for {total} "
+                                       f"depth values; there must be one per depth value")
+    if len(node.get("splatV")) and not len(node.get("splatU")):
+        ck.error(node, path, "splatV", "splatV is given without splatU")
+
+
+def _multitexture(ck: _Checker, node: Node, path: str) -> None:
+    n_tex = len(node.get("texture"))
+    for fname in ("mode", "source", "function", "cameraVector"):
+        if len(node.get(fname)) > n_tex:
+            ck.error(node, path, fname, f"has {len(node.get(fname))} entries for {n_tex} texture(s); "
+                                        f"there may be at most one per texture")
+    for code in node.get("mode").tolist():
+        rgb, alpha = split_mode(code)
+        if not (0 <= rgb < len(MODE_NAMES) and 0 <= alpha < len(MODE_NAMES)):
+            ck.error(node, path, "mode", f"mode code {code} is not a MultiTexture mode (0..19, or "
+                                         f"rgb + 256*(alpha+1) for separate alpha)")
+    for fname, hi in (("source", 3), ("function", 2)):
+        for code in node.get(fname).tolist():
+            if not all(0 <= c <= hi for c in split_mode(code)):
+                ck.error(node, path, fname, f"{fname} code {code} is outside 0..{hi} (or "
+                                            f"rgb + 256*(alpha+1) for separate alpha)")
+
+
+def _indexed(ck: _Checker, node: Node, path: str) -> None:
+    """Index fields must point inside their arrays."""
+    coord = node.get("coord")
+    n_pts = len(coord.get("point")) if coord is not None else 0
+    pairs = [("coordIndex", n_pts, True)]
+    for prop, arr_field, idx_field in (("color", "color", "colorIndex"), ("normal", "vector", "normalIndex"),
+                                       ("texCoord", "point", "texCoordIndex")):
+        if prop not in node.decl.fields or idx_field not in node.decl.fields:
+            continue
+        pn = node.get(prop)
+        if pn is None or arr_field not in pn.decl.fields:
+            continue
+        pairs.append((idx_field, len(pn.get(arr_field)), False))
+    for fname, n, required in pairs:
+        idx = node.get(fname)
+        if not len(idx):
+            continue
+        vals = idx[idx >= 0]
+        if vals.size and vals.max() >= n:
+            k = int(np.argmax(idx >= n))
+            ck.error(node, path, fname, f"{fname}[{k}] = {int(idx[k])} is out of range: there are {n} "
+                                        f"values to index")
+
+
+_RULES = {
+    "MorphShape": _morph,
+    "DepthImageV2": _depth_image,
+    "SimpleTextureV2": _simple_texture,
+    "PointTextureV2": _point_texture,
+    "MultiTexture": _multitexture,
+    "IndexedFaceSet": _indexed,
+    "IndexedLineSet": _indexed,
+}
+
+
+def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = None) -> Report:
+    """All rule violations of ``scene`` (does not raise).
+
+    Parameters
+    ----------
+    check_files : bool
+        Read image headers to compare SimpleTextureV2 image sizes.
+    max_pixels : int, optional
+        PointTextureV2 width·height limit.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('Group { children [ MorphShape { weights [1] } ] }', "bt")
+    >>> [str(e) for e in check(s).errors]  # doctest: +NORMALIZE_WHITESPACE
+    ["<string>:1:22: Group.children[0]/MorphShape.weights: has 1 weight(s) for 0 target shape(s);
+      there must be one weight per target"]
+    """
+    from ..dibr.layout import DEFAULT_MAX_PIXELS
+
+    return _Checker(scene, check_files, max_pixels or DEFAULT_MAX_PIXELS).run()
+
+
+def validate(scene: Scene, **options) -> Report:
+    """Raise :class:`~pyafx.errors.ValidationErrors` listing every problem; return the report if none."""
+    rep = check(scene, **options)
+    if rep.errors:
+        raise ValidationErrors(rep.errors)
+    return rep

@@ -135,8 +135,8 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
                   depth_tolerance, two_sided, basic):
     """Per-surfel coefficients ``(N, _NCOEF) f64``, pixel boxes ``(N, 4) i32`` and status."""
     n = pos.shape[0]
-    coef = np.zeros((n, _NCOEF), np.float64)
-    box = np.zeros((n, 4), np.int32)            # x0, x1, y0, y1 inclusive
+    coef = np.empty((n, _NCOEF), np.float64)   # rows of culled surfels stay unset
+    box = np.empty((n, 4), np.int32)           # x0, x1, y0, y1 inclusive
     status = np.full(n, STATUS_CULLED, np.int8)
     sig2 = sigma_rel * sigma_rel
     cut2 = 1.0 / sig2
@@ -328,6 +328,24 @@ def _bin_kernel(box, status, tiles_x, tiles_y):
 
 # ------------------------------------------------------------------ passes 1 and 2
 
+@njit(cache=True, inline="always")
+def _exp_neg(x):
+    """``exp(x)`` for ``x <= 0``; a polynomial on [-2, 0] (the default cutoff, r² <= 4).
+
+    libm's exp is the single most expensive step of pass 2; on [-2, 0] the degree-7
+    Taylor series of exp(x/4) around -1/4, raised to the 4th power, is accurate to
+    2e-9 relative — far below the float32 accumulation it feeds.
+    """
+    if x < -2.0:
+        return math.exp(x)
+    t = 0.25 * x + 0.25                       # in [-0.25, 0.25]
+    p = 1.0 + t * (1.0 + t * (0.5 + t * (1.0 / 6.0 + t * (1.0 / 24.0 + t * (
+        1.0 / 120.0 + t * (1.0 / 720.0 + t * (1.0 / 5040.0)))))))
+    p *= 0.7788007830714049                   # exp(-1/4)
+    p *= p
+    return p * p
+
+
 @njit(cache=True, parallel=True)
 def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
                    z_prior, z_front, z_any, acc, col, nrm, has_nrm, accumulate):
@@ -396,7 +414,7 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
                         if z < z_front[y, x] and a * a + b * b <= 1.0:
                             z_front[y, x] = z
                     elif z <= z_front[y, x] + tol and z < z_prior[y, x]:
-                        w = amp * math.exp(-0.5 * r2)
+                        w = amp * _exp_neg(-0.5 * r2)
                         acc[y, x, 0] += w
                         for j in range(4):
                             acc[y, x, 1 + j] += w * col[k, j]

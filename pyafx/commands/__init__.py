@@ -1,0 +1,19 @@
+"""Subcommands of ``pyafx`` beyond the core ones, one module per capability.
+
+A module here defines ``register(main: click.Group) -> None``; list it in
+:data:`MODULES`. Modules that fail to import (a capability not built yet) are
+skipped so the core command always works.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+#: Modules under pyafx.commands that add subcommands.
+MODULES: list[str] = []
+
+
+def registrars():
+    for name in MODULES:
+        mod = importlib.import_module(f"{__name__}.{name}")
+        yield mod.register

@@ -1,0 +1,146 @@
+"""A scene summary (what ``pyafx info`` prints): node counts, DEF names, bounds, AFX nodes.
+
+Node families can add details for their nodes by registering a describer in
+:data:`DESCRIBERS` (``type name -> f(node, scene) -> dict``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Callable
+
+import numpy as np
+
+from .geometry import apply, rotation_matrix, transform_matrix
+from .scene.node import Node
+from .scene.nodes import AFX_NODES
+from .scene.nodes.texture import MODE_NAMES, split_mode
+from .scene.scene import Scene
+
+DESCRIBERS: dict[str, Callable[[Node, Scene], dict]] = {}
+
+
+def _mode_name(code: int) -> str:
+    rgb, alpha = split_mode(code)
+    def n(c):
+        return MODE_NAMES[c] if 0 <= c < len(MODE_NAMES) else f"<invalid {c}>"
+    return n(rgb) if rgb == alpha else f"{n(rgb)} / {n(alpha)}"
+
+
+def _describe_builtin(node: Node, scene: Scene) -> dict:
+    t = node.decl.name
+    if t == "MorphShape":
+        base = node.get("baseShape")
+        geo = base.get("geometry") if base is not None and "geometry" in base.decl.fields else None
+        coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
+        return {"morphID": node.get("morphID"), "targets": len(node.get("targetShapes")),
+                "weights": node.get("weights").tolist(),
+                "geometry": geo.decl.name if geo is not None else None,
+                "points": len(coord.get("point")) if coord is not None else 0}
+    if t == "DepthImageV2":
+        tex = node.get("diTexture")
+        return {"projection": "orthographic" if node.get("orthographic") else "perspective",
+                "position": node.get("position").tolist(),
+                "orientation": node.get("orientation").tolist(),
+                "fieldOfView": node.get("fieldOfView").tolist(),
+                "near": node.get("nearPlane"), "far": node.get("farPlane"),
+                "splatMinMax": node.get("splatMinMax").tolist(),
+                "diTexture": tex.decl.name if tex is not None else None}
+    if t == "PointTextureV2":
+        return {"width": node.get("width"), "height": node.get("height"),
+                "depthNbBits": node.get("depthNbBits"),
+                "depth_values": int(len(node.get("depth")) - node.get("width") * node.get("height")),
+                "colors": len(node.get("color")),
+                "normals": node.get("normal") is not None,
+                "splats": len(node.get("splatU")) > 0}
+    if t == "SimpleTextureV2":
+        return {k: (node.get(k).decl.name if node.get(k) is not None else None)
+                for k in ("texture", "depth", "normal", "splatU", "splatV")}
+    if t == "MultiTexture":
+        return {"textures": len(node.get("texture")),
+                "modes": [_mode_name(c) for c in node.get("mode").tolist()],
+                "sources": node.get("source").tolist(), "functions": node.get("function").tolist(),
+                "transparent": node.get("transparent")}
+    return {}
+
+
+def _bounds(scene: Scene) -> tuple[list, list] | None:
+    """Bounding box of every Coordinate point and DepthImageV2 viewpoint, parent transforms applied."""
+    pts: list[np.ndarray] = []
+
+    def visit(node: Node | None, m: np.ndarray, depth: int) -> None:
+        if node is None or depth > 400:
+            return
+        t = node.decl.name
+        if t == "Transform":
+            m = m @ transform_matrix(node.get("translation"), node.get("rotation"), node.get("scale"),
+                                     node.get("scaleOrientation"), node.get("center"))
+        if t == "Coordinate":
+            p = node.get("point")
+            if len(p):
+                pts.append(apply(m, p))
+            return
+        if t == "DepthImageV2":
+            pts.append(apply(m, node.get("position")[None]))
+        if t in ("Box", "Sphere", "Cylinder", "Cone"):
+            if t == "Box":
+                h = node.get("size") / 2
+            else:
+                r = node.get("radius") if t != "Cone" else node.get("bottomRadius")
+                hh = node.get("height") / 2 if t != "Sphere" else r
+                h = np.array([r, hh, r])
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+            pts.append(apply(m, corners))
+            return
+        for fname, _, child in node.children_nodes():
+            if t == "MorphShape" and fname == "targetShapes":
+                continue
+            visit(child, m, depth + 1)
+
+    for r in scene.roots:
+        visit(r, np.eye(4), 0)
+    if not pts:
+        return None
+    allp = np.concatenate(pts)
+    allp = allp[np.isfinite(allp).all(axis=1)]
+    if not len(allp):
+        return None
+    return allp.min(axis=0).tolist(), allp.max(axis=0).tolist()
+
+
+def summarize(scene: Scene) -> dict:
+    """A JSON-ready summary of ``scene``.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nDEF B Shape { geometry Box { } }')
+    >>> d = summarize(s); d["nodes"], d["defs"], d["bounds"]
+    ({'Box': 1, 'Shape': 1}, ['B'], ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]))
+    """
+    nodes = list(scene.nodes())
+    counts = Counter(n.decl.name for n in nodes)
+    afx = []
+    for n in nodes:
+        if n.decl.name in AFX_NODES:
+            d = {"type": n.decl.name, "def": n.def_name}
+            if n.location is not None and n.location.line is not None:
+                d["line"] = n.location.line
+            d.update(_describe_builtin(n, scene))
+            extra = DESCRIBERS.get(n.decl.name)
+            if extra is not None:
+                d.update(extra(n, scene))
+            afx.append(d)
+    return {
+        "file": str(scene.path) if scene.path else None,
+        "format": scene.format,
+        "nodes": dict(sorted(counts.items())),
+        "total_nodes": len(nodes),
+        "defs": sorted(n.def_name for n in nodes if n.def_name),
+        "routes": len(scene.routes),
+        "commands": sum(len(b.commands) for b in scene.commands),
+        "command_times_ms": [b.time_ms for b in scene.commands],
+        "bounds": _bounds(scene),
+        "afx": afx,
+        "warnings": list(scene.warnings),
+    }

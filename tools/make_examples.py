@@ -1,0 +1,141 @@
+"""Generate the DIBR and MultiTexture examples bundled in pyafx/examples/.
+
+Run from the repository root: ``python tools/make_examples.py``. The output is
+deterministic; the files are committed so that ``pyafx demo`` needs nothing else.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import pyafx
+from pyafx.formats.images import save_image
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+
+OUT = Path(__file__).resolve().parent.parent / "pyafx" / "examples"
+
+
+def sphere_views(n_px: int, radius: float, near: float, far: float):
+    """Ray-cast a sphere at the origin from +Z (orthographic, view width 2.4·radius).
+
+    Returns colour (H,W,3) u8, depth (H,W) u16 (0 = empty), normal map (H,W,3) u8,
+    all in VRML order (row 0 = bottom).
+    """
+    fov = 2.4 * radius
+    c = (np.arange(n_px) + 0.5) / n_px
+    x = (c - 0.5) * fov
+    X, Y = np.meshgrid(x, x)                     # row j ↔ y increasing upwards
+    r2 = X * X + Y * Y
+    inside = r2 < radius * radius
+    Z = np.sqrt(np.clip(radius * radius - r2, 0, None))
+    cam_z = 10.0
+    dist = cam_z - Z                             # distance from the viewpoint plane
+    dmax = 65535
+    d = 1 + (1 - (dist - near) / (far - near)) * (dmax - 1)
+    depth = np.where(inside, np.round(d), 0).astype(np.uint16)
+    n = np.stack([X, Y, Z], -1) / radius
+    nmap = np.where(inside[..., None], np.round((n * 0.5 + 0.5) * 255), 0).astype(np.uint8)
+    lon = np.arctan2(X, Z)
+    lat = np.arcsin(np.clip(Y / radius, -1, 1))
+    checker = ((np.floor(lon / (np.pi / 6)) + np.floor(lat / (np.pi / 6))) % 2).astype(bool)
+    col = np.where(checker[..., None], [230, 120, 40], [40, 90, 200]).astype(np.uint8)
+    col = np.where(inside[..., None], col, 0).astype(np.uint8)
+    return col, depth, nmap
+
+
+def dibr_simple() -> None:
+    col, depth, nmap = sphere_views(64, 1.0, 8.0, 12.0)
+    save_image(OUT / "sphere_color.png", col)
+    save_image(OUT / "sphere_depth.png", depth)
+    save_image(OUT / "sphere_normal.png", nmap)
+    di = Node("DepthImageV2", def_name="SPHERE_FRONT", position=[0, 0, 10], nearPlane=8.0, farPlane=12.0,
+              fieldOfView=[2.4, 2.4], orthographic=True,
+              diTexture=Node("SimpleTextureV2",
+                             texture=Node("ImageTexture", url=["sphere_color.png"]),
+                             depth=Node("ImageTexture", url=["sphere_depth.png"]),
+                             normal=Node("ImageTexture", url=["sphere_normal.png"])))
+    scene = Scene(roots=[Node("Group", children=[Node("WorldInfo", title="DIBR v2: SimpleTextureV2 sphere"),
+                                                 Node("Transform", children=[di])])], format="bt")
+    pyafx.dump(scene, OUT / "dibr_simple_sphere.bt")
+
+
+def dibr_point() -> None:
+    """A PointTextureV2 sphere: two layers per covered pixel (front and back), with normals."""
+    n, radius, near, far, bits = 24, 1.0, 8.0, 12.0, 11
+    dmax = (1 << (bits + 1)) - 1
+    fov = 2.4 * radius
+    counts, values, colors, normals = [], [], [], []
+    for j in range(n):                 # rows from the bottom
+        for i in range(n):
+            x = ((i + 0.5) / n - 0.5) * fov
+            y = ((j + 0.5) / n - 0.5) * fov
+            r2 = x * x + y * y
+            if r2 >= radius * radius:
+                counts.append(0)
+                continue
+            z = np.sqrt(radius * radius - r2)
+            layer = []
+            for zz in (z, -z):
+                dist = 10.0 - zz
+                d = int(round(1 + (1 - (dist - near) / (far - near)) * (dmax - 1)))
+                layer.append(d)
+                normals.append([x, y, zz])
+                colors.append([0.9, 0.6, 0.2] if zz > 0 else [0.2, 0.5, 0.9])
+            counts.append(len(layer))
+            values.append(layer)
+    depth = []
+    k = 0
+    for c in counts:
+        depth.append(c)
+        if c:
+            depth.extend(values[k])
+            k += 1
+    di = Node("DepthImageV2", def_name="SPHERE_LDI", position=[0, 0, 10], nearPlane=near, farPlane=far,
+              fieldOfView=[fov, fov], orthographic=True,
+              diTexture=Node("PointTextureV2", width=n, height=n, depthNbBits=bits, depth=depth,
+                             color=colors, normal=Node("Normal", vector=normals)))
+    scene = Scene(roots=[Node("Group", children=[Node("WorldInfo", title="DIBR v2: PointTextureV2 sphere"), di])],
+                  format="bt")
+    pyafx.dump(scene, OUT / "dibr_point_sphere.bt")
+
+
+def multitexture() -> None:
+    """Two procedural textures combined by MultiTexture in several modes (one quad per mode)."""
+    s = np.arange(32)
+    checker = (((s[:, None] // 8) + (s[None, :] // 8)) % 2 * 200 + 30).astype(np.uint8)
+    grad = np.stack([np.tile(np.linspace(0, 255, 32), (32, 1)),
+                     np.tile(np.linspace(255, 0, 32)[:, None], (1, 32)),
+                     np.full((32, 32), 128.0)], -1).astype(np.uint8)
+    save_image(OUT / "mt_checker.png", checker)
+    save_image(OUT / "mt_gradient.png", grad)
+    modes = ["MODULATE", "ADD", "SUBTRACT", "ADDSIGNED", "BLENDFACTORALPHA", "DOTPRODUCT3"]
+    from pyafx.scene.nodes.texture import MODE_NAMES
+
+    quad = Node("IndexedFaceSet", def_name="QUAD",
+                coord=Node("Coordinate", point=[[-0.5, -0.5, 0], [0.5, -0.5, 0], [0.5, 0.5, 0], [-0.5, 0.5, 0]]),
+                coordIndex=[0, 1, 2, 3, -1],
+                texCoord=Node("TextureCoordinate", point=[[0, 0], [1, 0], [1, 1], [0, 1]]), solid=False)
+    kids = [Node("Viewpoint", position=[2.75, 0, 6], description="MultiTexture modes")]
+    for k, m in enumerate(modes):
+        mt = Node("MultiTexture", alpha=0.3, mode=[0, MODE_NAMES.index(m)],
+                  texture=[Node("ImageTexture", url=["mt_checker.png"]),
+                           Node("ImageTexture", url=["mt_gradient.png"])])
+        shape = Node("Shape", appearance=Node("Appearance", material=Node("Material"), texture=mt),
+                     geometry=quad)
+        kids.append(Node("Transform", translation=[1.1 * k, 0, 0], children=[shape]))
+    scene = Scene(roots=[Node("Group", children=kids)], format="bt")
+    pyafx.dump(scene, OUT / "multitexture_modes.bt")
+    scene.format = "x3d"
+    scene.profile = "Interchange"
+    scene.components = [("Texturing", "3")]
+    pyafx.dump(scene, OUT / "multitexture_modes_x3d.x3dv")
+
+
+if __name__ == "__main__":
+    dibr_simple()
+    dibr_point()
+    multitexture()
+    print("examples written to", OUT)

@@ -196,8 +196,9 @@ def test_minified_checkerboard_on_a_receding_plane():
     mesh = TriangleMesh(q, texcoords=[uv], textures=[MultiTextureSpec.single(tex)], solid=False)
     fb = Framebuffer.create(64, 64)
     draw_mesh(mesh, cam, fb)
-    far_rows = fb.color[22:30, :, 0]  # just below the horizon: many checks per pixel
-    assert fb.color[22:30, :, 3].min() == 1.0
+    far_rows = fb.color[13:27, :, 0]  # below the horizon (row ~12.3): many checks per pixel
+    assert fb.color[13:27, :, 3].min() == 1.0
+    assert fb.color[34:, :, 0].std() > 0.3  # near rows still show the checks
     assert abs(far_rows.mean() - 0.5) < 0.05 and far_rows.std() < 0.08
 
 
@@ -253,4 +254,5 @@ def test_multitexture_mesh_two_stages():
     spec = MultiTextureSpec.from_fields([red, half], mode=["SELECTARG1", "MODULATE2X"])
     np.testing.assert_allclose(centre_colour(quad_mesh(textures=[spec])), [1.0, 0.2, 0.2, 1], atol=1e-5)
     spec = MultiTextureSpec.from_fields([red, half], mode=["SELECTARG1", "SUBTRACT"])
-    np.testing.assert_allclose(centre_colour(quad_mesh(textures=[spec])), [0.5, 0.3, 0.3, 1], atol=1e-5)
+    # A1 − A2 = texture − previous = (0.5 − 1, 0.5 − 0.2, 0.5 − 0.2), clamped; alpha from the material
+    np.testing.assert_allclose(centre_colour(quad_mesh(textures=[spec])), [0.0, 0.3, 0.3, 1], atol=1e-5)

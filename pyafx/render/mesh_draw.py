@@ -37,6 +37,7 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
+from numba import njit, prange
 
 from ..drawables import Material, TriangleMesh
 from .camera import Camera
@@ -48,6 +49,29 @@ from .texture import apply_texture_transform, transform_derivatives
 
 #: Alpha at or above this counts as opaque (writes depth).
 OPAQUE_ALPHA = 1.0 - 1.0 / 512.0
+
+
+@njit(cache=True, parallel=True)
+def _interp_kernel(attr, tri, bary, out):
+    for m in prange(tri.shape[0]):
+        i = 3 * np.int64(tri[m])
+        b1 = bary[m, 0]
+        b2 = bary[m, 1]
+        for c in range(attr.shape[1]):
+            a0 = attr[i, c]
+            out[m, c] = a0 + (attr[i + 1, c] - a0) * b1 + (attr[i + 2, c] - a0) * b2
+
+
+@njit(cache=True, parallel=True)
+def _interp_deriv_kernel(attr, tri, dbary, out):
+    C = attr.shape[1]
+    for m in prange(tri.shape[0]):
+        i = 3 * np.int64(tri[m])
+        for c in range(C):
+            e1 = attr[i + 1, c] - attr[i, c]
+            e2 = attr[i + 2, c] - attr[i, c]
+            out[m, c] = e1 * dbary[m, 0] + e2 * dbary[m, 1]
+            out[m, C + c] = e1 * dbary[m, 2] + e2 * dbary[m, 3]
 
 
 def interpolate(attr: np.ndarray, tri: np.ndarray, bary: np.ndarray) -> np.ndarray:
@@ -73,21 +97,18 @@ def interpolate(attr: np.ndarray, tri: np.ndarray, bary: np.ndarray) -> np.ndarr
     >>> interpolate(a, np.array([0]), np.array([[0.5, 0.25]], np.float32)).tolist()
     [[1.0]]
     """
-    i0 = 3 * np.asarray(tri, np.int64)
-    b1 = bary[:, 0:1]
-    b2 = bary[:, 1:2]
-    a0 = attr[i0]
-    return (a0 + (attr[i0 + 1] - a0) * b1 + (attr[i0 + 2] - a0) * b2).astype(np.float32)
+    a = np.ascontiguousarray(attr, np.float32)
+    out = np.empty((len(tri), a.shape[1]), np.float32)
+    _interp_kernel(a, np.ascontiguousarray(tri, np.int32), np.ascontiguousarray(bary, np.float32), out)
+    return out
 
 
 def _interp_derivs(attr: np.ndarray, tri: np.ndarray, dbary: np.ndarray) -> np.ndarray:
     """Screen derivatives ``(da/dx, da/dy)`` of a 2-component attribute → (M, 4)."""
-    i0 = 3 * np.asarray(tri, np.int64)
-    e1 = attr[i0 + 1] - attr[i0]
-    e2 = attr[i0 + 2] - attr[i0]
-    out = np.empty((len(tri), 4), np.float32)
-    out[:, 0:2] = e1 * dbary[:, 0:1] + e2 * dbary[:, 1:2]
-    out[:, 2:4] = e1 * dbary[:, 2:3] + e2 * dbary[:, 3:4]
+    a = np.ascontiguousarray(attr, np.float32)
+    out = np.empty((len(tri), 2 * a.shape[1]), np.float32)
+    _interp_deriv_kernel(a, np.ascontiguousarray(tri, np.int32),
+                         np.ascontiguousarray(dbary, np.float32), out)
     return out
 
 
@@ -214,35 +235,51 @@ def shade_fragments(mesh: TriangleMesh, tri: np.ndarray, bary: np.ndarray,
     return np.clip(out, 0.0, 1.0, out=out)
 
 
-def composite(fb: Framebuffer, ys: np.ndarray, xs: np.ndarray, rgba: np.ndarray,
-              depth: np.ndarray) -> None:
+def composite(fb: Framebuffer, idx: np.ndarray, rgba: np.ndarray, depth: np.ndarray) -> None:
     """Write fragments into ``fb``: opaque ones overwrite colour and depth, the rest blend "over".
 
     Parameters
     ----------
     fb : Framebuffer
-    ys, xs : (M,) int
-        Pixel coordinates (each pixel at most once).
+    idx : (M,) int
+        Flat pixel indices ``y * W + x`` (each pixel at most once).
     rgba : (M, 4) float32
         Straight RGBA.
     depth : (M,) float32
         Fragment depth (written for opaque fragments only).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fb = Framebuffer.create(2, 1, background=(0, 0, 1, 1))
+    >>> composite(fb, np.array([0, 1]), np.array([[1, 0, 0, 1], [1, 0, 0, 0.5]], np.float32),
+    ...           np.array([1.0, 1.0], np.float32))
+    >>> fb.color[0].tolist(), fb.depth[0].tolist()
+    ([[1.0, 0.0, 0.0, 1.0], [0.5, 0.0, 0.5, 1.0]], [1.0, inf])
     """
+    color = fb.color.reshape(-1, 4)  # views: writes land in fb
+    zbuf = fb.depth.reshape(-1)
     a = rgba[:, 3]
     op = a >= OPAQUE_ALPHA
+    if np.all(op):
+        rgba[:, 3] = 1.0
+        color[idx] = rgba
+        zbuf[idx] = depth
+        return
     if np.any(op):
-        fb.color[ys[op], xs[op], :3] = rgba[op, :3]
-        fb.color[ys[op], xs[op], 3] = 1.0
-        fb.depth[ys[op], xs[op]] = depth[op]
+        o = idx[op]
+        color[o, :3] = rgba[op, :3]
+        color[o, 3] = 1.0
+        zbuf[o] = depth[op]
     bl = (~op) & (a > 0)
     if np.any(bl):
-        y, x, s = ys[bl], xs[bl], rgba[bl]
-        dst = fb.color[y, x]
+        b = idx[bl]
+        s = rgba[bl]
+        dst = color[b]
         sa, da = s[:, 3:4], dst[:, 3:4]
         out_a = sa + da * (1.0 - sa)
-        rgb = (s[:, :3] * sa + dst[:, :3] * da * (1.0 - sa)) / np.maximum(out_a, 1e-12)
-        fb.color[y, x, :3] = rgb
-        fb.color[y, x, 3] = out_a[:, 0]
+        color[b, :3] = (s[:, :3] * sa + dst[:, :3] * da * (1.0 - sa)) / np.maximum(out_a, 1e-12)
+        color[b, 3] = out_a[:, 0]
 
 
 def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Sequence[Light] = (), *,
@@ -287,15 +324,16 @@ def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Seque
     spec = as_spec(mesh.textures)
     g = rasterize_triangles(mesh.positions, camera, fb.depth, cull_back=mesh.solid,
                             derivatives=spec is not None)
-    ys, xs = np.nonzero(g.prim >= 0)
-    if len(ys) == 0:
+    # flat indices: one gather per G-buffer plane instead of 2-D fancy indexing
+    idx = np.flatnonzero(g.prim.ravel() >= 0)
+    if len(idx) == 0:
         return 0
-    tri = g.prim[ys, xs]
-    bary = g.bary[ys, xs]
-    dbary = g.dbary[ys, xs] if g.dbary is not None else None
+    tri = g.prim.ravel()[idx]
+    bary = g.bary.reshape(-1, 2)[idx]
+    dbary = g.dbary.reshape(-1, 4)[idx] if g.dbary is not None else None
     rgba = shade_fragments(mesh, tri, bary, dbary, camera, lights, time=time, lod_bias=lod_bias)
-    composite(fb, ys, xs, rgba, g.depth[ys, xs])
-    return len(ys)
+    composite(fb, idx, rgba, g.depth.ravel()[idx])
+    return len(idx)
 
 
 def centroid_depth(mesh: TriangleMesh, camera: Camera) -> float:
@@ -330,18 +368,18 @@ def draw_meshes(meshes: Sequence[TriangleMesh], camera: Camera, fb: Framebuffer,
 
 
 def _unlit(g: GBuffer, colors, color, n_per: int) -> tuple:
-    ys, xs = np.nonzero(g.prim >= 0)
-    p = g.prim[ys, xs].astype(np.int64)
+    idx = np.flatnonzero(g.prim.ravel() >= 0)
+    p = g.prim.ravel()[idx].astype(np.int64)
     if colors is not None:
         c = np.asarray(colors, np.float32).reshape(-1, 4)
         if n_per == 2:
-            t = g.bary[ys, xs, 0:1]
+            t = g.bary.reshape(-1, 2)[idx, 0:1]
             rgba = c[2 * p] * (1.0 - t) + c[2 * p + 1] * t
         else:
             rgba = c[p]
     else:
-        rgba = np.broadcast_to(np.asarray(color, np.float32), (len(ys), 4)).copy()
-    return ys, xs, np.clip(rgba, 0.0, 1.0), g.depth[ys, xs]
+        rgba = np.broadcast_to(np.asarray(color, np.float32), (len(idx), 4)).copy()
+    return idx, np.clip(rgba, 0.0, 1.0), g.depth.ravel()[idx]
 
 
 def draw_lines(positions: np.ndarray, camera: Camera, fb: Framebuffer, colors: np.ndarray | None = None,
@@ -365,9 +403,9 @@ def draw_lines(positions: np.ndarray, camera: Camera, fb: Framebuffer, colors: n
     True
     """
     g = rasterize_lines(positions, camera, fb.depth)
-    ys, xs, rgba, d = _unlit(g, colors, color, 2)
-    composite(fb, ys, xs, rgba, d)
-    return len(ys)
+    idx, rgba, d = _unlit(g, colors, color, 2)
+    composite(fb, idx, rgba, d)
+    return len(idx)
 
 
 def draw_points(positions: np.ndarray, camera: Camera, fb: Framebuffer, colors: np.ndarray | None = None,
@@ -381,6 +419,6 @@ def draw_points(positions: np.ndarray, camera: Camera, fb: Framebuffer, colors: 
     1
     """
     g = rasterize_points(positions, camera, fb.depth)
-    ys, xs, rgba, d = _unlit(g, colors, color, 1)
-    composite(fb, ys, xs, rgba, d)
-    return len(ys)
+    idx, rgba, d = _unlit(g, colors, color, 1)
+    composite(fb, idx, rgba, d)
+    return len(idx)

@@ -88,9 +88,18 @@ def headlight(camera: Camera) -> DirectionalLight:
     return DirectionalLight(direction=tuple(float(v) for v in d), intensity=1.0, ambient_intensity=0.0)
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of (M, 3) arrays, or of (M, 3) with one (3,) vector."""
+    if b.ndim == 1:
+        return a @ b
+    return np.einsum("ij,ij->i", a, b)
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.maximum(n, 1e-30)
+    v = np.asarray(v, np.float32)
+    if v.ndim == 1:
+        return v / np.float32(max(float(np.sqrt(v @ v)), 1e-30))
+    return v / np.maximum(np.sqrt(_dot(v, v)), np.float32(1e-30))[:, None]
 
 
 def view_vectors(positions: np.ndarray, eye, view_dir=None) -> np.ndarray:
@@ -149,13 +158,14 @@ def light_vrml97(positions: np.ndarray, normals: np.ndarray, view: np.ndarray,
     N = _unit(np.asarray(normals, np.float32).reshape(-1, 3))
     V = np.asarray(view, np.float32).reshape(-1, 3)
     if two_sided:
-        N = np.where((np.einsum("ij,ij->i", N, V) < 0)[:, None], -N, N)
+        N = N * np.where(_dot(N, V) < 0, np.float32(-1), np.float32(1))[:, None]
     OD = (np.broadcast_to(np.asarray(material.diffuse, np.float32), (M, 3)) if diffuse_color is None
           else np.asarray(diffuse_color, np.float32).reshape(-1, 3))
     OS = np.asarray(material.specular, np.float32)
     Oa = np.float32(material.ambient_intensity)
     exponent = np.float32(material.shininess * 128.0)
-    diffuse = np.broadcast_to(np.asarray(material.emissive, np.float32), (M, 3)).copy()
+    diffuse = np.empty((M, 3), np.float32)
+    diffuse[:] = np.asarray(material.emissive, np.float32)
     specular = np.zeros((M, 3), np.float32)
     want_spec = bool(np.any(OS > 0))
     for light in lights:
@@ -163,30 +173,36 @@ def light_vrml97(positions: np.ndarray, normals: np.ndarray, view: np.ndarray,
             continue
         IL = np.asarray(light.color, np.float32)
         if isinstance(light, DirectionalLight):
-            L = np.broadcast_to(_unit(-np.asarray(light.direction, np.float32)), (M, 3))
-            factor = np.ones(M, np.float32)
+            L = _unit(-np.asarray(light.direction, np.float32))  # (3,): the same everywhere
+            factor = None  # on · att · spot = 1 everywhere
         else:
             to_light = np.asarray(light.location, np.float32) - P
-            dL = np.linalg.norm(to_light, axis=1)
-            L = to_light / np.maximum(dL, 1e-30)[:, None]
-            c1, c2, c3 = (float(a) for a in light.attenuation)
-            factor = (1.0 / np.maximum(c1 + c2 * dL + c3 * dL * dL, 1.0)).astype(np.float32)
-            factor *= dL <= light.radius
+            dL = np.sqrt(_dot(to_light, to_light))
+            L = to_light / np.maximum(dL, np.float32(1e-30))[:, None]
+            c1, c2, c3 = (np.float32(a) for a in light.attenuation)
+            factor = np.float32(1) / np.maximum(c1 + (c2 + c3 * dL) * dL, np.float32(1))
+            factor[dL > light.radius] = 0
             if isinstance(light, SpotLight):
                 factor *= _spot_factor(L, light)
-        if not np.any(factor):
-            continue
-        NL = np.einsum("ij,ij->i", N, L)
-        NLc = np.maximum(NL, 0.0)
-        w = factor[:, None] * IL  # on · att · spot · I_L
-        diffuse += w * OD * (np.float32(light.ambient_intensity) * Oa
-                             + np.float32(light.intensity) * NLc[:, None])
+            if not np.any(factor):
+                continue
+        NL = _dot(N, L)
+        # per-point scalar of the ambient + diffuse terms, times O_D and I_L below
+        k = np.maximum(NL, np.float32(0)) * np.float32(light.intensity)
+        k += np.float32(light.ambient_intensity) * Oa
+        if factor is not None:
+            k *= factor
+        diffuse += (k[:, None] * OD) * IL
         if want_spec:
             Hv = _unit(L + V)
-            NH = np.maximum(np.einsum("ij,ij->i", N, Hv), 0.0)
-            sp = np.where(NL > 0, NH ** exponent, 0.0).astype(np.float32)
-            specular += w * (np.float32(light.intensity) * sp)[:, None] * OS
-    return diffuse.astype(np.float32), specular
+            NH = np.maximum(_dot(N, Hv), np.float32(0))
+            sp = np.power(NH, exponent)
+            sp[NL <= 0] = 0
+            sp *= np.float32(light.intensity)
+            if factor is not None:
+                sp *= factor
+            specular += sp[:, None] * (OS * IL)
+    return diffuse, specular
 
 
 def _spot_factor(L: np.ndarray, light: SpotLight) -> np.ndarray:

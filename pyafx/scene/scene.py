@@ -170,6 +170,12 @@ class Scene:
 
 def _command_values_equal(a: Command, b: Command) -> bool:
     va, vb = a.value, b.value
+    if va is None or vb is None:
+        return va is vb
+    if isinstance(va, Route) or isinstance(vb, Route):
+        return (isinstance(va, Route) and isinstance(vb, Route) and va.from_field == vb.from_field
+                and va.to_field == vb.to_field and nodes_equal(va.from_node, vb.from_node)
+                and nodes_equal(va.to_node, vb.to_node))
     if isinstance(va, Node) or isinstance(vb, Node):
         return nodes_equal(va, vb)
     if isinstance(va, list) and va and isinstance(va[0], Node):

@@ -39,6 +39,7 @@ class _Checker:
         self.check_files = check_files
         self.max_pixels = max_pixels
         self.seen: set[int] = set()
+        self.in_target = 0   # > 0 inside MorphShape.targetShapes (indices come from the base)
 
     # ------------------------------------------------------------- helpers
     def error(self, node: Node, path: str, fname: str | None, rule: str) -> None:
@@ -69,7 +70,10 @@ class _Checker:
             if not node_data_type_ok(fd, child):
                 self.error(node, path, fname, f"a {child.decl.name} node cannot be a value of "
                                               f"{fname} (needs {fd.ndt})")
+            inside = node.decl.name == "MorphShape" and fname == "targetShapes"
+            self.in_target += inside
             self.visit(child, cpath)
+            self.in_target -= inside
 
     def generic(self, node: Node, path: str) -> None:
         """Table-driven rules: ranges and finiteness of every numeric field."""
@@ -259,7 +263,9 @@ def _multitexture(ck: _Checker, node: Node, path: str) -> None:
 
 
 def _indexed(ck: _Checker, node: Node, path: str) -> None:
-    """Index fields must point inside their arrays."""
+    """Index fields must point inside their arrays (a morph target's come from its base)."""
+    if ck.in_target:
+        return
     coord = node.get("coord")
     n_pts = len(coord.get("point")) if coord is not None else 0
     pairs = [("coordIndex", n_pts, True)]

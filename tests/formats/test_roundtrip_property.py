@@ -1,0 +1,73 @@
+"""Property: for random valid scenes built from the node tables, loads(dumps(scene)) == scene,
+in every text dialect."""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import pyafx
+from pyafx.scene.node import NODE_TYPES, Node
+from pyafx.scene.scene import Scene
+
+FLOAT32 = st.floats(width=32, allow_nan=False, allow_infinity=False)
+STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc")), max_size=12)
+
+
+def _value(ft, draw, depth, fd):
+    if ft.kind == "node":
+        kinds = [d for d in NODE_TYPES.values() if fd.ndt is None or fd.ndt in d.ndts]
+        if depth > 2 or not kinds:
+            return [] if ft.multi else None
+        if ft.multi:
+            return [draw(_node(kinds, depth + 1)) for _ in range(draw(st.integers(0, 2)))]
+        return draw(st.one_of(st.none(), _node(kinds, depth + 1)))
+    if ft.kind == "string":
+        return draw(st.lists(STRINGS, max_size=3)) if ft.multi else draw(STRINGS)
+    if ft.kind == "image":
+        h, w, c = draw(st.integers(0, 3)), draw(st.integers(0, 3)), draw(st.integers(1, 4))
+        return np.array(draw(st.lists(st.integers(0, 255), min_size=h * w * c, max_size=h * w * c)),
+                        np.uint8).reshape(h, w, c)
+    n = draw(st.integers(0, 4)) if ft.multi else 1
+    count = n * ft.width
+    if ft.kind == "bool":
+        vals = draw(st.lists(st.booleans(), min_size=count, max_size=count))
+        return vals if ft.multi else vals[0]
+    if ft.kind == "int":
+        vals = draw(st.lists(st.integers(-2**31, 2**31 - 1), min_size=count, max_size=count))
+        return vals if ft.multi else vals[0]
+    elem = st.floats(allow_nan=False, allow_infinity=False) if ft.dtype == np.float64 else FLOAT32
+    vals = draw(st.lists(elem, min_size=count, max_size=count))
+    if not ft.multi and ft.width == 1:
+        return vals[0]
+    return np.array(vals, dtype=ft.dtype).reshape((-1, ft.width) if ft.multi and ft.width > 1 else (-1,))
+
+
+@st.composite
+def _node(draw, kinds, depth=0):
+    decl = draw(st.sampled_from(kinds))
+    node = Node(decl.name)
+    for fd in decl.data_fields():
+        if draw(st.integers(0, 3)) == 0:   # set about a quarter of the fields
+            node.set(fd.name, _value(fd.type, draw, depth, fd))
+    return node
+
+
+ROOTS = [d for d in NODE_TYPES.values() if "SF3DNode" in d.ndts]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                   HealthCheck.data_too_large])
+@given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["bt", "vrml", "x3d"]))
+def test_dumps_then_loads_gives_the_same_scene(roots, fmt):
+    scene = Scene(roots=roots, format=fmt)
+    text = pyafx.dumps(scene)
+    assert pyafx.loads(text, fmt) == scene
+
+
+def test_shared_nodes_written_once_and_stay_shared():
+    box = Node("Box", size=[1, 2, 3])
+    scene = Scene(roots=[Node("Shape", geometry=box), Node("Shape", geometry=box)], format="vrml")
+    text = pyafx.dumps(scene)
+    assert text.count("Box {") == 1 and "USE N0" in text
+    again = pyafx.loads(text)
+    assert again.roots[0].geometry is again.roots[1].geometry

@@ -63,8 +63,8 @@ def bench_moderngl(pos: np.ndarray, size: int, threads: int):
         fragment_shader="#version 330\nout vec4 c; void main(){c = vec4(1);}")
     vbo = ctx.buffer(pos.astype("f4").tobytes())
     vao = ctx.vertex_array(prog, [(vbo, "3f", "p")])
-    fbo = ctx.simple_framebuffer((size, size), components=4, depth=True) if hasattr(ctx, "simple_framebuffer") \
-        else ctx.framebuffer([ctx.renderbuffer((size, size))], ctx.depth_renderbuffer((size, size)))
+    fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((size, size))],
+                          depth_attachment=ctx.depth_renderbuffer((size, size)))
     fbo.use()
     ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
     f = 1.0 / np.tan(np.pi / 8)
@@ -125,7 +125,7 @@ def main(argv=None) -> None:
     start = (T // 2 - k // 2) // 3 * 3
     sub = P[3 * start:3 * (start + k)]
     t_ref = best_of(lambda: rasterize_triangles_ref(sub, cam, cull_back=True), 1)
-    t_fast = best_of(lambda: rasterize_triangles(sub, cam, cull_back=True), 5)
+    t_fast = best_of(lambda: rasterize_triangles(sub, cam, cull_back=True), 10)
     print(f"slow twin on {k:,} triangles: {t_ref * 1e3:.1f} ms, fast: {t_fast * 1e3:.2f} ms "
           f"→ fast/twin speed-up {t_ref / t_fast:,.0f}x "
           f"(twin {k / t_ref:,.0f} triangles/s)")

@@ -256,3 +256,36 @@ def test_draw_mesh_skips_nan_and_degenerate():
                     [np.nan, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
     fb = Framebuffer.create(16, 16)
     assert draw_mesh(TriangleMesh(pos), cam, fb) == 32
+
+
+def test_guard_band_clipping_of_huge_triangles():
+    # Corners ~1e7 px off-screen (beyond the 2**20 px guard band) but in front.
+    cam = Camera(position=(0, 0, 1), width_px=40, height_px=32, near=0.01)
+    pos = np.array([[-1e5, -1e5, 0], [1e5, -1e5, 0], [0, 1e5, 0],
+                    [-1e5, 0.2, 0.5], [1e5, 0.2, 0.5], [0, 0.3, 0.5]], np.float32)
+    g = rasterize_triangles(pos, cam)
+    prim, bary, depth = rasterize_triangles_ref(pos, cam)
+    assert g.mask.all()  # the first triangle covers everything
+    assert (g.prim == 1).any()  # the thin sliver in front shows through
+    assert np.array_equal(g.prim, prim)
+    np.testing.assert_allclose(g.bary, bary, atol=1e-5)
+    hit, d = _ray_plane(cam, np.zeros(3), np.array([0, 0, 1.0]))
+    np.testing.assert_allclose(g.depth[g.prim == 0], d[g.prim == 0], rtol=1e-5)
+
+
+def test_time_dependent_texture_frame():
+    from pyafx.render.multitexture import MultiTextureSpec
+    from pyafx.render.texture import Texture
+
+    class Movie:  # MovieTexture-like: a frame per time
+        def frame(self, time):
+            return Texture.from_array(np.full((2, 2, 3), 1.0 if time >= 1 else 0.0, np.float32))
+
+    cam = Camera(position=(0, 0, 5), width_px=16, height_px=16)
+    tri = np.array([[-2, -2, 0], [2, -2, 0], [0, 2, 0]], np.float32)
+    mesh = TriangleMesh(tri, texcoords=[np.zeros((3, 2), np.float32)],
+                        textures=[MultiTextureSpec.single(Movie())])
+    for t, v in ((0.0, 0.0), (2.0, 1.0)):
+        fb = Framebuffer.create(16, 16)
+        draw_mesh(mesh, cam, fb, time=t)
+        assert fb.color[9, 8, 0] == v

@@ -171,6 +171,15 @@ class Texture:
     n_components: int = 4
     _packed: tuple | None = field(default=None, repr=False, compare=False)
 
+    def __post_init__(self) -> None:
+        img = np.ascontiguousarray(self.image, dtype=np.float32)
+        if img.ndim != 3 or img.shape[2] != 4 or img.shape[0] < 1 or img.shape[1] < 1:
+            raise ValueError(f"Texture.image must be (H, W, 4) float32 RGBA, got {img.shape} "
+                             "(use Texture.from_array for grey / RGB / integer images)")
+        self.image = img
+        if self.n_components not in (1, 2, 3, 4):
+            raise ValueError(f"n_components must be 1..4, got {self.n_components}")
+
     @staticmethod
     def from_array(img, repeat_s: bool = True, repeat_t: bool = True, *,
                    top_row_first: bool = False) -> "Texture":

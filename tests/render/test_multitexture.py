@@ -256,3 +256,15 @@ def test_multitexture_mesh_two_stages():
     spec = MultiTextureSpec.from_fields([red, half], mode=["SELECTARG1", "SUBTRACT"])
     # A1 − A2 = texture − previous = (0.5 − 1, 0.5 − 0.2, 0.5 − 0.2), clamped; alpha from the material
     np.testing.assert_allclose(centre_colour(quad_mesh(textures=[spec])), [0.0, 0.3, 0.3, 1], atol=1e-5)
+
+
+def test_texture_orientation_on_screen():
+    # A picture decoded top-row-first with a red top-left corner shows red at the
+    # quad's top-left (uv (0, 1)) on screen.
+    img = np.zeros((4, 4, 3), np.uint8); img[0, 0] = (255, 0, 0)
+    tex = Texture.from_array(img, repeat_s=False, repeat_t=False, top_row_first=True)
+    fb = Framebuffer.create(32, 32)
+    cam = Camera(position=(0, 0, 10), width_px=32, height_px=32, orthographic=True, ortho_size=2.0)
+    draw_mesh(quad_mesh(textures=[tex]), cam, fb)
+    assert fb.color[1, 1].tolist() == [1, 0, 0, 1]
+    assert fb.color[30, 1, 0] == 0 and fb.color[1, 30, 0] == 0

@@ -67,22 +67,22 @@ KERNEL_SIGMA_REL = 0.5
 #: Per-surfel status codes written by the setup kernel.
 STATUS_DRAWN, STATUS_CULLED, STATUS_INVALID = 0, 1, 2
 
-# Column layout of the per-surfel coefficient table (float64). Module constants are
-# compile-time constants to numba.
+# Column layout of the per-surfel coefficient table. Module constants are
+# compile-time constants to numba. The table is float32 (half the memory traffic of
+# the three passes); every product is formed in float64, and the ray/plane solve
+# works on offsets from the centre's ray, so float32 storage costs < 1e-6 px.
+COEF_DTYPE = np.float32
 _MX, _MY = 0, 1          # projected centre (px)
-_SCALE = 2               # camera units per pixel offset at the centre (persp: D/f)
-_TC = 3                  # centre depth
-_NX, _NY, _DEN0 = 4, 5, 6        # tangent-plane normal terms of the ray/plane solve
-_UDX, _UDY, _CA = 7, 8, 9        # dual axis for a
-_VDX, _VDY, _CB = 10, 11, 12     # dual axis for b
-_M00, _M01, _M11 = 13, 14, 15    # pulled-back resampling filter
-_AMP = 16                # Gaussian normalisation A
-_ZLO, _ZHI = 17, 18      # depth range of the cutoff ellipse (clamps the plane depth)
-_TOL = 19                # depth tolerance of pass 2 (camera units)
-_SIGN = 20               # +1 / -1: flips the shading normal towards the viewer
-_CZ = 21                 # depth term of the ray/plane solve
-_R2PX = 22               # basic: squared disc radius (px²)
-_NCOEF = 23
+_TC = 2                  # centre depth
+_NX, _NY, _DEN0 = 3, 4, 5        # tangent-plane normal terms of the ray/plane solve
+_UDX, _UDY, _CA = 6, 7, 8        # dual axis for a   (x, y terms are per pixel offset)
+_VDX, _VDY, _CB = 9, 10, 11      # dual axis for b
+_M00, _M01, _M11 = 12, 13, 14    # pulled-back resampling filter
+_AMP = 15                # ±A: Gaussian normalisation, signed to flip the shading normal
+_ZLO, _ZHI = 16, 17      # depth range of the cutoff ellipse (clamps the plane depth)
+_TOL = 18                # depth tolerance of pass 2 (camera units)
+_R2PX = _M00             # basic: squared disc radius (px²)
+_NCOEF = 19
 
 
 @dataclass
@@ -123,19 +123,20 @@ class SplatStats:
 
 @njit(cache=True)
 def _finite_row(a, k):
+    # x·0 is NaN exactly when x is NaN or ±inf: one test per row, no branches
+    acc = 0.0
     for j in range(a.shape[1]):
-        if not math.isfinite(a[k, j]):
-            return False
-    return True
+        acc += a[k, j] * 0.0
+    return acc == 0.0
 
 
 @njit(cache=True, parallel=True)
 def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
                   width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
                   depth_tolerance, two_sided, basic):
-    """Per-surfel coefficients ``(N, _NCOEF) f64``, pixel boxes ``(N, 4) i32`` and status."""
+    """Per-surfel coefficients ``(N, _NCOEF) COEF_DTYPE``, pixel boxes ``(N, 4) i32`` and status."""
     n = pos.shape[0]
-    coef = np.empty((n, _NCOEF), np.float64)   # rows of culled surfels stay unset
+    coef = np.empty((n, _NCOEF), COEF_DTYPE)   # rows of culled surfels stay unset
     box = np.empty((n, 4), np.int32)           # x0, x1, y0, y1 inclusive
     status = np.full(n, STATUS_CULLED, np.int8)
     sig2 = sigma_rel * sigma_rel
@@ -208,11 +209,11 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
         c = coef[k]
         c[_MX] = mx
         c[_MY] = my
-        c[_SCALE] = scale
         c[_TC] = tc
-        c[_SIGN] = 1.0 if facing >= 0.0 else -1.0
+        sign = 1.0 if facing >= 0.0 else -1.0
         if basic:
             c[_R2PX] = r_px * r_px
+            c[_AMP] = sign
             bx0, bx1 = mx - r_px, mx + r_px
             by0, by1 = my - r_px, my + r_px
             # the pixel holding the centre is always drawn (no holes from tiny discs)
@@ -231,27 +232,27 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
             c[_M00] = j00 * (i00 * j00 + i01 * j10) + j10 * (i01 * j00 + i11 * j10)
             c[_M01] = j00 * (i00 * j01 + i01 * j11) + j10 * (i01 * j01 + i11 * j11)
             c[_M11] = j01 * (i00 * j01 + i01 * j11) + j11 * (i01 * j01 + i11 * j11)
-            c[_AMP] = sig2 * abs(j00 * j11 - j01 * j10) / math.sqrt(det_s)
+            c[_AMP] = sign * sig2 * abs(j00 * j11 - j01 * j10) / math.sqrt(det_s)
             # ray/plane solve: dual axes (dot(U, Ud) = 1, dot(V, Ud) = 0, dot(n, Ud) = 0)
-            udx = (vy * nz - vz * ny) / n2
-            udy = (vz * nx - vx * nz) / n2
-            udz = (vx * ny - vy * nx) / n2
-            vdx = (ny * uz - nz * uy) / n2
-            vdy = (nz * ux - nx * uz) / n2
-            vdz = (nx * uy - ny * ux) / n2
-            c[_NX], c[_NY] = nx, ny
-            c[_UDX], c[_UDY] = udx, udy
-            c[_VDX], c[_VDY] = vdx, vdy
+            inv_n2 = 1.0 / n2
+            udx = (vy * nz - vz * ny) * inv_n2
+            udy = (vz * nx - vx * nz) * inv_n2
+            udz = (vx * ny - vy * nx) * inv_n2
+            vdx = (ny * uz - nz * uy) * inv_n2
+            vdy = (nz * ux - nx * uz) * inv_n2
+            vdz = (nx * uy - ny * ux) * inv_n2
+            # x, y terms per pixel offset (x right, y down) = camera units × scale
+            c[_NX], c[_NY] = nx * scale, -ny * scale
+            c[_UDX], c[_UDY] = udx * scale, -udy * scale
+            c[_VDX], c[_VDY] = vdx * scale, -vdy * scale
             if ortho:
                 c[_DEN0] = nz
                 c[_CA] = udz
                 c[_CB] = vdz
-                c[_CZ] = -1.0
             else:
                 c[_DEN0] = px * nx + py * ny + pz * nz
                 c[_CA] = px * udx + py * udy + pz * udz
                 c[_CB] = px * vdx + py * vdy + pz * vdz
-                c[_CZ] = tc
             ext = math.sqrt(uz * uz + vz * vz)
             c[_ZLO] = tc - ext
             c[_ZHI] = tc + ext
@@ -300,54 +301,64 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
     return coef, box, status
 
 
-@njit(cache=True)
+#: Surfels are binned in this many contiguous chunks in parallel; a fixed number,
+#: so that the tile lists (and hence the image) do not depend on the thread count.
+_BIN_CHUNKS = 16
+
+
+@njit(cache=True, parallel=True)
 def _bin_kernel(box, status, tiles_x, tiles_y):
     """Tile lists in input order: ``offsets (T+1,) i64`` and ``items (sum,) i32``."""
+    n = box.shape[0]
     n_tiles = tiles_x * tiles_y
-    count = np.zeros(n_tiles + 1, np.int64)
-    for k in range(box.shape[0]):
-        if status[k] != STATUS_DRAWN:
-            continue
-        for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
-            for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
-                count[ty * tiles_x + tx + 1] += 1
+    count = np.zeros((_BIN_CHUNKS, n_tiles), np.int64)
+    for ch in prange(_BIN_CHUNKS):
+        for k in range(ch * n // _BIN_CHUNKS, (ch + 1) * n // _BIN_CHUNKS):
+            if status[k] != STATUS_DRAWN:
+                continue
+            for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
+                for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
+                    count[ch, ty * tiles_x + tx] += 1
+    # chunk ch of tile t starts after all earlier tiles and the earlier chunks of t
+    offsets = np.zeros(n_tiles + 1, np.int64)
+    start = np.empty((_BIN_CHUNKS, n_tiles), np.int64)
+    pos = 0
     for t in range(n_tiles):
-        count[t + 1] += count[t]
-    items = np.empty(count[n_tiles], np.int32)
-    fill = count[:n_tiles].copy()
-    for k in range(box.shape[0]):
-        if status[k] != STATUS_DRAWN:
-            continue
-        for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
-            for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
-                t = ty * tiles_x + tx
-                items[fill[t]] = k
-                fill[t] += 1
-    return count, items
+        offsets[t] = pos
+        for ch in range(_BIN_CHUNKS):
+            start[ch, t] = pos
+            pos += count[ch, t]
+    offsets[n_tiles] = pos
+    items = np.empty(pos, np.int32)
+    for ch in prange(_BIN_CHUNKS):
+        fill = start[ch]
+        for k in range(ch * n // _BIN_CHUNKS, (ch + 1) * n // _BIN_CHUNKS):
+            if status[k] != STATUS_DRAWN:
+                continue
+            for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
+                for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
+                    t = ty * tiles_x + tx
+                    items[fill[t]] = k
+                    fill[t] += 1
+    return offsets, items
 
 
 # ------------------------------------------------------------------ passes 1 and 2
 
-@njit(cache=True, inline="always")
-def _exp_neg(x):
-    """``exp(x)`` for ``x <= 0``; a polynomial on [-2, 0] (the default cutoff, r² <= 4).
+#: Entries of the Gaussian look-up table over r² in [0, cutoff] (as Zwicker et al.
+#: 2001 tabulate it). exp is the most expensive step of pass 2; linear interpolation
+#: in 1024 steps is exact to 5e-7 of the peak, below the float32 accumulation.
+GAUSS_LUT_SIZE = 1024
 
-    libm's exp is the single most expensive step of pass 2; on [-2, 0] the degree-7
-    Taylor series of exp(x/4) around -1/4, raised to the 4th power, is accurate to
-    2e-9 relative — far below the float32 accumulation it feeds.
-    """
-    if x < -2.0:
-        return math.exp(x)
-    t = 0.25 * x + 0.25                       # in [-0.25, 0.25]
-    p = 1.0 + t * (1.0 + t * (0.5 + t * (1.0 / 6.0 + t * (1.0 / 24.0 + t * (
-        1.0 / 120.0 + t * (1.0 / 720.0 + t * (1.0 / 5040.0)))))))
-    p *= 0.7788007830714049                   # exp(-1/4)
-    p *= p
-    return p * p
+
+def _gauss_lut(sigma_rel: float) -> np.ndarray:
+    """``exp(-r²/2)`` at ``GAUSS_LUT_SIZE + 2`` even steps of r² over [0, 1/σ_rel²], f64."""
+    r2 = np.linspace(0.0, 1.0 / sigma_rel ** 2, GAUSS_LUT_SIZE + 1)
+    return np.append(np.exp(-0.5 * r2), 0.0)      # a spare entry: r² == cutoff exactly
 
 
 @njit(cache=True, parallel=True)
-def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
+def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
                    z_prior, z_front, z_any, acc, col, nrm, has_nrm, accumulate):
     """Pass 1 (``accumulate=False``) or pass 2 of the EWA splatting.
 
@@ -361,6 +372,7 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
     """
     n_tiles = offsets.shape[0] - 1
     cut2 = 1.0 / (sigma_rel * sigma_rel)
+    lut_step = (lut.shape[0] - 2) / cut2
     kappa = 0.0 if ortho else 1.0
     frags = np.zeros(n_tiles, np.int64)
     for t in prange(n_tiles):
@@ -374,23 +386,26 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
             y0 = max(box[k, 2], ty0)
             y1 = min(box[k, 3], ty0 + TILE_PX - 1)
             c = coef[k]
-            mx, my, scale, tc = c[_MX], c[_MY], c[_SCALE], c[_TC]
-            nx, ny, den0 = c[_NX], c[_NY], c[_DEN0]
-            udx, udy, ca = c[_UDX], c[_UDY], c[_CA]
-            vdx, vdy, cb = c[_VDX], c[_VDY], c[_CB]
-            m00, m01, m11 = c[_M00], c[_M01], c[_M11]
-            zlo, zhi, cz = c[_ZLO], c[_ZHI], c[_CZ]
-            tol, amp = c[_TOL], c[_AMP]
+            mx, my, tc = np.float64(c[_MX]), np.float64(c[_MY]), np.float64(c[_TC])
+            nx, ny, den0 = np.float64(c[_NX]), np.float64(c[_NY]), np.float64(c[_DEN0])
+            udx, udy, ca = np.float64(c[_UDX]), np.float64(c[_UDY]), np.float64(c[_CA])
+            vdx, vdy, cb = np.float64(c[_VDX]), np.float64(c[_VDY]), np.float64(c[_CB])
+            m00, m01, m11 = np.float64(c[_M00]), np.float64(c[_M01]), np.float64(c[_M11])
+            zlo, zhi = np.float64(c[_ZLO]), np.float64(c[_ZHI])
+            tol, amp_signed = np.float64(c[_TOL]), np.float64(c[_AMP])
+            amp = abs(amp_signed)
+            nsign = 1.0 if amp_signed >= 0.0 else -1.0
+            cz = -1.0 if ortho else tc         # depth term: z = tc - s·cz
             # relative ray/plane solve: offsets from the centre's own ray, so that
             # nothing cancels when the splat is tiny compared with its distance
             tiny = 1e-12 * abs(den0)
             for y in range(y0, y1 + 1):
-                dy = -(y + 0.5 - my) * scale
+                dy = y + 0.5 - my
                 ua_y = dy * udy
                 vb_y = dy * vdy
                 dn_y = dy * ny
                 for x in range(x0, x1 + 1):
-                    dx = (x + 0.5 - mx) * scale
+                    dx = x + 0.5 - mx
                     ua = ua_y + dx * udx
                     vb = vb_y + dx * vdx
                     dn = dn_y + dx * nx
@@ -414,12 +429,14 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
                         if z < z_front[y, x] and a * a + b * b <= 1.0:
                             z_front[y, x] = z
                     elif z <= z_front[y, x] + tol and z < z_prior[y, x]:
-                        w = amp * _exp_neg(-0.5 * r2)
+                        fi = r2 * lut_step
+                        i = int(fi)
+                        w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
                         acc[y, x, 0] += w
                         for j in range(4):
                             acc[y, x, 1 + j] += w * col[k, j]
                         if has_nrm:
-                            ws = w * c[_SIGN]
+                            ws = w * nsign
                             for j in range(3):
                                 acc[y, x, 5 + j] += ws * nrm[k, j]
         frags[t] = nfr
@@ -466,7 +483,7 @@ def _winner_to_acc(winner, coef, col, nrm, has_nrm, acc):
                 acc[y, x, 1 + j] = col[k, j]
             if has_nrm:
                 for j in range(3):
-                    acc[y, x, 5 + j] = coef[k, _SIGN] * nrm[k, j]
+                    acc[y, x, 5 + j] = coef[k, _AMP] * nrm[k, j]
 
 
 # ------------------------------------------------------------------------ pass 3
@@ -622,6 +639,7 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     t0 = time.perf_counter()
     has_nrm = surfels.normals is not None
     nrm = surfels.normals if has_nrm else np.zeros((1, 3), np.float32)
+    shaded = has_nrm and shade is not None        # normals are only needed to shade
     basic = quality == "basic"
     view = np.ascontiguousarray(camera.view_matrix()[:3, :4])
     coef, box, status = _setup_kernel(
@@ -646,11 +664,11 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         winner = np.full((h, w), -1, np.int32)
         frags = _basic_kernel(coef, box, offsets, items, tiles_x, z_front, winner)
         t2 = time.perf_counter()
-        _winner_to_acc(winner, coef, surfels.colors, nrm, has_nrm, acc)
+        _winner_to_acc(winner, coef, surfels.colors, nrm, shaded, acc)
     else:
         args = (coef, box, offsets, items, tiles_x, bool(camera.orthographic),
-                float(camera.near), float(kernel_sigma_rel), z_prior, z_front, z_any, acc,
-                surfels.colors, nrm, has_nrm)
+                float(camera.near), float(kernel_sigma_rel), _gauss_lut(kernel_sigma_rel),
+                z_prior, z_front, z_any, acc, surfels.colors, nrm, shaded)
         frags = _raster_kernel(*args, False)
         # the front surface is the nearest kernel core; pixels reached only by the
         # low-pass fringe (sparse sub-pixel splats) fall back to the nearest fringe
@@ -662,7 +680,7 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     stats.t_depth_s, stats.t_accum_s = t2 - t1, t3 - t2
     if weight_out is not None:
         weight_out[...] = acc[..., 0]
-    if shade is not None and has_nrm:
+    if shaded:
         _shade_in_place(acc, z_front, camera, shade)
     _resolve_kernel(acc, z_front, fb.color, fb.depth)
     stats.t_resolve_s = time.perf_counter() - t3

@@ -1,0 +1,276 @@
+"""EWA splatting: the numba kernel against its slow twin and against analytic answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pyafx.drawables import Surfels
+from pyafx.render.camera import Camera
+from pyafx.render.framebuffer import Framebuffer
+from pyafx.render.reference.splat import splat_reference
+from pyafx.render.splat import splat
+
+BG = (0.1, 0.2, 0.3, 1.0)
+
+
+# ------------------------------------------------------------------ scene helpers
+
+def sphere(n: int, radius: float, centre, splat_radius: float, rng) -> Surfels:
+    """Fibonacci-sphere surfels with random elliptical tangent axes and colours."""
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    th = np.pi * (1 + 5 ** 0.5) * i
+    nrm = np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], 1)
+    a = np.cross(nrm, [0.3, 0.5, 0.8])
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    b = np.cross(nrm, a)
+    ang = rng.uniform(0, np.pi, (n, 1))
+    u = (np.cos(ang) * a + np.sin(ang) * b) * splat_radius * rng.uniform(0.8, 1.4, (n, 1))
+    v = (-np.sin(ang) * a + np.cos(ang) * b) * splat_radius * rng.uniform(0.8, 1.4, (n, 1))
+    col = np.concatenate([rng.uniform(0, 1, (n, 3)), np.ones((n, 1))], 1)
+    return Surfels(np.asarray(centre) + radius * nrm, col, u, v, nrm)
+
+
+def plane(x_range, y_range, z: float, spacing: float, color, normal_sign: float = 1.0) -> Surfels:
+    """A regular grid of circular surfels on z = const; cutoff radius = spacing."""
+    xs = np.arange(x_range[0] + spacing / 2, x_range[1], spacing)
+    ys = np.arange(y_range[0] + spacing / 2, y_range[1], spacing)
+    x, y = (g.ravel() for g in np.meshgrid(xs, ys))
+    n = len(x)
+    return Surfels(np.stack([x, y, np.full(n, z)], 1), np.tile(color, (n, 1)),
+                   np.tile([spacing, 0, 0], (n, 1)), np.tile([0, normal_sign * spacing, 0], (n, 1)),
+                   np.tile([0, 0, normal_sign], (n, 1)))
+
+
+def top_camera(size=48, ortho=True, **kw) -> Camera:
+    return Camera(position=(0, 0, 5), width_px=size, height_px=size, orthographic=ortho,
+                  ortho_size=4.0, **kw)
+
+
+def render(surfels, cam, fn=splat, fb=None, **kw):
+    fb = fb or Framebuffer.create(cam.width_px, cam.height_px, BG)
+    w = np.zeros((cam.height_px, cam.width_px), np.float32)
+    stats = fn(surfels, cam, fb, weight_out=w, **kw)
+    return fb, w, stats
+
+
+def lambert(positions, normals, colors):
+    light = np.array([0.3, 0.4, 0.866], np.float32)
+    out = colors.copy()
+    out[:, :3] *= np.clip(normals @ light, 0, 1)[:, None]
+    return out
+
+
+# ------------------------------------------------------------- twin agreement
+
+TWIN_CASES = [(q, o) for q in ("ewa", "basic") for o in (False, True)]
+
+
+@pytest.mark.parametrize("quality,ortho", TWIN_CASES)
+def test_fast_matches_twin(quality, ortho):
+    rng = np.random.default_rng(7)
+    s = Surfels.concatenate([sphere(260, 1.0, (0, 0, 0), 0.25, rng),
+                             sphere(140, 0.5, (0.6, 0.3, 0.9), 0.15, rng)])
+    cam = Camera(position=(0.2, -0.1, 4), width_px=64, height_px=48, orthographic=ortho,
+                 ortho_size=3.0)
+    fa, wa, sa = render(s, cam, quality=quality)
+    fb, wb, sb = render(s, cam, splat_reference, quality=quality)
+    assert (sa.n_splats, sa.n_culled, sa.n_invalid, sa.n_fragments) == \
+        (sb.n_splats, sb.n_culled, sb.n_invalid, sb.n_fragments)
+    assert sa.n_splats > 100 and sa.n_culled > 100       # front drawn, back culled
+    assert np.abs(fa.color - fb.color).max() <= 1e-4
+    assert np.abs(wa - wb).max() <= 1e-4
+    drawn = np.isfinite(fb.depth)
+    assert np.array_equal(np.isfinite(fa.depth), drawn) and drawn.mean() > 0.2
+    assert np.abs(fa.depth[drawn] - fb.depth[drawn]).max() <= 1e-4
+
+
+def test_fast_matches_twin_shaded_two_sided_close_splats():
+    """Two-sided, lit, and large tilted splats crossing the near plane."""
+    rng = np.random.default_rng(3)
+    s = Surfels.concatenate([
+        sphere(200, 1.0, (0, 0, 0), 0.3, rng),
+        Surfels([[0.0, 0.0, 3.0]], [[1, 0.5, 0, 1]], [[0, 1.5, 1.5]], [[-1.5, 0, 0]],
+                [[0, -0.7071, 0.7071]])])
+    cam = Camera(position=(0, 0, 4), width_px=40, height_px=40, near=0.1)
+    fa, wa, sa = render(s, cam, two_sided=True, shade=lambert)
+    fb, wb, sb = render(s, cam, splat_reference, two_sided=True, shade=lambert)
+    assert sa.n_culled == sb.n_culled == 0
+    assert np.abs(fa.color - fb.color).max() <= 1e-4
+    assert np.abs(wa - wb).max() <= 1e-4
+    assert np.nanmin(np.where(np.isfinite(fa.depth), fa.depth, np.nan)) >= cam.near
+
+
+# --------------------------------------------------------------- known answers
+
+@pytest.mark.parametrize("lowpass", [1.0, 0.0])
+def test_single_splat_weight_is_gaussian_with_lowpass_variance(lowpass):
+    cam = top_camera(64)                         # 16 px per unit
+    sigma_px = 5.0
+    r_cut = 2 * sigma_px / cam.px_per_unit       # cutoff radius = 2σ (SPEC.md §2.2)
+    centre = np.array([0.13, -0.07, 0.0])
+    s = Surfels([centre], [[1, 1, 1, 1]], [[r_cut, 0, 0]], [[0, r_cut, 0]])
+    _, w, _ = render(s, cam, lowpass_var_px2=lowpass)
+    var = sigma_px ** 2 + lowpass                # kernel ⊛ low-pass
+    mx, my = 32 + centre[0] * cam.px_per_unit, 32 - centre[1] * cam.px_per_unit
+    ys, xs = np.mgrid[0:64, 0:64] + 0.5
+    d2 = (xs - mx) ** 2 + (ys - my) ** 2
+    expected = sigma_px ** 2 / var * np.exp(-d2 / (2 * var)) * (d2 <= 4 * var)
+    away = np.abs(d2 - 4 * var) > 1e-3           # ignore the exact cutoff edge
+    assert np.abs(w - expected)[away].max() < 2e-6
+    inside = w > 0
+    slope = np.polyfit(d2[inside], np.log(w[inside]), 1)[0]
+    assert slope == pytest.approx(-1 / (2 * var), rel=1e-4)
+
+
+def tilted_view(size=64):
+    theta = np.arctan2(3, 4)
+    return Camera(position=(0, -3, 4), orientation=(1, 0, 0, theta), width_px=size,
+                  height_px=size)
+
+
+def analytic_plane_depth(cam: Camera, z_plane: float) -> np.ndarray:
+    d = cam.ray_directions()
+    t = (z_plane - cam.position[2]) / d[..., 2]
+    forward = cam.rotation @ [0, 0, -1]
+    return t * (d @ forward)
+
+
+def test_dense_plane_has_no_holes_exact_colour_and_analytic_depth():
+    cam = tilted_view()
+    color = (0.2, 0.6, 0.9, 1.0)
+    s = plane((-5, 5), (-3, 5), 0.0, 0.05, color)
+    fb, w, stats = render(s, cam)
+    assert stats.n_invalid == 0 and stats.n_splats > 10000
+    assert (w > 0).all()
+    assert np.abs(fb.color - np.asarray(color, np.float32)).max() < 1e-5
+    np.testing.assert_allclose(fb.depth, analytic_plane_depth(cam, 0.0), rtol=2e-5)
+
+
+def test_front_plane_hides_back_plane():
+    cam = top_camera()
+    back = plane((-3, 3), (-3, 3), 0.0, 0.1, (0, 0, 1, 1))
+    front = plane((-3, 0), (-3, 3), 1.0, 0.1, (1, 0, 0, 1))
+    fb, _, _ = render(Surfels.concatenate([back, front]), cam)
+    np.testing.assert_allclose(fb.color[:, :20], np.tile([1, 0, 0, 1], (48, 20, 1)), atol=1e-6)
+    np.testing.assert_allclose(fb.color[:, 28:], np.tile([0, 0, 1, 1], (48, 20, 1)), atol=1e-6)
+    np.testing.assert_allclose(fb.depth[:, :20], 4.0, rtol=1e-6)
+    np.testing.assert_allclose(fb.depth[:, 28:], 5.0, rtol=1e-6)
+
+
+def test_backface_culling_and_two_sided():
+    cam = top_camera()
+    away = plane((-3, 3), (-3, 3), 0.0, 0.1, (1, 0, 0, 1), normal_sign=-1.0)
+    fb, w, stats = render(away, cam)
+    assert stats.n_splats == 0 and stats.n_culled == len(away)
+    assert (w == 0).all() and np.isinf(fb.depth).all()
+    assert np.allclose(fb.color, BG)
+    facing = plane((-3, 3), (-3, 3), 0.0, 0.1, (1, 0, 0, 1))
+    _, _, on_screen = render(facing, cam)             # the rest is off-screen
+    fb, _, stats = render(away, cam, two_sided=True)
+    assert stats.n_splats == on_screen.n_splats > 1000
+    assert np.allclose(fb.color, (1, 0, 0, 1), atol=1e-6)
+
+
+@pytest.mark.parametrize("quality", ["ewa", "basic"])
+def test_prefilled_depth_occludes_splats_behind_it(quality):
+    cam = top_camera()
+    fb = Framebuffer.create(48, 48, BG)
+    fb.depth[:, :24] = 3.0                   # a "triangle" at z = 2, left half
+    s = Surfels.concatenate([plane((-3, 3), (-3, 3), 0.0, 0.1, (0, 1, 0, 1)),
+                             plane((-3, 3), (-3, -1), 4.5, 0.1, (1, 1, 0, 1))])
+    render(s, cam, fb=fb, quality=quality)
+    # rows 24..33: world y in (-1, 0], below the "triangle" and above the near strip
+    np.testing.assert_allclose(fb.color[24:34, :20], np.tile(BG, (10, 20, 1)), atol=1e-6)
+    np.testing.assert_allclose(fb.depth[24:34, :20], 3.0)
+    np.testing.assert_allclose(fb.color[:20, 28:], np.tile([0, 1, 0, 1], (20, 20, 1)), atol=1e-6)
+    np.testing.assert_allclose(fb.depth[:20, 28:], 5.0, rtol=1e-6)
+    # the near strip (depth 0.5) covers the bottom rows everywhere, triangle or not
+    np.testing.assert_allclose(fb.color[-10:], np.tile([1, 1, 0, 1], (10, 48, 1)), atol=1e-6)
+
+
+def test_invalid_and_behind_camera_surfels_are_skipped():
+    cam = top_camera(32, ortho=False)
+    nan = np.nan
+    # valid, NaN position, inf axis, zero axis, parallel axes, behind the eye
+    pos = [[0, 0, 0], [nan, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 9]]
+    au = [[0.3, 0, 0], [0.3, 0, 0], [np.inf, 0, 0], [0, 0, 0], [0.3, 0, 0], [0.3, 0, 0]]
+    av = [[0, 0.3, 0], [0, 0.3, 0], [0, 0.3, 0], [0, 0.3, 0], [0.6, 0, 0], [0, 0.3, 0]]
+    col = np.tile([1.0, 0, 0, 1], (6, 1))
+    for quality in ("ewa", "basic"):
+        fb, _, stats = render(Surfels(pos, col, au, av), cam, quality=quality)
+        assert (stats.n_splats, stats.n_invalid, stats.n_culled) == (1, 4, 1)
+        assert np.allclose(fb.color[16, 16], (1, 0, 0, 1))
+        assert np.isfinite(fb.color).all()
+
+
+def test_empty_input_draws_nothing():
+    cam = top_camera()
+    fb, w, stats = render(Surfels.empty(), cam)
+    assert stats.n_splats == stats.n_fragments == 0
+    assert np.allclose(fb.color, BG) and np.isinf(fb.depth).all() and (w == 0).all()
+
+
+def test_basic_draws_opaque_discs_of_projected_radius():
+    cam = top_camera(64)
+    r_px = 7.3
+    s = Surfels([[0.05, 0.02, 0]], [[0.5, 0.25, 1, 1]], [[r_px / 16, 0, 0]], [[0, 0.5 * r_px / 16, 0]])
+    fb, _, stats = render(s, cam, quality="basic")
+    mx, my = 32 + 0.05 * 16, 32 - 0.02 * 16
+    ys, xs = np.mgrid[0:64, 0:64] + 0.5
+    disc = (xs - mx) ** 2 + (ys - my) ** 2 <= r_px ** 2
+    drawn = np.isfinite(fb.depth)
+    assert np.array_equal(drawn, disc) and stats.n_fragments == disc.sum()
+    assert np.allclose(fb.color[drawn], (0.5, 0.25, 1, 1)) and np.allclose(fb.depth[drawn], 5.0)
+
+
+# ------------------------------------------------------------- anti-aliasing
+
+def _checker(x, y, square=0.25):
+    return np.where((np.floor(x / square) + np.floor(y / square)) % 2 == 0, 0.9, 0.1)
+
+
+def test_ewa_antialiases_a_grazing_checkerboard(tmp_path):
+    """Plane z=0 seen 75° from its normal, sampled as surfels; vs a 16×16 ray-cast."""
+    size, height, spacing = 128, 1.0, 0.02
+    cam = Camera(position=(0, 0, height), orientation=(1, 0, 0, np.radians(75)),
+                 fov_rad=np.radians(24), width_px=size, height_px=size, near=0.05)
+    xs = np.arange(-4.5, 4.5, spacing) + spacing / 2
+    ys = np.arange(1.5, 20.0, spacing) + spacing / 2
+    x, y = (g.ravel() for g in np.meshgrid(xs, ys))
+    c = _checker(x, y)
+    n = len(x)
+    s = Surfels(np.stack([x, y, 0 * x], 1), np.stack([c, c, c, np.ones(n)], 1),
+                np.tile([spacing, 0, 0], (n, 1)), np.tile([0, spacing, 0], (n, 1)),
+                np.tile([0, 0, 1.0], (n, 1)))
+    # reference: 16×16 rays per pixel against the analytic checkerboard
+    ss = 16
+    ref = np.zeros((size, size))
+    rows, cols = np.mgrid[0:size, 0:size].astype(np.float64)
+    for j in range(ss):
+        for i in range(ss):
+            px = cols + (i + 0.5) / ss - size / 2
+            py = rows + (j + 0.5) / ss - size / 2
+            d = np.stack([px / cam.focal_px, -py / cam.focal_px, -np.ones_like(px)], -1)
+            d = d @ cam.rotation.T
+            t = -height / d[..., 2]
+            ref += _checker(t * d[..., 0], t * d[..., 1])
+    ref /= ss * ss
+
+    def psnr_db(**kw):
+        fb = Framebuffer.create(size, size, (0, 0, 0, 1))
+        splat(s, cam, fb, **kw)
+        img = fb.color[..., 0]
+        from PIL import Image
+        name = "_".join(f"{k}{v}" for k, v in kw.items()) or "ewa"
+        Image.fromarray((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)).save(tmp_path / f"{name}.png")
+        return 10 * np.log10(1.0 / np.mean((img - ref) ** 2))
+
+    ewa = psnr_db()
+    ewa_soft = psnr_db(lowpass_var_px2=0.25)
+    no_lowpass = psnr_db(lowpass_var_px2=0.0)
+    basic = psnr_db(quality="basic")
+    # measured on this scene: ewa 17.4, λ=0.25 20.6, no low-pass 15.1, basic 8.7 dB
+    assert ewa > no_lowpass + 1.5 and ewa > basic + 5
+    assert ewa_soft > no_lowpass + 3 and ewa_soft > 20

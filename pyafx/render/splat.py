@@ -64,6 +64,10 @@ TILE_PX = 32
 #: Default Gaussian σ relative to the cutoff radius (SPEC.md §2.2: cutoff at 2σ).
 KERNEL_SIGMA_REL = 0.5
 
+#: LLVM fast-math flags for the hot kernels: contraction into FMAs, reassociation,
+#: reciprocals — but not 'nnan'/'ninf': depth buffers hold inf, inputs may hold NaN.
+_FAST = {"contract", "reassoc", "arcp", "nsz", "afn"}
+
 #: Per-surfel status codes written by the setup kernel.
 STATUS_DRAWN, STATUS_CULLED, STATUS_INVALID = 0, 1, 2
 
@@ -130,7 +134,7 @@ def _finite_row(a, k):
     return acc == 0.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_FAST)
 def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
                   width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
                   depth_tolerance, two_sided, basic):
@@ -357,7 +361,7 @@ def _gauss_lut(sigma_rel: float) -> np.ndarray:
     return np.append(np.exp(-0.5 * r2), 0.0)      # a spare entry: r² == cutoff exactly
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_FAST)
 def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
                    z_prior, z_front, z_any, acc, col, nrm, has_nrm, accumulate):
     """Pass 1 (``accumulate=False``) or pass 2 of the EWA splatting.

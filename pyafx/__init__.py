@@ -17,8 +17,9 @@ from .scene import nodes as _nodes  # noqa: F401  (registers node tables)
 from .scene.node import Node
 from .scene.scene import Scene
 from .scene.validate import validate, check
+from . import render  # a callable package: pyafx.render(scene, ...) -> (H, W, 4) image
 
 __version__ = "0.1.0"
 
-__all__ = ["load", "loads", "dump", "dumps", "validate", "check", "Node", "Scene",
+__all__ = ["load", "loads", "dump", "dumps", "validate", "check", "render", "Node", "Scene",
            "PyafxError", "ParseError", "ValidationError", "ValidationErrors", "__version__"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 
 #: Modules under pyafx.commands that add subcommands.
-MODULES: list[str] = []
+MODULES: list[str] = ["render"]
 
 
 def registrars():

@@ -1,0 +1,98 @@
+"""``pyafx render`` (one image) and ``pyafx animate`` (GIF / MP4)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..errors import RenderError
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise click.BadParameter(f"expected WIDTHxHEIGHT, got {text!r}") from None
+    return w, h
+
+
+def _color(text: str | None):
+    if text is None:
+        return None
+    t = text.strip()
+    if t.startswith("#") and len(t) in (7, 9):
+        vals = [int(t[i:i + 2], 16) / 255 for i in range(1, len(t), 2)]
+    else:
+        try:
+            vals = [float(v) for v in t.replace(",", " ").split()]
+        except ValueError:
+            raise click.BadParameter(f"expected '#RRGGBB[AA]' or 'r g b [a]' in 0..1, got {text!r}") from None
+    if len(vals) == 3:
+        vals.append(1.0)
+    if len(vals) != 4:
+        raise click.BadParameter(f"expected 3 or 4 colour components, got {text!r}")
+    return tuple(vals)
+
+
+def _common(f):
+    opts = [
+        click.option("--size", default="512x512", show_default=True, help="Image size WIDTHxHEIGHT."),
+        click.option("--viewpoint", default=None, help="DEF name of the Viewpoint to use."),
+        click.option("--camera", default=None, help='Camera "x y z | ax ay az angle | fov".'),
+        click.option("--quality", type=click.Choice(["ewa", "basic"]), default="ewa", show_default=True,
+                     help="DIBR rendering: EWA surface splatting or the standard's basic rendering."),
+        click.option("--background", default=None, help="Background '#RRGGBB[AA]' or 'r g b [a]'."),
+        click.option("--supersample", default=1, show_default=True, type=click.IntRange(1, 8),
+                     help="Render N times larger and filter down."),
+        click.option("--dibr-lighting", is_flag=True, help="Light DIBR samples with the scene's lights."),
+        click.option("--allow-outside", is_flag=True, help="Let the scene read files outside its folder tree."),
+    ]
+    for o in reversed(opts):
+        f = o(f)
+    return f
+
+
+def _render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside):
+    return dict(size=_size(size), viewpoint=viewpoint, camera=camera, quality=quality,
+                background=_color(background), supersample=supersample, dibr_lighting=dibr_lighting,
+                allow_outside=allow_outside)
+
+
+def register(main: click.Group) -> None:
+    @main.command()
+    @click.argument("scene_file", type=click.Path(dir_okay=False))
+    @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output PNG.")
+    @click.option("--time", "time_s", default=0.0, show_default=True, help="Scene time in seconds.")
+    @_common
+    def render(scene_file, output, time_s, **kw):
+        """Render SCENE_FILE to a PNG image."""
+        from .. import load
+        from ..render.scene import render as do_render, save_png
+
+        if Path(output).suffix.lower() != ".png":
+            raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")
+        scene = load(scene_file, allow_outside=kw["allow_outside"])
+        img = do_render(scene, time=time_s, **_render_kwargs(**kw))
+        save_png(output, img)
+        for w in scene.warnings:
+            click.echo(f"warning: {w}", err=True)
+        click.echo(f"wrote {output} ({img.shape[1]}x{img.shape[0]})")
+
+    @main.command()
+    @click.argument("scene_file", type=click.Path(dir_okay=False))
+    @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .gif or .mp4.")
+    @click.option("--duration", default=None, type=float, help="Seconds (default: the scene's animation length).")
+    @click.option("--fps", default=12, show_default=True, type=click.IntRange(1, 120))
+    @click.option("--orbit", is_flag=True, help="Circle the camera once around the scene.")
+    @_common
+    def animate(scene_file, output, duration, fps, orbit, **kw):
+        """Render SCENE_FILE over time to an animated GIF or MP4."""
+        from .. import load
+        from ..render.animate import animate as do_animate
+
+        scene = load(scene_file, allow_outside=kw["allow_outside"])
+        n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
+                       progress=True, **_render_kwargs(**kw))
+        click.echo(f"wrote {output} ({n} frames)")

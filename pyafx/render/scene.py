@@ -1,0 +1,330 @@
+"""Render a scene: one traversal turns every drawable into the renderer's currency.
+
+Shapes and evaluated MorphShapes become :class:`~pyafx.drawables.TriangleMesh`
+(and line / point sets) via :mod:`.tessellate`; every DepthImageV2 group becomes
+:class:`~pyafx.drawables.Surfels` via :func:`pyafx.dibr.decode_objects`. Both
+write one :class:`~.framebuffer.Framebuffer` with a shared depth buffer:
+opaque meshes first, then splats, then transparent meshes back to front.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import RenderError
+from ..geometry import apply, rotation_matrix, transform_matrix
+from ..scene.node import Node
+from ..scene.scene import Scene
+from .camera import Camera
+from .framebuffer import DEFAULT_MAX_PIXELS, Framebuffer
+
+_GROUPS = ("Group", "OrderedGroup", "Transform")
+
+
+class RenderedImage(np.ndarray):
+    """An ``(H, W, 4) float32`` RGBA array that shows itself as a picture in notebooks."""
+
+    def _repr_png_(self) -> bytes:
+        import io
+
+        from PIL import Image
+
+        a = np.asarray(self)
+        buf = io.BytesIO()
+        Image.fromarray((np.clip(a, 0, 1) * 255 + 0.5).astype(np.uint8)).save(buf, format="PNG")
+        return buf.getvalue()
+
+
+@dataclass
+class Collected:
+    """What one traversal of the scene found (world space)."""
+
+    shapes: list[tuple[Node, np.ndarray]] = field(default_factory=list)
+    lights: list = field(default_factory=list)
+    viewpoints: list[tuple[Node, np.ndarray]] = field(default_factory=list)
+    headlight: bool = True
+    avatar_near: float | None = None
+    visibility_limit: float = 0.0
+    background: tuple | None = None
+    points: list[np.ndarray] = field(default_factory=list)   # for framing the scene
+
+
+def collect(scene: Scene, time_s: float = 0.0) -> Collected:
+    """Walk the scene graph once: shapes with their world matrices, lights, viewpoints.
+
+    MorphShapes are evaluated at their current weights (the caller passes the
+    scene at the frame's time).
+    """
+    from ..morph import evaluate
+
+    out = Collected()
+    nav_seen = bg_seen = False
+
+    def visit(node: Node | None, m: np.ndarray, depth: int) -> None:
+        nonlocal nav_seen, bg_seen
+        if node is None or depth > 400:
+            return
+        t = node.decl.name
+        if t == "Transform":
+            m = m @ transform_matrix(node.get("translation"), node.get("rotation"), node.get("scale"),
+                                     node.get("scaleOrientation"), node.get("center"))
+        if t in _GROUPS:
+            for child in node.get("children"):
+                visit(child, m, depth + 1)
+        elif t == "Shape":
+            out.shapes.append((node, m))
+        elif t == "MorphShape":
+            if node.get("baseShape") is not None:
+                shape = evaluate(node)
+                # nested MorphShapes evaluate to Shapes; anything else is drawn as it is
+                out.shapes.append((shape, m))
+        elif t == "DepthImageV2":
+            out.points.append(apply(m, node.get("position")[None]))
+        elif t == "Viewpoint":
+            out.viewpoints.append((node, m))
+        elif t == "NavigationInfo" and not nav_seen:
+            nav_seen = True
+            out.headlight = bool(node.get("headlight"))
+            avatar = node.get("avatarSize")
+            if len(avatar):
+                out.avatar_near = float(avatar[0]) / 2
+            out.visibility_limit = float(node.get("visibilityLimit"))
+        elif t == "Background" and not bg_seen:
+            bg_seen = True
+            sky = node.get("skyColor")
+            if len(sky):
+                out.background = (*sky[0].tolist(), 1.0)
+        elif t in ("DirectionalLight", "PointLight", "SpotLight") and node.get("on"):
+            out.lights.append(_light(node, m))
+
+    for root in scene.roots:
+        visit(root, np.eye(4), 0)
+    return out
+
+
+def _light(node: Node, m: np.ndarray):
+    """A light node → the shading module's light, in world space.
+
+    Decision (docs/decisions.md): every light lights the whole scene (VRML97 scopes
+    DirectionalLight to its siblings; the scenes we target rely on global lights).
+    """
+    from . import shading
+
+    t = node.decl.name
+    common = dict(color=tuple(node.get("color").tolist()), intensity=float(node.get("intensity")),
+                  ambient_intensity=float(node.get("ambientIntensity")))
+    lin = m[:3, :3]
+    if t == "DirectionalLight":
+        d = lin @ node.get("direction").astype(np.float64)
+        return shading.DirectionalLight(direction=tuple(d / max(np.linalg.norm(d), 1e-30)), **common)
+    loc = tuple(apply(m, node.get("location")[None])[0])
+    scale = float(np.cbrt(abs(np.linalg.det(lin)))) or 1.0
+    att = tuple(node.get("attenuation").tolist())
+    if t == "PointLight":
+        return shading.PointLight(location=loc, attenuation=att, radius=float(node.get("radius")) * scale,
+                                  **common)
+    d = lin @ node.get("direction").astype(np.float64)
+    return shading.SpotLight(location=loc, direction=tuple(d / max(np.linalg.norm(d), 1e-30)),
+                             attenuation=att, radius=float(node.get("radius")) * scale,
+                             beam_width=float(node.get("beamWidth")),
+                             cut_off_angle=float(node.get("cutOffAngle")), **common)
+
+
+# ------------------------------------------------------------------ cameras
+def parse_camera(text: str, width_px: int, height_px: int) -> Camera:
+    """``"x y z | ax ay az angle | fov"`` (the last two parts optional) → Camera.
+
+    Examples
+    --------
+    >>> c = parse_camera("0 0 5 | 0 1 0 0.5 | 0.6", 64, 32)
+    >>> c.position, c.orientation, c.fov_rad
+    ((0.0, 0.0, 5.0), (0.0, 1.0, 0.0, 0.5), 0.6)
+    """
+    parts = [p.strip() for p in text.split("|")]
+    try:
+        pos = tuple(float(v) for v in parts[0].split())
+        rot = tuple(float(v) for v in parts[1].split()) if len(parts) > 1 and parts[1] else (0.0, 0.0, 1.0, 0.0)
+        fov = float(parts[2]) if len(parts) > 2 and parts[2] else np.pi / 4
+    except ValueError:
+        raise RenderError(f"bad camera {text!r}: expected 'x y z | ax ay az angle | fov'") from None
+    if len(pos) != 3 or len(rot) != 4 or not 0 < fov < np.pi:
+        raise RenderError(f"bad camera {text!r}: expected 'x y z | ax ay az angle | fov' with 0 < fov < pi")
+    return Camera(position=pos, orientation=rot, fov_rad=fov, width_px=width_px, height_px=height_px)
+
+
+def scene_bounds(meshes, surfels, extra_points) -> tuple[np.ndarray, np.ndarray] | None:
+    pts = [m.positions for m in meshes if len(m.positions)]
+    pts += [s.positions for s in surfels if len(s)]
+    pts += [p for p in extra_points if len(p)]
+    if not pts:
+        return None
+    allp = np.concatenate([np.asarray(p, np.float64).reshape(-1, 3) for p in pts])
+    allp = allp[np.isfinite(allp).all(axis=1)]
+    if not len(allp):
+        return None
+    return allp.min(axis=0), allp.max(axis=0)
+
+
+def framing_camera(bounds, width_px: int, height_px: int, fov_rad: float = np.pi / 4,
+                   direction=(0.0, 0.0, -1.0), orientation=(0.0, 0.0, 1.0, 0.0)) -> Camera:
+    """A camera that frames a bounding box, looking along ``direction`` (default from +Z)."""
+    if bounds is None:
+        lo, hi = np.array([-1.0, -1, -1]), np.array([1.0, 1, 1])
+    else:
+        lo, hi = bounds
+    center = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
+    dist = radius / np.sin(fov_rad / 2) * 1.05
+    d = np.asarray(direction, np.float64)
+    eye = center - d / np.linalg.norm(d) * dist
+    return Camera(position=tuple(eye), orientation=tuple(orientation), fov_rad=fov_rad,
+                  width_px=width_px, height_px=height_px, near=max(dist - radius * 1.5, dist * 1e-3),
+                  far=dist + radius * 1.5)
+
+
+def viewpoint_camera(vp: Node, m: np.ndarray, width_px: int, height_px: int, near: float, far: float) -> Camera:
+    """A Viewpoint (with its parent transform) → Camera."""
+    from ..geometry import rotation_from_matrix
+
+    pos = apply(m, vp.get("position")[None])[0]
+    R = m[:3, :3] @ rotation_matrix(vp.get("orientation"))
+    # remove scale from the parent transform (cameras have none)
+    u, _, vt = np.linalg.svd(R)
+    R = u @ vt
+    return Camera(position=tuple(pos), orientation=tuple(rotation_from_matrix(R)),
+                  fov_rad=float(vp.get("fieldOfView")), width_px=width_px, height_px=height_px,
+                  near=near, far=far)
+
+
+# ------------------------------------------------------------------- render
+def render(scene: Scene, *, size: tuple[int, int] = (512, 512), camera: Camera | str | None = None,
+           viewpoint: str | None = None, time: float = 0.0, quality: str = "ewa",
+           background=None, supersample: int = 1, dibr_lighting: bool = False,
+           two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
+           max_pixels: int = DEFAULT_MAX_PIXELS) -> RenderedImage:
+    """Render ``scene`` at ``time`` seconds to an ``(H, W, 4) float32`` RGBA image.
+
+    Parameters
+    ----------
+    size : (width, height)
+    camera : Camera or str, optional
+        A camera, or ``"x y z | ax ay az angle | fov"``. Default: the Viewpoint named
+        by ``viewpoint``, else the scene's first Viewpoint, else a view framing the
+        scene's bounding box from +Z.
+    time : float
+        Scene time (s): timed commands, weight tracks, interpolators, movies.
+    quality : {'ewa', 'basic'}
+        DIBR rendering: EWA surface splatting, or the standard's basic rendering.
+    background : RGBA tuple, optional
+        Default: the first Background's sky colour, else transparent black.
+    supersample : int
+        Render N× larger and box-filter down (anti-aliased edges).
+    dibr_lighting : bool
+        Light DIBR samples with the scene's lights (they are shown as captured by default).
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }')
+    >>> img = render(s, size=(32, 24))
+    >>> img.shape, float(img[12, 16, 3])
+    ((24, 32, 4), 1.0)
+    """
+    from ..dibr import decode_objects
+    from ..scene.timeline import scene_at
+    from . import shading
+    from .mesh_draw import draw_lines, draw_meshes, draw_points, mesh_is_transparent
+    from .raster import downsample_box
+    from .splat import splat
+    from .tessellate import LineSet, PointSet_, RenderContext, shape_drawables
+
+    if quality not in ("ewa", "basic"):
+        raise RenderError(f"quality must be 'ewa' or 'basic', got {quality!r}")
+    w, h = (int(v) for v in size)
+    ss = int(supersample)
+    if ss < 1 or ss > 8:
+        raise RenderError(f"supersample must be 1..8, got {ss}")
+    if w < 1 or h < 1 or w * h * ss * ss > max_pixels:
+        raise RenderError(f"image size {w}x{h} (x{ss} supersampling) is outside 1x1 .. {max_pixels} pixels "
+                          f"(raise max_pixels to allow it)")
+    state = scene_at(scene, float(time))
+    found = collect(state, time)
+    ctx = RenderContext(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside)
+    meshes, lines, points = [], [], []
+    for shape, m in found.shapes:
+        for d in shape_drawables(shape, m, ctx):
+            (lines if isinstance(d, LineSet) else points if isinstance(d, PointSet_) else meshes).append(d)
+    objects = decode_objects(state, time, allow_outside=allow_outside, base_dir=scene.base_dir)
+    surfels = [s for _, s in objects if len(s)]
+
+    W, H = w * ss, h * ss
+    cam = _choose_camera(camera, viewpoint, found, meshes, surfels, W, H)
+    bg = background if background is not None else (found.background or (0.0, 0.0, 0.0, 0.0))
+    fb = Framebuffer.create(W, H, background=bg, max_pixels=max_pixels)
+    lights = list(found.lights)
+    if found.headlight:
+        lights.append(shading.headlight(cam))
+    opaque = [m for m in meshes if not mesh_is_transparent(m)]
+    transparent = [m for m in meshes if mesh_is_transparent(m)]
+    draw_meshes(opaque, cam, fb, lights, time=float(time))
+    for ls in lines:
+        draw_lines(ls.positions, cam, fb, ls.colors)
+    for ps in points:
+        draw_points(ps.positions, cam, fb, ps.colors)
+    shade = shading.make_point_shader(lights, cam.position) if dibr_lighting else None
+    for s in surfels:
+        splat(s, cam, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)
+    if transparent:
+        draw_meshes(transparent, cam, fb, lights, time=float(time))
+    img = fb.color if ss == 1 else downsample_box(fb.color, ss)
+    for wmsg in ctx.warnings:
+        if wmsg not in scene.warnings:
+            scene.warnings.append(wmsg)
+    return np.ascontiguousarray(img, dtype=np.float32).view(RenderedImage)
+
+
+def _choose_camera(camera, viewpoint, found: Collected, meshes, surfels, W: int, H: int) -> Camera:
+    bounds = scene_bounds(meshes, surfels, found.points)
+    if isinstance(camera, Camera):
+        return camera.with_size(W, H)
+    if isinstance(camera, str):
+        cam = parse_camera(camera, W, H)
+        return _with_clip(cam, bounds, found)
+    if viewpoint is not None:
+        for vp, m in found.viewpoints:
+            if vp.def_name == viewpoint:
+                return _with_clip(viewpoint_camera(vp, m, W, H, 0.1, 1000.0), bounds, found)
+        names = [vp.def_name for vp, _ in found.viewpoints if vp.def_name]
+        raise RenderError(f"no Viewpoint named {viewpoint!r} (named viewpoints: {', '.join(names) or 'none'})")
+    if found.viewpoints:
+        vp, m = found.viewpoints[0]
+        return _with_clip(viewpoint_camera(vp, m, W, H, 0.1, 1000.0), bounds, found)
+    return framing_camera(bounds, W, H)
+
+
+def _with_clip(cam: Camera, bounds, found: Collected) -> Camera:
+    """Near/far planes: NavigationInfo's avatar size and visibility limit, else from the bounds."""
+    from dataclasses import replace
+
+    eye = np.asarray(cam.position, np.float64)
+    if bounds is not None:
+        lo, hi = bounds
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        far = float(np.linalg.norm(corners - eye, axis=1).max()) * 1.5 + 1e-3
+    else:
+        far = 1000.0
+    if found.visibility_limit > 0:
+        far = found.visibility_limit
+    near = found.avatar_near if found.avatar_near else min(0.125, far * 1e-3)
+    near = max(min(near, far * 0.5), far * 1e-6)
+    return replace(cam, near=near, far=far)
+
+
+def save_png(path, img: np.ndarray) -> None:
+    """Write an RGBA float image (row 0 = top) as PNG, atomically."""
+    from ..formats.images import save_image
+
+    save_image(path, np.asarray(img), vrml_order=False)

@@ -11,11 +11,12 @@ from typing import Callable
 
 import numpy as np
 
-from .geometry import apply, rotation_matrix, transform_matrix
+from .geometry import apply
 from .scene.node import Node
 from .scene.nodes import AFX_NODES
 from .scene.nodes.texture import MODE_NAMES, split_mode
 from .scene.scene import Scene
+from .scene.traverse import GROUPING_NODES, walk_transformed
 
 DESCRIBERS: dict[str, Callable[[Node, Scene], dict]] = {}
 
@@ -68,20 +69,16 @@ def _bounds(scene: Scene) -> tuple[list, list] | None:
     """Bounding box of every Coordinate point and DepthImageV2 viewpoint, parent transforms applied."""
     pts: list[np.ndarray] = []
 
-    def visit(node: Node | None, m: np.ndarray, depth: int) -> None:
+    def props(node: Node, m: np.ndarray, depth: int) -> None:
+        """Points of a drawable's geometry (MorphShape targets do not count)."""
         if node is None or depth > 400:
             return
         t = node.decl.name
-        if t == "Transform":
-            m = m @ transform_matrix(node.get("translation"), node.get("rotation"), node.get("scale"),
-                                     node.get("scaleOrientation"), node.get("center"))
         if t == "Coordinate":
             p = node.get("point")
             if len(p):
                 pts.append(apply(m, p))
             return
-        if t == "DepthImageV2":
-            pts.append(apply(m, node.get("position")[None]))
         if t in ("Box", "Sphere", "Cylinder", "Cone"):
             if t == "Box":
                 h = node.get("size") / 2
@@ -93,12 +90,14 @@ def _bounds(scene: Scene) -> tuple[list, list] | None:
             pts.append(apply(m, corners))
             return
         for fname, _, child in node.children_nodes():
-            if t == "MorphShape" and fname == "targetShapes":
-                continue
-            visit(child, m, depth + 1)
+            if not (t == "MorphShape" and fname == "targetShapes"):
+                props(child, m, depth + 1)
 
-    for r in scene.roots:
-        visit(r, np.eye(4), 0)
+    for node, m, depth in walk_transformed(scene.roots):
+        if node.decl.name == "DepthImageV2":
+            pts.append(apply(m, node.get("position")[None]))
+        elif node.decl.name not in GROUPING_NODES:
+            props(node, m, depth)
     if not pts:
         return None
     allp = np.concatenate(pts)

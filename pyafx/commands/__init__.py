@@ -1,8 +1,7 @@
 """Subcommands of ``pyafx`` beyond the core ones, one module per capability.
 
 A module here defines ``register(main: click.Group) -> None``; list it in
-:data:`MODULES`. Modules that fail to import (a capability not built yet) are
-skipped so the core command always works.
+:data:`MODULES`.
 """
 
 from __future__ import annotations

@@ -15,13 +15,12 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import RenderError
-from ..geometry import apply, rotation_matrix, transform_matrix
+from ..geometry import apply, rotation_matrix
 from ..scene.node import Node
 from ..scene.scene import Scene
+from ..scene.traverse import walk_transformed
 from .camera import Camera
 from .framebuffer import DEFAULT_MAX_PIXELS, Framebuffer
-
-_GROUPS = ("Group", "OrderedGroup", "Transform")
 
 
 class RenderedImage(np.ndarray):
@@ -62,25 +61,13 @@ def collect(scene: Scene, time_s: float = 0.0) -> Collected:
 
     out = Collected()
     nav_seen = bg_seen = False
-
-    def visit(node: Node | None, m: np.ndarray, depth: int) -> None:
-        nonlocal nav_seen, bg_seen
-        if node is None or depth > 400:
-            return
+    for node, m, _ in walk_transformed(scene.roots):
         t = node.decl.name
-        if t == "Transform":
-            m = m @ transform_matrix(node.get("translation"), node.get("rotation"), node.get("scale"),
-                                     node.get("scaleOrientation"), node.get("center"))
-        if t in _GROUPS:
-            for child in node.get("children"):
-                visit(child, m, depth + 1)
-        elif t == "Shape":
+        if t == "Shape":
             out.shapes.append((node, m))
         elif t == "MorphShape":
             if node.get("baseShape") is not None:
-                shape = evaluate(node)
-                # nested MorphShapes evaluate to Shapes; anything else is drawn as it is
-                out.shapes.append((shape, m))
+                out.shapes.append((evaluate(node), m))   # nested MorphShapes evaluate to Shapes
         elif t == "DepthImageV2":
             out.points.append(apply(m, node.get("position")[None]))
         elif t == "Viewpoint":
@@ -99,9 +86,6 @@ def collect(scene: Scene, time_s: float = 0.0) -> Collected:
                 out.background = (*sky[0].tolist(), 1.0)
         elif t in ("DirectionalLight", "PointLight", "SpotLight") and node.get("on"):
             out.lights.append(_light(node, m))
-
-    for root in scene.roots:
-        visit(root, np.eye(4), 0)
     return out
 
 

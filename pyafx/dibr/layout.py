@@ -77,7 +77,7 @@ def check_layout(depth: np.ndarray, width: int, height: int,
     Examples
     --------
     >>> import numpy as np
-    >>> check_layout(np.array([3, 1, 7, 2, 9, 0, 0, 0], np.int32), 2, 2)
+    >>> check_layout(np.array([3, 1, 7, 2, 0, 0, 0], np.int32), 2, 2)
     3
     """
     if width < 1 or height < 1:

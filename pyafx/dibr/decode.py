@@ -1,6 +1,8 @@
 """DIBR v2 decoding: DepthImageV2 + SimpleTextureV2 / PointTextureV2 → :class:`Surfels`.
 
-The scene is walked once; Transforms compose (VRML ``T·C·R·SR·S·SR⁻¹·C⁻¹``),
+The scene is walked once through its grouping nodes
+(:data:`pyafx.scene.traverse.GROUPING_NODES`, the renderer's walk); Transforms
+compose (VRML ``T·C·R·SR·S·SR⁻¹·C⁻¹``),
 every DepthImageV2 becomes a :class:`~pyafx.dibr.samples.View`
 (:mod:`~pyafx.dibr.simple`, :mod:`~pyafx.dibr.point`), and the views of one
 grouping node become **one object** (SPEC.md §2.1 decision: all DIBR samples
@@ -19,9 +21,9 @@ import numpy as np
 from ..drawables import Surfels
 from ..errors import ValidationError
 from ..formats.images import DEFAULT_MAX_PIXELS
-from ..geometry import transform_matrix
 from ..scene.node import Node
 from ..scene.scene import Scene
+from ..scene.traverse import GROUPING_NODES, transform_of
 from .point import point_texture_view
 from .samples import View, build_surfels
 from .simple import TextureLoader, simple_texture_view
@@ -52,11 +54,6 @@ class DepthImageRef:
     group: str
 
 
-def _transform_of(node: Node) -> np.ndarray:
-    return transform_matrix(node.get("translation"), node.get("rotation"), node.get("scale"),
-                            node.get("scaleOrientation"), node.get("center"))
-
-
 def find_depth_images(roots: list[Node], labels: list[str] | None = None) -> list[DepthImageRef]:
     """Every DepthImageV2 instance under ``roots`` with its world matrix and group.
 
@@ -78,17 +75,15 @@ def find_depth_images(roots: list[Node], labels: list[str] | None = None) -> lis
         if depth > MAX_DEPTH:
             raise ValidationError(f"the scene is nested more than {MAX_DEPTH} levels deep", node.location,
                                   path)
-        t = node.decl.name
-        if t == "DepthImageV2":
+        if node.decl.name == "DepthImageV2":
             found.append(DepthImageRef(node, path, m, group if group is not None else path))
             return
-        if t == "Transform":
-            m = m @ _transform_of(node)
-        if "children" in node.decl.fields:
-            group = path
-        for fname, idx, child in node.children_nodes():
-            cpath = f"{path}.{fname}{'' if idx is None else f'[{idx}]'}/{child.label()}"
-            visit(child, m, cpath, group, depth + 1)
+        if node.decl.name not in GROUPING_NODES:
+            return      # as the renderer: DIBR objects live in grouping nodes' children
+        m = m @ transform_of(node)
+        for idx, child in enumerate(node.get("children")):
+            if child is not None:
+                visit(child, m, f"{path}.children[{idx}]/{child.label()}", path, depth + 1)
 
     for root, label in zip(roots, labels):
         if root is not None:

@@ -1,0 +1,537 @@
+"""The scene at time t: timed BIFS commands, weight tracks and ROUTEd interpolators.
+
+* :func:`scene_at` — the static state of a scene at ``t_s`` seconds:
+  every command block with ``time_ms <= 1000 * t_s`` applied in order (step
+  semantics: ``AT 1000`` holds for t ≥ 1 s), then the weight tracks attached to
+  the scene, then one cascade of ROUTE events at t (TimeSensor → interpolator
+  → field). The result shares every untouched node with the input (a
+  copy-on-write view: treat it as read-only); modified nodes and their
+  ancestors are new.
+* :class:`WeightTrack` — keyframed weights with glTF 2.0's exact ``STEP``,
+  ``LINEAR`` and ``CUBICSPLINE`` semantics.
+* :func:`attach` / :func:`tracks` — weight tracks bound to MorphShapes of a
+  scene (what the glTF importer produces for LINEAR / CUBICSPLINE channels).
+
+ROUTEs: TimeSensor (VRML97 timing: startTime, stopTime, cycleInterval, loop,
+enabled) drives Scalar/Position/Color/Coordinate/Normal/Orientation
+interpolators whose values reach any field of matching type; exposedFields
+forward their new value to further ROUTEs. No VRML97 interpolator outputs
+MFFloat, and the parser rejects ROUTEs between different types, so
+``MorphShape.weights`` can only be driven by another MFFloat exposedField (for
+example another MorphShape's weights); animate weights with commands or
+:class:`WeightTrack`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterable
+
+import numpy as np
+
+from ..errors import ValidationError
+from .node import Node
+from .scene import Command, Route, Scene
+
+INTERPOLATIONS = ("linear", "step", "cubicspline")
+
+
+# ================================================================ tracks
+class WeightTrack:
+    """Keyframed weight vectors with glTF 2.0 animation-sampler semantics.
+
+    Parameters
+    ----------
+    times_s : (K,) float
+        Strictly increasing key times in seconds.
+    values : array
+        ``(K, n)`` weight vectors for ``'linear'`` and ``'step'``; for
+        ``'cubicspline'`` either ``(K, 3, n)`` (in-tangent, value, out-tangent
+        per key) or ``(3K, n)`` in glTF's flat order.
+    interpolation : {'linear', 'step', 'cubicspline'}
+        glTF names in any case are accepted.
+
+    Notes
+    -----
+    Outside the key range the first / last value holds (clamped). STEP holds
+    key k's value for t_k ≤ t < t_{k+1}. CUBICSPLINE is the cubic Hermite
+    spline of the glTF specification (appendix C), with tangents scaled by the
+    key interval: p = (2s³−3s²+1)v_k + (s³−2s²+s)Δ b_k + (−2s³+3s²)v_{k+1}
+    + (s³−s²)Δ a_{k+1}.
+
+    Examples
+    --------
+    >>> tr = WeightTrack([0, 1], [[0, 1], [1, 0]])
+    >>> tr(0.25).tolist(), tr(-1).tolist(), tr(5).tolist()
+    ([0.25, 0.75], [0.0, 1.0], [1.0, 0.0])
+    >>> WeightTrack([0, 1], [[0], [1]], "step")(0.99).tolist()
+    [0.0]
+    """
+
+    def __init__(self, times_s, values, interpolation: str = "linear"):
+        interp = str(interpolation).lower()
+        if interp not in INTERPOLATIONS:
+            raise ValidationError(f"unknown interpolation {interpolation!r} (linear, step, cubicspline)")
+        t = np.asarray(times_s, np.float64).reshape(-1)
+        if t.size == 0:
+            raise ValidationError("a weight track needs at least one key")
+        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+            raise ValidationError("key times must be finite and strictly increasing")
+        v = np.asarray(values, np.float64)
+        if interp == "cubicspline":
+            if v.ndim == 2 and v.shape[0] == 3 * t.size:
+                v = v.reshape(t.size, 3, -1)
+            if v.ndim != 3 or v.shape[:2] != (t.size, 3):
+                raise ValidationError(f"cubicspline values must be (K, 3, n) or (3K, n) for K={t.size} "
+                                      f"keys, got shape {np.shape(values)}")
+        else:
+            if v.ndim == 1:
+                v = v.reshape(t.size, -1) if t.size and v.size % t.size == 0 else v
+            if v.ndim != 2 or v.shape[0] != t.size:
+                raise ValidationError(f"values must be (K, n) for K={t.size} keys, got shape "
+                                      f"{np.shape(values)}")
+        if not np.all(np.isfinite(v)):
+            raise ValidationError("weight track values contain NaN or infinity")
+        self.times_s = t
+        self.values = v
+        self.interpolation = interp
+
+    @property
+    def n_weights(self) -> int:
+        return int(self.values.shape[-1])
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.times_s[-1])
+
+    def key_values(self) -> np.ndarray:
+        """``(K, n)`` the value at each key (tangents dropped)."""
+        return self.values[:, 1] if self.interpolation == "cubicspline" else self.values
+
+    def __call__(self, t_s: float) -> np.ndarray:
+        """The weight vector at ``t_s`` seconds, ``(n,) float64``."""
+        t = self.times_s
+        kv = self.key_values()
+        if t_s <= t[0]:
+            return kv[0].copy()
+        if t_s >= t[-1]:
+            return kv[-1].copy()
+        k = int(np.searchsorted(t, t_s, side="right")) - 1  # t[k] <= t_s < t[k+1]
+        if self.interpolation == "step":
+            return kv[k].copy()
+        dt = t[k + 1] - t[k]
+        s = (t_s - t[k]) / dt
+        if self.interpolation == "linear":
+            return kv[k] * (1 - s) + kv[k + 1] * s
+        v0, b0 = self.values[k, 1], self.values[k, 2]
+        v1, a1 = self.values[k + 1, 1], self.values[k + 1, 0]
+        s2, s3 = s * s, s * s * s
+        return ((2 * s3 - 3 * s2 + 1) * v0 + (s3 - 2 * s2 + s) * dt * b0
+                + (-2 * s3 + 3 * s2) * v1 + (s3 - s2) * dt * a1)
+
+    def __repr__(self) -> str:
+        return (f"WeightTrack({self.times_s.size} keys, {self.n_weights} weights, "
+                f"{self.interpolation}, {self.times_s[0]:g}..{self.times_s[-1]:g} s)")
+
+
+@dataclass
+class TrackBinding:
+    """A :class:`WeightTrack` driving ``target.weights`` (a MorphShape) in ``animation``."""
+
+    target: Node
+    track: WeightTrack
+    animation: str = "default"
+
+
+def tracks(scene: Scene) -> list[TrackBinding]:
+    """The weight tracks attached to ``scene`` (a list you may edit).
+
+    Stored as the ``weight_tracks`` attribute of the Scene.
+
+    Examples
+    --------
+    >>> tracks(Scene())
+    []
+    """
+    lst = getattr(scene, "weight_tracks", None)
+    if lst is None:
+        lst = []
+        scene.weight_tracks = lst
+    return lst
+
+
+def attach(scene: Scene, target: Node | str, track: WeightTrack, animation: str = "default") -> TrackBinding:
+    """Bind ``track`` to a MorphShape (a node or its DEF name) of ``scene``.
+
+    Examples
+    --------
+    >>> from pyafx.scene.node import Node
+    >>> m = Node("MorphShape", def_name="M", targetShapes=[Node("Shape")], weights=[0])
+    >>> s = Scene(roots=[m])
+    >>> _ = attach(s, "M", WeightTrack([0, 2], [[0], [1]]))
+    >>> scene_at(s, 1.0).roots[0].weights.tolist()
+    [0.5]
+    """
+    node = scene.find(target) if isinstance(target, str) else target
+    if node.decl.name != "MorphShape":
+        raise ValidationError(f"{node.label()} is not a MorphShape; weight tracks drive MorphShape.weights",
+                              node.location, node.label())
+    n = len(node.get("targetShapes"))
+    if track.n_weights != n:
+        raise ValidationError(f"the track has {track.n_weights} weight(s) per key but the MorphShape has "
+                              f"{n} target(s)", node.location, f"{node.label()}.weights")
+    b = TrackBinding(node, track, animation)
+    tracks(scene).append(b)
+    return b
+
+
+def animations(scene: Scene) -> list[str]:
+    """Names of the animations among the scene's weight tracks, in first-seen order."""
+    out: list[str] = []
+    for b in tracks(scene):
+        if b.animation not in out:
+            out.append(b.animation)
+    return out
+
+
+def duration_s(scene: Scene, animation: str | None = None) -> float:
+    """When the last command or key of the (chosen) animation happens, in seconds."""
+    ends = [b.time_ms / 1000 for b in scene.commands]
+    ends += [b.track.duration_s for b in tracks(scene) if animation is None or b.animation == animation]
+    return max(ends, default=0.0)
+
+
+# ============================================================ copy on write
+class _Overlay:
+    """Copy-on-write edits of a scene graph; ``resolve`` builds the new graph."""
+
+    def __init__(self, roots: list[Node]):
+        self.clones: dict[int, Node] = {}
+        self.replaced: dict[int, Node | None] = {}   # id(node) -> replacement (None: deleted)
+        self.roots = list(roots)
+        self.routes_added: list[Route] = []
+        self._built: dict[int, Node | None] = {}
+        self._own: set[int] = set()
+
+    def current(self, node: Node) -> Node:
+        while id(node) in self.replaced and self.replaced[id(node)] is not None:
+            node = self.replaced[id(node)]
+        return self.clones.get(id(node), node)
+
+    def writable(self, node: Node) -> Node:
+        """The overlay's own copy of ``node`` (made on first write)."""
+        node = self.current(node)
+        if id(node) in self._own:
+            return node
+        clone = _shallow(node)
+        self.clones[id(node)] = clone
+        self._own.add(id(clone))
+        return clone
+
+    def resolve(self, node: Node | None) -> Node | None:
+        """The node as the new graph has it: replaced, deleted, or rebuilt with new children."""
+        if node is None:
+            return None
+        key = id(node)
+        if key in self._built:
+            return self._built[key]
+        if key in self.replaced:
+            rep = self.replaced[key]
+            out = None if rep is None else self.resolve(rep)
+            self._built[key] = out
+            return out
+        cur = self.clones.get(key, node)
+        self._built[key] = cur  # breaks cycles (PROTO graphs); refined below
+        changed = cur is not node
+        new_values = {}
+        for fname, fd in cur.decl.fields.items():
+            if fd.type.kind != "node" or fname not in cur.values:
+                continue
+            v = cur.values[fname]
+            if fd.type.multi:
+                nv = [self.resolve(c) for c in v]
+                nv = [c for c in nv if c is not None]
+                if len(nv) != len(v) or any(a is not b for a, b in zip(nv, v)):
+                    new_values[fname] = nv
+            else:
+                nv = self.resolve(v)
+                if nv is not v:
+                    new_values[fname] = nv
+        if new_values:
+            if not changed:
+                cur = _shallow(cur)
+            cur.values.update(new_values)
+        self._built[key] = cur
+        return cur
+
+
+def _shallow(node: Node) -> Node:
+    new = Node(node.decl.name, node.def_name)
+    new.values.update(node.values)
+    new.location, new.field_locations, new.proto_name = node.location, dict(node.field_locations), node.proto_name
+    return new
+
+
+def _edit_mf(old, index: int | None, value=None, *, insert: bool = False, delete: bool = False):
+    """A new MF value with one element replaced / inserted / deleted (index -1 = end)."""
+    if isinstance(old, np.ndarray):
+        lst = list(old)
+        rebuild = lambda l: np.array(l, dtype=old.dtype).reshape((-1,) + old.shape[1:])  # noqa: E731
+    else:
+        lst = list(old)
+        rebuild = list
+    n = len(lst)
+    i = n if (index is None or index == -1) and insert else (n - 1 if index in (None, -1) else index)
+    if insert:
+        if not 0 <= i <= n:
+            raise IndexError(i)
+        lst.insert(i, value)
+    else:
+        if not 0 <= i < n:
+            raise IndexError(i)
+        if delete:
+            del lst[i]
+        else:
+            lst[i] = value
+    return rebuild(lst)
+
+
+def _apply(ov: _Overlay, c: Command, scene: Scene, warnings: list[str]) -> None:
+    where = f"{c.location}: " if c.location else ""
+    try:
+        if c.kind == "replace_field":
+            ov.writable(c.target).values[c.field] = c.value
+        elif c.kind in ("replace_indexed", "insert", "delete_indexed"):
+            w = ov.writable(c.target)
+            old = w.get(c.field)
+            if c.kind == "replace_indexed":
+                w.values[c.field] = _edit_mf(old, c.index, c.value)
+            elif c.kind == "insert":
+                if not c.target.decl.fields[c.field].type.multi:
+                    w.values[c.field] = c.value
+                else:
+                    w.values[c.field] = _edit_mf(old, c.index, c.value, insert=True)
+            else:
+                w.values[c.field] = _edit_mf(old, c.index, delete=True)
+        elif c.kind == "replace_node":
+            ov.replaced[id(ov.current(c.target))] = c.value
+            ov.replaced.setdefault(id(c.target), c.value)
+        elif c.kind == "delete":
+            ov.replaced[id(ov.current(c.target))] = None
+            ov.replaced[id(c.target)] = None
+        elif c.kind == "replace_scene":
+            ov.roots = list(c.value)
+        elif c.kind == "insert_route":
+            ov.routes_added.append(c.value)
+        else:
+            warnings.append(f"{where}{c.kind} commands are not applied by scene_at")
+    except IndexError:
+        warnings.append(f"{where}{c.kind} {c.target.label() if c.target else ''}.{c.field}"
+                        f"[{c.index}] is out of range; ignored")
+
+
+# ================================================================ routes
+def _time_sensor_fraction(ts: Node, t_s: float) -> float | None:
+    """VRML97 TimeSensor fraction_changed at t (None while it sends nothing)."""
+    if not ts.get("enabled"):
+        return None
+    start, stop, cyc = ts.get("startTime"), ts.get("stopTime"), ts.get("cycleInterval")
+    loop = ts.get("loop")
+    if t_s < start or cyc <= 0:
+        return None
+    end = np.inf if loop else start + cyc
+    if stop > start:
+        end = min(end, stop)
+    if t_s >= end:
+        return 1.0 if not loop and end == start + cyc else ((end - start) % cyc) / cyc
+    f = ((t_s - start) % cyc) / cyc
+    return 1.0 if f == 0 and t_s > start else f
+
+
+def _interpolate(node: Node, frac: float):
+    """VRML97 interpolator value at ``frac`` (piecewise linear, clamped)."""
+    key = np.asarray(node.get("key"), np.float64)
+    kv = np.asarray(node.get("keyValue"), np.float64)
+    if key.size == 0 or kv.size == 0:
+        return None
+    name = node.decl.name
+    per = max(1, len(kv) // key.size) if name in ("CoordinateInterpolator", "NormalInterpolator") else 1
+    vals = kv[: key.size * per].reshape((key.size, per) + kv.shape[1:])
+    if frac <= key[0]:
+        v = vals[0]
+    elif frac >= key[-1]:
+        v = vals[-1]
+    else:
+        k = int(np.searchsorted(key, frac, side="right")) - 1
+        s = (frac - key[k]) / (key[k + 1] - key[k])
+        if name == "OrientationInterpolator":
+            v = _slerp_axis_angle(vals[k][0], vals[k + 1][0], s)[None]
+        else:
+            v = vals[k] * (1 - s) + vals[k + 1] * s
+        if name == "NormalInterpolator":
+            n = np.linalg.norm(v, axis=-1, keepdims=True)
+            v = np.where(n > 0, v / np.where(n > 0, n, 1), v)
+    if per == 1 and name not in ("CoordinateInterpolator", "NormalInterpolator"):
+        v = v[0]
+        return float(v) if np.ndim(v) == 0 else v
+    return v
+
+
+def _quat(r):
+    ax = np.asarray(r[:3], np.float64)
+    n = np.linalg.norm(ax)
+    ax = ax / n if n > 0 else np.array([0, 0, 1.0])
+    return np.concatenate([ax * np.sin(r[3] / 2), [np.cos(r[3] / 2)]])
+
+
+def _slerp_axis_angle(r0, r1, s: float) -> np.ndarray:
+    q0, q1 = _quat(r0), _quat(r1)
+    d = float(np.dot(q0, q1))
+    if d < 0:
+        q1, d = -q1, -d
+    if d > 0.9995:
+        q = q0 + s * (q1 - q0)
+    else:
+        th = np.arccos(d)
+        q = (np.sin((1 - s) * th) * q0 + np.sin(s * th) * q1) / np.sin(th)
+    q /= np.linalg.norm(q)
+    ang = 2 * np.arccos(np.clip(q[3], -1, 1))
+    sn = np.sqrt(max(1 - q[3] ** 2, 0))
+    ax = q[:3] / sn if sn > 1e-12 else np.array([0, 0, 1.0])
+    return np.concatenate([ax, [ang]])
+
+
+_INTERPOLATORS = {"ScalarInterpolator", "PositionInterpolator", "ColorInterpolator",
+                  "CoordinateInterpolator", "NormalInterpolator", "OrientationInterpolator"}
+
+
+def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str]) -> None:
+    """One timestamp of VRML event propagation: each (node, field) fires at most once."""
+    by_src: dict[tuple[int, str], list[Route]] = {}
+    for r in routes:
+        by_src.setdefault((id(r.from_node), r.from_field), []).append(r)
+    queue: list[tuple[Node, str, object]] = []
+    for r in routes:
+        n = r.from_node
+        if n.decl.name == "TimeSensor" and r.from_field == "fraction_changed":
+            f = _time_sensor_fraction(ov.current(n), t_s)
+            if f is not None:
+                queue.append((n, "fraction_changed", f))
+    fired: set[tuple[int, str]] = set()
+    while queue:
+        node, fname, value = queue.pop(0)
+        if (id(node), fname) in fired:
+            continue
+        fired.add((id(node), fname))
+        for r in by_src.get((id(node), fname), []):
+            dst = r.to_node
+            fd = dst.decl.fields[r.to_field]
+            if dst.decl.name in _INTERPOLATORS and r.to_field == "set_fraction":
+                v = _interpolate(ov.current(dst), float(value))
+                if v is not None:
+                    queue.append((dst, "value_changed", v))
+                continue
+            if fd.is_event:
+                warnings.append(f"ROUTE to {dst.label()}.{r.to_field} is not evaluated by scene_at")
+                continue
+            try:
+                from .fields import coerce
+
+                ov.writable(dst).values[r.to_field] = coerce(fd.type, value)
+            except (TypeError, ValueError) as e:
+                warnings.append(f"ROUTE {node.label()}.{fname} TO {dst.label()}.{r.to_field}: {e}")
+                continue
+            queue.append((dst, r.to_field, ov.writable(dst).values[r.to_field]))
+
+
+# ================================================================ scene_at
+def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
+             routes: bool = True) -> Scene:
+    """The scene's state at ``t_s`` seconds (commands, weight tracks, ROUTEs applied).
+
+    Parameters
+    ----------
+    scene : Scene
+    t_s : float
+        Scene time in seconds (command ``AT <ms>`` blocks apply when ms ≤ 1000·t_s).
+    animation : str, optional
+        Which of the attached weight-track animations plays (default: the first).
+    routes : bool
+        Evaluate TimeSensor → interpolator ROUTE cascades at t.
+
+    Returns
+    -------
+    Scene
+        No commands, no weight tracks; untouched nodes are shared with
+        ``scene`` (do not modify them), changed nodes and their ancestors are
+        new. ``scene`` itself is never modified.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.load("/work/shared/testdata/gpac-bt/morph_anim.bt")  # doctest: +SKIP
+    >>> scene_at(s, 1.5).find("FACE").weights.tolist()                 # doctest: +SKIP
+    [1.0, 0.0]
+    """
+    if not np.isfinite(t_s):
+        raise ValidationError(f"time {t_s} is not a finite number of seconds")
+    ov = _Overlay(scene.roots)
+    warnings: list[str] = []
+    for block in scene.commands:  # in file order; equal times keep file order
+        if block.time_ms <= 1000.0 * t_s:
+            for c in block.commands:
+                _apply(ov, c, scene, warnings)
+    names = animations(scene)
+    play = animation if animation is not None else (names[0] if names else None)
+    if animation is not None and animation not in names:
+        raise ValidationError(f"no animation named {animation!r} (known: {', '.join(names) or 'none'})")
+    for b in tracks(scene):
+        if b.animation == play:
+            ov.writable(b.target).values["weights"] = b.track(t_s).astype(np.float32)
+    all_routes = list(scene.routes) + ov.routes_added
+    if routes and all_routes:
+        _cascade(ov, all_routes, t_s, warnings)
+    roots = [r for r in (ov.resolve(n) for n in ov.roots) if r is not None]
+
+    def remap(n: Node) -> Node:
+        return ov.resolve(n) or n
+
+    new_routes = [Route(remap(r.from_node), r.from_field, remap(r.to_node), r.to_field, r.location)
+                  for r in all_routes]
+    out = Scene(roots=roots, routes=new_routes, commands=[], format=scene.format, path=scene.path,
+                x3d_version=scene.x3d_version, profile=scene.profile,
+                components=list(scene.components), metas=list(scene.metas), iod=scene.iod,
+                warnings=list(scene.warnings) + warnings)
+    out.weight_tracks = []
+    return out
+
+
+def weights_at(scene: Scene, morph: Node | str, t_s: float, **options) -> np.ndarray:
+    """``(n,) float32`` weights of a MorphShape at ``t_s`` (after commands, tracks, ROUTEs).
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.load("/work/shared/testdata/gpac-bt/morph_anim.bt")  # doctest: +SKIP
+    >>> weights_at(s, "FACE", 2.0).tolist()                            # doctest: +SKIP
+    [0.5, 0.5]
+    """
+    name = morph if isinstance(morph, str) else morph.def_name
+    st = scene_at(scene, t_s, **options)
+    if name:
+        return st.find(name).get("weights")
+    raise ValidationError("pass a MorphShape with a DEF name (or the name) to weights_at")
+
+
+def morph_at(scene: Scene, morph: Node | str, t_s: float, **options) -> Node:
+    """The evaluated Shape of a MorphShape at ``t_s`` seconds (see :func:`pyafx.morph.evaluate`)."""
+    from ..morph import evaluate
+
+    name = morph if isinstance(morph, str) else morph.def_name
+    if not name:
+        raise ValidationError("pass a MorphShape with a DEF name (or the name) to morph_at")
+    return evaluate(scene_at(scene, t_s, **options).find(name))
+
+
+__all__ = ["WeightTrack", "TrackBinding", "tracks", "attach", "animations", "duration_s",
+           "scene_at", "weights_at", "morph_at", "INTERPOLATIONS"]

@@ -296,11 +296,12 @@ def _edit_mf(old, index: int | None, value=None, *, insert: bool = False, delete
     return rebuild(lst)
 
 
-def _apply(ov: _Overlay, c: Command, scene: Scene, warnings: list[str]) -> None:
+def _apply(ov: _Overlay, c: Command, scene: Scene, warnings: list[str], seeds: list) -> None:
     where = f"{c.location}: " if c.location else ""
     try:
         if c.kind == "replace_field":
             ov.writable(c.target).values[c.field] = c.value
+            seeds.append((c.target, c.field, c.value))
         elif c.kind in ("replace_indexed", "insert", "delete_indexed"):
             w = ov.writable(c.target)
             old = w.get(c.field)
@@ -405,12 +406,17 @@ _INTERPOLATORS = {"ScalarInterpolator", "PositionInterpolator", "ColorInterpolat
                   "CoordinateInterpolator", "NormalInterpolator", "OrientationInterpolator"}
 
 
-def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str]) -> None:
-    """One timestamp of VRML event propagation: each (node, field) fires at most once."""
+def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str],
+             seeds: list[tuple[Node, str, object]]) -> None:
+    """One timestamp of VRML event propagation: each (node, field) fires at most once.
+
+    ``seeds`` are the fields commands and tracks changed; their ROUTEs fire too
+    (a command's event happened at its own time, and the value it forwarded
+    persists, so forwarding it now gives the same state)."""
     by_src: dict[tuple[int, str], list[Route]] = {}
     for r in routes:
         by_src.setdefault((id(r.from_node), r.from_field), []).append(r)
-    queue: list[tuple[Node, str, object]] = []
+    queue: list[tuple[Node, str, object]] = list(seeds)
     for r in routes:
         n = r.from_node
         if n.decl.name == "TimeSensor" and r.from_field == "fraction_changed":
@@ -477,20 +483,27 @@ def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
         raise ValidationError(f"time {t_s} is not a finite number of seconds")
     ov = _Overlay(scene.roots)
     warnings: list[str] = []
+    seeds: list[tuple[Node, str, object]] = []
     for block in scene.commands:  # in file order; equal times keep file order
         if block.time_ms <= 1000.0 * t_s:
             for c in block.commands:
-                _apply(ov, c, scene, warnings)
+                _apply(ov, c, scene, warnings, seeds)
     names = animations(scene)
     play = animation if animation is not None else (names[0] if names else None)
     if animation is not None and animation not in names:
         raise ValidationError(f"no animation named {animation!r} (known: {', '.join(names) or 'none'})")
     for b in tracks(scene):
         if b.animation == play:
-            ov.writable(b.target).values["weights"] = b.track(t_s).astype(np.float32)
+            w = b.track(t_s).astype(np.float32)
+            ov.writable(b.target).values["weights"] = w
+            seeds.append((b.target, "weights", w))
     all_routes = list(scene.routes) + ov.routes_added
     if routes and all_routes:
-        _cascade(ov, all_routes, t_s, warnings)
+        # later seeds of the same field win: keep the last one of each
+        last = {}
+        for n, f, v in seeds:
+            last[(id(n), f)] = (n, f, v)
+        _cascade(ov, all_routes, t_s, warnings, list(last.values()))
     roots = [r for r in (ov.resolve(n) for n in ov.roots) if r is not None]
 
     def remap(n: Node) -> Node:

@@ -110,7 +110,13 @@ def depth_image_view(ref: DepthImageRef, loader: TextureLoader, node_index: int 
 def _refs_and_loader(node_or_scene, time_s: float, allow_outside: bool, max_pixels: int,
                      base_dir, loader: TextureLoader | None):
     if isinstance(node_or_scene, Scene):
-        roots, base = list(node_or_scene.roots), node_or_scene.base_dir
+        base = node_or_scene.base_dir
+        if node_or_scene.commands or node_or_scene.routes:
+            # timed BIFS updates / ROUTEs may move a view or swap its images
+            from ..scene.timeline import scene_at
+
+            node_or_scene = scene_at(node_or_scene, float(time_s))
+        roots = list(node_or_scene.roots)
     elif isinstance(node_or_scene, Node):
         roots, base = [node_or_scene], Path.cwd()
     else:
@@ -133,7 +139,8 @@ def decode_objects(scene: Scene | Node, time: float = 0.0, *, allow_outside: boo
     ----------
     scene : Scene or Node
     time : float
-        Scene time (s) for MovieTexture frames.
+        Scene time (s): MovieTexture frames, and the scene's timed commands and
+        ROUTEs (:func:`pyafx.scene.timeline.scene_at`) when it has any.
     allow_outside : bool
         Let the scene read files outside its folder tree.
     max_pixels : int

@@ -1,0 +1,42 @@
+"""``pyafx dibr points``: decode a scene's DIBR objects to a PLY point file."""
+
+from __future__ import annotations
+
+import click
+
+
+def register(main: click.Group) -> None:
+    """Add the ``dibr`` command group to ``main``."""
+    import pyafx.dibr  # noqa: F401  (registers the DepthImageV2 describer for `pyafx info`)
+
+    @main.group()
+    def dibr() -> None:
+        """Depth image-based representation (DepthImageV2) tools."""
+
+    @dibr.command()
+    @click.argument("scene", type=click.Path(dir_okay=False))
+    @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+                  help="The PLY file to write.")
+    @click.option("--time", "time_s", default=0.0, show_default=True, type=float,
+                  help="Scene time in seconds (MovieTexture frames, timed commands).")
+    @click.option("--format", "layout", type=click.Choice(["plain", "3dgs"]), default="plain",
+                  show_default=True,
+                  help="plain: x y z, normal, RGBA, splat axes, radius; 3dgs: the 3D Gaussian "
+                       "Splatting layout that splat viewers open.")
+    @click.option("--max-pixels", default=None, type=click.IntRange(1),
+                  help="Largest image / PointTexture width*height accepted.")
+    @click.option("--allow-outside", is_flag=True,
+                  help="Let the scene read files outside its own folder tree (never the network).")
+    def points(scene: str, output: str, time_s: float, layout: str, max_pixels: int | None,
+               allow_outside: bool) -> None:
+        """Decode every DepthImageV2 of SCENE to world-space surfels and write them as PLY."""
+        from ..cli import load_scene
+        from ..dibr import decode
+        from ..formats import ply
+        from ..formats.images import DEFAULT_MAX_PIXELS
+
+        sc = load_scene(scene, allow_outside)
+        s = decode(sc, time_s, allow_outside=allow_outside,
+                   max_pixels=max_pixels or DEFAULT_MAX_PIXELS)
+        ply.dump(s, output, format=layout)
+        click.echo(f"wrote {output}: {len(s)} surfels ({layout})")

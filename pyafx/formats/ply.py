@@ -1,0 +1,340 @@
+"""PLY point files for decoded surfels: pyafx's own layout and the 3D Gaussian Splatting one.
+
+``format="plain"`` (binary little-endian), one ``vertex`` per surfel::
+
+    float x y z  nx ny nz       position, unit normal (0 0 0 where unknown)
+    uchar red green blue alpha  colour
+    float ux uy uz  vx vy vz    the cutoff-ellipse axes (Surfels.axis_u / axis_v)
+    float radius                the ellipse's major semi-axis (for disc viewers)
+
+``format="3dgs"``: the convention of Kerbl et al., "3D Gaussian Splatting" (2023),
+that splat viewers read: ``x y z nx ny nz f_dc_0..2 opacity scale_0..2 rot_0..3``.
+Colour is the degree-0 spherical-harmonic coefficient ``(c − ½)/C0`` with
+``C0 = 0.28209479``, opacity a logit, scales ``log σ`` and rot a unit quaternion
+``w x y z``. The surfel's Gaussian has σ = ½ of its cutoff axes (SPEC.md §2.2); its
+principal axes become scale_0/scale_1 and a thin third axis (``THIN_REL``·σ_min)
+lies along the normal.
+
+:func:`load` / :func:`loads` read any PLY whose ``vertex`` element has scalar
+properties (binary either endianness, or ASCII); :func:`load_surfels` turns our
+plain files back into :class:`~pyafx.drawables.Surfels`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..drawables import Surfels
+from ..errors import FormatError
+from ..io import atomic_write
+
+#: SH band-0 constant 1/(2·sqrt(pi)).
+SH_C0 = 0.28209479177387814
+#: Thickness of a 3DGS splat along the normal, relative to its smaller in-plane σ.
+THIN_REL = 0.01
+#: The Gaussian's σ relative to the cutoff radius (SPEC.md §2.2).
+SIGMA_REL = 0.5
+
+_PLAIN = [("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4"),
+          ("red", "u1"), ("green", "u1"), ("blue", "u1"), ("alpha", "u1"),
+          ("ux", "<f4"), ("uy", "<f4"), ("uz", "<f4"), ("vx", "<f4"), ("vy", "<f4"), ("vz", "<f4"),
+          ("radius", "<f4")]
+_GS = ([(c, "<f4") for c in ("x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2",
+                             "opacity")]
+       + [(f"scale_{k}", "<f4") for k in range(3)] + [(f"rot_{k}", "<f4") for k in range(4)])
+_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2",
+              "int16": "i2", "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4",
+              "uint": "u4", "uint32": "u4", "float": "f4", "float32": "f4", "double": "f8",
+              "float64": "f8"}
+_TYPE_NAMES = {"u1": "uchar", "f4": "float"}
+
+
+# ------------------------------------------------------------------ geometry
+def ellipse_axes(axis_u: np.ndarray, axis_v: np.ndarray):
+    """Principal semi-axes of the ellipses ``{a·U + b·V : a² + b² <= 1}``.
+
+    Parameters
+    ----------
+    axis_u, axis_v : (N, 3) float
+        Spanning vectors (need not be orthogonal).
+
+    Returns
+    -------
+    e1, e2 : (N, 3) float64
+        Unit major / minor directions (e2 ⟂ e1; arbitrary but perpendicular where
+        the ellipse is degenerate).
+    s1, s2 : (N,) float64
+        Semi-axis lengths, ``s1 >= s2 >= 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> e1, e2, s1, s2 = ellipse_axes(np.array([[0.0, 2, 0]]), np.array([[1.0, 0, 0]]))
+    >>> e1.round(6).tolist(), s1.tolist(), s2.tolist()
+    ([[0.0, 1.0, 0.0]], [2.0], [1.0])
+    """
+    U = np.asarray(axis_u, np.float64)
+    V = np.asarray(axis_v, np.float64)
+    a, b, c = (U * U).sum(1), (U * V).sum(1), (V * V).sum(1)
+    # eigen-decomposition of the 2×2 Gram matrix [[a, b], [b, c]]
+    half = np.sqrt(((a - c) / 2) ** 2 + b * b)
+    l1 = np.maximum((a + c) / 2 + half, 0.0)
+    l2 = np.maximum((a + c) / 2 - half, 0.0)
+    alpha, beta = b, l1 - a
+    norm = np.hypot(alpha, beta)
+    tiny = norm <= 1e-12 * np.maximum(l1, 1e-300)
+    alpha = np.where(tiny, (a >= c).astype(np.float64), alpha / np.where(tiny, 1, norm))
+    beta = np.where(tiny, (a < c).astype(np.float64), beta / np.where(tiny, 1, norm))
+    s1, s2 = np.sqrt(l1), np.sqrt(l2)
+    e1 = alpha[:, None] * U + beta[:, None] * V
+    e2 = -beta[:, None] * U + alpha[:, None] * V
+    e1 = _unit_or(e1, np.broadcast_to([1.0, 0.0, 0.0], e1.shape))
+    e2 = e2 - (e2 * e1).sum(1, keepdims=True) * e1          # exact orthogonality
+    e2 = _unit_or(e2, _perpendicular(e1))
+    return e1, e2, s1, s2
+
+
+def _unit_or(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=1, keepdims=True)
+    ok = n > 1e-20
+    return np.where(ok, v / np.where(ok, n, 1.0), fallback)
+
+
+def _perpendicular(e: np.ndarray) -> np.ndarray:
+    """A unit vector ⟂ each row of e (crossed with its least-aligned coordinate axis)."""
+    ax = np.zeros_like(e)
+    ax[np.arange(len(e)), np.argmin(np.abs(e), axis=1)] = 1.0
+    p = np.cross(e, ax)
+    return p / np.maximum(np.linalg.norm(p, axis=1, keepdims=True), 1e-300)
+
+
+def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
+    """(N, 4) unit quaternions ``w x y z`` of (N, 3, 3) rotation matrices (Shepperd's method).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> R = np.array([[[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]])      # 90° about z
+    >>> quaternion_from_matrix(R).round(6).tolist()
+    [[0.707107, 0.0, 0.0, 0.707107]]
+    """
+    R = np.asarray(R, np.float64)
+    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
+    tr = m00 + m11 + m22
+    q = np.empty((len(R), 4))
+    # pick the largest of w, x, y, z to divide by (numerically stable branch)
+    cand = np.stack([tr, m00, m11, m22], axis=1)
+    k = np.argmax(cand, axis=1)
+    for case in range(4):
+        s = k == case
+        if not np.any(s):
+            continue
+        r = R[s]
+        if case == 0:
+            t = np.sqrt(1.0 + tr[s]) * 2
+            q[s] = np.stack([t / 4, (r[:, 2, 1] - r[:, 1, 2]) / t, (r[:, 0, 2] - r[:, 2, 0]) / t,
+                             (r[:, 1, 0] - r[:, 0, 1]) / t], 1)
+        else:
+            i = case - 1
+            j, l = (i + 1) % 3, (i + 2) % 3
+            t = np.sqrt(np.maximum(1.0 + r[:, i, i] - r[:, j, j] - r[:, l, l], 1e-300)) * 2
+            out = np.empty((int(s.sum()), 4))
+            out[:, 0] = (r[:, l, j] - r[:, j, l]) / t
+            out[:, 1 + i] = t / 4
+            out[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / t
+            out[:, 1 + l] = (r[:, l, i] + r[:, i, l]) / t
+            q[s] = out
+    q *= np.where(q[:, :1] < 0, -1.0, 1.0)         # w >= 0: one of the two equal quaternions
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+# ------------------------------------------------------------------- writing
+def _header(n: int, fields: list[tuple[str, str]], comment: str) -> bytes:
+    lines = ["ply", "format binary_little_endian 1.0", f"comment {comment}", f"element vertex {n}"]
+    lines += [f"property {_TYPE_NAMES[t.lstrip('<')]} {name}" for name, t in fields]
+    lines.append("end_header")
+    return ("\n".join(lines) + "\n").encode("ascii")
+
+
+def _plain_records(s: Surfels) -> np.ndarray:
+    rec = np.empty(len(s), np.dtype(_PLAIN))
+    for k, c in enumerate("xyz"):
+        rec[c] = s.positions[:, k]
+        rec["u" + c] = s.axis_u[:, k]
+        rec["v" + c] = s.axis_v[:, k]
+        rec["n" + c] = s.normals[:, k] if s.normals is not None else 0.0
+    rgba = np.clip(np.rint(s.colors * 255.0), 0, 255).astype(np.uint8)
+    for k, c in enumerate(("red", "green", "blue", "alpha")):
+        rec[c] = rgba[:, k]
+    rec["radius"] = ellipse_axes(s.axis_u, s.axis_v)[2]
+    return rec
+
+
+def gaussian_records(s: Surfels) -> np.ndarray:
+    """The 3DGS vertex records of ``s`` (a structured array with the fields of ``_GS``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = Surfels([[0, 0, 0]], [[0.5, 1, 0, 0.5]], [[0.2, 0, 0]], [[0, 0.1, 0]], [[0, 0, 1]])
+    >>> r = gaussian_records(s)
+    >>> [round(float(r[f][0]), 4) for f in ("f_dc_0", "opacity", "scale_0", "scale_1")]
+    [0.0, 0.0, -2.3026, -2.9957]
+    """
+    e1, e2, s1, s2 = ellipse_axes(s.axis_u, s.axis_v)
+    e3 = np.cross(e1, e2)
+    if s.normals is not None:
+        flip = (e3 * s.normals).sum(1) < 0          # the thin axis along +normal
+        e2[flip] *= -1
+        e3[flip] *= -1
+    sig1, sig2 = SIGMA_REL * s1, SIGMA_REL * s2
+    sig3 = THIN_REL * np.minimum(sig1, sig2)
+    rec = np.empty(len(s), np.dtype(_GS))
+    for k, c in enumerate("xyz"):
+        rec[c] = s.positions[:, k]
+        rec["n" + c] = s.normals[:, k] if s.normals is not None else 0.0
+    for k in range(3):
+        rec[f"f_dc_{k}"] = (s.colors[:, k] - 0.5) / SH_C0
+    alpha = np.clip(s.colors[:, 3].astype(np.float64), 1e-6, 1 - 1e-6)
+    rec["opacity"] = np.log(alpha / (1 - alpha))
+    for k, sig in enumerate((sig1, sig2, sig3)):
+        rec[f"scale_{k}"] = np.log(np.maximum(sig, 1e-30))
+    q = quaternion_from_matrix(np.stack([e1, e2, e3], axis=2))      # columns = local axes
+    for k in range(4):
+        rec[f"rot_{k}"] = q[:, k]
+    return rec
+
+
+def dumps(surfels: Surfels, format: str = "plain") -> bytes:
+    """The PLY file of ``surfels`` as bytes (``format``: ``"plain"`` or ``"3dgs"``).
+
+    Examples
+    --------
+    >>> s = Surfels([[1, 2, 3]], [[1, 0, 0, 1]], [[0.1, 0, 0]], [[0, 0.1, 0]])
+    >>> data = dumps(s)
+    >>> data.splitlines()[3], len(data) - data.index(b"end_header\\n") - 11
+    (b'element vertex 1', 56)
+    """
+    if format == "plain":
+        rec, fields, note = _plain_records(surfels), _PLAIN, "pyafx DIBR surfels"
+    elif format == "3dgs":
+        rec, fields, note = gaussian_records(surfels), _GS, "pyafx DIBR surfels as 3D Gaussians"
+    else:
+        raise FormatError(f"unknown PLY layout {format!r} (plain or 3dgs)")
+    return _header(len(rec), fields, note) + rec.tobytes()
+
+
+def dump(surfels: Surfels, path: Path | str, format: str = "plain") -> None:
+    """Write ``surfels`` to ``path`` atomically (see :func:`dumps`)."""
+    data = dumps(surfels, format)
+    with atomic_write(path, "wb") as f:
+        f.write(data)
+
+
+# ------------------------------------------------------------------- reading
+def loads(data: bytes) -> dict[str, np.ndarray]:
+    """The ``vertex`` properties of a PLY file: name → (N,) array.
+
+    Raises
+    ------
+    FormatError
+        Not a PLY file, list properties in ``vertex``, or a body shorter than the
+        header claims (checked before anything is allocated).
+
+    Examples
+    --------
+    >>> loads(b"ply\\nformat ascii 1.0\\nelement vertex 2\\nproperty float x\\nend_header\\n1\\n2\\n")
+    {'x': array([1., 2.], dtype=float32)}
+    """
+    if not data.startswith(b"ply"):
+        raise FormatError("not a PLY file (no 'ply' magic)")
+    end = data.find(b"end_header")
+    if end < 0:
+        raise FormatError("PLY header has no end_header")
+    body_at = data.index(b"\n", end) + 1
+    fmt = None
+    elements: list[tuple[str, int, list[tuple[str, str]]]] = []
+    for raw in data[:end].decode("ascii", "replace").splitlines()[1:]:
+        w = raw.split()
+        if not w or w[0] in ("comment", "obj_info"):
+            continue
+        if w[0] == "format":
+            fmt = w[1]
+        elif w[0] == "element":
+            elements.append((w[1], int(w[2]), []))
+        elif w[0] == "property":
+            if not elements:
+                raise FormatError("PLY property before any element")
+            if w[1] == "list":
+                elements[-1][2].append(("list", w[-1]))
+            elif w[1] in _PLY_TYPES:
+                elements[-1][2].append((w[2], _PLY_TYPES[w[1]]))
+            else:
+                raise FormatError(f"unknown PLY property type {w[1]!r}")
+    if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
+        raise FormatError(f"unknown PLY format {fmt!r}")
+    offset, lines = body_at, None
+    for name, count, props in elements:
+        if any(t == "list" for t, _ in props):
+            if name == "vertex":
+                raise FormatError("list properties in the vertex element are not supported")
+            raise FormatError(f"element {name!r} before vertex has list properties (not supported)")
+        if count < 0:
+            raise FormatError(f"negative count for element {name!r}")
+        if fmt == "ascii":
+            if lines is None:
+                lines = data[body_at:].split(b"\n")
+            rows = lines[:count]
+            lines = lines[count:]
+            if len(rows) < count:
+                raise FormatError(f"PLY body has {len(rows)} rows for {count} {name} elements")
+            table = np.array([r.split() for r in rows], dtype=np.float64).reshape(count, len(props))
+            cols = {p: table[:, k].astype(t) for k, (p, t) in enumerate(props)}
+        else:
+            order = "<" if fmt == "binary_little_endian" else ">"
+            dt = np.dtype([(p, order + t) for p, t in props])
+            need = count * dt.itemsize
+            if offset + need > len(data):
+                raise FormatError(f"PLY body ends early: {count} {name} elements need {need} bytes, "
+                                  f"{len(data) - offset} are left")
+            arr = np.frombuffer(data, dt, count, offset)
+            offset += need
+            cols = {p: arr[p].astype(arr[p].dtype.newbyteorder("=")) for p, _ in props}
+        if name == "vertex":
+            return cols
+    raise FormatError("PLY file has no vertex element")
+
+
+def load(path: Path | str) -> dict[str, np.ndarray]:
+    """:func:`loads` of a file."""
+    return loads(Path(path).read_bytes())
+
+
+def load_surfels(path: Path | str) -> Surfels:
+    """Read a plain pyafx surfel PLY back (normals: None when all are zero).
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> s = Surfels([[1, 2, 3]], [[1, 0, 0, 1]], [[0.1, 0, 0]], [[0, 0.1, 0]])
+    >>> p = os.path.join(tempfile.mkdtemp(), "s.ply"); dump(s, p)
+    >>> load_surfels(p).positions.tolist()
+    [[1.0, 2.0, 3.0]]
+    """
+    v = load(path)
+    missing = [n for n, _ in _PLAIN if n not in v]
+    if missing:
+        raise FormatError(f"{path}: not a pyafx surfel PLY (missing {', '.join(missing)})")
+    def stack(*names):
+        return np.stack([v[n] for n in names], axis=1)
+    nrm = stack("nx", "ny", "nz")
+    return Surfels(stack("x", "y", "z"),
+                   stack("red", "green", "blue", "alpha").astype(np.float32) / 255.0,
+                   stack("ux", "uy", "uz"), stack("vx", "vy", "vz"),
+                   nrm if np.any(nrm) else None)
+
+
+__all__ = ["dump", "dumps", "load", "loads", "load_surfels", "gaussian_records", "ellipse_axes",
+           "quaternion_from_matrix", "SH_C0", "THIN_REL", "SIGMA_REL"]

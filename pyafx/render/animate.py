@@ -81,7 +81,7 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
         meshes = [d for s, m in found.shapes for d in shape_drawables(s, m, ctx) if hasattr(d, "material")]
         surf = [s for _, s in decode_objects(scene, 0.0, allow_outside=render_options.get("allow_outside", False),
                                              base_dir=scene.base_dir)]
-        w, h = render_options.get("size", (512, 512))
+        w, h = render_options.get("size") or (512, 512)
         base_cam = _choose_camera(render_options.get("camera"), render_options.get("viewpoint"), found,
                                   meshes, surf, w, h)
         b = scene_bounds(meshes, surf, found.points)

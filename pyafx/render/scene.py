@@ -24,7 +24,14 @@ from .framebuffer import DEFAULT_MAX_PIXELS, Framebuffer
 
 
 class RenderedImage(np.ndarray):
-    """An ``(H, W, 4) float32`` RGBA array that shows itself as a picture in notebooks."""
+    """An ``(H, W, 4) float32`` RGBA array that shows itself as a picture in notebooks.
+
+    Arithmetic and reductions on it give plain arrays (only the image itself displays).
+    """
+
+    def __array_wrap__(self, arr, context=None, return_scalar=False):
+        arr = np.asarray(arr)
+        return arr[()] if return_scalar else arr
 
     def _repr_png_(self) -> bytes:
         import io
@@ -139,10 +146,13 @@ def parse_camera(text: str, width_px: int, height_px: int) -> Camera:
     return Camera(position=pos, orientation=rot, fov_rad=fov, width_px=width_px, height_px=height_px)
 
 
-def scene_bounds(meshes, surfels, extra_points) -> tuple[np.ndarray, np.ndarray] | None:
+def scene_bounds(meshes, surfels, extra_points=()) -> tuple[np.ndarray, np.ndarray] | None:
+    """Bounds of what is drawn; ``extra_points`` count only when nothing is drawn
+    (DepthImageV2 viewpoints are reference cameras, not geometry)."""
     pts = [m.positions for m in meshes if len(m.positions)]
     pts += [s.positions for s in surfels if len(s)]
-    pts += [p for p in extra_points if len(p)]
+    if not pts:
+        pts = [p for p in extra_points if len(p)]
     if not pts:
         return None
     allp = np.concatenate([np.asarray(p, np.float64).reshape(-1, 3) for p in pts])
@@ -184,7 +194,7 @@ def viewpoint_camera(vp: Node, m: np.ndarray, width_px: int, height_px: int, nea
 
 
 # ------------------------------------------------------------------- render
-def render(scene: Scene, *, size: tuple[int, int] = (512, 512), camera: Camera | str | None = None,
+def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
            viewpoint: str | None = None, time: float = 0.0, quality: str = "ewa",
            background=None, supersample: int = 1, dibr_lighting: bool = False,
            two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
@@ -193,7 +203,8 @@ def render(scene: Scene, *, size: tuple[int, int] = (512, 512), camera: Camera |
 
     Parameters
     ----------
-    size : (width, height)
+    size : (width, height), optional
+        Default: the given Camera's size, else 512×512.
     camera : Camera or str, optional
         A camera, or ``"x y z | ax ay az angle | fov"``. Default: the Viewpoint named
         by ``viewpoint``, else the scene's first Viewpoint, else a view framing the
@@ -223,10 +234,11 @@ def render(scene: Scene, *, size: tuple[int, int] = (512, 512), camera: Camera |
     from .mesh_draw import draw_lines, draw_meshes, draw_points, mesh_is_transparent
     from .raster import downsample_box
     from .splat import splat
-    from .tessellate import LineSet, PointSet_, RenderContext, shape_drawables
 
     if quality not in ("ewa", "basic"):
         raise RenderError(f"quality must be 'ewa' or 'basic', got {quality!r}")
+    if size is None:
+        size = (camera.width_px, camera.height_px) if isinstance(camera, Camera) else (512, 512)
     w, h = (int(v) for v in size)
     ss = int(supersample)
     if ss < 1 or ss > 8:
@@ -236,11 +248,15 @@ def render(scene: Scene, *, size: tuple[int, int] = (512, 512), camera: Camera |
                           f"(raise max_pixels to allow it)")
     state = scene_at(scene, float(time))
     found = collect(state, time)
-    ctx = RenderContext(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside)
-    meshes, lines, points = [], [], []
-    for shape, m in found.shapes:
-        for d in shape_drawables(shape, m, ctx):
-            (lines if isinstance(d, LineSet) else points if isinstance(d, PointSet_) else meshes).append(d)
+    meshes, lines, points, warnings_ = [], [], [], []
+    if found.shapes:
+        from .tessellate import LineSet, PointSet_, RenderContext, shape_drawables
+
+        ctx = RenderContext(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside)
+        for shape, m in found.shapes:
+            for d in shape_drawables(shape, m, ctx):
+                (lines if isinstance(d, LineSet) else points if isinstance(d, PointSet_) else meshes).append(d)
+        warnings_ = ctx.warnings
     objects = decode_objects(state, time, allow_outside=allow_outside, base_dir=scene.base_dir)
     surfels = [s for _, s in objects if len(s)]
 
@@ -264,7 +280,7 @@ def render(scene: Scene, *, size: tuple[int, int] = (512, 512), camera: Camera |
     if transparent:
         draw_meshes(transparent, cam, fb, lights, time=float(time))
     img = fb.color if ss == 1 else downsample_box(fb.color, ss)
-    for wmsg in ctx.warnings:
+    for wmsg in warnings_:
         if wmsg not in scene.warnings:
             scene.warnings.append(wmsg)
     return np.ascontiguousarray(img, dtype=np.float32).view(RenderedImage)

@@ -69,6 +69,13 @@ KERNEL_SIGMA_REL = 0.5
 _FAST = {"contract", "reassoc", "arcp", "nsz", "afn"}
 
 #: Per-surfel status codes written by the setup kernel.
+#: A splat is culled as a back face only when its normal points away from the eye by
+#: more than this cosine (about 6° past edge-on): quantised normal maps (8 bits) and
+#: normals estimated at a reference view's silhouette tilt near-silhouette samples
+#: across edge-on, and culling those opens holes along silhouettes; true back faces
+#: that slip through lie behind the front surface and lose the depth test.
+BACKFACE_TOLERANCE = 0.1
+
 STATUS_DRAWN, STATUS_CULLED, STATUS_INVALID = 0, 1, 2
 
 # Column layout of the per-surfel coefficient table. Module constants are
@@ -185,9 +192,10 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
         else:
             fx, fy, fz = nx, ny, nz
         facing = fx * ex + fy * ey + fz * ez
-        if not two_sided and not facing > 0.0:
-            continue                                   # back face
         le = math.sqrt(ex * ex + ey * ey + ez * ez)
+        lf = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if not two_sided and not facing > -BACKFACE_TOLERANCE * lf * le:
+            continue                                   # back face
         cos_view = abs(nx * ex + ny * ey + nz * ez) / (math.sqrt(n2) * le)
         if cos_view < 1e-9:
             continue                                   # edge-on: plane contains the rays
@@ -370,7 +378,7 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, l
     cutoff ellipse (``a² + b² <= 1``: there the tangent plane *is* the surface) and
     ``z_any`` to the nearest fragment of any kind (the low-pass fringe included,
     whose depth is an extrapolation of the plane, clamped to the ellipse's depth
-    range). Pass 2 adds ``w, w·rgba, w·normal`` into ``acc (H, W, 8) f32`` for fragments with
+    range). Pass 2 adds ``w, w·rgba, w·normal`` and, for kernel cores, ``w·Δz, w`` into ``acc (H, W, 10) f32`` for fragments with
     ``z <= z_front + tol`` and in front of ``z_prior`` (what was in the framebuffer).
     Returns the fragment count of each tile.
     """
@@ -443,6 +451,10 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, l
                             ws = w * nsign
                             for j in range(3):
                                 acc[y, x, 5 + j] += ws * nrm[k, j]
+                        if a * a + b * b <= 1.0:
+                            # depth only from cores: the fringe's depth is clamped, not the plane's
+                            acc[y, x, 8] += w * (z - z_front[y, x])   # relative: float32 keeps it exact
+                            acc[y, x, 9] += w
         frags[t] = nfr
     return frags
 
@@ -504,7 +516,11 @@ def _resolve_kernel(acc, z_front, color, depth):
             for j in range(3):
                 color[y, x, j] = acc[y, x, 1 + j] / w * a + color[y, x, j] * (1.0 - a)
             color[y, x, 3] = a + color[y, x, 3] * (1.0 - a)
-            depth[y, x] = z_front[y, x]
+            # The weighted mean of the accepted fragments' depths, like every other
+            # attribute: the front-most tangent plane alone lies up to r²/2R in front
+            # of a curved surface, the normalised mean converges onto it.
+            wc = acc[y, x, 9]
+            depth[y, x] = z_front[y, x] + (acc[y, x, 8] / wc if wc > 0.0 else 0.0)
 
 
 def _shade_in_place(acc: np.ndarray, z_front: np.ndarray, camera: Camera,
@@ -661,7 +677,7 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     z_prior = fb.depth
     z_front = z_prior.copy()
     z_any = z_prior.copy()
-    acc = np.zeros((h, w, 8), np.float32)
+    acc = np.zeros((h, w, 10), np.float32)
     t1 = time.perf_counter()
     stats.t_setup_s = t1 - t0
     if basic:

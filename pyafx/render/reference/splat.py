@@ -16,7 +16,7 @@ import numpy as np
 from ...drawables import Surfels
 from ..camera import Camera
 from ..framebuffer import Framebuffer
-from ..splat import KERNEL_SIGMA_REL, SplatStats, pixel_points_world
+from ..splat import BACKFACE_TOLERANCE, KERNEL_SIGMA_REL, SplatStats, pixel_points_world
 
 
 def _camera_rays(camera: Camera, xs: np.ndarray, ys: np.ndarray):
@@ -85,7 +85,7 @@ def _surfel_setup(s: Surfels, k: int, camera: Camera, view: np.ndarray, *, basic
     to_eye = np.array([0.0, 0.0, 1.0]) if camera.orthographic else -p
     facing_normal = R @ s.normals[k] if s.normals is not None else n
     facing = facing_normal @ to_eye
-    if not two_sided and not facing > 0:
+    if not two_sided and not facing > -BACKFACE_TOLERANCE * np.linalg.norm(facing_normal) * np.linalg.norm(to_eye):
         return "culled", None
     cos_view = abs(n @ to_eye) / (np.linalg.norm(n) * np.linalg.norm(to_eye))
     if cos_view < 1e-9:
@@ -189,7 +189,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
     stats.n_splats = len(drawn)
     z_prior = fb.depth.astype(np.float64)
     z_front = z_prior.copy()
-    acc = np.zeros((h, w, 8))
+    acc = np.zeros((h, w, 10))
     has_nrm = surfels.normals is not None
     if basic:
         winner = np.full((h, w), -1)
@@ -226,12 +226,15 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
         z_front[no_core] = z_any[no_core]
         # pass 2: blend the fragments of the front surface
         for k, terms in drawn:
-            xs, ys, z, r2, _ = _ewa_fragments(terms, camera, kernel_sigma_rel)
-            for x, y, zz, rr in zip(xs, ys, z, r2):
+            xs, ys, z, r2, cores = _ewa_fragments(terms, camera, kernel_sigma_rel)
+            for x, y, zz, rr, core in zip(xs, ys, z, r2, cores):
                 if zz <= z_front[y, x] + terms["tol"] and zz < z_prior[y, x]:
                     wt = terms["amp"] * np.exp(-0.5 * rr)
                     acc[y, x, 0] += wt
                     acc[y, x, 1:5] += wt * surfels.colors[k]
+                    if core:
+                        acc[y, x, 8] += wt * (zz - z_front[y, x])
+                        acc[y, x, 9] += wt
                     if has_nrm:
                         acc[y, x, 5:8] += wt * terms["sign"] * surfels.normals[k]
     if weight_out is not None:
@@ -250,5 +253,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
     dst = fb.color[ys, xs].astype(np.float64)
     fb.color[ys, xs, :3] = rgba[:, :3] * alpha + dst[:, :3] * (1 - alpha)
     fb.color[ys, xs, 3] = alpha[:, 0] + dst[:, 3] * (1 - alpha[:, 0])
-    fb.depth[ys, xs] = z_front[ys, xs]
+    wc = acc[ys, xs, 9]
+    mean_dz = np.divide(acc[ys, xs, 8], wc, out=np.zeros_like(wc), where=wc > 0)
+    fb.depth[ys, xs] = z_front[ys, xs] + mean_dz    # weighted mean depth of kernel cores
     return stats

@@ -103,7 +103,10 @@ def _cross(ax, ay, az, bx, by, bz):  # pragma: no cover - numba
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(parallel=True, cache=True)
+# error_model="numpy": no zero-division checks in the hot loop (no divisor can be 0 here);
+# fastmath without nnan/ninf: reassociation and reciprocals, NaN tests stay meaningful.
+@njit(parallel=True, cache=True, error_model="numpy",
+      fastmath={"contract", "arcp", "nsz", "reassoc"})
 def _build(pix, image_indexed, layer, has_layer, node_index,  # pragma: no cover - numba
            depth, dch, cam, R, C,
            color, has_color, color_scale, alpha_is_depth,
@@ -112,31 +115,35 @@ def _build(pix, image_indexed, layer, has_layer, node_index,  # pragma: no cover
            L, T, NM, want_normals,
            out_pos, out_col, out_u, out_v, out_nrm, out_src):
     ortho = cam[0] != 0.0
-    W = int(cam[1])
-    H = int(cam[2])
+    W = np.int32(cam[1])      # 32-bit division: pixel indices are below 2^31 (max_pixels)
+    inv_w = 1.0 / cam[1]
+    inv_h = 1.0 / cam[2]
     sx, sy, near, far, dm1 = cam[3], cam[4], cam[5], cam[6], cam[7]
+    span = far - near
+    inv_dm1 = 1.0 / dm1
     inv_cap = 1.0 / cam[8]
     n_color = color.shape[1]
     for k in prange(pix.shape[0]):
         p = np.int64(pix[k])
         src = p if image_indexed else np.int64(k)
-        i = p % W
-        j = p // W
+        p32 = np.int32(p)
+        j = p32 // W
+        i = p32 - j * W
         d = float(depth[src, dch])
         # AMD1-2; SPEC pixel centres and camera mapping
-        dist = near + (1.0 - (d - 1.0) / dm1) * (far - near)
-        u = (i + 0.5) / W
-        v = (j + 0.5) / H
+        dist = near + (1.0 - (d - 1.0) * inv_dm1) * span
+        u = (i + 0.5) * inv_w
+        v = (j + 0.5) * inv_h
         if ortho:
             x = (u - 0.5) * sx
             y = (v - 0.5) * sy
-            hx = sx / W
-            hy = sy / H
+            hx = sx * inv_w
+            hy = sy * inv_h
         else:
             x = (2.0 * u - 1.0) * sx * dist
             y = (2.0 * v - 1.0) * sy * dist
-            hx = 2.0 * dist * sx / W
-            hy = 2.0 * dist * sy / H
+            hx = 2.0 * dist * sx * inv_w
+            hy = 2.0 * dist * sy * inv_h
         z = -dist
         rx = R[0, 0] * x + R[0, 1] * y + R[0, 2] * z
         ry = R[1, 0] * x + R[1, 1] * y + R[1, 2] * z

@@ -69,13 +69,6 @@ KERNEL_SIGMA_REL = 0.5
 _FAST = {"contract", "reassoc", "arcp", "nsz", "afn"}
 
 #: Per-surfel status codes written by the setup kernel.
-#: A splat is culled as a back face only when its normal points away from the eye by
-#: more than this cosine (about 6° past edge-on): quantised normal maps (8 bits) and
-#: normals estimated at a reference view's silhouette tilt near-silhouette samples
-#: across edge-on, and culling those opens holes along silhouettes; true back faces
-#: that slip through lie behind the front surface and lose the depth test.
-BACKFACE_TOLERANCE = 0.1
-
 STATUS_DRAWN, STATUS_CULLED, STATUS_INVALID = 0, 1, 2
 
 # Column layout of the per-surfel coefficient table. Module constants are
@@ -192,10 +185,9 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
         else:
             fx, fy, fz = nx, ny, nz
         facing = fx * ex + fy * ey + fz * ez
-        le = math.sqrt(ex * ex + ey * ey + ez * ez)
-        lf = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if not two_sided and not facing > -BACKFACE_TOLERANCE * lf * le:
+        if not two_sided and not facing > 0.0:
             continue                                   # back face
+        le = math.sqrt(ex * ex + ey * ey + ez * ez)
         cos_view = abs(nx * ex + ny * ey + nz * ez) / (math.sqrt(n2) * le)
         if cos_view < 1e-9:
             continue                                   # edge-on: plane contains the rays

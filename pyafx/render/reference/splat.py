@@ -16,7 +16,7 @@ import numpy as np
 from ...drawables import Surfels
 from ..camera import Camera
 from ..framebuffer import Framebuffer
-from ..splat import BACKFACE_TOLERANCE, KERNEL_SIGMA_REL, SplatStats, pixel_points_world
+from ..splat import KERNEL_SIGMA_REL, SplatStats, pixel_points_world
 
 
 def _camera_rays(camera: Camera, xs: np.ndarray, ys: np.ndarray):
@@ -85,7 +85,7 @@ def _surfel_setup(s: Surfels, k: int, camera: Camera, view: np.ndarray, *, basic
     to_eye = np.array([0.0, 0.0, 1.0]) if camera.orthographic else -p
     facing_normal = R @ s.normals[k] if s.normals is not None else n
     facing = facing_normal @ to_eye
-    if not two_sided and not facing > -BACKFACE_TOLERANCE * np.linalg.norm(facing_normal) * np.linalg.norm(to_eye):
+    if not two_sided and not facing > 0:
         return "culled", None
     cos_view = abs(n @ to_eye) / (np.linalg.norm(n) * np.linalg.norm(to_eye))
     if cos_view < 1e-9:

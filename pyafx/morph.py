@@ -41,49 +41,76 @@ from .scene.node import Node, walk
 #: A target moving at most this fraction of a channel's rows is stored sparsely.
 SPARSE_FRACTION = 1.0 / 3.0
 #: Values per work item of the dense kernel (fits L1/L2 with its float64 accumulator).
-_CHUNK = 8192
+_CHUNK = 4096
 
 
 # ============================================================ kernels + twins
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, fastmath=True)
 def _dense_kernel(base, deltas, active, w, out):  # pragma: no cover - compiled
-    """out = base + Σ_{a} w[active[a]] · deltas[active[a]]; flat float32 arrays.
+    """out = base + Σ_a w[active[a]] · deltas[active[a]]; flat float32 arrays.
 
-    Chunked so each worker streams every active delta row once over a block
-    held in a float64 accumulator (float64 so long sums stay within float32
-    rounding of the exact result)."""
+    Each worker owns a block of values and streams the active delta rows over
+    it four at a time (one read-modify-write of the block per four targets),
+    so the kernel runs at memory bandwidth like BLAS gemv. Sums are float32:
+    the result is stored as float32 anyway, and the error stays within a few
+    float32 ulps of the exact value."""
     m = base.shape[0]
     nch = (m + _CHUNK - 1) // _CHUNK
+    na = active.shape[0]
     for c in prange(nch):
         s = c * _CHUNK
         e = min(s + _CHUNK, m)
-        acc = np.empty(e - s, np.float64)
-        for j in range(s, e):
-            acc[j - s] = base[j]
-        for a in range(active.shape[0]):
-            t = active[a]
-            wt = w[t]
-            for j in range(s, e):
-                acc[j - s] += wt * deltas[t, j]
-        for j in range(s, e):
-            out[j] = acc[j - s]
+        n = e - s
+        o = out[s:e]
+        o[:] = base[s:e]
+        a = 0
+        while a + 4 <= na:
+            t0, t1, t2, t3 = active[a], active[a + 1], active[a + 2], active[a + 3]
+            w0, w1 = np.float32(w[t0]), np.float32(w[t1])
+            w2, w3 = np.float32(w[t2]), np.float32(w[t3])
+            d0, d1, d2, d3 = deltas[t0, s:e], deltas[t1, s:e], deltas[t2, s:e], deltas[t3, s:e]
+            for j in range(n):
+                o[j] += (w0 * d0[j] + w1 * d1[j]) + (w2 * d2[j] + w3 * d3[j])
+            a += 4
+        while a < na:
+            wt = np.float32(w[active[a]])
+            d = deltas[active[a], s:e]
+            for j in range(n):
+                o[j] += wt * d[j]
+            a += 1
 
 
 @njit(parallel=True, cache=True)
 def _sparse_kernel(rows, ptr, tgt, vals, w, base, out, add):  # pragma: no cover - compiled
     """For each moved row r = rows[u]: out[r] = (out[r] if add else base[r]) +
-    Σ_{e in ptr[u]:ptr[u+1]} w[tgt[e]] · vals[e]; rows are unique, so rows run in
-    parallel without conflicts. Zero weights are skipped."""
+    Σ_{e in ptr[u]:ptr[u+1]} w[tgt[e]] · vals[e]. Rows are unique and sorted,
+    so they run in parallel without conflicts and memory is walked forwards.
+    Sums in float64 (up to 4 components per value); zero weights skipped."""
     k = base.shape[1]
     for u in prange(rows.shape[0]):
         r = rows[u]
-        for c in range(k):
-            acc = np.float64(out[r, c]) if add else np.float64(base[r, c])
-            for e in range(ptr[u], ptr[u + 1]):
-                wt = w[tgt[e]]
-                if wt != 0.0:
-                    acc += wt * vals[e, c]
-            out[r, c] = acc
+        src = out if add else base
+        a0 = np.float64(src[r, 0])
+        a1 = np.float64(src[r, 1]) if k > 1 else 0.0
+        a2 = np.float64(src[r, 2]) if k > 2 else 0.0
+        a3 = np.float64(src[r, 3]) if k > 3 else 0.0
+        for e in range(ptr[u], ptr[u + 1]):
+            wt = w[tgt[e]]
+            if wt != 0.0:
+                a0 += wt * vals[e, 0]
+                if k > 1:
+                    a1 += wt * vals[e, 1]
+                if k > 2:
+                    a2 += wt * vals[e, 2]
+                if k > 3:
+                    a3 += wt * vals[e, 3]
+        out[r, 0] = a0
+        if k > 1:
+            out[r, 1] = a1
+        if k > 2:
+            out[r, 2] = a2
+        if k > 3:
+            out[r, 3] = a3
 
 
 def dense_reference(base: np.ndarray, deltas: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -151,7 +178,7 @@ class Channel:
         Their deltas ``Tᵢ − B`` (row-major flattened values).
     sp_rows, sp_ptr, sp_target, sp_vals :
         Sparse deltas of all other targets, by moved row (CSR): rows
-        ``(U,) int64``, ``(U+1,) int64`` offsets into ``(nnz,) int64`` target
+        ``(U,) int32``, ``(U+1,) int64`` offsets into ``(nnz,) int32`` target
         indices and ``(nnz, k) float32`` values.
     clamp : (lo, hi) or None
         Legal range applied after morphing.
@@ -375,7 +402,7 @@ def _eval_channel(ch: Channel, w: np.ndarray) -> np.ndarray:
         # Dense deltas are indexed by their row in ch.dense; map target ids to rows.
         rows_of = np.searchsorted(ch.dense_targets, active)
         wd = w[ch.dense_targets]
-        _dense_kernel(ch.base.reshape(-1), ch.dense, rows_of.astype(np.int64), wd, out.reshape(-1))
+        _dense_kernel(ch.base.reshape(-1), ch.dense, rows_of.astype(np.int32), wd, out.reshape(-1))
     elif ch._had_dense:
         out[...] = ch.base  # the last call wrote dense contributions everywhere: undo them
     if ch.sp_rows.size:
@@ -417,17 +444,18 @@ def _build_channel(b_node: Node, ib: int, fname: str, items) -> Channel | None:
     dense = np.ascontiguousarray(np.stack(dense_rows)) if dense_rows else np.zeros((0, n_rows * k), np.float32)
     if sp:
         rows = np.concatenate([r for _, r, _ in sp])
-        tgt = np.concatenate([np.full(r.size, ti, np.int64) for ti, r, _ in sp])
+        tgt = np.concatenate([np.full(r.size, ti, np.int32) for ti, r, _ in sp])
         vals = np.concatenate([v for _, _, v in sp])
         order = np.argsort(rows, kind="stable")
         rows, tgt, vals = rows[order], tgt[order], np.ascontiguousarray(vals[order])
         urows, starts = np.unique(rows, return_index=True)
         ptr = np.append(starts, rows.size).astype(np.int64)
     else:
-        urows, ptr = np.zeros(0, np.int64), np.zeros(1, np.int64)
-        tgt, vals = np.zeros(0, np.int64), np.zeros((0, k), np.float32)
+        urows, ptr = np.zeros(0, np.int32), np.zeros(1, np.int64)
+        tgt, vals = np.zeros(0, np.int32), np.zeros((0, k), np.float32)
+    # int32 rows and target ids: less index traffic than int64 (offsets stay int64)
     return Channel(ib, fname, scalar, multi, base, np.array(dense_ids, np.int64), dense,
-                   urows.astype(np.int64), ptr, tgt, vals, _closed_range(fd))
+                   urows.astype(np.int32), ptr, tgt, vals, _closed_range(fd))
 
 
 def _pairs(b: Node, t: Node) -> Iterable[tuple[Node, Node]]:

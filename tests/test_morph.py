@@ -208,7 +208,7 @@ def test_dense_kernel_matches_twin():
     deltas = rng.normal(size=(5, 20000)).astype(np.float32)
     w = np.array([0.3, 0, -1.2, 2.0, 0.01])
     out = np.empty_like(base)
-    active = np.flatnonzero(w).astype(np.int64)
+    active = np.flatnonzero(w).astype(np.int32)
     morph._dense_kernel(base, deltas, active, w, out)
     np.testing.assert_allclose(out, morph.dense_reference(base, deltas, w), atol=1e-5)
 
@@ -222,14 +222,14 @@ def test_sparse_kernel_matches_twin():
         targets.append((rows, rng.normal(size=(40, 3)).astype(np.float32)))
     w = np.array([0.5, 0.0, -2.0, 1.0])
     rows = np.concatenate([r for r, _ in targets])
-    tgt = np.concatenate([np.full(r.size, i) for i, (r, _) in enumerate(targets)]).astype(np.int64)
+    tgt = np.concatenate([np.full(r.size, i) for i, (r, _) in enumerate(targets)]).astype(np.int32)
     vals = np.concatenate([v for _, v in targets])
     order = np.argsort(rows, kind="stable")
     rows, tgt, vals = rows[order], tgt[order], vals[order]
     urows, starts = np.unique(rows, return_index=True)
     ptr = np.append(starts, rows.size).astype(np.int64)
     out = base.copy()
-    morph._sparse_kernel(urows.astype(np.int64), ptr, tgt, np.ascontiguousarray(vals), w, base, out, False)
+    morph._sparse_kernel(urows.astype(np.int32), ptr, tgt, np.ascontiguousarray(vals), w, base, out, False)
     np.testing.assert_allclose(out, morph.sparse_reference(base, targets, w), atol=1e-5)
 
 

@@ -134,8 +134,50 @@ def multitexture() -> None:
     pyafx.dump(scene, OUT / "multitexture_modes_x3d.x3dv")
 
 
+def boxtexture_torus() -> None:
+    """A torus as BoxTexture: six orthographic 96² views (the tests' independent generator)."""
+    import sys
+
+    sys.path.insert(0, str(OUT.parent.parent))
+    from tests.render.boxtexture import make_boxtexture
+
+    scene = make_boxtexture(OUT, "torus", n_px=96, bits=16)
+    for di in scene.roots[0].children:
+        di.def_name = None
+    group = Node("Transform", def_name="TORUS", rotation=[1, 0, 0, 0.5], children=scene.roots[0].children)
+    scene.roots = [Node("Group", children=[Node("WorldInfo", title="DIBR v2: BoxTexture torus (6 views)"),
+                                           Node("Viewpoint", position=[0, 0, 4.2]), group])]
+    pyafx.dump(scene, OUT / "dibr_boxtexture_torus.bt")
+
+
+def mixed() -> None:
+    """Meshes and a DIBR object in one depth buffer: the PointTexture sphere on a textured floor,
+    half hidden behind a box."""
+    src = pyafx.load(OUT / "dibr_point_sphere.bt")
+    di = [n for n in src.nodes() if n.type_name == "DepthImageV2"][0]
+    di.def_name = "SPHERE"
+    floor = Node("Shape", appearance=Node("Appearance", material=Node("Material"),
+                                          texture=Node("ImageTexture", url=["mt_checker.png"])),
+                 geometry=Node("IndexedFaceSet", coord=Node("Coordinate", point=[[-3, -1, -3], [3, -1, -3],
+                                                                                  [3, -1, 3], [-3, -1, 3]]),
+                               coordIndex=[0, 3, 2, 1, -1], solid=False,
+                               texCoord=Node("TextureCoordinate", point=[[0, 0], [0, 3], [3, 3], [3, 0]])))
+    box = Node("Transform", translation=[0.9, -0.4, 1.2], rotation=[0, 1, 0, 0.6], children=[
+        Node("Shape", appearance=Node("Appearance", material=Node("Material", diffuseColor=[0.3, 0.7, 0.35],
+                                                                   specularColor=[0.5, 0.5, 0.5])),
+             geometry=Node("Box", size=[0.8, 1.2, 0.8]))])
+    scene = Scene(roots=[Node("Group", children=[
+        Node("WorldInfo", title="Meshes and DIBR in one depth buffer"),
+        Node("Viewpoint", position=[0.6, 0.8, 5.5], orientation=[1, 0, 0, -0.15]),
+        Node("DirectionalLight", direction=[-0.4, -1, -0.5], intensity=0.6),
+        floor, box, Node("Transform", children=[di])])], format="bt")
+    pyafx.dump(scene, OUT / "mixed_mesh_dibr.bt")
+
+
 if __name__ == "__main__":
     dibr_simple()
     dibr_point()
     multitexture()
+    boxtexture_torus()
+    mixed()
     print("examples written to", OUT)

@@ -192,7 +192,7 @@ def decode(node_or_scene: Scene | Node, time: float = 0.0, *, allow_outside: boo
     >>> di = pyafx.Node("DepthImageV2", diTexture=pyafx.Node("SimpleTextureV2",
     ...                 depth=pyafx.Node("PixelTexture", image=d)))
     >>> s = decode(di)
-    >>> [round(float(x), 4) for x in s.positions[0]]  # default camera at z = 10, near plane 10 away
+    >>> [round(float(x), 4) + 0.0 for x in s.positions[0]]  # default camera at z = 10, near plane 10 away
     [0.1963, -0.1963, 0.0]
     """
     refs, loader = _refs_and_loader(node_or_scene, time, allow_outside, max_pixels, base_dir, loader)

@@ -158,11 +158,12 @@ def convert(input: str, output: str, allow_outside: bool) -> None:
 @main.command()
 @click.option("-o", "--output", "out_dir", default="pyafx-demo", show_default=True,
               type=click.Path(file_okay=False), help="Folder for the demo's outputs.")
-def demo(out_dir: str) -> None:
-    """Run the built-in examples: parse, validate, summarise and write them back out."""
+@click.option("--no-gallery", is_flag=True, help="Skip rendering the gallery.")
+def demo(out_dir: str, no_gallery: bool) -> None:
+    """Run the built-in examples: parse, validate, write them back out, render a gallery."""
     from .demo import run_demo
 
-    run_demo(Path(out_dir))
+    run_demo(Path(out_dir), gallery=not no_gallery)
 
 
 def _register_plugins() -> None:

@@ -29,7 +29,7 @@ def example_files() -> list[Path]:
     return sorted(p for p in EXAMPLES_DIR.iterdir() if p.suffix in (".bt", ".wrl", ".x3dv"))
 
 
-def run_demo(out_dir: Path) -> list[dict]:
+def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
     """Run the demo, writing into ``out_dir``; returns one result row per example."""
     from rich.console import Console
     from rich.table import Table
@@ -66,8 +66,15 @@ def run_demo(out_dir: Path) -> list[dict]:
                       "[green]ok[/green]" if rep.ok else f"[red]{len(rep.errors)} problem(s)[/red]",
                       "  ".join(written))
     con.print(table)
-    for stage in STAGES:
-        for label, p in stage(out_dir, con):
+    stages = list(STAGES)
+    if gallery:
+        from .gallery import run_gallery
+
+        stages.insert(0, run_gallery)
+    for stage in stages:
+        with con.status(f"running {getattr(stage, '__name__', 'stage')} ..."):
+            outputs = stage(out_dir, con)
+        for label, p in outputs:
             con.print(f"  {label}: {p}")
     con.print(f"outputs in [bold]{out_dir}[/bold]")
     return rows

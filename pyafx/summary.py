@@ -14,11 +14,17 @@ import numpy as np
 from .geometry import apply
 from .scene.node import Node
 from .scene.nodes import AFX_NODES
+from .scene.fields import format_floats
 from .scene.nodes.texture import MODE_NAMES, split_mode
 from .scene.scene import Scene
 from .scene.traverse import GROUPING_NODES, walk_transformed
 
 DESCRIBERS: dict[str, Callable[[Node, Scene], dict]] = {}
+
+
+def _floats(arr) -> list[float]:
+    """float32 values as the short decimals they were written as (0.9875, not 0.98750001)."""
+    return [float(t) for t in format_floats(np.asarray(arr, np.float32))]
 
 
 def _mode_name(code: int) -> str:
@@ -35,17 +41,17 @@ def _describe_builtin(node: Node, scene: Scene) -> dict:
         geo = base.get("geometry") if base is not None and "geometry" in base.decl.fields else None
         coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
         return {"morphID": node.get("morphID"), "targets": len(node.get("targetShapes")),
-                "weights": node.get("weights").tolist(),
+                "weights": _floats(node.get("weights")),
                 "geometry": geo.decl.name if geo is not None else None,
                 "points": len(coord.get("point")) if coord is not None else 0}
     if t == "DepthImageV2":
         tex = node.get("diTexture")
         return {"projection": "orthographic" if node.get("orthographic") else "perspective",
-                "position": node.get("position").tolist(),
-                "orientation": node.get("orientation").tolist(),
-                "fieldOfView": node.get("fieldOfView").tolist(),
+                "position": _floats(node.get("position")),
+                "orientation": _floats(node.get("orientation")),
+                "fieldOfView": _floats(node.get("fieldOfView")),
                 "near": node.get("nearPlane"), "far": node.get("farPlane"),
-                "splatMinMax": node.get("splatMinMax").tolist(),
+                "splatMinMax": _floats(node.get("splatMinMax")),
                 "diTexture": tex.decl.name if tex is not None else None}
     if t == "PointTextureV2":
         return {"width": node.get("width"), "height": node.get("height"),
@@ -117,6 +123,8 @@ def summarize(scene: Scene) -> dict:
     >>> d = summarize(s); d["nodes"], d["defs"], d["bounds"]
     ({'Box': 1, 'Shape': 1}, ['B'], ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]))
     """
+    from . import dibr  # noqa: F401  (registers the DepthImageV2 describer)
+
     nodes = list(scene.nodes())
     counts = Counter(n.decl.name for n in nodes)
     afx = []

@@ -64,7 +64,7 @@ def dibr_simple() -> None:
 
 def dibr_point() -> None:
     """A PointTextureV2 sphere: two layers per covered pixel (front and back), with normals."""
-    n, radius, near, far, bits = 24, 1.0, 8.0, 12.0, 11
+    n, radius, near, far, bits = 48, 1.0, 8.0, 12.0, 11
     dmax = (1 << (bits + 1)) - 1
     fov = 2.4 * radius
     counts, values, colors, normals = [], [], [], []
@@ -118,7 +118,7 @@ def multitexture() -> None:
                 coord=Node("Coordinate", point=[[-0.5, -0.5, 0], [0.5, -0.5, 0], [0.5, 0.5, 0], [-0.5, 0.5, 0]]),
                 coordIndex=[0, 1, 2, 3, -1],
                 texCoord=Node("TextureCoordinate", point=[[0, 0], [1, 0], [1, 1], [0, 1]]), solid=False)
-    kids = [Node("Viewpoint", position=[2.75, 0, 6], description="MultiTexture modes")]
+    kids = [Node("Viewpoint", position=[2.75, 0, 2.2], description="MultiTexture modes")]
     for k, m in enumerate(modes):
         mt = Node("MultiTexture", alpha=0.3, mode=[0, MODE_NAMES.index(m)],
                   texture=[Node("ImageTexture", url=["mt_checker.png"]),

@@ -23,10 +23,16 @@ def format_from_path(path: Path | str) -> str:
         return TEXT_FORMATS[ext]
     from . import registry
 
+    _register_codecs()
     if ext in registry.EXTRA_FORMATS:
         return registry.EXTRA_FORMATS[ext][0]
     known = sorted(set(TEXT_FORMATS) | set(registry.EXTRA_FORMATS))
     raise FormatError(f"{path}: unknown file type {ext or '(no extension)'!r} (known: {', '.join(known)})")
+
+
+def _register_codecs() -> None:
+    """Import the codecs that register extra extensions (.gltf/.glb, .ply)."""
+    from . import gltf, ply  # noqa: F401  (registration on import)
 
 
 def loads(text: str, format: str | None = None, *, filename: str | None = None,
@@ -60,6 +66,7 @@ def load(path: Path | str, format: str | None = None, *, allow_outside: bool = F
     if fmt not in ("bt", "vrml", "x3d"):
         from . import registry
 
+        _register_codecs()
         return registry.load_extra(path, fmt, allow_outside=allow_outside, **options)
     try:
         data = path.read_bytes()
@@ -90,6 +97,7 @@ def dump(scene: Scene, path: Path | str, format: str | None = None) -> None:
     if fmt not in ("bt", "vrml", "x3d"):
         from . import registry
 
+        _register_codecs()
         registry.dump_extra(scene, path, fmt)
         return
     text = dumps(scene, fmt)

@@ -338,3 +338,22 @@ def load_surfels(path: Path | str) -> Surfels:
 
 __all__ = ["dump", "dumps", "load", "loads", "load_surfels", "gaussian_records", "ellipse_axes",
            "quaternion_from_matrix", "SH_C0", "THIN_REL", "SIGMA_REL"]
+
+
+def _dump_scene(scene, path: Path) -> None:
+    """``pyafx convert scene.bt out.ply``: the scene's DIBR samples at t = 0 as plain PLY."""
+    from ..dibr import decode
+
+    surfels = decode(scene, 0.0, base_dir=scene.base_dir)
+    if not len(surfels):
+        raise FormatError(f"{path}: the scene has no DIBR samples to write as points")
+    dump(surfels, path)
+
+
+def _register() -> None:
+    from .registry import register
+
+    register(".ply", "ply", None, _dump_scene)
+
+
+_register()

@@ -77,6 +77,10 @@ class Writer:
         for r in scene.routes:
             o.append(f"ROUTE {self._name(r.from_node)}.{r.from_field} TO "
                      f"{self._name(r.to_node)}.{r.to_field}\n")
+        if scene.weight_tracks:
+            warnings.warn(f"{len(scene.weight_tracks)} weight track(s) (keyframed, e.g. from glTF) cannot "
+                          f"be expressed in {self.format.upper()} and were not written; glTF keeps them",
+                          stacklevel=3)
         if scene.commands:
             if self.format == "bt":
                 for block in scene.commands:

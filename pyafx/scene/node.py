@@ -229,7 +229,7 @@ class Node:
     Node('MorphShape', def_name='FACE', weights=[0.25 0.75])
     """
 
-    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name")
+    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "__weakref__")
 
     def __init__(self, type_name: str, def_name: str | None = None, **fields):
         decl = NODE_TYPES.get(type_name)

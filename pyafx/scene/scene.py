@@ -100,6 +100,8 @@ class Scene:
         The BT ``InitialObjectDescriptor``.
     warnings : list of str
         Things accepted but ignored (``Text`` nodes, dropped commands, ...).
+    weight_tracks : list
+        Keyframed MorphShape weights (:mod:`pyafx.scene.timeline` bindings), e.g. from glTF.
     """
 
     roots: list[Node] = field(default_factory=list)
@@ -113,6 +115,7 @@ class Scene:
     metas: list[tuple[str, str]] = field(default_factory=list)
     iod: Descriptor | None = None
     warnings: list[str] = field(default_factory=list)
+    weight_tracks: list = field(default_factory=list)
 
     @property
     def base_dir(self) -> Path:

@@ -128,7 +128,15 @@ def _morph(ck: _Checker, node: Node, path: str) -> None:
 
 def _same_tools(ck: _Checker, morph: Node, tpath: str, b: Node, t: Node, label: str) -> None:
     """A target must be built with the same node types as the base (SPEC.md §1), with
-    equal-length morphed arrays and equal non-morphable fields."""
+    equal-length morphed arrays and equal non-morphable fields.
+
+    A nested MorphShape stands for the Shape it evaluates to, so on either side it is
+    compared through its baseShape (morph.py evaluates it first)."""
+    if b.decl is not t.decl and "MorphShape" in (b.decl.name, t.decl.name):
+        b = b.get("baseShape") if b.decl.name == "MorphShape" else b
+        t = t.get("baseShape") if t.decl.name == "MorphShape" else t
+        if b is None or t is None:
+            return
     if b.decl is not t.decl:
         ck.error(morph, tpath.rsplit(".", 1)[0], label.split("/")[0],
                  f"{label} is a {t.decl.name} but the base there is a {b.decl.name}; targets must "

@@ -1,0 +1,84 @@
+"""The rendered gallery of ``pyafx demo``: every node of the amendment on screen.
+
+* DIBR objects (BoxTexture torus, PointTexture sphere): EWA and basic side by side,
+  plus a close-up;
+* MorphShape: the GPAC morph animation as a GIF;
+* MultiTexture: a grid of modes;
+* meshes and DIBR in one depth buffer.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import load
+from .render.scene import render, save_png
+
+EXAMPLES = Path(__file__).resolve().parent / "examples"
+
+
+def side_by_side(images: list[np.ndarray], gap_px: int = 4) -> np.ndarray:
+    """Concatenate equally tall RGBA images left to right with a transparent gap."""
+    h = max(i.shape[0] for i in images)
+    parts = []
+    for k, im in enumerate(images):
+        pad = np.zeros((h, im.shape[1], 4), np.float32)
+        pad[:im.shape[0]] = im
+        parts.append(pad)
+        if k < len(images) - 1:
+            parts.append(np.zeros((h, gap_px, 4), np.float32))
+    return np.concatenate(parts, axis=1)
+
+
+def _opaque(img: np.ndarray, bg=(1.0, 1.0, 1.0)) -> np.ndarray:
+    """Composite over a plain background (GIF frames and README images)."""
+    a = img[..., 3:4]
+    out = img.copy()
+    out[..., :3] = img[..., :3] * a + np.asarray(bg, np.float32) * (1 - a)
+    out[..., 3] = 1
+    return out
+
+
+def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
+    """Render the gallery into ``out_dir``; returns (label, file) pairs."""
+    from .render.animate import animate
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written: list[tuple[str, Path]] = []
+
+    def save(label: str, name: str, img: np.ndarray) -> None:
+        p = out_dir / name
+        save_png(p, _opaque(img))
+        written.append((label, p))
+
+    torus = load(EXAMPLES / "dibr_boxtexture_torus.bt")
+    ewa = render(torus, size=(320, 320))
+    basic = render(torus, size=(320, 320), quality="basic")
+    close = "0.9 1.3 1.5 | -0.6 1 0 0.75 | 0.45"
+    ewa_c = render(torus, size=(320, 320), camera=close)
+    basic_c = render(torus, size=(320, 320), camera=close, quality="basic")
+    save("BoxTexture torus: EWA | basic | EWA close-up | basic close-up", "gallery_boxtexture_ewa_vs_basic.png",
+         side_by_side([ewa, basic, ewa_c, basic_c]))
+
+    sphere = load(EXAMPLES / "dibr_point_sphere.bt")
+    cam = "2.2 0.8 7.5 | 0 1 0 0.28 | 0.5"
+    save("PointTexture sphere: EWA | basic", "gallery_pointtexture_ewa_vs_basic.png",
+         side_by_side([render(sphere, size=(256, 256), camera=cam),
+                       render(sphere, size=(256, 256), camera=cam, quality="basic")]))
+
+    mt = load(EXAMPLES / "multitexture_modes.bt")
+    save("MultiTexture modes (MODULATE ADD SUBTRACT ADDSIGNED BLENDFACTORALPHA DOTPRODUCT3)",
+         "gallery_multitexture_modes.png", render(mt, size=(720, 160), supersample=2))
+
+    mixed = load(EXAMPLES / "mixed_mesh_dibr.bt")
+    save("Meshes and DIBR in one depth buffer (DIBR lit)", "gallery_mixed.png",
+         render(mixed, size=(480, 320), supersample=2, dibr_lighting=True))
+
+    morph = load(EXAMPLES / "morph_anim.bt")
+    gif = out_dir / "gallery_morph.gif"
+    animate(morph, gif, duration_s=4.0, fps=8, size=(240, 240), camera="0.5 0.5 4.5 | 0 1 0 0 | 0.9",
+            background=(1, 1, 1, 1))
+    written.append(("MorphShape animation (timed weight commands)", gif))
+    return written

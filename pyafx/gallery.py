@@ -32,6 +32,21 @@ def side_by_side(images: list[np.ndarray], gap_px: int = 4) -> np.ndarray:
     return np.concatenate(parts, axis=1)
 
 
+def look_at(eye, target=(0.0, 0.0, 0.0), fov_rad: float = 0.6, size=(256, 256)):
+    """A camera at ``eye`` looking at ``target`` with +Y up."""
+    from .geometry import rotation_from_matrix
+    from .render.camera import Camera
+
+    eye = np.asarray(eye, float)
+    f = np.asarray(target, float) - eye
+    f /= np.linalg.norm(f)
+    x = np.cross(f, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    R = np.stack([x, np.cross(x, f), -f], 1)
+    return Camera(position=tuple(eye), orientation=tuple(rotation_from_matrix(R)), fov_rad=fov_rad,
+                  width_px=size[0], height_px=size[1])
+
+
 def _opaque(img: np.ndarray, bg=(1.0, 1.0, 1.0)) -> np.ndarray:
     """Composite over a plain background (GIF frames and README images)."""
     a = img[..., 3:4]
@@ -56,7 +71,7 @@ def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     torus = load(EXAMPLES / "dibr_boxtexture_torus.bt")
     ewa = render(torus, size=(320, 320))
     basic = render(torus, size=(320, 320), quality="basic")
-    close = "0.9 1.3 1.5 | -0.6 1 0 0.75 | 0.45"
+    close = look_at((0.9, -1.0, 1.7), (0.5, -0.35, 0.5), 0.55, (320, 320))
     ewa_c = render(torus, size=(320, 320), camera=close)
     basic_c = render(torus, size=(320, 320), camera=close, quality="basic")
     save("BoxTexture torus: EWA | basic | EWA close-up | basic close-up", "gallery_boxtexture_ewa_vs_basic.png",

@@ -135,13 +135,17 @@ def multitexture() -> None:
 
 
 def boxtexture_torus() -> None:
-    """A torus as BoxTexture: six orthographic 96² views (the tests' independent generator)."""
+    """A torus as BoxTexture: six orthographic 128² views (the tests' independent generator)."""
     import sys
 
     sys.path.insert(0, str(OUT.parent.parent))
     from tests.render.boxtexture import make_boxtexture
 
-    scene = make_boxtexture(OUT, "torus", n_px=96, bits=16)
+    def checker(p):
+        k = (np.floor(p[..., 0] * 5) + np.floor(p[..., 1] * 5) + np.floor(p[..., 2] * 5)) % 2
+        return np.where(k[..., None] > 0, [0.95, 0.75, 0.2], [0.15, 0.35, 0.8])
+
+    scene = make_boxtexture(OUT, "torus", n_px=128, bits=16, colour=checker)
     for di in scene.roots[0].children:
         di.def_name = None
     group = Node("Transform", def_name="TORUS", rotation=[1, 0, 0, 0.5], children=scene.roots[0].children)

@@ -70,7 +70,7 @@ def colour_of(p: np.ndarray) -> np.ndarray:
 
 
 def make_boxtexture(folder: Path, shape: str = "sphere", n_px: int = 256, bits: int = 16,
-                    extent: float = 2.4) -> Scene:
+                    extent: float = 2.4, colour=colour_of) -> Scene:
     """Write six views' PNGs into ``folder`` and return the scene that uses them."""
     folder.mkdir(parents=True, exist_ok=True)
     hit = SHAPES[shape]
@@ -87,7 +87,7 @@ def make_boxtexture(folder: Path, shape: str = "sphere", n_px: int = 256, bits: 
         inside = np.isfinite(t)
         d = np.where(inside, np.round(1 + (1 - (t - NEAR) / (FAR - NEAR)) * (d_max - 1)), 0)
         p = origin + direction * np.where(inside, t, 0)[..., None]
-        col = np.where(inside[..., None], colour_of(p), 0)
+        col = np.where(inside[..., None], colour(p), 0)
         nmap = np.where(inside[..., None], np.round((n * 0.5 + 0.5) * 255), 0)
         save_image(folder / f"{shape}_{name}_c.png", (col * 255 + 0.5).astype(np.uint8))
         save_image(folder / f"{shape}_{name}_d.png", d.astype(np.uint16 if bits > 8 else np.uint8))

@@ -30,14 +30,11 @@ import numpy as np
 from ..errors import ValidationError
 from .texture import Texture
 
-MODE_NAMES = (
-    "MODULATE", "REPLACE", "MODULATE2X", "MODULATE4X", "ADD", "ADDSIGNED", "ADDSIGNED2X",
-    "SUBTRACT", "ADDSMOOTH", "BLENDDIFFUSEALPHA", "BLENDTEXTUREALPHA", "BLENDFACTORALPHA",
-    "BLENDCURRENTALPHA", "MODULATEALPHA_ADDCOLOR", "MODULATEINVALPHA_ADDCOLOR",
-    "MODULATEINVCOLOR_ADDALPHA", "OFF", "SELECTARG1", "SELECTARG2", "DOTPRODUCT3",
-)
-SOURCE_NAMES = ("", "DIFFUSE", "SPECULAR", "FACTOR")
-FUNCTION_NAMES = ("", "COMPLEMENT", "ALPHAREPLICATE")
+# The codes are data declared once, with the node tables (SPEC.md §3); this module
+# re-exports them under its historical names.
+from ..scene.nodes.texture import ENUMS as _ENUMS
+from ..scene.nodes.texture import FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES, join_mode, split_mode
+from ..scene.nodes.texture import decode_mode as _parse_mode_text
 
 MODE = {name: code for code, name in enumerate(MODE_NAMES)}
 MODULATE, OFF, DOTPRODUCT3 = MODE["MODULATE"], MODE["OFF"], MODE["DOTPRODUCT3"]
@@ -93,36 +90,29 @@ def encode_mode(rgb_mode: int, alpha_mode: int | None = None) -> int:
     for m in (rgb_mode, alpha_mode):
         if m is not None and not 0 <= int(m) < len(MODE_NAMES):
             raise ValidationError(f"MultiTexture mode code {m} is not in 0..{len(MODE_NAMES) - 1}")
-    if alpha_mode is None or alpha_mode == rgb_mode:
-        return int(rgb_mode)
-    return int(rgb_mode) | ((int(alpha_mode) + 1) << 8)
+    return join_mode(int(rgb_mode), int(rgb_mode if alpha_mode is None else alpha_mode))
 
 
 def decode_mode(value: int) -> tuple[int, int]:
-    """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value (SPEC.md §3).
+    """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value (SPEC.md §3), validated.
 
     Examples
     --------
     >>> decode_mode(4), decode_mode((1 + 1) << 8 | 7)
     ((4, 4), (7, 1))
     """
-    v = int(value)
-    if v >= 256:
-        rgb, alpha = v & 255, (v >> 8) - 1
-    else:
-        rgb = alpha = v
+    rgb, alpha = split_mode(value)
     for m in (rgb, alpha):
         if not 0 <= m < len(MODE_NAMES):
             raise ValidationError(f"MultiTexture mode value {value} decodes to unknown mode {m}")
     return rgb, alpha
 
 
-def _lookup(names: Sequence[str], word: str, what: str) -> int:
-    w = word.strip().upper()
-    if w in names:
-        return names.index(w)
-    raise ValidationError(f"unknown MultiTexture {what} {word!r}; expected one of "
-                          + ", ".join(repr(n) for n in names))
+def _parse(decode, text: str, what: str) -> int:
+    try:
+        return decode(text)
+    except ValueError as e:
+        raise ValidationError(str(e)) from None
 
 
 def parse_mode_string(text: str) -> int:
@@ -135,11 +125,7 @@ def parse_mode_string(text: str) -> int:
     >>> parse_mode_string("add,modulate") == encode_mode(4, 0)
     True
     """
-    for sep in ("/", ","):
-        if sep in text:
-            rgb, alpha = text.split(sep, 1)
-            return encode_mode(_lookup(MODE_NAMES, rgb, "mode"), _lookup(MODE_NAMES, alpha, "mode"))
-    return _lookup(MODE_NAMES, text, "mode")
+    return _parse(_parse_mode_text, text, "mode")
 
 
 def parse_source_string(text: str) -> int:
@@ -150,7 +136,7 @@ def parse_source_string(text: str) -> int:
     >>> parse_source_string(""), parse_source_string("FACTOR")
     (0, 3)
     """
-    return _lookup(SOURCE_NAMES, text, "source")
+    return _parse(_ENUMS["source"].decode, text, "source")
 
 
 def parse_function_string(text: str) -> int:
@@ -161,7 +147,7 @@ def parse_function_string(text: str) -> int:
     >>> parse_function_string("ALPHAREPLICATE")
     2
     """
-    return _lookup(FUNCTION_NAMES, text, "function")
+    return _parse(_ENUMS["function"].decode, text, "function")
 
 
 def _col(v, M: int) -> np.ndarray:
@@ -401,7 +387,23 @@ def run_stages(spec: MultiTextureSpec, texture_colors: Sequence[np.ndarray],
     D = np.asarray(diffuse, np.float32).reshape(-1, 4)
     M = len(D)
     prev = D
-    factor = None
+    factor = np.empty((M, 4), np.float32)
+    factor[:, :3] = np.asarray(spec.color, np.float32)
+    factor[:, 3] = spec.alpha
+
+    def source_color(code: int) -> np.ndarray:
+        if code == SOURCE_PREVIOUS:
+            return prev
+        if code == SOURCE_DIFFUSE:
+            return D
+        if code == SOURCE_SPECULAR:
+            out = np.ones((M, 4), np.float32)
+            out[:, :3] = 0.0 if specular is None else specular
+            return out
+        if code == SOURCE_FACTOR:
+            return factor
+        raise ValidationError(f"MultiTexture source code {code} is not in 0..3")
+
     for k, stage in enumerate(spec.stages):
         A1 = np.asarray(texture_colors[k], np.float32).reshape(-1, 4)
         rgb_mode, alpha_mode = decode_mode(stage.mode)
@@ -409,21 +411,13 @@ def run_stages(spec: MultiTextureSpec, texture_colors: Sequence[np.ndarray],
             continue
         if stage.camera_vector is not None and DOTPRODUCT3 in (rgb_mode, alpha_mode):
             A2 = _camera_vector_color(stage.camera_vector, M)
-        elif stage.source == SOURCE_PREVIOUS:
-            A2 = prev
-        elif stage.source == SOURCE_DIFFUSE:
-            A2 = D
-        elif stage.source == SOURCE_SPECULAR:
-            A2 = np.ones((M, 4), np.float32)
-            A2[:, :3] = 0.0 if specular is None else specular
-        elif stage.source == SOURCE_FACTOR:
-            if factor is None:
-                factor = np.empty((M, 4), np.float32)
-                factor[:, :3] = np.asarray(spec.color, np.float32)
-                factor[:, 3] = spec.alpha
-            A2 = factor
         else:
-            raise ValidationError(f"MultiTexture source code {stage.source} is not in 0..3")
+            # a source value >= 256 names separate RGB and alpha sources (X3D
+            # "DIFFUSE / FACTOR"), encoded like separate modes (scene/nodes/texture.py)
+            rgb_src, alpha_src = split_mode(stage.source)
+            A2 = source_color(rgb_src)
+            if alpha_src != rgb_src:
+                A2 = np.concatenate([A2[:, :3], source_color(alpha_src)[:, 3:4]], axis=1)
         prev = combine_stage(A1, A2, stage.mode, stage.function, previous=prev,
                              diffuse_alpha=D[:, 3], factor_alpha=spec.alpha)
     return np.clip(prev, 0.0, 1.0)

@@ -569,9 +569,9 @@ def compile_morph(morph: Node) -> MorphModel:
 
     Examples
     --------
-    >>> import pyafx
-    >>> s = pyafx.load("/work/shared/testdata/gpac-bt/morph.bt")  # doctest: +SKIP
-    >>> compile_morph(s.find("MS")) is compile_morph(s.find("MS"))  # doctest: +SKIP
+    >>> import pyafx, pyafx.demo
+    >>> s = pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt")
+    >>> compile_morph(s.find("FACE")) is compile_morph(s.find("FACE"))
     True
     """
     return _compile(morph)

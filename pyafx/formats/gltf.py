@@ -628,9 +628,12 @@ def load_gltf(path: Path | str, *, allow_outside: bool = False, **options) -> Sc
 
     Examples
     --------
-    >>> s = load_gltf("/work/shared/testdata/gltf-morph/SimpleMorph/glTF/SimpleMorph.gltf")  # doctest: +SKIP
-    >>> [n.decl.name for n in s.nodes()][:1]                                                # doctest: +SKIP
-    ['MorphShape']
+    >>> import pyafx, pyafx.demo, tempfile, os
+    >>> out = os.path.join(tempfile.mkdtemp(), "face.glb")
+    >>> pyafx.dump(pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt"), out)
+    >>> s = load_gltf(out)
+    >>> sorted({n.decl.name for n in s.nodes()} & {"MorphShape", "IndexedFaceSet"})
+    ['IndexedFaceSet', 'MorphShape']
     """
     path = Path(path)
     try:

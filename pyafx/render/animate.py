@@ -65,27 +65,23 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
     if not dur > 0:
         raise RenderError(f"duration must be positive, got {dur}")
     n = max(1, int(round(dur * fps)))
-    base_cam = None
-    center = None
+    cache: dict = {}       # decoded textures shared by all frames
+    render_options = dict(render_options, texture_cache=cache)
+    base_cam = center = None
     if orbit:
-        from .scene import _choose_camera, collect, scene_bounds
+        from .scene import choose_camera, scene_bounds
 
-        first = render(scene, time=0.0, **render_options)  # also validates options
-        del first
-        from ..dibr import decode_objects
-        from .tessellate import RenderContext, shape_drawables
+        opts = {k: render_options.get(k) for k in ("camera", "viewpoint")}
+        size = render_options.get("size") or (512, 512)
+        base_cam = choose_camera(scene, size, allow_outside=render_options.get("allow_outside", False), **opts)
+        # orbit around the centre of what is drawn: DIBR samples, else the geometry's bounds
+        from ..dibr import decode
+        from ..summary import summarize
 
-        found = collect(scene, 0.0)
-        ctx = RenderContext(base_dir=scene.base_dir, time_s=0.0,
-                            allow_outside=render_options.get("allow_outside", False))
-        meshes = [d for s, m in found.shapes for d in shape_drawables(s, m, ctx) if hasattr(d, "material")]
-        surf = [s for _, s in decode_objects(scene, 0.0, allow_outside=render_options.get("allow_outside", False),
-                                             base_dir=scene.base_dir)]
-        w, h = render_options.get("size") or (512, 512)
-        base_cam = _choose_camera(render_options.get("camera"), render_options.get("viewpoint"), found,
-                                  meshes, surf, w, h)
-        b = scene_bounds(meshes, surf, found.points)
-        center = (b[0] + b[1]) / 2 if b is not None else np.zeros(3)
+        surf = decode(scene, 0.0, allow_outside=render_options.get("allow_outside", False),
+                      base_dir=scene.base_dir)
+        bb = scene_bounds([], [surf]) if len(surf) else summarize(scene)["bounds"]
+        center = (np.asarray(bb[0]) + np.asarray(bb[1])) / 2 if bb is not None else np.zeros(3)
     frames = []
 
     def frame(i: int) -> np.ndarray:

@@ -198,7 +198,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
            viewpoint: str | None = None, time: float = 0.0, quality: str = "ewa",
            background=None, supersample: int = 1, dibr_lighting: bool = False,
            two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
-           max_pixels: int = DEFAULT_MAX_PIXELS) -> RenderedImage:
+           max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None) -> RenderedImage:
     """Render ``scene`` at ``time`` seconds to an ``(H, W, 4) float32`` RGBA image.
 
     Parameters
@@ -219,6 +219,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         Render N× larger and box-filter down (anti-aliased edges).
     dibr_lighting : bool
         Light DIBR samples with the scene's lights (they are shown as captured by default).
+    texture_cache : dict, optional
+        Decoded textures, to share between the frames of an animation.
 
     Examples
     --------
@@ -248,20 +250,24 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
                           f"(raise max_pixels to allow it)")
     state = scene_at(scene, float(time))
     found = collect(state, time)
-    meshes, lines, points, warnings_ = [], [], [], []
-    if found.shapes:
-        from .tessellate import LineSet, PointSet_, RenderContext, shape_drawables
-
-        ctx = RenderContext(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside)
-        for shape, m in found.shapes:
-            for d in shape_drawables(shape, m, ctx):
-                (lines if isinstance(d, LineSet) else points if isinstance(d, PointSet_) else meshes).append(d)
-        warnings_ = ctx.warnings
+    W, H = w * ss, h * ss
+    pose = _camera_pose(camera, viewpoint, found, W, H)     # None: frame the scene's bounds
+    ctx_args = dict(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside,
+                    x3d=scene.format == "x3d",
+                    texture_cache=texture_cache if texture_cache is not None else {})
+    meshes, lines, points, warnings_ = _drawables(found, ctx_args, pose)
     objects = decode_objects(state, time, allow_outside=allow_outside, base_dir=scene.base_dir)
     surfels = [s for _, s in objects if len(s)]
-
-    W, H = w * ss, h * ss
-    cam = _choose_camera(camera, viewpoint, found, meshes, surfels, W, H)
+    bounds = scene_bounds(meshes, surfels, found.points)
+    if pose is None:
+        cam = framing_camera(bounds, W, H)
+        if any(n.decl.name == "TextureCoordinateGenerator" for n in state.nodes()):
+            # camera-space texture coordinates need the camera: tessellate again with it
+            meshes, lines, points, warnings_ = _drawables(found, ctx_args, cam)
+    elif isinstance(camera, Camera):
+        cam = pose            # the caller's camera, near/far included
+    else:
+        cam = _with_clip(pose, bounds, found)
     bg = background if background is not None else (found.background or (0.0, 0.0, 0.0, 0.0))
     fb = Framebuffer.create(W, H, background=bg, max_pixels=max_pixels)
     lights = list(found.lights)
@@ -286,23 +292,55 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     return np.ascontiguousarray(img, dtype=np.float32).view(RenderedImage)
 
 
-def _choose_camera(camera, viewpoint, found: Collected, meshes, surfels, W: int, H: int) -> Camera:
-    bounds = scene_bounds(meshes, surfels, found.points)
+def _drawables(found: Collected, ctx_args: dict, camera: Camera | None):
+    """Every Shape → meshes, line sets and point sets (world space)."""
+    meshes, lines, points = [], [], []
+    if not found.shapes:
+        return meshes, lines, points, []
+    from .tessellate import LineSet, PointSet_, RenderContext, shape_drawables
+
+    ctx = RenderContext(view_matrix=camera.view_matrix() if camera is not None else None, **ctx_args)
+    for shape, m in found.shapes:
+        for d in shape_drawables(shape, m, ctx):
+            (lines if isinstance(d, LineSet) else points if isinstance(d, PointSet_) else meshes).append(d)
+    return meshes, lines, points, ctx.warnings
+
+
+def _camera_pose(camera, viewpoint, found: Collected, W: int, H: int) -> Camera | None:
+    """The camera from the arguments or the scene's Viewpoints; None when the scene must be framed."""
     if isinstance(camera, Camera):
         return camera.with_size(W, H)
     if isinstance(camera, str):
-        cam = parse_camera(camera, W, H)
-        return _with_clip(cam, bounds, found)
+        return parse_camera(camera, W, H)
     if viewpoint is not None:
         for vp, m in found.viewpoints:
             if vp.def_name == viewpoint:
-                return _with_clip(viewpoint_camera(vp, m, W, H, 0.1, 1000.0), bounds, found)
+                return viewpoint_camera(vp, m, W, H, 0.1, 1000.0)
         names = [vp.def_name for vp, _ in found.viewpoints if vp.def_name]
         raise RenderError(f"no Viewpoint named {viewpoint!r} (named viewpoints: {', '.join(names) or 'none'})")
     if found.viewpoints:
         vp, m = found.viewpoints[0]
-        return _with_clip(viewpoint_camera(vp, m, W, H, 0.1, 1000.0), bounds, found)
-    return framing_camera(bounds, W, H)
+        return viewpoint_camera(vp, m, W, H, 0.1, 1000.0)
+    return None
+
+
+def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None, time: float = 0.0,
+                  allow_outside: bool = False) -> Camera:
+    """The camera :func:`render` would use (for orbits and tools)."""
+    from ..dibr import decode_objects
+    from ..scene.timeline import scene_at
+
+    state = scene_at(scene, float(time))
+    found = collect(state, time)
+    pose = _camera_pose(camera, viewpoint, found, *size)
+    if isinstance(camera, Camera):
+        return pose
+    args = dict(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside,
+                x3d=scene.format == "x3d", texture_cache={})
+    meshes, _, _, _ = _drawables(found, args, pose)
+    surfels = [s for _, s in decode_objects(state, time, allow_outside=allow_outside, base_dir=scene.base_dir)]
+    bounds = scene_bounds(meshes, surfels, found.points)
+    return framing_camera(bounds, *size) if pose is None else _with_clip(pose, bounds, found)
 
 
 def _with_clip(cam: Camera, bounds, found: Collected) -> Camera:

@@ -244,7 +244,7 @@ def format_floats(arr: np.ndarray) -> list[str]:
     Examples
     --------
     >>> format_floats(np.array([0.1, 1.0, 1/3], np.float32))
-    ['0.1', '1', '0.333333']
+    ['0.1', '1', '0.33333334']
     """
     flat = np.asarray(arr).reshape(-1)
     if flat.size == 0:

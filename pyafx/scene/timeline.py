@@ -474,9 +474,9 @@ def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
 
     Examples
     --------
-    >>> import pyafx
-    >>> s = pyafx.load("/work/shared/testdata/gpac-bt/morph_anim.bt")  # doctest: +SKIP
-    >>> scene_at(s, 1.5).find("FACE").weights.tolist()                 # doctest: +SKIP
+    >>> import pyafx, pyafx.demo
+    >>> s = pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt")
+    >>> scene_at(s, 1.5).find("FACE").weights.tolist()
     [1.0, 0.0]
     """
     if not np.isfinite(t_s):
@@ -524,9 +524,9 @@ def weights_at(scene: Scene, morph: Node | str, t_s: float, **options) -> np.nda
 
     Examples
     --------
-    >>> import pyafx
-    >>> s = pyafx.load("/work/shared/testdata/gpac-bt/morph_anim.bt")  # doctest: +SKIP
-    >>> weights_at(s, "FACE", 2.0).tolist()                            # doctest: +SKIP
+    >>> import pyafx, pyafx.demo
+    >>> s = pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt")
+    >>> weights_at(s, "FACE", 2.0).tolist()
     [0.5, 0.5]
     """
     name = morph if isinstance(morph, str) else morph.def_name

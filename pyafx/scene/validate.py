@@ -321,9 +321,9 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
     --------
     >>> import pyafx
     >>> s = pyafx.loads('Group { children [ MorphShape { weights [1] } ] }', "bt")
-    >>> [str(e) for e in check(s).errors]  # doctest: +NORMALIZE_WHITESPACE
-    ["<string>:1:22: Group.children[0]/MorphShape.weights: has 1 weight(s) for 0 target shape(s);
-      there must be one weight per target"]
+    >>> for e in check(s).errors:
+    ...     print(e)
+    <string>:1:33: Group.children[0]/MorphShape.weights: has 1 weight(s) for 0 target shape(s); there must be one weight per target
     """
     from ..dibr.layout import DEFAULT_MAX_PIXELS
 

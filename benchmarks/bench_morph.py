@@ -15,6 +15,8 @@ import time
 import numpy as np
 
 from pyafx.morph import MorphModel
+
+from .common import best_of
 from pyafx.scene.node import Node
 
 
@@ -24,14 +26,6 @@ def _morph(points: np.ndarray, targets: list[np.ndarray]) -> Node:
                 weights=np.zeros(len(targets)))
 
 
-def _best_s(fn, repeat: int = 7) -> float:
-    fn()  # warm up (numba compile, page faults)
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def main(n_vertices: int = 1_000_000, seed: int = 0) -> dict:
@@ -47,8 +41,8 @@ def main(n_vertices: int = 1_000_000, seed: int = 0) -> dict:
     deltas = ch.dense                      # (16, 3M) float32: the same data tensordot reads
     w = rng.uniform(0.1, 1.0, n_dense)      # all non-zero: no skipping in the comparison
     w32 = w.astype(np.float32)
-    t_dense = _best_s(lambda: model.evaluate_arrays(w))
-    t_td = _best_s(lambda: np.tensordot(w32, deltas, axes=1))
+    t_dense = best_of(lambda: model.evaluate_arrays(w))
+    t_td = best_of(lambda: np.tensordot(w32, deltas, axes=1))
     got = model.evaluate_arrays(w)[0][1]
     ref = base + np.tensordot(w, deltas.astype(np.float64), axes=1).reshape(base.shape)
     err_dense = float(np.abs(got - ref).max())
@@ -69,7 +63,7 @@ def main(n_vertices: int = 1_000_000, seed: int = 0) -> dict:
     (sch,) = smodel.channels
     assert sch.dense.shape[0] == 0, "sparse targets must be stored sparsely"
     sw = rng.uniform(0.1, 1.0, n_sparse)
-    t_sparse = _best_s(lambda: smodel.evaluate_arrays(sw))
+    t_sparse = best_of(lambda: smodel.evaluate_arrays(sw))
     got = smodel.evaluate_arrays(sw)[0][1].astype(np.float64)
     want = base.astype(np.float64)
     for wi, t in zip(sw, sparse_targets):

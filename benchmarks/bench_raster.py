@@ -27,6 +27,8 @@ from pyafx.render.reference.raster import rasterize_triangles_ref
 from pyafx.render.shading import PointLight, headlight
 from pyafx.render.texture import Texture
 
+from .common import best_of
+
 
 def uv_sphere(nu: int, nv: int, radius: float = 1.0):
     """Corner arrays (positions, normals, uv) of a UV sphere with 2·nu·nv triangles."""
@@ -39,15 +41,6 @@ def uv_sphere(nu: int, nv: int, radius: float = 1.0):
     def corners(A):
         return np.stack([A[a], A[b], A[c], A[a], A[c], A[d]], 2).reshape(-1, A.shape[-1]).astype(np.float32)
     return corners(P), corners(P / radius), corners(UV)
-
-
-def best_of(fn, repeat: int) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def bench_moderngl(pos: np.ndarray, size: int, threads: int):
@@ -77,7 +70,7 @@ def bench_moderngl(pos: np.ndarray, size: int, threads: int):
         vao.render()
         fbo.read(components=1)  # forces completion
     frame()
-    return best_of(frame, 3), ctx.info.get("GL_RENDERER", "?")
+    return best_of(frame, 3, warm_up=False), ctx.info.get("GL_RENDERER", "?")
 
 
 def main(argv=None) -> None:
@@ -108,12 +101,12 @@ def main(argv=None) -> None:
 
     g = rasterize_triangles(P, cam, cull_back=True, derivatives=True)
     frags = int(g.mask.sum())
-    t_r = best_of(lambda: rasterize_triangles(P, cam, cull_back=True, derivatives=True), 5)
-    t_r0 = best_of(lambda: rasterize_triangles(P, cam, cull_back=True), 5)
+    t_r = best_of(lambda: rasterize_triangles(P, cam, cull_back=True, derivatives=True), 5, warm_up=False)
+    t_r0 = best_of(lambda: rasterize_triangles(P, cam, cull_back=True), 5, warm_up=False)
 
     def full():
         draw_mesh(mesh, cam, Framebuffer.create(size, size), lights)
-    t_f = best_of(full, 3)
+    t_f = best_of(full, 3, warm_up=False)
     print(f"raster only (G-buffer + derivatives): {t_r * 1e3:8.1f} ms/frame  "
           f"{T / t_r / 1e6:6.2f} M triangles/s  {frags / t_r / 1e6:6.2f} M fragments/s ({frags:,} pixels)")
     print(f"raster only (no derivatives)        : {t_r0 * 1e3:8.1f} ms/frame  {T / t_r0 / 1e6:6.2f} M triangles/s")
@@ -124,8 +117,8 @@ def main(argv=None) -> None:
     k = min(args.subset, T)
     start = (T // 2 - k // 2) // 3 * 3
     sub = P[3 * start:3 * (start + k)]
-    t_ref = best_of(lambda: rasterize_triangles_ref(sub, cam, cull_back=True), 1)
-    t_fast = best_of(lambda: rasterize_triangles(sub, cam, cull_back=True), 10)
+    t_ref = best_of(lambda: rasterize_triangles_ref(sub, cam, cull_back=True), 1, warm_up=False)
+    t_fast = best_of(lambda: rasterize_triangles(sub, cam, cull_back=True), 10, warm_up=False)
     print(f"slow twin on {k:,} triangles: {t_ref * 1e3:.1f} ms, fast: {t_fast * 1e3:.2f} ms "
           f"→ fast/twin speed-up {t_ref / t_fast:,.0f}x "
           f"(twin {k / t_ref:,.0f} triangles/s)")

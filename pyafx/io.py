@@ -9,6 +9,21 @@ from contextlib import contextmanager
 from pathlib import Path
 
 
+def read_bytes(path: Path | str) -> bytes:
+    """A file's bytes; a missing or unreadable file is a :class:`~pyafx.errors.FormatError`
+    naming it (not a bare OSError)."""
+    from .errors import FormatError
+
+    try:
+        return Path(path).read_bytes()
+    except FileNotFoundError:
+        raise FormatError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise FormatError(f"{path}: is a folder, not a file") from None
+    except OSError as e:
+        raise FormatError(f"{path}: cannot read ({e.strerror})") from None
+
+
 @contextmanager
 def atomic_write(path: Path | str, mode: str = "w", encoding: str | None = "utf-8"):
     """Open a temporary file beside ``path``; rename it over ``path`` on success.

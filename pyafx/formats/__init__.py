@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import FormatError, PyafxError
-from ..io import atomic_write
+from ..io import atomic_write, read_bytes
 from ..scene.scene import Scene
 
 #: Extension → text dialect.
@@ -68,16 +68,11 @@ def load(path: Path | str, format: str | None = None, *, allow_outside: bool = F
 
         _register_codecs()
         return registry.load_extra(path, fmt, allow_outside=allow_outside, **options)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise FormatError(f"{path}: no such file") from None
-    except OSError as e:
-        raise FormatError(f"{path}: cannot read ({e.strerror})") from None
+    data = read_bytes(path)
     try:
         text = data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        text = data.decode("latin-1")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")  # VRML97 files from old tools are often Latin-1
     scene = loads(text, fmt, filename=str(path), allow_outside=allow_outside, **options)
     scene.path = path
     return scene

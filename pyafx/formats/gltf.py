@@ -39,7 +39,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from ..errors import FormatError, Location, PyafxError
-from ..io import atomic_write
+from ..io import atomic_write, read_bytes
 from ..scene.node import Node, walk
 from ..scene.scene import Command, CommandBlock, Scene
 from ..scene.timeline import WeightTrack, tracks
@@ -636,12 +636,7 @@ def load_gltf(path: Path | str, *, allow_outside: bool = False, **options) -> Sc
     ['IndexedFaceSet', 'MorphShape']
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise FormatError(f"{path}: no such file") from None
-    except OSError as e:
-        raise FormatError(f"{path}: cannot read ({e.strerror})") from None
+    data = read_bytes(path)
     return loads_gltf(data, filename=str(path), allow_outside=allow_outside)
 
 

@@ -10,7 +10,6 @@ indices for sparse storage).
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 

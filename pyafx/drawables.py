@@ -131,6 +131,11 @@ class TriangleMesh:
         Texture stage descriptions, interpreted by ``render/shading.py``.
     solid : bool
         Back faces are culled when True.
+    alpha_mode : {'AUTO', 'BLEND', 'MASK', 'OPAQUE'}
+        X3D 4 ``Appearance.alphaMode``: MASK alpha-tests against ``alpha_cutoff``
+        (kept fragments are opaque), OPAQUE ignores alpha; AUTO / BLEND blend.
+    alpha_cutoff : float
+        X3D ``Appearance.alphaCutoff`` (MASK only).
     """
 
     positions: np.ndarray
@@ -140,6 +145,8 @@ class TriangleMesh:
     material: Material | None = None
     textures: list = field(default_factory=list)
     solid: bool = True
+    alpha_mode: str = "AUTO"
+    alpha_cutoff: float = 0.5
 
     def __post_init__(self) -> None:
         self.positions = _f32(self.positions, (3,), "positions")

@@ -53,9 +53,10 @@ KNOWN_DISAGREEMENTS: dict[tuple[str, int], str] = {
     ("dot_product", 3): "as quad 1, with the FACTOR source",
     ("material_color_mixed_with_texture_color", 2): "its url ../textures/test_texture_grayscale.png is "
                         "not in the test data (and outside the scene tree): drawn untextured",
-    ("modes_and_sources", 4): "SUBTRACT alpha = 1 − 1 = 0: Castle hides the fragment; the shape is "
-                        "not transparent (alphaMode AUTO, MPEG-4 transparent FALSE) so SPEC.md "
-                        "uses the material alpha and we draw it opaque",
+    ("modes_and_sources", 4): "SUBTRACT alpha = 1 − 1 = 0: Castle hides the fragment (it alpha-tests "
+                        "under alphaMode AUTO; our alphaMode MASK reproduces it); the shape is not "
+                        "transparent (AUTO, MPEG-4 transparent FALSE) so SPEC.md uses the material "
+                        "alpha and we draw it opaque",
     ("modes_and_sources", 15): "as quad 4",
     ("modes_and_sources", 26): "as quad 4",
     ("modes_blend", 1): "testdata README: Castle's BLENDDIFFUSEALPHA quad disagrees with its caption "
@@ -213,12 +214,19 @@ def polygon_mask(xy: np.ndarray, width_px: int, height_px: int, erode_px: float)
     return inside
 
 
-def render_castle_scene(path: Path, size: tuple[int, int]):
+def render_castle_scene(path: Path, size: tuple[int, int], alpha_mode: str | None = None):
     """Render one Castle scene as Castle would frame and light it.
+
+    ``alpha_mode`` (e.g. ``"MASK"``) overrides every Appearance's ``alphaMode``:
+    the experiment that shows how Castle treats ``AUTO`` (docs/castle-conformance.md).
 
     Returns (image (H, W, 4) float32, camera, [(shape, world matrix)], ctx).
     """
     scene = pyafx.load(path)
+    if alpha_mode is not None:
+        for node in scene.nodes():
+            if node.type_name == "Appearance":
+                node.set("alphaMode", alpha_mode)
     found = collect(scene)
     ctx = ShapeContext(base_dir=scene.base_dir, x3d=True)
     meshes = []
@@ -238,13 +246,15 @@ def render_castle_scene(path: Path, size: tuple[int, int]):
     return fb.color, cam, found.shapes, ctx
 
 
-def compare_scene(name: str) -> tuple[list[QuadResult], np.ndarray, np.ndarray]:
-    """Per-quad mean colours of ours and Castle's; also both images (H, W, 3) uint8."""
+def compare_scene(name: str, alpha_mode: str | None = None) -> tuple[list[QuadResult], np.ndarray, np.ndarray]:
+    """Per-quad mean colours of ours and Castle's; also both images (H, W, 3) uint8.
+
+    ``alpha_mode``: as :func:`render_castle_scene`."""
     from PIL import Image
 
     ref = np.asarray(Image.open(DATA / f"{name}_screen.png").convert("RGB"))
     H, W = ref.shape[:2]
-    img, cam, shapes, ctx = render_castle_scene(DATA / f"{name}.x3dv", (W, H))
+    img, cam, shapes, ctx = render_castle_scene(DATA / f"{name}.x3dv", (W, H), alpha_mode)
     ours = np.round(np.clip(img[..., :3], 0, 1) * 255).astype(np.uint8)
     results = []
     for shape, m in shapes:

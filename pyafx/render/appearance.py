@@ -104,12 +104,15 @@ class ResolvedAppearance:
         emissiveColor (VRML97 §6.24), white without a Material.
     alpha_mode : str
         X3D ``Appearance.alphaMode`` as given (``AUTO`` / ``OPAQUE`` / ``MASK`` / ``BLEND``).
+    alpha_cutoff : float
+        X3D ``Appearance.alphaCutoff`` (used by ``MASK``).
     """
 
     material: Material | None = None
     textures: list = field(default_factory=list)
     line_rgba: tuple = (1.0, 1.0, 1.0, 1.0)
     alpha_mode: str = "AUTO"
+    alpha_cutoff: float = 0.5
 
 
 def material_from_node(node) -> Material | None:
@@ -284,4 +287,4 @@ def resolve_appearance(appearance, ctx: ShapeContext) -> ResolvedAppearance:
         textures = [_multi_texture(tex_node, tt, ctx, alpha_mode, mat)]
     else:
         ctx.warn(f"{tex_node.type_name} textures are not drawn")
-    return ResolvedAppearance(mat, textures, line, alpha_mode)
+    return ResolvedAppearance(mat, textures, line, alpha_mode, float(appearance.get("alphaCutoff")))

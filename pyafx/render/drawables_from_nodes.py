@@ -8,11 +8,13 @@ node (VRML97 §6.24 / §6.36), so the drawing code never needs the appearance.
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
 
 from ..drawables import TriangleMesh
+from ..errors import ValidationError
 from .appearance import ShapeContext, resolve_appearance
 from .tessellate import LineSet, PointCloud, tessellate
 
@@ -50,7 +52,16 @@ def shape_drawables(shape, world_matrix: np.ndarray | None, ctx: ShapeContext) -
     geom = shape.get("geometry")
     if geom is None:
         return []
-    item = tessellate(geom, world_matrix, levels=ctx.levels, view_matrix=ctx.view_matrix)
+    try:
+        item = tessellate(geom, world_matrix, levels=ctx.levels, view_matrix=ctx.view_matrix)
+    except ValidationError as e:
+        if e.path is not None:
+            raise
+        # Decision (docs/decisions/rendering-nodes.md): an invalid index stops the
+        # render; name the node and where it is in the file, as pyafx.check does.
+        field_name = re.split(r"[\[: ]", e.message, maxsplit=1)[0].split(".")[-1]
+        loc = e.location or geom.field_locations.get(field_name) or geom.location
+        raise ValidationError(e.message, loc, f"{shape.label()}.geometry/{geom.label()}") from None
     if item is None:
         if not geom.decl.ignored:
             ctx.warn(f"{geom.type_name} geometry is not drawn")
@@ -59,7 +70,8 @@ def shape_drawables(shape, world_matrix: np.ndarray | None, ctx: ShapeContext) -
     if isinstance(item, TriangleMesh):
         if item.n_triangles == 0:
             return []
-        return [replace(item, material=look.material, textures=look.textures)]
+        return [replace(item, material=look.material, textures=look.textures, alpha_mode=look.alpha_mode,
+                        alpha_cutoff=look.alpha_cutoff)]
     if len(item.positions) == 0:
         return []
     if item.colors is None:   # one colour for all: spelled per vertex so any drawer honours it

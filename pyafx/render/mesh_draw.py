@@ -23,7 +23,9 @@ the DIFFUSE source is the lit material (OD = C or material diffuse) with alpha
 ``1 − T``; the SPECULAR source is the specular term; when no stage uses the
 SPECULAR source the specular term is added after the last stage (as fixed-
 function pipelines do); ``transparent`` selects whether the combined alpha or
-the material alpha is used.
+the material alpha is used. X3D 4 ``Appearance.alphaMode`` (carried on the mesh):
+MASK alpha-tests the combined alpha against ``alphaCutoff`` (kept fragments are
+opaque), OPAQUE forces alpha 1 (:func:`apply_alpha_mode`).
 
 Compositing: a pixel with alpha ≥ 1 − 1/512 is opaque (colour and depth
 written); 0 < alpha < that is blended *over* the framebuffer colour without
@@ -128,7 +130,12 @@ def face_normals(positions: np.ndarray) -> np.ndarray:
 
 
 def mesh_is_transparent(mesh: TriangleMesh) -> bool:
-    """True when some pixel of the mesh may be blended rather than overwritten."""
+    """True when some pixel of the mesh may be blended rather than overwritten.
+
+    ``alphaMode`` MASK and OPAQUE never blend (their fragments are opaque or discarded).
+    """
+    if mesh.alpha_mode in ("MASK", "OPAQUE"):
+        return False
     if mesh.material is not None and mesh.material.transparency > 0:
         return True
     if mesh.colors is not None and np.any(mesh.colors[:, 3] < 1):
@@ -231,8 +238,33 @@ def shade_fragments(mesh: TriangleMesh, tri: np.ndarray, bary: np.ndarray,
         D[:, 3] = alpha
         res = run_stages(spec, texcols, D, np.clip(specl, 0.0, 1.0))
         out[:, :3] = res[:, :3] if spec.uses_specular else res[:, :3] + specl
-        out[:, 3] = res[:, 3] if spec.transparent else alpha
-    return np.clip(out, 0.0, 1.0, out=out)
+        # MASK tests the combined alpha even though it does not blend
+        out[:, 3] = res[:, 3] if spec.transparent or mesh.alpha_mode == "MASK" else alpha
+    np.clip(out, 0.0, 1.0, out=out)
+    return apply_alpha_mode(out, mesh.alpha_mode, mesh.alpha_cutoff)
+
+
+def apply_alpha_mode(rgba: np.ndarray, alpha_mode: str, cutoff: float = 0.5) -> np.ndarray:
+    """X3D 4 ``Appearance.alphaMode`` on shaded fragments (in place).
+
+    ``MASK``: alpha ≥ ``cutoff`` ⇒ opaque, else 0 (the fragment is discarded —
+    :func:`composite` writes nothing for alpha 0). ``OPAQUE``: alpha forced to 1.
+    ``AUTO`` / ``BLEND``: unchanged (blending is decided by :func:`mesh_is_transparent`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.array([[1, 1, 1, 0.2], [1, 1, 1, 0.5], [1, 1, 1, 0.9]], np.float32)
+    >>> apply_alpha_mode(a.copy(), "MASK", 0.5)[:, 3].tolist()
+    [0.0, 1.0, 1.0]
+    >>> apply_alpha_mode(a.copy(), "OPAQUE")[:, 3].tolist()
+    [1.0, 1.0, 1.0]
+    """
+    if alpha_mode == "MASK":
+        rgba[:, 3] = np.where(rgba[:, 3] >= np.float32(cutoff), np.float32(1.0), np.float32(0.0))
+    elif alpha_mode == "OPAQUE":
+        rgba[:, 3] = 1.0
+    return rgba
 
 
 def composite(fb: Framebuffer, idx: np.ndarray, rgba: np.ndarray, depth: np.ndarray) -> None:

@@ -9,6 +9,7 @@ opaque meshes first, then splats, then transparent meshes back to front.
 
 from __future__ import annotations
 
+import warnings as _warnings
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -230,7 +231,6 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     >>> img.shape, float(img[12, 16, 3])
     ((24, 32, 4), 1.0)
     """
-    from ..dibr import decode_objects
     from ..scene.timeline import scene_at
     from . import shading
     from .mesh_draw import draw_lines, draw_meshes, draw_points, mesh_is_transparent
@@ -256,8 +256,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
                     x3d=scene.format == "x3d",
                     texture_cache=texture_cache if texture_cache is not None else {})
     meshes, lines, points, warnings_ = _drawables(found, ctx_args, pose)
-    objects = decode_objects(state, time, allow_outside=allow_outside, base_dir=scene.base_dir)
-    surfels = [s for _, s in objects if len(s)]
+    dibr_warnings: list[str] = []
+    surfels = [s for s in _dibr_objects(state, time, allow_outside, scene.base_dir, dibr_warnings) if len(s)]
     bounds = scene_bounds(meshes, surfels, found.points)
     if pose is None:
         cam = framing_camera(bounds, W, H)
@@ -286,10 +286,42 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     if transparent:
         draw_meshes(transparent, cam, fb, lights, time=float(time))
     img = fb.color if ss == 1 else downsample_box(fb.color, ss)
-    for wmsg in warnings_:
+    for wmsg in warnings_ + dibr_warnings:
         if wmsg not in scene.warnings:
             scene.warnings.append(wmsg)
     return np.ascontiguousarray(img, dtype=np.float32).view(RenderedImage)
+
+
+def _dibr_objects(state: Scene, time: float, allow_outside: bool, base_dir, warnings_: list) -> list:
+    """World-space surfels per DIBR object (grouping node), as :func:`pyafx.dibr.decode_objects`.
+
+    Decision (docs/decisions/rendering-nodes.md): a DepthImageV2 whose images
+    cannot be read (missing file, outside the scene tree, undecodable, no video
+    decoder) is left out with a warning naming it and the url, like a mesh texture
+    that fails to load; an *invalid* one (``ValidationError``) still stops the render.
+    """
+    from ..dibr.decode import depth_image_view, find_depth_images
+    from ..dibr.samples import build_surfels
+    from ..dibr.simple import TextureLoader
+    from ..errors import AccessError, FormatError, ResourceError
+
+    refs = find_depth_images(state.roots)
+    if not refs:
+        return []
+    loader = TextureLoader(base_dir, time_s=float(time), allow_outside=allow_outside)
+    groups: dict[str, list] = {}
+    for k, ref in enumerate(refs):
+        views = groups.setdefault(ref.group, [])
+        try:
+            v = depth_image_view(ref, loader, k)
+        except (FormatError, AccessError, ResourceError) as e:
+            msg = f"{e.path or ref.path}: {e.message}; this DepthImageV2 is not drawn"
+            warnings_.append(msg)
+            _warnings.warn(msg, stacklevel=3)
+            continue
+        if v is not None:
+            views.append(v)
+    return [build_surfels(views) for views in groups.values()]
 
 
 def _drawables(found: Collected, ctx_args: dict, camera: Camera | None):
@@ -327,7 +359,6 @@ def _camera_pose(camera, viewpoint, found: Collected, W: int, H: int) -> Camera 
 def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None, time: float = 0.0,
                   allow_outside: bool = False) -> Camera:
     """The camera :func:`render` would use (for orbits and tools)."""
-    from ..dibr import decode_objects
     from ..scene.timeline import scene_at
 
     state = scene_at(scene, float(time))
@@ -338,7 +369,7 @@ def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None,
     args = dict(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside,
                 x3d=scene.format == "x3d", texture_cache={})
     meshes, _, _, _ = _drawables(found, args, pose)
-    surfels = [s for _, s in decode_objects(state, time, allow_outside=allow_outside, base_dir=scene.base_dir)]
+    surfels = _dibr_objects(state, time, allow_outside, scene.base_dir, [])
     bounds = scene_bounds(meshes, surfels, found.points)
     return framing_camera(bounds, *size) if pose is None else _with_clip(pose, bounds, found)
 

@@ -488,6 +488,16 @@ def _lookup(values: np.ndarray, index: np.ndarray, what: str) -> np.ndarray:
     return values[index]
 
 
+def _check_coord_index(ci: np.ndarray, n_points: int, what: str) -> None:
+    """Every coordIndex entry is −1 (separator) or in ``0..n_points − 1``, else a
+    ValidationError worded like :func:`pyafx.check`'s (position and value)."""
+    bad = np.flatnonzero((ci < -1) | (ci >= n_points))
+    if len(bad):
+        k = int(bad[0])
+        raise ValidationError(f"{what}[{k}] = {int(ci[k])} is out of range: there are {n_points} "
+                              f"values to index (-1 ends a face or polyline)")
+
+
 def _attribute(values: np.ndarray, per_vertex: bool, index, coord_index: np.ndarray,
                tri_pos: np.ndarray, tri_face: np.ndarray, what: str) -> np.ndarray:
     """Per-corner ``(T*3, K)`` values by VRML97 §6.23's four cases.
@@ -538,8 +548,7 @@ def _indexed_mesh(geom, coord_index: np.ndarray, *, convex: bool, crease_angle_r
     if pts is None or len(pts) == 0 or len(coord_index) == 0:
         return TriangleMesh(np.zeros((0, 3), np.float32), solid=bool(geom.get("solid")))
     ci = np.asarray(coord_index, np.int64)
-    if ci.max() >= len(pts):
-        raise ValidationError(f"{label}: coordIndex {int(ci.max())} outside 0..{len(pts) - 1}")
+    _check_coord_index(ci, len(pts), "index" if label == "IndexedQuadSet" else "coordIndex")
     faces = _split_faces(ci)
     tri = _triangulate(pts, faces, convex)
     ccw = bool(geom.get("ccw"))
@@ -595,6 +604,7 @@ def _ils(geom, levels, world_matrix, view_matrix) -> LineSet:
     ci = np.asarray(geom.get("coordIndex"), np.int64)
     if pts is None or len(ci) < 2:
         return LineSet(np.zeros((0, 3), np.float32))
+    _check_coord_index(ci, len(pts), "coordIndex")
     nxt_ok = (ci[:-1] >= 0) & (ci[1:] >= 0)
     a = np.flatnonzero(nxt_ok)                      # segment k joins positions a, a + 1
     seg_pos = np.stack([a, a + 1], axis=1)

@@ -109,9 +109,9 @@ def main(argv=None) -> None:
     covered = np.isfinite(fb.depth).mean()
     print(f"EWA, {n} surfels, {args.size}x{args.size}, covered {covered:.1%} of the image, "
           f"best of {args.repeats}")
-    print(f"  frame {best.t_total_s * 1e3:.1f} ms: setup+bin {best.t_setup_s * 1e3:.1f}, "
-          f"pass1 depth {best.t_depth_s * 1e3:.1f}, pass2 accumulate {best.t_accum_s * 1e3:.1f}, "
-          f"pass3 resolve {best.t_resolve_s * 1e3:.1f} ms")
+    print(f"  frame {best.t_total_s * 1e3:.1f} ms: setup {best.t_setup_s * 1e3:.1f}, "
+          f"binning {best.t_bin_s * 1e3:.1f}, passes 1+2 (fused) {best.t_raster_s * 1e3:.1f}, "
+          f"pass 3 resolve {best.t_resolve_s * 1e3:.1f} ms")
     print(f"  {n / best.t_total_s / 1e6:.2f} M splats/s, "
           f"{best.n_fragments / best.t_total_s / 1e6:.1f} M fragments/s (pass-1 count), "
           f"{best.n_fragments / max(best.n_splats, 1):.1f} fragments/splat, "

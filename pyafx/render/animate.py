@@ -93,16 +93,19 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
         img = render(scene, time=t, **opts)
         return (np.clip(np.asarray(img), 0, 1) * 255 + 0.5).astype(np.uint8)
 
+    # the first frame before the progress bar: a bad camera or viewpoint is then one
+    # error line, not a half-drawn bar followed by the error
+    frames.append(frame(0))
     if progress:
         from rich.progress import Progress
 
         with Progress() as bar:
-            task = bar.add_task(f"rendering {n} frames", total=n)
-            for i in range(n):
+            task = bar.add_task(f"rendering {n} frames", total=n, completed=1)
+            for i in range(1, n):
                 frames.append(frame(i))
                 bar.advance(task)
     else:
-        frames = [frame(i) for i in range(n)]
+        frames += [frame(i) for i in range(1, n)]
     if ext == ".gif":
         from PIL import Image
 

@@ -136,14 +136,19 @@ def parse_camera(text: str, width_px: int, height_px: int) -> Camera:
     ((0.0, 0.0, 5.0), (0.0, 1.0, 0.0, 0.5), 0.6)
     """
     parts = [p.strip() for p in text.split("|")]
+    expected = f"bad camera {text!r}: expected 'x y z | ax ay az angle | fov'"
     try:
         pos = tuple(float(v) for v in parts[0].split())
         rot = tuple(float(v) for v in parts[1].split()) if len(parts) > 1 and parts[1] else (0.0, 0.0, 1.0, 0.0)
         fov = float(parts[2]) if len(parts) > 2 and parts[2] else np.pi / 4
     except ValueError:
-        raise RenderError(f"bad camera {text!r}: expected 'x y z | ax ay az angle | fov'") from None
-    if len(pos) != 3 or len(rot) != 4 or not 0 < fov < np.pi:
-        raise RenderError(f"bad camera {text!r}: expected 'x y z | ax ay az angle | fov' with 0 < fov < pi")
+        raise RenderError(expected) from None
+    if len(parts) > 3 or len(pos) != 3 or len(rot) != 4 or not np.isfinite(pos + rot).all():
+        raise RenderError(expected + " (finite numbers)")
+    if not 0 < fov < np.pi:
+        raise RenderError(expected + " with 0 < fov < pi")
+    if rot[3] != 0 and not np.linalg.norm(rot[:3]) > 0:
+        raise RenderError(expected + ": the rotation axis must not be zero")
     return Camera(position=pos, orientation=rot, fov_rad=fov, width_px=width_px, height_px=height_px)
 
 

@@ -22,6 +22,9 @@ The maths, per surfel k (camera space, everything float64)
   the reconstruction kernel where the surface really is, while ``M`` stays finite
   even for edge-on splats (``J`` singular), where the pull-back of a plain
   object-space evaluation would blow up.
+* ``lowpass_mode="max"`` replaces the sum by Botsch et al.'s combination: ``S`` keeps
+  the eigenvectors of ``σ²JJᵀ`` and takes ``max(eigenvalue, λ)`` along each (measured
+  in docs/ewa-quality.md; off by default, SPEC.md §2 specifies the convolution).
 * Weight ``w = A·exp(-r²/2)`` inside the cutoff ``r² <= 1/σ_rel²`` (= 4), with
   ``A = σ²|det J| / sqrt(det S)``: the 2-D Gaussian's normalisation relative to a
   splat much larger than a pixel (``A → 1``), so sub-pixel splats weigh in by their
@@ -35,7 +38,9 @@ thread, and within a tile the surfels are visited in input order)
   ellipse) where any reach the pixel, so that extrapolated low-pass fringes of
   tilted splats cannot pull the surface forward;
 * pass 2, accumulation of ``w``, ``w·rgba``, ``w·normal`` over the fragments within
-  the depth tolerance of that front surface;
+  the depth tolerance of that front surface. Passes 1 and 2 run fused, tile by tile
+  (a pixel's front depth depends on its own tile's surfels only), pass 2 reading the
+  fragments that pass 1 cached instead of solving the ray/plane intersection again;
 * pass 3, normalisation (divide by ``w``), optional deferred shading, compositing.
 
 ``quality="basic"`` draws screen-aligned opaque discs with a z-buffer instead (the
@@ -58,8 +63,10 @@ from ..errors import RenderError
 from .camera import Camera
 from .framebuffer import Framebuffer
 
-#: Side of the square screen tiles that the threads own (pixels).
+#: Side of the square screen tiles that the threads own (pixels), a power of two.
 TILE_PX = 32
+_TILE_SHIFT = 5
+assert TILE_PX == 1 << _TILE_SHIFT
 
 #: Default Gaussian σ relative to the cutoff radius (SPEC.md §2.2: cutoff at 2σ).
 KERNEL_SIGMA_REL = 0.5
@@ -104,8 +111,9 @@ class SplatStats:
         Surfels with NaN/inf values, zero-length or parallel axes.
     n_fragments : int
         (surfel, pixel) pairs inside the kernel cutoff and in front of the near plane.
-    t_setup_s, t_depth_s, t_accum_s, t_resolve_s : float
-        Wall time of setup + binning, pass 1, pass 2 and pass 3 (seconds).
+    t_setup_s, t_bin_s, t_raster_s, t_resolve_s : float
+        Wall time (seconds) of the per-surfel setup, the tile binning, passes 1 and 2
+        (fused per tile; basic: the z-buffer pass) and pass 3 (resolve, shading).
     """
 
     n_splats: int = 0
@@ -113,14 +121,14 @@ class SplatStats:
     n_invalid: int = 0
     n_fragments: int = 0
     t_setup_s: float = 0.0
-    t_depth_s: float = 0.0
-    t_accum_s: float = 0.0
+    t_bin_s: float = 0.0
+    t_raster_s: float = 0.0
     t_resolve_s: float = 0.0
 
     @property
     def t_total_s(self) -> float:
         """Sum of the pass times (seconds)."""
-        return self.t_setup_s + self.t_depth_s + self.t_accum_s + self.t_resolve_s
+        return self.t_setup_s + self.t_bin_s + self.t_raster_s + self.t_resolve_s
 
 
 # --------------------------------------------------------------------------- setup
@@ -134,10 +142,31 @@ def _finite_row(a, k):
     return acc == 0.0
 
 
+@njit(cache=True)
+def _max_with_isotropic(k00, k01, k11, lam):
+    """Covariance with the eigenvectors of ``K`` and eigenvalues ``max(e_i, lam)``.
+
+    Botsch et al. 2005's "max(object, screen)" rule for an elliptical kernel: along
+    each principal axis the wider of the reconstruction kernel and the low-pass
+    wins, instead of their sum. Spectral form ``S = E2·I + (E1 − E2)·P1`` with the
+    projector ``P1 = (K − e2·I) / (e1 − e2)``; ``E1 − E2 <= e1 − e2`` (max is
+    monotone and 1-Lipschitz), so the ratio stays in [0, 1] and a round K (e1 = e2)
+    needs no eigenvector at all.
+    """
+    m = 0.5 * (k00 + k11)
+    d = math.sqrt(0.25 * (k00 - k11) ** 2 + k01 * k01)
+    e1, e2 = m + d, m - d
+    big, small = max(e1, lam), max(e2, lam)
+    if not d > 0.0:
+        return small, 0.0, small
+    g = (big - small) / (2.0 * d)
+    return small + g * (k00 - e2), g * k01, small + g * (k11 - e2)
+
+
 @njit(cache=True, parallel=True, fastmath=_FAST)
 def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
                   width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
-                  depth_tolerance, two_sided, basic):
+                  depth_tolerance, two_sided, basic, lowpass_max):
     """Per-surfel coefficients ``(N, _NCOEF) COEF_DTYPE``, pixel boxes ``(N, 4) i32`` and status."""
     n = pos.shape[0]
     coef = np.empty((n, _NCOEF), COEF_DTYPE)   # rows of culled surfels stay unset
@@ -226,9 +255,13 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
             by0 = min(by0, math.floor(my) + 0.5)
             by1 = max(by1, math.floor(my) + 0.5)
         else:
-            s00 = sig2 * (j00 * j00 + j01 * j01) + lowpass_var_px2
-            s01 = sig2 * (j00 * j10 + j01 * j11)
-            s11 = sig2 * (j10 * j10 + j11 * j11) + lowpass_var_px2
+            k00 = sig2 * (j00 * j00 + j01 * j01)       # the kernel's screen covariance
+            k01 = sig2 * (j00 * j10 + j01 * j11)
+            k11 = sig2 * (j10 * j10 + j11 * j11)
+            if lowpass_max:
+                s00, s01, s11 = _max_with_isotropic(k00, k01, k11, lowpass_var_px2)
+            else:
+                s00, s01, s11 = k00 + lowpass_var_px2, k01, k11 + lowpass_var_px2
             det_s = s00 * s11 - s01 * s01
             if not (det_s > 0.0 and math.isfinite(det_s)):
                 continue                               # edge-on without low-pass
@@ -312,16 +345,20 @@ _BIN_CHUNKS = 16
 
 @njit(cache=True, parallel=True)
 def _bin_kernel(box, status, tiles_x, tiles_y):
-    """Tile lists in input order: ``offsets (T+1,) i64`` and ``items (sum,) i32``."""
+    """Tile lists in input order: ``offsets (T+1,) i64``, ``items (sum,) i32``, and the
+    number of surfels of each status ``(3,) i64``."""
     n = box.shape[0]
     n_tiles = tiles_x * tiles_y
     count = np.zeros((_BIN_CHUNKS, n_tiles), np.int64)
+    n_status = np.zeros((_BIN_CHUNKS, 3), np.int64)
     for ch in prange(_BIN_CHUNKS):
         for k in range(ch * n // _BIN_CHUNKS, (ch + 1) * n // _BIN_CHUNKS):
+            n_status[ch, status[k]] += 1
             if status[k] != STATUS_DRAWN:
                 continue
-            for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
-                for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
+            # box corners are >= 0: shifts are the floor divisions
+            for ty in range(box[k, 2] >> _TILE_SHIFT, (box[k, 3] >> _TILE_SHIFT) + 1):
+                for tx in range(box[k, 0] >> _TILE_SHIFT, (box[k, 1] >> _TILE_SHIFT) + 1):
                     count[ch, ty * tiles_x + tx] += 1
     # chunk ch of tile t starts after all earlier tiles and the earlier chunks of t
     offsets = np.zeros(n_tiles + 1, np.int64)
@@ -339,12 +376,12 @@ def _bin_kernel(box, status, tiles_x, tiles_y):
         for k in range(ch * n // _BIN_CHUNKS, (ch + 1) * n // _BIN_CHUNKS):
             if status[k] != STATUS_DRAWN:
                 continue
-            for ty in range(box[k, 2] // TILE_PX, box[k, 3] // TILE_PX + 1):
-                for tx in range(box[k, 0] // TILE_PX, box[k, 1] // TILE_PX + 1):
+            for ty in range(box[k, 2] >> _TILE_SHIFT, (box[k, 3] >> _TILE_SHIFT) + 1):
+                for tx in range(box[k, 0] >> _TILE_SHIFT, (box[k, 1] >> _TILE_SHIFT) + 1):
                     t = ty * tiles_x + tx
                     items[fill[t]] = k
                     fill[t] += 1
-    return offsets, items
+    return offsets, items, n_status.sum(axis=0)
 
 
 # ------------------------------------------------------------------ passes 1 and 2
@@ -361,20 +398,34 @@ def _gauss_lut(sigma_rel: float) -> np.ndarray:
     return np.append(np.exp(-0.5 * r2), 0.0)      # a spare entry: r² == cutoff exactly
 
 
+#: A fragment cached by pass 1 for pass 2: the pixel's index inside its tile, plus
+#: this flag when the hit lies inside the kernel's own cutoff ellipse (a core).
+_CORE_FLAG = TILE_PX * TILE_PX
+
+
 @njit(cache=True, parallel=True, fastmath=_FAST)
-def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
-                   z_prior, z_front, z_any, acc, col, nrm, has_nrm, accumulate):
-    """Pass 1 (``accumulate=False``) or pass 2 of the EWA splatting.
+def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
+                z_prior, z_front, z_any, acc, col, nrm, has_nrm):
+    """Passes 1 and 2 of the EWA splatting, fused per tile.
 
     Pass 1 lowers ``z_front`` to the nearest depth of a fragment inside a kernel's
     cutoff ellipse (``a² + b² <= 1``: there the tangent plane *is* the surface) and
     ``z_any`` to the nearest fragment of any kind (the low-pass fringe included,
     whose depth is an extrapolation of the plane, clamped to the ellipse's depth
-    range). Pass 2 adds ``w, w·rgba, w·normal`` and, for kernel cores, ``w·Δz, w`` into ``acc (H, W, 10) f32`` for fragments with
+    range); pixels that no core reaches (sparse sub-pixel splats) fall back to
+    ``z_any``. Pass 2 adds ``w, w·rgba, w·normal`` and, for kernel cores,
+    ``w·Δz, w`` into ``acc (H, W, 10) f32`` for fragments with
     ``z <= z_front + tol`` and in front of ``z_prior`` (what was in the framebuffer).
-    Returns the fragment count of each tile.
+
+    Fusing is legal because a pixel's front depth depends only on the surfels of its
+    own tile: once pass 1 has visited the tile's list, pass 2 may run on it. Pass 1
+    caches each fragment's pixel, ``r²`` and depth, so pass 2 neither solves the
+    ray/plane intersection again nor visits box pixels outside the cutoff, and reads
+    the cache while it is still in the core's caches. Returns the fragment count
+    of each tile.
     """
     n_tiles = offsets.shape[0] - 1
+    height, width = z_front.shape
     cut2 = 1.0 / (sigma_rel * sigma_rel)
     lut_step = (lut.shape[0] - 2) / cut2
     kappa = 0.0 if ortho else 1.0
@@ -382,8 +433,19 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, l
     for t in prange(n_tiles):
         tx0 = (t % tiles_x) * TILE_PX
         ty0 = (t // tiles_x) * TILE_PX
+        first, last = offsets[t], offsets[t + 1]
+        cap = 0                                    # box pixels: a bound on the fragments
+        for idx in range(first, last):
+            k = items[idx]
+            cap += (min(box[k, 1], tx0 + TILE_PX - 1) - max(box[k, 0], tx0) + 1) * \
+                (min(box[k, 3], ty0 + TILE_PX - 1) - max(box[k, 2], ty0) + 1)
+        f_pix = np.empty(cap, np.int32)
+        f_r2 = np.empty(cap, np.float64)
+        f_z = np.empty(cap, np.float64)
+        f_end = np.empty(last - first, np.int64)   # end of each item's fragments
         nfr = 0
-        for idx in range(offsets[t], offsets[t + 1]):
+        # ---- pass 1: visibility, and the fragment cache
+        for idx in range(first, last):
             k = items[idx]
             x0 = max(box[k, 0], tx0)
             x1 = min(box[k, 1], tx0 + TILE_PX - 1)
@@ -396,9 +458,6 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, l
             vdx, vdy, cb = np.float64(c[_VDX]), np.float64(c[_VDY]), np.float64(c[_CB])
             m00, m01, m11 = np.float64(c[_M00]), np.float64(c[_M01]), np.float64(c[_M11])
             zlo, zhi = np.float64(c[_ZLO]), np.float64(c[_ZHI])
-            tol, amp_signed = np.float64(c[_TOL]), np.float64(c[_AMP])
-            amp = abs(amp_signed)
-            nsign = 1.0 if amp_signed >= 0.0 else -1.0
             cz = -1.0 if ortho else tc         # depth term: z = tc - s·cz
             # relative ray/plane solve: offsets from the centre's own ray, so that
             # nothing cancels when the splat is tiny compared with its distance
@@ -408,6 +467,7 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, l
                 ua_y = dy * udy
                 vb_y = dy * vdy
                 dn_y = dy * ny
+                row = (y - ty0) * TILE_PX - tx0
                 for x in range(x0, x1 + 1):
                     dx = x + 0.5 - mx
                     ua = ua_y + dx * udx
@@ -426,28 +486,59 @@ def _raster_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, l
                     if z < near:
                         continue                       # near-plane clip, per pixel
                     z = min(max(z, zlo), zhi)
+                    core = a * a + b * b <= 1.0
+                    if z < z_any[y, x]:
+                        z_any[y, x] = z
+                    if core and z < z_front[y, x]:
+                        z_front[y, x] = z
+                    f_pix[nfr] = row + x + (_CORE_FLAG if core else 0)
+                    f_r2[nfr] = r2
+                    f_z[nfr] = z
                     nfr += 1
-                    if not accumulate:
-                        if z < z_any[y, x]:
-                            z_any[y, x] = z
-                        if z < z_front[y, x] and a * a + b * b <= 1.0:
-                            z_front[y, x] = z
-                    elif z <= z_front[y, x] + tol and z < z_prior[y, x]:
-                        fi = r2 * lut_step
-                        i = int(fi)
-                        w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
-                        acc[y, x, 0] += w
-                        for j in range(4):
-                            acc[y, x, 1 + j] += w * col[k, j]
-                        if has_nrm:
-                            ws = w * nsign
-                            for j in range(3):
-                                acc[y, x, 5 + j] += ws * nrm[k, j]
-                        if a * a + b * b <= 1.0:
-                            # depth only from cores: the fringe's depth is clamped, not the plane's
-                            acc[y, x, 8] += w * (z - z_front[y, x])   # relative: float32 keeps it exact
-                            acc[y, x, 9] += w
+            f_end[idx - first] = nfr
         frags[t] = nfr
+        for y in range(ty0, min(ty0 + TILE_PX, height)):
+            for x in range(tx0, min(tx0 + TILE_PX, width)):
+                if not z_front[y, x] < z_prior[y, x]:
+                    z_front[y, x] = z_any[y, x]
+        # ---- pass 2: accumulation over the cached fragments
+        f = 0
+        for idx in range(first, last):
+            k = items[idx]
+            tol, amp_signed = np.float64(coef[k, _TOL]), np.float64(coef[k, _AMP])
+            amp = abs(amp_signed)
+            nsign = 1.0 if amp_signed >= 0.0 else -1.0
+            # locals: acc may alias col/nrm for all the compiler knows
+            c0, c1, c2, c3 = col[k, 0], col[k, 1], col[k, 2], col[k, 3]
+            n0 = n1 = n2 = 0.0
+            if has_nrm:
+                n0, n1, n2 = nsign * nrm[k, 0], nsign * nrm[k, 1], nsign * nrm[k, 2]
+            for f in range(f, f_end[idx - first]):
+                pix = f_pix[f]
+                local = pix & (_CORE_FLAG - 1)
+                y = ty0 + local // TILE_PX
+                x = tx0 + local % TILE_PX
+                z = f_z[f]
+                zf = z_front[y, x]
+                if not (z <= zf + tol and z < z_prior[y, x]):
+                    continue
+                fi = f_r2[f] * lut_step
+                i = int(fi)
+                w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
+                acc[y, x, 0] += w
+                acc[y, x, 1] += w * c0
+                acc[y, x, 2] += w * c1
+                acc[y, x, 3] += w * c2
+                acc[y, x, 4] += w * c3
+                if has_nrm:
+                    acc[y, x, 5] += w * n0
+                    acc[y, x, 6] += w * n1
+                    acc[y, x, 7] += w * n2
+                if pix >= _CORE_FLAG:
+                    # depth only from cores: the fringe's depth is clamped, not the plane's
+                    acc[y, x, 8] += w * (z - zf)   # relative: float32 keeps it exact
+                    acc[y, x, 9] += w
+            f = f_end[idx - first]
     return frags
 
 
@@ -568,9 +659,12 @@ def pixel_points_world(camera: Camera, xs: np.ndarray, ys: np.ndarray,
 # ---------------------------------------------------------------------- public API
 
 def _check_args(surfels: Surfels, camera: Camera, fb: Framebuffer, quality: str,
-                lowpass_var_px2: float, depth_tolerance: float, sigma_rel: float) -> None:
+                lowpass_var_px2: float, depth_tolerance: float, sigma_rel: float,
+                lowpass_mode: str = "convolve") -> None:
     if quality not in ("ewa", "basic"):
         raise RenderError(f"splat quality must be 'ewa' or 'basic', got {quality!r}")
+    if lowpass_mode not in ("convolve", "max"):
+        raise RenderError(f"lowpass_mode must be 'convolve' or 'max', got {lowpass_mode!r}")
     if (fb.width_px, fb.height_px) != (camera.width_px, camera.height_px):
         raise RenderError(f"camera is {camera.width_px}x{camera.height_px} but the "
                           f"framebuffer is {fb.width_px}x{fb.height_px}")
@@ -586,7 +680,7 @@ def _check_args(surfels: Surfels, camera: Camera, fb: Framebuffer, quality: str,
 def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "ewa",
           lowpass_var_px2: float = 1.0, two_sided: bool = False,
           depth_tolerance: float = 1.0, shade: Callable | None = None,
-          kernel_sigma_rel: float = KERNEL_SIGMA_REL,
+          kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = "convolve",
           weight_out: np.ndarray | None = None) -> SplatStats:
     """Render surfels into ``fb`` by EWA surface splatting (or basic discs).
 
@@ -619,6 +713,11 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         Default: unlit (DIBR colours are the captured appearance).
     kernel_sigma_rel : float
         Gaussian σ relative to the cutoff radius (SPEC.md §2.2 default ½).
+    lowpass_mode : {"convolve", "max"}
+        How the low-pass combines with the projected kernel: ``"convolve"`` (Zwicker
+        et al. 2001, ``S = σ²JJᵀ + λI``) or ``"max"`` (Botsch et al. 2005: per
+        principal axis the larger of the two variances, so magnified splats are not
+        blurred further); see docs/ewa-quality.md.
     weight_out : (H, W) float32 array, optional
         Receives the accumulated pass-2 weight (diagnostics, tests).
 
@@ -640,7 +739,8 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     >>> stats.n_splats, fb.color[16, 16].tolist()
     (1, [1.0, 0.0, 0.0, 1.0])
     """
-    _check_args(surfels, camera, fb, quality, lowpass_var_px2, depth_tolerance, kernel_sigma_rel)
+    _check_args(surfels, camera, fb, quality, lowpass_var_px2, depth_tolerance, kernel_sigma_rel,
+                lowpass_mode)
     stats = SplatStats()
     h, w = fb.height_px, fb.width_px
     if weight_out is not None:
@@ -659,37 +759,31 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         view, bool(camera.orthographic), float(camera.focal_px), float(camera.px_per_unit),
         0.5 * w, 0.5 * h, w, h, float(camera.near), float(camera.far),
         float(lowpass_var_px2), float(kernel_sigma_rel), float(depth_tolerance),
-        bool(two_sided), basic)
-    counts = np.bincount(status, minlength=3)
+        bool(two_sided), basic, lowpass_mode == "max")
+    tb = time.perf_counter()
+    tiles_x, tiles_y = -(-w // TILE_PX), -(-h // TILE_PX)
+    offsets, items, counts = _bin_kernel(box, status, tiles_x, tiles_y)
     stats.n_splats = int(counts[STATUS_DRAWN])
     stats.n_culled = int(counts[STATUS_CULLED])
     stats.n_invalid = int(counts[STATUS_INVALID])
-    tiles_x, tiles_y = -(-w // TILE_PX), -(-h // TILE_PX)
-    offsets, items = _bin_kernel(box, status, tiles_x, tiles_y)
     z_prior = fb.depth
     z_front = z_prior.copy()
     z_any = z_prior.copy()
     acc = np.zeros((h, w, 10), np.float32)
     t1 = time.perf_counter()
-    stats.t_setup_s = t1 - t0
+    stats.t_setup_s, stats.t_bin_s = tb - t0, t1 - tb
     if basic:
         winner = np.full((h, w), -1, np.int32)
         frags = _basic_kernel(coef, box, offsets, items, tiles_x, z_front, winner)
-        t2 = time.perf_counter()
         _winner_to_acc(winner, coef, surfels.colors, nrm, shaded, acc)
     else:
-        args = (coef, box, offsets, items, tiles_x, bool(camera.orthographic),
-                float(camera.near), float(kernel_sigma_rel), _gauss_lut(kernel_sigma_rel),
-                z_prior, z_front, z_any, acc, surfels.colors, nrm, shaded)
-        frags = _raster_kernel(*args, False)
-        # the front surface is the nearest kernel core; pixels reached only by the
-        # low-pass fringe (sparse sub-pixel splats) fall back to the nearest fringe
-        np.copyto(z_front, z_any, where=~(z_front < z_prior))
-        t2 = time.perf_counter()
-        _raster_kernel(*args, True)
+        frags = _ewa_kernel(coef, box, offsets, items, tiles_x, bool(camera.orthographic),
+                            float(camera.near), float(kernel_sigma_rel),
+                            _gauss_lut(kernel_sigma_rel), z_prior, z_front, z_any, acc,
+                            surfels.colors, nrm, shaded)
     t3 = time.perf_counter()
     stats.n_fragments = int(frags.sum())
-    stats.t_depth_s, stats.t_accum_s = t2 - t1, t3 - t2
+    stats.t_raster_s = t3 - t1
     if weight_out is not None:
         weight_out[...] = acc[..., 0]
     if shaded:

@@ -64,18 +64,19 @@ def lambert(positions, normals, colors):
 
 # ------------------------------------------------------------- twin agreement
 
-TWIN_CASES = [(q, o) for q in ("ewa", "basic") for o in (False, True)]
+TWIN_CASES = [(q, o, "convolve") for q in ("ewa", "basic") for o in (False, True)] + \
+    [("ewa", o, "max") for o in (False, True)]
 
 
-@pytest.mark.parametrize("quality,ortho", TWIN_CASES)
-def test_fast_matches_twin(quality, ortho):
+@pytest.mark.parametrize("quality,ortho,mode", TWIN_CASES)
+def test_fast_matches_twin(quality, ortho, mode):
     rng = np.random.default_rng(7)
     s = Surfels.concatenate([sphere(260, 1.0, (0, 0, 0), 0.25, rng),
                              sphere(140, 0.5, (0.6, 0.3, 0.9), 0.15, rng)])
     cam = Camera(position=(0.2, -0.1, 4), width_px=64, height_px=48, orthographic=ortho,
                  ortho_size=3.0)
-    fa, wa, sa = render(s, cam, quality=quality)
-    fb, wb, sb = render(s, cam, splat_reference, quality=quality)
+    fa, wa, sa = render(s, cam, quality=quality, lowpass_mode=mode)
+    fb, wb, sb = render(s, cam, splat_reference, quality=quality, lowpass_mode=mode)
     assert (sa.n_splats, sa.n_culled, sa.n_invalid, sa.n_fragments) == \
         (sb.n_splats, sb.n_culled, sb.n_invalid, sb.n_fragments)
     assert sa.n_splats > 100 and sa.n_culled > 100       # front drawn, back culled
@@ -104,24 +105,35 @@ def test_fast_matches_twin_shaded_two_sided_close_splats():
 
 # --------------------------------------------------------------- known answers
 
+@pytest.mark.parametrize("mode", ["convolve", "max"])
 @pytest.mark.parametrize("lowpass", [1.0, 0.0])
-def test_single_splat_weight_is_gaussian_with_lowpass_variance(lowpass):
+@pytest.mark.parametrize("sigma_px", [(5.0, 5.0), (5.0, 0.4)])
+def test_single_splat_weight_is_gaussian_with_lowpass_variance(sigma_px, lowpass, mode):
     cam = top_camera(64)                         # 16 px per unit
-    sigma_px = 5.0
-    r_cut = 2 * sigma_px / cam.px_per_unit       # cutoff radius = 2σ (SPEC.md §2.2)
+    sx, sy = sigma_px
     centre = np.array([0.13, -0.07, 0.0])
-    s = Surfels([centre], [[1, 1, 1, 1]], [[r_cut, 0, 0]], [[0, r_cut, 0]])
-    _, w, _ = render(s, cam, lowpass_var_px2=lowpass)
-    var = sigma_px ** 2 + lowpass                # kernel ⊛ low-pass
+    # cutoff radius = 2σ (SPEC.md §2.2), axis-aligned ellipse
+    s = Surfels([centre], [[1, 1, 1, 1]], [[2 * sx / cam.px_per_unit, 0, 0]],
+                [[0, 2 * sy / cam.px_per_unit, 0]])
+    _, w, _ = render(s, cam, lowpass_var_px2=lowpass, lowpass_mode=mode)
+    # kernel ⊛ low-pass (Zwicker), or per axis the larger variance (Botsch)
+    if mode == "convolve":
+        vx, vy = sx ** 2 + lowpass, sy ** 2 + lowpass
+    else:
+        vx, vy = max(sx ** 2, lowpass), max(sy ** 2, lowpass)
     mx, my = 32 + centre[0] * cam.px_per_unit, 32 - centre[1] * cam.px_per_unit
     ys, xs = np.mgrid[0:64, 0:64] + 0.5
-    d2 = (xs - mx) ** 2 + (ys - my) ** 2
-    expected = sigma_px ** 2 / var * np.exp(-d2 / (2 * var)) * (d2 <= 4 * var)
-    away = np.abs(d2 - 4 * var) > 1e-3           # ignore the exact cutoff edge
+    r2 = (xs - mx) ** 2 / vx + (ys - my) ** 2 / vy
+    expected = sx * sy / np.sqrt(vx * vy) * np.exp(-r2 / 2) * (r2 <= 4)
+    away = np.abs(r2 - 4) > 1e-3                 # ignore the exact cutoff edge
     assert np.abs(w - expected)[away].max() < 2e-6
-    inside = w > 0
-    slope = np.polyfit(d2[inside], np.log(w[inside]), 1)[0]
-    assert slope == pytest.approx(-1 / (2 * var), rel=1e-4)
+    assert (w > 0).sum() == (r2 <= 4).sum() > 0
+
+
+def test_unknown_lowpass_mode_is_refused():
+    from pyafx.errors import RenderError
+    with pytest.raises(RenderError, match="lowpass_mode"):
+        render(plane((-1, 1), (-1, 1), 0, 0.1, (1, 1, 1, 1)), top_camera(), lowpass_mode="sum")
 
 
 def tilted_view(size=64):
@@ -227,50 +239,34 @@ def test_basic_draws_opaque_discs_of_projected_radius():
 
 # ------------------------------------------------------------- anti-aliasing
 
-def _checker(x, y, square=0.25):
-    return np.where((np.floor(x / square) + np.floor(y / square)) % 2 == 0, 0.9, 0.1)
+def test_ewa_antialiases_a_grazing_checkerboard():
+    """Plane seen 75° from its normal, vs an independent 16×16 box-filtered ray cast.
+
+    Thresholds sit just under what is measured (docs/ewa-quality.md, in brackets);
+    the issue's 25 dB is not reached with λ = 1 px²: a *perfect* renderer with that
+    Gaussian low-pass scores 17.0 dB here, the 1-px box reference being much sharper.
+    """
+    from benchmarks.bench_ewa_quality import (Scene, gaussian_filtered_image, measure,
+                                              reference_image, psnr_db)
+
+    sc = Scene(size=128, square=0.2, spacing=0.02, pitch=75, fov=24)
+    r = measure(sc, {"ewa": {}, "soft": {"lowpass_var_px2": 0.25}, "box": {"lowpass_var_px2": 1 / 12},
+                     "none": {"lowpass_var_px2": 0.0}, "basic": {"quality": "basic"},
+                     "max": {"lowpass_mode": "max"}})
+    ideal = psnr_db(gaussian_filtered_image(sc, 1.0), reference_image(sc))
+    assert r["ewa"] >= 18.2                                   # [18.41]
+    assert r["ewa"] >= r["none"] + 3.0                        # [+3.22] the issue's 3 dB
+    assert r["ewa"] >= r["basic"] + 10                        # [+10.9]
+    assert r["ewa"] >= ideal + 1.2                            # [16.97]
+    assert r["max"] >= r["ewa"] + 0.5                         # [19.14]
+    assert r["soft"] >= 23.3 and r["box"] >= 24.3             # [23.59, 24.59]
 
 
-def test_ewa_antialiases_a_grazing_checkerboard(tmp_path):
-    """Plane z=0 seen 75° from its normal, sampled as surfels; vs a 16×16 ray-cast."""
-    size, height, spacing = 128, 1.0, 0.02
-    cam = Camera(position=(0, 0, height), orientation=(1, 0, 0, np.radians(75)),
-                 fov_rad=np.radians(24), width_px=size, height_px=size, near=0.05)
-    xs = np.arange(-4.5, 4.5, spacing) + spacing / 2
-    ys = np.arange(1.5, 20.0, spacing) + spacing / 2
-    x, y = (g.ravel() for g in np.meshgrid(xs, ys))
-    c = _checker(x, y)
-    n = len(x)
-    s = Surfels(np.stack([x, y, 0 * x], 1), np.stack([c, c, c, np.ones(n)], 1),
-                np.tile([spacing, 0, 0], (n, 1)), np.tile([0, spacing, 0], (n, 1)),
-                np.tile([0, 0, 1.0], (n, 1)))
-    # reference: 16×16 rays per pixel against the analytic checkerboard
-    ss = 16
-    ref = np.zeros((size, size))
-    rows, cols = np.mgrid[0:size, 0:size].astype(np.float64)
-    for j in range(ss):
-        for i in range(ss):
-            px = cols + (i + 0.5) / ss - size / 2
-            py = rows + (j + 0.5) / ss - size / 2
-            d = np.stack([px / cam.focal_px, -py / cam.focal_px, -np.ones_like(px)], -1)
-            d = d @ cam.rotation.T
-            t = -height / d[..., 2]
-            ref += _checker(t * d[..., 0], t * d[..., 1])
-    ref /= ss * ss
+def test_ewa_close_up_of_a_checkerboard():
+    """Magnified splats (10-14 px): the reconstruction's blur, not the low-pass, rules."""
+    from benchmarks.bench_ewa_quality import Scene, measure
 
-    def psnr_db(**kw):
-        fb = Framebuffer.create(size, size, (0, 0, 0, 1))
-        splat(s, cam, fb, **kw)
-        img = fb.color[..., 0]
-        from PIL import Image
-        name = "_".join(f"{k}{v}" for k, v in kw.items()) or "ewa"
-        Image.fromarray((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)).save(tmp_path / f"{name}.png")
-        return 10 * np.log10(1.0 / np.mean((img - ref) ** 2))
-
-    ewa = psnr_db()
-    ewa_soft = psnr_db(lowpass_var_px2=0.25)
-    no_lowpass = psnr_db(lowpass_var_px2=0.0)
-    basic = psnr_db(quality="basic")
-    # measured on this scene: ewa 17.4, λ=0.25 20.6, no low-pass 15.1, basic 8.7 dB
-    assert ewa > no_lowpass + 1.5 and ewa > basic + 5
-    assert ewa_soft > no_lowpass + 3 and ewa_soft > 20
+    sc = Scene(size=128, square=0.2, spacing=0.02, pitch=30, fov=10)
+    r = measure(sc, {"ewa": {}, "none": {"lowpass_var_px2": 0.0}, "basic": {"quality": "basic"}})
+    assert r["ewa"] >= 20.3 and r["ewa"] >= r["basic"] + 7    # [20.54, 13.07]
+    assert abs(r["ewa"] - r["none"]) < 0.3                    # [20.68]

@@ -65,7 +65,7 @@ def _pixel_box(camera: Camera, lo, hi):
 
 def _surfel_setup(s: Surfels, k: int, camera: Camera, view: np.ndarray, *, basic: bool,
                   lowpass_var_px2: float, sigma_rel: float, depth_tolerance: float,
-                  two_sided: bool):
+                  two_sided: bool, lowpass_mode: str = "convolve"):
     """Returns ("invalid" | "culled", None) or ("drawn", dict of the surfel's terms)."""
     rows = [s.positions[k], s.axis_u[k], s.axis_v[k], s.colors[k]]
     if s.normals is not None:
@@ -104,7 +104,13 @@ def _surfel_setup(s: Surfels, k: int, camera: Camera, view: np.ndarray, *, basic
         hi = np.maximum(centre + r_px, pix)
     else:
         cut2 = 1.0 / sigma_rel ** 2
-        S = sigma_rel ** 2 * J @ J.T + lowpass_var_px2 * np.eye(2)
+        K = sigma_rel ** 2 * J @ J.T
+        if lowpass_mode == "max":
+            # per principal axis of the kernel, the wider of kernel and low-pass
+            e, Q = np.linalg.eigh(K)
+            S = Q @ np.diag(np.maximum(e, lowpass_var_px2)) @ Q.T
+        else:
+            S = K + lowpass_var_px2 * np.eye(2)
         if not np.linalg.det(S) > 0:
             return "culled", None
         terms["M"] = J.T @ np.linalg.inv(S) @ J
@@ -156,7 +162,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                     quality: str = "ewa", lowpass_var_px2: float = 1.0,
                     two_sided: bool = False, depth_tolerance: float = 1.0,
                     shade: Callable | None = None,
-                    kernel_sigma_rel: float = KERNEL_SIGMA_REL,
+                    kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = "convolve",
                     weight_out: np.ndarray | None = None) -> SplatStats:
     """Slow twin of :func:`pyafx.render.splat.splat`; same arguments and result.
 
@@ -179,7 +185,8 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
         state, terms = _surfel_setup(surfels, k, camera, view, basic=basic,
                                      lowpass_var_px2=lowpass_var_px2,
                                      sigma_rel=kernel_sigma_rel,
-                                     depth_tolerance=depth_tolerance, two_sided=two_sided)
+                                     depth_tolerance=depth_tolerance, two_sided=two_sided,
+                                     lowpass_mode=lowpass_mode)
         if state == "invalid":
             stats.n_invalid += 1
         elif state == "culled":

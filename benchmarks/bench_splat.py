@@ -3,7 +3,8 @@
 A 1000×1000 grid of surfels on a gently waved height field fills about half of a
 1024×1024 perspective view (sample spacing ≈ 0.72 px, cutoff radius = spacing, as
 DIBR's pixel-footprint splats). Prints splats/s, fragments/s, fragments per splat,
-the time of each pass, the numba compile time of a cold process and the load time
+the time of each pass (best of N, with the median and worst frame: the spread on a
+shared machine), the numba compile time of a cold process and the load time
 of a cached one (both measured in subprocesses), and the speed ratio against the
 slow twin on a 2k-surfel subset of the same scene.
 
@@ -100,15 +101,17 @@ def main(argv=None) -> None:
 
     surfels, cam = make_scene(args.n_side, args.size)
     n = len(surfels)
-    best = None
+    splat(surfels, cam, Framebuffer.create(args.size, args.size))    # warm-up (caches, pages)
+    runs = []
     for _ in range(args.repeats):
         fb = Framebuffer.create(args.size, args.size)
-        st = splat(surfels, cam, fb)
-        if best is None or st.t_total_s < best.t_total_s:
-            best = st
+        runs.append(splat(surfels, cam, fb))
+    best = min(runs, key=lambda st: st.t_total_s)
+    frame_ms = np.array([st.t_total_s for st in runs]) * 1e3
     covered = np.isfinite(fb.depth).mean()
     print(f"EWA, {n} surfels, {args.size}x{args.size}, covered {covered:.1%} of the image, "
-          f"best of {args.repeats}")
+          f"best of {args.repeats} (frame ms: median {np.median(frame_ms):.1f}, "
+          f"worst {frame_ms.max():.1f}; the machine may be shared)")
     print(f"  frame {best.t_total_s * 1e3:.1f} ms: setup {best.t_setup_s * 1e3:.1f}, "
           f"binning {best.t_bin_s * 1e3:.1f}, passes 1+2 (fused) {best.t_raster_s * 1e3:.1f}, "
           f"pass 3 resolve {best.t_resolve_s * 1e3:.1f} ms")

@@ -398,6 +398,11 @@ def _gauss_lut(sigma_rel: float) -> np.ndarray:
     return np.append(np.exp(-0.5 * r2), 0.0)      # a spare entry: r² == cutoff exactly
 
 
+#: Channels of the accumulation buffer: weight, weighted RGBA, the cores' weighted
+#: depth offset and their weight, and (only when shading needs them) the weighted
+#: normal — last, so that unlit splatting moves 7 floats per pixel, not 10.
+_ACC_W, _ACC_RGBA, _ACC_DZ, _ACC_WC, _ACC_NRM = 0, 1, 5, 6, 7
+
 #: A fragment cached by pass 1 for pass 2: the pixel's index inside its tile, plus
 #: this flag when the hit lies inside the kernel's own cutoff ellipse (a core).
 _CORE_FLAG = TILE_PX * TILE_PX
@@ -414,7 +419,7 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
     whose depth is an extrapolation of the plane, clamped to the ellipse's depth
     range); pixels that no core reaches (sparse sub-pixel splats) fall back to
     ``z_any``. Pass 2 adds ``w, w·rgba, w·normal`` and, for kernel cores,
-    ``w·Δz, w`` into ``acc (H, W, 10) f32`` for fragments with
+    ``w·Δz, w`` into ``acc (H, W, 7 or 10) f32`` (see ``_ACC_*``) for fragments with
     ``z <= z_front + tol`` and in front of ``z_prior`` (what was in the framebuffer).
 
     Fusing is legal because a pixel's front depth depends only on the surfels of its
@@ -501,7 +506,9 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
             for x in range(tx0, min(tx0 + TILE_PX, width)):
                 if not z_front[y, x] < z_prior[y, x]:
                     z_front[y, x] = z_any[y, x]
-        # ---- pass 2: accumulation over the cached fragments
+        # ---- pass 2: accumulation over the cached fragments, into a tile-local
+        # buffer (contiguous, cache-resident) written out once at the end
+        tacc = np.zeros((TILE_PX, TILE_PX, acc.shape[2]), np.float32)
         f = 0
         for idx in range(first, last):
             k = items[idx]
@@ -516,29 +523,33 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
             for f in range(f, f_end[idx - first]):
                 pix = f_pix[f]
                 local = pix & (_CORE_FLAG - 1)
-                y = ty0 + local // TILE_PX
-                x = tx0 + local % TILE_PX
+                ly = local >> _TILE_SHIFT
+                lx = local & (TILE_PX - 1)
                 z = f_z[f]
-                zf = z_front[y, x]
-                if not (z <= zf + tol and z < z_prior[y, x]):
+                zf = z_front[ty0 + ly, tx0 + lx]
+                if not (z <= zf + tol and z < z_prior[ty0 + ly, tx0 + lx]):
                     continue
                 fi = f_r2[f] * lut_step
                 i = int(fi)
                 w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
-                acc[y, x, 0] += w
-                acc[y, x, 1] += w * c0
-                acc[y, x, 2] += w * c1
-                acc[y, x, 3] += w * c2
-                acc[y, x, 4] += w * c3
-                if has_nrm:
-                    acc[y, x, 5] += w * n0
-                    acc[y, x, 6] += w * n1
-                    acc[y, x, 7] += w * n2
+                tacc[ly, lx, _ACC_W] += w
+                tacc[ly, lx, _ACC_RGBA] += w * c0
+                tacc[ly, lx, _ACC_RGBA + 1] += w * c1
+                tacc[ly, lx, _ACC_RGBA + 2] += w * c2
+                tacc[ly, lx, _ACC_RGBA + 3] += w * c3
                 if pix >= _CORE_FLAG:
                     # depth only from cores: the fringe's depth is clamped, not the plane's
-                    acc[y, x, 8] += w * (z - zf)   # relative: float32 keeps it exact
-                    acc[y, x, 9] += w
+                    tacc[ly, lx, _ACC_DZ] += w * (z - zf)   # relative: float32 keeps it exact
+                    tacc[ly, lx, _ACC_WC] += w
+                if has_nrm:
+                    tacc[ly, lx, _ACC_NRM] += w * n0
+                    tacc[ly, lx, _ACC_NRM + 1] += w * n1
+                    tacc[ly, lx, _ACC_NRM + 2] += w * n2
             f = f_end[idx - first]
+        for y in range(ty0, min(ty0 + TILE_PX, height)):
+            for x in range(tx0, min(tx0 + TILE_PX, width)):
+                for j in range(acc.shape[2]):
+                    acc[y, x, j] = tacc[y - ty0, x - tx0, j]
     return frags
 
 
@@ -582,7 +593,7 @@ def _winner_to_acc(winner, coef, col, nrm, has_nrm, acc):
                 acc[y, x, 1 + j] = col[k, j]
             if has_nrm:
                 for j in range(3):
-                    acc[y, x, 5 + j] = coef[k, _AMP] * nrm[k, j]
+                    acc[y, x, _ACC_NRM + j] = coef[k, _AMP] * nrm[k, j]
 
 
 # ------------------------------------------------------------------------ pass 3
@@ -602,8 +613,8 @@ def _resolve_kernel(acc, z_front, color, depth):
             # The weighted mean of the accepted fragments' depths, like every other
             # attribute: the front-most tangent plane alone lies up to r²/2R in front
             # of a curved surface, the normalised mean converges onto it.
-            wc = acc[y, x, 9]
-            depth[y, x] = z_front[y, x] + (acc[y, x, 8] / wc if wc > 0.0 else 0.0)
+            wc = acc[y, x, _ACC_WC]
+            depth[y, x] = z_front[y, x] + (acc[y, x, _ACC_DZ] / wc if wc > 0.0 else 0.0)
 
 
 def _shade_in_place(acc: np.ndarray, z_front: np.ndarray, camera: Camera,
@@ -614,7 +625,7 @@ def _shade_in_place(acc: np.ndarray, z_front: np.ndarray, camera: Camera,
         return
     w = acc[ys, xs, 0].astype(np.float64)
     colors = (acc[ys, xs, 1:5] / w[:, None]).astype(np.float32)
-    normals = acc[ys, xs, 5:8].astype(np.float64)
+    normals = acc[ys, xs, _ACC_NRM:_ACC_NRM + 3].astype(np.float64)
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
     positions = pixel_points_world(camera, xs, ys, z_front[ys, xs])
     shaded = np.asarray(shade(positions.astype(np.float32), normals.astype(np.float32), colors),
@@ -769,7 +780,9 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     z_prior = fb.depth
     z_front = z_prior.copy()
     z_any = z_prior.copy()
-    acc = np.zeros((h, w, 10), np.float32)
+    n_acc = _ACC_NRM + 3 if shaded else _ACC_NRM
+    # EWA's kernel writes every pixel of every tile; basic writes the winners only
+    acc = (np.zeros if basic else np.empty)((h, w, n_acc), np.float32)
     t1 = time.perf_counter()
     stats.t_setup_s, stats.t_bin_s = tb - t0, t1 - tb
     if basic:

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError, PyafxError, ValidationError
-from ..formats.images import DEFAULT_MAX_PIXELS, first_existing, load_image, read_image_size
+from ..errors import PyafxError, ValidationError
+from ..formats.images import (DEFAULT_MAX_PIXELS, first_existing, load_image, read_image_size,
+                              texture_node_pixels)
 from .camera import DepthCamera, depth_max
 from .samples import (NORMAL_ENCODED, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
                       View)
-from .video import movie_frame
 
 IMAGE_FIELDS = ("texture", "depth", "normal", "splatU", "splatV")
 _U16_MAX = 65535.0
@@ -100,28 +100,22 @@ class TextureLoader:
         provided = self._provided(tex)
         if provided is not None:
             return provided
+        if kind not in ("PixelTexture", "ImageTexture", "MovieTexture"):
+            raise ValidationError(f"a {kind} cannot supply a DIBR image (use ImageTexture, PixelTexture "
+                                  f"or MovieTexture)", tex.location, where)
         try:
-            if kind == "PixelTexture":
-                img = tex.get("image")
-                if img.size == 0:
-                    raise FormatError("the PixelTexture image is empty (0x0)")
-                return img
-            if kind == "ImageTexture":
-                key = ("file", self._path(tex))
-                if key not in self._cache:
-                    self._cache[key] = load_image(key[1], max_pixels=self.max_pixels)
-                return self._cache[key]
-            if kind == "MovieTexture":
-                key = ("movie", id(tex), self.time_s, grey)
-                if key not in self._cache:
-                    self._cache[key] = movie_frame(tex, self.base_dir, self.time_s, grey=grey,
-                                                   allow_outside=self.allow_outside,
-                                                   max_pixels=self.max_pixels)
-                return self._cache[key]
+            if kind == "PixelTexture":          # nothing to decode or cache
+                return texture_node_pixels(tex, self.base_dir)
+            # one decode per file (shared by nodes naming it) or per movie frame
+            key = ("file", self._path(tex)) if kind == "ImageTexture" else ("movie", id(tex), self.time_s, grey)
+            if key not in self._cache:
+                self._cache[key] = (load_image(key[1], max_pixels=self.max_pixels) if kind == "ImageTexture"
+                                    else texture_node_pixels(tex, self.base_dir, time_s=self.time_s, grey=grey,
+                                                             allow_outside=self.allow_outside,
+                                                             max_pixels=self.max_pixels))
         except PyafxError as e:
             raise _at(e, where) from None
-        raise ValidationError(f"a {kind} cannot supply a DIBR image (use ImageTexture, PixelTexture "
-                              f"or MovieTexture)", tex.location, where)
+        return self._cache[key]
 
 
 def _bits(img: np.ndarray) -> int:

@@ -234,3 +234,44 @@ def save_image(path: Path | str, img: np.ndarray, *, vrml_order: bool = True) ->
         im = Image.fromarray(np.ascontiguousarray(a.astype(np.uint8)))
     with atomic_write(path, "wb") as f:
         im.save(f, format=fmt)
+
+
+def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey: bool = False,
+                        allow_outside: bool = False, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+    """The pixels of an ImageTexture, PixelTexture or MovieTexture node (frame at ``time_s``).
+
+    The one place that turns texture nodes into arrays, for the mesh renderer and the
+    DIBR decoder alike (each adds its own caching and error policy).
+
+    Returns
+    -------
+    (H, W, C) uint8 or uint16, VRML order (row 0 = bottom).
+
+    Raises
+    ------
+    PyafxError
+        FormatError / AccessError / ResourceError for files that cannot be read, or a
+        node that is no image texture.
+
+    Examples
+    --------
+    >>> import numpy as np, pyafx
+    >>> px = pyafx.Node("PixelTexture", image=np.zeros((2, 3, 1), np.uint8))
+    >>> texture_node_pixels(px, ".").shape
+    (2, 3, 1)
+    """
+    kind = node.decl.name
+    if kind == "PixelTexture":
+        img = node.get("image")
+        if img.size == 0:
+            raise FormatError("the PixelTexture image is empty (0x0)")
+        return img
+    if kind == "ImageTexture":
+        return load_image(first_existing(list(node.get("url")), base_dir, allow_outside=allow_outside),
+                          max_pixels=max_pixels)
+    if kind == "MovieTexture":
+        from ..dibr.video import movie_frame
+
+        return movie_frame(node, base_dir, time_s, grey=grey, allow_outside=allow_outside,
+                           max_pixels=max_pixels)
+    raise FormatError(f"a {kind} is not an image texture (ImageTexture, PixelTexture or MovieTexture)")

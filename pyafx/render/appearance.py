@@ -148,21 +148,13 @@ def transform_from_node(node) -> np.ndarray | None:
 
 
 def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
-    """Image array (VRML order) of a texture node; raises PyafxError on failure."""
-    from ..formats.images import first_existing, load_image
+    """Image array (VRML order) of a texture node, None for an empty PixelTexture;
+    raises PyafxError on failure."""
+    from ..formats.images import texture_node_pixels
 
-    t = node.type_name
-    if t == "ImageTexture":
-        return load_image(first_existing(list(node.get("url")), ctx.base_dir,
-                                         allow_outside=ctx.allow_outside))
-    if t == "PixelTexture":
-        img = np.asarray(node.get("image"))
-        return img if img.size else None
-    if t == "MovieTexture":
-        from ..dibr.video import movie_frame
-
-        return movie_frame(node, ctx.base_dir, ctx.time_s, grey=False, allow_outside=ctx.allow_outside)
-    raise PyafxError(f"{t} is not a texture node pyafx can draw")
+    if node.type_name == "PixelTexture" and not node.get("image").size:
+        return None
+    return texture_node_pixels(node, ctx.base_dir, time_s=ctx.time_s, allow_outside=ctx.allow_outside)
 
 
 def load_texture(node, ctx: ShapeContext) -> Texture | None:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import sys
 import traceback
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
@@ -67,6 +69,22 @@ def main(debug: bool) -> None:
 allow_outside_option = click.option(
     "--allow-outside", is_flag=True,
     help="Let the scene read files outside its own folder tree (never the network).")
+
+
+@contextmanager
+def reported_warnings(also=None):
+    """Collect Python warnings raised inside the block; on success print each distinct
+    message once as ``warning: ...`` on stderr (not Python's ``file:line: UserWarning``
+    form). ``also`` — a callable returning more messages (e.g. ``scene.warnings``) —
+    is merged in, without duplicates."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    seen: list[str] = []
+    for msg in [str(w.message) for w in caught] + list(also() if also else []):
+        if msg not in seen:
+            seen.append(msg)
+            click.echo(f"warning: {msg}", err=True)
 
 
 def load_scene(path: str, allow_outside: bool = False):
@@ -140,18 +158,13 @@ def validate(file: str, allow_outside: bool) -> None:
 @allow_outside_option
 def convert(input: str, output: str, allow_outside: bool) -> None:
     """Convert INPUT to OUTPUT; formats from the extensions (.bt .wrl .x3dv ...)."""
-    import warnings
-
     from . import dump
     from .formats import format_from_path
 
     format_from_path(output)  # refuse unknown extensions before any work
     scene = load_scene(input, allow_outside)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        dump(scene, output)
-    for w in caught:
-        click.echo(f"warning: {w.message}", err=True)
+    with reported_warnings():
+        dump(scene, output, allow_outside=allow_outside)
     click.echo(f"wrote {output}")
 
 

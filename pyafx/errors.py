@@ -88,5 +88,9 @@ class FormatError(PyafxError):
     """A binary or foreign file (image, glTF, PLY, video) is malformed."""
 
 
+class OutputError(PyafxError):
+    """A result cannot be written: its folder cannot be made, a file is in the way, no permission."""
+
+
 class RenderError(PyafxError):
     """A render request cannot be honoured (size limit, bad camera, ...)."""

@@ -37,9 +37,17 @@ def atomic_write(path: Path | str, mode: str = "w", encoding: str | None = "utf-
     >>> open(p).read()
     'hello'
     """
+    from .errors import OutputError
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as e:
+        # FileExistsError / NotADirectoryError: a file stands where a folder must be
+        why = ("a file is in the way of its folder" if isinstance(e, (FileExistsError, NotADirectoryError))
+               else e.strerror or str(e))
+        raise OutputError(f"cannot write {path}: {why}") from None
     try:
         kwargs = {} if "b" in mode else {"encoding": encoding, "newline": "\n"}
         with os.fdopen(fd, mode, **kwargs) as f:
@@ -48,7 +56,10 @@ def atomic_write(path: Path | str, mode: str = "w", encoding: str | None = "utf-
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as e:    # e.g. path is a folder
+            raise OutputError(f"cannot write {path}: {e.strerror or e}") from None
     except BaseException:
         try:
             os.unlink(tmp)

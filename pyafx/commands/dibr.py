@@ -30,13 +30,21 @@ def register(main: click.Group) -> None:
     def points(scene: str, output: str, time_s: float, layout: str, max_pixels: int | None,
                allow_outside: bool) -> None:
         """Decode every DepthImageV2 of SCENE to world-space surfels and write them as PLY."""
-        from ..cli import load_scene
+        from pathlib import Path
+
+        from ..cli import load_scene, reported_warnings
         from ..dibr import decode
+        from ..errors import FormatError
         from ..formats import ply
         from ..formats.images import DEFAULT_MAX_PIXELS
 
+        if Path(output).suffix.lower() != ".ply":
+            raise FormatError(f"{output}: pyafx dibr points writes PLY files (use .ply)")
         sc = load_scene(scene, allow_outside)
-        s = decode(sc, time_s, allow_outside=allow_outside,
-                   max_pixels=max_pixels or DEFAULT_MAX_PIXELS)
+        with reported_warnings():
+            s = decode(sc, time_s, allow_outside=allow_outside,
+                       max_pixels=max_pixels or DEFAULT_MAX_PIXELS)
+        if not len(s):
+            raise FormatError(f"{scene}: the scene has no DIBR samples to write as points")
         ply.dump(s, output, format=layout)
         click.echo(f"wrote {output}: {len(s)} surfels ({layout})")

@@ -69,15 +69,15 @@ def register(main: click.Group) -> None:
     def render(scene_file, output, time_s, **kw):
         """Render SCENE_FILE to a PNG image."""
         from .. import load
+        from ..cli import reported_warnings
         from ..render.scene import render as do_render, save_png
 
         if Path(output).suffix.lower() != ".png":
             raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")
         scene = load(scene_file, allow_outside=kw["allow_outside"])
-        img = do_render(scene, time=time_s, **_render_kwargs(**kw))
-        save_png(output, img)
-        for w in scene.warnings:
-            click.echo(f"warning: {w}", err=True)
+        with reported_warnings(also=lambda: scene.warnings):
+            img = do_render(scene, time=time_s, **_render_kwargs(**kw))
+            save_png(output, img)
         click.echo(f"wrote {output} ({img.shape[1]}x{img.shape[0]})")
 
     @main.command()
@@ -90,9 +90,11 @@ def register(main: click.Group) -> None:
     def animate(scene_file, output, duration, fps, orbit, **kw):
         """Render SCENE_FILE over time to an animated GIF or MP4."""
         from .. import load
+        from ..cli import reported_warnings
         from ..render.animate import animate as do_animate
 
         scene = load(scene_file, allow_outside=kw["allow_outside"])
-        n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
-                       progress=True, **_render_kwargs(**kw))
+        with reported_warnings(also=lambda: scene.warnings):
+            n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
+                           progress=True, **_render_kwargs(**kw))
         click.echo(f"wrote {output} ({n} frames)")

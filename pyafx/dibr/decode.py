@@ -109,6 +109,8 @@ def depth_image_view(ref: DepthImageRef, loader: TextureLoader, node_index: int 
 
 def _refs_and_loader(node_or_scene, time_s: float, allow_outside: bool, max_pixels: int,
                      base_dir, loader: TextureLoader | None):
+    if not np.isfinite(time_s):
+        raise ValidationError(f"time {time_s} is not a finite number of seconds")
     if isinstance(node_or_scene, Scene):
         base = node_or_scene.base_dir
         if node_or_scene.commands or node_or_scene.routes:

@@ -85,15 +85,20 @@ def dumps(scene: Scene, format: str | None = None) -> str:
     return _dumps(scene, format)
 
 
-def dump(scene: Scene, path: Path | str, format: str | None = None) -> None:
-    """Write a scene to ``path`` atomically (temporary file, then rename)."""
+def dump(scene: Scene, path: Path | str, format: str | None = None, *,
+         allow_outside: bool = False) -> None:
+    """Write a scene to ``path`` atomically (temporary file, then rename).
+
+    ``allow_outside`` matters only to writers that read the scene's files (``.ply``
+    decodes the DIBR images).
+    """
     path = Path(path)
     fmt = format or format_from_path(path)
     if fmt not in ("bt", "vrml", "x3d"):
         from . import registry
 
         _register_codecs()
-        registry.dump_extra(scene, path, fmt)
+        registry.dump_extra(scene, path, fmt, allow_outside=allow_outside)
         return
     text = dumps(scene, fmt)
     with atomic_write(path) as f:

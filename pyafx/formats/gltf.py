@@ -1075,8 +1075,11 @@ def dumps_gltf(scene: Scene, *, binary: bool = False, bin_name: str | None = Non
     return json.dumps(doc, indent=1).encode(), blob
 
 
-def dump_gltf(scene: Scene, path: Path | str) -> None:
+def dump_gltf(scene: Scene, path: Path | str, *, allow_outside: bool = False) -> None:
     """Write ``scene`` as ``.glb`` (one file) or ``.gltf`` (+ ``<stem>.bin`` beside it).
+
+    ``allow_outside`` is accepted for the codec registry's uniform signature; writing
+    glTF reads no files (texture URLs are written as they are).
 
     Both files are written atomically (temporary file, then rename), the
     ``.bin`` first so the ``.gltf`` never names a missing buffer.

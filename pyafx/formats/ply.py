@@ -309,7 +309,9 @@ def loads(data: bytes) -> dict[str, np.ndarray]:
 
 def load(path: Path | str) -> dict[str, np.ndarray]:
     """:func:`loads` of a file."""
-    return loads(Path(path).read_bytes())
+    from ..io import read_bytes
+
+    return loads(read_bytes(path))
 
 
 def load_surfels(path: Path | str) -> Surfels:
@@ -340,11 +342,11 @@ __all__ = ["dump", "dumps", "load", "loads", "load_surfels", "gaussian_records",
            "quaternion_from_matrix", "SH_C0", "THIN_REL", "SIGMA_REL"]
 
 
-def _dump_scene(scene, path: Path) -> None:
+def _dump_scene(scene, path: Path, *, allow_outside: bool = False) -> None:
     """``pyafx convert scene.bt out.ply``: the scene's DIBR samples at t = 0 as plain PLY."""
     from ..dibr import decode
 
-    surfels = decode(scene, 0.0, base_dir=scene.base_dir)
+    surfels = decode(scene, 0.0, base_dir=scene.base_dir, allow_outside=allow_outside)
     if not len(surfels):
         raise FormatError(f"{path}: the scene has no DIBR samples to write as points")
     dump(surfels, path)

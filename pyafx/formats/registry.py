@@ -1,7 +1,7 @@
 """Codecs beyond the text scene formats register here (glTF, PLY, ...).
 
 ``EXTRA_FORMATS[ext] = (name, loader, dumper)``; loader(path, **options) -> Scene,
-dumper(scene, path) -> None. Either may be None when only one direction exists.
+dumper(scene, path, *, allow_outside) -> None. Either may be None when only one direction exists.
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ def load_extra(path: Path, fmt: str, **options):
     return loader(path, **options)
 
 
-def dump_extra(scene, path: Path, fmt: str) -> None:
+def dump_extra(scene, path: Path, fmt: str, *, allow_outside: bool = False) -> None:
     name, _, dumper = _entry(fmt)
     if dumper is None:
         raise FormatError(f"{path}: pyafx can read {name} files but not write them")
-    dumper(scene, path)
+    dumper(scene, path, allow_outside=allow_outside)

@@ -110,11 +110,18 @@ def run_process(*args):
     return r.returncode, r.stdout, r.stderr
 
 
-def test_render_prints_each_warning_once_without_python_warning_noise(tmp_path):
+@pytest.fixture
+def junk_texture_scene(tmp_path):
+    """A Box whose ImageTexture file is not an image: rendered untextured, with a warning."""
     (tmp_path / "junk.png").write_bytes(b"not an image at all")
     scene = tmp_path / "t.wrl"
     scene.write_text('#VRML V2.0 utf8\nShape { appearance Appearance { texture ImageTexture '
                      '{ url "junk.png" } } geometry Box {} }\n')
+    return scene
+
+
+def test_render_prints_each_warning_once_without_python_warning_noise(junk_texture_scene, tmp_path):
+    scene = junk_texture_scene
     out = tmp_path / "x.png"
     code, _, err = run_process("render", scene, "-o", out, "--size", "8x8")
     assert code == 0 and out.exists()
@@ -123,11 +130,8 @@ def test_render_prints_each_warning_once_without_python_warning_noise(tmp_path):
     _no_traceback(err)
 
 
-def test_animate_prints_each_warning_once(tmp_path):
-    (tmp_path / "junk.png").write_bytes(b"not an image at all")
-    scene = tmp_path / "t.wrl"
-    scene.write_text('#VRML V2.0 utf8\nShape { appearance Appearance { texture ImageTexture '
-                     '{ url "junk.png" } } geometry Box {} }\n')
+def test_animate_prints_each_warning_once(junk_texture_scene, tmp_path):
+    scene = junk_texture_scene
     out = tmp_path / "x.gif"
     code, _, err = run_process("animate", scene, "-o", out, "--size", "8x8", "--duration", "0.25",
                        "--fps", "8")

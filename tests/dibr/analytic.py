@@ -58,29 +58,16 @@ class Cam:
         return (self.far - self.near) / (d_max - 1)
 
 
-def hit_sphere(o, d, centre, radius):
-    """Nearest t > 0 (NaN: miss) and the unit normal there."""
+def hit_sphere(o, d, centre, radius, *, far: bool = False):
+    """Nearest t > 0 (NaN: miss) and the unit normal there; ``far``: the farther
+    intersection (the back of the sphere), for layered depth."""
     oc = o - np.asarray(centre, float)
     a = (d * d).sum(-1)
     b = 2 * (oc * d).sum(-1)
     c = (oc * oc).sum(-1) - radius ** 2
     disc = b * b - 4 * a * c
     with np.errstate(invalid="ignore"):
-        t = (-b - np.sqrt(disc)) / (2 * a)
-    t = np.where(disc >= 0, t, np.nan)
-    p = o + t[..., None] * d
-    return t, (p - np.asarray(centre, float)) / radius
-
-
-def hit_sphere_far(o, d, centre, radius):
-    """The farther intersection (the back of the sphere), for layered depth."""
-    oc = o - np.asarray(centre, float)
-    a = (d * d).sum(-1)
-    b = 2 * (oc * d).sum(-1)
-    c = (oc * oc).sum(-1) - radius ** 2
-    disc = b * b - 4 * a * c
-    with np.errstate(invalid="ignore"):
-        t = (-b + np.sqrt(disc)) / (2 * a)
+        t = (-b + (1 if far else -1) * np.sqrt(disc)) / (2 * a)
     t = np.where(disc >= 0, t, np.nan)
     p = o + t[..., None] * d
     return t, (p - np.asarray(centre, float)) / radius

@@ -9,7 +9,7 @@ import pyafx
 import pyafx.dibr
 from pyafx.errors import ValidationError
 
-from .analytic import Cam, hit_sphere, hit_sphere_far
+from .analytic import Cam, hit_sphere
 
 N = pyafx.Node
 
@@ -19,7 +19,7 @@ def layered_sphere(cam: Cam, bits: int):
     d_max = (1 << (bits + 1)) - 1
     o, d = cam.rays()
     t0, n0 = hit_sphere(o, d, (0, 0, 0), 1.0)
-    t1, n1 = hit_sphere_far(o, d, (0, 0, 0), 1.0)
+    t1, n1 = hit_sphere(o, d, (0, 0, 0), 1.0, far=True)
     depth, colors, normals = [], [], []
     for k in range(cam.W * cam.H):
         j, i = divmod(k, cam.W)            # row j from the bottom, column i

@@ -20,6 +20,27 @@ from .samples import (NORMAL_FLOAT, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, 
                       View)
 
 
+def depth_value_problem(pixel: np.ndarray, layer: np.ndarray, values: np.ndarray, width: int,
+                        d_max: int) -> str | None:
+    """The first depth value outside 0..d_max, described (None: all are in range).
+
+    Shared by the decoder and :func:`pyafx.scene.validate.check`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> depth_value_problem(np.array([0, 1]), np.array([0, 0]), np.array([5, 300]), 2, 255)
+    'depth value 300 (pixel (1, 0), layer 0) exceeds d_max = 2^(depthNbBits+1) - 1 = 255'
+    """
+    bad = (values > d_max) | (values < 0)
+    if not values.size or not bad.any():
+        return None
+    k = int(np.argmax(bad))
+    p, v = int(pixel[k]), int(values[k])
+    rule = "is negative" if v < 0 else f"exceeds d_max = 2^(depthNbBits+1) - 1 = {d_max}"
+    return f"depth value {v} (pixel ({p % width}, {p // width}), layer {int(layer[k])}) {rule}"
+
+
 def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXELS,
                        node_index: int = 0, matrix: np.ndarray | None = None) -> View:
     """Check and prepare one DepthImageV2 whose ``diTexture`` is a PointTextureV2.
@@ -37,7 +58,7 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
     ------
     ValidationError
         Layout errors (counts past the end, leftovers, negative counts), too many
-        pixels, a depth value above d_max, colour / normal / splat lengths that are
+        pixels, a depth value below 0 or above d_max, colour / normal / splat lengths that are
         not one per depth value, splatV without splatU.
 
     Examples
@@ -74,12 +95,9 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
 
     pixel, layer, values = split_layout(depth, w_px, h_px, max_pixels)
     d_max = depth_max(bits + 1)
-    if values.size and int(values.max()) > d_max:
-        k = int(np.argmax(values > d_max))
-        p = int(pixel[k])
-        raise ValidationError(f"depth value {int(values[k])} (pixel ({p % w_px}, {p // w_px}), "
-                              f"layer {int(layer[k])}) exceeds d_max = 2^(depthNbBits+1) - 1 = "
-                              f"{d_max}", loc, f"{path}.depth")
+    problem = depth_value_problem(pixel, layer, values, w_px, d_max)
+    if problem:
+        raise ValidationError(problem, loc, f"{path}.depth")
 
     view = View(camera=DepthCamera.from_node(di, w_px, h_px, d_max,
                                              path.rsplit(".diTexture", 1)[0]),

@@ -232,13 +232,13 @@ def _point_texture(ck: _Checker, node: Node, path: str) -> None:
     except LayoutError as e:
         ck.error(node, path, "depth", str(e))
         return
+    from ..dibr.camera import depth_max
     from ..dibr.layout import split_layout
+    from ..dibr.point import depth_value_problem
 
-    _, _, values = split_layout(depth, w, h, ck.max_pixels)
-    d_max = (1 << (bits + 1)) - 1
-    if values.size and values.max() > d_max:
-        ck.error(node, path, "depth", f"depth value {int(values.max())} exceeds d_max = "
-                                      f"2^(depthNbBits+1) - 1 = {d_max}")
+    problem = depth_value_problem(*split_layout(depth, w, h, ck.max_pixels), w, depth_max(bits + 1))
+    if problem:
+        ck.error(node, path, "depth", problem)
     for fname, arr in (("color", node.get("color")), ("splatU", node.get("splatU")),
                        ("splatV", node.get("splatV"))):
         if len(arr) and len(arr) != total:

@@ -99,6 +99,8 @@ WHERE = "DepthImageV2 'D'.diTexture/PointTextureV2 'P'"
     (dict(depth=[1, 7, 0, 0, 0, 4]), "depth", "left over"),
     (dict(depth=[1, 7, 0, -1, 0, 0]), "depth", "negative"),
     (dict(depth=[1, 64, 0, 0, 0]), "depth", "exceeds d_max = 2^(depthNbBits+1) - 1 = 63"),
+    # a depth value (not a count) below 0: no bits hold it
+    (dict(depth=[1, 7, 0, 0, 1, -3]), "depth", "depth value -3 (pixel (1, 1), layer 0) is negative"),
     (dict(color=[[1, 0, 0]] * 2), "color", "2 values for 3 depth values"),
     (dict(splatU=[[1, 0, 0]] * 4), "splatU", "4 values for 3"),
     (dict(splatU=[[1, 0, 0]] * 3, splatV=[[0, 1, 0]]), "splatV", "1 values for 3"),

@@ -72,8 +72,11 @@ def test_point_texture_rules():
     assert any("depthNbBits" in x and "[0, 31]" in x for x in e)
     e = errors("DepthImageV2 { diTexture PointTextureV2 { width 2 height 1 depthNbBits 2 "
                "depth [1 9 1 3] color [1 0 0] } }")
-    assert any("depth value 9 exceeds d_max = 2^(depthNbBits+1) - 1 = 7" in x for x in e)
+    assert any("depth value 9 (pixel (0, 0), layer 0) exceeds d_max = 2^(depthNbBits+1) - 1 = 7" in x
+               for x in e)
     assert any(".color: has 1 values for 2 depth values" in x for x in e)
+    e = errors("DepthImageV2 { diTexture PointTextureV2 { width 2 height 1 depth [1 3 1 -2] } }")
+    assert any("depth value -2 (pixel (1, 0), layer 0) is negative" in x for x in e)
     e = errors("DepthImageV2 { diTexture PointTextureV2 { width 2 height 1 depth [1 3 1 3 5] } }")
     assert any("1 value(s) left over" in x for x in e)
 

@@ -55,6 +55,9 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool = False) 
         if parsed.scheme.lower() != "file":
             raise AccessError(f"URL {url!r} uses the {parsed.scheme!r} scheme; scenes may not "
                               f"access the network (only local files)")
+        if parsed.netloc.lower() not in ("", "localhost"):
+            raise AccessError(f"URL {url!r} names the host {parsed.netloc!r}; scenes may not "
+                              f"access the network (only local files)")
         raw = unquote(parsed.path)
     if not raw:
         raise AccessError(f"empty URL {url!r}")

@@ -93,6 +93,12 @@ def test_security_rules(tmp_path):
     assert resolve_url("../secret.png", scene_dir, allow_outside=True).name == "secret.png"
     with pytest.raises(AccessError, match="network"):
         resolve_url("https://example.com/a.png", scene_dir, allow_outside=True)
+    # file://HOST/... names a file on another machine (a network share), not a local one:
+    # refused even with allow_outside; file:///p and file://localhost/p are local
+    with pytest.raises(AccessError, match="network"):
+        resolve_url(f"file://fileserver.example{tmp_path}/secret.png", scene_dir, allow_outside=True)
+    assert resolve_url(f"file://localhost{tmp_path}/secret.png", scene_dir,
+                       allow_outside=True).name == "secret.png"
 
 
 def test_first_existing_tries_urls_in_order(tmp_path):

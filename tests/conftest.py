@@ -11,6 +11,19 @@ REPO = Path(__file__).resolve().parent.parent
 TESTDATA = REPO.parent / "shared" / "testdata"
 
 
+def require_data(path: Path) -> Path:
+    """``path`` (under :data:`TESTDATA`), failing the calling test when it is missing:
+    the shared data is part of every checkout, so its absence is a broken setup to
+    report, never a reason to skip silently."""
+    if not path.exists():
+        pytest.fail(f"shared test data not found at {path}")
+    return path
+
+
+#: Mark for tests that read the shared data: fails them (via :func:`testdata`) if it is missing.
+needs_testdata = pytest.mark.usefixtures("testdata")
+
+
 @pytest.fixture(scope="session")
 def testdata() -> Path:
     if not TESTDATA.is_dir():

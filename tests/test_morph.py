@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,10 @@ from pyafx.errors import ValidationError, ValidationErrors
 from pyafx.scene.node import Node
 from pyafx.scene.validate import check
 
-BT = Path("/work/shared/testdata/gpac-bt")
-needs_bt = pytest.mark.skipif(not BT.is_dir(), reason="shared BT test data missing")
+from .conftest import TESTDATA, needs_testdata
+
+BT = TESTDATA / "gpac-bt"
+needs_bt = needs_testdata
 
 
 def formula(base: np.ndarray, targets: list[np.ndarray], weights) -> np.ndarray:

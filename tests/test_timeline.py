@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,10 @@ from pyafx.scene.node import Node
 from pyafx.scene.scene import Scene
 from pyafx.scene.timeline import WeightTrack, attach, morph_at, scene_at, weights_at
 
-BT = Path("/work/shared/testdata/gpac-bt")
-needs_bt = pytest.mark.skipif(not BT.is_dir(), reason="shared BT test data missing")
+from .conftest import TESTDATA, needs_testdata
+
+BT = TESTDATA / "gpac-bt"
+needs_bt = needs_testdata
 
 
 # ------------------------------------------------------------- WeightTrack

@@ -35,7 +35,8 @@ from pyafx.scene.nodes.texture import (FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES,
                                        split_mode)
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = Path("/work/shared/testdata/x3d-multitexture")
+#: ../shared/testdata next to the repository (as tests/conftest.py's TESTDATA).
+DATA = Path(__file__).resolve().parents[2] / "shared" / "testdata" / "x3d-multitexture"
 if not DATA.is_dir():
     DATA = ROOT.parent / "shared" / "testdata" / "x3d-multitexture"
 #: Castle's default background (the screenshots' 25/255 grey).

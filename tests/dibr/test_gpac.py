@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,10 @@ from pyafx.formats.images import save_image
 
 from .analytic import Cam, encode_depth, hit_sphere
 
-GPAC = Path("/work/shared/testdata/gpac-bt")
-pytestmark = pytest.mark.skipif(not GPAC.is_dir(), reason="shared GPAC test data not present")
+from ..conftest import TESTDATA, needs_testdata
+
+GPAC = TESTDATA / "gpac-bt"
+pytestmark = needs_testdata
 
 
 def test_dibr_simple_decodes_with_generated_images(tmp_path):

@@ -25,8 +25,10 @@ from pyafx import morph
 from pyafx.errors import AccessError, FormatError
 from pyafx.scene.timeline import scene_at, tracks
 
-KHRONOS = Path("/work/shared/testdata/gltf-morph")
-BT = Path("/work/shared/testdata/gpac-bt")
+from ..conftest import TESTDATA, needs_testdata, require_data
+
+KHRONOS = TESTDATA / "gltf-morph"
+BT = TESTDATA / "gpac-bt"
 MODELS = sorted(p for p in KHRONOS.glob("*/glTF/*.gltf")) if KHRONOS.is_dir() else []
 BT_FILES = sorted(BT.glob("morph*.bt")) if BT.is_dir() else []
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
@@ -216,8 +218,7 @@ def test_export_back_keeps_accessor_data(path, ext, tmp_path):
 
 def test_sparse_accessors_are_written_when_few_vertices_move(tmp_path):
     path = KHRONOS / "MorphStressTest/glTF/MorphStressTest.gltf"
-    if not path.exists():
-        pytest.skip("Khronos data missing")
+    require_data(path)
     gltf.dump_gltf(gltf.load_gltf(path), tmp_path / "s.gltf")
     doc = json.loads((tmp_path / "s.gltf").read_text())
     sparse = [a for a in doc["accessors"] if "sparse" in a]
@@ -277,7 +278,7 @@ def test_bt_gltf_bt_round_trip_preserves_morphed_values(path, ext, tmp_path):
             np.testing.assert_allclose(scene_at(s2, t).find(m0.def_name).weights, w0, atol=1e-7)
 
 
-@pytest.mark.skipif(not (BT / "morph_anim.bt").exists(), reason="BT data missing")
+@needs_testdata
 def test_bt_command_timeline_becomes_a_step_animation(tmp_path):
     gltf.dump_gltf(pyafx.load(BT / "morph_anim.bt"), tmp_path / "a.gltf")
     r = Reader(tmp_path / "a.gltf")
@@ -393,7 +394,7 @@ def test_buffer_uris_obey_the_scene_url_rule(tmp_path):
 
 
 # ------------------------------------------------------------------- CLI
-@pytest.mark.skipif(not BT_FILES or not MODELS, reason="shared test data missing")
+@needs_testdata
 def test_cli_convert_and_morph(tmp_path):
     from pyafx.cli import main
 
@@ -457,7 +458,7 @@ def test_exports_pass_khronos_gltf_validator(ext, tmp_path):
     runner.write_text(RUNNER)
     sources = MODELS + BT_FILES
     if not sources:
-        pytest.skip("no test data")
+        pytest.fail(f"no glTF / BT test files under {TESTDATA}")
     for src in sources:
         s = pyafx.load(src) if src.suffix == ".bt" else gltf.load_gltf(src)
         out = tmp_path / (src.stem + ext)

@@ -20,6 +20,8 @@ import pyafx
 from pyafx.render.camera import Camera
 from pyafx.render.mesh_draw import mesh_is_transparent
 
+from ..conftest import require_data
+
 W, H = 64, 32
 BG = (0.0, 0.0, 1.0, 1.0)
 CAM = Camera(position=(0.0, 0.0, 1.0), fov_rad=2 * np.arctan(1.0), width_px=W, height_px=H)
@@ -86,8 +88,7 @@ def castle():
     mod = importlib.util.module_from_spec(spec)
     sys.modules["castle_table"] = mod
     spec.loader.exec_module(mod)
-    if not mod.DATA.is_dir():
-        pytest.skip("Castle test data not present")
+    require_data(mod.DATA)
     return mod
 
 

@@ -1,6 +1,5 @@
 """Appearance → material and MultiTexture stages; texture loading and caching."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +14,9 @@ from pyafx.render.multitexture import SOURCE_FACTOR, decode_mode
 from pyafx.render.tessellate import LineSet
 from pyafx.scene.node import Node
 
-DATA = Path("/work/shared/testdata/x3d-multitexture")
+from ..conftest import TESTDATA
+
+DATA = TESTDATA / "x3d-multitexture"
 
 
 def scale(s):

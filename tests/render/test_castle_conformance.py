@@ -19,7 +19,9 @@ castle = importlib.util.module_from_spec(spec)
 sys.modules["castle_table"] = castle   # dataclasses look their module up there
 spec.loader.exec_module(castle)
 
-pytestmark = pytest.mark.skipif(not castle.DATA.is_dir(), reason="Castle test data not present")
+from ..conftest import needs_testdata  # noqa: E402
+
+pytestmark = needs_testdata
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")

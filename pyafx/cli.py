@@ -141,7 +141,7 @@ def validate(file: str, allow_outside: bool) -> None:
     from .scene.validate import check
 
     scene = load_scene(file, allow_outside)
-    rep = check(scene)
+    rep = check(scene, allow_outside=allow_outside)
     for w in rep.warnings:
         click.echo(f"warning: {w}", err=True)
     if rep.errors:

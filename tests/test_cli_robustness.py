@@ -84,6 +84,22 @@ def test_convert_to_ply_honours_allow_outside(dibr_scene, tmp_path):
     assert out.read_bytes() == (tmp_path / "p.ply").read_bytes()
 
 
+def test_validate_honours_allow_outside(dibr_scene, tmp_path):
+    """With --allow-outside, validate reads the images one folder up and finds their sizes
+    differ (a 1x1 normal map beside 64x64 colour/depth images) -- not 'image not checked'."""
+    from PIL import Image
+
+    Image.new("RGB", (1, 1)).save(tmp_path / "sphere_normal.png")
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "s.bt").write_text(dibr_scene.read_text().replace('"sphere_', '"../sphere_'))
+    code, out, err = run("validate", "--allow-outside", sub / "s.bt")
+    assert code == 1 and "image not checked" not in err, err
+    assert "images must all have the same size" in out and "normal 1x1" in out, out
+    code, out, err = run("validate", sub / "s.bt")          # without: not read, only warned
+    assert code == 0 and err.count("image not checked") == 3, err
+
+
 # ------------------------------------------------------------ unwritable output
 @pytest.mark.parametrize("cmd", [
     lambda scene, out: ("convert", scene, out / "x.wrl"),

@@ -33,10 +33,11 @@ class Report:
 
 
 class _Checker:
-    def __init__(self, scene: Scene, check_files: bool, max_pixels: int):
+    def __init__(self, scene: Scene, check_files: bool, max_pixels: int, allow_outside: bool = False):
         self.scene = scene
         self.report = Report(warnings=list(scene.warnings))
         self.check_files = check_files
+        self.allow_outside = allow_outside
         self.max_pixels = max_pixels
         self.seen: set[int] = set()
         self.in_target = 0   # > 0 inside MorphShape.targetShapes (indices come from the base)
@@ -207,7 +208,7 @@ def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
             sizes[fname] = (img.shape[1], img.shape[0])
         elif tex.decl.name == "ImageTexture":
             try:
-                p = first_existing(tex.get("url"), ck.scene.base_dir)
+                p = first_existing(tex.get("url"), ck.scene.base_dir, allow_outside=ck.allow_outside)
             except PyafxError as e:
                 ck.report.warnings.append(f"{path}.{fname}: image not checked: {e.message}")
                 continue
@@ -307,7 +308,8 @@ _RULES = {
 }
 
 
-def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = None) -> Report:
+def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = None,
+          allow_outside: bool = False) -> Report:
     """All rule violations of ``scene`` (does not raise).
 
     Parameters
@@ -316,6 +318,8 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
         Read image headers to compare SimpleTextureV2 image sizes.
     max_pixels : int, optional
         PointTextureV2 width·height limit.
+    allow_outside : bool
+        Let ``check_files`` read images outside the scene's folder tree.
 
     Examples
     --------
@@ -327,7 +331,7 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
     """
     from ..dibr.layout import DEFAULT_MAX_PIXELS
 
-    return _Checker(scene, check_files, max_pixels or DEFAULT_MAX_PIXELS).run()
+    return _Checker(scene, check_files, max_pixels or DEFAULT_MAX_PIXELS, allow_outside).run()
 
 
 def validate(scene: Scene, **options) -> Report:

@@ -18,7 +18,11 @@ def main(argv: list[str]) -> None:
         print(f"\n=== {name} ===", flush=True)
         t0 = time.perf_counter()
         mod = importlib.import_module(f"benchmarks.{name}")
-        mod.main()
+        saved, sys.argv = sys.argv, [name]   # scripts with their own options see none
+        try:
+            mod.main()
+        finally:
+            sys.argv = saved
         print(f"({name} took {time.perf_counter() - t0:.1f} s)", flush=True)
 
 

@@ -101,3 +101,87 @@ def bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     if len(p) == 0:
         return None
     return p.min(axis=0), p.max(axis=0)
+
+
+def rotation_from_quaternion(q) -> np.ndarray:
+    """Axis-angle ``(x, y, z, angle_rad)`` of a quaternion given as ``(x, y, z, w)``.
+
+    glTF's order (``w`` last). The quaternion need not be unit length; the
+    identity (or a zero quaternion) gives VRML's ``0 0 1 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> r = rotation_from_quaternion([0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)])
+    >>> np.round(r, 6).tolist()
+    [0.0, 0.0, 1.0, 1.570796]
+    """
+    x, y, z, w = (float(v) for v in q)
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    if n < 1e-300:
+        return np.array([0.0, 0.0, 1.0, 0.0])
+    x, y, z, w = x / n, y / n, z / n, w / n
+    s = np.sqrt(x * x + y * y + z * z)     # = sin(angle / 2)
+    if s < 1e-12:
+        return np.array([0.0, 0.0, 1.0, 0.0])
+    # atan2 keeps precision for angles near 0 and π, where arccos(w) does not
+    return np.array([x / s, y / s, z / s, 2.0 * np.arctan2(s, w)])
+
+
+def quaternion_from_rotation(rotation) -> np.ndarray:
+    """Unit quaternion ``(x, y, z, w)`` (glTF's order) of a VRML SFRotation.
+
+    Inverse of :func:`rotation_from_quaternion`; a zero axis or angle gives the identity.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> np.round(quaternion_from_rotation((0, 0, 2, np.pi)), 6).tolist()
+    [0.0, 0.0, 1.0, 0.0]
+    """
+    ax = np.asarray(rotation[:3], np.float64)
+    angle = float(rotation[3])
+    n = np.linalg.norm(ax)
+    if n < 1e-12 or angle == 0.0:
+        return np.array([0.0, 0.0, 0.0, 1.0])
+    return np.array([*(ax / n * np.sin(angle / 2.0)), np.cos(angle / 2.0)])
+
+
+def decompose_matrix(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(translation (3,), rotation (4,) axis-angle, scale (3,))`` of a 4×4 affine matrix.
+
+    Exact for ``T·R·S`` matrices (what glTF's ``matrix`` must be); a mirroring
+    matrix gets a negative x scale; a zero scale is kept tiny (1e-30) so the
+    rotation stays defined. Shear has no TRS form and is lost.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M = transform_matrix((1, 2, 3), (0, 1, 0, 0.5), (2, 3, 4))
+    >>> t, r, s = decompose_matrix(M)
+    >>> np.allclose(transform_matrix(t, r, s), M)
+    True
+    """
+    M = np.asarray(matrix, np.float64)
+    s = np.linalg.norm(M[:3, :3], axis=0)
+    if np.linalg.det(M[:3, :3]) < 0:
+        s[0] = -s[0]
+    R = M[:3, :3] / np.where(s == 0, 1.0, s)
+    return M[:3, 3].copy(), rotation_from_matrix(R), np.where(s == 0, 1e-30, s)
+
+
+def apply_to_normals(matrix: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Unit normals ``(N, 3) float64`` carried by a 4×4 affine matrix (its inverse transpose).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M = transform_matrix(scale=(2, 1, 1), rotation=(0, 0, 1, np.pi / 4))
+    >>> n = apply_to_normals(M, [[1, 1, 0]])
+    >>> p = apply(M, [[1, -1, 0]]) - apply(M, [[0, 0, 0]])   # a tangent stays perpendicular
+    >>> abs(float(n[0] @ p[0])) < 1e-12
+    True
+    """
+    n = np.asarray(normals, np.float64).reshape(-1, 3) @ np.linalg.inv(matrix[:3, :3])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return n / np.where(length > 0, length, 1.0)

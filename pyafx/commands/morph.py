@@ -13,6 +13,44 @@ def _parse_weights(text: str) -> list[float]:
                                  param_hint="--weights") from None
 
 
+def _world_matrix(scene, node):
+    """The world matrix of ``node``'s first appearance under the scene's grouping nodes."""
+    import numpy as np
+
+    from ..scene.traverse import walk_transformed
+
+    for n, m, _ in walk_transformed(scene.roots):
+        if n is node:
+            return m
+    return np.eye(4)
+
+
+def _placed(shape, matrix):
+    """``shape`` with ``matrix`` applied: points and normals baked in when its geometry
+    has coordinates, else the shape wrapped in an equivalent Transform."""
+    import numpy as np
+
+    from ..geometry import apply, apply_to_normals, decompose_matrix
+    from ..scene.node import Node
+
+    if np.allclose(matrix, np.eye(4)):
+        return shape
+    geo = shape.get("geometry")
+    coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
+    if coord is None or coord.decl.name != "Coordinate":
+        t, r, s = decompose_matrix(matrix)
+        return Node("Transform", translation=t, rotation=r, scale=s, children=[shape])
+    geo = Node(geo.decl.name, **geo.values)         # the evaluated nodes stay untouched
+    shape = Node("Shape", shape.def_name, **{**shape.values, "geometry": geo})
+    geo.set("coord", Node("Coordinate", point=apply(matrix, coord.get("point"))))
+    normal = geo.get("normal") if "normal" in geo.decl.fields else None
+    if normal is not None and len(normal.get("vector")):
+        geo.set("normal", Node("Normal", vector=apply_to_normals(matrix, normal.get("vector"))))
+    if np.linalg.det(matrix[:3, :3]) < 0 and "ccw" in geo.decl.fields:
+        geo.set("ccw", not geo.get("ccw"))          # a mirror turns the winding around
+    return shape
+
+
 def register(main: click.Group) -> None:
     """Add the ``morph`` subcommand to the ``pyafx`` group."""
     from ..cli import allow_outside_option, load_scene
@@ -26,10 +64,16 @@ def register(main: click.Group) -> None:
     @click.option("--animation", help="Which glTF animation plays with --time (default: the first).")
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="Output file (.wrl .bt .x3dv .gltf .glb).")
+    @click.option("--local", is_flag=True,
+                  help="Write the shape in its own coordinates (default: with the transforms of the "
+                       "groups above it applied, where it appears in the scene).")
     @allow_outside_option
     def morph(file: str, def_name: str, weights: str | None, time_s: float | None,
-              animation: str | None, output: str, allow_outside: bool) -> None:
-        """Evaluate MorphShape DEF of FILE (M = B + Σ (Tᵢ − B)·wᵢ) and write the static Shape."""
+              animation: str | None, output: str, local: bool, allow_outside: bool) -> None:
+        """Evaluate MorphShape DEF of FILE (M = B + Σ (Tᵢ − B)·wᵢ) and write the static Shape.
+
+        The shape is written where it appears in the scene (its parents' transforms
+        applied to its points and normals); --local writes it in its own coordinates."""
         from .. import dump
         from ..errors import PyafxError
         from ..formats import format_from_path
@@ -51,6 +95,8 @@ def register(main: click.Group) -> None:
             raise PyafxError(f"{file}: {def_name} is a {node.decl.name}, not a MorphShape")
         shape = evaluate(node, None if weights is None else _parse_weights(weights))
         shape.def_name = def_name
+        if not local:
+            shape = _placed(shape, _world_matrix(scene, node))
         out = Scene(roots=[shape], format=fmt if fmt in ("bt", "vrml", "x3d") else "vrml")
         dump(out, output)
         click.echo(f"wrote {output}")

@@ -1,0 +1,493 @@
+"""Scene → glTF 2.0 (``.gltf`` + ``.bin``, or ``.glb``) — json + numpy only.
+
+Transform/Group → nodes, Shape → mesh, MorphShape → mesh with targets (deltas
+``Tᵢ − B``; sparse accessors when fewer than a third of the vertices move), BIFS
+weight commands → a STEP ``weights`` animation, weight tracks → animations with
+their interpolation. Target names (DEF names) go to ``mesh.extras.targetNames``;
+morphID and appearance morphs (Material, TextureTransform values of each target)
+to ``primitive.extras.pyafx``. DIBR objects (DepthImageV2) are decoded and written
+as a ``POINTS`` primitive with colours and normals.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import struct
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..geometry import quaternion_from_rotation, transform_matrix
+from ..io import atomic_write
+from ..scene.node import Node
+from ..scene.scene import Scene
+from ..scene.timeline import WeightTrack, tracks
+from .gltf_read import _CHUNK_BIN, _CHUNK_JSON, _GLB_MAGIC
+
+
+class _Writer:
+    def __init__(self):
+        self.blob = bytearray()
+        self.doc: dict = {"asset": {"version": "2.0", "generator": "pyafx"}, "scenes": [{"nodes": []}],
+                          "scene": 0, "nodes": [], "meshes": [], "accessors": [], "bufferViews": [],
+                          "buffers": [], "materials": [], "animations": []}
+        self.mesh_of: dict[int, int] = {}
+        self.gl_nodes_of: dict[int, list[int]] = {}      # id(MorphShape) -> glTF node indices
+        self.morph_of: dict[int, Node] = {}
+        self.materials: dict[int, int] = {}
+        self.warned: set[str] = set()
+
+    def warn(self, msg: str) -> None:
+        if msg not in self.warned:
+            self.warned.add(msg)
+            warnings.warn(msg, stacklevel=4)
+
+    # --------------------------------------------------------- binary data
+    def view(self, data: bytes, target: int | None = None) -> int:
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        bv = {"buffer": 0, "byteOffset": len(self.blob), "byteLength": len(data)}
+        if target is not None:
+            bv["target"] = target
+        self.blob.extend(data)
+        self.doc["bufferViews"].append(bv)
+        return len(self.doc["bufferViews"]) - 1
+
+    def accessor(self, arr: np.ndarray, *, minmax: bool = False, target: int | None = None,
+                 sparse_ok: bool = False) -> int:
+        a = np.asarray(arr)
+        if a.ndim == 1:
+            a = a[:, None]
+        ncomp = a.shape[1]
+        typ = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}[ncomp]
+        if a.dtype.kind == "f":
+            a, ct = np.ascontiguousarray(a, "<f4"), 5126
+        else:
+            big = a.size and a.max() >= 65535
+            a, ct = np.ascontiguousarray(a, "<u4" if big else "<u2"), 5125 if big else 5123
+        acc: dict = {"componentType": ct, "count": int(a.shape[0]), "type": typ}
+        moved = np.flatnonzero(np.any(a != 0, axis=1)) if sparse_ok else None
+        if sparse_ok and moved.size < a.shape[0] / 3:
+            if moved.size:
+                big = a.shape[0] > 65535
+                idx = moved.astype("<u4" if big else "<u2")
+                acc["sparse"] = {"count": int(moved.size),
+                                 "indices": {"bufferView": self.view(idx.tobytes()),
+                                             "componentType": 5125 if big else 5123},
+                                 "values": {"bufferView": self.view(a[moved].tobytes())}}
+        else:
+            acc["bufferView"] = self.view(a.tobytes(), target)
+        if minmax:
+            acc["min"] = [float(v) for v in a.min(axis=0)] if a.size else [0.0] * ncomp
+            acc["max"] = [float(v) for v in a.max(axis=0)] if a.size else [0.0] * ncomp
+            if ct != 5126:
+                acc["min"], acc["max"] = [int(v) for v in acc["min"]], [int(v) for v in acc["max"]]
+        self.doc["accessors"].append(acc)
+        return len(self.doc["accessors"]) - 1
+
+    # -------------------------------------------------------------- nodes
+    def node(self, n: Node, parent: list[int]) -> None:
+        name = n.decl.name
+        if name in ("Transform", "Group", "OrderedGroup"):
+            g: dict = {}
+            if n.def_name:
+                g["name"] = n.def_name
+            if name == "Transform":
+                if np.any(n.get("center") != 0) or n.get("scaleOrientation")[3] != 0:
+                    M = transform_matrix(n.get("translation"), n.get("rotation"), n.get("scale"),
+                                         n.get("scaleOrientation"), n.get("center"))
+                    g["matrix"] = [float(v) for v in M.T.reshape(-1)]
+                else:
+                    if np.any(n.get("translation") != 0):
+                        g["translation"] = [float(v) for v in n.get("translation")]
+                    if n.get("rotation")[3] != 0:
+                        g["rotation"] = quaternion_from_rotation(n.get("rotation")).tolist()
+                    if np.any(n.get("scale") != 1):
+                        g["scale"] = [float(v) for v in n.get("scale")]
+            idx = self.add_node(g, parent)
+            kids: list[int] = []
+            for c in n.get("children"):
+                self.node(c, kids)
+            if kids:
+                self.doc["nodes"][idx]["children"] = kids
+        elif name in ("Shape", "MorphShape"):
+            mi = self.mesh(n)
+            if mi is None:
+                return
+            g = {"mesh": mi}
+            if name == "MorphShape" and n.def_name:
+                g["name"] = n.def_name
+            gi = self.add_node(g, parent)
+            if name == "MorphShape":
+                self.gl_nodes_of.setdefault(id(n), []).append(gi)
+                self.morph_of[id(n)] = n
+        else:
+            self.warn(f"{n.label()}: {name} nodes have no glTF counterpart; not exported")
+
+    def add_node(self, g: dict, parent: list[int]) -> int:
+        self.doc["nodes"].append(g)
+        parent.append(len(self.doc["nodes"]) - 1)
+        return len(self.doc["nodes"]) - 1
+
+    # -------------------------------------------------------------- meshes
+    def mesh(self, n: Node) -> int | None:
+        if id(n) in self.mesh_of:
+            return self.mesh_of[id(n)]
+        from ..morph import compile_morph
+
+        if n.decl.name == "MorphShape":
+            model = compile_morph(n)  # validates; resolves nested MorphShapes
+            base, targets = model.base_shape, [_resolved(t) for t in n.get("targetShapes")]
+            self.check_channels(n, model)
+        else:
+            base, targets = n, []
+        geo = base.get("geometry")
+        if geo is None or geo.decl.name not in ("IndexedFaceSet", "IndexedLineSet", "PointSet"):
+            self.warn(f"{n.label()}: {geo.decl.name if geo else 'no'} geometry is not exported to glTF "
+                      f"(IndexedFaceSet, IndexedLineSet and PointSet are)")
+            self.mesh_of[id(n)] = None
+            return None
+        vm = _vertex_map(geo)
+        prim: dict = {"attributes": {}, "mode": vm.mode}
+        base_attrs = _attributes(geo, vm, normalize=True)
+        for a, arr in base_attrs.items():
+            prim["attributes"][a] = self.accessor(arr, minmax=(a == "POSITION"), target=34962)
+        if vm.indices is not None:
+            prim["indices"] = self.accessor(vm.indices, target=34963)
+        mat = self.material(base.get("appearance"), geo)
+        if mat is not None:
+            prim["material"] = mat
+        mesh: dict = {"primitives": [prim]}
+        if n.decl.name == "MorphShape":
+            mesh["name"] = n.def_name or f"morph{len(self.doc['meshes'])}"
+            prim["targets"] = []
+            app_targets = []
+            for t in targets:
+                tgeo = t.get("geometry")
+                tattrs = _attributes(tgeo, vm, normalize=True, like=base_attrs) if tgeo is not None else {}
+                entry = {}
+                for a, arr in base_attrs.items():
+                    if a in tattrs:
+                        d = tattrs[a].astype(np.float64) - arr.astype(np.float64)
+                        entry[a] = self.accessor(d.astype(np.float32), minmax=(a == "POSITION"),
+                                                 sparse_ok=True, target=34962)
+                if "POSITION" not in entry:
+                    entry["POSITION"] = self.accessor(np.zeros((len(base_attrs["POSITION"]), 3), np.float32),
+                                                      minmax=True, sparse_ok=True)
+                prim["targets"].append(entry)
+                app_targets.append(_appearance_extras(base.get("appearance"), t.get("appearance")))
+            mesh["weights"] = [float(w) for w in n.get("weights")]
+            names = [t.def_name or "" for t in n.get("targetShapes")]
+            if any(names):
+                mesh["extras"] = {"targetNames": names}
+            px: dict = {}
+            if n.get("morphID"):
+                px["morphID"] = int(n.get("morphID"))
+            if any(app_targets):
+                px["appearanceTargets"] = app_targets
+            if px:
+                prim["extras"] = {"pyafx": px}
+        self.doc["meshes"].append(mesh)
+        self.mesh_of[id(n)] = len(self.doc["meshes"]) - 1
+        return self.mesh_of[id(n)]
+
+    def check_channels(self, n: Node, model) -> None:
+        ok = {("Coordinate", "point"), ("Normal", "vector"), ("TextureCoordinate", "point"),
+              ("Color", "color")} | {("Material", f) for f in _MATERIAL_FIELDS} | \
+            {("TextureTransform", f) for f in _TT_FIELDS}
+        for ch in model.channels:
+            node = model.base_nodes[ch.node_index]
+            if (node.decl.name, ch.field) not in ok:
+                self.warn(f"{n.label()}: morphs {node.decl.name}.{ch.field}, which glTF cannot carry; "
+                          f"its targets' values are not exported")
+
+    def material(self, app: Node | None, geo: Node) -> int | None:
+        if app is None:
+            return None
+        if id(app) in self.materials:
+            return self.materials[id(app)]
+        m = app.get("material")
+        mat: dict = {"pbrMetallicRoughness": {"metallicFactor": 0.0}}
+        px = _appearance_values(app)
+        if m is not None:
+            dc, tr = m.get("diffuseColor"), m.get("transparency")
+            mat["pbrMetallicRoughness"]["baseColorFactor"] = [float(v) for v in dc] + [float(1 - tr)]
+            mat["pbrMetallicRoughness"]["roughnessFactor"] = float(1 - m.get("shininess"))
+            if np.any(m.get("emissiveColor") != 0):
+                mat["emissiveFactor"] = [float(v) for v in m.get("emissiveColor")]
+            if tr > 0:
+                mat["alphaMode"] = "BLEND"
+        if "solid" in geo.decl.fields and not geo.get("solid"):
+            mat["doubleSided"] = True
+        if app.get("texture") is not None:
+            self.warn(f"{app.label()}: textures are not exported to glTF")
+        if px:
+            mat["extras"] = {"pyafx": px}
+        self.doc["materials"].append(mat)
+        self.materials[id(app)] = len(self.doc["materials"]) - 1
+        return self.materials[id(app)]
+
+    # ------------------------------------------------------------ animation
+    def animations(self, scene: Scene) -> None:
+        # BIFS commands: the weights after each block, as one STEP animation.
+        state: dict[int, list[tuple[float, np.ndarray]]] = {}
+        for b in scene.commands:
+            for c in b.commands:
+                if c.kind == "replace_field" and c.field == "weights" and id(c.target) in self.gl_nodes_of:
+                    keys = state.setdefault(id(c.target), [(0.0, c.target.get("weights"))])
+                    t_s = b.time_ms / 1000.0
+                    if keys[-1][0] == t_s:
+                        keys[-1] = (t_s, c.value)
+                    else:
+                        keys.append((t_s, c.value))
+                else:
+                    self.warn(f"{c.location or 'AT ' + format(b.time_ms, 'g')}: {c.kind} "
+                              f"{c.target.label() if c.target else ''}.{c.field or ''} is not exported "
+                              f"(glTF animates morph weights only)")
+        if state:
+            tracks_ = [(self.morph_of[k], WeightTrack([t for t, _ in v], [w for _, w in v], "step"))
+                       for k, v in state.items()]
+            self.animation("BIFS commands", tracks_)
+        by_anim: dict[str, list] = {}
+        for bnd in tracks(scene):
+            if id(bnd.target) in self.gl_nodes_of:
+                by_anim.setdefault(bnd.animation, []).append((bnd.target, bnd.track))
+        for name, lst in by_anim.items():
+            self.animation(name, lst)
+
+    def animation(self, name: str, lst) -> None:
+        anim = {"name": name, "samplers": [], "channels": []}
+        for morph, tr in lst:
+            inp = self.accessor(tr.times_s.astype(np.float32), minmax=True)
+            vals = tr.values.reshape(-1).astype(np.float32)
+            out = self.accessor(vals)
+            anim["samplers"].append({"input": inp, "output": out, "interpolation": tr.interpolation.upper()})
+            si = len(anim["samplers"]) - 1
+            for gi in self.gl_nodes_of[id(morph)]:
+                anim["channels"].append({"sampler": si, "target": {"node": gi, "path": "weights"}})
+        self.doc["animations"].append(anim)
+
+    # -------------------------------------------------------------- output
+    def finish(self) -> dict:
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        if self.blob:
+            self.doc["buffers"] = [{"byteLength": len(self.blob)}]
+        for k in ("meshes", "accessors", "bufferViews", "buffers", "materials", "animations", "nodes"):
+            if not self.doc[k]:
+                del self.doc[k]
+        return self.doc
+
+
+_MATERIAL_FIELDS = ("ambientIntensity", "diffuseColor", "emissiveColor", "shininess", "specularColor",
+                    "transparency")
+_TT_FIELDS = ("center", "rotation", "scale", "translation")
+
+
+def _resolved(t: Node) -> Node:
+    from ..morph import evaluate
+
+    return evaluate(t) if t.decl.name == "MorphShape" else t
+
+
+def _appearance_values(app: Node | None) -> dict:
+    """Every morphable appearance value, exactly, for ``extras`` (JSON lists of floats)."""
+    out: dict = {}
+    if app is None:
+        return out
+    for ntype, fname, fields in (("Material", "material", _MATERIAL_FIELDS),
+                                 ("TextureTransform", "textureTransform", _TT_FIELDS)):
+        node = app.get(fname)
+        if node is not None:
+            out[ntype] = {f: (np.asarray(node.get(f)).tolist()) for f in fields}
+    return out
+
+
+def _appearance_extras(base_app: Node | None, t_app: Node | None) -> dict | None:
+    """A target's appearance values where they differ from the base's (None: no appearance morph)."""
+    tv = _appearance_values(t_app)
+    if not tv:
+        return None
+    return tv if tv != _appearance_values(base_app) else None
+
+
+class _VertexMap:
+    """How VRML indexed geometry becomes glTF vertices.
+
+    ``sources[name]`` maps each glTF vertex to a row of the VRML array
+    (``None`` → the array is used as is); ``indices`` is the glTF index list."""
+
+    def __init__(self, mode: int, n_vertices: int, sources: dict, indices: np.ndarray | None):
+        self.mode, self.n_vertices, self.sources, self.indices = mode, n_vertices, sources, indices
+
+
+def _faces(ci: np.ndarray):
+    """Corner positions of ``coordIndex`` (raw positions), their face number, and face starts."""
+    ci = np.asarray(ci, np.int64)
+    sep = ci < 0
+    face = np.cumsum(sep) - sep
+    pos = np.flatnonzero(~sep)
+    return pos, face[pos]
+
+
+def _vertex_map(geo: Node) -> _VertexMap:
+    name = geo.decl.name
+    n_pts = len(geo.get("coord").get("point")) if geo.get("coord") is not None else 0
+    if name == "PointSet":
+        return _VertexMap(0, n_pts, {}, None)
+    ci = np.asarray(geo.get("coordIndex"), np.int64)
+    pos, face = _faces(ci)
+    corner_point = ci[pos]
+    per_corner = {"POSITION": corner_point}
+    props = [("COLOR_0", "color", "color", "colorIndex", "colorPerVertex")]
+    if name == "IndexedFaceSet":
+        props += [("NORMAL", "normal", "vector", "normalIndex", "normalPerVertex"),
+                  ("TEXCOORD_0", "texCoord", "point", "texCoordIndex", None)]
+    for attr, pf, af, idxf, pervf in props:
+        pn = geo.get(pf)
+        if pn is None or not len(pn.get(af)):
+            continue
+        idx = np.asarray(geo.get(idxf), np.int64)
+        per_vertex = True if pervf is None else geo.get(pervf)
+        if per_vertex:
+            per_corner[attr] = idx[pos] if idx.size else corner_point
+        else:
+            per_corner[attr] = idx[face] if idx.size else face
+    lengths = {"POSITION": n_pts}
+    for attr, pf, af, *_ in props:
+        if attr in per_corner:
+            lengths[attr] = len(geo.get(pf).get(af))
+    direct = all(np.array_equal(v, corner_point) and lengths[a] == n_pts for a, v in per_corner.items())
+    if direct:
+        sources = {a: None for a in per_corner}
+        vert_of_corner = corner_point
+        nv = n_pts
+    else:
+        keys = np.column_stack(list(per_corner.values()))
+        uniq, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        order = np.argsort(first)               # keep first-use order of the vertices
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)
+        vert_of_corner = rank[inverse.reshape(-1)]
+        uniq = uniq[order]
+        sources = {a: uniq[:, k] for k, a in enumerate(per_corner)}
+        nv = len(uniq)
+    if name == "IndexedLineSet":
+        # consecutive corners of one polyline form a segment
+        same = face[1:] == face[:-1]
+        seg = np.column_stack([vert_of_corner[:-1][same], vert_of_corner[1:][same]])
+        return _VertexMap(1, nv, sources, seg.reshape(-1))
+    # fan triangulation of each (convex) polygon
+    starts = np.flatnonzero(np.r_[True, face[1:] != face[:-1]])
+    counts = np.diff(np.r_[starts, face.size])
+    first_of = np.repeat(starts, counts)
+    k = np.arange(face.size) - first_of
+    last = np.repeat(starts + counts - 1, counts)
+    mid = (k >= 1) & (np.arange(face.size) < last)
+    j = np.flatnonzero(mid)
+    tri = np.column_stack([vert_of_corner[first_of[j]], vert_of_corner[j], vert_of_corner[j + 1]])
+    if not geo.get("ccw"):
+        tri = tri[:, [0, 2, 1]]
+    return _VertexMap(4, nv, sources, tri.reshape(-1))
+
+
+def _attributes(geo: Node, vm: _VertexMap, *, normalize: bool, like: dict | None = None) -> dict:
+    """glTF vertex attributes (float32) of a VRML geometry under a vertex map."""
+    out = {}
+    for attr, pf, af in (("POSITION", "coord", "point"), ("NORMAL", "normal", "vector"),
+                         ("TEXCOORD_0", "texCoord", "point"), ("COLOR_0", "color", "color")):
+        if pf not in geo.decl.fields:
+            continue
+        pn = geo.get(pf)
+        if pn is None or af not in pn.decl.fields or not len(pn.get(af)):
+            continue
+        if like is not None and attr not in like:
+            continue  # a target morphs only what the base has
+        if vm.mode != 0 and attr not in vm.sources:
+            continue
+        a = np.asarray(pn.get(af), np.float64)
+        if vm.sources.get(attr) is not None:
+            a = a[vm.sources[attr]]
+        if len(a) != vm.n_vertices:
+            continue
+        if attr == "NORMAL" and normalize:
+            nrm = np.linalg.norm(a, axis=1, keepdims=True)
+            a = np.where(nrm > 0, a / np.where(nrm > 0, nrm, 1), [0.0, 0.0, 1.0])
+        if attr == "TEXCOORD_0":
+            a = np.column_stack([a[:, 0], 1.0 - a[:, 1]])
+        out[attr] = a.astype(np.float32)
+    return out
+
+
+def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None) -> tuple[bytes, bytes]:
+    """Scene → (glTF JSON or GLB bytes, external ``.bin`` bytes or ``b''``).
+
+    ``bin_name`` names the external buffer of a ``.gltf``; without it the buffer
+    is embedded as a base64 ``data:`` URI and the second item is empty.
+    """
+    w = _Writer()
+    for r in scene.roots:
+        w.node(r, w.doc["scenes"][0]["nodes"])
+    w.animations(scene)
+    doc = w.finish()
+    blob = bytes(w.blob)
+    if binary:
+        js = json.dumps(doc, separators=(",", ":")).encode()
+        js += b" " * (-len(js) % 4)
+        chunks = struct.pack("<II", len(js), _CHUNK_JSON) + js
+        if blob:
+            chunks += struct.pack("<II", len(blob), _CHUNK_BIN) + blob
+        return struct.pack("<III", _GLB_MAGIC, 2, 12 + len(chunks)) + chunks, b""
+    if blob:
+        if bin_name:
+            doc["buffers"][0]["uri"] = bin_name
+        else:
+            doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(blob).decode()
+            blob = b""
+    return json.dumps(doc, indent=1).encode(), blob
+
+
+def dumps(scene: Scene, *, binary: bool = False) -> bytes:
+    """Scene → one self-contained glTF document: JSON with its buffer embedded, or GLB bytes.
+
+    Examples
+    --------
+    >>> import json, pyafx
+    >>> s = pyafx.loads('''DEF M MorphShape {
+    ...   baseShape Shape { geometry IndexedFaceSet {
+    ...     coord Coordinate { point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2 -1] } }
+    ...   targetShapes [ DEF UP Shape { geometry IndexedFaceSet {
+    ...     coord Coordinate { point [0 0 1, 1 0 1, 0 1 1] } coordIndex [0 1 2 -1] } } ]
+    ...   weights [0.5] }''')
+    >>> doc = json.loads(dumps(s))
+    >>> doc["meshes"][0]["weights"], doc["meshes"][0]["extras"]["targetNames"]
+    ([0.5], ['UP'])
+    >>> dumps(s, binary=True)[:4]
+    b'glTF'
+    """
+    return encode(scene, binary=binary)[0]
+
+
+def dump(scene: Scene, path: Path | str, *, allow_outside: bool = False) -> None:
+    """Write ``scene`` as ``.glb`` (one file) or ``.gltf`` (+ ``<stem>.bin`` beside it).
+
+    ``allow_outside`` lets DIBR objects read their images outside the scene's
+    folder tree (they are decoded to a POINTS primitive).
+
+    Both files are written atomically (temporary file, then rename), the
+    ``.bin`` first so the ``.gltf`` never names a missing buffer.
+    """
+    path = Path(path)
+    binary = path.suffix.lower() == ".glb"
+    bin_name = None if binary else path.with_suffix(".bin").name
+    main, blob = encode(scene, binary=binary, bin_name=bin_name)
+    if blob:
+        with atomic_write(path.with_suffix(".bin"), "wb") as f:
+            f.write(blob)
+    with atomic_write(path, "wb") as f:
+        f.write(main)
+
+
+__all__ = ["dump", "dumps", "encode"]

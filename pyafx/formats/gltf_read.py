@@ -608,8 +608,8 @@ def _shared_int32(v: np.ndarray) -> np.ndarray:
     return a
 
 
-def loads(data: bytes, *, filename: str | None = None, base_dir: Path | str | None = None,
-               allow_outside: bool = False) -> Scene:
+def loads(data: bytes, *, format: str | None = None, filename: str | None = None,
+          base_dir: Path | str | None = None, allow_outside: bool = False, **options) -> Scene:
     """Parse glTF / GLB bytes into a Scene (see the module notes for the mapping).
 
     Examples
@@ -659,7 +659,7 @@ def loads(data: bytes, *, filename: str | None = None, base_dir: Path | str | No
     return scene
 
 
-def load(path: Path | str, *, allow_outside: bool = False, **options) -> Scene:
+def load(path: Path | str, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
     """Read a ``.gltf`` or ``.glb`` file into a Scene of MorphShapes and Shapes.
 
     Examples

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry import quaternion_from_rotation, transform_matrix
+from ..errors import FormatError
 from ..io import atomic_write
 from ..scene.node import Node
 from ..scene.scene import Scene
@@ -38,6 +39,7 @@ class _Writer:
         self.morph_of: dict[int, Node] = {}
         self.materials: dict[int, int] = {}
         self.warned: set[str] = set()
+        self.has_dibr = False
 
     def warn(self, msg: str) -> None:
         if msg not in self.warned:
@@ -123,6 +125,12 @@ class _Writer:
             if name == "MorphShape":
                 self.gl_nodes_of.setdefault(id(n), []).append(gi)
                 self.morph_of[id(n)] = n
+        elif name == "WorldInfo":
+            info = {k: v for k, v in (("title", n.get("title")), ("info", list(n.get("info")))) if v}
+            if info:
+                self.doc["asset"].setdefault("extras", {}).update(info)
+        elif name == "DepthImageV2":
+            self.has_dibr = True        # decoded once for the whole scene: see points()
         else:
             self.warn(f"{n.label()}: {name} nodes have no glTF counterpart; not exported")
 
@@ -268,6 +276,26 @@ class _Writer:
             for gi in self.gl_nodes_of[id(morph)]:
                 anim["channels"].append({"sampler": si, "target": {"node": gi, "path": "weights"}})
         self.doc["animations"].append(anim)
+
+    # ---------------------------------------------------------------- DIBR
+    def points(self, scene: Scene, allow_outside: bool) -> None:
+        """The scene's DIBR samples at t = 0, in world space, as one POINTS primitive
+        with COLOR_0 (RGBA) and, where the views give them, NORMAL (glTF 2.0 §3.7.2.1)."""
+        from ..dibr import decode
+
+        surfels = decode(scene, 0.0, base_dir=scene.base_dir, allow_outside=allow_outside)
+        if not len(surfels):
+            return
+        attrs = {"POSITION": self.accessor(surfels.positions, minmax=True, target=34962),
+                 "COLOR_0": self.accessor(np.clip(surfels.colors, 0, 1), target=34962)}
+        if surfels.normals is not None:
+            nrm = surfels.normals.astype(np.float64)
+            length = np.linalg.norm(nrm, axis=1, keepdims=True)
+            nrm = np.where(length > 0, nrm / np.where(length > 0, length, 1), [0.0, 0.0, 1.0])
+            attrs["NORMAL"] = self.accessor(nrm.astype(np.float32), target=34962)
+        self.doc["meshes"].append({"name": "DIBR samples", "primitives": [{"attributes": attrs, "mode": 0}]})
+        self.add_node({"name": "DIBR_samples", "mesh": len(self.doc["meshes"]) - 1},
+                      self.doc["scenes"][0]["nodes"])
 
     # -------------------------------------------------------------- output
     def finish(self) -> dict:
@@ -421,15 +449,23 @@ def _attributes(geo: Node, vm: _VertexMap, *, normalize: bool, like: dict | None
     return out
 
 
-def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None) -> tuple[bytes, bytes]:
+def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
+           allow_outside: bool = False) -> tuple[bytes, bytes]:
     """Scene → (glTF JSON or GLB bytes, external ``.bin`` bytes or ``b''``).
 
     ``bin_name`` names the external buffer of a ``.gltf``; without it the buffer
-    is embedded as a base64 ``data:`` URI and the second item is empty.
+    is embedded as a base64 ``data:`` URI and the second item is empty. A scene
+    with nothing glTF can hold is a :class:`~pyafx.errors.FormatError` (no empty file).
     """
     w = _Writer()
     for r in scene.roots:
         w.node(r, w.doc["scenes"][0]["nodes"])
+    if w.has_dibr:
+        w.points(scene, allow_outside)
+    if not w.doc["meshes"]:
+        where = scene.path or "the scene"
+        raise FormatError(f"{where}: nothing to write to glTF (no IndexedFaceSet, IndexedLineSet, "
+                          f"PointSet, MorphShape or DIBR samples)")
     w.animations(scene)
     doc = w.finish()
     blob = bytes(w.blob)
@@ -449,8 +485,9 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None) -
     return json.dumps(doc, indent=1).encode(), blob
 
 
-def dumps(scene: Scene, *, binary: bool = False) -> bytes:
-    """Scene → one self-contained glTF document: JSON with its buffer embedded, or GLB bytes.
+def dumps(scene: Scene, *, format: str | None = None, allow_outside: bool = False) -> bytes:
+    """Scene → one self-contained document: GLB bytes for ``format='glb'``, else glTF
+    JSON with its buffer embedded as a ``data:`` URI.
 
     Examples
     --------
@@ -464,13 +501,13 @@ def dumps(scene: Scene, *, binary: bool = False) -> bytes:
     >>> doc = json.loads(dumps(s))
     >>> doc["meshes"][0]["weights"], doc["meshes"][0]["extras"]["targetNames"]
     ([0.5], ['UP'])
-    >>> dumps(s, binary=True)[:4]
+    >>> dumps(s, format="glb")[:4]
     b'glTF'
     """
-    return encode(scene, binary=binary)[0]
+    return encode(scene, binary=format == "glb", allow_outside=allow_outside)[0]
 
 
-def dump(scene: Scene, path: Path | str, *, allow_outside: bool = False) -> None:
+def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_outside: bool = False) -> None:
     """Write ``scene`` as ``.glb`` (one file) or ``.gltf`` (+ ``<stem>.bin`` beside it).
 
     ``allow_outside`` lets DIBR objects read their images outside the scene's
@@ -480,9 +517,9 @@ def dump(scene: Scene, path: Path | str, *, allow_outside: bool = False) -> None
     ``.bin`` first so the ``.gltf`` never names a missing buffer.
     """
     path = Path(path)
-    binary = path.suffix.lower() == ".glb"
+    binary = format == "glb" if format else path.suffix.lower() == ".glb"
     bin_name = None if binary else path.with_suffix(".bin").name
-    main, blob = encode(scene, binary=binary, bin_name=bin_name)
+    main, blob = encode(scene, binary=binary, bin_name=bin_name, allow_outside=allow_outside)
     if blob:
         with atomic_write(path.with_suffix(".bin"), "wb") as f:
             f.write(blob)

@@ -14,6 +14,7 @@ import json
 import struct
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +27,7 @@ from ..conftest import TESTDATA
 from .test_gltf import Reader
 
 KHRONOS = TESTDATA / "gltf-morph"
+EXAMPLES = Path(pyafx.__file__).parent / "examples"
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
 
@@ -208,8 +210,52 @@ def test_old_gltf_names_warn_and_still_work(old, new):
 
 def test_dumps_is_one_self_contained_document():
     s = pyafx.load(KHRONOS / "SimpleMorph/glTF/SimpleMorph.gltf")
-    for binary in (False, True):
-        back = gltf.loads(gltf.dumps(s, binary=binary))
+    for fmt in ("gltf", "glb"):
+        back = gltf.loads(gltf.dumps(s, format=fmt))
         a = next(n for n in s.nodes() if n.decl.name == "MorphShape")
         b = next(n for n in back.nodes() if n.decl.name == "MorphShape")
         np.testing.assert_allclose(b.targetShapes[1].geometry.coord.point, a.targetShapes[1].geometry.coord.point)
+
+
+def test_dibr_only_scene_becomes_a_points_primitive(tmp_path):
+    # What the independent reader finds in the file: one POINTS primitive holding
+    # every decoded sample with its colour and normal, in world space.
+    from pyafx.dibr import decode
+
+    scene = pyafx.load(EXAMPLES / "dibr_point_sphere.bt")
+    want = decode(scene)
+    out = tmp_path / "points.gltf"
+    res = subprocess.run([sys.executable, "-m", "pyafx.cli", "convert", str(EXAMPLES / "dibr_point_sphere.bt"),
+                          str(out)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    r = Reader(out)
+    prims = [p for m in r.doc["meshes"] for p in m["primitives"]]
+    assert len(prims) == 1 and prims[0]["mode"] == 0
+    a = prims[0]["attributes"]
+    assert len(want) > 1000
+    np.testing.assert_allclose(r.acc(a["POSITION"]), want.positions, atol=1e-6)
+    np.testing.assert_allclose(r.acc(a["COLOR_0"]), want.colors, atol=1e-6)
+    n = r.acc(a["NORMAL"])
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1, atol=1e-5)
+    ref = want.normals / np.linalg.norm(want.normals, axis=1, keepdims=True)
+    np.testing.assert_allclose(n, ref, atol=1e-5)
+
+
+def test_scene_with_nothing_for_gltf_is_an_error(tmp_path):
+    src = tmp_path / "box.wrl"
+    src.write_text("#VRML V2.0 utf8\nShape { geometry Box {} }\n")
+    res = subprocess.run([sys.executable, "-m", "pyafx.cli", "convert", str(src), str(tmp_path / "b.gltf")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1
+    assert "nothing to write to glTF" in res.stderr
+    assert not (tmp_path / "b.gltf").exists()
+
+
+def test_dibr_scene_with_missing_images_is_an_error_for_gltf(tmp_path):
+    text = (EXAMPLES / "dibr_simple_sphere.bt").read_text()
+    (tmp_path / "s.bt").write_text(text)                     # its images are not beside it
+    res = subprocess.run([sys.executable, "-m", "pyafx.cli", "convert", str(tmp_path / "s.bt"),
+                          str(tmp_path / "s.glb")], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1, res.stdout
+    assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+    assert not (tmp_path / "s.glb").exists()

@@ -62,8 +62,21 @@ def dibr_simple() -> None:
     pyafx.dump(scene, OUT / "dibr_simple_sphere.bt")
 
 
+def _captured_colour(nrm) -> list[float]:
+    """The colour a sample was captured with: a latitude/longitude checker lit by a key
+    light from the upper left front (DIBR colours are shown as captured, unlit)."""
+    x, y, z = nrm
+    lon, lat = np.arctan2(x, z), np.arcsin(np.clip(y, -1, 1))
+    checker = (np.floor(lon / (np.pi / 6)) + np.floor(lat / (np.pi / 6))) % 2
+    albedo = np.array([0.95, 0.62, 0.22]) if checker else np.array([0.22, 0.45, 0.9])
+    light = np.array([-0.45, 0.6, 0.66]) / np.linalg.norm([-0.45, 0.6, 0.66])
+    shade = 0.3 + 0.7 * max(0.0, float(np.dot(nrm, light)))
+    return [float(v) for v in np.clip(albedo * shade, 0, 1)]
+
+
 def dibr_point() -> None:
-    """A PointTextureV2 sphere: two layers per covered pixel (front and back), with normals."""
+    """A PointTextureV2 sphere: two layers per covered pixel (front and back), with normals
+    and shaded, checkered colours (so it reads as a sphere without scene lights)."""
     n, radius, near, far, bits = 48, 1.0, 8.0, 12.0, 11
     dmax = (1 << (bits + 1)) - 1
     fov = 2.4 * radius
@@ -83,7 +96,7 @@ def dibr_point() -> None:
                 d = int(round(1 + (1 - (dist - near) / (far - near)) * (dmax - 1)))
                 layer.append(d)
                 normals.append([x, y, zz])
-                colors.append([0.9, 0.6, 0.2] if zz > 0 else [0.2, 0.5, 0.9])
+                colors.append(_captured_colour(np.array([x, y, zz]) / radius))
             counts.append(len(layer))
             values.append(layer)
     depth = []
@@ -118,14 +131,16 @@ def multitexture() -> None:
                 coord=Node("Coordinate", point=[[-0.5, -0.5, 0], [0.5, -0.5, 0], [0.5, 0.5, 0], [-0.5, 0.5, 0]]),
                 coordIndex=[0, 1, 2, 3, -1],
                 texCoord=Node("TextureCoordinate", point=[[0, 0], [1, 0], [1, 1], [0, 1]]), solid=False)
-    kids = [Node("Viewpoint", position=[2.75, 0, 2.2], description="MultiTexture modes")]
+    # a 3 × 2 grid (x 0..2.2, y 0..-1.1, quads 1 wide): from z = 4.3 the default
+    # 45° field of view (a square image) spans ±1.78 around the grid's centre
+    kids = [Node("Viewpoint", position=[1.1, -0.55, 4.3], description="MultiTexture modes")]
     for k, m in enumerate(modes):
         mt = Node("MultiTexture", alpha=0.3, mode=[0, MODE_NAMES.index(m)],
                   texture=[Node("ImageTexture", url=["mt_checker.png"]),
                            Node("ImageTexture", url=["mt_gradient.png"])])
         shape = Node("Shape", appearance=Node("Appearance", material=Node("Material"), texture=mt),
                      geometry=quad)
-        kids.append(Node("Transform", translation=[1.1 * k, 0, 0], children=[shape]))
+        kids.append(Node("Transform", translation=[1.1 * (k % 3), -1.1 * (k // 3), 0], children=[shape]))
     scene = Scene(roots=[Node("Group", children=kids)], format="bt")
     pyafx.dump(scene, OUT / "multitexture_modes.bt")
     scene.format = "x3d"

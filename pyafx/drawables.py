@@ -7,7 +7,7 @@ about renderers.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -161,3 +161,52 @@ class TriangleMesh:
     @property
     def n_triangles(self) -> int:
         return len(self.positions) // 3
+
+
+def apply_points(matrix, p) -> np.ndarray:
+    """``(N, 3)`` points moved by a 4×4 matrix, as float32."""
+    m = np.asarray(matrix, np.float64)
+    return (np.asarray(p, np.float64) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+
+
+@dataclass
+class LineSet:
+    """Unlit line segments (IndexedLineSet), for ``mesh_draw.draw_lines``.
+
+    Attributes
+    ----------
+    positions : (2L, 3) float32
+        Segment end points, 2 rows per segment.
+    colors : (2L, 4) float32 or None
+        Per end point RGBA; None ⇒ ``color``.
+    color : (4,) RGBA
+        One colour for all segments (VRML: the Material's emissiveColor).
+    """
+
+    positions: np.ndarray
+    colors: np.ndarray | None = None
+    color: tuple = (1.0, 1.0, 1.0, 1.0)
+
+    def transformed(self, matrix: np.ndarray) -> "LineSet":
+        """The same segments moved by a 4×4 matrix."""
+        return replace(self, positions=apply_points(matrix, self.positions))
+
+
+@dataclass
+class PointCloud:
+    """Unlit points (PointSet), for ``mesh_draw.draw_points``.
+
+    Attributes
+    ----------
+    positions : (N, 3) float32
+    colors : (N, 4) float32 or None
+    color : (4,) RGBA used when ``colors`` is None.
+    """
+
+    positions: np.ndarray
+    colors: np.ndarray | None = None
+    color: tuple = (1.0, 1.0, 1.0, 1.0)
+
+    def transformed(self, matrix: np.ndarray) -> "PointCloud":
+        """The same points moved by a 4×4 matrix."""
+        return replace(self, positions=apply_points(matrix, self.positions))

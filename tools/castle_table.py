@@ -27,7 +27,7 @@ import pyafx
 from pyafx.drawables import TriangleMesh
 from pyafx.render import shading
 from pyafx.render.camera import Camera
-from pyafx.render.drawables_from_nodes import ShapeContext, shape_drawables
+from pyafx.shapes.drawables_from_nodes import ShapeContext, shape_drawables
 from pyafx.render.framebuffer import Framebuffer
 from pyafx.render.mesh_draw import draw_meshes
 from pyafx.render.scene import collect, viewpoint_camera

@@ -30,11 +30,10 @@ import numpy as np
 from ..errors import ValidationError
 from .texture import Texture
 
-# The codes are data declared once, with the node tables (SPEC.md §3); this module
-# re-exports them under its historical names.
-from ..scene.nodes.texture import ENUMS as _ENUMS
-from ..scene.nodes.texture import FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES, join_mode, split_mode
-from ..scene.nodes.texture import decode_mode as _parse_mode_text
+# The codes are data declared once in a neutral module (SPEC.md §3) that the node
+# tables read too; this module re-exports them under its historical names.
+from ..multitexture_codes import FUNCTION_CODEC, FUNCTION_NAMES, MODE_NAMES, SOURCE_CODEC, SOURCE_NAMES, join_mode, split_mode
+from ..multitexture_codes import decode_mode as _parse_mode_text
 
 MODE = {name: code for code, name in enumerate(MODE_NAMES)}
 MODULATE, OFF, DOTPRODUCT3 = MODE["MODULATE"], MODE["OFF"], MODE["DOTPRODUCT3"]
@@ -136,7 +135,7 @@ def parse_source_string(text: str) -> int:
     >>> parse_source_string(""), parse_source_string("FACTOR")
     (0, 3)
     """
-    return _parse(_ENUMS["source"].decode, text, "source")
+    return _parse(SOURCE_CODEC[0], text, "source")
 
 
 def parse_function_string(text: str) -> int:
@@ -147,7 +146,7 @@ def parse_function_string(text: str) -> int:
     >>> parse_function_string("ALPHAREPLICATE")
     2
     """
-    return _parse(_ENUMS["function"].decode, text, "function")
+    return _parse(FUNCTION_CODEC[0], text, "function")
 
 
 def _col(v, M: int) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Render a scene: one traversal turns every drawable into the renderer's currency.
 
 Shapes and evaluated MorphShapes become :class:`~pyafx.drawables.TriangleMesh`
-(and line / point sets) via :mod:`.tessellate`; every DepthImageV2 group becomes
+(and line / point sets) via :mod:`pyafx.shapes`; every DepthImageV2 group becomes
 :class:`~pyafx.drawables.Surfels` via :func:`pyafx.dibr.decode_objects`. Both
 write one :class:`~.framebuffer.Framebuffer` with a shared depth buffer:
 opaque meshes first, then splats, then transparent meshes back to front.
@@ -334,12 +334,13 @@ def _drawables(found: Collected, ctx_args: dict, camera: Camera | None):
     meshes, lines, points = [], [], []
     if not found.shapes:
         return meshes, lines, points, []
-    from .tessellate import LineSet, PointSet_, RenderContext, shape_drawables
+    from ..drawables import LineSet, PointCloud
+    from ..shapes.drawables_from_nodes import ShapeContext, shape_drawables
 
-    ctx = RenderContext(view_matrix=camera.view_matrix() if camera is not None else None, **ctx_args)
+    ctx = ShapeContext(view_matrix=camera.view_matrix() if camera is not None else None, **ctx_args)
     for shape, m in found.shapes:
         for d in shape_drawables(shape, m, ctx):
-            (lines if isinstance(d, LineSet) else points if isinstance(d, PointSet_) else meshes).append(d)
+            (lines if isinstance(d, LineSet) else points if isinstance(d, PointCloud) else meshes).append(d)
     return meshes, lines, points, ctx.warnings
 
 

@@ -71,7 +71,7 @@ def test_opaque_ignores_alpha_and_auto_blends():
 
 
 def test_mask_and_opaque_meshes_are_drawn_with_the_opaque_ones():
-    from pyafx.render.drawables_from_nodes import ShapeContext, shape_drawables
+    from pyafx.shapes.drawables_from_nodes import ShapeContext, shape_drawables
 
     for mode, blended in (("MASK", False), ("OPAQUE", False), ("AUTO", True), ("BLEND", True)):
         shape = next(n for n in scene(mode).nodes() if n.type_name == "Shape")

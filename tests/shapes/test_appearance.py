@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.render.appearance import ShapeContext, load_texture, resolve_appearance
+from pyafx.shapes.appearance import ShapeContext, load_texture, resolve_appearance
 from pyafx.render.camera import Camera
-from pyafx.render.drawables_from_nodes import shape_drawables
+from pyafx.shapes.drawables_from_nodes import shape_drawables
 from pyafx.render.framebuffer import Framebuffer
 from pyafx.render.mesh_draw import draw_mesh
 from pyafx.render.multitexture import SOURCE_FACTOR, decode_mode
-from pyafx.render.tessellate import LineSet
+from pyafx.drawables import LineSet
 from pyafx.scene.node import Node
 
 from ..conftest import TESTDATA

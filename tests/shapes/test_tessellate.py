@@ -8,7 +8,8 @@ from pyafx.geometry import transform_matrix
 from pyafx.render.camera import Camera
 from pyafx.render.framebuffer import Framebuffer
 from pyafx.render.mesh_draw import draw_mesh
-from pyafx.render.tessellate import (LineSet, PointCloud, cone_mesh, cylinder_mesh, default_texcoords,
+from pyafx.drawables import LineSet, PointCloud
+from pyafx.shapes.tessellate import (cone_mesh, cylinder_mesh, default_texcoords,
                                      sphere_mesh, tessellate, transform_mesh, triangulate_faces)
 from pyafx.scene.node import Node
 

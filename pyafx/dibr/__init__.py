@@ -9,8 +9,8 @@ Public API::
 
 Modules: :mod:`~pyafx.dibr.camera` (pixel ↔ point), :mod:`~pyafx.dibr.simple`
 and :mod:`~pyafx.dibr.point` (texture nodes → views), :mod:`~pyafx.dibr.samples`
-(the compiled kernel), :mod:`~pyafx.dibr.video` (MovieTexture frames),
-:mod:`~pyafx.dibr.layout` (PointTextureV2 array layout).
+(the compiled kernel), :mod:`~pyafx.dibr.layout` (PointTextureV2 array layout);
+MovieTexture frames come from :mod:`pyafx.formats.video`.
 
 Importing this package registers a ``DepthImageV2`` describer for ``pyafx info``.
 """

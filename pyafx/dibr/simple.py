@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PyafxError, ValidationError
-from ..formats.images import (DEFAULT_MAX_PIXELS, first_existing, load_image, read_image_size,
-                              texture_node_pixels)
+from ..formats.images import DEFAULT_MAX_PIXELS, first_existing, load_image, read_image_size
+from ..formats.textures import texture_node_pixels
 from .camera import DepthCamera, depth_max
 from .samples import (NORMAL_ENCODED, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
                       View)

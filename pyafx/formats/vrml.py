@@ -1,6 +1,6 @@
 """Reader for the VRML97 family of text encodings: MPEG-4 BT, VRML97 and X3D classic.
 
-One tokenizer (:mod:`.lexer`) and one grammar serve all three dialects; the few
+One tokenizer (:mod:`.vrml_lexer`) and one grammar serve all three dialects; the few
 differences are switches on :class:`Dialect`. PROTOs are expanded at load (each
 instance re-parses the PROTO body with the instance's field values bound to
 ``IS``), so the scene graph only ever holds built-in nodes.
@@ -22,7 +22,7 @@ from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
 from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
-from .lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
+from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
 #: Node nesting deeper than this is refused (real scenes stay far below it).
 MAX_NESTING = 200

@@ -9,7 +9,7 @@ Rules and decisions (details in ``docs/decisions/rendering-nodes.md``):
   (:func:`~pyafx.formats.images.first_existing`), decoded at full depth (16-bit
   images become float through :meth:`Texture.from_array`). PixelTexture: its
   SFImage. MovieTexture: the frame at the scene time (VRML97 startTime / stopTime /
-  speed / loop) via :func:`pyafx.dibr.video.movie_frame` (PyAV for video files).
+  speed / loop) via :func:`pyafx.formats.video.movie_frame` (PyAV for video files).
 * **A texture that cannot be loaded** (missing file, outside the scene tree, not
   an image, no video decoder) gives a warning naming the url and the reason, and
   the shape is drawn as if that texture were absent: a single texture ⇒
@@ -150,7 +150,7 @@ def transform_from_node(node) -> np.ndarray | None:
 def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
     """Image array (VRML order) of a texture node, None for an empty PixelTexture;
     raises PyafxError on failure."""
-    from ..formats.images import texture_node_pixels
+    from ..formats.textures import texture_node_pixels
 
     if node.type_name == "PixelTexture" and not node.get("image").size:
         return None

@@ -7,7 +7,7 @@ import pytest
 
 import pyafx
 import pyafx.dibr
-from pyafx.dibr.video import movie_position_s
+from pyafx.formats.video import movie_position_s
 from pyafx.formats.images import save_image
 
 N = pyafx.Node

@@ -1,0 +1,55 @@
+"""Texture nodes → pixel arrays: still images (:mod:`.images`) and movies (:mod:`.video`).
+
+The one place that joins the two, so neither imports the other.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError
+from .images import DEFAULT_MAX_PIXELS, first_existing, load_image
+from .video import movie_frame
+
+__all__ = ["texture_node_pixels"]
+
+
+def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey: bool = False,
+                        allow_outside: bool = False, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+    """The pixels of an ImageTexture, PixelTexture or MovieTexture node (frame at ``time_s``).
+
+    The one place that turns texture nodes into arrays, for the mesh renderer and the
+    DIBR decoder alike (each adds its own caching and error policy).
+
+    Returns
+    -------
+    (H, W, C) uint8 or uint16, VRML order (row 0 = bottom).
+
+    Raises
+    ------
+    PyafxError
+        FormatError / AccessError / ResourceError for files that cannot be read, or a
+        node that is no image texture.
+
+    Examples
+    --------
+    >>> import numpy as np, pyafx
+    >>> px = pyafx.Node("PixelTexture", image=np.zeros((2, 3, 1), np.uint8))
+    >>> texture_node_pixels(px, ".").shape
+    (2, 3, 1)
+    """
+    kind = node.decl.name
+    if kind == "PixelTexture":
+        img = node.get("image")
+        if img.size == 0:
+            raise FormatError("the PixelTexture image is empty (0x0)")
+        return img
+    if kind == "ImageTexture":
+        return load_image(first_existing(list(node.get("url")), base_dir, allow_outside=allow_outside),
+                          max_pixels=max_pixels)
+    if kind == "MovieTexture":
+        return movie_frame(node, base_dir, time_s, grey=grey, allow_outside=allow_outside,
+                           max_pixels=max_pixels)
+    raise FormatError(f"a {kind} is not an image texture (ImageTexture, PixelTexture or MovieTexture)")

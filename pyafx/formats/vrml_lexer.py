@@ -1,0 +1,136 @@
+"""One tokenizer for the VRML97 family (MPEG-4 BT, VRML97, X3D classic).
+
+Tokens are read lazily from a ``str`` with compiled regular expressions; long
+numeric lists are not tokenized at all but handed in bulk to numpy (see
+:meth:`Lexer.bulk_numbers`), which is what makes large DIBR files fast.
+"""
+
+from __future__ import annotations
+
+import bisect
+import re
+import warnings
+
+import numpy as np
+
+from ..errors import Location, ParseError
+
+# Whitespace, commas (whitespace in VRML) and comments between tokens.
+_SKIP = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*)*")
+_TOKEN = re.compile(r"""
+   (?P<punct>[\[\]{}])
+  |(?P<string>"(?:[^"\\]|\\.)*")
+  |(?P<number>[+-]?(?:0[xX][0-9a-fA-F]+|(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?))
+  |(?P<ident>[^\x00-\x20"'\#,.\[\]{}\\+\-0-9][^\x00-\x20"'\#,\[\]{}\\]*)
+""", re.X)
+# Text that np.fromstring can read as whitespace-separated numbers (no comments, no hex).
+_PLAIN_NUMBERS = re.compile(r"[0-9eE.+\-\s,]*")
+_UNESCAPE = re.compile(r"\\(.)", re.S)
+
+PUNCT, STRING, NUMBER, IDENT, EOF = "punct", "string", "number", "ident", "eof"
+
+
+class Lexer:
+    """Tokens of ``text`` with positions, and bulk numeric reads.
+
+    Parameters
+    ----------
+    text : str
+        The whole file.
+    filename : str, optional
+        Used in error locations.
+    """
+
+    def __init__(self, text: str, filename: str | None = None):
+        self.text = text
+        self.filename = filename
+        self.pos = 0
+        self._newlines: list[int] | None = None
+        self._peeked: tuple[str, str, int, int] | None = None
+
+    # ------------------------------------------------------------- locations
+    def location(self, pos: int) -> Location:
+        """1-based line and column of character offset ``pos``."""
+        if self._newlines is None:
+            self._newlines = [m.start() for m in re.finditer("\n", self.text)]
+        line = bisect.bisect_left(self._newlines, pos)
+        start = self._newlines[line - 1] + 1 if line > 0 else 0
+        return Location(self.filename, line + 1, pos - start + 1)
+
+    def error(self, message: str, pos: int | None = None) -> ParseError:
+        return ParseError(message, self.location(self.pos if pos is None else pos))
+
+    # ---------------------------------------------------------------- tokens
+    def peek(self) -> tuple[str, str, int]:
+        """``(kind, text, start)`` of the next token without consuming it."""
+        if self._peeked is None:
+            self._peeked = self._scan()
+        kind, text, start, _ = self._peeked
+        return kind, text, start
+
+    def next(self) -> tuple[str, str, int]:
+        """Consume and return the next token."""
+        tok = self._peeked if self._peeked is not None else self._scan()
+        self._peeked = None
+        self.pos = tok[3]
+        return tok[0], tok[1], tok[2]
+
+    def _scan(self) -> tuple[str, str, int, int]:
+        p = _SKIP.match(self.text, self.pos).end()
+        if p >= len(self.text):
+            return EOF, "", p, p
+        m = _TOKEN.match(self.text, p)
+        if m is None:
+            ch = self.text[p]
+            raise self.error(f"unexpected character {ch!r}", p)
+        return m.lastgroup, m.group(), p, m.end()
+
+    def expect(self, text: str, what: str = "") -> int:
+        kind, tok, start = self.next()
+        if tok != text or kind not in (PUNCT, IDENT):
+            found = "end of file" if kind == EOF else repr(tok)
+            raise self.error(f"expected {text!r}{' ' + what if what else ''}, found {found}", start)
+        return start
+
+    def at(self, text: str) -> bool:
+        kind, tok, _ = self.peek()
+        return tok == text and kind in (PUNCT, IDENT)
+
+    @staticmethod
+    def unquote(token: str) -> str:
+        """The value of a string token (quotes removed, ``\\x`` → ``x``)."""
+        return _UNESCAPE.sub(r"\1", token[1:-1])
+
+    # --------------------------------------------------------- bulk numbers
+    def bulk_numbers(self, dtype) -> np.ndarray | None:
+        """Read ``[ n n n ... ]`` in one numpy call, or return None to let the caller go slow.
+
+        Must be called right after the opening ``[`` was consumed. On success the
+        closing ``]`` is consumed too. Lists with comments, hex numbers or any
+        oddity return None without moving, so the token-by-token path reports
+        exact positions.
+        """
+        start = self.pos
+        end = self.text.find("]", start)
+        if end < 0:
+            return None
+        chunk = self.text[start:end]
+        if _PLAIN_NUMBERS.fullmatch(chunk) is None:
+            return None
+        if "," in chunk:
+            chunk = chunk.replace(",", " ")
+        if not chunk.strip():
+            arr = np.zeros(0, dtype)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                try:
+                    if np.dtype(dtype).kind in "iu":
+                        arr = np.fromstring(chunk, dtype=np.int64, sep=" ")
+                    else:
+                        arr = np.fromstring(chunk, dtype=np.float64, sep=" ")
+                except (DeprecationWarning, ValueError):
+                    return None
+        self.pos = end + 1
+        self._peeked = None
+        return arr

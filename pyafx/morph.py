@@ -569,8 +569,8 @@ def compile_morph(morph: Node) -> MorphModel:
 
     Examples
     --------
-    >>> import pyafx, pyafx.demo
-    >>> s = pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt")
+    >>> import pyafx, pyafx.examples
+    >>> s = pyafx.load(pyafx.examples.EXAMPLES_DIR / "morph_anim.bt")
     >>> compile_morph(s.find("FACE")) is compile_morph(s.find("FACE"))
     True
     """

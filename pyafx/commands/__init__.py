@@ -1,7 +1,9 @@
-"""Subcommands of ``pyafx`` beyond the core ones, one module per capability.
+"""The ``pyafx`` subcommands, one module per command.
 
 A module here defines ``register(main: click.Group) -> None``; list it in
-:data:`MODULES`.
+:data:`MODULES`. Options every command shares are declared once in
+:mod:`.options`; the helpers behind commands (:mod:`.summary` for ``info``,
+:mod:`.demo` and :mod:`.gallery`) live here too.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import importlib
 
 #: Modules under pyafx.commands that add subcommands.
-MODULES: list[str] = ["render", "morph", "dibr"]
+MODULES: list[str] = ["info", "validate", "convert", "render", "animate", "morph", "dibr", "demo"]
 
 
 def registrars():

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import click
 
+from .options import allow_outside_option, load_scene, reported_warnings, time_option
+
 
 def register(main: click.Group) -> None:
     """Add the ``dibr`` command group to ``main``."""
-    import pyafx.dibr  # noqa: F401  (registers the DepthImageV2 describer for `pyafx info`)
-
     @main.group()
     def dibr() -> None:
         """Depth image-based representation (DepthImageV2) tools."""
@@ -17,22 +17,19 @@ def register(main: click.Group) -> None:
     @click.argument("scene", type=click.Path(dir_okay=False))
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="The PLY file to write.")
-    @click.option("--time", "time_s", default=0.0, show_default=True, type=float,
-                  help="Scene time in seconds (MovieTexture frames, timed commands).")
+    @time_option(0.0, "Scene time in seconds (MovieTexture frames, timed commands).")
     @click.option("--format", "layout", type=click.Choice(["plain", "3dgs"]), default="plain",
                   show_default=True,
                   help="plain: x y z, normal, RGBA, splat axes, radius; 3dgs: the 3D Gaussian "
                        "Splatting layout that splat viewers open.")
     @click.option("--max-pixels", default=None, type=click.IntRange(1),
                   help="Largest image / PointTexture width*height accepted.")
-    @click.option("--allow-outside", is_flag=True,
-                  help="Let the scene read files outside its own folder tree (never the network).")
+    @allow_outside_option
     def points(scene: str, output: str, time_s: float, layout: str, max_pixels: int | None,
                allow_outside: bool) -> None:
         """Decode every DepthImageV2 of SCENE to world-space surfels and write them as PLY."""
         from pathlib import Path
 
-        from ..cli import load_scene, reported_warnings
         from ..dibr import decode
         from ..errors import FormatError
         from ..formats import ply

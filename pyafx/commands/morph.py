@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from .options import allow_outside_option, load_scene, time_option
+
 
 def _parse_weights(text: str) -> list[float]:
     try:
@@ -15,14 +17,11 @@ def _parse_weights(text: str) -> list[float]:
 
 def register(main: click.Group) -> None:
     """Add the ``morph`` subcommand to the ``pyafx`` group."""
-    from ..cli import allow_outside_option, load_scene
-
     @main.command()
     @click.argument("file", type=click.Path(dir_okay=False))
     @click.option("--def", "def_name", required=True, help="DEF name of the MorphShape.")
     @click.option("--weights", help="Comma-separated weights, one per target (default: the file's).")
-    @click.option("--time", "time_s", type=float,
-                  help="Evaluate the animation (BIFS commands, weight tracks) at this time in seconds.")
+    @time_option(None, "Evaluate the animation (BIFS commands, weight tracks) at this time in seconds.")
     @click.option("--animation", help="Which glTF animation plays with --time (default: the first).")
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="Output file (.wrl .bt .x3dv .gltf .glb).")

@@ -1,4 +1,4 @@
-"""``pyafx render`` (one image) and ``pyafx animate`` (GIF / MP4)."""
+"""``pyafx render``: one image of a scene (options shared with ``pyafx animate``)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import click
 import numpy as np
 
 from ..errors import RenderError
+from .options import allow_outside_option, reported_warnings, time_option
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -36,7 +37,8 @@ def _color(text: str | None):
     return tuple(vals)
 
 
-def _common(f):
+def render_options(f):
+    """The options ``render`` and ``animate`` share (size, camera, quality ...)."""
     opts = [
         click.option("--size", default="512x512", show_default=True, help="Image size WIDTHxHEIGHT."),
         click.option("--viewpoint", default=None, help="DEF name of the Viewpoint to use."),
@@ -47,14 +49,14 @@ def _common(f):
         click.option("--supersample", default=1, show_default=True, type=click.IntRange(1, 8),
                      help="Render N times larger and filter down."),
         click.option("--dibr-lighting", is_flag=True, help="Light DIBR samples with the scene's lights."),
-        click.option("--allow-outside", is_flag=True, help="Let the scene read files outside its folder tree."),
+        allow_outside_option,
     ]
     for o in reversed(opts):
         f = o(f)
     return f
 
 
-def _render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside):
+def render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside):
     return dict(size=_size(size), viewpoint=viewpoint, camera=camera, quality=quality,
                 background=_color(background), supersample=supersample, dibr_lighting=dibr_lighting,
                 allow_outside=allow_outside)
@@ -64,37 +66,17 @@ def register(main: click.Group) -> None:
     @main.command()
     @click.argument("scene_file", type=click.Path(dir_okay=False))
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output PNG.")
-    @click.option("--time", "time_s", default=0.0, show_default=True, help="Scene time in seconds.")
-    @_common
+    @time_option()
+    @render_options
     def render(scene_file, output, time_s, **kw):
         """Render SCENE_FILE to a PNG image."""
         from .. import load
-        from ..cli import reported_warnings
         from ..render.scene import render as do_render, save_png
 
         if Path(output).suffix.lower() != ".png":
             raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")
         scene = load(scene_file, allow_outside=kw["allow_outside"])
         with reported_warnings(also=lambda: scene.warnings):
-            img = do_render(scene, time=time_s, **_render_kwargs(**kw))
+            img = do_render(scene, time=time_s, **render_kwargs(**kw))
             save_png(output, img)
         click.echo(f"wrote {output} ({img.shape[1]}x{img.shape[0]})")
-
-    @main.command()
-    @click.argument("scene_file", type=click.Path(dir_okay=False))
-    @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .gif or .mp4.")
-    @click.option("--duration", default=None, type=float, help="Seconds (default: the scene's animation length).")
-    @click.option("--fps", default=12, show_default=True, type=click.IntRange(1, 120))
-    @click.option("--orbit", is_flag=True, help="Circle the camera once around the scene.")
-    @_common
-    def animate(scene_file, output, duration, fps, orbit, **kw):
-        """Render SCENE_FILE over time to an animated GIF or MP4."""
-        from .. import load
-        from ..cli import reported_warnings
-        from ..render.animate import animate as do_animate
-
-        scene = load(scene_file, allow_outside=kw["allow_outside"])
-        with reported_warnings(also=lambda: scene.warnings):
-            n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
-                           progress=True, **_render_kwargs(**kw))
-        click.echo(f"wrote {output} ({n} frames)")

@@ -12,7 +12,7 @@ and :mod:`~pyafx.dibr.point` (texture nodes → views), :mod:`~pyafx.dibr.sample
 (the compiled kernel), :mod:`~pyafx.dibr.layout` (PointTextureV2 array layout);
 MovieTexture frames come from :mod:`pyafx.formats.video`.
 
-Importing this package registers a ``DepthImageV2`` describer for ``pyafx info``.
+:func:`describe_depth_image` gives ``pyafx info`` its DepthImageV2 details.
 """
 
 from __future__ import annotations
@@ -63,14 +63,6 @@ def describe_depth_image(node, scene) -> dict:
         out["decode_error"] = str(e)
     return out
 
-
-def _register() -> None:
-    from ..summary import DESCRIBERS
-
-    DESCRIBERS["DepthImageV2"] = describe_depth_image
-
-
-_register()
 
 __all__ = ["decode", "decode_objects", "find_depth_images", "depth_image_view", "DepthImageRef",
            "DepthCamera", "depth_max", "dist_from_depth", "depth_from_dist", "View",

@@ -628,9 +628,9 @@ def load_gltf(path: Path | str, *, allow_outside: bool = False, **options) -> Sc
 
     Examples
     --------
-    >>> import pyafx, pyafx.demo, tempfile, os
+    >>> import pyafx, pyafx.examples, tempfile, os
     >>> out = os.path.join(tempfile.mkdtemp(), "face.glb")
-    >>> pyafx.dump(pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt"), out)
+    >>> pyafx.dump(pyafx.load(pyafx.examples.EXAMPLES_DIR / "morph_anim.bt"), out)
     >>> s = load_gltf(out)
     >>> sorted({n.decl.name for n in s.nodes()} & {"MorphShape", "IndexedFaceSet"})
     ['IndexedFaceSet', 'MorphShape']

@@ -76,11 +76,11 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
         base_cam = choose_camera(scene, size, allow_outside=render_options.get("allow_outside", False), **opts)
         # orbit around the centre of what is drawn: DIBR samples, else the geometry's bounds
         from ..dibr import decode
-        from ..summary import summarize
+        from ..scene.bounds import scene_bounds as geometry_bounds
 
         surf = decode(scene, 0.0, allow_outside=render_options.get("allow_outside", False),
                       base_dir=scene.base_dir)
-        bb = scene_bounds([], [surf]) if len(surf) else summarize(scene)["bounds"]
+        bb = scene_bounds([], [surf]) if len(surf) else geometry_bounds(scene)
         center = (np.asarray(bb[0]) + np.asarray(bb[1])) / 2 if bb is not None else np.zeros(3)
     frames = []
 

@@ -474,8 +474,8 @@ def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
 
     Examples
     --------
-    >>> import pyafx, pyafx.demo
-    >>> s = pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt")
+    >>> import pyafx, pyafx.examples
+    >>> s = pyafx.load(pyafx.examples.EXAMPLES_DIR / "morph_anim.bt")
     >>> scene_at(s, 1.5).find("FACE").weights.tolist()
     [1.0, 0.0]
     """
@@ -524,8 +524,8 @@ def weights_at(scene: Scene, morph: Node | str, t_s: float, **options) -> np.nda
 
     Examples
     --------
-    >>> import pyafx, pyafx.demo
-    >>> s = pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt")
+    >>> import pyafx, pyafx.examples
+    >>> s = pyafx.load(pyafx.examples.EXAMPLES_DIR / "morph_anim.bt")
     >>> weights_at(s, "FACE", 2.0).tolist()
     [0.5, 0.5]
     """

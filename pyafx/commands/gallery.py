@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import load
-from .render.scene import render, save_png
+from .. import load
+from ..examples import EXAMPLES_DIR
+from ..render.scene import render, save_png
 
-EXAMPLES = Path(__file__).resolve().parent / "examples"
+EXAMPLES = EXAMPLES_DIR
 
 
 def side_by_side(images: list[np.ndarray], gap_px: int = 4) -> np.ndarray:
@@ -34,8 +35,8 @@ def side_by_side(images: list[np.ndarray], gap_px: int = 4) -> np.ndarray:
 
 def look_at(eye, target=(0.0, 0.0, 0.0), fov_rad: float = 0.6, size=(256, 256)):
     """A camera at ``eye`` looking at ``target`` with +Y up."""
-    from .geometry import rotation_from_matrix
-    from .render.camera import Camera
+    from ..geometry import rotation_from_matrix
+    from ..render.camera import Camera
 
     eye = np.asarray(eye, float)
     f = np.asarray(target, float) - eye
@@ -58,7 +59,7 @@ def _opaque(img: np.ndarray, bg=(1.0, 1.0, 1.0)) -> np.ndarray:
 
 def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     """Render the gallery into ``out_dir``; returns (label, file) pairs."""
-    from .render.animate import animate
+    from ..render.animate import animate
 
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[tuple[str, Path]] = []

@@ -1,0 +1,49 @@
+"""``pyafx info``: summarise a scene file."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from .options import allow_outside_option, load_scene
+
+
+def register(main: click.Group) -> None:
+    @main.command()
+    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+    @allow_outside_option
+    def info(file: str, as_json: bool, allow_outside: bool) -> None:
+        """Summarise FILE: format, node counts, DEF names, bounds, AFX nodes."""
+        from .summary import summarize
+
+        scene = load_scene(file, allow_outside)
+        summary = summarize(scene)
+        if as_json:
+            click.echo(json.dumps(summary, indent=2))
+            return
+        from rich.console import Console
+        from rich.table import Table
+
+        con = Console()
+        con.print(f"[bold]{file}[/bold]  format [cyan]{summary['format']}[/cyan], "
+                  f"{summary['total_nodes']} nodes, {summary['routes']} routes, "
+                  f"{summary['commands']} timed commands")
+        if summary["bounds"]:
+            lo, hi = summary["bounds"]
+            con.print("bounds  " + " ".join(f"{v:.4g}" for v in lo) + "  ..  " + " ".join(f"{v:.4g}" for v in hi))
+        if summary["defs"]:
+            con.print("DEF     " + ", ".join(summary["defs"]))
+        t = Table("node", "count", title="nodes by type", title_justify="left")
+        for k, v in summary["nodes"].items():
+            t.add_row(k, str(v))
+        con.print(t)
+        if summary["afx"]:
+            t = Table("AFX node", "DEF", "parameters", title="AFX Amendment 1 nodes", title_justify="left")
+            for a in summary["afx"]:
+                params = ", ".join(f"{k}={v}" for k, v in a.items() if k not in ("type", "def"))
+                t.add_row(a["type"], a["def"] or "", params)
+            con.print(t)
+        for w in summary["warnings"]:
+            con.print(f"[yellow]warning[/yellow]: {w}")

@@ -1,0 +1,55 @@
+"""Bounds of a scene's geometry, without tessellating: every Coordinate point, the
+primitives' extents and DepthImageV2 viewpoints, parent transforms applied."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry import apply
+from .node import Node
+from .scene import Scene
+from .traverse import GROUPING_NODES, walk_transformed
+
+__all__ = ["scene_bounds"]
+
+
+def scene_bounds(scene: Scene) -> tuple[list, list] | None:
+    """Bounding box of every Coordinate point and DepthImageV2 viewpoint, parent transforms applied."""
+    pts: list[np.ndarray] = []
+
+    def props(node: Node, m: np.ndarray, depth: int) -> None:
+        """Points of a drawable's geometry (MorphShape targets do not count)."""
+        if node is None or depth > 400:
+            return
+        t = node.decl.name
+        if t == "Coordinate":
+            p = node.get("point")
+            if len(p):
+                pts.append(apply(m, p))
+            return
+        if t in ("Box", "Sphere", "Cylinder", "Cone"):
+            if t == "Box":
+                h = node.get("size") / 2
+            else:
+                r = node.get("radius") if t != "Cone" else node.get("bottomRadius")
+                hh = node.get("height") / 2 if t != "Sphere" else r
+                h = np.array([r, hh, r])
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+            pts.append(apply(m, corners))
+            return
+        for fname, _, child in node.children_nodes():
+            if not (t == "MorphShape" and fname == "targetShapes"):
+                props(child, m, depth + 1)
+
+    for node, m, depth in walk_transformed(scene.roots):
+        if node.decl.name == "DepthImageV2":
+            pts.append(apply(m, node.get("position")[None]))
+        elif node.decl.name not in GROUPING_NODES:
+            props(node, m, depth)
+    if not pts:
+        return None
+    allp = np.concatenate(pts)
+    allp = allp[np.isfinite(allp).all(axis=1)]
+    if not len(allp):
+        return None
+    return allp.min(axis=0).tolist(), allp.max(axis=0).tolist()

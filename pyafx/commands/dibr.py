@@ -43,5 +43,5 @@ def register(main: click.Group) -> None:
                        max_pixels=max_pixels or DEFAULT_MAX_PIXELS)
         if not len(s):
             raise FormatError(f"{scene}: the scene has no DIBR samples to write as points")
-        ply.dump(s, output, format=layout)
+        ply.dump_surfels(s, output, layout)
         click.echo(f"wrote {output}: {len(s)} surfels ({layout})")

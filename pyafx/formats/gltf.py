@@ -1095,13 +1095,27 @@ def dump_gltf(scene: Scene, path: Path | str, *, allow_outside: bool = False) ->
         f.write(main)
 
 
-def _register() -> None:
-    from .registry import register
+# The codec contract (formats/registry.py): thin names over the functions above.
+def load(path: Path | str, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
+    """:func:`load_gltf` under the codec contract's name (``format``: 'gltf' or 'glb', unused)."""
+    return load_gltf(path, allow_outside=allow_outside, **options)
 
-    register(".gltf", "gltf", load_gltf, dump_gltf)
-    register(".glb", "glb", load_gltf, dump_gltf)
+
+def loads(data: bytes, *, format: str | None = None, filename: str | None = None,
+          allow_outside: bool = False, **options) -> Scene:
+    """:func:`loads_gltf` under the codec contract's name."""
+    return loads_gltf(data, filename=filename, allow_outside=allow_outside, **options)
 
 
-_register()
+def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_outside: bool = False) -> None:
+    """:func:`dump_gltf` under the codec contract's name (the extension picks .gltf / .glb)."""
+    dump_gltf(scene, path, allow_outside=allow_outside)
 
-__all__ = ["load_gltf", "loads_gltf", "dump_gltf", "dumps_gltf"]
+
+def dumps(scene: Scene, *, format: str | None = None) -> bytes:
+    """One self-contained file's bytes: GLB for ``format='glb'``, else glTF JSON with
+    the buffer embedded as a data URI."""
+    return dumps_gltf(scene, binary=format == "glb")[0]
+
+
+__all__ = ["load_gltf", "loads_gltf", "dump_gltf", "dumps_gltf", "load", "loads", "dump", "dumps"]

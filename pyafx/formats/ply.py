@@ -207,34 +207,34 @@ def gaussian_records(s: Surfels) -> np.ndarray:
     return rec
 
 
-def dumps(surfels: Surfels, format: str = "plain") -> bytes:
-    """The PLY file of ``surfels`` as bytes (``format``: ``"plain"`` or ``"3dgs"``).
+def dumps_surfels(surfels: Surfels, layout: str = "plain") -> bytes:
+    """The PLY file of ``surfels`` as bytes (``layout``: ``"plain"`` or ``"3dgs"``).
 
     Examples
     --------
     >>> s = Surfels([[1, 2, 3]], [[1, 0, 0, 1]], [[0.1, 0, 0]], [[0, 0.1, 0]])
-    >>> data = dumps(s)
+    >>> data = dumps_surfels(s)
     >>> data.splitlines()[3], len(data) - data.index(b"end_header\\n") - 11
     (b'element vertex 1', 56)
     """
-    if format == "plain":
+    if layout == "plain":
         rec, fields, note = _plain_records(surfels), _PLAIN, "pyafx DIBR surfels"
-    elif format == "3dgs":
+    elif layout == "3dgs":
         rec, fields, note = gaussian_records(surfels), _GS, "pyafx DIBR surfels as 3D Gaussians"
     else:
-        raise FormatError(f"unknown PLY layout {format!r} (plain or 3dgs)")
+        raise FormatError(f"unknown PLY layout {layout!r} (plain or 3dgs)")
     return _header(len(rec), fields, note) + rec.tobytes()
 
 
-def dump(surfels: Surfels, path: Path | str, format: str = "plain") -> None:
-    """Write ``surfels`` to ``path`` atomically (see :func:`dumps`)."""
-    data = dumps(surfels, format)
+def dump_surfels(surfels: Surfels, path: Path | str, layout: str = "plain") -> None:
+    """Write ``surfels`` to ``path`` atomically (see :func:`dumps_surfels`)."""
+    data = dumps_surfels(surfels, layout)
     with atomic_write(path, "wb") as f:
         f.write(data)
 
 
 # ------------------------------------------------------------------- reading
-def loads(data: bytes) -> dict[str, np.ndarray]:
+def loads_vertices(data: bytes) -> dict[str, np.ndarray]:
     """The ``vertex`` properties of a PLY file: name → (N,) array.
 
     Raises
@@ -245,7 +245,7 @@ def loads(data: bytes) -> dict[str, np.ndarray]:
 
     Examples
     --------
-    >>> loads(b"ply\\nformat ascii 1.0\\nelement vertex 2\\nproperty float x\\nend_header\\n1\\n2\\n")
+    >>> loads_vertices(b"ply\\nformat ascii 1.0\\nelement vertex 2\\nproperty float x\\nend_header\\n1\\n2\\n")
     {'x': array([1., 2.], dtype=float32)}
     """
     if not data.startswith(b"ply"):
@@ -307,11 +307,11 @@ def loads(data: bytes) -> dict[str, np.ndarray]:
     raise FormatError("PLY file has no vertex element")
 
 
-def load(path: Path | str) -> dict[str, np.ndarray]:
-    """:func:`loads` of a file."""
+def load_vertices(path: Path | str) -> dict[str, np.ndarray]:
+    """:func:`loads_vertices` of a file."""
     from ..io import read_bytes
 
-    return loads(read_bytes(path))
+    return loads_vertices(read_bytes(path))
 
 
 def load_surfels(path: Path | str) -> Surfels:
@@ -321,11 +321,11 @@ def load_surfels(path: Path | str) -> Surfels:
     --------
     >>> import tempfile, os
     >>> s = Surfels([[1, 2, 3]], [[1, 0, 0, 1]], [[0.1, 0, 0]], [[0, 0.1, 0]])
-    >>> p = os.path.join(tempfile.mkdtemp(), "s.ply"); dump(s, p)
+    >>> p = os.path.join(tempfile.mkdtemp(), "s.ply"); dump_surfels(s, p)
     >>> load_surfels(p).positions.tolist()
     [[1.0, 2.0, 3.0]]
     """
-    v = load(path)
+    v = load_vertices(path)
     missing = [n for n, _ in _PLAIN if n not in v]
     if missing:
         raise FormatError(f"{path}: not a pyafx surfel PLY (missing {', '.join(missing)})")
@@ -338,24 +338,51 @@ def load_surfels(path: Path | str) -> Surfels:
                    nrm if np.any(nrm) else None)
 
 
-__all__ = ["dump", "dumps", "load", "loads", "load_surfels", "gaussian_records", "ellipse_axes",
-           "quaternion_from_matrix", "SH_C0", "THIN_REL", "SIGMA_REL"]
-
-
-def _dump_scene(scene, path: Path, *, allow_outside: bool = False) -> None:
-    """``pyafx convert scene.bt out.ply``: the scene's DIBR samples at t = 0 as plain PLY."""
+def _scene_surfels(scene, *, allow_outside: bool, where) -> Surfels:
+    """The scene's DIBR samples at t = 0 (FormatError when there are none)."""
     from ..dibr import decode
 
     surfels = decode(scene, 0.0, base_dir=scene.base_dir, allow_outside=allow_outside)
     if not len(surfels):
-        raise FormatError(f"{path}: the scene has no DIBR samples to write as points")
-    dump(surfels, path)
+        raise FormatError(f"{where}: the scene has no DIBR samples to write as points")
+    return surfels
 
 
-def _register() -> None:
-    from .registry import register
+# The codec contract (formats/registry.py): PLY is written from Scenes (their DIBR
+# samples); it is not read back as a Scene, so there is no scene-level load/loads.
+def dumps(scene, format: str | None = None, *, allow_outside: bool = False, layout: str = "plain") -> bytes:
+    """The scene's DIBR samples at t = 0 as PLY bytes (a Surfels argument is the
+    deprecated spelling of :func:`dumps_surfels`)."""
+    if isinstance(scene, Surfels):
+        from ..deprecation import warn
 
-    register(".ply", "ply", None, _dump_scene)
+        warn("ply.dumps(surfels) is deprecated; use ply.dumps_surfels")
+        return dumps_surfels(scene, format if format in ("plain", "3dgs") else layout)
+    return dumps_surfels(_scene_surfels(scene, allow_outside=allow_outside, where="scene"), layout)
 
 
-_register()
+def dump(scene, path: Path | str, format: str | None = None, *, allow_outside: bool = False,
+         layout: str = "plain") -> None:
+    """``pyafx convert scene.bt out.ply``: the scene's DIBR samples at t = 0 as PLY (a
+    Surfels argument is the deprecated spelling of :func:`dump_surfels`)."""
+    if isinstance(scene, Surfels):
+        from ..deprecation import warn
+
+        warn("ply.dump(surfels, ...) is deprecated; use ply.dump_surfels")
+        return dump_surfels(scene, path, format if format in ("plain", "3dgs") else layout)
+    dump_surfels(_scene_surfels(scene, allow_outside=allow_outside, where=path), path, layout)
+
+
+def _old_reader(new):
+    from ..deprecation import alias
+
+    return alias(new, new.__name__.replace("_vertices", ""))
+
+
+#: Deprecated: the vertex-column readers under their old names.
+load = _old_reader(load_vertices)
+loads = _old_reader(loads_vertices)
+
+__all__ = ["dump", "dumps", "dump_surfels", "dumps_surfels", "load_vertices", "loads_vertices",
+           "load_surfels", "gaussian_records", "ellipse_axes", "quaternion_from_matrix", "SH_C0",
+           "THIN_REL", "SIGMA_REL"]

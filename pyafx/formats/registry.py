@@ -1,39 +1,97 @@
-"""Codecs beyond the text scene formats register here (glTF, PLY, ...).
+"""The one table of scene codecs: extension → format name, reader and writer module.
 
-``EXTRA_FORMATS[ext] = (name, loader, dumper)``; loader(path, **options) -> Scene,
-dumper(scene, path, *, allow_outside) -> None. Either may be None when only one direction exists.
+Every codec module honours one contract, like :mod:`json` and :mod:`tomllib`:
+a reader module has ``load(path, *, format=None, allow_outside=False, **options)``
+and ``loads(data, *, format=None, filename=None, allow_outside=False, **options)``
+returning a :class:`~pyafx.scene.scene.Scene`; a writer module has
+``dump(scene, path, *, format=None, allow_outside=False)`` and
+``dumps(scene, *, format=None)``. A direction a format lacks is ``None`` here.
+Modules are imported only when used; importing one registers nothing.
+
+Examples
+--------
+>>> codec_for_path("a.x3dv").name, codec_for_path("b.glb").writer
+('x3d', 'gltf')
+>>> [c.name for c in CODECS if c.reader is None]
+['ply']
 """
 
 from __future__ import annotations
 
+import importlib
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from types import ModuleType
 
 from ..errors import FormatError
 
-EXTRA_FORMATS: dict[str, tuple[str, Callable | None, Callable | None]] = {}
+__all__ = ["Codec", "CODECS", "codec", "codec_for_path", "reader", "writer", "extensions"]
 
 
-def register(ext: str, name: str, loader: Callable | None, dumper: Callable | None) -> None:
-    EXTRA_FORMATS[ext.lower()] = (name, loader, dumper)
+@dataclass(frozen=True)
+class Codec:
+    """One scene format: its name, file extensions and the modules (under
+    ``pyafx.formats``) that read and write it (None: that direction does not exist)."""
+
+    name: str
+    extensions: tuple[str, ...]
+    reader: str | None
+    writer: str | None
+    text: bool = False      #: a text format (``pyafx.loads`` / ``pyafx.dumps`` give str)
 
 
-def _entry(fmt: str):
-    for ext, row in EXTRA_FORMATS.items():
-        if row[0] == fmt:
-            return row
-    raise FormatError(f"unknown format {fmt!r}")
+#: Every scene format pyafx reads or writes. The first extension is the canonical one.
+CODECS: tuple[Codec, ...] = (
+    Codec("bt", (".bt",), "vrml", "vrml_write", text=True),
+    Codec("vrml", (".wrl", ".vrml"), "vrml", "vrml_write", text=True),
+    Codec("x3d", (".x3dv",), "vrml", "vrml_write", text=True),
+    Codec("gltf", (".gltf",), "gltf", "gltf"),
+    Codec("glb", (".glb",), "gltf", "gltf"),
+    Codec("ply", (".ply",), None, "ply"),
+)
+
+_BY_NAME = {c.name: c for c in CODECS}
+_BY_EXT = {e: c for c in CODECS for e in c.extensions}
 
 
-def load_extra(path: Path, fmt: str, **options):
-    name, loader, _ = _entry(fmt)
-    if loader is None:
-        raise FormatError(f"{path}: pyafx can write {name} files but not read them")
-    return loader(path, **options)
+def extensions() -> list[str]:
+    """Every known extension, sorted."""
+    return sorted(_BY_EXT)
 
 
-def dump_extra(scene, path: Path, fmt: str, *, allow_outside: bool = False) -> None:
-    name, _, dumper = _entry(fmt)
-    if dumper is None:
-        raise FormatError(f"{path}: pyafx can read {name} files but not write them")
-    dumper(scene, path, allow_outside=allow_outside)
+def codec(name: str) -> Codec:
+    """The codec called ``name`` (``'bt'``, ``'gltf'`` …)."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise FormatError(f"unknown format {name!r} (known: {', '.join(_BY_NAME)})") from None
+
+
+def codec_for_path(path: Path | str) -> Codec:
+    """The codec for a file name, from its extension (case-insensitive)."""
+    ext = Path(path).suffix.lower()
+    try:
+        return _BY_EXT[ext]
+    except KeyError:
+        raise FormatError(f"{path}: unknown file type {ext or '(no extension)'!r} "
+                          f"(known: {', '.join(extensions())})") from None
+
+
+def _module(name: str) -> ModuleType:
+    return importlib.import_module(f"{__package__}.{name}")
+
+
+def reader(name: str, path: Path | str | None = None) -> ModuleType:
+    """The module that reads format ``name`` (FormatError if pyafx only writes it)."""
+    c = codec(name)
+    if c.reader is None:
+        raise FormatError(f"{path or name}: pyafx can write {name} files but not read them")
+    return _module(c.reader)
+
+
+def writer(name: str, path: Path | str | None = None) -> ModuleType:
+    """The module that writes format ``name`` (FormatError if pyafx only reads it)."""
+    c = codec(name)
+    if c.writer is None:
+        raise FormatError(f"{path or name}: pyafx can read {name} files but not write them")
+    return _module(c.writer)

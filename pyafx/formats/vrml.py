@@ -869,7 +869,42 @@ def _zero(ft: FieldType):
     return 0 if ft.width == 1 else [0] * ft.width
 
 
-def parse(text: str, filename: str | None = None, format: str | None = None, **options) -> Scene:
-    """Parse VRML-family text into a Scene (see :class:`Parser` for options)."""
-    p = Parser(text, filename, format, **options)
+def loads(text: str, *, format: str | None = None, filename: str | None = None,
+          allow_outside: bool = False, base_dir=None, **options) -> Scene:
+    """Parse BT / VRML97 / X3D classic text into a Scene (see :class:`Parser` for options).
+
+    ``format`` is detected from the header when None; relative URLs resolve against
+    ``base_dir`` (default: the folder of ``filename``).
+
+    Examples
+    --------
+    >>> loads("#VRML V2.0 utf8\\nDEF B Box { }").roots[0].def_name
+    'B'
+    """
+    if base_dir is None and filename:
+        base_dir = Path(filename).parent
+    p = Parser(text, filename, format, base_dir=base_dir, allow_outside=allow_outside, **options)
     return p.parse()
+
+
+def load(path, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
+    """Read a ``.bt`` / ``.wrl`` / ``.x3dv`` file (UTF-8, else Latin-1) into a Scene."""
+    from ..io import read_bytes
+
+    path = Path(path)
+    data = read_bytes(path)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")  # VRML97 files from old tools are often Latin-1
+    scene = loads(text, format=format, filename=str(path), allow_outside=allow_outside, **options)
+    scene.path = path
+    return scene
+
+
+def parse(text: str, filename: str | None = None, format: str | None = None, **options) -> Scene:
+    """Deprecated: :func:`loads` (``parse(text, filename, format)``)."""
+    from ..deprecation import warn
+
+    warn("pyafx.formats.vrml.parse is deprecated; use pyafx.formats.vrml.loads")
+    return loads(text, format=format, filename=filename, **options)

@@ -312,3 +312,15 @@ def _fmt_time(ms: float) -> str:
 def dumps(scene: Scene, format: str | None = None) -> str:
     """Serialise ``scene`` as text; ``format`` defaults to the scene's own."""
     return Writer(format or scene.format).dumps(scene)
+
+
+def dump(scene: Scene, path, *, format: str | None = None, allow_outside: bool = False) -> None:
+    """Write ``scene`` as text to ``path`` atomically (temporary file, then rename).
+
+    ``allow_outside`` is accepted for the codec contract; writing text reads no files.
+    """
+    from ..io import atomic_write
+
+    text = dumps(scene, format)
+    with atomic_write(path) as f:
+        f.write(text)

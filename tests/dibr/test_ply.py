@@ -34,12 +34,12 @@ def sphere_scene(tmp_path):
 
 def test_plain_round_trip_exact(tmp_path):
     s = pyafx.dibr.decode(pyafx.load(sphere_scene(tmp_path)))
-    ply.dump(s, tmp_path / "s.ply")
+    ply.dump_surfels(s, tmp_path / "s.ply")
     back = ply.load_surfels(tmp_path / "s.ply")
     for f in ("positions", "axis_u", "axis_v", "normals"):
         np.testing.assert_array_equal(getattr(back, f), getattr(s, f))
     np.testing.assert_array_equal(back.colors, np.rint(s.colors * 255) / np.float32(255))
-    v = ply.load(tmp_path / "s.ply")
+    v = ply.load_vertices(tmp_path / "s.ply")
     # radius = major semi-axis of the cutoff ellipse: at least each axis's length
     assert np.all(v["radius"] >= np.linalg.norm(s.axis_u, axis=1) * (1 - 1e-6))
 
@@ -47,7 +47,7 @@ def test_plain_round_trip_exact(tmp_path):
 def test_plain_ply_loads_in_trimesh(tmp_path):
     trimesh = pytest.importorskip("trimesh", reason="trimesh not installed (pip install trimesh)")
     s = pyafx.dibr.decode(pyafx.load(sphere_scene(tmp_path)))
-    ply.dump(s, tmp_path / "s.ply")
+    ply.dump_surfels(s, tmp_path / "s.ply")
     pc = trimesh.load(tmp_path / "s.ply")
     np.testing.assert_array_equal(np.asarray(pc.vertices, np.float32), s.positions)
     np.testing.assert_array_equal(np.asarray(pc.colors), np.rint(s.colors * 255).astype(np.uint8))
@@ -66,7 +66,7 @@ def test_3dgs_layout_reconstructs_the_kernel():
     nrm[::2] *= -1
     col = rng.uniform(0.01, 0.99, (n, 4))
     s = Surfels(rng.normal(size=(n, 3)), col, U, V, nrm)
-    v = ply.loads(ply.dumps(s, "3dgs"))
+    v = ply.loads_vertices(ply.dumps_surfels(s, "3dgs"))
     assert list(v)[:10] == ["x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2", "opacity"]
     np.testing.assert_allclose(v["f_dc_1"] * ply.SH_C0 + 0.5, col[:, 1], atol=1e-6)
     np.testing.assert_allclose(1 / (1 + np.exp(-v["opacity"])), col[:, 3], atol=1e-6)
@@ -90,10 +90,10 @@ def test_ply_reader_errors():
     from pyafx.errors import FormatError
 
     with pytest.raises(FormatError, match="magic"):
-        ply.loads(b"nope")
+        ply.loads_vertices(b"nope")
     head = b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float x\nend_header\n"
     with pytest.raises(FormatError, match="ends early"):
-        ply.loads(head + b"\0" * 8)
+        ply.loads_vertices(head + b"\0" * 8)
 
 
 def test_cli_points_plain_and_3dgs(tmp_path):
@@ -111,7 +111,7 @@ def test_cli_points_plain_and_3dgs(tmp_path):
     r = CliRunner().invoke(main, ["dibr", "points", str(scene), "-o", str(tmp_path / "g.ply"),
                                   "--format", "3dgs", "--time", "2.5"])
     assert r.exit_code == 0, r.output
-    assert len(ply.load(tmp_path / "g.ply")["rot_0"]) == len(want)
+    assert len(ply.load_vertices(tmp_path / "g.ply")["rot_0"]) == len(want)
 
 
 def test_cli_error_is_one_line_and_writes_nothing(tmp_path):

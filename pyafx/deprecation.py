@@ -46,7 +46,8 @@ def renamed_keyword(kwargs: dict, old: str, new: str, value: Any, default: Any =
     """The value of keyword ``new``, taking a deprecated ``old`` spelling out of ``kwargs``.
 
     ``value`` is what the caller got for ``new`` and ``default`` that parameter's
-    default. Passing both spellings is an error.
+    default. Passing both spellings is an error, and so is any other key left in
+    ``kwargs`` (the ``**deprecated`` catch-all must not swallow typos).
 
     Examples
     --------
@@ -57,6 +58,9 @@ def renamed_keyword(kwargs: dict, old: str, new: str, value: Any, default: Any =
     >>> t, kw, str(w[0].message)
     (2.0, {}, 'f(time=...) is deprecated; use time_s=')
     """
+    extra = sorted(k for k in kwargs if k != old)
+    if extra:
+        raise TypeError(f"{where or 'call'}() got an unexpected keyword argument {extra[0]!r}")
     if old not in kwargs:
         return value
     old_value = kwargs.pop(old)

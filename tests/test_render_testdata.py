@@ -96,7 +96,7 @@ def test_movie_texture_is_decoded_with_pyav():
     scene = pyafx.load(path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        img1 = np.asarray(pyafx.render(scene, size=SIZE, time=1.0))
+        img1 = np.asarray(pyafx.render(scene, size=SIZE, time_s=1.0))
     assert np.abs(img1 - img0).max() > 0.05      # the movie frame changes over time
 
 

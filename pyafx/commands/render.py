@@ -77,6 +77,6 @@ def register(main: click.Group) -> None:
             raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")
         scene = load(scene_file, allow_outside=kw["allow_outside"])
         with reported_warnings(also=lambda: scene.warnings):
-            img = do_render(scene, time=time_s, **render_kwargs(**kw))
+            img = do_render(scene, time_s=time_s, **render_kwargs(**kw))
             save_png(output, img)
         click.echo(f"wrote {output} ({img.shape[1]}x{img.shape[0]})")

@@ -4,8 +4,8 @@ Public API::
 
     import pyafx, pyafx.dibr
     scene = pyafx.load("object.bt")
-    surfels = pyafx.dibr.decode(scene, time=0.0)          # everything, world space
-    objects = pyafx.dibr.decode_objects(scene, time=0.0)  # [(group path, Surfels)]
+    surfels = pyafx.dibr.decode(scene, time_s=0.0)          # everything, world space
+    objects = pyafx.dibr.decode_objects(scene, time_s=0.0)  # [(group path, Surfels)]
 
 Modules: :mod:`~pyafx.dibr.camera` (pixel ↔ point), :mod:`~pyafx.dibr.simple`
 and :mod:`~pyafx.dibr.point` (texture nodes → views), :mod:`~pyafx.dibr.samples`

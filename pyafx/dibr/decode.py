@@ -27,6 +27,7 @@ from ..scene.traverse import GROUPING_NODES, transform_of
 from .point import point_texture_view
 from .samples import View, build_surfels
 from .simple import TextureLoader, simple_texture_view
+from ..deprecation import renamed_keyword
 
 #: Nesting deeper than this is refused (a cycle, or a hostile file).
 MAX_DEPTH = 256
@@ -132,16 +133,16 @@ def _refs_and_loader(node_or_scene, time_s: float, allow_outside: bool, max_pixe
     return find_depth_images(roots), loader
 
 
-def decode_objects(scene: Scene | Node, time: float = 0.0, *, allow_outside: bool = False,
+def decode_objects(scene: Scene | Node, time_s: float = 0.0, *, allow_outside: bool = False,
                    max_pixels: int = DEFAULT_MAX_PIXELS, base_dir: Path | str | None = None,
-                   loader: TextureLoader | None = None) -> list[tuple[str, Surfels]]:
+                   loader: TextureLoader | None = None, **deprecated) -> list[tuple[str, Surfels]]:
     """World-space surfels per object: one per grouping node holding DepthImageV2s.
 
     Parameters
     ----------
     scene : Scene or Node
-    time : float
-        Scene time (s): MovieTexture frames, and the scene's timed commands and
+    time_s : float
+        Scene time (s; ``time=`` is deprecated): MovieTexture frames, and the scene's timed commands and
         ROUTEs (:func:`pyafx.scene.timeline.scene_at`) when it has any.
     allow_outside : bool
         Let the scene read files outside its folder tree.
@@ -168,6 +169,7 @@ def decode_objects(scene: Scene | Node, time: float = 0.0, *, allow_outside: boo
     >>> [(path, len(s)) for path, s in decode_objects(g)]
     [('Group', 32)]
     """
+    time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "decode_objects")
     refs, loader = _refs_and_loader(scene, time, allow_outside, max_pixels, base_dir, loader)
     groups: dict[str, list[View]] = {}
     for k, ref in enumerate(refs):
@@ -178,9 +180,9 @@ def decode_objects(scene: Scene | Node, time: float = 0.0, *, allow_outside: boo
     return [(g, build_surfels(views)) for g, views in groups.items()]
 
 
-def decode(node_or_scene: Scene | Node, time: float = 0.0, *, allow_outside: bool = False,
+def decode(node_or_scene: Scene | Node, time_s: float = 0.0, *, allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, base_dir: Path | str | None = None,
-           loader: TextureLoader | None = None) -> Surfels:
+           loader: TextureLoader | None = None, **deprecated) -> Surfels:
     """All DIBR samples of a scene, a grouping node or one DepthImageV2, in world space.
 
     A grouping node's own Transform applies; for a bare node, URLs are relative to
@@ -197,6 +199,7 @@ def decode(node_or_scene: Scene | Node, time: float = 0.0, *, allow_outside: boo
     >>> [round(float(x), 4) + 0.0 for x in s.positions[0]]  # default camera at z = 10, near plane 10 away
     [0.1963, -0.1963, 0.0]
     """
+    time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "decode")
     refs, loader = _refs_and_loader(node_or_scene, time, allow_outside, max_pixels, base_dir, loader)
     views = [v for k, ref in enumerate(refs) if (v := depth_image_view(ref, loader, k)) is not None]
     return build_surfels(views)

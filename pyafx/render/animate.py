@@ -90,7 +90,7 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
         if orbit:
             opts["camera"] = orbit_camera(base_cam, center, 2 * np.pi * i / n)
             opts.pop("viewpoint", None)
-        img = render(scene, time=t, **opts)
+        img = render(scene, time_s=t, **opts)
         return (np.clip(np.asarray(img), 0, 1) * 255 + 0.5).astype(np.uint8)
 
     # the first frame before the progress bar: a bad camera or viewpoint is then one

@@ -48,6 +48,7 @@ from .multitexture import MultiTextureSpec, as_spec, run_stages
 from .raster import GBuffer, rasterize_lines, rasterize_points, rasterize_triangles
 from .shading import Light, light_vrml97, view_vectors
 from .texture import apply_texture_transform, transform_derivatives
+from ..deprecation import renamed_keyword
 
 #: Alpha at or above this counts as opaque (writes depth).
 OPAQUE_ALPHA = 1.0 - 1.0 / 512.0
@@ -179,7 +180,7 @@ def _sample_stages(mesh: TriangleMesh, spec: MultiTextureSpec, tri, bary, dbary,
 
 def shade_fragments(mesh: TriangleMesh, tri: np.ndarray, bary: np.ndarray,
                     dbary: np.ndarray | None, camera: Camera, lights: Sequence[Light], *,
-                    time: float = 0.0, lod_bias: float = 0.0) -> np.ndarray:
+                    time_s: float = 0.0, lod_bias: float = 0.0, **deprecated) -> np.ndarray:
     """Colour of M fragments of ``mesh``: lighting + texturing, straight RGBA.
 
     Parameters
@@ -198,6 +199,7 @@ def shade_fragments(mesh: TriangleMesh, tri: np.ndarray, bary: np.ndarray,
     -------
     (M, 4) float32 in [0, 1]
     """
+    time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "shade_fragments")
     M = len(tri)
     mat: Material | None = mesh.material
     spec = as_spec(mesh.textures)
@@ -315,7 +317,7 @@ def composite(fb: Framebuffer, idx: np.ndarray, rgba: np.ndarray, depth: np.ndar
 
 
 def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Sequence[Light] = (), *,
-              time: float = 0.0, lod_bias: float = 0.0) -> int:
+              time_s: float = 0.0, lod_bias: float = 0.0, **deprecated) -> int:
     """Rasterise, light, texture and composite one mesh into ``fb``.
 
     Parameters
@@ -328,8 +330,8 @@ def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Seque
         Colour and the shared depth buffer are updated in place.
     lights : sequence of lights
         World space; add :func:`~pyafx.render.shading.headlight` if it is on.
-    time : float
-        Seconds; forwarded to time-dependent textures (``frame(time)``).
+    time_s : float
+        Seconds; forwarded to time-dependent textures (``frame(time)``); ``time=`` is deprecated.
     lod_bias : float
         Texture level-of-detail bias.
 
@@ -349,6 +351,7 @@ def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Seque
     >>> fb.color[8, 8].tolist()
     [1.0, 1.0, 1.0, 1.0]
     """
+    time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "draw_mesh")
     if (camera.width_px, camera.height_px) != (fb.width_px, fb.height_px):
         raise ValueError("camera and framebuffer sizes differ")
     if mesh.n_triangles == 0:
@@ -363,7 +366,7 @@ def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Seque
     tri = g.prim.ravel()[idx]
     bary = g.bary.reshape(-1, 2)[idx]
     dbary = g.dbary.reshape(-1, 4)[idx] if g.dbary is not None else None
-    rgba = shade_fragments(mesh, tri, bary, dbary, camera, lights, time=time, lod_bias=lod_bias)
+    rgba = shade_fragments(mesh, tri, bary, dbary, camera, lights, time_s=time, lod_bias=lod_bias)
     composite(fb, idx, rgba, g.depth.ravel()[idx])
     return len(idx)
 
@@ -376,7 +379,7 @@ def centroid_depth(mesh: TriangleMesh, camera: Camera) -> float:
 
 
 def draw_meshes(meshes: Sequence[TriangleMesh], camera: Camera, fb: Framebuffer,
-                lights: Sequence[Light] = (), *, time: float = 0.0) -> None:
+                lights: Sequence[Light] = (), *, time_s: float = 0.0, **deprecated) -> None:
     """Draw opaque meshes (in order), then transparent ones back to front.
 
     Examples
@@ -392,11 +395,12 @@ def draw_meshes(meshes: Sequence[TriangleMesh], camera: Camera, fb: Framebuffer,
     >>> fb.color[9, 8].round(2).tolist()
     [0.5, 0.0, 0.5, 1.0]
     """
+    time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "draw_meshes")
     opaque = [m for m in meshes if not mesh_is_transparent(m)]
     clear = [m for m in meshes if mesh_is_transparent(m)]
     clear.sort(key=lambda m: -centroid_depth(m, camera))
     for m in opaque + clear:
-        draw_mesh(m, camera, fb, lights, time=time)
+        draw_mesh(m, camera, fb, lights, time_s=time)
 
 
 def _unlit(g: GBuffer, colors, color, n_per: int) -> tuple:

@@ -22,6 +22,7 @@ from ..scene.scene import Scene
 from ..scene.traverse import walk_transformed
 from .camera import Camera
 from .framebuffer import DEFAULT_MAX_PIXELS, Framebuffer
+from ..deprecation import renamed_keyword
 
 
 class RenderedImage(np.ndarray):
@@ -201,11 +202,12 @@ def viewpoint_camera(vp: Node, m: np.ndarray, width_px: int, height_px: int, nea
 
 # ------------------------------------------------------------------- render
 def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
-           viewpoint: str | None = None, time: float = 0.0, quality: str = "ewa",
+           viewpoint: str | None = None, time_s: float = 0.0, quality: str = "ewa",
            background=None, supersample: int = 1, dibr_lighting: bool = False,
            two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
-           max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None) -> RenderedImage:
-    """Render ``scene`` at ``time`` seconds to an ``(H, W, 4) float32`` RGBA image.
+           max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None,
+           **deprecated) -> RenderedImage:
+    """Render ``scene`` at ``time_s`` seconds to an ``(H, W, 4) float32`` RGBA image.
 
     Parameters
     ----------
@@ -215,8 +217,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         A camera, or ``"x y z | ax ay az angle | fov"``. Default: the Viewpoint named
         by ``viewpoint``, else the scene's first Viewpoint, else a view framing the
         scene's bounding box from +Z.
-    time : float
-        Scene time (s): timed commands, weight tracks, interpolators, movies.
+    time_s : float
+        Scene time (s; the old keyword ``time=`` is deprecated): timed commands, weight tracks, interpolators, movies.
     quality : {'ewa', 'basic'}
         DIBR rendering: EWA surface splatting, or the standard's basic rendering.
     background : RGBA tuple, optional
@@ -253,7 +255,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     if w < 1 or h < 1 or w * h * ss * ss > max_pixels:
         raise RenderError(f"image size {w}x{h} (x{ss} supersampling) is outside 1x1 .. {max_pixels} pixels "
                           f"(raise max_pixels to allow it)")
-    state = scene_at(scene, float(time))
+    time = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "render"))
+    state = scene_at(scene, time)
     found = collect(state, time)
     W, H = w * ss, h * ss
     pose = _camera_pose(camera, viewpoint, found, W, H)     # None: frame the scene's bounds
@@ -280,7 +283,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         lights.append(shading.headlight(cam))
     opaque = [m for m in meshes if not mesh_is_transparent(m)]
     transparent = [m for m in meshes if mesh_is_transparent(m)]
-    draw_meshes(opaque, cam, fb, lights, time=float(time))
+    draw_meshes(opaque, cam, fb, lights, time_s=time)
     for ls in lines:
         draw_lines(ls.positions, cam, fb, ls.colors)
     for ps in points:
@@ -289,7 +292,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     for s in surfels:
         splat(s, cam, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)
     if transparent:
-        draw_meshes(transparent, cam, fb, lights, time=float(time))
+        draw_meshes(transparent, cam, fb, lights, time_s=time)
     img = fb.color if ss == 1 else downsample_box(fb.color, ss)
     for wmsg in warnings_ + dibr_warnings:
         if wmsg not in scene.warnings:
@@ -362,12 +365,13 @@ def _camera_pose(camera, viewpoint, found: Collected, W: int, H: int) -> Camera 
     return None
 
 
-def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None, time: float = 0.0,
-                  allow_outside: bool = False) -> Camera:
+def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None, time_s: float = 0.0,
+                  allow_outside: bool = False, **deprecated) -> Camera:
     """The camera :func:`render` would use (for orbits and tools)."""
     from ..scene.timeline import scene_at
 
-    state = scene_at(scene, float(time))
+    time = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "choose_camera"))
+    state = scene_at(scene, time)
     found = collect(state, time)
     pose = _camera_pose(camera, viewpoint, found, *size)
     if isinstance(camera, Camera):

@@ -29,6 +29,7 @@ from typing import Iterable
 
 import numpy as np
 
+from ..deprecation import renamed_keyword
 from ..errors import ValidationError
 from .node import Node
 from .scene import Command, Route, Scene
@@ -451,15 +452,16 @@ def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str],
 
 
 # ================================================================ scene_at
-def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
-             routes: bool = True) -> Scene:
-    """The scene's state at ``t_s`` seconds (commands, weight tracks, ROUTEs applied).
+def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None = None,
+             routes: bool = True, **deprecated) -> Scene:
+    """The scene's state at ``time_s`` seconds (commands, weight tracks, ROUTEs applied).
 
     Parameters
     ----------
     scene : Scene
-    t_s : float
-        Scene time in seconds (command ``AT <ms>`` blocks apply when ms ≤ 1000·t_s).
+    time_s : float
+        Scene time in seconds (command ``AT <ms>`` blocks apply when ms ≤ 1000·time_s);
+        the old keyword ``t_s=`` is deprecated.
     animation : str, optional
         Which of the attached weight-track animations plays (default: the first).
     routes : bool
@@ -479,13 +481,16 @@ def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
     >>> scene_at(s, 1.5).find("FACE").weights.tolist()
     [1.0, 0.0]
     """
-    if not np.isfinite(t_s):
-        raise ValidationError(f"time {t_s} is not a finite number of seconds")
+    time_s = renamed_keyword(deprecated, "t_s", "time_s", time_s, None, "scene_at")
+    if time_s is None:
+        raise TypeError("scene_at() missing the scene time time_s (seconds)")
+    if not np.isfinite(time_s):
+        raise ValidationError(f"time {time_s} is not a finite number of seconds")
     ov = _Overlay(scene.roots)
     warnings: list[str] = []
     seeds: list[tuple[Node, str, object]] = []
     for block in scene.commands:  # in file order; equal times keep file order
-        if block.time_ms <= 1000.0 * t_s:
+        if block.time_ms <= 1000.0 * time_s:
             for c in block.commands:
                 _apply(ov, c, scene, warnings, seeds)
     names = animations(scene)
@@ -494,7 +499,7 @@ def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
         raise ValidationError(f"no animation named {animation!r} (known: {', '.join(names) or 'none'})")
     for b in tracks(scene):
         if b.animation == play:
-            w = b.track(t_s).astype(np.float32)
+            w = b.track(time_s).astype(np.float32)
             ov.writable(b.target).values["weights"] = w
             seeds.append((b.target, "weights", w))
     all_routes = list(scene.routes) + ov.routes_added
@@ -503,7 +508,7 @@ def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
         last = {}
         for n, f, v in seeds:
             last[(id(n), f)] = (n, f, v)
-        _cascade(ov, all_routes, t_s, warnings, list(last.values()))
+        _cascade(ov, all_routes, time_s, warnings, list(last.values()))
     roots = [r for r in (ov.resolve(n) for n in ov.roots) if r is not None]
 
     def remap(n: Node) -> Node:
@@ -519,8 +524,8 @@ def scene_at(scene: Scene, t_s: float, *, animation: str | None = None,
     return out
 
 
-def weights_at(scene: Scene, morph: Node | str, t_s: float, **options) -> np.ndarray:
-    """``(n,) float32`` weights of a MorphShape at ``t_s`` (after commands, tracks, ROUTEs).
+def weights_at(scene: Scene, morph: Node | str, time_s: float | None = None, **options) -> np.ndarray:
+    """``(n,) float32`` weights of a MorphShape at ``time_s`` (after commands, tracks, ROUTEs).
 
     Examples
     --------
@@ -530,20 +535,20 @@ def weights_at(scene: Scene, morph: Node | str, t_s: float, **options) -> np.nda
     [0.5, 0.5]
     """
     name = morph if isinstance(morph, str) else morph.def_name
-    st = scene_at(scene, t_s, **options)
+    st = scene_at(scene, time_s, **options)
     if name:
         return st.find(name).get("weights")
     raise ValidationError("pass a MorphShape with a DEF name (or the name) to weights_at")
 
 
-def morph_at(scene: Scene, morph: Node | str, t_s: float, **options) -> Node:
-    """The evaluated Shape of a MorphShape at ``t_s`` seconds (see :func:`pyafx.morph.evaluate`)."""
+def morph_at(scene: Scene, morph: Node | str, time_s: float | None = None, **options) -> Node:
+    """The evaluated Shape of a MorphShape at ``time_s`` seconds (see :func:`pyafx.morph.evaluate`)."""
     from ..morph import evaluate
 
     name = morph if isinstance(morph, str) else morph.def_name
     if not name:
         raise ValidationError("pass a MorphShape with a DEF name (or the name) to morph_at")
-    return evaluate(scene_at(scene, t_s, **options).find(name))
+    return evaluate(scene_at(scene, time_s, **options).find(name))
 
 
 __all__ = ["WeightTrack", "TrackBinding", "tracks", "attach", "animations", "duration_s",

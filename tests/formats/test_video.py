@@ -86,7 +86,7 @@ def test_four_cases(case, source, tmp_path):
 
     # startTime 1 s, 10 fps, 5 frames, loop: t = 1.25 s -> frame 2; t = 1.75 -> frame 2 again
     for t, k in ((0.0, 0), (1.25, 2), (1.42, 4), (1.75, 2)):
-        s = pyafx.dibr.decode(scene, time=t)
+        s = pyafx.dibr.decode(scene, time_s=t)
         assert len(s) == W * H
         if "depth movie" in case or case in ("both movies", "alpha movie"):
             np.testing.assert_allclose(s.positions[:, 2], plane_z(depth_of_frame(k), 255), atol=1e-4)
@@ -103,7 +103,7 @@ def test_sixteen_bit_depth_sequence(tmp_path):
     for k in range(3):
         save_image(tmp_path / f"d{k}.png", np.full((H, W, 1), 1000 * (k + 1), np.uint16))
     depth = N("MovieTexture", url=["d%d.png"], speed=2.0)      # default 25 fps
-    s = pyafx.dibr.decode(scene_with(tmp_path, None, depth), time=1.0 / 25)   # 2 frames in
+    s = pyafx.dibr.decode(scene_with(tmp_path, None, depth), time_s=1.0 / 25)   # 2 frames in
     np.testing.assert_allclose(s.positions[:, 2], plane_z(3000, 65535), atol=1e-4)
 
 

@@ -287,5 +287,5 @@ def test_time_dependent_texture_frame():
                         textures=[MultiTextureSpec.single(Movie())])
     for t, v in ((0.0, 0.0), (2.0, 1.0)):
         fb = Framebuffer.create(16, 16)
-        draw_mesh(mesh, cam, fb, time=t)
+        draw_mesh(mesh, cam, fb, time_s=t)
         assert fb.color[9, 8, 0] == v

@@ -101,3 +101,77 @@ def bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     if len(p) == 0:
         return None
     return p.min(axis=0), p.max(axis=0)
+
+
+# ---------------------------------------------------------------- quaternions
+def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
+    """(N, 4) unit quaternions ``w x y z`` of (N, 3, 3) rotation matrices (Shepperd's method).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> R = np.array([[[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]])      # 90° about z
+    >>> quaternion_from_matrix(R).round(6).tolist()
+    [[0.707107, 0.0, 0.0, 0.707107]]
+    """
+    R = np.asarray(R, np.float64)
+    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
+    tr = m00 + m11 + m22
+    q = np.empty((len(R), 4))
+    # pick the largest of w, x, y, z to divide by (numerically stable branch)
+    cand = np.stack([tr, m00, m11, m22], axis=1)
+    k = np.argmax(cand, axis=1)
+    for case in range(4):
+        s = k == case
+        if not np.any(s):
+            continue
+        r = R[s]
+        if case == 0:
+            t = np.sqrt(1.0 + tr[s]) * 2
+            q[s] = np.stack([t / 4, (r[:, 2, 1] - r[:, 1, 2]) / t, (r[:, 0, 2] - r[:, 2, 0]) / t,
+                             (r[:, 1, 0] - r[:, 0, 1]) / t], 1)
+        else:
+            i = case - 1
+            j, l = (i + 1) % 3, (i + 2) % 3
+            t = np.sqrt(np.maximum(1.0 + r[:, i, i] - r[:, j, j] - r[:, l, l], 1e-300)) * 2
+            out = np.empty((int(s.sum()), 4))
+            out[:, 0] = (r[:, l, j] - r[:, j, l]) / t
+            out[:, 1 + i] = t / 4
+            out[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / t
+            out[:, 1 + l] = (r[:, l, i] + r[:, i, l]) / t
+            q[s] = out
+    q *= np.where(q[:, :1] < 0, -1.0, 1.0)         # w >= 0: one of the two equal quaternions
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def quaternion_from_axis_angle(rotation) -> np.ndarray:
+    """Unit quaternion ``(x, y, z, w)`` (glTF order) of a VRML rotation ``(ax, ay, az, angle)``;
+    a zero axis or angle is the identity.
+
+    Examples
+    --------
+    >>> quaternion_from_axis_angle((0, 0, 2, np.pi)).round(6).tolist()
+    [0.0, 0.0, 1.0, 0.0]
+    """
+    r = np.asarray(rotation, np.float64)
+    n = np.linalg.norm(r[:3])
+    if n < 1e-12 or r[3] == 0:
+        return np.array([0.0, 0.0, 0.0, 1.0])
+    return np.concatenate([r[:3] / n * np.sin(r[3] / 2), [np.cos(r[3] / 2)]])
+
+
+def axis_angle_from_quaternion(q) -> np.ndarray:
+    """VRML rotation ``(ax, ay, az, angle)`` of a quaternion ``(x, y, z, w)`` (glTF order;
+    normalised first); the identity gives ``(0, 0, 1, 0)``.
+
+    Examples
+    --------
+    >>> q = quaternion_from_axis_angle((1, 0, 0, 0.5))
+    >>> axis_angle_from_quaternion(q).round(6).tolist()
+    [1.0, 0.0, 0.0, 0.5]
+    """
+    x, y, z, w = np.asarray(q, np.float64) / (np.linalg.norm(q) or 1.0)
+    s = np.sqrt(max(1.0 - w * w, 0.0))
+    if s < 1e-12:
+        return np.array([0.0, 0.0, 1.0, 0.0])
+    return np.array([x / s, y / s, z / s, 2.0 * np.arccos(np.clip(w, -1.0, 1.0))])

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..drawables import Surfels
+from ..geometry import quaternion_from_matrix  # noqa: F401  (re-exported: ply's old home)
 from ..errors import FormatError
 from ..io import atomic_write
 
@@ -108,46 +109,6 @@ def _perpendicular(e: np.ndarray) -> np.ndarray:
     ax[np.arange(len(e)), np.argmin(np.abs(e), axis=1)] = 1.0
     p = np.cross(e, ax)
     return p / np.maximum(np.linalg.norm(p, axis=1, keepdims=True), 1e-300)
-
-
-def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
-    """(N, 4) unit quaternions ``w x y z`` of (N, 3, 3) rotation matrices (Shepperd's method).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> R = np.array([[[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]])      # 90° about z
-    >>> quaternion_from_matrix(R).round(6).tolist()
-    [[0.707107, 0.0, 0.0, 0.707107]]
-    """
-    R = np.asarray(R, np.float64)
-    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
-    tr = m00 + m11 + m22
-    q = np.empty((len(R), 4))
-    # pick the largest of w, x, y, z to divide by (numerically stable branch)
-    cand = np.stack([tr, m00, m11, m22], axis=1)
-    k = np.argmax(cand, axis=1)
-    for case in range(4):
-        s = k == case
-        if not np.any(s):
-            continue
-        r = R[s]
-        if case == 0:
-            t = np.sqrt(1.0 + tr[s]) * 2
-            q[s] = np.stack([t / 4, (r[:, 2, 1] - r[:, 1, 2]) / t, (r[:, 0, 2] - r[:, 2, 0]) / t,
-                             (r[:, 1, 0] - r[:, 0, 1]) / t], 1)
-        else:
-            i = case - 1
-            j, l = (i + 1) % 3, (i + 2) % 3
-            t = np.sqrt(np.maximum(1.0 + r[:, i, i] - r[:, j, j] - r[:, l, l], 1e-300)) * 2
-            out = np.empty((int(s.sum()), 4))
-            out[:, 0] = (r[:, l, j] - r[:, j, l]) / t
-            out[:, 1 + i] = t / 4
-            out[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / t
-            out[:, 1 + l] = (r[:, l, i] + r[:, i, l]) / t
-            q[s] = out
-    q *= np.where(q[:, :1] < 0, -1.0, 1.0)         # w >= 0: one of the two equal quaternions
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
 # ------------------------------------------------------------------- writing

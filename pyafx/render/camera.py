@@ -98,6 +98,39 @@ class Camera:
             y = cy - f * pc[:, 1] * inv
         return np.stack([x, y, depth], axis=1)
 
+    def unproject(self, xs_px, ys_px, depth) -> np.ndarray:
+        """World points seen at the centres of pixels ``(xs_px, ys_px)`` at view depth
+        ``depth`` — the inverse of :meth:`project` at pixel centres.
+
+        Parameters
+        ----------
+        xs_px, ys_px : (M,) int
+            Pixel columns and rows (row 0 at the top); the centre is at +0.5.
+        depth : (M,) float
+            Positive distance along the view axis.
+
+        Returns
+        -------
+        (M, 3) float64
+
+        Examples
+        --------
+        >>> cam = Camera(position=(0, 0, 10), width_px=64, height_px=48)
+        >>> p = cam.unproject(np.array([3, 40]), np.array([7, 30]), np.array([10.0, 2.5]))
+        >>> cam.project(p).round(9).tolist()
+        [[3.5, 7.5, 10.0], [40.5, 30.5, 2.5]]
+        """
+        x = np.asarray(xs_px, np.float64) + 0.5 - 0.5 * self.width_px
+        y = np.asarray(ys_px, np.float64) + 0.5 - 0.5 * self.height_px
+        z = np.asarray(depth, np.float64)
+        if self.orthographic:
+            s = self.px_per_unit
+            pc = np.stack([x / s, -y / s, -z], axis=1)
+        else:
+            f = self.focal_px
+            pc = np.stack([x / f * z, -y / f * z, -z], axis=1)
+        return pc @ self.rotation.T + np.asarray(self.position, np.float64)
+
     def ray_directions(self) -> np.ndarray:
         """Unit world-space view direction through every pixel centre, ``(H, W, 3)``.
 

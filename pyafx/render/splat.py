@@ -627,44 +627,18 @@ def _shade_in_place(acc: np.ndarray, z_front: np.ndarray, camera: Camera,
     colors = (acc[ys, xs, 1:5] / w[:, None]).astype(np.float32)
     normals = acc[ys, xs, _ACC_NRM:_ACC_NRM + 3].astype(np.float64)
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
-    positions = pixel_points_world(camera, xs, ys, z_front[ys, xs])
+    positions = camera.unproject(xs, ys, z_front[ys, xs])
     shaded = np.asarray(shade(positions.astype(np.float32), normals.astype(np.float32), colors),
                         dtype=np.float32).reshape(-1, 4)
     acc[ys, xs, 1:5] = shaded * w[:, None].astype(np.float32)
 
 
-def pixel_points_world(camera: Camera, xs: np.ndarray, ys: np.ndarray,
-                       depth: np.ndarray) -> np.ndarray:
-    """World points seen at pixel centres ``(xs, ys)`` at view depth ``depth``.
+def pixel_points_world(camera: Camera, xs: np.ndarray, ys: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """Deprecated: :meth:`pyafx.render.camera.Camera.unproject`."""
+    from ..deprecation import warn
 
-    Parameters
-    ----------
-    camera : Camera
-    xs, ys : (M,) int
-        Pixel columns and rows (row 0 at the top).
-    depth : (M,) float
-        Positive distance along the view axis.
-
-    Returns
-    -------
-    (M, 3) float64
-
-    Examples
-    --------
-    >>> cam = Camera(position=(0, 0, 10), width_px=64, height_px=64)
-    >>> pixel_points_world(cam, np.array([32]), np.array([32]), np.array([10.0])).shape
-    (1, 3)
-    """
-    x = np.asarray(xs, np.float64) + 0.5 - 0.5 * camera.width_px
-    y = np.asarray(ys, np.float64) + 0.5 - 0.5 * camera.height_px
-    z = np.asarray(depth, np.float64)
-    if camera.orthographic:
-        s = camera.px_per_unit
-        pc = np.stack([x / s, -y / s, -z], axis=1)
-    else:
-        f = camera.focal_px
-        pc = np.stack([x / f * z, -y / f * z, -z], axis=1)
-    return pc @ camera.rotation.T + np.asarray(camera.position, np.float64)
+    warn("splat.pixel_points_world is deprecated; use Camera.unproject")
+    return camera.unproject(xs, ys, depth)
 
 
 # ---------------------------------------------------------------------- public API

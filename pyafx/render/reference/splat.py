@@ -16,7 +16,7 @@ import numpy as np
 from ...drawables import Surfels
 from ..camera import Camera
 from ..framebuffer import Framebuffer
-from ..splat import KERNEL_SIGMA_REL, SplatStats, pixel_points_world
+from ..splat import KERNEL_SIGMA_REL, SplatStats
 
 
 def _camera_rays(camera: Camera, xs: np.ndarray, ys: np.ndarray):
@@ -253,7 +253,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
     if shade is not None and has_nrm and len(ys):
         nrm = acc[ys, xs, 5:8]
         nrm = nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-30)
-        pos = pixel_points_world(camera, xs, ys, z_front[ys, xs])
+        pos = camera.unproject(xs, ys, z_front[ys, xs])
         rgba = np.asarray(shade(pos.astype(np.float32), nrm.astype(np.float32),
                                 rgba.astype(np.float32)), np.float64)
     alpha = rgba[:, 3:4]

@@ -51,14 +51,14 @@ def _quat_matrix(x, y, z, w):
 
 
 def test_quaternion_rotation_round_trip_matches_the_textbook_matrix():
-    from pyafx.geometry import quaternion_from_rotation, rotation_from_quaternion, rotation_matrix
+    from pyafx.geometry import quaternion_from_axis_angle, axis_angle_from_quaternion, rotation_matrix
 
     rng = np.random.default_rng(7)
     for q in [*rng.normal(size=(50, 4)), [0, 0, 0, 1], [0, 0.7071067, -0.7071068, 0.0], [1e-9, 0, 0, 1]]:
         q = np.asarray(q, np.float64) / np.linalg.norm(q)
-        r = rotation_from_quaternion(q * 3.0)                      # scale does not matter
+        r = axis_angle_from_quaternion(q * 3.0)                      # scale does not matter
         np.testing.assert_allclose(rotation_matrix(r), _quat_matrix(*q), atol=1e-9)
-        q2 = quaternion_from_rotation(r)
+        q2 = quaternion_from_axis_angle(r)
         np.testing.assert_allclose(_quat_matrix(*q2), _quat_matrix(*q), atol=1e-9)
 
 

@@ -43,7 +43,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from ..errors import FormatError, Location, PyafxError
-from ..geometry import decompose_matrix, rotation_from_quaternion
+from ..geometry import decompose_matrix, axis_angle_from_quaternion
 from ..io import read_bytes
 from ..scene.node import Node
 from ..scene.scene import Command, CommandBlock, Scene
@@ -533,7 +533,7 @@ class _Importer:
             if k in n:
                 t.set(fname, n[k])
         if "rotation" in n:
-            t.set("rotation", rotation_from_quaternion(n["rotation"]))
+            t.set("rotation", axis_angle_from_quaternion(n["rotation"]))
         t.set("children", kids)
         return [t]
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..geometry import quaternion_from_rotation, transform_matrix
+from ..geometry import quaternion_from_axis_angle, transform_matrix
 from ..errors import FormatError
 from ..io import atomic_write
 from ..scene.node import Node
@@ -105,7 +105,7 @@ class _Writer:
                     if np.any(n.get("translation") != 0):
                         g["translation"] = [float(v) for v in n.get("translation")]
                     if n.get("rotation")[3] != 0:
-                        g["rotation"] = quaternion_from_rotation(n.get("rotation")).tolist()
+                        g["rotation"] = quaternion_from_axis_angle(n.get("rotation")).tolist()
                     if np.any(n.get("scale") != 1):
                         g["scale"] = [float(v) for v in n.get("scale")]
             idx = self.add_node(g, parent)

@@ -200,12 +200,18 @@ def test_morph_command_applies_the_parents_transforms(tmp_path, local):
         np.testing.assert_allclose(got / np.linalg.norm(got, axis=1, keepdims=True), n_world, atol=1e-5)
 
 
-@pytest.mark.parametrize("old, new", [("load_gltf", "load"), ("loads_gltf", "loads"),
-                                      ("dump_gltf", "dump"), ("dumps_gltf", "encode")])
-def test_old_gltf_names_warn_and_still_work(old, new):
-    with pytest.warns(DeprecationWarning, match=old):
-        fn = getattr(gltf, old)
-    assert fn is getattr(gltf, new)
+def test_old_gltf_names_warn_and_still_work(tmp_path):
+    path = KHRONOS / "SimpleMorph/glTF/SimpleMorph.gltf"
+    with pytest.warns(DeprecationWarning, match="load_gltf"):
+        s = gltf.load_gltf(path)
+    with pytest.warns(DeprecationWarning, match="loads_gltf"):
+        s2 = gltf.loads_gltf(gltf.dumps(s))
+    with pytest.warns(DeprecationWarning, match="dump_gltf"):
+        gltf.dump_gltf(s2, tmp_path / "a.glb")
+    with pytest.warns(DeprecationWarning, match="dumps_gltf"):
+        main, blob = gltf.dumps_gltf(s2, bin_name="a.bin")
+    assert blob and json.loads(main)["buffers"][0]["uri"] == "a.bin"
+    assert len(gltf.load(tmp_path / "a.glb").find("mesh0").targetShapes) == 2
 
 
 def test_dumps_is_one_self_contained_document():

@@ -664,9 +664,9 @@ def load(path: Path | str, *, format: str | None = None, allow_outside: bool = F
 
     Examples
     --------
-    >>> import pyafx, pyafx.demo, tempfile, os
+    >>> import pyafx, pyafx.examples, tempfile, os
     >>> out = os.path.join(tempfile.mkdtemp(), "face.glb")
-    >>> pyafx.dump(pyafx.load(pyafx.demo.EXAMPLES_DIR / "morph_anim.bt"), out)
+    >>> pyafx.dump(pyafx.load(pyafx.examples.EXAMPLES_DIR / "morph_anim.bt"), out)
     >>> s = load(out)
     >>> sorted({n.decl.name for n in s.nodes()} & {"MorphShape", "IndexedFaceSet"})
     ['IndexedFaceSet', 'MorphShape']

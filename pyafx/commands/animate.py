@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .options import reported_warnings
+from .options import check_output, load_scene, parents_option, reported_warnings
 from .render import render_kwargs, render_options
 
 
@@ -16,13 +16,23 @@ def register(main: click.Group) -> None:
     @click.option("--fps", default=12, show_default=True, type=click.IntRange(1, 120))
     @click.option("--orbit", is_flag=True, help="Circle the camera once around the scene.")
     @render_options
-    def animate(scene_file, output, duration, fps, orbit, **kw):
+    @parents_option
+    def animate(scene_file, output, duration, fps, orbit, parents, **kw):
         """Render SCENE_FILE over time to an animated GIF or MP4."""
-        from .. import load
         from ..render.animate import animate as do_animate
 
-        scene = load(scene_file, allow_outside=kw["allow_outside"])
+        check_output(output, parents)
+        scene = load_scene(scene_file, kw["allow_outside"])
         with reported_warnings(also=lambda: scene.warnings):
             n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
                            progress=True, **render_kwargs(**kw))
-        click.echo(f"wrote {output} ({n} frames)")
+        held = n
+        if output.lower().endswith(".gif"):
+            from ..formats.gif import gif_frame_count
+
+            held = gif_frame_count(output)      # GIF writers store identical neighbours once
+        if held == n:
+            click.echo(f"wrote {output} ({n} frames)")
+        else:
+            click.echo(f"wrote {output} ({held} distinct frame{'s' if held != 1 else ''}; {n} rendered, "
+                       f"identical neighbours are stored once)")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import click
 
-from .options import allow_outside_option, load_scene, reported_warnings, time_option
+from .options import (allow_outside_option, check_output, load_scene, parents_option, reported_warnings,
+                      time_option)
 
 
 def register(main: click.Group) -> None:
@@ -25,8 +26,9 @@ def register(main: click.Group) -> None:
     @click.option("--max-pixels", default=None, type=click.IntRange(1),
                   help="Largest image / PointTexture width*height accepted.")
     @allow_outside_option
+    @parents_option
     def points(scene: str, output: str, time_s: float, layout: str, max_pixels: int | None,
-               allow_outside: bool) -> None:
+               allow_outside: bool, parents: bool) -> None:
         """Decode every DepthImageV2 of SCENE to world-space surfels and write them as PLY."""
         from pathlib import Path
 
@@ -37,8 +39,9 @@ def register(main: click.Group) -> None:
 
         if Path(output).suffix.lower() != ".ply":
             raise FormatError(f"{output}: pyafx dibr points writes PLY files (use .ply)")
+        check_output(output, parents)
         sc = load_scene(scene, allow_outside)
-        with reported_warnings():
+        with reported_warnings(also=lambda: sc.warnings):
             s = decode(sc, time_s, allow_outside=allow_outside,
                        max_pixels=max_pixels or DEFAULT_MAX_PIXELS)
         if not len(s):

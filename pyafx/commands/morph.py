@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import click
 
-from .options import allow_outside_option, load_scene, time_option
+from .options import (allow_outside_option, check_output, load_scene, parents_option, reported_warnings,
+                      time_option)
 
 
 def _parse_weights(text: str) -> list[float]:
@@ -67,8 +68,9 @@ def register(main: click.Group) -> None:
                   help="Write the shape in its own coordinates (default: with the transforms of the "
                        "groups above it applied, where it appears in the scene).")
     @allow_outside_option
+    @parents_option
     def morph(file: str, def_name: str, weights: str | None, time_s: float | None,
-              animation: str | None, output: str, local: bool, allow_outside: bool) -> None:
+              animation: str | None, output: str, local: bool, allow_outside: bool, parents: bool) -> None:
         """Evaluate MorphShape DEF of FILE (M = B + Σ (Tᵢ − B)·wᵢ) and write the static Shape.
 
         The shape is written where it appears in the scene (its parents' transforms
@@ -83,7 +85,8 @@ def register(main: click.Group) -> None:
         if weights is not None and time_s is not None:
             raise click.UsageError("give --weights or --time, not both")
         fmt = format_from_path(output)
-        scene = load_scene(file, allow_outside)
+        check_output(output, parents)
+        scene = loaded = load_scene(file, allow_outside)
         if time_s is not None or animation is not None:
             scene = scene_at(scene, time_s or 0.0, animation=animation)
         try:
@@ -97,5 +100,6 @@ def register(main: click.Group) -> None:
         if not local:
             shape = _placed(shape, _world_matrix(scene, node))
         out = Scene(roots=[shape], format=fmt if fmt in ("bt", "vrml", "x3d") else "vrml")
-        dump(out, output)
+        with reported_warnings(also=lambda: loaded.warnings):
+            dump(out, output)
         click.echo(f"wrote {output}")

@@ -8,12 +8,18 @@ from contextlib import contextmanager
 
 import click
 
-__all__ = ["allow_outside_option", "debug_option", "time_option", "load_scene", "reported_warnings"]
+__all__ = ["allow_outside_option", "debug_option", "time_option", "parents_option", "load_scene",
+           "reported_warnings", "check_output"]
 
 #: ``--allow-outside``: the one switch for reading files outside the scene's folder tree.
 allow_outside_option = click.option(
     "--allow-outside", is_flag=True,
     help="Let the scene read files outside its own folder tree (never the network).")
+
+#: ``--parents``: create the output file's missing folders (else they are an error).
+parents_option = click.option(
+    "--parents", is_flag=True,
+    help="Create the output's folder (and its parents) when it does not exist.")
 
 #: ``--debug`` (on the group): Python tracebacks instead of one-line errors.
 debug_option = click.option("--debug", is_flag=True, help="Show Python tracebacks on errors.")
@@ -42,7 +48,39 @@ def reported_warnings(also=None):
 
 
 def load_scene(path: str, allow_outside: bool = False):
-    """Load a scene for a command (errors propagate as PyafxError)."""
+    """Load a scene for a command (errors propagate as PyafxError).
+
+    Python warnings raised while reading (glTF's dropped attributes, ...) are not
+    printed here: they join ``scene.warnings`` (once each), which every command
+    prints once as ``warning: ...`` (:func:`reported_warnings`)."""
     from .. import load
 
-    return load(path, allow_outside=allow_outside)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = load(path, allow_outside=allow_outside)
+    for w in caught:
+        msg = str(w.message)
+        if msg not in scene.warnings and not issubclass(w.category, DeprecationWarning):
+            scene.warnings.append(msg)
+    return scene
+
+
+def check_output(path: str, parents: bool) -> None:
+    """Before any work: the output's folder must exist (a typo would otherwise
+    create a stray tree), unless ``--parents`` asks for it to be created."""
+    from pathlib import Path
+
+    from ..errors import OutputError
+
+    folder = Path(path).parent
+    if folder.is_dir():
+        return
+    if folder.exists():
+        raise OutputError(f"cannot write {path}: {folder} is not a folder")
+    if not parents:
+        raise OutputError(f"cannot write {path}: the folder {folder} does not exist "
+                          f"(pass --parents to create it)")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot create the folder {folder}: {e.strerror or e}") from None

@@ -8,7 +8,15 @@ import click
 import numpy as np
 
 from ..errors import RenderError
-from .options import allow_outside_option, reported_warnings, time_option
+from .options import (allow_outside_option, check_output, load_scene, parents_option, reported_warnings,
+                      time_option)
+
+
+#: ``--camera`` help (the same meaning as ``pyafx.render(camera=...)``'s docstring gives).
+CAMERA_HELP = ('Camera "x y z | ax ay az angle | fov": position in scene units; orientation as '
+               'an axis and an angle in radians, turning the default view (down -Z, +Y up); '
+               'field of view in radians across the shorter image side (default 0.785). '
+               'Example: "0 1 5 | 1 0 0 -0.2 | 0.8" (5 units back, 1 up, tilted 0.2 rad down).')
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -42,7 +50,7 @@ def render_options(f):
     opts = [
         click.option("--size", default="512x512", show_default=True, help="Image size WIDTHxHEIGHT."),
         click.option("--viewpoint", default=None, help="DEF name of the Viewpoint to use."),
-        click.option("--camera", default=None, help='Camera "x y z | ax ay az angle | fov".'),
+        click.option("--camera", default=None, help=CAMERA_HELP),
         click.option("--quality", type=click.Choice(["ewa", "basic"]), default="ewa", show_default=True,
                      help="DIBR rendering: EWA surface splatting or the standard's basic rendering."),
         click.option("--background", default=None, help="Background '#RRGGBB[AA]' or 'r g b [a]'."),
@@ -68,14 +76,15 @@ def register(main: click.Group) -> None:
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output PNG.")
     @time_option()
     @render_options
-    def render(scene_file, output, time_s, **kw):
+    @parents_option
+    def render(scene_file, output, time_s, parents, **kw):
         """Render SCENE_FILE to a PNG image."""
-        from .. import load
         from ..render.scene import render as do_render, save_png
 
         if Path(output).suffix.lower() != ".png":
             raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")
-        scene = load(scene_file, allow_outside=kw["allow_outside"])
+        check_output(output, parents)
+        scene = load_scene(scene_file, kw["allow_outside"])
         with reported_warnings(also=lambda: scene.warnings):
             img = do_render(scene, time_s=time_s, **render_kwargs(**kw))
             save_png(output, img)

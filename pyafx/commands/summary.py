@@ -66,6 +66,78 @@ def _describe_builtin(node: Node, scene: Scene) -> dict:
     return {}
 
 
+def weight_range(scene: Scene, morph: Node) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` per target: every weight ``morph`` takes — its field, the BIFS
+    commands that replace it, the keys of the weight tracks driving it. (LINEAR and
+    STEP tracks stay within their keys; CUBICSPLINE's in-between overshoot is not
+    counted.)"""
+    from ..scene.timeline import tracks
+
+    rows = [np.asarray(morph.get("weights"), np.float64)]
+    for b in scene.commands:
+        for c in b.commands:
+            if c.target is morph and c.field == "weights" and c.value is not None:
+                rows.append(np.asarray(c.value, np.float64))
+    for bnd in tracks(scene):
+        if bnd.target is morph:
+            v = np.asarray(bnd.track.values, np.float64)
+            rows.extend(v[1::3] if bnd.track.interpolation == "cubicspline" else v)
+    n = len(morph.get("targetShapes"))
+    rows = [r for r in rows if r.shape == (n,)]
+    if not rows:
+        return np.zeros(n), np.zeros(n)
+    w = np.stack(rows)
+    return w.min(axis=0), w.max(axis=0)
+
+
+def morph_range_points(scene: Scene, morph: Node, matrix: np.ndarray) -> np.ndarray | None:
+    """World points bounding ``morph`` over :func:`weight_range`: per vertex and axis the
+    extremes of ``B + Σ wᵢ·Dᵢ``, which is linear in each weight, so they lie at the
+    weights' ends (None when its geometry has no Coordinate)."""
+    from ..errors import PyafxError
+    from ..geometry import apply
+    from ..morph import evaluate
+
+    n = len(morph.get("targetShapes"))
+
+    def world_points(w):
+        geo = evaluate(morph, w).get("geometry")
+        coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
+        return None if coord is None else apply(matrix, coord.get("point"))
+
+    try:
+        base = world_points(np.zeros(n))
+        if base is None:
+            return None
+        lo_w, hi_w = weight_range(scene, morph)
+        lo, hi = base.copy(), base.copy()
+        for i in range(n):
+            unit = np.zeros(n)
+            unit[i] = 1.0
+            d = world_points(unit) - base        # affine in w: the i-th delta in world space
+            lo += np.minimum(lo_w[i] * d, hi_w[i] * d)
+            hi += np.maximum(lo_w[i] * d, hi_w[i] * d)
+    except PyafxError:
+        return None                             # an invalid morph: validate says why
+    return np.concatenate([lo, hi])
+
+
+def dibr_sample_points(scene: Scene, warnings_: list[str]) -> np.ndarray | None:
+    """World positions of the scene's decoded DIBR samples at t = 0 (None without
+    DepthImageV2; the viewpoints count, with a warning, when they cannot be decoded)."""
+    if not any(n.decl.name == "DepthImageV2" for n in scene.nodes()):
+        return None
+    from ..dibr import decode          # numba: only for DIBR scenes
+    from ..errors import PyafxError
+
+    try:
+        return decode(scene, 0.0, base_dir=scene.base_dir).positions
+    except PyafxError as e:
+        warnings_.append(f"bounds from the DepthImageV2 viewpoints only: the samples cannot be "
+                         f"decoded ({e})")
+        return None
+
+
 def summarize(scene: Scene) -> dict:
     """A JSON-ready summary of ``scene``.
 
@@ -77,6 +149,7 @@ def summarize(scene: Scene) -> dict:
     ({'Box': 1, 'Shape': 1}, ['B'], ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]))
     """
     nodes = list(scene.nodes())
+    warnings_ = list(scene.warnings)
     counts = Counter(n.decl.name for n in nodes)
     afx = []
     for n in nodes:
@@ -99,7 +172,8 @@ def summarize(scene: Scene) -> dict:
         "routes": len(scene.routes),
         "commands": sum(len(b.commands) for b in scene.commands),
         "command_times_ms": [b.time_ms for b in scene.commands],
-        "bounds": scene_bounds(scene),
+        "bounds": scene_bounds(scene, morph_points=lambda n, m: morph_range_points(scene, n, m),
+                               dibr_points=dibr_sample_points(scene, warnings_)),
         "afx": afx,
-        "warnings": list(scene.warnings),
+        "warnings": warnings_,
     }

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ValidationError
+from ..scene.node import field_location
 from .camera import DepthCamera, depth_max
 from .layout import DEFAULT_MAX_PIXELS, LayoutError, check_layout, split_layout
 from .samples import (NORMAL_FLOAT, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
@@ -71,14 +72,14 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
     ([0, 1, 1], [0, 0, 1], [255, 1, 128])
     """
     w_px, h_px, bits = int(tex.get("width")), int(tex.get("height")), int(tex.get("depthNbBits"))
-    loc = tex.location
     if not 0 <= bits <= 31:
-        raise ValidationError(f"depthNbBits {bits} is outside 0..31", loc, f"{path}.depthNbBits")
+        raise ValidationError(f"depthNbBits {bits} is outside 0..31", field_location(tex, "depthNbBits"),
+                              f"{path}.depthNbBits")
     depth = tex.get("depth")
     try:
         total = check_layout(depth, w_px, h_px, max_pixels)
     except LayoutError as e:
-        raise ValidationError(str(e), loc, f"{path}.depth") from None
+        raise ValidationError(str(e), field_location(tex, "depth"), f"{path}.depth") from None
 
     color, splat_u, splat_v = tex.get("color"), tex.get("splatU"), tex.get("splatV")
     normal_node = tex.get("normal")
@@ -86,18 +87,18 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
     for fname, arr in (("color", color), ("splatU", splat_u), ("splatV", splat_v)):
         if len(arr) and len(arr) != total:
             raise ValidationError(f"has {len(arr)} values for {total} depth values; there must be "
-                                  f"one per depth value (or none)", loc, f"{path}.{fname}")
+                                  f"one per depth value (or none)", field_location(tex, fname), f"{path}.{fname}")
     if normals is not None and len(normals) != total:
         raise ValidationError(f"Normal has {len(normals)} vectors for {total} depth values; there "
-                              f"must be one per depth value", loc, f"{path}.normal")
+                              f"must be one per depth value", field_location(tex, "normal"), f"{path}.normal")
     if len(splat_v) and not len(splat_u):
-        raise ValidationError("splatV is given without splatU", loc, f"{path}.splatV")
+        raise ValidationError("splatV is given without splatU", field_location(tex, "splatV"), f"{path}.splatV")
 
     pixel, layer, values = split_layout(depth, w_px, h_px, max_pixels)
     d_max = depth_max(bits + 1)
     problem = depth_value_problem(pixel, layer, values, w_px, d_max)
     if problem:
-        raise ValidationError(problem, loc, f"{path}.depth")
+        raise ValidationError(problem, field_location(tex, "depth"), f"{path}.depth")
 
     view = View(camera=DepthCamera.from_node(di, w_px, h_px, d_max,
                                              path.rsplit(".diTexture", 1)[0]),

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PyafxError, ValidationError
+from ..scene.node import field_location
 from ..formats.images import DEFAULT_MAX_PIXELS, first_existing, load_image, read_image_size
 from ..formats.textures import texture_node_pixels
 from .camera import DepthCamera, depth_max
@@ -166,9 +167,9 @@ def simple_texture_view(di, tex, path: str, loader: TextureLoader, *, node_index
     present = {f: n for f, n in nodes.items() if n is not None}
     if nodes["depth"] is None and nodes["texture"] is None:
         raise ValidationError("depth is undefined: neither a depth image nor a texture (whose alpha "
-                              "would carry depth) is given", tex.location, f"{path}.depth")
+                              "would carry depth) is given", field_location(tex, "depth"), f"{path}.depth")
     if nodes["splatV"] is not None and nodes["splatU"] is None:
-        raise ValidationError("splatV is given without splatU", tex.location, f"{path}.splatV")
+        raise ValidationError("splatV is given without splatU", field_location(tex, "splatV"), f"{path}.splatV")
     grey_role = {"texture": False, "depth": True, "normal": False, "splatU": False, "splatV": False}
     # sizes first (file headers), so mismatched files are refused before decoding
     sizes = {f: loader.size(n, grey=grey_role[f], where=f"{path}.{f}") for f, n in present.items()}
@@ -184,13 +185,13 @@ def simple_texture_view(di, tex, path: str, loader: TextureLoader, *, node_index
         dimg = imgs["depth"]
         if dimg.shape[2] > 2:
             raise ValidationError(f"the depth image must be grey, got {dimg.shape[2]} channels",
-                                  tex.location, f"{path}.depth")
+                                  field_location(tex, "depth"), f"{path}.depth")
         view.depth, view.depth_channel = dimg.reshape(-1, dimg.shape[2]), 0
     else:
         dimg = imgs["texture"]
         if dimg.shape[2] not in (2, 4):
             raise ValidationError("depth is NULL and the texture has no alpha channel to carry it",
-                                  tex.location, f"{path}.texture")
+                                  field_location(tex, "texture"), f"{path}.texture")
         view.depth, view.depth_channel = dimg.reshape(-1, dimg.shape[2]), dimg.shape[2] - 1
         view.alpha_is_depth = True
     d_max = depth_max(_bits(dimg))
@@ -203,7 +204,7 @@ def simple_texture_view(di, tex, path: str, loader: TextureLoader, *, node_index
         nimg = imgs["normal"]
         if nimg.shape[2] < 3:
             raise ValidationError("the normal map must be a colour (RGB) image, got a grey one",
-                                  tex.location, f"{path}.normal")
+                                  field_location(tex, "normal"), f"{path}.normal")
         view.normal, view.normal_mode, view.normal_scale = _flat_u16(nimg), NORMAL_ENCODED, 2.0 / _U16_MAX
     else:
         view.normal_mode = NORMAL_NONE
@@ -214,15 +215,15 @@ def simple_texture_view(di, tex, path: str, loader: TextureLoader, *, node_index
         u_grey = imgs["splatU"].shape[2] <= 2
         if u_grey and "splatV" in imgs:
             raise ValidationError("splatU is grey (a circle's radius) but splatV is given; an "
-                                  "elliptical splat needs colour splatU and splatV", tex.location,
+                                  "elliptical splat needs colour splatU and splatV", field_location(tex, "splatV"),
                                   f"{path}.splatV")
         if not u_grey and "splatV" not in imgs:
             raise ValidationError("splatU is a colour image (a vector) but splatV is missing; give "
-                                  "splatV, or a grey splatU for a circular splat", tex.location,
+                                  "splatV, or a grey splatU for a circular splat", field_location(tex, "splatU"),
                                   f"{path}.splatU")
         if not u_grey and imgs["splatV"].shape[2] < 3:
             raise ValidationError("splatV must be a colour image (a vector), got a grey one",
-                                  tex.location, f"{path}.splatV")
+                                  field_location(tex, "splatV"), f"{path}.splatV")
         view.splat_u = _flat_u16(imgs["splatU"])
         if u_grey:
             view.splat_mode = SPLAT_RADIUS

@@ -13,7 +13,7 @@ from ..errors import FormatError
 from .images import DEFAULT_MAX_PIXELS, first_existing, load_image
 from .video import movie_frame
 
-__all__ = ["texture_node_pixels"]
+__all__ = ["texture_node_pixels", "texture_problem"]
 
 
 def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey: bool = False,
@@ -53,3 +53,38 @@ def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey
         return movie_frame(node, base_dir, time_s, grey=grey, allow_outside=allow_outside,
                            max_pixels=max_pixels)
     raise FormatError(f"a {kind} is not an image texture (ImageTexture, PixelTexture or MovieTexture)")
+
+
+def texture_problem(node, base_dir: Path | str, *, allow_outside: bool = False,
+                    max_pixels: int = DEFAULT_MAX_PIXELS) -> str | None:
+    """Why a texture node's pixels cannot be read, or None when they can — without decoding.
+
+    The one check ``validate`` reports and the renderer warns with: the URL must
+    resolve inside the scene's folder tree (unless ``allow_outside``) to an existing
+    file, and an ImageTexture's file must have a readable image header within
+    ``max_pixels``. (A MovieTexture's frames are checked when decoded.)
+
+    Examples
+    --------
+    >>> import pyafx, tempfile
+    >>> print(texture_problem(pyafx.Node("ImageTexture", url=["../x.png"]), tempfile.mkdtemp()))
+    ... # doctest: +ELLIPSIS
+    cannot load any URL: URL '../x.png' points outside the scene's folder ...
+    >>> texture_problem(pyafx.Node("PixelTexture"), ".") is None
+    True
+    """
+    from ..errors import PyafxError
+    from .images import read_image_size
+
+    kind = node.decl.name
+    if kind not in ("ImageTexture", "MovieTexture"):
+        return None
+    try:
+        path = first_existing(list(node.get("url")), base_dir, allow_outside=allow_outside)
+        if kind == "ImageTexture":
+            w, h = read_image_size(path)
+            if w * h > max_pixels:
+                return f"{path}: {w}x{h} pixels is more than the limit of {max_pixels}"
+    except PyafxError as e:
+        return e.message
+    return None

@@ -3,6 +3,7 @@
 ``pyafx.render`` is both this package and a function: ``pyafx.render(scene, ...)``
 calls :func:`pyafx.render.scene.render` (the package module is callable), so the
 short spelling works while ``pyafx.render.camera`` and friends stay importable.
+``help(pyafx.render)`` and ``inspect.signature(pyafx.render)`` show the function's.
 """
 
 from __future__ import annotations
@@ -10,12 +11,33 @@ from __future__ import annotations
 import sys
 import types
 
+_PACKAGE_DOC = __doc__
+
 
 class _CallableModule(types.ModuleType):
     def __call__(self, *args, **kwargs):
         from .scene import render
 
         return render(*args, **kwargs)
+
+    # Read lazily (importing .scene is not free): what help(), IPython's ``?`` and
+    # inspect.signature() show for ``pyafx.render`` is the function's, then the package's.
+    @property
+    def __signature__(self):
+        import inspect
+
+        from .scene import render
+
+        return inspect.signature(render)
+
+    @property
+    def __doc__(self):
+        import inspect
+
+        from .scene import render
+
+        return (f"pyafx.render{inspect.signature(render)}\n\n{inspect.getdoc(render)}\n\n"
+                f"Package\n-------\n{_PACKAGE_DOC}")
 
 
 sys.modules[__name__].__class__ = _CallableModule

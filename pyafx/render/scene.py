@@ -35,6 +35,17 @@ class RenderedImage(np.ndarray):
         arr = np.asarray(arr)
         return arr[()] if return_scalar else arr
 
+    def save(self, path) -> None:
+        """Write the image as a PNG (atomically: a temporary file, then renamed).
+
+        Examples
+        --------
+        >>> import pyafx, tempfile, os
+        >>> img = pyafx.render(pyafx.loads("#VRML V2.0 utf8\\nShape { geometry Box {} }"), size=(8, 8))
+        >>> img.save(os.path.join(tempfile.mkdtemp(), "box.png"))
+        """
+        save_png(path, self)
+
     def _repr_png_(self) -> bytes:
         import io
 
@@ -214,9 +225,12 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     size : (width, height), optional
         Default: the given Camera's size, else 512×512.
     camera : Camera or str, optional
-        A camera, or ``"x y z | ax ay az angle | fov"``. Default: the Viewpoint named
-        by ``viewpoint``, else the scene's first Viewpoint, else a view framing the
-        scene's bounding box from +Z.
+        A camera, or ``"x y z | ax ay az angle | fov"``: the
+        position in scene units, the orientation as a VRML rotation (axis, angle in
+        radians) of the default view down −Z with +Y up, and the field of view in
+        radians across the image's shorter side, e.g. ``"0 1 5 | 1 0 0 -0.2 | 0.8"``.
+        Default: the Viewpoint named by ``viewpoint``, else the scene's first
+        Viewpoint, else a view framing the scene's bounding box from +Z.
     time_s : float
         Scene time (s; the old keyword ``time=`` is deprecated): timed commands, weight tracks, interpolators, movies.
     quality : {'ewa', 'basic'}
@@ -266,6 +280,11 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     meshes, lines, points, warnings_ = _drawables(found, ctx_args, pose)
     dibr_warnings: list[str] = []
     surfels = [s for s in _dibr_objects(state, time, allow_outside, scene.base_dir, dibr_warnings) if len(s)]
+    if dibr_warnings and not (meshes or lines or points or surfels):
+        # every DIBR object was left out and nothing else is drawn: an empty picture
+        # is not a result (docs/decisions.md, "glTF import and export ... CLI")
+        raise RenderError(dibr_warnings[0].replace("; this DepthImageV2 is not drawn", "")
+                          + " (nothing else in the scene to draw)")
     bounds = scene_bounds(meshes, surfels, found.points)
     if pose is None:
         cam = framing_camera(bounds, W, H)

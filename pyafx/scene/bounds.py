@@ -13,9 +13,17 @@ from .traverse import GROUPING_NODES, walk_transformed
 __all__ = ["scene_bounds"]
 
 
-def scene_bounds(scene: Scene) -> tuple[list, list] | None:
-    """Bounding box of every Coordinate point and DepthImageV2 viewpoint, parent transforms applied."""
+def scene_bounds(scene: Scene, *, morph_points=None, dibr_points=None) -> tuple[list, list] | None:
+    """Bounding box of every Coordinate point and DepthImageV2 viewpoint, parent transforms applied.
+
+    Layers above the scene know more and may say so: ``morph_points(morph, matrix)``
+    returns world points bounding a MorphShape over its animation (None: use its
+    base shape), and ``dibr_points`` (``(N, 3)`` world positions of decoded DIBR
+    samples) replaces the DepthImageV2 viewpoints.
+    """
     pts: list[np.ndarray] = []
+    if dibr_points is not None and len(dibr_points):
+        pts.append(np.asarray(dibr_points, np.float64).reshape(-1, 3))
 
     def props(node: Node, m: np.ndarray, depth: int) -> None:
         """Points of a drawable's geometry (MorphShape targets do not count)."""
@@ -37,13 +45,19 @@ def scene_bounds(scene: Scene) -> tuple[list, list] | None:
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
             pts.append(apply(m, corners))
             return
+        if t == "MorphShape" and morph_points is not None:
+            p = morph_points(node, m)
+            if p is not None:
+                pts.append(np.asarray(p, np.float64).reshape(-1, 3))
+                return
         for fname, _, child in node.children_nodes():
             if not (t == "MorphShape" and fname == "targetShapes"):
                 props(child, m, depth + 1)
 
     for node, m, depth in walk_transformed(scene.roots):
         if node.decl.name == "DepthImageV2":
-            pts.append(apply(m, node.get("position")[None]))
+            if dibr_points is None:
+                pts.append(apply(m, node.get("position")[None]))
         elif node.decl.name not in GROUPING_NODES:
             props(node, m, depth)
     if not pts:

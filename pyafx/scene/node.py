@@ -372,10 +372,19 @@ def walk(roots, *, unique: bool = True) -> Iterator[Node]:
         stack.extend(reversed(kids))
 
 
+def field_location(node: Node, fname: str | None):
+    """Where ``node.fname`` was written (its own file:line:col), else where the node was.
+
+    The one rule for placing an error on a field, so the validator and the decoders
+    name the same place for the same problem.
+    """
+    return (node.field_locations.get(fname) if fname else None) or node.location
+
+
 def node_data_type_ok(fd: FieldDecl, child: Node) -> bool:
     """May ``child`` be a value of node field ``fd``?"""
     return fd.ndt is None or fd.ndt in child.decl.ndts
 
 
-__all__ = ["Node", "NodeDecl", "FieldDecl", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
+__all__ = ["Node", "field_location", "NodeDecl", "FieldDecl", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
            "declare", "nodes_equal", "walk", "node_data_type_ok", "FIELD_TYPES"]

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import PyafxError, ValidationError, ValidationErrors
 from .fields import values_equal
-from .node import Node, node_data_type_ok
+from .node import Node, field_location, node_data_type_ok
 from .nodes.texture import MODE_NAMES, split_mode
 from .scene import Scene
 
@@ -44,7 +44,7 @@ class _Checker:
 
     # ------------------------------------------------------------- helpers
     def error(self, node: Node, path: str, fname: str | None, rule: str) -> None:
-        loc = (node.field_locations.get(fname) if fname else None) or node.location
+        loc = field_location(node, fname)
         where = f"{path}.{fname}" if fname else path
         self.report.errors.append(ValidationError(rule, loc, where))
 
@@ -253,6 +253,28 @@ def _point_texture(ck: _Checker, node: Node, path: str) -> None:
         ck.error(node, path, "splatV", "splatV is given without splatU")
 
 
+def _appearance(ck: _Checker, node: Node, path: str) -> None:
+    """Textures the renderer could not read (outside the folder tree, missing, not an
+    image): the renderer's own check (formats.textures.texture_problem), as warnings —
+    the shape is still drawn, without that texture."""
+    if not ck.check_files:
+        return
+    from ..formats.textures import texture_problem
+
+    tex = node.get("texture")
+    stages = list(tex.get("texture")) if tex is not None and tex.decl.name == "MultiTexture" else [tex]
+    for k, t in enumerate(stages):
+        if t is None:
+            continue
+        problem = texture_problem(t, ck.scene.base_dir, allow_outside=ck.allow_outside,
+                                  max_pixels=ck.max_pixels)
+        if problem:
+            tpath = f"{path}.texture/{tex.label()}" + (f".texture[{k}]/{t.label()}" if t is not tex else "")
+            loc = t.field_locations.get("url") or t.location or node.location
+            ck.report.warnings.append(str(ValidationError(f"{problem}; the shape is drawn without this "
+                                                          f"texture", loc, tpath)))
+
+
 def _multitexture(ck: _Checker, node: Node, path: str) -> None:
     n_tex = len(node.get("texture"))
     for fname in ("mode", "source", "function", "cameraVector"):
@@ -298,6 +320,7 @@ def _indexed(ck: _Checker, node: Node, path: str) -> None:
 
 
 _RULES = {
+    "Appearance": _appearance,
     "MorphShape": _morph,
     "DepthImageV2": _depth_image,
     "SimpleTextureV2": _simple_texture,

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..drawables import Material
-from ..errors import PyafxError
+from ..errors import FormatError, PyafxError
 from ..render.multitexture import MultiTextureSpec
 from .tessellate import TessellationLevels
 from ..render.texture import Texture, texture_transform_matrix
@@ -157,6 +157,13 @@ def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
     return texture_node_pixels(node, ctx.base_dir, time_s=ctx.time_s, allow_outside=ctx.allow_outside)
 
 
+def _texture_problem(node, ctx: ShapeContext) -> str | None:
+    """The check ``validate`` reports too (:func:`pyafx.formats.textures.texture_problem`)."""
+    from ..formats.textures import texture_problem
+
+    return texture_problem(node, ctx.base_dir, allow_outside=ctx.allow_outside)
+
+
 def load_texture(node, ctx: ShapeContext) -> Texture | None:
     """The :class:`Texture` of an ImageTexture / PixelTexture / MovieTexture, cached.
 
@@ -177,6 +184,9 @@ def load_texture(node, ctx: ShapeContext) -> Texture | None:
         return hit[1]
     tex = None
     try:
+        problem = _texture_problem(node, ctx)
+        if problem:
+            raise FormatError(problem)
         img = _load_pixels(node, ctx)
         if img is not None:
             tex = Texture.from_array(img, bool(node.get("repeatS")), bool(node.get("repeatT")))

@@ -12,8 +12,6 @@ from __future__ import annotations
 import base64
 import json
 import struct
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +27,16 @@ from .test_gltf import Reader
 KHRONOS = TESTDATA / "gltf-morph"
 EXAMPLES = Path(pyafx.__file__).parent / "examples"
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+
+
+def cli(*args):
+    """``pyafx ARGS`` in this process: (exit code, stdout, stderr)."""
+    from click.testing import CliRunner
+
+    from pyafx.cli import main
+
+    r = CliRunner().invoke(main, [str(a) for a in args])
+    return r.exit_code, r.stdout, r.stderr
 
 
 def _triangle_gltf(positions, material=None) -> bytes:
@@ -183,10 +191,9 @@ def test_morph_command_applies_the_parents_transforms(tmp_path, local):
     R = _quat_matrix(*(q / np.linalg.norm(q)))
     world = (local_pts * node["scale"]) @ R.T                      # glTF node: T·R·S
     out = tmp_path / "cube.wrl"
-    cmd = [sys.executable, "-m", "pyafx.cli", "morph", str(path), "--def", "Cube",
-           "--weights", "0.25,0.5", "-o", str(out)] + (["--local"] if local else [])
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stderr
+    code, _, err = cli("morph", path, "--def", "Cube", "--weights", "0.25,0.5", "-o", out,
+                       *(["--local"] if local else []))
+    assert code == 0, err
     geo = pyafx.load(out).find("Cube").get("geometry")
     want = local_pts if local else world
     np.testing.assert_allclose(geo.get("coord").get("point"), want, atol=1e-5)
@@ -231,9 +238,8 @@ def test_dibr_only_scene_becomes_a_points_primitive(tmp_path):
     scene = pyafx.load(EXAMPLES / "dibr_point_sphere.bt")
     want = decode(scene)
     out = tmp_path / "points.gltf"
-    res = subprocess.run([sys.executable, "-m", "pyafx.cli", "convert", str(EXAMPLES / "dibr_point_sphere.bt"),
-                          str(out)], capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stderr
+    code, _, err = cli("convert", EXAMPLES / "dibr_point_sphere.bt", out)
+    assert code == 0, err
     r = Reader(out)
     prims = [p for m in r.doc["meshes"] for p in m["primitives"]]
     assert len(prims) == 1 and prims[0]["mode"] == 0
@@ -250,18 +256,16 @@ def test_dibr_only_scene_becomes_a_points_primitive(tmp_path):
 def test_scene_with_nothing_for_gltf_is_an_error(tmp_path):
     src = tmp_path / "box.wrl"
     src.write_text("#VRML V2.0 utf8\nShape { geometry Box {} }\n")
-    res = subprocess.run([sys.executable, "-m", "pyafx.cli", "convert", str(src), str(tmp_path / "b.gltf")],
-                         capture_output=True, text=True, timeout=120)
-    assert res.returncode == 1
-    assert "nothing to write to glTF" in res.stderr
+    code, _, err = cli("convert", src, tmp_path / "b.gltf")
+    assert code == 1
+    assert "nothing to write to glTF" in err
     assert not (tmp_path / "b.gltf").exists()
 
 
 def test_dibr_scene_with_missing_images_is_an_error_for_gltf(tmp_path):
     text = (EXAMPLES / "dibr_simple_sphere.bt").read_text()
     (tmp_path / "s.bt").write_text(text)                     # its images are not beside it
-    res = subprocess.run([sys.executable, "-m", "pyafx.cli", "convert", str(tmp_path / "s.bt"),
-                          str(tmp_path / "s.glb")], capture_output=True, text=True, timeout=120)
-    assert res.returncode == 1, res.stdout
-    assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+    code, out, err = cli("convert", tmp_path / "s.bt", tmp_path / "s.glb")
+    assert code == 1, out
+    assert err.count("\n") == 1 and "Traceback" not in err
     assert not (tmp_path / "s.glb").exists()

@@ -2,7 +2,7 @@
 
 * DIBR objects (BoxTexture torus, PointTexture sphere): EWA and basic side by side,
   plus a close-up;
-* MorphShape: the GPAC morph animation as a GIF;
+* MorphShape: a smooth glTF mesh morphing through a weight track, as a GIF;
 * MultiTexture: a grid of modes;
 * meshes and DIBR in one depth buffer.
 """
@@ -57,10 +57,38 @@ def _opaque(img: np.ndarray, bg=(1.0, 1.0, 1.0)) -> np.ndarray:
     return out
 
 
+#: The morph demo: sphere → flower → rounded box → sphere in 3 s (morph_blob.glb's track).
+MORPH_FPS, MORPH_SIZE = 12, (240, 240)
+
+
+def morph_gif(path: Path, size=MORPH_SIZE, fps: int = MORPH_FPS, supersample: int = 2) -> int:
+    """Render ``morph_blob.glb`` through its weight track into a GIF; returns the frame count.
+
+    Frames stream into the writer one by one; each gets its own dithered palette
+    (:mod:`pyafx.formats.gif`), so the smooth shading shows no bands.
+    """
+    from ..formats.gif import write_gif
+    from ..io import atomic_write
+    from ..render.animate import animation_length_s
+
+    blob = load(EXAMPLES / "morph_blob.glb")
+    cam = look_at((0.0, 1.4, 4.2), (0.0, 0.0, 0.0), 0.75, tuple(size))
+    n = int(round(animation_length_s(blob) * fps))
+    cache: dict = {}
+
+    def frames():
+        for i in range(n):
+            img = render(blob, camera=cam, time_s=i / fps, background=(1, 1, 1, 1), supersample=supersample,
+                         texture_cache=cache)
+            yield (np.clip(np.asarray(img), 0, 1) * 255 + 0.5).astype(np.uint8)
+
+    with atomic_write(path, "wb") as fh:
+        write_gif(fh, frames(), fps)
+    return n
+
+
 def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     """Render the gallery into ``out_dir``; returns (label, file) pairs."""
-    from ..render.animate import animate
-
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[tuple[str, Path]] = []
 
@@ -79,22 +107,20 @@ def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
          side_by_side([ewa, basic, ewa_c, basic_c]))
 
     sphere = load(EXAMPLES / "dibr_point_sphere.bt")
-    cam = "2.2 0.8 7.5 | 0 1 0 0.28 | 0.5"
-    save("PointTexture sphere: EWA | basic", "gallery_pointtexture_ewa_vs_basic.png",
-         side_by_side([render(sphere, size=(256, 256), camera=cam),
-                       render(sphere, size=(256, 256), camera=cam, quality="basic")]))
+    cam = look_at((1.3, 1.0, 5.6), (0.0, 0.0, 0.0), 0.42, (256, 256))     # centred, from above right
+    save("PointTexture sphere (two layers, shaded checker colours): EWA | basic",
+         "gallery_pointtexture_ewa_vs_basic.png",
+         side_by_side([render(sphere, camera=cam), render(sphere, camera=cam, quality="basic")]))
 
     mt = load(EXAMPLES / "multitexture_modes.bt")
-    save("MultiTexture modes (MODULATE ADD SUBTRACT ADDSIGNED BLENDFACTORALPHA DOTPRODUCT3)",
-         "gallery_multitexture_modes.png", render(mt, size=(720, 160), supersample=2))
+    save("MultiTexture modes, top: MODULATE ADD SUBTRACT; bottom: ADDSIGNED BLENDFACTORALPHA DOTPRODUCT3",
+         "gallery_multitexture_modes.png", render(mt, size=(400, 400), supersample=2))
 
     mixed = load(EXAMPLES / "mixed_mesh_dibr.bt")
     save("Meshes and DIBR in one depth buffer (DIBR lit)", "gallery_mixed.png",
          render(mixed, size=(480, 320), supersample=2, dibr_lighting=True))
 
-    morph = load(EXAMPLES / "morph_anim.bt")
     gif = out_dir / "gallery_morph.gif"
-    animate(morph, gif, duration_s=4.0, fps=8, size=(240, 240), camera="0.5 0.5 4.5 | 0 1 0 0 | 0.9",
-            background=(1, 1, 1, 1))
-    written.append(("MorphShape animation (timed weight commands)", gif))
+    n = morph_gif(gif)
+    written.append((f"MorphShape: a glTF mesh morphing through a LINEAR weight track ({n} frames)", gif))
     return written

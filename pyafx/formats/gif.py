@@ -2,7 +2,7 @@
 
 A GIF frame holds at most 256 colours. Quantising a smoothly shaded render to
 one global palette, or to a per-frame palette without dithering, leaves visible
-bands. Each frame here gets its own adaptive palette (an octree over that frame)
+bands. Each frame here gets its own adaptive palette (median cut over that frame)
 and is error-diffused onto it (Floyd–Steinberg), so gradients stay gradients.
 """
 
@@ -31,7 +31,8 @@ def quantize_frame(rgb: np.ndarray):
 
     im = Image.fromarray(np.ascontiguousarray(rgb[..., :3], np.uint8), "RGB")
     # Pillow dithers only onto a given palette: find the frame's palette first
-    palette = im.quantize(colors=256, method=Image.Quantize.FASTOCTREE)
+    # median cut: the fast octree keeps only a few dozen colours of a shaded render
+    palette = im.quantize(colors=256, method=Image.Quantize.MEDIANCUT)
     return im.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG)
 
 

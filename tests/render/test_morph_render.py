@@ -145,8 +145,9 @@ def test_animate_morph_anim_gif_changes_at_the_command_times(tmp_path):
     out = tmp_path / "m.gif"
     r = CliRunner().invoke(main, ["animate", str(MORPH_ANIM), "-o", str(out), "--fps", "4", "--size", "48x48"])
     assert r.exit_code == 0, r.output
-    assert "(16 frames)" in r.output           # last command at 3 s + 1 s, at 4 frames/s
     frames, durations = _gif_frames(out)
+    # last command at 3 s + 1 s, at 4 frames/s; the message counts what the GIF holds
+    assert f"({len(frames)} distinct frames; 16 rendered" in r.output
     # GIF merges identical consecutive frames: one frame per weight vector, each
     # lasting until the next command (1 s)
     assert len(frames) == len(SCHEDULE) and durations == [1000] * 4
@@ -160,7 +161,9 @@ def test_animate_gltf_gif(tmp_path):
     g = TinyGltf(CUBE)
     end = float(g.accessor(g.doc["animations"][0]["samplers"][0]["input"]).max())
     n = int(round(end * 2))
-    assert f"({n} frames)" in r.output
     frames, durations = _gif_frames(out)
+    # the message counts the frames the GIF holds (identical neighbours are stored once)
+    assert f"({n} frames)" in r.output if len(frames) == n else \
+        f"({len(frames)} distinct frames; {n} rendered" in r.output
     assert sum(durations) == n * 500
     assert len(frames) > 2 and np.abs(frames[0].astype(int) - frames[len(frames) // 2]).max() > 20

@@ -269,3 +269,20 @@ def test_dibr_scene_with_missing_images_is_an_error_for_gltf(tmp_path):
     assert code == 1, out
     assert err.count("\n") == 1 and "Traceback" not in err
     assert not (tmp_path / "s.glb").exists()
+
+
+@pytest.mark.parametrize("src", ["dibr_point_sphere.bt", "morph_blob.glb"])
+def test_new_exports_pass_khronos_gltf_validator(src, tmp_path):
+    import subprocess
+
+    from .test_gltf import RUNNER, _validator
+
+    pkg = _validator()
+    runner = tmp_path / "run.js"
+    runner.write_text(RUNNER)
+    out = tmp_path / (Path(src).stem + ".glb")
+    gltf.dump(pyafx.load(EXAMPLES / src), out)
+    res = subprocess.run(["node", str(runner), str(pkg), str(out)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    issues = json.loads(res.stdout)
+    assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"][:5]

@@ -33,7 +33,9 @@ def test_info_json():
     assert d["command_times_ms"] == [1000, 2000, 3000]
     (m,) = d["afx"]
     assert m["morphID"] == 7 and m["targets"] == 2
-    assert d["bounds"] == [[0, 0, 0], [1, 1, 0]]
+    # bounds over the weights the commands set (each weight 0..1): the first target
+    # lifts the square to z = 1, the second doubles it in x and y at z = -1
+    assert d["bounds"] == [[0, 0, -1], [2, 2, 1]]
 
 
 def test_info_table():

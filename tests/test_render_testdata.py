@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ValidationError
+from pyafx.errors import RenderError, ValidationError
 from pyafx.render.scene import choose_camera
 from pyafx.scene.timeline import scene_at
 
@@ -101,10 +101,12 @@ def test_movie_texture_is_decoded_with_pyav():
 
 
 @pytest.mark.parametrize("name", sorted(DIBR_ONLY))
-def test_dibr_scene_with_missing_images_renders_background_and_warns(name):
-    _, img, msgs = _render(TESTDATA / "gpac-bt" / name)
-    assert np.all(img == 0)                     # nothing else in the scene; no Background
-    assert any("tex.png" in m and "DepthImageV2" in m for m in msgs)
+def test_dibr_scene_with_missing_images_is_an_error(name):
+    # nothing else in the scene to draw: an empty picture is no result (issue 9)
+    scene = pyafx.load(TESTDATA / "gpac-bt" / name)
+    with pytest.raises(RenderError) as e:
+        pyafx.render(scene, size=SIZE)
+    assert "tex.png" in str(e.value) and "DepthImageV2" in str(e.value)
 
 
 @pytest.mark.parametrize("name", sorted(INVALID))

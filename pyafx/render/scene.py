@@ -248,7 +248,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     --------
     >>> import pyafx
     >>> s = pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }')
-    >>> img = render(s, size=(32, 24))
+    >>> img = pyafx.render(s, size=(32, 24))
     >>> img.shape, float(img[12, 16, 3])
     ((24, 32, 4), 1.0)
     """

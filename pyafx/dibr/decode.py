@@ -23,7 +23,7 @@ from ..errors import ValidationError
 from ..formats.images import DEFAULT_MAX_PIXELS
 from ..scene.node import Node
 from ..scene.scene import Scene
-from ..scene.traverse import GROUPING_NODES, transform_of
+from ..scene.traverse import GROUPING_NODES, children_of, transform_of
 from .point import point_texture_view
 from .samples import View, build_surfels
 from .simple import TextureLoader, simple_texture_view
@@ -55,10 +55,13 @@ class DepthImageRef:
     group: str
 
 
-def find_depth_images(roots: list[Node], labels: list[str] | None = None) -> list[DepthImageRef]:
+def find_depth_images(roots: list[Node], labels: list[str] | None = None,
+                      viewer=None) -> list[DepthImageRef]:
     """Every DepthImageV2 instance under ``roots`` with its world matrix and group.
 
-    A node used (USE) under two Transforms is two instances.
+    A node used (USE) under two Transforms is two instances. Switch / LOD /
+    Billboard children follow :func:`pyafx.scene.traverse.children_of` (``viewer``:
+    a :class:`~pyafx.scene.traverse.Viewer` for LOD and Billboard).
 
     Examples
     --------
@@ -81,10 +84,12 @@ def find_depth_images(roots: list[Node], labels: list[str] | None = None) -> lis
             return
         if node.decl.name not in GROUPING_NODES:
             return      # as the renderer: DIBR objects live in grouping nodes' children
-        m = m @ transform_of(node)
-        for idx, child in enumerate(node.get("children")):
+        kids = children_of(node, m, viewer)
+        m = m @ transform_of(node, m, viewer)
+        fname = "children" if "children" in node.decl.fields else "choice" if node.decl.name == "Switch" else "level"
+        for idx, child in enumerate(kids):
             if child is not None:
-                visit(child, m, f"{path}.children[{idx}]/{child.label()}", path, depth + 1)
+                visit(child, m, f"{path}.{fname}[{idx}]/{child.label()}", path, depth + 1)
 
     for root, label in zip(roots, labels):
         if root is not None:

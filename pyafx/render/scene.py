@@ -57,26 +57,49 @@ class Collected:
     avatar_near: float | None = None
     visibility_limit: float = 0.0
     background: tuple | None = None
+    background_node: tuple | None = None       # (Background node, parent matrix)
+    fog: tuple | None = None                   # (Fog node, parent matrix)
     points: list[np.ndarray] = field(default_factory=list)   # for framing the scene
+    shape_scopes: list[tuple] = field(default_factory=list)  # enclosing groups of each shape
+    light_scopes: list = field(default_factory=list)         # None: global; else the group id
+    needs_viewer: bool = False                 # LOD / Billboard: traverse again with the camera
+    warnings: list[str] = field(default_factory=list)
+    mesh_scopes: dict = field(default_factory=dict)          # id(mesh) → enclosing groups
+    inline: object = None                                    # the InlineResolver used
 
 
-def collect(scene: Scene, time_s: float = 0.0) -> Collected:
+#: Nodes that hold children the 3D renderer does not draw (named once in a warning).
+_NOT_DRAWN_GROUPS = ("Layer2D", "Transform2D", "Form", "Layout", "OrderedGroup2D", "PathLayout",
+                     "CompositeTexture2D", "CompositeTexture3D")
+
+
+def collect(scene: Scene, time_s: float = 0.0, viewer=None, inline=None) -> Collected:
     """Walk the scene graph once: shapes with their world matrices, lights, viewpoints.
 
     MorphShapes are evaluated at their current weights (the caller passes the
-    scene at the frame's time).
+    scene at the frame's time). ``viewer`` (:class:`~pyafx.scene.traverse.Viewer`)
+    picks LOD levels and turns Billboards; ``inline`` reads Inline files.
+    A DirectionalLight lights only its parent group's descendants (VRML97 §6.15);
+    point and spot lights light everything.
     """
     from ..morph import evaluate
+    from ..scene.traverse import walk
 
     out = Collected()
-    nav_seen = bg_seen = False
-    for node, m, _ in walk_transformed(scene.roots):
+    nav_seen = bg_seen = fog_seen = False
+    not_drawn: set[str] = set()
+    for v in walk(scene.roots, viewer=viewer, inline=inline):
+        node, m = v.node, v.matrix
         t = node.decl.name
+        if t in ("LOD", "Billboard"):
+            out.needs_viewer = True
         if t == "Shape":
             out.shapes.append((node, m))
+            out.shape_scopes.append(v.scope)
         elif t == "MorphShape":
             if node.get("baseShape") is not None:
                 out.shapes.append((evaluate(node), m))   # nested MorphShapes evaluate to Shapes
+                out.shape_scopes.append(v.scope)
         elif t == "DepthImageV2":
             out.points.append(apply(m, node.get("position")[None]))
         elif t == "Viewpoint":
@@ -93,17 +116,30 @@ def collect(scene: Scene, time_s: float = 0.0) -> Collected:
             sky = node.get("skyColor")
             if len(sky):
                 out.background = (*sky[0].tolist(), 1.0)
+            out.background_node = (node, m)
+        elif t == "Fog" and not fog_seen:
+            fog_seen = True
+            if float(node.get("visibilityRange")) > 0:
+                out.fog = (node, m)
         elif t in ("DirectionalLight", "PointLight", "SpotLight") and node.get("on"):
             out.lights.append(_light(node, m))
+            scoped = t == "DirectionalLight" and len(v.scope) > 0
+            out.light_scopes.append(v.scope[-1] if scoped else None)
+        elif t in _NOT_DRAWN_GROUPS:
+            not_drawn.add(t)
+    for t in sorted(not_drawn):
+        out.warnings.append(f"{t} nodes (and what they hold) are not drawn by the 3D renderer")
     return out
 
 
-def _light(node: Node, m: np.ndarray):
-    """A light node → the shading module's light, in world space.
+def lights_for(found: Collected, scope: tuple) -> list:
+    """The lights that reach a shape whose enclosing groups are ``scope``."""
+    inside = set(scope)
+    return [light for light, s in zip(found.lights, found.light_scopes) if s is None or s in inside]
 
-    Decision (docs/decisions.md): every light lights the whole scene (VRML97 scopes
-    DirectionalLight to its siblings; the scenes we target rely on global lights).
-    """
+
+def _light(node: Node, m: np.ndarray):
+    """A light node → the shading module's light, in world space."""
     from . import shading
 
     t = node.decl.name
@@ -124,6 +160,51 @@ def _light(node: Node, m: np.ndarray):
                              attenuation=att, radius=float(node.get("radius")) * scale,
                              beam_width=float(node.get("beamWidth")),
                              cut_off_angle=float(node.get("cutOffAngle")), **common)
+
+
+def _background_spec(found: Collected, ctx_args: dict):
+    """The first Background as a :class:`~.background.BackgroundSpec` (None: none, or plain)."""
+    if found.background_node is None:
+        return None
+    from .background import BackgroundSpec
+
+    node, m = found.background_node
+    sky = np.asarray(node.get("skyColor"), np.float64).reshape(-1, 3)
+    ground = np.asarray(node.get("groundColor"), np.float64).reshape(-1, 3)
+    faces = {}
+    for name in ("front", "back", "left", "right", "top", "bottom"):
+        urls = [str(u) for u in node.get(f"{name}Url")]
+        if urls:
+            img = _background_image(urls, ctx_args, found)
+            if img is not None:
+                faces[name] = img
+    if not len(sky) and not faces:
+        return None
+    if len(sky) <= 1 and not len(ground) and not faces:
+        return None        # one colour: the plain background fill does it
+    u, _, vt = np.linalg.svd(m[:3, :3])
+    return BackgroundSpec(sky if len(sky) else np.zeros((1, 3)), np.asarray(node.get("skyAngle"), np.float64),
+                          ground, np.asarray(node.get("groundAngle"), np.float64), faces, u @ vt)
+
+
+def _background_image(urls, ctx_args: dict, found: Collected):
+    from ..errors import AccessError, FormatError, ResourceError
+    from ..formats.images import first_existing, load_image
+
+    try:
+        path = first_existing(urls, ctx_args["base_dir"] or ".", allow_outside=ctx_args["allow_outside"])
+        img = load_image(path)
+    except (AccessError, FormatError, ResourceError) as e:
+        found.warnings.append(f"Background image {urls[0]!r} is not drawn: {e.message}")
+        return None
+    a = np.asarray(img, np.float32) / (65535.0 if img.dtype == np.uint16 else 255.0)
+    if a.ndim == 2:
+        a = a[..., None]
+    if a.shape[2] < 3:
+        a = np.concatenate([np.repeat(a[..., :1], 3, axis=2), a[..., 1:]], axis=2)
+    if a.shape[2] == 3:
+        a = np.concatenate([a, np.ones(a.shape[:2] + (1,), np.float32)], axis=2)
+    return np.ascontiguousarray(a[::-1])      # load_image rows run bottom-up (VRML order)
 
 
 # ------------------------------------------------------------------ cameras
@@ -257,9 +338,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
                           f"(raise max_pixels to allow it)")
     time = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "render"))
     state = scene_at(scene, time)
-    found = collect(state, time)
     W, H = w * ss, h * ss
-    pose = _camera_pose(camera, viewpoint, found, W, H)     # None: frame the scene's bounds
+    found, pose = _collect_with_camera(state, time, camera, viewpoint, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside,
                     x3d=scene.format == "x3d",
                     texture_cache=texture_cache if texture_cache is not None else {})
@@ -276,14 +356,22 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         cam = pose            # the caller's camera, near/far included
     else:
         cam = _with_clip(pose, bounds, found)
+    if found.needs_viewer and pose is None:
+        # LOD levels and Billboards depend on the camera, which framed the first guess
+        found = collect(state, time, viewer=_viewer(cam), inline=found.inline)
+        meshes, lines, points, warnings_ = _drawables(found, ctx_args, cam)
     bg = background if background is not None else (found.background or (0.0, 0.0, 0.0, 0.0))
     fb = Framebuffer.create(W, H, background=bg, max_pixels=max_pixels)
-    lights = list(found.lights)
-    if found.headlight:
-        lights.append(shading.headlight(cam))
-    opaque = [m for m in meshes if not mesh_is_transparent(m)]
-    transparent = [m for m in meshes if mesh_is_transparent(m)]
-    draw_meshes(opaque, cam, fb, lights, time_s=time)
+    spec = _background_spec(found, ctx_args) if background is None else None
+    if spec is not None:
+        from .background import paint_background
+
+        fb.color[...] = paint_background(spec, cam)
+    head = [shading.headlight(cam)] if found.headlight else []
+    lights = list(found.lights) + head
+    groups = _light_groups(found, meshes, head)
+    for group_lights, group in groups:
+        draw_meshes([m for m in group if not mesh_is_transparent(m)], cam, fb, group_lights, time_s=time)
     for ls in lines:
         draw_lines(ls.positions, cam, fb, ls.colors)
     for ps in points:
@@ -291,10 +379,18 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     shade = shading.make_point_shader(lights, cam.position) if dibr_lighting else None
     for s in surfels:
         splat(s, cam, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)
-    if transparent:
-        draw_meshes(transparent, cam, fb, lights, time_s=time)
+    for group_lights, group in groups:
+        transparent = [m for m in group if mesh_is_transparent(m)]
+        if transparent:
+            draw_meshes(transparent, cam, fb, group_lights, time_s=time)
+    if found.fog is not None:
+        from .fog import apply_fog
+
+        fog, _ = found.fog
+        apply_fog(fb.color, fb.depth, cam, fog.get("color"), float(fog.get("visibilityRange")),
+                  str(fog.get("fogType")))
     img = fb.color if ss == 1 else downsample_box(fb.color, ss)
-    for wmsg in warnings_ + dibr_warnings:
+    for wmsg in found.warnings + warnings_ + dibr_warnings:
         if wmsg not in scene.warnings:
             scene.warnings.append(wmsg)
     return np.ascontiguousarray(img, dtype=np.float32).view(RenderedImage)
@@ -341,10 +437,50 @@ def _drawables(found: Collected, ctx_args: dict, camera: Camera | None):
     from ..shapes.drawables_from_nodes import ShapeContext, shape_drawables
 
     ctx = ShapeContext(view_matrix=camera.view_matrix() if camera is not None else None, **ctx_args)
-    for shape, m in found.shapes:
+    scopes = found.shape_scopes or [()] * len(found.shapes)
+    for (shape, m), scope in zip(found.shapes, scopes):
         for d in shape_drawables(shape, m, ctx):
-            (lines if isinstance(d, LineSet) else points if isinstance(d, PointCloud) else meshes).append(d)
+            if isinstance(d, (LineSet, PointCloud)):
+                (lines if isinstance(d, LineSet) else points).append(d)
+            else:
+                meshes.append(d)
+                found.mesh_scopes[id(d)] = scope
     return meshes, lines, points, ctx.warnings
+
+
+def _light_groups(found: Collected, meshes: list, head: list) -> list[tuple[list, list]]:
+    """Meshes grouped by the lights that reach them (scoped DirectionalLights), in draw order."""
+    if not any(s is not None for s in found.light_scopes):
+        return [(list(found.lights) + head, meshes)]
+    groups: dict[tuple, tuple[list, list]] = {}
+    for mesh in meshes:
+        lights = lights_for(found, found.mesh_scopes.get(id(mesh), ()))
+        key = tuple(id(li) for li in lights)
+        groups.setdefault(key, (lights + head, []))[1].append(mesh)
+    return list(groups.values())
+
+
+def _viewer(cam: Camera):
+    from ..scene.traverse import Viewer
+
+    up = cam.rotation @ np.array([0.0, 1.0, 0.0])
+    return Viewer(position=tuple(float(v) for v in cam.position), up=tuple(float(v) for v in up))
+
+
+def _collect_with_camera(state: Scene, time: float, camera, viewpoint, W: int, H: int,
+                         allow_outside: bool) -> tuple[Collected, Camera | None]:
+    """Traverse once for the camera, and again with it when LODs or Billboards need it."""
+    from ..shapes.inline import InlineResolver
+
+    msgs: list[str] = []
+    inline = InlineResolver(state.base_dir, allow_outside=allow_outside, warn=msgs.append)
+    found = collect(state, time, inline=inline)
+    pose = _camera_pose(camera, viewpoint, found, W, H)
+    if found.needs_viewer and pose is not None:
+        found = collect(state, time, viewer=_viewer(pose), inline=inline)
+    found.inline = inline
+    found.warnings[:0] = [m for m in dict.fromkeys(msgs)]
+    return found, pose
 
 
 def _camera_pose(camera, viewpoint, found: Collected, W: int, H: int) -> Camera | None:
@@ -372,8 +508,7 @@ def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None,
 
     time = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "choose_camera"))
     state = scene_at(scene, time)
-    found = collect(state, time)
-    pose = _camera_pose(camera, viewpoint, found, *size)
+    found, pose = _collect_with_camera(state, time, camera, viewpoint, *size, allow_outside)
     if isinstance(camera, Camera):
         return pose
     args = dict(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside,

@@ -767,7 +767,23 @@ def _cone(geom, levels, world_matrix, view_matrix):
                    solid=bool(geom.get("solid")))
 
 
+def _elevation_grid(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
+    from .grids import elevation_grid_ifs
+    return _ifs(elevation_grid_ifs(geom), levels, world_matrix, view_matrix)
+
+
+def _extrusion(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
+    from .grids import extrusion_ifs
+    return _ifs(extrusion_ifs(geom), levels, world_matrix, view_matrix)
+
+
+def _text(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
+    from .text import text_mesh
+    return text_mesh(geom)
+
+
 _BUILDERS = {
+    "ElevationGrid": _elevation_grid, "Extrusion": _extrusion, "Text": _text,
     "IndexedFaceSet": _ifs, "IndexedQuadSet": _iqs, "IndexedLineSet": _ils,
     "PointSet": _pointset, "Box": _box, "Sphere": _sphere, "Cylinder": _cylinder, "Cone": _cone,
 }
@@ -782,7 +798,7 @@ def tessellate(geometry, world_matrix: np.ndarray | None = None, *,
     ----------
     geometry : Node
         IndexedFaceSet, IndexedQuadSet, IndexedLineSet, PointSet, Box, Sphere,
-        Cylinder or Cone.
+        Cylinder, Cone, ElevationGrid, Extrusion or Text.
     world_matrix : (4, 4) float, optional
         Object → world (identity when None).
     levels : TessellationLevels

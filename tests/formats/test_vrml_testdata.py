@@ -78,7 +78,7 @@ def test_proto_instances_are_expanded():
     texts = [n for n in s.nodes() if n.type_name == "Text"]
     assert len(texts) == 4
     assert texts[0].string[0] == "BLENDDIFFUSEALPHA"
-    assert any("Text nodes are accepted and ignored" in w for w in s.warnings)
+    assert not any("Text nodes are accepted and ignored" in w for w in s.warnings)   # Text is drawn
 
 
 def test_shared_nodes_stay_shared():

@@ -51,6 +51,11 @@ def _primitive_corners(g) -> np.ndarray | None:
     elif t in ("Cone", "Cylinder"):
         r = float(g.get("bottomRadius") if t == "Cone" else g.get("radius"))
         h = np.array([r, float(g.get("height")) / 2, r])
+    elif t == "Text":
+        # the layout itself is tested against the font's metrics in test_common_nodes
+        from pyafx.shapes.text import text_mesh
+
+        return text_mesh(g).positions.astype(np.float64)
     else:
         return None
     return np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h

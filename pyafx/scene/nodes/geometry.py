@@ -75,14 +75,14 @@ NODE Color : SFColorNode
 NODE TextureCoordinate : SFTextureCoordinateNode
   exposedField MFVec2f     point            []
 
-NODE Text : SFGeometryNode [ignored]
+NODE Text : SFGeometryNode
   exposedField MFString    string           []
   exposedField SFFontStyleNode fontStyle    NULL
   exposedField MFFloat     length           []
   exposedField SFFloat     maxExtent        0
   field        SFBool      solid            FALSE
 
-NODE FontStyle : SFFontStyleNode [ignored]
+NODE FontStyle : SFFontStyleNode
   exposedField MFString    family           ["SERIF"]
   exposedField SFBool      horizontal       TRUE
   exposedField MFString    justify          ["BEGIN"]

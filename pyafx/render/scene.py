@@ -341,8 +341,13 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
 
     if quality not in ("ewa", "basic"):
         raise RenderError(f"quality must be 'ewa' or 'basic', got {quality!r}")
+    from ..shapes.scene2d import is_2d_scene
+    from .plane2d import default_size_2d, render_2d
+
+    two_d = camera is None and viewpoint is None and is_2d_scene(scene)   # MPEG-4 2D: render/plane2d.py
     if size is None:
-        size = (camera.width_px, camera.height_px) if isinstance(camera, Camera) else (512, 512)
+        size = (camera.width_px, camera.height_px) if isinstance(camera, Camera) else \
+            (default_size_2d(scene) if two_d else (512, 512))
     w, h = (int(v) for v in size)
     ss = int(supersample)
     if ss < 1 or ss > 8:
@@ -352,6 +357,11 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
                           f"(raise max_pixels to allow it)")
     time = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "render"))
     state = scene_at(scene, time)
+    if two_d:
+        img, msgs = render_2d(scene, state, w, h, ss, time_s=time, background=background,
+                              allow_outside=allow_outside, max_pixels=max_pixels, texture_cache=texture_cache)
+        scene.warnings.extend(m for m in dict.fromkeys(msgs) if m not in scene.warnings)
+        return img.view(RenderedImage)
     W, H = w * ss, h * ss
     found, pose = _collect_with_camera(state, time, camera, viewpoint, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=float(time), allow_outside=allow_outside,

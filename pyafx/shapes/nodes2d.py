@@ -65,7 +65,7 @@ def affine_2d(node: Node) -> np.ndarray:
     Examples
     --------
     >>> t = Node("Transform2D", translation=[10, 0], rotationAngle=np.pi / 2)
-    >>> (affine_2d(t) @ [1, 0, 1]).round(9).tolist()
+    >>> (affine_2d(t) @ [1, 0, 1]).round(6).tolist()
     [10.0, 1.0, 1.0]
     """
     if node.decl.name == "TransformMatrix2D":

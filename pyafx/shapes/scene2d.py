@@ -89,7 +89,8 @@ def scene_size_2d(scene: Scene) -> tuple[bool, tuple[int, int] | None]:
     Examples
     --------
     >>> import pyafx
-    >>> s = pyafx.load(pyafx.examples.path("ifs.bt"))
+    >>> from pyafx.examples import EXAMPLES_DIR
+    >>> s = pyafx.load(EXAMPLES_DIR / "ifs.bt")
     >>> scene_size_2d(s)
     (False, (400, 400))
     """
@@ -233,7 +234,7 @@ def layout_2d(scene: Scene, ctx: ShapeContext, units_per_px: float = 1.0) -> Pla
     ...                 "Shape { appearance Appearance { material Material2D { filled TRUE } } "
     ...                 "geometry Rectangle { size 4 2 } } ] } ] }", format="bt")
     >>> p = layout_2d(s, ShapeContext())
-    >>> p.meshes[0].positions.min(axis=0).tolist(), p.meshes[0].colors[0].round(2).tolist()
+    >>> p.meshes[0].positions.min(axis=0).tolist(), p.meshes[0].colors[0].round(2).astype(float).round(2).tolist()
     ([8.0, -1.0, 0.0], [0.8, 0.8, 0.8, 1.0])
     """
     out = Plane2D()

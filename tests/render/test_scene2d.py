@@ -177,3 +177,21 @@ def test_gpac_shapes_all_draws_every_2d_geometry():
     assert not [m for m in s.warnings if "not drawn" in m]
     dark = np.all(img[..., :3] < 0.5, axis=2)
     assert 0.01 < dark.mean() < 0.2                      # outlines and text on white, not a blank page
+
+
+def test_image_texture_covers_the_rectangle_upright(tmp_path):
+    from PIL import Image
+
+    im = Image.new("RGB", (8, 8), (255, 255, 255))      # bottom right white
+    im.paste((255, 0, 0), (0, 0, 4, 4))                 # top left
+    im.paste((0, 255, 0), (4, 0, 8, 4))                 # top right
+    im.paste((0, 0, 255), (0, 4, 4, 8))                 # bottom left
+    im.save(tmp_path / "quad.png")
+    text = _iod(True, 40, 40) + ('OrderedGroup { children [ Shape { appearance Appearance { '
+                                 'texture ImageTexture { url "quad.png" } } geometry Rectangle { size 20 20 } } ] }')
+    (tmp_path / "t.bt").write_text(text)
+    s = pyafx.load(tmp_path / "t.bt")
+    img = np.asarray(pyafx.render(s))
+    # the rectangle spans columns/rows 10..29; 12 and 27 lie well inside each quadrant
+    assert _is(img, 12, 12, (1, 0, 0)) and _is(img, 12, 27, (0, 1, 0))
+    assert _is(img, 27, 12, (0, 0, 1)) and _is(img, 27, 27, (1, 1, 1))

@@ -48,7 +48,7 @@ def render_2d(scene: Scene, state: Scene, w: int, h: int, ss: int, *, time_s: fl
               allow_outside: bool, max_pixels: int, texture_cache: dict | None) -> tuple[np.ndarray, list]:
     """``(image (h, w, 4) float32, warnings)`` of a 2D scene (``state``: the scene at ``time_s``)."""
     from ..shapes.appearance import ShapeContext
-    from ..shapes.scene2d import layout_2d
+    from ..shapes.scene2d import layout_2d, scene_size_2d
     from .mesh_draw import draw_meshes, draw_points
     from .raster import downsample_box
 
@@ -56,7 +56,10 @@ def render_2d(scene: Scene, state: Scene, w: int, h: int, ss: int, *, time_s: fl
     cam = camera_2d(scene, W, H)
     ctx = ShapeContext(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=allow_outside,
                        texture_cache=texture_cache if texture_cache is not None else {})
-    plane = layout_2d(state, ctx, units_per_px=cam.ortho_size / min(W, H))
+    metric, declared = scene_size_2d(scene)
+    # line widths are in the scene's pixels (its declared size), whatever the image size
+    units_per_px = 1.0 if metric else 2.0 / (declared[0] if declared is not None else w)
+    plane = layout_2d(state, ctx, units_per_px=units_per_px)
     if plane.n_layers * 1e-3 > 9:
         raise RenderError(f"a 2D scene with {plane.n_layers} shapes is more than this renderer layers")
     bg = background if background is not None else (plane.background or (0.0, 0.0, 0.0, 0.0))

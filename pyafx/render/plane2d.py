@@ -64,9 +64,9 @@ def render_2d(scene: Scene, state: Scene, w: int, h: int, ss: int, *, time_s: fl
         raise RenderError(f"a 2D scene with {plane.n_layers} shapes is more than this renderer layers")
     bg = background if background is not None else (plane.background or (0.0, 0.0, 0.0, 0.0))
     fb = Framebuffer.create(W, H, background=bg, max_pixels=max_pixels)
-    # one pass in draw order: opaque and transparent shapes alike, each later one on top
-    for mesh in plane.meshes:
-        draw_meshes([mesh], cam, fb, [], time_s=float(time_s))
+    # each later shape lies nearer: the depth test keeps draw order for opaque shapes,
+    # and draw_meshes' back-to-front pass blends transparent ones in draw order
+    draw_meshes(plane.meshes, cam, fb, [], time_s=float(time_s))
     for ps in plane.points:
         draw_points(ps.positions, cam, fb, ps.colors, color=ps.color)
     img = fb.color if ss == 1 else downsample_box(fb.color, ss)

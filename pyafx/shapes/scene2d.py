@@ -35,10 +35,11 @@ _3D_TOP = {"Transform", "Viewpoint", "Background", "Billboard", "LOD", "Collisio
 #: Groups whose children a 2D scene draws as they are.
 _PLAIN_GROUPS = {"Group", "OrderedGroup", "Anchor", "Layer2D", "Form", "Layout"}
 #: Not visual: never named in the "not drawn" warning.
-_SILENT_SUFFIXES = ("Sensor", "Interpolator", "Interpolator2D", "Animator", "Animator2D")
+_SILENT_SUFFIXES = ("Sensor", "Sensor2D", "Interpolator", "Interpolator2D", "Animator", "Animator2D")
 _SILENT = {"WorldInfo", "Script", "Conditional", "Valuator", "TimeSensor", "AudioSource", "Sound2D",
            "Sound", "AudioClip", "MediaControl", "MediaSensor", "InputSensor", "TermCap", "QuantizationParameter",
-           "ROUTE", "Background2D"}
+           "ROUTE", "Background2D", "EnvironmentTest", "KeyNavigator", "ServerCommand",
+           "AnimationStream"}
 #: Strokes thinner than this many units get no joins (they would not show).
 _MIN_JOIN = 0.0
 #: Depth step between successive shapes (units along the view axis).
@@ -239,6 +240,7 @@ def layout_2d(scene: Scene, ctx: ShapeContext, units_per_px: float = 1.0) -> Pla
     """
     out = Plane2D()
     not_drawn: dict[str, None] = {}
+    first_background: list = [None]
     warned: dict[str, None] = {}
 
     def warn(msg: str) -> None:
@@ -270,7 +272,7 @@ def layout_2d(scene: Scene, ctx: ShapeContext, units_per_px: float = 1.0) -> Pla
             return
         flat: Flat2D | None = flat_geometry(g)
         if flat is None:
-            not_drawn.setdefault(f"{g.decl.name} geometry")
+            warn(f"{g.decl.name} geometry is not drawn in a 2D scene")
             return
         look = _look(node, ctx, warn)
         if flat.is_line:
@@ -300,7 +302,11 @@ def layout_2d(scene: Scene, ctx: ShapeContext, units_per_px: float = 1.0) -> Pla
             if out.background is None and depth <= 2:
                 out.background = (*np.asarray(node.get("backColor"), float).tolist(), 1.0)
                 if len(node.get("url")):
-                    not_drawn.setdefault("Background2D url images")
+                    warn("Background2D url images are not drawn (its backColor is)")
+            elif out.background is not None and node is not first_background[0]:
+                warn("Background2D nodes after the first (or inside layers) are not drawn")
+            if first_background[0] is None:
+                first_background[0] = node
             return
         if t in ("Transform2D", "TransformMatrix2D"):
             inner = m @ affine_2d(node)

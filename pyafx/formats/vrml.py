@@ -406,23 +406,10 @@ class Parser:
         return Route(n1, f1, n2, f2, lex.location(start))
 
     def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
-        """Resolve ``set_x`` / ``x_changed`` aliases of exposedFields."""
-        fields = node.decl.fields
-        cands = [fname]
-        if out and fname.endswith("_changed"):
-            cands.append(fname[:-8])
-        if not out and fname.startswith("set_"):
-            cands.append(fname[4:])
-        for c in cands:
-            fd = fields.get(c)
-            if fd is None:
-                continue
-            ok = fd.access == "exposedField" or fd.access == ("eventOut" if out else "eventIn")
-            if ok:
-                return c
-            raise self.lex.error(f"{node.label()}.{c} is a '{fd.access}', it cannot be a ROUTE "
-                                 f"{'source' if out else 'destination'}", pos)
-        raise self.lex.error(f"{node.label()} has no field or event {fname!r}", pos)
+        try:
+            return event_field(node, fname, out)
+        except ValueError as e:
+            raise self.lex.error(str(e), pos) from None
 
     # ---------------------------------------------------------------- PROTO
     def _interface(self, external: bool) -> dict[str, FieldDecl]:
@@ -853,6 +840,26 @@ class Parser:
     @staticmethod
     def _describe(kind: str, tok: str) -> str:
         return "end of file" if kind == EOF else repr(tok)
+
+
+def event_field(node: Node, fname: str, out: bool) -> str:
+    """The field a ROUTE end names, resolving ``set_x`` / ``x_changed`` aliases of
+    exposedFields; ``ValueError`` (the rule broken, in words) when it cannot be one."""
+    fields = node.decl.fields
+    cands = [fname]
+    if out and fname.endswith("_changed"):
+        cands.append(fname[:-8])
+    if not out and fname.startswith("set_"):
+        cands.append(fname[4:])
+    for c in cands:
+        fd = fields.get(c)
+        if fd is None:
+            continue
+        if fd.access == "exposedField" or fd.access == ("eventOut" if out else "eventIn"):
+            return c
+        raise ValueError(f"{node.label()}.{c} is a '{fd.access}', it cannot be a ROUTE "
+                         f"{'source' if out else 'destination'}")
+    raise ValueError(f"{node.label()} has no field or event {fname!r}")
 
 
 def lex_error(lex: Lexer, message: str, pos: int) -> ParseError:

@@ -96,32 +96,7 @@ class Writer:
 
     # -------------------------------------------------------------- naming
     def _assign_names(self, scene: Scene) -> None:
-        """Name every node that is referenced twice, or by a ROUTE/command."""
-        counts: dict[int, int] = {}
-        nodes: dict[int, Node] = {}
-        stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
-                                      if isinstance(c.value, Node)]
-        while stack:
-            n = stack.pop()
-            if n is None:
-                continue
-            counts[id(n)] = counts.get(id(n), 0) + 1
-            nodes[id(n)] = n
-            if counts[id(n)] == 1:
-                stack.extend(c for _, _, c in n.children_nodes())
-        need = {i for i, c in counts.items() if c > 1}
-        need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
-        need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
-        used = {n.def_name for n in nodes.values() if n.def_name}
-        k = 0
-        for i, n in nodes.items():
-            if n.def_name:
-                self.names[i] = n.def_name
-            elif i in need:
-                while f"N{k}" in used:
-                    k += 1
-                self.names[i] = f"N{k}"
-                used.add(f"N{k}")
+        self.names = assign_names(scene)
 
     def _name(self, node: Node) -> str:
         return self.names.get(id(node)) or node.def_name or "UNNAMED"
@@ -285,6 +260,38 @@ class Writer:
             o.append(self.indent * level + "]")
         else:
             o.append(str(v))
+
+
+def assign_names(scene: Scene) -> dict[int, str]:
+    """DEF names to write, by node id: every named node keeps its name; every node
+    referenced twice, or by a ROUTE or command, without one gets ``N0``, ``N1``, …"""
+    names: dict[int, str] = {}
+    counts: dict[int, int] = {}
+    nodes: dict[int, Node] = {}
+    stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
+                                  if isinstance(c.value, Node)]
+    while stack:
+        n = stack.pop()
+        if n is None:
+            continue
+        counts[id(n)] = counts.get(id(n), 0) + 1
+        nodes[id(n)] = n
+        if counts[id(n)] == 1:
+            stack.extend(c for _, _, c in n.children_nodes())
+    need = {i for i, c in counts.items() if c > 1}
+    need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
+    need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
+    used = {n.def_name for n in nodes.values() if n.def_name}
+    k = 0
+    for i, n in nodes.items():
+        if n.def_name:
+            names[i] = n.def_name
+        elif i in need:
+            while f"N{k}" in used:
+                k += 1
+            names[i] = f"N{k}"
+            used.add(f"N{k}")
+    return names
 
 
 def _wrap(items: list[str], per_line: int, sep: str) -> str:

@@ -83,6 +83,8 @@ def _table() -> dict[str, FieldType]:
         out["SF" + name] = FieldType("SF" + name, kind, width, False, dt)
         out["MF" + name] = FieldType("MF" + name, kind, width, True, dt)
     out["SFImage"] = FieldType("SFImage", "image", 1, False, np.dtype(np.uint8))
+    # MPEG-4 Conditional.buffer: a list of BIFS commands (scene.Command), run when activated.
+    out["SFCommandBuffer"] = FieldType("SFCommandBuffer", "commands", 1, False, None)
     return out
 
 
@@ -121,7 +123,7 @@ def empty_value(ft: FieldType):
     """The empty value of an MF type (``[]``) or ``None`` for SFNode."""
     if ft.kind == "node":
         return [] if ft.multi else None
-    if ft.kind == "string":
+    if ft.kind in ("string", "commands"):
         return []
     shape = (0,) if ft.width == 1 else (0, ft.width)
     return np.zeros(shape, ft.dtype)
@@ -151,6 +153,11 @@ def coerce(ft: FieldType, value):
         if value is not None and not isinstance(value, Node):
             raise TypeError(f"expected a node or None, got {type(value).__name__}")
         return value
+    if ft.kind == "commands":
+        items = [] if value is None else list(value)
+        if not all(hasattr(c, "kind") and hasattr(c, "target") for c in items):
+            raise TypeError("expected a list of BIFS commands")
+        return items
     if ft.kind == "string":
         if ft.multi:
             if isinstance(value, str):
@@ -213,6 +220,10 @@ def values_equal(ft: FieldType, a, b) -> bool:
         if ft.multi:
             return len(a) == len(b) and all(nodes_equal(x, y) for x, y in zip(a, b))
         return nodes_equal(a, b)
+    if ft.kind == "commands":
+        from .scene import commands_equal  # local import: scene.py imports this module
+
+        return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
     if ft.kind == "string" or (ft.numeric and not ft.multi and ft.width == 1):
         return a == b
     a = np.asarray(a)

@@ -114,6 +114,8 @@ def _parse_bound(s: str) -> float:
 def parse_default(ft: FieldType, text: str):
     """Parse a default value as written in an interface table (a tiny subset of VRML)."""
     text = text.strip()
+    if ft.kind == "commands":
+        return []
     if ft.kind == "node":
         if text not in ("NULL", "[]", ""):
             raise ValueError(f"node default must be NULL or [], got {text!r}")

@@ -159,16 +159,18 @@ class Scene:
         for ba, bb in zip(self.commands, other.commands):
             if ba.time_ms != bb.time_ms or len(ba.commands) != len(bb.commands):
                 return False
-            for ca, cb in zip(ba.commands, bb.commands):
-                if (ca.kind, ca.field, ca.index) != (cb.kind, cb.field, cb.index):
-                    return False
-                if not nodes_equal(ca.target, cb.target):
-                    return False
-                if not _command_values_equal(ca, cb):
-                    return False
+            if not all(commands_equal(ca, cb) for ca, cb in zip(ba.commands, bb.commands)):
+                return False
         return True
 
     __hash__ = None  # mutable
+
+
+def commands_equal(a: Command, b: Command) -> bool:
+    """Same kind, field, index, target (structurally) and value."""
+    if (a.kind, a.field, a.index) != (b.kind, b.field, b.index):
+        return False
+    return nodes_equal(a.target, b.target) and _command_values_equal(a, b)
 
 
 def _command_values_equal(a: Command, b: Command) -> bool:

@@ -21,6 +21,8 @@ def _value(ft, draw, depth, fd):
         if ft.multi:
             return [draw(_node(kinds, depth + 1)) for _ in range(draw(st.integers(0, 2)))]
         return draw(st.one_of(st.none(), _node(kinds, depth + 1)))
+    if ft.kind == "commands":
+        return []   # command buffers: tests/formats/test_bt_dialect.py
     if ft.kind == "string":
         return draw(st.lists(STRINGS, max_size=3)) if ft.multi else draw(STRINGS)
     if ft.kind == "image":

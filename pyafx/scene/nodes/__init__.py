@@ -1,6 +1,7 @@
 """The node interface tables, one module per family. Importing this registers them all."""
 
 from . import core, geometry, texture, morph, dibr, x3d  # noqa: F401  (registration)
+from . import mpeg4  # noqa: F401  (after the hand tables: fills in every other MPEG-4 node)
 from ..node import NODE_TYPES
 
 #: The five nodes of AFX Amendment 1.

@@ -83,15 +83,15 @@ NODE Text : SFGeometryNode [ignored]
   field        SFBool      solid            FALSE
 
 NODE FontStyle : SFFontStyleNode [ignored]
-  field        MFString    family           ["SERIF"]
-  field        SFBool      horizontal       TRUE
-  field        MFString    justify          ["BEGIN"]
-  field        SFString    language         ""
-  field        SFBool      leftToRight      TRUE
-  field        SFFloat     size             1            (0,+I)
-  field        SFFloat     spacing          1            [0,+I)
-  field        SFString    style            "PLAIN"
-  field        SFBool      topToBottom      TRUE
+  exposedField MFString    family           ["SERIF"]
+  exposedField SFBool      horizontal       TRUE
+  exposedField MFString    justify          ["BEGIN"]
+  exposedField SFString    language         ""
+  exposedField SFBool      leftToRight      TRUE
+  exposedField SFFloat     size             1            (0,+I)
+  exposedField SFFloat     spacing          1            [0,+I)
+  exposedField SFString    style            "PLAIN"
+  exposedField SFBool      topToBottom      TRUE
 """
 
 declare(TABLE, family="geometry")

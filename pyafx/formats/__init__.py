@@ -16,6 +16,22 @@ from ..scene.scene import Scene
 TEXT_FORMATS = {".bt": "bt", ".wrl": "vrml", ".vrml": "vrml", ".x3dv": "x3d"}
 
 
+def _xmt():
+    from . import xmt
+
+    return xmt
+
+
+def _x3d_xml():
+    from . import x3d_xml
+
+    return x3d_xml
+
+
+#: XML encodings (name → module getter): XMT-A and X3D XML.
+XML_FORMATS = {"xmt": _xmt, "x3d-xml": _x3d_xml}
+
+
 def format_from_path(path: Path | str) -> str:
     """The format name for a file name (``'bt' 'vrml' 'x3d'`` …)."""
     ext = Path(path).suffix.lower()
@@ -32,7 +48,7 @@ def format_from_path(path: Path | str) -> str:
 
 def _register_codecs() -> None:
     """Import the codecs that register extra extensions (.gltf/.glb, .ply)."""
-    from . import gltf, ply  # noqa: F401  (registration on import)
+    from . import gltf, ply, x3d_xml, xmt  # noqa: F401  (registration on import)
 
 
 def loads(text: str, format: str | None = None, *, filename: str | None = None,
@@ -53,6 +69,8 @@ def loads(text: str, format: str | None = None, *, filename: str | None = None,
     >>> s.roots[0].geometry.size.tolist()
     [1.0, 2.0, 3.0]
     """
+    if format in XML_FORMATS:
+        return XML_FORMATS[format]().loads(text, filename=filename, **options)
     from .vrml import parse
 
     base = Path(filename).parent if filename else None
@@ -78,15 +96,22 @@ def load(path: Path | str, format: str | None = None, *, allow_outside: bool = F
     return scene
 
 
-def dumps(scene: Scene, format: str | None = None) -> str:
-    """Scene → text in ``format`` (default: the format it was read from)."""
+def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False) -> str:
+    """Scene → text in ``format`` (default: the format it was read from).
+
+    ``'bt'`` and ``'xmt'`` write the MPEG-4 form (:func:`pyafx.formats.mpeg4_export.prepare`):
+    parts with no MPEG-4 form are refused unless ``lossy`` (then dropped with warnings).
+    """
+    if format in XML_FORMATS:
+        mod = XML_FORMATS[format]()
+        return mod.dumps(scene, lossy=lossy) if format == "xmt" else mod.dumps(scene)
     from .vrml_write import dumps as _dumps
 
-    return _dumps(scene, format)
+    return _dumps(scene, format, lossy=lossy)
 
 
 def dump(scene: Scene, path: Path | str, format: str | None = None, *,
-         allow_outside: bool = False) -> None:
+         allow_outside: bool = False, lossy: bool = False) -> None:
     """Write a scene to ``path`` atomically (temporary file, then rename).
 
     ``allow_outside`` matters only to writers that read the scene's files (``.ply``
@@ -98,8 +123,8 @@ def dump(scene: Scene, path: Path | str, format: str | None = None, *,
         from . import registry
 
         _register_codecs()
-        registry.dump_extra(scene, path, fmt, allow_outside=allow_outside)
+        registry.dump_extra(scene, path, fmt, allow_outside=allow_outside, lossy=lossy)
         return
-    text = dumps(scene, fmt)
+    text = dumps(scene, fmt, lossy=lossy)
     with atomic_write(path) as f:
         f.write(text)

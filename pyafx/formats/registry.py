@@ -32,8 +32,11 @@ def load_extra(path: Path, fmt: str, **options):
     return loader(path, **options)
 
 
-def dump_extra(scene, path: Path, fmt: str, *, allow_outside: bool = False) -> None:
+def dump_extra(scene, path: Path, fmt: str, *, allow_outside: bool = False, lossy: bool = False) -> None:
     name, _, dumper = _entry(fmt)
     if dumper is None:
         raise FormatError(f"{path}: pyafx can read {name} files but not write them")
-    dumper(scene, path, allow_outside=allow_outside)
+    if fmt in ("xmt", "x3d-xml"):  # the XML encodings take the MPEG-4 export option
+        dumper(scene, path, allow_outside=allow_outside, lossy=lossy)
+    else:
+        dumper(scene, path, allow_outside=allow_outside)

@@ -22,6 +22,7 @@ from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
 from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
+from .mpeg4_export import restore
 from .lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
 #: Node nesting deeper than this is refused (real scenes stay far below it).
@@ -879,4 +880,7 @@ def _zero(ft: FieldType):
 def parse(text: str, filename: str | None = None, format: str | None = None, **options) -> Scene:
     """Parse VRML-family text into a Scene (see :class:`Parser` for options)."""
     p = Parser(text, filename, format, **options)
-    return p.parse()
+    scene = p.parse()
+    if scene.format == "bt":
+        restore(scene)  # one top node and weight-track nodes back to what was written
+    return scene

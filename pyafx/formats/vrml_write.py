@@ -19,33 +19,14 @@ from ..scene.scene import Command, Descriptor, Scene
 _ROW_WRAP = 8       # tuples per line in long MF lists
 _INT_WRAP = 24      # integers per line
 
-#: The InitialObjectDescriptor written for BT files that have none (as GPAC's examples).
-DEFAULT_IOD = Descriptor("InitialObjectDescriptor", [
-    ("objectDescriptorID", "1"),
-    ("ODProfileLevelIndication", "0xFF"),
-    ("sceneProfileLevelIndication", "0xFE"),
-    ("audioProfileLevelIndication", "0xFF"),
-    ("visualProfileLevelIndication", "0xFF"),
-    ("graphicsProfileLevelIndication", "0xFE"),
-    ("esdescr", [Descriptor("ES_Descriptor", [
-        ("es_id", "1"),
-        ("decConfigDescr", Descriptor("DecoderConfigDescriptor", [
-            ("streamType", "3"),
-            ("decSpecificInfo", Descriptor("BIFSConfig", [
-                ("isCommandStream", "true"),
-                ("pixelMetric", "false"),
-                ("pixelWidth", "400"),
-                ("pixelHeight", "400"),
-            ])),
-        ])),
-    ])]),
-])
+from .mpeg4_export import DEFAULT_IOD, prepare  # noqa: E402  (DEFAULT_IOD re-exported)
 
 
 class Writer:
     """Serialise a :class:`Scene` in one dialect (``'bt' 'vrml' 'x3d'``)."""
 
-    def __init__(self, format: str, indent: str = "  "):
+    def __init__(self, format: str, indent: str = "  ", *, lossy: bool = False):
+        self.lossy = lossy
         if format not in ("bt", "vrml", "x3d"):
             raise ValueError(f"unknown text format {format!r} (bt, vrml, x3d)")
         self.format = format
@@ -56,6 +37,11 @@ class Writer:
 
     # ------------------------------------------------------------------ api
     def dumps(self, scene: Scene) -> str:
+        if self.format == "bt":
+            # MPEG-4 form: one top node, X3D-only parts converted, tracks as nodes (MP4Box accepts it)
+            scene, notes = prepare(scene, lossy=self.lossy)
+            for note in notes:
+                warnings.warn(note, stacklevel=3)
         self._assign_names(scene)
         o = self.out
         if self.format == "vrml":
@@ -316,6 +302,9 @@ def _fmt_time(ms: float) -> str:
     return str(int(ms)) if float(ms).is_integer() else repr(float(ms))
 
 
-def dumps(scene: Scene, format: str | None = None) -> str:
-    """Serialise ``scene`` as text; ``format`` defaults to the scene's own."""
-    return Writer(format or scene.format).dumps(scene)
+def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False) -> str:
+    """Serialise ``scene`` as text; ``format`` defaults to the scene's own.
+
+    BT goes through :func:`pyafx.formats.mpeg4_export.prepare` (``lossy``: drop,
+    with warnings, what has no MPEG-4 form instead of refusing the scene)."""
+    return Writer(format or scene.format, lossy=lossy).dumps(scene)

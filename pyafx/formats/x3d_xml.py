@@ -143,4 +143,12 @@ def dump(scene: Scene, path: Path | str, **_options) -> None:
         f.write(text)
 
 
+def _register() -> None:
+    from .registry import register
+
+    register(".x3d", "x3d-xml", load, dump)
+
+
+_register()
+
 __all__ = ["load", "loads", "dump", "dumps"]

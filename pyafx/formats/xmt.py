@@ -43,7 +43,8 @@ from ..scene.fields import coerce
 from ..scene.node import Node
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .vrml import _recursion_room
-from .vrml_write import DEFAULT_IOD, assign_names
+from .mpeg4_export import DEFAULT_IOD, prepare, restore
+from .vrml_write import assign_names
 from .xml_nodes import NodeReader, NodeWriter, _Scope, attr, format_field_text, parse_field_text
 from .xml_safe import Element, parse_xml
 
@@ -90,7 +91,7 @@ def loads(text: str | bytes, *, filename: str | None = None, **_options) -> Scen
                                  part.location(filename))
     if r.use_names and scene.iod is not None:
         _set_bifs_key(scene.iod, "useNames", "true")
-    return scene
+    return restore(scene)
 
 
 class _Reader:
@@ -316,9 +317,12 @@ def load(path: Path | str, **options) -> Scene:
 
 
 # ================================================================== writing
-def dumps(scene: Scene) -> str:
-    """The scene as XMT-A. Write what MP4Box accepts by passing the scene through
-    :func:`pyafx.formats.mpeg4_export.prepare` first (``dump`` does)."""
+def dumps(scene: Scene, *, lossy: bool = False) -> str:
+    """The scene as XMT-A, in the MPEG-4 form of :func:`pyafx.formats.mpeg4_export.prepare`
+    (``lossy``: drop what has no MPEG-4 form, with warnings, instead of refusing)."""
+    scene, notes = prepare(scene, lossy=lossy, fmt="XMT-A")
+    for note in notes:
+        warnings.warn(note, stacklevel=2)
     names = assign_names(scene)
     w = NodeWriter("xmt", names)
     iod = scene.iod or DEFAULT_IOD
@@ -344,9 +348,6 @@ def dumps(scene: Scene) -> str:
         w.out = []
         o.append("  </par>\n")
     o.append(" </Body>\n</XMT-A>\n")
-    if scene.weight_tracks:
-        warnings.warn(f"{len(scene.weight_tracks)} weight track(s) were not written: convert the scene "
-                      f"with pyafx.formats.mpeg4_export.prepare first", stacklevel=2)
     return "".join(o)
 
 
@@ -421,8 +422,8 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
             size.append(f"{k}={attr(str(v))}")
         elif d.type_name == "BIFSConfig" and k in _BIFS_STREAM:
             stream.append(f"{k}={attr(str(v))}")
-        elif d.type_name == "BIFSConfig" and k in ("isCommandStream", "useNames"):
-            continue  # <commandStream> / <Scene USENAMES>
+        elif d.type_name == "BIFSConfig" and k == "isCommandStream":
+            continue  # <commandStream>
         else:
             attrs.append(f"{k}={attr(str(v))}")
     o.append(f"{pad}<{d.type_name}" + "".join(" " + a for a in attrs) + ">\n")
@@ -449,11 +450,19 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
     o.append(f"{pad}</{d.type_name}>\n")
 
 
-def dump(scene: Scene, path: Path | str, **_options) -> None:
+def dump(scene: Scene, path: Path | str, *, lossy: bool = False, **_options) -> None:
     """Write an ``.xmt`` file atomically."""
-    text = dumps(scene)
+    text = dumps(scene, lossy=lossy)
     with atomic_write(Path(path)) as f:
         f.write(text)
 
+
+def _register() -> None:
+    from .registry import register
+
+    register(".xmt", "xmt", load, dump)
+
+
+_register()
 
 __all__ = ["load", "loads", "dump", "dumps", "XMT_NAMESPACE"]

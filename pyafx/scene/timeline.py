@@ -17,9 +17,10 @@ enabled) drives Scalar/Position/Color/Coordinate/Normal/Orientation
 interpolators whose values reach any field of matching type; exposedFields
 forward their new value to further ROUTEs. No VRML97 interpolator outputs
 MFFloat, and the parser rejects ROUTEs between different types, so
-``MorphShape.weights`` can only be driven by another MFFloat exposedField (for
-example another MorphShape's weights); animate weights with commands or
-:class:`WeightTrack`.
+``MorphShape.weights`` is driven through MPEG-4's Valuator (:mod:`.valuator`):
+TimeSensor → CoordinateInterpolator → Valuator ``inMFVec3f`` → ``outMFFloat`` →
+weights, the form weight tracks take in BT and XMT-A; or animate weights with
+commands or :class:`WeightTrack`.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import numpy as np
 from ..errors import ValidationError
 from .node import Node
 from .scene import Command, Route, Scene
+from .valuator import valuator_outputs
 
 INTERPOLATIONS = ("linear", "step", "cubicspline")
 
@@ -432,6 +434,10 @@ def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str],
         for r in by_src.get((id(node), fname), []):
             dst = r.to_node
             fd = dst.decl.fields[r.to_field]
+            if dst.decl.name == "Valuator" and fd.is_event:
+                for out_field, out in valuator_outputs(ov.current(dst), r.to_field, value).items():
+                    queue.append((dst, out_field, out))
+                continue
             if dst.decl.name in _INTERPOLATORS and r.to_field == "set_fraction":
                 v = _interpolate(ov.current(dst), float(value))
                 if v is not None:

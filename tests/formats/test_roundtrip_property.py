@@ -8,19 +8,21 @@ from hypothesis import strategies as st
 import pyafx
 from pyafx.scene.node import NODE_TYPES, Node
 from pyafx.scene.scene import Scene
+from pyafx.formats.mpeg4_export import mpeg4_has
 
 FLOAT32 = st.floats(width=32, allow_nan=False, allow_infinity=False)
 STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc")), max_size=12)
 
 
-def _value(ft, draw, depth, fd):
+def _value(ft, draw, depth, fd, mpeg4=False):
     if ft.kind == "node":
-        kinds = [d for d in NODE_TYPES.values() if fd.ndt is None or fd.ndt in d.ndts]
+        kinds = [d for d in NODE_TYPES.values() if (fd.ndt is None or fd.ndt in d.ndts)
+                 and (not mpeg4 or mpeg4_has(d.name))]
         if depth > 2 or not kinds:
             return [] if ft.multi else None
         if ft.multi:
-            return [draw(_node(kinds, depth + 1)) for _ in range(draw(st.integers(0, 2)))]
-        return draw(st.one_of(st.none(), _node(kinds, depth + 1)))
+            return [draw(_node(kinds, depth + 1, mpeg4)) for _ in range(draw(st.integers(0, 2)))]
+        return draw(st.one_of(st.none(), _node(kinds, depth + 1, mpeg4)))
     if ft.kind == "commands":
         return []   # command buffers: tests/formats/test_bt_dialect.py
     if ft.kind == "string":
@@ -45,25 +47,40 @@ def _value(ft, draw, depth, fd):
 
 
 @st.composite
-def _node(draw, kinds, depth=0):
+def _node(draw, kinds, depth=0, mpeg4=False):
     decl = draw(st.sampled_from(kinds))
     node = Node(decl.name)
     for fd in decl.data_fields():
+        if mpeg4 and not mpeg4_has(decl.name, fd.name):
+            continue
         if draw(st.integers(0, 3)) == 0:   # set about a quarter of the fields
-            node.set(fd.name, _value(fd.type, draw, depth, fd))
+            node.set(fd.name, _value(fd.type, draw, depth, fd, mpeg4))
     return node
 
 
 ROOTS = [d for d in NODE_TYPES.values() if "SF3DNode" in d.ndts]
+#: MPEG-4 scenes (BT): only the nodes and fields of MPEG-4's node tables.
+MPEG4_ROOTS = [d for d in ROOTS if mpeg4_has(d.name)]
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.data_too_large])
-@given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["bt", "vrml", "x3d"]))
+@given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["vrml", "x3d"]))
 def test_dumps_then_loads_gives_the_same_scene(roots, fmt):
     scene = Scene(roots=roots, format=fmt)
     text = pyafx.dumps(scene)
     assert pyafx.loads(text, fmt) == scene
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                   HealthCheck.data_too_large])
+@given(st.lists(_node(MPEG4_ROOTS, mpeg4=True), min_size=1, max_size=3))
+def test_bt_dumps_then_loads_gives_the_same_scene(roots):
+    """BT holds MPEG-4 scenes (X3D-only parts: tests/formats/test_mpeg4_export.py); several
+    roots are written in one top Group and read back as they were."""
+    scene = Scene(roots=roots, format="bt")
+    text = pyafx.dumps(scene)
+    assert pyafx.loads(text, "bt") == scene
 
 
 def test_shared_nodes_written_once_and_stay_shared():

@@ -31,6 +31,8 @@ def test_loads_validates_and_round_trips(path: Path):
     for fmt in ("bt", "vrml", "x3d"):
         if scene.commands and fmt != "bt":
             continue
+        if fmt == "bt" and path.suffix == ".x3dv":
+            continue  # X3D → MPEG-4 conversions change the scene: tests/formats/test_mpeg4_export.py
         again = pyafx.loads(pyafx.dumps(scene, fmt), fmt, filename=str(path))
         assert again == scene, fmt
 

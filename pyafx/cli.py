@@ -156,15 +156,19 @@ def validate(file: str, allow_outside: bool) -> None:
 @click.argument("input", type=click.Path(dir_okay=False))
 @click.argument("output", type=click.Path(dir_okay=False))
 @allow_outside_option
-def convert(input: str, output: str, allow_outside: bool) -> None:
-    """Convert INPUT to OUTPUT; formats from the extensions (.bt .wrl .x3dv ...)."""
+@click.option("--lossy", is_flag=True,
+              help="MPEG-4 outputs (.bt .xmt): drop, with a warning each, what has no MPEG-4 form "
+                   "instead of refusing the scene.")
+def convert(input: str, output: str, allow_outside: bool, lossy: bool) -> None:
+    """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
+    .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb, and .ply (output only)."""
     from . import dump
     from .formats import format_from_path
 
     format_from_path(output)  # refuse unknown extensions before any work
     scene = load_scene(input, allow_outside)
     with reported_warnings():
-        dump(scene, output, allow_outside=allow_outside)
+        dump(scene, output, allow_outside=allow_outside, lossy=lossy)
     click.echo(f"wrote {output}")
 
 

@@ -129,7 +129,8 @@ def prepare(scene: Scene, *, lossy: bool = False, fmt: str = "BT") -> tuple[Scen
     >>> [r.type_name for r in out.roots], out.roots[0].def_name, len(out.roots[0].children), warns
     (['Group'], 'PYAFX_ROOTS', 2, [])
     """
-    scene = copy.deepcopy(scene)
+    # node types are shared, never copied (equality compares them by identity)
+    scene = copy.deepcopy(scene, {id(d): d for d in NODE_TYPES.values()})
     warnings: list[str] = []
     problems: list[str] = []
     _Converter(scene, warnings, problems, lossy).run()

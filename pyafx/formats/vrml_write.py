@@ -308,3 +308,16 @@ def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False) -> st
     BT goes through :func:`pyafx.formats.mpeg4_export.prepare` (``lossy``: drop,
     with warnings, what has no MPEG-4 form instead of refusing the scene)."""
     return Writer(format or scene.format, lossy=lossy).dumps(scene)
+
+
+def dump(scene: Scene, path, *, format: str | None = None, allow_outside: bool = False,
+         lossy: bool = False) -> None:
+    """Write ``scene`` as text to ``path`` atomically (temporary file, then rename).
+
+    ``allow_outside`` is accepted for the codec contract; writing text reads no files.
+    """
+    from ..io import atomic_write
+
+    text = dumps(scene, format, lossy=lossy)
+    with atomic_write(path) as f:
+        f.write(text)

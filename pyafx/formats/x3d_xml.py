@@ -34,7 +34,8 @@ from .xml_safe import Element, parse_xml
 X3D_NAMESPACES = {"http://www.web3d.org/specifications/x3d", "http://www.web3d.org/specifications/x3d-namespace"}
 
 
-def loads(text: str | bytes, *, filename: str | None = None, **_options) -> Scene:
+def loads(text: str | bytes, *, format: str | None = None, filename: str | None = None,
+          allow_outside: bool = False, **_options) -> Scene:
     """Parse X3D XML text into a :class:`~pyafx.scene.scene.Scene` (``format='x3d'``)."""
     root = parse_xml(text, filename)
     if root.tag != "X3D":
@@ -93,15 +94,16 @@ def _scene_child(reader: NodeReader, el: Element, scope: _Scope, scene: Scene) -
             scene.roots.append(node)
 
 
-def load(path: Path | str, **options) -> Scene:
+def load(path: Path | str, *, format: str | None = None, allow_outside: bool = False,
+         **options) -> Scene:
     """Read an ``.x3d`` file."""
     path = Path(path)
-    scene = loads(read_bytes(path), filename=str(path), **options)
+    scene = loads(read_bytes(path), filename=str(path), allow_outside=allow_outside, **options)
     scene.path = path
     return scene
 
 
-def dumps(scene: Scene) -> str:
+def dumps(scene: Scene, *, format: str | None = None) -> str:
     """The scene as X3D XML. Timed BIFS commands and weight tracks cannot be expressed
     in X3D; they are dropped with a warning (as for ``.x3dv``)."""
     version = scene.x3d_version or "3.0"
@@ -136,19 +138,13 @@ def dumps(scene: Scene) -> str:
     return "".join(o)
 
 
-def dump(scene: Scene, path: Path | str, **_options) -> None:
+def dump(scene: Scene, path: Path | str, *, format: str | None = None,
+         allow_outside: bool = False) -> None:
     """Write an ``.x3d`` file atomically."""
     text = dumps(scene)
     with atomic_write(Path(path)) as f:
         f.write(text)
 
 
-def _register() -> None:
-    from .registry import register
-
-    register(".x3d", "x3d-xml", load, dump)
-
-
-_register()
 
 __all__ = ["load", "loads", "dump", "dumps"]

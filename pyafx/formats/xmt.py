@@ -66,7 +66,8 @@ _BIFS_SIZE = ("pixelWidth", "pixelHeight")
 
 
 # ================================================================== reading
-def loads(text: str | bytes, *, filename: str | None = None, **_options) -> Scene:
+def loads(text: str | bytes, *, format: str | None = None, filename: str | None = None,
+          allow_outside: bool = False, **_options) -> Scene:
     """Parse XMT-A text into a :class:`~pyafx.scene.scene.Scene` (``format='bt'``: the
     same MPEG-4 scene model BT has, so ``dumps(scene, 'bt')`` writes it as BT)."""
     root = parse_xml(text, filename)
@@ -308,16 +309,17 @@ def _set_bifs_key(iod: Descriptor, key: str, value: str) -> None:
     cfg.items = [(k, v) for k, v in cfg.items if k.lower() != key.lower()] + [(key, value)]
 
 
-def load(path: Path | str, **options) -> Scene:
+def load(path: Path | str, *, format: str | None = None, allow_outside: bool = False,
+         **options) -> Scene:
     """Read an ``.xmt`` file."""
     path = Path(path)
-    scene = loads(read_bytes(path), filename=str(path), **options)
+    scene = loads(read_bytes(path), filename=str(path), allow_outside=allow_outside, **options)
     scene.path = path
     return scene
 
 
 # ================================================================== writing
-def dumps(scene: Scene, *, lossy: bool = False) -> str:
+def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> str:
     """The scene as XMT-A, in the MPEG-4 form of :func:`pyafx.formats.mpeg4_export.prepare`
     (``lossy``: drop what has no MPEG-4 form, with warnings, instead of refusing)."""
     scene, notes = prepare(scene, lossy=lossy, fmt="XMT-A")
@@ -450,19 +452,13 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
     o.append(f"{pad}</{d.type_name}>\n")
 
 
-def dump(scene: Scene, path: Path | str, *, lossy: bool = False, **_options) -> None:
+def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_outside: bool = False,
+         lossy: bool = False) -> None:
     """Write an ``.xmt`` file atomically."""
     text = dumps(scene, lossy=lossy)
     with atomic_write(Path(path)) as f:
         f.write(text)
 
 
-def _register() -> None:
-    from .registry import register
-
-    register(".xmt", "xmt", load, dump)
-
-
-_register()
 
 __all__ = ["load", "loads", "dump", "dumps", "XMT_NAMESPACE"]

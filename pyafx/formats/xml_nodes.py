@@ -515,6 +515,8 @@ class NodeWriter:
         self.indent = indent
         self.written: set[int] = set()
         self.out: list[str] = []
+        #: MF fields written empty while their default is not (GPAC's XMT reader skips them).
+        self.empty_fields: list[str] = []
 
     def node(self, node: Node, level: int, container: str | None = None) -> None:
         """Append ``node`` at indentation ``level``; ``container`` is the X3D
@@ -538,6 +540,8 @@ class NodeWriter:
                     kids.append((fd, v if fd.type.multi else [v]))
                 continue
             text = format_field_text(fd.type, fd, v, enum_names=self.style == "x3d")
+            if not text and fd.type.multi:
+                self.empty_fields.append(f"{node.label()}.{fd.name}")
             attrs.append(f" {fd.name}={attr(text)}")
         if not kids:
             o.append(head + "".join(attrs) + "/>\n")

@@ -68,7 +68,7 @@ _BIFS_SIZE = ("pixelWidth", "pixelHeight")
 # ================================================================== reading
 def loads(text: str | bytes, *, format: str | None = None, filename: str | None = None,
           allow_outside: bool = False, **_options) -> Scene:
-    """Parse XMT-A text into a :class:`~pyafx.scene.scene.Scene` (``format='bt'``: the
+    """Parse XMT-A text into a :class:`~pyafx.scene.scene.Scene` (``format='xmt'``; the
     same MPEG-4 scene model BT has, so ``dumps(scene, 'bt')`` writes it as BT)."""
     root = parse_xml(text, filename)
     if root.tag != "XMT-A":
@@ -77,7 +77,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
     ns = root.attrib.get("xmlns")
     if ns is not None and ns != XMT_NAMESPACE:
         raise ParseError(f"<XMT-A> in namespace {ns!r}, not {XMT_NAMESPACE!r}", root.location(filename))
-    scene = Scene(format="bt", path=Path(filename) if filename else None)
+    scene = Scene(format="xmt", path=Path(filename) if filename else None)
     r = _Reader(filename, scene)
     with _recursion_room(4000):
         for part in root.children:
@@ -350,6 +350,10 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
         w.out = []
         o.append("  </par>\n")
     o.append(" </Body>\n</XMT-A>\n")
+    if w.empty_fields:
+        warnings.warn(f"{len(w.empty_fields)} empty list field(s) written whose default is not empty "
+                      f"({', '.join(w.empty_fields[:3])}): GPAC's XMT reader ignores an empty attribute, "
+                      f"so MP4Box reads the default there; BT keeps them", stacklevel=2)
     return "".join(o)
 
 

@@ -91,7 +91,8 @@ class Scene:
     commands : list of CommandBlock
         Timed BIFS commands (BT), sorted by time as read.
     format : str
-        ``'bt'``, ``'vrml'`` or ``'x3d'`` (the dialect it was read from).
+        ``'bt'``, ``'vrml'`` or ``'x3d'`` (the dialect it was read from; X3D XML
+        files read as ``'x3d'``), ``'xmt'`` for XMT-A.
     path : Path or None
         The file it came from (URLs resolve relative to its folder).
     x3d_version, profile, components, metas :

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import pyafx
@@ -119,5 +119,12 @@ def test_random_mpeg4_scenes_survive_mp4box(mp4box, tmp_path_factory, roots, fmt
     from pyafx.scene.scene import Scene
 
     scene = Scene(roots=roots, format="bt")
+    if fmt == "xmt":
+        # GPAC's XMT reader skips empty attributes (an empty list field reads as its
+        # default); pyafx warns when it writes one (docs/mpeg4-export.md)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            pyafx.dumps(scene, "xmt", lossy=True)
+        assume(not any("empty list field" in str(w.message) for w in caught))
     back = _round_trip(mp4box, scene, fmt, tmp_path_factory.mktemp("h"))
     assert back == scene

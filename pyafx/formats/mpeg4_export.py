@@ -137,6 +137,11 @@ def prepare(scene: Scene, *, lossy: bool = False, fmt: str = "BT") -> tuple[Scen
     if problems and not lossy:
         raise ConversionError(problems, fmt)
     warnings.extend(problems)
+    odd = [b.time_ms for b in scene.commands if not float(b.time_ms).is_integer()]
+    if odd:
+        warnings.append(f"{len(odd)} command time(s) are not whole milliseconds (first: AT {odd[0]!r}); "
+                        f"the BIFS stream of the default descriptor counts whole milliseconds "
+                        f"(timeStampResolution 1000), so MP4Box truncates them")
     _tracks_to_nodes(scene, warnings)
     if (len(scene.roots) != 1 or scene.roots[0].type_name not in TOP_NODES) and all(
             "SF3DNode" in r.decl.ndts for r in scene.roots):

@@ -147,3 +147,11 @@ def test_gltf_to_mpeg4_to_gltf_keeps_every_animation(path, fmt, tmp_path):
             p_ref = evaluate(scene_at(src, t_s).find(name)).geometry.coord.point
             p_mp4 = evaluate(scene_at(chain, t_s).find(name)).geometry.coord.point
             assert np.max(np.abs(p_ref - p_mp4)) <= 2e-4
+
+
+def test_fractional_command_times_are_written_exactly_with_a_warning():
+    s = pyafx.loads("Group { children [ DEF M MorphShape { targetShapes [Shape {}] weights [0] } ] }\n"
+                    "AT 41.5 { REPLACE M.weights BY [1] }", "bt")
+    text, warns = _bt(s)
+    assert "AT 41.5" in text and any("not whole milliseconds" in w for w in warns)
+    assert pyafx.loads(text, "bt").commands[0].time_ms == 41.5

@@ -166,13 +166,22 @@ class _Converter:
         s = self.scene
         s.roots = [r for r in (self.node(n, n.label()) for n in s.roots) if r is not None]
         for block in s.commands:
+            kept_commands = []
             for c in block.commands:
                 if isinstance(c.value, Node):
                     c.value = self.node(c.value, f"AT {block.time_ms:g}/{c.value.label()}")
                 elif isinstance(c.value, list) and c.value and isinstance(c.value[0], Node):
                     c.value = [v for v in (self.node(n, n.label()) for n in c.value) if v is not None]
                 if c.target is not None:
-                    c.target = self.done.get(id(c.target), c.target)
+                    target = self.done.get(id(c.target), c.target)
+                    if target is None or (c.field and not mpeg4_has(target.type_name, c.field)):
+                        self._loss(f"AT {block.time_ms:g}: {c.kind} {c.target.label()}"
+                                   f"{'.' + c.field if c.field else ''}", "its target has no MPEG-4 form")
+                        continue
+                    c.target = target
+                kept_commands.append(c)
+            block.commands = kept_commands
+        s.commands = [b for b in s.commands if b.commands]
         kept = []
         for r in s.routes:
             a, b = self.done.get(id(r.from_node), r.from_node), self.done.get(id(r.to_node), r.to_node)

@@ -155,3 +155,16 @@ def test_fractional_command_times_are_written_exactly_with_a_warning():
     text, warns = _bt(s)
     assert "AT 41.5" in text and any("not whole milliseconds" in w for w in warns)
     assert pyafx.loads(text, "bt").commands[0].time_ms == 41.5
+
+
+def test_commands_on_parts_without_mpeg4_form_are_listed_too():
+    from pyafx.scene.scene import Command, CommandBlock
+
+    s = pyafx.loads("#X3D V3.0 utf8\nTransform { children Shape { geometry DEF Q IndexedQuadSet { index [0 1 2 3] } } }",
+                    "x3d")
+    q = s.roots[0].children[0].geometry
+    s.commands = [CommandBlock(10.0, [Command("replace_field", q, "index", None, np.array([0, 1, 2, 3]))])]
+    with pytest.raises(ConversionError, match="AT 10: replace_field IndexedQuadSet 'Q'.index"):
+        pyafx.dumps(s, "bt")
+    text, warns = _bt(s, lossy=True)
+    assert "AT 10" not in text and "coordIndex [0 1 2 3 -1]" in text and len(warns) == 1

@@ -19,12 +19,13 @@ Everything reads the node tables (:mod:`pyafx.scene.nodes`); nothing here is per
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass, field
 from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ..errors import ParseError
+from ..errors import FormatError, ParseError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string, values_equal
 from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
@@ -97,6 +98,12 @@ def parse_field_text(ft: FieldType, fd: FieldDecl | None, text: str):
         return vals[0]
     if ft.kind == "int" and fd is not None and fd.enum is not None and '"' in text:
         return coerce(ft, [fd.enum.decode(s) for s in parse_field_text(_MFSTRING, None, text)])
+    if ft.kind == "int" and ft.multi and _PLAIN_INTS.fullmatch(text) and not re.search(r"(^|[\s,+-])0\d", text):
+        arr = _plain_floats(text)   # exact for |v| < 2**53
+        if arr is not None and np.all(np.mod(arr, 1) == 0):
+            if arr.size and (arr.min() < -2**31 or arr.max() >= 2**31):
+                raise ValueError(f"{ft.name} value does not fit in 32 bits")
+            return arr.astype(np.int32)
     if ft.kind in ("int", "image"):
         vals = [_int(w) for w in text.replace(",", " ").split()]
         if ft.kind == "image":
@@ -106,9 +113,11 @@ def parse_field_text(ft: FieldType, fd: FieldDecl | None, text: str):
                 raise ValueError(f"{ft.name} needs one integer, found {len(vals)}")
             return vals[0]
         return coerce(ft, np.array(vals, dtype=np.int64))
-    words = text.replace(",", " ").split()
+    arr = _plain_floats(text) if ft.multi else None
+    words = text.replace(",", " ").split() if arr is None else []
     try:
-        arr = np.array([float(w) for w in words], dtype=np.float64)
+        if arr is None:
+            arr = np.array([float(w) for w in words], dtype=np.float64)
     except ValueError:
         bad = next(w for w in words if not _is_float(w))
         raise ValueError(f"{ft.name} needs numbers, found {bad!r}") from None
@@ -120,6 +129,25 @@ def parse_field_text(ft: FieldType, fd: FieldDecl | None, text: str):
     if arr.size % ft.width:
         raise ValueError(f"{ft.name} needs a multiple of {ft.width} numbers, found {arr.size}")
     return coerce(ft, arr)
+
+
+_PLAIN = re.compile(r"[0-9eE.+\-\s,]*")
+_PLAIN_INTS = re.compile(r"[0-9+\-\s,]*")
+
+
+def _plain_floats(text: str) -> np.ndarray | None:
+    """Plain decimal numbers in one numpy call (big DIBR / mesh arrays), else None."""
+    if _PLAIN.fullmatch(text) is None:
+        return None
+    chunk = text.replace(",", " ")
+    if not chunk.strip():
+        return np.zeros(0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            return np.fromstring(chunk, dtype=np.float64, sep=" ")
+        except (DeprecationWarning, ValueError):
+            return None
 
 
 def _is_float(w: str) -> bool:
@@ -494,8 +522,17 @@ def infer_container(parent_decl, child: Node) -> str | None:
 
 
 # ---------------------------------------------------------------------- writing
+_NOT_XML = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
 def attr(text: str) -> str:
-    """XML attribute value text, double-quoted (newlines and tabs kept as character refs)."""
+    """XML attribute value text, double-quoted (newlines and tabs kept as character refs).
+
+    ``ValueError`` for characters XML 1.0 cannot hold at all (controls, U+FFFE ...).
+    """
+    bad = _NOT_XML.search(text)
+    if bad:
+        raise ValueError(f"character U+{ord(bad.group()):04X} cannot be written in XML")
     return '"' + escape(text, {'"': "&quot;", "\n": "&#10;", "\r": "&#13;", "\t": "&#9;"}) + '"'
 
 
@@ -542,7 +579,10 @@ class NodeWriter:
             text = format_field_text(fd.type, fd, v, enum_names=self.style == "x3d")
             if not text and fd.type.multi:
                 self.empty_fields.append(f"{node.label()}.{fd.name}")
-            attrs.append(f" {fd.name}={attr(text)}")
+            try:
+                attrs.append(f" {fd.name}={attr(text)}")
+            except ValueError as e:
+                raise FormatError(f"{e} (use .bt, .wrl or .x3dv)", path=f"{node.label()}.{fd.name}") from None
         if not kids:
             o.append(head + "".join(attrs) + "/>\n")
             return

@@ -1,6 +1,8 @@
 """Property: for random valid scenes built from the node tables, loads(dumps(scene)) == scene,
 in every text dialect."""
 
+import warnings
+
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -11,7 +13,8 @@ from pyafx.scene.scene import Scene
 from pyafx.formats.mpeg4_export import mpeg4_has
 
 FLOAT32 = st.floats(width=32, allow_nan=False, allow_infinity=False)
-STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc")), max_size=12)
+STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc"),
+                                         blacklist_characters="\ufffe\uffff"), max_size=12)
 
 
 def _value(ft, draw, depth, fd, mpeg4=False):
@@ -65,7 +68,7 @@ MPEG4_ROOTS = [d for d in ROOTS if mpeg4_has(d.name)]
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.data_too_large])
-@given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["vrml", "x3d"]))
+@given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["vrml", "x3d", "x3d-xml"]))
 def test_dumps_then_loads_gives_the_same_scene(roots, fmt):
     scene = Scene(roots=roots, format=fmt)
     text = pyafx.dumps(scene)
@@ -74,13 +77,15 @@ def test_dumps_then_loads_gives_the_same_scene(roots, fmt):
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.data_too_large])
-@given(st.lists(_node(MPEG4_ROOTS, mpeg4=True), min_size=1, max_size=3))
-def test_bt_dumps_then_loads_gives_the_same_scene(roots):
-    """BT holds MPEG-4 scenes (X3D-only parts: tests/formats/test_mpeg4_export.py); several
-    roots are written in one top Group and read back as they were."""
+@given(st.lists(_node(MPEG4_ROOTS, mpeg4=True), min_size=1, max_size=3), st.sampled_from(["bt", "xmt"]))
+def test_bt_dumps_then_loads_gives_the_same_scene(roots, fmt):
+    """BT and XMT-A hold MPEG-4 scenes (X3D-only parts: tests/formats/test_mpeg4_export.py);
+    several roots are written in one top Group and read back as they were."""
     scene = Scene(roots=roots, format="bt")
-    text = pyafx.dumps(scene)
-    assert pyafx.loads(text, "bt") == scene
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # XMT: empty list fields (a GPAC limit, not ours)
+        text = pyafx.dumps(scene, fmt)
+    assert pyafx.loads(text, fmt) == scene
 
 
 def test_shared_nodes_written_once_and_stay_shared():

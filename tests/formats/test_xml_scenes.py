@@ -114,3 +114,19 @@ def test_xml_formats_load_validate_convert_and_render(tmp_path):
     assert pyafx.check(s).ok
     img = pyafx.render(s, size=(32, 24))
     assert img.shape == (24, 32, 4) and np.ptp(img[..., :3]) > 0.1
+
+
+def test_characters_xml_cannot_hold_are_refused_naming_the_field(tmp_path):
+    from pyafx.errors import FormatError
+    from pyafx.scene.node import Node
+    from pyafx.scene.scene import Scene
+
+    s = Scene(roots=[Node("WorldInfo", def_name="W", title="a\ufffeb")], format="x3d")
+    for fmt in ("x3d-xml", "xmt"):
+        with pytest.raises(FormatError, match=r"WorldInfo 'W'.title: character U\+FFFE cannot be written in XML"):
+            pyafx.dumps(s, fmt)
+    with pytest.raises(FormatError):
+        pyafx.dump(s, tmp_path / "w.x3d")
+    assert not (tmp_path / "w.x3d").exists()
+    s.roots[0].title = 'x\ny\t"q" <&>'
+    assert x3d_xml.loads(x3d_xml.dumps(s)) == s

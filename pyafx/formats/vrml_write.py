@@ -19,33 +19,14 @@ from ..scene.scene import Command, Descriptor, Scene
 _ROW_WRAP = 8       # tuples per line in long MF lists
 _INT_WRAP = 24      # integers per line
 
-#: The InitialObjectDescriptor written for BT files that have none (as GPAC's examples).
-DEFAULT_IOD = Descriptor("InitialObjectDescriptor", [
-    ("objectDescriptorID", "1"),
-    ("ODProfileLevelIndication", "0xFF"),
-    ("sceneProfileLevelIndication", "0xFE"),
-    ("audioProfileLevelIndication", "0xFF"),
-    ("visualProfileLevelIndication", "0xFF"),
-    ("graphicsProfileLevelIndication", "0xFE"),
-    ("esdescr", [Descriptor("ES_Descriptor", [
-        ("es_id", "1"),
-        ("decConfigDescr", Descriptor("DecoderConfigDescriptor", [
-            ("streamType", "3"),
-            ("decSpecificInfo", Descriptor("BIFSConfig", [
-                ("isCommandStream", "true"),
-                ("pixelMetric", "false"),
-                ("pixelWidth", "400"),
-                ("pixelHeight", "400"),
-            ])),
-        ])),
-    ])]),
-])
+from .mpeg4_export import DEFAULT_IOD, prepare  # noqa: E402  (DEFAULT_IOD re-exported)
 
 
 class Writer:
     """Serialise a :class:`Scene` in one dialect (``'bt' 'vrml' 'x3d'``)."""
 
-    def __init__(self, format: str, indent: str = "  "):
+    def __init__(self, format: str, indent: str = "  ", *, lossy: bool = False):
+        self.lossy = lossy
         if format not in ("bt", "vrml", "x3d"):
             raise ValueError(f"unknown text format {format!r} (bt, vrml, x3d)")
         self.format = format
@@ -56,6 +37,11 @@ class Writer:
 
     # ------------------------------------------------------------------ api
     def dumps(self, scene: Scene) -> str:
+        if self.format == "bt":
+            # MPEG-4 form: one top node, X3D-only parts converted, tracks as nodes (MP4Box accepts it)
+            scene, notes = prepare(scene, lossy=self.lossy)
+            for note in notes:
+                warnings.warn(note, stacklevel=3)
         self._assign_names(scene)
         o = self.out
         if self.format == "vrml":
@@ -96,32 +82,7 @@ class Writer:
 
     # -------------------------------------------------------------- naming
     def _assign_names(self, scene: Scene) -> None:
-        """Name every node that is referenced twice, or by a ROUTE/command."""
-        counts: dict[int, int] = {}
-        nodes: dict[int, Node] = {}
-        stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
-                                      if isinstance(c.value, Node)]
-        while stack:
-            n = stack.pop()
-            if n is None:
-                continue
-            counts[id(n)] = counts.get(id(n), 0) + 1
-            nodes[id(n)] = n
-            if counts[id(n)] == 1:
-                stack.extend(c for _, _, c in n.children_nodes())
-        need = {i for i, c in counts.items() if c > 1}
-        need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
-        need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
-        used = {n.def_name for n in nodes.values() if n.def_name}
-        k = 0
-        for i, n in nodes.items():
-            if n.def_name:
-                self.names[i] = n.def_name
-            elif i in need:
-                while f"N{k}" in used:
-                    k += 1
-                self.names[i] = f"N{k}"
-                used.add(f"N{k}")
+        self.names = assign_names(scene)
 
     def _name(self, node: Node) -> str:
         return self.names.get(id(node)) or node.def_name or "UNNAMED"
@@ -287,6 +248,38 @@ class Writer:
             o.append(str(v))
 
 
+def assign_names(scene: Scene) -> dict[int, str]:
+    """DEF names to write, by node id: every named node keeps its name; every node
+    referenced twice, or by a ROUTE or command, without one gets ``N0``, ``N1``, …"""
+    names: dict[int, str] = {}
+    counts: dict[int, int] = {}
+    nodes: dict[int, Node] = {}
+    stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
+                                  if isinstance(c.value, Node)]
+    while stack:
+        n = stack.pop()
+        if n is None:
+            continue
+        counts[id(n)] = counts.get(id(n), 0) + 1
+        nodes[id(n)] = n
+        if counts[id(n)] == 1:
+            stack.extend(c for _, _, c in n.children_nodes())
+    need = {i for i, c in counts.items() if c > 1}
+    need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
+    need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
+    used = {n.def_name for n in nodes.values() if n.def_name}
+    k = 0
+    for i, n in nodes.items():
+        if n.def_name:
+            names[i] = n.def_name
+        elif i in need:
+            while f"N{k}" in used:
+                k += 1
+            names[i] = f"N{k}"
+            used.add(f"N{k}")
+    return names
+
+
 def _wrap(items: list[str], per_line: int, sep: str) -> str:
     if len(items) <= per_line:
         return sep.join(items)
@@ -309,18 +302,22 @@ def _fmt_time(ms: float) -> str:
     return str(int(ms)) if float(ms).is_integer() else repr(float(ms))
 
 
-def dumps(scene: Scene, format: str | None = None) -> str:
-    """Serialise ``scene`` as text; ``format`` defaults to the scene's own."""
-    return Writer(format or scene.format).dumps(scene)
+def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False) -> str:
+    """Serialise ``scene`` as text; ``format`` defaults to the scene's own.
+
+    BT goes through :func:`pyafx.formats.mpeg4_export.prepare` (``lossy``: drop,
+    with warnings, what has no MPEG-4 form instead of refusing the scene)."""
+    return Writer(format or scene.format, lossy=lossy).dumps(scene)
 
 
-def dump(scene: Scene, path, *, format: str | None = None, allow_outside: bool = False) -> None:
+def dump(scene: Scene, path, *, format: str | None = None, allow_outside: bool = False,
+         lossy: bool = False) -> None:
     """Write ``scene`` as text to ``path`` atomically (temporary file, then rename).
 
     ``allow_outside`` is accepted for the codec contract; writing text reads no files.
     """
     from ..io import atomic_write
 
-    text = dumps(scene, format)
+    text = dumps(scene, format, lossy=lossy)
     with atomic_write(path) as f:
         f.write(text)

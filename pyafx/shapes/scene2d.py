@@ -85,7 +85,7 @@ def _bifs_config(iod) -> Descriptor | None:
 def scene_size_2d(scene: Scene) -> tuple[bool, tuple[int, int] | None]:
     """``(pixel_metric, (width_px, height_px) or None)`` from the scene's BIFSConfig.
 
-    No BIFSConfig: pixel metric (the MPEG-4 2D default of GPAC's files), no size.
+    No BIFSConfig: pixel metric, no size; a BIFSConfig without ``pixelMetric``: FALSE.
 
     Examples
     --------
@@ -98,7 +98,9 @@ def scene_size_2d(scene: Scene) -> tuple[bool, tuple[int, int] | None]:
     cfg = _bifs_config(scene.iod) if scene.iod is not None else None
     if cfg is None:
         return True, None
-    metric = str(cfg.get("pixelMetric", "true")).strip().lower() in ("true", "1")
+    # a BIFSConfig that leaves pixelMetric out has it FALSE (the bit's zero), as GPAC's
+    # bifs-2D-shapes-pointset2D.bt, whose points at ±0.25 are normalised, shows
+    metric = str(cfg.get("pixelMetric", "false")).strip().lower() in ("true", "1")
     try:
         w, h = int(str(cfg.get("pixelWidth", "0"))), int(str(cfg.get("pixelHeight", "0")))
     except ValueError:

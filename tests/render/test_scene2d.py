@@ -195,3 +195,12 @@ def test_image_texture_covers_the_rectangle_upright(tmp_path):
     # the rectangle spans columns/rows 10..29; 12 and 27 lie well inside each quadrant
     assert _is(img, 12, 12, (1, 0, 0)) and _is(img, 12, 27, (0, 1, 0))
     assert _is(img, 27, 12, (0, 0, 1)) and _is(img, 27, 27, (1, 1, 1))
+
+
+def test_bifs_config_without_pixel_metric_is_normalised():
+    from pyafx.shapes.scene2d import scene_size_2d
+
+    iod = _iod(True, 40, 20).replace("pixelMetric true ", "")
+    s = pyafx.loads(iod + "OrderedGroup { children [ Transform2D { } ] }", format="bt")
+    assert scene_size_2d(s) == (False, (40, 20))
+    assert scene_size_2d(pyafx.loads("OrderedGroup { children [ Transform2D { } ] }", format="bt")) == (True, None)

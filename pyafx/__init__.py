@@ -18,8 +18,12 @@ from .scene.node import Node
 from .scene.scene import Scene
 from .scene.validate import validate, check
 from . import render  # a callable package: pyafx.render(scene, ...) -> (H, W, 4) image
+from . import view  # a callable package: pyafx.view(scene) opens the browser viewer
+
+# a notebook shows a Scene as the live viewer, with a rendered PNG as fallback
+Scene._repr_html_ = lambda self: view.repr_html(self)
 
 __version__ = "0.1.0"
 
-__all__ = ["load", "loads", "dump", "dumps", "validate", "check", "render", "Node", "Scene",
+__all__ = ["load", "loads", "dump", "dumps", "validate", "check", "render", "view", "Node", "Scene",
            "PyafxError", "ParseError", "ValidationError", "ValidationErrors", "__version__"]

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 
 #: Modules under pyafx.commands that add subcommands.
-MODULES: list[str] = ["render", "morph", "dibr"]
+MODULES: list[str] = ["render", "morph", "dibr", "view"]
 
 
 def registrars():

@@ -408,7 +408,7 @@ function status(msg) { document.getElementById('status').textContent = msg; }
 function fillPanel(f) {
   const time = document.getElementById('time');
   time.max = String(f.duration_s);
-  time.step = String(Math.max(f.duration_s / 500, 0.001));
+  time.step = 'any';
   time.addEventListener('input', () => setTime(parseFloat(time.value)));
   document.getElementById('play').addEventListener('click', () => {
     state.playing = !state.playing;
@@ -519,6 +519,8 @@ window.pyafx = {
   setBackground(bg) { state.background = bg; draw(); },
   setTime,
   setWeight,
+  idle() { return state.loading || Promise.resolve(); },
+  setCameraRaw(c) { setCamera(c, true); draw(); },
   draw,
   timeDraw(n) { const gl = renderer.getContext(); const px = new Uint8Array(4); draw(); gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
     const t = performance.now(); for (let i = 0; i < n; i++) { draw(); gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px); }

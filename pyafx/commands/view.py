@@ -1,0 +1,39 @@
+"""``pyafx view``: the scene in the browser viewer (a local, token-protected server)."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+
+def register(main: click.Group) -> None:
+    @main.command()
+    @click.argument("scene_file", type=click.Path(dir_okay=False))
+    @click.option("--port", default=0, show_default=True, type=click.IntRange(0, 65535),
+                  help="Port on 127.0.0.1 (0: a free one).")
+    @click.option("--no-browser", is_flag=True, help="Print the URL only; do not open a browser.")
+    @click.option("--time", "time_s", default=0.0, show_default=True, help="Scene time to start at (s).")
+    @click.option("--allow-outside", is_flag=True, help="Let the scene read files outside its folder tree.")
+    def view(scene_file, port, no_browser, time_s, allow_outside):
+        """Show SCENE_FILE in the browser (WebGL2), served on 127.0.0.1 with a token; Ctrl-C stops."""
+        import webbrowser
+
+        from .. import load
+        from ..cli import reported_warnings
+        from ..errors import RenderError
+        from ..view.server import ViewServer
+
+        if not math.isfinite(time_s):
+            raise RenderError(f"--time must be a finite number of seconds, got {time_s}")
+        scene = load(scene_file, allow_outside=allow_outside)
+        srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s)
+        with reported_warnings(also=lambda: scene.warnings):
+            srv.frame(time_s)       # decode once now: the page's first request is answered at once
+        click.echo(f"pyafx view: {srv.url}  (Ctrl-C stops)", err=False)
+        if not no_browser:
+            webbrowser.open(srv.url)
+        try:
+            srv.serve_forever()
+        except KeyboardInterrupt:
+            click.echo("pyafx view: stopped")

@@ -1,0 +1,183 @@
+"""The viewer in a real headless Chromium, checked against pyafx's CPU renderer.
+
+Every bundled example is shown at a fixed camera and time (set through the page's
+``window.pyafx`` hook) and its screenshot is compared with :func:`pyafx.render` of the
+same camera: meshes and MultiTexture PSNR >= 30 dB; DIBR silhouette IoU >= 0.98 and
+PSNR >= 25 dB. The weight sliders and the time scrubber are driven as a user would
+(``input`` events on the page's controls) and compared with ``morph.evaluate`` and
+``render(time=t)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pyafx
+from pyafx.render.animate import orbit_camera
+from pyafx.render.scene import choose_camera
+from pyafx.view.server import ViewServer
+
+from .conftest import Page, psnr, quantise
+
+EXAMPLES = Path(pyafx.__file__).resolve().parent / "examples"
+SCENES = sorted(p.name for p in EXAMPLES.iterdir() if p.suffix in (".bt", ".x3dv"))
+SIZE = (128, 128)
+
+
+def _camera_json(cam) -> dict:
+    return {"position": list(map(float, cam.position)), "orientation": list(map(float, cam.orientation)),
+            "fov": float(cam.fov_rad), "near": float(cam.near), "far": float(cam.far)}
+
+
+def _cameras(scene):
+    """The scene's own camera and one orbited 35° about the view centre (a fixed camera
+    that no scene file names)."""
+    cam = choose_camera(scene, SIZE)
+    fwd = cam.rotation @ np.array([0.0, 0.0, -1.0])
+    center = np.asarray(cam.position) + fwd * (cam.near + cam.far) / 2.5
+    orbit = orbit_camera(cam, center, np.radians(35))
+    return [cam, replace(orbit, near=cam.near * 0.5, far=cam.far * 1.5)]
+
+
+def _is_dibr(scene) -> bool:
+    return any(n.decl.name == "DepthImageV2" for n in scene.nodes())
+
+
+@pytest.fixture(scope="module")
+def pages(browser):
+    servers = []
+
+    def open_(scene, **kw):
+        srv = ViewServer(scene).start()
+        servers.append(srv)
+        return Page(browser, srv, size=SIZE, **kw)
+
+    yield open_
+    for s in servers:
+        s.stop()
+
+
+def _shot(page, cam, background):
+    page.js(f"window.pyafx.setBackground({list(background)})")
+    page.js(f"window.pyafx.setCameraRaw({_camera_json(cam)})")
+    return page.pixels()
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_example_matches_cpu_render(pages, name):
+    scene = pyafx.load(EXAMPLES / name)
+    page = pages(scene)
+    dibr = _is_dibr(scene)
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= (25 if dibr else 30), f"{name} camera {k}: PSNR {p:.1f} dB"
+        assert gpu[..., :3].max() > 0.1, f"{name} camera {k}: nothing drawn"
+        if dibr:
+            gpu_a = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0.5
+            cpu_a = pyafx.render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
+            iou = (gpu_a & cpu_a).sum() / max((gpu_a | cpu_a).sum(), 1)
+            assert iou >= 0.98, f"{name} camera {k}: silhouette IoU {iou:.3f}"
+    assert page.console_errors() == []
+
+
+@pytest.mark.parametrize("name", ["dibr_point_sphere.bt", "dibr_boxtexture_torus.bt"])
+def test_basic_mode_matches_cpu_basic(pages, name):
+    scene = pyafx.load(EXAMPLES / name)
+    page = pages(scene, quality="basic")
+    cam = _cameras(scene)[1]
+    gpu = _shot(page, cam, (0, 0, 0, 1))
+    cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1), quality="basic"))
+    assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
+    # the toggle: EWA differs from basic (smooth reconstruction vs opaque discs)
+    page.js("(() => { const q = document.getElementById('quality'); q.value = 'ewa';"
+            " q.dispatchEvent(new Event('change')); })()")
+    ewa = _shot(page, cam, (0, 0, 0, 1))
+    ewa_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+    assert psnr(ewa[..., :3], ewa_cpu[..., :3]) >= 25
+    assert psnr(ewa[..., :3], gpu[..., :3]) < psnr(ewa[..., :3], ewa_cpu[..., :3])
+
+
+def _slide(page, element_js: str, value: float):
+    page.js(f"(() => {{ const el = {element_js}; el.value = '{value}';"
+            f" el.dispatchEvent(new Event('input')); }})()")
+    page.call("window.pyafx.idle()")
+
+
+def test_weight_sliders_follow_morph_evaluate(pages):
+    path = EXAMPLES / "morph_anim.bt"
+    scene = pyafx.load(path)
+    page = pages(scene)
+    assert page.js("window.pyafx.frame.morphs[0].client") is True
+    cam = _cameras(scene)[1]
+    shots = []
+    for w in ([0.3, 0.6], [1.0, 0.0]):
+        for i, wi in enumerate(w):
+            _slide(page, f"document.querySelector('input[data-morph=\"FACE\"][data-i=\"{i}\"]')", wi)
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        ref = pyafx.load(path)               # the scene with these weights, no timeline
+        ref.commands.clear()
+        ref.find("FACE").set("weights", np.asarray(w, np.float32))
+        cpu = quantise(pyafx.render(ref, camera=cam, background=(0, 0, 0, 1)))
+        assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, w
+        shots.append(cpu)
+    assert psnr(shots[0], shots[1]) < 25          # the two weights give different pictures
+    assert page.console_errors() == []
+
+
+def test_scrubber_matches_render_at_time(pages):
+    scene = pyafx.load(EXAMPLES / "morph_anim.bt")
+    page = pages(scene)
+    cam = _cameras(scene)[0]
+    images = []
+    for t in (0.5, 1.5, 2.5, 3.5):
+        _slide(page, "document.getElementById('time')", t)
+        assert abs(page.js("window.pyafx.frame.time_s") - t) < 1e-6
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, time=t, background=(0, 0, 0, 1)))
+        assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, t
+        images.append(cpu)
+    assert psnr(images[0], images[-1]) < 25        # the scene does change over time
+    assert page.console_errors() == []
+
+
+def test_viewpoints_listed_and_selectable(pages):
+    scene = pyafx.load(EXAMPLES / "mixed_mesh_dibr.bt")
+    page = pages(scene)
+    names = page.js("[...document.querySelectorAll('#viewpoints option')].map(o => o.textContent)")
+    assert len(names) == 1 + sum(n.decl.name == "Viewpoint" for n in scene.nodes())
+    page.js("(() => { const s = document.getElementById('viewpoints'); s.value = '0';"
+            " s.dispatchEvent(new Event('change')); })()")
+    page.js("window.pyafx.setBackground([0, 0, 0, 1])")
+    gpu = page.pixels()
+    cpu = quantise(pyafx.render(scene, size=SIZE, background=(0, 0, 0, 1)))   # first Viewpoint
+    assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
+
+
+def test_info_panel_lists_afx_nodes_and_warnings(pages, tmp_path):
+    src = (EXAMPLES / "ifs.bt").read_text().replace(
+        "Group {", 'Group { children [ Shape { appearance Appearance { texture ImageTexture '
+                   '{ url ["missing.png"] } } geometry Box { } } ] }\nGroup {', 1)
+    f = tmp_path / "warn.bt"
+    f.write_text(src)
+    scene = pyafx.load(f)
+    page = pages(scene)
+    page.d.implicitly_wait(0)
+    text = page.js("document.getElementById('info-body').textContent")
+    for _ in range(50):
+        if "loading" not in text:
+            break
+        text = page.js("document.getElementById('info-body').textContent")
+    assert "missing.png" in text
+    morph_page = pages(pyafx.load(EXAMPLES / "morph_anim.bt"))
+    text = morph_page.js("document.getElementById('info-body').textContent")
+    for _ in range(50):
+        if "MorphShape" in text:
+            break
+        text = morph_page.js("document.getElementById('info-body').textContent")
+    assert "MorphShape" in text

@@ -159,6 +159,7 @@ def test_viewpoints_listed_and_selectable(pages):
     assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
 
 
+@pytest.mark.filterwarnings("ignore:ImageTexture")
 def test_info_panel_lists_afx_nodes_and_warnings(pages, tmp_path):
     src = (EXAMPLES / "ifs.bt").read_text().replace(
         "Group {", 'Group { children [ Shape { appearance Appearance { texture ImageTexture '

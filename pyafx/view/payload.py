@@ -272,9 +272,15 @@ def frame_payload(scene: Scene, time_s: float = 0.0, *, allow_outside: bool = Fa
     >>> len(head["meshes"]), blobs[0].shape
     (1, (36, 3))
     """
+    p = _prepare(scene, time_s, allow_outside=allow_outside, weights=weights)
+    return encode_frame(p, time_s, scene)
+
+
+def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -> bytes:
+    """Encode prepared drawables (:class:`Prepared`) as the binary frame; ``scene`` gives
+    the timeline length and warnings (benchmarks pass synthetic drawables without one)."""
     from ..render.animate import animation_length_s
 
-    p = _prepare(scene, time_s, allow_outside=allow_outside, weights=weights)
     buf = _Buffer()
     tex_cache: dict = {}
     meshes = []
@@ -306,8 +312,8 @@ def frame_payload(scene: Scene, time_s: float = 0.0, *, allow_outside: bool = Fa
         textures[v["index"]] = {k: v[k] for k in ("levels", "repeat_s", "repeat_t", "n_components")}
     head = {
         "time_s": float(time_s),
-        "duration_s": float(animation_length_s(scene)),
-        "animated": _animated(scene),
+        "duration_s": float(animation_length_s(scene)) if scene is not None else 0.0,
+        "animated": _animated(scene) if scene is not None else False,
         "meshes": meshes,
         "textures": textures,
         "lines": [{"positions": buf.add(ls.positions),
@@ -324,7 +330,7 @@ def frame_payload(scene: Scene, time_s: float = 0.0, *, allow_outside: bool = Fa
         "background": list(p.background) if p.background else [0.0, 0.0, 0.0, 0.0],
         "bounds": None if p.bounds is None else [list(map(float, p.bounds[0])), list(map(float, p.bounds[1]))],
         "morphs": [{k: v for k, v in e.items() if not k.startswith("_")} for e in p.morphs],
-        "warnings": list(dict.fromkeys(scene.warnings)),
+        "warnings": list(dict.fromkeys(scene.warnings if scene is not None else p.warnings)),
     }
     js = json.dumps(head, separators=(",", ":")).encode()
     js += b" " * ((-len(js)) % 4)

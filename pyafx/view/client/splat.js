@@ -11,8 +11,7 @@ import * as THREE from 'three';
 const SETUP = `
 precision highp float;
 precision highp int;
-in vec2 corner;
-in vec3 iPos;
+in vec3 position;     // the surfel centre (one point sprite per surfel)
 in vec4 iCol;
 in vec3 iU;
 in vec3 iV;
@@ -31,7 +30,7 @@ void cull() { gl_Position = vec4(2.0, 2.0, 2.0, 1.0); }
 
 void main() {
   col = iCol;
-  vec3 p = (viewM * vec4(iPos, 1.0)).xyz;
+  vec3 p = (viewM * vec4(position, 1.0)).xyz;
   vec3 u = mat3(viewM) * iU;
   vec3 v = mat3(viewM) * iV;
   vec3 n = cross(u, v);
@@ -100,8 +99,11 @@ void main() {
   float x0 = max(ceil(bx0 - 0.5), 0.0), x1 = min(floor(bx1 - 0.5), W - 1.0);
   float y0 = max(ceil(by0 - 0.5), 0.0), y1 = min(floor(by1 - 0.5), H - 1.0);
   if (x0 > x1 || y0 > y1) { cull(); return; }
-  float X = corner.x < 0.5 ? x0 : x1 + 1.0;
-  float Y = corner.y < 0.5 ? y0 : y1 + 1.0;
+  // a square sprite over the pixel box [x0, x1+1] x [y0, y1+1] (its extra pixels fail
+  // the kernel's cutoff test): the setup above runs once per surfel, not per corner
+  float size = max(x1 + 1.0 - x0, y1 + 1.0 - y0);
+  float X = x0 + 0.5 * size, Y = y0 + 0.5 * size;
+  gl_PointSize = size;
   gl_Position = vec4(2.0 * X / W - 1.0, 1.0 - 2.0 * Y / H, 0.0, 1.0);
 }
 `;
@@ -279,18 +281,15 @@ export class Splatter {
     this.accTarget = new THREE.WebGLMultipleRenderTargets(w, h, 2, opts);
   }
 
-  // A Surfels object from the frame → an instanced quad mesh.
+  // A Surfels object from the frame → one point sprite per surfel.
   makeObject(s) {
-    const g = new THREE.InstancedBufferGeometry();
-    g.setAttribute('corner', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 1, 1]), 2));
-    g.setIndex([0, 1, 2, 2, 1, 3]);
-    g.setAttribute('iPos', new THREE.InstancedBufferAttribute(s.positions, 3));
-    g.setAttribute('iCol', new THREE.InstancedBufferAttribute(s.colors, 4));
-    g.setAttribute('iU', new THREE.InstancedBufferAttribute(s.axis_u, 3));
-    g.setAttribute('iV', new THREE.InstancedBufferAttribute(s.axis_v, 3));
-    g.setAttribute('iN', new THREE.InstancedBufferAttribute(s.normals || new Float32Array(s.count * 3), 3));
-    g.instanceCount = s.count;
-    const mesh = new THREE.Mesh(g, this.accMat);
+    const g = new THREE.BufferGeometry();
+    g.setAttribute('position', new THREE.BufferAttribute(s.positions, 3));
+    g.setAttribute('iCol', new THREE.BufferAttribute(s.colors, 4));
+    g.setAttribute('iU', new THREE.BufferAttribute(s.axis_u, 3));
+    g.setAttribute('iV', new THREE.BufferAttribute(s.axis_v, 3));
+    g.setAttribute('iN', new THREE.BufferAttribute(s.normals || new Float32Array(s.count * 3), 3));
+    const mesh = new THREE.Points(g, this.accMat);
     mesh.frustumCulled = false;
     mesh.userData.hasNrm = !!s.normals;
     return mesh;

@@ -51,10 +51,10 @@ def _is_dibr(scene) -> bool:
 def pages(browser):
     servers = []
 
-    def open_(scene, **kw):
+    def open_(scene, size=SIZE, **kw):
         srv = ViewServer(scene).start()
         servers.append(srv)
-        return Page(browser, srv, size=SIZE, **kw)
+        return Page(browser, srv, size=size, **kw)
 
     yield open_
     for s in servers:
@@ -182,3 +182,71 @@ def test_info_panel_lists_afx_nodes_and_warnings(pages, tmp_path):
             break
         text = morph_page.js("document.getElementById('info-body').textContent")
     assert "MorphShape" in text
+
+
+LIGHTS_SCENE = """#VRML V2.0 utf8
+NavigationInfo { headlight FALSE }
+PointLight { location 2 2 3 color 1 0.9 0.8 intensity 0.8 ambientIntensity 0.2 attenuation 1 0.1 0 }
+SpotLight { location -2 3 4 direction 0.4 -0.6 -0.8 cutOffAngle 0.6 beamWidth 0.3 color 0.6 0.8 1 }
+DirectionalLight { direction 0 -1 -0.3 intensity 0.3 }
+Transform { translation -1.2 0 0 children Shape {
+  appearance Appearance { material Material { diffuseColor 0.8 0.3 0.2 specularColor 0.9 0.9 0.9
+    shininess 0.4 emissiveColor 0.05 0 0 } }
+  geometry Sphere { radius 0.9 } } }
+Transform { translation 1.2 0 0 children Shape {
+  appearance Appearance { material Material { diffuseColor 0.2 0.5 0.9 transparency 0.4 } }
+  geometry Box { size 1.4 1.4 1.4 } } }
+Shape { appearance Appearance { material Material { diffuseColor 0.9 0.9 0.9 } }
+  geometry IndexedFaceSet { coord Coordinate { point [-4 -1 -3, 4 -1 -3, 4 -1 3, -4 -1 3] }
+    coordIndex [0 3 2 1 -1] solid FALSE } }
+Shape { appearance Appearance { material Material { emissiveColor 1 1 0 } }
+  geometry IndexedLineSet { coord Coordinate { point [-3 1.5 0, 3 1.5 0, 0 -1 1] } coordIndex [0 1 2 -1] } }
+Shape { geometry PointSet { coord Coordinate { point [-2 -0.5 1.5, 2 -0.5 1.5, 0 1.8 0.5] }
+  color Color { color [1 0 0, 0 1 0, 0 0 1] } } }
+"""
+
+
+def test_point_spot_lights_specular_transparency_lines_points(pages, tmp_path):
+    """VRML97 lighting beyond the examples' directional lights: point light with
+    attenuation, spot light with beam and cut-off, specular highlights, emission,
+    a transparent mesh over an opaque one, two-sided geometry, lines and points."""
+    f = tmp_path / "lights.wrl"
+    f.write_text(LIGHTS_SCENE)
+    scene = pyafx.load(f)
+    page = pages(scene)
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, k
+    assert page.console_errors() == []
+
+
+def _testdata_scenes():
+    from ..conftest import TESTDATA
+
+    paths = sorted((TESTDATA / "gpac-bt").glob("*.bt")) + sorted((TESTDATA / "x3d-multitexture").glob("*.x3dv"))
+    paths += sorted(TESTDATA.glob("gltf-morph/*/glTF*/*.gltf"))
+    # GPAC's re-written copies are the same scenes; dibr_point is invalid (tests/test_render_testdata.py)
+    return [p for p in paths if ".gpac-written" not in p.name and not p.name.startswith("dibr_point")]
+
+
+@pytest.mark.usefixtures("testdata")
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_testdata_scenes_match_cpu_render(pages):
+    """`pyafx view` on every scene of the shared test data (GPAC BT, X3D MultiTexture,
+    glTF morph samples), at each scene's own camera."""
+    scenes = _testdata_scenes()
+    assert len(scenes) >= 10
+    size = (192, 192)   # the X3D samples' fine patterns alias at smaller sizes (GPU and CPU differently)
+    for path in scenes:
+        scene = pyafx.load(path)
+        page = pages(scene, size=size)
+        cam = choose_camera(scene, size)
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        if path.name != "dibr_simple.bt":          # its images are missing: nothing drawn, a warning
+            assert gpu[..., :3].max() > 0.1, f"{path.name}: nothing drawn"
+        assert p >= (25 if _is_dibr(scene) else 30), f"{path.name}: PSNR {p:.1f} dB"
+        errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
+        assert errs == [], path.name

@@ -100,26 +100,27 @@ export function meshFragmentShader(info, mtGlsl) {
   stages.forEach((st, k) => {
     samplers += `uniform sampler2D tex${k};\nuniform mat3 tt${k};\n`;
     const uv = info.texcoords.length ? `vUv${st.texcoord}` : 'vec2(0.0)';
-    body += `  vec4 A${k} = ${st.texture === null ? 'vec4(1.0)' :
-      `texture(tex${k}, (tt${k} * vec3(${uv}, 1.0)).xy)`};\n`;
+    // the level of detail as render/texture.py computes it (not the GPU's own rule):
+    // lod = log2 of the longer screen-derivative of (s·W, t·H), 0 when magnified
+    body += st.texture === null ? `  vec4 A${k} = vec4(1.0);\n` :
+      `  vec2 st${k} = (tt${k} * vec3(${uv}, 1.0)).xy;
+  vec2 sz${k} = vec2(textureSize(tex${k}, 0));
+  vec2 dx${k} = dFdx(st${k}) * sz${k}, dy${k} = dFdy(st${k}) * sz${k};
+  float rho${k} = max(dot(dx${k}, dx${k}), dot(dy${k}, dy${k}));
+  vec4 A${k} = textureLod(tex${k}, st${k}, rho${k} > 1.0 ? 0.5 * log2(rho${k}) : 0.0);\n`;
   });
   const vrml97 = t && t.vrml97;
   let combine = '';
   if (t && !vrml97) {
+    // stage codes are uniforms (one program serves every mode combination: SwiftShader
+    // compiles a program in ~100 ms); only the stage count and texture slots are baked in
     combine += `  vec4 prev = D;\n  vec4 factor = vec4(mtColor, mtAlpha);\n`;
     stages.forEach((st, k) => {
-      const mode = st.mode, rgb = mode >= 256 ? mode & 255 : mode, alpha = mode >= 256 ? (mode >> 8) - 1 : mode;
-      if (rgb === 16 && alpha === 16) return;   // OFF: the stage is skipped
-      let a2;
-      if (st.camera_vector && (rgb === 19 || alpha === 19)) {
-        const v = st.camera_vector, n = Math.hypot(...v) || 1e-30;
-        a2 = `vec4(${v.map(x => (0.5 * x / n + 0.5).toFixed(9)).join(', ')}, 1.0)`;
-      } else {
-        const src = st.source, rs = src >= 256 ? src & 255 : src, as = src >= 256 ? (src >> 8) - 1 : src;
-        a2 = rs === as ? `src(${rs}, prev, D, S, factor)` :
-          `vec4(src(${rs}, prev, D, S, factor).rgb, src(${as}, prev, D, S, factor).a)`;
-      }
-      combine += `  prev = mt_combine(A${k}, ${a2}, ${mode}, ${st.function}, prev, D.a, mtAlpha);\n`;
+      samplers += `uniform int mode${k}, func${k}, src${k}, asrc${k};\nuniform bool skip${k}, useCam${k};\nuniform vec4 cam${k};\n`;
+      combine += `  if (!skip${k}) {
+    vec4 arg2 = useCam${k} ? cam${k} : vec4(src(src${k}, prev, D, S, factor).rgb, src(asrc${k}, prev, D, S, factor).a);
+    prev = mt_combine(A${k}, arg2, mode${k}, func${k}, prev, D.a, mtAlpha);
+  }\n`;
     });
     combine += `  vec4 res = clamp(prev, 0.0, 1.0);\n`;
   }

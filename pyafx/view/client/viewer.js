@@ -211,6 +211,17 @@ function buildMesh(m, f) {
       uniforms[`tex${k}`] = { value: tex };
       uniforms[`tt${k}`] = { value: new THREE.Matrix3().fromArray(st.transform) };
       if (k === 0 && st.texture !== null) uniforms.nComp0.value = f.textures[st.texture].n_components;
+      // render/multitexture.py run_stages: OFF/OFF skips; a code >= 256 splits RGB and alpha
+      const split = v => (v >= 256 ? [v & 255, (v >> 8) - 1] : [v, v]);
+      const [rm, am] = split(st.mode), [rs, as] = split(st.source);
+      const cv = st.camera_vector, useCam = !!cv && (rm === 19 || am === 19);
+      const n = cv ? Math.hypot(...cv) || 1e-30 : 1;
+      Object.assign(uniforms, {
+        [`mode${k}`]: { value: st.mode }, [`func${k}`]: { value: st.function },
+        [`src${k}`]: { value: rs }, [`asrc${k}`]: { value: as },
+        [`skip${k}`]: { value: rm === 16 && am === 16 }, [`useCam${k}`]: { value: useCam },
+        [`cam${k}`]: { value: new THREE.Vector4(...(cv ? cv.map(x => 0.5 * x / n + 0.5) : [0, 0, 0]), 1) },
+      });
     });
   }
   const material = new THREE.RawShaderMaterial({

@@ -5,7 +5,7 @@ Every bundled example is shown at a fixed camera and time (set through the page'
 same camera: meshes and MultiTexture PSNR >= 30 dB; DIBR silhouette IoU >= 0.98 and
 PSNR >= 25 dB. The weight sliders and the time scrubber are driven as a user would
 (``input`` events on the page's controls) and compared with ``morph.evaluate`` and
-``render(time=t)``.
+``render(time_s=t)``.
 """
 
 from __future__ import annotations
@@ -139,7 +139,7 @@ def test_scrubber_matches_render_at_time(pages):
         _slide(page, "document.getElementById('time')", t)
         assert abs(page.js("window.pyafx.frame.time_s") - t) < 1e-6
         gpu = _shot(page, cam, (0, 0, 0, 1))
-        cpu = quantise(pyafx.render(scene, camera=cam, time=t, background=(0, 0, 0, 1)))
+        cpu = quantise(pyafx.render(scene, camera=cam, time_s=t, background=(0, 0, 0, 1)))
         assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, t
         images.append(cpu)
     assert psnr(images[0], images[-1]) < 25        # the scene does change over time

@@ -195,6 +195,8 @@ class _Handler(BaseHTTPRequestHandler):
             return self._send(400, f"bad request: {e}\n".encode())
         except PyafxError as e:
             return self._send(500, f"{e}\n".encode())
+        except Exception as e:   # a bug of ours: one line to the page, no traceback on the console
+            return self._send(500, f"internal error: {type(e).__name__}: {e}\n".encode())
         return self._send(404, b"not found\n")
 
 
@@ -203,7 +205,7 @@ def _index_html() -> bytes:
 
 
 def _info(scene: Scene) -> dict:
-    from ..summary import summarize
+    from ..commands.summary import summarize
 
     try:
         s = summarize(scene)

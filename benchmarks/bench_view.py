@@ -12,7 +12,7 @@ bound of what a real GPU gives. Measured:
   every bundled example, with a browser already running (warm: a second start of
   the command, numba caches warm).
 
-Run: ``python -m benchmarks.bench_view [--size 512] [--repeats 3] [--skip-big]``
+Run: ``python -m benchmarks.bench_view [--size 512] [--repeats 3] [--skip-big] [--startup-only]``
 """
 
 from __future__ import annotations
@@ -136,6 +136,7 @@ def main(argv=None) -> None:
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-big", action="store_true", help="Leave out the 1M-element cases.")
+    ap.add_argument("--startup-only", action="store_true", help="Only the time to the first frame.")
     args = ap.parse_args(argv)
     import pytest
 
@@ -147,8 +148,8 @@ def main(argv=None) -> None:
         print(f"bench_view: {e}")
         return
     try:
-        cases = [("DIBR 100k surfels", "s", 100_000)]
-        if not args.skip_big:
+        cases = [] if args.startup_only else [("DIBR 100k surfels", "s", 100_000)]
+        if not args.skip_big and not args.startup_only:
             cases += [("DIBR 1M surfels", "s", 1_000_000), ("mesh 1M triangles", "m", 1_000_000)]
         print(f"frame time at {args.size}x{args.size}, headless Chromium (SwiftShader, software GL)")
         for label, kind, n in cases:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import click
 
@@ -27,13 +28,18 @@ def register(main: click.Group) -> None:
         if not math.isfinite(time_s):
             raise RenderError(f"--time must be a finite number of seconds, got {time_s}")
         scene = load_scene(scene_file, allow_outside)
-        srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s)
-        with reported_warnings(also=lambda: scene.warnings):
-            srv.frame(time_s)       # decode once now: the page's first request is answered at once
+        srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s).start()
         click.echo(f"pyafx view: {srv.url}  (Ctrl-C stops)")
         if not no_browser:
             webbrowser.open(srv.url)
         try:
-            srv.serve_forever()
+            # the first frame is decoded while the browser loads the client; the page's
+            # request for it waits for this one (the server's frame cache holds it)
+            with reported_warnings(also=lambda: scene.warnings):
+                srv.frame(time_s)
+            while True:
+                time.sleep(3600)
         except KeyboardInterrupt:
             click.echo("pyafx view: stopped")
+        finally:
+            srv.stop()

@@ -281,6 +281,8 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
     the timeline length and warnings (benchmarks pass synthetic drawables without one)."""
     from ..render.animate import animation_length_s
 
+    from ..render.mesh_draw import face_normals
+
     buf = _Buffer()
     tex_cache: dict = {}
     meshes = []
@@ -298,7 +300,6 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
             for tm in e["_deltas"]:
                 t = tm[k]
                 dd = {"positions": buf.add(t.positions - base.positions)}
-                from ..render.mesh_draw import face_normals
                 nb = base.normals if base.normals is not None else face_normals(base.positions)
                 nt = t.normals if t.normals is not None else face_normals(t.positions)
                 dd["normals"] = buf.add(nt - nb)

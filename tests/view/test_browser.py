@@ -178,10 +178,11 @@ def test_info_panel_lists_afx_nodes_and_warnings(pages, tmp_path):
     morph_page = pages(pyafx.load(EXAMPLES / "morph_anim.bt"))
     text = morph_page.js("document.getElementById('info-body').textContent")
     for _ in range(50):
-        if "MorphShape" in text:
+        if "AFX nodes" in text:
             break
         text = morph_page.js("document.getElementById('info-body').textContent")
-    assert "MorphShape" in text
+    assert "MorphShape FACE: " in text and "morphID 7" in text and "targets 2" in text
+    assert "MorphShape 1" in text                    # the node counts
 
 
 LIGHTS_SCENE = """#VRML V2.0 utf8
@@ -255,3 +256,26 @@ def test_testdata_scenes_match_cpu_render(pages):
             assert cpu_a.any() and iou >= 0.98, f"{path.name}: coverage IoU {iou:.3f}"
         errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
         assert errs == [], path.name
+
+
+def test_orbit_drag_then_matches_cpu_at_the_new_camera(pages):
+    """Dragging on the canvas orbits the view (OrbitControls); the picture is still the
+    CPU renderer's at the camera the page reports."""
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    from pyafx.render.camera import Camera
+
+    scene = pyafx.load(EXAMPLES / "mixed_mesh_dibr.bt")
+    page = pages(scene)
+    before = page.js("window.pyafx.getCamera()")
+    canvas = page.d.find_element("id", "view")
+    ActionChains(page.d).move_to_element(canvas).click_and_hold().move_by_offset(40, 15).release().perform()
+    after = page.js("window.pyafx.getCamera()")
+    assert np.linalg.norm(np.subtract(after["position"], before["position"])) > 0.1
+    cam = Camera(position=tuple(after["position"]), orientation=tuple(after["orientation"]),
+                 fov_rad=after["fov"], near=after["near"], far=after["far"],
+                 width_px=SIZE[0], height_px=SIZE[1])
+    page.js("window.pyafx.setBackground([0, 0, 0, 1])")
+    gpu = page.pixels()
+    cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+    assert psnr(gpu[..., :3], cpu[..., :3]) >= 25

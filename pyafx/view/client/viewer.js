@@ -489,13 +489,21 @@ function escapeHtml(s) {
 }
 
 function showInfo(info) {
+  // pyafx info's summary (commands/summary.py): node counts, the AFX nodes, warnings
   const lines = [];
-  if (info.node_counts) {
-    lines.push('nodes: ' + Object.entries(info.node_counts).map(([k, v]) => `${k} ${v}`).join(', '));
-  }
-  for (const [k, v] of Object.entries(info)) {
-    if (k === 'node_counts' || k === 'warnings') continue;
-    lines.push(`${k}: ${typeof v === 'object' ? JSON.stringify(v, null, 1) : v}`);
+  if (info.error) lines.push(info.error);
+  if (info.format) lines.push(`format: ${info.format}, ${info.total_nodes} nodes`);
+  if (info.nodes) lines.push(Object.entries(info.nodes).map(([k, v]) => `${k} ${v}`).join(', '));
+  if (info.defs && info.defs.length) lines.push(`DEF: ${info.defs.join(', ')}`);
+  if (info.routes) lines.push(`ROUTEs: ${info.routes}`);
+  if (info.commands) lines.push(`timed commands: ${info.commands}`);
+  if (info.afx && info.afx.length) {
+    lines.push('', 'AFX nodes:');
+    for (const n of info.afx) {
+      const { type, def, ...rest } = n;
+      lines.push(`${type}${def ? ' ' + def : ''}: ` +
+        Object.entries(rest).map(([k, v]) => `${k} ${typeof v === 'object' ? JSON.stringify(v) : v}`).join(', '));
+    }
   }
   const body = document.getElementById('info-body');
   body.textContent = lines.join('\n');
@@ -532,6 +540,14 @@ window.pyafx = {
   setWeight,
   idle() { return state.loading || Promise.resolve(); },
   setCameraRaw(c) { setCamera(c, true); draw(); },
+  getCamera() {    // the current view as pyafx's Camera fields (VRML axis-angle orientation)
+    const q = camera.quaternion.clone().normalize();
+    const angle = 2 * Math.acos(Math.min(1, Math.abs(q.w)));
+    const s = Math.sqrt(Math.max(1 - q.w * q.w, 0)) * Math.sign(q.w || 1);
+    const axis = s > 1e-9 ? [q.x / s, q.y / s, q.z / s] : [0, 0, 1];
+    return { position: camera.position.toArray(), orientation: [...axis, s > 1e-9 ? angle : 0],
+      fov: state.cameraFov, near: camera.near, far: camera.far };
+  },
   draw,
   timeDraw(n) { const gl = renderer.getContext(); const px = new Uint8Array(4); draw(); gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
     const t = performance.now(); for (let i = 0; i < n; i++) { draw(); gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px); }

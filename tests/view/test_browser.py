@@ -279,3 +279,21 @@ def test_orbit_drag_then_matches_cpu_at_the_new_camera(pages):
     gpu = page.pixels()
     cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
     assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
+
+
+def test_play_advances_time(pages):
+    scene = pyafx.load(EXAMPLES / "morph_anim.bt")
+    page = pages(scene)
+    t0 = page.js("window.pyafx.frame.time_s")
+    page.d.find_element("id", "play").click()
+    import time
+
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and page.js("window.pyafx.frame.time_s") == t0:
+        time.sleep(0.2)
+    page.d.find_element("id", "play").click()         # pause
+    page.call("window.pyafx.idle()")
+    t1 = page.js("window.pyafx.frame.time_s")
+    assert 0 < t1 - t0 < 30
+    assert abs(float(page.js("document.getElementById('time').value")) - t1) < 1e-9
+    assert page.console_errors() == []

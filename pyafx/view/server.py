@@ -117,7 +117,8 @@ class ViewServer:
 
     def start(self) -> "ViewServer":
         """Serve in a background thread (notebooks, tests); returns self."""
-        self._thread = threading.Thread(target=self.httpd.serve_forever, daemon=True, name="pyafx-view")
+        self._thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.05},
+                                        daemon=True, name="pyafx-view")
         self._thread.start()
         return self
 

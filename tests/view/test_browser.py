@@ -49,9 +49,12 @@ def _is_dibr(scene) -> bool:
 
 @pytest.fixture(scope="module")
 def pages(browser):
+    """Open a scene's viewer page; the previous page's server stops then (one at a time)."""
     servers = []
 
     def open_(scene, size=SIZE, **kw):
+        while servers:
+            servers.pop().stop()
         srv = ViewServer(scene).start()
         servers.append(srv)
         return Page(browser, srv, size=size, **kw)

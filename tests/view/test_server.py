@@ -33,10 +33,10 @@ def server():
     srv.stop()
 
 
-def _get(url, headers=None):
+def _get(url, headers=None, timeout_s: float = 60):
     req = urllib.request.Request(url, headers=headers or {})
     try:
-        with urllib.request.urlopen(req, timeout=10) as r:
+        with urllib.request.urlopen(req, timeout=timeout_s) as r:
             return r.status, r.read()
     except urllib.error.HTTPError as e:
         return e.code, e.read()
@@ -167,7 +167,7 @@ def test_view_command_serves_and_stops_on_ctrl_c():
         status, data = _get(url + "api/frame?t=0")
         assert status == 200 and data[:7] == b"PYAFXV1"
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
+        out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()

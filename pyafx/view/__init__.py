@@ -12,8 +12,8 @@ from ..scene.scene import Scene
 
 __all__ = ["view", "repr_html"]
 
-#: Servers started for notebooks, one per scene object (kept alive with the scene).
-_NOTEBOOK_SERVERS: dict[int, object] = {}
+#: Servers started for notebooks, one per scene object: id → (weak reference, server).
+_NOTEBOOK_SERVERS: dict[int, tuple] = {}
 
 
 def view(scene: Scene, *, port: int = 0, open_browser: bool = True, time_s: float = 0.0,
@@ -89,10 +89,14 @@ def repr_html(scene: Scene, width_px: int = 640, height_px: int = 400) -> str:
                f'style="display:block">')
     except Exception as e:   # the fallback picture is optional; say why it is missing
         img = f"<pre>pyafx: no static picture ({_html.escape(str(e))})</pre>"
-    srv = _NOTEBOOK_SERVERS.get(id(scene))
-    if srv is None:
+    import weakref
+
+    ref, srv = _NOTEBOOK_SERVERS.get(id(scene), (None, None))
+    if ref is None or ref() is not scene:          # ids are reused once a scene is gone
+        if srv is not None:
+            srv.stop()
         srv = view(scene, open_browser=False)
-        _NOTEBOOK_SERVERS[id(scene)] = srv
+        _NOTEBOOK_SERVERS[id(scene)] = (weakref.ref(scene), srv)
     return (f'<div class="pyafx-view"><iframe src="{_html.escape(srv.url)}" width="{width_px}" '
             f'height="{height_px}" style="border:0">{img}</iframe>'
             f'<details><summary>static render</summary>{img}</details></div>')

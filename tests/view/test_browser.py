@@ -112,11 +112,18 @@ def _slide(page, element_js: str, value: float):
     page.call("window.pyafx.idle()")
 
 
-def test_weight_sliders_follow_morph_evaluate(pages):
+@pytest.mark.parametrize("blend", ["client", "server"])
+def test_weight_sliders_follow_morph_evaluate(pages, monkeypatch, blend):
+    """Client blending (morph-target deltas) and, for MorphShapes the client cannot blend
+    (here: forced by a zero target limit), server blending through ``weights=``."""
+    import pyafx.view.payload as payload
+
+    if blend == "server":
+        monkeypatch.setattr(payload, "MAX_CLIENT_TARGETS", 0)
     path = EXAMPLES / "morph_anim.bt"
     scene = pyafx.load(path)
     page = pages(scene)
-    assert page.js("window.pyafx.frame.morphs[0].client") is True
+    assert page.js("window.pyafx.frame.morphs[0].client") is (blend == "client")
     cam = _cameras(scene)[1]
     shots = []
     for w in ([0.3, 0.6], [1.0, 0.0]):

@@ -307,3 +307,20 @@ def test_play_advances_time(pages):
     assert 0 < t1 - t0 < 30
     assert abs(float(page.js("document.getElementById('time').value")) - t1) < 1e-9
     assert page.console_errors() == []
+
+
+def test_screenshot_png_is_the_rendered_frame(pages):
+    import base64
+    import io
+
+    from PIL import Image
+
+    scene = pyafx.load(EXAMPLES / "multitexture_modes.bt")
+    page = pages(scene)
+    page.js("window.pyafx.setBackground([0, 0, 0, 1])")
+    url = page.js("window.pyafx.screenshotDataURL()")
+    assert url.startswith("data:image/png;base64,")
+    png = np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGBA"))
+    assert png.shape == (SIZE[1], SIZE[0], 4)
+    cpu = quantise(pyafx.render(scene, size=SIZE, background=(0, 0, 0, 1)))
+    assert psnr(png[..., :3] / 255.0, cpu[..., :3]) >= 30

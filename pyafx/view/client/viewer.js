@@ -358,16 +358,20 @@ function toBase64(bytes) {
   return btoa(s);
 }
 
-function screenshot() {
+// The screenshot: the offscreen target as a PNG (straight alpha), what the tests compare.
+function screenshotDataURL() {
   draw();
   const { width, height, data } = readPixels(false);
   const c = document.createElement('canvas');
   c.width = width; c.height = height;
-  const ctx = c.getContext('2d');
-  ctx.putImageData(new ImageData(new Uint8ClampedArray(data.buffer), width, height), 0, 0);
+  c.getContext('2d').putImageData(new ImageData(new Uint8ClampedArray(data.buffer), width, height), 0, 0);
+  return c.toDataURL('image/png');
+}
+
+function screenshot() {
   const a = document.createElement('a');
   a.download = `pyafx-view-t${state.time.toFixed(2)}.png`;
-  a.href = c.toDataURL('image/png');
+  a.href = screenshotDataURL();
   a.click();
 }
 
@@ -539,6 +543,7 @@ window.pyafx = {
   setTime,
   setWeight,
   idle() { return state.loading || Promise.resolve(); },
+  screenshotDataURL,
   setCameraRaw(c) { setCamera(c, true); draw(); },
   getCamera() {    // the current view as pyafx's Camera fields (VRML axis-angle orientation)
     const q = camera.quaternion.clone().normalize();

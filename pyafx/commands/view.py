@@ -38,7 +38,9 @@ def register(main: click.Group) -> None:
             with reported_warnings(also=lambda: scene.warnings):
                 srv.frame(time_s)
             while True:
-                time.sleep(3600)
+                # short naps: a Ctrl-C that the kernel hands to a server thread only
+                # sets Python's flag, which the main thread sees when it next wakes
+                time.sleep(0.1)
         except KeyboardInterrupt:
             click.echo("pyafx view: stopped")
         finally:

@@ -44,8 +44,10 @@ STATIC_FILES = {
     "LICENSE-three.txt": "text/plain",
 }
 
-#: Frames kept per server (time, weights) → bytes.
+#: Frames kept per server ((time, weights) → bytes): at most this many, and this many
+#: bytes in all (the newest frame is always kept).
 FRAME_CACHE = 64
+FRAME_CACHE_BYTES = 256 * 2**20
 
 
 class ViewServer:
@@ -111,7 +113,8 @@ class ViewServer:
                 return self._cache[key]
             data = frame_payload(self.scene, time_s, allow_outside=self.allow_outside, weights=weights)
             self._cache[key] = data
-            while len(self._cache) > FRAME_CACHE:
+            while len(self._cache) > 1 and (len(self._cache) > FRAME_CACHE or
+                                            sum(map(len, self._cache.values())) > FRAME_CACHE_BYTES):
                 self._cache.popitem(last=False)
             return data
 

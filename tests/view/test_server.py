@@ -194,3 +194,16 @@ def test_repr_html_has_viewer_and_png_fallback():
     scene = pyafx.loads(BOX)
     html = scene._repr_html_()
     assert "<iframe" in html and "127.0.0.1" in html and "data:image/png;base64," in html
+
+
+def test_frame_cache_is_bounded_in_bytes(monkeypatch):
+    import pyafx.view.server as server
+
+    monkeypatch.setattr(server, "FRAME_CACHE_BYTES", 1)
+    srv = ViewServer(pyafx.loads(BOX))
+    try:
+        a = srv.frame(0.0)
+        srv.frame(1.0)
+        assert len(srv._cache) == 1 and srv.frame(0.0) == a     # rebuilt, same bytes
+    finally:
+        srv.stop()

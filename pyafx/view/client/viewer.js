@@ -11,6 +11,10 @@ THREE.ColorManagement.enabled = false;
 
 const params = new URLSearchParams(location.search);
 const canvas = document.getElementById('view');
+if (!canvas.getContext('webgl2')) {
+  document.getElementById('status').textContent = 'This browser has no WebGL2: pyafx view cannot draw here.';
+  throw new Error('no WebGL2');
+}
 const renderer = new THREE.WebGLRenderer({ canvas, antialias: false, alpha: true, premultipliedAlpha: true,
   preserveDrawingBuffer: true });
 renderer.outputColorSpace = THREE.LinearSRGBColorSpace;

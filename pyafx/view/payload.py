@@ -57,7 +57,7 @@ class _Buffer:
 class Prepared:
     """What the viewer draws at one time (world space), from :func:`_prepare`."""
 
-    meshes: list = field(default_factory=list)      # (TriangleMesh, morph_key or None)
+    meshes: list = field(default_factory=list)      # (TriangleMesh, morph_key or None, light indices)
     lines: list = field(default_factory=list)
     points: list = field(default_factory=list)
     surfels: list = field(default_factory=list)     # Surfels per DIBR object
@@ -81,45 +81,46 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
     from ..morph import evaluate
     from ..render import scene as rs
     from ..scene.timeline import scene_at
-    from ..scene.traverse import walk_transformed
+    from ..scene.traverse import walk
 
     state = scene_at(scene, float(time_s))
-    found = rs.collect(state, time_s)
     W, H = size
-    pose = rs._camera_pose(None, None, found, W, H)
+    found, pose = rs._collect_with_camera(state, float(time_s), None, None, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=allow_outside,
                     x3d=scene.format == "x3d", texture_cache={})
-    out = Prepared(headlight=found.headlight, background=found.background, lights=list(found.lights))
-    # Shapes, with each MorphShape's drawables kept apart (their corners get morph deltas)
-    plain: list = []
+    out = Prepared(headlight=found.headlight, background=found.background, lights=list(found.lights),
+                   warnings=list(found.warnings))
+    # which of collect's shapes are MorphShapes: the same walk, in the same order
+    viewer = rs._viewer(pose) if found.needs_viewer and pose is not None else None
+    sources = [v.node for v in walk(state.roots, viewer=viewer, inline=found.inline)
+               if v.node.decl.name == "Shape"
+               or (v.node.decl.name == "MorphShape" and v.node.get("baseShape") is not None)]
+    if len(sources) != len(found.shapes):       # a traversal we do not mirror: no client morphs
+        sources = [None] * len(found.shapes)
+    scopes = found.shape_scopes or [()] * len(found.shapes)
     morph_no = 0
-    for node, m, _ in walk_transformed(state.roots):
-        t = node.decl.name
-        if t == "Shape":
-            plain.append((node, m))
-        elif t == "MorphShape" and node.get("baseShape") is not None:
-            key = node.def_name or f"#{morph_no}"
+    for (shape, m), src, scope in zip(found.shapes, sources, scopes):
+        lights = [found.lights.index(li) for li in rs.lights_for(found, scope)]
+        if src is not None and src.decl.name == "MorphShape":
+            key = src.def_name or f"#{morph_no}"
             morph_no += 1
-            w = np.asarray(node.get("weights"), np.float32)
+            w = np.asarray(src.get("weights"), np.float32)
             if weights and key in weights:
-                w = _fit(weights[key], len(node.get("targetShapes")))
-            entry, meshes, lines, points, warns = _morph_entry(node, m, key, w, ctx_args, pose, evaluate)
+                w = _fit(weights[key], len(src.get("targetShapes")))
+            entry, meshes, lines, points, warns = _morph_entry(src, m, key, w, ctx_args, pose, evaluate)
             out.morphs.append(entry)
-            out.meshes += [(mm, key if entry["client"] else None) for mm in meshes]
-            out.lines += lines
-            out.points += points
-            out.warnings += warns
-    found.shapes = plain
-    meshes, lines, points, warns = rs._drawables(found, ctx_args, pose)
-    out.meshes = [(mm, None) for mm in meshes] + out.meshes
-    out.lines = lines + out.lines
-    out.points = points + out.points
-    out.warnings = warns + out.warnings
+            out.meshes += [(mm, key if entry["client"] else None, lights) for mm in meshes]
+        else:
+            meshes, lines, points, warns = _shape_drawables(shape, m, ctx_args, pose)
+            out.meshes += [(mm, None, lights) for mm in meshes]
+        out.lines += lines
+        out.points += points
+        out.warnings += warns
     dibr_warnings: list[str] = []
     out.surfels = [s for s in rs._dibr_objects(state, time_s, allow_outside, scene.base_dir, dibr_warnings)
                    if len(s)]
     out.warnings += dibr_warnings
-    out.bounds = rs.scene_bounds([mm for mm, _ in out.meshes], out.surfels, found.points)
+    out.bounds = rs.scene_bounds([mm for mm, _, _ in out.meshes], out.surfels, found.points)
     out.camera = rs.framing_camera(out.bounds, W, H) if pose is None else rs._with_clip(pose, out.bounds, found)
     for vp, m in found.viewpoints:
         cam = rs._with_clip(rs.viewpoint_camera(vp, m, W, H, 0.1, 1000.0), out.bounds, found)
@@ -288,8 +289,11 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
     meshes = []
     morph_index = {e["name"]: e for e in p.morphs}
     morph_mesh_counter: dict = {}
-    for mesh, key in p.meshes:
+    for item in p.meshes:
+        mesh, key = item[0], item[1]
         d = _mesh_json(mesh, buf, tex_cache, time_s)
+        # the lights that reach this mesh (DirectionalLights light their own group only)
+        d["lights"] = list(item[2]) if len(item) > 2 else list(range(len(p.lights)))
         if key is not None:
             k = morph_mesh_counter.get(key, 0)
             morph_mesh_counter[key] = k + 1

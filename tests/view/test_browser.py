@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import pyafx
+from pyafx.errors import RenderError
 from pyafx.render.animate import orbit_camera
 from pyafx.render.scene import choose_camera
 from pyafx.view.server import ViewServer
@@ -214,13 +215,18 @@ Shape { appearance Appearance { material Material { emissiveColor 1 1 0 } }
   geometry IndexedLineSet { coord Coordinate { point [-3 1.5 0, 3 1.5 0, 0 -1 1] } coordIndex [0 1 2 -1] } }
 Shape { geometry PointSet { coord Coordinate { point [-2 -0.5 1.5, 2 -0.5 1.5, 0 1.8 0.5] }
   color Color { color [1 0 0, 0 1 0, 0 0 1] } } }
+Group { children [
+  DirectionalLight { direction -1 0 -1 color 1 0 0 intensity 1 }
+  Transform { translation 0 -0.4 1.5 children Shape {
+    appearance Appearance { material Material { diffuseColor 1 1 1 } } geometry Box { size 0.5 0.5 0.5 } } } ] }
 """
 
 
 def test_point_spot_lights_specular_transparency_lines_points(pages, tmp_path):
     """VRML97 lighting beyond the examples' directional lights: point light with
     attenuation, spot light with beam and cut-off, specular highlights, emission,
-    a transparent mesh over an opaque one, two-sided geometry, lines and points."""
+    a transparent mesh over an opaque one, two-sided geometry, lines and points, and a
+    red DirectionalLight that lights only its own group's box (VRML97 scoping)."""
     f = tmp_path / "lights.wrl"
     f.write_text(LIGHTS_SCENE)
     scene = pyafx.load(f)
@@ -253,17 +259,41 @@ def test_testdata_scenes_match_cpu_render(pages):
         scene = pyafx.load(path)
         page = pages(scene, size=size)
         cam = choose_camera(scene, size)
+        if path.name == "dibr_simple.bt":
+            # its images are missing: render refuses an empty picture; the viewer shows
+            # nothing and lists the warning
+            with pytest.raises(RenderError, match="tex.png"):
+                pyafx.render(scene, camera=cam)
+            assert not (_shot(page, cam, (0, 0, 0, 0))[..., 3] > 0).any()
+            assert any("tex.png" in w for w in page.js("window.pyafx.frame.warnings"))
+            continue
+        text = [n for n in scene.nodes() if n.decl.name == "Shape" and n.get("geometry") is not None
+                and n.get("geometry").decl.name == "Text"]
+        if text:
+            # glyph meshes are sub-pixel triangles here, which GL's and pyafx's raster rules
+            # cover differently (modes_blend.x3dv: 22.9 dB with, 58 dB without its labels):
+            # the labels must appear in the same places; the rest is compared without them
+            full_gpu = _shot(page, cam, (0, 0, 0, 1))
+            full_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+            for n in text:
+                n.set("geometry", None)
+            page = pages(scene, size=size)
+            plain_gpu = _shot(page, cam, (0, 0, 0, 1))
+            plain_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+            g = np.abs(full_gpu - plain_gpu)[..., :3].max(axis=2) > 0.1
+            c = np.abs(full_cpu - plain_cpu)[..., :3].max(axis=2) > 0.1
+            near = lambda m: m | np.roll(m, 1, 0) | np.roll(m, -1, 0) | np.roll(m, 1, 1) | np.roll(m, -1, 1)
+            assert c.sum() > 20 and (g & near(c)).sum() >= 0.8 * g.sum() and (c & near(g)).sum() >= 0.8 * c.sum(), \
+                f"{path.name}: labels drawn elsewhere"
         gpu = _shot(page, cam, (0, 0, 0, 1))
         cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
         p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= (25 if _is_dibr(scene) else 30), f"{path.name}: PSNR {p:.1f} dB"
         # coverage: what is drawn where (also for black-on-black scenes such as multitex.bt)
         gpu_a = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0.5
         cpu_a = pyafx.render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
-        if path.name == "dibr_simple.bt":          # its images are missing: nothing drawn, a warning
-            assert not gpu_a.any() and not cpu_a.any()
-        else:
-            iou = (gpu_a & cpu_a).sum() / max((gpu_a | cpu_a).sum(), 1)
-            assert cpu_a.any() and iou >= 0.98, f"{path.name}: coverage IoU {iou:.3f}"
+        iou = (gpu_a & cpu_a).sum() / max((gpu_a | cpu_a).sum(), 1)
+        assert cpu_a.any() and iou >= 0.98, f"{path.name}: coverage IoU {iou:.3f}"
         errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
         assert errs == [], path.name
 

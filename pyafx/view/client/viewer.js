@@ -156,31 +156,36 @@ function lightUniforms() {
   }
   return u;
 }
-const sharedLights = lightUniforms();
 const eyeUniform = { value: new THREE.Vector3() };
 
+// Each mesh has its own light uniforms: a DirectionalLight lights only its own group
+// (render/scene.py lights_for); the server lists the lights reaching each mesh.
 function updateLights(f) {
-  const L = [...f.lights];
+  let head = null;
   if (f.headlight) {
     const d = new THREE.Vector3(0, 0, -1).applyQuaternion(camera.quaternion);
-    L.push({ type: 'DirectionalLight', direction: [d.x, d.y, d.z], color: [1, 1, 1], intensity: 1, ambient: 0 });
+    head = { type: 'DirectionalLight', direction: [d.x, d.y, d.z], color: [1, 1, 1], intensity: 1, ambient: 0 };
   }
-  const u = sharedLights;
-  const n = Math.min(L.length, MAX_LIGHTS);
-  u.nLights.value = n;
   const types = { DirectionalLight: 0, PointLight: 1, SpotLight: 2 };
-  for (let i = 0; i < n; i++) {
-    const l = L[i];
-    u.lType.value[i] = types[l.type];
-    u.lColor.value[i].fromArray(l.color);
-    u.lIntensity.value[i] = l.intensity;
-    u.lAmbient.value[i] = l.ambient;
-    if (l.direction) u.lDir.value[i].fromArray(l.direction);
-    if (l.location) u.lLoc.value[i].fromArray(l.location);
-    if (l.attenuation) u.lAtt.value[i].fromArray(l.attenuation);
-    u.lRadius.value[i] = l.radius || 0;
-    u.lBeam.value[i] = l.beam || 0;
-    u.lCut.value[i] = l.cutoff || 0;
+  for (const o of f.meshObjects) {
+    const L = o.userData.info.lights.map(i => f.lights[i]);
+    if (head) L.push(head);
+    const u = o.userData.lights;
+    const n = Math.min(L.length, MAX_LIGHTS);
+    u.nLights.value = n;
+    for (let i = 0; i < n; i++) {
+      const l = L[i];
+      u.lType.value[i] = types[l.type];
+      u.lColor.value[i].fromArray(l.color);
+      u.lIntensity.value[i] = l.intensity;
+      u.lAmbient.value[i] = l.ambient;
+      if (l.direction) u.lDir.value[i].fromArray(l.direction);
+      if (l.location) u.lLoc.value[i].fromArray(l.location);
+      if (l.attenuation) u.lAtt.value[i].fromArray(l.attenuation);
+      u.lRadius.value[i] = l.radius || 0;
+      u.lBeam.value[i] = l.beam || 0;
+      u.lCut.value[i] = l.cutoff || 0;
+    }
   }
 }
 
@@ -197,7 +202,8 @@ function buildMesh(m, f) {
   uvs.forEach((t, k) => g.setAttribute(`uv${k}`, new THREE.BufferAttribute(t, 2)));
   const mat = m.material || { diffuse: [1, 1, 1], ambient: 0, specular: [0, 0, 0], emissive: [0, 0, 0], shininess: 0, transparency: 0 };
   const t = m.textures;
-  const uniforms = Object.assign({}, sharedLights, {
+  const lights = lightUniforms();
+  const uniforms = Object.assign({}, lights, {
     eye: eyeUniform,
     mDiffuse: { value: new THREE.Vector3().fromArray(mat.diffuse) },
     mSpecular: { value: new THREE.Vector3().fromArray(mat.specular) },
@@ -239,6 +245,7 @@ function buildMesh(m, f) {
   const o = new THREE.Mesh(g, material);
   o.frustumCulled = false;
   o.userData.info = m;
+  o.userData.lights = lights;
   if (m.morph) o.userData.morph = { base: { positions: m.positions, normals: m.normals, colors: m.colors, texcoords: m.texcoords },
     deltas: m.deltas, attrs: { positions, normals, colors, uvs } };
   return o;

@@ -13,8 +13,12 @@ def register(main: click.Group) -> None:
     @click.argument("output", type=click.Path(dir_okay=False))
     @allow_outside_option
     @parents_option
-    def convert(input: str, output: str, allow_outside: bool, parents: bool) -> None:
-        """Convert INPUT to OUTPUT; formats from the extensions (.bt .wrl .x3dv ...)."""
+    @click.option("--lossy", is_flag=True,
+                  help="MPEG-4 outputs (.bt .xmt): drop, with a warning each, what has no MPEG-4 "
+                       "form instead of refusing the scene.")
+    def convert(input: str, output: str, allow_outside: bool, parents: bool, lossy: bool) -> None:
+        """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
+        .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb, and .ply (output only)."""
         from .. import dump
         from ..formats import format_from_path
 
@@ -22,5 +26,5 @@ def register(main: click.Group) -> None:
         check_output(output, parents)
         scene = load_scene(input, allow_outside)
         with reported_warnings(also=lambda: scene.warnings):
-            dump(scene, output, allow_outside=allow_outside)
+            dump(scene, output, allow_outside=allow_outside, lossy=lossy)
         click.echo(f"wrote {output}")

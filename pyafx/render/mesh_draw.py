@@ -47,7 +47,7 @@ from .framebuffer import Framebuffer
 from .multitexture import MultiTextureSpec, as_spec, run_stages
 from .raster import GBuffer, rasterize_lines, rasterize_points, rasterize_triangles
 from .shading import Light, light_vrml97, view_vectors
-from .texture import apply_texture_transform, transform_derivatives
+from ..texture import apply_texture_transform, transform_derivatives
 from ..deprecation import renamed_keyword
 
 #: Alpha at or above this counts as opaque (writes depth).

@@ -14,6 +14,9 @@ Codes (SPEC.md §3 decision — the X3D table order, 0-based):
 * sources: 0 ``""`` (previous), 1 DIFFUSE, 2 SPECULAR, 3 FACTOR;
 * functions: 0 ``""``, 1 COMPLEMENT, 2 ALPHAREPLICATE.
 
+The stage description (:class:`MultiTextureSpec`, :class:`TextureStage`, the
+code helpers) is data in :mod:`pyafx.multitexture_spec`, re-exported here.
+
 Every mode is one row of :data:`_MODES` — an RGB formula and, where the alpha
 column of the SPEC table differs, an alpha formula — evaluated by the single
 function :func:`combine_stage`.
@@ -21,24 +24,25 @@ function :func:`combine_stage`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Callable, Sequence
 
 import numpy as np
 
 from ..errors import ValidationError
-from .texture import Texture
 
 # The codes are data declared once in a neutral module (SPEC.md §3) that the node
 # tables read too; this module re-exports them under its historical names.
 from ..multitexture_codes import FUNCTION_CODEC, FUNCTION_NAMES, MODE_NAMES, SOURCE_CODEC, SOURCE_NAMES, join_mode, split_mode
-from ..multitexture_codes import decode_mode as _parse_mode_text
+# the stage description (data, read by the node adapters too) lives one layer down
+from ..multitexture_spec import *  # noqa: F401,F403  (historical home of these names)
+from ..multitexture_spec import (DOTPRODUCT3, FUNCTION_ALPHAREPLICATE, FUNCTION_COMPLEMENT, FUNCTION_NONE,
+                                 MODE, MODULATE, OFF, SOURCE_DIFFUSE, SOURCE_FACTOR, SOURCE_PREVIOUS,
+                                 SOURCE_SPECULAR, MultiTextureSpec, TextureStage, as_spec, decode_mode,
+                                 encode_mode, parse_function_string, parse_mode_string,
+                                 parse_source_string)
+from ..texture import Texture  # noqa: F401
 
-MODE = {name: code for code, name in enumerate(MODE_NAMES)}
-MODULATE, OFF, DOTPRODUCT3 = MODE["MODULATE"], MODE["OFF"], MODE["DOTPRODUCT3"]
-SOURCE_PREVIOUS, SOURCE_DIFFUSE, SOURCE_SPECULAR, SOURCE_FACTOR = range(4)
-FUNCTION_NONE, FUNCTION_COMPLEMENT, FUNCTION_ALPHAREPLICATE = range(3)
 
 # Each formula gets (x1, x2, e, c): x1/x2 are Arg1/Arg2 restricted to the channel
 # slice c (RGB = 0:3, alpha = 3:4), e holds per-pixel (M, 1) weights:
@@ -76,77 +80,6 @@ _MODES: tuple[tuple[_Formula, _Formula | None], ...] = (
     (lambda x1, x2, e, c: np.broadcast_to(e.dot, x1.shape), None),       # 19 DOTPRODUCT3
 )
 assert len(_MODES) == len(MODE_NAMES)
-
-
-def encode_mode(rgb_mode: int, alpha_mode: int | None = None) -> int:
-    """MFInt32 value for an RGB mode and an optional separate alpha mode.
-
-    Examples
-    --------
-    >>> encode_mode(7), encode_mode(7, 1), decode_mode(encode_mode(7, 1))
-    (7, 519, (7, 1))
-    """
-    for m in (rgb_mode, alpha_mode):
-        if m is not None and not 0 <= int(m) < len(MODE_NAMES):
-            raise ValidationError(f"MultiTexture mode code {m} is not in 0..{len(MODE_NAMES) - 1}")
-    return join_mode(int(rgb_mode), int(rgb_mode if alpha_mode is None else alpha_mode))
-
-
-def decode_mode(value: int) -> tuple[int, int]:
-    """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value (SPEC.md §3), validated.
-
-    Examples
-    --------
-    >>> decode_mode(4), decode_mode((1 + 1) << 8 | 7)
-    ((4, 4), (7, 1))
-    """
-    rgb, alpha = split_mode(value)
-    for m in (rgb, alpha):
-        if not 0 <= m < len(MODE_NAMES):
-            raise ValidationError(f"MultiTexture mode value {value} decodes to unknown mode {m}")
-    return rgb, alpha
-
-
-def _parse(decode, text: str, what: str) -> int:
-    try:
-        return decode(text)
-    except ValueError as e:
-        raise ValidationError(str(e)) from None
-
-
-def parse_mode_string(text: str) -> int:
-    """X3D mode string → MFInt32 code (``"SUBTRACT / REPLACE"``, ``"A,B"`` = RGB, alpha).
-
-    Examples
-    --------
-    >>> parse_mode_string("MODULATE"), parse_mode_string("SUBTRACT / REPLACE")
-    (0, 519)
-    >>> parse_mode_string("add,modulate") == encode_mode(4, 0)
-    True
-    """
-    return _parse(_parse_mode_text, text, "mode")
-
-
-def parse_source_string(text: str) -> int:
-    """X3D source string → code (``""`` 0, DIFFUSE 1, SPECULAR 2, FACTOR 3).
-
-    Examples
-    --------
-    >>> parse_source_string(""), parse_source_string("FACTOR")
-    (0, 3)
-    """
-    return _parse(SOURCE_CODEC[0], text, "source")
-
-
-def parse_function_string(text: str) -> int:
-    """X3D function string → code (``""`` 0, COMPLEMENT 1, ALPHAREPLICATE 2).
-
-    Examples
-    --------
-    >>> parse_function_string("ALPHAREPLICATE")
-    2
-    """
-    return _parse(FUNCTION_CODEC[0], text, "function")
 
 
 def _col(v, M: int) -> np.ndarray:
@@ -212,141 +145,6 @@ def combine_stage(arg1: np.ndarray, arg2: np.ndarray, mode: int, function: int =
     elif function != FUNCTION_NONE:
         raise ValidationError(f"MultiTexture function code {function} is not in 0..2")
     return np.clip(out, 0.0, 1.0, out=out)
-
-
-@dataclass
-class TextureStage:
-    """One MultiTexture stage.
-
-    Attributes
-    ----------
-    texture : Texture or None
-        ``None`` (an empty slot) samples as opaque white.
-    mode : int
-        MFInt32 mode value (:func:`encode_mode`); default MODULATE.
-    source : int
-        0 previous, 1 DIFFUSE, 2 SPECULAR, 3 FACTOR.
-    function : int
-        0 none, 1 COMPLEMENT, 2 ALPHAREPLICATE.
-    texcoord_index : int
-        Which ``TriangleMesh.texcoords`` set this stage reads (the last set
-        serves when there are fewer; VRML's MultiTextureCoordinate).
-    transform : (3, 3) float64 or None
-        Texture transform (:func:`~pyafx.render.texture.texture_transform_matrix`).
-    camera_vector : (3,) or None
-        DOTPRODUCT3's Arg2 when given (encoded as 0.5·v + 0.5, SPEC.md §3).
-    """
-
-    texture: Texture | None = None
-    mode: int = MODULATE
-    source: int = SOURCE_PREVIOUS
-    function: int = FUNCTION_NONE
-    texcoord_index: int = 0
-    transform: np.ndarray | None = None
-    camera_vector: tuple | None = None
-
-
-@dataclass
-class MultiTextureSpec:
-    """What ``TriangleMesh.textures`` holds: ``[MultiTextureSpec]`` (or ``[]``).
-
-    Attributes
-    ----------
-    stages : list of TextureStage
-    color : (3,) float
-        FACTOR colour (the node's ``color``).
-    alpha : float
-        FACTOR alpha (the node's ``alpha``).
-    transparent : bool
-        True ⇒ the combined alpha is used for blending; False ⇒ the material /
-        vertex alpha is.
-    vrml97 : bool
-        True for a plain ImageTexture / PixelTexture / MovieTexture: the one stage
-        follows VRML97 Table 4.5 (texture replaces or modulates the *diffuse
-        colour inside* the lighting equation) rather than combining after
-        lighting. Built by :meth:`single`.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> t = Texture.from_array(np.ones((2, 2, 3), np.float32))
-    >>> spec = MultiTextureSpec.from_fields([t, t], mode=["MODULATE", "ADD / REPLACE"])
-    >>> [decode_mode(s.mode) for s in spec.stages]
-    [(0, 0), (4, 1)]
-    """
-
-    stages: list = field(default_factory=list)
-    color: tuple = (1.0, 1.0, 1.0)
-    alpha: float = 1.0
-    transparent: bool = False
-    vrml97: bool = False
-
-    @staticmethod
-    def single(texture: Texture, transform: np.ndarray | None = None,
-               texcoord_index: int = 0) -> "MultiTextureSpec":
-        """A VRML97 single texture (ImageTexture / PixelTexture) as a one-stage spec."""
-        return MultiTextureSpec([TextureStage(texture, MODULATE, transform=transform,
-                                              texcoord_index=texcoord_index)], vrml97=True)
-
-    @staticmethod
-    def from_fields(textures: Sequence, mode: Sequence = (), source: Sequence = (),
-                    function: Sequence = (), color=(1.0, 1.0, 1.0), alpha: float = 1.0,
-                    transparent: bool = False, camera_vector: Sequence = (),
-                    transforms: Sequence | None = None,
-                    texcoord_indices: Sequence | None = None) -> "MultiTextureSpec":
-        """Build from the node's fields; ints (MFInt32) or X3D strings accepted.
-
-        Missing ``mode`` entries mean MODULATE, missing ``source``/``function``
-        entries mean ``""``; extra entries are ignored.
-        """
-        def code(values, k, parse, default):
-            if k >= len(values):
-                return default
-            v = values[k]
-            return parse(v) if isinstance(v, str) else int(v)
-        stages = []
-        for k, tex in enumerate(textures):
-            m = code(mode, k, parse_mode_string, MODULATE)
-            decode_mode(m)  # validates
-            stages.append(TextureStage(
-                texture=tex, mode=m,
-                source=code(source, k, parse_source_string, SOURCE_PREVIOUS),
-                function=code(function, k, parse_function_string, FUNCTION_NONE),
-                texcoord_index=(int(texcoord_indices[k]) if texcoord_indices is not None
-                                and k < len(texcoord_indices) else k),
-                transform=(transforms[k] if transforms is not None and k < len(transforms) else None),
-                camera_vector=(tuple(camera_vector[k]) if k < len(camera_vector) else None)))
-        return MultiTextureSpec(stages, tuple(color), float(alpha), bool(transparent))
-
-    @property
-    def uses_specular(self) -> bool:
-        """True when some stage takes SPECULAR as its source."""
-        return any(s.source == SOURCE_SPECULAR for s in self.stages)
-
-
-def as_spec(textures) -> MultiTextureSpec | None:
-    """Normalise ``TriangleMesh.textures`` to one spec (or None for untextured).
-
-    Accepts ``[]``, ``[MultiTextureSpec]``, ``[Texture]`` (a VRML97 single
-    texture) or a list of :class:`TextureStage`.
-
-    Examples
-    --------
-    >>> as_spec([]) is None
-    True
-    """
-    if textures is None or len(textures) == 0:
-        return None
-    first = textures[0]
-    if isinstance(first, MultiTextureSpec):
-        return first
-    if isinstance(first, Texture) and len(textures) == 1:
-        return MultiTextureSpec.single(first)
-    if all(isinstance(s, TextureStage) for s in textures):
-        return MultiTextureSpec(list(textures))
-    if all(isinstance(s, Texture) or s is None for s in textures):
-        return MultiTextureSpec.from_fields(list(textures))
-    raise TypeError("TriangleMesh.textures must hold a MultiTextureSpec, Textures or TextureStages")
 
 
 def _camera_vector_color(v, M: int) -> np.ndarray:

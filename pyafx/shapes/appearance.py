@@ -40,9 +40,9 @@ import numpy as np
 
 from ..drawables import Material
 from ..errors import PyafxError
-from ..render.multitexture import MultiTextureSpec
+from ..multitexture_spec import MultiTextureSpec
 from .tessellate import TessellationLevels
-from ..render.texture import Texture, texture_transform_matrix
+from ..texture import Texture, texture_transform_matrix
 
 __all__ = ["ShapeContext", "ResolvedAppearance", "resolve_appearance", "material_from_node",
            "load_texture", "transform_from_node"]

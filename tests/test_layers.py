@@ -1,0 +1,213 @@
+"""The package's imports go one way (docs/architecture.md, "Layer order").
+
+Every module under ``pyafx/`` is parsed with :mod:`ast`; every ``import`` and
+``from ... import`` anywhere in it (module level *and* inside functions, relative
+ones resolved against the module's package) is an edge. The test fails on
+
+* an edge from a module to a module of a later layer (an upward import);
+* a cycle between modules (function-local imports included);
+* a twin in ``pyafx/reference/`` importing a fast (numba) module.
+
+The few deprecation shims that must forward an old name to its new, higher home
+are listed in :data:`SHIMS` with the one target each may name; they import it
+lazily (inside a module ``__getattr__`` / ``__call__``), so importing the shim
+imports nothing above it. Their edges are left out of the cycle check too.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "pyafx"
+
+#: The layer order, bottom first: a module may import its own layer and those before it.
+#: A name matches a module and everything below it (``pyafx.scene`` covers
+#: ``pyafx.scene.nodes.core``). Keep in step with docs/architecture.md.
+LAYERS: list[tuple[str, ...]] = [
+    ("pyafx.errors", "pyafx.io", "pyafx.geometry", "pyafx.deprecation", "pyafx.multitexture_codes"),
+    ("pyafx.drawables", "pyafx.texture", "pyafx.multitexture_spec"),
+    ("pyafx.scene",),
+    ("pyafx.formats",),
+    ("pyafx.morph", "pyafx.dibr", "pyafx.shapes"),
+    ("pyafx.render",),
+    ("pyafx.prepare", "pyafx.render_scene", "pyafx.animation"),
+    ("pyafx.reference",),
+    ("pyafx.view", "pyafx.commands", "pyafx.cli", "pyafx.summary", "pyafx.demo", "pyafx.examples",
+     "pyafx.__main__", "pyafx"),
+]
+
+#: Deprecation shims: (shim module, the one higher module it may import lazily).
+SHIMS: dict[str, str] = {
+    "pyafx.render": "pyafx.render_scene",            # pyafx.render(scene, ...) stays callable
+    "pyafx.render.scene": "pyafx.prepare",           # old home of render/choose_camera/collect ...
+    "pyafx.render.animate": "pyafx.animation",       # old home of animate/orbit_camera
+}
+
+
+def _module_names() -> dict[str, Path]:
+    mods = {}
+    for p in sorted(PACKAGE.rglob("*.py")):
+        parts = list(p.relative_to(PACKAGE.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        mods[".".join(parts)] = p
+    return mods
+
+
+MODULES = _module_names()
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, int]]:
+    """``(imported pyafx module, line)`` for every import statement in the file."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name, node.lineno) for a in node.names if a.name.split(".")[0] == "pyafx"]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.split(".")[0] != "pyafx":
+                continue
+            for a in node.names:      # "from . import render" imports the module pyafx.render
+                sub = f"{target}.{a.name}"
+                out.append((sub if sub in MODULES else target, node.lineno))
+    return out
+
+
+def _owner(module: str) -> str:
+    """The existing module an import names (``pyafx.scene.node.Node`` → ``pyafx.scene.node``)."""
+    while module not in MODULES and "." in module:
+        module = module.rpartition(".")[0]
+    return module
+
+
+def layer_of(module: str) -> int:
+    best, best_len = None, -1
+    for k, names in enumerate(LAYERS):
+        for n in names:
+            if (module == n or module.startswith(n + ".")) and len(n) > best_len:
+                best, best_len = k, len(n)
+    if best is None:
+        raise AssertionError(f"{module} is in no layer: add it to LAYERS and docs/architecture.md")
+    return best
+
+
+EDGES = {(name, _owner(t), line) for name, p in MODULES.items() for t, line in _imports(name, p)}
+
+
+def _is_shim_edge(src: str, dst: str) -> bool:
+    return SHIMS.get(src) == dst
+
+
+def test_every_module_has_a_layer():
+    for name in MODULES:
+        layer_of(name)
+
+
+def test_no_import_goes_up():
+    bad = [f"{MODULES[s].relative_to(PACKAGE.parent)}:{line}: {s} (layer {layer_of(s)}) imports "
+           f"{d} (layer {layer_of(d)})"
+           for s, d, line in sorted(EDGES)
+           if layer_of(d) > layer_of(s) and not _is_shim_edge(s, d)
+           and not (s == "pyafx" or d.startswith(s + "."))]   # a package may import its own modules
+    assert not bad, "imports that go up the layer order:\n" + "\n".join(bad)
+
+
+def test_shims_import_their_target_lazily():
+    """A shim's upward import sits inside a function: importing the shim imports nothing above it."""
+    for shim, target in SHIMS.items():
+        tree = ast.parse(MODULES[shim].read_text(encoding="utf-8"))
+        top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+        for n in top:
+            names = [a.name for a in n.names] + [getattr(n, "module", None) or ""]
+            assert not any(target.rpartition(".")[2] in x for x in names), (shim, ast.dump(n))
+
+
+def test_no_cycles():
+    graph: dict[str, set[str]] = {}
+    for s, d, _ in EDGES:
+        if s != d and not _is_shim_edge(s, d) and not d.startswith(s + ".") and s != "pyafx":
+            graph.setdefault(s, set()).add(d)
+    # Tarjan's strongly connected components; any component of two or more is a cycle
+    index, low, stack, on, comps, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                comps.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    assert not comps, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in comps)
+
+
+def _fast_modules() -> set[str]:
+    """Modules that import numba (the compiled kernels)."""
+    fast = set()
+    for name, p in MODULES.items():
+        tree = ast.parse(p.read_text(encoding="utf-8"))
+        for n in ast.walk(tree):
+            if isinstance(n, ast.Import) and any(a.name.split(".")[0] == "numba" for a in n.names):
+                fast.add(name)
+            elif isinstance(n, ast.ImportFrom) and (n.module or "").split(".")[0] == "numba":
+                fast.add(name)
+    return fast
+
+
+def test_twins_import_no_fast_module():
+    fast = _fast_modules()
+    assert "pyafx.render.splat" in fast           # the detector works
+    bad = [f"{s} imports {d}" for s, d, _ in sorted(EDGES)
+           if s.startswith("pyafx.reference") and d in fast]
+    assert not bad, "\n".join(bad)
+    assert not any(m.startswith("pyafx.reference") for m in fast), "a twin uses numba"
+
+
+@pytest.mark.parametrize("src,dst", [("pyafx.scene.node", "pyafx.render.splat"),
+                                     ("pyafx.render.raster", "pyafx.shapes.tessellate")])
+def test_the_order_forbids_what_it_should(src, dst):
+    assert layer_of(dst) > layer_of(src)
+
+
+def test_the_scanner_sees_function_local_and_relative_imports():
+    # pyafx/dibr/__init__ has a module-level relative import of .decode
+    assert ("pyafx.dibr", "pyafx.dibr.decode") in {(s, d) for s, d, _ in EDGES}
+    # commands/summary imports pyafx.dibr inside a function only
+    assert ("pyafx.commands.summary", "pyafx.dibr") in {(s, d) for s, d, _ in EDGES}
+
+
+def test_architecture_doc_lists_the_same_layers():
+    doc = (PACKAGE.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    section = doc.split("## Layer order", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.lstrip().startswith(tuple("0123456789"))]
+    assert len(rows) == len(LAYERS), rows
+    for row, names in zip(rows, LAYERS):
+        for n in names:
+            short = n.removeprefix("pyafx.") if n != "pyafx" else "pyafx"
+            assert f"`{short}`" in row, (short, row)

@@ -727,6 +727,29 @@ def renormalize(vectors: np.ndarray) -> np.ndarray:
     return np.where(n > 0, v / np.where(n > 0, n, 1), 0).astype(np.float32)
 
 
-__all__ = ["MorphModel", "Channel", "compile_morph", "evaluate", "evaluate_reference", "invalidate",
+def morph_at(scene, morph: Node | str, time_s: float | None = None, **options) -> Node:
+    """The evaluated Shape of a MorphShape at ``time_s`` seconds of the scene's timeline.
+
+    The scene at that time (:func:`pyafx.scene.timeline.scene_at`: timed commands,
+    weight tracks, ROUTEs), then :func:`evaluate` of the MorphShape named ``morph``.
+    (Formerly ``pyafx.scene.timeline.morph_at``.)
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads("DEF M MorphShape { baseShape Shape { geometry Sphere { radius 1 } } "
+    ...                 "targetShapes [ Shape { geometry Sphere { radius 3 } } ] weights [0.5] }", "bt")
+    >>> morph_at(s, "M", 0.0).geometry.radius
+    2.0
+    """
+    from .scene.timeline import scene_at
+
+    name = morph if isinstance(morph, str) else morph.def_name
+    if not name:
+        raise ValidationError("pass a MorphShape with a DEF name (or the name) to morph_at")
+    return evaluate(scene_at(scene, time_s, **options).find(name))
+
+
+__all__ = ["morph_at", "MorphModel", "Channel", "compile_morph", "evaluate", "evaluate_reference", "invalidate",
            "renormalize", "check_weights", "copy_tree", "dense_reference", "sparse_reference",
            "SPARSE_FRACTION", "CACHE_SIZE"]

@@ -29,9 +29,10 @@ PACKAGE = Path(__file__).resolve().parent.parent / "pyafx"
 LAYERS: list[tuple[str, ...]] = [
     ("pyafx.errors", "pyafx.io", "pyafx.geometry", "pyafx.deprecation", "pyafx.multitexture_codes"),
     ("pyafx.drawables", "pyafx.texture", "pyafx.multitexture_spec"),
+    ("pyafx.formats.images", "pyafx.formats._png", "pyafx.formats.video", "pyafx.formats.textures"),
     ("pyafx.scene",),
-    ("pyafx.formats",),
     ("pyafx.morph", "pyafx.dibr", "pyafx.shapes"),
+    ("pyafx.formats",),
     ("pyafx.render",),
     ("pyafx.prepare", "pyafx.render_scene", "pyafx.animation"),
     ("pyafx.reference",),
@@ -39,11 +40,20 @@ LAYERS: list[tuple[str, ...]] = [
      "pyafx.__main__", "pyafx"),
 ]
 
-#: Deprecation shims: (shim module, the one higher module it may import lazily).
-SHIMS: dict[str, str] = {
-    "pyafx.render": "pyafx.render_scene",            # pyafx.render(scene, ...) stays callable
-    "pyafx.render.scene": "pyafx.prepare",           # old home of render/choose_camera/collect ...
-    "pyafx.render.animate": "pyafx.animation",       # old home of animate/orbit_camera
+#: The renderer reads drawables, never nodes: what render/ may not import although
+#: the order above would allow it (the node layers and the scene codecs).
+RENDER_MUST_NOT_IMPORT = ("pyafx.scene", "pyafx.morph", "pyafx.dibr", "pyafx.shapes", "pyafx.formats")
+
+#: Deprecation shims: shim module → the higher modules it may import, lazily (inside
+#: a module ``__getattr__`` or ``__call__``), to forward an old name to its new home.
+SHIMS: dict[str, set[str]] = {
+    "pyafx.render": {"pyafx.render_scene"},           # pyafx.render(scene, ...) stays callable
+    "pyafx.render.scene": {"pyafx.prepare", "pyafx.render_scene"},   # old home of render, choose_camera ...
+    "pyafx.render.animate": {"pyafx.animation"},      # old home of animate / orbit_camera
+    "pyafx.render.tessellate": {"pyafx.shapes.tessellate"},          # phase-1 moves to shapes/
+    "pyafx.render.appearance": {"pyafx.shapes.appearance"},
+    "pyafx.render.drawables_from_nodes": {"pyafx.shapes.drawables_from_nodes"},
+    "pyafx.scene.timeline": {"pyafx.morph"},           # morph_at moved to pyafx.morph
 }
 
 
@@ -104,7 +114,7 @@ EDGES = {(name, _owner(t), line) for name, p in MODULES.items() for t, line in _
 
 
 def _is_shim_edge(src: str, dst: str) -> bool:
-    return SHIMS.get(src) == dst
+    return dst in SHIMS.get(src, ())
 
 
 def test_every_module_has_a_layer():
@@ -121,14 +131,24 @@ def test_no_import_goes_up():
     assert not bad, "imports that go up the layer order:\n" + "\n".join(bad)
 
 
-def test_shims_import_their_target_lazily():
-    """A shim's upward import sits inside a function: importing the shim imports nothing above it."""
-    for shim, target in SHIMS.items():
+def test_render_reads_no_nodes():
+    bad = [f"{MODULES[s].relative_to(PACKAGE.parent)}:{line}: {s} imports {d}"
+           for s, d, line in sorted(EDGES)
+           if (s == "pyafx.render" or s.startswith("pyafx.render.")) and not _is_shim_edge(s, d)
+           and any(d == n or d.startswith(n + ".") for n in RENDER_MUST_NOT_IMPORT)]
+    assert not bad, "the renderer imports node code:\n" + "\n".join(bad)
+
+
+def test_shims_import_their_targets_lazily():
+    """A shim's upward import sits inside a function, so importing the shim imports
+    nothing above it (it may still import downward at module level)."""
+    for shim, targets in SHIMS.items():
         tree = ast.parse(MODULES[shim].read_text(encoding="utf-8"))
-        top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
-        for n in top:
-            names = [a.name for a in n.names] + [getattr(n, "module", None) or ""]
-            assert not any(target.rpartition(".")[2] in x for x in names), (shim, ast.dump(n))
+        module_level = {_owner(t) for t, line in _imports(shim, MODULES[shim])
+                        if any(getattr(n, "lineno", -1) == line for n in tree.body)}
+        for t in targets:
+            if layer_of(t) > layer_of(shim):
+                assert t not in module_level, f"{shim} imports {t} at import time"
 
 
 def test_no_cycles():
@@ -190,7 +210,10 @@ def test_twins_import_no_fast_module():
 
 
 @pytest.mark.parametrize("src,dst", [("pyafx.scene.node", "pyafx.render.splat"),
-                                     ("pyafx.render.raster", "pyafx.shapes.tessellate")])
+                                     ("pyafx.scene.validate", "pyafx.dibr.decode"),
+                                     ("pyafx.formats.images", "pyafx.scene.node"),
+                                     ("pyafx.render.raster", "pyafx.prepare"),
+                                     ("pyafx.drawables", "pyafx.render.camera")])
 def test_the_order_forbids_what_it_should(src, dst):
     assert layer_of(dst) > layer_of(src)
 

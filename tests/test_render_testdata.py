@@ -18,7 +18,7 @@ import pytest
 
 import pyafx
 from pyafx.errors import ValidationError
-from pyafx.render.scene import choose_camera
+from pyafx.prepare import choose_camera
 from pyafx.scene.timeline import scene_at
 
 from .conftest import TESTDATA

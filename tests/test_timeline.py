@@ -11,7 +11,8 @@ from pyafx import morph
 from pyafx.errors import ValidationError
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Scene
-from pyafx.scene.timeline import WeightTrack, attach, morph_at, scene_at, weights_at
+from pyafx.morph import morph_at
+from pyafx.scene.timeline import WeightTrack, attach, scene_at, weights_at
 
 from .conftest import TESTDATA, needs_testdata
 

@@ -30,7 +30,7 @@ from pyafx.render.camera import Camera
 from pyafx.shapes.drawables_from_nodes import ShapeContext, shape_drawables
 from pyafx.render.framebuffer import Framebuffer
 from pyafx.render.mesh_draw import draw_meshes
-from pyafx.render.scene import collect, viewpoint_camera
+from pyafx.prepare import collect, viewpoint_camera
 from pyafx.scene.nodes.texture import (FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES, encode_mode,
                                        split_mode)
 

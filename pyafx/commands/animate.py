@@ -19,7 +19,7 @@ def register(main: click.Group) -> None:
     def animate(scene_file, output, duration, fps, orbit, **kw):
         """Render SCENE_FILE over time to an animated GIF or MP4."""
         from .. import load
-        from ..render.animate import animate as do_animate
+        from ..animation import animate as do_animate
 
         scene = load(scene_file, allow_outside=kw["allow_outside"])
         with reported_warnings(also=lambda: scene.warnings):

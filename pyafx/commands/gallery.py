@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import load
 from ..examples import EXAMPLES_DIR
-from ..render.scene import render, save_png
+from ..render_scene import render, save_png
 
 EXAMPLES = EXAMPLES_DIR
 
@@ -59,7 +59,7 @@ def _opaque(img: np.ndarray, bg=(1.0, 1.0, 1.0)) -> np.ndarray:
 
 def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     """Render the gallery into ``out_dir``; returns (label, file) pairs."""
-    from ..render.animate import animate
+    from ..animation import animate
 
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[tuple[str, Path]] = []

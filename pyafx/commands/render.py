@@ -71,7 +71,7 @@ def register(main: click.Group) -> None:
     def render(scene_file, output, time_s, **kw):
         """Render SCENE_FILE to a PNG image."""
         from .. import load
-        from ..render.scene import render as do_render, save_png
+        from ..render_scene import render as do_render, save_png
 
         if Path(output).suffix.lower() != ".png":
             raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")

@@ -26,20 +26,7 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..geometry import affine, rotation_matrix
-
-
-def depth_max(bits: int) -> int:
-    """Largest depth value of a ``bits``-bit sample: ``2**bits − 1``.
-
-    SimpleTextureV2: the image's bits per sample (8 ⇒ 255, 16 ⇒ 65535).
-    PointTextureV2 (AMD1-3): ``bits = depthNbBits + 1``.
-
-    Examples
-    --------
-    >>> depth_max(8), depth_max(16), depth_max(7 + 1)
-    (255, 65535, 255)
-    """
-    return (1 << int(bits)) - 1
+from ..scene.dibr_rules import depth_max  # noqa: F401  (re-exported: its historical home)
 
 
 def dist_from_depth(d, near: float, far: float, d_max: int) -> np.ndarray:

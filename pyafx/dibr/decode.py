@@ -171,12 +171,57 @@ def decode_objects(scene: Scene | Node, time_s: float = 0.0, *, allow_outside: b
     """
     time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "decode_objects")
     refs, loader = _refs_and_loader(scene, time, allow_outside, max_pixels, base_dir, loader)
+    return objects_from_refs(refs, loader)
+
+
+def objects_from_refs(refs: list[DepthImageRef], loader: TextureLoader,
+                      unreadable: list[str] | None = None) -> list[tuple[str, Surfels]]:
+    """The one decoding loop: found DepthImageV2s → world-space surfels per object.
+
+    Parameters
+    ----------
+    refs : list of DepthImageRef
+        From :func:`find_depth_images` (the scene already at its time).
+    loader : TextureLoader
+    unreadable : list of str, optional
+        When given, a DepthImageV2 whose images cannot be read (missing file,
+        outside the scene tree, undecodable, no video decoder) is left out and a
+        message naming it and the url is appended here (and warned), as a mesh
+        texture that fails to load is (docs/decisions/rendering-nodes.md); an
+        *invalid* one (``ValidationError``) still raises. Without it, every
+        error raises.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> di = pyafx.Node("DepthImageV2", diTexture=pyafx.Node("SimpleTextureV2",
+    ...                 depth=pyafx.Node("ImageTexture", url=["missing.png"])))
+    >>> problems = []
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     objs = objects_from_refs(find_depth_images([di]), TextureLoader("."), problems)
+    >>> [(g, len(s)) for g, s in objs], problems[0].endswith("this DepthImageV2 is not drawn")
+    ([('DepthImageV2', 0)], True)
+    """
+    import warnings as _warnings
+
+    from ..errors import AccessError, FormatError, ResourceError
+
     groups: dict[str, list[View]] = {}
     for k, ref in enumerate(refs):
-        v = depth_image_view(ref, loader, k)
-        groups.setdefault(ref.group, [])
+        views = groups.setdefault(ref.group, [])
+        try:
+            v = depth_image_view(ref, loader, k)
+        except (FormatError, AccessError, ResourceError) as e:
+            if unreadable is None:
+                raise
+            msg = f"{e.path or ref.path}: {e.message}; this DepthImageV2 is not drawn"
+            unreadable.append(msg)
+            _warnings.warn(msg, stacklevel=3)
+            continue
         if v is not None:
-            groups[ref.group].append(v)
+            views.append(v)
     return [(g, build_surfels(views)) for g, views in groups.items()]
 
 

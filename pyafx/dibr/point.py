@@ -15,30 +15,10 @@ import numpy as np
 
 from ..errors import ValidationError
 from .camera import DepthCamera, depth_max
-from .layout import DEFAULT_MAX_PIXELS, LayoutError, check_layout, split_layout
+from ..scene.dibr_rules import (DEFAULT_MAX_PIXELS, LayoutError, check_layout, depth_value_problem,  # noqa: F401
+                                split_layout)
 from .samples import (NORMAL_FLOAT, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
                       View)
-
-
-def depth_value_problem(pixel: np.ndarray, layer: np.ndarray, values: np.ndarray, width: int,
-                        d_max: int) -> str | None:
-    """The first depth value outside 0..d_max, described (None: all are in range).
-
-    Shared by the decoder and :func:`pyafx.scene.validate.check`.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> depth_value_problem(np.array([0, 1]), np.array([0, 0]), np.array([5, 300]), 2, 255)
-    'depth value 300 (pixel (1, 0), layer 0) exceeds d_max = 2^(depthNbBits+1) - 1 = 255'
-    """
-    bad = (values > d_max) | (values < 0)
-    if not values.size or not bad.any():
-        return None
-    k = int(np.argmax(bad))
-    p, v = int(pixel[k]), int(values[k])
-    rule = "is negative" if v < 0 else f"exceeds d_max = 2^(depthNbBits+1) - 1 = {d_max}"
-    return f"depth value {v} (pixel ({p % width}, {p // width}), layer {int(layer[k])}) {rule}"
 
 
 def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXELS,

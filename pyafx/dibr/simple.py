@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PyafxError, ValidationError
-from ..formats.images import DEFAULT_MAX_PIXELS, first_existing, load_image, read_image_size
+from ..formats.images import DEFAULT_MAX_PIXELS, first_existing, read_image_size
 from ..formats.textures import texture_node_pixels
 from .camera import DepthCamera, depth_max
 from .samples import (NORMAL_ENCODED, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
@@ -41,6 +41,12 @@ class TextureLoader:
     max_pixels : int
         Largest image accepted (checked from the header before decoding).
 
+    cache : dict, optional
+        Where decoded images are kept: pass the renderer's ``texture_cache`` so
+        the frames of an animation, DIBR images and mesh textures share one cache
+        (:func:`pyafx.formats.textures.texture_node_pixels` explains its keys).
+        Default: a cache of this loader's own.
+
     A loader kept across decodes (``decode(..., loader=...)``) reuses decoded
     images, so repeated decodes measure only the decoding.
 
@@ -54,12 +60,12 @@ class TextureLoader:
     """
 
     def __init__(self, base_dir: Path | str = ".", *, time_s: float = 0.0, allow_outside: bool = False,
-                 max_pixels: int = DEFAULT_MAX_PIXELS):
+                 max_pixels: int = DEFAULT_MAX_PIXELS, cache: dict | None = None):
         self.base_dir = Path(base_dir)
         self.time_s = float(time_s)
         self.allow_outside = allow_outside
         self.max_pixels = int(max_pixels)
-        self._cache: dict = {}
+        self._cache: dict = {} if cache is None else cache
 
     def provide(self, tex, image: np.ndarray) -> None:
         """Use ``image`` ((H, W, C) uint8/uint16, VRML order) for texture node ``tex``.
@@ -72,10 +78,10 @@ class TextureLoader:
             a = a[:, :, None]
         if a.ndim != 3 or a.dtype not in (np.uint8, np.uint16):
             raise ValueError(f"image must be (H, W, C) uint8 or uint16, got {a.shape} {a.dtype}")
-        self._cache[("node", id(tex))] = (tex, np.ascontiguousarray(a))
+        self._cache[("provided", id(tex))] = (tex, np.ascontiguousarray(a))
 
     def _provided(self, tex) -> np.ndarray | None:
-        hit = self._cache.get(("node", id(tex)))
+        hit = self._cache.get(("provided", id(tex)))
         return hit[1] if hit is not None and hit[0] is tex else None
 
     def _path(self, tex) -> Path:
@@ -88,7 +94,11 @@ class TextureLoader:
             return provided.shape[1], provided.shape[0]
         try:
             if tex.decl.name == "ImageTexture":
-                return read_image_size(self._path(tex))
+                path = self._path(tex)
+                decoded = self._cache.get(("pixels", path, self.max_pixels))
+                if decoded is not None:         # already decoded: no need to open the file again
+                    return decoded.shape[1], decoded.shape[0]
+                return read_image_size(path)
         except PyafxError as e:
             raise _at(e, where) from None
         img = self.image(tex, grey=grey, where=where)
@@ -104,18 +114,11 @@ class TextureLoader:
             raise ValidationError(f"a {kind} cannot supply a DIBR image (use ImageTexture, PixelTexture "
                                   f"or MovieTexture)", tex.location, where)
         try:
-            if kind == "PixelTexture":          # nothing to decode or cache
-                return texture_node_pixels(tex, self.base_dir)
-            # one decode per file (shared by nodes naming it) or per movie frame
-            key = ("file", self._path(tex)) if kind == "ImageTexture" else ("movie", id(tex), self.time_s, grey)
-            if key not in self._cache:
-                self._cache[key] = (load_image(key[1], max_pixels=self.max_pixels) if kind == "ImageTexture"
-                                    else texture_node_pixels(tex, self.base_dir, time_s=self.time_s, grey=grey,
-                                                             allow_outside=self.allow_outside,
-                                                             max_pixels=self.max_pixels))
+            return texture_node_pixels(tex, self.base_dir, time_s=self.time_s, grey=grey,
+                                       allow_outside=self.allow_outside, max_pixels=self.max_pixels,
+                                       cache=self._cache)
         except PyafxError as e:
             raise _at(e, where) from None
-        return self._cache[key]
 
 
 def _bits(img: np.ndarray) -> int:

@@ -17,11 +17,21 @@ __all__ = ["texture_node_pixels"]
 
 
 def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey: bool = False,
-                        allow_outside: bool = False, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+                        allow_outside: bool = False, max_pixels: int = DEFAULT_MAX_PIXELS,
+                        cache: dict | None = None) -> np.ndarray:
     """The pixels of an ImageTexture, PixelTexture or MovieTexture node (frame at ``time_s``).
 
     The one place that turns texture nodes into arrays, for the mesh renderer and the
-    DIBR decoder alike (each adds its own caching and error policy).
+    DIBR decoder alike (each adds its own error policy).
+
+    Parameters
+    ----------
+    cache : dict, optional
+        The one texture cache (``render(..., texture_cache=)``): decoded image files
+        by ``("pixels", path, max_pixels)`` and movie frames by
+        ``("movie", id(node), time_s, grey)``, shared by the mesh textures
+        (:func:`pyafx.shapes.appearance.load_texture`) and the DIBR images
+        (:class:`pyafx.dibr.simple.TextureLoader`), so no file is decoded twice.
 
     Returns
     -------
@@ -47,9 +57,21 @@ def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey
             raise FormatError("the PixelTexture image is empty (0x0)")
         return img
     if kind == "ImageTexture":
-        return load_image(first_existing(list(node.get("url")), base_dir, allow_outside=allow_outside),
-                          max_pixels=max_pixels)
+        path = first_existing(list(node.get("url")), base_dir, allow_outside=allow_outside)
+        if cache is None:
+            return load_image(path, max_pixels=max_pixels)
+        key = ("pixels", path, max_pixels)
+        if key not in cache:
+            cache[key] = load_image(path, max_pixels=max_pixels)
+        return cache[key]
     if kind == "MovieTexture":
-        return movie_frame(node, base_dir, time_s, grey=grey, allow_outside=allow_outside,
-                           max_pixels=max_pixels)
+        if cache is None:
+            return movie_frame(node, base_dir, time_s, grey=grey, allow_outside=allow_outside,
+                               max_pixels=max_pixels)
+        key = ("movie", id(node), float(time_s), bool(grey))
+        hit = cache.get(key)
+        if hit is None or hit[0] is not node:       # the entry keeps its node: a reused id never matches
+            hit = cache[key] = (node, movie_frame(node, base_dir, time_s, grey=grey,
+                                                  allow_outside=allow_outside, max_pixels=max_pixels))
+        return hit[1]
     raise FormatError(f"a {kind} is not an image texture (ImageTexture, PixelTexture or MovieTexture)")

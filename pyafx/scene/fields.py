@@ -127,6 +127,24 @@ def empty_value(ft: FieldType):
     return np.zeros(shape, ft.dtype)
 
 
+# SFNode / MFNode values are Nodes, which pyafx.scene.node defines on top of this
+# module; node.py hands its class and structural equality over when it is imported
+# (:func:`bind_node_type`), so this module never imports node.py (no cycle).
+_NODE_TYPE: list = []          # [Node class, nodes_equal] once bound
+
+
+def bind_node_type(node_class: type, nodes_equal) -> None:
+    """Let SFNode / MFNode fields accept ``node_class`` and compare with ``nodes_equal``
+    (called once by :mod:`pyafx.scene.node`)."""
+    _NODE_TYPE[:] = [node_class, nodes_equal]
+
+
+def _node_class() -> type:
+    if not _NODE_TYPE:          # no Node can exist before pyafx.scene.node is imported
+        return type("NoNodeYet", (), {})
+    return _NODE_TYPE[0]
+
+
 def coerce(ft: FieldType, value):
     """Convert a user-supplied value to the canonical representation of ``ft``.
 
@@ -140,8 +158,7 @@ def coerce(ft: FieldType, value):
     True
     """
     if ft.kind == "node":
-        from .node import Node  # local import: node.py imports this module
-
+        Node = _node_class()
         if ft.multi:
             items = [] if value is None else (list(value) if isinstance(value, (list, tuple)) else [value])
             for it in items:
@@ -208,8 +225,7 @@ def coerce(ft: FieldType, value):
 def values_equal(ft: FieldType, a, b) -> bool:
     """Equality of two canonical values (nodes compared structurally)."""
     if ft.kind == "node":
-        from .node import nodes_equal
-
+        nodes_equal = _NODE_TYPE[1]
         if ft.multi:
             return len(a) == len(b) and all(nodes_equal(x, y) for x, y in zip(a, b))
         return nodes_equal(a, b)

@@ -22,7 +22,8 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from ..errors import Location
-from .fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, empty_value, field_type, values_equal
+from .fields import (ACCESS_ALIASES, FIELD_TYPES, FieldType, bind_node_type, coerce, empty_value, field_type,
+                     values_equal)
 
 
 @dataclass(frozen=True)
@@ -376,6 +377,8 @@ def node_data_type_ok(fd: FieldDecl, child: Node) -> bool:
     """May ``child`` be a value of node field ``fd``?"""
     return fd.ndt is None or fd.ndt in child.decl.ndts
 
+
+bind_node_type(Node, nodes_equal)
 
 __all__ = ["Node", "NodeDecl", "FieldDecl", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
            "declare", "nodes_equal", "walk", "node_data_type_ok", "FIELD_TYPES"]

@@ -541,15 +541,17 @@ def weights_at(scene: Scene, morph: Node | str, time_s: float | None = None, **o
     raise ValidationError("pass a MorphShape with a DEF name (or the name) to weights_at")
 
 
-def morph_at(scene: Scene, morph: Node | str, time_s: float | None = None, **options) -> Node:
-    """The evaluated Shape of a MorphShape at ``time_s`` seconds (see :func:`pyafx.morph.evaluate`)."""
-    from ..morph import evaluate
+def __getattr__(name: str):
+    # morph_at evaluates a MorphShape, which is the morph layer's job (above the scene);
+    # the old name resolves lazily so importing this module imports nothing above it
+    if name == "morph_at":
+        from ..deprecation import warn
+        from ..morph import morph_at
 
-    name = morph if isinstance(morph, str) else morph.def_name
-    if not name:
-        raise ValidationError("pass a MorphShape with a DEF name (or the name) to morph_at")
-    return evaluate(scene_at(scene, time_s, **options).find(name))
+        warn("pyafx.scene.timeline.morph_at is deprecated; use pyafx.morph.morph_at")
+        return morph_at
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["WeightTrack", "TrackBinding", "tracks", "attach", "animations", "duration_s",
-           "scene_at", "weights_at", "morph_at", "INTERPOLATIONS"]
+           "scene_at", "weights_at", "INTERPOLATIONS"]

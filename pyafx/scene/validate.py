@@ -222,7 +222,7 @@ def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
 
 
 def _point_texture(ck: _Checker, node: Node, path: str) -> None:
-    from ..dibr.layout import LayoutError, check_layout
+    from .dibr_rules import LayoutError, check_layout
 
     w, h, bits = node.get("width"), node.get("height"), node.get("depthNbBits")
     if not 0 <= bits <= 31 or w < 1 or h < 1:
@@ -233,9 +233,7 @@ def _point_texture(ck: _Checker, node: Node, path: str) -> None:
     except LayoutError as e:
         ck.error(node, path, "depth", str(e))
         return
-    from ..dibr.camera import depth_max
-    from ..dibr.layout import split_layout
-    from ..dibr.point import depth_value_problem
+    from .dibr_rules import depth_max, depth_value_problem, split_layout
 
     problem = depth_value_problem(*split_layout(depth, w, h, ck.max_pixels), w, depth_max(bits + 1))
     if problem:
@@ -329,7 +327,7 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
     ...     print(e)
     <string>:1:33: Group.children[0]/MorphShape.weights: has 1 weight(s) for 0 target shape(s); there must be one weight per target
     """
-    from ..dibr.layout import DEFAULT_MAX_PIXELS
+    from .dibr_rules import DEFAULT_MAX_PIXELS
 
     return _Checker(scene, check_files, max_pixels or DEFAULT_MAX_PIXELS, allow_outside).run()
 

@@ -68,7 +68,9 @@ class ShapeContext:
     view_matrix : (4, 4) float or None
         World → camera, for TextureCoordinateGenerator's camera-space modes.
     texture_cache : dict
-        ``(id(node), key) → (node, Texture or None)``; share it between frames.
+        The one texture cache, shared between frames and with the DIBR decoder:
+        ``(id(node), time) → (node, Texture or None)`` here, and the decoded files
+        and movie frames of :func:`pyafx.formats.textures.texture_node_pixels`.
     warnings : list of str
         Problems met (each once), e.g. textures that failed to load.
     """
@@ -154,7 +156,8 @@ def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
 
     if node.type_name == "PixelTexture" and not node.get("image").size:
         return None
-    return texture_node_pixels(node, ctx.base_dir, time_s=ctx.time_s, allow_outside=ctx.allow_outside)
+    return texture_node_pixels(node, ctx.base_dir, time_s=ctx.time_s, allow_outside=ctx.allow_outside,
+                               cache=ctx.texture_cache)
 
 
 def load_texture(node, ctx: ShapeContext) -> Texture | None:

@@ -16,7 +16,7 @@ from pyafx.errors import RenderError
 from pyafx.render.camera import Camera
 from pyafx.render.framebuffer import Framebuffer
 from pyafx.render.reference.splat import splat_reference
-from pyafx.render.scene import render
+from pyafx.render_scene import render
 from pyafx.render.splat import splat
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "pyafx" / "examples"

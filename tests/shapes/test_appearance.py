@@ -161,7 +161,7 @@ def test_movie_texture_frame_at_time():
 
 def test_castle_scene_resolves_every_texture():
     scene = pyafx.load(DATA / "transform_and_coordinates_faces.x3dv")
-    from pyafx.render.scene import collect
+    from pyafx.prepare import collect
     ctx = ShapeContext(base_dir=scene.base_dir, x3d=True)
     meshes = [d for s, m in collect(scene).shapes for d in shape_drawables(s, m, ctx)]
     assert len(meshes) == 5 and not ctx.warnings

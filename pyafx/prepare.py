@@ -1,0 +1,392 @@
+"""The scene at a time → what the renderer draws: the one preparation path.
+
+:func:`prepare` is shared by :func:`pyafx.render_scene.render`,
+:func:`choose_camera` and :func:`pyafx.animation.animate` (the viewer will use it
+too). It takes the scene at ``time_s`` (:func:`pyafx.scene.timeline.scene_at`),
+walks it once (:func:`collect`), turns Shapes and evaluated MorphShapes into
+drawables through :mod:`pyafx.shapes`, decodes every DepthImageV2 group through
+:func:`pyafx.dibr.decode.objects_from_refs`, and picks the camera (the caller's,
+a Viewpoint, or one framing the drawn bounds). Textures and DIBR images come
+through one cache, ``texture_cache``, which an animation shares between frames.
+
+Nothing past this module sees a node: :mod:`pyafx.render` gets a
+:class:`Prepared` of plain drawables, lights and a camera.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .deprecation import renamed_keyword
+from .drawables import LineSet, PointCloud, Surfels, TriangleMesh
+from .errors import RenderError
+from .geometry import apply, rotation_from_matrix, rotation_matrix
+from .render import shading
+from .render.camera import Camera
+from .render.framebuffer import DEFAULT_MAX_PIXELS
+from .scene.node import Node
+from .scene.scene import Scene
+from .scene.traverse import walk_transformed
+
+__all__ = ["Prepared", "prepare", "choose_camera", "Collected", "collect", "parse_camera",
+           "framing_camera", "viewpoint_camera", "scene_bounds"]
+
+
+@dataclass
+class Collected:
+    """What one traversal of the scene found (world space)."""
+
+    shapes: list[tuple[Node, np.ndarray]] = field(default_factory=list)
+    lights: list = field(default_factory=list)
+    viewpoints: list[tuple[Node, np.ndarray]] = field(default_factory=list)
+    headlight: bool = True
+    avatar_near: float | None = None
+    visibility_limit: float = 0.0
+    background: tuple | None = None
+    points: list[np.ndarray] = field(default_factory=list)   # for framing the scene
+
+
+def collect(scene: Scene, time_s: float = 0.0) -> Collected:
+    """Walk the scene graph once: shapes with their world matrices, lights, viewpoints.
+
+    MorphShapes are evaluated at their current weights (the caller passes the
+    scene at the frame's time).
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nTransform { translation 1 0 0 children Shape { geometry Box { } } }')
+    >>> found = collect(s)
+    >>> len(found.shapes), float(found.shapes[0][1][0, 3]), found.headlight
+    (1, 1.0, True)
+    """
+    from .morph import evaluate
+
+    out = Collected()
+    nav_seen = bg_seen = False
+    for node, m, _ in walk_transformed(scene.roots):
+        t = node.decl.name
+        if t == "Shape":
+            out.shapes.append((node, m))
+        elif t == "MorphShape":
+            if node.get("baseShape") is not None:
+                out.shapes.append((evaluate(node), m))   # nested MorphShapes evaluate to Shapes
+        elif t == "DepthImageV2":
+            out.points.append(apply(m, node.get("position")[None]))
+        elif t == "Viewpoint":
+            out.viewpoints.append((node, m))
+        elif t == "NavigationInfo" and not nav_seen:
+            nav_seen = True
+            out.headlight = bool(node.get("headlight"))
+            avatar = node.get("avatarSize")
+            if len(avatar):
+                out.avatar_near = float(avatar[0]) / 2
+            out.visibility_limit = float(node.get("visibilityLimit"))
+        elif t == "Background" and not bg_seen:
+            bg_seen = True
+            sky = node.get("skyColor")
+            if len(sky):
+                out.background = (*sky[0].tolist(), 1.0)
+        elif t in ("DirectionalLight", "PointLight", "SpotLight") and node.get("on"):
+            out.lights.append(_light(node, m))
+    return out
+
+
+def _light(node: Node, m: np.ndarray):
+    """A light node → the shading module's light, in world space.
+
+    Decision (docs/decisions.md): every light lights the whole scene (VRML97 scopes
+    DirectionalLight to its siblings; the scenes we target rely on global lights).
+    """
+    t = node.decl.name
+    common = dict(color=tuple(node.get("color").tolist()), intensity=float(node.get("intensity")),
+                  ambient_intensity=float(node.get("ambientIntensity")))
+    lin = m[:3, :3]
+    if t == "DirectionalLight":
+        d = lin @ node.get("direction").astype(np.float64)
+        return shading.DirectionalLight(direction=tuple(d / max(np.linalg.norm(d), 1e-30)), **common)
+    loc = tuple(apply(m, node.get("location")[None])[0])
+    scale = float(np.cbrt(abs(np.linalg.det(lin)))) or 1.0
+    att = tuple(node.get("attenuation").tolist())
+    if t == "PointLight":
+        return shading.PointLight(location=loc, attenuation=att, radius=float(node.get("radius")) * scale,
+                                  **common)
+    d = lin @ node.get("direction").astype(np.float64)
+    return shading.SpotLight(location=loc, direction=tuple(d / max(np.linalg.norm(d), 1e-30)),
+                             attenuation=att, radius=float(node.get("radius")) * scale,
+                             beam_width=float(node.get("beamWidth")),
+                             cut_off_angle=float(node.get("cutOffAngle")), **common)
+
+
+# ------------------------------------------------------------------ cameras
+def parse_camera(text: str, width_px: int, height_px: int) -> Camera:
+    """``"x y z | ax ay az angle | fov"`` (the last two parts optional) → Camera.
+
+    Examples
+    --------
+    >>> c = parse_camera("0 0 5 | 0 1 0 0.5 | 0.6", 64, 32)
+    >>> c.position, c.orientation, c.fov_rad
+    ((0.0, 0.0, 5.0), (0.0, 1.0, 0.0, 0.5), 0.6)
+    """
+    parts = [p.strip() for p in text.split("|")]
+    expected = f"bad camera {text!r}: expected 'x y z | ax ay az angle | fov'"
+    try:
+        pos = tuple(float(v) for v in parts[0].split())
+        rot = tuple(float(v) for v in parts[1].split()) if len(parts) > 1 and parts[1] else (0.0, 0.0, 1.0, 0.0)
+        fov = float(parts[2]) if len(parts) > 2 and parts[2] else np.pi / 4
+    except ValueError:
+        raise RenderError(expected) from None
+    if len(parts) > 3 or len(pos) != 3 or len(rot) != 4 or not np.isfinite(pos + rot).all():
+        raise RenderError(expected + " (finite numbers)")
+    if not 0 < fov < np.pi:
+        raise RenderError(expected + " with 0 < fov < pi")
+    if rot[3] != 0 and not np.linalg.norm(rot[:3]) > 0:
+        raise RenderError(expected + ": the rotation axis must not be zero")
+    return Camera(position=pos, orientation=rot, fov_rad=fov, width_px=width_px, height_px=height_px)
+
+
+def scene_bounds(meshes, surfels, extra_points=()) -> tuple[np.ndarray, np.ndarray] | None:
+    """Bounds ``(lo, hi)`` of what is drawn; ``extra_points`` count only when nothing is
+    drawn (DepthImageV2 viewpoints are reference cameras, not geometry).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pyafx.drawables import Surfels
+    >>> s = Surfels(np.array([[0, 0, 0], [2, 4, 6]], np.float32), np.ones((2, 4), np.float32),
+    ...             np.zeros((2, 3), np.float32), np.zeros((2, 3), np.float32))
+    >>> [b.tolist() for b in scene_bounds([], [s])]
+    [[0.0, 0.0, 0.0], [2.0, 4.0, 6.0]]
+    """
+    pts = [m.positions for m in meshes if len(m.positions)]
+    pts += [s.positions for s in surfels if len(s)]
+    if not pts:
+        pts = [p for p in extra_points if len(p)]
+    if not pts:
+        return None
+    allp = np.concatenate([np.asarray(p, np.float64).reshape(-1, 3) for p in pts])
+    allp = allp[np.isfinite(allp).all(axis=1)]
+    if not len(allp):
+        return None
+    return allp.min(axis=0), allp.max(axis=0)
+
+
+def framing_camera(bounds, width_px: int, height_px: int, fov_rad: float = np.pi / 4,
+                   direction=(0.0, 0.0, -1.0), orientation=(0.0, 0.0, 1.0, 0.0)) -> Camera:
+    """A camera that frames a bounding box, looking along ``direction`` (default from +Z).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c = framing_camera((np.zeros(3), np.ones(3) * 2), 32, 32)
+    >>> round(c.position[2], 3) > 2, c.position[:2]
+    (True, (1.0, 1.0))
+    """
+    if bounds is None:
+        lo, hi = np.array([-1.0, -1, -1]), np.array([1.0, 1, 1])
+    else:
+        lo, hi = bounds
+    center = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
+    dist = radius / np.sin(fov_rad / 2) * 1.05
+    d = np.asarray(direction, np.float64)
+    eye = center - d / np.linalg.norm(d) * dist
+    return Camera(position=tuple(eye), orientation=tuple(orientation), fov_rad=fov_rad,
+                  width_px=width_px, height_px=height_px, near=max(dist - radius * 1.5, dist * 1e-3),
+                  far=dist + radius * 1.5)
+
+
+def viewpoint_camera(vp: Node, m: np.ndarray, width_px: int, height_px: int, near: float, far: float) -> Camera:
+    """A Viewpoint (with its parent transform) → Camera."""
+    pos = apply(m, vp.get("position")[None])[0]
+    R = m[:3, :3] @ rotation_matrix(vp.get("orientation"))
+    # remove scale from the parent transform (cameras have none)
+    u, _, vt = np.linalg.svd(R)
+    R = u @ vt
+    return Camera(position=tuple(pos), orientation=tuple(rotation_from_matrix(R)),
+                  fov_rad=float(vp.get("fieldOfView")), width_px=width_px, height_px=height_px,
+                  near=near, far=far)
+
+
+def _camera_pose(camera, viewpoint, found: Collected, W: int, H: int) -> Camera | None:
+    """The camera from the arguments or the scene's Viewpoints; None when the scene must be framed."""
+    if isinstance(camera, Camera):
+        return camera.with_size(W, H)
+    if isinstance(camera, str):
+        return parse_camera(camera, W, H)
+    if viewpoint is not None:
+        for vp, m in found.viewpoints:
+            if vp.def_name == viewpoint:
+                return viewpoint_camera(vp, m, W, H, 0.1, 1000.0)
+        names = [vp.def_name for vp, _ in found.viewpoints if vp.def_name]
+        raise RenderError(f"no Viewpoint named {viewpoint!r} (named viewpoints: {', '.join(names) or 'none'})")
+    if found.viewpoints:
+        vp, m = found.viewpoints[0]
+        return viewpoint_camera(vp, m, W, H, 0.1, 1000.0)
+    return None
+
+
+def _with_clip(cam: Camera, bounds, found: Collected) -> Camera:
+    """Near/far planes: NavigationInfo's avatar size and visibility limit, else from the bounds."""
+    eye = np.asarray(cam.position, np.float64)
+    if bounds is not None:
+        lo, hi = bounds
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        far = float(np.linalg.norm(corners - eye, axis=1).max()) * 1.5 + 1e-3
+    else:
+        far = 1000.0
+    if found.visibility_limit > 0:
+        far = found.visibility_limit
+    near = found.avatar_near if found.avatar_near else min(0.125, far * 1e-3)
+    near = max(min(near, far * 0.5), far * 1e-6)
+    return replace(cam, near=near, far=far)
+
+
+# ---------------------------------------------------------------- prepare
+@dataclass
+class Prepared:
+    """A scene at one time, as the renderer wants it: drawables, lights, camera.
+
+    Attributes
+    ----------
+    meshes : list of TriangleMesh
+    lines : list of LineSet
+    points : list of PointCloud
+    surfels : list of Surfels
+        One per DIBR object (grouping node), empty ones left out.
+    bounds : ((3,), (3,)) float64 or None
+        Of everything drawn (the DepthImageV2 positions when nothing is).
+    camera : Camera
+        The one :func:`pyafx.render_scene.render` uses, at ``size`` pixels.
+    lights : list
+        :mod:`pyafx.render.shading` lights of the scene (the headlight not included).
+    headlight : bool
+        NavigationInfo.headlight (default TRUE).
+    background : RGBA tuple or None
+        The first Background's sky colour.
+    warnings : list of str
+        Textures and DepthImageV2s that could not be read (each was left out).
+    """
+
+    meshes: list = field(default_factory=list)
+    lines: list = field(default_factory=list)
+    points: list = field(default_factory=list)
+    surfels: list = field(default_factory=list)
+    bounds: tuple | None = None
+    camera: Camera | None = None
+    lights: list = field(default_factory=list)
+    headlight: bool = True
+    background: tuple | None = None
+    warnings: list = field(default_factory=list)
+
+
+def _shape_drawables(found: Collected, ctx_args: dict, camera: Camera | None):
+    """Every Shape → meshes, line sets and point sets (world space), and the warnings met."""
+    meshes: list[TriangleMesh] = []
+    lines: list[LineSet] = []
+    points: list[PointCloud] = []
+    if not found.shapes:
+        return meshes, lines, points, []
+    from .shapes.drawables_from_nodes import ShapeContext, shape_drawables
+
+    ctx = ShapeContext(view_matrix=camera.view_matrix() if camera is not None else None, **ctx_args)
+    for shape, m in found.shapes:
+        for d in shape_drawables(shape, m, ctx):
+            (lines if isinstance(d, LineSet) else points if isinstance(d, PointCloud) else meshes).append(d)
+    return meshes, lines, points, ctx.warnings
+
+
+def _dibr_objects(state: Scene, time_s: float, allow_outside: bool, texture_cache: dict,
+                  max_pixels: int, unreadable: list[str]) -> list[Surfels]:
+    """World-space surfels per DIBR object, through the one decoding loop
+    (:func:`pyafx.dibr.decode.objects_from_refs`) and the one texture cache."""
+    from .dibr.decode import find_depth_images, objects_from_refs
+    from .dibr.simple import TextureLoader
+
+    refs = find_depth_images(state.roots)
+    if not refs:
+        return []
+    loader = TextureLoader(state.base_dir, time_s=time_s, allow_outside=allow_outside,
+                           max_pixels=max_pixels, cache=texture_cache)
+    return [s for _, s in objects_from_refs(refs, loader, unreadable) if len(s)]
+
+
+def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 512),
+            camera: Camera | str | None = None, viewpoint: str | None = None,
+            allow_outside: bool = False, texture_cache: dict | None = None,
+            max_pixels: int = DEFAULT_MAX_PIXELS) -> Prepared:
+    """The drawables, bounds and camera of ``scene`` at ``time_s`` seconds.
+
+    Parameters
+    ----------
+    scene : Scene
+    time_s : float
+        Scene time (s): timed commands, weight tracks, interpolators, movies.
+    size : (width, height)
+        Pixels of the image the camera is for (supersampling included).
+    camera : Camera or str, optional
+        A camera (used as given, near/far included), or ``"x y z | ax ay az angle | fov"``.
+        Default: the Viewpoint named ``viewpoint``, else the first Viewpoint, else a
+        view framing the drawn bounds from +Z.
+    allow_outside : bool
+        Let the scene read files outside its folder tree.
+    texture_cache : dict, optional
+        The one cache of decoded images, mesh textures and DIBR images alike;
+        pass the same dict for every frame of an animation.
+    max_pixels : int
+        Largest DIBR image / PointTexture accepted.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { size 2 4 6 } }')
+    >>> p = prepare(s, 0.0, size=(32, 24))
+    >>> len(p.meshes), [b.tolist() for b in p.bounds], (p.camera.width_px, p.camera.height_px)
+    (1, [[-1.0, -2.0, -3.0], [1.0, 2.0, 3.0]], (32, 24))
+    """
+    from .scene.timeline import scene_at
+
+    time_s = float(time_s)
+    W, H = (int(v) for v in size)
+    cache = texture_cache if texture_cache is not None else {}
+    state = scene_at(scene, time_s)
+    found = collect(state, time_s)
+    pose = _camera_pose(camera, viewpoint, found, W, H)     # None: frame the scene's bounds
+    ctx_args = dict(base_dir=scene.base_dir, time_s=time_s, allow_outside=allow_outside,
+                    x3d=scene.format == "x3d", texture_cache=cache)
+    meshes, lines, points, warnings_ = _shape_drawables(found, ctx_args, pose)
+    unreadable: list[str] = []
+    surfels = _dibr_objects(state, time_s, allow_outside, cache, max_pixels, unreadable)
+    bounds = scene_bounds(meshes, surfels, found.points)
+    if pose is None:
+        cam = framing_camera(bounds, W, H)
+        if any(n.decl.name == "TextureCoordinateGenerator" for n in state.nodes()):
+            # camera-space texture coordinates need the camera: tessellate again with it
+            meshes, lines, points, warnings_ = _shape_drawables(found, ctx_args, cam)
+    elif isinstance(camera, Camera):
+        cam = pose            # the caller's camera, near/far included
+    else:
+        cam = _with_clip(pose, bounds, found)
+    return Prepared(meshes=meshes, lines=lines, points=points, surfels=surfels, bounds=bounds, camera=cam,
+                    lights=list(found.lights), headlight=found.headlight, background=found.background,
+                    warnings=list(warnings_) + unreadable)
+
+
+def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None, time_s: float = 0.0,
+                  allow_outside: bool = False, texture_cache: dict | None = None, **deprecated) -> Camera:
+    """The camera :func:`pyafx.render_scene.render` would use (for orbits and tools).
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nViewpoint { position 0 1 7 } Shape { geometry Box { } }')
+    >>> choose_camera(s, (16, 16)).position
+    (0.0, 1.0, 7.0)
+    """
+    time_s = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "choose_camera"))
+    if isinstance(camera, Camera):
+        return camera.with_size(*size)
+    return prepare(scene, time_s, size=size, camera=camera, viewpoint=viewpoint, allow_outside=allow_outside,
+                   texture_cache=texture_cache).camera

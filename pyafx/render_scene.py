@@ -1,0 +1,94 @@
+"""``pyafx.render(scene, ...)``: prepare the scene at a time, draw it, return the picture.
+
+The scene-level entry point sits above the renderer: :func:`pyafx.prepare.prepare`
+turns the scene into drawables and a camera, :func:`pyafx.render.frame.draw_frame`
+draws them (knowing nothing of nodes). ``pyafx.render`` (the callable package) and
+the old ``pyafx.render.scene.render`` both lead here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .deprecation import renamed_keyword
+from .errors import RenderError
+from .prepare import prepare
+from .render.camera import Camera
+from .render.frame import RenderedImage, draw_frame
+from .render.framebuffer import DEFAULT_MAX_PIXELS
+from .scene.scene import Scene
+
+__all__ = ["render", "save_png", "RenderedImage"]
+
+
+def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
+           viewpoint: str | None = None, time_s: float = 0.0, quality: str = "ewa",
+           background=None, supersample: int = 1, dibr_lighting: bool = False,
+           two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
+           max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None,
+           **deprecated) -> RenderedImage:
+    """Render ``scene`` at ``time_s`` seconds to an ``(H, W, 4) float32`` RGBA image.
+
+    Parameters
+    ----------
+    size : (width, height), optional
+        Default: the given Camera's size, else 512×512.
+    camera : Camera or str, optional
+        A camera, or ``"x y z | ax ay az angle | fov"``. Default: the Viewpoint named
+        by ``viewpoint``, else the scene's first Viewpoint, else a view framing the
+        scene's bounding box from +Z.
+    time_s : float
+        Scene time (s; the old keyword ``time=`` is deprecated): timed commands, weight tracks, interpolators, movies.
+    quality : {'ewa', 'basic'}
+        DIBR rendering: EWA surface splatting, or the standard's basic rendering.
+    background : RGBA tuple, optional
+        Default: the first Background's sky colour, else transparent black.
+    supersample : int
+        Render N× larger and box-filter down (anti-aliased edges).
+    dibr_lighting : bool
+        Light DIBR samples with the scene's lights (they are shown as captured by default).
+    texture_cache : dict, optional
+        The one cache of decoded images (mesh textures and DIBR images), to share
+        between the frames of an animation.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }')
+    >>> img = render(s, size=(32, 24))
+    >>> img.shape, float(img[12, 16, 3])
+    ((24, 32, 4), 1.0)
+    """
+    from .render.raster import downsample_box
+
+    if quality not in ("ewa", "basic"):
+        raise RenderError(f"quality must be 'ewa' or 'basic', got {quality!r}")
+    if size is None:
+        size = (camera.width_px, camera.height_px) if isinstance(camera, Camera) else (512, 512)
+    w, h = (int(v) for v in size)
+    ss = int(supersample)
+    if ss < 1 or ss > 8:
+        raise RenderError(f"supersample must be 1..8, got {ss}")
+    if w < 1 or h < 1 or w * h * ss * ss > max_pixels:
+        raise RenderError(f"image size {w}x{h} (x{ss} supersampling) is outside 1x1 .. {max_pixels} pixels "
+                          f"(raise max_pixels to allow it)")
+    time_s = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "render"))
+    p = prepare(scene, time_s, size=(w * ss, h * ss), camera=camera, viewpoint=viewpoint,
+                allow_outside=allow_outside, texture_cache=texture_cache)
+    bg = background if background is not None else (p.background or (0.0, 0.0, 0.0, 0.0))
+    color = draw_frame(p.camera, meshes=p.meshes, lines=p.lines, points=p.points, surfels=p.surfels,
+                       lights=p.lights, headlight=p.headlight, background=bg, quality=quality,
+                       dibr_lighting=dibr_lighting, two_sided=two_sided, lowpass_var_px2=lowpass_var_px2,
+                       time_s=time_s, max_pixels=max_pixels)
+    img = color if ss == 1 else downsample_box(color, ss)
+    for wmsg in p.warnings:
+        if wmsg not in scene.warnings:
+            scene.warnings.append(wmsg)
+    return np.ascontiguousarray(img, dtype=np.float32).view(RenderedImage)
+
+
+def save_png(path, img: np.ndarray) -> None:
+    """Write an RGBA float image (row 0 = top) as PNG, atomically."""
+    from .formats.images import save_image
+
+    save_image(path, np.asarray(img), vrml_order=False)

@@ -113,48 +113,6 @@ def _sparse_kernel(rows, ptr, tgt, vals, w, base, out, add):  # pragma: no cover
             out[r, 3] = a3
 
 
-def dense_reference(base: np.ndarray, deltas: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Slow, obvious twin of the dense kernel: ``base + Σᵢ wᵢ · deltas[i]`` in float64.
-
-    Parameters
-    ----------
-    base : (m,) float32
-    deltas : (T, m) float32
-    weights : (T,) float
-
-    Examples
-    --------
-    >>> dense_reference(np.zeros(2, np.float32), np.ones((2, 2), np.float32), np.array([1., 2.]))
-    array([3., 3.])
-    """
-    out = base.astype(np.float64)
-    for wt, d in zip(weights, deltas):
-        out = out + float(wt) * d.astype(np.float64)
-    return out
-
-
-def sparse_reference(base: np.ndarray, targets: Sequence[tuple[np.ndarray, np.ndarray]],
-                     weights: np.ndarray) -> np.ndarray:
-    """Slow twin of the sparse kernel: ``base`` plus each target's ``w · vals`` at its rows.
-
-    Parameters
-    ----------
-    base : (n, k) float32
-    targets : list of (rows (r,) int, vals (r, k) float32), one per target
-    weights : (T,) float
-
-    Examples
-    --------
-    >>> b = np.zeros((3, 1), np.float32)
-    >>> sparse_reference(b, [(np.array([1]), np.ones((1, 1), np.float32))], np.array([0.5]))[:, 0]
-    array([0. , 0.5, 0. ])
-    """
-    out = base.astype(np.float64)
-    for wt, (rows, vals) in zip(weights, targets):
-        np.add.at(out, np.asarray(rows), float(wt) * vals.astype(np.float64))
-    return out
-
-
 # ==================================================================== model
 @dataclass
 class Channel:
@@ -750,6 +708,18 @@ def morph_at(scene, morph: Node | str, time_s: float | None = None, **options) -
     return evaluate(scene_at(scene, time_s, **options).find(name))
 
 
+def __getattr__(name: str):
+    # the kernels' slow twins live in pyafx.reference.morph (one home for every twin);
+    # the old names resolve lazily, so importing this module imports nothing above it
+    if name in ("dense_reference", "sparse_reference"):
+        from .deprecation import warn
+        from .reference import morph as twins
+
+        warn(f"pyafx.morph.{name} is deprecated; use pyafx.reference.morph.{name}")
+        return getattr(twins, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = ["morph_at", "MorphModel", "Channel", "compile_morph", "evaluate", "evaluate_reference", "invalidate",
-           "renormalize", "check_weights", "copy_tree", "dense_reference", "sparse_reference",
+           "renormalize", "check_weights", "copy_tree",
            "SPARSE_FRACTION", "CACHE_SIZE"]

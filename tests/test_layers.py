@@ -54,6 +54,9 @@ SHIMS: dict[str, set[str]] = {
     "pyafx.render.appearance": {"pyafx.shapes.appearance"},
     "pyafx.render.drawables_from_nodes": {"pyafx.shapes.drawables_from_nodes"},
     "pyafx.scene.timeline": {"pyafx.morph"},           # morph_at moved to pyafx.morph
+    "pyafx.morph": {"pyafx.reference.morph"},          # dense_reference / sparse_reference moved
+    "pyafx.render.reference.raster": {"pyafx.reference.raster"},     # the twins' old home
+    "pyafx.render.reference.splat": {"pyafx.reference.splat"},
 }
 
 

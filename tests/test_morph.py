@@ -10,6 +10,7 @@ from hypothesis import given, settings, strategies as st
 import pyafx
 from pyafx import morph
 from pyafx.errors import ValidationError, ValidationErrors
+from pyafx.reference.morph import dense_reference, sparse_reference
 from pyafx.scene.node import Node
 from pyafx.scene.validate import check
 
@@ -211,7 +212,7 @@ def test_dense_kernel_matches_twin():
     out = np.empty_like(base)
     active = np.flatnonzero(w).astype(np.int32)
     morph._dense_kernel(base, deltas, active, w, out)
-    np.testing.assert_allclose(out, morph.dense_reference(base, deltas, w), atol=1e-5)
+    np.testing.assert_allclose(out, dense_reference(base, deltas, w), atol=1e-5)
 
 
 def test_sparse_kernel_matches_twin():
@@ -231,7 +232,7 @@ def test_sparse_kernel_matches_twin():
     ptr = np.append(starts, rows.size).astype(np.int64)
     out = base.copy()
     morph._sparse_kernel(urows.astype(np.int32), ptr, tgt, np.ascontiguousarray(vals), w, base, out, False)
-    np.testing.assert_allclose(out, morph.sparse_reference(base, targets, w), atol=1e-5)
+    np.testing.assert_allclose(out, sparse_reference(base, targets, w), atol=1e-5)
 
 
 @settings(max_examples=40, deadline=None)

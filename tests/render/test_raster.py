@@ -10,7 +10,7 @@ from pyafx.render.framebuffer import Framebuffer
 from pyafx.render.mesh_draw import draw_lines, draw_mesh, draw_meshes, draw_points, interpolate
 from pyafx.render.raster import (downsample_box, rasterize_lines, rasterize_points,
                                  rasterize_triangles)
-from pyafx.render.reference.raster import rasterize_triangles_ref
+from pyafx.reference.raster import rasterize_triangles_ref
 
 
 def grid_mesh(n, lo, hi, z=0.0, jitter=0.0, seed=0):

@@ -15,7 +15,7 @@ from pyafx.drawables import Surfels
 from pyafx.errors import RenderError
 from pyafx.render.camera import Camera
 from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.reference.splat import splat_reference
+from pyafx.reference.splat import splat_reference
 from pyafx.render_scene import render
 from pyafx.render.splat import splat
 

@@ -8,7 +8,7 @@ import pytest
 from pyafx.drawables import Surfels
 from pyafx.render.camera import Camera
 from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.reference.splat import splat_reference
+from pyafx.reference.splat import splat_reference
 from pyafx.render.splat import splat
 
 BG = (0.1, 0.2, 0.3, 1.0)

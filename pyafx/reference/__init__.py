@@ -1,0 +1,28 @@
+"""The slow, obvious twin of every compiled (numba) kernel, in one place.
+
+Each twin is short plain numpy or Python that says what its kernel computes, with
+none of the kernel's tiling, binning or parallel tricks; a test compares each pair
+on small inputs. Twins import no fast module (a layer test checks). The pairs:
+
+==========================================  ==========================================
+kernel                                      twin
+==========================================  ==========================================
+``render.raster`` (triangle setup, bins,    :func:`pyafx.reference.raster.rasterize_triangles_ref`
+top-left rule, lines, points)
+``render.splat`` (setup, bins, EWA, basic,  :func:`pyafx.reference.splat.splat_reference`
+resolve)
+``texture._sample_kernel`` (+ ``_wrap``,    :func:`pyafx.reference.texture.sample_reference`
+``_bilinear``)
+``render.mesh_draw._interp_kernel``,        :func:`pyafx.reference.mesh_draw.interpolate_reference`,
+``_interp_deriv_kernel``                    :func:`~pyafx.reference.mesh_draw.interpolate_derivatives_reference`
+``scene.dibr_rules._scan``, ``_split``      :func:`pyafx.reference.dibr_layout.scan_reference`,
+                                            :func:`~pyafx.reference.dibr_layout.split_reference`
+``formats._png._unfilter``                  :func:`pyafx.reference.png.unfilter_reference`
+``morph._dense_kernel``, ``_sparse_kernel`` :func:`pyafx.reference.morph.dense_reference`,
+                                            :func:`~pyafx.reference.morph.sparse_reference`
+``dibr.samples._build`` (+ ``_cross``)      :class:`pyafx.dibr.camera.DepthCamera` (the readable
+                                            per-pixel camera maths the kernel inlines)
+==========================================  ==========================================
+
+The list is kept in ``docs/architecture.md`` too.
+"""

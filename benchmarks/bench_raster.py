@@ -20,11 +20,11 @@ from pyafx.drawables import Material, TriangleMesh
 from pyafx.render.camera import Camera
 from pyafx.render.framebuffer import Framebuffer
 from pyafx.render.mesh_draw import draw_mesh
-from pyafx.render.multitexture import MultiTextureSpec
+from pyafx.multitexture_spec import MultiTextureSpec
 from pyafx.render.raster import rasterize_triangles
-from pyafx.render.reference.raster import rasterize_triangles_ref
+from pyafx.reference.raster import rasterize_triangles_ref
 from pyafx.render.shading import PointLight, headlight
-from pyafx.render.texture import Texture
+from pyafx.texture import Texture
 
 from .common import best_of
 

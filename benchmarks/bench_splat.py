@@ -96,7 +96,7 @@ def main(argv=None) -> None:
     print(f"numba first use (cold cache, compile): {cold:.2f} s; "
           f"second process (cached): {warm:.2f} s")
 
-    from pyafx.render.reference.splat import splat_reference
+    from pyafx.reference.splat import splat_reference
     from pyafx.render.splat import splat
 
     surfels, cam = make_scene(args.n_side, args.size)

@@ -9,7 +9,7 @@ Public API::
 
 Modules: :mod:`~pyafx.dibr.camera` (pixel ↔ point), :mod:`~pyafx.dibr.simple`
 and :mod:`~pyafx.dibr.point` (texture nodes → views), :mod:`~pyafx.dibr.samples`
-(the compiled kernel), :mod:`~pyafx.dibr.layout` (PointTextureV2 array layout);
+(the compiled kernel), :mod:`~pyafx.scene.dibr_rules` (PointTextureV2 array layout, shared with validation);
 MovieTexture frames come from :mod:`pyafx.formats.video`.
 
 :func:`describe_depth_image` gives ``pyafx info`` its DepthImageV2 details.

@@ -2,7 +2,7 @@
 
 Every inconsistency is refused before anything is allocated at a size the file
 merely claims: the width·height limit and the count-prefixed layout are checked
-by :func:`~pyafx.dibr.layout.check_layout` (one compiled pass over the array that
+by :func:`~pyafx.scene.dibr_rules.check_layout` (one compiled pass over the array that
 exists anyway), the per-sample lengths against its total, and only then are the
 per-sample arrays built. Depth values run through AMD1-2 with
 ``d_max = 2^(depthNbBits+1) − 1``; normals and splat vectors are object-frame

@@ -181,8 +181,8 @@ def framing_camera(bounds, width_px: int, height_px: int, fov_rad: float = np.pi
     --------
     >>> import numpy as np
     >>> c = framing_camera((np.zeros(3), np.ones(3) * 2), 32, 32)
-    >>> round(c.position[2], 3) > 2, c.position[:2]
-    (True, (1.0, 1.0))
+    >>> bool(c.position[2] > 2), [float(v) for v in c.position[:2]]
+    (True, [1.0, 1.0])
     """
     if bounds is None:
         lo, hi = np.array([-1.0, -1, -1]), np.array([1.0, 1, 1])
@@ -382,8 +382,8 @@ def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None,
     --------
     >>> import pyafx
     >>> s = pyafx.loads('#VRML V2.0 utf8\\nViewpoint { position 0 1 7 } Shape { geometry Box { } }')
-    >>> choose_camera(s, (16, 16)).position
-    (0.0, 1.0, 7.0)
+    >>> [float(v) for v in choose_camera(s, (16, 16)).position]
+    [0.0, 1.0, 7.0]
     """
     time_s = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "choose_camera"))
     if isinstance(camera, Camera):

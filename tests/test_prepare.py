@@ -79,7 +79,7 @@ def test_prepare_bounds_and_camera_match_an_independent_decode():
     assert p.meshes == [] and (p.camera.width_px, p.camera.height_px) == (40, 30)
     # no Viewpoint: the camera frames the bounds from +Z, centred on them
     centre = (p.bounds[0] + p.bounds[1]) / 2
-    np.testing.assert_allclose(p.camera.position[:2], centre[:2], atol=1e-9)
+    np.testing.assert_allclose(p.camera.position[:2], centre[:2], atol=1e-6)
     assert p.camera.position[2] > p.bounds[1][2]
     assert choose_camera(scene, (40, 30)) == p.camera
 

@@ -19,6 +19,3 @@ def __getattr__(name: str):
 
     return getattr(animation, name)
 
-
-def __dir__():
-    return sorted(_MOVED)

@@ -31,6 +31,3 @@ def __getattr__(name: str):
         from . import frame as module
     return getattr(module, name)
 
-
-def __dir__():
-    return sorted(_MOVED)

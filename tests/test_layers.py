@@ -154,12 +154,8 @@ def test_shims_import_their_targets_lazily():
                 assert t not in module_level, f"{shim} imports {t} at import time"
 
 
-def test_no_cycles():
-    graph: dict[str, set[str]] = {}
-    for s, d, _ in EDGES:
-        if s != d and not _is_shim_edge(s, d) and not d.startswith(s + ".") and s != "pyafx":
-            graph.setdefault(s, set()).add(d)
-    # Tarjan's strongly connected components; any component of two or more is a cycle
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of two or more modules (Tarjan): the import cycles."""
     index, low, stack, on, comps, counter = {}, {}, [], set(), [], [0]
 
     def visit(v):
@@ -187,6 +183,20 @@ def test_no_cycles():
     for v in sorted(graph):
         if v not in index:
             visit(v)
+    return comps
+
+
+def test_the_cycle_finder_finds_cycles():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_cycles():
+    graph: dict[str, set[str]] = {}
+    for s, d, _ in EDGES:
+        if s != d and not _is_shim_edge(s, d):
+            graph.setdefault(s, set()).add(d)
+    comps = _cycles(graph)
     assert not comps, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in comps)
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from ..errors import PyafxError
 from .camera import DepthCamera, depth_max, depth_from_dist, dist_from_depth
-from .decode import DepthImageRef, decode, decode_objects, depth_image_view, find_depth_images
+from .decode import DepthImageRef, decode, decode_objects, depth_image_view, find_depth_images, objects_from_refs
 from .samples import View, build_surfels
 from .simple import TextureLoader
 
@@ -64,6 +64,6 @@ def describe_depth_image(node, scene) -> dict:
     return out
 
 
-__all__ = ["decode", "decode_objects", "find_depth_images", "depth_image_view", "DepthImageRef",
+__all__ = ["decode", "decode_objects", "objects_from_refs", "find_depth_images", "depth_image_view", "DepthImageRef",
            "DepthCamera", "depth_max", "dist_from_depth", "depth_from_dist", "View",
            "build_surfels", "TextureLoader", "describe_depth_image"]

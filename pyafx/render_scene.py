@@ -14,11 +14,43 @@ from .deprecation import renamed_keyword
 from .errors import RenderError
 from .prepare import prepare
 from .render.camera import Camera
-from .render.frame import RenderedImage, draw_frame
+from .render.frame import draw_frame
 from .render.framebuffer import DEFAULT_MAX_PIXELS
 from .scene.scene import Scene
 
 __all__ = ["render", "save_png", "RenderedImage"]
+
+
+class RenderedImage(np.ndarray):
+    """An ``(H, W, 4) float32`` RGBA array that shows itself as a picture in notebooks.
+
+    Arithmetic and reductions on it give plain arrays (only the image itself displays).
+    """
+
+    def __array_wrap__(self, arr, context=None, return_scalar=False):
+        arr = np.asarray(arr)
+        return arr[()] if return_scalar else arr
+
+    def save(self, path) -> None:
+        """Write the image as a PNG (atomically: a temporary file, then renamed).
+
+        Examples
+        --------
+        >>> import pyafx, tempfile, os
+        >>> img = pyafx.render(pyafx.loads("#VRML V2.0 utf8\\nShape { geometry Box {} }"), size=(8, 8))
+        >>> img.save(os.path.join(tempfile.mkdtemp(), "box.png"))
+        """
+        save_png(path, self)
+
+    def _repr_png_(self) -> bytes:
+        import io
+
+        from PIL import Image
+
+        a = np.asarray(self)
+        buf = io.BytesIO()
+        Image.fromarray((np.clip(a, 0, 1) * 255 + 0.5).astype(np.uint8)).save(buf, format="PNG")
+        return buf.getvalue()
 
 
 def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
@@ -75,9 +107,16 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     time_s = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "render"))
     p = prepare(scene, time_s, size=(w * ss, h * ss), camera=camera, viewpoint=viewpoint,
                 allow_outside=allow_outside, texture_cache=texture_cache)
+    if p.unreadable_dibr and not (p.meshes or p.lines or p.points or p.surfels):
+        # every DIBR object was left out and nothing else is drawn: an empty picture
+        # is not a result (docs/decisions.md, "glTF import and export ... CLI")
+        raise RenderError(p.unreadable_dibr[0].replace("; this DepthImageV2 is not drawn", "")
+                          + " (nothing else in the scene to draw)")
     bg = background if background is not None else (p.background or (0.0, 0.0, 0.0, 0.0))
     color = draw_frame(p.camera, meshes=p.meshes, lines=p.lines, points=p.points, surfels=p.surfels,
-                       lights=p.lights, headlight=p.headlight, background=bg, quality=quality,
+                       lights=p.lights, mesh_groups=p.mesh_groups, headlight=p.headlight, background=bg,
+                       background_spec=p.background_spec if background is None else None, fog=p.fog,
+                       quality=quality,
                        dibr_lighting=dibr_lighting, two_sided=two_sided, lowpass_var_px2=lowpass_var_px2,
                        time_s=time_s, max_pixels=max_pixels)
     img = color if ss == 1 else downsample_box(color, ss)

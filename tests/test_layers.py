@@ -34,7 +34,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("pyafx.morph", "pyafx.dibr", "pyafx.shapes"),
     ("pyafx.formats",),
     ("pyafx.render",),
-    ("pyafx.prepare", "pyafx.render_scene", "pyafx.animation"),
+    ("pyafx.prepare", "pyafx.inline", "pyafx.render_scene", "pyafx.animation"),
     ("pyafx.reference",),
     ("pyafx.view", "pyafx.commands", "pyafx.cli", "pyafx.summary", "pyafx.demo", "pyafx.examples",
      "pyafx.__main__", "pyafx"),
@@ -54,6 +54,7 @@ SHIMS: dict[str, set[str]] = {
     "pyafx.render.appearance": {"pyafx.shapes.appearance"},
     "pyafx.render.drawables_from_nodes": {"pyafx.shapes.drawables_from_nodes"},
     "pyafx.scene.timeline": {"pyafx.morph"},           # morph_at moved to pyafx.morph
+    "pyafx.shapes.inline": {"pyafx.inline"},           # Inline reads files with the codecs
     "pyafx.morph": {"pyafx.reference.morph"},          # dense_reference / sparse_reference moved
     "pyafx.render.reference.raster": {"pyafx.reference.raster"},     # the twins' old home
     "pyafx.render.reference.splat": {"pyafx.reference.splat"},

@@ -114,7 +114,7 @@ def test_unreadable_dibr_images_are_left_out_with_a_warning(tmp_path):
     ("pyafx.render.scene.render", "pyafx.render_scene.render"),
     ("pyafx.render.scene.choose_camera", "pyafx.prepare.choose_camera"),
     ("pyafx.render.scene.collect", "pyafx.prepare.collect"),
-    ("pyafx.render.scene.RenderedImage", "pyafx.render.frame.RenderedImage"),
+    ("pyafx.render.scene.RenderedImage", "pyafx.render_scene.RenderedImage"),
     ("pyafx.render.animate.animate", "pyafx.animation.animate"),
     ("pyafx.scene.timeline.morph_at", "pyafx.morph.morph_at"),
     ("pyafx.morph.dense_reference", "pyafx.reference.morph.dense_reference"),

@@ -13,34 +13,14 @@ from . import shading
 from .camera import Camera
 from .framebuffer import DEFAULT_MAX_PIXELS, Framebuffer
 
-__all__ = ["RenderedImage", "draw_frame"]
-
-
-class RenderedImage(np.ndarray):
-    """An ``(H, W, 4) float32`` RGBA array that shows itself as a picture in notebooks.
-
-    Arithmetic and reductions on it give plain arrays (only the image itself displays).
-    """
-
-    def __array_wrap__(self, arr, context=None, return_scalar=False):
-        arr = np.asarray(arr)
-        return arr[()] if return_scalar else arr
-
-    def _repr_png_(self) -> bytes:
-        import io
-
-        from PIL import Image
-
-        a = np.asarray(self)
-        buf = io.BytesIO()
-        Image.fromarray((np.clip(a, 0, 1) * 255 + 0.5).astype(np.uint8)).save(buf, format="PNG")
-        return buf.getvalue()
+__all__ = ["draw_frame"]
 
 
 def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), lights=(),
-               headlight: bool = True, background=(0.0, 0.0, 0.0, 0.0), quality: str = "ewa",
-               dibr_lighting: bool = False, two_sided: bool = False, lowpass_var_px2: float = 1.0,
-               time_s: float = 0.0, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+               mesh_groups=None, headlight: bool = True, background=(0.0, 0.0, 0.0, 0.0),
+               background_spec=None, fog=None, quality: str = "ewa", dibr_lighting: bool = False,
+               two_sided: bool = False, lowpass_var_px2: float = 1.0, time_s: float = 0.0,
+               max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     """Draw world-space drawables seen by ``camera`` into a new framebuffer.
 
     Parameters
@@ -49,8 +29,17 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
         Its ``width_px × height_px`` is the image size.
     meshes, lines, points, surfels : sequences of TriangleMesh, LineSet, PointCloud, Surfels
     lights : sequence of :mod:`~pyafx.render.shading` lights
+    mesh_groups : sequence of (lights, meshes), optional
+        Meshes grouped by the lights that reach them (scoped lights); default: all
+        ``meshes`` lit by all ``lights``.
     headlight : bool
-        Add a headlight at the camera.
+        Add a headlight at the camera (it lights every group).
+    background : RGBA tuple
+        The fill colour.
+    background_spec : :class:`~pyafx.render.background.BackgroundSpec`, optional
+        Sky / ground gradients and panorama, painted instead of the fill.
+    fog : (rgb, visibility_range, fog_type), optional
+        VRML Fog applied to the finished frame by depth.
     quality : {'ewa', 'basic'}
         DIBR rendering: EWA surface splatting, or the standard's basic rendering.
     dibr_lighting : bool
@@ -76,19 +65,29 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
     from .splat import splat
 
     fb = Framebuffer.create(camera.width_px, camera.height_px, background=background, max_pixels=max_pixels)
-    lights = list(lights)
-    if headlight:
-        lights.append(shading.headlight(camera))
-    opaque = [m for m in meshes if not mesh_is_transparent(m)]
-    transparent = [m for m in meshes if mesh_is_transparent(m)]
-    draw_meshes(opaque, camera, fb, lights, time_s=time_s)
+    if background_spec is not None:
+        from .background import paint_background
+
+        fb.color[...] = paint_background(background_spec, camera)
+    head = [shading.headlight(camera)] if headlight else []
+    groups = [(list(g_lights) + head, list(g_meshes)) for g_lights, g_meshes in
+              (mesh_groups if mesh_groups is not None else [(lights, meshes)])]
+    for group_lights, group in groups:
+        draw_meshes([m for m in group if not mesh_is_transparent(m)], camera, fb, group_lights, time_s=time_s)
     for ls in lines:
         draw_lines(ls.positions, camera, fb, ls.colors)
     for ps in points:
         draw_points(ps.positions, camera, fb, ps.colors)
-    shade = shading.make_point_shader(lights, camera.position) if dibr_lighting else None
+    shade = shading.make_point_shader(list(lights) + head, camera.position) if dibr_lighting else None
     for s in surfels:
         splat(s, camera, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)
-    if transparent:
-        draw_meshes(transparent, camera, fb, lights, time_s=time_s)
+    for group_lights, group in groups:
+        transparent = [m for m in group if mesh_is_transparent(m)]
+        if transparent:
+            draw_meshes(transparent, camera, fb, group_lights, time_s=time_s)
+    if fog is not None:
+        from .fog import apply_fog
+
+        rgb, visibility_range, fog_type = fog
+        apply_fog(fb.color, fb.depth, camera, rgb, float(visibility_range), str(fog_type))
     return fb.color

@@ -1,8 +1,8 @@
 """Deprecated home of the scene-level rendering names (they read nodes, and the
-renderer must not): ``render`` and ``save_png`` live in :mod:`pyafx.render_scene`,
-``choose_camera``, ``collect``, ``parse_camera``, ``framing_camera``,
-``viewpoint_camera``, ``scene_bounds`` and ``Collected`` in :mod:`pyafx.prepare`,
-``RenderedImage`` in :mod:`pyafx.render.frame`.
+renderer must not): ``render``, ``save_png`` and ``RenderedImage`` live in
+:mod:`pyafx.render_scene`; ``choose_camera``, ``collect``, ``lights_for``,
+``parse_camera``, ``framing_camera``, ``viewpoint_camera``, ``scene_bounds`` and
+``Collected`` in :mod:`pyafx.prepare`.
 
 Each old name still works for a release, with a ``DeprecationWarning``; it is
 resolved on first use, so importing this module imports nothing above the renderer.
@@ -12,9 +12,8 @@ from __future__ import annotations
 
 from ..deprecation import warn
 
-_MOVED = {"render": "pyafx.render_scene", "save_png": "pyafx.render_scene",
-          "RenderedImage": "pyafx.render.frame",
-          **{n: "pyafx.prepare" for n in ("choose_camera", "collect", "Collected", "parse_camera",
+_MOVED = {**{n: "pyafx.render_scene" for n in ("render", "save_png", "RenderedImage")},
+          **{n: "pyafx.prepare" for n in ("choose_camera", "collect", "Collected", "lights_for", "parse_camera",
                                           "framing_camera", "viewpoint_camera", "scene_bounds")}}
 
 
@@ -25,9 +24,6 @@ def __getattr__(name: str):
     warn(f"pyafx.render.scene.{name} is deprecated; use {home}.{name}")
     if home == "pyafx.render_scene":
         from .. import render_scene as module
-    elif home == "pyafx.prepare":
-        from .. import prepare as module
     else:
-        from . import frame as module
+        from .. import prepare as module
     return getattr(module, name)
-

@@ -83,6 +83,8 @@ def _table() -> dict[str, FieldType]:
         out["SF" + name] = FieldType("SF" + name, kind, width, False, dt)
         out["MF" + name] = FieldType("MF" + name, kind, width, True, dt)
     out["SFImage"] = FieldType("SFImage", "image", 1, False, np.dtype(np.uint8))
+    # MPEG-4 Conditional.buffer: a list of BIFS commands (scene.Command), run when activated.
+    out["SFCommandBuffer"] = FieldType("SFCommandBuffer", "commands", 1, False, None)
     return out
 
 
@@ -121,7 +123,7 @@ def empty_value(ft: FieldType):
     """The empty value of an MF type (``[]``) or ``None`` for SFNode."""
     if ft.kind == "node":
         return [] if ft.multi else None
-    if ft.kind == "string":
+    if ft.kind in ("string", "commands"):
         return []
     shape = (0,) if ft.width == 1 else (0, ft.width)
     return np.zeros(shape, ft.dtype)
@@ -131,6 +133,15 @@ def empty_value(ft: FieldType):
 # module; node.py hands its class and structural equality over when it is imported
 # (:func:`bind_node_type`), so this module never imports node.py (no cycle).
 _NODE_TYPE: list = []          # [Node class, nodes_equal] once bound
+
+
+_COMMANDS_EQUAL: list = [lambda a, b: a is b]   # scene.py binds commands_equal
+
+
+def bind_commands_equal(commands_equal) -> None:
+    """Let SFCommandBuffer values compare command by command (called once by
+    :mod:`pyafx.scene.scene`, which this module must not import)."""
+    _COMMANDS_EQUAL[:] = [commands_equal]
 
 
 def bind_node_type(node_class: type, nodes_equal) -> None:
@@ -168,6 +179,11 @@ def coerce(ft: FieldType, value):
         if value is not None and not isinstance(value, Node):
             raise TypeError(f"expected a node or None, got {type(value).__name__}")
         return value
+    if ft.kind == "commands":
+        items = [] if value is None else list(value)
+        if not all(hasattr(c, "kind") and hasattr(c, "target") for c in items):
+            raise TypeError("expected a list of BIFS commands")
+        return items
     if ft.kind == "string":
         if ft.multi:
             if isinstance(value, str):
@@ -229,6 +245,9 @@ def values_equal(ft: FieldType, a, b) -> bool:
         if ft.multi:
             return len(a) == len(b) and all(nodes_equal(x, y) for x, y in zip(a, b))
         return nodes_equal(a, b)
+    if ft.kind == "commands":
+        commands_equal = _COMMANDS_EQUAL[0]     # bound by scene.py (which imports this module)
+        return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
     if ft.kind == "string" or (ft.numeric and not ft.multi and ft.width == 1):
         return a == b
     a = np.asarray(a)

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from ..errors import Location
-from .fields import values_equal
+from .fields import bind_commands_equal, values_equal
 from .node import Node, nodes_equal, walk
 
 
@@ -159,16 +159,18 @@ class Scene:
         for ba, bb in zip(self.commands, other.commands):
             if ba.time_ms != bb.time_ms or len(ba.commands) != len(bb.commands):
                 return False
-            for ca, cb in zip(ba.commands, bb.commands):
-                if (ca.kind, ca.field, ca.index) != (cb.kind, cb.field, cb.index):
-                    return False
-                if not nodes_equal(ca.target, cb.target):
-                    return False
-                if not _command_values_equal(ca, cb):
-                    return False
+            if not all(commands_equal(ca, cb) for ca, cb in zip(ba.commands, bb.commands)):
+                return False
         return True
 
     __hash__ = None  # mutable
+
+
+def commands_equal(a: Command, b: Command) -> bool:
+    """Same kind, field, index, target (structurally) and value."""
+    if (a.kind, a.field, a.index) != (b.kind, b.field, b.index):
+        return False
+    return nodes_equal(a.target, b.target) and _command_values_equal(a, b)
 
 
 def _command_values_equal(a: Command, b: Command) -> bool:
@@ -191,3 +193,6 @@ def _command_values_equal(a: Command, b: Command) -> bool:
         except Exception:
             return False
     return va == vb
+
+
+bind_commands_equal(commands_equal)

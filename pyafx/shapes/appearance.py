@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..drawables import Material
-from ..errors import PyafxError
+from ..errors import FormatError, PyafxError
 from ..multitexture_spec import MultiTextureSpec
 from .tessellate import TessellationLevels
 from ..texture import Texture, texture_transform_matrix
@@ -160,6 +160,13 @@ def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
                                cache=ctx.texture_cache)
 
 
+def _texture_problem(node, ctx: ShapeContext) -> str | None:
+    """The check ``validate`` reports too (:func:`pyafx.formats.textures.texture_problem`)."""
+    from ..formats.textures import texture_problem
+
+    return texture_problem(node, ctx.base_dir, allow_outside=ctx.allow_outside)
+
+
 def load_texture(node, ctx: ShapeContext) -> Texture | None:
     """The :class:`Texture` of an ImageTexture / PixelTexture / MovieTexture, cached.
 
@@ -180,6 +187,9 @@ def load_texture(node, ctx: ShapeContext) -> Texture | None:
         return hit[1]
     tex = None
     try:
+        problem = _texture_problem(node, ctx)
+        if problem:
+            raise FormatError(problem)
         img = _load_pixels(node, ctx)
         if img is not None:
             tex = Texture.from_array(img, bool(node.get("repeatS")), bool(node.get("repeatT")))

@@ -75,23 +75,23 @@ NODE Color : SFColorNode
 NODE TextureCoordinate : SFTextureCoordinateNode
   exposedField MFVec2f     point            []
 
-NODE Text : SFGeometryNode [ignored]
+NODE Text : SFGeometryNode
   exposedField MFString    string           []
   exposedField SFFontStyleNode fontStyle    NULL
   exposedField MFFloat     length           []
   exposedField SFFloat     maxExtent        0
   field        SFBool      solid            FALSE
 
-NODE FontStyle : SFFontStyleNode [ignored]
-  field        MFString    family           ["SERIF"]
-  field        SFBool      horizontal       TRUE
-  field        MFString    justify          ["BEGIN"]
-  field        SFString    language         ""
-  field        SFBool      leftToRight      TRUE
-  field        SFFloat     size             1            (0,+I)
-  field        SFFloat     spacing          1            [0,+I)
-  field        SFString    style            "PLAIN"
-  field        SFBool      topToBottom      TRUE
+NODE FontStyle : SFFontStyleNode
+  exposedField MFString    family           ["SERIF"]
+  exposedField SFBool      horizontal       TRUE
+  exposedField MFString    justify          ["BEGIN"]
+  exposedField SFString    language         ""
+  exposedField SFBool      leftToRight      TRUE
+  exposedField SFFloat     size             1            (0,+I)
+  exposedField SFFloat     spacing          1            [0,+I)
+  exposedField SFString    style            "PLAIN"
+  exposedField SFBool      topToBottom      TRUE
 """
 
 declare(TABLE, family="geometry")

@@ -66,9 +66,12 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     size : (width, height), optional
         Default: the given Camera's size, else 512×512.
     camera : Camera or str, optional
-        A camera, or ``"x y z | ax ay az angle | fov"``. Default: the Viewpoint named
-        by ``viewpoint``, else the scene's first Viewpoint, else a view framing the
-        scene's bounding box from +Z.
+        A camera, or ``"x y z | ax ay az angle | fov"``: the
+        position in scene units, the orientation as a VRML rotation (axis, angle in
+        radians) of the default view down −Z with +Y up, and the field of view in
+        radians across the image's shorter side, e.g. ``"0 1 5 | 1 0 0 -0.2 | 0.8"``.
+        Default: the Viewpoint named by ``viewpoint``, else the scene's first
+        Viewpoint, else a view framing the scene's bounding box from +Z.
     time_s : float
         Scene time (s; the old keyword ``time=`` is deprecated): timed commands, weight tracks, interpolators, movies.
     quality : {'ewa', 'basic'}
@@ -87,7 +90,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     --------
     >>> import pyafx
     >>> s = pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }')
-    >>> img = render(s, size=(32, 24))
+    >>> img = pyafx.render(s, size=(32, 24))
     >>> img.shape, float(img[12, 16, 3])
     ((24, 32, 4), 1.0)
     """

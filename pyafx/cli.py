@@ -61,7 +61,8 @@ def main(debug: bool) -> None:
     """pyafx — MPEG-4 AFX Amendment 1: MorphShape, DIBR v2 (DepthImageV2,
     SimpleTextureV2, PointTextureV2) and MultiTexture.
 
-    Read, validate, convert and render scenes in MPEG-4 BT, VRML97 and X3D.
+    Read, validate, convert and render scenes in MPEG-4 BT and XMT-A, VRML97, X3D
+    (classic and XML), glTF.
     """
 
 

@@ -22,6 +22,7 @@ from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
 from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
+from .mpeg4_export import restore
 from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
 #: Node nesting deeper than this is refused (real scenes stay far below it).
@@ -406,23 +407,10 @@ class Parser:
         return Route(n1, f1, n2, f2, lex.location(start))
 
     def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
-        """Resolve ``set_x`` / ``x_changed`` aliases of exposedFields."""
-        fields = node.decl.fields
-        cands = [fname]
-        if out and fname.endswith("_changed"):
-            cands.append(fname[:-8])
-        if not out and fname.startswith("set_"):
-            cands.append(fname[4:])
-        for c in cands:
-            fd = fields.get(c)
-            if fd is None:
-                continue
-            ok = fd.access == "exposedField" or fd.access == ("eventOut" if out else "eventIn")
-            if ok:
-                return c
-            raise self.lex.error(f"{node.label()}.{c} is a '{fd.access}', it cannot be a ROUTE "
-                                 f"{'source' if out else 'destination'}", pos)
-        raise self.lex.error(f"{node.label()} has no field or event {fname!r}", pos)
+        try:
+            return event_field(node, fname, out)
+        except ValueError as e:
+            raise self.lex.error(str(e), pos) from None
 
     # ---------------------------------------------------------------- PROTO
     def _interface(self, external: bool) -> dict[str, FieldDecl]:
@@ -855,6 +843,26 @@ class Parser:
         return "end of file" if kind == EOF else repr(tok)
 
 
+def event_field(node: Node, fname: str, out: bool) -> str:
+    """The field a ROUTE end names, resolving ``set_x`` / ``x_changed`` aliases of
+    exposedFields; ``ValueError`` (the rule broken, in words) when it cannot be one."""
+    fields = node.decl.fields
+    cands = [fname]
+    if out and fname.endswith("_changed"):
+        cands.append(fname[:-8])
+    if not out and fname.startswith("set_"):
+        cands.append(fname[4:])
+    for c in cands:
+        fd = fields.get(c)
+        if fd is None:
+            continue
+        if fd.access == "exposedField" or fd.access == ("eventOut" if out else "eventIn"):
+            return c
+        raise ValueError(f"{node.label()}.{c} is a '{fd.access}', it cannot be a ROUTE "
+                         f"{'source' if out else 'destination'}")
+    raise ValueError(f"{node.label()} has no field or event {fname!r}")
+
+
 def lex_error(lex: Lexer, message: str, pos: int) -> ParseError:
     return lex.error(message, pos)
 
@@ -884,7 +892,10 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
     if base_dir is None and filename:
         base_dir = Path(filename).parent
     p = Parser(text, filename, format, base_dir=base_dir, allow_outside=allow_outside, **options)
-    return p.parse()
+    scene = p.parse()
+    if scene.format == "bt":
+        restore(scene)  # one top node and weight-track nodes back to what was written
+    return scene
 
 
 def load(path, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:

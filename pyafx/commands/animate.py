@@ -19,7 +19,7 @@ def register(main: click.Group) -> None:
     @parents_option
     def animate(scene_file, output, duration, fps, orbit, parents, **kw):
         """Render SCENE_FILE over time to an animated GIF or MP4."""
-        from ..render.animate import animate as do_animate
+        from ..animation import animate as do_animate
 
         check_output(output, parents)
         scene = load_scene(scene_file, kw["allow_outside"])

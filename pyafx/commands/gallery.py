@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import load
 from ..examples import EXAMPLES_DIR
-from ..render.scene import render, save_png
+from ..render_scene import render, save_png
 
 EXAMPLES = EXAMPLES_DIR
 
@@ -69,7 +69,7 @@ def morph_gif(path: Path, size=MORPH_SIZE, fps: int = MORPH_FPS, supersample: in
     """
     from ..formats.gif import write_gif
     from ..io import atomic_write
-    from ..render.animate import animation_length_s
+    from ..animation import animation_length_s
 
     blob = load(EXAMPLES / "morph_blob.glb")
     cam = look_at((0.0, 1.4, 4.2), (0.0, 0.0, 0.0), 0.75, tuple(size))
@@ -89,6 +89,8 @@ def morph_gif(path: Path, size=MORPH_SIZE, fps: int = MORPH_FPS, supersample: in
 
 def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     """Render the gallery into ``out_dir``; returns (label, file) pairs."""
+    from ..animation import animate
+
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[tuple[str, Path]] = []
 

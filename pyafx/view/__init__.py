@@ -81,7 +81,7 @@ def repr_html(scene: Scene, width_px: int = 640, height_px: int = 400) -> str:
     import base64
     import html as _html
 
-    from ..render.scene import RenderedImage, render
+    from ..render_scene import RenderedImage, render
 
     try:
         png = render(scene, size=(width_px // 2, height_px // 2)).view(RenderedImage)._repr_png_()

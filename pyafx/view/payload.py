@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..drawables import Surfels, TriangleMesh
+from ..render.framebuffer import DEFAULT_MAX_PIXELS
 from ..scene.node import Node
 from ..scene.scene import Scene
 
@@ -79,7 +80,7 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
     weights that replace the scene's at t (the client's sliders, server-blended).
     """
     from ..morph import evaluate
-    from ..render import scene as rs
+    from .. import prepare as rs
     from ..scene.timeline import scene_at
     from ..scene.traverse import walk
 
@@ -117,8 +118,8 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
         out.points += points
         out.warnings += warns
     dibr_warnings: list[str] = []
-    out.surfels = [s for s in rs._dibr_objects(state, time_s, allow_outside, scene.base_dir, dibr_warnings)
-                   if len(s)]
+    out.surfels = rs._dibr_objects(state, float(time_s), allow_outside, ctx_args["texture_cache"],
+                                   DEFAULT_MAX_PIXELS, dibr_warnings)
     out.warnings += dibr_warnings
     out.bounds = rs.scene_bounds([mm for mm, _, _ in out.meshes], out.surfels, found.points)
     out.camera = rs.framing_camera(out.bounds, W, H) if pose is None else rs._with_clip(pose, out.bounds, found)
@@ -140,10 +141,9 @@ def _fit(values, n: int) -> np.ndarray:
 
 
 def _shape_drawables(shape: Node, m: np.ndarray, ctx_args: dict, pose):
-    from ..render import scene as rs
-    from ..render.scene import Collected
+    from ..prepare import Collected, _shape_drawables
 
-    return rs._drawables(Collected(shapes=[(shape, m)]), ctx_args, pose)
+    return _shape_drawables(Collected(shapes=[(shape, m)]), ctx_args, pose)
 
 
 def _morph_entry(node: Node, m, key: str, w: np.ndarray, ctx_args: dict, pose, evaluate):
@@ -280,7 +280,7 @@ def frame_payload(scene: Scene, time_s: float = 0.0, *, allow_outside: bool = Fa
 def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -> bytes:
     """Encode prepared drawables (:class:`Prepared`) as the binary frame; ``scene`` gives
     the timeline length and warnings (benchmarks pass synthetic drawables without one)."""
-    from ..render.animate import animation_length_s
+    from ..animation import animation_length_s
 
     from ..render.mesh_draw import face_normals
 

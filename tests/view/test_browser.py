@@ -18,8 +18,8 @@ import pytest
 
 import pyafx
 from pyafx.errors import RenderError
-from pyafx.render.animate import orbit_camera
-from pyafx.render.scene import choose_camera
+from pyafx.animation import orbit_camera
+from pyafx.prepare import choose_camera
 from pyafx.view.server import ViewServer
 
 from .conftest import Page, psnr, quantise

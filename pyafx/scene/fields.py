@@ -129,6 +129,33 @@ def empty_value(ft: FieldType):
     return np.zeros(shape, ft.dtype)
 
 
+# SFNode / MFNode values are Nodes, which pyafx.scene.node defines on top of this
+# module; node.py hands its class and structural equality over when it is imported
+# (:func:`bind_node_type`), so this module never imports node.py (no cycle).
+_NODE_TYPE: list = []          # [Node class, nodes_equal] once bound
+
+
+_COMMANDS_EQUAL: list = [lambda a, b: a is b]   # scene.py binds commands_equal
+
+
+def bind_commands_equal(commands_equal) -> None:
+    """Let SFCommandBuffer values compare command by command (called once by
+    :mod:`pyafx.scene.scene`, which this module must not import)."""
+    _COMMANDS_EQUAL[:] = [commands_equal]
+
+
+def bind_node_type(node_class: type, nodes_equal) -> None:
+    """Let SFNode / MFNode fields accept ``node_class`` and compare with ``nodes_equal``
+    (called once by :mod:`pyafx.scene.node`)."""
+    _NODE_TYPE[:] = [node_class, nodes_equal]
+
+
+def _node_class() -> type:
+    if not _NODE_TYPE:          # no Node can exist before pyafx.scene.node is imported
+        return type("NoNodeYet", (), {})
+    return _NODE_TYPE[0]
+
+
 def coerce(ft: FieldType, value):
     """Convert a user-supplied value to the canonical representation of ``ft``.
 
@@ -142,8 +169,7 @@ def coerce(ft: FieldType, value):
     True
     """
     if ft.kind == "node":
-        from .node import Node  # local import: node.py imports this module
-
+        Node = _node_class()
         if ft.multi:
             items = [] if value is None else (list(value) if isinstance(value, (list, tuple)) else [value])
             for it in items:
@@ -217,14 +243,12 @@ def coerce(ft: FieldType, value):
 def values_equal(ft: FieldType, a, b) -> bool:
     """Equality of two canonical values (nodes compared structurally)."""
     if ft.kind == "node":
-        from .node import nodes_equal
-
+        nodes_equal = _NODE_TYPE[1]
         if ft.multi:
             return len(a) == len(b) and all(nodes_equal(x, y) for x, y in zip(a, b))
         return nodes_equal(a, b)
     if ft.kind == "commands":
-        from .scene import commands_equal  # local import: scene.py imports this module
-
+        commands_equal = _COMMANDS_EQUAL[0]     # bound by scene.py (which imports this module)
         return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
     if ft.kind == "string" or (ft.numeric and not ft.multi and ft.width == 1):
         return a == b

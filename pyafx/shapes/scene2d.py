@@ -2,7 +2,7 @@
 
 A scene whose top level is 2D (Transform2D, Layer2D, Background2D, Shapes with 2D
 geometry or Material2D, under plain Group / OrderedGroup nodes) is drawn flat in
-front of an orthographic camera (``render/plane2d.py``). This module decides
+front of an orthographic camera (``pyafx.prepare``). This module decides
 whether a scene is such a scene (:func:`is_2d_scene`), how big it is
 (:func:`scene_size_2d`, from the BIFSConfig) and turns it into unlit
 :class:`~pyafx.drawables.TriangleMesh` / :class:`~pyafx.drawables.PointCloud`
@@ -106,6 +106,34 @@ def scene_size_2d(scene: Scene) -> tuple[bool, tuple[int, int] | None]:
     except ValueError:
         return metric, None
     return metric, ((w, h) if w > 0 and h > 0 else None)
+
+
+def default_size_2d(scene: Scene) -> tuple[int, int]:
+    """The image size for a 2D scene: the BIFSConfig pixelWidth × pixelHeight, else 512 × 512."""
+    return scene_size_2d(scene)[1] or (512, 512)
+
+
+def view_2d(scene: Scene, width_px: int, height_px: int) -> tuple[float, float]:
+    """``(ortho_size, units_per_scene_px)`` showing a 2D scene in a ``width_px × height_px`` image.
+
+    ``ortho_size`` is the world extent across the image's shorter side (what an
+    orthographic :class:`~pyafx.render.camera.Camera` takes) such that the scene's own
+    rectangle (its declared size in pixels with ``pixelMetric``, else 2 units across the
+    width) fits the image, aspect kept, centred; ``units_per_scene_px`` converts line
+    widths (in the scene's pixels) to scene units.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads("OrderedGroup { children [ Transform2D { } ] }", format="bt")
+    >>> view_2d(s, 200, 100)
+    (100.0, 1.0)
+    """
+    metric, declared = scene_size_2d(scene)
+    dw, dh = declared if declared is not None else (width_px, height_px)
+    world_w, world_h = (float(dw), float(dh)) if metric else (2.0, 2.0 * dh / dw)
+    px_per_unit = min(width_px / world_w, height_px / world_h)
+    return min(width_px, height_px) / px_per_unit, (1.0 if metric else 2.0 / dw)
 
 
 def _top_level(roots) -> list[Node]:

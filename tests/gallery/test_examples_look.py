@@ -61,7 +61,7 @@ def test_pointtexture_sphere_is_centred_and_shaded():
 
 def test_morph_blob_is_a_smooth_mesh_with_a_weight_track():
     from pyafx.commands.gallery import MORPH_FPS
-    from pyafx.render.animate import animation_length_s
+    from pyafx.animation import animation_length_s
     from pyafx.scene.timeline import tracks
 
     s = pyafx.load(EXAMPLES / "morph_blob.glb")

@@ -473,11 +473,14 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
     (1, [[-1.0, -2.0, -3.0], [1.0, 2.0, 3.0]], (32, 24))
     """
     from .scene.timeline import scene_at
+    from .shapes.scene2d import is_2d_scene
 
     time_s = float(time_s)
     W, H = (int(v) for v in size)
     cache = texture_cache if texture_cache is not None else {}
     state = scene_at(scene, time_s)
+    if camera is None and viewpoint is None and is_2d_scene(scene):
+        return _prepare_2d(scene, state, time_s, W, H, allow_outside, cache)   # MPEG-4 2D: shapes/scene2d.py
     found, pose = _collect_with_camera(state, time_s, camera, viewpoint, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=time_s, allow_outside=allow_outside,
                     x3d=scene.format == "x3d", texture_cache=cache)
@@ -507,6 +510,26 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
                     headlight=found.headlight, background=found.background,
                     background_spec=_background_spec(found, ctx_args), fog=fog,
                     warnings=list(found.warnings) + list(warnings_) + unreadable, unreadable_dibr=unreadable)
+
+
+def _prepare_2d(scene: Scene, state: Scene, time_s: float, W: int, H: int, allow_outside: bool,
+                cache: dict) -> Prepared:
+    """A 2D scene flat on z = 0 before an orthographic camera, unlit (docs/decisions.md)."""
+    from .shapes.appearance import ShapeContext
+    from .shapes.scene2d import layout_2d, view_2d
+
+    ortho_size, units_per_px = view_2d(scene, W, H)
+    ctx = ShapeContext(base_dir=scene.base_dir, time_s=time_s, allow_outside=allow_outside, texture_cache=cache)
+    plane = layout_2d(state, ctx, units_per_px=units_per_px)
+    # each later shape lies 0.001 nearer; the camera at z = 10 sees them all
+    cam = Camera(position=(0.0, 0.0, 10.0), width_px=W, height_px=H, near=0.5, far=20.0, orthographic=True,
+                 ortho_size=ortho_size)
+    if plane.n_layers * 1e-3 > 9:
+        raise RenderError(f"a 2D scene with {plane.n_layers} shapes has more than this renderer layers")
+    return Prepared(meshes=plane.meshes, points=plane.points, bounds=scene_bounds(plane.meshes, []),
+                    mesh_groups=[([], plane.meshes)],
+                    camera=cam, headlight=False, background=plane.background,
+                    warnings=list(dict.fromkeys(plane.warnings)))
 
 
 def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None, time_s: float = 0.0,

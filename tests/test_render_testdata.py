@@ -1,4 +1,4 @@
-"""Every scene of the shared test data renders (pyafx.render), checked against an
+"""Every scene of the bundled test data (tests/data) renders (pyafx.render), checked against an
 independent projection of its geometry.
 
 For each scene: the drawn pixels' bounding box lies inside the projected bounding

@@ -1,6 +1,6 @@
 """Conformance against Castle Game Engine's MultiTexture screenshots.
 
-For every scene ``*.x3dv`` in ``shared/testdata/x3d-multitexture`` with a
+For every scene ``*.x3dv`` in ``tests/data/x3d-multitexture`` with a
 ``*_screen.png`` rendered by Castle, render the scene with pyafx at the
 screenshot's size from the scene's Viewpoint (Castle's default camera where there
 is none), and compare, for every textured shape, the mean colour inside its
@@ -35,10 +35,8 @@ from pyafx.scene.nodes.texture import (FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES,
                                        split_mode)
 
 ROOT = Path(__file__).resolve().parents[1]
-#: ../shared/testdata next to the repository (as tests/conftest.py's TESTDATA).
-DATA = Path(__file__).resolve().parents[2] / "shared" / "testdata" / "x3d-multitexture"
-if not DATA.is_dir():
-    DATA = ROOT.parent / "shared" / "testdata" / "x3d-multitexture"
+#: Castle's scenes as bundled with the tests (tests/conftest.py's TESTDATA).
+DATA = ROOT / "tests" / "data" / "x3d-multitexture"
 #: Castle's default background (the screenshots' 25/255 grey).
 CASTLE_BACKGROUND = (0.1, 0.1, 0.1, 1.0)
 #: Pixels removed from each footprint's border before averaging.

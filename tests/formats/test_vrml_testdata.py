@@ -1,4 +1,4 @@
-"""Every real file in ../shared/testdata loads, validates (or fails for a stated reason)
+"""Every real file in tests/data loads, validates (or fails for a stated reason)
 and round-trips through our writer with identical values."""
 
 from pathlib import Path

@@ -47,14 +47,14 @@ TOLERANCE = 6.0
 #: (scene, quad number) whose reference disagrees with the scene's own comments
 #: (or that cannot be compared), with the explanation. See docs/castle-conformance.md.
 KNOWN_DISAGREEMENTS: dict[tuple[str, int], str] = {
-    ("dot_product", 1): "DOTPRODUCT3 on alpha: SPEC.md §3 (and D3D) replicate the dot product to "
+    ("dot_product", 1): "DOTPRODUCT3 on alpha: docs/standard.md §3 (and D3D) replicate the dot product to "
                         "alpha; Castle keeps alpha 1",
     ("dot_product", 3): "as quad 1, with the FACTOR source",
     ("material_color_mixed_with_texture_color", 2): "its url ../textures/test_texture_grayscale.png is "
                         "not in the test data (and outside the scene tree): drawn untextured",
     ("modes_and_sources", 4): "SUBTRACT alpha = 1 − 1 = 0: Castle hides the fragment (it alpha-tests "
                         "under alphaMode AUTO; our alphaMode MASK reproduces it); the shape is not "
-                        "transparent (AUTO, MPEG-4 transparent FALSE) so SPEC.md uses the material "
+                        "transparent (AUTO, MPEG-4 transparent FALSE) so docs/standard.md §3 uses the material "
                         "alpha and we draw it opaque",
     ("modes_and_sources", 15): "as quad 4",
     ("modes_and_sources", 26): "as quad 4",

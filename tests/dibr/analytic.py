@@ -1,6 +1,6 @@
 """An independent encoder for the tests: ray-cast analytic surfaces per pixel.
 
-Written from SPEC.md §2 directly (pixel centres, row j from the bottom, the
+Written from docs/standard.md §2 directly (pixel centres, row j from the bottom, the
 camera mapping, AMD1-2), without any pyafx.dibr code: the decoder is checked
 against these images, not against its own inverse.
 

@@ -1,7 +1,7 @@
 """An independent BoxTexture generator for the rendering tests: six orthographic
 SimpleTextureV2 views of an analytic shape, ray-cast per pixel (no pyafx decode code).
 
-SPEC.md conventions, written out again here on purpose: pixel (i, j) with j from the
+docs/standard.md conventions, written out again here on purpose: pixel (i, j) with j from the
 bottom, centre u = (i + ½)/W; camera-space x = (u − ½)·fovX; the view looks down
 its local −Z; depth d = 1 + (1 − (dist − near)/(far − near))·(d_max − 1), d > 0 only
 where the surface is hit.

@@ -20,7 +20,7 @@ COORD_GEOMETRY = ("IndexedFaceSet", "IndexedLineSet", "PointSet", "IndexedQuadSe
 
 
 def morph(base: np.ndarray, targets: list[np.ndarray], weights) -> np.ndarray:
-    """SPEC.md ADM1-1: ``M = B + Σᵢ (Tᵢ − B)·wᵢ``, written out as a loop on purpose."""
+    """docs/standard.md §1: ``M = B + Σᵢ (Tᵢ − B)·wᵢ``, written out as a loop on purpose."""
     out = np.array(base, np.float64)
     for t, w in zip(targets, weights):
         out += (np.asarray(t, np.float64) - base) * float(w)

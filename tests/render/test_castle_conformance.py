@@ -2,7 +2,7 @@
 
 Every textured region must agree with Castle's screenshot within 6/255 (mean
 colour per channel), except the documented disagreements
-(``KNOWN_DISAGREEMENTS``: the reference contradicts SPEC.md or its own caption, or a
+(``KNOWN_DISAGREEMENTS``: the reference contradicts docs/standard.md or its own caption, or a
 texture is missing) and the documented Castle-only ambient term on two-sided
 IndexedFaceSets (see docs/castle-conformance.md).
 """

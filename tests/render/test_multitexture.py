@@ -1,4 +1,4 @@
-"""MultiTexture stage combiner (SPEC.md §3) and texture sampling."""
+"""MultiTexture stage combiner (docs/standard.md §3) and texture sampling."""
 
 import numpy as np
 import pytest
@@ -24,7 +24,7 @@ FA = 0.3
 
 
 def expected(code):
-    """The SPEC.md §3 table, written out again independently: (rgb (M,3), alpha (M,))."""
+    """The docs/standard.md §3 table, written out again independently: (rgb (M,3), alpha (M,))."""
     c1, c2, a1, a2 = A1[:, :3], A2[:, :3], A1[:, 3], A2[:, 3]
     k1 = a1[:, None]
     if code == 0: return c1 * c2, a1 * a2

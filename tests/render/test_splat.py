@@ -112,7 +112,7 @@ def test_single_splat_weight_is_gaussian_with_lowpass_variance(sigma_px, lowpass
     cam = top_camera(64)                         # 16 px per unit
     sx, sy = sigma_px
     centre = np.array([0.13, -0.07, 0.0])
-    # cutoff radius = 2σ (SPEC.md §2.2), axis-aligned ellipse
+    # cutoff radius = 2σ (docs/standard.md §2.2), axis-aligned ellipse
     s = Surfels([centre], [[1, 1, 1, 1]], [[2 * sx / cam.px_per_unit, 0, 0]],
                 [[0, 2 * sy / cam.px_per_unit, 0]])
     _, w, _ = render(s, cam, lowpass_var_px2=lowpass, lowpass_mode=mode)

@@ -21,7 +21,7 @@ def test_every_required_node_is_declared():
 
 
 @pytest.mark.parametrize("node, field, default", [
-    # SPEC.md §2.1: the standard's defaults, not GPAC's
+    # docs/standard.md §2.1: the standard's defaults, not GPAC's
     ("DepthImageV2", "fieldOfView", [0.785398, 0.785398]),
     ("DepthImageV2", "splatMinMax", [0.1115, 0.9875]),
     ("DepthImageV2", "position", [0, 0, 10]),

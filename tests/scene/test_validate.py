@@ -1,4 +1,4 @@
-"""Every "must" of SPEC.md that validation checks, each with its place and rule."""
+"""Every "must" of docs/standard.md that validation checks, each with its place and rule."""
 
 import numpy as np
 import pytest

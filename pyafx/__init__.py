@@ -11,6 +11,10 @@ Read, validate, evaluate, render and convert scenes that use these nodes::
 
 from __future__ import annotations
 
+from . import numba_cache as _numba_cache
+
+_numba_cache.configure()    # before any module imports numba: it reads NUMBA_CACHE_DIR once
+
 from .errors import PyafxError, ParseError, ValidationError, ValidationErrors
 from .formats import dump, dumps, load, loads
 from .scene import nodes as _nodes  # noqa: F401  (registers node tables)

@@ -24,7 +24,7 @@ Examples
 >>> b.require("decoding 'DI'", 3 * 2**30, hint="or use smaller images")
 Traceback (most recent call last):
 ...
-pyafx.errors.ResourceError: decoding 'DI' needs about 3.0 GiB of memory, over the budget of 1.0 GiB (max_memory='1G'); raise it with max_memory=, or use smaller images
+pyafx.errors.BudgetError: decoding 'DI' needs about 3.0 GiB of memory, over the budget of 1.0 GiB (max_memory='1G'); raise it with max_memory=, or use smaller images
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ import resource
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import ResourceError
+from .errors import BudgetError
 
 __all__ = ["Budget", "DEFAULT_FRACTION", "available_bytes", "parse_bytes", "format_bytes",
            "simple_texture_bytes", "samples_bytes", "render_bytes", "splat_bytes",
@@ -194,16 +194,26 @@ class Budget:
         return cls(int(avail * DEFAULT_FRACTION),
                    f"{DEFAULT_FRACTION:.0%} of the {format_bytes(avail)} available", option)
 
+    @property
+    def cli(self) -> bool:
+        """Whether messages should name command-line options (``--size``) rather than
+        keywords (``size=``)."""
+        return self.option.startswith("--")
+
+    def name(self, cli_option: str, keyword: str) -> str:
+        """``cli_option`` or ``keyword``, whichever the user of this budget types."""
+        return cli_option if self.cli else keyword
+
     def fits(self, nbytes: float) -> bool:
         return nbytes <= self.limit_bytes
 
     def require(self, what: str, nbytes: float, *, hint: str | None = None) -> None:
-        """Raise :class:`~pyafx.errors.ResourceError` (one line) when ``what`` would
+        """Raise :class:`~pyafx.errors.BudgetError` (one line) when ``what`` would
         need more than the budget: it names the need, the budget and how to raise it."""
         if self.fits(nbytes):
             return
         more = f", {hint}" if hint else ""
-        raise ResourceError(f"{what} needs about {format_bytes(nbytes)} of memory, over the budget of "
+        raise BudgetError(f"{what} needs about {format_bytes(nbytes)} of memory, over the budget of "
                             f"{format_bytes(self.limit_bytes)} ({self.origin}); raise it with "
                             f"{self.option}{more}")
 

@@ -31,7 +31,7 @@ class Surfels:
         RGBA in [0, 1]; alpha is 1 where the source has none.
     axis_u, axis_v : (N, 3) float32
         Tangent-frame splat axes. The ellipse ``{a*axis_u + b*axis_v : a²+b² <= 1}``
-        is the kernel's cutoff; the Gaussian inside has σ = 1/2 of it (SPEC.md §2.2).
+        is the kernel's cutoff; the Gaussian inside has σ = 1/2 of it (docs/standard.md §2.2).
     normals : (N, 3) float32 or None
         Unit normals where known.
     source : (N, 3) int32 or None

@@ -60,7 +60,7 @@ class ParseError(PyafxError):
 
 
 class ValidationError(PyafxError):
-    """The scene parses but breaks a rule of the standard (SPEC.md)."""
+    """The scene parses but breaks a rule of the standard (docs/standard.md)."""
 
 
 class ValidationErrors(PyafxError):
@@ -94,3 +94,8 @@ class OutputError(PyafxError):
 
 class RenderError(PyafxError):
     """A render request cannot be honoured (size limit, bad camera, ...)."""
+
+
+class BudgetError(ResourceError):
+    """Work would need more memory than the budget allows (:mod:`pyafx.budget`); raised
+    before anything is allocated, never turned into a warning."""

@@ -2,7 +2,7 @@
 
 Pure numpy/numba, no rendering. A MorphShape is compiled once into a
 :class:`MorphModel`: every morphable value of the base (every SF/MF float field
-reachable from the base Shape, SPEC.md §1) becomes a *channel*; each target's
+reachable from the base Shape, docs/standard.md §1) becomes a *channel*; each target's
 difference ``Tᵢ − B`` for it is stored
 
 * **dense** — a row of a ``(n_dense_targets, n_values)`` float32 matrix, or
@@ -369,7 +369,7 @@ class MorphModel:
         weights : sequence of float, optional
             One per target; default the MorphShape's ``weights`` field.
         renormalize_normals : bool
-            Make ``Normal.vector`` unit length (what lighting needs). SPEC.md §1
+            Make ``Normal.vector`` unit length (what lighting needs). docs/standard.md §1
             keeps the stored result unnormalised, so the default is False.
 
         Returns

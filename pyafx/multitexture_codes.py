@@ -1,5 +1,5 @@
 """MultiTexture's integer codes for ``mode``, ``source`` and ``function`` (AFX Amd 1
-4.5.5; SPEC.md §3, X3D table order, 0-based).
+4.5.5; docs/standard.md §3, X3D table order, 0-based).
 
 One neutral home, read both by the node tables (:mod:`pyafx.scene.nodes.texture`,
 which decode X3D strings to these codes) and by the drawing code
@@ -12,7 +12,7 @@ __all__ = ["MODE_NAMES", "SOURCE_NAMES", "FUNCTION_NAMES", "split_mode", "join_m
            "decode_mode", "encode_mode", "name_codec", "SOURCE_CODEC",
            "FUNCTION_CODEC"]
 
-#: MultiTexture.mode names; the index is the integer code (SPEC.md §3).
+#: MultiTexture.mode names; the index is the integer code (docs/standard.md §3).
 MODE_NAMES = (
     "MODULATE", "REPLACE", "MODULATE2X", "MODULATE4X", "ADD", "ADDSIGNED", "ADDSIGNED2X",
     "SUBTRACT", "ADDSMOOTH", "BLENDDIFFUSEALPHA", "BLENDTEXTUREALPHA", "BLENDFACTORALPHA",
@@ -28,7 +28,7 @@ FUNCTION_NAMES = ("", "COMPLEMENT", "ALPHAREPLICATE")
 def split_mode(code: int) -> tuple[int, int]:
     """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value.
 
-    A value ≥ 256 encodes rgb = v & 255 and alpha = (v >> 8) − 1 (SPEC.md §3).
+    A value ≥ 256 encodes rgb = v & 255 and alpha = (v >> 8) − 1 (docs/standard.md §3).
 
     Examples
     --------

@@ -57,7 +57,7 @@ def choose_cache_dir(package_dir: Path = PACKAGE_DIR, *, environ: Mapping[str, s
 def configure() -> Path | None:
     """Set ``NUMBA_CACHE_DIR`` when the package folder is not writable; returns the
     folder set (None when numba's default stays)."""
-    folder = choose_cache_dir()
+    folder = choose_cache_dir(PACKAGE_DIR, writable=_package_writable)
     if folder is not None:
         try:
             folder.mkdir(parents=True, exist_ok=True)

@@ -176,9 +176,9 @@ def test_supersampled_framebuffer_over_budget(tmp_path):
     scene = tmp_path / "box.wrl"
     scene.write_text("#VRML V2.0 utf8\nShape { geometry Box {} }\n")
     code, _, err = run_limited("cli", "render", str(scene), "-o", str(tmp_path / "b.png"),
-                               "--size", "4000x4000", "--supersample", "4", "--max-memory", "256M")
+                               "--size", "2000x2000", "--supersample", "4", "--max-memory", "256M")
     line = one_error_line(err)
-    assert code == 1 and "4000x4000" in line and "--max-memory" in line and "--supersample" in line
+    assert code == 1 and "2000x2000" in line and "--max-memory" in line and "--supersample" in line
 
 
 def test_max_pixels_message_names_an_option_of_the_command(tmp_path):

@@ -4,25 +4,32 @@ from __future__ import annotations
 
 import click
 
-from .options import reported_warnings
+from .options import load_scene, reported_warnings
 from .render import render_kwargs, render_options
 
 
 def register(main: click.Group) -> None:
+    from ..budget import DEFAULT_MAX_FRAMES
+
     @main.command()
     @click.argument("scene_file", type=click.Path(dir_okay=False))
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .gif or .mp4.")
     @click.option("--duration", default=None, type=float, help="Seconds (default: the scene's animation length).")
     @click.option("--fps", default=12, show_default=True, type=click.IntRange(1, 120))
     @click.option("--orbit", is_flag=True, help="Circle the camera once around the scene.")
+    @click.option("--max-frames", default=DEFAULT_MAX_FRAMES, show_default=True, type=click.IntRange(1),
+                  help="Refuse animations with more frames than this.")
     @render_options
-    def animate(scene_file, output, duration, fps, orbit, **kw):
-        """Render SCENE_FILE over time to an animated GIF or MP4."""
-        from .. import load
+    def animate(scene_file, output, duration, fps, orbit, max_frames, **kw):
+        """Render SCENE_FILE over time to an animated GIF or MP4 (frames are written as they
+        are rendered, with a progress bar)."""
         from ..render.animate import animate as do_animate
+        from .compile_notice import compile_notice, kernel_modules
 
-        scene = load(scene_file, allow_outside=kw["allow_outside"])
+        scene = load_scene(scene_file, kw["allow_outside"])
+        opts = render_kwargs(**kw)
         with reported_warnings(also=lambda: scene.warnings):
-            n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
-                           progress=True, **render_kwargs(**kw))
+            with compile_notice(kernel_modules(scene)):
+                n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
+                               progress=True, max_frames=max_frames, **opts)
         click.echo(f"wrote {output} ({n} frames)")

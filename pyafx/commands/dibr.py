@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .options import allow_outside_option, load_scene, reported_warnings, time_option
+from .options import allow_outside_option, load_scene, max_memory_option, reported_warnings, time_option
 
 
 def register(main: click.Group) -> None:
@@ -24,9 +24,10 @@ def register(main: click.Group) -> None:
                        "Splatting layout that splat viewers open.")
     @click.option("--max-pixels", default=None, type=click.IntRange(1),
                   help="Largest image / PointTexture width*height accepted.")
+    @max_memory_option
     @allow_outside_option
     def points(scene: str, output: str, time_s: float, layout: str, max_pixels: int | None,
-               allow_outside: bool) -> None:
+               allow_outside, max_memory) -> None:
         """Decode every DepthImageV2 of SCENE to world-space surfels and write them as PLY."""
         from pathlib import Path
 
@@ -40,7 +41,7 @@ def register(main: click.Group) -> None:
         sc = load_scene(scene, allow_outside)
         with reported_warnings():
             s = decode(sc, time_s, allow_outside=allow_outside,
-                       max_pixels=max_pixels or DEFAULT_MAX_PIXELS)
+                       max_pixels=max_pixels or DEFAULT_MAX_PIXELS, max_memory=max_memory)
         if not len(s):
             raise FormatError(f"{scene}: the scene has no DIBR samples to write as points")
         ply.dump_surfels(s, output, layout)

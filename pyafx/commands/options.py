@@ -1,19 +1,60 @@
-"""What every ``pyafx`` subcommand shares, declared once: options (``--allow-outside``,
-``--debug``, ``--time``), scene loading, and how Python warnings reach the user."""
+"""What every ``pyafx`` subcommand shares, declared once: options (``--allow-outside``
+with ``--root``, ``--max-memory``, ``--debug``, ``--time``), scene loading, and how
+Python warnings reach the user."""
 
 from __future__ import annotations
 
+import functools
 import warnings
 from contextlib import contextmanager
+from pathlib import Path
 
 import click
 
-__all__ = ["allow_outside_option", "debug_option", "time_option", "load_scene", "reported_warnings"]
+__all__ = ["allow_outside_option", "debug_option", "time_option", "max_memory_option", "load_scene",
+           "reported_warnings", "folder_rule"]
 
-#: ``--allow-outside``: the one switch for reading files outside the scene's folder tree.
-allow_outside_option = click.option(
-    "--allow-outside", is_flag=True,
-    help="Let the scene read files outside its own folder tree (never the network).")
+
+def folder_rule(allow_outside: bool, root: str | None):
+    """The ``allow_outside`` value the API takes for ``--allow-outside`` / ``--root DIR``:
+    True (any folder), the root folder (that tree), or False (the scene's own folder)."""
+    if allow_outside:
+        return True
+    return Path(root).resolve() if root else False
+
+
+def allow_outside_option(f):
+    """``--root DIR`` and ``--allow-outside``: which files a scene may read. Declared
+    once for every command that reads a scene; the command receives one
+    ``allow_outside`` argument (:func:`folder_rule`)."""
+    @functools.wraps(f)
+    def command(*args, allow_outside: bool = False, root: str | None = None, **kwargs):
+        return f(*args, allow_outside=folder_rule(allow_outside, root), **kwargs)
+
+    command = click.option(
+        "--root", type=click.Path(file_okay=False, exists=True), default=None, metavar="DIR",
+        help="The folder tree the scene may read files from (default: the scene's own "
+             "folder), e.g. a project folder holding scenes/ and textures/.")(command)
+    return click.option(
+        "--allow-outside", is_flag=True,
+        help="Let the scene read files in any local folder (never the network).")(command)
+
+
+def max_memory_option(f):
+    """``--max-memory SIZE``: the memory budget (:mod:`pyafx.budget`), passed as a Budget
+    that names this option in its messages."""
+    def to_budget(ctx, param, value):
+        from ..budget import Budget
+
+        try:
+            return Budget.of(value, option="--max-memory")
+        except ValueError as e:
+            raise click.BadParameter(str(e)) from None
+
+    return click.option(
+        "--max-memory", "max_memory", default=None, callback=to_budget, metavar="SIZE",
+        help="Memory the command may plan to use, e.g. 4G or 512M (default: half of the "
+             "memory available). Work over it is refused before it starts.")(f)
 
 #: ``--debug`` (on the group): Python tracebacks instead of one-line errors.
 debug_option = click.option("--debug", is_flag=True, help="Show Python tracebacks on errors.")
@@ -41,8 +82,15 @@ def reported_warnings(also=None):
             click.echo(f"warning: {msg}", err=True)
 
 
-def load_scene(path: str, allow_outside: bool = False):
-    """Load a scene for a command (errors propagate as PyafxError)."""
+def load_scene(path: str, allow_outside=False):
+    """Load a scene for a command (errors propagate as PyafxError); with a ``--root``
+    folder, the scene itself must lie inside it."""
     from .. import load
+    from ..errors import AccessError
 
+    if isinstance(allow_outside, Path):
+        try:
+            Path(path).resolve().relative_to(allow_outside)
+        except ValueError:
+            raise AccessError(f"{path}: the scene is not inside --root {allow_outside}") from None
     return load(path, allow_outside=allow_outside)

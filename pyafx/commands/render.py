@@ -8,7 +8,7 @@ import click
 import numpy as np
 
 from ..errors import RenderError
-from .options import allow_outside_option, reported_warnings, time_option
+from .options import allow_outside_option, load_scene, max_memory_option, reported_warnings, time_option
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -21,20 +21,13 @@ def _size(text: str) -> tuple[int, int]:
 
 def _color(text: str | None):
     if text is None:
-        return None
-    t = text.strip()
-    if t.startswith("#") and len(t) in (7, 9):
-        vals = [int(t[i:i + 2], 16) / 255 for i in range(1, len(t), 2)]
-    else:
-        try:
-            vals = [float(v) for v in t.replace(",", " ").split()]
-        except ValueError:
-            raise click.BadParameter(f"expected '#RRGGBB[AA]' or 'r g b [a]' in 0..1, got {text!r}") from None
-    if len(vals) == 3:
-        vals.append(1.0)
-    if len(vals) != 4:
-        raise click.BadParameter(f"expected 3 or 4 colour components, got {text!r}")
-    return tuple(vals)
+        return "scene"          # output files show the scene's Background, else opaque black
+    from ..render.background import parse_color
+
+    try:
+        return parse_color(text)
+    except RenderError as e:
+        raise click.BadParameter(e.message) from None
 
 
 def render_options(f):
@@ -45,10 +38,16 @@ def render_options(f):
         click.option("--camera", default=None, help='Camera "x y z | ax ay az angle | fov".'),
         click.option("--quality", type=click.Choice(["ewa", "basic"]), default="ewa", show_default=True,
                      help="DIBR rendering: EWA surface splatting or the standard's basic rendering."),
-        click.option("--background", default=None, help="Background '#RRGGBB[AA]' or 'r g b [a]'."),
+        click.option("--background", default=None,
+                     help="Background: a CSS colour name (white, grey, ...), '#RRGGBB[AA]', 'r g b [a]' "
+                          "in 0..1, or 'transparent' (default: the scene's Background, else opaque black)."),
         click.option("--supersample", default=1, show_default=True, type=click.IntRange(1, 8),
                      help="Render N times larger and filter down."),
         click.option("--dibr-lighting", is_flag=True, help="Light DIBR samples with the scene's lights."),
+        click.option("--max-pixels", default=None, type=click.IntRange(1),
+                     help="Largest framebuffer (width*height*supersample^2) accepted "
+                          "(default 8192*8192)."),
+        max_memory_option,
         allow_outside_option,
     ]
     for o in reversed(opts):
@@ -56,10 +55,14 @@ def render_options(f):
     return f
 
 
-def render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside):
+def render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside,
+                  max_pixels=None, max_memory=None):
+    from ..render.framebuffer import DEFAULT_MAX_PIXELS
+
     return dict(size=_size(size), viewpoint=viewpoint, camera=camera, quality=quality,
                 background=_color(background), supersample=supersample, dibr_lighting=dibr_lighting,
-                allow_outside=allow_outside)
+                allow_outside=allow_outside, max_pixels=max_pixels or DEFAULT_MAX_PIXELS,
+                max_memory=max_memory)
 
 
 def register(main: click.Group) -> None:
@@ -75,8 +78,12 @@ def register(main: click.Group) -> None:
 
         if Path(output).suffix.lower() != ".png":
             raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")
-        scene = load(scene_file, allow_outside=kw["allow_outside"])
+        from .compile_notice import compile_notice, kernel_modules
+
+        scene = load_scene(scene_file, kw["allow_outside"])
+        opts = render_kwargs(**kw)
         with reported_warnings(also=lambda: scene.warnings):
-            img = do_render(scene, time_s=time_s, **render_kwargs(**kw))
+            with compile_notice(kernel_modules(scene)):
+                img = do_render(scene, time_s=time_s, **opts)
             save_png(output, img)
         click.echo(f"wrote {output} ({img.shape[1]}x{img.shape[0]})")

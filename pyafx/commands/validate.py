@@ -6,19 +6,20 @@ import sys
 
 import click
 
-from .options import allow_outside_option, load_scene
+from .options import allow_outside_option, load_scene, max_memory_option
 
 
 def register(main: click.Group) -> None:
     @main.command()
     @click.argument("file", type=click.Path(dir_okay=False))
+    @max_memory_option
     @allow_outside_option
-    def validate(file: str, allow_outside: bool) -> None:
+    def validate(file: str, allow_outside, max_memory) -> None:
         """Check FILE against every rule of the standard; print 'ok' or each problem."""
         from ..scene.validate import check
 
         scene = load_scene(file, allow_outside)
-        rep = check(scene, allow_outside=allow_outside)
+        rep = check(scene, allow_outside=allow_outside, max_memory=max_memory)
         for w in rep.warnings:
             click.echo(f"warning: {w}", err=True)
         if rep.errors:

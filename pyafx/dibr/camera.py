@@ -1,6 +1,6 @@
 """The DepthImageV2 reference camera: pixel (i, j) + depth value d  ↔  3-D point.
 
-Everything here is the SPEC.md §2 arithmetic, in numpy, float64, one small named
+Everything here is the docs/standard.md §2 arithmetic, in numpy, float64, one small named
 function per step so each line can be checked against the text:
 
 * pixel centres ``u = (i + ½)/W``, ``v = (j + ½)/H``, with j the row from the
@@ -188,7 +188,7 @@ class DepthCamera:
         return self.pixel_to_camera(i, j, self.dist(d)) @ self.rotation.T + self.position
 
     def pixel_spacing(self, dist) -> np.ndarray:
-        """(N, 2) float64 pixel spacing ``(hx, hy)`` at ``dist`` (SPEC: the footprint).
+        """(N, 2) float64 pixel spacing ``(hx, hy)`` at ``dist`` (docs/standard.md §2.2: the footprint).
 
         Orthographic ``fovX/W, fovY/H``; perspective ``2·dist·tan(fov/2)/W`` (and /H).
         """

@@ -5,7 +5,7 @@ The scene is walked once through its grouping nodes
 compose (VRML ``T·C·R·SR·S·SR⁻¹·C⁻¹``),
 every DepthImageV2 becomes a :class:`~pyafx.dibr.samples.View`
 (:mod:`~pyafx.dibr.simple`, :mod:`~pyafx.dibr.point`), and the views of one
-grouping node become **one object** (SPEC.md §2.1 decision: all DIBR samples
+grouping node become **one object** (docs/standard.md §2.1 decision: all DIBR samples
 under one grouping node are one surface, so e.g. the six views of a BoxTexture
 blend). Each object's surfels are built in one kernel pass into arrays
 allocated once, in world space.
@@ -103,13 +103,13 @@ def depth_image_view(ref: DepthImageRef, loader: TextureLoader, node_index: int 
                                    matrix=ref.matrix)
     if tex.decl.name == "PointTextureV2":
         return point_texture_view(ref.node, tex, tpath, max_pixels=loader.max_pixels,
-                                  node_index=node_index, matrix=ref.matrix)
+                                  node_index=node_index, matrix=ref.matrix, loader=loader)
     raise ValidationError(f"a {tex.decl.name} cannot be a diTexture (needs SimpleTextureV2 or "
                           f"PointTextureV2)", tex.location, f"{ref.path}.diTexture")
 
 
 def _refs_and_loader(node_or_scene, time_s: float, allow_outside: bool, max_pixels: int,
-                     base_dir, loader: TextureLoader | None):
+                     base_dir, loader: TextureLoader | None, max_memory=None):
     if not np.isfinite(time_s):
         raise ValidationError(f"time {time_s} is not a finite number of seconds")
     if isinstance(node_or_scene, Scene):
@@ -127,7 +127,8 @@ def _refs_and_loader(node_or_scene, time_s: float, allow_outside: bool, max_pixe
     if base_dir is not None:
         base = Path(base_dir)
     if loader is None:
-        loader = TextureLoader(base, time_s=time_s, allow_outside=allow_outside, max_pixels=max_pixels)
+        loader = TextureLoader(base, time_s=time_s, allow_outside=allow_outside, max_pixels=max_pixels,
+                               max_memory=max_memory)
     else:
         loader.time_s = float(time_s)
     return find_depth_images(roots), loader
@@ -135,7 +136,8 @@ def _refs_and_loader(node_or_scene, time_s: float, allow_outside: bool, max_pixe
 
 def decode_objects(scene: Scene | Node, time_s: float = 0.0, *, allow_outside: bool = False,
                    max_pixels: int = DEFAULT_MAX_PIXELS, base_dir: Path | str | None = None,
-                   loader: TextureLoader | None = None, **deprecated) -> list[tuple[str, Surfels]]:
+                   loader: TextureLoader | None = None, max_memory=None,
+                   **deprecated) -> list[tuple[str, Surfels]]:
     """World-space surfels per object: one per grouping node holding DepthImageV2s.
 
     Parameters
@@ -152,6 +154,10 @@ def decode_objects(scene: Scene | Node, time_s: float = 0.0, *, allow_outside: b
         Folder for relative URLs (default: the scene's folder; a bare node: cwd).
     loader : TextureLoader, optional
         Reuse decoded images across calls.
+    max_memory : int, str or Budget, optional
+        Memory budget (``"4G"``; default: a share of the available memory,
+        :mod:`pyafx.budget`). A decode that would need more is refused before its
+        pixels are read, with a :class:`~pyafx.errors.ResourceError` naming the view.
 
     Returns
     -------
@@ -170,7 +176,7 @@ def decode_objects(scene: Scene | Node, time_s: float = 0.0, *, allow_outside: b
     [('Group', 32)]
     """
     time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "decode_objects")
-    refs, loader = _refs_and_loader(scene, time, allow_outside, max_pixels, base_dir, loader)
+    refs, loader = _refs_and_loader(scene, time, allow_outside, max_pixels, base_dir, loader, max_memory)
     groups: dict[str, list[View]] = {}
     for k, ref in enumerate(refs):
         v = depth_image_view(ref, loader, k)
@@ -182,7 +188,7 @@ def decode_objects(scene: Scene | Node, time_s: float = 0.0, *, allow_outside: b
 
 def decode(node_or_scene: Scene | Node, time_s: float = 0.0, *, allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, base_dir: Path | str | None = None,
-           loader: TextureLoader | None = None, **deprecated) -> Surfels:
+           loader: TextureLoader | None = None, max_memory=None, **deprecated) -> Surfels:
     """All DIBR samples of a scene, a grouping node or one DepthImageV2, in world space.
 
     A grouping node's own Transform applies; for a bare node, URLs are relative to
@@ -200,6 +206,7 @@ def decode(node_or_scene: Scene | Node, time_s: float = 0.0, *, allow_outside: b
     [0.1963, -0.1963, 0.0]
     """
     time = renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "decode")
-    refs, loader = _refs_and_loader(node_or_scene, time, allow_outside, max_pixels, base_dir, loader)
+    refs, loader = _refs_and_loader(node_or_scene, time, allow_outside, max_pixels, base_dir, loader,
+                                    max_memory)
     views = [v for k, ref in enumerate(refs) if (v := depth_image_view(ref, loader, k)) is not None]
     return build_surfels(views)

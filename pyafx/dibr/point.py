@@ -1,4 +1,4 @@
-"""PointTextureV2 → :class:`~pyafx.dibr.samples.View` (AFX Amd 1, 4.5.4.4; SPEC.md §2.3).
+"""PointTextureV2 → :class:`~pyafx.dibr.samples.View` (AFX Amd 1, 4.5.4.4; docs/standard.md §2.3).
 
 Every inconsistency is refused before anything is allocated at a size the file
 merely claims: the width·height limit and the count-prefixed layout are checked
@@ -42,7 +42,7 @@ def depth_value_problem(pixel: np.ndarray, layer: np.ndarray, values: np.ndarray
 
 
 def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXELS,
-                       node_index: int = 0, matrix: np.ndarray | None = None) -> View:
+                       node_index: int = 0, matrix: np.ndarray | None = None, loader=None) -> View:
     """Check and prepare one DepthImageV2 whose ``diTexture`` is a PointTextureV2.
 
     Parameters
@@ -53,6 +53,8 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
         Node path of ``tex`` (errors name it and the field).
     max_pixels : int
         Largest ``width·height`` accepted.
+    loader : TextureLoader, optional
+        Its memory budget is charged with this view's samples before they are made.
 
     Raises
     ------
@@ -93,6 +95,12 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
     if len(splat_v) and not len(splat_u):
         raise ValidationError("splatV is given without splatU", loc, f"{path}.splatV")
 
+    if loader is not None:
+        from ..budget import samples_bytes
+
+        # the split layout (three int64 arrays) and the samples built from it
+        loader.reserve(f"{path}: decoding a {w_px}x{h_px} PointTextureV2 ({total} depth values)",
+                       samples_bytes(total) + 24 * total)
     pixel, layer, values = split_layout(depth, w_px, h_px, max_pixels)
     d_max = depth_max(bits + 1)
     problem = depth_value_problem(pixel, layer, values, w_px, d_max)

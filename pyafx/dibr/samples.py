@@ -8,7 +8,7 @@ in a single pass per sample, writing straight into arrays allocated once for the
 whole group (so a six-view BoxTexture is never concatenated afterwards).
 
 The kernel repeats the camera arithmetic of :mod:`pyafx.dibr.camera` (the numpy
-twin; tests compare the two) and adds the splat-axis rules of SPEC.md §2.2/§2.3:
+twin; tests compare the two) and adds the splat-axis rules of docs/standard.md §2.2/§2.3:
 
 * colour splatU + splatV ⇒ the two axes (``splatMin + c/c_max·(splatMax − splatMin)``
   per channel for images, as given for PointTexture);
@@ -130,7 +130,7 @@ def _build(pix, image_indexed, layer, has_layer, node_index,  # pragma: no cover
         j = p32 // W
         i = p32 - j * W
         d = float(depth[src, dch])
-        # AMD1-2; SPEC pixel centres and camera mapping
+        # AMD1-2; standard.md pixel centres and camera mapping
         dist = near + (1.0 - (d - 1.0) * inv_dm1) * span
         u = (i + 0.5) * inv_w
         v = (j + 0.5) * inv_h

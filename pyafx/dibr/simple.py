@@ -1,4 +1,4 @@
-"""SimpleTextureV2 → :class:`~pyafx.dibr.samples.View` (AFX Amd 1, 4.5.4.3; SPEC.md §2.2).
+"""SimpleTextureV2 → :class:`~pyafx.dibr.samples.View` (AFX Amd 1, 4.5.4.3; docs/standard.md §2.2).
 
 The images are loaded (ImageTexture files, PixelTexture SFImages, MovieTexture
 frames at the requested time), checked against each other, and handed to the
@@ -40,6 +40,10 @@ class TextureLoader:
         Permit files outside ``base_dir``'s tree.
     max_pixels : int
         Largest image accepted (checked from the header before decoding).
+    max_memory : int, str or Budget, optional
+        Memory budget for the decoded views (:mod:`pyafx.budget`; default: a share
+        of the available memory). Every view's need is estimated from its sizes and
+        added up before its pixels are read.
 
     A loader kept across decodes (``decode(..., loader=...)``) reuses decoded
     images, so repeated decodes measure only the decoding.
@@ -54,12 +58,22 @@ class TextureLoader:
     """
 
     def __init__(self, base_dir: Path | str = ".", *, time_s: float = 0.0, allow_outside: bool = False,
-                 max_pixels: int = DEFAULT_MAX_PIXELS):
+                 max_pixels: int = DEFAULT_MAX_PIXELS, max_memory=None):
+        from ..budget import Budget
+
         self.base_dir = Path(base_dir)
         self.time_s = float(time_s)
         self.allow_outside = allow_outside
         self.max_pixels = int(max_pixels)
+        self.budget = Budget.of(max_memory)
+        self.reserved_bytes = 0
         self._cache: dict = {}
+
+    def reserve(self, what: str, nbytes: int, *, hint: str | None = None) -> None:
+        """Add ``nbytes`` (the estimate for ``what``) to what the decode holds, raising
+        :class:`~pyafx.errors.ResourceError` first when the total would exceed the budget."""
+        self.budget.require(what, self.reserved_bytes + nbytes, hint=hint)
+        self.reserved_bytes += int(nbytes)
 
     def provide(self, tex, image: np.ndarray) -> None:
         """Use ``image`` ((H, W, C) uint8/uint16, VRML order) for texture node ``tex``.
@@ -175,6 +189,12 @@ def simple_texture_view(di, tex, path: str, loader: TextureLoader, *, node_index
     if len(set(sizes.values())) > 1:
         desc = ", ".join(f"{f} {w}x{h}" for f, (w, h) in sizes.items())
         raise ValidationError(f"images must all have the same size: {desc}", tex.location, path)
+    # the memory the decode will need, from the sizes alone, before any pixel is read
+    from ..budget import simple_texture_bytes
+
+    w0, h0 = next(iter(sizes.values()))
+    loader.reserve(f"{path}: decoding a {w0}x{h0} SimpleTextureV2 ({len(sizes)} image(s))",
+                   simple_texture_bytes(w0, h0, len(sizes)), hint="or use smaller images")
     imgs = {f: loader.image(n, grey=grey_role[f], where=f"{path}.{f}") for f, n in present.items()}
     h_px, w_px = next(iter(imgs.values())).shape[:2]
     view = View(camera=None, pixel=None, image_indexed=True, depth=None)  # type: ignore[arg-type]

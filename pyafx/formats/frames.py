@@ -6,7 +6,9 @@ before the next arrives, so an animation's memory does not grow with its frame c
 temporary name and renamed into place on success (:func:`pyafx.io.atomic_write`).
 
 * **GIF**: every frame gets its own 256-colour palette (no banding from one palette
-  shared by frames that differ); frame time in 1/100 s as GIF stores it; loops forever.
+  shared by frames that differ); runs of identical frames are stored once with their
+  summed time (as Pillow does; the writer holds one frame back for that); frame time
+  in 1/100 s as GIF stores it; loops forever.
 * **MP4**: H.264 (``libx264``) when PyAV's FFmpeg has it, else MPEG-4 part 2;
   ``yuv420p``, so odd widths and heights lose their last column / row.
 
@@ -48,7 +50,8 @@ class FrameWriter:
         Frames per second.
 
     Use as a context manager; ``add(frame)`` per frame. Leaving the block with an
-    exception leaves no file behind. :attr:`n_frames` counts the frames written.
+    exception leaves no file behind. :attr:`n_frames` counts the frames given,
+    :attr:`n_stored` the frames the file holds (a GIF merges identical neighbours).
     """
 
     def __init__(self, path, *, fps: float):
@@ -64,6 +67,9 @@ class FrameWriter:
                     from None
         self.fps = float(fps)
         self.n_frames = 0
+        self.n_stored = 0
+        self._pending: np.ndarray | None = None     # GIF: the frame waiting for its run to end
+        self._pending_start = 0
         self._size: tuple[int, int] | None = None
         self._stack = ExitStack()
 
@@ -95,6 +101,7 @@ class FrameWriter:
         if self.n_frames == 0:
             raise OutputError(f"{self.path}: no frames to write")
         if self.ext == ".gif":
+            self._flush_gif()
             self._fh.write(b";")                              # GIF trailer
         else:
             for packet in self._stream.encode():              # flush the encoder
@@ -113,7 +120,13 @@ class FrameWriter:
         elif self._size != (w, h):
             raise ValueError(f"frame {self.n_frames} is {w}x{h}, the first was {self._size[0]}x{self._size[1]}")
         rgb = np.ascontiguousarray(f[:, :, :3])
-        (self._gif_frame if self.ext == ".gif" else self._mp4_frame)(rgb)
+        if self.ext == ".gif":
+            if self._pending is None or not np.array_equal(rgb, self._pending):
+                self._flush_gif()
+                self._pending, self._pending_start = rgb.copy(), self.n_frames
+        else:
+            self._mp4_frame(rgb)
+            self.n_stored += 1
         self.n_frames += 1
 
     def _start(self, w: int, h: int) -> None:
@@ -129,14 +142,20 @@ class FrameWriter:
             self._stream.width, self._stream.height = w - w % 2, h - h % 2
             self._stream.pix_fmt = "yuv420p"
 
-    def _gif_frame(self, rgb: np.ndarray) -> None:
+    def _flush_gif(self) -> None:
+        """Write the pending frame, shown from its first frame to the current one."""
+        if self._pending is None:
+            return
         from PIL import GifImagePlugin, Image
 
-        # frame k ends at round(100·(k+1)/fps) hundredths: the frame times add up
-        # to the animation's length instead of drifting
-        end = round(100 * (self.n_frames + 1) / self.fps)
-        start = round(100 * self.n_frames / self.fps)
-        pal = Image.fromarray(rgb).quantize(256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        # frame k starts at round(100·k/fps) hundredths: the frame times add up to the
+        # animation's length instead of drifting
+        end = round(100 * self.n_frames / self.fps)
+        start = round(100 * self._pending_start / self.fps)
+        pal = Image.fromarray(self._pending).quantize(256, method=Image.Quantize.MEDIANCUT,
+                                                      dither=Image.Dither.NONE)
+        self._pending = None
+        self.n_stored += 1
         for chunk in GifImagePlugin.getdata(pal, duration=10 * max(end - start, 1), include_color_table=True):
             self._fh.write(chunk)
 

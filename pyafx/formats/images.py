@@ -27,7 +27,18 @@ DEFAULT_MAX_PIXELS = 16384 * 16384
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
 
 
-def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool = False) -> Path:
+def _outside_hint(target: Path, base: Path) -> str:
+    """How to let the scene read ``target``: the smallest ``--root`` that holds both."""
+    try:
+        common = Path(os.path.commonpath([str(base), str(target)]))
+    except ValueError:            # different drives
+        common = None
+    root = (f"--root {common} (allow_outside={str(common)!r}) would allow it, "
+            if common is not None and common != Path(common.anchor) else "")
+    return f"{root}--allow-outside (allow_outside=True) allows any folder"
+
+
+def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | str = False) -> Path:
     """The local path a scene URL names, after the security checks.
 
     Parameters
@@ -36,8 +47,9 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool = False) 
         As written in the scene (``"tex.png"``, ``"data/a.jpg"``, ``"file:a.png"``).
     base_dir : Path
         The scene file's folder.
-    allow_outside : bool
-        Permit paths outside ``base_dir``'s tree (absolute paths, ``..``).
+    allow_outside : bool or Path
+        False: only files inside ``base_dir``'s tree; a folder (``--root DIR``): only
+        files inside that folder's tree; True: any local file (absolute paths, ``..``).
 
     Examples
     --------
@@ -46,9 +58,17 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool = False) 
     >>> resolve_url("../secret.png", "/scenes/x")
     Traceback (most recent call last):
     ...
-    pyafx.errors.AccessError: URL '../secret.png' points outside the scene's folder /scenes/x (pass allow_outside=True / --allow-outside to permit)
+    pyafx.errors.AccessError: URL '../secret.png' points outside the scene's folder /scenes/x; --root /scenes (allow_outside='/scenes') would allow it, --allow-outside (allow_outside=True) allows any folder
+    >>> resolve_url("../tex/a.png", "/scenes/x", allow_outside="/scenes").as_posix()
+    '/scenes/tex/a.png'
     """
     base = Path(base_dir).resolve()
+    if allow_outside is True:
+        tree = None
+    elif allow_outside is False or allow_outside is None:
+        tree = base
+    else:
+        tree = Path(os.path.realpath(allow_outside))
     raw = url.strip()
     if _SCHEME.match(raw) and not re.match(r"^[A-Za-z]:[\\/]", raw):
         parsed = urlparse(raw)
@@ -62,17 +82,15 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool = False) 
     if not raw:
         raise AccessError(f"empty URL {url!r}")
     p = Path(raw)
-    if p.is_absolute() and not allow_outside:
-        raise AccessError(f"URL {url!r} is an absolute path; scenes may only read files inside "
-                          f"their folder {base} (pass allow_outside=True / --allow-outside to permit)")
     target = (base / p) if not p.is_absolute() else p
     real = Path(os.path.realpath(target))
-    if not allow_outside:
+    if tree is not None:
         try:
-            real.relative_to(base)
+            real.relative_to(tree)
         except ValueError:
-            raise AccessError(f"URL {url!r} points outside the scene's folder {base} "
-                              f"(pass allow_outside=True / --allow-outside to permit)") from None
+            where = f"the scene's folder {base}" if tree == base else f"the allowed tree {tree}"
+            what = "is an absolute path outside" if p.is_absolute() else "points outside"
+            raise AccessError(f"URL {url!r} {what} {where}; {_outside_hint(real, tree)}") from None
     return real
 
 

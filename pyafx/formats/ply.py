@@ -11,7 +11,7 @@
 that splat viewers read: ``x y z nx ny nz f_dc_0..2 opacity scale_0..2 rot_0..3``.
 Colour is the degree-0 spherical-harmonic coefficient ``(c − ½)/C0`` with
 ``C0 = 0.28209479``, opacity a logit, scales ``log σ`` and rot a unit quaternion
-``w x y z``. The surfel's Gaussian has σ = ½ of its cutoff axes (SPEC.md §2.2); its
+``w x y z``. The surfel's Gaussian has σ = ½ of its cutoff axes (docs/standard.md §2.2); its
 principal axes become scale_0/scale_1 and a thin third axis (``THIN_REL``·σ_min)
 lies along the normal.
 
@@ -35,7 +35,7 @@ from ..io import atomic_write
 SH_C0 = 0.28209479177387814
 #: Thickness of a 3DGS splat along the normal, relative to its smaller in-plane σ.
 THIN_REL = 0.01
-#: The Gaussian's σ relative to the cutoff radius (SPEC.md §2.2).
+#: The Gaussian's σ relative to the cutoff radius (docs/standard.md §2.2).
 SIGMA_REL = 0.5
 
 _PLAIN = [("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4"),

@@ -1,4 +1,4 @@
-"""MovieTexture frames for animated DIBR (SPEC.md §2.2: depth still + texture movie,
+"""MovieTexture frames for animated DIBR (docs/standard.md §2.2: depth still + texture movie,
 depth movie + texture still, both movies, or a movie whose alpha carries depth).
 
 A MovieTexture url names either

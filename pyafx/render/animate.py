@@ -38,8 +38,25 @@ def orbit_camera(scene_camera, center, angle_rad: float):
 
 
 def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int = 12, orbit: bool = False,
-            progress: bool = False, **render_options) -> int:
+            progress: bool = False, max_frames: int | None = None, **render_options) -> int:
     """Render ``scene`` from t = 0 to ``duration_s`` and write a GIF or MP4; returns the frame count.
+
+    Frames are written as they are rendered (:class:`pyafx.formats.frames.FrameWriter`),
+    so memory does not grow with the frame count; the file appears only when complete.
+
+    Parameters
+    ----------
+    duration_s : float, optional
+        Default: the scene's animation length (:func:`animation_length_s`).
+    fps : int
+    orbit : bool
+        Circle the camera once around the scene.
+    progress : bool
+        A progress bar with the time remaining, on stderr.
+    max_frames : int, optional
+        Refuse animations of more frames (default :data:`pyafx.budget.DEFAULT_MAX_FRAMES`).
+    **render_options
+        As :func:`pyafx.render` (``size``, ``camera``, ``background``, ``max_memory`` ...).
 
     Examples
     --------
@@ -49,7 +66,8 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
     >>> animate(s, out, duration_s=0.25, fps=8, size=(16, 16))
     2
     """
-    from ..io import atomic_write
+    from ..budget import DEFAULT_MAX_FRAMES, Budget
+    from ..formats.frames import FrameWriter
     from .scene import render
 
     out = Path(output)
@@ -62,9 +80,18 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
         except ImportError:
             raise RenderError("writing MP4 needs PyAV: pip install 'pyafx[video]' (or write a .gif)") from None
     dur = animation_length_s(scene) if duration_s is None else float(duration_s)
-    if not dur > 0:
-        raise RenderError(f"duration must be positive, got {dur}")
+    if not (dur > 0 and np.isfinite(dur)):
+        raise RenderError(f"duration must be a positive number of seconds, got {dur}")
+    if render_options.get("background") is None:
+        render_options["background"] = "scene"     # a file shows the Background, else black
+    budget = Budget.of(render_options.get("max_memory"))
+    render_options["max_memory"] = budget
+    limit = DEFAULT_MAX_FRAMES if max_frames is None else int(max_frames)
     n = max(1, int(round(dur * fps)))
+    if n > limit:
+        raise RenderError(f"{n} frames ({dur:g} s at {fps} fps) is over the frame limit of {limit}; raise it "
+                          f"with {budget.name('--max-frames', 'max_frames=')}, or shorten "
+                          f"{budget.name('--duration', 'duration_s=')} / lower {budget.name('--fps', 'fps=')}")
     cache: dict = {}       # decoded textures shared by all frames
     render_options = dict(render_options, texture_cache=cache)
     base_cam = center = None
@@ -79,10 +106,9 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
         from ..scene.bounds import scene_bounds as geometry_bounds
 
         surf = decode(scene, 0.0, allow_outside=render_options.get("allow_outside", False),
-                      base_dir=scene.base_dir)
+                      base_dir=scene.base_dir, max_memory=budget)
         bb = scene_bounds([], [surf]) if len(surf) else geometry_bounds(scene)
         center = (np.asarray(bb[0]) + np.asarray(bb[1])) / 2 if bb is not None else np.zeros(3)
-    frames = []
 
     def frame(i: int) -> np.ndarray:
         t = i / fps
@@ -93,45 +119,23 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
         img = render(scene, time_s=t, **opts)
         return (np.clip(np.asarray(img), 0, 1) * 255 + 0.5).astype(np.uint8)
 
-    # the first frame before the progress bar: a bad camera or viewpoint is then one
-    # error line, not a half-drawn bar followed by the error
-    frames.append(frame(0))
-    if progress:
-        from rich.progress import Progress
+    with FrameWriter(out, fps=fps) as writer:
+        # the first frame before the progress bar: a bad camera or viewpoint is then one
+        # error line, not a half-drawn bar followed by the error
+        writer.add(frame(0))
+        if progress and n > 1:
+            from rich.console import Console
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn, TimeRemainingColumn)
 
-        with Progress() as bar:
-            task = bar.add_task(f"rendering {n} frames", total=n, completed=1)
+            columns = (TextColumn("rendering"), BarColumn(), MofNCompleteColumn(), TextColumn("frames"),
+                       TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
+            with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+                task = bar.add_task("frames", total=n, completed=1)
+                for i in range(1, n):
+                    writer.add(frame(i))
+                    bar.advance(task)
+        else:
             for i in range(1, n):
-                frames.append(frame(i))
-                bar.advance(task)
-    else:
-        frames += [frame(i) for i in range(1, n)]
-    if ext == ".gif":
-        from PIL import Image
-
-        ims = [Image.fromarray(f[:, :, :3]) for f in frames]
-        with atomic_write(out, "wb") as fh:
-            ims[0].save(fh, format="GIF", save_all=True, append_images=ims[1:],
-                        duration=int(round(1000 / fps)), loop=0)
-    else:
-        _write_mp4(out, frames, fps)
+                writer.add(frame(i))
     return n
-
-
-def _write_mp4(out: Path, frames: list[np.ndarray], fps: int) -> None:
-    import av
-
-    from ..io import atomic_write
-
-    with atomic_write(out, "wb") as fh:
-        with av.open(fh, mode="w", format="mp4") as container:
-            stream = container.add_stream("libx264" if "libx264" in av.codecs_available else "mpeg4", rate=fps)
-            h, w = frames[0].shape[:2]
-            stream.width, stream.height = w - w % 2, h - h % 2
-            stream.pix_fmt = "yuv420p"
-            for f in frames:
-                vf = av.VideoFrame.from_ndarray(np.ascontiguousarray(f[:h - h % 2, :w - w % 2, :3]), format="rgb24")
-                for packet in stream.encode(vf):
-                    container.mux(packet)
-            for packet in stream.encode():
-                container.mux(packet)

@@ -18,7 +18,7 @@ none                   C or material diffuse       C or white                  1
 4 comp. (RGBA)         texture RGB                 texture RGB                 A
 =====================  ==========================  ==========================  ==========
 
-(``T`` = material transparency; unlit ⇒ ``T = 0``.) MultiTexture (SPEC.md §3):
+(``T`` = material transparency; unlit ⇒ ``T = 0``.) MultiTexture (docs/standard.md §3):
 the DIFFUSE source is the lit material (OD = C or material diffuse) with alpha
 ``1 − T``; the SPECULAR source is the specular term; when no stage uses the
 SPECULAR source the specular term is added after the last stage (as fixed-

@@ -1,10 +1,10 @@
-"""MultiTexture: the per-pixel stage combiner (SPEC.md §3), table driven.
+"""MultiTexture: the per-pixel stage combiner (docs/standard.md §3), table driven.
 
 Stage ``k`` combines ``Arg1`` = texture k's colour with ``Arg2`` = its source
 (default: the previous stage's result; for stage 0 the lit material / vertex
 colour) by ``mode[k]``, applies ``function[k]`` and clamps to [0, 1].
 
-Codes (SPEC.md §3 decision — the X3D table order, 0-based):
+Codes (docs/standard.md §3 decision — the X3D table order, 0-based):
 
 * modes: 0 MODULATE … 19 DOTPRODUCT3 (:data:`MODE_NAMES`); an MFInt32 value
   ``v >= 256`` carries a separate alpha mode: ``rgb = v & 255``,
@@ -15,7 +15,7 @@ Codes (SPEC.md §3 decision — the X3D table order, 0-based):
 * functions: 0 ``""``, 1 COMPLEMENT, 2 ALPHAREPLICATE.
 
 Every mode is one row of :data:`_MODES` — an RGB formula and, where the alpha
-column of the SPEC table differs, an alpha formula — evaluated by the single
+column of the standard.md table differs, an alpha formula — evaluated by the single
 function :func:`combine_stage`.
 """
 
@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import ValidationError
 from .texture import Texture
 
-# The codes are data declared once in a neutral module (SPEC.md §3) that the node
+# The codes are data declared once in a neutral module (docs/standard.md §3) that the node
 # tables read too; this module re-exports them under its historical names.
 from ..multitexture_codes import FUNCTION_CODEC, FUNCTION_NAMES, MODE_NAMES, SOURCE_CODEC, SOURCE_NAMES, join_mode, split_mode
 from ..multitexture_codes import decode_mode as _parse_mode_text
@@ -93,7 +93,7 @@ def encode_mode(rgb_mode: int, alpha_mode: int | None = None) -> int:
 
 
 def decode_mode(value: int) -> tuple[int, int]:
-    """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value (SPEC.md §3), validated.
+    """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value (docs/standard.md §3), validated.
 
     Examples
     --------
@@ -234,7 +234,7 @@ class TextureStage:
     transform : (3, 3) float64 or None
         Texture transform (:func:`~pyafx.render.texture.texture_transform_matrix`).
     camera_vector : (3,) or None
-        DOTPRODUCT3's Arg2 when given (encoded as 0.5·v + 0.5, SPEC.md §3).
+        DOTPRODUCT3's Arg2 when given (encoded as 0.5·v + 0.5, docs/standard.md §3).
     """
 
     texture: Texture | None = None

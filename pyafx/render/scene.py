@@ -206,7 +206,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
            background=None, supersample: int = 1, dibr_lighting: bool = False,
            two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None,
-           **deprecated) -> RenderedImage:
+           max_memory=None, **deprecated) -> RenderedImage:
     """Render ``scene`` at ``time_s`` seconds to an ``(H, W, 4) float32`` RGBA image.
 
     Parameters
@@ -221,14 +221,25 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         Scene time (s; the old keyword ``time=`` is deprecated): timed commands, weight tracks, interpolators, movies.
     quality : {'ewa', 'basic'}
         DIBR rendering: EWA surface splatting, or the standard's basic rendering.
-    background : RGBA tuple, optional
-        Default: the first Background's sky colour, else transparent black.
+    background : str or RGBA tuple, optional
+        Default: the scene's first Background sky colour, else transparent (the alpha
+        channel is then the coverage). ``"scene"``: the Background, else VRML's opaque
+        black — what the command line and animations write. Also a CSS colour name
+        (``"white"``), ``"#RRGGBB[AA]"``, ``"r g b [a]"`` or ``"transparent"``
+        (:mod:`pyafx.render.background`).
     supersample : int
         Render N× larger and box-filter down (anti-aliased edges).
     dibr_lighting : bool
         Light DIBR samples with the scene's lights (they are shown as captured by default).
     texture_cache : dict, optional
         Decoded textures, to share between the frames of an animation.
+    max_pixels : int
+        Largest framebuffer (width × height × supersample²) accepted.
+    max_memory : int, str or Budget, optional
+        Memory budget (``"4G"``; default: a share of the available memory). The
+        framebuffer, every DIBR decode and the splatting buffers are estimated from
+        their sizes before they are made; work over the budget raises
+        :class:`~pyafx.errors.BudgetError` (:mod:`pyafx.budget`).
 
     Examples
     --------
@@ -252,9 +263,16 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     ss = int(supersample)
     if ss < 1 or ss > 8:
         raise RenderError(f"supersample must be 1..8, got {ss}")
+    from ..budget import Budget, render_bytes
+
+    budget = Budget.of(max_memory)
     if w < 1 or h < 1 or w * h * ss * ss > max_pixels:
         raise RenderError(f"image size {w}x{h} (x{ss} supersampling) is outside 1x1 .. {max_pixels} pixels "
-                          f"(raise max_pixels to allow it)")
+                          f"(raise the limit with {budget.name('--max-pixels', 'max_pixels=')})")
+    sized = budget.name("--size / --supersample", "size= / supersample=")
+    frame_bytes = render_bytes(w, h, ss)
+    budget.require(f"rendering {w}x{h}" + (f" with {ss}x{ss} supersampling" if ss > 1 else ""),
+                   frame_bytes, hint=f"or lower {sized}")
     time = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "render"))
     state = scene_at(scene, time)
     found = collect(state, time)
@@ -265,7 +283,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
                     texture_cache=texture_cache if texture_cache is not None else {})
     meshes, lines, points, warnings_ = _drawables(found, ctx_args, pose)
     dibr_warnings: list[str] = []
-    surfels = [s for s in _dibr_objects(state, time, allow_outside, scene.base_dir, dibr_warnings) if len(s)]
+    surfels = [s for s in _dibr_objects(state, time, allow_outside, scene.base_dir, dibr_warnings,
+                                        budget, frame_bytes) if len(s)]
     bounds = scene_bounds(meshes, surfels, found.points)
     if pose is None:
         cam = framing_camera(bounds, W, H)
@@ -276,7 +295,9 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         cam = pose            # the caller's camera, near/far included
     else:
         cam = _with_clip(pose, bounds, found)
-    bg = background if background is not None else (found.background or (0.0, 0.0, 0.0, 0.0))
+    from .background import resolve_background
+
+    bg = resolve_background(background, found.background)
     fb = Framebuffer.create(W, H, background=bg, max_pixels=max_pixels)
     lights = list(found.lights)
     if found.headlight:
@@ -289,8 +310,15 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     for ps in points:
         draw_points(ps.positions, cam, fb, ps.colors)
     shade = shading.make_point_shader(lights, cam.position) if dibr_lighting else None
+    if surfels:
+        from ..budget import samples_bytes, splat_bytes
+
+        held = frame_bytes + sum(samples_bytes(len(s)) for s in surfels)
+        budget.require(f"splatting {sum(len(s) for s in surfels)} DIBR samples at {w}x{h}",
+                       held + max(splat_bytes(len(s)) for s in surfels), hint=f"or use smaller images")
     for s in surfels:
-        splat(s, cam, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)
+        splat(s, cam, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade,
+              budget=budget, held_bytes=frame_bytes + splat_bytes(len(s)))
     if transparent:
         draw_meshes(transparent, cam, fb, lights, time_s=time)
     img = fb.color if ss == 1 else downsample_box(fb.color, ss)
@@ -300,7 +328,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     return np.ascontiguousarray(img, dtype=np.float32).view(RenderedImage)
 
 
-def _dibr_objects(state: Scene, time: float, allow_outside: bool, base_dir, warnings_: list) -> list:
+def _dibr_objects(state: Scene, time: float, allow_outside: bool, base_dir, warnings_: list,
+                  budget=None, held_bytes: int = 0) -> list:
     """World-space surfels per DIBR object (grouping node), as :func:`pyafx.dibr.decode_objects`.
 
     Decision (docs/decisions/rendering-nodes.md): a DepthImageV2 whose images
@@ -311,17 +340,20 @@ def _dibr_objects(state: Scene, time: float, allow_outside: bool, base_dir, warn
     from ..dibr.decode import depth_image_view, find_depth_images
     from ..dibr.samples import build_surfels
     from ..dibr.simple import TextureLoader
-    from ..errors import AccessError, FormatError, ResourceError
+    from ..errors import AccessError, BudgetError, FormatError, ResourceError
 
     refs = find_depth_images(state.roots)
     if not refs:
         return []
-    loader = TextureLoader(base_dir, time_s=float(time), allow_outside=allow_outside)
+    loader = TextureLoader(base_dir, time_s=float(time), allow_outside=allow_outside, max_memory=budget)
+    loader.reserved_bytes = int(held_bytes)      # the framebuffer is held meanwhile
     groups: dict[str, list] = {}
     for k, ref in enumerate(refs):
         views = groups.setdefault(ref.group, [])
         try:
             v = depth_image_view(ref, loader, k)
+        except BudgetError:
+            raise                       # over the memory budget: an error, not a missing image
         except (FormatError, AccessError, ResourceError) as e:
             msg = f"{e.path or ref.path}: {e.message}; this DepthImageV2 is not drawn"
             warnings_.append(msg)

@@ -2,7 +2,7 @@
 
 The method is Zwicker, Pfister, van Baar & Gross, "Surface Splatting" (SIGGRAPH 2001),
 with the perspective-correct kernel evaluation of Botsch, Hornung, Zwicker & Kobbelt,
-"High-quality surface splatting on today's GPUs" (PBG 2005). SPEC.md §2 fixes the
+"High-quality surface splatting on today's GPUs" (PBG 2005). docs/standard.md §2 fixes the
 kernel: a surfel's axes ``axis_u, axis_v`` span the *cutoff* ellipse
 ``{p + a·axis_u + b·axis_v : a² + b² <= 1}`` and the Gaussian inside has σ = ½ (in
 ``(a, b)`` units), so the cutoff sits at 2σ.
@@ -24,7 +24,7 @@ The maths, per surfel k (camera space, everything float64)
   object-space evaluation would blow up.
 * ``lowpass_mode="max"`` replaces the sum by Botsch et al.'s combination: ``S`` keeps
   the eigenvectors of ``σ²JJᵀ`` and takes ``max(eigenvalue, λ)`` along each (measured
-  in docs/ewa-quality.md; off by default, SPEC.md §2 specifies the convolution).
+  in docs/ewa-quality.md; off by default, docs/standard.md §2 specifies the convolution).
 * Weight ``w = A·exp(-r²/2)`` inside the cutoff ``r² <= 1/σ_rel²`` (= 4), with
   ``A = σ²|det J| / sqrt(det S)``: the 2-D Gaussian's normalisation relative to a
   splat much larger than a pixel (``A → 1``), so sub-pixel splats weigh in by their
@@ -68,7 +68,7 @@ TILE_PX = 32
 _TILE_SHIFT = 5
 assert TILE_PX == 1 << _TILE_SHIFT
 
-#: Default Gaussian σ relative to the cutoff radius (SPEC.md §2.2: cutoff at 2σ).
+#: Default Gaussian σ relative to the cutoff radius (docs/standard.md §2.2: cutoff at 2σ).
 KERNEL_SIGMA_REL = 0.5
 
 #: LLVM fast-math flags for the hot kernels: contraction into FMAs, reassociation,
@@ -662,11 +662,32 @@ def _check_args(surfels: Surfels, camera: Camera, fb: Framebuffer, quality: str,
         raise RenderError(f"camera needs 0 < near < far, got {camera.near}, {camera.far}")
 
 
+def _check_fragments(budget, held_bytes: int, box: np.ndarray, offsets: np.ndarray, items: np.ndarray,
+                     w: int, h: int) -> None:
+    """Refuse a splat whose fragment caches would not fit: each thread caches, for its
+    tile, one fragment per pixel of every splat box touching the tile (the bound the
+    kernel allocates), so the tiles in flight need the largest such sums at once."""
+    from ..budget import fragment_bytes
+
+    area = ((box[:, 1] - box[:, 0] + 1).astype(np.int64) * (box[:, 3] - box[:, 2] + 1))
+    per_item = area[items]
+    counts = np.diff(offsets)
+    cap = np.zeros(len(counts), np.int64)
+    nonempty = counts > 0
+    cap[nonempty] = np.add.reduceat(per_item, offsets[:-1][nonempty])
+    k = min(numba.get_num_threads(), len(cap))
+    in_flight = int(np.sort(cap)[-k:].sum())
+    budget.require(f"EWA splatting at {w}x{h} ({in_flight} cached fragments in the busiest tiles)",
+                   held_bytes + fragment_bytes(in_flight),
+                   hint=budget.name("or lower --size, or use --quality basic",
+                                    "or lower size=, or use quality='basic'"))
+
+
 def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "ewa",
           lowpass_var_px2: float = 1.0, two_sided: bool = False,
           depth_tolerance: float = 1.0, shade: Callable | None = None,
           kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = "convolve",
-          weight_out: np.ndarray | None = None) -> SplatStats:
+          weight_out: np.ndarray | None = None, budget=None, held_bytes: int = 0) -> SplatStats:
     """Render surfels into ``fb`` by EWA surface splatting (or basic discs).
 
     Colour is composited and ``fb.depth`` updated wherever this surfel object is in
@@ -697,7 +718,7 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         (M,4)``, applied per pixel after normalisation when the surfels have normals.
         Default: unlit (DIBR colours are the captured appearance).
     kernel_sigma_rel : float
-        Gaussian σ relative to the cutoff radius (SPEC.md §2.2 default ½).
+        Gaussian σ relative to the cutoff radius (docs/standard.md §2.2 default ½).
     lowpass_mode : {"convolve", "max"}
         How the low-pass combines with the projected kernel: ``"convolve"`` (Zwicker
         et al. 2001, ``S = σ²JJᵀ + λI``) or ``"max"`` (Botsch et al. 2005: per
@@ -705,6 +726,10 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         blurred further); see docs/ewa-quality.md.
     weight_out : (H, W) float32 array, optional
         Receives the accumulated pass-2 weight (diagnostics, tests).
+    budget : pyafx.budget.Budget, optional
+        When given, the fragment caches of the tiles processed at once are estimated
+        after binning (from the splats' screen boxes) and refused over the budget,
+        on top of ``held_bytes`` already in use.
 
     Returns
     -------
@@ -751,6 +776,8 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     stats.n_splats = int(counts[STATUS_DRAWN])
     stats.n_culled = int(counts[STATUS_CULLED])
     stats.n_invalid = int(counts[STATUS_INVALID])
+    if budget is not None and not basic and len(items):
+        _check_fragments(budget, held_bytes, box, offsets, items, w, h)
     z_prior = fb.depth
     z_front = z_prior.copy()
     z_any = z_prior.copy()

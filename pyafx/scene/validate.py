@@ -1,4 +1,4 @@
-"""Every "must" of SPEC.md that can be checked without rendering.
+"""Every "must" of docs/standard.md that can be checked without rendering.
 
 :func:`check` returns all problems; :func:`validate` raises them together as
 :class:`~pyafx.errors.ValidationErrors`. Each problem names the file:line:col
@@ -41,6 +41,7 @@ class _Checker:
         self.max_pixels = max_pixels
         self.seen: set[int] = set()
         self.in_target = 0   # > 0 inside MorphShape.targetShapes (indices come from the base)
+        self.decode_bytes: list[tuple[str, int]] = []   # (DIBR view, estimated decode memory)
 
     # ------------------------------------------------------------- helpers
     def error(self, node: Node, path: str, fname: str | None, rule: str) -> None:
@@ -56,6 +57,20 @@ class _Checker:
             for c in b.commands:
                 self.command(b, c)
         return self.report
+
+    def check_budget(self, budget) -> None:
+        """Warn when the scene's DIBR views, decoded together as a render does, would not
+        fit ``budget`` (estimated from the image headers and PointTexture sizes)."""
+        from ..budget import format_bytes
+
+        total = sum(n for _, n in self.decode_bytes)
+        if self.decode_bytes and not budget.fits(total):
+            where, biggest = max(self.decode_bytes, key=lambda t: t[1])
+            more = f" (the largest view, {where}, needs {format_bytes(biggest)})" if len(self.decode_bytes) > 1 else ""
+            self.report.warnings.append(
+                f"{where if len(self.decode_bytes) == 1 else 'the DIBR views'}: cannot be decoded within "
+                f"the memory budget: needs about {format_bytes(total)}{more}, the budget is "
+                f"{format_bytes(budget.limit_bytes)} ({budget.origin}); raise it with {budget.option}")
 
     def visit(self, node: Node, path: str) -> None:
         if id(node) in self.seen:
@@ -128,7 +143,7 @@ def _morph(ck: _Checker, node: Node, path: str) -> None:
 
 
 def _same_tools(ck: _Checker, morph: Node, tpath: str, b: Node, t: Node, label: str) -> None:
-    """A target must be built with the same node types as the base (SPEC.md §1), with
+    """A target must be built with the same node types as the base (docs/standard.md §1), with
     equal-length morphed arrays and equal non-morphable fields.
 
     A nested MorphShape stands for the Shape it evaluates to, so on either side it is
@@ -219,6 +234,11 @@ def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
     if len(set(sizes.values())) > 1:
         desc = ", ".join(f"{k} {w}x{h}" for k, (w, h) in sizes.items())
         ck.error(node, path, None, f"images must all have the same size: {desc}")
+    elif sizes:
+        from ..budget import simple_texture_bytes
+
+        w, h = next(iter(sizes.values()))
+        ck.decode_bytes.append((path, simple_texture_bytes(w, h, len(sizes))))
 
 
 def _point_texture(ck: _Checker, node: Node, path: str) -> None:
@@ -237,6 +257,9 @@ def _point_texture(ck: _Checker, node: Node, path: str) -> None:
     from ..dibr.layout import split_layout
     from ..dibr.point import depth_value_problem
 
+    from ..budget import samples_bytes
+
+    ck.decode_bytes.append((path, samples_bytes(total) + 24 * total))
     problem = depth_value_problem(*split_layout(depth, w, h, ck.max_pixels), w, depth_max(bits + 1))
     if problem:
         ck.error(node, path, "depth", problem)
@@ -309,7 +332,7 @@ _RULES = {
 
 
 def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = None,
-          allow_outside: bool = False) -> Report:
+          allow_outside: bool = False, max_memory=None) -> Report:
     """All rule violations of ``scene`` (does not raise).
 
     Parameters
@@ -318,8 +341,13 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
         Read image headers to compare SimpleTextureV2 image sizes.
     max_pixels : int, optional
         PointTextureV2 width·height limit.
-    allow_outside : bool
-        Let ``check_files`` read images outside the scene's folder tree.
+    allow_outside : bool or Path
+        Let ``check_files`` read images outside the scene's folder tree (a folder:
+        inside that tree).
+    max_memory : int, str or Budget, optional
+        The memory budget a decode would get (default: a share of the available
+        memory, :mod:`pyafx.budget`); a scene whose DIBR views would not fit it gets
+        a warning.
 
     Examples
     --------
@@ -331,7 +359,12 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
     """
     from ..dibr.layout import DEFAULT_MAX_PIXELS
 
-    return _Checker(scene, check_files, max_pixels or DEFAULT_MAX_PIXELS, allow_outside).run()
+    from ..budget import Budget
+
+    ck = _Checker(scene, check_files, max_pixels or DEFAULT_MAX_PIXELS, allow_outside)
+    report = ck.run()
+    ck.check_budget(Budget.of(max_memory))
+    return report
 
 
 def validate(scene: Scene, **options) -> Report:

@@ -15,7 +15,7 @@ Rules and decisions (details in ``docs/decisions/rendering-nodes.md``):
   the shape is drawn as if that texture were absent: a single texture ⇒
   untextured; a MultiTexture stage ⇒ an empty stage (samples opaque white).
 * MultiTexture (every field): mode / source / function codes (scene tables,
-  SPEC.md §3), color / alpha (FACTOR), cameraVector, transparent. X3D has no
+  docs/standard.md §3), color / alpha (FACTOR), cameraVector, transparent. X3D has no
   ``transparent`` field and uses the combined alpha, so in X3D scenes an unset
   ``transparent`` counts as TRUE; ``Appearance.alphaMode "BLEND"`` also sets it,
   ``"OPAQUE"`` clears it.

@@ -42,7 +42,7 @@ def _write_scene(folder, with_normals: bool):
 def _background_fraction(path) -> float:
     a = np.radians(-60.0)   # facing the plane, 60° away from the reference direction
     cam = f"{12 * np.sin(a):.4f} 0 {12 * np.cos(a):.4f} | 0 1 0 {a:.5f} | 0.06"
-    img = np.asarray(pyafx.render(pyafx.load(path), size=(64, 64), camera=cam))
+    img = np.asarray(pyafx.render(pyafx.load(path), size=(64, 64), camera=cam, background="transparent"))
     return float((img[..., 3] < 0.5).mean())   # the plane fills the whole view
 
 

@@ -15,8 +15,14 @@ from pyafx.cli import main
 EXAMPLES = Path(__file__).resolve().parents[2] / "pyafx" / "examples"
 
 
-def run(*args) -> str:
-    res = CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+def run(*args, transparent: bool = True) -> str:
+    """Invoke the CLI. ``render`` gets ``--background transparent`` unless the test
+    names a background (``transparent=False`` keeps the default), because these tests
+    read what was drawn from the alpha channel."""
+    args = [str(a) for a in args]
+    if transparent and args[0] == "render" and "--background" not in args:
+        args += ["--background", "transparent"]
+    res = CliRunner().invoke(main, args, catch_exceptions=False)
     assert res.exit_code == 0, res.output
     return res.output
 
@@ -57,12 +63,42 @@ def test_render_size_and_background_where_nothing_is_drawn(tmp_path):
     assert centre[3] == 255 and centre[:3].tolist() != [0x33, 0x66, 0x99]
 
 
-def test_render_background_components_and_default_transparent(tmp_path):
+def test_render_background_components_names_and_default_black(tmp_path):
     run("render", EXAMPLES / "dibr_point_sphere.bt", "-o", tmp_path / "a.png", "--size", "24x24",
         "--background", "1 0 0")
     assert png(tmp_path / "a.png")[0, 0].tolist() == [255, 0, 0, 255]
-    run("render", EXAMPLES / "dibr_point_sphere.bt", "-o", tmp_path / "b.png", "--size", "24x24")
-    assert png(tmp_path / "b.png")[0, 0, 3] == 0           # no Background node: transparent
+    run("render", EXAMPLES / "dibr_point_sphere.bt", "-o", tmp_path / "b.png", "--size", "24x24",
+        transparent=False)
+    assert png(tmp_path / "b.png")[0, 0].tolist() == [0, 0, 0, 255]   # no Background node: VRML's black
+    run("render", EXAMPLES / "dibr_point_sphere.bt", "-o", tmp_path / "c.png", "--size", "24x24",
+        "--background", "transparent")
+    assert png(tmp_path / "c.png")[0, 0, 3] == 0
+    for name, rgb in (("white", [255, 255, 255]), ("grey", [128, 128, 128]), ("Navy", [0, 0, 128])):
+        run("render", EXAMPLES / "dibr_point_sphere.bt", "-o", tmp_path / "n.png", "--size", "24x24",
+            "--background", name)
+        assert png(tmp_path / "n.png")[0, 0].tolist() == rgb + [255]
+
+
+def test_unknown_background_colour_is_one_error_line(tmp_path):
+    res = CliRunner().invoke(main, ["render", str(EXAMPLES / "dibr_point_sphere.bt"), "-o",
+                                    str(tmp_path / "x.png"), "--background", "blurple"])
+    assert res.exit_code != 0 and "unknown colour 'blurple'" in res.output
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_gif_and_png_share_the_default_background(tmp_path):
+    """A white unlit shape on the scene's Background, else black, in every output."""
+    scene = tmp_path / "w.wrl"
+    scene.write_text("#VRML V2.0 utf8\nShape { geometry Box { } }\n")
+    run("render", scene, "-o", tmp_path / "w.png", "--size", "16x16", transparent=False)
+    run("animate", scene, "-o", tmp_path / "w.gif", "--size", "16x16", "--duration", "0.2", "--fps", "5")
+    with Image.open(tmp_path / "w.gif") as im:
+        gif = np.asarray(im.convert("RGB"))
+    assert png(tmp_path / "w.png")[0, 0].tolist() == [0, 0, 0, 255] and gif[0, 0].tolist() == [0, 0, 0]
+    assert png(tmp_path / "w.png")[8, 8].tolist() == [255, 255, 255, 255] and gif[8, 8].tolist() == [255] * 3
+    scene.write_text("#VRML V2.0 utf8\nBackground { skyColor 0.2 0.4 0.6 }\nShape { geometry Box { } }\n")
+    run("render", scene, "-o", tmp_path / "b.png", "--size", "16x16", transparent=False)
+    assert png(tmp_path / "b.png")[0, 0].tolist() == [51, 102, 153, 255]
 
 
 def test_camera_away_from_the_object_draws_nothing(tmp_path):

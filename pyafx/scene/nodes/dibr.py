@@ -1,6 +1,6 @@
 """Depth image-based representation, version 2 (AFX Amd 1, 4.5.4).
 
-Defaults are the standard's (SPEC.md §2.1), not GPAC's; ``fieldOfView`` and
+Defaults are the standard's (docs/standard.md §2.1), not GPAC's; ``fieldOfView`` and
 ``splatMinMax`` are always written so no reader's defaults change a file's meaning.
 """
 

@@ -1,7 +1,7 @@
 """Appearance, material and texture nodes, and MultiTexture (AFX Amd 1, 4.5.5).
 
 MultiTexture's ``mode``, ``source`` and ``function`` are MFInt32 in MPEG-4 and
-MFString in X3D. The codes (SPEC.md §3, X3D table order, 0-based) are declared
+MFString in X3D. The codes (docs/standard.md §3, X3D table order, 0-based) are declared
 once in :mod:`pyafx.multitexture_codes`; the X3D strings are decoded to them on reading and encoded back when
 writing X3D.
 """

@@ -32,6 +32,8 @@ from __future__ import annotations
 import os
 import re
 import resource
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -175,10 +177,13 @@ class Budget:
     @classmethod
     def of(cls, max_memory=None, *, option: str = "max_memory=") -> "Budget":
         """The budget for a ``max_memory`` argument: a Budget (kept), bytes, a size
-        string, or None (``PYAFX_MAX_MEMORY``, else the default share of what is
-        available)."""
+        string, or None (the budget of the enclosing :func:`using` block — a command's
+        ``--max-memory`` —, else ``PYAFX_MAX_MEMORY``, else the default share of what
+        is available)."""
         if isinstance(max_memory, Budget):
             return max_memory
+        if max_memory is None and _CURRENT.get() is not None:
+            return _CURRENT.get()
         if max_memory is None:
             env = os.environ.get("PYAFX_MAX_MEMORY")
             if env:
@@ -216,6 +221,22 @@ class Budget:
         raise BudgetError(f"{what} needs about {format_bytes(nbytes)} of memory, over the budget of "
                             f"{format_bytes(self.limit_bytes)} ({self.origin}); raise it with "
                             f"{self.option}{more}")
+
+
+#: The budget work without its own ``max_memory`` gets (see :func:`using`).
+_CURRENT: ContextVar[Budget | None] = ContextVar("pyafx_budget", default=None)
+
+
+@contextmanager
+def using(budget: Budget):
+    """Make ``budget`` the default of every ``max_memory=None`` inside the block (how a
+    command's ``--max-memory`` reaches code that it does not call directly, such as a
+    format writer that decodes DIBR samples)."""
+    token = _CURRENT.set(budget)
+    try:
+        yield budget
+    finally:
+        _CURRENT.reset(token)
 
 
 # --------------------------------------------------------------- estimates

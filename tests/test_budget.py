@@ -108,18 +108,21 @@ def test_decode_estimate_bounds_the_measured_peak(tmp_path):
     from PIL import Image
 
     n = 1024
-    Image.fromarray(np.full((n, n), 200, np.uint8)).save(tmp_path / "d.png")
-    for name in ("c", "nm", "u", "v"):
-        Image.fromarray(np.full((n, n, 3), (200, 128, 90), np.uint8)).save(tmp_path / f"{name}.png")
-    (tmp_path / "s.bt").write_text(
-        'DepthImageV2 { diTexture SimpleTextureV2 { depth ImageTexture { url "d.png" } '
-        'texture ImageTexture { url "c.png" } normal ImageTexture { url "nm.png" } '
-        'splatU ImageTexture { url "u.png" } splatV ImageTexture { url "v.png" } } }')
+    for size, folder in ((8, tmp_path / "small"), (n, tmp_path / "big")):
+        folder.mkdir()
+        Image.fromarray(np.full((size, size), 200, np.uint8)).save(folder / "d.png")
+        for name in ("c", "nm", "u", "v"):
+            Image.fromarray(np.full((size, size, 3), (200, 128, 90), np.uint8)).save(folder / f"{name}.png")
+        (folder / "s.bt").write_text(
+            'DepthImageV2 { diTexture SimpleTextureV2 { depth ImageTexture { url "d.png" } '
+            'texture ImageTexture { url "c.png" } normal ImageTexture { url "nm.png" } '
+            'splatU ImageTexture { url "u.png" } splatV ImageTexture { url "v.png" } } }')
     code, out, err = run_limited(f"""
         import resource, pyafx, pyafx.dibr
-        tiny = 'DepthImageV2 {{ diTexture SimpleTextureV2 {{ depth PixelTexture {{ image 1 1 1 0xFF }} }} }}'
-        pyafx.dibr.decode(pyafx.loads(tiny))                      # compile first
-        s = pyafx.load({str(tmp_path / 's.bt')!r})
+        # the same kinds of images at 8²: numba compiles (or loads) the kernels now, so
+        # the peak measured below is the decode's, not the compiler's
+        pyafx.dibr.decode(pyafx.load({str(tmp_path / 'small' / 's.bt')!r}))
+        s = pyafx.load({str(tmp_path / 'big' / 's.bt')!r})
         rss0 = int(open('/proc/self/statm').read().split()[1]) * 4096
         surf = pyafx.dibr.decode(s)
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
@@ -222,3 +225,12 @@ def test_animation_memory_does_not_grow_with_frame_count(tmp_path):
     few, many = (int(v) for v in out.split())
     # kept frames would add 84 × 96 × 96 × 4 bytes ≈ 3 MB to the 96-frame run
     assert many < few + 96 * 96 * 4 * 10, (few, many)
+
+
+def test_convert_to_points_names_its_own_option(huge_dibr, tmp_path):
+    """convert decodes DIBR samples for .ply deep in a format writer: the command's
+    --max-memory reaches it and the message names that option."""
+    out = tmp_path / "p.ply"
+    code, _, err = run_limited("cli", "convert", "--max-memory", "1G", str(huge_dibr), str(out))
+    line = one_error_line(err)
+    assert code == 1 and not out.exists() and "budget of 1.0 GiB (--max-memory 1G)" in line

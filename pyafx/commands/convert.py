@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import click
 
-from .options import allow_outside_option, load_scene, reported_warnings
+from .options import allow_outside_option, load_scene, max_memory_option, reported_warnings
 
 
 def register(main: click.Group) -> None:
     @main.command()
     @click.argument("input", type=click.Path(dir_okay=False))
     @click.argument("output", type=click.Path(dir_okay=False))
+    @max_memory_option
     @allow_outside_option
-    def convert(input: str, output: str, allow_outside: bool) -> None:
+    def convert(input: str, output: str, allow_outside, max_memory) -> None:
         """Convert INPUT to OUTPUT; formats from the extensions (.bt .wrl .x3dv ...)."""
         from .. import dump
         from ..formats import format_from_path

@@ -6,15 +6,16 @@ import json
 
 import click
 
-from .options import allow_outside_option, load_scene
+from .options import allow_outside_option, load_scene, max_memory_option
 
 
 def register(main: click.Group) -> None:
     @main.command()
     @click.argument("file", type=click.Path(dir_okay=False))
     @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+    @max_memory_option
     @allow_outside_option
-    def info(file: str, as_json: bool, allow_outside: bool) -> None:
+    def info(file: str, as_json: bool, allow_outside, max_memory) -> None:
         """Summarise FILE: format, node counts, DEF names, bounds, AFX nodes."""
         from .summary import summarize
 

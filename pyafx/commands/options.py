@@ -42,14 +42,17 @@ def allow_outside_option(f):
 
 def max_memory_option(f):
     """``--max-memory SIZE``: the memory budget (:mod:`pyafx.budget`), passed as a Budget
-    that names this option in its messages."""
+    that names this option in its messages, and the default budget of everything the
+    command runs (:func:`pyafx.budget.using`) until the command ends."""
     def to_budget(ctx, param, value):
-        from ..budget import Budget
+        from ..budget import Budget, using
 
         try:
-            return Budget.of(value, option="--max-memory")
+            budget = Budget.of(value, option="--max-memory")
         except ValueError as e:
             raise click.BadParameter(str(e)) from None
+        ctx.with_resource(using(budget))
+        return budget
 
     return click.option(
         "--max-memory", "max_memory", default=None, callback=to_budget, metavar="SIZE",

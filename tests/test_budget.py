@@ -104,7 +104,8 @@ def test_require_names_the_need_the_budget_and_the_option():
 # --------------------------------------------------- the estimates are honest
 def test_decode_estimate_bounds_the_measured_peak(tmp_path):
     """The SimpleTextureV2 estimate is at least the real peak (resident memory of a
-    1024² decode with all five images) and at most 2.5× it."""
+    1024² decode with all five images, from Linux's high-water mark reset just before
+    the decode) and at most 2.5× it."""
     from PIL import Image
 
     n = 1024
@@ -123,10 +124,13 @@ def test_decode_estimate_bounds_the_measured_peak(tmp_path):
         # the peak measured below is the decode's, not the compiler's
         pyafx.dibr.decode(pyafx.load({str(tmp_path / 'small' / 's.bt')!r}))
         s = pyafx.load({str(tmp_path / 'big' / 's.bt')!r})
+        # reset the resident high-water mark (the compiler's peak would count otherwise)
+        with open('/proc/self/clear_refs', 'w') as f:
+            f.write('5')
         rss0 = int(open('/proc/self/statm').read().split()[1]) * 4096
         surf = pyafx.dibr.decode(s)
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-        print(len(surf), peak - rss0)""")
+        hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM:')][0]
+        print(len(surf), int(hwm.split()[1]) * 1024 - rss0)""")
     assert code == 0, err
     n_samples, measured = (int(v) for v in out.split())
     assert n_samples == n * n

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .options import load_scene, reported_warnings
+from .options import check_output, load_scene, parents_option, reported_warnings
 from .render import render_kwargs, render_options
 
 
@@ -20,16 +20,27 @@ def register(main: click.Group) -> None:
     @click.option("--max-frames", default=DEFAULT_MAX_FRAMES, show_default=True, type=click.IntRange(1),
                   help="Refuse animations with more frames than this.")
     @render_options
-    def animate(scene_file, output, duration, fps, orbit, max_frames, **kw):
+    @parents_option
+    def animate(scene_file, output, duration, fps, orbit, parents, max_frames, **kw):
         """Render SCENE_FILE over time to an animated GIF or MP4 (frames are written as they
         are rendered, with a progress bar)."""
         from ..render.animate import animate as do_animate
         from .compile_notice import compile_notice, kernel_modules
 
+        check_output(output, parents)
         scene = load_scene(scene_file, kw["allow_outside"])
         opts = render_kwargs(**kw)
         with reported_warnings(also=lambda: scene.warnings):
             with compile_notice(kernel_modules(scene)):
                 n = do_animate(scene, output, duration_s=duration, fps=fps, orbit=orbit,
                                progress=True, max_frames=max_frames, **opts)
-        click.echo(f"wrote {output} ({n} frames)")
+        held = n
+        if output.lower().endswith(".gif"):
+            from ..formats.gif import gif_frame_count
+
+            held = gif_frame_count(output)      # GIF writers store identical neighbours once
+        if held == n:
+            click.echo(f"wrote {output} ({n} frames)")
+        else:
+            click.echo(f"wrote {output} ({held} distinct frame{'s' if held != 1 else ''}; {n} rendered, "
+                       f"identical neighbours are stored once)")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import click
 
-from .options import allow_outside_option, load_scene, max_memory_option, reported_warnings, time_option
+from .options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
+                      reported_warnings, time_option)
 
 
 def register(main: click.Group) -> None:
@@ -26,8 +27,9 @@ def register(main: click.Group) -> None:
                   help="Largest image / PointTexture width*height accepted.")
     @max_memory_option
     @allow_outside_option
+    @parents_option
     def points(scene: str, output: str, time_s: float, layout: str, max_pixels: int | None,
-               allow_outside, max_memory) -> None:
+               allow_outside, parents: bool, max_memory) -> None:
         """Decode every DepthImageV2 of SCENE to world-space surfels and write them as PLY."""
         from pathlib import Path
 
@@ -38,8 +40,9 @@ def register(main: click.Group) -> None:
 
         if Path(output).suffix.lower() != ".ply":
             raise FormatError(f"{output}: pyafx dibr points writes PLY files (use .ply)")
+        check_output(output, parents)
         sc = load_scene(scene, allow_outside)
-        with reported_warnings():
+        with reported_warnings(also=lambda: sc.warnings):
             s = decode(sc, time_s, allow_outside=allow_outside,
                        max_pixels=max_pixels or DEFAULT_MAX_PIXELS, max_memory=max_memory)
         if not len(s):

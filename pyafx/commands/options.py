@@ -11,8 +11,8 @@ from pathlib import Path
 
 import click
 
-__all__ = ["allow_outside_option", "debug_option", "time_option", "max_memory_option", "load_scene",
-           "reported_warnings", "folder_rule"]
+__all__ = ["allow_outside_option", "debug_option", "time_option", "max_memory_option", "parents_option",
+           "load_scene", "reported_warnings", "folder_rule", "check_output"]
 
 
 def folder_rule(allow_outside: bool, root: str | None):
@@ -59,6 +59,11 @@ def max_memory_option(f):
         help="Memory the command may plan to use, e.g. 4G or 512M (default: half of the "
              "memory available). Work over it is refused before it starts.")(f)
 
+#: ``--parents``: create the output file's missing folders (else they are an error).
+parents_option = click.option(
+    "--parents", is_flag=True,
+    help="Create the output's folder (and its parents) when it does not exist.")
+
 #: ``--debug`` (on the group): Python tracebacks instead of one-line errors.
 debug_option = click.option("--debug", is_flag=True, help="Show Python tracebacks on errors.")
 
@@ -87,7 +92,11 @@ def reported_warnings(also=None):
 
 def load_scene(path: str, allow_outside=False):
     """Load a scene for a command (errors propagate as PyafxError); with a ``--root``
-    folder, the scene itself must lie inside it."""
+    folder, the scene itself must lie inside it.
+
+    Python warnings raised while reading (glTF's dropped attributes, ...) are not
+    printed here: they join ``scene.warnings`` (once each), which every command
+    prints once as ``warning: ...`` (:func:`reported_warnings`)."""
     from .. import load
     from ..errors import AccessError
 
@@ -96,4 +105,32 @@ def load_scene(path: str, allow_outside=False):
             Path(path).resolve().relative_to(allow_outside)
         except ValueError:
             raise AccessError(f"{path}: the scene is not inside --root {allow_outside}") from None
-    return load(path, allow_outside=allow_outside)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = load(path, allow_outside=allow_outside)
+    for w in caught:
+        msg = str(w.message)
+        if msg not in scene.warnings and not issubclass(w.category, DeprecationWarning):
+            scene.warnings.append(msg)
+    return scene
+
+
+def check_output(path: str, parents: bool) -> None:
+    """Before any work: the output's folder must exist (a typo would otherwise
+    create a stray tree), unless ``--parents`` asks for it to be created."""
+    from pathlib import Path
+
+    from ..errors import OutputError
+
+    folder = Path(path).parent
+    if folder.is_dir():
+        return
+    if folder.exists():
+        raise OutputError(f"cannot write {path}: {folder} is not a folder")
+    if not parents:
+        raise OutputError(f"cannot write {path}: the folder {folder} does not exist "
+                          f"(pass --parents to create it)")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot create the folder {folder}: {e.strerror or e}") from None

@@ -5,8 +5,8 @@ before the next arrives, so an animation's memory does not grow with its frame c
 (Pillow's ``save_all`` keeps every frame until the end). The file is written to a
 temporary name and renamed into place on success (:func:`pyafx.io.atomic_write`).
 
-* **GIF**: every frame gets its own 256-colour palette (no banding from one palette
-  shared by frames that differ); runs of identical frames are stored once with their
+* **GIF**: every frame gets its own 256-colour palette, error-diffused
+  (:func:`pyafx.formats.gif.quantize_frame`: no banding); runs of identical frames are stored once with their
   summed time (as Pillow does; the writer holds one frame back for that); frame time
   in 1/100 s as GIF stores it; loops forever.
 * **MP4**: H.264 (``libx264``) when PyAV's FFmpeg has it, else MPEG-4 part 2;
@@ -146,14 +146,15 @@ class FrameWriter:
         """Write the pending frame, shown from its first frame to the current one."""
         if self._pending is None:
             return
-        from PIL import GifImagePlugin, Image
+        from PIL import GifImagePlugin
+
+        from .gif import quantize_frame
 
         # frame k starts at round(100·k/fps) hundredths: the frame times add up to the
         # animation's length instead of drifting
         end = round(100 * self.n_frames / self.fps)
         start = round(100 * self._pending_start / self.fps)
-        pal = Image.fromarray(self._pending).quantize(256, method=Image.Quantize.MEDIANCUT,
-                                                      dither=Image.Dither.NONE)
+        pal = quantize_frame(self._pending)          # its own palette, error-diffused
         self._pending = None
         self.n_stored += 1
         for chunk in GifImagePlugin.getdata(pal, duration=10 * max(end - start, 1), include_color_table=True):

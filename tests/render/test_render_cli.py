@@ -205,7 +205,7 @@ def test_animate_gif_timing_and_size(tmp_path):
     out = tmp_path / "a.gif"
     msg = run("animate", EXAMPLES / "morph_anim.bt", "-o", out, "--duration", "2.5", "--fps", "4",
               "--size", "24x16", "--camera", "0.5 0.5 6 | 0 0 1 0 | 0.5")
-    assert "10 frames" in msg
+    assert "3 distinct frames; 10 rendered" in msg
     frames, durations = gif_frames(out)
     assert all(f.shape == (16, 24, 3) for f in frames)
     # the weights change by BIFS commands at t = 1 s and 2 s: frames 0-3, 4-7 and 8-9

@@ -97,3 +97,21 @@ def test_every_command_that_reads_a_scene_has_root_beside_allow_outside(name):
     cmd = dict(_scene_commands())[name]
     params = [p.name for p in cmd.params]
     assert "root" in params and "allow_outside" in params
+
+
+def test_inline_honours_root(project, tmp_path):
+    """An Inline of ../textures/../shared.wrl-like files obeys --root like textures do."""
+    (project / "shared").mkdir()
+    (project / "shared" / "box.wrl").write_text("#VRML V2.0 utf8\nShape { geometry Box { } }\n")
+    (tmp_path / "outside.wrl").write_text("#VRML V2.0 utf8\nShape { geometry Box { } }\n")
+    scene = project / "scenes" / "inl.wrl"
+    scene.write_text('#VRML V2.0 utf8\nInline { url "../shared/box.wrl" }\nInline { url "../../outside.wrl" }\n')
+    import pyafx
+    from pyafx.shapes.inline import InlineResolver
+
+    r = InlineResolver(scene.parent, allow_outside=project)
+    inline_in, inline_out = pyafx.load(scene).roots
+    assert [n.type_name for n in r(inline_in)] == ["Shape"]
+    with pytest.raises(Exception) as e:
+        r._resolve("../../outside.wrl", scene.parent)
+    assert f"the allowed tree {project}" in str(e.value)

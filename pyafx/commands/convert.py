@@ -15,8 +15,13 @@ def register(main: click.Group) -> None:
     @max_memory_option
     @allow_outside_option
     @parents_option
-    def convert(input: str, output: str, allow_outside, parents: bool, max_memory) -> None:
-        """Convert INPUT to OUTPUT; formats from the extensions (.bt .wrl .x3dv ...)."""
+    @click.option("--lossy", is_flag=True,
+                  help="MPEG-4 outputs (.bt .xmt): drop, with a warning each, what has no MPEG-4 "
+                       "form instead of refusing the scene.")
+    def convert(input: str, output: str, allow_outside, parents: bool, lossy: bool,
+                max_memory) -> None:
+        """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
+        .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb, and .ply (output only)."""
         from .. import dump
         from ..formats import format_from_path
 
@@ -24,5 +29,5 @@ def register(main: click.Group) -> None:
         check_output(output, parents)
         scene = load_scene(input, allow_outside)
         with reported_warnings(also=lambda: scene.warnings):
-            dump(scene, output, allow_outside=allow_outside)
+            dump(scene, output, allow_outside=allow_outside, lossy=lossy)
         click.echo(f"wrote {output}")

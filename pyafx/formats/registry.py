@@ -47,6 +47,8 @@ CODECS: tuple[Codec, ...] = (
     Codec("x3d", (".x3dv",), "vrml", "vrml_write", text=True),
     Codec("gltf", (".gltf",), "gltf_read", "gltf_write"),
     Codec("glb", (".glb",), "gltf_read", "gltf_write"),
+    Codec("xmt", (".xmt",), "xmt", "xmt", text=True),
+    Codec("x3d-xml", (".x3d",), "x3d_xml", "x3d_xml", text=True),
     Codec("ply", (".ply",), None, "ply"),
 )
 

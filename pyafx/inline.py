@@ -57,9 +57,16 @@ class InlineResolver:
         from .formats.images import resolve_url
 
         path = resolve_url(url, base, allow_outside=True)
-        if not self.allow_outside and not path.resolve().is_relative_to(self.root):
-            raise AccessError(f"Inline URL {url!r} points outside the scene's folder {self.root} "
-                              "(pass allow_outside=True / --allow-outside to permit)")
+        if self.allow_outside is True:
+            return path
+        # allow_outside False: the scene's folder tree; a folder (--root DIR): that tree
+        tree = self.root if self.allow_outside in (False, None) else Path(self.allow_outside).resolve()
+        if not path.resolve().is_relative_to(tree):
+            from .formats.images import _outside_hint
+
+            where = f"the scene's folder {tree}" if tree == self.root else f"the allowed tree {tree}"
+            raise AccessError(f"Inline URL {url!r} points outside {where}; "
+                              f"{_outside_hint(path.resolve(), tree)}")
         return path
 
     def __call__(self, node: Node) -> list:

@@ -3,7 +3,7 @@
 Plain data, below both the node adapters (:mod:`pyafx.shapes.appearance` builds
 it from MultiTexture nodes) and the drawing code (:mod:`pyafx.render.multitexture`
 runs its stages): :class:`TextureStage`, :class:`MultiTextureSpec`,
-:func:`as_spec`, and the MFInt32 mode / source / function codes (SPEC.md §3,
+:func:`as_spec`, and the MFInt32 mode / source / function codes (docs/standard.md §3,
 declared in :mod:`pyafx.multitexture_codes`) with their X3D string parsers.
 """
 
@@ -45,7 +45,7 @@ def encode_mode(rgb_mode: int, alpha_mode: int | None = None) -> int:
 
 
 def decode_mode(value: int) -> tuple[int, int]:
-    """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value (SPEC.md §3), validated.
+    """``(rgb_mode, alpha_mode)`` of an MFInt32 mode value (docs/standard.md §3), validated.
 
     Examples
     --------
@@ -121,7 +121,7 @@ class TextureStage:
     transform : (3, 3) float64 or None
         Texture transform (:func:`~pyafx.texture.texture_transform_matrix`).
     camera_vector : (3,) or None
-        DOTPRODUCT3's Arg2 when given (encoded as 0.5·v + 0.5, SPEC.md §3).
+        DOTPRODUCT3's Arg2 when given (encoded as 0.5·v + 0.5, docs/standard.md §3).
     """
 
     texture: Texture | None = None

@@ -425,7 +425,7 @@ def _light_groups(found: Collected, meshes: list) -> list[tuple[list, list]]:
 
 
 def _dibr_objects(state: Scene, time_s: float, allow_outside: bool, texture_cache: dict,
-                  max_pixels: int, unreadable: list[str]) -> list[Surfels]:
+                  max_pixels: int, unreadable: list[str], budget=None, held_bytes: int = 0) -> list[Surfels]:
     """World-space surfels per DIBR object, through the one decoding loop
     (:func:`pyafx.dibr.decode.objects_from_refs`) and the one texture cache."""
     from .dibr.decode import find_depth_images, objects_from_refs
@@ -435,14 +435,15 @@ def _dibr_objects(state: Scene, time_s: float, allow_outside: bool, texture_cach
     if not refs:
         return []
     loader = TextureLoader(state.base_dir, time_s=time_s, allow_outside=allow_outside,
-                           max_pixels=max_pixels, cache=texture_cache)
+                           max_pixels=max_pixels, cache=texture_cache, max_memory=budget)
+    loader.reserved_bytes = int(held_bytes)      # the framebuffer is held meanwhile
     return [s for _, s in objects_from_refs(refs, loader, unreadable) if len(s)]
 
 
 def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 512),
             camera: Camera | str | None = None, viewpoint: str | None = None,
             allow_outside: bool = False, texture_cache: dict | None = None,
-            max_pixels: int = DEFAULT_MAX_PIXELS) -> Prepared:
+            max_pixels: int = DEFAULT_MAX_PIXELS, max_memory=None, held_bytes: int = 0) -> Prepared:
     """The drawables, bounds and camera of ``scene`` at ``time_s`` seconds.
 
     Parameters
@@ -463,6 +464,9 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
         pass the same dict for every frame of an animation.
     max_pixels : int
         Largest DIBR image / PointTexture accepted.
+    max_memory : int, str or Budget, optional
+        Memory budget for the DIBR decodes (:mod:`pyafx.budget`), on top of
+        ``held_bytes`` the caller already holds (its framebuffer).
 
     Examples
     --------
@@ -486,7 +490,7 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
                     x3d=scene.format == "x3d", texture_cache=cache)
     meshes, lines, points, warnings_ = _shape_drawables(found, ctx_args, pose)
     unreadable: list[str] = []
-    surfels = _dibr_objects(state, time_s, allow_outside, cache, max_pixels, unreadable)
+    surfels = _dibr_objects(state, time_s, allow_outside, cache, max_pixels, unreadable, max_memory, held_bytes)
     bounds = scene_bounds(meshes, surfels, found.points)
     if pose is None:
         cam = framing_camera(bounds, W, H)

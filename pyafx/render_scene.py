@@ -58,7 +58,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
            background=None, supersample: int = 1, dibr_lighting: bool = False,
            two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None,
-           **deprecated) -> RenderedImage:
+           max_memory=None, **deprecated) -> RenderedImage:
     """Render ``scene`` at ``time_s`` seconds to an ``(H, W, 4) float32`` RGBA image.
 
     Parameters
@@ -76,8 +76,12 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         Scene time (s; the old keyword ``time=`` is deprecated): timed commands, weight tracks, interpolators, movies.
     quality : {'ewa', 'basic'}
         DIBR rendering: EWA surface splatting, or the standard's basic rendering.
-    background : RGBA tuple, optional
-        Default: the first Background's sky colour, else transparent black.
+    background : str or RGBA tuple, optional
+        Default: the scene's first Background (sky colour, gradients, panorama), else
+        transparent (the alpha channel is then the coverage). ``"scene"``: the
+        Background, else VRML's opaque black — what the command line and animations
+        write. Also a CSS colour name (``"white"``), ``"#RRGGBB[AA]"``, ``"r g b [a]"``
+        or ``"transparent"`` (:mod:`pyafx.render.colors`).
     supersample : int
         Render N× larger and box-filter down (anti-aliased edges).
     dibr_lighting : bool
@@ -85,6 +89,13 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     texture_cache : dict, optional
         The one cache of decoded images (mesh textures and DIBR images), to share
         between the frames of an animation.
+    max_pixels : int
+        Largest framebuffer (width × height × supersample²) accepted.
+    max_memory : int, str or Budget, optional
+        Memory budget (``"4G"``; default: a share of the available memory). The
+        framebuffer, every DIBR decode and the splatting buffers are estimated from
+        their sizes before they are made; work over the budget raises
+        :class:`~pyafx.errors.BudgetError` (:mod:`pyafx.budget`).
 
     Examples
     --------
@@ -108,24 +119,35 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     ss = int(supersample)
     if ss < 1 or ss > 8:
         raise RenderError(f"supersample must be 1..8, got {ss}")
+    from .budget import Budget, render_bytes
+
+    budget = Budget.of(max_memory)
     if w < 1 or h < 1 or w * h * ss * ss > max_pixels:
         raise RenderError(f"image size {w}x{h} (x{ss} supersampling) is outside 1x1 .. {max_pixels} pixels "
-                          f"(raise max_pixels to allow it)")
+                          f"(raise the limit with {budget.name('--max-pixels', 'max_pixels=')})")
+    sized = budget.name("--size / --supersample", "size= / supersample=")
+    frame_bytes = render_bytes(w, h, ss)
+    budget.require(f"rendering {w}x{h}" + (f" with {ss}x{ss} supersampling" if ss > 1 else ""),
+                   frame_bytes, hint=f"or lower {sized}")
     time_s = float(renamed_keyword(deprecated, "time", "time_s", time_s, 0.0, "render"))
     p = prepare(scene, time_s, size=(w * ss, h * ss), camera=camera, viewpoint=viewpoint,
-                allow_outside=allow_outside, texture_cache=texture_cache)
+                allow_outside=allow_outside, texture_cache=texture_cache, max_memory=budget,
+                held_bytes=frame_bytes)
     if p.unreadable_dibr and not (p.meshes or p.lines or p.points or p.surfels):
         # every DIBR object was left out and nothing else is drawn: an empty picture
         # is not a result (docs/decisions.md, "glTF import and export ... CLI")
         raise RenderError(p.unreadable_dibr[0].replace("; this DepthImageV2 is not drawn", "")
                           + " (nothing else in the scene to draw)")
-    bg = background if background is not None else (p.background or (0.0, 0.0, 0.0, 0.0))
+    from .render.colors import resolve_background
+
+    bg = resolve_background(background, p.background)
+    scene_bg = background is None or (isinstance(background, str) and background.strip().lower() == "scene")
     color = draw_frame(p.camera, meshes=p.meshes, lines=p.lines, points=p.points, surfels=p.surfels,
                        lights=p.lights, mesh_groups=p.mesh_groups, headlight=p.headlight, background=bg,
-                       background_spec=p.background_spec if background is None else None, fog=p.fog,
+                       background_spec=p.background_spec if scene_bg else None, fog=p.fog,
                        quality=quality,
                        dibr_lighting=dibr_lighting, two_sided=two_sided, lowpass_var_px2=lowpass_var_px2,
-                       time_s=time_s, max_pixels=max_pixels)
+                       time_s=time_s, max_pixels=max_pixels, budget=budget, held_bytes=frame_bytes)
     img = color if ss == 1 else downsample_box(color, ss)
     for wmsg in p.warnings:
         if wmsg not in scene.warnings:

@@ -27,7 +27,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "pyafx"
 #: A name matches a module and everything below it (``pyafx.scene`` covers
 #: ``pyafx.scene.nodes.core``). Keep in step with docs/architecture.md.
 LAYERS: list[tuple[str, ...]] = [
-    ("pyafx.errors", "pyafx.io", "pyafx.geometry", "pyafx.deprecation", "pyafx.multitexture_codes"),
+    ("pyafx.errors", "pyafx.io", "pyafx.geometry", "pyafx.deprecation", "pyafx.multitexture_codes",
+     "pyafx.budget", "pyafx.numba_cache"),
     ("pyafx.drawables", "pyafx.texture", "pyafx.multitexture_spec"),
     ("pyafx.formats.images", "pyafx.formats._png", "pyafx.formats.video", "pyafx.formats.textures"),
     ("pyafx.scene",),

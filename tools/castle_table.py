@@ -1,6 +1,6 @@
 """Conformance against Castle Game Engine's MultiTexture screenshots.
 
-For every scene ``*.x3dv`` in ``shared/testdata/x3d-multitexture`` with a
+For every scene ``*.x3dv`` in ``tests/data/x3d-multitexture`` with a
 ``*_screen.png`` rendered by Castle, render the scene with pyafx at the
 screenshot's size from the scene's Viewpoint (Castle's default camera where there
 is none), and compare, for every textured shape, the mean colour inside its
@@ -35,10 +35,8 @@ from pyafx.scene.nodes.texture import (FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES,
                                        split_mode)
 
 ROOT = Path(__file__).resolve().parents[1]
-#: ../shared/testdata next to the repository (as tests/conftest.py's TESTDATA).
-DATA = Path(__file__).resolve().parents[2] / "shared" / "testdata" / "x3d-multitexture"
-if not DATA.is_dir():
-    DATA = ROOT.parent / "shared" / "testdata" / "x3d-multitexture"
+#: Castle's scenes as bundled with the tests (tests/conftest.py's TESTDATA).
+DATA = ROOT / "tests" / "data" / "x3d-multitexture"
 #: Castle's default background (the screenshots' 25/255 grey).
 CASTLE_BACKGROUND = (0.1, 0.1, 0.1, 1.0)
 #: Pixels removed from each footprint's border before averaging.
@@ -49,14 +47,14 @@ TOLERANCE = 6.0
 #: (scene, quad number) whose reference disagrees with the scene's own comments
 #: (or that cannot be compared), with the explanation. See docs/castle-conformance.md.
 KNOWN_DISAGREEMENTS: dict[tuple[str, int], str] = {
-    ("dot_product", 1): "DOTPRODUCT3 on alpha: SPEC.md §3 (and D3D) replicate the dot product to "
+    ("dot_product", 1): "DOTPRODUCT3 on alpha: docs/standard.md §3 (and D3D) replicate the dot product to "
                         "alpha; Castle keeps alpha 1",
     ("dot_product", 3): "as quad 1, with the FACTOR source",
     ("material_color_mixed_with_texture_color", 2): "its url ../textures/test_texture_grayscale.png is "
                         "not in the test data (and outside the scene tree): drawn untextured",
     ("modes_and_sources", 4): "SUBTRACT alpha = 1 − 1 = 0: Castle hides the fragment (it alpha-tests "
                         "under alphaMode AUTO; our alphaMode MASK reproduces it); the shape is not "
-                        "transparent (AUTO, MPEG-4 transparent FALSE) so SPEC.md uses the material "
+                        "transparent (AUTO, MPEG-4 transparent FALSE) so docs/standard.md §3 uses the material "
                         "alpha and we draw it opaque",
     ("modes_and_sources", 15): "as quad 4",
     ("modes_and_sources", 26): "as quad 4",

@@ -20,7 +20,7 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
                mesh_groups=None, headlight: bool = True, background=(0.0, 0.0, 0.0, 0.0),
                background_spec=None, fog=None, quality: str = "ewa", dibr_lighting: bool = False,
                two_sided: bool = False, lowpass_var_px2: float = 1.0, time_s: float = 0.0,
-               max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+               max_pixels: int = DEFAULT_MAX_PIXELS, budget=None, held_bytes: int = 0) -> np.ndarray:
     """Draw world-space drawables seen by ``camera`` into a new framebuffer.
 
     Parameters
@@ -44,6 +44,8 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
         DIBR rendering: EWA surface splatting, or the standard's basic rendering.
     dibr_lighting : bool
         Light the surfels too (they are shown as captured by default).
+    budget : pyafx.budget.Budget, optional
+        The splatting buffers are checked against it (on top of ``held_bytes``).
 
     Returns
     -------
@@ -79,8 +81,16 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
     for ps in points:
         draw_points(ps.positions, camera, fb, ps.colors)
     shade = shading.make_point_shader(list(lights) + head, camera.position) if dibr_lighting else None
+    if surfels and budget is not None:
+        from ..budget import samples_bytes, splat_bytes
+
+        held = held_bytes + sum(samples_bytes(len(s)) for s in surfels)
+        budget.require(f"splatting {sum(len(s) for s in surfels)} DIBR samples at "
+                       f"{camera.width_px}x{camera.height_px}",
+                       held + max(splat_bytes(len(s)) for s in surfels), hint="or use smaller images")
     for s in surfels:
-        splat(s, camera, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)
+        splat(s, camera, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade,
+              budget=budget, held_bytes=held_bytes + (splat_bytes(len(s)) if budget is not None else 0))
     for group_lights, group in groups:
         transparent = [m for m in group if mesh_is_transparent(m)]
         if transparent:

@@ -1,10 +1,10 @@
-"""MultiTexture: the per-pixel stage combiner (SPEC.md §3), table driven.
+"""MultiTexture: the per-pixel stage combiner (docs/standard.md §3), table driven.
 
 Stage ``k`` combines ``Arg1`` = texture k's colour with ``Arg2`` = its source
 (default: the previous stage's result; for stage 0 the lit material / vertex
 colour) by ``mode[k]``, applies ``function[k]`` and clamps to [0, 1].
 
-Codes (SPEC.md §3 decision — the X3D table order, 0-based):
+Codes (docs/standard.md §3 decision — the X3D table order, 0-based):
 
 * modes: 0 MODULATE … 19 DOTPRODUCT3 (:data:`MODE_NAMES`); an MFInt32 value
   ``v >= 256`` carries a separate alpha mode: ``rgb = v & 255``,
@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import ValidationError
 
-# The codes are data declared once in a neutral module (SPEC.md §3) that the node
+# The codes are data declared once in a neutral module (docs/standard.md §3) that the node
 # tables read too; this module re-exports them under its historical names.
 from ..multitexture_codes import FUNCTION_CODEC, FUNCTION_NAMES, MODE_NAMES, SOURCE_CODEC, SOURCE_NAMES, join_mode, split_mode
 # the stage description (data, read by the node adapters too) lives one layer down

@@ -50,7 +50,7 @@ XMT_SCENES = [p for p in SCENES if p.suffix in (".gltf", ".bt")][::2] + sorted(
     (TESTDATA / "x3d-multitexture").glob("*.x3d"))[:3]
 
 
-#: Defaults in GPAC's node tables that differ from the standard's (SPEC.md 2.1).
+#: Defaults in GPAC's node tables that differ from the standard's (docs/standard.md §2.1).
 GPAC_DEFAULTS = {"DepthImageV2": {"fieldOfView": [0.75, 0.75], "splatMinMax": [0.115, 0.975]}}
 
 

@@ -167,7 +167,7 @@ def test_every_template_node_and_field_is_in_the_registry():
 
 
 def test_hand_declarations_win_where_spec_decides():
-    # SPEC.md §2.1: DepthImageV2 fields are exposedField with the standard's defaults.
+    # docs/standard.md §2.1: DepthImageV2 fields are exposedField with the standard's defaults.
     d = NODE_TYPES["DepthImageV2"].fields
     assert d["fieldOfView"].access == "exposedField"
     assert list(d["fieldOfView"].default) == pytest.approx([0.785398, 0.785398])

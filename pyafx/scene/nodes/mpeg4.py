@@ -2,7 +2,7 @@
 
 :mod:`.mpeg4_generated` holds all MPEG-4 BIFS node interfaces as GPAC's templates
 give them. The hand tables (core, geometry, texture, morph, dibr) stay
-authoritative where they exist: they carry SPEC.md's decisions and the VRML97 /
+authoritative where they exist: they carry docs/standard.md's decisions and the VRML97 /
 X3D fields that MPEG-4 lacks. From the templates a hand-declared node only gains
 what it lacks: node data types (``Group`` is also an ``SFTopNode``) and fields.
 

@@ -264,13 +264,90 @@ SCENES = [
 ]
 
 
+#: Candidates for the default low-pass (issue 14, item 5): λ (px²) × combination rule.
+SWEEP = {f"{mode} λ={name}": {"lowpass_mode": mode, "lowpass_var_px2": lam}
+         for mode in ("convolve", "max")
+         for name, lam in (("1/12", 1 / 12), ("0.15", 0.15), ("0.25", 0.25), ("0.5", 0.5), ("1", 1.0))}
+NO_LOWPASS = {"lowpass_var_px2": 0.0}
+
+
+def minified_fraction(sc: Scene) -> float:
+    """Share of the pixels that see the plane where the surfel grid is minified: the
+    projected sample spacing along its shorter screen axis is under one pixel.
+
+    At a plane point seen at distance t, with the ray at angle θ from the normal, the
+    spacing h projects to ``h·f/t`` across the tilt and ``h·f·cos θ/t`` along it
+    (f: focal length in px); the smaller of the two decides.
+    """
+    cam = sc.camera()
+    rows, cols = np.mgrid[0:sc.size, 0:sc.size].astype(np.float64) + 0.5
+    x, y, hit = _plane_hits(cam, sc, cols, rows)
+    if not hit.any():
+        return 0.0
+    d = np.stack([x, y, np.full_like(x, -sc.height)], -1)     # eye -> point, eye at height
+    t = np.linalg.norm(d, axis=-1)
+    cos_t = sc.height / t
+    fwd = cam.rotation @ np.array([0.0, 0.0, -1.0])
+    depth = np.einsum("...k,k->...", d, fwd)
+    spacing_px = sc.spacing * cam.focal_px / depth * cos_t
+    return float(np.mean(spacing_px[hit] < 1.0))
+
+
+def choose_lowpass(rows: list[tuple[Scene, dict[str, float]]], candidates=SWEEP,
+                   min_gain_db: float = 3.0, max_loss_db: float = 0.5):
+    """The candidate with the best mean PSNR that beats no low-pass by ``min_gain_db``
+    in every row where minification dominates (:func:`minified_fraction` > ½) and is
+    never worse than it by more than ``max_loss_db`` in the others.
+
+    Returns ``(name or None, {name: (mean, ok, reason)})``.
+    """
+    report = {}
+    for name in candidates:
+        mean = float(np.mean([r[name] for _, r in rows]))
+        ok, why = True, ""
+        for sc, r in rows:
+            gain = r[name] - r["no low-pass"]
+            if minified_fraction(sc) > 0.5:
+                if gain < min_gain_db:
+                    ok, why = False, f"+{gain:.2f} dB on minified {sc.label()}"
+            elif gain < -max_loss_db:
+                ok, why = False, f"{gain:.2f} dB on magnified {sc.label()}"
+        report[name] = (mean, ok, why)
+    passing = [n for n, (m, ok, _) in report.items() if ok]
+    best = max(passing, key=lambda n: report[n][0]) if passing else None
+    return best, report
+
+
+def sweep(scenes, out: Path | None = None) -> None:
+    """Print the candidates' PSNR per scene and the default the rule picks."""
+    variants = {"no low-pass": NO_LOWPASS, **SWEEP}
+    names = list(variants)
+    print("PSNR dB against a 16x16 box-filtered analytic reference (low-pass candidates)")
+    print(f"{'scene':<38}{'minified':>9}" + "".join(f"{n:>16}" for n in names))
+    rows = []
+    for sc in scenes:
+        r = measure(sc, variants, out=out)
+        rows.append((sc, r))
+        print(f"{sc.label():<38}{minified_fraction(sc):>9.2f}" + "".join(f"{r[n]:>16.2f}" for n in names),
+              flush=True)
+    best, report = choose_lowpass(rows)
+    for n, (mean, ok, why) in report.items():
+        print(f"{n:<16} mean {mean:6.2f} dB  {'ok' if ok else 'fails: ' + why}")
+    print(f"chosen default: {best}")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None, help="folder for the PNGs")
     ap.add_argument("--quick", action="store_true", help="128-px scenes only")
+    ap.add_argument("--sweep", action="store_true",
+                    help="compare the low-pass candidates and print the default the rule picks")
     args = ap.parse_args(argv)
     out = args.out or Path(tempfile.mkdtemp(prefix="ewa_quality_"))
     scenes = [s for s in SCENES if not (args.quick and s.size > 128)]
+    if args.sweep:
+        sweep(scenes)
+        return
     names = list(VARIANTS) + ["nearest", "ideal G λ=1"]
     print("PSNR dB against a 16x16 box-filtered analytic reference")
     print(f"{'scene':<38}" + "".join(f"{n:>13}" for n in names))

@@ -46,7 +46,9 @@ def _common(f):
         click.option("--background", default=None, help="Background '#RRGGBB[AA]' or 'r g b [a]'."),
         click.option("--supersample", default=1, show_default=True, type=click.IntRange(1, 8),
                      help="Render N times larger and filter down."),
-        click.option("--dibr-lighting", is_flag=True, help="Light DIBR samples with the scene's lights."),
+        click.option("--dibr-lighting/--no-dibr-lighting", default=None,
+                     help="Light DIBR samples with the scene's lights (default: as the scene's "
+                          "WorldInfo 'pyafx:dibr-lighting=' mark says, else unlit)."),
         click.option("--allow-outside", is_flag=True, help="Let the scene read files outside its folder tree."),
     ]
     for o in reversed(opts):

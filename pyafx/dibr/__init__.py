@@ -7,6 +7,10 @@ Public API::
     surfels = pyafx.dibr.decode(scene, time=0.0)          # everything, world space
     objects = pyafx.dibr.decode_objects(scene, time=0.0)  # [(group path, Surfels)]
 
+Authoring: ``pyafx.dibr.make(source, layout=..., resolution=...) -> Scene``
+(:mod:`pyafx.authoring`, attached when ``pyafx`` is imported) and
+:func:`~pyafx.dibr.encode.encode_views` (buffers → nodes, :mod:`~pyafx.dibr.encode`).
+
 Modules: :mod:`~pyafx.dibr.camera` (pixel ↔ point), :mod:`~pyafx.dibr.simple`
 and :mod:`~pyafx.dibr.point` (texture nodes → views), :mod:`~pyafx.dibr.samples`
 (the compiled kernel), :mod:`~pyafx.dibr.video` (MovieTexture frames),
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 from ..errors import PyafxError
 from .camera import DepthCamera, depth_max, depth_from_dist, dist_from_depth
+from .encode import encode_views, point_texture
 from .decode import DepthImageRef, decode, decode_objects, depth_image_view, find_depth_images
 from .samples import View, build_surfels
 from .simple import TextureLoader
@@ -74,4 +79,5 @@ _register()
 
 __all__ = ["decode", "decode_objects", "find_depth_images", "depth_image_view", "DepthImageRef",
            "DepthCamera", "depth_max", "dist_from_depth", "depth_from_dist", "View",
-           "build_surfels", "TextureLoader", "describe_depth_image"]
+           "build_surfels", "TextureLoader", "describe_depth_image", "encode_views", "point_texture",
+           "make"]

@@ -202,7 +202,7 @@ def viewpoint_camera(vp: Node, m: np.ndarray, width_px: int, height_px: int, nea
 # ------------------------------------------------------------------- render
 def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
            viewpoint: str | None = None, time: float = 0.0, quality: str = "ewa",
-           background=None, supersample: int = 1, dibr_lighting: bool = False,
+           background=None, supersample: int = 1, dibr_lighting: bool | None = None,
            two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None) -> RenderedImage:
     """Render ``scene`` at ``time`` seconds to an ``(H, W, 4) float32`` RGBA image.
@@ -223,8 +223,10 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         Default: the first Background's sky colour, else transparent black.
     supersample : int
         Render N× larger and box-filter down (anti-aliased edges).
-    dibr_lighting : bool
-        Light DIBR samples with the scene's lights (they are shown as captured by default).
+    dibr_lighting : bool, optional
+        Light DIBR samples with the scene's lights. Default: as the scene's
+        ``WorldInfo`` mark says (``pyafx:dibr-lighting=lit``, written by
+        ``pyafx dibr make`` for lit sources), else unlit (shown as captured).
     texture_cache : dict, optional
         Decoded textures, to share between the frames of an animation.
 
@@ -285,6 +287,10 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         draw_lines(ls.positions, cam, fb, ls.colors)
     for ps in points:
         draw_points(ps.positions, cam, fb, ps.colors)
+    if dibr_lighting is None:
+        from ..dibr.encode import LIT, lighting_of
+
+        dibr_lighting = lighting_of(state.roots) == LIT
     shade = shading.make_point_shader(lights, cam.position) if dibr_lighting else None
     for s in surfels:
         splat(s, cam, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)

@@ -92,8 +92,27 @@ _M00, _M01, _M11 = 12, 13, 14    # pulled-back resampling filter
 _AMP = 15                # ±A: Gaussian normalisation, signed to flip the shading normal
 _ZLO, _ZHI = 16, 17      # depth range of the cutoff ellipse (clamps the plane depth)
 _TOL = 18                # depth tolerance of pass 2 (camera units)
+_QW = 19                 # view-quality weight q^p of the sample (see VIEW_WEIGHT_POWER)
 _R2PX = _M00             # basic: squared disc radius (px²)
-_NCOEF = 19
+_NCOEF = 20
+
+#: Default exponent p of the view-quality weight ``q^p`` (``view_weight=``). ``q`` is
+#: the ratio of the smaller to the larger singular value of the splat axes
+#: ``[axis_u axis_v]``: a DIBR pixel-footprint splat is stretched by 1/cos θ across
+#: the tilt of its reference view, so ``q = cos θ`` — a sample its view saw
+#: frontally weighs more than a grazing, stretched one where both cover a pixel.
+#: Chosen by measurement (docs/dibr-quality.md).
+VIEW_WEIGHT_POWER = 2.0
+
+#: Expected pass-2 weight inside a surface sampled once per cutoff radius (DIBR
+#: footprint splats: the sample's cell is the unit square in kernel units):
+#: ``∫ exp(-r²/2)`` over the cutoff ``= 2π σ² (1 − exp(−1/(2σ²)))`` with σ = ½.
+#: ``edge_alpha`` makes a pixel's coverage ``x = w/W0`` below ½ and
+#: ``½ + EDGE_SLOPE·(x − ½)`` above (clamped to 1): ½ where the weight is half the
+#: surface's (the silhouette), opaque inside, and never 0 where a kernel reaches
+#: (a sparsely sampled region fades instead of opening a hole).
+EDGE_W0 = 2.0 * math.pi * KERNEL_SIGMA_REL ** 2 * (1.0 - math.exp(-0.5 / KERNEL_SIGMA_REL ** 2))
+EDGE_SLOPE = 2.0
 
 
 @dataclass
@@ -166,7 +185,7 @@ def _max_with_isotropic(k00, k01, k11, lam):
 @njit(cache=True, parallel=True, fastmath=_FAST)
 def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
                   width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
-                  depth_tolerance, two_sided, basic, lowpass_max):
+                  depth_tolerance, two_sided, basic, lowpass_max, view_power):
     """Per-surfel coefficients ``(N, _NCOEF) COEF_DTYPE``, pixel boxes ``(N, 4) i32`` and status."""
     n = pos.shape[0]
     coef = np.empty((n, _NCOEF), COEF_DTYPE)   # rows of culled surfels stay unset
@@ -270,6 +289,15 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
             c[_M01] = j00 * (i00 * j01 + i01 * j11) + j10 * (i01 * j01 + i11 * j11)
             c[_M11] = j01 * (i00 * j01 + i01 * j11) + j11 * (i01 * j01 + i11 * j11)
             c[_AMP] = sign * sig2 * abs(j00 * j11 - j01 * j10) / math.sqrt(det_s)
+            # view quality: smaller / larger singular value of [u v] (Gram eigenvalues)
+            if view_power > 0.0:
+                uv = ux * vx + uy * vy + uz * vz
+                gm = 0.5 * (lu2 + lv2)
+                gd = math.sqrt(0.25 * (lu2 - lv2) ** 2 + uv * uv)
+                q2 = max(gm - gd, 0.0) / (gm + gd)
+                c[_QW] = q2 ** (0.5 * view_power)
+            else:
+                c[_QW] = 1.0
             # ray/plane solve: dual axes (dot(U, Ud) = 1, dot(V, Ud) = 0, dot(n, Ud) = 0)
             inv_n2 = 1.0 / n2
             udx = (vy * nz - vz * ny) * inv_n2
@@ -398,10 +426,11 @@ def _gauss_lut(sigma_rel: float) -> np.ndarray:
     return np.append(np.exp(-0.5 * r2), 0.0)      # a spare entry: r² == cutoff exactly
 
 
-#: Channels of the accumulation buffer: weight, weighted RGBA, the cores' weighted
-#: depth offset and their weight, and (only when shading needs them) the weighted
-#: normal — last, so that unlit splatting moves 7 floats per pixel, not 10.
-_ACC_W, _ACC_RGBA, _ACC_DZ, _ACC_WC, _ACC_NRM = 0, 1, 5, 6, 7
+#: Channels of the accumulation buffer: weight (view-quality weighted), weighted
+#: RGBA, the cores' weighted depth offset and their weight, the plain kernel weight
+#: (coverage), and (only when shading needs them) the weighted normal — last, so
+#: that unlit splatting moves 8 floats per pixel, not 11.
+_ACC_W, _ACC_RGBA, _ACC_DZ, _ACC_WC, _ACC_COV, _ACC_NRM = 0, 1, 5, 6, 7, 8
 
 #: A fragment cached by pass 1 for pass 2: the pixel's index inside its tile, plus
 #: this flag when the hit lies inside the kernel's own cutoff ellipse (a core).
@@ -419,7 +448,7 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
     whose depth is an extrapolation of the plane, clamped to the ellipse's depth
     range); pixels that no core reaches (sparse sub-pixel splats) fall back to
     ``z_any``. Pass 2 adds ``w, w·rgba, w·normal`` and, for kernel cores,
-    ``w·Δz, w`` into ``acc (H, W, 7 or 10) f32`` (see ``_ACC_*``) for fragments with
+    ``w·Δz, w`` into ``acc (H, W, 8 or 11) f32`` (see ``_ACC_*``) for fragments with
     ``z <= z_front + tol`` and in front of ``z_prior`` (what was in the framebuffer).
 
     Fusing is legal because a pixel's front depth depends only on the surfels of its
@@ -514,6 +543,7 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
             k = items[idx]
             tol, amp_signed = np.float64(coef[k, _TOL]), np.float64(coef[k, _AMP])
             amp = abs(amp_signed)
+            qw = np.float64(coef[k, _QW])
             nsign = 1.0 if amp_signed >= 0.0 else -1.0
             # locals: acc may alias col/nrm for all the compiler knows
             c0, c1, c2, c3 = col[k, 0], col[k, 1], col[k, 2], col[k, 3]
@@ -532,6 +562,8 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
                 fi = f_r2[f] * lut_step
                 i = int(fi)
                 w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
+                tacc[ly, lx, _ACC_COV] += w
+                w *= qw
                 tacc[ly, lx, _ACC_W] += w
                 tacc[ly, lx, _ACC_RGBA] += w * c0
                 tacc[ly, lx, _ACC_RGBA + 1] += w * c1
@@ -599,14 +631,23 @@ def _winner_to_acc(winner, coef, col, nrm, has_nrm, acc):
 # ------------------------------------------------------------------------ pass 3
 
 @njit(cache=True, parallel=True)
-def _resolve_kernel(acc, z_front, color, depth):
-    """Normalise ``acc`` and composite it (straight-alpha "over") into the framebuffer."""
+def _resolve_kernel(acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope):
+    """Normalise ``acc`` and composite it (straight-alpha "over") into the framebuffer.
+
+    With ``edge_alpha`` the alpha is multiplied by the pixel's coverage (see
+    :data:`EDGE_W0`).
+    """
     for y in prange(acc.shape[0]):
         for x in range(acc.shape[1]):
             w = acc[y, x, 0]
             if not w > 0.0:
                 continue
             a = acc[y, x, 4] / w
+            if edge_alpha:
+                cov = acc[y, x, _ACC_COV] / edge_w0
+                if cov > 0.5:
+                    cov = 0.5 + edge_slope * (cov - 0.5)
+                a *= min(cov, 1.0)
             for j in range(3):
                 color[y, x, j] = acc[y, x, 1 + j] / w * a + color[y, x, j] * (1.0 - a)
             color[y, x, 3] = a + color[y, x, 3] * (1.0 - a)
@@ -671,7 +712,7 @@ def pixel_points_world(camera: Camera, xs: np.ndarray, ys: np.ndarray,
 
 def _check_args(surfels: Surfels, camera: Camera, fb: Framebuffer, quality: str,
                 lowpass_var_px2: float, depth_tolerance: float, sigma_rel: float,
-                lowpass_mode: str = "convolve") -> None:
+                lowpass_mode: str = "convolve", view_weight: float = 0.0) -> None:
     if quality not in ("ewa", "basic"):
         raise RenderError(f"splat quality must be 'ewa' or 'basic', got {quality!r}")
     if lowpass_mode not in ("convolve", "max"):
@@ -679,7 +720,8 @@ def _check_args(surfels: Surfels, camera: Camera, fb: Framebuffer, quality: str,
     if (fb.width_px, fb.height_px) != (camera.width_px, camera.height_px):
         raise RenderError(f"camera is {camera.width_px}x{camera.height_px} but the "
                           f"framebuffer is {fb.width_px}x{fb.height_px}")
-    for name, v in (("lowpass_var_px2", lowpass_var_px2), ("depth_tolerance", depth_tolerance)):
+    for name, v in (("lowpass_var_px2", lowpass_var_px2), ("depth_tolerance", depth_tolerance),
+                    ("view_weight", view_weight)):
         if not (math.isfinite(v) and v >= 0.0):
             raise RenderError(f"{name} must be finite and >= 0, got {v}")
     if not (math.isfinite(sigma_rel) and sigma_rel > 0.0):
@@ -692,7 +734,8 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
           lowpass_var_px2: float = 1.0, two_sided: bool = False,
           depth_tolerance: float = 1.0, shade: Callable | None = None,
           kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = "convolve",
-          weight_out: np.ndarray | None = None) -> SplatStats:
+          weight_out: np.ndarray | None = None, view_weight: float = VIEW_WEIGHT_POWER,
+          edge_alpha: bool = True) -> SplatStats:
     """Render surfels into ``fb`` by EWA surface splatting (or basic discs).
 
     Colour is composited and ``fb.depth`` updated wherever this surfel object is in
@@ -730,7 +773,16 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         principal axis the larger of the two variances, so magnified splats are not
         blurred further); see docs/ewa-quality.md.
     weight_out : (H, W) float32 array, optional
-        Receives the accumulated pass-2 weight (diagnostics, tests).
+        Receives the accumulated pass-2 kernel weight (before view weighting;
+        diagnostics, tests).
+    view_weight : float
+        Exponent p of the view-quality weight ``q^p`` (:data:`VIEW_WEIGHT_POWER`);
+        0 blends all samples of the front surface by their kernels alone.
+    edge_alpha : bool
+        Anti-aliased silhouettes: coverage from the accumulated kernel weight
+        (:data:`EDGE_W0`), instead of opaque wherever any low-pass fringe reaches.
+        Meant for surfaces sampled about once per splat radius (DIBR); isolated
+        splats come out smaller and softer.
 
     Returns
     -------
@@ -742,16 +794,18 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     >>> from pyafx.drawables import Surfels
     >>> from pyafx.render.camera import Camera
     >>> from pyafx.render.framebuffer import Framebuffer
-    >>> s = Surfels(positions=[[0, 0, 0]], colors=[[1, 0, 0, 1]],
-    ...             axis_u=[[0.5, 0, 0]], axis_v=[[0, 0.5, 0]])
+    >>> g = np.stack(np.meshgrid(np.arange(-4, 5), np.arange(-4, 5)), -1).reshape(-1, 2) * 0.1
+    >>> n = len(g)                                   # a 9 × 9 patch, spacing 0.1 = radius
+    >>> s = Surfels(positions=np.c_[g, np.zeros(n)], colors=np.tile([1, 0, 0, 1], (n, 1)),
+    ...             axis_u=np.tile([0.1, 0, 0], (n, 1)), axis_v=np.tile([0, 0.1, 0], (n, 1)))
     >>> cam = Camera(position=(0, 0, 5), width_px=32, height_px=32)
     >>> fb = Framebuffer.create(32, 32)
     >>> stats = splat(s, cam, fb)
     >>> stats.n_splats, fb.color[16, 16].tolist()
-    (1, [1.0, 0.0, 0.0, 1.0])
+    (81, [1.0, 0.0, 0.0, 1.0])
     """
     _check_args(surfels, camera, fb, quality, lowpass_var_px2, depth_tolerance, kernel_sigma_rel,
-                lowpass_mode)
+                lowpass_mode, view_weight)
     stats = SplatStats()
     h, w = fb.height_px, fb.width_px
     if weight_out is not None:
@@ -770,7 +824,7 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         view, bool(camera.orthographic), float(camera.focal_px), float(camera.px_per_unit),
         0.5 * w, 0.5 * h, w, h, float(camera.near), float(camera.far),
         float(lowpass_var_px2), float(kernel_sigma_rel), float(depth_tolerance),
-        bool(two_sided), basic, lowpass_mode == "max")
+        bool(two_sided), basic, lowpass_mode == "max", float(view_weight))
     tb = time.perf_counter()
     tiles_x, tiles_y = -(-w // TILE_PX), -(-h // TILE_PX)
     offsets, items, counts = _bin_kernel(box, status, tiles_x, tiles_y)
@@ -798,9 +852,10 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     stats.n_fragments = int(frags.sum())
     stats.t_raster_s = t3 - t1
     if weight_out is not None:
-        weight_out[...] = acc[..., 0]
+        weight_out[...] = acc[..., 0] if basic else acc[..., _ACC_COV]
     if shaded:
         _shade_in_place(acc, z_front, camera, shade)
-    _resolve_kernel(acc, z_front, fb.color, fb.depth)
+    w0 = 2.0 * math.pi * kernel_sigma_rel ** 2 * (1.0 - math.exp(-0.5 / kernel_sigma_rel ** 2))
+    _resolve_kernel(acc, z_front, fb.color, fb.depth, bool(edge_alpha) and not basic, w0, EDGE_SLOPE)
     stats.t_resolve_s = time.perf_counter() - t3
     return stats

@@ -211,7 +211,10 @@ def test_invalid_and_behind_camera_surfels_are_skipped():
     av = [[0, 0.3, 0], [0, 0.3, 0], [0, 0.3, 0], [0, 0.3, 0], [0.6, 0, 0], [0, 0.3, 0]]
     col = np.tile([1.0, 0, 0, 1], (6, 1))
     for quality in ("ewa", "basic"):
-        fb, _, stats = render(Surfels(pos, col, au, av), cam, quality=quality)
+        # one isolated splat: opaque without edge_alpha (which reads a lone splat
+        # as a sparsely sampled surface and fades it)
+        fb, _, stats = render(Surfels(pos, col, au, av), cam, quality=quality,
+                              **({"edge_alpha": False} if quality == "ewa" else {}))
         assert (stats.n_splats, stats.n_invalid, stats.n_culled) == (1, 4, 1)
         assert np.allclose(fb.color[16, 16], (1, 0, 0, 1))
         assert np.isfinite(fb.color).all()

@@ -16,7 +16,7 @@ import numpy as np
 from ...drawables import Surfels
 from ..camera import Camera
 from ..framebuffer import Framebuffer
-from ..splat import KERNEL_SIGMA_REL, SplatStats, pixel_points_world
+from ..splat import EDGE_SLOPE, KERNEL_SIGMA_REL, VIEW_WEIGHT_POWER, SplatStats, pixel_points_world
 
 
 def _camera_rays(camera: Camera, xs: np.ndarray, ys: np.ndarray):
@@ -65,7 +65,7 @@ def _pixel_box(camera: Camera, lo, hi):
 
 def _surfel_setup(s: Surfels, k: int, camera: Camera, view: np.ndarray, *, basic: bool,
                   lowpass_var_px2: float, sigma_rel: float, depth_tolerance: float,
-                  two_sided: bool, lowpass_mode: str = "convolve"):
+                  two_sided: bool, lowpass_mode: str = "convolve", view_weight: float = 0.0):
     """Returns ("invalid" | "culled", None) or ("drawn", dict of the surfel's terms)."""
     rows = [s.positions[k], s.axis_u[k], s.axis_v[k], s.colors[k]]
     if s.normals is not None:
@@ -115,6 +115,9 @@ def _surfel_setup(s: Surfels, k: int, camera: Camera, view: np.ndarray, *, basic
             return "culled", None
         terms["M"] = J.T @ np.linalg.inv(S) @ J
         terms["amp"] = sigma_rel ** 2 * abs(np.linalg.det(J)) / np.sqrt(np.linalg.det(S))
+        # view quality: smaller over larger singular value of the axes [u v]
+        sv = np.linalg.svd(np.stack([u, v], 1), compute_uv=False)
+        terms["q"] = (sv[1] / sv[0]) ** view_weight
         ext = np.hypot(u[2], v[2])
         terms["zrange"] = (depth - ext, depth + ext)
         terms["tol"] = depth_tolerance * radius / max(cos_view, 0.25)
@@ -163,7 +166,8 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                     two_sided: bool = False, depth_tolerance: float = 1.0,
                     shade: Callable | None = None,
                     kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = "convolve",
-                    weight_out: np.ndarray | None = None) -> SplatStats:
+                    weight_out: np.ndarray | None = None, view_weight: float = VIEW_WEIGHT_POWER,
+                    edge_alpha: bool = True) -> SplatStats:
     """Slow twin of :func:`pyafx.render.splat.splat`; same arguments and result.
 
     Examples
@@ -173,7 +177,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
     ...             axis_u=[[0.5, 0, 0]], axis_v=[[0, 0.5, 0]])
     >>> cam = Camera(position=(0, 0, 5), width_px=32, height_px=32)
     >>> fb = Framebuffer.create(32, 32)
-    >>> splat_reference(s, cam, fb).n_splats, fb.color[16, 16].tolist()
+    >>> splat_reference(s, cam, fb, edge_alpha=False).n_splats, fb.color[16, 16].tolist()
     (1, [1.0, 0.0, 0.0, 1.0])
     """
     h, w = fb.height_px, fb.width_px
@@ -186,7 +190,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                                      lowpass_var_px2=lowpass_var_px2,
                                      sigma_rel=kernel_sigma_rel,
                                      depth_tolerance=depth_tolerance, two_sided=two_sided,
-                                     lowpass_mode=lowpass_mode)
+                                     lowpass_mode=lowpass_mode, view_weight=view_weight)
         if state == "invalid":
             stats.n_invalid += 1
         elif state == "culled":
@@ -197,6 +201,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
     z_prior = fb.depth.astype(np.float64)
     z_front = z_prior.copy()
     acc = np.zeros((h, w, 10))
+    cov = np.zeros((h, w))          # plain kernel weight (acc[..., 0] is view-weighted)
     has_nrm = surfels.normals is not None
     if basic:
         winner = np.full((h, w), -1)
@@ -237,6 +242,8 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
             for x, y, zz, rr, core in zip(xs, ys, z, r2, cores):
                 if zz <= z_front[y, x] + terms["tol"] and zz < z_prior[y, x]:
                     wt = terms["amp"] * np.exp(-0.5 * rr)
+                    cov[y, x] += wt
+                    wt *= terms["q"]
                     acc[y, x, 0] += wt
                     acc[y, x, 1:5] += wt * surfels.colors[k]
                     if core:
@@ -245,7 +252,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                     if has_nrm:
                         acc[y, x, 5:8] += wt * terms["sign"] * surfels.normals[k]
     if weight_out is not None:
-        weight_out[...] = acc[..., 0]
+        weight_out[...] = acc[..., 0] if basic else cov
     # pass 3: normalise, shade, composite
     ys, xs = np.nonzero(acc[..., 0] > 0)
     wt = acc[ys, xs, 0][:, None]
@@ -257,6 +264,13 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
         rgba = np.asarray(shade(pos.astype(np.float32), nrm.astype(np.float32),
                                 rgba.astype(np.float32)), np.float64)
     alpha = rgba[:, 3:4]
+    if edge_alpha and not basic:
+        # coverage: ½ where the kernel weight is half that of a surface sampled once
+        # per cutoff radius, W0 = ∫ exp(-r²/2) over the cutoff (kernel units, σ = σ_rel)
+        s2 = kernel_sigma_rel ** 2
+        w0 = 2 * np.pi * s2 * (1 - np.exp(-0.5 / s2))
+        x = cov[ys, xs] / w0
+        alpha = alpha * np.minimum(np.where(x > 0.5, 0.5 + EDGE_SLOPE * (x - 0.5), x), 1)[:, None]
     dst = fb.color[ys, xs].astype(np.float64)
     fb.color[ys, xs, :3] = rgba[:, :3] * alpha + dst[:, :3] * (1 - alpha)
     fb.color[ys, xs, 3] = alpha[:, 0] + dst[:, 3] * (1 - alpha[:, 0])

@@ -1,0 +1,479 @@
+"""DIBR authoring: meshes, scenes and point clouds → DepthImageV2 objects.
+
+This is ``pyafx.dibr.make`` (also reachable as ``pyafx.authoring.make``). It sits
+above :mod:`pyafx.render` in the layer order because it captures its views with
+the project's rasteriser (:mod:`pyafx.render.capture`); the encoding arithmetic
+itself is :mod:`pyafx.dibr.encode`, the inverse of :mod:`pyafx.dibr.camera`.
+
+Layouts (``layout=``):
+
+* ``"box"`` (default): the standard's BoxTexture, six orthographic SimpleTextureV2
+  views on the faces of the bounding box, near/far fitted to it;
+* ``"orbit:N"``: N perspective SimpleTextureV2 views around the object;
+* ``"point"``: layered depth images (PointTextureV2) along the three axes, every
+  surface on each ray up to ``layers``; ``"point:1"``: a single one along the
+  axis that needs the fewest layers; ``"point:x|y|z"``: along that axis.
+
+Colour and light (docs/dibr-make.md): a made object stores the source's
+**albedo** (diffuse colour after texturing) and its normals, and is **lit at
+render time** when the source is lit (any mesh with a Material); unlit sources
+(and point clouds, whose colours are captured appearance) store their colour and
+are drawn unlit. The choice is written as ``WorldInfo { info
+"pyafx:dibr-lighting=lit" }`` (or ``=unlit``), which ``pyafx render`` reads, so a
+mesh and its DIBR version look the same by default.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .dibr.camera import DepthCamera, depth_max
+from .dibr.encode import (LIT, UNLIT, Lattice, axis_cameras, box_cameras, encode_views,
+                          lighting_info, orbit_cameras, point_texture)
+from .drawables import Surfels, TriangleMesh
+from .errors import FormatError, PyafxError
+from .geometry import rotation_from_matrix
+from .render.camera import Camera
+from .render.capture import capture_layers, capture_view
+from .scene.node import Node
+from .scene.scene import Scene
+
+#: Neighbours used to estimate a point cloud's normals.
+NORMAL_NEIGHBOURS = 10
+
+
+@dataclass
+class PointCloud:
+    """Points to encode: positions, optional RGBA colours and unit normals.
+
+    Attributes
+    ----------
+    positions : (N, 3) float64
+    colors : (N, 4) float32 or None
+    normals : (N, 3) float32 or None
+    """
+
+    positions: np.ndarray
+    colors: np.ndarray | None = None
+    normals: np.ndarray | None = None
+
+    @staticmethod
+    def from_ply_columns(v: dict) -> "PointCloud":
+        """From :func:`pyafx.formats.ply.load` columns: x y z, optional red green blue
+        [alpha] (uchar or float), nx ny nz, or 3D Gaussian Splatting ``f_dc_*``."""
+        from .formats.ply import SH_C0
+
+        if not all(k in v for k in "xyz"):
+            raise FormatError("the PLY vertices have no x, y, z properties")
+        pos = np.stack([v["x"], v["y"], v["z"]], axis=1).astype(np.float64)
+        col = None
+        if all(k in v for k in ("red", "green", "blue")):
+            names = ["red", "green", "blue"] + (["alpha"] if "alpha" in v else [])
+            c = np.stack([v[k] for k in names], axis=1).astype(np.float32)
+            if v["red"].dtype.kind in "ui":
+                c /= 255.0 if v["red"].dtype.itemsize == 1 else 65535.0
+            col = c if c.shape[1] == 4 else np.concatenate([c, np.ones((len(c), 1), np.float32)], 1)
+        elif all(f"f_dc_{k}" in v for k in range(3)):
+            c = 0.5 + SH_C0 * np.stack([v[f"f_dc_{k}"] for k in range(3)], axis=1)
+            col = np.concatenate([np.clip(c, 0, 1), np.ones((len(c), 1))], 1).astype(np.float32)
+        nrm = None
+        if all(k in v for k in ("nx", "ny", "nz")):
+            n = np.stack([v["nx"], v["ny"], v["nz"]], axis=1).astype(np.float64)
+            ln = np.linalg.norm(n, axis=1)
+            if np.all(ln > 1e-6):
+                nrm = (n / ln[:, None]).astype(np.float32)
+        return PointCloud(pos, col, nrm)
+
+
+def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarray:
+    """Unit normals of a point cloud from its ``k`` nearest neighbours (scipy cKDTree):
+    the smallest principal axis of each neighbourhood, turned away from the centroid.
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.arange(5.0), np.arange(5.0)), -1).reshape(-1, 2)
+    >>> pts = np.concatenate([g, np.zeros((25, 1))], 1)
+    >>> float(np.abs(estimate_normals(pts)[:, 2]).min().round(6))
+    1.0
+    """
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(points, np.float64)
+    k = int(min(k, len(p)))
+    _, idx = cKDTree(p).query(p, k=k, workers=-1)
+    nb = p[idx]                                        # (N, k, 3)
+    nb = nb - nb.mean(axis=1, keepdims=True)
+    cov = np.einsum("nki,nkj->nij", nb, nb)
+    _, vecs = np.linalg.eigh(cov)
+    n = vecs[:, :, 0]
+    out = p - p.mean(axis=0)
+    n = np.where((np.einsum("ij,ij->i", n, out) < 0)[:, None], -n, n)
+    return n.astype(np.float32)
+
+
+def median_spacing(points: np.ndarray, sample: int = 100_000) -> float:
+    """Median distance from a point to its nearest neighbour (on up to ``sample`` points)."""
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(points, np.float64)
+    tree = cKDTree(p)
+    q = p if len(p) <= sample else p[np.random.default_rng(0).choice(len(p), sample, replace=False)]
+    d, _ = tree.query(q, k=2, workers=-1)
+    return float(np.median(d[:, 1]))
+
+
+def detect_lattice(points: np.ndarray, tol_rel: float = 1e-3) -> tuple[np.ndarray, float] | None:
+    """The pixel lattice ``origin + (k + ½)·h`` that a decoded DIBR object's samples lie
+    on (two of three coordinates of every box-view sample), or None.
+
+    A lattice is accepted when one spacing ``h`` (the commonest gap between distinct
+    coordinate values) puts at least half of the points on it on every axis.
+    """
+    p = np.asarray(points, np.float64)
+    if len(p) < 16:
+        return None
+    hs, phases = [], []
+    for a in range(3):
+        u = np.unique(p[:, a].astype(np.float32)).astype(np.float64)
+        if len(u) < 3:
+            return None
+        gaps = np.diff(u)
+        gaps = gaps[gaps > 0]
+        vals, cnt = np.unique(np.float32(gaps), return_counts=True)
+        hs.append(float(vals[np.argmax(cnt)]))
+    h = float(np.median(hs))
+    if max(hs) - min(hs) > tol_rel * h:
+        return None
+    origin = np.empty(3)
+    for a in range(3):
+        frac = (p[:, a] / h - 0.5) % 1.0
+        hist, edges = np.histogram(frac, bins=1000, range=(0.0, 1.0))
+        b = int(np.argmax(hist))
+        near = np.abs(((frac - edges[b] + 0.5) % 1.0) - 0.5) < 2e-3
+        phase = float(np.median(frac[near])) if near.any() else float(edges[b])
+        res = np.abs(((frac - phase + 0.5) % 1.0) - 0.5)
+        if np.mean(res < tol_rel) < 0.5:
+            return None
+        origin[a] = phase * h
+    return origin, h
+
+
+# ------------------------------------------------------------------ sources
+def _scene_meshes(scene: Scene, time_s: float) -> list[TriangleMesh]:
+    from .render.scene import _drawables, collect
+    from .scene.timeline import scene_at
+
+    state = scene_at(scene, float(time_s))
+    found = collect(state, time_s)
+    ctx = dict(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=False,
+               x3d=scene.format == "x3d", texture_cache={})
+    meshes, _, _, _ = _drawables(found, ctx, None)
+    return [m for m in meshes if m.n_triangles]
+
+
+def _def_name(scene: Scene | None, fallback: str) -> str:
+    if scene is not None:
+        named = [r.def_name for r in scene.roots if getattr(r, "def_name", None)]
+        if len(named) == 1:
+            return named[0]
+        for n in scene.nodes():
+            if n.def_name and n.decl.name in ("Transform", "Group", "Shape"):
+                return n.def_name
+    name = re.sub(r"[^A-Za-z0-9_]", "_", fallback).upper() or "OBJECT"
+    return name if not name[0].isdigit() else "_" + name
+
+
+def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if not len(p):
+        raise PyafxError("the source has no finite geometry to encode")
+    return p.min(axis=0), p.max(axis=0)
+
+
+def render_camera(cam: DepthCamera) -> Camera:
+    """The renderer's camera seeing exactly the pixel centres of a square-pixel DIBR view."""
+    o = tuple(float(x) for x in rotation_from_matrix(cam.rotation))
+    pos = tuple(float(x) for x in cam.position)
+    near = max(cam.near * 0.5, 1e-6 * max(cam.far, 1e-6))
+    far = cam.far * 1.5 + 1e-6
+    if cam.orthographic:
+        return Camera(position=pos, orientation=o, width_px=cam.width_px, height_px=cam.height_px,
+                      near=near, far=far, orthographic=True, ortho_size=float(cam.fov.min()))
+    short = 0 if cam.width_px <= cam.height_px else 1
+    return Camera(position=pos, orientation=o, fov_rad=float(cam.fov[short]), width_px=cam.width_px,
+                  height_px=cam.height_px, near=near, far=far)
+
+
+def _flip(a: np.ndarray) -> np.ndarray:
+    """Screen order (row 0 = top) → VRML order (row 0 = bottom)."""
+    return np.ascontiguousarray(a[::-1])
+
+
+def _parse_layout(layout: str) -> tuple[str, object]:
+    m = re.fullmatch(r"(box)|orbit:(\d+)|(point)(?::(1|x|y|z))?", layout.strip().lower())
+    if not m:
+        raise PyafxError(f"unknown layout {layout!r}: use box, orbit:N, point, point:1 or point:x|y|z")
+    if m.group(1):
+        return "box", None
+    if m.group(2) is not None:
+        n = int(m.group(2))
+        if not 1 <= n <= 256:
+            raise PyafxError(f"orbit:{n}: the number of views must be 1..256")
+        return "orbit", n
+    return "point", m.group(4) or "3"
+
+
+# ------------------------------------------------------------------ make
+def make(source, folder: Path | str | None = None, *, name: str | None = None, layout: str = "box",
+         resolution: int | None = None, depth_bits: int = 16,
+         maps=("color", "depth", "normal"), layers: int = 8, time_s: float = 0.0,
+         lighting: str | None = None) -> Scene:
+    """Encode a mesh, scene or point cloud as a DIBR object.
+
+    Parameters
+    ----------
+    source : Scene, TriangleMesh, list of TriangleMesh, PointCloud, Surfels, or path
+        A scene (or its file: .bt .wrl .x3d .gltf ...) or a point-cloud ``.ply``.
+    folder : path, optional
+        Where the images go (the returned scene's ``path`` is ``folder/name.bt``, so
+        its relative URLs resolve). Default: a new temporary folder.
+    name : str, optional
+        DEF name of the object's group (views are ``NAME_front`` …); default the
+        source's own DEF name, else its file name.
+    layout : str
+        ``box`` | ``orbit:N`` | ``point`` | ``point:1`` | ``point:x|y|z``.
+    resolution : int, optional
+        Pixels along the longest side of a view. Default 256 for meshes; for point
+        clouds the lattice the points lie on, else the median point spacing.
+    depth_bits : int
+        8 or 16 for SimpleTextureV2 depth images; 2..31 for PointTextureV2.
+    maps : iterable of {"color", "depth", "normal", "splat"}
+        SimpleTextureV2 maps to write.
+    layers : int
+        Most surfaces kept per ray (point layouts).
+    lighting : {"lit", "unlit"}, optional
+        Override the colour-and-light rule (default: lit when the source is lit).
+
+    Returns
+    -------
+    Scene
+        ``WorldInfo`` (with the lighting mark) and ``Group DEF NAME`` holding the
+        DepthImageV2 nodes; ``pyafx.dump(scene, scene.path)`` writes the BT.
+
+    Examples
+    --------
+    >>> import pyafx, numpy as np
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nDEF BALL Shape { appearance Appearance { '
+    ...                 'material Material { } } geometry Sphere { } }')
+    >>> out = make(s, layout="box", resolution=32)
+    >>> [n.def_name for n in out.roots[1].get("children")][:2], out.roots[0].get("info")
+    (['BALL_front', 'BALL_back'], ['pyafx:dibr-lighting=lit'])
+    >>> img = pyafx.render(out, size=(32, 32))
+    >>> float(img[16, 16, 3])
+    1.0
+    """
+    kind, arg = _parse_layout(layout)
+    scene_in: Scene | None = None
+    stem = "object"
+    if isinstance(source, (str, Path)):
+        path = Path(source)
+        stem = path.stem
+        if path.suffix.lower() == ".ply":
+            from .formats import ply
+
+            source = PointCloud.from_ply_columns(ply.load(path))
+        else:
+            from .formats import load
+
+            source = load(path)
+    if isinstance(source, Surfels):
+        source = PointCloud(source.positions.astype(np.float64), source.colors, source.normals)
+    if isinstance(source, Scene):
+        scene_in = source
+        if source.path is not None:
+            stem = Path(source.path).stem
+        meshes = _scene_meshes(source, time_s)
+        if not meshes:
+            raise PyafxError("the scene has no meshes to encode (DIBR objects are not re-encoded; "
+                             "decode them with `pyafx dibr points` and encode the PLY)")
+        source = meshes
+    if isinstance(source, TriangleMesh):
+        source = [source]
+    name = name or _def_name(scene_in, stem)
+    folder = Path(folder) if folder is not None else Path(tempfile.mkdtemp(prefix="pyafx-dibr-"))
+    folder.mkdir(parents=True, exist_ok=True)
+    prefix = re.sub(r"[^A-Za-z0-9_.-]", "_", name.lower())
+
+    if isinstance(source, PointCloud):
+        if kind != "point":
+            raise PyafxError(f"a point cloud is encoded with --layout point (got {layout!r})")
+        nodes = encode_point_cloud(source, resolution=resolution, depth_bits=depth_bits, axes=arg,
+                                   def_prefix=name, max_layers=layers)
+        rule = lighting or UNLIT
+    else:
+        meshes = list(source)
+        rule = lighting or (LIT if any(m.material is not None for m in meshes) else UNLIT)
+        res = int(resolution or 256)
+        _check_bits(kind, depth_bits)
+        if kind == "point":
+            nodes = encode_mesh_layers(meshes, res, depth_bits=depth_bits, axes=arg,
+                                       max_layers=layers, def_prefix=name, time_s=time_s)
+        else:
+            lo, hi = _bounds(np.concatenate([m.positions for m in meshes]))
+            cams = (box_cameras(lo, hi, res, depth_bits) if kind == "box"
+                    else orbit_cameras(lo, hi, arg, res, depth_bits))
+            want = set(maps) | ({"normal"} if rule == LIT else set())
+            nodes = encode_meshes(meshes, cams, folder, maps=want, prefix=prefix, def_prefix=name,
+                                  time_s=time_s)
+    info = Node("WorldInfo", title=f"DIBR {layout} of {name} (pyafx dibr make)",
+                info=[lighting_info(rule)])
+    group = Node("Group", def_name=name, children=nodes)
+    return Scene(roots=[info, group], format="bt", path=folder / f"{prefix}.bt")
+
+
+def _check_bits(kind: str, bits: int) -> None:
+    if kind == "point":
+        if not 2 <= bits <= 32:
+            raise PyafxError(f"--depth-bits {bits}: a PointTextureV2 holds 2..32 bits")
+    elif bits not in (8, 16):
+        raise PyafxError(f"--depth-bits {bits}: SimpleTextureV2 depth images are 8 or 16 bits")
+
+
+def capture_views(meshes: list[TriangleMesh], cameras: list[tuple[str, DepthCamera]], *,
+                  time_s: float = 0.0):
+    """Per view: (dist, colour, normal) buffers in VRML order (row 0 = bottom)."""
+    dist, col, nrm = [], [], []
+    for _, cam in cameras:
+        cap = capture_view(meshes, render_camera(cam), time_s=time_s)
+        d, c, n = cap.dense(cam.width_px, cam.height_px)
+        dist.append(_flip(d))
+        col.append(_flip(c))
+        nrm.append(_flip(n))
+    return dist, col, nrm
+
+
+def encode_meshes(meshes, cameras, folder: Path, *, maps, prefix: str, def_prefix: str,
+                  time_s: float = 0.0) -> list[Node]:
+    """Capture, encode and write the SimpleTextureV2 views; returns their nodes."""
+    from .formats.images import save_image
+
+    dist, col, nrm = capture_views(meshes, cameras, time_s=time_s)
+    views = encode_views(cameras, dist, col, nrm, maps=maps, prefix=prefix, def_prefix=def_prefix)
+    for v in views:
+        for fname, img in v.images.items():
+            save_image(folder / fname, img)
+    return [v.node for v in views]
+
+
+def _axes(spec: str, counts_by_axis=None) -> tuple[int, ...]:
+    if spec == "3":
+        return (0, 1, 2)
+    if spec in "xyz":
+        return ("xyz".index(spec),)
+    return (int(np.argmin(counts_by_axis)),)
+
+
+def encode_mesh_layers(meshes, resolution: int, *, depth_bits: int = 16, axes: str = "3",
+                       max_layers: int = 8, def_prefix: str = "OBJECT",
+                       time_s: float = 0.0) -> list[Node]:
+    """Layered depth images of meshes along the lattice axes (PointTextureV2 nodes)."""
+    lo, hi = _bounds(np.concatenate([m.positions for m in meshes]))
+    lat = Lattice.around(lo, hi, resolution)
+    cams = axis_cameras(lat, (0, 1, 2), depth_bits)
+    caps = [capture_layers(meshes, render_camera(c), max_layers, time_s=time_s) for _, c in cams]
+    if axes == "1":
+        # fewest layers: the axis whose deepest pixel has the fewest surfaces
+        chosen = _axes("1", [int(c.layer.max()) if len(c.layer) else 0 for c in caps])
+    else:
+        chosen = _axes(axes)
+    nodes = []
+    for a in chosen:
+        (nm, cam), cap = cams[a], caps[a]
+        x = cap.pixel % cam.width_px
+        y = cap.pixel // cam.width_px
+        node, _ = point_texture(cam, x, cam.height_px - 1 - y, cap.dist, cap.color, cap.normal,
+                                max_layers, def_name=f"{def_prefix}_{nm}")
+        nodes.append(node)
+    return nodes
+
+
+def encode_point_cloud(pc: PointCloud, *, resolution: int | None = None, depth_bits: int = 16,
+                       axes: str = "3", def_prefix: str = "OBJECT",
+                       max_layers: int | None = None) -> list[Node]:
+    """Bin a point cloud into layered depth images (PointTextureV2 nodes).
+
+    The grid is the lattice the points already lie on (a decoded DIBR object: then
+    every point keeps its lateral position exactly), else a square grid whose pixel
+    is the median point spacing (or ``resolution`` pixels along the longest side).
+    With ``axes="3"`` each point goes to the axis on whose lattice it lies (else the
+    one its normal faces most), so each sample is stored once; ``"1"``: all points
+    along the axis that needs the fewest layers.
+    """
+    _check_bits("point", depth_bits)
+    p = np.asarray(pc.positions, np.float64)
+    if not len(p):
+        raise PyafxError("the point cloud is empty")
+    normals = pc.normals if pc.normals is not None else estimate_normals(p)
+    lo, hi = _bounds(p)
+    lat_found = detect_lattice(p) if resolution is None else None
+    if lat_found is not None:
+        o, h = lat_found
+        # the lattice's cells over the padded bounds, origin on the lattice
+        k_lo = np.floor((lo - o) / h - 0.5).astype(int) - 1
+        k_hi = np.ceil((hi - o) / h - 0.5).astype(int) + 1
+        lat = Lattice(o + k_lo * h, h, tuple(int(c) for c in (k_hi - k_lo + 1)))
+    else:
+        if resolution is None:
+            h = median_spacing(p)
+            resolution = int(np.ceil(float((hi - lo).max()) / max(h, 1e-12))) + 2
+        lat = Lattice.around(lo, hi, int(resolution))
+    cams = axis_cameras(lat, (0, 1, 2), depth_bits)
+    # lateral residual of every point on each axis' lattice
+    frac = ((p - lat.origin) / lat.h - 0.5) % 1.0
+    off = np.abs(((frac + 0.5) % 1.0) - 0.5)                         # (N, 3)
+    lateral = np.stack([np.maximum(off[:, 1], off[:, 2]), np.maximum(off[:, 0], off[:, 2]),
+                        np.maximum(off[:, 0], off[:, 1])], axis=1)   # per view axis
+    on_lattice = lateral < 1e-3
+    facing = np.abs(np.asarray(normals, np.float64))
+    if axes == "3":
+        best = np.where(on_lattice.any(axis=1), np.argmax(on_lattice, axis=1),
+                        np.argmax(facing, axis=1))
+    else:
+        if axes == "1":
+            layers_needed = []
+            for a, (_, cam) in enumerate(cams):
+                i, j = _pixel_of(cam, p)
+                pix = j * cam.width_px + i
+                layers_needed.append(int(np.bincount(pix).max()))
+            a_best = int(np.argmin(layers_needed))
+        else:
+            a_best = "xyz".index(axes)
+        best = np.full(len(p), a_best)
+    nodes = []
+    for a, (nm, cam) in enumerate(cams):
+        sel = np.flatnonzero(best == a)
+        if not len(sel):
+            continue
+        i, j = _pixel_of(cam, p[sel])
+        dist = (p[sel] - cam.position) @ cam.view_axis
+        node, _ = point_texture(cam, i, j, dist, None if pc.colors is None else pc.colors[sel],
+                                normals[sel], max_layers, def_name=f"{def_prefix}_{nm}")
+        nodes.append(node)
+    return nodes
+
+
+def _pixel_of(cam: DepthCamera, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    i, j, _ = cam.local_to_pixel(points)
+    return (np.clip(np.floor(i + 0.5), 0, cam.width_px - 1).astype(np.int64),
+            np.clip(np.floor(j + 0.5), 0, cam.height_px - 1).astype(np.int64))
+
+
+__all__ = ["make", "PointCloud", "estimate_normals", "median_spacing", "detect_lattice",
+           "render_camera", "capture_views", "encode_meshes", "encode_mesh_layers",
+           "encode_point_cloud"]

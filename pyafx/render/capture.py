@@ -1,0 +1,306 @@
+"""Capture meshes as per-pixel surface samples: the views a DIBR encoder needs.
+
+Two kinds of capture, both sampling exactly at pixel centres (so a captured sample
+is the surface point the DepthImageV2 pixel ray hits):
+
+* :func:`capture_view`: the nearest surface per pixel, with the project's own
+  rasteriser (:func:`~pyafx.render.raster.rasterize_triangles`, shared z-buffer
+  over all meshes) — distance along the view axis, albedo RGBA and the world
+  normal per pixel.
+* :func:`capture_layers`: *every* surface along each orthographic ray (a layered
+  depth image, up to ``max_layers`` per pixel), by an all-fragments scan of the
+  triangles (:func:`ortho_fragments`, a compiled kernel; its slow twin is
+  :func:`pyafx.render.reference.capture.ortho_fragments`).
+
+Colour is the mesh's **albedo**: ``shade_fragments`` with the material (and hence
+lighting) removed, i.e. the VRML diffuse colour after texturing. Whether that is
+then lit at render time is the encoder's rule (:mod:`pyafx.dibr.encode`).
+
+Arrays come out in the camera's screen order (row 0 = top); callers flip them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit, prange
+
+from ..drawables import TriangleMesh
+from .camera import Camera
+from .mesh_draw import face_normals, interpolate, shade_fragments
+from .raster import rasterize_triangles
+
+
+@dataclass
+class Capture:
+    """Samples of one view (screen order, row 0 = top), or of all layers (flat).
+
+    Attributes
+    ----------
+    pixel : (S,) int64
+        ``y·W + x`` of each sample.
+    dist : (S,) float64
+        Distance along the view axis.
+    points : (S, 3) float64
+        World position.
+    color : (S, 4) float32
+        Albedo RGBA.
+    normal : (S, 3) float32
+        Unit world normal, turned towards the camera for two-sided meshes.
+    layer : (S,) int32
+        Front-to-back rank along the pixel's ray (0 for :func:`capture_view`).
+    """
+
+    pixel: np.ndarray
+    dist: np.ndarray
+    points: np.ndarray
+    color: np.ndarray
+    normal: np.ndarray
+    layer: np.ndarray
+
+    def dense(self, width_px: int, height_px: int):
+        """``(dist (H, W) inf where empty, color (H, W, 4), normal (H, W, 3))`` of layer 0."""
+        sel = self.layer == 0
+        p = self.pixel[sel]
+        dist = np.full(width_px * height_px, np.inf)
+        col = np.zeros((width_px * height_px, 4), np.float32)
+        nrm = np.zeros((width_px * height_px, 3), np.float32)
+        dist[p], col[p], nrm[p] = self.dist[sel], self.color[sel], self.normal[sel]
+        return (dist.reshape(height_px, width_px), col.reshape(height_px, width_px, 4),
+                nrm.reshape(height_px, width_px, 3))
+
+
+def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: float,
+             towards_camera: bool = True) -> Capture:
+    """Position, distance, albedo and normal of fragments (mesh, triangle, barycentrics)."""
+    S = len(tri)
+    points = np.empty((S, 3), np.float64)
+    color = np.empty((S, 4), np.float32)
+    normal = np.empty((S, 3), np.float32)
+    fwd = camera.rotation @ np.array([0.0, 0.0, -1.0])
+    for m, mesh in enumerate(meshes):
+        sel = np.flatnonzero(mesh_id == m)
+        if not len(sel):
+            continue
+        t, b = tri[sel], bary[sel]
+        b0 = 1.0 - b[:, 0].astype(np.float64) - b[:, 1]
+        P = mesh.positions.astype(np.float64)
+        points[sel] = (b0[:, None] * P[3 * t] + b[:, :1] * P[3 * t + 1] + b[:, 1:] * P[3 * t + 2])
+        nsrc = mesh.normals if mesh.normals is not None else face_normals(mesh.positions)
+        n = interpolate(nsrc, t, b).astype(np.float64)
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+        if camera.orthographic:
+            view = np.broadcast_to(fwd, n.shape)
+        else:
+            view = points[sel] - np.asarray(camera.position, np.float64)
+        if towards_camera and not mesh.solid:          # two-sided: the side the camera sees
+            n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)
+        normal[sel] = n
+        color[sel] = shade_fragments(replace(mesh, material=None), t, b, None, camera, (),
+                                     time=time_s)
+    dist = (points - np.asarray(camera.position, np.float64)) @ fwd
+    return Capture(pixel, dist, points, color, normal, layer)
+
+
+def capture_view(meshes: list[TriangleMesh], camera: Camera, *, time_s: float = 0.0) -> Capture:
+    """The nearest surface of ``meshes`` at every pixel centre of ``camera``.
+
+    Back faces of solid meshes are culled, as the renderer does.
+
+    Examples
+    --------
+    >>> tri = TriangleMesh(np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], np.float32))
+    >>> cap = capture_view([tri], Camera(position=(0, 0, 5), width_px=8, height_px=8))
+    >>> len(cap.pixel) > 0, float(cap.dist[0]), cap.normal[0].tolist()
+    (True, 5.0, [0.0, 0.0, 1.0])
+    """
+    W, H = camera.width_px, camera.height_px
+    zbuf = None
+    win_mesh = np.full(W * H, -1, np.int32)
+    win_tri = np.zeros(W * H, np.int64)
+    win_bary = np.zeros((W * H, 2), np.float32)
+    for m, mesh in enumerate(meshes):
+        if mesh.n_triangles == 0:
+            continue
+        g = rasterize_triangles(mesh.positions, camera, zbuf, cull_back=mesh.solid)
+        zbuf = g.depth
+        won = np.flatnonzero(g.prim.ravel() >= 0)
+        win_mesh[won] = m
+        win_tri[won] = g.prim.ravel()[won]
+        win_bary[won] = g.bary.reshape(-1, 2)[won]
+    pix = np.flatnonzero(win_mesh >= 0)
+    return _samples(meshes, win_mesh[pix], win_tri[pix], win_bary[pix], pix,
+                    np.zeros(len(pix), np.int32), camera, time_s)
+
+
+# ------------------------------------------------------------------ layered capture
+@njit(cache=True)
+def _tri_box(x0, y0, x1, y1, x2, y2, W, H):
+    bx0 = max(int(np.ceil(min(x0, x1, x2) - 0.5)), 0)
+    bx1 = min(int(np.floor(max(x0, x1, x2) - 0.5)), W - 1)
+    by0 = max(int(np.ceil(min(y0, y1, y2) - 0.5)), 0)
+    by1 = min(int(np.floor(max(y0, y1, y2) - 0.5)), H - 1)
+    return bx0, bx1, by0, by1
+
+
+@njit(cache=True, inline="always")
+def _owns(w, ex, ey):
+    # top-left rule on an edge (ex, ey) of a counter-clockwise (y down) triangle:
+    # a centre exactly on it belongs to this triangle only for top / left edges
+    if w > 0.0:
+        return True
+    if w < 0.0:
+        return False
+    return (ey == 0.0 and ex > 0.0) or ey < 0.0
+
+
+@njit(cache=True)
+def _scan_tri(t, sx, sy, sz, W, H, write, base, o_pix, o_z, o_tri, o_b):  # pragma: no cover
+    x0, y0, z0 = sx[3 * t], sy[3 * t], sz[3 * t]
+    x1, y1, z1 = sx[3 * t + 1], sy[3 * t + 1], sz[3 * t + 1]
+    x2, y2, z2 = sx[3 * t + 2], sy[3 * t + 2], sz[3 * t + 2]
+    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    if not (area != 0.0 and np.isfinite(area) and np.isfinite(z0 + z1 + z2)):
+        return 0
+    if area < 0.0:           # orient counter-clockwise so the fill rule is one rule
+        x1, y1, z1, x2, y2, z2 = x2, y2, z2, x1, y1, z1
+        area = -area
+        swap = True
+    else:
+        swap = False
+    bx0, bx1, by0, by1 = _tri_box(x0, y0, x1, y1, x2, y2, W, H)
+    n = 0
+    inv = 1.0 / area
+    for y in range(by0, by1 + 1):
+        py = y + 0.5
+        for x in range(bx0, bx1 + 1):
+            px = x + 0.5
+            w0 = (x2 - x1) * (py - y1) - (y2 - y1) * (px - x1)
+            w1 = (x0 - x2) * (py - y2) - (y0 - y2) * (px - x2)
+            w2 = (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)
+            if not (_owns(w0, x2 - x1, y2 - y1) and _owns(w1, x0 - x2, y0 - y2)
+                    and _owns(w2, x1 - x0, y1 - y0)):
+                continue
+            if write:
+                b1, b2 = w1 * inv, w2 * inv
+                if swap:
+                    b1, b2 = b2, b1
+                k = base + n
+                o_pix[k] = y * W + x
+                o_z[k] = (w0 * z0 + w1 * z1 + w2 * z2) * inv
+                o_tri[k] = t
+                o_b[k, 0] = b1
+                o_b[k, 1] = b2
+            n += 1
+    return n
+
+
+@njit(cache=True, parallel=True)
+def _ortho_fragments(sx, sy, sz, W, H):  # pragma: no cover - numba
+    T = sx.shape[0] // 3
+    counts = np.zeros(T, np.int64)
+    dummy_i = np.zeros(1, np.int64)
+    dummy_f = np.zeros(1, np.float64)
+    dummy_b = np.zeros((1, 2), np.float32)
+    for t in prange(T):
+        counts[t] = _scan_tri(t, sx, sy, sz, W, H, False, 0, dummy_i, dummy_f, dummy_i, dummy_b)
+    starts = np.zeros(T + 1, np.int64)
+    for t in range(T):
+        starts[t + 1] = starts[t] + counts[t]
+    S = starts[T]
+    o_pix = np.empty(S, np.int64)
+    o_z = np.empty(S, np.float64)
+    o_tri = np.empty(S, np.int64)
+    o_b = np.empty((S, 2), np.float32)
+    for t in prange(T):
+        if counts[t]:
+            _scan_tri(t, sx, sy, sz, W, H, True, starts[t], o_pix, o_z, o_tri, o_b)
+    return o_pix, o_z, o_tri, o_b
+
+
+def _screen(positions: np.ndarray, camera: Camera):
+    """Orthographic screen coordinates (px, y down) and depth of world points, float64."""
+    p = np.asarray(positions, np.float64)
+    v = camera.view_matrix()
+    pc = p @ v[:3, :3].T + v[:3, 3]
+    s = camera.px_per_unit
+    return (np.ascontiguousarray(0.5 * camera.width_px + s * pc[:, 0]),
+            np.ascontiguousarray(0.5 * camera.height_px - s * pc[:, 1]),
+            np.ascontiguousarray(-pc[:, 2]))
+
+
+def ortho_fragments(positions: np.ndarray, camera: Camera):
+    """Every (pixel centre, triangle) hit of an orthographic camera's rays, both faces.
+
+    Parameters
+    ----------
+    positions : (T*3, 3) float
+        Triangle corners (world).
+    camera : Camera
+        Orthographic.
+
+    Returns
+    -------
+    pixel (S,) int64 ``y·W + x``; depth (S,) float64; tri (S,) int64; bary (S, 2) float32
+    (of corners 1, 2), in triangle order. A centre on an edge shared by two triangles
+    counts once (top-left rule, as the rasteriser).
+
+    Examples
+    --------
+    >>> quad = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, -1, 0], [1, 1, 0], [-1, 1, 0]])
+    >>> cam = Camera(position=(0, 0, 5), orthographic=True, ortho_size=2, width_px=4, height_px=4)
+    >>> pix, z, tri, b = ortho_fragments(quad, cam)
+    >>> len(pix), sorted(pix.tolist()) == list(range(16)), float(z[0])
+    (16, True, 5.0)
+    """
+    if not camera.orthographic:
+        raise ValueError("ortho_fragments needs an orthographic camera")
+    sx, sy, sz = _screen(positions, camera)
+    return _ortho_fragments(sx, sy, sz, int(camera.width_px), int(camera.height_px))
+
+
+def capture_layers(meshes: list[TriangleMesh], camera: Camera, max_layers: int = 8, *,
+                   time_s: float = 0.0, merge_dist: float | None = None) -> Capture:
+    """Every surface along each orthographic pixel ray, front to back, up to ``max_layers``.
+
+    Hits closer than ``merge_dist`` (default 1e-6 of the view's extent) to the previous
+    one on the same ray are one surface (a ray through a shared vertex or a
+    duplicated face).
+
+    Examples
+    --------
+    >>> quad = lambda z: [[-1, -1, z], [1, -1, z], [1, 1, z], [-1, -1, z], [1, 1, z], [-1, 1, z]]
+    >>> m = TriangleMesh(np.array(quad(0) + quad(-1), np.float32), solid=False)
+    >>> cam = Camera(position=(0, 0, 5), orthographic=True, ortho_size=2, width_px=4, height_px=4)
+    >>> cap = capture_layers([m], cam)
+    >>> len(cap.pixel), sorted(set(cap.dist.tolist())), int(cap.layer.max())
+    (32, [5.0, 6.0], 1)
+    """
+    parts = []
+    for m, mesh in enumerate(meshes):
+        if mesh.n_triangles:
+            pix, z, tri, b = ortho_fragments(mesh.positions, camera)
+            parts.append((np.full(len(pix), m, np.int32), pix, z, tri, b))
+    if not parts:
+        e = np.zeros(0, np.int64)
+        return Capture(e, np.zeros(0), np.zeros((0, 3)), np.zeros((0, 4), np.float32),
+                       np.zeros((0, 3), np.float32), np.zeros(0, np.int32))
+    mid, pix, z, tri, b = (np.concatenate(x) for x in zip(*parts))
+    order = np.lexsort((z, pix))
+    mid, pix, z, tri, b = mid[order], pix[order], z[order], tri[order], b[order]
+    eps = merge_dist if merge_dist is not None else 1e-6 * camera.ortho_size
+    same = np.zeros(len(pix), bool)
+    same[1:] = (pix[1:] == pix[:-1]) & (z[1:] - z[:-1] <= eps)
+    keep = ~same
+    mid, pix, z, tri, b = mid[keep], pix[keep], z[keep], tri[keep], b[keep]
+    first = np.searchsorted(pix, pix, side="left")
+    layer = (np.arange(len(pix)) - first).astype(np.int32)
+    sel = layer < max_layers
+    # normals as the mesh gives them: a back layer is seen from other directions,
+    # so turning it towards this camera would be wrong
+    return _samples(meshes, mid[sel], tri[sel], b[sel], pix[sel], layer[sel], camera, time_s,
+                    towards_camera=False)
+
+
+__all__ = ["Capture", "capture_view", "capture_layers", "ortho_fragments"]

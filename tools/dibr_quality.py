@@ -1,0 +1,210 @@
+"""DIBR rendering quality against the source mesh: writes docs/dibr-quality.md.
+
+Run from the repository root::
+
+    python tools/dibr_quality.py [--views 24] [--res 256 512] [--only torus,cavity]
+
+For every object (generated: sphere, checker torus, textured box, cavity block;
+Khronos glTF: AnimatedMorphCube, AnimatedMorphSphere, MorphStressTest from
+``tests/conftest.TESTDATA``), every layout (box, point) and resolution (256², 512²),
+``pyafx.dibr.make`` encodes the mesh; the DIBR object is rendered with the default
+settings from ``--views`` novel viewpoints (a Fibonacci sphere around the object) at
+the layout's resolution, and the mesh with the same camera, supersampled 4× (box
+filter), is the reference. Reported per row (mean and worst view):
+
+* silhouette IoU (alpha > ½ in each image);
+* PSNR (dB, RGB over the union of the two silhouettes, on black);
+* holes: pixels inside the mesh's silhouette eroded by one pixel where the DIBR
+  image shows background.
+
+One picture per row (mesh | DIBR | ×4 error, for the worst view) goes to
+docs/images/dibr_quality_<object>_<layout>_<res>.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import pyafx  # noqa: E402
+from pyafx.geometry import rotation_from_matrix  # noqa: E402
+from pyafx.render.camera import Camera  # noqa: E402
+from pyafx.render.scene import save_png  # noqa: E402
+
+BG = (0.0, 0.0, 0.0, 0.0)
+
+
+def fibonacci_dirs(n: int) -> np.ndarray:
+    """``n`` unit vectors spread evenly over the sphere (golden-angle spiral)."""
+    k = np.arange(n) + 0.5
+    y = 1.0 - 2.0 * k / n
+    r = np.sqrt(1.0 - y * y)
+    phi = k * np.pi * (3.0 - np.sqrt(5.0))
+    return np.stack([r * np.cos(phi), y, r * np.sin(phi)], 1)
+
+
+def novel_cameras(lo, hi, n: int, size: int, fov_rad: float = 0.6) -> list[Camera]:
+    """Cameras on a sphere around the box, looking at its centre, framing its bounding sphere."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    c = (lo + hi) / 2
+    radius = np.linalg.norm(hi - lo) / 2
+    dist = radius / np.sin(fov_rad / 2) * 1.05
+    cams = []
+    for d in fibonacci_dirs(n):
+        eye = c + dist * d
+        f = -d
+        up = np.array([0.0, 1, 0]) if abs(f[1]) < 0.95 else np.array([1.0, 0, 0])
+        x = np.cross(f, up)
+        x /= np.linalg.norm(x)
+        R = np.stack([x, np.cross(x, f), -f], 1)
+        cams.append(Camera(position=tuple(eye), orientation=tuple(rotation_from_matrix(R)),
+                           fov_rad=fov_rad, width_px=size, height_px=size,
+                           near=max(dist - 2 * radius, 1e-3), far=dist + 2 * radius))
+    return cams
+
+
+def erode(mask: np.ndarray, r: int = 1) -> np.ndarray:
+    out = mask.copy()
+    for dy in range(-r, r + 1):
+        for dx in range(-r, r + 1):
+            out &= np.roll(np.roll(mask, dy, 0), dx, 1)
+    return out
+
+
+def compare(ref: np.ndarray, img: np.ndarray) -> dict:
+    """IoU, PSNR and holes of ``img`` against ``ref`` ((H, W, 4) straight-alpha RGBA)."""
+    a, b = ref[..., 3] > 0.5, img[..., 3] > 0.5
+    union = a | b
+    iou = float((a & b).sum() / max(union.sum(), 1))
+    pa = ref[..., :3] * ref[..., 3:4]
+    pb = img[..., :3] * img[..., 3:4]
+    mse = float(np.mean((pa[union] - pb[union]) ** 2)) if union.any() else 0.0
+    psnr = 10 * np.log10(1.0 / mse) if mse > 0 else float("inf")
+    holes = int((erode(a, 1) & (img[..., 3] == 0)).sum())
+    return {"iou": iou, "psnr": psnr, "holes": holes}
+
+
+def error_image(ref: np.ndarray, img: np.ndarray, gain: float = 4.0) -> np.ndarray:
+    pa = ref[..., :3] * ref[..., 3:4]
+    pb = img[..., :3] * img[..., 3:4]
+    e = np.clip(np.abs(pa - pb).max(axis=2, keepdims=True) * gain, 0, 1)
+    out = np.concatenate([e, e, e, np.ones_like(e)], 2)
+    return out.astype(np.float32)
+
+
+def on_white(img: np.ndarray) -> np.ndarray:
+    out = img.copy()
+    out[..., :3] = img[..., :3] * img[..., 3:4] + (1 - img[..., 3:4])
+    out[..., 3] = 1
+    return out
+
+
+def sources(work: Path, only=None) -> dict:
+    """name -> (scene, kind of colouring) for every object of the table."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from tests.conftest import TESTDATA
+    from tests.dibr import mesh_shapes as ms
+
+    out = {
+        "sphere": (lambda: ms.sphere(), "smooth, unlit"),
+        "torus": (lambda: ms.torus(), "hard checker, unlit"),
+        "box": (lambda: ms.textured_box(work / "box"), "textured, lit"),
+        "cavity": (lambda: ms.cavity_block(), "smooth, unlit, a well"),
+    }
+    for name in ("AnimatedMorphCube", "AnimatedMorphSphere", "MorphStressTest"):
+        folder = Path(TESTDATA) / "gltf-morph" / name / "glTF"
+        files = sorted(folder.glob("*.gltf")) if folder.exists() else []
+        if files:
+            out[name] = ((lambda f=files[0]: pyafx.load(f)), "glTF, lit")
+    return {k: v for k, v in out.items() if only is None or k in only}
+
+
+def measure(scene, dibr, cams, ss: int = 4):
+    rows, worst = [], None
+    for cam in cams:
+        ref = pyafx.render(scene, camera=cam, supersample=ss, background=BG)
+        img = pyafx.render(dibr, camera=cam, background=BG)
+        m = compare(ref, img)
+        rows.append(m)
+        if worst is None or m["psnr"] < worst[0]["psnr"]:
+            worst = (m, ref, img)
+    return rows, worst
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--views", type=int, default=24)
+    ap.add_argument("--res", type=int, nargs="+", default=[256, 512])
+    ap.add_argument("--layouts", nargs="+", default=["box", "point"])
+    ap.add_argument("--only", default=None, help="comma-separated object names")
+    ap.add_argument("--out", default=str(ROOT / "docs"))
+    ap.add_argument("--work", default="/tmp/pyafx-dibr-quality")
+    a = ap.parse_args(argv)
+    docs = Path(a.out)
+    (docs / "images").mkdir(parents=True, exist_ok=True)
+    work = Path(a.work)
+    only = set(a.only.split(",")) if a.only else None
+    table = []
+    for name, (build, what) in sources(work, only).items():
+        scene = build()
+        from pyafx.authoring import _bounds, _scene_meshes
+
+        lo, hi = _bounds(np.concatenate([m.positions for m in _scene_meshes(scene, 0.0)]))
+        for res in a.res:
+            cams = novel_cameras(lo, hi, a.views, res)
+            for layout in a.layouts:
+                t0 = time.perf_counter()
+                dibr = pyafx.dibr.make(scene, work / f"{name}_{layout}_{res}", layout=layout,
+                                       resolution=res)
+                t_make = time.perf_counter() - t0
+                rows, (wm, ref, img) = measure(scene, dibr, cams)
+                iou = [r["iou"] for r in rows]
+                ps = [r["psnr"] for r in rows]
+                holes = [r["holes"] for r in rows]
+                pic = f"images/dibr_quality_{name}_{layout}_{res}.png"
+                from pyafx.gallery import side_by_side
+
+                save_png(docs / pic, side_by_side([on_white(ref), on_white(img), error_image(ref, img)]))
+                row = dict(name=name, what=what, layout=layout, res=res, iou_mean=np.mean(iou),
+                           iou_min=np.min(iou), psnr_mean=np.mean(ps), psnr_min=np.min(ps),
+                           holes_max=int(np.max(holes)), holes_sum=int(np.sum(holes)), pic=pic,
+                           t_make=t_make)
+                table.append(row)
+                print(f"{name:20s} {layout:6s} {res:4d}  IoU {row['iou_mean']:.4f} (min {row['iou_min']:.4f})"
+                      f"  PSNR {row['psnr_mean']:.2f} (min {row['psnr_min']:.2f})  holes max {row['holes_max']}"
+                      f"  make {t_make:.2f}s", flush=True)
+    write_doc(docs / "dibr-quality.md", table, a.views)
+    return 0
+
+
+def write_doc(path: Path, table: list[dict], n_views: int) -> None:
+    lines = [
+        "# DIBR made from meshes: rendering quality against the mesh",
+        "",
+        "Generated by `python tools/dibr_quality.py` (see its docstring for the method): each",
+        "object is made into DIBR with `pyafx.dibr.make` (default maps, 16-bit depth), rendered",
+        f"with default settings from {n_views} novel views at the layout's resolution, and compared",
+        "with the mesh rendered by the same camera, supersampled 4×. PSNR is over the union of",
+        "the two silhouettes; holes are background pixels inside the mesh silhouette eroded by",
+        "1 px (worst view). Pictures: mesh | DIBR | 4× error, worst view of each row.",
+        "",
+        "| object | colouring | layout | res | IoU mean (min) | PSNR dB mean (min) | holes (worst view) | make s | picture |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in table:
+        lines.append(f"| {r['name']} | {r['what']} | {r['layout']} | {r['res']}² | {r['iou_mean']:.4f} "
+                     f"({r['iou_min']:.4f}) | {r['psnr_mean']:.2f} ({r['psnr_min']:.2f}) | "
+                     f"{r['holes_max']} | {r['t_make']:.1f} | [png]({r['pic']}) |")
+    lines.append("")
+    path.write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -48,7 +48,7 @@ NORMAL_NEIGHBOURS = 10
 
 
 @dataclass
-class PointCloud:
+class PointSamples:
     """Points to encode: positions, optional RGBA colours and unit normals.
 
     Attributes
@@ -63,7 +63,7 @@ class PointCloud:
     normals: np.ndarray | None = None
 
     @staticmethod
-    def from_ply_columns(v: dict) -> "PointCloud":
+    def from_ply_columns(v: dict) -> "PointSamples":
         """From :func:`pyafx.formats.ply.load` columns: x y z, optional red green blue
         [alpha] (uchar or float), nx ny nz, or 3D Gaussian Splatting ``f_dc_*``."""
         from .formats.ply import SH_C0
@@ -87,7 +87,7 @@ class PointCloud:
             ln = np.linalg.norm(n, axis=1)
             if np.all(ln > 1e-6):
                 nrm = (n / ln[:, None]).astype(np.float32)
-        return PointCloud(pos, col, nrm)
+        return PointSamples(pos, col, nrm)
 
 
 def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarray:
@@ -238,7 +238,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
 
     Parameters
     ----------
-    source : Scene, TriangleMesh, list of TriangleMesh, PointCloud, Surfels, or path
+    source : Scene, TriangleMesh, list of TriangleMesh, PointSamples, Surfels, or path
         A scene (or its file: .bt .wrl .x3d .gltf ...) or a point-cloud ``.ply``.
     folder : path, optional
         Where the images go (the returned scene's ``path`` is ``folder/name.bt``, so
@@ -287,13 +287,13 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         if path.suffix.lower() == ".ply":
             from .formats import ply
 
-            source = PointCloud.from_ply_columns(ply.load(path))
+            source = PointSamples.from_ply_columns(ply.load(path))
         else:
             from .formats import load
 
             source = load(path)
     if isinstance(source, Surfels):
-        source = PointCloud(source.positions.astype(np.float64), source.colors, source.normals)
+        source = PointSamples(source.positions.astype(np.float64), source.colors, source.normals)
     if isinstance(source, Scene):
         scene_in = source
         if source.path is not None:
@@ -310,7 +310,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     folder.mkdir(parents=True, exist_ok=True)
     prefix = re.sub(r"[^A-Za-z0-9_.-]", "_", name.lower())
 
-    if isinstance(source, PointCloud):
+    if isinstance(source, PointSamples):
         if kind != "point":
             raise PyafxError(f"a point cloud is encoded with --layout point (got {layout!r})")
         nodes = encode_point_cloud(source, resolution=resolution, depth_bits=depth_bits, axes=arg,
@@ -403,7 +403,7 @@ def encode_mesh_layers(meshes, resolution: int, *, depth_bits: int = 16, axes: s
     return nodes
 
 
-def encode_point_cloud(pc: PointCloud, *, resolution: int | None = None, depth_bits: int = 16,
+def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth_bits: int = 16,
                        axes: str = "3", def_prefix: str = "OBJECT",
                        max_layers: int | None = None) -> list[Node]:
     """Bin a point cloud into layered depth images (PointTextureV2 nodes).
@@ -474,6 +474,6 @@ def _pixel_of(cam: DepthCamera, points: np.ndarray) -> tuple[np.ndarray, np.ndar
             np.clip(np.floor(j + 0.5), 0, cam.height_px - 1).astype(np.int64))
 
 
-__all__ = ["make", "PointCloud", "estimate_normals", "median_spacing", "detect_lattice",
+__all__ = ["make", "PointSamples", "estimate_normals", "median_spacing", "detect_lattice",
            "render_camera", "capture_views", "encode_meshes", "encode_mesh_layers",
            "encode_point_cloud"]

@@ -169,7 +169,7 @@ def main(argv=None) -> int:
                 ps = [r["psnr"] for r in rows]
                 holes = [r["holes"] for r in rows]
                 pic = f"images/dibr_quality_{name}_{layout}_{res}.png"
-                from pyafx.gallery import side_by_side
+                from pyafx.commands.gallery import side_by_side
 
                 save_png(docs / pic, side_by_side([on_white(ref), on_white(img), error_image(ref, img)]))
                 row = dict(name=name, what=what, layout=layout, res=res, iou_mean=np.mean(iou),

@@ -98,7 +98,7 @@ def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: f
             n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)
         normal[sel] = n
         color[sel] = shade_fragments(replace(mesh, material=None), t, b, None, camera, (),
-                                     time=time_s)
+                                     time_s=time_s)
     dist = (points - np.asarray(camera.position, np.float64)) @ fwd
     return Capture(pixel, dist, points, color, normal, layer)
 

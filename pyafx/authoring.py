@@ -142,10 +142,14 @@ def detect_lattice(points: np.ndarray, tol_rel: float = 1e-3) -> tuple[np.ndarra
         u = np.unique(p[:, a].astype(np.float32)).astype(np.float64)
         if len(u) < 3:
             return None
+        ext = float(u[-1] - u[0])
         gaps = np.diff(u)
-        gaps = gaps[gaps > 0]
-        vals, cnt = np.unique(np.float32(gaps), return_counts=True)
-        hs.append(float(vals[np.argmax(cnt)]))
+        gaps = gaps[gaps > 1e-4 * ext]            # float32 copies of one value differ by ~1e-7
+        if not len(gaps):
+            return None
+        key = np.rint(gaps / (1e-5 * ext)).astype(np.int64)
+        vals, cnt = np.unique(key, return_counts=True)
+        hs.append(float(np.median(gaps[key == vals[np.argmax(cnt)]])))
     h = float(np.median(hs))
     if max(hs) - min(hs) > tol_rel * h:
         return None
@@ -155,7 +159,9 @@ def detect_lattice(points: np.ndarray, tol_rel: float = 1e-3) -> tuple[np.ndarra
         hist, edges = np.histogram(frac, bins=1000, range=(0.0, 1.0))
         b = int(np.argmax(hist))
         near = np.abs(((frac - edges[b] + 0.5) % 1.0) - 0.5) < 2e-3
-        phase = float(np.median(frac[near])) if near.any() else float(edges[b])
+        # circular mean: the phase may sit on the 0/1 wrap
+        z = np.exp(2j * np.pi * frac[near]).mean() if near.any() else np.exp(2j * np.pi * edges[b])
+        phase = float(np.angle(z) / (2 * np.pi)) % 1.0
         res = np.abs(((frac - phase + 0.5) % 1.0) - 0.5)
         if np.mean(res < tol_rel) < 0.5:
             return None
@@ -233,7 +239,7 @@ def _parse_layout(layout: str) -> tuple[str, object]:
 def make(source, folder: Path | str | None = None, *, name: str | None = None, layout: str = "box",
          resolution: int | None = None, depth_bits: int = 16,
          maps=("color", "depth", "normal"), layers: int = 8, time_s: float = 0.0,
-         lighting: str | None = None) -> Scene:
+         lighting: str | None = None, prefix: str | None = None) -> Scene:
     """Encode a mesh, scene or point cloud as a DIBR object.
 
     Parameters
@@ -259,6 +265,8 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         Most surfaces kept per ray (point layouts).
     lighting : {"lit", "unlit"}, optional
         Override the colour-and-light rule (default: lit when the source is lit).
+    prefix : str, optional
+        Stem of the image file names and of ``scene.path`` (default: the name, lower case).
 
     Returns
     -------
@@ -287,7 +295,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         if path.suffix.lower() == ".ply":
             from .formats import ply
 
-            source = PointSamples.from_ply_columns(ply.load(path))
+            source = PointSamples.from_ply_columns(ply.load_vertices(path))
         else:
             from .formats import load
 
@@ -308,7 +316,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     name = name or _def_name(scene_in, stem)
     folder = Path(folder) if folder is not None else Path(tempfile.mkdtemp(prefix="pyafx-dibr-"))
     folder.mkdir(parents=True, exist_ok=True)
-    prefix = re.sub(r"[^A-Za-z0-9_.-]", "_", name.lower())
+    prefix = re.sub(r"[^A-Za-z0-9_.-]", "_", prefix or name.lower())
 
     if isinstance(source, PointSamples):
         if kind != "point":

@@ -1,4 +1,5 @@
-"""``pyafx dibr points``: decode a scene's DIBR objects to a PLY point file."""
+"""``pyafx dibr points`` (DIBR objects → PLY points) and ``pyafx dibr make`` (meshes,
+scenes or point clouds → DepthImageV2 objects)."""
 
 from __future__ import annotations
 
@@ -45,3 +46,60 @@ def register(main: click.Group) -> None:
             raise FormatError(f"{scene}: the scene has no DIBR samples to write as points")
         ply.dump_surfels(s, output, layout)
         click.echo(f"wrote {output}: {len(s)} surfels ({layout})")
+
+    @dibr.command()
+    @click.argument("source", type=click.Path(dir_okay=False))
+    @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+                  help="The BT file to write; the images go beside it.")
+    @click.option("--layout", default="box", show_default=True,
+                  help="box (six orthographic views), orbit:N (N perspective views), point "
+                       "(layered depth along x, y, z), point:1 (one, along the axis that needs "
+                       "the fewest layers) or point:x|y|z.")
+    @click.option("--resolution", default=None, type=click.IntRange(4, 8192),
+                  help="Pixels along a view's longest side [meshes: 256; point clouds: the "
+                       "lattice they lie on, else the median point spacing].")
+    @click.option("--depth-bits", default=16, show_default=True, type=click.IntRange(2, 32),
+                  help="Depth bits: 8 or 16 for depth images, up to 32 for PointTextureV2.")
+    @click.option("--maps", default="color,depth,normal", show_default=True,
+                  help="SimpleTextureV2 maps: any of color, depth, normal, splat.")
+    @click.option("--layers", default=8, show_default=True, type=click.IntRange(1, 1024),
+                  help="Most surfaces kept per ray (point layouts).")
+    @click.option("--lighting", type=click.Choice(["lit", "unlit"]), default=None,
+                  help="Store albedo to be lit, or final colour drawn unlit [as the source].")
+    @time_option(0.0, "Scene time in seconds (animated sources).")
+    @allow_outside_option
+    def make(source: str, output: str, layout: str, resolution: int | None, depth_bits: int,
+             maps: str, layers: int, lighting: str | None, time_s: float,
+             allow_outside: bool) -> None:
+        """Encode SOURCE (a scene pyafx reads, or a point-cloud PLY) as DepthImageV2 objects."""
+        import shutil
+        import tempfile
+        from pathlib import Path
+
+        from ..authoring import make as make_dibr
+        from ..errors import FormatError
+        from ..formats import dump
+
+        out = Path(output)
+        if out.suffix.lower() != ".bt":
+            raise FormatError(f"{output}: pyafx dibr make writes a BT scene (use .bt)")
+        wanted = tuple(m.strip() for m in maps.split(",") if m.strip())
+        src = source if Path(source).suffix.lower() == ".ply" else load_scene(source, allow_outside)
+        folder = out.parent if str(out.parent) else Path(".")
+        folder.mkdir(parents=True, exist_ok=True)
+        # everything is made in a temporary folder beside the output, then moved in:
+        # a failure leaves nothing half-written
+        tmp = Path(tempfile.mkdtemp(prefix=".pyafx-make-", dir=folder))
+        try:
+            with reported_warnings():
+                scene = make_dibr(src, tmp, layout=layout, resolution=resolution,
+                                  depth_bits=depth_bits, maps=wanted, layers=layers,
+                                  time_s=time_s, lighting=lighting, prefix=out.stem)
+            dump(scene, tmp / out.name)
+            files = sorted(p.name for p in tmp.iterdir())
+            for name in files:
+                (tmp / name).replace(folder / name)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        n_views = len(scene.roots[1].get("children"))
+        click.echo(f"wrote {output}: {n_views} DepthImageV2 ({layout}), {len(files) - 1} image(s)")

@@ -182,14 +182,18 @@ def surfels_for(sc: Scene) -> Surfels:
 
 
 #: The variants compared: name -> keyword arguments of :func:`pyafx.render.splat.splat`.
+#: "EWA" is the earlier default (Zwicker's convolution, λ = 1 px²); "default" today's
+#: (Botsch's max rule, λ = 0.15 px², chosen by :func:`sweep`).
+_OLD = {"lowpass_mode": "convolve", "lowpass_var_px2": 1.0}
 VARIANTS = {
-    "EWA": {},
-    "EWA λ=0.25": {"lowpass_var_px2": 0.25},
+    "default": {},
+    "EWA": _OLD,
+    "EWA λ=0.25": {**_OLD, "lowpass_var_px2": 0.25},
     "no low-pass": {"lowpass_var_px2": 0.0},
     "basic": {"quality": "basic"},
-    "EWA max": {"lowpass_mode": "max"},
-    "EWA σ=0.35": {"kernel_sigma_rel": 0.35},
-    "EWA λ=1/12": {"lowpass_var_px2": 1 / 12},
+    "EWA max": {"lowpass_mode": "max", "lowpass_var_px2": 1.0},
+    "EWA σ=0.35": {**_OLD, "kernel_sigma_rel": 0.35},
+    "EWA λ=1/12": {**_OLD, "lowpass_var_px2": 1 / 12},
 }
 
 

@@ -51,6 +51,9 @@ def render_options(f):
         click.option("--dibr-lighting/--no-dibr-lighting", default=None,
                      help="Light DIBR samples with the scene's lights (default: as the scene's "
                           "WorldInfo 'pyafx:dibr-lighting=' mark says, else unlit)."),
+        click.option("--lowpass", default=None,
+                     help="EWA anti-aliasing low-pass MODE[:VARIANCE_PX2], MODE max or convolve "
+                          "[max:0.15, measured; convolve:1 is the earlier default]."),
         allow_outside_option,
     ]
     for o in reversed(opts):
@@ -58,10 +61,29 @@ def render_options(f):
     return f
 
 
-def render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside):
+def _lowpass(text: str | None) -> dict:
+    """``--lowpass MODE[:VARIANCE]`` → render() keywords (empty: the default)."""
+    from ..errors import RenderError
+
+    if text is None:
+        return {}
+    mode, _, var = text.partition(":")
+    if mode not in ("max", "convolve"):
+        raise RenderError(f"--lowpass {text!r}: the mode must be max or convolve")
+    out = {"lowpass_mode": mode}
+    if var:
+        try:
+            out["lowpass_var_px2"] = float(var)
+        except ValueError:
+            raise RenderError(f"--lowpass {text!r}: the variance must be a number (px^2)") from None
+    return out
+
+
+def render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting,
+                  allow_outside, lowpass=None):
     return dict(size=_size(size), viewpoint=viewpoint, camera=camera, quality=quality,
                 background=_color(background), supersample=supersample, dibr_lighting=dibr_lighting,
-                allow_outside=allow_outside)
+                allow_outside=allow_outside, **_lowpass(lowpass))
 
 
 def register(main: click.Group) -> None:

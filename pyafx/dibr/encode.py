@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import PyafxError
 from ..geometry import rotation_from_matrix
 from ..scene.node import Node
 from .camera import DepthCamera, depth_from_dist, depth_max
@@ -316,7 +317,7 @@ def encode_views(cameras: list[tuple[str, DepthCamera]], dist: list[np.ndarray],
     maps = set(maps) | {"depth"}
     unknown = maps - set(MAPS)
     if unknown:
-        raise ValueError(f"unknown map(s) {sorted(unknown)}; choose from {', '.join(MAPS)}")
+        raise PyafxError(f"unknown map(s) {', '.join(sorted(unknown))}; choose from {', '.join(MAPS)}")
     out = []
     for k, (name, cam) in enumerate(cameras):
         d = quantise_depth(cam, dist[k])

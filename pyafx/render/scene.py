@@ -204,7 +204,8 @@ def viewpoint_camera(vp: Node, m: np.ndarray, width_px: int, height_px: int, nea
 def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
            viewpoint: str | None = None, time_s: float = 0.0, quality: str = "ewa",
            background=None, supersample: int = 1, dibr_lighting: bool | None = None,
-           two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
+           two_sided: bool = False, lowpass_var_px2: float | None = None,
+           lowpass_mode: str | None = None, allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None,
            **deprecated) -> RenderedImage:
     """Render ``scene`` at ``time_s`` seconds to an ``(H, W, 4) float32`` RGBA image.
@@ -229,6 +230,9 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         Light DIBR samples with the scene's lights. Default: as the scene's
         ``WorldInfo`` mark says (``pyafx:dibr-lighting=lit``, written by
         ``pyafx dibr make`` for lit sources), else unlit (shown as captured).
+    lowpass_var_px2, lowpass_mode : optional
+        EWA anti-aliasing low-pass (see :func:`pyafx.render.splat.splat`); default the
+        measured one, ``max`` with 0.15 px² (``convolve`` with 1.0 is the earlier one).
     texture_cache : dict, optional
         Decoded textures, to share between the frames of an animation.
 
@@ -296,7 +300,9 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         dibr_lighting = lighting_of(state.roots) == LIT
     shade = shading.make_point_shader(lights, cam.position) if dibr_lighting else None
     for s in surfels:
-        splat(s, cam, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade)
+        splat(s, cam, fb, quality=quality, two_sided=two_sided, shade=shade,
+              **({} if lowpass_var_px2 is None else {"lowpass_var_px2": float(lowpass_var_px2)}),
+              **({} if lowpass_mode is None else {"lowpass_mode": lowpass_mode}))
     if transparent:
         draw_meshes(transparent, cam, fb, lights, time_s=time)
     img = fb.color if ss == 1 else downsample_box(fb.color, ss)

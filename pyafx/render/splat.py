@@ -71,6 +71,15 @@ assert TILE_PX == 1 << _TILE_SHIFT
 #: Default Gaussian σ relative to the cutoff radius (SPEC.md §2.2: cutoff at 2σ).
 KERNEL_SIGMA_REL = 0.5
 
+#: Default anti-aliasing low-pass: Botsch et al.'s max rule with λ = 0.15 px², chosen by
+#: measurement (docs/ewa-quality.md, ``python -m benchmarks.bench_ewa_quality --sweep``):
+#: the best mean PSNR against the 16×16 box reference of the candidates that beat no
+#: low-pass by ≥ 3 dB where minification dominates and never lose more than 0.5 dB
+#: where the plane is magnified. Zwicker et al.'s convolution with λ = 1 px² (the
+#: earlier default) stays available: ``lowpass_mode="convolve", lowpass_var_px2=1``.
+DEFAULT_LOWPASS_MODE = "max"
+DEFAULT_LOWPASS_VAR_PX2 = 0.15
+
 #: LLVM fast-math flags for the hot kernels: contraction into FMAs, reassociation,
 #: reciprocals — but not 'nnan'/'ninf': depth buffers hold inf, inputs may hold NaN.
 _FAST = {"contract", "reassoc", "arcp", "nsz", "afn"}
@@ -705,9 +714,9 @@ def _check_args(surfels: Surfels, camera: Camera, fb: Framebuffer, quality: str,
 
 
 def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "ewa",
-          lowpass_var_px2: float = 1.0, two_sided: bool = False,
+          lowpass_var_px2: float = DEFAULT_LOWPASS_VAR_PX2, two_sided: bool = False,
           depth_tolerance: float = 1.0, shade: Callable | None = None,
-          kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = "convolve",
+          kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = DEFAULT_LOWPASS_MODE,
           weight_out: np.ndarray | None = None, view_weight: float = VIEW_WEIGHT_POWER,
           edge_alpha: bool = True) -> SplatStats:
     """Render surfels into ``fb`` by EWA surface splatting (or basic discs).

@@ -16,6 +16,8 @@ from pyafx.geometry import rotation_from_matrix
 
 from pyafx.geometry import rotation_matrix
 
+from pyafx.dibr.samples import FOOTPRINT_CAP
+
 from .boxtexture import CAM_DIST, FACES, FAR, NEAR, analytic_view, make_boxtexture, torus_hit
 
 
@@ -67,8 +69,12 @@ def test_no_holes_from_novel_viewpoints(scenes, shape, magnification):
         if shape == "torus" and holes.any():
             # Six axis-aligned views cannot see all of a torus's inside: a hole is only
             # acceptable where the surface was never captured (no reference view sees
-            # the point unoccluded at better than grazing incidence).
-            seen = _captured(cam, holes)
+            # the point unoccluded at better than grazing incidence). A footprint splat
+            # covers the h/cos θ its view sampled only up to the decoder's stretch cap
+            # (FOOTPRINT_CAP = 4: cos θ >= 1/4); below that the samples are sparser
+            # than their splats, which the earlier 1 px² low-pass happened to bridge
+            # at 4x magnification and the measured 0.15 px² one (issue 14) does not.
+            seen = _captured(cam, holes, min_cos=1.0 / FOOTPRINT_CAP)
             assert not seen.any(), f"view {k}: {seen.sum()} holes at captured surface points"
         else:
             assert holes.sum() == 0, f"view {k}: {holes.sum()} background pixels inside the silhouette"

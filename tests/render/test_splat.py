@@ -253,9 +253,12 @@ def test_ewa_antialiases_a_grazing_checkerboard():
                                               reference_image, psnr_db)
 
     sc = Scene(size=128, square=0.2, spacing=0.02, pitch=75, fov=24)
-    r = measure(sc, {"ewa": {}, "soft": {"lowpass_var_px2": 0.25}, "box": {"lowpass_var_px2": 1 / 12},
+    # "ewa": the earlier default (Zwicker's convolution, λ = 1 px²); "default": today's
+    old = {"lowpass_mode": "convolve", "lowpass_var_px2": 1.0}
+    r = measure(sc, {"ewa": old, "soft": {**old, "lowpass_var_px2": 0.25},
+                     "box": {**old, "lowpass_var_px2": 1 / 12},
                      "none": {"lowpass_var_px2": 0.0}, "basic": {"quality": "basic"},
-                     "max": {"lowpass_mode": "max"}})
+                     "max": {"lowpass_mode": "max", "lowpass_var_px2": 1.0}, "default": {}})
     ideal = psnr_db(gaussian_filtered_image(sc, 1.0), reference_image(sc))
     assert r["ewa"] >= 18.2                                   # [18.41]
     assert r["ewa"] >= r["none"] + 3.0                        # [+3.22] the issue's 3 dB
@@ -263,6 +266,8 @@ def test_ewa_antialiases_a_grazing_checkerboard():
     assert r["ewa"] >= ideal + 1.2                            # [16.97]
     assert r["max"] >= r["ewa"] + 0.5                         # [19.14]
     assert r["soft"] >= 23.3 and r["box"] >= 24.3             # [23.59, 24.59]
+    # issue 14 item 5: the measured default (max rule, λ = 0.15 px²) reaches 25 dB here
+    assert r["default"] >= 25.5 and r["default"] >= r["none"] + 3.0   # [26.34, +11.2]
 
 
 def test_ewa_close_up_of_a_checkerboard():
@@ -270,6 +275,8 @@ def test_ewa_close_up_of_a_checkerboard():
     from benchmarks.bench_ewa_quality import Scene, measure
 
     sc = Scene(size=128, square=0.2, spacing=0.02, pitch=30, fov=10)
-    r = measure(sc, {"ewa": {}, "none": {"lowpass_var_px2": 0.0}, "basic": {"quality": "basic"}})
+    r = measure(sc, {"ewa": {"lowpass_mode": "convolve", "lowpass_var_px2": 1.0}, "default": {},
+                     "none": {"lowpass_var_px2": 0.0}, "basic": {"quality": "basic"}})
     assert r["ewa"] >= 20.3 and r["ewa"] >= r["basic"] + 7    # [20.54, 13.07]
     assert abs(r["ewa"] - r["none"]) < 0.3                    # [20.68]
+    assert r["default"] >= r["none"] - 0.5                    # [20.68] magnified: no loss

@@ -16,7 +16,8 @@ import numpy as np
 from ...drawables import Surfels
 from ..camera import Camera
 from ..framebuffer import Framebuffer
-from ..splat import EDGE_SLOPE, KERNEL_SIGMA_REL, VIEW_WEIGHT_POWER, SplatStats
+from ..splat import (DEFAULT_LOWPASS_MODE, DEFAULT_LOWPASS_VAR_PX2, EDGE_SLOPE, KERNEL_SIGMA_REL,
+                     VIEW_WEIGHT_POWER, SplatStats)
 
 
 def _camera_rays(camera: Camera, xs: np.ndarray, ys: np.ndarray):
@@ -162,10 +163,10 @@ def _ewa_fragments(terms: dict, camera: Camera, sigma_rel: float):
 
 
 def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
-                    quality: str = "ewa", lowpass_var_px2: float = 1.0,
+                    quality: str = "ewa", lowpass_var_px2: float = DEFAULT_LOWPASS_VAR_PX2,
                     two_sided: bool = False, depth_tolerance: float = 1.0,
                     shade: Callable | None = None,
-                    kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = "convolve",
+                    kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = DEFAULT_LOWPASS_MODE,
                     weight_out: np.ndarray | None = None, view_weight: float = VIEW_WEIGHT_POWER,
                     edge_alpha: bool = True) -> SplatStats:
     """Slow twin of :func:`pyafx.render.splat.splat`; same arguments and result.

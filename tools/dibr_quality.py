@@ -126,12 +126,39 @@ def sources(work: Path, only=None) -> dict:
     return {k: v for k, v in out.items() if only is None or k in only}
 
 
-def measure(scene, dibr, cams, ss: int = 4):
-    rows, worst = [], None
+#: Variance (px², at the view's resolution) of the Gaussian that bounds a Gaussian
+#: reconstruction at 1:1 sampling: the kernel's own σ = ½ of a one-pixel cutoff radius
+#: (0.25 px²), which the default low-pass (max rule, 0.15 px²) does not widen.
+BOUND_VAR_PX2 = 0.25
+
+
+def references(scene, cams, ss: int = 4):
+    """Per camera: the 4× supersampled mesh image (box filtered) and the same image
+    filtered by the Gaussian of :data:`BOUND_VAR_PX2` first (docs/ewa-quality.md's
+    "ideal G": the best any Gaussian reconstruction at 1:1 sampling can score)."""
+    from scipy.ndimage import gaussian_filter
+
+    from pyafx.render.raster import downsample_box
+
+    out = []
     for cam in cams:
-        ref = pyafx.render(scene, camera=cam, supersample=ss, background=BG)
+        hi = np.asarray(pyafx.render(scene, camera=cam.with_size(cam.width_px * ss, cam.height_px * ss),
+                                     background=BG), np.float64)
+        pre = hi.copy()
+        pre[..., :3] *= pre[..., 3:4]
+        sig = np.sqrt(BOUND_VAR_PX2) * ss
+        blur = np.stack([gaussian_filter(pre[..., k], sig) for k in range(4)], -1)
+        blur[..., :3] /= np.maximum(blur[..., 3:4], 1e-9)
+        out.append((downsample_box(hi.astype(np.float32), ss), downsample_box(blur.astype(np.float32), ss)))
+    return out
+
+
+def measure(dibr, cams, refs):
+    rows, worst = [], None
+    for cam, (ref, bound) in zip(cams, refs):
         img = pyafx.render(dibr, camera=cam, background=BG)
         m = compare(ref, img)
+        m["bound"] = compare(ref, bound)["psnr"]
         rows.append(m)
         if worst is None or m["psnr"] < worst[0]["psnr"]:
             worst = (m, ref, img)
@@ -159,12 +186,13 @@ def main(argv=None) -> int:
         lo, hi = _bounds(np.concatenate([m.positions for m in _scene_meshes(scene, 0.0)]))
         for res in a.res:
             cams = novel_cameras(lo, hi, a.views, res)
+            refs = references(scene, cams)
             for layout in a.layouts:
                 t0 = time.perf_counter()
                 dibr = pyafx.dibr.make(scene, work / f"{name}_{layout}_{res}", layout=layout,
                                        resolution=res)
                 t_make = time.perf_counter() - t0
-                rows, (wm, ref, img) = measure(scene, dibr, cams)
+                rows, (wm, ref, img) = measure(dibr, cams, refs)
                 iou = [r["iou"] for r in rows]
                 ps = [r["psnr"] for r in rows]
                 holes = [r["holes"] for r in rows]
@@ -175,11 +203,13 @@ def main(argv=None) -> int:
                 row = dict(name=name, what=what, layout=layout, res=res, iou_mean=np.mean(iou),
                            iou_min=np.min(iou), psnr_mean=np.mean(ps), psnr_min=np.min(ps),
                            holes_max=int(np.max(holes)), holes_sum=int(np.sum(holes)), pic=pic,
+                           bound=float(np.mean([r["bound"] for r in rows])),
                            t_make=t_make)
                 table.append(row)
                 print(f"{name:20s} {layout:6s} {res:4d}  IoU {row['iou_mean']:.4f} (min {row['iou_min']:.4f})"
                       f"  PSNR {row['psnr_mean']:.2f} (min {row['psnr_min']:.2f})  holes max {row['holes_max']}"
-                      f"  make {t_make:.2f}s", flush=True)
+                      f"  bound {row['bound']:.2f}  make {t_make:.2f}s", flush=True)
+                write_doc(docs / "dibr-quality.md", table, a.views)   # partial results as they come
     write_doc(docs / "dibr-quality.md", table, a.views)
     return 0
 
@@ -193,14 +223,17 @@ def write_doc(path: Path, table: list[dict], n_views: int) -> None:
         f"with default settings from {n_views} novel views at the layout's resolution, and compared",
         "with the mesh rendered by the same camera, supersampled 4×. PSNR is over the union of",
         "the two silhouettes; holes are background pixels inside the mesh silhouette eroded by",
-        "1 px (worst view). Pictures: mesh | DIBR | 4× error, worst view of each row.",
+        "1 px (worst view). *Gaussian bound*: the mesh image filtered by a Gaussian of",
+        "variance 0.25 px² (a Gaussian reconstruction's own blur at 1:1 sampling) against the",
+        "same reference — what any EWA renderer can at best score (docs/ewa-quality.md).",
+        "Pictures: mesh | DIBR | 4× error, worst view of each row.",
         "",
-        "| object | colouring | layout | res | IoU mean (min) | PSNR dB mean (min) | holes (worst view) | make s | picture |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| object | colouring | layout | res | IoU mean (min) | PSNR dB mean (min) | Gaussian bound dB | holes (worst view) | make s | picture |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in table:
         lines.append(f"| {r['name']} | {r['what']} | {r['layout']} | {r['res']}² | {r['iou_mean']:.4f} "
-                     f"({r['iou_min']:.4f}) | {r['psnr_mean']:.2f} ({r['psnr_min']:.2f}) | "
+                     f"({r['iou_min']:.4f}) | {r['psnr_mean']:.2f} ({r['psnr_min']:.2f}) | {r['bound']:.2f} | "
                      f"{r['holes_max']} | {r['t_make']:.1f} | [png]({r['pic']}) |")
     lines.append("")
     path.write_text("\n".join(lines) + "\n")

@@ -131,15 +131,18 @@ def detect_lattice(points: np.ndarray, tol_rel: float = 1e-3) -> tuple[np.ndarra
     """The pixel lattice ``origin + (k + ½)·h`` that a decoded DIBR object's samples lie
     on (two of three coordinates of every box-view sample), or None.
 
-    A lattice is accepted when one spacing ``h`` (the commonest gap between distinct
-    coordinate values) puts at least half of the points on it on every axis.
+    A lattice is accepted when one spacing ``h`` (the commonest gap between coordinate
+    values that at least three points share) puts at least half of the points on it on
+    every axis.
     """
     p = np.asarray(points, np.float64)
     if len(p) < 16:
         return None
     hs, phases = [], []
     for a in range(3):
-        u = np.unique(p[:, a].astype(np.float32)).astype(np.float64)
+        u, mult = np.unique(p[:, a].astype(np.float32), return_counts=True)
+        # lattice values are shared by a whole image column; depths rarely repeat
+        u = u[mult >= 3].astype(np.float64)
         if len(u) < 3:
             return None
         ext = float(u[-1] - u[0])
@@ -238,7 +241,7 @@ def _parse_layout(layout: str) -> tuple[str, object]:
 # ------------------------------------------------------------------ make
 def make(source, folder: Path | str | None = None, *, name: str | None = None, layout: str = "box",
          resolution: int | None = None, depth_bits: int = 16,
-         maps=("color", "depth", "normal"), layers: int = 8, time_s: float = 0.0,
+         maps=("color", "depth", "normal"), layers: int | None = None, time_s: float = 0.0,
          lighting: str | None = None, prefix: str | None = None) -> Scene:
     """Encode a mesh, scene or point cloud as a DIBR object.
 
@@ -261,8 +264,9 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         8 or 16 for SimpleTextureV2 depth images; 2..31 for PointTextureV2.
     maps : iterable of {"color", "depth", "normal", "splat"}
         SimpleTextureV2 maps to write.
-    layers : int
-        Most surfaces kept per ray (point layouts).
+    layers : int, optional
+        Most surfaces kept per ray (point layouts): default 8 for meshes, every point
+        for point clouds.
     lighting : {"lit", "unlit"}, optional
         Override the colour-and-light rule (default: lit when the source is lit).
     prefix : str, optional
@@ -331,7 +335,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         _check_bits(kind, depth_bits)
         if kind == "point":
             nodes = encode_mesh_layers(meshes, res, depth_bits=depth_bits, axes=arg,
-                                       max_layers=layers, def_prefix=name, time_s=time_s)
+                                       max_layers=layers or 8, def_prefix=name, time_s=time_s)
         else:
             lo, hi = _bounds(np.concatenate([m.positions for m in meshes]))
             cams = (box_cameras(lo, hi, res, depth_bits) if kind == "box"

@@ -52,12 +52,17 @@ def fibonacci_dirs(n: int) -> np.ndarray:
 
 def novel_cameras(lo, hi, n: int, size: int, fov_rad: float = 0.6) -> list[Camera]:
     """Cameras on a sphere around the box, looking at its centre, framing its bounding sphere."""
+    return [camera_towards(d, lo, hi, size, fov_rad) for d in fibonacci_dirs(n)]
+
+
+def camera_towards(direction, lo, hi, size: int, fov_rad: float = 0.6) -> Camera:
+    """A camera on the ray from the box's centre along ``direction``, looking back at it."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     c = (lo + hi) / 2
     radius = np.linalg.norm(hi - lo) / 2
     dist = radius / np.sin(fov_rad / 2) * 1.05
     cams = []
-    for d in fibonacci_dirs(n):
+    for d in [np.asarray(direction, float) / np.linalg.norm(direction)]:
         eye = c + dist * d
         f = -d
         up = np.array([0.0, 1, 0]) if abs(f[1]) < 0.95 else np.array([1.0, 0, 0])
@@ -67,7 +72,7 @@ def novel_cameras(lo, hi, n: int, size: int, fov_rad: float = 0.6) -> list[Camer
         cams.append(Camera(position=tuple(eye), orientation=tuple(rotation_from_matrix(R)),
                            fov_rad=fov_rad, width_px=size, height_px=size,
                            near=max(dist - 2 * radius, 1e-3), far=dist + 2 * radius))
-    return cams
+    return cams[0]
 
 
 def erode(mask: np.ndarray, r: int = 1) -> np.ndarray:

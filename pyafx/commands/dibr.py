@@ -62,14 +62,14 @@ def register(main: click.Group) -> None:
                   help="Depth bits: 8 or 16 for depth images, up to 32 for PointTextureV2.")
     @click.option("--maps", default="color,depth,normal", show_default=True,
                   help="SimpleTextureV2 maps: any of color, depth, normal, splat.")
-    @click.option("--layers", default=8, show_default=True, type=click.IntRange(1, 1024),
-                  help="Most surfaces kept per ray (point layouts).")
+    @click.option("--layers", default=None, type=click.IntRange(1, 1024),
+                  help="Most surfaces kept per ray (point layouts) [meshes: 8; point clouds: all].")
     @click.option("--lighting", type=click.Choice(["lit", "unlit"]), default=None,
                   help="Store albedo to be lit, or final colour drawn unlit [as the source].")
     @time_option(0.0, "Scene time in seconds (animated sources).")
     @allow_outside_option
     def make(source: str, output: str, layout: str, resolution: int | None, depth_bits: int,
-             maps: str, layers: int, lighting: str | None, time_s: float,
+             maps: str, layers: int | None, lighting: str | None, time_s: float,
              allow_outside: bool) -> None:
         """Encode SOURCE (a scene pyafx reads, or a point-cloud PLY) as DepthImageV2 objects."""
         import shutil

@@ -1,0 +1,69 @@
+"""Gallery panel: a Khronos glTF model made into DIBR (``pyafx.dibr.make``) beside its mesh.
+
+Kept apart from :mod:`pyafx.commands.gallery` so the gallery can call it (or not)
+without either module knowing the other's internals::
+
+    from pyafx.commands.gallery_dibr import dibr_made_panel
+    label, path = dibr_made_panel(out_dir)      # None when no model file is found
+
+``tools/dibr_gallery.py`` writes ``docs/images/gallery_dibr_made_khronos.png`` with it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+#: Where the model is looked for, in order (repository test data, then the shared set).
+_REPO = Path(__file__).resolve().parents[2]
+MODEL_CANDIDATES = (
+    _REPO / "tests" / "data" / "gltf-morph" / "AnimatedMorphSphere" / "glTF" / "AnimatedMorphSphere.gltf",
+    _REPO.parent / "shared" / "testdata" / "gltf-morph" / "AnimatedMorphSphere" / "glTF"
+    / "AnimatedMorphSphere.gltf",
+)
+
+
+def find_model() -> Path | None:
+    """The first existing :data:`MODEL_CANDIDATES` entry, or None."""
+    return next((p for p in MODEL_CANDIDATES if p.is_file()), None)
+
+
+def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float = 0.5,
+                    size_px: int = 320, resolution: int = 256,
+                    name: str = "gallery_dibr_made_khronos.png") -> tuple[str, Path] | None:
+    """Render ``model`` at ``time_s`` as a mesh and as its made BoxTexture and point
+    DIBR versions (mesh | box | point, default render settings), into ``out_dir/name``.
+
+    Returns (label, path), or None when no model file exists.
+    """
+    import warnings
+
+    import pyafx
+    from pyafx.authoring import _bounds, _scene_meshes
+
+    from .gallery import _opaque, look_at, side_by_side
+
+    model = model or find_model()
+    if model is None:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")       # glTF TANGENT has no VRML field: dropped
+        scene = pyafx.load(model)
+    out_dir = Path(out_dir)
+    work = out_dir / "dibr_made_khronos"
+    box = pyafx.dibr.make(scene, work / "box", layout="box", resolution=resolution, time_s=time_s)
+    pt = pyafx.dibr.make(scene, work / "point", layout="point", resolution=resolution, time_s=time_s)
+    lo, hi = _bounds(np.concatenate([m.positions for m in _scene_meshes(scene, time_s)]))
+    c = (lo + hi) / 2
+    r = float(np.linalg.norm(hi - lo)) / 2
+    cam = look_at(c + r * np.array([1.6, 1.1, 2.4]), c, 0.6, (size_px, size_px))
+    imgs = [pyafx.render(scene, camera=cam, time_s=time_s, supersample=2),
+            pyafx.render(box, camera=cam), pyafx.render(pt, camera=cam)]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    from pyafx.render.scene import save_png
+
+    path = out_dir / name
+    save_png(path, _opaque(side_by_side(imgs)))
+    return (f"{model.stem} (Khronos glTF) at t = {time_s:g} s: mesh | made BoxTexture "
+            f"{resolution}² | made PointTexture (pyafx dibr make)", path)

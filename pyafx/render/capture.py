@@ -71,6 +71,23 @@ class Capture:
                 nrm.reshape(height_px, width_px, 3))
 
 
+def _albedo_mesh(mesh: TriangleMesh) -> TriangleMesh:
+    """The mesh drawn unlit with its diffuse colour: the Material removed, its diffuse
+    colour and transparency kept as the base colour (textures then replace or modulate
+    it exactly as when lit)."""
+    mat = mesh.material
+    if mat is None:
+        return mesh
+    colors = mesh.colors
+    if colors is None:
+        colors = np.broadcast_to(np.array([*mat.diffuse, 1.0 - mat.transparency], np.float32),
+                                 (len(mesh.positions), 4))
+    else:
+        colors = colors.copy()
+        colors[:, 3] *= 1.0 - mat.transparency
+    return replace(mesh, material=None, colors=colors)
+
+
 def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: float,
              towards_camera: bool = True) -> Capture:
     """Position, distance, albedo and normal of fragments (mesh, triangle, barycentrics)."""
@@ -97,8 +114,7 @@ def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: f
         if towards_camera and not mesh.solid:          # two-sided: the side the camera sees
             n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)
         normal[sel] = n
-        color[sel] = shade_fragments(replace(mesh, material=None), t, b, None, camera, (),
-                                     time_s=time_s)
+        color[sel] = shade_fragments(_albedo_mesh(mesh), t, b, None, camera, (), time_s=time_s)
     dist = (points - np.asarray(camera.position, np.float64)) @ fwd
     return Capture(pixel, dist, points, color, normal, layer)
 

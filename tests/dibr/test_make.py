@@ -201,6 +201,15 @@ def test_lit_source_is_made_lit_and_renders_like_the_mesh(tmp_path):
     assert lit["psnr"] >= 26 and lit["psnr"] >= unlit["psnr"] + 6, (lit, unlit)
 
 
+def test_lit_material_colour_is_the_stored_albedo(tmp_path):
+    scene = pyafx.loads('#VRML V2.0 utf8\nDEF B Shape { appearance Appearance { material Material '
+                        '{ diffuseColor 0.2 0.6 0.3 } } geometry Box { } }')
+    made = pyafx.dibr.make(scene, tmp_path, resolution=32)
+    assert lighting_of(made.roots) == LIT
+    s = pyafx.dibr.decode(made)
+    assert np.abs(s.colors - [0.2, 0.6, 0.3, 1.0]).max() <= 0.5 / 255 + 1e-6
+
+
 def test_orbit_layout_writes_perspective_views(tmp_path):
     made = pyafx.dibr.make(ms.sphere(64, 32), tmp_path, layout="orbit:3", resolution=32,
                            depth_bits=8, maps=("color", "depth", "splat"))

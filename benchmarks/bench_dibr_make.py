@@ -9,8 +9,8 @@
   colours, with normals given and with normals estimated (cKDTree). Baseline: one
   ``np.lexsort`` of the same number of keys (the sort the layout cannot avoid).
 * **EWA frame with view weighting**: the scene of ``bench_splat`` rendered with the
-  defaults (view weight q², coverage alpha) and with both off (the blending of before
-  issue 14), same run, best of N.
+  defaults (view weight q², coverage alpha) and with both off, with the new and with
+  the earlier low-pass, interleaved in one run, best of N.
 
 Run: ``python -m benchmarks.bench_dibr_make [--triangles 1000000] [--points 1000000]``
 """
@@ -110,17 +110,31 @@ def bench_ewa(repeat: int) -> None:
     from pyafx.render.splat import splat
 
     surfels, cam = make_scene(1000, 1024)
-
-    def frame(**kw):
-        return lambda: splat(surfels, cam, Framebuffer.create(1024, 1024), **kw)
-
-    t_off = best_of(frame(view_weight=0.0, edge_alpha=False), repeat)
-    t_on = best_of(frame(), repeat)
-    t_off2 = best_of(frame(view_weight=0.0, edge_alpha=False), repeat)
-    base = min(t_off, t_off2)
-    print(f"EWA frame (bench_splat scene, 1M surfels, 1024²): {t_on * 1e3:.1f} ms with view "
-          f"weighting + coverage alpha, {base * 1e3:.1f} ms without; ratio {t_on / base:.3f} "
-          f"(target <= 1.10)")
+    configs = {
+        "defaults (view weight q², coverage alpha, max rule 0.15 px²)": {},
+        "same low-pass, view weighting and coverage off": dict(view_weight=0.0, edge_alpha=False),
+        "earlier default blending (convolve 1 px², no view weight, no coverage)":
+            dict(view_weight=0.0, edge_alpha=False, lowpass_mode="convolve", lowpass_var_px2=1.0),
+        "earlier low-pass with view weighting + coverage": dict(lowpass_mode="convolve",
+                                                                lowpass_var_px2=1.0),
+    }
+    times = {k: [] for k in configs}
+    for kw in configs.values():                      # warm-up
+        splat(surfels, cam, Framebuffer.create(1024, 1024), **kw)
+    for _ in range(repeat):                          # interleaved: the load drifts
+        for name, kw in configs.items():
+            fb = Framebuffer.create(1024, 1024)
+            t0 = time.perf_counter()
+            splat(surfels, cam, fb, **kw)
+            times[name].append(time.perf_counter() - t0)
+    best = {k: min(v) for k, v in times.items()}
+    names = list(configs)
+    print("EWA frame, bench_splat scene (1M surfels, 1024²), best of", repeat)
+    for k in names:
+        print(f"  {best[k] * 1e3:8.1f} ms  {k}")
+    print(f"  view weighting + coverage cost: {best[names[0]] / best[names[1]]:.3f}x with the new "
+          f"low-pass, {best[names[3]] / best[names[2]]:.3f}x with the earlier one (target <= 1.10); "
+          f"the new default frame vs the earlier default: {best[names[0]] / best[names[2]]:.3f}x")
 
 
 def main(argv=None) -> None:

@@ -71,21 +71,34 @@ class Capture:
                 nrm.reshape(height_px, width_px, 3))
 
 
-def _albedo_mesh(mesh: TriangleMesh) -> TriangleMesh:
-    """The mesh drawn unlit with its diffuse colour: the Material removed, its diffuse
-    colour and transparency kept as the base colour (textures then replace or modulate
-    it exactly as when lit)."""
+def _albedo(mesh: TriangleMesh, t, b, camera: Camera, time_s: float) -> np.ndarray:
+    """RGBA of fragments drawn unlit with the mesh's diffuse colour: the Material is
+    removed and its diffuse colour (and transparency) kept as the base colour, which
+    textures then replace or modulate exactly as when lit."""
+    from .multitexture import as_spec
+
     mat = mesh.material
     if mat is None:
-        return mesh
-    colors = mesh.colors
-    if colors is None:
-        colors = np.broadcast_to(np.array([*mat.diffuse, 1.0 - mat.transparency], np.float32),
-                                 (len(mesh.positions), 4))
-    else:
-        colors = colors.copy()
-        colors[:, 3] *= 1.0 - mat.transparency
-    return replace(mesh, material=None, colors=colors)
+        return shade_fragments(mesh, t, b, None, camera, (), time_s=time_s)
+    spec = as_spec(mesh.textures)
+    single = spec is None or spec.vrml97
+    if mesh.colors is None and single:
+        # white base, tinted afterwards: no per-corner colour array for the whole mesh
+        rgba = shade_fragments(replace(mesh, material=None), t, b, None, camera, (), time_s=time_s)
+        from .mesh_draw import _stage_texture
+
+        # as shade_fragments reads VRML97 Table 4.5: a missing texture counts as RGBA
+        tex = _stage_texture(spec.stages[0], time_s) if spec is not None else None
+        n_comp = 0 if spec is None else (4 if tex is None else tex.n_components)
+        if n_comp < 3:                       # no texture, or a grey one: modulates diffuse
+            rgba[:, :3] *= np.asarray(mat.diffuse, np.float32)
+        if n_comp not in (2, 4):             # the texture has no alpha: the Material's
+            rgba[:, 3] *= 1.0 - mat.transparency
+        return rgba
+    colors = (np.broadcast_to(np.array([*mat.diffuse, 1.0 - mat.transparency], np.float32),
+                              (len(mesh.positions), 4)) if mesh.colors is None else mesh.colors)
+    return shade_fragments(replace(mesh, material=None, colors=colors), t, b, None, camera, (),
+                           time_s=time_s)
 
 
 def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: float,
@@ -102,8 +115,10 @@ def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: f
             continue
         t, b = tri[sel], bary[sel]
         b0 = 1.0 - b[:, 0].astype(np.float64) - b[:, 1]
-        P = mesh.positions.astype(np.float64)
-        points[sel] = (b0[:, None] * P[3 * t] + b[:, :1] * P[3 * t + 1] + b[:, 1:] * P[3 * t + 2])
+        P = mesh.positions                 # gather float32 corners, then widen only those
+        points[sel] = (b0[:, None] * P[3 * t].astype(np.float64)
+                       + b[:, :1] * P[3 * t + 1].astype(np.float64)
+                       + b[:, 1:] * P[3 * t + 2].astype(np.float64))
         nsrc = mesh.normals if mesh.normals is not None else face_normals(mesh.positions)
         n = interpolate(nsrc, t, b).astype(np.float64)
         n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
@@ -114,7 +129,7 @@ def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: f
         if towards_camera and not mesh.solid:          # two-sided: the side the camera sees
             n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)
         normal[sel] = n
-        color[sel] = shade_fragments(_albedo_mesh(mesh), t, b, None, camera, (), time_s=time_s)
+        color[sel] = _albedo(mesh, t, b, camera, time_s)
     dist = (points - np.asarray(camera.position, np.float64)) @ fwd
     return Capture(pixel, dist, points, color, normal, layer)
 

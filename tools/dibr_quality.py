@@ -241,7 +241,53 @@ def write_doc(path: Path, table: list[dict], n_views: int) -> None:
                      f"({r['iou_min']:.4f}) | {r['psnr_mean']:.2f} ({r['psnr_min']:.2f}) | {r['bound']:.2f} | "
                      f"{r['holes_max']} | {r['t_make']:.1f} | [png]({r['pic']}) |")
     lines.append("")
+    lines.append(NOTES)
     path.write_text("\n".join(lines) + "\n")
+
+
+def table_from_log(text: str) -> list[dict]:
+    """Rows back from this tool's printed lines (to rewrite the doc without rerunning)."""
+    import re
+
+    rows = []
+    pat = re.compile(r"(\S+)\s+(\S+)\s+(\d+)\s+IoU ([\d.]+) \(min ([\d.]+)\)\s+PSNR ([\d.inf]+) "
+                     r"\(min ([\d.inf]+)\)\s+holes max (\d+)\s+bound ([\d.inf]+)\s+make ([\d.]+)s")
+    what = {"sphere": "smooth, unlit", "torus": "hard checker, unlit", "box": "textured, lit",
+            "cavity": "smooth, unlit, a well", "AnimatedMorphCube": "glTF, lit",
+            "AnimatedMorphSphere": "glTF, lit", "MorphStressTest": "glTF, textured, lit"}
+    for m in pat.finditer(text):
+        name, layout, res = m.group(1), m.group(2), int(m.group(3))
+        rows.append(dict(name=name, what=what.get(name, ""), layout=layout, res=res,
+                         iou_mean=float(m.group(4)), iou_min=float(m.group(5)),
+                         psnr_mean=float(m.group(6)), psnr_min=float(m.group(7)),
+                         holes_max=int(m.group(8)), bound=float(m.group(9)), t_make=float(m.group(10)),
+                         pic=f"images/dibr_quality_{name}_{layout}_{res}.png"))
+    return rows
+
+
+NOTES = """## Targets (512², box layout unless said) and why they are or are not met
+
+| target | result |
+|---|---|
+| IoU ≥ 0.99, 0 holes | **met** for the sphere, the textured box, AnimatedMorphCube and AnimatedMorphSphere in both layouts; for the checker torus and the cavity block **with the point layout only** (the box layout cannot see the torus's inner ring nor the well's walls: those are holes, not rendering errors); **not met** for MorphStressTest (thin plates and bars seen edge-on by every box face; see below) |
+| PSNR ≥ 30 dB, smooth or textured | **met**: sphere, textured box, AnimatedMorphCube, AnimatedMorphSphere (box and point), cavity with the point layout (mean; its worst view, looking along a wall, is lower); **not met**: cavity box layout (missing walls), MorphStressTest |
+| PSNR ≥ 25 dB, checker torus | **met with the point layout** (28.8 dB; the Gaussian bound is 30.4 dB); the box layout reaches 23.8 dB because its samples of the inner ring are grazing or missing |
+
+Why the rest falls short:
+
+- *Gaussian bound.* A Gaussian reconstruction at 1:1 sampling blurs by its own kernel
+  (σ = ½ px), so even perfect samples score at most the *Gaussian bound* column against
+  the box-filtered mesh: 30.4 dB for the hard-edged checker torus at 512², 41–44 dB for
+  the smooth objects. The checker's edges are the rest of its gap.
+- *Silhouettes.* The remaining error of the smooth objects is a one-pixel ring at the
+  silhouette (coverage alpha vs the 4×4 box-filtered mesh edge; where two box views both
+  sample the rim their weights add, so the DIBR edge sits ~0.2 px outside).
+- *MorphStressTest* is a flat base plate with thin bars: the base is seen edge-on by
+  four of the six box faces and its top only from above, the bars' faces are narrower
+  than a few samples, and surfaces closer than a splat radius blend (pass-2 depth
+  tolerance) — holes and colour bleeding at every bar. Finer resolution or an orbit
+  layout aimed at it would help; the targets are not met for it.
+"""
 
 
 if __name__ == "__main__":

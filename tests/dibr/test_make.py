@@ -280,3 +280,12 @@ def test_cli_refuses_bad_arguments_in_one_line(tmp_path):
     r = _cli("dibr", "make", src, "-o", "x.wrl", cwd=tmp_path)
     assert r.returncode != 0 and ".bt" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["src.bt"]
+
+
+def test_render_lowpass_option(tmp_path):
+    src = tmp_path / "s.bt"
+    pyafx.dump(pyafx.dibr.make(ms.sphere(32, 16), tmp_path, resolution=32), src)
+    ok = _cli("render", src, "-o", "a.png", "--size", "32x32", "--lowpass", "convolve:1", cwd=tmp_path)
+    assert ok.returncode == 0, ok.stderr
+    bad = _cli("render", src, "-o", "b.png", "--lowpass", "gauss", cwd=tmp_path)
+    assert bad.returncode != 0 and "--lowpass" in bad.stderr and "Traceback" not in bad.stderr

@@ -49,19 +49,26 @@ def load(path: Path | str, format: str | None = None, *, allow_outside: bool = F
     return registry.reader(fmt, path).load(path, format=fmt, allow_outside=allow_outside, **options)
 
 
-def dumps(scene: Scene, format: str | None = None):
+#: Formats written in MPEG-4 form (:mod:`.mpeg4_export`), which take ``lossy``.
+MPEG4_FORMATS = ("bt", "xmt")
+
+
+def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False):
     """Scene → text (bytes for binary formats) in ``format`` (default: the format it was
-    read from, else BT)."""
+    read from, else BT). ``'bt'``/``'xmt'`` refuse parts with no MPEG-4 form unless
+    ``lossy`` (then they are dropped with warnings)."""
     fmt = format or scene.format or "bt"
-    return registry.writer(fmt).dumps(scene, format=fmt)
+    extra = {"lossy": lossy} if fmt in MPEG4_FORMATS else {}
+    return registry.writer(fmt).dumps(scene, format=fmt, **extra)
 
 
 def dump(scene: Scene, path: Path | str, format: str | None = None, *,
-         allow_outside: bool = False) -> None:
+         allow_outside: bool = False, lossy: bool = False) -> None:
     """Write a scene to ``path`` atomically (temporary file, then rename).
 
     ``allow_outside`` matters only to writers that read the scene's files (``.ply``
     decodes the DIBR images).
     """
     fmt = format or format_from_path(path)
-    registry.writer(fmt, path).dump(scene, path, format=fmt, allow_outside=allow_outside)
+    extra = {"lossy": lossy} if fmt in MPEG4_FORMATS else {}
+    registry.writer(fmt, path).dump(scene, path, format=fmt, allow_outside=allow_outside, **extra)

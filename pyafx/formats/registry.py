@@ -11,7 +11,7 @@ Modules are imported only when used; importing one registers nothing.
 Examples
 --------
 >>> codec_for_path("a.x3dv").name, codec_for_path("b.glb").writer
-('x3d', 'gltf')
+('x3d', 'gltf_write')
 >>> [c.name for c in CODECS if c.reader is None]
 ['ply']
 """
@@ -45,8 +45,10 @@ CODECS: tuple[Codec, ...] = (
     Codec("bt", (".bt",), "vrml", "vrml_write", text=True),
     Codec("vrml", (".wrl", ".vrml"), "vrml", "vrml_write", text=True),
     Codec("x3d", (".x3dv",), "vrml", "vrml_write", text=True),
-    Codec("gltf", (".gltf",), "gltf", "gltf"),
-    Codec("glb", (".glb",), "gltf", "gltf"),
+    Codec("gltf", (".gltf",), "gltf_read", "gltf_write"),
+    Codec("glb", (".glb",), "gltf_read", "gltf_write"),
+    Codec("xmt", (".xmt",), "xmt", "xmt", text=True),
+    Codec("x3d-xml", (".x3d",), "x3d_xml", "x3d_xml", text=True),
     Codec("ply", (".ply",), None, "ply"),
 )
 

@@ -31,6 +31,8 @@ def test_loads_validates_and_round_trips(path: Path):
     for fmt in ("bt", "vrml", "x3d"):
         if scene.commands and fmt != "bt":
             continue
+        if fmt == "bt" and path.suffix == ".x3dv":
+            continue  # X3D → MPEG-4 conversions change the scene: tests/formats/test_mpeg4_export.py
         again = pyafx.loads(pyafx.dumps(scene, fmt), fmt, filename=str(path))
         assert again == scene, fmt
 
@@ -78,7 +80,7 @@ def test_proto_instances_are_expanded():
     texts = [n for n in s.nodes() if n.type_name == "Text"]
     assert len(texts) == 4
     assert texts[0].string[0] == "BLENDDIFFUSEALPHA"
-    assert any("Text nodes are accepted and ignored" in w for w in s.warnings)
+    assert not any("Text nodes are accepted and ignored" in w for w in s.warnings)   # Text is drawn
 
 
 def test_shared_nodes_stay_shared():

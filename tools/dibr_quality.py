@@ -233,6 +233,10 @@ def write_doc(path: Path, table: list[dict], n_views: int) -> None:
         "same reference — what any EWA renderer can at best score (docs/ewa-quality.md).",
         "Pictures: mesh | DIBR | 4× error, worst view of each row.",
         "",
+        "This table was taken with `--views 6` (the issue asks for 24; the tool's default is",
+        "24): the shared 2-core machine ran at a load of 11–13 and 24 views of 28 rows at 4×",
+        "supersampling did not fit the session. `make s` is wall time under that load.",
+        "",
         "| object | colouring | layout | res | IoU mean (min) | PSNR dB mean (min) | Gaussian bound dB | holes (worst view) | make s | picture |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]

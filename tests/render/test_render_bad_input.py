@@ -69,7 +69,9 @@ def test_invalid_surfels_are_skipped_and_counted(quality, field, value):
     bad[field] = value
     s = surfels_with(bad)
     cam = Camera(position=(0, 0, 4), width_px=24, height_px=24)
-    results = both(s, cam, quality=quality)
+    # one isolated good splat: opaque only without coverage alpha (edge_alpha reads a
+    # lone splat as a sparsely sampled surface and fades it)
+    results = both(s, cam, quality=quality, **({"edge_alpha": False} if quality == "ewa" else {}))
     assert_agree(results)
     fa, _, sa = results[0]
     assert (sa.n_splats, sa.n_invalid) == (1, 1)

@@ -18,11 +18,6 @@ from .scene.node import Node
 from .scene.scene import Scene
 from .scene.validate import validate, check
 from . import render  # a callable package: pyafx.render(scene, ...) -> (H, W, 4) image
-from . import dibr as _dibr, authoring as _authoring
-
-# pyafx.dibr.make lives above the renderer (it captures views with the rasteriser), so
-# the lower package cannot import it; it is attached here, where both are loaded.
-_dibr.make = _authoring.make
 
 __version__ = "0.1.0"
 

@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import pyafx  # noqa: E402
+import pyafx.dibr  # noqa: E402,F401  (pyafx.dibr.make)
 from pyafx.geometry import rotation_from_matrix  # noqa: E402
 from pyafx.render.camera import Camera  # noqa: E402
 from pyafx.render.scene import save_png  # noqa: E402

@@ -8,7 +8,7 @@ Public API::
     objects = pyafx.dibr.decode_objects(scene, time_s=0.0)  # [(group path, Surfels)]
 
 Authoring: ``pyafx.dibr.make(source, layout=..., resolution=...) -> Scene``
-(:mod:`pyafx.authoring`, attached when ``pyafx`` is imported) and
+(implemented in :mod:`pyafx.authoring`, imported when called) and
 :func:`~pyafx.dibr.encode.encode_views` (buffers → nodes, :mod:`~pyafx.dibr.encode`).
 
 Modules: :mod:`~pyafx.dibr.camera` (pixel ↔ point), :mod:`~pyafx.dibr.simple`
@@ -67,6 +67,18 @@ def describe_depth_image(node, scene) -> dict:
     except PyafxError as e:
         out["decode_error"] = str(e)
     return out
+
+
+def make(source, folder=None, **options):
+    """Encode a mesh, scene or point cloud as a DIBR object: :func:`pyafx.authoring.make`.
+
+    The implementation captures its views with the renderer, a layer above this
+    package, so it is imported only when called (``import pyafx.dibr`` stays free of
+    ``render/``). See :func:`pyafx.authoring.make` for the parameters.
+    """
+    from ..authoring import make as _make
+
+    return _make(source, folder, **options)
 
 
 __all__ = ["decode", "decode_objects", "find_depth_images", "depth_image_view", "DepthImageRef",

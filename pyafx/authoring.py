@@ -174,15 +174,10 @@ def detect_lattice(points: np.ndarray, tol_rel: float = 1e-3) -> tuple[np.ndarra
 
 # ------------------------------------------------------------------ sources
 def _scene_meshes(scene: Scene, time_s: float) -> list[TriangleMesh]:
-    from .render.scene import _drawables, collect
-    from .scene.timeline import scene_at
+    """The scene's triangle meshes at ``time_s`` (world space), as the renderer prepares them."""
+    from .prepare import prepare
 
-    state = scene_at(scene, float(time_s))
-    found = collect(state, time_s)
-    ctx = dict(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=False,
-               x3d=scene.format == "x3d", texture_cache={})
-    meshes, _, _, _ = _drawables(found, ctx, None)
-    return [m for m in meshes if m.n_triangles]
+    return [m for m in prepare(scene, float(time_s), size=(64, 64)).meshes if m.n_triangles]
 
 
 def _def_name(scene: Scene | None, fallback: str) -> str:

@@ -37,7 +37,7 @@ import pyafx  # noqa: E402
 import pyafx.dibr  # noqa: E402,F401  (pyafx.dibr.make)
 from pyafx.geometry import rotation_from_matrix  # noqa: E402
 from pyafx.render.camera import Camera  # noqa: E402
-from pyafx.render.scene import save_png  # noqa: E402
+from pyafx.render_scene import save_png  # noqa: E402
 
 BG = (0.0, 0.0, 0.0, 0.0)
 

@@ -61,7 +61,7 @@ def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float =
     imgs = [pyafx.render(scene, camera=cam, time_s=time_s, supersample=2),
             pyafx.render(box, camera=cam), pyafx.render(pt, camera=cam)]
     out_dir.mkdir(parents=True, exist_ok=True)
-    from pyafx.render.scene import save_png
+    from pyafx.render_scene import save_png
 
     path = out_dir / name
     save_png(path, _opaque(side_by_side(imgs)))

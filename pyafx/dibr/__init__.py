@@ -8,12 +8,12 @@ Public API::
     objects = pyafx.dibr.decode_objects(scene, time_s=0.0)  # [(group path, Surfels)]
 
 Authoring: ``pyafx.dibr.make(source, layout=..., resolution=...) -> Scene``
-(implemented in :mod:`pyafx.authoring`, imported when called) and
+(implemented in :mod:`pyafx.authoring`, resolved on first use) and
 :func:`~pyafx.dibr.encode.encode_views` (buffers → nodes, :mod:`~pyafx.dibr.encode`).
 
 Modules: :mod:`~pyafx.dibr.camera` (pixel ↔ point), :mod:`~pyafx.dibr.simple`
 and :mod:`~pyafx.dibr.point` (texture nodes → views), :mod:`~pyafx.dibr.samples`
-(the compiled kernel), :mod:`~pyafx.dibr.layout` (PointTextureV2 array layout);
+(the compiled kernel), :mod:`~pyafx.scene.dibr_rules` (PointTextureV2 array layout, shared with validation);
 MovieTexture frames come from :mod:`pyafx.formats.video`.
 
 :func:`describe_depth_image` gives ``pyafx info`` its DepthImageV2 details.
@@ -24,7 +24,7 @@ from __future__ import annotations
 from ..errors import PyafxError
 from .camera import DepthCamera, depth_max, depth_from_dist, dist_from_depth
 from .encode import encode_views, point_texture
-from .decode import DepthImageRef, decode, decode_objects, depth_image_view, find_depth_images
+from .decode import DepthImageRef, decode, decode_objects, depth_image_view, find_depth_images, objects_from_refs
 from .samples import View, build_surfels
 from .simple import TextureLoader
 
@@ -69,16 +69,15 @@ def describe_depth_image(node, scene) -> dict:
     return out
 
 
-def make(source, folder=None, **options):
-    """Encode a mesh, scene or point cloud as a DIBR object: :func:`pyafx.authoring.make`.
+def __getattr__(name: str):
+    # pyafx.dibr.make is implemented in pyafx.authoring, a layer above (it captures views
+    # with the renderer): resolved on first use, so importing pyafx.dibr loads no renderer
+    # (tests/test_layers.py lists this lazy forward in SHIMS).
+    if name == "make":
+        from ..authoring import make
 
-    The implementation captures its views with the renderer, a layer above this
-    package, so it is imported only when called (``import pyafx.dibr`` stays free of
-    ``render/``). See :func:`pyafx.authoring.make` for the parameters.
-    """
-    from ..authoring import make as _make
-
-    return _make(source, folder, **options)
+        return make
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["decode", "decode_objects", "find_depth_images", "depth_image_view", "DepthImageRef",

@@ -10,7 +10,7 @@ is the surface point the DepthImageV2 pixel ray hits):
 * :func:`capture_layers`: *every* surface along each orthographic ray (a layered
   depth image, up to ``max_layers`` per pixel), by an all-fragments scan of the
   triangles (:func:`ortho_fragments`, a compiled kernel; its slow twin is
-  :func:`pyafx.render.reference.capture.ortho_fragments`).
+  :func:`pyafx.reference.capture.ortho_fragments`).
 
 Colour is the mesh's **albedo**: ``shade_fragments`` with the material (and hence
 lighting) removed, i.e. the VRML diffuse colour after texturing. Whether that is

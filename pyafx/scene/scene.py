@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from ..errors import Location
-from .fields import values_equal
+from .fields import bind_commands_equal, values_equal
 from .node import Node, nodes_equal, walk
 
 
@@ -194,3 +194,6 @@ def _command_values_equal(a: Command, b: Command) -> bool:
         except Exception:
             return False
     return va == vb
+
+
+bind_commands_equal(commands_equal)

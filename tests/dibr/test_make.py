@@ -95,7 +95,7 @@ def test_point_texture_layout_is_what_the_decoder_reads():
 
 def test_all_fragment_scan_matches_its_twin():
     from pyafx.render.capture import ortho_fragments
-    from pyafx.render.reference.capture import ortho_fragments as twin
+    from pyafx.reference.capture import ortho_fragments as twin
 
     rng = np.random.default_rng(3)
     tris = rng.uniform(-1, 1, (40 * 3, 3))

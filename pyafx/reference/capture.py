@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..camera import Camera
+from ..render.camera import Camera
 
 
 def ortho_fragments(positions: np.ndarray, camera: Camera):

@@ -57,7 +57,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
            viewpoint: str | None = None, time_s: float = 0.0, quality: str = "ewa",
            background=None, supersample: int = 1, dibr_lighting: bool | None = None,
            two_sided: bool = False, lowpass_var_px2: float | None = None,
-           lowpass_mode: str | None = None, allow_outside: bool = False,
+           lowpass_mode: str | None = None, splat_options: dict | None = None,
+           allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None,
            **deprecated) -> RenderedImage:
     """Render ``scene`` at ``time_s`` seconds to an ``(H, W, 4) float32`` RGBA image.
@@ -88,6 +89,9 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     lowpass_var_px2, lowpass_mode : optional
         EWA anti-aliasing low-pass (see :func:`pyafx.render.splat.splat`); default the
         measured one, ``max`` with 0.15 px² (``convolve`` with 1.0 is the earlier one).
+    splat_options : dict, optional
+        More keywords of :func:`pyafx.render.splat.splat` (``view_weight``,
+        ``edge_alpha``, ...).
     texture_cache : dict, optional
         The one cache of decoded images (mesh textures and DIBR images), to share
         between the frames of an animation.
@@ -127,6 +131,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         dibr_lighting = lighting_of(scene.roots) == LIT
     lowpass = {k: v for k, v in (("lowpass_var_px2", lowpass_var_px2), ("lowpass_mode", lowpass_mode))
                if v is not None}
+    lowpass["splat_options"] = dict(splat_options or {})
     bg = background if background is not None else (p.background or (0.0, 0.0, 0.0, 0.0))
     color = draw_frame(p.camera, meshes=p.meshes, lines=p.lines, points=p.points, surfels=p.surfels,
                        lights=p.lights, mesh_groups=p.mesh_groups, headlight=p.headlight, background=bg,

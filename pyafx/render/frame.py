@@ -20,7 +20,8 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
                mesh_groups=None, headlight: bool = True, background=(0.0, 0.0, 0.0, 0.0),
                background_spec=None, fog=None, quality: str = "ewa", dibr_lighting: bool = False,
                two_sided: bool = False, lowpass_var_px2: float | None = None,
-               lowpass_mode: str | None = None, time_s: float = 0.0,
+               lowpass_mode: str | None = None, splat_options: dict | None = None,
+               time_s: float = 0.0,
                max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     """Draw world-space drawables seen by ``camera`` into a new framebuffer.
 
@@ -83,7 +84,7 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
     for s in surfels:
         splat(s, camera, fb, quality=quality, two_sided=two_sided, shade=shade,
               **{k: v for k, v in (("lowpass_var_px2", lowpass_var_px2), ("lowpass_mode", lowpass_mode))
-                 if v is not None})
+                 if v is not None}, **(splat_options or {}))
     for group_lights, group in groups:
         transparent = [m for m in group if mesh_is_transparent(m)]
         if transparent:

@@ -289,3 +289,12 @@ def test_render_lowpass_option(tmp_path):
     assert ok.returncode == 0, ok.stderr
     bad = _cli("render", src, "-o", "b.png", "--lowpass", "gauss", cwd=tmp_path)
     assert bad.returncode != 0 and "--lowpass" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_twin_constants_agree_with_the_fast_splatter():
+    import pyafx.reference.splat as twin
+    import pyafx.render.splat as fast
+
+    assert (twin.VIEW_WEIGHT_POWER, twin.EDGE_SLOPE, twin.DEFAULT_LOWPASS_MODE,
+            twin.DEFAULT_LOWPASS_VAR_PX2) == (fast.VIEW_WEIGHT_POWER, fast.EDGE_SLOPE,
+                                             fast.DEFAULT_LOWPASS_MODE, fast.DEFAULT_LOWPASS_VAR_PX2)

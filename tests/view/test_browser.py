@@ -65,6 +65,19 @@ def pages(browser):
         s.stop()
 
 
+#: The browser viewer implements the EWA blending of before issue 14 (Zwicker's 1 px²
+#: convolution, no view-quality weighting, no coverage alpha); the CPU reference here
+#: renders with those settings, so these tests keep checking the viewer against the
+#: CPU maths it implements. (Porting issue 14's renderer changes to the viewer's shader
+#: is left to the viewer's owners.)
+VIEWER_EWA = dict(lowpass_mode="convolve", lowpass_var_px2=1.0,
+                  splat_options=dict(view_weight=0.0, edge_alpha=False))
+
+
+def cpu_render(scene, **kw):
+    return pyafx.render(scene, **VIEWER_EWA, **kw)
+
+
 def _shot(page, cam, background):
     page.js(f"window.pyafx.setBackground({list(background)})")
     page.js(f"window.pyafx.setCameraRaw({_camera_json(cam)})")
@@ -78,13 +91,13 @@ def test_example_matches_cpu_render(pages, name):
     dibr = _is_dibr(scene)
     for k, cam in enumerate(_cameras(scene)):
         gpu = _shot(page, cam, (0, 0, 0, 1))
-        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
         p = psnr(gpu[..., :3], cpu[..., :3])
         assert p >= (25 if dibr else 30), f"{name} camera {k}: PSNR {p:.1f} dB"
         assert gpu[..., :3].max() > 0.1, f"{name} camera {k}: nothing drawn"
         if dibr:
             gpu_a = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0.5
-            cpu_a = pyafx.render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
+            cpu_a = cpu_render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
             iou = (gpu_a & cpu_a).sum() / max((gpu_a | cpu_a).sum(), 1)
             assert iou >= 0.98, f"{name} camera {k}: silhouette IoU {iou:.3f}"
     assert page.console_errors() == []
@@ -96,13 +109,13 @@ def test_basic_mode_matches_cpu_basic(pages, name):
     page = pages(scene, quality="basic")
     cam = _cameras(scene)[1]
     gpu = _shot(page, cam, (0, 0, 0, 1))
-    cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1), quality="basic"))
+    cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1), quality="basic"))
     assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
     # the toggle: EWA differs from basic (smooth reconstruction vs opaque discs)
     page.js("(() => { const q = document.getElementById('quality'); q.value = 'ewa';"
             " q.dispatchEvent(new Event('change')); })()")
     ewa = _shot(page, cam, (0, 0, 0, 1))
-    ewa_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+    ewa_cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
     assert psnr(ewa[..., :3], ewa_cpu[..., :3]) >= 25
     assert psnr(ewa[..., :3], gpu[..., :3]) < psnr(ewa[..., :3], ewa_cpu[..., :3])
 
@@ -134,7 +147,7 @@ def test_weight_sliders_follow_morph_evaluate(pages, monkeypatch, blend):
         ref = pyafx.load(path)               # the scene with these weights, no timeline
         ref.commands.clear()
         ref.find("FACE").set("weights", np.asarray(w, np.float32))
-        cpu = quantise(pyafx.render(ref, camera=cam, background=(0, 0, 0, 1)))
+        cpu = quantise(cpu_render(ref, camera=cam, background=(0, 0, 0, 1)))
         assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, w
         shots.append(cpu)
     assert psnr(shots[0], shots[1]) < 25          # the two weights give different pictures
@@ -150,7 +163,7 @@ def test_scrubber_matches_render_at_time(pages):
         _slide(page, "document.getElementById('time')", t)
         assert abs(page.js("window.pyafx.frame.time_s") - t) < 1e-6
         gpu = _shot(page, cam, (0, 0, 0, 1))
-        cpu = quantise(pyafx.render(scene, camera=cam, time_s=t, background=(0, 0, 0, 1)))
+        cpu = quantise(cpu_render(scene, camera=cam, time_s=t, background=(0, 0, 0, 1)))
         assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, t
         images.append(cpu)
     assert psnr(images[0], images[-1]) < 25        # the scene does change over time
@@ -166,7 +179,7 @@ def test_viewpoints_listed_and_selectable(pages):
             " s.dispatchEvent(new Event('change')); })()")
     page.js("window.pyafx.setBackground([0, 0, 0, 1])")
     gpu = page.pixels()
-    cpu = quantise(pyafx.render(scene, size=SIZE, background=(0, 0, 0, 1)))   # first Viewpoint
+    cpu = quantise(cpu_render(scene, size=SIZE, background=(0, 0, 0, 1)))   # first Viewpoint
     assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
 
 
@@ -233,7 +246,7 @@ def test_point_spot_lights_specular_transparency_lines_points(pages, tmp_path):
     page = pages(scene)
     for k, cam in enumerate(_cameras(scene)):
         gpu = _shot(page, cam, (0, 0, 0, 1))
-        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
         assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, k
     assert page.console_errors() == []
 
@@ -263,7 +276,7 @@ def test_testdata_scenes_match_cpu_render(pages):
             # its images are missing: render refuses an empty picture; the viewer shows
             # nothing and lists the warning
             with pytest.raises(RenderError, match="tex.png"):
-                pyafx.render(scene, camera=cam)
+                cpu_render(scene, camera=cam)
             assert not (_shot(page, cam, (0, 0, 0, 0))[..., 3] > 0).any()
             assert any("tex.png" in w for w in page.js("window.pyafx.frame.warnings"))
             continue
@@ -274,24 +287,24 @@ def test_testdata_scenes_match_cpu_render(pages):
             # cover differently (modes_blend.x3dv: 22.9 dB with, 58 dB without its labels):
             # the labels must appear in the same places; the rest is compared without them
             full_gpu = _shot(page, cam, (0, 0, 0, 1))
-            full_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+            full_cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
             for n in text:
                 n.set("geometry", None)
             page = pages(scene, size=size)
             plain_gpu = _shot(page, cam, (0, 0, 0, 1))
-            plain_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+            plain_cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
             g = np.abs(full_gpu - plain_gpu)[..., :3].max(axis=2) > 0.1
             c = np.abs(full_cpu - plain_cpu)[..., :3].max(axis=2) > 0.1
             near = lambda m: m | np.roll(m, 1, 0) | np.roll(m, -1, 0) | np.roll(m, 1, 1) | np.roll(m, -1, 1)
             assert c.sum() > 20 and (g & near(c)).sum() >= 0.8 * g.sum() and (c & near(g)).sum() >= 0.8 * c.sum(), \
                 f"{path.name}: labels drawn elsewhere"
         gpu = _shot(page, cam, (0, 0, 0, 1))
-        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
         p = psnr(gpu[..., :3], cpu[..., :3])
         assert p >= (25 if _is_dibr(scene) else 30), f"{path.name}: PSNR {p:.1f} dB"
         # coverage: what is drawn where (also for black-on-black scenes such as multitex.bt)
         gpu_a = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0.5
-        cpu_a = pyafx.render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
+        cpu_a = cpu_render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
         iou = (gpu_a & cpu_a).sum() / max((gpu_a | cpu_a).sum(), 1)
         assert cpu_a.any() and iou >= 0.98, f"{path.name}: coverage IoU {iou:.3f}"
         errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
@@ -317,7 +330,7 @@ def test_orbit_drag_then_matches_cpu_at_the_new_camera(pages):
                  width_px=SIZE[0], height_px=SIZE[1])
     page.js("window.pyafx.setBackground([0, 0, 0, 1])")
     gpu = page.pixels()
-    cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+    cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
     assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
 
 
@@ -352,5 +365,5 @@ def test_screenshot_png_is_the_rendered_frame(pages):
     assert url.startswith("data:image/png;base64,")
     png = np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGBA"))
     assert png.shape == (SIZE[1], SIZE[0], 4)
-    cpu = quantise(pyafx.render(scene, size=SIZE, background=(0, 0, 0, 1)))
+    cpu = quantise(cpu_render(scene, size=SIZE, background=(0, 0, 0, 1)))
     assert psnr(png[..., :3] / 255.0, cpu[..., :3]) >= 30

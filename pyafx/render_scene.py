@@ -109,7 +109,11 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     if quality not in ("ewa", "basic"):
         raise RenderError(f"quality must be 'ewa' or 'basic', got {quality!r}")
     if size is None:
-        size = (camera.width_px, camera.height_px) if isinstance(camera, Camera) else (512, 512)
+        from .shapes.scene2d import default_size_2d, is_2d_scene
+
+        two_d = camera is None and viewpoint is None and is_2d_scene(scene)    # its BIFSConfig size
+        size = (camera.width_px, camera.height_px) if isinstance(camera, Camera) else \
+            (default_size_2d(scene) if two_d else (512, 512))
     w, h = (int(v) for v in size)
     ss = int(supersample)
     if ss < 1 or ss > 8:

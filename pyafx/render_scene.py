@@ -55,8 +55,10 @@ class RenderedImage(np.ndarray):
 
 def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
            viewpoint: str | None = None, time_s: float = 0.0, quality: str = "ewa",
-           background=None, supersample: int = 1, dibr_lighting: bool = False,
-           two_sided: bool = False, lowpass_var_px2: float = 1.0, allow_outside: bool = False,
+           background=None, supersample: int = 1, dibr_lighting: bool | None = None,
+           two_sided: bool = False, lowpass_var_px2: float | None = None,
+           lowpass_mode: str | None = None, splat_options: dict | None = None,
+           allow_outside: bool = False,
            max_pixels: int = DEFAULT_MAX_PIXELS, texture_cache: dict | None = None,
            max_memory=None, **deprecated) -> RenderedImage:
     """Render ``scene`` at ``time_s`` seconds to an ``(H, W, 4) float32`` RGBA image.
@@ -84,8 +86,16 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         or ``"transparent"`` (:mod:`pyafx.render.colors`).
     supersample : int
         Render N× larger and box-filter down (anti-aliased edges).
-    dibr_lighting : bool
-        Light DIBR samples with the scene's lights (they are shown as captured by default).
+    dibr_lighting : bool, optional
+        Light DIBR samples with the scene's lights. Default: as the scene's
+        ``WorldInfo`` mark says (``pyafx:dibr-lighting=lit``, written by
+        ``pyafx dibr make`` for lit sources), else unlit (shown as captured).
+    lowpass_var_px2, lowpass_mode : optional
+        EWA anti-aliasing low-pass (see :func:`pyafx.render.splat.splat`); default the
+        measured one, ``max`` with 0.15 px² (``convolve`` with 1.0 is the earlier one).
+    splat_options : dict, optional
+        More keywords of :func:`pyafx.render.splat.splat` (``view_weight``,
+        ``edge_alpha``, ...).
     texture_cache : dict, optional
         The one cache of decoded images (mesh textures and DIBR images), to share
         between the frames of an animation.
@@ -138,6 +148,13 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         # is not a result (docs/decisions.md, "glTF import and export ... CLI")
         raise RenderError(p.unreadable_dibr[0].replace("; this DepthImageV2 is not drawn", "")
                           + " (nothing else in the scene to draw)")
+    if dibr_lighting is None:
+        from .dibr.encode import LIT, lighting_of
+
+        dibr_lighting = lighting_of(scene.roots) == LIT
+    lowpass = {k: v for k, v in (("lowpass_var_px2", lowpass_var_px2), ("lowpass_mode", lowpass_mode))
+               if v is not None}
+    lowpass["splat_options"] = dict(splat_options or {})
     from .render.colors import resolve_background
 
     bg = resolve_background(background, p.background)
@@ -146,8 +163,8 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
                        lights=p.lights, mesh_groups=p.mesh_groups, headlight=p.headlight, background=bg,
                        background_spec=p.background_spec if scene_bg else None, fog=p.fog,
                        quality=quality,
-                       dibr_lighting=dibr_lighting, two_sided=two_sided, lowpass_var_px2=lowpass_var_px2,
-                       time_s=time_s, max_pixels=max_pixels, budget=budget, held_bytes=frame_bytes)
+                       dibr_lighting=dibr_lighting, two_sided=two_sided, time_s=time_s,
+                       max_pixels=max_pixels, budget=budget, held_bytes=frame_bytes, **lowpass)
     img = color if ss == 1 else downsample_box(color, ss)
     for wmsg in p.warnings:
         if wmsg not in scene.warnings:

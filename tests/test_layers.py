@@ -35,7 +35,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("pyafx.morph", "pyafx.dibr", "pyafx.shapes"),
     ("pyafx.formats",),
     ("pyafx.render",),
-    ("pyafx.prepare", "pyafx.inline", "pyafx.render_scene", "pyafx.animation"),
+    ("pyafx.prepare", "pyafx.inline", "pyafx.render_scene", "pyafx.animation", "pyafx.authoring"),
     ("pyafx.reference",),
     ("pyafx.view", "pyafx.commands", "pyafx.cli", "pyafx.summary", "pyafx.demo", "pyafx.examples",
      "pyafx.__main__", "pyafx"),
@@ -59,6 +59,7 @@ SHIMS: dict[str, set[str]] = {
     "pyafx.morph": {"pyafx.reference.morph"},          # dense_reference / sparse_reference moved
     "pyafx.render.reference.raster": {"pyafx.reference.raster"},     # the twins' old home
     "pyafx.render.reference.splat": {"pyafx.reference.splat"},
+    "pyafx.dibr": {"pyafx.authoring"},                # pyafx.dibr.make (DIBR authoring, issue 14)
 }
 
 

@@ -51,7 +51,12 @@ def render_options(f):
                           "in 0..1, or 'transparent' (default: the scene's Background, else opaque black)."),
         click.option("--supersample", default=1, show_default=True, type=click.IntRange(1, 8),
                      help="Render N times larger and filter down."),
-        click.option("--dibr-lighting", is_flag=True, help="Light DIBR samples with the scene's lights."),
+        click.option("--dibr-lighting/--no-dibr-lighting", default=None,
+                     help="Light DIBR samples with the scene's lights (default: as the scene's "
+                          "WorldInfo 'pyafx:dibr-lighting=' mark says, else unlit)."),
+        click.option("--lowpass", default=None,
+                     help="EWA anti-aliasing low-pass MODE[:VARIANCE_PX2], MODE max or convolve "
+                          "[max:0.15, measured; convolve:1 is the earlier default]."),
         click.option("--max-pixels", default=None, type=click.IntRange(1),
                      help="Largest framebuffer (width*height*supersample^2) accepted "
                           "(default 8192*8192)."),
@@ -63,14 +68,32 @@ def render_options(f):
     return f
 
 
+def _lowpass(text: str | None) -> dict:
+    """``--lowpass MODE[:VARIANCE]`` → render() keywords (empty: the default)."""
+    from ..errors import RenderError
+
+    if text is None:
+        return {}
+    mode, _, var = text.partition(":")
+    if mode not in ("max", "convolve"):
+        raise RenderError(f"--lowpass {text!r}: the mode must be max or convolve")
+    out = {"lowpass_mode": mode}
+    if var:
+        try:
+            out["lowpass_var_px2"] = float(var)
+        except ValueError:
+            raise RenderError(f"--lowpass {text!r}: the variance must be a number (px^2)") from None
+    return out
+
+
 def render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside,
-                  max_pixels=None, max_memory=None):
+                  max_pixels=None, max_memory=None, lowpass=None):
     from ..render.framebuffer import DEFAULT_MAX_PIXELS
 
     return dict(size=_size(size), viewpoint=viewpoint, camera=camera, quality=quality,
                 background=_color(background), supersample=supersample, dibr_lighting=dibr_lighting,
                 allow_outside=allow_outside, max_pixels=max_pixels or DEFAULT_MAX_PIXELS,
-                max_memory=max_memory)
+                max_memory=max_memory, **_lowpass(lowpass))
 
 
 def register(main: click.Group) -> None:

@@ -19,7 +19,9 @@ __all__ = ["draw_frame"]
 def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), lights=(),
                mesh_groups=None, headlight: bool = True, background=(0.0, 0.0, 0.0, 0.0),
                background_spec=None, fog=None, quality: str = "ewa", dibr_lighting: bool = False,
-               two_sided: bool = False, lowpass_var_px2: float = 1.0, time_s: float = 0.0,
+               two_sided: bool = False, lowpass_var_px2: float | None = None,
+               lowpass_mode: str | None = None, splat_options: dict | None = None,
+               time_s: float = 0.0,
                max_pixels: int = DEFAULT_MAX_PIXELS, budget=None, held_bytes: int = 0) -> np.ndarray:
     """Draw world-space drawables seen by ``camera`` into a new framebuffer.
 
@@ -89,8 +91,10 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
                        f"{camera.width_px}x{camera.height_px}",
                        held + max(splat_bytes(len(s)) for s in surfels), hint="or use smaller images")
     for s in surfels:
-        splat(s, camera, fb, quality=quality, lowpass_var_px2=lowpass_var_px2, two_sided=two_sided, shade=shade,
-              budget=budget, held_bytes=held_bytes + (splat_bytes(len(s)) if budget is not None else 0))
+        splat(s, camera, fb, quality=quality, two_sided=two_sided, shade=shade,
+              budget=budget, held_bytes=held_bytes + (splat_bytes(len(s)) if budget is not None else 0),
+              **{k: v for k, v in (("lowpass_var_px2", lowpass_var_px2), ("lowpass_mode", lowpass_mode))
+                 if v is not None}, **(splat_options or {}))
     for group_lights, group in groups:
         transparent = [m for m in group if mesh_is_transparent(m)]
         if transparent:

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
-from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
+from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
@@ -35,6 +35,11 @@ _HEADERS = (
     (re.compile(r"#VRML V1\.0"), "vrml1"),
 )
 _ACCESS_WORDS = {"field", "exposedField", "eventIn", "eventOut", *ACCESS_ALIASES}
+#: Every node data type: an unresolved EXTERNPROTO's instances may stand anywhere.
+_ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d.ndts),
+                      *(f.ndt for d in NODE_TYPES.values() for f in d.fields.values() if f.ndt)})
+#: Nodes whose instances declare fields of their own.
+_EXTENSIBLE = {"Script"}
 
 
 @dataclass(frozen=True)
@@ -65,6 +70,7 @@ class ProtoDecl:
     body_end: int = 0
     protos: dict[str, "ProtoDecl"] = field(default_factory=dict)   # visible inside the body
     builtin: str | None = None   # EXTERNPROTO aliasing a built-in node (urn:mpeg:...)
+    unresolved: NodeDecl | None = None   # an EXTERNPROTO none of whose URLs could be read
 
 
 @dataclass
@@ -278,11 +284,11 @@ class Parser:
         while not lex.at("}"):
             if lex.peek()[0] == EOF:
                 raise lex.error(f"unterminated command block opened", start)
-            block.commands.append(self._command(scope))
+            block.commands.extend(self._commands(scope))
         lex.next()
         self.scene.commands.append(block)
 
-    def _target(self, scope: _Scope, text: str, pos: int):
+    def _target(self, scope: _Scope, text: str, pos: int, index_ok: bool = True):
         """``N``, ``N.field`` or ``N.field[i]`` → (node, field, index)."""
         m = re.fullmatch(r"([^.\[\]]+)(?:\.([A-Za-z_][\w]*))?", text)
         if not m:
@@ -296,7 +302,7 @@ class Parser:
             fd = node.decl.fields.get(fname)
             if fd is None:
                 raise self.lex.error(f"{node.label()} has no field {fname!r}", pos)
-            if self.lex.at("["):
+            if index_ok and self.lex.at("["):
                 self.lex.next()
                 k, t, s = self.lex.next()
                 if k == IDENT and t == "END":
@@ -307,6 +313,43 @@ class Parser:
                     raise self.lex.error(f"expected an index, found {self._describe(k, t)}", s)
                 self.lex.expect("]")
         return node, fname, index
+
+    def _commands(self, scope: _Scope) -> list[Command]:
+        """One command statement; MULTIPLEREPLACE / MULTIPLEINDREPLACE give one command per value."""
+        lex = self.lex
+        kind, verb, start = lex.peek()
+        if verb not in ("MULTIPLEREPLACE", "MULTIPLEINDREPLACE"):
+            return [self._command(scope)]
+        lex.next()
+        loc = lex.location(start)
+        k, t, s = lex.next()
+        node, fname, _ = self._target(scope, t, s, index_ok=False)
+        out = []
+        if verb == "MULTIPLEREPLACE":
+            if fname is not None:
+                raise lex.error("MULTIPLEREPLACE names a node, not a field", s)
+            lex.expect("{", "after MULTIPLEREPLACE N")
+            while not lex.at("}"):
+                k, f, fs = lex.next()
+                fd = node.decl.fields.get(f)
+                if fd is None:
+                    raise lex.error(f"{node.label()} has no field {f!r}", fs)
+                self._check_settable(node, fd, fs)
+                out.append(Command("replace_field", node, f, None, self._value(fd.type, fd, scope, 0, fs), loc))
+            lex.next()
+            return out
+        if fname is None:
+            raise lex.error("MULTIPLEINDREPLACE needs N.field", s)
+        fd = node.decl.fields[fname]
+        self._check_settable(node, fd, s)
+        lex.expect("[", "after MULTIPLEINDREPLACE N.field")
+        while not lex.at("]"):
+            k, i, is_ = lex.next()
+            index = self._int(k, i, is_)
+            lex.expect("BY")
+            out.append(Command("replace_indexed", node, fname, index, self._value(fd.type.sf, fd, scope, 0, is_), loc))
+        lex.next()
+        return out
 
     def _command(self, scope: _Scope) -> Command:
         lex = self.lex
@@ -368,7 +411,51 @@ class Parser:
             fd = node.decl.fields[fname]
             self._check_settable(node, fd, s)
             return Command("delete_indexed", node, fname, -1 if index is None else index, None, loc)
-        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE)", start)
+        if verb in ("UPDATE", "REMOVE"):
+            return self._od_command(verb, loc, start)
+        if verb == "GLOBALQP":
+            return Command("global_qp", value=self._node_statement(scope, 0), location=loc)
+        if verb == "INSERTPROTO":
+            lex.expect("[", "after INSERTPROTO")
+            begin = lex.peek()[2]
+            while not lex.at("]"):
+                if lex.peek()[0] == EOF:
+                    raise lex.error("unterminated INSERTPROTO", start)
+                self._statement(scope, [])
+            text = lex.text[begin:lex.peek()[2]].strip()
+            lex.next()
+            return Command("insert_proto", value=text, location=loc)
+        if verb == "DELETEPROTO":
+            if lex.at("ALL"):
+                lex.next()
+                return Command("delete_proto", value=["ALL"], location=loc)
+            return Command("delete_proto", value=self._descriptor_value(), location=loc)
+        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, UPDATE, REMOVE, "
+                        f"MULTIPLEREPLACE, MULTIPLEINDREPLACE, GLOBALQP, INSERTPROTO, DELETEPROTO)", start)
+
+    def _od_command(self, verb: str, loc, start: int) -> Command:
+        """Object descriptor commands, kept as descriptor trees (see :class:`Descriptor`)."""
+        lex = self.lex
+        k, what, s = lex.next()
+        if (verb, what) == ("UPDATE", "OD"):
+            return Command("od_update", value=self._descriptor_list(), location=loc)
+        if (verb, what) == ("REMOVE", "OD"):
+            return Command("od_remove", value=self._descriptor_list(), location=loc)
+        if (verb, what) == ("UPDATE", "ESD"):
+            lex.expect("IN", "in UPDATE ESD IN <od id>")
+            _, od_id, _ = lex.next()
+            k2, key, s2 = lex.next()     # esDescr
+            return Command("esd_update", field=key, route_name=od_id, value=self._descriptor_list(),
+                           location=loc)
+        if (verb, what) == ("REMOVE", "ESD"):
+            lex.expect("FROM", "in REMOVE ESD FROM <od id>")
+            _, od_id, _ = lex.next()
+            return Command("esd_remove", route_name=od_id, value=self._descriptor_list(), location=loc)
+        raise lex.error(f"unknown command {verb} {what!r} (UPDATE OD, REMOVE OD, UPDATE ESD, REMOVE ESD)", s)
+
+    def _descriptor_list(self) -> list:
+        v = self._descriptor_value()
+        return v if isinstance(v, list) else [v]
 
     def _check_settable(self, node: Node, fd: FieldDecl, pos: int) -> None:
         if not fd.settable:
@@ -444,6 +531,11 @@ class Parser:
             if k != IDENT:
                 raise lex.error(f"expected a field name, found {self._describe(k, fname)}", s)
             default = None
+            if external and access in ("field", "exposedField") and not (
+                    lex.at("]") or lex.peek()[1] in _ACCESS_WORDS):
+                # GPAC's BT gives EXTERNPROTO fields defaults, as a PROTO does
+                fd0 = FieldDecl(access, ft, fname, None, ndt)
+                default = self._value(ft, fd0, _Scope({}, {}, in_proto_decl=True), 0, s)
             if not external and access in ("field", "exposedField"):
                 fd0 = FieldDecl(access, ft, fname, None, ndt)
                 default = self._value(ft, fd0, _Scope({}, {}, in_proto_decl=True), 0, s)
@@ -473,6 +565,8 @@ class Parser:
         if not body:
             raise lex.error(f"PROTO {name} has an empty body", body_open)
         scope.protos[name] = decl
+        if scope.route_sink is self.scene.routes:   # the file's top level
+            self.scene.protos.append(lex.text[start:lex.pos])
 
     def _externproto(self, scope: _Scope) -> None:
         lex = self.lex
@@ -481,7 +575,16 @@ class Parser:
         interface = self._interface(external=True)
         k, tok, s2 = lex.peek()
         urls = self._value(FIELD_TYPES["MFString"], None, scope, 0, s2)
+        k3, t3, s3 = lex.peek()
+        if self.dialect.commands and k3 == IDENT and s3 == lex.pos and urls == [""]:
+            # GPAC's test files write ""od:20"": one URL between doubled quotes
+            lex.next()
+            if lex.peek()[0] == STRING and lex.peek()[2] == lex.pos:
+                lex.next()
+            urls = [t3]
         scope.protos[name] = self._resolve_externproto(name, interface, urls, start)
+        if scope.route_sink is self.scene.routes:
+            self.scene.protos.append(lex.text[start:lex.pos])
 
     def _resolve_externproto(self, name: str, interface, urls: list[str], pos: int) -> ProtoDecl:
         from .images import resolve_url  # the security rules live with URL resolution
@@ -514,8 +617,16 @@ class Parser:
             if not frag and subscope.protos:
                 return subscope.protos.get(name) or next(iter(subscope.protos.values()))
             tried.append(f"{url} (no PROTO {frag or name} in it)")
-        raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
-                             + ("; ".join(tried) or "no URL given"), pos)
+        if not self.dialect.commands:
+            raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
+                                 + ("; ".join(tried) or "no URL given"), pos)
+        # GPAC's BT points EXTERNPROTOs at object descriptors (od:20) and proto libraries
+        # that need not be there: keep the instances as nodes of the declared interface.
+        self._warn(f"EXTERNPROTO {name}", f"EXTERNPROTO {name}: cannot load it from any URL ("
+                   + ("; ".join(tried) or "no URL given") + f"); its instances are kept as {name} "
+                   "nodes with the declared interface, and are not drawn")
+        decl = NodeDecl(name, _ANY_NDT, dict(interface), family="externproto")
+        return ProtoDecl(name, interface, None, builtin=None, unresolved=decl)
 
     def _instantiate(self, proto: ProtoDecl, scope: _Scope, def_name: str | None,
                      depth: int, start: int) -> Node:
@@ -536,6 +647,12 @@ class Parser:
             if fd.is_event:
                 raise lex.error(f"{proto.name}.{tok} is an {fd.access}; it cannot be given a value", s)
             values[tok] = self._field_value(fd, scope, depth, s)
+        if proto.unresolved is not None:
+            node = Node(proto.unresolved, def_name)
+            node.location = lex.location(start)
+            for k_, v in values.items():
+                node.set(k_, v)
+            return node
         if proto.builtin is not None:
             node = Node(proto.builtin, def_name)
             node.location = lex.location(start)
@@ -591,6 +708,12 @@ class Parser:
             kind, tok, start = lex.next()
             if kind != IDENT:
                 raise lex.error(f"expected a node type after DEF {def_name}, found {self._describe(kind, tok)}", start)
+            if tok == "ROUTE":   # BT: a named route, DEF R1 ROUTE A.f TO B.g
+                route = self._route_body(scope, start)
+                route.name = def_name
+                if scope.route_sink is not None:
+                    scope.route_sink.append(route)
+                return None
         if depth + self.depth_offset >= MAX_NESTING:
             raise lex.error(f"nodes nested deeper than {MAX_NESTING} levels", start)
         if def_name:
@@ -636,6 +759,9 @@ class Parser:
                 lex.pos = s
                 self._statement(scope, [])
                 continue
+            if tok in _ACCESS_WORDS and type_name in _EXTENSIBLE:
+                decl = self._declared_field(node, decl, tok, scope, depth, s)
+                continue
             fd = decl.fields.get(tok)
             if fd is None:
                 raise lex.error(f"{type_name} has no field {tok!r}", s)
@@ -650,6 +776,34 @@ class Parser:
                 node.set(tok, value, lex.location(s))
             except (TypeError, ValueError) as e:
                 raise lex.error(f"{type_name}.{tok}: {e}", s) from None
+
+    def _declared_field(self, node: Node, decl, acc: str, scope: _Scope, depth: int, s: int):
+        """A Script's own interface row, ``eventIn SFBool set_x`` or ``field SFFloat f 0``."""
+        lex = self.lex
+        k, tname, ts = lex.next()
+        try:
+            ft, ndt = field_type(tname)
+        except KeyError:
+            raise lex.error(f"unknown field type {tname!r}", ts) from None
+        k, fname, fs = lex.next()
+        if k != IDENT:
+            raise lex.error(f"expected a field name, found {self._describe(k, fname)}", fs)
+        if fname in decl.fields:
+            raise lex.error(f"{decl.name} already has a field {fname!r}", fs)
+        if not decl.dynamic:
+            decl = NodeDecl(decl.name, decl.ndts, dict(decl.fields), family=decl.family, base=decl)
+            object.__setattr__(node, "decl", decl)
+        access = ACCESS_ALIASES.get(acc, acc)
+        fd = FieldDecl(access, ft, fname, None if access in ("eventIn", "eventOut") else
+                       coerce(ft, [] if ft.multi else _zero(ft)), ndt)
+        decl.fields[fname] = fd
+        if fd.is_event:
+            if lex.at("IS"):
+                lex.next()
+                lex.next()
+        else:
+            node.set(fname, self._field_value(fd, scope, depth, fs, node), lex.location(fs))
+        return decl
 
     def _field_value(self, fd: FieldDecl, scope: _Scope, depth: int, pos: int, node: Node | None = None):
         lex = self.lex
@@ -675,6 +829,8 @@ class Parser:
         lex = self.lex
         if ft.kind == "node":
             return self._node_value(ft, fd, scope, depth, pos)
+        if ft.kind == "commands":
+            return self._command_buffer(scope)
         if ft.multi:
             kind, tok, start = lex.peek()
             if kind == PUNCT and tok == "[":
@@ -695,6 +851,18 @@ class Parser:
                 return self._assemble(ft, items, start)
             return self._assemble(ft, [self._single(ft.sf, fd, start)], start)
         return self._single(ft, fd, pos)
+
+    def _command_buffer(self, scope: _Scope) -> list:
+        """``{ REPLACE ... }``: the commands a Conditional runs when activated."""
+        lex = self.lex
+        start = lex.expect("{", "to open a command buffer")
+        out = []
+        while not lex.at("}"):
+            if lex.peek()[0] == EOF:
+                raise lex.error("unterminated command buffer", start)
+            out.extend(self._commands(scope))
+        lex.next()
+        return out
 
     def _finish_numbers(self, ft: FieldType, arr: np.ndarray, start: int):
         if ft.kind == "int":
@@ -724,6 +892,11 @@ class Parser:
         lex = self.lex
         if ft.kind == "string":
             kind, tok, s = lex.next()
+            if kind != STRING and fd is not None and fd.url and self.dialect.commands:
+                # GPAC's BT: an object descriptor id as od:10 or a bare 10
+                m = re.fullmatch(r"(?:od:)?(\d+)", tok) if kind in (IDENT, NUMBER) else None
+                if m:
+                    return f"od:{m.group(1)}"
             if kind != STRING:
                 raise lex.error(f"expected a string (in double quotes) for {ft.name}, "
                                 f"found {self._describe(kind, tok)}", s)
@@ -860,6 +1033,10 @@ def lex_error(lex: Lexer, message: str, pos: int) -> ParseError:
 
 
 def _zero(ft: FieldType):
+    if ft.kind == "node":
+        return None
+    if ft.kind == "commands":
+        return []
     if ft.kind == "bool":
         return False
     if ft.kind == "string":

@@ -12,7 +12,7 @@ import warnings
 
 import numpy as np
 
-from ..scene.fields import FieldType, format_floats, quote_string, values_equal
+from ..scene.fields import ACCESS_X3D, FieldType, format_floats, quote_string, values_equal
 from ..scene.node import FieldDecl, Node, walk
 from ..scene.scene import Command, Descriptor, Scene
 
@@ -71,10 +71,14 @@ class Writer:
         else:
             self._descriptor(scene.iod or DEFAULT_IOD, 0)
             o.append("\n\n")
+        for text in scene.protos:
+            o.append(text + "\n\n")
         for root in scene.roots:
             self._node(root, 0)
             o.append("\n")
         for r in scene.routes:
+            if r.name and self.format == "bt":
+                o.append(f"DEF {r.name} ")
             o.append(f"ROUTE {self._name(r.from_node)}.{r.from_field} TO "
                      f"{self._name(r.to_node)}.{r.to_field}\n")
         if scene.weight_tracks:
@@ -99,6 +103,7 @@ class Writer:
         """Name every node that is referenced twice, or by a ROUTE/command."""
         counts: dict[int, int] = {}
         nodes: dict[int, Node] = {}
+        buffered: list[Command] = []
         stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
                                       if isinstance(c.value, Node)]
         while stack:
@@ -109,9 +114,13 @@ class Writer:
             nodes[id(n)] = n
             if counts[id(n)] == 1:
                 stack.extend(c for _, _, c in n.children_nodes())
+                for buf in _command_buffers(n):   # Conditional: its commands name nodes
+                    buffered.extend(buf)
+                    stack.extend(c.value for c in buf if isinstance(c.value, Node))
         need = {i for i, c in counts.items() if c > 1}
         need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
         need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
+        need |= {id(c.target) for c in buffered if c.target is not None}
         used = {n.def_name for n in nodes.values() if n.def_name}
         k = 0
         for i, n in nodes.items():
@@ -141,11 +150,19 @@ class Writer:
             o.append(f"DEF {name} ")
         o.append(node.decl.name + " {")
         pad = self.indent * (level + 1)
-        rows = [fd for fd in node.decl.data_fields() if self._should_write(node, fd)]
-        if not rows:
+        own = list(node.decl.declared_fields()) if node.decl.base is not None else []
+        rows = [fd for fd in node.decl.data_fields() if fd not in own and self._should_write(node, fd)]
+        if not rows and not own:
             o.append("}")
             return
         o.append("\n")
+        for fd in own:   # a Script's interface: declared where it is used
+            access = ACCESS_X3D[fd.access] if self.format == "x3d" else fd.access
+            o.append(f"{pad}{access} {fd.type.name} {fd.name}")
+            if not fd.is_event:
+                o.append(" ")
+                self._value(fd.type, fd, node.get(fd.name), level + 1)
+            o.append("\n")
         for fd in rows:
             o.append(f"{pad}{fd.name} ")
             self._value(fd.type, fd, node.get(fd.name), level + 1)
@@ -177,6 +194,12 @@ class Writer:
                 o.append(self.indent * level + "]")
             else:
                 self._node(v, level)
+            return
+        if ft.kind == "commands":
+            o.append("{\n")
+            for c in v:
+                self._command(c, level + 1)
+            o.append(self.indent * level + "}")
             return
         o.append(self.format_value(ft, v, fd))
 
@@ -257,6 +280,20 @@ class Writer:
                      f"{self._name(r.to_node)}.{r.to_field}")
         elif c.kind == "delete_route":
             o.append(f"{pad}DELETE ROUTE {c.route_name}")
+        elif c.kind in ("od_update", "od_remove", "esd_update", "esd_remove", "delete_proto"):
+            head = {"od_update": "UPDATE OD", "od_remove": "REMOVE OD",
+                    "esd_update": f"UPDATE ESD IN {c.route_name} {c.field}",
+                    "esd_remove": f"REMOVE ESD FROM {c.route_name}", "delete_proto": "DELETEPROTO"}[c.kind]
+            o.append(f"{pad}{head} ")
+            if c.value == ["ALL"]:
+                o.append("ALL")
+            else:
+                self._descriptor_value(c.value, level)
+        elif c.kind == "global_qp":
+            o.append(f"{pad}GLOBALQP ")
+            self._node(c.value, level)
+        elif c.kind == "insert_proto":
+            o.append(f"{pad}INSERTPROTO [\n{c.value}\n{pad}]")
         else:  # pragma: no cover - all kinds listed above
             raise ValueError(f"unknown command kind {c.kind!r}")
         o.append("\n")
@@ -285,6 +322,12 @@ class Writer:
             o.append(self.indent * level + "]")
         else:
             o.append(str(v))
+
+
+def _command_buffers(node: Node):
+    for fd in node.decl.fields.values():
+        if fd.type.kind == "commands" and fd.name in node.values:
+            yield node.values[fd.name]
 
 
 def _wrap(items: list[str], per_line: int, sep: str) -> str:

@@ -67,6 +67,7 @@ class FieldDecl:
     range: Range | None = None
     enum: EnumCodec | None = None
     always_write: bool = False    # written even when equal to the default
+    url: bool = False             # an MPEG-4 URL (MFURL/SFURL): BT also writes OD ids as od:N or N
 
     @property
     def is_event(self) -> bool:
@@ -88,6 +89,19 @@ class NodeDecl:
     family: str = ""
     ignored: bool = False      # accepted and ignored with a warning (Text, FontStyle)
     x3d_only: bool = False
+    #: For a node whose file declares more fields (a Script's interface) or an unresolved
+    #: EXTERNPROTO: the registered declaration it extends (None: a registered type).
+    base: "NodeDecl | None" = None
+
+    @property
+    def dynamic(self) -> bool:
+        """Declared by the file it was read from, not registered in NODE_TYPES."""
+        return NODE_TYPES.get(self.name) is not self
+
+    def declared_fields(self) -> Iterator["FieldDecl"]:
+        """Fields the file itself declared (a Script's interface), in order."""
+        base = self.base.fields if self.base is not None else {}
+        return (f for f in self.fields.values() if f.name not in base)
 
     def data_fields(self) -> Iterator[FieldDecl]:
         """Fields that hold data (not pure events), in table order."""
@@ -233,8 +247,8 @@ class Node:
 
     __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "__weakref__")
 
-    def __init__(self, type_name: str, def_name: str | None = None, **fields):
-        decl = NODE_TYPES.get(type_name)
+    def __init__(self, type_name: "str | NodeDecl", def_name: str | None = None, **fields):
+        decl = type_name if isinstance(type_name, NodeDecl) else NODE_TYPES.get(type_name)
         if decl is None:
             raise KeyError(f"unknown node type {type_name!r}")
         object.__setattr__(self, "decl", decl)
@@ -335,7 +349,7 @@ def nodes_equal(a: Node | None, b: Node | None, _memo: set | None = None) -> boo
     """
     if a is None or b is None:
         return a is b
-    if a.decl is not b.decl:
+    if a.decl is not b.decl and not _same_interface(a.decl, b.decl):
         return False
     memo = _memo if _memo is not None else set()
     key = (id(a), id(b))
@@ -357,6 +371,13 @@ def nodes_equal(a: Node | None, b: Node | None, _memo: set | None = None) -> boo
         elif not values_equal(fd.type, va, vb):
             return False
     return True
+
+
+def _same_interface(a: NodeDecl, b: NodeDecl) -> bool:
+    """Two file-declared interfaces (Scripts, EXTERNPROTOs) of the same name and rows."""
+    if a.name != b.name or not (a.dynamic and b.dynamic) or list(a.fields) != list(b.fields):
+        return False
+    return all((x.access, x.type) == (y.access, y.type) for x, y in zip(a.fields.values(), b.fields.values()))
 
 
 def walk(roots, *, unique: bool = True) -> Iterator[Node]:

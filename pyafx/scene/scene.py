@@ -20,6 +20,7 @@ class Route:
     to_node: Node
     to_field: str
     location: Location | None = None
+    name: str | None = None     # BT ``DEF R1 ROUTE ...``: commands can name it
 
 
 @dataclass
@@ -100,6 +101,9 @@ class Scene:
         The BT ``InitialObjectDescriptor``.
     warnings : list of str
         Things accepted but ignored (``Text`` nodes, dropped commands, ...).
+    protos : list of str
+        The file's top-level PROTO and EXTERNPROTO declarations, as written (written back
+        before the nodes, so instances read back the same).
     weight_tracks : list
         Keyframed MorphShape weights (:mod:`pyafx.scene.timeline` bindings), e.g. from glTF.
     """
@@ -116,6 +120,7 @@ class Scene:
     iod: Descriptor | None = None
     warnings: list[str] = field(default_factory=list)
     weight_tracks: list = field(default_factory=list)
+    protos: list[str] = field(default_factory=list)
 
     @property
     def base_dir(self) -> Path:

@@ -14,6 +14,7 @@ Template types that VRML text spells with another type are mapped: ``MFURL`` →
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -57,7 +58,10 @@ def field_decl(f: gen.FieldTemplate) -> FieldDecl:
     else:
         ft, ndt = field_type(f.type if f.is_node else f.vrml_type)
     default = None if f.default is None else parse_default(ft, _default_text(ft, f.default))
-    return FieldDecl(f.kind, ft, f.name, default, ndt, _range(f.bounds))
+    return FieldDecl(f.kind, ft, f.name, default, ndt, _range(f.bounds), url=f.type in _URL_TYPES)
+
+
+_URL_TYPES = ("MFURL", "SFURL")
 
 
 def _declare_all() -> None:
@@ -72,6 +76,8 @@ def _declare_all() -> None:
         for f in rows:
             if f.name not in decl.fields:
                 decl.fields[f.name] = field_decl(f)
+            elif f.type in _URL_TYPES:
+                decl.fields[f.name] = dataclasses.replace(decl.fields[f.name], url=True)
 
 
 _declare_all()

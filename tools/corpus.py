@@ -1,0 +1,307 @@
+"""Corpus report: load, validate, convert and render every scene under some folders.
+
+Usage::
+
+    python tools/corpus.py DIR... [--timeout 30] [--no-render] [--out report.md]
+                                  [--json results.json] [--limit N]
+
+Each scene file (``.bt .wrl .wrl.gz .wrz .x3dv .x3dv.gz .x3dvz``) goes through:
+
+1. **load** — parse (with ``allow_outside`` off: the scene's own folder tree);
+2. **validate** — :func:`pyafx.check`, every error counted;
+3. **round trip** — write it as BT, VRML97 and X3D classic and read each back. In
+   the file's own dialect the whole scene must come back equal (graph, ROUTEs,
+   timed commands); in the other two, what that dialect can hold (graph and
+   ROUTEs: VRML and X3D have no timed commands);
+4. **render** — a small image (64×48) with the default camera.
+
+Every file runs in a worker process with a time limit and a memory limit, so a
+hang or a crash is a row of the report, never the end of the run. The report is
+a Markdown table of outcomes and the failure reasons ranked by file count, then
+every file that did not pass with its first failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import re
+import resource
+import sys
+import time
+import traceback
+import warnings
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+SUFFIXES = (".bt", ".wrl", ".wrl.gz", ".wrz", ".x3dv", ".x3dv.gz", ".x3dvz")
+STAGES = ("load", "validate", "roundtrip", "render")
+MEMORY_LIMIT_BYTES = 3 * 1024**3
+RENDER_SIZE = (64, 48)
+
+
+def scene_files(folders: list[Path]) -> list[Path]:
+    """Every scene file under ``folders``, sorted."""
+    out = []
+    for d in folders:
+        if d.is_file():
+            out.append(d)
+            continue
+        for p in d.rglob("*"):
+            if p.is_file() and p.name.lower().endswith(SUFFIXES):
+                out.append(p)
+    return sorted(set(out))
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    return f"{type(exc).__name__}: {text}"[:400]
+
+
+def construct(reason: str) -> str:
+    """A failure reason with its places and values taken out, to count alike failures.
+
+    Examples
+    --------
+    >>> construct("ParseError: a.bt:3:4: unknown node type 'Foo'")
+    "ParseError: unknown node type 'Foo'"
+    >>> construct("ValidationError: x.wrl:10:2: Group.children[3]/IndexedFaceSet 'A'.coordIndex: 7 >= 4")
+    'ValidationError: IndexedFaceSet.coordIndex: N >= N'
+    """
+    kind, _, msg = reason.partition(": ")
+    msg = re.sub(r"^(?:\S*?:\d+:\d+:\s*)+", "", msg)               # file:line:col
+    msg = re.sub(r"^\S+\.(?:bt|wrl|x3dv|gz|wrz)\b:?\s*", "", msg)   # a bare file name
+    head, sep, rest = msg.partition(": ")
+    if sep and "." in head and re.fullmatch(r"[\w\[\]/' .-]+", head):
+        # a node path: keep its last node type and the field
+        msg = re.sub(r" '[^']*'", "", head.split("/")[-1]) + ": " + rest
+    msg = re.sub(r"\b\d+(\.\d+)?(e[-+]?\d+)?\b", "N", msg)
+    msg = re.sub(r"got '[^']*'", "got '…'", msg)
+    return f"{kind}: {msg}"[:160]
+
+
+def _graph_equal(a, b) -> bool:
+    from pyafx.scene.scene import Scene
+
+    return Scene(roots=a.roots, routes=a.routes) == Scene(roots=b.roots, routes=b.routes)
+
+
+def run_one(path: Path, render: bool = True) -> dict:
+    """Every stage on one file; the result row."""
+    import pyafx
+
+    row: dict = {"file": str(path), "stages": {}, "warnings": []}
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            scene = pyafx.load(path)
+        except Exception as exc:  # noqa: BLE001 -- the report lists it
+            row["stages"]["load"] = _reason(exc)
+            row["crash"] = not isinstance(exc, pyafx.PyafxError)
+            if row["crash"]:
+                row["traceback"] = traceback.format_exc(limit=6)
+            row["seconds"] = time.perf_counter() - t0
+            return row
+        row["format"] = scene.format
+        row["stages"]["load"] = "ok"
+        try:
+            rep = pyafx.check(scene)
+            row["stages"]["validate"] = "ok" if not rep.errors else \
+                f"ValidationError: {rep.errors[0]}" + (f" (+{len(rep.errors) - 1} more)" if len(rep.errors) > 1 else "")
+        except Exception as exc:  # noqa: BLE001
+            row["stages"]["validate"] = _reason(exc)
+            row["crash"] = True
+            row["traceback"] = traceback.format_exc(limit=6)
+        trips = {}
+        for fmt in ("bt", "vrml", "x3d"):
+            try:
+                text = pyafx.dumps(scene, fmt)
+                again = pyafx.loads(text, fmt, filename=str(path))
+                same = again == scene if fmt == scene.format else _graph_equal(again, scene)
+                trips[fmt] = "ok" if same else "values differ after the round trip"
+            except Exception as exc:  # noqa: BLE001
+                trips[fmt] = _reason(exc)
+                if not isinstance(exc, pyafx.PyafxError):
+                    row["crash"] = True
+                    row["traceback"] = traceback.format_exc(limit=6)
+        row["roundtrip_by_format"] = trips
+        bad = [f"{f}: {r}" for f, r in trips.items() if r != "ok"]
+        row["stages"]["roundtrip"] = "ok" if not bad else "; ".join(bad)
+        if render:
+            try:
+                img = pyafx.render(scene, size=RENDER_SIZE)
+                row["stages"]["render"] = "ok" if img.shape[:2] == RENDER_SIZE[::-1] else "wrong size"
+            except Exception as exc:  # noqa: BLE001
+                row["stages"]["render"] = _reason(exc)
+                if not isinstance(exc, pyafx.PyafxError):
+                    row["crash"] = True
+                    row["traceback"] = traceback.format_exc(limit=6)
+        row["warnings"] = sorted({str(w.message).splitlines()[0][:200] for w in caught})
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def _worker(conn, render: bool) -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
+    import pyafx  # noqa: F401  (import once, before the first file)
+
+    while True:
+        path = conn.recv()
+        if path is None:
+            return
+        try:
+            conn.send(run_one(Path(path), render))
+        except MemoryError:
+            conn.send({"file": path, "stages": {"load": "MemoryError: over the memory limit"},
+                       "crash": True})
+
+
+class Runner:
+    """A worker process fed one file at a time; killed and restarted on a timeout."""
+
+    def __init__(self, timeout_s: float, render: bool):
+        self.timeout_s = timeout_s
+        self.render = render
+        self.ctx = mp.get_context("spawn")
+        self.proc = None
+
+    def _start(self):
+        self.conn, child = self.ctx.Pipe()
+        self.proc = self.ctx.Process(target=_worker, args=(child, self.render), daemon=True)
+        self.proc.start()
+
+    def run(self, path: Path) -> dict:
+        if self.proc is None or not self.proc.is_alive():
+            self._start()
+            # the first import of pyafx (numba) is not the file's time
+            self.conn.send(str(ROOT / "pyafx" / "examples" / "ifs.bt"))
+            self.conn.poll(300)
+            self.conn.recv()
+        self.conn.send(str(path))
+        if self.conn.poll(self.timeout_s):
+            try:
+                return self.conn.recv()
+            except EOFError:
+                pass
+            self.proc = None
+            return {"file": str(path), "stages": {"load": "crash: the worker process died"}, "crash": True}
+        self.proc.kill()
+        self.proc.join()
+        self.proc = None
+        return {"file": str(path), "stages": {"load": f"timeout: over {self.timeout_s:g} s"}, "timeout": True}
+
+    def close(self):
+        if self.proc is not None and self.proc.is_alive():
+            self.conn.send(None)
+            self.proc.join(5)
+
+
+def outcome(row: dict) -> str:
+    """``'ok'`` or the first stage that failed."""
+    for s in STAGES:
+        r = row["stages"].get(s)
+        if r is not None and r != "ok":
+            return s
+    return "ok"
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def report(rows: list[dict], folders: list[Path]) -> str:
+    n = len(rows)
+    loaded = sum(row["stages"].get("load") == "ok" for row in rows)
+    valid = sum(row["stages"].get("validate") == "ok" for row in rows)
+    trip = sum(row["stages"].get("roundtrip") == "ok" for row in rows)
+    own = sum(row.get("roundtrip_by_format", {}).get(row.get("format", ""), "") == "ok" for row in rows)
+    rendered = sum(row["stages"].get("render") == "ok" for row in rows)
+    rendered_any = sum("render" in row["stages"] for row in rows)
+    crashes = sum(bool(row.get("crash")) for row in rows)
+    timeouts = sum(bool(row.get("timeout")) for row in rows)
+
+    def pct(k):
+        return f"{k} ({100 * k / n:.1f}%)" if n else "0"
+
+    lines = [f"# Corpus report: {', '.join(str(f) for f in folders)}", "",
+             f"{n} scene files.", "",
+             "| stage | files passing |", "|---|---|",
+             f"| load | {pct(loaded)} |",
+             f"| load + round trip in its own dialect (equal values) | {pct(own)} |",
+             f"| validate (no error) | {pct(valid)} |",
+             f"| round trip BT + VRML97 + X3D | {pct(trip)} |"]
+    if rendered_any:
+        lines.append(f"| render {RENDER_SIZE[0]}×{RENDER_SIZE[1]} | {pct(rendered)} |")
+    lines += [f"| crashes (an exception that is not pyafx's own) | {crashes} |",
+              f"| timeouts | {timeouts} |", ""]
+    by_ext = Counter()
+    ok_ext = Counter()
+    for row in rows:
+        ext = "".join(Path(row["file"]).suffixes[-2:]) if row["file"].endswith(".gz") else Path(row["file"]).suffix
+        by_ext[ext] += 1
+        ok_ext[ext] += row.get("roundtrip_by_format", {}).get(row.get("format", ""), "") == "ok"
+    lines += ["| extension | files | load + own-dialect round trip |", "|---|---|---|"]
+    lines += [f"| {e} | {c} | {ok_ext[e]} |" for e, c in sorted(by_ext.items())]
+    lines.append("")
+    for stage in STAGES:
+        counts = Counter()
+        for row in rows:
+            r = row["stages"].get(stage)
+            if r is None or r == "ok":
+                continue
+            parts = r.split("; ") if stage == "roundtrip" else [r]
+            for c in {construct(p.split(": ", 1)[1] if stage == "roundtrip" else p) for p in parts}:
+                counts[c] += 1
+        if counts:
+            lines += [f"## {stage}: failure reasons by file count", "", "| files | reason |", "|---|---|"]
+            lines += [f"| {c} | {_cell(r)} |" for r, c in counts.most_common()]
+            lines.append("")
+    lines += ["## Every file that did not pass", "", "| file | first failure | reason |", "|---|---|---|"]
+    common = os.path.commonpath([r["file"] for r in rows]) if rows else ""
+    for row in rows:
+        o = outcome(row)
+        if o == "ok":
+            continue
+        name = os.path.relpath(row["file"], common) if common else row["file"]
+        lines.append(f"| {name} | {o} | {_cell(row['stages'][o][:300])} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="Load, validate, convert and render every scene under DIR...")
+    ap.add_argument("folders", nargs="+", type=Path)
+    ap.add_argument("--timeout", type=float, default=30.0, help="seconds per file (default 30)")
+    ap.add_argument("--no-render", action="store_true")
+    ap.add_argument("--out", type=Path, help="write the Markdown report here (default: stdout)")
+    ap.add_argument("--json", type=Path, help="write every row as JSON here")
+    ap.add_argument("--limit", type=int, help="only the first N files")
+    args = ap.parse_args(argv)
+    files = scene_files(args.folders)[: args.limit]
+    runner = Runner(args.timeout, not args.no_render)
+    rows = []
+    try:
+        for i, f in enumerate(files, 1):
+            row = runner.run(f)
+            rows.append(row)
+            print(f"[{i}/{len(files)}] {outcome(row):9s} {f}", file=sys.stderr)
+    finally:
+        runner.close()
+    text = report(rows, args.folders)
+    if args.out:
+        args.out.write_text(text, encoding="utf-8")
+    else:
+        print(text)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

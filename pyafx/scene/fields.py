@@ -68,6 +68,9 @@ def _table() -> dict[str, FieldType]:
         ("Int32", "int", 1, np.int32),
         ("Float", "float", 1, np.float32),
         ("Time", "float", 1, np.float64),
+        ("Double", "float", 1, np.float64),     # X3D
+        ("Vec2d", "float", 2, np.float64),      # X3D
+        ("Vec3d", "float", 3, np.float64),      # X3D
         ("Vec2f", "float", 2, np.float32),
         ("Vec3f", "float", 3, np.float32),
         ("Vec4f", "float", 4, np.float32),

@@ -18,7 +18,9 @@ TEXT_FORMATS = {".bt": "bt", ".wrl": "vrml", ".vrml": "vrml", ".x3dv": "x3d"}
 
 def format_from_path(path: Path | str) -> str:
     """The format name for a file name (``'bt' 'vrml' 'x3d'`` …)."""
-    ext = Path(path).suffix.lower()
+    from .scene_text import plain_suffix
+
+    ext = plain_suffix(path)
     if ext in TEXT_FORMATS:
         return TEXT_FORMATS[ext]
     from . import registry
@@ -68,11 +70,9 @@ def load(path: Path | str, format: str | None = None, *, allow_outside: bool = F
 
         _register_codecs()
         return registry.load_extra(path, fmt, allow_outside=allow_outside, **options)
-    data = read_bytes(path)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")  # VRML97 files from old tools are often Latin-1
+    from .scene_text import decode_scene_bytes
+
+    text = decode_scene_bytes(read_bytes(path), str(path))
     scene = loads(text, fmt, filename=str(path), allow_outside=allow_outside, **options)
     scene.path = path
     return scene

@@ -100,7 +100,8 @@ def detect_format(text: str, filename: str | None = None) -> str:
     for rx, name in _HEADERS:
         if rx.match(head):
             if name == "vrml1":
-                raise ParseError("VRML 1.0 files are not supported (VRML97 '#VRML V2.0 utf8' is)",
+                raise ParseError("this is a VRML 1.0 file ('#VRML V1.0' header); pyafx reads VRML97 "
+                                 "('#VRML V2.0 utf8'), X3D and MPEG-4 BT, not VRML 1.0",
                                  Location(filename, 1, 1))
             return name
     if filename:
@@ -134,6 +135,8 @@ class Parser:
                  max_image_pixels: int = DEFAULT_MAX_IMAGE_PIXELS):
         self.text = text.lstrip("\ufeff")
         self.filename = filename
+        if _HEADERS[2][0].match(self.text[:64]):   # whatever the extension or format asked for
+            detect_format(self.text, filename)
         self.format = format or detect_format(self.text, filename)
         if self.format not in DIALECTS:
             raise ValueError(f"unknown text format {self.format!r} (bt, vrml, x3d)")
@@ -144,6 +147,7 @@ class Parser:
         self.max_image_pixels = max_image_pixels
         self.scene = Scene(format=self.format, path=Path(filename) if filename else None)
         self._warned: set[str] = set()
+        self._deferred: list = []   # command buffers to read at the end (forward DEF names)
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -156,6 +160,7 @@ class Parser:
                 if kind == EOF:
                     break
                 self._statement(scope, self.scene.roots, top=True)
+            self._deferred_buffers(scope)
         self._global_defs = scope.defs
         return self.scene
 
@@ -181,7 +186,10 @@ class Parser:
         elif top and self.dialect.x3d_statements and tok in ("PROFILE", "COMPONENT", "META", "UNIT",
                                                                "IMPORT", "EXPORT"):
             self._x3d_statement(tok)
-        elif top and self.dialect.commands and tok in ("AT", "RT"):
+        elif top and self.dialect.commands and tok == "PROFILE":
+            lex.next()
+            self.scene.profile = lex.next()[1]   # GPAC's BT accepts an X3D-style PROFILE line
+        elif top and self.dialect.commands and tok in ("AT", "RT", "RAP"):
             self._command_block(scope)
         elif top and self.dialect.commands and tok in ("InitialObjectDescriptor", "ObjectDescriptorUpdate"):
             lex.next()
@@ -272,6 +280,11 @@ class Parser:
     def _command_block(self, scope: _Scope) -> None:
         lex = self.lex
         kind, tok, start = lex.next()
+        rap = tok == "RAP"
+        if rap:
+            kind, tok, _ = lex.next()
+            if tok not in ("AT", "RT"):
+                raise lex.error(f"expected AT or RT after RAP, found {self._describe(kind, tok)}", start)
         relative = tok == "RT"
         k, t, s = lex.next()
         if k != NUMBER:
@@ -279,7 +292,11 @@ class Parser:
         time_ms = float(t)
         if relative and self.scene.commands:
             time_ms += self.scene.commands[-1].time_ms
-        block = CommandBlock(time_ms, [], lex.location(start))
+        block = CommandBlock(time_ms, [], lex.location(start), rap=rap)
+        if lex.at("IN"):   # AT 0 IN 5: the stream (ES id) that carries the block
+            lex.next()
+            k, sid, ss = lex.next()
+            block.stream_id = self._int(k, sid, ss)
         lex.expect("{", f"after {tok} {t}")
         while not lex.at("}"):
             if lex.peek()[0] == EOF:
@@ -382,9 +399,14 @@ class Parser:
         if verb in ("INSERT", "APPEND"):
             k, t, s = lex.next()
             if verb == "INSERT" and t == "ROUTE":
+                name = None
+                if lex.at("DEF"):   # INSERT ROUTE DEF R1 A.f TO B.g
+                    lex.next()
+                    _, name, _ = lex.next()
                 k2, t2, s2 = lex.peek()
                 route = self._route_body(scope, s2)
-                return Command("insert_route", value=route, location=loc)
+                route.name = name
+                return Command("insert_route", value=route, route_name=name, location=loc)
             if t not in ("AT", "TO"):
                 raise lex.error(f"expected AT or TO after {verb}, found {t!r}", s)
             k, t, s = lex.next()
@@ -853,16 +875,51 @@ class Parser:
         return self._single(ft, fd, pos)
 
     def _command_buffer(self, scope: _Scope) -> list:
-        """``{ REPLACE ... }``: the commands a Conditional runs when activated."""
+        """``{ REPLACE ... }``: the commands a Conditional runs when activated.
+
+        A buffer may name nodes DEFined after it (GPAC's "non-linear" files): then
+        it is skipped and read again once the whole file is (:meth:`_deferred_buffers`).
+        """
         lex = self.lex
         start = lex.expect("{", "to open a command buffer")
+        begin = lex.pos
         out = []
-        while not lex.at("}"):
-            if lex.peek()[0] == EOF:
-                raise lex.error("unterminated command buffer", start)
-            out.extend(self._commands(scope))
+        try:
+            while not lex.at("}"):
+                if lex.peek()[0] == EOF:
+                    raise lex.error("unterminated command buffer", start)
+                out.extend(self._commands(scope))
+        except ParseError as e:
+            if "which no DEF" not in e.message or self.depth_offset or scope.is_env is not None:
+                raise
+            lex._peeked = None
+            lex.pos = begin
+            self._skip_block(start)
+            out = _DeferredBuffer()
+            self._deferred.append((out, begin, start))
+            return out
         lex.next()
         return out
+
+    def _skip_block(self, start: int) -> None:
+        """Move past the ``}`` that closes the block opened at ``start``."""
+        lex = self.lex
+        level = 1
+        while level:
+            kind, tok, _ = lex.next()
+            if kind == EOF:
+                raise lex.error("unterminated command buffer", start)
+            if kind == PUNCT and tok in "{}":
+                level += 1 if tok == "{" else -1
+
+    def _deferred_buffers(self, scope: _Scope) -> None:
+        """Read the buffers that named nodes DEFined later, now that all DEFs are known."""
+        for out, begin, start in self._deferred:
+            self.lex._peeked = None
+            self.lex.pos = begin
+            while not self.lex.at("}"):
+                out.extend(self._commands(scope))
+        self._deferred.clear()
 
     def _finish_numbers(self, ft: FieldType, arr: np.ndarray, start: int):
         if ft.kind == "int":
@@ -905,6 +962,8 @@ class Parser:
             kind, tok, s = lex.next()
             if tok in ("TRUE", "FALSE"):
                 return tok == "TRUE"
+            if kind == NUMBER and tok in ("0", "1") and self.dialect.commands:
+                return tok == "1"    # GPAC's BT also writes booleans as 0 / 1
             if tok in ("true", "false"):
                 if self.dialect.lowercase_bool:
                     return tok == "true"
@@ -921,6 +980,12 @@ class Parser:
                     raise lex.error(str(e), s) from None
             return self._int(kind, tok, s)
         # float vectors
+        if ft.name in ("SFColor", "SFColorRGBA") and self.dialect.commands and lex.peek()[1].startswith("$"):
+            kind, tok, s = lex.next()     # GPAC's BT colour notation: $RRGGBB (or $RRGGBBAA)
+            digits = 2 * ft.width
+            if not re.fullmatch(rf"\$[0-9A-Fa-f]{{{digits}}}", tok):
+                raise lex.error(f"{ft.name} in $ notation needs {digits} hex digits, found {tok!r}", s)
+            return [int(tok[1 + 2 * i:3 + 2 * i], 16) / 255.0 for i in range(ft.width)]
         vals = []
         for _ in range(ft.width):
             kind, tok, s = lex.next()
@@ -1026,6 +1091,10 @@ class Parser:
     @staticmethod
     def _describe(kind: str, tok: str) -> str:
         return "end of file" if kind == EOF else repr(tok)
+
+
+class _DeferredBuffer(list):
+    """A command buffer read after the rest of the file (it names later DEFs)."""
 
 
 def lex_error(lex: Lexer, message: str, pos: int) -> ParseError:

@@ -88,7 +88,9 @@ class Writer:
         if scene.commands:
             if self.format == "bt":
                 for block in scene.commands:
-                    o.append(f"\nAT {_fmt_time(block.time_ms)} {{\n")
+                    rap = "RAP " if block.rap else ""
+                    sid = f" IN {block.stream_id}" if block.stream_id is not None else ""
+                    o.append(f"\n{rap}AT {_fmt_time(block.time_ms)}{sid} {{\n")
                     for c in block.commands:
                         self._command(c, 1)
                     o.append("}\n")
@@ -276,6 +278,8 @@ class Writer:
         elif c.kind in ("insert_route", "replace_route"):
             r = c.value
             head = "INSERT ROUTE" if c.kind == "insert_route" else f"REPLACE ROUTE {c.route_name} BY"
+            if c.kind == "insert_route" and r.name:
+                head += f" DEF {r.name}"
             o.append(f"{pad}{head} {self._name(r.from_node)}.{r.from_field} TO "
                      f"{self._name(r.to_node)}.{r.to_field}")
         elif c.kind == "delete_route":

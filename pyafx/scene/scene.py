@@ -59,6 +59,8 @@ class CommandBlock:
     time_ms: float
     commands: list[Command]
     location: Location | None = None
+    stream_id: int | None = None   # BT ``AT 0 IN 5``: the scene stream (ES id) carrying it
+    rap: bool = False              # BT ``RAP AT ...``: a random access point
 
 
 @dataclass
@@ -162,7 +164,8 @@ class Scene:
         if len(self.commands) != len(other.commands):
             return False
         for ba, bb in zip(self.commands, other.commands):
-            if ba.time_ms != bb.time_ms or len(ba.commands) != len(bb.commands):
+            if (ba.time_ms, ba.stream_id, ba.rap) != (bb.time_ms, bb.stream_id, bb.rap) or \
+                    len(ba.commands) != len(bb.commands):
                 return False
             if not all(commands_equal(ca, cb) for ca, cb in zip(ba.commands, bb.commands)):
                 return False

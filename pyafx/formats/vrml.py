@@ -81,6 +81,7 @@ class _Scope:
     in_proto_decl: bool = False
     open_defs: set[str] = field(default_factory=set)
     route_sink: list | None = None
+    is_map: dict[str, list] | None = None     # PROTO field → body (node, field) bound with IS
 
 
 @contextmanager
@@ -506,6 +507,7 @@ class Parser:
             node = scope.defs.get(name)
             if node is None:
                 raise lex.error(f"ROUTE names {name!r}, which no DEF defines", pos)
+            node, fname = self._through_proto(node, fname, out)
             fname = self._event_field(node, fname, out, pos)
             ends.append((node, fname))
         (n1, f1), (n2, f2) = ends
@@ -513,6 +515,20 @@ class Parser:
         if t1 is not t2:
             raise lex.error(f"ROUTE {a} TO {b}: types differ ({t1.name} vs {t2.name})", s1)
         return Route(n1, f1, n2, f2, lex.location(start))
+
+    @staticmethod
+    def _through_proto(node: Node, fname: str, out: bool) -> tuple[Node, str]:
+        """A ROUTE end on a PROTO instance's own field → the body field it is IS'd to."""
+        m = node.proto_is
+        if not m:
+            return node, fname
+        for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                     fname[:-8] if fname.endswith("_changed") else None):
+            if cand and m.get(cand):
+                inner, f = m[cand][0]
+                if inner is not None:
+                    return Parser._through_proto(inner, f, out) if inner.proto_is else (inner, f)
+        return node, fname
 
     def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
         """Resolve ``set_x`` / ``x_changed`` aliases of exposedFields."""
@@ -614,8 +630,11 @@ class Parser:
         tried = []
         for url in urls:
             if url.startswith("urn:"):
-                if name in NODE_TYPES:
-                    return ProtoDecl(name, interface, None, builtin=name)
+                # urn:web3d:vrml97:node:Transform, urn:mpeg:... : the built-in node of that name
+                alias = url.rsplit(":", 1)[-1]
+                for cand in (alias, name):
+                    if cand in NODE_TYPES:
+                        return ProtoDecl(name, interface, None, builtin=cand)
                 tried.append(url)
                 continue
             path_part, _, frag = url.partition("#")
@@ -655,6 +674,7 @@ class Parser:
         """Parse a PROTO instance's fields, then re-parse the body with them bound to IS."""
         lex = self.lex
         values: dict[str, object] = {}
+        bound_events: list[tuple[str, str]] = []    # (outer PROTO field, this instance's event)
         lex.expect("{", f"after {proto.name}")
         while True:
             k, tok, s = lex.next()
@@ -667,7 +687,22 @@ class Parser:
                 raise lex.error(f"PROTO {proto.name} has no field {tok!r} "
                                 f"(fields: {', '.join(proto.interface) or 'none'})", s)
             if fd.is_event:
+                if lex.at("IS"):    # a nested instance's event bound to the outer PROTO's
+                    lex.next()
+                    k3, outer, s3 = lex.next()
+                    if scope.is_env is not None and outer not in scope.is_env:
+                        raise lex.error(f"IS {outer}: the PROTO has no field {outer!r}", s3)
+                    bound_events.append((outer, tok))
+                    continue
                 raise lex.error(f"{proto.name}.{tok} is an {fd.access}; it cannot be given a value", s)
+            if lex.at("IS") and scope.is_env is not None:
+                k2, _, _ = lex.next()
+                k3, outer, s3 = lex.next()
+                if outer not in scope.is_env:
+                    raise lex.error(f"IS {outer}: the PROTO has no field {outer!r}", s3)
+                if scope.is_env[outer] is not None:
+                    values[tok] = scope.is_env[outer]
+                continue
             values[tok] = self._field_value(fd, scope, depth, s)
         if proto.unresolved is not None:
             node = Node(proto.unresolved, def_name)
@@ -689,7 +724,7 @@ class Parser:
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
-                       route_sink=[])
+                       route_sink=[], is_map={})
         body: list[Node] = []
         try:
             while sub.lex.pos < proto.body_end and sub.lex.peek()[2] < proto.body_end:
@@ -699,6 +734,10 @@ class Parser:
                              e.location) from None
         node = body[0]
         node.proto_name = proto.name
+        node.proto_is = inner.is_map
+        if scope.is_map is not None:
+            for outer, ev in bound_events:
+                scope.is_map.setdefault(outer, []).append((node, ev))
         node.location = lex.location(start)
         if def_name:
             node.def_name = def_name
@@ -785,15 +824,22 @@ class Parser:
                 decl = self._declared_field(node, decl, tok, scope, depth, s)
                 continue
             fd = decl.fields.get(tok)
+            if fd is None and lex.at("IS"):
+                # implicit event names of an exposedField: set_x / x_changed IS ...
+                base = tok[4:] if tok.startswith("set_") else tok[:-8] if tok.endswith("_changed") else ""
+                if base in decl.fields and decl.fields[base].access == "exposedField":
+                    self._skip_is(scope, node, base)
+                    continue
             if fd is None:
                 raise lex.error(f"{type_name} has no field {tok!r}", s)
             if fd.is_event:
                 if lex.at("IS"):
-                    lex.next()
-                    lex.next()
+                    self._skip_is(scope, node, tok)
                     continue
                 raise lex.error(f"{type_name}.{tok} is an {fd.access}; it cannot be given a value", s)
             value = self._field_value(fd, scope, depth, s, node)
+            if value is _NO_VALUE:
+                continue
             try:
                 node.set(tok, value, lex.location(s))
             except (TypeError, ValueError) as e:
@@ -827,6 +873,16 @@ class Parser:
             node.set(fname, self._field_value(fd, scope, depth, fs, node), lex.location(fs))
         return decl
 
+    def _skip_is(self, scope: _Scope, node: Node, fname: str) -> None:
+        """``event IS name``: nothing to set; remember the binding (ROUTEs to the instance use it)."""
+        lex = self.lex
+        lex.expect("IS")
+        k, name, s = lex.next()
+        if scope.is_env is not None and name not in scope.is_env:
+            raise lex.error(f"IS {name}: the PROTO has no field {name!r}", s)
+        if scope.is_map is not None:
+            scope.is_map.setdefault(name, []).append((node, fname))
+
     def _field_value(self, fd: FieldDecl, scope: _Scope, depth: int, pos: int, node: Node | None = None):
         lex = self.lex
         if lex.at("IS"):
@@ -839,7 +895,11 @@ class Parser:
                 raise lex.error("IS outside a PROTO body", s)
             if name not in scope.is_env:
                 raise lex.error(f"IS {name}: the PROTO has no field {name!r}", s)
+            if scope.is_map is not None and node is not None:
+                scope.is_map.setdefault(name, []).append((node, fd.name))
             value = scope.is_env[name]
+            if value is None and fd.type.kind != "node":
+                return _NO_VALUE    # bound to an interface event: the field keeps its default
             try:
                 return coerce(fd.type, value)
             except (TypeError, ValueError) as e:
@@ -1091,6 +1151,9 @@ class Parser:
     @staticmethod
     def _describe(kind: str, tok: str) -> str:
         return "end of file" if kind == EOF else repr(tok)
+
+
+_NO_VALUE = object()   # an IS binding to an interface event: the field is not set
 
 
 class _DeferredBuffer(list):

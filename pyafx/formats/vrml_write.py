@@ -124,10 +124,20 @@ class Writer:
         need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
         need |= {id(c.target) for c in buffered if c.target is not None}
         used = {n.def_name for n in nodes.values() if n.def_name}
+        taken: set[str] = set()
         k = 0
         for i, n in nodes.items():
             if n.def_name:
-                self.names[i] = n.def_name
+                # Two nodes with one name (a PROTO body's DEF expanded beside an outer DEF):
+                # the later gets a fresh name, so every USE still means its own node.
+                name = n.def_name
+                j = 1
+                while name in taken:
+                    name = f"{n.def_name}_{j}"
+                    j += 1
+                taken.add(name)
+                used.add(name)
+                self.names[i] = name
             elif i in need:
                 while f"N{k}" in used:
                     k += 1

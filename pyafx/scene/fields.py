@@ -157,7 +157,8 @@ def coerce(ft: FieldType, value):
             raise TypeError(f"expected a node or None, got {type(value).__name__}")
         return value
     if ft.kind == "commands":
-        items = [] if value is None else list(value)
+        # kept as the same list object: a parser may fill a buffer after the file is read
+        items = [] if value is None else value if isinstance(value, list) else list(value)
         if not all(hasattr(c, "kind") and hasattr(c, "target") for c in items):
             raise TypeError("expected a list of BIFS commands")
         return items

@@ -245,7 +245,8 @@ class Node:
     Node('MorphShape', def_name='FACE', weights=[0.25 0.75])
     """
 
-    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "__weakref__")
+    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "proto_is",
+                 "__weakref__")
 
     def __init__(self, type_name: "str | NodeDecl", def_name: str | None = None, **fields):
         decl = type_name if isinstance(type_name, NodeDecl) else NODE_TYPES.get(type_name)
@@ -257,6 +258,8 @@ class Node:
         object.__setattr__(self, "location", None)
         object.__setattr__(self, "field_locations", {})
         object.__setattr__(self, "proto_name", None)
+        # An expanded PROTO instance: interface field → the body (node, field) bound to it with IS.
+        object.__setattr__(self, "proto_is", None)
         for k, v in fields.items():
             self.set(k, v)
 

@@ -297,14 +297,74 @@ def _indexed(ck: _Checker, node: Node, path: str) -> None:
                                         f"values to index")
 
 
+def _faces_and_last_vertex(ci: np.ndarray) -> tuple[int, int]:
+    """Number of faces (polylines) of a coordIndex and the position of its last vertex + 1."""
+    if not len(ci):
+        return 0, 0
+    ends = np.flatnonzero(ci < 0)
+    n = len(ends) + (1 if ci[-1] >= 0 else 0)
+    last = int(np.flatnonzero(ci >= 0)[-1]) + 1 if np.any(ci >= 0) else 0
+    return n, last
+
+
+def _attribute_counts(ck: _Checker, node: Node, path: str) -> None:
+    """Colours, normals and texture coordinates must cover what the indices ask of them
+    (VRML97 §6.23/§6.24/§6.36, the four per-vertex / per-face cases): what render needs."""
+    if ck.in_target:
+        return
+    coord = node.get("coord")
+    n_pts = len(coord.get("point")) if coord is not None and "point" in coord.decl.fields else 0
+    if node.type_name == "PointSet":
+        col = node.get("color")
+        if col is not None and "color" in col.decl.fields and 0 < len(col.get("color")) < n_pts:
+            ck.error(node, path, "color", f"has {len(col.get('color'))} colours for {n_pts} points; "
+                                          f"a PointSet needs one colour per point")
+        return
+    ci = np.asarray(node.get("coordIndex"), np.int64)
+    n_faces, last = _faces_and_last_vertex(ci)
+    line = node.type_name == "IndexedLineSet"
+    props = [("color", "color", "colorIndex", "colorPerVertex")]
+    if not line:
+        props += [("normal", "vector", "normalIndex", "normalPerVertex"),
+                  ("texCoord", "point", "texCoordIndex", None)]
+    for prop, arr_field, idx_field, per_field in props:
+        pn = node.get(prop)
+        if pn is None or arr_field not in pn.decl.fields or prop not in node.decl.fields:
+            continue
+        n_vals = len(pn.get(arr_field))
+        if n_vals == 0 and prop != "texCoord":
+            continue
+        idx = np.asarray(node.get(idx_field), np.int64)
+        per_vertex = True if per_field is None else bool(node.get(per_field))
+        unit = "polyline" if line else "face"
+        if per_vertex and len(idx) and len(idx) < last:
+            ck.error(node, path, idx_field, f"has {len(idx)} entries but coordIndex has {last}; "
+                                            f"per-vertex {idx_field} must be as long as coordIndex")
+        elif per_vertex and not len(idx) and len(ci) and ci.max(initial=-1) >= n_vals:
+            ck.error(node, path, prop, f"{prop} has {n_vals} values but coordIndex uses index "
+                                       f"{int(ci.max())} and no {idx_field} is given")
+        elif not per_vertex and len(idx) and len(idx) < n_faces:
+            ck.error(node, path, idx_field, f"has {len(idx)} entries for {n_faces} {unit}s; "
+                                            f"per-{unit} {idx_field} needs one per {unit}")
+        elif not per_vertex and not len(idx) and n_vals < n_faces:
+            ck.error(node, path, prop, f"has {n_vals} values for {n_faces} {unit}s; per-{unit} "
+                                       f"{prop} without {idx_field} needs one per {unit}")
+
+
+def _mesh(ck: _Checker, node: Node, path: str) -> None:
+    _indexed(ck, node, path)
+    _attribute_counts(ck, node, path)
+
+
 _RULES = {
     "MorphShape": _morph,
     "DepthImageV2": _depth_image,
     "SimpleTextureV2": _simple_texture,
     "PointTextureV2": _point_texture,
     "MultiTexture": _multitexture,
-    "IndexedFaceSet": _indexed,
-    "IndexedLineSet": _indexed,
+    "IndexedFaceSet": _mesh,
+    "IndexedLineSet": _mesh,
+    "PointSet": _attribute_counts,
 }
 
 

@@ -1,0 +1,241 @@
+"""The scene language as real files write it: GPAC's BT dialect, PROTO edge cases,
+gzip and byte-order marks, VRML 1.0 refusal, and the validation rules render relies on.
+
+Each construct has a minimal reproduction here; the real GPAC testsuite file that
+uses it is checked too when the shared corpus is present (it may not be copied
+into the repository), and skipped with a message when it is not.
+"""
+
+import codecs
+import gzip
+
+import numpy as np
+import pytest
+
+import pyafx
+from pyafx.errors import ParseError
+from pyafx.scene.node import Node
+
+from ..conftest import TESTDATA
+
+GPAC = TESTDATA / "gpac-testsuite" / "bifs"
+H = "#VRML V2.0 utf8\n"
+
+
+def _round_trips(scene, fmt=None):
+    fmt = fmt or scene.format
+    again = pyafx.loads(pyafx.dumps(scene, fmt), fmt)
+    assert again == scene
+    return again
+
+
+# ----------------------------------------------------------------- BT dialect
+def test_od_urls_unquoted_and_bare_numbers():
+    s = pyafx.loads("Shape { appearance Appearance { texture ImageTexture { url od:10 } } }\n"
+                    'Inline { url [od:3 4 "x.wrl"] }', "bt")
+    assert s.roots[0].appearance.texture.url == ["od:10"]
+    assert s.roots[1].url == ["od:3", "od:4", "x.wrl"]
+    _round_trips(s)
+    with pytest.raises(ParseError, match="expected a string"):
+        pyafx.loads("WorldInfo { title od:10 }", "bt")   # not a URL field
+
+
+def test_named_routes_and_route_commands():
+    s = pyafx.loads("DEF T TimeSensor {} DEF S ScalarInterpolator {}\n"
+                    "DEF R1 ROUTE T.fraction_changed TO S.set_fraction\n"
+                    "AT 10 { DELETE ROUTE R1 INSERT ROUTE DEF R2 T.fraction_changed TO S.set_fraction }", "bt")
+    assert s.routes[0].name == "R1" and s.routes[0].to_field == "set_fraction"
+    cmds = s.commands[0].commands
+    assert (cmds[0].kind, cmds[0].route_name) == ("delete_route", "R1")
+    assert (cmds[1].kind, cmds[1].value.name) == ("insert_route", "R2")
+    text = pyafx.dumps(s)
+    assert "DEF R1 ROUTE T.fraction_changed" in text and "INSERT ROUTE DEF R2" in text
+    _round_trips(s)
+
+
+def test_conditional_buffer_commands_and_forward_names():
+    s = pyafx.loads("DEF C Conditional { buffer { REPLACE SW.whichChoice BY 0 APPEND TO SW.choice Shape {} } }\n"
+                    "DEF SW Switch { whichChoice -1 }", "bt")   # names SW before its DEF
+    buf = s.roots[0].buffer
+    assert [c.kind for c in buf] == ["replace_field", "insert"]
+    assert buf[0].target is s.roots[1] and buf[0].value == 0
+    _round_trips(s)
+
+
+def test_od_commands_rap_and_stream_ids():
+    s = pyafx.loads("""RAP AT 0 IN 5 {
+  UPDATE OD [ ObjectDescriptor { objectDescriptorID 10 esDescr [ ES_Descriptor { ES_ID 20 } ] } ]
+}
+AT 100 { REMOVE OD [10] REMOVE ESD FROM 10 [20] }""", "bt")
+    b0, b1 = s.commands
+    assert (b0.rap, b0.stream_id, b1.rap, b1.stream_id) == (True, 5, False, None)
+    od = b0.commands[0].value[0]
+    assert od.type_name == "ObjectDescriptor" and od.get("objectDescriptorID") == "10"
+    assert [c.kind for c in b1.commands] == ["od_remove", "esd_remove"]
+    assert b1.commands[1].route_name == "10" and b1.commands[1].value == ["20"]
+    _round_trips(s)
+
+
+def test_multiple_replace_commands_and_global_qp():
+    s = pyafx.loads("""DEF M Material2D {} DEF C Coordinate2D { point [0 0 1 1 2 2] }
+AT 0 { MULTIPLEREPLACE M { emissiveColor 0 1 0 transparency 0.5 }
+       MULTIPLEINDREPLACE C.point [ 0 BY 5 5 2 BY 7 7 ]
+       GLOBALQP QuantizationParameter { position2DQuant TRUE } }""", "bt")
+    cmds = s.commands[0].commands
+    assert [(c.kind, c.field, c.index) for c in cmds] == [
+        ("replace_field", "emissiveColor", None), ("replace_field", "transparency", None),
+        ("replace_indexed", "point", 0), ("replace_indexed", "point", 2), ("global_qp", None, None)]
+    assert np.asarray(cmds[3].value).tolist() == [7, 7] and cmds[4].value.position2DQuant is True
+    _round_trips(s)
+
+
+def test_script_interface_fields_round_trip_in_every_dialect():
+    src = ('DEF T Transform {} DEF SC Script { eventIn SFBool set_left field SFFloat wheel 0.5 '
+           'field SFNode t USE T eventOut MFString out url ["javascript:"] }')
+    s = pyafx.loads(src, "bt")
+    sc = s.roots[1]
+    assert sc.wheel == 0.5 and sc.t is s.roots[0]
+    assert [f.name for f in sc.decl.declared_fields()] == ["set_left", "wheel", "t", "out"]
+    for fmt in ("bt", "vrml", "x3d"):
+        again = pyafx.loads(pyafx.dumps(s, fmt), fmt)
+        assert again.roots[1].wheel == 0.5 and again.roots[1].t is again.roots[0]
+    assert "inputOnly SFBool set_left" in pyafx.dumps(s, "x3d")
+
+
+def test_externproto_defaults_and_unresolvable_od_url():
+    s = pyafx.loads('EXTERNPROTO LOGO [ exposedField SFVec2f translation 0 0 exposedField SFFloat r 3 ] '
+                    '""od:20""\nLOGO { translation 1 2 }', "bt")
+    n = s.roots[0]
+    assert n.type_name == "LOGO" and n.translation.tolist() == [1, 2] and n.r == 3
+    assert any("EXTERNPROTO LOGO" in w for w in s.warnings)
+    _round_trips(s)
+
+
+def test_gpac_colour_and_boolean_notation():
+    s = pyafx.loads("Background2D { backColor $FF8000 }\nDEF B Background {}\n"
+                    "AT 0 { REPLACE B.set_bind BY 1 }", "bt")
+    assert np.allclose(s.roots[0].backColor, [1, 128 / 255, 0])
+    assert s.commands[0].commands[0].value is True
+
+
+def test_utf16_with_bom_and_gzip(tmp_path):
+    text = 'Group { children [ WorldInfo { title "héllo" } ] }'
+    p16 = tmp_path / "a.bt"
+    p16.write_bytes(codecs.BOM_UTF16_LE + text.encode("utf-16-le"))
+    assert pyafx.load(p16).roots[0].children[0].title == "héllo"
+    wrl = H + "Shape { geometry Box { size 1 2 3 } }"
+    for name in ("b.wrl.gz", "c.wrz", "d.wrl"):       # d.wrl: gzip under the plain extension
+        (tmp_path / name).write_bytes(gzip.compress(wrl.encode()))
+        assert pyafx.load(tmp_path / name).roots[0].geometry.size.tolist() == [1, 2, 3]
+    (tmp_path / "e.wrl.gz").write_bytes(gzip.compress(wrl.encode())[:-9])
+    with pytest.raises(pyafx.PyafxError, match="e.wrl.gz: gzip data ends early"):
+        pyafx.load(tmp_path / "e.wrl.gz")
+
+
+def test_vrml1_refused_from_its_header_whatever_the_extension(tmp_path):
+    p = tmp_path / "old.wrl"
+    p.write_text("#VRML V1.0 ascii\nSeparator { Sphere { } }\n")
+    with pytest.raises(ParseError, match="old.wrl:1:1: this is a VRML 1.0 file"):
+        pyafx.load(p)
+    with pytest.raises(ParseError, match="VRML 1.0"):
+        pyafx.loads("#VRML V1.0 ascii\nSeparator { }", "vrml")
+
+
+# ------------------------------------------------------------------- PROTOs
+def test_sfnode_is_in_a_proto_body_does_not_crash():
+    s = pyafx.loads(H + "PROTO P [field SFNode g NULL] { Shape { geometry IS g } } P { g Box {} } P {}")
+    assert s.roots[0].geometry.type_name == "Box" and s.roots[1].geometry is None
+
+
+def test_def_inside_a_proto_body_does_not_capture_an_outer_use():
+    s = pyafx.loads(H + """PROTO P [] { DEF A Transform { children Shape { geometry Box {} } } }
+DEF A Transform { children Shape { geometry Sphere {} } }
+P {}
+Transform { children USE A }""")
+    again = _round_trips(s)
+    assert again.roots[2].children[0] is again.roots[0]
+    assert again.roots[2].children[0].children[0].geometry.type_name == "Sphere"
+
+
+def test_routes_to_a_proto_instances_own_fields():
+    s = pyafx.loads(H + """PROTO M [eventIn SFVec3f pos exposedField SFColor c 1 0 0] {
+  Transform { set_translation IS pos
+              children Shape { appearance Appearance { material Material { diffuseColor IS c } } } } }
+DEF I PositionInterpolator { key [0 1] keyValue [0 0 0 1 1 1] }
+DEF X M {}
+ROUTE I.value_changed TO X.pos
+ROUTE I.value_changed TO X.set_pos""")
+    assert [(r.to_node.type_name, r.to_field) for r in s.routes] == [("Transform", "translation")] * 2
+    assert s.routes[0].to_node is s.roots[1]
+    _round_trips(s)
+
+
+def test_legal_is_mappings():
+    s = pyafx.loads(H + """PROTO Inner [eventOut SFTime t] { TimeSensor { cycleTime IS t } }
+PROTO Outer [eventOut SFTime t eventIn SFVec3f p] {
+  Group { children [ Inner { t IS t } Transform { translation IS p } ] } }
+DEF O Outer {}
+DEF S Script { eventIn SFTime x }
+ROUTE O.t TO S.x""")
+    r = s.routes[0]
+    assert (r.from_node.type_name, r.from_field) == ("TimeSensor", "cycleTime")
+    # translation IS an eventIn: the field keeps its default
+    assert s.roots[0].children[1].translation.tolist() == [0, 0, 0]
+
+
+def test_externproto_urn_aliases_the_built_in_node():
+    s = pyafx.loads(H + 'EXTERNPROTO T [exposedField SFVec3f translation] "urn:web3d:vrml97:node:Transform"\n'
+                        'T { translation 1 2 3 }')
+    assert s.roots[0].type_name == "Transform" and s.roots[0].translation.tolist() == [1, 2, 3]
+
+
+# --------------------------------------------------------------- validation
+_IFS = "coord Coordinate { point [0 0 0 1 0 0 0 1 0 1 1 0] } coordIndex [0 1 2 -1 1 3 2 -1]"
+
+
+@pytest.mark.parametrize("geometry, message", [
+    (f"IndexedFaceSet {{ {_IFS} normal Normal {{ vector [0 0 1] }} normalIndex [0 0 0] }}",
+     "normalIndex: has 3 entries but coordIndex has 7"),
+    ("PointSet { coord Coordinate { point [0 0 0 1 0 0 0 1 0] } color Color { color [1 0 0] } }",
+     "PointSet.color: has 1 colours for 3 points"),
+    (f"IndexedFaceSet {{ {_IFS} color Color {{ color [1 0 0] }} colorPerVertex FALSE }}",
+     "color: has 1 values for 2 faces"),
+    (f"IndexedFaceSet {{ {_IFS} color Color {{ color [1 0 0 0 1 0] }} }}",
+     "color has 2 values but coordIndex uses index 3"),
+])
+def test_check_finds_what_render_refuses(geometry, message):
+    s = pyafx.loads(H + f"Shape {{ geometry {geometry} }}")
+    errors = [str(e) for e in pyafx.check(s).errors]
+    assert len(errors) == 1 and message in errors[0] and "<string>:2:" in errors[0]
+    with pytest.raises(pyafx.ValidationError):
+        pyafx.render(s, size=(8, 8))
+
+
+def test_complete_attributes_pass_check_and_render():
+    s = pyafx.loads(H + f"Shape {{ geometry IndexedFaceSet {{ {_IFS} color Color {{ color [1 0 0 0 1 0] }} "
+                        "colorPerVertex FALSE } }")
+    assert not pyafx.check(s).errors
+    assert pyafx.render(s, size=(8, 8)).shape == (8, 8, 4)
+
+
+# -------------------------------------------------- the real files, when present
+@pytest.mark.parametrize("name", [
+    "bifs-2D-background-background2D-image.bt",        # UPDATE OD, od:10
+    "bifs-command-delete-route.bt",                     # DEF R1 ROUTE
+    "bifs-2D-interactivity-keysensor.bt",               # Conditional buffer
+    "bifs-2D-interactivity-mousesensor.bt",             # Script interface
+    "bifs-externproto-forestgump.bt",                   # EXTERNPROTO defaults, od URL
+    "bifs-animationstream.bt",                          # RAP AT 0 IN 5
+    "bifs-2D-background-background2D-bind.bt",          # $FFFFFF
+    "bifs-misc-non-linear-parsing-conditional.bt",      # buffer names a later DEF
+    "bifs-all-utf16.bt",                                # UTF-16 with a BOM
+])
+def test_gpac_testsuite_file_loads_and_round_trips(name):
+    path = GPAC / name
+    if not path.is_file():
+        pytest.skip(f"GPAC testsuite not found at {GPAC} (an optional corpus)")
+    if name == "bifs-all-utf16.bt":
+        with pytest.raises(ParseError, match="bifs-all-utf16.bt:48:3: unknown command 'PROTO'"):
+            pyafx.load(path)   # decoded; fails where bifs-all.bt itself does (PROTO in a command block)
+        return
+    _round_trips(pyafx.load(path))

@@ -692,7 +692,7 @@ def copy_tree(node: Node, memo: dict[int, Node] | None = None) -> Node:
     hit = memo.get(id(node))
     if hit is not None:
         return hit
-    new = Node(node.decl.name, node.def_name)
+    new = Node(node.decl, node.def_name)   # the decl itself: a Script's or EXTERNPROTO's own
     memo[id(node)] = new
     new.location, new.field_locations, new.proto_name = node.location, dict(node.field_locations), node.proto_name
     for name, v in node.values.items():

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
-from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
+from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
@@ -500,6 +500,7 @@ class Parser:
         lex.expect("TO", "in ROUTE")
         k2, b, s2 = lex.next()
         ends = []
+        aliases: list = []
         for tok, pos, out in ((a, s1, True), (b, s2, False)):
             if "." not in tok:
                 raise lex.error(f"ROUTE end {tok!r} must be NodeName.fieldName", pos)
@@ -507,27 +508,28 @@ class Parser:
             node = scope.defs.get(name)
             if node is None:
                 raise lex.error(f"ROUTE names {name!r}, which no DEF defines", pos)
+            written = (node, fname)
             node, fname = self._through_proto(node, fname, out)
             fname = self._event_field(node, fname, out, pos)
             ends.append((node, fname))
+            aliases.append(written if node is not written[0] else None)
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
         if t1 is not t2:
             raise lex.error(f"ROUTE {a} TO {b}: types differ ({t1.name} vs {t2.name})", s1)
-        return Route(n1, f1, n2, f2, lex.location(start))
+        return Route(n1, f1, n2, f2, lex.location(start), from_alias=aliases[0], to_alias=aliases[1])
 
     @staticmethod
     def _through_proto(node: Node, fname: str, out: bool) -> tuple[Node, str]:
         """A ROUTE end on a PROTO instance's own field → the body field it is IS'd to."""
-        m = node.proto_is
-        if not m:
+        if node.proto is None:
             return node, fname
+        m = node.proto.is_map
         for cand in (fname, fname[4:] if fname.startswith("set_") else None,
                      fname[:-8] if fname.endswith("_changed") else None):
             if cand and m.get(cand):
                 inner, f = m[cand][0]
-                if inner is not None:
-                    return Parser._through_proto(inner, f, out) if inner.proto_is else (inner, f)
+                return Parser._through_proto(inner, f, out)
         return node, fname
 
     def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
@@ -629,6 +631,9 @@ class Parser:
 
         tried = []
         for url in urls:
+            if not url or url.startswith("od:"):
+                tried.append(url or "an empty URL")
+                continue
             if url.startswith("urn:"):
                 # urn:web3d:vrml97:node:Transform, urn:mpeg:... : the built-in node of that name
                 alias = url.rsplit(":", 1)[-1]
@@ -658,7 +663,9 @@ class Parser:
             if not frag and subscope.protos:
                 return subscope.protos.get(name) or next(iter(subscope.protos.values()))
             tried.append(f"{url} (no PROTO {frag or name} in it)")
-        if not self.dialect.commands:
+        files = [u for u in urls if u and not re.match(r"(urn|od):", u)]
+        if files and not self.dialect.commands:
+            # a proto library file that is missing or refused: the file is broken
             raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
                                  + ("; ".join(tried) or "no URL given"), pos)
         # GPAC's BT points EXTERNPROTOs at object descriptors (od:20) and proto libraries
@@ -734,7 +741,7 @@ class Parser:
                              e.location) from None
         node = body[0]
         node.proto_name = proto.name
-        node.proto_is = inner.is_map
+        node.proto = ProtoInstance(proto.name, proto.interface, values, inner.is_map)
         if scope.is_map is not None:
             for outer, ev in bound_events:
                 scope.is_map.setdefault(outer, []).append((node, ev))

@@ -8,6 +8,7 @@ nodes without a name get one (``N0``, ``N1``, …).
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -56,6 +57,9 @@ class Writer:
 
     # ------------------------------------------------------------------ api
     def dumps(self, scene: Scene) -> str:
+        # PROTO instances are written as instances of the declarations written with them
+        self.instance_types = {m.group(1) for t in scene.protos
+                               if (m := re.match(r"\s*(?:EXTERN)?PROTO\s+([^\s\[]+)", t))}
         self._assign_names(scene)
         o = self.out
         if self.format == "vrml":
@@ -79,8 +83,8 @@ class Writer:
         for r in scene.routes:
             if r.name and self.format == "bt":
                 o.append(f"DEF {r.name} ")
-            o.append(f"ROUTE {self._name(r.from_node)}.{r.from_field} TO "
-                     f"{self._name(r.to_node)}.{r.to_field}\n")
+            (fn, ff), (tn, tf) = self._route_ends(r)
+            o.append(f"ROUTE {self._name(fn)}.{ff} TO {self._name(tn)}.{tf}\n")
         if scene.weight_tracks:
             warnings.warn(f"{len(scene.weight_tracks)} weight track(s) (keyframed, e.g. from glTF) cannot "
                           f"be expressed in {self.format.upper()} and were not written; glTF keeps them",
@@ -100,6 +104,27 @@ class Writer:
                               f"{self.format.upper()} and were not written", stacklevel=3)
         return "".join(o)
 
+    def _as_instance(self, node: Node | None) -> bool:
+        """Is ``node`` the root of a PROTO instance written as ``Name { ... }``?"""
+        return node is not None and node.proto is not None and node.proto.name in self.instance_types
+
+    def _route_ends(self, r) -> tuple[tuple[Node, str], tuple[Node, str]]:
+        """The ends of a ROUTE as written: a PROTO instance's own field where the file had one."""
+        a = r.from_alias if r.from_alias and self._as_instance(r.from_alias[0]) else (r.from_node, r.from_field)
+        b = r.to_alias if r.to_alias and self._as_instance(r.to_alias[0]) else (r.to_node, r.to_field)
+        return a, b
+
+    def _written_children(self, node: Node):
+        """The nodes written inside ``node``: an instance's field values, else its children."""
+        if self._as_instance(node):
+            for v in node.proto.values.values():
+                if isinstance(v, Node):
+                    yield v
+                elif isinstance(v, list):
+                    yield from (x for x in v if isinstance(x, Node))
+            return
+        yield from (c for _, _, c in node.children_nodes())
+
     # -------------------------------------------------------------- naming
     def _assign_names(self, scene: Scene) -> None:
         """Name every node that is referenced twice, or by a ROUTE/command."""
@@ -115,12 +140,14 @@ class Writer:
             counts[id(n)] = counts.get(id(n), 0) + 1
             nodes[id(n)] = n
             if counts[id(n)] == 1:
-                stack.extend(c for _, _, c in n.children_nodes())
+                stack.extend(self._written_children(n))
+                if self._as_instance(n):
+                    continue
                 for buf in _command_buffers(n):   # Conditional: its commands name nodes
                     buffered.extend(buf)
                     stack.extend(c.value for c in buf if isinstance(c.value, Node))
         need = {i for i, c in counts.items() if c > 1}
-        need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
+        need |= {id(end[0]) for r in scene.routes for end in self._route_ends(r)}
         need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
         need |= {id(c.target) for c in buffered if c.target is not None}
         used = {n.def_name for n in nodes.values() if n.def_name}
@@ -160,8 +187,21 @@ class Writer:
         self.written.add(id(node))
         if name:
             o.append(f"DEF {name} ")
-        o.append(node.decl.name + " {")
         pad = self.indent * (level + 1)
+        if self._as_instance(node):
+            inst = node.proto
+            o.append(inst.name + " {")
+            given = [fd for fname, fd in inst.interface.items() if fname in inst.values]
+            if given:
+                o.append("\n")
+                for fd in given:
+                    o.append(f"{pad}{fd.name} ")
+                    self._value(fd.type, fd, inst.values[fd.name], level + 1)
+                    o.append("\n")
+                o.append(self.indent * level)
+            o.append("}")
+            return
+        o.append(node.decl.name + " {")
         own = list(node.decl.declared_fields()) if node.decl.base is not None else []
         rows = [fd for fd in node.decl.data_fields() if fd not in own and self._should_write(node, fd)]
         if not rows and not own:
@@ -285,6 +325,8 @@ class Writer:
             o.append(f"{pad}REPLACE SCENE BY ")
             for n in c.value:
                 self._node(n, level)
+            if not c.value:
+                o.append("NULL")
         elif c.kind in ("insert_route", "replace_route"):
             r = c.value
             head = "INSERT ROUTE" if c.kind == "insert_route" else f"REPLACE ROUTE {c.route_name} BY"

@@ -212,6 +212,32 @@ def declare(table: str, family: str = "", **flags) -> list[NodeDecl]:
     return decls
 
 
+@dataclass
+class ProtoInstance:
+    """A PROTO instance as written, kept on the root node of its expanded body.
+
+    The scene graph holds the expansion (built-in nodes, so everything downstream
+    works unchanged); writers use this to write ``Name { field value ... }`` back.
+
+    Attributes
+    ----------
+    name : str
+        The PROTO's name.
+    interface : dict of FieldDecl
+        The PROTO's interface, in declaration order.
+    values : dict
+        The field values the instance gave (the others take the interface defaults).
+    is_map : dict
+        Interface field → ``[(body node, field), ...]`` bound to it with IS (ROUTEs to
+        the instance's own fields go there).
+    """
+
+    name: str
+    interface: dict
+    values: dict
+    is_map: dict
+
+
 def _copy_default(v):
     if isinstance(v, np.ndarray):
         return v.copy()
@@ -245,7 +271,7 @@ class Node:
     Node('MorphShape', def_name='FACE', weights=[0.25 0.75])
     """
 
-    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "proto_is",
+    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "proto",
                  "__weakref__")
 
     def __init__(self, type_name: "str | NodeDecl", def_name: str | None = None, **fields):
@@ -258,8 +284,8 @@ class Node:
         object.__setattr__(self, "location", None)
         object.__setattr__(self, "field_locations", {})
         object.__setattr__(self, "proto_name", None)
-        # An expanded PROTO instance: interface field → the body (node, field) bound to it with IS.
-        object.__setattr__(self, "proto_is", None)
+        # The root of an expanded PROTO instance: the instance as the file wrote it.
+        object.__setattr__(self, "proto", None)
         for k, v in fields.items():
             self.set(k, v)
 
@@ -403,5 +429,5 @@ def node_data_type_ok(fd: FieldDecl, child: Node) -> bool:
     return fd.ndt is None or fd.ndt in child.decl.ndts
 
 
-__all__ = ["Node", "NodeDecl", "FieldDecl", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
+__all__ = ["Node", "NodeDecl", "FieldDecl", "ProtoInstance", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
            "declare", "nodes_equal", "walk", "node_data_type_ok", "FIELD_TYPES"]

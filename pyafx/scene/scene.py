@@ -21,6 +21,10 @@ class Route:
     to_field: str
     location: Location | None = None
     name: str | None = None     # BT ``DEF R1 ROUTE ...``: commands can name it
+    #: ``(PROTO instance, its field)`` as the file wrote an end that the parser took
+    #: through the instance to the body field IS'd to it (writers write this back).
+    from_alias: tuple | None = None
+    to_alias: tuple | None = None
 
 
 @dataclass

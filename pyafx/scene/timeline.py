@@ -266,7 +266,7 @@ class _Overlay:
 
 
 def _shallow(node: Node) -> Node:
-    new = Node(node.decl.name, node.def_name)
+    new = Node(node.decl, node.def_name)   # the decl itself: a Script's or EXTERNPROTO's own
     new.values.update(node.values)
     new.location, new.field_locations, new.proto_name = node.location, dict(node.field_locations), node.proto_name
     return new

@@ -14,7 +14,7 @@ import pytest
 
 import pyafx
 from pyafx.errors import ParseError
-from pyafx.scene.node import Node
+from pyafx.scene.node import nodes_equal
 
 from ..conftest import TESTDATA
 
@@ -239,3 +239,26 @@ def test_gpac_testsuite_file_loads_and_round_trips(name):
             pyafx.load(path)   # decoded; fails where bifs-all.bt itself does (PROTO in a command block)
         return
     _round_trips(pyafx.load(path))
+
+
+def test_protos_are_written_as_protos_with_their_instances():
+    src = H + """PROTO M [eventIn SFFloat f exposedField SFColor c 1 0 0 eventOut SFFloat out] {
+  Transform { children Shape { appearance Appearance { material DEF MAT Material { diffuseColor IS c } } } }
+  DEF PASS ScalarInterpolator { key [0 1] keyValue [0 1] set_fraction IS f value_changed IS out }
+}
+DEF T TimeSensor {}
+DEF X M { c 0 1 0 }
+DEF Y M {}
+ROUTE T.fraction_changed TO X.f
+ROUTE X.out TO Y.f"""
+    s = pyafx.loads(src)
+    # the second body node (PASS) is reached through the interface, as the file meant
+    assert (s.routes[0].to_node.type_name, s.routes[0].to_field) == ("ScalarInterpolator", "set_fraction")
+    for fmt in ("vrml", "x3d", "bt"):
+        text = pyafx.dumps(s, fmt)
+        assert "PROTO M [" in text and "DEF X M {\n  c 0 1 0\n}" in text and "DEF Y M {}" in text
+        assert "ROUTE X.out TO Y.f" in text and "DEF MAT" not in text.split("DEF T ")[1]
+        again = pyafx.loads(text, fmt)
+        assert all(nodes_equal(a, b) for a, b in zip(again.roots, s.roots))
+        assert [(r.from_field, r.to_field) for r in again.routes] == [
+            ("fraction_changed", "set_fraction"), ("value_changed", "set_fraction")]

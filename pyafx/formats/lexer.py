@@ -23,6 +23,10 @@ _TOKEN = re.compile(r"""
   |(?P<number>[+-]?(?:0[xX][0-9a-fA-F]+|(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?))
   |(?P<ident>[^\x00-\x20"'\#,.\[\]{}\\+\-0-9][^\x00-\x20"'\#,\[\]{}\\]*)
 """, re.X)
+# GPAC's BT strings: a string ends at the first '"' not preceded by a backslash, and
+# only \" is an escape (backslashes stay: scripts keep their "\n").
+_TOKEN_BT = re.compile(_TOKEN.pattern.replace(r'"(?:[^"\\]|\\.)*"', r'"(?:\\"|[^"])*"'), re.X)
+_UNESCAPE_BT = re.compile(r'\\(")')
 # Text that np.fromstring can read as whitespace-separated numbers (no comments, no hex).
 _PLAIN_NUMBERS = re.compile(r"[0-9eE.+\-\s,]*")
 _UNESCAPE = re.compile(r"\\(.)", re.S)
@@ -41,9 +45,11 @@ class Lexer:
         Used in error locations.
     """
 
-    def __init__(self, text: str, filename: str | None = None):
+    def __init__(self, text: str, filename: str | None = None, gpac_strings: bool = False):
         self.text = text
         self.filename = filename
+        self.gpac_strings = gpac_strings
+        self._token = _TOKEN_BT if gpac_strings else _TOKEN
         self.pos = 0
         self._newlines: list[int] | None = None
         self._peeked: tuple[str, str, int, int] | None = None
@@ -79,7 +85,7 @@ class Lexer:
         p = _SKIP.match(self.text, self.pos).end()
         if p >= len(self.text):
             return EOF, "", p, p
-        m = _TOKEN.match(self.text, p)
+        m = self._token.match(self.text, p)
         if m is None:
             ch = self.text[p]
             raise self.error(f"unexpected character {ch!r}", p)
@@ -96,10 +102,9 @@ class Lexer:
         kind, tok, _ = self.peek()
         return tok == text and kind in (PUNCT, IDENT)
 
-    @staticmethod
-    def unquote(token: str) -> str:
-        """The value of a string token (quotes removed, ``\\x`` → ``x``)."""
-        return _UNESCAPE.sub(r"\1", token[1:-1])
+    def unquote(self, token: str) -> str:
+        """The value of a string token (quotes removed, ``\\x`` → ``x``; BT: only ``\\"``)."""
+        return (_UNESCAPE_BT if self.gpac_strings else _UNESCAPE).sub(r"\1", token[1:-1])
 
     # --------------------------------------------------------- bulk numbers
     def bulk_numbers(self, dtype) -> np.ndarray | None:

@@ -142,7 +142,7 @@ class Parser:
         if self.format not in DIALECTS:
             raise ValueError(f"unknown text format {self.format!r} (bt, vrml, x3d)")
         self.dialect = DIALECTS[self.format]
-        self.lex = Lexer(self.text, filename)
+        self.lex = Lexer(self.text, filename, gpac_strings=self.format == "bt")
         self.base_dir = base_dir
         self.allow_outside = allow_outside
         self.max_image_pixels = max_image_pixels
@@ -229,7 +229,7 @@ class Parser:
             k2, b, s2 = lex.next()
             if k1 != STRING or k2 != STRING:
                 raise lex.error("META needs two strings", s1)
-            self.scene.metas.append((Lexer.unquote(a), Lexer.unquote(b)))
+            self.scene.metas.append((self.lex.unquote(a), self.lex.unquote(b)))
         elif tok == "UNIT":
             for _ in range(3):
                 lex.next()
@@ -727,7 +727,7 @@ class Parser:
         env = {k_: (values[k_] if k_ in values else fd.default) for k_, fd in proto.interface.items()}
         sub = Parser.__new__(Parser)
         sub.__dict__.update(self.__dict__)
-        sub.lex = Lexer(proto.lexer.text, proto.lexer.filename)
+        sub.lex = Lexer(proto.lexer.text, proto.lexer.filename, proto.lexer.gpac_strings)
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
@@ -1024,7 +1024,7 @@ class Parser:
             if kind != STRING:
                 raise lex.error(f"expected a string (in double quotes) for {ft.name}, "
                                 f"found {self._describe(kind, tok)}", s)
-            return Lexer.unquote(tok)
+            return self.lex.unquote(tok)
         if ft.kind == "bool":
             kind, tok, s = lex.next()
             if tok in ("TRUE", "FALSE"):
@@ -1042,7 +1042,7 @@ class Parser:
             kind, tok, s = lex.next()
             if kind == STRING and fd is not None and fd.enum is not None:
                 try:
-                    return fd.enum.decode(Lexer.unquote(tok))
+                    return fd.enum.decode(self.lex.unquote(tok))
                 except ValueError as e:
                     raise lex.error(str(e), s) from None
             return self._int(kind, tok, s)

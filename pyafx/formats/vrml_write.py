@@ -13,6 +13,7 @@ import warnings
 
 import numpy as np
 
+from ..errors import FormatError
 from ..scene.fields import ACCESS_X3D, FieldType, format_floats, quote_string, values_equal
 from ..scene.node import FieldDecl, Node, walk
 from ..scene.scene import Command, Descriptor, Scene
@@ -258,9 +259,10 @@ class Writer:
     def format_value(self, ft: FieldType, v, fd: FieldDecl | None = None) -> str:
         """The text of one field value in this dialect."""
         if ft.kind == "string":
+            q = _quote_bt if self.format == "bt" else quote_string
             if ft.multi:
-                return "[" + " ".join(quote_string(s) for s in v) + "]"
-            return quote_string(v)
+                return "[" + " ".join(q(s) for s in v) + "]"
+            return q(v)
         if ft.kind == "bool":
             if ft.multi:
                 return "[" + " ".join("TRUE" if b else "FALSE" for b in v) + "]"
@@ -378,6 +380,19 @@ class Writer:
             o.append(self.indent * level + "]")
         else:
             o.append(str(v))
+
+
+def _quote_bt(s: str) -> str:
+    """A BT string literal as GPAC reads it: only ``"`` is escaped, backslashes stay.
+
+    GPAC's rule cannot spell a string that ends with a backslash (its closing quote
+    would read as escaped), so such a string is refused.
+    """
+    if s.endswith("\\"):
+        raise FormatError(f"the string {s[-40:]!r} ends with a backslash, which BT cannot hold "
+                          f"(GPAC's strings end at a quote not preceded by a backslash); "
+                          f"write VRML97 or X3D instead")
+    return '"' + s.replace('"', '\\"') + '"'
 
 
 def _command_buffers(node: Node):

@@ -262,3 +262,17 @@ ROUTE X.out TO Y.f"""
         assert all(nodes_equal(a, b) for a, b in zip(again.roots, s.roots))
         assert [(r.from_field, r.to_field) for r in again.routes] == [
             ("fraction_changed", "set_fraction"), ("value_changed", "set_fraction")]
+
+
+def test_bt_strings_follow_gpacs_rule():
+    # GPAC: a string ends at a quote not preceded by a backslash; only \" is an escape,
+    # so a script's "\n" stays two characters (VRML97 would read it as "n").
+    s = pyafx.loads(r'WorldInfo { info ["a\"b" "x\ny" "& \\" > <"] }', "bt")
+    assert s.roots[0].info == ['a"b', "x\\ny", '& \\" > <']
+    _round_trips(s)
+    v = pyafx.loads(r'#VRML V2.0 utf8' + "\n" + r'WorldInfo { info ["x\ny" "a\\b"] }')
+    assert v.roots[0].info == ["xny", "a\\b"]
+    v.roots[0].info = ["ends with \\"]
+    with pytest.raises(pyafx.PyafxError, match="ends with a backslash, which BT cannot hold"):
+        pyafx.dumps(v, "bt")
+    assert pyafx.loads(pyafx.dumps(v, "vrml")).roots[0].info == ["ends with \\"]

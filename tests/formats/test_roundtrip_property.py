@@ -10,7 +10,10 @@ from pyafx.scene.node import NODE_TYPES, Node
 from pyafx.scene.scene import Scene
 
 FLOAT32 = st.floats(width=32, allow_nan=False, allow_infinity=False)
-STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc")), max_size=12)
+# No trailing backslash: BT (GPAC's string rule) cannot hold one; the writer refuses
+# it (tests/formats/test_language.py::test_bt_strings_follow_gpacs_rule).
+STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc")), max_size=12).filter(
+    lambda s: not s.endswith("\\"))
 
 
 def _value(ft, draw, depth, fd):

@@ -256,8 +256,11 @@ def report(rows: list[dict], folders: list[Path]) -> str:
             r = row["stages"].get(stage)
             if r is None or r == "ok":
                 continue
-            parts = r.split("; ") if stage == "roundtrip" else [r]
-            for c in {construct(p.split(": ", 1)[1] if stage == "roundtrip" else p) for p in parts}:
+            if stage == "roundtrip":
+                parts = [v for v in row.get("roundtrip_by_format", {}).values() if v != "ok"]
+            else:
+                parts = [r]
+            for c in {construct(p) for p in parts}:
                 counts[c] += 1
         if counts:
             lines += [f"## {stage}: failure reasons by file count", "", "| files | reason |", "|---|---|"]
@@ -293,13 +296,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[{i}/{len(files)}] {outcome(row):9s} {f}", file=sys.stderr)
     finally:
         runner.close()
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1), encoding="utf-8")
     text = report(rows, args.folders)
     if args.out:
         args.out.write_text(text, encoding="utf-8")
     else:
         print(text)
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=1), encoding="utf-8")
     return 0
 
 

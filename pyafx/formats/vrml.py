@@ -38,6 +38,9 @@ _ACCESS_WORDS = {"field", "exposedField", "eventIn", "eventOut", *ACCESS_ALIASES
 #: Every node data type: an unresolved EXTERNPROTO's instances may stand anywhere.
 _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d.ndts),
                       *(f.ndt for d in NODE_TYPES.values() for f in d.fields.values() if f.ndt)})
+#: BT command verbs (a top-level one outside AT applies at time 0, as GPAC reads it).
+_COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
+                  "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
 #: Nodes whose instances declare fields of their own.
 _EXTENSIBLE = {"Script"}
 
@@ -149,6 +152,7 @@ class Parser:
         self.scene = Scene(format=self.format, path=Path(filename) if filename else None)
         self._warned: set[str] = set()
         self._deferred: list = []   # command buffers to read at the end (forward DEF names)
+        self._loose: CommandBlock | None = None   # top-level commands outside AT blocks
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -192,10 +196,18 @@ class Parser:
             self.scene.profile = lex.next()[1]   # GPAC's BT accepts an X3D-style PROFILE line
         elif top and self.dialect.commands and tok in ("AT", "RT", "RAP"):
             self._command_block(scope)
-        elif top and self.dialect.commands and tok in ("InitialObjectDescriptor", "ObjectDescriptorUpdate"):
+            self._loose = None
+        elif top and self.dialect.commands and tok in _COMMAND_VERBS:
+            # GPAC: commands after the scene without AT apply with it, at time 0
+            if self._loose is None:
+                self._loose = CommandBlock(0.0, [], lex.location(start))
+                self.scene.commands.append(self._loose)
+            self._loose.commands.extend(self._commands(scope))
+        elif top and self.dialect.commands and tok in ("InitialObjectDescriptor", "ObjectDescriptor",
+                                                        "ObjectDescriptorUpdate"):
             lex.next()
             d = self._descriptor_body(tok)
-            if tok == "InitialObjectDescriptor":
+            if tok != "ObjectDescriptorUpdate":   # GPAC also accepts a plain OD as the header
                 self.scene.iod = d
         else:
             node = self._node_statement(scope, depth=0)
@@ -423,6 +435,10 @@ class Parser:
             else:
                 value = self._value(fd.type.sf, fd, scope, 0, s)
             return Command("insert", node, fname, index, value, loc)
+        if verb == "XDELETE":   # GPAC's extended delete: the node and every use of it
+            k, t, s = lex.next()
+            node, fname, index = self._target(scope, t, s, index_ok=False)
+            return Command("delete_ex", target=node, location=loc)
         if verb == "DELETE":
             k, t, s = lex.next()
             if t == "ROUTE":
@@ -453,7 +469,7 @@ class Parser:
                 lex.next()
                 return Command("delete_proto", value=["ALL"], location=loc)
             return Command("delete_proto", value=self._descriptor_value(), location=loc)
-        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, UPDATE, REMOVE, "
+        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, UPDATE, REMOVE, "
                         f"MULTIPLEREPLACE, MULTIPLEINDREPLACE, GLOBALQP, INSERTPROTO, DELETEPROTO)", start)
 
     def _od_command(self, verb: str, loc, start: int) -> Command:
@@ -1033,6 +1049,11 @@ class Parser:
                 return tok == "1"    # GPAC's BT also writes booleans as 0 / 1
             if tok in ("true", "false"):
                 if self.dialect.lowercase_bool:
+                    return tok == "true"
+                if self.format == "x3d":
+                    # X3D's XML encoding writes true/false; classic files copied from it often do
+                    self._warn("lowercase-bool", f"X3D classic spells booleans TRUE/FALSE; read "
+                                                 f"{tok!r} at {lex.location(s)} (and any others) as {tok.upper()}")
                     return tok == "true"
                 raise lex.error(f"{self.format.upper()} spells booleans TRUE/FALSE, found {tok!r}", s)
             raise lex.error(f"expected TRUE or FALSE, found {self._describe(kind, tok)}", s)

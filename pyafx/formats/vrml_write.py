@@ -320,6 +320,8 @@ class Writer:
                 self._value(fd.type.sf, fd, c.value, level)
         elif c.kind == "delete":
             o.append(f"{pad}DELETE {tgt}")
+        elif c.kind == "delete_ex":
+            o.append(f"{pad}XDELETE {tgt}")
         elif c.kind == "delete_indexed":
             idx = "END" if c.index is None or c.index < 0 else str(c.index)
             o.append(f"{pad}DELETE {tgt}.{c.field}[{idx}]")

@@ -1032,6 +1032,10 @@ class Parser:
         lex = self.lex
         if ft.kind == "string":
             kind, tok, s = lex.next()
+            if ft.name == "SFAttrRef" or (fd is not None and fd.type.name == "MFAttrRef"):
+                if kind != IDENT or "." not in tok:
+                    raise lex.error(f"expected a NODE.field reference, found {self._describe(kind, tok)}", s)
+                return tok
             if kind != STRING and fd is not None and fd.url and self.dialect.commands:
                 # GPAC's BT: an object descriptor id as od:10 or a bare 10
                 m = re.fullmatch(r"(?:od:)?(\d+)", tok) if kind in (IDENT, NUMBER) else None

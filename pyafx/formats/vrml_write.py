@@ -258,6 +258,8 @@ class Writer:
 
     def format_value(self, ft: FieldType, v, fd: FieldDecl | None = None) -> str:
         """The text of one field value in this dialect."""
+        if ft.name == "MFAttrRef":
+            return "[" + " ".join(v) + "]"
         if ft.kind == "string":
             q = _quote_bt if self.format == "bt" else quote_string
             if ft.multi:

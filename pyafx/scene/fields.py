@@ -86,6 +86,9 @@ def _table() -> dict[str, FieldType]:
         out["SF" + name] = FieldType("SF" + name, kind, width, False, dt)
         out["MF" + name] = FieldType("MF" + name, kind, width, True, dt)
     out["SFImage"] = FieldType("SFImage", "image", 1, False, np.dtype(np.uint8))
+    # MPEG-4 Storage.storageList: references NODE.field, held as strings ("TR.translation").
+    out["SFAttrRef"] = FieldType("SFAttrRef", "string", 1, False, None)
+    out["MFAttrRef"] = FieldType("MFAttrRef", "string", 1, True, None)
     # MPEG-4 Conditional.buffer: a list of BIFS commands (scene.Command), run when activated.
     out["SFCommandBuffer"] = FieldType("SFCommandBuffer", "commands", 1, False, None)
     return out

@@ -24,6 +24,8 @@ def _value(ft, draw, depth, fd):
         if ft.multi:
             return [draw(_node(kinds, depth + 1)) for _ in range(draw(st.integers(0, 2)))]
         return draw(st.one_of(st.none(), _node(kinds, depth + 1)))
+    if ft.name == "MFAttrRef":   # Storage.storageList: NODE.field references
+        return draw(st.lists(st.from_regex(r"[A-Z][A-Za-z0-9_]{0,5}\.[a-z][A-Za-z]{0,5}", fullmatch=True), max_size=2))
     if ft.kind == "commands":
         return []   # command buffers: tests/formats/test_bt_dialect.py
     if ft.kind == "string":

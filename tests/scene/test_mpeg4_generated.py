@@ -160,8 +160,6 @@ def test_every_template_node_and_field_is_in_the_registry():
         decl = NODE_TYPES[t.name]
         assert set(t.ndts) <= decl.ndts, t.name
         for f in t.fields:
-            if f.type == "MFAttrRef":
-                continue
             fd = decl.fields[f.name]
             assert fd.type.multi == (f.type[:2] == "MF"), (t.name, f.name)
 

@@ -8,8 +8,8 @@ what it lacks: node data types (``Group`` is also an ``SFTopNode``) and fields.
 
 Template types that VRML text spells with another type are mapped: ``MFURL`` →
 ``MFString``, ``SFURL`` → ``SFString``, ``MFScript`` → ``MFString``;
-``SFCommandBuffer`` (Conditional's buffer) is its own field type. ``MFAttrRef``
-(Storage.storageList) has no text syntax in pyafx and is left out.
+``SFCommandBuffer`` (Conditional's buffer) and ``MFAttrRef`` (Storage.storageList,
+``[TR.translation ...]`` held as strings) are their own field types.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from ..node import NODE_TYPES, FieldDecl, NodeDecl, Range, parse_default
 from . import mpeg4_generated as gen
 
 #: Template types with no text representation in pyafx (their fields are left out).
-UNSUPPORTED_TYPES = frozenset({"MFAttrRef"})
+UNSUPPORTED_TYPES: frozenset[str] = frozenset()
 
 _INT_INF = {"+I": str(2**31 - 1), "I": str(2**31 - 1), "-I": str(-2**31)}
 _FLOAT_INF = {"+I": "inf", "I": "inf", "-I": "-inf"}
@@ -53,8 +53,8 @@ def field_decl(f: gen.FieldTemplate) -> FieldDecl:
     >>> fd.access, fd.type.name, fd.default, str(fd.range)
     ('exposedField', 'SFFloat', 0.0, '[0, 6.28319]')
     """
-    if f.type == "SFCommandBuffer":
-        ft, ndt = field_type("SFCommandBuffer")
+    if f.type in ("SFCommandBuffer", "MFAttrRef"):
+        ft, ndt = field_type(f.type)
     else:
         ft, ndt = field_type(f.type if f.is_node else f.vrml_type)
     default = None if f.default is None else parse_default(ft, _default_text(ft, f.default))

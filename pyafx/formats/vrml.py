@@ -632,7 +632,7 @@ class Parser:
         k, tok, s2 = lex.peek()
         urls = self._value(FIELD_TYPES["MFString"], None, scope, 0, s2)
         k3, t3, s3 = lex.peek()
-        if self.dialect.commands and k3 == IDENT and s3 == lex.pos and urls == [""]:
+        if k3 == IDENT and s3 == lex.pos and urls == [""]:
             # GPAC's test files write ""od:20"": one URL between doubled quotes
             lex.next()
             if lex.peek()[0] == STRING and lex.peek()[2] == lex.pos:

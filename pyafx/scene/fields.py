@@ -219,6 +219,9 @@ def coerce(ft: FieldType, value):
     return arr.reshape(-1, ft.width)
 
 
+_COMPARING: set[tuple[int, int]] = set()
+
+
 def values_equal(ft: FieldType, a, b) -> bool:
     """Equality of two canonical values (nodes compared structurally)."""
     if ft.kind == "node":
@@ -230,7 +233,16 @@ def values_equal(ft: FieldType, a, b) -> bool:
     if ft.kind == "commands":
         from .scene import commands_equal  # local import: scene.py imports this module
 
-        return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
+        # Conditionals may name each other (A's buffer re-routes to B, B's to A): a pair
+        # already being compared counts as equal, so the comparison ends.
+        key = (id(a), id(b))
+        if key in _COMPARING:
+            return True
+        _COMPARING.add(key)
+        try:
+            return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
+        finally:
+            _COMPARING.discard(key)
     if ft.kind == "string" or (ft.numeric and not ft.multi and ft.width == 1):
         return a == b
     a = np.asarray(a)

@@ -191,3 +191,14 @@ def test_a_v1_node_from_the_templates_reads_with_its_template_defaults():
     assert layer.children[0].scale.tolist() == [1, 1]
     qp = Node("QuantizationParameter")
     assert qp.position3DMin.tolist() == [float("-inf")] * 3 and qp.position3DNbBits == 16
+
+
+@pytest.mark.parametrize("fmt", ["bt", "vrml", "x3d"])
+def test_every_registered_node_type_round_trips_and_validates(fmt):
+    roots = [Node(name) for name in NODE_TYPES]
+    scene = Scene(roots=roots, format=fmt)
+    assert pyafx.loads(pyafx.dumps(scene, fmt), fmt) == scene
+    if fmt == "bt":
+        problems = {e.path.split("/")[-1].split(".")[0] for e in pyafx.check(scene).errors}
+        # the DIBR textures' defaults describe no depth at all (SPEC.md §2): the only ones
+        assert problems == {"SimpleTextureV2", "PointTextureV2"}

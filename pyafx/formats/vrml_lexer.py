@@ -17,6 +17,8 @@ from ..errors import Location, ParseError
 
 # Whitespace, commas (whitespace in VRML) and comments between tokens.
 _SKIP = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*)*")
+# GPAC's BT also takes // to the end of the line as a comment.
+_SKIP_BT = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*|//[^\n\r]*)*")
 _TOKEN = re.compile(r"""
    (?P<punct>[\[\]{}])
   |(?P<string>"(?:[^"\\]|\\.)*")
@@ -46,10 +48,12 @@ class Lexer:
     """
 
     def __init__(self, text: str, filename: str | None = None, gpac_strings: bool = False):
+        """``gpac_strings``: GPAC's BT rules for strings and ``//`` comments."""
         self.text = text
         self.filename = filename
         self.gpac_strings = gpac_strings
         self._token = _TOKEN_BT if gpac_strings else _TOKEN
+        self._skip = _SKIP_BT if gpac_strings else _SKIP
         self.pos = 0
         self._newlines: list[int] | None = None
         self._peeked: tuple[str, str, int, int] | None = None
@@ -82,7 +86,7 @@ class Lexer:
         return tok[0], tok[1], tok[2]
 
     def _scan(self) -> tuple[str, str, int, int]:
-        p = _SKIP.match(self.text, self.pos).end()
+        p = self._skip.match(self.text, self.pos).end()
         if p >= len(self.text):
             return EOF, "", p, p
         m = self._token.match(self.text, p)

@@ -276,3 +276,11 @@ def test_bt_strings_follow_gpacs_rule():
     with pytest.raises(pyafx.PyafxError, match="ends with a backslash, which BT cannot hold"):
         pyafx.dumps(v, "bt")
     assert pyafx.loads(pyafx.dumps(v, "vrml")).roots[0].info == ["ends with \\"]
+
+
+def test_bt_slash_comments():
+    s = pyafx.loads("// a GPAC comment\nGroup { // another\n children [ Shape { } ] }\n"
+                    'WorldInfo { info ["http://x//y"] }', "bt")
+    assert s.roots[0].children[0].type_name == "Shape" and s.roots[1].info == ["http://x//y"]
+    with pytest.raises(ParseError):
+        pyafx.loads("#VRML V2.0 utf8\n// not a comment in VRML97\nGroup { }")

@@ -153,6 +153,8 @@ class Parser:
         self._warned: set[str] = set()
         self._deferred: list = []   # command buffers to read at the end (forward DEF names)
         self._loose: CommandBlock | None = None   # top-level commands outside AT blocks
+        self._script_field = False   # reading a Script's own field value
+        self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -779,6 +781,8 @@ class Parser:
             if k != IDENT:
                 raise lex.error("USE needs a name", s)
             if name in scope.open_defs:
+                if self._script_field and name in self._open_nodes:
+                    return self._open_nodes[name]
                 raise lex.error(f"USE {name} inside the definition of {name} (a node cannot contain itself)", s)
             node = scope.defs.get(name)
             if node is None:
@@ -829,6 +833,8 @@ class Parser:
             self._warn(type_name, f"{type_name} nodes are accepted and ignored")
         node = Node(type_name, def_name)
         node.location = lex.location(start)
+        if def_name:
+            self._open_nodes[def_name] = node   # a Script inside may hold it in a field
         lex.expect("{", f"after {type_name}")
         while True:
             kind, tok, s = lex.next()
@@ -893,7 +899,13 @@ class Parser:
                 lex.next()
                 lex.next()
         else:
-            node.set(fname, self._field_value(fd, scope, depth, fs, node), lex.location(fs))
+            # a Script may hold its own ancestors in its fields (it is not their child)
+            self._script_field = True
+            try:
+                value = self._field_value(fd, scope, depth, fs, node)
+            finally:
+                self._script_field = False
+            node.set(fname, value, lex.location(fs))
         return decl
 
     def _skip_is(self, scope: _Scope, node: Node, fname: str) -> None:

@@ -284,3 +284,15 @@ def test_bt_slash_comments():
     assert s.roots[0].children[0].type_name == "Shape" and s.roots[1].info == ["http://x//y"]
     with pytest.raises(ParseError):
         pyafx.loads("#VRML V2.0 utf8\n// not a comment in VRML97\nGroup { }")
+
+
+def test_a_script_may_hold_its_ancestor():
+    # GPAC's counter-auto.bt: field SFNode root USE ROOT inside ROOT (a Script is not a child
+    # of what its fields hold); any other node containing itself is still refused.
+    src = "DEF R Group { children [ DEF S Script { field SFNode r USE R url [\"javascript:\"] } ] }"
+    for fmt in ("bt", "vrml", "x3d"):
+        s = pyafx.loads(src if fmt == "bt" else pyafx.dumps(pyafx.loads(src, "bt"), fmt), fmt)
+        assert s.roots[0].children[0].r is s.roots[0]
+        assert not pyafx.check(s).errors
+    with pytest.raises(ParseError, match="USE R inside the definition of R"):
+        pyafx.loads("DEF R Group { children [ Transform { children USE R } ] }", "bt")

@@ -56,7 +56,7 @@ def scene_files(folders: list[Path]) -> list[Path]:
         for p in d.rglob("*"):
             if p.is_file() and p.name.lower().endswith(SUFFIXES):
                 out.append(p)
-    return sorted(set(out))
+    return sorted({p.resolve() for p in out})
 
 
 def _reason(exc: BaseException) -> str:

@@ -155,6 +155,7 @@ class Parser:
         self._loose: CommandBlock | None = None   # top-level commands outside AT blocks
         self._script_field = False   # reading a Script's own field value
         self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
+        self._forward: dict[str, Node] = {}      # USEd before their DEF (BT): filled in there
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -168,6 +169,9 @@ class Parser:
                     break
                 self._statement(scope, self.scene.roots, top=True)
             self._deferred_buffers(scope)
+        for name, node in self._forward.items():
+            raise ParseError(f"USE of {name!r}, which no DEF defines (a later 'DEF {name}' was not "
+                             f"a node of this scene)", node.location or Location(self.filename, 1, 1))
         self._global_defs = scope.defs
         return self.scene
 
@@ -785,6 +789,8 @@ class Parser:
                     return self._open_nodes[name]
                 raise lex.error(f"USE {name} inside the definition of {name} (a node cannot contain itself)", s)
             node = scope.defs.get(name)
+            if node is None and self.dialect.commands and scope.is_env is None and not self.depth_offset:
+                node = self._forward_use(scope, name, s)
             if node is None:
                 raise lex.error(f"USE of {name!r}, which no DEF before it defines", s)
             return node
@@ -831,7 +837,11 @@ class Parser:
                             f"EXTERNPROTO", start)
         if decl.ignored:
             self._warn(type_name, f"{type_name} nodes are accepted and ignored")
-        node = Node(type_name, def_name)
+        node = self._forward.pop(def_name, None) if def_name else None
+        if node is not None and node.decl is not decl:
+            raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
+                            f"{node.type_name}", start)
+        node = node or Node(type_name, def_name)
         node.location = lex.location(start)
         if def_name:
             self._open_nodes[def_name] = node   # a Script inside may hold it in a field
@@ -995,6 +1005,18 @@ class Parser:
             return out
         lex.next()
         return out
+
+    def _forward_use(self, scope: _Scope, name: str, pos: int) -> Node | None:
+        """GPAC's BT lets USE come before its DEF ("non-linear" files): the node is made
+        now, of the type the later ``DEF name Type`` gives, and filled in when that is read."""
+        m = re.compile(rf"\bDEF\s+{re.escape(name)}\s+([A-Za-z_]\w*)").search(self.lex.text, pos)
+        if m is None or m.group(1) not in NODE_TYPES or m.group(1) in scope.protos:
+            return None
+        node = Node(m.group(1), name)
+        node.location = self.lex.location(pos)
+        self._forward[name] = node
+        scope.defs[name] = node
+        return node
 
     def _skip_block(self, start: int) -> None:
         """Move past the ``}`` that closes the block opened at ``start``."""

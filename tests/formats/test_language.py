@@ -296,3 +296,16 @@ def test_a_script_may_hold_its_ancestor():
         assert not pyafx.check(s).errors
     with pytest.raises(ParseError, match="USE R inside the definition of R"):
         pyafx.loads("DEF R Group { children [ Transform { children USE R } ] }", "bt")
+
+
+def test_bt_use_before_def():
+    # GPAC's bifs-misc-non-linear-parsing-use.bt: a USE may come before its DEF in BT
+    s = pyafx.loads("Group { children [ USE S ] }\nDEF S Shape { geometry Box { } }", "bt")
+    assert s.roots[0].children[0] is s.roots[1] and s.roots[1].geometry.type_name == "Box"
+    _round_trips(s)
+    with pytest.raises(ParseError, match=r"<string>:1:24: USE of 'S', which no DEF defines"):
+        pyafx.loads('Group { children [ USE S ] } WorldInfo { info ["DEF S Shape"] }', "bt")
+    with pytest.raises(ParseError, match="earlier USE S took it for a Shape"):
+        pyafx.loads("Group { children [ USE S ] } # DEF S Shape\nDEF S Transform { }", "bt")
+    with pytest.raises(ParseError, match="which no DEF before it defines"):
+        pyafx.loads("#VRML V2.0 utf8\nGroup { children [ USE S ] }\nDEF S Shape { }")

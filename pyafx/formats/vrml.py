@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
-from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok
+from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
@@ -156,6 +156,7 @@ class Parser:
         self._script_field = False   # reading a Script's own field value
         self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
         self._forward: dict[str, Node] = {}      # USEd before their DEF (BT): filled in there
+        self._filled: set[int] = set()           # ids of such nodes, once their DEF is read
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -818,6 +819,8 @@ class Parser:
                 node = self._instantiate(proto, scope, def_name, depth, start)
             else:
                 node = self._node_body(tok, def_name, scope, depth, start)
+                if def_name and node.def_name == def_name and self._was_forward(node):
+                    self._refuse_cycle(node, start)
         finally:
             if def_name:
                 scope.open_defs.discard(def_name)
@@ -838,6 +841,8 @@ class Parser:
         if decl.ignored:
             self._warn(type_name, f"{type_name} nodes are accepted and ignored")
         node = self._forward.pop(def_name, None) if def_name else None
+        if node is not None:
+            self._filled.add(id(node))
         if node is not None and node.decl is not decl:
             raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
                             f"{node.type_name}", start)
@@ -1017,6 +1022,15 @@ class Parser:
         self._forward[name] = node
         scope.defs[name] = node
         return node
+
+    def _was_forward(self, node: Node) -> bool:
+        return id(node) in self._filled
+
+    def _refuse_cycle(self, node: Node, pos: int) -> None:
+        """A node USEd before its DEF must not end up inside itself."""
+        if any(n is node for n in walk([c for _, _, c in node.children_nodes()])):
+            raise self.lex.error(f"DEF {node.def_name}: with the USE {node.def_name} before it, this node "
+                                 f"would contain itself", pos)
 
     def _skip_block(self, start: int) -> None:
         """Move past the ``}`` that closes the block opened at ``start``."""

@@ -309,3 +309,5 @@ def test_bt_use_before_def():
         pyafx.loads("Group { children [ USE S ] } # DEF S Shape\nDEF S Transform { }", "bt")
     with pytest.raises(ParseError, match="which no DEF before it defines"):
         pyafx.loads("#VRML V2.0 utf8\nGroup { children [ USE S ] }\nDEF S Shape { }")
+    with pytest.raises(ParseError, match="1:46: DEF B: with the USE B before it, this node would contain itself"):
+        pyafx.loads("DEF A Transform { children [ USE B ] } DEF B Transform { children [ USE A ] }", "bt")

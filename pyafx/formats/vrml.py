@@ -157,6 +157,7 @@ class Parser:
         self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
         self._forward: dict[str, Node] = {}      # USEd before their DEF (BT): filled in there
         self._filled: set[int] = set()           # ids of such nodes, once their DEF is read
+        self._target_alias: tuple | None = None  # a command's PROTO-instance target, as written
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -337,6 +338,11 @@ class Parser:
         index = None
         if fname is not None:
             fd = node.decl.fields.get(fname)
+            if fd is None and node.proto is not None and node.proto.is_map.get(fname):
+                # a PROTO instance's own field: the command acts on the body field IS'd to it
+                self._target_alias = (node, fname)
+                node, fname = self._through_proto(node, fname, out=False)
+                fd = node.decl.fields.get(fname)
             if fd is None:
                 raise self.lex.error(f"{node.label()} has no field {fname!r}", pos)
             if index_ok and self.lex.at("["):
@@ -356,7 +362,10 @@ class Parser:
         lex = self.lex
         kind, verb, start = lex.peek()
         if verb not in ("MULTIPLEREPLACE", "MULTIPLEINDREPLACE"):
-            return [self._command(scope)]
+            self._target_alias = None
+            cmd = self._command(scope)
+            cmd.target_alias, self._target_alias = self._target_alias, None
+            return [cmd]
         lex.next()
         loc = lex.location(start)
         k, t, s = lex.next()
@@ -372,7 +381,8 @@ class Parser:
                 if fd is None:
                     raise lex.error(f"{node.label()} has no field {f!r}", fs)
                 self._check_settable(node, fd, fs)
-                out.append(Command("replace_field", node, f, None, self._value(fd.type, fd, scope, 0, fs), loc))
+                out.append(Command("replace_field", node, f, None,
+                                   self._command_value(fd.type, fd, scope, fs), loc))
             lex.next()
             return out
         if fname is None:
@@ -384,7 +394,8 @@ class Parser:
             k, i, is_ = lex.next()
             index = self._int(k, i, is_)
             lex.expect("BY")
-            out.append(Command("replace_indexed", node, fname, index, self._value(fd.type.sf, fd, scope, 0, is_), loc))
+            out.append(Command("replace_indexed", node, fname, index,
+                               self._command_value(fd.type.sf, fd, scope, is_), loc))
         lex.next()
         return out
 
@@ -412,9 +423,9 @@ class Parser:
             fd = node.decl.fields[fname]
             self._check_settable(node, fd, s)
             if index is not None:
-                value = self._value(fd.type.sf, fd, scope, 0, s)
+                value = self._command_value(fd.type.sf, fd, scope, s)
                 return Command("replace_indexed", node, fname, index, value, loc)
-            value = self._value(fd.type, fd, scope, 0, s)
+            value = self._command_value(fd.type, fd, scope, s)
             return Command("replace_field", node, fname, None, value, loc)
         if verb in ("INSERT", "APPEND"):
             k, t, s = lex.next()
@@ -478,6 +489,16 @@ class Parser:
             return Command("delete_proto", value=self._descriptor_value(), location=loc)
         raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, UPDATE, REMOVE, "
                         f"MULTIPLEREPLACE, MULTIPLEINDREPLACE, GLOBALQP, INSERTPROTO, DELETEPROTO)", start)
+
+    def _command_value(self, ft: FieldType, fd: FieldDecl, scope: _Scope, pos: int):
+        """A command's field value, in the canonical form a node would hold it in."""
+        value = self._value(ft, fd, scope, 0, pos)
+        if ft.kind in ("node", "commands"):
+            return value
+        try:
+            return coerce(ft, value)
+        except (TypeError, ValueError) as e:
+            raise self.lex.error(f"{fd.name}: {e}", pos) from None
 
     def _od_command(self, verb: str, loc, start: int) -> Command:
         """Object descriptor commands, kept as descriptor trees (see :class:`Descriptor`)."""

@@ -151,6 +151,8 @@ class Writer:
         need |= {id(end[0]) for r in scene.routes for end in self._route_ends(r)}
         need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
         need |= {id(c.target) for c in buffered if c.target is not None}
+        need |= {id(c.target_alias[0]) for b in scene.commands for c in b.commands if c.target_alias}
+        need |= {id(c.target_alias[0]) for c in buffered if c.target_alias}
         used = {n.def_name for n in nodes.values() if n.def_name}
         taken: set[str] = set()
         k = 0
@@ -300,21 +302,26 @@ class Writer:
         o = self.out
         pad = self.indent * level
         tgt = self._name(c.target) if c.target is not None else ""
+        fname = c.field
+        if c.target_alias and self._as_instance(c.target_alias[0]):
+            # written as the file had it: the PROTO instance's own field (values keep the
+            # type of the body field it is IS'd to, which is the same)
+            tgt, fname = self._name(c.target_alias[0]), c.target_alias[1]
         if c.kind == "replace_field":
             fd = c.target.decl.fields[c.field]
-            o.append(f"{pad}REPLACE {tgt}.{c.field} BY ")
+            o.append(f"{pad}REPLACE {tgt}.{fname} BY ")
             self._value(fd.type, fd, c.value, level)
         elif c.kind == "replace_indexed":
             fd = c.target.decl.fields[c.field]
-            o.append(f"{pad}REPLACE {tgt}.{c.field}[{c.index}] BY ")
+            o.append(f"{pad}REPLACE {tgt}.{fname}[{c.index}] BY ")
             self._value(fd.type.sf, fd, c.value, level)
         elif c.kind == "replace_node":
             o.append(f"{pad}REPLACE {tgt} BY ")
             self._node(c.value, level)
         elif c.kind == "insert":
             fd = c.target.decl.fields[c.field]
-            where = f"AT {tgt}.{c.field}[{c.index}]" if c.index is not None and c.index >= 0 \
-                else f"TO {tgt}.{c.field}"
+            where = f"AT {tgt}.{fname}[{c.index}]" if c.index is not None and c.index >= 0 \
+                else f"TO {tgt}.{fname}"
             o.append(f"{pad}{'INSERT' if 'AT' in where else 'APPEND'} {where} ")
             if fd.type.kind == "node":
                 self._node(c.value, level)
@@ -326,7 +333,7 @@ class Writer:
             o.append(f"{pad}XDELETE {tgt}")
         elif c.kind == "delete_indexed":
             idx = "END" if c.index is None or c.index < 0 else str(c.index)
-            o.append(f"{pad}DELETE {tgt}.{c.field}[{idx}]")
+            o.append(f"{pad}DELETE {tgt}.{fname}[{idx}]")
         elif c.kind == "replace_scene":
             o.append(f"{pad}REPLACE SCENE BY ")
             for n in c.value:

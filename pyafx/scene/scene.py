@@ -54,6 +54,9 @@ class Command:
     value: Any = None
     location: Location | None = None
     route_name: str | None = None
+    #: ``(PROTO instance, its field)`` as the file wrote a target that the parser took
+    #: through the instance to the body field IS'd to it (writers write this back).
+    target_alias: tuple | None = None
 
 
 @dataclass

@@ -311,3 +311,21 @@ def test_bt_use_before_def():
         pyafx.loads("#VRML V2.0 utf8\nGroup { children [ USE S ] }\nDEF S Shape { }")
     with pytest.raises(ParseError, match="1:46: DEF B: with the USE B before it, this node would contain itself"):
         pyafx.loads("DEF A Transform { children [ USE B ] } DEF B Transform { children [ USE A ] }", "bt")
+
+
+def test_commands_on_a_proto_instances_own_fields():
+    from pyafx.scene.timeline import scene_at
+
+    s = pyafx.loads("""PROTO M [exposedField SFColor c 1 0 0 exposedField SFVec3f pos 0 0 0] {
+  Transform { translation IS pos
+              children Shape { appearance Appearance { material Material { diffuseColor IS c } } } } }
+DEF X M {}
+AT 100 { REPLACE X.c BY 0 0 1 REPLACE X.pos BY 1 2 3 }""", "bt")
+    assert [(c.target.type_name, c.field) for c in s.commands[0].commands] == [
+        ("Material", "diffuseColor"), ("Transform", "translation")]
+    later = scene_at(s, 0.2)     # the commands act on the body fields IS'd to the instance's
+    assert list(later.roots[0].children[0].appearance.material.diffuseColor) == [0, 0, 1]
+    assert list(later.roots[0].translation) == [1, 2, 3]
+    text = pyafx.dumps(s)
+    assert "REPLACE X.c BY 0 0 1" in text and "REPLACE X.pos BY 1 2 3" in text
+    _round_trips(s)

@@ -171,7 +171,49 @@ def axis_angle_from_quaternion(q) -> np.ndarray:
     [1.0, 0.0, 0.0, 0.5]
     """
     x, y, z, w = np.asarray(q, np.float64) / (np.linalg.norm(q) or 1.0)
-    s = np.sqrt(max(1.0 - w * w, 0.0))
+    s = np.sqrt(x * x + y * y + z * z)     # sin(angle / 2)
     if s < 1e-12:
         return np.array([0.0, 0.0, 1.0, 0.0])
-    return np.array([x / s, y / s, z / s, 2.0 * np.arccos(np.clip(w, -1.0, 1.0))])
+    # atan2, not arccos(w): keeps precision for angles near 0 and π
+    return np.array([x / s, y / s, z / s, 2.0 * np.arctan2(s, w)])
+
+
+# ---------------------------------------------------------------- transforms
+def decompose_matrix(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(translation (3,), rotation (4,) axis-angle, scale (3,))`` of a 4×4 affine matrix.
+
+    Exact for ``T·R·S`` matrices (what glTF's ``matrix`` must be); a mirroring
+    matrix gets a negative x scale; a zero scale is kept tiny (1e-30) so the
+    rotation stays defined. Shear has no TRS form and is lost.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M = transform_matrix((1, 2, 3), (0, 1, 0, 0.5), (2, 3, 4))
+    >>> t, r, s = decompose_matrix(M)
+    >>> np.allclose(transform_matrix(t, r, s), M)
+    True
+    """
+    M = np.asarray(matrix, np.float64)
+    s = np.linalg.norm(M[:3, :3], axis=0)
+    if np.linalg.det(M[:3, :3]) < 0:
+        s[0] = -s[0]
+    R = M[:3, :3] / np.where(s == 0, 1.0, s)
+    return M[:3, 3].copy(), rotation_from_matrix(R), np.where(s == 0, 1e-30, s)
+
+
+def apply_to_normals(matrix: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Unit normals ``(N, 3) float64`` carried by a 4×4 affine matrix (its inverse transpose).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M = transform_matrix(scale=(2, 1, 1), rotation=(0, 0, 1, np.pi / 4))
+    >>> n = apply_to_normals(M, [[1, 1, 0]])
+    >>> p = apply(M, [[1, -1, 0]]) - apply(M, [[0, 0, 0]])   # a tangent stays perpendicular
+    >>> abs(float(n[0] @ p[0])) < 1e-12
+    True
+    """
+    n = np.asarray(normals, np.float64).reshape(-1, 3) @ np.linalg.inv(matrix[:3, :3])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return n / np.where(length > 0, length, 1.0)

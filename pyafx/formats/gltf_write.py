@@ -219,7 +219,7 @@ class _Writer:
         m = app.get("material")
         mat: dict = {"pbrMetallicRoughness": {"metallicFactor": 0.0}}
         px = _appearance_values(app)
-        if m is not None:
+        if m is not None and m.type_name == "Material":   # not Material2D / AcousticMaterial
             dc, tr = m.get("diffuseColor"), m.get("transparency")
             mat["pbrMetallicRoughness"]["baseColorFactor"] = [float(v) for v in dc] + [float(1 - tr)]
             mat["pbrMetallicRoughness"]["roughnessFactor"] = float(1 - m.get("shininess"))

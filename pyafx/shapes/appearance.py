@@ -123,10 +123,19 @@ def material_from_node(node) -> Material | None:
     >>> from pyafx.scene.node import Node
     >>> material_from_node(Node("Material", diffuseColor=[1, 0, 0])).diffuse
     (1.0, 0.0, 0.0)
+    >>> material_from_node(Node("Material2D", emissiveColor=[0, 1, 0])).emissive
+    (0.0, 1.0, 0.0)
     """
     if node is None:
         return None
     rgb = lambda name: tuple(float(v) for v in node.get(name))  # noqa: E731
+    if node.type_name == "Material2D":
+        # MPEG-4's 2D material is unlit: its emissiveColor is the colour drawn
+        return Material(diffuse=(0.0, 0.0, 0.0), ambient_intensity=0.0, specular=(0.0, 0.0, 0.0),
+                        emissive=rgb("emissiveColor"), shininess=0.0,
+                        transparency=float(node.get("transparency")))
+    if node.type_name != "Material":   # other SFMaterialNodes (AcousticMaterial, MaterialKey)
+        return None
     return Material(diffuse=rgb("diffuseColor"), ambient_intensity=float(node.get("ambientIntensity")),
                     specular=rgb("specularColor"), emissive=rgb("emissiveColor"),
                     shininess=float(node.get("shininess")), transparency=float(node.get("transparency")))

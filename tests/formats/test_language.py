@@ -329,3 +329,11 @@ AT 100 { REPLACE X.c BY 0 0 1 REPLACE X.pos BY 1 2 3 }""", "bt")
     text = pyafx.dumps(s)
     assert "REPLACE X.c BY 0 0 1" in text and "REPLACE X.pos BY 1 2 3" in text
     _round_trips(s)
+
+
+def test_an_mpeg4_2d_material_renders_as_its_unlit_colour():
+    # 16 GPAC testsuite scenes put Material2D on 3D shapes; render read it as a Material
+    s = pyafx.loads("Shape { appearance Appearance { material Material2D { emissiveColor 0 1 0 filled TRUE } }"
+                    " geometry Box { } }", "bt")
+    img = pyafx.render(s, size=(16, 16))
+    assert np.allclose(img[8, 8], [0, 1, 0, 1], atol=1e-3)

@@ -21,33 +21,14 @@ from ..scene.scene import Command, Descriptor, Scene
 _ROW_WRAP = 8       # tuples per line in long MF lists
 _INT_WRAP = 24      # integers per line
 
-#: The InitialObjectDescriptor written for BT files that have none (as GPAC's examples).
-DEFAULT_IOD = Descriptor("InitialObjectDescriptor", [
-    ("objectDescriptorID", "1"),
-    ("ODProfileLevelIndication", "0xFF"),
-    ("sceneProfileLevelIndication", "0xFE"),
-    ("audioProfileLevelIndication", "0xFF"),
-    ("visualProfileLevelIndication", "0xFF"),
-    ("graphicsProfileLevelIndication", "0xFE"),
-    ("esdescr", [Descriptor("ES_Descriptor", [
-        ("es_id", "1"),
-        ("decConfigDescr", Descriptor("DecoderConfigDescriptor", [
-            ("streamType", "3"),
-            ("decSpecificInfo", Descriptor("BIFSConfig", [
-                ("isCommandStream", "true"),
-                ("pixelMetric", "false"),
-                ("pixelWidth", "400"),
-                ("pixelHeight", "400"),
-            ])),
-        ])),
-    ])]),
-])
+from .mpeg4_export import DEFAULT_IOD, prepare  # noqa: E402  (DEFAULT_IOD re-exported)
 
 
 class Writer:
     """Serialise a :class:`Scene` in one dialect (``'bt' 'vrml' 'x3d'``)."""
 
-    def __init__(self, format: str, indent: str = "  "):
+    def __init__(self, format: str, indent: str = "  ", *, lossy: bool = False):
+        self.lossy = lossy
         if format not in ("bt", "vrml", "x3d"):
             raise ValueError(f"unknown text format {format!r} (bt, vrml, x3d)")
         self.format = format
@@ -58,6 +39,11 @@ class Writer:
 
     # ------------------------------------------------------------------ api
     def dumps(self, scene: Scene) -> str:
+        if self.format == "bt":
+            # MPEG-4 form: one top node, X3D-only parts converted, tracks as nodes (MP4Box accepts it)
+            scene, notes = prepare(scene, lossy=self.lossy)
+            for note in notes:
+                warnings.warn(note, stacklevel=3)
         # PROTO instances are written as instances of the declarations written with them
         self.instance_types = {m.group(1) for t in scene.protos
                                if (m := re.match(r"\s*(?:EXTERN)?PROTO\s+([^\s\[]+)", t))}
@@ -412,6 +398,17 @@ def _command_buffers(node: Node):
             yield node.values[fd.name]
 
 
+def assign_names(scene: Scene) -> dict[int, str]:
+    """DEF names to write, by node id: every named node keeps its name (a name used twice
+    gets ``_1``, ``_2`` …); every node referenced twice, or by a ROUTE or command, without
+    one gets ``N0``, ``N1``, … (the same rule the text writers use; PROTO instances counted
+    expanded)."""
+    w = Writer("vrml")
+    w.instance_types = set()
+    w._assign_names(scene)
+    return w.names
+
+
 def _wrap(items: list[str], per_line: int, sep: str) -> str:
     if len(items) <= per_line:
         return sep.join(items)
@@ -434,18 +431,22 @@ def _fmt_time(ms: float) -> str:
     return str(int(ms)) if float(ms).is_integer() else repr(float(ms))
 
 
-def dumps(scene: Scene, format: str | None = None) -> str:
-    """Serialise ``scene`` as text; ``format`` defaults to the scene's own."""
-    return Writer(format or scene.format).dumps(scene)
+def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False) -> str:
+    """Serialise ``scene`` as text; ``format`` defaults to the scene's own.
+
+    BT goes through :func:`pyafx.formats.mpeg4_export.prepare` (``lossy``: drop,
+    with warnings, what has no MPEG-4 form instead of refusing the scene)."""
+    return Writer(format or scene.format, lossy=lossy).dumps(scene)
 
 
-def dump(scene: Scene, path, *, format: str | None = None, allow_outside: bool = False) -> None:
+def dump(scene: Scene, path, *, format: str | None = None, allow_outside: bool = False,
+         lossy: bool = False) -> None:
     """Write ``scene`` as text to ``path`` atomically (temporary file, then rename).
 
     ``allow_outside`` is accepted for the codec contract; writing text reads no files.
     """
     from ..io import atomic_write
 
-    text = dumps(scene, format)
+    text = dumps(scene, format, lossy=lossy)
     with atomic_write(path) as f:
         f.write(text)

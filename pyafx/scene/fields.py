@@ -182,6 +182,8 @@ def coerce(ft: FieldType, value):
             arr = arr[:, :, None]
         if arr.ndim != 3 or not (1 <= arr.shape[2] <= 4 or arr.size == 0):
             raise ValueError("SFImage must be an (H, W, C) array with C in 1..4")
+        if arr.size == 0:  # an empty image has no components to keep ("0 0 0" in text)
+            arr = np.zeros(arr.shape[:2] + (1,), np.uint8)
         return np.ascontiguousarray(arr, dtype=np.uint8)
     # numeric
     if not ft.multi:

@@ -30,6 +30,7 @@ same roots and weight tracks.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import re
 
@@ -174,7 +175,7 @@ class _Converter:
                     c.value = [v for v in (self.node(n, n.label()) for n in c.value) if v is not None]
                 if c.target is not None:
                     target = self.done.get(id(c.target), c.target)
-                    if target is None or (c.field and not mpeg4_has(target.type_name, c.field)):
+                    if target is None or (c.field and not _has_field(target, c.field)):
                         self._loss(f"AT {block.time_ms:g}: {c.kind} {c.target.label()}"
                                    f"{'.' + c.field if c.field else ''}", "its target has no MPEG-4 form")
                         continue
@@ -189,7 +190,8 @@ class _Converter:
                 self._loss(f"ROUTE {r.from_node.label()}.{r.from_field} TO {r.to_node.label()}."
                            f"{r.to_field}", "an end has no MPEG-4 form")
                 continue
-            kept.append(Route(a, r.from_field, b, r.to_field, r.location))
+            # (name and PROTO-instance ends as written are kept: the BT writer writes them)
+            kept.append(dataclasses.replace(r, from_node=a, to_node=b))
         s.routes = kept
         for b in s.weight_tracks:
             b.target = self.done.get(id(b.target), b.target)
@@ -220,7 +222,7 @@ class _Converter:
     def _check_fields(self, node: Node, path: str) -> None:
         t = node.type_name
         for fd in list(node.decl.data_fields()):
-            if fd.name in node.values and not mpeg4_has(t, fd.name):
+            if fd.name in node.values and not _has_field(node, fd.name):
                 if values_equal(fd.type, node.values[fd.name], fd.default):
                     del node.values[fd.name]
                     continue
@@ -247,7 +249,7 @@ class _Converter:
             return items[0]
         if t == "Appearance" and node.is_set("alphaMode"):
             self._alpha_mode(node, path)
-        if not mpeg4_has(t):
+        if not mpeg4_has(t) and not node.decl.dynamic:   # (an EXTERNPROTO instance is BT's own)
             self._loss(path, f"X3D node {t} has no MPEG-4 form")
             return None
         return node
@@ -290,10 +292,18 @@ def _like(old: Node, type_name: str, **fields) -> Node:
     return new
 
 
+def _has_field(node: Node, fname: str) -> bool:
+    """MPEG-4 has this field of this node, or the file declared it (a Script's interface,
+    an EXTERNPROTO's)."""
+    d = node.decl
+    declared = d.dynamic and fname in d.fields and (d.base is None or fname not in d.base.fields)
+    return declared or mpeg4_has(node.type_name, fname)
+
+
 def _has_event(node: Node, fname: str) -> bool:
-    return mpeg4_has(node.type_name, fname) or (
-        fname.startswith("set_") and mpeg4_has(node.type_name, fname[4:])) or (
-        fname.endswith("_changed") and mpeg4_has(node.type_name, fname[:-8]))
+    return _has_field(node, fname) or (
+        fname.startswith("set_") and _has_field(node, fname[4:])) or (
+        fname.endswith("_changed") and _has_field(node, fname[:-8]))
 
 
 def _with_use_names(iod: Descriptor | None) -> Descriptor:

@@ -256,7 +256,8 @@ ROUTE X.out TO Y.f"""
     assert (s.routes[0].to_node.type_name, s.routes[0].to_field) == ("ScalarInterpolator", "set_fraction")
     for fmt in ("vrml", "x3d", "bt"):
         text = pyafx.dumps(s, fmt)
-        assert "PROTO M [" in text and "DEF X M {\n  c 0 1 0\n}" in text and "DEF Y M {}" in text
+        flat = " ".join(text.split())   # (BT nests the roots in one Group: deeper indentation)
+        assert "PROTO M [" in text and "DEF X M { c 0 1 0 }" in flat and "DEF Y M {}" in text
         assert "ROUTE X.out TO Y.f" in text and "DEF MAT" not in text.split("DEF T ")[1]
         again = pyafx.loads(text, fmt)
         assert all(nodes_equal(a, b) for a, b in zip(again.roots, s.roots))

@@ -166,6 +166,7 @@ class _Converter:
     def run(self) -> None:
         s = self.scene
         s.roots = [r for r in (self.node(n, n.label()) for n in s.roots) if r is not None]
+        empty = {id(b) for b in s.commands if not b.commands}
         for block in s.commands:
             kept_commands = []
             for c in block.commands:
@@ -182,7 +183,8 @@ class _Converter:
                     c.target = target
                 kept_commands.append(c)
             block.commands = kept_commands
-        s.commands = [b for b in s.commands if b.commands]
+        # drop the blocks that lost every command here; an empty block as written stays
+        s.commands = [b for b in s.commands if b.commands or id(b) in empty]
         kept = []
         for r in s.routes:
             a, b = self.done.get(id(r.from_node), r.from_node), self.done.get(id(r.to_node), r.to_node)

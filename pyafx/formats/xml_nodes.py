@@ -338,7 +338,8 @@ class NodeReader:
             return
         if el.tag in ("ExternProtoDeclare",):
             raise self.error(el, "ExternProtoDeclare is not supported in X3D XML (use ProtoDeclare)")
-        if el.tag.startswith("Metadata"):
+        if el.tag.startswith("Metadata") and (el.tag not in NODE_TYPES or "metadata" not in decl.fields):
+            # (the X3D Metadata* nodes are read where the parent has a metadata field)
             self._warn(el.tag, f"{el.tag} nodes are ignored")
             return
         child = self.node(el, scope)

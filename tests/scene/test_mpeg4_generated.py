@@ -195,7 +195,8 @@ def test_a_v1_node_from_the_templates_reads_with_its_template_defaults():
 
 @pytest.mark.parametrize("fmt", ["bt", "vrml", "x3d"])
 def test_every_registered_node_type_round_trips_and_validates(fmt):
-    roots = [Node(name) for name in NODE_TYPES]
+    # BT holds MPEG-4's nodes only (the BT writer refuses X3D-only ones: formats/mpeg4_export)
+    roots = [Node(name) for name in NODE_TYPES if fmt != "bt" or name in g.NODES]
     scene = Scene(roots=roots, format=fmt)
     assert pyafx.loads(pyafx.dumps(scene, fmt), fmt) == scene
     if fmt == "bt":

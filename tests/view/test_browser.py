@@ -1,0 +1,356 @@
+"""The viewer in a real headless Chromium, checked against pyafx's CPU renderer.
+
+Every bundled example is shown at a fixed camera and time (set through the page's
+``window.pyafx`` hook) and its screenshot is compared with :func:`pyafx.render` of the
+same camera: meshes and MultiTexture PSNR >= 30 dB; DIBR silhouette IoU >= 0.98 and
+PSNR >= 25 dB. The weight sliders and the time scrubber are driven as a user would
+(``input`` events on the page's controls) and compared with ``morph.evaluate`` and
+``render(time_s=t)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pyafx
+from pyafx.errors import RenderError
+from pyafx.animation import orbit_camera
+from pyafx.prepare import choose_camera
+from pyafx.view.server import ViewServer
+
+from .conftest import Page, psnr, quantise
+
+EXAMPLES = Path(pyafx.__file__).resolve().parent / "examples"
+SCENES = sorted(p.name for p in EXAMPLES.iterdir() if p.suffix in (".bt", ".x3dv"))
+SIZE = (128, 128)
+
+
+def _camera_json(cam) -> dict:
+    return {"position": list(map(float, cam.position)), "orientation": list(map(float, cam.orientation)),
+            "fov": float(cam.fov_rad), "near": float(cam.near), "far": float(cam.far)}
+
+
+def _cameras(scene):
+    """The scene's own camera and one orbited 35° about the view centre (a fixed camera
+    that no scene file names)."""
+    cam = choose_camera(scene, SIZE)
+    fwd = cam.rotation @ np.array([0.0, 0.0, -1.0])
+    center = np.asarray(cam.position) + fwd * (cam.near + cam.far) / 2.5
+    orbit = orbit_camera(cam, center, np.radians(35))
+    return [cam, replace(orbit, near=cam.near * 0.5, far=cam.far * 1.5)]
+
+
+def _is_dibr(scene) -> bool:
+    return any(n.decl.name == "DepthImageV2" for n in scene.nodes())
+
+
+@pytest.fixture(scope="module")
+def pages(browser):
+    """Open a scene's viewer page; the previous page's server stops then (one at a time)."""
+    servers = []
+
+    def open_(scene, size=SIZE, **kw):
+        while servers:
+            servers.pop().stop()
+        srv = ViewServer(scene).start()
+        servers.append(srv)
+        return Page(browser, srv, size=size, **kw)
+
+    yield open_
+    for s in servers:
+        s.stop()
+
+
+def _shot(page, cam, background):
+    page.js(f"window.pyafx.setBackground({list(background)})")
+    page.js(f"window.pyafx.setCameraRaw({_camera_json(cam)})")
+    return page.pixels()
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_example_matches_cpu_render(pages, name):
+    scene = pyafx.load(EXAMPLES / name)
+    page = pages(scene)
+    dibr = _is_dibr(scene)
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= (25 if dibr else 30), f"{name} camera {k}: PSNR {p:.1f} dB"
+        assert gpu[..., :3].max() > 0.1, f"{name} camera {k}: nothing drawn"
+        if dibr:
+            gpu_a = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0.5
+            cpu_a = pyafx.render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
+            iou = (gpu_a & cpu_a).sum() / max((gpu_a | cpu_a).sum(), 1)
+            assert iou >= 0.98, f"{name} camera {k}: silhouette IoU {iou:.3f}"
+    assert page.console_errors() == []
+
+
+@pytest.mark.parametrize("name", ["dibr_point_sphere.bt", "dibr_boxtexture_torus.bt"])
+def test_basic_mode_matches_cpu_basic(pages, name):
+    scene = pyafx.load(EXAMPLES / name)
+    page = pages(scene, quality="basic")
+    cam = _cameras(scene)[1]
+    gpu = _shot(page, cam, (0, 0, 0, 1))
+    cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1), quality="basic"))
+    assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
+    # the toggle: EWA differs from basic (smooth reconstruction vs opaque discs)
+    page.js("(() => { const q = document.getElementById('quality'); q.value = 'ewa';"
+            " q.dispatchEvent(new Event('change')); })()")
+    ewa = _shot(page, cam, (0, 0, 0, 1))
+    ewa_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+    assert psnr(ewa[..., :3], ewa_cpu[..., :3]) >= 25
+    assert psnr(ewa[..., :3], gpu[..., :3]) < psnr(ewa[..., :3], ewa_cpu[..., :3])
+
+
+def _slide(page, element_js: str, value: float):
+    page.js(f"(() => {{ const el = {element_js}; el.value = '{value}';"
+            f" el.dispatchEvent(new Event('input')); }})()")
+    page.call("window.pyafx.idle()")
+
+
+@pytest.mark.parametrize("blend", ["client", "server"])
+def test_weight_sliders_follow_morph_evaluate(pages, monkeypatch, blend):
+    """Client blending (morph-target deltas) and, for MorphShapes the client cannot blend
+    (here: forced by a zero target limit), server blending through ``weights=``."""
+    import pyafx.view.payload as payload
+
+    if blend == "server":
+        monkeypatch.setattr(payload, "MAX_CLIENT_TARGETS", 0)
+    path = EXAMPLES / "morph_anim.bt"
+    scene = pyafx.load(path)
+    page = pages(scene)
+    assert page.js("window.pyafx.frame.morphs[0].client") is (blend == "client")
+    cam = _cameras(scene)[1]
+    shots = []
+    for w in ([0.3, 0.6], [1.0, 0.0]):
+        for i, wi in enumerate(w):
+            _slide(page, f"document.querySelector('input[data-morph=\"FACE\"][data-i=\"{i}\"]')", wi)
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        ref = pyafx.load(path)               # the scene with these weights, no timeline
+        ref.commands.clear()
+        ref.find("FACE").set("weights", np.asarray(w, np.float32))
+        cpu = quantise(pyafx.render(ref, camera=cam, background=(0, 0, 0, 1)))
+        assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, w
+        shots.append(cpu)
+    assert psnr(shots[0], shots[1]) < 25          # the two weights give different pictures
+    assert page.console_errors() == []
+
+
+def test_scrubber_matches_render_at_time(pages):
+    scene = pyafx.load(EXAMPLES / "morph_anim.bt")
+    page = pages(scene)
+    cam = _cameras(scene)[0]
+    images = []
+    for t in (0.5, 1.5, 2.5, 3.5):
+        _slide(page, "document.getElementById('time')", t)
+        assert abs(page.js("window.pyafx.frame.time_s") - t) < 1e-6
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, time_s=t, background=(0, 0, 0, 1)))
+        assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, t
+        images.append(cpu)
+    assert psnr(images[0], images[-1]) < 25        # the scene does change over time
+    assert page.console_errors() == []
+
+
+def test_viewpoints_listed_and_selectable(pages):
+    scene = pyafx.load(EXAMPLES / "mixed_mesh_dibr.bt")
+    page = pages(scene)
+    names = page.js("[...document.querySelectorAll('#viewpoints option')].map(o => o.textContent)")
+    assert len(names) == 1 + sum(n.decl.name == "Viewpoint" for n in scene.nodes())
+    page.js("(() => { const s = document.getElementById('viewpoints'); s.value = '0';"
+            " s.dispatchEvent(new Event('change')); })()")
+    page.js("window.pyafx.setBackground([0, 0, 0, 1])")
+    gpu = page.pixels()
+    cpu = quantise(pyafx.render(scene, size=SIZE, background=(0, 0, 0, 1)))   # first Viewpoint
+    assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
+
+
+@pytest.mark.filterwarnings("ignore:ImageTexture")
+def test_info_panel_lists_afx_nodes_and_warnings(pages, tmp_path):
+    src = (EXAMPLES / "ifs.bt").read_text().replace(
+        "Group {", 'Group { children [ Shape { appearance Appearance { texture ImageTexture '
+                   '{ url ["missing.png"] } } geometry Box { } } ] }\nGroup {', 1)
+    f = tmp_path / "warn.bt"
+    f.write_text(src)
+    scene = pyafx.load(f)
+    page = pages(scene)
+    page.d.implicitly_wait(0)
+    text = page.js("document.getElementById('info-body').textContent")
+    for _ in range(50):
+        if "loading" not in text:
+            break
+        text = page.js("document.getElementById('info-body').textContent")
+    assert "missing.png" in text
+    morph_page = pages(pyafx.load(EXAMPLES / "morph_anim.bt"))
+    text = morph_page.js("document.getElementById('info-body').textContent")
+    for _ in range(50):
+        if "AFX nodes" in text:
+            break
+        text = morph_page.js("document.getElementById('info-body').textContent")
+    assert "MorphShape FACE: " in text and "morphID 7" in text and "targets 2" in text
+    assert "MorphShape 1" in text                    # the node counts
+
+
+LIGHTS_SCENE = """#VRML V2.0 utf8
+NavigationInfo { headlight FALSE }
+PointLight { location 2 2 3 color 1 0.9 0.8 intensity 0.8 ambientIntensity 0.2 attenuation 1 0.1 0 }
+SpotLight { location -2 3 4 direction 0.4 -0.6 -0.8 cutOffAngle 0.6 beamWidth 0.3 color 0.6 0.8 1 }
+DirectionalLight { direction 0 -1 -0.3 intensity 0.3 }
+Transform { translation -1.2 0 0 children Shape {
+  appearance Appearance { material Material { diffuseColor 0.8 0.3 0.2 specularColor 0.9 0.9 0.9
+    shininess 0.4 emissiveColor 0.05 0 0 } }
+  geometry Sphere { radius 0.9 } } }
+Transform { translation 1.2 0 0 children Shape {
+  appearance Appearance { material Material { diffuseColor 0.2 0.5 0.9 transparency 0.4 } }
+  geometry Box { size 1.4 1.4 1.4 } } }
+Shape { appearance Appearance { material Material { diffuseColor 0.9 0.9 0.9 } }
+  geometry IndexedFaceSet { coord Coordinate { point [-4 -1 -3, 4 -1 -3, 4 -1 3, -4 -1 3] }
+    coordIndex [0 3 2 1 -1] solid FALSE } }
+Shape { appearance Appearance { material Material { emissiveColor 1 1 0 } }
+  geometry IndexedLineSet { coord Coordinate { point [-3 1.5 0, 3 1.5 0, 0 -1 1] } coordIndex [0 1 2 -1] } }
+Shape { geometry PointSet { coord Coordinate { point [-2 -0.5 1.5, 2 -0.5 1.5, 0 1.8 0.5] }
+  color Color { color [1 0 0, 0 1 0, 0 0 1] } } }
+Group { children [
+  DirectionalLight { direction -1 0 -1 color 1 0 0 intensity 1 }
+  Transform { translation 0 -0.4 1.5 children Shape {
+    appearance Appearance { material Material { diffuseColor 1 1 1 } } geometry Box { size 0.5 0.5 0.5 } } } ] }
+"""
+
+
+def test_point_spot_lights_specular_transparency_lines_points(pages, tmp_path):
+    """VRML97 lighting beyond the examples' directional lights: point light with
+    attenuation, spot light with beam and cut-off, specular highlights, emission,
+    a transparent mesh over an opaque one, two-sided geometry, lines and points, and a
+    red DirectionalLight that lights only its own group's box (VRML97 scoping)."""
+    f = tmp_path / "lights.wrl"
+    f.write_text(LIGHTS_SCENE)
+    scene = pyafx.load(f)
+    page = pages(scene)
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        assert psnr(gpu[..., :3], cpu[..., :3]) >= 30, k
+    assert page.console_errors() == []
+
+
+def _testdata_scenes():
+    from ..conftest import TESTDATA
+
+    paths = sorted((TESTDATA / "gpac-bt").glob("*.bt")) + sorted((TESTDATA / "x3d-multitexture").glob("*.x3dv"))
+    paths += sorted(TESTDATA.glob("gltf-morph/*/glTF*/*.gltf"))
+    # GPAC's re-written copies are the same scenes; dibr_point is invalid (tests/test_render_testdata.py)
+    return [p for p in paths if ".gpac-written" not in p.name and not p.name.startswith("dibr_point")]
+
+
+@pytest.mark.usefixtures("testdata")
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_testdata_scenes_match_cpu_render(pages):
+    """`pyafx view` on every scene of the shared test data (GPAC BT, X3D MultiTexture,
+    glTF morph samples), at each scene's own camera."""
+    scenes = _testdata_scenes()
+    assert len(scenes) >= 10
+    size = (192, 192)   # the X3D samples' fine patterns alias at smaller sizes (GPU and CPU differently)
+    for path in scenes:
+        scene = pyafx.load(path)
+        page = pages(scene, size=size)
+        cam = choose_camera(scene, size)
+        if path.name == "dibr_simple.bt":
+            # its images are missing: render refuses an empty picture; the viewer shows
+            # nothing and lists the warning
+            with pytest.raises(RenderError, match="tex.png"):
+                pyafx.render(scene, camera=cam)
+            assert not (_shot(page, cam, (0, 0, 0, 0))[..., 3] > 0).any()
+            assert any("tex.png" in w for w in page.js("window.pyafx.frame.warnings"))
+            continue
+        text = [n for n in scene.nodes() if n.decl.name == "Shape" and n.get("geometry") is not None
+                and n.get("geometry").decl.name == "Text"]
+        if text:
+            # glyph meshes are sub-pixel triangles here, which GL's and pyafx's raster rules
+            # cover differently (modes_blend.x3dv: 22.9 dB with, 58 dB without its labels):
+            # the labels must appear in the same places; the rest is compared without them
+            full_gpu = _shot(page, cam, (0, 0, 0, 1))
+            full_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+            for n in text:
+                n.set("geometry", None)
+            page = pages(scene, size=size)
+            plain_gpu = _shot(page, cam, (0, 0, 0, 1))
+            plain_cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+            g = np.abs(full_gpu - plain_gpu)[..., :3].max(axis=2) > 0.1
+            c = np.abs(full_cpu - plain_cpu)[..., :3].max(axis=2) > 0.1
+            near = lambda m: m | np.roll(m, 1, 0) | np.roll(m, -1, 0) | np.roll(m, 1, 1) | np.roll(m, -1, 1)
+            assert c.sum() > 20 and (g & near(c)).sum() >= 0.8 * g.sum() and (c & near(g)).sum() >= 0.8 * c.sum(), \
+                f"{path.name}: labels drawn elsewhere"
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= (25 if _is_dibr(scene) else 30), f"{path.name}: PSNR {p:.1f} dB"
+        # coverage: what is drawn where (also for black-on-black scenes such as multitex.bt)
+        gpu_a = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0.5
+        cpu_a = pyafx.render(scene, camera=cam, background=(0, 0, 0, 0))[..., 3] > 0.5
+        iou = (gpu_a & cpu_a).sum() / max((gpu_a | cpu_a).sum(), 1)
+        assert cpu_a.any() and iou >= 0.98, f"{path.name}: coverage IoU {iou:.3f}"
+        errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
+        assert errs == [], path.name
+
+
+def test_orbit_drag_then_matches_cpu_at_the_new_camera(pages):
+    """Dragging on the canvas orbits the view (OrbitControls); the picture is still the
+    CPU renderer's at the camera the page reports."""
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    from pyafx.render.camera import Camera
+
+    scene = pyafx.load(EXAMPLES / "mixed_mesh_dibr.bt")
+    page = pages(scene)
+    before = page.js("window.pyafx.getCamera()")
+    canvas = page.d.find_element("id", "view")
+    ActionChains(page.d).move_to_element(canvas).click_and_hold().move_by_offset(40, 15).release().perform()
+    after = page.js("window.pyafx.getCamera()")
+    assert np.linalg.norm(np.subtract(after["position"], before["position"])) > 0.1
+    cam = Camera(position=tuple(after["position"]), orientation=tuple(after["orientation"]),
+                 fov_rad=after["fov"], near=after["near"], far=after["far"],
+                 width_px=SIZE[0], height_px=SIZE[1])
+    page.js("window.pyafx.setBackground([0, 0, 0, 1])")
+    gpu = page.pixels()
+    cpu = quantise(pyafx.render(scene, camera=cam, background=(0, 0, 0, 1)))
+    assert psnr(gpu[..., :3], cpu[..., :3]) >= 25
+
+
+def test_play_advances_time(pages):
+    scene = pyafx.load(EXAMPLES / "morph_anim.bt")
+    page = pages(scene)
+    t0 = page.js("window.pyafx.frame.time_s")
+    page.d.find_element("id", "play").click()
+    import time
+
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and page.js("window.pyafx.frame.time_s") == t0:
+        time.sleep(0.2)
+    page.d.find_element("id", "play").click()         # pause
+    page.call("window.pyafx.idle()")
+    t1 = page.js("window.pyafx.frame.time_s")
+    assert 0 < t1 - t0 < 30
+    assert abs(float(page.js("document.getElementById('time').value")) - t1) < 1e-9
+    assert page.console_errors() == []
+
+
+def test_screenshot_png_is_the_rendered_frame(pages):
+    import base64
+    import io
+
+    from PIL import Image
+
+    scene = pyafx.load(EXAMPLES / "multitexture_modes.bt")
+    page = pages(scene)
+    page.js("window.pyafx.setBackground([0, 0, 0, 1])")
+    url = page.js("window.pyafx.screenshotDataURL()")
+    assert url.startswith("data:image/png;base64,")
+    png = np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGBA"))
+    assert png.shape == (SIZE[1], SIZE[0], 4)
+    cpu = quantise(pyafx.render(scene, size=SIZE, background=(0, 0, 0, 1)))
+    assert psnr(png[..., :3] / 255.0, cpu[..., :3]) >= 30

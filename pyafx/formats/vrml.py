@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
-from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
+from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .mpeg4_export import restore
 from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
@@ -36,6 +36,14 @@ _HEADERS = (
     (re.compile(r"#VRML V1\.0"), "vrml1"),
 )
 _ACCESS_WORDS = {"field", "exposedField", "eventIn", "eventOut", *ACCESS_ALIASES}
+#: Every node data type: an unresolved EXTERNPROTO's instances may stand anywhere.
+_ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d.ndts),
+                      *(f.ndt for d in NODE_TYPES.values() for f in d.fields.values() if f.ndt)})
+#: BT command verbs (a top-level one outside AT applies at time 0, as GPAC reads it).
+_COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
+                  "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
+#: Nodes whose instances declare fields of their own.
+_EXTENSIBLE = {"Script"}
 
 
 @dataclass(frozen=True)
@@ -66,6 +74,7 @@ class ProtoDecl:
     body_end: int = 0
     protos: dict[str, "ProtoDecl"] = field(default_factory=dict)   # visible inside the body
     builtin: str | None = None   # EXTERNPROTO aliasing a built-in node (urn:mpeg:...)
+    unresolved: NodeDecl | None = None   # an EXTERNPROTO none of whose URLs could be read
 
 
 @dataclass
@@ -76,6 +85,7 @@ class _Scope:
     in_proto_decl: bool = False
     open_defs: set[str] = field(default_factory=set)
     route_sink: list | None = None
+    is_map: dict[str, list] | None = None     # PROTO field → body (node, field) bound with IS
 
 
 @contextmanager
@@ -95,7 +105,8 @@ def detect_format(text: str, filename: str | None = None) -> str:
     for rx, name in _HEADERS:
         if rx.match(head):
             if name == "vrml1":
-                raise ParseError("VRML 1.0 files are not supported (VRML97 '#VRML V2.0 utf8' is)",
+                raise ParseError("this is a VRML 1.0 file ('#VRML V1.0' header); pyafx reads VRML97 "
+                                 "('#VRML V2.0 utf8'), X3D and MPEG-4 BT, not VRML 1.0",
                                  Location(filename, 1, 1))
             return name
     if filename:
@@ -129,16 +140,25 @@ class Parser:
                  max_image_pixels: int = DEFAULT_MAX_IMAGE_PIXELS):
         self.text = text.lstrip("\ufeff")
         self.filename = filename
+        if _HEADERS[2][0].match(self.text[:64]):   # whatever the extension or format asked for
+            detect_format(self.text, filename)
         self.format = format or detect_format(self.text, filename)
         if self.format not in DIALECTS:
             raise ValueError(f"unknown text format {self.format!r} (bt, vrml, x3d)")
         self.dialect = DIALECTS[self.format]
-        self.lex = Lexer(self.text, filename)
+        self.lex = Lexer(self.text, filename, gpac_strings=self.format == "bt")
         self.base_dir = base_dir
         self.allow_outside = allow_outside
         self.max_image_pixels = max_image_pixels
         self.scene = Scene(format=self.format, path=Path(filename) if filename else None)
         self._warned: set[str] = set()
+        self._deferred: list = []   # command buffers to read at the end (forward DEF names)
+        self._loose: CommandBlock | None = None   # top-level commands outside AT blocks
+        self._script_field = False   # reading a Script's own field value
+        self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
+        self._forward: dict[str, Node] = {}      # USEd before their DEF (BT): filled in there
+        self._filled: set[int] = set()           # ids of such nodes, once their DEF is read
+        self._target_alias: tuple | None = None  # a command's PROTO-instance target, as written
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -151,6 +171,10 @@ class Parser:
                 if kind == EOF:
                     break
                 self._statement(scope, self.scene.roots, top=True)
+            self._deferred_buffers(scope)
+        for name, node in self._forward.items():
+            raise ParseError(f"USE of {name!r}, which no DEF defines (a later 'DEF {name}' was not "
+                             f"a node of this scene)", node.location or Location(self.filename, 1, 1))
         self._global_defs = scope.defs
         return self.scene
 
@@ -176,12 +200,23 @@ class Parser:
         elif top and self.dialect.x3d_statements and tok in ("PROFILE", "COMPONENT", "META", "UNIT",
                                                                "IMPORT", "EXPORT"):
             self._x3d_statement(tok)
-        elif top and self.dialect.commands and tok in ("AT", "RT"):
+        elif top and self.dialect.commands and tok == "PROFILE":
+            lex.next()
+            self.scene.profile = lex.next()[1]   # GPAC's BT accepts an X3D-style PROFILE line
+        elif top and self.dialect.commands and tok in ("AT", "RT", "RAP"):
             self._command_block(scope)
-        elif top and self.dialect.commands and tok in ("InitialObjectDescriptor", "ObjectDescriptorUpdate"):
+            self._loose = None
+        elif top and self.dialect.commands and tok in _COMMAND_VERBS:
+            # GPAC: commands after the scene without AT apply with it, at time 0
+            if self._loose is None:
+                self._loose = CommandBlock(0.0, [], lex.location(start))
+                self.scene.commands.append(self._loose)
+            self._loose.commands.extend(self._commands(scope))
+        elif top and self.dialect.commands and tok in ("InitialObjectDescriptor", "ObjectDescriptor",
+                                                        "ObjectDescriptorUpdate"):
             lex.next()
             d = self._descriptor_body(tok)
-            if tok == "InitialObjectDescriptor":
+            if tok != "ObjectDescriptorUpdate":   # GPAC also accepts a plain OD as the header
                 self.scene.iod = d
         else:
             node = self._node_statement(scope, depth=0)
@@ -215,7 +250,7 @@ class Parser:
             k2, b, s2 = lex.next()
             if k1 != STRING or k2 != STRING:
                 raise lex.error("META needs two strings", s1)
-            self.scene.metas.append((Lexer.unquote(a), Lexer.unquote(b)))
+            self.scene.metas.append((self.lex.unquote(a), self.lex.unquote(b)))
         elif tok == "UNIT":
             for _ in range(3):
                 lex.next()
@@ -267,6 +302,11 @@ class Parser:
     def _command_block(self, scope: _Scope) -> None:
         lex = self.lex
         kind, tok, start = lex.next()
+        rap = tok == "RAP"
+        if rap:
+            kind, tok, _ = lex.next()
+            if tok not in ("AT", "RT"):
+                raise lex.error(f"expected AT or RT after RAP, found {self._describe(kind, tok)}", start)
         relative = tok == "RT"
         k, t, s = lex.next()
         if k != NUMBER:
@@ -274,16 +314,20 @@ class Parser:
         time_ms = float(t)
         if relative and self.scene.commands:
             time_ms += self.scene.commands[-1].time_ms
-        block = CommandBlock(time_ms, [], lex.location(start))
+        block = CommandBlock(time_ms, [], lex.location(start), rap=rap)
+        if lex.at("IN"):   # AT 0 IN 5: the stream (ES id) that carries the block
+            lex.next()
+            k, sid, ss = lex.next()
+            block.stream_id = self._int(k, sid, ss)
         lex.expect("{", f"after {tok} {t}")
         while not lex.at("}"):
             if lex.peek()[0] == EOF:
                 raise lex.error(f"unterminated command block opened", start)
-            block.commands.append(self._command(scope))
+            block.commands.extend(self._commands(scope))
         lex.next()
         self.scene.commands.append(block)
 
-    def _target(self, scope: _Scope, text: str, pos: int):
+    def _target(self, scope: _Scope, text: str, pos: int, index_ok: bool = True):
         """``N``, ``N.field`` or ``N.field[i]`` → (node, field, index)."""
         m = re.fullmatch(r"([^.\[\]]+)(?:\.([A-Za-z_][\w]*))?", text)
         if not m:
@@ -295,9 +339,14 @@ class Parser:
         index = None
         if fname is not None:
             fd = node.decl.fields.get(fname)
+            if fd is None and node.proto is not None and node.proto.is_map.get(fname):
+                # a PROTO instance's own field: the command acts on the body field IS'd to it
+                self._target_alias = (node, fname)
+                node, fname = self._through_proto(node, fname, out=False)
+                fd = node.decl.fields.get(fname)
             if fd is None:
                 raise self.lex.error(f"{node.label()} has no field {fname!r}", pos)
-            if self.lex.at("["):
+            if index_ok and self.lex.at("["):
                 self.lex.next()
                 k, t, s = self.lex.next()
                 if k == IDENT and t == "END":
@@ -308,6 +357,48 @@ class Parser:
                     raise self.lex.error(f"expected an index, found {self._describe(k, t)}", s)
                 self.lex.expect("]")
         return node, fname, index
+
+    def _commands(self, scope: _Scope) -> list[Command]:
+        """One command statement; MULTIPLEREPLACE / MULTIPLEINDREPLACE give one command per value."""
+        lex = self.lex
+        kind, verb, start = lex.peek()
+        if verb not in ("MULTIPLEREPLACE", "MULTIPLEINDREPLACE"):
+            self._target_alias = None
+            cmd = self._command(scope)
+            cmd.target_alias, self._target_alias = self._target_alias, None
+            return [cmd]
+        lex.next()
+        loc = lex.location(start)
+        k, t, s = lex.next()
+        node, fname, _ = self._target(scope, t, s, index_ok=False)
+        out = []
+        if verb == "MULTIPLEREPLACE":
+            if fname is not None:
+                raise lex.error("MULTIPLEREPLACE names a node, not a field", s)
+            lex.expect("{", "after MULTIPLEREPLACE N")
+            while not lex.at("}"):
+                k, f, fs = lex.next()
+                fd = node.decl.fields.get(f)
+                if fd is None:
+                    raise lex.error(f"{node.label()} has no field {f!r}", fs)
+                self._check_settable(node, fd, fs)
+                out.append(Command("replace_field", node, f, None,
+                                   self._command_value(fd.type, fd, scope, fs), loc))
+            lex.next()
+            return out
+        if fname is None:
+            raise lex.error("MULTIPLEINDREPLACE needs N.field", s)
+        fd = node.decl.fields[fname]
+        self._check_settable(node, fd, s)
+        lex.expect("[", "after MULTIPLEINDREPLACE N.field")
+        while not lex.at("]"):
+            k, i, is_ = lex.next()
+            index = self._int(k, i, is_)
+            lex.expect("BY")
+            out.append(Command("replace_indexed", node, fname, index,
+                               self._command_value(fd.type.sf, fd, scope, is_), loc))
+        lex.next()
+        return out
 
     def _command(self, scope: _Scope) -> Command:
         lex = self.lex
@@ -333,16 +424,21 @@ class Parser:
             fd = node.decl.fields[fname]
             self._check_settable(node, fd, s)
             if index is not None:
-                value = self._value(fd.type.sf, fd, scope, 0, s)
+                value = self._command_value(fd.type.sf, fd, scope, s)
                 return Command("replace_indexed", node, fname, index, value, loc)
-            value = self._value(fd.type, fd, scope, 0, s)
+            value = self._command_value(fd.type, fd, scope, s)
             return Command("replace_field", node, fname, None, value, loc)
         if verb in ("INSERT", "APPEND"):
             k, t, s = lex.next()
             if verb == "INSERT" and t == "ROUTE":
+                name = None
+                if lex.at("DEF"):   # INSERT ROUTE DEF R1 A.f TO B.g
+                    lex.next()
+                    _, name, _ = lex.next()
                 k2, t2, s2 = lex.peek()
                 route = self._route_body(scope, s2)
-                return Command("insert_route", value=route, location=loc)
+                route.name = name
+                return Command("insert_route", value=route, route_name=name, location=loc)
             if t not in ("AT", "TO"):
                 raise lex.error(f"expected AT or TO after {verb}, found {t!r}", s)
             k, t, s = lex.next()
@@ -358,6 +454,10 @@ class Parser:
             else:
                 value = self._value(fd.type.sf, fd, scope, 0, s)
             return Command("insert", node, fname, index, value, loc)
+        if verb == "XDELETE":   # GPAC's extended delete: the node and every use of it
+            k, t, s = lex.next()
+            node, fname, index = self._target(scope, t, s, index_ok=False)
+            return Command("delete_ex", target=node, location=loc)
         if verb == "DELETE":
             k, t, s = lex.next()
             if t == "ROUTE":
@@ -369,7 +469,61 @@ class Parser:
             fd = node.decl.fields[fname]
             self._check_settable(node, fd, s)
             return Command("delete_indexed", node, fname, -1 if index is None else index, None, loc)
-        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE)", start)
+        if verb in ("UPDATE", "REMOVE"):
+            return self._od_command(verb, loc, start)
+        if verb == "GLOBALQP":
+            return Command("global_qp", value=self._node_statement(scope, 0), location=loc)
+        if verb == "INSERTPROTO":
+            lex.expect("[", "after INSERTPROTO")
+            begin = lex.peek()[2]
+            while not lex.at("]"):
+                if lex.peek()[0] == EOF:
+                    raise lex.error("unterminated INSERTPROTO", start)
+                self._statement(scope, [])
+            text = lex.text[begin:lex.peek()[2]].strip()
+            lex.next()
+            return Command("insert_proto", value=text, location=loc)
+        if verb == "DELETEPROTO":
+            if lex.at("ALL"):
+                lex.next()
+                return Command("delete_proto", value=["ALL"], location=loc)
+            return Command("delete_proto", value=self._descriptor_value(), location=loc)
+        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, UPDATE, REMOVE, "
+                        f"MULTIPLEREPLACE, MULTIPLEINDREPLACE, GLOBALQP, INSERTPROTO, DELETEPROTO)", start)
+
+    def _command_value(self, ft: FieldType, fd: FieldDecl, scope: _Scope, pos: int):
+        """A command's field value, in the canonical form a node would hold it in."""
+        value = self._value(ft, fd, scope, 0, pos)
+        if ft.kind in ("node", "commands"):
+            return value
+        try:
+            return coerce(ft, value)
+        except (TypeError, ValueError) as e:
+            raise self.lex.error(f"{fd.name}: {e}", pos) from None
+
+    def _od_command(self, verb: str, loc, start: int) -> Command:
+        """Object descriptor commands, kept as descriptor trees (see :class:`Descriptor`)."""
+        lex = self.lex
+        k, what, s = lex.next()
+        if (verb, what) == ("UPDATE", "OD"):
+            return Command("od_update", value=self._descriptor_list(), location=loc)
+        if (verb, what) == ("REMOVE", "OD"):
+            return Command("od_remove", value=self._descriptor_list(), location=loc)
+        if (verb, what) == ("UPDATE", "ESD"):
+            lex.expect("IN", "in UPDATE ESD IN <od id>")
+            _, od_id, _ = lex.next()
+            k2, key, s2 = lex.next()     # esDescr
+            return Command("esd_update", field=key, route_name=od_id, value=self._descriptor_list(),
+                           location=loc)
+        if (verb, what) == ("REMOVE", "ESD"):
+            lex.expect("FROM", "in REMOVE ESD FROM <od id>")
+            _, od_id, _ = lex.next()
+            return Command("esd_remove", route_name=od_id, value=self._descriptor_list(), location=loc)
+        raise lex.error(f"unknown command {verb} {what!r} (UPDATE OD, REMOVE OD, UPDATE ESD, REMOVE ESD)", s)
+
+    def _descriptor_list(self) -> list:
+        v = self._descriptor_value()
+        return v if isinstance(v, list) else [v]
 
     def _check_settable(self, node: Node, fd: FieldDecl, pos: int) -> None:
         if not fd.settable:
@@ -391,6 +545,7 @@ class Parser:
         lex.expect("TO", "in ROUTE")
         k2, b, s2 = lex.next()
         ends = []
+        aliases: list = []
         for tok, pos, out in ((a, s1, True), (b, s2, False)):
             if "." not in tok:
                 raise lex.error(f"ROUTE end {tok!r} must be NodeName.fieldName", pos)
@@ -398,13 +553,29 @@ class Parser:
             node = scope.defs.get(name)
             if node is None:
                 raise lex.error(f"ROUTE names {name!r}, which no DEF defines", pos)
+            written = (node, fname)
+            node, fname = self._through_proto(node, fname, out)
             fname = self._event_field(node, fname, out, pos)
             ends.append((node, fname))
+            aliases.append(written if node is not written[0] else None)
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
         if t1 is not t2:
             raise lex.error(f"ROUTE {a} TO {b}: types differ ({t1.name} vs {t2.name})", s1)
-        return Route(n1, f1, n2, f2, lex.location(start))
+        return Route(n1, f1, n2, f2, lex.location(start), from_alias=aliases[0], to_alias=aliases[1])
+
+    @staticmethod
+    def _through_proto(node: Node, fname: str, out: bool) -> tuple[Node, str]:
+        """A ROUTE end on a PROTO instance's own field → the body field it is IS'd to."""
+        if node.proto is None:
+            return node, fname
+        m = node.proto.is_map
+        for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                     fname[:-8] if fname.endswith("_changed") else None):
+            if cand and m.get(cand):
+                inner, f = m[cand][0]
+                return Parser._through_proto(inner, f, out)
+        return node, fname
 
     def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
         try:
@@ -432,6 +603,11 @@ class Parser:
             if k != IDENT:
                 raise lex.error(f"expected a field name, found {self._describe(k, fname)}", s)
             default = None
+            if external and access in ("field", "exposedField") and not (
+                    lex.at("]") or lex.peek()[1] in _ACCESS_WORDS):
+                # GPAC's BT gives EXTERNPROTO fields defaults, as a PROTO does
+                fd0 = FieldDecl(access, ft, fname, None, ndt)
+                default = self._value(ft, fd0, _Scope({}, {}, in_proto_decl=True), 0, s)
             if not external and access in ("field", "exposedField"):
                 fd0 = FieldDecl(access, ft, fname, None, ndt)
                 default = self._value(ft, fd0, _Scope({}, {}, in_proto_decl=True), 0, s)
@@ -461,6 +637,8 @@ class Parser:
         if not body:
             raise lex.error(f"PROTO {name} has an empty body", body_open)
         scope.protos[name] = decl
+        if scope.route_sink is self.scene.routes:   # the file's top level
+            self.scene.protos.append(lex.text[start:lex.pos])
 
     def _externproto(self, scope: _Scope) -> None:
         lex = self.lex
@@ -469,16 +647,31 @@ class Parser:
         interface = self._interface(external=True)
         k, tok, s2 = lex.peek()
         urls = self._value(FIELD_TYPES["MFString"], None, scope, 0, s2)
+        k3, t3, s3 = lex.peek()
+        if k3 == IDENT and s3 == lex.pos and urls == [""]:
+            # GPAC's test files write ""od:20"": one URL between doubled quotes
+            lex.next()
+            if lex.peek()[0] == STRING and lex.peek()[2] == lex.pos:
+                lex.next()
+            urls = [t3]
         scope.protos[name] = self._resolve_externproto(name, interface, urls, start)
+        if scope.route_sink is self.scene.routes:
+            self.scene.protos.append(lex.text[start:lex.pos])
 
     def _resolve_externproto(self, name: str, interface, urls: list[str], pos: int) -> ProtoDecl:
         from .images import resolve_url  # the security rules live with URL resolution
 
         tried = []
         for url in urls:
+            if not url or url.startswith("od:"):
+                tried.append(url or "an empty URL")
+                continue
             if url.startswith("urn:"):
-                if name in NODE_TYPES:
-                    return ProtoDecl(name, interface, None, builtin=name)
+                # urn:web3d:vrml97:node:Transform, urn:mpeg:... : the built-in node of that name
+                alias = url.rsplit(":", 1)[-1]
+                for cand in (alias, name):
+                    if cand in NODE_TYPES:
+                        return ProtoDecl(name, interface, None, builtin=cand)
                 tried.append(url)
                 continue
             path_part, _, frag = url.partition("#")
@@ -502,14 +695,25 @@ class Parser:
             if not frag and subscope.protos:
                 return subscope.protos.get(name) or next(iter(subscope.protos.values()))
             tried.append(f"{url} (no PROTO {frag or name} in it)")
-        raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
-                             + ("; ".join(tried) or "no URL given"), pos)
+        files = [u for u in urls if u and not re.match(r"(urn|od):", u)]
+        if files and not self.dialect.commands:
+            # a proto library file that is missing or refused: the file is broken
+            raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
+                                 + ("; ".join(tried) or "no URL given"), pos)
+        # GPAC's BT points EXTERNPROTOs at object descriptors (od:20) and proto libraries
+        # that need not be there: keep the instances as nodes of the declared interface.
+        self._warn(f"EXTERNPROTO {name}", f"EXTERNPROTO {name}: cannot load it from any URL ("
+                   + ("; ".join(tried) or "no URL given") + f"); its instances are kept as {name} "
+                   "nodes with the declared interface, and are not drawn")
+        decl = NodeDecl(name, _ANY_NDT, dict(interface), family="externproto")
+        return ProtoDecl(name, interface, None, builtin=None, unresolved=decl)
 
     def _instantiate(self, proto: ProtoDecl, scope: _Scope, def_name: str | None,
                      depth: int, start: int) -> Node:
         """Parse a PROTO instance's fields, then re-parse the body with them bound to IS."""
         lex = self.lex
         values: dict[str, object] = {}
+        bound_events: list[tuple[str, str]] = []    # (outer PROTO field, this instance's event)
         lex.expect("{", f"after {proto.name}")
         while True:
             k, tok, s = lex.next()
@@ -522,8 +726,29 @@ class Parser:
                 raise lex.error(f"PROTO {proto.name} has no field {tok!r} "
                                 f"(fields: {', '.join(proto.interface) or 'none'})", s)
             if fd.is_event:
+                if lex.at("IS"):    # a nested instance's event bound to the outer PROTO's
+                    lex.next()
+                    k3, outer, s3 = lex.next()
+                    if scope.is_env is not None and outer not in scope.is_env:
+                        raise lex.error(f"IS {outer}: the PROTO has no field {outer!r}", s3)
+                    bound_events.append((outer, tok))
+                    continue
                 raise lex.error(f"{proto.name}.{tok} is an {fd.access}; it cannot be given a value", s)
+            if lex.at("IS") and scope.is_env is not None:
+                k2, _, _ = lex.next()
+                k3, outer, s3 = lex.next()
+                if outer not in scope.is_env:
+                    raise lex.error(f"IS {outer}: the PROTO has no field {outer!r}", s3)
+                if scope.is_env[outer] is not None:
+                    values[tok] = scope.is_env[outer]
+                continue
             values[tok] = self._field_value(fd, scope, depth, s)
+        if proto.unresolved is not None:
+            node = Node(proto.unresolved, def_name)
+            node.location = lex.location(start)
+            for k_, v in values.items():
+                node.set(k_, v)
+            return node
         if proto.builtin is not None:
             node = Node(proto.builtin, def_name)
             node.location = lex.location(start)
@@ -534,11 +759,11 @@ class Parser:
         env = {k_: (values[k_] if k_ in values else fd.default) for k_, fd in proto.interface.items()}
         sub = Parser.__new__(Parser)
         sub.__dict__.update(self.__dict__)
-        sub.lex = Lexer(proto.lexer.text, proto.lexer.filename)
+        sub.lex = Lexer(proto.lexer.text, proto.lexer.filename, proto.lexer.gpac_strings)
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
-                       route_sink=[])
+                       route_sink=[], is_map={})
         body: list[Node] = []
         try:
             while sub.lex.pos < proto.body_end and sub.lex.peek()[2] < proto.body_end:
@@ -548,6 +773,10 @@ class Parser:
                              e.location) from None
         node = body[0]
         node.proto_name = proto.name
+        node.proto = ProtoInstance(proto.name, proto.interface, values, inner.is_map)
+        if scope.is_map is not None:
+            for outer, ev in bound_events:
+                scope.is_map.setdefault(outer, []).append((node, ev))
         node.location = lex.location(start)
         if def_name:
             node.def_name = def_name
@@ -566,8 +795,12 @@ class Parser:
             if k != IDENT:
                 raise lex.error("USE needs a name", s)
             if name in scope.open_defs:
+                if self._script_field and name in self._open_nodes:
+                    return self._open_nodes[name]
                 raise lex.error(f"USE {name} inside the definition of {name} (a node cannot contain itself)", s)
             node = scope.defs.get(name)
+            if node is None and self.dialect.commands and scope.is_env is None and not self.depth_offset:
+                node = self._forward_use(scope, name, s)
             if node is None:
                 raise lex.error(f"USE of {name!r}, which no DEF before it defines", s)
             return node
@@ -579,6 +812,12 @@ class Parser:
             kind, tok, start = lex.next()
             if kind != IDENT:
                 raise lex.error(f"expected a node type after DEF {def_name}, found {self._describe(kind, tok)}", start)
+            if tok == "ROUTE":   # BT: a named route, DEF R1 ROUTE A.f TO B.g
+                route = self._route_body(scope, start)
+                route.name = def_name
+                if scope.route_sink is not None:
+                    scope.route_sink.append(route)
+                return None
         if depth + self.depth_offset >= MAX_NESTING:
             raise lex.error(f"nodes nested deeper than {MAX_NESTING} levels", start)
         if def_name:
@@ -589,6 +828,8 @@ class Parser:
                 node = self._instantiate(proto, scope, def_name, depth, start)
             else:
                 node = self._node_body(tok, def_name, scope, depth, start)
+                if def_name and node.def_name == def_name and self._was_forward(node):
+                    self._refuse_cycle(node, start)
         finally:
             if def_name:
                 scope.open_defs.discard(def_name)
@@ -608,8 +849,16 @@ class Parser:
                             f"EXTERNPROTO", start)
         if decl.ignored:
             self._warn(type_name, f"{type_name} nodes are accepted and ignored")
-        node = Node(type_name, def_name)
+        node = self._forward.pop(def_name, None) if def_name else None
+        if node is not None:
+            self._filled.add(id(node))
+        if node is not None and node.decl is not decl:
+            raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
+                            f"{node.type_name}", start)
+        node = node or Node(type_name, def_name)
         node.location = lex.location(start)
+        if def_name:
+            self._open_nodes[def_name] = node   # a Script inside may hold it in a field
         lex.expect("{", f"after {type_name}")
         while True:
             kind, tok, s = lex.next()
@@ -624,20 +873,74 @@ class Parser:
                 lex.pos = s
                 self._statement(scope, [])
                 continue
+            if tok in _ACCESS_WORDS and type_name in _EXTENSIBLE:
+                decl = self._declared_field(node, decl, tok, scope, depth, s)
+                continue
             fd = decl.fields.get(tok)
+            if fd is None and lex.at("IS"):
+                # implicit event names of an exposedField: set_x / x_changed IS ...
+                base = tok[4:] if tok.startswith("set_") else tok[:-8] if tok.endswith("_changed") else ""
+                if base in decl.fields and decl.fields[base].access == "exposedField":
+                    self._skip_is(scope, node, base)
+                    continue
             if fd is None:
                 raise lex.error(f"{type_name} has no field {tok!r}", s)
             if fd.is_event:
                 if lex.at("IS"):
-                    lex.next()
-                    lex.next()
+                    self._skip_is(scope, node, tok)
                     continue
                 raise lex.error(f"{type_name}.{tok} is an {fd.access}; it cannot be given a value", s)
             value = self._field_value(fd, scope, depth, s, node)
+            if value is _NO_VALUE:
+                continue
             try:
                 node.set(tok, value, lex.location(s))
             except (TypeError, ValueError) as e:
                 raise lex.error(f"{type_name}.{tok}: {e}", s) from None
+
+    def _declared_field(self, node: Node, decl, acc: str, scope: _Scope, depth: int, s: int):
+        """A Script's own interface row, ``eventIn SFBool set_x`` or ``field SFFloat f 0``."""
+        lex = self.lex
+        k, tname, ts = lex.next()
+        try:
+            ft, ndt = field_type(tname)
+        except KeyError:
+            raise lex.error(f"unknown field type {tname!r}", ts) from None
+        k, fname, fs = lex.next()
+        if k != IDENT:
+            raise lex.error(f"expected a field name, found {self._describe(k, fname)}", fs)
+        if fname in decl.fields:
+            raise lex.error(f"{decl.name} already has a field {fname!r}", fs)
+        if not decl.dynamic:
+            decl = NodeDecl(decl.name, decl.ndts, dict(decl.fields), family=decl.family, base=decl)
+            object.__setattr__(node, "decl", decl)
+        access = ACCESS_ALIASES.get(acc, acc)
+        fd = FieldDecl(access, ft, fname, None if access in ("eventIn", "eventOut") else
+                       coerce(ft, [] if ft.multi else _zero(ft)), ndt)
+        decl.fields[fname] = fd
+        if fd.is_event:
+            if lex.at("IS"):
+                lex.next()
+                lex.next()
+        else:
+            # a Script may hold its own ancestors in its fields (it is not their child)
+            self._script_field = True
+            try:
+                value = self._field_value(fd, scope, depth, fs, node)
+            finally:
+                self._script_field = False
+            node.set(fname, value, lex.location(fs))
+        return decl
+
+    def _skip_is(self, scope: _Scope, node: Node, fname: str) -> None:
+        """``event IS name``: nothing to set; remember the binding (ROUTEs to the instance use it)."""
+        lex = self.lex
+        lex.expect("IS")
+        k, name, s = lex.next()
+        if scope.is_env is not None and name not in scope.is_env:
+            raise lex.error(f"IS {name}: the PROTO has no field {name!r}", s)
+        if scope.is_map is not None:
+            scope.is_map.setdefault(name, []).append((node, fname))
 
     def _field_value(self, fd: FieldDecl, scope: _Scope, depth: int, pos: int, node: Node | None = None):
         lex = self.lex
@@ -651,7 +954,11 @@ class Parser:
                 raise lex.error("IS outside a PROTO body", s)
             if name not in scope.is_env:
                 raise lex.error(f"IS {name}: the PROTO has no field {name!r}", s)
+            if scope.is_map is not None and node is not None:
+                scope.is_map.setdefault(name, []).append((node, fd.name))
             value = scope.is_env[name]
+            if value is None and fd.type.kind != "node":
+                return _NO_VALUE    # bound to an interface event: the field keeps its default
             try:
                 return coerce(fd.type, value)
             except (TypeError, ValueError) as e:
@@ -663,6 +970,8 @@ class Parser:
         lex = self.lex
         if ft.kind == "node":
             return self._node_value(ft, fd, scope, depth, pos)
+        if ft.kind == "commands":
+            return self._command_buffer(scope)
         if ft.multi:
             kind, tok, start = lex.peek()
             if kind == PUNCT and tok == "[":
@@ -683,6 +992,74 @@ class Parser:
                 return self._assemble(ft, items, start)
             return self._assemble(ft, [self._single(ft.sf, fd, start)], start)
         return self._single(ft, fd, pos)
+
+    def _command_buffer(self, scope: _Scope) -> list:
+        """``{ REPLACE ... }``: the commands a Conditional runs when activated.
+
+        A buffer may name nodes DEFined after it (GPAC's "non-linear" files): then
+        it is skipped and read again once the whole file is (:meth:`_deferred_buffers`).
+        """
+        lex = self.lex
+        start = lex.expect("{", "to open a command buffer")
+        begin = lex.pos
+        out = []
+        try:
+            while not lex.at("}"):
+                if lex.peek()[0] == EOF:
+                    raise lex.error("unterminated command buffer", start)
+                out.extend(self._commands(scope))
+        except ParseError as e:
+            if "which no DEF" not in e.message or self.depth_offset or scope.is_env is not None:
+                raise
+            lex._peeked = None
+            lex.pos = begin
+            self._skip_block(start)
+            out = _DeferredBuffer()
+            self._deferred.append((out, begin, start))
+            return out
+        lex.next()
+        return out
+
+    def _forward_use(self, scope: _Scope, name: str, pos: int) -> Node | None:
+        """GPAC's BT lets USE come before its DEF ("non-linear" files): the node is made
+        now, of the type the later ``DEF name Type`` gives, and filled in when that is read."""
+        m = re.compile(rf"\bDEF\s+{re.escape(name)}\s+([A-Za-z_]\w*)").search(self.lex.text, pos)
+        if m is None or m.group(1) not in NODE_TYPES or m.group(1) in scope.protos:
+            return None
+        node = Node(m.group(1), name)
+        node.location = self.lex.location(pos)
+        self._forward[name] = node
+        scope.defs[name] = node
+        return node
+
+    def _was_forward(self, node: Node) -> bool:
+        return id(node) in self._filled
+
+    def _refuse_cycle(self, node: Node, pos: int) -> None:
+        """A node USEd before its DEF must not end up inside itself."""
+        if any(n is node for n in walk([c for _, _, c in node.children_nodes()])):
+            raise self.lex.error(f"DEF {node.def_name}: with the USE {node.def_name} before it, this node "
+                                 f"would contain itself", pos)
+
+    def _skip_block(self, start: int) -> None:
+        """Move past the ``}`` that closes the block opened at ``start``."""
+        lex = self.lex
+        level = 1
+        while level:
+            kind, tok, _ = lex.next()
+            if kind == EOF:
+                raise lex.error("unterminated command buffer", start)
+            if kind == PUNCT and tok in "{}":
+                level += 1 if tok == "{" else -1
+
+    def _deferred_buffers(self, scope: _Scope) -> None:
+        """Read the buffers that named nodes DEFined later, now that all DEFs are known."""
+        for out, begin, start in self._deferred:
+            self.lex._peeked = None
+            self.lex.pos = begin
+            while not self.lex.at("}"):
+                out.extend(self._commands(scope))
+        self._deferred.clear()
 
     def _finish_numbers(self, ft: FieldType, arr: np.ndarray, start: int):
         if ft.kind == "int":
@@ -712,16 +1089,32 @@ class Parser:
         lex = self.lex
         if ft.kind == "string":
             kind, tok, s = lex.next()
+            if ft.name == "SFAttrRef" or (fd is not None and fd.type.name == "MFAttrRef"):
+                if kind != IDENT or "." not in tok:
+                    raise lex.error(f"expected a NODE.field reference, found {self._describe(kind, tok)}", s)
+                return tok
+            if kind != STRING and fd is not None and fd.url and self.dialect.commands:
+                # GPAC's BT: an object descriptor id as od:10 or a bare 10
+                m = re.fullmatch(r"(?:od:)?(\d+)", tok) if kind in (IDENT, NUMBER) else None
+                if m:
+                    return f"od:{m.group(1)}"
             if kind != STRING:
                 raise lex.error(f"expected a string (in double quotes) for {ft.name}, "
                                 f"found {self._describe(kind, tok)}", s)
-            return Lexer.unquote(tok)
+            return self.lex.unquote(tok)
         if ft.kind == "bool":
             kind, tok, s = lex.next()
             if tok in ("TRUE", "FALSE"):
                 return tok == "TRUE"
+            if kind == NUMBER and tok in ("0", "1") and self.dialect.commands:
+                return tok == "1"    # GPAC's BT also writes booleans as 0 / 1
             if tok in ("true", "false"):
                 if self.dialect.lowercase_bool:
+                    return tok == "true"
+                if self.format == "x3d":
+                    # X3D's XML encoding writes true/false; classic files copied from it often do
+                    self._warn("lowercase-bool", f"X3D classic spells booleans TRUE/FALSE; read "
+                                                 f"{tok!r} at {lex.location(s)} (and any others) as {tok.upper()}")
                     return tok == "true"
                 raise lex.error(f"{self.format.upper()} spells booleans TRUE/FALSE, found {tok!r}", s)
             raise lex.error(f"expected TRUE or FALSE, found {self._describe(kind, tok)}", s)
@@ -731,11 +1124,17 @@ class Parser:
             kind, tok, s = lex.next()
             if kind == STRING and fd is not None and fd.enum is not None:
                 try:
-                    return fd.enum.decode(Lexer.unquote(tok))
+                    return fd.enum.decode(self.lex.unquote(tok))
                 except ValueError as e:
                     raise lex.error(str(e), s) from None
             return self._int(kind, tok, s)
         # float vectors
+        if ft.name in ("SFColor", "SFColorRGBA") and self.dialect.commands and lex.peek()[1].startswith("$"):
+            kind, tok, s = lex.next()     # GPAC's BT colour notation: $RRGGBB (or $RRGGBBAA)
+            digits = 2 * ft.width
+            if not re.fullmatch(rf"\$[0-9A-Fa-f]{{{digits}}}", tok):
+                raise lex.error(f"{ft.name} in $ notation needs {digits} hex digits, found {tok!r}", s)
+            return [int(tok[1 + 2 * i:3 + 2 * i], 16) / 255.0 for i in range(ft.width)]
         vals = []
         for _ in range(ft.width):
             kind, tok, s = lex.next()
@@ -863,11 +1262,22 @@ def event_field(node: Node, fname: str, out: bool) -> str:
     raise ValueError(f"{node.label()} has no field or event {fname!r}")
 
 
+_NO_VALUE = object()   # an IS binding to an interface event: the field is not set
+
+
+class _DeferredBuffer(list):
+    """A command buffer read after the rest of the file (it names later DEFs)."""
+
+
 def lex_error(lex: Lexer, message: str, pos: int) -> ParseError:
     return lex.error(message, pos)
 
 
 def _zero(ft: FieldType):
+    if ft.kind == "node":
+        return None
+    if ft.kind == "commands":
+        return []
     if ft.kind == "bool":
         return False
     if ft.kind == "string":
@@ -899,15 +1309,13 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
 
 
 def load(path, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
-    """Read a ``.bt`` / ``.wrl`` / ``.x3dv`` file (UTF-8, else Latin-1) into a Scene."""
+    """Read a ``.bt`` / ``.wrl`` / ``.x3dv`` file into a Scene: gzip-compressed or not, with
+    a UTF-8/UTF-16 byte order mark or none (then UTF-8, else Latin-1); see :mod:`.scene_text`."""
     from ..io import read_bytes
+    from .scene_text import decode_scene_bytes
 
     path = Path(path)
-    data = read_bytes(path)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")  # VRML97 files from old tools are often Latin-1
+    text = decode_scene_bytes(read_bytes(path), str(path))
     scene = loads(text, format=format, filename=str(path), allow_outside=allow_outside, **options)
     scene.path = path
     return scene

@@ -68,6 +68,9 @@ def _table() -> dict[str, FieldType]:
         ("Int32", "int", 1, np.int32),
         ("Float", "float", 1, np.float32),
         ("Time", "float", 1, np.float64),
+        ("Double", "float", 1, np.float64),     # X3D
+        ("Vec2d", "float", 2, np.float64),      # X3D
+        ("Vec3d", "float", 3, np.float64),      # X3D
         ("Vec2f", "float", 2, np.float32),
         ("Vec3f", "float", 3, np.float32),
         ("Vec4f", "float", 4, np.float32),
@@ -83,6 +86,9 @@ def _table() -> dict[str, FieldType]:
         out["SF" + name] = FieldType("SF" + name, kind, width, False, dt)
         out["MF" + name] = FieldType("MF" + name, kind, width, True, dt)
     out["SFImage"] = FieldType("SFImage", "image", 1, False, np.dtype(np.uint8))
+    # MPEG-4 Storage.storageList: references NODE.field, held as strings ("TR.translation").
+    out["SFAttrRef"] = FieldType("SFAttrRef", "string", 1, False, None)
+    out["MFAttrRef"] = FieldType("MFAttrRef", "string", 1, True, None)
     # MPEG-4 Conditional.buffer: a list of BIFS commands (scene.Command), run when activated.
     out["SFCommandBuffer"] = FieldType("SFCommandBuffer", "commands", 1, False, None)
     return out
@@ -180,7 +186,8 @@ def coerce(ft: FieldType, value):
             raise TypeError(f"expected a node or None, got {type(value).__name__}")
         return value
     if ft.kind == "commands":
-        items = [] if value is None else list(value)
+        # kept as the same list object: a parser may fill a buffer after the file is read
+        items = [] if value is None else value if isinstance(value, list) else list(value)
         if not all(hasattr(c, "kind") and hasattr(c, "target") for c in items):
             raise TypeError("expected a list of BIFS commands")
         return items
@@ -240,6 +247,9 @@ def coerce(ft: FieldType, value):
     return arr.reshape(-1, ft.width)
 
 
+_COMPARING: set[tuple[int, int]] = set()
+
+
 def values_equal(ft: FieldType, a, b) -> bool:
     """Equality of two canonical values (nodes compared structurally)."""
     if ft.kind == "node":
@@ -249,7 +259,16 @@ def values_equal(ft: FieldType, a, b) -> bool:
         return nodes_equal(a, b)
     if ft.kind == "commands":
         commands_equal = _COMMANDS_EQUAL[0]     # bound by scene.py (which imports this module)
-        return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
+        # Conditionals may name each other (A's buffer re-routes to B, B's to A): a pair
+        # already being compared counts as equal, so the comparison ends.
+        key = (id(a), id(b))
+        if key in _COMPARING:
+            return True
+        _COMPARING.add(key)
+        try:
+            return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
+        finally:
+            _COMPARING.discard(key)
     if ft.kind == "string" or (ft.numeric and not ft.multi and ft.width == 1):
         return a == b
     a = np.asarray(a)

@@ -20,6 +20,11 @@ class Route:
     to_node: Node
     to_field: str
     location: Location | None = None
+    name: str | None = None     # BT ``DEF R1 ROUTE ...``: commands can name it
+    #: ``(PROTO instance, its field)`` as the file wrote an end that the parser took
+    #: through the instance to the body field IS'd to it (writers write this back).
+    from_alias: tuple | None = None
+    to_alias: tuple | None = None
 
 
 @dataclass
@@ -49,6 +54,9 @@ class Command:
     value: Any = None
     location: Location | None = None
     route_name: str | None = None
+    #: ``(PROTO instance, its field)`` as the file wrote a target that the parser took
+    #: through the instance to the body field IS'd to it (writers write this back).
+    target_alias: tuple | None = None
 
 
 @dataclass
@@ -58,6 +66,8 @@ class CommandBlock:
     time_ms: float
     commands: list[Command]
     location: Location | None = None
+    stream_id: int | None = None   # BT ``AT 0 IN 5``: the scene stream (ES id) carrying it
+    rap: bool = False              # BT ``RAP AT ...``: a random access point
 
 
 @dataclass
@@ -101,6 +111,9 @@ class Scene:
         The BT ``InitialObjectDescriptor``.
     warnings : list of str
         Things accepted but ignored (``Text`` nodes, dropped commands, ...).
+    protos : list of str
+        The file's top-level PROTO and EXTERNPROTO declarations, as written (written back
+        before the nodes, so instances read back the same).
     weight_tracks : list
         Keyframed MorphShape weights (:mod:`pyafx.scene.timeline` bindings), e.g. from glTF.
     """
@@ -117,6 +130,7 @@ class Scene:
     iod: Descriptor | None = None
     warnings: list[str] = field(default_factory=list)
     weight_tracks: list = field(default_factory=list)
+    protos: list[str] = field(default_factory=list)
 
     @property
     def base_dir(self) -> Path:
@@ -158,7 +172,8 @@ class Scene:
         if len(self.commands) != len(other.commands):
             return False
         for ba, bb in zip(self.commands, other.commands):
-            if ba.time_ms != bb.time_ms or len(ba.commands) != len(bb.commands):
+            if (ba.time_ms, ba.stream_id, ba.rap) != (bb.time_ms, bb.stream_id, bb.rap) or \
+                    len(ba.commands) != len(bb.commands):
                 return False
             if not all(commands_equal(ca, cb) for ca, cb in zip(ba.commands, bb.commands)):
                 return False

@@ -13,8 +13,11 @@ from pyafx.scene.scene import Scene
 from pyafx.formats.mpeg4_export import mpeg4_has
 
 FLOAT32 = st.floats(width=32, allow_nan=False, allow_infinity=False)
+# No trailing backslash: BT (GPAC's string rule) cannot hold one; the writer refuses
+# it (tests/formats/test_language.py::test_bt_strings_follow_gpacs_rule).
 STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc"),
-                                         blacklist_characters="\ufffe\uffff"), max_size=12)
+                                         blacklist_characters="\ufffe\uffff"), max_size=12).filter(
+    lambda s: not s.endswith("\\"))
 
 
 def _value(ft, draw, depth, fd, mpeg4=False):
@@ -26,8 +29,10 @@ def _value(ft, draw, depth, fd, mpeg4=False):
         if ft.multi:
             return [draw(_node(kinds, depth + 1, mpeg4)) for _ in range(draw(st.integers(0, 2)))]
         return draw(st.one_of(st.none(), _node(kinds, depth + 1, mpeg4)))
+    if ft.name == "MFAttrRef":   # Storage.storageList: NODE.field references
+        return draw(st.lists(st.from_regex(r"[A-Z][A-Za-z0-9_]{0,5}\.[a-z][A-Za-z]{0,5}", fullmatch=True), max_size=2))
     if ft.kind == "commands":
-        return []   # command buffers: tests/formats/test_bt_dialect.py
+        return []   # command buffers: tests/formats/test_language.py
     if ft.kind == "string":
         return draw(st.lists(STRINGS, max_size=3)) if ft.multi else draw(STRINGS)
     if ft.kind == "image":

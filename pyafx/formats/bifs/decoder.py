@@ -1,0 +1,669 @@
+"""The BIFS command decoder (ISO/IEC 14496-11 §8.6–8.8): access units → commands.
+
+A BIFS access unit is a command frame: commands (insert, delete, replace, scene
+replace), each followed by a continue bit. Nodes are coded against the node data
+type (NDT) their field allows, fields by index in the DEF/IN/OUT modes of
+:mod:`.tables`, values raw or quantised under the active QuantizationParameter.
+MF arrays in vector mode decode as one run of fixed-width values
+(:meth:`BitReader.run`), not a Python call per number.
+
+Facts of the syntax were checked against GPAC's decoder (``src/bifs/``); the code is
+our own. PROTO coding, Script, the predictive MF coding, 3D mesh coding and the
+Conditional's command buffers are refused with a clear message.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+
+from ...errors import FormatError
+from ...scene.fields import FIELD_TYPES, coerce
+from ...scene.node import NODE_TYPES, Node
+from ...scene.scene import Command, Route
+from .bits import BitReader
+from .descriptors import BifsConfig
+from .tables import LAST_VERSION, coding, ndt_bits, ndt_size, node_name
+
+#: Deepest node nesting accepted (as the text reader's limit).
+MAX_NESTING = 200
+
+_F32 = np.float32
+# SF type → numbers per value for the float kinds.
+_FLOAT_WIDTH = {"SFFloat": 1, "SFVec2f": 2, "SFVec3f": 3, "SFVec4f": 4, "SFColor": 3, "SFRotation": 4}
+_QUANT_TYPES = {"SFInt32", "SFFloat", "SFRotation", "SFVec2f", "SFVec3f", "SFColor"}
+# Quantisation category → (QP on-flag, min, max, bit-count fields of QuantizationParameter).
+_QP_FIELDS = {
+    1: ("position3DQuant", "position3DMin", "position3DMax", "position3DNbBits"),
+    2: ("position2DQuant", "position2DMin", "position2DMax", "position2DNbBits"),
+    3: ("drawOrderQuant", "drawOrderMin", "drawOrderMax", "drawOrderNbBits"),
+    4: ("colorQuant", "colorMin", "colorMax", "colorNbBits"),
+    5: ("textureCoordinateQuant", "textureCoordinateMin", "textureCoordinateMax", "textureCoordinateNbBits"),
+    6: ("angleQuant", "angleMin", "angleMax", "angleNbBits"),
+    7: ("scaleQuant", "scaleMin", "scaleMax", "scaleNbBits"),
+    8: ("keyQuant", "keyMin", "keyMax", "keyNbBits"),
+    9: ("normalQuant", None, None, "normalNbBits"),
+    10: ("normalQuant", None, None, "normalNbBits"),
+    11: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
+    12: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
+}
+_TIME_OFFSET_FIELDS = ("startTime", "stopTime")
+_UNSET = object()
+
+
+def dequantize(q: np.ndarray, lo, hi, nbits: int) -> np.ndarray:
+    """Linear inverse quantisation in float32: ``lo + (hi - lo)·q / (2^nbits − 1)``,
+    with 0 → ``lo`` and the top code → ``hi`` exactly (14496-11 §8.8.3.4).
+
+    ``q`` is ``(N, k)`` or ``(N,)``; ``lo``/``hi`` broadcast against it.
+
+    Examples
+    --------
+    >>> dequantize(np.array([0, 1, 3], np.uint64), 0.0, 1.0, 2).tolist()
+    [0.0, 0.3333333432674408, 1.0]
+    """
+    lo = np.asarray(lo, _F32)
+    hi = np.asarray(hi, _F32)
+    top = (1 << nbits) - 1
+    if top == 0:
+        return np.broadcast_to(lo, q.shape).astype(_F32)
+    v = q.astype(_F32)
+    out = lo + ((hi - lo) * v) / _F32(top)
+    out = np.where(q == 0, lo, out)
+    return np.where(q == top, hi, out).astype(_F32)
+
+
+class BifsDecoder:
+    """Decodes the access units of one BIFS stream, keeping the node and route ids
+    that later commands refer to.
+
+    Parameters
+    ----------
+    config : BifsConfig
+    name : str
+        The stream, for errors (``"scene.mp4: track 1"``).
+    warnings : list of str
+        Receives things decoded but dropped.
+    """
+
+    def __init__(self, config: BifsConfig, name: str, warnings: list[str] | None = None):
+        self.cfg = config
+        self.name = name
+        self.warnings = warnings if warnings is not None else []
+        self.ids: dict[int, Node] = {}
+        self.route_names: dict[int, str] = {}
+        self.use_names = False
+        self.qp: Node | None = None
+        self.global_qp: Node | None = None
+        self.qp_stack: list[Node] = []
+        self.storing_coord = False
+        self.coord_stored = False
+        self.num_coord = 0
+        self.depth = 0
+        self.time_s = 0.0
+        self.scene_routes: list[Route] = []
+        self.r: BitReader = BitReader(b"", name)
+
+    # ----------------------------------------------------------------- AUs
+    def decode(self, data: bytes, time_s: float, au_name: str) -> list[Command]:
+        """The commands of one access unit (a SceneReplace is ``'replace_scene'``)."""
+        self.r = r = BitReader(data, au_name)
+        self.time_s = time_s
+        self.qp = self.global_qp
+        self.qp_stack = []
+        out: list[Command] = []
+        while True:
+            kind = r.read(2, "command code")
+            out.append((self._insert, self._delete, self._replace, self._scene_replace)[kind]())
+            if not r.bit("continue flag"):
+                break
+        return [c for c in out if c is not None]
+
+    def error(self, message: str, pos: int | None = None) -> FormatError:
+        return self.r.error(message, pos)
+
+    # ------------------------------------------------------------ commands
+    def _node_id(self, what: str) -> Node:
+        pos = self.r.pos
+        nid = 1 + self.r.read(self.cfg.node_id_bits, what)
+        node = self.ids.get(nid)
+        if node is None:
+            raise self.error(f"{what}: node id {nid - 1} is not defined (no DEF with that id)", pos)
+        return node
+
+    def _field_ref(self, node: Node, mode: str):
+        c = coding(node.type_name)
+        fields, bits = {"in": (c.in_fields, c.in_bits), "out": (c.out_fields, c.out_bits),
+                        "def": (c.def_fields, c.def_bits)}[mode]
+        pos = self.r.pos
+        i = self.r.read(bits, f"{mode.upper()} field index")
+        if i >= len(fields):
+            raise self.error(f"{node.label()}: {mode.upper()} field index {i} out of range "
+                             f"({len(fields)} fields)", pos)
+        return fields[i]
+
+    def _position(self, wide: bool, last: str) -> int:
+        """Insertion/deletion position: 0 → explicit (8 or 16 bits), 2 → first, 3 → last."""
+        pos = self.r.pos
+        t = self.r.read(2, "position type")
+        if t == 0:
+            return self.r.read(16 if wide else 8, "position")
+        if t == 2:
+            return 0
+        if t == 3:
+            return -1
+        raise self.error(f"position type 1 is reserved ({last})", pos)
+
+    def _insert(self) -> Command | None:
+        r = self.r
+        pos = r.pos
+        t = r.read(2, "insertion type")
+        if t == 0:      # node insertion into the target's children
+            target = self._node_id("node insertion")
+            cf = coding(target.type_name).child_field()
+            if cf is None:
+                raise self.error(f"node insertion into {target.label()}, which has no children field", pos)
+            index = self._position(False, "node insertion")
+            node = self._node(cf.ndt, f"{target.label()}.children")
+            return Command("insert", target, "children", index, node)
+        if t == 1:
+            raise self.error("extended BIFS updates (insertion type 1) are not supported", pos)
+        if t == 2:      # indexed value insertion
+            target = self._node_id("indexed value insertion")
+            f = self._field_ref(target, "in")
+            index = self._position(True, "indexed value insertion")
+            self._check_mf(target, f, pos)
+            value = self._sf_value(target, f)
+            return Command("insert", target, f.name, index, value)
+        route = self._route()
+        return Command("insert_route", value=route)
+
+    def _delete(self) -> Command | None:
+        r = self.r
+        pos = r.pos
+        t = r.read(2, "deletion type")
+        if t == 0:
+            nid = 1 + r.read(self.cfg.node_id_bits, "node id")
+            node = self.ids.get(nid)
+            if node is None:
+                raise self.error(f"node deletion: node id {nid - 1} is not defined", pos)
+            return Command("delete", target=node)
+        if t == 2:
+            target = self._node_id("indexed value deletion")
+            f = self._field_ref(target, "in")
+            index = self._position(True, "indexed value deletion")
+            self._check_mf(target, f, pos)
+            return Command("delete_indexed", target, f.name, index)
+        if t == 3:
+            rid = 1 + r.read(self.cfg.route_id_bits, "route id")
+            return Command("delete_route", route_name=self.route_names.get(rid, f"R{rid - 1}"))
+        raise self.error("deletion type 1 is reserved", pos)
+
+    def _replace(self) -> Command | None:
+        r = self.r
+        pos = r.pos
+        t = r.read(2, "replacement type")
+        if t == 0:
+            target = self._node_id("node replacement")
+            node = self._node("SFWorldNode", f"REPLACE {target.label()}")
+            return Command("replace_node", target=target, value=node)
+        if t == 1:
+            target = self._node_id("field replacement")
+            f = self._field_ref(target, "in")
+            value = self._field(target, f)
+            return Command("replace_field", target, f.name, None,
+                           self._canonical(target, f, value, pos))
+        if t == 2:
+            target = self._node_id("indexed value replacement")
+            f = self._field_ref(target, "in")
+            self._check_mf(target, f, pos)
+            index = self._position(True, "indexed value replacement")
+            value = self._sf_value(target, f)
+            return Command("replace_indexed", target, f.name, index, value)
+        rid = 1 + r.read(self.cfg.route_id_bits, "route id")
+        name = self.route_names.get(rid, f"R{rid - 1}")
+        route = self._route_ends()
+        return Command("replace_route", value=route, route_name=name)
+
+    def _check_mf(self, node: Node, f, pos: int) -> None:
+        if not f.type.startswith("MF"):
+            raise self.error(f"{node.label()}.{f.name} is single-valued: an indexed command needs "
+                             "an MF field", pos)
+
+    def _scene_replace(self) -> Command:
+        r = self.r
+        r.read(6, "reserved")
+        self.use_names = r.bit("useNames")
+        self.ids = {}
+        self.route_names = {}
+        if r.bit("PROTO list flag"):
+            raise self.error("PROTO declarations in BIFS are not supported by pyafx "
+                             "(decode them with GPAC, or write the scene without PROTOs)")
+        root = self._node("SFTopNode", "scene")
+        routes = []
+        if r.bit("routes flag"):
+            if r.bit("route list mode"):
+                while True:
+                    routes.append(self._route())
+                    if not r.bit("more routes"):
+                        break
+            else:
+                n = r.read(r.read(5, "route count bits"), "route count")
+                for _ in range(n):
+                    routes.append(self._route())
+        self.scene_routes = routes
+        return Command("replace_scene", value=[root] if root is not None else [])
+
+    def _route(self) -> Route:
+        r = self.r
+        if r.bit("route isUpdatable"):
+            rid = 1 + r.read(self.cfg.route_id_bits, "route id")
+            name = self._cstring("route name") if self.use_names else f"R{rid - 1}"
+            self.route_names[rid] = name
+        return self._route_ends()
+
+    def _route_ends(self) -> Route:
+        src = self._node_id("ROUTE source")
+        fo = self._field_ref(src, "out")
+        dst = self._node_id("ROUTE destination")
+        fi = self._field_ref(dst, "in")
+        return Route(src, fo.name, dst, fi.name)
+
+    def _cstring(self, what: str) -> str:
+        r = self.r
+        out = bytearray()
+        while True:
+            b = r.read(8, what)
+            if b == 0:
+                break
+            out.append(b)
+        return out.decode("utf-8", "replace")
+
+    # --------------------------------------------------------------- nodes
+    def _node(self, ndt: str, where: str) -> Node | None:
+        r = self.r
+        start = r.pos
+        if r.bit("isReused"):
+            bits = self.cfg.node_id_bits
+            nid = 1 + r.read(bits, "USE node id")
+            if nid == 1 << bits:
+                return None         # NULL is coded as a USE of the all-ones id
+            node = self.ids.get(nid)
+            if node is None:
+                raise self.error(f"{where}: USE of node id {nid - 1}, which no DEF has defined", start)
+            if node.type_name in ("Coordinate", "Coordinate2D") and self.qp is not None:
+                self._qp14_enter(True)
+                self._qp14_length(len(node.get("point")))
+                self._qp14_enter(False)
+            return node
+        version = 1
+        while True:
+            pos = r.pos
+            code = r.read(ndt_bits(ndt, version), f"{ndt} node code (BIFS v{version})")
+            if code:
+                break
+            version += 1
+            if version > LAST_VERSION:
+                raise self.error(f"{where}: node code escapes past BIFS version {LAST_VERSION} "
+                                 f"for {ndt}", start)
+        if version == 2 and code == 1:
+            raise self.error(f"{where}: PROTO instances are not supported by pyafx", pos)
+        name = node_name(ndt, version, code)
+        if name is None:
+            raise self.error(f"{where}: node code {code} is out of range for {ndt} in BIFS v{version} "
+                             f"({ndt_size(ndt, version)} nodes)", pos)
+        if name == "Script":
+            raise self.error(f"{where}: Script nodes are not supported by pyafx", pos)
+        if name == "IndexedFaceSet" and self.cfg.use_3d_mesh_coding:
+            raise self.error(f"{where}: 3D mesh coding (BIFSConfig use3DMeshCoding) is not supported", pos)
+        if name not in NODE_TYPES:
+            raise self.error(f"{where}: node {name} (BIFS v{version}) is not supported by pyafx", pos)
+        nid = 0
+        def_name = None
+        if r.bit("isUpdatable"):
+            if not self.cfg.node_id_bits:
+                raise self.error(f"{where}: a DEF node in a stream with nodeIDbits 0", r.pos - 1)
+            nid = 1 + r.read(self.cfg.node_id_bits, "node id")
+            def_name = self._cstring("DEF name") if self.use_names else f"N{nid - 1}"
+        if self.depth >= MAX_NESTING:
+            raise self.error(f"{where}: nodes nested deeper than {MAX_NESTING} levels", start)
+        node = Node(name, def_name=def_name)
+        label = f"{name} '{def_name}'" if def_name else name
+        reset_qp14 = not self.coord_stored
+        if name in ("Coordinate", "Coordinate2D"):
+            self._qp14_enter(True)
+        self.depth += 1
+        try:
+            c = coding(name)
+            if r.bit("MaskAccess"):
+                for f in c.def_fields:
+                    if r.bit(f"{label}: mask bit of {f.name}"):
+                        self._set(node, f, self._field(node, f))
+            else:
+                bits = c.def_bits
+                while not r.bit(f"{label}: end flag"):
+                    p = r.pos
+                    i = r.read(bits, "field index")
+                    if i >= len(c.def_fields):
+                        raise self.error(f"{label}: DEF field index {i} out of range "
+                                         f"({len(c.def_fields)} fields)", p)
+                    f = c.def_fields[i]
+                    self._set(node, f, self._field(node, f))
+        finally:
+            self.depth -= 1
+        if self.coord_stored and reset_qp14:
+            self._qp14_reset()
+        if name in ("Coordinate", "Coordinate2D"):
+            self._qp14_enter(False)
+        if nid:
+            self.ids[nid] = node
+        return node
+
+    def _set(self, node: Node, f, value) -> None:
+        if value is _UNSET:
+            return
+        fd = node.decl.fields.get(f.name)
+        if fd is None or fd.is_event:
+            self.warnings.append(f"{self.name}: {node.type_name}.{f.name} is not a pyafx field; dropped")
+            return
+        try:
+            node.set(f.name, value)
+        except (TypeError, ValueError) as e:
+            raise self.error(f"{node.label()}.{f.name}: {e}") from None
+
+    def _canonical(self, node: Node, f, value, pos):
+        fd = node.decl.fields.get(f.name)
+        if fd is None:
+            raise self.error(f"{node.type_name}.{f.name} is not a pyafx field", pos)
+        if value is _UNSET:
+            return fd.default
+        return coerce(fd.type, value)
+
+    # -------------------------------------------------------------- fields
+    def _field(self, node: Node, f):
+        """One field value (SF or MF) as the canonical Python/numpy value."""
+        if f.type.startswith("SF"):
+            return self._sf_value(node, f)
+        r = self.r
+        if self.cfg.use_predictive_mf and r.bit("predictive MF flag"):
+            raise self.error(f"{node.label()}.{f.name}: predictive MF field coding is not supported")
+        if r.bit("MF reserved bit"):
+            return _UNSET
+        if f.is_node:
+            return self._mf_nodes(node, f, r.bit("isListDescription"))
+        if r.bit("isListDescription"):
+            items = []
+            while not r.bit(f"{node.label()}.{f.name}: list end flag"):
+                items.append(self._values(node, f, 1))
+            self._qp14_length(len(items))
+            if not items:
+                return self._values(node, f, 0)
+            return items[0] if len(items) == 1 else _concat(items)
+        p = r.pos
+        n = r.read(r.read(5, "MF count bits"), "MF count")
+        if n > r.remaining:
+            raise self.error(f"{node.label()}.{f.name}: {n} values announced, only {r.remaining} "
+                             "bits left", p)
+        if self.qp is not None:
+            self._qp14_length(n)
+        return self._values(node, f, n)
+
+    def _sf_value(self, node: Node, f):
+        if f.is_node:
+            return self._node(f.ndt, f"{node.label()}.{f.name}")
+        v = self._values(node, f, 1)
+        return v[0]
+
+    def _mf_nodes(self, node: Node, f, list_mode: bool) -> list:
+        r = self.r
+        out: list[Node] = []
+        where = f"{node.label()}.{f.name}"
+        entry_qp = self.qp is not None
+        qp_on = False
+        qp_local = 0
+        if list_mode:
+            count = None
+        else:
+            count = r.read(r.read(5, "MF count bits"), "MF count")
+            if self.qp is not None:
+                self._qp14_length(count)
+        i = 0
+        while (not r.bit(f"{where}: list end flag")) if count is None else i < count:
+            child = self._node(f.ndt, f"{where}[{i}]")
+            if child is None:
+                if count is not None:
+                    raise self.error(f"{where}[{i}]: NULL node in a node list")
+            else:
+                out.append(child)
+                if child.type_name == "QuantizationParameter":
+                    qp_local = 2 if child.get("isLocal") else 0
+                    if qp_on:
+                        self._qp_remove(False)
+                    self._qp_set(child)
+                    qp_on = True
+            i += 1
+            if qp_on and qp_local:
+                # A local QP applies to the next node only (GPAC's reading of §8.8.3.1).
+                if qp_local == 2:
+                    qp_local = 1
+                else:
+                    self._qp_remove(entry_qp)
+                    qp_local = 0
+                    qp_on = False
+        if qp_on:
+            self._qp_remove(entry_qp if count is None else True)
+        if count is None:
+            self._qp14_length(i)
+        return out
+
+    # ---------------------------------------------------------- QP state
+    def _qp_set(self, qp: Node) -> None:
+        if self.qp is not None and self.qp is not self.global_qp:
+            self.qp_stack.insert(0, self.qp)
+        self.qp = qp
+
+    def _qp_remove(self, activate_previous: bool) -> None:
+        self.qp = None
+        if not activate_previous:
+            return
+        if self.qp_stack:
+            self.qp = self.qp_stack.pop(0)
+        elif self.global_qp is not None:
+            self.qp = self.global_qp
+
+    def _qp14_enter(self, enter: bool) -> None:
+        if self.qp is None:
+            return
+        if enter:
+            self.storing_coord = True
+        else:
+            if self.storing_coord:
+                self.coord_stored = True
+            self.storing_coord = False
+
+    def _qp14_reset(self) -> None:
+        self.coord_stored = self.storing_coord = False
+        self.num_coord = 0
+
+    def _qp14_length(self, n: int) -> None:
+        if self.qp is None or not self.storing_coord or self.coord_stored:
+            return
+        self.num_coord = n
+
+    def _quant(self, f, sf: str):
+        """How ``f`` is coded under the active QP: None (plain) or
+        ``(category, nbits, lo, hi)``."""
+        qp = self.qp
+        if qp is None or not f.quant or sf not in _QUANT_TYPES:
+            return None
+        cat = f.quant
+        b = f.bounds
+        lo = b.lo if b is not None else -np.inf
+        hi = b.hi if b is not None else np.inf
+        if cat == 13:
+            return (13, f.quant_bits, lo, hi)
+        if cat == 14:
+            nbits = math.ceil(math.log2(self.num_coord + 1)) if self.coord_stored else 0
+            if not nbits:
+                raise self.error(f"{f.name}: index quantisation needs the coordinates first "
+                                 "(coord is coded after the index field)")
+            return (14, nbits, lo, hi)
+        if cat == 15:
+            raise self.error(f"{f.name}: quantisation category 15 is reserved")
+        on, mn, mx, nb = _QP_FIELDS[cat]
+        if not qp.get(on):
+            return None
+        nbits = int(qp.get(nb))
+        if not 0 <= nbits <= 31:
+            raise self.error(f"QuantizationParameter.{nb} {nbits} is outside [0, 31]")
+        if cat in (9, 10):
+            return (cat, nbits, 0.0, 1.0)
+        qmin = np.asarray(qp.get(mn), np.float64)
+        qmax = np.asarray(qp.get(mx), np.float64)
+        if cat not in (1, 2, 8):
+            qmin, qmax = qmin.reshape(-1)[:1], qmax.reshape(-1)[:1]
+        return (cat, nbits, np.maximum(lo, qmin).astype(_F32), np.minimum(hi, qmax).astype(_F32))
+
+    # ------------------------------------------------------------- values
+    def _values(self, node: Node, f, n: int):
+        """``n`` values of field ``f``'s SF type: an array ``(n,)``/``(n, k)``, or a list
+        for strings and URLs."""
+        r = self.r
+        sf = "SF" + f.type[2:]
+        if sf in ("SFURL",):
+            return [self._url() for _ in range(n)]
+        if sf == "SFString":
+            return [self._string() for _ in range(n)]
+        if sf == "SFBool":
+            return r.run(n, 1, "booleans").astype(bool)
+        if sf == "SFTime":
+            r.need(64 * n, f"{n} times")
+            vals = np.array([r.float64() for _ in range(n)], np.float64)
+            if f.name in _TIME_OFFSET_FIELDS and self.time_s:
+                vals = vals + self.time_s     # coded relative to the AU's time
+            return vals
+        if sf == "SFImage":
+            return [self._image() for _ in range(n)]
+        if sf in ("SFCommandBuffer", "SFScript", "SFAttrRef"):
+            raise self.error(f"{node.type_name}.{f.name}: {sf} fields are not supported by pyafx")
+        q = self._quant(f, sf)
+        if sf == "SFInt32":
+            if q is not None:
+                if q[0] not in (13, 14):
+                    raise self.error(f"{node.type_name}.{f.name}: SFInt32 in quantisation category {q[0]}")
+                return (r.run(n, q[1], "quantised integers").astype(np.int64) + int(q[2])).astype(np.int32)
+            return r.run(n, 32, "integers").astype(np.uint32).view(np.int32)
+        k = _FLOAT_WIDTH.get(sf)
+        if k is None:
+            raise self.error(f"{node.type_name}.{f.name}: field type {f.type} cannot be decoded")
+        if q is not None:
+            cat, nbits = q[0], q[1]
+            if cat == 9:
+                if sf != "SFVec3f":
+                    raise self.error(f"{f.name}: normal quantisation of a {sf}")
+                return np.array([self._normal(nbits) for _ in range(n)], _F32).reshape(n, 3)
+            if cat == 10:
+                if sf != "SFRotation":
+                    raise self.error(f"{f.name}: rotation quantisation of a {sf}")
+                return np.array([self._rotation(nbits) for _ in range(n)], _F32).reshape(n, 4)
+            if cat in (13, 14) or sf == "SFRotation":
+                raise self.error(f"{f.name}: {sf} in quantisation category {cat}")
+            raw = r.run(n * k, nbits, "quantised numbers").reshape(n, k)
+            lo = np.broadcast_to(q[2], (k,)) if q[2].size in (1, k) else q[2][:k]
+            hi = np.broadcast_to(q[3], (k,)) if q[3].size in (1, k) else q[3][:k]
+            out = dequantize(raw, lo[:k], hi[:k], nbits)
+        elif self.qp is not None and self.qp.get("useEfficientCoding"):
+            out = np.array([self._efficient_float() for _ in range(n * k)], _F32).reshape(n, k)
+        else:
+            out = r.run(n * k, 32, "floats").astype(np.uint32).view(_F32).reshape(n, k)
+        return out[:, 0] if k == 1 else out
+
+    def _string(self) -> str:
+        r = self.r
+        n = r.read(r.read(5, "string length bits"), "string length")
+        return _text(r.raw_bytes(n, "string"))
+
+    def _url(self) -> str:
+        r = self.r
+        if r.bit("URL isOD"):
+            return f"od:{r.read(10, 'OD id')}"
+        return self._string()
+
+    def _image(self) -> np.ndarray:
+        r = self.r
+        w = r.read(12, "SFImage width")
+        h = r.read(12, "SFImage height")
+        c = r.read(2, "SFImage components") + 1
+        return np.frombuffer(r.raw_bytes(w * h * c, "SFImage pixels"), np.uint8).reshape(h, w, c)
+
+    def _efficient_float(self) -> float:
+        r = self.r
+        mant_len = r.read(4, "mantissa length")
+        if not mant_len:
+            return 0.0
+        exp_len = r.read(3, "exponent length")
+        sign = r.read(1)
+        mantissa = r.read(mant_len - 1, "mantissa")
+        exp = 127
+        if exp_len:
+            exp_sign = r.read(1)
+            e = r.read(exp_len - 1, "exponent")
+            exp += (1 - 2 * exp_sign) * ((1 << (exp_len - 1)) + e)
+        word = (sign << 31) | ((exp & 0xFF) << 23) | ((mantissa << 9) & 0x7FFFFF)
+        return struct.unpack(">f", word.to_bytes(4, "big"))[0]
+
+    def _unit_sphere(self, nbits: int, ncomp: int) -> list[float]:
+        """A point on the unit sphere coded as a cube face and ``ncomp`` tangents (§8.8.3.6)."""
+        r = self.r
+        direction = 1 - 2 * r.read(1, "normal direction") if ncomp == 2 else 1
+        pos = r.pos
+        orient = r.read(2, "orientation")
+        if orient > ncomp:
+            raise self.error(f"orientation {orient} out of range for {ncomp + 1} components", pos)
+        half = 1 << (nbits - 1) if nbits else 0
+        m = []
+        for _ in range(ncomp):
+            value = r.read(nbits, "quantised component") - half
+            sign = 1 if value >= 0 else -1
+            m.append(sign * float(dequantize(np.array([sign * value], np.uint64), 0.0, 1.0, nbits - 1)[0]))
+        tang = [float(_F32(math.tan(_F32(math.pi / 4) * _F32(x)))) for x in m]
+        delta = _F32(1.0)
+        for t in tang:
+            delta = _F32(delta + _F32(t) * _F32(t))
+        delta = _F32(direction / _F32(math.sqrt(delta)))
+        out = [0.0] * (ncomp + 1)
+        out[orient] = float(delta)
+        for i in range(ncomp):
+            out[(orient + i + 1) % (ncomp + 1)] = float(_F32(tang[i]) * delta)
+        return out
+
+    def _normal(self, nbits: int) -> list[float]:
+        v = np.array(self._unit_sphere(nbits, 2), _F32)
+        length = _F32(math.sqrt(float(np.dot(v, v))))
+        return (v / length).tolist() if length else v.tolist()
+
+    def _rotation(self, nbits: int) -> list[float]:
+        c = self._unit_sphere(nbits, 3)
+        angle = float(_F32(2 * math.acos(max(-1.0, min(1.0, c[0])))))
+        s = float(_F32(math.sin(angle / 2)))
+        if abs(s) <= np.finfo(np.float32).eps:
+            return [0.0, 0.0, 1.0, angle]
+        return [float(_F32(c[1] / s)), float(_F32(c[2] / s)), float(_F32(c[3] / s)), angle]
+
+
+def _text(b: bytes) -> str:
+    try:
+        return b.decode("utf-8")
+    except UnicodeDecodeError:
+        return b.decode("latin-1")
+
+
+def _concat(items: list):
+    if isinstance(items[0], list):
+        return [x for it in items for x in it]
+    return np.concatenate(items)
+
+
+__all__ = ["BifsDecoder", "dequantize", "MAX_NESTING", "FIELD_TYPES"]

@@ -129,8 +129,29 @@ def info(file: str, as_json: bool, allow_outside: bool) -> None:
             params = ", ".join(f"{k}={v}" for k, v in a.items() if k not in ("type", "def"))
             t.add_row(a["type"], a["def"] or "", params)
         con.print(t)
+    if summary.get("container"):
+        _print_container(con, summary["container"])
     for w in summary["warnings"]:
         con.print(f"[yellow]warning[/yellow]: {w}")
+
+
+def _print_container(con, c: dict) -> None:
+    """Streams of an MP4 file: kind, access units and their times."""
+    from rich.table import Table
+
+    if c.get("profiles"):
+        con.print("profiles  " + ", ".join(f"{k} 0x{v:02X}" for k, v in c["profiles"].items()))
+    t = Table("track", "kind", "AUs", "times (ms)", "bytes", "config", title=f"{c['format']} streams",
+              title_justify="left")
+    for s in c["streams"]:
+        times = s["au_times_ms"]
+        shown = ", ".join(f"{x:g}" for x in times[:8]) + (f", ... ({len(times)})" if len(times) > 8 else "")
+        b = s.get("bifs")
+        cfg = (f"BIFS v{b['version']}, nodeIDbits {b['nodeIDbits']}, routeIDbits {b['routeIDbits']}"
+               if b else "")
+        t.add_row(str(s["track"]), f"{s['kind']} ({s['handler']})", str(s["access_units"]), shown,
+                  str(s["bytes"]), cfg)
+    con.print(t)
 
 
 @main.command()

@@ -150,4 +150,5 @@ def summarize(scene: Scene) -> dict:
         "bounds": _bounds(scene),
         "afx": afx,
         "warnings": list(scene.warnings),
+        "container": scene.container,
     }

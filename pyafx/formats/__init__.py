@@ -32,7 +32,7 @@ def format_from_path(path: Path | str) -> str:
 
 def _register_codecs() -> None:
     """Import the codecs that register extra extensions (.gltf/.glb, .ply)."""
-    from . import gltf, ply  # noqa: F401  (registration on import)
+    from . import bifs, gltf, ply  # noqa: F401  (registration on import)
 
 
 def loads(text: str, format: str | None = None, *, filename: str | None = None,

@@ -102,6 +102,9 @@ class Scene:
         Things accepted but ignored (``Text`` nodes, dropped commands, ...).
     weight_tracks : list
         Keyframed MorphShape weights (:mod:`pyafx.scene.timeline` bindings), e.g. from glTF.
+    container : dict or None
+        What a binary container said beyond the scene (MP4: profiles, streams,
+        access-unit times), for ``pyafx info``.
     """
 
     roots: list[Node] = field(default_factory=list)
@@ -116,6 +119,7 @@ class Scene:
     iod: Descriptor | None = None
     warnings: list[str] = field(default_factory=list)
     weight_tracks: list = field(default_factory=list)
+    container: dict | None = None
 
     @property
     def base_dir(self) -> Path:

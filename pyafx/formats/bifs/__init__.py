@@ -22,7 +22,6 @@ from pathlib import Path
 
 from ...errors import FormatError
 from ...io import read_bytes
-from ...scene.node import walk
 from ...scene.scene import CommandBlock, Scene
 from ..mp4 import Movie, Track, loads_movie
 from .decoder import BifsDecoder
@@ -190,9 +189,40 @@ def load(path: Path | str, **options) -> Scene:
         With the file, box path / bit offset and the rule broken.
     """
     path = Path(path)
-    scene = loads(read_bytes(path), str(path))
+    mp4 = loads_mp4(read_bytes(path), str(path))
+    scene = mp4.scene
     scene.path = path
+    scene.container = container_summary(mp4)
     return scene
 
 
-__all__ = ["load", "loads", "loads_mp4", "decode_movie", "Mp4Scene", "StreamInfo", "walk"]
+def container_summary(mp4: Mp4Scene) -> dict:
+    """What ``pyafx info`` shows of an MP4 file: profiles and, per stream, its kind,
+    access-unit count and times."""
+    kinds = {SCENE_STREAM: "BIFS scene", OD_STREAM: "object descriptors"}
+    streams = []
+    for s in mp4.streams:
+        d = {"track": s.track_id, "handler": s.handler,
+             "kind": kinds.get(s.stream_type, f"stream type {s.stream_type}"),
+             "object_type": s.object_type, "access_units": len(s.au_times_ms),
+             "au_times_ms": s.au_times_ms, "bytes": s.au_bytes}
+        if s.config is not None:
+            c = s.config
+            d["bifs"] = {"version": c.version, "nodeIDbits": c.node_id_bits, "routeIDbits": c.route_id_bits,
+                         "protoIDbits": c.proto_id_bits, "isCommandStream": c.is_command_stream,
+                         "pixelMetric": c.pixel_metric, "size": [c.pixel_width, c.pixel_height]}
+        streams.append(d)
+    return {"format": "mp4", "profiles": dict(mp4.iod.profiles) if mp4.iod else {},
+            "streams": streams, "object_descriptors": sorted(mp4.object_descriptors)}
+
+
+def _register() -> None:
+    from ..registry import register
+
+    register(".mp4", "mp4", load, None)
+
+
+_register()
+
+
+__all__ = ["load", "loads", "loads_mp4", "decode_movie", "container_summary", "Mp4Scene", "StreamInfo"]

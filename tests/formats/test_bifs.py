@@ -1,0 +1,168 @@
+"""BIFS in MP4: GPAC-encoded files decode to the scenes of their BT sources.
+
+The corpus in tests/data/bifs was encoded by GPAC's MP4Box (see its README); each
+``NAME.gpac.bt`` is MP4Box's own decode of ``NAME.mp4``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pyafx
+from pyafx.formats import bifs
+from pyafx.scene.node import walk
+from tests import conftest
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "bifs"
+GPAC_FILES = ["dibr_point", "dibr_simple", "ifs", "morph", "morph_anim", "mt2", "multitex"]
+CORPUS = sorted(p.stem for p in DATA.glob("*.mp4"))
+QUANTISED = [n for n in CORPUS if n.startswith("qp_")]
+PLAIN = [n for n in CORPUS if n not in QUANTISED]
+
+
+def source_of(name: str) -> Path:
+    return DATA / "src" / f"{'defs' if name == 'defs_names' else name}.bt"
+
+
+@conftest.needs_testdata
+@pytest.mark.parametrize("name", GPAC_FILES)
+def test_gpac_encoded_file_equals_its_bt_source(name):
+    d = conftest.TESTDATA / "gpac-bt"
+    decoded = bifs.load(conftest.require_data(d / f"{name}.gpac-encoded.mp4"))
+    assert decoded == pyafx.load(d / f"{name}.bt")
+    assert not decoded.warnings
+
+
+@pytest.mark.parametrize("name", PLAIN)
+def test_unquantised_corpus_decodes_exactly(name):
+    decoded = pyafx.load(DATA / f"{name}.mp4")
+    assert decoded == pyafx.load(source_of(name))
+    assert decoded == pyafx.load(DATA / f"{name}.gpac.bt")   # and as GPAC decodes it
+
+
+def _field_values(*scenes):
+    """(node type, field, value in each scene) for every numeric field set in any of
+    the scenes (walked in parallel: they have the same graph)."""
+    walks = [list(walk(s.roots)) for s in scenes]
+    assert len({tuple(n.type_name for n in w) for w in walks}) == 1
+    for nodes in zip(*walks):
+        for f, fd in nodes[0].decl.fields.items():
+            if fd.is_event or not fd.type.numeric or not any(n.is_set(f) for n in nodes):
+                continue
+            yield (nodes[0].type_name, f) + tuple(np.asarray(n.get(f), np.float64) for n in nodes)
+
+
+#: Fields quantised as unit vectors: GPAC's encoder maps every vector to the cube's
+#: corner and its decoder reads a negative tangent through an unsigned sign, so
+#: MP4Box is no reference for them; test_normal_and_rotation_codes checks our decoding.
+UNIT_VECTOR_FIELDS = {("Normal", "vector"), ("DirectionalLight", "direction"),
+                      ("Transform", "rotation"), ("OrientationInterpolator", "keyValue"),
+                      ("Viewpoint", "orientation")}
+
+
+@pytest.mark.parametrize("name", QUANTISED)
+def test_quantised_corpus_agrees_with_mp4box_and_source(name):
+    nbits = int(name.split("_")[1])
+    decoded = pyafx.load(DATA / f"{name}.mp4")
+    gpac = pyafx.load(DATA / f"{name}.gpac.bt")
+    src = pyafx.load(source_of(name))
+    qp = next(n for n in walk(src.roots) if n.type_name == "QuantizationParameter")
+    ranges = {"translation": 20, "point": 20, "keyValue": 20, "position": 20, "center": 10,
+              "diffuseColor": 1, "shininess": 1, "transparency": 1, "color": 1, "intensity": 1,
+              "scale": 10, "size": 20, "height": 20, "radius": 20, "creaseAngle": 2 * np.pi,
+              "rotation": 2 * np.pi, "fieldOfView": 2 * np.pi, "key": 1, "order": 100}
+    checked = 0
+    for t, f, va, vg, vs in _field_values(decoded, gpac, src):
+        if (t, f) in UNIT_VECTOR_FIELDS:
+            continue
+        # GPAC prints 9 significant digits: the same float32 values.
+        np.testing.assert_allclose(va, vg, rtol=2e-9, atol=1e-30, err_msg=f"{t}.{f} vs MP4Box")
+        if t in ("QuantizationParameter", "MorphShape", "IndexedFaceSet") and f != "creaseAngle":
+            np.testing.assert_array_equal(va, vs, err_msg=f"{t}.{f} (not quantised / integer)")
+            continue
+        if t == "TextureTransform" and f in ("center", "translation"):
+            step = 10 / (2 ** nbits - 1)
+        else:
+            step = ranges[f] / (2 ** nbits - 1)
+        assert np.max(np.abs(va - vs)) <= step * 1.0001, f"{t}.{f}: {va} vs source {vs}, step {step}"
+        checked += 1
+    assert checked >= 15 and qp.get("position3DNbBits") == nbits
+
+
+def test_quantised_values_are_on_the_grid():
+    """A quantised coordinate decodes to min + k·(max − min)/(2^n − 1) exactly (float32)."""
+    s = pyafx.load(DATA / "qp_8.mp4")
+    pts = next(n for n in walk(s.roots) if n.type_name == "Coordinate").point
+    k = np.round((pts.astype(np.float64) + 10) / 20 * 255)
+    np.testing.assert_array_equal(pts, (np.float32(-10) + np.float32(20) * k.astype(np.float32) / np.float32(255)))
+
+
+def test_timed_commands_become_at_blocks():
+    s = pyafx.load(DATA / "commands.mp4")
+    assert [b.time_ms for b in s.commands] == [500, 1000, 1500, 2000, 2500, 3000, 3500, 4000, 4500, 5000, 5500]
+    kinds = [c.kind for b in s.commands for c in b.commands]
+    assert set(kinds) == {"replace_field", "insert", "replace_node", "replace_indexed", "delete_indexed",
+                          "delete", "replace_scene"}
+    assert [c.index for c in s.commands[1].commands + s.commands[2].commands] == [0, -1]
+
+
+def test_def_names_with_and_without_use_names():
+    plain = pyafx.load(DATA / "defs.mp4")
+    named = pyafx.load(DATA / "defs_names.mp4")
+    assert plain == named
+    assert set(named.defs()) >= {"T1", "S1", "A1", "Red", "Box1", "Ball", "Clock", "Mover"}
+    assert all(n.startswith("N") and n[1:].isdigit() for n in plain.defs())
+    # USE keeps sharing: the same node object twice in the graph.
+    g = named.find("G")
+    assert g.children[0] is named.find("T1")
+
+
+def test_info_reports_streams():
+    s = pyafx.load(DATA / "commands.mp4")
+    c = s.container
+    assert c["format"] == "mp4" and c["profiles"]["scene"] == 0xFE
+    (st,) = c["streams"]
+    assert st["kind"] == "BIFS scene" and st["access_units"] == 12
+    assert st["au_times_ms"][:3] == [0, 500, 1000]
+    assert st["bifs"]["nodeIDbits"] >= 1
+
+
+def test_cli_info_validate_convert(tmp_path):
+    mp4 = DATA / "example_morph_anim.mp4"
+    run = lambda *a: subprocess.run([sys.executable, "-m", "pyafx.cli", *map(str, a)], capture_output=True,
+                                    text=True, cwd=Path(__file__).resolve().parents[2])
+    r = run("info", mp4)
+    assert r.returncode == 0 and "BIFS scene" in r.stdout and "1000, 2000" in r.stdout
+    assert run("validate", mp4).returncode == 0
+    out = tmp_path / "x.bt"
+    r = run("convert", mp4, out)
+    assert r.returncode == 0, r.stderr
+    assert pyafx.load(out) == pyafx.load(source_of("example_morph_anim"))
+    r = run("convert", mp4, tmp_path / "x.x3dv")
+    assert r.returncode == 0, r.stderr
+    r = run("info", DATA / "src" / "commands.bt", "--json")
+    assert r.returncode == 0
+
+
+def _mp4box():
+    exe = os.environ.get("PYAFX_MP4BOX") or shutil.which("MP4Box")
+    if not exe:
+        pytest.skip("MP4Box not found (set PYAFX_MP4BOX or put it on PATH) — GPAC round trip not run")
+    return exe
+
+
+def test_our_bt_output_reencodes_with_mp4box(tmp_path):
+    """convert x.mp4 x.bt gives BT that GPAC encodes back to the same scene."""
+    exe = _mp4box()
+    scene = pyafx.load(DATA / "commands.mp4")
+    pyafx.dump(scene, tmp_path / "again.bt")
+    r = subprocess.run([exe, "-mp4", "again.bt"], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-500:]
+    assert pyafx.load(tmp_path / "again.mp4") == scene

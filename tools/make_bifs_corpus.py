@@ -1,0 +1,132 @@
+"""Build the BIFS test corpus in ``tests/data/bifs/`` with GPAC's MP4Box.
+
+For every BT source in ``tests/data/bifs/src/`` (hand-written scenes, the
+QuantizationParameter scenes this script writes, and copies of the bundled examples
+and the gpac-bt sources) it runs, in a scratch folder::
+
+    MP4Box -mp4 NAME.bt            ->  tests/data/bifs/NAME.mp4
+    MP4Box -bt NAME.mp4            ->  tests/data/bifs/NAME.gpac.bt   (GPAC's decode)
+
+``defs.bt`` is also encoded with ``-def`` (DEF names in the stream, useNames on) as
+``defs_names.mp4``. MP4Box is found through ``PYAFX_MP4BOX`` or PATH (or pass
+``--mp4box``). The suite reads the committed results and never needs MP4Box.
+
+Usage: ``python tools/make_bifs_corpus.py [--mp4box PATH]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "tests" / "data" / "bifs"
+SRC = OUT / "src"
+#: QP bit counts written: small, byte, 12 and 16 bits (wide enough to be near-lossless).
+QP_BITS = (4, 8, 12, 16)
+
+IOD = (SRC / "commands.bt").read_text().split("\n\n", 1)[0] + "\n\n"
+
+
+def qp_scene(nbits: int, local: bool = False) -> str:
+    """A scene with one field in every quantisation category pyafx's nodes have
+    (1-11, 13, 14) under a QuantizationParameter of ``nbits`` bits."""
+    qp = f"""QuantizationParameter {{
+      isLocal {'TRUE' if local else 'FALSE'}
+      position3DQuant TRUE position3DMin -10 -10 -10 position3DMax 10 10 10 position3DNbBits {nbits}
+      position2DQuant TRUE position2DMin -5 -5 position2DMax 5 5 position2DNbBits {nbits}
+      drawOrderQuant TRUE drawOrderMin 0 drawOrderMax 100 drawOrderNbBits {nbits}
+      colorQuant TRUE colorNbBits {nbits}
+      textureCoordinateQuant TRUE textureCoordinateNbBits {nbits}
+      angleQuant TRUE angleNbBits {nbits}
+      scaleQuant TRUE scaleMin 0 scaleMax 10 scaleNbBits {nbits}
+      keyQuant TRUE keyNbBits {nbits}
+      normalQuant TRUE normalNbBits {nbits}
+      sizeQuant TRUE sizeMin 0 sizeMax 20 sizeNbBits {nbits}
+    }}"""
+    body = """Transform {
+      translation 1.5 -2.25 3.3
+      rotation 0 0.6 0.8 0.7
+      scale 1 2 3.5
+      children [
+        Shape {
+          appearance Appearance {
+            material Material { diffuseColor 0.8 0.3 0.1 shininess 0.4 transparency 0.25 }
+            texture ImageTexture { url "a.png" }
+            textureTransform TextureTransform { center 0.5 0.25 rotation 0.3 scale 2 1 translation 0.1 -0.2 }
+          }
+          geometry IndexedFaceSet {
+            coord Coordinate { point [0 0 0, 1 0 0, 1 1 0, 0 1 0, 0.3 -0.7 2.5] }
+            color Color { color [1 0 0, 0 1 0, 0 0 1, 0.5 0.25 0.75] }
+            normal Normal { vector [0 0 1, 0.6 0.8 0, 0 -1 0, 0.267 0.535 0.802] }
+            texCoord TextureCoordinate { point [0 0, 1 0, 1 1, 0 1] }
+            coordIndex [0 1 2 3 -1 0 2 4 -1]
+            creaseAngle 0.5
+          }
+        }
+        Shape { geometry Box { size 1.5 2.5 3.5 } }
+        Shape { geometry Cylinder { height 4.25 radius 0.75 } }
+      ]
+    }
+    OrderedGroup { order [1 5.5 30] children [ Shape { geometry Sphere { radius 1.25 } } ] }
+    PositionInterpolator { key [0 0.25 1] keyValue [0 0 0, 1 2 3, -4 5 -6] }
+    OrientationInterpolator { key [0 0.6 1] keyValue [0 1 0 0, 1 0 0 1.2, 0.267 0.535 0.802 2.5] }
+    Viewpoint { fieldOfView 0.9 position 0 1 8 orientation 1 0 0 -0.2 }
+    DirectionalLight { direction 0.3 -0.8 -0.52 intensity 0.7 }
+    MorphShape { morphID 100 weights [0.25] baseShape Shape { geometry Box { } } }"""
+    return IOD + "Group {\n  children [\n    " + qp + "\n    " + body + "\n  ]\n}\n"
+
+
+def find_mp4box(arg: str | None) -> str:
+    exe = arg or os.environ.get("PYAFX_MP4BOX") or shutil.which("MP4Box")
+    if not exe:
+        sys.exit("MP4Box not found: set PYAFX_MP4BOX or pass --mp4box")
+    return exe
+
+
+def run(exe: str, args: list[str], cwd: Path) -> None:
+    r = subprocess.run([exe, *args], cwd=cwd, capture_output=True, text=True)
+    if r.returncode:
+        sys.exit(f"MP4Box {' '.join(args)} failed in {cwd}:\n{r.stderr[-2000:]}")
+
+
+def encode(exe: str, src: Path, name: str, extra: list[str] = ()) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        shutil.copy(src, t / f"{name}.bt")
+        run(exe, ["-mp4", *extra, f"{name}.bt"], t)
+        shutil.copy(t / f"{name}.mp4", OUT / f"{name}.mp4")
+        dec = t / "dec"
+        dec.mkdir()
+        shutil.copy(t / f"{name}.mp4", dec / f"{name}.mp4")
+        run(exe, ["-bt", f"{name}.mp4"], dec)
+        shutil.copy(dec / f"{name}.bt", OUT / f"{name}.gpac.bt")
+    print(f"{name}.mp4  ({(OUT / f'{name}.mp4').stat().st_size} bytes)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--mp4box")
+    exe = find_mp4box(ap.parse_args().mp4box)
+    for n in QP_BITS:
+        (SRC / f"qp_{n}.bt").write_text(qp_scene(n))
+    # No isLocal QP file: GPAC's own decoder refuses what its encoder makes of one
+    # ("Unknown BIFS Node"), so there is no reference decode to compare with.
+    for p in sorted((ROOT / "pyafx" / "examples").glob("*.bt")):
+        shutil.copy(p, SRC / f"example_{p.name}")
+    gpac_bt = ROOT.parent / "shared" / "testdata" / "gpac-bt"
+    for p in sorted(gpac_bt.glob("*.bt")):
+        if ".gpac-" not in p.name:
+            shutil.copy(p, SRC / f"gpacbt_{p.name}")
+    for src in sorted(SRC.glob("*.bt")):
+        encode(exe, src, src.stem)
+    encode(exe, SRC / "defs.bt", "defs_names", ["-def"])
+
+
+if __name__ == "__main__":
+    main()

@@ -24,7 +24,9 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "bifs"
 GPAC_FILES = ["dibr_point", "dibr_simple", "ifs", "morph", "morph_anim", "mt2", "multitex"]
 CORPUS = sorted(p.stem for p in DATA.glob("*.mp4"))
 QUANTISED = [n for n in CORPUS if n.startswith("qp_")]
-PLAIN = [n for n in CORPUS if n not in QUANTISED]
+#: routes.bt names a ROUTE (``DEF R1 ROUTE``), which pyafx's BT reader does not read yet:
+#: its decode is checked against the source by hand in test_route_commands.
+PLAIN = [n for n in CORPUS if n not in QUANTISED and n != "routes"]
 
 
 def source_of(name: str) -> Path:
@@ -113,6 +115,23 @@ def test_timed_commands_become_at_blocks():
     assert [c.index for c in s.commands[1].commands + s.commands[2].commands] == [0, -1]
 
 
+def test_route_commands():
+    """src/routes.bt: a named ROUTE, then INSERT ROUTE, REPLACE ROUTE and DELETE ROUTE."""
+    s = pyafx.load(DATA / "routes.mp4")
+    ts, ts2 = s.roots[0].children
+    assert ts.cycleInterval == 2 and not ts2.is_set("cycleInterval")
+    (r,) = s.routes
+    assert (r.from_node, r.from_field, r.to_node, r.to_field) == (ts, "isActive", ts2, "enabled")
+    got = [(b.time_ms, c.kind, c.route_name) for b in s.commands for c in b.commands]
+    assert got == [(500, "insert_route", None), (1000, "replace_route", "R0"), (1500, "delete_route", "R0")]
+    for c in (s.commands[0].commands[0], s.commands[1].commands[0]):
+        assert (c.value.from_node, c.value.from_field, c.value.to_node, c.value.to_field) == \
+            (ts, "isActive", ts2, "loop")
+    # GPAC names the route R0 too, and writes the same commands.
+    text = (DATA / "routes.gpac.bt").read_text()
+    assert "REPLACE ROUTE R0 BY N0.isActive TO N1.loop" in text and "DELETE ROUTE R0" in text
+
+
 def test_def_names_with_and_without_use_names():
     plain = pyafx.load(DATA / "defs.mp4")
     named = pyafx.load(DATA / "defs_names.mp4")
@@ -136,19 +155,29 @@ def test_info_reports_streams():
 
 def test_cli_info_validate_convert(tmp_path):
     mp4 = DATA / "example_morph_anim.mp4"
-    run = lambda *a: subprocess.run([sys.executable, "-m", "pyafx.cli", *map(str, a)], capture_output=True,
-                                    text=True, cwd=Path(__file__).resolve().parents[2])
+    from click.testing import CliRunner
+
+    from pyafx.cli import main
+
+    def run(*a):
+        return CliRunner().invoke(main, list(map(str, a)))
+
     r = run("info", mp4)
-    assert r.returncode == 0 and "BIFS scene" in r.stdout and "1000, 2000" in r.stdout
-    assert run("validate", mp4).returncode == 0
+    assert r.exit_code == 0 and "BIFS scene" in r.output and "1000, 2000" in r.output
+    assert run("validate", mp4).exit_code == 0
     out = tmp_path / "x.bt"
     r = run("convert", mp4, out)
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.output
     assert pyafx.load(out) == pyafx.load(source_of("example_morph_anim"))
     r = run("convert", mp4, tmp_path / "x.x3dv")
-    assert r.returncode == 0, r.stderr
-    r = run("info", DATA / "src" / "commands.bt", "--json")
-    assert r.returncode == 0
+    assert r.exit_code == 0, r.output
+    r = run("info", DATA / "commands.mp4", "--json")
+    assert r.exit_code == 0 and '"au_times_ms"' in r.output
+    # A broken file: one line naming it, non-zero exit, no traceback.
+    bad = tmp_path / "bad.mp4"
+    bad.write_bytes(mp4.read_bytes()[:300])
+    r = run("info", bad)
+    assert r.exit_code != 0 and "bad.mp4" in r.output and "Traceback" not in r.output
 
 
 def _mp4box():

@@ -26,7 +26,8 @@ CORPUS = sorted(p.stem for p in DATA.glob("*.mp4"))
 QUANTISED = [n for n in CORPUS if n.startswith("qp_")]
 #: routes.bt names a ROUTE (``DEF R1 ROUTE``), which pyafx's BT reader does not read yet:
 #: its decode is checked against the source by hand in test_route_commands.
-PLAIN = [n for n in CORPUS if n not in QUANTISED and n != "routes"]
+#: od_url.bt has an OD stream (``UPDATE OD``), which the BT reader does not read either.
+PLAIN = [n for n in CORPUS if n not in QUANTISED and n not in ("routes", "od_url")]
 
 
 def source_of(name: str) -> Path:
@@ -130,6 +131,20 @@ def test_route_commands():
     # GPAC names the route R0 too, and writes the same commands.
     text = (DATA / "routes.gpac.bt").read_text()
     assert "REPLACE ROUTE R0 BY N0.isActive TO N1.loop" in text and "DELETE ROUTE R0" in text
+
+
+def test_od_urls_resolve_through_the_od_stream():
+    """src/od_url.bt: ImageTexture url "od:10", and OD 10 carries URLstring "tex.png"."""
+    s = pyafx.load(DATA / "od_url.mp4")
+    (tex,) = [n for n in walk(s.roots) if n.type_name == "ImageTexture"]
+    assert tex.url == ["tex.png"]
+    kinds = [st["kind"] for st in s.container["streams"]]
+    assert kinds == ["BIFS scene", "object descriptors"] and s.container["object_descriptors"] == [10]
+    # Times in commands are kept as authored (MP4Box -bt writes them the same way).
+    (rep,), (ins,) = [b.commands for b in s.commands]
+    assert (rep.field, rep.value) == ("startTime", 5.0)
+    assert (ins.value.startTime, ins.value.stopTime) == (4.0, 6.0)
+    assert "REPLACE N0.startTime BY 5" in (DATA / "od_url.gpac.bt").read_text()
 
 
 def test_def_names_with_and_without_use_names():

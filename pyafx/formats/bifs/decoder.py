@@ -49,7 +49,6 @@ _QP_FIELDS = {
     11: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
     12: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
 }
-_TIME_OFFSET_FIELDS = ("startTime", "stopTime")
 _UNSET = object()
 
 
@@ -540,10 +539,9 @@ class BifsDecoder:
             return r.run(n, 1, "booleans").astype(bool)
         if sf == "SFTime":
             r.need(64 * n, f"{n} times")
-            vals = np.array([r.float64() for _ in range(n)], np.float64)
-            if f.name in _TIME_OFFSET_FIELDS and self.time_s:
-                vals = vals + self.time_s     # coded relative to the AU's time
-            return vals
+            # Kept as coded: a player offsets startTime/stopTime by the AU's time
+            # (GPAC does when playing), the scene description itself holds them as authored.
+            return np.array([r.float64() for _ in range(n)], np.float64)
         if sf == "SFImage":
             return [self._image() for _ in range(n)]
         if sf in ("SFCommandBuffer", "SFScript", "SFAttrRef"):

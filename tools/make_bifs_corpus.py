@@ -25,10 +25,13 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))   # this checkout's pyafx, not an installed one
 OUT = ROOT / "tests" / "data" / "bifs"
 SRC = OUT / "src"
 #: QP bit counts written: small, byte, 12 and 16 bits (wide enough to be near-lossless).
 QP_BITS = (4, 8, 12, 16)
+#: How many sampled scenes (seeds 0..SAMPLED-1).
+SAMPLED = 20
 
 IOD = (SRC / "commands.bt").read_text().split("\n\n", 1)[0] + "\n\n"
 
@@ -82,6 +85,85 @@ def qp_scene(nbits: int, local: bool = False) -> str:
     return IOD + "Group {\n  children [\n    " + qp + "\n    " + body + "\n  ]\n}\n"
 
 
+#: Node types the sampled scenes draw from: every hand-declared MPEG-4 node pyafx has
+#: (Text/FontStyle are ignored by pyafx, so left out).
+SAMPLED_NODES = ("Group", "OrderedGroup", "Transform", "Viewpoint", "NavigationInfo", "Background",
+                 "WorldInfo", "DirectionalLight", "PointLight", "SpotLight", "TimeSensor",
+                 "ScalarInterpolator", "PositionInterpolator", "OrientationInterpolator",
+                 "ColorInterpolator", "CoordinateInterpolator", "NormalInterpolator", "Shape",
+                 "IndexedFaceSet", "IndexedLineSet", "PointSet", "Box", "Sphere", "Cylinder", "Cone",
+                 "Coordinate", "Normal", "Color", "TextureCoordinate", "Appearance", "Material",
+                 "ImageTexture", "PixelTexture", "MovieTexture", "TextureTransform", "MultiTexture",
+                 "MorphShape", "DepthImageV2", "SimpleTextureV2", "PointTextureV2")
+
+
+def sampled_scene(seed: int) -> str:
+    """A random scene from the node tables: random nodes (by NDT), a random subset of
+    each node's fields, random values of each field's type inside its declared range."""
+    import random
+
+    import numpy as np
+
+    import pyafx
+    from pyafx.scene.node import NODE_TYPES, Node
+    from pyafx.scene.nodes import mpeg4_generated as gen
+
+    rng = random.Random(seed)
+
+    def number(fd, kind):
+        lo, hi = (-100.0, 100.0)
+        if fd.range is not None:
+            lo, hi = max(fd.range.lo, -100.0), min(fd.range.hi, 100.0)
+            if fd.range.lo_open:
+                lo = lo + 1e-3
+        if kind == "int":
+            return rng.randint(int(np.ceil(lo)), int(np.floor(hi)))
+        return float(np.float32(rng.uniform(lo, hi)))
+
+    def value(fd, depth):
+        ft = fd.type
+        n = rng.randint(0, 5) if ft.multi else 1
+        if ft.kind == "node":
+            kids = [c for c in SAMPLED_NODES if fd.ndt is None or fd.ndt in NODE_TYPES[c].ndts]
+            if depth > 3 or not kids:
+                return None
+            nodes = [make(rng.choice(kids), depth + 1) for _ in range(min(n, 3))]
+            return nodes if ft.multi else nodes[0]
+        if ft.kind == "string":
+            words = ["a", "b c", "x.png", "WALK", "ANY", "t\u00e9st"]
+            vals = [rng.choice(words) for _ in range(n)]
+            return vals if ft.multi else vals[0]
+        if ft.kind == "image":
+            w, h, c = rng.randint(1, 3), rng.randint(1, 3), rng.randint(1, 4)
+            return np.array([rng.randrange(256) for _ in range(w * h * c)], np.uint8).reshape(h, w, c)
+        if ft.kind == "bool":
+            vals = [rng.random() < 0.5 for _ in range(n)]
+        elif ft.name.endswith("Rotation"):
+            vals = []
+            for _ in range(n):
+                axis = np.array([rng.uniform(-1, 1) for _ in range(3)]) + 1e-3
+                vals.append(list(axis / np.linalg.norm(axis)) + [rng.uniform(-3, 3)])
+        else:
+            vals = [[number(fd, ft.kind) for _ in range(ft.width)] for _ in range(n)]
+            vals = [v[0] if ft.width == 1 else v for v in vals]
+        return vals if ft.multi else vals[0]
+
+    def make(name, depth):
+        node = Node(name)
+        bifs_fields = {f.name for f in gen.NODES[name].fields}
+        for fd in NODE_TYPES[name].data_fields():
+            if fd.name in bifs_fields and rng.random() < 0.5 and fd.enum is None:
+                v = value(fd, depth)
+                if v is not None:
+                    node.set(fd.name, v)
+        return node
+
+    top = Node("Group", children=[make(rng.choice([n for n in SAMPLED_NODES
+                                                    if "SF3DNode" in NODE_TYPES[n].ndts]), 1)
+                                  for _ in range(6)])
+    return pyafx.dumps(pyafx.Scene(roots=[top], format="bt"), "bt")
+
+
 def find_mp4box(arg: str | None) -> str:
     exe = arg or os.environ.get("PYAFX_MP4BOX") or shutil.which("MP4Box")
     if not exe:
@@ -123,6 +205,8 @@ def main() -> None:
     for p in sorted(gpac_bt.glob("*.bt")):
         if ".gpac-" not in p.name:
             shutil.copy(p, SRC / f"gpacbt_{p.name}")
+    for seed in range(SAMPLED):
+        (SRC / f"sampled_{seed}.bt").write_text(sampled_scene(seed))
     for src in sorted(SRC.glob("*.bt")):
         encode(exe, src, src.stem)
     encode(exe, SRC / "defs.bt", "defs_names", ["-def"])

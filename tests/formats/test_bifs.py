@@ -27,7 +27,8 @@ QUANTISED = [n for n in CORPUS if n.startswith("qp_")]
 #: routes.bt names a ROUTE (``DEF R1 ROUTE``), which pyafx's BT reader does not read yet:
 #: its decode is checked against the source by hand in test_route_commands.
 #: od_url.bt has an OD stream (``UPDATE OD``), which the BT reader does not read either.
-PLAIN = [n for n in CORPUS if n not in QUANTISED and n not in ("routes", "od_url")]
+#: efficient_floats.bt: useEfficientCoding floats are lossy by design (test_efficient_floats).
+PLAIN = [n for n in CORPUS if n not in QUANTISED and n not in ("routes", "od_url", "efficient_floats")]
 
 
 def source_of(name: str) -> Path:
@@ -97,6 +98,20 @@ def test_quantised_corpus_agrees_with_mp4box_and_source(name):
         assert np.max(np.abs(va - vs)) <= step * 1.0001, f"{t}.{f}: {va} vs source {vs}, step {step}"
         checked += 1
     assert checked >= 15 and qp.get("position3DNbBits") == nbits
+
+
+def test_efficient_floats():
+    """useEfficientCoding: floats coded as a short mantissa and exponent (14496-11
+    §8.8.3.3): GPAC's decode exactly, and close to the source."""
+    decoded = pyafx.load(DATA / "efficient_floats.mp4")
+    assert decoded == pyafx.load(DATA / "efficient_floats.gpac.bt")
+    src = pyafx.load(source_of("efficient_floats"))
+    checked = 0
+    for t, f, va, vs in _field_values(decoded, src):
+        if t != "QuantizationParameter":
+            np.testing.assert_allclose(va, vs, rtol=1e-4, err_msg=f"{t}.{f}")
+            checked += 1
+    assert checked >= 5
 
 
 def test_quantised_values_are_on_the_grid():

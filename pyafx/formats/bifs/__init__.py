@@ -175,12 +175,16 @@ def loads_mp4(data: bytes, filename: str | None = None) -> Mp4Scene:
     return decode_movie(loads_movie(data, name), name)
 
 
-def loads(data: bytes, filename: str | None = None) -> Scene:
-    """The scene of an MP4 file held in memory."""
-    return loads_mp4(data, filename).scene
+def loads(data: bytes, *, format: str | None = None, filename: str | None = None,
+          allow_outside: bool = False, **options) -> Scene:
+    """The scene of an MP4 file held in memory (``format``/``allow_outside``: the codec
+    contract of :mod:`pyafx.formats.registry`; decoding reads no other file)."""
+    mp4 = loads_mp4(bytes(data), filename)
+    mp4.scene.container = container_summary(mp4)
+    return mp4.scene
 
 
-def load(path: Path | str, **options) -> Scene:
+def load(path: Path | str, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
     """Read the BIFS scene of an MP4 file.
 
     Raises
@@ -215,14 +219,6 @@ def container_summary(mp4: Mp4Scene) -> dict:
     return {"format": "mp4", "profiles": dict(mp4.iod.profiles) if mp4.iod else {},
             "streams": streams, "object_descriptors": sorted(mp4.object_descriptors)}
 
-
-def _register() -> None:
-    from ..registry import register
-
-    register(".mp4", "mp4", load, None)
-
-
-_register()
 
 
 __all__ = ["load", "loads", "loads_mp4", "decode_movie", "container_summary", "Mp4Scene", "StreamInfo"]

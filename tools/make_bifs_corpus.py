@@ -177,12 +177,15 @@ def run(exe: str, args: list[str], cwd: Path) -> None:
         sys.exit(f"MP4Box {' '.join(args)} failed in {cwd}:\n{r.stderr[-2000:]}")
 
 
-def encode(exe: str, src: Path, name: str, extra: list[str] = ()) -> None:
+def encode(exe: str, src: Path, name: str, extra: list[str] = (), gpac_decode: bool = True) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         shutil.copy(src, t / f"{name}.bt")
         run(exe, ["-mp4", *extra, f"{name}.bt"], t)
         shutil.copy(t / f"{name}.mp4", OUT / f"{name}.mp4")
+        if not gpac_decode:
+            print(f"{name}.mp4  ({(OUT / f'{name}.mp4').stat().st_size} bytes, no GPAC decode)")
+            return
         dec = t / "dec"
         dec.mkdir()
         shutil.copy(t / f"{name}.mp4", dec / f"{name}.mp4")
@@ -197,8 +200,9 @@ def main() -> None:
     exe = find_mp4box(ap.parse_args().mp4box)
     for n in QP_BITS:
         (SRC / f"qp_{n}.bt").write_text(qp_scene(n))
-    # No isLocal QP file: GPAC's own decoder refuses what its encoder makes of one
-    # ("Unknown BIFS Node"), so there is no reference decode to compare with.
+    # GPAC's own decoder refuses what its encoder makes of an isLocal QP ("Unknown
+    # BIFS Node"): that file has no NAME.gpac.bt (see the README).
+    (SRC / "qplocal_8.bt").write_text(qp_scene(8, local=True))
     for p in sorted((ROOT / "pyafx" / "examples").glob("*.bt")):
         shutil.copy(p, SRC / f"example_{p.name}")
     gpac_bt = ROOT.parent / "shared" / "testdata" / "gpac-bt"
@@ -208,7 +212,7 @@ def main() -> None:
     for seed in range(SAMPLED):
         (SRC / f"sampled_{seed}.bt").write_text(sampled_scene(seed))
     for src in sorted(SRC.glob("*.bt")):
-        encode(exe, src, src.stem)
+        encode(exe, src, src.stem, gpac_decode=not src.stem.startswith("qplocal"))
     encode(exe, SRC / "defs.bt", "defs_names", ["-def"])
 
 

@@ -28,7 +28,9 @@ QUANTISED = [n for n in CORPUS if n.startswith("qp_")]
 #: its decode is checked against the source by hand in test_route_commands.
 #: od_url.bt has an OD stream (``UPDATE OD``), which the BT reader does not read either.
 #: efficient_floats.bt: useEfficientCoding floats are lossy by design (test_efficient_floats).
-PLAIN = [n for n in CORPUS if n not in QUANTISED and n not in ("routes", "od_url", "efficient_floats")]
+#: qplocal_8.bt: an isLocal QP (test_local_qp_applies_to_the_next_node_only).
+PLAIN = [n for n in CORPUS if n not in QUANTISED
+         and n not in ("routes", "od_url", "efficient_floats", "qplocal_8")]
 
 
 def source_of(name: str) -> Path:
@@ -112,6 +114,29 @@ def test_efficient_floats():
             np.testing.assert_allclose(va, vs, rtol=1e-4, err_msg=f"{t}.{f}")
             checked += 1
     assert checked >= 5
+
+
+def test_local_qp_applies_to_the_next_node_only():
+    """qplocal_8: the QP (isLocal TRUE, 8 bits) quantises the Transform after it and
+    nothing else (GPAC's own decoder refuses this file, so the source is the reference)."""
+    decoded = pyafx.load(DATA / "qplocal_8.mp4")
+    src = pyafx.load(source_of("qplocal_8"))
+    transform = decoded.roots[0].children[1]
+    assert transform.type_name == "Transform"
+    inside = {id(n) for n in walk([transform])}
+    quantised = exact = 0
+    for nodes in zip(walk(decoded.roots), walk(src.roots)):
+        for f, fd in nodes[0].decl.fields.items():
+            if fd.is_event or not fd.type.numeric:
+                continue
+            a, b = (np.asarray(n.get(f), np.float64) for n in nodes)
+            if id(nodes[0]) not in inside or nodes[0].type_name == "IndexedFaceSet" and f != "creaseAngle":
+                np.testing.assert_array_equal(a, b, err_msg=f"{nodes[0].type_name}.{f} outside the QP's node")
+                exact += 1
+            elif (nodes[0].type_name, f) not in UNIT_VECTOR_FIELDS and not np.array_equal(a, b):
+                assert np.max(np.abs(a - b)) <= 20 / 255, f"{nodes[0].type_name}.{f}"
+                quantised += 1
+    assert quantised >= 8 and exact >= 20
 
 
 def test_quantised_values_are_on_the_grid():

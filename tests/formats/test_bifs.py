@@ -250,3 +250,15 @@ def test_our_bt_output_reencodes_with_mp4box(tmp_path):
     r = subprocess.run([exe, "-mp4", "again.bt"], cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-500:]
     assert pyafx.load(tmp_path / "again.mp4") == scene
+
+
+@pytest.mark.parametrize("name, time_s", [("example_ifs", 0.0), ("example_morph_anim", 1.5)])
+def test_renders_as_its_bt_source(name, time_s):
+    """The decoded scene renders pixel-identically to the BT source (timed commands too)."""
+    a = np.asarray(pyafx.render(pyafx.load(DATA / f"{name}.mp4"), size=(48, 48), time_s=time_s))
+    b = np.asarray(pyafx.render(pyafx.load(source_of(name)), size=(48, 48), time_s=time_s))
+    assert a.shape == (48, 48, 4) and a[..., 3].max() > 0
+    np.testing.assert_array_equal(a, b)
+    if name == "example_morph_anim":   # the weights at 1.5 s differ from those at 0 s
+        c = np.asarray(pyafx.render(pyafx.load(DATA / f"{name}.mp4"), size=(48, 48), time_s=0.0))
+        assert not np.array_equal(a, c)

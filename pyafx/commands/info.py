@@ -27,7 +27,10 @@ def register(main: click.Group) -> None:
         from rich.table import Table
 
         con = Console()
-        con.print(f"[bold]{file}[/bold]  format [cyan]{summary['format']}[/cyan], "
+        fmt = summary["format"]
+        if summary.get("container"):   # a binary container holding a scene (MP4: BIFS, BT's binary form)
+            fmt = f"{summary['container']['format']} (BIFS)"
+        con.print(f"[bold]{file}[/bold]  format [cyan]{fmt}[/cyan], "
                   f"{summary['total_nodes']} nodes, {summary['routes']} routes, "
                   f"{summary['commands']} timed commands")
         if summary["bounds"]:

@@ -162,12 +162,25 @@ def test_use_of_undefined_id():
         _decoder(node_id_bits=3).decode(au, 0, "AU")
 
 
+def _peak_bytes(fn) -> int:
+    import tracemalloc
+    tracemalloc.start()
+    try:
+        fn()
+    except PyafxError:
+        pass
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak
+
+
 def test_huge_mf_count_is_refused_before_allocating():
     # OrderedGroup, list coding, field 1 (order: MFFloat), vector mode, 31-bit count.
     au = (_scene_replace().put(0, 1).put(4, 3).put(0, 1).put(0, 1)
           .put(0, 1).put(1, 1).put(0, 1).put(0, 1).put(31, 5).put(2**31 - 1, 31)).bytes()
     with pytest.raises(FormatError, match=r"OrderedGroup.order: 2147483647 values announced"):
         _decoder(node_id_bits=3).decode(au, 0, "AU")
+    assert _peak_bytes(lambda: _decoder(node_id_bits=3).decode(au, 0, "AU")) < 1_000_000
 
 
 def test_nesting_10000_deep():
@@ -247,6 +260,7 @@ def test_huge_sample_count_is_refused():
     struct.pack_into(">I", data, i + 12, 0xFFFFFFF0)      # sample_count
     with pytest.raises(FormatError, match=r"moov/trak\[0\]/mdia/minf/stbl/stsz at byte \d+: 'stsz' box ends"):
         loads_mp4(bytes(data), "commands.mp4")
+    assert _peak_bytes(lambda: loads_mp4(bytes(data), "commands.mp4")) < 10 * len(data) + 200_000
 
 
 # ------------------------------------------------------------------------ fuzz

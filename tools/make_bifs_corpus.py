@@ -164,6 +164,37 @@ def sampled_scene(seed: int) -> str:
     return pyafx.dumps(pyafx.Scene(roots=[top], format="bt"), "bt")
 
 
+def qp2d_scene(nbits: int) -> str:
+    """The 2D categories (2 position, 6 angle, 7 scale, 12 size, 13 Curve2D types, 14
+    IndexedFaceSet2D indices) under a QuantizationParameter of ``nbits`` bits."""
+    return IOD + f"""OrderedGroup {{
+  children [
+    QuantizationParameter {{
+      position2DQuant TRUE position2DMin -5 -5 position2DMax 5 5 position2DNbBits {nbits}
+      angleQuant TRUE angleNbBits {nbits}
+      scaleQuant TRUE scaleMin 0 scaleMax 10 scaleNbBits {nbits}
+      sizeQuant TRUE sizeMin 0 sizeMax 20 sizeNbBits {nbits}
+      colorQuant TRUE colorNbBits {nbits}
+    }}
+    Transform2D {{
+      translation 1.25 -2.5
+      rotationAngle 0.6
+      scale 2 0.5
+      children [
+        Shape {{ appearance Appearance {{ material Material2D {{ emissiveColor 0.2 0.4 0.9 filled TRUE }} }}
+                geometry Rectangle {{ size 3.5 1.25 }} }}
+        Shape {{ geometry Circle {{ radius 2.75 }} }}
+        Shape {{ geometry IndexedFaceSet2D {{
+          coord Coordinate2D {{ point [0 0, 1 0, 1 1, 0 1, -2.5 3.75] }}
+          coordIndex [0 1 2 3 -1 0 2 4 -1] }} }}
+        Shape {{ geometry Curve2D {{ point Coordinate2D {{ point [0 0, 1 2, 3 -1] }} type [0 1 2] }} }}
+      ]
+    }}
+  ]
+}}
+"""
+
+
 def find_mp4box(arg: str | None) -> str:
     exe = arg or os.environ.get("PYAFX_MP4BOX") or shutil.which("MP4Box")
     if not exe:
@@ -200,6 +231,7 @@ def main() -> None:
     exe = find_mp4box(ap.parse_args().mp4box)
     for n in QP_BITS:
         (SRC / f"qp_{n}.bt").write_text(qp_scene(n))
+        (SRC / f"qp2d_{n}.bt").write_text(qp2d_scene(n))
     # GPAC's own decoder refuses what its encoder makes of an isLocal QP ("Unknown
     # BIFS Node"): that file has no NAME.gpac.bt (see the README).
     (SRC / "qplocal_8.bt").write_text(qp_scene(8, local=True))

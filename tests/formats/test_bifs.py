@@ -23,7 +23,7 @@ from tests import conftest
 DATA = Path(__file__).resolve().parents[1] / "data" / "bifs"
 GPAC_FILES = ["dibr_point", "dibr_simple", "ifs", "morph", "morph_anim", "mt2", "multitex"]
 CORPUS = sorted(p.stem for p in DATA.glob("*.mp4"))
-QUANTISED = [n for n in CORPUS if n.startswith("qp_")]
+QUANTISED = [n for n in CORPUS if n.startswith(("qp_", "qp2d_"))]
 #: routes.bt names a ROUTE (``DEF R1 ROUTE``), which pyafx's BT reader does not read yet:
 #: its decode is checked against the source by hand in test_route_commands.
 #: od_url.bt has an OD stream (``UPDATE OD``), which the BT reader does not read either.
@@ -80,26 +80,29 @@ def test_quantised_corpus_agrees_with_mp4box_and_source(name):
     gpac = pyafx.load(DATA / f"{name}.gpac.bt")
     src = pyafx.load(source_of(name))
     qp = next(n for n in walk(src.roots) if n.type_name == "QuantizationParameter")
+    # Width of each field's quantisation interval in the QPs of tools/make_bifs_corpus.py.
     ranges = {"translation": 20, "point": 20, "keyValue": 20, "position": 20, "center": 10,
               "diffuseColor": 1, "shininess": 1, "transparency": 1, "color": 1, "intensity": 1,
-              "scale": 10, "size": 20, "height": 20, "radius": 20, "creaseAngle": 2 * np.pi,
-              "rotation": 2 * np.pi, "fieldOfView": 2 * np.pi, "key": 1, "order": 100}
+              "emissiveColor": 1, "scale": 10, "size": 20, "height": 20, "radius": 20,
+              "creaseAngle": 2 * np.pi, "rotation": 2 * np.pi, "rotationAngle": 2 * np.pi,
+              "fieldOfView": 2 * np.pi, "key": 1, "order": 100}
+    in_2d = {("TextureTransform", "center"), ("TextureTransform", "translation"),
+             ("Transform2D", "translation"), ("Transform2D", "center"), ("Coordinate2D", "point")}
     checked = 0
     for t, f, va, vg, vs in _field_values(decoded, gpac, src):
         if (t, f) in UNIT_VECTOR_FIELDS:
             continue
         # GPAC prints 9 significant digits: the same float32 values.
         np.testing.assert_allclose(va, vg, rtol=2e-9, atol=1e-30, err_msg=f"{t}.{f} vs MP4Box")
-        if t in ("QuantizationParameter", "MorphShape", "IndexedFaceSet") and f != "creaseAngle":
+        if t in ("QuantizationParameter", "MorphShape", "IndexedFaceSet", "IndexedFaceSet2D", "Curve2D") \
+                and f != "creaseAngle" or (t, f) == ("Material2D", "filled"):
             np.testing.assert_array_equal(va, vs, err_msg=f"{t}.{f} (not quantised / integer)")
             continue
-        if t == "TextureTransform" and f in ("center", "translation"):
-            step = 10 / (2 ** nbits - 1)
-        else:
-            step = ranges[f] / (2 ** nbits - 1)
+        step = (10 if (t, f) in in_2d else ranges[f]) / (2 ** nbits - 1)
         assert np.max(np.abs(va - vs)) <= step * 1.0001, f"{t}.{f}: {va} vs source {vs}, step {step}"
         checked += 1
-    assert checked >= 15 and qp.get("position3DNbBits") == nbits
+    assert checked >= (15 if name.startswith("qp_") else 6)
+    assert qp.get("position2DNbBits") == nbits
 
 
 def test_efficient_floats():

@@ -71,8 +71,11 @@ def codec(name: str) -> Codec:
 
 
 def codec_for_path(path: Path | str) -> Codec:
-    """The codec for a file name, from its extension (case-insensitive)."""
-    ext = Path(path).suffix.lower()
+    """The codec for a file name, from its extension (case-insensitive; ``.wrl.gz``,
+    ``.wrz``, ``.x3dv.gz`` name gzip-compressed text scenes)."""
+    from .scene_text import plain_suffix
+
+    ext = plain_suffix(path)
     try:
         return _BY_EXT[ext]
     except KeyError:

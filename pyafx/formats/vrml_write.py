@@ -8,11 +8,13 @@ nodes without a name get one (``N0``, ``N1``, …).
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
 
-from ..scene.fields import FieldType, format_floats, quote_string, values_equal
+from ..errors import FormatError
+from ..scene.fields import ACCESS_X3D, FieldType, format_floats, quote_string, values_equal
 from ..scene.node import FieldDecl, Node, walk
 from ..scene.scene import Command, Descriptor, Scene
 
@@ -56,6 +58,9 @@ class Writer:
 
     # ------------------------------------------------------------------ api
     def dumps(self, scene: Scene) -> str:
+        # PROTO instances are written as instances of the declarations written with them
+        self.instance_types = {m.group(1) for t in scene.protos
+                               if (m := re.match(r"\s*(?:EXTERN)?PROTO\s+([^\s\[]+)", t))}
         self._assign_names(scene)
         o = self.out
         if self.format == "vrml":
@@ -71,12 +76,16 @@ class Writer:
         else:
             self._descriptor(scene.iod or DEFAULT_IOD, 0)
             o.append("\n\n")
+        for text in scene.protos:
+            o.append(text + "\n\n")
         for root in scene.roots:
             self._node(root, 0)
             o.append("\n")
         for r in scene.routes:
-            o.append(f"ROUTE {self._name(r.from_node)}.{r.from_field} TO "
-                     f"{self._name(r.to_node)}.{r.to_field}\n")
+            if r.name and self.format == "bt":
+                o.append(f"DEF {r.name} ")
+            (fn, ff), (tn, tf) = self._route_ends(r)
+            o.append(f"ROUTE {self._name(fn)}.{ff} TO {self._name(tn)}.{tf}\n")
         if scene.weight_tracks:
             warnings.warn(f"{len(scene.weight_tracks)} weight track(s) (keyframed, e.g. from glTF) cannot "
                           f"be expressed in {self.format.upper()} and were not written; glTF keeps them",
@@ -84,7 +93,9 @@ class Writer:
         if scene.commands:
             if self.format == "bt":
                 for block in scene.commands:
-                    o.append(f"\nAT {_fmt_time(block.time_ms)} {{\n")
+                    rap = "RAP " if block.rap else ""
+                    sid = f" IN {block.stream_id}" if block.stream_id is not None else ""
+                    o.append(f"\n{rap}AT {_fmt_time(block.time_ms)}{sid} {{\n")
                     for c in block.commands:
                         self._command(c, 1)
                     o.append("}\n")
@@ -94,11 +105,33 @@ class Writer:
                               f"{self.format.upper()} and were not written", stacklevel=3)
         return "".join(o)
 
+    def _as_instance(self, node: Node | None) -> bool:
+        """Is ``node`` the root of a PROTO instance written as ``Name { ... }``?"""
+        return node is not None and node.proto is not None and node.proto.name in self.instance_types
+
+    def _route_ends(self, r) -> tuple[tuple[Node, str], tuple[Node, str]]:
+        """The ends of a ROUTE as written: a PROTO instance's own field where the file had one."""
+        a = r.from_alias if r.from_alias and self._as_instance(r.from_alias[0]) else (r.from_node, r.from_field)
+        b = r.to_alias if r.to_alias and self._as_instance(r.to_alias[0]) else (r.to_node, r.to_field)
+        return a, b
+
+    def _written_children(self, node: Node):
+        """The nodes written inside ``node``: an instance's field values, else its children."""
+        if self._as_instance(node):
+            for v in node.proto.values.values():
+                if isinstance(v, Node):
+                    yield v
+                elif isinstance(v, list):
+                    yield from (x for x in v if isinstance(x, Node))
+            return
+        yield from (c for _, _, c in node.children_nodes())
+
     # -------------------------------------------------------------- naming
     def _assign_names(self, scene: Scene) -> None:
         """Name every node that is referenced twice, or by a ROUTE/command."""
         counts: dict[int, int] = {}
         nodes: dict[int, Node] = {}
+        buffered: list[Command] = []
         stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
                                       if isinstance(c.value, Node)]
         while stack:
@@ -108,15 +141,31 @@ class Writer:
             counts[id(n)] = counts.get(id(n), 0) + 1
             nodes[id(n)] = n
             if counts[id(n)] == 1:
-                stack.extend(c for _, _, c in n.children_nodes())
+                stack.extend(self._written_children(n))
+                if self._as_instance(n):
+                    continue
+                for buf in _command_buffers(n):   # Conditional: its commands name nodes
+                    buffered.extend(buf)
+                    stack.extend(c.value for c in buf if isinstance(c.value, Node))
         need = {i for i, c in counts.items() if c > 1}
-        need |= {id(r.from_node) for r in scene.routes} | {id(r.to_node) for r in scene.routes}
+        need |= {id(end[0]) for r in scene.routes for end in self._route_ends(r)}
         need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
+        need |= {id(c.target) for c in buffered if c.target is not None}
         used = {n.def_name for n in nodes.values() if n.def_name}
+        taken: set[str] = set()
         k = 0
         for i, n in nodes.items():
             if n.def_name:
-                self.names[i] = n.def_name
+                # Two nodes with one name (a PROTO body's DEF expanded beside an outer DEF):
+                # the later gets a fresh name, so every USE still means its own node.
+                name = n.def_name
+                j = 1
+                while name in taken:
+                    name = f"{n.def_name}_{j}"
+                    j += 1
+                taken.add(name)
+                used.add(name)
+                self.names[i] = name
             elif i in need:
                 while f"N{k}" in used:
                     k += 1
@@ -139,13 +188,34 @@ class Writer:
         self.written.add(id(node))
         if name:
             o.append(f"DEF {name} ")
-        o.append(node.decl.name + " {")
         pad = self.indent * (level + 1)
-        rows = [fd for fd in node.decl.data_fields() if self._should_write(node, fd)]
-        if not rows:
+        if self._as_instance(node):
+            inst = node.proto
+            o.append(inst.name + " {")
+            given = [fd for fname, fd in inst.interface.items() if fname in inst.values]
+            if given:
+                o.append("\n")
+                for fd in given:
+                    o.append(f"{pad}{fd.name} ")
+                    self._value(fd.type, fd, inst.values[fd.name], level + 1)
+                    o.append("\n")
+                o.append(self.indent * level)
+            o.append("}")
+            return
+        o.append(node.decl.name + " {")
+        own = list(node.decl.declared_fields()) if node.decl.base is not None else []
+        rows = [fd for fd in node.decl.data_fields() if fd not in own and self._should_write(node, fd)]
+        if not rows and not own:
             o.append("}")
             return
         o.append("\n")
+        for fd in own:   # a Script's interface: declared where it is used
+            access = ACCESS_X3D[fd.access] if self.format == "x3d" else fd.access
+            o.append(f"{pad}{access} {fd.type.name} {fd.name}")
+            if not fd.is_event:
+                o.append(" ")
+                self._value(fd.type, fd, node.get(fd.name), level + 1)
+            o.append("\n")
         for fd in rows:
             o.append(f"{pad}{fd.name} ")
             self._value(fd.type, fd, node.get(fd.name), level + 1)
@@ -178,14 +248,23 @@ class Writer:
             else:
                 self._node(v, level)
             return
+        if ft.kind == "commands":
+            o.append("{\n")
+            for c in v:
+                self._command(c, level + 1)
+            o.append(self.indent * level + "}")
+            return
         o.append(self.format_value(ft, v, fd))
 
     def format_value(self, ft: FieldType, v, fd: FieldDecl | None = None) -> str:
         """The text of one field value in this dialect."""
+        if ft.name == "MFAttrRef":
+            return "[" + " ".join(v) + "]"
         if ft.kind == "string":
+            q = _quote_bt if self.format == "bt" else quote_string
             if ft.multi:
-                return "[" + " ".join(quote_string(s) for s in v) + "]"
-            return quote_string(v)
+                return "[" + " ".join(q(s) for s in v) + "]"
+            return q(v)
         if ft.kind == "bool":
             if ft.multi:
                 return "[" + " ".join("TRUE" if b else "FALSE" for b in v) + "]"
@@ -243,6 +322,8 @@ class Writer:
                 self._value(fd.type.sf, fd, c.value, level)
         elif c.kind == "delete":
             o.append(f"{pad}DELETE {tgt}")
+        elif c.kind == "delete_ex":
+            o.append(f"{pad}XDELETE {tgt}")
         elif c.kind == "delete_indexed":
             idx = "END" if c.index is None or c.index < 0 else str(c.index)
             o.append(f"{pad}DELETE {tgt}.{c.field}[{idx}]")
@@ -250,13 +331,31 @@ class Writer:
             o.append(f"{pad}REPLACE SCENE BY ")
             for n in c.value:
                 self._node(n, level)
+            if not c.value:
+                o.append("NULL")
         elif c.kind in ("insert_route", "replace_route"):
             r = c.value
             head = "INSERT ROUTE" if c.kind == "insert_route" else f"REPLACE ROUTE {c.route_name} BY"
+            if c.kind == "insert_route" and r.name:
+                head += f" DEF {r.name}"
             o.append(f"{pad}{head} {self._name(r.from_node)}.{r.from_field} TO "
                      f"{self._name(r.to_node)}.{r.to_field}")
         elif c.kind == "delete_route":
             o.append(f"{pad}DELETE ROUTE {c.route_name}")
+        elif c.kind in ("od_update", "od_remove", "esd_update", "esd_remove", "delete_proto"):
+            head = {"od_update": "UPDATE OD", "od_remove": "REMOVE OD",
+                    "esd_update": f"UPDATE ESD IN {c.route_name} {c.field}",
+                    "esd_remove": f"REMOVE ESD FROM {c.route_name}", "delete_proto": "DELETEPROTO"}[c.kind]
+            o.append(f"{pad}{head} ")
+            if c.value == ["ALL"]:
+                o.append("ALL")
+            else:
+                self._descriptor_value(c.value, level)
+        elif c.kind == "global_qp":
+            o.append(f"{pad}GLOBALQP ")
+            self._node(c.value, level)
+        elif c.kind == "insert_proto":
+            o.append(f"{pad}INSERTPROTO [\n{c.value}\n{pad}]")
         else:  # pragma: no cover - all kinds listed above
             raise ValueError(f"unknown command kind {c.kind!r}")
         o.append("\n")
@@ -285,6 +384,25 @@ class Writer:
             o.append(self.indent * level + "]")
         else:
             o.append(str(v))
+
+
+def _quote_bt(s: str) -> str:
+    """A BT string literal as GPAC reads it: only ``"`` is escaped, backslashes stay.
+
+    GPAC's rule cannot spell a string that ends with a backslash (its closing quote
+    would read as escaped), so such a string is refused.
+    """
+    if s.endswith("\\"):
+        raise FormatError(f"the string {s[-40:]!r} ends with a backslash, which BT cannot hold "
+                          f"(GPAC's strings end at a quote not preceded by a backslash); "
+                          f"write VRML97 or X3D instead")
+    return '"' + s.replace('"', '\\"') + '"'
+
+
+def _command_buffers(node: Node):
+    for fd in node.decl.fields.values():
+        if fd.type.kind == "commands" and fd.name in node.values:
+            yield node.values[fd.name]
 
 
 def _wrap(items: list[str], per_line: int, sep: str) -> str:

@@ -67,6 +67,7 @@ class FieldDecl:
     range: Range | None = None
     enum: EnumCodec | None = None
     always_write: bool = False    # written even when equal to the default
+    url: bool = False             # an MPEG-4 URL (MFURL/SFURL): BT also writes OD ids as od:N or N
 
     @property
     def is_event(self) -> bool:
@@ -88,6 +89,19 @@ class NodeDecl:
     family: str = ""
     ignored: bool = False      # accepted and ignored with a warning (Text, FontStyle)
     x3d_only: bool = False
+    #: For a node whose file declares more fields (a Script's interface) or an unresolved
+    #: EXTERNPROTO: the registered declaration it extends (None: a registered type).
+    base: "NodeDecl | None" = None
+
+    @property
+    def dynamic(self) -> bool:
+        """Declared by the file it was read from, not registered in NODE_TYPES."""
+        return NODE_TYPES.get(self.name) is not self
+
+    def declared_fields(self) -> Iterator["FieldDecl"]:
+        """Fields the file itself declared (a Script's interface), in order."""
+        base = self.base.fields if self.base is not None else {}
+        return (f for f in self.fields.values() if f.name not in base)
 
     def data_fields(self) -> Iterator[FieldDecl]:
         """Fields that hold data (not pure events), in table order."""
@@ -198,6 +212,32 @@ def declare(table: str, family: str = "", **flags) -> list[NodeDecl]:
     return decls
 
 
+@dataclass
+class ProtoInstance:
+    """A PROTO instance as written, kept on the root node of its expanded body.
+
+    The scene graph holds the expansion (built-in nodes, so everything downstream
+    works unchanged); writers use this to write ``Name { field value ... }`` back.
+
+    Attributes
+    ----------
+    name : str
+        The PROTO's name.
+    interface : dict of FieldDecl
+        The PROTO's interface, in declaration order.
+    values : dict
+        The field values the instance gave (the others take the interface defaults).
+    is_map : dict
+        Interface field → ``[(body node, field), ...]`` bound to it with IS (ROUTEs to
+        the instance's own fields go there).
+    """
+
+    name: str
+    interface: dict
+    values: dict
+    is_map: dict
+
+
 def _copy_default(v):
     if isinstance(v, np.ndarray):
         return v.copy()
@@ -231,10 +271,11 @@ class Node:
     Node('MorphShape', def_name='FACE', weights=[0.25 0.75])
     """
 
-    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "__weakref__")
+    __slots__ = ("decl", "values", "def_name", "location", "field_locations", "proto_name", "proto",
+                 "__weakref__")
 
-    def __init__(self, type_name: str, def_name: str | None = None, **fields):
-        decl = NODE_TYPES.get(type_name)
+    def __init__(self, type_name: "str | NodeDecl", def_name: str | None = None, **fields):
+        decl = type_name if isinstance(type_name, NodeDecl) else NODE_TYPES.get(type_name)
         if decl is None:
             raise KeyError(f"unknown node type {type_name!r}")
         object.__setattr__(self, "decl", decl)
@@ -243,6 +284,8 @@ class Node:
         object.__setattr__(self, "location", None)
         object.__setattr__(self, "field_locations", {})
         object.__setattr__(self, "proto_name", None)
+        # The root of an expanded PROTO instance: the instance as the file wrote it.
+        object.__setattr__(self, "proto", None)
         for k, v in fields.items():
             self.set(k, v)
 
@@ -335,7 +378,7 @@ def nodes_equal(a: Node | None, b: Node | None, _memo: set | None = None) -> boo
     """
     if a is None or b is None:
         return a is b
-    if a.decl is not b.decl:
+    if a.decl is not b.decl and not _same_interface(a.decl, b.decl):
         return False
     memo = _memo if _memo is not None else set()
     key = (id(a), id(b))
@@ -359,6 +402,13 @@ def nodes_equal(a: Node | None, b: Node | None, _memo: set | None = None) -> boo
     return True
 
 
+def _same_interface(a: NodeDecl, b: NodeDecl) -> bool:
+    """Two file-declared interfaces (Scripts, EXTERNPROTOs) of the same name and rows."""
+    if a.name != b.name or not (a.dynamic and b.dynamic) or list(a.fields) != list(b.fields):
+        return False
+    return all((x.access, x.type) == (y.access, y.type) for x, y in zip(a.fields.values(), b.fields.values()))
+
+
 def walk(roots, *, unique: bool = True) -> Iterator[Node]:
     """Every node reachable from ``roots`` (depth first; each shared node once)."""
     seen: set[int] = set()
@@ -379,5 +429,5 @@ def node_data_type_ok(fd: FieldDecl, child: Node) -> bool:
     return fd.ndt is None or fd.ndt in child.decl.ndts
 
 
-__all__ = ["Node", "NodeDecl", "FieldDecl", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
+__all__ = ["Node", "NodeDecl", "FieldDecl", "ProtoInstance", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
            "declare", "nodes_equal", "walk", "node_data_type_ok", "FIELD_TYPES"]

@@ -10,7 +10,10 @@ from pyafx.scene.node import NODE_TYPES, Node
 from pyafx.scene.scene import Scene
 
 FLOAT32 = st.floats(width=32, allow_nan=False, allow_infinity=False)
-STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc")), max_size=12)
+# No trailing backslash: BT (GPAC's string rule) cannot hold one; the writer refuses
+# it (tests/formats/test_language.py::test_bt_strings_follow_gpacs_rule).
+STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc")), max_size=12).filter(
+    lambda s: not s.endswith("\\"))
 
 
 def _value(ft, draw, depth, fd):
@@ -21,6 +24,8 @@ def _value(ft, draw, depth, fd):
         if ft.multi:
             return [draw(_node(kinds, depth + 1)) for _ in range(draw(st.integers(0, 2)))]
         return draw(st.one_of(st.none(), _node(kinds, depth + 1)))
+    if ft.name == "MFAttrRef":   # Storage.storageList: NODE.field references
+        return draw(st.lists(st.from_regex(r"[A-Z][A-Za-z0-9_]{0,5}\.[a-z][A-Za-z]{0,5}", fullmatch=True), max_size=2))
     if ft.kind == "commands":
         return []   # command buffers: tests/formats/test_bt_dialect.py
     if ft.kind == "string":

@@ -29,8 +29,9 @@ QUANTISED = [n for n in CORPUS if n.startswith(("qp_", "qp2d_"))]
 #: od_url.bt has an OD stream (``UPDATE OD``), which the BT reader does not read either.
 #: efficient_floats.bt: useEfficientCoding floats are lossy by design (test_efficient_floats).
 #: qplocal_8.bt: an isLocal QP (test_local_qp_applies_to_the_next_node_only).
+#: extended.bt: MULTIPLEREPLACE & co., which the BT reader does not read (test_extended_updates).
 PLAIN = [n for n in CORPUS if n not in QUANTISED
-         and n not in ("routes", "od_url", "efficient_floats", "qplocal_8")]
+         and n not in ("routes", "od_url", "efficient_floats", "qplocal_8", "extended")]
 
 
 def source_of(name: str) -> Path:
@@ -188,6 +189,29 @@ def test_od_urls_resolve_through_the_od_stream():
     assert (rep.field, rep.value) == ("startTime", 5.0)
     assert (ins.value.startTime, ins.value.stopTime) == (4.0, 6.0)
     assert "REPLACE N0.startTime BY 5" in (DATA / "od_url.gpac.bt").read_text()
+
+
+def test_extended_updates():
+    """src/extended.bt: MULTIPLEREPLACE, MULTIPLEINDREPLACE, XDELETE become the plain
+    commands they amount to; GLOBALQP quantises the commands after it."""
+    s = pyafx.load(DATA / "extended.mp4")
+    t = s.roots[0].children[0]
+    coord = s.roots[0].children[1].geometry.coord
+    got = [(b.time_ms, c.kind, c.target, c.field, c.index, None if c.value is None else c.value.tolist())
+           for b in s.commands for c in b.commands]
+    assert got[:5] == [
+        (500, "replace_field", t, "scale", None, [2, 2, 2]),
+        (500, "replace_field", t, "translation", None, [1, 2, 3]),
+        (1000, "replace_indexed", coord, "point", 0, [1, 1, 1]),
+        (1000, "replace_indexed", coord, "point", 2, [3, 3, 3]),
+        (1500, "delete", t.children[0], None, None, None)]
+    (last,) = s.commands[-1].commands
+    # 6-bit position3D over [-10, 10]: the grid point nearest 1.3 2.7 3.1, as MP4Box decodes it.
+    text = (DATA / "extended.gpac.bt").read_text()
+    gpac = [float(v) for v in text.split("REPLACE N0.translation BY")[1].split()[:3]]
+    np.testing.assert_allclose(last.value, gpac, rtol=2e-9)
+    assert np.max(np.abs(last.value - [1.3, 2.7, 3.1])) <= 20 / 63
+    assert any("global QuantizationParameter" in w for w in s.warnings)
 
 
 def test_def_names_with_and_without_use_names():

@@ -8,8 +8,8 @@ MF arrays in vector mode decode as one run of fixed-width values
 (:meth:`BitReader.run`), not a Python call per number.
 
 Facts of the syntax were checked against GPAC's decoder (``src/bifs/``); the code is
-our own. PROTO coding, Script, the predictive MF coding, 3D mesh coding and the
-Conditional's command buffers are refused with a clear message.
+our own. PROTO coding, Script, the predictive MF coding, 3D mesh coding, operand
+replacement and the Conditional's command buffers are refused with a clear message.
 """
 
 from __future__ import annotations
@@ -115,7 +115,8 @@ class BifsDecoder:
         out: list[Command] = []
         while True:
             kind = r.read(2, "command code")
-            out.append((self._insert, self._delete, self._replace, self._scene_replace)[kind]())
+            got = (self._insert, self._delete, self._replace, self._scene_replace)[kind]()
+            out.extend(got if isinstance(got, list) else [got])
             if not r.bit("continue flag"):
                 break
         return [c for c in out if c is not None]
@@ -168,7 +169,7 @@ class BifsDecoder:
             node = self._node(cf.ndt, f"{target.label()}.children")
             return Command("insert", target, "children", index, node)
         if t == 1:
-            raise self.error("extended BIFS updates (insertion type 1) are not supported", pos)
+            return self._extended(pos)
         if t == 2:      # indexed value insertion
             target = self._node_id("indexed value insertion")
             f = self._field_ref(target, "in")
@@ -178,6 +179,57 @@ class BifsDecoder:
             return Command("insert", target, f.name, index, value)
         route = self._route()
         return Command("insert_route", value=route)
+
+    def _extended(self, pos: int):
+        """Extended updates (14496-11 §8.6.17; BT ``MULTIPLEREPLACE``, ``MULTIPLEINDREPLACE``,
+        ``XDELETE``, ``GLOBALQP``), as the plain commands they amount to."""
+        r = self.r
+        t = r.read(8, "extended update type")
+        if t == 3:      # several indexed values of one MF field
+            target = self._node_id("multiple indexed replacement")
+            f = self._field_ref(target, "in")
+            self._check_mf(target, f, pos)
+            len_pos = r.read(5, "position bits")
+            count = r.read(r.read(5, "count bits"), "count")
+            out = []
+            for _ in range(count):
+                index = r.read(len_pos, "position")
+                out.append(Command("replace_indexed", target, f.name, index, self._sf_value(target, f)))
+            return out
+        if t == 4:      # several fields of one node, coded like a node's fields
+            target = self._node_id("multiple replacement")
+            c = coding(target.type_name)
+            out = []
+            if r.bit("MaskAccess"):
+                for f in c.def_fields:
+                    if r.bit(f"{target.label()}: mask bit of {f.name}"):
+                        p = r.pos
+                        out.append(Command("replace_field", target, f.name, None,
+                                           self._canonical(target, f, self._field(target, f), p)))
+                return out
+            while not r.bit(f"{target.label()}: end flag"):
+                p = r.pos
+                i = r.read(c.def_bits, "field index")
+                if i >= len(c.def_fields):
+                    raise self.error(f"{target.label()}: DEF field index {i} out of range", p)
+                f = c.def_fields[i]
+                out.append(Command("replace_field", target, f.name, None,
+                                   self._canonical(target, f, self._field(target, f), p)))
+            return out
+        if t == 5:      # global QuantizationParameter: decoder state, no command of its own
+            qp = self._node("SFWorldNode", "global QuantizationParameter")
+            if qp is not None and qp.type_name != "QuantizationParameter":
+                raise self.error(f"a global quantizer must be a QuantizationParameter, not {qp.type_name}", pos)
+            self.global_qp = self.qp = qp
+            self.qp_stack = []
+            self.warnings.append(f"{r.name}: a global QuantizationParameter applies from here on; BT has "
+                                 "no such command, so later values are kept dequantised")
+            return []
+        if t == 6:      # XDELETE: the node everywhere it is used
+            return Command("delete", target=self._node_id("node deletion"))
+        if t in (0, 1, 2):
+            raise self.error("PROTO updates are not supported by pyafx", pos)
+        raise self.error(f"extended update type {t} is not supported by pyafx", pos)
 
     def _delete(self) -> Command | None:
         r = self.r

@@ -123,7 +123,8 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
         if cmds:
             scene.commands.append(CommandBlock(_ms(track, i), cmds))
     scene.warnings.extend(warnings)
-    _resolve_od_urls(scene, ods)
+    if dec.saw_od_url:
+        _resolve_od_urls(scene, ods)
     if iod is not None:
         scene.iod = bt_iod(iod, [(es, cfg)])
     return Mp4Scene(scene, infos, iod, ods)

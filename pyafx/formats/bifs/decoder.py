@@ -103,6 +103,7 @@ class BifsDecoder:
         self.depth = 0
         self.time_s = 0.0
         self.scene_routes: list[Route] = []
+        self.saw_od_url = False
         self.r: BitReader = BitReader(b"", name)
 
     # ----------------------------------------------------------------- AUs
@@ -207,7 +208,7 @@ class BifsDecoder:
                         out.append(Command("replace_field", target, f.name, None,
                                            self._canonical(target, f, self._field(target, f), p)))
                 return out
-            while not r.bit(f"{target.label()}: end flag"):
+            while not r.bit("end flag"):
                 p = r.pos
                 i = r.read(c.def_bits, "field index")
                 if i >= len(c.def_fields):
@@ -279,7 +280,7 @@ class BifsDecoder:
         return Command("replace_route", value=route, route_name=name)
 
     def _check_mf(self, node: Node, f, pos: int) -> None:
-        if not f.type.startswith("MF"):
+        if not f.multi:
             raise self.error(f"{node.label()}.{f.name} is single-valued: an indexed command needs "
                              "an MF field", pos)
 
@@ -333,7 +334,9 @@ class BifsDecoder:
         return out.decode("utf-8", "replace")
 
     # --------------------------------------------------------------- nodes
-    def _node(self, ndt: str, where: str) -> Node | None:
+    def _node(self, ndt: str, where) -> Node | None:
+        """One SFNode of data type ``ndt``; ``where`` (a string, or ``(parent node, field,
+        index)`` formatted only for an error) names its place."""
         r = self.r
         start = r.pos
         if r.bit("isReused"):
@@ -343,7 +346,7 @@ class BifsDecoder:
                 return None         # NULL is coded as a USE of the all-ones id
             node = self.ids.get(nid)
             if node is None:
-                raise self.error(f"{where}: USE of node id {nid - 1}, which no DEF has defined", start)
+                raise self.error(f"{_where(where)}: USE of node id {nid - 1}, which no DEF has defined", start)
             if node.type_name in ("Coordinate", "Coordinate2D") and self.qp is not None:
                 self._qp14_enter(True)
                 self._qp14_length(len(node.get("point")))
@@ -352,36 +355,36 @@ class BifsDecoder:
         version = 1
         while True:
             pos = r.pos
-            code = r.read(ndt_bits(ndt, version), f"{ndt} node code (BIFS v{version})")
+            code = r.read(ndt_bits(ndt, version), "node code")
             if code:
                 break
             version += 1
             if version > LAST_VERSION:
-                raise self.error(f"{where}: node code escapes past BIFS version {LAST_VERSION} "
+                raise self.error(f"{_where(where)}: node code escapes past BIFS version {LAST_VERSION} "
                                  f"for {ndt}", start)
         if version == 2 and code == 1:
-            raise self.error(f"{where}: PROTO instances are not supported by pyafx", pos)
+            raise self.error(f"{_where(where)}: PROTO instances are not supported by pyafx", pos)
         name = node_name(ndt, version, code)
         if name is None:
-            raise self.error(f"{where}: node code {code} is out of range for {ndt} in BIFS v{version} "
+            raise self.error(f"{_where(where)}: node code {code} is out of range for {ndt} in BIFS v{version} "
                              f"({ndt_size(ndt, version)} nodes)", pos)
         if name == "Script":
-            raise self.error(f"{where}: Script nodes are not supported by pyafx", pos)
+            raise self.error(f"{_where(where)}: Script nodes are not supported by pyafx", pos)
         if name == "IndexedFaceSet" and self.cfg.use_3d_mesh_coding:
-            raise self.error(f"{where}: 3D mesh coding (BIFSConfig use3DMeshCoding) is not supported", pos)
+            raise self.error(f"{_where(where)}: 3D mesh coding (BIFSConfig use3DMeshCoding) is not supported", pos)
         if name not in NODE_TYPES:
-            raise self.error(f"{where}: node {name} (BIFS v{version}) is not supported by pyafx", pos)
+            raise self.error(f"{_where(where)}: node {name} (BIFS v{version}) is not supported by pyafx", pos)
         nid = 0
         def_name = None
         if r.bit("isUpdatable"):
             if not self.cfg.node_id_bits:
-                raise self.error(f"{where}: a DEF node in a stream with nodeIDbits 0", r.pos - 1)
+                raise self.error(f"{_where(where)}: a DEF node in a stream with nodeIDbits 0", r.pos - 1)
             nid = 1 + r.read(self.cfg.node_id_bits, "node id")
             def_name = self._cstring("DEF name") if self.use_names else f"N{nid - 1}"
         if self.depth >= MAX_NESTING:
-            raise self.error(f"{where}: nodes nested deeper than {MAX_NESTING} levels", start)
+            raise self.error(f"{_where(where)}: nodes nested deeper than {MAX_NESTING} levels", start)
         node = Node(name, def_name=def_name)
-        label = f"{name} '{def_name}'" if def_name else name
+        label = name
         reset_qp14 = not self.coord_stored
         if name in ("Coordinate", "Coordinate2D"):
             self._qp14_enter(True)
@@ -390,15 +393,15 @@ class BifsDecoder:
             c = coding(name)
             if r.bit("MaskAccess"):
                 for f in c.def_fields:
-                    if r.bit(f"{label}: mask bit of {f.name}"):
+                    if r.bit("mask bit"):
                         self._set(node, f, self._field(node, f))
             else:
                 bits = c.def_bits
-                while not r.bit(f"{label}: end flag"):
+                while not r.bit("end flag"):
                     p = r.pos
                     i = r.read(bits, "field index")
                     if i >= len(c.def_fields):
-                        raise self.error(f"{label}: DEF field index {i} out of range "
+                        raise self.error(f"{_where(where)}/{label}: DEF field index {i} out of range "
                                          f"({len(c.def_fields)} fields)", p)
                     f = c.def_fields[i]
                     self._set(node, f, self._field(node, f))
@@ -419,6 +422,11 @@ class BifsDecoder:
         if fd is None or fd.is_event:
             self.warnings.append(f"{self.name}: {node.type_name}.{f.name} is not a pyafx field; dropped")
             return
+        ft = fd.type
+        if isinstance(value, np.ndarray) and ft.multi and value.dtype == ft.dtype and value.ndim == (
+                1 if ft.width == 1 else 2):
+            node.values[f.name] = value       # already canonical: skip coerce's copies
+            return
         try:
             node.set(f.name, value)
         except (TypeError, ValueError) as e:
@@ -435,7 +443,7 @@ class BifsDecoder:
     # -------------------------------------------------------------- fields
     def _field(self, node: Node, f):
         """One field value (SF or MF) as the canonical Python/numpy value."""
-        if f.type.startswith("SF"):
+        if not f.multi:
             return self._sf_value(node, f)
         r = self.r
         if self.cfg.use_predictive_mf and r.bit("predictive MF flag"):
@@ -446,7 +454,7 @@ class BifsDecoder:
             return self._mf_nodes(node, f, r.bit("isListDescription"))
         if r.bit("isListDescription"):
             items = []
-            while not r.bit(f"{node.label()}.{f.name}: list end flag"):
+            while not r.bit("list end flag"):
                 items.append(self._values(node, f, 1))
             self._qp14_length(len(items))
             if not items:
@@ -463,14 +471,13 @@ class BifsDecoder:
 
     def _sf_value(self, node: Node, f):
         if f.is_node:
-            return self._node(f.ndt, f"{node.label()}.{f.name}")
+            return self._node(f.ndt, (node, f.name, None))
         v = self._values(node, f, 1)
         return v[0]
 
     def _mf_nodes(self, node: Node, f, list_mode: bool) -> list:
         r = self.r
         out: list[Node] = []
-        where = f"{node.label()}.{f.name}"
         entry_qp = self.qp is not None
         qp_on = False
         qp_local = 0
@@ -481,11 +488,11 @@ class BifsDecoder:
             if self.qp is not None:
                 self._qp14_length(count)
         i = 0
-        while (not r.bit(f"{where}: list end flag")) if count is None else i < count:
-            child = self._node(f.ndt, f"{where}[{i}]")
+        while (not r.bit("list end flag")) if count is None else i < count:
+            child = self._node(f.ndt, (node, f.name, i))
             if child is None:
                 if count is not None:
-                    raise self.error(f"{where}[{i}]: NULL node in a node list")
+                    raise self.error(f"{_where((node, f.name, i))}: NULL node in a node list")
             else:
                 out.append(child)
                 if child.type_name == "QuantizationParameter":
@@ -582,8 +589,8 @@ class BifsDecoder:
         """``n`` values of field ``f``'s SF type: an array ``(n,)``/``(n, k)``, or a list
         for strings and URLs."""
         r = self.r
-        sf = "SF" + f.type[2:]
-        if sf in ("SFURL",):
+        sf = f.sf
+        if sf == "SFURL":
             return [self._url() for _ in range(n)]
         if sf == "SFString":
             return [self._string() for _ in range(n)]
@@ -638,6 +645,7 @@ class BifsDecoder:
     def _url(self) -> str:
         r = self.r
         if r.bit("URL isOD"):
+            self.saw_od_url = True
             return f"od:{r.read(10, 'OD id')}"
         return self._string()
 
@@ -701,6 +709,14 @@ class BifsDecoder:
         if abs(s) <= np.finfo(np.float32).eps:
             return [0.0, 0.0, 1.0, angle]
         return [float(_F32(c[1] / s)), float(_F32(c[2] / s)), float(_F32(c[3] / s)), angle]
+
+
+def _where(where) -> str:
+    """``Transform 'T'.children[2]`` from a ``(node, field, index)`` place (or a string)."""
+    if isinstance(where, str):
+        return where
+    node, field, index = where
+    return f"{node.label()}.{field}" + (f"[{index}]" if index is not None else "")
 
 
 def _text(b: bytes) -> str:

@@ -43,17 +43,35 @@ def bit_size(n: int) -> int:
     return int(n).bit_length()
 
 
+class FieldCoding:
+    """A template field row with what the decoder asks of it precomputed (the SF type,
+    node-ness, NDT), since it asks for every value it decodes."""
+
+    __slots__ = ("name", "kind", "type", "sf", "multi", "is_node", "ndt", "quant", "quant_bits", "anim",
+                 "bounds")
+
+    def __init__(self, f: gen.FieldTemplate):
+        self.name, self.kind, self.type = f.name, f.kind, f.type
+        self.sf = "SF" + f.type[2:]
+        self.multi = f.type.startswith("MF")
+        self.is_node, self.ndt = f.is_node, f.ndt
+        self.quant, self.quant_bits, self.anim, self.bounds = f.quant, f.quant_bits, f.anim, f.bounds
+
+    def __repr__(self) -> str:
+        return f"FieldCoding({self.kind} {self.type} {self.name})"
+
+
 @dataclass(frozen=True)
 class NodeCoding:
-    """A node's field lists per coding mode (template rows) and their index bits."""
+    """A node's field lists per coding mode and their index bits."""
 
     name: str
     version: int
-    fields: tuple[gen.FieldTemplate, ...]
-    def_fields: tuple[gen.FieldTemplate, ...]
-    in_fields: tuple[gen.FieldTemplate, ...]
-    out_fields: tuple[gen.FieldTemplate, ...]
-    dyn_fields: tuple[gen.FieldTemplate, ...]
+    fields: tuple[FieldCoding, ...]
+    def_fields: tuple[FieldCoding, ...]
+    in_fields: tuple[FieldCoding, ...]
+    out_fields: tuple[FieldCoding, ...]
+    dyn_fields: tuple[FieldCoding, ...]
 
     @property
     def def_bits(self) -> int:
@@ -71,7 +89,7 @@ class NodeCoding:
     def dyn_bits(self) -> int:
         return bit_size(len(self.dyn_fields) - 1) if self.dyn_fields else 0
 
-    def child_field(self) -> gen.FieldTemplate | None:
+    def child_field(self) -> FieldCoding | None:
         """The field a NodeInsertion command inserts into (``children``)."""
         for f in self.fields:
             if f.name == "children" and f.is_node:
@@ -83,10 +101,14 @@ class NodeCoding:
 def coding(name: str) -> NodeCoding:
     """The coding tables of MPEG-4 node ``name`` (``KeyError`` if it is not one)."""
     t = gen.NODES[name]
-    return NodeCoding(name, t.version, t.fields, t.fields_in_mode("def"), t.fields_in_mode("in"),
-                      t.fields_in_mode("out"), t.fields_in_mode("dyn"))
+    rows = {f.name: FieldCoding(f) for f in t.fields}
+
+    def mode(m):
+        return tuple(rows[f.name] for f in t.fields_in_mode(m))
+    return NodeCoding(name, t.version, tuple(rows.values()), mode("def"), mode("in"), mode("out"), mode("dyn"))
 
 
+@lru_cache(maxsize=None)
 def ndt_bits(ndt: str, version: int) -> int:
     """Bits of a node code in ``ndt``'s table of BIFS ``version``.
 
@@ -102,6 +124,7 @@ def ndt_bits(ndt: str, version: int) -> int:
     return gen.ndt_bits(ndt, version)
 
 
+@lru_cache(maxsize=None)
 def node_name(ndt: str, version: int, code: int) -> str | None:
     """The node that ``code`` names in ``ndt``'s table of ``version`` (None: unused code)."""
     return gen.node_from_code(ndt, version, code)

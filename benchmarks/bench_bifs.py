@@ -106,6 +106,15 @@ def _ndt_names(ndt, version):
     return NDT_NODES.get((ndt, version), ())
 
 
+def node_heavy_bt(path: Path, n: int = 5000, seed: int = 0) -> None:
+    """Many small nodes instead of big arrays: ``n`` Transform/Shape/Appearance/Material/Box."""
+    rng = np.random.default_rng(seed)
+    parts = [f"Transform {{ translation {x:.4f} {y:.4f} {z:.4f} children [ Shape {{ appearance Appearance {{ "
+             f"material Material {{ diffuseColor {c:.3f} 0.5 0.5 }} }} geometry Box {{ size 1 2 3 }} }} ] }}"
+             for x, y, z, c in rng.random((n, 4))]
+    path.write_text("Group { children [\n" + "\n".join(parts) + "\n] }\n")
+
+
 def main() -> None:
     import pyafx
     from pyafx.formats import bifs
@@ -151,6 +160,19 @@ def main() -> None:
         print(f"ratio baseline/ours: {t_base / t_ours:6.2f}x faster  (target > 1)")
         same = scene == pyafx.load(bt)
         print(f"decoded scene equals the BT source: {same}")
+        if exe:
+            nh = d / "nodes.bt"
+            node_heavy_bt(nh)
+            subprocess.run([exe, "-mp4", "nodes.bt"], cwd=d, capture_output=True, check=True)
+            nmp4 = d / "nodes.mp4"
+            t_nodes = best_of(lambda: bifs.load(nmp4), repeat=3)
+            shutil.copy(nmp4, dec / "nodes.mp4")
+            t_gpac = best_of(lambda: subprocess.run([exe, "-bt", "nodes.mp4"], cwd=dec, capture_output=True,
+                                                    check=True), repeat=3, warm_up=False)
+            kb = nmp4.stat().st_size / 1e3
+            print(f"node-heavy scene (25k small nodes, {kb:.0f} kB of BIFS): pyafx {t_nodes * 1e3:.0f} ms "
+                  f"= {kb / 1e3 / t_nodes:.2f} MB/s, MP4Box -bt {t_gpac * 1e3:.0f} ms "
+                  f"(ratio MP4Box/ours {t_gpac / t_nodes:.2f})")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ import struct
 import numpy as np
 
 from ...errors import FormatError
-from ...scene.fields import FIELD_TYPES, coerce
+from ...scene.fields import coerce
 from ...scene.node import NODE_TYPES, Node
 from ...scene.scene import Command, Route
 from .bits import BitReader
@@ -108,7 +108,11 @@ class BifsDecoder:
 
     # ----------------------------------------------------------------- AUs
     def decode(self, data: bytes, time_s: float, au_name: str) -> list[Command]:
-        """The commands of one access unit (a SceneReplace is ``'replace_scene'``)."""
+        """The commands of one access unit (a SceneReplace is ``'replace_scene'``).
+
+        ``time_s`` is the AU's composition time (kept in :attr:`time_s`: coded SFTime
+        values stay as authored, see docs/decisions.md); ``au_name`` names the AU in errors.
+        """
         self.r = r = BitReader(data, au_name)
         self.time_s = time_s
         self.qp = self.global_qp
@@ -732,4 +736,4 @@ def _concat(items: list):
     return np.concatenate(items)
 
 
-__all__ = ["BifsDecoder", "dequantize", "MAX_NESTING", "FIELD_TYPES"]
+__all__ = ["BifsDecoder", "dequantize", "MAX_NESTING"]

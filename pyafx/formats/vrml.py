@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
-from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok
+from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
@@ -153,6 +153,10 @@ class Parser:
         self._warned: set[str] = set()
         self._deferred: list = []   # command buffers to read at the end (forward DEF names)
         self._loose: CommandBlock | None = None   # top-level commands outside AT blocks
+        self._script_field = False   # reading a Script's own field value
+        self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
+        self._forward: dict[str, Node] = {}      # USEd before their DEF (BT): filled in there
+        self._filled: set[int] = set()           # ids of such nodes, once their DEF is read
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
 
     # ================================================================ entry
@@ -166,6 +170,9 @@ class Parser:
                     break
                 self._statement(scope, self.scene.roots, top=True)
             self._deferred_buffers(scope)
+        for name, node in self._forward.items():
+            raise ParseError(f"USE of {name!r}, which no DEF defines (a later 'DEF {name}' was not "
+                             f"a node of this scene)", node.location or Location(self.filename, 1, 1))
         self._global_defs = scope.defs
         return self.scene
 
@@ -779,8 +786,12 @@ class Parser:
             if k != IDENT:
                 raise lex.error("USE needs a name", s)
             if name in scope.open_defs:
+                if self._script_field and name in self._open_nodes:
+                    return self._open_nodes[name]
                 raise lex.error(f"USE {name} inside the definition of {name} (a node cannot contain itself)", s)
             node = scope.defs.get(name)
+            if node is None and self.dialect.commands and scope.is_env is None and not self.depth_offset:
+                node = self._forward_use(scope, name, s)
             if node is None:
                 raise lex.error(f"USE of {name!r}, which no DEF before it defines", s)
             return node
@@ -808,6 +819,8 @@ class Parser:
                 node = self._instantiate(proto, scope, def_name, depth, start)
             else:
                 node = self._node_body(tok, def_name, scope, depth, start)
+                if def_name and node.def_name == def_name and self._was_forward(node):
+                    self._refuse_cycle(node, start)
         finally:
             if def_name:
                 scope.open_defs.discard(def_name)
@@ -827,8 +840,16 @@ class Parser:
                             f"EXTERNPROTO", start)
         if decl.ignored:
             self._warn(type_name, f"{type_name} nodes are accepted and ignored")
-        node = Node(type_name, def_name)
+        node = self._forward.pop(def_name, None) if def_name else None
+        if node is not None:
+            self._filled.add(id(node))
+        if node is not None and node.decl is not decl:
+            raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
+                            f"{node.type_name}", start)
+        node = node or Node(type_name, def_name)
         node.location = lex.location(start)
+        if def_name:
+            self._open_nodes[def_name] = node   # a Script inside may hold it in a field
         lex.expect("{", f"after {type_name}")
         while True:
             kind, tok, s = lex.next()
@@ -893,7 +914,13 @@ class Parser:
                 lex.next()
                 lex.next()
         else:
-            node.set(fname, self._field_value(fd, scope, depth, fs, node), lex.location(fs))
+            # a Script may hold its own ancestors in its fields (it is not their child)
+            self._script_field = True
+            try:
+                value = self._field_value(fd, scope, depth, fs, node)
+            finally:
+                self._script_field = False
+            node.set(fname, value, lex.location(fs))
         return decl
 
     def _skip_is(self, scope: _Scope, node: Node, fname: str) -> None:
@@ -983,6 +1010,27 @@ class Parser:
             return out
         lex.next()
         return out
+
+    def _forward_use(self, scope: _Scope, name: str, pos: int) -> Node | None:
+        """GPAC's BT lets USE come before its DEF ("non-linear" files): the node is made
+        now, of the type the later ``DEF name Type`` gives, and filled in when that is read."""
+        m = re.compile(rf"\bDEF\s+{re.escape(name)}\s+([A-Za-z_]\w*)").search(self.lex.text, pos)
+        if m is None or m.group(1) not in NODE_TYPES or m.group(1) in scope.protos:
+            return None
+        node = Node(m.group(1), name)
+        node.location = self.lex.location(pos)
+        self._forward[name] = node
+        scope.defs[name] = node
+        return node
+
+    def _was_forward(self, node: Node) -> bool:
+        return id(node) in self._filled
+
+    def _refuse_cycle(self, node: Node, pos: int) -> None:
+        """A node USEd before its DEF must not end up inside itself."""
+        if any(n is node for n in walk([c for _, _, c in node.children_nodes()])):
+            raise self.lex.error(f"DEF {node.def_name}: with the USE {node.def_name} before it, this node "
+                                 f"would contain itself", pos)
 
     def _skip_block(self, start: int) -> None:
         """Move past the ``}`` that closes the block opened at ``start``."""

@@ -284,3 +284,30 @@ def test_bt_slash_comments():
     assert s.roots[0].children[0].type_name == "Shape" and s.roots[1].info == ["http://x//y"]
     with pytest.raises(ParseError):
         pyafx.loads("#VRML V2.0 utf8\n// not a comment in VRML97\nGroup { }")
+
+
+def test_a_script_may_hold_its_ancestor():
+    # GPAC's counter-auto.bt: field SFNode root USE ROOT inside ROOT (a Script is not a child
+    # of what its fields hold); any other node containing itself is still refused.
+    src = "DEF R Group { children [ DEF S Script { field SFNode r USE R url [\"javascript:\"] } ] }"
+    for fmt in ("bt", "vrml", "x3d"):
+        s = pyafx.loads(src if fmt == "bt" else pyafx.dumps(pyafx.loads(src, "bt"), fmt), fmt)
+        assert s.roots[0].children[0].r is s.roots[0]
+        assert not pyafx.check(s).errors
+    with pytest.raises(ParseError, match="USE R inside the definition of R"):
+        pyafx.loads("DEF R Group { children [ Transform { children USE R } ] }", "bt")
+
+
+def test_bt_use_before_def():
+    # GPAC's bifs-misc-non-linear-parsing-use.bt: a USE may come before its DEF in BT
+    s = pyafx.loads("Group { children [ USE S ] }\nDEF S Shape { geometry Box { } }", "bt")
+    assert s.roots[0].children[0] is s.roots[1] and s.roots[1].geometry.type_name == "Box"
+    _round_trips(s)
+    with pytest.raises(ParseError, match=r"<string>:1:24: USE of 'S', which no DEF defines"):
+        pyafx.loads('Group { children [ USE S ] } WorldInfo { info ["DEF S Shape"] }', "bt")
+    with pytest.raises(ParseError, match="earlier USE S took it for a Shape"):
+        pyafx.loads("Group { children [ USE S ] } # DEF S Shape\nDEF S Transform { }", "bt")
+    with pytest.raises(ParseError, match="which no DEF before it defines"):
+        pyafx.loads("#VRML V2.0 utf8\nGroup { children [ USE S ] }\nDEF S Shape { }")
+    with pytest.raises(ParseError, match="1:46: DEF B: with the USE B before it, this node would contain itself"):
+        pyafx.loads("DEF A Transform { children [ USE B ] } DEF B Transform { children [ USE A ] }", "bt")

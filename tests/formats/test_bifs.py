@@ -23,14 +23,12 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "bifs"
 GPAC_FILES = ["dibr_point", "dibr_simple", "ifs", "morph", "morph_anim", "mt2", "multitex"]
 CORPUS = sorted(p.stem for p in DATA.glob("*.mp4"))
 QUANTISED = [n for n in CORPUS if n.startswith(("qp_", "qp2d_"))]
-#: routes.bt names a ROUTE (``DEF R1 ROUTE``), which pyafx's BT reader does not read yet:
-#: its decode is checked against the source by hand in test_route_commands.
-#: od_url.bt has an OD stream (``UPDATE OD``), which the BT reader does not read either.
+#: od_url.bt: od:N URLs are resolved, so differ from the source (test_od_urls_...).
 #: efficient_floats.bt: useEfficientCoding floats are lossy by design (test_efficient_floats).
 #: qplocal_8.bt: an isLocal QP (test_local_qp_applies_to_the_next_node_only).
-#: extended.bt: MULTIPLEREPLACE & co., which the BT reader does not read (test_extended_updates).
+#: extended.bt: MULTIPLEREPLACE's order is not kept by the coding (test_extended_updates).
 PLAIN = [n for n in CORPUS if n not in QUANTISED
-         and n not in ("routes", "od_url", "efficient_floats", "qplocal_8", "extended")]
+         and n not in ("od_url", "efficient_floats", "qplocal_8", "extended")]
 
 
 def source_of(name: str) -> Path:
@@ -183,34 +181,35 @@ def test_od_urls_resolve_through_the_od_stream():
     assert tex.url == ["tex.png"]
     kinds = [st["kind"] for st in s.container["streams"]]
     assert kinds == ["BIFS scene", "object descriptors"] and s.container["object_descriptors"] == [10]
-    # Times in commands are kept as authored (MP4Box -bt writes them the same way).
-    (rep,), (ins,) = [b.commands for b in s.commands]
-    assert (rep.field, rep.value) == ("startTime", 5.0)
-    assert (ins.value.startTime, ins.value.stopTime) == (4.0, 6.0)
+    # The rest is the BT source's scene: the UPDATE OD block at 0 (from the OD stream) and
+    # the timed commands, times kept as authored (MP4Box -bt writes them the same way).
+    src = pyafx.load(source_of("od_url"))
+    (src_tex,) = [n for n in walk(src.roots) if n.type_name == "ImageTexture"]
+    assert src_tex.url == ["od:10"]
+    src_tex.url = ["tex.png"]
+    assert s == src
     assert "REPLACE N0.startTime BY 5" in (DATA / "od_url.gpac.bt").read_text()
 
 
 def test_extended_updates():
-    """src/extended.bt: MULTIPLEREPLACE, MULTIPLEINDREPLACE, XDELETE become the plain
-    commands they amount to; GLOBALQP quantises the commands after it."""
+    """src/extended.bt: MULTIPLEREPLACE, MULTIPLEINDREPLACE, XDELETE, GLOBALQP decode to
+    the BT reader's commands; the QP quantises the command after it."""
     s = pyafx.load(DATA / "extended.mp4")
-    t = s.roots[0].children[0]
-    coord = s.roots[0].children[1].geometry.coord
-    got = [(b.time_ms, c.kind, c.target, c.field, c.index, None if c.value is None else c.value.tolist())
-           for b in s.commands for c in b.commands]
-    assert got[:5] == [
-        (500, "replace_field", t, "scale", None, [2, 2, 2]),
-        (500, "replace_field", t, "translation", None, [1, 2, 3]),
-        (1000, "replace_indexed", coord, "point", 0, [1, 1, 1]),
-        (1000, "replace_indexed", coord, "point", 2, [3, 3, 3]),
-        (1500, "delete", t.children[0], None, None, None)]
-    (last,) = s.commands[-1].commands
+    src = pyafx.load(source_of("extended"))
+    # MULTIPLEREPLACE is coded field by field in the node's DEF order, not the text's:
+    # compare its block as a set, the rest exactly.
+    key = lambda c: c.field
+    for a, b in zip(s.commands, src.commands):
+        a.commands.sort(key=key), b.commands.sort(key=key)
+    last = s.commands[-1].commands[0]
+    src.commands[-1].commands[0].value = last.value       # compared with MP4Box below
+    assert s == src
+    assert [c.kind for b in s.commands for c in b.commands][4:6] == ["delete_ex", "global_qp"]
     # 6-bit position3D over [-10, 10]: the grid point nearest 1.3 2.7 3.1, as MP4Box decodes it.
     text = (DATA / "extended.gpac.bt").read_text()
     gpac = [float(v) for v in text.split("REPLACE N0.translation BY")[1].split()[:3]]
     np.testing.assert_allclose(last.value, gpac, rtol=2e-9)
     assert np.max(np.abs(last.value - [1.3, 2.7, 3.1])) <= 20 / 63
-    assert any("global QuantizationParameter" in w for w in s.warnings)
 
 
 def test_def_names_with_and_without_use_names():

@@ -22,11 +22,11 @@ from pathlib import Path
 
 from ...errors import FormatError
 from ...io import read_bytes
-from ...scene.scene import CommandBlock, Scene
+from ...scene.scene import Command, CommandBlock, Scene
 from ..mp4 import Movie, Track, loads_movie
 from .decoder import BifsDecoder
-from .descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_iod, parse_es_descriptor,
-                          parse_iod, parse_od_commands)
+from .descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_iod, bt_od,
+                          parse_es_descriptor, parse_iod, parse_od_commands)
 from .tables import coding
 
 SCENE_STREAM, OD_STREAM = 3, 1
@@ -101,12 +101,20 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
                         f"{track.track_id} is decoded)")
 
     ods: dict[int, ObjectDescriptor] = {}
+    od_blocks: dict[float, list[Command]] = {}
     for t, _ in od_tracks:
         for i, s in enumerate(t.samples):
             for cmd in parse_od_commands(s.data, f"{name}: track {t.track_id} AU {i}"):
                 if cmd.kind == "update":
                     for od in cmd.descriptors:
                         ods[od.od_id] = od
+                    value = [bt_od(od) for od in cmd.descriptors]
+                elif cmd.kind == "remove":
+                    value = [str(i) for i in cmd.ids]
+                else:
+                    warnings.append(f"{name}: track {t.track_id} AU {i}: OD command {cmd.kind} ignored")
+                    continue
+                od_blocks.setdefault(_ms(t, i), []).append(Command(f"od_{cmd.kind}", value=value))
 
     cfg = [i for i in infos if i.track_id == track.track_id][0].config
     dec = BifsDecoder(cfg, f"{name}: track {track.track_id}", warnings)
@@ -120,8 +128,13 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
         elif i == 0:
             raise FormatError(f"{name}: track {track.track_id} AU 0: the stream does not start with "
                               "a SceneReplace command")
+        # OD commands of the same instant come first: the scene may use what they declare.
+        cmds = od_blocks.pop(_ms(track, i), []) + cmds
         if cmds:
             scene.commands.append(CommandBlock(_ms(track, i), cmds))
+    for t_ms, cmds in od_blocks.items():
+        scene.commands.append(CommandBlock(t_ms, cmds))
+    scene.commands.sort(key=lambda b: b.time_ms)
     scene.warnings.extend(warnings)
     if dec.saw_od_url:
         _resolve_od_urls(scene, ods)

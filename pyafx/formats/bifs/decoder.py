@@ -186,8 +186,9 @@ class BifsDecoder:
         return Command("insert_route", value=route)
 
     def _extended(self, pos: int):
-        """Extended updates (14496-11 §8.6.17; BT ``MULTIPLEREPLACE``, ``MULTIPLEINDREPLACE``,
-        ``XDELETE``, ``GLOBALQP``), as the plain commands they amount to."""
+        """Extended updates (14496-11 §8.6.17): BT's ``MULTIPLEREPLACE`` and
+        ``MULTIPLEINDREPLACE`` become one command per value (as the BT reader makes them),
+        ``XDELETE`` is ``'delete_ex'``, ``GLOBALQP`` ``'global_qp'``."""
         r = self.r
         t = r.read(8, "extended update type")
         if t == 3:      # several indexed values of one MF field
@@ -227,11 +228,9 @@ class BifsDecoder:
                 raise self.error(f"a global quantizer must be a QuantizationParameter, not {qp.type_name}", pos)
             self.global_qp = self.qp = qp
             self.qp_stack = []
-            self.warnings.append(f"{r.name}: a global QuantizationParameter applies from here on; BT has "
-                                 "no such command, so later values are kept dequantised")
-            return []
+            return Command("global_qp", value=qp)
         if t == 6:      # XDELETE: the node everywhere it is used
-            return Command("delete", target=self._node_id("node deletion"))
+            return Command("delete_ex", target=self._node_id("node deletion"))
         if t in (0, 1, 2):
             raise self.error("PROTO updates are not supported by pyafx", pos)
         raise self.error(f"extended update type {t} is not supported by pyafx", pos)
@@ -314,11 +313,14 @@ class BifsDecoder:
 
     def _route(self) -> Route:
         r = self.r
+        name = None
         if r.bit("route isUpdatable"):
             rid = 1 + r.read(self.cfg.route_id_bits, "route id")
             name = self._cstring("route name") if self.use_names else f"R{rid - 1}"
             self.route_names[rid] = name
-        return self._route_ends()
+        route = self._route_ends()
+        route.name = name
+        return route
 
     def _route_ends(self) -> Route:
         src = self._node_id("ROUTE source")

@@ -245,6 +245,26 @@ def parse_od_commands(data: bytes, name: str = "OD access unit") -> list[OdComma
     return out
 
 
+def bt_od(od: ObjectDescriptor) -> Descriptor:
+    """An ObjectDescriptor as BT spells it in ``UPDATE OD [...]``.
+
+    >>> bt_od(ObjectDescriptor(10, url="tex.png")).items
+    [('objectDescriptorID', '10'), ('URLstring', '"tex.png"')]
+    """
+    items: list[tuple[str, object]] = [("objectDescriptorID", str(od.od_id))]
+    if od.url is not None:
+        items.append(("URLstring", '"' + od.url.replace('"', '\\"') + '"'))
+    esds = []
+    for es in od.streams:
+        e: list[tuple[str, object]] = [("ES_ID", str(es.es_id or es.ref_index or 0))]
+        if es.url:
+            e.append(("URL", '"' + es.url + '"'))
+        esds.append(Descriptor("ES_Descriptor", e))
+    if esds:
+        items.append(("esDescr", esds))
+    return Descriptor("ObjectDescriptor", items)
+
+
 def bt_iod(iod: ObjectDescriptor, streams: list[tuple[EsDescriptor, BifsConfig | None]]) -> Descriptor:
     """The IOD as the BT text spells it (for writing the decoded scene back as BT)."""
     items: list[tuple[str, object]] = [("objectDescriptorID", str(iod.od_id))]

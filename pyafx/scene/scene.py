@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from ..errors import Location
-from .fields import values_equal
+from .fields import coerce, values_equal
 from .node import Node, nodes_equal, walk
 
 
@@ -203,9 +203,10 @@ def _command_values_equal(a: Command, b: Command) -> bool:
         return len(va) == len(vb) and all(nodes_equal(x, y) for x, y in zip(va, vb))
     if a.target is not None and a.field and a.field in a.target.decl.fields:
         fd = a.target.decl.fields[a.field]
-        ft = fd.type.sf if a.kind == "replace_indexed" else fd.type
+        ft = fd.type.sf if a.kind in ("replace_indexed", "insert") else fd.type
         try:
-            return values_equal(ft, va, vb)
+            # Canonical forms first: a reader may keep [0.65] where another has float32 0.65.
+            return values_equal(ft, coerce(ft, va), coerce(ft, vb))
         except Exception:
             return False
     return va == vb

@@ -104,6 +104,7 @@ class BifsDecoder:
         self.time_s = 0.0
         self.scene_routes: list[Route] = []
         self.saw_od_url = False
+        self.buffers: list = []     # (node, field, bytes, bit offset) of command buffers to decode
         self.r: BitReader = BitReader(b"", name)
 
     # ----------------------------------------------------------------- AUs
@@ -117,6 +118,24 @@ class BifsDecoder:
         self.time_s = time_s
         self.qp = self.global_qp
         self.qp_stack = []
+        self.buffers = []
+        out = self._command_frame()
+        # Command buffers (Conditional.buffer) may name nodes DEFined later in the AU:
+        # decode them once the AU is read, as GPAC does.
+        while self.buffers:
+            node, name, data, pos = self.buffers.pop(0)
+            outer = self.r
+            self.r = BitReader(data, f"{au_name}: {node.label()}.{name} (command buffer at bit {pos})")
+            try:
+                cmds = self._command_frame() if data else []
+            finally:
+                self.r = outer
+            node.values[name] = cmds
+        return out
+
+    def _command_frame(self) -> list[Command]:
+        """Commands, each followed by a continue bit (an AU, or a command buffer)."""
+        r = self.r
         out: list[Command] = []
         while True:
             kind = r.read(2, "command code")
@@ -609,7 +628,22 @@ class BifsDecoder:
             return np.array([r.float64() for _ in range(n)], np.float64)
         if sf == "SFImage":
             return [self._image() for _ in range(n)]
-        if sf in ("SFCommandBuffer", "SFScript", "SFAttrRef"):
+        if sf == "SFCommandBuffer":
+            if n != 1:
+                raise self.error(f"{node.type_name}.{f.name}: an MF command buffer")
+            pos = r.pos
+            size = r.read(r.read(5, "buffer length bits"), "buffer length")
+            data = r.raw_bytes(size, "command buffer")
+            if self.depth == 0:     # the value of a command (REPLACE C.buffer BY ...): now
+                outer = self.r
+                self.r = BitReader(data, f"{outer.name}: command buffer at bit {pos}")
+                try:
+                    return [self._command_frame() if data else []]
+                finally:
+                    self.r = outer
+            self.buffers.append((node, f.name, data, pos))
+            return [_UNSET]
+        if sf in ("SFScript", "SFAttrRef"):
             raise self.error(f"{node.type_name}.{f.name}: {sf} fields are not supported by pyafx")
         q = self._quant(f, sf)
         if sf == "SFInt32":

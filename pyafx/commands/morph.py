@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import click
 
-from .options import allow_outside_option, load_scene, time_option
+from .options import (allow_outside_option, check_output, load_scene, parents_option, reported_warnings,
+                      time_option)
 
 
 def _parse_weights(text: str) -> list[float]:
@@ -13,6 +14,44 @@ def _parse_weights(text: str) -> list[float]:
     except ValueError:
         raise click.BadParameter(f"{text!r} is not a comma-separated list of numbers",
                                  param_hint="--weights") from None
+
+
+def _world_matrix(scene, node):
+    """The world matrix of ``node``'s first appearance under the scene's grouping nodes."""
+    import numpy as np
+
+    from ..scene.traverse import walk_transformed
+
+    for n, m, _ in walk_transformed(scene.roots):
+        if n is node:
+            return m
+    return np.eye(4)
+
+
+def _placed(shape, matrix):
+    """``shape`` with ``matrix`` applied: points and normals baked in when its geometry
+    has coordinates, else the shape wrapped in an equivalent Transform."""
+    import numpy as np
+
+    from ..geometry import apply, apply_to_normals, decompose_matrix
+    from ..scene.node import Node
+
+    if np.allclose(matrix, np.eye(4)):
+        return shape
+    geo = shape.get("geometry")
+    coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
+    if coord is None or coord.decl.name != "Coordinate":
+        t, r, s = decompose_matrix(matrix)
+        return Node("Transform", translation=t, rotation=r, scale=s, children=[shape])
+    geo = Node(geo.decl.name, **geo.values)         # the evaluated nodes stay untouched
+    shape = Node("Shape", shape.def_name, **{**shape.values, "geometry": geo})
+    geo.set("coord", Node("Coordinate", point=apply(matrix, coord.get("point"))))
+    normal = geo.get("normal") if "normal" in geo.decl.fields else None
+    if normal is not None and len(normal.get("vector")):
+        geo.set("normal", Node("Normal", vector=apply_to_normals(matrix, normal.get("vector"))))
+    if np.linalg.det(matrix[:3, :3]) < 0 and "ccw" in geo.decl.fields:
+        geo.set("ccw", not geo.get("ccw"))          # a mirror turns the winding around
+    return shape
 
 
 def register(main: click.Group) -> None:
@@ -25,10 +64,17 @@ def register(main: click.Group) -> None:
     @click.option("--animation", help="Which glTF animation plays with --time (default: the first).")
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="Output file (.wrl .bt .x3dv .gltf .glb).")
+    @click.option("--local", is_flag=True,
+                  help="Write the shape in its own coordinates (default: with the transforms of the "
+                       "groups above it applied, where it appears in the scene).")
     @allow_outside_option
+    @parents_option
     def morph(file: str, def_name: str, weights: str | None, time_s: float | None,
-              animation: str | None, output: str, allow_outside: bool) -> None:
-        """Evaluate MorphShape DEF of FILE (M = B + Σ (Tᵢ − B)·wᵢ) and write the static Shape."""
+              animation: str | None, output: str, local: bool, allow_outside: bool, parents: bool) -> None:
+        """Evaluate MorphShape DEF of FILE (M = B + Σ (Tᵢ − B)·wᵢ) and write the static Shape.
+
+        The shape is written where it appears in the scene (its parents' transforms
+        applied to its points and normals); --local writes it in its own coordinates."""
         from .. import dump
         from ..errors import PyafxError
         from ..formats import format_from_path
@@ -39,7 +85,8 @@ def register(main: click.Group) -> None:
         if weights is not None and time_s is not None:
             raise click.UsageError("give --weights or --time, not both")
         fmt = format_from_path(output)
-        scene = load_scene(file, allow_outside)
+        check_output(output, parents)
+        scene = loaded = load_scene(file, allow_outside)
         if time_s is not None or animation is not None:
             scene = scene_at(scene, time_s or 0.0, animation=animation)
         try:
@@ -50,6 +97,9 @@ def register(main: click.Group) -> None:
             raise PyafxError(f"{file}: {def_name} is a {node.decl.name}, not a MorphShape")
         shape = evaluate(node, None if weights is None else _parse_weights(weights))
         shape.def_name = def_name
+        if not local:
+            shape = _placed(shape, _world_matrix(scene, node))
         out = Scene(roots=[shape], format=fmt if fmt in ("bt", "vrml", "x3d") else "vrml")
-        dump(out, output)
+        with reported_warnings(also=lambda: loaded.warnings):
+            dump(out, output)
         click.echo(f"wrote {output}")

@@ -8,21 +8,13 @@ what it lacks: node data types (``Group`` is also an ``SFTopNode``) and fields.
 
 Template types that VRML text spells with another type are mapped: ``MFURL`` →
 ``MFString``, ``SFURL`` → ``SFString``, ``MFScript`` → ``MFString``;
-<<<<<<< HEAD
 ``SFCommandBuffer`` (Conditional's buffer) and ``MFAttrRef`` (Storage.storageList,
 ``[TR.translation ...]`` held as strings) are their own field types.
-=======
-``SFCommandBuffer`` (Conditional's buffer) is its own field type. ``MFAttrRef``
-(Storage.storageList) has no text syntax in pyafx and is left out.
->>>>>>> main
 """
 
 from __future__ import annotations
 
-<<<<<<< HEAD
 import dataclasses
-=======
->>>>>>> main
 import re
 
 import numpy as np
@@ -32,11 +24,7 @@ from ..node import NODE_TYPES, FieldDecl, NodeDecl, Range, parse_default
 from . import mpeg4_generated as gen
 
 #: Template types with no text representation in pyafx (their fields are left out).
-<<<<<<< HEAD
 UNSUPPORTED_TYPES: frozenset[str] = frozenset()
-=======
-UNSUPPORTED_TYPES = frozenset({"MFAttrRef"})
->>>>>>> main
 
 _INT_INF = {"+I": str(2**31 - 1), "I": str(2**31 - 1), "-I": str(-2**31)}
 _FLOAT_INF = {"+I": "inf", "I": "inf", "-I": "-inf"}
@@ -65,7 +53,6 @@ def field_decl(f: gen.FieldTemplate) -> FieldDecl:
     >>> fd.access, fd.type.name, fd.default, str(fd.range)
     ('exposedField', 'SFFloat', 0.0, '[0, 6.28319]')
     """
-<<<<<<< HEAD
     if f.type in ("SFCommandBuffer", "MFAttrRef"):
         ft, ndt = field_type(f.type)
     else:
@@ -75,14 +62,6 @@ def field_decl(f: gen.FieldTemplate) -> FieldDecl:
 
 
 _URL_TYPES = ("MFURL", "SFURL")
-=======
-    if f.type == "SFCommandBuffer":
-        ft, ndt = field_type("SFCommandBuffer")
-    else:
-        ft, ndt = field_type(f.type if f.is_node else f.vrml_type)
-    default = None if f.default is None else parse_default(ft, _default_text(ft, f.default))
-    return FieldDecl(f.kind, ft, f.name, default, ndt, _range(f.bounds))
->>>>>>> main
 
 
 def _declare_all() -> None:
@@ -97,11 +76,8 @@ def _declare_all() -> None:
         for f in rows:
             if f.name not in decl.fields:
                 decl.fields[f.name] = field_decl(f)
-<<<<<<< HEAD
             elif f.type in _URL_TYPES:
                 decl.fields[f.name] = dataclasses.replace(decl.fields[f.name], url=True)
-=======
->>>>>>> main
 
 
 _declare_all()

@@ -438,5 +438,6 @@ def node_data_type_ok(fd: FieldDecl, child: Node) -> bool:
     return fd.ndt is None or fd.ndt in child.decl.ndts
 
 
-__all__ = ["Node", "field_location", "NodeDecl", "FieldDecl", "ProtoInstance", "Range", "EnumCodec", "NODE_TYPES", "ENUMS",
+__all__ = ["Node", "field_location", "NodeDecl", "FieldDecl", "ProtoInstance", "Range", "EnumCodec",
+           "NODE_TYPES", "ENUMS",
            "declare", "nodes_equal", "walk", "node_data_type_ok", "FIELD_TYPES"]

@@ -28,7 +28,10 @@ def register(main: click.Group) -> None:
         from rich.table import Table
 
         con = Console()
-        con.print(f"[bold]{file}[/bold]  format [cyan]{summary['format']}[/cyan], "
+        fmt = summary["format"]
+        if summary.get("container"):   # a binary container holding a scene (MP4: BIFS, BT's binary form)
+            fmt = f"{summary['container']['format']} (BIFS)"
+        con.print(f"[bold]{file}[/bold]  format [cyan]{fmt}[/cyan], "
                   f"{summary['total_nodes']} nodes, {summary['routes']} routes, "
                   f"{summary['commands']} timed commands")
         if summary["bounds"]:
@@ -46,5 +49,26 @@ def register(main: click.Group) -> None:
                 params = ", ".join(f"{k}={v}" for k, v in a.items() if k not in ("type", "def"))
                 t.add_row(a["type"], a["def"] or "", params)
             con.print(t)
+        if summary.get("container"):
+            _print_container(con, summary["container"])
         for w in summary["warnings"]:
             con.print(f"[yellow]warning[/yellow]: {w}")
+
+
+def _print_container(con, c: dict) -> None:
+    """Streams of an MP4 file: kind, access units and their times, BIFS configuration."""
+    from rich.table import Table
+
+    if c.get("profiles"):
+        con.print("profiles  " + ", ".join(f"{k} 0x{v:02X}" for k, v in c["profiles"].items()))
+    t = Table("track", "kind", "AUs", "times (ms)", "bytes", "config", title=f"{c['format']} streams",
+              title_justify="left")
+    for s in c["streams"]:
+        times = s["au_times_ms"]
+        shown = ", ".join(f"{x:g}" for x in times[:8]) + (f", ... ({len(times)})" if len(times) > 8 else "")
+        b = s.get("bifs")
+        cfg = (f"BIFS v{b['version']}, nodeIDbits {b['nodeIDbits']}, routeIDbits {b['routeIDbits']}"
+               if b else "")
+        t.add_row(str(s["track"]), f"{s['kind']} ({s['handler']})", str(s["access_units"]), shown,
+                  str(s["bytes"]), cfg)
+    con.print(t)

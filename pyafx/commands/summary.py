@@ -176,4 +176,5 @@ def summarize(scene: Scene) -> dict:
                                dibr_points=dibr_sample_points(scene, warnings_)),
         "afx": afx,
         "warnings": warnings_,
+        "container": scene.container,
     }

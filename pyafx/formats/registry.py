@@ -14,6 +14,8 @@ Examples
 ('x3d', 'gltf_write')
 >>> [c.name for c in CODECS if c.reader is None]
 ['ply']
+>>> codec_for_path("scene.mp4").reader
+'bifs'
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ CODECS: tuple[Codec, ...] = (
     Codec("xmt", (".xmt",), "xmt", "xmt", text=True),
     Codec("x3d-xml", (".x3d",), "x3d_xml", "x3d_xml", text=True),
     Codec("ply", (".ply",), None, "ply"),
+    Codec("mp4", (".mp4",), "bifs", None),
 )
 
 _BY_NAME = {c.name: c for c in CODECS}

@@ -18,6 +18,8 @@ resolve)
 ``scene.dibr_rules._scan``, ``_split``      :func:`pyafx.reference.dibr_layout.scan_reference`,
                                             :func:`~pyafx.reference.dibr_layout.split_reference`
 ``formats._png._unfilter``                  :func:`pyafx.reference.png.unfilter_reference`
+``formats.bifs.bits`` (fixed-width runs)    :mod:`pyafx.reference.bits`
+``render.capture`` (views, layered depth)   :mod:`pyafx.reference.capture`
 ``morph._dense_kernel``, ``_sparse_kernel`` :func:`pyafx.reference.morph.dense_reference`,
                                             :func:`~pyafx.reference.morph.sparse_reference`
 ``dibr.samples._build`` (+ ``_cross``)      :class:`pyafx.dibr.camera.DepthCamera` (the readable

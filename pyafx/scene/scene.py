@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from ..errors import Location
-from .fields import bind_commands_equal, values_equal
+from .fields import bind_commands_equal, coerce, values_equal
 from .node import Node, nodes_equal, walk
 
 
@@ -116,6 +116,9 @@ class Scene:
         before the nodes, so instances read back the same).
     weight_tracks : list
         Keyframed MorphShape weights (:mod:`pyafx.scene.timeline` bindings), e.g. from glTF.
+    container : dict or None
+        What a binary container said beyond the scene (MP4: profiles, streams,
+        access-unit times), for ``pyafx info``.
     """
 
     roots: list[Node] = field(default_factory=list)
@@ -131,6 +134,7 @@ class Scene:
     warnings: list[str] = field(default_factory=list)
     weight_tracks: list = field(default_factory=list)
     protos: list[str] = field(default_factory=list)
+    container: dict | None = None
 
     @property
     def base_dir(self) -> Path:
@@ -203,9 +207,10 @@ def _command_values_equal(a: Command, b: Command) -> bool:
         return len(va) == len(vb) and all(nodes_equal(x, y) for x, y in zip(va, vb))
     if a.target is not None and a.field and a.field in a.target.decl.fields:
         fd = a.target.decl.fields[a.field]
-        ft = fd.type.sf if a.kind == "replace_indexed" else fd.type
+        ft = fd.type.sf if a.kind in ("replace_indexed", "insert") else fd.type
         try:
-            return values_equal(ft, va, vb)
+            # Canonical forms first: a reader may keep [0.65] where another has float32 0.65.
+            return values_equal(ft, coerce(ft, va), coerce(ft, vb))
         except Exception:
             return False
     return va == vb

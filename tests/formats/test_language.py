@@ -16,9 +16,9 @@ import pyafx
 from pyafx.errors import ParseError
 from pyafx.scene.node import nodes_equal
 
-from ..conftest import TESTDATA
+from ..conftest import CORPUS, TESTDATA
 
-GPAC = TESTDATA / "gpac-testsuite" / "bifs"
+GPAC = CORPUS / "bifs"
 H = "#VRML V2.0 utf8\n"
 
 

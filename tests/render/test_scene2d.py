@@ -14,9 +14,9 @@ import pyafx
 from pyafx.scene.node import Node
 from pyafx.shapes.nodes2d import BEZIER_SEGMENTS, affine_2d, curve_points
 
-GPAC = Path(__file__).resolve().parents[2] / ".." / "shared" / "testdata" / "gpac-testsuite" / "bifs"
-if not GPAC.is_dir():
-    GPAC = Path("/work/shared/testdata/gpac-testsuite/bifs")
+from ..conftest import CORPUS
+
+GPAC = CORPUS / "bifs"
 
 
 def _iod(metric: bool, w: int, h: int) -> str:
@@ -154,7 +154,7 @@ def test_a_3d_scene_is_not_taken_for_2d():
     assert any("Transform2D" in m and "3D renderer" in m for m in s.warnings)
 
 
-@pytest.mark.skipif(not GPAC.is_dir(), reason="GPAC testsuite not present (../shared/testdata/gpac-testsuite)")
+@pytest.mark.skipif(not GPAC.is_dir(), reason=f"optional GPAC testsuite corpus not found at {CORPUS} (set PYAFX_CORPUS)")
 def test_gpac_material2d_scene():
     s = pyafx.load(GPAC / "bifs-2D-painting-material2D.bt")
     img = np.asarray(pyafx.render(s))
@@ -170,7 +170,7 @@ def test_gpac_material2d_scene():
     assert np.allclose(img[100, 480 + 60, :3], [1, 0.6, 1], atol=2e-3)
 
 
-@pytest.mark.skipif(not GPAC.is_dir(), reason="GPAC testsuite not present (../shared/testdata/gpac-testsuite)")
+@pytest.mark.skipif(not GPAC.is_dir(), reason=f"optional GPAC testsuite corpus not found at {CORPUS} (set PYAFX_CORPUS)")
 def test_gpac_shapes_all_draws_every_2d_geometry():
     s = pyafx.load(GPAC / "bifs-2D-shapes-all.bt")
     img = np.asarray(pyafx.render(s))

@@ -230,7 +230,7 @@ def report(rows: list[dict], folders: list[Path]) -> str:
     def pct(k):
         return f"{k} ({100 * k / n:.1f}%)" if n else "0"
 
-    lines = [f"# Corpus report: {', '.join(str(f) for f in folders)}", "",
+    lines = [f"# Corpus report: {', '.join(Path(f).resolve().name for f in folders)}", "",
              f"{n} scene files.", "",
              "| stage | files passing |", "|---|---|",
              f"| load | {pct(loaded)} |",
@@ -274,7 +274,11 @@ def report(rows: list[dict], folders: list[Path]) -> str:
             continue
         name = os.path.relpath(row["file"], common) if common else row["file"]
         lines.append(f"| {name} | {o} | {_cell(row['stages'][o][:300])} |")
-    return "\n".join(lines) + "\n"
+    text = "\n".join(lines) + "\n"
+    # files are named from their folder's parent, so the report does not carry this machine's paths
+    for f in folders:
+        text = text.replace(str(Path(f).resolve().parent) + "/", "")
+    return text
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type
+from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
 from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .mpeg4_export import restore
@@ -594,14 +594,7 @@ class Parser:
                 raise lex.error(f"expected an interface declaration (field, exposedField, ...), "
                                 f"found {self._describe(k, acc)}", s)
             access = ACCESS_ALIASES.get(acc, acc)
-            k, tname, s = lex.next()
-            try:
-                ft, ndt = field_type(tname)
-            except KeyError:
-                raise lex.error(f"unknown field type {tname!r}", s) from None
-            k, fname, s = lex.next()
-            if k != IDENT:
-                raise lex.error(f"expected a field name, found {self._describe(k, fname)}", s)
+            ft, ndt, fname, s = self._typed_name()
             default = None
             if external and access in ("field", "exposedField") and not (
                     lex.at("]") or lex.peek()[1] in _ACCESS_WORDS):
@@ -898,8 +891,8 @@ class Parser:
             except (TypeError, ValueError) as e:
                 raise lex.error(f"{type_name}.{tok}: {e}", s) from None
 
-    def _declared_field(self, node: Node, decl, acc: str, scope: _Scope, depth: int, s: int):
-        """A Script's own interface row, ``eventIn SFBool set_x`` or ``field SFFloat f 0``."""
+    def _typed_name(self):
+        """``SFFloat name`` of an interface row → (field type, its NDT, the name, the name's offset)."""
         lex = self.lex
         k, tname, ts = lex.next()
         try:
@@ -909,6 +902,12 @@ class Parser:
         k, fname, fs = lex.next()
         if k != IDENT:
             raise lex.error(f"expected a field name, found {self._describe(k, fname)}", fs)
+        return ft, ndt, fname, fs
+
+    def _declared_field(self, node: Node, decl, acc: str, scope: _Scope, depth: int, s: int):
+        """A Script's own interface row, ``eventIn SFBool set_x`` or ``field SFFloat f 0``."""
+        lex = self.lex
+        ft, ndt, fname, fs = self._typed_name()
         if fname in decl.fields:
             raise lex.error(f"{decl.name} already has a field {fname!r}", fs)
         if not decl.dynamic:
@@ -916,7 +915,7 @@ class Parser:
             object.__setattr__(node, "decl", decl)
         access = ACCESS_ALIASES.get(acc, acc)
         fd = FieldDecl(access, ft, fname, None if access in ("eventIn", "eventOut") else
-                       coerce(ft, [] if ft.multi else _zero(ft)), ndt)
+                       zero_value(ft), ndt)
         decl.fields[fname] = fd
         if fd.is_event:
             if lex.at("IS"):
@@ -950,7 +949,7 @@ class Parser:
             if scope.is_env is None:
                 if scope.in_proto_decl:
                     # Declaration-time check parse: the value comes at instantiation.
-                    return fd.default if fd.default is not None else coerce(fd.type, [] if fd.type.multi else _zero(fd.type))
+                    return fd.default if fd.default is not None else zero_value(fd.type)
                 raise lex.error("IS outside a PROTO body", s)
             if name not in scope.is_env:
                 raise lex.error(f"IS {name}: the PROTO has no field {name!r}", s)
@@ -1271,20 +1270,6 @@ class _DeferredBuffer(list):
 
 def lex_error(lex: Lexer, message: str, pos: int) -> ParseError:
     return lex.error(message, pos)
-
-
-def _zero(ft: FieldType):
-    if ft.kind == "node":
-        return None
-    if ft.kind == "commands":
-        return []
-    if ft.kind == "bool":
-        return False
-    if ft.kind == "string":
-        return ""
-    if ft.kind == "image":
-        return np.zeros((0, 0, 1), np.uint8)
-    return 0 if ft.width == 1 else [0] * ft.width
 
 
 def loads(text: str, *, format: str | None = None, filename: str | None = None,

@@ -27,7 +27,8 @@ import numpy as np
 
 from ..errors import FormatError, ParseError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string, values_equal
+from ..scene.fields import (ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string,
+                            values_equal, zero_value)
 from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
 from ..scene.scene import Route
 from .vrml import event_field
@@ -425,7 +426,7 @@ class NodeReader:
         try:
             if "value" in el.attrib:
                 return parse_field_text(ft, fd, el.attrib["value"])
-            return coerce(ft, [] if ft.multi else _zero(ft))
+            return zero_value(ft)
         except (TypeError, ValueError) as e:
             raise self.error(el, f"{fd.name}: {e}") from None
 
@@ -492,16 +493,6 @@ class NodeReader:
                 node.set(nf, coerce(fd.type, scope.is_env[pf]))
             except (TypeError, ValueError) as e:
                 raise self.error(c, f"IS {pf}: {e}") from None
-
-
-def _zero(ft: FieldType):
-    if ft.kind == "bool":
-        return False
-    if ft.kind == "string":
-        return ""
-    if ft.kind == "image":
-        return np.zeros((0, 0, 1), np.uint8)
-    return 0 if ft.width == 1 else [0] * ft.width
 
 
 def infer_container(parent_decl, child: Node) -> str | None:

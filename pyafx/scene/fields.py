@@ -135,6 +135,30 @@ def empty_value(ft: FieldType):
     return np.zeros(shape, ft.dtype)
 
 
+def zero_value(ft: FieldType):
+    """The value a field of type ``ft`` has when a file gives none: empty for MF types,
+    FALSE / "" / 0 / zero vectors / an empty image for SF types, None for SFNode.
+
+    Examples
+    --------
+    >>> zero_value(field_type("SFVec3f")[0]).tolist(), zero_value(field_type("MFInt32")[0]).tolist()
+    ([0.0, 0.0, 0.0], [])
+    """
+    if ft.multi:
+        return coerce(ft, [])
+    if ft.kind == "node":
+        return None
+    if ft.kind == "commands":
+        return coerce(ft, [])
+    if ft.kind == "bool":
+        return coerce(ft, False)
+    if ft.kind == "string":
+        return coerce(ft, "")
+    if ft.kind == "image":
+        return coerce(ft, np.zeros((0, 0, 1), np.uint8))
+    return coerce(ft, 0 if ft.width == 1 else [0] * ft.width)
+
+
 # SFNode / MFNode values are Nodes, which pyafx.scene.node defines on top of this
 # module; node.py hands its class and structural equality over when it is imported
 # (:func:`bind_node_type`), so this module never imports node.py (no cycle).

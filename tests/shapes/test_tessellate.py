@@ -256,13 +256,15 @@ def test_primitives_face_outward_and_world_transform():
     assert np.all(np.einsum("ij,ij->i", g, mirrored.normals.reshape(-1, 3, 3).mean(1)) > 0)
 
 
-def test_large_convex_ifs_is_fast():
-    import time
+def test_large_convex_ifs_is_the_fan_of_each_face():
+    # A large convex IFS goes through the vectorised path; its triangles must be the
+    # plain fan (a b c), (a c d) of every quad, in face order (speed: bench_parse/raster).
     n = 200_000
     rng = np.random.default_rng(0)
     pts = rng.random((n, 3))
-    ci = np.concatenate([rng.integers(0, n, (n, 4)), -np.ones((n, 1), int)], axis=1).ravel()
-    t0 = time.perf_counter()
+    quads = rng.integers(0, n, (n, 4))
+    ci = np.concatenate([quads, -np.ones((n, 1), int)], axis=1).ravel()
     m = tessellate(ifs(points=pts, coordIndex=ci))
     assert m.n_triangles == 2 * n
-    assert time.perf_counter() - t0 < 5.0
+    fan = np.stack([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]], axis=1).reshape(-1, 3)
+    assert np.allclose(m.positions.reshape(-1, 3, 3), pts[fan], atol=1e-6)

@@ -103,7 +103,10 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
     if orbit:
         from .prepare import prepare
 
-        size = render_options.get("size") or (512, 512)
+        from .render_scene import default_size
+
+        size = render_options.get("size") or default_size(
+            scene, camera=render_options.get("camera"), viewpoint=render_options.get("viewpoint"))
         first = prepare(scene, 0.0, size=size, camera=render_options.get("camera"),
                         viewpoint=render_options.get("viewpoint"),
                         allow_outside=render_options.get("allow_outside", False), texture_cache=cache)

@@ -53,6 +53,28 @@ class RenderedImage(np.ndarray):
         return buf.getvalue()
 
 
+def default_size(scene: Scene, *, camera: Camera | str | None = None,
+                 viewpoint: str | None = None) -> tuple[int, int]:
+    """The image size ``render`` uses when none is given: ``(width_px, height_px)``.
+
+    A :class:`Camera`'s own size; else, for an MPEG-4 2D scene seen without a chosen
+    camera or viewpoint, its BIFSConfig pixel size; else 512×512.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> default_size(pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }'))
+    (512, 512)
+    """
+    from .shapes.scene2d import default_size_2d, is_2d_scene
+
+    if isinstance(camera, Camera):
+        return camera.width_px, camera.height_px
+    if camera is None and viewpoint is None and is_2d_scene(scene):
+        return tuple(int(v) for v in default_size_2d(scene))
+    return 512, 512
+
+
 def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera | str | None = None,
            viewpoint: str | None = None, time_s: float = 0.0, quality: str = "ewa",
            background=None, supersample: int = 1, dibr_lighting: bool | None = None,
@@ -120,11 +142,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     if quality not in ("ewa", "basic"):
         raise RenderError(f"quality must be 'ewa' or 'basic', got {quality!r}")
     if size is None:
-        from .shapes.scene2d import default_size_2d, is_2d_scene
-
-        two_d = camera is None and viewpoint is None and is_2d_scene(scene)    # its BIFSConfig size
-        size = (camera.width_px, camera.height_px) if isinstance(camera, Camera) else \
-            (default_size_2d(scene) if two_d else (512, 512))
+        size = default_size(scene, camera=camera, viewpoint=viewpoint)
     w, h = (int(v) for v in size)
     ss = int(supersample)
     if ss < 1 or ss > 8:

@@ -196,3 +196,18 @@ def test_animate_message_counts_the_frames_the_gif_holds(tmp_path):
     assert code == 0, err
     held = Image.open(out).n_frames
     assert f"({held} distinct frame" in msg or f"({held} frames)" in msg, msg
+
+
+def test_render_without_size_keeps_a_2d_scenes_own_size(tmp_path):
+    # qp2d_4.bt declares a 400x400 pixel BIFSConfig; a 3D scene gets 512x512
+    src = TESTDATA / "bifs" / "src" / "qp2d_4.bt"
+    out = tmp_path / "2d.png"
+    rc, _, err = cli("render", src, "-o", out)
+    assert rc == 0, err
+    assert Image.open(out).size == (400, 400)
+    rc, _, err = cli("render", TESTDATA / "gpac-bt" / "ifs.bt", "-o", tmp_path / "3d.png")
+    assert rc == 0, err
+    assert Image.open(tmp_path / "3d.png").size == (512, 512)
+    rc, _, err = cli("render", src, "-o", out, "--size", "64x32")
+    assert rc == 0, err
+    assert Image.open(out).size == (64, 32)

@@ -19,7 +19,9 @@ CAMERA_HELP = ('Camera "x y z | ax ay az angle | fov": position in scene units; 
                'Example: "0 1 5 | 1 0 0 -0.2 | 0.8" (5 units back, 1 up, tilted 0.2 rad down).')
 
 
-def _size(text: str) -> tuple[int, int]:
+def _size(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None             # render() picks: a 2D scene's own size, else 512x512
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
@@ -41,7 +43,9 @@ def _color(text: str | None):
 def render_options(f):
     """The options ``render`` and ``animate`` share (size, camera, quality ...)."""
     opts = [
-        click.option("--size", default="512x512", show_default=True, help="Image size WIDTHxHEIGHT."),
+        click.option("--size", default=None,
+                     help="Image size WIDTHxHEIGHT (default: an MPEG-4 2D scene's own pixel size, "
+                          "else 512x512)."),
         click.option("--viewpoint", default=None, help="DEF name of the Viewpoint to use."),
         click.option("--camera", default=None, help=CAMERA_HELP),
         click.option("--quality", type=click.Choice(["ewa", "basic"]), default="ewa", show_default=True,

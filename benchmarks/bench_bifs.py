@@ -37,7 +37,7 @@ def _bits(pieces) -> bytes:
 def encode_au(scene) -> bytes:
     """The SceneReplace access unit of the benchmark scene (nodeIDbits 0, list coding)."""
     from pyafx.formats.bifs.tables import coding, ndt_bits
-    from pyafx.scene.nodes.mpeg4_generated import node_code
+    from pyafx.scene.nodes.node_codes import node_code
 
     out: list = [(3, 2), (0, 6), (0, 1), (0, 1)]
 

@@ -217,7 +217,7 @@ def test_animation_memory_does_not_grow_with_frame_count(tmp_path):
     written as they are rendered, not kept)."""
     code, out, err = run_limited(f"""
         import tracemalloc, pyafx
-        from pyafx.render.animate import animate
+        from pyafx.animation import animate
         s = pyafx.loads('#VRML V2.0 utf8\\nShape {{ geometry Box {{ }} }}')
         animate(s, {str(tmp_path / 'w.gif')!r}, duration_s=0.1, fps=10, size=(96, 96))   # warm up
         for n in (12, 96):

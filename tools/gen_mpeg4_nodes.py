@@ -193,150 +193,20 @@ _HEADER = '''\
 # Public License version 2.1 (see tools/data/mpeg4-node-templates/COPYING).
 """Every MPEG-4 BIFS node interface, version by version, as data.
 
-This module is generated; its API is stable.
+``NODES[name]`` → :class:`~pyafx.scene.nodes.templates.NodeTemplate`;
+``NDT_NODES[(ndt, version)]`` → node names in node-code order. The types are
+written by hand in :mod:`pyafx.scene.nodes.templates`, which documents them; the
+node-code rules (``node_code``, ``ndt_bits`` ...) in :mod:`pyafx.scene.nodes.node_codes`.
 
-Data
-----
-``NODES[name]`` → :class:`NodeTemplate` ``(name, version, ndts, coding, fields)``:
-
-- ``version``: the BIFS version that introduced the node (the templates file
-  number: ``templatesN.txt`` holds the nodes of BIFS version N, as GPAC numbers
-  its NDT tables ``NDT_V1`` … ``NDT_V10``).
-- ``ndts``: the node data types the node belongs to, in template order
-  (``#%NDT=``), ``SFWorldNode`` included.
-- ``coding``: ``'N'`` normal BIFS node coding, ``'S'`` special (Script).
-- ``fields``: :class:`FieldTemplate` rows in declaration order (the "all" field
-  index is the position in this tuple).
-
-:class:`FieldTemplate` ``(kind, type, name, default, quant, quant_bits, anim, bounds)``:
-
-- ``kind``: ``'field' 'exposedField' 'eventIn' 'eventOut'``.
-- ``type``: the template's type name verbatim (``'SFVec3f'``, ``'MF3DNode'``,
-  ``'MFURL'``, ``'SFCommandBuffer'``, ...); ``vrml_type`` gives the plain VRML
-  type (``'MFNode'``, ``'MFString'``) and ``ndt`` the node data type of a node
-  field (``'SF3DNode'`` for ``MF3DNode``).
-- ``default``: the default as written in the template (``'0 0 1 0'``, ``'[]'``,
-  ``'NULL'``), ``None`` for events.
-- ``quant``: ``%q`` quantisation category (0 none … 15), ``quant_bits`` the bit
-  count of category 13 (linear), else 0.
-- ``anim``: ``%a`` animation category (0 = not animatable).
-- ``bounds``: :class:`Bounds` ``(lo, hi, lo_open, hi_open)`` from ``%b`` (±inf for
-  ``I``), or ``None``.
-
-``NDT_NODES[(ndt, version)]`` → node names in node-code order: the order in which
-the nodes appear in that version's templates file. Within a version's table a
-node's code is ``index + reserved_codes(version)`` (code 0 escapes to the next
-version's table; in version 2 code 1 is also reserved, for PROTOs), and a code
-takes ``ndt_bits(ndt, version)`` bits.
-
-Examples
---------
->>> t = NODES["Transform"]
->>> t.version, t.ndts
-(1, ('SFWorldNode', 'SF3DNode'))
->>> f = t.field("scale")
->>> f.kind, f.type, f.default, f.quant, f.anim, f.bounds
-('exposedField', 'SFVec3f', '1 1 1', 7, 11, Bounds(lo=0.0, hi=inf, lo_open=True, hi_open=True))
->>> [f.name for f in t.fields_in_mode("dyn")]
-['center', 'rotation', 'scale', 'scaleOrientation', 'translation']
->>> NDT_NODES[("SFDepthTextureNode", 7)]
-('PointTextureV2', 'SimpleTextureV2')
->>> node_code("SFGeometryNode", 1, "Box"), ndt_bits("SFGeometryNode", 1)
-(2, 5)
->>> node_from_code("SFGeometryNode", 1, 2)
-'Box'
+>>> NODES["Transform"].version, NDT_NODES[("SFDepthTextureNode", 7)]
+(1, ('PointTextureV2', 'SimpleTextureV2'))
 """
 
 from __future__ import annotations
 
-import math
-from typing import NamedTuple
+from .templates import Bounds, FieldTemplate, NodeTemplate
 
-_INF = math.inf
-
-#: Template-only type names → the VRML97 type that holds them in text.
-_PLAIN = {"SFURL": "SFString", "MFURL": "MFString", "SFCommandBuffer": "SFString",
-          "MFScript": "MFString", "SFScript": "SFString"}
-
-
-class Bounds(NamedTuple):
-    """``%b`` bounds of every number of a field's values."""
-
-    lo: float
-    hi: float
-    lo_open: bool
-    hi_open: bool
-
-
-class FieldTemplate(NamedTuple):
-    """One field row of a node template."""
-
-    kind: str
-    type: str
-    name: str
-    default: str | None
-    quant: int
-    quant_bits: int
-    anim: int
-    bounds: Bounds | None
-
-    @property
-    def is_node(self) -> bool:
-        """SF/MF node field (``SF3DNode``, ``MFAudioNode``, ...)."""
-        return self.type.endswith("Node") and self.type[:2] in ("SF", "MF")
-
-    @property
-    def vrml_type(self) -> str:
-        """The VRML97 field type: ``MF3DNode`` → ``MFNode``, ``MFURL`` → ``MFString``."""
-        if self.is_node:
-            return self.type[:2] + "Node"
-        return _PLAIN.get(self.type, self.type)
-
-    @property
-    def ndt(self) -> str | None:
-        """Node data type allowed in a node field (``MF3DNode`` → ``SF3DNode``)."""
-        return "SF" + self.type[2:] if self.is_node else None
-
-
-class NodeTemplate(NamedTuple):
-    """One node of the templates."""
-
-    name: str
-    version: int
-    ndts: tuple[str, ...]
-    coding: str
-    fields: tuple[FieldTemplate, ...]
-
-    def field(self, name: str) -> FieldTemplate:
-        """The field called ``name`` (``KeyError`` when absent)."""
-        for f in self.fields:
-            if f.name == name:
-                return f
-        raise KeyError(f"{self.name} has no field {name!r}")
-
-    def fields_in_mode(self, mode: str) -> tuple[FieldTemplate, ...]:
-        """The fields coded in BIFS mode ``mode``, in order; the position is the mode's index.
-
-        ``'all'`` every row; ``'def'`` field and exposedField; ``'in'`` eventIn and
-        exposedField; ``'out'`` eventOut and exposedField; ``'dyn'`` rows with an
-        animation category.
-        """
-        kinds = _MODES.get(mode)
-        if mode == "dyn":
-            return tuple(f for f in self.fields if f.anim)
-        if kinds is None:
-            raise ValueError(f"unknown field coding mode {mode!r} (all, def, in, out, dyn)")
-        return tuple(f for f in self.fields if f.kind in kinds)
-
-
-_MODES = {
-    "all": ("field", "exposedField", "eventIn", "eventOut"),
-    "def": ("field", "exposedField"),
-    "in": ("eventIn", "exposedField"),
-    "out": ("eventOut", "exposedField"),
-    "dyn": (),
-}
-
+_INF = float("inf")
 _N = NodeTemplate
 _F = FieldTemplate
 _B = Bounds
@@ -344,42 +214,7 @@ _B = Bounds
 '''
 
 _FOOTER = '''
-
-def reserved_codes(version: int) -> int:
-    """Codes at the start of a version's NDT table that name no node (1; 2 in version 2)."""
-    return 2 if version == 2 else 1
-
-
-def ndt_bits(ndt: str, version: int) -> int:
-    """Bits of a node code in ``ndt``'s table of ``version`` (0 when the table is empty)."""
-    count = len(NDT_NODES.get((ndt, version), ()))
-    if not count:
-        return 0
-    return max(1, math.ceil(math.log2(count + reserved_codes(version))))
-
-
-def node_code(ndt: str, version: int, name: str) -> int:
-    """The code of node ``name`` in ``ndt``'s table of ``version`` (``KeyError`` if absent)."""
-    names = NDT_NODES.get((ndt, version), ())
-    if name not in names:
-        raise KeyError(f"{name} is not in the {ndt} table of BIFS version {version}")
-    return names.index(name) + reserved_codes(version)
-
-
-def node_from_code(ndt: str, version: int, code: int) -> str | None:
-    """The node of ``code`` in ``ndt``'s table of ``version``; ``None`` for a reserved or unused code."""
-    i = code - reserved_codes(version)
-    names = NDT_NODES.get((ndt, version), ())
-    return names[i] if 0 <= i < len(names) else None
-
-
-def ndts() -> tuple[str, ...]:
-    """Every node data type that has a node, in first-use order."""
-    return tuple(dict.fromkeys(d for d, _ in NDT_NODES))
-
-
-__all__ = ["NODES", "NDT_NODES", "NodeTemplate", "FieldTemplate", "Bounds",
-           "reserved_codes", "ndt_bits", "node_code", "node_from_code", "ndts"]
+__all__ = ["NODES", "NDT_NODES", "NodeTemplate", "FieldTemplate", "Bounds"]
 '''
 
 

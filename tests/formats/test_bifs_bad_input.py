@@ -21,7 +21,7 @@ from pyafx.formats.bifs.decoder import BifsDecoder, dequantize
 from pyafx.formats.bifs.descriptors import BifsConfig
 from pyafx.formats.bifs.tables import coding, ndt_bits, node_name
 from pyafx.reference.bits import unpack_run as unpack_run_ref
-from pyafx.scene.nodes.mpeg4_generated import node_code
+from pyafx.scene.nodes.node_codes import node_code
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "bifs"
 

@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import pyafx
-from pyafx.demo import EXAMPLES_DIR
+from pyafx.examples import EXAMPLES_DIR
 from pyafx.formats.mpeg4_export import prepare, restore
 from tests.conftest import TESTDATA
 from tests.formats.test_roundtrip_property import MPEG4_ROOTS, _node

@@ -11,6 +11,7 @@ import pytest
 import pyafx
 from pyafx.scene.node import NODE_TYPES, Node
 from pyafx.scene.nodes import mpeg4_generated as g
+from pyafx.scene.nodes import node_codes
 from pyafx.scene.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -88,7 +89,7 @@ GPAC_NDT_SIZES = {
 def test_every_ndt_table_has_gpacs_size_and_code_bits():
     assert set(g.NDT_NODES) == set(GPAC_NDT_SIZES)
     for key, (count, bits) in GPAC_NDT_SIZES.items():
-        assert (len(g.NDT_NODES[key]), g.ndt_bits(*key)) == (count, bits), key
+        assert (len(g.NDT_NODES[key]), node_codes.ndt_bits(*key)) == (count, bits), key
 
 
 def test_ndt_lists_in_gpacs_order():
@@ -112,15 +113,15 @@ def test_ndt_lists_in_gpacs_order():
 
 def test_node_codes_leave_the_escape_codes_free():
     # v1: code 0 escapes to the next version; v2 also reserves 1 (PROTO).
-    assert g.node_code("SFWorldNode", 1, "Anchor") == 1
-    assert g.node_code("SFWorldNode", 2, "AcousticMaterial") == 2
-    assert g.node_code("SFDepthTextureNode", 7, "SimpleTextureV2") == 2
-    assert g.node_from_code("SFWorldNode", 1, 0) is None
-    assert g.node_from_code("SFWorldNode", 2, 1) is None
-    assert g.node_from_code("SFWorldNode", 1, 100) == "WorldInfo"
-    assert g.node_from_code("SFWorldNode", 1, 101) is None
+    assert node_codes.node_code("SFWorldNode", 1, "Anchor") == 1
+    assert node_codes.node_code("SFWorldNode", 2, "AcousticMaterial") == 2
+    assert node_codes.node_code("SFDepthTextureNode", 7, "SimpleTextureV2") == 2
+    assert node_codes.node_from_code("SFWorldNode", 1, 0) is None
+    assert node_codes.node_from_code("SFWorldNode", 2, 1) is None
+    assert node_codes.node_from_code("SFWorldNode", 1, 100) == "WorldInfo"
+    assert node_codes.node_from_code("SFWorldNode", 1, 101) is None
     with pytest.raises(KeyError):
-        g.node_code("SFGeometryNode", 1, "Transform")
+        node_codes.node_code("SFGeometryNode", 1, "Transform")
 
 
 def test_field_modes_match_gpacs_index_tables():

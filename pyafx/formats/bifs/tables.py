@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from ...scene.nodes import mpeg4_generated as gen
+from ...scene.nodes import node_codes
 
 #: The last BIFS version whose tables exist (a code-0 escape past it is an error).
 LAST_VERSION = max(n.version for n in gen.NODES.values())
@@ -119,15 +120,13 @@ def ndt_bits(ndt: str, version: int) -> int:
     >>> ndt_bits("SFDepthTextureNode", 1), ndt_bits("SFDepthTextureNode", 2), ndt_bits("SFDepthTextureNode", 5)
     (0, 1, 2)
     """
-    if version == 2 and not gen.NDT_NODES.get((ndt, 2)):
-        return 1
-    return gen.ndt_bits(ndt, version)
+    return node_codes.ndt_bits(ndt, version)
 
 
 @lru_cache(maxsize=None)
 def node_name(ndt: str, version: int, code: int) -> str | None:
     """The node that ``code`` names in ``ndt``'s table of ``version`` (None: unused code)."""
-    return gen.node_from_code(ndt, version, code)
+    return node_codes.node_from_code(ndt, version, code)
 
 
 def ndt_size(ndt: str, version: int) -> int:

@@ -1,4 +1,7 @@
-"""X3D nodes that X3D MultiTexture scenes use (ISO/IEC 19775-1)."""
+"""X3D nodes that X3D MultiTexture scenes use (ISO/IEC 19775-1).
+
+The other X3D nodes MPEG-4 lacks are in :mod:`.x3d_components`.
+"""
 
 from ..node import declare
 
@@ -15,18 +18,6 @@ NODE TextureCoordinateGenerator : SFTextureCoordinateNode [x3d]
 
 NODE ColorRGBA : SFColorNode [x3d]
   exposedField MFColorRGBA color            []           [0,1]
-
-NODE IndexedQuadSet : SFGeometryNode [x3d]
-  eventIn      MFInt32     set_index
-  exposedField SFColorNode color            NULL
-  exposedField SFCoordinateNode coord       NULL
-  exposedField SFNormalNode normal          NULL
-  exposedField SFTextureCoordinateNode texCoord NULL
-  field        SFBool      ccw              TRUE
-  field        SFBool      colorPerVertex   TRUE
-  field        SFBool      normalPerVertex  TRUE
-  field        SFBool      solid            TRUE
-  field        MFInt32     index            []           [0,+I)
 """
 
 declare(TABLE, family="x3d")

@@ -51,6 +51,10 @@ TABLE = (
     + "NODE TriangleStripSet : SFGeometryNode [x3d]" + _TRI + """
   exposedField MFInt32     stripCount       []           [3,+I)
 """
+    + "NODE IndexedQuadSet : SFGeometryNode [x3d]" + _TRI + """
+  eventIn      MFInt32     set_index
+  field        MFInt32     index            []           [0,+I)
+"""
     + "NODE IndexedTriangleSet : SFGeometryNode [x3d]" + _TRI + """
   eventIn      MFInt32     set_index
   field        MFInt32     index            []           [0,+I)

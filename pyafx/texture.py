@@ -90,7 +90,7 @@ def build_mip_pyramid(image: np.ndarray) -> list[np.ndarray]:
     return levels
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wrap(i, n, repeat):
     if repeat:
         i = i % n
@@ -98,7 +98,7 @@ def _wrap(i, n, repeat):
     return min(max(i, 0), n - 1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bilinear(flat, off, w, h, s, t, rs, rt, out, m, weight):
     # continuous texel position; texel centres sit at integer + 0.5
     x = s * w - 0.5

@@ -101,7 +101,7 @@ def camera_params(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
 # Triangle set-up: camera space, clipping, projection, snapping, culling
 # ---------------------------------------------------------------------------
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _plane_value(k: int, X: float, Y: float, D: float, persp: bool, s: float, near: float) -> float:
     # Plane k >= 0 means inside. 0: near; 1..4: guard band on x and y.
     if k == 0:
@@ -124,7 +124,7 @@ def _plane_value(k: int, X: float, Y: float, D: float, persp: bool, s: float, ne
     return g + s * Y
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _project(X, Y, D, persp, s, cx, cy):
     # The same operation order as the slow twin, so snapping agrees bit for bit.
     if persp:
@@ -138,12 +138,12 @@ def _project(X, Y, D, persp, s, cx, cy):
     return x, y, z
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _snap(v):
     return np.int32(np.floor(v * _SUB + 0.5))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _emit(x0, y0, x1, y1, x2, y2, z0, z1, z2, cull, W, H, write, j, tid,
           o_tid, o_fx, o_fy, o_z, o_bbox):
     """Test one snapped triangle; write it to slot j if asked. Returns kept."""
@@ -174,7 +174,7 @@ def _emit(x0, y0, x1, y1, x2, y2, z0, z1, z2, cull, W, H, write, j, tid,
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _setup_clipped(t, V, need, persp, s, cx, cy, near, cull, W, H, write, j0, c0,
                    o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B):
     # Sutherland–Hodgman in camera space; each vertex carries its barycentrics
@@ -194,7 +194,8 @@ def _setup_clipped(t, V, need, persp, s, cx, cy, near, cull, W, H, write, j0, c0
             va = _plane_value(k, poly[a, 0], poly[a, 1], poly[a, 2], persp, s, near)
             vb = _plane_value(k, poly[b, 0], poly[b, 1], poly[b, 2], persp, s, near)
             if va >= 0.0:
-                tmp[m, :] = poly[a, :]
+                for q in range(6):      # scalar copies: slice assignment costs seconds of compile
+                    tmp[m, q] = poly[a, q]
                 m += 1
             if (va >= 0.0) != (vb >= 0.0):
                 u = va / (va - vb)
@@ -203,7 +204,8 @@ def _setup_clipped(t, V, need, persp, s, cx, cy, near, cull, W, H, write, j0, c0
                 m += 1
         n = m
         for a in range(n):
-            poly[a, :] = tmp[a, :]
+            for q in range(6):
+                poly[a, q] = tmp[a, q]
         if n < 3:
             return 0
     PX = np.empty(12, np.int32)
@@ -230,7 +232,7 @@ def _setup_clipped(t, V, need, persp, s, cx, cy, near, cull, W, H, write, j0, c0
     return kept_n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _setup_one(t, pos, view, params, cull, W, H, write, j0, c0,
                o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B):
     """Set up triangle t; returns (#triangles kept, #clip slots used)."""
@@ -341,7 +343,7 @@ def _bin(o_bbox, n_bands, band_rows):
 # Rasterisation of set-up triangles, band by band
 # ---------------------------------------------------------------------------
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _top_left(dx, dy):
     # Interior is where the edge function is > 0 (after orienting). In y-down
     # screen space that makes "top" edges point +x and "left" edges point -y;

@@ -27,6 +27,19 @@ from . import view  # a callable package: pyafx.view(scene) opens the browser vi
 # a notebook shows a Scene as the live viewer, with a rendered PNG as fallback
 Scene._repr_html_ = lambda self: view.repr_html(self)
 
+#: Subpackages reachable as ``pyafx.NAME`` after a plain ``import pyafx``, imported on
+#: first use so that ``import pyafx`` stays quick (``pyafx.dibr.make(...)`` just works).
+_LAZY = ("dibr", "morph", "animation", "prepare", "geometry", "formats", "scene", "shapes")
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'pyafx' has no attribute {name!r}")
+
+
 __version__ = "0.1.0"
 
 __all__ = ["load", "loads", "dump", "dumps", "validate", "check", "render", "view", "Node", "Scene",

@@ -9,6 +9,7 @@ This module is only the group and that error policy: every subcommand lives in
 
 from __future__ import annotations
 
+import sys
 import traceback
 
 import click
@@ -20,6 +21,27 @@ from .errors import PyafxError, ValidationErrors
 
 class _Group(click.Group):
     """Turns every failure into one line on stderr and a non-zero exit."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.UsageError as e:
+            if type(e).__name__ == "NoArgsIsHelpError":     # plain `pyafx`: the help, as asked
+                click.echo(e.ctx.get_help())
+                sys.exit(0)
+            # click prints usage, a hint and the error on three lines; ours is one
+            cmd = e.ctx.command_path if e.ctx is not None else "pyafx"
+            click.echo(f"{cmd}: error: {e.format_message().rstrip('.')} (see '{cmd} --help')", err=True)
+            sys.exit(e.exit_code)
+        except click.ClickException as e:
+            click.echo(f"pyafx: error: {e.format_message()}", err=True)
+            sys.exit(e.exit_code)
+        except click.exceptions.Abort:
+            click.echo("pyafx: aborted", err=True)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) else 0)
 
     def invoke(self, ctx: click.Context):
         debug = bool(ctx.params.get("debug"))

@@ -211,3 +211,31 @@ def test_render_without_size_keeps_a_2d_scenes_own_size(tmp_path):
     rc, _, err = cli("render", src, "-o", out, "--size", "64x32")
     assert rc == 0, err
     assert Image.open(out).size == (64, 32)
+
+
+def test_subpackages_are_reachable_after_a_plain_import():
+    # docs write pyafx.dibr.make(...) after `import pyafx`; a fresh process must allow it
+    code = "import pyafx; print(callable(pyafx.dibr.make), callable(pyafx.morph.evaluate))"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["True", "True"]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["render", "IFS", "-o", "x.png", "--background", "purpleish"], "'--background': unknown colour 'purpleish'"),
+    (["render", "IFS", "-o", "x.png", "--size", "abc"], "'--size': expected WIDTHxHEIGHT"),
+    (["render"], "Missing argument"),
+    (["nosuch"], "No such command 'nosuch'"),
+])
+def test_usage_errors_are_one_line_with_exit_2(args, fragment):
+    args = [str(TESTDATA / "gpac-bt" / "ifs.bt") if a == "IFS" else a for a in args]
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli", *args], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0] and "--help" in lines[0], r.stderr
+
+
+def test_plain_pyafx_shows_the_help():
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "Commands:" in r.stdout and not r.stderr

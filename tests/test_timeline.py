@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -189,3 +191,26 @@ def test_non_finite_time_is_refused():
     s, _ = _morph_scene()
     with pytest.raises(ValidationError, match="finite"):
         scene_at(s, float("nan"))
+
+
+def test_scene_equality_includes_weight_tracks():
+    from pyafx.scene.node import Node
+    from pyafx.scene.scene import Scene
+    from pyafx.scene.timeline import WeightTrack, attach
+
+    def scene(values):
+        m = Node("MorphShape", def_name="M", targetShapes=[Node("Shape")], weights=[0])
+        s = Scene(roots=[m])
+        if values is not None:
+            attach(s, "M", WeightTrack([0, 2], values))
+        return s
+    assert scene([[0], [1]]) == scene([[0], [1]])
+    assert scene([[0], [1]]) != scene([[0], [0.5]])
+    assert scene([[0], [1]]) != scene(None)
+    # VRML cannot hold a glTF weight track: its round trip is (rightly) not equal
+    import warnings
+    s = pyafx.load(Path(pyafx.__file__).parent / "examples" / "morph_blob.glb")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        back = pyafx.loads(pyafx.dumps(s, format="vrml"), format="vrml")
+    assert back != s

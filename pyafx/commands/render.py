@@ -25,7 +25,7 @@ def _size(text: str | None) -> tuple[int, int] | None:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise click.BadParameter(f"expected WIDTHxHEIGHT, got {text!r}") from None
+        raise click.BadParameter(f"expected WIDTHxHEIGHT, got {text!r}", param_hint="'--size'") from None
     return w, h
 
 
@@ -37,7 +37,7 @@ def _color(text: str | None):
     try:
         return parse_color(text)
     except RenderError as e:
-        raise click.BadParameter(e.message) from None
+        raise click.BadParameter(e.message, param_hint="'--background'") from None
 
 
 def render_options(f):

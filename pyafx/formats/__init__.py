@@ -27,8 +27,10 @@ def loads(text: str, format: str | None = None, *, filename: str | None = None,
     Parameters
     ----------
     text : str
-    format : {'bt', 'vrml', 'x3d'}, optional
-        Detected from the header (``#VRML V2.0 utf8``, ``#X3D V3.x utf8``; else BT).
+    format : str, optional
+        A codec name (``'bt' 'vrml' 'x3d'`` = X3D classic, ``'x3d-xml' 'xmt'`` ...) or an
+        extension (``'x3dv' 'wrl'``). Default: detected from the header
+        (``#VRML V2.0 utf8``, ``#X3D V3.x utf8``; else BT).
     filename : str, optional
         For error messages and for resolving relative URLs.
 
@@ -38,6 +40,7 @@ def loads(text: str, format: str | None = None, *, filename: str | None = None,
     >>> s.roots[0].geometry.size.tolist()
     [1.0, 2.0, 3.0]
     """
+    format = registry.codec(format).name if format else None     # extension aliases: 'x3dv', 'wrl'
     module = registry.reader(format or "bt")
     return module.loads(text, format=format, filename=filename, allow_outside=allow_outside, **options)
 
@@ -45,7 +48,7 @@ def loads(text: str, format: str | None = None, *, filename: str | None = None,
 def load(path: Path | str, format: str | None = None, *, allow_outside: bool = False, **options) -> Scene:
     """Read a scene file; the codec comes from ``format`` or the extension
     (:data:`.registry.CODECS`)."""
-    fmt = format or format_from_path(path)
+    fmt = registry.codec(format).name if format else format_from_path(path)
     return registry.reader(fmt, path).load(path, format=fmt, allow_outside=allow_outside, **options)
 
 
@@ -57,7 +60,7 @@ def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False):
     """Scene → text (bytes for binary formats) in ``format`` (default: the format it was
     read from, else BT). ``'bt'``/``'xmt'`` refuse parts with no MPEG-4 form unless
     ``lossy`` (then they are dropped with warnings)."""
-    fmt = format or scene.format or "bt"
+    fmt = registry.codec(format or scene.format or "bt").name
     extra = {"lossy": lossy} if fmt in MPEG4_FORMATS else {}
     return registry.writer(fmt).dumps(scene, format=fmt, **extra)
 
@@ -69,6 +72,6 @@ def dump(scene: Scene, path: Path | str, format: str | None = None, *,
     ``allow_outside`` matters only to writers that read the scene's files (``.ply``
     decodes the DIBR images).
     """
-    fmt = format or format_from_path(path)
+    fmt = registry.codec(format).name if format else format_from_path(path)
     extra = {"lossy": lossy} if fmt in MPEG4_FORMATS else {}
     registry.writer(fmt, path).dump(scene, path, format=fmt, allow_outside=allow_outside, **extra)

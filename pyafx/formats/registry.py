@@ -64,12 +64,26 @@ def extensions() -> list[str]:
     return sorted(_BY_EXT)
 
 
+#: File extensions accepted as format names where no codec has that name (``x3dv``,
+#: ``wrl``). ``x3d`` stays the codec name of X3D *classic* (the dialect a Scene records);
+#: X3D XML, the ``.x3d`` file type, is ``x3d-xml``.
+_BY_ALIAS = {e.lstrip("."): c for e, c in _BY_EXT.items() if e.lstrip(".") not in _BY_NAME}
+
+
 def codec(name: str) -> Codec:
-    """The codec called ``name`` (``'bt'``, ``'gltf'`` …)."""
+    """The codec called ``name`` (``'bt'``, ``'gltf'`` …), or named by an extension (``'x3dv'``).
+
+    Examples
+    --------
+    >>> codec("x3dv").name, codec("wrl").name, codec("x3d").name, codec("x3d-xml").name
+    ('x3d', 'vrml', 'x3d', 'x3d-xml')
+    """
+    key = str(name).lower().lstrip(".")
     try:
-        return _BY_NAME[name]
+        return _BY_NAME.get(key) or _BY_ALIAS[key]
     except KeyError:
-        raise FormatError(f"unknown format {name!r} (known: {', '.join(_BY_NAME)})") from None
+        raise FormatError(f"unknown format {name!r} (known: {', '.join(_BY_NAME)}; or an extension: "
+                          f"{', '.join(sorted(_BY_ALIAS))})") from None
 
 
 def codec_for_path(path: Path | str) -> Codec:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
@@ -161,7 +163,7 @@ class Scene:
         return d[def_name]
 
     def __eq__(self, other: object) -> bool:
-        """Same graph, routes and commands (values compared exactly; DEF names not)."""
+        """Same graph, routes, commands and weight tracks (values exactly; DEF names not)."""
         if not isinstance(other, Scene):
             return NotImplemented
         if len(self.roots) != len(other.roots) or not all(
@@ -181,9 +183,22 @@ class Scene:
                 return False
             if not all(commands_equal(ca, cb) for ca, cb in zip(ba.commands, bb.commands)):
                 return False
-        return True
+        return _tracks_equal(self.weight_tracks, other.weight_tracks)
 
     __hash__ = None  # mutable
+
+
+def _tracks_equal(a: list, b: list) -> bool:
+    """Keyframed weights (glTF animations) bound to the same MorphShapes with the same keys."""
+    if len(a) != len(b):
+        return False
+    for ta, tb in zip(a, b):
+        ka, kb = ta.track, tb.track
+        if ta.animation != tb.animation or ka.interpolation != kb.interpolation or \
+                not nodes_equal(ta.target, tb.target) or \
+                not (np.array_equal(ka.times_s, kb.times_s) and np.array_equal(ka.values, kb.values)):
+            return False
+    return True
 
 
 def commands_equal(a: Command, b: Command) -> bool:

@@ -116,6 +116,11 @@ def test_dibr_scene_without_its_images_is_a_render_error(tmp_path):
     code, _, err = cli("render", tmp_path / "s.bt", "-o", tmp_path / "x.png", "--size", "16x16")
     assert code == 1 and "sphere_color.png" in err and err.count("\n") == 1
     assert not (tmp_path / "x.png").exists()
+    # the error names the file position of the texture node whose url failed
+    import re
+    assert re.match(r"pyafx: error: .*s\.bt:\d+:\d+: .*SimpleTextureV2\.texture: cannot load", err), err
+    code, out, err = cli("validate", tmp_path / "s.bt")
+    assert re.search(r"s\.bt:\d+:\d+: .*SimpleTextureV2\.texture: image not checked", out + err)
 
 
 @pytest.mark.parametrize("command", [

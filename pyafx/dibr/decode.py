@@ -229,7 +229,8 @@ def objects_from_refs(refs: list[DepthImageRef], loader: TextureLoader,
         except (FormatError, AccessError, ResourceError) as e:
             if unreadable is None:
                 raise
-            msg = f"{e.path or ref.path}: {e.message}; this DepthImageV2 is not drawn"
+            where = f"{e.location}: " if e.location is not None else ""
+            msg = f"{where}{e.path or ref.path}: {e.message}; this DepthImageV2 is not drawn"
             unreadable.append(msg)
             _warnings.warn(msg, stacklevel=3)
             continue

@@ -81,7 +81,7 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
 
         # the split layout (three int64 arrays) and the samples built from it
         loader.reserve(f"{path}: decoding a {w_px}x{h_px} PointTextureV2 ({total} depth values)",
-                       samples_bytes(total) + 24 * total)
+                       samples_bytes(total) + 24 * total, location=tex.location)
     pixel, layer, values = split_layout(depth, w_px, h_px, max_pixels)
     d_max = depth_max(bits + 1)
     problem = depth_value_problem(pixel, layer, values, w_px, d_max)

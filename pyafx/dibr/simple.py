@@ -23,9 +23,13 @@ IMAGE_FIELDS = ("texture", "depth", "normal", "splatU", "splatV")
 _U16_MAX = 65535.0
 
 
-def _at(e: PyafxError, path: str) -> PyafxError:
-    """The same error, placed at ``path`` (node path + field)."""
-    return type(e)(e.message, e.location, path)
+def _at(e: PyafxError, path: str, tex=None) -> PyafxError:
+    """The same error, placed at ``path`` (node path + field) and, when it has no file
+    position, at the texture node's ``url`` (or the node) in its file."""
+    loc = e.location
+    if loc is None and tex is not None:
+        loc = tex.field_locations.get("url") or tex.location
+    return type(e)(e.message, loc, path)
 
 
 class TextureLoader:
@@ -76,10 +80,16 @@ class TextureLoader:
         self.reserved_bytes = 0
         self._cache: dict = {} if cache is None else cache
 
-    def reserve(self, what: str, nbytes: int, *, hint: str | None = None) -> None:
+    def reserve(self, what: str, nbytes: int, *, hint: str | None = None, location=None) -> None:
         """Add ``nbytes`` (the estimate for ``what``) to what the decode holds, raising
-        :class:`~pyafx.errors.ResourceError` first when the total would exceed the budget."""
-        self.budget.require(what, self.reserved_bytes + nbytes, hint=hint)
+        :class:`~pyafx.errors.ResourceError` first when the total would exceed the budget
+        (placed at ``location``, the node's place in its file, when given)."""
+        try:
+            self.budget.require(what, self.reserved_bytes + nbytes, hint=hint)
+        except PyafxError as e:
+            if location is None or e.location is not None:
+                raise
+            raise type(e)(e.message, location, e.path) from None
         self.reserved_bytes += int(nbytes)
 
     def provide(self, tex, image: np.ndarray) -> None:
@@ -115,7 +125,7 @@ class TextureLoader:
                     return decoded.shape[1], decoded.shape[0]
                 return read_image_size(path)
         except PyafxError as e:
-            raise _at(e, where) from None
+            raise _at(e, where, tex) from None
         img = self.image(tex, grey=grey, where=where)
         return img.shape[1], img.shape[0]
 
@@ -133,7 +143,7 @@ class TextureLoader:
                                        allow_outside=self.allow_outside, max_pixels=self.max_pixels,
                                        cache=self._cache)
         except PyafxError as e:
-            raise _at(e, where) from None
+            raise _at(e, where, tex) from None
 
 
 def _bits(img: np.ndarray) -> int:
@@ -198,7 +208,8 @@ def simple_texture_view(di, tex, path: str, loader: TextureLoader, *, node_index
 
     w0, h0 = next(iter(sizes.values()))
     loader.reserve(f"{path}: decoding a {w0}x{h0} SimpleTextureV2 ({len(sizes)} image(s))",
-                   simple_texture_bytes(w0, h0, len(sizes)), hint="or use smaller images")
+                   simple_texture_bytes(w0, h0, len(sizes)), hint="or use smaller images",
+                   location=tex.location)
     imgs = {f: loader.image(n, grey=grey_role[f], where=f"{path}.{f}") for f, n in present.items()}
     h_px, w_px = next(iter(imgs.values())).shape[:2]
     view = View(camera=None, pixel=None, image_indexed=True, depth=None)  # type: ignore[arg-type]

@@ -113,13 +113,29 @@ def first_existing(urls: list[str], base_dir: Path | str, *, allow_outside: bool
 
 def read_image_size(path: Path | str) -> tuple[int, int]:
     """``(width, height)`` from the file header, without decoding pixels."""
-    from PIL import Image
-
     try:
-        with Image.open(path) as im:
+        with _open_image(path) as im:
             return im.size
     except Exception as e:  # Pillow raises many types
         raise FormatError(f"{path}: not a readable image ({e})") from None
+
+
+def _open_image(path):
+    """``PIL.Image.open`` without Pillow's own decompression-bomb limit: pyafx checks the
+    header's size against its ``max_pixels`` and the memory budget before decoding, with
+    a message naming its options (Pillow's warning and error would name neither)."""
+    import warnings
+
+    from PIL import Image
+
+    saved = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = None       # restored at once: the header is all open() reads
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            return Image.open(path)
+    finally:
+        Image.MAX_IMAGE_PIXELS = saved
 
 
 def load_image(path: Path | str, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
@@ -147,11 +163,9 @@ def load_image(path: Path | str, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.
     >>> a = load_image(f); a.dtype, a.shape, int(a[0, 1, 0])
     (dtype('uint16'), (1, 2, 1), 65535)
     """
-    from PIL import Image
-
     path = Path(path)
     try:
-        im = Image.open(path)
+        im = _open_image(path)
     except Exception as e:
         raise FormatError(f"{path}: not a readable image ({e})") from None
     with im:

@@ -225,7 +225,9 @@ def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
             try:
                 p = first_existing(tex.get("url"), ck.scene.base_dir, allow_outside=ck.allow_outside)
             except PyafxError as e:
-                ck.report.warnings.append(f"{path}.{fname}: image not checked: {e.message}")
+                ck.report.warnings.append(str(ValidationError(
+                    f"image not checked: {e.message}", tex.field_locations.get("url") or tex.location
+                    or field_location(node, fname), f"{path}.{fname}")))
                 continue
             try:
                 sizes[fname] = read_image_size(p)

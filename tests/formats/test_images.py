@@ -106,3 +106,27 @@ def test_first_existing_tries_urls_in_order(tmp_path):
     assert first_existing(["a.png", "b.png"], tmp_path).name == "b.png"
     with pytest.raises(FormatError, match="'a.png': no such file"):
         first_existing(["a.png"], tmp_path)
+
+
+def _png_claiming(path, width, height):
+    Image.fromarray(np.zeros((4, 4), np.uint8)).save(path)
+    b = bytearray(path.read_bytes())
+    b[16:24] = struct.pack(">II", width, height)           # IHDR width, height
+    b[29:33] = struct.pack(">I", zlib.crc32(bytes(b[12:29])) & 0xFFFFFFFF)
+    path.write_bytes(bytes(b))
+
+
+@pytest.mark.parametrize("side", [13_000, 60_000])     # over Pillow's warning / error limits
+def test_huge_claimed_image_is_pyafx_s_own_error_without_pillow_warnings(tmp_path, side):
+    import warnings
+
+    from PIL import Image as PILImage
+
+    f = tmp_path / "huge.png"
+    _png_claiming(f, side, side)
+    limit = PILImage.MAX_IMAGE_PIXELS
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ResourceError, match=f"claims {side}x{side} = {side * side} pixels"):
+            load_image(f, max_pixels=10**6)
+    assert PILImage.MAX_IMAGE_PIXELS == limit          # Pillow's own setting is left as it was

@@ -129,6 +129,7 @@ def test_dibr_scene_without_its_images_is_a_render_error(tmp_path):
     ["animate", EXAMPLES / "ifs.bt", "-o", "{out}/x.gif", "--size", "8x8", "--duration", "0.25", "--fps", "4"],
     ["morph", EXAMPLES / "morph_anim.bt", "--def", "FACE", "-o", "{out}/x.wrl"],
     ["dibr", "points", EXAMPLES / "dibr_point_sphere.bt", "-o", "{out}/x.ply"],
+    ["dibr", "make", EXAMPLES / "ifs.bt", "-o", "{out}/x.bt", "--resolution", "8"],
 ])
 def test_missing_output_folder_is_an_error_unless_parents(tmp_path, command):
     out = tmp_path / "not" / "there"
@@ -138,7 +139,9 @@ def test_missing_output_folder_is_an_error_unless_parents(tmp_path, command):
     assert not (tmp_path / "not").exists()
     code, _, err = cli(*args, "--parents")
     assert code == 0, err
-    assert len(list(out.iterdir())) == 1
+    target = Path(args[args.index("-o") + 1] if "-o" in args else args[-1])
+    assert target.is_file()
+    assert all(p.name == target.name or p.suffix == ".png" for p in out.iterdir())   # dibr make: + images
 
 
 # --------------------------------------------------------------- info

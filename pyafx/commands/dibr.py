@@ -41,9 +41,11 @@ def register(main: click.Group) -> None:
 
         if Path(output).suffix.lower() != ".ply":
             raise FormatError(f"{output}: pyafx dibr points writes PLY files (use .ply)")
+        from .compile_notice import compile_notice, kernel_modules
+
         check_output(output, parents)
         sc = load_scene(scene, allow_outside)
-        with reported_warnings(also=lambda: sc.warnings):
+        with reported_warnings(also=lambda: sc.warnings), compile_notice(kernel_modules(sc, render=False)):
             s = decode(sc, time_s, allow_outside=allow_outside,
                        max_pixels=max_pixels or DEFAULT_MAX_PIXELS, max_memory=max_memory)
         if not len(s):
@@ -72,9 +74,10 @@ def register(main: click.Group) -> None:
                   help="Store albedo to be lit, or final colour drawn unlit [as the source].")
     @time_option(0.0, "Scene time in seconds (animated sources).")
     @allow_outside_option
+    @parents_option
     def make(source: str, output: str, layout: str, resolution: int | None, depth_bits: int,
              maps: str, layers: int | None, lighting: str | None, time_s: float,
-             allow_outside: bool) -> None:
+             allow_outside: bool, parents: bool) -> None:
         """Encode SOURCE (a scene pyafx reads, or a point-cloud PLY) as DepthImageV2 objects."""
         import shutil
         import tempfile
@@ -88,14 +91,18 @@ def register(main: click.Group) -> None:
         if out.suffix.lower() != ".bt":
             raise FormatError(f"{output}: pyafx dibr make writes a BT scene (use .bt)")
         wanted = tuple(m.strip() for m in maps.split(",") if m.strip())
+        from .compile_notice import compile_notice, kernel_modules
+
+        check_output(output, parents)
         src = source if Path(source).suffix.lower() == ".ply" else load_scene(source, allow_outside)
+        kernels = ["pyafx.render.capture", "pyafx.render.raster", "pyafx.dibr.samples"] + (
+            [] if isinstance(src, str) else kernel_modules(src, render=False))
         folder = out.parent if str(out.parent) else Path(".")
-        folder.mkdir(parents=True, exist_ok=True)
         # everything is made in a temporary folder beside the output, then moved in:
         # a failure leaves nothing half-written
         tmp = Path(tempfile.mkdtemp(prefix=".pyafx-make-", dir=folder))
         try:
-            with reported_warnings():
+            with reported_warnings(), compile_notice(kernels):
                 scene = make_dibr(src, tmp, layout=layout, resolution=resolution,
                                   depth_bits=depth_bits, maps=wanted, layers=layers,
                                   time_s=time_s, lighting=lighting, prefix=out.stem)

@@ -247,3 +247,18 @@ def test_usage_errors_are_one_line_with_exit_2(args, fragment):
 def test_plain_pyafx_shows_the_help():
     r = subprocess.run([sys.executable, "-m", "pyafx.cli"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "Commands:" in r.stdout and not r.stderr
+
+
+def test_convert_to_another_folder_warns_about_media_and_copies_them_on_request(tmp_path):
+    out = tmp_path / "t.bt"
+    code, _, err = cli("convert", EXAMPLES / "dibr_simple_sphere.bt", out)
+    assert code == 0 and "3 relative URL(s)" in err and "--copy-media" in err
+    code, _, _ = cli("render", out, "-o", tmp_path / "a.png", "--size", "16x16")
+    assert code == 1                                   # the images are not there
+    code, stdout, err = cli("convert", EXAMPLES / "dibr_simple_sphere.bt", out, "--copy-media")
+    assert code == 0 and "copied 3 media file(s)" in stdout and not err
+    assert (tmp_path / "sphere_depth.png").read_bytes() == (EXAMPLES / "sphere_depth.png").read_bytes()
+    code, _, err = cli("render", out, "-o", tmp_path / "a.png", "--size", "16x16")
+    assert code == 0, err
+    code, _, err = cli("convert", EXAMPLES / "dibr_simple_sphere.bt", tmp_path / "again.wrl")
+    assert code == 0 and not err                       # the media are beside it now

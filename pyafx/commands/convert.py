@@ -15,10 +15,13 @@ def register(main: click.Group) -> None:
     @max_memory_option
     @allow_outside_option
     @parents_option
+    @click.option("--copy-media", is_flag=True,
+                  help="Copy the files the scene's relative URLs name (textures, DIBR images, "
+                       "movies, Inline scenes) to the same places beside OUTPUT.")
     @click.option("--lossy", is_flag=True,
                   help="MPEG-4 outputs (.bt .xmt): drop, with a warning each, what has no MPEG-4 "
                        "form instead of refusing the scene.")
-    def convert(input: str, output: str, allow_outside, parents: bool, lossy: bool,
+    def convert(input: str, output: str, allow_outside, parents: bool, copy_media: bool, lossy: bool,
                 max_memory) -> None:
         """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
         .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb, and .ply (output only)."""
@@ -28,6 +31,21 @@ def register(main: click.Group) -> None:
         format_from_path(output)  # refuse unknown extensions before any work
         check_output(output, parents)
         scene = load_scene(input, allow_outside)
+        from pathlib import Path
+
+        from ..formats import media
+
         with reported_warnings(also=lambda: scene.warnings):
             dump(scene, output, allow_outside=allow_outside, lossy=lossy)
         click.echo(f"wrote {output}")
+        if format_from_path(output) == "ply":
+            return                      # points: no URLs left to resolve
+        out_dir = Path(output).parent
+        lost = media.missing_beside(media.relative_media(scene, allow_outside=allow_outside), out_dir)
+        if lost and copy_media:
+            n = len(media.copy_media(lost, out_dir))
+            click.echo(f"copied {n} media file(s) beside {output}")
+        elif lost:
+            first = ", ".join(repr(u) for u, _ in lost[:3]) + (" ..." if len(lost) > 3 else "")
+            click.echo(f"warning: {output}: {len(lost)} relative URL(s) ({first}) name files beside "
+                       f"{input} that are not beside the output; --copy-media copies them", err=True)

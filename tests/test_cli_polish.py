@@ -262,3 +262,12 @@ def test_convert_to_another_folder_warns_about_media_and_copies_them_on_request(
     assert code == 0, err
     code, _, err = cli("convert", EXAMPLES / "dibr_simple_sphere.bt", tmp_path / "again.wrl")
     assert code == 0 and not err                       # the media are beside it now
+
+
+def test_morph_blames_the_weights_option_and_refuses_point_outputs(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "morph", str(EXAMPLES / "morph_anim.bt"),
+                        "--def", "FACE", "--weights", "0.3", "-o", str(tmp_path / "x.wrl")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "'--weights': gives 1 weight(s); MorphShape 'FACE' has 2" in r.stderr
+    code, _, err = cli("morph", EXAMPLES / "morph_anim.bt", "--def", "FACE", "-o", tmp_path / "x.ply")
+    assert code == 1 and "not .ply" in err

@@ -13,7 +13,7 @@ def _parse_weights(text: str) -> list[float]:
         return [float(v) for v in text.replace(" ", ",").split(",") if v]
     except ValueError:
         raise click.BadParameter(f"{text!r} is not a comma-separated list of numbers",
-                                 param_hint="--weights") from None
+                                 param_hint="'--weights'") from None
 
 
 def _world_matrix(scene, node):
@@ -85,6 +85,9 @@ def register(main: click.Group) -> None:
         if weights is not None and time_s is not None:
             raise click.UsageError("give --weights or --time, not both")
         fmt = format_from_path(output)
+        if fmt in ("ply", "mp4"):
+            raise PyafxError(f"{output}: pyafx morph writes the shape as a scene "
+                             f"(.wrl .bt .x3dv .x3d .xmt .gltf .glb), not .{fmt}")
         check_output(output, parents)
         scene = loaded = load_scene(file, allow_outside)
         if time_s is not None or animation is not None:
@@ -95,7 +98,12 @@ def register(main: click.Group) -> None:
             raise PyafxError(f"{file}: {e.args[0]}") from None
         if node.decl.name != "MorphShape":
             raise PyafxError(f"{file}: {def_name} is a {node.decl.name}, not a MorphShape")
-        shape = evaluate(node, None if weights is None else _parse_weights(weights))
+        given = None if weights is None else _parse_weights(weights)
+        n_targets = len(node.get("targetShapes"))
+        if given is not None and len(given) != n_targets:
+            raise click.BadParameter(f"gives {len(given)} weight(s); MorphShape {def_name!r} has "
+                                     f"{n_targets} target shape(s)", param_hint="'--weights'")
+        shape = evaluate(node, given)
         shape.def_name = def_name
         if not local:
             shape = _placed(shape, _world_matrix(scene, node))

@@ -287,3 +287,13 @@ def test_renders_as_its_bt_source(name, time_s):
     if name == "example_morph_anim":   # the weights at 1.5 s differ from those at 0 s
         c = np.asarray(pyafx.render(pyafx.load(DATA / f"{name}.mp4"), size=(48, 48), time_s=0.0))
         assert not np.array_equal(a, c)
+
+
+def test_bundled_mp4_example_is_its_bt_source_with_names():
+    # pyafx/examples/morph_anim.mp4 was encoded by GPAC's MP4Box -def from morph_anim.bt
+    import pyafx
+    from pyafx.examples import EXAMPLES_DIR
+
+    mp4 = pyafx.load(EXAMPLES_DIR / "morph_anim.mp4")
+    assert "FACE" in mp4.defs()
+    assert mp4 == pyafx.load(EXAMPLES_DIR / "morph_anim.bt")

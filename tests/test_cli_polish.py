@@ -271,3 +271,15 @@ def test_morph_blames_the_weights_option_and_refuses_point_outputs(tmp_path):
     assert r.returncode == 2 and "'--weights': gives 1 weight(s); MorphShape 'FACE' has 2" in r.stderr
     code, _, err = cli("morph", EXAMPLES / "morph_anim.bt", "--def", "FACE", "-o", tmp_path / "x.ply")
     assert code == 1 and "not .ply" in err
+
+
+def test_validate_lists_each_missing_texture_once(tmp_path):
+    src = TESTDATA / "x3d-multitexture" / "modes_and_sources.x3d"
+    code, _, _ = cli("convert", src, tmp_path / "mas.bt")
+    assert code == 0
+    code, out, err = cli("validate", tmp_path / "mas.bt")
+    lines = [ln for ln in err.splitlines() if ln.startswith("warning:")]
+    assert code == 0 and len(lines) == 2, err
+    assert all("more use(s) of it" in ln for ln in lines)
+    assert {"'data/pattern.png'", "'data/squirrel.png'"} == {ln.split("cannot load any URL: ")[1].split(":")[0]
+                                                            for ln in lines}

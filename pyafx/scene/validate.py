@@ -42,6 +42,7 @@ class _Checker:
         self.seen: set[int] = set()
         self.in_target = 0   # > 0 inside MorphShape.targetShapes (indices come from the base)
         self.decode_bytes: list[tuple[str, int]] = []   # (DIBR view, estimated decode memory)
+        self.texture_problems: dict[str, list[int]] = {}  # problem → [its warning's index, more uses]
 
     # ------------------------------------------------------------- helpers
     def error(self, node: Node, path: str, fname: str | None, rule: str) -> None:
@@ -56,6 +57,9 @@ class _Checker:
         for b in self.scene.commands:
             for c in b.commands:
                 self.command(b, c)
+        for i, more in self.texture_problems.values():
+            if more:
+                self.report.warnings[i] += f" (and {more} more use(s) of it)"
         return self.report
 
     def check_budget(self, budget) -> None:
@@ -292,8 +296,12 @@ def _appearance(ck: _Checker, node: Node, path: str) -> None:
         problem = texture_problem(t, ck.scene.base_dir, allow_outside=ck.allow_outside,
                                   max_pixels=ck.max_pixels)
         if problem:
+            if problem in ck.texture_problems:      # the same file again: counted, listed once
+                ck.texture_problems[problem][1] += 1
+                continue
             tpath = f"{path}.texture/{tex.label()}" + (f".texture[{k}]/{t.label()}" if t is not tex else "")
             loc = t.field_locations.get("url") or t.location or node.location
+            ck.texture_problems[problem] = [len(ck.report.warnings), 0]
             ck.report.warnings.append(str(ValidationError(f"{problem}; the shape is drawn without this "
                                                           f"texture", loc, tpath)))
 

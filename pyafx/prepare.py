@@ -25,7 +25,7 @@ from .errors import RenderError
 from .geometry import apply, rotation_from_matrix, rotation_matrix
 from .render import shading
 from .render.camera import Camera
-from .render.framebuffer import DEFAULT_MAX_PIXELS
+from .formats.images import DEFAULT_MAX_PIXELS   # the DIBR image / PointTexture limit, as validate
 from .scene.node import Node
 from .scene.scene import Scene
 

@@ -150,9 +150,12 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     from .budget import Budget, render_bytes
 
     budget = Budget.of(max_memory)
-    if w < 1 or h < 1 or w * h * ss * ss > max_pixels:
-        raise RenderError(f"image size {w}x{h} (x{ss} supersampling) is outside 1x1 .. {max_pixels} pixels "
-                          f"(raise the limit with {budget.name('--max-pixels', 'max_pixels=')})")
+    if w < 1 or h < 1:
+        raise RenderError(f"image size {w}x{h}: the width and the height must be at least 1 pixel")
+    if w * h * ss * ss > max_pixels:
+        sup = f" with {ss}x{ss} supersampling" if ss > 1 else ""
+        raise RenderError(f"image size {w}x{h}{sup} is {w * h * ss * ss} pixels, over the limit of "
+                          f"{max_pixels} (raise it with {budget.name('--max-pixels', 'max_pixels=')})")
     sized = budget.name("--size / --supersample", "size= / supersample=")
     frame_bytes = render_bytes(w, h, ss)
     budget.require(f"rendering {w}x{h}" + (f" with {ss}x{ss} supersampling" if ss > 1 else ""),

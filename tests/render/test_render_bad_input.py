@@ -117,14 +117,14 @@ def test_huge_request_is_refused_before_allocating():
     # the limit is configurable, and counts supersampled pixels
     with pytest.raises(RenderError, match="max_pixels"):
         render(s, size=(64, 64), max_pixels=64 * 64 - 1)
-    with pytest.raises(RenderError, match="x2 supersampling"):
+    with pytest.raises(RenderError, match="64x64 with 2x2 supersampling is 16384 pixels, over the limit of 12288"):
         render(s, size=(64, 64), supersample=2, max_pixels=64 * 64 * 3)
     assert np.asarray(render(s, size=(64, 64), max_pixels=64 * 64)).shape == (64, 64, 4)
 
 
 @pytest.mark.parametrize("size", [(0, 10), (10, -1)])
 def test_empty_image_size_is_refused(size):
-    with pytest.raises(RenderError, match="outside 1x1"):
+    with pytest.raises(RenderError, match="must be at least 1 pixel"):
         render(pyafx.loads("#VRML V2.0 utf8\n"), size=size)
 
 

@@ -416,7 +416,7 @@ def test_cli_convert_and_morph(tmp_path):
                                [1, 0, 1], atol=1e-6)
     res = run(main, ["morph", str(BT / "morph_anim.bt"), "--def", "FACE", "--weights", "1",
                      "-o", str(tmp_path / "x.wrl")])
-    assert res.exit_code == 1 and "MorphShape 'FACE'.weights" in res.output
+    assert res.exit_code == 2 and "'--weights': gives 1 weight(s); MorphShape 'FACE' has 2" in res.output
     assert "Traceback" not in res.output and not (tmp_path / "x.wrl").exists()
 
 

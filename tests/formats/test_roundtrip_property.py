@@ -20,15 +20,15 @@ STRINGS = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc"),
     lambda s: not s.endswith("\\"))
 
 
-def _value(ft, draw, depth, fd, mpeg4=False):
+def _value(ft, draw, depth, fd, mpeg4=False, exclude=frozenset()):
     if ft.kind == "node":
         kinds = [d for d in NODE_TYPES.values() if (fd.ndt is None or fd.ndt in d.ndts)
-                 and (not mpeg4 or mpeg4_has(d.name))]
+                 and (not mpeg4 or mpeg4_has(d.name)) and d.name not in exclude]
         if depth > 2 or not kinds:
             return [] if ft.multi else None
         if ft.multi:
-            return [draw(_node(kinds, depth + 1, mpeg4)) for _ in range(draw(st.integers(0, 2)))]
-        return draw(st.one_of(st.none(), _node(kinds, depth + 1, mpeg4)))
+            return [draw(_node(kinds, depth + 1, mpeg4, exclude)) for _ in range(draw(st.integers(0, 2)))]
+        return draw(st.one_of(st.none(), _node(kinds, depth + 1, mpeg4, exclude)))
     if ft.name == "MFAttrRef":   # Storage.storageList: NODE.field references
         return draw(st.lists(st.from_regex(r"[A-Z][A-Za-z0-9_]{0,5}\.[a-z][A-Za-z]{0,5}", fullmatch=True), max_size=2))
     if ft.kind == "commands":
@@ -55,14 +55,16 @@ def _value(ft, draw, depth, fd, mpeg4=False):
 
 
 @st.composite
-def _node(draw, kinds, depth=0, mpeg4=False):
+def _node(draw, kinds, depth=0, mpeg4=False, exclude=frozenset()):
+    """A random node of one of ``kinds`` (its node fields drawn likewise, never of a type
+    in ``exclude``)."""
     decl = draw(st.sampled_from(kinds))
     node = Node(decl.name)
     for fd in decl.data_fields():
         if mpeg4 and not mpeg4_has(decl.name, fd.name):
             continue
         if draw(st.integers(0, 3)) == 0:   # set about a quarter of the fields
-            node.set(fd.name, _value(fd.type, draw, depth, fd, mpeg4))
+            node.set(fd.name, _value(fd.type, draw, depth, fd, mpeg4, exclude))
     return node
 
 

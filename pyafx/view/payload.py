@@ -328,6 +328,7 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
                     "colors": buf.add(ps.colors) if ps.colors is not None else None,
                     "color": list(map(float, ps.color))} for ps in p.points],
         "surfels": [_surfels_json(s, buf) for s in p.surfels],
+        "splat_presets": splat_presets(),
         "camera": _camera_json(p.camera),
         "viewpoints": [{"name": n, **_camera_json(c)} for n, c in p.viewpoints],
         "lights": [_light_json(li) for li in p.lights],
@@ -347,6 +348,39 @@ def _animated(scene: Scene) -> bool:
     from ..scene.timeline import tracks
 
     return bool(scene.commands or scene.routes or tracks(scene))
+
+
+#: The keywords of :func:`pyafx.render.splat.splat` whose defaults the client's EWA
+#: shaders use (``frame.splat_presets.default``).
+SPLAT_KEYWORDS = ("lowpass_mode", "lowpass_var_px2", "kernel_sigma_rel", "depth_tolerance",
+                  "view_weight", "edge_alpha")
+
+#: The viewer's "EWA, pre-issue-14 rules" option: Zwicker's 1 px² convolution, no
+#: view-quality weighting, no coverage alpha.
+LEGACY_SPLAT = {"lowpass_mode": "convolve", "lowpass_var_px2": 1.0, "view_weight": 0.0, "edge_alpha": False}
+
+
+def splat_presets() -> dict:
+    """The EWA settings the browser uses, read from :func:`pyafx.render.splat.splat`'s own
+    defaults and constants (so the viewer follows the CPU renderer): ``default`` and the
+    old rules as ``legacy``.
+
+    Examples
+    --------
+    >>> from pyafx.render import splat
+    >>> p = splat_presets()
+    >>> p["default"]["lowpass_mode"] == splat.DEFAULT_LOWPASS_MODE, p["legacy"]["edge_alpha"]
+    (True, False)
+    """
+    import inspect
+
+    from ..render import splat as sp
+
+    params = inspect.signature(sp.splat).parameters
+    default = {k: params[k].default for k in SPLAT_KEYWORDS}
+    assert default["kernel_sigma_rel"] == sp.KERNEL_SIGMA_REL   # EDGE_W0 is for this σ
+    default.update(edge_slope=float(sp.EDGE_SLOPE), edge_w0=float(sp.EDGE_W0))
+    return {"default": default, "legacy": {**default, **LEGACY_SPLAT}}
 
 
 def _surfels_json(s: Surfels, buf: _Buffer) -> dict:

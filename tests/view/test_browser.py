@@ -65,17 +65,15 @@ def pages(browser):
         s.stop()
 
 
-#: The browser viewer implements the EWA blending of before issue 14 (Zwicker's 1 px²
-#: convolution, no view-quality weighting, no coverage alpha); the CPU reference here
-#: renders with those settings, so these tests keep checking the viewer against the
-#: CPU maths it implements. (Porting issue 14's renderer changes to the viewer's shader
-#: is left to the viewer's owners.)
-VIEWER_EWA = dict(lowpass_mode="convolve", lowpass_var_px2=1.0,
+#: ``pyafx.render`` keywords of the viewer's "EWA, pre-issue-14 rules" option
+#: (payload.LEGACY_SPLAT): Zwicker's 1 px² convolution, no view weighting, no coverage alpha.
+LEGACY_EWA = dict(lowpass_mode="convolve", lowpass_var_px2=1.0,
                   splat_options=dict(view_weight=0.0, edge_alpha=False))
 
 
 def cpu_render(scene, **kw):
-    return pyafx.render(scene, **VIEWER_EWA, **kw)
+    """The CPU reference: :func:`pyafx.render` at its defaults (the viewer follows them)."""
+    return pyafx.render(scene, **kw)
 
 
 def _shot(page, cam, background):
@@ -118,6 +116,13 @@ def test_basic_mode_matches_cpu_basic(pages, name):
     ewa_cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
     assert psnr(ewa[..., :3], ewa_cpu[..., :3]) >= 25
     assert psnr(ewa[..., :3], gpu[..., :3]) < psnr(ewa[..., :3], ewa_cpu[..., :3])
+    # the old EWA rules stay reachable as an option: as the CPU renderer's old settings
+    page.js("(() => { const q = document.getElementById('quality'); q.value = 'ewa-legacy';"
+            " q.dispatchEvent(new Event('change')); })()")
+    old = _shot(page, cam, (0, 0, 0, 1))
+    old_cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1), **LEGACY_EWA))
+    assert psnr(old[..., :3], old_cpu[..., :3]) >= 40
+    assert psnr(old[..., :3], ewa_cpu[..., :3]) < 30          # the rules do differ
 
 
 def _slide(page, element_js: str, value: float):

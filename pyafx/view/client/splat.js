@@ -1,32 +1,52 @@
 // EWA surface splatting on the GPU (Botsch, Hornung, Zwicker & Kobbelt 2005), with the
-// kernel, low-pass filter, depth tolerance and passes of pyafx/render/splat.py:
+// kernel, low-pass filter, view-quality weighting, coverage alpha, depth tolerance and
+// passes of pyafx/render/splat.py. Its constants arrive with the frame (`frame.splat`,
+// from pyafx/view/payload.py SPLAT_PRESETS, which reads render/splat.py):
 //   pass 1 (visibility): nearest depth of kernel cores and of any fragment, MAX-blended
 //          as q = 1/(1+z) into an RG32F target (cleared to 0 = infinitely far);
 //   pass 2 (accumulation): fragments within the depth tolerance of that surface add
-//          w·rgba and (w, w·Δz, w_core) into two RGBA32F targets (additive blending);
-//   pass 3 (normalisation): divide by w, composite "over" the scene, write the depth.
+//          the view-weighted w·q·rgba, (w·q, w·q·Δz, w·q_core, w·q·z_front) and the plain
+//          kernel weight w (coverage) into three float targets (additive blending);
+//   pass 3 (normalisation): divide by w·q, alpha × coverage (the edge rule), composite
+//          "over" the scene, write the mean core depth.
 // Basic mode draws opaque screen-aligned discs at the centre depth with the z-buffer.
 import * as THREE from 'three';
 
-const SETUP = `
-precision highp float;
-precision highp int;
+// The per-surfel coefficients the setup hands to the fragment passes (one table: the
+// vertex shader's outputs and the fragment shaders' inputs are generated from it).
+const VARYINGS = [
+  ['c0', 'mx, my, tc, amp (signed)'],
+  ['c1', 'nx, ny, den0, tol'],
+  ['c2', 'udx, udy, ca, zlo'],
+  ['c3', 'vdx, vdy, cb, zhi'],
+  ['c4', 'm00, m01, m11, view weight q^p (EWA) | r2px (basic)'],
+  ['col', 'rgba'],
+];
+const varyings = dir => VARYINGS.map(([n, what]) => `flat ${dir} vec4 ${n};   // ${what}`).join('\n') + '\n';
+const HEAD = 'precision highp float;\nprecision highp int;\n';
+
+const SETUP = HEAD + `
 in vec3 position;     // the surfel centre (one point sprite per surfel)
 in vec4 iCol;
 in vec3 iU;
 in vec3 iV;
 in vec3 iN;
 uniform mat4 viewM;
-uniform float fpx, W, H, near, far, lowpass, sigmaRel, depthTol;
-uniform bool twoSided, hasNrm, basic;
-flat out vec4 c0;   // mx, my, tc, amp (signed)
-flat out vec4 c1;   // nx, ny, den0, tol
-flat out vec4 c2;   // udx, udy, ca, zlo
-flat out vec4 c3;   // vdx, vdy, cb, zhi
-flat out vec4 c4;   // m00, m01, m11, r2px (basic)
-flat out vec4 col;
-
+uniform float fpx, W, H, near, far, lowpass, sigmaRel, depthTol, viewPower;
+uniform bool twoSided, hasNrm, basic, lowpassMax;
+` + varyings('out') + `
 void cull() { gl_Position = vec4(2.0, 2.0, 2.0, 1.0); }
+
+// render/splat.py _max_with_isotropic: eigenvectors of K, eigenvalues max(e_i, lam)
+vec3 maxWithIsotropic(float k00, float k01, float k11, float lam) {
+  float m = 0.5 * (k00 + k11);
+  float d = sqrt(0.25 * (k00 - k11) * (k00 - k11) + k01 * k01);
+  float e2 = m - d;
+  float big = max(m + d, lam), small = max(e2, lam);
+  if (!(d > 0.0)) return vec3(small, 0.0, small);
+  float g = (big - small) / (2.0 * d);
+  return vec3(small + g * (k00 - e2), g * k01, small + g * (k11 - e2));
+}
 
 void main() {
   col = iCol;
@@ -67,14 +87,18 @@ void main() {
     float k00 = sig2 * (j00 * j00 + j01 * j01);
     float k01 = sig2 * (j00 * j10 + j01 * j11);
     float k11 = sig2 * (j10 * j10 + j11 * j11);
-    float s00 = k00 + lowpass, s01 = k01, s11 = k11 + lowpass;
+    vec3 s = lowpassMax ? maxWithIsotropic(k00, k01, k11, lowpass) : vec3(k00 + lowpass, k01, k11 + lowpass);
+    float s00 = s.x, s01 = s.y, s11 = s.z;
     float detS = s00 * s11 - s01 * s01;
     if (!(detS > 0.0)) { cull(); return; }
     float i00 = s11 / detS, i01 = -s01 / detS, i11 = s00 / detS;
     c4.x = j00 * (i00 * j00 + i01 * j10) + j10 * (i01 * j00 + i11 * j10);
     c4.y = j00 * (i00 * j01 + i01 * j11) + j10 * (i01 * j01 + i11 * j11);
     c4.z = j01 * (i00 * j01 + i01 * j11) + j11 * (i01 * j01 + i11 * j11);
-    c4.w = 0.0;
+    // view quality q = smaller / larger singular value of [u v] (Gram eigenvalues)
+    float uv = dot(u, v), gm = 0.5 * (lu2 + lv2);
+    float gd = sqrt(0.25 * (lu2 - lv2) * (lu2 - lv2) + uv * uv);
+    c4.w = viewPower > 0.0 ? pow(max(gm - gd, 0.0) / (gm + gd), 0.5 * viewPower) : 1.0;
     c0.w = sgn * sig2 * abs(j00 * j11 - j01 * j10) / sqrt(detS);
     float invn2 = 1.0 / n2;
     vec3 ud = cross(v, n) * invn2;
@@ -110,15 +134,7 @@ void main() {
 
 // The per-pixel part shared by passes 1 and 2: ray/tangent-plane solve relative to the
 // centre's ray, the pulled-back filter's r², the depth (render/splat.py _ewa_kernel).
-const FRAGMENT_COMMON = `
-precision highp float;
-precision highp int;
-flat in vec4 c0;
-flat in vec4 c1;
-flat in vec4 c2;
-flat in vec4 c3;
-flat in vec4 c4;
-flat in vec4 col;
+const FRAGMENT_COMMON = HEAD + varyings('in') + `
 uniform float H, near, far, sigmaRel;
 uniform sampler2D priorDepth;     // the scene's depth buffer (meshes, earlier objects)
 uniform sampler2D vis;            // pass 1 result
@@ -171,6 +187,7 @@ void main() {
 const ACC_FS = FRAGMENT_COMMON + `
 layout(location = 0) out vec4 acc0;
 layout(location = 1) out vec4 acc1;
+layout(location = 2) out vec4 acc2;
 void main() {
   float r2, z; bool core;
   if (!fragmentAt(r2, z, core)) discard;
@@ -178,16 +195,17 @@ void main() {
   front(zf, zprior);
   if (!(z <= zf + c1.w && z < zprior)) discard;
   float w = abs(c0.w) * exp(-0.5 * r2);
-  acc0 = w * col;
-  acc1 = vec4(w, core ? w * (z - zf) : 0.0, core ? w : 0.0, w * zf);   // zf: for pass 3
+  float wq = w * c4.w;                 // view-quality weighted (render/splat.py _ACC_W)
+  acc0 = wq * col;
+  acc1 = vec4(wq, core ? wq * (z - zf) : 0.0, core ? wq : 0.0, wq * zf);   // zf: for pass 3
+  acc2 = vec4(w, 0.0, 0.0, 0.0);       // coverage: the plain kernel weight (_ACC_COV)
 }
 `;
 
-const RESOLVE_FS = `
-precision highp float;
-precision highp int;
-uniform sampler2D acc0, acc1;
-uniform float near, far;
+const RESOLVE_FS = HEAD + `
+uniform sampler2D acc0, acc1, acc2;
+uniform float near, far, edgeW0, edgeSlope;
+uniform bool edgeAlpha;
 out vec4 outColor;
 void main() {
   // (the scene's depth texture is the target here: zf comes from pass 2 instead)
@@ -197,6 +215,11 @@ void main() {
   float w = a1.x;
   if (!(w > 0.0)) discard;
   float a = a0.a / w;
+  if (edgeAlpha) {                     // render/splat.py _resolve_kernel, EDGE_W0 / EDGE_SLOPE
+    float cov = texelFetch(acc2, ij, 0).x / edgeW0;
+    if (cov > 0.5) cov = 0.5 + edgeSlope * (cov - 0.5);
+    a *= min(cov, 1.0);
+  }
   outColor = vec4(a0.rgb / w * a, a);
   float zf = a1.w / w;
   float z = zf + (a1.z > 0.0 ? a1.y / a1.z : 0.0);
@@ -204,15 +227,7 @@ void main() {
 }
 `;
 
-const BASIC_FS = `
-precision highp float;
-precision highp int;
-flat in vec4 c0;
-flat in vec4 c1;
-flat in vec4 c2;
-flat in vec4 c3;
-flat in vec4 c4;
-flat in vec4 col;
+const BASIC_FS = HEAD + varyings('in') + `
 uniform float H, near, far;
 out vec4 outColor;
 void main() {
@@ -226,11 +241,30 @@ void main() {
 }
 `;
 
-const QUAD_VS = `precision highp float;
+const QUAD_VS = HEAD + `
 in vec3 position;
 void main() { gl_Position = vec4(position.xy, 0.0, 1.0); }
 `;
 
+const ADD = { blending: THREE.CustomBlending, blendEquation: THREE.AddEquation,
+  blendSrc: THREE.OneFactor, blendDst: THREE.OneFactor };
+const MAX = { blending: THREE.CustomBlending, blendEquation: THREE.MaxEquation, blendEquationAlpha: THREE.MaxEquation,
+  blendSrc: THREE.OneFactor, blendDst: THREE.OneFactor };
+const OVER = { blending: THREE.CustomBlending, blendEquation: THREE.AddEquation, blendSrc: THREE.OneFactor,
+  blendDst: THREE.OneMinusSrcAlphaFactor, blendSrcAlpha: THREE.OneFactor, blendDstAlpha: THREE.OneMinusSrcAlphaFactor };
+
+// The passes as data: name → shaders, blending, depth use, and the target each draws into.
+const PASSES = {
+  vis: { fs: VIS_FS, blend: MAX, target: 'vis', clear: true },
+  acc: { fs: ACC_FS, blend: ADD, target: 'acc', clear: true },
+  resolve: { vs: QUAD_VS, fs: RESOLVE_FS, blend: OVER, depthTest: true, depthFunc: THREE.AlwaysDepth,
+    depthWrite: true, quad: true },
+  basic: { fs: BASIC_FS, blend: { blending: THREE.CustomBlending, blendSrc: THREE.OneFactor, blendDst: THREE.ZeroFactor },
+    depthTest: true, depthWrite: true },
+};
+const EWA = ['vis', 'acc', 'resolve'];
+
+//: The settings of the old viewer (before issue 14) are `frame.splat_presets.legacy`.
 export class Splatter {
   constructor(renderer) {
     this.renderer = renderer;
@@ -238,32 +272,21 @@ export class Splatter {
     this.floatBlend = !!gl.getExtension('EXT_float_blend');
     gl.getExtension('EXT_color_buffer_float');
     this.size = [0, 0];
+    const v = x => ({ value: x });
     this.uniforms = {
-      viewM: { value: new THREE.Matrix4() }, fpx: { value: 1 }, W: { value: 1 }, H: { value: 1 },
-      near: { value: 0.1 }, far: { value: 100 }, lowpass: { value: 1.0 }, sigmaRel: { value: 0.5 },
-      depthTol: { value: 1.0 }, twoSided: { value: false }, hasNrm: { value: false }, basic: { value: false },
-      priorDepth: { value: null }, vis: { value: null },
+      viewM: v(new THREE.Matrix4()), fpx: v(1), W: v(1), H: v(1), near: v(0.1), far: v(100),
+      lowpass: v(0), lowpassMax: v(true), sigmaRel: v(0.5), depthTol: v(1.0), viewPower: v(0),
+      twoSided: v(false), hasNrm: v(false), basic: v(false), priorDepth: v(null), vis: v(null),
+      acc0: v(null), acc1: v(null), acc2: v(null), edgeAlpha: v(true), edgeW0: v(1), edgeSlope: v(2),
     };
-    const mk = (fs, extra) => new THREE.RawShaderMaterial(Object.assign({
-      glslVersion: THREE.GLSL3, vertexShader: SETUP, fragmentShader: fs, uniforms: this.uniforms,
-      depthTest: false, depthWrite: false, blending: THREE.CustomBlending,
-      blendEquation: THREE.AddEquation, blendSrc: THREE.OneFactor, blendDst: THREE.OneFactor,
-      side: THREE.DoubleSide,
-    }, extra));
-    this.visMat = mk(VIS_FS, { blendEquation: THREE.MaxEquation, blendEquationAlpha: THREE.MaxEquation });
-    this.accMat = mk(ACC_FS, {});
-    this.basicMat = mk(BASIC_FS, { blending: THREE.CustomBlending, blendSrc: THREE.OneFactor,
-      blendDst: THREE.ZeroFactor, depthTest: true, depthWrite: true });
-    this.resolveUniforms = { acc0: { value: null }, acc1: { value: null },
-      near: this.uniforms.near, far: this.uniforms.far };
-    this.resolveMat = new THREE.RawShaderMaterial({
-      glslVersion: THREE.GLSL3, vertexShader: QUAD_VS, fragmentShader: RESOLVE_FS,
-      uniforms: this.resolveUniforms, depthTest: true, depthFunc: THREE.AlwaysDepth, depthWrite: true,
-      blending: THREE.CustomBlending, blendEquation: THREE.AddEquation, blendSrc: THREE.OneFactor,
-      blendDst: THREE.OneMinusSrcAlphaFactor, blendSrcAlpha: THREE.OneFactor,
-      blendDstAlpha: THREE.OneMinusSrcAlphaFactor,
-    });
-    this.quad = new THREE.Mesh(new THREE.PlaneGeometry(2, 2), this.resolveMat);
+    this.materials = {};
+    for (const [name, p] of Object.entries(PASSES)) {
+      this.materials[name] = new THREE.RawShaderMaterial(Object.assign({
+        glslVersion: THREE.GLSL3, vertexShader: p.vs || SETUP, fragmentShader: p.fs, uniforms: this.uniforms,
+        depthTest: !!p.depthTest, depthWrite: !!p.depthWrite, side: THREE.DoubleSide,
+      }, p.blend, p.depthFunc !== undefined ? { depthFunc: p.depthFunc } : {}));
+    }
+    this.quad = new THREE.Mesh(new THREE.PlaneGeometry(2, 2), this.materials.resolve);
     this.quad.frustumCulled = false;
     this.quadScene = new THREE.Scene();
     this.quadScene.add(this.quad);
@@ -271,25 +294,40 @@ export class Splatter {
     this.objScene = new THREE.Scene();
   }
 
+  // The splatting constants of pyafx.render.splat (payload.py SPLAT_PRESETS).
+  setParams(p) {
+    const u = this.uniforms;
+    u.lowpass.value = p.lowpass_var_px2;
+    u.lowpassMax.value = p.lowpass_mode === 'max';
+    u.sigmaRel.value = p.kernel_sigma_rel;
+    u.depthTol.value = p.depth_tolerance;
+    u.viewPower.value = p.view_weight;
+    u.edgeAlpha.value = p.edge_alpha;
+    u.edgeW0.value = p.edge_w0;
+    u.edgeSlope.value = p.edge_slope;
+  }
+
   setSize(w, h) {
     if (this.size[0] === w && this.size[1] === h) return;
     this.size = [w, h];
-    if (this.visTarget) { this.visTarget.dispose(); this.accTarget.dispose(); }
+    if (this.targets) { this.targets.vis.dispose(); this.targets.acc.dispose(); }
     const opts = { type: THREE.FloatType, minFilter: THREE.NearestFilter, magFilter: THREE.NearestFilter,
       depthBuffer: false, generateMipmaps: false };
-    this.visTarget = new THREE.WebGLRenderTarget(w, h, Object.assign({ format: THREE.RGFormat }, opts));
-    this.accTarget = new THREE.WebGLMultipleRenderTargets(w, h, 2, opts);
+    this.targets = {
+      vis: new THREE.WebGLRenderTarget(w, h, Object.assign({ format: THREE.RGFormat }, opts)),
+      acc: new THREE.WebGLMultipleRenderTargets(w, h, 3, opts),
+    };
+    [this.uniforms.acc0.value, this.uniforms.acc1.value, this.uniforms.acc2.value] = this.targets.acc.texture;
+    this.uniforms.vis.value = this.targets.vis.texture;
   }
 
   // A Surfels object from the frame → one point sprite per surfel.
   makeObject(s) {
     const g = new THREE.BufferGeometry();
-    g.setAttribute('position', new THREE.BufferAttribute(s.positions, 3));
-    g.setAttribute('iCol', new THREE.BufferAttribute(s.colors, 4));
-    g.setAttribute('iU', new THREE.BufferAttribute(s.axis_u, 3));
-    g.setAttribute('iV', new THREE.BufferAttribute(s.axis_v, 3));
-    g.setAttribute('iN', new THREE.BufferAttribute(s.normals || new Float32Array(s.count * 3), 3));
-    const mesh = new THREE.Points(g, this.accMat);
+    const attrs = [['position', s.positions, 3], ['iCol', s.colors, 4], ['iU', s.axis_u, 3], ['iV', s.axis_v, 3],
+      ['iN', s.normals || new Float32Array(s.count * 3), 3]];
+    for (const [name, a, k] of attrs) g.setAttribute(name, new THREE.BufferAttribute(a, k));
+    const mesh = new THREE.Points(g, this.materials.acc);
     mesh.frustumCulled = false;
     mesh.userData.hasNrm = !!s.normals;
     return mesh;
@@ -298,35 +336,24 @@ export class Splatter {
   // Splat one object into `target` (colour + depth texture) seen by `camera`.
   draw(obj, camera, target, fpx, quality, sceneDepth) {
     const r = this.renderer, u = this.uniforms;
-    const [w, h] = [target.width, target.height];
-    this.setSize(w, h);
+    this.setSize(target.width, target.height);
     u.viewM.value.copy(camera.matrixWorldInverse);
-    u.fpx.value = fpx; u.W.value = w; u.H.value = h;
+    u.fpx.value = fpx; u.W.value = target.width; u.H.value = target.height;
     u.near.value = camera.near; u.far.value = camera.far;
     u.hasNrm.value = obj.userData.hasNrm;
     u.basic.value = quality === 'basic';
+    u.priorDepth.value = sceneDepth;
     this.objScene.add(obj);
-    if (quality === 'basic') {
-      obj.material = this.basicMat;
-      r.setRenderTarget(target);
-      r.render(this.objScene, camera);
-    } else {
-      u.priorDepth.value = sceneDepth;
-      obj.material = this.visMat;
-      r.setRenderTarget(this.visTarget);
-      r.setClearColor(0x000000, 0);
-      r.clear(true, false, false);
-      r.render(this.objScene, camera);
-      u.vis.value = this.visTarget.texture;
-      obj.material = this.accMat;
-      r.setRenderTarget(this.accTarget);
-      r.clear(true, false, false);
-      r.render(this.objScene, camera);
-      const ru = this.resolveUniforms;
-      ru.acc0.value = this.accTarget.texture[0];
-      ru.acc1.value = this.accTarget.texture[1];
-      r.setRenderTarget(target);
-      r.render(this.quadScene, this.orthoCam);
+    for (const name of quality === 'basic' ? ['basic'] : EWA) {
+      const p = PASSES[name];
+      r.setRenderTarget(p.target ? this.targets[p.target] : target);
+      if (p.clear) { r.setClearColor(0x000000, 0); r.clear(true, false, false); }
+      if (p.quad) {
+        r.render(this.quadScene, this.orthoCam);
+      } else {
+        obj.material = this.materials[name];
+        r.render(this.objScene, camera);
+      }
     }
     this.objScene.remove(obj);
   }

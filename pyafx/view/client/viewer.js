@@ -332,7 +332,10 @@ function draw() {
   renderer.setClearColor(new THREE.Color(bg[0], bg[1], bg[2]), bg[3]);
   renderer.clear(true, true, true);
   renderer.render(opaqueScene, camera);
-  for (const s of f.splatObjects) splatter.draw(s, camera, target, fpx, state.quality, target.depthTexture);
+  // the EWA rules of pyafx.render.splat (payload.py SPLAT_PRESETS); 'ewa-legacy': those before issue 14
+  splatter.setParams(f.splat_presets[state.quality === 'ewa-legacy' ? 'legacy' : 'default']);
+  const splatQuality = state.quality === 'basic' ? 'basic' : 'ewa';
+  for (const s of f.splatObjects) splatter.draw(s, camera, target, fpx, splatQuality, target.depthTexture);
   // transparent meshes back to front by centroid depth (mesh_draw.draw_meshes)
   const view = camera.matrixWorldInverse;
   const depth = o => -new THREE.Vector3().fromArray(o.userData.info.centroid).applyMatrix4(view).z;

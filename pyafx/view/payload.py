@@ -23,11 +23,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..drawables import Surfels, TriangleMesh
+from ..errors import RenderError
 from ..render.framebuffer import DEFAULT_MAX_PIXELS
 from ..scene.node import Node
 from ..scene.scene import Scene
 
 MAGIC = b"PYAFXV1\0"
+
+#: Most colours of one Background gradient the viewer draws (environment.js MAX_GRADIENT).
+MAX_GRADIENT = 32
 
 #: MorphShapes with more targets than this are blended by the server, not the client.
 MAX_CLIENT_TARGETS = 64
@@ -66,6 +70,8 @@ class Prepared:
     lights: list = field(default_factory=list)
     headlight: bool = True
     background: tuple | None = None
+    background_spec: object = None                  # render.background.BackgroundSpec
+    fog: tuple | None = None                        # (rgb, visibility_range, fog_type)
     viewpoints: list = field(default_factory=list)  # (name, Camera)
     morphs: list = field(default_factory=list)      # dicts, see _morph_entry
     warnings: list = field(default_factory=list)
@@ -89,8 +95,13 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
     found, pose = rs._collect_with_camera(state, float(time_s), None, None, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=allow_outside,
                     x3d=scene.format == "x3d", texture_cache={})
+    bg_spec = rs._background_spec(found, ctx_args)      # (its image warnings join found's)
+    fog = None
+    if found.fog is not None:
+        node, _ = found.fog
+        fog = (node.get("color"), float(node.get("visibilityRange")), str(node.get("fogType")))
     out = Prepared(headlight=found.headlight, background=found.background, lights=list(found.lights),
-                   warnings=list(found.warnings))
+                   warnings=list(found.warnings), background_spec=bg_spec, fog=fog)
     # which of collect's shapes are MorphShapes: the same walk, in the same order
     viewer = rs._viewer(pose) if found.needs_viewer and pose is not None else None
     sources = [v.node for v in walk(state.roots, viewer=viewer, inline=found.inline)
@@ -334,6 +345,9 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
         "lights": [_light_json(li) for li in p.lights],
         "headlight": bool(p.headlight),
         "background": list(p.background) if p.background else [0.0, 0.0, 0.0, 0.0],
+        "background_spec": _background_json(p.background_spec, buf),
+        "fog": None if p.fog is None else {"color": [float(v) for v in np.asarray(p.fog[0]).ravel()[:3]],
+                                           "visibility_range": float(p.fog[1]), "fog_type": str(p.fog[2])},
         "bounds": None if p.bounds is None else [list(map(float, p.bounds[0])), list(map(float, p.bounds[1]))],
         "morphs": [{k: v for k, v in e.items() if not k.startswith("_")} for e in p.morphs],
         "warnings": list(dict.fromkeys(scene.warnings if scene is not None else p.warnings)),
@@ -381,6 +395,34 @@ def splat_presets() -> dict:
     assert default["kernel_sigma_rel"] == sp.KERNEL_SIGMA_REL   # EDGE_W0 is for this σ
     default.update(edge_slope=float(sp.EDGE_SLOPE), edge_w0=float(sp.EDGE_W0))
     return {"default": default, "legacy": {**default, **LEGACY_SPLAT}}
+
+
+def _gradient_json(angles, colors) -> tuple[list, list]:
+    """The knots (0 and the angles, radians) and colours that render/background.py
+    ``_gradient`` interpolates: both cut to the shorter."""
+    knots = [0.0] + [float(a) for a in np.asarray(angles, np.float64).ravel()]
+    rows = [[float(v) for v in c] for c in np.asarray(colors, np.float64).reshape(-1, 3)]
+    n = min(len(knots), len(rows))
+    if n > MAX_GRADIENT:
+        raise RenderError(f"Background has {n} colours in one gradient; the viewer draws at most "
+                          f"{MAX_GRADIENT}")
+    return knots[:n], rows[:n]
+
+
+def _background_json(spec, buf: _Buffer) -> dict | None:
+    """A :class:`~pyafx.render.background.BackgroundSpec` for ``environment.js``: gradient
+    tables, the Background's frame (row-major) and the panorama faces as RGBA8 images
+    (row 0 at the top)."""
+    if spec is None:
+        return None
+    sky_k, sky_c = _gradient_json(spec.sky_angles_rad, spec.sky_colors)
+    ground_k, ground_c = _gradient_json(spec.ground_angles_rad, spec.ground_colors)
+    ga = np.asarray(spec.ground_angles_rad, np.float64).ravel()
+    return {"sky_knots": sky_k, "sky_colors": sky_c, "ground_knots": ground_k, "ground_colors": ground_c,
+            "ground_limit": float(ga[-1]) if len(ga) else None,
+            "rotation": np.asarray(spec.rotation_world, np.float64).tolist(),
+            "faces": {name: buf.add((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8))
+                      for name, img in spec.faces.items()}}
 
 
 def _surfels_json(s: Surfels, buf: _Buffer) -> dict:

@@ -37,6 +37,7 @@ CLIENT_DIR = Path(__file__).resolve().parent / "client"
 STATIC_FILES = {
     "viewer.js": "text/javascript",
     "splat.js": "text/javascript",
+    "environment.js": "text/javascript",
     "shaders.js": "text/javascript",
     "viewer.css": "text/css",
     "three.module.min.js": "text/javascript",

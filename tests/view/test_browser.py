@@ -372,3 +372,97 @@ def test_screenshot_png_is_the_rendered_frame(pages):
     assert png.shape == (SIZE[1], SIZE[0], 4)
     cpu = quantise(cpu_render(scene, size=SIZE, background=(0, 0, 0, 1)))
     assert psnr(png[..., :3] / 255.0, cpu[..., :3]) >= 30
+
+
+GRADIENT_SCENE = """#VRML V2.0 utf8
+Viewpoint { position 0 0.5 6 orientation 1 0 0 0.25 fieldOfView 1.2 }
+Transform { rotation 0 0 1 0.3 children Background {
+  skyColor [0 0 0.6, 0.2 0.5 1, 0.9 0.9 1] skyAngle [0.9 1.6]
+  groundColor [0.1 0.05 0, 0.3 0.25 0.1, 0.6 0.5 0.3] groundAngle [0.8 1.45] } }
+Shape { appearance Appearance { material Material { diffuseColor 0.8 0.3 0.2 } } geometry Sphere { } }
+"""
+
+FOG_SCENE = """#VRML V2.0 utf8
+Background { skyColor [0.7 0.7 0.8] }
+Fog { color 0.7 0.7 0.8 visibilityRange 14 fogType "%s" }
+Viewpoint { position 0 1 4 orientation 1 0 0 -0.2 }
+%s
+"""
+
+
+def _scene_background_shot(page, cam):
+    page.js("window.pyafx.setBackground(null)")          # the scene's own Background
+    page.js(f"window.pyafx.setCameraRaw({_camera_json(cam)})")
+    return page.pixels()
+
+
+def test_background_gradients_match_cpu(pages, tmp_path):
+    """Sky and ground gradients (render/background.py) in a rotated frame, behind a mesh."""
+    f = tmp_path / "gradient.wrl"
+    f.write_text(GRADIENT_SCENE)
+    scene = pyafx.load(f)
+    page = pages(scene)
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _scene_background_shot(page, cam)
+        cpu = quantise(cpu_render(scene, camera=cam))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= 30, f"camera {k}: PSNR {p:.1f} dB"
+        # a gradient, not one colour: the sky's top and the ground differ
+        assert np.abs(gpu[2, 64, :3] - gpu[-3, 64, :3]).max() > 0.2
+    assert page.console_errors() == []
+
+
+def test_background_panorama_matches_cpu(pages, tmp_path):
+    """The six panorama images (nearest texel, VRML97 face orientation) over the sky."""
+    from PIL import Image
+
+    rng = np.random.default_rng(5)
+    urls = []
+    for name in ("front", "back", "left", "right", "top", "bottom"):
+        img = (rng.random((6, 8, 3)) * 255).astype(np.uint8)
+        img[0, :] = 255                                  # the top row marks "up" on every face
+        Image.fromarray(img).save(tmp_path / f"{name}.png")
+        urls.append(f'{name}Url "{name}.png"')
+    f = tmp_path / "panorama.wrl"
+    f.write_text("#VRML V2.0 utf8\nViewpoint { position 0 0 0 orientation 0.3 1 0.1 0.7 fieldOfView 1.5 }\n"
+                 "Background { skyColor [0 0 0] " + " ".join(urls) + " }\n"
+                 "Shape { geometry Box { size 0.1 0.1 0.1 } }\n")
+    scene = pyafx.load(f)
+    page = pages(scene)
+    cam = choose_camera(scene, SIZE)
+    for k, c in enumerate([cam, replace(cam, orientation=(1.0, 0.2, 0.0, 1.2)),
+                           replace(cam, orientation=(1.0, 0.0, 0.0, -1.3))]):
+        gpu = _scene_background_shot(page, c)
+        cpu = quantise(cpu_render(scene, camera=c))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= 30, f"view {k}: PSNR {p:.1f} dB"
+    assert page.console_errors() == []
+
+
+@pytest.mark.parametrize("fog_type", ["LINEAR", "EXPONENTIAL"])
+def test_fog_matches_cpu(pages, tmp_path, fog_type):
+    """VRML Fog by eye distance over meshes and a DIBR object (render/fog.py); the
+    background is not fogged."""
+    import shutil
+
+    boxes = "\n".join(f"Transform {{ translation {x} 0 {-z} children Shape {{ appearance Appearance "
+                      f"{{ material Material {{ diffuseColor 0.9 0.2 0.1 }} }} geometry Box {{ }} }} }}"
+                      for x, z in ((-2, 0), (0, 4), (2, 9)))
+    dibr = (EXAMPLES / "dibr_point_sphere.bt").read_text()
+    for png in EXAMPLES.glob("sphere_*.png"):
+        shutil.copy(png, tmp_path / png.name)
+    text = FOG_SCENE % (fog_type, boxes) + "Transform { translation 0 1.6 -2 children [\n" \
+        + dibr[dibr.index("Group {"):] + "\n] }\n"
+    (tmp_path / "fog.bt").write_text(text)
+    (tmp_path / "nofog.bt").write_text(text.replace("Fog {", "WorldInfo { info [] } #"))
+    scene = pyafx.load(tmp_path / "fog.bt")
+    assert _is_dibr(scene)
+    page = pages(scene)
+    cam = choose_camera(scene, SIZE)
+    gpu = _scene_background_shot(page, cam)
+    cpu = quantise(cpu_render(scene, camera=cam))
+    p = psnr(gpu[..., :3], cpu[..., :3])
+    assert p >= 30, f"PSNR {p:.1f} dB"
+    clear = quantise(cpu_render(pyafx.load(tmp_path / "nofog.bt"), camera=cam))
+    assert psnr(clear[..., :3], cpu[..., :3]) < 25          # the fog does show
+    assert page.console_errors() == []

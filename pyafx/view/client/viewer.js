@@ -5,6 +5,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from './OrbitControls.js';
 import { Splatter } from './splat.js';
+import { Environment } from './environment.js';
 import { MAX_LIGHTS, meshVertexShader, meshFragmentShader, UNLIT_VS, UNLIT_FS, QUAD_VS, BLIT_FS } from './shaders.js';
 
 THREE.ColorManagement.enabled = false;
@@ -21,6 +22,7 @@ renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
 renderer.autoClear = false;
 renderer.sortObjects = false;
 const splatter = new Splatter(renderer);
+const environment = new Environment(renderer);
 const camera = new THREE.PerspectiveCamera(45, 1, 0.1, 100);
 const controls = new OrbitControls(camera, canvas);
 controls.enableDamping = false;
@@ -35,7 +37,9 @@ const state = {
   firstFrameMs: null, loading: null, cameraFov: Math.PI / 4,
 };
 let mtGlsl = '';
-let target = null;
+let target = null;       // what is drawn: premultiplied RGBA8 + float depth texture
+let fogTarget = null;    // target with Fog applied (environment.js)
+let shown = null;        // the one of them the canvas, screenshots and tests read
 const opaqueScene = new THREE.Scene();
 const transparentScene = new THREE.Scene();
 const blitMat = new THREE.RawShaderMaterial({ glslVersion: THREE.GLSL3, vertexShader: QUAD_VS, fragmentShader: BLIT_FS,
@@ -125,6 +129,7 @@ function buildFrame(f) {
   for (const l of f.lines) opaqueScene.add(buildUnlit(l, true));
   for (const p of f.points) opaqueScene.add(buildUnlit(p, false));
   f.splatObjects = f.surfels.map(s => splatter.makeObject(s));
+  environment.setFrame(f);
 }
 
 function buildUnlit(d, lines) {
@@ -316,6 +321,9 @@ function draw() {
     target = new THREE.WebGLRenderTarget(w, h, { type: THREE.UnsignedByteType, minFilter: THREE.NearestFilter,
       magFilter: THREE.NearestFilter, generateMipmaps: false, depthBuffer: true,
       depthTexture: new THREE.DepthTexture(w, h, THREE.FloatType) });
+    if (fogTarget) fogTarget.dispose();
+    fogTarget = new THREE.WebGLRenderTarget(w, h, { type: THREE.UnsignedByteType, minFilter: THREE.NearestFilter,
+      magFilter: THREE.NearestFilter, generateMipmaps: false, depthBuffer: false });
   }
   // Viewpoint.fieldOfView spans the shorter side (render/camera.py)
   const fov = state.cameraFov;
@@ -331,6 +339,8 @@ function draw() {
   renderer.setRenderTarget(target);
   renderer.setClearColor(new THREE.Color(bg[0], bg[1], bg[2]), bg[3]);
   renderer.clear(true, true, true);
+  if (!state.background) environment.drawBackground(target, camera, fpx);   // the scene's sky / panorama
+  renderer.setRenderTarget(target);
   renderer.render(opaqueScene, camera);
   // the EWA rules of pyafx.render.splat (payload.py SPLAT_PRESETS); 'ewa-legacy': those before issue 14
   splatter.setParams(f.splat_presets[state.quality === 'ewa-legacy' ? 'legacy' : 'default']);
@@ -343,18 +353,19 @@ function draw() {
   clear.forEach((o, i) => { o.renderOrder = i; });
   renderer.setRenderTarget(target);
   renderer.render(transparentScene, camera);
+  shown = environment.applyFog(target, fogTarget, camera, fpx) ? fogTarget : target;
   renderer.setRenderTarget(null);
   renderer.setClearColor(0x000000, 0);
   renderer.clear(true, true, true);
-  blitMat.uniforms.src.value = target.texture;
+  blitMat.uniforms.src.value = shown.texture;
   renderer.render(blitScene, orthoCam);
 }
 
 // RGBA8 of the offscreen target, top row first, straight alpha (what a PNG holds).
 function readPixels(premultiplied) {
-  const [w, h] = [target.width, target.height];
+  const [w, h] = [shown.width, shown.height];
   const buf = new Uint8Array(w * h * 4);
-  renderer.readRenderTargetPixels(target, 0, 0, w, h, buf);
+  renderer.readRenderTargetPixels(shown, 0, 0, w, h, buf);
   const out = new Uint8Array(w * h * 4);
   for (let y = 0; y < h; y++) out.set(buf.subarray((h - 1 - y) * w * 4, (h - y) * w * 4), y * w * 4);
   if (!premultiplied) {

@@ -115,8 +115,11 @@ def _cam_json(cam) -> dict:
             "fov": float(cam.fov_rad), "near": float(cam.near), "far": float(cam.far)}
 
 
-def _first_frame_s(driver, path: Path) -> float:
-    """Wall time from starting ``pyafx view --no-browser`` to the first frame drawn."""
+def _first_frame_s(driver, path: Path) -> tuple[float, float, float]:
+    """Wall time from starting ``pyafx view --no-browser`` to the first frame drawn (s),
+    and where it went: the page's wait for the frame (Python: timeline, tessellation,
+    DIBR decoding, encoding; ms, from the browser's resource timing) and the client's
+    own work after it arrived (parsing, buffers, shader compiles, the draw; ms)."""
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "pyafx.cli", "view", str(path), "--no-browser"],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -125,10 +128,26 @@ def _first_frame_s(driver, path: Path) -> float:
         driver.get(url + "?size=512x512")
         driver.execute_async_script("const cb = arguments[arguments.length - 1];"
                                     "window.pyafx.ready.then(() => cb(1), e => cb(String(e)));")
-        return time.perf_counter() - t0
+        total = time.perf_counter() - t0
+        wait_ms, done_ms = driver.execute_script(
+            "const r = performance.getEntriesByType('resource').find(e => e.name.includes('api/frame'));"
+            "return [r.responseEnd - r.startTime, window.pyafx.firstFrameAt - r.responseEnd];")
+        return total, wait_ms, done_ms
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+
+
+def _render_cli_s(path: Path) -> float:
+    """The baseline: wall time of ``pyafx render`` of the same scene to a 512² PNG (the
+    same process start, scene loading and preparation, drawn on the CPU instead)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pyafx.cli", "render", str(path), "-o", str(Path(d) / "x.png"),
+                        "--size", "512x512"], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        return time.perf_counter() - t0
 
 
 def main(argv=None) -> None:
@@ -164,10 +183,15 @@ def main(argv=None) -> None:
             cpu_s = _cpu_baseline(prep, args.repeats)
             print(f"  {label:20s} browser {gpu_ms:8.1f} ms/frame   CPU renderer {cpu_s * 1e3:8.1f} ms   "
                   f"ratio CPU/browser {cpu_s * 1e3 / gpu_ms:5.2f}")
-        print("time from `pyafx view` to the first frame (warm: second start):")
+        print("time from `pyafx view` to the first frame at 512x512 (warm: second start), and the "
+              "baseline `pyafx render --size 512x512` of the same scene:")
         for path in sorted(EXAMPLES.glob("*.bt")) + sorted(EXAMPLES.glob("*.x3dv")):
             _first_frame_s(driver, path)
-            print(f"  {path.name:32s} {_first_frame_s(driver, path):5.2f} s")
+            total, wait_ms, client_ms = _first_frame_s(driver, path)
+            _render_cli_s(path)
+            base = _render_cli_s(path)
+            print(f"  {path.name:30s} view {total:5.2f} s (frame wait {wait_ms / 1e3:4.2f} s, client "
+                  f"{client_ms / 1e3:4.2f} s)   render {base:5.2f} s   ratio view/render {total / base:4.2f}")
     finally:
         driver.quit()
 

@@ -1,5 +1,5 @@
 """A real headless Chromium for the viewer tests (Debian's chromium + chromium-driver,
-driven by Selenium), one browser per test module; skipped with a message where none
+driven by Selenium), one browser for the session; skipped with a message where none
 can be had (.ci/run installs the packages when apt is available)."""
 
 from __future__ import annotations
@@ -60,8 +60,9 @@ def start_browser():
     return d
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def browser():
+    """One browser for all the viewer tests (a start costs about a second)."""
     d = start_browser()
     yield d
     d.quit()
@@ -70,12 +71,13 @@ def browser():
 class Page:
     """The viewer page of one server in the browser, driven through ``window.pyafx``."""
 
-    def __init__(self, driver, server, size=(128, 128), quality="ewa"):
+    def __init__(self, driver, server, size=(128, 128), quality="ewa", refused=False):
         self.d = driver
         self.server = server
         driver.get_log("browser")          # drop what earlier pages logged
         driver.get(server.url + f"?size={size[0]}x{size[1]}&quality={quality}")
-        r = self.call("window.pyafx.ready")
+        # refused: the first frame is expected to fail (the page shows the error)
+        r = self.call("window.pyafx.ready" + (".then(() => { throw 'drawn'; }, () => null)" if refused else ""))
         assert r is None or r == "ok", r
 
     def call(self, expr: str):

@@ -466,3 +466,75 @@ def test_fog_matches_cpu(pages, tmp_path, fog_type):
     clear = quantise(cpu_render(pyafx.load(tmp_path / "nofog.bt"), camera=cam))
     assert psnr(clear[..., :3], cpu[..., :3]) < 25          # the fog does show
     assert page.console_errors() == []
+
+
+#: Every scene file kind of tests/data that pyafx reads.
+SCENE_SUFFIXES = (".bt", ".x3d", ".x3dv", ".xmt", ".wrl", ".gltf", ".glb", ".mp4")
+
+
+def _frame_key(data: bytes) -> tuple[str, dict]:
+    """The frame less its warnings (which name the file) as a key (equal keys, equal
+    pictures), and its header."""
+    import hashlib
+    import json
+    import struct
+
+    (n,) = struct.unpack_from("<I", data, 8)
+    head = json.loads(data[12:12 + n])
+    head.pop("warnings")
+    return hashlib.sha1(json.dumps(head, sort_keys=True).encode() + data[12 + n:]).hexdigest(), head
+
+
+@pytest.mark.usefixtures("testdata")
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_every_testdata_file_in_the_viewer(pages):
+    """`pyafx view` on every scene file of tests/data (BT, XMT, X3D/X3DV, glTF, the BIFS
+    MP4s) beyond those compared pixel by pixel above: the frame is drawn (pixels
+    covered exactly when it holds something to draw), with no console errors; a scene
+    that ``pyafx render`` refuses is refused with render's own error, which the page
+    shows. Files whose frames are byte-equal (a BT, its GPAC rewrite and its MP4
+    encoding) are shown once."""
+    from pyafx.errors import PyafxError
+    from pyafx.view.payload import frame_payload
+
+    from ..conftest import TESTDATA
+
+    compared = set(_testdata_scenes())
+    files = sorted(p for p in TESTDATA.rglob("*") if p.suffix.lower() in SCENE_SUFFIXES and p not in compared)
+    assert sum(p.suffix == ".mp4" for p in files) >= 30 and any(p.suffix == ".x3d" for p in files)
+    size = (48, 48)
+    shown, refused_pages, unreadable, messages = {}, 0, [], set()
+    for path in files:
+        try:
+            scene = pyafx.load(path)
+        except PyafxError as e:           # the CLI prints this one line (tests/view/test_server.py)
+            unreadable.append(f"{path.name}: {e}")
+            continue
+        try:
+            key, head = _frame_key(frame_payload(scene, 0.0))
+        except PyafxError as e:
+            rule = str(e).split(": ", 1)[-1]
+            if rule in messages:          # (the same rule broken in another file)
+                continue
+            messages.add(rule)
+            with pytest.raises(PyafxError) as r:
+                cpu_render(scene, size=size)
+            assert str(r.value) == str(e), path.name           # the viewer refuses as render does
+            if refused_pages < 2:
+                refused_pages += 1
+                page = pages(scene, size=size, refused=True)
+                assert str(e).splitlines()[0][:60] in page.js("document.getElementById('status').textContent")
+            continue
+        if key in shown:
+            continue
+        shown[key] = path
+        page = pages(scene, size=size)
+        cam = choose_camera(scene, size)
+        gpu = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0
+        something = any(head[k] for k in ("meshes", "lines", "points", "surfels"))
+        assert gpu.any() == something, f"{path}: {gpu.sum()} px drawn"
+        errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
+        assert errs == [], f"{path}: {errs}"
+    # GPAC's rewrite od_url.gpac.bt uses BT's RAP command, which pyafx does not read
+    assert len(unreadable) <= 1, unreadable
+    assert len(shown) >= 20

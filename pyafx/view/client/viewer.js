@@ -402,7 +402,9 @@ function screenshot() {
 
 // ------------------------------------------------------------------ time
 async function loadTime(t) {
-  const f = await fetchFrame(t);
+  const pre = state.prefetched;
+  state.prefetched = null;
+  const f = await (pre && pre.t === t ? pre.frame : fetchFrame(t));
   const first = !state.frame;
   clearScenes();
   state.frame = f;
@@ -550,9 +552,14 @@ window.addEventListener('resize', draw);
 
 async function start() {
   const t0 = performance.now();
-  mtGlsl = await (await fetch('api/multitexture.glsl')).text();
+  // the first frame is requested at once, beside the combiner's source (both are needed)
+  const glsl = fetch('api/multitexture.glsl').then(r => r.text());
+  state.prefetched = { t: state.time, frame: fetchFrame(state.time) };
+  state.prefetched.frame.catch(() => {});     // (reported by loadTime)
+  mtGlsl = await glsl;
   await setTime(state.time);
-  state.firstFrameMs = performance.now() - t0;
+  state.firstFrameAt = performance.now();
+  state.firstFrameMs = state.firstFrameAt - t0;
   requestAnimationFrame(tick);
 }
 
@@ -560,6 +567,7 @@ async function start() {
 window.pyafx = {
   errors,
   get firstFrameMs() { return state.firstFrameMs; },
+  get firstFrameAt() { return state.firstFrameAt; },     // performance.now() of the first frame drawn
   get frame() { return state.frame; },
   setSize(w, h) { state.fixedSize = [w, h]; draw(); },
   setCamera(c) { setCamera(c); draw(); },

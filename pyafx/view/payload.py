@@ -340,6 +340,7 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
                     "color": list(map(float, ps.color))} for ps in p.points],
         "surfels": [_surfels_json(s, buf) for s in p.surfels],
         "splat_presets": splat_presets(),
+        "dibr_lighting": _dibr_lighting_json(scene),
         "camera": _camera_json(p.camera),
         "viewpoints": [{"name": n, **_camera_json(c)} for n, c in p.viewpoints],
         "lights": [_light_json(li) for li in p.lights],
@@ -423,6 +424,20 @@ def _background_json(spec, buf: _Buffer) -> dict | None:
             "rotation": np.asarray(spec.rotation_world, np.float64).tolist(),
             "faces": {name: buf.add((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8))
                       for name, img in spec.faces.items()}}
+
+
+def _dibr_lighting_json(scene: Scene | None) -> dict | None:
+    """How the DIBR samples are lit, as ``pyafx render`` does by default: only objects
+    that ``dibr make`` marked as storing albedo (``lighting_of`` = LIT), with
+    :data:`pyafx.render.shading.POINT_MATERIAL`; None: shown as captured."""
+    from ..dibr.encode import LIT, lighting_of
+    from ..render.shading import POINT_MATERIAL as m
+
+    if scene is None or lighting_of(scene.roots) != LIT:
+        return None
+    return {"material": {"diffuse": list(map(float, m.diffuse)), "specular": list(map(float, m.specular)),
+                         "emissive": list(map(float, m.emissive)), "ambient": float(m.ambient_intensity),
+                         "shininess": float(m.shininess)}}
 
 
 def _surfels_json(s: Surfels, buf: _Buffer) -> dict:

@@ -538,3 +538,38 @@ def test_every_testdata_file_in_the_viewer(pages):
     # GPAC's rewrite od_url.gpac.bt uses BT's RAP command, which pyafx does not read
     assert len(unreadable) <= 1, unreadable
     assert len(shown) >= 20
+
+
+@pytest.mark.parametrize("quality", ["ewa", "basic"])
+def test_lit_dibr_matches_cpu(pages, tmp_path, quality):
+    """A DepthImageV2 marked as storing albedo (``dibr make``'s LIT rule) is lit through
+    its normals by every light and the headlight, as ``pyafx render`` does by default."""
+    import shutil
+
+    from pyafx.dibr.encode import LIT, lighting_info
+
+    text = (EXAMPLES / "dibr_point_sphere.bt").read_text()
+    assert text.count("WorldInfo {") == 1
+    text = text.replace("WorldInfo {", f'PointLight {{ location 3 2 4 color 1 0.8 0.6 }}\n'
+                        f'DirectionalLight {{ direction -1 -0.5 -0.2 color 0.3 0.5 1 intensity 0.7 }}\n'
+                        f'WorldInfo {{ info ["{lighting_info(LIT)}"]', 1)
+    for png in EXAMPLES.glob("sphere_*.png"):
+        shutil.copy(png, tmp_path / png.name)
+    (tmp_path / "lit.bt").write_text(text)
+    scene = pyafx.load(tmp_path / "lit.bt")
+    page = pages(scene, quality=quality)
+    assert page.js("window.pyafx.frame.dibr_lighting") is not None
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1), quality=quality))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        # basic mode's discs tie with the CPU's at a few pixel centres (unlit too: 25.9 dB
+        # here), so it is held to the DIBR bound less 3 dB and to agreeing almost everywhere
+        assert p >= (25 if quality == "ewa" else 22), f"camera {k}: PSNR {p:.1f} dB"
+        err = np.abs(gpu - cpu)[..., :3].max(axis=2)[cpu[..., :3].max(axis=2) > 0]
+        assert np.mean(err <= 2 / 255) >= 0.9, f"camera {k}: {np.mean(err <= 2 / 255):.3f} of pixels agree"
+        unlit = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1), quality=quality,
+                                    dibr_lighting=False))
+        assert psnr(unlit[..., :3], cpu[..., :3]) < 25            # the lights do change it
+        assert psnr(gpu[..., :3], unlit[..., :3]) < p - 3        # and the viewer lights it so
+    assert page.console_errors() == []

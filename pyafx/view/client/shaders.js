@@ -3,6 +3,8 @@
 // browser's picture and `pyafx render`'s agree. The MultiTexture combiner comes from
 // the server (api/multitexture.glsl, generated from pyafx/view/glsl.py's table).
 
+import * as THREE from 'three';
+
 export const MAX_LIGHTS = 8;
 export const OPAQUE_ALPHA = 1.0 - 1.0 / 512.0;
 
@@ -31,7 +33,7 @@ ${assign}
 `;
 }
 
-const LIGHTING = `
+export const LIGHTING = `
 uniform int nLights;
 uniform int lType[${MAX_LIGHTS}];          // 0 directional, 1 point, 2 spot
 uniform vec3 lColor[${MAX_LIGHTS}];
@@ -220,3 +222,39 @@ uniform sampler2D src;
 out vec4 outColor;
 void main() { outColor = texelFetch(src, ivec2(gl_FragCoord.xy), 0); }
 `;
+
+// The uniforms of LIGHTING's lights, one set per lit object.
+export function lightUniforms() {
+  const u = {
+    nLights: { value: 0 }, lType: { value: [] }, lColor: { value: [] }, lIntensity: { value: [] },
+    lAmbient: { value: [] }, lDir: { value: [] }, lLoc: { value: [] }, lAtt: { value: [] },
+    lRadius: { value: [] }, lBeam: { value: [] }, lCut: { value: [] },
+  };
+  for (let i = 0; i < MAX_LIGHTS; i++) {
+    u.lType.value.push(0); u.lColor.value.push(new THREE.Vector3()); u.lIntensity.value.push(0);
+    u.lAmbient.value.push(0); u.lDir.value.push(new THREE.Vector3(0, 0, -1)); u.lLoc.value.push(new THREE.Vector3());
+    u.lAtt.value.push(new THREE.Vector3(1, 0, 0)); u.lRadius.value.push(0); u.lBeam.value.push(0); u.lCut.value.push(0);
+  }
+  return u;
+}
+
+const LIGHT_TYPES = { DirectionalLight: 0, PointLight: 1, SpotLight: 2 };
+
+// Fill lightUniforms() `u` with lights as payload.py _light_json writes them.
+export function setLights(u, lights) {
+  const n = Math.min(lights.length, MAX_LIGHTS);
+  u.nLights.value = n;
+  for (let i = 0; i < n; i++) {
+    const l = lights[i];
+    u.lType.value[i] = LIGHT_TYPES[l.type];
+    u.lColor.value[i].fromArray(l.color);
+    u.lIntensity.value[i] = l.intensity;
+    u.lAmbient.value[i] = l.ambient;
+    if (l.direction) u.lDir.value[i].fromArray(l.direction);
+    if (l.location) u.lLoc.value[i].fromArray(l.location);
+    if (l.attenuation) u.lAtt.value[i].fromArray(l.attenuation);
+    u.lRadius.value[i] = l.radius || 0;
+    u.lBeam.value[i] = l.beam || 0;
+    u.lCut.value[i] = l.cutoff || 0;
+  }
+}

@@ -11,6 +11,7 @@
 //          "over" the scene, write the mean core depth.
 // Basic mode draws opaque screen-aligned discs at the centre depth with the z-buffer.
 import * as THREE from 'three';
+import { LIGHTING, lightUniforms, setLights } from './shaders.js';
 
 // The per-surfel coefficients the setup hands to the fragment passes (one table: the
 // vertex shader's outputs and the fragment shaders' inputs are generated from it).
@@ -21,6 +22,7 @@ const VARYINGS = [
   ['c3', 'vdx, vdy, cb, zhi'],
   ['c4', 'm00, m01, m11, view weight q^p (EWA) | r2px (basic)'],
   ['col', 'rgba'],
+  ['nrm', 'world normal × facing sign (deferred shading)'],
 ];
 const varyings = dir => VARYINGS.map(([n, what]) => `flat ${dir} vec4 ${n};   // ${what}`).join('\n') + '\n';
 const HEAD = 'precision highp float;\nprecision highp int;\n';
@@ -50,6 +52,7 @@ vec3 maxWithIsotropic(float k00, float k01, float k11, float lam) {
 
 void main() {
   col = iCol;
+  nrm = vec4(0.0);
   vec3 p = (viewM * vec4(position, 1.0)).xyz;
   vec3 u = mat3(viewM) * iU;
   vec3 v = mat3(viewM) * iV;
@@ -76,6 +79,7 @@ void main() {
   float j11 = -fpx * inv * (v.y + p.y * v.z * inv);
   float rpx = fpx * radius * inv;
   float sgn = facing >= 0.0 ? 1.0 : -1.0;
+  nrm = vec4(sgn * iN, 0.0);
   float bx0, bx1, by0, by1;
   c0 = vec4(mx, my, tc, sgn);
   if (basic) {
@@ -198,30 +202,54 @@ void main() {
   float wq = w * c4.w;                 // view-quality weighted (render/splat.py _ACC_W)
   acc0 = wq * col;
   acc1 = vec4(wq, core ? wq * (z - zf) : 0.0, core ? wq : 0.0, wq * zf);   // zf: for pass 3
-  acc2 = vec4(w, 0.0, 0.0, 0.0);       // coverage: the plain kernel weight (_ACC_COV)
+  acc2 = vec4(w, wq * nrm.xyz);        // coverage: the plain kernel weight (_ACC_COV); normal (_ACC_NRM)
+}
+`;
+
+// Deferred lighting of the samples (render/splat.py _shade_in_place with
+// shading.shade_points): the pixel's point at view depth z, the normalised normal,
+// two-sided VRML97 light with POINT_MATERIAL and the sample colour as diffuse colour.
+const SHADE = LIGHTING + `
+uniform float W, fpx;
+uniform bool lit;
+uniform mat3 camRot;                   // camera → world
+uniform vec3 eye;
+vec3 shadeSample(vec3 rgb, vec3 n, float z) {
+  if (!lit) return rgb;
+  vec2 px = vec2(gl_FragCoord.x, H - gl_FragCoord.y);
+  vec3 P = eye + camRot * (vec3((px.x - 0.5 * W) / fpx, -(px.y - 0.5 * H) / fpx, -1.0) * z);
+  vec3 N = normalize(n / max(length(n), 1e-30));
+  vec3 V = normalize(eye - P);
+  if (dot(N, V) < 0.0) N = -N;
+  vec3 diff, spec;
+  lightVRML(P, N, V, rgb, diff, spec);
+  return clamp(diff + spec, 0.0, 1.0);
 }
 `;
 
 const RESOLVE_FS = HEAD + `
 uniform sampler2D acc0, acc1, acc2;
-uniform float near, far, edgeW0, edgeSlope;
+uniform float near, far, H, edgeW0, edgeSlope;
 uniform bool edgeAlpha;
+` + SHADE + `
 out vec4 outColor;
 void main() {
   // (the scene's depth texture is the target here: zf comes from pass 2 instead)
   ivec2 ij = ivec2(gl_FragCoord.xy);
   vec4 a0 = texelFetch(acc0, ij, 0);
   vec4 a1 = texelFetch(acc1, ij, 0);
+  vec4 a2 = texelFetch(acc2, ij, 0);
   float w = a1.x;
   if (!(w > 0.0)) discard;
   float a = a0.a / w;
+  float zf = a1.w / w;
+  vec3 rgb = shadeSample(a0.rgb / w, a2.yzw, zf);     // lit at the front surface (z_front)
   if (edgeAlpha) {                     // render/splat.py _resolve_kernel, EDGE_W0 / EDGE_SLOPE
-    float cov = texelFetch(acc2, ij, 0).x / edgeW0;
+    float cov = a2.x / edgeW0;
     if (cov > 0.5) cov = 0.5 + edgeSlope * (cov - 0.5);
     a *= min(cov, 1.0);
   }
-  outColor = vec4(a0.rgb / w * a, a);
-  float zf = a1.w / w;
+  outColor = vec4(rgb * a, a);
   float z = zf + (a1.z > 0.0 ? a1.y / a1.z : 0.0);
   gl_FragDepth = clamp(far * (1.0 - near / z) / (far - near), 0.0, 1.0);
 }
@@ -229,6 +257,7 @@ void main() {
 
 const BASIC_FS = HEAD + varyings('in') + `
 uniform float H, near, far;
+` + SHADE + `
 out vec4 outColor;
 void main() {
   vec2 pix = vec2(gl_FragCoord.x, H - gl_FragCoord.y);
@@ -237,7 +266,7 @@ void main() {
   if (!(dot(d, d) <= c4.w || centre)) discard;
   float tc = c0.z;
   gl_FragDepth = clamp(far * (1.0 - near / tc) / (far - near), 0.0, 1.0);
-  outColor = vec4(col.rgb * col.a, col.a);
+  outColor = vec4(shadeSample(col.rgb, nrm.xyz, tc) * col.a, col.a);   // lit at the centre depth
 }
 `;
 
@@ -278,7 +307,12 @@ export class Splatter {
       lowpass: v(0), lowpassMax: v(true), sigmaRel: v(0.5), depthTol: v(1.0), viewPower: v(0),
       twoSided: v(false), hasNrm: v(false), basic: v(false), priorDepth: v(null), vis: v(null),
       acc0: v(null), acc1: v(null), acc2: v(null), edgeAlpha: v(true), edgeW0: v(1), edgeSlope: v(2),
+      lit: v(false), camRot: v(new THREE.Matrix3()), eye: v(new THREE.Vector3()),
+      mDiffuse: v(new THREE.Vector3(1, 1, 1)), mSpecular: v(new THREE.Vector3()), mEmissive: v(new THREE.Vector3()),
+      mAmbient: v(0.2), mShininess: v(0.2),
     };
+    this.lighting = false;
+    Object.assign(this.uniforms, lightUniforms());
     this.materials = {};
     for (const [name, p] of Object.entries(PASSES)) {
       this.materials[name] = new THREE.RawShaderMaterial(Object.assign({
@@ -294,9 +328,16 @@ export class Splatter {
     this.objScene = new THREE.Scene();
   }
 
-  // The splatting constants of pyafx.render.splat (payload.py SPLAT_PRESETS).
-  setParams(p) {
+  // The splatting constants of pyafx.render.splat (payload.py splat_presets), and whether
+  // the samples are lit (render's dibr_lighting) with which material (shading.POINT_MATERIAL).
+  setParams(p, lighting) {
     const u = this.uniforms;
+    this.lighting = !!lighting;
+    if (lighting) {
+      const m = lighting.material;
+      u.mDiffuse.value.fromArray(m.diffuse); u.mSpecular.value.fromArray(m.specular);
+      u.mEmissive.value.fromArray(m.emissive); u.mAmbient.value = m.ambient; u.mShininess.value = m.shininess;
+    }
     u.lowpass.value = p.lowpass_var_px2;
     u.lowpassMax.value = p.lowpass_mode === 'max';
     u.sigmaRel.value = p.kernel_sigma_rel;
@@ -306,6 +347,8 @@ export class Splatter {
     u.edgeW0.value = p.edge_w0;
     u.edgeSlope.value = p.edge_slope;
   }
+
+  setLights(lights) { setLights(this.uniforms, lights); }
 
   setSize(w, h) {
     if (this.size[0] === w && this.size[1] === h) return;
@@ -343,6 +386,9 @@ export class Splatter {
     u.hasNrm.value = obj.userData.hasNrm;
     u.basic.value = quality === 'basic';
     u.priorDepth.value = sceneDepth;
+    u.lit.value = this.lighting && obj.userData.hasNrm;
+    u.camRot.value.setFromMatrix4(camera.matrixWorld);
+    u.eye.value.setFromMatrixPosition(camera.matrixWorld);
     this.objScene.add(obj);
     for (const name of quality === 'basic' ? ['basic'] : EWA) {
       const p = PASSES[name];

@@ -6,7 +6,7 @@ import * as THREE from 'three';
 import { OrbitControls } from './OrbitControls.js';
 import { Splatter } from './splat.js';
 import { Environment } from './environment.js';
-import { MAX_LIGHTS, meshVertexShader, meshFragmentShader, UNLIT_VS, UNLIT_FS, QUAD_VS, BLIT_FS } from './shaders.js';
+import { lightUniforms, setLights, meshVertexShader, meshFragmentShader, UNLIT_VS, UNLIT_FS, QUAD_VS, BLIT_FS } from './shaders.js';
 
 THREE.ColorManagement.enabled = false;
 
@@ -148,50 +148,19 @@ function buildUnlit(d, lines) {
   return o;
 }
 
-function lightUniforms() {
-  const u = {
-    nLights: { value: 0 }, lType: { value: [] }, lColor: { value: [] }, lIntensity: { value: [] },
-    lAmbient: { value: [] }, lDir: { value: [] }, lLoc: { value: [] }, lAtt: { value: [] },
-    lRadius: { value: [] }, lBeam: { value: [] }, lCut: { value: [] },
-  };
-  for (let i = 0; i < MAX_LIGHTS; i++) {
-    u.lType.value.push(0); u.lColor.value.push(new THREE.Vector3()); u.lIntensity.value.push(0);
-    u.lAmbient.value.push(0); u.lDir.value.push(new THREE.Vector3(0, 0, -1)); u.lLoc.value.push(new THREE.Vector3());
-    u.lAtt.value.push(new THREE.Vector3(1, 0, 0)); u.lRadius.value.push(0); u.lBeam.value.push(0); u.lCut.value.push(0);
-  }
-  return u;
-}
 const eyeUniform = { value: new THREE.Vector3() };
 
 // Each mesh has its own light uniforms: a DirectionalLight lights only its own group
 // (render/scene.py lights_for); the server lists the lights reaching each mesh.
 function updateLights(f) {
-  let head = null;
+  const L = [];
   if (f.headlight) {
     const d = new THREE.Vector3(0, 0, -1).applyQuaternion(camera.quaternion);
-    head = { type: 'DirectionalLight', direction: [d.x, d.y, d.z], color: [1, 1, 1], intensity: 1, ambient: 0 };
+    L.push({ type: 'DirectionalLight', direction: [d.x, d.y, d.z], color: [1, 1, 1], intensity: 1, ambient: 0 });
   }
-  const types = { DirectionalLight: 0, PointLight: 1, SpotLight: 2 };
-  for (const o of f.meshObjects) {
-    const L = o.userData.info.lights.map(i => f.lights[i]);
-    if (head) L.push(head);
-    const u = o.userData.lights;
-    const n = Math.min(L.length, MAX_LIGHTS);
-    u.nLights.value = n;
-    for (let i = 0; i < n; i++) {
-      const l = L[i];
-      u.lType.value[i] = types[l.type];
-      u.lColor.value[i].fromArray(l.color);
-      u.lIntensity.value[i] = l.intensity;
-      u.lAmbient.value[i] = l.ambient;
-      if (l.direction) u.lDir.value[i].fromArray(l.direction);
-      if (l.location) u.lLoc.value[i].fromArray(l.location);
-      if (l.attenuation) u.lAtt.value[i].fromArray(l.attenuation);
-      u.lRadius.value[i] = l.radius || 0;
-      u.lBeam.value[i] = l.beam || 0;
-      u.lCut.value[i] = l.cutoff || 0;
-    }
-  }
+  for (const o of f.meshObjects) setLights(o.userData.lights, o.userData.info.lights.map(i => f.lights[i]).concat(L));
+  // DIBR samples are lit by every light of the scene and the headlight (render/frame.py)
+  splatter.setLights(f.lights.concat(L));
 }
 
 function buildMesh(m, f) {
@@ -343,7 +312,7 @@ function draw() {
   renderer.setRenderTarget(target);
   renderer.render(opaqueScene, camera);
   // the EWA rules of pyafx.render.splat (payload.py SPLAT_PRESETS); 'ewa-legacy': those before issue 14
-  splatter.setParams(f.splat_presets[state.quality === 'ewa-legacy' ? 'legacy' : 'default']);
+  splatter.setParams(f.splat_presets[state.quality === 'ewa-legacy' ? 'legacy' : 'default'], f.dibr_lighting);
   const splatQuality = state.quality === 'basic' ? 'basic' : 'ewa';
   for (const s of f.splatObjects) splatter.draw(s, camera, target, fpx, splatQuality, target.depthTexture);
   // transparent meshes back to front by centroid depth (mesh_draw.draw_meshes)

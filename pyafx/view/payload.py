@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..drawables import Surfels, TriangleMesh
-from ..errors import RenderError
 from ..render.framebuffer import DEFAULT_MAX_PIXELS
 from ..scene.node import Node
 from ..scene.scene import Scene
@@ -95,7 +94,7 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
     found, pose = rs._collect_with_camera(state, float(time_s), None, None, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=allow_outside,
                     x3d=scene.format == "x3d", texture_cache={})
-    bg_spec = rs._background_spec(found, ctx_args)      # (its image warnings join found's)
+    bg_spec = _fit_background(rs._background_spec(found, ctx_args), found.warnings)   # (image warnings too)
     fog = None
     if found.fog is not None:
         node, _ = found.fog
@@ -398,15 +397,30 @@ def splat_presets() -> dict:
     return {"default": default, "legacy": {**default, **LEGACY_SPLAT}}
 
 
+def _fit_background(spec, warnings: list):
+    """``spec`` with each gradient cut to :data:`MAX_GRADIENT` entries (the shader's
+    arrays), saying so in ``warnings``."""
+    from dataclasses import replace
+
+    if spec is None:
+        return None
+    for name in ("sky", "ground"):
+        colors = np.asarray(getattr(spec, f"{name}_colors")).reshape(-1, 3)
+        if len(colors) > MAX_GRADIENT:
+            warnings.append(f"Background {name}Color has {len(colors)} colours; the viewer draws the first "
+                            f"{MAX_GRADIENT} (pyafx render draws them all)")
+            angles = np.asarray(getattr(spec, f"{name}_angles_rad")).ravel()
+            spec = replace(spec, **{f"{name}_colors": colors[:MAX_GRADIENT],
+                                    f"{name}_angles_rad": angles[:MAX_GRADIENT - 1]})
+    return spec
+
+
 def _gradient_json(angles, colors) -> tuple[list, list]:
     """The knots (0 and the angles, radians) and colours that render/background.py
     ``_gradient`` interpolates: both cut to the shorter."""
     knots = [0.0] + [float(a) for a in np.asarray(angles, np.float64).ravel()]
     rows = [[float(v) for v in c] for c in np.asarray(colors, np.float64).reshape(-1, 3)]
     n = min(len(knots), len(rows))
-    if n > MAX_GRADIENT:
-        raise RenderError(f"Background has {n} colours in one gradient; the viewer draws at most "
-                          f"{MAX_GRADIENT}")
     return knots[:n], rows[:n]
 
 

@@ -207,3 +207,25 @@ def test_frame_cache_is_bounded_in_bytes(monkeypatch):
         assert len(srv._cache) == 1 and srv.frame(0.0) == a     # rebuilt, same bytes
     finally:
         srv.stop()
+
+
+def test_background_gradient_limit_is_the_shaders_and_warns():
+    """payload.MAX_GRADIENT is the size of environment.js's uniform arrays; a longer
+    gradient is cut to it with a warning (the frame is still sent)."""
+    import re
+
+    from pyafx.view import payload
+    from pyafx.view.server import CLIENT_DIR
+
+    js = (CLIENT_DIR / "environment.js").read_text()
+    assert int(re.search(r"export const MAX_GRADIENT = (\d+);", js).group(1)) == payload.MAX_GRADIENT
+    n = payload.MAX_GRADIENT + 8
+    sky = " ".join(f"0 0 {i / n:.3f}," for i in range(n))
+    angles = " ".join(f"{1.5 * (i + 1) / n:.4f}" for i in range(n - 1))
+    scene = pyafx.loads(f"#VRML V2.0 utf8\nBackground {{ skyColor [{sky}] skyAngle [{angles}] }}\n"
+                        "Shape { geometry Box { } }")
+    head, _ = payload.decode_payload(payload.frame_payload(scene))
+    spec = head["background_spec"]
+    assert len(spec["sky_colors"]) == len(spec["sky_knots"]) == payload.MAX_GRADIENT
+    assert spec["sky_colors"][5] == [0.0, 0.0, round(5 / n, 3)]
+    assert any("skyColor has 40 colours" in w for w in head["warnings"])

@@ -293,7 +293,8 @@ const PASSES = {
 };
 const EWA = ['vis', 'acc', 'resolve'];
 
-//: The settings of the old viewer (before issue 14) are `frame.splat_presets.legacy`.
+// One object's splatting; its constants come from setParams (frame.splat_presets.default,
+// or .legacy: the rules before issue 14).
 export class Splatter {
   constructor(renderer) {
     this.renderer = renderer;

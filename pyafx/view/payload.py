@@ -393,7 +393,10 @@ def splat_presets() -> dict:
     params = inspect.signature(sp.splat).parameters
     default = {k: params[k].default for k in SPLAT_KEYWORDS}
     assert default["kernel_sigma_rel"] == sp.KERNEL_SIGMA_REL   # EDGE_W0 is for this σ
-    default.update(edge_slope=float(sp.EDGE_SLOPE), edge_w0=float(sp.EDGE_W0))
+    default.update(edge_slope=float(sp.EDGE_SLOPE), edge_w0=float(sp.EDGE_W0),
+                   # the solid-core coverage rule where render/splat.py has it (0: the weight rule alone)
+                   edge_solid_rho=float(getattr(sp, "EDGE_SOLID_RHO", 0.0)),
+                   edge_solid_mag=[float(v) for v in getattr(sp, "EDGE_SOLID_MAG", (1.5, 3.0))])
     return {"default": default, "legacy": {**default, **LEGACY_SPLAT}}
 
 

@@ -177,6 +177,15 @@ void front(out float zf, out float zprior) {
   float zany = q.y > 0.0 ? 1.0 / q.y - 1.0 : 1e30;
   zf = zfront < zprior ? zfront : zany;
 }
+
+// A fragment of pass 2: inside the cutoff, within the depth tolerance of the front
+// surface and in front of what was drawn before.
+bool accepted(out float r2, out float z, out bool core, out float zf) {
+  if (!fragmentAt(r2, z, core)) return false;
+  float zprior;
+  front(zf, zprior);
+  return z <= zf + c1.w && z < zprior;
+}
 `;
 
 const VIS_FS = FRAGMENT_COMMON + `
@@ -193,16 +202,24 @@ layout(location = 0) out vec4 acc0;
 layout(location = 1) out vec4 acc1;
 layout(location = 2) out vec4 acc2;
 void main() {
-  float r2, z; bool core;
-  if (!fragmentAt(r2, z, core)) discard;
-  float zf, zprior;
-  front(zf, zprior);
-  if (!(z <= zf + c1.w && z < zprior)) discard;
+  float r2, z, zf; bool core;
+  if (!accepted(r2, z, core, zf)) discard;
   float w = abs(c0.w) * exp(-0.5 * r2);
   float wq = w * c4.w;                 // view-quality weighted (render/splat.py _ACC_W)
   acc0 = wq * col;
   acc1 = vec4(wq, core ? wq * (z - zf) : 0.0, core ? wq : 0.0, wq * zf);   // zf: for pass 3
   acc2 = vec4(w, wq * nrm.xyz);        // coverage: the plain kernel weight (_ACC_COV); normal (_ACC_NRM)
+}
+`;
+
+// Pass 2b, only for the solid-core coverage rule: the accepted fragments' largest
+// cut² − r² (render/splat.py _ACC_GEO), MAX-blended (the accumulation targets add).
+const GEO_FS = FRAGMENT_COMMON + `
+out vec4 outColor;
+void main() {
+  float r2, z, zf; bool core;
+  if (!accepted(r2, z, core, zf)) discard;
+  outColor = vec4(1.0 / (sigmaRel * sigmaRel) - r2, 0.0, 0.0, 0.0);
 }
 `;
 
@@ -228,11 +245,43 @@ vec3 shadeSample(vec3 rgb, vec3 n, float z) {
 `;
 
 const RESOLVE_FS = HEAD + `
-uniform sampler2D acc0, acc1, acc2;
-uniform float near, far, H, edgeW0, edgeSlope;
+uniform sampler2D acc0, acc1, acc2, geo;
+uniform float near, far, H, edgeW0, edgeSlope, sigmaRel, solidRho, mag0, mag1;
 uniform bool edgeAlpha;
 ` + SHADE + `
 out vec4 outColor;
+
+// Distance to the nearest accepted splat centre in kernel units (1: none reaches).
+float coreDistance(ivec2 ij) {
+  ivec2 n = textureSize(geo, 0) - 1;
+  float g = texelFetch(geo, clamp(ij, ivec2(0), n), 0).x;
+  return sqrt(max(1.0 - sigmaRel * sigmaRel * g, 0.0));
+}
+
+// render/splat.py _edge_coverage: the weight rule, steepened and joined by the solid
+// cores where splats are magnified (solidRho 0: the weight rule alone).
+float edgeCoverage(float cov, ivec2 ij) {
+  float c = cov / edgeW0;
+  if (c >= 0.5 + 0.5 / edgeSlope) return 1.0;
+  float lo = 1.0, hi = edgeSlope, t = 0.0, mag = 1.0, d = 1.0;
+  if (solidRho > 0.0 && c > 0.0) {
+    d = coreDistance(ij);
+    float gx = max(abs(coreDistance(ij + ivec2(1, 0)) - d), abs(d - coreDistance(ij - ivec2(1, 0))));
+    float gy = max(abs(coreDistance(ij + ivec2(0, 1)) - d), abs(d - coreDistance(ij - ivec2(0, 1))));
+    float g = sqrt(gx * gx + gy * gy);
+    if (g > 0.0) {
+      mag = 1.0 / g;
+      t = clamp((mag - mag0) / (mag1 - mag0), 0.0, 1.0);
+      lo = max(lo, t * mag);
+      hi = max(hi, t * mag);
+    }
+  }
+  c = c > 0.5 ? 0.5 + hi * (c - 0.5) : 0.5 - lo * (0.5 - c);
+  c = clamp(c, 0.0, 1.0);
+  if (t > 0.0) c = max(c, clamp(0.5 + (t * solidRho - d) * mag, 0.0, 1.0));
+  return c;
+}
+
 void main() {
   // (the scene's depth texture is the target here: zf comes from pass 2 instead)
   ivec2 ij = ivec2(gl_FragCoord.xy);
@@ -244,11 +293,7 @@ void main() {
   float a = a0.a / w;
   float zf = a1.w / w;
   vec3 rgb = shadeSample(a0.rgb / w, a2.yzw, zf);     // lit at the front surface (z_front)
-  if (edgeAlpha) {                     // render/splat.py _resolve_kernel, EDGE_W0 / EDGE_SLOPE
-    float cov = a2.x / edgeW0;
-    if (cov > 0.5) cov = 0.5 + edgeSlope * (cov - 0.5);
-    a *= min(cov, 1.0);
-  }
+  if (edgeAlpha) a *= edgeCoverage(a2.x, ij);     // render/splat.py _resolve_kernel
   outColor = vec4(rgb * a, a);
   float z = zf + (a1.z > 0.0 ? a1.y / a1.z : 0.0);
   gl_FragDepth = clamp(far * (1.0 - near / z) / (far - near), 0.0, 1.0);
@@ -286,12 +331,14 @@ const OVER = { blending: THREE.CustomBlending, blendEquation: THREE.AddEquation,
 const PASSES = {
   vis: { fs: VIS_FS, blend: MAX, target: 'vis', clear: true },
   acc: { fs: ACC_FS, blend: ADD, target: 'acc', clear: true },
+  geo: { fs: GEO_FS, blend: MAX, target: 'geo', clear: true },
   resolve: { vs: QUAD_VS, fs: RESOLVE_FS, blend: OVER, depthTest: true, depthFunc: THREE.AlwaysDepth,
     depthWrite: true, quad: true },
   basic: { fs: BASIC_FS, blend: { blending: THREE.CustomBlending, blendSrc: THREE.OneFactor, blendDst: THREE.ZeroFactor },
     depthTest: true, depthWrite: true },
 };
 const EWA = ['vis', 'acc', 'resolve'];
+const EWA_SOLID = ['vis', 'acc', 'geo', 'resolve'];
 
 // One object's splatting; its constants come from setParams (frame.splat_presets.default,
 // or .legacy: the rules before issue 14).
@@ -307,7 +354,8 @@ export class Splatter {
       viewM: v(new THREE.Matrix4()), fpx: v(1), W: v(1), H: v(1), near: v(0.1), far: v(100),
       lowpass: v(0), lowpassMax: v(true), sigmaRel: v(0.5), depthTol: v(1.0), viewPower: v(0),
       twoSided: v(false), hasNrm: v(false), basic: v(false), priorDepth: v(null), vis: v(null),
-      acc0: v(null), acc1: v(null), acc2: v(null), edgeAlpha: v(true), edgeW0: v(1), edgeSlope: v(2),
+      acc0: v(null), acc1: v(null), acc2: v(null), geo: v(null), edgeAlpha: v(true), edgeW0: v(1), edgeSlope: v(2),
+      solidRho: v(0), mag0: v(1.5), mag1: v(3),
       lit: v(false), camRot: v(new THREE.Matrix3()), eye: v(new THREE.Vector3()),
       mDiffuse: v(new THREE.Vector3(1, 1, 1)), mSpecular: v(new THREE.Vector3()), mEmissive: v(new THREE.Vector3()),
       mAmbient: v(0.2), mShininess: v(0.2),
@@ -347,6 +395,8 @@ export class Splatter {
     u.edgeAlpha.value = p.edge_alpha;
     u.edgeW0.value = p.edge_w0;
     u.edgeSlope.value = p.edge_slope;
+    u.solidRho.value = p.edge_alpha ? p.edge_solid_rho : 0;
+    [u.mag0.value, u.mag1.value] = p.edge_solid_mag;
   }
 
   setLights(lights) { setLights(this.uniforms, lights); }
@@ -354,13 +404,15 @@ export class Splatter {
   setSize(w, h) {
     if (this.size[0] === w && this.size[1] === h) return;
     this.size = [w, h];
-    if (this.targets) { this.targets.vis.dispose(); this.targets.acc.dispose(); }
+    if (this.targets) for (const t of Object.values(this.targets)) t.dispose();
     const opts = { type: THREE.FloatType, minFilter: THREE.NearestFilter, magFilter: THREE.NearestFilter,
       depthBuffer: false, generateMipmaps: false };
     this.targets = {
       vis: new THREE.WebGLRenderTarget(w, h, Object.assign({ format: THREE.RGFormat }, opts)),
       acc: new THREE.WebGLMultipleRenderTargets(w, h, 3, opts),
+      geo: new THREE.WebGLRenderTarget(w, h, Object.assign({ format: THREE.RGFormat }, opts)),
     };
+    this.uniforms.geo.value = this.targets.geo.texture;
     [this.uniforms.acc0.value, this.uniforms.acc1.value, this.uniforms.acc2.value] = this.targets.acc.texture;
     this.uniforms.vis.value = this.targets.vis.texture;
   }
@@ -391,7 +443,7 @@ export class Splatter {
     u.camRot.value.setFromMatrix4(camera.matrixWorld);
     u.eye.value.setFromMatrixPosition(camera.matrixWorld);
     this.objScene.add(obj);
-    for (const name of quality === 'basic' ? ['basic'] : EWA) {
+    for (const name of quality === 'basic' ? ['basic'] : (u.solidRho.value > 0 ? EWA_SOLID : EWA)) {
       const p = PASSES[name];
       r.setRenderTarget(p.target ? this.targets[p.target] : target);
       if (p.clear) { r.setClearColor(0x000000, 0); r.clear(true, false, false); }

@@ -185,7 +185,7 @@ def main(argv=None) -> None:
                   f"ratio CPU/browser {cpu_s * 1e3 / gpu_ms:5.2f}")
         print("time from `pyafx view` to the first frame at 512x512 (warm: second start), and the "
               "baseline `pyafx render --size 512x512` of the same scene:")
-        for path in sorted(EXAMPLES.glob("*.bt")) + sorted(EXAMPLES.glob("*.x3dv")):
+        for path in sorted(p for p in EXAMPLES.iterdir() if p.suffix in (".bt", ".x3dv", ".glb", ".mp4")):
             _first_frame_s(driver, path)
             total, wait_ms, client_ms = _first_frame_s(driver, path)
             _render_cli_s(path)

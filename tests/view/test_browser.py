@@ -25,7 +25,7 @@ from pyafx.view.server import ViewServer
 from .conftest import Page, psnr, quantise
 
 EXAMPLES = Path(pyafx.__file__).resolve().parent / "examples"
-SCENES = sorted(p.name for p in EXAMPLES.iterdir() if p.suffix in (".bt", ".x3dv"))
+SCENES = sorted(p.name for p in EXAMPLES.iterdir() if p.suffix in (".bt", ".x3dv", ".glb", ".mp4"))
 SIZE = (128, 128)
 
 

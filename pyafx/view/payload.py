@@ -29,6 +29,9 @@ from ..scene.scene import Scene
 
 MAGIC = b"PYAFXV1\0"
 
+#: Most colours of one Background gradient the viewer draws (environment.js MAX_GRADIENT).
+MAX_GRADIENT = 32
+
 #: MorphShapes with more targets than this are blended by the server, not the client.
 MAX_CLIENT_TARGETS = 64
 
@@ -66,6 +69,8 @@ class Prepared:
     lights: list = field(default_factory=list)
     headlight: bool = True
     background: tuple | None = None
+    background_spec: object = None                  # render.background.BackgroundSpec
+    fog: tuple | None = None                        # (rgb, visibility_range, fog_type)
     viewpoints: list = field(default_factory=list)  # (name, Camera)
     morphs: list = field(default_factory=list)      # dicts, see _morph_entry
     warnings: list = field(default_factory=list)
@@ -89,8 +94,13 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
     found, pose = rs._collect_with_camera(state, float(time_s), None, None, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=allow_outside,
                     x3d=scene.format == "x3d", texture_cache={})
+    bg_spec = _fit_background(rs._background_spec(found, ctx_args), found.warnings)   # (image warnings too)
+    fog = None
+    if found.fog is not None:
+        node, _ = found.fog
+        fog = (node.get("color"), float(node.get("visibilityRange")), str(node.get("fogType")))
     out = Prepared(headlight=found.headlight, background=found.background, lights=list(found.lights),
-                   warnings=list(found.warnings))
+                   warnings=list(found.warnings), background_spec=bg_spec, fog=fog)
     # which of collect's shapes are MorphShapes: the same walk, in the same order
     viewer = rs._viewer(pose) if found.needs_viewer and pose is not None else None
     sources = [v.node for v in walk(state.roots, viewer=viewer, inline=found.inline)
@@ -328,11 +338,16 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
                     "colors": buf.add(ps.colors) if ps.colors is not None else None,
                     "color": list(map(float, ps.color))} for ps in p.points],
         "surfels": [_surfels_json(s, buf) for s in p.surfels],
+        "splat_presets": splat_presets(),
+        "dibr_lighting": _dibr_lighting_json(scene),
         "camera": _camera_json(p.camera),
         "viewpoints": [{"name": n, **_camera_json(c)} for n, c in p.viewpoints],
         "lights": [_light_json(li) for li in p.lights],
         "headlight": bool(p.headlight),
         "background": list(p.background) if p.background else [0.0, 0.0, 0.0, 0.0],
+        "background_spec": _background_json(p.background_spec, buf),
+        "fog": None if p.fog is None else {"color": [float(v) for v in np.asarray(p.fog[0]).ravel()[:3]],
+                                           "visibility_range": float(p.fog[1]), "fog_type": str(p.fog[2])},
         "bounds": None if p.bounds is None else [list(map(float, p.bounds[0])), list(map(float, p.bounds[1]))],
         "morphs": [{k: v for k, v in e.items() if not k.startswith("_")} for e in p.morphs],
         "warnings": list(dict.fromkeys(scene.warnings if scene is not None else p.warnings)),
@@ -347,6 +362,99 @@ def _animated(scene: Scene) -> bool:
     from ..scene.timeline import tracks
 
     return bool(scene.commands or scene.routes or tracks(scene))
+
+
+#: The keywords of :func:`pyafx.render.splat.splat` whose defaults the client's EWA
+#: shaders use (``frame.splat_presets.default``).
+SPLAT_KEYWORDS = ("lowpass_mode", "lowpass_var_px2", "kernel_sigma_rel", "depth_tolerance",
+                  "view_weight", "edge_alpha")
+
+#: The viewer's "EWA, pre-issue-14 rules" option: Zwicker's 1 px² convolution, no
+#: view-quality weighting, no coverage alpha.
+LEGACY_SPLAT = {"lowpass_mode": "convolve", "lowpass_var_px2": 1.0, "view_weight": 0.0, "edge_alpha": False}
+
+
+def splat_presets() -> dict:
+    """The EWA settings the browser uses, read from :func:`pyafx.render.splat.splat`'s own
+    defaults and constants (so the viewer follows the CPU renderer): ``default`` and the
+    old rules as ``legacy``.
+
+    Examples
+    --------
+    >>> from pyafx.render import splat
+    >>> p = splat_presets()
+    >>> p["default"]["lowpass_mode"] == splat.DEFAULT_LOWPASS_MODE, p["legacy"]["edge_alpha"]
+    (True, False)
+    """
+    import inspect
+
+    from ..render import splat as sp
+
+    params = inspect.signature(sp.splat).parameters
+    default = {k: params[k].default for k in SPLAT_KEYWORDS}
+    assert default["kernel_sigma_rel"] == sp.KERNEL_SIGMA_REL   # EDGE_W0 is for this σ
+    default.update(edge_slope=float(sp.EDGE_SLOPE), edge_w0=float(sp.EDGE_W0),
+                   # the solid-core coverage rule where render/splat.py has it (0: the weight rule alone)
+                   edge_solid_rho=float(getattr(sp, "EDGE_SOLID_RHO", 0.0)),
+                   edge_solid_mag=[float(v) for v in getattr(sp, "EDGE_SOLID_MAG", (1.5, 3.0))])
+    return {"default": default, "legacy": {**default, **LEGACY_SPLAT}}
+
+
+def _fit_background(spec, warnings: list):
+    """``spec`` with each gradient cut to :data:`MAX_GRADIENT` entries (the shader's
+    arrays), saying so in ``warnings``."""
+    from dataclasses import replace
+
+    if spec is None:
+        return None
+    for name in ("sky", "ground"):
+        colors = np.asarray(getattr(spec, f"{name}_colors")).reshape(-1, 3)
+        if len(colors) > MAX_GRADIENT:
+            warnings.append(f"Background {name}Color has {len(colors)} colours; the viewer draws the first "
+                            f"{MAX_GRADIENT} (pyafx render draws them all)")
+            angles = np.asarray(getattr(spec, f"{name}_angles_rad")).ravel()
+            spec = replace(spec, **{f"{name}_colors": colors[:MAX_GRADIENT],
+                                    f"{name}_angles_rad": angles[:MAX_GRADIENT - 1]})
+    return spec
+
+
+def _gradient_json(angles, colors) -> tuple[list, list]:
+    """The knots (0 and the angles, radians) and colours that render/background.py
+    ``_gradient`` interpolates: both cut to the shorter."""
+    knots = [0.0] + [float(a) for a in np.asarray(angles, np.float64).ravel()]
+    rows = [[float(v) for v in c] for c in np.asarray(colors, np.float64).reshape(-1, 3)]
+    n = min(len(knots), len(rows))
+    return knots[:n], rows[:n]
+
+
+def _background_json(spec, buf: _Buffer) -> dict | None:
+    """A :class:`~pyafx.render.background.BackgroundSpec` for ``environment.js``: gradient
+    tables, the Background's frame (row-major) and the panorama faces as RGBA8 images
+    (row 0 at the top)."""
+    if spec is None:
+        return None
+    sky_k, sky_c = _gradient_json(spec.sky_angles_rad, spec.sky_colors)
+    ground_k, ground_c = _gradient_json(spec.ground_angles_rad, spec.ground_colors)
+    ga = np.asarray(spec.ground_angles_rad, np.float64).ravel()
+    return {"sky_knots": sky_k, "sky_colors": sky_c, "ground_knots": ground_k, "ground_colors": ground_c,
+            "ground_limit": float(ga[-1]) if len(ga) else None,
+            "rotation": np.asarray(spec.rotation_world, np.float64).tolist(),
+            "faces": {name: buf.add((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8))
+                      for name, img in spec.faces.items()}}
+
+
+def _dibr_lighting_json(scene: Scene | None) -> dict | None:
+    """How the DIBR samples are lit, as ``pyafx render`` does by default: only objects
+    that ``dibr make`` marked as storing albedo (``lighting_of`` = LIT), with
+    :data:`pyafx.render.shading.POINT_MATERIAL`; None: shown as captured."""
+    from ..dibr.encode import LIT, lighting_of
+    from ..render.shading import POINT_MATERIAL as m
+
+    if scene is None or lighting_of(scene.roots) != LIT:
+        return None
+    return {"material": {"diffuse": list(map(float, m.diffuse)), "specular": list(map(float, m.specular)),
+                         "emissive": list(map(float, m.emissive)), "ambient": float(m.ambient_intensity),
+                         "shininess": float(m.shininess)}}
 
 
 def _surfels_json(s: Surfels, buf: _Buffer) -> dict:

@@ -214,11 +214,6 @@ def render_camera(cam: DepthCamera) -> Camera:
                   height_px=cam.height_px, near=near, far=far)
 
 
-def _flip(a: np.ndarray) -> np.ndarray:
-    """Screen order (row 0 = top) → VRML order (row 0 = bottom)."""
-    return np.ascontiguousarray(a[::-1])
-
-
 def _parse_layout(layout: str) -> tuple[str, object]:
     m = re.fullmatch(r"(box)|orbit:(\d+)|(point)(?::(1|x|y|z))?", layout.strip().lower())
     if not m:
@@ -358,10 +353,10 @@ def capture_views(meshes: list[TriangleMesh], cameras: list[tuple[str, DepthCame
     dist, col, nrm = [], [], []
     for _, cam in cameras:
         cap = capture_view(meshes, render_camera(cam), time_s=time_s)
-        d, c, n = cap.dense(cam.width_px, cam.height_px)
-        dist.append(_flip(d))
-        col.append(_flip(c))
-        nrm.append(_flip(n))
+        d, c, n = cap.dense(cam.width_px, cam.height_px, bottom_up=True)
+        dist.append(d)
+        col.append(c)
+        nrm.append(n)
     return dist, col, nrm
 
 

@@ -1,5 +1,7 @@
-"""Slow, obvious twin of :func:`pyafx.render.capture.ortho_fragments`.
+"""Slow, obvious twins of :func:`pyafx.render.capture.ortho_fragments` and
+:func:`pyafx.render.capture.surface_samples`.
 
+``ortho_fragments``:
 For every triangle and every pixel centre: the barycentric coordinates of the
 centre in the projected triangle, by solving the 2×2 system; the centre is a hit
 when all three are >= 0 (ties on edges shared by two triangles count for both
@@ -44,3 +46,22 @@ def ortho_fragments(positions: np.ndarray, camera: Camera):
         return np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64), np.zeros((0, 2))
     return (np.concatenate(out[0]), np.concatenate(out[1]), np.concatenate(out[2]),
             np.concatenate(out[3]))
+
+
+def surface_samples(positions, normals, tri, bary, camera: Camera, face_camera: bool):
+    """``(points, normal, dist)`` of fragments like the fast kernel, in plain numpy."""
+    corners = np.asarray(positions, np.float64).reshape(-1, 3, 3)[np.asarray(tri)]
+    b = np.asarray(bary, np.float64)
+    w = np.stack([1.0 - b[:, 0] - b[:, 1], b[:, 0], b[:, 1]], axis=1)   # (S, 3) corner weights
+    points = np.einsum("sk,skc->sc", w, corners)
+    if normals is None:
+        n = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    else:
+        n = np.einsum("sk,skc->sc", w, np.asarray(normals, np.float64).reshape(-1, 3, 3)[tri])
+    n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    fwd = camera.rotation @ np.array([0.0, 0.0, -1.0])
+    to_point = points - np.asarray(camera.position, np.float64)
+    if face_camera:
+        view = np.broadcast_to(fwd, n.shape) if camera.orthographic else to_point
+        n = np.where((np.sum(n * view, axis=1) > 0)[:, None], -n, n)
+    return points, n.astype(np.float32), to_point @ fwd

@@ -28,7 +28,7 @@ from numba import njit, prange
 
 from ..drawables import TriangleMesh
 from .camera import Camera
-from .mesh_draw import face_normals, interpolate, shade_fragments
+from .mesh_draw import shade_fragments
 from .raster import rasterize_triangles
 
 
@@ -59,16 +59,22 @@ class Capture:
     normal: np.ndarray
     layer: np.ndarray
 
-    def dense(self, width_px: int, height_px: int):
-        """``(dist (H, W) inf where empty, color (H, W, 4), normal (H, W, 3))`` of layer 0."""
-        sel = self.layer == 0
-        p = self.pixel[sel]
-        dist = np.full(width_px * height_px, np.inf)
-        col = np.zeros((width_px * height_px, 4), np.float32)
-        nrm = np.zeros((width_px * height_px, 3), np.float32)
-        dist[p], col[p], nrm[p] = self.dist[sel], self.color[sel], self.normal[sel]
-        return (dist.reshape(height_px, width_px), col.reshape(height_px, width_px, 4),
-                nrm.reshape(height_px, width_px, 3))
+    def dense(self, width_px: int, height_px: int, *, bottom_up: bool = False):
+        """``(dist (H, W) inf where empty, color (H, W, 4), normal (H, W, 3))`` of layer 0,
+        row 0 = top (screen order), or row 0 = bottom (VRML order) with ``bottom_up``."""
+        W, H = int(width_px), int(height_px)
+        if len(self.layer) and int(self.layer.max()) > 0:
+            sel = np.flatnonzero(self.layer == 0)
+            p, d, c, n = self.pixel[sel], self.dist[sel], self.color[sel], self.normal[sel]
+        else:
+            p, d, c, n = self.pixel, self.dist, self.color, self.normal
+        if bottom_up:
+            p = (H - 1 - p // W) * W + p % W
+        dist = np.full(W * H, np.inf)
+        col = np.zeros((W * H, 4), np.float32)
+        nrm = np.zeros((W * H, 3), np.float32)
+        dist[p], col[p], nrm[p] = d, c, n
+        return dist.reshape(H, W), col.reshape(H, W, 4), nrm.reshape(H, W, 3)
 
 
 def _albedo(mesh: TriangleMesh, t, b, camera: Camera, time_s: float) -> np.ndarray:
@@ -101,36 +107,122 @@ def _albedo(mesh: TriangleMesh, t, b, camera: Camera, time_s: float) -> np.ndarr
                            time_s=time_s)
 
 
+@njit(cache=True, parallel=True)
+def _surface_kernel(pos, nrm, has_normals, tri, bary, origin, fwd, ortho, face_camera,
+                    points, normal, dist):  # pragma: no cover - numba
+    # One pass per fragment, no temporaries: the barycentric point (float64 from the
+    # float32 corners), the interpolated (or flat) unit normal, optionally turned to
+    # the side the camera sees, and the distance along the view axis.
+    for m in prange(tri.shape[0]):
+        i = 3 * tri[m]
+        b1 = np.float64(bary[m, 0])
+        b2 = np.float64(bary[m, 1])
+        b0 = 1.0 - b1 - b2
+        px = b0 * pos[i, 0] + b1 * pos[i + 1, 0] + b2 * pos[i + 2, 0]
+        py = b0 * pos[i, 1] + b1 * pos[i + 1, 1] + b2 * pos[i + 2, 1]
+        pz = b0 * pos[i, 2] + b1 * pos[i + 1, 2] + b2 * pos[i + 2, 2]
+        points[m, 0] = px
+        points[m, 1] = py
+        points[m, 2] = pz
+        if has_normals:
+            nx = b0 * nrm[i, 0] + b1 * nrm[i + 1, 0] + b2 * nrm[i + 2, 0]
+            ny = b0 * nrm[i, 1] + b1 * nrm[i + 1, 1] + b2 * nrm[i + 2, 1]
+            nz = b0 * nrm[i, 2] + b1 * nrm[i + 1, 2] + b2 * nrm[i + 2, 2]
+        else:
+            ux = np.float64(pos[i + 1, 0]) - pos[i, 0]
+            uy = np.float64(pos[i + 1, 1]) - pos[i, 1]
+            uz = np.float64(pos[i + 1, 2]) - pos[i, 2]
+            vx = np.float64(pos[i + 2, 0]) - pos[i, 0]
+            vy = np.float64(pos[i + 2, 1]) - pos[i, 1]
+            vz = np.float64(pos[i + 2, 2]) - pos[i, 2]
+            nx = uy * vz - uz * vy
+            ny = uz * vx - ux * vz
+            nz = ux * vy - uy * vx
+        ln = max(np.sqrt(nx * nx + ny * ny + nz * nz), 1e-30)
+        nx /= ln
+        ny /= ln
+        nz /= ln
+        dx = px - origin[0]
+        dy = py - origin[1]
+        dz = pz - origin[2]
+        if face_camera:
+            if ortho:
+                vdot = nx * fwd[0] + ny * fwd[1] + nz * fwd[2]
+            else:
+                vdot = nx * dx + ny * dy + nz * dz
+            if vdot > 0.0:
+                nx, ny, nz = -nx, -ny, -nz
+        normal[m, 0] = nx
+        normal[m, 1] = ny
+        normal[m, 2] = nz
+        dist[m] = dx * fwd[0] + dy * fwd[1] + dz * fwd[2]
+
+
+def surface_samples(positions: np.ndarray, normals: np.ndarray | None, tri: np.ndarray,
+                    bary: np.ndarray, camera: Camera, face_camera: bool):
+    """Position, unit normal and view-axis distance of fragments of one mesh.
+
+    Parameters
+    ----------
+    positions : (T*3, 3) float32
+        Triangle corners (world).
+    normals : (T*3, 3) float32 or None
+        Per-corner normals; None: the flat normal of each triangle.
+    tri : (S,) int
+        Triangle of each fragment.
+    bary : (S, 2) float32
+        Barycentrics ``(b1, b2)`` of corners 1 and 2.
+    camera : Camera
+    face_camera : bool
+        Turn each normal to the side the camera sees (two-sided meshes).
+
+    Returns
+    -------
+    points (S, 3) float64, normal (S, 3) float32, dist (S,) float64.
+    The slow twin is :func:`pyafx.reference.capture.surface_samples`.
+
+    Examples
+    --------
+    >>> tri = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], np.float32)
+    >>> p, n, d = surface_samples(tri, None, np.array([0]), np.array([[0.25, 0.5]], np.float32),
+    ...                           Camera(position=(0, 0, 5)), True)
+    >>> p.tolist(), n.tolist(), d.tolist()
+    ([[0.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]], [5.0])
+    """
+    S = len(tri)
+    points = np.empty((S, 3), np.float64)
+    normal = np.empty((S, 3), np.float32)
+    dist = np.empty(S, np.float64)
+    pos = np.ascontiguousarray(positions, np.float32)
+    nrm = pos if normals is None else np.ascontiguousarray(normals, np.float32)
+    fwd = np.ascontiguousarray(camera.rotation @ np.array([0.0, 0.0, -1.0]), np.float64)
+    _surface_kernel(pos, nrm, normals is not None, np.ascontiguousarray(tri, np.int64),
+                    np.ascontiguousarray(bary, np.float32),
+                    np.asarray(camera.position, np.float64), fwd, bool(camera.orthographic),
+                    bool(face_camera), points, normal, dist)
+    return points, normal, dist
+
+
 def _samples(meshes, mesh_id, tri, bary, pixel, layer, camera: Camera, time_s: float,
              towards_camera: bool = True) -> Capture:
     """Position, distance, albedo and normal of fragments (mesh, triangle, barycentrics)."""
     S = len(tri)
+    if len(meshes) == 1:
+        p, n, d = surface_samples(meshes[0].positions, meshes[0].normals, tri, bary, camera,
+                                  towards_camera and not meshes[0].solid)
+        return Capture(pixel, d, p, _albedo(meshes[0], tri, bary, camera, time_s), n, layer)
     points = np.empty((S, 3), np.float64)
     color = np.empty((S, 4), np.float32)
     normal = np.empty((S, 3), np.float32)
-    fwd = camera.rotation @ np.array([0.0, 0.0, -1.0])
+    dist = np.empty(S, np.float64)
     for m, mesh in enumerate(meshes):
         sel = np.flatnonzero(mesh_id == m)
         if not len(sel):
             continue
         t, b = tri[sel], bary[sel]
-        b0 = 1.0 - b[:, 0].astype(np.float64) - b[:, 1]
-        P = mesh.positions                 # gather float32 corners, then widen only those
-        points[sel] = (b0[:, None] * P[3 * t].astype(np.float64)
-                       + b[:, :1] * P[3 * t + 1].astype(np.float64)
-                       + b[:, 1:] * P[3 * t + 2].astype(np.float64))
-        nsrc = mesh.normals if mesh.normals is not None else face_normals(mesh.positions)
-        n = interpolate(nsrc, t, b).astype(np.float64)
-        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
-        if camera.orthographic:
-            view = np.broadcast_to(fwd, n.shape)
-        else:
-            view = points[sel] - np.asarray(camera.position, np.float64)
-        if towards_camera and not mesh.solid:          # two-sided: the side the camera sees
-            n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)
-        normal[sel] = n
+        points[sel], normal[sel], dist[sel] = surface_samples(
+            mesh.positions, mesh.normals, t, b, camera, towards_camera and not mesh.solid)
         color[sel] = _albedo(mesh, t, b, camera, time_s)
-    dist = (points - np.asarray(camera.position, np.float64)) @ fwd
     return Capture(pixel, dist, points, color, normal, layer)
 
 
@@ -334,4 +426,4 @@ def capture_layers(meshes: list[TriangleMesh], camera: Camera, max_layers: int =
                     towards_camera=False)
 
 
-__all__ = ["Capture", "capture_view", "capture_layers", "ortho_fragments"]
+__all__ = ["Capture", "capture_view", "capture_layers", "ortho_fragments", "surface_samples"]

@@ -143,7 +143,7 @@ def _snap(v):
     return np.int32(np.floor(v * _SUB + 0.5))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _emit(x0, y0, x1, y1, x2, y2, z0, z1, z2, cull, W, H, write, j, tid,
           o_tid, o_fx, o_fy, o_z, o_bbox):
     """Test one snapped triangle; write it to slot j if asked. Returns kept."""
@@ -230,7 +230,7 @@ def _setup_clipped(t, V, need, persp, s, cx, cy, near, cull, W, H, write, j0, c0
     return kept_n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _setup_one(t, pos, view, params, cull, W, H, write, j0, c0,
                o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B):
     """Set up triangle t; returns (#triangles kept, #clip slots used)."""
@@ -350,7 +350,7 @@ def _top_left(dx, dy):
     return dy < 0 or (dy == 0 and dx > 0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _raster_tri(j, row0, row1, o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B,
                 persp, far, zbuf, prim, bary, dbary, want_d):
     X = o_fx[j]; Y = o_fy[j]

@@ -45,6 +45,10 @@ from .scene.scene import Scene
 
 #: Neighbours used to estimate a point cloud's normals.
 NORMAL_NEIGHBOURS = 10
+#: zlib level of the view PNGs: level 1 writes the 18 images of a 6 × 512² BoxTexture
+#: in a third of the time of Pillow's default 6, for files about a quarter larger
+#: (docs/dibr-make.md, "Speed").
+PNG_COMPRESS_LEVEL = 1
 
 
 @dataclass
@@ -369,7 +373,7 @@ def encode_meshes(meshes, cameras, folder: Path, *, maps, prefix: str, def_prefi
     views = encode_views(cameras, dist, col, nrm, maps=maps, prefix=prefix, def_prefix=def_prefix)
     for v in views:
         for fname, img in v.images.items():
-            save_image(folder / fname, img)
+            save_image(folder / fname, img, compress_level=PNG_COMPRESS_LEVEL)
     return [v.node for v in views]
 
 

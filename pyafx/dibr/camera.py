@@ -210,7 +210,11 @@ class DepthCamera:
         >>> [round(float(x), 6) for x in np.concatenate(cam.local_to_pixel(p))]
         [10.0, 40.0, 1234.0]
         """
-        q = (np.asarray(points, np.float64).reshape(-1, 3) - self.position) @ self.rotation
+        # einsum, not ``@``: a threaded BLAS gemm with an inner size of 3 runs up to 20×
+        # slower on a loaded machine (spinning threads), and encoding calls this on
+        # every sample
+        q = np.einsum("ni,ij->nj", np.asarray(points, np.float64).reshape(-1, 3) - self.position,
+                      self.rotation)
         dist = -q[:, 2]
         sx, sy = self.scale
         if self.orthographic:

@@ -220,7 +220,8 @@ def to_file_order(img: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(img[::-1])
 
 
-def save_image(path: Path | str, img: np.ndarray, *, vrml_order: bool = True) -> None:
+def save_image(path: Path | str, img: np.ndarray, *, vrml_order: bool = True,
+               compress_level: int = 6) -> None:
     """Write an image atomically (temporary file, then rename).
 
     Parameters
@@ -228,6 +229,8 @@ def save_image(path: Path | str, img: np.ndarray, *, vrml_order: bool = True) ->
     img : (H, W) or (H, W, C) uint8 / uint16 / float in [0, 1]
     vrml_order : bool
         True when row 0 of ``img`` is the bottom of the picture.
+    compress_level : int
+        zlib level of 8-bit and 16-bit grey PNGs (Pillow's ``compress_level``, 0..9).
     """
     from PIL import Image
 
@@ -254,4 +257,4 @@ def save_image(path: Path | str, img: np.ndarray, *, vrml_order: bool = True) ->
     else:
         im = Image.fromarray(np.ascontiguousarray(a.astype(np.uint8)))
     with atomic_write(path, "wb") as f:
-        im.save(f, format=fmt)
+        im.save(f, format=fmt, **({"compress_level": int(compress_level)} if fmt == "PNG" else {}))

@@ -94,9 +94,10 @@ class PointSamples:
         return PointSamples(pos, col, nrm)
 
 
-def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarray:
+def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS, tree=None) -> np.ndarray:
     """Unit normals of a point cloud from its ``k`` nearest neighbours (scipy cKDTree):
-    the smallest principal axis of each neighbourhood, turned away from the centroid.
+    the smallest principal axis of each neighbourhood, turned away from the centroid
+    (:func:`pyafx.dibr.normals.knn_normals`; ``tree``: a cKDTree of ``points``, reused).
 
     Examples
     --------
@@ -105,27 +106,18 @@ def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarr
     >>> float(np.abs(estimate_normals(pts)[:, 2]).min().round(6))
     1.0
     """
+    from .dibr.normals import knn_normals
+
+    return knn_normals(points, k, tree)
+
+
+def median_spacing(points: np.ndarray, sample: int = 100_000, tree=None) -> float:
+    """Median distance from a point to its nearest neighbour (on up to ``sample`` points;
+    ``tree``: a cKDTree of ``points``, reused)."""
     from scipy.spatial import cKDTree
 
     p = np.asarray(points, np.float64)
-    k = int(min(k, len(p)))
-    _, idx = cKDTree(p).query(p, k=k, workers=-1)
-    nb = p[idx]                                        # (N, k, 3)
-    nb = nb - nb.mean(axis=1, keepdims=True)
-    cov = np.einsum("nki,nkj->nij", nb, nb)
-    _, vecs = np.linalg.eigh(cov)
-    n = vecs[:, :, 0]
-    out = p - p.mean(axis=0)
-    n = np.where((np.einsum("ij,ij->i", n, out) < 0)[:, None], -n, n)
-    return n.astype(np.float32)
-
-
-def median_spacing(points: np.ndarray, sample: int = 100_000) -> float:
-    """Median distance from a point to its nearest neighbour (on up to ``sample`` points)."""
-    from scipy.spatial import cKDTree
-
-    p = np.asarray(points, np.float64)
-    tree = cKDTree(p)
+    tree = cKDTree(p) if tree is None else tree
     q = p if len(p) <= sample else p[np.random.default_rng(0).choice(len(p), sample, replace=False)]
     d, _ = tree.query(q, k=2, workers=-1)
     return float(np.median(d[:, 1]))
@@ -425,7 +417,10 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
     p = np.asarray(pc.positions, np.float64)
     if not len(p):
         raise PyafxError("the point cloud is empty")
-    normals = pc.normals if pc.normals is not None else estimate_normals(p)
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(p) if pc.normals is None else None   # reused for the spacing
+    normals = pc.normals if pc.normals is not None else estimate_normals(p, tree=tree)
     lo, hi = _bounds(p)
     lat_found = detect_lattice(p) if resolution is None else None
     if lat_found is not None:
@@ -436,7 +431,7 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
         lat = Lattice(o + k_lo * h, h, tuple(int(c) for c in (k_hi - k_lo + 1)))
     else:
         if resolution is None:
-            h = median_spacing(p)
+            h = median_spacing(p, tree=tree)
             resolution = int(np.ceil(float((hi - lo).max()) / max(h, 1e-12))) + 2
         lat = Lattice.around(lo, hi, int(resolution))
     cams = axis_cameras(lat, (0, 1, 2), depth_bits)

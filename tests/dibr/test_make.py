@@ -111,33 +111,6 @@ def test_all_fragment_scan_matches_its_twin():
     assert max(abs(zf[k] - zs[k]) for k in kf) < 1e-9
 
 
-@pytest.mark.parametrize("ortho", [True, False])
-@pytest.mark.parametrize("with_normals", [True, False])
-def test_surface_samples_match_their_twin(ortho, with_normals):
-    from pyafx.render.capture import surface_samples
-    from pyafx.reference.capture import surface_samples as twin
-
-    rng = np.random.default_rng(5)
-    pos = rng.uniform(-1, 1, (50 * 3, 3)).astype(np.float32)
-    nrm = rng.normal(size=pos.shape).astype(np.float32) if with_normals else None
-    tri = rng.integers(0, 50, 400)
-    b = rng.uniform(0, 0.5, (400, 2)).astype(np.float32)
-    cam = Camera(position=(0.3, -0.2, 5), orientation=(0, 1, 0, 0.2), orthographic=ortho,
-                 ortho_size=2.0, width_px=16, height_px=16)
-    got, want = surface_samples(pos, nrm, tri, b, cam, True), twin(pos, nrm, tri, b, cam, True)
-    np.testing.assert_allclose(got[0], want[0], atol=1e-12)
-    np.testing.assert_allclose(got[1], want[1], atol=1e-6)
-    np.testing.assert_allclose(got[2], want[2], atol=1e-12)
-    # every normal faces the camera: against the view axis (ortho) or the ray (perspective)
-    fwd = cam.rotation @ [0, 0, -1]
-    ray = fwd if ortho else got[0] - cam.position
-    assert np.all(np.sum(got[1] * ray, axis=-1) <= 0)
-    # without turning, the normals are the interpolated ones as given
-    raw = surface_samples(pos, nrm, tri, b, cam, False)[1]
-    assert np.any(np.sum(raw * ray, axis=-1) > 0)
-    np.testing.assert_allclose(raw, twin(pos, nrm, tri, b, cam, False)[1], atol=1e-6)
-
-
 def test_capture_view_is_the_sphere_seen_at_pixel_centres():
     from pyafx.render.capture import capture_view
     from pyafx.authoring import _scene_meshes

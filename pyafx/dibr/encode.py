@@ -368,6 +368,21 @@ def _splat_images(cam: DepthCamera, d: np.ndarray, n: np.ndarray, valid: np.ndar
     return imgs[0], imgs[1], lo, hi
 
 
+def _pixel_depth_order(pix: np.ndarray, d: np.ndarray, d_max: int) -> np.ndarray:
+    """``np.lexsort((-d, pix))`` (by pixel, then largest depth value first, ties in input
+    order): one plain argsort of a packed int64 key (pixel, d_max − d, index) when it
+    fits in 63 bits, which is several times faster than the two-key stable sort."""
+    n = len(pix)
+    if not n:
+        return np.zeros(0, np.int64)
+    bits_i = max(int(n - 1).bit_length(), 1)
+    bits_d = max(int(d_max).bit_length(), 1)
+    if int(pix.max()).bit_length() + bits_d + bits_i > 63:
+        return np.lexsort((-d, pix))
+    key = (pix.astype(np.int64) << (bits_d + bits_i)) | ((d_max - d) << bits_i) | np.arange(n)
+    return np.argsort(key)
+
+
 def point_texture(camera: DepthCamera, i: np.ndarray, j: np.ndarray, dist: np.ndarray,
                   color: np.ndarray | None = None, normal: np.ndarray | None = None,
                   max_layers: int | None = None, def_name: str | None = None) -> tuple[Node, int]:
@@ -392,7 +407,7 @@ def point_texture(camera: DepthCamera, i: np.ndarray, j: np.ndarray, dist: np.nd
     keep = (d > 0) & (i >= 0) & (i < W) & (j >= 0) & (j < H)
     pix = (np.asarray(j, np.int64) * W + np.asarray(i, np.int64))[keep]
     d = d[keep]
-    order = np.lexsort((-d, pix))            # per pixel, nearest (largest d) first
+    order = _pixel_depth_order(pix, d, int(camera.d_max))   # per pixel, nearest first
     pix, d = pix[order], d[order]
     idx = np.flatnonzero(keep)[order]
     if max_layers is not None and len(pix):

@@ -84,3 +84,17 @@ def test_knn_normals_are_the_twin_on_a_cloud():
     c = np.stack([np.cos(u), np.sin(u), np.zeros_like(u)], axis=1)
     true = (p - c) / np.linalg.norm(p - c, axis=1, keepdims=True)
     assert np.median(np.abs(np.sum(fast * true, axis=1))) > 0.99
+
+
+@pytest.mark.parametrize("d_max, n_pix", [(255, 40), (65535, 250_000), (2**32 - 1, 1 << 20)])
+def test_packed_layer_order_is_the_two_key_sort(d_max, n_pix):
+    """The PointTexture's per-pixel layer order (one packed argsort) is exactly
+    ``lexsort((-d, pix))``, ties in input order included; keys that do not fit in 63
+    bits (32-bit depth on a 2^20-pixel image with many samples) take the lexsort."""
+    from pyafx.dibr.encode import _pixel_depth_order
+
+    rng = np.random.default_rng(4)
+    n = 200_000 if n_pix > 1000 else 3000
+    pix = rng.integers(0, n_pix, n)
+    d = rng.integers(1, min(d_max, 30) + 1, n)                # few depth values: many ties
+    np.testing.assert_array_equal(_pixel_depth_order(pix, d, d_max), np.lexsort((-d, pix)))

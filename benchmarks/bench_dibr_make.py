@@ -1,16 +1,19 @@
-"""Benchmark of DIBR authoring (``pyafx.dibr.make``) and of the EWA frame with view weighting.
+"""Benchmark of DIBR authoring (``pyafx.dibr.make``).
 
 * **BoxTexture from a mesh**: a textured sphere of ``--triangles`` (default 1M)
   triangles (UV-mapped ImageTexture, lit) → six 512² SimpleTextureV2 views: capture
-  (rasterise + shade albedo + normals) and encode, in memory, then the same with the
-  18 PNG files written. Baseline in the same run: drawing the mesh once per view with
-  ``draw_mesh`` (the renderer's own cost for the same pixels).
+  (rasterise + albedo texturing + normals) and encode, in memory, then the same with
+  the 18 PNG files written. Baseline in the same run: drawing the mesh once per view
+  with ``draw_mesh`` (the renderer's own cost for the same pixels).
 * **Point cloud → PointTextureV2**: ``--points`` (default 1M) points on a sphere with
-  colours, with normals given and with normals estimated (cKDTree). Baseline: one
-  ``np.lexsort`` of the same number of keys (the sort the layout cannot avoid).
-* **EWA frame with view weighting**: the scene of ``bench_splat`` rendered with the
-  defaults (view weight q², coverage alpha) and with both off, with the new and with
-  the earlier low-pass, interleaved in one run, best of N.
+  colours, with normals given and with normals estimated (cKDTree + PCA). Baseline:
+  one ``np.lexsort`` of the same number of two-key samples (the sort a layered depth
+  image is built around).
+
+Each figure is the best of ``--repeats`` warm runs (numba compiled before), wall time,
+with the process CPU time beside it and the load average: on the shared 2-core machine
+the wall time of a parallel kernel is up to twice its CPU time when the other core is
+taken. The EWA frame with and without view weighting: ``bench_splat_weighting``.
 
 Run: ``python -m benchmarks.bench_dibr_make [--triangles 1000000] [--points 1000000]``
 """
@@ -18,6 +21,7 @@ Run: ``python -m benchmarks.bench_dibr_make [--triangles 1000000] [--points 1000
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -25,6 +29,17 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import best_of
+
+
+def best_wall_cpu(fn, repeat: int) -> tuple[float, float]:
+    """Best wall time and the CPU time of that same run, seconds (after a warm-up call)."""
+    fn()
+    best = (np.inf, np.inf)
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
+    return best
 
 
 def textured_sphere(n_triangles: int, tex_px: int = 256):
@@ -77,12 +92,13 @@ def bench_box(n_triangles: int, res: int, repeat: int) -> None:
             rc = render_camera(cam)
             draw_mesh(mesh, rc, Framebuffer.create(rc.width_px, rc.height_px))
 
-    t_enc = best_of(encode_only, repeat)
-    t_files = best_of(with_files, max(1, repeat // 2))
+    t_enc, c_enc = best_wall_cpu(encode_only, repeat)
+    t_files, c_files = best_wall_cpu(with_files, max(1, repeat // 2))
     t_base = best_of(baseline, repeat)
     print(f"BoxTexture 6x{res}² from a {mesh.n_triangles / 1e6:.2f} M-triangle textured mesh: "
-          f"{t_enc:.2f} s in memory, {t_files:.2f} s with 18 PNGs written "
-          f"(target <= 2 s); baseline draw_mesh x6 {t_base:.2f} s, ratio {t_enc / t_base:.2f}")
+          f"{t_enc:.2f} s in memory (CPU {c_enc:.2f} s), {t_files:.2f} s with 18 PNGs written "
+          f"(CPU {c_files:.2f} s; target <= 2 s); baseline draw_mesh x6 {t_base:.2f} s, "
+          f"ratio {t_enc / t_base:.2f}")
 
 
 def bench_points(n_points: int, repeat: int) -> None:
@@ -95,46 +111,15 @@ def bench_points(n_points: int, repeat: int) -> None:
     res = int(np.sqrt(n_points / 4))            # about one point per pixel per hemisphere
     given = PointSamples(p, col, p.astype(np.float32))
     bare = PointSamples(p, col, None)
-    t_given = best_of(lambda: encode_point_cloud(given, resolution=res, axes="3"), repeat)
-    t_est = best_of(lambda: encode_point_cloud(bare, resolution=res, axes="3"), max(1, repeat // 2))
+    t_given, c_given = best_wall_cpu(lambda: encode_point_cloud(given, resolution=res, axes="3"),
+                                     repeat)
+    t_est, c_est = best_wall_cpu(lambda: encode_point_cloud(bare, resolution=res, axes="3"),
+                                 max(1, repeat // 2))
     keys = rng.integers(0, 1 << 30, (2, n_points))
     t_base = best_of(lambda: np.lexsort(keys), repeat)
     print(f"{n_points / 1e6:.2f} M-point cloud -> PointTextureV2 x3 ({res}²): {t_given:.2f} s with "
-          f"normals given, {t_est:.2f} s estimating them (target <= 2 s); baseline lexsort "
-          f"{t_base:.3f} s, ratio {t_given / t_base:.1f}")
-
-
-def bench_ewa(repeat: int) -> None:
-    from benchmarks.bench_splat import make_scene
-    from pyafx.render.framebuffer import Framebuffer
-    from pyafx.render.splat import splat
-
-    surfels, cam = make_scene(1000, 1024)
-    configs = {
-        "defaults (view weight q², coverage alpha, max rule 0.15 px²)": {},
-        "same low-pass, view weighting and coverage off": dict(view_weight=0.0, edge_alpha=False),
-        "earlier default blending (convolve 1 px², no view weight, no coverage)":
-            dict(view_weight=0.0, edge_alpha=False, lowpass_mode="convolve", lowpass_var_px2=1.0),
-        "earlier low-pass with view weighting + coverage": dict(lowpass_mode="convolve",
-                                                                lowpass_var_px2=1.0),
-    }
-    times = {k: [] for k in configs}
-    for kw in configs.values():                      # warm-up
-        splat(surfels, cam, Framebuffer.create(1024, 1024), **kw)
-    for _ in range(repeat):                          # interleaved: the load drifts
-        for name, kw in configs.items():
-            fb = Framebuffer.create(1024, 1024)
-            t0 = time.perf_counter()
-            splat(surfels, cam, fb, **kw)
-            times[name].append(time.perf_counter() - t0)
-    best = {k: min(v) for k, v in times.items()}
-    names = list(configs)
-    print("EWA frame, bench_splat scene (1M surfels, 1024²), best of", repeat)
-    for k in names:
-        print(f"  {best[k] * 1e3:8.1f} ms  {k}")
-    print(f"  view weighting + coverage cost: {best[names[0]] / best[names[1]]:.3f}x with the new "
-          f"low-pass, {best[names[3]] / best[names[2]]:.3f}x with the earlier one (target <= 1.10); "
-          f"the new default frame vs the earlier default: {best[names[0]] / best[names[2]]:.3f}x")
+          f"normals given (CPU {c_given:.2f} s), {t_est:.2f} s estimating them (CPU {c_est:.2f} s; "
+          f"target <= 2 s); baseline lexsort {t_base:.3f} s, ratio {t_given / t_base:.1f}")
 
 
 def main(argv=None) -> None:
@@ -143,17 +128,16 @@ def main(argv=None) -> None:
     ap.add_argument("--points", type=int, default=1_000_000)
     ap.add_argument("--res", type=int, default=512)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--skip", default="", help="comma list of box,points,ewa to skip")
+    ap.add_argument("--skip", default="", help="comma list of box,points to skip")
     a = ap.parse_args(argv)
     skip = set(a.skip.split(",")) - {""}
     t0 = time.perf_counter()
+    print(f"load average at start: {os.getloadavg()[0]:.2f}")
     if "box" not in skip:
         bench_box(a.triangles, a.res, a.repeats)
     if "points" not in skip:
         bench_points(a.points, a.repeats)
-    if "ewa" not in skip:
-        bench_ewa(a.repeats)
-    print(f"(total {time.perf_counter() - t0:.0f} s)")
+    print(f"load average at end: {os.getloadavg()[0]:.2f} (total {time.perf_counter() - t0:.0f} s)")
 
 
 if __name__ == "__main__":

@@ -304,7 +304,9 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
                 gm = 0.5 * (lu2 + lv2)
                 gd = math.sqrt(0.25 * (lu2 - lv2) ** 2 + uv * uv)
                 q2 = max(gm - gd, 0.0) / (gm + gd)
-                c[_QW] = q2 ** (0.5 * view_power)
+                # the default p = 2 is q² itself: no pow() per splat (measured: the
+                # weighting's whole set-up cost, bench_splat_weighting)
+                c[_QW] = q2 if view_power == 2.0 else q2 ** (0.5 * view_power)
             else:
                 c[_QW] = 1.0
             # ray/plane solve: dual axes (dot(U, Ud) = 1, dot(V, Ud) = 0, dot(n, Ud) = 0)

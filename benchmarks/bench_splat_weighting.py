@@ -70,20 +70,23 @@ def frame_times(surfels, cam, rounds: int) -> dict[str, list[float]]:
         names = list(CONFIGS) if r % 2 == 0 else list(CONFIGS)[::-1]
         for name in names:
             fb = Framebuffer.create(cam.width_px, cam.height_px)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             splat(surfels, cam, fb, **CONFIGS[name])
-            times[name].append(time.perf_counter() - t0)
+            times[name].append((time.perf_counter() - t0, time.process_time() - c0))
     return times
 
 
-def report(title: str, times: dict[str, list[float]]) -> float:
-    med = {k: float(np.median(v)) for k, v in times.items()}
-    on, off, before = (med[k] for k in CONFIGS)
-    print(f"{title}: median of {len(next(iter(times.values())))} alternating rounds")
-    for k in CONFIGS:
-        print(f"  {med[k] * 1e3:8.1f} ms  (min {min(times[k]) * 1e3:7.1f})  {k}")
-    print(f"  weighting cost: {on / off:.3f}x (target <= 1.10); the default frame vs before "
-          f"issue 14: {on / before:.3f}x")
+def report(title: str, times: dict[str, list[tuple[float, float]]]) -> float:
+    """Print medians (wall, CPU) per configuration; returns the wall-time cost ratio."""
+    wall = {k: float(np.median([t for t, _ in v])) for k, v in times.items()}
+    cpu = {k: float(np.median([c for _, c in v])) for k, v in times.items()}
+    on, off, before = (wall[k] for k in CONFIGS)
+    names = list(CONFIGS)
+    print(f"{title}: median of {len(times[names[0]])} alternating rounds (wall, process CPU)")
+    for k in names:
+        print(f"  {wall[k] * 1e3:8.1f} ms  CPU {cpu[k] * 1e3:7.1f} ms  {k}")
+    print(f"  weighting cost: {on / off:.3f}x wall, {cpu[names[0]] / cpu[names[1]]:.3f}x CPU "
+          f"(target <= 1.10); the default frame vs before issue 14: {on / before:.3f}x")
     return on / off
 
 

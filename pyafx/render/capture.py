@@ -12,11 +12,15 @@ is the surface point the DepthImageV2 pixel ray hits):
   triangles (:func:`ortho_fragments`, a compiled kernel; its slow twin is
   :func:`pyafx.reference.capture.ortho_fragments`).
 
+Each fragment's position, unit normal and view distance come from one compiled pass,
+:func:`surface_samples` (slow twin :func:`pyafx.reference.capture.surface_samples`).
+
 Colour is the mesh's **albedo**: ``shade_fragments`` with the material (and hence
 lighting) removed, i.e. the VRML diffuse colour after texturing. Whether that is
 then lit at render time is the encoder's rule (:mod:`pyafx.dibr.encode`).
 
-Arrays come out in the camera's screen order (row 0 = top); callers flip them.
+Arrays come out in the camera's screen order (row 0 = top); `Capture.dense(..., bottom_up=True)`
+scatters them into VRML row order.
 """
 
 from __future__ import annotations

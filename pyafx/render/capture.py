@@ -350,7 +350,7 @@ def _screen(positions: np.ndarray, camera: Camera):
     """Orthographic screen coordinates (px, y down) and depth of world points, float64."""
     p = np.asarray(positions, np.float64)
     v = camera.view_matrix()
-    pc = p @ v[:3, :3].T + v[:3, 3]
+    pc = np.einsum("ni,ji->nj", p, v[:3, :3]) + v[:3, 3]      # no threaded BLAS (decisions)
     s = camera.px_per_unit
     return (np.ascontiguousarray(0.5 * camera.width_px + s * pc[:, 0]),
             np.ascontiguousarray(0.5 * camera.height_px - s * pc[:, 1]),

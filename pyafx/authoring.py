@@ -45,6 +45,10 @@ from .scene.scene import Scene
 
 #: Neighbours used to estimate a point cloud's normals.
 NORMAL_NEIGHBOURS = 10
+#: zlib level of the view PNGs: level 1 writes the 18 images of a 6 × 512² BoxTexture
+#: in a third of the time of Pillow's default 6, for files about a quarter larger
+#: (docs/dibr-make.md, "Speed").
+PNG_COMPRESS_LEVEL = 1
 
 
 @dataclass
@@ -90,9 +94,10 @@ class PointSamples:
         return PointSamples(pos, col, nrm)
 
 
-def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarray:
+def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS, tree=None) -> np.ndarray:
     """Unit normals of a point cloud from its ``k`` nearest neighbours (scipy cKDTree):
-    the smallest principal axis of each neighbourhood, turned away from the centroid.
+    the smallest principal axis of each neighbourhood, turned away from the centroid
+    (:func:`pyafx.dibr.normals.knn_normals`; ``tree``: a cKDTree of ``points``, reused).
 
     Examples
     --------
@@ -101,27 +106,18 @@ def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarr
     >>> float(np.abs(estimate_normals(pts)[:, 2]).min().round(6))
     1.0
     """
+    from .dibr.normals import knn_normals
+
+    return knn_normals(points, k, tree)
+
+
+def median_spacing(points: np.ndarray, sample: int = 100_000, tree=None) -> float:
+    """Median distance from a point to its nearest neighbour (on up to ``sample`` points;
+    ``tree``: a cKDTree of ``points``, reused)."""
     from scipy.spatial import cKDTree
 
     p = np.asarray(points, np.float64)
-    k = int(min(k, len(p)))
-    _, idx = cKDTree(p).query(p, k=k, workers=-1)
-    nb = p[idx]                                        # (N, k, 3)
-    nb = nb - nb.mean(axis=1, keepdims=True)
-    cov = np.einsum("nki,nkj->nij", nb, nb)
-    _, vecs = np.linalg.eigh(cov)
-    n = vecs[:, :, 0]
-    out = p - p.mean(axis=0)
-    n = np.where((np.einsum("ij,ij->i", n, out) < 0)[:, None], -n, n)
-    return n.astype(np.float32)
-
-
-def median_spacing(points: np.ndarray, sample: int = 100_000) -> float:
-    """Median distance from a point to its nearest neighbour (on up to ``sample`` points)."""
-    from scipy.spatial import cKDTree
-
-    p = np.asarray(points, np.float64)
-    tree = cKDTree(p)
+    tree = cKDTree(p) if tree is None else tree
     q = p if len(p) <= sample else p[np.random.default_rng(0).choice(len(p), sample, replace=False)]
     d, _ = tree.query(q, k=2, workers=-1)
     return float(np.median(d[:, 1]))
@@ -212,11 +208,6 @@ def render_camera(cam: DepthCamera) -> Camera:
     short = 0 if cam.width_px <= cam.height_px else 1
     return Camera(position=pos, orientation=o, fov_rad=float(cam.fov[short]), width_px=cam.width_px,
                   height_px=cam.height_px, near=near, far=far)
-
-
-def _flip(a: np.ndarray) -> np.ndarray:
-    """Screen order (row 0 = top) → VRML order (row 0 = bottom)."""
-    return np.ascontiguousarray(a[::-1])
 
 
 def _parse_layout(layout: str) -> tuple[str, object]:
@@ -358,10 +349,10 @@ def capture_views(meshes: list[TriangleMesh], cameras: list[tuple[str, DepthCame
     dist, col, nrm = [], [], []
     for _, cam in cameras:
         cap = capture_view(meshes, render_camera(cam), time_s=time_s)
-        d, c, n = cap.dense(cam.width_px, cam.height_px)
-        dist.append(_flip(d))
-        col.append(_flip(c))
-        nrm.append(_flip(n))
+        d, c, n = cap.dense(cam.width_px, cam.height_px, bottom_up=True)
+        dist.append(d)
+        col.append(c)
+        nrm.append(n)
     return dist, col, nrm
 
 
@@ -374,7 +365,7 @@ def encode_meshes(meshes, cameras, folder: Path, *, maps, prefix: str, def_prefi
     views = encode_views(cameras, dist, col, nrm, maps=maps, prefix=prefix, def_prefix=def_prefix)
     for v in views:
         for fname, img in v.images.items():
-            save_image(folder / fname, img)
+            save_image(folder / fname, img, compress_level=PNG_COMPRESS_LEVEL)
     return [v.node for v in views]
 
 
@@ -426,7 +417,10 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
     p = np.asarray(pc.positions, np.float64)
     if not len(p):
         raise PyafxError("the point cloud is empty")
-    normals = pc.normals if pc.normals is not None else estimate_normals(p)
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(p) if pc.normals is None else None   # reused for the spacing
+    normals = pc.normals if pc.normals is not None else estimate_normals(p, tree=tree)
     lo, hi = _bounds(p)
     lat_found = detect_lattice(p) if resolution is None else None
     if lat_found is not None:
@@ -437,7 +431,7 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
         lat = Lattice(o + k_lo * h, h, tuple(int(c) for c in (k_hi - k_lo + 1)))
     else:
         if resolution is None:
-            h = median_spacing(p)
+            h = median_spacing(p, tree=tree)
             resolution = int(np.ceil(float((hi - lo).max()) / max(h, 1e-12))) + 2
         lat = Lattice.around(lo, hi, int(resolution))
     cams = axis_cameras(lat, (0, 1, 2), depth_bits)

@@ -25,6 +25,8 @@ mesh and its DIBR version look the same by default.
 
 from __future__ import annotations
 
+import warnings
+
 import re
 import tempfile
 from dataclasses import dataclass
@@ -121,6 +123,39 @@ def median_spacing(points: np.ndarray, sample: int = 100_000, tree=None) -> floa
     q = p if len(p) <= sample else p[np.random.default_rng(0).choice(len(p), sample, replace=False)]
     d, _ = tree.query(q, k=2, workers=-1)
     return float(np.median(d[:, 1]))
+
+
+#: The neighbour whose distance sets a scattered point's splat radius
+#: (:func:`splat_axes`); measured on random samples of a torus (docs/dibr-make.md).
+SPLAT_NEIGHBOURS = 8
+
+
+def splat_axes(points: np.ndarray, normals: np.ndarray, min_radius: float, *,
+               k: int = SPLAT_NEIGHBOURS, tree=None) -> np.ndarray:
+    """``(N, 2, 3) float32``: two orthogonal tangent axes per point, each as long as the
+    distance to the point's ``k``-th nearest neighbour (at least ``min_radius``).
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.arange(4.0), np.arange(4.0), [0.0]), -1).reshape(-1, 3)
+    >>> ax = splat_axes(g, np.tile([0.0, 0.0, 1.0], (16, 1)), 0.1, k=1)
+    >>> np.allclose(np.linalg.norm(ax, axis=2), 1.0), np.allclose(ax[:, :, 2], 0.0)
+    (True, True)
+    """
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(points, np.float64)
+    n = np.asarray(normals, np.float64)
+    tree = cKDTree(p) if tree is None else tree
+    dist, _ = tree.query(p, k=min(k + 1, len(p)), workers=-1)
+    r = np.maximum(np.atleast_2d(dist.T).T[:, -1], float(min_radius))
+    # t1 ⟂ n from the world axis least aligned with n; t2 = n × t1
+    a = np.zeros_like(n)
+    a[np.arange(len(n)), np.argmin(np.abs(n), axis=1)] = 1.0
+    t1 = np.cross(n, a)
+    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-30)
+    t2 = np.cross(n, t1)
+    return (np.stack([t1, t2], axis=1) * r[:, None, None]).astype(np.float32)
 
 
 def detect_lattice(points: np.ndarray, tol_rel: float = 1e-3) -> tuple[np.ndarray, float] | None:
@@ -225,7 +260,7 @@ def _parse_layout(layout: str) -> tuple[str, object]:
 
 
 # ------------------------------------------------------------------ make
-def make(source, folder: Path | str | None = None, *, name: str | None = None, layout: str = "box",
+def make(source, folder: Path | str | None = None, *, name: str | None = None, layout: str | None = None,
          resolution: int | None = None, depth_bits: int = 16,
          maps=("color", "depth", "normal"), layers: int | None = None, time_s: float = 0.0,
          lighting: str | None = None, prefix: str | None = None) -> Scene:
@@ -241,8 +276,9 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     name : str, optional
         DEF name of the object's group (views are ``NAME_front`` …); default the
         source's own DEF name, else its file name.
-    layout : str
-        ``box`` | ``orbit:N`` | ``point`` | ``point:1`` | ``point:x|y|z``.
+    layout : str, optional
+        ``box`` | ``orbit:N`` | ``point`` | ``point:1`` | ``point:x|y|z``. Default:
+        ``box`` for meshes, ``point`` for point clouds.
     resolution : int, optional
         Pixels along the longest side of a view. Default 256 for meshes; for point
         clouds the lattice the points lie on, else the median point spacing.
@@ -261,8 +297,10 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     Returns
     -------
     Scene
-        ``WorldInfo`` (with the lighting mark) and ``Group DEF NAME`` holding the
-        DepthImageV2 nodes; ``pyafx.dump(scene, scene.path)`` writes the BT.
+        ``WorldInfo`` (with the lighting mark), the source's Viewpoints, Background,
+        Fog and NavigationInfo, and ``Group DEF NAME`` holding the DepthImageV2 nodes
+        (in a Group beside the source's lights, when it has any);
+        ``pyafx.dump(scene, scene.path)`` writes the BT.
 
     Examples
     --------
@@ -276,7 +314,6 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     >>> float(img[16, 16, 3])
     1.0
     """
-    kind, arg = _parse_layout(layout)
     scene_in: Scene | None = None
     stem = "object"
     if isinstance(source, (str, Path)):
@@ -292,6 +329,8 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
             source = load(path)
     if isinstance(source, Surfels):
         source = PointSamples(source.positions.astype(np.float64), source.colors, source.normals)
+    layout = layout or ("point" if isinstance(source, PointSamples) else "box")
+    kind, arg = _parse_layout(layout)
     if isinstance(source, Scene):
         scene_in = source
         if source.path is not None:
@@ -300,6 +339,11 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         if not meshes:
             raise PyafxError("the scene has no meshes to encode (DIBR objects are not re-encoded; "
                              "decode them with `pyafx dibr points` and encode the PLY)")
+        n_dibr = sum(1 for n in source.nodes() if n.decl.name == "DepthImageV2")
+        if n_dibr:
+            warnings.warn(f"the scene's {n_dibr} DepthImageV2 node(s) are left out: dibr make encodes "
+                          f"its meshes (decode DIBR objects with `pyafx dibr points` and encode the PLY)",
+                          stacklevel=2)
         source = meshes
     if isinstance(source, TriangleMesh):
         source = [source]
@@ -331,8 +375,52 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
                                   time_s=time_s)
     info = Node("WorldInfo", title=f"DIBR {layout} of {name} (pyafx dibr make)",
                 info=[lighting_info(rule)])
+    lights, bindables = _environment(scene_in, time_s) if scene_in is not None else ([], [])
     group = Node("Group", def_name=name, children=nodes)
-    return Scene(roots=[info, group], format="bt", path=folder / f"{prefix}.bt")
+    # the source's lights beside the object's group: a DirectionalLight lights its siblings
+    top = Node("Group", children=lights + [group]) if lights else group
+    return Scene(roots=[info, *bindables, top], format="bt", path=folder / f"{prefix}.bt")
+
+
+#: Scene nodes a made object keeps from its source so that it is seen as the source
+#: was: its lights (they light the made samples) and its bindable nodes.
+_BINDABLE = ("Viewpoint", "Background", "Fog", "NavigationInfo")
+_LIGHTS = ("DirectionalLight", "PointLight", "SpotLight")
+
+
+def _environment(scene: Scene, time_s: float) -> tuple[list[Node], list[Node]]:
+    """The source's lights, their positions and directions in world space (placed beside
+    the made views, so a DirectionalLight lights them all), and its Viewpoints,
+    Background, Fog and NavigationInfo (Viewpoints in a Transform with their world
+    matrix), as copies."""
+    from .geometry import apply, decompose_matrix
+    from .scene.timeline import scene_at
+    from .scene.traverse import walk_transformed
+
+    lights: list[Node] = []
+    bindables: list[Node] = []
+    seen: set[str] = set()
+    for node, m, _ in walk_transformed(scene_at(scene, float(time_s)).roots):
+        t = node.decl.name
+        if t in _LIGHTS:
+            values = dict(node.values)
+            if "location" in node.decl.fields:
+                values["location"] = apply(m, np.asarray(node.get("location"), np.float64)[None])[0]
+            if "direction" in node.decl.fields:
+                d = np.asarray(m, np.float64)[:3, :3] @ np.asarray(node.get("direction"), np.float64)
+                values["direction"] = d / max(float(np.linalg.norm(d)), 1e-30)
+            lights.append(Node(t, node.def_name, **values))
+        elif t == "Viewpoint":
+            vp = Node(t, node.def_name, **node.values)
+            if np.allclose(m, np.eye(4)):
+                bindables.append(vp)
+            else:
+                tr, rot, sc = decompose_matrix(m)
+                bindables.append(Node("Transform", translation=tr, rotation=rot, scale=sc, children=[vp]))
+        elif t in _BINDABLE and t not in seen:      # the first one is the bound one
+            seen.add(t)
+            bindables.append(Node(t, node.def_name, **node.values))
+    return lights, bindables
 
 
 def _check_bits(kind: str, bits: int) -> None:
@@ -434,6 +522,10 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
             h = median_spacing(p, tree=tree)
             resolution = int(np.ceil(float((hi - lo).max()) / max(h, 1e-12))) + 2
         lat = Lattice.around(lo, hi, int(resolution))
+    # Off a lattice, a pixel's footprint does not cover the gaps between scattered
+    # points: each sample gets splat axes in its tangent plane as long as the distance
+    # to its SPLAT_NEIGHBOURS-th neighbour (at least a pixel), so the splats close up.
+    splat = None if lat_found is not None else splat_axes(p, normals, lat.h, tree=tree)
     cams = axis_cameras(lat, (0, 1, 2), depth_bits)
     # lateral residual of every point on each axis' lattice
     frac = ((p - lat.origin) / lat.h - 0.5) % 1.0
@@ -464,7 +556,8 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
         i, j = _pixel_of(cam, p[sel])
         dist = (p[sel] - cam.position) @ cam.view_axis
         node, _ = point_texture(cam, i, j, dist, None if pc.colors is None else pc.colors[sel],
-                                normals[sel], max_layers, def_name=f"{def_prefix}_{nm}")
+                                normals[sel], max_layers, def_name=f"{def_prefix}_{nm}",
+                                splat=None if splat is None else splat[sel])
         nodes.append(node)
     return nodes
 

@@ -57,8 +57,9 @@ def register(main: click.Group) -> None:
     @click.argument("source", type=click.Path(dir_okay=False))
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="The BT file to write; the images go beside it.")
-    @click.option("--layout", default="box", show_default=True,
-                  help="box (six orthographic views), orbit:N (N perspective views), point "
+    @click.option("--layout", default=None,
+                  help="[box for scenes, point for point clouds] box (six orthographic views), "
+                       "orbit:N (N perspective views), point "
                        "(layered depth along x, y, z), point:1 (one, along the axis that needs "
                        "the fewest layers) or point:x|y|z.")
     @click.option("--resolution", default=None, type=click.IntRange(4, 8192),
@@ -112,5 +113,6 @@ def register(main: click.Group) -> None:
                 (tmp / name).replace(folder / name)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
-        n_views = len(scene.roots[1].get("children"))
+        n_views = sum(1 for n in scene.nodes() if n.decl.name == "DepthImageV2")
+        layout = layout or ("point" if isinstance(src, str) else "box")
         click.echo(f"wrote {output}: {n_views} DepthImageV2 ({layout}), {len(files) - 1} image(s)")

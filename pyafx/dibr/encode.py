@@ -385,12 +385,15 @@ def _pixel_depth_order(pix: np.ndarray, d: np.ndarray, d_max: int) -> np.ndarray
 
 def point_texture(camera: DepthCamera, i: np.ndarray, j: np.ndarray, dist: np.ndarray,
                   color: np.ndarray | None = None, normal: np.ndarray | None = None,
-                  max_layers: int | None = None, def_name: str | None = None) -> tuple[Node, int]:
+                  max_layers: int | None = None, def_name: str | None = None,
+                  splat: np.ndarray | None = None) -> tuple[Node, int]:
     """Samples at pixels ``(i, j)`` (j from the bottom) → DepthImageV2 { PointTextureV2 }.
 
     Samples are sorted per pixel front to back (the layer order of AFX 4.5.4.4);
     ``max_layers`` keeps the nearest ones. ``camera.d_max`` must be
-    ``2^(depthNbBits + 1) − 1``. Returns the node and the number of samples kept.
+    ``2^(depthNbBits + 1) − 1``. ``splat`` ``(N, 2, 3)``: each sample's splat axes
+    (``splatU``, ``splatV``, in the camera's local frame), for samples that do not lie
+    on the pixel grid. Returns the node and the number of samples kept.
 
     Examples
     --------
@@ -428,6 +431,9 @@ def point_texture(camera: DepthCamera, i: np.ndarray, j: np.ndarray, dist: np.nd
         tex["color"] = np.asarray(color, np.float32)[idx, :3]
     if normal is not None:
         tex["normal"] = Node("Normal", vector=np.asarray(normal, np.float32)[idx])
+    if splat is not None:
+        axes = np.asarray(splat, np.float32)[idx]
+        tex["splatU"], tex["splatV"] = axes[:, 0], axes[:, 1]
     node = Node("DepthImageV2", def_name=def_name, **camera_fields(camera),
                 diTexture=Node("PointTextureV2", **tex))
     return node, len(pix)

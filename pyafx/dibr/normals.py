@@ -126,8 +126,79 @@ def pca_normals(points: np.ndarray, neighbours: np.ndarray, rows: np.ndarray | N
     return out
 
 
+@njit(cache=True)
+def _propagate_signs(order, pred, normals, sign):  # pragma: no cover - numba
+    # along the search tree: a point's normal agrees with its parent's
+    for a in range(order.shape[0]):
+        i = order[a]
+        j = pred[i]
+        if j < 0:
+            continue
+        d = normals[i, 0] * normals[j, 0] + normals[i, 1] * normals[j, 1] + normals[i, 2] * normals[j, 2]
+        sign[i] = sign[j] if d * 1.0 >= 0.0 else -sign[j]
+
+
+def orient_normals(points: np.ndarray, normals: np.ndarray, neighbours: np.ndarray) -> np.ndarray:
+    """Flip ``normals`` so that neighbours agree and each surface's normals face outwards.
+
+    PCA gives each normal up to its sign; turning them all away from the cloud's
+    centroid fails wherever a surface faces its own centre (a torus's inner ring, a
+    cup's inside). Here the signs propagate over a breadth-first search of the
+    ``neighbours`` graph (Hoppe et al. 1992 propagate over its minimum spanning tree;
+    the search tree is much cheaper and holds on smooth surfaces), from one seed per
+    connected part: its point farthest from the part's centroid, whose outward normal
+    points away from that centroid.
+
+    Parameters
+    ----------
+    points : (N, 3) float
+    normals : (N, 3) float
+        Unit normals, any signs.
+    neighbours : (N, k) int
+        Each point's nearest neighbours (itself may be among them).
+
+    Returns
+    -------
+    (N, 3) float32
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    >>> ring = np.stack([np.cos(t), np.sin(t), 0 * t], 1)          # a circle's outward normals,
+    >>> flipped = ring * np.where(np.arange(400) % 3 == 0, -1, 1)[:, None]   # a third flipped
+    >>> nb = (np.arange(400)[:, None] + np.arange(-2, 3)) % 400
+    >>> bool(np.all(np.sum(orient_normals(ring, flipped, nb) * ring, axis=1) > 0.99))
+    True
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    n = np.ascontiguousarray(normals, np.float64).reshape(-1, 3)
+    nb = np.asarray(neighbours, np.int64).reshape(len(p), -1)
+    N = len(p)
+    rows = np.repeat(np.arange(N), nb.shape[1])
+    graph = coo_matrix((np.ones(len(rows), np.int8), (rows, nb.ravel())), shape=(N, N)).tocsr()
+    n_parts, label = connected_components(graph, directed=False)
+    sign = np.ones(N)
+    # the seed of each part: its point farthest from the part's centroid
+    counts = np.bincount(label, minlength=n_parts)
+    centre = np.stack([np.bincount(label, p[:, a], n_parts) for a in range(3)], 1) / counts[:, None]
+    far = np.einsum("ij,ij->i", p - centre[label], p - centre[label])
+    order_far = np.lexsort((-far, label))
+    seeds = order_far[np.searchsorted(label[order_far], np.arange(n_parts))]
+    sym = graph.maximum(graph.T)
+    for seed in seeds:
+        order, pred = breadth_first_order(sym, int(seed), directed=False, return_predecessors=True)
+        out = np.dot(n[seed], p[seed] - centre[label[seed]])
+        sign[seed] = -1.0 if out < 0 else 1.0
+        _propagate_signs(order.astype(np.int64), pred.astype(np.int64), n, sign)
+    return (n * sign[:, None]).astype(np.float32)
+
+
 def knn_normals(points: np.ndarray, k: int, tree=None) -> np.ndarray:
-    """Normals of a point cloud from its ``k`` nearest neighbours (:func:`pca_normals`).
+    """Normals of a point cloud from its ``k`` nearest neighbours (:func:`pca_normals`),
+    oriented consistently (:func:`orient_normals`).
 
     ``tree``: a ``scipy.spatial.cKDTree`` of ``points`` when the caller has one.
 
@@ -149,7 +220,11 @@ def knn_normals(points: np.ndarray, k: int, tree=None) -> np.ndarray:
     # the tree's own order: neighbouring queries share leaves (cache, pruning)
     rows = np.ascontiguousarray(tree.indices, np.int64)
     _, idx = tree.query(p[rows], k=k, workers=-1)
-    return pca_normals(p, idx.reshape(len(p), k), rows)
+    idx = idx.reshape(len(p), k)
+    normals = pca_normals(p, idx, rows)
+    neighbours = np.empty_like(idx)
+    neighbours[rows] = idx
+    return orient_normals(p, normals, neighbours)
 
 
-__all__ = ["pca_normals", "knn_normals"]
+__all__ = ["pca_normals", "knn_normals", "orient_normals"]

@@ -17,3 +17,14 @@ def pca_normals(points: np.ndarray, neighbours: np.ndarray) -> np.ndarray:
     out = p - p.mean(axis=0)
     n = np.where((np.einsum("ij,ij->i", n, out) < 0)[:, None], -n, n)
     return n.astype(np.float32)
+
+
+def propagate_signs(order, pred, normals, sign) -> np.ndarray:
+    """Twin of :func:`pyafx.dibr.normals._propagate_signs`: walk the search ``order``;
+    each point takes its parent's sign, flipped where their normals disagree."""
+    sign = np.array(sign, np.float64)
+    for i in order:
+        j = pred[i]
+        if j >= 0:
+            sign[i] = sign[j] if float(np.dot(normals[i], normals[j])) >= 0 else -sign[j]
+    return sign

@@ -298,3 +298,51 @@ def test_twin_constants_agree_with_the_fast_splatter():
     assert (twin.VIEW_WEIGHT_POWER, twin.EDGE_SLOPE, twin.DEFAULT_LOWPASS_MODE,
             twin.DEFAULT_LOWPASS_VAR_PX2) == (fast.VIEW_WEIGHT_POWER, fast.EDGE_SLOPE,
                                              fast.DEFAULT_LOWPASS_MODE, fast.DEFAULT_LOWPASS_VAR_PX2)
+
+
+def test_scattered_point_cloud_renders_closed_like_its_surface():
+    """Random points on a torus (no normals, no lattice): the made PointTexture renders
+    the torus's silhouette without holes (splat axes from the neighbours' distances,
+    normals oriented outwards on the inner ring too) — seen from above, where a
+    centroid sign rule would turn the inner ring's samples away."""
+    from scipy.ndimage import binary_erosion
+
+    from pyafx.authoring import PointSamples, make
+
+    rng = np.random.default_rng(3)
+    R, r, n = 0.8, 0.35, 30_000
+    u, v = rng.uniform(0, 2 * np.pi, (2, 3 * n))
+    keep = rng.uniform(0, 1, 3 * n) < (R + r * np.cos(v)) / (R + r)   # area-uniform
+    u, v = u[keep][:n], v[keep][:n]
+    p = np.stack([(R + r * np.cos(v)) * np.cos(u), r * np.sin(v), (R + r * np.cos(v)) * np.sin(u)], 1)
+    made = make(PointSamples(p, np.full((len(p), 3), 0.5, np.float32), None))   # default layout: point
+    assert {n.get("diTexture").decl.name for n in made.nodes() if n.decl.name == "DepthImageV2"} \
+        == {"PointTextureV2"}
+    cam = "0 1.9 1.6 | 1 0 0 -0.85 | 0.9"
+    dibr = np.asarray(pyafx.render(made, size=(128, 128), camera=cam, background="transparent"))
+    mesh = np.asarray(pyafx.render(ms.torus(180, 90, R=R, r=r), size=(128, 128), camera=cam,
+                                   background="transparent"))
+    inside = binary_erosion(mesh[..., 3] > 0.5, iterations=2)
+    holes = inside & (dibr[..., 3] < 0.5)
+    iou = ((mesh[..., 3] > 0.5) & (dibr[..., 3] > 0.5)).sum() / ((mesh[..., 3] > 0.5) | (dibr[..., 3] > 0.5)).sum()
+    assert holes.sum() <= 0.002 * inside.sum() and iou > 0.97, (int(holes.sum()), float(iou))
+
+
+def test_make_keeps_the_sources_lights_and_viewpoints_and_names_what_it_leaves_out(tmp_path):
+    import warnings
+
+    from pyafx.authoring import make
+
+    src = pyafx.load(Path(pyafx.__file__).parent / "examples" / "mixed_mesh_dibr.bt")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        made = make(src, tmp_path, resolution=32)
+    assert any("1 DepthImageV2 node(s) are left out" in str(w.message) for w in caught)
+    kinds = [n.decl.name for n in made.nodes()]
+    for t in ("DirectionalLight", "Viewpoint", "Background"):
+        assert kinds.count(t) == [n.decl.name for n in src.nodes()].count(t), t
+    a = next(n for n in src.nodes() if n.decl.name == "Viewpoint")
+    b = next(n for n in made.nodes() if n.decl.name == "Viewpoint")
+    assert np.allclose(a.get("position"), b.get("position"))
+    pyafx.dump(made, made.path)                     # and it is a valid BT that reads back
+    assert pyafx.load(made.path) == made

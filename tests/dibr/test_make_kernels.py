@@ -79,11 +79,15 @@ def test_knn_normals_are_the_twin_on_a_cloud():
     _, idx = cKDTree(p).query(p, k=10)
     fast, slow = estimate_normals(p), twin(p, idx)
     dots = np.sum(fast * slow, axis=1)
-    assert np.mean(dots > 0.9999) > 0.99 and np.all(np.abs(dots) > 0.99)
-    # and the normals are the torus's (up to the centroid sign rule)
+    assert np.all(np.abs(dots) > 0.99)          # the same axes (the signs: below)
+    # and the normals are the torus's outward ones, inner ring included (the twin's
+    # centroid rule turns the inner ring's inwards; the propagation must not)
     c = np.stack([np.cos(u), np.sin(u), np.zeros_like(u)], axis=1)
     true = (p - c) / np.linalg.norm(p - c, axis=1, keepdims=True)
-    assert np.median(np.abs(np.sum(fast * true, axis=1))) > 0.99
+    agree = np.sum(fast * true, axis=1)
+    inner = np.cos(v) < -0.5
+    assert np.mean(agree > 0.99) > 0.99 and np.mean(agree[inner] > 0.99) > 0.99
+    assert np.mean(np.sum(slow * true, axis=1)[inner] < 0) > 0.9     # what the sign rule alone gives
 
 
 @pytest.mark.parametrize("d_max, n_pix", [(255, 40), (65535, 250_000), (2**32 - 1, 1 << 20)])
@@ -98,3 +102,20 @@ def test_packed_layer_order_is_the_two_key_sort(d_max, n_pix):
     pix = rng.integers(0, n_pix, n)
     d = rng.integers(1, min(d_max, 30) + 1, n)                # few depth values: many ties
     np.testing.assert_array_equal(_pixel_depth_order(pix, d, d_max), np.lexsort((-d, pix)))
+
+
+def test_sign_propagation_is_the_twin():
+    from scipy.sparse import random as sparse_random
+    from scipy.sparse.csgraph import breadth_first_order
+
+    from pyafx.dibr.normals import _propagate_signs
+    from pyafx.reference.normals import propagate_signs
+
+    rng = np.random.default_rng(5)
+    g = sparse_random(300, 300, density=0.03, random_state=6, format="csr")
+    order, pred = breadth_first_order(g, 0, directed=False, return_predecessors=True)
+    n = rng.normal(size=(300, 3))
+    fast = np.ones(300)
+    _propagate_signs(order.astype(np.int64), pred.astype(np.int64), n, fast)
+    assert np.array_equal(fast, propagate_signs(order, pred, n, np.ones(300)))
+    assert (fast < 0).any() and (fast > 0).any()

@@ -7,6 +7,7 @@ import sys
 import pytest
 from click.testing import CliRunner
 
+import pyafx
 from pyafx.cli import main
 
 from .conftest import TESTDATA
@@ -89,3 +90,8 @@ def test_demo(tmp_path):
     assert code == 0, err
     written = {p.name for p in (tmp_path / "d").iterdir()}
     assert {"morph_anim.bt", "morph_anim.wrl", "morph_anim.x3dv", "dibr_point_sphere.bt"} <= written
+    # the binary examples too, under their own names (morph_anim.mp4 beside morph_anim.bt)
+    assert {"morph_anim_mp4.bt", "morph_blob_glb.x3dv"} <= written
+    assert pyafx.load(tmp_path / "d" / "morph_anim_mp4.bt") == pyafx.load(tmp_path / "d" / "morph_anim.bt")
+    # a log (not a terminal) gets every example's full name
+    assert "multitexture_modes_x3d.x3dv" in out and "morph_blob.glb" in out

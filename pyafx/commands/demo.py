@@ -9,6 +9,7 @@ outputs through :data:`STAGES`.
 from __future__ import annotations
 
 import shutil
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -27,7 +28,7 @@ STAGES: list[Callable] = []
 
 def example_files() -> list[Path]:
     """The bundled example scenes, sorted."""
-    return sorted(p for p in EXAMPLES_DIR.iterdir() if p.suffix in (".bt", ".wrl", ".x3dv"))
+    return sorted(p for p in EXAMPLES_DIR.iterdir() if p.suffix in (".bt", ".wrl", ".x3dv", ".glb", ".mp4"))
 
 
 def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
@@ -35,14 +36,16 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
     from rich.console import Console
     from rich.table import Table
 
-    con = Console()
+    # piped or logged: wide enough that the example names are not cut
+    con = Console() if sys.stdout.isatty() else Console(width=140)
     out_dir.mkdir(parents=True, exist_ok=True)
     # The written scenes reference the examples' images by relative URL: copy them along.
     for p in EXAMPLES_DIR.iterdir():
         if p.suffix.lower() in (".png", ".jpg", ".jpeg"):
             shutil.copy2(p, out_dir / p.name)
     rows = []
-    table = Table("example", "format", "nodes", "AFX nodes", "valid", "written (round trip)",
+    table = Table("example", "format", "nodes", "AFX nodes", "valid",
+                  "written back as, read again (= same values)",
                   title="pyafx demo: parse, validate, write back", title_justify="left")
     for path in example_files():
         t0 = time.perf_counter()
@@ -52,13 +55,19 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
         afx = ", ".join(sorted({a["type"] for a in summary["afx"]})) or "-"
         written = []
         for fmt, ext in (("bt", ".bt"), ("vrml", ".wrl"), ("x3d", ".x3dv")):
-            target = out_dir / f"{path.stem}{ext}"
+            # binary examples get their own names: morph_anim.mp4 must not overwrite
+            # what morph_anim.bt wrote
+            stem = path.stem if path.suffix in (".bt", ".wrl", ".x3dv") else f"{path.stem}_{path.suffix[1:]}"
+            target = out_dir / f"{stem}{ext}"
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 dump(scene, target, fmt)
             again = loads(target.read_text(), fmt, filename=str(target))
-            same = again == scene if not (scene.commands and fmt != "bt") else _same_graph(again, scene)
-            written.append(f"{ext} {'=' if same else '≠'}{' (no commands)' if caught else ''}")
+            # VRML and X3D cannot hold timed commands or glTF weight tracks (the writer
+            # warns): there the graph must come back, not the animation
+            timed = scene.commands or scene.weight_tracks
+            same = again == scene if not (timed and fmt != "bt") else _same_graph(again, scene)
+            written.append(f"{ext} {'=' if same else '≠'}{' (not animated)' if caught else ''}")
             if not same:
                 raise RuntimeError(f"round trip of {path.name} through {fmt} changed values")
         rows.append({"example": path.name, "valid": rep.ok, "errors": [str(e) for e in rep.errors],

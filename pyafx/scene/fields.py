@@ -330,18 +330,22 @@ def format_floats(arr: np.ndarray) -> list[str]:
     if flat.size == 0:
         return []
     digits = (6, 7, 8, 9) if flat.dtype == np.float32 else (6, 9, 12, 15, 17)
-    out = np.char.mod("%.6g", flat).astype("<U32")  # wide enough for the redone ones
-    bad = out.astype(flat.dtype) != flat
+    # Python's own %-formatting and float() over a list: about twice numpy's char.mod
+    # and string astype on large arrays (PointTexture colours), the same strings.
+    vals = flat.tolist()
+    out = list(map("%.6g".__mod__, vals))
+    back = np.array(list(map(float, out)), np.float64).astype(flat.dtype)
+    bad = np.flatnonzero((back != flat) & ~np.isnan(flat))
     for d in digits[1:]:
-        if not bad.any():
+        if not len(bad):
             break
-        idx = np.nonzero(bad)[0]
-        redo = np.char.mod(f"%.{d}g", flat[idx])
-        out[idx] = redo
-        bad[idx] = redo.astype(flat.dtype) != flat[idx]
-    res = out.tolist()
-    # NaN/inf keep numpy's spelling ('nan', 'inf'); validation rejects them anyway.
-    return res
+        redo = list(map(f"%.{d}g".__mod__, (vals[i] for i in bad)))
+        for i, r in zip(bad.tolist(), redo):
+            out[i] = r
+        back = np.array(list(map(float, redo)), np.float64).astype(flat.dtype)
+        bad = bad[back != flat[bad]]
+    # NaN/inf keep Python's spelling ('nan', 'inf'); validation rejects them anyway.
+    return out
 
 
 def format_float(x: float, dtype=np.float32) -> str:

@@ -22,11 +22,13 @@ from ..render.framebuffer import Framebuffer
 #: :data:`pyafx.render.splat.KERNEL_SIGMA_REL` (a test checks), written again here
 #: so that the twin imports nothing from the fast module.
 KERNEL_SIGMA_REL = 0.5
-#: The view-quality exponent, the coverage slope and the default low-pass of
-#: :mod:`pyafx.render.splat` (VIEW_WEIGHT_POWER, EDGE_SLOPE, DEFAULT_LOWPASS_*), written
+#: The view-quality exponent, the coverage rule and the default low-pass of
+#: :mod:`pyafx.render.splat` (VIEW_WEIGHT_POWER, EDGE_*, DEFAULT_LOWPASS_*), written
 #: again here for the same reason (tests/dibr/test_make.py checks they agree).
 VIEW_WEIGHT_POWER = 2.0
 EDGE_SLOPE = 2.0
+EDGE_SOLID_RHO = 0.8
+EDGE_SOLID_MAG = (1.5, 3.0)
 DEFAULT_LOWPASS_MODE = "max"
 DEFAULT_LOWPASS_VAR_PX2 = 0.15
 
@@ -184,6 +186,29 @@ def _ewa_fragments(terms: dict, camera: Camera, sigma_rel: float):
     return xs[keep], ys[keep], z, r2[keep], core
 
 
+def _coverage(cov: np.ndarray, near2: np.ndarray, sigma_rel: float) -> np.ndarray:
+    """Coverage ``(H, W)`` from the plain kernel weight and the nearest fragment's r²
+    (see :data:`pyafx.render.splat.EDGE_SOLID_RHO` for the rule)."""
+    s2 = sigma_rel ** 2
+    # weight rule: ½ where the weight is half that of a surface sampled once per
+    # cutoff radius, W0 = ∫ exp(-r²/2) over the cutoff (kernel units, σ = σ_rel)
+    c = cov / (2 * np.pi * s2 * (1 - np.exp(-0.5 / s2)))
+    # distance to the nearest splat centre in cutoff radii, and its screen gradient
+    d = np.sqrt(np.clip(s2 * near2, 0, 1))
+    p = np.pad(d, 1, mode="edge")
+    gx = np.maximum(np.abs(p[1:-1, 2:] - d), np.abs(d - p[1:-1, :-2]))
+    gy = np.maximum(np.abs(p[2:, 1:-1] - d), np.abs(d - p[:-2, 1:-1]))
+    g = np.hypot(gx, gy)
+    mag = np.divide(1.0, g, out=np.ones_like(g), where=g > 0)
+    lo_m, hi_m = EDGE_SOLID_MAG
+    t = np.where(g > 0, np.clip((mag - lo_m) / (hi_m - lo_m), 0, 1), 0.0)
+    lo = np.maximum(1.0, t * mag)
+    hi = np.maximum(EDGE_SLOPE, t * mag)
+    alpha = np.clip(np.where(c > 0.5, 0.5 + hi * (c - 0.5), 0.5 - lo * (0.5 - c)), 0, 1)
+    solid = np.clip(0.5 + (t * EDGE_SOLID_RHO - d) * mag, 0, 1)
+    return np.where(t > 0, np.maximum(alpha, solid), alpha)
+
+
 def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                     quality: str = "ewa", lowpass_var_px2: float = DEFAULT_LOWPASS_VAR_PX2,
                     two_sided: bool = False, depth_tolerance: float = 1.0,
@@ -225,6 +250,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
     z_front = z_prior.copy()
     acc = np.zeros((h, w, 10))
     cov = np.zeros((h, w))          # plain kernel weight (acc[..., 0] is view-weighted)
+    near2 = np.full((h, w), np.inf)  # smallest r² of the accepted fragments
     has_nrm = surfels.normals is not None
     if basic:
         winner = np.full((h, w), -1)
@@ -266,6 +292,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                 if zz <= z_front[y, x] + terms["tol"] and zz < z_prior[y, x]:
                     wt = terms["amp"] * np.exp(-0.5 * rr)
                     cov[y, x] += wt
+                    near2[y, x] = min(near2[y, x], rr)
                     wt *= terms["q"]
                     acc[y, x, 0] += wt
                     acc[y, x, 1:5] += wt * surfels.colors[k]
@@ -288,12 +315,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                                 rgba.astype(np.float32)), np.float64)
     alpha = rgba[:, 3:4]
     if edge_alpha and not basic:
-        # coverage: ½ where the kernel weight is half that of a surface sampled once
-        # per cutoff radius, W0 = ∫ exp(-r²/2) over the cutoff (kernel units, σ = σ_rel)
-        s2 = kernel_sigma_rel ** 2
-        w0 = 2 * np.pi * s2 * (1 - np.exp(-0.5 / s2))
-        x = cov[ys, xs] / w0
-        alpha = alpha * np.minimum(np.where(x > 0.5, 0.5 + EDGE_SLOPE * (x - 0.5), x), 1)[:, None]
+        alpha = alpha * _coverage(cov, near2, kernel_sigma_rel)[ys, xs][:, None]
     dst = fb.color[ys, xs].astype(np.float64)
     fb.color[ys, xs, :3] = rgba[:, :3] * alpha + dst[:, :3] * (1 - alpha)
     fb.color[ys, xs, 3] = alpha[:, 0] + dst[:, 3] * (1 - alpha[:, 0])

@@ -123,6 +123,17 @@ VIEW_WEIGHT_POWER = 2.0
 EDGE_W0 = 2.0 * math.pi * KERNEL_SIGMA_REL ** 2 * (1.0 - math.exp(-0.5 / KERNEL_SIGMA_REL ** 2))
 EDGE_SLOPE = 2.0
 
+#: Solid cores of magnified splats (``edge_alpha``): where splats cover several pixels,
+#: the weight rule reads a surface sampled more sparsely than once per radius (a
+#: capped grazing footprint, the rim of a PointTexture) as partly transparent, and its
+#: ½-contour follows the sparse samples into a ragged, fuzzy rim. There the pixel is
+#: also covered wherever it lies inside a splat's ellipse shrunk to EDGE_SOLID_RHO of
+#: its cutoff (anti-aliased over one pixel). The shrink ramps in with magnification
+#: M (px per cutoff radius) from EDGE_SOLID_MAG[0] to [1], so at 1:1 sampling the
+#: calibrated weight rule alone decides (docs/dibr-quality.md: its figures unchanged).
+EDGE_SOLID_RHO = 0.8
+EDGE_SOLID_MAG = (1.5, 3.0)
+
 
 @dataclass
 class SplatStats:
@@ -439,7 +450,7 @@ def _gauss_lut(sigma_rel: float) -> np.ndarray:
 #: RGBA, the cores' weighted depth offset and their weight, the plain kernel weight
 #: (coverage), and (only when shading needs them) the weighted normal — last, so
 #: that unlit splatting moves 8 floats per pixel, not 11.
-_ACC_W, _ACC_RGBA, _ACC_DZ, _ACC_WC, _ACC_COV, _ACC_NRM = 0, 1, 5, 6, 7, 8
+_ACC_W, _ACC_RGBA, _ACC_DZ, _ACC_WC, _ACC_COV, _ACC_GEO, _ACC_NRM = 0, 1, 5, 6, 7, 8, 9
 
 #: A fragment cached by pass 1 for pass 2: the pixel's index inside its tile, plus
 #: this flag when the hit lies inside the kernel's own cutoff ellipse (a core).
@@ -572,6 +583,9 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
                 i = int(fi)
                 w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
                 tacc[ly, lx, _ACC_COV] += w
+                gm = cut2 - f_r2[f]
+                if gm > tacc[ly, lx, _ACC_GEO]:
+                    tacc[ly, lx, _ACC_GEO] = gm
                 w *= qw
                 tacc[ly, lx, _ACC_W] += w
                 tacc[ly, lx, _ACC_RGBA] += w * c0
@@ -639,8 +653,59 @@ def _winner_to_acc(winner, coef, col, nrm, has_nrm, acc):
 
 # ------------------------------------------------------------------------ pass 3
 
+@njit(cache=True)
+def _core_distance(acc, y, x, sig2):
+    """Distance of pixel (y, x) to the nearest accepted splat centre in kernel units
+    (the cutoff ellipse is 1; 1 where no fragment reaches), from the ``_ACC_GEO`` channel."""
+    return math.sqrt(max(1.0 - sig2 * acc[y, x, _ACC_GEO], 0.0))
+
+
+@njit(cache=True)
+def _edge_coverage(acc, y, x, edge_w0, edge_slope, sig2, solid_rho, mag0, mag1):
+    """Coverage of pixel (y, x): the larger of the weight rule and the solid-core rule.
+
+    Weight rule: ``c = w/W0`` below ½, ``½ + slope·(c − ½)`` above (see :data:`EDGE_W0`).
+    Where splats are magnified — ``M`` px per cutoff radius, from the screen gradient
+    of the distance to the nearest splat centre, and ``t`` ramping from 0 at
+    ``M = mag0`` to 1 at ``mag1`` — both slopes steepen to ``t·M`` (the weight falls
+    over one radius, ``M`` px: the ramp stays ~1 px wide), and the pixel is also
+    covered inside the splats' ellipses shrunk to ``t·solid_rho`` of their cutoff,
+    anti-aliased over one pixel (:data:`EDGE_SOLID_RHO`).
+    """
+    h, w = acc.shape[0], acc.shape[1]
+    c = acc[y, x, _ACC_COV] / edge_w0
+    if c >= 0.5 + 0.5 / edge_slope:
+        return 1.0                       # opaque by the weight rule already (most pixels)
+    lo, hi = 1.0, edge_slope             # slopes of the weight rule below and above ½
+    t = 0.0
+    mag = 1.0
+    d = 1.0
+    if solid_rho > 0.0 and c > 0.0:
+        d = _core_distance(acc, y, x, sig2)
+        # one-sided differences, the larger of each pair: never 0 at a splat's centre
+        gx = max(abs(_core_distance(acc, y, min(x + 1, w - 1), sig2) - d),
+                 abs(d - _core_distance(acc, y, max(x - 1, 0), sig2)))
+        gy = max(abs(_core_distance(acc, min(y + 1, h - 1), x, sig2) - d),
+                 abs(d - _core_distance(acc, max(y - 1, 0), x, sig2)))
+        g = math.sqrt(gx * gx + gy * gy)
+        if g > 0.0:
+            mag = 1.0 / g
+            t = min(max((mag - mag0) / (mag1 - mag0), 0.0), 1.0)
+            # the weight falls over about one radius, M px: steepen to ~1 px
+            lo = max(lo, t * mag)
+            hi = max(hi, t * mag)
+    if c > 0.5:
+        c = 0.5 + hi * (c - 0.5)
+    else:
+        c = 0.5 - lo * (0.5 - c)
+    c = min(max(c, 0.0), 1.0)
+    if t > 0.0:
+        c = max(c, min(max(0.5 + (t * solid_rho - d) * mag, 0.0), 1.0))
+    return c
+
+
 @njit(cache=True, parallel=True)
-def _resolve_kernel(acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope):
+def _resolve_kernel(acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope, sig2, solid_rho, mag0, mag1):
     """Normalise ``acc`` and composite it (straight-alpha "over") into the framebuffer.
 
     With ``edge_alpha`` the alpha is multiplied by the pixel's coverage (see
@@ -653,10 +718,7 @@ def _resolve_kernel(acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope)
                 continue
             a = acc[y, x, 4] / w
             if edge_alpha:
-                cov = acc[y, x, _ACC_COV] / edge_w0
-                if cov > 0.5:
-                    cov = 0.5 + edge_slope * (cov - 0.5)
-                a *= min(cov, 1.0)
+                a *= _edge_coverage(acc, y, x, edge_w0, edge_slope, sig2, solid_rho, mag0, mag1)
             for j in range(3):
                 color[y, x, j] = acc[y, x, 1 + j] / w * a + color[y, x, j] * (1.0 - a)
             color[y, x, 3] = a + color[y, x, 3] * (1.0 - a)
@@ -866,6 +928,7 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     if shaded:
         _shade_in_place(acc, z_front, camera, shade)
     w0 = 2.0 * math.pi * kernel_sigma_rel ** 2 * (1.0 - math.exp(-0.5 / kernel_sigma_rel ** 2))
-    _resolve_kernel(acc, z_front, fb.color, fb.depth, bool(edge_alpha) and not basic, w0, EDGE_SLOPE)
+    _resolve_kernel(acc, z_front, fb.color, fb.depth, bool(edge_alpha) and not basic, w0, EDGE_SLOPE,
+                    float(kernel_sigma_rel) ** 2, EDGE_SOLID_RHO, *EDGE_SOLID_MAG)
     stats.t_resolve_s = time.perf_counter() - t3
     return stats

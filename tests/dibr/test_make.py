@@ -295,6 +295,6 @@ def test_twin_constants_agree_with_the_fast_splatter():
     import pyafx.reference.splat as twin
     import pyafx.render.splat as fast
 
-    assert (twin.VIEW_WEIGHT_POWER, twin.EDGE_SLOPE, twin.DEFAULT_LOWPASS_MODE,
-            twin.DEFAULT_LOWPASS_VAR_PX2) == (fast.VIEW_WEIGHT_POWER, fast.EDGE_SLOPE,
-                                             fast.DEFAULT_LOWPASS_MODE, fast.DEFAULT_LOWPASS_VAR_PX2)
+    names = ("VIEW_WEIGHT_POWER", "EDGE_SLOPE", "EDGE_SOLID_RHO", "EDGE_SOLID_MAG",
+             "DEFAULT_LOWPASS_MODE", "DEFAULT_LOWPASS_VAR_PX2")
+    assert [getattr(twin, n) for n in names] == [getattr(fast, n) for n in names]

@@ -88,4 +88,5 @@ def test_demo(tmp_path):
     code, out, err = run("demo", "-o", tmp_path / "d")
     assert code == 0, err
     written = {p.name for p in (tmp_path / "d").iterdir()}
-    assert {"morph_anim.bt", "morph_anim.wrl", "morph_anim.x3dv", "dibr_point_sphere.bt"} <= written
+    assert {"morph_anim.bt", "morph_anim.wrl", "morph_anim.x3dv", "dibr_point_sphere.bt",
+            "gallery_dibr_made_khronos.png"} <= written

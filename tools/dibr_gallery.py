@@ -15,7 +15,10 @@ sys.path.insert(0, str(ROOT))
 from pyafx.commands.gallery_dibr import dibr_made_panel  # noqa: E402
 
 if __name__ == "__main__":
-    got = dibr_made_panel(ROOT / "docs" / "images")
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as work:        # the made BT + PNGs: not for docs/
+        got = dibr_made_panel(ROOT / "docs" / "images", work_dir=Path(work))
     if got is None:
-        raise SystemExit("no AnimatedMorphSphere.gltf found (tests/data or ../shared/testdata)")
+        raise SystemExit("no MorphPrimitivesTest.gltf found (tests/data or ../shared/testdata)")
     print(f"{got[0]}: {got[1]}")

@@ -4,7 +4,8 @@
   plus a close-up;
 * MorphShape: a smooth glTF mesh morphing through a weight track, as a GIF;
 * MultiTexture: a grid of modes;
-* meshes and DIBR in one depth buffer.
+* meshes and DIBR in one depth buffer;
+* a Khronos glTF model made into DIBR (:mod:`pyafx.commands.gallery_dibr`) beside its mesh.
 """
 
 from __future__ import annotations
@@ -31,6 +32,21 @@ def side_by_side(images: list[np.ndarray], gap_px: int = 4) -> np.ndarray:
         if k < len(images) - 1:
             parts.append(np.zeros((h, gap_px, 4), np.float32))
     return np.concatenate(parts, axis=1)
+
+
+def captioned(img: np.ndarray, text: str, height_px: int = 22) -> np.ndarray:
+    """``img`` (H, W, 4) with ``text`` written in black on an opaque white strip below it."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    w = img.shape[1]
+    strip = Image.new("L", (w, height_px), 255)
+    font = ImageFont.load_default(size=max(height_px - 8, 8))
+    draw = ImageDraw.Draw(strip)
+    tw = draw.textlength(text, font=font)
+    draw.text((max((w - tw) / 2, 2), 3), text, font=font, fill=0)
+    grey = np.asarray(strip, np.float32)[:, :, None] / 255.0
+    band = np.concatenate([np.repeat(grey, 3, 2), np.ones_like(grey)], 2)
+    return np.concatenate([_opaque(img), band], 0)
 
 
 def look_at(eye, target=(0.0, 0.0, 0.0), fov_rad: float = 0.6, size=(256, 256)):
@@ -121,6 +137,12 @@ def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     mixed = load(EXAMPLES / "mixed_mesh_dibr.bt")
     save("Meshes and DIBR in one depth buffer (DIBR lit)", "gallery_mixed.png",
          render(mixed, size=(480, 320), supersample=2, dibr_lighting=True))
+
+    from .gallery_dibr import dibr_made_panel
+
+    made = dibr_made_panel(out_dir)
+    if made is not None:
+        written.append(made)
 
     gif = out_dir / "gallery_morph.gif"
     n = morph_gif(gif)

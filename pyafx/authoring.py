@@ -260,8 +260,8 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     maps : iterable of {"color", "depth", "normal", "splat"}
         SimpleTextureV2 maps to write.
     layers : int, optional
-        Most surfaces kept per ray (point layouts): default 8 for meshes, every point
-        for point clouds.
+        Most surfaces kept per ray (point layouts): default every surface (meshes)
+        and every point (point clouds).
     lighting : {"lit", "unlit"}, optional
         Override the colour-and-light rule (default: lit when the source is lit).
     prefix : str, optional
@@ -330,7 +330,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         _check_bits(kind, depth_bits)
         if kind == "point":
             nodes = encode_mesh_layers(meshes, res, depth_bits=depth_bits, axes=arg,
-                                       max_layers=layers or 8, def_prefix=name, time_s=time_s)
+                                       max_layers=layers, def_prefix=name, time_s=time_s)
         else:
             lo, hi = _bounds(np.concatenate([m.positions for m in meshes]))
             cams = (box_cameras(lo, hi, res, depth_bits) if kind == "box"
@@ -387,13 +387,17 @@ def _axes(spec: str, counts_by_axis=None) -> tuple[int, ...]:
 
 
 def encode_mesh_layers(meshes, resolution: int, *, depth_bits: int = 16, axes: str = "3",
-                       max_layers: int = 8, def_prefix: str = "OBJECT",
+                       max_layers: int | None = None, def_prefix: str = "OBJECT",
                        time_s: float = 0.0) -> list[Node]:
-    """Layered depth images of meshes along the lattice axes (PointTextureV2 nodes)."""
+    """Layered depth images of meshes along the lattice axes (PointTextureV2 nodes);
+    ``max_layers`` None keeps every surface on each ray."""
     lo, hi = _bounds(np.concatenate([m.positions for m in meshes]))
     lat = Lattice.around(lo, hi, resolution)
     cams = axis_cameras(lat, (0, 1, 2), depth_bits)
-    caps = [capture_layers(meshes, render_camera(c), max_layers, time_s=time_s) for _, c in cams]
+    # the all-fragments scan finds every surface anyway: a cap only drops samples
+    # (MorphStressTest's bars need 16 layers along x; a cap of 8 left 48% of them out)
+    k = int(max_layers) if max_layers is not None else 1 << 30
+    caps = [capture_layers(meshes, render_camera(c), k, time_s=time_s) for _, c in cams]
     if axes == "1":
         # fewest layers: the axis whose deepest pixel has the fewest surfaces
         chosen = _axes("1", [int(c.layer.max()) if len(c.layer) else 0 for c in caps])

@@ -67,7 +67,7 @@ def register(main: click.Group) -> None:
     @click.option("--maps", default="color,depth,normal", show_default=True,
                   help="SimpleTextureV2 maps: any of color, depth, normal, splat.")
     @click.option("--layers", default=None, type=click.IntRange(1, 1024),
-                  help="Most surfaces kept per ray (point layouts) [meshes: 8; point clouds: all].")
+                  help="Most surfaces kept per ray (point layouts) [all].")
     @click.option("--lighting", type=click.Choice(["lit", "unlit"]), default=None,
                   help="Store albedo to be lit, or final colour drawn unlit [as the source].")
     @time_option(0.0, "Scene time in seconds (animated sources).")

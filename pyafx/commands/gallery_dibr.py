@@ -1,7 +1,7 @@
 """Gallery panel: a Khronos glTF model made into DIBR (``pyafx.dibr.make``) beside its mesh.
 
-Kept apart from :mod:`pyafx.commands.gallery` so the gallery can call it (or not)
-without either module knowing the other's internals::
+Kept apart from :mod:`pyafx.commands.gallery`, which calls it (both compose their
+pictures with :mod:`pyafx.commands.gallery_compose`)::
 
     from pyafx.commands.gallery_dibr import dibr_made_panel
     label, path = dibr_made_panel(out_dir)      # None when no model file is found
@@ -45,7 +45,7 @@ def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float =
     import pyafx
     from pyafx.authoring import _bounds, _scene_meshes
 
-    from .gallery import _opaque, captioned, look_at, side_by_side
+    from .gallery_compose import _opaque, captioned, look_at, side_by_side
 
     model = model or find_model()
     if model is None:

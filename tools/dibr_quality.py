@@ -234,9 +234,11 @@ def write_doc(path: Path, table: list[dict], n_views: int) -> None:
         "same reference — what any EWA renderer can at best score (docs/ewa-quality.md).",
         "Pictures: mesh | DIBR | 4× error, worst view of each row.",
         "",
-        "This table was taken with `--views 6` (the issue asks for 24; the tool's default is",
-        "24): the shared 2-core machine ran at a load of 11–13 and 24 views of 28 rows at 4×",
-        "supersampling did not fit the session. `make s` is wall time under that load.",
+        f"`make s` is the wall time of `pyafx.dibr.make` on the shared 2-core machine (other",
+        "sessions running): a rough figure; benchmarks/bench_dibr_make.py measures speed.",
+        "(The MorphStressTest rows come from a second run, `--only MorphStressTest`, after the",
+        "point layout's default became every layer; the other objects need at most 4 layers",
+        "along any axis, so their rows do not depend on that default.)",
         "",
         "| object | colouring | layout | res | IoU mean (min) | PSNR dB mean (min) | Gaussian bound dB | holes (worst view) | make s | picture |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -274,24 +276,35 @@ NOTES = """## Targets (512², box layout unless said) and why they are or are no
 
 | target | result |
 |---|---|
-| IoU ≥ 0.99, 0 holes | **met** for the sphere, the textured box, AnimatedMorphCube and AnimatedMorphSphere in both layouts; for the checker torus and the cavity block **with the point layout only** (the box layout cannot see the torus's inner ring nor the well's walls: those are holes, not rendering errors); **not met** for MorphStressTest (thin plates and bars seen edge-on by every box face; see below) |
-| PSNR ≥ 30 dB, smooth or textured | **met**: sphere, textured box, AnimatedMorphCube, AnimatedMorphSphere (box and point), cavity with the point layout (mean; its worst view, looking along a wall, is lower); **not met**: cavity box layout (missing walls), MorphStressTest |
-| PSNR ≥ 25 dB, checker torus | **met with the point layout** (28.8 dB; the Gaussian bound is 30.4 dB); the box layout reaches 23.8 dB because its samples of the inner ring are grazing or missing |
+| IoU ≥ 0.99, 0 holes | **met** for the sphere, the textured box, AnimatedMorphCube and AnimatedMorphSphere in both layouts; for the checker torus and the cavity block **with the point layout only**; **not met**: torus box (IoU 0.9867, 0.0033 short; 380 holes), cavity box (0.9598; 17966 holes), MorphStressTest box (0.9163; 5746 holes) and point (0.9891, 0.0009 short; 2 holes in the worst view) |
+| PSNR ≥ 30 dB, smooth or textured | **met**: sphere 33.2, textured box 39.0, AnimatedMorphCube 38.6, AnimatedMorphSphere 37.0 (box and point alike), cavity with the point layout 36.5; **not met**: cavity box 28.1 (missing walls), MorphStressTest box 21.2 and point 26.8 (3.2 dB short) |
+| PSNR ≥ 25 dB, checker torus | **met with the point layout** (29.1 dB; its Gaussian bound is 30.6 dB); the box layout reaches 24.4 dB (0.6 dB short): its holes |
 
 Why the rest falls short:
 
+- *The box-layout holes are surfaces no box view sees*, not samples whose splats are too
+  small. Measured (512², 6 novel views): the mesh surface sampled at 200 000 points, a
+  KD-tree on the decoded DIBR samples, and the mesh point under every hole pixel. Torus:
+  1.8% of its area lies farther than 1.5 sample spacings from every sample, and 1226 of
+  its 1237 hole pixels lie on such surface (the inner ring, hidden from the ±x/±z views
+  by the ring's far side); cavity block: 18.6% of its area, 26912 of 26946 hole pixels
+  (the well's walls); MorphStressTest: 25.1% of its area, 10549 of 10861 hole pixels (each
+  bar hides its neighbours' sides from the ±x views). Under the holes the best box axis
+  has a median cos θ of 0.94–1.00 if occlusion is ignored: the surfaces face a box view
+  and are hidden from it. No splat-size estimate fills a surface that has no samples;
+  the point layout (every surface along x, y and z rays) or an orbit layout does.
+- *MorphStressTest, point layout.* Every surface is now sampled (the point layout keeps
+  every layer by default; a cap of 8 dropped 48% of the x-axis samples, 16 layers through
+  the bars, and left 4657 holes). What remains is edges: the base's 1-px grid lines and
+  the bars' rounded rims, 4–8 samples across, and surfaces closer than a splat radius
+  blending (pass-2 depth tolerance) where a bar stands on the base.
 - *Gaussian bound.* A Gaussian reconstruction at 1:1 sampling blurs by its own kernel
   (σ = ½ px), so even perfect samples score at most the *Gaussian bound* column against
-  the box-filtered mesh: 30.4 dB for the hard-edged checker torus at 512², 41–44 dB for
+  the box-filtered mesh: 30.6 dB for the hard-edged checker torus at 512², 41–44 dB for
   the smooth objects. The checker's edges are the rest of its gap.
 - *Silhouettes.* The remaining error of the smooth objects is a one-pixel ring at the
   silhouette (coverage alpha vs the 4×4 box-filtered mesh edge; where two box views both
   sample the rim their weights add, so the DIBR edge sits ~0.2 px outside).
-- *MorphStressTest* is a flat base plate with thin bars: the base is seen edge-on by
-  four of the six box faces and its top only from above, the bars' faces are narrower
-  than a few samples, and surfaces closer than a splat radius blend (pass-2 depth
-  tolerance) — holes and colour bleeding at every bar. Finer resolution or an orbit
-  layout aimed at it would help; the targets are not met for it.
 """
 
 

@@ -116,6 +116,11 @@ def test_dibr_scene_without_its_images_is_a_render_error(tmp_path):
     code, _, err = cli("render", tmp_path / "s.bt", "-o", tmp_path / "x.png", "--size", "16x16")
     assert code == 1 and "sphere_color.png" in err and err.count("\n") == 1
     assert not (tmp_path / "x.png").exists()
+    # the error names the file position of the texture node whose url failed
+    import re
+    assert re.match(r"pyafx: error: .*s\.bt:\d+:\d+: .*SimpleTextureV2\.texture: cannot load", err), err
+    code, out, err = cli("validate", tmp_path / "s.bt")
+    assert re.search(r"s\.bt:\d+:\d+: .*SimpleTextureV2\.texture: image not checked", out + err)
 
 
 @pytest.mark.parametrize("command", [
@@ -124,6 +129,7 @@ def test_dibr_scene_without_its_images_is_a_render_error(tmp_path):
     ["animate", EXAMPLES / "ifs.bt", "-o", "{out}/x.gif", "--size", "8x8", "--duration", "0.25", "--fps", "4"],
     ["morph", EXAMPLES / "morph_anim.bt", "--def", "FACE", "-o", "{out}/x.wrl"],
     ["dibr", "points", EXAMPLES / "dibr_point_sphere.bt", "-o", "{out}/x.ply"],
+    ["dibr", "make", EXAMPLES / "ifs.bt", "-o", "{out}/x.bt", "--resolution", "8"],
 ])
 def test_missing_output_folder_is_an_error_unless_parents(tmp_path, command):
     out = tmp_path / "not" / "there"
@@ -133,7 +139,9 @@ def test_missing_output_folder_is_an_error_unless_parents(tmp_path, command):
     assert not (tmp_path / "not").exists()
     code, _, err = cli(*args, "--parents")
     assert code == 0, err
-    assert len(list(out.iterdir())) == 1
+    target = Path(args[args.index("-o") + 1] if "-o" in args else args[-1])
+    assert target.is_file()
+    assert all(p.name == target.name or p.suffix == ".png" for p in out.iterdir())   # dibr make: + images
 
 
 # --------------------------------------------------------------- info
@@ -211,3 +219,67 @@ def test_render_without_size_keeps_a_2d_scenes_own_size(tmp_path):
     rc, _, err = cli("render", src, "-o", out, "--size", "64x32")
     assert rc == 0, err
     assert Image.open(out).size == (64, 32)
+
+
+def test_subpackages_are_reachable_after_a_plain_import():
+    # docs write pyafx.dibr.make(...) after `import pyafx`; a fresh process must allow it
+    code = "import pyafx; print(callable(pyafx.dibr.make), callable(pyafx.morph.evaluate))"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["True", "True"]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["render", "IFS", "-o", "x.png", "--background", "purpleish"], "'--background': unknown colour 'purpleish'"),
+    (["render", "IFS", "-o", "x.png", "--size", "abc"], "'--size': expected WIDTHxHEIGHT"),
+    (["render"], "Missing argument"),
+    (["nosuch"], "No such command 'nosuch'"),
+])
+def test_usage_errors_are_one_line_with_exit_2(args, fragment):
+    args = [str(TESTDATA / "gpac-bt" / "ifs.bt") if a == "IFS" else a for a in args]
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli", *args], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0] and "--help" in lines[0], r.stderr
+
+
+def test_plain_pyafx_shows_the_help():
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "Commands:" in r.stdout and not r.stderr
+
+
+def test_convert_to_another_folder_warns_about_media_and_copies_them_on_request(tmp_path):
+    out = tmp_path / "t.bt"
+    code, _, err = cli("convert", EXAMPLES / "dibr_simple_sphere.bt", out)
+    assert code == 0 and "3 relative URL(s)" in err and "--copy-media" in err
+    code, _, _ = cli("render", out, "-o", tmp_path / "a.png", "--size", "16x16")
+    assert code == 1                                   # the images are not there
+    code, stdout, err = cli("convert", EXAMPLES / "dibr_simple_sphere.bt", out, "--copy-media")
+    assert code == 0 and "copied 3 media file(s)" in stdout and not err
+    assert (tmp_path / "sphere_depth.png").read_bytes() == (EXAMPLES / "sphere_depth.png").read_bytes()
+    code, _, err = cli("render", out, "-o", tmp_path / "a.png", "--size", "16x16")
+    assert code == 0, err
+    code, _, err = cli("convert", EXAMPLES / "dibr_simple_sphere.bt", tmp_path / "again.wrl")
+    assert code == 0 and not err                       # the media are beside it now
+
+
+def test_morph_blames_the_weights_option_and_refuses_point_outputs(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "morph", str(EXAMPLES / "morph_anim.bt"),
+                        "--def", "FACE", "--weights", "0.3", "-o", str(tmp_path / "x.wrl")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "'--weights': gives 1 weight(s); MorphShape 'FACE' has 2" in r.stderr
+    code, _, err = cli("morph", EXAMPLES / "morph_anim.bt", "--def", "FACE", "-o", tmp_path / "x.ply")
+    assert code == 1 and "not .ply" in err
+
+
+def test_validate_lists_each_missing_texture_once(tmp_path):
+    src = TESTDATA / "x3d-multitexture" / "modes_and_sources.x3d"
+    code, _, _ = cli("convert", src, tmp_path / "mas.bt")
+    assert code == 0
+    code, out, err = cli("validate", tmp_path / "mas.bt")
+    lines = [ln for ln in err.splitlines() if ln.startswith("warning:")]
+    assert code == 0 and len(lines) == 2, err
+    assert all("more use(s) of it" in ln for ln in lines)
+    assert {"'data/pattern.png'", "'data/squirrel.png'"} == {ln.split("cannot load any URL: ")[1].split(":")[0]
+                                                            for ln in lines}

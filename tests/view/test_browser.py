@@ -25,7 +25,7 @@ from pyafx.view.server import ViewServer
 from .conftest import Page, psnr, quantise
 
 EXAMPLES = Path(pyafx.__file__).resolve().parent / "examples"
-SCENES = sorted(p.name for p in EXAMPLES.iterdir() if p.suffix in (".bt", ".x3dv"))
+SCENES = sorted(p.name for p in EXAMPLES.iterdir() if p.suffix in (".bt", ".x3dv", ".glb", ".mp4"))
 SIZE = (128, 128)
 
 
@@ -65,17 +65,15 @@ def pages(browser):
         s.stop()
 
 
-#: The browser viewer implements the EWA blending of before issue 14 (Zwicker's 1 px²
-#: convolution, no view-quality weighting, no coverage alpha); the CPU reference here
-#: renders with those settings, so these tests keep checking the viewer against the
-#: CPU maths it implements. (Porting issue 14's renderer changes to the viewer's shader
-#: is left to the viewer's owners.)
-VIEWER_EWA = dict(lowpass_mode="convolve", lowpass_var_px2=1.0,
+#: ``pyafx.render`` keywords of the viewer's "EWA, pre-issue-14 rules" option
+#: (payload.LEGACY_SPLAT): Zwicker's 1 px² convolution, no view weighting, no coverage alpha.
+LEGACY_EWA = dict(lowpass_mode="convolve", lowpass_var_px2=1.0,
                   splat_options=dict(view_weight=0.0, edge_alpha=False))
 
 
 def cpu_render(scene, **kw):
-    return pyafx.render(scene, **VIEWER_EWA, **kw)
+    """The CPU reference: :func:`pyafx.render` at its defaults (the viewer follows them)."""
+    return pyafx.render(scene, **kw)
 
 
 def _shot(page, cam, background):
@@ -118,6 +116,13 @@ def test_basic_mode_matches_cpu_basic(pages, name):
     ewa_cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
     assert psnr(ewa[..., :3], ewa_cpu[..., :3]) >= 25
     assert psnr(ewa[..., :3], gpu[..., :3]) < psnr(ewa[..., :3], ewa_cpu[..., :3])
+    # the old EWA rules stay reachable as an option: as the CPU renderer's old settings
+    page.js("(() => { const q = document.getElementById('quality'); q.value = 'ewa-legacy';"
+            " q.dispatchEvent(new Event('change')); })()")
+    old = _shot(page, cam, (0, 0, 0, 1))
+    old_cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1), **LEGACY_EWA))
+    assert psnr(old[..., :3], old_cpu[..., :3]) >= 40
+    assert psnr(old[..., :3], ewa_cpu[..., :3]) < 30          # the rules do differ
 
 
 def _slide(page, element_js: str, value: float):
@@ -367,3 +372,204 @@ def test_screenshot_png_is_the_rendered_frame(pages):
     assert png.shape == (SIZE[1], SIZE[0], 4)
     cpu = quantise(cpu_render(scene, size=SIZE, background=(0, 0, 0, 1)))
     assert psnr(png[..., :3] / 255.0, cpu[..., :3]) >= 30
+
+
+GRADIENT_SCENE = """#VRML V2.0 utf8
+Viewpoint { position 0 0.5 6 orientation 1 0 0 0.25 fieldOfView 1.2 }
+Transform { rotation 0 0 1 0.3 children Background {
+  skyColor [0 0 0.6, 0.2 0.5 1, 0.9 0.9 1] skyAngle [0.9 1.6]
+  groundColor [0.1 0.05 0, 0.3 0.25 0.1, 0.6 0.5 0.3] groundAngle [0.8 1.45] } }
+Shape { appearance Appearance { material Material { diffuseColor 0.8 0.3 0.2 } } geometry Sphere { } }
+"""
+
+FOG_SCENE = """#VRML V2.0 utf8
+Background { skyColor [0.7 0.7 0.8] }
+Fog { color 0.7 0.7 0.8 visibilityRange 14 fogType "%s" }
+Viewpoint { position 0 1 4 orientation 1 0 0 -0.2 }
+%s
+"""
+
+
+def _scene_background_shot(page, cam):
+    page.js("window.pyafx.setBackground(null)")          # the scene's own Background
+    page.js(f"window.pyafx.setCameraRaw({_camera_json(cam)})")
+    return page.pixels()
+
+
+def test_background_gradients_match_cpu(pages, tmp_path):
+    """Sky and ground gradients (render/background.py) in a rotated frame, behind a mesh."""
+    f = tmp_path / "gradient.wrl"
+    f.write_text(GRADIENT_SCENE)
+    scene = pyafx.load(f)
+    page = pages(scene)
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _scene_background_shot(page, cam)
+        cpu = quantise(cpu_render(scene, camera=cam))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= 30, f"camera {k}: PSNR {p:.1f} dB"
+        # a gradient, not one colour: the sky's top and the ground differ
+        assert np.abs(gpu[2, 64, :3] - gpu[-3, 64, :3]).max() > 0.2
+    assert page.console_errors() == []
+
+
+def test_background_panorama_matches_cpu(pages, tmp_path):
+    """The six panorama images (nearest texel, VRML97 face orientation) over the sky."""
+    from PIL import Image
+
+    rng = np.random.default_rng(5)
+    urls = []
+    for name in ("front", "back", "left", "right", "top", "bottom"):
+        img = (rng.random((6, 8, 3)) * 255).astype(np.uint8)
+        img[0, :] = 255                                  # the top row marks "up" on every face
+        Image.fromarray(img).save(tmp_path / f"{name}.png")
+        urls.append(f'{name}Url "{name}.png"')
+    f = tmp_path / "panorama.wrl"
+    f.write_text("#VRML V2.0 utf8\nViewpoint { position 0 0 0 orientation 0.3 1 0.1 0.7 fieldOfView 1.5 }\n"
+                 "Background { skyColor [0 0 0] " + " ".join(urls) + " }\n"
+                 "Shape { geometry Box { size 0.1 0.1 0.1 } }\n")
+    scene = pyafx.load(f)
+    page = pages(scene)
+    cam = choose_camera(scene, SIZE)
+    for k, c in enumerate([cam, replace(cam, orientation=(1.0, 0.2, 0.0, 1.2)),
+                           replace(cam, orientation=(1.0, 0.0, 0.0, -1.3))]):
+        gpu = _scene_background_shot(page, c)
+        cpu = quantise(cpu_render(scene, camera=c))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        assert p >= 30, f"view {k}: PSNR {p:.1f} dB"
+    assert page.console_errors() == []
+
+
+@pytest.mark.parametrize("fog_type", ["LINEAR", "EXPONENTIAL"])
+def test_fog_matches_cpu(pages, tmp_path, fog_type):
+    """VRML Fog by eye distance over meshes and a DIBR object (render/fog.py); the
+    background is not fogged."""
+    import shutil
+
+    boxes = "\n".join(f"Transform {{ translation {x} 0 {-z} children Shape {{ appearance Appearance "
+                      f"{{ material Material {{ diffuseColor 0.9 0.2 0.1 }} }} geometry Box {{ }} }} }}"
+                      for x, z in ((-2, 0), (0, 4), (2, 9)))
+    dibr = (EXAMPLES / "dibr_point_sphere.bt").read_text()
+    for png in EXAMPLES.glob("sphere_*.png"):
+        shutil.copy(png, tmp_path / png.name)
+    text = FOG_SCENE % (fog_type, boxes) + "Transform { translation 0 1.6 -2 children [\n" \
+        + dibr[dibr.index("Group {"):] + "\n] }\n"
+    (tmp_path / "fog.bt").write_text(text)
+    (tmp_path / "nofog.bt").write_text(text.replace("Fog {", "WorldInfo { info [] } #"))
+    scene = pyafx.load(tmp_path / "fog.bt")
+    assert _is_dibr(scene)
+    page = pages(scene)
+    cam = choose_camera(scene, SIZE)
+    gpu = _scene_background_shot(page, cam)
+    cpu = quantise(cpu_render(scene, camera=cam))
+    p = psnr(gpu[..., :3], cpu[..., :3])
+    assert p >= 30, f"PSNR {p:.1f} dB"
+    clear = quantise(cpu_render(pyafx.load(tmp_path / "nofog.bt"), camera=cam))
+    assert psnr(clear[..., :3], cpu[..., :3]) < 25          # the fog does show
+    assert page.console_errors() == []
+
+
+#: Every scene file kind of tests/data that pyafx reads.
+SCENE_SUFFIXES = (".bt", ".x3d", ".x3dv", ".xmt", ".wrl", ".gltf", ".glb", ".mp4")
+
+
+def _frame_key(data: bytes) -> tuple[str, dict]:
+    """The frame less its warnings (which name the file) as a key (equal keys, equal
+    pictures), and its header."""
+    import hashlib
+    import json
+    import struct
+
+    (n,) = struct.unpack_from("<I", data, 8)
+    head = json.loads(data[12:12 + n])
+    head.pop("warnings")
+    return hashlib.sha1(json.dumps(head, sort_keys=True).encode() + data[12 + n:]).hexdigest(), head
+
+
+@pytest.mark.usefixtures("testdata")
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_every_testdata_file_in_the_viewer(pages):
+    """`pyafx view` on every scene file of tests/data (BT, XMT, X3D/X3DV, glTF, the BIFS
+    MP4s) beyond those compared pixel by pixel above: the frame is drawn (pixels
+    covered exactly when it holds something to draw), with no console errors; a scene
+    that ``pyafx render`` refuses is refused with render's own error, which the page
+    shows. Files whose frames are byte-equal (a BT, its GPAC rewrite and its MP4
+    encoding) are shown once."""
+    from pyafx.errors import PyafxError
+    from pyafx.view.payload import frame_payload
+
+    from ..conftest import TESTDATA
+
+    compared = set(_testdata_scenes())
+    files = sorted(p for p in TESTDATA.rglob("*") if p.suffix.lower() in SCENE_SUFFIXES and p not in compared)
+    assert sum(p.suffix == ".mp4" for p in files) >= 30 and any(p.suffix == ".x3d" for p in files)
+    size = (48, 48)
+    shown, refused_pages, unreadable, messages = {}, 0, [], set()
+    for path in files:
+        try:
+            scene = pyafx.load(path)
+        except PyafxError as e:           # the CLI prints this one line (tests/view/test_server.py)
+            unreadable.append(f"{path.name}: {e}")
+            continue
+        try:
+            key, head = _frame_key(frame_payload(scene, 0.0))
+        except PyafxError as e:
+            rule = str(e).split(": ", 1)[-1]
+            if rule in messages:          # (the same rule broken in another file)
+                continue
+            messages.add(rule)
+            with pytest.raises(PyafxError) as r:
+                cpu_render(scene, size=size)
+            assert str(r.value) == str(e), path.name           # the viewer refuses as render does
+            if refused_pages < 2:
+                refused_pages += 1
+                page = pages(scene, size=size, refused=True)
+                assert str(e).splitlines()[0][:60] in page.js("document.getElementById('status').textContent")
+            continue
+        if key in shown:
+            continue
+        shown[key] = path
+        page = pages(scene, size=size)
+        cam = choose_camera(scene, size)
+        gpu = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0
+        something = any(head[k] for k in ("meshes", "lines", "points", "surfels"))
+        assert gpu.any() == something, f"{path}: {gpu.sum()} px drawn"
+        errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
+        assert errs == [], f"{path}: {errs}"
+    # GPAC's rewrite od_url.gpac.bt uses BT's RAP command, which pyafx does not read
+    assert len(unreadable) <= 1, unreadable
+    assert len(shown) >= 20
+
+
+@pytest.mark.parametrize("quality", ["ewa", "basic"])
+def test_lit_dibr_matches_cpu(pages, tmp_path, quality):
+    """A DepthImageV2 marked as storing albedo (``dibr make``'s LIT rule) is lit through
+    its normals by every light and the headlight, as ``pyafx render`` does by default."""
+    import shutil
+
+    from pyafx.dibr.encode import LIT, lighting_info
+
+    text = (EXAMPLES / "dibr_point_sphere.bt").read_text()
+    assert text.count("WorldInfo {") == 1
+    text = text.replace("WorldInfo {", f'PointLight {{ location 3 2 4 color 1 0.8 0.6 }}\n'
+                        f'DirectionalLight {{ direction -1 -0.5 -0.2 color 0.3 0.5 1 intensity 0.7 }}\n'
+                        f'WorldInfo {{ info ["{lighting_info(LIT)}"]', 1)
+    for png in EXAMPLES.glob("sphere_*.png"):
+        shutil.copy(png, tmp_path / png.name)
+    (tmp_path / "lit.bt").write_text(text)
+    scene = pyafx.load(tmp_path / "lit.bt")
+    page = pages(scene, quality=quality)
+    assert page.js("window.pyafx.frame.dibr_lighting") is not None
+    for k, cam in enumerate(_cameras(scene)):
+        gpu = _shot(page, cam, (0, 0, 0, 1))
+        cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1), quality=quality))
+        p = psnr(gpu[..., :3], cpu[..., :3])
+        # basic mode's discs tie with the CPU's at a few pixel centres (unlit too: 25.9 dB
+        # here), so it is held to the DIBR bound less 3 dB and to agreeing almost everywhere
+        assert p >= (25 if quality == "ewa" else 22), f"camera {k}: PSNR {p:.1f} dB"
+        err = np.abs(gpu - cpu)[..., :3].max(axis=2)[cpu[..., :3].max(axis=2) > 0]
+        assert np.mean(err <= 2 / 255) >= 0.9, f"camera {k}: {np.mean(err <= 2 / 255):.3f} of pixels agree"
+        unlit = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1), quality=quality,
+                                    dibr_lighting=False))
+        assert psnr(unlit[..., :3], cpu[..., :3]) < 25            # the lights do change it
+        assert psnr(gpu[..., :3], unlit[..., :3]) < p - 3        # and the viewer lights it so
+    assert page.console_errors() == []

@@ -5,7 +5,8 @@
 import * as THREE from 'three';
 import { OrbitControls } from './OrbitControls.js';
 import { Splatter } from './splat.js';
-import { MAX_LIGHTS, meshVertexShader, meshFragmentShader, UNLIT_VS, UNLIT_FS, QUAD_VS, BLIT_FS } from './shaders.js';
+import { Environment } from './environment.js';
+import { lightUniforms, setLights, meshVertexShader, meshFragmentShader, UNLIT_VS, UNLIT_FS, QUAD_VS, BLIT_FS } from './shaders.js';
 
 THREE.ColorManagement.enabled = false;
 
@@ -21,6 +22,7 @@ renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
 renderer.autoClear = false;
 renderer.sortObjects = false;
 const splatter = new Splatter(renderer);
+const environment = new Environment(renderer);
 const camera = new THREE.PerspectiveCamera(45, 1, 0.1, 100);
 const controls = new OrbitControls(camera, canvas);
 controls.enableDamping = false;
@@ -35,7 +37,9 @@ const state = {
   firstFrameMs: null, loading: null, cameraFov: Math.PI / 4,
 };
 let mtGlsl = '';
-let target = null;
+let target = null;       // what is drawn: premultiplied RGBA8 + float depth texture
+let fogTarget = null;    // target with Fog applied (environment.js)
+let shown = null;        // the one of them the canvas, screenshots and tests read
 const opaqueScene = new THREE.Scene();
 const transparentScene = new THREE.Scene();
 const blitMat = new THREE.RawShaderMaterial({ glslVersion: THREE.GLSL3, vertexShader: QUAD_VS, fragmentShader: BLIT_FS,
@@ -125,6 +129,7 @@ function buildFrame(f) {
   for (const l of f.lines) opaqueScene.add(buildUnlit(l, true));
   for (const p of f.points) opaqueScene.add(buildUnlit(p, false));
   f.splatObjects = f.surfels.map(s => splatter.makeObject(s));
+  environment.setFrame(f);
 }
 
 function buildUnlit(d, lines) {
@@ -143,50 +148,19 @@ function buildUnlit(d, lines) {
   return o;
 }
 
-function lightUniforms() {
-  const u = {
-    nLights: { value: 0 }, lType: { value: [] }, lColor: { value: [] }, lIntensity: { value: [] },
-    lAmbient: { value: [] }, lDir: { value: [] }, lLoc: { value: [] }, lAtt: { value: [] },
-    lRadius: { value: [] }, lBeam: { value: [] }, lCut: { value: [] },
-  };
-  for (let i = 0; i < MAX_LIGHTS; i++) {
-    u.lType.value.push(0); u.lColor.value.push(new THREE.Vector3()); u.lIntensity.value.push(0);
-    u.lAmbient.value.push(0); u.lDir.value.push(new THREE.Vector3(0, 0, -1)); u.lLoc.value.push(new THREE.Vector3());
-    u.lAtt.value.push(new THREE.Vector3(1, 0, 0)); u.lRadius.value.push(0); u.lBeam.value.push(0); u.lCut.value.push(0);
-  }
-  return u;
-}
 const eyeUniform = { value: new THREE.Vector3() };
 
 // Each mesh has its own light uniforms: a DirectionalLight lights only its own group
 // (render/scene.py lights_for); the server lists the lights reaching each mesh.
 function updateLights(f) {
-  let head = null;
+  const L = [];
   if (f.headlight) {
     const d = new THREE.Vector3(0, 0, -1).applyQuaternion(camera.quaternion);
-    head = { type: 'DirectionalLight', direction: [d.x, d.y, d.z], color: [1, 1, 1], intensity: 1, ambient: 0 };
+    L.push({ type: 'DirectionalLight', direction: [d.x, d.y, d.z], color: [1, 1, 1], intensity: 1, ambient: 0 });
   }
-  const types = { DirectionalLight: 0, PointLight: 1, SpotLight: 2 };
-  for (const o of f.meshObjects) {
-    const L = o.userData.info.lights.map(i => f.lights[i]);
-    if (head) L.push(head);
-    const u = o.userData.lights;
-    const n = Math.min(L.length, MAX_LIGHTS);
-    u.nLights.value = n;
-    for (let i = 0; i < n; i++) {
-      const l = L[i];
-      u.lType.value[i] = types[l.type];
-      u.lColor.value[i].fromArray(l.color);
-      u.lIntensity.value[i] = l.intensity;
-      u.lAmbient.value[i] = l.ambient;
-      if (l.direction) u.lDir.value[i].fromArray(l.direction);
-      if (l.location) u.lLoc.value[i].fromArray(l.location);
-      if (l.attenuation) u.lAtt.value[i].fromArray(l.attenuation);
-      u.lRadius.value[i] = l.radius || 0;
-      u.lBeam.value[i] = l.beam || 0;
-      u.lCut.value[i] = l.cutoff || 0;
-    }
-  }
+  for (const o of f.meshObjects) setLights(o.userData.lights, o.userData.info.lights.map(i => f.lights[i]).concat(L));
+  // DIBR samples are lit by every light of the scene and the headlight (render/frame.py)
+  splatter.setLights(f.lights.concat(L));
 }
 
 function buildMesh(m, f) {
@@ -316,6 +290,9 @@ function draw() {
     target = new THREE.WebGLRenderTarget(w, h, { type: THREE.UnsignedByteType, minFilter: THREE.NearestFilter,
       magFilter: THREE.NearestFilter, generateMipmaps: false, depthBuffer: true,
       depthTexture: new THREE.DepthTexture(w, h, THREE.FloatType) });
+    if (fogTarget) fogTarget.dispose();
+    fogTarget = new THREE.WebGLRenderTarget(w, h, { type: THREE.UnsignedByteType, minFilter: THREE.NearestFilter,
+      magFilter: THREE.NearestFilter, generateMipmaps: false, depthBuffer: false });
   }
   // Viewpoint.fieldOfView spans the shorter side (render/camera.py)
   const fov = state.cameraFov;
@@ -331,8 +308,13 @@ function draw() {
   renderer.setRenderTarget(target);
   renderer.setClearColor(new THREE.Color(bg[0], bg[1], bg[2]), bg[3]);
   renderer.clear(true, true, true);
+  if (!state.background) environment.drawBackground(target, camera, fpx);   // the scene's sky / panorama
+  renderer.setRenderTarget(target);
   renderer.render(opaqueScene, camera);
-  for (const s of f.splatObjects) splatter.draw(s, camera, target, fpx, state.quality, target.depthTexture);
+  // the EWA rules of pyafx.render.splat (payload.py SPLAT_PRESETS); 'ewa-legacy': those before issue 14
+  splatter.setParams(f.splat_presets[state.quality === 'ewa-legacy' ? 'legacy' : 'default'], f.dibr_lighting);
+  const splatQuality = state.quality === 'basic' ? 'basic' : 'ewa';
+  for (const s of f.splatObjects) splatter.draw(s, camera, target, fpx, splatQuality, target.depthTexture);
   // transparent meshes back to front by centroid depth (mesh_draw.draw_meshes)
   const view = camera.matrixWorldInverse;
   const depth = o => -new THREE.Vector3().fromArray(o.userData.info.centroid).applyMatrix4(view).z;
@@ -340,18 +322,19 @@ function draw() {
   clear.forEach((o, i) => { o.renderOrder = i; });
   renderer.setRenderTarget(target);
   renderer.render(transparentScene, camera);
+  shown = environment.applyFog(target, fogTarget, camera, fpx) ? fogTarget : target;
   renderer.setRenderTarget(null);
   renderer.setClearColor(0x000000, 0);
   renderer.clear(true, true, true);
-  blitMat.uniforms.src.value = target.texture;
+  blitMat.uniforms.src.value = shown.texture;
   renderer.render(blitScene, orthoCam);
 }
 
 // RGBA8 of the offscreen target, top row first, straight alpha (what a PNG holds).
 function readPixels(premultiplied) {
-  const [w, h] = [target.width, target.height];
+  const [w, h] = [shown.width, shown.height];
   const buf = new Uint8Array(w * h * 4);
-  renderer.readRenderTargetPixels(target, 0, 0, w, h, buf);
+  renderer.readRenderTargetPixels(shown, 0, 0, w, h, buf);
   const out = new Uint8Array(w * h * 4);
   for (let y = 0; y < h; y++) out.set(buf.subarray((h - 1 - y) * w * 4, (h - y) * w * 4), y * w * 4);
   if (!premultiplied) {
@@ -388,7 +371,9 @@ function screenshot() {
 
 // ------------------------------------------------------------------ time
 async function loadTime(t) {
-  const f = await fetchFrame(t);
+  const pre = state.prefetched;
+  state.prefetched = null;
+  const f = await (pre && pre.t === t ? pre.frame : fetchFrame(t));
   const first = !state.frame;
   clearScenes();
   state.frame = f;
@@ -536,9 +521,14 @@ window.addEventListener('resize', draw);
 
 async function start() {
   const t0 = performance.now();
-  mtGlsl = await (await fetch('api/multitexture.glsl')).text();
+  // the first frame is requested at once, beside the combiner's source (both are needed)
+  const glsl = fetch('api/multitexture.glsl').then(r => r.text());
+  state.prefetched = { t: state.time, frame: fetchFrame(state.time) };
+  state.prefetched.frame.catch(() => {});     // (reported by loadTime)
+  mtGlsl = await glsl;
   await setTime(state.time);
-  state.firstFrameMs = performance.now() - t0;
+  state.firstFrameAt = performance.now();
+  state.firstFrameMs = state.firstFrameAt - t0;
   requestAnimationFrame(tick);
 }
 
@@ -546,6 +536,7 @@ async function start() {
 window.pyafx = {
   errors,
   get firstFrameMs() { return state.firstFrameMs; },
+  get firstFrameAt() { return state.firstFrameAt; },     // performance.now() of the first frame drawn
   get frame() { return state.frame; },
   setSize(w, h) { state.fixedSize = [w, h]; draw(); },
   setCamera(c) { setCamera(c); draw(); },

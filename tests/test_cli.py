@@ -89,7 +89,8 @@ def test_demo(tmp_path):
     code, out, err = run("demo", "-o", tmp_path / "d")
     assert code == 0, err
     written = {p.name for p in (tmp_path / "d").iterdir()}
-    assert {"morph_anim.bt", "morph_anim.wrl", "morph_anim.x3dv", "dibr_point_sphere.bt"} <= written
+    assert {"morph_anim.bt", "morph_anim.wrl", "morph_anim.x3dv", "dibr_point_sphere.bt",
+            "gallery_dibr_made_khronos.png"} <= written
     # the binary examples too, under their own names (morph_anim.mp4 beside morph_anim.bt)
     assert {"morph_anim_mp4.bt", "morph_blob_glb.x3dv"} <= written
     assert pyafx.load(tmp_path / "d" / "morph_anim_mp4.bt") == pyafx.load(tmp_path / "d" / "morph_anim.bt")

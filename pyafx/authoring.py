@@ -131,7 +131,7 @@ SPLAT_NEIGHBOURS = 8
 
 
 def splat_axes(points: np.ndarray, normals: np.ndarray, min_radius: float, *,
-               k: int = SPLAT_NEIGHBOURS, tree=None) -> np.ndarray:
+               k: int = SPLAT_NEIGHBOURS, tree=None, near: np.ndarray | None = None) -> np.ndarray:
     """``(N, 2, 3) float32``: two orthogonal tangent axes per point, each as long as the
     distance to the point's ``k``-th nearest neighbour (at least ``min_radius``).
 
@@ -146,9 +146,15 @@ def splat_axes(points: np.ndarray, normals: np.ndarray, min_radius: float, *,
 
     p = np.asarray(points, np.float64)
     n = np.asarray(normals, np.float64)
-    tree = cKDTree(p) if tree is None else tree
-    dist, _ = tree.query(p, k=min(k + 1, len(p)), workers=-1)
-    r = np.maximum(np.atleast_2d(dist.T).T[:, -1], float(min_radius))
+    if near is not None and near.shape[1] > k:     # the normals' neighbour query had them
+        kth = near[:, k]
+    else:
+        tree = cKDTree(p) if tree is None else tree
+        rows = np.asarray(tree.indices)         # the tree's own order: 2.5x faster queries
+        dist, _ = tree.query(p[rows], k=min(k + 1, len(p)), workers=-1)
+        kth = np.empty(len(p))
+        kth[rows] = np.atleast_2d(dist.T).T[:, -1]
+    r = np.maximum(kth, float(min_radius))
     # t1 ⟂ n from the world axis least aligned with n; t2 = n × t1
     a = np.zeros_like(n)
     a[np.arange(len(n)), np.argmin(np.abs(n), axis=1)] = 1.0
@@ -512,7 +518,13 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
     from scipy.spatial import cKDTree
 
     tree = cKDTree(p) if pc.normals is None else None   # reused for the spacing
-    normals = pc.normals if pc.normals is not None else estimate_normals(p, tree=tree)
+    near = None                                          # (N, k) neighbour distances, if known
+    if pc.normals is not None:
+        normals = pc.normals
+    else:
+        from .dibr.normals import knn_normals
+
+        normals, near = knn_normals(p, NORMAL_NEIGHBOURS, tree, distances=True)
     lo, hi = _bounds(p)
     lat_found = detect_lattice(p) if resolution is None else None
     if lat_found is not None:
@@ -529,7 +541,7 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
     # Off a lattice, a pixel's footprint does not cover the gaps between scattered
     # points: each sample gets splat axes in its tangent plane as long as the distance
     # to its SPLAT_NEIGHBOURS-th neighbour (at least a pixel), so the splats close up.
-    splat = None if lat_found is not None else splat_axes(p, normals, lat.h, tree=tree)
+    splat = None if lat_found is not None else splat_axes(p, normals, lat.h, tree=tree, near=near)
     cams = axis_cameras(lat, (0, 1, 2), depth_bits)
     # lateral residual of every point on each axis' lattice
     frac = ((p - lat.origin) / lat.h - 0.5) % 1.0

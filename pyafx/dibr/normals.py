@@ -196,11 +196,13 @@ def orient_normals(points: np.ndarray, normals: np.ndarray, neighbours: np.ndarr
     return (n * sign[:, None]).astype(np.float32)
 
 
-def knn_normals(points: np.ndarray, k: int, tree=None) -> np.ndarray:
+def knn_normals(points: np.ndarray, k: int, tree=None, *, distances: bool = False):
     """Normals of a point cloud from its ``k`` nearest neighbours (:func:`pca_normals`),
     oriented consistently (:func:`orient_normals`).
 
     ``tree``: a ``scipy.spatial.cKDTree`` of ``points`` when the caller has one.
+    ``distances``: also return the ``(N, k)`` distances to each point's neighbours
+    (itself first), for callers that need the local spacing too.
 
     Examples
     --------
@@ -219,12 +221,17 @@ def knn_normals(points: np.ndarray, k: int, tree=None) -> np.ndarray:
     tree = cKDTree(p) if tree is None else tree
     # the tree's own order: neighbouring queries share leaves (cache, pruning)
     rows = np.ascontiguousarray(tree.indices, np.int64)
-    _, idx = tree.query(p[rows], k=k, workers=-1)
+    dist, idx = tree.query(p[rows], k=k, workers=-1)
     idx = idx.reshape(len(p), k)
     normals = pca_normals(p, idx, rows)
     neighbours = np.empty_like(idx)
     neighbours[rows] = idx
-    return orient_normals(p, normals, neighbours)
+    oriented = orient_normals(p, normals, neighbours)
+    if not distances:
+        return oriented
+    d = np.empty((len(p), k))
+    d[rows] = np.asarray(dist).reshape(len(p), k)
+    return oriented, d
 
 
 __all__ = ["pca_normals", "knn_normals", "orient_normals"]

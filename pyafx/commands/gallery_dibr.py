@@ -15,13 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-#: Where the model is looked for, in order (repository test data, then the shared set).
-_REPO = Path(__file__).resolve().parents[2]
 #: MorphPrimitivesTest: textured (a UV test grid), morphed at t = 0.5 s into two bulges,
 #: a plate whose 256² DIBR versions look like the mesh (MorphStressTest's bars, which
 #: hide each other's sides from the box views, do not: docs/dibr-quality.md).
-MODEL = Path("gltf-morph") / "MorphPrimitivesTest" / "glTF" / "MorphPrimitivesTest.gltf"
-MODEL_CANDIDATES = (_REPO / "tests" / "data" / MODEL, _REPO.parent / "shared" / "testdata" / MODEL)
+#: Bundled with the package (CC BY 4.0, examples/khronos/README.md), so an installed
+#: pyafx draws the panel too.
+MODEL = Path(__file__).resolve().parents[1] / "examples" / "khronos" / "MorphPrimitivesTest" / \
+    "MorphPrimitivesTest.gltf"
+MODEL_CANDIDATES = (MODEL,)
 
 
 def find_model() -> Path | None:

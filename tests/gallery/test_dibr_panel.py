@@ -9,7 +9,7 @@ from pyafx.commands.gallery_dibr import MODEL_CANDIDATES, dibr_made_panel, find_
 
 
 def test_panel_shows_the_textured_model_and_dibr_versions_that_look_like_it(tmp_path):
-    assert find_model() == MODEL_CANDIDATES[0]            # the copy under tests/data
+    assert find_model() == MODEL_CANDIDATES[0]            # the copy bundled in pyafx/examples/khronos
     size = 160
     label, path = dibr_made_panel(tmp_path, size_px=size, resolution=128)
     assert path.is_file() and "MorphPrimitivesTest" in label

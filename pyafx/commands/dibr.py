@@ -96,8 +96,9 @@ def register(main: click.Group) -> None:
 
         check_output(output, parents)
         src = source if Path(source).suffix.lower() == ".ply" else load_scene(source, allow_outside)
-        kernels = ["pyafx.render.capture", "pyafx.render.raster", "pyafx.dibr.samples"] + (
-            [] if isinstance(src, str) else kernel_modules(src, render=False))
+        # a point cloud runs the normals kernels; a scene is rasterised into the views
+        kernels = ["pyafx.dibr.normals"] if isinstance(src, str) else \
+            ["pyafx.render.capture", "pyafx.render.raster", "pyafx.texture"] + kernel_modules(src, render=False)
         folder = out.parent if str(out.parent) else Path(".")
         # everything is made in a temporary folder beside the output, then moved in:
         # a failure leaves nothing half-written

@@ -135,7 +135,7 @@ def _propagate_signs(order, pred, normals, sign):  # pragma: no cover - numba
         if j < 0:
             continue
         d = normals[i, 0] * normals[j, 0] + normals[i, 1] * normals[j, 1] + normals[i, 2] * normals[j, 2]
-        sign[i] = sign[j] if d * 1.0 >= 0.0 else -sign[j]
+        sign[i] = sign[j] if d >= 0.0 else -sign[j]
 
 
 def orient_normals(points: np.ndarray, normals: np.ndarray, neighbours: np.ndarray) -> np.ndarray:

@@ -11,36 +11,50 @@ Read, validate, evaluate, render and convert scenes that use these nodes::
 
 from __future__ import annotations
 
-from . import numba_cache as _numba_cache
+from pyafx.base import numba_cache as _numba_cache
 
 _numba_cache.configure()    # before any module imports numba: it reads NUMBA_CACHE_DIR once
 
-from .errors import PyafxError, ParseError, ValidationError, ValidationErrors
-from .formats import dump, dumps, load, loads
-from .scene import nodes as _nodes  # noqa: F401  (registers node tables)
-from .scene.node import Node
-from .scene.scene import Scene
-from .scene.validate import validate, check
-from . import render  # a callable package: pyafx.render(scene, ...) -> (H, W, 4) image
-from . import view  # a callable package: pyafx.view(scene) opens the browser viewer
+from pyafx.base.errors import PyafxError, ParseError, ValidationError, ValidationErrors
+from pyafx.formats import dump, dumps, load, loads
+from pyafx.scene import nodes as _nodes  # noqa: F401  (registers node tables)
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+from pyafx.scene.validate import validate, check
+from pyafx import view  # a callable package: pyafx.view(scene) opens the browser viewer
 
 # a notebook shows a Scene as the live viewer, with a rendered PNG as fallback
 Scene._repr_html_ = lambda self: view.repr_html(self)
 
 #: Subpackages reachable as ``pyafx.NAME`` after a plain ``import pyafx``, imported on
-#: first use so that ``import pyafx`` stays quick (``pyafx.dibr.make(...)`` just works).
-_LAZY = ("dibr", "morph", "animation", "prepare", "geometry", "formats", "scene", "shapes")
+#: first use so that ``import pyafx`` stays quick.
+_LAZY_PACKAGES = ("base", "drawables", "media", "scene", "morph", "dibr", "shapes", "formats", "draw",
+                  "pipeline", "reference")
+
+#: The scene-level functions, each ``pyafx.NAME`` is the function itself (help() and
+#: inspect.signature() show its own), imported on first use: they load the renderer.
+_LAZY_FUNCTIONS = {
+    "render": ("pyafx.pipeline.render_scene", "render"),      # pyafx.render(scene, ...) -> (H, W, 4) image
+    "animate": ("pyafx.pipeline.animation", "animate"),       # frames, GIF or MP4
+    "make_dibr": ("pyafx.pipeline.authoring", "make"),        # meshes / point clouds -> DIBR scene
+}
 
 
 def __getattr__(name: str):
-    if name in _LAZY:
-        import importlib
+    import importlib
 
-        return importlib.import_module(f".{name}", __name__)
+    if name in _LAZY_PACKAGES:
+        return importlib.import_module(f"pyafx.{name}")
+    if name in _LAZY_FUNCTIONS:
+        module, attr = _LAZY_FUNCTIONS[name]
+        value = getattr(importlib.import_module(module), attr)
+        globals()[name] = value         # later look-ups skip __getattr__
+        return value
     raise AttributeError(f"module 'pyafx' has no attribute {name!r}")
 
 
 __version__ = "0.1.0"
 
-__all__ = ["load", "loads", "dump", "dumps", "validate", "check", "render", "view", "Node", "Scene",
+__all__ = ["load", "loads", "dump", "dumps", "validate", "check", "render", "animate", "make_dibr", "view",
+           "Node", "Scene",
            "PyafxError", "ParseError", "ValidationError", "ValidationErrors", "__version__"]

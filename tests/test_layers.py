@@ -1,17 +1,14 @@
-"""The package's imports go one way (docs/architecture.md, "Layer order").
+"""The package's imports go one way (docs/architecture.md, "Layer order"), and its
+folders are the layers.
 
 Every module under ``pyafx/`` is parsed with :mod:`ast`; every ``import`` and
 ``from ... import`` anywhere in it (module level *and* inside functions, relative
 ones resolved against the module's package) is an edge. The test fails on
 
 * an edge from a module to a module of a later layer (an upward import);
-* a cycle between modules (function-local imports included);
-* a twin in ``pyafx/reference/`` importing a fast (numba) module.
-
-The few deprecation shims that must forward an old name to its new, higher home
-are listed in :data:`SHIMS` with the one target each may name; they import it
-lazily (inside a module ``__getattr__`` / ``__call__``), so importing the shim
-imports nothing above it. Their edges are left out of the cycle check too.
+* a cycle between modules (function-local imports included) — there are no exceptions;
+* a twin in ``pyafx/reference/`` importing a fast (numba) module;
+* a module that only forwards names, or a folder of ``pyafx/`` that is in no layer.
 """
 
 from __future__ import annotations
@@ -24,43 +21,24 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "pyafx"
 
 #: The layer order, bottom first: a module may import its own layer and those before it.
-#: A name matches a module and everything below it (``pyafx.scene`` covers
-#: ``pyafx.scene.nodes.core``). Keep in step with docs/architecture.md.
+#: Each name is a folder of ``pyafx/`` (a package) and covers everything below it.
+#: Keep in step with docs/architecture.md.
 LAYERS: list[tuple[str, ...]] = [
-    ("pyafx.errors", "pyafx.io", "pyafx.geometry", "pyafx.deprecation", "pyafx.multitexture_codes",
-     "pyafx.budget", "pyafx.numba_cache"),
-    ("pyafx.drawables", "pyafx.texture", "pyafx.multitexture_spec"),
-    ("pyafx.formats.images", "pyafx.formats._png", "pyafx.formats.video", "pyafx.formats.textures"),
+    ("pyafx.base",),
+    ("pyafx.drawables",),
+    ("pyafx.media",),
     ("pyafx.scene",),
     ("pyafx.morph", "pyafx.dibr", "pyafx.shapes"),
     ("pyafx.formats",),
-    ("pyafx.render",),
-    ("pyafx.prepare", "pyafx.inline", "pyafx.render_scene", "pyafx.animation", "pyafx.authoring"),
+    ("pyafx.draw",),
+    ("pyafx.pipeline",),
     ("pyafx.reference",),
-    ("pyafx.view", "pyafx.commands", "pyafx.cli", "pyafx.summary", "pyafx.demo", "pyafx.examples",
-     "pyafx.__main__", "pyafx"),
+    ("pyafx.view", "pyafx.cli", "pyafx.examples", "pyafx.__main__", "pyafx"),
 ]
 
-#: The renderer reads drawables, never nodes: what render/ may not import although
+#: The renderer reads drawables, never nodes: what draw/ may not import although
 #: the order above would allow it (the node layers and the scene codecs).
 RENDER_MUST_NOT_IMPORT = ("pyafx.scene", "pyafx.morph", "pyafx.dibr", "pyafx.shapes", "pyafx.formats")
-
-#: Deprecation shims: shim module → the higher modules it may import, lazily (inside
-#: a module ``__getattr__`` or ``__call__``), to forward an old name to its new home.
-SHIMS: dict[str, set[str]] = {
-    "pyafx.render": {"pyafx.render_scene"},           # pyafx.render(scene, ...) stays callable
-    "pyafx.render.scene": {"pyafx.prepare", "pyafx.render_scene"},   # old home of render, choose_camera ...
-    "pyafx.render.animate": {"pyafx.animation"},      # old home of animate / orbit_camera
-    "pyafx.render.tessellate": {"pyafx.shapes.tessellate"},          # phase-1 moves to shapes/
-    "pyafx.render.appearance": {"pyafx.shapes.appearance"},
-    "pyafx.render.drawables_from_nodes": {"pyafx.shapes.drawables_from_nodes"},
-    "pyafx.scene.timeline": {"pyafx.morph"},           # morph_at moved to pyafx.morph
-    "pyafx.shapes.inline": {"pyafx.inline"},           # Inline reads files with the codecs
-    "pyafx.morph": {"pyafx.reference.morph"},          # dense_reference / sparse_reference moved
-    "pyafx.render.reference.raster": {"pyafx.reference.raster"},     # the twins' old home
-    "pyafx.render.reference.splat": {"pyafx.reference.splat"},
-    "pyafx.dibr": {"pyafx.authoring"},                # pyafx.dibr.make (DIBR authoring, issue 14)
-}
 
 
 def _module_names() -> dict[str, Path]:
@@ -119,10 +97,6 @@ def layer_of(module: str) -> int:
 EDGES = {(name, _owner(t), line) for name, p in MODULES.items() for t, line in _imports(name, p)}
 
 
-def _is_shim_edge(src: str, dst: str) -> bool:
-    return dst in SHIMS.get(src, ())
-
-
 def test_every_module_has_a_layer():
     for name in MODULES:
         layer_of(name)
@@ -132,7 +106,7 @@ def test_no_import_goes_up():
     bad = [f"{MODULES[s].relative_to(PACKAGE.parent)}:{line}: {s} (layer {layer_of(s)}) imports "
            f"{d} (layer {layer_of(d)})"
            for s, d, line in sorted(EDGES)
-           if layer_of(d) > layer_of(s) and not _is_shim_edge(s, d)
+           if layer_of(d) > layer_of(s)
            and not (s == "pyafx" or d.startswith(s + "."))]   # a package may import its own modules
     assert not bad, "imports that go up the layer order:\n" + "\n".join(bad)
 
@@ -140,21 +114,9 @@ def test_no_import_goes_up():
 def test_render_reads_no_nodes():
     bad = [f"{MODULES[s].relative_to(PACKAGE.parent)}:{line}: {s} imports {d}"
            for s, d, line in sorted(EDGES)
-           if (s == "pyafx.render" or s.startswith("pyafx.render.")) and not _is_shim_edge(s, d)
+           if (s == "pyafx.render" or s.startswith("pyafx.render."))
            and any(d == n or d.startswith(n + ".") for n in RENDER_MUST_NOT_IMPORT)]
     assert not bad, "the renderer imports node code:\n" + "\n".join(bad)
-
-
-def test_shims_import_their_targets_lazily():
-    """A shim's upward import sits inside a function, so importing the shim imports
-    nothing above it (it may still import downward at module level)."""
-    for shim, targets in SHIMS.items():
-        tree = ast.parse(MODULES[shim].read_text(encoding="utf-8"))
-        module_level = {_owner(t) for t, line in _imports(shim, MODULES[shim])
-                        if any(getattr(n, "lineno", -1) == line for n in tree.body)}
-        for t in targets:
-            if layer_of(t) > layer_of(shim):
-                assert t not in module_level, f"{shim} imports {t} at import time"
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -197,7 +159,7 @@ def test_the_cycle_finder_finds_cycles():
 def test_no_cycles():
     graph: dict[str, set[str]] = {}
     for s, d, _ in EDGES:
-        if s != d and not _is_shim_edge(s, d):
+        if s != d:
             graph.setdefault(s, set()).add(d)
     comps = _cycles(graph)
     assert not comps, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in comps)
@@ -218,18 +180,18 @@ def _fast_modules() -> set[str]:
 
 def test_twins_import_no_fast_module():
     fast = _fast_modules()
-    assert "pyafx.render.splat" in fast           # the detector works
+    assert "pyafx.draw.splat" in fast           # the detector works
     bad = [f"{s} imports {d}" for s, d, _ in sorted(EDGES)
            if s.startswith("pyafx.reference") and d in fast]
     assert not bad, "\n".join(bad)
     assert not any(m.startswith("pyafx.reference") for m in fast), "a twin uses numba"
 
 
-@pytest.mark.parametrize("src,dst", [("pyafx.scene.node", "pyafx.render.splat"),
+@pytest.mark.parametrize("src,dst", [("pyafx.scene.node", "pyafx.draw.splat"),
                                      ("pyafx.scene.validate", "pyafx.dibr.decode"),
-                                     ("pyafx.formats.images", "pyafx.scene.node"),
-                                     ("pyafx.render.raster", "pyafx.prepare"),
-                                     ("pyafx.drawables", "pyafx.render.camera")])
+                                     ("pyafx.media.images", "pyafx.scene.node"),
+                                     ("pyafx.draw.raster", "pyafx.pipeline.prepare"),
+                                     ("pyafx.drawables", "pyafx.draw.camera")])
 def test_the_order_forbids_what_it_should(src, dst):
     assert layer_of(dst) > layer_of(src)
 
@@ -238,7 +200,7 @@ def test_the_scanner_sees_function_local_and_relative_imports():
     # pyafx/dibr/__init__ has a module-level relative import of .decode
     assert ("pyafx.dibr", "pyafx.dibr.decode") in {(s, d) for s, d, _ in EDGES}
     # commands/summary imports pyafx.dibr inside a function only
-    assert ("pyafx.commands.summary", "pyafx.dibr") in {(s, d) for s, d, _ in EDGES}
+    assert ("pyafx.cli.commands.summary", "pyafx.dibr") in {(s, d) for s, d, _ in EDGES}
 
 
 def test_architecture_doc_lists_the_same_layers():
@@ -250,3 +212,51 @@ def test_architecture_doc_lists_the_same_layers():
         for n in names:
             short = n.removeprefix("pyafx.") if n != "pyafx" else "pyafx"
             assert f"`{short}`" in row, (short, row)
+
+
+def test_the_top_of_the_package_is_only_folders():
+    loose = sorted(p.name for p in PACKAGE.iterdir()
+                   if p.is_file() and p.suffix == ".py" and p.name not in ("__init__.py", "__main__.py"))
+    assert not loose, f"modules at the top of pyafx/ (put them in a layer's folder): {loose}"
+
+
+def test_every_folder_is_a_layer_and_every_layer_a_folder():
+    folders = {f"pyafx.{p.name}" for p in PACKAGE.iterdir()
+               if p.is_dir() and p.name != "__pycache__" and not p.name.startswith(".")}
+    named = {n for names in LAYERS for n in names if n.count(".") == 1 and n != "pyafx.__main__"}
+    assert folders == named, (sorted(folders - named), sorted(named - folders))
+    for n in named:
+        assert (PACKAGE / n.split(".")[1] / "__init__.py").is_file(), n
+
+
+def _only_forwards(path: Path, name: str) -> bool:
+    """A module whose body is nothing but imports (and ``__all__``/a docstring)."""
+    body = ast.parse(path.read_text(encoding="utf-8")).body
+    kinds = [n for n in body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))]
+    plain = all(isinstance(n, (ast.Import, ast.ImportFrom))
+                or (isinstance(n, ast.Assign) and [getattr(t, "id", "") for t in n.targets] == ["__all__"])
+                for n in kinds)
+    return plain and any(isinstance(n, (ast.Import, ast.ImportFrom)) for n in kinds)
+
+
+def test_no_module_only_forwards_names():
+    """A package's ``__init__`` may gather its own modules' names (``pyafx.morph``);
+    no module forwards names from anywhere else, and no plain module only re-exports."""
+    bad = []
+    for name, p in MODULES.items():
+        if p.name == "__init__.py":
+            outside = [d for d, _ in _imports(name, p) if not (d == name or d.startswith(name + "."))]
+            if _only_forwards(p, name) and outside:
+                bad.append(f"{name} forwards {sorted(set(outside))}")
+        elif _only_forwards(p, name):
+            bad.append(f"{name} only re-exports")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_forwarder_check_sees_a_forwarder(tmp_path):
+    shim = tmp_path / "old_home.py"
+    shim.write_text('"""Moved."""\nfrom pyafx.scene.node import Node  # noqa\n__all__ = ["Node"]\n')
+    assert _only_forwards(shim, "pyafx.old_home")
+    real = tmp_path / "real.py"
+    real.write_text("from pyafx.scene.node import Node\n\ndef f():\n    return Node\n")
+    assert not _only_forwards(real, "pyafx.real")

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import RenderError, ValidationError
-from pyafx.prepare import choose_camera
+from pyafx.base.errors import RenderError, ValidationError
+from pyafx.pipeline.prepare import choose_camera
 from pyafx.scene.timeline import scene_at
 
 from .conftest import TESTDATA
@@ -54,7 +54,7 @@ def _render(path):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         scene = pyafx.load(path)
-        img = np.asarray(pyafx.render(scene, size=SIZE))
+        img = np.asarray(pyafx.render(scene, size=SIZE, background="transparent"))   # alpha = coverage
     return scene, img, [str(w.message) for w in caught]
 
 
@@ -96,7 +96,7 @@ def test_movie_texture_is_decoded_with_pyav():
     scene = pyafx.load(path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        img1 = np.asarray(pyafx.render(scene, size=SIZE, time_s=1.0))
+        img1 = np.asarray(pyafx.render(scene, size=SIZE, time_s=1.0, background="transparent"))
     assert np.abs(img1 - img0).max() > 0.05      # the movie frame changes over time
 
 

@@ -29,12 +29,10 @@ from dataclasses import dataclass, field
 from typing import Iterable
 
 import numpy as np
-
-from ..deprecation import renamed_keyword
-from ..errors import ValidationError
-from .node import Node
-from .scene import Command, Route, Scene
-from .valuator import valuator_outputs
+from pyafx.base.errors import ValidationError
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Command, Route, Scene
+from pyafx.scene.valuator import valuator_outputs
 
 INTERPOLATIONS = ("linear", "step", "cubicspline")
 
@@ -448,7 +446,7 @@ def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str],
                 warnings.append(f"ROUTE to {dst.label()}.{r.to_field} is not evaluated by scene_at")
                 continue
             try:
-                from .fields import coerce
+                from pyafx.scene.fields import coerce
 
                 ov.writable(dst).values[r.to_field] = coerce(fd.type, value)
             except (TypeError, ValueError) as e:
@@ -459,7 +457,7 @@ def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str],
 
 # ================================================================ scene_at
 def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None = None,
-             routes: bool = True, **deprecated) -> Scene:
+             routes: bool = True) -> Scene:
     """The scene's state at ``time_s`` seconds (commands, weight tracks, ROUTEs applied).
 
     Parameters
@@ -487,7 +485,7 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
     >>> scene_at(s, 1.5).find("FACE").weights.tolist()
     [1.0, 0.0]
     """
-    time_s = renamed_keyword(deprecated, "t_s", "time_s", time_s, None, "scene_at")
+    time_s = time_s
     if time_s is None:
         raise TypeError("scene_at() missing the scene time time_s (seconds)")
     if not np.isfinite(time_s):
@@ -545,18 +543,6 @@ def weights_at(scene: Scene, morph: Node | str, time_s: float | None = None, **o
     if name:
         return st.find(name).get("weights")
     raise ValidationError("pass a MorphShape with a DEF name (or the name) to weights_at")
-
-
-def __getattr__(name: str):
-    # morph_at evaluates a MorphShape, which is the morph layer's job (above the scene);
-    # the old name resolves lazily so importing this module imports nothing above it
-    if name == "morph_at":
-        from ..deprecation import warn
-        from ..morph import morph_at
-
-        warn("pyafx.scene.timeline.morph_at is deprecated; use pyafx.morph.morph_at")
-        return morph_at
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["WeightTrack", "TrackBinding", "tracks", "attach", "animations", "duration_s",

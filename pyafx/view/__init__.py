@@ -8,7 +8,7 @@ with the same lighting, MultiTexture and EWA splatting maths as :mod:`pyafx.rend
 
 from __future__ import annotations
 
-from ..scene.scene import Scene
+from pyafx.scene.scene import Scene
 
 __all__ = ["view", "repr_html"]
 
@@ -17,7 +17,7 @@ _NOTEBOOK_SERVERS: dict[int, tuple] = {}
 
 
 def view(scene: Scene, *, port: int = 0, open_browser: bool = True, time_s: float = 0.0,
-         allow_outside: bool = False, block: bool = False):
+         allow_outside: bool = False, block: bool = False, background=None):
     """Show ``scene`` in the browser viewer.
 
     Parameters
@@ -33,6 +33,9 @@ def view(scene: Scene, *, port: int = 0, open_browser: bool = True, time_s: floa
         Let the scene read files outside its folder tree.
     block : bool
         Serve in this thread until Ctrl-C; otherwise serve in the background.
+    background : str or RGBA tuple, optional
+        As :func:`pyafx.render`'s: the scene's Background, else opaque black;
+        ``"transparent"`` (the page shows through) or a colour.
 
     Returns
     -------
@@ -49,9 +52,9 @@ def view(scene: Scene, *, port: int = 0, open_browser: bool = True, time_s: floa
     """
     import webbrowser
 
-    from .server import ViewServer
+    from pyafx.view.server import ViewServer
 
-    srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s)
+    srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s, background=background)
     srv.frame(time_s)            # the first frame is ready when the page asks for it
     if block:
         if open_browser:
@@ -81,7 +84,7 @@ def repr_html(scene: Scene, width_px: int = 640, height_px: int = 400) -> str:
     import base64
     import html as _html
 
-    from ..render_scene import RenderedImage, render
+    from pyafx.pipeline.render_scene import RenderedImage, render
 
     try:
         png = render(scene, size=(width_px // 2, height_px // 2)).view(RenderedImage)._repr_png_()

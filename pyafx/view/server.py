@@ -28,8 +28,8 @@ from collections import OrderedDict
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
-from ..errors import PyafxError
-from ..scene.scene import Scene
+from pyafx.base.errors import PyafxError
+from pyafx.scene.scene import Scene
 
 CLIENT_DIR = Path(__file__).resolve().parent / "client"
 
@@ -40,9 +40,10 @@ STATIC_FILES = {
     "environment.js": "text/javascript",
     "shaders.js": "text/javascript",
     "viewer.css": "text/css",
-    "three.module.min.js": "text/javascript",
-    "OrbitControls.js": "text/javascript",
-    "LICENSE-three.txt": "text/plain",
+    # third-party code, apart from ours, with its licence beside it
+    "vendor/three.module.min.js": "text/javascript",
+    "vendor/OrbitControls.js": "text/javascript",
+    "vendor/LICENSE-three.txt": "text/plain",
 }
 
 #: Frames kept per server ((time, weights) → bytes): at most this many, and this many
@@ -79,12 +80,13 @@ class ViewServer:
     """
 
     def __init__(self, scene: Scene, port: int = 0, *, allow_outside: bool = False,
-                 host: str = "127.0.0.1", time_s: float = 0.0) -> None:
+                 host: str = "127.0.0.1", time_s: float = 0.0, background=None) -> None:
         if host not in ("127.0.0.1", "localhost", "::1"):
             raise PyafxError(f"the viewer binds to loopback only, not {host!r}")
         self.scene = scene
         self.allow_outside = allow_outside
         self.time_s = float(time_s)
+        self.background = background      # None: the scene's Background, else opaque black
         self.token = secrets.token_urlsafe(24)
         self._cache: OrderedDict = OrderedDict()
         self._lock = threading.Lock()
@@ -105,14 +107,15 @@ class ViewServer:
 
     def frame(self, time_s: float, weights: dict | None = None) -> bytes:
         """The binary frame at ``time_s`` (cached)."""
-        from .payload import frame_payload
+        from pyafx.view.payload import frame_payload
 
         key = (round(float(time_s), 6), json.dumps(weights, sort_keys=True) if weights else "")
         with self._lock:
             if key in self._cache:
                 self._cache.move_to_end(key)
                 return self._cache[key]
-            data = frame_payload(self.scene, time_s, allow_outside=self.allow_outside, weights=weights)
+            data = frame_payload(self.scene, time_s, allow_outside=self.allow_outside, weights=weights,
+                                 background=self.background)
             self._cache[key] = data
             while len(self._cache) > 1 and (len(self._cache) > FRAME_CACHE or
                                             sum(map(len, self._cache.values())) > FRAME_CACHE_BYTES):
@@ -191,7 +194,7 @@ class _Handler(BaseHTTPRequestHandler):
                 weights = json.loads(query["weights"][0]) if "weights" in query else None
                 return self._send(200, v.frame(t, weights), "application/octet-stream")
             if rest == "api/multitexture.glsl":
-                from .glsl import multitexture_glsl
+                from pyafx.view.glsl import multitexture_glsl
 
                 return self._send(200, multitexture_glsl().encode(), "text/plain; charset=utf-8")
             if rest == "api/info":
@@ -210,7 +213,7 @@ def _index_html() -> bytes:
 
 
 def _info(scene: Scene) -> dict:
-    from ..commands.summary import summarize
+    from pyafx.cli.commands.summary import summarize
 
     try:
         s = summarize(scene)

@@ -30,14 +30,14 @@ def test_the_written_file_carries_the_rule_and_render_follows_it(tmp_path, lit):
     assert f'"{LIGHTING_TAG}{rule}"' in text                  # a reader of the file sees it
     made = pyafx.load(tmp_path / "made.bt")
     assert lighting_of(made.roots) == rule                   # and pyafx reads it back
-    default = np.asarray(pyafx.render(made, size=(40, 40)))
-    follows = np.asarray(pyafx.render(made, size=(40, 40), dibr_lighting=lit))
-    other = np.asarray(pyafx.render(made, size=(40, 40), dibr_lighting=not lit))
+    default = np.asarray(pyafx.render(made, size=(40, 40), background="transparent"))
+    follows = np.asarray(pyafx.render(made, size=(40, 40), dibr_lighting=lit, background="transparent"))
+    other = np.asarray(pyafx.render(made, size=(40, 40), dibr_lighting=not lit, background="transparent"))
     assert np.array_equal(default, follows)
     assert np.abs(default - other)[..., :3].max() > 0.1      # the choice matters to the image
     if lit:
         # lit at render time like the mesh: the same light falls on both
-        mesh = np.asarray(pyafx.render(pyafx.load(src), size=(40, 40), supersample=4))
+        mesh = np.asarray(pyafx.render(pyafx.load(src), size=(40, 40), supersample=4, background="transparent"))
         inside = (mesh[..., 3] > 0.99) & (default[..., 3] > 0.99)
         assert inside.sum() > 300
         assert np.abs(mesh[inside, :3] - default[inside, :3]).mean() < 0.03

@@ -237,7 +237,7 @@ def test_cli_info_validate_convert(tmp_path):
     mp4 = DATA / "example_morph_anim.mp4"
     from click.testing import CliRunner
 
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     def run(*a):
         return CliRunner().invoke(main, list(map(str, a)))
@@ -280,12 +280,12 @@ def test_our_bt_output_reencodes_with_mp4box(tmp_path):
 @pytest.mark.parametrize("name, time_s", [("example_ifs", 0.0), ("example_morph_anim", 1.5)])
 def test_renders_as_its_bt_source(name, time_s):
     """The decoded scene renders pixel-identically to the BT source (timed commands too)."""
-    a = np.asarray(pyafx.render(pyafx.load(DATA / f"{name}.mp4"), size=(48, 48), time_s=time_s))
-    b = np.asarray(pyafx.render(pyafx.load(source_of(name)), size=(48, 48), time_s=time_s))
+    a = np.asarray(pyafx.render(pyafx.load(DATA / f"{name}.mp4"), size=(48, 48), time_s=time_s, background="transparent"))
+    b = np.asarray(pyafx.render(pyafx.load(source_of(name)), size=(48, 48), time_s=time_s, background="transparent"))
     assert a.shape == (48, 48, 4) and a[..., 3].max() > 0
     np.testing.assert_array_equal(a, b)
     if name == "example_morph_anim":   # the weights at 1.5 s differ from those at 0 s
-        c = np.asarray(pyafx.render(pyafx.load(DATA / f"{name}.mp4"), size=(48, 48), time_s=0.0))
+        c = np.asarray(pyafx.render(pyafx.load(DATA / f"{name}.mp4"), size=(48, 48), time_s=0.0, background="transparent"))
         assert not np.array_equal(a, c)
 
 

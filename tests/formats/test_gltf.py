@@ -20,9 +20,9 @@ import pytest
 from click.testing import CliRunner
 
 import pyafx
-import pyafx.formats.gltf as gltf
+from pyafx.formats import gltf_read, gltf_write
 from pyafx import morph
-from pyafx.errors import AccessError, FormatError
+from pyafx.base.errors import AccessError, FormatError
 from pyafx.scene.timeline import scene_at, tracks
 
 from ..conftest import TESTDATA, needs_testdata, require_data
@@ -137,7 +137,7 @@ def primitives(r: Reader) -> list[tuple[int, dict]]:
 @pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
 def test_import_evaluates_like_the_gltf_formula(path):
     r = Reader(path)
-    s = gltf.load(path)
+    s = gltf_read.load(path)
     shapes = morph_shapes(s)
     prims = primitives(r)
     assert len(shapes) == len(prims)
@@ -164,7 +164,7 @@ def test_import_evaluates_like_the_gltf_formula(path):
                          ids=lambda p: p.stem)
 def test_import_animation_matches_sampler(path):
     r = Reader(path)
-    s = gltf.load(path)
+    s = gltf_read.load(path)
     anim = r.doc["animations"][0]
     ch = anim["channels"][0]
     samp = anim["samplers"][ch["sampler"]]
@@ -185,7 +185,7 @@ def test_import_animation_matches_sampler(path):
 def test_export_back_keeps_accessor_data(path, ext, tmp_path):
     r0 = Reader(path)
     out = tmp_path / ("x" + ext)
-    gltf.dump(gltf.load(path), out)
+    gltf_write.dump(gltf_read.load(path), out)
     r1 = Reader(out)
     p0, p1 = primitives(r0), primitives(r1)
     assert len(p0) == len(p1)
@@ -219,7 +219,7 @@ def test_export_back_keeps_accessor_data(path, ext, tmp_path):
 def test_sparse_accessors_are_written_when_few_vertices_move(tmp_path):
     path = KHRONOS / "MorphStressTest/glTF/MorphStressTest.gltf"
     require_data(path)
-    gltf.dump(gltf.load(path), tmp_path / "s.gltf")
+    gltf_write.dump(gltf_read.load(path), tmp_path / "s.gltf")
     doc = json.loads((tmp_path / "s.gltf").read_text())
     sparse = [a for a in doc["accessors"] if "sparse" in a]
     assert sparse and all(a["sparse"]["count"] < a["count"] / 3 for a in sparse)
@@ -254,8 +254,8 @@ def independent_bt_eval(m, w):
 @pytest.mark.parametrize("path", BT_FILES, ids=[p.stem for p in BT_FILES])
 def test_bt_gltf_bt_round_trip_preserves_morphed_values(path, ext, tmp_path):
     s0 = pyafx.load(path)
-    gltf.dump(s0, tmp_path / ("m" + ext))
-    s1 = gltf.load(tmp_path / ("m" + ext))
+    gltf_write.dump(s0, tmp_path / ("m" + ext))
+    s1 = gltf_read.load(tmp_path / ("m" + ext))
     pyafx.dump(s1, tmp_path / "back.bt")
     s2 = pyafx.load(tmp_path / "back.bt")
     rng = np.random.default_rng(5)
@@ -280,7 +280,7 @@ def test_bt_gltf_bt_round_trip_preserves_morphed_values(path, ext, tmp_path):
 
 @needs_testdata
 def test_bt_command_timeline_becomes_a_step_animation(tmp_path):
-    gltf.dump(pyafx.load(BT / "morph_anim.bt"), tmp_path / "a.gltf")
+    gltf_write.dump(pyafx.load(BT / "morph_anim.bt"), tmp_path / "a.gltf")
     r = Reader(tmp_path / "a.gltf")
     (anim,) = r.doc["animations"]
     samp = anim["samplers"][0]
@@ -299,12 +299,12 @@ def test_weight_tracks_export_with_their_interpolation(tmp_path):
       targetShapes [ Shape { geometry PointSet { coord Coordinate { point [0 0 1] } } } ] weights [0] }""", "bt")
     vals = np.array([[[0.0], [0.0], [1.0]], [[2.0], [1.0], [0.0]]])
     attach(s, "M", WeightTrack([0, 2], vals, "cubicspline"), "spin")
-    gltf.dump(s, tmp_path / "t.glb")
+    gltf_write.dump(s, tmp_path / "t.glb")
     r = Reader(tmp_path / "t.glb")
     samp = r.doc["animations"][0]["samplers"][0]
     assert samp["interpolation"] == "CUBICSPLINE" and r.doc["animations"][0]["name"] == "spin"
     np.testing.assert_allclose(r.acc(samp["output"])[:, 0], vals.reshape(-1))
-    s2 = gltf.load(tmp_path / "t.glb")
+    s2 = gltf_read.load(tmp_path / "t.glb")
     (b,) = tracks(s2)
     assert b.track.interpolation == "cubicspline"
     for t in (0.3, 1.0, 1.7):
@@ -347,7 +347,7 @@ def _interleaved_model(**mesh_extra):
 
 
 def test_byte_stride_normalized_and_sparse_import():
-    s = gltf.loads(json.dumps(_interleaved_model()).encode())
+    s = gltf_read.loads(json.dumps(_interleaved_model()).encode())
     m = s.find("TRI")
     out = morph.evaluate(m)
     np.testing.assert_allclose(out.geometry.coord.point, [[0, 0, 0], [1, 0, 0.5], [0, 1, 0]], atol=1e-7)
@@ -373,7 +373,7 @@ def test_bad_gltf_is_a_format_error(mutate, match):
     d = _interleaved_model()
     mutate(d)
     with pytest.raises(FormatError, match=match):
-        gltf.loads(json.dumps(d).encode(), filename="bad.gltf")
+        gltf_read.loads(json.dumps(d).encode(), filename="bad.gltf")
 
 
 def test_buffer_uris_obey_the_scene_url_rule(tmp_path):
@@ -385,18 +385,18 @@ def test_buffer_uris_obey_the_scene_url_rule(tmp_path):
     d["buffers"][0]["uri"] = "../outside.bin"
     (sub / "m.gltf").write_text(json.dumps(d))
     with pytest.raises(AccessError):
-        gltf.load(sub / "m.gltf")
-    assert morph_shapes(gltf.load(sub / "m.gltf", allow_outside=True))
+        gltf_read.load(sub / "m.gltf")
+    assert morph_shapes(gltf_read.load(sub / "m.gltf", allow_outside=True))
     d["buffers"][0]["uri"] = "https://example.com/x.bin"
     (sub / "m.gltf").write_text(json.dumps(d))
     with pytest.raises(AccessError):
-        gltf.load(sub / "m.gltf")
+        gltf_read.load(sub / "m.gltf")
 
 
 # ------------------------------------------------------------------- CLI
 @needs_testdata
 def test_cli_convert_and_morph(tmp_path):
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     run = CliRunner().invoke
     res = run(main, ["convert", str(BT / "morph_anim.bt"), str(tmp_path / "a.glb")])
@@ -460,9 +460,9 @@ def test_exports_pass_khronos_gltf_validator(ext, tmp_path):
     if not sources:
         pytest.fail(f"no glTF / BT test files under {TESTDATA}")
     for src in sources:
-        s = pyafx.load(src) if src.suffix == ".bt" else gltf.load(src)
+        s = pyafx.load(src) if src.suffix == ".bt" else gltf_read.load(src)
         out = tmp_path / (src.stem + ext)
-        gltf.dump(s, out)
+        gltf_write.dump(s, out)
         res = subprocess.run(["node", str(runner), str(pkg), str(out)], capture_output=True, text=True,
                              timeout=120)
         assert res.returncode == 0, res.stderr

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.formats import gltf
+from pyafx.formats import gltf_read, gltf_write
 from pyafx.formats.gltf_read import def_name_from
 
 from ..conftest import TESTDATA
@@ -33,7 +33,7 @@ def cli(*args):
     """``pyafx ARGS`` in this process: (exit code, stdout, stderr)."""
     from click.testing import CliRunner
 
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     r = CliRunner().invoke(main, [str(a) for a in args])
     return r.exit_code, r.stdout, r.stderr
@@ -70,12 +70,12 @@ def test_primitive_without_material_is_lit_white():
     # glTF §3.9.6 default material: base colour 1 1 1, lit. With the headlight
     # (intensity 1, direction = view) VRML's diffuse term is 1 × cos 60° = 0.5;
     # VRML's own default (no Appearance) would be unlit 1.0.
-    rgb = _centre_rgb(gltf.loads(_triangle_gltf(_TILTED)))
+    rgb = _centre_rgb(gltf_read.loads(_triangle_gltf(_TILTED)))
     np.testing.assert_allclose(rgb, 0.5, atol=0.03)
 
 
 def test_base_color_factor_alone_is_the_diffuse_colour():
-    rgb = _centre_rgb(gltf.loads(_triangle_gltf(
+    rgb = _centre_rgb(gltf_read.loads(_triangle_gltf(
         _TILTED, {"pbrMetallicRoughness": {"baseColorFactor": [1, 0.5, 0.25, 1]}})))
     np.testing.assert_allclose(rgb, 0.5 * np.array([1, 0.5, 0.25]), atol=0.03)
 
@@ -83,7 +83,7 @@ def test_base_color_factor_alone_is_the_diffuse_colour():
 def test_points_and_lines_without_material_stay_unlit():
     doc = json.loads(_triangle_gltf(_TILTED))
     doc["meshes"][0]["primitives"][0]["mode"] = 0
-    s = gltf.loads(json.dumps(doc).encode())
+    s = gltf_read.loads(json.dumps(doc).encode())
     shape = next(n for n in s.nodes() if n.decl.name == "Shape")
     assert shape.get("appearance") is None      # VRML PointSet: unlit, like glTF points
 
@@ -113,7 +113,7 @@ def test_texture_with_white_factor_stays_a_plain_image_texture():
     doc = r.doc
     doc["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = [1, 1, 1, 1]
     doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(r.bufs[0]).decode()
-    s = gltf.loads(json.dumps(doc).encode(), base_dir=KHRONOS / "MorphPrimitivesTest/glTF")
+    s = gltf_read.loads(json.dumps(doc).encode(), base_dir=KHRONOS / "MorphPrimitivesTest/glTF")
     textures = [n.get("appearance").get("texture") for n in s.nodes()
                 if n.decl.name == "Shape" and n.get("appearance") is not None]
     kinds = sorted({t.decl.name for t in textures})
@@ -207,24 +207,10 @@ def test_morph_command_applies_the_parents_transforms(tmp_path, local):
         np.testing.assert_allclose(got / np.linalg.norm(got, axis=1, keepdims=True), n_world, atol=1e-5)
 
 
-def test_old_gltf_names_warn_and_still_work(tmp_path):
-    path = KHRONOS / "SimpleMorph/glTF/SimpleMorph.gltf"
-    with pytest.warns(DeprecationWarning, match="load_gltf"):
-        s = gltf.load_gltf(path)
-    with pytest.warns(DeprecationWarning, match="loads_gltf"):
-        s2 = gltf.loads_gltf(gltf.dumps(s))
-    with pytest.warns(DeprecationWarning, match="dump_gltf"):
-        gltf.dump_gltf(s2, tmp_path / "a.glb")
-    with pytest.warns(DeprecationWarning, match="dumps_gltf"):
-        main, blob = gltf.dumps_gltf(s2, bin_name="a.bin")
-    assert blob and json.loads(main)["buffers"][0]["uri"] == "a.bin"
-    assert len(gltf.load(tmp_path / "a.glb").find("mesh0").targetShapes) == 2
-
-
 def test_dumps_is_one_self_contained_document():
     s = pyafx.load(KHRONOS / "SimpleMorph/glTF/SimpleMorph.gltf")
     for fmt in ("gltf", "glb"):
-        back = gltf.loads(gltf.dumps(s, format=fmt))
+        back = gltf_read.loads(gltf_write.dumps(s, format=fmt))
         a = next(n for n in s.nodes() if n.decl.name == "MorphShape")
         b = next(n for n in back.nodes() if n.decl.name == "MorphShape")
         np.testing.assert_allclose(b.targetShapes[1].geometry.coord.point, a.targetShapes[1].geometry.coord.point)
@@ -281,7 +267,7 @@ def test_new_exports_pass_khronos_gltf_validator(src, tmp_path):
     runner = tmp_path / "run.js"
     runner.write_text(RUNNER)
     out = tmp_path / (Path(src).stem + ".glb")
-    gltf.dump(pyafx.load(EXAMPLES / src), out)
+    gltf_write.dump(pyafx.load(EXAMPLES / src), out)
     res = subprocess.run(["node", str(runner), str(pkg), str(out)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     issues = json.loads(res.stdout)

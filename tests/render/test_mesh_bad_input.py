@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ValidationError
-from pyafx.render.camera import Camera
+from pyafx.base.errors import ValidationError
+from pyafx.draw.camera import Camera
 from pyafx.scene.node import Node
 
 from .independent import polygon_area
@@ -29,7 +29,7 @@ TRI = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], float)
 def render(scene):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        img = np.asarray(pyafx.render(scene, camera=CAM))
+        img = np.asarray(pyafx.render(scene, camera=CAM, background="transparent"))   # alpha = coverage
     return img, [str(w.message) for w in caught]
 
 

@@ -18,8 +18,8 @@ from click.testing import CliRunner
 from PIL import Image
 
 import pyafx
-from pyafx.cli import main
-from pyafx.render.camera import Camera
+from pyafx.cli.main import main
+from pyafx.draw.camera import Camera
 
 from ..conftest import TESTDATA
 from .independent import TinyGltf, drawn_box, morph, polygon_area, quaternion_matrix
@@ -81,7 +81,7 @@ def test_morph_anim_silhouette_and_vertex_colours(anim, t):
     M = morph(raw(base, "coord", "point"), [raw(s, "coord", "point") for s in targets], w)
     col = morph(raw(base, "color", "color"), [raw(s, "color", "color") for s in targets], w)
     cam = Camera(position=(1.0, 1.0, 8.0), fov_rad=0.6, width_px=96, height_px=96)
-    img = np.asarray(pyafx.render(scene, camera=cam, time_s=t))
+    img = np.asarray(pyafx.render(scene, camera=cam, time_s=t, background="transparent"))
     check_silhouette(img, cam, M, polygon_area(cam.project(M)[:, :2]))
     if np.allclose(col, col[0]):
         # one colour everywhere, lit head-on by the headlight (N·L = 1, no ambient light)
@@ -103,7 +103,7 @@ def test_morph_anim_material_diffuse_colour():
         want = morph(diffuse(base)[None], [diffuse(s)[None] for s in targets], w)[0]
         M = morph(raw(base, "coord", "point"), [raw(s, "coord", "point") for s in targets], w)
         c = cam.project(M.mean(axis=0)[None])[0]
-        img = np.asarray(pyafx.render(scene, camera=cam, time_s=t))
+        img = np.asarray(pyafx.render(scene, camera=cam, time_s=t, background="transparent"))
         np.testing.assert_allclose(img[int(c[1]), int(c[0]), :3], want, atol=2e-3)
 
 
@@ -121,7 +121,7 @@ def test_gltf_weight_track_silhouette(t):
         warnings.simplefilter("ignore")     # TANGENT dropped
         scene = pyafx.load(CUBE)
     cam = Camera(position=(0.5, 0.8, 7.0), fov_rad=0.6, width_px=96, height_px=96)
-    img = np.asarray(pyafx.render(scene, camera=cam, time_s=t))
+    img = np.asarray(pyafx.render(scene, camera=cam, time_s=t, background="transparent"))
     check_silhouette(img, cam, world, _hull_area(cam.project(world)[:, :2]))
 
 

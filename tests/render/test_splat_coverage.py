@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.commands.gallery import look_at
+from pyafx.cli.commands.gallery import look_at
 from pyafx.examples import EXAMPLES_DIR
 from pyafx.reference.splat import splat_reference
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.splat import EDGE_SLOPE, EDGE_SOLID_RHO, splat
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.splat import EDGE_SLOPE, EDGE_SOLID_RHO, splat
 
 from .test_splat import plane
 
@@ -98,7 +98,7 @@ def test_gallery_pointtexture_sphere_rim_is_solid_and_sharp():
     fails both: alpha 0.68 at 7 px inside, 2.6 perimeters of partial pixels."""
     scene = pyafx.load(EXAMPLES_DIR / "dibr_point_sphere.bt")
     cam = look_at((1.3, 1.0, 5.6), (0.0, 0.0, 0.0), 0.42, (256, 256))
-    alpha = np.asarray(pyafx.render(scene, camera=cam))[..., 3]
+    alpha = np.asarray(pyafx.render(scene, camera=cam, background="transparent"))[..., 3]
     d = cam.ray_directions()
     o = np.asarray(cam.position, float)
     b = d @ o

@@ -1,0 +1,180 @@
+"""A scene summary (what ``pyafx info`` prints): node counts, DEF names, bounds, AFX nodes.
+
+DepthImageV2 details come from :func:`pyafx.dibr.describe_depth_image`, imported only
+when the scene has one (so ``pyafx info`` of a mesh scene does not load numba).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from pyafx.drawables.multitexture_codes import MODE_NAMES, split_mode
+from pyafx.scene.node import Node
+from pyafx.scene.nodes import AFX_NODES
+from pyafx.scene.fields import format_floats
+from pyafx.scene.bounds import scene_bounds
+from pyafx.scene.scene import Scene
+
+def _floats(arr) -> list[float]:
+    """float32 values as the short decimals they were written as (0.9875, not 0.98750001)."""
+    return [float(t) for t in format_floats(np.asarray(arr, np.float32))]
+
+
+def _mode_name(code: int) -> str:
+    rgb, alpha = split_mode(code)
+    def n(c):
+        return MODE_NAMES[c] if 0 <= c < len(MODE_NAMES) else f"<invalid {c}>"
+    return n(rgb) if rgb == alpha else f"{n(rgb)} / {n(alpha)}"
+
+
+def _describe_builtin(node: Node, scene: Scene) -> dict:
+    t = node.decl.name
+    if t == "MorphShape":
+        base = node.get("baseShape")
+        geo = base.get("geometry") if base is not None and "geometry" in base.decl.fields else None
+        coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
+        return {"morphID": node.get("morphID"), "targets": len(node.get("targetShapes")),
+                "weights": _floats(node.get("weights")),
+                "geometry": geo.decl.name if geo is not None else None,
+                "points": len(coord.get("point")) if coord is not None else 0}
+    if t == "DepthImageV2":
+        tex = node.get("diTexture")
+        return {"projection": "orthographic" if node.get("orthographic") else "perspective",
+                "position": _floats(node.get("position")),
+                "orientation": _floats(node.get("orientation")),
+                "fieldOfView": _floats(node.get("fieldOfView")),
+                "near": node.get("nearPlane"), "far": node.get("farPlane"),
+                "splatMinMax": _floats(node.get("splatMinMax")),
+                "diTexture": tex.decl.name if tex is not None else None}
+    if t == "PointTextureV2":
+        return {"width": node.get("width"), "height": node.get("height"),
+                "depthNbBits": node.get("depthNbBits"),
+                "depth_values": int(len(node.get("depth")) - node.get("width") * node.get("height")),
+                "colors": len(node.get("color")),
+                "normals": node.get("normal") is not None,
+                "splats": len(node.get("splatU")) > 0}
+    if t == "SimpleTextureV2":
+        return {k: (node.get(k).decl.name if node.get(k) is not None else None)
+                for k in ("texture", "depth", "normal", "splatU", "splatV")}
+    if t == "MultiTexture":
+        return {"textures": len(node.get("texture")),
+                "modes": [_mode_name(c) for c in node.get("mode").tolist()],
+                "sources": node.get("source").tolist(), "functions": node.get("function").tolist(),
+                "transparent": node.get("transparent")}
+    return {}
+
+
+def weight_range(scene: Scene, morph: Node) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` per target: every weight ``morph`` takes — its field, the BIFS
+    commands that replace it, the keys of the weight tracks driving it. (LINEAR and
+    STEP tracks stay within their keys; CUBICSPLINE's in-between overshoot is not
+    counted.)"""
+    from pyafx.scene.timeline import tracks
+
+    rows = [np.asarray(morph.get("weights"), np.float64)]
+    for b in scene.commands:
+        for c in b.commands:
+            if c.target is morph and c.field == "weights" and c.value is not None:
+                rows.append(np.asarray(c.value, np.float64))
+    for bnd in tracks(scene):
+        if bnd.target is morph:
+            v = np.asarray(bnd.track.values, np.float64)
+            rows.extend(v[1::3] if bnd.track.interpolation == "cubicspline" else v)
+    n = len(morph.get("targetShapes"))
+    rows = [r for r in rows if r.shape == (n,)]
+    if not rows:
+        return np.zeros(n), np.zeros(n)
+    w = np.stack(rows)
+    return w.min(axis=0), w.max(axis=0)
+
+
+def morph_range_points(scene: Scene, morph: Node, matrix: np.ndarray) -> np.ndarray | None:
+    """World points bounding ``morph`` over :func:`weight_range`: per vertex and axis the
+    extremes of ``B + Σ wᵢ·Dᵢ``, which is linear in each weight, so they lie at the
+    weights' ends (None when its geometry has no Coordinate)."""
+    from pyafx.base.errors import PyafxError
+    from pyafx.base.geometry import apply
+    from pyafx.morph import evaluate
+
+    n = len(morph.get("targetShapes"))
+
+    def world_points(w):
+        geo = evaluate(morph, w).get("geometry")
+        coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
+        return None if coord is None else apply(matrix, coord.get("point"))
+
+    try:
+        base = world_points(np.zeros(n))
+        if base is None:
+            return None
+        lo_w, hi_w = weight_range(scene, morph)
+        lo, hi = base.copy(), base.copy()
+        for i in range(n):
+            unit = np.zeros(n)
+            unit[i] = 1.0
+            d = world_points(unit) - base        # affine in w: the i-th delta in world space
+            lo += np.minimum(lo_w[i] * d, hi_w[i] * d)
+            hi += np.maximum(lo_w[i] * d, hi_w[i] * d)
+    except PyafxError:
+        return None                             # an invalid morph: validate says why
+    return np.concatenate([lo, hi])
+
+
+def dibr_sample_points(scene: Scene, warnings_: list[str]) -> np.ndarray | None:
+    """World positions of the scene's decoded DIBR samples at t = 0 (None without
+    DepthImageV2; the viewpoints count, with a warning, when they cannot be decoded)."""
+    if not any(n.decl.name == "DepthImageV2" for n in scene.nodes()):
+        return None
+    from pyafx.dibr import decode          # numba: only for DIBR scenes
+    from pyafx.base.errors import PyafxError
+
+    try:
+        return decode(scene, 0.0, base_dir=scene.base_dir).positions
+    except PyafxError as e:
+        warnings_.append(f"bounds from the DepthImageV2 viewpoints only: the samples cannot be "
+                         f"decoded ({e})")
+        return None
+
+
+def summarize(scene: Scene) -> dict:
+    """A JSON-ready summary of ``scene``.
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nDEF B Shape { geometry Box { } }')
+    >>> d = summarize(s); d["nodes"], d["defs"], d["bounds"]
+    ({'Box': 1, 'Shape': 1}, ['B'], ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]))
+    """
+    nodes = list(scene.nodes())
+    warnings_ = list(scene.warnings)
+    counts = Counter(n.decl.name for n in nodes)
+    afx = []
+    for n in nodes:
+        if n.decl.name in AFX_NODES:
+            d = {"type": n.decl.name, "def": n.def_name}
+            if n.location is not None and n.location.line is not None:
+                d["line"] = n.location.line
+            d.update(_describe_builtin(n, scene))
+            if n.decl.name == "DepthImageV2":
+                from pyafx.dibr import describe_depth_image  # numba: only for DIBR scenes
+
+                d.update(describe_depth_image(n, scene))
+            afx.append(d)
+    return {
+        "file": str(scene.path) if scene.path else None,
+        "format": scene.format,
+        "nodes": dict(sorted(counts.items())),
+        "total_nodes": len(nodes),
+        "defs": sorted(n.def_name for n in nodes if n.def_name),
+        "routes": len(scene.routes),
+        "commands": sum(len(b.commands) for b in scene.commands),
+        "command_times_ms": [b.time_ms for b in scene.commands],
+        "bounds": scene_bounds(scene, morph_points=lambda n, m: morph_range_points(scene, n, m),
+                               dibr_points=dibr_sample_points(scene, warnings_)),
+        "afx": afx,
+        "warnings": warnings_,
+        "container": scene.container,
+    }

@@ -1,8 +1,0 @@
-"""Deprecated: renamed :mod:`pyafx.formats.vrml_lexer` (kept for one release)."""
-
-import warnings
-
-from .vrml_lexer import *  # noqa: F401,F403
-from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer  # noqa: F401
-
-warnings.warn("pyafx.formats.lexer was renamed pyafx.formats.vrml_lexer", DeprecationWarning, stacklevel=2)

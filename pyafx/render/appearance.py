@@ -1,8 +1,0 @@
-"""Deprecated: moved to :mod:`pyafx.shapes.appearance` (kept for one release)."""
-
-import warnings
-
-from ..shapes.appearance import *  # noqa: F401,F403
-from ..shapes.appearance import __all__  # noqa: F401
-
-warnings.warn("pyafx.render.appearance moved to pyafx.shapes.appearance", DeprecationWarning, stacklevel=2)

@@ -1,1 +1,0 @@
-"""Deprecated: the slow twins moved to :mod:`pyafx.reference` (one home for all of them)."""

@@ -212,5 +212,5 @@ def test_scene_equality_includes_weight_tracks():
     s = pyafx.load(Path(pyafx.__file__).parent / "examples" / "morph_blob.glb")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        back = pyafx.loads(pyafx.dumps(s, format="vrml"), format="vrml")
+        back = pyafx.loads(pyafx.dumps(s, format="wrl"), format="wrl")
     assert back != s

@@ -120,7 +120,7 @@ def run_one(path: Path, render: bool = True) -> dict:
             row["crash"] = True
             row["traceback"] = traceback.format_exc(limit=6)
         trips = {}
-        for fmt in ("bt", "vrml", "x3d"):
+        for fmt in ("bt", "wrl", "x3dv"):
             try:
                 text = pyafx.dumps(scene, fmt)
                 again = pyafx.loads(text, fmt, filename=str(path))

@@ -143,7 +143,7 @@ def multitexture() -> None:
         kids.append(Node("Transform", translation=[1.1 * (k % 3), -1.1 * (k // 3), 0], children=[shape]))
     scene = Scene(roots=[Node("Group", children=kids)], format="bt")
     pyafx.dump(scene, OUT / "multitexture_modes.bt")
-    scene.format = "x3d"
+    scene.format = "x3dv"
     scene.profile = "Interchange"
     scene.components = [("Texturing", "3")]
     pyafx.dump(scene, OUT / "multitexture_modes_x3d.x3dv")

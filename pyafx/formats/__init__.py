@@ -16,7 +16,7 @@ TEXT_FORMATS = {e: c.name for c in registry.CODECS if c.text for e in c.extensio
 
 
 def format_from_path(path: Path | str) -> str:
-    """The format name for a file name (``'bt' 'vrml' 'x3d' 'gltf' 'glb' 'ply'``)."""
+    """The format name for a file name (``'bt' 'xmt' 'wrl' 'x3dv' 'x3d' 'gltf' 'glb' 'ply' 'mp4'``)."""
     return registry.codec_for_path(path).name
 
 
@@ -28,7 +28,7 @@ def loads(text: str, format: str | None = None, *, filename: str | None = None,
     ----------
     text : str
     format : str, optional
-        A codec name (``'bt' 'vrml' 'x3d'`` = X3D classic, ``'x3d-xml' 'xmt'`` ...) or an
+        A codec name, as the file extension (``'bt' 'wrl' 'x3dv'`` = X3D classic, ``'x3d'`` = X3D XML, ``'xmt'`` ...) or an
         extension (``'x3dv' 'wrl'``). Default: detected from the header
         (``#VRML V2.0 utf8``, ``#X3D V3.x utf8``; else BT).
     filename : str, optional
@@ -40,7 +40,7 @@ def loads(text: str, format: str | None = None, *, filename: str | None = None,
     >>> s.roots[0].geometry.size.tolist()
     [1.0, 2.0, 3.0]
     """
-    format = registry.codec(format).name if format else None     # extension aliases: 'x3dv', 'wrl'
+    format = registry.codec(format).name if format else None     # another extension: 'vrml'
     module = registry.reader(format or "bt")
     return module.loads(text, format=format, filename=filename, allow_outside=allow_outside, **options)
 

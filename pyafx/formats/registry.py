@@ -10,8 +10,8 @@ Modules are imported only when used; importing one registers nothing.
 
 Examples
 --------
->>> codec_for_path("a.x3dv").name, codec_for_path("b.glb").writer
-('x3d', 'gltf_write')
+>>> codec_for_path("a.x3dv").name, codec_for_path("a.x3d").name, codec_for_path("b.glb").writer
+('x3dv', 'x3d', 'gltf_write')
 >>> [c.name for c in CODECS if c.reader is None]
 ['ply']
 >>> codec_for_path("scene.mp4").reader
@@ -42,15 +42,17 @@ class Codec:
     text: bool = False      #: a text format (``pyafx.loads`` / ``pyafx.dumps`` give str)
 
 
-#: Every scene format pyafx reads or writes. The first extension is the canonical one.
+#: Every scene format pyafx reads or writes, named as its file extension (X3D's own
+#: convention: ``x3d`` is the XML encoding, ``x3dv`` the classic one; ``wrl`` is VRML97).
+#: The first extension is the canonical one.
 CODECS: tuple[Codec, ...] = (
     Codec("bt", (".bt",), "vrml", "vrml_write", text=True),
-    Codec("vrml", (".wrl", ".vrml"), "vrml", "vrml_write", text=True),
-    Codec("x3d", (".x3dv",), "vrml", "vrml_write", text=True),
+    Codec("xmt", (".xmt",), "xmt", "xmt", text=True),
+    Codec("wrl", (".wrl", ".vrml"), "vrml", "vrml_write", text=True),
+    Codec("x3dv", (".x3dv",), "vrml", "vrml_write", text=True),
+    Codec("x3d", (".x3d",), "x3d_xml", "x3d_xml", text=True),
     Codec("gltf", (".gltf",), "gltf_read", "gltf_write"),
     Codec("glb", (".glb",), "gltf_read", "gltf_write"),
-    Codec("xmt", (".xmt",), "xmt", "xmt", text=True),
-    Codec("x3d-xml", (".x3d",), "x3d_xml", "x3d_xml", text=True),
     Codec("ply", (".ply",), None, "ply"),
     Codec("mp4", (".mp4",), "bifs", None),
 )
@@ -64,19 +66,18 @@ def extensions() -> list[str]:
     return sorted(_BY_EXT)
 
 
-#: File extensions accepted as format names where no codec has that name (``x3dv``,
-#: ``wrl``). ``x3d`` stays the codec name of X3D *classic* (the dialect a Scene records);
-#: X3D XML, the ``.x3d`` file type, is ``x3d-xml``.
+#: Other extensions accepted as format names where no codec has that name (``vrml``).
 _BY_ALIAS = {e.lstrip("."): c for e, c in _BY_EXT.items() if e.lstrip(".") not in _BY_NAME}
 
 
 def codec(name: str) -> Codec:
-    """The codec called ``name`` (``'bt'``, ``'gltf'`` …), or named by an extension (``'x3dv'``).
+    """The codec called ``name`` (``'bt'``, ``'x3dv'``, ``'gltf'`` …), or named by another
+    of its extensions (``'vrml'``).
 
     Examples
     --------
-    >>> codec("x3dv").name, codec("wrl").name, codec("x3d").name, codec("x3d-xml").name
-    ('x3d', 'vrml', 'x3d', 'x3d-xml')
+    >>> codec("x3dv").name, codec("wrl").name, codec(".vrml").name, codec("x3d").reader
+    ('x3dv', 'wrl', 'wrl', 'x3d_xml')
     """
     key = str(name).lower().lstrip(".")
     try:

@@ -31,8 +31,8 @@ MAX_NESTING = 200
 DEFAULT_MAX_IMAGE_PIXELS = 64 * 1024 * 1024
 
 _HEADERS = (
-    (re.compile(r"#VRML V2\.0 utf8"), "vrml"),
-    (re.compile(r"#X3D V(\d+\.\d+) utf8"), "x3d"),
+    (re.compile(r"#VRML V2\.0 utf8"), "wrl"),
+    (re.compile(r"#X3D V(\d+\.\d+) utf8"), "x3dv"),
     (re.compile(r"#VRML V1\.0"), "vrml1"),
 )
 _ACCESS_WORDS = {"field", "exposedField", "eventIn", "eventOut", *ACCESS_ALIASES}
@@ -56,10 +56,13 @@ class Dialect:
     x3d_statements: bool       # PROFILE, COMPONENT, META, UNIT, IMPORT, EXPORT
 
 
+#: How messages name each dialect.
+_DISPLAY = {"bt": "BT", "wrl": "VRML97", "x3dv": "X3D"}
+
 DIALECTS = {
     "bt": Dialect("bt", True, True, False),
-    "vrml": Dialect("vrml", False, False, False),
-    "x3d": Dialect("x3d", False, False, True),
+    "wrl": Dialect("wrl", False, False, False),
+    "x3dv": Dialect("x3dv", False, False, True),
 }
 
 
@@ -100,7 +103,7 @@ def _recursion_room(limit: int):
 
 
 def detect_format(text: str, filename: str | None = None) -> str:
-    """``'bt'``, ``'vrml'`` or ``'x3d'`` from the header line (or the file extension)."""
+    """``'bt'``, ``'wrl'`` (VRML97) or ``'x3dv'`` (X3D classic) from the header line (or the file extension)."""
     head = text.lstrip("\ufeff")[:64]
     for rx, name in _HEADERS:
         if rx.match(head):
@@ -112,9 +115,9 @@ def detect_format(text: str, filename: str | None = None) -> str:
     if filename:
         ext = Path(filename).suffix.lower()
         if ext in (".wrl", ".vrml"):
-            return "vrml"
+            return "wrl"
         if ext in (".x3dv",):
-            return "x3d"
+            return "x3dv"
     return "bt"
 
 
@@ -126,7 +129,7 @@ class Parser:
     text : str
     filename : str, optional
     format : str, optional
-        ``'bt' 'vrml' 'x3d'``; detected from the header when omitted.
+        ``'bt' 'wrl' 'x3dv'``; detected from the header when omitted.
     base_dir : Path, optional
         Where EXTERNPROTO URLs are resolved.
     allow_outside : bool
@@ -144,7 +147,7 @@ class Parser:
             detect_format(self.text, filename)
         self.format = format or detect_format(self.text, filename)
         if self.format not in DIALECTS:
-            raise ValueError(f"unknown text format {self.format!r} (bt, vrml, x3d)")
+            raise ValueError(f"unknown text format {self.format!r} (bt, wrl, x3dv)")
         self.dialect = DIALECTS[self.format]
         self.lex = Lexer(self.text, filename, gpac_strings=self.format == "bt")
         self.base_dir = base_dir
@@ -180,7 +183,7 @@ class Parser:
 
     def _header(self) -> None:
         first = self.text.split("\n", 1)[0]
-        if self.format == "x3d":
+        if self.format == "x3dv":
             m = re.match(r"#X3D V(\d+\.\d+)", first)
             if m:
                 self.scene.x3d_version = m.group(1)
@@ -1110,12 +1113,12 @@ class Parser:
             if tok in ("true", "false"):
                 if self.dialect.lowercase_bool:
                     return tok == "true"
-                if self.format == "x3d":
+                if self.format == "x3dv":
                     # X3D's XML encoding writes true/false; classic files copied from it often do
                     self._warn("lowercase-bool", f"X3D classic spells booleans TRUE/FALSE; read "
                                                  f"{tok!r} at {lex.location(s)} (and any others) as {tok.upper()}")
                     return tok == "true"
-                raise lex.error(f"{self.format.upper()} spells booleans TRUE/FALSE, found {tok!r}", s)
+                raise lex.error(f"{_DISPLAY[self.format]} spells booleans TRUE/FALSE, found {tok!r}", s)
             raise lex.error(f"expected TRUE or FALSE, found {self._describe(kind, tok)}", s)
         if ft.kind == "image":
             return self._image(pos)

@@ -25,12 +25,12 @@ from pyafx.formats.mpeg4_export import DEFAULT_IOD, prepare  # noqa: E402  (DEFA
 
 
 class Writer:
-    """Serialise a :class:`Scene` in one dialect (``'bt' 'vrml' 'x3d'``)."""
+    """Serialise a :class:`Scene` in one dialect (``'bt' 'wrl' 'x3dv'``)."""
 
     def __init__(self, format: str, indent: str = "  ", *, lossy: bool = False):
         self.lossy = lossy
-        if format not in ("bt", "vrml", "x3d"):
-            raise ValueError(f"unknown text format {format!r} (bt, vrml, x3d)")
+        if format not in ("bt", "wrl", "x3dv"):
+            raise ValueError(f"unknown text format {format!r} (bt, wrl, x3dv)")
         self.format = format
         self.indent = indent
         self.out: list[str] = []
@@ -49,9 +49,9 @@ class Writer:
                                if (m := re.match(r"\s*(?:EXTERN)?PROTO\s+([^\s\[]+)", t))}
         self._assign_names(scene)
         o = self.out
-        if self.format == "vrml":
+        if self.format == "wrl":
             o.append("#VRML V2.0 utf8\n\n")
-        elif self.format == "x3d":
+        elif self.format == "x3dv":
             o.append(f"#X3D V{scene.x3d_version or '3.0'} utf8\n")
             o.append(f"PROFILE {scene.profile or 'Interchange'}\n")
             for name, level in scene.components:
@@ -198,7 +198,7 @@ class Writer:
             return
         o.append("\n")
         for fd in own:   # a Script's interface: declared where it is used
-            access = ACCESS_X3D[fd.access] if self.format == "x3d" else fd.access
+            access = ACCESS_X3D[fd.access] if self.format == "x3dv" else fd.access
             o.append(f"{pad}{access} {fd.type.name} {fd.name}")
             if not fd.is_event:
                 o.append(" ")
@@ -260,7 +260,7 @@ class Writer:
         if ft.kind == "image":
             return _format_image(v)
         if ft.kind == "int":
-            if fd is not None and fd.enum is not None and self.format == "x3d" and ft.multi:
+            if fd is not None and fd.enum is not None and self.format == "x3dv" and ft.multi:
                 try:
                     return "[" + " ".join(quote_string(fd.enum.encode(int(c))) for c in v) + "]"
                 except ValueError:
@@ -403,7 +403,7 @@ def assign_names(scene: Scene) -> dict[int, str]:
     gets ``_1``, ``_2`` …); every node referenced twice, or by a ROUTE or command, without
     one gets ``N0``, ``N1``, … (the same rule the text writers use; PROTO instances counted
     expanded)."""
-    w = Writer("vrml")
+    w = Writer("wrl")
     w.instance_types = set()
     w._assign_names(scene)
     return w.names

@@ -485,7 +485,7 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
         return _prepare_2d(scene, state, time_s, W, H, allow_outside, cache)   # MPEG-4 2D: shapes/scene2d.py
     found, pose = _collect_with_camera(state, time_s, camera, viewpoint, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=time_s, allow_outside=allow_outside,
-                    x3d=scene.format == "x3d", texture_cache=cache)
+                    x3d=scene.is_x3d, texture_cache=cache)
     meshes, lines, points, warnings_ = _shape_drawables(found, ctx_args, pose)
     unreadable: list[str] = []
     surfels = _dibr_objects(state, time_s, allow_outside, cache, max_pixels, unreadable, max_memory, held_bytes)

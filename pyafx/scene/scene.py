@@ -103,8 +103,9 @@ class Scene:
     commands : list of CommandBlock
         Timed BIFS commands (BT), sorted by time as read.
     format : str
-        ``'bt'``, ``'vrml'`` or ``'x3d'`` (the dialect it was read from; X3D XML
-        files read as ``'x3d'``), ``'xmt'`` for XMT-A.
+        The codec it was read from, named as the file extension: ``'bt'``, ``'xmt'``,
+        ``'wrl'`` (VRML97), ``'x3dv'`` (X3D classic), ``'x3d'`` (X3D XML), ``'gltf'``;
+        an MP4's BIFS scene reads as ``'bt'``. :attr:`is_x3d` tells the X3D node set.
     path : Path or None
         The file it came from (URLs resolve relative to its folder).
     x3d_version, profile, components, metas :
@@ -126,7 +127,7 @@ class Scene:
     roots: list[Node] = field(default_factory=list)
     routes: list[Route] = field(default_factory=list)
     commands: list[CommandBlock] = field(default_factory=list)
-    format: str = "vrml"
+    format: str = "wrl"
     path: Path | None = None
     x3d_version: str = "3.0"
     profile: str | None = None
@@ -137,6 +138,11 @@ class Scene:
     weight_tracks: list = field(default_factory=list)
     protos: list[str] = field(default_factory=list)
     container: dict | None = None
+
+    @property
+    def is_x3d(self) -> bool:
+        """Read from X3D (classic ``.x3dv`` or XML ``.x3d``): X3D's node set and rules."""
+        return self.format in ("x3dv", "x3d")
 
     @property
     def base_dir(self) -> Path:

@@ -94,7 +94,7 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
     W, H = size
     found, pose = rs._collect_with_camera(state, float(time_s), None, None, W, H, allow_outside)
     ctx_args = dict(base_dir=scene.base_dir, time_s=float(time_s), allow_outside=allow_outside,
-                    x3d=scene.format == "x3d", texture_cache={})
+                    x3d=scene.is_x3d, texture_cache={})
     bg_spec = _fit_background(rs._background_spec(found, ctx_args), found.warnings)   # (image warnings too)
     fog = None
     if found.fog is not None:

@@ -22,7 +22,7 @@ def test_the_written_file_carries_the_rule_and_render_follows_it(tmp_path, lit):
     if lit:
         src.write_text(LIT_SPHERE)
     else:
-        pyafx.dump(ms.sphere(48, 24), src, "vrml")       # vertex colours, no Material
+        pyafx.dump(ms.sphere(48, 24), src, "wrl")       # vertex colours, no Material
     r = _cli("dibr", "make", src, "-o", "made.bt", "--resolution", "32", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "made.bt").read_text()

@@ -96,10 +96,10 @@ def test_script_interface_fields_round_trip_in_every_dialect():
     sc = s.roots[1]
     assert sc.wheel == 0.5 and sc.t is s.roots[0]
     assert [f.name for f in sc.decl.declared_fields()] == ["set_left", "wheel", "t", "out"]
-    for fmt in ("bt", "vrml", "x3d"):
+    for fmt in ("bt", "wrl", "x3dv"):
         again = pyafx.loads(pyafx.dumps(s, fmt), fmt)
         assert again.roots[1].wheel == 0.5 and again.roots[1].t is again.roots[0]
-    assert "inputOnly SFBool set_left" in pyafx.dumps(s, "x3d")
+    assert "inputOnly SFBool set_left" in pyafx.dumps(s, "x3dv")
 
 
 def test_externproto_defaults_and_unresolvable_od_url():
@@ -138,7 +138,7 @@ def test_vrml1_refused_from_its_header_whatever_the_extension(tmp_path):
     with pytest.raises(ParseError, match="old.wrl:1:1: this is a VRML 1.0 file"):
         pyafx.load(p)
     with pytest.raises(ParseError, match="VRML 1.0"):
-        pyafx.loads("#VRML V1.0 ascii\nSeparator { }", "vrml")
+        pyafx.loads("#VRML V1.0 ascii\nSeparator { }", "wrl")
 
 
 # ------------------------------------------------------------------- PROTOs
@@ -254,7 +254,7 @@ ROUTE X.out TO Y.f"""
     s = pyafx.loads(src)
     # the second body node (PASS) is reached through the interface, as the file meant
     assert (s.routes[0].to_node.type_name, s.routes[0].to_field) == ("ScalarInterpolator", "set_fraction")
-    for fmt in ("vrml", "x3d", "bt"):
+    for fmt in ("wrl", "x3dv", "bt"):
         text = pyafx.dumps(s, fmt)
         flat = " ".join(text.split())   # (BT nests the roots in one Group: deeper indentation)
         assert "PROTO M [" in text and "DEF X M { c 0 1 0 }" in flat and "DEF Y M {}" in text
@@ -276,7 +276,7 @@ def test_bt_strings_follow_gpacs_rule():
     v.roots[0].info = ["ends with \\"]
     with pytest.raises(pyafx.PyafxError, match="ends with a backslash, which BT cannot hold"):
         pyafx.dumps(v, "bt")
-    assert pyafx.loads(pyafx.dumps(v, "vrml")).roots[0].info == ["ends with \\"]
+    assert pyafx.loads(pyafx.dumps(v, "wrl")).roots[0].info == ["ends with \\"]
 
 
 def test_bt_slash_comments():
@@ -291,7 +291,7 @@ def test_a_script_may_hold_its_ancestor():
     # GPAC's counter-auto.bt: field SFNode root USE ROOT inside ROOT (a Script is not a child
     # of what its fields hold); any other node containing itself is still refused.
     src = "DEF R Group { children [ DEF S Script { field SFNode r USE R url [\"javascript:\"] } ] }"
-    for fmt in ("bt", "vrml", "x3d"):
+    for fmt in ("bt", "wrl", "x3dv"):
         s = pyafx.loads(src if fmt == "bt" else pyafx.dumps(pyafx.loads(src, "bt"), fmt), fmt)
         assert s.roots[0].children[0].r is s.roots[0]
         assert not pyafx.check(s).errors

@@ -71,7 +71,7 @@ def test_parts_without_mpeg4_form_are_refused_with_a_list_unless_lossy(tmp_path)
     s = Scene(roots=[Node("Shape", geometry=Node("Box", solid=False), appearance=Node(
         "Appearance", alphaMode="MASK")),
         Node("Shape", geometry=Node("IndexedFaceSet", texCoord=Node("TextureCoordinateGenerator")))],
-        format="x3d")
+        format="x3dv")
     with pytest.raises(ConversionError) as e:
         pyafx.dumps(s, "bt")
     assert len(e.value.problems) == 2
@@ -161,7 +161,7 @@ def test_commands_on_parts_without_mpeg4_form_are_listed_too():
     from pyafx.scene.scene import Command, CommandBlock
 
     s = pyafx.loads("#X3D V3.0 utf8\nTransform { children Shape { geometry DEF Q IndexedQuadSet { index [0 1 2 3] } } }",
-                    "x3d")
+                    "x3dv")
     q = s.roots[0].children[0].geometry
     s.commands = [CommandBlock(10.0, [Command("replace_field", q, "index", None, np.array([0, 1, 2, 3]))])]
     with pytest.raises(ConversionError, match="AT 10: replace_field IndexedQuadSet 'Q'.index"):

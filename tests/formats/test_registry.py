@@ -8,9 +8,9 @@ from pyafx.base.errors import FormatError
 SCENE = "#VRML V2.0 utf8\nDEF B Shape { geometry Box { size 1 2 3 } }"
 
 
-@pytest.mark.parametrize("name, header", [("x3dv", "#X3D V3.0 utf8"), ("x3d", "#X3D V3.0 utf8"),
+@pytest.mark.parametrize("name, header", [("x3dv", "#X3D V3.0 utf8"), ("x3d", "<?xml"),
                                           ("wrl", "#VRML V2.0 utf8"), ("vrml", "#VRML V2.0 utf8"),
-                                          ("x3d-xml", "<?xml"), (".x3dv", "#X3D V3.0 utf8")])
+                                          (".x3dv", "#X3D V3.0 utf8"), ("XMT", "<?xml")])
 def test_extension_names_work_as_format_names(name, header):
     s = pyafx.loads(SCENE)
     text = pyafx.dumps(s, format=name)
@@ -18,6 +18,13 @@ def test_extension_names_work_as_format_names(name, header):
     assert pyafx.loads(text, format=name) == s
 
 
+def test_format_names_are_the_file_extensions():
+    from pyafx.formats.registry import CODECS
+
+    assert [c.name for c in CODECS] == ["bt", "xmt", "wrl", "x3dv", "x3d", "gltf", "glb", "ply", "mp4"]
+    assert all(c.extensions[0] == f".{c.name}" for c in CODECS)
+
+
 def test_unknown_format_lists_names_and_extensions():
-    with pytest.raises(FormatError, match=r"unknown format 'obj' \(known: bt, .*extension: .*x3dv"):
+    with pytest.raises(FormatError, match=r"unknown format 'obj' \(known: bt, .*x3dv.*extension: vrml"):
         pyafx.dumps(pyafx.loads(SCENE), format="obj")

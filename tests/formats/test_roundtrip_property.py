@@ -75,7 +75,7 @@ MPEG4_ROOTS = [d for d in ROOTS if mpeg4_has(d.name)]
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.data_too_large])
-@given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["vrml", "x3d", "x3d-xml"]))
+@given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["wrl", "x3dv", "x3d"]))
 def test_dumps_then_loads_gives_the_same_scene(roots, fmt):
     scene = Scene(roots=roots, format=fmt)
     text = pyafx.dumps(scene)
@@ -97,7 +97,7 @@ def test_bt_dumps_then_loads_gives_the_same_scene(roots, fmt):
 
 def test_shared_nodes_written_once_and_stay_shared():
     box = Node("Box", size=[1, 2, 3])
-    scene = Scene(roots=[Node("Shape", geometry=box), Node("Shape", geometry=box)], format="vrml")
+    scene = Scene(roots=[Node("Shape", geometry=box), Node("Shape", geometry=box)], format="wrl")
     text = pyafx.dumps(scene)
     assert text.count("Box {") == 1 and "USE N0" in text
     again = pyafx.loads(text)

@@ -8,8 +8,8 @@ from pyafx.base.errors import ParseError
 
 
 def test_header_detection():
-    assert pyafx.loads("#VRML V2.0 utf8\nGroup {}").format == "vrml"
-    assert pyafx.loads("#X3D V3.3 utf8\nPROFILE Immersive\nGroup {}").format == "x3d"
+    assert pyafx.loads("#VRML V2.0 utf8\nGroup {}").format == "wrl"
+    assert pyafx.loads("#X3D V3.3 utf8\nPROFILE Immersive\nGroup {}").format == "x3dv"
     assert pyafx.loads("Group {}").format == "bt"
 
 

@@ -28,7 +28,7 @@ def test_loads_validates_and_round_trips(path: Path):
         assert any(EXPECTED_INVALID[path.name] in str(e) for e in rep.errors), rep.errors
     else:
         assert rep.ok, [str(e) for e in rep.errors]
-    for fmt in ("bt", "vrml", "x3d"):
+    for fmt in ("bt", "wrl", "x3dv"):
         if scene.commands and fmt != "bt":
             continue
         if fmt == "bt" and path.suffix == ".x3dv":
@@ -63,7 +63,7 @@ def test_x3d_multitexture_strings_become_codes():
     assert mt.mode.tolist() == [1, 7 + 256 * (18 + 1)]   # SELECTARG2 = 18
     # "", " / FACTOR"
     assert mt.source.tolist() == [0, 0 + 256 * (3 + 1)]
-    text = pyafx.dumps(s, "x3d")
+    text = pyafx.dumps(s, "x3dv")
     assert '"SUBTRACT / SELECTARG2"' in text
 
 
@@ -71,7 +71,7 @@ def test_x3d_header_round_trips():
     s = pyafx.load(TESTDATA / "x3d-multitexture" / "modes_blend.x3dv")
     assert s.x3d_version == "3.0" and s.profile == "Interchange"
     assert ("Texturing", "2") in s.components
-    again = pyafx.loads(pyafx.dumps(s, "x3d"), "x3d")
+    again = pyafx.loads(pyafx.dumps(s, "x3dv"), "x3dv")
     assert again.components == s.components and again.profile == s.profile
 
 

@@ -122,7 +122,7 @@ def test_characters_xml_cannot_hold_are_refused_naming_the_field(tmp_path):
     from pyafx.scene.scene import Scene
 
     s = Scene(roots=[Node("WorldInfo", def_name="W", title="a\ufffeb")], format="x3d")
-    for fmt in ("x3d-xml", "xmt"):
+    for fmt in ("x3d", "xmt"):
         with pytest.raises(FormatError, match=r"WorldInfo 'W'.title: character U\+FFFE cannot be written in XML"):
             pyafx.dumps(s, fmt)
     with pytest.raises(FormatError):

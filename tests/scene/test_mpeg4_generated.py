@@ -176,7 +176,7 @@ def test_hand_declarations_win_where_spec_decides():
     assert "SFTopNode" in NODE_TYPES["Group"].ndts
 
 
-@pytest.mark.parametrize("fmt", ["bt", "vrml", "x3d"])
+@pytest.mark.parametrize("fmt", ["bt", "wrl", "x3dv"])
 def test_every_mpeg4_node_with_defaults_round_trips(fmt):
     roots = [Node("Group", children=[Node(name)]) for name in g.NDT_NODES[("SF3DNode", 1)]]
     roots += [Node("Shape", geometry=Node(name)) for v in range(1, 11)
@@ -194,7 +194,7 @@ def test_a_v1_node_from_the_templates_reads_with_its_template_defaults():
     assert qp.position3DMin.tolist() == [float("-inf")] * 3 and qp.position3DNbBits == 16
 
 
-@pytest.mark.parametrize("fmt", ["bt", "vrml", "x3d"])
+@pytest.mark.parametrize("fmt", ["bt", "wrl", "x3dv"])
 def test_every_registered_node_type_round_trips_and_validates(fmt):
     # BT holds MPEG-4's nodes only (the BT writer refuses X3D-only ones: formats/mpeg4_export)
     roots = [Node(name) for name in NODE_TYPES if fmt != "bt" or name in g.NODES]

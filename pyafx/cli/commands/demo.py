@@ -54,7 +54,7 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
         summary = summarize(scene)
         afx = ", ".join(sorted({a["type"] for a in summary["afx"]})) or "-"
         written = []
-        for fmt, ext in (("bt", ".bt"), ("vrml", ".wrl"), ("x3d", ".x3dv")):
+        for fmt, ext in (("bt", ".bt"), ("wrl", ".wrl"), ("x3dv", ".x3dv")):
             # binary examples get their own names: morph_anim.mp4 must not overwrite
             # what morph_anim.bt wrote
             stem = path.stem if path.suffix in (".bt", ".wrl", ".x3dv") else f"{path.stem}_{path.suffix[1:]}"
@@ -72,7 +72,7 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
                 raise RuntimeError(f"round trip of {path.name} through {fmt} changed values")
         rows.append({"example": path.name, "valid": rep.ok, "errors": [str(e) for e in rep.errors],
                      "seconds": time.perf_counter() - t0})
-        table.add_row(path.name, scene.format, str(summary["total_nodes"]), afx,
+        table.add_row(path.name, summary["format"], str(summary["total_nodes"]), afx,
                       "[green]ok[/green]" if rep.ok else f"[red]{len(rep.errors)} problem(s)[/red]",
                       "  ".join(written))
     con.print(table)

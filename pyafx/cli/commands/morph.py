@@ -107,7 +107,7 @@ def register(main: click.Group) -> None:
         shape.def_name = def_name
         if not local:
             shape = _placed(shape, _world_matrix(scene, node))
-        out = Scene(roots=[shape], format=fmt if fmt in ("bt", "vrml", "x3d") else "vrml")
+        out = Scene(roots=[shape], format=fmt if fmt in ("bt", "xmt", "wrl", "x3dv", "x3d") else "wrl")
         with reported_warnings(also=lambda: loaded.warnings):
             dump(out, output)
         click.echo(f"wrote {output}")

@@ -17,6 +17,20 @@ from pyafx.scene.fields import format_floats
 from pyafx.scene.bounds import scene_bounds
 from pyafx.scene.scene import Scene
 
+def file_format(scene) -> str:
+    """What the file is, by its extension (``'mp4'`` for a BIFS scene read from an MP4,
+    ``'x3dv'`` for X3D classic); the scene's own format when it has no file."""
+    from pyafx.base.errors import FormatError
+    from pyafx.formats.registry import codec_for_path
+
+    if scene.path is not None:
+        try:
+            return codec_for_path(scene.path).name
+        except FormatError:
+            pass
+    return scene.format
+
+
 def _floats(arr) -> list[float]:
     """float32 values as the short decimals they were written as (0.9875, not 0.98750001)."""
     return [float(t) for t in format_floats(np.asarray(arr, np.float32))]
@@ -165,7 +179,7 @@ def summarize(scene: Scene) -> dict:
             afx.append(d)
     return {
         "file": str(scene.path) if scene.path else None,
-        "format": scene.format,
+        "format": file_format(scene),
         "nodes": dict(sorted(counts.items())),
         "total_nodes": len(nodes),
         "defs": sorted(n.def_name for n in nodes if n.def_name),

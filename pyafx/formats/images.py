@@ -72,6 +72,11 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | 
     raw = url.strip()
     if _SCHEME.match(raw) and not re.match(r"^[A-Za-z]:[\\/]", raw):
         parsed = urlparse(raw)
+        if parsed.scheme.lower() == "od":
+            # an MPEG-4 object descriptor, no network: scene_at replaces it with the file
+            # the scene's OD commands name (pyafx.scene.od); one left here names none
+            raise AccessError(f"URL {url!r} names an MPEG-4 object descriptor that the scene "
+                              f"gives no file (no OD command with a muxInfo fileName for it)")
         if parsed.scheme.lower() != "file":
             raise AccessError(f"URL {url!r} uses the {parsed.scheme!r} scheme; scenes may not "
                               f"access the network (only local files)")

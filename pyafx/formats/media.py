@@ -12,6 +12,7 @@ import shutil
 from pathlib import Path
 
 from ..errors import PyafxError
+from ..scene.od import od_table
 from ..scene.scene import Scene
 from .images import resolve_url
 from .video import is_sequence_url
@@ -30,6 +31,9 @@ def _url_values(scene: Scene):
             value = node.get(name)
             for url in ([value] if isinstance(value, str) else list(value or ())):
                 yield str(url)
+    # media behind object descriptors (od:N URLs): the files the OD commands name
+    for files in od_table(scene).values():
+        yield from files
 
 
 def relative_media(scene: Scene, *, allow_outside=False) -> list[tuple[str, Path]]:

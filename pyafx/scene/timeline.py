@@ -32,7 +32,8 @@ import numpy as np
 
 from ..deprecation import renamed_keyword
 from ..errors import ValidationError
-from .node import Node
+from .node import Node, walk
+from .od import od_ref, od_table, resolve_od_url
 from .scene import Command, Route, Scene
 from .valuator import valuator_outputs
 
@@ -516,9 +517,14 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
             last[(id(n), f)] = (n, f, v)
         _cascade(ov, all_routes, time_s, warnings, list(last.values()))
     roots = [r for r in (ov.resolve(n) for n in ov.roots) if r is not None]
+    # od:N URLs name the files the OD commands up to t give (media kept beside the scene)
+    ods = _Overlay(roots)
+    if _resolve_od_urls(ods, roots, od_table(scene, time_s), warnings):
+        roots = [r for r in (ods.resolve(n) for n in roots) if r is not None]
 
     def remap(n: Node) -> Node:
-        return ov.resolve(n) or n
+        n = ov.resolve(n) or n
+        return ods.resolve(n) or n
 
     new_routes = [Route(remap(r.from_node), r.from_field, remap(r.to_node), r.to_field, r.location)
                   for r in all_routes]
@@ -528,6 +534,32 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
                 warnings=list(scene.warnings) + warnings)
     out.weight_tracks = []
     return out
+
+
+def _resolve_od_urls(ov: _Overlay, roots: list[Node], table: dict, warnings: list[str]) -> bool:
+    """Rewrite every url field's ``od:N`` entries (and bare OD numbers the table knows)
+    to the file the object descriptor names; True when anything changed."""
+    changed = False
+    for n in walk(roots):
+        for fname, fd in n.decl.fields.items():
+            if not (fd.url or fname == "url") or fname not in n.values:
+                continue
+            v = n.values[fname]
+            many = isinstance(v, (list, tuple))
+            urls = list(v) if many else [v]
+            if not all(isinstance(u, str) for u in urls) or not any(od_ref(u) for u in urls):
+                continue
+            new = []
+            for u in urls:
+                f = resolve_od_url(u, table)
+                if f is None and od_ref(u, bare_numbers=False) is not None:
+                    warnings.append(f"{n.label()}.{fname} {u!r}: the scene's OD commands give object "
+                                    f"descriptor {od_ref(u)[0]} no file (muxInfo fileName); kept as is")
+                new.append(u if f is None else f)
+            if new != urls:
+                ov.writable(n).values[fname] = new if many else new[0]
+                changed = True
+    return changed
 
 
 def weights_at(scene: Scene, morph: Node | str, time_s: float | None = None, **options) -> np.ndarray:

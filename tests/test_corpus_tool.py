@@ -26,7 +26,7 @@ def test_report_rows_reasons_and_timeouts(tmp_path):
     (d / "unknown.bt").write_text("Frobnicator { }\n")
     (d / "bad_index.wrl").write_text("#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { "
                                      "coord Coordinate { point [0 0 0] } coordIndex [0 5 0 -1] } }\n")
-    (d / "old.wrl").write_text("#VRML V1.0 ascii\nSeparator { }\n")
+    (d / "old.wrl").write_text("#VRML V1.0 ascii\nSeparator {\n")   # unclosed
     (d / "notes.txt").write_text("not a scene")
     out, js = tmp_path / "r.md", tmp_path / "r.json"
     assert corpus.main([str(d), "--no-render", "--timeout", "60", "--out", str(out), "--json", str(js)]) == 0
@@ -35,7 +35,7 @@ def test_report_rows_reasons_and_timeouts(tmp_path):
     assert corpus.outcome(rows["good.wrl"]) == "ok" and corpus.outcome(rows["zipped.wrl.gz"]) == "ok"
     assert corpus.outcome(rows["unknown.bt"]) == "load"
     assert corpus.outcome(rows["bad_index.wrl"]) == "validate"
-    assert "VRML 1.0" in rows["old.wrl"]["stages"]["load"]
+    assert "not closed" in rows["old.wrl"]["stages"]["load"]
     assert not any(r.get("crash") for r in rows.values())
     text = out.read_text()
     assert "| load | 3 (60.0%) |" in text

@@ -1284,6 +1284,10 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
     >>> loads("#VRML V2.0 utf8\\nDEF B Box { }").roots[0].def_name
     'B'
     """
+    from .vrml1 import is_vrml1
+    if is_vrml1(text):           # VRML 1.0: converted to VRML97 nodes by its own reader
+        from .vrml1 import loads as loads_vrml1
+        return loads_vrml1(text, filename=filename, allow_outside=allow_outside)
     if base_dir is None and filename:
         base_dir = Path(filename).parent
     p = Parser(text, filename, format, base_dir=base_dir, allow_outside=allow_outside, **options)

@@ -132,13 +132,14 @@ def test_utf16_with_bom_and_gzip(tmp_path):
         pyafx.load(tmp_path / "e.wrl.gz")
 
 
-def test_vrml1_refused_from_its_header_whatever_the_extension(tmp_path):
-    p = tmp_path / "old.wrl"
+def test_vrml1_read_from_its_header_whatever_the_extension(tmp_path):
+    p = tmp_path / "old.x3dv"
     p.write_text("#VRML V1.0 ascii\nSeparator { Sphere { } }\n")
-    with pytest.raises(ParseError, match="old.wrl:1:1: this is a VRML 1.0 file"):
-        pyafx.load(p)
-    with pytest.raises(ParseError, match="VRML 1.0"):
-        pyafx.loads("#VRML V1.0 ascii\nSeparator { }", "vrml")
+    s = pyafx.load(p)
+    assert s.format == "vrml" and s.roots[0].children[0].geometry.type_name == "Sphere"
+    with pytest.raises(ParseError, match="old.wrl:2:1: Separator is not closed"):
+        (tmp_path / "old.wrl").write_text("#VRML V1.0 ascii\nSeparator {\n")
+        pyafx.load(tmp_path / "old.wrl")
 
 
 # ------------------------------------------------------------------- PROTOs

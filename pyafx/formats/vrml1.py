@@ -480,7 +480,7 @@ class _Converter:
                    shininess=float(first.get("shininess", [0.2])[0]),
                    transparency=float(first.get("transparency", [0])[0]),
                    ambientIntensity=float(np.clip(np.mean(first.get("ambientColor", [0.2] * 3))
-                                                  / max(np.mean(first.get("diffuseColor", [0.8] * 3)), 1e-6), 0, 1)))
+                                                  / max(np.max(first.get("diffuseColor", [0.8] * 3)), 1e-6), 0, 1)))
         if v.type in ("IndexedLineSet", "PointSet"):
             # VRML97 draws lines and points unlit, in the emissive colour
             mat.set("emissiveColor", np.clip(np.asarray(mat.get("emissiveColor")) + mat.get("diffuseColor"), 0, 1))

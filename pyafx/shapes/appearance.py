@@ -47,7 +47,7 @@ from ..texture import Texture, texture_transform_matrix
 __all__ = ["ShapeContext", "ResolvedAppearance", "resolve_appearance", "material_from_node",
            "load_texture", "transform_from_node"]
 
-_SINGLE_TEXTURES = ("ImageTexture", "PixelTexture", "MovieTexture")
+_SINGLE_TEXTURES = ("ImageTexture", "PixelTexture", "MovieTexture", "LinearGradient", "RadialGradient")
 
 
 @dataclass
@@ -165,6 +165,9 @@ def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
 
     if node.type_name == "PixelTexture" and not node.get("image").size:
         return None
+    if node.type_name in ("LinearGradient", "RadialGradient"):
+        from .gradients import gradient_pixels      # drawn into an image, as GPAC does
+        return gradient_pixels(node)
     return texture_node_pixels(node, ctx.base_dir, time_s=ctx.time_s, allow_outside=ctx.allow_outside,
                                cache=ctx.texture_cache)
 
@@ -201,7 +204,9 @@ def load_texture(node, ctx: ShapeContext) -> Texture | None:
             raise FormatError(problem)
         img = _load_pixels(node, ctx)
         if img is not None:
-            tex = Texture.from_array(img, bool(node.get("repeatS")), bool(node.get("repeatT")))
+            fields = node.decl.fields     # gradients have no repeat fields: their spread is drawn
+            tex = Texture.from_array(img, "repeatS" in fields and bool(node.get("repeatS")),
+                                     "repeatT" in fields and bool(node.get("repeatT")))
     except (PyafxError, ValueError) as e:
         urls = list(node.get("url")) if "url" in node.decl.fields else []
         what = f"{node.type_name} {urls!r}" if urls else node.type_name

@@ -6,14 +6,20 @@ into one rectangle per horizontal run of covered pixels. The result is real
 geometry: it is lit by the Shape's Material and textured like any mesh, and its
 edges are exact to 1/PX_PER_EM of the font size.
 
-Decision (docs/decisions.md): every ``family`` uses the bundled font; ``style``
-BOLD / ITALIC are not synthesised; vertical text (``horizontal FALSE``) is laid
-out top to bottom, one column per string.
+Decision (docs/decisions.md): every ``family`` uses the bundled font, Aileron
+(Pillow's default is its regular face; bold, italic and bold italic are bundled in
+``fonts/``). ``style`` is a list of words (MPEG-4 adds UNDERLINED and STRIKEOUT to
+VRML's PLAIN, BOLD, ITALIC, BOLDITALIC): the face follows BOLD / ITALIC, and an
+underline or a strike-through bar is drawn as one more rectangle per line. Vertical
+text (``horizontal FALSE``) is laid out top to bottom, one column per string.
 """
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -24,24 +30,75 @@ from ..scene.node import Node
 PX_PER_EM = 64
 
 
-@lru_cache(maxsize=4)
-def _font(px: int):
+#: The bundled faces by (bold, italic); (False, False) is Pillow's own Aileron Regular.
+_FACES = {(True, False): "Aileron-Bold.woff", (False, True): "Aileron-Italic.woff",
+          (True, True): "Aileron-BoldItalic.woff"}
+#: Characters the bundled faces hold (Fontsource's Latin subset); a line with others
+#: is drawn with the regular face, which has more.
+_SUBSET = re.compile("^[\u0000-\u00ff\u0131\u0152\u0153\u02bb\u02bc\u02c6\u02da\u02dc"
+                     "\u0304\u0308\u0329\u2000-\u206f\u20ac\u2122\u2191\u2193\u2212\u2215"
+                     "\ufeff\ufffd]*$")
+#: Underline and strike-through bars: top edge below / above the baseline, and
+#: thickness, in em (the usual proportions of sans-serif fonts' post tables).
+UNDERLINE_EM = (-0.10, 0.06)
+STRIKEOUT_EM = (0.30, 0.06)
+
+
+@dataclass(frozen=True)
+class TextStyle:
+    """What a FontStyle ``style`` string asks for.
+
+    Examples
+    --------
+    >>> TextStyle.parse("BOLDITALIC UNDERLINED")
+    TextStyle(bold=True, italic=True, underline=True, strikeout=False)
+    >>> TextStyle.parse("PLAIN") == TextStyle()
+    True
+    """
+
+    bold: bool = False
+    italic: bool = False
+    underline: bool = False
+    strikeout: bool = False
+
+    @classmethod
+    def parse(cls, text: str) -> "TextStyle":
+        words = set(str(text).upper().replace(",", " ").split())
+        return cls(bold=bool(words & {"BOLD", "BOLDITALIC"}), italic=bool(words & {"ITALIC", "BOLDITALIC"}),
+                   underline="UNDERLINED" in words or "UNDERLINE" in words, strikeout="STRIKEOUT" in words)
+
+
+@lru_cache(maxsize=8)
+def _font(px: int, bold: bool = False, italic: bool = False):
     from PIL import ImageFont
 
-    return ImageFont.load_default(size=px)
+    name = _FACES.get((bold, italic))
+    if name is None:
+        return ImageFont.load_default(size=px)
+    return ImageFont.truetype(str(Path(__file__).parent / "fonts" / name), px)
 
 
-def _line_mask(text: str) -> tuple[np.ndarray, float, float]:
+def _line_mask(text: str, style: TextStyle = TextStyle()) -> tuple[np.ndarray, float, float]:
     """Coverage mask ``(h, w) bool`` of one line, its baseline row and advance (pixels)."""
     from PIL import Image, ImageDraw
 
-    font = _font(PX_PER_EM)
+    bold, italic = (style.bold, style.italic) if _SUBSET.match(text) else (False, False)
+    font = _font(PX_PER_EM, bold, italic)
     ascent, descent = font.getmetrics()
     advance = float(font.getlength(text))
     w = max(int(np.ceil(advance)) + PX_PER_EM // 4, 1)
     img = Image.new("L", (w, ascent + descent))
     ImageDraw.Draw(img).text((0, 0), text, font=font, fill=255)
     return np.asarray(img) >= 128, float(ascent), advance
+
+
+def _bars(style: TextStyle, advance: float) -> np.ndarray:
+    """Underline / strike-through rectangles ``x0 y0 x1 y1`` of one line, in pixels
+    with y up from the baseline."""
+    bars = [em for on, em in ((style.underline, UNDERLINE_EM), (style.strikeout, STRIKEOUT_EM)) if on]
+    scale = PX_PER_EM * (1.5 if style.bold else 1.0)
+    return np.array([[0.0, top * PX_PER_EM - thick * scale, advance, top * PX_PER_EM]
+                     for top, thick in bars]).reshape(-1, 4)
 
 
 def _runs(mask: np.ndarray) -> np.ndarray:
@@ -81,6 +138,7 @@ def text_mesh(node: Node) -> TriangleMesh:
     get = (lambda f, d: style.get(f)) if style is not None else (lambda f, d: d)
     size = float(get("size", 1.0))
     spacing = float(get("spacing", 1.0))
+    look = TextStyle.parse(get("style", "PLAIN"))
     justify = [str(j).upper() for j in get("justify", ["BEGIN"])] or ["BEGIN"]
     major = justify[0]
     minor = justify[1] if len(justify) > 1 else "FIRST"
@@ -94,11 +152,13 @@ def text_mesh(node: Node) -> TriangleMesh:
         if not text:
             per_line.append(np.zeros((0, 4)))
             continue
-        mask, baseline, advance = _line_mask(text)
+        mask, baseline, advance = _line_mask(text, look)
         runs = _runs(mask)
         # pixel rows run down from the top; y up from the baseline, in scene units
-        rects = np.stack([runs[:, 1], baseline - runs[:, 0] - 1, runs[:, 2], baseline - runs[:, 0]],
-                         axis=1).astype(np.float64) * unit
+        rects = np.concatenate([
+            np.stack([runs[:, 1], baseline - runs[:, 0] - 1, runs[:, 2], baseline - runs[:, 0]],
+                     axis=1).astype(np.float64),
+            _bars(look, advance)]) * unit
         width = advance * unit
         sx = 1.0
         if k < len(lengths) and lengths[k] > 0 and width > 0:

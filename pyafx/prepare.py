@@ -104,6 +104,10 @@ def collect(scene: Scene, time_s: float = 0.0, viewer=None, inline=None) -> Coll
             if len(sky):
                 out.background = (*sky[0].tolist(), 1.0)
             out.background_node = (node, m)
+        elif t == "Background2D" and not bg_seen:
+            # GPAC fills behind a 3D scene with a Background2D's backColor too
+            bg_seen = True
+            out.background = (*np.asarray(node.get("backColor"), float).tolist(), 1.0)
         elif t == "Fog" and not fog_seen:
             fog_seen = True
             if float(node.get("visibilityRange")) > 0:

@@ -115,7 +115,8 @@ def test_gpac_texturing_box_shows_its_logo():
     path = corpus / "bifs" / "bifs-3D-texturing-box.bt"
     if not path.is_file():
         pytest.skip(f"{path} not in this corpus")
-    img = np.asarray(pyafx.render(pyafx.load(path), size=(100, 100), allow_outside=corpus))
+    img = np.asarray(pyafx.render(pyafx.load(path), size=(100, 100), allow_outside=corpus,
+                                  background=(0, 0, 0, 1)))   # not the scene's white
     rgb = img[..., :3]
     # the material is pure red: green ink can only come from GPAC's logo (white
     # background, black disc, red ring), and the logo's black disc shows too
@@ -131,3 +132,10 @@ def test_copy_media_lists_the_files_behind_object_descriptors(tmp_path):
     path = tmp_path / "s.bt"
     path.write_text(SCENE.format(url="od:5", file="tex.png"))
     assert [u for u, _ in relative_media(pyafx.load(path))] == ["tex.png"]
+
+
+def test_background2d_fills_behind_a_3d_scene():
+    scene = pyafx.loads("""Group { children [ Background2D { backColor 1 1 1 }
+  Shape { geometry Box { } } ] }""", "bt")
+    img = np.asarray(pyafx.render(scene, size=(32, 32)))
+    assert img[1, 1].tolist() == [1, 1, 1, 1]

@@ -58,6 +58,8 @@ _PROFILE_KEYS = ("ODProfileLevelIndication", "sceneProfileLevelIndication", "aud
 _ID_KEYS = {"InitialObjectDescriptor": ("objectDescriptorID", "objectDescriptorID", "od"),
             "ObjectDescriptor": ("objectDescriptorID", "objectDescriptorID", "od"),
             "ES_Descriptor": ("es_id", "ES_ID", "es")}
+#: Object descriptor commands of an XMT body or <par>.
+_OD_COMMANDS = ("ObjectDescriptorUpdate", "ObjectDescriptorRemove", "ES_DescriptorUpdate", "ES_DescriptorRemove")
 #: BT list keys and the XMT wrapper elements holding them.
 _LIST_WRAPPERS = {"esdescr": ("Descr", "esDescr")}
 #: BIFSConfig keys that live in XMT's <commandStream> / <size>.
@@ -119,9 +121,8 @@ class _Reader:
                 self.have_scene = True
             elif el.tag in ("Replace", "Insert", "Delete"):
                 self._block(0.0, el).commands.extend(self.command(el))
-            elif el.tag in ("ObjectDescriptorUpdate", "ObjectDescriptorRemove", "ES_DescriptorUpdate",
-                            "ES_DescriptorRemove"):
-                self.scene.warnings.append(f"{el.tag} commands are ignored")
+            elif el.tag in _OD_COMMANDS:
+                self._block(0.0, el).commands.extend(self.od_command(el))
             else:
                 raise self.error(el, f"unknown element <{el.tag}> in <Body> (par, Replace, Insert, Delete)")
 
@@ -140,8 +141,12 @@ class _Reader:
             raise self.error(el, f"<par begin={begin!r}>: begin must be a number of seconds") from None
         block = CommandBlock(time_ms, [], el.location(self.filename))
         for c in el.children:
+            if c.tag in _OD_COMMANDS:
+                block.commands.extend(self.od_command(c))
+                continue
             if c.tag not in ("Replace", "Insert", "Delete"):
-                raise self.error(c, f"unknown command <{c.tag}> (Replace, Insert, Delete)")
+                raise self.error(c, f"unknown command <{c.tag}> (Replace, Insert, Delete, "
+                                    f"ObjectDescriptorUpdate, ObjectDescriptorRemove)")
             block.commands.extend(self.command(c))
         self.scene.commands.append(block)
 
@@ -254,6 +259,19 @@ class _Reader:
         return [Command("delete_indexed", node, fd.name, self._position(el, -1), None, loc)]
 
     # ------------------------------------------------------------ descriptors
+    def od_command(self, el: Element) -> list[Command]:
+        """Object descriptor commands: kept as BT does (``UPDATE OD`` / ``REMOVE OD``), so
+        ``od:N`` URLs resolve (:mod:`pyafx.scene.od`) and BT writes them back."""
+        loc = el.location(self.filename)
+        if el.tag == "ObjectDescriptorUpdate":
+            ods = [self.descriptor(x) for od in el.children if od.tag == "OD" for x in od.children]
+            return [Command("od_update", value=ods, location=loc)]
+        if el.tag == "ObjectDescriptorRemove":
+            ids = el.attrib.get("objectDescriptorId", el.attrib.get("objectDescriptorID", "")).split()
+            return [Command("od_remove", value=[i.lstrip("od") for i in ids], location=loc)]
+        self.scene.warnings.append(f"{loc}: {el.tag} commands are ignored")
+        return []
+
     def descriptor(self, el: Element) -> Descriptor:
         """An XMT descriptor element → the BT-form :class:`Descriptor`."""
         d = Descriptor(el.tag)
@@ -273,6 +291,10 @@ class _Reader:
                 for w in c.children:
                     key = next((bk for bk, (_, xw) in _LIST_WRAPPERS.items() if xw == w.tag), w.tag)
                     d.items.append((key, [self.descriptor(x) for x in w.children]))
+            elif c.tag == "StreamSource":
+                # XMT names a separate media file here; BT in muxInfo's fileName
+                url = c.attrib.get("url", "").replace("\\", "\\\\").replace('"', '\\"')
+                d.items.append(("muxInfo", Descriptor("MuxInfo", [("fileName", f'"{url}"')])))
             elif el.tag == "BIFSConfig" and c.tag == "commandStream":
                 d.items.append(("isCommandStream", "true"))
                 d.items.extend(c.attrib.items())
@@ -406,6 +428,17 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
         o.append(f"{pad}</{'Insert' if c.kind == 'insert_route' else 'Replace'}>\n")
     elif c.kind == "delete_route":
         o.append(f"{pad}<Delete atRoute={attr(c.route_name)}/>\n")
+    elif c.kind == "od_update":
+        o.append(f"{pad}<ObjectDescriptorUpdate>\n{pad} <OD>\n")
+        for d in c.value:
+            if isinstance(d, Descriptor):
+                _write_descriptor(d, level + 2, o)
+        o.append(f"{pad} </OD>\n{pad}</ObjectDescriptorUpdate>\n")
+    elif c.kind == "od_remove":
+        ids = " ".join("od" + str(v) for v in c.value if not isinstance(v, (list, Descriptor)))
+        o.append(f"{pad}<ObjectDescriptorRemove objectDescriptorId={attr(ids)}/>\n")
+    elif c.kind in ("esd_update", "esd_remove", "insert_proto", "delete_proto"):
+        warnings.warn(f"{c.location}: a {c.kind} command has no XMT form in pyafx; left out", stacklevel=3)
     else:  # pragma: no cover - every kind is listed above
         raise ValueError(f"unknown command kind {c.kind!r}")
 
@@ -420,7 +453,7 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
     for k, v in d.items:
         if isinstance(v, (Descriptor, list)):
             inner.append((k, v))
-        elif ids and k == ids[0]:
+        elif ids and k.lower() == ids[0].lower():    # BT spells it es_id or ES_ID
             attrs.append(f"{ids[1]}={attr(ids[2] + str(v))} binaryID={attr(str(v))}")
         elif k in _PROFILE_KEYS:
             profiles.append(f"{k}={attr(str(int(str(v), 0)))}")
@@ -441,12 +474,14 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
             o.append(f"{pad}  <size " + " ".join(size) + "/>\n")
         o.append(f"{pad} </commandStream>\n")
     for k, v in inner:
-        if k in _LIST_WRAPPERS:
-            outer, wrap = _LIST_WRAPPERS[k]
+        if k.lower() in _LIST_WRAPPERS:
+            outer, wrap = _LIST_WRAPPERS[k.lower()]
             o.append(f"{pad} <{outer}>\n{pad}  <{wrap}>\n")
             for x in v:
                 _write_descriptor(x, level + 3, o)
             o.append(f"{pad}  </{wrap}>\n{pad} </{outer}>\n")
+        elif k.lower() == "muxinfo" and isinstance(v, Descriptor) and v.get("fileName") is not None:
+            o.append(f"{pad} <StreamSource url={attr(_unquote(v.get('fileName')))}/>\n")
         else:
             o.append(f"{pad} <{k}>\n")
             for x in (v if isinstance(v, list) else [v]):
@@ -454,6 +489,14 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
                     _write_descriptor(x, level + 2, o)
             o.append(f"{pad} </{k}>\n")
     o.append(f"{pad}</{d.type_name}>\n")
+
+
+def _unquote(token) -> str:
+    """A BT string token's text (BT descriptors keep the quotes)."""
+    t = str(token).strip()
+    if len(t) >= 2 and t[0] == t[-1] == '"':
+        t = t[1:-1].replace('\\"', '"').replace("\\\\", "\\")
+    return t
 
 
 def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_outside: bool = False,

@@ -11,6 +11,7 @@ import pyafx
 from pyafx.scene.od import od_ref, od_table, resolve_od_url
 from pyafx.scene.timeline import scene_at
 from tests.conftest import require_corpus
+from tests.formats.test_mp4box import mp4box  # noqa: F401  (the MP4Box fixture: skips without it)
 
 SCENE = """
 Group {{ children [
@@ -139,3 +140,66 @@ def test_background2d_fills_behind_a_3d_scene():
   Shape { geometry Box { } } ] }""", "bt")
     img = np.asarray(pyafx.render(scene, size=(32, 32)))
     assert img[1, 1].tolist() == [1, 1, 1, 1]
+
+
+XMT = """<?xml version="1.0" encoding="UTF-8"?>
+<XMT-A xmlns="urn:mpeg:mpeg4:xmta:schema:2002">
+ <Header><InitialObjectDescriptor objectDescriptorID="od1" binaryID="1"/></Header>
+ <Body>
+  <Replace><Scene><Group><children>
+   <Viewpoint position="0 0 4" fieldOfView="0.6"/>
+   <Shape>
+    <appearance><Appearance>
+     <material><Material diffuseColor="1 0 0"/></material>
+     <texture><ImageTexture url="&quot;od:7&quot;"/></texture>
+    </Appearance></appearance>
+    <geometry><Box size="2 2 2"/></geometry>
+   </Shape>
+  </children></Group></Scene></Replace>
+  <ObjectDescriptorUpdate><OD>
+   <ObjectDescriptor objectDescriptorID="od7" binaryID="7"><Descr><esDescr>
+    <ES_Descriptor ES_ID="es3" binaryID="3"><StreamSource url="tex.png"><MP4MuxHints/></StreamSource></ES_Descriptor>
+   </esDescr></Descr></ObjectDescriptor>
+  </OD></ObjectDescriptorUpdate>
+ </Body>
+</XMT-A>
+"""
+
+
+def test_xmt_object_descriptor_update_and_stream_source(tmp_path):
+    _halves(tmp_path / "tex.png")
+    path = tmp_path / "s.xmt"
+    path.write_text(XMT)
+    scene = pyafx.load(path)
+    assert od_table(scene) == {7: ["tex.png"]}
+    img = pyafx.render(scene, size=(64, 64))
+    assert _dominant(img[32, 24]) == 1 and _dominant(img[32, 40]) == 2
+    # written as BT (muxInfo fileName) and as XMT (StreamSource), the table is the same
+    for fmt in ("bt", "xmt"):
+        again = pyafx.loads(pyafx.dumps(scene, fmt), fmt)
+        assert od_table(again) == {7: ["tex.png"]}, fmt
+
+
+def test_bt_with_od_commands_converts_to_xmt(tmp_path):
+    path = tmp_path / "s.bt"
+    path.write_text(SCENE.format(url="od:5", file="tex.png"))
+    text = pyafx.dumps(pyafx.load(path), "xmt")
+    assert '<StreamSource url="tex.png"/>' in text
+    assert od_table(pyafx.loads(text, "xmt")) == {5: ["tex.png"]}
+
+
+@pytest.mark.parametrize("fmt", ["bt", "xmt"])
+def test_mp4box_imports_the_media_our_od_commands_name(mp4box, tmp_path, fmt):
+    """GPAC reads the written OD commands the same way: MP4Box -mp4 imports the file
+    that muxInfo fileName (BT) / StreamSource url (XMT) names as a track."""
+    import subprocess
+
+    exe = mp4box
+    _halves(tmp_path / "tex.png")
+    scene = pyafx.loads(XMT, "xmt")
+    (tmp_path / f"s.{fmt}").write_text(pyafx.dumps(scene, fmt))
+    subprocess.run([exe, "-mp4", f"s.{fmt}", "-out", "s.mp4"], cwd=tmp_path, check=True,
+                   capture_output=True, timeout=120)
+    info = subprocess.run([exe, "-info", "s.mp4"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=60)
+    assert "PNG Image - Visual Size 16 x 16" in info.stdout + info.stderr

@@ -203,3 +203,15 @@ def test_mp4box_imports_the_media_our_od_commands_name(mp4box, tmp_path, fmt):
     info = subprocess.run([exe, "-info", "s.mp4"], cwd=tmp_path, capture_output=True, text=True,
                           timeout=60)
     assert "PNG Image - Visual Size 16 x 16" in info.stdout + info.stderr
+
+
+def test_inline_behind_an_object_descriptor(tmp_path):
+    (tmp_path / "part.wrl").write_text("#VRML V2.0 utf8\nShape { appearance Appearance { material "
+                                       "Material { diffuseColor 0 0 0 emissiveColor 0 1 0 } } "
+                                       "geometry Box { size 2 2 2 } }\n")
+    (tmp_path / "s.bt").write_text(
+        'Group { children [ Viewpoint { position 0 0 6 } Inline { url "od:3" } ] }\n'
+        'AT 0 { UPDATE OD [ ObjectDescriptor { objectDescriptorID 3 esDescr [ ES_Descriptor { '
+        'ES_ID 1 muxInfo MuxInfo { fileName "part.wrl" } } ] } ] }\n')
+    img = np.asarray(pyafx.render(pyafx.load(tmp_path / "s.bt"), size=(32, 32)))
+    assert img[16, 16, :3].tolist() == pytest.approx([0, 1, 0], abs=0.02)

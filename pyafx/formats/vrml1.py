@@ -44,6 +44,7 @@ import numpy as np
 from ..errors import Location, ParseError
 from ..scene.node import Node
 from ..scene.scene import Scene
+from .vrml import _recursion_room
 
 HEADER = re.compile(r"#VRML V1\.0")
 #: Node nesting deeper than this is refused (as the VRML97 reader does).
@@ -679,11 +680,11 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
     text = text.lstrip("\ufeff")
     head = len(text.split("\n", 1)[0])
     reader = _Reader(" " * head + text[head:], filename)   # the header is no token; places stay
-    tree = reader.nodes()
     scene = Scene(roots=[], format="vrml")
     conv = _Converter(filename, scene.warnings)
     roots: list[Node] = []
-    conv.children(tree, _State(), roots)
+    with _recursion_room(6000):      # a few frames per nesting level, MAX_NESTING levels
+        conv.children(reader.nodes(), _State(), roots)
     scene.roots = roots
     return scene
 

@@ -181,3 +181,20 @@ def test_unknown_nodes_warn_with_their_place_and_errors_are_located():
         _convert("USE NOPE\n")
     with pytest.raises(ParseError, match=r"Coordinate3: expected a multiple of 3 numbers"):
         _convert("Coordinate3 { point [ 0 0 ] }\n")
+
+
+def test_texture_file_and_wwwinline_of_another_vrml1_file(tmp_path):
+    from PIL import Image
+
+    Image.new("RGB", (8, 8), (0, 0, 255)).save(tmp_path / "blue.png")
+    (tmp_path / "part.wrl").write_text(H + 'Separator { Texture2 { filename "blue.png" } Cube { } }\n')
+    (tmp_path / "main.wrl").write_text(H + 'Separator { PerspectiveCamera { position 0 0 6 } '
+                                           'WWWInline { name "part.wrl" } }\n')
+    img = np.asarray(pyafx.render(pyafx.load(tmp_path / "main.wrl"), size=(32, 32)))
+    assert _is(img[16, 16, :3], (0, 0, 1)), img[16, 16]
+
+
+def test_deep_nesting_is_refused_with_a_place_not_a_crash():
+    assert pyafx.loads(H + "Separator { " * 190 + "Cube { }" + " }" * 190, "vrml").roots
+    with pytest.raises(ParseError, match="nested deeper than"):
+        pyafx.loads(H + "Separator { " * 250 + " }" * 250, "vrml")

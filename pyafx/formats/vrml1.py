@@ -44,11 +44,10 @@ import numpy as np
 from ..errors import Location, ParseError
 from ..scene.node import Node
 from ..scene.scene import Scene
-from .vrml import _recursion_room
 
 HEADER = re.compile(r"#VRML V1\.0")
 #: Node nesting deeper than this is refused (as the VRML97 reader does).
-MAX_NESTING = 200
+MAX_NESTING = 150
 
 _TOKEN = re.compile(r"""
    (?P<punct>[\[\]{}()|])
@@ -683,8 +682,8 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
     scene = Scene(roots=[], format="vrml")
     conv = _Converter(filename, scene.warnings)
     roots: list[Node] = []
-    with _recursion_room(6000):      # a few frames per nesting level, MAX_NESTING levels
-        conv.children(reader.nodes(), _State(), roots)
+    # about five Python frames per nesting level: MAX_NESTING stays within the default limit
+    conv.children(reader.nodes(), _State(), roots)
     scene.roots = roots
     return scene
 

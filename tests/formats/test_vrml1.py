@@ -195,6 +195,6 @@ def test_texture_file_and_wwwinline_of_another_vrml1_file(tmp_path):
 
 
 def test_deep_nesting_is_refused_with_a_place_not_a_crash():
-    assert pyafx.loads(H + "Separator { " * 190 + "Cube { }" + " }" * 190, "vrml").roots
+    assert pyafx.loads(H + "Separator { " * 150 + "Cube { }" + " }" * 150, "vrml").roots
     with pytest.raises(ParseError, match="nested deeper than"):
-        pyafx.loads(H + "Separator { " * 250 + " }" * 250, "vrml")
+        pyafx.loads(H + "Separator { " * 160 + " }" * 160, "vrml")

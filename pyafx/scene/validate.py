@@ -17,6 +17,7 @@ from ..errors import PyafxError, ValidationError, ValidationErrors
 from .fields import values_equal
 from .node import Node, field_location, node_data_type_ok
 from .nodes.texture import MODE_NAMES, split_mode
+from .od import od_table, resolve_od_url
 from .scene import Scene
 
 
@@ -43,6 +44,22 @@ class _Checker:
         self.in_target = 0   # > 0 inside MorphShape.targetShapes (indices come from the base)
         self.decode_bytes: list[tuple[str, int]] = []   # (DIBR view, estimated decode memory)
         self.texture_problems: dict[str, list[int]] = {}  # problem → [its warning's index, more uses]
+        self.od_files = od_table(scene)   # od:N URLs name these files (every OD command counted)
+
+    def with_od_urls(self, tex: Node) -> Node:
+        """``tex`` with its ``od:N`` URLs replaced by the files the OD commands name (a copy),
+        so the file checks see what the renderer reads (:mod:`pyafx.scene.od`)."""
+        if not self.od_files or "url" not in tex.decl.fields:
+            return tex
+        urls = list(tex.get("url"))
+        new = [resolve_od_url(u, self.od_files) or u for u in urls]
+        if new == urls:
+            return tex
+        copy = Node(tex.decl, tex.def_name)
+        copy.values.update(tex.values)
+        copy.values["url"] = new
+        copy.location, copy.field_locations = tex.location, tex.field_locations
+        return copy
 
     # ------------------------------------------------------------- helpers
     def error(self, node: Node, path: str, fname: str | None, rule: str) -> None:
@@ -227,7 +244,8 @@ def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
             sizes[fname] = (img.shape[1], img.shape[0])
         elif tex.decl.name == "ImageTexture":
             try:
-                p = first_existing(tex.get("url"), ck.scene.base_dir, allow_outside=ck.allow_outside)
+                p = first_existing(ck.with_od_urls(tex).get("url"), ck.scene.base_dir,
+                                   allow_outside=ck.allow_outside)
             except PyafxError as e:
                 ck.report.warnings.append(str(ValidationError(
                     f"image not checked: {e.message}", tex.field_locations.get("url") or tex.location
@@ -293,7 +311,7 @@ def _appearance(ck: _Checker, node: Node, path: str) -> None:
     for k, t in enumerate(stages):
         if t is None:
             continue
-        problem = texture_problem(t, ck.scene.base_dir, allow_outside=ck.allow_outside,
+        problem = texture_problem(ck.with_od_urls(t), ck.scene.base_dir, allow_outside=ck.allow_outside,
                                   max_pixels=ck.max_pixels)
         if problem:
             if problem in ck.texture_problems:      # the same file again: counted, listed once

@@ -215,3 +215,14 @@ def test_inline_behind_an_object_descriptor(tmp_path):
         'ES_ID 1 muxInfo MuxInfo { fileName "part.wrl" } } ] } ] }\n')
     img = np.asarray(pyafx.render(pyafx.load(tmp_path / "s.bt"), size=(32, 32)))
     assert img[16, 16, :3].tolist() == pytest.approx([0, 1, 0], abs=0.02)
+
+
+def test_validate_checks_the_file_behind_the_object_descriptor(tmp_path):
+    _halves(tmp_path / "tex.png")
+    path = tmp_path / "s.bt"
+    path.write_text(SCENE.format(url="od:5", file="tex.png"))
+    report = pyafx.check(pyafx.load(path))
+    assert report.ok and not any("ImageTexture" in w for w in report.warnings), report.warnings
+    path.write_text(SCENE.format(url="od:5", file="missing.png"))
+    report = pyafx.check(pyafx.load(path))
+    assert any("'missing.png': no such file" in w for w in report.warnings), report.warnings

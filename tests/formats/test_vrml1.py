@@ -198,3 +198,18 @@ def test_deep_nesting_is_refused_with_a_place_not_a_crash():
     assert pyafx.loads(H + "Separator { " * 150 + "Cube { }" + " }" * 150, "vrml").roots
     with pytest.raises(ParseError, match="nested deeper than"):
         pyafx.loads(H + "Separator { " * 160 + " }" * 160, "vrml")
+
+
+@pytest.mark.parametrize("turn, rgb", [(0.0, (1, 0, 0)), (1.5707963, (0, 0, 1)), (-1.5707963, (1, 1, 0))])
+def test_cube_per_face_material_in_vrml1_face_order(turn, rgb):
+    # VRML 1.0 order: front, back, left, right, top, bottom; a quarter turn about +Y
+    # brings the left face (-X) to the front, the opposite turn the right face
+    s = _convert(f"""Separator {{
+  PerspectiveCamera {{ position 0 0 6 }}
+  Material {{ diffuseColor [ 1 0 0, 0 1 0, 0 0 1, 1 1 0, 1 0 1, 0 1 1 ] }}
+  MaterialBinding {{ value PER_FACE }}
+  Rotation {{ rotation 0 1 0 {turn} }}
+  Cube {{ }}
+}}""")
+    img = np.asarray(pyafx.render(s, size=(32, 32)))[..., :3]
+    assert _is(img[16, 16], rgb), img[16, 16]

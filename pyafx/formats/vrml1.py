@@ -232,7 +232,6 @@ class _State:
 _MATERIAL_DEFAULTS = {"ambientColor": [0.2, 0.2, 0.2], "diffuseColor": [0.8, 0.8, 0.8],
                       "specularColor": [0, 0, 0], "emissiveColor": [0, 0, 0],
                       "shininess": [0.2], "transparency": [0]}
-_GROUPS = {"Separator", "Group", "TransformSeparator", "Switch", "LOD", "WWWAnchor"}
 _FAMILY = {"SERIF": "SERIF", "SANS": "SANS", "TYPEWRITER": "TYPEWRITER"}
 _JUSTIFY = {"LEFT": "BEGIN", "CENTER": "MIDDLE", "RIGHT": "END"}
 

@@ -226,3 +226,28 @@ def test_validate_checks_the_file_behind_the_object_descriptor(tmp_path):
     path.write_text(SCENE.format(url="od:5", file="missing.png"))
     report = pyafx.check(pyafx.load(path))
     assert any("'missing.png': no such file" in w for w in report.warnings), report.warnings
+
+
+def test_gpac_texturing_scenes_load_every_texture():
+    """Every texture of GPAC's texturing and image-texture scenes is found through the
+    scene's object descriptors (the media sit in ../auxiliary_files: allowed with the
+    corpus folder as the root)."""
+    import warnings
+
+    corpus = require_corpus()
+    paths = sorted((corpus / "bifs").glob("bifs-*-texturing-*.bt")) + sorted(
+        (corpus / "bifs").glob("bifs-media-imagetexture-*.bt"))
+    if not paths:
+        pytest.skip("no texturing scenes in this corpus")
+    textured = 0
+    for path in paths:
+        scene = pyafx.load(path)
+        if not any(n.type_name in ("ImageTexture", "MovieTexture") for n in scene.nodes()):
+            continue
+        textured += 1
+        with warnings.catch_warnings(record=True) as rec:
+            warnings.simplefilter("always")
+            pyafx.render(scene, size=(48, 48), allow_outside=corpus)
+        lost = [str(w.message) for w in rec if "cannot load any URL" in str(w.message)]
+        assert not lost, (path.name, lost)
+    assert textured >= 10

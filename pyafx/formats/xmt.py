@@ -437,10 +437,8 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
     elif c.kind == "od_remove":
         ids = " ".join("od" + str(v) for v in c.value if not isinstance(v, (list, Descriptor)))
         o.append(f"{pad}<ObjectDescriptorRemove objectDescriptorId={attr(ids)}/>\n")
-    elif c.kind in ("esd_update", "esd_remove", "insert_proto", "delete_proto"):
+    else:   # esd_update, esd_remove, insert_proto, delete_proto, global_qp, delete_ex ...
         warnings.warn(f"{c.location}: a {c.kind} command has no XMT form in pyafx; left out", stacklevel=3)
-    else:  # pragma: no cover - every kind is listed above
-        raise ValueError(f"unknown command kind {c.kind!r}")
 
 
 def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
@@ -456,7 +454,9 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
         elif ids and k.lower() == ids[0].lower():    # BT spells it es_id or ES_ID
             attrs.append(f"{ids[1]}={attr(ids[2] + str(v))} binaryID={attr(str(v))}")
         elif k in _PROFILE_KEYS:
-            profiles.append(f"{k}={attr(str(int(str(v), 0)))}")
+            text = str(v).strip()
+            # levels are numbers (0xFE → 254); includeInlineProfileLevelFlag is a boolean
+            profiles.append(f"{k}={attr(str(int(text, 0)) if text[:1].isdigit() else text.lower())}")
         elif d.type_name == "BIFSConfig" and k in _BIFS_SIZE:
             size.append(f"{k}={attr(str(v))}")
         elif d.type_name == "BIFSConfig" and k in _BIFS_STREAM:

@@ -41,9 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import Location, ParseError
-from ..scene.node import Node
-from ..scene.scene import Scene
+from pyafx.base.errors import Location, ParseError
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
 
 HEADER = re.compile(r"#VRML V1\.0")
 #: Node nesting deeper than this is refused (as the VRML97 reader does).
@@ -689,8 +689,8 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
 
 def load(path, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
     """Read a VRML 1.0 file (gzip-compressed or not) into a VRML97 Scene."""
-    from ..io import read_bytes
-    from .scene_text import decode_scene_bytes
+    from pyafx.base.io import read_bytes
+    from pyafx.formats.scene_text import decode_scene_bytes
 
     path = Path(path)
     scene = loads(decode_scene_bytes(read_bytes(path), str(path)), filename=str(path),

@@ -9,7 +9,7 @@ commands, and when the media are separate files each ES descriptor names one wit
 field to import the file). An ObjectDescriptor may also carry a ``URLstring``.
 
 The path is resolved by the caller, like any other URL: relative to the scene's
-folder and under the folder rule (:func:`pyafx.formats.images.resolve_url`). An
+folder and under the folder rule (:func:`pyafx.media.images.resolve_url`). An
 ``od:`` URL is no network access.
 
 The pieces, usable on their own (the MP4 reader turns its decoded descriptors into
@@ -30,7 +30,7 @@ from __future__ import annotations
 import re
 from typing import Iterable
 
-from .scene import Descriptor, Scene
+from pyafx.scene.scene import Descriptor, Scene
 
 _OD_URL = re.compile(r"^\s*od:(?://)?(\d+)(#.*)?\s*$", re.IGNORECASE)
 _BARE = re.compile(r"^\s*(\d+)(#.*)?\s*$")

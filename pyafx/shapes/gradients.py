@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import FormatError
-from ..scene.node import Node
+from pyafx.base.errors import FormatError
+from pyafx.scene.node import Node
 
 #: The gradient nodes this module draws.
 GRADIENTS = ("LinearGradient", "RadialGradient")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 from tests.conftest import TESTDATA, require_data
 
 DATA = TESTDATA / "vrml1"

@@ -128,7 +128,7 @@ def test_gpac_texturing_box_shows_its_logo():
 
 
 def test_copy_media_lists_the_files_behind_object_descriptors(tmp_path):
-    from pyafx.formats.media import relative_media
+    from pyafx.pipeline.copy_media import relative_media
     _halves(tmp_path / "tex.png")
     path = tmp_path / "s.bt"
     path.write_text(SCENE.format(url="od:5", file="tex.png"))

@@ -53,6 +53,7 @@ class Sample:
     cts_s: float
     offset: int     # byte offset in the file
     cts_ticks: int = 0  # composition time in the track's timescale (exact)
+    sync: bool = True   # a random access point (every sample is one when there is no 'stss')
 
 
 @dataclass
@@ -79,6 +80,17 @@ class Track:
     entry_type: str = ""
     es_descriptor: bytes | None = None
     samples: list[Sample] = field(default_factory=list)
+    #: Track references (``tref``): reference type (``'mpod'``, ``'sync'``, ``'dpnd'``) →
+    #: track IDs, in file order (an ES_ID_Ref's index is 1-based into ``'mpod'``).
+    tref: dict[str, list[int]] = field(default_factory=dict)
+    #: A sync-sample table (``stss``) with entries: not every sample is a random access point.
+    has_sync_table: bool = False
+    #: Visual sample entries: the frame size; AVC/HEVC: the ``avcC``/``hvcC`` record.
+    width: int = 0
+    height: int = 0
+    codec_config: bytes | None = None
+    #: ``btrt``: (bufferSizeDB, maxBitrate, avgBitrate) when the sample entry has one.
+    bitrate: tuple[int, int, int] | None = None
 
 
 @dataclass
@@ -209,7 +221,25 @@ def _track(f: _File, trak: Box) -> Track:
     stbl = _child(f, minf, "stbl")
     _sample_entry(f, stbl, track)
     track.samples = _samples(f, stbl, timescale)
+    tref = _child(f, trak, "tref", required=False)
+    if tref is not None:
+        for ref in _children(f, tref.body, tref.end, tref.path):
+            n = (ref.end - ref.body) // 4
+            track.tref[ref.type] = [int(x) for x in f.table(ref, ref.body, n, ">u4")]
+    stss = _child(f, stbl, "stss", required=False)
+    if stss is not None:
+        n = f.u32(stss, stss.body + 4)
+        track.has_sync_table = n > 0
+        sync = set(int(x) - 1 for x in f.table(stss, stss.body + 8, n, ">u4"))
+        for i, smp in enumerate(track.samples):
+            smp.sync = i in sync
     return track
+
+
+#: Bytes between a sample entry's header and its child boxes (ISO/IEC 14496-12 §12):
+#: visual entries 78, audio entries 28, MPEG-4 Systems ('mp4s') 8.
+_ENTRY_HEADER = {"mp4v": 78, "avc1": 78, "avc3": 78, "hvc1": 78, "hev1": 78, "jpeg": 78, "png ": 78,
+                 "s263": 78, "mp4a": 28, "mp4s": 8}
 
 
 def _sample_entry(f: _File, stbl: Box, track: Track) -> None:
@@ -221,12 +251,27 @@ def _sample_entry(f: _File, stbl: Box, track: Track) -> None:
         raise f.error(stsd.path, stsd.start, "no sample entry")
     entry = entries[0]
     track.entry_type = entry.type
-    if entry.type != "mp4s":
+    skip = _ENTRY_HEADER.get(entry.type)
+    if skip is None:
         return
-    # SampleEntry: 6 reserved bytes and a data_reference_index, then the esds box.
-    esds = _child(f, Box(entry.type, entry.start, entry.body + 8, entry.end, entry.path), "esds")
-    _, p = _full_box(f, esds)
-    track.es_descriptor = f.data[p:esds.end]
+    if skip == 78:
+        f.need(entry, entry.body + 28, 4)
+        track.width, track.height = struct.unpack_from(">HH", f.data, entry.body + 24)
+    # SampleEntry: 6 reserved bytes and a data_reference_index (+ the visual/audio
+    # fields), then child boxes: esds, avcC/hvcC, btrt.
+    inner = Box(entry.type, entry.start, entry.body + skip, entry.end, entry.path)
+    if inner.body > inner.end:
+        raise f.error(entry.path, entry.start, f"'{entry.type}' sample entry shorter than its "
+                      f"{skip}-byte header")
+    for b in _children(f, inner.body, inner.end, entry.path):
+        if b.type == "esds":
+            _, p = _full_box(f, b)
+            track.es_descriptor = f.data[p:b.end]
+        elif b.type in ("avcC", "hvcC"):
+            track.codec_config = f.data[b.body:b.end]
+        elif b.type == "btrt":
+            f.need(b, b.body, 12)
+            track.bitrate = struct.unpack_from(">III", f.data, b.body)
 
 
 def _samples(f: _File, stbl: Box, timescale: int) -> list[Sample]:

@@ -187,8 +187,14 @@ def test_od_urls_resolve_through_the_od_stream():
     (src_tex,) = [n for n in walk(src.roots) if n.type_name == "ImageTexture"]
     assert src_tex.url == ["od:10"]
     src_tex.url = ["tex.png"]
+    # The OD stream has no sync-sample table (its AU is a random access point); the scene
+    # stream's table lists only its first AU: MP4Box's decode writes RAP AT 0 (OD),
+    # RAP AT 0 (the scene), then AT 2000 and AT 2500, and so do we.
+    gpac = (DATA / "od_url.gpac.bt").read_text()
+    assert [b.rap for b in s.commands] == [True, False, False] and gpac.count("RAP AT") == 2
+    src.commands[0].rap = True
     assert s == src
-    assert "REPLACE N0.startTime BY 5" in (DATA / "od_url.gpac.bt").read_text()
+    assert "REPLACE N0.startTime BY 5" in gpac
 
 
 def test_extended_updates():

@@ -25,7 +25,8 @@ from ...io import read_bytes
 from ...scene.scene import Command, CommandBlock, Scene
 from ..mp4 import Movie, Track, loads_movie
 from .decoder import BifsDecoder
-from .descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_iod, bt_od,
+from ...scene.scene import Descriptor
+from .descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_dsi, bt_iod, bt_od,
                           parse_es_descriptor, parse_iod, parse_od_commands)
 from .tables import coding
 
@@ -61,6 +62,62 @@ def _es(track: Track, name: str) -> EsDescriptor | None:
     es = parse_es_descriptor(track.es_descriptor, f"{name}: track {track.track_id} esds")
     es.es_id = es.es_id or track.track_id
     return es
+
+
+#: Sample entries with no esds: their MPEG-4 object type (14496-1 Table 5, as GPAC maps them).
+_ENTRY_OTI = {"avc1": (0x21, 4), "avc3": (0x21, 4), "hvc1": (0x23, 4), "hev1": (0x23, 4)}
+
+
+def track_es(track: Track, name: str, default_ocr: int) -> EsDescriptor | None:
+    """The elementary stream a track carries: its ``esds`` or, for AVC/HEVC entries, the
+    descriptor GPAC synthesises from ``avcC``/``hvcC`` and ``btrt``."""
+    es = _es(track, name)
+    if es is None and track.entry_type in _ENTRY_OTI:
+        es = EsDescriptor(track.track_id)
+        es.object_type, es.stream_type = _ENTRY_OTI[track.entry_type]
+        es.decoder_specific = track.codec_config or b""
+        if track.bitrate is not None:
+            es.buffer_size, es.max_bitrate, es.avg_bitrate = track.bitrate
+    if es is None:
+        return None
+    es.es_id = track.track_id
+    if track.tref.get("dpnd"):
+        es.depends_on = track.tref["dpnd"][0]
+    es.ocr_es_id = track.tref["sync"][0] if track.tref.get("sync") else default_ocr
+    es.track_id = track.track_id
+    return es
+
+
+def bt_track_es(es: EsDescriptor, track: Track, filename: str) -> Descriptor:
+    """A track's ES_Descriptor as MP4Box's decode spells it: the SL configuration
+    GPAC derives from the track (timescale, sync table) and, for media streams, a
+    MuxInfo naming the track (``file.mp4#ID``)."""
+    items: list[tuple[str, object]] = [("ES_ID", str(es.es_id))]
+    if es.depends_on:
+        items.append(("dependsOn_ES_ID", str(es.depends_on)))
+    if es.url:
+        items.append(("URLstring", '"' + es.url + '"'))
+    if es.ocr_es_id:
+        items.append(("OCR_ES_ID", str(es.ocr_es_id)))
+    dec: list[tuple[str, object]] = [("objectTypeIndication", str(es.object_type)),
+                                     ("streamType", str(es.stream_type))]
+    for key, v in (("bufferSizeDB", es.buffer_size), ("maxBitrate", es.max_bitrate),
+                   ("avgBitrate", es.avg_bitrate)):
+        if v:
+            dec.append((key, str(v)))
+    if es.decoder_specific:
+        dec.append(("decSpecificInfo", bt_dsi(es.stream_type, es.object_type, es.decoder_specific)))
+    items.append(("decConfigDescr", Descriptor("DecoderConfigDescriptor", dec)))
+    sl: list[tuple[str, object]] = [("useAccessUnitStartFlag", "true"), ("useAccessUnitEndFlag", "true")]
+    if track.has_sync_table:
+        sl.append(("useRandomAccessPointFlag", "true"))
+    sl += [("useTimeStampsFlag", "true"), ("timeStampResolution", str(track.timescale)),
+           ("timeStampLength", "32")]
+    items.append(("slConfigDescr", Descriptor("SLConfigDescriptor", sl)))
+    if es.stream_type not in (OD_STREAM, SCENE_STREAM):
+        items.append(("muxInfo", Descriptor("MuxInfo", [
+            ("fileName", f'"{Path(filename).name}#{es.es_id}"'), ("streamFormat", '"MP4"')])))
+    return Descriptor("ES_Descriptor", items)
 
 
 def _ms(track: Track, i: int) -> float:
@@ -101,20 +158,43 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
                         f"{track.track_id} is decoded)")
 
     ods: dict[int, ObjectDescriptor] = {}
-    od_blocks: dict[float, list[Command]] = {}
+    od_blocks: list[CommandBlock] = []
+    default_ocr = track.track_id
     for t, _ in od_tracks:
+        refs = t.tref.get("mpod", [])
+
+        def resolve(es: EsDescriptor, refs=refs, t=t):
+            """ES_ID_Ref → the referenced track's full ES_Descriptor."""
+            if es.ref_index is None:
+                return None
+            if not 1 <= es.ref_index <= len(refs) or movie.track(refs[es.ref_index - 1]) is None:
+                warnings.append(f"{name}: track {t.track_id}: ES_ID_Ref {es.ref_index} names no track "
+                                f"(its 'mpod' reference lists {refs})")
+                return None
+            target = movie.track(refs[es.ref_index - 1])
+            full = track_es(target, name, default_ocr)
+            if full is None:
+                return None
+            es.es_id, es.track_id = full.es_id, full.track_id
+            es.object_type, es.stream_type = full.object_type, full.stream_type
+            es.decoder_specific = full.decoder_specific
+            return bt_track_es(full, target, name)
+
         for i, s in enumerate(t.samples):
+            block = CommandBlock(_ms(t, i), [], rap=s.sync)
             for cmd in parse_od_commands(s.data, f"{name}: track {t.track_id} AU {i}"):
                 if cmd.kind == "update":
                     for od in cmd.descriptors:
                         ods[od.od_id] = od
-                    value = [bt_od(od) for od in cmd.descriptors]
+                    value = [bt_od(od, resolve) for od in cmd.descriptors]
                 elif cmd.kind == "remove":
                     value = [str(i) for i in cmd.ids]
                 else:
                     warnings.append(f"{name}: track {t.track_id} AU {i}: OD command {cmd.kind} ignored")
                     continue
-                od_blocks.setdefault(_ms(t, i), []).append(Command(f"od_{cmd.kind}", value=value))
+                block.commands.append(Command(f"od_{cmd.kind}", value=value))
+            if block.commands:
+                od_blocks.append(block)
 
     cfg = [i for i in infos if i.track_id == track.track_id][0].config
     dec = BifsDecoder(cfg, f"{name}: track {track.track_id}", warnings)
@@ -128,12 +208,12 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
         elif i == 0:
             raise FormatError(f"{name}: track {track.track_id} AU 0: the stream does not start with "
                               "a SceneReplace command")
-        # OD commands of the same instant come first: the scene may use what they declare.
-        cmds = od_blocks.pop(_ms(track, i), []) + cmds
+        # One block per access unit, as the file has them (MP4Box's decode keeps them apart).
         if cmds:
-            scene.commands.append(CommandBlock(_ms(track, i), cmds))
-    for t_ms, cmds in od_blocks.items():
-        scene.commands.append(CommandBlock(t_ms, cmds))
+            scene.commands.append(CommandBlock(_ms(track, i), cmds, rap=s.sync))
+    # OD blocks of the same instant come first (a stable sort): the scene may use what
+    # they declare.
+    scene.commands[:0] = od_blocks
     scene.commands.sort(key=lambda b: b.time_ms)
     scene.warnings.extend(warnings)
     if dec.saw_od_url:

@@ -245,8 +245,11 @@ def parse_od_commands(data: bytes, name: str = "OD access unit") -> list[OdComma
     return out
 
 
-def bt_od(od: ObjectDescriptor) -> Descriptor:
+def bt_od(od: ObjectDescriptor, resolve=None) -> Descriptor:
     """An ObjectDescriptor as BT spells it in ``UPDATE OD [...]``.
+
+    ``resolve(es)`` → a full ``ES_Descriptor`` :class:`Descriptor` (or None): an MP4
+    file's ES_ID_Ref resolved to the track it names, as MP4Box's decode shows it.
 
     >>> bt_od(ObjectDescriptor(10, url="tex.png")).items
     [('objectDescriptorID', '10'), ('URLstring', '"tex.png"')]
@@ -256,6 +259,10 @@ def bt_od(od: ObjectDescriptor) -> Descriptor:
         items.append(("URLstring", '"' + od.url.replace('"', '\\"') + '"'))
     esds = []
     for es in od.streams:
+        full = resolve(es) if resolve is not None else None
+        if full is not None:
+            esds.append(full)
+            continue
         e: list[tuple[str, object]] = [("ES_ID", str(es.es_id or es.ref_index or 0))]
         if es.url:
             e.append(("URL", '"' + es.url + '"'))
@@ -263,6 +270,38 @@ def bt_od(od: ObjectDescriptor) -> Descriptor:
     if esds:
         items.append(("esDescr", esds))
     return Descriptor("ObjectDescriptor", items)
+
+
+def bt_bifs_config(cfg: BifsConfig) -> Descriptor:
+    """A BIFSConfig as MP4Box spells it (``BIFSConfig`` / ``BIFSv2Config``; zero bit counts left out).
+
+    >>> bt_bifs_config(BifsConfig(node_id_bits=3, pixel_metric=True)).items[0]
+    ('nodeIDbits', '3')
+    """
+    c: list[tuple[str, object]] = []
+    if cfg.node_id_bits:
+        c.append(("nodeIDbits", str(cfg.node_id_bits)))
+    if cfg.route_id_bits:
+        c.append(("routeIDbits", str(cfg.route_id_bits)))
+    if cfg.proto_id_bits:
+        c.append(("protoIDbits", str(cfg.proto_id_bits)))
+    c.append(("isCommandStream", "true" if cfg.is_command_stream else "false"))
+    c.append(("pixelMetric", "true" if cfg.pixel_metric else "false"))
+    if cfg.pixel_width is not None:
+        c += [("pixelWidth", str(cfg.pixel_width)), ("pixelHeight", str(cfg.pixel_height))]
+    return Descriptor("BIFSv2Config" if cfg.version == 2 else "BIFSConfig", c)
+
+
+def bt_dsi(stream_type: int, object_type: int, dsi: bytes) -> Descriptor:
+    """Decoder-specific info as MP4Box's BT dump spells it: BIFSConfig for scene
+    streams, UIConfig for user-interaction streams (type 10), else the bytes as
+    ``info %XX%YY...``."""
+    if stream_type == 3 and object_type in (1, 2):
+        return bt_bifs_config(bifs_config(dsi, object_type, "decSpecificInfo"))
+    if stream_type == 10 and dsi:
+        n = dsi[0]
+        return Descriptor("UIConfig", [("deviceName", '"' + dsi[1:1 + n].decode("latin-1") + '"')])
+    return Descriptor("DecoderSpecificInfo", [("info", "".join(f"%{b:02X}" for b in dsi))])
 
 
 def bt_iod(iod: ObjectDescriptor, streams: list[tuple[EsDescriptor, BifsConfig | None]]) -> Descriptor:
@@ -278,18 +317,7 @@ def bt_iod(iod: ObjectDescriptor, streams: list[tuple[EsDescriptor, BifsConfig |
         dec: list[tuple[str, object]] = [("objectTypeIndication", str(es.object_type)),
                                          ("streamType", str(es.stream_type))]
         if cfg is not None:
-            c: list[tuple[str, object]] = []
-            if cfg.node_id_bits:
-                c.append(("nodeIDbits", str(cfg.node_id_bits)))
-            if cfg.route_id_bits:
-                c.append(("routeIDbits", str(cfg.route_id_bits)))
-            if cfg.proto_id_bits:
-                c.append(("protoIDbits", str(cfg.proto_id_bits)))
-            c.append(("isCommandStream", "true" if cfg.is_command_stream else "false"))
-            c.append(("pixelMetric", "true" if cfg.pixel_metric else "false"))
-            if cfg.pixel_width is not None:
-                c += [("pixelWidth", str(cfg.pixel_width)), ("pixelHeight", str(cfg.pixel_height))]
-            dec.append(("decSpecificInfo", Descriptor("BIFSConfig", c)))
+            dec.append(("decSpecificInfo", bt_bifs_config(cfg)))
         esds.append(Descriptor("ES_Descriptor", [("es_id", str(es.es_id)),
                                                  ("decConfigDescr", Descriptor("DecoderConfigDescriptor", dec))]))
     if esds:

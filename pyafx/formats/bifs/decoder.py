@@ -14,6 +14,7 @@ replacement and the Conditional's command buffers are refused with a clear messa
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import struct
 
@@ -21,11 +22,12 @@ import numpy as np
 
 from ...errors import FormatError
 from ...scene.fields import coerce
-from ...scene.node import NODE_TYPES, Node
+from ...scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance
 from ...scene.scene import Command, Route
 from .bits import BitReader
 from .descriptors import BifsConfig
-from .tables import LAST_VERSION, coding, ndt_bits, ndt_size, node_name
+from .protos import PROTO_ACCESS, BifsProto, ProtoField, mode_fields
+from .tables import LAST_VERSION, bit_size, coding, ndt_bits, ndt_size, node_name
 
 #: Deepest node nesting accepted (as the text reader's limit).
 MAX_NESTING = 200
@@ -50,6 +52,21 @@ _QP_FIELDS = {
     12: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
 }
 _UNSET = object()
+#: Any node data type: an unresolved EXTERNPROTO's instances may stand anywhere.
+_ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d.ndts)})
+
+
+class _Owner:
+    """Stands for the node a value belongs to where there is none (PROTO interface
+    defaults, instance fields), for the field decoder's error messages."""
+
+    __slots__ = ("type_name", "_label")
+
+    def __init__(self, type_name: str, label: str):
+        self.type_name, self._label = type_name, label
+
+    def label(self) -> str:
+        return self._label
 
 
 def dequantize(q: np.ndarray, lo, hi, nbits: int) -> np.ndarray:
@@ -106,6 +123,19 @@ class BifsDecoder:
         self.saw_od_url = False
         self.buffers: list = []     # (node, field, bytes, bit offset) of command buffers to decode
         self.r: BitReader = BitReader(b"", name)
+        # PROTOs: the scene's (by id), the graph being decoded (a PROTO body has its own),
+        # the PROTO whose body is being decoded, the IS values of the instance being
+        # expanded and the IS bindings it makes.
+        self.protos: dict[int, BifsProto] = {}
+        self.proto_graph: dict[int, BifsProto] = self.protos
+        self.cur_proto: BifsProto | None = None
+        self.env: dict | None = None
+        self.is_map: dict | None = None
+        self.instance_of: dict[int, BifsProto] = {}     # id(instance node) → its PROTO
+        self.keep: list = []                           # keeps those nodes alive (ids stay unique)
+        self.extern_decls: dict[str, NodeDecl] = {}
+        self.graph_stack: list[dict[int, BifsProto]] = []
+        self.scene_protos: list[BifsProto] = []
 
     # ----------------------------------------------------------------- AUs
     def decode(self, data: bytes, time_s: float, au_name: str) -> list[Command]:
@@ -158,6 +188,15 @@ class BifsDecoder:
         return node
 
     def _field_ref(self, node: Node, mode: str):
+        proto = self.instance_of.get(id(node))
+        if proto is not None:       # a PROTO instance: its interface rows in that mode
+            rows = mode_fields(proto.fields, mode)
+            pos = self.r.pos
+            i = self.r.read(bit_size(len(rows) - 1) if rows else 0, f"{mode.upper()} field index")
+            if i >= len(rows):
+                raise self.error(f"{node.label()} (PROTO {proto.name}): {mode.upper()} field index {i} "
+                                 f"out of range ({len(rows)} fields)", pos)
+            return rows[i]
         c = coding(node.type_name)
         fields, bits = {"in": (c.in_fields, c.in_bits), "out": (c.out_fields, c.out_bits),
                         "def": (c.def_fields, c.def_bits)}[mode]
@@ -250,8 +289,21 @@ class BifsDecoder:
             return Command("global_qp", value=qp)
         if t == 6:      # XDELETE: the node everywhere it is used
             return Command("delete_ex", target=self._node_id("node deletion"))
-        if t in (0, 1, 2):
-            raise self.error("PROTO updates are not supported by pyafx", pos)
+        if t == 0:      # PROTO insertion: more declarations in the scene's graph
+            return Command("insert_proto", value=[p.name for p in self._proto_list()])
+        if t == 1:      # PROTO deletion, by id
+            ids = []
+            if r.bit("PROTO id list mode"):
+                while r.bit("more PROTO ids"):
+                    ids.append(r.read(self.cfg.proto_id_bits, "PROTO id"))
+            else:
+                n = r.read(r.read(5, "PROTO count bits"), "PROTO count")
+                ids = [r.read(self.cfg.proto_id_bits, "PROTO id") for _ in range(n)]
+            names = [self.protos.pop(i).name if i in self.protos else str(i) for i in ids]
+            return Command("delete_proto", value=names)
+        if t == 2:      # every PROTO
+            self.protos.clear()
+            return Command("delete_proto", value=["ALL"])
         raise self.error(f"extended update type {t} is not supported by pyafx", pos)
 
     def _delete(self) -> Command | None:
@@ -312,9 +364,8 @@ class BifsDecoder:
         self.use_names = r.bit("useNames")
         self.ids = {}
         self.route_names = {}
-        if r.bit("PROTO list flag"):
-            raise self.error("PROTO declarations in BIFS are not supported by pyafx "
-                             "(decode them with GPAC, or write the scene without PROTOs)")
+        self.protos = self.proto_graph = {}
+        self.scene_protos = self._proto_list()
         root = self._node("SFTopNode", "scene")
         routes = []
         if r.bit("routes flag"):
@@ -346,7 +397,256 @@ class BifsDecoder:
         fo = self._field_ref(src, "out")
         dst = self._node_id("ROUTE destination")
         fi = self._field_ref(dst, "in")
-        return Route(src, fo.name, dst, fi.name)
+        # An end on a PROTO instance's own field goes to the body field IS'd to it, as
+        # the text readers take it.
+        (n1, f1), (n2, f2) = self._through(src, fo.name), self._through(dst, fi.name)
+        route = Route(n1, f1, n2, f2)
+        if n1 is not src:
+            route.from_alias = (src, fo.name)
+        if n2 is not dst:
+            route.to_alias = (dst, fi.name)
+        return route
+
+    def _through(self, node: Node, fname: str) -> tuple[Node, str]:
+        if node.proto is None or id(node) not in self.instance_of:
+            return node, fname
+        m = node.proto.is_map
+        for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                     fname[:-8] if fname.endswith("_changed") else None):
+            if cand and m.get(cand):
+                inner, f = m[cand][0]
+                return self._through(inner, f) if inner is not node else (inner, f)
+        return node, fname
+
+    # ------------------------------------------------------------- PROTOs
+    def _find_proto(self, pid: int) -> BifsProto | None:
+        """The PROTO an instance names: the graph being decoded first, then the enclosing ones."""
+        for graph in reversed(self.graph_stack):
+            if pid in graph:
+                return graph[pid]
+        return self.protos.get(pid)
+
+    def _proto_list(self) -> list[BifsProto]:
+        """PROTO declarations (each after a flag), registered in the current graph
+        (14496-11 §8.6.3: interface, EXTERNPROTO URLs or body, quantisation/animation info)."""
+        r = self.r
+        out: list[BifsProto] = []
+        while r.bit("PROTO flag"):
+            pos = r.pos
+            if not self.cfg.proto_id_bits:
+                raise self.error("a PROTO declaration in a stream with PROTOIDbits 0", pos)
+            pid = r.read(self.cfg.proto_id_bits, "PROTO id")
+            name = self._cstring("PROTO name") if self.use_names else f"Proto{len(self.proto_graph)}"
+            proto = BifsProto(pid, name)
+            owner = _Owner(name, f"PROTO {name}")
+            outer_ids = self.ids
+            self.ids = {}       # the interface and body have their own node ids
+            try:
+                while r.bit("more interface fields"):
+                    fp = r.pos
+                    access = PROTO_ACCESS[r.read(2, "event type")]
+                    code = r.read(6, "field type")
+                    fname = self._cstring("field name") if self.use_names else f"_field{len(proto.fields)}"
+                    try:
+                        pf = ProtoField(access, code, fname)
+                    except ValueError as e:
+                        raise self.error(f"PROTO {name}.{fname}: {e}", fp) from None
+                    if not pf.is_event:
+                        pf.decl = dataclasses.replace(pf.decl, default=self._proto_value(owner, pf, fp))
+                    proto.fields.append(pf)
+                self.proto_graph[pid] = proto     # registered before its body (GPAC does)
+                if r.bit("externProto"):
+                    urls = self._field(owner, ProtoField("field", 50, "url"))
+                    proto.urls = [] if urls is _UNSET else list(urls)
+                else:
+                    proto.data, proto.body_bit, proto.au_name = r.data, r.pos, r.name
+                    proto.use_names = self.use_names
+                    self._proto_body(proto, None)     # decoded again for each instance
+            finally:
+                self.ids = outer_ids
+            self._proto_coding_info(proto)
+            out.append(proto)
+        return out
+
+    def _proto_value(self, owner, pf: ProtoField, pos: int):
+        v = self._field(owner, pf)
+        if v is _UNSET:
+            return [] if pf.multi else None
+        try:
+            return coerce(pf.decl.type, v)
+        except (TypeError, ValueError) as e:
+            raise self.error(f"{owner.label()}.{pf.name}: {e}", pos) from None
+
+    def _proto_coding_info(self, proto: BifsProto) -> None:
+        """useQuant / useAnim: per-field quantisation and animation categories."""
+        r = self.r
+        use_quant, use_anim = r.bit("useQuant"), r.bit("useAnim")
+        for pf in proto.fields:
+            if use_quant and pf.kind in ("field", "exposedField"):
+                pos = r.pos
+                qtype = r.read(4, "PROTO field quantisation type")
+                if qtype == 13:
+                    r.read(5, "quantisation bits")
+                if r.bit("hasMinMax"):
+                    w = {"SFInt32": 32, "SFTime": 64}.get(pf.sf, 32)
+                    r.read(w, "min")
+                    r.read(w, "max")
+                if qtype:
+                    raise self.error(f"PROTO {proto.name}.{pf.name}: quantised PROTO fields (category "
+                                     f"{qtype}) are not supported by pyafx", pos)
+            if use_anim and pf.kind in ("eventIn", "exposedField"):
+                if r.bit("has animation type"):
+                    r.read(4, "animation type")
+
+    def _proto_body(self, proto: BifsProto, env: dict | None):
+        """Decode a PROTO body from the reader's position: sub-PROTOs, nodes, ROUTEs.
+        ``env`` (interface field → value) gives the IS fields their values; None when
+        the body is only skipped at its declaration. Returns (nodes, IS bindings)."""
+        r = self.r
+        saved = (self.ids, self.route_names, self.proto_graph, self.cur_proto, self.env, self.is_map,
+                 self.use_names, self.qp, list(self.qp_stack))
+        self.ids, self.route_names = {}, {}
+        self.graph_stack.append({})
+        self.proto_graph = self.graph_stack[-1]
+        self.cur_proto, self.env = proto, env
+        self.is_map = {} if env is not None else None
+        self.use_names = proto.use_names
+        try:
+            self._proto_list()
+            body: list[Node] = []
+            while True:
+                node = self._node("SFWorldNode", f"PROTO {proto.name}")
+                if node is not None:
+                    body.append(node)
+                if not r.bit("more body nodes"):
+                    break
+            if r.bit("body routes flag"):
+                if r.bit("route list mode"):
+                    while True:
+                        self._route()
+                        if not r.bit("more routes"):
+                            break
+                else:
+                    for _ in range(r.read(r.read(5, "route count bits"), "route count")):
+                        self._route()
+            is_map = self.is_map
+        finally:
+            self.graph_stack.pop()
+            (self.ids, self.route_names, self.proto_graph, self.cur_proto, self.env, self.is_map,
+             self.use_names, self.qp, self.qp_stack) = saved
+        return body, is_map
+
+    def _node_is(self, node: Node, f, pos: int) -> None:
+        """A body node's field IS bound to interface field ``k`` (read here)."""
+        proto = self.cur_proto
+        k = self.r.read(bit_size(len(proto.fields) - 1), "PROTO field index")
+        if k >= len(proto.fields):
+            raise self.error(f"{node.label()}.{f.name} IS field {k}: PROTO {proto.name} has "
+                             f"{len(proto.fields)} fields", pos)
+        pf = proto.fields[k]
+        if self.is_map is not None:
+            self.is_map.setdefault(pf.name, []).append((node, f.name))
+        if self.env is None or f.kind in ("eventIn", "eventOut") or pf.is_event:
+            return
+        v = self.env.get(pf.name)
+        if v is not None or f.is_node:
+            self._set(node, f, v)
+
+    def _instance(self, proto: BifsProto, nid: int, def_name: str | None, where, start: int) -> Node:
+        """A PROTO instance: its field values, then the body decoded with them bound."""
+        r = self.r
+        owner = _Owner(proto.name, f"{_where(where)}/{proto.name}")
+        values: dict = {}
+        bound: list[tuple[str, str]] = []       # (enclosing PROTO field, this instance's event)
+        outer = self.cur_proto
+
+        def is_bound(pf: ProtoField, pos: int) -> None:
+            k = r.read(bit_size(len(outer.fields) - 1), "PROTO field index")
+            if k >= len(outer.fields):
+                raise self.error(f"{owner.label()}.{pf.name} IS field {k}: PROTO {outer.name} has "
+                                 f"{len(outer.fields)} fields", pos)
+            opf = outer.fields[k]
+            if pf.is_event:
+                bound.append((opf.name, pf.name))
+            elif self.env is not None and self.env.get(opf.name) is not None:
+                values[pf.name] = self.env[opf.name]
+
+        if r.bit("MaskAccess"):
+            for pf in (proto.fields if outer is not None else mode_fields(proto.fields, "def")):
+                if r.bit("mask bit"):
+                    p = r.pos
+                    if outer is not None and r.bit("IS flag"):
+                        is_bound(pf, p)
+                    else:
+                        values[pf.name] = self._proto_value(owner, pf, p)
+        else:
+            defs = mode_fields(proto.fields, "def")
+            while not r.bit("end flag"):
+                p = r.pos
+                if outer is not None and r.bit("IS flag"):
+                    i = r.read(bit_size(len(proto.fields) - 1), "field index")
+                    if i >= len(proto.fields):
+                        raise self.error(f"{owner.label()}: field index {i} out of range", p)
+                    is_bound(proto.fields[i], p)
+                    continue
+                i = r.read(bit_size(len(defs) - 1), "field index")
+                if i >= len(defs):
+                    raise self.error(f"{owner.label()}: DEF field index {i} out of range ({len(defs)} fields)", p)
+                values[defs[i].name] = self._proto_value(owner, defs[i], p)
+        if proto.urls is not None:
+            node = self._extern_instance(proto, values, def_name)
+        else:
+            env = {pf.name: values.get(pf.name, pf.decl.default) for pf in proto.fields}
+            if self.depth >= MAX_NESTING:
+                raise self.error(f"{_where(where)}: PROTO instances nested deeper than {MAX_NESTING} levels",
+                                 start)
+            outer_r = self.r
+            self.r = BitReader(proto.data, f"{proto.au_name}: body of PROTO {proto.name}")
+            self.r.pos = proto.body_bit
+            self.depth += 1
+            try:
+                body, is_map = self._proto_body(proto, env)
+            finally:
+                self.r = outer_r
+                self.depth -= 1
+            if not body:
+                raise self.error(f"{_where(where)}: PROTO {proto.name} has an empty body", start)
+            node = body[0]
+            node.proto_name = proto.name
+            node.proto = ProtoInstance(proto.name, proto.interface, values, is_map)
+            if def_name:
+                node.def_name = def_name
+        if self.is_map is not None:
+            for outer_name, ev in bound:
+                self.is_map.setdefault(outer_name, []).append((node, ev))
+        self.instance_of[id(node)] = proto
+        self.keep.append(node)
+        if nid:
+            self.ids[nid] = node
+        return node
+
+    def _extern_instance(self, proto: BifsProto, values: dict, def_name: str | None) -> Node:
+        """An EXTERNPROTO instance, as the text readers keep one: the built-in node a
+        ``urn:`` URL names, else a node of the declared interface (not drawn)."""
+        for url in proto.urls:
+            if url.startswith("urn:"):
+                for cand in (url.rsplit(":", 1)[-1], proto.name):
+                    if cand in NODE_TYPES:
+                        node = Node(cand, def_name)
+                        for k, v in values.items():
+                            if k in node.decl.fields:
+                                node.set(k, v)
+                        return node
+        decl = self.extern_decls.get(proto.name)
+        if decl is None or decl.fields != proto.interface:
+            decl = NodeDecl(proto.name, _ANY_NDT, dict(proto.interface), family="externproto")
+            self.extern_decls[proto.name] = decl
+            self.warnings.append(f"{self.name}: EXTERNPROTO {proto.name} ({', '.join(proto.urls) or 'no URL'}): "
+                                 "its instances are kept as nodes of the declared interface, and are not drawn")
+        node = Node(decl, def_name)
+        for k, v in values.items():
+            node.set(k, v)
+        return node
 
     def _cstring(self, what: str) -> str:
         r = self.r
@@ -388,7 +688,18 @@ class BifsDecoder:
                 raise self.error(f"{_where(where)}: node code escapes past BIFS version {LAST_VERSION} "
                                  f"for {ndt}", start)
         if version == 2 and code == 1:
-            raise self.error(f"{_where(where)}: PROTO instances are not supported by pyafx", pos)
+            pid = r.read(self.cfg.proto_id_bits, "PROTO id")
+            proto = self._find_proto(pid)
+            if proto is None:
+                raise self.error(f"{_where(where)}: instance of PROTO id {pid}, which no PROTO declares", pos)
+            nid = 0
+            def_name = None
+            if r.bit("isUpdatable"):
+                if not self.cfg.node_id_bits:
+                    raise self.error(f"{_where(where)}: a DEF node in a stream with nodeIDbits 0", r.pos - 1)
+                nid = 1 + r.read(self.cfg.node_id_bits, "node id")
+                def_name = self._cstring("DEF name") if self.use_names else f"N{nid - 1}"
+            return self._instance(proto, nid, def_name, where, start)
         name = node_name(ndt, version, code)
         if name is None:
             raise self.error(f"{_where(where)}: node code {code} is out of range for {ndt} in BIFS v{version} "
@@ -416,14 +727,27 @@ class BifsDecoder:
         self.depth += 1
         try:
             c = coding(name)
+            in_proto = self.cur_proto is not None
             if r.bit("MaskAccess"):
-                for f in c.def_fields:
+                # Inside a PROTO body the mask runs over every field (ALL mode), each
+                # either IS bound or coded.
+                for f in (c.fields if in_proto else c.def_fields):
                     if r.bit("mask bit"):
-                        self._set(node, f, self._field(node, f))
+                        if in_proto and r.bit("IS flag"):
+                            self._node_is(node, f, r.pos)
+                        else:
+                            self._set(node, f, self._field(node, f))
             else:
                 bits = c.def_bits
                 while not r.bit("end flag"):
                     p = r.pos
+                    if in_proto and r.bit("IS flag"):
+                        i = r.read(bit_size(len(c.fields) - 1), "field index (ALL mode)")
+                        if i >= len(c.fields):
+                            raise self.error(f"{_where(where)}/{label}: field index {i} out of range "
+                                             f"({len(c.fields)} fields)", p)
+                        self._node_is(node, c.fields[i], p)
+                        continue
                     i = r.read(bits, "field index")
                     if i >= len(c.def_fields):
                         raise self.error(f"{_where(where)}/{label}: DEF field index {i} out of range "

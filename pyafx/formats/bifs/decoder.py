@@ -21,12 +21,13 @@ import struct
 import numpy as np
 
 from ...errors import FormatError
-from ...scene.fields import coerce
+from ...scene.fields import coerce, zero_value
 from ...scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance
 from ...scene.scene import Command, Route
 from .bits import BitReader
 from .descriptors import BifsConfig
-from .protos import PROTO_ACCESS, BifsProto, ProtoField, mode_fields
+from .protos import PROTO_ACCESS, SCRIPT_ACCESS, BifsProto, ProtoField, mode_fields
+from .script import script_text
 from .tables import LAST_VERSION, bit_size, coding, ndt_bits, ndt_size, node_name
 
 #: Deepest node nesting accepted (as the text reader's limit).
@@ -135,6 +136,8 @@ class BifsDecoder:
         self.keep: list = []                           # keeps those nodes alive (ids stay unique)
         self.extern_decls: dict[str, NodeDecl] = {}
         self.graph_stack: list[dict[int, BifsProto]] = []
+        self.script_fields: dict[int, list[ProtoField]] = {}   # id(Script node) → its declared fields
+        self.scripts = 0
         self.scene_protos: list[BifsProto] = []
 
     # ----------------------------------------------------------------- AUs
@@ -152,6 +155,10 @@ class BifsDecoder:
         out = self._command_frame()
         # Command buffers (Conditional.buffer) may name nodes DEFined later in the AU:
         # decode them once the AU is read, as GPAC does.
+        self._decode_buffers(au_name)
+        return out
+
+    def _decode_buffers(self, au_name: str) -> None:
         while self.buffers:
             node, name, data, pos = self.buffers.pop(0)
             outer = self.r
@@ -161,7 +168,6 @@ class BifsDecoder:
             finally:
                 self.r = outer
             node.values[name] = cmds
-        return out
 
     def _command_frame(self) -> list[Command]:
         """Commands, each followed by a continue bit (an AU, or a command buffer)."""
@@ -198,6 +204,17 @@ class BifsDecoder:
                                  f"out of range ({len(rows)} fields)", pos)
             return rows[i]
         c = coding(node.type_name)
+        declared = self.script_fields.get(id(node))
+        if declared:        # a Script: its own rows, then the declared ones of the mode
+            rows = list({"in": c.in_fields, "out": c.out_fields, "def": c.def_fields}[mode])
+            rows += [f for f in declared if f.kind in {"in": ("eventIn",), "out": ("eventOut",),
+                                                        "def": ("field",)}[mode]]
+            pos = self.r.pos
+            i = self.r.read(bit_size(len(rows) - 1), f"{mode.upper()} field index")
+            if i >= len(rows):
+                raise self.error(f"{node.label()}: {mode.upper()} field index {i} out of range "
+                                 f"({len(rows)} fields)", pos)
+            return rows[i]
         fields, bits = {"in": (c.in_fields, c.in_bits), "out": (c.out_fields, c.out_bits),
                         "def": (c.def_fields, c.def_bits)}[mode]
         pos = self.r.pos
@@ -299,10 +316,11 @@ class BifsDecoder:
             else:
                 n = r.read(r.read(5, "PROTO count bits"), "PROTO count")
                 ids = [r.read(self.cfg.proto_id_bits, "PROTO id") for _ in range(n)]
-            names = [self.protos.pop(i).name if i in self.protos else str(i) for i in ids]
+            # The declarations stay known to the decoder: the command is for the player (GPAC's
+            # decoder also goes on decoding later instances of a deleted PROTO).
+            names = [self.protos[i].name if i in self.protos else str(i) for i in ids]
             return Command("delete_proto", value=names)
         if t == 2:      # every PROTO
-            self.protos.clear()
             return Command("delete_proto", value=["ALL"])
         raise self.error(f"extended update type {t} is not supported by pyafx", pos)
 
@@ -511,6 +529,7 @@ class BifsDecoder:
         self.cur_proto, self.env = proto, env
         self.is_map = {} if env is not None else None
         self.use_names = proto.use_names
+        outer_buffers, self.buffers = self.buffers, []
         try:
             self._proto_list()
             body: list[Node] = []
@@ -529,8 +548,11 @@ class BifsDecoder:
                 else:
                     for _ in range(r.read(r.read(5, "route count bits"), "route count")):
                         self._route()
+            # Command buffers of the body name the body's nodes: decode them in its namespace.
+            self._decode_buffers(r.name)
             is_map = self.is_map
         finally:
+            self.buffers = outer_buffers
             self.graph_stack.pop()
             (self.ids, self.route_names, self.proto_graph, self.cur_proto, self.env, self.is_map,
              self.use_names, self.qp, self.qp_stack) = saved
@@ -704,8 +726,6 @@ class BifsDecoder:
         if name is None:
             raise self.error(f"{_where(where)}: node code {code} is out of range for {ndt} in BIFS v{version} "
                              f"({ndt_size(ndt, version)} nodes)", pos)
-        if name == "Script":
-            raise self.error(f"{_where(where)}: Script nodes are not supported by pyafx", pos)
         if name == "IndexedFaceSet" and self.cfg.use_3d_mesh_coding:
             raise self.error(f"{_where(where)}: 3D mesh coding (BIFSConfig use3DMeshCoding) is not supported", pos)
         if name not in NODE_TYPES:
@@ -720,6 +740,14 @@ class BifsDecoder:
         if self.depth >= MAX_NESTING:
             raise self.error(f"{_where(where)}: nodes nested deeper than {MAX_NESTING} levels", start)
         node = Node(name, def_name=def_name)
+        if name == "Script":
+            # A Script's interface is declared in its url (SFScript): give it its own table.
+            base = node.decl
+            object.__setattr__(node, "decl", NodeDecl(base.name, base.ndts, dict(base.fields),
+                                                      family=base.family, base=base))
+            self.script_fields[id(node)] = []
+            self.keep.append(node)
+            self.scripts += 1
         label = name
         reset_qp14 = not self.coord_stored
         if name in ("Coordinate", "Coordinate2D"):
@@ -967,8 +995,12 @@ class BifsDecoder:
                     self.r = outer
             self.buffers.append((node, f.name, data, pos))
             return [_UNSET]
-        if sf in ("SFScript", "SFAttrRef"):
-            raise self.error(f"{node.type_name}.{f.name}: {sf} fields are not supported by pyafx")
+        if sf == "SFScript":
+            if id(node) not in self.script_fields:
+                raise self.error(f"{node.type_name}.{f.name}: script code outside a Script node")
+            return [self._script(node) for _ in range(n)]
+        if sf == "SFAttrRef":
+            return [self._attr_ref(node, f) for _ in range(n)]
         q = self._quant(f, sf)
         if sf == "SFInt32":
             if q is not None:
@@ -1000,6 +1032,55 @@ class BifsDecoder:
         else:
             out = r.run(n * k, 32, "floats").astype(np.uint32).view(_F32).reshape(n, k)
         return out[:, 0] if k == 1 else out
+
+    def _script(self, node: Node) -> str:
+        """One SFScript: the Script's field declarations, then its functions as text."""
+        r = self.r
+        declared = self.script_fields[id(node)]
+        names: list[str] = []
+        if r.bit("script field list mode"):
+            while not r.bit("end flag"):
+                names.append(self._script_field(node, declared))
+        else:
+            for _ in range(r.read(r.read(4, "script field count bits"), "script field count")):
+                names.append(self._script_field(node, declared))
+        return script_text(r, names)
+
+    def _script_field(self, node: Node, declared: list) -> str:
+        r = self.r
+        pos = r.pos
+        kind = r.read(2, "script field kind")
+        if kind >= len(SCRIPT_ACCESS):
+            raise self.error(f"{node.label()}: script field kind {kind} is reserved", pos)
+        code = r.read(6, "script field type")
+        name = self._cstring("script field name")
+        try:
+            pf = ProtoField(SCRIPT_ACCESS[kind], code, name)
+        except ValueError as e:
+            raise self.error(f"{node.label()}.{name}: {e}", pos) from None
+        if name in node.decl.fields:
+            raise self.error(f"{node.label()} declares a field {name!r} twice (or one of its own)", pos)
+        pf.decl = dataclasses.replace(pf.decl, ndt=None,
+                                      default=None if pf.is_event else zero_value(pf.decl.type))
+        node.decl.fields[name] = pf.decl
+        declared.append(pf)
+        if self.cur_proto is not None and r.bit("IS flag"):
+            self._node_is(node, pf, pos)
+        elif pf.kind == "field" and r.bit("has default"):
+            self._set(node, pf, self._field(node, pf))
+        return name
+
+    def _attr_ref(self, node: Node, f):
+        """SFAttrRef (Storage.storageList): a node id and a DEF field index, kept as
+        ``(node, field name)``."""
+        target = self._node_id(f"{node.type_name}.{f.name}")
+        c = coding(target.type_name)
+        pos = self.r.pos
+        i = self.r.read(c.def_bits, "DEF field index")
+        if i >= len(c.def_fields):
+            raise self.error(f"{node.type_name}.{f.name}: DEF field index {i} of {target.label()} out of "
+                             f"range ({len(c.def_fields)} fields)", pos)
+        return (target, c.def_fields[i].name)
 
     def _string(self) -> str:
         r = self.r

@@ -66,6 +66,95 @@ def build(exe: str, data: Path, work: Path) -> list[tuple[str, Path | None, Path
     return out
 
 
+def repaired_reference(bt: Path) -> Path:
+    """MP4Box's decode with its known faults mended (docs/bifs.md, "MP4Box's decode"):
+    where its AU blocks are left unclosed (an ``UPDATE OD`` block of a file whose scene
+    stream has several access units), the missing ``}`` are put back before the next
+    ``AT``. Returns the file to read (a repaired copy beside it, or ``bt`` itself)."""
+    text = bt.read_text(encoding="utf-8", errors="replace")
+    out, depth, changed = [], 0, False
+    in_string = False
+    for line in text.splitlines(keepends=True):
+        head = line.lstrip()
+        if not in_string and depth > 0 and (head.startswith("AT ") or head.startswith("RAP AT ")) \
+                and line == head:
+            out.append("}" * depth + "\n")
+            depth, changed = 0, True
+        for ch in line:
+            if ch == '"':
+                in_string = not in_string
+            elif not in_string and ch == "{":
+                depth += 1
+            elif not in_string and ch == "}":
+                depth -= 1
+        out.append(line)
+    # Its scene then sits in a block, "RAP AT 0 { REPLACE SCENE BY node ROUTE ... }": write
+    # it as the file's scene (the BT reader takes no ROUTEs after a REPLACE SCENE).
+    for i in range(len(out) - 1):
+        if out[i].strip() == "RAP AT 0 {" and out[i + 1].lstrip().startswith("REPLACE SCENE BY "):
+            depth = 0
+            for j in range(i, len(out)):
+                depth += out[j].count("{") - out[j].count("}")
+                if depth == 0:
+                    break
+            if out[j].strip() != "}":
+                break
+            out[i + 1] = out[i + 1].lstrip()[len("REPLACE SCENE BY "):]
+            del out[j]
+            del out[i]
+            changed = True
+            break
+    if not changed:
+        return bt
+    fixed = bt.with_name(bt.stem + ".repaired.bt")
+    fixed.write_text("".join(out), encoding="utf-8")
+    return fixed
+
+
+def normalised(scene):
+    """The reference scene as a file means it: a ``REPLACE SCENE`` that MP4Box wrote in a
+    block at time 0 (after an OD block) is the scene itself."""
+    if not scene.roots and scene.commands:
+        for i, blk in enumerate(scene.commands):
+            if blk.time_ms != 0:
+                break
+            if blk.commands and blk.commands[0].kind == "replace_scene":
+                scene.roots = list(blk.commands[0].value)
+                blk.commands = blk.commands[1:]
+                if not blk.commands:
+                    del scene.commands[i]
+                break
+    return scene
+
+
+def equal(a, b) -> bool:
+    """Scenes equal, where command blocks of one instant may come in either order
+    (each is one stream's access unit; streams are independent, MP4Box orders them
+    by its own rules)."""
+    if a == b:
+        return True
+    from pyafx.scene.scene import commands_equal
+    if len(a.commands) != len(b.commands):
+        return False
+    saved = a.commands
+    try:
+        a.commands = []
+        bb = list(b.commands)
+        blocks = []
+        for blk in saved:
+            match = next((x for x in bb if x.time_ms == blk.time_ms and x.rap == blk.rap
+                          and len(x.commands) == len(blk.commands)
+                          and all(commands_equal(p, q) for p, q in zip(blk.commands, x.commands))), None)
+            if match is None:
+                return False
+            bb.remove(match)
+            blocks.append(match)
+        a.commands = blocks
+        return a == b
+    finally:
+        a.commands = saved
+
+
 def first_difference(a, b) -> str:
     """Which part of two scenes differs first (roots, routes, commands at a time)."""
     from pyafx.scene.node import nodes_equal
@@ -135,12 +224,14 @@ def main() -> None:
             print(f"{name}: MP4Box -bt fails on its own file")
             continue
         try:
-            expected = pyafx.load(target)
+            expected = pyafx.load(target if args.source else repaired_reference(target))
+            if not args.source:
+                expected = normalised(expected)
         except PyafxError as e:
             counts["decoded; the reference BT is unreadable by pyafx"] += 1
             print(f"{name}: reference unreadable: {str(e)[:160]}")
             continue
-        if decoded == expected:
+        if equal(decoded, expected):
             counts["decoded, equal"] += 1
         else:
             counts["decoded, differs"] += 1

@@ -208,9 +208,10 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
         elif i == 0:
             raise FormatError(f"{name}: track {track.track_id} AU 0: the stream does not start with "
                               "a SceneReplace command")
-        # One block per access unit, as the file has them (MP4Box's decode keeps them apart).
+        # One block per access unit, as the file has them (MP4Box's decode keeps them apart);
+        # the commands after a SceneReplace in its AU are not the random access point.
         if cmds:
-            scene.commands.append(CommandBlock(_ms(track, i), cmds, rap=s.sync))
+            scene.commands.append(CommandBlock(_ms(track, i), cmds, rap=s.sync and i > 0))
     # OD blocks of the same instant come first (a stable sort): the scene may use what
     # they declare.
     scene.commands[:0] = od_blocks

@@ -78,6 +78,8 @@ class Track:
     handler: str
     timescale: int
     entry_type: str = ""
+    duration: int = 0       # media duration ('mdhd'), in timescale ticks
+    track_duration: int = 0  # the track's duration ('tkhd'), in the movie's timescale
     es_descriptor: bytes | None = None
     samples: list[Sample] = field(default_factory=list)
     #: Track references (``tref``): reference type (``'mpod'``, ``'sync'``, ``'dpnd'``) →
@@ -101,6 +103,7 @@ class Movie:
     iod: bytes | None       # the descriptor in 'iods' (tag and length included)
     brand: str = ""
     size: int = 0
+    timescale: int = 1000   # 'mvhd': ticks per second of track durations
 
     def track(self, track_id: int) -> Track | None:
         for t in self.tracks:
@@ -206,17 +209,19 @@ def _track(f: _File, trak: Box) -> Track:
     tkhd = _child(f, trak, "tkhd")
     version, p = _full_box(f, tkhd)
     track_id = f.u32(tkhd, p + (16 if version == 1 else 8))
+    track_duration = f.u64(tkhd, p + 24) if version == 1 else f.u32(tkhd, p + 16)
     mdia = _child(f, trak, "mdia")
     mdhd = _child(f, mdia, "mdhd")
     version, p = _full_box(f, mdhd)
     timescale = f.u32(mdhd, p + (16 if version == 1 else 8))
+    duration = f.u64(mdhd, p + 20) if version == 1 else f.u32(mdhd, p + 12)
     if timescale == 0:
         raise f.error(mdhd.path, mdhd.start, "timescale is 0")
     hdlr = _child(f, mdia, "hdlr")
     _, p = _full_box(f, hdlr)
     f.need(hdlr, p + 4, 4)
     handler = f.data[p + 4:p + 8].decode("latin-1")
-    track = Track(track_id, handler, timescale)
+    track = Track(track_id, handler, timescale, duration=duration, track_duration=track_duration)
     minf = _child(f, mdia, "minf")
     stbl = _child(f, minf, "stbl")
     _sample_entry(f, stbl, track)
@@ -381,7 +386,12 @@ def loads_movie(data: bytes, name: str = "<bytes>") -> Movie:
         _, p = _full_box(f, iods)
         iod = data[p:iods.end]
     tracks = [_track(f, b) for b in _children(f, moov.body, moov.end, "moov") if b.type == "trak"]
-    return Movie(tracks, iod, brand, len(data))
+    mvhd = _child(f, moov, "mvhd", required=False)
+    timescale = 1000
+    if mvhd is not None:
+        version, p = _full_box(f, mvhd)
+        timescale = f.u32(mvhd, p + (16 if version == 1 else 8)) or 1000
+    return Movie(tracks, iod, brand, len(data), timescale)
 
 
 def load_movie(path: Path | str) -> Movie:

@@ -88,7 +88,7 @@ def track_es(track: Track, name: str, default_ocr: int) -> EsDescriptor | None:
     return es
 
 
-def bt_track_es(es: EsDescriptor, track: Track, filename: str) -> Descriptor:
+def bt_track_es(es: EsDescriptor, track: Track, filename: str, movie_timescale: int = 1000) -> Descriptor:
     """A track's ES_Descriptor as MP4Box's decode spells it: the SL configuration
     GPAC derives from the track (timescale, sync table) and, for media streams, a
     MuxInfo naming the track (``file.mp4#ID``)."""
@@ -114,7 +114,11 @@ def bt_track_es(es: EsDescriptor, track: Track, filename: str) -> Descriptor:
     sl += [("useTimeStampsFlag", "true"), ("timeStampResolution", str(track.timescale)),
            ("timeStampLength", "32")]
     items.append(("slConfigDescr", Descriptor("SLConfigDescriptor", sl)))
-    if es.stream_type not in (OD_STREAM, SCENE_STREAM):
+    if es.stream_type == 2 and not track.samples:
+        # A clock-reference track without samples: GPAC gives its duration instead.
+        items.append(("muxInfo", Descriptor("MuxInfo", [
+            ("duration", str(round(track.track_duration * 1000 / movie_timescale)))])))
+    elif es.stream_type not in (OD_STREAM, SCENE_STREAM):
         items.append(("muxInfo", Descriptor("MuxInfo", [
             ("fileName", f'"{Path(filename).name}#{es.es_id}"'), ("streamFormat", '"MP4"')])))
     return Descriptor("ES_Descriptor", items)
@@ -178,7 +182,7 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
             es.es_id, es.track_id = full.es_id, full.track_id
             es.object_type, es.stream_type = full.object_type, full.stream_type
             es.decoder_specific = full.decoder_specific
-            return bt_track_es(full, target, name)
+            return bt_track_es(full, target, name, movie.timescale)
 
         for i, s in enumerate(t.samples):
             block = CommandBlock(_ms(t, i), [], rap=s.sync)

@@ -69,6 +69,7 @@ class ObjectDescriptor:
     url: str | None = None
     profiles: dict[str, int] = field(default_factory=dict)
     streams: list[EsDescriptor] = field(default_factory=list)
+    tag: int = OD_TAG       # 0x11 (MP4_OD_Tag) in MP4 files
 
 
 class _Payload:
@@ -176,7 +177,7 @@ def _object_descriptor(p: _Payload, tag: int, b: int, e: int) -> ObjectDescripto
     d = p.data
     p.need(b, 2, e, "ObjectDescriptor")
     head = int.from_bytes(d[b:b + 2], "big")
-    od = ObjectDescriptor(head >> 6)
+    od = ObjectDescriptor(head >> 6, tag=tag)
     q = b + 2
     if head & 0x20:     # URL_Flag
         p.need(q, 1, e, "URLlength")
@@ -269,7 +270,10 @@ def bt_od(od: ObjectDescriptor, resolve=None) -> Descriptor:
         esds.append(Descriptor("ES_Descriptor", e))
     if esds:
         items.append(("esDescr", esds))
-    return Descriptor("ObjectDescriptor", items)
+    # An MP4 file's OD keeps its MP4 tag where it carries a URL, not stream references
+    # (as MP4Box's decode names it).
+    kind = "MP4ObjectDescriptor" if od.tag == MP4_OD_TAG and od.url is not None else "ObjectDescriptor"
+    return Descriptor(kind, items)
 
 
 def bt_bifs_config(cfg: BifsConfig) -> Descriptor:

@@ -139,17 +139,17 @@ def equal(a, b) -> bool:
     saved = a.commands
     try:
         a.commands = []
-        bb = list(b.commands)
-        blocks = []
-        for blk in saved:
-            match = next((x for x in bb if x.time_ms == blk.time_ms and x.rap == blk.rap
+        rest = list(saved)
+        order = []      # a's blocks in b's order
+        for x in b.commands:
+            match = next((blk for blk in rest if x.time_ms == blk.time_ms and x.rap == blk.rap
                           and len(x.commands) == len(blk.commands)
                           and all(commands_equal(p, q) for p, q in zip(blk.commands, x.commands))), None)
             if match is None:
                 return False
-            bb.remove(match)
-            blocks.append(match)
-        a.commands = blocks
+            rest.remove(match)
+            order.append(match)
+        a.commands = order
         return a == b
     finally:
         a.commands = saved

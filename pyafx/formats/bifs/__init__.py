@@ -190,7 +190,8 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
                 if cmd.kind == "update":
                     for od in cmd.descriptors:
                         ods[od.od_id] = od
-                    value = [bt_od(od, resolve) for od in cmd.descriptors]
+                    refs_any = any(es.ref_index is not None for od in cmd.descriptors for es in od.streams)
+                    value = [bt_od(od, resolve, not refs_any) for od in cmd.descriptors]
                 elif cmd.kind == "remove":
                     value = [str(i) for i in cmd.ids]
                 else:

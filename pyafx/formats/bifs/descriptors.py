@@ -246,11 +246,13 @@ def parse_od_commands(data: bytes, name: str = "OD access unit") -> list[OdComma
     return out
 
 
-def bt_od(od: ObjectDescriptor, resolve=None) -> Descriptor:
+def bt_od(od: ObjectDescriptor, resolve=None, mp4_name: bool = True) -> Descriptor:
     """An ObjectDescriptor as BT spells it in ``UPDATE OD [...]``.
 
     ``resolve(es)`` → a full ``ES_Descriptor`` :class:`Descriptor` (or None): an MP4
     file's ES_ID_Ref resolved to the track it names, as MP4Box's decode shows it.
+    ``mp4_name``: an MP4 OD with a URL keeps the name ``MP4ObjectDescriptor`` (MP4Box
+    renames every OD of an update that also references streams).
 
     >>> bt_od(ObjectDescriptor(10, url="tex.png")).items
     [('objectDescriptorID', '10'), ('URLstring', '"tex.png"')]
@@ -272,7 +274,8 @@ def bt_od(od: ObjectDescriptor, resolve=None) -> Descriptor:
         items.append(("esDescr", esds))
     # An MP4 file's OD keeps its MP4 tag where it carries a URL, not stream references
     # (as MP4Box's decode names it).
-    kind = "MP4ObjectDescriptor" if od.tag == MP4_OD_TAG and od.url is not None else "ObjectDescriptor"
+    kind = ("MP4ObjectDescriptor" if mp4_name and od.tag == MP4_OD_TAG and od.url is not None
+            else "ObjectDescriptor")
     return Descriptor(kind, items)
 
 

@@ -194,6 +194,20 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
                     value = [bt_od(od, resolve, not refs_any) for od in cmd.descriptors]
                 elif cmd.kind == "remove":
                     value = [str(i) for i in cmd.ids]
+                elif cmd.kind == "esd_update":
+                    od = cmd.descriptors[0]
+                    esds = [resolve(es) or Descriptor("ES_Descriptor", [("ES_ID", str(es.es_id or es.ref_index))])
+                            for es in od.streams]
+                    block.commands.append(Command("esd_update", field="esDescr", route_name=str(od.od_id),
+                                                  value=esds))
+                    continue
+                elif cmd.kind in ("esd_remove", "esd_remove_ref"):
+                    # MP4 files keep the ES ids as indexes into the OD track's 'mpod' references.
+                    ids = cmd.ids[1:] if cmd.kind == "esd_remove" else [
+                        refs[i - 1] if 1 <= i <= len(refs) else i for i in cmd.ids[1:]]
+                    block.commands.append(Command("esd_remove", route_name=str(cmd.ids[0]),
+                                                  value=[str(i) for i in ids]))
+                    continue
                 else:
                     warnings.append(f"{name}: track {t.track_id} AU {i}: OD command {cmd.kind} ignored")
                     continue

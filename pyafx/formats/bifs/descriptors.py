@@ -25,6 +25,8 @@ OD_TAG, IOD_TAG, ES_TAG, DECCONFIG_TAG, DSI_TAG, SLCONFIG_TAG = 0x01, 0x02, 0x03
 ES_ID_INC_TAG, ES_ID_REF_TAG, MP4_IOD_TAG, MP4_OD_TAG = 0x0E, 0x0F, 0x10, 0x11
 # OD command tags (14496-1 §7.2.5).
 OD_UPDATE, OD_REMOVE, ESD_UPDATE, ESD_REMOVE = 0x01, 0x02, 0x03, 0x04
+#: MP4 files' ES_DescriptorRemove naming streams by 'mpod' reference index (14496-14).
+ESD_REMOVE_REF = 0x07
 
 
 @dataclass
@@ -241,8 +243,31 @@ def parse_od_commands(data: bytes, name: str = "OD access unit") -> list[OdComma
             r = BitReader(data[b:e], f"{name}: ObjectDescriptorRemove")
             ids = [r.read(10) for _ in range((e - b) * 8 // 10)]
             out.append(OdCommand("remove", ids=ids))
+        elif tag == ESD_UPDATE:
+            # objectDescriptorId (10 bits), then ES descriptors from bit 10: not byte-aligned
+            # (GPAC reads and writes them so).
+            r = BitReader(data[b:e], f"{name}: ES_DescriptorUpdate")
+            od_id = r.read(10, "objectDescriptorId")
+            rest = r.raw_bytes(r.remaining // 8, "ES descriptors")
+            q = _Payload(rest, f"{name}: ES_DescriptorUpdate (after bit 10)")
+            od = ObjectDescriptor(od_id)
+            for t, cb, ce in q.children(0, len(rest)) if rest.strip(b"\0") else ():
+                if t == ES_TAG:
+                    od.streams.append(_es_descriptor(q, cb, ce))
+                elif t == ES_ID_REF_TAG:
+                    q.need(cb, 2, ce, "ES_ID_Ref")
+                    od.streams.append(EsDescriptor(0, ref_index=int.from_bytes(rest[cb:cb + 2], "big")))
+            out.append(OdCommand("esd_update", [od], ids=[od_id]))
+        elif tag in (ESD_REMOVE, ESD_REMOVE_REF):
+            # objectDescriptorId (10 bits), 6 bits to the byte, then 16-bit ES ids (or, in
+            # MP4 files, reference indexes).
+            r = BitReader(data[b:e], f"{name}: ES_DescriptorRemove")
+            od_id = r.read(10, "objectDescriptorId")
+            r.read(6, "reserved")
+            out.append(OdCommand("esd_remove" if tag == ESD_REMOVE else "esd_remove_ref",
+                                 ids=[od_id] + [r.read(16, "ES_ID") for _ in range(r.remaining // 16)]))
         else:
-            out.append(OdCommand({ESD_UPDATE: "esd_update", ESD_REMOVE: "esd_remove"}.get(tag, f"0x{tag:02x}")))
+            out.append(OdCommand(f"0x{tag:02x}"))
     return out
 
 

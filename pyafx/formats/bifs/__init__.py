@@ -157,10 +157,6 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
         scene_tracks.sort(key=lambda te: (te[0].track_id not in wanted, te[0].track_id))
     track, es = scene_tracks[0]
     warnings: list[str] = []
-    if len(scene_tracks) > 1:
-        warnings.append(f"{name}: {len(scene_tracks) - 1} more BIFS streams ignored (only track "
-                        f"{track.track_id} is decoded)")
-
     ods: dict[int, ObjectDescriptor] = {}
     od_blocks: list[CommandBlock] = []
     default_ocr = track.track_id
@@ -215,27 +211,44 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
             if block.commands:
                 od_blocks.append(block)
 
-    cfg = [i for i in infos if i.track_id == track.track_id][0].config
+    configs = {i.track_id: i.config for i in infos}
+    cfg = configs[track.track_id]
     dec = BifsDecoder(cfg, f"{name}: track {track.track_id}", warnings)
     scene = Scene(format="bt")
-    for i, s in enumerate(track.samples):
-        cmds = dec.decode(s.data, s.cts_s, f"{name}: track {track.track_id} AU {i} (at {_ms(track, i):g} ms)")
-        if i == 0 and cmds and cmds[0].kind == "replace_scene":
+    # Every BIFS stream of the file (AnimationStream, sub-scene and command streams too)
+    # updates the one scene graph: their access units are decoded in time order, the
+    # main stream's first at each instant, each in a block of its own.
+    several = len(scene_tracks) > 1
+    aus = sorted(((t.samples[i].cts_ticks / t.timescale, k, i, t)
+                  for k, (t, _) in enumerate(scene_tracks) for i in range(len(t.samples))),
+                 key=lambda a: (a[0], a[1], a[2]))
+    if not track.samples:
+        raise FormatError(f"{name}: track {track.track_id}: the scene stream has no access unit")
+    for _, k, i, t in aus:
+        s = t.samples[i]
+        dec.cfg = configs[t.track_id]
+        dec.name = f"{name}: track {t.track_id}"
+        cmds = dec.decode(s.data, s.cts_s, f"{name}: track {t.track_id} AU {i} (at {_ms(t, i):g} ms)")
+        if k == 0 and i == 0 and cmds and cmds[0].kind == "replace_scene":
             scene.roots = list(cmds[0].value)
             scene.routes = list(dec.scene_routes)
             cmds = cmds[1:]
-        elif i == 0:
-            raise FormatError(f"{name}: track {track.track_id} AU 0: the stream does not start with "
+        elif k == 0 and i == 0:
+            raise FormatError(f"{name}: track {t.track_id} AU 0: the stream does not start with "
                               "a SceneReplace command")
         # One block per access unit, as the file has them (MP4Box's decode keeps them apart);
         # the commands after a SceneReplace in its AU are not the random access point.
         if cmds:
-            scene.commands.append(CommandBlock(_ms(track, i), cmds, rap=s.sync and i > 0))
+            scene.commands.append(CommandBlock(_ms(t, i), cmds, rap=s.sync and (k > 0 or i > 0),
+                                               stream_id=t.track_id if several else None))
     # OD blocks of the same instant come first (a stable sort): the scene may use what
     # they declare.
     scene.commands[:0] = od_blocks
     scene.commands.sort(key=lambda b: b.time_ms)
     scene.warnings.extend(warnings)
+    if dec.scripts:
+        scene.warnings.append(f"{name}: {dec.scripts} Script node(s): their interface and code are "
+                              "kept, but pyafx does not run scripts")
     if dec.saw_od_url:
         _resolve_od_urls(scene, ods)
     if iod is not None:

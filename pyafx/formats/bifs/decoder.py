@@ -396,7 +396,17 @@ class BifsDecoder:
                 n = r.read(r.read(5, "route count bits"), "route count")
                 for _ in range(n):
                     routes.append(self._route())
-        self.scene_routes = routes
+        # "Redundant routing is ignored" (VRML97 §4.10.2): a repeated ROUTE is kept once,
+        # as GPAC's scene graph keeps it.
+        unique, seen = [], set()
+        for rt in routes:
+            key = (id(rt.from_node), rt.from_field, id(rt.to_node), rt.to_field)
+            if key not in seen:
+                seen.add(key)
+                unique.append(rt)
+        if len(unique) < len(routes):
+            self.warnings.append(f"{self.name}: {len(routes) - len(unique)} repeated ROUTE(s) ignored")
+        self.scene_routes = unique
         return Command("replace_scene", value=[root] if root is not None else [])
 
     def _route(self) -> Route:

@@ -127,6 +127,28 @@ def normalised(scene):
     return scene
 
 
+def resolve_text_od_urls(scene) -> None:
+    """``od:N`` → the URL that object descriptor N carries, from the scene's own
+    ``UPDATE OD`` commands: what pyafx's MP4 reader does with the file's OD stream
+    (docs/bifs.md), applied to the reference so both sides are compared alike."""
+    from pyafx.formats.bifs import _resolve_od_urls
+    from pyafx.formats.bifs.descriptors import ObjectDescriptor
+    ods = {}
+    for blk in scene.commands:
+        for c in blk.commands:
+            if c.kind != "od_update":
+                continue
+            for d in c.value:
+                url = d.get("URLstring")
+                oid = d.get("objectDescriptorID")
+                if oid is not None and str(oid).isdigit():
+                    ods[int(oid)] = ObjectDescriptor(int(oid), url=url.strip('"') if url else None)
+    if ods:
+        saved = list(scene.warnings)
+        _resolve_od_urls(scene, ods)
+        scene.warnings = saved
+
+
 def equal(a, b) -> bool:
     """Scenes equal, where command blocks of one instant may come in either order
     (each is one stream's access unit; streams are independent, MP4Box orders them
@@ -227,6 +249,7 @@ def main() -> None:
             expected = pyafx.load(target if args.source else repaired_reference(target))
             if not args.source:
                 expected = normalised(expected)
+                resolve_text_od_urls(expected)
         except PyafxError as e:
             counts["decoded; the reference BT is unreadable by pyafx"] += 1
             print(f"{name}: reference unreadable: {str(e)[:160]}")

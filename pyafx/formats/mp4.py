@@ -80,6 +80,11 @@ class Track:
     entry_type: str = ""
     duration: int = 0       # media duration ('mdhd'), in timescale ticks
     track_duration: int = 0  # the track's duration ('tkhd'), in the movie's timescale
+    layer: int = 0          # 'tkhd' layer and presentation size (16.16 fixed → integer part)
+    tk_width: int = 0
+    tk_height: int = 0
+    matrix: tuple = ()      # 'tkhd' matrix (9 values, 16.16 / 2.30 fixed as stored)
+    entry_raw: bytes = b""  # the whole first sample entry box, as stored
     es_descriptor: bytes | None = None
     samples: list[Sample] = field(default_factory=list)
     #: Track references (``tref``): reference type (``'mpod'``, ``'sync'``, ``'dpnd'``) →
@@ -210,6 +215,11 @@ def _track(f: _File, trak: Box) -> Track:
     version, p = _full_box(f, tkhd)
     track_id = f.u32(tkhd, p + (16 if version == 1 else 8))
     track_duration = f.u64(tkhd, p + 24) if version == 1 else f.u32(tkhd, p + 16)
+    q = p + (40 if version == 1 else 28)
+    f.need(tkhd, q, 52)
+    layer = struct.unpack_from(">h", f.data, q)[0]
+    matrix = struct.unpack_from(">9i", f.data, q + 8)
+    tk_w, tk_h = (v >> 16 for v in struct.unpack_from(">II", f.data, q + 44))
     mdia = _child(f, trak, "mdia")
     mdhd = _child(f, mdia, "mdhd")
     version, p = _full_box(f, mdhd)
@@ -221,7 +231,8 @@ def _track(f: _File, trak: Box) -> Track:
     _, p = _full_box(f, hdlr)
     f.need(hdlr, p + 4, 4)
     handler = f.data[p + 4:p + 8].decode("latin-1")
-    track = Track(track_id, handler, timescale, duration=duration, track_duration=track_duration)
+    track = Track(track_id, handler, timescale, duration=duration, track_duration=track_duration,
+                  layer=layer, tk_width=tk_w, tk_height=tk_h, matrix=matrix)
     minf = _child(f, mdia, "minf")
     stbl = _child(f, minf, "stbl")
     _sample_entry(f, stbl, track)
@@ -256,6 +267,7 @@ def _sample_entry(f: _File, stbl: Box, track: Track) -> None:
         raise f.error(stsd.path, stsd.start, "no sample entry")
     entry = entries[0]
     track.entry_type = entry.type
+    track.entry_raw = f.data[entry.start:entry.end]
     skip = _ENTRY_HEADER.get(entry.type)
     if skip is None:
         return

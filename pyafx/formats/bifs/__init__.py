@@ -68,10 +68,28 @@ def _es(track: Track, name: str) -> EsDescriptor | None:
 _ENTRY_OTI = {"avc1": (0x21, 4), "avc3": (0x21, 4), "hvc1": (0x23, 4), "hev1": (0x23, 4)}
 
 
-def track_es(track: Track, name: str, default_ocr: int) -> EsDescriptor | None:
-    """The elementary stream a track carries: its ``esds`` or, for AVC/HEVC entries, the
-    descriptor GPAC synthesises from ``avcC``/``hvcC`` and ``btrt``."""
+def text_config(track: Track, with_video: bool) -> bytes:
+    """The TextConfig (3GPP timed text in MPEG-4, 14496-17 §5) GPAC derives from a
+    ``tx3g`` track: formats 0x10, the timescale, the track's layer and size, its sample
+    description as stored, and (in a file with a video track) a zero video frame."""
+    flags = 0b0_10_1_0_000 | (0b1000 if with_video else 0)
+    out = bytes([0x10, 0x10, 0x10]) + track.timescale.to_bytes(3, "big") + bytes([flags])
+    out += (track.layer & 0xFF).to_bytes(1, "big") + track.tk_width.to_bytes(2, "big")
+    out += track.tk_height.to_bytes(2, "big") + bytes([1, 0x82]) + track.entry_raw
+    if with_video:
+        out += bytes(8)
+    return out
+
+
+def track_es(track: Track, name: str, default_ocr: int, movie: Movie | None = None) -> EsDescriptor | None:
+    """The elementary stream a track carries: its ``esds`` or, for AVC/HEVC and 3GPP text
+    entries, the descriptor GPAC synthesises (from ``avcC``/``hvcC`` and ``btrt``, or the
+    ``tx3g`` entry)."""
     es = _es(track, name)
+    if es is None and track.entry_type == "tx3g":
+        es = EsDescriptor(track.track_id, object_type=0x08, stream_type=13)
+        video = movie is not None and any(t.handler == "vide" for t in movie.tracks)
+        es.decoder_specific = text_config(track, video)
     if es is None and track.entry_type in _ENTRY_OTI:
         es = EsDescriptor(track.track_id)
         es.object_type, es.stream_type = _ENTRY_OTI[track.entry_type]
@@ -172,7 +190,7 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
                                 f"(its 'mpod' reference lists {refs})")
                 return None
             target = movie.track(refs[es.ref_index - 1])
-            full = track_es(target, name, default_ocr)
+            full = track_es(target, name, default_ocr, movie)
             if full is None:
                 return None
             es.es_id, es.track_id = full.es_id, full.track_id

@@ -1081,8 +1081,8 @@ class BifsDecoder:
         return name
 
     def _attr_ref(self, node: Node, f):
-        """SFAttrRef (Storage.storageList): a node id and a DEF field index, kept as
-        ``(node, field name)``."""
+        """SFAttrRef (Storage.storageList): a node id and a DEF field index, kept as the
+        text readers keep it, ``'DEFNAME.field'``."""
         target = self._node_id(f"{node.type_name}.{f.name}")
         c = coding(target.type_name)
         pos = self.r.pos
@@ -1090,7 +1090,7 @@ class BifsDecoder:
         if i >= len(c.def_fields):
             raise self.error(f"{node.type_name}.{f.name}: DEF field index {i} of {target.label()} out of "
                              f"range ({len(c.def_fields)} fields)", pos)
-        return (target, c.def_fields[i].name)
+        return f"{target.def_name}.{c.def_fields[i].name}"
 
     def _string(self) -> str:
         r = self.r

@@ -72,9 +72,15 @@ def repaired_reference(bt: Path) -> Path:
     stream has several access units), the missing ``}`` are put back before the next
     ``AT``. Returns the file to read (a repaired copy beside it, or ``bt`` itself)."""
     text = bt.read_text(encoding="utf-8", errors="replace")
-    out, depth, changed = [], 0, False
+    lines, changed = _drop_broken_descriptors(text.splitlines(keepends=True))
+    # An empty URL string: MP4Box writes od:0 (object descriptor 0 is forbidden, 14496-1 §7.2.6.3).
+    for i, line in enumerate(lines):
+        if "[od:0]" in line:
+            lines[i] = line.replace("[od:0]", '[""]')
+            changed = True
+    out, depth = [], 0
     in_string = False
-    for line in text.splitlines(keepends=True):
+    for line in lines:
         head = line.lstrip()
         if not in_string and depth > 0 and (head.startswith("AT ") or head.startswith("RAP AT ")) \
                 and line == head:
@@ -109,6 +115,32 @@ def repaired_reference(bt: Path) -> Path:
     fixed = bt.with_name(bt.stem + ".repaired.bt")
     fixed.write_text("".join(out), encoding="utf-8")
     return fixed
+
+
+def _drop_broken_descriptors(lines: list[str]) -> tuple[list[str], bool]:
+    """MP4Box dumps descriptors it has no BT syntax for (segment, language, auxiliary
+    video descriptors) as an unclosed ``DefaultDescriptor {`` with their data lost:
+    drop those lists (pyafx does not decode OCI/extension descriptors either)."""
+    out, changed, i = [], False, 0
+    while i < len(lines):
+        line = lines[i]
+        if line.rstrip().endswith("DefaultDescriptor {") and not line.strip().startswith("DefaultDescriptor"):
+            i, changed = i + 1, True          # 'langDescr DefaultDescriptor {'
+            continue
+        if line.rstrip().endswith("["):
+            indent = len(line) - len(line.lstrip())
+            j = i + 1
+            while j < len(lines) and not (lines[j].strip() == "]" and
+                                          len(lines[j]) - len(lines[j].lstrip()) == indent):
+                j += 1
+            if j < len(lines) and any(lines[k].strip() == "DefaultDescriptor {" and
+                                      len(lines[k]) - len(lines[k].lstrip()) == indent + 1
+                                      for k in range(i + 1, j)):
+                i, changed = j + 1, True
+                continue
+        out.append(line)
+        i += 1
+    return out, changed
 
 
 def normalised(scene):

@@ -51,6 +51,10 @@ def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey
     (2, 3, 1)
     """
     kind = node.decl.name
+    from .bifs.media import embedded_pixels     # media inside an MP4 file, reached by od:N
+    px = embedded_pixels(node, time_s, grey=grey, max_pixels=max_pixels)
+    if px is not None:
+        return px
     if kind == "PixelTexture":
         img = node.get("image")
         if img.size == 0:
@@ -100,6 +104,9 @@ def texture_problem(node, base_dir: Path | str, *, allow_outside: bool = False,
 
     kind = node.decl.name
     if kind not in ("ImageTexture", "MovieTexture"):
+        return None
+    from .bifs.media import embedded_stream
+    if embedded_stream(node) is not None:       # a track of its MP4 file: checked when decoded
         return None
     try:
         path = first_existing(list(node.get("url")), base_dir, allow_outside=allow_outside)

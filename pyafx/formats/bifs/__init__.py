@@ -269,6 +269,7 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
                               "kept, but pyafx does not run scripts")
     if dec.saw_od_url:
         _resolve_od_urls(scene, ods)
+        _register_media(scene, ods, movie, name)
     if iod is not None:
         scene.iod = bt_iod(iod, [(es, cfg)])
     return Mp4Scene(scene, infos, iod, ods)
@@ -294,7 +295,8 @@ def _resolve_od_urls(scene: Scene, ods: dict[int, ObjectDescriptor]) -> None:
                     if target is None and od is not None:
                         target = next((s.url for s in od.streams if s.url), None)
                     if target is None:
-                        unresolved.add(u)
+                        if od is None or not any(e.track_id for e in od.streams):
+                            unresolved.add(u)    # (a track of this file is drawn from the file)
                         new.append(u)
                         continue
                     new.append(target)
@@ -304,6 +306,31 @@ def _resolve_od_urls(scene: Scene, ods: dict[int, ObjectDescriptor]) -> None:
     if unresolved:
         scene.warnings.append(f"object descriptors with no URL (media carried inside the file) kept as "
                               f"{', '.join(sorted(unresolved))}")
+
+
+def _register_media(scene: Scene, ods: dict[int, ObjectDescriptor], movie: Movie, name: str) -> None:
+    """Textures whose ``od:N`` names a track of this file: recorded for drawing
+    (:mod:`.media`); their URL stays ``od:N``, as the file has it."""
+    from .media import IMAGE_TYPES, VIDEO_TYPES, EmbeddedStream, register
+    for node in scene.nodes():
+        if node.type_name not in ("ImageTexture", "MovieTexture", "Background2D", "Background"):
+            continue
+        for f in ("url",):
+            if f not in node.decl.fields or not node.is_set(f):
+                continue
+            urls = node.get(f)
+            for u in (urls if isinstance(urls, list) else [urls]):
+                if not (u.startswith("od:") and u[3:].isdigit()):
+                    continue
+                od = ods.get(int(u[3:]))
+                es = next((e for e in (od.streams if od else []) if e.track_id), None)
+                t = movie.track(es.track_id) if es is not None else None
+                if t is None or es.object_type not in {**IMAGE_TYPES, **VIDEO_TYPES}:
+                    continue
+                register(node, EmbeddedStream(name, t.track_id, es.object_type,
+                                              [(s.cts_s, s.data) for s in t.samples],
+                                              es.decoder_specific or t.codec_config or b""))
+                break
 
 
 def _mpeg4_names():

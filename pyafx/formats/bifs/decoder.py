@@ -357,6 +357,12 @@ class BifsDecoder:
             target = self._node_id("field replacement")
             f = self._field_ref(target, "in")
             value = self._field(target, f)
+            if isinstance(f, ProtoField) and id(target) in self.instance_of:
+                # A PROTO instance's field: the command goes to the body field IS'd to it,
+                # as the text readers take it (the instance's field kept as the alias).
+                node, fname = self._through(target, f.name)
+                v = coerce(f.decl.type, value) if value is not _UNSET else f.decl.default
+                return Command("replace_field", node, fname, None, v, target_alias=(target, f.name))
             return Command("replace_field", target, f.name, None,
                            self._canonical(target, f, value, pos))
         if t == 2:

@@ -8,7 +8,8 @@ and the gpac-bt sources) it runs, in a scratch folder::
     MP4Box -bt NAME.mp4            ->  tests/data/bifs/NAME.gpac.bt   (GPAC's decode)
 
 ``defs.bt`` is also encoded with ``-def`` (DEF names in the stream, useNames on) as
-``defs_names.mp4``. MP4Box is found through ``PYAFX_MP4BOX`` or PATH (or pass
+``defs_names.mp4``, and ``proto.bt`` only so. Files ``src/NAME_*.png|jpg`` are the
+media ``NAME.bt`` imports into its MP4. MP4Box is found through ``PYAFX_MP4BOX`` or PATH (or pass
 ``--mp4box``). The suite reads the committed results and never needs MP4Box.
 
 Usage: ``python tools/make_bifs_corpus.py [--mp4box PATH]``
@@ -212,6 +213,9 @@ def encode(exe: str, src: Path, name: str, extra: list[str] = (), gpac_decode: b
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         shutil.copy(src, t / f"{name}.bt")
+        for media in src.parent.glob(f"{src.stem}_*.*"):     # media files the scene imports
+            if media.suffix != ".bt":
+                shutil.copy(media, t / media.name)
         run(exe, ["-mp4", *extra, f"{name}.bt"], t)
         shutil.copy(t / f"{name}.mp4", OUT / f"{name}.mp4")
         if not gpac_decode:
@@ -244,7 +248,10 @@ def main() -> None:
     for seed in range(SAMPLED):
         (SRC / f"sampled_{seed}.bt").write_text(sampled_scene(seed))
     for src in sorted(SRC.glob("*.bt")):
-        encode(exe, src, src.stem, gpac_decode=not src.stem.startswith("qplocal"))
+        # PROTO names coded (-def): without them MP4Box's decode names every PROTO
+        # "Proto0" and cannot be read back unambiguously (docs/bifs.md).
+        extra = ["-def"] if src.stem == "proto" else []
+        encode(exe, src, src.stem, extra, gpac_decode=not src.stem.startswith("qplocal"))
     encode(exe, SRC / "defs.bt", "defs_names", ["-def"])
 
 

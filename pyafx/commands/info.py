@@ -72,3 +72,9 @@ def _print_container(con, c: dict) -> None:
         t.add_row(str(s["track"]), f"{s['kind']} ({s['handler']})", str(s["access_units"]), shown,
                   str(s["bytes"]), cfg)
     con.print(t)
+    if c.get("od_targets"):
+        t = Table("OD", "ES", "track", "what", title="object descriptors", title_justify="left")
+        for d in c["od_targets"]:
+            t.add_row(str(d["od"]), str(d.get("es_id", "")), str(d.get("track") or ""),
+                      d.get("kind", "") + (f" {d['url']}" if d.get("url") else ""))
+        con.print(t)

@@ -153,7 +153,7 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
     od_tracks: list[tuple[Track, EsDescriptor]] = []
     infos: list[StreamInfo] = []
     for t in movie.tracks:
-        es = _es(t, name)
+        es = _es(t, name) if t.es_descriptor is not None else track_es(t, name, 0, movie)
         st = es.stream_type if es else 0
         info = StreamInfo(t.track_id, t.handler, st, es.object_type if es else 0,
                           [_ms(t, i) for i in range(len(t.samples))], sum(len(s.data) for s in t.samples))
@@ -372,14 +372,27 @@ def load(path: Path | str, *, format: str | None = None, allow_outside: bool = F
     return scene
 
 
+#: Stream types (14496-1 Table 6) and the object types pyafx names.
+_STREAM_KINDS = {SCENE_STREAM: "BIFS scene", OD_STREAM: "object descriptors", 2: "clock reference",
+                 4: "visual", 5: "audio", 10: "user interaction", 13: "text"}
+_OBJECT_KINDS = {0x6C: "JPEG image", 0x6D: "PNG image", 0x20: "MPEG-4 Part 2 video", 0x21: "H.264 video",
+                 0x23: "HEVC video", 0x40: "AAC audio", 0x6B: "MPEG-1 audio (MP3)", 0x69: "MPEG-2 audio",
+                 0x08: "3GPP timed text"}
+
+
+def _stream_kind(stream_type: int, object_type: int) -> str:
+    kind = _STREAM_KINDS.get(stream_type, f"stream type {stream_type}")
+    what = _OBJECT_KINDS.get(object_type) if stream_type not in (SCENE_STREAM, OD_STREAM) else None
+    return f"{kind}: {what}" if what else kind
+
+
 def container_summary(mp4: Mp4Scene) -> dict:
-    """What ``pyafx info`` shows of an MP4 file: profiles and, per stream, its kind,
-    access-unit count and times."""
-    kinds = {SCENE_STREAM: "BIFS scene", OD_STREAM: "object descriptors"}
+    """What ``pyafx info`` shows of an MP4 file: profiles; per stream its kind,
+    access-unit count and times; per object descriptor the tracks it points at."""
     streams = []
     for s in mp4.streams:
         d = {"track": s.track_id, "handler": s.handler,
-             "kind": kinds.get(s.stream_type, f"stream type {s.stream_type}"),
+             "kind": _stream_kind(s.stream_type, s.object_type),
              "object_type": s.object_type, "access_units": len(s.au_times_ms),
              "au_times_ms": s.au_times_ms, "bytes": s.au_bytes}
         if s.config is not None:
@@ -388,8 +401,18 @@ def container_summary(mp4: Mp4Scene) -> dict:
                          "protoIDbits": c.proto_id_bits, "isCommandStream": c.is_command_stream,
                          "pixelMetric": c.pixel_metric, "size": [c.pixel_width, c.pixel_height]}
         streams.append(d)
+    targets = []
+    for oid in sorted(mp4.object_descriptors):
+        od = mp4.object_descriptors[oid]
+        if od.url is not None:
+            targets.append({"od": oid, "url": od.url})
+        for es in od.streams:
+            targets.append({"od": oid, "es_id": es.es_id or es.ref_index, "track": es.track_id,
+                            "kind": _stream_kind(es.stream_type, es.object_type) if es.stream_type else
+                            "unresolved", **({"url": es.url} if es.url else {})})
     return {"format": "mp4", "profiles": dict(mp4.iod.profiles) if mp4.iod else {},
-            "streams": streams, "object_descriptors": sorted(mp4.object_descriptors)}
+            "streams": streams, "object_descriptors": sorted(mp4.object_descriptors),
+            "od_targets": targets}
 
 
 

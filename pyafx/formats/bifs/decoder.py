@@ -318,8 +318,7 @@ class BifsDecoder:
                 ids = [r.read(self.cfg.proto_id_bits, "PROTO id") for _ in range(n)]
             # The declarations stay known to the decoder: the command is for the player (GPAC's
             # decoder also goes on decoding later instances of a deleted PROTO).
-            names = [self.protos[i].name if i in self.protos else str(i) for i in ids]
-            return Command("delete_proto", value=names)
+            return Command("delete_proto", value=[str(i) for i in ids])   # by id, as MP4Box writes it
         if t == 2:      # every PROTO
             return Command("delete_proto", value=["ALL"])
         raise self.error(f"extended update type {t} is not supported by pyafx", pos)

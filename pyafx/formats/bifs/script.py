@@ -1,4 +1,4 @@
-"""The text of a BIFS-coded Script (ISO/IEC 14496-11 §8.7.3, ``SFScript``): functions
+r"""The text of a BIFS-coded Script (ISO/IEC 14496-11 §8.7.3, ``SFScript``): functions
 coded as a tree of statements and expressions, identifiers by index once seen.
 
 :func:`script_text` decodes the functions of one script back to ECMAScript text,
@@ -9,16 +9,12 @@ pyafx does not run scripts; the text is kept so the scene can be written back.
 Examples
 --------
 >>> from pyafx.formats.bifs.bits import BitReader
->>> # one function "f" with no arguments and the body { return 1; }
->>> bits = "1" + "0" + "01100110" + "00000000" + "0" + "1" + "1" + "011" + "1" + "001010" + "1" + "00001" + "1" + "0" + "0"
+>>> # reserved bit; a function "f" with no argument and the body { return 1; }
+>>> name_f = "0" + format(ord("f"), "08b") + "00000000"
+>>> bits = "0" + "1" + name_f + "0" + "1" + "1" + "011" + "1" + "001010" + "1" + "00001" + "1" + "0" + "0"
 >>> bits += "0" * (-len(bits) % 8)
->>> r = BitReader(int(bits, 2).to_bytes(len(bits) // 8, "big"))
->>> print(script_text(r, []))
-javascript:
-function f() {
- return 1;
-}
-<BLANKLINE>
+>>> script_text(BitReader(int(bits, 2).to_bytes(len(bits) // 8, "big")), [])
+'javascript:\nfunction f() {\n return 1;\n\n}\n\n'
 """
 
 from __future__ import annotations

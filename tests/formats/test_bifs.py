@@ -195,6 +195,9 @@ def test_od_urls_resolve_through_the_od_stream():
     gpac = (DATA / "od_url.gpac.bt").read_text()
     assert [b.rap for b in s.commands] == [True, False, False] and gpac.count("RAP AT") == 2
     src.commands[0].rap = True
+    # An MP4 file's OD with a URL keeps its MP4 tag: MP4Box's decode names it so too.
+    assert "MP4ObjectDescriptor {" in gpac
+    src.commands[0].commands[0].value[0].type_name = "MP4ObjectDescriptor"
     assert s == src
     assert "REPLACE N0.startTime BY 5" in gpac
 

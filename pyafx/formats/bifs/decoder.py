@@ -815,9 +815,11 @@ class BifsDecoder:
             self.warnings.append(f"{self.name}: {node.type_name}.{f.name} is not a pyafx field; dropped")
             return
         ft = fd.type
-        if isinstance(value, np.ndarray) and ft.multi and value.dtype == ft.dtype and value.ndim == (
-                1 if ft.width == 1 else 2):
-            node.values[f.name] = value       # already canonical: skip coerce's copies
+        if isinstance(value, np.ndarray) and value.dtype == ft.dtype and (
+                value.ndim == (1 if ft.width == 1 else 2) if ft.multi else value.shape == (ft.width,)):
+            # Already canonical (float32 rows; an SF vector is a (k,) float32 array):
+            # skip coerce's checks and copies, the per-node cost of many small nodes.
+            node.values[f.name] = value
             return
         try:
             node.set(f.name, value)
@@ -1044,6 +1046,9 @@ class BifsDecoder:
             out = dequantize(raw, lo[:k], hi[:k], nbits)
         elif self.qp is not None and self.qp.get("useEfficientCoding"):
             out = np.array([self._efficient_float() for _ in range(n * k)], _F32).reshape(n, k)
+        elif n * k <= 4:
+            # A few plain floats (an SF value): bit reads beat a kernel call on a small run.
+            out = np.array([r.read(32, "float") for _ in range(n * k)], np.uint32).view(_F32).reshape(n, k)
         else:
             out = r.run(n * k, 32, "floats").astype(np.uint32).view(_F32).reshape(n, k)
         return out[:, 0] if k == 1 else out

@@ -164,18 +164,21 @@ def _decode_all(st: EmbeddedStream, max_pixels: int) -> list:
 
 
 def _video_frame(st: EmbeddedStream, node, time_s: float, grey: bool, max_pixels: int) -> np.ndarray:
-    from ..video import _frame_array
+    from ..video import _frame_array, movie_position_s
 
     if st.frames is None:
         st.frames = _decode_all(st, max_pixels)
     if not st.frames:
         raise FormatError(f"{st.where}: no decodable frame")
-    start = float(node.get("startTime")) if "startTime" in node.decl.fields else 0.0
-    speed = float(node.get("speed")) if "speed" in node.decl.fields else 1.0
     duration = st.frames[-1][0] + (st.frames[-1][0] - st.frames[-2][0] if len(st.frames) > 1 else 0.0)
-    pos = max(0.0, (time_s - start) * speed)
-    if node.decl.fields.get("loop") is not None and node.get("loop") and duration > 0:
-        pos %= duration
+    f = node.decl.fields
+    # The movie clock as for a MovieTexture's file (startTime, stopTime, speed, loop);
+    # a Background or ImageTexture shows the stream from the scene's start.
+    pos = movie_position_s(time_s, duration_s=duration,
+                           start_time_s=float(node.get("startTime")) if "startTime" in f else 0.0,
+                           stop_time_s=float(node.get("stopTime")) if "stopTime" in f else 0.0,
+                           speed=float(node.get("speed")) if "speed" in f else 1.0,
+                           loop=bool(node.get("loop")) if "loop" in f else False)
     chosen = st.frames[0][1]
     for t, fr in st.frames:
         if t > pos + 1e-9:

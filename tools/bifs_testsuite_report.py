@@ -234,7 +234,7 @@ def first_difference(a, b) -> str:
 
 def main() -> None:
     import pyafx
-    from pyafx.errors import PyafxError
+    from pyafx.base.errors import PyafxError
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mp4box")

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError
-from .images import DEFAULT_MAX_PIXELS, first_existing, load_image
-from .video import movie_frame
+from pyafx.base.errors import FormatError
+from pyafx.media.images import DEFAULT_MAX_PIXELS, first_existing, load_image
+from pyafx.media.video import movie_frame
 
 __all__ = ["texture_node_pixels", "texture_problem"]
 
@@ -51,7 +51,7 @@ def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey
     (2, 3, 1)
     """
     kind = node.decl.name
-    from .bifs.media import embedded_pixels     # media inside an MP4 file, reached by od:N
+    from pyafx.formats.bifs.media import embedded_pixels     # media inside an MP4 file, reached by od:N
     px = embedded_pixels(node, time_s, grey=grey, max_pixels=max_pixels)
     if px is not None:
         return px
@@ -99,13 +99,13 @@ def texture_problem(node, base_dir: Path | str, *, allow_outside: bool = False,
     >>> texture_problem(pyafx.Node("PixelTexture"), ".") is None
     True
     """
-    from ..errors import PyafxError
-    from .images import read_image_size
+    from pyafx.base.errors import PyafxError
+    from pyafx.media.images import read_image_size
 
     kind = node.decl.name
     if kind not in ("ImageTexture", "MovieTexture"):
         return None
-    from .bifs.media import embedded_stream
+    from pyafx.formats.bifs.media import embedded_stream
     if embedded_stream(node) is not None:       # a track of its MP4 file: checked when decoded
         return None
     try:

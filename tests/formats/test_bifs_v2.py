@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import FormatError
+from pyafx.base.errors import FormatError
 from pyafx.formats.bifs.bits import BitReader
 from pyafx.formats.bifs.script import script_text
 from pyafx.scene.node import nodes_equal, walk

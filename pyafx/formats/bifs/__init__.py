@@ -20,15 +20,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ...errors import FormatError
-from ...io import read_bytes
-from ...scene.scene import Command, CommandBlock, Scene
-from ..mp4 import Movie, Track, loads_movie
-from .decoder import BifsDecoder
-from ...scene.scene import Descriptor
-from .descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_dsi, bt_iod, bt_od,
+from pyafx.base.errors import FormatError
+from pyafx.base.io import read_bytes
+from pyafx.scene.scene import Command, CommandBlock, Scene
+from pyafx.formats.mp4 import Movie, Track, loads_movie
+from pyafx.formats.bifs.decoder import BifsDecoder
+from pyafx.scene.scene import Descriptor
+from pyafx.formats.bifs.descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_dsi, bt_iod, bt_od,
                           parse_es_descriptor, parse_iod, parse_od_commands)
-from .tables import coding
+from pyafx.formats.bifs.tables import coding
 
 SCENE_STREAM, OD_STREAM = 3, 1
 
@@ -311,7 +311,7 @@ def _resolve_od_urls(scene: Scene, ods: dict[int, ObjectDescriptor]) -> None:
 def _register_media(scene: Scene, ods: dict[int, ObjectDescriptor], movie: Movie, name: str) -> None:
     """Textures whose ``od:N`` names a track of this file: recorded for drawing
     (:mod:`.media`); their URL stays ``od:N``, as the file has it."""
-    from .media import IMAGE_TYPES, VIDEO_TYPES, EmbeddedStream, register
+    from pyafx.formats.bifs.media import IMAGE_TYPES, VIDEO_TYPES, EmbeddedStream, register
     for node in scene.nodes():
         if node.type_name not in ("ImageTexture", "MovieTexture", "Background2D", "Background"):
             continue
@@ -334,7 +334,7 @@ def _register_media(scene: Scene, ods: dict[int, ObjectDescriptor], movie: Movie
 
 
 def _mpeg4_names():
-    from ...scene.nodes import mpeg4_generated
+    from pyafx.scene.nodes import mpeg4_generated
     return frozenset(mpeg4_generated.NODES)
 
 

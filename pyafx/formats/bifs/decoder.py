@@ -20,15 +20,15 @@ import struct
 
 import numpy as np
 
-from ...errors import FormatError
-from ...scene.fields import coerce, zero_value
-from ...scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance
-from ...scene.scene import Command, Route
-from .bits import BitReader
-from .descriptors import BifsConfig
-from .protos import PROTO_ACCESS, SCRIPT_ACCESS, BifsProto, ProtoField, mode_fields
-from .script import script_text
-from .tables import LAST_VERSION, bit_size, coding, ndt_bits, ndt_size, node_name
+from pyafx.base.errors import FormatError
+from pyafx.scene.fields import coerce, zero_value
+from pyafx.scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance
+from pyafx.scene.scene import Command, Route
+from pyafx.formats.bifs.bits import BitReader
+from pyafx.formats.bifs.descriptors import BifsConfig
+from pyafx.formats.bifs.protos import PROTO_ACCESS, SCRIPT_ACCESS, BifsProto, ProtoField, mode_fields
+from pyafx.formats.bifs.script import script_text
+from pyafx.formats.bifs.tables import LAST_VERSION, bit_size, coding, ndt_bits, ndt_size, node_name
 
 #: Deepest node nesting accepted (as the text reader's limit).
 MAX_NESTING = 200

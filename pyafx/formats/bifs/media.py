@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...errors import FormatError, PyafxError, ResourceError
+from pyafx.base.errors import FormatError, PyafxError, ResourceError
 
 #: objectTypeIndication of the media pyafx decodes (14496-1 Table 5).
 JPEG, PNG, MPEG4_VISUAL, AVC = 0x6C, 0x6D, 0x20, 0x21
@@ -164,7 +164,7 @@ def _decode_all(st: EmbeddedStream, max_pixels: int) -> list:
 
 
 def _video_frame(st: EmbeddedStream, node, time_s: float, grey: bool, max_pixels: int) -> np.ndarray:
-    from ..video import _frame_array, movie_position_s
+    from pyafx.media.video import _frame_array, movie_position_s
 
     if st.frames is None:
         st.frames = _decode_all(st, max_pixels)

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ...scene.fields import FIELD_TYPES
-from ...scene.node import FieldDecl
+from pyafx.scene.fields import FIELD_TYPES
+from pyafx.scene.node import FieldDecl
 
 #: The 6-bit field type codes of PROTO and Script interfaces (GPAC's numbering, as its
 #: encoder writes them): SF types 0–14, MF types 32 + the SF code, MFURL 50, MFScript 51.

@@ -19,8 +19,8 @@ Examples
 
 from __future__ import annotations
 
-from .bits import BitReader
-from .tables import bit_size
+from pyafx.formats.bifs.bits import BitReader
+from pyafx.formats.bifs.tables import bit_size
 
 _STATEMENT_BITS, _EXPR_BITS = 3, 6
 #: Binary operators (expression type → the operator), written ``a<op>b``.

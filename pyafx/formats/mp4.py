@@ -53,6 +53,7 @@ class Sample:
     cts_s: float
     offset: int     # byte offset in the file
     cts_ticks: int = 0  # composition time in the track's timescale (exact)
+    sync: bool = True   # a random access point (every sample is one when there is no 'stss')
 
 
 @dataclass
@@ -77,8 +78,26 @@ class Track:
     handler: str
     timescale: int
     entry_type: str = ""
+    duration: int = 0       # media duration ('mdhd'), in timescale ticks
+    track_duration: int = 0  # the track's duration ('tkhd'), in the movie's timescale
+    layer: int = 0          # 'tkhd' layer and presentation size (16.16 fixed → integer part)
+    tk_width: int = 0
+    tk_height: int = 0
+    matrix: tuple = ()      # 'tkhd' matrix (9 values, 16.16 / 2.30 fixed as stored)
+    entry_raw: bytes = b""  # the whole first sample entry box, as stored
     es_descriptor: bytes | None = None
     samples: list[Sample] = field(default_factory=list)
+    #: Track references (``tref``): reference type (``'mpod'``, ``'sync'``, ``'dpnd'``) →
+    #: track IDs, in file order (an ES_ID_Ref's index is 1-based into ``'mpod'``).
+    tref: dict[str, list[int]] = field(default_factory=dict)
+    #: A sync-sample table (``stss``) with entries: not every sample is a random access point.
+    has_sync_table: bool = False
+    #: Visual sample entries: the frame size; AVC/HEVC: the ``avcC``/``hvcC`` record.
+    width: int = 0
+    height: int = 0
+    codec_config: bytes | None = None
+    #: ``btrt``: (bufferSizeDB, maxBitrate, avgBitrate) when the sample entry has one.
+    bitrate: tuple[int, int, int] | None = None
 
 
 @dataclass
@@ -89,6 +108,7 @@ class Movie:
     iod: bytes | None       # the descriptor in 'iods' (tag and length included)
     brand: str = ""
     size: int = 0
+    timescale: int = 1000   # 'mvhd': ticks per second of track durations
 
     def track(self, track_id: int) -> Track | None:
         for t in self.tracks:
@@ -194,22 +214,48 @@ def _track(f: _File, trak: Box) -> Track:
     tkhd = _child(f, trak, "tkhd")
     version, p = _full_box(f, tkhd)
     track_id = f.u32(tkhd, p + (16 if version == 1 else 8))
+    track_duration = f.u64(tkhd, p + 24) if version == 1 else f.u32(tkhd, p + 16)
+    q = p + (40 if version == 1 else 28)
+    f.need(tkhd, q, 52)
+    layer = struct.unpack_from(">h", f.data, q)[0]
+    matrix = struct.unpack_from(">9i", f.data, q + 8)
+    tk_w, tk_h = (v >> 16 for v in struct.unpack_from(">II", f.data, q + 44))
     mdia = _child(f, trak, "mdia")
     mdhd = _child(f, mdia, "mdhd")
     version, p = _full_box(f, mdhd)
     timescale = f.u32(mdhd, p + (16 if version == 1 else 8))
+    duration = f.u64(mdhd, p + 20) if version == 1 else f.u32(mdhd, p + 12)
     if timescale == 0:
         raise f.error(mdhd.path, mdhd.start, "timescale is 0")
     hdlr = _child(f, mdia, "hdlr")
     _, p = _full_box(f, hdlr)
     f.need(hdlr, p + 4, 4)
     handler = f.data[p + 4:p + 8].decode("latin-1")
-    track = Track(track_id, handler, timescale)
+    track = Track(track_id, handler, timescale, duration=duration, track_duration=track_duration,
+                  layer=layer, tk_width=tk_w, tk_height=tk_h, matrix=matrix)
     minf = _child(f, mdia, "minf")
     stbl = _child(f, minf, "stbl")
     _sample_entry(f, stbl, track)
     track.samples = _samples(f, stbl, timescale)
+    tref = _child(f, trak, "tref", required=False)
+    if tref is not None:
+        for ref in _children(f, tref.body, tref.end, tref.path):
+            n = (ref.end - ref.body) // 4
+            track.tref[ref.type] = [int(x) for x in f.table(ref, ref.body, n, ">u4")]
+    stss = _child(f, stbl, "stss", required=False)
+    if stss is not None:
+        n = f.u32(stss, stss.body + 4)
+        track.has_sync_table = n > 0
+        sync = set(int(x) - 1 for x in f.table(stss, stss.body + 8, n, ">u4"))
+        for i, smp in enumerate(track.samples):
+            smp.sync = i in sync
     return track
+
+
+#: Bytes between a sample entry's header and its child boxes (ISO/IEC 14496-12 §12):
+#: visual entries 78, audio entries 28, MPEG-4 Systems ('mp4s') 8.
+_ENTRY_HEADER = {"mp4v": 78, "avc1": 78, "avc3": 78, "hvc1": 78, "hev1": 78, "jpeg": 78, "png ": 78,
+                 "s263": 78, "mp4a": 28, "mp4s": 8}
 
 
 def _sample_entry(f: _File, stbl: Box, track: Track) -> None:
@@ -221,12 +267,28 @@ def _sample_entry(f: _File, stbl: Box, track: Track) -> None:
         raise f.error(stsd.path, stsd.start, "no sample entry")
     entry = entries[0]
     track.entry_type = entry.type
-    if entry.type != "mp4s":
+    track.entry_raw = f.data[entry.start:entry.end]
+    skip = _ENTRY_HEADER.get(entry.type)
+    if skip is None:
         return
-    # SampleEntry: 6 reserved bytes and a data_reference_index, then the esds box.
-    esds = _child(f, Box(entry.type, entry.start, entry.body + 8, entry.end, entry.path), "esds")
-    _, p = _full_box(f, esds)
-    track.es_descriptor = f.data[p:esds.end]
+    if skip == 78:
+        f.need(entry, entry.body + 28, 4)
+        track.width, track.height = struct.unpack_from(">HH", f.data, entry.body + 24)
+    # SampleEntry: 6 reserved bytes and a data_reference_index (+ the visual/audio
+    # fields), then child boxes: esds, avcC/hvcC, btrt.
+    inner = Box(entry.type, entry.start, entry.body + skip, entry.end, entry.path)
+    if inner.body > inner.end:
+        raise f.error(entry.path, entry.start, f"'{entry.type}' sample entry shorter than its "
+                      f"{skip}-byte header")
+    for b in _children(f, inner.body, inner.end, entry.path):
+        if b.type == "esds":
+            _, p = _full_box(f, b)
+            track.es_descriptor = f.data[p:b.end]
+        elif b.type in ("avcC", "hvcC"):
+            track.codec_config = f.data[b.body:b.end]
+        elif b.type == "btrt":
+            f.need(b, b.body, 12)
+            track.bitrate = struct.unpack_from(">III", f.data, b.body)
 
 
 def _samples(f: _File, stbl: Box, timescale: int) -> list[Sample]:
@@ -336,7 +398,12 @@ def loads_movie(data: bytes, name: str = "<bytes>") -> Movie:
         _, p = _full_box(f, iods)
         iod = data[p:iods.end]
     tracks = [_track(f, b) for b in _children(f, moov.body, moov.end, "moov") if b.type == "trak"]
-    return Movie(tracks, iod, brand, len(data))
+    mvhd = _child(f, moov, "mvhd", required=False)
+    timescale = 1000
+    if mvhd is not None:
+        version, p = _full_box(f, mvhd)
+        timescale = f.u32(mvhd, p + (16 if version == 1 else 8)) or 1000
+    return Movie(tracks, iod, brand, len(data), timescale)
 
 
 def load_movie(path: Path | str) -> Movie:

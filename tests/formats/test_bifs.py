@@ -27,8 +27,10 @@ QUANTISED = [n for n in CORPUS if n.startswith(("qp_", "qp2d_"))]
 #: efficient_floats.bt: useEfficientCoding floats are lossy by design (test_efficient_floats).
 #: qplocal_8.bt: an isLocal QP (test_local_qp_applies_to_the_next_node_only).
 #: extended.bt: MULTIPLEREPLACE's order is not kept by the coding (test_extended_updates).
+#: proto, script, od_image: compared with MP4Box's decode (tests/formats/test_bifs_v2.py):
+#: the coding rewrites PROTO names, Script text layout and the OD descriptors.
 PLAIN = [n for n in CORPUS if n not in QUANTISED
-         and n not in ("od_url", "efficient_floats", "qplocal_8", "extended")]
+         and n not in ("od_url", "efficient_floats", "qplocal_8", "extended", "proto", "script", "od_image")]
 
 
 def source_of(name: str) -> Path:
@@ -187,8 +189,17 @@ def test_od_urls_resolve_through_the_od_stream():
     (src_tex,) = [n for n in walk(src.roots) if n.type_name == "ImageTexture"]
     assert src_tex.url == ["od:10"]
     src_tex.url = ["tex.png"]
+    # The OD stream has no sync-sample table (its AU is a random access point); the scene
+    # stream's table lists only its first AU: MP4Box's decode writes RAP AT 0 (OD),
+    # RAP AT 0 (the scene), then AT 2000 and AT 2500, and so do we.
+    gpac = (DATA / "od_url.gpac.bt").read_text()
+    assert [b.rap for b in s.commands] == [True, False, False] and gpac.count("RAP AT") == 2
+    src.commands[0].rap = True
+    # An MP4 file's OD with a URL keeps its MP4 tag: MP4Box's decode names it so too.
+    assert "MP4ObjectDescriptor {" in gpac
+    src.commands[0].commands[0].value[0].type_name = "MP4ObjectDescriptor"
     assert s == src
-    assert "REPLACE N0.startTime BY 5" in (DATA / "od_url.gpac.bt").read_text()
+    assert "REPLACE N0.startTime BY 5" in gpac
 
 
 def test_extended_updates():

@@ -25,6 +25,8 @@ OD_TAG, IOD_TAG, ES_TAG, DECCONFIG_TAG, DSI_TAG, SLCONFIG_TAG = 0x01, 0x02, 0x03
 ES_ID_INC_TAG, ES_ID_REF_TAG, MP4_IOD_TAG, MP4_OD_TAG = 0x0E, 0x0F, 0x10, 0x11
 # OD command tags (14496-1 §7.2.5).
 OD_UPDATE, OD_REMOVE, ESD_UPDATE, ESD_REMOVE = 0x01, 0x02, 0x03, 0x04
+#: MP4 files' ES_DescriptorRemove naming streams by 'mpod' reference index (14496-14).
+ESD_REMOVE_REF = 0x07
 
 
 @dataclass
@@ -69,6 +71,7 @@ class ObjectDescriptor:
     url: str | None = None
     profiles: dict[str, int] = field(default_factory=dict)
     streams: list[EsDescriptor] = field(default_factory=list)
+    tag: int = OD_TAG       # 0x11 (MP4_OD_Tag) in MP4 files
 
 
 class _Payload:
@@ -176,7 +179,7 @@ def _object_descriptor(p: _Payload, tag: int, b: int, e: int) -> ObjectDescripto
     d = p.data
     p.need(b, 2, e, "ObjectDescriptor")
     head = int.from_bytes(d[b:b + 2], "big")
-    od = ObjectDescriptor(head >> 6)
+    od = ObjectDescriptor(head >> 6, tag=tag)
     q = b + 2
     if head & 0x20:     # URL_Flag
         p.need(q, 1, e, "URLlength")
@@ -240,13 +243,41 @@ def parse_od_commands(data: bytes, name: str = "OD access unit") -> list[OdComma
             r = BitReader(data[b:e], f"{name}: ObjectDescriptorRemove")
             ids = [r.read(10) for _ in range((e - b) * 8 // 10)]
             out.append(OdCommand("remove", ids=ids))
+        elif tag == ESD_UPDATE:
+            # objectDescriptorId (10 bits), then ES descriptors from bit 10: not byte-aligned
+            # (GPAC reads and writes them so).
+            r = BitReader(data[b:e], f"{name}: ES_DescriptorUpdate")
+            od_id = r.read(10, "objectDescriptorId")
+            rest = r.raw_bytes(r.remaining // 8, "ES descriptors")
+            q = _Payload(rest, f"{name}: ES_DescriptorUpdate (after bit 10)")
+            od = ObjectDescriptor(od_id)
+            for t, cb, ce in q.children(0, len(rest)) if rest.strip(b"\0") else ():
+                if t == ES_TAG:
+                    od.streams.append(_es_descriptor(q, cb, ce))
+                elif t == ES_ID_REF_TAG:
+                    q.need(cb, 2, ce, "ES_ID_Ref")
+                    od.streams.append(EsDescriptor(0, ref_index=int.from_bytes(rest[cb:cb + 2], "big")))
+            out.append(OdCommand("esd_update", [od], ids=[od_id]))
+        elif tag in (ESD_REMOVE, ESD_REMOVE_REF):
+            # objectDescriptorId (10 bits), 6 bits to the byte, then 16-bit ES ids (or, in
+            # MP4 files, reference indexes).
+            r = BitReader(data[b:e], f"{name}: ES_DescriptorRemove")
+            od_id = r.read(10, "objectDescriptorId")
+            r.read(6, "reserved")
+            out.append(OdCommand("esd_remove" if tag == ESD_REMOVE else "esd_remove_ref",
+                                 ids=[od_id] + [r.read(16, "ES_ID") for _ in range(r.remaining // 16)]))
         else:
-            out.append(OdCommand({ESD_UPDATE: "esd_update", ESD_REMOVE: "esd_remove"}.get(tag, f"0x{tag:02x}")))
+            out.append(OdCommand(f"0x{tag:02x}"))
     return out
 
 
-def bt_od(od: ObjectDescriptor) -> Descriptor:
+def bt_od(od: ObjectDescriptor, resolve=None, mp4_name: bool = True) -> Descriptor:
     """An ObjectDescriptor as BT spells it in ``UPDATE OD [...]``.
+
+    ``resolve(es)`` → a full ``ES_Descriptor`` :class:`Descriptor` (or None): an MP4
+    file's ES_ID_Ref resolved to the track it names, as MP4Box's decode shows it.
+    ``mp4_name``: an MP4 OD with a URL keeps the name ``MP4ObjectDescriptor`` (MP4Box
+    renames every OD of an update that also references streams).
 
     >>> bt_od(ObjectDescriptor(10, url="tex.png")).items
     [('objectDescriptorID', '10'), ('URLstring', '"tex.png"')]
@@ -256,13 +287,53 @@ def bt_od(od: ObjectDescriptor) -> Descriptor:
         items.append(("URLstring", '"' + od.url.replace('"', '\\"') + '"'))
     esds = []
     for es in od.streams:
+        full = resolve(es) if resolve is not None else None
+        if full is not None:
+            esds.append(full)
+            continue
         e: list[tuple[str, object]] = [("ES_ID", str(es.es_id or es.ref_index or 0))]
         if es.url:
             e.append(("URL", '"' + es.url + '"'))
         esds.append(Descriptor("ES_Descriptor", e))
     if esds:
         items.append(("esDescr", esds))
-    return Descriptor("ObjectDescriptor", items)
+    # An MP4 file's OD keeps its MP4 tag where it carries a URL, not stream references
+    # (as MP4Box's decode names it).
+    kind = ("MP4ObjectDescriptor" if mp4_name and od.tag == MP4_OD_TAG and od.url is not None
+            else "ObjectDescriptor")
+    return Descriptor(kind, items)
+
+
+def bt_bifs_config(cfg: BifsConfig) -> Descriptor:
+    """A BIFSConfig as MP4Box spells it (``BIFSConfig`` / ``BIFSv2Config``; zero bit counts left out).
+
+    >>> bt_bifs_config(BifsConfig(node_id_bits=3, pixel_metric=True)).items[0]
+    ('nodeIDbits', '3')
+    """
+    c: list[tuple[str, object]] = []
+    if cfg.node_id_bits:
+        c.append(("nodeIDbits", str(cfg.node_id_bits)))
+    if cfg.route_id_bits:
+        c.append(("routeIDbits", str(cfg.route_id_bits)))
+    if cfg.proto_id_bits:
+        c.append(("protoIDbits", str(cfg.proto_id_bits)))
+    c.append(("isCommandStream", "true" if cfg.is_command_stream else "false"))
+    c.append(("pixelMetric", "true" if cfg.pixel_metric else "false"))
+    if cfg.pixel_width is not None:
+        c += [("pixelWidth", str(cfg.pixel_width)), ("pixelHeight", str(cfg.pixel_height))]
+    return Descriptor("BIFSv2Config" if cfg.version == 2 else "BIFSConfig", c)
+
+
+def bt_dsi(stream_type: int, object_type: int, dsi: bytes) -> Descriptor:
+    """Decoder-specific info as MP4Box's BT dump spells it: BIFSConfig for scene
+    streams, UIConfig for user-interaction streams (type 10), else the bytes as
+    ``info %XX%YY...``."""
+    if stream_type == 3 and object_type in (1, 2):
+        return bt_bifs_config(bifs_config(dsi, object_type, "decSpecificInfo"))
+    if stream_type == 10 and dsi:
+        n = dsi[0]
+        return Descriptor("UIConfig", [("deviceName", '"' + dsi[1:1 + n].decode("latin-1") + '"')])
+    return Descriptor("DecoderSpecificInfo", [("info", "".join(f"%{b:02X}" for b in dsi))])
 
 
 def bt_iod(iod: ObjectDescriptor, streams: list[tuple[EsDescriptor, BifsConfig | None]]) -> Descriptor:
@@ -278,18 +349,7 @@ def bt_iod(iod: ObjectDescriptor, streams: list[tuple[EsDescriptor, BifsConfig |
         dec: list[tuple[str, object]] = [("objectTypeIndication", str(es.object_type)),
                                          ("streamType", str(es.stream_type))]
         if cfg is not None:
-            c: list[tuple[str, object]] = []
-            if cfg.node_id_bits:
-                c.append(("nodeIDbits", str(cfg.node_id_bits)))
-            if cfg.route_id_bits:
-                c.append(("routeIDbits", str(cfg.route_id_bits)))
-            if cfg.proto_id_bits:
-                c.append(("protoIDbits", str(cfg.proto_id_bits)))
-            c.append(("isCommandStream", "true" if cfg.is_command_stream else "false"))
-            c.append(("pixelMetric", "true" if cfg.pixel_metric else "false"))
-            if cfg.pixel_width is not None:
-                c += [("pixelWidth", str(cfg.pixel_width)), ("pixelHeight", str(cfg.pixel_height))]
-            dec.append(("decSpecificInfo", Descriptor("BIFSConfig", c)))
+            dec.append(("decSpecificInfo", bt_bifs_config(cfg)))
         esds.append(Descriptor("ES_Descriptor", [("es_id", str(es.es_id)),
                                                  ("decConfigDescr", Descriptor("DecoderConfigDescriptor", dec))]))
     if esds:

@@ -40,7 +40,7 @@ def _mux_files(scene) -> dict[int, str]:
 
 def main() -> None:
     import pyafx
-    from pyafx.formats.bifs.media import embedded_stream
+    from pyafx.media.embedded import embedded_stream
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--work", required=True)

@@ -51,7 +51,7 @@ def texture_node_pixels(node, base_dir: Path | str, *, time_s: float = 0.0, grey
     (2, 3, 1)
     """
     kind = node.decl.name
-    from pyafx.formats.bifs.media import embedded_pixels     # media inside an MP4 file, reached by od:N
+    from pyafx.media.embedded import embedded_pixels     # media inside an MP4 file, reached by od:N
     px = embedded_pixels(node, time_s, grey=grey, max_pixels=max_pixels)
     if px is not None:
         return px
@@ -105,7 +105,7 @@ def texture_problem(node, base_dir: Path | str, *, allow_outside: bool = False,
     kind = node.decl.name
     if kind not in ("ImageTexture", "MovieTexture"):
         return None
-    from pyafx.formats.bifs.media import embedded_stream
+    from pyafx.media.embedded import embedded_stream
     if embedded_stream(node) is not None:       # a track of its MP4 file: checked when decoded
         return None
     try:

@@ -537,8 +537,12 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
 def _resolve_od_urls(ov: _Overlay, roots: list[Node], table: dict, warnings: list[str]) -> bool:
     """Rewrite every url field's ``od:N`` entries (and bare OD numbers the table knows)
     to the file the object descriptor names; True when anything changed."""
+    from pyafx.media.embedded import embedded_stream
+
     changed = False
     for n in walk(roots):
+        if embedded_stream(n) is not None:     # a track of its own MP4: od:N stays, decoded when drawn
+            continue
         for fname, fd in n.decl.fields.items():
             if not (fd.url or fname == "url") or fname not in n.values:
                 continue

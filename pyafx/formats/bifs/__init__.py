@@ -311,7 +311,7 @@ def _resolve_od_urls(scene: Scene, ods: dict[int, ObjectDescriptor]) -> None:
 def _register_media(scene: Scene, ods: dict[int, ObjectDescriptor], movie: Movie, name: str) -> None:
     """Textures whose ``od:N`` names a track of this file: recorded for drawing
     (:mod:`.media`); their URL stays ``od:N``, as the file has it."""
-    from pyafx.formats.bifs.media import IMAGE_TYPES, VIDEO_TYPES, EmbeddedStream, register
+    from pyafx.media.embedded import IMAGE_TYPES, VIDEO_TYPES, EmbeddedStream, register
     for node in scene.nodes():
         if node.type_name not in ("ImageTexture", "MovieTexture", "Background2D", "Background"):
             continue

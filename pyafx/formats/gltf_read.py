@@ -341,6 +341,14 @@ class _Importer:
         tshapes = []
         for ti, deltas in enumerate(targets):
             absolute = {a: base[a] + deltas[a] for a in deltas}
+            if "COLOR_0" in absolute:
+                over = float(np.max(np.abs(np.clip(absolute["COLOR_0"], 0, 1) - absolute["COLOR_0"]),
+                                    initial=0.0))
+                if over > 0:
+                    tname = tnames[ti] if ti < len(tnames) and isinstance(tnames[ti], str) else f"target {ti}"
+                    self.warnings.append(f"{self.d.where}: {path}.targets[{ti}] ({morph.def_name}, "
+                                         f"{tname}): COLOR_0 base + delta leaves [0, 1] by up to {over:.3g}; "
+                                         f"clamped (a VRML Color holds 0..1)")
             if "TEXCOORD_0" in absolute:  # v' = 1 - v is affine: the flipped delta is (du, -dv)
                 absolute["TEXCOORD_0"] = base["TEXCOORD_0"] + deltas["TEXCOORD_0"] * [1.0, -1.0]
             tgeo = self.geometry(geo_type, index_fields, absolute, solid)
@@ -442,7 +450,21 @@ class _Importer:
         m = self.d.item("materials", mat_i, "material")
         px = (m.get("extras") or {}).get("pyafx")
         if px:
+            # written by pyafx: the exact VRML values (gltf_write_look.py)
             app = self.appearance_from_extras(px)
+            if px.get("alphaMode") in ("OPAQUE", "MASK", "BLEND"):
+                app.set("alphaMode", px["alphaMode"])
+                if "alphaCutoff" in px:
+                    app.set("alphaCutoff", float(px["alphaCutoff"]))
+            tex = m.get("pbrMetallicRoughness", {}).get("baseColorTexture")
+            texture = self.texture(tex.get("index")) if tex is not None else None
+            look = px.get("texture") or {}
+            if texture is not None:
+                if look.get("mode") == "modulate" and app.get("material") is not None:
+                    # the source multiplied (X3D): MultiTexture MODULATE does in VRML
+                    texture = Node("MultiTexture", texture=[texture], mode=[0],
+                                   transparent=_has_alpha(texture))
+                app.set("texture", texture)
         else:
             pbr = m.get("pbrMetallicRoughness", {})
             bc = np.clip(np.asarray(pbr.get("baseColorFactor", [1, 1, 1, 1]), np.float64), 0, 1)
@@ -481,16 +503,33 @@ class _Importer:
             return None
         img = self.d.item("images", src, f"textures[{ti}].source")
         uri = img.get("uri")
-        if not uri or uri.startswith("data:"):
-            self.warnings.append(f"{self.d.where}: images[{src}]: embedded images are not imported")
-            return None
-        node = Node("ImageTexture", url=[unquote(uri)])
+        if uri and not uri.startswith("data:"):
+            node = Node("ImageTexture", url=[unquote(uri)])
+        else:
+            node = Node("PixelTexture", image=self.embedded_image(img, f"images[{src}]"))
         if t.get("sampler") is not None:
             smp = self.d.item("samplers", t["sampler"], f"textures[{ti}].sampler")
             # 33071 CLAMP_TO_EDGE; REPEAT (the default) and MIRRORED_REPEAT both repeat
             node.set("repeatS", smp.get("wrapS", 10497) != 33071)
             node.set("repeatT", smp.get("wrapT", 10497) != 33071)
         return node
+
+    def embedded_image(self, img: dict, path: str) -> np.ndarray:
+        """The pixels (VRML order) of an image held in a buffer view or a ``data:`` URI."""
+        from .images import DEFAULT_MAX_PIXELS, decode_image_bytes
+
+        if img.get("bufferView") is not None:
+            view, _ = self.d._view(img["bufferView"], path + ".bufferView")
+            data = bytes(view)
+        else:
+            m = re.match(r"data:[^,]*?(;base64)?,(.*)$", img.get("uri") or "", re.S)
+            if not m or not m.group(1):
+                self.d.fail(path + ".uri", "data: URIs must be base64-encoded")
+            data = base64.b64decode(m.group(2), validate=False)
+        try:
+            return decode_image_bytes(data, max_pixels=DEFAULT_MAX_PIXELS)
+        except PyafxError as e:
+            self.d.fail(path, e.message)
 
     @staticmethod
     def appearance_from_extras(px: dict) -> Node:
@@ -517,12 +556,21 @@ class _Importer:
             shapes = self.shapes(n["mesh"], w)
             self.node_morphs[ni] = [s for s in shapes if s.decl.name == "MorphShape"]
             kids = shapes + kids
-        for k in ("camera", "skin"):
-            if k in n:
-                self.warnings.append(f"{self.d.where}: nodes[{ni}].{k} is not imported")
+        if "camera" in n:
+            vp = self.viewpoint(n["camera"], f"nodes[{ni}].camera")
+            if vp is not None:
+                kids = [vp] + kids
+        light = ((n.get("extensions") or {}).get("KHR_lights_punctual") or {}).get("light")
+        hoisted = []
+        if light is not None:
+            # placed by the node's own TRS and put beside it: a VRML DirectionalLight
+            # lights only its parent group (VRML97 §6.15), a glTF light the whole scene
+            hoisted = [self.light(light, f"nodes[{ni}].extensions.KHR_lights_punctual.light", _local_matrix(n))]
+        if "skin" in n:
+            self.warnings.append(f"{self.d.where}: nodes[{ni}].skin is not imported")
         plain = not any(k in n for k in ("matrix", "translation", "rotation", "scale", "children"))
-        if plain and not n.get("name"):
-            return kids
+        if (plain and not n.get("name")) or (hoisted and not kids):
+            return hoisted + kids
         t = Node("Transform", def_name=self.names(n.get("name"), f"node{ni}") if n.get("name") else None)
         if "matrix" in n:
             # column-major, and a T·R·S product by the spec (glTF 2.0 §3.5.3)
@@ -535,7 +583,65 @@ class _Importer:
         if "rotation" in n:
             t.set("rotation", axis_angle_from_quaternion(n["rotation"]))
         t.set("children", kids)
-        return [t]
+        return hoisted + [t]
+
+    def viewpoint(self, ci, path: str) -> Node | None:
+        """A perspective camera → a Viewpoint at the node's origin looking down −Z."""
+        cam = self.d.item("cameras", ci, path)
+        if cam.get("type") != "perspective":
+            self.warnings.append(f"{self.d.where}: cameras[{ci}]: {cam.get('type')} cameras are not imported")
+            return None
+        px = (cam.get("extras") or {}).get("pyafx") or {}
+        vp = Node("Viewpoint", position=[0.0, 0.0, 0.0], fieldOfView=float((cam.get("perspective") or {}).get("yfov", 0.785398)))
+        if cam.get("name"):
+            vp.set("description", str(cam["name"]))
+        for k, v in px.items():
+            if k in vp.decl.fields:
+                vp.set(k, v)
+        return vp
+
+    def light(self, li, path: str, m: np.ndarray) -> Node:
+        """A ``KHR_lights_punctual`` light → a VRML light at the node's origin, aimed down its −Z
+        (``m``: the node's local matrix)."""
+        lights = ((self.d.doc.get("extensions") or {}).get("KHR_lights_punctual") or {}).get("lights", [])
+        if not isinstance(li, int) or not 0 <= li < len(lights):
+            self.d.fail(path, f"refers to light {li}, but the file has {len(lights)}")
+        lt = lights[li]
+        kind = {"directional": "DirectionalLight", "point": "PointLight", "spot": "SpotLight"}.get(lt.get("type"))
+        if kind is None:
+            self.d.fail(f"extensions.KHR_lights_punctual.lights[{li}].type", f"{lt.get('type')!r} is not "
+                        f"directional, point or spot")
+        node = Node(kind, def_name=self.names(lt["name"], f"light{li}") if lt.get("name") else None,
+                    color=np.clip(lt.get("color", [1, 1, 1]), 0, 1),
+                    intensity=float(np.clip(lt.get("intensity", 1.0), 0, 1)))
+        if kind != "PointLight":
+            d = m[:3, :3] @ [0.0, 0.0, -1.0]
+            node.set("direction", d / max(float(np.linalg.norm(d)), 1e-30))
+        if kind != "DirectionalLight":
+            node.set("location", m[:3, 3])
+            if "range" in lt:
+                node.set("radius", float(lt["range"]))
+        if kind == "SpotLight":
+            spot = lt.get("spot") or {}
+            node.set("cutOffAngle", float(spot.get("outerConeAngle", np.pi / 4)))
+            node.set("beamWidth", float(spot.get("innerConeAngle", 0.0)))
+        for k, v in ((lt.get("extras") or {}).get("pyafx") or {}).items():
+            if k in node.decl.fields and k not in ("location", "direction"):
+                node.set(k, v)
+        return node
+
+    def environment(self, px: dict) -> list[Node]:
+        """The Background, Fog and NavigationInfo a pyafx-written scene keeps in its extras."""
+        out = []
+        for kind in ("NavigationInfo", "Background", "Fog"):
+            vals = px.get(kind)
+            if isinstance(vals, dict):
+                node = Node(kind)
+                for k, v in vals.items():
+                    if k in node.decl.fields:
+                        node.set(k, v)
+                out.append(node)
+        return out
 
     def animations(self, scene: Scene) -> None:
         blocks: dict[float, list[Command]] = {}
@@ -585,6 +691,21 @@ class _Importer:
                     else:
                         tracks(scene).append(_binding(m, track, aname))
         scene.commands = [CommandBlock(t, cmds) for t, cmds in sorted(blocks.items())]
+
+
+def _local_matrix(n: dict) -> np.ndarray:
+    """A glTF node's local matrix (``matrix`` or T·R·S, glTF 2.0 §3.5.3)."""
+    from ..geometry import transform_matrix
+
+    if "matrix" in n:
+        return np.asarray(n["matrix"], np.float64).reshape(4, 4).T
+    return transform_matrix(n.get("translation", (0, 0, 0)),
+                            axis_angle_from_quaternion(n.get("rotation", (0, 0, 0, 1))), n.get("scale", (1, 1, 1)))
+
+
+def _has_alpha(texture: Node) -> bool:
+    img = texture.get("image") if texture.type_name == "PixelTexture" else None
+    return bool(img is not None and img.ndim == 3 and img.shape[2] in (2, 4) and img[..., -1].min() < 255)
 
 
 def _binding(m, track, name):
@@ -646,6 +767,8 @@ def loads(data: bytes, *, format: str | None = None, filename: str | None = None
         kids = {c for n in doc.get("nodes", []) for c in n.get("children", [])}
         root_ids = [i for i in range(len(doc.get("nodes", []))) if i not in kids]
     roots: list[Node] = []
+    if scenes:
+        roots.extend(imp.environment(((scenes[si].get("extras") or {}).get("pyafx")) or {}))
     for ni in root_ids:
         roots.extend(imp.node(ni, ()))
     for mi in range(len(doc.get("meshes", []))):

@@ -20,16 +20,25 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry import quaternion_from_axis_angle, transform_matrix
+from ..drawables import LineSet, PointCloud, TriangleMesh
 from ..errors import FormatError
 from ..io import atomic_write
 from ..scene.node import Node
 from ..scene.scene import Scene
 from ..scene.timeline import WeightTrack, tracks
+from ..scene.traverse import GROUPING_NODES, children_of, transform_of
 from .gltf_read import _CHUNK_BIN, _CHUNK_JSON, _GLB_MAGIC
+from .gltf_write_look import _MATERIAL_FIELDS, _TT_FIELDS, LookWriter, appearance_values
+from .gltf_write_scene import _ENVIRONMENT, _LIGHTS, camera_node, environment_values, light_node
 
 
 class _Writer:
-    def __init__(self):
+    def __init__(self, base_dir=".", allow_outside: bool = False, x3d: bool = False, inline=None):
+        self.look = LookWriter(self, base_dir, allow_outside, x3d)
+        self.inline = inline
+        self.environment: dict[str, dict] = {}
+        self.extensions: list[str] = []
+        self.znear = 0.1
         self.blob = bytearray()
         self.doc: dict = {"asset": {"version": "2.0", "generator": "pyafx"}, "scenes": [{"nodes": []}],
                           "scene": 0, "nodes": [], "meshes": [], "accessors": [], "bufferViews": [],
@@ -40,6 +49,10 @@ class _Writer:
         self.materials: dict[int, int] = {}
         self.warned: set[str] = set()
         self.has_dibr = False
+
+    def uses(self, extension: str) -> None:
+        if extension not in self.extensions:
+            self.extensions.append(extension)
 
     def warn(self, msg: str) -> None:
         if msg not in self.warned:
@@ -90,9 +103,11 @@ class _Writer:
         return len(self.doc["accessors"]) - 1
 
     # -------------------------------------------------------------- nodes
-    def node(self, n: Node, parent: list[int]) -> None:
+    def node(self, n: Node, parent: list[int], m: np.ndarray) -> None:
+        """One scene node under the glTF node list ``parent``; ``m`` is its parent frame
+        (object → world), which LOD and Billboard read as the renderer does at no viewer."""
         name = n.decl.name
-        if name in ("Transform", "Group", "OrderedGroup"):
+        if name in GROUPING_NODES:
             g: dict = {}
             if n.def_name:
                 g["name"] = n.def_name
@@ -108,10 +123,18 @@ class _Writer:
                         g["rotation"] = quaternion_from_axis_angle(n.get("rotation")).tolist()
                     if np.any(n.get("scale") != 1):
                         g["scale"] = [float(v) for v in n.get("scale")]
+                local = transform_of(n, m)
+            else:
+                local = transform_of(n, m)         # Billboard: as drawn with no viewer
+                if not np.allclose(local, np.eye(4)):
+                    g["matrix"] = [float(v) for v in local.T.reshape(-1)]
+            if name == "Inline" and self.inline is None:
+                self.warn(f"{n.label()}: Inline scenes are not exported to glTF (convert the inlined file)")
             idx = self.add_node(g, parent)
             kids: list[int] = []
-            for c in n.get("children"):
-                self.node(c, kids)
+            for c in children_of(n, m, None, self.inline):
+                if c is not None:
+                    self.node(c, kids, m @ local)
             if kids:
                 self.doc["nodes"][idx]["children"] = kids
         elif name in ("Shape", "MorphShape"):
@@ -131,8 +154,16 @@ class _Writer:
                 self.doc["asset"].setdefault("extras", {}).update(info)
         elif name == "DepthImageV2":
             self.has_dibr = True        # decoded once for the whole scene: see points()
+        elif name in _LIGHTS:
+            if n.get("on"):
+                self.add_node(light_node(self, n), parent)
+        elif name == "Viewpoint":
+            self.add_node(camera_node(self, n), parent)
+        elif name in _ENVIRONMENT:
+            if name not in self.environment:          # the first one is bound (VRML97 §4.6.10)
+                self.environment[name] = environment_values(self, n)
         else:
-            self.warn(f"{n.label()}: {name} nodes have no glTF counterpart; not exported")
+            self.warn(f"{name} nodes have no glTF counterpart; not exported")
 
     def add_node(self, g: dict, parent: list[int]) -> int:
         self.doc["nodes"].append(g)
@@ -145,12 +176,12 @@ class _Writer:
             return self.mesh_of[id(n)]
         from ..morph import compile_morph
 
-        if n.decl.name == "MorphShape":
-            model = compile_morph(n)  # validates; resolves nested MorphShapes
-            base, targets = model.base_shape, [_resolved(t) for t in n.get("targetShapes")]
-            self.check_channels(n, model)
-        else:
-            base, targets = n, []
+        if n.decl.name != "MorphShape":
+            self.mesh_of[id(n)] = shape_mesh(self, n)
+            return self.mesh_of[id(n)]
+        model = compile_morph(n)  # validates; resolves nested MorphShapes
+        base, targets = model.base_shape, [_resolved(t) for t in n.get("targetShapes")]
+        self.check_channels(n, model)
         geo = base.get("geometry")
         if geo is None or geo.decl.name not in ("IndexedFaceSet", "IndexedLineSet", "PointSet"):
             self.warn(f"{n.label()}: {geo.decl.name if geo else 'no'} geometry is not exported to glTF "
@@ -212,30 +243,8 @@ class _Writer:
                           f"its targets' values are not exported")
 
     def material(self, app: Node | None, geo: Node) -> int | None:
-        if app is None:
-            return None
-        if id(app) in self.materials:
-            return self.materials[id(app)]
-        m = app.get("material")
-        mat: dict = {"pbrMetallicRoughness": {"metallicFactor": 0.0}}
-        px = _appearance_values(app)
-        if m is not None and m.type_name == "Material":   # not Material2D / AcousticMaterial
-            dc, tr = m.get("diffuseColor"), m.get("transparency")
-            mat["pbrMetallicRoughness"]["baseColorFactor"] = [float(v) for v in dc] + [float(1 - tr)]
-            mat["pbrMetallicRoughness"]["roughnessFactor"] = float(1 - m.get("shininess"))
-            if np.any(m.get("emissiveColor") != 0):
-                mat["emissiveFactor"] = [float(v) for v in m.get("emissiveColor")]
-            if tr > 0:
-                mat["alphaMode"] = "BLEND"
-        if "solid" in geo.decl.fields and not geo.get("solid"):
-            mat["doubleSided"] = True
-        if app.get("texture") is not None:
-            self.warn(f"{app.label()}: textures are not exported to glTF")
-        if px:
-            mat["extras"] = {"pyafx": px}
-        self.doc["materials"].append(mat)
-        self.materials[id(app)] = len(self.doc["materials"]) - 1
-        return self.materials[id(app)]
+        solid = bool(geo.get("solid")) if "solid" in geo.decl.fields else True
+        return self.look.material(app, solid=solid, lines=geo.decl.name in ("IndexedLineSet", "PointSet"))
 
     # ------------------------------------------------------------ animation
     def animations(self, scene: Scene) -> None:
@@ -303,15 +312,14 @@ class _Writer:
             self.blob.append(0)
         if self.blob:
             self.doc["buffers"] = [{"byteLength": len(self.blob)}]
+        if self.extensions:
+            self.doc["extensionsUsed"] = list(self.extensions)
+        if self.environment:
+            self.doc["scenes"][0]["extras"] = {"pyafx": dict(self.environment)}
         for k in ("meshes", "accessors", "bufferViews", "buffers", "materials", "animations", "nodes"):
             if not self.doc[k]:
                 del self.doc[k]
         return self.doc
-
-
-_MATERIAL_FIELDS = ("ambientIntensity", "diffuseColor", "emissiveColor", "shininess", "specularColor",
-                    "transparency")
-_TT_FIELDS = ("center", "rotation", "scale", "translation")
 
 
 def _resolved(t: Node) -> Node:
@@ -320,25 +328,12 @@ def _resolved(t: Node) -> Node:
     return evaluate(t) if t.decl.name == "MorphShape" else t
 
 
-def _appearance_values(app: Node | None) -> dict:
-    """Every morphable appearance value, exactly, for ``extras`` (JSON lists of floats)."""
-    out: dict = {}
-    if app is None:
-        return out
-    for ntype, fname, fields in (("Material", "material", _MATERIAL_FIELDS),
-                                 ("TextureTransform", "textureTransform", _TT_FIELDS)):
-        node = app.get(fname)
-        if node is not None:
-            out[ntype] = {f: (np.asarray(node.get(f)).tolist()) for f in fields}
-    return out
-
-
 def _appearance_extras(base_app: Node | None, t_app: Node | None) -> dict | None:
     """A target's appearance values where they differ from the base's (None: no appearance morph)."""
-    tv = _appearance_values(t_app)
+    tv = appearance_values(t_app)
     if not tv:
         return None
-    return tv if tv != _appearance_values(base_app) else None
+    return tv if tv != appearance_values(base_app) else None
 
 
 class _VertexMap:
@@ -449,23 +444,102 @@ def _attributes(geo: Node, vm: _VertexMap, *, normalize: bool, like: dict | None
     return out
 
 
+def _indexed(columns: list[np.ndarray]) -> tuple[list[np.ndarray], np.ndarray]:
+    """Per-corner attribute rows → unique vertices and an index list (same draw order)."""
+    keys = np.column_stack([c.astype(np.float32) for c in columns])
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    out, k = [], 0
+    for c in columns:
+        out.append(np.ascontiguousarray(uniq[:, k:k + c.shape[1]]))
+        k += c.shape[1]
+    return out, inverse.reshape(-1)
+
+
+def shape_mesh(w: "_Writer", shape: Node) -> int | None:
+    """A Shape → one glTF mesh of the triangles, lines or points pyafx draws for it.
+
+    The geometry goes through :func:`pyafx.shapes.tessellate.tessellate`, the
+    renderer's own tessellation (Box … Text, the X3D triangle and quad sets,
+    creaseAngle normals, default texture coordinates), in the Shape's own frame.
+    """
+    from ..shapes.tessellate import tessellate
+
+    geo = shape.get("geometry")
+    if geo is None:
+        return None
+    item = tessellate(geo, None)
+    if item is None:
+        w.warn(f"{geo.type_name} geometry is not drawn by pyafx, so not exported to glTF")
+        return None
+    if len(item.positions) == 0:
+        return None
+    app = shape.get("appearance")
+    prim: dict = {"attributes": {}}
+    names, cols = ["POSITION"], [item.positions]
+    if isinstance(item, TriangleMesh):
+        prim["mode"] = 4
+        names.append("NORMAL")
+        cols.append(_unit(item.normals) if item.normals is not None else _flat_normals(item.positions))
+        tex = app is not None and app.get("texture") is not None
+        if tex and item.texcoords:
+            t = item.texcoords[0].astype(np.float64)
+            names.append("TEXCOORD_0")
+            cols.append(np.column_stack([t[:, 0], 1.0 - t[:, 1]]).astype(np.float32))
+        solid, lines = bool(item.solid), False
+    else:
+        prim["mode"] = 1 if isinstance(item, LineSet) else 0
+        solid, lines = True, True
+    if item.colors is not None:
+        c = np.clip(item.colors, 0, 1)
+        if np.any(c != item.colors):
+            w.warn(f"{shape.label()}: colours outside [0, 1] (by up to "
+                   f"{float(np.max(np.abs(c - item.colors))):.3g}) are clamped for glTF")
+        names.append("COLOR_0")
+        cols.append(c if np.any(c[:, 3] != 1) else c[:, :3])
+    verts, idx = _indexed(cols)
+    for a, arr in zip(names, verts):
+        prim["attributes"][a] = w.accessor(arr, minmax=(a == "POSITION"), target=34962)
+    prim["indices"] = w.accessor(idx.astype(np.uint32), target=34963)
+    mat = w.look.material(app, solid=solid, lines=lines)
+    if mat is not None:
+        prim["material"] = mat
+    mesh: dict = {"primitives": [prim]}
+    if shape.def_name:
+        mesh["name"] = shape.def_name
+    w.doc["meshes"].append(mesh)
+    return len(w.doc["meshes"]) - 1
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, np.float64)
+    n = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.where(n > 0, v / np.where(n > 0, n, 1), [0.0, 0.0, 1.0]).astype(np.float32)
+
+
+def _flat_normals(p: np.ndarray) -> np.ndarray:
+    t = np.asarray(p, np.float64).reshape(-1, 3, 3)
+    return _unit(np.repeat(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), 3, axis=0))
+
+
+
 def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
-           allow_outside: bool = False) -> tuple[bytes, bytes]:
+           allow_outside: bool = False, inline=None) -> tuple[bytes, bytes]:
     """Scene → (glTF JSON or GLB bytes, external ``.bin`` bytes or ``b''``).
 
     ``bin_name`` names the external buffer of a ``.gltf``; without it the buffer
     is embedded as a base64 ``data:`` URI and the second item is empty. A scene
     with nothing glTF can hold is a :class:`~pyafx.errors.FormatError` (no empty file).
     """
-    w = _Writer()
+    w = _Writer(scene.base_dir, allow_outside, scene.format == "x3d", inline)
     for r in scene.roots:
-        w.node(r, w.doc["scenes"][0]["nodes"])
+        if r is not None:
+            w.node(r, w.doc["scenes"][0]["nodes"], np.eye(4))
     if w.has_dibr:
         w.points(scene, allow_outside)
     if not w.doc["meshes"]:
         where = scene.path or "the scene"
-        raise FormatError(f"{where}: nothing to write to glTF (no IndexedFaceSet, IndexedLineSet, "
-                          f"PointSet, MorphShape or DIBR samples)")
+        raise FormatError(f"{where}: nothing to write to glTF (no geometry pyafx draws in 3D, "
+                          f"MorphShape or DIBR samples)")
     w.animations(scene)
     doc = w.finish()
     blob = bytes(w.blob)

@@ -180,6 +180,39 @@ def load_image(path: Path | str, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.
     return np.ascontiguousarray(arr[::-1])
 
 
+def decode_image_bytes(data: bytes, *, max_pixels: int = DEFAULT_MAX_PIXELS,
+                       name: str = "<embedded image>") -> np.ndarray:
+    """Decode an image held in memory (a glTF buffer view, a ``data:`` URI), VRML order.
+
+    The same limits and result as :func:`load_image` (8-bit: 16-bit PNGs in memory
+    are reduced by Pillow).
+
+    Examples
+    --------
+    >>> import io, numpy as np
+    >>> from PIL import Image
+    >>> buf = io.BytesIO(); Image.fromarray(np.array([[0, 255]], np.uint8)).save(buf, "PNG")
+    >>> decode_image_bytes(buf.getvalue())[:, :, 0].tolist()
+    [[0, 255]]
+    """
+    import io
+
+    try:
+        im = _open_image(io.BytesIO(data))
+    except Exception as e:
+        raise FormatError(f"{name}: not a readable image ({e})") from None
+    with im:
+        w, h = im.size
+        if w * h > max_pixels:
+            raise ResourceError(f"{name}: image claims {w}x{h} = {w * h} pixels, over the limit "
+                                f"of {max_pixels}")
+        try:
+            arr = _decode(im, Path(name))
+        except (OSError, ValueError, SyntaxError) as e:
+            raise FormatError(f"{name}: cannot decode image ({e})") from None
+    return np.ascontiguousarray(arr[::-1])
+
+
 def _decode(im, path: Path) -> np.ndarray:
     mode = im.mode
     if mode in ("I;16", "I;16B", "I;16L", "I;16N"):

@@ -38,8 +38,8 @@ def register(main: click.Group) -> None:
         with reported_warnings(also=lambda: scene.warnings):
             dump(scene, output, allow_outside=allow_outside, lossy=lossy)
         click.echo(f"wrote {output}")
-        if format_from_path(output) == "ply":
-            return                      # points: no URLs left to resolve
+        if format_from_path(output) in ("ply", "gltf", "glb"):
+            return                      # no URLs left: points, or glTF with its images embedded
         out_dir = Path(output).parent
         lost = media.missing_beside(media.relative_media(scene, allow_outside=allow_outside), out_dir)
         if lost and copy_media:

@@ -18,6 +18,9 @@ Rules implemented (ISO/IEC 14772-1 = VRML97, ISO/IEC 19775-1 = X3D):
   second, T's range proportional; ties X, Y, Z); Color and X3D ColorRGBA.
 * IndexedQuadSet (X3D §32.4.3): each 4 indices a quad; ``index`` serves every
   attribute; generated normals are faceted.
+* TriangleSet, TriangleFanSet, TriangleStripSet and their Indexed forms (X3D §11.4):
+  fans and strips split at -1 (or by ``fanCount`` / ``stripCount``), strips turning
+  every other triangle round; attributes follow the vertex; faceted generated normals.
 * IndexedLineSet, PointSet → :class:`LineSet`, :class:`PointCloud`.
 * Box §6.4, Sphere §6.42, Cylinder §6.17, Cone §6.11 with the spec's texture
   mapping: Box faces each carry the whole image, upright seen from outside with +Y
@@ -500,7 +503,7 @@ def _indexed_mesh(geom, coord_index: np.ndarray, *, convex: bool, crease_angle_r
     if pts is None or len(pts) == 0 or len(coord_index) == 0:
         return TriangleMesh(np.zeros((0, 3), np.float32), solid=bool(geom.get("solid")))
     ci = np.asarray(coord_index, np.int64)
-    _check_coord_index(ci, len(pts), "index" if label == "IndexedQuadSet" else "coordIndex")
+    _check_coord_index(ci, len(pts), "coordIndex" if label == "IndexedFaceSet" else "index")
     faces = _split_faces(ci)
     tri = _triangulate(pts, faces, convex)
     ccw = bool(geom.get("ccw"))
@@ -546,6 +549,52 @@ def _iqs(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
     quads = idx[: len(idx) // 4 * 4].reshape(-1, 4)
     # X3D §32.4.3: index serves every attribute; per-face values count quads.
     ci = np.concatenate([quads, -np.ones((len(quads), 1), np.int64)], axis=1).ravel()
+    return _indexed_mesh(geom, ci, convex=True, crease_angle_rad=0.0,
+                         index_field={"normal": None, "color": None, "texCoord": None},
+                         world_matrix=world_matrix, view_matrix=view_matrix)
+
+
+def _runs_of(geom) -> list[np.ndarray]:
+    """The vertex index runs of an X3D triangle set (X3D §11.4): ``index`` split at -1,
+    or consecutive points counted by ``fanCount`` / ``stripCount``; one run for the rest."""
+    if "index" in geom.decl.fields:
+        idx = np.asarray(geom.get("index"), np.int64)
+        if geom.type_name == "IndexedTriangleSet":
+            return [idx]
+        return [r[r >= 0] for r in np.split(idx, np.flatnonzero(idx < 0))]
+    coord = geom.get("coord")
+    n = len(coord.get("point")) if coord is not None else 0
+    counts = next((np.asarray(geom.get(f), np.int64) for f in ("fanCount", "stripCount") if f in geom.decl.fields),
+                  None)
+    if counts is None:
+        return [np.arange(n)]
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    return [np.arange(a, min(a + c, n)) for a, c in zip(starts, counts)]
+
+
+def _triangle_set_tris(geom) -> np.ndarray:
+    """(T, 3) vertex indices of a TriangleSet / fan set / strip set, front counter-clockwise."""
+    kind = geom.type_name
+    out = []
+    for run in _runs_of(geom):
+        run = run[run >= 0]
+        if kind.endswith("TriangleSet"):
+            out.append(run[: len(run) // 3 * 3].reshape(-1, 3))
+        elif len(run) >= 3 and "Fan" in kind:
+            out.append(np.column_stack([np.full(len(run) - 2, run[0]), run[1:-1], run[2:]]))
+        elif len(run) >= 3:                      # strips: every other triangle turns round
+            k = np.arange(len(run) - 2)
+            t = np.column_stack([run[k], run[k + 1], run[k + 2]])
+            t[k % 2 == 1] = t[k % 2 == 1][:, [1, 0, 2]]
+            out.append(t)
+    return np.concatenate(out) if out else np.zeros((0, 3), np.int64)
+
+
+def _triangle_set(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
+    """X3D TriangleSet, TriangleFanSet, TriangleStripSet and their indexed forms (X3D §11.4):
+    every attribute follows the vertex (its index); generated normals are faceted."""
+    tris = _triangle_set_tris(geom)
+    ci = np.concatenate([tris, -np.ones((len(tris), 1), np.int64)], axis=1).ravel()
     return _indexed_mesh(geom, ci, convex=True, crease_angle_rad=0.0,
                          index_field={"normal": None, "color": None, "texCoord": None},
                          world_matrix=world_matrix, view_matrix=view_matrix)
@@ -786,6 +835,8 @@ _BUILDERS = {
     "ElevationGrid": _elevation_grid, "Extrusion": _extrusion, "Text": _text,
     "IndexedFaceSet": _ifs, "IndexedQuadSet": _iqs, "IndexedLineSet": _ils,
     "PointSet": _pointset, "Box": _box, "Sphere": _sphere, "Cylinder": _cylinder, "Cone": _cone,
+    **{k: _triangle_set for k in ("TriangleSet", "TriangleFanSet", "TriangleStripSet", "IndexedTriangleSet",
+                                  "IndexedTriangleFanSet", "IndexedTriangleStripSet")},
 }
 
 

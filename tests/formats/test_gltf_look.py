@@ -254,8 +254,8 @@ def test_dibr_only_scene_becomes_a_points_primitive(tmp_path):
 
 
 def test_scene_with_nothing_for_gltf_is_an_error(tmp_path):
-    src = tmp_path / "box.wrl"
-    src.write_text("#VRML V2.0 utf8\nShape { geometry Box {} }\n")
+    src = tmp_path / "info.wrl"        # nothing drawn: no geometry, MorphShape or DIBR
+    src.write_text('#VRML V2.0 utf8\nWorldInfo { title "x" }\nTimeSensor { }\n')
     code, _, err = cli("convert", src, tmp_path / "b.gltf")
     assert code == 1
     assert "nothing to write to glTF" in err

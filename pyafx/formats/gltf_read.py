@@ -298,7 +298,13 @@ class _Importer:
         nv = len(pos)
         base = {a: self.attribute(a, attrs[a], nv, path + f".attributes.{a}") for a in _MORPH_ATTRS
                 if a in attrs}
-        dropped = [a for a in attrs if a not in _MORPH_ATTRS]
+        more_uv = []                 # TEXCOORD_1, _2 ...: MultiTexture stages (MultiTextureCoordinate)
+        k = 1
+        while f"TEXCOORD_{k}" in attrs and not prim.get("targets"):
+            uv = self.attribute("TEXCOORD_0", attrs[f"TEXCOORD_{k}"], nv, path + f".attributes.TEXCOORD_{k}")
+            more_uv.append(uv)
+            k += 1
+        dropped = [a for a in attrs if a not in _MORPH_ATTRS and a not in {f"TEXCOORD_{j}" for j in range(1, k)}]
         for a in dropped:
             self.d.accessor(attrs[a], path + f".attributes.{a}")  # still checked
         mode = int(prim.get("mode", 4))
@@ -332,6 +338,9 @@ class _Importer:
         if prim.get("material") is not None:
             solid = not self.d.item("materials", prim["material"], path + ".material").get("doubleSided", False)
         base_geo = self.geometry(geo_type, index_fields, base, solid)
+        if more_uv and base_geo.get("texCoord") is not None:
+            base_geo.set("texCoord", Node("MultiTextureCoordinate", texCoord=[base_geo.get("texCoord")] + [
+                Node("TextureCoordinate", point=uv) for uv in more_uv]))
         base_shape = Node("Shape", appearance=appearance, geometry=base_geo)
         if not targets:
             return base_shape
@@ -459,6 +468,9 @@ class _Importer:
             tex = m.get("pbrMetallicRoughness", {}).get("baseColorTexture")
             texture = self.texture(tex.get("index")) if tex is not None else None
             look = px.get("texture") or {}
+            if look.get("mode") == "multi" and isinstance(look.get("multi"), dict):
+                app.set("texture", self.multi_texture(look["multi"], app, f"materials[{mat_i}].extras.pyafx"))
+                texture = None
             if texture is not None:
                 if look.get("mode") == "modulate" and app.get("material") is not None:
                     # the source multiplied (X3D): MultiTexture MODULATE does in VRML
@@ -513,6 +525,21 @@ class _Importer:
             node.set("repeatS", smp.get("wrapS", 10497) != 33071)
             node.set("repeatT", smp.get("wrapT", 10497) != 33071)
         return node
+
+    def multi_texture(self, multi: dict, app: Node, path: str) -> Node:
+        """The MultiTexture a pyafx-written material keeps in its extras (every stage)."""
+        # a stage the source could not read stays an (empty) stage: it still counts in the modes
+        stages = [(self.texture(ti) if isinstance(ti, int) else None) or Node("ImageTexture")
+                  for ti in multi.get("textures", [])]
+        mt = Node("MultiTexture", texture=stages, transparent=bool(multi.get("transparent", False)))
+        for k in ("mode", "source", "function", "color", "alpha", "cameraVector"):
+            if k in multi:
+                mt.set(k, multi[k])
+        per = multi.get("transforms") or []
+        if per:
+            app.set("textureTransform", Node("MultiTextureTransform", textureTransform=[
+                Node("TextureTransform", **(t or {})) for t in per]))
+        return mt
 
     def embedded_image(self, img: dict, path: str) -> np.ndarray:
         """The pixels (VRML order) of an image held in a buffer view or a ``data:`` URI."""

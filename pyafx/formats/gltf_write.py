@@ -481,9 +481,10 @@ def shape_mesh(w: "_Writer", shape: Node) -> int | None:
         names.append("NORMAL")
         cols.append(_unit(item.normals) if item.normals is not None else _flat_normals(item.positions))
         tex = app is not None and app.get("texture") is not None
-        if tex and item.texcoords:
-            t = item.texcoords[0].astype(np.float64)
-            names.append("TEXCOORD_0")
+        # one set per MultiTexture stage (MultiTextureCoordinate) as TEXCOORD_0, _1 ...
+        for k, t in enumerate(item.texcoords if tex else []):
+            t = t.astype(np.float64)
+            names.append(f"TEXCOORD_{k}")
             cols.append(np.column_stack([t[:, 0], 1.0 - t[:, 1]]).astype(np.float32))
         solid, lines = bool(item.solid), False
     else:

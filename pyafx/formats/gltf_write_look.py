@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import PyafxError
 from ..scene.node import Node
+from .gltf_write_scene import plain_values as plain_fields
 
 _MATERIAL_FIELDS = ("ambientIntensity", "diffuseColor", "emissiveColor", "shininess", "specularColor",
                     "transparency")
@@ -104,6 +105,7 @@ class LookWriter:
         self.materials: dict[tuple, int] = {}
         self.textures: dict[int, int | None] = {}
         self.samplers: dict[tuple, int] = {}
+        self.see_through: dict[int, bool] = {}      # texture index → some alpha below 1
 
     def material(self, app: Node | None, *, solid: bool, lines: bool = False) -> int | None:
         """The glTF material index of an Appearance (None: no material needed).
@@ -147,7 +149,9 @@ class LookWriter:
         if app is not None and app.get("texture") is not None:
             info = self.texture_info(app)
             if info is not None:
-                pbr["baseColorTexture"], px["texture"] = info
+                if info[0] is not None:
+                    pbr["baseColorTexture"] = info[0]
+                px["texture"] = info[1]
         mat["extras"] = {"pyafx": px}
         doc["materials"].append(mat)
         self.materials[key] = len(doc["materials"]) - 1
@@ -158,10 +162,7 @@ class LookWriter:
         tex = app.get("texture")
         stage = tex
         if tex.type_name == "MultiTexture":
-            stages = [t for t in tex.get("texture") if t is not None and t.type_name in _IMAGE_TEXTURES]
-            self.w.warn(f"{app.label()}.texture: MultiTexture is written as its first image stage "
-                        f"(glTF has one base colour texture); the other stages and the modes are lost")
-            stage = stages[0] if stages else None
+            return self.multi_texture_info(app, tex)
         if stage is None or stage.type_name not in _IMAGE_TEXTURES:
             if stage is not None:
                 self.w.warn(f"{app.label()}.texture: {stage.type_name} is not exported to glTF")
@@ -187,6 +188,47 @@ class LookWriter:
                             f"shears, which KHR_texture_transform cannot hold (pyafx keeps it in extras)")
         return info, extra
 
+    def multi_texture_info(self, app: Node, mt: Node) -> tuple[dict, dict] | None:
+        """A MultiTexture: glTF viewers get its first image stage as the base colour
+        texture (with a warning); pyafx gets every stage, mode, source, function and
+        transform in ``extras.pyafx.texture.multi`` (docs/decisions.md)."""
+        nodes = list(mt.get("texture"))
+        ids = [self.texture(t) if t is not None and t.type_name in _IMAGE_TEXTURES else None for t in nodes]
+        first = next((i for i in ids if i is not None), None)
+        self.w.warn(f"{app.label()}.texture: glTF viewers see a MultiTexture as its first image stage "
+                    f"(glTF has one base colour texture); pyafx reads all {len(nodes)} stages back from extras")
+        multi = {k: v for k, v in plain_fields(mt).items() if k in ("mode", "source", "function", "color", "alpha",
+                                                                    "cameraVector")}
+        multi["textures"] = ids
+        multi["transparent"] = self.blends(app, mt, ids)
+        tt = app.get("textureTransform")
+        if tt is not None and tt.type_name == "MultiTextureTransform":
+            per = [t if t is not None and t.type_name == "TextureTransform" else None
+                   for t in tt.get("textureTransform")]
+        elif tt is not None and tt.type_name == "TextureTransform" and not self.x3d:
+            per = [tt] * len(nodes)                     # MPEG-4: one transform for every stage
+        else:
+            per = []                                    # X3D: identity for all
+        multi["transforms"] = [appearance_values(Node("Appearance", textureTransform=t)).get("TextureTransform")
+                               if t is not None else None for t in per]
+        extra = {"mode": "multi", "multi": multi}
+        # no readable stage: no base colour texture, but the stages still combine in pyafx
+        return ({"index": first} if first is not None else None), extra
+
+    def blends(self, app: Node, mt: Node, ids: list) -> bool:
+        """Does the MultiTexture's combined alpha blend? (the rule of shapes/appearance.py:
+        MPEG-4's ``transparent`` field; in X3D the Appearance's alphaMode, AUTO looking at
+        the material and the stage images)."""
+        if not self.x3d or mt.is_set("transparent"):
+            return bool(mt.get("transparent"))
+        mode = str(app.get("alphaMode")).upper() if "alphaMode" in app.decl.fields else "AUTO"
+        if mode in ("BLEND", "OPAQUE", "MASK"):
+            return mode == "BLEND"
+        m = app.get("material")
+        if m is not None and m.type_name == "Material" and float(m.get("transparency")) > 0:
+            return True
+        return any(i is not None and self.see_through.get(i, False) for i in ids)
+
     def texture(self, node: Node) -> int | None:
         """glTF texture index of an image texture node (image + sampler), None when unreadable."""
         if id(node) in self.textures:
@@ -210,6 +252,8 @@ class LookWriter:
             self.samplers[wrap] = len(doc["samplers"]) - 1
         doc.setdefault("textures", []).append({"source": len(doc["images"]) - 1, "sampler": self.samplers[wrap]})
         self.textures[id(node)] = len(doc["textures"]) - 1
+        top = 65535 if pixels.dtype == np.uint16 else 255
+        self.see_through[self.textures[id(node)]] = bool(pixels.shape[2] in (2, 4) and pixels[..., -1].min() < top)
         return self.textures[id(node)]
 
 

@@ -206,14 +206,28 @@ def test_texture_transform_becomes_khr_texture_transform(fields):
         np.testing.assert_allclose(got, [want[0], 1.0 - want[1]], atol=1e-6)
 
 
-def test_multitexture_is_its_first_stage_with_a_warning():
-    text = V + """Shape { appearance Appearance { texture MultiTexture { texture [
-        PixelTexture { image 1 1 3 0xFF0000 } PixelTexture { image 1 1 3 0x00FF00 } ] mode ["MODULATE" "ADD"] } }
+def test_multitexture_is_its_first_stage_for_viewers_and_whole_for_pyafx():
+    from pyafx.render_scene import render
+
+    text = V + """Shape { appearance Appearance { material Material { }
+        texture MultiTexture { texture [ PixelTexture { image 1 1 3 0xFF0000 }
+                                         PixelTexture { image 1 1 3 0x00FF00 } ] mode ["MODULATE" "ADD"] } }
         geometry Box { } }"""
     scene = pyafx.loads(text)
-    with pytest.warns(UserWarning, match="MultiTexture is written as its first image stage"):
-        doc, blob = _split(gltf_write.dumps(scene, format="glb"))
-    assert len(doc["images"]) == 1
+    with pytest.warns(UserWarning, match="first image stage"):
+        data = gltf_write.dumps(scene, format="glb")
+    doc, blob = _split(data)
+    mat = doc["materials"][0]
+    assert mat["pbrMetallicRoughness"]["baseColorTexture"]["index"] == 0 and len(doc["textures"]) == 2
+    multi = mat["extras"]["pyafx"]["texture"]["multi"]
+    src_mt = scene.roots[0].appearance.texture
+    assert multi["textures"] == [0, 1] and multi["mode"] == np.asarray(src_mt.get("mode")).tolist()
+    back = gltf_read.loads(data, filename="x.glb")
+    mt = next(n for n in back.nodes() if n.type_name == "MultiTexture")
+    assert [t.get("image").reshape(-1).tolist() for t in mt.get("texture")] == [[255, 0, 0], [0, 255, 0]]
+    assert np.asarray(mt.get("mode")).tolist() == np.asarray(src_mt.get("mode")).tolist()
+    a, b = render(scene, size=(24, 24)), render(back, size=(24, 24))
+    np.testing.assert_allclose(np.asarray(b), np.asarray(a), atol=1e-6)
 
 
 def test_vertex_colours_are_written():

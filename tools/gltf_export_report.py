@@ -102,7 +102,9 @@ def run_one(path: str, size: int, keep: str) -> dict:
     import pyafx
     from pyafx.errors import PyafxError
     from pyafx.formats import gltf_read, gltf_write
+    from pyafx.inline import InlineResolver
     from pyafx.prepare import prepare
+    from pyafx.scene.traverse import Viewer
     from pyafx.render_scene import render
     from pyafx.shapes.scene2d import is_2d_scene
 
@@ -124,7 +126,10 @@ def run_one(path: str, size: int, keep: str) -> dict:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            data, _ = gltf_write.encode(scene, binary=True)
+            up = cam.rotation @ (0.0, 1.0, 0.0)      # as `pyafx convert` does: LOD and Billboards as seen
+            viewer = Viewer(position=tuple(float(v) for v in cam.position), up=tuple(float(v) for v in up))
+            data, _ = gltf_write.encode(scene, binary=True, viewer=viewer,
+                                        inline=InlineResolver(scene.base_dir))
         except PyafxError as e:
             return {**row, "kind": "failed", "reason": "refused: " + _reason(e)}
         except Exception as e:  # noqa: BLE001

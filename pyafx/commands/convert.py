@@ -36,7 +36,10 @@ def register(main: click.Group) -> None:
         from ..formats import media
 
         with reported_warnings(also=lambda: scene.warnings):
-            dump(scene, output, allow_outside=allow_outside, lossy=lossy)
+            if format_from_path(output) in ("gltf", "glb"):
+                _dump_gltf(scene, output, allow_outside)
+            else:
+                dump(scene, output, allow_outside=allow_outside, lossy=lossy)
         click.echo(f"wrote {output}")
         if format_from_path(output) in ("ply", "gltf", "glb"):
             return                      # no URLs left: points, or glTF with its images embedded
@@ -49,3 +52,18 @@ def register(main: click.Group) -> None:
             first = ", ".join(repr(u) for u, _ in lost[:3]) + (" ..." if len(lost) > 3 else "")
             click.echo(f"warning: {output}: {len(lost)} relative URL(s) ({first}) name files beside "
                        f"{input} that are not beside the output; --copy-media copies them", err=True)
+
+
+def _dump_gltf(scene, output: str, allow_outside: bool) -> None:
+    """glTF holds what pyafx draws: Inlines in place, LOD levels and Billboards as seen
+    from the camera ``pyafx render`` picks (docs/decisions.md, glTF export)."""
+    from ..formats import gltf_write
+    from ..inline import InlineResolver
+    from ..prepare import choose_camera
+    from ..scene.traverse import Viewer
+
+    cam = choose_camera(scene, (512, 512), allow_outside=allow_outside)
+    up = cam.rotation @ (0.0, 1.0, 0.0)
+    viewer = Viewer(position=tuple(float(v) for v in cam.position), up=tuple(float(v) for v in up))
+    gltf_write.dump(scene, output, allow_outside=allow_outside, viewer=viewer,
+                    inline=InlineResolver(scene.base_dir, allow_outside=allow_outside))

@@ -561,7 +561,8 @@ class _Importer:
     @staticmethod
     def appearance_from_extras(px: dict) -> Node:
         app = Node("Appearance")
-        for ntype, field_name in (("Material", "material"), ("TextureTransform", "textureTransform")):
+        for ntype, field_name in (("Material", "material"), ("Material2D", "material"),
+                                  ("TextureTransform", "textureTransform")):
             vals = px.get(ntype)
             if vals:
                 app.set(field_name, Node(ntype, **vals))

@@ -33,9 +33,10 @@ from .gltf_write_scene import _ENVIRONMENT, _LIGHTS, camera_node, environment_va
 
 
 class _Writer:
-    def __init__(self, base_dir=".", allow_outside: bool = False, x3d: bool = False, inline=None):
+    def __init__(self, base_dir=".", allow_outside: bool = False, x3d: bool = False, inline=None,
+                 viewer=None):
         self.look = LookWriter(self, base_dir, allow_outside, x3d)
-        self.inline = inline
+        self.inline, self.viewer = inline, viewer
         self.environment: dict[str, dict] = {}
         self.extensions: list[str] = []
         self.znear = 0.1
@@ -125,14 +126,14 @@ class _Writer:
                         g["scale"] = [float(v) for v in n.get("scale")]
                 local = transform_of(n, m)
             else:
-                local = transform_of(n, m)         # Billboard: as drawn with no viewer
+                local = transform_of(n, m, self.viewer)    # Billboard: turned to the viewer, if any
                 if not np.allclose(local, np.eye(4)):
                     g["matrix"] = [float(v) for v in local.T.reshape(-1)]
             if name == "Inline" and self.inline is None:
                 self.warn(f"{n.label()}: Inline scenes are not exported to glTF (convert the inlined file)")
             idx = self.add_node(g, parent)
             kids: list[int] = []
-            for c in children_of(n, m, None, self.inline):
+            for c in children_of(n, m, self.viewer, self.inline):   # LOD: level 0 without a viewer
                 if c is not None:
                     self.node(c, kids, m @ local)
             if kids:
@@ -164,6 +165,16 @@ class _Writer:
                 self.environment[name] = environment_values(self, n)
         else:
             self.warn(f"{name} nodes have no glTF counterpart; not exported")
+
+    def alias_morphs(self, scene: Scene) -> None:
+        """Let the source's MorphShapes (which commands and tracks name) find the glTF
+        nodes of their t = 0 copies, by DEF name."""
+        by_def = {m.def_name: k for k, m in self.morph_of.items() if m.def_name}
+        for n in scene.nodes():
+            if n.decl.name == "MorphShape" and n.def_name in by_def and id(n) not in self.gl_nodes_of:
+                k = by_def[n.def_name]
+                self.gl_nodes_of[id(n)] = self.gl_nodes_of[k]
+                self.morph_of[id(n)] = self.morph_of[k]
 
     def add_node(self, g: dict, parent: list[int]) -> int:
         self.doc["nodes"].append(g)
@@ -524,17 +535,24 @@ def _flat_normals(p: np.ndarray) -> np.ndarray:
 
 
 def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
-           allow_outside: bool = False, inline=None) -> tuple[bytes, bytes]:
+           allow_outside: bool = False, inline=None, viewer=None) -> tuple[bytes, bytes]:
     """Scene → (glTF JSON or GLB bytes, external ``.bin`` bytes or ``b''``).
 
     ``bin_name`` names the external buffer of a ``.gltf``; without it the buffer
     is embedded as a base64 ``data:`` URI and the second item is empty. A scene
     with nothing glTF can hold is a :class:`~pyafx.errors.FormatError` (no empty file).
     """
-    w = _Writer(scene.base_dir, allow_outside, scene.format == "x3d", inline)
-    for r in scene.roots:
+    from ..scene.timeline import scene_at
+
+    w = _Writer(scene.base_dir, allow_outside, scene.format == "x3d", inline, viewer)
+    # the still scene is what pyafx draws at t = 0: commands AT 0, interpolators fed by
+    # TimeSensors, weight tracks (changed nodes are new objects: see _alias_morphs)
+    state = scene_at(scene, 0.0) if (scene.commands or scene.routes or tracks(scene)) else scene
+    for r in state.roots:
         if r is not None:
             w.node(r, w.doc["scenes"][0]["nodes"], np.eye(4))
+    if state is not scene:
+        w.alias_morphs(scene)
     if w.has_dibr:
         w.points(scene, allow_outside)
     if not w.doc["meshes"]:
@@ -560,7 +578,8 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
     return json.dumps(doc, indent=1).encode(), blob
 
 
-def dumps(scene: Scene, *, format: str | None = None, allow_outside: bool = False) -> bytes:
+def dumps(scene: Scene, *, format: str | None = None, allow_outside: bool = False, inline=None,
+          viewer=None) -> bytes:
     """Scene → one self-contained document: GLB bytes for ``format='glb'``, else glTF
     JSON with its buffer embedded as a ``data:`` URI.
 
@@ -579,14 +598,19 @@ def dumps(scene: Scene, *, format: str | None = None, allow_outside: bool = Fals
     >>> dumps(s, format="glb")[:4]
     b'glTF'
     """
-    return encode(scene, binary=format == "glb", allow_outside=allow_outside)[0]
+    return encode(scene, binary=format == "glb", allow_outside=allow_outside, inline=inline, viewer=viewer)[0]
 
 
-def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_outside: bool = False) -> None:
+def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_outside: bool = False,
+         inline=None, viewer=None) -> None:
     """Write ``scene`` as ``.glb`` (one file) or ``.gltf`` (+ ``<stem>.bin`` beside it).
 
     ``allow_outside`` lets DIBR objects read their images outside the scene's
-    folder tree (they are decoded to a POINTS primitive).
+    folder tree (they are decoded to a POINTS primitive). ``inline``
+    (``Inline node -> root nodes``, e.g. :class:`pyafx.inline.InlineResolver`)
+    writes inlined scenes in place; ``viewer``
+    (:class:`~pyafx.scene.traverse.Viewer`) picks LOD levels and turns Billboards as
+    seen from there (without one: LOD level 0, Billboards unturned).
 
     Both files are written atomically (temporary file, then rename), the
     ``.bin`` first so the ``.gltf`` never names a missing buffer.
@@ -594,7 +618,8 @@ def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_out
     path = Path(path)
     binary = format == "glb" if format else path.suffix.lower() == ".glb"
     bin_name = None if binary else path.with_suffix(".bin").name
-    main, blob = encode(scene, binary=binary, bin_name=bin_name, allow_outside=allow_outside)
+    main, blob = encode(scene, binary=binary, bin_name=bin_name, allow_outside=allow_outside, inline=inline,
+                        viewer=viewer)
     if blob:
         with atomic_write(path.with_suffix(".bin"), "wb") as f:
             f.write(blob)

@@ -48,6 +48,9 @@ def appearance_values(app: Node | None) -> dict:
         node = app.get(fname)
         if node is not None and node.type_name == ntype:
             out[ntype] = {f: (np.asarray(node.get(f)).tolist()) for f in fields}
+    m = app.get("material")
+    if m is not None and m.type_name == "Material2D":     # MPEG-4's unlit material, in 3D too
+        out["Material2D"] = {f: np.asarray(m.get(f)).tolist() for f in ("emissiveColor", "transparency")}
     return out
 
 
@@ -134,6 +137,11 @@ class LookWriter:
                 mat["alphaMode"] = "BLEND"
         else:
             pbr["roughnessFactor"] = 1.0
+            if m is not None and m.type_name == "Material2D":   # unlit, drawn in its emissiveColor
+                tr = float(m.get("transparency"))
+                pbr["baseColorFactor"] = [float(v) for v in m.get("emissiveColor")] + [1.0 - tr]
+                if tr > 0:
+                    mat["alphaMode"] = "BLEND"
             mat.setdefault("extensions", {})["KHR_materials_unlit"] = {}
             self.w.uses("KHR_materials_unlit")
             px["unlit"] = True

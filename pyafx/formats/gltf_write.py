@@ -1,12 +1,21 @@
-"""Scene → glTF 2.0 (``.gltf`` + ``.bin``, or ``.glb``) — json + numpy only.
+"""Scene → glTF 2.0 (``.gltf`` + ``.bin``, or ``.glb``): what pyafx draws, at t = 0.
 
-Transform/Group → nodes, Shape → mesh, MorphShape → mesh with targets (deltas
-``Tᵢ − B``; sparse accessors when fewer than a third of the vertices move), BIFS
-weight commands → a STEP ``weights`` animation, weight tracks → animations with
-their interpolation. Target names (DEF names) go to ``mesh.extras.targetNames``;
-morphID and appearance morphs (Material, TextureTransform values of each target)
-to ``primitive.extras.pyafx``. DIBR objects (DepthImageV2) are decoded and written
-as a ``POINTS`` primitive with colours and normals.
+- Grouping nodes → nodes (Transform as TRS or a matrix; Switch, LOD, Billboard,
+  Inline as :mod:`pyafx.scene.traverse` walks them); every Shape → a mesh of the
+  triangles, lines or points the renderer tessellates (:func:`shape_mesh`, through
+  :mod:`pyafx.shapes.tessellate`), indexed.
+- MorphShape → mesh with targets (deltas ``Tᵢ − B``; sparse accessors when fewer than
+  a third of the vertices move); BIFS weight commands → a STEP ``weights`` animation,
+  weight tracks → animations with their interpolation. Target names (DEF names) go to
+  ``mesh.extras.targetNames``; morphID and appearance morphs to ``primitive.extras.pyafx``.
+- Appearance → material, texture, image, sampler (:mod:`.gltf_write_look`); lights,
+  Viewpoints, Background / Fog / NavigationInfo (:mod:`.gltf_write_scene`).
+- DIBR objects (DepthImageV2) are decoded and written as a ``POINTS`` primitive with
+  colours and normals.
+
+The exact VRML values glTF has no slot for ride in ``extras.pyafx``, which
+:mod:`pyafx.formats.gltf_read` prefers (docs/decisions.md, "glTF export keeps what
+pyafx draws").
 """
 
 from __future__ import annotations

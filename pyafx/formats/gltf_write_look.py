@@ -128,18 +128,21 @@ class LookWriter:
         mat: dict = {"pbrMetallicRoughness": pbr}
         px = appearance_values(app)
         if lit:
-            dc, tr = m.get("diffuseColor"), float(m.get("transparency"))
-            pbr["baseColorFactor"] = [float(v) for v in dc] + [1.0 - tr]
-            pbr["roughnessFactor"] = float(1 - m.get("shininess"))
+            # glTF factors lie in [0, 1] (out-of-range VRML values stay exact in extras)
+            unit = lambda v: [float(x) for x in np.clip(v, 0.0, 1.0)]  # noqa: E731
+            dc, tr = m.get("diffuseColor"), float(np.clip(m.get("transparency"), 0.0, 1.0))
+            pbr["baseColorFactor"] = unit(dc) + [1.0 - tr]
+            pbr["roughnessFactor"] = unit([1 - m.get("shininess")])[0]
             if np.any(m.get("emissiveColor") != 0):
-                mat["emissiveFactor"] = [float(v) for v in m.get("emissiveColor")]
+                mat["emissiveFactor"] = unit(m.get("emissiveColor"))
             if tr > 0:
                 mat["alphaMode"] = "BLEND"
         else:
             pbr["roughnessFactor"] = 1.0
             if m is not None and m.type_name == "Material2D":   # unlit, drawn in its emissiveColor
                 tr = float(m.get("transparency"))
-                pbr["baseColorFactor"] = [float(v) for v in m.get("emissiveColor")] + [1.0 - tr]
+                pbr["baseColorFactor"] = [float(v) for v in np.clip(m.get("emissiveColor"), 0, 1)] + \
+                    [float(np.clip(1.0 - tr, 0, 1))]
                 if tr > 0:
                     mat["alphaMode"] = "BLEND"
             mat.setdefault("extensions", {})["KHR_materials_unlit"] = {}

@@ -146,7 +146,8 @@ def run_one(path: str, size: int, keep: str) -> dict:
     row["psnr"] = psnr(src, img)
     row["kind"] = "compared"
     if row["psnr"] < THRESHOLD_DB:
-        row["reason"] = "PSNR below 30 dB" + (f" ({row['warnings'][0]})" if row["warnings"] else "")
+        row["reason"] = ("DIBR surfels become glTF POINTS, which have no splat size" if p.surfels else
+                         "PSNR below 30 dB" + (f" ({row['warnings'][0]})" if row["warnings"] else ""))
     return row
 
 

@@ -189,8 +189,11 @@ def report(rows: list[dict], val: dict | None, folders: list[Path], args) -> str
                  f"{n3d} | {tot['compared']} | {tot['pass']} | {share} |")
     out = ["# glTF export: PSNR of the written .glb against its source", "",
            f"`python tools/gltf_export_report.py {' '.join(args.argv)}`".replace("  ", " ").replace(" `", "`"), "",
-           f"Images {args.size}×{args.size} at t = 0, the .glb rendered from the source's camera; "
-           f"Titania: every {args.titania_step}th file.", ""] + lines + [""]
+           "Each 3D scene that renders is written as `.glb` (as `pyafx convert` writes it: LOD and "
+           "Billboards as seen from the camera `pyafx render` picks, Inlines in place), read back, and "
+           f"rendered at {args.size}×{args.size} px, t = 0, from the source's camera; the PSNR is over RGB. "
+           f"Titania: every {args.titania_step}th file. The mapping is in docs/decisions.md "
+           "(\"glTF export keeps what pyafx draws\"); regenerate this page with the command above.", ""] + lines + [""]
     if val is not None:
         errs = sum(1 for v in val.values() if v["errors"] != 0)
         n_err = sum(max(v["errors"], 0) for v in val.values())

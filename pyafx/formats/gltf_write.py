@@ -141,6 +141,8 @@ class _Writer:
             if name == "Inline" and self.inline is None:
                 self.warn(f"{n.label()}: Inline scenes are not exported to glTF (convert the inlined file)")
             idx = self.add_node(g, parent)
+            if name == "Transform" and _shears(n):
+                idx = self.sheared_transform(n, g)
             kids: list[int] = []
             for c in children_of(n, m, self.viewer, self.inline):   # LOD: level 0 without a viewer
                 if c is not None:
@@ -174,6 +176,24 @@ class _Writer:
                 self.environment[name] = environment_values(self, n)
         else:
             self.warn(f"{name} nodes have no glTF counterpart; not exported")
+
+    def sheared_transform(self, n: Node, g: dict) -> int:
+        """A Transform whose scale runs along turned axes (``scaleOrientation``) shears,
+        which one glTF node (T·R·S) cannot hold: ``T·C·R·SR`` · ``S`` · ``SR⁻¹·C⁻¹`` as
+        three nested nodes, the children under the last. Returns its index."""
+        from ..geometry import affine, rotation_matrix, translation
+
+        SR = affine(rotation_matrix(n.get("scaleOrientation")))
+        outer = translation(n.get("translation")) @ translation(n.get("center")) @ \
+            affine(rotation_matrix(n.get("rotation"))) @ SR
+        inner = SR.T @ translation(-np.asarray(n.get("center"), np.float64))
+        g.clear()
+        if n.def_name:
+            g["name"] = n.def_name
+        g["matrix"] = [float(v) for v in outer.T.reshape(-1)]
+        mid = self.add_node({"scale": [float(v) for v in n.get("scale")]}, g.setdefault("children", []))
+        return self.add_node({"matrix": [float(v) for v in inner.T.reshape(-1)]},
+                             self.doc["nodes"][mid].setdefault("children", []))
 
     def alias_morphs(self, scene: Scene) -> None:
         """Let the source's MorphShapes (which commands and tracks name) find the glTF
@@ -462,6 +482,12 @@ def _attributes(geo: Node, vm: _VertexMap, *, normalize: bool, like: dict | None
             a = np.column_stack([a[:, 0], 1.0 - a[:, 1]])
         out[attr] = a.astype(np.float32)
     return out
+
+
+def _shears(t: Node) -> bool:
+    """Does a Transform scale non-uniformly along turned axes (no T·R·S form)?"""
+    sc = np.asarray(t.get("scale"), np.float64)
+    return bool(t.get("scaleOrientation")[3] != 0 and not np.allclose(sc, sc[0]))
 
 
 def _indexed(columns: list[np.ndarray]) -> tuple[list[np.ndarray], np.ndarray]:

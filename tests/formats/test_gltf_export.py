@@ -352,3 +352,13 @@ def test_a_scene_of_every_kind_passes_the_khronos_validator(tmp_path):
         assert res.returncode == 0, res.stderr
         issues = json.loads(res.stdout)
         assert issues["numErrors"] == 0, [m for m in issues["messages"] if m["severity"] == 0][:5]
+
+
+def test_a_scale_along_turned_axes_keeps_its_shear():
+    # T·C·R·SR·S·SR⁻¹·C⁻¹ with a non-uniform S has no T·R·S form: nested nodes hold it
+    text = V + """Transform { translation 1 2 3 rotation 0 1 0 0.3 center 0.5 0 0 scale 0.5 2 1
+        scaleOrientation 1 0 0 0.4 children Shape { geometry Box { } } }"""
+    scene, data, doc, _ = _glb(text)
+    assert len(doc["nodes"]) == 4
+    back = gltf_read.loads(data, filename="x.glb")
+    assert _triangles(prepare(scene, size=(16, 16))) == _triangles(prepare(back, size=(16, 16)))

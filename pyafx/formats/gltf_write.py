@@ -231,6 +231,8 @@ class _Writer:
         vm = _vertex_map(geo)
         prim: dict = {"attributes": {}, "mode": vm.mode}
         base_attrs = _attributes(geo, vm, normalize=True)
+        if "COLOR_0" in base_attrs:
+            base_attrs["COLOR_0"] = self.unit_colours(base_attrs["COLOR_0"], f"{n.label()} baseShape")
         for a, arr in base_attrs.items():
             prim["attributes"][a] = self.accessor(arr, minmax=(a == "POSITION"), target=34962)
         if vm.indices is not None:
@@ -246,6 +248,8 @@ class _Writer:
             for t in targets:
                 tgeo = t.get("geometry")
                 tattrs = _attributes(tgeo, vm, normalize=True, like=base_attrs) if tgeo is not None else {}
+                if "COLOR_0" in tattrs:
+                    tattrs["COLOR_0"] = self.unit_colours(tattrs["COLOR_0"], f"{n.label()} target {t.label()}")
                 entry = {}
                 for a, arr in base_attrs.items():
                     if a in tattrs:
@@ -271,6 +275,14 @@ class _Writer:
         self.doc["meshes"].append(mesh)
         self.mesh_of[id(n)] = len(self.doc["meshes"]) - 1
         return self.mesh_of[id(n)]
+
+    def unit_colours(self, c: np.ndarray, where: str) -> np.ndarray:
+        """Colours clamped to glTF's [0, 1], with a warning naming the node and the largest clamp."""
+        u = np.clip(c, 0.0, 1.0)
+        if np.any(u != c):
+            self.warn(f"{where}: colours outside [0, 1] (by up to {float(np.max(np.abs(u - c))):.3g}) "
+                      f"are clamped for glTF")
+        return u.astype(np.float32)
 
     def check_channels(self, n: Node, model) -> None:
         ok = {("Coordinate", "point"), ("Normal", "vector"), ("TextureCoordinate", "point"),
@@ -537,10 +549,7 @@ def shape_mesh(w: "_Writer", shape: Node) -> int | None:
         prim["mode"] = 1 if isinstance(item, LineSet) else 0
         solid, lines = True, True
     if item.colors is not None:
-        c = np.clip(item.colors, 0, 1)
-        if np.any(c != item.colors):
-            w.warn(f"{shape.label()}: colours outside [0, 1] (by up to "
-                   f"{float(np.max(np.abs(c - item.colors))):.3g}) are clamped for glTF")
+        c = w.unit_colours(item.colors, shape.label())
         names.append("COLOR_0")
         cols.append(c if np.any(c[:, 3] != 1) else c[:, :3])
     verts, idx = _indexed(cols)

@@ -362,3 +362,4 @@ def test_a_scale_along_turned_axes_keeps_its_shear():
     assert len(doc["nodes"]) == 4
     back = gltf_read.loads(data, filename="x.glb")
     assert _triangles(prepare(scene, size=(16, 16))) == _triangles(prepare(back, size=(16, 16)))
+

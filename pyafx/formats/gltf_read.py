@@ -504,6 +504,21 @@ class _Importer:
                     # material colour by it (X3D 19.4.3), which is the product.
                     texture = Node("MultiTexture", texture=[texture], mode=[0])
                 app.set("texture", texture)
+                if (tex.get("extensions") or {}).get("KHR_texture_transform") is not None:
+                    self.warnings.append(f"{self.d.where}: materials[{mat_i}]: KHR_texture_transform is "
+                                         f"not imported (the texture is drawn untransformed)")
+            if "KHR_materials_unlit" in (m.get("extensions") or {}) and not lines_or_points:
+                # unlit: the base colour as is, which VRML draws as a black, emissive material
+                # (or, white and textured, as no material at all)
+                if texture is not None and np.all(bc[:3] == 1):
+                    app.set("material", None)
+                    app.set("texture", texture.get("texture")[0] if texture.type_name == "MultiTexture"
+                            else texture)
+                else:
+                    mat.set("diffuseColor", [0.0, 0.0, 0.0])
+                    mat.set("ambientIntensity", 0.0)
+                    mat.set("shininess", 0.0)
+                    mat.set("emissiveColor", bc[:3])
         self.appearances[key] = app
         return app
 
@@ -552,7 +567,10 @@ class _Importer:
             m = re.match(r"data:[^,]*?(;base64)?,(.*)$", img.get("uri") or "", re.S)
             if not m or not m.group(1):
                 self.d.fail(path + ".uri", "data: URIs must be base64-encoded")
-            data = base64.b64decode(m.group(2), validate=False)
+            try:
+                data = base64.b64decode(m.group(2), validate=False)
+            except ValueError as e:
+                self.d.fail(path + ".uri", f"bad base64 data ({e})")
         try:
             return decode_image_bytes(data, max_pixels=DEFAULT_MAX_PIXELS)
         except PyafxError as e:

@@ -363,3 +363,26 @@ def test_a_scale_along_turned_axes_keeps_its_shear():
     back = gltf_read.loads(data, filename="x.glb")
     assert _triangles(prepare(scene, size=(16, 16))) == _triangles(prepare(back, size=(16, 16)))
 
+
+
+def test_foreign_unlit_material_draws_its_base_colour_unlit():
+    from pyafx.render_scene import render
+
+    # turned 0.7 rad, so a lit face would be darker (cos 0.7 = 0.76) than the base colour
+    _, data, doc, blob = _glb(V + "Transform { rotation 0 1 0 0.7 children Shape { appearance Appearance { "
+                                  "material Material { diffuseColor 0.2 0.6 0.4 } } geometry Box { } } }")
+    doc["materials"][0] = {"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.6, 0.4, 1.0]},
+                           "extensions": {"KHR_materials_unlit": {}}}
+    doc["extensionsUsed"] = ["KHR_materials_unlit"]
+    doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + __import__("base64").b64encode(blob).decode()
+    img = np.asarray(render(gltf_read.loads(json.dumps(doc).encode(), filename="u.gltf"), size=(16, 16)))
+    np.testing.assert_allclose(img[8, 8, :3], [0.2, 0.6, 0.4], atol=2 / 255)   # lights do not change it
+
+
+def test_a_bad_embedded_image_is_a_format_error_with_its_place():
+    _, data, doc, blob = _glb(V + "Shape { appearance Appearance { texture PixelTexture { image 1 1 1 0x80 } } "
+                                  "geometry Box { } }")
+    doc["images"][0] = {"uri": "data:image/png;base64,AAAA"}
+    doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + __import__("base64").b64encode(blob).decode()
+    with pytest.raises(pyafx.errors.FormatError, match=r"images\[0\]"):
+        gltf_read.loads(json.dumps(doc).encode(), filename="bad.gltf")

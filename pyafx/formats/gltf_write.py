@@ -46,6 +46,7 @@ class _Writer:
                  viewer=None):
         self.look = LookWriter(self, base_dir, allow_outside, x3d)
         self.inline, self.viewer = inline, viewer
+        self.static_weights: dict[str, np.ndarray] = {}     # DEF name → the source's own weights
         self.environment: dict[str, dict] = {}
         self.extensions: list[str] = []
         self.znear = 0.1
@@ -261,7 +262,8 @@ class _Writer:
                                                       minmax=True, sparse_ok=True)
                 prim["targets"].append(entry)
                 app_targets.append(_appearance_extras(base.get("appearance"), t.get("appearance")))
-            mesh["weights"] = [float(w) for w in n.get("weights")]
+            # the file's own weights: its animations (commands, tracks) carry the t = 0 values
+            mesh["weights"] = [float(w) for w in self.static_weights.get(n.def_name, n.get("weights"))]
             names = [t.def_name or "" for t in n.get("targetShapes")]
             if any(names):
                 mesh["extras"] = {"targetNames": names}
@@ -592,6 +594,9 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
     # the still scene is what pyafx draws at t = 0: commands AT 0, interpolators fed by
     # TimeSensors, weight tracks (changed nodes are new objects: see _alias_morphs)
     state = scene_at(scene, 0.0) if (scene.commands or scene.routes or tracks(scene)) else scene
+    if state is not scene:
+        w.static_weights = {n.def_name: n.get("weights") for n in scene.nodes()
+                            if n.decl.name == "MorphShape" and n.def_name}
     for r in state.roots:
         if r is not None:
             w.node(r, w.doc["scenes"][0]["nodes"], np.eye(4))

@@ -82,7 +82,7 @@ def khr_texture_transform(tt: Node) -> tuple[dict, bool]:
     sy = a01 * s + a11 * c
     R = np.array([[c, s], [-s, c]])                          # the extension's rotation matrix
     exact = bool(np.allclose(R @ np.diag([sx, sy]), A[:2, :2], atol=1e-6))
-    return {"offset": [float(A[0, 2]), float(A[1, 2])], "rotation": float(rot),
+    return {"offset": [float(A[0, 2]), float(A[1, 2])], "rotation": float(rot) + 0.0,
             "scale": [float(sx), float(sy)]}, exact
 
 

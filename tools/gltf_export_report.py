@@ -218,7 +218,8 @@ def report(rows: list[dict], val: dict | None, folders: list[Path], args) -> str
     below = [r for r in rows if r["kind"] == "failed" or (r["kind"] == "compared" and r["psnr"] < THRESHOLD_DB)]
     out += ["## 3D scenes not written, or drawn differently", "", "| scene | PSNR (dB) | reason |", "|---|---|---|"]
     for r in sorted(below, key=lambda r: r["path"]):
-        rel = os.path.relpath(r["path"], ROOT)
+        rel = os.path.relpath(r["path"], SHARED if Path(r["path"]).resolve().is_relative_to(SHARED.resolve())
+                              else ROOT)    # corpora beside the repository: by corpus name
         ps = f"{r['psnr']:.1f}" if "psnr" in r else "—"
         out.append(f"| `{rel}` | {ps} | {r.get('reason', '').replace('|', '/')} |")
     return "\n".join(out) + "\n"

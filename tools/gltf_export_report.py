@@ -100,12 +100,12 @@ def run_one(path: str, size: int, keep: str) -> dict:
     """One scene → a row: kind (compared / excluded / failed), reason, PSNR, warnings."""
     warnings.simplefilter("ignore")
     import pyafx
-    from pyafx.errors import PyafxError
+    from pyafx.base.errors import PyafxError
     from pyafx.formats import gltf_read, gltf_write
-    from pyafx.inline import InlineResolver
-    from pyafx.prepare import prepare
+    from pyafx.pipeline.inline import InlineResolver
+    from pyafx.pipeline.prepare import prepare
     from pyafx.scene.traverse import Viewer
-    from pyafx.render_scene import render
+    from pyafx.pipeline.render_scene import render
     from pyafx.shapes.scene2d import is_2d_scene
 
     row: dict = {"path": path}

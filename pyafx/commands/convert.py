@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
+from pyafx.cli.commands.options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
                       reported_warnings)
 
 
@@ -25,15 +25,15 @@ def register(main: click.Group) -> None:
                 max_memory) -> None:
         """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
         .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb, and .ply (output only)."""
-        from .. import dump
-        from ..formats import format_from_path
+        from pyafx import dump
+        from pyafx.formats import format_from_path
 
         format_from_path(output)  # refuse unknown extensions before any work
         check_output(output, parents)
         scene = load_scene(input, allow_outside)
         from pathlib import Path
 
-        from ..formats import media
+        from pyafx.pipeline import copy_media as media
 
         with reported_warnings(also=lambda: scene.warnings):
             if format_from_path(output) in ("gltf", "glb"):
@@ -57,10 +57,10 @@ def register(main: click.Group) -> None:
 def _dump_gltf(scene, output: str, allow_outside: bool) -> None:
     """glTF holds what pyafx draws: Inlines in place, LOD levels and Billboards as seen
     from the camera ``pyafx render`` picks (docs/decisions.md, glTF export)."""
-    from ..formats import gltf_write
-    from ..inline import InlineResolver
-    from ..prepare import choose_camera
-    from ..scene.traverse import Viewer
+    from pyafx.formats import gltf_write
+    from pyafx.pipeline.inline import InlineResolver
+    from pyafx.pipeline.prepare import choose_camera
+    from pyafx.scene.traverse import Viewer
 
     cam = choose_camera(scene, (512, 512), allow_outside=allow_outside)
     up = cam.rotation @ (0.0, 1.0, 0.0)

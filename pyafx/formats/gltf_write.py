@@ -28,17 +28,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..geometry import quaternion_from_axis_angle, transform_matrix
-from ..drawables import LineSet, PointCloud, TriangleMesh
-from ..errors import FormatError
-from ..io import atomic_write
-from ..scene.node import Node
-from ..scene.scene import Scene
-from ..scene.timeline import WeightTrack, tracks
-from ..scene.traverse import GROUPING_NODES, children_of, transform_of
-from .gltf_read import _CHUNK_BIN, _CHUNK_JSON, _GLB_MAGIC
-from .gltf_write_look import _MATERIAL_FIELDS, _TT_FIELDS, LookWriter, appearance_values
-from .gltf_write_scene import _ENVIRONMENT, _LIGHTS, camera_node, environment_values, light_node
+from pyafx.base.geometry import quaternion_from_axis_angle, transform_matrix
+from pyafx.drawables import LineSet, PointCloud, TriangleMesh
+from pyafx.base.errors import FormatError
+from pyafx.base.io import atomic_write
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+from pyafx.scene.timeline import WeightTrack, tracks
+from pyafx.scene.traverse import GROUPING_NODES, children_of, transform_of
+from pyafx.formats.gltf_read import _CHUNK_BIN, _CHUNK_JSON, _GLB_MAGIC
+from pyafx.formats.gltf_write_look import _MATERIAL_FIELDS, _TT_FIELDS, LookWriter, appearance_values
+from pyafx.formats.gltf_write_scene import _ENVIRONMENT, _LIGHTS, camera_node, environment_values, light_node
 
 
 class _Writer:
@@ -182,7 +182,7 @@ class _Writer:
         """A Transform whose scale runs along turned axes (``scaleOrientation``) shears,
         which one glTF node (T·R·S) cannot hold: ``T·C·R·SR`` · ``S`` · ``SR⁻¹·C⁻¹`` as
         three nested nodes, the children under the last. Returns its index."""
-        from ..geometry import affine, rotation_matrix, translation
+        from pyafx.base.geometry import affine, rotation_matrix, translation
 
         SR = affine(rotation_matrix(n.get("scaleOrientation")))
         outer = translation(n.get("translation")) @ translation(n.get("center")) @ \
@@ -215,7 +215,7 @@ class _Writer:
     def mesh(self, n: Node) -> int | None:
         if id(n) in self.mesh_of:
             return self.mesh_of[id(n)]
-        from ..morph import compile_morph
+        from pyafx.morph import compile_morph
 
         if n.decl.name != "MorphShape":
             self.mesh_of[id(n)] = shape_mesh(self, n)
@@ -344,7 +344,7 @@ class _Writer:
     def points(self, scene: Scene, allow_outside: bool) -> None:
         """The scene's DIBR samples at t = 0, in world space, as one POINTS primitive
         with COLOR_0 (RGBA) and, where the views give them, NORMAL (glTF 2.0 §3.7.2.1)."""
-        from ..dibr import decode
+        from pyafx.dibr import decode
 
         surfels = decode(scene, 0.0, base_dir=scene.base_dir, allow_outside=allow_outside)
         if not len(surfels):
@@ -377,7 +377,7 @@ class _Writer:
 
 
 def _resolved(t: Node) -> Node:
-    from ..morph import evaluate
+    from pyafx.morph import evaluate
 
     return evaluate(t) if t.decl.name == "MorphShape" else t
 
@@ -522,7 +522,7 @@ def shape_mesh(w: "_Writer", shape: Node) -> int | None:
     renderer's own tessellation (Box … Text, the X3D triangle and quad sets,
     creaseAngle normals, default texture coordinates), in the Shape's own frame.
     """
-    from ..shapes.tessellate import tessellate
+    from pyafx.shapes.tessellate import tessellate
 
     geo = shape.get("geometry")
     if geo is None:
@@ -586,9 +586,9 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
 
     ``bin_name`` names the external buffer of a ``.gltf``; without it the buffer
     is embedded as a base64 ``data:`` URI and the second item is empty. A scene
-    with nothing glTF can hold is a :class:`~pyafx.errors.FormatError` (no empty file).
+    with nothing glTF can hold is a :class:`~pyafx.base.errors.FormatError` (no empty file).
     """
-    from ..scene.timeline import scene_at
+    from pyafx.scene.timeline import scene_at
 
     w = _Writer(scene.base_dir, allow_outside, scene.format == "x3d", inline, viewer)
     # the still scene is what pyafx draws at t = 0: commands AT 0, interpolators fed by
@@ -656,7 +656,7 @@ def dump(scene: Scene, path: Path | str, *, format: str | None = None, allow_out
 
     ``allow_outside`` lets DIBR objects read their images outside the scene's
     folder tree (they are decoded to a POINTS primitive). ``inline``
-    (``Inline node -> root nodes``, e.g. :class:`pyafx.inline.InlineResolver`)
+    (``Inline node -> root nodes``, e.g. :class:`pyafx.pipeline.inline.InlineResolver`)
     writes inlined scenes in place; ``viewer``
     (:class:`~pyafx.scene.traverse.Viewer`) picks LOD levels and turns Billboards as
     seen from there (without one: LOD level 0, Billboards unturned).

@@ -7,7 +7,7 @@ A pyafx material keeps two spellings: the glTF one any viewer reads
 the source (docs/decisions.md, "glTF export").
 
 Images are decoded through the one texture path
-(:func:`pyafx.formats.textures.texture_node_pixels`) and embedded as PNG buffer
+(:func:`pyafx.media.textures.texture_node_pixels`) and embedded as PNG buffer
 views, in ``.glb`` and ``.gltf`` alike (a ``.gltf`` keeps them in its ``.bin``),
 so a written file names no other file. A MultiTexture is written as its first
 image stage, with a warning.
@@ -20,9 +20,9 @@ import math
 
 import numpy as np
 
-from ..errors import PyafxError
-from ..scene.node import Node
-from .gltf_write_scene import plain_values as plain_fields
+from pyafx.base.errors import PyafxError
+from pyafx.scene.node import Node
+from pyafx.formats.gltf_write_scene import plain_values as plain_fields
 
 _MATERIAL_FIELDS = ("ambientIntensity", "diffuseColor", "emissiveColor", "shininess", "specularColor",
                     "transparency")
@@ -69,7 +69,7 @@ def khr_texture_transform(tt: Node) -> tuple[dict, bool]:
     >>> d, exact
     ({'offset': [0.0, -1.0], 'rotation': 0.0, 'scale': [2.0, 2.0]}, True)
     """
-    from ..texture import texture_transform_matrix
+    from pyafx.drawables.texture import texture_transform_matrix
 
     M = texture_transform_matrix(center=tt.get("center"), rotation_rad=float(tt.get("rotation")),
                                  scale=tt.get("scale"), translation=tt.get("translation"))
@@ -244,7 +244,7 @@ class LookWriter:
         """glTF texture index of an image texture node (image + sampler), None when unreadable."""
         if id(node) in self.textures:
             return self.textures[id(node)]
-        from .textures import texture_node_pixels
+        from pyafx.media.textures import texture_node_pixels
 
         try:
             pixels = texture_node_pixels(node, self.base_dir, allow_outside=self.allow_outside)

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from ..geometry import quaternion_from_axis_angle
-from ..scene.node import Node
+from pyafx.base.geometry import quaternion_from_axis_angle
+from pyafx.scene.node import Node
 
 _LIGHTS = ("DirectionalLight", "PointLight", "SpotLight")
 _ENVIRONMENT = ("Background", "Fog", "NavigationInfo")

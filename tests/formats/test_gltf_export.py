@@ -19,7 +19,7 @@ import pytest
 
 import pyafx
 from pyafx.formats import gltf_read, gltf_write
-from pyafx.prepare import prepare
+from pyafx.pipeline.prepare import prepare
 
 from .test_gltf_look import cli
 
@@ -207,7 +207,7 @@ def test_texture_transform_becomes_khr_texture_transform(fields):
 
 
 def test_multitexture_is_its_first_stage_for_viewers_and_whole_for_pyafx():
-    from pyafx.render_scene import render
+    from pyafx.pipeline.render_scene import render
 
     text = V + """Shape { appearance Appearance { material Material { }
         texture MultiTexture { texture [ PixelTexture { image 1 1 3 0xFF0000 }
@@ -366,7 +366,7 @@ def test_a_scale_along_turned_axes_keeps_its_shear():
 
 
 def test_foreign_unlit_material_draws_its_base_colour_unlit():
-    from pyafx.render_scene import render
+    from pyafx.pipeline.render_scene import render
 
     # turned 0.7 rad, so a lit face would be darker (cos 0.7 = 0.76) than the base colour
     _, data, doc, blob = _glb(V + "Transform { rotation 0 1 0 0.7 children Shape { appearance Appearance { "
@@ -384,5 +384,5 @@ def test_a_bad_embedded_image_is_a_format_error_with_its_place():
                                   "geometry Box { } }")
     doc["images"][0] = {"uri": "data:image/png;base64,AAAA"}
     doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + __import__("base64").b64encode(blob).decode()
-    with pytest.raises(pyafx.errors.FormatError, match=r"images\[0\]"):
+    with pytest.raises(pyafx.base.errors.FormatError, match=r"images\[0\]"):
         gltf_read.loads(json.dumps(doc).encode(), filename="bad.gltf")

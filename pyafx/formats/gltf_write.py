@@ -590,7 +590,7 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
     """
     from pyafx.scene.timeline import scene_at
 
-    w = _Writer(scene.base_dir, allow_outside, scene.format == "x3d", inline, viewer)
+    w = _Writer(scene.base_dir, allow_outside, scene.is_x3d, inline, viewer)
     # the still scene is what pyafx draws at t = 0: commands AT 0, interpolators fed by
     # TimeSensors, weight tracks (changed nodes are new objects: see _alias_morphs)
     state = scene_at(scene, 0.0) if (scene.commands or scene.routes or tracks(scene)) else scene

@@ -21,9 +21,10 @@ from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
-from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
+from ..scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from .mpeg4_export import restore
 from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
+from .vrml_unknown import UnknownReading
 
 #: Node nesting deeper than this is refused (real scenes stay far below it).
 MAX_NESTING = 200
@@ -86,6 +87,7 @@ class _Scope:
     open_defs: set[str] = field(default_factory=set)
     route_sink: list | None = None
     is_map: dict[str, list] | None = None     # PROTO field → body (node, field) bound with IS
+    is_fields: dict[str, FieldDecl] | None = None   # the PROTO interface (types of IS values)
 
 
 @contextmanager
@@ -118,7 +120,7 @@ def detect_format(text: str, filename: str | None = None) -> str:
     return "bt"
 
 
-class Parser:
+class Parser(UnknownReading):
     """Recursive-descent parser producing a :class:`~pyafx.scene.scene.Scene`.
 
     Parameters
@@ -133,11 +135,16 @@ class Parser:
         Let EXTERNPROTO read files outside ``base_dir``'s tree.
     max_image_pixels : int
         Limit for PixelTexture images.
+    strict : bool
+        Refuse unknown node types, unknown fields, ROUTEs naming unknown events and
+        EXTERNPROTOs that cannot be loaded (default: keep them with a warning each,
+        :mod:`.vrml_unknown`).
     """
 
     def __init__(self, text: str, filename: str | None = None, format: str | None = None,
                  base_dir: Path | None = None, allow_outside: bool = False,
-                 max_image_pixels: int = DEFAULT_MAX_IMAGE_PIXELS):
+                 max_image_pixels: int = DEFAULT_MAX_IMAGE_PIXELS, strict: bool = False):
+        self.strict = strict
         self.text = text.lstrip("\ufeff")
         self.filename = filename
         if _HEADERS[2][0].match(self.text[:64]):   # whatever the extension or format asked for
@@ -197,12 +204,12 @@ class Parser:
             self._externproto(scope)
         elif tok == "ROUTE":
             self._route(scope)
-        elif top and self.dialect.x3d_statements and tok in ("PROFILE", "COMPONENT", "META", "UNIT",
-                                                               "IMPORT", "EXPORT"):
-            self._x3d_statement(tok)
         elif top and self.dialect.commands and tok == "PROFILE":
             lex.next()
             self.scene.profile = lex.next()[1]   # GPAC's BT accepts an X3D-style PROFILE line
+        elif (top and tok in ("PROFILE", "COMPONENT", "META", "UNIT")) or tok in ("IMPORT", "EXPORT"):
+            # X3D header statements; VRML97 files from X3D tools (Titania) write them too
+            self._x3d_statement(tok, top)
         elif top and self.dialect.commands and tok in ("AT", "RT", "RAP"):
             self._command_block(scope)
             self._loose = None
@@ -223,7 +230,7 @@ class Parser:
             if node is not None:
                 out.append(node)
 
-    def _x3d_statement(self, tok: str) -> None:
+    def _x3d_statement(self, tok: str, top: bool = True) -> None:
         lex = self.lex
         lex.next()
         if tok == "PROFILE":
@@ -252,15 +259,22 @@ class Parser:
                 raise lex.error("META needs two strings", s1)
             self.scene.metas.append((self.lex.unquote(a), self.lex.unquote(b)))
         elif tok == "UNIT":
-            for _ in range(3):
-                lex.next()
-            self._warn("UNIT", "UNIT statements are ignored")
-        else:  # IMPORT / EXPORT: consume 'A.b AS c' or 'A AS b'
-            lex.next()
+            (k1, cat, s1), (k2, name, _), (k3, factor, _) = lex.next(), lex.next(), lex.next()
+            if k1 != IDENT or k2 != IDENT or k3 != NUMBER:
+                raise lex.error("UNIT needs a category, a name and a conversion factor", s1)
+            self.scene.units.append((cat, name, factor))
+            self._warn("UNIT", "UNIT statements are kept and written back; pyafx does not scale by them")
+        else:  # IMPORT / EXPORT: 'I.A AS B' or 'A AS B' (AS optional)
+            k1, what, s1 = lex.next()
+            if k1 != IDENT:
+                raise lex.error(f"{tok} needs a node name", s1)
+            text = f"{tok} {what}"
             if lex.at("AS"):
                 lex.next()
-                lex.next()
-            self._warn(tok, f"{tok} statements are ignored")
+                text += f" AS {lex.next()[1]}"
+            if top:
+                self.scene.import_export.append(text)
+            self._warn(tok, f"{tok} statements are kept and written back; pyafx does not resolve them")
 
     # ----------------------------------------------------------- BT headers
     def _descriptor_body(self, type_name: str) -> Descriptor:
@@ -414,7 +428,7 @@ class Parser:
             if t == "ROUTE":
                 k2, name, s2 = lex.next()
                 lex.expect("BY")
-                route = self._route_body(scope, s2)
+                route = self._command_route(scope, s2)
                 return Command("replace_route", value=route, route_name=name, location=loc)
             node, fname, index = self._target(scope, t, s)
             lex.expect("BY")
@@ -436,7 +450,7 @@ class Parser:
                     lex.next()
                     _, name, _ = lex.next()
                 k2, t2, s2 = lex.peek()
-                route = self._route_body(scope, s2)
+                route = self._command_route(scope, s2)
                 route.name = name
                 return Command("insert_route", value=route, route_name=name, location=loc)
             if t not in ("AT", "TO"):
@@ -536,32 +550,56 @@ class Parser:
         lex = self.lex
         _, _, start = lex.next()
         route = self._route_body(scope, start)
-        if scope.route_sink is not None:
+        self._sink_route(scope, route)
+
+    def _sink_route(self, scope: _Scope, route) -> None:
+        if isinstance(route, KeptRoute):   # read liberally: kept at the file's top level only
+            if scope.route_sink is self.scene.routes:
+                self.scene.kept_routes.append(route)
+        elif scope.route_sink is not None:
             scope.route_sink.append(route)
 
-    def _route_body(self, scope: _Scope, start: int) -> Route:
+    def _route_body(self, scope: _Scope, start: int) -> "Route | KeptRoute":
         lex = self.lex
         k1, a, s1 = lex.next()
         lex.expect("TO", "in ROUTE")
         k2, b, s2 = lex.next()
         ends = []
         aliases: list = []
+        written_ends = []
+        kept = None
         for tok, pos, out in ((a, s1, True), (b, s2, False)):
             if "." not in tok:
                 raise lex.error(f"ROUTE end {tok!r} must be NodeName.fieldName", pos)
             name, fname = tok.split(".", 1)
             node = scope.defs.get(name)
+            written_ends.append((node if node is not None else name, fname))
+            if kept is not None:
+                continue
             if node is None:
-                raise lex.error(f"ROUTE names {name!r}, which no DEF defines", pos)
+                kept = (f"ROUTE names {name!r}, which no DEF defines", pos)
+                continue
             written = (node, fname)
             node, fname = self._through_proto(node, fname, out)
-            fname = self._event_field(node, fname, out, pos)
+            try:
+                fname = event_field(node, fname, out)
+            except ValueError as e:
+                kept = (str(e), pos)
+                continue
             ends.append((node, fname))
             aliases.append(written if node is not written[0] else None)
+        if kept is not None:
+            self._unknown_route(f"ROUTE {a} TO {b}", kept[0], kept[1])
+            (n1, f1), (n2, f2) = written_ends
+            return KeptRoute(n1, f1, n2, f2, lex.location(start), reason=kept[0])
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
-        if t1 is not t2:
+        if t1 is not t2 and not (t1.kind == "opaque" or t2.kind == "opaque"):
             raise lex.error(f"ROUTE {a} TO {b}: types differ ({t1.name} vs {t2.name})", s1)
+        if t1.kind == "opaque" or t2.kind == "opaque" or n1.decl.unknown or n2.decl.unknown:
+            # an end on a kept-unknown field or node: nothing can run it
+            (w1, x1), (w2, x2) = written_ends
+            return KeptRoute(w1, x1, w2, x2, lex.location(start), reason="an end is an unknown field")
         return Route(n1, f1, n2, f2, lex.location(start), from_alias=aliases[0], to_alias=aliases[1])
 
     @staticmethod
@@ -576,6 +614,13 @@ class Parser:
                 inner, f = m[cand][0]
                 return Parser._through_proto(inner, f, out)
         return node, fname
+
+    def _command_route(self, scope: _Scope, pos: int) -> Route:
+        """A command's ROUTE: it is run, so it must name known events."""
+        route = self._route_body(scope, pos)
+        if isinstance(route, KeptRoute):
+            raise self.lex.error(route.reason, pos)
+        return route
 
     def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
         try:
@@ -689,7 +734,7 @@ class Parser:
                 return subscope.protos.get(name) or next(iter(subscope.protos.values()))
             tried.append(f"{url} (no PROTO {frag or name} in it)")
         files = [u for u in urls if u and not re.match(r"(urn|od):", u)]
-        if files and not self.dialect.commands:
+        if files and not self.dialect.commands and self.strict:
             # a proto library file that is missing or refused: the file is broken
             raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
                                  + ("; ".join(tried) or "no URL given"), pos)
@@ -715,6 +760,13 @@ class Parser:
             if k != IDENT:
                 raise lex.error(f"expected a field of {proto.name}, found {self._describe(k, tok)}", s)
             fd = proto.interface.get(tok)
+            if fd is None and not self.strict and proto.unresolved is None:
+                # read liberally: the value is skipped (the instance's body cannot use it)
+                self._skip_value(scope, depth, s)
+                self._warn(f"unknown field {proto.name}.{tok}",
+                           f"{self._where(s)}: PROTO {proto.name} has no field {tok!r}: its value "
+                           f"is skipped")
+                continue
             if fd is None:
                 raise lex.error(f"PROTO {proto.name} has no field {tok!r} "
                                 f"(fields: {', '.join(proto.interface) or 'none'})", s)
@@ -756,7 +808,7 @@ class Parser:
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
-                       route_sink=[], is_map={})
+                       route_sink=[], is_map={}, is_fields=proto.interface)
         body: list[Node] = []
         try:
             while sub.lex.pos < proto.body_end and sub.lex.peek()[2] < proto.body_end:
@@ -808,8 +860,7 @@ class Parser:
             if tok == "ROUTE":   # BT: a named route, DEF R1 ROUTE A.f TO B.g
                 route = self._route_body(scope, start)
                 route.name = def_name
-                if scope.route_sink is not None:
-                    scope.route_sink.append(route)
+                self._sink_route(scope, route)
                 return None
         if depth + self.depth_offset >= MAX_NESTING:
             raise lex.error(f"nodes nested deeper than {MAX_NESTING} levels", start)
@@ -838,8 +889,7 @@ class Parser:
             hint = ""
             if type_name in ("Script", "Inline", "Anchor", "Billboard", "LOD", "Switch", "Collision"):
                 hint = " (not supported by pyafx)"
-            raise lex.error(f"unknown node type {type_name!r}{hint}; declare it with PROTO or "
-                            f"EXTERNPROTO", start)
+            decl = self._unknown_type(type_name, start, _ANY_NDT, hint)
         if decl.ignored:
             self._warn(type_name, f"{type_name} nodes are accepted and ignored")
         node = self._forward.pop(def_name, None) if def_name else None
@@ -848,7 +898,7 @@ class Parser:
         if node is not None and node.decl is not decl:
             raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
                             f"{node.type_name}", start)
-        node = node or Node(type_name, def_name)
+        node = node or Node(decl, def_name)
         node.location = lex.location(start)
         if def_name:
             self._open_nodes[def_name] = node   # a Script inside may hold it in a field
@@ -877,7 +927,9 @@ class Parser:
                     self._skip_is(scope, node, base)
                     continue
             if fd is None:
-                raise lex.error(f"{type_name} has no field {tok!r}", s)
+                self._unknown_field(node, tok, scope, depth, s)
+                decl = node.decl
+                continue
             if fd.is_event:
                 if lex.at("IS"):
                     self._skip_is(scope, node, tok)

@@ -51,11 +51,17 @@ class Writer:
         o = self.out
         if self.format == "vrml":
             o.append("#VRML V2.0 utf8\n\n")
+            # X3D statements a VRML97 file held (as Titania writes them): given back
+            o.extend(f"META {quote_string(k)} {quote_string(v)}\n" for k, v in scene.metas)
+            o.extend(f"UNIT {c} {n} {f}\n" for c, n, f in scene.units)
+            if scene.metas or scene.units:
+                o.append("\n")
         elif self.format == "x3d":
             o.append(f"#X3D V{scene.x3d_version or '3.0'} utf8\n")
             o.append(f"PROFILE {scene.profile or 'Interchange'}\n")
             for name, level in scene.components:
                 o.append(f"COMPONENT {name}:{level}\n")
+            o.extend(f"UNIT {c} {n} {f}\n" for c, n, f in scene.units)
             for k, v in scene.metas:
                 o.append(f"META {quote_string(k)} {quote_string(v)}\n")
             o.append("\n")
@@ -67,11 +73,16 @@ class Writer:
         for root in scene.roots:
             self._node(root, 0)
             o.append("\n")
+        for text in scene.import_export:
+            o.append(text + "\n")
         for r in scene.routes:
             if r.name and self.format == "bt":
                 o.append(f"DEF {r.name} ")
             (fn, ff), (tn, tf) = self._route_ends(r)
             o.append(f"ROUTE {self._name(fn)}.{ff} TO {self._name(tn)}.{tf}\n")
+        for r in scene.kept_routes:   # read liberally: given back as the file wrote them
+            ends = [n if isinstance(n, str) else self._name(n) for n in (r.from_node, r.to_node)]
+            o.append(f"ROUTE {ends[0]}.{r.from_field} TO {ends[1]}.{r.to_field}\n")
         if scene.weight_tracks:
             warnings.warn(f"{len(scene.weight_tracks)} weight track(s) (keyframed, e.g. from glTF) cannot "
                           f"be expressed in {self.format.upper()} and were not written; glTF keeps them",
@@ -135,6 +146,7 @@ class Writer:
                     stack.extend(c.value for c in buf if isinstance(c.value, Node))
         need = {i for i, c in counts.items() if c > 1}
         need |= {id(end[0]) for r in scene.routes for end in self._route_ends(r)}
+        need |= {id(n) for r in scene.kept_routes for n in (r.from_node, r.to_node) if not isinstance(n, str)}
         need |= {id(c.target) for b in scene.commands for c in b.commands if c.target is not None}
         need |= {id(c.target) for c in buffered if c.target is not None}
         need |= {id(c.target_alias[0]) for b in scene.commands for c in b.commands if c.target_alias}
@@ -191,7 +203,7 @@ class Writer:
             o.append("}")
             return
         o.append(node.decl.name + " {")
-        own = list(node.decl.declared_fields()) if node.decl.base is not None else []
+        own = [fd for fd in node.decl.declared_fields() if not fd.unknown] if node.decl.base is not None else []
         rows = [fd for fd in node.decl.data_fields() if fd not in own and self._should_write(node, fd)]
         if not rows and not own:
             o.append("}")
@@ -212,6 +224,8 @@ class Writer:
 
     @staticmethod
     def _should_write(node: Node, fd: FieldDecl) -> bool:
+        if fd.unknown:   # kept as read: written back whatever it holds
+            return fd.name in node.values
         if fd.always_write:
             return True
         if fd.name not in node.values:
@@ -248,6 +262,8 @@ class Writer:
         """The text of one field value in this dialect."""
         if ft.name == "MFAttrRef":
             return "[" + " ".join(v) + "]"
+        if ft.kind == "opaque":
+            return v.as_syntax("vrml")
         if ft.kind == "string":
             q = _quote_bt if self.format == "bt" else quote_string
             if ft.multi:

@@ -35,8 +35,11 @@ X3D_NAMESPACES = {"http://www.web3d.org/specifications/x3d", "http://www.web3d.o
 
 
 def loads(text: str | bytes, *, format: str | None = None, filename: str | None = None,
-          allow_outside: bool = False, **_options) -> Scene:
-    """Parse X3D XML text into a :class:`~pyafx.scene.scene.Scene` (``format='x3d'``)."""
+          allow_outside: bool = False, strict: bool = False, **_options) -> Scene:
+    """Parse X3D XML text into a :class:`~pyafx.scene.scene.Scene` (``format='x3d'``).
+
+    ``strict`` refuses unknown node types, fields and ROUTE events; by default they are
+    kept with a warning each (:mod:`.vrml_unknown`)."""
     root = parse_xml(text, filename)
     if root.tag != "X3D":
         raise ParseError(f"not an X3D document: the root element is <{root.tag}>, not <X3D>",
@@ -48,7 +51,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
     scene = Scene(format="x3d", path=Path(filename) if filename else None)
     scene.x3d_version = root.attrib.get("version", "3.0")
     scene.profile = root.attrib.get("profile")
-    reader = NodeReader(filename, "x3d", scene.warnings)
+    reader = NodeReader(filename, "x3d", scene.warnings, strict=strict)
     scope = _Scope({}, routes=[])
     body = None
     for part in root.children:
@@ -63,7 +66,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
     with _recursion_room(4000):
         for el in body.children:
             _scene_child(reader, el, scope, scene)
-    scene.routes = reader.resolve_routes(scope)
+    scene.routes = reader.resolve_routes(scope, scene.kept_routes)
     return scene
 
 
@@ -74,7 +77,8 @@ def _head(el: Element, scene: Scene, filename: str | None) -> None:
         elif h.tag == "meta":
             scene.metas.append((h.attrib.get("name", ""), h.attrib.get("content", "")))
         elif h.tag == "unit":
-            scene.warnings.append("unit statements are ignored")
+            scene.units.append((h.attrib.get("category", ""), h.attrib.get("name", ""),
+                                h.attrib.get("conversionFactor", "1")))
         else:
             raise ParseError(f"<head> holds component, meta and unit, found <{h.tag}>", h.location(filename))
 
@@ -85,13 +89,27 @@ def _scene_child(reader: NodeReader, el: Element, scope: _Scope, scene: Scene) -
     elif el.tag == "ProtoDeclare":
         reader.proto_declare(el, scope)
     elif el.tag in ("IMPORT", "EXPORT"):
-        scene.warnings.append(f"{el.tag} statements are ignored")
+        a = el.attrib
+        what = (f"{a.get('inlineDEF', '')}.{a.get('importedDEF', '')}" if el.tag == "IMPORT"
+                else a.get("localDEF", ""))
+        scene.import_export.append(f"{el.tag} {what}" + (f" AS {a['AS']}" if a.get("AS") else ""))
     elif el.tag.startswith("Metadata"):
         scene.warnings.append(f"{el.tag} nodes are ignored")
     else:
         node = reader.node(el, scope)
         if node is not None:
             scene.roots.append(node)
+
+
+def _import_export_element(text: str) -> str:
+    """``IMPORT I.A AS B`` / ``EXPORT A AS B`` (as the scene keeps them) → the XML element."""
+    words = text.split()
+    kind, what = words[0], words[1]
+    as_ = f" AS={attr(words[3])}" if len(words) > 3 else ""
+    if kind == "IMPORT":
+        inline, _, imported = what.partition(".")
+        return f"<IMPORT inlineDEF={attr(inline)} importedDEF={attr(imported)}{as_}/>"
+    return f"<EXPORT localDEF={attr(what)}{as_}/>"
 
 
 def load(path: Path | str, *, format: str | None = None, allow_outside: bool = False,
@@ -113,10 +131,12 @@ def dumps(scene: Scene, *, format: str | None = None) -> str:
          f'<X3D profile={attr(scene.profile or "Interchange")} version={attr(version)} '
          f'xmlns:xsd="http://www.w3.org/2001/XMLSchema-instance" '
          f'xsd:noNamespaceSchemaLocation="https://www.web3d.org/specifications/x3d-{version}.xsd">\n']
-    if scene.components or scene.metas:
+    if scene.components or scene.metas or scene.units:
         o.append(" <head>\n")
         for name, level in scene.components:
             o.append(f"  <component name={attr(name)} level={attr(str(level))}/>\n")
+        for cat, name, factor in scene.units:
+            o.append(f"  <unit category={attr(cat)} name={attr(name)} conversionFactor={attr(factor)}/>\n")
         for k, v in scene.metas:
             o.append(f"  <meta name={attr(k)} content={attr(v)}/>\n")
         o.append(" </head>\n")
@@ -124,7 +144,10 @@ def dumps(scene: Scene, *, format: str | None = None) -> str:
     w = NodeWriter("x3d", assign_names(scene))
     for root in scene.roots:
         w.node(root, 2)
-    for r in scene.routes:
+    for text in scene.import_export:
+        o_ = _import_export_element(text)
+        w.out.append(f"  {o_}\n")
+    for r in [*scene.routes, *scene.kept_routes]:
         w.route(r, 2)
     o.extend(w.out)
     o.append(" </Scene>\n</X3D>\n")

@@ -29,9 +29,11 @@ from ..errors import FormatError, ParseError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import (ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
+from ..scene.fields import FIELD_TYPES, RawValue
 from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
-from ..scene.scene import Route
-from .vrml import event_field
+from ..scene.scene import KeptRoute, Route
+from .vrml import _ANY_NDT, event_field
+from .vrml_unknown import opaque_node_decl, with_unknown_field
 from .xml_safe import Element
 
 #: Attributes that are not fields.
@@ -195,6 +197,8 @@ def format_field_text(ft: FieldType, fd: FieldDecl | None, v, *, enum_names: boo
     >>> format_field_text(FIELD_TYPES["MFVec2f"], None, [[0.1, 2], [3, 4]])
     '0.1 2 3 4'
     """
+    if ft.kind == "opaque":
+        return v.as_syntax("xml")
     if ft.kind == "string":
         return " ".join(quote_string(s) for s in v) if ft.multi else v
     if ft.kind == "bool":
@@ -248,11 +252,15 @@ class NodeReader:
         Where "accepted and ignored" notes go (the scene's ``warnings``).
     """
 
-    def __init__(self, filename: str | None, style: str, warnings: list[str]):
+    def __init__(self, filename: str | None, style: str, warnings: list[str], strict: bool = False):
         self.filename = filename
         self.style = style
         self.warnings = warnings
+        self.strict = strict   # refuse unknown node types, fields and ROUTE events (else keep them)
         self._warned: set[str] = set()
+
+    def _where(self, el: Element) -> str:
+        return str(el.location(self.filename))
 
     def error(self, el: Element, message: str) -> ParseError:
         return ParseError(message, el.location(self.filename))
@@ -272,7 +280,7 @@ class NodeReader:
             node = scope.defs.get(name)
             if node is None:
                 raise self.error(el, f"USE of {name!r}, which no DEF before it defines")
-            if node.decl.name != el.tag and node.proto_name != el.tag:
+            if node.decl.name != el.tag and node.proto_name != el.tag and not self._liberal_use(node, el):
                 raise self.error(el, f"<{el.tag} USE={name!r}> names a {node.decl.name} node")
             extra = [k for k in el.attrib if k not in _META_ATTRS]
             if extra or el.children:
@@ -280,15 +288,25 @@ class NodeReader:
             return node
         decl = NODE_TYPES.get(el.tag)
         if decl is None:
-            raise self.error(el, f"unknown node type <{el.tag}>")
+            if self.strict:
+                raise self.error(el, f"unknown node type <{el.tag}>")
+            self._warn(f"unknown node {el.tag}", f"{self._where(el)}: unknown node type <{el.tag}>: kept "
+                       f"as written, with its fields and children, and not drawn")
+            decl = opaque_node_decl(el.tag, _ANY_NDT)
         if decl.ignored:
             self._warn(el.tag, f"{el.tag} nodes are accepted and ignored")
-        node = Node(el.tag, el.attrib.get("DEF") or None)
+        node = Node(decl, el.attrib.get("DEF") or None)
         node.location = el.location(self.filename)
         for key, text in el.attrib.items():
             if key in _META_ATTRS or key.startswith("xmlns") or ":" in key:
                 continue
-            fd = decl.fields.get(key)
+            fd = node.decl.fields.get(key)
+            if fd is None and not self.strict:
+                self._unknown_field(node, key, el)
+                with_unknown_field(node, key, FIELD_TYPES["Opaque"])
+                node.values[key] = RawValue(text, "xml")
+                node.field_locations[key] = el.location(self.filename)
+                continue
             if fd is None:
                 raise self.error(el, f"{decl.name} has no field {key!r}")
             if fd.is_event:
@@ -301,7 +319,7 @@ class NodeReader:
         for child in el.children:
             self._child(node, child, scope, kids)
         for fname, items in kids.items():
-            fd = decl.fields[fname]
+            fd = node.decl.fields[fname]
             node.set(fname, items if fd.type.multi else items[-1])
         if node.def_name:
             scope.defs[node.def_name] = node
@@ -346,11 +364,31 @@ class NodeReader:
         child = self.node(el, scope)
         fname = el.attrib.get("containerField") or infer_container(decl, child)
         fd = decl.fields.get(fname) if fname else None
+        if fd is None and fname and not self.strict:
+            # a node field no table declares: kept, holding its nodes
+            self._unknown_field(node, fname, el)
+            fd = with_unknown_field(node, fname, FIELD_TYPES["MFNode"])
         if fd is None or fd.type.kind != "node" or fd.is_event:
             raise self.error(el, f"{decl.name} has no node field {fname!r} for a {child.decl.name} "
                                  f"(set containerField)")
-        self._check_ndt(node, fd, child, el)
+        if not fd.unknown:
+            self._check_ndt(node, fd, child, el)
         kids.setdefault(fd.name, []).append(child)
+
+    def _unknown_field(self, node: Node, key: str, el: Element) -> None:
+        if not node.decl.unknown:
+            self._warn(f"unknown field {node.decl.name}.{key}",
+                       f"{self._where(el)}: {node.decl.name} has no field {key!r}: its value is kept as "
+                       f"written and not used")
+
+    def _liberal_use(self, node: Node, el: Element) -> bool:
+        """A USE whose element names another type: refused when strict, else a warning (the
+        browsers take the DEF's node)."""
+        if self.strict:
+            return False
+        self._warn(f"use {el.tag}", f"{self._where(el)}: <{el.tag} USE={el.attrib['USE']!r}> names a "
+                   f"{node.decl.name} node: the {node.decl.name} is used")
+        return True
 
     def _check_ndt(self, node: Node, fd: FieldDecl, child: Node, el: Element) -> None:
         if not node_data_type_ok(fd, child):
@@ -358,27 +396,50 @@ class NodeReader:
                                  f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)")
 
     # ---------------------------------------------------------------- ROUTEs
-    def route(self, el: Element, scope: _Scope) -> Route:
+    def route(self, el: Element, scope: _Scope) -> "Route | KeptRoute":
         ends = []
+        written = []
         for nk, fk, out in (("fromNode", "fromField", True), ("toNode", "toField", False)):
             if nk not in el.attrib or fk not in el.attrib:
                 raise self.error(el, f"ROUTE needs {nk} and {fk}")
             node = scope.defs.get(el.attrib[nk])
-            if node is None:
-                raise self.error(el, f"ROUTE names {el.attrib[nk]!r}, which no DEF defines")
+            written.append((node if node is not None else el.attrib[nk], el.attrib[fk]))
             try:
+                if node is None:
+                    raise ValueError(f"ROUTE names {el.attrib[nk]!r}, which no DEF defines")
                 ends.append((node, event_field(node, el.attrib[fk], out)))
             except ValueError as e:
-                raise self.error(el, str(e)) from None
+                if self.strict:
+                    raise self.error(el, str(e)) from None
+                self._warn(f"route {el.attrib}", f"{self._where(el)}: {e}; the ROUTE is kept as written "
+                           f"and not run")
+                ends = None
+                break
+        if ends is None:
+            while len(written) < 2:
+                written.append(("", ""))
+            return KeptRoute(*written[0], *written[1], el.location(self.filename))
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
+        if "opaque" in (t1.kind, t2.kind) or n1.decl.unknown or n2.decl.unknown:
+            return KeptRoute(written[0][0], written[0][1], written[1][0], written[1][1],
+                             el.location(self.filename))
         if t1 is not t2:
             raise self.error(el, f"ROUTE {n1.label()}.{f1} TO {n2.label()}.{f2}: types differ "
                                  f"({t1.name} vs {t2.name})")
         return Route(n1, f1, n2, f2, el.location(self.filename))
 
-    def resolve_routes(self, scope: _Scope) -> list[Route]:
-        return [self.route(el, sc) for el, sc in (scope.routes or [])]
+    def resolve_routes(self, scope: _Scope, kept: list | None = None) -> list[Route]:
+        """The ROUTEs met in ``scope``; those kept liberally (:class:`KeptRoute`) go to ``kept``."""
+        out = []
+        for el, sc in (scope.routes or []):
+            r = self.route(el, sc)
+            if isinstance(r, KeptRoute):
+                if kept is not None:
+                    kept.append(r)
+            else:
+                out.append(r)
+        return out
 
     # ---------------------------------------------------------------- PROTOs (X3D)
     def proto_declare(self, el: Element, scope: _Scope) -> None:
@@ -502,6 +563,8 @@ def infer_container(parent_decl, child: Node) -> str | None:
     parent's only node field that accepts the child.
     """
     default = "children"
+    if child.decl.unknown:   # an unknown type has no known default: X3D's most common one
+        return default
     for ndt in sorted(child.decl.ndts):
         if ndt in _CONTAINER_BY_NDT:
             default = _CONTAINER_BY_NDT[ndt]
@@ -567,6 +630,8 @@ class NodeWriter:
             if fd.type.kind == "node":
                 if v:
                     kids.append((fd, v if fd.type.multi else [v]))
+                elif fd.unknown:   # an unknown field holding NULL or []: nothing XML can say
+                    pass
                 continue
             text = format_field_text(fd.type, fd, v, enum_names=self.style == "x3d")
             if not text and fd.type.multi:
@@ -586,21 +651,29 @@ class NodeWriter:
                     self.node(c, level + 2)
                 o.append(f"{pad}{self.indent}</{fd.name}>\n")
             else:
+                # a field kept liberally (or of a kept node) states its name: a reader
+                # cannot infer it without the node's table
+                liberal = fd.unknown or node.decl.unknown
                 for c in items:
-                    self.node(c, level + 1, None if infer_container(node.decl, c) == fd.name else fd.name)
+                    same = not liberal and infer_container(node.decl, c) == fd.name
+                    self.node(c, level + 1, None if same else fd.name)
         o.append(f"{pad}</{node.decl.name}>\n")
 
-    def route(self, r: Route, level: int) -> None:
+    def route(self, r: "Route | KeptRoute", level: int) -> None:
         self.out.append(f"{self.indent * level}<ROUTE fromNode={attr(self.name(r.from_node))} "
                         f"fromField={attr(r.from_field)} toNode={attr(self.name(r.to_node))} "
                         f"toField={attr(r.to_field)}/>\n")
 
-    def name(self, node: Node) -> str:
+    def name(self, node: "Node | str") -> str:
+        if isinstance(node, str):   # a kept ROUTE's end no DEF defined
+            return node
         return self.names.get(id(node)) or node.def_name or "UNNAMED"
 
 
 def should_write(node: Node, fd: FieldDecl) -> bool:
     """Is the field written (set and not equal to its default, or always written)?"""
+    if fd.unknown:   # kept as read: written back whatever it holds
+        return fd.name in node.values
     if fd.always_write:
         return True
     if fd.name not in node.values:

@@ -67,7 +67,7 @@ _BIFS_SIZE = ("pixelWidth", "pixelHeight")
 
 # ================================================================== reading
 def loads(text: str | bytes, *, format: str | None = None, filename: str | None = None,
-          allow_outside: bool = False, **_options) -> Scene:
+          allow_outside: bool = False, strict: bool = False, **_options) -> Scene:
     """Parse XMT-A text into a :class:`~pyafx.scene.scene.Scene` (``format='xmt'``; the
     same MPEG-4 scene model BT has, so ``dumps(scene, 'bt')`` writes it as BT)."""
     root = parse_xml(text, filename)
@@ -78,7 +78,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
     if ns is not None and ns != XMT_NAMESPACE:
         raise ParseError(f"<XMT-A> in namespace {ns!r}, not {XMT_NAMESPACE!r}", root.location(filename))
     scene = Scene(format="xmt", path=Path(filename) if filename else None)
-    r = _Reader(filename, scene)
+    r = _Reader(filename, scene, strict)
     with _recursion_room(4000):
         for part in root.children:
             if part.tag == "Header":
@@ -96,10 +96,10 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
 
 
 class _Reader:
-    def __init__(self, filename: str | None, scene: Scene):
+    def __init__(self, filename: str | None, scene: Scene, strict: bool = False):
         self.filename = filename
         self.scene = scene
-        self.nodes = NodeReader(filename, "xmt", scene.warnings)
+        self.nodes = NodeReader(filename, "xmt", scene.warnings, strict=strict)
         self.scope = _Scope({}, routes=[])
         self.have_scene = False
         self.use_names = False
@@ -153,7 +153,7 @@ class _Reader:
                 scope.routes.append((c, scope))
             else:
                 roots.append(self.nodes.node(c, scope))
-        return roots, self.nodes.resolve_routes(scope)
+        return roots, self.nodes.resolve_routes(scope, self.scene.kept_routes)
 
     # ------------------------------------------------------------ commands
     def _target(self, el: Element):

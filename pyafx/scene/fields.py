@@ -22,6 +22,7 @@ Representation
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,6 +72,11 @@ def _table() -> dict[str, FieldType]:
         ("Double", "float", 1, np.float64),     # X3D
         ("Vec2d", "float", 2, np.float64),      # X3D
         ("Vec3d", "float", 3, np.float64),      # X3D
+        ("Vec4d", "float", 4, np.float64),      # X3D
+        ("Matrix3f", "float", 9, np.float32),   # X3D (row major, as the file writes it)
+        ("Matrix3d", "float", 9, np.float64),   # X3D
+        ("Matrix4f", "float", 16, np.float32),  # X3D
+        ("Matrix4d", "float", 16, np.float64),  # X3D
         ("Vec2f", "float", 2, np.float32),
         ("Vec3f", "float", 3, np.float32),
         ("Vec4f", "float", 4, np.float32),
@@ -91,7 +97,52 @@ def _table() -> dict[str, FieldType]:
     out["MFAttrRef"] = FieldType("MFAttrRef", "string", 1, True, None)
     # MPEG-4 Conditional.buffer: a list of BIFS commands (scene.Command), run when activated.
     out["SFCommandBuffer"] = FieldType("SFCommandBuffer", "commands", 1, False, None)
+    # A field no table declares, read liberally: its value kept as the file wrote it (RawValue).
+    out["Opaque"] = FieldType("Opaque", "opaque", 1, False, None)
     return out
+
+
+@dataclass(frozen=True)
+class RawValue:
+    """An unknown field's value, kept verbatim so a writer can give it back.
+
+    Attributes
+    ----------
+    text : str
+        The value's source text (``1 2 3``, ``[ "a" "b" ]``, an XML attribute's text).
+    syntax : str
+        ``'vrml'`` (BT, VRML97, X3D classic: one syntax for values) or ``'xml'``
+        (X3D XML / XMT attribute text, no brackets, bare SFString).
+
+    Examples
+    --------
+    >>> RawValue('[ "a" "b" ]').as_syntax("xml")
+    '"a" "b"'
+    >>> RawValue("true", "xml").as_syntax("vrml")
+    'TRUE'
+    """
+
+    text: str
+    syntax: str = "vrml"
+
+    def as_syntax(self, syntax: str) -> str:
+        """The text for ``syntax``: verbatim in its own, converted as a reader would take it."""
+        if syntax == self.syntax:
+            return self.text
+        t = self.text.strip()
+        if syntax == "xml":
+            if t.startswith("[") and t.endswith("]"):
+                t = t[1:-1].strip()
+            m = re.fullmatch(r'"((?:[^"\\]|\\.)*)"', t)
+            if m:                        # one string: XML writes an SFString bare
+                return re.sub(r"\\(.)", r"\1", m.group(1))
+            return {"TRUE": "true", "FALSE": "false"}.get(t, t)
+        # xml -> vrml
+        if re.fullmatch(r"[-+0-9.eE,\s]+|true|false|TRUE|FALSE", t) and t:
+            return {"true": "TRUE", "false": "FALSE"}.get(t, t)
+        if t.startswith('"'):
+            return "[" + t + "]"
+        return quote_string(self.text)
 
 
 #: Every field type by name.
@@ -146,7 +197,7 @@ def zero_value(ft: FieldType):
     """
     if ft.multi:
         return coerce(ft, [])
-    if ft.kind == "node":
+    if ft.kind in ("node", "opaque"):
         return None
     if ft.kind == "commands":
         return coerce(ft, [])
@@ -208,6 +259,12 @@ def coerce(ft: FieldType, value):
             return items
         if value is not None and not isinstance(value, Node):
             raise TypeError(f"expected a node or None, got {type(value).__name__}")
+        return value
+    if ft.kind == "opaque":
+        if isinstance(value, str):
+            return RawValue(value)
+        if not isinstance(value, RawValue):
+            raise TypeError(f"expected a RawValue, got {type(value).__name__}")
         return value
     if ft.kind == "commands":
         # kept as the same list object: a parser may fill a buffer after the file is read
@@ -293,7 +350,7 @@ def values_equal(ft: FieldType, a, b) -> bool:
             return len(a) == len(b) and all(commands_equal(x, y) for x, y in zip(a, b))
         finally:
             _COMPARING.discard(key)
-    if ft.kind == "string" or (ft.numeric and not ft.multi and ft.width == 1):
+    if ft.kind in ("string", "opaque") or (ft.numeric and not ft.multi and ft.width == 1):
         return a == b
     a = np.asarray(a)
     b = np.asarray(b)

@@ -69,6 +69,7 @@ class FieldDecl:
     enum: EnumCodec | None = None
     always_write: bool = False    # written even when equal to the default
     url: bool = False             # an MPEG-4 URL (MFURL/SFURL): BT also writes OD ids as od:N or N
+    unknown: bool = False         # read liberally: no table declares it (kept, written back, unused)
 
     @property
     def is_event(self) -> bool:
@@ -98,6 +99,15 @@ class NodeDecl:
     def dynamic(self) -> bool:
         """Declared by the file it was read from, not registered in NODE_TYPES."""
         return NODE_TYPES.get(self.name) is not self
+
+    @property
+    def unknown(self) -> bool:
+        """A node type no table declares, read liberally (kept and written back, never drawn)."""
+        return self.family == "unknown"
+
+    def unknown_fields(self) -> Iterator["FieldDecl"]:
+        """Fields the file gave that no table declares (read liberally), in order."""
+        return (f for f in self.fields.values() if f.unknown)
 
     def declared_fields(self) -> Iterator["FieldDecl"]:
         """Fields the file itself declared (a Script's interface), in order."""

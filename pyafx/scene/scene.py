@@ -30,6 +30,23 @@ class Route:
 
 
 @dataclass
+class KeptRoute:
+    """A ROUTE read liberally that names an event no table declares (or a DEF name no
+    node has): kept so writers give it back, never run.
+
+    Each end is a node (or, when no DEF defined it, the name as written) and a field.
+    """
+
+    from_node: "Node | str"
+    from_field: str
+    to_node: "Node | str"
+    to_field: str
+    location: Location | None = None
+    name: str | None = None
+    reason: str = ""
+
+
+@dataclass
 class Command:
     """One BIFS command of a timed block (``AT <ms> { ... }``).
 
@@ -137,6 +154,12 @@ class Scene:
     weight_tracks: list = field(default_factory=list)
     protos: list[str] = field(default_factory=list)
     container: dict | None = None
+    #: ROUTEs naming unknown events, read liberally (kept, written back, not run).
+    kept_routes: list = field(default_factory=list)
+    #: X3D ``UNIT category name factor`` statements, as ``(category, name, factor text)``.
+    units: list = field(default_factory=list)
+    #: X3D ``IMPORT`` / ``EXPORT`` statements, as written (``IMPORT I.A AS B``).
+    import_export: list = field(default_factory=list)
 
     @property
     def base_dir(self) -> Path:
@@ -183,9 +206,19 @@ class Scene:
                 return False
             if not all(commands_equal(ca, cb) for ca, cb in zip(ba.commands, bb.commands)):
                 return False
+        if [_kept_key(r) for r in self.kept_routes] != [_kept_key(r) for r in other.kept_routes]:
+            return False
+        if (self.units, self.import_export) != (other.units, other.import_export):
+            return False
         return _tracks_equal(self.weight_tracks, other.weight_tracks)
 
     __hash__ = None  # mutable
+
+
+def _kept_key(r: KeptRoute) -> tuple:
+    def end(n):
+        return n if isinstance(n, str) else n.decl.name
+    return end(r.from_node), r.from_field, end(r.to_node), r.to_field
 
 
 def _tracks_equal(a: list, b: list) -> bool:

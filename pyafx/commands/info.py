@@ -49,6 +49,17 @@ def register(main: click.Group) -> None:
                 params = ", ".join(f"{k}={v}" for k, v in a.items() if k not in ("type", "def"))
                 t.add_row(a["type"], a["def"] or "", params)
             con.print(t)
+        unk = summary["unknown"]
+        if unk["nodes"] or unk["fields"] or unk["routes"]:
+            t = Table("kept as written (not drawn, not run)", "count", title="unknown to pyafx",
+                      title_justify="left")
+            for k, v in unk["nodes"].items():
+                t.add_row(f"node {k}", str(v))
+            for k, v in unk["fields"].items():
+                t.add_row(f"field {k}", str(v))
+            for r in unk["routes"]:
+                t.add_row(f"ROUTE {r}", "1")
+            con.print(t)
         if summary.get("container"):
             _print_container(con, summary["container"])
         for w in summary["warnings"]:

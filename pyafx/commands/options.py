@@ -7,6 +7,7 @@ from __future__ import annotations
 import functools
 import warnings
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 
 import click
@@ -23,13 +24,29 @@ def folder_rule(allow_outside: bool, root: str | None):
     return Path(root).resolve() if root else False
 
 
+#: ``--strict`` of the command running now (read by :func:`load_scene`).
+_STRICT: ContextVar[bool] = ContextVar("pyafx_strict", default=False)
+
+
 def allow_outside_option(f):
-    """``--root DIR`` and ``--allow-outside``: which files a scene may read. Declared
-    once for every command that reads a scene; the command receives one
-    ``allow_outside`` argument (:func:`folder_rule`)."""
+    """``--root DIR``, ``--allow-outside`` and ``--strict``: which files a scene may read,
+    and whether what pyafx does not know is refused. Declared once for every command
+    that reads a scene; the command receives one ``allow_outside`` argument
+    (:func:`folder_rule`); ``--strict`` reaches :func:`load_scene` directly."""
     @functools.wraps(f)
-    def command(*args, allow_outside: bool = False, root: str | None = None, **kwargs):
-        return f(*args, allow_outside=folder_rule(allow_outside, root), **kwargs)
+    def command(*args, allow_outside: bool = False, root: str | None = None, strict: bool = False,
+                **kwargs):
+        token = _STRICT.set(strict)
+        try:
+            return f(*args, allow_outside=folder_rule(allow_outside, root), **kwargs)
+        finally:
+            _STRICT.reset(token)
+
+    command = click.option(
+        "--strict", is_flag=True,
+        help="Refuse unknown node types, unknown fields and ROUTEs naming unknown events "
+             "(default: keep them as written, with a warning each, and leave them out of "
+             "the picture).")(command)
 
     command = click.option(
         "--root", type=click.Path(file_okay=False, exists=True), default=None, metavar="DIR",
@@ -107,7 +124,7 @@ def load_scene(path: str, allow_outside=False):
             raise AccessError(f"{path}: the scene is not inside --root {allow_outside}") from None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        scene = load(path, allow_outside=allow_outside)
+        scene = load(path, allow_outside=allow_outside, strict=_STRICT.get())
     for w in caught:
         msg = str(w.message)
         if msg not in scene.warnings and not issubclass(w.category, DeprecationWarning):

@@ -138,6 +138,18 @@ def dibr_sample_points(scene: Scene, warnings_: list[str]) -> np.ndarray | None:
         return None
 
 
+def _unknown(scene: Scene, nodes: list) -> dict:
+    """What was read liberally: unknown node types and ``Type.field`` names with their
+    counts, and the ROUTEs kept unrun."""
+    types = Counter(n.decl.name for n in nodes if n.decl.unknown)
+    fields = Counter(f"{n.decl.name}.{fd.name}" for n in nodes if not n.decl.unknown
+                     for fd in n.decl.unknown_fields() if fd.name in n.values)
+    routes = [f"{a if isinstance(a, str) else a.label()}.{r.from_field} TO "
+              f"{b if isinstance(b, str) else b.label()}.{r.to_field}"
+              for r in scene.kept_routes for a, b in [(r.from_node, r.to_node)]]
+    return {"nodes": dict(sorted(types.items())), "fields": dict(sorted(fields.items())), "routes": routes}
+
+
 def summarize(scene: Scene) -> dict:
     """A JSON-ready summary of ``scene``.
 
@@ -175,6 +187,7 @@ def summarize(scene: Scene) -> dict:
         "bounds": scene_bounds(scene, morph_points=lambda n, m: morph_range_points(scene, n, m),
                                dibr_points=dibr_sample_points(scene, warnings_)),
         "afx": afx,
+        "unknown": _unknown(scene, nodes),
         "warnings": warnings_,
         "container": scene.container,
     }

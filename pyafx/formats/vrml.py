@@ -44,7 +44,7 @@ _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d
 _COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
                   "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
 #: Nodes whose instances declare fields of their own.
-_EXTENSIBLE = {"Script"}
+_EXTENSIBLE = {"Script", "ComposedShader", "PackagedShader", "ShaderProgram"}
 
 
 @dataclass(frozen=True)
@@ -604,15 +604,23 @@ class Parser(UnknownReading):
 
     @staticmethod
     def _through_proto(node: Node, fname: str, out: bool) -> tuple[Node, str]:
-        """A ROUTE end on a PROTO instance's own field → the body field it is IS'd to."""
-        if node.proto is None:
-            return node, fname
-        m = node.proto.is_map
-        for cand in (fname, fname[4:] if fname.startswith("set_") else None,
-                     fname[:-8] if fname.endswith("_changed") else None):
-            if cand and m.get(cand):
-                inner, f = m[cand][0]
-                return Parser._through_proto(inner, f, out)
+        """A ROUTE end on a PROTO instance's own field → the body field it is IS'd to.
+
+        The instance's root node is a body node too: a field IS'd to the root's own field
+        of the same name (``fraction_changed IS fraction_changed``) ends there. Each step
+        is taken once, so no chain of instances can loop.
+        """
+        seen: set[tuple[int, str]] = set()
+        while node.proto is not None and (id(node), fname) not in seen:
+            seen.add((id(node), fname))
+            m = node.proto.is_map
+            for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                         fname[:-8] if fname.endswith("_changed") else None):
+                if cand and m.get(cand):
+                    node, fname = m[cand][0]
+                    break
+            else:
+                break
         return node, fname
 
     def _command_route(self, scope: _Scope, pos: int) -> Route:
@@ -916,7 +924,8 @@ class Parser(UnknownReading):
                 lex.pos = s
                 self._statement(scope, [])
                 continue
-            if tok in _ACCESS_WORDS and type_name in _EXTENSIBLE:
+            if tok in _ACCESS_WORDS and (type_name in _EXTENSIBLE or decl.unknown):
+                # a Script's interface; an unknown node with one (ComposedShader's uniforms)
                 decl = self._declared_field(node, decl, tok, scope, depth, s)
                 continue
             fd = decl.fields.get(tok)

@@ -203,7 +203,9 @@ class Writer:
             o.append("}")
             return
         o.append(node.decl.name + " {")
-        own = [fd for fd in node.decl.declared_fields() if not fd.unknown] if node.decl.base is not None else []
+        own = [fd for fd in node.decl.declared_fields() if not fd.unknown and not (
+            node.decl.unknown and fd.access == "exposedField" and fd.default is None)] \
+            if node.decl.base is not None or node.decl.unknown else []
         rows = [fd for fd in node.decl.data_fields() if fd not in own and self._should_write(node, fd)]
         if not rows and not own:
             o.append("}")

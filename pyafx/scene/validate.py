@@ -57,6 +57,11 @@ class _Checker:
         for b in self.scene.commands:
             for c in b.commands:
                 self.command(b, c)
+        for r in self.scene.kept_routes:   # read liberally: the file names events no table has
+            ends = [n if isinstance(n, str) else n.label() for n in (r.from_node, r.to_node)]
+            self.report.errors.append(ValidationError(
+                f"{r.reason or 'an end is an unknown node or field'}; the ROUTE is not run", r.location,
+                f"ROUTE {ends[0]}.{r.from_field} TO {ends[1]}.{r.to_field}"))
         for i, more in self.texture_problems.values():
             if more:
                 self.report.warnings[i] += f" (and {more} more use(s) of it)"
@@ -80,6 +85,12 @@ class _Checker:
         if id(node) in self.seen:
             return
         self.seen.add(id(node))
+        if node.decl.unknown:
+            self.error(node, path, None, f"unknown node type {node.decl.name!r} (kept as written, not drawn)")
+        for fd in node.decl.unknown_fields():
+            if not node.decl.unknown and fd.name in node.values:
+                self.error(node, path, fd.name, f"{node.decl.name} has no field {fd.name!r} "
+                                                f"(kept as written, not used)")
         self.generic(node, path)
         rule = _RULES.get(node.decl.name)
         if rule is not None:
@@ -87,7 +98,7 @@ class _Checker:
         for fname, idx, child in node.children_nodes():
             fd = node.decl.fields[fname]
             cpath = f"{path}.{fname}{'' if idx is None else f'[{idx}]'}/{child.label()}"
-            if not node_data_type_ok(fd, child):
+            if not node_data_type_ok(fd, child) and not child.decl.unknown:
                 self.error(node, path, fname, f"a {child.decl.name} node cannot be a value of "
                                               f"{fname} (needs {fd.ndt})")
             inside = node.decl.name == "MorphShape" and fname == "targetShapes"

@@ -595,7 +595,10 @@ class Parser(UnknownReading):
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
         if t1 is not t2 and not (t1.kind == "opaque" or t2.kind == "opaque"):
-            raise lex.error(f"ROUTE {a} TO {b}: types differ ({t1.name} vs {t2.name})", s1)
+            reason = f"types differ ({t1.name} vs {t2.name})"
+            self._unknown_route(f"ROUTE {a} TO {b}", reason, s1)
+            (w1, x1), (w2, x2) = written_ends
+            return KeptRoute(w1, x1, w2, x2, lex.location(start), reason=reason)
         if t1.kind == "opaque" or t2.kind == "opaque" or n1.decl.unknown or n2.decl.unknown:
             # an end on a kept-unknown field or node: nothing can run it
             (w1, x1), (w2, x2) = written_ends
@@ -1287,6 +1290,12 @@ class Parser(UnknownReading):
         return child
 
     def _check_ndt(self, fd: FieldDecl | None, child: Node, pos: int) -> None:
+        if fd is not None and not node_data_type_ok(fd, child) and not self.strict:
+            # read liberally: kept where the file put it (validate reports it; drawing skips it)
+            self._warn(f"ndt {fd.name} {child.decl.name}",
+                       f"{self._where(pos)}: a {child.decl.name} node cannot be the value of {fd.name} "
+                       f"(needs a {fd.ndt[2:-4] if fd.ndt else ''} node): kept, and not used")
+            return
         if fd is not None and not node_data_type_ok(fd, child):
             raise self.lex.error(f"a {child.decl.name} node cannot be the value of "
                                  f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)", pos)
@@ -1349,6 +1358,12 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
         base_dir = Path(filename).parent
     p = Parser(text, filename, format, base_dir=base_dir, allow_outside=allow_outside, **options)
     scene = p.parse()
+    if scene.format == "bt" and not (scene.roots or scene.commands or scene.iod or scene.protos
+                                     or scene.routes or scene.kept_routes):
+        # VRML and X3D have a header line that makes an empty scene a scene; BT has none
+        raise ParseError(f"the BT file holds no scene: no node, command, PROTO, "
+                         f"ROUTE or object descriptor (an empty or truncated BT file?)",
+                         Location(filename, 1, 1))
     if scene.format == "bt":
         restore(scene)  # one top node and weight-track nodes back to what was written
     return scene

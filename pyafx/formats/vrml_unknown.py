@@ -165,7 +165,7 @@ class UnknownReading:
 
     def _unknown_route(self, route_text: str, reason: str, pos: int) -> None:
         if self.strict:
-            raise self.lex.error(reason, pos)
+            raise self.lex.error(f"{route_text}: {reason}" if reason.startswith("types") else reason, pos)
         self._warn(f"route {route_text}", f"{self._where(pos)}: {route_text}: {reason}; the ROUTE is "
                    f"kept as written and not run")
 

@@ -391,6 +391,12 @@ class NodeReader:
         return True
 
     def _check_ndt(self, node: Node, fd: FieldDecl, child: Node, el: Element) -> None:
+        if not node_data_type_ok(fd, child) and not self.strict:
+            # read liberally: kept where the file put it (validate reports it; drawing skips it)
+            self._warn(f"ndt {fd.name} {child.decl.name}",
+                       f"{self._where(el)}: a {child.decl.name} node cannot be the value of "
+                       f"{node.decl.name}.{fd.name}: kept, and not used")
+            return
         if not node_data_type_ok(fd, child):
             raise self.error(el, f"a {child.decl.name} node cannot be the value of {node.decl.name}."
                                  f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)")
@@ -424,6 +430,11 @@ class NodeReader:
         if "opaque" in (t1.kind, t2.kind) or n1.decl.unknown or n2.decl.unknown:
             return KeptRoute(written[0][0], written[0][1], written[1][0], written[1][1],
                              el.location(self.filename))
+        if t1 is not t2 and not self.strict:
+            self._warn(f"route {el.attrib}", f"{self._where(el)}: ROUTE {n1.label()}.{f1} TO {n2.label()}.{f2}: "
+                       f"types differ ({t1.name} vs {t2.name}); the ROUTE is kept as written and not run")
+            return KeptRoute(n1, f1, n2, f2, el.location(self.filename),
+                             reason=f"types differ ({t1.name} vs {t2.name})")
         if t1 is not t2:
             raise self.error(el, f"ROUTE {n1.label()}.{f1} TO {n2.label()}.{f2}: types differ "
                                  f"({t1.name} vs {t2.name})")

@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import Location, ParseError, PyafxError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
+from ..scene.nodes.x3d4 import RENAMED
 from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
 from ..scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from .mpeg4_export import restore
@@ -932,6 +933,9 @@ class Parser(UnknownReading):
                 decl = self._declared_field(node, decl, tok, scope, depth, s)
                 continue
             fd = decl.fields.get(tok)
+            if fd is None and (type_name, tok) in RENAMED:   # X3D 4.0's name (Switch.children)
+                tok = RENAMED[type_name, tok]
+                fd = decl.fields.get(tok)
             if fd is None and lex.at("IS"):
                 # implicit event names of an exposedField: set_x / x_changed IS ...
                 base = tok[4:] if tok.startswith("set_") else tok[:-8] if tok.endswith("_changed") else ""

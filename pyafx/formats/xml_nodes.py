@@ -31,6 +31,7 @@ from ..scene.fields import (ACCESS_ALIASES, FieldType, coerce, field_type, forma
                             values_equal, zero_value)
 from ..scene.fields import FIELD_TYPES, RawValue
 from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
+from ..scene.nodes.x3d4 import CONTAINER_FIELD, RENAMED
 from ..scene.scene import KeptRoute, Route
 from .vrml import _ANY_NDT, event_field
 from .vrml_unknown import opaque_node_decl, with_unknown_field
@@ -301,6 +302,9 @@ class NodeReader:
             if key in _META_ATTRS or key.startswith("xmlns") or ":" in key:
                 continue
             fd = node.decl.fields.get(key)
+            if fd is None and (decl.name, key) in RENAMED:   # X3D 4.0's name (Switch.children)
+                key = RENAMED[decl.name, key]
+                fd = node.decl.fields.get(key)
             if fd is None and not self.strict:
                 self._unknown_field(node, key, el)
                 with_unknown_field(node, key, FIELD_TYPES["Opaque"])
@@ -363,6 +367,7 @@ class NodeReader:
             return
         child = self.node(el, scope)
         fname = el.attrib.get("containerField") or infer_container(decl, child)
+        fname = RENAMED.get((decl.name, fname), fname)   # X3D 4.0's name (Switch.children)
         fd = decl.fields.get(fname) if fname else None
         if fd is None and fname and not self.strict:
             # a node field no table declares: kept, holding its nodes
@@ -580,6 +585,8 @@ def infer_container(parent_decl, child: Node) -> str | None:
         if ndt in _CONTAINER_BY_NDT:
             default = _CONTAINER_BY_NDT[ndt]
             break
+    else:   # X3D 4.0's own default for the type (Web3D's tables), e.g. Metadata* → metadata
+        default = CONTAINER_FIELD.get(child.decl.name, default)
     fd = parent_decl.fields.get(default)
     if fd is not None and fd.type.kind == "node" and not fd.is_event:
         return default

@@ -20,8 +20,8 @@ An unknown field's type is not known, so its value is read by its shape alone
 Examples
 --------
 >>> from pyafx.formats.vrml import loads
->>> s = loads('#VRML V2.0 utf8\\nShape { shading "PHONG" geometry Teapot2 { size 1 2 } }')
->>> s.roots[0].get("shading").text, s.roots[0].geometry.type_name, s.roots[0].geometry.get("size").text
+>>> s = loads('#VRML V2.0 utf8\\nShape { wobble "PHONG" geometry Teapot2 { size 1 2 } }')
+>>> s.roots[0].get("wobble").text, s.roots[0].geometry.type_name, s.roots[0].geometry.get("size").text
 ('"PHONG"', 'Teapot2', '1 2')
 >>> len(s.warnings)
 2

@@ -31,7 +31,7 @@ from ..conftest import TESTDATA
 ])
 def test_malformed_text_names_its_place(text, message, line_col):
     with pytest.raises(ParseError) as ei:
-        pyafx.loads(text, "bt", filename="bad.bt")
+        pyafx.loads(text, "bt", filename="bad.bt", strict=True)
     msg = str(ei.value)
     assert message in msg
     assert msg.startswith("bad.bt:")

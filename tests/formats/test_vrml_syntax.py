@@ -78,7 +78,7 @@ def test_externproto_loads_from_a_file(tmp_path):
 def test_externproto_missing_file_is_a_clear_error(tmp_path):
     (tmp_path / "main.wrl").write_text('#VRML V2.0 utf8\nEXTERNPROTO Red [ field SFFloat r ] "nothere.wrl"\n')
     with pytest.raises(ParseError, match=r"main.wrl:2:1: EXTERNPROTO Red: cannot load it.*no such file"):
-        pyafx.load(tmp_path / "main.wrl")
+        pyafx.load(tmp_path / "main.wrl", strict=True)
 
 
 def test_externproto_outside_the_scene_tree_is_refused(tmp_path):
@@ -87,7 +87,7 @@ def test_externproto_outside_the_scene_tree_is_refused(tmp_path):
     sub.mkdir()
     (sub / "main.wrl").write_text('#VRML V2.0 utf8\nEXTERNPROTO P [] "../lib.wrl"\nP {}')
     with pytest.raises(ParseError, match="outside the scene's folder"):
-        pyafx.load(sub / "main.wrl")
+        pyafx.load(sub / "main.wrl", strict=True)
     assert pyafx.load(sub / "main.wrl", allow_outside=True).roots[0].type_name == "Group"
 
 
@@ -114,7 +114,7 @@ def test_routes():
 def test_route_type_mismatch_is_an_error():
     with pytest.raises(ParseError, match="types differ"):
         pyafx.loads("#VRML V2.0 utf8\nDEF T TimeSensor {} DEF X Transform {}\n"
-                    "ROUTE T.fraction_changed TO X.set_translation")
+                    "ROUTE T.fraction_changed TO X.set_translation", strict=True)
 
 
 def test_sfimage_is_lower_left_first():

@@ -97,7 +97,7 @@ def test_x3d_proto_and_container_field():
 ])
 def test_x3d_errors_name_file_line_col(text, where, words):
     with pytest.raises(ParseError) as e:
-        x3d_xml.loads(text, filename="s.x3d")
+        x3d_xml.loads(text, filename="s.x3d", strict=True)
     assert (e.value.location.line, e.value.location.col) == where and words in str(e.value)
 
 

@@ -75,7 +75,7 @@ class UnknownReading:
                    f"fields and children, and not drawn")
         return opaque_node_decl(type_name, ndts)
 
-    def _unknown_field(self, node: Node, tok: str, scope, depth: int, s: int) -> FieldDecl:
+    def _unknown_field(self, node: Node, tok: str, scope, depth: int, s: int) -> FieldDecl | None:
         """``tok value`` where ``node`` has no field ``tok``: an error when strict, else kept."""
         lex = self.lex
         if self.strict:
@@ -83,6 +83,8 @@ class UnknownReading:
         if tok in node.decl.fields:
             raise lex.error(f"{node.decl.name}: field {tok!r} given twice", s)
         ft, value = self._skip_value(scope, depth, s)
+        if ft is None:
+            return None
         fd = with_unknown_field(node, tok, ft)
         node.values[tok] = value
         node.field_locations[tok] = lex.location(s)
@@ -108,8 +110,8 @@ class UnknownReading:
                 raise lex.error(f"IS {name}: the PROTO has no field {name!r}", s)
             proto_fd = (scope.is_fields or {}).get(name)
             value = env[name]
-            if proto_fd is None or value is None:
-                return _OPAQUE, RawValue("")
+            if proto_fd is None or (value is None and proto_fd.type.kind != "node"):
+                return None, None   # bound to an interface event: no value to keep
             return proto_fd.type, value
         if kind == IDENT and tok not in _BOOLS and tok not in _NUMBER_WORDS:
             if tok == "NULL":

@@ -817,6 +817,9 @@ class Parser(UnknownReading):
         sub = Parser.__new__(Parser)
         sub.__dict__.update(self.__dict__)
         sub.lex = Lexer(proto.lexer.text, proto.lexer.filename, proto.lexer.gpac_strings)
+        # one line index per text, not one per instance (a file with thousands of instances)
+        proto.lexer.location(0)
+        sub.lex._newlines = proto.lexer._newlines
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
@@ -976,8 +979,11 @@ class Parser(UnknownReading):
         """A Script's own interface row, ``eventIn SFBool set_x`` or ``field SFFloat f 0``."""
         lex = self.lex
         ft, ndt, fname, fs = self._typed_name()
-        if fname in decl.fields:
+        base = decl.base.fields if decl.base is not None else decl.fields if not decl.dynamic else {}
+        if fname in decl.fields and fname not in base:
             raise lex.error(f"{decl.name} already has a field {fname!r}", fs)
+        # (a file may declare a field its table also has: X3D 4.0 gave Script 'description'
+        # and 'metadata', which X3D 3 scripts declare themselves; the file's declaration wins)
         if not decl.dynamic:
             decl = NodeDecl(decl.name, decl.ndts, dict(decl.fields), family=decl.family, base=decl)
             object.__setattr__(node, "decl", decl)

@@ -17,7 +17,7 @@ from ..conftest import TESTDATA
     ("Group { children [ ] } }", "expected a node or statement, found '}'", "1:24"),
     ("Box { size 1 two 3 }", "SFVec3f needs 3 numbers, found 'two'", "1:14"),
     ("Box { sise 1 2 3 }", "Box has no field 'sise'", "1:7"),
-    ("Group { children [ Teapot { } ] }", "unknown node type 'Teapot'", "1:20"),
+    ("Group { children [ Kettle { } ] }", "unknown node type 'Kettle'", "1:20"),
     ("Group { children [ USE NOPE ] }", "USE of 'NOPE', which no DEF before it defines", "1:24"),
     ("DEF A Group { children [ USE A ] }", "USE A inside the definition of A", "1:30"),
     ("Shape { geometry Box { } geometry 3 }", "expected a node, found '3'", "1:35"),

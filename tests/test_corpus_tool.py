@@ -33,13 +33,14 @@ def test_report_rows_reasons_and_timeouts(tmp_path):
     rows = {Path(r["file"]).name: r for r in json.loads(js.read_text())}
     assert sorted(rows) == ["bad_index.wrl", "good.wrl", "old.wrl", "unknown.bt", "zipped.wrl.gz"]
     assert corpus.outcome(rows["good.wrl"]) == "ok" and corpus.outcome(rows["zipped.wrl.gz"]) == "ok"
-    assert corpus.outcome(rows["unknown.bt"]) == "load"
+    assert corpus.outcome(rows["unknown.bt"]) == "validate"   # read liberally: kept, and an error
     assert corpus.outcome(rows["bad_index.wrl"]) == "validate"
     assert "VRML 1.0" in rows["old.wrl"]["stages"]["load"]
     assert not any(r.get("crash") for r in rows.values())
     text = out.read_text()
-    assert "| load | 3 (60.0%) |" in text
-    assert "| 1 | ParseError: unknown node type 'Frobnicator'" in text
+    assert "| load | 4 (80.0%) |" in text
+    assert "unknown node type 'Frobnicator' (kept as written, not drawn)" in text
+    assert "## Warnings by kind" in text and "unknown node type 'Frobnicator': kept as written" in text
 
 
 def test_a_file_over_the_time_limit_is_a_timeout_row(tmp_path):

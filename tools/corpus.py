@@ -2,18 +2,23 @@
 
 Usage::
 
-    python tools/corpus.py DIR... [--timeout 30] [--no-render] [--out report.md]
-                                  [--json results.json] [--limit N]
+    python tools/corpus.py DIR... [--timeout 30] [--no-render] [--no-roundtrip]
+                                  [--size 32x24] [--out report.md] [--json results.json]
+                                  [--limit N] [--title TITLE]
 
-Each scene file (``.bt .wrl .wrl.gz .wrz .x3dv .x3dv.gz .x3dvz``) goes through:
+Each scene file (``.bt .wrl .wrl.gz .wrz .x3dv .x3dv.gz .x3dvz .x3d .xmt``) goes through:
 
-1. **load** — parse (with ``allow_outside`` off: the scene's own folder tree);
-2. **validate** — :func:`pyafx.check`, every error counted;
-3. **round trip** — write it as BT, VRML97 and X3D classic and read each back. In
-   the file's own dialect the whole scene must come back equal (graph, ROUTEs,
-   timed commands); in the other two, what that dialect can hold (graph and
-   ROUTEs: VRML and X3D have no timed commands);
-4. **render** — a small image (64×48) with the default camera.
+1. **load** — parse liberally, as every command does by default (unknown nodes and
+   fields kept with a warning; ``allow_outside`` off: the scene's own folder tree);
+2. **validate** — :func:`pyafx.check`, every error counted (kept unknowns are errors);
+3. **round trip** — write it as BT, VRML97 and X3D classic (and X3D XML for ``.x3d``
+   files) and read each back. In the file's own dialect the whole scene must come
+   back equal (graph, ROUTEs, timed commands); in the others, what that dialect can
+   hold (graph and ROUTEs: VRML and X3D have no timed commands);
+4. **render** — a small image (default 64×48) with the default camera.
+
+The warnings every file raised are counted by kind (their places and numbers taken
+out, :func:`construct`).
 
 Every file runs in a worker process with a time limit and a memory limit, so a
 hang or a crash is a row of the report, never the end of the run. The report is
@@ -40,7 +45,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-SUFFIXES = (".bt", ".wrl", ".wrl.gz", ".wrz", ".x3dv", ".x3dv.gz", ".x3dvz")
+SUFFIXES = (".bt", ".wrl", ".wrl.gz", ".wrz", ".x3dv", ".x3dv.gz", ".x3dvz", ".x3d", ".xmt")
 STAGES = ("load", "validate", "roundtrip", "render")
 MEMORY_LIMIT_BYTES = 3 * 1024**3
 RENDER_SIZE = (64, 48)
@@ -76,7 +81,7 @@ def construct(reason: str) -> str:
     """
     kind, _, msg = reason.partition(": ")
     msg = re.sub(r"^(?:\S*?:\d+:\d+:\s*)+", "", msg)               # file:line:col
-    msg = re.sub(r"^\S+\.(?:bt|wrl|x3dv|gz|wrz)\b:?\s*", "", msg)   # a bare file name
+    msg = re.sub(r"^\S+\.(?:bt|wrl|x3dv|x3d|xmt|gz|wrz)\b:?\s*", "", msg)   # a bare file name
     head, sep, rest = msg.partition(": ")
     if sep and "." in head and re.fullmatch(r"[\w\[\]/' .-]+", head):
         # a node path: keep its last node type and the field
@@ -92,7 +97,17 @@ def _graph_equal(a, b) -> bool:
     return Scene(roots=a.roots, routes=a.routes) == Scene(roots=b.roots, routes=b.routes)
 
 
-def run_one(path: Path, render: bool = True) -> dict:
+def _own_format(path: Path, scene) -> str:
+    """The codec that wrote the file: X3D XML and XMT are read into the classic scene model."""
+    name = path.name.lower()
+    if name.endswith(".x3d"):
+        return "x3d-xml"
+    if name.endswith(".xmt"):
+        return "xmt"
+    return scene.format
+
+
+def run_one(path: Path, render: bool = True, roundtrip: bool = True) -> dict:
     """Every stage on one file; the result row."""
     import pyafx
 
@@ -120,11 +135,14 @@ def run_one(path: Path, render: bool = True) -> dict:
             row["crash"] = True
             row["traceback"] = traceback.format_exc(limit=6)
         trips = {}
-        for fmt in ("bt", "vrml", "x3d"):
+        own = _own_format(path, scene)
+        row["own_format"] = own
+        formats = ("bt", "vrml", "x3d") + ((own,) if own not in ("bt", "vrml", "x3d") else ())
+        for fmt in formats if roundtrip else ():
             try:
                 text = pyafx.dumps(scene, fmt)
                 again = pyafx.loads(text, fmt, filename=str(path))
-                same = again == scene if fmt == scene.format else _graph_equal(again, scene)
+                same = again == scene if fmt == own else _graph_equal(again, scene)
                 trips[fmt] = "ok" if same else "values differ after the round trip"
             except Exception as exc:  # noqa: BLE001
                 trips[fmt] = _reason(exc)
@@ -133,7 +151,8 @@ def run_one(path: Path, render: bool = True) -> dict:
                     row["traceback"] = traceback.format_exc(limit=6)
         row["roundtrip_by_format"] = trips
         bad = [f"{f}: {r}" for f, r in trips.items() if r != "ok"]
-        row["stages"]["roundtrip"] = "ok" if not bad else "; ".join(bad)
+        if roundtrip:
+            row["stages"]["roundtrip"] = "ok" if not bad else "; ".join(bad)
         if render:
             try:
                 img = pyafx.render(scene, size=RENDER_SIZE)
@@ -143,21 +162,25 @@ def run_one(path: Path, render: bool = True) -> dict:
                 if not isinstance(exc, pyafx.PyafxError):
                     row["crash"] = True
                     row["traceback"] = traceback.format_exc(limit=6)
-        row["warnings"] = sorted({str(w.message).splitlines()[0][:200] for w in caught})
+        row["warnings"] = sorted({str(w.message).splitlines()[0][:200] for w in caught}
+                                 | {m.splitlines()[0][:200] for m in scene.warnings})
     row["seconds"] = time.perf_counter() - t0
     return row
 
 
-def _worker(conn, render: bool) -> None:
+def _worker(conn, render: bool, roundtrip: bool = True, size=None) -> None:
+    global RENDER_SIZE
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
     import pyafx  # noqa: F401  (import once, before the first file)
 
+    if size:
+        RENDER_SIZE = tuple(size)
     while True:
         path = conn.recv()
         if path is None:
             return
         try:
-            conn.send(run_one(Path(path), render))
+            conn.send(run_one(Path(path), render, roundtrip))
         except MemoryError:
             conn.send({"file": path, "stages": {"load": "MemoryError: over the memory limit"},
                        "crash": True})
@@ -166,15 +189,18 @@ def _worker(conn, render: bool) -> None:
 class Runner:
     """A worker process fed one file at a time; killed and restarted on a timeout."""
 
-    def __init__(self, timeout_s: float, render: bool):
+    def __init__(self, timeout_s: float, render: bool, roundtrip: bool = True, size=None):
         self.timeout_s = timeout_s
         self.render = render
+        self.roundtrip = roundtrip
+        self.size = size
         self.ctx = mp.get_context("spawn")
         self.proc = None
 
     def _start(self):
         self.conn, child = self.ctx.Pipe()
-        self.proc = self.ctx.Process(target=_worker, args=(child, self.render), daemon=True)
+        self.proc = self.ctx.Process(target=_worker, args=(child, self.render, self.roundtrip, self.size),
+                                     daemon=True)
         self.proc.start()
 
     def run(self, path: Path) -> dict:
@@ -216,7 +242,17 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def report(rows: list[dict], folders: list[Path]) -> str:
+def warning_kinds(rows: list[dict]) -> Counter:
+    """Warning kinds (:func:`construct` of each message) → the number of files that raised one."""
+    kinds: Counter = Counter()
+    for row in rows:
+        for k in {construct("warning: " + w) for w in row.get("warnings", [])}:
+            kinds[k.removeprefix("warning: ")] += 1
+    return kinds
+
+
+def report(rows: list[dict], folders: list[Path], title: str | None = None,
+           command: str | None = None) -> str:
     n = len(rows)
     loaded = sum(row["stages"].get("load") == "ok" for row in rows)
     valid = sum(row["stages"].get("validate") == "ok" for row in rows)
@@ -230,13 +266,20 @@ def report(rows: list[dict], folders: list[Path]) -> str:
     def pct(k):
         return f"{k} ({100 * k / n:.1f}%)" if n else "0"
 
-    lines = [f"# Corpus report: {', '.join(Path(f).resolve().name for f in folders)}", "",
-             f"{n} scene files.", "",
-             "| stage | files passing |", "|---|---|",
-             f"| load | {pct(loaded)} |",
-             f"| load + round trip in its own dialect (equal values) | {pct(own)} |",
-             f"| validate (no error) | {pct(valid)} |",
-             f"| round trip BT + VRML97 + X3D | {pct(trip)} |"]
+    own = sum(row.get("roundtrip_by_format", {}).get(row.get("own_format", row.get("format", "")), "") == "ok"
+              for row in rows)
+    tripped = any("roundtrip" in row["stages"] for row in rows)
+    lines = [f"# Corpus report: {title or ', '.join(Path(f).resolve().name for f in folders)}", ""]
+    if command:
+        lines += [f"Made with `{command}`.", ""]
+    lines += [f"{n} scene files.", "",
+              "| stage | files passing |", "|---|---|",
+              f"| load | {pct(loaded)} |"]
+    if tripped:
+        lines.append(f"| load + round trip in its own dialect (equal values) | {pct(own)} |")
+    lines.append(f"| validate (no error) | {pct(valid)} |")
+    if tripped:
+        lines.append(f"| round trip BT + VRML97 + X3D | {pct(trip)} |")
     if rendered_any:
         lines.append(f"| render {RENDER_SIZE[0]}×{RENDER_SIZE[1]} | {pct(rendered)} |")
     lines += [f"| crashes (an exception that is not pyafx's own) | {crashes} |",
@@ -246,10 +289,15 @@ def report(rows: list[dict], folders: list[Path]) -> str:
     for row in rows:
         ext = "".join(Path(row["file"]).suffixes[-2:]) if row["file"].endswith(".gz") else Path(row["file"]).suffix
         by_ext[ext] += 1
-        ok_ext[ext] += row.get("roundtrip_by_format", {}).get(row.get("format", ""), "") == "ok"
-    lines += ["| extension | files | load + own-dialect round trip |", "|---|---|---|"]
+        ok_ext[ext] += row["stages"].get("load") == "ok"
+    lines += ["| extension | files | loaded |", "|---|---|---|"]
     lines += [f"| {e} | {c} | {ok_ext[e]} |" for e, c in sorted(by_ext.items())]
     lines.append("")
+    kinds = warning_kinds(rows)
+    if kinds:
+        lines += ["## Warnings by kind (files raising each)", "", "| files | warning |", "|---|---|"]
+        lines += [f"| {c} | {_cell(k)} |" for k, c in sorted(kinds.items(), key=lambda kv: (-kv[1], kv[0]))]
+        lines.append("")
     for stage in STAGES:
         counts = Counter()
         for row in rows:
@@ -289,9 +337,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="write the Markdown report here (default: stdout)")
     ap.add_argument("--json", type=Path, help="write every row as JSON here")
     ap.add_argument("--limit", type=int, help="only the first N files")
+    ap.add_argument("--no-roundtrip", action="store_true", help="skip the round trips (stage 3)")
+    ap.add_argument("--size", default=None, help="render size WxH (default 64x48)")
+    ap.add_argument("--title", default=None, help="the report's title (default: the folder names)")
     args = ap.parse_args(argv)
+    size = tuple(int(v) for v in args.size.lower().split("x")) if args.size else None
+    if size:
+        global RENDER_SIZE
+        RENDER_SIZE = size
     files = scene_files(args.folders)[: args.limit]
-    runner = Runner(args.timeout, not args.no_render)
+    runner = Runner(args.timeout, not args.no_render, not args.no_roundtrip, size)
     rows = []
     try:
         for i, f in enumerate(files, 1):
@@ -302,7 +357,8 @@ def main(argv: list[str] | None = None) -> int:
         runner.close()
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1), encoding="utf-8")
-    text = report(rows, args.folders)
+    shown = ["python tools/corpus.py"] + [a if not Path(a).is_absolute() else Path(a).name for a in (argv or sys.argv[1:])]
+    text = report(rows, args.folders, args.title, " ".join(shown))
     if args.out:
         args.out.write_text(text, encoding="utf-8")
     else:

@@ -88,6 +88,8 @@ def _scene_child(reader: NodeReader, el: Element, scope: _Scope, scene: Scene) -
         scope.routes.append((el, scope))
     elif el.tag == "ProtoDeclare":
         reader.proto_declare(el, scope)
+    elif el.tag == "ExternProtoDeclare":
+        reader.extern_proto(el)
     elif el.tag in ("IMPORT", "EXPORT"):
         a = el.attrib
         what = (f"{a.get('inlineDEF', '')}.{a.get('importedDEF', '')}" if el.tag == "IMPORT"

@@ -360,7 +360,8 @@ class NodeReader:
             self.proto_declare(el, scope)
             return
         if el.tag in ("ExternProtoDeclare",):
-            raise self.error(el, "ExternProtoDeclare is not supported in X3D XML (use ProtoDeclare)")
+            self.extern_proto(el)
+            return
         if el.tag.startswith("Metadata") and (el.tag not in NODE_TYPES or "metadata" not in decl.fields):
             # (the X3D Metadata* nodes are read where the parent has a metadata field)
             self._warn(el.tag, f"{el.tag} nodes are ignored")
@@ -458,6 +459,15 @@ class NodeReader:
         return out
 
     # ---------------------------------------------------------------- PROTOs (X3D)
+    def extern_proto(self, el: Element) -> None:
+        """``ExternProtoDeclare``: not loaded; refused when strict, else skipped with a
+        warning (its instances become opaque nodes, :meth:`_opaque_instance`)."""
+        if self.strict:
+            raise self.error(el, "ExternProtoDeclare is not supported in X3D XML (use ProtoDeclare)")
+        self._warn(f"externproto {el.attrib.get('name')}",
+                   f"{self._where(el)}: ExternProtoDeclare {el.attrib.get('name', '')!r} is not loaded "
+                   f"(pyafx reads ProtoDeclare); its instances are kept as opaque nodes")
+
     def proto_declare(self, el: Element, scope: _Scope) -> None:
         name = el.attrib.get("name")
         if not name:
@@ -523,7 +533,9 @@ class NodeReader:
                     if fv.tag == "fieldValue" and fd is not None and not fd.is_event:
                         node.set(fd.name, self._given_value(fd, fv, scope))
                 return node
-            raise self.error(el, f"ProtoInstance of {name!r}, which no ProtoDeclare before it declares")
+            if self.strict:
+                raise self.error(el, f"ProtoInstance of {name!r}, which no ProtoDeclare before it declares")
+            return self._opaque_instance(el, name or "ProtoInstance", scope)
         env = {k: fd.default for k, fd in proto.interface.items() if not fd.is_event}
         for fv in el.children:
             if fv.tag != "fieldValue":
@@ -549,6 +561,28 @@ class NodeReader:
         node.location = el.location(self.filename)
         if el.attrib.get("DEF"):
             node.def_name = el.attrib["DEF"]
+            scope.defs[node.def_name] = node
+        return node
+
+    def _opaque_instance(self, el: Element, name: str, scope: _Scope) -> Node:
+        """Read liberally: a ProtoInstance of a PROTO no ProtoDeclare gives (an
+        ExternProtoDeclare's, which pyafx does not load) → an opaque node of that name,
+        its fieldValues kept as its fields."""
+        self._warn(f"instance {name}", f"{self._where(el)}: ProtoInstance of {name!r}, which no "
+                   f"ProtoDeclare before it declares: kept as a {name} node, and not drawn")
+        node = Node(opaque_node_decl(name, _ANY_NDT), el.attrib.get("DEF") or None)
+        node.location = el.location(self.filename)
+        for fv in el.children:
+            fname = fv.attrib.get("name")
+            if fv.tag != "fieldValue" or not fname or fname in node.decl.fields:
+                continue
+            if fv.children:
+                with_unknown_field(node, fname, FIELD_TYPES["MFNode"])
+                node.values[fname] = [self.node(c, scope) for c in fv.children]
+            else:
+                with_unknown_field(node, fname, FIELD_TYPES["Opaque"])
+                node.values[fname] = RawValue(fv.attrib.get("value", ""), "xml")
+        if node.def_name:
             scope.defs[node.def_name] = node
         return node
 

@@ -40,6 +40,9 @@ from .x3d4_generated import NODES
 RENAMED: dict[tuple[str, str], str] = {
     ("Switch", "children"): "choice",
     ("LOD", "children"): "level",
+    # X3D 3's names of the cube map faces (X3D 4.0 adds "Texture"); Castle and x_ite read both
+    **{("ComposedCubeMapTexture", side): side + "Texture"
+       for side in ("back", "bottom", "front", "left", "right", "top")},
 }
 #: Where a field both define has different types, MPEG-4's is kept (the nodes here).
 MPEG4_WINS = frozenset({"Layout", "NurbsCurve2D", "Sound", "Text", "FontStyle"})
@@ -116,7 +119,7 @@ def _declare_all() -> None:
         decl.ndts = decl.ndts | _ndts(bases)
         for row in rows:
             fname = row[0]
-            if (name, fname) in RENAMED or fname in decl.fields:
+            if RENAMED.get((name, fname), fname) != fname or fname in decl.fields:
                 continue
             fd = _decl(row)
             if fd is not None and not (name in MPEG4_WINS and fname in decl.fields):

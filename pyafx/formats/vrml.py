@@ -44,6 +44,7 @@ _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d
 #: BT command verbs (a top-level one outside AT applies at time 0, as GPAC reads it).
 _COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
                   "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
+_SPACED_DOT = re.compile(r"\s*\.\s*([A-Za-z_][\w-]*)")
 #: Nodes whose instances declare fields of their own.
 _EXTENSIBLE = {"Script", "ComposedShader", "PackagedShader", "ShaderProgram"}
 
@@ -560,11 +561,25 @@ class Parser(UnknownReading):
         elif scope.route_sink is not None:
             scope.route_sink.append(route)
 
+    def _route_end(self) -> tuple[str, int]:
+        """``Node.field`` of a ROUTE; the grammar lets blanks stand around the dot
+        (``ROUTE Timer .time TO ...``, as Titania's files have it)."""
+        lex = self.lex
+        k, tok, s = lex.next()
+        if k == IDENT and tok.endswith(".") and lex.peek()[0] == IDENT:   # 'Node. field'
+            tok += lex.next()[1]
+        elif k == IDENT and "." not in tok:
+            m = _SPACED_DOT.match(lex.text, lex.pos)
+            if m:
+                lex.pos, lex._peeked = m.end(), None
+                tok = f"{tok}.{m.group(1)}"
+        return tok, s
+
     def _route_body(self, scope: _Scope, start: int) -> "Route | KeptRoute":
         lex = self.lex
-        k1, a, s1 = lex.next()
+        a, s1 = self._route_end()
         lex.expect("TO", "in ROUTE")
-        k2, b, s2 = lex.next()
+        b, s2 = self._route_end()
         ends = []
         aliases: list = []
         written_ends = []

@@ -353,3 +353,12 @@ def test_generated_x3d_tables_hold_x3d4_facts():
     assert "children" in sw and "choice" not in sw
     assert all("metadata" in {f[0] for f in rows_} for _, _, rows_ in NODES.values())
     assert {f[0]: f[1] for f in NODES["TextureTransformMatrix3D"][2]}["matrix"] == "SFMatrix4f"
+
+
+def test_route_ends_may_have_blanks_around_the_dot():
+    # the VRML97 grammar has '.' as its own terminal; Titania's files write 'Timer .time'
+    s = _load(VRML + "DEF T TimeSensor {} DEF P PositionInterpolator {} DEF X Transform {}\n"
+                     "ROUTE T .fraction_changed TO P. set_fraction\nROUTE P . value_changed TO X.set_translation")
+    assert [(r.from_field, r.to_field) for r in s.routes] == [("fraction_changed", "set_fraction"),
+                                                               ("value_changed", "translation")]
+    assert s.warnings == []

@@ -34,6 +34,7 @@ import multiprocessing as mp
 import os
 import re
 import resource
+import shlex
 import sys
 import time
 import traceback
@@ -80,7 +81,7 @@ def construct(reason: str) -> str:
     'ValidationError: IndexedFaceSet.coordIndex: N >= N'
     """
     kind, _, msg = reason.partition(": ")
-    msg = re.sub(r"^(?:\S*?:\d+:\d+:\s*)+", "", msg)               # file:line:col
+    msg = re.sub(r"^(?:[^:\n]*?:\d+:\d+:\s*)+", "", msg)           # file:line:col (paths may hold blanks)
     msg = re.sub(r"^\S+\.(?:bt|wrl|x3dv|x3d|xmt|gz|wrz)\b:?\s*", "", msg)   # a bare file name
     head, sep, rest = msg.partition(": ")
     if sep and "." in head and re.fullmatch(r"[\w\[\]/' .-]+", head):
@@ -140,7 +141,9 @@ def run_one(path: Path, render: bool = True, roundtrip: bool = True) -> dict:
         formats = ("bt", "vrml", "x3d") + ((own,) if own not in ("bt", "vrml", "x3d") else ())
         for fmt in formats if roundtrip else ():
             try:
-                text = pyafx.dumps(scene, fmt)
+                with warnings.catch_warnings():   # a writer's notes are not the file's warnings
+                    warnings.simplefilter("ignore")
+                    text = pyafx.dumps(scene, fmt)
                 again = pyafx.loads(text, fmt, filename=str(path))
                 same = again == scene if fmt == own else _graph_equal(again, scene)
                 trips[fmt] = "ok" if same else "values differ after the round trip"
@@ -179,8 +182,11 @@ def _worker(conn, render: bool, roundtrip: bool = True, size=None) -> None:
         path = conn.recv()
         if path is None:
             return
+        this_render = render
+        if isinstance(path, (tuple, list)):   # (path, render this one?)
+            path, this_render = path
         try:
-            conn.send(run_one(Path(path), render, roundtrip))
+            conn.send(run_one(Path(path), this_render, roundtrip))
         except MemoryError:
             conn.send({"file": path, "stages": {"load": "MemoryError: over the memory limit"},
                        "crash": True})
@@ -203,14 +209,15 @@ class Runner:
                                      daemon=True)
         self.proc.start()
 
-    def run(self, path: Path) -> dict:
+    def run(self, path: Path, render: bool | None = None) -> dict:
+        """One file's row; ``render`` overrides the runner's choice for this file."""
         if self.proc is None or not self.proc.is_alive():
             self._start()
             # the first import of pyafx (numba) is not the file's time
             self.conn.send(str(ROOT / "pyafx" / "examples" / "ifs.bt"))
             self.conn.poll(300)
             self.conn.recv()
-        self.conn.send(str(path))
+        self.conn.send((str(path), self.render if render is None else render))
         if self.conn.poll(self.timeout_s):
             try:
                 return self.conn.recv()
@@ -280,8 +287,11 @@ def report(rows: list[dict], folders: list[Path], title: str | None = None,
     lines.append(f"| validate (no error) | {pct(valid)} |")
     if tripped:
         lines.append(f"| round trip BT + VRML97 + X3D | {pct(trip)} |")
-    if rendered_any:
+    if rendered_any == loaded:
         lines.append(f"| render {RENDER_SIZE[0]}×{RENDER_SIZE[1]} | {pct(rendered)} |")
+    elif rendered_any:
+        lines.append(f"| render {RENDER_SIZE[0]}×{RENDER_SIZE[1]} (a sample: {rendered_any} of the files that "
+                     f"loaded) | {rendered} ({100 * rendered / rendered_any:.1f}% of the sample) |")
     lines += [f"| crashes (an exception that is not pyafx's own) | {crashes} |",
               f"| timeouts | {timeouts} |", ""]
     by_ext = Counter()
@@ -329,6 +339,22 @@ def report(rows: list[dict], folders: list[Path], title: str | None = None,
     return text
 
 
+def _report_again(args, argv) -> int:
+    """The report of a run from its saved rows (the command shown is the run's own)."""
+    data = json.loads(args.from_json.read_text(encoding="utf-8"))
+    rows = data
+    command = args.command
+    if rows and "render" in rows[0]["stages"] and args.size:
+        global RENDER_SIZE
+        RENDER_SIZE = tuple(int(v) for v in args.size.lower().split("x"))
+    text = report(rows, args.folders, args.title, command)
+    if args.out:
+        args.out.write_text(text, encoding="utf-8")
+    else:
+        print(text)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Load, validate, convert and render every scene under DIR...")
     ap.add_argument("folders", nargs="+", type=Path)
@@ -340,7 +366,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-roundtrip", action="store_true", help="skip the round trips (stage 3)")
     ap.add_argument("--size", default=None, help="render size WxH (default 64x48)")
     ap.add_argument("--title", default=None, help="the report's title (default: the folder names)")
+    ap.add_argument("--render-every", type=int, default=1, metavar="N",
+                    help="render only every Nth file (a sample, for a large corpus on a busy machine)")
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="write the report from the rows a run saved with --json (no file is read again)")
+    ap.add_argument("--command", default=None, help="with --from-json: the run's command line, for the report")
     args = ap.parse_args(argv)
+    if args.from_json:
+        return _report_again(args, argv)
     size = tuple(int(v) for v in args.size.lower().split("x")) if args.size else None
     if size:
         global RENDER_SIZE
@@ -350,15 +383,15 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     try:
         for i, f in enumerate(files, 1):
-            row = runner.run(f)
+            row = runner.run(f, render=None if (i - 1) % args.render_every == 0 else False)
             rows.append(row)
             print(f"[{i}/{len(files)}] {outcome(row):9s} {f}", file=sys.stderr)
     finally:
         runner.close()
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1), encoding="utf-8")
-    shown = ["python tools/corpus.py"] + [a if not Path(a).is_absolute() else Path(a).name for a in (argv or sys.argv[1:])]
-    text = report(rows, args.folders, args.title, " ".join(shown))
+    shown = [a if not Path(a).is_absolute() else Path(a).name for a in (argv or sys.argv[1:])]
+    text = report(rows, args.folders, args.title, "python tools/corpus.py " + shlex.join(shown))
     if args.out:
         args.out.write_text(text, encoding="utf-8")
     else:

@@ -75,7 +75,11 @@ def test_node_type_membership_comes_from_the_table():
 
 def test_wrong_node_type_in_a_field_is_a_parse_error():
     with pytest.raises(pyafx.ParseError, match="cannot be the value of diTexture"):
-        pyafx.loads("DepthImageV2 { diTexture ImageTexture { } }", "bt")
+        pyafx.loads("DepthImageV2 { diTexture ImageTexture { } }", "bt", strict=True)
+    # read liberally it is kept with a warning, and validation reports it
+    s = pyafx.loads("DepthImageV2 { diTexture ImageTexture { } }", "bt")
+    assert any("cannot be the value of diTexture" in w for w in s.warnings)
+    assert any("cannot be a value of diTexture" in e.message for e in pyafx.check(s).errors)
 
 
 def test_structural_equality_ignores_def_names_but_not_values():

@@ -292,8 +292,12 @@ def report(rows: list[dict], folders: list[Path], title: str | None = None,
     elif rendered_any:
         lines.append(f"| render {RENDER_SIZE[0]}×{RENDER_SIZE[1]} (a sample: {rendered_any} of the files that "
                      f"loaded) | {rendered} ({100 * rendered / rendered_any:.1f}% of the sample) |")
+    retried = sum(bool(row.get("retried")) for row in rows)
     lines += [f"| crashes (an exception that is not pyafx's own) | {crashes} |",
-              f"| timeouts | {timeouts} |", ""]
+              f"| timeouts | {timeouts} |"]
+    if retried:
+        lines.append(f"| files over the time limit once, run again with a longer one | {retried} |")
+    lines.append("")
     by_ext = Counter()
     ok_ext = Counter()
     for row in rows:
@@ -366,6 +370,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-roundtrip", action="store_true", help="skip the round trips (stage 3)")
     ap.add_argument("--size", default=None, help="render size WxH (default 64x48)")
     ap.add_argument("--title", default=None, help="the report's title (default: the folder names)")
+    ap.add_argument("--retry-timeout", type=float, default=None, metavar="SECONDS",
+                    help="run a file that timed out once more with this limit (a busy machine)")
     ap.add_argument("--render-every", type=int, default=1, metavar="N",
                     help="render only every Nth file (a sample, for a large corpus on a busy machine)")
     ap.add_argument("--from-json", type=Path, default=None,
@@ -383,7 +389,15 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     try:
         for i, f in enumerate(files, 1):
-            row = runner.run(f, render=None if (i - 1) % args.render_every == 0 else False)
+            render = None if (i - 1) % args.render_every == 0 else False
+            row = runner.run(f, render=render)
+            if row.get("timeout") and args.retry_timeout:
+                # a busy shared machine can stall one file: once more with a longer limit,
+                # and only a second timeout is reported (as a timeout)
+                limit, runner.timeout_s = runner.timeout_s, args.retry_timeout
+                row = runner.run(f, render=render)
+                runner.timeout_s = limit
+                row["retried"] = True
             rows.append(row)
             print(f"[{i}/{len(files)}] {outcome(row):9s} {f}", file=sys.stderr)
     finally:

@@ -404,7 +404,9 @@ def main(argv: list[str] | None = None) -> int:
         runner.close()
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1), encoding="utf-8")
-    shown = [a if not Path(a).is_absolute() else Path(a).name for a in (argv or sys.argv[1:])]
+    # the folders by their own names: the report must not point outside the repository
+    shown = [Path(a).name if (Path(a).is_absolute() or a.startswith("..")) and Path(a).exists() else a
+             for a in (argv or sys.argv[1:])]
     text = report(rows, args.folders, args.title, "python tools/corpus.py " + shlex.join(shown))
     if args.out:
         args.out.write_text(text, encoding="utf-8")

@@ -107,7 +107,7 @@ def render(nodes: dict, version: str) -> str:
         "applies pyafx's MPEG-4 differences.",
         "",
         '>>> NODES["Switch"][1], [f[0] for f in NODES["Switch"][2]][-2:]',
-        "('children', ['whichChoice', 'children'])",
+        "('children', ['children', 'metadata'])",
         '"""',
         "",
         f"X3D_PACKAGE_VERSION = {version!r}",

@@ -8,7 +8,7 @@
 applies pyafx's MPEG-4 differences.
 
 >>> NODES["Switch"][1], [f[0] for f in NODES["Switch"][2]][-2:]
-('children', ['whichChoice', 'children'])
+('children', ['children', 'metadata'])
 """
 
 X3D_PACKAGE_VERSION = '4.0.65.7'

@@ -25,7 +25,7 @@ from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, n
 from ..scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from .mpeg4_export import restore
 from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
-from .vrml_unknown import UnknownReading
+from .vrml_unknown import UnknownReading, with_unknown_field
 
 #: Node nesting deeper than this is refused (real scenes stay far below it).
 MAX_NESTING = 200
@@ -778,6 +778,7 @@ class Parser(UnknownReading):
         """Parse a PROTO instance's fields, then re-parse the body with them bound to IS."""
         lex = self.lex
         values: dict[str, object] = {}
+        extra: dict[str, tuple] = {}   # fields the declaration lacks (an unloaded EXTERNPROTO's)
         bound_events: list[tuple[str, str]] = []    # (outer PROTO field, this instance's event)
         lex.expect("{", f"after {proto.name}")
         while True:
@@ -787,12 +788,15 @@ class Parser(UnknownReading):
             if k != IDENT:
                 raise lex.error(f"expected a field of {proto.name}, found {self._describe(k, tok)}", s)
             fd = proto.interface.get(tok)
-            if fd is None and not self.strict and proto.unresolved is None:
-                # read liberally: the value is skipped (the instance's body cannot use it)
-                self._skip_value(scope, depth, s)
+            if fd is None and not self.strict:
+                # read liberally: an unloaded EXTERNPROTO's node keeps it as an unknown field;
+                # an expanded instance skips it (its body cannot use it)
+                ft_, v_ = self._skip_value(scope, depth, s)
+                if proto.unresolved is not None and ft_ is not None:
+                    extra[tok] = (ft_, v_)
                 self._warn(f"unknown field {proto.name}.{tok}",
                            f"{self._where(s)}: PROTO {proto.name} has no field {tok!r}: its value "
-                           f"is skipped")
+                           f"is {'kept as written' if proto.unresolved is not None else 'skipped'}")
                 continue
             if fd is None:
                 raise lex.error(f"PROTO {proto.name} has no field {tok!r} "
@@ -820,6 +824,9 @@ class Parser(UnknownReading):
             node.location = lex.location(start)
             for k_, v in values.items():
                 node.set(k_, v)
+            for k_, (ft_, v) in extra.items():
+                with_unknown_field(node, k_, ft_)
+                node.values[k_] = v
             return node
         if proto.builtin is not None:
             node = Node(proto.builtin, def_name)

@@ -362,3 +362,15 @@ def test_route_ends_may_have_blanks_around_the_dot():
     assert [(r.from_field, r.to_field) for r in s.routes] == [("fraction_changed", "set_fraction"),
                                                                ("value_changed", "translation")]
     assert s.warnings == []
+
+
+def test_an_unloaded_externprotos_instance_keeps_fields_its_declaration_lacks():
+    text = VRML + 'EXTERNPROTO R [ exposedField SFTime cycleInterval ] "nothere.wrl"\nDEF X R { cycleInterval 2 pauseTime 3 }\n'
+    s = _load(text)
+    node = s.roots[0]
+    assert node.cycleInterval == 2.0 and node.get("pauseTime") == RawValue("3")
+    assert any("PROTO R has no field 'pauseTime': its value is kept as written" in w for w in s.warnings)
+    again = _load(pyafx.dumps(s, "vrml"))
+    assert again == s and again.roots[0].get("pauseTime") == RawValue("3")
+    with pytest.raises(ParseError):
+        _load(text, strict=True)

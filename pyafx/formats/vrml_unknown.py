@@ -29,9 +29,9 @@ Examples
 
 from __future__ import annotations
 
-from ..scene.fields import FIELD_TYPES, RawValue
-from ..scene.node import FieldDecl, Node, NodeDecl
-from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING
+from pyafx.scene.fields import FIELD_TYPES, RawValue
+from pyafx.scene.node import FieldDecl, Node, NodeDecl
+from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING
 
 _BOOLS = {"TRUE", "FALSE", "true", "false"}
 #: Words that stand for a number in a value (GPAC and others write them).

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 from pyafx.scene.fields import RawValue
 
 VRML = "#VRML V2.0 utf8\n"
@@ -114,7 +114,7 @@ def test_strict_xml_refuses_unknown_nodes_fields_and_routes():
 
 
 def test_validate_reports_each_kept_unknown_and_info_lists_them():
-    from pyafx.commands.summary import summarize
+    from pyafx.cli.commands.summary import summarize
 
     s = _load(VRML + "DEF S Shape { wobble 1 geometry Foo { } }\nDEF T TimeSensor {}\n"
                      "ROUTE T.cycleTime TO S.nothing")
@@ -140,7 +140,7 @@ def test_the_renderer_skips_unknown_nodes():
 def test_cli_strict_option(tmp_path):
     from click.testing import CliRunner
 
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     f = tmp_path / "s.wrl"
     f.write_text(VRML + "Shape { geometry Teapot2 { } }")

@@ -1,11 +1,11 @@
 """The node interface tables, one module per family. Importing this registers them all."""
 
-from . import core, geometry, texture, morph, dibr, x3d  # noqa: F401  (registration)
-from . import mpeg4  # noqa: F401  (after the hand tables: fills in every other MPEG-4 node)
-from . import x3d_components  # noqa: F401  (X3D nodes MPEG-4 lacks; X3D fields of shared nodes)
-from . import x3d4  # noqa: F401  (every other X3D 4.0 node and field, from Web3D's definitions)
-from . import extensions  # noqa: F401  (last: Castle / x_ite / Titania extensions, on X3D 4.0's nodes too)
-from ..node import NODE_TYPES
+from pyafx.scene.nodes import core, geometry, texture, morph, dibr, x3d  # noqa: F401  (registration)
+from pyafx.scene.nodes import mpeg4  # noqa: F401  (after the hand tables: fills in every other MPEG-4 node)
+from pyafx.scene.nodes import x3d_components  # noqa: F401  (X3D nodes MPEG-4 lacks; X3D fields of shared nodes)
+from pyafx.scene.nodes import x3d4  # noqa: F401  (every other X3D 4.0 node and field, from Web3D's definitions)
+from pyafx.scene.nodes import extensions  # noqa: F401  (last: Castle / x_ite / Titania extensions, on X3D 4.0's nodes too)
+from pyafx.scene.node import NODE_TYPES
 
 #: The five nodes of AFX Amendment 1.
 AFX_NODES = ("MorphShape", "DepthImageV2", "SimpleTextureV2", "PointTextureV2", "MultiTexture")

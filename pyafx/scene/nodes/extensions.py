@@ -32,7 +32,7 @@ True
 
 from __future__ import annotations
 
-from ..node import NODE_TYPES, NodeDecl, declare
+from pyafx.scene.node import NODE_TYPES, NodeDecl, declare
 
 #: New nodes (each with X3D's ``metadata``).
 _NODES = """

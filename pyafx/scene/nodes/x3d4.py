@@ -32,9 +32,9 @@ Examples
 
 from __future__ import annotations
 
-from ..fields import ACCESS_ALIASES, FIELD_TYPES, field_type
-from ..node import NODE_TYPES, FieldDecl, NodeDecl, parse_default
-from .x3d4_generated import NODES
+from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, field_type
+from pyafx.scene.node import NODE_TYPES, FieldDecl, NodeDecl, parse_default
+from pyafx.scene.nodes.x3d4_generated import NODES
 
 #: X3D 4.0 field names → the name pyafx (MPEG-4, X3D 3) stores the value under.
 RENAMED: dict[tuple[str, str], str] = {

@@ -20,10 +20,12 @@ import numpy as np
 from pyafx.base.errors import Location, ParseError, PyafxError
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
+from pyafx.scene.nodes.x3d4 import RENAMED
 from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
-from pyafx.scene.scene import Command, CommandBlock, Descriptor, Route, Scene
+from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
+from pyafx.formats.vrml_unknown import UnknownReading, with_unknown_field
 
 #: Node nesting deeper than this is refused (real scenes stay far below it).
 MAX_NESTING = 200
@@ -42,8 +44,9 @@ _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d
 #: BT command verbs (a top-level one outside AT applies at time 0, as GPAC reads it).
 _COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
                   "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
+_SPACED_DOT = re.compile(r"\s*\.\s*([A-Za-z_][\w-]*)")
 #: Nodes whose instances declare fields of their own.
-_EXTENSIBLE = {"Script"}
+_EXTENSIBLE = {"Script", "ComposedShader", "PackagedShader", "ShaderProgram"}
 
 
 @dataclass(frozen=True)
@@ -89,6 +92,7 @@ class _Scope:
     open_defs: set[str] = field(default_factory=set)
     route_sink: list | None = None
     is_map: dict[str, list] | None = None     # PROTO field → body (node, field) bound with IS
+    is_fields: dict[str, FieldDecl] | None = None   # the PROTO interface (types of IS values)
 
 
 @contextmanager
@@ -121,7 +125,7 @@ def detect_format(text: str, filename: str | None = None) -> str:
     return "bt"
 
 
-class Parser:
+class Parser(UnknownReading):
     """Recursive-descent parser producing a :class:`~pyafx.scene.scene.Scene`.
 
     Parameters
@@ -136,11 +140,16 @@ class Parser:
         Let EXTERNPROTO read files outside ``base_dir``'s tree.
     max_image_pixels : int
         Limit for PixelTexture images.
+    strict : bool
+        Refuse unknown node types, unknown fields, ROUTEs naming unknown events and
+        EXTERNPROTOs that cannot be loaded (default: keep them with a warning each,
+        :mod:`.vrml_unknown`).
     """
 
     def __init__(self, text: str, filename: str | None = None, format: str | None = None,
                  base_dir: Path | None = None, allow_outside: bool = False,
-                 max_image_pixels: int = DEFAULT_MAX_IMAGE_PIXELS):
+                 max_image_pixels: int = DEFAULT_MAX_IMAGE_PIXELS, strict: bool = False):
+        self.strict = strict
         self.text = text.lstrip("\ufeff")
         self.filename = filename
         if _HEADERS[2][0].match(self.text[:64]):   # whatever the extension or format asked for
@@ -200,12 +209,12 @@ class Parser:
             self._externproto(scope)
         elif tok == "ROUTE":
             self._route(scope)
-        elif top and self.dialect.x3d_statements and tok in ("PROFILE", "COMPONENT", "META", "UNIT",
-                                                               "IMPORT", "EXPORT"):
-            self._x3d_statement(tok)
         elif top and self.dialect.commands and tok == "PROFILE":
             lex.next()
             self.scene.profile = lex.next()[1]   # GPAC's BT accepts an X3D-style PROFILE line
+        elif (top and tok in ("PROFILE", "COMPONENT", "META", "UNIT")) or tok in ("IMPORT", "EXPORT"):
+            # X3D header statements; VRML97 files from X3D tools (Titania) write them too
+            self._x3d_statement(tok, top)
         elif top and self.dialect.commands and tok in ("AT", "RT", "RAP"):
             self._command_block(scope)
             self._loose = None
@@ -226,7 +235,7 @@ class Parser:
             if node is not None:
                 out.append(node)
 
-    def _x3d_statement(self, tok: str) -> None:
+    def _x3d_statement(self, tok: str, top: bool = True) -> None:
         lex = self.lex
         lex.next()
         if tok == "PROFILE":
@@ -255,15 +264,22 @@ class Parser:
                 raise lex.error("META needs two strings", s1)
             self.scene.metas.append((self.lex.unquote(a), self.lex.unquote(b)))
         elif tok == "UNIT":
-            for _ in range(3):
-                lex.next()
-            self._warn("UNIT", "UNIT statements are ignored")
-        else:  # IMPORT / EXPORT: consume 'A.b AS c' or 'A AS b'
-            lex.next()
+            (k1, cat, s1), (k2, name, _), (k3, factor, _) = lex.next(), lex.next(), lex.next()
+            if k1 != IDENT or k2 != IDENT or k3 != NUMBER:
+                raise lex.error("UNIT needs a category, a name and a conversion factor", s1)
+            self.scene.units.append((cat, name, factor))
+            self._warn("UNIT", "UNIT statements are kept and written back; pyafx does not scale by them")
+        else:  # IMPORT / EXPORT: 'I.A AS B' or 'A AS B' (AS optional)
+            k1, what, s1 = lex.next()
+            if k1 != IDENT:
+                raise lex.error(f"{tok} needs a node name", s1)
+            text = f"{tok} {what}"
             if lex.at("AS"):
                 lex.next()
-                lex.next()
-            self._warn(tok, f"{tok} statements are ignored")
+                text += f" AS {lex.next()[1]}"
+            if top:
+                self.scene.import_export.append(text)
+            self._warn(tok, f"{tok} statements are kept and written back; pyafx does not resolve them")
 
     # ----------------------------------------------------------- BT headers
     def _descriptor_body(self, type_name: str) -> Descriptor:
@@ -417,7 +433,7 @@ class Parser:
             if t == "ROUTE":
                 k2, name, s2 = lex.next()
                 lex.expect("BY")
-                route = self._route_body(scope, s2)
+                route = self._command_route(scope, s2)
                 return Command("replace_route", value=route, route_name=name, location=loc)
             node, fname, index = self._target(scope, t, s)
             lex.expect("BY")
@@ -439,7 +455,7 @@ class Parser:
                     lex.next()
                     _, name, _ = lex.next()
                 k2, t2, s2 = lex.peek()
-                route = self._route_body(scope, s2)
+                route = self._command_route(scope, s2)
                 route.name = name
                 return Command("insert_route", value=route, route_name=name, location=loc)
             if t not in ("AT", "TO"):
@@ -539,46 +555,102 @@ class Parser:
         lex = self.lex
         _, _, start = lex.next()
         route = self._route_body(scope, start)
-        if scope.route_sink is not None:
+        self._sink_route(scope, route)
+
+    def _sink_route(self, scope: _Scope, route) -> None:
+        if isinstance(route, KeptRoute):   # read liberally: kept at the file's top level only
+            if scope.route_sink is self.scene.routes:
+                self.scene.kept_routes.append(route)
+        elif scope.route_sink is not None:
             scope.route_sink.append(route)
 
-    def _route_body(self, scope: _Scope, start: int) -> Route:
+    def _route_end(self) -> tuple[str, int]:
+        """``Node.field`` of a ROUTE; the grammar lets blanks stand around the dot
+        (``ROUTE Timer .time TO ...``, as Titania's files have it)."""
         lex = self.lex
-        k1, a, s1 = lex.next()
+        k, tok, s = lex.next()
+        if k == IDENT and tok.endswith(".") and lex.peek()[0] == IDENT:   # 'Node. field'
+            tok += lex.next()[1]
+        elif k == IDENT and "." not in tok:
+            m = _SPACED_DOT.match(lex.text, lex.pos)
+            if m:
+                lex.pos, lex._peeked = m.end(), None
+                tok = f"{tok}.{m.group(1)}"
+        return tok, s
+
+    def _route_body(self, scope: _Scope, start: int) -> "Route | KeptRoute":
+        lex = self.lex
+        a, s1 = self._route_end()
         lex.expect("TO", "in ROUTE")
-        k2, b, s2 = lex.next()
+        b, s2 = self._route_end()
         ends = []
         aliases: list = []
+        written_ends = []
+        kept = None
         for tok, pos, out in ((a, s1, True), (b, s2, False)):
             if "." not in tok:
                 raise lex.error(f"ROUTE end {tok!r} must be NodeName.fieldName", pos)
             name, fname = tok.split(".", 1)
             node = scope.defs.get(name)
+            written_ends.append((node if node is not None else name, fname))
+            if kept is not None:
+                continue
             if node is None:
-                raise lex.error(f"ROUTE names {name!r}, which no DEF defines", pos)
+                kept = (f"ROUTE names {name!r}, which no DEF defines", pos)
+                continue
             written = (node, fname)
             node, fname = self._through_proto(node, fname, out)
-            fname = self._event_field(node, fname, out, pos)
+            try:
+                fname = event_field(node, fname, out)
+            except ValueError as e:
+                kept = (str(e), pos)
+                continue
             ends.append((node, fname))
             aliases.append(written if node is not written[0] else None)
+        if kept is not None:
+            self._unknown_route(f"ROUTE {a} TO {b}", kept[0], kept[1])
+            (n1, f1), (n2, f2) = written_ends
+            return KeptRoute(n1, f1, n2, f2, lex.location(start), reason=kept[0])
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
-        if t1 is not t2:
-            raise lex.error(f"ROUTE {a} TO {b}: types differ ({t1.name} vs {t2.name})", s1)
+        if t1 is not t2 and not (t1.kind == "opaque" or t2.kind == "opaque"):
+            reason = f"types differ ({t1.name} vs {t2.name})"
+            self._unknown_route(f"ROUTE {a} TO {b}", reason, s1)
+            (w1, x1), (w2, x2) = written_ends
+            return KeptRoute(w1, x1, w2, x2, lex.location(start), reason=reason)
+        if t1.kind == "opaque" or t2.kind == "opaque" or n1.decl.unknown or n2.decl.unknown:
+            # an end on a kept-unknown field or node: nothing can run it
+            (w1, x1), (w2, x2) = written_ends
+            return KeptRoute(w1, x1, w2, x2, lex.location(start), reason="an end is an unknown field")
         return Route(n1, f1, n2, f2, lex.location(start), from_alias=aliases[0], to_alias=aliases[1])
 
     @staticmethod
     def _through_proto(node: Node, fname: str, out: bool) -> tuple[Node, str]:
-        """A ROUTE end on a PROTO instance's own field → the body field it is IS'd to."""
-        if node.proto is None:
-            return node, fname
-        m = node.proto.is_map
-        for cand in (fname, fname[4:] if fname.startswith("set_") else None,
-                     fname[:-8] if fname.endswith("_changed") else None):
-            if cand and m.get(cand):
-                inner, f = m[cand][0]
-                return Parser._through_proto(inner, f, out)
+        """A ROUTE end on a PROTO instance's own field → the body field it is IS'd to.
+
+        The instance's root node is a body node too: a field IS'd to the root's own field
+        of the same name (``fraction_changed IS fraction_changed``) ends there. Each step
+        is taken once, so no chain of instances can loop.
+        """
+        seen: set[tuple[int, str]] = set()
+        while node.proto is not None and (id(node), fname) not in seen:
+            seen.add((id(node), fname))
+            m = node.proto.is_map
+            for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                         fname[:-8] if fname.endswith("_changed") else None):
+                if cand and m.get(cand):
+                    node, fname = m[cand][0]
+                    break
+            else:
+                break
         return node, fname
+
+    def _command_route(self, scope: _Scope, pos: int) -> Route:
+        """A command's ROUTE: it is run, so it must name known events."""
+        route = self._route_body(scope, pos)
+        if isinstance(route, KeptRoute):
+            raise self.lex.error(route.reason, pos)
+        return route
 
     def _event_field(self, node: Node, fname: str, out: bool, pos: int) -> str:
         try:
@@ -692,7 +764,7 @@ class Parser:
                 return subscope.protos.get(name) or next(iter(subscope.protos.values()))
             tried.append(f"{url} (no PROTO {frag or name} in it)")
         files = [u for u in urls if u and not re.match(r"(urn|od):", u)]
-        if files and not self.dialect.commands:
+        if files and not self.dialect.commands and self.strict:
             # a proto library file that is missing or refused: the file is broken
             raise self.lex.error(f"EXTERNPROTO {name}: cannot load it from any URL: "
                                  + ("; ".join(tried) or "no URL given"), pos)
@@ -709,6 +781,7 @@ class Parser:
         """Parse a PROTO instance's fields, then re-parse the body with them bound to IS."""
         lex = self.lex
         values: dict[str, object] = {}
+        extra: dict[str, tuple] = {}   # fields the declaration lacks (an unloaded EXTERNPROTO's)
         bound_events: list[tuple[str, str]] = []    # (outer PROTO field, this instance's event)
         lex.expect("{", f"after {proto.name}")
         while True:
@@ -718,6 +791,16 @@ class Parser:
             if k != IDENT:
                 raise lex.error(f"expected a field of {proto.name}, found {self._describe(k, tok)}", s)
             fd = proto.interface.get(tok)
+            if fd is None and not self.strict:
+                # read liberally: an unloaded EXTERNPROTO's node keeps it as an unknown field;
+                # an expanded instance skips it (its body cannot use it)
+                ft_, v_ = self._skip_value(scope, depth, s)
+                if proto.unresolved is not None and ft_ is not None:
+                    extra[tok] = (ft_, v_)
+                self._warn(f"unknown field {proto.name}.{tok}",
+                           f"{self._where(s)}: PROTO {proto.name} has no field {tok!r}: its value "
+                           f"is {'kept as written' if proto.unresolved is not None else 'skipped'}")
+                continue
             if fd is None:
                 raise lex.error(f"PROTO {proto.name} has no field {tok!r} "
                                 f"(fields: {', '.join(proto.interface) or 'none'})", s)
@@ -744,6 +827,9 @@ class Parser:
             node.location = lex.location(start)
             for k_, v in values.items():
                 node.set(k_, v)
+            for k_, (ft_, v) in extra.items():
+                with_unknown_field(node, k_, ft_)
+                node.values[k_] = v
             return node
         if proto.builtin is not None:
             node = Node(proto.builtin, def_name)
@@ -756,10 +842,13 @@ class Parser:
         sub = Parser.__new__(Parser)
         sub.__dict__.update(self.__dict__)
         sub.lex = Lexer(proto.lexer.text, proto.lexer.filename, proto.lexer.gpac_strings)
+        # one line index per text, not one per instance (a file with thousands of instances)
+        proto.lexer.location(0)
+        sub.lex._newlines = proto.lexer._newlines
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
-                       route_sink=[], is_map={})
+                       route_sink=[], is_map={}, is_fields=proto.interface)
         body: list[Node] = []
         try:
             while sub.lex.pos < proto.body_end and sub.lex.peek()[2] < proto.body_end:
@@ -811,8 +900,7 @@ class Parser:
             if tok == "ROUTE":   # BT: a named route, DEF R1 ROUTE A.f TO B.g
                 route = self._route_body(scope, start)
                 route.name = def_name
-                if scope.route_sink is not None:
-                    scope.route_sink.append(route)
+                self._sink_route(scope, route)
                 return None
         if depth + self.depth_offset >= MAX_NESTING:
             raise lex.error(f"nodes nested deeper than {MAX_NESTING} levels", start)
@@ -841,8 +929,7 @@ class Parser:
             hint = ""
             if type_name in ("Script", "Inline", "Anchor", "Billboard", "LOD", "Switch", "Collision"):
                 hint = " (not supported by pyafx)"
-            raise lex.error(f"unknown node type {type_name!r}{hint}; declare it with PROTO or "
-                            f"EXTERNPROTO", start)
+            decl = self._unknown_type(type_name, start, _ANY_NDT, hint)
         if decl.ignored:
             self._warn(type_name, f"{type_name} nodes are accepted and ignored")
         node = self._forward.pop(def_name, None) if def_name else None
@@ -851,7 +938,7 @@ class Parser:
         if node is not None and node.decl is not decl:
             raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
                             f"{node.type_name}", start)
-        node = node or Node(type_name, def_name)
+        node = node or Node(decl, def_name)
         node.location = lex.location(start)
         if def_name:
             self._open_nodes[def_name] = node   # a Script inside may hold it in a field
@@ -869,10 +956,14 @@ class Parser:
                 lex.pos = s
                 self._statement(scope, [])
                 continue
-            if tok in _ACCESS_WORDS and type_name in _EXTENSIBLE:
+            if tok in _ACCESS_WORDS and (type_name in _EXTENSIBLE or decl.unknown):
+                # a Script's interface; an unknown node with one (ComposedShader's uniforms)
                 decl = self._declared_field(node, decl, tok, scope, depth, s)
                 continue
             fd = decl.fields.get(tok)
+            if fd is None and (type_name, tok) in RENAMED:   # X3D 4.0's name (Switch.children)
+                tok = RENAMED[type_name, tok]
+                fd = decl.fields.get(tok)
             if fd is None and lex.at("IS"):
                 # implicit event names of an exposedField: set_x / x_changed IS ...
                 base = tok[4:] if tok.startswith("set_") else tok[:-8] if tok.endswith("_changed") else ""
@@ -880,7 +971,9 @@ class Parser:
                     self._skip_is(scope, node, base)
                     continue
             if fd is None:
-                raise lex.error(f"{type_name} has no field {tok!r}", s)
+                self._unknown_field(node, tok, scope, depth, s)
+                decl = node.decl
+                continue
             if fd.is_event:
                 if lex.at("IS"):
                     self._skip_is(scope, node, tok)
@@ -911,8 +1004,11 @@ class Parser:
         """A Script's own interface row, ``eventIn SFBool set_x`` or ``field SFFloat f 0``."""
         lex = self.lex
         ft, ndt, fname, fs = self._typed_name()
-        if fname in decl.fields:
+        base = decl.base.fields if decl.base is not None else decl.fields if not decl.dynamic else {}
+        if fname in decl.fields and fname not in base:
             raise lex.error(f"{decl.name} already has a field {fname!r}", fs)
+        # (a file may declare a field its table also has: X3D 4.0 gave Script 'description'
+        # and 'metadata', which X3D 3 scripts declare themselves; the file's declaration wins)
         if not decl.dynamic:
             decl = NodeDecl(decl.name, decl.ndts, dict(decl.fields), family=decl.family, base=decl)
             object.__setattr__(node, "decl", decl)
@@ -1229,6 +1325,12 @@ class Parser:
         return child
 
     def _check_ndt(self, fd: FieldDecl | None, child: Node, pos: int) -> None:
+        if fd is not None and not node_data_type_ok(fd, child) and not self.strict:
+            # read liberally: kept where the file put it (validate reports it; drawing skips it)
+            self._warn(f"ndt {fd.name} {child.decl.name}",
+                       f"{self._where(pos)}: a {child.decl.name} node cannot be the value of {fd.name} "
+                       f"(needs a {fd.ndt[2:-4] if fd.ndt else ''} node): kept, and not used")
+            return
         if fd is not None and not node_data_type_ok(fd, child):
             raise self.lex.error(f"a {child.decl.name} node cannot be the value of "
                                  f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)", pos)
@@ -1295,6 +1397,12 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
         base_dir = Path(filename).parent
     p = Parser(text, filename, format, base_dir=base_dir, allow_outside=allow_outside, **options)
     scene = p.parse()
+    if scene.format == "bt" and not (scene.roots or scene.commands or scene.iod or scene.protos
+                                     or scene.routes or scene.kept_routes):
+        # VRML and X3D have a header line that makes an empty scene a scene; BT has none
+        raise ParseError(f"the BT file holds no scene: no node, command, PROTO, "
+                         f"ROUTE or object descriptor (an empty or truncated BT file?)",
+                         Location(filename, 1, 1))
     if scene.format == "bt":
         restore(scene)  # one top node and weight-track nodes back to what was written
     return scene

@@ -128,6 +128,9 @@ def dumps(scene: Scene, *, format: str | None = None) -> str:
         w.route(r, 2)
     o.extend(w.out)
     o.append(" </Scene>\n</X3D>\n")
+    if w.dropped_buffers:
+        warnings.warn(f"{len(w.dropped_buffers)} BIFS command buffer(s) ({', '.join(w.dropped_buffers[:3])}) "
+                      f"cannot be expressed in X3D and were not written", stacklevel=2)
     if scene.weight_tracks:
         warnings.warn(f"{len(scene.weight_tracks)} weight track(s) (keyframed, e.g. from glTF) cannot "
                       f"be expressed in X3D and were not written; glTF keeps them", stacklevel=2)

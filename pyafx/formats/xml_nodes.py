@@ -27,12 +27,22 @@ import numpy as np
 
 from ..errors import FormatError, ParseError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import (ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string,
+from ..scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
-from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
+from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
 from ..scene.scene import Route
 from .vrml import event_field
 from .xml_safe import Element
+
+#: Node types whose elements may declare more fields (``<field>``).
+_EXTENSIBLE = {"Script"}
+#: GPAC's XMT field type names (``type="Float"``) → the VRML ones.
+_XMT_TYPES = {"Boolean": "SFBool", "Integer": "SFInt32", "Color": "SFColor", "Vector2": "SFVec2f",
+              "Image": "SFImage", "Time": "SFTime", "Float": "SFFloat", "Vector3": "SFVec3f",
+              "Rotation": "SFRotation", "String": "SFString", "Node": "SFNode", "Booleans": "MFBool",
+              "Integers": "MFInt32", "Colors": "MFColor", "Vector2s": "MFVec2f", "Vector2Array": "MFVec2f",
+              "Times": "MFTime", "Floats": "MFFloat", "Vector3s": "MFVec3f", "Vector3Array": "MFVec3f",
+              "Rotations": "MFRotation", "Strings": "MFString", "Nodes": "MFNode"}
 
 #: Attributes that are not fields.
 _META_ATTRS = {"DEF", "USE", "containerField", "class", "id", "style"}
@@ -253,6 +263,19 @@ class NodeReader:
         self.style = style
         self.warnings = warnings
         self._warned: set[str] = set()
+        self._open: set[int] = set()           # nodes whose element is being read
+        self._in_script_field = False
+        #: XMT-A: reads the commands of a Conditional / InputSensor buffer element (set by the
+        #: XMT reader).
+        self.command_reader = None
+        #: ``(node, field, element)`` of the buffers still to read (see :meth:`read_buffers`).
+        self.pending_buffers: list = []
+
+    def read_buffers(self) -> None:
+        """Read the command buffers met so far (XMT-A), now that every DEF before is known."""
+        while self.pending_buffers:
+            node, fname, el = self.pending_buffers.pop(0)
+            node.set(fname, self.command_reader(el))
 
     def error(self, el: Element, message: str) -> ParseError:
         return ParseError(message, el.location(self.filename))
@@ -274,6 +297,9 @@ class NodeReader:
                 raise self.error(el, f"USE of {name!r}, which no DEF before it defines")
             if node.decl.name != el.tag and node.proto_name != el.tag:
                 raise self.error(el, f"<{el.tag} USE={name!r}> names a {node.decl.name} node")
+            if id(node) in self._open and not self._in_script_field:
+                raise self.error(el, f"USE {name} inside the node {name} itself (a cycle); only a "
+                                     f"Script's field may hold its ancestors")
             extra = [k for k in el.attrib if k not in _META_ATTRS]
             if extra or el.children:
                 raise self.error(el, f"<{el.tag} USE={name!r}> cannot also set fields ({', '.join(extra) or 'children'})")
@@ -298,13 +324,22 @@ class NodeReader:
             except (TypeError, ValueError) as e:
                 raise self.error(el, f"{decl.name}.{key}: {e}") from None
         kids: dict[str, list[Node]] = {}
-        for child in el.children:
-            self._child(node, child, scope, kids)
+        if node.def_name:
+            # known from its start tag on: a Script's field may hold the node's ancestors
+            scope.defs[node.def_name] = node
+        self._open.add(id(node))
+        try:
+            for child in el.children:
+                if child.tag == "field" and decl.name in _EXTENSIBLE:
+                    self._script_field(node, child, scope)
+                    continue
+                self._child(node, child, scope, kids)
+        finally:
+            self._open.discard(id(node))
+        decl = node.decl      # (with the Script's own fields)
         for fname, items in kids.items():
             fd = decl.fields[fname]
-            node.set(fname, items if fd.type.multi else items[-1])
-        if node.def_name:
-            scope.defs[node.def_name] = node
+            node.set(fname, items if fd.type.multi or fd.type.kind == "commands" else items[-1])
         return node
 
     def _child(self, node: Node, el: Element, scope: _Scope, kids: dict) -> None:
@@ -315,6 +350,11 @@ class NodeReader:
             return
         if self.style == "xmt":
             fd = decl.fields.get(el.tag)
+            if fd is not None and fd.type.kind == "commands" and self.command_reader is not None:
+                # read once the whole scene is: a buffer may name nodes DEF'd after it
+                kids[fd.name] = []
+                self.pending_buffers.append((node, fd.name, el))
+                return
             if fd is None or fd.type.kind != "node":
                 raise self.error(el, f"{decl.name} has no node field <{el.tag}> (XMT-A puts child "
                                      f"nodes inside an element named by their field)")
@@ -351,6 +391,42 @@ class NodeReader:
                                  f"(set containerField)")
         self._check_ndt(node, fd, child, el)
         kids.setdefault(fd.name, []).append(child)
+
+    def _script_field(self, node: Node, f: Element, scope: _Scope) -> None:
+        """A Script's ``<field>``: a new row of its interface, with its value or nodes."""
+        fd0 = self._field_decl(f, ("accessType", "vrml97Hint"))
+        decl = node.decl
+        if fd0.name in decl.fields:
+            raise self.error(f, f"{decl.name} already has a field {fd0.name!r}")
+        if decl.base is None:
+            decl = NodeDecl(decl.name, decl.ndts, dict(decl.fields), family=decl.family, base=decl)
+            object.__setattr__(node, "decl", decl)
+        if fd0.is_event:
+            decl.fields[fd0.name] = fd0
+            return
+        fd = FieldDecl(fd0.access, fd0.type, fd0.name, zero_value(fd0.type), fd0.ndt)
+        decl.fields[fd.name] = fd
+        self._in_script_field = True
+        try:
+            value = self._given_value(fd, f, scope)
+        finally:
+            self._in_script_field = False
+        node.set(fd.name, value, f.location(self.filename))
+
+    def _field_decl(self, f: Element, access_keys=("accessType",)) -> FieldDecl:
+        """The name, type and access of a ``<field>`` element (no default yet)."""
+        raw = next((f.attrib[k] for k in access_keys if k in f.attrib), "")
+        access = ACCESS_ALIASES.get(raw, raw)
+        try:
+            ft, ndt = field_type(_XMT_TYPES.get(f.attrib.get("type", ""), f.attrib.get("type", "")))
+        except KeyError:
+            raise self.error(f, f"unknown field type {f.attrib.get('type')!r}") from None
+        if access not in ("field", "exposedField", "eventIn", "eventOut"):
+            raise self.error(f, f"unknown accessType {raw!r}")
+        fname = f.attrib.get("name")
+        if not fname:
+            raise self.error(f, "a <field> needs a name")
+        return FieldDecl(access, ft, fname, None, ndt)
 
     def _check_ndt(self, node: Node, fd: FieldDecl, child: Node, el: Element) -> None:
         if not node_data_type_ok(fd, child):
@@ -421,11 +497,14 @@ class NodeReader:
         """The value of a <field>/<fieldValue>: its ``value`` attribute or its node children."""
         ft = fd.type
         if ft.kind == "node":
-            items = [self.node(c, scope) for c in el.children]
+            elements = [w for c in el.children for w in (c.children if c.tag in ("node", "nodes") else [c])]
+            items = [self.node(c, scope) for c in elements]
             return items if ft.multi else (items[0] if items else None)
         try:
-            if "value" in el.attrib:
-                return parse_field_text(ft, fd, el.attrib["value"])
+            key = "value" if "value" in el.attrib else next(
+                (k for k in el.attrib if k.endswith("Value")), None)     # GPAC's XMT: floatValue=...
+            if key is not None:
+                return parse_field_text(ft, fd, el.attrib[key])
             return zero_value(ft)
         except (TypeError, ValueError) as e:
             raise self.error(el, f"{fd.name}: {e}") from None
@@ -546,6 +625,12 @@ class NodeWriter:
         self.out: list[str] = []
         #: MF fields written empty while their default is not (GPAC's XMT reader skips them).
         self.empty_fields: list[str] = []
+        #: XMT-A: writes one command of a Conditional / InputSensor buffer (set by the XMT
+        #: writer); None in X3D, which has no commands: the buffers are left out, listed in
+        #: :attr:`dropped_buffers`.
+        self.command_writer = None
+        self.command_filter = None
+        self.dropped_buffers: list[str] = []
 
     def node(self, node: Node, level: int, container: str | None = None) -> None:
         """Append ``node`` at indentation ``level``; ``container`` is the X3D
@@ -560,13 +645,23 @@ class NodeWriter:
         self.written.add(id(node))
         head = f"{pad}<{node.decl.name}" + (f" DEF={attr(name)}" if name else "") + cf
         attrs, kids = [], []
+        own = {f.name for f in node.decl.declared_fields()} if node.decl.base is not None \
+            and node.decl.base.name in _EXTENSIBLE else set()
+        if own:
+            kids.append((None, [f for f in node.decl.fields.values() if f.name in own]))
         for fd in node.decl.data_fields():
-            if not should_write(node, fd):
+            if fd.name in own or not should_write(node, fd):
                 continue
             v = node.get(fd.name)
             if fd.type.kind == "node":
                 if v:
                     kids.append((fd, v if fd.type.multi else [v]))
+                continue
+            if fd.type.kind == "commands":
+                if v and self.command_writer is not None:
+                    kids.append((fd, v))
+                elif v:
+                    self.dropped_buffers.append(f"{node.label()}.{fd.name}")
                 continue
             text = format_field_text(fd.type, fd, v, enum_names=self.style == "x3d")
             if not text and fd.type.multi:
@@ -580,7 +675,15 @@ class NodeWriter:
             return
         o.append(head + "".join(attrs) + ">\n")
         for fd, items in kids:
-            if self.style == "xmt":
+            if fd is None:
+                for f in items:
+                    self._declared_field(node, f, level + 1)
+            elif fd.type.kind == "commands":
+                o.append(f"{pad}{self.indent}<{fd.name}>\n")
+                for c in (self.command_filter(items) if self.command_filter else items):
+                    self.command_writer(c, level + 2)
+                o.append(f"{pad}{self.indent}</{fd.name}>\n")
+            elif self.style == "xmt":
                 o.append(f"{pad}{self.indent}<{fd.name}>\n")
                 for c in items:
                     self.node(c, level + 2)
@@ -589,6 +692,34 @@ class NodeWriter:
                 for c in items:
                     self.node(c, level + 1, None if infer_container(node.decl, c) == fd.name else fd.name)
         o.append(f"{pad}</{node.decl.name}>\n")
+
+    def _declared_field(self, node: Node, fd: FieldDecl, level: int) -> None:
+        """A Script's own interface row as a ``<field>`` (with its value or nodes)."""
+        o = self.out
+        pad = self.indent * level
+        access = ACCESS_X3D[fd.access] if self.style == "x3d" else fd.access
+        key = "accessType" if self.style == "x3d" else "vrml97Hint"
+        head = f"{pad}<field name={attr(fd.name)} type={attr(fd.type.name)} {key}={attr(access)}"
+        v = None if fd.is_event else node.get(fd.name)
+        if fd.is_event or (fd.type.kind != "node" and v is None):
+            o.append(head + "/>\n")
+            return
+        if fd.type.kind != "node":
+            o.append(head + f" value={attr(format_field_text(fd.type, fd, v, enum_names=False))}/>\n")
+            return
+        items = [x for x in (v if fd.type.multi else [v]) if x is not None]
+        if not items:
+            o.append(head + "/>\n")
+            return
+        o.append(head + ">\n")
+        wrap = ("nodes" if fd.type.multi else "node") if self.style == "xmt" else None
+        if wrap:     # GPAC's XMT wraps a node-valued field's nodes
+            o.append(f"{pad}{self.indent}<{wrap}>\n")
+        for c in items:
+            self.node(c, level + (2 if wrap else 1))
+        if wrap:
+            o.append(f"{pad}{self.indent}</{wrap}>\n")
+        o.append(f"{pad}</field>\n")
 
     def route(self, r: Route, level: int) -> None:
         self.out.append(f"{self.indent * level}<ROUTE fromNode={attr(self.name(r.from_node))} "

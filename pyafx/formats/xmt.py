@@ -95,11 +95,19 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
     return restore(scene)
 
 
+#: OD commands (GPAC's XMT spellings).
+_OD_COMMAND_TAGS = ("ObjectDescriptorUpdate", "ObjectDescriptorRemove", "ES_DescriptorUpdate",
+                    "ES_DescriptorRemove")
+#: Every command element.
+_COMMAND_TAGS = ("Replace", "Insert", "Delete") + _OD_COMMAND_TAGS
+
+
 class _Reader:
     def __init__(self, filename: str | None, scene: Scene):
         self.filename = filename
         self.scene = scene
         self.nodes = NodeReader(filename, "xmt", scene.warnings)
+        self.nodes.command_reader = self.commands      # Conditional / InputSensor buffers
         self.scope = _Scope({}, routes=[])
         self.have_scene = False
         self.use_names = False
@@ -117,11 +125,8 @@ class _Reader:
                 self.use_names = scene_el.attrib.get("USENAMES", "").lower() == "true"
                 self.scene.roots, self.scene.routes = self.scene_body(scene_el)
                 self.have_scene = True
-            elif el.tag in ("Replace", "Insert", "Delete"):
+            elif el.tag in _COMMAND_TAGS:
                 self._block(0.0, el).commands.extend(self.command(el))
-            elif el.tag in ("ObjectDescriptorUpdate", "ObjectDescriptorRemove", "ES_DescriptorUpdate",
-                            "ES_DescriptorRemove"):
-                self.scene.warnings.append(f"{el.tag} commands are ignored")
             else:
                 raise self.error(el, f"unknown element <{el.tag}> in <Body> (par, Replace, Insert, Delete)")
 
@@ -139,11 +144,17 @@ class _Reader:
         except Exception:
             raise self.error(el, f"<par begin={begin!r}>: begin must be a number of seconds") from None
         block = CommandBlock(time_ms, [], el.location(self.filename))
-        for c in el.children:
-            if c.tag not in ("Replace", "Insert", "Delete"):
-                raise self.error(c, f"unknown command <{c.tag}> (Replace, Insert, Delete)")
-            block.commands.extend(self.command(c))
+        block.commands.extend(self.commands(el))
         self.scene.commands.append(block)
+
+    def commands(self, el: Element) -> list[Command]:
+        """The commands inside ``el`` (a ``<par>`` or a Conditional's ``<buffer>``)."""
+        out = []
+        for c in el.children:
+            if c.tag not in _COMMAND_TAGS:
+                raise self.error(c, f"unknown command <{c.tag}> ({', '.join(_COMMAND_TAGS)})")
+            out.extend(self.command(c))
+        return out
 
     def scene_body(self, el: Element) -> tuple[list[Node], list[Route]]:
         roots = []
@@ -153,6 +164,7 @@ class _Reader:
                 scope.routes.append((c, scope))
             else:
                 roots.append(self.nodes.node(c, scope))
+        self.nodes.read_buffers()
         return roots, self.nodes.resolve_routes(scope)
 
     # ------------------------------------------------------------ commands
@@ -196,9 +208,43 @@ class _Reader:
         except (TypeError, ValueError) as e:
             raise self.error(el, f"{fd.name}: {e}") from None
 
+    def _ids(self, el: Element, key: str) -> list[str]:
+        return [_id_number(v) for v in el.attrib.get(key, "").split()]
+
+    def _od_command(self, el: Element, loc) -> list[Command]:
+        """ObjectDescriptorUpdate / Remove and ES_DescriptorUpdate / Remove, as BT keeps them."""
+        if el.tag == "ObjectDescriptorUpdate":
+            descs = [self.descriptor(d) for od in el.children for d in od.children]
+            return [Command("od_update", value=descs, location=loc)]
+        if el.tag == "ObjectDescriptorRemove":
+            return [Command("od_remove", value=self._ids(el, "objectDescriptorId"), location=loc)]
+        od = (self._ids(el, "objectDescriptorId") or [""])[0]
+        if el.tag == "ES_DescriptorUpdate":
+            key = el.children[0].tag if el.children else "esDescr"
+            descs = [self.descriptor(d) for w in el.children for d in w.children]
+            return [Command("esd_update", field=key, route_name=od, value=descs, location=loc)]
+        return [Command("esd_remove", route_name=od, value=self._ids(el, "ES_ID"), location=loc)]
+
     def command(self, el: Element) -> list[Command]:
         loc = el.location(self.filename)
         kids = el.children
+        if el.tag in _OD_COMMAND_TAGS:
+            return self._od_command(el, loc)
+        ext = el.attrib.get("extended")
+        if ext == "globalQuant":
+            nodes = self._nodes(el)
+            return [Command("global_qp", value=nodes[0] if nodes else None, location=loc)]
+        if ext == "deleteOrder":
+            node, _ = self._target(el)
+            return [Command("delete_ex", target=node, location=loc)]
+        if ext == "allProtos":
+            return [Command("delete_proto", value=["ALL"], location=loc)]
+        if ext is not None:
+            raise self.error(el, f"<{el.tag} extended={ext!r}> is not read (globalQuant, deleteOrder, allProtos)")
+        if el.tag == "Replace" and "atNode" in el.attrib and "atField" not in el.attrib and \
+                not kids and el.text.strip() == "NULL":
+            node, _ = self._target(el)
+            return [Command("replace_node", target=node, value=None, location=loc)]
         if el.tag == "Replace":
             if any(c.tag == "Scene" for c in kids):
                 roots, routes = self.scene_body(next(c for c in kids if c.tag == "Scene"))
@@ -327,6 +373,15 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
         warnings.warn(note, stacklevel=2)
     names = assign_names(scene)
     w = NodeWriter("xmt", names)
+    dropped: list[str] = []
+
+    def keep(commands):
+        kept, left_out = _xmt_commands(commands)
+        dropped.extend(left_out)
+        return kept
+
+    w.command_writer = lambda c, level: _write_command(w, c, level)
+    w.command_filter = keep
     iod = scene.iod or DEFAULT_IOD
     cfg = _bifs_config(iod)
     use_names = cfg is not None and str(cfg.get("useNames", "false")).lower() == "true"
@@ -344,12 +399,16 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
     o.append("   </Scene>\n  </Replace>\n")
     for block in scene.commands:
         o.append(f"  <par begin={attr(_seconds(block.time_ms))}>\n")
-        for c in block.commands:
+        for c in keep(block.commands):
             _write_command(w, c, 3)
         o.extend(w.out)
         w.out = []
         o.append("  </par>\n")
     o.append(" </Body>\n</XMT-A>\n")
+    if dropped:
+        warnings.warn(f"{len(dropped)} PROTO command(s) ({', '.join(sorted(set(dropped)))}) not written: "
+                      f"XMT-A is written with PROTO instances expanded, so there is no PROTO for them to "
+                      f"insert or delete; BT keeps them", stacklevel=2)
     if w.empty_fields:
         warnings.warn(f"{len(w.empty_fields)} empty list field(s) written whose default is not empty "
                       f"({', '.join(w.empty_fields[:3])}): GPAC's XMT reader ignores an empty attribute, "
@@ -388,6 +447,8 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
         else:
             ft = fd.type if c.kind == "replace_field" else fd.type.sf
             o.append(f"{pad}<{tag} {head} value={attr(format_field_text(ft, fd, c.value))}/>\n")
+    elif c.kind == "replace_node" and c.value is None:
+        o.append(f"{pad}<Replace {tgt}>NULL</Replace>\n")     # GPAC's spelling of BY NULL
     elif c.kind == "replace_node":
         with_nodes(tgt, [c.value], "Replace")
     elif c.kind == "replace_scene":
@@ -406,8 +467,57 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
         o.append(f"{pad}</{'Insert' if c.kind == 'insert_route' else 'Replace'}>\n")
     elif c.kind == "delete_route":
         o.append(f"{pad}<Delete atRoute={attr(c.route_name)}/>\n")
-    else:  # pragma: no cover - every kind is listed above
+    elif c.kind == "delete_ex":
+        o.append(f"{pad}<Delete extended=\"deleteOrder\" {tgt}/>\n")
+    elif c.kind == "global_qp":
+        o.append(f"{pad}<Replace extended=\"globalQuant\">\n")
+        if c.value is not None:
+            w.node(c.value, level + 1)
+        o.append(f"{pad}</Replace>\n")
+    elif c.kind == "od_update":
+        o.append(f"{pad}<ObjectDescriptorUpdate>\n{pad} <OD>\n")
+        for d in c.value:
+            _write_descriptor(d, len(pad) + 2, o)
+        o.append(f"{pad} </OD>\n{pad}</ObjectDescriptorUpdate>\n")
+    elif c.kind == "od_remove":
+        ids = " ".join(f"od{_id_number(v)}" for v in c.value)
+        o.append(f"{pad}<ObjectDescriptorRemove objectDescriptorId={attr(ids)}/>\n")
+    elif c.kind == "esd_update":
+        o.append(f"{pad}<ES_DescriptorUpdate objectDescriptorId={attr('od' + _id_number(c.route_name))}>\n"
+                 f"{pad} <{c.field or 'esDescr'}>\n")
+        for d in c.value:
+            _write_descriptor(d, len(pad) + 2, o)
+        o.append(f"{pad} </{c.field or 'esDescr'}>\n{pad}</ES_DescriptorUpdate>\n")
+    elif c.kind == "esd_remove":
+        ids = " ".join(f"es{_id_number(v)}" for v in c.value)
+        o.append(f"{pad}<ES_DescriptorRemove objectDescriptorId={attr('od' + _id_number(c.route_name))} "
+                 f"ES_ID={attr(ids)}/>\n")
+    elif c.kind == "delete_proto" and c.value == ["ALL"]:
+        o.append(f"{pad}<Delete extended=\"allProtos\"/>\n")
+    else:  # pragma: no cover - dumps() filters the kinds XMT-A is not written with
         raise ValueError(f"unknown command kind {c.kind!r}")
+
+
+#: Command kinds pyafx keeps in BT form only: PROTO declarations are kept as VRML text and
+#: XMT-A is written with PROTO instances expanded, so these have nothing to act on there.
+_PROTO_COMMANDS = ("insert_proto", "delete_proto")
+
+
+def _id_number(v) -> str:
+    """``'10'``, ``'od10'`` or 10 → ``'10'`` (XMT names ids ``od10`` / ``es5``)."""
+    text = str(v).strip()
+    return text.lstrip("odesODES") or text
+
+
+def _xmt_commands(commands: list[Command]) -> tuple[list[Command], list[str]]:
+    """The commands XMT-A is written with, and one note per PROTO command left out."""
+    kept, dropped = [], []
+    for c in commands:
+        if c.kind in _PROTO_COMMANDS and not (c.kind == "delete_proto" and c.value == ["ALL"]):
+            dropped.append(c.kind.upper().replace("_", ""))
+        else:
+            kept.append(c)
+    return kept, dropped
 
 
 def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
@@ -423,7 +533,12 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
         elif ids and k == ids[0]:
             attrs.append(f"{ids[1]}={attr(ids[2] + str(v))} binaryID={attr(str(v))}")
         elif k in _PROFILE_KEYS:
-            profiles.append(f"{k}={attr(str(int(str(v), 0)))}")
+            text = str(v)
+            try:
+                text = str(int(text, 0))     # XMT spells profile levels in decimal
+            except ValueError:
+                pass                         # a flag (includeInlineProfileLevelFlag true)
+            profiles.append(f"{k}={attr(text)}")
         elif d.type_name == "BIFSConfig" and k in _BIFS_SIZE:
             size.append(f"{k}={attr(str(v))}")
         elif d.type_name == "BIFSConfig" and k in _BIFS_STREAM:

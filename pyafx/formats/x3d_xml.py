@@ -27,7 +27,8 @@ from ..io import atomic_write, read_bytes
 from ..scene.scene import Scene
 from .vrml import _recursion_room
 from .vrml_write import assign_names
-from .xml_nodes import NodeReader, NodeWriter, _Scope, attr
+from .scene_text import gunzip
+from .xml_nodes import NodeReader, NodeWriter, _Scope, attr, extern_urls
 from .xml_safe import Element, parse_xml
 
 #: Namespaces an ``<X3D>`` root may declare (X3D 4 defines one; older files have none).
@@ -37,6 +38,8 @@ X3D_NAMESPACES = {"http://www.web3d.org/specifications/x3d", "http://www.web3d.o
 def loads(text: str | bytes, *, format: str | None = None, filename: str | None = None,
           allow_outside: bool = False, **_options) -> Scene:
     """Parse X3D XML text into a :class:`~pyafx.scene.scene.Scene` (``format='x3d'``)."""
+    if isinstance(text, bytes) and text[:2] == b"\x1f\x8b":     # a gzip-compressed .x3d
+        text = gunzip(text, filename or "<string>")
     root = parse_xml(text, filename)
     if root.tag != "X3D":
         raise ParseError(f"not an X3D document: the root element is <{root.tag}>, not <X3D>",
@@ -84,10 +87,13 @@ def _scene_child(reader: NodeReader, el: Element, scope: _Scope, scene: Scene) -
         scope.routes.append((el, scope))
     elif el.tag == "ProtoDeclare":
         reader.proto_declare(el, scope)
+    elif el.tag == "ExternProtoDeclare":
+        reader.extern_proto_declare(el, scope)
     elif el.tag in ("IMPORT", "EXPORT"):
         scene.warnings.append(f"{el.tag} statements are ignored")
     elif el.tag.startswith("Metadata"):
         scene.warnings.append(f"{el.tag} nodes are ignored")
+        reader.skipped(el, scope)
     else:
         node = reader.node(el, scope)
         if node is not None:
@@ -126,6 +132,7 @@ def dumps(scene: Scene, *, format: str | None = None) -> str:
         w.node(root, 2)
     for r in scene.routes:
         w.route(r, 2)
+    o.extend(w.extern_declarations(extern_urls(scene.protos), 2))   # before their instances
     o.extend(w.out)
     o.append(" </Scene>\n</X3D>\n")
     if w.dropped_buffers:

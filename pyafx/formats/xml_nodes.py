@@ -27,11 +27,11 @@ import numpy as np
 
 from ..errors import FormatError, ParseError
 from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FieldType, coerce, field_type, format_floats, quote_string,
+from ..scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FIELD_TYPES, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
 from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
 from ..scene.scene import Route
-from .vrml import event_field
+from .vrml import _ANY_NDT as ANY_NDT, event_field
 from .xml_safe import Element
 
 #: Node types whose elements may declare more fields (``<field>``).
@@ -236,7 +236,10 @@ _MFSTRING = field_type("MFString")[0]
 class _Proto:
     name: str
     interface: dict[str, FieldDecl]
-    body: Element
+    body: Element | None              #: None: an ExternProtoDeclare
+    builtin: str | None = None        #: an EXTERNPROTO naming a built-in node (urn:...)
+    unresolved: NodeDecl | None = None
+    urls: list = field(default_factory=list)
 
 
 @dataclass
@@ -288,7 +291,7 @@ class NodeReader:
     # ---------------------------------------------------------------- nodes
     def node(self, el: Element, scope: _Scope) -> Node | None:
         """One node element (a ``USE`` returns the shared node)."""
-        if self.style == "x3d" and el.tag == "ProtoInstance":
+        if el.tag == "ProtoInstance":
             return self._instance(el, scope)
         if "USE" in el.attrib:
             name = el.attrib["USE"]
@@ -377,11 +380,13 @@ class NodeReader:
         if el.tag == "ProtoDeclare":
             self.proto_declare(el, scope)
             return
-        if el.tag in ("ExternProtoDeclare",):
-            raise self.error(el, "ExternProtoDeclare is not supported in X3D XML (use ProtoDeclare)")
+        if el.tag == "ExternProtoDeclare":
+            self.extern_proto_declare(el, scope)
+            return
         if el.tag.startswith("Metadata") and (el.tag not in NODE_TYPES or "metadata" not in decl.fields):
             # (the X3D Metadata* nodes are read where the parent has a metadata field)
             self._warn(el.tag, f"{el.tag} nodes are ignored")
+            self.skipped(el, scope)
             return
         child = self.node(el, scope)
         fname = el.attrib.get("containerField") or infer_container(decl, child)
@@ -458,6 +463,9 @@ class NodeReader:
 
     # ---------------------------------------------------------------- PROTOs (X3D)
     def proto_declare(self, el: Element, scope: _Scope) -> None:
+        if "locations" in el.attrib:      # GPAC's XMT-A spelling of an EXTERNPROTO
+            self.extern_proto_declare(el, scope)
+            return
         name = el.attrib.get("name")
         if not name:
             raise self.error(el, "ProtoDeclare needs a name")
@@ -473,6 +481,46 @@ class NodeReader:
         if body is None or not body.children:
             raise self.error(el, f"ProtoDeclare {name} has no ProtoBody nodes")
         scope.protos[name] = _Proto(name, interface, body)
+
+    def skipped(self, el: Element, scope: _Scope) -> None:
+        """An element left out of the scene (metadata): its DEFs still name nodes a later
+        USE may take (Titania keeps its editor's Viewpoints in MetadataSets)."""
+        try:
+            self.node(el, scope)
+        except ParseError:
+            pass      # content of an unknown kind: nothing it DEFs can be USE'd
+
+    def extern_proto_declare(self, el: Element, scope: _Scope) -> None:
+        """``<ExternProtoDeclare name url>`` with ``<field>`` rows. A ``urn:`` URL naming a
+        built-in node makes instances of that node; anything else keeps the instances as
+        nodes of the declared interface (not drawn), with a warning, as the BT/VRML reader
+        does for an EXTERNPROTO it cannot load."""
+        name = el.attrib.get("name")
+        if not name:
+            raise self.error(el, "ExternProtoDeclare needs a name")
+        interface = {}
+        for f in el.children:
+            if f.tag != "field":
+                raise self.error(f, f"ExternProtoDeclare holds <field> elements, found <{f.tag}>")
+            fd = self._field_decl(f, ("accessType", "vrml97Hint"))
+            if not fd.is_event:   # (GPAC's XMT gives them defaults)
+                fd = FieldDecl(fd.access, fd.type, fd.name, self._given_value(fd, f, scope), fd.ndt)
+            interface[fd.name] = fd
+        try:
+            urls = parse_field_text(FIELD_TYPES["MFString"], None,
+                                    el.attrib.get("url", el.attrib.get("locations", "")))
+        except (TypeError, ValueError) as e:
+            raise self.error(el, f"ExternProtoDeclare {name}.url: {e}") from None
+        for url in urls:
+            alias = url.rsplit(":", 1)[-1] if url.startswith("urn:") else None
+            if alias in NODE_TYPES:
+                scope.protos[name] = _Proto(name, interface, None, builtin=alias, urls=urls)
+                return
+        self._warn(f"EXTERNPROTO {name}", f"EXTERNPROTO {name}: not loaded from its URL(s) "
+                   f"({', '.join(urls) or 'none'}); its instances are kept as {name} nodes with the "
+                   f"declared interface, and are not drawn")
+        decl = NodeDecl(name, ANY_NDT, dict(interface), family="externproto")
+        scope.protos[name] = _Proto(name, interface, None, unresolved=decl, urls=urls)
 
     def _interface_field(self, f: Element, scope: _Scope) -> FieldDecl:
         if f.tag != "field":
@@ -526,6 +574,18 @@ class NodeReader:
                         node.set(fd.name, self._given_value(fd, fv, scope))
                 return node
             raise self.error(el, f"ProtoInstance of {name!r}, which no ProtoDeclare before it declares")
+        if proto.body is None:      # an ExternProtoDeclare
+            node = Node(proto.unresolved or proto.builtin, el.attrib.get("DEF") or None)
+            node.location = el.location(self.filename)
+            if node.def_name:
+                scope.defs[node.def_name] = node
+            for fv in el.children:
+                fd = node.decl.fields.get(fv.attrib.get("name", ""))
+                if fv.tag != "fieldValue" or fd is None or fd.is_event:
+                    raise self.error(fv, f"EXTERNPROTO {name} has no field {fv.attrib.get('name')!r} "
+                                         f"to give a value")
+                node.set(fd.name, self._given_value(fd, fv, scope))
+            return node
         env = {k: fd.default for k, fd in proto.interface.items() if not fd.is_event}
         for fv in el.children:
             if fv.tag != "fieldValue":
@@ -630,6 +690,8 @@ class NodeWriter:
         #: :attr:`dropped_buffers`.
         self.command_writer = None
         self.command_filter = None
+        #: EXTERNPROTOs whose instances were written (their declarations go before them).
+        self.extern_protos: dict[str, NodeDecl] = {}
         self.dropped_buffers: list[str] = []
 
     def node(self, node: Node, level: int, container: str | None = None) -> None:
@@ -640,9 +702,13 @@ class NodeWriter:
         name = self.names.get(id(node))
         cf = f" containerField={attr(container)}" if container else ""
         if id(node) in self.written and name:
-            o.append(f"{pad}<{node.decl.name} USE={attr(name)}{cf}/>\n")
+            tag = "ProtoInstance" if node.decl.family == "externproto" else node.decl.name
+            o.append(f"{pad}<{tag} USE={attr(name)}{cf}/>\n")
             return
         self.written.add(id(node))
+        if node.decl.family == "externproto":
+            self._extern_instance(node, level, name, cf)
+            return
         head = f"{pad}<{node.decl.name}" + (f" DEF={attr(name)}" if name else "") + cf
         attrs, kids = [], []
         own = {f.name for f in node.decl.declared_fields()} if node.decl.base is not None \
@@ -693,6 +759,50 @@ class NodeWriter:
                     self.node(c, level + 1, None if infer_container(node.decl, c) == fd.name else fd.name)
         o.append(f"{pad}</{node.decl.name}>\n")
 
+    def _extern_instance(self, node: Node, level: int, name: str | None, cf: str) -> None:
+        """An instance of an EXTERNPROTO that was not loaded: ``<ProtoInstance>`` with its values."""
+        o = self.out
+        pad = self.indent * level
+        self.extern_protos.setdefault(node.decl.name, node.decl)
+        o.append(f"{pad}<ProtoInstance name={attr(node.decl.name)}" + (f" DEF={attr(name)}" if name else "")
+                 + cf + ">\n")
+        for fd in node.decl.data_fields():
+            # every value, default or not: an ExternProtoDeclare states no defaults
+            v = node.get(fd.name)
+            if fd.type.kind != "node":
+                o.append(f"{pad}{self.indent}<fieldValue name={attr(fd.name)} "
+                         f"value={attr(format_field_text(fd.type, fd, v))}/>\n")
+                continue
+            items = [x for x in (v if fd.type.multi else [v]) if x is not None]
+            if not items:
+                continue
+            wrap = ("nodes" if fd.type.multi else "node") if self.style == "xmt" else None
+            o.append(f"{pad}{self.indent}<fieldValue name={attr(fd.name)}>\n" + (f"<{wrap}>\n" if wrap else ""))
+            for c in items:
+                self.node(c, level + 2)
+            o.append((f"</{wrap}>\n" if wrap else "") + f"{pad}{self.indent}</fieldValue>\n")
+        o.append(f"{pad}</ProtoInstance>\n")
+
+    def extern_declarations(self, urls: dict[str, list[str]], level: int) -> list[str]:
+        """``<ExternProtoDeclare>`` of every EXTERNPROTO whose instances were written."""
+        out = []
+        pad = self.indent * level
+        for pname, decl in self.extern_protos.items():
+            url = attr(format_field_text(FIELD_TYPES['MFString'], None, urls.get(pname, [])))
+            if self.style == "x3d":
+                out.append(f"{pad}<ExternProtoDeclare name={attr(pname)} url={url}>\n")
+            else:     # GPAC's XMT-A: a ProtoDeclare with locations and no body, fields with defaults
+                out.append(f"{pad}<ProtoDeclare name={attr(pname)} locations={url}>\n")
+            for fd in decl.fields.values():
+                access = ACCESS_X3D[fd.access] if self.style == "x3d" else fd.access
+                row = (f"{pad}{self.indent}<field name={attr(fd.name)} type={attr(fd.type.name)} "
+                       f"{'accessType' if self.style == 'x3d' else 'vrml97Hint'}={attr(access)}")
+                if self.style == "xmt" and not fd.is_event and fd.type.kind not in ("node", "commands"):
+                    row += f" value={attr(format_field_text(fd.type, fd, fd.default))}"
+                out.append(row + "/>\n")
+            out.append(f"{pad}</{'ExternProtoDeclare' if self.style == 'x3d' else 'ProtoDeclare'}>\n")
+        return out
+
     def _declared_field(self, node: Node, fd: FieldDecl, level: int) -> None:
         """A Script's own interface row as a ``<field>`` (with its value or nodes)."""
         o = self.out
@@ -730,6 +840,30 @@ class NodeWriter:
         return self.names.get(id(node)) or node.def_name or "UNNAMED"
 
 
+_EXTERN_RX = re.compile(r"\s*EXTERNPROTO\s+([^\s\[]+)")
+
+
+def extern_urls(protos: list[str]) -> dict[str, list[str]]:
+    """EXTERNPROTO name → its URLs, from the declarations a VRML/BT file kept as text.
+
+    Examples
+    --------
+    >>> extern_urls(['EXTERNPROTO G [ exposedField SFNode obj ] ["a.wrl#G" "urn:x:G"]'])
+    {'G': ['a.wrl#G', 'urn:x:G']}
+    """
+    out = {}
+    for text in protos:
+        m = _EXTERN_RX.match(text)
+        if not m:
+            continue
+        tail = text[text.rfind("]") + 1:]
+        if not tail.strip():      # the URLs were a [list]
+            tail = text[text.rfind("[") + 1:text.rfind("]")]
+        # (tokens, not strings: GPAC's files write one URL as ""od:20"")
+        out[m.group(1)] = re.findall(r'[^"\s\[\]]+', tail)
+    return out
+
+
 def should_write(node: Node, fd: FieldDecl) -> bool:
     """Is the field written (set and not equal to its default, or always written)?"""
     if fd.always_write:
@@ -739,5 +873,5 @@ def should_write(node: Node, fd: FieldDecl) -> bool:
     return not values_equal(fd.type, node.values[fd.name], fd.default)
 
 
-__all__ = ["parse_field_text", "format_field_text", "NodeReader", "NodeWriter", "infer_container",
+__all__ = ["extern_urls", "parse_field_text", "format_field_text", "NodeReader", "NodeWriter", "infer_container",
            "attr", "should_write"]

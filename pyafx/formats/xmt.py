@@ -45,7 +45,7 @@ from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from .vrml import _recursion_room
 from .mpeg4_export import DEFAULT_IOD, prepare, restore
 from .vrml_write import assign_names
-from .xml_nodes import NodeReader, NodeWriter, _Scope, attr, format_field_text, parse_field_text
+from .xml_nodes import NodeReader, NodeWriter, _Scope, attr, extern_urls, format_field_text, parse_field_text
 from .xml_safe import Element, parse_xml
 
 XMT_NAMESPACE = "urn:mpeg:mpeg4:xmta:schema:2002"
@@ -158,10 +158,13 @@ class _Reader:
 
     def scene_body(self, el: Element) -> tuple[list[Node], list[Route]]:
         roots = []
-        scope = _Scope(self.scope.defs, routes=[])
+        scope = _Scope(self.scope.defs, self.scope.protos, routes=[])
         for c in el.children:
             if c.tag == "ROUTE":
                 scope.routes.append((c, scope))
+            elif c.tag in ("ExternProtoDeclare", "ProtoDeclare") and "locations" in c.attrib or \
+                    c.tag == "ExternProtoDeclare":
+                self.nodes.extern_proto_declare(c, scope)
             else:
                 roots.append(self.nodes.node(c, scope))
         self.nodes.read_buffers()
@@ -394,6 +397,7 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
         w.node(root, 4)
     for r in scene.routes:
         w.route(r, 4)
+    o.extend(w.extern_declarations(extern_urls(scene.protos), 4))   # before their instances
     o.extend(w.out)
     w.out = []
     o.append("   </Scene>\n  </Replace>\n")

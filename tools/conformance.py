@@ -239,8 +239,45 @@ def write_cell(scene, column: str, fmt: str, compare: bool, source: Path) -> dic
     return cell
 
 
-def run_one(path: Path, writers=WRITERS) -> dict:
-    """Load ``path`` and fill its row of the matrix."""
+def mp4box_cell(scene, fmt: str, exe: str, source: Path) -> str:
+    """``'ok'`` when ``MP4Box -mp4`` encodes what pyafx writes as ``fmt``, else its first error.
+
+    The file is written in a temporary folder, so media the scene names relative to its
+    own folder are missing there: MP4Box is then run on pyafx's BT too, and a failure
+    both share is reported as ``'same as BT: …'`` (not the XMT writer's).
+    """
+    import subprocess
+    import tempfile
+
+    import pyafx
+
+    def encode(f: str) -> str:
+        with tempfile.TemporaryDirectory() as d, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                Path(d, f"s.{f}").write_text(pyafx.dumps(scene, f), encoding="utf-8")
+            except Exception as exc:  # noqa: BLE001 -- the writer's own cell says it
+                return f"not written: {_reason(exc)}"
+            try:
+                r = subprocess.run([exe, "-quiet", "-mp4", f"s.{f}"], cwd=d, capture_output=True,
+                                   text=True, timeout=60)
+            except subprocess.TimeoutExpired:
+                return "MP4Box: over 60 s"
+            if r.returncode == 0:
+                return "ok"
+            lines = [ln.strip() for ln in (r.stderr + r.stdout).replace("\r", "\n").splitlines()
+                     if "rror" in ln or "nvalid" in ln or "nknown" in ln]
+            return re.sub(r"\x1b\[[0-9;]*m", "", lines[0] if lines else f"MP4Box exit {r.returncode}")[:200]
+
+    got = encode(fmt)
+    if got == "ok" or got.startswith("not written") or fmt == "bt":
+        return got
+    bt = encode("bt")
+    return f"same as BT: {got}" if bt != "ok" else got
+
+
+def run_one(path: Path, writers=WRITERS, mp4box: str | None = None) -> dict:
+    """Load ``path`` and fill its row of the matrix (``mp4box``: also encode the XMT-A)."""
     import pyafx
 
     row: dict = {"file": str(path), "cells": {}}
@@ -265,11 +302,13 @@ def run_one(path: Path, writers=WRITERS) -> dict:
             if not dibr:
                 continue
         row["cells"][column] = write_cell(scene, column, fmt, compare, Path(path))
+    if mp4box and row["cells"].get("xmt", {}).get("outcome") in ("equal", "warned"):
+        row["mp4box_xmt"] = mp4box_cell(scene, "xmt", mp4box, Path(path))
     row["seconds"] = time.perf_counter() - t0
     return row
 
 
-def _worker(conn) -> None:
+def _worker(conn, mp4box) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
     import pyafx  # noqa: F401  (import once, before the first file)
 
@@ -278,7 +317,7 @@ def _worker(conn) -> None:
         if path is None:
             return
         try:
-            conn.send(run_one(Path(path)))
+            conn.send(run_one(Path(path), mp4box=mp4box))
         except MemoryError:
             conn.send({"file": path, "load": "MemoryError: over the memory limit", "cells": {}})
 
@@ -286,14 +325,15 @@ def _worker(conn) -> None:
 class Runner:
     """A worker process fed one file at a time; killed and restarted on a timeout."""
 
-    def __init__(self, timeout_s: float):
+    def __init__(self, timeout_s: float, mp4box: str | None = None):
         self.timeout_s = timeout_s
+        self.mp4box = mp4box
         self.ctx = mp.get_context("spawn")
         self.proc = None
 
     def _start(self):
         self.conn, child = self.ctx.Pipe()
-        self.proc = self.ctx.Process(target=_worker, args=(child,), daemon=True)
+        self.proc = self.ctx.Process(target=_worker, args=(child, self.mp4box), daemon=True)
         self.proc.start()
 
     def run(self, path: Path) -> dict:
@@ -362,6 +402,16 @@ def report(rows: list[dict], name: str, *, details: bool = True) -> str:
         if sum(c.values()):
             lines.append(f"| {col} | " + " | ".join(str(c[o]) if c[o] else "" for o in OUTCOMES) + " |")
     lines.append("")
+    boxed = [r for r in rows if "mp4box_xmt" in r]
+    if boxed:
+        ok = sum(r["mp4box_xmt"] == "ok" for r in boxed)
+        shared = [r for r in boxed if r["mp4box_xmt"].startswith("same as BT")]
+        own = [r for r in boxed if r["mp4box_xmt"] != "ok" and r not in shared]
+        lines += [f"`MP4Box -mp4` of the XMT-A written for the {len(boxed)} scenes whose XMT reads back: "
+                  f"{ok} encoded, {len(shared)} fail as their BT does (media the scene names are not "
+                  f"beside the temporary copy), {len(own)} fail for the XMT alone"
+                  + (": " + "; ".join(f"{Path(r['file']).name}: {_cell(r['mp4box_xmt'])}" for r in own[:20])
+                     if own else "") + ".", ""]
     reasons: Counter = Counter()
     for row in rows:
         for col, cell in row["cells"].items():
@@ -398,9 +448,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="write the Markdown section here (default: stdout)")
     ap.add_argument("--json", type=Path, help="write every row as JSON here")
     ap.add_argument("--limit", type=int, help="only the first N files")
+    ap.add_argument("--mp4box", help="also encode each XMT-A with this MP4Box (-mp4)")
     args = ap.parse_args(argv)
     files = scene_files(args.paths, args.every)[: args.limit]
-    runner = Runner(args.timeout)
+    runner = Runner(args.timeout, args.mp4box)
     rows = []
     try:
         for i, f in enumerate(files, 1):

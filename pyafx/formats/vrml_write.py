@@ -63,7 +63,8 @@ class Writer:
             self._descriptor(scene.iod or DEFAULT_IOD, 0)
             o.append("\n\n")
         for text in scene.protos:
-            o.append(text + "\n\n")
+            # GPAC's BT reads an MFNode value inside a PROTO body only in brackets
+            o.append((bracket_mfnodes(text) if self.format == "bt" else text) + "\n\n")
         for root in scene.roots:
             self._node(root, 0)
             o.append("\n")
@@ -377,6 +378,88 @@ class Writer:
             o.append(self.indent * level + "]")
         else:
             o.append(str(v))
+
+
+def bracket_mfnodes(text: str) -> str:
+    """PROTO declaration text with every bare MFNode value put in brackets.
+
+    VRML lets an MFNode field hold one node without brackets (``children Shape {}``);
+    GPAC's BT parser refuses that inside a PROTO body ("Shape: Unknown field"), so the BT
+    writer brackets them. The text is otherwise kept as written (comments, spacing).
+
+    Examples
+    --------
+    >>> bracket_mfnodes("PROTO P [] { Transform { children Shape { geometry Box {} } } }")
+    'PROTO P [] { Transform { children [ Shape { geometry Box {} } ] } }'
+    >>> bracket_mfnodes("PROTO P [] { Group { children [ Shape {} ] } }")
+    'PROTO P [] { Group { children [ Shape {} ] } }'
+    """
+    from ..scene.node import NODE_TYPES
+    from .vrml_lexer import EOF, IDENT, PUNCT, Lexer
+
+    lex = Lexer(text, gpac_strings=True)
+    toks = []
+    while True:
+        k, t, start = lex.next()
+        if k == EOF:
+            break
+        toks.append((k, t, start, lex.pos))
+
+    def value_end(i: int) -> int | None:
+        """Index of the last token of the node value starting at token ``i``."""
+        if i < len(toks) and toks[i][1] == "DEF":
+            i += 2
+        if i >= len(toks) or toks[i][0] != IDENT:
+            return None
+        if toks[i][1] in ("USE",):
+            return i + 1
+        if toks[i][1] == "NULL" or i + 1 >= len(toks) or toks[i + 1][1] != "{":
+            return None
+        depth = 0
+        for j in range(i + 1, len(toks)):
+            if toks[j][0] == PUNCT and toks[j][1] in "{}":
+                depth += 1 if toks[j][1] == "{" else -1
+                if depth == 0:
+                    return j
+        return None
+
+    inserts: list[tuple[int, str]] = []
+    stack: list = []        # the node type of each open { ... } (None: a PROTO body, an unknown type)
+    i = 0
+    while i < len(toks):
+        k, t, start, end = toks[i]
+        nxt = toks[i + 1][1] if i + 1 < len(toks) else ""
+        if k == IDENT and t in ("PROTO", "EXTERNPROTO") and i + 2 < len(toks) and toks[i + 2][1] == "[":
+            depth, i = 0, i + 2                 # skip the interface
+            while i < len(toks):
+                depth += {"[": 1, "]": -1}.get(toks[i][1], 0) if toks[i][0] == PUNCT else 0
+                if depth == 0:
+                    break
+                i += 1
+            if i + 1 < len(toks) and toks[i + 1][1] == "{":
+                stack.append(None)
+                i += 1
+            i += 1
+            continue
+        if k == IDENT and nxt == "{":
+            stack.append(NODE_TYPES.get(t))
+            i += 2
+            continue
+        if k == PUNCT and t == "}":
+            if stack:
+                stack.pop()
+            i += 1
+            continue
+        decl = stack[-1] if stack else None
+        fd = decl.fields.get(t) if decl is not None and k == IDENT else None
+        if fd is not None and fd.type.kind == "node" and fd.type.multi and nxt not in ("[", "IS"):
+            last = value_end(i + 1)
+            if last is not None:
+                inserts += [(toks[i + 1][2], "[ "), (toks[last][3], " ]")]
+        i += 1
+    for pos, add in sorted(inserts, reverse=True):
+        text = text[:pos] + add + text[pos:]
+    return text
 
 
 def _quote_bt(s: str) -> str:

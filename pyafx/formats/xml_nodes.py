@@ -248,6 +248,7 @@ class _Scope:
     protos: dict[str, _Proto] = field(default_factory=dict)
     is_env: dict | None = None
     routes: list | None = None        # ROUTE elements seen (resolved later), None = dropped
+    is_events: frozenset = frozenset()   # the PROTO's event fields (an IS to one carries no value)
 
 
 class NodeReader:
@@ -478,8 +479,9 @@ class NodeReader:
                     interface[fd.name] = fd
             elif part.tag == "ProtoBody":
                 body = part
-        if body is None or not body.children:
-            raise self.error(el, f"ProtoDeclare {name} has no ProtoBody nodes")
+        if body is None:
+            raise self.error(el, f"ProtoDeclare {name} has no ProtoBody")
+        # (a body without nodes is an error only where the PROTO is instanced)
         scope.protos[name] = _Proto(name, interface, body)
 
     def skipped(self, el: Element, scope: _Scope) -> None:
@@ -588,6 +590,16 @@ class NodeReader:
             return node
         env = {k: fd.default for k, fd in proto.interface.items() if not fd.is_event}
         for fv in el.children:
+            if fv.tag == "IS" and scope.is_env is not None:
+                # a nested instance's fields bound to the enclosing PROTO's
+                for c in fv.children:
+                    nf, pf = c.attrib.get("nodeField", ""), c.attrib.get("protoField", "")
+                    fd = proto.interface.get(nf)
+                    if c.tag != "connect" or fd is None:
+                        raise self.error(c, f"PROTO {name} has no field {nf!r} to connect")
+                    if not fd.is_event and pf in scope.is_env:
+                        env[nf] = scope.is_env[pf]
+                continue
             if fv.tag != "fieldValue":
                 raise self.error(fv, f"ProtoInstance holds <fieldValue> elements, found <{fv.tag}>")
             fd = proto.interface.get(fv.attrib.get("name", ""))
@@ -597,7 +609,8 @@ class NodeReader:
             if fd.is_event:
                 raise self.error(fv, f"{name}.{fd.name} is an {fd.access}; it cannot be given a value")
             env[fd.name] = self._given_value(fd, fv, scope)
-        inner = _Scope({}, dict(scope.protos), is_env=env, routes=None)
+        inner = _Scope({}, dict(scope.protos), is_env=env, routes=None,
+                       is_events=frozenset(k for k, fd in proto.interface.items() if fd.is_event))
         nodes = []
         for b in proto.body.children:
             if b.tag == "ProtoDeclare":
@@ -605,7 +618,16 @@ class NodeReader:
             elif b.tag != "ROUTE":
                 nodes.append(self.node(b, inner))
         if not nodes:
-            raise self.error(el, f"PROTO {name} has no body node")
+            # (Titania writes such PROTOs as field holders): an instance of the interface alone
+            self._warn(f"empty PROTO {name}", f"PROTO {name} has no body node: its instances are "
+                       f"kept as {name} nodes with the declared interface, and are not drawn")
+            node = Node(NodeDecl(name, ANY_NDT, dict(proto.interface), family="externproto"),
+                        el.attrib.get("DEF") or None)
+            for k, v in env.items():
+                node.set(k, v)
+            if node.def_name:
+                scope.defs[node.def_name] = node
+            return node
         node = nodes[0]
         node.proto_name = name
         node.location = el.location(self.filename)
@@ -624,7 +646,7 @@ class NodeReader:
             fd = node.decl.fields.get(nf)
             if fd is None:
                 raise self.error(c, f"{node.decl.name} has no field {nf!r}")
-            if fd.is_event:
+            if fd.is_event or (pf not in scope.is_env and pf in scope.is_events):
                 continue  # event connections carry no value
             if pf not in scope.is_env:
                 raise self.error(c, f"IS {pf}: the PROTO has no field {pf!r}")

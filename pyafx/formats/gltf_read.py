@@ -331,7 +331,7 @@ class _Importer:
         solid = True
         if prim.get("material") is not None:
             solid = not self.d.item("materials", prim["material"], path + ".material").get("doubleSided", False)
-        base_geo = self.geometry(geo_type, index_fields, base, solid)
+        base_geo = self.geometry(geo_type, index_fields, base, solid, f"{path}.attributes.COLOR_0")
         base_shape = Node("Shape", appearance=appearance, geometry=base_geo)
         if not targets:
             return base_shape
@@ -343,8 +343,10 @@ class _Importer:
             absolute = {a: base[a] + deltas[a] for a in deltas}
             if "TEXCOORD_0" in absolute:  # v' = 1 - v is affine: the flipped delta is (du, -dv)
                 absolute["TEXCOORD_0"] = base["TEXCOORD_0"] + deltas["TEXCOORD_0"] * [1.0, -1.0]
-            tgeo = self.geometry(geo_type, index_fields, absolute, solid)
             tname = tnames[ti] if ti < len(tnames) and isinstance(tnames[ti], str) else None
+            tgeo = self.geometry(geo_type, index_fields, absolute, solid,
+                                 f"{path}.targets[{ti}].COLOR_0 (MorphShape {morph.def_name!r} target "
+                                 f"{tname or ti}: base + delta)")
             ts = Node("Shape", def_name=self.names(tname, f"{morph.def_name}_target{ti}") if tname else None,
                       geometry=tgeo)
             at = app_targets[ti] if ti < len(app_targets) else None
@@ -401,14 +403,23 @@ class _Importer:
         ci = np.column_stack([tri, -np.ones(len(tri), np.int64)]).ravel()
         return "IndexedFaceSet", {"coordIndex": ci}
 
-    def geometry(self, geo_type: str, index_fields: dict, attrs: dict, solid: bool) -> Node:
+    def geometry(self, geo_type: str, index_fields: dict, attrs: dict, solid: bool,
+                 where: str = "") -> Node:
+        """One primitive's geometry node (``where``: the primitive or morph target, for warnings)."""
         pick = index_fields.get("_points")
         take = (lambda a: a[pick]) if pick is not None else (lambda a: a)
         g = Node(geo_type)
         if "POSITION" in attrs:
             g.set("coord", Node("Coordinate", point=take(attrs["POSITION"])))
         if "COLOR_0" in attrs:
-            g.set("color", Node("Color", color=np.clip(take(attrs["COLOR_0"]), 0, 1)))
+            colors = take(attrs["COLOR_0"])
+            # VRML / X3D / BT colours hold 0..1: a morph target's base + delta may leave that
+            clipped = np.clip(colors, 0, 1)
+            excess = float(np.max(np.abs(colors - clipped))) if colors.size else 0.0
+            if excess > 0:
+                self.warnings.append(f"{self.d.where}: {where or 'COLOR_0'}: colours leave [0, 1] "
+                                     f"(VRML Color holds 0..1) and are clamped, by up to {excess:.6g}")
+            g.set("color", Node("Color", color=clipped))
         if geo_type == "IndexedFaceSet":
             if "NORMAL" in attrs:
                 g.set("normal", Node("Normal", vector=attrs["NORMAL"]))

@@ -821,7 +821,11 @@ class NodeWriter:
                        f"{'accessType' if self.style == 'x3d' else 'vrml97Hint'}={attr(access)}")
                 if self.style == "xmt" and not fd.is_event and fd.type.kind not in ("node", "commands"):
                     row += f" value={attr(format_field_text(fd.type, fd, fd.default))}"
-                out.append(row + "/>\n")
+                if self.style == "xmt" and not fd.is_event and fd.type.kind == "node" and not fd.type.multi:
+                    row += "><node>NULL</node></field>\n"       # MP4Box needs the NULL stated
+                else:
+                    row += "/>\n"
+                out.append(row)
             out.append(f"{pad}</{'ExternProtoDeclare' if self.style == 'x3d' else 'ProtoDeclare'}>\n")
         return out
 

@@ -268,7 +268,13 @@ class _Reader:
                 return [Command("replace_node", target=node, value=new[0], location=loc)]
             index = self._position(el, None)
             if index is not None:
-                value = self._nodes(el)[0] if fd.type.kind == "node" else self._value(el, fd.type.sf, fd)
+                if fd.type.kind == "node":
+                    new = self._nodes(el)
+                    if len(new) > 1 or (not new and el.text.strip() != "NULL"):
+                        raise self.error(el, f"<Replace position> of {fd.name} holds one node or NULL")
+                    value = new[0] if new else None
+                else:
+                    value = self._value(el, fd.type.sf, fd)
                 return [Command("replace_indexed", node, fd.name, index, value, loc)]
             if fd.type.kind == "node":
                 new = self._nodes(el)
@@ -445,7 +451,9 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
         head = f"{tgt} atField={attr(c.field)}"
         if c.kind != "replace_field":
             head += f" position={attr(pos(c.index))}"
-        if fd.type.kind == "node":
+        if fd.type.kind == "node" and c.value is None and c.kind == "replace_indexed":
+            o.append(f"{pad}<{tag} {head}>NULL</{tag}>\n")      # REPLACE N.children[i] BY NULL
+        elif fd.type.kind == "node":
             nodes = c.value if isinstance(c.value, list) else ([c.value] if c.value is not None else [])
             with_nodes(head, nodes, tag)
         else:
@@ -551,6 +559,9 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
             continue  # <commandStream>
         else:
             attrs.append(f"{k}={attr(str(v))}")
+    # a key given twice (GPAC's files have such BIFSConfigs) is one attribute: the last value
+    attrs = list({a.split("=", 1)[0]: a for a in attrs}.values())
+    size = list({a.split("=", 1)[0]: a for a in size}.values())
     o.append(f"{pad}<{d.type_name}" + "".join(" " + a for a in attrs) + ">\n")
     if profiles:
         o.append(f"{pad} <Profiles " + " ".join(profiles) + "/>\n")

@@ -90,6 +90,22 @@ class Descriptor:
                 return v
         return default
 
+    def canonical(self):
+        """A form two spellings of one descriptor share: keys case-folded (BT has both
+        ``ES_ID`` and ``es_id``), a single nested descriptor the same as a list of one,
+        numbers by value. Used to compare descriptors read from BT and from XMT-A.
+
+        Examples
+        --------
+        >>> a = Descriptor("ObjectDescriptor", [("objectDescriptorID", "10"),
+        ...                                     ("esDescr", [Descriptor("ES_Descriptor", [("ES_ID", "20")])])])
+        >>> b = Descriptor("ObjectDescriptor", [("objectDescriptorID", "10"),
+        ...                                     ("esDescr", Descriptor("ES_Descriptor", [("es_id", "20")]))])
+        >>> a.canonical() == b.canonical()
+        True
+        """
+        return (self.type_name, tuple((k.lower(), _canonical_value(v)) for k, v in self.items))
+
 
 @dataclass
 class Scene:
@@ -201,6 +217,19 @@ def _tracks_equal(a: list, b: list) -> bool:
     return True
 
 
+def _canonical_value(v):
+    if isinstance(v, Descriptor):
+        return (v.canonical(),)
+    if isinstance(v, list):
+        return tuple(x for item in v for x in (_canonical_value(item) if isinstance(item, Descriptor)
+                                               else (_canonical_value(item),)))
+    text = str(v).strip()
+    try:
+        return int(text, 0)
+    except ValueError:
+        return text.lower() if text.lower() in ("true", "false") else text
+
+
 def commands_equal(a: Command, b: Command) -> bool:
     """Same kind, field, index, target (structurally) and value."""
     if (a.kind, a.field, a.index) != (b.kind, b.field, b.index):
@@ -220,6 +249,10 @@ def _command_values_equal(a: Command, b: Command) -> bool:
         return nodes_equal(va, vb)
     if isinstance(va, list) and va and isinstance(va[0], Node):
         return len(va) == len(vb) and all(nodes_equal(x, y) for x, y in zip(va, vb))
+    if a.kind in ("od_update", "od_remove", "esd_update", "esd_remove"):
+        # descriptors (and OD / ES ids) as BT and XMT-A both spell them
+        return _canonical_value(va) == _canonical_value(vb) and \
+            _canonical_value(a.route_name or "") == _canonical_value(b.route_name or "")
     if a.target is not None and a.field and a.field in a.target.decl.fields:
         fd = a.target.decl.fields[a.field]
         ft = fd.type.sf if a.kind in ("replace_indexed", "insert") else fd.type

@@ -67,6 +67,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
         for el in body.children:
             _scene_child(reader, el, scope, scene)
     scene.routes = reader.resolve_routes(scope)
+    scene.protos.extend(reader.extern_texts)
     return scene
 
 

@@ -186,6 +186,8 @@ def _image(vals: list[int]) -> np.ndarray:
     if w < 0 or h < 0 or not 0 <= c <= 4:
         raise ValueError(f"SFImage {w} {h} {c}: width/height must be ≥ 0 and components 0..4")
     px = np.array(vals[3:], dtype=np.int64)
+    # pixels are unsigned (0xFF0000FF is one RGBA pixel): undo the 32-bit sign of _int
+    px = np.where(px < 0, px + 2**32, px)
     if px.size != w * h:
         raise ValueError(f"SFImage {w}x{h} needs {w * h} pixel values, found {px.size}")
     if w * h == 0 or c == 0:
@@ -272,6 +274,8 @@ class NodeReader:
         #: XMT-A: reads the commands of a Conditional / InputSensor buffer element (set by the
         #: XMT reader).
         self.command_reader = None
+        #: EXTERNPROTO declarations of the file's top level, as VRML text (``Scene.protos``).
+        self.extern_texts: list[str] = []
         #: ``(node, field, element)`` of the buffers still to read (see :meth:`read_buffers`).
         self.pending_buffers: list = []
 
@@ -513,6 +517,12 @@ class NodeReader:
                                     el.attrib.get("url", el.attrib.get("locations", "")))
         except (TypeError, ValueError) as e:
             raise self.error(el, f"ExternProtoDeclare {name}.url: {e}") from None
+        if scope.routes is not None and scope.is_env is None:
+            # the file's own declaration, kept in VRML form as the VRML reader keeps it, so
+            # the .wrl / .x3dv / BT writers declare what they write instances of
+            rows = " ".join(f"{fd.access} {fd.type.name} {fd.name}" for fd in interface.values())
+            self.extern_texts.append(f"EXTERNPROTO {name} [ {rows} ] "
+                                     f"[ {' '.join(quote_string(u) for u in urls)} ]")
         for url in urls:
             alias = url.rsplit(":", 1)[-1] if url.startswith("urn:") else None
             if alias in NODE_TYPES:

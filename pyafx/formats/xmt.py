@@ -90,6 +90,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
             else:
                 raise ParseError(f"<XMT-A> holds <Header> and <Body>, found <{part.tag}>",
                                  part.location(filename))
+    scene.protos.extend(r.nodes.extern_texts)
     if r.use_names and scene.iod is not None:
         _set_bifs_key(scene.iod, "useNames", "true")
     return restore(scene)

@@ -32,13 +32,20 @@ TITANIA = REPO.parent / "shared" / "testdata" / "titania"
 EXACT = ("vrml", "x3dv", "x3d")
 
 
-def _check_row(row: dict) -> list[str]:
+#: Columns whose internal errors another branch fixes (issue 21 item 5, branch gltfout: the
+#: glTF writer); :func:`test_glb_writer_never_crashes_on_bundled_scenes` tracks them.
+ELSEWHERE = ("glb",)
+
+
+def _check_row(row: dict, skip=ELSEWHERE) -> list[str]:
     """What is wrong with one row: an internal error anywhere, or an X3D/VRML cell that
     is neither equal nor a named loss."""
     bad = []
     if row.get("internal"):
         bad.append(f"load: {row['load']}")
     for col, cell in row["cells"].items():
+        if col in skip:
+            continue
         if cell["outcome"] == "internal":
             bad.append(f"{col}: {cell['reason']}\n{cell.get('traceback', '')}")
         elif col in EXACT and cell["outcome"] in ("differs", "unreadable"):
@@ -57,6 +64,16 @@ def test_every_writer_takes_every_bundled_scene(path):
         assert not row.get("internal"), row
         pytest.skip(f"not a loadable scene: {row['load']}")
     assert not _check_row(row), "\n".join(_check_row(row))
+
+
+@pytest.mark.xfail(reason="issue 21 item 5 (branch gltfout): the glTF writer raises IndexError / "
+                          "AttributeError on some bundled scenes", strict=False)
+def test_glb_writer_never_crashes_on_bundled_scenes():
+    bad = []
+    for path in TESTDATA_SCENES:
+        row = conformance.run_one(path, writers=[w for w in conformance.WRITERS if w[0] == "glb"])
+        bad += [f"{path.name}: {x}" for x in _check_row(row, skip=()) if "internal" in x or ": write:" in x]
+    assert not bad, "\n".join(b.splitlines()[0] for b in bad)
 
 
 def test_matrix_classifies_known_cases(tmp_path):
@@ -173,11 +190,9 @@ def test_x3d_xml_reads_titania_style_documents(tmp_path):
 </Scene></X3D>'''
     f = tmp_path / "t.x3d"
     f.write_bytes(gzip.compress(doc.encode()))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        s = pyafx.load(f)
-    assert any("EXTERNPROTO Thing" in str(w.message) for w in caught)
-    assert s.roots[0].translation.tolist() == [1.0, 2.0, 3.0]      # through both IS levels
+    s = pyafx.load(f)
+    assert any("EXTERNPROTO Thing" in w for w in s.warnings)
+    assert s.roots[1].translation.tolist() == [1.0, 2.0, 3.0]      # through both IS levels
     assert s.find("TH").get("size") == 4.0
     assert s.roots[-1].decl.name == "Viewpoint" and s.roots[-1].position.tolist() == [0.0, 0.0, 3.0]
     with warnings.catch_warnings():

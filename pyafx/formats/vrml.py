@@ -44,6 +44,9 @@ _COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", 
                   "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
 #: Nodes whose instances declare fields of their own.
 _EXTENSIBLE = {"Script"}
+#: Proto library files being read for an EXTERNPROTO (one chain at a time per thread of
+#: parsing): a file met again is a cycle, refused by name instead of recursing forever.
+_RESOLVING: set[str] = set()
 
 
 @dataclass(frozen=True)
@@ -166,12 +169,18 @@ class Parser:
         self._header()
         scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
         with _recursion_room(MAX_NESTING * 8 + 2000):
-            while True:
-                kind, tok, start = self.lex.peek()
-                if kind == EOF:
-                    break
-                self._statement(scope, self.scene.roots, top=True)
-            self._deferred_buffers(scope)
+            try:
+                while True:
+                    kind, tok, start = self.lex.peek()
+                    if kind == EOF:
+                        break
+                    self._statement(scope, self.scene.roots, top=True)
+                self._deferred_buffers(scope)
+            except RecursionError:
+                # (PROTOs declared inside PROTO bodies, instanced level in level, reach it
+                # long before MAX_NESTING counts a node level)
+                raise ParseError("the scene nests PROTO instances too deeply for pyafx's reader "
+                                 "(Python's recursion limit)", self.lex.location(self.lex.pos)) from None
         for name, node in self._forward.items():
             raise ParseError(f"USE of {name!r}, which no DEF defines (a later 'DEF {name}' was not "
                              f"a node of this scene)", node.location or Location(self.filename, 1, 1))
@@ -676,13 +685,24 @@ class Parser:
             if not path.is_file():
                 tried.append(f"{url} (no such file)")
                 continue
-            text = path.read_text(encoding="utf-8", errors="replace")
+            key = str(path.resolve())
+            if key in _RESOLVING:
+                # a proto library whose EXTERNPROTOs lead back to itself
+                tried.append(f"{url} (its EXTERNPROTOs lead back to this file)")
+                continue
+            from .scene_text import decode_scene_bytes   # (proto libraries may be gzipped too)
+
+            text = decode_scene_bytes(path.read_bytes(), str(path))
             sub = Parser(text, str(path), base_dir=path.parent, allow_outside=self.allow_outside)
             sub._header()
             subscope = _Scope({}, {}, route_sink=[])
-            with _recursion_room(MAX_NESTING * 8 + 2000):
-                while sub.lex.peek()[0] != EOF:
-                    sub._statement(subscope, [], top=True)
+            _RESOLVING.add(key)
+            try:
+                with _recursion_room(MAX_NESTING * 8 + 2000):
+                    while sub.lex.peek()[0] != EOF:
+                        sub._statement(subscope, [], top=True)
+            finally:
+                _RESOLVING.discard(key)
             if frag and frag in subscope.protos:
                 return subscope.protos[frag]
             if not frag and subscope.protos:

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from ..errors import ParseError
 from ..io import atomic_write, read_bytes
+from ..scene.node import NODE_TYPES
 from ..scene.scene import Scene
 from .vrml import _recursion_room
 from .vrml_write import assign_names
@@ -92,7 +93,7 @@ def _scene_child(reader: NodeReader, el: Element, scope: _Scope, scene: Scene) -
         reader.extern_proto_declare(el, scope)
     elif el.tag in ("IMPORT", "EXPORT"):
         scene.warnings.append(f"{el.tag} statements are ignored")
-    elif el.tag.startswith("Metadata"):
+    elif el.tag.startswith("Metadata") and el.tag not in NODE_TYPES:
         scene.warnings.append(f"{el.tag} nodes are ignored")
         reader.skipped(el, scope)
     else:

@@ -320,8 +320,8 @@ class NodeReader:
         node = Node(el.tag, el.attrib.get("DEF") or None)
         node.location = el.location(self.filename)
         for key, text in el.attrib.items():
-            if key in _META_ATTRS or key.startswith("xmlns") or ":" in key:
-                continue
+            if (key in _META_ATTRS and key not in decl.fields) or key.startswith("xmlns") or ":" in key:
+                continue      # (FontStyle.style is a field, not the HTML attribute)
             fd = decl.fields.get(key)
             if fd is None:
                 raise self.error(el, f"{decl.name} has no field {key!r}")

@@ -132,11 +132,14 @@ def dumps(scene: Scene, *, format: str | None = None) -> str:
     w = NodeWriter("x3d", assign_names(scene))
     for root in scene.roots:
         w.node(root, 2)
-    for r in scene.routes:
-        w.route(r, 2)
+    lost = w.routes(scene.routes, 2)
     o.extend(w.extern_declarations(extern_urls(scene.protos), 2))   # before their instances
     o.extend(w.out)
     o.append(" </Scene>\n</X3D>\n")
+    if lost:
+        warnings.warn(f"{len(lost)} ROUTE(s) into PROTO bodies not written ({'; '.join(lost[:2])}): "
+                      f"X3D XML is written with PROTO instances expanded, so the body node they reach has no "
+                      f"DEF here; .wrl / .x3dv / BT keep them", stacklevel=2)
     if w.dropped_buffers:
         warnings.warn(f"{len(w.dropped_buffers)} BIFS command buffer(s) ({', '.join(w.dropped_buffers[:3])}) "
                       f"cannot be expressed in X3D and were not written", stacklevel=2)

@@ -867,6 +867,20 @@ class NodeWriter:
             o.append(f"{pad}{self.indent}</{wrap}>\n")
         o.append(f"{pad}</field>\n")
 
+    def routes(self, routes: list[Route], level: int) -> list[str]:
+        """Write the ROUTEs whose ends were written; the others are returned, in words.
+
+        PROTO instances are written expanded (their first body node stands for them), so a
+        ROUTE to another node of a PROTO body, reached through the instance's interface,
+        has no node to name here."""
+        lost = []
+        for r in routes:
+            if id(r.from_node) in self.written and id(r.to_node) in self.written:
+                self.route(r, level)
+            else:
+                lost.append(f"ROUTE {r.from_node.label()}.{r.from_field} TO {r.to_node.label()}.{r.to_field}")
+        return lost
+
     def route(self, r: Route, level: int) -> None:
         self.out.append(f"{self.indent * level}<ROUTE fromNode={attr(self.name(r.from_node))} "
                         f"fromField={attr(r.from_field)} toNode={attr(self.name(r.to_node))} "

@@ -402,8 +402,7 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
     o.append('   <Scene USENAMES="true">\n' if use_names else "   <Scene>\n")
     for root in scene.roots:
         w.node(root, 4)
-    for r in scene.routes:
-        w.route(r, 4)
+    lost = w.routes(scene.routes, 4)
     o.extend(w.extern_declarations(extern_urls(scene.protos), 4))   # before their instances
     o.extend(w.out)
     w.out = []
@@ -416,6 +415,10 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
         w.out = []
         o.append("  </par>\n")
     o.append(" </Body>\n</XMT-A>\n")
+    if lost:
+        warnings.warn(f"{len(lost)} ROUTE(s) into PROTO bodies not written ({'; '.join(lost[:2])}): "
+                      f"XMT-A is written with PROTO instances expanded, so the body node they reach has no "
+                      f"DEF here; .wrl / .x3dv / BT keep them", stacklevel=2)
     if dropped:
         warnings.warn(f"{len(dropped)} PROTO command(s) ({', '.join(sorted(set(dropped)))}) not written: "
                       f"XMT-A is written with PROTO instances expanded, so there is no PROTO for them to "

@@ -48,7 +48,10 @@ def _check_row(row: dict, skip=ELSEWHERE) -> list[str]:
             continue
         if cell["outcome"] == "internal":
             bad.append(f"{col}: {cell['reason']}\n{cell.get('traceback', '')}")
-        elif col in EXACT and cell["outcome"] in ("differs", "unreadable"):
+        elif col in EXACT and cell["outcome"] in ("differs", "unreadable") and \
+                "points outside the scene's folder" not in cell.get("reason", ""):
+            # (the folder rule refusing an EXTERNPROTO library the X3D XML reader does not
+            # fetch is the reader's rule working, docs/decisions.md)
             bad.append(f"{col}: {cell['outcome']}: {cell.get('reason')}")
     return bad
 
@@ -213,7 +216,9 @@ def test_titania_x3d_files_that_load_read_back_equal():
         row = conformance.run_one(f, writers=[w for w in conformance.WRITERS if w[0] in EXACT])
         assert not row.get("internal"), row
         if row["load"] != "ok":
-            assert "unknown node type" in row["load"] or "has no field" in row["load"], row["load"]
+            # node types / fields pyafx does not know yet (a DEF inside such a node, USE'd
+            # later, is the "USE of" case)
+            assert any(k in row["load"] for k in ("unknown node type", "has no field", "USE of")), row["load"]
             continue
         loaded += 1
         assert not _check_row(row), (f, _check_row(row))

@@ -60,6 +60,8 @@ _ID_KEYS = {"InitialObjectDescriptor": ("objectDescriptorID", "objectDescriptorI
             "ES_Descriptor": ("es_id", "ES_ID", "es")}
 #: BT list keys and the XMT wrapper elements holding them.
 _LIST_WRAPPERS = {"esdescr": ("Descr", "esDescr")}
+#: ES_Descriptor keys that name another ES (XMT writes its id as ``es5``).
+_ES_REFS = {"dependson_es_id": "dependsOn_ES_ID", "ocr_es_id": "OCR_ES_ID"}
 #: BIFSConfig keys that live in XMT's <commandStream> / <size>.
 _BIFS_STREAM = ("pixelMetric",)
 _BIFS_SIZE = ("pixelWidth", "pixelHeight")
@@ -145,6 +147,13 @@ class _Reader:
         except Exception:
             raise self.error(el, f"<par begin={begin!r}>: begin must be a number of seconds") from None
         block = CommandBlock(time_ms, [], el.location(self.filename))
+        es = el.attrib.get("atES_ID")
+        if es is not None:     # BT's AT t IN id: the stream (ES id, XMT names it es5) carrying it
+            try:
+                block.stream_id = int(_id_number(es))
+            except ValueError:
+                raise self.error(el, f"<par atES_ID={es!r}>: expected an ES id such as es5") from None
+        block.rap = el.attrib.get("isRAP", "").lower() in ("yes", "true")
         block.commands.extend(self.commands(el))
         self.scene.commands.append(block)
 
@@ -320,6 +329,8 @@ class _Reader:
                 d.items.append((ids[0], num))
             elif k == "binaryID" and ids:
                 continue
+            elif k.lower() in _ES_REFS:
+                d.items.append((k, _id_number(v)))
             else:
                 d.items.append((k, v))
         for c in el.children:
@@ -329,6 +340,8 @@ class _Reader:
                 for w in c.children:
                     key = next((bk for bk, (_, xw) in _LIST_WRAPPERS.items() if xw == w.tag), w.tag)
                     d.items.append((key, [self.descriptor(x) for x in w.children]))
+            elif el.tag == "SLConfigDescriptor" and c.tag == "custom":
+                d.items.extend(c.attrib.items())
             elif el.tag == "BIFSConfig" and c.tag == "commandStream":
                 d.items.append(("isCommandStream", "true"))
                 d.items.extend(c.attrib.items())
@@ -408,7 +421,9 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
     w.out = []
     o.append("   </Scene>\n  </Replace>\n")
     for block in scene.commands:
-        o.append(f"  <par begin={attr(_seconds(block.time_ms))}>\n")
+        extra = (f" atES_ID={attr('es' + _id_number(block.stream_id))}" if block.stream_id is not None else "") \
+            + (' isRAP="yes"' if block.rap else "")
+        o.append(f"  <par begin={attr(_seconds(block.time_ms))}{extra}>\n")
         for c in keep(block.commands):
             _write_command(w, c, 3)
         o.extend(w.out)
@@ -546,8 +561,10 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
     for k, v in d.items:
         if isinstance(v, (Descriptor, list)):
             inner.append((k, v))
-        elif ids and k == ids[0]:
+        elif ids and k.lower() == ids[0].lower():
             attrs.append(f"{ids[1]}={attr(ids[2] + str(v))} binaryID={attr(str(v))}")
+        elif k.lower() in _ES_REFS:       # references to an ES by its XMT name (es5)
+            attrs.append(f"{_ES_REFS[k.lower()]}={attr('es' + _id_number(v))}")
         elif k in _PROFILE_KEYS:
             text = str(v)
             try:
@@ -566,7 +583,13 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
     # a key given twice (GPAC's files have such BIFSConfigs) is one attribute: the last value
     attrs = list({a.split("=", 1)[0]: a for a in attrs}.values())
     size = list({a.split("=", 1)[0]: a for a in size}.values())
+    custom = []
+    if d.type_name == "SLConfigDescriptor":     # XMT holds its fields in <custom> (as GPAC writes it)
+        custom = [a for a in attrs if not a.startswith("predefined=")]
+        attrs = [a for a in attrs if a.startswith("predefined=")]
     o.append(f"{pad}<{d.type_name}" + "".join(" " + a for a in attrs) + ">\n")
+    if custom:
+        o.append(f"{pad} <custom " + " ".join(custom) + "/>\n")
     if profiles:
         o.append(f"{pad} <Profiles " + " ".join(profiles) + "/>\n")
     if d.type_name == "BIFSConfig":
@@ -575,8 +598,8 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
             o.append(f"{pad}  <size " + " ".join(size) + "/>\n")
         o.append(f"{pad} </commandStream>\n")
     for k, v in inner:
-        if k in _LIST_WRAPPERS:
-            outer, wrap = _LIST_WRAPPERS[k]
+        if k.lower() in _LIST_WRAPPERS:
+            outer, wrap = _LIST_WRAPPERS[k.lower()]
             o.append(f"{pad} <{outer}>\n{pad}  <{wrap}>\n")
             for x in v:
                 _write_descriptor(x, level + 3, o)

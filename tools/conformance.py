@@ -367,12 +367,16 @@ def construct(reason: str) -> str:
     "ParseError: unknown node type 'Foo'"
     >>> construct("root[0]/Group.children[3]/Shape.geometry: 2 nodes != 3")
     'Group.children/Shape.geometry: N nodes != N'
+    >>> construct("ConversionError: 2 part(s) have no MPEG-4 BT form: Transform 'C'.children/Disk2D")
+    'ConversionError: N part(s) have no MPEG-4 BT form: Transform.children/Disk2D'
     """
     msg = re.sub(r"(?:\S*?:\d+:\d+:\s*)+", "", reason)
+    msg = re.sub(r"(?<=: )[^:]*?\.(?:wrl|x3dv|x3d|bt|glb|gltf|xmt)(?:\.gz)?: ", "", msg)   # a file name
+    msg = re.sub(r"(?:(?<=[\s'])|^)/\S+/", "…/", msg)                     # folders
     msg = re.sub(r"root\[\d+\]/", "", msg)
     msg = re.sub(r"\[\d+\]", "", msg)
-    msg = re.sub(r"'[^']*\.(?:bt|wrl|x3dv|x3d|xmt)'", "'…'", msg)
-    msg = re.sub(r"\b\d+(\.\d+)?(e[-+]?\d+)?\b", "N", msg)
+    msg = re.sub(r"(\b[A-Z]\w*) '[^']*'", r"\1", msg)                    # a node's DEF name
+    msg = re.sub(r"(?<![\w-])\d+(\.\d+)?(e[-+]?\d+)?\b", "N", msg)
     msg = re.sub(r"\[[^\]]*\] != \[[^\]]*\]", "[…] != […]", msg)
     return msg[:160]
 
@@ -390,7 +394,7 @@ def counts(rows: list[dict]) -> dict[str, Counter]:
     return out
 
 
-def report(rows: list[dict], name: str, *, details: bool = True) -> str:
+def report(rows: list[dict], name: str, *, details: bool = True, roots: list[Path] | None = None) -> str:
     """The Markdown section of one corpus: counts per writer, reasons, then every non-equal cell."""
     n = len(rows)
     loaded = [r for r in rows if r.get("load") == "ok"]
@@ -436,7 +440,11 @@ def report(rows: list[dict], name: str, *, details: bool = True) -> str:
         if bad:
             lines += ["Every cell that is differs, unreadable or internal:", "",
                       "| file | writer | outcome | reason |", "|---|---|---|---|", *bad, ""]
-    return "\n".join(lines) + "\n"
+    text = "\n".join(lines) + "\n"
+    # files are named from their corpus folder, so the report does not carry this machine's paths
+    for root in roots or []:
+        text = text.replace(str(Path(root).resolve()) + "/", "")
+    return text
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -467,7 +475,7 @@ def main(argv: list[str] | None = None) -> int:
     name = args.corpus or ", ".join(p.name for p in args.paths)
     if args.every > 1:
         name += f" (every {args.every}th file)"
-    text = report(rows, name)
+    text = report(rows, name, roots=[p if p.is_dir() else p.parent for p in args.paths])
     if args.out:
         args.out.write_text(text, encoding="utf-8")
     else:

@@ -613,6 +613,11 @@ class Parser:
             if not external and access in ("field", "exposedField"):
                 fd0 = FieldDecl(access, ft, fname, None, ndt)
                 default = self._value(ft, fd0, _Scope({}, {}, in_proto_decl=True), 0, s)
+            if default is not None and ft.kind not in ("node", "commands"):
+                try:    # the canonical form a node holds (float32 colours ...), as values compare
+                    default = coerce(ft, default)
+                except (TypeError, ValueError) as e:
+                    raise lex.error(f"{fname}: {e}", s) from None
             out[fname] = FieldDecl(access, ft, fname, default, ndt)
         lex.next()
         return out

@@ -831,8 +831,9 @@ class NodeWriter:
                        f"{'accessType' if self.style == 'x3d' else 'vrml97Hint'}={attr(access)}")
                 if self.style == "xmt" and not fd.is_event and fd.type.kind not in ("node", "commands"):
                     row += f" value={attr(format_field_text(fd.type, fd, fd.default))}"
-                if self.style == "xmt" and not fd.is_event and fd.type.kind == "node" and not fd.type.multi:
-                    row += "><node>NULL</node></field>\n"       # MP4Box needs the NULL stated
+                if self.style == "xmt" and not fd.is_event and fd.type.kind == "node":
+                    # MP4Box needs the empty value stated
+                    row += "><nodes></nodes></field>\n" if fd.type.multi else "><node>NULL</node></field>\n"
                 else:
                     row += "/>\n"
                 out.append(row)

@@ -259,15 +259,18 @@ def mp4box_cell(scene, fmt: str, exe: str, source: Path) -> str:
             except Exception as exc:  # noqa: BLE001 -- the writer's own cell says it
                 return f"not written: {_reason(exc)}"
             try:
-                r = subprocess.run([exe, "-quiet", "-mp4", f"s.{f}"], cwd=d, capture_output=True,
+                # (no -quiet: it silences the error lines too)
+                r = subprocess.run([exe, "-mp4", f"s.{f}"], cwd=d, capture_output=True,
                                    text=True, timeout=60)
             except subprocess.TimeoutExpired:
                 return "MP4Box: over 60 s"
             if r.returncode == 0:
                 return "ok"
-            lines = [ln.strip() for ln in (r.stderr + r.stdout).replace("\r", "\n").splitlines()
-                     if "rror" in ln or "nvalid" in ln or "nknown" in ln]
-            return re.sub(r"\x1b\[[0-9;]*m", "", lines[0] if lines else f"MP4Box exit {r.returncode}")[:200]
+            text = re.sub(r"\x1b\[[0-9;]*m", "", (r.stderr + r.stdout).replace("\r", "\n"))
+            lines = [ln.strip() for ln in text.splitlines()
+                     if ("rror" in ln or "nvalid" in ln or "nknown" in ln or "Bad token" in ln)
+                     and "Parsing" not in ln]
+            return (lines[0] if lines else f"MP4Box exit {r.returncode}")[:200]
 
     got = encode(fmt)
     if got == "ok" or got.startswith("not written") or fmt == "bt":

@@ -210,6 +210,10 @@ EXTRA_FIELDS = {
   exposedField SFInt32     linetype         1            [1,+I)
   exposedField SFFloat     linewidthScaleFactor 0
 """,
+    # (X3D renamed VRML97's collide; a scene may use either, as x_ite and Castle read them)
+    "Collision": "  exposedField SFBool      enabled          TRUE\n",
+    **{s: "  exposedField SFString    description      \"\"\n"
+       for s in ("TouchSensor", "PlaneSensor", "CylinderSensor", "SphereSensor")},
     "ImageTexture": "  field        SFTexturePropertiesNode textureProperties NULL\n",
     "PixelTexture": "  field        SFTexturePropertiesNode textureProperties NULL\n",
     "MovieTexture": "  field        SFTexturePropertiesNode textureProperties NULL\n",

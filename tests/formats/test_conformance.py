@@ -222,7 +222,7 @@ def test_titania_x3d_files_that_load_read_back_equal():
             continue
         loaded += 1
         assert not _check_row(row), (f, _check_row(row))
-    assert loaded >= 8
+    assert loaded >= 12
 
 
 # ----------------------------------------------------------------- XMT-A commands

@@ -25,14 +25,14 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ..errors import FormatError, ParseError
-from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FIELD_TYPES, FieldType, coerce, field_type, format_floats, quote_string,
+from pyafx.base.errors import FormatError, ParseError
+from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
+from pyafx.scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FIELD_TYPES, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
-from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
-from ..scene.scene import Route
-from .vrml import _ANY_NDT as ANY_NDT, event_field
-from .xml_safe import Element
+from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
+from pyafx.scene.scene import Route
+from pyafx.formats.vrml import _ANY_NDT as ANY_NDT, event_field
+from pyafx.formats.xml_safe import Element
 
 #: Node types whose elements may declare more fields (``<field>``).
 _EXTENSIBLE = {"Script"}

@@ -47,6 +47,10 @@ _COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", 
 _SPACED_DOT = re.compile(r"\s*\.\s*([A-Za-z_][\w-]*)")
 #: Nodes whose instances declare fields of their own.
 _EXTENSIBLE = {"Script", "ComposedShader", "PackagedShader", "ShaderProgram"}
+_EXTENSIBLE = {"Script"}
+#: Proto library files being read for an EXTERNPROTO (one chain at a time per thread of
+#: parsing): a file met again is a cycle, refused by name instead of recursing forever.
+_RESOLVING: set[str] = set()
 
 
 @dataclass(frozen=True)
@@ -178,12 +182,18 @@ class Parser(UnknownReading):
         self._header()
         scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
         with _recursion_room(MAX_NESTING * 8 + 2000):
-            while True:
-                kind, tok, start = self.lex.peek()
-                if kind == EOF:
-                    break
-                self._statement(scope, self.scene.roots, top=True)
-            self._deferred_buffers(scope)
+            try:
+                while True:
+                    kind, tok, start = self.lex.peek()
+                    if kind == EOF:
+                        break
+                    self._statement(scope, self.scene.roots, top=True)
+                self._deferred_buffers(scope)
+            except RecursionError:
+                # (PROTOs declared inside PROTO bodies, instanced level in level, reach it
+                # long before MAX_NESTING counts a node level)
+                raise ParseError("the scene nests PROTO instances too deeply for pyafx's reader "
+                                 "(Python's recursion limit)", self.lex.location(self.lex.pos)) from None
         for name, node in self._forward.items():
             raise ParseError(f"USE of {name!r}, which no DEF defines (a later 'DEF {name}' was not "
                              f"a node of this scene)", node.location or Location(self.filename, 1, 1))
@@ -679,6 +689,11 @@ class Parser(UnknownReading):
             if not external and access in ("field", "exposedField"):
                 fd0 = FieldDecl(access, ft, fname, None, ndt)
                 default = self._value(ft, fd0, _Scope({}, {}, in_proto_decl=True), 0, s)
+            if default is not None and ft.kind not in ("node", "commands"):
+                try:    # the canonical form a node holds (float32 colours ...), as values compare
+                    default = coerce(ft, default)
+                except (TypeError, ValueError) as e:
+                    raise lex.error(f"{fname}: {e}", s) from None
             out[fname] = FieldDecl(access, ft, fname, default, ndt)
         lex.next()
         return out
@@ -751,13 +766,24 @@ class Parser(UnknownReading):
             if not path.is_file():
                 tried.append(f"{url} (no such file)")
                 continue
-            text = path.read_text(encoding="utf-8", errors="replace")
+            key = str(path.resolve())
+            if key in _RESOLVING:
+                # a proto library whose EXTERNPROTOs lead back to itself
+                tried.append(f"{url} (its EXTERNPROTOs lead back to this file)")
+                continue
+            from pyafx.formats.scene_text import decode_scene_bytes   # (proto libraries may be gzipped too)
+
+            text = decode_scene_bytes(path.read_bytes(), str(path))
             sub = Parser(text, str(path), base_dir=path.parent, allow_outside=self.allow_outside)
             sub._header()
             subscope = _Scope({}, {}, route_sink=[])
-            with _recursion_room(MAX_NESTING * 8 + 2000):
-                while sub.lex.peek()[0] != EOF:
-                    sub._statement(subscope, [], top=True)
+            _RESOLVING.add(key)
+            try:
+                with _recursion_room(MAX_NESTING * 8 + 2000):
+                    while sub.lex.peek()[0] != EOF:
+                        sub._statement(subscope, [], top=True)
+            finally:
+                _RESOLVING.discard(key)
             if frag and frag in subscope.protos:
                 return subscope.protos[frag]
             if not frag and subscope.protos:

@@ -24,10 +24,12 @@ from pathlib import Path
 
 from pyafx.base.errors import ParseError
 from pyafx.base.io import atomic_write, read_bytes
+from pyafx.scene.node import NODE_TYPES
 from pyafx.scene.scene import Scene
 from pyafx.formats.vrml import _recursion_room
 from pyafx.formats.vrml_write import assign_names
-from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr
+from pyafx.formats.scene_text import gunzip
+from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr, extern_urls
 from pyafx.formats.xml_safe import Element, parse_xml
 
 #: Namespaces an ``<X3D>`` root may declare (X3D 4 defines one; older files have none).
@@ -40,6 +42,8 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
 
     ``strict`` refuses unknown node types, fields and ROUTE events; by default they are
     kept with a warning each (:mod:`.vrml_unknown`)."""
+    if isinstance(text, bytes) and text[:2] == b"\x1f\x8b":     # a gzip-compressed .x3d
+        text = gunzip(text, filename or "<string>")
     root = parse_xml(text, filename)
     if root.tag != "X3D":
         raise ParseError(f"not an X3D document: the root element is <{root.tag}>, not <X3D>",
@@ -67,6 +71,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
         for el in body.children:
             _scene_child(reader, el, scope, scene)
     scene.routes = reader.resolve_routes(scope, scene.kept_routes)
+    scene.protos.extend(reader.extern_texts)
     return scene
 
 
@@ -89,14 +94,15 @@ def _scene_child(reader: NodeReader, el: Element, scope: _Scope, scene: Scene) -
     elif el.tag == "ProtoDeclare":
         reader.proto_declare(el, scope)
     elif el.tag == "ExternProtoDeclare":
-        reader.extern_proto(el)
+        reader.extern_proto_declare(el, scope)
     elif el.tag in ("IMPORT", "EXPORT"):
         a = el.attrib
         what = (f"{a.get('inlineDEF', '')}.{a.get('importedDEF', '')}" if el.tag == "IMPORT"
                 else a.get("localDEF", ""))
         scene.import_export.append(f"{el.tag} {what}" + (f" AS {a['AS']}" if a.get("AS") else ""))
-    elif el.tag.startswith("Metadata"):
+    elif el.tag.startswith("Metadata") and el.tag not in NODE_TYPES:
         scene.warnings.append(f"{el.tag} nodes are ignored")
+        reader.skipped(el, scope)
     else:
         node = reader.node(el, scope)
         if node is not None:
@@ -149,10 +155,19 @@ def dumps(scene: Scene, *, format: str | None = None) -> str:
     for text in scene.import_export:
         o_ = _import_export_element(text)
         w.out.append(f"  {o_}\n")
-    for r in [*scene.routes, *scene.kept_routes]:
+    lost = w.routes(scene.routes, 2)
+    for r in scene.kept_routes:
         w.route(r, 2)
+    o.extend(w.extern_declarations(extern_urls(scene.protos), 2))   # before their instances
     o.extend(w.out)
     o.append(" </Scene>\n</X3D>\n")
+    if lost:
+        warnings.warn(f"{len(lost)} ROUTE(s) into PROTO bodies not written ({'; '.join(lost[:2])}): "
+                      f"X3D XML is written with PROTO instances expanded, so the body node they reach has no "
+                      f"DEF here; .wrl / .x3dv / BT keep them", stacklevel=2)
+    if w.dropped_buffers:
+        warnings.warn(f"{len(w.dropped_buffers)} BIFS command buffer(s) ({', '.join(w.dropped_buffers[:3])}) "
+                      f"cannot be expressed in X3D and were not written", stacklevel=2)
     if scene.weight_tracks:
         warnings.warn(f"{len(scene.weight_tracks)} weight track(s) (keyframed, e.g. from glTF) cannot "
                       f"be expressed in X3D and were not written; glTF keeps them", stacklevel=2)

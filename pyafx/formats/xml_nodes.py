@@ -27,15 +27,27 @@ import numpy as np
 
 from pyafx.base.errors import FormatError, ParseError
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from pyafx.scene.fields import (ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string,
+from pyafx.scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FIELD_TYPES, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
 from pyafx.scene.fields import FIELD_TYPES, RawValue
-from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
+from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
 from pyafx.scene.nodes.x3d4 import CONTAINER_FIELD, RENAMED
 from pyafx.scene.scene import KeptRoute, Route
 from pyafx.formats.vrml import _ANY_NDT, event_field
 from pyafx.formats.vrml_unknown import opaque_node_decl, with_unknown_field
+
+ANY_NDT = _ANY_NDT
 from pyafx.formats.xml_safe import Element
+
+#: Node types whose elements may declare more fields (``<field>``).
+_EXTENSIBLE = {"Script"}
+#: GPAC's XMT field type names (``type="Float"``) → the VRML ones.
+_XMT_TYPES = {"Boolean": "SFBool", "Integer": "SFInt32", "Color": "SFColor", "Vector2": "SFVec2f",
+              "Image": "SFImage", "Time": "SFTime", "Float": "SFFloat", "Vector3": "SFVec3f",
+              "Rotation": "SFRotation", "String": "SFString", "Node": "SFNode", "Booleans": "MFBool",
+              "Integers": "MFInt32", "Colors": "MFColor", "Vector2s": "MFVec2f", "Vector2Array": "MFVec2f",
+              "Times": "MFTime", "Floats": "MFFloat", "Vector3s": "MFVec3f", "Vector3Array": "MFVec3f",
+              "Rotations": "MFRotation", "Strings": "MFString", "Nodes": "MFNode"}
 
 #: Attributes that are not fields.
 _META_ATTRS = {"DEF", "USE", "containerField", "class", "id", "style"}
@@ -179,6 +191,8 @@ def _image(vals: list[int]) -> np.ndarray:
     if w < 0 or h < 0 or not 0 <= c <= 4:
         raise ValueError(f"SFImage {w} {h} {c}: width/height must be ≥ 0 and components 0..4")
     px = np.array(vals[3:], dtype=np.int64)
+    # pixels are unsigned (0xFF0000FF is one RGBA pixel): undo the 32-bit sign of _int
+    px = np.where(px < 0, px + 2**32, px)
     if px.size != w * h:
         raise ValueError(f"SFImage {w}x{h} needs {w * h} pixel values, found {px.size}")
     if w * h == 0 or c == 0:
@@ -231,7 +245,10 @@ _MFSTRING = field_type("MFString")[0]
 class _Proto:
     name: str
     interface: dict[str, FieldDecl]
-    body: Element
+    body: Element | None              #: None: an ExternProtoDeclare
+    builtin: str | None = None        #: an EXTERNPROTO naming a built-in node (urn:...)
+    unresolved: NodeDecl | None = None
+    urls: list = field(default_factory=list)
 
 
 @dataclass
@@ -240,6 +257,7 @@ class _Scope:
     protos: dict[str, _Proto] = field(default_factory=dict)
     is_env: dict | None = None
     routes: list | None = None        # ROUTE elements seen (resolved later), None = dropped
+    is_events: frozenset = frozenset()   # the PROTO's event fields (an IS to one carries no value)
 
 
 class NodeReader:
@@ -259,6 +277,21 @@ class NodeReader:
         self.warnings = warnings
         self.strict = strict   # refuse unknown node types, fields and ROUTE events (else keep them)
         self._warned: set[str] = set()
+        self._open: set[int] = set()           # nodes whose element is being read
+        self._in_script_field = False
+        #: XMT-A: reads the commands of a Conditional / InputSensor buffer element (set by the
+        #: XMT reader).
+        self.command_reader = None
+        #: EXTERNPROTO declarations of the file's top level, as VRML text (``Scene.protos``).
+        self.extern_texts: list[str] = []
+        #: ``(node, field, element)`` of the buffers still to read (see :meth:`read_buffers`).
+        self.pending_buffers: list = []
+
+    def read_buffers(self) -> None:
+        """Read the command buffers met so far (XMT-A), now that every DEF before is known."""
+        while self.pending_buffers:
+            node, fname, el = self.pending_buffers.pop(0)
+            node.set(fname, self.command_reader(el))
 
     def _where(self, el: Element) -> str:
         return str(el.location(self.filename))
@@ -274,7 +307,7 @@ class NodeReader:
     # ---------------------------------------------------------------- nodes
     def node(self, el: Element, scope: _Scope) -> Node | None:
         """One node element (a ``USE`` returns the shared node)."""
-        if self.style == "x3d" and el.tag == "ProtoInstance":
+        if el.tag == "ProtoInstance":
             return self._instance(el, scope)
         if "USE" in el.attrib:
             name = el.attrib["USE"]
@@ -283,6 +316,9 @@ class NodeReader:
                 raise self.error(el, f"USE of {name!r}, which no DEF before it defines")
             if node.decl.name != el.tag and node.proto_name != el.tag and not self._liberal_use(node, el):
                 raise self.error(el, f"<{el.tag} USE={name!r}> names a {node.decl.name} node")
+            if id(node) in self._open and not self._in_script_field:
+                raise self.error(el, f"USE {name} inside the node {name} itself (a cycle); only a "
+                                     f"Script's field may hold its ancestors")
             extra = [k for k in el.attrib if k not in _META_ATTRS]
             if extra or el.children:
                 raise self.error(el, f"<{el.tag} USE={name!r}> cannot also set fields ({', '.join(extra) or 'children'})")
@@ -299,8 +335,8 @@ class NodeReader:
         node = Node(decl, el.attrib.get("DEF") or None)
         node.location = el.location(self.filename)
         for key, text in el.attrib.items():
-            if key in _META_ATTRS or key.startswith("xmlns") or ":" in key:
-                continue
+            if (key in _META_ATTRS and key not in node.decl.fields) or key.startswith("xmlns") or ":" in key:
+                continue      # (FontStyle.style is a field, not the HTML attribute)
             fd = node.decl.fields.get(key)
             if fd is None and (decl.name, key) in RENAMED:   # X3D 4.0's name (Switch.children)
                 key = RENAMED[decl.name, key]
@@ -320,13 +356,22 @@ class NodeReader:
             except (TypeError, ValueError) as e:
                 raise self.error(el, f"{decl.name}.{key}: {e}") from None
         kids: dict[str, list[Node]] = {}
-        for child in el.children:
-            self._child(node, child, scope, kids)
-        for fname, items in kids.items():
-            fd = node.decl.fields[fname]
-            node.set(fname, items if fd.type.multi else items[-1])
         if node.def_name:
+            # known from its start tag on: a Script's field may hold the node's ancestors
             scope.defs[node.def_name] = node
+        self._open.add(id(node))
+        try:
+            for child in el.children:
+                if child.tag == "field" and decl.name in _EXTENSIBLE:
+                    self._script_field(node, child, scope)
+                    continue
+                self._child(node, child, scope, kids)
+        finally:
+            self._open.discard(id(node))
+        decl = node.decl      # (with the Script's own fields)
+        for fname, items in kids.items():
+            fd = decl.fields[fname]
+            node.set(fname, items if fd.type.multi or fd.type.kind == "commands" else items[-1])
         return node
 
     def _child(self, node: Node, el: Element, scope: _Scope, kids: dict) -> None:
@@ -337,6 +382,11 @@ class NodeReader:
             return
         if self.style == "xmt":
             fd = decl.fields.get(el.tag)
+            if fd is not None and fd.type.kind == "commands" and self.command_reader is not None:
+                # read once the whole scene is: a buffer may name nodes DEF'd after it
+                kids[fd.name] = []
+                self.pending_buffers.append((node, fd.name, el))
+                return
             if fd is None or fd.type.kind != "node":
                 raise self.error(el, f"{decl.name} has no node field <{el.tag}> (XMT-A puts child "
                                      f"nodes inside an element named by their field)")
@@ -359,12 +409,13 @@ class NodeReader:
         if el.tag == "ProtoDeclare":
             self.proto_declare(el, scope)
             return
-        if el.tag in ("ExternProtoDeclare",):
-            self.extern_proto(el)
+        if el.tag == "ExternProtoDeclare":
+            self.extern_proto_declare(el, scope)
             return
         if el.tag.startswith("Metadata") and (el.tag not in NODE_TYPES or "metadata" not in decl.fields):
             # (the X3D Metadata* nodes are read where the parent has a metadata field)
             self._warn(el.tag, f"{el.tag} nodes are ignored")
+            self.skipped(el, scope)
             return
         child = self.node(el, scope)
         fname = el.attrib.get("containerField") or infer_container(decl, child)
@@ -395,6 +446,41 @@ class NodeReader:
         self._warn(f"use {el.tag}", f"{self._where(el)}: <{el.tag} USE={el.attrib['USE']!r}> names a "
                    f"{node.decl.name} node: the {node.decl.name} is used")
         return True
+    def _script_field(self, node: Node, f: Element, scope: _Scope) -> None:
+        """A Script's ``<field>``: a new row of its interface, with its value or nodes."""
+        fd0 = self._field_decl(f, ("accessType", "vrml97Hint"))
+        decl = node.decl
+        if fd0.name in decl.fields:
+            raise self.error(f, f"{decl.name} already has a field {fd0.name!r}")
+        if decl.base is None:
+            decl = NodeDecl(decl.name, decl.ndts, dict(decl.fields), family=decl.family, base=decl)
+            object.__setattr__(node, "decl", decl)
+        if fd0.is_event:
+            decl.fields[fd0.name] = fd0
+            return
+        fd = FieldDecl(fd0.access, fd0.type, fd0.name, zero_value(fd0.type), fd0.ndt)
+        decl.fields[fd.name] = fd
+        self._in_script_field = True
+        try:
+            value = self._given_value(fd, f, scope)
+        finally:
+            self._in_script_field = False
+        node.set(fd.name, value, f.location(self.filename))
+
+    def _field_decl(self, f: Element, access_keys=("accessType",)) -> FieldDecl:
+        """The name, type and access of a ``<field>`` element (no default yet)."""
+        raw = next((f.attrib[k] for k in access_keys if k in f.attrib), "")
+        access = ACCESS_ALIASES.get(raw, raw)
+        try:
+            ft, ndt = field_type(_XMT_TYPES.get(f.attrib.get("type", ""), f.attrib.get("type", "")))
+        except KeyError:
+            raise self.error(f, f"unknown field type {f.attrib.get('type')!r}") from None
+        if access not in ("field", "exposedField", "eventIn", "eventOut"):
+            raise self.error(f, f"unknown accessType {raw!r}")
+        fname = f.attrib.get("name")
+        if not fname:
+            raise self.error(f, "a <field> needs a name")
+        return FieldDecl(access, ft, fname, None, ndt)
 
     def _check_ndt(self, node: Node, fd: FieldDecl, child: Node, el: Element) -> None:
         if not node_data_type_ok(fd, child) and not self.strict:
@@ -459,16 +545,10 @@ class NodeReader:
         return out
 
     # ---------------------------------------------------------------- PROTOs (X3D)
-    def extern_proto(self, el: Element) -> None:
-        """``ExternProtoDeclare``: not loaded; refused when strict, else skipped with a
-        warning (its instances become opaque nodes, :meth:`_opaque_instance`)."""
-        if self.strict:
-            raise self.error(el, "ExternProtoDeclare is not supported in X3D XML (use ProtoDeclare)")
-        self._warn(f"externproto {el.attrib.get('name')}",
-                   f"{self._where(el)}: ExternProtoDeclare {el.attrib.get('name', '')!r} is not loaded "
-                   f"(pyafx reads ProtoDeclare); its instances are kept as opaque nodes")
-
     def proto_declare(self, el: Element, scope: _Scope) -> None:
+        if "locations" in el.attrib:      # GPAC's XMT-A spelling of an EXTERNPROTO
+            self.extern_proto_declare(el, scope)
+            return
         name = el.attrib.get("name")
         if not name:
             raise self.error(el, "ProtoDeclare needs a name")
@@ -481,9 +561,56 @@ class NodeReader:
                     interface[fd.name] = fd
             elif part.tag == "ProtoBody":
                 body = part
-        if body is None or not body.children:
-            raise self.error(el, f"ProtoDeclare {name} has no ProtoBody nodes")
+        if body is None:
+            raise self.error(el, f"ProtoDeclare {name} has no ProtoBody")
+        # (a body without nodes is an error only where the PROTO is instanced)
         scope.protos[name] = _Proto(name, interface, body)
+
+    def skipped(self, el: Element, scope: _Scope) -> None:
+        """An element left out of the scene (metadata): its DEFs still name nodes a later
+        USE may take (Titania keeps its editor's Viewpoints in MetadataSets)."""
+        try:
+            self.node(el, scope)
+        except ParseError:
+            pass      # content of an unknown kind: nothing it DEFs can be USE'd
+
+    def extern_proto_declare(self, el: Element, scope: _Scope) -> None:
+        """``<ExternProtoDeclare name url>`` with ``<field>`` rows. A ``urn:`` URL naming a
+        built-in node makes instances of that node; anything else keeps the instances as
+        nodes of the declared interface (not drawn), with a warning, as the BT/VRML reader
+        does for an EXTERNPROTO it cannot load."""
+        name = el.attrib.get("name")
+        if not name:
+            raise self.error(el, "ExternProtoDeclare needs a name")
+        interface = {}
+        for f in el.children:
+            if f.tag != "field":
+                raise self.error(f, f"ExternProtoDeclare holds <field> elements, found <{f.tag}>")
+            fd = self._field_decl(f, ("accessType", "vrml97Hint"))
+            if not fd.is_event:   # (GPAC's XMT gives them defaults)
+                fd = FieldDecl(fd.access, fd.type, fd.name, self._given_value(fd, f, scope), fd.ndt)
+            interface[fd.name] = fd
+        try:
+            urls = parse_field_text(FIELD_TYPES["MFString"], None,
+                                    el.attrib.get("url", el.attrib.get("locations", "")))
+        except (TypeError, ValueError) as e:
+            raise self.error(el, f"ExternProtoDeclare {name}.url: {e}") from None
+        if scope.routes is not None and scope.is_env is None:
+            # the file's own declaration, kept in VRML form as the VRML reader keeps it, so
+            # the .wrl / .x3dv / BT writers declare what they write instances of
+            rows = " ".join(f"{fd.access} {fd.type.name} {fd.name}" for fd in interface.values())
+            self.extern_texts.append(f"EXTERNPROTO {name} [ {rows} ] "
+                                     f"[ {' '.join(quote_string(u) for u in urls)} ]")
+        for url in urls:
+            alias = url.rsplit(":", 1)[-1] if url.startswith("urn:") else None
+            if alias in NODE_TYPES:
+                scope.protos[name] = _Proto(name, interface, None, builtin=alias, urls=urls)
+                return
+        self._warn(f"EXTERNPROTO {name}", f"EXTERNPROTO {name}: not loaded from its URL(s) "
+                   f"({', '.join(urls) or 'none'}); its instances are kept as {name} nodes with the "
+                   f"declared interface, and are not drawn")
+        decl = NodeDecl(name, ANY_NDT, dict(interface), family="externproto")
+        scope.protos[name] = _Proto(name, interface, None, unresolved=decl, urls=urls)
 
     def _interface_field(self, f: Element, scope: _Scope) -> FieldDecl:
         if f.tag != "field":
@@ -508,11 +635,14 @@ class NodeReader:
         """The value of a <field>/<fieldValue>: its ``value`` attribute or its node children."""
         ft = fd.type
         if ft.kind == "node":
-            items = [self.node(c, scope) for c in el.children]
+            elements = [w for c in el.children for w in (c.children if c.tag in ("node", "nodes") else [c])]
+            items = [self.node(c, scope) for c in elements]
             return items if ft.multi else (items[0] if items else None)
         try:
-            if "value" in el.attrib:
-                return parse_field_text(ft, fd, el.attrib["value"])
+            key = "value" if "value" in el.attrib else next(
+                (k for k in el.attrib if k.endswith("Value")), None)     # GPAC's XMT: floatValue=...
+            if key is not None:
+                return parse_field_text(ft, fd, el.attrib[key])
             return zero_value(ft)
         except (TypeError, ValueError) as e:
             raise self.error(el, f"{fd.name}: {e}") from None
@@ -536,8 +666,31 @@ class NodeReader:
             if self.strict:
                 raise self.error(el, f"ProtoInstance of {name!r}, which no ProtoDeclare before it declares")
             return self._opaque_instance(el, name or "ProtoInstance", scope)
+        if proto.body is None:      # an ExternProtoDeclare
+            node = Node(proto.unresolved or proto.builtin, el.attrib.get("DEF") or None)
+            node.location = el.location(self.filename)
+            if node.def_name:
+                scope.defs[node.def_name] = node
+            for fv in el.children:
+                fd = node.decl.fields.get(fv.attrib.get("name", ""))
+                if fv.tag != "fieldValue" or fd is None or fd.is_event:
+                    raise self.error(fv, f"EXTERNPROTO {name} has no field {fv.attrib.get('name')!r} "
+                                         f"to give a value")
+                node.set(fd.name, self._given_value(fd, fv, scope))
+            return node
+        env = {k: fd.default for k, fd in proto.interface.items() if not fd.is_event}
         env = {k: fd.default for k, fd in proto.interface.items() if not fd.is_event}
         for fv in el.children:
+            if fv.tag == "IS" and scope.is_env is not None:
+                # a nested instance's fields bound to the enclosing PROTO's
+                for c in fv.children:
+                    nf, pf = c.attrib.get("nodeField", ""), c.attrib.get("protoField", "")
+                    fd = proto.interface.get(nf)
+                    if c.tag != "connect" or fd is None:
+                        raise self.error(c, f"PROTO {name} has no field {nf!r} to connect")
+                    if not fd.is_event and pf in scope.is_env:
+                        env[nf] = scope.is_env[pf]
+                continue
             if fv.tag != "fieldValue":
                 raise self.error(fv, f"ProtoInstance holds <fieldValue> elements, found <{fv.tag}>")
             fd = proto.interface.get(fv.attrib.get("name", ""))
@@ -547,7 +700,8 @@ class NodeReader:
             if fd.is_event:
                 raise self.error(fv, f"{name}.{fd.name} is an {fd.access}; it cannot be given a value")
             env[fd.name] = self._given_value(fd, fv, scope)
-        inner = _Scope({}, dict(scope.protos), is_env=env, routes=None)
+        inner = _Scope({}, dict(scope.protos), is_env=env, routes=None,
+                       is_events=frozenset(k for k, fd in proto.interface.items() if fd.is_event))
         nodes = []
         for b in proto.body.children:
             if b.tag == "ProtoDeclare":
@@ -555,7 +709,16 @@ class NodeReader:
             elif b.tag != "ROUTE":
                 nodes.append(self.node(b, inner))
         if not nodes:
-            raise self.error(el, f"PROTO {name} has no body node")
+            # (Titania writes such PROTOs as field holders): an instance of the interface alone
+            self._warn(f"empty PROTO {name}", f"PROTO {name} has no body node: its instances are "
+                       f"kept as {name} nodes with the declared interface, and are not drawn")
+            node = Node(NodeDecl(name, ANY_NDT, dict(proto.interface), family="externproto"),
+                        el.attrib.get("DEF") or None)
+            for k, v in env.items():
+                node.set(k, v)
+            if node.def_name:
+                scope.defs[node.def_name] = node
+            return node
         node = nodes[0]
         node.proto_name = name
         node.location = el.location(self.filename)
@@ -596,7 +759,7 @@ class NodeReader:
             fd = node.decl.fields.get(nf)
             if fd is None:
                 raise self.error(c, f"{node.decl.name} has no field {nf!r}")
-            if fd.is_event:
+            if fd.is_event or (pf not in scope.is_env and pf in scope.is_events):
                 continue  # event connections carry no value
             if pf not in scope.is_env:
                 raise self.error(c, f"IS {pf}: the PROTO has no field {pf!r}")
@@ -661,6 +824,14 @@ class NodeWriter:
         self.out: list[str] = []
         #: MF fields written empty while their default is not (GPAC's XMT reader skips them).
         self.empty_fields: list[str] = []
+        #: XMT-A: writes one command of a Conditional / InputSensor buffer (set by the XMT
+        #: writer); None in X3D, which has no commands: the buffers are left out, listed in
+        #: :attr:`dropped_buffers`.
+        self.command_writer = None
+        self.command_filter = None
+        #: EXTERNPROTOs whose instances were written (their declarations go before them).
+        self.extern_protos: dict[str, NodeDecl] = {}
+        self.dropped_buffers: list[str] = []
 
     def node(self, node: Node, level: int, container: str | None = None) -> None:
         """Append ``node`` at indentation ``level``; ``container`` is the X3D
@@ -670,13 +841,21 @@ class NodeWriter:
         name = self.names.get(id(node))
         cf = f" containerField={attr(container)}" if container else ""
         if id(node) in self.written and name:
-            o.append(f"{pad}<{node.decl.name} USE={attr(name)}{cf}/>\n")
+            tag = "ProtoInstance" if node.decl.family == "externproto" else node.decl.name
+            o.append(f"{pad}<{tag} USE={attr(name)}{cf}/>\n")
             return
         self.written.add(id(node))
+        if node.decl.family == "externproto":
+            self._extern_instance(node, level, name, cf)
+            return
         head = f"{pad}<{node.decl.name}" + (f" DEF={attr(name)}" if name else "") + cf
         attrs, kids = [], []
+        own = {f.name for f in node.decl.declared_fields()} if node.decl.base is not None \
+            and node.decl.base.name in _EXTENSIBLE else set()
+        if own:
+            kids.append((None, [f for f in node.decl.fields.values() if f.name in own]))
         for fd in node.decl.data_fields():
-            if not should_write(node, fd):
+            if fd.name in own or not should_write(node, fd):
                 continue
             v = node.get(fd.name)
             if fd.type.kind == "node":
@@ -684,6 +863,12 @@ class NodeWriter:
                     kids.append((fd, v if fd.type.multi else [v]))
                 elif fd.unknown:   # an unknown field holding NULL or []: nothing XML can say
                     pass
+                continue
+            if fd.type.kind == "commands":
+                if v and self.command_writer is not None:
+                    kids.append((fd, v))
+                elif v:
+                    self.dropped_buffers.append(f"{node.label()}.{fd.name}")
                 continue
             text = format_field_text(fd.type, fd, v, enum_names=self.style == "x3d")
             if not text and fd.type.multi:
@@ -697,7 +882,15 @@ class NodeWriter:
             return
         o.append(head + "".join(attrs) + ">\n")
         for fd, items in kids:
-            if self.style == "xmt":
+            if fd is None:
+                for f in items:
+                    self._declared_field(node, f, level + 1)
+            elif fd.type.kind == "commands":
+                o.append(f"{pad}{self.indent}<{fd.name}>\n")
+                for c in (self.command_filter(items) if self.command_filter else items):
+                    self.command_writer(c, level + 2)
+                o.append(f"{pad}{self.indent}</{fd.name}>\n")
+            elif self.style == "xmt":
                 o.append(f"{pad}{self.indent}<{fd.name}>\n")
                 for c in items:
                     self.node(c, level + 2)
@@ -711,6 +904,97 @@ class NodeWriter:
                     self.node(c, level + 1, None if same else fd.name)
         o.append(f"{pad}</{node.decl.name}>\n")
 
+    def _extern_instance(self, node: Node, level: int, name: str | None, cf: str) -> None:
+        """An instance of an EXTERNPROTO that was not loaded: ``<ProtoInstance>`` with its values."""
+        o = self.out
+        pad = self.indent * level
+        self.extern_protos.setdefault(node.decl.name, node.decl)
+        o.append(f"{pad}<ProtoInstance name={attr(node.decl.name)}" + (f" DEF={attr(name)}" if name else "")
+                 + cf + ">\n")
+        for fd in node.decl.data_fields():
+            # every value, default or not: an ExternProtoDeclare states no defaults
+            v = node.get(fd.name)
+            if fd.type.kind != "node":
+                o.append(f"{pad}{self.indent}<fieldValue name={attr(fd.name)} "
+                         f"value={attr(format_field_text(fd.type, fd, v))}/>\n")
+                continue
+            items = [x for x in (v if fd.type.multi else [v]) if x is not None]
+            if not items:
+                continue
+            wrap = ("nodes" if fd.type.multi else "node") if self.style == "xmt" else None
+            o.append(f"{pad}{self.indent}<fieldValue name={attr(fd.name)}>\n" + (f"<{wrap}>\n" if wrap else ""))
+            for c in items:
+                self.node(c, level + 2)
+            o.append((f"</{wrap}>\n" if wrap else "") + f"{pad}{self.indent}</fieldValue>\n")
+        o.append(f"{pad}</ProtoInstance>\n")
+
+    def extern_declarations(self, urls: dict[str, list[str]], level: int) -> list[str]:
+        """``<ExternProtoDeclare>`` of every EXTERNPROTO whose instances were written."""
+        out = []
+        pad = self.indent * level
+        for pname, decl in self.extern_protos.items():
+            url = attr(format_field_text(FIELD_TYPES['MFString'], None, urls.get(pname, [])))
+            if self.style == "x3d":
+                out.append(f"{pad}<ExternProtoDeclare name={attr(pname)} url={url}>\n")
+            else:     # GPAC's XMT-A: a ProtoDeclare with locations and no body, fields with defaults
+                out.append(f"{pad}<ProtoDeclare name={attr(pname)} locations={url}>\n")
+            for fd in decl.fields.values():
+                access = ACCESS_X3D[fd.access] if self.style == "x3d" else fd.access
+                row = (f"{pad}{self.indent}<field name={attr(fd.name)} type={attr(fd.type.name)} "
+                       f"{'accessType' if self.style == 'x3d' else 'vrml97Hint'}={attr(access)}")
+                if self.style == "xmt" and not fd.is_event and fd.type.kind not in ("node", "commands"):
+                    row += f" value={attr(format_field_text(fd.type, fd, fd.default))}"
+                if self.style == "xmt" and not fd.is_event and fd.type.kind == "node":
+                    # MP4Box needs the empty value stated
+                    row += "><nodes></nodes></field>\n" if fd.type.multi else "><node>NULL</node></field>\n"
+                else:
+                    row += "/>\n"
+                out.append(row)
+            out.append(f"{pad}</{'ExternProtoDeclare' if self.style == 'x3d' else 'ProtoDeclare'}>\n")
+        return out
+
+    def _declared_field(self, node: Node, fd: FieldDecl, level: int) -> None:
+        """A Script's own interface row as a ``<field>`` (with its value or nodes)."""
+        o = self.out
+        pad = self.indent * level
+        access = ACCESS_X3D[fd.access] if self.style == "x3d" else fd.access
+        key = "accessType" if self.style == "x3d" else "vrml97Hint"
+        head = f"{pad}<field name={attr(fd.name)} type={attr(fd.type.name)} {key}={attr(access)}"
+        v = None if fd.is_event else node.get(fd.name)
+        if fd.is_event or (fd.type.kind != "node" and v is None):
+            o.append(head + "/>\n")
+            return
+        if fd.type.kind != "node":
+            o.append(head + f" value={attr(format_field_text(fd.type, fd, v, enum_names=False))}/>\n")
+            return
+        items = [x for x in (v if fd.type.multi else [v]) if x is not None]
+        if not items:
+            o.append(head + "/>\n")
+            return
+        o.append(head + ">\n")
+        wrap = ("nodes" if fd.type.multi else "node") if self.style == "xmt" else None
+        if wrap:     # GPAC's XMT wraps a node-valued field's nodes
+            o.append(f"{pad}{self.indent}<{wrap}>\n")
+        for c in items:
+            self.node(c, level + (2 if wrap else 1))
+        if wrap:
+            o.append(f"{pad}{self.indent}</{wrap}>\n")
+        o.append(f"{pad}</field>\n")
+
+    def routes(self, routes: list[Route], level: int) -> list[str]:
+        """Write the ROUTEs whose ends were written; the others are returned, in words.
+
+        PROTO instances are written expanded (their first body node stands for them), so a
+        ROUTE to another node of a PROTO body, reached through the instance's interface,
+        has no node to name here."""
+        lost = []
+        for r in routes:
+            if id(r.from_node) in self.written and id(r.to_node) in self.written:
+                self.route(r, level)
+            else:
+                lost.append(f"ROUTE {r.from_node.label()}.{r.from_field} TO {r.to_node.label()}.{r.to_field}")
+        return lost
+
     def route(self, r: "Route | KeptRoute", level: int) -> None:
         self.out.append(f"{self.indent * level}<ROUTE fromNode={attr(self.name(r.from_node))} "
                         f"fromField={attr(r.from_field)} toNode={attr(self.name(r.to_node))} "
@@ -720,6 +1004,30 @@ class NodeWriter:
         if isinstance(node, str):   # a kept ROUTE's end no DEF defined
             return node
         return self.names.get(id(node)) or node.def_name or "UNNAMED"
+
+
+_EXTERN_RX = re.compile(r"\s*EXTERNPROTO\s+([^\s\[]+)")
+
+
+def extern_urls(protos: list[str]) -> dict[str, list[str]]:
+    """EXTERNPROTO name → its URLs, from the declarations a VRML/BT file kept as text.
+
+    Examples
+    --------
+    >>> extern_urls(['EXTERNPROTO G [ exposedField SFNode obj ] ["a.wrl#G" "urn:x:G"]'])
+    {'G': ['a.wrl#G', 'urn:x:G']}
+    """
+    out = {}
+    for text in protos:
+        m = _EXTERN_RX.match(text)
+        if not m:
+            continue
+        tail = text[text.rfind("]") + 1:]
+        if not tail.strip():      # the URLs were a [list]
+            tail = text[text.rfind("[") + 1:text.rfind("]")]
+        # (tokens, not strings: GPAC's files write one URL as ""od:20"")
+        out[m.group(1)] = re.findall(r'[^"\s\[\]]+', tail)
+    return out
 
 
 def should_write(node: Node, fd: FieldDecl) -> bool:
@@ -733,5 +1041,5 @@ def should_write(node: Node, fd: FieldDecl) -> bool:
     return not values_equal(fd.type, node.values[fd.name], fd.default)
 
 
-__all__ = ["parse_field_text", "format_field_text", "NodeReader", "NodeWriter", "infer_container",
+__all__ = ["extern_urls", "parse_field_text", "format_field_text", "NodeReader", "NodeWriter", "infer_container",
            "attr", "should_write"]

@@ -45,7 +45,7 @@ from pyafx.scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from pyafx.formats.vrml import _recursion_room
 from pyafx.formats.mpeg4_export import DEFAULT_IOD, prepare, restore
 from pyafx.formats.vrml_write import assign_names
-from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr, format_field_text, parse_field_text
+from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr, extern_urls, format_field_text, parse_field_text
 from pyafx.formats.xml_safe import Element, parse_xml
 
 XMT_NAMESPACE = "urn:mpeg:mpeg4:xmta:schema:2002"
@@ -59,9 +59,10 @@ _ID_KEYS = {"InitialObjectDescriptor": ("objectDescriptorID", "objectDescriptorI
             "ObjectDescriptor": ("objectDescriptorID", "objectDescriptorID", "od"),
             "ES_Descriptor": ("es_id", "ES_ID", "es")}
 #: Object descriptor commands of an XMT body or <par>.
-_OD_COMMANDS = ("ObjectDescriptorUpdate", "ObjectDescriptorRemove", "ES_DescriptorUpdate", "ES_DescriptorRemove")
 #: BT list keys and the XMT wrapper elements holding them.
 _LIST_WRAPPERS = {"esdescr": ("Descr", "esDescr")}
+#: ES_Descriptor keys that name another ES (XMT writes its id as ``es5``).
+_ES_REFS = {"dependson_es_id": "dependsOn_ES_ID", "ocr_es_id": "OCR_ES_ID"}
 #: BIFSConfig keys that live in XMT's <commandStream> / <size>.
 _BIFS_STREAM = ("pixelMetric",)
 _BIFS_SIZE = ("pixelWidth", "pixelHeight")
@@ -92,9 +93,17 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
             else:
                 raise ParseError(f"<XMT-A> holds <Header> and <Body>, found <{part.tag}>",
                                  part.location(filename))
+    scene.protos.extend(r.nodes.extern_texts)
     if r.use_names and scene.iod is not None:
         _set_bifs_key(scene.iod, "useNames", "true")
     return restore(scene)
+
+
+#: OD commands (GPAC's XMT spellings).
+_OD_COMMAND_TAGS = ("ObjectDescriptorUpdate", "ObjectDescriptorRemove", "ES_DescriptorUpdate",
+                    "ES_DescriptorRemove")
+#: Every command element.
+_COMMAND_TAGS = ("Replace", "Insert", "Delete") + _OD_COMMAND_TAGS
 
 
 class _Reader:
@@ -102,6 +111,7 @@ class _Reader:
         self.filename = filename
         self.scene = scene
         self.nodes = NodeReader(filename, "xmt", scene.warnings, strict=strict)
+        self.nodes.command_reader = self.commands      # Conditional / InputSensor buffers
         self.scope = _Scope({}, routes=[])
         self.have_scene = False
         self.use_names = False
@@ -119,10 +129,8 @@ class _Reader:
                 self.use_names = scene_el.attrib.get("USENAMES", "").lower() == "true"
                 self.scene.roots, self.scene.routes = self.scene_body(scene_el)
                 self.have_scene = True
-            elif el.tag in ("Replace", "Insert", "Delete"):
+            elif el.tag in _COMMAND_TAGS:
                 self._block(0.0, el).commands.extend(self.command(el))
-            elif el.tag in _OD_COMMANDS:
-                self._block(0.0, el).commands.extend(self.od_command(el))
             else:
                 raise self.error(el, f"unknown element <{el.tag}> in <Body> (par, Replace, Insert, Delete)")
 
@@ -140,24 +148,37 @@ class _Reader:
         except Exception:
             raise self.error(el, f"<par begin={begin!r}>: begin must be a number of seconds") from None
         block = CommandBlock(time_ms, [], el.location(self.filename))
-        for c in el.children:
-            if c.tag in _OD_COMMANDS:
-                block.commands.extend(self.od_command(c))
-                continue
-            if c.tag not in ("Replace", "Insert", "Delete"):
-                raise self.error(c, f"unknown command <{c.tag}> (Replace, Insert, Delete, "
-                                    f"ObjectDescriptorUpdate, ObjectDescriptorRemove)")
-            block.commands.extend(self.command(c))
+        es = el.attrib.get("atES_ID")
+        if es is not None:     # BT's AT t IN id: the stream (ES id, XMT names it es5) carrying it
+            try:
+                block.stream_id = int(_id_number(es))
+            except ValueError:
+                raise self.error(el, f"<par atES_ID={es!r}>: expected an ES id such as es5") from None
+        block.rap = el.attrib.get("isRAP", "").lower() in ("yes", "true")
+        block.commands.extend(self.commands(el))
         self.scene.commands.append(block)
+
+    def commands(self, el: Element) -> list[Command]:
+        """The commands inside ``el`` (a ``<par>`` or a Conditional's ``<buffer>``)."""
+        out = []
+        for c in el.children:
+            if c.tag not in _COMMAND_TAGS:
+                raise self.error(c, f"unknown command <{c.tag}> ({', '.join(_COMMAND_TAGS)})")
+            out.extend(self.command(c))
+        return out
 
     def scene_body(self, el: Element) -> tuple[list[Node], list[Route]]:
         roots = []
-        scope = _Scope(self.scope.defs, routes=[])
+        scope = _Scope(self.scope.defs, self.scope.protos, routes=[])
         for c in el.children:
             if c.tag == "ROUTE":
                 scope.routes.append((c, scope))
+            elif c.tag in ("ExternProtoDeclare", "ProtoDeclare") and "locations" in c.attrib or \
+                    c.tag == "ExternProtoDeclare":
+                self.nodes.extern_proto_declare(c, scope)
             else:
                 roots.append(self.nodes.node(c, scope))
+        self.nodes.read_buffers()
         return roots, self.nodes.resolve_routes(scope, self.scene.kept_routes)
 
     # ------------------------------------------------------------ commands
@@ -201,9 +222,43 @@ class _Reader:
         except (TypeError, ValueError) as e:
             raise self.error(el, f"{fd.name}: {e}") from None
 
+    def _ids(self, el: Element, key: str) -> list[str]:
+        return [_id_number(v) for v in el.attrib.get(key, "").split()]
+
+    def _od_command(self, el: Element, loc) -> list[Command]:
+        """ObjectDescriptorUpdate / Remove and ES_DescriptorUpdate / Remove, as BT keeps them."""
+        if el.tag == "ObjectDescriptorUpdate":
+            descs = [self.descriptor(d) for od in el.children for d in od.children]
+            return [Command("od_update", value=descs, location=loc)]
+        if el.tag == "ObjectDescriptorRemove":
+            return [Command("od_remove", value=self._ids(el, "objectDescriptorId"), location=loc)]
+        od = (self._ids(el, "objectDescriptorId") or [""])[0]
+        if el.tag == "ES_DescriptorUpdate":
+            key = el.children[0].tag if el.children else "esDescr"
+            descs = [self.descriptor(d) for w in el.children for d in w.children]
+            return [Command("esd_update", field=key, route_name=od, value=descs, location=loc)]
+        return [Command("esd_remove", route_name=od, value=self._ids(el, "ES_ID"), location=loc)]
+
     def command(self, el: Element) -> list[Command]:
         loc = el.location(self.filename)
         kids = el.children
+        if el.tag in _OD_COMMAND_TAGS:
+            return self._od_command(el, loc)
+        ext = el.attrib.get("extended")
+        if ext == "globalQuant":
+            nodes = self._nodes(el)
+            return [Command("global_qp", value=nodes[0] if nodes else None, location=loc)]
+        if ext == "deleteOrder":
+            node, _ = self._target(el)
+            return [Command("delete_ex", target=node, location=loc)]
+        if ext == "allProtos":
+            return [Command("delete_proto", value=["ALL"], location=loc)]
+        if ext is not None:
+            raise self.error(el, f"<{el.tag} extended={ext!r}> is not read (globalQuant, deleteOrder, allProtos)")
+        if el.tag == "Replace" and "atNode" in el.attrib and "atField" not in el.attrib and \
+                not kids and el.text.strip() == "NULL":
+            node, _ = self._target(el)
+            return [Command("replace_node", target=node, value=None, location=loc)]
         if el.tag == "Replace":
             if any(c.tag == "Scene" for c in kids):
                 roots, routes = self.scene_body(next(c for c in kids if c.tag == "Scene"))
@@ -224,7 +279,13 @@ class _Reader:
                 return [Command("replace_node", target=node, value=new[0], location=loc)]
             index = self._position(el, None)
             if index is not None:
-                value = self._nodes(el)[0] if fd.type.kind == "node" else self._value(el, fd.type.sf, fd)
+                if fd.type.kind == "node":
+                    new = self._nodes(el)
+                    if len(new) > 1 or (not new and el.text.strip() != "NULL"):
+                        raise self.error(el, f"<Replace position> of {fd.name} holds one node or NULL")
+                    value = new[0] if new else None
+                else:
+                    value = self._value(el, fd.type.sf, fd)
                 return [Command("replace_indexed", node, fd.name, index, value, loc)]
             if fd.type.kind == "node":
                 new = self._nodes(el)
@@ -259,19 +320,6 @@ class _Reader:
         return [Command("delete_indexed", node, fd.name, self._position(el, -1), None, loc)]
 
     # ------------------------------------------------------------ descriptors
-    def od_command(self, el: Element) -> list[Command]:
-        """Object descriptor commands: kept as BT does (``UPDATE OD`` / ``REMOVE OD``), so
-        ``od:N`` URLs resolve (:mod:`pyafx.scene.od`) and BT writes them back."""
-        loc = el.location(self.filename)
-        if el.tag == "ObjectDescriptorUpdate":
-            ods = [self.descriptor(x) for od in el.children if od.tag == "OD" for x in od.children]
-            return [Command("od_update", value=ods, location=loc)]
-        if el.tag == "ObjectDescriptorRemove":
-            ids = el.attrib.get("objectDescriptorId", el.attrib.get("objectDescriptorID", "")).split()
-            return [Command("od_remove", value=[i.lstrip("od") for i in ids], location=loc)]
-        self.scene.warnings.append(f"{loc}: {el.tag} commands are ignored")
-        return []
-
     def descriptor(self, el: Element) -> Descriptor:
         """An XMT descriptor element → the BT-form :class:`Descriptor`."""
         d = Descriptor(el.tag)
@@ -282,6 +330,8 @@ class _Reader:
                 d.items.append((ids[0], num))
             elif k == "binaryID" and ids:
                 continue
+            elif k.lower() in _ES_REFS:
+                d.items.append((k, _id_number(v)))
             else:
                 d.items.append((k, v))
         for c in el.children:
@@ -295,6 +345,8 @@ class _Reader:
                 # XMT names a separate media file here; BT in muxInfo's fileName
                 url = c.attrib.get("url", "").replace("\\", "\\\\").replace('"', '\\"')
                 d.items.append(("muxInfo", Descriptor("MuxInfo", [("fileName", f'"{url}"')])))
+            elif el.tag == "SLConfigDescriptor" and c.tag == "custom":
+                d.items.extend(c.attrib.items())
             elif el.tag == "BIFSConfig" and c.tag == "commandStream":
                 d.items.append(("isCommandStream", "true"))
                 d.items.extend(c.attrib.items())
@@ -349,6 +401,15 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
         warnings.warn(note, stacklevel=2)
     names = assign_names(scene)
     w = NodeWriter("xmt", names)
+    dropped: list[str] = []
+
+    def keep(commands):
+        kept, left_out = _xmt_commands(commands)
+        dropped.extend(left_out)
+        return kept
+
+    w.command_writer = lambda c, level: _write_command(w, c, level)
+    w.command_filter = keep
     iod = scene.iod or DEFAULT_IOD
     cfg = _bifs_config(iod)
     use_names = cfg is not None and str(cfg.get("useNames", "false")).lower() == "true"
@@ -359,19 +420,29 @@ def dumps(scene: Scene, *, format: str | None = None, lossy: bool = False) -> st
     o.append('   <Scene USENAMES="true">\n' if use_names else "   <Scene>\n")
     for root in scene.roots:
         w.node(root, 4)
-    for r in scene.routes:
-        w.route(r, 4)
+    lost = w.routes(scene.routes, 4)
+    o.extend(w.extern_declarations(extern_urls(scene.protos), 4))   # before their instances
     o.extend(w.out)
     w.out = []
     o.append("   </Scene>\n  </Replace>\n")
     for block in scene.commands:
-        o.append(f"  <par begin={attr(_seconds(block.time_ms))}>\n")
-        for c in block.commands:
+        extra = (f" atES_ID={attr('es' + _id_number(block.stream_id))}" if block.stream_id is not None else "") \
+            + (' isRAP="yes"' if block.rap else "")
+        o.append(f"  <par begin={attr(_seconds(block.time_ms))}{extra}>\n")
+        for c in keep(block.commands):
             _write_command(w, c, 3)
         o.extend(w.out)
         w.out = []
         o.append("  </par>\n")
     o.append(" </Body>\n</XMT-A>\n")
+    if lost:
+        warnings.warn(f"{len(lost)} ROUTE(s) into PROTO bodies not written ({'; '.join(lost[:2])}): "
+                      f"XMT-A is written with PROTO instances expanded, so the body node they reach has no "
+                      f"DEF here; .wrl / .x3dv / BT keep them", stacklevel=2)
+    if dropped:
+        warnings.warn(f"{len(dropped)} PROTO command(s) ({', '.join(sorted(set(dropped)))}) not written: "
+                      f"XMT-A is written with PROTO instances expanded, so there is no PROTO for them to "
+                      f"insert or delete; BT keeps them", stacklevel=2)
     if w.empty_fields:
         warnings.warn(f"{len(w.empty_fields)} empty list field(s) written whose default is not empty "
                       f"({', '.join(w.empty_fields[:3])}): GPAC's XMT reader ignores an empty attribute, "
@@ -404,12 +475,16 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
         head = f"{tgt} atField={attr(c.field)}"
         if c.kind != "replace_field":
             head += f" position={attr(pos(c.index))}"
-        if fd.type.kind == "node":
+        if fd.type.kind == "node" and c.value is None and c.kind == "replace_indexed":
+            o.append(f"{pad}<{tag} {head}>NULL</{tag}>\n")      # REPLACE N.children[i] BY NULL
+        elif fd.type.kind == "node":
             nodes = c.value if isinstance(c.value, list) else ([c.value] if c.value is not None else [])
             with_nodes(head, nodes, tag)
         else:
             ft = fd.type if c.kind == "replace_field" else fd.type.sf
             o.append(f"{pad}<{tag} {head} value={attr(format_field_text(ft, fd, c.value))}/>\n")
+    elif c.kind == "replace_node" and c.value is None:
+        o.append(f"{pad}<Replace {tgt}>NULL</Replace>\n")     # GPAC's spelling of BY NULL
     elif c.kind == "replace_node":
         with_nodes(tgt, [c.value], "Replace")
     elif c.kind == "replace_scene":
@@ -428,17 +503,57 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
         o.append(f"{pad}</{'Insert' if c.kind == 'insert_route' else 'Replace'}>\n")
     elif c.kind == "delete_route":
         o.append(f"{pad}<Delete atRoute={attr(c.route_name)}/>\n")
+    elif c.kind == "delete_ex":
+        o.append(f"{pad}<Delete extended=\"deleteOrder\" {tgt}/>\n")
+    elif c.kind == "global_qp":
+        o.append(f"{pad}<Replace extended=\"globalQuant\">\n")
+        if c.value is not None:
+            w.node(c.value, level + 1)
+        o.append(f"{pad}</Replace>\n")
     elif c.kind == "od_update":
         o.append(f"{pad}<ObjectDescriptorUpdate>\n{pad} <OD>\n")
         for d in c.value:
-            if isinstance(d, Descriptor):
-                _write_descriptor(d, level + 2, o)
+            _write_descriptor(d, len(pad) + 2, o)
         o.append(f"{pad} </OD>\n{pad}</ObjectDescriptorUpdate>\n")
     elif c.kind == "od_remove":
-        ids = " ".join("od" + str(v) for v in c.value if not isinstance(v, (list, Descriptor)))
+        ids = " ".join(f"od{_id_number(v)}" for v in c.value)
         o.append(f"{pad}<ObjectDescriptorRemove objectDescriptorId={attr(ids)}/>\n")
-    else:   # esd_update, esd_remove, insert_proto, delete_proto, global_qp, delete_ex ...
-        warnings.warn(f"{c.location}: a {c.kind} command has no XMT form in pyafx; left out", stacklevel=3)
+    elif c.kind == "esd_update":
+        o.append(f"{pad}<ES_DescriptorUpdate objectDescriptorId={attr('od' + _id_number(c.route_name))}>\n"
+                 f"{pad} <{c.field or 'esDescr'}>\n")
+        for d in c.value:
+            _write_descriptor(d, len(pad) + 2, o)
+        o.append(f"{pad} </{c.field or 'esDescr'}>\n{pad}</ES_DescriptorUpdate>\n")
+    elif c.kind == "esd_remove":
+        ids = " ".join(f"es{_id_number(v)}" for v in c.value)
+        o.append(f"{pad}<ES_DescriptorRemove objectDescriptorId={attr('od' + _id_number(c.route_name))} "
+                 f"ES_ID={attr(ids)}/>\n")
+    elif c.kind == "delete_proto" and c.value == ["ALL"]:
+        o.append(f"{pad}<Delete extended=\"allProtos\"/>\n")
+    else:  # pragma: no cover - dumps() filters the kinds XMT-A is not written with
+        raise ValueError(f"unknown command kind {c.kind!r}")
+
+
+#: Command kinds pyafx keeps in BT form only: PROTO declarations are kept as VRML text and
+#: XMT-A is written with PROTO instances expanded, so these have nothing to act on there.
+_PROTO_COMMANDS = ("insert_proto", "delete_proto")
+
+
+def _id_number(v) -> str:
+    """``'10'``, ``'od10'`` or 10 → ``'10'`` (XMT names ids ``od10`` / ``es5``)."""
+    text = str(v).strip()
+    return text.lstrip("odesODES") or text
+
+
+def _xmt_commands(commands: list[Command]) -> tuple[list[Command], list[str]]:
+    """The commands XMT-A is written with, and one note per PROTO command left out."""
+    kept, dropped = [], []
+    for c in commands:
+        if c.kind in _PROTO_COMMANDS and not (c.kind == "delete_proto" and c.value == ["ALL"]):
+            dropped.append(c.kind.upper().replace("_", ""))
+        else:
+            kept.append(c)
+    return kept, dropped
 
 
 def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
@@ -453,10 +568,15 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
             inner.append((k, v))
         elif ids and k.lower() == ids[0].lower():    # BT spells it es_id or ES_ID
             attrs.append(f"{ids[1]}={attr(ids[2] + str(v))} binaryID={attr(str(v))}")
+        elif k.lower() in _ES_REFS:       # references to an ES by its XMT name (es5)
+            attrs.append(f"{_ES_REFS[k.lower()]}={attr('es' + _id_number(v))}")
         elif k in _PROFILE_KEYS:
             text = str(v).strip()
-            # levels are numbers (0xFE → 254); includeInlineProfileLevelFlag is a boolean
-            profiles.append(f"{k}={attr(str(int(text, 0)) if text[:1].isdigit() else text.lower())}")
+            try:
+                text = str(int(text, 0))     # XMT spells profile levels in decimal
+            except ValueError:
+                text = text.lower()          # a flag (includeInlineProfileLevelFlag true)
+            profiles.append(f"{k}={attr(text)}")
         elif d.type_name == "BIFSConfig" and k in _BIFS_SIZE:
             size.append(f"{k}={attr(str(v))}")
         elif d.type_name == "BIFSConfig" and k in _BIFS_STREAM:
@@ -465,7 +585,16 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
             continue  # <commandStream>
         else:
             attrs.append(f"{k}={attr(str(v))}")
+    # a key given twice (GPAC's files have such BIFSConfigs) is one attribute: the last value
+    attrs = list({a.split("=", 1)[0]: a for a in attrs}.values())
+    size = list({a.split("=", 1)[0]: a for a in size}.values())
+    custom = []
+    if d.type_name == "SLConfigDescriptor":     # XMT holds its fields in <custom> (as GPAC writes it)
+        custom = [a for a in attrs if not a.startswith("predefined=")]
+        attrs = [a for a in attrs if a.startswith("predefined=")]
     o.append(f"{pad}<{d.type_name}" + "".join(" " + a for a in attrs) + ">\n")
+    if custom:
+        o.append(f"{pad} <custom " + " ".join(custom) + "/>\n")
     if profiles:
         o.append(f"{pad} <Profiles " + " ".join(profiles) + "/>\n")
     if d.type_name == "BIFSConfig":

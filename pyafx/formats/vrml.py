@@ -1005,13 +1005,28 @@ class Parser(UnknownReading):
                     self._skip_is(scope, node, tok)
                     continue
                 raise lex.error(f"{type_name}.{tok} is an {fd.access}; it cannot be given a value", s)
-            value = self._field_value(fd, scope, depth, s, node)
-            if value is _NO_VALUE:
-                continue
+            value_at = lex.pos
             try:
+                value = self._field_value(fd, scope, depth, s, node)
+                if value is _NO_VALUE:
+                    continue
                 node.set(tok, value, lex.location(s))
-            except (TypeError, ValueError) as e:
-                raise lex.error(f"{type_name}.{tok}: {e}", s) from None
+            except (TypeError, ValueError, ParseError) as e:
+                if self.strict or fd.type.kind in ("node", "commands"):
+                    if isinstance(e, ParseError):
+                        raise
+                    raise lex.error(f"{type_name}.{tok}: {e}", s) from None
+                # a value of another shape than pyafx's table has (MPEG-4 and X3D declare
+                # Layout.size, NurbsCurve2D.controlPoint differently): kept as written, unused
+                lex.pos, lex._peeked = value_at, None
+                ft_, raw = self._skip_value(scope, depth, s)
+                with_unknown_field(node, tok, ft_ or FIELD_TYPES["Opaque"])
+                node.values[tok] = raw
+                node.field_locations[tok] = lex.location(s)
+                why = e.message if isinstance(e, ParseError) else str(e)
+                self._warn(f"value {type_name}.{tok}", f"{self._where(s)}: {type_name}.{tok}: {why}; the value "
+                           f"is kept as written and not used")
+                decl = node.decl
 
     def _typed_name(self):
         """``SFFloat name`` of an interface row → (field type, its NDT, the name, the name's offset)."""

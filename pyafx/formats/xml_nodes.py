@@ -354,7 +354,15 @@ class NodeReader:
             try:
                 node.set(key, parse_field_text(fd.type, fd, text), el.location(self.filename))
             except (TypeError, ValueError) as e:
-                raise self.error(el, f"{decl.name}.{key}: {e}") from None
+                if self.strict:
+                    raise self.error(el, f"{decl.name}.{key}: {e}") from None
+                # a value of another shape than pyafx's table has (MPEG-4 and X3D declare
+                # Layout.size, NurbsCurve2D.controlPoint differently): kept as written, unused
+                self._warn(f"value {decl.name}.{key}", f"{self._where(el)}: {decl.name}.{key}: {e}; the value "
+                           f"is kept as written and not used")
+                with_unknown_field(node, key, FIELD_TYPES["Opaque"])
+                node.values[key] = RawValue(text, "xml")
+                node.field_locations[key] = el.location(self.filename)
         kids: dict[str, list[Node]] = {}
         if node.def_name:
             # known from its start tag on: a Script's field may hold the node's ancestors
@@ -496,12 +504,14 @@ class NodeReader:
     # ---------------------------------------------------------------- ROUTEs
     def route(self, el: Element, scope: _Scope) -> "Route | KeptRoute":
         ends = []
-        written = []
-        for nk, fk, out in (("fromNode", "fromField", True), ("toNode", "toField", False)):
+        keys = (("fromNode", "fromField", True), ("toNode", "toField", False))
+        for nk, fk, _ in keys:
             if nk not in el.attrib or fk not in el.attrib:
                 raise self.error(el, f"ROUTE needs {nk} and {fk}")
+        # both ends as written first: a ROUTE kept liberally gives back both, whichever failed
+        written = [(scope.defs.get(el.attrib[nk], el.attrib[nk]), el.attrib[fk]) for nk, fk, _ in keys]
+        for nk, fk, out in keys:
             node = scope.defs.get(el.attrib[nk])
-            written.append((node if node is not None else el.attrib[nk], el.attrib[fk]))
             try:
                 if node is None:
                     raise ValueError(f"ROUTE names {el.attrib[nk]!r}, which no DEF defines")
@@ -514,8 +524,6 @@ class NodeReader:
                 ends = None
                 break
         if ends is None:
-            while len(written) < 2:
-                written.append(("", ""))
             return KeptRoute(*written[0], *written[1], el.location(self.filename))
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type

@@ -120,10 +120,24 @@ class RawValue:
     '"a" "b"'
     >>> RawValue("true", "xml").as_syntax("vrml")
     'TRUE'
+    >>> RawValue("1 2", "xml") == RawValue("1  2")
+    True
     """
 
     text: str
     syntax: str = "vrml"
+
+    def __eq__(self, other) -> bool:
+        # the same value read from XML and from VRML text: equal when each says the same
+        # in the other's syntax (white space aside)
+        if not isinstance(other, RawValue):
+            return NotImplemented
+        if self.syntax == other.syntax:
+            return self.text.split() == other.text.split()
+        return self.as_syntax("vrml").split() == other.as_syntax("vrml").split()
+
+    def __hash__(self) -> int:
+        return hash(self.as_syntax("vrml").split().__repr__())
 
     def as_syntax(self, syntax: str) -> str:
         """The text for ``syntax``: verbatim in its own, converted as a reader would take it."""

@@ -7,6 +7,7 @@ shared by all frames; the orbit's camera and centre come from one
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +43,86 @@ def orbit_camera(scene_camera, center, angle_rad: float):
     return replace(scene_camera, position=tuple(new_eye), orientation=tuple(rotation_from_matrix(new_R)))
 
 
+@dataclass
+class FramePlan:
+    """What every frame of an animation needs besides the scene: frame count, rate,
+    render options and (orbit) the camera path. Small and picklable, so frames can be
+    rendered in other processes (:mod:`pyafx.batch.frames`) exactly as :func:`animate` does.
+    """
+
+    n: int
+    fps: int
+    render_options: dict
+    base_cam: object = None
+    center: np.ndarray | None = None
+
+    def frame(self, scene: Scene, i: int, texture_cache: dict | None = None) -> np.ndarray:
+        """Frame ``i`` as ``(H, W, 4) uint8``; ``texture_cache`` is shared by a process's frames."""
+        from .render_scene import render
+
+        opts = dict(self.render_options, texture_cache={} if texture_cache is None else texture_cache)
+        if self.base_cam is not None:
+            opts["camera"] = orbit_camera(self.base_cam, self.center, 2 * np.pi * i / self.n)
+            opts.pop("viewpoint", None)
+        img = render(scene, time_s=i / self.fps, **opts)
+        return (np.clip(np.asarray(img), 0, 1) * 255 + 0.5).astype(np.uint8)
+
+
+def frame_plan(scene: Scene, output, *, duration_s: float | None = None, fps: int = 12, orbit: bool = False,
+               max_frames: int | None = None, texture_cache: dict | None = None,
+               **render_options) -> FramePlan:
+    """Check an animation's arguments and plan its frames (see :func:`animate`).
+
+    Examples
+    --------
+    >>> import pyafx
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }')
+    >>> frame_plan(s, "a.gif", duration_s=0.5, fps=8, size=(16, 16)).n
+    4
+    """
+    from .budget import DEFAULT_MAX_FRAMES, Budget
+
+    out = Path(output)
+    ext = out.suffix.lower()
+    if ext not in (".gif", ".mp4"):
+        raise RenderError(f"{out}: pyafx animate writes .gif or .mp4")
+    if ext == ".mp4":
+        try:
+            import av  # noqa: F401
+        except ImportError:
+            raise RenderError("writing MP4 needs PyAV: pip install 'pyafx[video]' (or write a .gif)") from None
+    dur = animation_length_s(scene) if duration_s is None else float(duration_s)
+    if not (dur > 0 and np.isfinite(dur)):
+        raise RenderError(f"duration must be a positive number of seconds, got {dur}")
+    render_options = dict(render_options)
+    if render_options.get("background") is None:
+        render_options["background"] = "scene"     # a file shows the Background, else black
+    budget = Budget.of(render_options.get("max_memory"))
+    render_options["max_memory"] = budget
+    limit = DEFAULT_MAX_FRAMES if max_frames is None else int(max_frames)
+    n = max(1, int(round(dur * fps)))
+    if n > limit:
+        raise RenderError(f"{n} frames ({dur:g} s at {fps} fps) is over the frame limit of {limit}; raise it "
+                          f"with {budget.name('--max-frames', 'max_frames=')}, or shorten "
+                          f"{budget.name('--duration', 'duration_s=')} / lower {budget.name('--fps', 'fps=')}")
+    plan = FramePlan(n=n, fps=fps, render_options=render_options)
+    if orbit:
+        from .prepare import prepare
+        from .render_scene import default_size
+
+        size = render_options.get("size") or default_size(
+            scene, camera=render_options.get("camera"), viewpoint=render_options.get("viewpoint"))
+        first = prepare(scene, 0.0, size=size, camera=render_options.get("camera"),
+                        viewpoint=render_options.get("viewpoint"),
+                        allow_outside=render_options.get("allow_outside", False),
+                        texture_cache={} if texture_cache is None else texture_cache)
+        bb = first.bounds
+        plan.base_cam = first.camera
+        # orbit around the centre of what is drawn
+        plan.center = (np.asarray(bb[0]) + np.asarray(bb[1])) / 2 if bb is not None else np.zeros(3)
+    return plan
+
+
 def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int = 12, orbit: bool = False,
             progress: bool = False, max_frames: int | None = None, **render_options) -> int:
     """Render ``scene`` from t = 0 to ``duration_s`` and write a GIF or MP4; returns the frame count.
@@ -71,59 +152,17 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
     >>> animate(s, out, duration_s=0.25, fps=8, size=(16, 16))
     2
     """
-    from .budget import DEFAULT_MAX_FRAMES, Budget
     from .formats.frames import FrameWriter
-    from .render_scene import render
 
-    out = Path(output)
-    ext = out.suffix.lower()
-    if ext not in (".gif", ".mp4"):
-        raise RenderError(f"{out}: pyafx animate writes .gif or .mp4")
-    if ext == ".mp4":
-        try:
-            import av  # noqa: F401
-        except ImportError:
-            raise RenderError("writing MP4 needs PyAV: pip install 'pyafx[video]' (or write a .gif)") from None
-    dur = animation_length_s(scene) if duration_s is None else float(duration_s)
-    if not (dur > 0 and np.isfinite(dur)):
-        raise RenderError(f"duration must be a positive number of seconds, got {dur}")
-    if render_options.get("background") is None:
-        render_options["background"] = "scene"     # a file shows the Background, else black
-    budget = Budget.of(render_options.get("max_memory"))
-    render_options["max_memory"] = budget
-    limit = DEFAULT_MAX_FRAMES if max_frames is None else int(max_frames)
-    n = max(1, int(round(dur * fps)))
-    if n > limit:
-        raise RenderError(f"{n} frames ({dur:g} s at {fps} fps) is over the frame limit of {limit}; raise it "
-                          f"with {budget.name('--max-frames', 'max_frames=')}, or shorten "
-                          f"{budget.name('--duration', 'duration_s=')} / lower {budget.name('--fps', 'fps=')}")
     cache: dict = {}       # decoded textures shared by all frames
-    render_options = dict(render_options, texture_cache=cache)
-    base_cam = center = None
-    if orbit:
-        from .prepare import prepare
-
-        from .render_scene import default_size
-
-        size = render_options.get("size") or default_size(
-            scene, camera=render_options.get("camera"), viewpoint=render_options.get("viewpoint"))
-        first = prepare(scene, 0.0, size=size, camera=render_options.get("camera"),
-                        viewpoint=render_options.get("viewpoint"),
-                        allow_outside=render_options.get("allow_outside", False), texture_cache=cache)
-        base_cam, bb = first.camera, first.bounds
-        # orbit around the centre of what is drawn
-        center = (np.asarray(bb[0]) + np.asarray(bb[1])) / 2 if bb is not None else np.zeros(3)
+    plan = frame_plan(scene, output, duration_s=duration_s, fps=fps, orbit=orbit, max_frames=max_frames,
+                      texture_cache=cache, **render_options)
+    n = plan.n
 
     def frame(i: int) -> np.ndarray:
-        t = i / fps
-        opts = dict(render_options)
-        if orbit:
-            opts["camera"] = orbit_camera(base_cam, center, 2 * np.pi * i / n)
-            opts.pop("viewpoint", None)
-        img = render(scene, time_s=t, **opts)
-        return (np.clip(np.asarray(img), 0, 1) * 255 + 0.5).astype(np.uint8)
+        return plan.frame(scene, i, cache)
 
-    with FrameWriter(out, fps=fps) as writer:
+    with FrameWriter(Path(output), fps=fps) as writer:
         # the first frame before the progress bar: a bad camera or viewpoint is then one
         # error line, not a half-drawn bar followed by the error
         writer.add(frame(0))

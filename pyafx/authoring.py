@@ -587,3 +587,38 @@ def _pixel_of(cam: DepthCamera, points: np.ndarray) -> tuple[np.ndarray, np.ndar
 __all__ = ["make", "PointSamples", "estimate_normals", "median_spacing", "detect_lattice",
            "render_camera", "capture_views", "encode_meshes", "encode_mesh_layers",
            "encode_point_cloud"]
+
+
+def make_files(source, output: Path | str, **options) -> tuple[Scene, list[str]]:
+    """:func:`make` written as ``output`` (a ``.bt``) with its images beside it, all or
+    nothing: everything is made in a temporary folder beside the output and moved in
+    only when complete. ``options`` are :func:`make`'s (``prefix`` is the output's stem).
+    Returns the scene and the names of the files written.
+
+    Examples
+    --------
+    >>> import pyafx, tempfile, os
+    >>> s = pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }')
+    >>> out = os.path.join(tempfile.mkdtemp(), "box.bt")
+    >>> scene, files = make_files(s, out, resolution=8)
+    >>> "box.bt" in files and os.path.exists(out)
+    True
+    """
+    import shutil
+
+    from .formats import dump
+
+    out = Path(output)
+    if out.suffix.lower() != ".bt":
+        raise FormatError(f"{output}: pyafx dibr make writes a BT scene (use .bt)")
+    folder = out.parent if str(out.parent) else Path(".")
+    tmp = Path(tempfile.mkdtemp(prefix=".pyafx-make-", dir=folder))
+    try:
+        scene = make(source, tmp, prefix=out.stem, **options)
+        dump(scene, tmp / out.name)
+        files = sorted(p.name for p in tmp.iterdir())
+        for name in files:
+            (tmp / name).replace(folder / name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return scene, files

@@ -11,7 +11,8 @@ from __future__ import annotations
 import importlib
 
 #: Modules under pyafx.commands that add subcommands.
-MODULES: list[str] = ["info", "validate", "convert", "render", "animate", "morph", "dibr", "demo", "view"]
+MODULES: list[str] = ["info", "validate", "convert", "render", "animate", "morph", "dibr", "demo", "view",
+                     "batch"]
 
 
 def registrars():

@@ -80,13 +80,10 @@ def register(main: click.Group) -> None:
              maps: str, layers: int | None, lighting: str | None, time_s: float,
              allow_outside: bool, parents: bool) -> None:
         """Encode SOURCE (a scene pyafx reads, or a point-cloud PLY) as DepthImageV2 objects."""
-        import shutil
-        import tempfile
         from pathlib import Path
 
-        from ..authoring import make as make_dibr
+        from ..authoring import make_files
         from ..errors import FormatError
-        from ..formats import dump
 
         out = Path(output)
         if out.suffix.lower() != ".bt":
@@ -99,21 +96,12 @@ def register(main: click.Group) -> None:
         # a point cloud runs the normals kernels; a scene is rasterised into the views
         kernels = ["pyafx.dibr.normals"] if isinstance(src, str) else \
             ["pyafx.render.capture", "pyafx.render.raster", "pyafx.texture"] + kernel_modules(src, render=False)
-        folder = out.parent if str(out.parent) else Path(".")
-        # everything is made in a temporary folder beside the output, then moved in:
-        # a failure leaves nothing half-written
-        tmp = Path(tempfile.mkdtemp(prefix=".pyafx-make-", dir=folder))
-        try:
-            with reported_warnings(), compile_notice(kernels):
-                scene = make_dibr(src, tmp, layout=layout, resolution=resolution,
-                                  depth_bits=depth_bits, maps=wanted, layers=layers,
-                                  time_s=time_s, lighting=lighting, prefix=out.stem)
-            dump(scene, tmp / out.name)
-            files = sorted(p.name for p in tmp.iterdir())
-            for name in files:
-                (tmp / name).replace(folder / name)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+        # made in a temporary folder beside the output, then moved in: a failure
+        # leaves nothing half-written
+        with reported_warnings(), compile_notice(kernels):
+            scene, files = make_files(src, out, layout=layout, resolution=resolution,
+                                      depth_bits=depth_bits, maps=wanted, layers=layers,
+                                      time_s=time_s, lighting=lighting)
         n_views = sum(1 for n in scene.nodes() if n.decl.name == "DepthImageV2")
         layout = layout or ("point" if isinstance(src, str) else "box")
         click.echo(f"wrote {output}: {n_views} DepthImageV2 ({layout}), {len(files) - 1} image(s)")

@@ -160,9 +160,7 @@ def check_paths(paths: list[str], out_dir: str | None) -> list[str]:
 def worker_info() -> dict:
     """On a worker: where numba caches kernels, and whether any pyafx kernel is cached
     there yet (a first run compiles them, once per worker machine)."""
-    import pyafx
-
     env = os.environ.get("NUMBA_CACHE_DIR")
-    root = Path(env) if env else Path(pyafx.__file__).parent
+    root = Path(env) if env else Path(__file__).resolve().parents[1]      # the pyafx package
     cached = next(iter(root.rglob("*.nbi")), None) is not None
     return {"cache": str(root), "cached": cached, "pid": os.getpid()}

@@ -77,12 +77,16 @@ def dask_costs() -> tuple[float, float]:
 
 
 def gif_encode_per_frame(size: int) -> float:
-    import numpy as np
-
+    """The client's share of a frame: GIF encoding (its own palette, error-diffused) of
+    real torus frames."""
+    import pyafx
+    from pyafx.animation import frame_plan
+    from pyafx.examples import EXAMPLES_DIR
     from pyafx.formats.frames import FrameWriter
 
-    rng = np.random.default_rng(0)
-    frames = [(rng.random((size, size, 3)) * 255).astype(np.uint8) for _ in range(10)]
+    scene = pyafx.load(EXAMPLES_DIR / "dibr_boxtexture_torus.bt")
+    plan = frame_plan(scene, "x.gif", duration_s=1, fps=4, orbit=True, size=(size, size))
+    frames = [plan.frame(scene, i) for i in range(plan.n)]
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         with FrameWriter(Path(d) / "x.gif", fps=20) as w:
@@ -96,7 +100,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--files", type=int, default=300)
     ap.add_argument("--size", type=int, default=256)
-    ap.add_argument("--only", choices=["animation", "convert"], default=None)
+    ap.add_argument("--only", choices=["animation", "convert", "costs"], default=None)
     a = ap.parse_args()
     from pyafx.examples import EXAMPLES_DIR
 
@@ -105,6 +109,8 @@ def main() -> None:
     enc = gif_encode_per_frame(a.size)
     print(f"LocalCluster start (1 worker) {start:.2f} s; Dask per no-op task {per_task * 1e3:.2f} ms; "
           f"GIF encoding on the client {enc * 1e3:.1f} ms/frame at {a.size}^2", flush=True)
+    if a.only == "costs":
+        return
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         if a.only in (None, "animation"):

@@ -21,15 +21,22 @@ __all__ = ["animate", "render_frame"]
 _WORKER_SCENE: dict = {}
 
 
-def render_frame(scene_path: str, allow_outside, plan, i: int):
-    """On a worker: frame ``i`` of ``plan`` (the scene loaded once per worker)."""
+def render_frame(scene_path: str, allow_outside, plan, i: int, gif: bool = False):
+    """On a worker: frame ``i`` of ``plan`` (the scene loaded once per worker) and, for
+    a GIF, its quantized form (the costly part of writing it), so that the client
+    only writes."""
     from .tasks import _load
 
     st = os.stat(scene_path)
     key = (scene_path, st.st_mtime_ns, st.st_size, str(allow_outside))
     if _WORKER_SCENE.get("key") != key:
         _WORKER_SCENE.update(key=key, scene=_load(scene_path, allow_outside), cache={})
-    return plan.frame(_WORKER_SCENE["scene"], i, _WORKER_SCENE["cache"])
+    frame = plan.frame(_WORKER_SCENE["scene"], i, _WORKER_SCENE["cache"])
+    if not gif:
+        return frame, None
+    from ..formats.gif import quantize_frame
+
+    return frame, quantize_frame(frame)
 
 
 def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | None = None, fps: int = 12,
@@ -72,6 +79,7 @@ def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | N
         cold = sum(1 for v in info.values() if not v["cached"])
         display.note("numba kernels compile once per worker on first use, then load from the cache"
                      + (f" ({cold} worker(s) have none cached yet)" if cold else ""))
+        gif = output.suffix.lower() == ".gif"
         window = 2 * threads + 2          # frames in flight or waiting: bounds the client's memory
         submitted = 0
         ac = as_completed()
@@ -80,7 +88,7 @@ def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | N
 
         def submit() -> None:
             nonlocal submitted
-            f = client.submit(render_frame, scene_path, allow_outside, plan, submitted,
+            f = client.submit(render_frame, scene_path, allow_outside, plan, submitted, gif,
                               retries=retries, pure=False)
             live[f.key] = (f, submitted)
             ac.add(f)
@@ -97,7 +105,7 @@ def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | N
                     waiting[i] = f.result()          # a frame's error stops the animation
                     f.release()
                     while next_i in waiting:
-                        writer.add(waiting.pop(next_i))
+                        writer.add(*waiting.pop(next_i))
                         next_i += 1
                         display.update(finished=1)
                         if submitted < plan.n:

@@ -69,6 +69,7 @@ class FrameWriter:
         self.n_frames = 0
         self.n_stored = 0
         self._pending: np.ndarray | None = None     # GIF: the frame waiting for its run to end
+        self._pending_q = None                      # ... and its quantized form, if given
         self._pending_start = 0
         self._size: tuple[int, int] | None = None
         self._stack = ExitStack()
@@ -108,8 +109,13 @@ class FrameWriter:
                 self._container.mux(packet)
 
     # ------------------------------------------------------------ frames
-    def add(self, frame: np.ndarray) -> None:
-        """Write one ``(H, W, 3|4) uint8`` frame (alpha, if any, is dropped)."""
+    def add(self, frame: np.ndarray, quantized=None) -> None:
+        """Write one ``(H, W, 3|4) uint8`` frame (alpha, if any, is dropped).
+
+        ``quantized``: the frame's GIF form, :func:`pyafx.formats.gif.quantize_frame`
+        of it, when another process made it already (``pyafx.batch`` quantizes frames
+        on the workers); a GIF is then written as if it were computed here.
+        """
         f = np.asarray(frame)
         if f.ndim != 3 or f.shape[2] not in (3, 4) or f.dtype != np.uint8:
             raise ValueError(f"a frame must be (H, W, 3|4) uint8, got {f.shape} {f.dtype}")
@@ -124,6 +130,7 @@ class FrameWriter:
             if self._pending is None or not np.array_equal(rgb, self._pending):
                 self._flush_gif()
                 self._pending, self._pending_start = rgb.copy(), self.n_frames
+                self._pending_q = quantized
         else:
             self._mp4_frame(rgb)
             self.n_stored += 1
@@ -154,7 +161,9 @@ class FrameWriter:
         # animation's length instead of drifting
         end = round(100 * self.n_frames / self.fps)
         start = round(100 * self._pending_start / self.fps)
-        pal = quantize_frame(self._pending)          # its own palette, error-diffused
+        # its own palette, error-diffused (made here, or by the process that rendered it)
+        pal = self._pending_q if self._pending_q is not None else quantize_frame(self._pending)
+        self._pending_q = None
         self._pending = None
         self.n_stored += 1
         for chunk in GifImagePlugin.getdata(pal, duration=10 * max(end - start, 1), include_color_table=True):

@@ -52,10 +52,14 @@ def connect(scheduler: str | None = None, workers: int | None = None, retries: i
         finally:
             client.close()
         return
-    n = workers or os.cpu_count() or 1
+    cores = os.cpu_count() or 1
+    n = workers or cores
+    # the splatter's parallel kernels share the cores among the workers: n workers with
+    # all cores each would oversubscribe them, one worker alone still gets them all
+    env = {"NUMBA_NUM_THREADS": str(max(1, cores // n))}
     with dask.config.set({"distributed.scheduler.allowed-failures": retries + 1}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0" if _has_bokeh() else None, silence_logs=logging.CRITICAL)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, env=env,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
     try:
         client = Client(cluster)
         try:
@@ -75,7 +79,10 @@ def _has_bokeh() -> bool:
 
 
 def dashboard(client) -> str | None:
-    """The dashboard's address, when the cluster serves one."""
+    """The dashboard's address, when the cluster serves one (its pages need bokeh; the
+    scheduler's HTTP server runs without it, serving only health and metrics)."""
+    if not _has_bokeh():
+        return None
     try:
         services = client.scheduler_info().get("services", {})
     except Exception:   # an old or unusual scheduler: say nothing rather than guess

@@ -44,7 +44,7 @@ def _suffixes(kind: str) -> set[str]:
 def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = None, *,
         options: dict | None = None, to: str | None = None, allow_outside=False,
         scheduler: str | None = None, workers: int | None = None, retries: int = 2,
-        resume: bool = True, progress: bool = False,
+        resume: bool = True, progress: bool = False, chunk: int | None = None,
         on_record: Callable[[dict], None] | None = None) -> BatchResult:
     """Run ``kind`` (``render``, ``convert``, ``validate``, ``dibr-make``) on every file
     the glob ``patterns`` match, as Dask tasks; write ``out_dir/pyafx-batch.jsonl``.
@@ -76,6 +76,10 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
         whose output exists. A job with nothing left to do starts no cluster.
     progress : bool
         The rich progress display and final table on stderr.
+    chunk : int, optional
+        Inputs per Dask task (default: about a quarter of each worker's share, at most
+        32, so small conversions do not pay the scheduler's cost each; 1 for renders
+        of few inputs).
     on_record : callable, optional
         Called with each record as it arrives.
 
@@ -152,7 +156,8 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
         journal = Journal(journal_path, previous)
         try:
             _run_tasks(kind, todo, task_opts, allow_outside, opts_sha, out, journal, records, display, note,
-                       scheduler=scheduler, workers=workers, retries=retries, on_record=on_record)
+                       scheduler=scheduler, workers=workers, retries=retries, on_record=on_record,
+                       chunk=chunk)
         finally:
             journal.close()
     counts: dict[str, int] = {}
@@ -165,27 +170,29 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
 
 
 def _run_tasks(kind, todo, opts, allow_outside, opts_sha, out, journal, records, display, note, *,
-               scheduler, workers, retries, on_record) -> None:
+               scheduler, workers, retries, on_record, chunk) -> None:
     from distributed import as_completed
 
     from .cluster import check_workers, connect, dashboard
-    from .tasks import run_task
+    from .tasks import run_chunk
 
     with connect(scheduler, workers, retries) as client:
         info = check_workers(client, [t[0] for t in todo], str(out) if kind != "validate" else None)
         n_workers = len(info)
         where = scheduler or "a LocalCluster"
-        note(f"{len(todo)} task(s) on {n_workers} worker(s) of {where}"
+        note(f"{len(todo)} input(s) on {n_workers} worker(s) of {where}"
              + (f"; dashboard {dashboard(client)}" if dashboard(client) else ""))
         cold = sum(1 for v in info.values() if not v["cached"])
         note("numba kernels compile once per worker on first use, then load from the cache"
              + (f" ({cold} worker(s) have none cached yet: their first tasks compile, about a minute)"
                 if cold else " (cached on every worker)"))
+        size = chunk or max(1, min(32, len(todo) // (4 * max(1, n_workers))))
         futures = {}
-        for inp, outp, sha in todo:
-            f = client.submit(run_task, kind, inp, outp, opts, allow_outside, retries=retries, pure=False,
-                              key=f"pyafx-{kind}-{sha[:12]}-{len(futures)}")
-            futures[f.key] = (f, inp, outp, sha)
+        for start in range(0, len(todo), size):
+            part = todo[start:start + size]
+            f = client.submit(run_chunk, kind, [(inp, outp) for inp, outp, _ in part], opts, allow_outside,
+                              retries=retries, pure=False, key=f"pyafx-{kind}-{part[0][2][:12]}-{start}")
+            futures[f.key] = (f, part)
         done_q: queue.Queue = queue.Queue()
 
         def collect():
@@ -214,19 +221,20 @@ def _run_tasks(kind, todo, opts, allow_outside, opts_sha, out, journal, records,
                     if progress_due:
                         display.update(running=running)
                     continue
-                _, inp, outp, sha = futures.pop(f.key)
+                _, part = futures.pop(f.key)
                 if f.status == "finished":
-                    rec = f.result()
+                    recs = f.result()
                 else:
                     exc = f.exception()
-                    rec = {"input": inp, "output": outp, "status": "failed", "warnings": [],
-                           "error": f"the task failed {retries + 1} times: {type(exc).__name__}: {exc}",
-                           "seconds": None, "worker": None}
+                    recs = [{"input": inp, "output": outp, "status": "failed", "warnings": [],
+                             "error": f"the task failed {retries + 1} times: {type(exc).__name__}: {exc}",
+                             "seconds": None, "worker": None} for inp, outp, _ in part]
                 f.release()
-                rec.update(kind=kind, input_sha256=sha, options_sha256=opts_sha)
-                records[inp] = rec
-                journal.add(rec)
-                if on_record is not None:
-                    on_record(rec)
-                display.update(finished=1, failed=rec["status"] == "failed",
+                for rec, (inp, _, sha) in zip(recs, part):
+                    rec.update(kind=kind, input_sha256=sha, options_sha256=opts_sha)
+                    records[inp] = rec
+                    journal.add(rec)
+                    if on_record is not None:
+                        on_record(rec)
+                display.update(finished=len(recs), failed=sum(r["status"] == "failed" for r in recs),
                                running=running if progress_due else None)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..errors import PyafxError
 
-__all__ = ["run_task", "check_paths", "worker_info"]
+__all__ = ["run_task", "run_chunk", "check_paths", "worker_info"]
 
 
 def _load(path: str, allow_outside):
@@ -128,6 +128,13 @@ def run_task(kind: str, inp: str, out: str | None, opts: dict, allow_outside=Fal
             seen.append(msg)
     return {"input": inp, "output": out, "status": status, "warnings": seen, "error": error,
             "seconds": round(time.perf_counter() - t0, 4), "worker": worker_name()}
+
+
+def run_chunk(kind: str, items: list[tuple[str, str | None]], opts: dict, allow_outside=False) -> list[dict]:
+    """:func:`run_task` for each ``(input, output)`` of a chunk: one Dask task for many
+    small inputs, so the scheduler's cost per task (about a millisecond on a quiet
+    machine) does not rival a 10 ms conversion."""
+    return [run_task(kind, inp, out, opts, allow_outside) for inp, out in items]
 
 
 def worker_name() -> str:

@@ -33,6 +33,8 @@ def _job_options(f):
         click.argument("patterns", nargs=-1, required=True, metavar="GLOB..."),
         click.option("--resume/--no-resume", default=True, show_default=True,
                      help="Skip inputs the journal records as done with the same input and options."),
+        click.option("--chunk", default=None, type=click.IntRange(1),
+                     help="Inputs per Dask task [about a quarter of each worker's share, at most 32]."),
         cluster_options,
     ]
     for o in reversed(opts):
@@ -73,7 +75,7 @@ def register(main: click.Group) -> None:
     @_output_option(True)
     @time_option()
     @render_options
-    def render(patterns, out_dir, resume, scheduler, workers, retries, time_s, **kw):
+    def render(patterns, out_dir, resume, chunk, scheduler, workers, retries, time_s, **kw):
         """Render every scene GLOB matches to OUT/<path>.png."""
         opts = render_kwargs(**kw)
         allow = opts.pop("allow_outside")
@@ -81,7 +83,7 @@ def register(main: click.Group) -> None:
             opts["max_memory"] = None           # each worker's own default: half its memory
         opts["time_s"] = time_s
         _finish(run("render", patterns, out_dir, options=opts, allow_outside=allow, scheduler=scheduler,
-                    workers=workers, retries=retries, resume=resume, progress=True))
+                    workers=workers, retries=retries, resume=resume, chunk=chunk, progress=True))
 
     @batch.command("convert")
     @_job_options
@@ -90,22 +92,22 @@ def register(main: click.Group) -> None:
     @click.option("--lossy", is_flag=True, help="MPEG-4 outputs: drop what has no MPEG-4 form, with a warning.")
     @click.option("--copy-media", is_flag=True, help="Copy the files relative URLs name beside each output.")
     @allow_outside_option
-    def convert(patterns, out_dir, resume, scheduler, workers, retries, to, lossy, copy_media, allow_outside):
+    def convert(patterns, out_dir, resume, chunk, scheduler, workers, retries, to, lossy, copy_media, allow_outside):
         """Convert every scene GLOB matches to OUT/<path>.<ext of --to>."""
         _finish(run("convert", patterns, out_dir, to=to, options={"lossy": lossy, "copy_media": copy_media},
                     allow_outside=allow_outside, scheduler=scheduler, workers=workers, retries=retries,
-                    resume=resume, progress=True))
+                    resume=resume, chunk=chunk, progress=True))
 
     @batch.command("validate")
     @_job_options
     @_output_option(False)
     @click.option("--max-memory", default=None, metavar="SIZE", help="Memory budget per task, e.g. 4G.")
     @allow_outside_option
-    def validate(patterns, out_dir, resume, scheduler, workers, retries, max_memory, allow_outside):
+    def validate(patterns, out_dir, resume, chunk, scheduler, workers, retries, max_memory, allow_outside):
         """Validate every scene GLOB matches; problems go to the journal."""
         _finish(run("validate", patterns, out_dir, options={"max_memory": max_memory},
                     allow_outside=allow_outside, scheduler=scheduler, workers=workers, retries=retries,
-                    resume=resume, progress=True))
+                    resume=resume, chunk=chunk, progress=True))
 
     @batch.command("dibr-make")
     @_job_options
@@ -118,11 +120,11 @@ def register(main: click.Group) -> None:
     @click.option("--lighting", type=click.Choice(["lit", "unlit"]), default=None)
     @time_option(0.0, "Scene time in seconds (animated sources).")
     @allow_outside_option
-    def dibr_make(patterns, out_dir, resume, scheduler, workers, retries, layout, resolution, depth_bits,
+    def dibr_make(patterns, out_dir, resume, chunk, scheduler, workers, retries, layout, resolution, depth_bits,
                   maps, layers, lighting, time_s, allow_outside):
         """Make a DIBR object (OUT/<path>.bt and its images) of every source GLOB matches."""
         opts = dict(layout=layout, resolution=resolution, depth_bits=depth_bits, layers=layers,
                     maps=tuple(m.strip() for m in maps.split(",") if m.strip()), lighting=lighting,
                     time_s=time_s)
         _finish(run("dibr-make", patterns, out_dir, options=opts, allow_outside=allow_outside,
-                    scheduler=scheduler, workers=workers, retries=retries, resume=resume, progress=True))
+                    scheduler=scheduler, workers=workers, retries=retries, resume=resume, chunk=chunk, progress=True))

@@ -268,3 +268,27 @@ def test_local_cluster_default(inputs, tmp_path):
         ref = tmp_path / name.replace(".bt", ".wrl")
         _serial("convert", str(inputs / name), str(ref))
         assert (out / ref.name).read_bytes() == ref.read_bytes()
+
+
+def test_dibr_make_and_validate_through_the_api(cluster, inputs, tmp_path):
+    from pyafx.batch import run
+
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    # the serial command first (it also puts the capture kernels in the cache)
+    _serial("dibr", "make", str(inputs / "ifs.bt"), "-o", str(ref / "ifs.bt"), "--resolution", "16")
+    out = tmp_path / "out"
+    res = run("dibr-make", str(inputs / "ifs.bt"), out, options={"resolution": 16},
+              scheduler=cluster.address)
+    assert res.counts == {"ok": 1}
+    made = sorted(p.name for p in out.iterdir() if p.name != "pyafx-batch.jsonl")
+    assert made == sorted(p.name for p in ref.iterdir()) and len(made) > 1
+    for name in made:
+        assert (out / name).read_bytes() == (ref / name).read_bytes(), name
+
+    bad = require_data(TESTDATA / "bifs" / "bad_pointtexture.gpac.bt")
+    res = run("validate", [str(bad), str(inputs / "ifs.bt")], tmp_path / "v", scheduler=cluster.address)
+    by_name = {Path(r["input"]).name: r for r in res.records}
+    assert res.counts == {"ok": 1, "failed": 1} and not res.ok
+    assert by_name["ifs.bt"]["status"] == "ok"
+    assert "depth array ends early" in by_name["bad_pointtexture.gpac.bt"]["error"]

@@ -56,6 +56,9 @@ def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | N
     ...         workers=1)                               # doctest: +SKIP
     2
     """
+    from .cluster import _need_dask
+
+    _need_dask()        # a clear error, not an ImportError, without dask[distributed]
     from distributed import as_completed
 
     from ..animation import frame_plan

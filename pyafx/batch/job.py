@@ -171,10 +171,11 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
 
 def _run_tasks(kind, todo, opts, allow_outside, opts_sha, out, journal, records, display, note, *,
                scheduler, workers, retries, on_record, chunk) -> None:
-    from distributed import as_completed
-
-    from .cluster import check_workers, connect, dashboard
+    from .cluster import _need_dask, check_workers, connect, dashboard
     from .tasks import run_chunk
+
+    _need_dask()
+    from distributed import as_completed
 
     with connect(scheduler, workers, retries) as client:
         info = check_workers(client, [t[0] for t in todo], str(out) if kind != "validate" else None)

@@ -12,7 +12,7 @@ exactly the frame :func:`pyafx.animation.animate` renders.
 from __future__ import annotations
 
 import os
-import time
+import warnings
 from pathlib import Path
 
 __all__ = ["animate", "render_frame"]
@@ -70,6 +70,8 @@ def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | N
     scene_path = str(Path(scene_path).resolve())
     output = Path(output).resolve()
     scene = _load(scene_path, allow_outside)
+    for msg in scene.warnings:         # the workers read the same scene: say it once, here
+        warnings.warn(msg)
     plan = frame_plan(scene, output, duration_s=duration_s, fps=fps, orbit=orbit, max_frames=max_frames,
                       allow_outside=allow_outside, **render_options)
     display = Display(plan.n, "frames", enabled=progress)

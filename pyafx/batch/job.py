@@ -217,6 +217,7 @@ def _run_tasks(kind, todo, opts, allow_outside, opts_sha, out, journal, records,
                     except Exception:
                         running = None
                 if f is None:
+                    display.update(running=0)
                     break
                 if f is False:
                     if progress_due:

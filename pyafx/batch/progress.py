@@ -28,6 +28,7 @@ class Display:
             self.console.print(text, markup=False, highlight=False)
 
     def __enter__(self) -> "Display":
+        self.t0 = time.perf_counter()      # throughput counts from the first task, not the cluster start
         if not self.enabled or not self.total:
             return self
         from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,

@@ -80,9 +80,9 @@ def gif_encode_per_frame(size: int) -> float:
     """The client's share of a frame: GIF encoding (its own palette, error-diffused) of
     real torus frames."""
     import pyafx
-    from pyafx.animation import frame_plan
+    from pyafx.pipeline.animation import frame_plan
     from pyafx.examples import EXAMPLES_DIR
-    from pyafx.formats.frames import FrameWriter
+    from pyafx.media.frames import FrameWriter
 
     scene = pyafx.load(EXAMPLES_DIR / "dibr_boxtexture_torus.bt")
     plan = frame_plan(scene, "x.gif", duration_s=1, fps=4, orbit=True, size=(size, size))

@@ -12,7 +12,7 @@ Dask is imported only when a job starts (``pip install 'pyafx[batch]'``).
 
 from __future__ import annotations
 
-from .frames import animate
-from .job import BatchResult, run
+from pyafx.batch.frames import animate
+from pyafx.batch.job import BatchResult, run
 
 __all__ = ["run", "animate", "BatchResult"]

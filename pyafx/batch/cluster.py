@@ -11,7 +11,7 @@ import logging
 import os
 from contextlib import contextmanager
 
-from ..errors import PyafxError
+from pyafx.base.errors import PyafxError
 
 __all__ = ["connect", "check_workers", "BatchError"]
 
@@ -93,7 +93,7 @@ def dashboard(client) -> str | None:
 def check_workers(client, paths: list[str], out_dir: str | None) -> dict:
     """Raise a BatchError naming the worker and path if a worker cannot read an input or
     write ``out_dir``; returns each worker's numba cache facts (:func:`.tasks.worker_info`)."""
-    from .tasks import check_paths, worker_info
+    from pyafx.batch.tasks import check_paths, worker_info
 
     client.wait_for_workers(1, timeout=60)
     problems = client.run(check_paths, paths, out_dir)

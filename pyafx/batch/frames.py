@@ -1,12 +1,12 @@
 """An animation's frames as Dask tasks (``pyafx animate --frames-on-cluster``).
 
-The client plans the frames (:func:`pyafx.animation.frame_plan`: count, options,
+The client plans the frames (:func:`pyafx.pipeline.animation.frame_plan`: count, options,
 orbit camera), workers render them — each worker loads the scene once and keeps one
 texture cache for all its frames, as the serial command does — and the client writes
-them in order as they arrive (:class:`pyafx.formats.frames.FrameWriter`). At most a
+them in order as they arrive (:class:`pyafx.media.frames.FrameWriter`). At most a
 few frames per worker are in flight or waiting for an earlier one, so memory does not
 grow with the frame count; the file appears, atomically, when complete. Each frame is
-exactly the frame :func:`pyafx.animation.animate` renders.
+exactly the frame :func:`pyafx.pipeline.animation.animate` renders.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def render_frame(scene_path: str, allow_outside, plan, i: int, gif: bool = False
     """On a worker: frame ``i`` of ``plan`` (the scene loaded once per worker) and, for
     a GIF, its quantized form (the costly part of writing it), so that the client
     only writes."""
-    from .tasks import _load
+    from pyafx.batch.tasks import _load
 
     st = os.stat(scene_path)
     key = (scene_path, st.st_mtime_ns, st.st_size, str(allow_outside))
@@ -34,7 +34,7 @@ def render_frame(scene_path: str, allow_outside, plan, i: int, gif: bool = False
     frame = plan.frame(_WORKER_SCENE["scene"], i, _WORKER_SCENE["cache"])
     if not gif:
         return frame, None
-    from ..formats.gif import quantize_frame
+    from pyafx.media.gif import quantize_frame
 
     return frame, quantize_frame(frame)
 
@@ -44,7 +44,7 @@ def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | N
             workers: int | None = None, retries: int = 2, progress: bool = False,
             allow_outside=False, **render_options) -> int:
     """Render the scene file's animation with its frames as Dask tasks; returns the frame
-    count. Arguments as :func:`pyafx.animation.animate`, plus where it runs
+    count. Arguments as :func:`pyafx.pipeline.animation.animate`, plus where it runs
     (:func:`pyafx.batch.run`'s ``scheduler``, ``workers``, ``retries``).
 
     Examples
@@ -56,16 +56,16 @@ def animate(scene_path: str | Path, output: str | Path, *, duration_s: float | N
     ...         workers=1)                               # doctest: +SKIP
     2
     """
-    from .cluster import _need_dask
+    from pyafx.batch.cluster import _need_dask
 
     _need_dask()        # a clear error, not an ImportError, without dask[distributed]
     from distributed import as_completed
 
-    from ..animation import frame_plan
-    from ..formats.frames import FrameWriter
-    from .cluster import check_workers, connect, dashboard
-    from .progress import Display
-    from .tasks import _load
+    from pyafx.pipeline.animation import frame_plan
+    from pyafx.media.frames import FrameWriter
+    from pyafx.batch.cluster import check_workers, connect, dashboard
+    from pyafx.batch.progress import Display
+    from pyafx.batch.tasks import _load
 
     scene_path = str(Path(scene_path).resolve())
     output = Path(output).resolve()

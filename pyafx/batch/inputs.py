@@ -11,7 +11,7 @@ from __future__ import annotations
 import glob
 from pathlib import Path
 
-from ..errors import PyafxError
+from pyafx.base.errors import PyafxError
 
 __all__ = ["expand", "glob_base", "output_for", "KINDS", "OUTPUT_SUFFIX"]
 
@@ -45,7 +45,7 @@ def expand(patterns, readable_suffixes) -> tuple[list[tuple[Path, Path]], int]:
     """``[(absolute input, path below its base)]`` for every file the patterns match,
     sorted and without duplicates, and the number of matched files skipped because
     their extension is no scene format pyafx reads (``readable_suffixes``)."""
-    from ..formats.scene_text import plain_suffix
+    from pyafx.formats.scene_text import plain_suffix
 
     seen: dict[Path, Path] = {}
     skipped = 0

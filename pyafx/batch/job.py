@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
-from .cluster import BatchError
-from .inputs import KINDS, OUTPUT_SUFFIX, check_unique, expand, output_for
+from pyafx.batch.cluster import BatchError
+from pyafx.batch.inputs import KINDS, OUTPUT_SUFFIX, check_unique, expand, output_for
 
 __all__ = ["run", "BatchResult"]
 
@@ -35,7 +35,7 @@ class BatchResult:
 
 
 def _suffixes(kind: str) -> set[str]:
-    from ..formats.registry import CODECS
+    from pyafx.formats.registry import CODECS
 
     readable = {e for c in CODECS if c.reader for e in c.extensions}
     return readable | {".ply"} if kind == "dibr-make" else readable
@@ -61,7 +61,7 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
     options : dict
         The keywords of the library function: :func:`pyafx.render` (``size``,
         ``time_s``, ``quality`` ...); ``convert``: ``lossy``, ``copy_media``;
-        ``validate``: ``max_memory``; ``dibr-make``: :func:`pyafx.dibr.make`'s.
+        ``validate``: ``max_memory``; ``dibr-make``: :func:`pyafx.make_dibr`'s.
     to : str
         ``convert``: the output format (a name or extension: ``x3dv``, ``glb`` ...).
     allow_outside : bool or path
@@ -92,8 +92,8 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
     ...     workers=1).counts        # doctest: +SKIP
     {'ok': 1}
     """
-    from ..formats.registry import codec
-    from .journal import JOURNAL, Journal, file_sha256, is_done, options_sha256, read
+    from pyafx.formats.registry import codec
+    from pyafx.batch.journal import JOURNAL, Journal, file_sha256, is_done, options_sha256, read
 
     t0 = time.perf_counter()
     if kind not in KINDS:
@@ -138,7 +138,7 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
         else:
             todo.append((str(inp), None if outp is None else str(outp), sha))
 
-    from .progress import Display
+    from pyafx.batch.progress import Display
 
     display = Display(len(todo), kind, enabled=progress)
     notes: list[str] = []
@@ -171,8 +171,8 @@ def run(kind: str, patterns: str | Iterable[str], out_dir: str | Path | None = N
 
 def _run_tasks(kind, todo, opts, allow_outside, opts_sha, out, journal, records, display, note, *,
                scheduler, workers, retries, on_record, chunk) -> None:
-    from .cluster import _need_dask, check_workers, connect, dashboard
-    from .tasks import run_chunk
+    from pyafx.batch.cluster import _need_dask, check_workers, connect, dashboard
+    from pyafx.batch.tasks import run_chunk
 
     _need_dask()
     from distributed import as_completed

@@ -86,7 +86,7 @@ def is_done(rec: dict | None, input_sha: str, opts_sha: str) -> bool:
 
 class Journal:
     """Appends records as they arrive; :meth:`close` rewrites the file with one line per
-    input (atomically, :func:`pyafx.io.atomic_write`)."""
+    input (atomically, :func:`pyafx.base.io.atomic_write`)."""
 
     def __init__(self, path: Path, previous: dict[str, dict]):
         self.path = path
@@ -100,7 +100,7 @@ class Journal:
         self._fh.flush()
 
     def close(self) -> None:
-        from ..io import atomic_write
+        from pyafx.base.io import atomic_write
 
         self._fh.close()
         with atomic_write(self.path) as f:

@@ -1,6 +1,6 @@
 """One batch task: one input file through the library function its single command
 uses (:func:`pyafx.load`, :func:`pyafx.render`, :func:`pyafx.dump`,
-:func:`pyafx.check`, :func:`pyafx.authoring.make_files`), run on a Dask worker.
+:func:`pyafx.check`, :func:`pyafx.pipeline.authoring.make_files`), run on a Dask worker.
 
 A task never raises for a fault of its own input: it returns a record with status
 ``failed`` and the error message (which names the place, as the single commands'
@@ -15,7 +15,7 @@ import time
 import warnings
 from pathlib import Path
 
-from ..errors import PyafxError
+from pyafx.base.errors import PyafxError
 
 __all__ = ["run_task", "run_chunk", "check_paths", "worker_info"]
 
@@ -23,7 +23,7 @@ __all__ = ["run_task", "run_chunk", "check_paths", "worker_info"]
 def _load(path: str, allow_outside):
     """The scene, with Python warnings raised while reading joined to ``scene.warnings``
     (as the single commands load it)."""
-    from ..formats import load
+    from pyafx.formats import load
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -36,7 +36,7 @@ def _load(path: str, allow_outside):
 
 
 def _render(inp: str, out: str, opts: dict, allow_outside) -> list[str]:
-    from ..render_scene import render, save_png
+    from pyafx.pipeline.render_scene import render, save_png
 
     scene = _load(inp, allow_outside)
     img = render(scene, allow_outside=allow_outside, **opts)
@@ -45,7 +45,8 @@ def _render(inp: str, out: str, opts: dict, allow_outside) -> list[str]:
 
 
 def _convert(inp: str, out: str, opts: dict, allow_outside) -> list[str]:
-    from ..formats import dump, format_from_path, media
+    from pyafx.formats import dump, format_from_path
+    from pyafx.pipeline import copy_media as media
 
     scene = _load(inp, allow_outside)
     dump(scene, out, allow_outside=allow_outside, lossy=opts.get("lossy", False))
@@ -67,8 +68,8 @@ class _Invalid(PyafxError):
 
 
 def _validate(inp: str, out, opts: dict, allow_outside) -> list[str]:
-    from ..budget import Budget
-    from ..scene.validate import check
+    from pyafx.base.budget import Budget
+    from pyafx.scene.validate import check
 
     scene = _load(inp, allow_outside)
     rep = check(scene, allow_outside=allow_outside, max_memory=Budget.of(opts.get("max_memory")))
@@ -80,7 +81,7 @@ def _validate(inp: str, out, opts: dict, allow_outside) -> list[str]:
 
 
 def _dibr_make(inp: str, out: str, opts: dict, allow_outside) -> list[str]:
-    from ..authoring import make_files
+    from pyafx.pipeline.authoring import make_files
 
     src = inp if Path(inp).suffix.lower() == ".ply" else _load(inp, allow_outside)
     make_files(src, out, **opts)
@@ -106,7 +107,7 @@ def run_task(kind: str, inp: str, out: str | None, opts: dict, allow_outside=Fal
     >>> run_task("validate", os.path.join(d, "missing.bt"), None, {})["status"]
     'failed'
     """
-    from ..budget import Budget, using
+    from pyafx.base.budget import Budget, using
 
     fn = RUNNERS[kind]
     t0 = time.perf_counter()

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import click
 
-from .options import check_output, load_scene, parents_option, reported_warnings
-from .batch import cluster_options
-from .render import render_kwargs, render_options
+from pyafx.cli.commands.options import check_output, load_scene, parents_option, reported_warnings
+from pyafx.cli.commands.batch import cluster_options
+from pyafx.cli.commands.render import render_kwargs, render_options
 
 
 def register(main: click.Group) -> None:
-    from ..budget import DEFAULT_MAX_FRAMES
+    from pyafx.base.budget import DEFAULT_MAX_FRAMES
 
     @main.command()
     @click.argument("scene_file", type=click.Path(dir_okay=False))
@@ -30,13 +30,13 @@ def register(main: click.Group) -> None:
                 scheduler, workers, retries, **kw):
         """Render SCENE_FILE over time to an animated GIF or MP4 (frames are written as they
         are rendered, with a progress bar)."""
-        from ..animation import animate as do_animate
-        from .compile_notice import compile_notice, kernel_modules
+        from pyafx.pipeline.animation import animate as do_animate
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
 
         check_output(output, parents)
         opts = render_kwargs(**kw)
         if frames_on_cluster:
-            from ..batch import animate as cluster_animate
+            from pyafx.batch import animate as cluster_animate
 
             allow = opts.pop("allow_outside")
             with reported_warnings():
@@ -56,7 +56,7 @@ def _report(output: str, n: int) -> None:
     """The command's last line: frames written (a GIF stores identical neighbours once)."""
     held = n
     if output.lower().endswith(".gif"):
-        from ..formats.gif import gif_frame_count
+        from pyafx.media.gif import gif_frame_count
 
         held = gif_frame_count(output)      # GIF writers store identical neighbours once
     if held == n:

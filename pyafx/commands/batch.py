@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import click
 
-from .options import allow_outside_option, time_option
-from .render import render_kwargs, render_options
+from pyafx.cli.commands.options import allow_outside_option, time_option
+from pyafx.cli.commands.render import render_kwargs, render_options
 
 __all__ = ["register", "cluster_options"]
 
@@ -59,7 +59,7 @@ def _finish(result) -> None:
 
 def register(main: click.Group) -> None:
     """Add the ``batch`` command group to ``main``."""
-    from ..batch import run
+    from pyafx.batch import run
 
     @main.group()
     def batch() -> None:

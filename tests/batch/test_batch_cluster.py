@@ -39,7 +39,7 @@ def _env() -> dict:
 
 def _serial(*args: str) -> None:
     """A serial ``pyafx`` command, in process (the reference outputs)."""
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     res = CliRunner().invoke(main, list(args), catch_exceptions=False, standalone_mode=False)
     assert res.exit_code in (0, None), res.output

@@ -11,7 +11,7 @@ import pytest
 from pyafx.batch.inputs import check_unique, expand, glob_base, output_for
 from pyafx.batch.journal import Journal, file_sha256, is_done, options_sha256, read
 from pyafx.batch.tasks import check_paths, run_task
-from pyafx.errors import PyafxError
+from pyafx.base.errors import PyafxError
 
 BOX = '#VRML V2.0 utf8\nShape { geometry Box { } }\n'
 

@@ -31,7 +31,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("pyafx.morph", "pyafx.dibr", "pyafx.shapes"),
     ("pyafx.formats",),
     ("pyafx.draw",),
-    ("pyafx.pipeline",),
+    ("pyafx.pipeline", "pyafx.batch"),
     ("pyafx.reference",),
     ("pyafx.view", "pyafx.cli", "pyafx.examples", "pyafx.__main__", "pyafx"),
 ]

@@ -1012,7 +1012,9 @@ class Parser(UnknownReading):
                     continue
                 node.set(tok, value, lex.location(s))
             except (TypeError, ValueError, ParseError) as e:
-                if self.strict or fd.type.kind in ("node", "commands"):
+                # (X3D files only: where MPEG-4's table and X3D's disagree on a field; BT and
+                # VRML97 values are read by their own tables, strictly)
+                if self.strict or self.format != "x3dv" or fd.type.kind in ("node", "commands"):
                     if isinstance(e, ParseError):
                         raise
                     raise lex.error(f"{type_name}.{tok}: {e}", s) from None

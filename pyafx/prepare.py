@@ -25,6 +25,7 @@ from .errors import RenderError
 from .geometry import apply, rotation_from_matrix, rotation_matrix
 from .render import shading
 from .render.camera import Camera
+from .render.framing import default_view
 from .formats.images import DEFAULT_MAX_PIXELS   # the DIBR image / PointTexture limit, as validate
 from .scene.node import Node
 from .scene.scene import Scene
@@ -456,7 +457,7 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
     camera : Camera or str, optional
         A camera (used as given, near/far included), or ``"x y z | ax ay az angle | fov"``.
         Default: the Viewpoint named ``viewpoint``, else the first Viewpoint, else a
-        view framing the drawn bounds from +Z.
+        three-quarter view of the drawn bounds (:mod:`pyafx.render.framing`).
     allow_outside : bool
         Let the scene read files outside its folder tree.
     texture_cache : dict, optional
@@ -493,7 +494,7 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
     surfels = _dibr_objects(state, time_s, allow_outside, cache, max_pixels, unreadable, max_memory, held_bytes)
     bounds = scene_bounds(meshes, surfels, found.points)
     if pose is None:
-        cam = framing_camera(bounds, W, H)
+        cam = default_view(bounds, meshes, surfels, W, H)
         if found.needs_viewer:
             # LOD levels and Billboards depend on the camera, which framed the first guess
             found = collect(state, time_s, viewer=_viewer(cam), inline=found.inline)

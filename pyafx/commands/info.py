@@ -43,6 +43,8 @@ def register(main: click.Group) -> None:
         for k, v in summary["nodes"].items():
             t.add_row(k, str(v))
         con.print(t)
+        if summary["animations"]:
+            _print_animations(con, summary["animations"])
         if summary["afx"]:
             t = Table("AFX node", "DEF", "parameters", title="AFX Amendment 1 nodes", title_justify="left")
             for a in summary["afx"]:
@@ -53,6 +55,24 @@ def register(main: click.Group) -> None:
             _print_container(con, summary["container"])
         for w in summary["warnings"]:
             con.print(f"[yellow]warning[/yellow]: {w}")
+
+
+def _print_animations(con, anims: list) -> None:
+    """Time sensors with the ROUTE chains they drive, weight tracks with their keys."""
+    from rich.table import Table
+
+    t = Table("animation", "name", "duration", "drives", title="animations", title_justify="left")
+    for a in anims:
+        if a["kind"] == "TimeSensor":
+            t.add_row("TimeSensor", a["def"] or "", f"{a['cycle_s']:g} s" + (" (loop)" if a["loop"] else ""),
+                      "\n".join(a["chains"]) or "(no ROUTE)")
+        else:
+            how = f"{a['keys']} {a['interpolation']} keys" + (
+                ", stored as " + " → ".join(x.split()[0] for x in a["stored_as"]) if a["stored_as"] else "")
+            cycle = f" of a {a['cycle_s']:g} s cycle" if a.get("cycle_s") else ""
+            t.add_row("weight track", f"{a['animation']}", f"{a['duration_s']:g} s{cycle}",
+                      f"{a['target']}.weights ({how})")
+    con.print(t)
 
 
 def _print_container(con, c: dict) -> None:

@@ -6,8 +6,6 @@ when the scene has one (so ``pyafx info`` of a mesh scene does not load numba).
 
 from __future__ import annotations
 
-from collections import Counter
-
 import numpy as np
 
 from ..multitexture_codes import MODE_NAMES, split_mode
@@ -148,9 +146,11 @@ def summarize(scene: Scene) -> dict:
     >>> d = summarize(s); d["nodes"], d["defs"], d["bounds"]
     ({'Box': 1, 'Shape': 1}, ['B'], ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]))
     """
+    from .animations import animations, file_contents
+
     nodes = list(scene.nodes())
     warnings_ = list(scene.warnings)
-    counts = Counter(n.decl.name for n in nodes)
+    counts, routes = file_contents(scene)     # with the nodes reading made into weight tracks
     afx = []
     for n in nodes:
         if n.decl.name in AFX_NODES:
@@ -167,9 +167,10 @@ def summarize(scene: Scene) -> dict:
         "file": str(scene.path) if scene.path else None,
         "format": scene.format,
         "nodes": dict(sorted(counts.items())),
-        "total_nodes": len(nodes),
+        "total_nodes": sum(counts.values()),
         "defs": sorted(n.def_name for n in nodes if n.def_name),
-        "routes": len(scene.routes),
+        "routes": routes,
+        "animations": animations(scene),
         "commands": sum(len(b.commands) for b in scene.commands),
         "command_times_ms": [b.time_ms for b in scene.commands],
         "bounds": scene_bounds(scene, morph_points=lambda n, m: morph_range_points(scene, n, m),

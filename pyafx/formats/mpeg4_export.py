@@ -467,10 +467,10 @@ def _nodes_to_tracks(scene: Scene) -> None:
     drop_routes = {id(r) for f in found for r in f[5]}
     scene.roots = [r for r in scene.roots if id(r) not in drop_nodes]
     scene.routes = [r for r in scene.routes if id(r) not in drop_routes]
-    for _, anim, target, track, _, _ in sorted(found, key=lambda f: f[0]):
+    for _, anim, target, track, chain, routes in sorted(found, key=lambda f: f[0]):
         if target.def_name and target.def_name.startswith(TRACK_PREFIX + "M"):
             target.def_name = None
-        scene.weight_tracks.append(TrackBinding(target, track, anim))
+        scene.weight_tracks.append(TrackBinding(target, track, anim, stored_as=(chain, tuple(routes))))
 
 
 __all__ = ["prepare", "restore", "ConversionError", "CONVERSIONS", "ROOTS_DEF", "TRACK_PREFIX",

@@ -144,6 +144,9 @@ class TrackBinding:
     target: Node
     track: WeightTrack
     animation: str = "default"
+    #: the file's ``(nodes, routes)`` that reading turned into this track (BT/VRML written
+    #: by pyafx: TimeSensor → CoordinateInterpolator → Valuator); empty when none
+    stored_as: tuple = field(default=((), ()), compare=False, repr=False)
 
 
 def tracks(scene: Scene) -> list[TrackBinding]:

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..drawables import Surfels, TriangleMesh
 from ..render.framebuffer import DEFAULT_MAX_PIXELS
+from ..render.framing import default_view
 from ..scene.node import Node
 from ..scene.scene import Scene
 
@@ -132,7 +133,7 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
                                    DEFAULT_MAX_PIXELS, dibr_warnings)
     out.warnings += dibr_warnings
     out.bounds = rs.scene_bounds([mm for mm, _, _ in out.meshes], out.surfels, found.points)
-    out.camera = rs.framing_camera(out.bounds, W, H) if pose is None else rs._with_clip(pose, out.bounds, found)
+    out.camera = (default_view(out.bounds, [mm for mm, _, _ in out.meshes], out.surfels, W, H) if pose is None else rs._with_clip(pose, out.bounds, found))
     for vp, m in found.viewpoints:
         cam = rs._with_clip(rs.viewpoint_camera(vp, m, W, H, 0.1, 1000.0), out.bounds, found)
         out.viewpoints.append((vp.get("description") or vp.def_name or f"Viewpoint {len(out.viewpoints) + 1}",

@@ -12,7 +12,7 @@ def register(main: click.Group) -> None:
     from ..budget import DEFAULT_MAX_FRAMES
 
     @main.command()
-    @click.argument("scene_file", type=click.Path(dir_okay=False))
+    @click.argument("scene_file", type=click.Path())
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .gif or .mp4.")
     @click.option("--duration", default=None, type=float, help="Seconds (default: the scene's animation length).")
     @click.option("--fps", default=12, show_default=True, type=click.IntRange(1, 120))

@@ -10,7 +10,7 @@ from .options import (allow_outside_option, check_output, load_scene, max_memory
 
 def register(main: click.Group) -> None:
     @main.command()
-    @click.argument("input", type=click.Path(dir_okay=False))
+    @click.argument("input", type=click.Path())
     @click.argument("output", type=click.Path(dir_okay=False))
     @max_memory_option
     @allow_outside_option

@@ -16,7 +16,7 @@ def register(main: click.Group) -> None:
         """Depth image-based representation (DepthImageV2) tools."""
 
     @dibr.command()
-    @click.argument("scene", type=click.Path(dir_okay=False))
+    @click.argument("scene", type=click.Path())
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="The PLY file to write.")
     @time_option(0.0, "Scene time in seconds (MovieTexture frames, timed commands).")
@@ -54,7 +54,7 @@ def register(main: click.Group) -> None:
         click.echo(f"wrote {output}: {len(s)} surfels ({layout})")
 
     @dibr.command()
-    @click.argument("source", type=click.Path(dir_okay=False))
+    @click.argument("source", type=click.Path())
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="The BT file to write; the images go beside it.")
     @click.option("--layout", default=None,

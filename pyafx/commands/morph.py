@@ -57,7 +57,7 @@ def _placed(shape, matrix):
 def register(main: click.Group) -> None:
     """Add the ``morph`` subcommand to the ``pyafx`` group."""
     @main.command()
-    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.argument("file", type=click.Path())
     @click.option("--def", "def_name", required=True, help="DEF name of the MorphShape.")
     @click.option("--weights", help="Comma-separated weights, one per target (default: the file's).")
     @time_option(None, "Evaluate the animation (BIFS commands, weight tracks) at this time in seconds.")

@@ -102,7 +102,7 @@ def render_kwargs(size, viewpoint, camera, quality, background, supersample, dib
 
 def register(main: click.Group) -> None:
     @main.command()
-    @click.argument("scene_file", type=click.Path(dir_okay=False))
+    @click.argument("scene_file", type=click.Path())
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output PNG.")
     @time_option()
     @render_options

@@ -11,7 +11,7 @@ from .options import allow_outside_option, load_scene, max_memory_option
 
 def register(main: click.Group) -> None:
     @main.command()
-    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.argument("file", type=click.Path())
     @max_memory_option
     @allow_outside_option
     def validate(file: str, allow_outside, max_memory) -> None:

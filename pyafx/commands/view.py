@@ -12,7 +12,7 @@ from .options import allow_outside_option, load_scene, reported_warnings, time_o
 
 def register(main: click.Group) -> None:
     @main.command()
-    @click.argument("scene_file", type=click.Path(dir_okay=False))
+    @click.argument("scene_file", type=click.Path())
     @click.option("--port", default=0, show_default=True, type=click.IntRange(0, 65535),
                   help="Port on 127.0.0.1 (0: a free one).")
     @click.option("--no-browser", is_flag=True, help="Print the URL only; do not open a browser.")

@@ -27,12 +27,12 @@ Examples
 from __future__ import annotations
 
 import struct
-from contextlib import ExitStack
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import OutputError
+from ..errors import OutputError, PyafxError
 
 __all__ = ["FrameWriter", "FRAME_FORMATS"]
 
@@ -63,8 +63,8 @@ class FrameWriter:
             try:
                 import av  # noqa: F401
             except ImportError:
-                raise OutputError("writing MP4 needs PyAV: pip install 'pyafx[video]' (or write a .gif)") \
-                    from None
+                raise OutputError(f"{self.path}: writing MP4 needs PyAV: pip install 'pyafx[video]' "
+                                  "(or write a .gif)") from None
         self.fps = float(fps)
         self.n_frames = 0
         self.n_stored = 0
@@ -104,8 +104,19 @@ class FrameWriter:
             self._flush_gif()
             self._fh.write(b";")                              # GIF trailer
         else:
-            for packet in self._stream.encode():              # flush the encoder
-                self._container.mux(packet)
+            with self._encoding():
+                for packet in self._stream.encode():          # flush the encoder
+                    self._container.mux(packet)
+
+    @contextmanager
+    def _encoding(self):
+        """PyAV's own errors as one line that names the file (MP4 errors are no exception)."""
+        try:
+            yield
+        except PyafxError:
+            raise
+        except Exception as e:
+            raise OutputError(f"{self.path}: cannot encode MP4 ({type(e).__name__}: {e})") from None
 
     # ------------------------------------------------------------ frames
     def add(self, frame: np.ndarray) -> None:
@@ -137,10 +148,13 @@ class FrameWriter:
         else:
             import av
 
+            if w < 2 or h < 2:      # yuv420p halves the chroma: the encoder needs 2×2 at least
+                raise OutputError(f"{self.path}: an MP4 frame needs at least 2x2 pixels, got {w}x{h}")
             codec = "libx264" if "libx264" in av.codecs_available else "mpeg4"
-            self._stream = self._container.add_stream(codec, rate=int(round(self.fps)) or 1)
-            self._stream.width, self._stream.height = w - w % 2, h - h % 2
-            self._stream.pix_fmt = "yuv420p"
+            with self._encoding():
+                self._stream = self._container.add_stream(codec, rate=int(round(self.fps)) or 1)
+                self._stream.width, self._stream.height = w - w % 2, h - h % 2
+                self._stream.pix_fmt = "yuv420p"
 
     def _flush_gif(self) -> None:
         """Write the pending frame, shown from its first frame to the current one."""
@@ -164,6 +178,7 @@ class FrameWriter:
         import av
 
         h, w = rgb.shape[:2]
-        vf = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb[:h - h % 2, :w - w % 2]), format="rgb24")
-        for packet in self._stream.encode(vf):
-            self._container.mux(packet)
+        with self._encoding():
+            vf = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb[:h - h % 2, :w - w % 2]), format="rgb24")
+            for packet in self._stream.encode(vf):
+                self._container.mux(packet)

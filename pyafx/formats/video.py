@@ -124,18 +124,18 @@ def _sequence(url: str, base_dir: Path, allow_outside: bool):
 
 
 # ---------------------------------------------------------------- video files
-def _av():
+def _av(path):
     try:
         import av  # noqa: F401
     except ImportError:
-        raise FormatError("decoding a video MovieTexture needs PyAV (pip install av, or the "
+        raise FormatError(f"{path}: decoding a video MovieTexture needs PyAV (pip install av, or the "
                           "'video' extra); an image sequence url such as 'frames/d_%04d.png' "
                           "works without it") from None
     return av
 
 
 def _video_frame(path: Path, position_s: float, grey: bool, max_pixels: int) -> np.ndarray:
-    av = _av()
+    av = _av(path)
     try:
         with av.open(str(path)) as container:
             if not container.streams.video:
@@ -165,7 +165,7 @@ def _video_frame(path: Path, position_s: float, grey: bool, max_pixels: int) -> 
 
 def _video_info(path: Path) -> tuple[float, float]:
     """(duration_s, fps) of the first video stream."""
-    av = _av()
+    av = _av(path)
     try:
         with av.open(str(path)) as container:
             st = container.streams.video[0]

@@ -229,6 +229,29 @@ def _def_name(scene: Scene | None, fallback: str) -> str:
     return name if not name[0].isdigit() else "_" + name
 
 
+def file_stem(name: str) -> str:
+    """``name`` as the stem of image file names: letters and digits of any script kept
+    (a Japanese node name stays Japanese), other characters ``_``; ASCII only where the
+    file system's encoding cannot hold it; at most 200 bytes.
+
+    Examples
+    --------
+    >>> file_stem("ルート パート"), file_stem("a/b:c")
+    ('ルート_パート', 'a_b_c')
+    """
+    import sys
+
+    stem = re.sub(r"[^\w.-]", "_", name).strip(".") or "object"
+    enc = sys.getfilesystemencoding()
+    try:
+        stem.encode(enc)
+    except UnicodeEncodeError:
+        stem = re.sub(r"[^A-Za-z0-9_.-]", "_", stem)
+    while len(stem.encode(enc, "replace")) > 200:    # room for "_front_c.png" under 255
+        stem = stem[:-1]
+    return stem
+
+
 def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     p = np.asarray(points, np.float64).reshape(-1, 3)
     p = p[np.all(np.isfinite(p), axis=1)]
@@ -356,7 +379,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     name = name or _def_name(scene_in, stem)
     folder = Path(folder) if folder is not None else Path(tempfile.mkdtemp(prefix="pyafx-dibr-"))
     folder.mkdir(parents=True, exist_ok=True)
-    prefix = re.sub(r"[^A-Za-z0-9_.-]", "_", prefix or name.lower())
+    prefix = file_stem(prefix or name.lower())
 
     if isinstance(source, PointSamples):
         if kind != "point":

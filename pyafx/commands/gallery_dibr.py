@@ -36,8 +36,8 @@ def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float =
                     work_dir: Path | None = None) -> tuple[str, Path] | None:
     """Render ``model`` at ``time_s`` as a mesh and as its made BoxTexture and point
     DIBR versions (mesh | box | point, default render settings, each captioned), into
-    ``out_dir/name``; the made DIBR scenes stay in ``work_dir`` (default
-    ``out_dir/dibr_made_khronos/``).
+    ``out_dir/name``; the made DIBR scenes (``.bt`` and images) stay in ``work_dir``
+    (default ``out_dir/dibr_made_khronos/``), in ``box/`` and ``point/``.
 
     Returns (label, path), or None when no model file exists.
     """
@@ -58,6 +58,8 @@ def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float =
     work = Path(work_dir) if work_dir is not None else out_dir / "dibr_made_khronos"
     box = pyafx.dibr.make(scene, work / "box", layout="box", resolution=resolution, time_s=time_s)
     pt = pyafx.dibr.make(scene, work / "point", layout="point", resolution=resolution, time_s=time_s)
+    for made in (box, pt):           # the scene beside its images (the point one holds it all)
+        pyafx.dump(made, made.path)
     lo, hi = _bounds(np.concatenate([m.positions for m in _scene_meshes(scene, time_s)]))
     c = (lo + hi) / 2
     r = float(np.linalg.norm(hi - lo)) / 2

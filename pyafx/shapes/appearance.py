@@ -13,7 +13,8 @@ Rules and decisions (details in ``docs/decisions/rendering-nodes.md``):
 * **A texture that cannot be loaded** (missing file, outside the scene tree, not
   an image, no video decoder) gives a warning naming the url and the reason, and
   the shape is drawn as if that texture were absent: a single texture ⇒
-  untextured; a MultiTexture stage ⇒ an empty stage (samples opaque white).
+  untextured; a MultiTexture stage ⇒ an empty stage (samples opaque white); a
+  MultiTexture none of whose stages can be drawn ⇒ untextured, with one more warning.
 * MultiTexture (every field): mode / source / function codes (scene tables,
   docs/standard.md §3), color / alpha (FACTOR), cameraVector, transparent. X3D has no
   ``transparent`` field and uses the combined alpha, so in X3D scenes an unset
@@ -176,6 +177,40 @@ def _texture_problem(node, ctx: ShapeContext) -> str | None:
     return texture_problem(node, ctx.base_dir, allow_outside=ctx.allow_outside)
 
 
+# x_ite and Titania draw a texture smaller than 16 texels with no TextureProperties
+# with NEAREST filtering, and map magnificationFilter FASTEST / NEAREST_PIXEL to NEAREST
+# (docs/decisions.md, "Tiny textures")
+TINY_TEXTURE = 16
+_NEAREST_FILTERS = {"FASTEST", "NEAREST_PIXEL"}
+_NEAREST_SIDE = 256          # texels a nearest-filtered texture is enlarged to
+
+
+def nearest_magnified(node, img: np.ndarray) -> np.ndarray:
+    """``img`` with each texel repeated k × k times when ``node`` asks for nearest
+    magnification, so that the bilinear sampler blurs only a band of 1/k texel at
+    each texel edge (k = 256 // the longer side; textures of 256 texels or more are
+    left as they are).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pyafx.scene.node import Node
+    >>> img = np.array([[[0], [255]], [[255], [0]]], np.uint8)
+    >>> nearest_magnified(Node("PixelTexture"), img).shape     # 2×2, no TextureProperties
+    (256, 256, 1)
+    """
+    h, w = img.shape[:2]
+    props = node.get("textureProperties") if "textureProperties" in node.decl.fields else None
+    if props is not None:
+        nearest = str(props.get("magnificationFilter")).upper() in _NEAREST_FILTERS
+    else:
+        nearest = max(h, w) < TINY_TEXTURE
+    k = _NEAREST_SIDE // max(h, w)
+    if not nearest or k < 2:
+        return img
+    return np.repeat(np.repeat(img, k, axis=0), k, axis=1)
+
+
 def load_texture(node, ctx: ShapeContext) -> Texture | None:
     """The :class:`Texture` of an ImageTexture / PixelTexture / MovieTexture, cached.
 
@@ -201,7 +236,8 @@ def load_texture(node, ctx: ShapeContext) -> Texture | None:
             raise FormatError(problem)
         img = _load_pixels(node, ctx)
         if img is not None:
-            tex = Texture.from_array(img, bool(node.get("repeatS")), bool(node.get("repeatT")))
+            tex = Texture.from_array(nearest_magnified(node, img), bool(node.get("repeatS")),
+                                     bool(node.get("repeatT")))
     except (PyafxError, ValueError) as e:
         urls = list(node.get("url")) if "url" in node.decl.fields else []
         what = f"{node.type_name} {urls!r}" if urls else node.type_name
@@ -298,7 +334,14 @@ def resolve_appearance(appearance, ctx: ShapeContext) -> ResolvedAppearance:
             else:
                 textures = [MultiTextureSpec.single(tex, matrix)]
     elif tex_node.type_name == "MultiTexture":
-        textures = [_multi_texture(tex_node, tt, ctx, alpha_mode, mat)]
+        spec = _multi_texture(tex_node, tt, ctx, alpha_mode, mat)
+        if spec.stages and all(st.texture is None for st in spec.stages):
+            # every stage missing: empty stages would sample white and ADD / SUBTRACT
+            # would wash the shape out; draw it as a single missing texture draws
+            ctx.warn(f"MultiTexture: none of its {len(spec.stages)} textures can be drawn; "
+                     "the shape is drawn with its material's colour")
+        else:
+            textures = [spec]
     else:
         ctx.warn(f"{tex_node.type_name} textures are not drawn")
     return ResolvedAppearance(mat, textures, line, alpha_mode, float(appearance.get("alphaCutoff")))

@@ -31,3 +31,29 @@ def test_panel_shows_the_textured_model_and_dibr_versions_that_look_like_it(tmp_
         assert iou > 0.93
         assert np.abs(dibr[both] - mesh[both]).mean() < 0.05   # (the mesh upside down: 0.13)
     assert (tmp_path / "dibr_made_khronos" / "box").is_dir()
+
+
+def test_the_made_dibr_keeps_the_unicode_name_writes_its_scene_and_no_empty_folder(tmp_path):
+    import os
+    import sys
+
+    import pyafx
+
+    try:
+        "ルートパート".encode(sys.getfilesystemencoding())
+    except UnicodeEncodeError:
+        import pytest
+        pytest.skip("this file system's encoding cannot hold the Japanese node name")
+    dibr_made_panel(tmp_path, size_px=48, resolution=32)
+    work = tmp_path / "dibr_made_khronos"
+    for root, dirs, files in os.walk(work):
+        assert dirs or files, f"{root} is empty"
+    box, point = work / "box", work / "point"
+    assert sorted(p.name for p in point.iterdir()) == ["ルートパート.bt"]
+    views = ("front", "back", "left", "right", "top", "bottom")
+    assert sorted(p.name for p in box.iterdir()) == sorted(
+        ["ルートパート.bt"] + [f"ルートパート_{v}_{m}.png" for v in views for m in "cdn"])
+    # the written scenes read back and draw the object from their own folders
+    for bt in (box / "ルートパート.bt", point / "ルートパート.bt"):
+        img = pyafx.render(pyafx.load(bt), size=(32, 32))
+        assert (img[..., 3] > 0).mean() > 0.1

@@ -50,7 +50,7 @@ def test_sixteen_bit_texture_is_float(tmp_path):
     from PIL import Image
     Image.fromarray(np.array([[0, 32768]], np.uint16)).save(tmp_path / "g16.png")
     tex = load_texture(Node("ImageTexture", url=["g16.png"]), ShapeContext(base_dir=tmp_path))
-    assert tex.image[0, 1, 0] == pytest.approx(32768 / 65535, abs=1e-6)
+    assert tex.sample([[0.75, 0.5]])[0, 0] == pytest.approx(32768 / 65535, abs=1e-6)   # texel 1's centre
 
 
 def test_missing_or_outside_texture_warns_and_draws_untextured(tmp_path):

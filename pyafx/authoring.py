@@ -7,8 +7,11 @@ itself is :mod:`pyafx.dibr.encode`, the inverse of :mod:`pyafx.dibr.camera`.
 
 Layouts (``layout=``):
 
-* ``"box"`` (default): the standard's BoxTexture, six orthographic SimpleTextureV2
-  views on the faces of the bounding box, near/far fitted to it;
+* ``"auto"`` (default for meshes): ``box`` when its views see at least 99.5 % of
+  the mesh's area (:mod:`pyafx.dibr.coverage`), else ``point``;
+* ``"box"``: the standard's BoxTexture, six orthographic SimpleTextureV2
+  views on the faces of the bounding box, near/far fitted to it (a warning when they
+  leave more than 0.5 % of the area unseen);
 * ``"orbit:N"``: N perspective SimpleTextureV2 views around the object;
 * ``"point"``: layered depth images (PointTextureV2) along the three axes, every
   surface on each ray up to ``layers``; ``"point:1"``: a single one along the
@@ -35,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from .dibr.camera import DepthCamera, depth_max
+from .dibr.coverage import unseen_area_fraction
 from .dibr.encode import (LIT, UNLIT, Lattice, axis_cameras, box_cameras, encode_views,
                           lighting_info, orbit_cameras, point_texture)
 from .drawables import Surfels, TriangleMesh
@@ -274,12 +278,17 @@ def render_camera(cam: DepthCamera) -> Camera:
                   height_px=cam.height_px, near=near, far=far)
 
 
+#: The share of a mesh's area the views may leave unseen: above it ``box`` warns and
+#: ``auto`` takes the point layout.
+UNSEEN_LIMIT = 0.005
+
+
 def _parse_layout(layout: str) -> tuple[str, object]:
-    m = re.fullmatch(r"(box)|orbit:(\d+)|(point)(?::(1|x|y|z))?", layout.strip().lower())
+    m = re.fullmatch(r"(box|auto)|orbit:(\d+)|(point)(?::(1|x|y|z))?", layout.strip().lower())
     if not m:
-        raise PyafxError(f"unknown layout {layout!r}: use box, orbit:N, point, point:1 or point:x|y|z")
+        raise PyafxError(f"unknown layout {layout!r}: use auto, box, orbit:N, point, point:1 or point:x|y|z")
     if m.group(1):
-        return "box", None
+        return m.group(1), None
     if m.group(2) is not None:
         n = int(m.group(2))
         if not 1 <= n <= 256:
@@ -306,8 +315,11 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         DEF name of the object's group (views are ``NAME_front`` …); default the
         source's own DEF name, else its file name.
     layout : str, optional
-        ``box`` | ``orbit:N`` | ``point`` | ``point:1`` | ``point:x|y|z``. Default:
-        ``box`` for meshes, ``point`` for point clouds.
+        ``auto`` | ``box`` | ``orbit:N`` | ``point`` | ``point:1`` | ``point:x|y|z``.
+        Default: ``auto`` for meshes (box when its views see ≥ 99.5 % of the area, else
+        point), ``point`` for point clouds. The layout used and the unseen share of the
+        area are written in the WorldInfo (``pyafx:dibr-layout=box``,
+        ``pyafx:dibr-unseen-area=0.0012``).
     resolution : int, optional
         Pixels along the longest side of a view. Default 256 for meshes; for point
         clouds the lattice the points lie on, else the median point spacing.
@@ -337,8 +349,8 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     >>> s = pyafx.loads('#VRML V2.0 utf8\\nDEF BALL Shape { appearance Appearance { '
     ...                 'material Material { } } geometry Sphere { } }')
     >>> out = make(s, layout="box", resolution=32)
-    >>> [n.def_name for n in out.roots[1].get("children")][:2], out.roots[0].get("info")
-    (['BALL_front', 'BALL_back'], ['pyafx:dibr-lighting=lit'])
+    >>> [n.def_name for n in out.roots[1].get("children")][:2], out.roots[0].get("info")[:2]
+    (['BALL_front', 'BALL_back'], ['pyafx:dibr-lighting=lit', 'pyafx:dibr-layout=box'])
     >>> img = pyafx.render(out, size=(32, 32))
     >>> float(img[16, 16, 3])
     1.0
@@ -358,7 +370,7 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
             source = load(path)
     if isinstance(source, Surfels):
         source = PointSamples(source.positions.astype(np.float64), source.colors, source.normals)
-    layout = layout or ("point" if isinstance(source, PointSamples) else "box")
+    layout = layout or ("point" if isinstance(source, PointSamples) else "auto")
     kind, arg = _parse_layout(layout)
     if isinstance(source, Scene):
         scene_in = source
@@ -381,6 +393,9 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
     folder.mkdir(parents=True, exist_ok=True)
     prefix = file_stem(prefix or name.lower())
 
+    unseen = None
+    if kind == "auto" and (isinstance(source, PointSamples) or depth_bits not in (8, 16)):
+        kind, arg = "point", "3"            # only a PointTexture holds points, or those bits
     if isinstance(source, PointSamples):
         if kind != "point":
             raise PyafxError(f"a point cloud is encoded with --layout point (got {layout!r})")
@@ -392,18 +407,32 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         rule = lighting or (LIT if any(m.material is not None for m in meshes) else UNLIT)
         res = int(resolution or 256)
         _check_bits(kind, depth_bits)
-        if kind == "point":
+        nodes = None
+        if kind != "point":
+            lo, hi = _bounds(np.concatenate([m.positions for m in meshes]))
+            cams = (orbit_cameras(lo, hi, arg, res, depth_bits) if kind == "orbit"
+                    else box_cameras(lo, hi, res, depth_bits))
+            captured = capture_views(meshes, cams, time_s=time_s)
+            unseen = unseen_area_fraction(meshes, cams, captured[0])
+            if kind == "auto" and unseen > UNSEEN_LIMIT:
+                kind, arg = "point", "3"
+            else:
+                if unseen > UNSEEN_LIMIT:
+                    warnings.warn(f"the {kind} layout's views leave {unseen:.1%} of the mesh's area unseen "
+                                  "(it renders as holes); --layout point samples every surface", stacklevel=2)
+                kind = "box" if kind == "auto" else kind
+                want = set(maps) | ({"normal"} if rule == LIT else set())
+                nodes = encode_meshes(meshes, cams, folder, maps=want, prefix=prefix, def_prefix=name,
+                                      time_s=time_s, captured=captured)
+        if nodes is None:
             nodes = encode_mesh_layers(meshes, res, depth_bits=depth_bits, axes=arg,
                                        max_layers=layers, def_prefix=name, time_s=time_s)
-        else:
-            lo, hi = _bounds(np.concatenate([m.positions for m in meshes]))
-            cams = (box_cameras(lo, hi, res, depth_bits) if kind == "box"
-                    else orbit_cameras(lo, hi, arg, res, depth_bits))
-            want = set(maps) | ({"normal"} if rule == LIT else set())
-            nodes = encode_meshes(meshes, cams, folder, maps=want, prefix=prefix, def_prefix=name,
-                                  time_s=time_s)
-    info = Node("WorldInfo", title=f"DIBR {layout} of {name} (pyafx dibr make)",
-                info=[lighting_info(rule)])
+    used = {"box": "box", "orbit": f"orbit:{arg}",
+            "point": "point" if arg == "3" else f"point:{arg}"}[kind]
+    marks = [lighting_info(rule), f"pyafx:dibr-layout={used}"]
+    if unseen is not None:
+        marks.append(f"pyafx:dibr-unseen-area={unseen:.4f}")
+    info = Node("WorldInfo", title=f"DIBR {used} of {name} (pyafx dibr make)", info=marks)
     lights, bindables = _environment(scene_in, time_s) if scene_in is not None else ([], [])
     group = Node("Group", def_name=name, children=nodes)
     # the source's lights beside the object's group: a DirectionalLight lights its siblings
@@ -474,11 +503,12 @@ def capture_views(meshes: list[TriangleMesh], cameras: list[tuple[str, DepthCame
 
 
 def encode_meshes(meshes, cameras, folder: Path, *, maps, prefix: str, def_prefix: str,
-                  time_s: float = 0.0) -> list[Node]:
-    """Capture, encode and write the SimpleTextureV2 views; returns their nodes."""
+                  time_s: float = 0.0, captured=None) -> list[Node]:
+    """Capture (unless ``captured`` holds :func:`capture_views`' buffers), encode and
+    write the SimpleTextureV2 views; returns their nodes."""
     from .formats.images import save_image
 
-    dist, col, nrm = capture_views(meshes, cameras, time_s=time_s)
+    dist, col, nrm = captured if captured is not None else capture_views(meshes, cameras, time_s=time_s)
     views = encode_views(cameras, dist, col, nrm, maps=maps, prefix=prefix, def_prefix=def_prefix)
     for v in views:
         for fname, img in v.images.items():

@@ -58,7 +58,8 @@ def register(main: click.Group) -> None:
     @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
                   help="The BT file to write; the images go beside it.")
     @click.option("--layout", default=None,
-                  help="[box for scenes, point for point clouds] box (six orthographic views), "
+                  help="[auto for scenes, point for point clouds] auto (box when its views see "
+                       "99.5%% of the area, else point), box (six orthographic views), "
                        "orbit:N (N perspective views), point "
                        "(layered depth along x, y, z), point:1 (one, along the axis that needs "
                        "the fewest layers) or point:x|y|z.")
@@ -115,5 +116,12 @@ def register(main: click.Group) -> None:
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         n_views = sum(1 for n in scene.nodes() if n.decl.name == "DepthImageV2")
-        layout = layout or ("point" if isinstance(src, str) else "box")
-        click.echo(f"wrote {output}: {n_views} DepthImageV2 ({layout}), {len(files) - 1} image(s)")
+        marks = dict(m.split("=", 1) for m in scene.roots[0].get("info") if "=" in m)
+        used = marks.get("pyafx:dibr-layout", layout)
+        how = ""
+        if "pyafx:dibr-unseen-area" in marks:
+            unseen = float(marks["pyafx:dibr-unseen-area"])
+            chose = f"auto chose {used}: " if (layout or "auto") == "auto" else ""
+            views = "orbit" if used.startswith("orbit") else "box"
+            how = f"; {chose}the {views} views leave {unseen:.2%} of the area unseen"
+        click.echo(f"wrote {output}: {n_views} DepthImageV2 ({used}{how}), {len(files) - 1} image(s)")

@@ -215,7 +215,19 @@ def test_complete_attributes_pass_check_and_render():
     s = pyafx.loads(H + f"Shape {{ geometry IndexedFaceSet {{ {_IFS} color Color {{ color [1 0 0 0 1 0] }} "
                         "colorPerVertex FALSE } }")
     assert not pyafx.check(s).errors
-    assert pyafx.render(s, size=(8, 8)).shape == (8, 8, 4)
+    from pyafx.render.camera import Camera
+
+    cam = Camera(position=(0.5, 0.5, 3), fov_rad=0.4, width_px=32, height_px=32)
+    img = pyafx.render(s, camera=cam, background=(0, 0, 1, 1))
+    assert img.shape == (32, 32, 4)
+    # colorPerVertex FALSE: one colour per face, unlit (no Material): the lower-left
+    # triangle (0 1 2) red, the upper-right one (1 3 2) green, blue background around
+    np.testing.assert_allclose(img[24, 8, :3], (1, 0, 0), atol=1e-6)
+    np.testing.assert_allclose(img[8, 24, :3], (0, 1, 0), atol=1e-6)
+    np.testing.assert_allclose(img[0, 0, :3], (0, 0, 1), atol=1e-6)
+    lower_left = np.add.outer(np.arange(32)[::-1], np.arange(32)) < 28          # x + y well below the diagonal
+    inside = (img[..., 2] < 0.5)
+    assert np.all(img[lower_left & inside, 1] < 1e-6)                           # no green below the diagonal
 
 
 # -------------------------------------------------- the real files, when present

@@ -151,12 +151,19 @@ def test_supersample_keeps_the_size_and_smooths_edges(tmp_path):
     scene = EXAMPLES / "mixed_mesh_dibr.bt"
     run("render", scene, "-o", tmp_path / "1.png", "--size", "40x32")
     run("render", scene, "-o", tmp_path / "3.png", "--size", "40x32", "--supersample", "3")
-    one, three = png(tmp_path / "1.png"), png(tmp_path / "3.png")
+    run("render", scene, "-o", tmp_path / "L.png", "--size", "120x96")
+    one, three, large = png(tmp_path / "1.png"), png(tmp_path / "3.png"), png(tmp_path / "L.png")
     assert one.shape == three.shape == (32, 40, 4)
     # box-filtered 3×3 blocks hold values between the extremes: more distinct colours
     # along edges, and the picture agrees on the whole
     assert len(np.unique(three.reshape(-1, 4), axis=0)) > len(np.unique(one.reshape(-1, 4), axis=0))
     assert np.abs(one - three).mean() < 20
+    # exactly the 3×3 box average of the picture rendered three times larger (both
+    # rounded to 8 bits once: within 1/255); a filter one fine pixel off is 10+ off at edges
+    boxed = large.reshape(32, 3, 40, 3, 4).astype(np.float64).mean(axis=(1, 3))
+    assert np.abs(three - boxed).max() <= 1.0
+    shifted = np.roll(large, 1, axis=1).reshape(32, 3, 40, 3, 4).astype(np.float64).mean(axis=(1, 3))
+    assert np.abs(three - shifted).max() > 10
 
 
 def test_dibr_lighting_changes_only_shading(tmp_path):

@@ -13,6 +13,7 @@ from pyafx.scene.node import NODE_TYPES, Node
 from pyafx.scene.nodes import mpeg4_generated as g
 from pyafx.scene.nodes import node_codes
 from pyafx.scene.scene import Scene
+from tests.formats.test_mp4box import mp4box  # noqa: F401  (the MP4Box fixture)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -183,6 +184,48 @@ def test_every_mpeg4_node_with_defaults_round_trips(fmt):
               for name in g.NDT_NODES.get(("SFGeometryNode", v), ())]
     scene = Scene(roots=roots, format=fmt)
     assert pyafx.loads(pyafx.dumps(scene), fmt) == scene
+
+
+def test_every_mpeg4_node_default_is_gpacs(tmp_path, monkeypatch, mp4box):
+    """Each node written with every data field at pyafx's default, through MP4Box -mp4
+    and -bt: GPAC's dump leaves out what equals its own defaults, so whatever it writes
+    back is a default that differs (a Box size 3 3 3 is the control that it writes)."""
+    import shutil
+    import subprocess
+    import warnings
+
+    from pyafx.formats.vrml_write import Writer
+
+    tested: set[int] = set()
+    orig = Writer._should_write
+    monkeypatch.setattr(Writer, "_should_write", staticmethod(
+        lambda node, fd: (id(node) in tested and not fd.is_event and fd.type.kind != "node") or orig(node, fd)))
+    inner = [Node(name) for name in g.NDT_NODES[("SF3DNode", 1)]]
+    geoms = [Node(name) for v in range(1, 11) for name in g.NDT_NODES.get(("SFGeometryNode", v), ())]
+    tested.update(id(n) for n in inner + geoms)
+    control = Node("Box", size=[3, 3, 3])
+    roots = ([Node("Group", children=[n]) for n in inner] + [Node("Shape", geometry=n) for n in geoms]
+             + [Node("Shape", geometry=control)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pyafx.dump(Scene(roots=roots, format="bt"), tmp_path / "s.bt")
+    monkeypatch.setattr(Writer, "_should_write", orig)
+    r = subprocess.run([mp4box, "-quiet", "-mp4", "s.bt"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    (tmp_path / "d").mkdir()
+    shutil.copy(tmp_path / "s.mp4", tmp_path / "d" / "s.mp4")
+    r = subprocess.run([mp4box, "-quiet", "-bt", "s.mp4"], cwd=tmp_path / "d", capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    back = pyafx.load(tmp_path / "d" / "s.bt")
+    names = {n.type_name for n in inner + geoms}
+    written = sorted((n.type_name, f) for n in back.nodes() if n.type_name in names
+                     for f, fd in n.decl.fields.items()
+                     if not fd.is_event and fd.type.kind != "node" and n.is_set(f))
+    assert ("Box", "size") in written                       # the control: GPAC does write fields
+    # a Script's url is always written by GPAC ("javascript:" for an empty one)
+    assert [w for w in written if w != ("Box", "size")] == [("Script", "url")]
+    assert sum(1 for n in back.nodes() if n.type_name == "Box" and n.is_set("size")) == 1
 
 
 def test_a_v1_node_from_the_templates_reads_with_its_template_defaults():

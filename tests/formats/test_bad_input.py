@@ -59,9 +59,18 @@ def test_huge_claims_do_not_allocate():
 @given(st.text(alphabet='{}[]",#.0123456789 \nDEFUSEGroupchildrenShapeBoxsizeTRUEAT', max_size=80))
 def test_random_text_only_ever_raises_parse_errors(text):
     try:
-        pyafx.loads(text, "bt")
-    except ParseError:
-        pass
+        scene = pyafx.loads(text, "bt")
+    except ParseError as e:
+        # the error points into the text: a line it has, a column on that line (or
+        # just past its end, where a token is missing)
+        loc = e.location
+        assert loc is not None and loc.line is not None, str(e)
+        lines = text.split("\n")
+        assert 1 <= loc.line <= len(lines), (str(e), len(lines))
+        if loc.col is not None:
+            assert 1 <= loc.col <= len(lines[loc.line - 1]) + 1, (str(e), lines[loc.line - 1])
+    else:
+        assert pyafx.loads(pyafx.dumps(scene, "bt"), "bt") == scene      # what reads, writes back
 
 
 def test_every_truncation_of_a_real_file_is_handled():

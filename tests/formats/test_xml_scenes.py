@@ -22,8 +22,20 @@ def test_castle_x3d_reads_equal_to_its_x3dv_twin(path: Path):
     assert x3d_xml.loads(x3d_xml.dumps(xml_scene)) == xml_scene
 
 
+#: Castle Game Engine's demo-models x3d/multi_texture scenes copied into tests/data
+#: (each as X3D XML, its classic twin and Castle's own screenshot).
+CASTLE_NAMES = ["dot_product", "functions", "image_with_movie_multi_texture",
+                "material_alpha_mixed_with_texture_alpha", "material_color_mixed_with_texture_color",
+                "modes_and_sources", "modes_blend", "modes_modulate_add_order", "primitives",
+                "subtract_and_force_alpha", "subtract_rgb_various_sources",
+                "transform_and_coordinates_faces", "transform_and_coordinates_quads"]
+
+
 def test_castle_set_is_complete():
-    assert len(CASTLE) == 13
+    assert [p.stem for p in CASTLE] == CASTLE_NAMES
+    folder = TESTDATA / "x3d-multitexture"
+    for name in CASTLE_NAMES:
+        assert (folder / f"{name}.x3dv").is_file() and (folder / f"{name}_screen.png").is_file(), name
 
 
 @pytest.mark.parametrize("path", GPAC_XMT, ids=lambda p: p.name)

@@ -167,14 +167,24 @@ def test_texture_coordinate_generator_coord():
 
 
 def test_indexed_quad_set_matches_equivalent_ifs():
-    pts = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 2, 0], [1, 2, 0], [1, 3, 0], [0, 3, 0]]
-    q = tessellate(Node("IndexedQuadSet", coord=Node("Coordinate", point=pts), index=list(range(8)),
+    quads = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 2, 0], [1, 2, 0], [1, 3, 0], [0, 3, 0]]
+    order = [5, 2, 7, 0, 3, 6, 1, 4]                     # the points stored out of order
+    pts = [quads[k] for k in order]
+    index = [order.index(v) for v in range(8)]           # quad corners through the permutation
+    q = tessellate(Node("IndexedQuadSet", coord=Node("Coordinate", point=pts), index=index,
                         color=Node("Color", color=[[1, 0, 0], [0, 0, 1]]), colorPerVertex=False))
-    f = tessellate(ifs(points=pts, coordIndex=[0, 1, 2, 3, -1, 4, 5, 6, 7],
+    f = tessellate(ifs(points=pts, coordIndex=index[:4] + [-1] + index[4:],
                        color=Node("Color", color=[[1, 0, 0], [0, 0, 1]]), colorPerVertex=False))
     for a in ("positions", "normals", "colors"):
         assert np.allclose(getattr(q, a), getattr(f, a))
     assert np.allclose(q.texcoords[0], f.texcoords[0])
+    # the index is followed: the first quad's triangles lie on y in [0, 1] and are red,
+    # the second's on y in [2, 3] and blue; both face +Z
+    half = len(q.positions) // 2
+    assert set(map(tuple, q.positions[:half].tolist())) == set(map(tuple, quads[:4]))
+    assert set(map(tuple, q.positions[half:].tolist())) == set(map(tuple, quads[4:]))
+    assert np.allclose(q.colors[:half, :3], [1, 0, 0]) and np.allclose(q.colors[half:, :3], [0, 0, 1])
+    assert np.allclose(q.normals, [0, 0, 1])
 
 
 def test_line_set_and_point_set():

@@ -88,3 +88,59 @@ def test_notice_is_silent_when_cached():
     with compile_notice([], stream=err):
         pass
     assert err.getvalue() == ""
+
+
+def test_the_notice_gives_the_measured_seconds_once_per_process_with_or_without_a_terminal(tmp_path):
+    """An empty cache: the line, with the seconds of the modules to compile, comes once
+    (on a terminal as well as piped), and not again for later work in the process."""
+    code = (
+        "import io\n"
+        "from pyafx.commands.compile_notice import compile_notice\n"
+        "class Tty(io.StringIO):\n"
+        "    def isatty(self):\n"
+        "        return True\n"
+        "for stream in (Tty(), io.StringIO(), io.StringIO()):\n"
+        "    with compile_notice(['pyafx.scene.dibr_rules', 'pyafx.morph'], stream=stream):\n"
+        "        pass\n"
+        "    print(repr(stream.getvalue().splitlines()[:1]))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    tty, piped, later = r.stdout.splitlines()
+    from pyafx.commands.compile_notice import COMPILE_SECONDS
+
+    n = COMPILE_SECONDS["pyafx.scene.dibr_rules"] + COMPILE_SECONDS["pyafx.morph"]
+    n = max(5, -(-n // 5) * 5)
+    assert tty == repr([f"compiling renderer kernels (first run only, about {n} s)"])
+    assert piped == later == "[]"                      # once per process
+
+
+def test_notice_from_a_second_process_is_printed_piped(tmp_path):
+    code = ("import io\nfrom pyafx.commands.compile_notice import compile_notice\n"
+            "s = io.StringIO()\n"
+            "with compile_notice(['pyafx.scene.dibr_rules'], stream=s):\n    pass\n"
+            "print(repr(s.getvalue()))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == repr("compiling renderer kernels (first run only, about 5 s)\n")
+
+
+def test_the_demo_names_each_stage_in_words(tmp_path, monkeypatch):
+    from rich.console import Console
+
+    from pyafx.commands import demo
+
+    def stage(out_dir, con):
+        return []
+    stage.description = "folding the paper cranes"
+    monkeypatch.setattr(demo, "STAGES", [stage])
+    printed = []
+    monkeypatch.setattr(Console, "print", lambda self, *a, **k: printed.append(" ".join(map(str, a))))
+    demo.run_demo(tmp_path, gallery=False)
+    assert "folding the paper cranes ..." in printed
+    assert not any("running " in p for p in printed)
+    import inspect
+
+    from pyafx.commands.gallery import run_gallery
+    assert "running" not in run_gallery.description and inspect.getsource(run_gallery).count("step(") >= 6

@@ -1,4 +1,4 @@
-"""The first run's notice: "compiling renderer kernels (first run only)" with a spinner.
+"""The first run's notice: "compiling renderer kernels (first run only, about N s)".
 
 pyafx's hot loops are numba kernels compiled on first use and cached on disk
 (:mod:`pyafx.numba_cache`). A command that is about to call kernels with no cache
@@ -16,9 +16,22 @@ import sys
 from contextlib import contextmanager
 from typing import Iterable
 
-__all__ = ["MESSAGE", "kernel_modules", "uncached_kernels", "compile_notice"]
+__all__ = ["MESSAGE", "COMPILE_SECONDS", "kernel_modules", "uncached_kernels", "notice_text", "compile_notice"]
 
-MESSAGE = "compiling renderer kernels (first run only)"
+MESSAGE = "compiling renderer kernels (first run only"
+
+#: CPU seconds numba takes to compile each kernel module on its first use, measured
+#: on the project's 2-core machine with an empty cache (render, dibr make and info of
+#: the bundled examples, one process per module group; README "First run"). A module
+#: not listed counts 5 s.
+COMPILE_SECONDS = {
+    "pyafx.render.raster": 12, "pyafx.render.mesh_draw": 10, "pyafx.render.texture": 5,
+    "pyafx.dibr.samples": 8, "pyafx.render.splat": 12,
+    "pyafx.scene.dibr_rules": 3, "pyafx.morph": 3,
+    "pyafx.render.capture": 8, "pyafx.texture": 5, "pyafx.dibr.normals": 6,
+}
+
+_told = False     # the notice is printed once per process (the demo runs many commands' work)
 
 #: The modules holding the kernels each kind of content calls.
 KERNELS = {
@@ -70,20 +83,36 @@ def uncached_kernels(modules: Iterable[str]) -> list[str]:
     return missing
 
 
+def notice_text(modules: Iterable[str]) -> str:
+    """``compiling renderer kernels (first run only, about N s)`` for the uncached
+    ``modules`` (N from :data:`COMPILE_SECONDS`, rounded up to 5 s).
+
+    Examples
+    --------
+    >>> notice_text(["pyafx.render.raster", "pyafx.render.splat"])
+    'compiling renderer kernels (first run only, about 25 s)'
+    """
+    total = sum(COMPILE_SECONDS.get(m, 5) for m in modules)
+    return f"{MESSAGE}, about {max(5, -(-total // 5) * 5)} s)"
+
+
 @contextmanager
 def compile_notice(modules: Iterable[str], stream=None):
-    """Show :data:`MESSAGE` on stderr while the block runs if any kernel of ``modules``
-    must be compiled (a spinner on a terminal, one line otherwise); silent when all
-    are cached."""
+    """Print :func:`notice_text` on stderr, once per process, before the block runs if
+    any kernel of ``modules`` must be compiled (the same line on a terminal or not; a
+    spinner follows it on a terminal); silent when all are cached."""
+    global _told
     stream = stream if stream is not None else sys.stderr
-    if not uncached_kernels(modules):
+    missing = [] if _told else uncached_kernels(modules)
+    if not missing:
         yield
         return
+    _told = True
+    print(notice_text(missing), file=stream, flush=True)
     if not stream.isatty():
-        print(f"{MESSAGE} ...", file=stream, flush=True)
         yield
         return
     from rich.console import Console
 
-    with Console(file=stream).status(MESSAGE, spinner="dots"):
+    with Console(file=stream).status("compiling ...", spinner="dots"):
         yield

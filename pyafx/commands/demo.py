@@ -81,8 +81,14 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
         from .gallery import run_gallery
 
         stages.insert(0, run_gallery)
+    from .compile_notice import KERNELS, compile_notice
+
+    every_kernel = [m for mods in KERNELS.values() for m in mods] + ["pyafx.render.capture", "pyafx.texture"]
     for stage in stages:
-        with con.status(f"running {getattr(stage, '__name__', 'stage')} ..."):
+        # each stage says what it does in words (its ``description``), and the gallery
+        # names each picture as it renders it
+        con.print((getattr(stage, "description", None) or getattr(stage, "__name__", "a demo stage")) + " ...")
+        with compile_notice(every_kernel if stage is stages[0] else ()):
             outputs = stage(out_dir, con)
         for label, p in outputs:
             con.print(f"  {label}: {p}")

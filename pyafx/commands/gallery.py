@@ -59,11 +59,16 @@ def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[tuple[str, Path]] = []
 
+    def step(text: str) -> None:
+        if console is not None:
+            console.print(f"  {text} ...")
+
     def save(label: str, name: str, img: np.ndarray) -> None:
         p = out_dir / name
         save_png(p, _opaque(img))
         written.append((label, p))
 
+    step("rendering the BoxTexture torus (EWA and basic, with close-ups)")
     torus = load(EXAMPLES / "dibr_boxtexture_torus.bt")
     ewa = render(torus, size=(320, 320))
     basic = render(torus, size=(320, 320), quality="basic")
@@ -73,27 +78,35 @@ def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     save("BoxTexture torus: EWA | basic | EWA close-up | basic close-up", "gallery_boxtexture_ewa_vs_basic.png",
          side_by_side([ewa, basic, ewa_c, basic_c]))
 
+    step("rendering the PointTexture sphere (EWA and basic)")
     sphere = load(EXAMPLES / "dibr_point_sphere.bt")
     cam = look_at((1.3, 1.0, 5.6), (0.0, 0.0, 0.0), 0.42, (256, 256))     # centred, from above right
     save("PointTexture sphere (two layers, shaded checker colours): EWA | basic",
          "gallery_pointtexture_ewa_vs_basic.png",
          side_by_side([render(sphere, camera=cam), render(sphere, camera=cam, quality="basic")]))
 
+    step("rendering the six MultiTexture modes")
     mt = load(EXAMPLES / "multitexture_modes.bt")
     save("MultiTexture modes, top: MODULATE ADD SUBTRACT; bottom: ADDSIGNED BLENDFACTORALPHA DOTPRODUCT3",
          "gallery_multitexture_modes.png", render(mt, size=(400, 400), supersample=2))
 
+    step("rendering meshes and a DIBR object in one depth buffer")
     mixed = load(EXAMPLES / "mixed_mesh_dibr.bt")
     save("Meshes and DIBR in one depth buffer (DIBR lit)", "gallery_mixed.png",
          render(mixed, size=(480, 320), supersample=2, dibr_lighting=True))
 
     from .gallery_dibr import dibr_made_panel
 
+    step("making the Khronos glTF model into DIBR (box and point layouts) and rendering all three")
     made = dibr_made_panel(out_dir)
     if made is not None:
         written.append(made)
 
+    step("rendering the MorphShape animation (a GIF of 36 frames)")
     gif = out_dir / "gallery_morph.gif"
     n = morph_gif(gif)
     written.append((f"MorphShape: a glTF mesh morphing through a LINEAR weight track ({n} frames)", gif))
     return written
+
+
+run_gallery.description = "rendering the gallery into the output folder"

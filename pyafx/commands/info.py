@@ -19,8 +19,11 @@ def register(main: click.Group) -> None:
         """Summarise FILE: format, node counts, DEF names, bounds, AFX nodes."""
         from .summary import summarize
 
+        from .compile_notice import compile_notice, kernel_modules
+
         scene = load_scene(file, allow_outside)
-        summary = summarize(scene)
+        with compile_notice(kernel_modules(scene, render=False)):     # DIBR and morph bounds
+            summary = summarize(scene)
         if as_json:
             click.echo(json.dumps(summary, indent=2))
             return

@@ -103,7 +103,10 @@ def register(main: click.Group) -> None:
         if given is not None and len(given) != n_targets:
             raise click.BadParameter(f"gives {len(given)} weight(s); MorphShape {def_name!r} has "
                                      f"{n_targets} target shape(s)", param_hint="'--weights'")
-        shape = evaluate(node, given)
+        from .compile_notice import compile_notice
+
+        with compile_notice(["pyafx.morph"]):
+            shape = evaluate(node, given)
         shape.def_name = def_name
         if not local:
             shape = _placed(shape, _world_matrix(scene, node))

@@ -18,8 +18,11 @@ def register(main: click.Group) -> None:
         """Check FILE against every rule of the standard; print 'ok' or each problem."""
         from ..scene.validate import check
 
+        from .compile_notice import compile_notice, kernel_modules
+
         scene = load_scene(file, allow_outside)
-        rep = check(scene, allow_outside=allow_outside, max_memory=max_memory)
+        with compile_notice(kernel_modules(scene, render=False)):     # DIBR decoding, PointTexture rules
+            rep = check(scene, allow_outside=allow_outside, max_memory=max_memory)
         for w in rep.warnings:
             click.echo(f"warning: {w}", err=True)
         if rep.errors:

@@ -27,12 +27,13 @@ def register(main: click.Group) -> None:
 
         if not math.isfinite(time_s):
             raise RenderError(f"--time must be a finite number of seconds, got {time_s}")
-        from .compile_notice import MESSAGE, kernel_modules, uncached_kernels
+        from .compile_notice import kernel_modules, notice_text, uncached_kernels
 
         scene = load_scene(scene_file, allow_outside)
-        if uncached_kernels(kernel_modules(scene, render=False)):
+        missing = uncached_kernels(kernel_modules(scene, render=False))
+        if missing:
             # the server prepares the frame with them: say why the first one is slow
-            click.echo(f"pyafx view: {MESSAGE}; the first frame waits for it", err=True)
+            click.echo(f"pyafx view: {notice_text(missing)}; the first frame waits for it", err=True)
         srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s).start()
         click.echo(f"pyafx view: {srv.url}  (Ctrl-C stops)")
         if not no_browser:

@@ -123,7 +123,10 @@ def test_notice_from_a_second_process_is_printed_piped(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == repr("compiling renderer kernels (first run only, about 5 s)\n")
+    from pyafx.commands.compile_notice import COMPILE_SECONDS
+
+    n = max(5, -(-COMPILE_SECONDS["pyafx.scene.dibr_rules"] // 5) * 5)
+    assert r.stdout.strip() == repr(f"compiling renderer kernels (first run only, about {n} s)\n")
 
 
 def test_the_demo_names_each_stage_in_words(tmp_path, monkeypatch):

@@ -20,14 +20,16 @@ __all__ = ["MESSAGE", "COMPILE_SECONDS", "kernel_modules", "uncached_kernels", "
 
 MESSAGE = "compiling renderer kernels (first run only"
 
-#: CPU seconds numba takes to compile each kernel module on its first use, measured
-#: on the project's 2-core machine with an empty cache (render, dibr make and info of
-#: the bundled examples, one process per module group; README "First run"). A module
-#: not listed counts 5 s.
+#: CPU seconds numba takes to compile each kernel module on its first use, with an
+#: empty cache: a mesh render's three modules 24 s and a DIBR render's two 24 s on
+#: the quiet 2-core machine (README "Cold and warm start"; 28 s and 35 s measured
+#: again under load for issue 27), split by the modules' kernel counts; a PointTexture
+#: render adds 8 s and a morph 0.3 s (issue 27); dibr make's capture is estimated
+#: from its kernels. A module not listed counts 5 s.
 COMPILE_SECONDS = {
-    "pyafx.render.raster": 12, "pyafx.render.mesh_draw": 10, "pyafx.render.texture": 5,
-    "pyafx.dibr.samples": 8, "pyafx.render.splat": 12,
-    "pyafx.scene.dibr_rules": 3, "pyafx.morph": 3,
+    "pyafx.render.raster": 11, "pyafx.render.mesh_draw": 9, "pyafx.render.texture": 4,
+    "pyafx.dibr.samples": 9, "pyafx.render.splat": 15,
+    "pyafx.scene.dibr_rules": 6, "pyafx.morph": 1,
     "pyafx.render.capture": 8, "pyafx.texture": 5, "pyafx.dibr.normals": 6,
 }
 
@@ -90,7 +92,7 @@ def notice_text(modules: Iterable[str]) -> str:
     Examples
     --------
     >>> notice_text(["pyafx.render.raster", "pyafx.render.splat"])
-    'compiling renderer kernels (first run only, about 25 s)'
+    'compiling renderer kernels (first run only, about 30 s)'
     """
     total = sum(COMPILE_SECONDS.get(m, 5) for m in modules)
     return f"{MESSAGE}, about {max(5, -(-total // 5) * 5)} s)"

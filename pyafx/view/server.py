@@ -9,6 +9,9 @@ header is not this server's loopback address (DNS rebinding). What can be fetche
 * ``/<token>/api/frame?t=<s>[&weights=<json>]`` — the scene at ``t`` as one binary
   message (:func:`pyafx.view.payload.frame_payload`); textures and DIBR images are read
   by pyafx's loaders, under the scene's folder rules (``allow_outside``);
+* ``/<token>/api/picture.png?t=<s>&w=<W>&h=<H>[&eye=x,y,z&target=x,y,z]`` — the scene
+  rendered by the CPU renderer as PNG (the page's fallback without WebGL2);
+  ``/<token>/api/view?w=<W>&h=<H>`` — its default camera as eye, target, fov (JSON);
 * ``/<token>/api/multitexture.glsl`` — the MultiTexture combiner, generated from the
   one table (:mod:`pyafx.view.glsl`);
 * ``/<token>/api/info`` — the scene summary (node counts, AFX nodes, warnings) as JSON.
@@ -28,13 +31,20 @@ from collections import OrderedDict
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import PyafxError
 from ..scene.scene import Scene
 
 CLIENT_DIR = Path(__file__).resolve().parent / "client"
 
 #: What ``static/`` serves: name → content type. Nothing else is readable.
+#: The largest side of a picture the server renders for the page without WebGL2.
+MAX_PICTURE = 2048
+
 STATIC_FILES = {
+    "boot.js": "text/javascript",
+    "fallback.js": "text/javascript",
     "viewer.js": "text/javascript",
     "splat.js": "text/javascript",
     "environment.js": "text/javascript",
@@ -102,6 +112,47 @@ class ViewServer:
         """The viewer page's URL, token included."""
         q = f"?t={self.time_s:g}" if self.time_s else ""
         return f"http://127.0.0.1:{self.port}/{self.token}/{q}"
+
+    def picture(self, time_s: float, width: int, height: int, eye=None, target=None) -> bytes:
+        """A PNG of the scene rendered by the CPU renderer (the page's fallback without
+        WebGL2): from ``eye`` looking at ``target`` with the default camera's field of
+        view, or with the default camera when they are not given."""
+        import io
+
+        from PIL import Image
+
+        from ..prepare import choose_camera
+        from ..render_scene import render
+
+        if not (16 <= width <= MAX_PICTURE and 16 <= height <= MAX_PICTURE):
+            raise ValueError(f"picture size {width}x{height}: each side must be 16..{MAX_PICTURE}")
+        with self._lock:
+            # the default camera is the one at the start time, kept as time runs (as the
+            # WebGL client keeps its camera)
+            cam = choose_camera(self.scene, (width, height), time_s=self.time_s, allow_outside=self.allow_outside)
+            if eye is not None and target is not None:
+                from ..commands.gallery_compose import look_at
+
+                cam = look_at(eye, target, cam.fov_rad, (width, height))
+            img = render(self.scene, camera=cam, time_s=time_s, allow_outside=self.allow_outside)
+        buf = io.BytesIO()
+        Image.fromarray((np.clip(np.asarray(img), 0, 1) * 255 + 0.5).astype(np.uint8), "RGBA").save(buf, "PNG")
+        return buf.getvalue()
+
+    def default_view(self, width: int, height: int) -> dict:
+        """The default camera as eye, target and field of view, and the animation's length."""
+        from ..animation import animation_length_s
+        from ..prepare import prepare
+
+        with self._lock:
+            p = prepare(self.scene, self.time_s, size=(width, height), allow_outside=self.allow_outside)
+        cam = p.camera
+        eye = np.asarray(cam.position, float)
+        forward = cam.rotation @ np.array([0.0, 0.0, -1.0])
+        centre = (p.bounds[0] + p.bounds[1]) / 2 if p.bounds is not None else eye + forward
+        target = eye + forward * float(np.linalg.norm(centre - eye))
+        return {"eye": eye.tolist(), "target": target.tolist(), "fov": float(cam.fov_rad),
+                "duration_s": float(animation_length_s(self.scene))}
 
     def frame(self, time_s: float, weights: dict | None = None) -> bytes:
         """The binary frame at ``time_s`` (cached)."""
@@ -190,6 +241,16 @@ class _Handler(BaseHTTPRequestHandler):
                     return self._send(400, b"bad time\n")
                 weights = json.loads(query["weights"][0]) if "weights" in query else None
                 return self._send(200, v.frame(t, weights), "application/octet-stream")
+            if rest == "api/view":
+                w, h = (int(query.get(k, ["512"])[0]) for k in ("w", "h"))
+                return self._send(200, json.dumps(v.default_view(w, h)).encode(), "application/json")
+            if rest == "api/picture.png":
+                t = float(query.get("t", ["0"])[0])
+                w, h = (int(query.get(k, ["512"])[0]) for k in ("w", "h"))
+                eye, target = (_vec3(query[k][0]) if k in query else None for k in ("eye", "target"))
+                if not math.isfinite(t):
+                    return self._send(400, b"bad time\n")
+                return self._send(200, v.picture(t, w, h, eye, target), "image/png")
             if rest == "api/multitexture.glsl":
                 from .glsl import multitexture_glsl
 
@@ -203,6 +264,14 @@ class _Handler(BaseHTTPRequestHandler):
         except Exception as e:   # a bug of ours: one line to the page, no traceback on the console
             return self._send(500, f"internal error: {type(e).__name__}: {e}\n".encode())
         return self._send(404, b"not found\n")
+
+
+def _vec3(text: str) -> tuple[float, float, float]:
+    """``"x,y,z"`` → three finite floats (ValueError otherwise: a 400)."""
+    v = tuple(float(x) for x in text.split(","))
+    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        raise ValueError(f"expected x,y,z, got {text!r}")
+    return v
 
 
 def _index_html() -> bytes:

@@ -43,7 +43,6 @@ CLIENT_DIR = Path(__file__).resolve().parent / "client"
 MAX_PICTURE = 2048
 
 STATIC_FILES = {
-    "boot.js": "text/javascript",
     "fallback.js": "text/javascript",
     "viewer.js": "text/javascript",
     "splat.js": "text/javascript",

@@ -485,6 +485,12 @@ def _frame_key(data: bytes) -> tuple[str, dict]:
     return hashlib.sha1(json.dumps(head, sort_keys=True).encode() + data[12 + n:]).hexdigest(), head
 
 
+#: The least PSNR (dB) of a testdata file's frame against ``pyafx render`` at 48²: the
+#: neighbouring tests hold the examples to 30 dB at larger sizes; at 48² the edge
+#: pixels, where GL's raster rules and pyafx's differ, weigh more.
+PSNR_EVERY_FILE = 22
+
+
 @pytest.mark.usefixtures("testdata")
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_every_testdata_file_in_the_viewer(pages):
@@ -504,6 +510,7 @@ def test_every_testdata_file_in_the_viewer(pages):
     assert sum(p.suffix == ".mp4" for p in files) >= 30 and any(p.suffix == ".x3d" for p in files)
     size = (48, 48)
     shown, refused_pages, unreadable, messages = {}, 0, [], set()
+    scores: list = []
     for path in files:
         try:
             scene = pyafx.load(path)
@@ -533,11 +540,22 @@ def test_every_testdata_file_in_the_viewer(pages):
         gpu = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0
         something = any(head[k] for k in ("meshes", "lines", "points", "surfels"))
         assert gpu.any() == something, f"{path}: {gpu.sum()} px drawn"
+        if something:
+            # and what is drawn is what `pyafx render` draws (as the test above, on black;
+            # Text glyphs are sub-pixel triangles at this size, compared by coverage only)
+            shot = _shot(page, cam, (0, 0, 0, 1))
+            cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
+            cpu_drawn = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 0)))[..., 3] > 0
+            iou = (gpu & cpu_drawn).sum() / max((gpu | cpu_drawn).sum(), 1)
+            has_text = any(n.decl.name == "Text" for n in scene.nodes())
+            scores.append((psnr(shot[..., :3], cpu[..., :3]) if not has_text else None, iou, path.name))
         errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
         assert errs == [], f"{path}: {errs}"
     # GPAC's rewrite od_url.gpac.bt uses BT's RAP command, which pyafx does not read
     assert len(unreadable) <= 1, unreadable
     assert len(shown) >= 20
+    low = [(p, iou, name) for p, iou, name in scores if (p is not None and p < PSNR_EVERY_FILE) or iou < 0.9]
+    assert not low, low
 
 
 @pytest.mark.parametrize("quality", ["ewa", "basic"])

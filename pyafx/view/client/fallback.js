@@ -1,4 +1,4 @@
-// pyafx view without WebGL2: frames rendered by the server (pyafx's CPU renderer, the
+// pyafx view without WebGL2 (imported by viewer.js): frames rendered by the server (pyafx's CPU renderer, the
 // same pictures as `pyafx render`), fetched as PNG from api/picture.png. Dragging orbits
 // the camera about the default view's target; the time slider and play set the time.
 const stage = document.getElementById('stage');

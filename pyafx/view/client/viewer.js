@@ -13,8 +13,10 @@ THREE.ColorManagement.enabled = false;
 const params = new URLSearchParams(location.search);
 const canvas = document.getElementById('view');
 if (!canvas.getContext('webgl2')) {
-  document.getElementById('status').textContent = 'This browser has no WebGL2: pyafx view cannot draw here.';
-  throw new Error('no WebGL2');
+  // no WebGL2: frames rendered by the server instead (fallback.js says so on the page);
+  // the never-settling await ends this module here without an error
+  await import('./fallback.js');
+  await new Promise(() => {});
 }
 const renderer = new THREE.WebGLRenderer({ canvas, antialias: false, alpha: true, premultipliedAlpha: true,
   preserveDrawingBuffer: true });

@@ -272,7 +272,7 @@ def test_round_trip_make_points_make_point(tmp_path):
 def test_cli_refuses_bad_arguments_in_one_line(tmp_path):
     src = tmp_path / "src.bt"
     pyafx.dump(ms.sphere(16, 8), src)
-    for args, msg in [(("--layout", "cube"), "unknown layout"), (("--depth-bits", "12"), "8 or 16"),
+    for args, msg in [(("--layout", "cube"), "unknown layout"), (("--layout", "box", "--depth-bits", "12"), "8 or 16"),
                       (("--maps", "color,bump"), "unknown map")]:
         r = _cli("dibr", "make", src, "-o", "x.bt", *args, cwd=tmp_path)
         assert r.returncode != 0 and msg in r.stderr and "Traceback" not in r.stderr, r.stderr

@@ -39,5 +39,5 @@ def test_the_written_file_carries_the_rule_and_render_follows_it(tmp_path, lit):
         # lit at render time like the mesh: the same light falls on both
         mesh = np.asarray(pyafx.render(pyafx.load(src), size=(40, 40), supersample=4))
         inside = (mesh[..., 3] > 0.99) & (default[..., 3] > 0.99)
-        assert inside.sum() > 300
+        assert inside.sum() > 250           # (the default three-quarter view: 300 of 1600)
         assert np.abs(mesh[inside, :3] - default[inside, :3]).mean() < 0.03

@@ -496,7 +496,8 @@ PSNR_EVERY_FILE = 22
 def test_every_testdata_file_in_the_viewer(pages):
     """`pyafx view` on every scene file of tests/data (BT, XMT, X3D/X3DV, glTF, the BIFS
     MP4s) beyond those compared pixel by pixel above: the frame is drawn (pixels
-    covered exactly when it holds something to draw), with no console errors; a scene
+    covered exactly when it holds something to draw), matches ``pyafx render`` (PSNR
+    at least :data:`PSNR_EVERY_FILE`, silhouette IoU 0.9), with no console errors; a scene
     that ``pyafx render`` refuses is refused with render's own error, which the page
     shows. Files whose frames are byte-equal (a BT, its GPAC rewrite and its MP4
     encoding) are shown once."""

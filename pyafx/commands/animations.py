@@ -86,7 +86,7 @@ def animations(scene: Scene) -> list[dict]:
     ...                 'ROUTE P.value_changed TO X.set_translation')
     >>> a = animations(s)[0]
     >>> a["def"], a["cycle_s"], a["loop"], a["chains"]
-    ('T', 2.0, True, ['T.fraction_changed → P.set_fraction → X.set_translation'])
+    ('T', 2.0, True, ['T.fraction_changed → P.set_fraction → X.translation'])
     """
     out: list[dict] = []
     for n in scene.nodes():

@@ -279,6 +279,7 @@ NOTES = """## Targets (512², box layout unless said) and why they are or are no
 | IoU ≥ 0.99, 0 holes | **met** for the sphere, the textured box, AnimatedMorphCube and AnimatedMorphSphere in both layouts; for the checker torus and the cavity block **with the point layout only**; **not met**: torus box (IoU 0.9867, 0.0033 short; 380 holes), cavity box (0.9598; 17966 holes), MorphStressTest box (0.9163; 5746 holes) and point (0.9891, 0.0009 short; 2 holes in the worst view) |
 | PSNR ≥ 30 dB, smooth or textured | **met**: sphere 33.2, textured box 39.0, AnimatedMorphCube 38.6, AnimatedMorphSphere 37.0 (box and point alike), cavity with the point layout 36.5; **not met**: cavity box 28.1 (missing walls), MorphStressTest box 21.2 and point 26.8 (3.2 dB short) |
 | PSNR ≥ 25 dB, checker torus | **met with the point layout** (29.1 dB; its Gaussian bound is 30.6 dB); the box layout reaches 24.4 dB (0.6 dB short): its holes |
+| `--layout auto` (the default since issue 27) | takes the point layout where the box views miss more than 0.5% of the area, so its rows are the point rows above: measured at make time (256²), the box misses 2.16% of the torus, 18.58% of the cavity block and 26.4% of MorphStressTest (box kept: sphere, textured box, AnimatedMorphCube, 0.00%). **Met** for the torus and the cavity block (512²: IoU 0.9961 and 0.9980, 0 holes, 29.1 and 36.5 dB); **not met** for MorphStressTest (its point row: IoU 0.9891, 2 holes, 26.8 dB; the edge and blending causes below) |
 
 Why the rest falls short:
 

@@ -54,7 +54,7 @@ def main() -> None:
             cold = warm = (float("inf"), float("inf"))
             for k in range(opts.repeat):
                 env = dict(base_env, NUMBA_CACHE_DIR=str(Path(tmp) / f"cache-{label[:4]}-{k}"))
-                cmd = [sys.executable, "-m", "pyafx.cli", "render", str(scene), "-o",
+                cmd = [sys.executable, "-m", "pyafx.cli.main", "render", str(scene), "-o",
                        str(Path(tmp) / "out.png"), "--size", "128x128"]
                 cold = min(cold, _timed(cmd, env))
                 warm = min(warm, _timed(cmd, env))

@@ -17,14 +17,14 @@ import numba
 import numpy as np
 
 from pyafx.drawables import Material, TriangleMesh
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_mesh
-from pyafx.multitexture_spec import MultiTextureSpec
-from pyafx.render.raster import rasterize_triangles
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_mesh
+from pyafx.drawables.multitexture_spec import MultiTextureSpec
+from pyafx.draw.raster import rasterize_triangles
 from pyafx.reference.raster import rasterize_triangles_ref
-from pyafx.render.shading import PointLight, headlight
-from pyafx.texture import Texture
+from pyafx.draw.shading import PointLight, headlight
+from pyafx.drawables.texture import Texture
 
 from .common import best_of
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from pyafx.cli import main
+from pyafx.cli.main import main
 from pyafx.examples import EXAMPLES_DIR
 
 COMMANDS = [["info"], ["validate"], ["render", "-o", "{tmp}/x.png"], ["convert", "{dir}", "{tmp}/x.wrl"],
@@ -31,7 +31,7 @@ def test_a_folder_as_the_input_file_is_one_line_and_exit_1(tmp_path, args):
 
 # ------------------------------------------------------------ MP4 errors name the file
 def _frames(path, size):
-    from pyafx.formats.frames import FrameWriter
+    from pyafx.media.frames import FrameWriter
 
     with FrameWriter(path, fps=5) as w:
         w.add(np.zeros((size[1], size[0], 3), np.uint8))
@@ -39,7 +39,7 @@ def _frames(path, size):
 
 def test_a_too_small_mp4_is_an_error_naming_the_file(tmp_path):
     pytest.importorskip("av")
-    from pyafx.errors import PyafxError
+    from pyafx.base.errors import PyafxError
 
     out = tmp_path / "tiny.mp4"
     with pytest.raises(PyafxError, match=re.escape(str(out)) + ".*2x2"):
@@ -53,7 +53,7 @@ def test_a_too_small_mp4_is_an_error_naming_the_file(tmp_path):
 
 def test_an_encoder_failure_names_the_file(tmp_path, monkeypatch):
     av = pytest.importorskip("av")
-    from pyafx.errors import PyafxError
+    from pyafx.base.errors import PyafxError
 
     def broken(*a, **k):
         raise av.error.ValueError(22, "Invalid argument")
@@ -66,8 +66,8 @@ def test_an_encoder_failure_names_the_file(tmp_path, monkeypatch):
 def test_without_pyav_the_mp4_errors_name_the_file(tmp_path, monkeypatch):
     import sys
 
-    from pyafx.errors import PyafxError
-    from pyafx.formats import video
+    from pyafx.base.errors import PyafxError
+    from pyafx.media import video
 
     monkeypatch.setitem(sys.modules, "av", None)          # import av raises ImportError
     out = tmp_path / "x.mp4"

@@ -1,4 +1,4 @@
-"""The first run's notice and numba's cache folder (pyafx.numba_cache, commands.compile_notice)."""
+"""The first run's notice and numba's cache folder (pyafx.base.numba_cache, commands.compile_notice)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 import pyafx
-from pyafx import numba_cache
-from pyafx.commands.compile_notice import MESSAGE, compile_notice, kernel_modules
+from pyafx.base import numba_cache
+from pyafx.cli.commands.compile_notice import MESSAGE, compile_notice, kernel_modules
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -33,7 +33,7 @@ def test_importing_pyafx_sets_the_cache_before_numba_loads(tmp_path):
     (the check replaced before pyafx runs it), numba's config names the user folder."""
     code = (
         "import sys\n"
-        "import pyafx.numba_cache as m\n"
+        "import pyafx.base.numba_cache as m\n"
         "m._package_writable = lambda p: False\n"
         "assert 'numba' not in sys.modules\n"
         "m.configure()\n"
@@ -51,8 +51,8 @@ def test_importing_pyafx_sets_the_cache_before_numba_loads(tmp_path):
 def test_kernels_needed_follow_the_scene():
     mesh = pyafx.loads("#VRML V2.0 utf8\nShape { geometry Box { } }")
     dibr = pyafx.loads("DepthImageV2 { diTexture SimpleTextureV2 { depth PixelTexture { image 1 1 1 0xFF } } }")
-    assert kernel_modules(mesh) == ["pyafx.render.raster", "pyafx.render.mesh_draw", "pyafx.render.texture"]
-    assert kernel_modules(dibr) == ["pyafx.dibr.samples", "pyafx.render.splat"]
+    assert kernel_modules(mesh) == ["pyafx.draw.raster", "pyafx.draw.mesh_draw", "pyafx.drawables.texture"]
+    assert kernel_modules(dibr) == ["pyafx.dibr.samples", "pyafx.draw.splat"]
     assert kernel_modules(dibr, render=False) == ["pyafx.dibr.samples"]
 
 
@@ -64,7 +64,7 @@ def test_notice_on_the_first_run_only(tmp_path):
     code = (
         "import io, pathlib\n"
         "import pyafx.scene.dibr_rules as layout\n"
-        "from pyafx.commands.compile_notice import compile_notice, _kernel_indexes\n"
+        "from pyafx.cli.commands.compile_notice import compile_notice, _kernel_indexes\n"
         "def notice():\n"
         "    err = io.StringIO()\n"
         "    with compile_notice(['pyafx.scene.dibr_rules'], stream=err):\n"
@@ -95,7 +95,7 @@ def test_the_notice_gives_the_measured_seconds_once_per_process_with_or_without_
     (on a terminal as well as piped), and not again for later work in the process."""
     code = (
         "import io\n"
-        "from pyafx.commands.compile_notice import compile_notice\n"
+        "from pyafx.cli.commands.compile_notice import compile_notice\n"
         "class Tty(io.StringIO):\n"
         "    def isatty(self):\n"
         "        return True\n"
@@ -107,7 +107,7 @@ def test_the_notice_gives_the_measured_seconds_once_per_process_with_or_without_
     r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     tty, piped, later = r.stdout.splitlines()
-    from pyafx.commands.compile_notice import COMPILE_SECONDS
+    from pyafx.cli.commands.compile_notice import COMPILE_SECONDS
 
     n = COMPILE_SECONDS["pyafx.scene.dibr_rules"] + COMPILE_SECONDS["pyafx.morph"]
     n = max(5, -(-n // 5) * 5)
@@ -116,14 +116,14 @@ def test_the_notice_gives_the_measured_seconds_once_per_process_with_or_without_
 
 
 def test_notice_from_a_second_process_is_printed_piped(tmp_path):
-    code = ("import io\nfrom pyafx.commands.compile_notice import compile_notice\n"
+    code = ("import io\nfrom pyafx.cli.commands.compile_notice import compile_notice\n"
             "s = io.StringIO()\n"
             "with compile_notice(['pyafx.scene.dibr_rules'], stream=s):\n    pass\n"
             "print(repr(s.getvalue()))\n")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    from pyafx.commands.compile_notice import COMPILE_SECONDS
+    from pyafx.cli.commands.compile_notice import COMPILE_SECONDS
 
     n = max(5, -(-COMPILE_SECONDS["pyafx.scene.dibr_rules"] // 5) * 5)
     assert r.stdout.strip() == repr(f"compiling renderer kernels (first run only, about {n} s)\n")
@@ -132,7 +132,7 @@ def test_notice_from_a_second_process_is_printed_piped(tmp_path):
 def test_the_demo_names_each_stage_in_words(tmp_path, monkeypatch):
     from rich.console import Console
 
-    from pyafx.commands import demo
+    from pyafx.cli.commands import demo
 
     def stage(out_dir, con):
         return []
@@ -145,5 +145,5 @@ def test_the_demo_names_each_stage_in_words(tmp_path, monkeypatch):
     assert not any("running " in p for p in printed)
     import inspect
 
-    from pyafx.commands.gallery import run_gallery
+    from pyafx.cli.commands.gallery import run_gallery
     assert "running" not in run_gallery.description and inspect.getsource(run_gallery).count("step(") >= 6

@@ -9,7 +9,7 @@ from collections import Counter
 from click.testing import CliRunner
 
 import pyafx
-from pyafx.cli import main
+from pyafx.cli.main import main
 from pyafx.examples import EXAMPLES_DIR
 
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 from collections import Counter
 
-from ..scene.node import Node
-from ..scene.scene import Scene
-from ..scene.timeline import tracks
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+from pyafx.scene.timeline import tracks
 
 __all__ = ["file_contents", "animations"]
 

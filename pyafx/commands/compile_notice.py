@@ -1,7 +1,7 @@
 """The first run's notice: "compiling renderer kernels (first run only, about N s)".
 
 pyafx's hot loops are numba kernels compiled on first use and cached on disk
-(:mod:`pyafx.numba_cache`). A command that is about to call kernels with no cache
+(:mod:`pyafx.base.numba_cache`). A command that is about to call kernels with no cache
 entry yet would sit silent for up to a minute; :func:`compile_notice` says why on
 stderr first (a spinner on a terminal, one line otherwise). numba compiles lazily,
 so a command compiles only the kernels it calls; the notice checks only the kernel
@@ -27,18 +27,18 @@ MESSAGE = "compiling renderer kernels (first run only"
 #: render adds 8 s and a morph 0.3 s (issue 27); dibr make's capture is estimated
 #: from its kernels. A module not listed counts 5 s.
 COMPILE_SECONDS = {
-    "pyafx.render.raster": 11, "pyafx.render.mesh_draw": 9, "pyafx.render.texture": 4,
-    "pyafx.dibr.samples": 9, "pyafx.render.splat": 15,
+    "pyafx.draw.raster": 11, "pyafx.draw.mesh_draw": 9, "pyafx.drawables.texture": 4,
+    "pyafx.dibr.samples": 9, "pyafx.draw.splat": 15,
     "pyafx.scene.dibr_rules": 6, "pyafx.morph": 1,
-    "pyafx.render.capture": 8, "pyafx.texture": 5, "pyafx.dibr.normals": 6,
+    "pyafx.draw.capture": 8, "pyafx.drawables.texture": 5, "pyafx.dibr.normals": 6,
 }
 
 _told = False     # the notice is printed once per process (the demo runs many commands' work)
 
 #: The modules holding the kernels each kind of content calls.
 KERNELS = {
-    "mesh": ("pyafx.render.raster", "pyafx.render.mesh_draw", "pyafx.render.texture"),
-    "dibr": ("pyafx.dibr.samples", "pyafx.render.splat"),
+    "mesh": ("pyafx.draw.raster", "pyafx.draw.mesh_draw", "pyafx.drawables.texture"),
+    "dibr": ("pyafx.dibr.samples", "pyafx.draw.splat"),
     "pointtexture": ("pyafx.scene.dibr_rules",),
     "morph": ("pyafx.morph",),
 }
@@ -91,7 +91,7 @@ def notice_text(modules: Iterable[str]) -> str:
 
     Examples
     --------
-    >>> notice_text(["pyafx.render.raster", "pyafx.render.splat"])
+    >>> notice_text(["pyafx.draw.raster", "pyafx.draw.splat"])
     'compiling renderer kernels (first run only, about 30 s)'
     """
     total = sum(COMPILE_SECONDS.get(m, 5) for m in modules)

@@ -6,7 +6,7 @@ import json
 
 import click
 
-from .options import allow_outside_option, load_scene, max_memory_option
+from pyafx.cli.commands.options import allow_outside_option, load_scene, max_memory_option
 
 
 def register(main: click.Group) -> None:
@@ -17,9 +17,9 @@ def register(main: click.Group) -> None:
     @allow_outside_option
     def info(file: str, as_json: bool, allow_outside, max_memory) -> None:
         """Summarise FILE: format, node counts, DEF names, bounds, AFX nodes."""
-        from .summary import summarize
+        from pyafx.cli.commands.summary import summarize
 
-        from .compile_notice import compile_notice, kernel_modules
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
 
         scene = load_scene(file, allow_outside)
         with compile_notice(kernel_modules(scene, render=False)):     # DIBR and morph bounds

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..multitexture_codes import MODE_NAMES, split_mode
-from ..scene.node import Node
-from ..scene.nodes import AFX_NODES
-from ..scene.fields import format_floats
-from ..scene.bounds import scene_bounds
-from ..scene.scene import Scene
+from pyafx.drawables.multitexture_codes import MODE_NAMES, split_mode
+from pyafx.scene.node import Node
+from pyafx.scene.nodes import AFX_NODES
+from pyafx.scene.fields import format_floats
+from pyafx.scene.bounds import scene_bounds
+from pyafx.scene.scene import Scene
 
 def _floats(arr) -> list[float]:
     """float32 values as the short decimals they were written as (0.9875, not 0.98750001)."""
@@ -69,7 +69,7 @@ def weight_range(scene: Scene, morph: Node) -> tuple[np.ndarray, np.ndarray]:
     commands that replace it, the keys of the weight tracks driving it. (LINEAR and
     STEP tracks stay within their keys; CUBICSPLINE's in-between overshoot is not
     counted.)"""
-    from ..scene.timeline import tracks
+    from pyafx.scene.timeline import tracks
 
     rows = [np.asarray(morph.get("weights"), np.float64)]
     for b in scene.commands:
@@ -92,9 +92,9 @@ def morph_range_points(scene: Scene, morph: Node, matrix: np.ndarray) -> np.ndar
     """World points bounding ``morph`` over :func:`weight_range`: per vertex and axis the
     extremes of ``B + Σ wᵢ·Dᵢ``, which is linear in each weight, so they lie at the
     weights' ends (None when its geometry has no Coordinate)."""
-    from ..errors import PyafxError
-    from ..geometry import apply
-    from ..morph import evaluate
+    from pyafx.base.errors import PyafxError
+    from pyafx.base.geometry import apply
+    from pyafx.morph import evaluate
 
     n = len(morph.get("targetShapes"))
 
@@ -125,8 +125,8 @@ def dibr_sample_points(scene: Scene, warnings_: list[str]) -> np.ndarray | None:
     DepthImageV2; the viewpoints count, with a warning, when they cannot be decoded)."""
     if not any(n.decl.name == "DepthImageV2" for n in scene.nodes()):
         return None
-    from ..dibr import decode          # numba: only for DIBR scenes
-    from ..errors import PyafxError
+    from pyafx.dibr import decode          # numba: only for DIBR scenes
+    from pyafx.base.errors import PyafxError
 
     try:
         return decode(scene, 0.0, base_dir=scene.base_dir).positions
@@ -146,7 +146,7 @@ def summarize(scene: Scene) -> dict:
     >>> d = summarize(s); d["nodes"], d["defs"], d["bounds"]
     ({'Box': 1, 'Shape': 1}, ['B'], ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]))
     """
-    from .animations import animations, file_contents
+    from pyafx.cli.commands.animations import animations, file_contents
 
     nodes = list(scene.nodes())
     warnings_ = list(scene.warnings)
@@ -159,7 +159,7 @@ def summarize(scene: Scene) -> dict:
                 d["line"] = n.location.line
             d.update(_describe_builtin(n, scene))
             if n.decl.name == "DepthImageV2":
-                from ..dibr import describe_depth_image  # numba: only for DIBR scenes
+                from pyafx.dibr import describe_depth_image  # numba: only for DIBR scenes
 
                 d.update(describe_depth_image(n, scene))
             afx.append(d)

@@ -67,7 +67,7 @@ def unseen_area_fraction(meshes, cameras, dist_maps, *, n: int = 100_000, seed: 
     cameras : list of (name, DepthCamera)
     dist_maps : list of (H, W) float arrays
         Each view's captured distance along its axis, VRML order (row 0 = bottom),
-        ``inf`` where it saw nothing (:func:`pyafx.authoring.capture_views`).
+        ``inf`` where it saw nothing (:func:`pyafx.pipeline.authoring.capture_views`).
     n : int
         Surface points tested.
 

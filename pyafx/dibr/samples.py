@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..drawables import Surfels
-from .camera import DepthCamera
+from pyafx.drawables import Surfels
+from pyafx.dibr.camera import DepthCamera
 
 #: Footprint stretch cap: the axis across a tilt is h / max(cos θ, 1/FOOTPRINT_CAP).
 FOOTPRINT_CAP = 4.0

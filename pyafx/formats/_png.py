@@ -13,7 +13,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from ..errors import FormatError
+from pyafx.base.errors import FormatError
 
 _CHANNELS = {0: 1, 2: 3, 4: 2, 6: 4}
 

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import rotation_from_matrix
-from .camera import Camera
+from pyafx.base.geometry import rotation_from_matrix
+from pyafx.draw.camera import Camera
 
 __all__ = ["CANDIDATE_DIRECTIONS", "visible_fraction", "choose_direction", "fit_camera", "default_view"]
 

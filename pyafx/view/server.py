@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PyafxError
-from ..scene.scene import Scene
+from pyafx.base.errors import PyafxError
+from pyafx.scene.scene import Scene
 
 CLIENT_DIR = Path(__file__).resolve().parent / "client"
 
@@ -120,8 +120,8 @@ class ViewServer:
 
         from PIL import Image
 
-        from ..prepare import choose_camera
-        from ..render_scene import render
+        from pyafx.pipeline.prepare import choose_camera
+        from pyafx.pipeline.render_scene import render
 
         if not (16 <= width <= MAX_PICTURE and 16 <= height <= MAX_PICTURE):
             raise ValueError(f"picture size {width}x{height}: each side must be 16..{MAX_PICTURE}")
@@ -130,7 +130,7 @@ class ViewServer:
             # WebGL client keeps its camera)
             cam = choose_camera(self.scene, (width, height), time_s=self.time_s, allow_outside=self.allow_outside)
             if eye is not None and target is not None:
-                from ..commands.gallery_compose import look_at
+                from pyafx.cli.commands.gallery_compose import look_at
 
                 cam = look_at(eye, target, cam.fov_rad, (width, height))
             img = render(self.scene, camera=cam, time_s=time_s, allow_outside=self.allow_outside)
@@ -140,8 +140,8 @@ class ViewServer:
 
     def default_view(self, width: int, height: int) -> dict:
         """The default camera as eye, target and field of view, and the animation's length."""
-        from ..animation import animation_length_s
-        from ..prepare import prepare
+        from pyafx.pipeline.animation import animation_length_s
+        from pyafx.pipeline.prepare import prepare
 
         with self._lock:
             p = prepare(self.scene, self.time_s, size=(width, height), allow_outside=self.allow_outside)
@@ -155,7 +155,7 @@ class ViewServer:
 
     def frame(self, time_s: float, weights: dict | None = None) -> bytes:
         """The binary frame at ``time_s`` (cached)."""
-        from .payload import frame_payload
+        from pyafx.view.payload import frame_payload
 
         key = (round(float(time_s), 6), json.dumps(weights, sort_keys=True) if weights else "")
         with self._lock:
@@ -251,7 +251,7 @@ class _Handler(BaseHTTPRequestHandler):
                     return self._send(400, b"bad time\n")
                 return self._send(200, v.picture(t, w, h, eye, target), "image/png")
             if rest == "api/multitexture.glsl":
-                from .glsl import multitexture_glsl
+                from pyafx.view.glsl import multitexture_glsl
 
                 return self._send(200, multitexture_glsl().encode(), "text/plain; charset=utf-8")
             if rest == "api/info":
@@ -278,7 +278,7 @@ def _index_html() -> bytes:
 
 
 def _info(scene: Scene) -> dict:
-    from ..commands.summary import summarize
+    from pyafx.cli.commands.summary import summarize
 
     try:
         s = summarize(scene)

@@ -32,7 +32,7 @@ def _sandwich_scene():
 
 
 def test_the_unseen_share_of_two_stacked_squares_is_the_hidden_half():
-    from pyafx.authoring import capture_views
+    from pyafx.pipeline.authoring import capture_views
 
     meshes = [TriangleMesh(np.concatenate([_quad(0.0), _quad(0.5)]))]
     cams = box_cameras(np.array([-0.5, -0.5, 0]), np.array([0.5, 0.5, 0.5]), 64, 16)
@@ -48,21 +48,21 @@ def test_auto_takes_the_point_layout_when_the_box_misses_surface_and_box_warns(t
     scene = _sandwich_scene()
     with warnings.catch_warnings():
         warnings.simplefilter("error")                     # auto does not warn: it chooses
-        auto = pyafx.dibr.make(scene, tmp_path / "a", resolution=32)
+        auto = pyafx.make_dibr(scene, tmp_path / "a", resolution=32)
     marks = auto.roots[0].get("info")
     assert "pyafx:dibr-layout=point" in marks
     unseen = float(next(m for m in marks if m.startswith("pyafx:dibr-unseen-area=")).split("=")[1])
     assert unseen == pytest.approx(0.5, abs=0.02)
     assert {n.get("diTexture").decl.name for n in auto.nodes() if n.decl.name == "DepthImageV2"} == {"PointTextureV2"}
     with pytest.warns(UserWarning, match=r"leave 5\d\.\d% of the mesh's area unseen.*--layout point"):
-        box = pyafx.dibr.make(scene, tmp_path / "b", layout="box", resolution=32)
+        box = pyafx.make_dibr(scene, tmp_path / "b", layout="box", resolution=32)
     assert "pyafx:dibr-layout=box" in box.roots[0].get("info")
 
 
 def test_auto_keeps_the_box_layout_when_it_sees_everything(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        made = pyafx.dibr.make(ms.sphere(48, 24), tmp_path, resolution=48)
+        made = pyafx.make_dibr(ms.sphere(48, 24), tmp_path, resolution=48)
     marks = made.roots[0].get("info")
     assert "pyafx:dibr-layout=box" in marks and "pyafx:dibr-unseen-area=0.0000" in marks
     assert sum(1 for n in made.nodes() if n.decl.name == "DepthImageV2") == 6
@@ -71,7 +71,7 @@ def test_auto_keeps_the_box_layout_when_it_sees_everything(tmp_path):
 def test_the_cli_reports_the_choice(tmp_path):
     from click.testing import CliRunner
 
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     src = tmp_path / "s.wrl"
     pyafx.dump(_sandwich_scene(), src)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 from pyafx.scene.node import nodes_equal
 
 from ..conftest import CORPUS, TESTDATA
@@ -215,7 +215,7 @@ def test_complete_attributes_pass_check_and_render():
     s = pyafx.loads(H + f"Shape {{ geometry IndexedFaceSet {{ {_IFS} color Color {{ color [1 0 0 0 1 0] }} "
                         "colorPerVertex FALSE } }")
     assert not pyafx.check(s).errors
-    from pyafx.render.camera import Camera
+    from pyafx.draw.camera import Camera
 
     cam = Camera(position=(0.5, 0.5, 3), fov_rad=0.4, width_px=32, height_px=32)
     img = pyafx.render(s, camera=cam, background=(0, 0, 1, 1))

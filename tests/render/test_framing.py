@@ -51,14 +51,14 @@ def test_the_bundled_khronos_plate_is_seen_from_above_and_lit():
     scene = pyafx.load(KHRONOS)
     cover, lit, span = _covered_and_lit(scene)
     assert cover > 0.15 and lit > 0.1 and span > 0.75
-    from pyafx.prepare import choose_camera
+    from pyafx.pipeline.prepare import choose_camera
     cam = choose_camera(scene, (64, 64))
     assert cam.position[1] > 0.1                                        # above the plate
     assert abs(cam.position[0]) > 0.05 and cam.position[2] > 0.05       # three-quarter, from the front
 
 
 def test_the_camera_looks_at_the_centre_of_the_bounds():
-    from pyafx.prepare import prepare
+    from pyafx.pipeline.prepare import prepare
 
     p = prepare(pyafx.loads("#VRML V2.0 utf8\nTransform { translation 5 -3 2 children "
                             "Shape { geometry Box { size 1 2 3 } } }"), 0.0, size=(48, 32))

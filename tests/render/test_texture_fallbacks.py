@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.render.camera import Camera
+from pyafx.draw.camera import Camera
 
 FRONT = Camera(position=(0, 0, 3), width_px=64, height_px=64, fov_rad=0.8)
 

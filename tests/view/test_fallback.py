@@ -15,7 +15,7 @@ from PIL import Image
 
 import pyafx
 from pyafx.examples import EXAMPLES_DIR
-from pyafx.prepare import choose_camera
+from pyafx.pipeline.prepare import choose_camera
 from pyafx.view.server import ViewServer
 
 from .conftest import CHROMIUM_FLAGS, _find

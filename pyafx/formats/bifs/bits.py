@@ -21,7 +21,7 @@ import struct
 import numpy as np
 from numba import njit
 
-from ...errors import FormatError
+from pyafx.base.errors import FormatError
 
 
 @njit(cache=True)

@@ -23,6 +23,7 @@ from pyafx.base.errors import RenderError
 from pyafx.base.geometry import apply, rotation_from_matrix, rotation_matrix
 from pyafx.draw import shading
 from pyafx.draw.camera import Camera
+from pyafx.draw.framing import default_view
 from pyafx.media.images import DEFAULT_MAX_PIXELS   # the DIBR image / PointTexture limit, as validate
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Scene
@@ -458,7 +459,7 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
     camera : Camera or str, optional
         A camera (used as given, near/far included), or ``"x y z | ax ay az angle | fov"``.
         Default: the Viewpoint named ``viewpoint``, else the first Viewpoint, else a
-        view framing the drawn bounds from +Z.
+        three-quarter view of the drawn bounds (:mod:`pyafx.draw.framing`).
     allow_outside : bool
         Let the scene read files outside its folder tree.
     texture_cache : dict, optional
@@ -495,7 +496,7 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
     surfels = _dibr_objects(state, time_s, allow_outside, cache, max_pixels, unreadable, max_memory, held_bytes)
     bounds = scene_bounds(meshes, surfels, found.points)
     if pose is None:
-        cam = framing_camera(bounds, W, H)
+        cam = default_view(bounds, meshes, surfels, W, H)
         if found.needs_viewer:
             # LOD levels and Billboards depend on the camera, which framed the first guess
             found = collect(state, time_s, viewer=_viewer(cam), inline=found.inline)

@@ -485,12 +485,19 @@ def _frame_key(data: bytes) -> tuple[str, dict]:
     return hashlib.sha1(json.dumps(head, sort_keys=True).encode() + data[12 + n:]).hexdigest(), head
 
 
+#: The least PSNR (dB) of a testdata file's frame against ``pyafx render`` at 48²: the
+#: neighbouring tests hold the examples to 30 dB at larger sizes; at 48² the edge
+#: pixels, where GL's raster rules and pyafx's differ, weigh more.
+PSNR_EVERY_FILE = 22
+
+
 @pytest.mark.usefixtures("testdata")
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_every_testdata_file_in_the_viewer(pages):
     """`pyafx view` on every scene file of tests/data (BT, XMT, X3D/X3DV, glTF, the BIFS
     MP4s) beyond those compared pixel by pixel above: the frame is drawn (pixels
-    covered exactly when it holds something to draw), with no console errors; a scene
+    covered exactly when it holds something to draw), matches ``pyafx render`` (PSNR
+    at least :data:`PSNR_EVERY_FILE`, silhouette IoU 0.9, 0.8 with Text), with no console errors; a scene
     that ``pyafx render`` refuses is refused with render's own error, which the page
     shows. Files whose frames are byte-equal (a BT, its GPAC rewrite and its MP4
     encoding) are shown once."""
@@ -504,6 +511,7 @@ def test_every_testdata_file_in_the_viewer(pages):
     assert sum(p.suffix == ".mp4" for p in files) >= 30 and any(p.suffix == ".x3d" for p in files)
     size = (48, 48)
     shown, refused_pages, unreadable, messages = {}, 0, [], set()
+    scores: list = []
     for path in files:
         try:
             scene = pyafx.load(path)
@@ -533,11 +541,25 @@ def test_every_testdata_file_in_the_viewer(pages):
         gpu = _shot(page, cam, (0, 0, 0, 0))[..., 3] > 0
         something = any(head[k] for k in ("meshes", "lines", "points", "surfels"))
         assert gpu.any() == something, f"{path}: {gpu.sum()} px drawn"
+        if something:
+            # and what is drawn is what `pyafx render` draws (as the test above, on black;
+            # Text glyphs are sub-pixel triangles at this size, compared by coverage only)
+            shot = _shot(page, cam, (0, 0, 0, 1))
+            cpu = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 1)))
+            cpu_drawn = quantise(cpu_render(scene, camera=cam, background=(0, 0, 0, 0)))[..., 3] > 0
+            iou = (gpu & cpu_drawn).sum() / max((gpu | cpu_drawn).sum(), 1)
+            has_text = any(n.decl.name == "Text" for n in scene.nodes())
+            scores.append((psnr(shot[..., :3], cpu[..., :3]) if not has_text else None, iou,
+                           0.8 if has_text else 0.9, path.name))
         errs = [e for e in page.console_errors() if "favicon" not in e["message"]]
         assert errs == [], f"{path}: {errs}"
     # GPAC's rewrite od_url.gpac.bt uses BT's RAP command, which pyafx does not read
     assert len(unreadable) <= 1, unreadable
     assert len(shown) >= 20
+    # Text: glyph coverage differs at 48² (modes_blend.x3d: IoU 0.86, every other file ≥ 0.9)
+    low = [(p, iou, name) for p, iou, least, name in scores
+           if (p is not None and p < PSNR_EVERY_FILE) or iou < least]
+    assert not low, low
 
 
 @pytest.mark.parametrize("quality", ["ewa", "basic"])

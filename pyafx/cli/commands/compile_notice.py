@@ -1,4 +1,4 @@
-"""The first run's notice: "compiling renderer kernels (first run only)" with a spinner.
+"""The first run's notice: "compiling renderer kernels (first run only, about N s)".
 
 pyafx's hot loops are numba kernels compiled on first use and cached on disk
 (:mod:`pyafx.base.numba_cache`). A command that is about to call kernels with no cache
@@ -16,9 +16,24 @@ import sys
 from contextlib import contextmanager
 from typing import Iterable
 
-__all__ = ["MESSAGE", "kernel_modules", "uncached_kernels", "compile_notice"]
+__all__ = ["MESSAGE", "COMPILE_SECONDS", "kernel_modules", "uncached_kernels", "notice_text", "compile_notice"]
 
-MESSAGE = "compiling renderer kernels (first run only)"
+MESSAGE = "compiling renderer kernels (first run only"
+
+#: CPU seconds numba takes to compile each kernel module on its first use, with an
+#: empty cache: a mesh render's three modules 24 s and a DIBR render's two 24 s on
+#: the quiet 2-core machine (README "Cold and warm start"; 28 s and 35 s measured
+#: again under load for issue 27), split by the modules' kernel counts; a PointTexture
+#: render adds 8 s and a morph 0.3 s (issue 27); dibr make's capture is estimated
+#: from its kernels. A module not listed counts 5 s.
+COMPILE_SECONDS = {
+    "pyafx.draw.raster": 11, "pyafx.draw.mesh_draw": 9, "pyafx.drawables.texture": 4,
+    "pyafx.dibr.samples": 9, "pyafx.draw.splat": 15,
+    "pyafx.scene.dibr_rules": 6, "pyafx.morph": 1,
+    "pyafx.draw.capture": 8, "pyafx.drawables.texture": 5, "pyafx.dibr.normals": 6,
+}
+
+_told = False     # the notice is printed once per process (the demo runs many commands' work)
 
 #: The modules holding the kernels each kind of content calls.
 KERNELS = {
@@ -70,20 +85,36 @@ def uncached_kernels(modules: Iterable[str]) -> list[str]:
     return missing
 
 
+def notice_text(modules: Iterable[str]) -> str:
+    """``compiling renderer kernels (first run only, about N s)`` for the uncached
+    ``modules`` (N from :data:`COMPILE_SECONDS`, rounded up to 5 s).
+
+    Examples
+    --------
+    >>> notice_text(["pyafx.draw.raster", "pyafx.draw.splat"])
+    'compiling renderer kernels (first run only, about 30 s)'
+    """
+    total = sum(COMPILE_SECONDS.get(m, 5) for m in modules)
+    return f"{MESSAGE}, about {max(5, -(-total // 5) * 5)} s)"
+
+
 @contextmanager
 def compile_notice(modules: Iterable[str], stream=None):
-    """Show :data:`MESSAGE` on stderr while the block runs if any kernel of ``modules``
-    must be compiled (a spinner on a terminal, one line otherwise); silent when all
-    are cached."""
+    """Print :func:`notice_text` on stderr, once per process, before the block runs if
+    any kernel of ``modules`` must be compiled (the same line on a terminal or not; a
+    spinner follows it on a terminal); silent when all are cached."""
+    global _told
     stream = stream if stream is not None else sys.stderr
-    if not uncached_kernels(modules):
+    missing = [] if _told else uncached_kernels(modules)
+    if not missing:
         yield
         return
+    _told = True
+    print(notice_text(missing), file=stream, flush=True)
     if not stream.isatty():
-        print(f"{MESSAGE} ...", file=stream, flush=True)
         yield
         return
     from rich.console import Console
 
-    with Console(file=stream).status(MESSAGE, spinner="dots"):
+    with Console(file=stream).status("compiling ...", spinner="dots"):
         yield

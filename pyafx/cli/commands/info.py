@@ -11,7 +11,7 @@ from pyafx.cli.commands.options import allow_outside_option, load_scene, max_mem
 
 def register(main: click.Group) -> None:
     @main.command()
-    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.argument("file", type=click.Path())
     @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
     @max_memory_option
     @allow_outside_option
@@ -19,8 +19,11 @@ def register(main: click.Group) -> None:
         """Summarise FILE: format, node counts, DEF names, bounds, AFX nodes."""
         from pyafx.cli.commands.summary import summarize
 
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
+
         scene = load_scene(file, allow_outside)
-        summary = summarize(scene)
+        with compile_notice(kernel_modules(scene, render=False)):     # DIBR and morph bounds
+            summary = summarize(scene)
         if as_json:
             click.echo(json.dumps(summary, indent=2))
             return
@@ -43,6 +46,8 @@ def register(main: click.Group) -> None:
         for k, v in summary["nodes"].items():
             t.add_row(k, str(v))
         con.print(t)
+        if summary["animations"]:
+            _print_animations(con, summary["animations"])
         if summary["afx"]:
             t = Table("AFX node", "DEF", "parameters", title="AFX Amendment 1 nodes", title_justify="left")
             for a in summary["afx"]:
@@ -64,6 +69,24 @@ def register(main: click.Group) -> None:
             _print_container(con, summary["container"])
         for w in summary["warnings"]:
             con.print(f"[yellow]warning[/yellow]: {w}")
+
+
+def _print_animations(con, anims: list) -> None:
+    """Time sensors with the ROUTE chains they drive, weight tracks with their keys."""
+    from rich.table import Table
+
+    t = Table("animation", "name", "duration", "drives", title="animations", title_justify="left")
+    for a in anims:
+        if a["kind"] == "TimeSensor":
+            t.add_row("TimeSensor", a["def"] or "", f"{a['cycle_s']:g} s" + (" (loop)" if a["loop"] else ""),
+                      "\n".join(a["chains"]) or "(no ROUTE)")
+        else:
+            how = f"{a['keys']} {a['interpolation']} keys" + (
+                ", stored as " + " → ".join(x.split()[0] for x in a["stored_as"]) if a["stored_as"] else "")
+            cycle = f" of a {a['cycle_s']:g} s cycle" if a.get("cycle_s") else ""
+            t.add_row("weight track", f"{a['animation']}", f"{a['duration_s']:g} s{cycle}",
+                      f"{a['target']}.weights ({how})")
+    con.print(t)
 
 
 def _print_container(con, c: dict) -> None:

@@ -57,7 +57,7 @@ def _placed(shape, matrix):
 def register(main: click.Group) -> None:
     """Add the ``morph`` subcommand to the ``pyafx`` group."""
     @main.command()
-    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.argument("file", type=click.Path())
     @click.option("--def", "def_name", required=True, help="DEF name of the MorphShape.")
     @click.option("--weights", help="Comma-separated weights, one per target (default: the file's).")
     @time_option(None, "Evaluate the animation (BIFS commands, weight tracks) at this time in seconds.")
@@ -103,7 +103,10 @@ def register(main: click.Group) -> None:
         if given is not None and len(given) != n_targets:
             raise click.BadParameter(f"gives {len(given)} weight(s); MorphShape {def_name!r} has "
                                      f"{n_targets} target shape(s)", param_hint="'--weights'")
-        shape = evaluate(node, given)
+        from pyafx.cli.commands.compile_notice import compile_notice
+
+        with compile_notice(["pyafx.morph"]):
+            shape = evaluate(node, given)
         shape.def_name = def_name
         if not local:
             shape = _placed(shape, _world_matrix(scene, node))

@@ -11,15 +11,18 @@ from pyafx.cli.commands.options import allow_outside_option, load_scene, max_mem
 
 def register(main: click.Group) -> None:
     @main.command()
-    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.argument("file", type=click.Path())
     @max_memory_option
     @allow_outside_option
     def validate(file: str, allow_outside, max_memory) -> None:
         """Check FILE against every rule of the standard; print 'ok' or each problem."""
         from pyafx.scene.validate import check
 
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
+
         scene = load_scene(file, allow_outside)
-        rep = check(scene, allow_outside=allow_outside, max_memory=max_memory)
+        with compile_notice(kernel_modules(scene, render=False)):     # DIBR decoding, PointTexture rules
+            rep = check(scene, allow_outside=allow_outside, max_memory=max_memory)
         for w in rep.warnings:
             click.echo(f"warning: {w}", err=True)
         if rep.errors:

@@ -13,7 +13,7 @@ from pyafx.cli.commands.options import (allow_outside_option, background_option,
 
 def register(main: click.Group) -> None:
     @main.command()
-    @click.argument("scene_file", type=click.Path(dir_okay=False))
+    @click.argument("scene_file", type=click.Path())
     @click.option("--port", default=0, show_default=True, type=click.IntRange(0, 65535),
                   help="Port on 127.0.0.1 (0: a free one).")
     @click.option("--no-browser", is_flag=True, help="Print the URL only; do not open a browser.")
@@ -29,12 +29,13 @@ def register(main: click.Group) -> None:
 
         if not math.isfinite(time_s):
             raise RenderError(f"--time must be a finite number of seconds, got {time_s}")
-        from pyafx.cli.commands.compile_notice import MESSAGE, kernel_modules, uncached_kernels
+        from pyafx.cli.commands.compile_notice import kernel_modules, notice_text, uncached_kernels
 
         scene = load_scene(scene_file, allow_outside)
-        if uncached_kernels(kernel_modules(scene, render=False)):
+        missing = uncached_kernels(kernel_modules(scene, render=False))
+        if missing:
             # the server prepares the frame with them: say why the first one is slow
-            click.echo(f"pyafx view: {MESSAGE}; the first frame waits for it", err=True)
+            click.echo(f"pyafx view: {notice_text(missing)}; the first frame waits for it", err=True)
         srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s,
                          background=background_value(background)).start()
         click.echo(f"pyafx view: {srv.url}  (Ctrl-C stops)")

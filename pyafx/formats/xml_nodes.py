@@ -29,7 +29,7 @@ from pyafx.base.errors import FormatError, ParseError
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FIELD_TYPES, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
-from pyafx.scene.fields import FIELD_TYPES, RawValue
+from pyafx.scene.fields import RawValue
 from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
 from pyafx.scene.nodes.x3d4 import CONTAINER_FIELD, RENAMED
 from pyafx.scene.scene import KeptRoute, Route

@@ -6,6 +6,8 @@ when the scene has one (so ``pyafx info`` of a mesh scene does not load numba).
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 from pyafx.drawables.multitexture_codes import MODE_NAMES, split_mode

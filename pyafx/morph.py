@@ -81,36 +81,66 @@ def _dense_kernel(base, deltas, active, w, out):  # pragma: no cover - compiled
 
 
 @njit(parallel=True, cache=True)
-def _sparse_kernel(rows, ptr, tgt, vals, w, base, out, add):  # pragma: no cover - compiled
-    """For each moved row r = rows[u]: out[r] = (out[r] if add else base[r]) +
-    Σ_{e in ptr[u]:ptr[u+1]} w[tgt[e]] · vals[e]. Rows are unique and sorted,
-    so they run in parallel without conflicts and memory is walked forwards.
-    Sums in float64 (up to 4 components per value); zero weights skipped."""
+def _sparse_kernel(rows, ptr, erow, tgt, vals, w, base, out, add, bounds):  # pragma: no cover - compiled
+    """out[r] = (out[r] if add else base[r]) + Σ w[tgt[e]] · vals[e] over the entries e
+    of each moved row r (rows ``rows[u]``, entries ``ptr[u]:ptr[u+1]``, ``erow[e]`` the
+    row of entry e).
+
+    Work item c owns the moved rows ``bounds[c]:bounds[c+1]`` and their entries, so the
+    items run in parallel without conflicts. Each first resets its rows to the base,
+    then streams its entries in one flat loop: no per-row inner loop whose varying
+    trip count mispredicts a branch per row (that loop made the kernel 2.4x slower,
+    issue 25). Sums in float32, like the dense kernel."""
     k = base.shape[1]
-    for u in prange(rows.shape[0]):
-        r = rows[u]
-        src = out if add else base
-        a0 = np.float64(src[r, 0])
-        a1 = np.float64(src[r, 1]) if k > 1 else 0.0
-        a2 = np.float64(src[r, 2]) if k > 2 else 0.0
-        a3 = np.float64(src[r, 3]) if k > 3 else 0.0
-        for e in range(ptr[u], ptr[u + 1]):
-            wt = w[tgt[e]]
-            if wt != 0.0:
-                a0 += wt * vals[e, 0]
-                if k > 1:
-                    a1 += wt * vals[e, 1]
-                if k > 2:
-                    a2 += wt * vals[e, 2]
-                if k > 3:
-                    a3 += wt * vals[e, 3]
-        out[r, 0] = a0
-        if k > 1:
-            out[r, 1] = a1
-        if k > 2:
-            out[r, 2] = a2
-        if k > 3:
-            out[r, 3] = a3
+    for c in prange(bounds.shape[0] - 1):
+        # unsigned loop bounds: numba then drops the negative-index wrap-around test
+        # on every access (1.3x, issue 25)
+        u0, u1 = np.uint64(bounds[c]), np.uint64(bounds[c + 1])
+        e0, e1 = np.uint64(ptr[u0]), np.uint64(ptr[u1])
+        if not add and k == 3:
+            for u in range(u0, u1):
+                r = rows[u]
+                out[r, 0] = base[r, 0]
+                out[r, 1] = base[r, 1]
+                out[r, 2] = base[r, 2]
+        elif not add:
+            for u in range(u0, u1):
+                r = rows[u]
+                for j in range(k):
+                    out[r, j] = base[r, j]
+        if k == 3:       # positions, normals, colours: unrolled (loops over k cost 2x)
+            for e in range(e0, e1):
+                r = erow[e]
+                wt = np.float32(w[tgt[e]])
+                out[r, 0] += wt * vals[e, 0]
+                out[r, 1] += wt * vals[e, 1]
+                out[r, 2] += wt * vals[e, 2]
+        else:
+            for e in range(e0, e1):
+                r = erow[e]
+                wt = np.float32(w[tgt[e]])
+                for j in range(k):
+                    out[r, j] += wt * vals[e, j]
+
+
+#: Moved rows per work item of the sparse kernel (a few per thread balance the load).
+_SPARSE_ROWS_PER_ITEM = 16384
+
+
+def sparse_layout(rows: np.ndarray, ptr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(erow, bounds)`` for :func:`_sparse_kernel`: the row of each entry, and the
+    work items' boundaries in ``rows`` (CSR ``rows``/``ptr`` as :class:`Channel` has them).
+
+    Examples
+    --------
+    >>> erow, bounds = sparse_layout(np.array([3, 7], np.int32), np.array([0, 2, 3]))
+    >>> erow.tolist(), bounds.tolist()
+    ([3, 3, 7], [0, 2])
+    """
+    erow = np.repeat(np.asarray(rows, np.int32), np.diff(ptr))
+    n_items = max(1, -(-len(rows) // _SPARSE_ROWS_PER_ITEM))
+    bounds = np.linspace(0, len(rows), n_items + 1).astype(np.int64)
+    return erow, bounds
 
 
 # ==================================================================== model
@@ -154,6 +184,8 @@ class Channel:
     sp_target: np.ndarray
     sp_vals: np.ndarray
     clamp: tuple[float, float] | None
+    sp_erow: np.ndarray = field(repr=False, default=None)
+    sp_bounds: np.ndarray = field(repr=False, default=None)
     out: np.ndarray = field(repr=False, default=None)
     _had_dense: bool = field(repr=False, default=True)
 
@@ -364,7 +396,10 @@ def _eval_channel(ch: Channel, w: np.ndarray) -> np.ndarray:
     elif ch._had_dense:
         out[...] = ch.base  # the last call wrote dense contributions everywhere: undo them
     if ch.sp_rows.size:
-        _sparse_kernel(ch.sp_rows, ch.sp_ptr, ch.sp_target, ch.sp_vals, w, ch.base, out, has_dense)
+        if ch.sp_erow is None:
+            ch.sp_erow, ch.sp_bounds = sparse_layout(ch.sp_rows, ch.sp_ptr)
+        _sparse_kernel(ch.sp_rows, ch.sp_ptr, ch.sp_erow, ch.sp_target, ch.sp_vals, w, ch.base, out,
+                       has_dense, ch.sp_bounds)
     ch._had_dense = has_dense
     if ch.clamp is not None:
         lo, hi = ch.clamp

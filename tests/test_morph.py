@@ -231,8 +231,21 @@ def test_sparse_kernel_matches_twin():
     urows, starts = np.unique(rows, return_index=True)
     ptr = np.append(starts, rows.size).astype(np.int64)
     out = base.copy()
-    morph._sparse_kernel(urows.astype(np.int32), ptr, tgt, np.ascontiguousarray(vals), w, base, out, False)
-    np.testing.assert_allclose(out, sparse_reference(base, targets, w), atol=1e-5)
+    urows = urows.astype(np.int32)
+    for per_item in (1, 7, 16384):       # work items of one row, a few rows, all rows
+        morph._SPARSE_ROWS_PER_ITEM, saved = per_item, morph._SPARSE_ROWS_PER_ITEM
+        try:
+            erow, bounds = morph.sparse_layout(urows, ptr)
+        finally:
+            morph._SPARSE_ROWS_PER_ITEM = saved
+        out = np.full_like(base, np.nan)     # unmoved rows are left alone, moved ones reset
+        morph._sparse_kernel(urows, ptr, erow, tgt, np.ascontiguousarray(vals), w, base, out, False, bounds)
+        want = sparse_reference(base, targets, w)
+        np.testing.assert_allclose(out[urows], want[urows], atol=1e-5)
+        assert np.isnan(np.delete(out, urows, axis=0)).all()
+        out[...] = 1.0                       # add: on top of what is there
+        morph._sparse_kernel(urows, ptr, erow, tgt, np.ascontiguousarray(vals), w, base, out, True, bounds)
+        np.testing.assert_allclose(out, want - base + 1.0, atol=1e-5)
 
 
 @settings(max_examples=40, deadline=None)

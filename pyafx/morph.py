@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
 import numpy as np
-from numba import njit, prange
+from .numba_cache import njit, prange  # numba itself: on first call
 
 from .errors import ValidationError
 from .scene.node import Node, walk

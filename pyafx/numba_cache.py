@@ -22,7 +22,7 @@ import os
 from pathlib import Path
 from typing import Callable, Mapping
 
-__all__ = ["configure", "choose_cache_dir", "user_cache_dir"]
+__all__ = ["configure", "choose_cache_dir", "user_cache_dir", "njit", "prange", "LazyKernel"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -65,3 +65,91 @@ def configure() -> Path | None:
             return None        # no writable cache anywhere: numba then compiles in memory
         os.environ["NUMBA_CACHE_DIR"] = str(folder)
     return folder
+
+
+# --------------------------------------------------------------- lazy kernels
+def _python_prange(*args):
+    """``range`` until a kernel of the module is first called (then numba's prange)."""
+    return range(*args)
+
+
+#: Stand-in for ``numba.prange`` in kernel modules: ``from ..numba_cache import njit, prange``.
+prange = _python_prange
+
+
+class LazyKernel:
+    """A numba kernel that imports numba and builds its dispatcher on first use.
+
+    Importing numba and initialising its CPU target costs about half a second, which
+    a command that never runs a kernel (``pyafx info``, ``validate``, ``convert``)
+    should not pay for merely importing the module defining one (issue 25). On the
+    first call — or the first look at a dispatcher attribute — every lazy kernel and
+    the :data:`prange` stand-in in the defining module's namespace (and in the
+    namespaces of kernels it refers to) are replaced by numba's own objects, so that
+    numba sees real dispatchers when it types kernels calling each other.
+
+    ``py_func`` is the plain Python function, as on a numba dispatcher.
+    """
+
+    def __init__(self, py_func, options: dict):
+        self.py_func = py_func
+        self.options = options
+        self._dispatcher = None
+        self.__doc__ = py_func.__doc__
+        self.__name__ = py_func.__name__
+        self.__qualname__ = py_func.__qualname__
+        self.__module__ = py_func.__module__
+        self.__wrapped__ = py_func
+
+    @property
+    def dispatcher(self):
+        """numba's dispatcher for this kernel (numba is imported here, once)."""
+        if self._dispatcher is None:
+            import numba
+
+            self._dispatcher = numba.njit(**self.options)(self.py_func)
+            _materialise(self.py_func.__globals__, numba)
+        return self._dispatcher
+
+    def __call__(self, *args, **kwargs):
+        return self.dispatcher(*args, **kwargs)
+
+    def __getattr__(self, name: str):
+        # only reached for attributes LazyKernel lacks: numba's (targetoptions, _cache ...)
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.dispatcher, name)
+
+    def __repr__(self) -> str:
+        state = "compiled on demand" if self._dispatcher is None else "dispatcher ready"
+        return f"<lazy numba kernel {self.__module__}.{self.__qualname__} ({state})>"
+
+
+def _materialise(namespace: dict, numba) -> None:
+    """Replace lazy kernels and the prange stand-in in ``namespace`` by numba's objects."""
+    for name, value in list(namespace.items()):
+        if isinstance(value, LazyKernel):
+            namespace[name] = value.dispatcher
+        elif value is _python_prange:
+            namespace[name] = numba.prange
+
+
+def njit(*args, **options):
+    """``numba.njit`` without importing numba until the kernel is first called.
+
+    Use as ``@njit`` or ``@njit(cache=True, parallel=True, ...)`` (keyword options
+    only: eager signatures would compile at import, which this exists to avoid).
+
+    Examples
+    --------
+    >>> @njit(cache=False)
+    ... def add(a, b):
+    ...     return a + b
+    >>> add.py_func(2, 3), add(2, 3)
+    (5, 5)
+    """
+    if args and callable(args[0]) and len(args) == 1 and not options:
+        return LazyKernel(args[0], {})
+    if args:
+        raise TypeError("pyafx's lazy njit takes keyword options only")
+    return lambda fn: LazyKernel(fn, options)

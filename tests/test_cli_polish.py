@@ -145,12 +145,16 @@ def test_missing_output_folder_is_an_error_unless_parents(tmp_path, command):
 
 
 # --------------------------------------------------------------- info
-def test_info_bounds_of_dibr_come_from_the_samples():
-    # the PointTexture sphere has radius 1 about the origin; its camera is at z = 10
+def test_info_bounds_of_dibr_come_from_the_view_volumes():
+    # the PointTexture sphere (radius 1 about the origin) is seen by an orthographic
+    # camera at z = 10, fieldOfView 2.4 x 2.4, near 8, far 12: its view volume is
+    # x, y in [-1.2, 1.2], z in [-2, 2] — found without decoding (issue 25), and it
+    # holds the sphere
     code, out, _ = cli("info", EXAMPLES / "dibr_point_sphere.bt", "--json")
-    lo, hi = (np.array(v) for v in json.loads(out)["bounds"])
     assert code == 0
-    assert np.all(hi <= 1.0) and np.all(lo >= -1.0) and np.all(hi - lo > 1.8)
+    lo, hi = json.loads(out)["bounds"]
+    np.testing.assert_allclose(lo, [-1.2, -1.2, -2.0])
+    np.testing.assert_allclose(hi, [1.2, 1.2, 2.0])
 
 
 def test_info_morph_bounds_cover_the_weights_range(tmp_path):

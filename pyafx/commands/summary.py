@@ -93,49 +93,67 @@ def weight_range(scene: Scene, morph: Node) -> tuple[np.ndarray, np.ndarray]:
 def morph_range_points(scene: Scene, morph: Node, matrix: np.ndarray) -> np.ndarray | None:
     """World points bounding ``morph`` over :func:`weight_range`: per vertex and axis the
     extremes of ``B + Σ wᵢ·Dᵢ``, which is linear in each weight, so they lie at the
-    weights' ends (None when its geometry has no Coordinate)."""
+    weights' ends (None when its geometry has no Coordinate).
+
+    Read from the compiled model's deltas in numpy: no kernel runs, so ``pyafx info``
+    does not import numba (issue 25)."""
     from ..errors import PyafxError
     from ..geometry import apply
-    from ..morph import evaluate
-
-    n = len(morph.get("targetShapes"))
-
-    def world_points(w):
-        geo = evaluate(morph, w).get("geometry")
-        coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
-        return None if coord is None else apply(matrix, coord.get("point"))
+    from ..morph import compile_morph
 
     try:
-        base = world_points(np.zeros(n))
-        if base is None:
-            return None
-        lo_w, hi_w = weight_range(scene, morph)
-        lo, hi = base.copy(), base.copy()
-        for i in range(n):
-            unit = np.zeros(n)
-            unit[i] = 1.0
-            d = world_points(unit) - base        # affine in w: the i-th delta in world space
-            lo += np.minimum(lo_w[i] * d, hi_w[i] * d)
-            hi += np.maximum(lo_w[i] * d, hi_w[i] * d)
+        model = compile_morph(morph)             # validates; deltas in numpy
     except PyafxError:
         return None                             # an invalid morph: validate says why
+    geo = model.base_shape.get("geometry")
+    coord = geo.get("coord") if geo is not None and "coord" in geo.decl.fields else None
+    if coord is None:
+        return None
+    base = apply(matrix, coord.get("point"))
+    ch = next((c for c in model.channels
+               if c.field == "point" and model.base_nodes[c.node_index] is coord), None)
+    lo, hi = base.copy(), base.copy()
+    if ch is None or not len(base):
+        return np.concatenate([lo, hi])
+    lo_w, hi_w = weight_range(scene, morph)
+    linear = np.asarray(matrix, np.float64)[:3, :3]
+    n = len(base)
+    for row, ti in enumerate(ch.dense_targets):   # world delta = linear part · Dᵢ
+        d = ch.dense[row].reshape(n, 3).astype(np.float64) @ linear.T
+        lo += np.minimum(lo_w[ti] * d, hi_w[ti] * d)
+        hi += np.maximum(lo_w[ti] * d, hi_w[ti] * d)
+    if ch.sp_rows.size:
+        erow = np.repeat(ch.sp_rows, np.diff(ch.sp_ptr))
+        d = ch.sp_vals.astype(np.float64) @ linear.T
+        wl, wh = lo_w[ch.sp_target][:, None], hi_w[ch.sp_target][:, None]
+        np.add.at(lo, erow, np.minimum(wl * d, wh * d))
+        np.add.at(hi, erow, np.maximum(wl * d, wh * d))
     return np.concatenate([lo, hi])
 
 
-def dibr_sample_points(scene: Scene, warnings_: list[str]) -> np.ndarray | None:
-    """World positions of the scene's decoded DIBR samples at t = 0 (None without
-    DepthImageV2; the viewpoints count, with a warning, when they cannot be decoded)."""
-    if not any(n.decl.name == "DepthImageV2" for n in scene.nodes()):
-        return None
-    from ..dibr import decode          # numba: only for DIBR scenes
+def dibr_frustum_points(scene: Scene, warnings_: list[str]) -> np.ndarray | None:
+    """World corners of every DepthImageV2's view volume (near to far plane, the
+    image's edges): a box that holds every sample the scene's DIBR can decode, found
+    without reading a depth image (issue 25: ``info`` decodes nothing, loads no
+    kernel). None without DepthImageV2; a view whose camera fields are invalid
+    counts by its viewpoint, with a warning (``validate`` says more)."""
     from ..errors import PyafxError
+    from ..geometry import apply
+    from ..dibr.camera import DepthCamera
+    from ..scene.traverse import walk_transformed
 
-    try:
-        return decode(scene, 0.0, base_dir=scene.base_dir).positions
-    except PyafxError as e:
-        warnings_.append(f"bounds from the DepthImageV2 viewpoints only: the samples cannot be "
-                         f"decoded ({e})")
-        return None
+    pts, seen = [], False
+    for node, m, _ in walk_transformed(scene.roots):
+        if node.decl.name != "DepthImageV2":
+            continue
+        seen = True
+        try:
+            local = DepthCamera.from_node(node, 1, 1, 255, node.label()).frustum_corners()
+        except PyafxError as e:
+            warnings_.append(f"bounds use the viewpoint of {node.label()} only: {e}")
+            local = np.asarray(node.get("position"), np.float64)[None]
+        pts.append(apply(m, local))
+    return np.concatenate(pts) if seen else None
 
 
 def summarize(scene: Scene) -> dict:
@@ -173,7 +191,7 @@ def summarize(scene: Scene) -> dict:
         "commands": sum(len(b.commands) for b in scene.commands),
         "command_times_ms": [b.time_ms for b in scene.commands],
         "bounds": scene_bounds(scene, morph_points=lambda n, m: morph_range_points(scene, n, m),
-                               dibr_points=dibr_sample_points(scene, warnings_)),
+                               dibr_points=dibr_frustum_points(scene, warnings_)),
         "afx": afx,
         "warnings": warnings_,
         "container": scene.container,

@@ -166,6 +166,33 @@ class DepthCamera:
             x, y = (2.0 * u - 1.0) * sx * dist, (2.0 * v - 1.0) * sy * dist
         return np.stack(np.broadcast_arrays(x, y, -dist), axis=-1).reshape(-1, 3)
 
+    def frustum_corners(self) -> np.ndarray:
+        """(8, 3) float64 local-frame corners of the view volume: the image's outer
+        edges (not the pixel centres) on the near and the far plane.
+
+        Every sample this view can decode lies inside them, so their box bounds the
+        view without reading its images (``pyafx info``, issue 25).
+
+        Examples
+        --------
+        >>> cam = DepthCamera.from_fields(position=(0, 0, 10), orientation=(0, 0, 1, 0),
+        ...                               fov=(2.4, 2.4), near=8.0, far=12.0, orthographic=True,
+        ...                               width_px=4, height_px=4, d_max=255)
+        >>> c = cam.frustum_corners(); c.min(axis=0).tolist(), c.max(axis=0).tolist()
+        ([-1.2, -1.2, -2.0], [1.2, 1.2, 2.0])
+        """
+        u = np.array([0.0, 1.0, 0.0, 1.0])
+        v = np.array([0.0, 0.0, 1.0, 1.0])
+        sx, sy = self.scale
+        corners = []
+        for dist in (self.near, self.far):
+            if self.orthographic:
+                x, y = (u - 0.5) * sx, (v - 0.5) * sy
+            else:
+                x, y = (2.0 * u - 1.0) * sx * dist, (2.0 * v - 1.0) * sy * dist
+            corners.append(np.stack([x, y, np.full(4, -dist)], axis=1))
+        return np.concatenate(corners) @ self.rotation.T + self.position
+
     def dist(self, d) -> np.ndarray:
         """AMD1-2 with this view's near, far and d_max."""
         return dist_from_depth(d, self.near, self.far, self.d_max)

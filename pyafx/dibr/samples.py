@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from ..numba_cache import njit, prange  # numba itself: on first call
 
 from ..drawables import Surfels
 from .camera import DepthCamera

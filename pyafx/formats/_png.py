@@ -10,7 +10,7 @@ import struct
 import zlib
 from pathlib import Path
 
-import numba
+from ..numba_cache import njit  # numba itself: on first call
 import numpy as np
 
 from ..errors import FormatError
@@ -18,7 +18,7 @@ from ..errors import FormatError
 _CHANNELS = {0: 1, 2: 3, 4: 2, 6: 4}
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _unfilter(data: np.ndarray, height: int, stride: int, bpp: int) -> np.ndarray:  # pragma: no cover - numba
     out = np.empty((height, stride), np.uint8)
     prev = np.zeros(stride, np.int32)

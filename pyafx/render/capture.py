@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from numba import njit, prange
+from ..numba_cache import njit, prange  # numba itself: on first call
 
 from ..drawables import TriangleMesh
 from .camera import Camera

@@ -39,7 +39,7 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from numba import njit, prange
+from ..numba_cache import njit, prange  # numba itself: on first call
 
 from ..drawables import Material, TriangleMesh
 from .camera import Camera

@@ -31,9 +31,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
-from numba import njit, prange
+from ..numba_cache import njit, prange  # numba itself: on first call
 
 from .camera import Camera
 
@@ -451,6 +450,8 @@ def _raster_all(order, counts, items, band_rows, o_tid, o_fx, o_fy, o_z, o_bbox,
 def _band_order(n_bands: int) -> np.ndarray:
     # prange hands each thread a contiguous chunk; interleaving the bands gives
     # every thread a share of the top, middle and bottom of the image.
+    import numba  # already imported by the kernels this runs with
+
     k = max(1, numba.get_num_threads())
     return np.concatenate([np.arange(r, n_bands, k) for r in range(k)]).astype(np.int64)
 

@@ -54,9 +54,8 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
-import numba
 import numpy as np
-from numba import njit, prange
+from ..numba_cache import njit, prange  # numba itself: on first call
 
 from ..drawables import Surfels
 from ..errors import RenderError
@@ -790,6 +789,8 @@ def _check_fragments(budget, held_bytes: int, box: np.ndarray, offsets: np.ndarr
     cap = np.zeros(len(counts), np.int64)
     nonempty = counts > 0
     cap[nonempty] = np.add.reduceat(per_item, offsets[:-1][nonempty])
+    import numba  # already imported by the kernels this runs with
+
     k = min(numba.get_num_threads(), len(cap))
     in_flight = int(np.sort(cap)[-k:].sum())
     budget.require(f"EWA splatting at {w}x{h} ({in_flight} cached fragments in the busiest tiles)",

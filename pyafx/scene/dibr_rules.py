@@ -17,7 +17,9 @@ at a size the file merely claims.
 
 from __future__ import annotations
 
-import numba
+import sys
+
+from ..numba_cache import njit  # numba itself: on first call
 import numpy as np
 
 __all__ = ["DEFAULT_MAX_PIXELS", "LayoutError", "check_layout", "split_layout", "depth_max",
@@ -62,7 +64,7 @@ def depth_value_problem(pixel: np.ndarray, layer: np.ndarray, values: np.ndarray
     return f"depth value {v} (pixel ({p % width}, {p // width}), layer {int(layer[k])}) {rule}"
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _scan(depth: np.ndarray, n_pixels: int) -> tuple[int, int, int]:  # pragma: no cover - numba
     """Walk the count-prefixed array. Returns (status, a, b).
 
@@ -89,7 +91,7 @@ def _scan(depth: np.ndarray, n_pixels: int) -> tuple[int, int, int]:  # pragma: 
     return 0, total, 0
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _split(depth: np.ndarray, n_pixels: int, total: int):  # pragma: no cover - numba
     pixel = np.empty(total, np.int64)
     layer = np.empty(total, np.int32)
@@ -105,6 +107,39 @@ def _split(depth: np.ndarray, n_pixels: int, total: int):  # pragma: no cover - 
             k += 1
         pos += 1 + c
     return pixel, layer, values
+
+
+def layout_is_valid(depth: np.ndarray, n_pixels: int) -> bool:
+    """Whether the count-prefixed walk over ``depth`` (int64) ends exactly at its end after
+    ``n_pixels`` counts — :func:`_scan`'s status 0, in numpy, without numba.
+
+    The walk is a chain ``p → p + 1 + depth[p]``; pointer doubling follows it
+    ``n_pixels`` steps in ``log2(n_pixels)`` gathers over the whole array, with
+    absorbing states for "exactly at the end", "past the end" and "negative count".
+    O(n log n) instead of the kernel's O(n), but a command that reads a
+    PointTexture without drawing it (``pyafx info``, ``validate``) need not import
+    numba for it (half a second, issue 25).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> layout_is_valid(np.array([3, 1, 7, 2, 0, 0, 0]), 4), layout_is_valid(np.array([3, 1, 7]), 2)
+    (True, False)
+    """
+    n = depth.shape[0]
+    end, over, neg = n, n + 1, n + 2
+    nxt = np.arange(1, n + 1, dtype=np.int64) + depth
+    nxt = np.where(depth < 0, neg, np.where(nxt > n, over, nxt))
+    jump = np.concatenate([nxt, [end, over, neg]])
+    step = jump.copy()
+    p, k = 0, n_pixels - 1            # follow n_pixels − 1 steps: the last pixel's count
+    while k > 0:
+        if k & 1:
+            p = int(step[p])
+        k >>= 1
+        if k:
+            step = step[step]
+    return p < n and int(jump[p]) == end
 
 
 class LayoutError(ValueError):
@@ -133,7 +168,10 @@ def check_layout(depth: np.ndarray, width: int, height: int,
         raise LayoutError(f"width x height = {width}x{height} = {n_pixels} pixels exceeds the limit "
                           f"of {max_pixels}")
     d = np.ascontiguousarray(depth, dtype=np.int64)
-    status, a, b = _scan(d, n_pixels)
+    if "numba" not in sys.modules:        # nothing compiled loaded yet: try without it
+        if layout_is_valid(d, n_pixels):
+            return len(d) - n_pixels
+    status, a, b = _scan(d, n_pixels)     # the compiled walk (and where a bad layout breaks)
     if status == 1:
         raise LayoutError(f"negative depth count {int(d[b])} for pixel ({a % width}, {a // width}) "
                           f"at depth[{b}]")
@@ -169,4 +207,32 @@ def split_layout(depth: np.ndarray, width: int, height: int,
     ([0, 0, 2], [0, 1, 0], [5, 6, 9])
     """
     total = check_layout(depth, width, height, max_pixels)
-    return _split(np.ascontiguousarray(depth, dtype=np.int64), int(width) * int(height), total)
+    d = np.ascontiguousarray(depth, dtype=np.int64)
+    n_pixels = int(width) * int(height)
+    if "numba" not in sys.modules and n_pixels <= _PY_SPLIT_MAX_PIXELS:
+        return _split_numpy(d, n_pixels, total)
+    return _split(d, n_pixels, total)
+
+
+#: Up to this many pixels a process that has not loaded numba splits in numpy: the
+#: Python walk over the counts (about 0.1 µs a pixel) is cheaper than importing numba.
+_PY_SPLIT_MAX_PIXELS = 1 << 20
+
+
+def _split_numpy(d: np.ndarray, n_pixels: int, total: int):
+    """:func:`_split` for a valid layout without numba: walk the counts in Python
+    (one step per pixel on a list), then everything else in whole-array numpy."""
+    values = d.tolist()
+    cpos = [0] * n_pixels
+    pos = 0
+    for p in range(n_pixels):
+        cpos[p] = pos
+        pos += 1 + values[pos]
+    cpos = np.asarray(cpos, np.int64)
+    counts = d[cpos]
+    pixel = np.repeat(np.arange(n_pixels, dtype=np.int64), counts)
+    first = np.cumsum(counts) - counts                  # index of each pixel's first sample
+    layer = (np.arange(total, dtype=np.int64) - np.repeat(first, counts)).astype(np.int32)
+    is_value = np.ones(len(d), np.bool_)
+    is_value[cpos] = False
+    return pixel, layer, d[is_value]

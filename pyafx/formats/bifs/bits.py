@@ -19,7 +19,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from numba import njit
+from ...numba_cache import njit  # numba itself: on first call
 
 from ...errors import FormatError
 

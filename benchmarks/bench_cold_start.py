@@ -8,7 +8,11 @@ run: ``python -c "import pyafx"`` (interpreter and package import, no kernels).
 
 Targets (issue 9): cold ≤ 20 s on the 2-core machine, warm ≤ 1 s.
 
-    python -m benchmarks.bench_cold_start [--repeat N]
+Warm figures (issue 25) are medians of ``--rounds`` alternating rounds of the
+baseline, ``pyafx --help``, ``pyafx info`` of every bundled example (target ≤ 0.5 s)
+and the two warm renders, wall and CPU (the CPU figure holds on a loaded machine).
+
+    python -m benchmarks.bench_cold_start [--repeat N] [--rounds 7] [--skip-cold]
 """
 
 from __future__ import annotations
@@ -21,6 +25,10 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
+
+from .common import print_load, record
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "pyafx" / "examples"
@@ -39,28 +47,60 @@ def _timed(args: list[str], env: dict) -> tuple[float, float]:
     return dt, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def main() -> None:
+def _warm_medians(commands: dict[str, list[str]], env: dict, rounds: int) -> dict[str, tuple[float, float]]:
+    """Median (wall, CPU) of each command over ``rounds`` rounds alternating their order."""
+    names = list(commands)
+    runs: dict[str, list[tuple[float, float]]] = {n: [] for n in names}
+    for n in names:                       # warm-up: caches and the page cache
+        _timed(commands[n], env)
+    for r in range(rounds):
+        for n in (names if r % 2 == 0 else names[::-1]):
+            runs[n].append(_timed(commands[n], env))
+    return {n: (float(np.median([w for w, _ in v])), float(np.median([c for _, c in v])))
+            for n, v in runs.items()}
+
+
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1, help="cold/warm pairs per scene (best kept)")
-    opts = ap.parse_args()
+    ap.add_argument("--rounds", type=int, default=7, help="alternating rounds of the warm commands")
+    ap.add_argument("--skip-cold", action="store_true", help="warm figures only (cold takes minutes)")
+    opts = ap.parse_args(argv)
     base_env = dict(os.environ, PYTHONPATH=str(REPO))
-    base = min(_timed([sys.executable, "-c", "import pyafx"], base_env)[0] for _ in range(3))
-    print(f"baseline: python -c 'import pyafx' {base:.2f} s; load average {os.getloadavg()[0]:.1f} "
-          f"on {os.cpu_count()} cores (wall times grow with it; CPU times much less)")
-    print(f"{'scene':32s} {'cold wall s':>11s} {'cold CPU s':>10s} {'warm wall s':>11s} {'warm CPU s':>10s} "
-          f"{'warm/baseline':>14s}")
+    la0 = print_load("start")
+    res: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
+        if not opts.skip_cold:
+            print(f"{'scene':32s} {'cold wall s':>11s} {'cold CPU s':>10s}")
+            for label, scene in SCENES.items():
+                cold = (float("inf"), float("inf"))
+                for k in range(opts.repeat):
+                    env = dict(base_env, NUMBA_CACHE_DIR=str(Path(tmp) / f"cache-{label[:4]}-{k}"))
+                    cmd = [sys.executable, "-m", "pyafx.cli", "render", str(scene), "-o",
+                           str(Path(tmp) / "out.png"), "--size", "128x128"]
+                    cold = min(cold, _timed(cmd, env))
+                print(f"{label:32s} {cold[0]:11.1f} {cold[1]:10.1f}")
+                res[f"cold {label}"] = {"wall_s": cold[0], "cpu_s": cold[1]}
+        # warm: the package's own cache (what a user's second run finds)
+        py = [sys.executable, "-m", "pyafx.cli"]
+        cmds = {"baseline: python -c 'import pyafx'": [sys.executable, "-c", "import pyafx"],
+                "pyafx --help": py + ["--help"]}
         for label, scene in SCENES.items():
-            cold = warm = (float("inf"), float("inf"))
-            for k in range(opts.repeat):
-                env = dict(base_env, NUMBA_CACHE_DIR=str(Path(tmp) / f"cache-{label[:4]}-{k}"))
-                cmd = [sys.executable, "-m", "pyafx.cli", "render", str(scene), "-o",
-                       str(Path(tmp) / "out.png"), "--size", "128x128"]
-                cold = min(cold, _timed(cmd, env))
-                warm = min(warm, _timed(cmd, env))
-            print(f"{label:32s} {cold[0]:11.1f} {cold[1]:10.1f} {warm[0]:11.2f} {warm[1]:10.2f} "
-                  f"{warm[0] / base:13.1f}x")
-    print("targets: cold <= 20 s (2 cores), warm <= 1 s")
+            cmds[f"render {label}"] = py + ["render", str(scene), "-o", str(Path(tmp) / "w.png"),
+                                             "--size", "128x128"]
+        for f in sorted(EXAMPLES.iterdir()):
+            if f.suffix in (".bt", ".mp4", ".glb", ".x3dv", ".wrl", ".x3d"):
+                cmds[f"info {f.name}"] = py + ["info", str(f)]
+        med = _warm_medians(cmds, base_env, opts.rounds)
+    base = med["baseline: python -c 'import pyafx'"]
+    print(f"warm, median of {opts.rounds} alternating rounds (targets: render <= 1.0 s, info <= 0.5 s)")
+    print(f"{'command':44s} {'wall s':>7s} {'CPU s':>6s} {'wall/baseline':>14s}")
+    for n, (w, c) in med.items():
+        print(f"{n:44s} {w:7.2f} {c:6.2f} {w / base[0]:13.2f}x")
+        res[n] = {"wall_s": w, "cpu_s": c, "wall_vs_baseline": w / base[0]}
+    print("targets: cold <= 20 s CPU (2 cores), warm render <= 1 s, warm info <= 0.5 s")
+    res["load_average_start"], res["load_average_end"] = la0, print_load("end")
+    return record("bench_cold_start", **res)
 
 
 if __name__ == "__main__":

@@ -7,8 +7,11 @@
 2. A BoxTexture: six orthographic 1024² views of the same kind (target < 0.3 s).
 
 Decoding runs from images already in memory (a warm :class:`TextureLoader`);
-the PNG loading time is reported separately. Figures are the best of
-``--repeat`` runs after one warm-up (numba compilation is cached on disk).
+the PNG loading time is reported separately. Figures are medians of ``--repeat``
+(at least 7) rounds after one warm-up; the perspective view's decode, its depth-only
+decode and the numpy anchor alternate (:func:`benchmarks.common.alternate`).
+Targets (issue 25): BoxTexture ≤ 0.2 s; full decode ≤ 0.8× Open3D (not installed on
+the development machine: the numpy back-projection is the stated anchor there).
 """
 
 from __future__ import annotations
@@ -25,17 +28,14 @@ import pyafx
 import pyafx.dibr
 from pyafx.formats.images import save_image
 
+from .common import alternate, median_of, print_load, record
+
 N = pyafx.Node
 
 
 def _best(fn, repeat: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    """Median of at least 7 rounds (the old name: it was the best of ``repeat``)."""
+    return median_of(fn, max(7, repeat))
 
 
 def _rot(axis, angle):
@@ -115,13 +115,14 @@ def _open3d_timer(depth: np.ndarray, fov: float, far: float, repeat: int):
     return _best(run, repeat), f"Open3D {o3d.__version__}, {len(pts[0].points)} points"
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args(argv)
     size, rep = args.size, args.repeat
-    print(f"DIBR decode benchmark, {size}x{size} views, best of {rep}, "
+    la0 = print_load("start")
+    print(f"DIBR decode benchmark, {size}x{size} views, median of {max(7, rep)} rounds, "
           f"{os.cpu_count()} CPU(s), numba threads {__import__('numba').get_num_threads()}")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -132,19 +133,20 @@ def main(argv=None) -> None:
         t0 = time.perf_counter()
         s = pyafx.dibr.decode(scene, loader=loader)           # loads the PNGs, fills the cache
         t_first = time.perf_counter() - t0
-        t_ours = _best(lambda: pyafx.dibr.decode(scene, loader=loader), rep)
+        depth_only = pyafx.Scene(roots=[N("DepthImageV2", **{k: di.get(k) for k in (
+            "position", "orientation", "fieldOfView", "nearPlane", "farPlane", "orthographic")},
+            diTexture=N("SimpleTextureV2", depth=di.get("diTexture").get("depth")))],
+            path=folder / "d.bt")
+        med = alternate({"full": lambda: pyafx.dibr.decode(scene, loader=loader),
+                         "depth": lambda: pyafx.dibr.decode(depth_only, loader=loader),
+                         "numpy": lambda: _numpy_backproject(depth, 0.9, 1.0, 5.0)}, max(7, rep))
+        t_ours, t_depth, t_np = med["full"], med["depth"], med["numpy"]
         t_load = max(t_first - t_ours, 0.0)
         mpx = size * size / t_ours / 1e6
         print(f"perspective SimpleTextureV2 (colour + 16-bit depth + normal map): "
               f"{len(s)} surfels in {t_ours * 1e3:.1f} ms = {mpx:.1f} Mpixel/s "
               f"(PNG loading {t_load * 1e3:.0f} ms, separate)")
-        depth_only = pyafx.Scene(roots=[N("DepthImageV2", **{k: di.get(k) for k in (
-            "position", "orientation", "fieldOfView", "nearPlane", "farPlane", "orthographic")},
-            diTexture=N("SimpleTextureV2", depth=di.get("diTexture").get("depth")))],
-            path=folder / "d.bt")
-        t_depth = _best(lambda: pyafx.dibr.decode(depth_only, loader=loader), rep)
         print(f"  same view, depth only: {t_depth * 1e3:.1f} ms")
-        t_np = _best(lambda: _numpy_backproject(depth, 0.9, 1.0, 5.0), rep)
         print(f"  plain numpy back-projection (positions only): {t_np * 1e3:.1f} ms -> "
               f"ratio ours/numpy {t_ours / t_np:.2f} (full), {t_depth / t_np:.2f} (depth only)")
         t_o3d, note = _open3d_timer(depth, 0.9, 5.0, rep)
@@ -167,7 +169,11 @@ def main(argv=None) -> None:
         t_box = _best(lambda: pyafx.dibr.decode(box, loader=bl), rep)
         print(f"BoxTexture 6 x {size}^2 (orthographic, colour + 16-bit depth + normals): "
               f"{len(sb)} surfels in {t_box:.3f} s = {6 * size * size / t_box / 1e6:.1f} Mpixel/s "
-              f"(target < 0.3 s; PNG loading {max(t_first - t_box, 0):.2f} s, separate)")
+              f"(target <= 0.2 s; PNG loading {max(t_first - t_box, 0):.2f} s, separate)")
+    return record("bench_dibr_decode", view_full_s=t_ours, view_depth_only_s=t_depth, numpy_anchor_s=t_np,
+                  full_vs_numpy=t_ours / t_np, open3d_s=t_o3d, open3d_note=note,
+                  boxtexture_s=t_box, boxtexture_surfels=len(sb),
+                  load_average_start=la0, load_average_end=print_load("end"))
 
 
 if __name__ == "__main__":

@@ -4,8 +4,12 @@ Run with ``python -m benchmarks.bench_raster [--triangles N] [--size PX]``.
 Prints triangles/s, fragments/s and time per frame for the numba rasteriser
 alone and for the full ``draw_mesh`` (interpolate, light, trilinear texture,
 composite), plus the speed-up over the slow twin (``reference/raster.py``) on a
-subset of the same mesh measured in the same run, and optionally Mesa llvmpipe
-(via moderngl, same thread count) when it is installed.
+subset of the same mesh measured in the same run, and Mesa llvmpipe (via moderngl,
+same thread count; ``pip install moderngl``) when it is installed: a depth-only frame
+against our raster-only time, and a frame with the same two lights (Blinn-Phong) and
+a trilinear-filtered (mip-mapped) texture against our full ``draw_mesh``. Each pair
+alternates for ``--rounds`` (≥ 7) rounds; figures are medians.
+Targets (issue 25): raster ≤ 0.8× llvmpipe; lit textured frame ≤ 1.5× llvmpipe.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from pyafx.reference.raster import rasterize_triangles_ref
 from pyafx.render.shading import PointLight, headlight
 from pyafx.texture import Texture
 
-from .common import best_of
+from .common import alternate, best_of, print_load, record
 
 
 def uv_sphere(nu: int, nv: int, radius: float = 1.0):
@@ -42,19 +46,54 @@ def uv_sphere(nu: int, nv: int, radius: float = 1.0):
     return corners(P), corners(P / radius), corners(UV)
 
 
-def bench_moderngl(pos: np.ndarray, size: int, threads: int):
-    """Mesa llvmpipe time per frame (depth-tested flat triangles), or a reason it is unavailable."""
+_LIT_VS = """#version 330
+in vec3 p; in vec3 n; in vec2 uv; uniform mat4 mvp;
+out vec3 vp; out vec3 vn; out vec2 vuv;
+void main(){ vp = p; vn = n; vuv = uv; gl_Position = mvp * vec4(p, 1); }"""
+
+# the same lighting as pyafx.render.shading for a headlight and a point light at
+# (2, 2, 3): ambient + diffuse + Blinn-Phong specular (shininess 0.3 -> 128 * 0.3),
+# texture colour modulating the diffuse term
+_LIT_FS = """#version 330
+in vec3 vp; in vec3 vn; in vec2 vuv; uniform sampler2D tex; uniform vec3 eye;
+out vec4 c;
+void main(){
+  vec3 N = normalize(vn); vec3 V = normalize(eye - vp);
+  vec3 base = texture(tex, vuv).rgb * 0.8;
+  vec3 col = 0.2 * base;
+  vec3 L1 = V;                                   // headlight: from the eye
+  vec3 H1 = normalize(L1 + V);
+  col += base * max(dot(N, L1), 0.0) + 0.5 * pow(max(dot(N, H1), 0.0), 38.4);
+  vec3 L2 = normalize(vec3(2.0, 2.0, 3.0) - vp); vec3 H2 = normalize(L2 + V);
+  col += base * max(dot(N, L2), 0.0) + 0.5 * pow(max(dot(N, H2), 0.0), 38.4);
+  c = vec4(col, 1.0);
+}"""
+
+
+def moderngl_frames(P: np.ndarray, N: np.ndarray, UV: np.ndarray, tex_rgb: np.ndarray, size: int,
+                    threads: int):
+    """``(depth_frame, lit_frame, renderer)``: callables drawing one llvmpipe frame each
+    (depth-tested flat triangles; lit + trilinear textured), or ``(None, None, reason)``."""
     os.environ.setdefault("LP_NUM_THREADS", str(threads))
     try:
         import moderngl
         ctx = moderngl.create_standalone_context(backend="egl")
     except Exception as exc:  # noqa: BLE001 - any failure means "not available here"
-        return None, f"moderngl/llvmpipe unavailable ({type(exc).__name__}: {exc})"
-    prog = ctx.program(
+        return None, None, f"moderngl/llvmpipe unavailable ({type(exc).__name__}: {exc})"
+    flat = ctx.program(
         vertex_shader="#version 330\nin vec3 p; uniform mat4 mvp; void main(){gl_Position = mvp*vec4(p,1);}",
         fragment_shader="#version 330\nout vec4 c; void main(){c = vec4(1);}")
-    vbo = ctx.buffer(pos.astype("f4").tobytes())
-    vao = ctx.vertex_array(prog, [(vbo, "3f", "p")])
+    lit = ctx.program(vertex_shader=_LIT_VS, fragment_shader=_LIT_FS)
+    vbo = ctx.buffer(P.astype("f4").tobytes())
+    vbo_n = ctx.buffer(N.astype("f4").tobytes())
+    vbo_uv = ctx.buffer(UV.astype("f4").tobytes())
+    vao = ctx.vertex_array(flat, [(vbo, "3f", "p")])
+    vao_lit = ctx.vertex_array(lit, [(vbo, "3f", "p"), (vbo_n, "3f", "n"), (vbo_uv, "2f", "uv")])
+    tex = ctx.texture(tex_rgb.shape[1::-1], 3, np.ascontiguousarray(tex_rgb).tobytes())
+    tex.build_mipmaps()
+    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)     # trilinear
+    tex.repeat_x = tex.repeat_y = True
+    tex.use(0)
     fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((size, size))],
                           depth_attachment=ctx.depth_renderbuffer((size, size)))
     fbo.use()
@@ -63,20 +102,31 @@ def bench_moderngl(pos: np.ndarray, size: int, threads: int):
     n, fa = 0.1, 100.0
     proj = np.array([[f, 0, 0, 0], [0, f, 0, 0], [0, 0, (fa + n) / (n - fa), 2 * fa * n / (n - fa)], [0, 0, -1, 0]])
     view = np.eye(4); view[2, 3] = -3.0
-    prog["mvp"].write((proj @ view).T.astype("f4").tobytes())
-    def frame():
+    mvp = (proj @ view).T.astype("f4").tobytes()
+    flat["mvp"].write(mvp)
+    lit["mvp"].write(mvp)
+    lit["eye"].value = (0.0, 0.0, 3.0)
+    lit["tex"].value = 0
+
+    def depth_frame():
         fbo.clear(0, 0, 0, 1, depth=1.0)
         vao.render()
         fbo.read(components=1)  # forces completion
-    frame()
-    return best_of(frame, 3, warm_up=False), ctx.info.get("GL_RENDERER", "?")
+
+    def lit_frame():
+        fbo.clear(0, 0, 0, 1, depth=1.0)
+        vao_lit.render()
+        fbo.read(components=3)
+
+    return depth_frame, lit_frame, ctx.info.get("GL_RENDERER", "?")
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--triangles", type=int, default=1_000_000)
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--subset", type=int, default=3000, help="triangles for the slow-twin comparison")
+    ap.add_argument("--rounds", type=int, default=7)
     args = ap.parse_args(argv)
     nv = max(2, int(round(np.sqrt(args.triangles / 4))))
     nu = max(3, args.triangles // (2 * nv))
@@ -85,7 +135,8 @@ def main(argv=None) -> None:
     size = args.size
     cam = Camera(position=(0, 0, 3.0), width_px=size, height_px=size)
     rng = np.random.default_rng(0)
-    tex = Texture.from_array(rng.integers(0, 256, (512, 512, 3), dtype=np.uint8))
+    tex_rgb = rng.integers(0, 256, (512, 512, 3), dtype=np.uint8)
+    tex = Texture.from_array(tex_rgb)
     mesh = TriangleMesh(P, N, texcoords=[UV], textures=[MultiTextureSpec.single(tex)],
                         material=Material(specular=(0.5, 0.5, 0.5), shininess=0.3))
     lights = [headlight(cam), PointLight(location=(2, 2, 3))]
@@ -100,17 +151,35 @@ def main(argv=None) -> None:
 
     g = rasterize_triangles(P, cam, cull_back=True, derivatives=True)
     frags = int(g.mask.sum())
-    t_r = best_of(lambda: rasterize_triangles(P, cam, cull_back=True, derivatives=True), 5, warm_up=False)
-    t_r0 = best_of(lambda: rasterize_triangles(P, cam, cull_back=True), 5, warm_up=False)
+    la0 = print_load("start")
+    rounds = max(7, args.rounds)
+    gl_depth, gl_lit, gl_info = moderngl_frames(P, N, UV, tex_rgb, size, threads)
+
+    def raster():
+        rasterize_triangles(P, cam, cull_back=True, derivatives=True)
 
     def full():
         draw_mesh(mesh, cam, Framebuffer.create(size, size), lights)
-    t_f = best_of(full, 3, warm_up=False)
+
+    pair = {"raster": raster}
+    if gl_depth is not None:
+        pair["llvmpipe depth"] = gl_depth
+    med_r = alternate(pair, rounds)
+    t_r = med_r["raster"]
+    t_r0 = best_of(lambda: rasterize_triangles(P, cam, cull_back=True), rounds, warm_up=False)
+    pair = {"full": full}
+    if gl_lit is not None:
+        pair["llvmpipe lit"] = gl_lit
+    med_f = alternate(pair, rounds)
+    t_f = med_f["full"]
+    print(f"medians of {rounds} alternating rounds")
     print(f"raster only (G-buffer + derivatives): {t_r * 1e3:8.1f} ms/frame  "
           f"{T / t_r / 1e6:6.2f} M triangles/s  {frags / t_r / 1e6:6.2f} M fragments/s ({frags:,} pixels)")
     print(f"raster only (no derivatives)        : {t_r0 * 1e3:8.1f} ms/frame  {T / t_r0 / 1e6:6.2f} M triangles/s")
     print(f"full draw_mesh (lit, trilinear tex) : {t_f * 1e3:8.1f} ms/frame  {T / t_f / 1e6:6.2f} M triangles/s  "
           f"{frags / t_f / 1e6:6.2f} M fragments/s")
+    res = dict(triangles=T, raster_s=t_r, raster_no_derivatives_s=t_r0, full_frame_s=t_f,
+               raster_cpu_s=med_r.cpu["raster"], full_frame_cpu_s=med_f.cpu["full"])
 
     # slow twin on a contiguous subset (a band of the sphere facing the camera)
     k = min(args.subset, T)
@@ -121,13 +190,20 @@ def main(argv=None) -> None:
     print(f"slow twin on {k:,} triangles: {t_ref * 1e3:.1f} ms, fast: {t_fast * 1e3:.2f} ms "
           f"→ fast/twin speed-up {t_ref / t_fast:,.0f}x "
           f"(twin {k / t_ref:,.0f} triangles/s)")
+    res["twin_ratio"] = t_ref / t_fast
 
-    t_gl, info = bench_moderngl(P, size, threads)
-    if t_gl is None:
-        print(f"llvmpipe: skipped — {info}")
+    if gl_depth is None:
+        print(f"llvmpipe: skipped — {gl_info}")
     else:
-        print(f"llvmpipe ({info}, LP_NUM_THREADS={os.environ['LP_NUM_THREADS']}): {t_gl * 1e3:.1f} ms/frame "
-              f"(depth-only flat shading) → our raster-only time / llvmpipe = {t_r / t_gl:.2f}")
+        t_gl, t_gl_lit = med_r["llvmpipe depth"], med_f["llvmpipe lit"]
+        print(f"llvmpipe ({gl_info}, LP_NUM_THREADS={os.environ['LP_NUM_THREADS']}): "
+              f"depth-only {t_gl * 1e3:.1f} ms/frame → our raster-only / llvmpipe = {t_r / t_gl:.2f} "
+              f"[target <= 0.8]; lit + trilinear textured {t_gl_lit * 1e3:.1f} ms/frame → our full "
+              f"draw_mesh / llvmpipe = {t_f / t_gl_lit:.2f} [target <= 1.5]")
+        res.update(llvmpipe=gl_info, llvmpipe_depth_s=t_gl, llvmpipe_lit_s=t_gl_lit,
+                   raster_vs_llvmpipe=t_r / t_gl, full_vs_llvmpipe_lit=t_f / t_gl_lit)
+    res.update(load_average_start=la0, load_average_end=print_load("end"))
+    return record("bench_raster", **res)
 
 
 if __name__ == "__main__":

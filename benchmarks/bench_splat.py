@@ -3,12 +3,14 @@
 A 1000×1000 grid of surfels on a gently waved height field fills about half of a
 1024×1024 perspective view (sample spacing ≈ 0.72 px, cutoff radius = spacing, as
 DIBR's pixel-footprint splats). Prints splats/s, fragments/s, fragments per splat,
-the time of each pass (best of N, with the median and worst frame: the spread on a
-shared machine), the numba compile time of a cold process and the load time
-of a cached one (both measured in subprocesses), and the speed ratio against the
-slow twin on a 2k-surfel subset of the same scene.
+the median time of each stage over ``--repeats`` (≥ 7) rounds that alternate the EWA
+frame with the in-run anchor (the same surfels drawn as basic z-buffered discs,
+``quality="basic"``) and the ratio of the two medians, the numba compile time of a
+cold process and the load time of a cached one (subprocesses; ``--skip-compile``
+leaves them out), and the speed ratio against the slow twin on a 2k-surfel subset.
+Targets (issue 25): ≥ 12M splats/s, setup ≤ 20 ms.
 
-Run: ``python -m benchmarks.bench_splat [--n-side 1000] [--size 1024] [--repeats 5]``
+Run: ``python -m benchmarks.bench_splat [--n-side 1000] [--size 1024] [--repeats 7]``
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ import numpy as np
 from pyafx.drawables import Surfels
 from pyafx.render.camera import Camera
 from pyafx.render.framebuffer import Framebuffer
+
+from .common import print_load, record
 
 
 def make_scene(n_side: int = 1000, size_px: int = 1024, cover: float = 0.5):
@@ -82,43 +86,60 @@ def _first_use_s(cache_dir: str) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-side", type=int, default=1000)
     ap.add_argument("--size", type=int, default=1024)
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--twin-n", type=int, default=2000)
+    ap.add_argument("--skip-compile", action="store_true")
     args = ap.parse_args(argv)
+    la0 = print_load("start")
+    res: dict = {}
 
-    with tempfile.TemporaryDirectory() as cache:
-        cold = _first_use_s(cache)
-        warm = _first_use_s(cache)
-    print(f"numba first use (cold cache, compile): {cold:.2f} s; "
-          f"second process (cached): {warm:.2f} s")
+    if not args.skip_compile:
+        with tempfile.TemporaryDirectory() as cache:
+            cold = _first_use_s(cache)
+            warm = _first_use_s(cache)
+        print(f"numba first use (cold cache, compile): {cold:.2f} s; "
+              f"second process (cached): {warm:.2f} s")
+        res.update(compile_cold_s=cold, compile_cached_s=warm)
 
     from pyafx.reference.splat import splat_reference
     from pyafx.render.splat import splat
 
     surfels, cam = make_scene(args.n_side, args.size)
     n = len(surfels)
-    splat(surfels, cam, Framebuffer.create(args.size, args.size))    # warm-up (caches, pages)
-    runs = []
-    for _ in range(args.repeats):
-        fb = Framebuffer.create(args.size, args.size)
-        runs.append(splat(surfels, cam, fb))
-    best = min(runs, key=lambda st: st.t_total_s)
-    frame_ms = np.array([st.t_total_s for st in runs]) * 1e3
+    for q in ("ewa", "basic"):                          # warm-up (caches, pages)
+        splat(surfels, cam, Framebuffer.create(args.size, args.size), quality=q)
+    runs = {"ewa": [], "basic": []}
+    for r in range(max(7, args.repeats)):
+        for q in (("ewa", "basic") if r % 2 == 0 else ("basic", "ewa")):
+            fb_q = Framebuffer.create(args.size, args.size)
+            runs[q].append(splat(surfels, cam, fb_q, quality=q))
+            if q == "ewa":
+                fb = fb_q
+    med = {k: float(np.median([getattr(st, k) for st in runs["ewa"]]))
+           for k in ("t_total_s", "t_setup_s", "t_bin_s", "t_raster_s", "t_resolve_s")}
+    basic_s = float(np.median([st.t_total_s for st in runs["basic"]]))
+    last = runs["ewa"][-1]
+    frame_ms = np.array([st.t_total_s for st in runs["ewa"]]) * 1e3
     covered = np.isfinite(fb.depth).mean()
     print(f"EWA, {n} surfels, {args.size}x{args.size}, covered {covered:.1%} of the image, "
-          f"best of {args.repeats} (frame ms: median {np.median(frame_ms):.1f}, "
-          f"worst {frame_ms.max():.1f}; the machine may be shared)")
-    print(f"  frame {best.t_total_s * 1e3:.1f} ms: setup {best.t_setup_s * 1e3:.1f}, "
-          f"binning {best.t_bin_s * 1e3:.1f}, passes 1+2 (fused) {best.t_raster_s * 1e3:.1f}, "
-          f"pass 3 resolve {best.t_resolve_s * 1e3:.1f} ms")
-    print(f"  {n / best.t_total_s / 1e6:.2f} M splats/s, "
-          f"{best.n_fragments / best.t_total_s / 1e6:.1f} M fragments/s (pass-1 count), "
-          f"{best.n_fragments / max(best.n_splats, 1):.1f} fragments/splat, "
-          f"{best.n_splats} drawn, {best.n_culled} culled")
+          f"median of {len(frame_ms)} rounds alternating with basic discs "
+          f"(frame ms: best {frame_ms.min():.1f}, worst {frame_ms.max():.1f})")
+    print(f"  frame {med['t_total_s'] * 1e3:.1f} ms: setup {med['t_setup_s'] * 1e3:.1f} [target <= 20], "
+          f"binning {med['t_bin_s'] * 1e3:.1f}, passes 1+2 (fused) {med['t_raster_s'] * 1e3:.1f}, "
+          f"pass 3 resolve {med['t_resolve_s'] * 1e3:.1f} ms (stage medians)")
+    print(f"  {n / med['t_total_s'] / 1e6:.2f} M splats/s [target >= 12], "
+          f"{last.n_fragments / med['t_total_s'] / 1e6:.1f} M fragments/s (pass-1 count), "
+          f"{last.n_fragments / max(last.n_splats, 1):.1f} fragments/splat, "
+          f"{last.n_splats} drawn, {last.n_culled} culled")
+    print(f"  anchor: basic discs {basic_s * 1e3:.1f} ms/frame; EWA / basic = "
+          f"{med['t_total_s'] / basic_s:.2f}x")
+    res.update({f"ewa_{k}": v for k, v in med.items()})
+    res.update(basic_frame_s=basic_s, ewa_vs_basic=med["t_total_s"] / basic_s,
+               msplats_per_s=n / med["t_total_s"] / 1e6, n_surfels=n)
 
     # the twin on a subset of the same scene, on a small crop-sized image
     rng = np.random.default_rng(0)
@@ -133,6 +154,8 @@ def main(argv=None) -> None:
     t_twin = time.perf_counter() - t0
     print(f"twin on {len(sub)} surfels: fast {t_fast * 1e3:.1f} ms, twin {t_twin * 1e3:.0f} ms, "
           f"ratio {t_twin / t_fast:.0f}x ({st_fast.n_fragments} fragments)")
+    res.update(twin_ratio=t_twin / t_fast, load_average_start=la0, load_average_end=print_load("end"))
+    return record("bench_splat", **res)
 
 
 if __name__ == "__main__":

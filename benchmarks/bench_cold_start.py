@@ -65,6 +65,10 @@ def main(argv=None) -> dict:
     ap.add_argument("--repeat", type=int, default=1, help="cold/warm pairs per scene (best kept)")
     ap.add_argument("--rounds", type=int, default=7, help="alternating rounds of the warm commands")
     ap.add_argument("--skip-cold", action="store_true", help="warm figures only (cold takes minutes)")
+    ap.add_argument("--only", nargs="*", default=None, metavar="TEXT",
+                    help="warm commands whose label contains one of these (the baseline always runs)")
+    ap.add_argument("--before", metavar="TREE", help="a checkout of an earlier pyafx (the folder holding "
+                    "its pyafx/): its warm info and render alternate with ours, as 'before: ...' rows")
     opts = ap.parse_args(argv)
     base_env = dict(os.environ, PYTHONPATH=str(REPO))
     la0 = print_load("start")
@@ -91,6 +95,15 @@ def main(argv=None) -> dict:
         for f in sorted(EXAMPLES.iterdir()):
             if f.suffix in (".bt", ".mp4", ".glb", ".x3dv", ".wrl", ".x3d"):
                 cmds[f"info {f.name}"] = py + ["info", str(f)]
+        if opts.only:
+            cmds = {n: c for i, (n, c) in enumerate(cmds.items())
+                    if i == 0 or any(t in n for t in opts.only)}
+        if opts.before:             # the same commands on the earlier tree, in the same rounds
+            before_env = [sys.executable, "-c", "import sys; sys.path.insert(0, sys.argv.pop(1)); "
+                          "import runpy; sys.argv[0] = 'pyafx'; runpy.run_module('pyafx', run_name='__main__')",
+                          str(Path(opts.before).resolve())]
+            for n in [n for n in cmds if n.startswith(("render", "info"))]:
+                cmds[f"before: {n}"] = before_env + cmds[n][3:]
         med = _warm_medians(cmds, base_env, opts.rounds)
     base = med["baseline: python -c 'import pyafx'"]
     print(f"warm, median of {opts.rounds} alternating rounds (targets: render <= 1.0 s, info <= 0.5 s)")

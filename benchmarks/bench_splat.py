@@ -113,10 +113,13 @@ def main(argv=None) -> dict:
     for q in ("ewa", "basic"):                          # warm-up (caches, pages)
         splat(surfels, cam, Framebuffer.create(args.size, args.size), quality=q)
     runs = {"ewa": [], "basic": []}
+    cpu = {"ewa": [], "basic": []}     # process CPU (all threads): what holds on a loaded machine
     for r in range(max(7, args.repeats)):
         for q in (("ewa", "basic") if r % 2 == 0 else ("basic", "ewa")):
             fb_q = Framebuffer.create(args.size, args.size)
+            c0 = time.process_time()
             runs[q].append(splat(surfels, cam, fb_q, quality=q))
+            cpu[q].append(time.process_time() - c0)
             if q == "ewa":
                 fb = fb_q
     med = {k: float(np.median([getattr(st, k) for st in runs["ewa"]]))
@@ -135,8 +138,11 @@ def main(argv=None) -> dict:
           f"{last.n_fragments / med['t_total_s'] / 1e6:.1f} M fragments/s (pass-1 count), "
           f"{last.n_fragments / max(last.n_splats, 1):.1f} fragments/splat, "
           f"{last.n_splats} drawn, {last.n_culled} culled")
+    cpu_ewa, cpu_basic = float(np.median(cpu["ewa"])), float(np.median(cpu["basic"]))
     print(f"  anchor: basic discs {basic_s * 1e3:.1f} ms/frame; EWA / basic = "
-          f"{med['t_total_s'] / basic_s:.2f}x")
+          f"{med['t_total_s'] / basic_s:.2f}x wall; process CPU per frame {cpu_ewa * 1e3:.1f} ms "
+          f"(EWA) vs {cpu_basic * 1e3:.1f} ms (basic) = {cpu_ewa / cpu_basic:.2f}x")
+    res.update(ewa_cpu_s=cpu_ewa, basic_cpu_s=cpu_basic)
     res.update({f"ewa_{k}": v for k, v in med.items()})
     res.update(basic_frame_s=basic_s, ewa_vs_basic=med["t_total_s"] / basic_s,
                msplats_per_s=n / med["t_total_s"] / 1e6, n_surfels=n)

@@ -90,7 +90,7 @@ def report(title: str, times: dict[str, list[tuple[float, float]]]) -> float:
     return on / off
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--size", type=int, default=1024)
@@ -98,14 +98,20 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     from benchmarks.bench_splat import make_scene
 
-    print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    from benchmarks.common import record
+
+    la0 = os.getloadavg()[0]
+    print(f"load average at start: {la0:.2f}")
     surfels, cam = make_scene(a.n_side, a.size)
-    report(f"bench_splat scene ({len(surfels) / 1e6:.2f} M surfels, {a.size}²)",
-           frame_times(surfels, cam, a.rounds))
+    r1 = report(f"bench_splat scene ({len(surfels) / 1e6:.2f} M surfels, {a.size}²)",
+                frame_times(surfels, cam, a.rounds))
     surfels, cam = boxtexture_scene(a.size)
-    report(f"made BoxTexture sphere (6 x 512², {len(surfels) / 1e6:.2f} M surfels, {a.size}²)",
-           frame_times(surfels, cam, a.rounds))
-    print(f"load average at end: {os.getloadavg()[0]:.2f}")
+    r2 = report(f"made BoxTexture sphere (6 x 512², {len(surfels) / 1e6:.2f} M surfels, {a.size}²)",
+                frame_times(surfels, cam, a.rounds))
+    la1 = os.getloadavg()[0]
+    print(f"load average at end: {la1:.2f}")
+    return record("bench_splat_weighting", weighting_cost_height_field=r1, weighting_cost_boxtexture=r2,
+                  load_average_start=la0, load_average_end=la1)
 
 
 if __name__ == "__main__":

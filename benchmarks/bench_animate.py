@@ -1,7 +1,7 @@
 """Animation speed: ``python -m benchmarks.bench_animate [--frames 12] [--size 128] [--repeat 3]``.
 
 Renders the bundled ``examples/dibr_boxtexture_torus.bt`` (six SimpleTextureV2
-views, 18 PNGs) as an orbit GIF with :func:`pyafx.animation.animate` and prints
+views, 18 PNGs) as an orbit GIF with :func:`pyafx.pipeline.animation.animate` and prints
 frames per second. Then the same orbit frames through ``pyafx.render`` with one
 texture cache, and, as the baseline measured in the same run, with a fresh cache
 per frame (what every frame did before one cache was shared by the mesh textures
@@ -57,10 +57,10 @@ def _measure(frames: int, size: int, repeat: int) -> float:
 
     warnings.simplefilter("ignore", DeprecationWarning)
     try:
-        from pyafx.animation import animate, orbit_camera
-        from pyafx.prepare import choose_camera
-    except ImportError:                      # a checkout from before pyafx/animation.py
-        from pyafx.render.animate import animate, orbit_camera
+        from pyafx.pipeline.animation import animate, orbit_camera
+        from pyafx.pipeline.prepare import choose_camera
+    except ImportError:                      # a checkout from before pyafx/pipeline/animation.py
+        from pyafx.pipeline.animation import animate, orbit_camera
         from pyafx.render.scene import choose_camera
     scene = pyafx.load(EXAMPLES_DIR / "dibr_boxtexture_torus.bt")
     out = Path(tempfile.mkdtemp()) / "torus.gif"

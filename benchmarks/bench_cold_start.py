@@ -80,13 +80,13 @@ def main(argv=None) -> dict:
                 cold = (float("inf"), float("inf"))
                 for k in range(opts.repeat):
                     env = dict(base_env, NUMBA_CACHE_DIR=str(Path(tmp) / f"cache-{label[:4]}-{k}"))
-                    cmd = [sys.executable, "-m", "pyafx.cli", "render", str(scene), "-o",
+                    cmd = [sys.executable, "-m", "pyafx.cli.main", "render", str(scene), "-o",
                            str(Path(tmp) / "out.png"), "--size", "128x128"]
                     cold = min(cold, _timed(cmd, env))
                 print(f"{label:32s} {cold[0]:11.1f} {cold[1]:10.1f}")
                 res[f"cold {label}"] = {"wall_s": cold[0], "cpu_s": cold[1]}
         # warm: the package's own cache (what a user's second run finds)
-        py = [sys.executable, "-m", "pyafx.cli"]
+        py = [sys.executable, "-m", "pyafx.cli.main"]
         cmds = {"baseline: python -c 'import pyafx'": [sys.executable, "-c", "import pyafx"],
                 "pyafx --help": py + ["--help"]}
         for label, scene in SCENES.items():

@@ -26,7 +26,7 @@ import numpy as np
 
 import pyafx
 import pyafx.dibr
-from pyafx.formats.images import save_image
+from pyafx.media.images import save_image
 
 from .common import alternate, median_of, print_load, record
 
@@ -39,7 +39,7 @@ def _best(fn, repeat: int) -> float:
 
 
 def _rot(axis, angle):
-    from pyafx.geometry import rotation_matrix
+    from pyafx.base.geometry import rotation_matrix
 
     return rotation_matrix((*axis, angle))
 

@@ -1,4 +1,4 @@
-"""Benchmark of DIBR authoring (``pyafx.dibr.make``).
+"""Benchmark of DIBR authoring (``pyafx.make_dibr``).
 
 * **BoxTexture from a mesh**: a textured sphere of ``--triangles`` (default 1M)
   triangles (UV-mapped ImageTexture, lit) → six 512² SimpleTextureV2 views: capture
@@ -45,7 +45,7 @@ def best_wall_cpu(fn, repeat: int) -> tuple[float, float]:
 def textured_sphere(n_triangles: int, tex_px: int = 256):
     """A lit, UV-textured sphere TriangleMesh with about ``n_triangles`` triangles."""
     from pyafx.drawables import Material, TriangleMesh
-    from pyafx.render.texture import Texture
+    from pyafx.drawables.texture import Texture
 
     n_v = int(np.sqrt(n_triangles / 4))
     n_u = 2 * n_v
@@ -70,10 +70,10 @@ def textured_sphere(n_triangles: int, tex_px: int = 256):
 
 
 def bench_box(n_triangles: int, res: int, repeat: int) -> None:
-    from pyafx.authoring import capture_views, encode_meshes, render_camera
+    from pyafx.pipeline.authoring import capture_views, encode_meshes, render_camera
     from pyafx.dibr.encode import box_cameras, encode_views
-    from pyafx.render.framebuffer import Framebuffer
-    from pyafx.render.mesh_draw import draw_mesh
+    from pyafx.draw.framebuffer import Framebuffer
+    from pyafx.draw.mesh_draw import draw_mesh
 
     mesh = textured_sphere(n_triangles)
     cams = box_cameras((-1, -1, -1), (1, 1, 1), res)
@@ -102,7 +102,7 @@ def bench_box(n_triangles: int, res: int, repeat: int) -> None:
 
 
 def bench_points(n_points: int, repeat: int) -> None:
-    from pyafx.authoring import PointSamples, encode_point_cloud
+    from pyafx.pipeline.authoring import PointSamples, encode_point_cloud
 
     rng = np.random.default_rng(0)
     p = rng.normal(size=(n_points, 3))

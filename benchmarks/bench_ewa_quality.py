@@ -30,9 +30,9 @@ from pathlib import Path
 import numpy as np
 
 from pyafx.drawables import Surfels
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.splat import splat
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.splat import splat
 
 #: Grey of the background (and of rays that miss the plane).
 BACKGROUND = 0.5
@@ -181,7 +181,7 @@ def surfels_for(sc: Scene) -> Surfels:
                    np.tile([0.0, 0.0, 1.0], (n, 1)))
 
 
-#: The variants compared: name -> keyword arguments of :func:`pyafx.render.splat.splat`.
+#: The variants compared: name -> keyword arguments of :func:`pyafx.draw.splat.splat`.
 #: "EWA" is the earlier default (Zwicker's convolution, λ = 1 px²); "default" today's
 #: (Botsch's max rule, λ = 0.15 px², chosen by :func:`sweep`).
 _OLD = {"lowpass_mode": "convolve", "lowpass_var_px2": 1.0}

@@ -21,14 +21,14 @@ import numba
 import numpy as np
 
 from pyafx.drawables import Material, TriangleMesh
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_mesh
-from pyafx.multitexture_spec import MultiTextureSpec
-from pyafx.render.raster import rasterize_triangles
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_mesh
+from pyafx.drawables.multitexture_spec import MultiTextureSpec
+from pyafx.draw.raster import rasterize_triangles
 from pyafx.reference.raster import rasterize_triangles_ref
-from pyafx.render.shading import PointLight, headlight
-from pyafx.texture import Texture
+from pyafx.draw.shading import PointLight, headlight
+from pyafx.drawables.texture import Texture
 
 from .common import alternate, best_of, print_load, record
 
@@ -51,7 +51,7 @@ in vec3 p; in vec3 n; in vec2 uv; uniform mat4 mvp;
 out vec3 vp; out vec3 vn; out vec2 vuv;
 void main(){ vp = p; vn = n; vuv = uv; gl_Position = mvp * vec4(p, 1); }"""
 
-# the same lighting as pyafx.render.shading for a headlight and a point light at
+# the same lighting as pyafx.draw.shading for a headlight and a point light at
 # (2, 2, 3): ambient + diffuse + Blinn-Phong specular (shininess 0.3 -> 128 * 0.3),
 # texture colour modulating the diffuse term
 _LIT_FS = """#version 330

@@ -1,4 +1,4 @@
-"""Benchmark of the EWA splatting kernel (``pyafx.render.splat``).
+"""Benchmark of the EWA splatting kernel (``pyafx.draw.splat``).
 
 A 1000×1000 grid of surfels on a gently waved height field fills about half of a
 1024×1024 perspective view (sample spacing ≈ 0.72 px, cutoff radius = spacing, as
@@ -25,8 +25,8 @@ import time
 import numpy as np
 
 from pyafx.drawables import Surfels
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
 
 from .common import print_load, record
 
@@ -65,10 +65,10 @@ def make_scene(n_side: int = 1000, size_px: int = 1024, cover: float = 0.5):
 _COMPILE_SNIPPET = """
 import time, numpy as np
 t0 = time.perf_counter()
-from pyafx.render.splat import splat
+from pyafx.draw.splat import splat
 from pyafx.drawables import Surfels
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
 s = Surfels([[0, 0, 0]], [[1, 1, 1, 1]], [[0.1, 0, 0]], [[0, 0.1, 0]])
 cam = Camera(width_px=16, height_px=16)
 for q in ("ewa", "basic"):
@@ -106,7 +106,7 @@ def main(argv=None) -> dict:
         res.update(compile_cold_s=cold, compile_cached_s=warm)
 
     from pyafx.reference.splat import splat_reference
-    from pyafx.render.splat import splat
+    from pyafx.draw.splat import splat
 
     surfels, cam = make_scene(args.n_side, args.size)
     n = len(surfels)

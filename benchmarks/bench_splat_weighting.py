@@ -8,7 +8,7 @@ drifts; alternation shares it between the two), and the figure is the ratio of t
 
 * ``bench_splat``'s: 1M surfels of one height field filling half of a 1024² view
   (one reference view: the weight costs only its arithmetic);
-* a made BoxTexture: a sphere encoded as six 512² views (``pyafx.dibr.make``),
+* a made BoxTexture: a sphere encoded as six 512² views (``pyafx.make_dibr``),
   decoded, seen at 1024² from an oblique direction, where two or three views' samples
   overlap on every pixel (what the weighting is for).
 
@@ -26,8 +26,8 @@ import time
 
 import numpy as np
 
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.splat import splat
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.splat import splat
 
 #: name → keyword arguments of :func:`splat`.
 CONFIGS = {
@@ -43,13 +43,13 @@ def boxtexture_scene(size_px: int, res: int = 512):
     """Decoded surfels of a sphere made into a ``res``² BoxTexture, and an oblique camera."""
     import pyafx
     from pyafx.dibr.decode import decode
-    from pyafx.render.camera import Camera
+    from pyafx.draw.camera import Camera
 
     s = pyafx.loads("#VRML V2.0 utf8\nDEF BALL Shape { appearance Appearance { material "
                     "Material { diffuseColor 0.8 0.5 0.2 } } geometry Sphere { } }")
-    made = pyafx.dibr.make(s, layout="box", resolution=res)
+    made = pyafx.make_dibr(s, layout="box", resolution=res)
     surfels = decode(made, base_dir=made.path.parent)
-    from pyafx.geometry import rotation_from_matrix
+    from pyafx.base.geometry import rotation_from_matrix
 
     back = np.array([1.0, 0.8, 0.6]) / np.linalg.norm([1.0, 0.8, 0.6])   # towards the eye
     x = np.cross((0.0, 1.0, 0.0), back)

@@ -27,7 +27,7 @@ import numpy as np
 
 from benchmarks.common import best_of
 from pyafx.drawables import Material, Surfels, TriangleMesh
-from pyafx.render.camera import Camera
+from pyafx.draw.camera import Camera
 from pyafx.view.payload import Prepared, encode_frame
 from pyafx.view.server import ViewServer
 
@@ -82,10 +82,10 @@ class _SyntheticServer(ViewServer):
 
 
 def _cpu_baseline(prepared: Prepared, repeats: int) -> float:
-    from pyafx.render import shading
-    from pyafx.render.framebuffer import Framebuffer
-    from pyafx.render.mesh_draw import draw_meshes
-    from pyafx.render.splat import splat
+    from pyafx.draw import shading
+    from pyafx.draw.framebuffer import Framebuffer
+    from pyafx.draw.mesh_draw import draw_meshes
+    from pyafx.draw.splat import splat
 
     cam = prepared.camera
     lights = [shading.headlight(cam)]
@@ -121,7 +121,7 @@ def _first_frame_s(driver, path: Path) -> tuple[float, float, float]:
     DIBR decoding, encoding; ms, from the browser's resource timing) and the client's
     own work after it arrived (parsing, buffers, shader compiles, the draw; ms)."""
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "pyafx.cli", "view", str(path), "--no-browser"],
+    proc = subprocess.Popen([sys.executable, "-m", "pyafx.cli.main", "view", str(path), "--no-browser"],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         url = proc.stdout.readline().split()[2]
@@ -145,7 +145,7 @@ def _render_cli_s(path: Path) -> float:
 
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "pyafx.cli", "render", str(path), "-o", str(Path(d) / "x.png"),
+        subprocess.run([sys.executable, "-m", "pyafx.cli.main", "render", str(path), "-o", str(Path(d) / "x.png"),
                         "--size", "512x512"], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         return time.perf_counter() - t0
 

@@ -11,24 +11,24 @@ Read, validate, evaluate, render and convert scenes that use these nodes::
 
 from __future__ import annotations
 
-from . import numba_cache as _numba_cache
+from pyafx.base import numba_cache as _numba_cache
 
 _numba_cache.configure()    # before any module imports numba: it reads NUMBA_CACHE_DIR once
 
-from .errors import PyafxError, ParseError, ValidationError, ValidationErrors
-from .formats import dump, dumps, load, loads
-from .scene import nodes as _nodes  # noqa: F401  (registers node tables)
-from .scene.node import Node
-from .scene.scene import Scene
-from .scene.validate import validate, check
-from . import render  # a callable package: pyafx.render(scene, ...) -> (H, W, 4) image
-from . import view  # a callable package: pyafx.view(scene) opens the browser viewer
+from pyafx.base.errors import PyafxError, ParseError, ValidationError, ValidationErrors
+from pyafx.formats import dump, dumps, load, loads
+from pyafx.scene import nodes as _nodes  # noqa: F401  (registers node tables)
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+from pyafx.scene.validate import validate, check
+from pyafx import render  # a callable package: pyafx.render(scene, ...) -> (H, W, 4) image
+from pyafx import view  # a callable package: pyafx.view(scene) opens the browser viewer
 
 # a notebook shows a Scene as the live viewer, with a rendered PNG as fallback
 Scene._repr_html_ = lambda self: view.repr_html(self)
 
 #: Subpackages reachable as ``pyafx.NAME`` after a plain ``import pyafx``, imported on
-#: first use so that ``import pyafx`` stays quick (``pyafx.dibr.make(...)`` just works).
+#: first use so that ``import pyafx`` stays quick (``pyafx.make_dibr(...)`` just works).
 _LAZY = ("dibr", "morph", "animation", "prepare", "geometry", "formats", "scene", "shapes")
 
 

@@ -1,6 +1,6 @@
 """``python -m pyafx``: the ``pyafx`` command."""
 
-from .cli import main
+from pyafx.cli.main import main
 
 if __name__ == "__main__":  # pragma: no cover
     main(prog_name="pyafx")

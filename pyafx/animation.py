@@ -1,8 +1,8 @@
 """Frames over time → animated GIF (Pillow) or MP4 (PyAV, optional).
 
-Every frame goes through :func:`pyafx.render_scene.render` with one texture cache
+Every frame goes through :func:`pyafx.pipeline.render_scene.render` with one texture cache
 shared by all frames; the orbit's camera and centre come from one
-:func:`pyafx.prepare.prepare` at t = 0 (its drawn bounds), using that same cache.
+:func:`pyafx.pipeline.prepare.prepare` at t = 0 (its drawn bounds), using that same cache.
 """
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RenderError
-from .scene.scene import Scene
+from pyafx.base.errors import RenderError
+from pyafx.scene.scene import Scene
 
 
 def animation_length_s(scene: Scene) -> float:
     """How long the scene's animation lasts: last timed command + 1 s, weight tracks, or 2 s."""
-    from .scene.timeline import duration_s
+    from pyafx.scene.timeline import duration_s
 
     t = 0.0
     if scene.commands:
@@ -33,7 +33,7 @@ def orbit_camera(scene_camera, center, angle_rad: float):
     """The camera rotated by ``angle_rad`` about the vertical axis through ``center``."""
     from dataclasses import replace
 
-    from .geometry import rotation_from_matrix, rotation_matrix
+    from pyafx.base.geometry import rotation_from_matrix, rotation_matrix
 
     R = rotation_matrix((0, 1, 0, angle_rad))
     eye = np.asarray(scene_camera.position, np.float64) - center
@@ -46,7 +46,7 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
             progress: bool = False, max_frames: int | None = None, **render_options) -> int:
     """Render ``scene`` from t = 0 to ``duration_s`` and write a GIF or MP4; returns the frame count.
 
-    Frames are written as they are rendered (:class:`pyafx.formats.frames.FrameWriter`),
+    Frames are written as they are rendered (:class:`pyafx.media.frames.FrameWriter`),
     so memory does not grow with the frame count; the file appears only when complete.
 
     Parameters
@@ -59,7 +59,7 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
     progress : bool
         A progress bar with the time remaining, on stderr.
     max_frames : int, optional
-        Refuse animations of more frames (default :data:`pyafx.budget.DEFAULT_MAX_FRAMES`).
+        Refuse animations of more frames (default :data:`pyafx.base.budget.DEFAULT_MAX_FRAMES`).
     **render_options
         As :func:`pyafx.render` (``size``, ``camera``, ``background``, ``max_memory`` ...).
 
@@ -71,9 +71,9 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
     >>> animate(s, out, duration_s=0.25, fps=8, size=(16, 16))
     2
     """
-    from .budget import DEFAULT_MAX_FRAMES, Budget
-    from .formats.frames import FrameWriter
-    from .render_scene import render
+    from pyafx.base.budget import DEFAULT_MAX_FRAMES, Budget
+    from pyafx.media.frames import FrameWriter
+    from pyafx.pipeline.render_scene import render
 
     out = Path(output)
     ext = out.suffix.lower()
@@ -101,9 +101,9 @@ def animate(scene: Scene, output, *, duration_s: float | None = None, fps: int =
     render_options = dict(render_options, texture_cache=cache)
     base_cam = center = None
     if orbit:
-        from .prepare import prepare
+        from pyafx.pipeline.prepare import prepare
 
-        from .render_scene import default_size
+        from pyafx.pipeline.render_scene import default_size
 
         size = render_options.get("size") or default_size(
             scene, camera=render_options.get("camera"), viewpoint=render_options.get("viewpoint"))

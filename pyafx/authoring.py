@@ -1,8 +1,8 @@
 """DIBR authoring: meshes, scenes and point clouds → DepthImageV2 objects.
 
-This is ``pyafx.dibr.make`` (also reachable as ``pyafx.authoring.make``). It sits
+This is ``pyafx.make_dibr`` (also reachable as ``pyafx.pipeline.authoring.make``). It sits
 above :mod:`pyafx.render` in the layer order because it captures its views with
-the project's rasteriser (:mod:`pyafx.render.capture`); the encoding arithmetic
+the project's rasteriser (:mod:`pyafx.draw.capture`); the encoding arithmetic
 itself is :mod:`pyafx.dibr.encode`, the inverse of :mod:`pyafx.dibr.camera`.
 
 Layouts (``layout=``):
@@ -34,16 +34,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .dibr.camera import DepthCamera, depth_max
-from .dibr.encode import (LIT, UNLIT, Lattice, axis_cameras, box_cameras, encode_views,
+from pyafx.dibr.camera import DepthCamera, depth_max
+from pyafx.dibr.encode import (LIT, UNLIT, Lattice, axis_cameras, box_cameras, encode_views,
                           lighting_info, orbit_cameras, point_texture)
-from .drawables import Surfels, TriangleMesh
-from .errors import FormatError, PyafxError
-from .geometry import rotation_from_matrix
-from .render.camera import Camera
-from .render.capture import capture_layers, capture_view
-from .scene.node import Node
-from .scene.scene import Scene
+from pyafx.drawables import Surfels, TriangleMesh
+from pyafx.base.errors import FormatError, PyafxError
+from pyafx.base.geometry import rotation_from_matrix
+from pyafx.draw.camera import Camera
+from pyafx.draw.capture import capture_layers, capture_view
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
 
 #: Neighbours used to estimate a point cloud's normals.
 NORMAL_NEIGHBOURS = 10
@@ -72,7 +72,7 @@ class PointSamples:
     def from_ply_columns(v: dict) -> "PointSamples":
         """From :func:`pyafx.formats.ply.load` columns: x y z, optional red green blue
         [alpha] (uchar or float), nx ny nz, or 3D Gaussian Splatting ``f_dc_*``."""
-        from .formats.ply import SH_C0
+        from pyafx.formats.ply import SH_C0
 
         if not all(k in v for k in "xyz"):
             raise FormatError("the PLY vertices have no x, y, z properties")
@@ -108,7 +108,7 @@ def estimate_normals(points: np.ndarray, k: int = NORMAL_NEIGHBOURS, tree=None) 
     >>> float(np.abs(estimate_normals(pts)[:, 2]).min().round(6))
     1.0
     """
-    from .dibr.normals import knn_normals
+    from pyafx.dibr.normals import knn_normals
 
     return knn_normals(points, k, tree)
 
@@ -212,7 +212,7 @@ def detect_lattice(points: np.ndarray, tol_rel: float = 1e-3) -> tuple[np.ndarra
 # ------------------------------------------------------------------ sources
 def _scene_meshes(scene: Scene, time_s: float) -> list[TriangleMesh]:
     """The scene's triangle meshes at ``time_s`` (world space), as the renderer prepares them."""
-    from .prepare import prepare
+    from pyafx.pipeline.prepare import prepare
 
     return [m for m in prepare(scene, float(time_s), size=(64, 64)).meshes if m.n_triangles]
 
@@ -326,11 +326,11 @@ def make(source, folder: Path | str | None = None, *, name: str | None = None, l
         path = Path(source)
         stem = path.stem
         if path.suffix.lower() == ".ply":
-            from .formats import ply
+            from pyafx.formats import ply
 
             source = PointSamples.from_ply_columns(ply.load_vertices(path))
         else:
-            from .formats import load
+            from pyafx.formats import load
 
             source = load(path)
     if isinstance(source, Surfels):
@@ -399,9 +399,9 @@ def _environment(scene: Scene, time_s: float) -> tuple[list[Node], list[Node]]:
     the made views, so a DirectionalLight lights them all), and its Viewpoints,
     Background, Fog and NavigationInfo (Viewpoints in a Transform with their world
     matrix), as copies."""
-    from .geometry import apply, decompose_matrix
-    from .scene.timeline import scene_at
-    from .scene.traverse import walk_transformed
+    from pyafx.base.geometry import apply, decompose_matrix
+    from pyafx.scene.timeline import scene_at
+    from pyafx.scene.traverse import walk_transformed
 
     lights: list[Node] = []
     bindables: list[Node] = []
@@ -453,7 +453,7 @@ def capture_views(meshes: list[TriangleMesh], cameras: list[tuple[str, DepthCame
 def encode_meshes(meshes, cameras, folder: Path, *, maps, prefix: str, def_prefix: str,
                   time_s: float = 0.0) -> list[Node]:
     """Capture, encode and write the SimpleTextureV2 views; returns their nodes."""
-    from .formats.images import save_image
+    from pyafx.media.images import save_image
 
     dist, col, nrm = capture_views(meshes, cameras, time_s=time_s)
     views = encode_views(cameras, dist, col, nrm, maps=maps, prefix=prefix, def_prefix=def_prefix)
@@ -522,7 +522,7 @@ def encode_point_cloud(pc: PointSamples, *, resolution: int | None = None, depth
     if pc.normals is not None:
         normals = pc.normals
     else:
-        from .dibr.normals import knn_normals
+        from pyafx.dibr.normals import knn_normals
 
         normals, near = knn_normals(p, NORMAL_NEIGHBOURS, tree, distances=True)
     lo, hi = _bounds(p)

@@ -24,7 +24,7 @@ Examples
 >>> b.require("decoding 'DI'", 3 * 2**30, hint="or use smaller images")
 Traceback (most recent call last):
 ...
-pyafx.errors.BudgetError: decoding 'DI' needs about 3.0 GiB of memory, over the budget of 1.0 GiB (max_memory='1G'); raise it with max_memory=, or use smaller images
+pyafx.base.errors.BudgetError: decoding 'DI' needs about 3.0 GiB of memory, over the budget of 1.0 GiB (max_memory='1G'); raise it with max_memory=, or use smaller images
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from contextvars import ContextVar
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import BudgetError
+from pyafx.base.errors import BudgetError
 
 __all__ = ["Budget", "DEFAULT_FRACTION", "available_bytes", "parse_bytes", "format_bytes",
            "simple_texture_bytes", "samples_bytes", "render_bytes", "splat_bytes",
@@ -213,7 +213,7 @@ class Budget:
         return nbytes <= self.limit_bytes
 
     def require(self, what: str, nbytes: float, *, hint: str | None = None) -> None:
-        """Raise :class:`~pyafx.errors.BudgetError` (one line) when ``what`` would
+        """Raise :class:`~pyafx.base.errors.BudgetError` (one line) when ``what`` would
         need more than the budget: it names the need, the budget and how to raise it."""
         if self.fits(nbytes):
             return

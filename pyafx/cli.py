@@ -3,8 +3,8 @@
 Every error is one clear line on stderr and exit status 1 (2 for usage
 errors); a Python traceback appears only with ``--debug``.
 This module is only the group and that error policy: every subcommand lives in
-:mod:`pyafx.commands`, one module per command (shared options in
-:mod:`pyafx.commands.options`).
+:mod:`pyafx.cli.commands`, one module per command (shared options in
+:mod:`pyafx.cli.commands.options`).
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import traceback
 
 import click
 
-from .commands.options import (allow_outside_option, debug_option, load_scene,  # noqa: F401
+from pyafx.cli.commands.options import (allow_outside_option, debug_option, load_scene,  # noqa: F401
                                reported_warnings)
-from .errors import PyafxError, ValidationErrors
+from pyafx.base.errors import PyafxError, ValidationErrors
 
 
 class _Group(click.Group):
@@ -89,7 +89,7 @@ def main(debug: bool) -> None:
 
 
 def _register_plugins() -> None:
-    from . import commands
+    from pyafx.cli import commands
 
     for register in commands.registrars():
         register(main)

@@ -97,5 +97,5 @@ class RenderError(PyafxError):
 
 
 class BudgetError(ResourceError):
-    """Work would need more memory than the budget allows (:mod:`pyafx.budget`); raised
+    """Work would need more memory than the budget allows (:mod:`pyafx.base.budget`); raised
     before anything is allocated, never turned into a warning."""

@@ -1,7 +1,7 @@
 """Inline (VRML97 §6.25): the roots of another scene file, drawn in place.
 
 (It reads scene files with the codecs, so it sits above them, beside
-:mod:`pyafx.prepare` which uses it; formerly ``pyafx.shapes.inline``.)
+:mod:`pyafx.pipeline.prepare` which uses it; formerly ``pyafx.pipeline.inline``.)
 
 The file is found with the scene's folder rule (inside the top scene's folder
 tree unless outside access is allowed; never the network) and read with the
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import AccessError, FormatError, ResourceError
-from .scene.node import Node
+from pyafx.base.errors import AccessError, FormatError, ResourceError
+from pyafx.scene.node import Node
 
 #: Inline nesting allowed (file inlines file inlines file …).
 MAX_INLINE_DEPTH = 16
@@ -54,7 +54,7 @@ class InlineResolver:
         self._chain: list[Path] = []
 
     def _resolve(self, url: str, base: Path) -> Path:
-        from .formats.images import resolve_url
+        from pyafx.media.images import resolve_url
 
         path = resolve_url(url, base, allow_outside=True)
         if self.allow_outside is True:
@@ -62,7 +62,7 @@ class InlineResolver:
         # allow_outside False: the scene's folder tree; a folder (--root DIR): that tree
         tree = self.root if self.allow_outside in (False, None) else Path(self.allow_outside).resolve()
         if not path.resolve().is_relative_to(tree):
-            from .formats.images import _outside_hint
+            from pyafx.media.images import _outside_hint
 
             where = f"the scene's folder {tree}" if tree == self.root else f"the allowed tree {tree}"
             raise AccessError(f"Inline URL {url!r} points outside {where}; "
@@ -70,7 +70,7 @@ class InlineResolver:
         return path
 
     def __call__(self, node: Node) -> list:
-        from . import formats
+        from pyafx import formats
 
         base = self._dir_of.get(id(node), self.root)
         urls = [str(u) for u in node.get("url")]

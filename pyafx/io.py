@@ -10,9 +10,9 @@ from pathlib import Path
 
 
 def read_bytes(path: Path | str) -> bytes:
-    """A file's bytes; a missing or unreadable file is a :class:`~pyafx.errors.FormatError`
+    """A file's bytes; a missing or unreadable file is a :class:`~pyafx.base.errors.FormatError`
     naming it (not a bare OSError)."""
-    from .errors import FormatError
+    from pyafx.base.errors import FormatError
 
     try:
         return Path(path).read_bytes()
@@ -37,7 +37,7 @@ def atomic_write(path: Path | str, mode: str = "w", encoding: str | None = "utf-
     >>> open(p).read()
     'hello'
     """
-    from .errors import OutputError
+    from pyafx.base.errors import OutputError
 
     path = Path(path)
     try:

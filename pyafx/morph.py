@@ -33,10 +33,10 @@ from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
 import numpy as np
-from .numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
-from .errors import ValidationError
-from .scene.node import Node, walk
+from pyafx.base.errors import ValidationError
+from pyafx.scene.node import Node, walk
 
 #: A target moving at most this fraction of a channel's rows is stored sparsely.
 SPARSE_FRACTION = 1.0 / 3.0
@@ -231,7 +231,7 @@ def check_weights(morph: Node, weights, n_targets: int) -> np.ndarray:
     >>> check_weights(m, [0.5], 0)
     Traceback (most recent call last):
     ...
-    pyafx.errors.ValidationError: <string>: MorphShape 'FACE'.weights: has 1 weight(s) for 0 target shape(s); there must be one weight per target
+    pyafx.base.errors.ValidationError: <string>: MorphShape 'FACE'.weights: has 1 weight(s) for 0 target shape(s); there must be one weight per target
     """
     loc, path = _place(morph)
     loc = loc if loc is not None else _empty_location()
@@ -246,7 +246,7 @@ def check_weights(morph: Node, weights, n_targets: int) -> np.ndarray:
 
 
 def _empty_location():
-    from .errors import Location
+    from pyafx.base.errors import Location
 
     return Location()
 
@@ -477,9 +477,9 @@ def _resolve(node: Node, stack: tuple) -> Node:
 
 def _validate_structure(morph: Node, base: Node, targets: list[Node]) -> None:
     """Run the scene validator's MorphShape rules on the (resolved) morph."""
-    from .errors import ValidationErrors
-    from .scene.scene import Scene
-    from .scene.validate import check
+    from pyafx.base.errors import ValidationErrors
+    from pyafx.scene.scene import Scene
+    from pyafx.scene.validate import check
 
     probe = Node("MorphShape", def_name=morph.def_name)
     probe.values.update(morph.values)
@@ -590,7 +590,7 @@ def evaluate(morph: Node, weights=None, *, renormalize_normals: bool = False) ->
     Parameters
     ----------
     morph : Node
-        A MorphShape (refused with a :class:`~pyafx.errors.ValidationError`
+        A MorphShape (refused with a :class:`~pyafx.base.errors.ValidationError`
         naming it and the field when invalid).
     weights : sequence of float, optional
         One finite weight per target (default: its ``weights`` field).
@@ -735,7 +735,7 @@ def morph_at(scene, morph: Node | str, time_s: float | None = None, **options) -
     >>> morph_at(s, "M", 0.0).geometry.radius
     2.0
     """
-    from .scene.timeline import scene_at
+    from pyafx.scene.timeline import scene_at
 
     name = morph if isinstance(morph, str) else morph.def_name
     if not name:
@@ -747,8 +747,8 @@ def __getattr__(name: str):
     # the kernels' slow twins live in pyafx.reference.morph (one home for every twin);
     # the old names resolve lazily, so importing this module imports nothing above it
     if name in ("dense_reference", "sparse_reference"):
-        from .deprecation import warn
-        from .reference import morph as twins
+        from pyafx.deprecation import warn
+        from pyafx.reference import morph as twins
 
         warn(f"pyafx.morph.{name} is deprecated; use pyafx.reference.morph.{name}")
         return getattr(twins, name)

@@ -3,7 +3,7 @@
 
 One neutral home, read both by the node tables (:mod:`pyafx.scene.nodes.texture`,
 which decode X3D strings to these codes) and by the drawing code
-(:mod:`pyafx.render.multitexture`); it imports nothing from pyafx.
+(:mod:`pyafx.draw.multitexture`); it imports nothing from pyafx.
 """
 
 from __future__ import annotations

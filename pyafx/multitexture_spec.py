@@ -1,10 +1,10 @@
 """The MultiTexture description a :class:`~pyafx.drawables.TriangleMesh` carries.
 
 Plain data, below both the node adapters (:mod:`pyafx.shapes.appearance` builds
-it from MultiTexture nodes) and the drawing code (:mod:`pyafx.render.multitexture`
+it from MultiTexture nodes) and the drawing code (:mod:`pyafx.draw.multitexture`
 runs its stages): :class:`TextureStage`, :class:`MultiTextureSpec`,
 :func:`as_spec`, and the MFInt32 mode / source / function codes (docs/standard.md §3,
-declared in :mod:`pyafx.multitexture_codes`) with their X3D string parsers.
+declared in :mod:`pyafx.drawables.multitexture_codes`) with their X3D string parsers.
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import ValidationError
-from .multitexture_codes import FUNCTION_CODEC, MODE_NAMES, SOURCE_CODEC, join_mode, split_mode
-from .multitexture_codes import decode_mode as _parse_mode_text
-from .texture import Texture
+from pyafx.base.errors import ValidationError
+from pyafx.drawables.multitexture_codes import FUNCTION_CODEC, MODE_NAMES, SOURCE_CODEC, join_mode, split_mode
+from pyafx.drawables.multitexture_codes import decode_mode as _parse_mode_text
+from pyafx.drawables.texture import Texture
 
 __all__ = ["MODE", "MODULATE", "OFF", "DOTPRODUCT3", "SOURCE_PREVIOUS", "SOURCE_DIFFUSE",
            "SOURCE_SPECULAR", "SOURCE_FACTOR", "FUNCTION_NONE", "FUNCTION_COMPLEMENT",
@@ -119,7 +119,7 @@ class TextureStage:
         Which ``TriangleMesh.texcoords`` set this stage reads (the last set
         serves when there are fewer; VRML's MultiTextureCoordinate).
     transform : (3, 3) float64 or None
-        Texture transform (:func:`~pyafx.texture.texture_transform_matrix`).
+        Texture transform (:func:`~pyafx.drawables.texture.texture_transform_matrix`).
     camera_vector : (3,) or None
         DOTPRODUCT3's Arg2 when given (encoded as 0.5·v + 0.5, docs/standard.md §3).
     """

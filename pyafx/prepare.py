@@ -1,7 +1,7 @@
 """The scene at a time → what the renderer draws: the one preparation path.
 
-:func:`prepare` is shared by :func:`pyafx.render_scene.render`,
-:func:`choose_camera` and :func:`pyafx.animation.animate` (the viewer will use it
+:func:`prepare` is shared by :func:`pyafx.pipeline.render_scene.render`,
+:func:`choose_camera` and :func:`pyafx.pipeline.animation.animate` (the viewer will use it
 too). It takes the scene at ``time_s`` (:func:`pyafx.scene.timeline.scene_at`),
 walks it once (:func:`collect`), turns Shapes and evaluated MorphShapes into
 drawables through :mod:`pyafx.shapes`, decodes every DepthImageV2 group through
@@ -19,15 +19,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .deprecation import renamed_keyword
-from .drawables import LineSet, PointCloud, Surfels, TriangleMesh
-from .errors import RenderError
-from .geometry import apply, rotation_from_matrix, rotation_matrix
-from .render import shading
-from .render.camera import Camera
-from .formats.images import DEFAULT_MAX_PIXELS   # the DIBR image / PointTexture limit, as validate
-from .scene.node import Node
-from .scene.scene import Scene
+from pyafx.deprecation import renamed_keyword
+from pyafx.drawables import LineSet, PointCloud, Surfels, TriangleMesh
+from pyafx.base.errors import RenderError
+from pyafx.base.geometry import apply, rotation_from_matrix, rotation_matrix
+from pyafx.draw import shading
+from pyafx.draw.camera import Camera
+from pyafx.media.images import DEFAULT_MAX_PIXELS   # the DIBR image / PointTexture limit, as validate
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
 
 __all__ = ["Prepared", "prepare", "choose_camera", "Collected", "collect", "parse_camera",
            "framing_camera", "viewpoint_camera", "scene_bounds"]
@@ -69,8 +69,8 @@ def collect(scene: Scene, time_s: float = 0.0, viewer=None, inline=None) -> Coll
     A DirectionalLight lights only its parent group's descendants (VRML97 §6.15);
     point and spot lights light everything.
     """
-    from .morph import evaluate
-    from .scene.traverse import walk
+    from pyafx.morph import evaluate
+    from pyafx.scene.traverse import walk
 
     out = Collected()
     nav_seen = bg_seen = fog_seen = False
@@ -151,7 +151,7 @@ def _background_spec(found: Collected, ctx_args: dict):
     """The first Background as a :class:`~.background.BackgroundSpec` (None: none, or plain)."""
     if found.background_node is None:
         return None
-    from .render.background import BackgroundSpec
+    from pyafx.draw.background import BackgroundSpec
 
     node, m = found.background_node
     sky = np.asarray(node.get("skyColor"), np.float64).reshape(-1, 3)
@@ -173,8 +173,8 @@ def _background_spec(found: Collected, ctx_args: dict):
 
 
 def _background_image(urls, ctx_args: dict, found: Collected):
-    from .errors import AccessError, FormatError, ResourceError
-    from .formats.images import first_existing, load_image
+    from pyafx.base.errors import AccessError, FormatError, ResourceError
+    from pyafx.media.images import first_existing, load_image
 
     try:
         path = first_existing(urls, ctx_args["base_dir"] or ".", allow_outside=ctx_args["allow_outside"])
@@ -301,7 +301,7 @@ def _camera_pose(camera, viewpoint, found: Collected, W: int, H: int) -> Camera 
 
 
 def _viewer(cam: Camera):
-    from .scene.traverse import Viewer
+    from pyafx.scene.traverse import Viewer
 
     up = cam.rotation @ np.array([0.0, 1.0, 0.0])
     return Viewer(position=tuple(float(v) for v in cam.position), up=tuple(float(v) for v in up))
@@ -310,7 +310,7 @@ def _viewer(cam: Camera):
 def _collect_with_camera(state: Scene, time: float, camera, viewpoint, W: int, H: int,
                          allow_outside: bool) -> tuple[Collected, Camera | None]:
     """Traverse once for the camera, and again with it when LODs or Billboards need it."""
-    from .inline import InlineResolver
+    from pyafx.pipeline.inline import InlineResolver
 
     msgs: list[str] = []
     inline = InlineResolver(state.base_dir, allow_outside=allow_outside, warn=msgs.append)
@@ -354,9 +354,9 @@ class Prepared:
     bounds : ((3,), (3,)) float64 or None
         Of everything drawn (the DepthImageV2 positions when nothing is).
     camera : Camera
-        The one :func:`pyafx.render_scene.render` uses, at ``size`` pixels.
+        The one :func:`pyafx.pipeline.render_scene.render` uses, at ``size`` pixels.
     lights : list
-        :mod:`pyafx.render.shading` lights of the scene (the headlight not included).
+        :mod:`pyafx.draw.shading` lights of the scene (the headlight not included).
     mesh_groups : list of (lights, meshes)
         The meshes grouped by the lights that reach them (a DirectionalLight lights
         only its parent group, VRML97 §6.15), in draw order; headlight not included.
@@ -365,7 +365,7 @@ class Prepared:
     background : RGBA tuple or None
         The first Background's sky colour.
     background_spec : BackgroundSpec or None
-        Its gradients / panorama (:mod:`pyafx.render.background`) when it has more than one colour.
+        Its gradients / panorama (:mod:`pyafx.draw.background`) when it has more than one colour.
     fog : (rgb, visibility_range, fog_type) or None
         The first Fog with a positive visibility range.
     warnings : list of str
@@ -398,7 +398,7 @@ def _shape_drawables(found: Collected, ctx_args: dict, camera: Camera | None):
     points: list[PointCloud] = []
     if not found.shapes:
         return meshes, lines, points, []
-    from .shapes.drawables_from_nodes import ShapeContext, shape_drawables
+    from pyafx.shapes.drawables_from_nodes import ShapeContext, shape_drawables
 
     ctx = ShapeContext(view_matrix=camera.view_matrix() if camera is not None else None, **ctx_args)
     scopes = found.shape_scopes or [()] * len(found.shapes)
@@ -428,8 +428,8 @@ def _dibr_objects(state: Scene, time_s: float, allow_outside: bool, texture_cach
                   max_pixels: int, unreadable: list[str], budget=None, held_bytes: int = 0) -> list[Surfels]:
     """World-space surfels per DIBR object, through the one decoding loop
     (:func:`pyafx.dibr.decode.objects_from_refs`) and the one texture cache."""
-    from .dibr.decode import find_depth_images, objects_from_refs
-    from .dibr.simple import TextureLoader
+    from pyafx.dibr.decode import find_depth_images, objects_from_refs
+    from pyafx.dibr.simple import TextureLoader
 
     refs = find_depth_images(state.roots)
     if not refs:
@@ -465,7 +465,7 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
     max_pixels : int
         Largest DIBR image / PointTexture accepted.
     max_memory : int, str or Budget, optional
-        Memory budget for the DIBR decodes (:mod:`pyafx.budget`), on top of
+        Memory budget for the DIBR decodes (:mod:`pyafx.base.budget`), on top of
         ``held_bytes`` the caller already holds (its framebuffer).
 
     Examples
@@ -476,8 +476,8 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
     >>> len(p.meshes), [b.tolist() for b in p.bounds], (p.camera.width_px, p.camera.height_px)
     (1, [[-1.0, -2.0, -3.0], [1.0, 2.0, 3.0]], (32, 24))
     """
-    from .scene.timeline import scene_at
-    from .shapes.scene2d import is_2d_scene
+    from pyafx.scene.timeline import scene_at
+    from pyafx.shapes.scene2d import is_2d_scene
 
     time_s = float(time_s)
     W, H = (int(v) for v in size)
@@ -519,8 +519,8 @@ def prepare(scene: Scene, time_s: float = 0.0, *, size: tuple[int, int] = (512, 
 def _prepare_2d(scene: Scene, state: Scene, time_s: float, W: int, H: int, allow_outside: bool,
                 cache: dict) -> Prepared:
     """A 2D scene flat on z = 0 before an orthographic camera, unlit (docs/decisions.md)."""
-    from .shapes.appearance import ShapeContext
-    from .shapes.scene2d import layout_2d, view_2d
+    from pyafx.shapes.appearance import ShapeContext
+    from pyafx.shapes.scene2d import layout_2d, view_2d
 
     ortho_size, units_per_px = view_2d(scene, W, H)
     ctx = ShapeContext(base_dir=scene.base_dir, time_s=time_s, allow_outside=allow_outside, texture_cache=cache)
@@ -538,7 +538,7 @@ def _prepare_2d(scene: Scene, state: Scene, time_s: float, W: int, H: int, allow
 
 def choose_camera(scene: Scene, size=(512, 512), *, camera=None, viewpoint=None, time_s: float = 0.0,
                   allow_outside: bool = False, texture_cache: dict | None = None, **deprecated) -> Camera:
-    """The camera :func:`pyafx.render_scene.render` would use (for orbits and tools).
+    """The camera :func:`pyafx.pipeline.render_scene.render` would use (for orbits and tools).
 
     Examples
     --------

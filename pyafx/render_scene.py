@@ -1,7 +1,7 @@
 """``pyafx.render(scene, ...)``: prepare the scene at a time, draw it, return the picture.
 
-The scene-level entry point sits above the renderer: :func:`pyafx.prepare.prepare`
-turns the scene into drawables and a camera, :func:`pyafx.render.frame.draw_frame`
+The scene-level entry point sits above the renderer: :func:`pyafx.pipeline.prepare.prepare`
+turns the scene into drawables and a camera, :func:`pyafx.draw.frame.draw_frame`
 draws them (knowing nothing of nodes). ``pyafx.render`` (the callable package) and
 the old ``pyafx.render.scene.render`` both lead here.
 """
@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .deprecation import renamed_keyword
-from .errors import RenderError
-from .prepare import prepare
-from .render.camera import Camera
-from .render.frame import draw_frame
-from .render.framebuffer import DEFAULT_MAX_PIXELS
-from .scene.scene import Scene
+from pyafx.deprecation import renamed_keyword
+from pyafx.base.errors import RenderError
+from pyafx.pipeline.prepare import prepare
+from pyafx.draw.camera import Camera
+from pyafx.draw.frame import draw_frame
+from pyafx.draw.framebuffer import DEFAULT_MAX_PIXELS
+from pyafx.scene.scene import Scene
 
 __all__ = ["render", "save_png", "RenderedImage"]
 
@@ -66,7 +66,7 @@ def default_size(scene: Scene, *, camera: Camera | str | None = None,
     >>> default_size(pyafx.loads('#VRML V2.0 utf8\\nShape { geometry Box { } }'))
     (512, 512)
     """
-    from .shapes.scene2d import default_size_2d, is_2d_scene
+    from pyafx.shapes.scene2d import default_size_2d, is_2d_scene
 
     if isinstance(camera, Camera):
         return camera.width_px, camera.height_px
@@ -105,7 +105,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         transparent (the alpha channel is then the coverage). ``"scene"``: the
         Background, else VRML's opaque black — what the command line and animations
         write. Also a CSS colour name (``"white"``), ``"#RRGGBB[AA]"``, ``"r g b [a]"``
-        or ``"transparent"`` (:mod:`pyafx.render.colors`).
+        or ``"transparent"`` (:mod:`pyafx.draw.colors`).
     supersample : int
         Render N× larger and box-filter down (anti-aliased edges).
     dibr_lighting : bool, optional
@@ -113,10 +113,10 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         ``WorldInfo`` mark says (``pyafx:dibr-lighting=lit``, written by
         ``pyafx dibr make`` for lit sources), else unlit (shown as captured).
     lowpass_var_px2, lowpass_mode : optional
-        EWA anti-aliasing low-pass (see :func:`pyafx.render.splat.splat`); default the
+        EWA anti-aliasing low-pass (see :func:`pyafx.draw.splat.splat`); default the
         measured one, ``max`` with 0.15 px² (``convolve`` with 1.0 is the earlier one).
     splat_options : dict, optional
-        More keywords of :func:`pyafx.render.splat.splat` (``view_weight``,
+        More keywords of :func:`pyafx.draw.splat.splat` (``view_weight``,
         ``edge_alpha``, ...).
     texture_cache : dict, optional
         The one cache of decoded images (mesh textures and DIBR images), to share
@@ -127,7 +127,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         Memory budget (``"4G"``; default: a share of the available memory). The
         framebuffer, every DIBR decode and the splatting buffers are estimated from
         their sizes before they are made; work over the budget raises
-        :class:`~pyafx.errors.BudgetError` (:mod:`pyafx.budget`).
+        :class:`~pyafx.base.errors.BudgetError` (:mod:`pyafx.base.budget`).
 
     Examples
     --------
@@ -137,7 +137,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     >>> img.shape, float(img[12, 16, 3])
     ((24, 32, 4), 1.0)
     """
-    from .render.raster import downsample_box
+    from pyafx.draw.raster import downsample_box
 
     if quality not in ("ewa", "basic"):
         raise RenderError(f"quality must be 'ewa' or 'basic', got {quality!r}")
@@ -147,7 +147,7 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
     ss = int(supersample)
     if ss < 1 or ss > 8:
         raise RenderError(f"supersample must be 1..8, got {ss}")
-    from .budget import Budget, render_bytes
+    from pyafx.base.budget import Budget, render_bytes
 
     budget = Budget.of(max_memory)
     if w < 1 or h < 1:
@@ -170,13 +170,13 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
         raise RenderError(p.unreadable_dibr[0].replace("; this DepthImageV2 is not drawn", "")
                           + " (nothing else in the scene to draw)")
     if dibr_lighting is None:
-        from .dibr.encode import LIT, lighting_of
+        from pyafx.dibr.encode import LIT, lighting_of
 
         dibr_lighting = lighting_of(scene.roots) == LIT
     lowpass = {k: v for k, v in (("lowpass_var_px2", lowpass_var_px2), ("lowpass_mode", lowpass_mode))
                if v is not None}
     lowpass["splat_options"] = dict(splat_options or {})
-    from .render.colors import resolve_background
+    from pyafx.draw.colors import resolve_background
 
     bg = resolve_background(background, p.background)
     scene_bg = background is None or (isinstance(background, str) and background.strip().lower() == "scene")
@@ -195,6 +195,6 @@ def render(scene: Scene, *, size: tuple[int, int] | None = None, camera: Camera 
 
 def save_png(path, img: np.ndarray) -> None:
     """Write an RGBA float image (row 0 = top) as PNG, atomically."""
-    from .formats.images import save_image
+    from pyafx.media.images import save_image
 
     save_image(path, np.asarray(img), vrml_order=False)

@@ -1,8 +1,8 @@
-"""Deprecated: moved to :mod:`pyafx.commands.summary` (kept for one release)."""
+"""Deprecated: moved to :mod:`pyafx.cli.commands.summary` (kept for one release)."""
 
 import warnings
 
-from .commands.summary import *  # noqa: F401,F403
-from .commands.summary import summarize  # noqa: F401
+from pyafx.cli.commands.summary import *  # noqa: F401,F403
+from pyafx.cli.commands.summary import summarize  # noqa: F401
 
-warnings.warn("pyafx.summary moved to pyafx.commands.summary", DeprecationWarning, stacklevel=2)
+warnings.warn("pyafx.cli.commands.summary moved to pyafx.cli.commands.summary", DeprecationWarning, stacklevel=2)

@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from .numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
 __all__ = ["Texture", "build_mip_pyramid", "texture_transform_matrix", "apply_texture_transform",
            "transform_derivatives"]

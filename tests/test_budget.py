@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pyafx import budget
-from pyafx.budget import Budget, format_bytes, parse_bytes
-from pyafx.errors import ResourceError
+from pyafx.base import budget
+from pyafx.base.budget import Budget, format_bytes, parse_bytes
+from pyafx.base.errors import ResourceError
 
 REPO = Path(__file__).resolve().parents[1]
 #: Address-space limit for the subprocesses: numba and its LLVM need ~1.5 GB of
@@ -57,10 +57,10 @@ def huge_dibr(tmp_path_factory) -> Path:
 
 
 def run_limited(code: str, *args: str, limit: int = RLIMIT_AS_BYTES, timeout: float = 120):
-    """Run python ``code`` (or ``-m pyafx.cli`` when ``code`` is "cli") under RLIMIT_AS."""
+    """Run python ``code`` (or ``-m pyafx.cli.main`` when ``code`` is "cli") under RLIMIT_AS."""
     pre = f"import resource; resource.setrlimit(resource.RLIMIT_AS, ({limit}, {limit}))\n"
     if code == "cli":
-        code = "import sys; from pyafx.cli import main; sys.argv[0] = 'pyafx'; main()"
+        code = "import sys; from pyafx.cli.main import main; sys.argv[0] = 'pyafx'; main()"
     r = subprocess.run([sys.executable, "-c", pre + textwrap.dedent(code), *args], cwd=REPO,
                        capture_output=True, text=True, timeout=timeout)
     return r.returncode, r.stdout, r.stderr
@@ -85,7 +85,7 @@ def test_sizes_parse_and_print():
 
 def test_default_budget_follows_the_address_space_limit():
     code, out, err = run_limited("""
-        from pyafx.budget import Budget
+        from pyafx.base.budget import Budget
         print(Budget.default().limit_bytes)""", limit=3 * 2**30)
     assert code == 0, err
     assert 0 < int(out) <= 3 * 2**30 * budget.DEFAULT_FRACTION
@@ -157,7 +157,7 @@ def test_render_with_a_low_max_memory(huge_dibr, tmp_path):
 def test_api_names_max_memory(huge_dibr):
     code, out, err = run_limited(f"""
         import pyafx
-        from pyafx.errors import ResourceError
+        from pyafx.base.errors import ResourceError
         try:
             pyafx.render(pyafx.load({str(huge_dibr)!r}), size=(32, 32), max_memory="512M")
         except ResourceError as e:
@@ -195,7 +195,7 @@ def test_max_pixels_message_names_an_option_of_the_command(tmp_path):
                                "--size", "9000x9000")
     line = one_error_line(err)
     assert code == 1 and "--max-pixels" in line
-    from pyafx.cli import main
+    from pyafx.cli.main import main
     assert any(p.name == "max_pixels" for p in main.commands["render"].params)
     assert any(p.name == "max_pixels" for p in main.commands["animate"].params)
 
@@ -217,7 +217,7 @@ def test_animation_memory_does_not_grow_with_frame_count(tmp_path):
     written as they are rendered, not kept)."""
     code, out, err = run_limited(f"""
         import tracemalloc, pyafx
-        from pyafx.animation import animate
+        from pyafx.pipeline.animation import animate
         s = pyafx.loads('#VRML V2.0 utf8\\nShape {{ geometry Box {{ }} }}')
         animate(s, {str(tmp_path / 'w.gif')!r}, duration_s=0.1, fps=10, size=(96, 96))   # warm up
         for n in (12, 96):

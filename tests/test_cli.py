@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 import pyafx
-from pyafx.cli import main
+from pyafx.cli.main import main
 
 from .conftest import TESTDATA
 
@@ -67,7 +67,7 @@ def test_convert_refuses_unknown_output_before_work(tmp_path):
 def test_errors_are_one_line_without_traceback(tmp_path, content):
     f = tmp_path / "bad.bt"
     f.write_text(content)
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "validate", str(f)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", "validate", str(f)], capture_output=True, text=True)
     assert r.returncode == 1
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert r.stderr.startswith(f"pyafx: error: {f}:1:")
@@ -76,7 +76,7 @@ def test_errors_are_one_line_without_traceback(tmp_path, content):
 def test_debug_shows_traceback(tmp_path):
     f = tmp_path / "bad.bt"
     f.write_text("Box { size 1 2 }")
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "--debug", "info", str(f)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", "--debug", "info", str(f)], capture_output=True, text=True)
     assert r.returncode == 1 and "Traceback" in r.stderr
 
 

@@ -30,7 +30,7 @@ def cli(*args):
     """Run ``pyafx ARGS`` in this process (stdout and stderr apart, as a terminal shows them)."""
     from click.testing import CliRunner
 
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     r = CliRunner().invoke(main, [str(a) for a in args])
     return r.exit_code, r.stdout, r.stderr
@@ -191,7 +191,7 @@ def test_each_warning_once(tmp_path, command):
 def test_no_python_warning_lines_from_a_real_process(tmp_path, command):
     # Python prints a raw "file:line: UserWarning" only in a real process: run one
     args = [str(a).replace("{tmp}", str(tmp_path)) for a in command]
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", *args], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", *args], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
     both = r.stdout + r.stderr
@@ -226,8 +226,8 @@ def test_render_without_size_keeps_a_2d_scenes_own_size(tmp_path):
 
 
 def test_subpackages_are_reachable_after_a_plain_import():
-    # docs write pyafx.dibr.make(...) after `import pyafx`; a fresh process must allow it
-    code = "import pyafx; print(callable(pyafx.dibr.make), callable(pyafx.morph.evaluate))"
+    # docs write pyafx.make_dibr(...) after `import pyafx`; a fresh process must allow it
+    code = "import pyafx; print(callable(pyafx.make_dibr), callable(pyafx.morph.evaluate))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["True", "True"]
@@ -241,7 +241,7 @@ def test_subpackages_are_reachable_after_a_plain_import():
 ])
 def test_usage_errors_are_one_line_with_exit_2(args, fragment):
     args = [str(TESTDATA / "gpac-bt" / "ifs.bt") if a == "IFS" else a for a in args]
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", *args], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", *args], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
@@ -249,7 +249,7 @@ def test_usage_errors_are_one_line_with_exit_2(args, fragment):
 
 
 def test_plain_pyafx_shows_the_help():
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "Commands:" in r.stdout and not r.stderr
 
 
@@ -269,7 +269,7 @@ def test_convert_to_another_folder_warns_about_media_and_copies_them_on_request(
 
 
 def test_morph_blames_the_weights_option_and_refuses_point_outputs(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "morph", str(EXAMPLES / "morph_anim.bt"),
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", "morph", str(EXAMPLES / "morph_anim.bt"),
                         "--def", "FACE", "--weights", "0.3", "-o", str(tmp_path / "x.wrl")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "'--weights': gives 1 weight(s); MorphShape 'FACE' has 2" in r.stderr

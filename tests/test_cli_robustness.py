@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from pyafx.cli import main
+from pyafx.cli.main import main
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "pyafx" / "examples"
 
@@ -121,7 +121,7 @@ def test_output_below_a_file_is_one_line_naming_the_output(dibr_scene, tmp_path,
 # In a subprocess: under pytest, Python warnings are captured by pytest and never
 # reach the command's stderr, so a CliRunner test could not see the duplicates.
 def run_process(*args):
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", *map(str, args)], capture_output=True,
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", *map(str, args)], capture_output=True,
                        text=True, timeout=300)
     return r.returncode, r.stdout, r.stderr
 

@@ -45,13 +45,13 @@ def test_scene_at_t_s_and_decode_time():
 
 
 @pytest.mark.parametrize("old, new, name", [
-    ("pyafx.render.tessellate", "pyafx.shapes.tessellate", "tessellate"),
-    ("pyafx.render.appearance", "pyafx.shapes.appearance", "resolve_appearance"),
-    ("pyafx.render.drawables_from_nodes", "pyafx.shapes.drawables_from_nodes", "shape_drawables"),
-    ("pyafx.dibr.video", "pyafx.formats.video", "movie_frame"),
-    ("pyafx.formats.lexer", "pyafx.formats.vrml_lexer", "Lexer"),
-    ("pyafx.summary", "pyafx.commands.summary", "summarize"),
-    ("pyafx.demo", "pyafx.commands.demo", "run_demo"),
+    ("pyafx.shapes.tessellate", "pyafx.shapes.tessellate", "tessellate"),
+    ("pyafx.shapes.appearance", "pyafx.shapes.appearance", "resolve_appearance"),
+    ("pyafx.shapes.drawables_from_nodes", "pyafx.shapes.drawables_from_nodes", "shape_drawables"),
+    ("pyafx.media.video", "pyafx.media.video", "movie_frame"),
+    ("pyafx.formats.vrml_lexer", "pyafx.formats.vrml_lexer", "Lexer"),
+    ("pyafx.cli.commands.summary", "pyafx.cli.commands.summary", "summarize"),
+    ("pyafx.cli.commands.demo", "pyafx.cli.commands.demo", "run_demo"),
 ])
 def test_moved_modules_warn_and_forward(old, new, name):
     sys.modules.pop(old, None)

@@ -1,4 +1,4 @@
-"""The first run's notice and numba's cache folder (pyafx.numba_cache, commands.compile_notice)."""
+"""The first run's notice and numba's cache folder (pyafx.base.numba_cache, commands.compile_notice)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 import pyafx
-from pyafx import numba_cache
-from pyafx.commands.compile_notice import MESSAGE, compile_notice, kernel_modules
+from pyafx.base import numba_cache
+from pyafx.cli.commands.compile_notice import MESSAGE, compile_notice, kernel_modules
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -33,7 +33,7 @@ def test_importing_pyafx_sets_the_cache_before_numba_loads(tmp_path):
     (the check replaced before pyafx runs it), numba's config names the user folder."""
     code = (
         "import sys\n"
-        "import pyafx.numba_cache as m\n"
+        "import pyafx.base.numba_cache as m\n"
         "m._package_writable = lambda p: False\n"
         "assert 'numba' not in sys.modules\n"
         "m.configure()\n"
@@ -51,8 +51,8 @@ def test_importing_pyafx_sets_the_cache_before_numba_loads(tmp_path):
 def test_kernels_needed_follow_the_scene():
     mesh = pyafx.loads("#VRML V2.0 utf8\nShape { geometry Box { } }")
     dibr = pyafx.loads("DepthImageV2 { diTexture SimpleTextureV2 { depth PixelTexture { image 1 1 1 0xFF } } }")
-    assert kernel_modules(mesh) == ["pyafx.render.raster", "pyafx.render.mesh_draw", "pyafx.render.texture"]
-    assert kernel_modules(dibr) == ["pyafx.dibr.samples", "pyafx.render.splat"]
+    assert kernel_modules(mesh) == ["pyafx.draw.raster", "pyafx.draw.mesh_draw", "pyafx.drawables.texture"]
+    assert kernel_modules(dibr) == ["pyafx.dibr.samples", "pyafx.draw.splat"]
     assert kernel_modules(dibr, render=False) == ["pyafx.dibr.samples"]
 
 
@@ -64,7 +64,7 @@ def test_notice_on_the_first_run_only(tmp_path):
     code = (
         "import io, pathlib\n"
         "import pyafx.scene.dibr_rules as layout\n"
-        "from pyafx.commands.compile_notice import compile_notice, _kernel_indexes\n"
+        "from pyafx.cli.commands.compile_notice import compile_notice, _kernel_indexes\n"
         "def notice():\n"
         "    err = io.StringIO()\n"
         "    with compile_notice(['pyafx.scene.dibr_rules'], stream=err):\n"

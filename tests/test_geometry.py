@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pyafx.geometry import rotation_from_matrix, rotation_matrix, transform_matrix
+from pyafx.base.geometry import rotation_from_matrix, rotation_matrix, transform_matrix
 
 unit = st.floats(-1, 1, allow_nan=False)
 
@@ -51,7 +51,7 @@ def _quat_matrix(x, y, z, w):
 
 
 def test_quaternion_rotation_round_trip_matches_the_textbook_matrix():
-    from pyafx.geometry import quaternion_from_axis_angle, axis_angle_from_quaternion, rotation_matrix
+    from pyafx.base.geometry import quaternion_from_axis_angle, axis_angle_from_quaternion, rotation_matrix
 
     rng = np.random.default_rng(7)
     for q in [*rng.normal(size=(50, 4)), [0, 0, 0, 1], [0, 0.7071067, -0.7071068, 0.0], [1e-9, 0, 0, 1]]:
@@ -63,7 +63,7 @@ def test_quaternion_rotation_round_trip_matches_the_textbook_matrix():
 
 
 def test_decompose_matrix_recovers_trs():
-    from pyafx.geometry import decompose_matrix, transform_matrix
+    from pyafx.base.geometry import decompose_matrix, transform_matrix
 
     M = transform_matrix((1, -2, 3), (1, 2, 3, 2.5), (0.5, 2, 3))
     t, r, s = decompose_matrix(M)

@@ -27,17 +27,17 @@ PACKAGE = Path(__file__).resolve().parent.parent / "pyafx"
 #: A name matches a module and everything below it (``pyafx.scene`` covers
 #: ``pyafx.scene.nodes.core``). Keep in step with docs/architecture.md.
 LAYERS: list[tuple[str, ...]] = [
-    ("pyafx.errors", "pyafx.io", "pyafx.geometry", "pyafx.deprecation", "pyafx.multitexture_codes",
-     "pyafx.budget", "pyafx.numba_cache"),
-    ("pyafx.drawables", "pyafx.texture", "pyafx.multitexture_spec"),
-    ("pyafx.formats.images", "pyafx.formats._png", "pyafx.formats.video", "pyafx.formats.textures"),
+    ("pyafx.base.errors", "pyafx.base.io", "pyafx.base.geometry", "pyafx.deprecation", "pyafx.drawables.multitexture_codes",
+     "pyafx.base.budget", "pyafx.base.numba_cache"),
+    ("pyafx.drawables", "pyafx.drawables.texture", "pyafx.drawables.multitexture_spec"),
+    ("pyafx.media.images", "pyafx.media.png", "pyafx.media.video", "pyafx.media.textures"),
     ("pyafx.scene",),
     ("pyafx.morph", "pyafx.dibr", "pyafx.shapes"),
     ("pyafx.formats",),
     ("pyafx.render",),
-    ("pyafx.prepare", "pyafx.inline", "pyafx.render_scene", "pyafx.animation", "pyafx.authoring"),
+    ("pyafx.pipeline.prepare", "pyafx.pipeline.inline", "pyafx.pipeline.render_scene", "pyafx.pipeline.animation", "pyafx.pipeline.authoring"),
     ("pyafx.reference",),
-    ("pyafx.view", "pyafx.commands", "pyafx.cli", "pyafx.summary", "pyafx.demo", "pyafx.examples",
+    ("pyafx.view", "pyafx.cli.commands", "pyafx.cli.main", "pyafx.cli.commands.summary", "pyafx.cli.commands.demo", "pyafx.examples",
      "pyafx.__main__", "pyafx"),
 ]
 
@@ -48,18 +48,18 @@ RENDER_MUST_NOT_IMPORT = ("pyafx.scene", "pyafx.morph", "pyafx.dibr", "pyafx.sha
 #: Deprecation shims: shim module → the higher modules it may import, lazily (inside
 #: a module ``__getattr__`` or ``__call__``), to forward an old name to its new home.
 SHIMS: dict[str, set[str]] = {
-    "pyafx.render": {"pyafx.render_scene"},           # pyafx.render(scene, ...) stays callable
-    "pyafx.render.scene": {"pyafx.prepare", "pyafx.render_scene"},   # old home of render, choose_camera ...
-    "pyafx.render.animate": {"pyafx.animation"},      # old home of animate / orbit_camera
-    "pyafx.render.tessellate": {"pyafx.shapes.tessellate"},          # phase-1 moves to shapes/
-    "pyafx.render.appearance": {"pyafx.shapes.appearance"},
-    "pyafx.render.drawables_from_nodes": {"pyafx.shapes.drawables_from_nodes"},
+    "pyafx.render": {"pyafx.pipeline.render_scene"},           # pyafx.render(scene, ...) stays callable
+    "pyafx.render.scene": {"pyafx.pipeline.prepare", "pyafx.pipeline.render_scene"},   # old home of render, choose_camera ...
+    "pyafx.pipeline.animation": {"pyafx.pipeline.animation"},      # old home of animate / orbit_camera
+    "pyafx.shapes.tessellate": {"pyafx.shapes.tessellate"},          # phase-1 moves to shapes/
+    "pyafx.shapes.appearance": {"pyafx.shapes.appearance"},
+    "pyafx.shapes.drawables_from_nodes": {"pyafx.shapes.drawables_from_nodes"},
     "pyafx.scene.timeline": {"pyafx.morph"},           # morph_at moved to pyafx.morph
-    "pyafx.shapes.inline": {"pyafx.inline"},           # Inline reads files with the codecs
+    "pyafx.pipeline.inline": {"pyafx.pipeline.inline"},           # Inline reads files with the codecs
     "pyafx.morph": {"pyafx.reference.morph"},          # dense_reference / sparse_reference moved
-    "pyafx.render.reference.raster": {"pyafx.reference.raster"},     # the twins' old home
-    "pyafx.render.reference.splat": {"pyafx.reference.splat"},
-    "pyafx.dibr": {"pyafx.authoring"},                # pyafx.dibr.make (DIBR authoring, issue 14)
+    "pyafx.reference.raster": {"pyafx.reference.raster"},     # the twins' old home
+    "pyafx.reference.splat": {"pyafx.reference.splat"},
+    "pyafx.dibr": {"pyafx.pipeline.authoring"},                # pyafx.make_dibr (DIBR authoring, issue 14)
 }
 
 
@@ -218,18 +218,18 @@ def _fast_modules() -> set[str]:
 
 def test_twins_import_no_fast_module():
     fast = _fast_modules()
-    assert "pyafx.render.splat" in fast           # the detector works
+    assert "pyafx.draw.splat" in fast           # the detector works
     bad = [f"{s} imports {d}" for s, d, _ in sorted(EDGES)
            if s.startswith("pyafx.reference") and d in fast]
     assert not bad, "\n".join(bad)
     assert not any(m.startswith("pyafx.reference") for m in fast), "a twin uses numba"
 
 
-@pytest.mark.parametrize("src,dst", [("pyafx.scene.node", "pyafx.render.splat"),
+@pytest.mark.parametrize("src,dst", [("pyafx.scene.node", "pyafx.draw.splat"),
                                      ("pyafx.scene.validate", "pyafx.dibr.decode"),
-                                     ("pyafx.formats.images", "pyafx.scene.node"),
-                                     ("pyafx.render.raster", "pyafx.prepare"),
-                                     ("pyafx.drawables", "pyafx.render.camera")])
+                                     ("pyafx.media.images", "pyafx.scene.node"),
+                                     ("pyafx.draw.raster", "pyafx.pipeline.prepare"),
+                                     ("pyafx.drawables", "pyafx.draw.camera")])
 def test_the_order_forbids_what_it_should(src, dst):
     assert layer_of(dst) > layer_of(src)
 
@@ -238,7 +238,7 @@ def test_the_scanner_sees_function_local_and_relative_imports():
     # pyafx/dibr/__init__ has a module-level relative import of .decode
     assert ("pyafx.dibr", "pyafx.dibr.decode") in {(s, d) for s, d, _ in EDGES}
     # commands/summary imports pyafx.dibr inside a function only
-    assert ("pyafx.commands.summary", "pyafx.dibr") in {(s, d) for s, d, _ in EDGES}
+    assert ("pyafx.cli.commands.summary", "pyafx.dibr") in {(s, d) for s, d, _ in EDGES}
 
 
 def test_architecture_doc_lists_the_same_layers():

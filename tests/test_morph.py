@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 
 import pyafx
 from pyafx import morph
-from pyafx.errors import ValidationError, ValidationErrors
+from pyafx.base.errors import ValidationError, ValidationErrors
 from pyafx.reference.morph import dense_reference, sparse_reference
 from pyafx.scene.node import Node
 from pyafx.scene.validate import check

@@ -1,4 +1,4 @@
-"""The one preparation path (pyafx/prepare.py) and the one texture cache."""
+"""The one preparation path (pyafx/pipeline/prepare.py) and the one texture cache."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 import pyafx
 from pyafx.examples import EXAMPLES_DIR
-from pyafx.prepare import choose_camera, prepare
+from pyafx.pipeline.prepare import choose_camera, prepare
 
 TORUS = EXAMPLES_DIR / "dibr_boxtexture_torus.bt"
 
@@ -54,7 +54,7 @@ def test_a_shared_texture_cache_reads_the_torus_pngs_once(png_opens):
 
 
 def test_an_orbit_animation_reads_the_pngs_only_for_its_first_preparation(png_opens, tmp_path):
-    from pyafx.animation import animate
+    from pyafx.pipeline.animation import animate
 
     scene = pyafx.load(TORUS)
     pyafx.render(scene, size=(16, 16), texture_cache={})
@@ -111,15 +111,15 @@ def test_unreadable_dibr_images_are_left_out_with_a_warning(tmp_path):
 
 
 @pytest.mark.parametrize("old,new", [
-    ("pyafx.render.scene.render", "pyafx.render_scene.render"),
-    ("pyafx.render.scene.choose_camera", "pyafx.prepare.choose_camera"),
-    ("pyafx.render.scene.collect", "pyafx.prepare.collect"),
-    ("pyafx.render.scene.RenderedImage", "pyafx.render_scene.RenderedImage"),
-    ("pyafx.render.animate.animate", "pyafx.animation.animate"),
+    ("pyafx.render.scene.render", "pyafx.pipeline.render_scene.render"),
+    ("pyafx.render.scene.choose_camera", "pyafx.pipeline.prepare.choose_camera"),
+    ("pyafx.render.scene.collect", "pyafx.pipeline.prepare.collect"),
+    ("pyafx.render.scene.RenderedImage", "pyafx.pipeline.render_scene.RenderedImage"),
+    ("pyafx.pipeline.animation.animate", "pyafx.pipeline.animation.animate"),
     ("pyafx.scene.timeline.morph_at", "pyafx.morph.morph_at"),
     ("pyafx.morph.dense_reference", "pyafx.reference.morph.dense_reference"),
-    ("pyafx.render.reference.splat.splat_reference", "pyafx.reference.splat.splat_reference"),
-    ("pyafx.render.reference.raster.rasterize_triangles_ref", "pyafx.reference.raster.rasterize_triangles_ref"),
+    ("pyafx.reference.splat.splat_reference", "pyafx.reference.splat.splat_reference"),
+    ("pyafx.reference.raster.rasterize_triangles_ref", "pyafx.reference.raster.rasterize_triangles_ref"),
 ])
 def test_moved_names_keep_working_with_a_deprecation(old, new):
     import importlib

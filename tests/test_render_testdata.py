@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import RenderError, ValidationError
-from pyafx.prepare import choose_camera
+from pyafx.base.errors import RenderError, ValidationError
+from pyafx.pipeline.prepare import choose_camera
 from pyafx.scene.timeline import scene_at
 
 from .conftest import TESTDATA

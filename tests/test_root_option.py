@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 from PIL import Image
 
-from pyafx.cli import main
+from pyafx.cli.main import main
 
 SCENE = """#VRML V2.0 utf8
 Viewpoint { position 0 0 3 }
@@ -107,7 +107,7 @@ def test_inline_honours_root(project, tmp_path):
     scene = project / "scenes" / "inl.wrl"
     scene.write_text('#VRML V2.0 utf8\nInline { url "../shared/box.wrl" }\nInline { url "../../outside.wrl" }\n')
     import pyafx
-    from pyafx.inline import InlineResolver
+    from pyafx.pipeline.inline import InlineResolver
 
     r = InlineResolver(scene.parent, allow_outside=project)
     inline_in, inline_out = pyafx.load(scene).roots

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pyafx.dibr.camera import DepthCamera
-from pyafx.numba_cache import LazyKernel, njit, prange
+from pyafx.base.numba_cache import LazyKernel, njit, prange
 from pyafx.reference.dibr_layout import scan_reference, split_reference
 from pyafx.scene import dibr_rules
 

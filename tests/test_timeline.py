@@ -10,7 +10,7 @@ import pytest
 
 import pyafx
 from pyafx import morph
-from pyafx.errors import ValidationError
+from pyafx.base.errors import ValidationError
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Scene
 from pyafx.morph import morph_at

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))   # this checkout's pyafx
 
 def main() -> None:
     import pyafx
-    from pyafx.errors import PyafxError
+    from pyafx.base.errors import PyafxError
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mp4box")

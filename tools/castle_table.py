@@ -25,12 +25,12 @@ import numpy as np
 
 import pyafx
 from pyafx.drawables import TriangleMesh
-from pyafx.render import shading
-from pyafx.render.camera import Camera
+from pyafx.draw import shading
+from pyafx.draw.camera import Camera
 from pyafx.shapes.drawables_from_nodes import ShapeContext, shape_drawables
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_meshes
-from pyafx.prepare import collect, viewpoint_camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_meshes
+from pyafx.pipeline.prepare import collect, viewpoint_camera
 from pyafx.scene.nodes.texture import (FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES, encode_mode,
                                        split_mode)
 

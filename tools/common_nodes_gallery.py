@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import pyafx  # noqa: E402
-from pyafx.formats.images import save_image  # noqa: E402
+from pyafx.media.images import save_image  # noqa: E402
 
 SCENE = """#VRML V2.0 utf8
 Background { skyColor [0.05 0.1 0.45, 0.45 0.65 0.95, 0.85 0.9 1] skyAngle [1.1, 1.6]

@@ -1,7 +1,7 @@
 """Write docs/images/gallery_dibr_made_khronos.png: a Khronos glTF model made into DIBR.
 
 Run from the repository root: ``python tools/dibr_gallery.py``. The panel itself is
-:func:`pyafx.commands.gallery_dibr.dibr_made_panel`, which the demo gallery can call.
+:func:`pyafx.cli.commands.gallery_dibr.dibr_made_panel`, which the demo gallery can call.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from pyafx.commands.gallery_dibr import dibr_made_panel  # noqa: E402
+from pyafx.cli.commands.gallery_dibr import dibr_made_panel  # noqa: E402
 
 if __name__ == "__main__":
     import tempfile

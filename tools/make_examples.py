@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 import pyafx
-from pyafx.formats.images import save_image
+from pyafx.media.images import save_image
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Scene
 

@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import pyafx  # noqa: E402
-from pyafx.formats.images import save_image  # noqa: E402
+from pyafx.media.images import save_image  # noqa: E402
 from pyafx.shapes.scene2d import default_size_2d  # noqa: E402
 
 SCENES = ["bifs-2D-shapes-all.bt", "bifs-2D-shapes-indexfaceset2D.bt", "bifs-2D-painting-material2D.bt",

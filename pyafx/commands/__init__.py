@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import importlib
 
-#: Modules under pyafx.commands that add subcommands.
+#: Modules under pyafx.cli.commands that add subcommands.
 MODULES: list[str] = ["info", "validate", "convert", "render", "animate", "morph", "dibr", "demo", "view"]
 
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import click
 
-from .options import check_output, load_scene, parents_option, reported_warnings
-from .render import render_kwargs, render_options
+from pyafx.cli.commands.options import check_output, load_scene, parents_option, reported_warnings
+from pyafx.cli.commands.render import render_kwargs, render_options
 
 
 def register(main: click.Group) -> None:
-    from ..budget import DEFAULT_MAX_FRAMES
+    from pyafx.base.budget import DEFAULT_MAX_FRAMES
 
     @main.command()
     @click.argument("scene_file", type=click.Path(dir_okay=False))
@@ -24,8 +24,8 @@ def register(main: click.Group) -> None:
     def animate(scene_file, output, duration, fps, orbit, parents, max_frames, **kw):
         """Render SCENE_FILE over time to an animated GIF or MP4 (frames are written as they
         are rendered, with a progress bar)."""
-        from ..animation import animate as do_animate
-        from .compile_notice import compile_notice, kernel_modules
+        from pyafx.pipeline.animation import animate as do_animate
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
 
         check_output(output, parents)
         scene = load_scene(scene_file, kw["allow_outside"])
@@ -36,7 +36,7 @@ def register(main: click.Group) -> None:
                                progress=True, max_frames=max_frames, **opts)
         held = n
         if output.lower().endswith(".gif"):
-            from ..formats.gif import gif_frame_count
+            from pyafx.media.gif import gif_frame_count
 
             held = gif_frame_count(output)      # GIF writers store identical neighbours once
         if held == n:

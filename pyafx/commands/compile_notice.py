@@ -1,7 +1,7 @@
 """The first run's notice: "compiling renderer kernels (first run only)" with a spinner.
 
 pyafx's hot loops are numba kernels compiled on first use and cached on disk
-(:mod:`pyafx.numba_cache`). A command that is about to call kernels with no cache
+(:mod:`pyafx.base.numba_cache`). A command that is about to call kernels with no cache
 entry yet would sit silent for up to a minute; :func:`compile_notice` says why on
 stderr first (a spinner on a terminal, one line otherwise). numba compiles lazily,
 so a command compiles only the kernels it calls; the notice checks only the kernel
@@ -22,8 +22,8 @@ MESSAGE = "compiling renderer kernels (first run only)"
 
 #: The modules holding the kernels each kind of content calls.
 KERNELS = {
-    "mesh": ("pyafx.render.raster", "pyafx.render.mesh_draw", "pyafx.render.texture"),
-    "dibr": ("pyafx.dibr.samples", "pyafx.render.splat"),
+    "mesh": ("pyafx.draw.raster", "pyafx.draw.mesh_draw", "pyafx.drawables.texture"),
+    "dibr": ("pyafx.dibr.samples", "pyafx.draw.splat"),
     "pointtexture": ("pyafx.scene.dibr_rules",),
     "morph": ("pyafx.morph",),
 }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
+from pyafx.cli.commands.options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
                       reported_warnings)
 
 
@@ -25,15 +25,15 @@ def register(main: click.Group) -> None:
                 max_memory) -> None:
         """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
         .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb, and .ply (output only)."""
-        from .. import dump
-        from ..formats import format_from_path
+        from pyafx import dump
+        from pyafx.formats import format_from_path
 
         format_from_path(output)  # refuse unknown extensions before any work
         check_output(output, parents)
         scene = load_scene(input, allow_outside)
         from pathlib import Path
 
-        from ..formats import media
+        from pyafx.pipeline import copy_media as media
 
         with reported_warnings(also=lambda: scene.warnings):
             dump(scene, output, allow_outside=allow_outside, lossy=lossy)

@@ -17,10 +17,10 @@ from typing import Callable
 
 import click
 
-from .. import dump, load, loads
-from ..examples import EXAMPLES_DIR
-from ..scene.validate import check
-from .summary import summarize
+from pyafx import dump, load, loads
+from pyafx.examples import EXAMPLES_DIR
+from pyafx.scene.validate import check
+from pyafx.cli.commands.summary import summarize
 
 #: Extra demo stages: f(out_dir: Path, console) -> list of (label, path) outputs.
 STAGES: list[Callable] = []
@@ -78,7 +78,7 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
     con.print(table)
     stages = list(STAGES)
     if gallery:
-        from .gallery import run_gallery
+        from pyafx.cli.commands.gallery import run_gallery
 
         stages.insert(0, run_gallery)
     for stage in stages:
@@ -92,7 +92,7 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
 
 def _same_graph(a, b) -> bool:
     """Equality of scene graphs only (formats without timed commands drop them)."""
-    from ..scene.node import nodes_equal
+    from pyafx.scene.node import nodes_equal
 
     return len(a.roots) == len(b.roots) and all(nodes_equal(x, y) for x, y in zip(a.roots, b.roots))
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import click
 
-from .options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
+from pyafx.cli.commands.options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
                       reported_warnings, time_option)
 
 
@@ -34,14 +34,14 @@ def register(main: click.Group) -> None:
         """Decode every DepthImageV2 of SCENE to world-space surfels and write them as PLY."""
         from pathlib import Path
 
-        from ..dibr import decode
-        from ..errors import FormatError
-        from ..formats import ply
-        from ..formats.images import DEFAULT_MAX_PIXELS
+        from pyafx.dibr import decode
+        from pyafx.base.errors import FormatError
+        from pyafx.formats import ply
+        from pyafx.media.images import DEFAULT_MAX_PIXELS
 
         if Path(output).suffix.lower() != ".ply":
             raise FormatError(f"{output}: pyafx dibr points writes PLY files (use .ply)")
-        from .compile_notice import compile_notice, kernel_modules
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
 
         check_output(output, parents)
         sc = load_scene(scene, allow_outside)
@@ -84,21 +84,21 @@ def register(main: click.Group) -> None:
         import tempfile
         from pathlib import Path
 
-        from ..authoring import make as make_dibr
-        from ..errors import FormatError
-        from ..formats import dump
+        from pyafx.pipeline.authoring import make as make_dibr
+        from pyafx.base.errors import FormatError
+        from pyafx.formats import dump
 
         out = Path(output)
         if out.suffix.lower() != ".bt":
             raise FormatError(f"{output}: pyafx dibr make writes a BT scene (use .bt)")
         wanted = tuple(m.strip() for m in maps.split(",") if m.strip())
-        from .compile_notice import compile_notice, kernel_modules
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
 
         check_output(output, parents)
         src = source if Path(source).suffix.lower() == ".ply" else load_scene(source, allow_outside)
         # a point cloud runs the normals kernels; a scene is rasterised into the views
         kernels = ["pyafx.dibr.normals"] if isinstance(src, str) else \
-            ["pyafx.render.capture", "pyafx.render.raster", "pyafx.texture"] + kernel_modules(src, render=False)
+            ["pyafx.draw.capture", "pyafx.draw.raster", "pyafx.drawables.texture"] + kernel_modules(src, render=False)
         folder = out.parent if str(out.parent) else Path(".")
         # everything is made in a temporary folder beside the output, then moved in:
         # a failure leaves nothing half-written

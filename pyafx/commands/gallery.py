@@ -5,7 +5,7 @@
 * MorphShape: a smooth glTF mesh morphing through a weight track, as a GIF;
 * MultiTexture: a grid of modes;
 * meshes and DIBR in one depth buffer;
-* a Khronos glTF model made into DIBR (:mod:`pyafx.commands.gallery_dibr`) beside its mesh.
+* a Khronos glTF model made into DIBR (:mod:`pyafx.cli.commands.gallery_dibr`) beside its mesh.
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import load
-from ..examples import EXAMPLES_DIR
-from ..render_scene import render, save_png
-from .gallery_compose import _opaque, captioned, look_at, side_by_side  # noqa: F401 (re-exported)
+from pyafx import load
+from pyafx.examples import EXAMPLES_DIR
+from pyafx.pipeline.render_scene import render, save_png
+from pyafx.cli.commands.gallery_compose import _opaque, captioned, look_at, side_by_side  # noqa: F401 (re-exported)
 
 EXAMPLES = EXAMPLES_DIR
 
@@ -30,11 +30,11 @@ def morph_gif(path: Path, size=MORPH_SIZE, fps: int = MORPH_FPS, supersample: in
     """Render ``morph_blob.glb`` through its weight track into a GIF; returns the frame count.
 
     Frames stream into the writer one by one; each gets its own dithered palette
-    (:mod:`pyafx.formats.gif`), so the smooth shading shows no bands.
+    (:mod:`pyafx.media.gif`), so the smooth shading shows no bands.
     """
-    from ..formats.gif import write_gif
-    from ..io import atomic_write
-    from ..animation import animation_length_s
+    from pyafx.media.gif import write_gif
+    from pyafx.base.io import atomic_write
+    from pyafx.pipeline.animation import animation_length_s
 
     blob = load(EXAMPLES / "morph_blob.glb")
     cam = look_at((0.0, 1.4, 4.2), (0.0, 0.0, 0.0), 0.75, tuple(size))
@@ -54,7 +54,7 @@ def morph_gif(path: Path, size=MORPH_SIZE, fps: int = MORPH_FPS, supersample: in
 
 def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     """Render the gallery into ``out_dir``; returns (label, file) pairs."""
-    from ..animation import animate
+    from pyafx.pipeline.animation import animate
 
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[tuple[str, Path]] = []
@@ -87,7 +87,7 @@ def run_gallery(out_dir: Path, console=None) -> list[tuple[str, Path]]:
     save("Meshes and DIBR in one depth buffer (DIBR lit)", "gallery_mixed.png",
          render(mixed, size=(480, 320), supersample=2, dibr_lighting=True))
 
-    from .gallery_dibr import dibr_made_panel
+    from pyafx.cli.commands.gallery_dibr import dibr_made_panel
 
     made = dibr_made_panel(out_dir)
     if made is not None:

@@ -1,6 +1,6 @@
 """Composing gallery pictures: cameras aimed at a point, panels side by side, captions.
 
-Shared by :mod:`pyafx.commands.gallery` and :mod:`pyafx.commands.gallery_dibr` (and
+Shared by :mod:`pyafx.cli.commands.gallery` and :mod:`pyafx.cli.commands.gallery_dibr` (and
 re-exported by the former), so neither imports the other.
 """
 
@@ -49,8 +49,8 @@ def captioned(img: np.ndarray, text: str, height_px: int = 22) -> np.ndarray:
 
 def look_at(eye, target=(0.0, 0.0, 0.0), fov_rad: float = 0.6, size=(256, 256)):
     """A camera at ``eye`` looking at ``target`` with +Y up."""
-    from ..geometry import rotation_from_matrix
-    from ..render.camera import Camera
+    from pyafx.base.geometry import rotation_from_matrix
+    from pyafx.draw.camera import Camera
 
     eye = np.asarray(eye, float)
     f = np.asarray(target, float) - eye

@@ -1,9 +1,9 @@
-"""Gallery panel: a Khronos glTF model made into DIBR (``pyafx.dibr.make``) beside its mesh.
+"""Gallery panel: a Khronos glTF model made into DIBR (``pyafx.make_dibr``) beside its mesh.
 
-Kept apart from :mod:`pyafx.commands.gallery`, which calls it (both compose their
-pictures with :mod:`pyafx.commands.gallery_compose`)::
+Kept apart from :mod:`pyafx.cli.commands.gallery`, which calls it (both compose their
+pictures with :mod:`pyafx.cli.commands.gallery_compose`)::
 
-    from pyafx.commands.gallery_dibr import dibr_made_panel
+    from pyafx.cli.commands.gallery_dibr import dibr_made_panel
     label, path = dibr_made_panel(out_dir)      # None when no model file is found
 
 ``tools/dibr_gallery.py`` writes ``docs/images/gallery_dibr_made_khronos.png`` with it.
@@ -44,9 +44,9 @@ def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float =
     import warnings
 
     import pyafx
-    from pyafx.authoring import _bounds, _scene_meshes
+    from pyafx.pipeline.authoring import _bounds, _scene_meshes
 
-    from .gallery_compose import _opaque, captioned, look_at, side_by_side
+    from pyafx.cli.commands.gallery_compose import _opaque, captioned, look_at, side_by_side
 
     model = model or find_model()
     if model is None:
@@ -56,8 +56,8 @@ def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float =
         scene = pyafx.load(model)
     out_dir = Path(out_dir)
     work = Path(work_dir) if work_dir is not None else out_dir / "dibr_made_khronos"
-    box = pyafx.dibr.make(scene, work / "box", layout="box", resolution=resolution, time_s=time_s)
-    pt = pyafx.dibr.make(scene, work / "point", layout="point", resolution=resolution, time_s=time_s)
+    box = pyafx.make_dibr(scene, work / "box", layout="box", resolution=resolution, time_s=time_s)
+    pt = pyafx.make_dibr(scene, work / "point", layout="point", resolution=resolution, time_s=time_s)
     lo, hi = _bounds(np.concatenate([m.positions for m in _scene_meshes(scene, time_s)]))
     c = (lo + hi) / 2
     r = float(np.linalg.norm(hi - lo)) / 2
@@ -71,9 +71,9 @@ def dibr_made_panel(out_dir: Path, model: Path | None = None, *, time_s: float =
                 f"DIBR point: PointTexture {resolution}x{resolution}")
     imgs = [captioned(im[top:bottom], text) for im, text in zip(shots, captions)]
     out_dir.mkdir(parents=True, exist_ok=True)
-    from pyafx.render_scene import save_png
+    from pyafx.pipeline.render_scene import save_png
 
     path = out_dir / name
     save_png(path, _opaque(side_by_side(imgs)))
-    return (f"{model.stem} (Khronos glTF) at t = {time_s:g} s made into DIBR by pyafx.dibr.make: "
+    return (f"{model.stem} (Khronos glTF) at t = {time_s:g} s made into DIBR by pyafx.make_dibr: "
             f"mesh | BoxTexture {resolution}x{resolution} | PointTexture {resolution}x{resolution}", path)

@@ -6,7 +6,7 @@ import json
 
 import click
 
-from .options import allow_outside_option, load_scene, max_memory_option
+from pyafx.cli.commands.options import allow_outside_option, load_scene, max_memory_option
 
 
 def register(main: click.Group) -> None:
@@ -17,7 +17,7 @@ def register(main: click.Group) -> None:
     @allow_outside_option
     def info(file: str, as_json: bool, allow_outside, max_memory) -> None:
         """Summarise FILE: format, node counts, DEF names, bounds, AFX nodes."""
-        from .summary import summarize
+        from pyafx.cli.commands.summary import summarize
 
         scene = load_scene(file, allow_outside)
         summary = summarize(scene)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .options import (allow_outside_option, check_output, load_scene, parents_option, reported_warnings,
+from pyafx.cli.commands.options import (allow_outside_option, check_output, load_scene, parents_option, reported_warnings,
                       time_option)
 
 
@@ -20,7 +20,7 @@ def _world_matrix(scene, node):
     """The world matrix of ``node``'s first appearance under the scene's grouping nodes."""
     import numpy as np
 
-    from ..scene.traverse import walk_transformed
+    from pyafx.scene.traverse import walk_transformed
 
     for n, m, _ in walk_transformed(scene.roots):
         if n is node:
@@ -33,8 +33,8 @@ def _placed(shape, matrix):
     has coordinates, else the shape wrapped in an equivalent Transform."""
     import numpy as np
 
-    from ..geometry import apply, apply_to_normals, decompose_matrix
-    from ..scene.node import Node
+    from pyafx.base.geometry import apply, apply_to_normals, decompose_matrix
+    from pyafx.scene.node import Node
 
     if np.allclose(matrix, np.eye(4)):
         return shape
@@ -75,12 +75,12 @@ def register(main: click.Group) -> None:
 
         The shape is written where it appears in the scene (its parents' transforms
         applied to its points and normals); --local writes it in its own coordinates."""
-        from .. import dump
-        from ..errors import PyafxError
-        from ..formats import format_from_path
-        from ..morph import evaluate
-        from ..scene.scene import Scene
-        from ..scene.timeline import scene_at
+        from pyafx import dump
+        from pyafx.base.errors import PyafxError
+        from pyafx.formats import format_from_path
+        from pyafx.morph import evaluate
+        from pyafx.scene.scene import Scene
+        from pyafx.scene.timeline import scene_at
 
         if weights is not None and time_s is not None:
             raise click.UsageError("give --weights or --time, not both")

@@ -41,11 +41,11 @@ def allow_outside_option(f):
 
 
 def max_memory_option(f):
-    """``--max-memory SIZE``: the memory budget (:mod:`pyafx.budget`), passed as a Budget
+    """``--max-memory SIZE``: the memory budget (:mod:`pyafx.base.budget`), passed as a Budget
     that names this option in its messages, and the default budget of everything the
-    command runs (:func:`pyafx.budget.using`) until the command ends."""
+    command runs (:func:`pyafx.base.budget.using`) until the command ends."""
     def to_budget(ctx, param, value):
-        from ..budget import Budget, using
+        from pyafx.base.budget import Budget, using
 
         try:
             budget = Budget.of(value, option="--max-memory")
@@ -97,8 +97,8 @@ def load_scene(path: str, allow_outside=False):
     Python warnings raised while reading (glTF's dropped attributes, ...) are not
     printed here: they join ``scene.warnings`` (once each), which every command
     prints once as ``warning: ...`` (:func:`reported_warnings`)."""
-    from .. import load
-    from ..errors import AccessError
+    from pyafx import load
+    from pyafx.base.errors import AccessError
 
     if isinstance(allow_outside, Path):
         try:
@@ -120,7 +120,7 @@ def check_output(path: str, parents: bool) -> None:
     create a stray tree), unless ``--parents`` asks for it to be created."""
     from pathlib import Path
 
-    from ..errors import OutputError
+    from pyafx.base.errors import OutputError
 
     folder = Path(path).parent
     if folder.is_dir():

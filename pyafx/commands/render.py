@@ -7,8 +7,8 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..errors import RenderError
-from .options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
+from pyafx.base.errors import RenderError
+from pyafx.cli.commands.options import (allow_outside_option, check_output, load_scene, max_memory_option, parents_option,
                       reported_warnings, time_option)
 
 
@@ -32,7 +32,7 @@ def _size(text: str | None) -> tuple[int, int] | None:
 def _color(text: str | None):
     if text is None:
         return "scene"          # output files show the scene's Background, else opaque black
-    from ..render.colors import parse_color
+    from pyafx.draw.colors import parse_color
 
     try:
         return parse_color(text)
@@ -74,7 +74,7 @@ def render_options(f):
 
 def _lowpass(text: str | None) -> dict:
     """``--lowpass MODE[:VARIANCE]`` → render() keywords (empty: the default)."""
-    from ..errors import RenderError
+    from pyafx.base.errors import RenderError
 
     if text is None:
         return {}
@@ -92,7 +92,7 @@ def _lowpass(text: str | None) -> dict:
 
 def render_kwargs(size, viewpoint, camera, quality, background, supersample, dibr_lighting, allow_outside,
                   max_pixels=None, max_memory=None, lowpass=None):
-    from ..render.framebuffer import DEFAULT_MAX_PIXELS
+    from pyafx.draw.framebuffer import DEFAULT_MAX_PIXELS
 
     return dict(size=_size(size), viewpoint=viewpoint, camera=camera, quality=quality,
                 background=_color(background), supersample=supersample, dibr_lighting=dibr_lighting,
@@ -109,11 +109,11 @@ def register(main: click.Group) -> None:
     @parents_option
     def render(scene_file, output, time_s, parents, **kw):
         """Render SCENE_FILE to a PNG image."""
-        from ..render_scene import render as do_render, save_png
+        from pyafx.pipeline.render_scene import render as do_render, save_png
 
         if Path(output).suffix.lower() != ".png":
             raise RenderError(f"{output}: pyafx render writes PNG files (use .png)")
-        from .compile_notice import compile_notice, kernel_modules
+        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
 
         check_output(output, parents)
         scene = load_scene(scene_file, kw["allow_outside"])

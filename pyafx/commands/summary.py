@@ -10,12 +10,12 @@ from collections import Counter
 
 import numpy as np
 
-from ..multitexture_codes import MODE_NAMES, split_mode
-from ..scene.node import Node
-from ..scene.nodes import AFX_NODES
-from ..scene.fields import format_floats
-from ..scene.bounds import scene_bounds
-from ..scene.scene import Scene
+from pyafx.drawables.multitexture_codes import MODE_NAMES, split_mode
+from pyafx.scene.node import Node
+from pyafx.scene.nodes import AFX_NODES
+from pyafx.scene.fields import format_floats
+from pyafx.scene.bounds import scene_bounds
+from pyafx.scene.scene import Scene
 
 def _floats(arr) -> list[float]:
     """float32 values as the short decimals they were written as (0.9875, not 0.98750001)."""
@@ -71,7 +71,7 @@ def weight_range(scene: Scene, morph: Node) -> tuple[np.ndarray, np.ndarray]:
     commands that replace it, the keys of the weight tracks driving it. (LINEAR and
     STEP tracks stay within their keys; CUBICSPLINE's in-between overshoot is not
     counted.)"""
-    from ..scene.timeline import tracks
+    from pyafx.scene.timeline import tracks
 
     rows = [np.asarray(morph.get("weights"), np.float64)]
     for b in scene.commands:
@@ -97,9 +97,9 @@ def morph_range_points(scene: Scene, morph: Node, matrix: np.ndarray) -> np.ndar
 
     Read from the compiled model's deltas in numpy: no kernel runs, so ``pyafx info``
     does not import numba (issue 25)."""
-    from ..errors import PyafxError
-    from ..geometry import apply
-    from ..morph import compile_morph
+    from pyafx.base.errors import PyafxError
+    from pyafx.base.geometry import apply
+    from pyafx.morph import compile_morph
 
     try:
         model = compile_morph(morph)             # validates; deltas in numpy
@@ -137,10 +137,10 @@ def dibr_frustum_points(scene: Scene, warnings_: list[str]) -> np.ndarray | None
     without reading a depth image (issue 25: ``info`` decodes nothing, loads no
     kernel). None without DepthImageV2; a view whose camera fields are invalid
     counts by its viewpoint, with a warning (``validate`` says more)."""
-    from ..errors import PyafxError
-    from ..geometry import apply
-    from ..dibr.camera import DepthCamera
-    from ..scene.traverse import walk_transformed
+    from pyafx.base.errors import PyafxError
+    from pyafx.base.geometry import apply
+    from pyafx.dibr.camera import DepthCamera
+    from pyafx.scene.traverse import walk_transformed
 
     pts, seen = [], False
     for node, m, _ in walk_transformed(scene.roots):
@@ -177,7 +177,7 @@ def summarize(scene: Scene) -> dict:
                 d["line"] = n.location.line
             d.update(_describe_builtin(n, scene))
             if n.decl.name == "DepthImageV2":
-                from ..dibr import describe_depth_image  # numba: only for DIBR scenes
+                from pyafx.dibr import describe_depth_image  # numba: only for DIBR scenes
 
                 d.update(describe_depth_image(n, scene))
             afx.append(d)

@@ -6,7 +6,7 @@ import sys
 
 import click
 
-from .options import allow_outside_option, load_scene, max_memory_option
+from pyafx.cli.commands.options import allow_outside_option, load_scene, max_memory_option
 
 
 def register(main: click.Group) -> None:
@@ -16,7 +16,7 @@ def register(main: click.Group) -> None:
     @allow_outside_option
     def validate(file: str, allow_outside, max_memory) -> None:
         """Check FILE against every rule of the standard; print 'ok' or each problem."""
-        from ..scene.validate import check
+        from pyafx.scene.validate import check
 
         scene = load_scene(file, allow_outside)
         rep = check(scene, allow_outside=allow_outside, max_memory=max_memory)

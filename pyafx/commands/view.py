@@ -7,7 +7,7 @@ import time
 
 import click
 
-from .options import allow_outside_option, load_scene, reported_warnings, time_option
+from pyafx.cli.commands.options import allow_outside_option, load_scene, reported_warnings, time_option
 
 
 def register(main: click.Group) -> None:
@@ -22,12 +22,12 @@ def register(main: click.Group) -> None:
         """Show SCENE_FILE in the browser (WebGL2), served on 127.0.0.1 with a token; Ctrl-C stops."""
         import webbrowser
 
-        from ..errors import RenderError
-        from ..view.server import ViewServer
+        from pyafx.base.errors import RenderError
+        from pyafx.view.server import ViewServer
 
         if not math.isfinite(time_s):
             raise RenderError(f"--time must be a finite number of seconds, got {time_s}")
-        from .compile_notice import MESSAGE, kernel_modules, uncached_kernels
+        from pyafx.cli.commands.compile_notice import MESSAGE, kernel_modules, uncached_kernels
 
         scene = load_scene(scene_file, allow_outside)
         if uncached_kernels(kernel_modules(scene, render=False)):

@@ -7,26 +7,26 @@ Public API::
     surfels = pyafx.dibr.decode(scene, time_s=0.0)          # everything, world space
     objects = pyafx.dibr.decode_objects(scene, time_s=0.0)  # [(group path, Surfels)]
 
-Authoring: ``pyafx.dibr.make(source, layout=..., resolution=...) -> Scene``
-(implemented in :mod:`pyafx.authoring`, resolved on first use) and
+Authoring: ``pyafx.make_dibr(source, layout=..., resolution=...) -> Scene``
+(implemented in :mod:`pyafx.pipeline.authoring`, resolved on first use) and
 :func:`~pyafx.dibr.encode.encode_views` (buffers → nodes, :mod:`~pyafx.dibr.encode`).
 
 Modules: :mod:`~pyafx.dibr.camera` (pixel ↔ point), :mod:`~pyafx.dibr.simple`
 and :mod:`~pyafx.dibr.point` (texture nodes → views), :mod:`~pyafx.dibr.samples`
 (the compiled kernel), :mod:`~pyafx.scene.dibr_rules` (PointTextureV2 array layout, shared with validation);
-MovieTexture frames come from :mod:`pyafx.formats.video`.
+MovieTexture frames come from :mod:`pyafx.media.video`.
 
 :func:`describe_depth_image` gives ``pyafx info`` its DepthImageV2 details.
 """
 
 from __future__ import annotations
 
-from ..errors import PyafxError
-from .camera import DepthCamera, depth_max, depth_from_dist, dist_from_depth
-from .encode import encode_views, point_texture
-from .decode import DepthImageRef, decode, decode_objects, depth_image_view, find_depth_images, objects_from_refs
-from .samples import View, build_surfels
-from .simple import TextureLoader
+from pyafx.base.errors import PyafxError
+from pyafx.dibr.camera import DepthCamera, depth_max, depth_from_dist, dist_from_depth
+from pyafx.dibr.encode import encode_views, point_texture
+from pyafx.dibr.decode import DepthImageRef, decode, decode_objects, depth_image_view, find_depth_images, objects_from_refs
+from pyafx.dibr.samples import View, build_surfels
+from pyafx.dibr.simple import TextureLoader
 
 
 def describe_depth_image(node, scene) -> dict:
@@ -70,11 +70,11 @@ def describe_depth_image(node, scene) -> dict:
 
 
 def __getattr__(name: str):
-    # pyafx.dibr.make is implemented in pyafx.authoring, a layer above (it captures views
+    # pyafx.make_dibr is implemented in pyafx.pipeline.authoring, a layer above (it captures views
     # with the renderer): resolved on first use, so importing pyafx.dibr loads no renderer
     # (tests/test_layers.py lists this lazy forward in SHIMS).
     if name == "make":
-        from ..authoring import make
+        from pyafx.pipeline.authoring import make
 
         return make
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ValidationError
-from ..geometry import affine, rotation_matrix
-from ..scene.dibr_rules import depth_max  # noqa: F401  (re-exported: its historical home)
+from pyafx.base.errors import ValidationError
+from pyafx.base.geometry import affine, rotation_matrix
+from pyafx.scene.dibr_rules import depth_max  # noqa: F401  (re-exported: its historical home)
 
 
 def dist_from_depth(d, near: float, far: float, d_max: int) -> np.ndarray:

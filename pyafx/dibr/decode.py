@@ -18,16 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..drawables import Surfels
-from ..errors import ValidationError
-from ..formats.images import DEFAULT_MAX_PIXELS
-from ..scene.node import Node
-from ..scene.scene import Scene
-from ..scene.traverse import GROUPING_NODES, children_of, transform_of
-from .point import point_texture_view
-from .samples import View, build_surfels
-from .simple import TextureLoader, simple_texture_view
-from ..deprecation import renamed_keyword
+from pyafx.drawables import Surfels
+from pyafx.base.errors import ValidationError
+from pyafx.media.images import DEFAULT_MAX_PIXELS
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+from pyafx.scene.traverse import GROUPING_NODES, children_of, transform_of
+from pyafx.dibr.point import point_texture_view
+from pyafx.dibr.samples import View, build_surfels
+from pyafx.dibr.simple import TextureLoader, simple_texture_view
+from pyafx.deprecation import renamed_keyword
 
 #: Nesting deeper than this is refused (a cycle, or a hostile file).
 MAX_DEPTH = 256
@@ -121,7 +121,7 @@ def _refs_and_loader(node_or_scene, time_s: float, allow_outside: bool, max_pixe
         base = node_or_scene.base_dir
         if node_or_scene.commands or node_or_scene.routes:
             # timed BIFS updates / ROUTEs may move a view or swap its images
-            from ..scene.timeline import scene_at
+            from pyafx.scene.timeline import scene_at
 
             node_or_scene = scene_at(node_or_scene, float(time_s))
         roots = list(node_or_scene.roots)
@@ -161,8 +161,8 @@ def decode_objects(scene: Scene | Node, time_s: float = 0.0, *, allow_outside: b
         Reuse decoded images across calls.
     max_memory : int, str or Budget, optional
         Memory budget (``"4G"``; default: a share of the available memory,
-        :mod:`pyafx.budget`). A decode that would need more is refused before its
-        pixels are read, with a :class:`~pyafx.errors.ResourceError` naming the view.
+        :mod:`pyafx.base.budget`). A decode that would need more is refused before its
+        pixels are read, with a :class:`~pyafx.base.errors.ResourceError` naming the view.
 
     Returns
     -------
@@ -217,7 +217,7 @@ def objects_from_refs(refs: list[DepthImageRef], loader: TextureLoader,
     """
     import warnings as _warnings
 
-    from ..errors import AccessError, BudgetError, FormatError, ResourceError
+    from pyafx.base.errors import AccessError, BudgetError, FormatError, ResourceError
 
     groups: dict[str, list[View]] = {}
     for k, ref in enumerate(refs):

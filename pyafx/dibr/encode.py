@@ -8,7 +8,7 @@ sample decodes to the point it came from within half a depth quantum along the
 view axis (and exactly at the pixel centre across it).
 
 What is here (no rendering; the views are captured by
-:mod:`pyafx.render.capture`, and :func:`pyafx.dibr.make` ties the two together):
+:mod:`pyafx.draw.capture`, and :func:`pyafx.make_dibr` ties the two together):
 
 * camera layouts: :func:`box_cameras` (the standard's BoxTexture: six orthographic
   views on the faces of a bounding box, one square-pixel lattice shared by all
@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import PyafxError
-from ..geometry import rotation_from_matrix
-from ..scene.node import Node
-from .camera import DepthCamera, depth_from_dist, depth_max
+from pyafx.base.errors import PyafxError
+from pyafx.base.geometry import rotation_from_matrix
+from pyafx.scene.node import Node
+from pyafx.dibr.camera import DepthCamera, depth_from_dist, depth_max
 
 #: ``WorldInfo.info`` entry prefix of the colour-and-light mark.
 LIGHTING_TAG = "pyafx:dibr-lighting="
@@ -462,7 +462,7 @@ def lighting_of(roots) -> str | None:
     >>> lighting_of([Node("Group", children=[wi])])
     'lit'
     """
-    from ..scene.node import walk
+    from pyafx.scene.node import walk
 
     for node in walk([r for r in roots if r is not None]):
         if node.decl.name == "WorldInfo":

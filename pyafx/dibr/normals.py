@@ -12,7 +12,7 @@ is :func:`pyafx.reference.normals.pca_normals` (stacked ``np.linalg.eigh``).
 from __future__ import annotations
 
 import numpy as np
-from ..numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
 
 @njit(cache=True, inline="always")

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ValidationError
-from ..scene.node import field_location
-from .camera import DepthCamera, depth_max
-from ..scene.dibr_rules import (DEFAULT_MAX_PIXELS, LayoutError, check_layout, depth_value_problem,  # noqa: F401
+from pyafx.base.errors import ValidationError
+from pyafx.scene.node import field_location
+from pyafx.dibr.camera import DepthCamera, depth_max
+from pyafx.scene.dibr_rules import (DEFAULT_MAX_PIXELS, LayoutError, check_layout, depth_value_problem,  # noqa: F401
                                 split_layout)
-from .samples import (NORMAL_FLOAT, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
+from pyafx.dibr.samples import (NORMAL_FLOAT, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
                       View)
 
 
@@ -77,7 +77,7 @@ def point_texture_view(di, tex, path: str, *, max_pixels: int = DEFAULT_MAX_PIXE
         raise ValidationError("splatV is given without splatU", field_location(tex, "splatV"), f"{path}.splatV")
 
     if loader is not None:
-        from ..budget import samples_bytes
+        from pyafx.base.budget import samples_bytes
 
         # the split layout (three int64 arrays) and the samples built from it
         loader.reserve(f"{path}: decoding a {w_px}x{h_px} PointTextureV2 ({total} depth values)",

@@ -25,10 +25,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from ..numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
-from ..drawables import Surfels
-from .camera import DepthCamera
+from pyafx.drawables import Surfels
+from pyafx.dibr.camera import DepthCamera
 
 #: Footprint stretch cap: the axis across a tilt is h / max(cos θ, 1/FOOTPRINT_CAP).
 FOOTPRINT_CAP = 4.0

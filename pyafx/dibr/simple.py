@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PyafxError, ValidationError
-from ..scene.node import field_location
-from ..formats.images import DEFAULT_MAX_PIXELS, first_existing, read_image_size
-from ..formats.textures import texture_node_pixels
-from .camera import DepthCamera, depth_max
-from .samples import (NORMAL_ENCODED, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
+from pyafx.base.errors import PyafxError, ValidationError
+from pyafx.scene.node import field_location
+from pyafx.media.images import DEFAULT_MAX_PIXELS, first_existing, read_image_size
+from pyafx.media.textures import texture_node_pixels
+from pyafx.dibr.camera import DepthCamera, depth_max
+from pyafx.dibr.samples import (NORMAL_ENCODED, NORMAL_NONE, SPLAT_FOOTPRINT, SPLAT_RADIUS, SPLAT_VECTORS,
                       View)
 
 IMAGE_FIELDS = ("texture", "depth", "normal", "splatU", "splatV")
@@ -46,14 +46,14 @@ class TextureLoader:
     max_pixels : int
         Largest image accepted (checked from the header before decoding).
     max_memory : int, str or Budget, optional
-        Memory budget for the decoded views (:mod:`pyafx.budget`; default: a share
+        Memory budget for the decoded views (:mod:`pyafx.base.budget`; default: a share
         of the available memory). Every view's need is estimated from its sizes and
         added up before its pixels are read.
 
     cache : dict, optional
         Where decoded images are kept: pass the renderer's ``texture_cache`` so
         the frames of an animation, DIBR images and mesh textures share one cache
-        (:func:`pyafx.formats.textures.texture_node_pixels` explains its keys).
+        (:func:`pyafx.media.textures.texture_node_pixels` explains its keys).
         Default: a cache of this loader's own.
 
     A loader kept across decodes (``decode(..., loader=...)``) reuses decoded
@@ -70,7 +70,7 @@ class TextureLoader:
 
     def __init__(self, base_dir: Path | str = ".", *, time_s: float = 0.0, allow_outside: bool = False,
                  max_pixels: int = DEFAULT_MAX_PIXELS, cache: dict | None = None, max_memory=None):
-        from ..budget import Budget
+        from pyafx.base.budget import Budget
 
         self.base_dir = Path(base_dir)
         self.time_s = float(time_s)
@@ -82,7 +82,7 @@ class TextureLoader:
 
     def reserve(self, what: str, nbytes: int, *, hint: str | None = None, location=None) -> None:
         """Add ``nbytes`` (the estimate for ``what``) to what the decode holds, raising
-        :class:`~pyafx.errors.ResourceError` first when the total would exceed the budget
+        :class:`~pyafx.base.errors.ResourceError` first when the total would exceed the budget
         (placed at ``location``, the node's place in its file, when given)."""
         try:
             self.budget.require(what, self.reserved_bytes + nbytes, hint=hint)
@@ -204,7 +204,7 @@ def simple_texture_view(di, tex, path: str, loader: TextureLoader, *, node_index
         desc = ", ".join(f"{f} {w}x{h}" for f, (w, h) in sizes.items())
         raise ValidationError(f"images must all have the same size: {desc}", tex.location, path)
     # the memory the decode will need, from the sizes alone, before any pixel is read
-    from ..budget import simple_texture_bytes
+    from pyafx.base.budget import simple_texture_bytes
 
     w0, h0 = next(iter(sizes.values()))
     loader.reserve(f"{path}: decoding a {w0}x{h0} SimpleTextureV2 ({len(sizes)} image(s))",

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..scene.scene import Scene
-from . import registry
+from pyafx.scene.scene import Scene
+from pyafx.formats import registry
 
 #: Extension → text dialect (the text rows of :data:`.registry.CODECS`).
 TEXT_FORMATS = {e: c.name for c in registry.CODECS if c.text for e in c.extensions}

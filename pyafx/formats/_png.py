@@ -10,10 +10,10 @@ import struct
 import zlib
 from pathlib import Path
 
-from ..numba_cache import njit  # numba itself: on first call
+from pyafx.base.numba_cache import njit  # numba itself: on first call
 import numpy as np
 
-from ..errors import FormatError
+from pyafx.base.errors import FormatError
 
 _CHANNELS = {0: 1, 2: 3, 4: 2, 6: 4}
 

@@ -3,10 +3,10 @@
 :class:`FrameWriter` takes frames as they are rendered and writes each one out
 before the next arrives, so an animation's memory does not grow with its frame count
 (Pillow's ``save_all`` keeps every frame until the end). The file is written to a
-temporary name and renamed into place on success (:func:`pyafx.io.atomic_write`).
+temporary name and renamed into place on success (:func:`pyafx.base.io.atomic_write`).
 
 * **GIF**: every frame gets its own 256-colour palette, error-diffused
-  (:func:`pyafx.formats.gif.quantize_frame`: no banding); runs of identical frames are stored once with their
+  (:func:`pyafx.media.gif.quantize_frame`: no banding); runs of identical frames are stored once with their
   summed time (as Pillow does; the writer holds one frame back for that); frame time
   in 1/100 s as GIF stores it; loops forever.
 * **MP4**: H.264 (``libx264``) when PyAV's FFmpeg has it, else MPEG-4 part 2;
@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OutputError
+from pyafx.base.errors import OutputError
 
 __all__ = ["FrameWriter", "FRAME_FORMATS"]
 
@@ -75,7 +75,7 @@ class FrameWriter:
 
     # ------------------------------------------------------------ lifecycle
     def __enter__(self) -> "FrameWriter":
-        from ..io import atomic_write
+        from pyafx.base.io import atomic_write
 
         self._fh = self._stack.enter_context(atomic_write(self.path, "wb"))
         if self.ext == ".mp4":
@@ -148,7 +148,7 @@ class FrameWriter:
             return
         from PIL import GifImagePlugin
 
-        from .gif import quantize_frame
+        from pyafx.media.gif import quantize_frame
 
         # frame k starts at round(100·k/fps) hundredths: the frame times add up to the
         # animation's length instead of drifting

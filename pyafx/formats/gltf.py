@@ -8,9 +8,9 @@ The names of earlier releases (``load_gltf``, ``loads_gltf``, ``dump_gltf``,
 
 from __future__ import annotations
 
-from ..deprecation import alias
-from .gltf_read import load, loads
-from .gltf_write import dump, dumps, encode
+from pyafx.deprecation import alias
+from pyafx.formats.gltf_read import load, loads
+from pyafx.formats.gltf_write import dump, dumps, encode
 
 #: Deprecated names (``dumps_gltf`` returned the main bytes and the ``.bin``: :func:`encode`).
 load_gltf = alias(load, "load_gltf")

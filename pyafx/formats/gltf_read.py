@@ -42,12 +42,12 @@ from urllib.parse import unquote
 
 import numpy as np
 
-from ..errors import FormatError, Location, PyafxError
-from ..geometry import decompose_matrix, axis_angle_from_quaternion
-from ..io import read_bytes
-from ..scene.node import Node
-from ..scene.scene import Command, CommandBlock, Scene
-from ..scene.timeline import WeightTrack, tracks
+from pyafx.base.errors import FormatError, Location, PyafxError
+from pyafx.base.geometry import decompose_matrix, axis_angle_from_quaternion
+from pyafx.base.io import read_bytes
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Command, CommandBlock, Scene
+from pyafx.scene.timeline import WeightTrack, tracks
 
 _COMPONENT = {5120: np.dtype("<i1"), 5121: np.dtype("<u1"), 5122: np.dtype("<i2"),
               5123: np.dtype("<u2"), 5125: np.dtype("<u4"), 5126: np.dtype("<f4")}
@@ -142,7 +142,7 @@ class _Doc:
 
 def _read_buffers(doc: dict, bin_chunk: bytes | None, base_dir: Path, where: str,
                   allow_outside: bool) -> list[bytes]:
-    from .images import resolve_url
+    from pyafx.media.images import resolve_url
 
     out = []
     for i, b in enumerate(doc.get("buffers", [])):
@@ -588,7 +588,7 @@ class _Importer:
 
 
 def _binding(m, track, name):
-    from ..scene.timeline import TrackBinding
+    from pyafx.scene.timeline import TrackBinding
 
     return TrackBinding(m, track, name)
 

@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..geometry import quaternion_from_axis_angle, transform_matrix
-from ..errors import FormatError
-from ..io import atomic_write
-from ..scene.node import Node
-from ..scene.scene import Scene
-from ..scene.timeline import WeightTrack, tracks
-from .gltf_read import _CHUNK_BIN, _CHUNK_JSON, _GLB_MAGIC
+from pyafx.base.geometry import quaternion_from_axis_angle, transform_matrix
+from pyafx.base.errors import FormatError
+from pyafx.base.io import atomic_write
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+from pyafx.scene.timeline import WeightTrack, tracks
+from pyafx.formats.gltf_read import _CHUNK_BIN, _CHUNK_JSON, _GLB_MAGIC
 
 
 class _Writer:
@@ -143,7 +143,7 @@ class _Writer:
     def mesh(self, n: Node) -> int | None:
         if id(n) in self.mesh_of:
             return self.mesh_of[id(n)]
-        from ..morph import compile_morph
+        from pyafx.morph import compile_morph
 
         if n.decl.name == "MorphShape":
             model = compile_morph(n)  # validates; resolves nested MorphShapes
@@ -281,7 +281,7 @@ class _Writer:
     def points(self, scene: Scene, allow_outside: bool) -> None:
         """The scene's DIBR samples at t = 0, in world space, as one POINTS primitive
         with COLOR_0 (RGBA) and, where the views give them, NORMAL (glTF 2.0 §3.7.2.1)."""
-        from ..dibr import decode
+        from pyafx.dibr import decode
 
         surfels = decode(scene, 0.0, base_dir=scene.base_dir, allow_outside=allow_outside)
         if not len(surfels):
@@ -315,7 +315,7 @@ _TT_FIELDS = ("center", "rotation", "scale", "translation")
 
 
 def _resolved(t: Node) -> Node:
-    from ..morph import evaluate
+    from pyafx.morph import evaluate
 
     return evaluate(t) if t.decl.name == "MorphShape" else t
 
@@ -455,7 +455,7 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
 
     ``bin_name`` names the external buffer of a ``.gltf``; without it the buffer
     is embedded as a base64 ``data:`` URI and the second item is empty. A scene
-    with nothing glTF can hold is a :class:`~pyafx.errors.FormatError` (no empty file).
+    with nothing glTF can hold is a :class:`~pyafx.base.errors.FormatError` (no empty file).
     """
     w = _Writer()
     for r in scene.roots:

@@ -7,7 +7,7 @@ an SFImage. :func:`to_file_order` flips back.
 
 Security: by default a scene may read only files inside its own directory tree.
 Absolute paths, ``..`` that escapes the tree, symlinks leading out of it and
-network URLs are refused with an :class:`~pyafx.errors.AccessError` that says
+network URLs are refused with an :class:`~pyafx.base.errors.AccessError` that says
 why; ``allow_outside=True`` lifts the directory rule (never the network rule).
 """
 
@@ -20,7 +20,7 @@ from urllib.parse import unquote, urlparse
 
 import numpy as np
 
-from ..errors import AccessError, FormatError, ResourceError
+from pyafx.base.errors import AccessError, FormatError, ResourceError
 
 #: Refuse images with more pixels than this unless the caller allows more.
 DEFAULT_MAX_PIXELS = 16384 * 16384
@@ -58,7 +58,7 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | 
     >>> resolve_url("../secret.png", "/scenes/x")
     Traceback (most recent call last):
     ...
-    pyafx.errors.AccessError: URL '../secret.png' points outside the scene's folder /scenes/x; --root /scenes (allow_outside='/scenes') would allow it, --allow-outside (allow_outside=True) allows any folder
+    pyafx.base.errors.AccessError: URL '../secret.png' points outside the scene's folder /scenes/x; --root /scenes (allow_outside='/scenes') would allow it, --allow-outside (allow_outside=True) allows any folder
     >>> resolve_url("../tex/a.png", "/scenes/x", allow_outside="/scenes").as_posix()
     '/scenes/tex/a.png'
     """
@@ -224,7 +224,7 @@ def _png_bit_depth(path: Path) -> int | None:
 
 def _png16(path: Path) -> np.ndarray:
     """16-bit RGB/RGBA PNG (Pillow reduces these to 8 bits): decode with zlib + numpy."""
-    from ._png import read_png16
+    from pyafx.media.png import read_png16
 
     return read_png16(path)
 
@@ -248,7 +248,7 @@ def save_image(path: Path | str, img: np.ndarray, *, vrml_order: bool = True,
     """
     from PIL import Image
 
-    from ..io import atomic_write
+    from pyafx.base.io import atomic_write
 
     a = np.asarray(img)
     if a.dtype.kind == "f":
@@ -263,7 +263,7 @@ def save_image(path: Path | str, img: np.ndarray, *, vrml_order: bool = True,
         if a.ndim == 2:
             im = Image.fromarray(np.ascontiguousarray(a))
         else:
-            from ._png import write_png16
+            from pyafx.media.png import write_png16
 
             with atomic_write(path, "wb") as f:
                 f.write(write_png16(np.ascontiguousarray(a)))

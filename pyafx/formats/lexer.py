@@ -2,7 +2,7 @@
 
 import warnings
 
-from .vrml_lexer import *  # noqa: F401,F403
-from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer  # noqa: F401
+from pyafx.formats.vrml_lexer import *  # noqa: F401,F403
+from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer  # noqa: F401
 
-warnings.warn("pyafx.formats.lexer was renamed pyafx.formats.vrml_lexer", DeprecationWarning, stacklevel=2)
+warnings.warn("pyafx.formats.vrml_lexer was renamed pyafx.formats.vrml_lexer", DeprecationWarning, stacklevel=2)

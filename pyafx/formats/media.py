@@ -11,10 +11,10 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from ..errors import PyafxError
-from ..scene.scene import Scene
-from .images import resolve_url
-from .video import is_sequence_url
+from pyafx.base.errors import PyafxError
+from pyafx.scene.scene import Scene
+from pyafx.media.images import resolve_url
+from pyafx.media.video import is_sequence_url
 
 #: Nodes whose url fields are hyperlinks, not media the scene loads.
 _LINKS = frozenset({"Anchor"})

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError
-from ..io import read_bytes
+from pyafx.base.errors import FormatError
+from pyafx.base.io import read_bytes
 
 #: Boxes that hold only other boxes (the ones this reader descends into).
 _CONTAINERS = {"moov", "trak", "mdia", "minf", "stbl", "dinf", "edts", "udta", "mvex"}

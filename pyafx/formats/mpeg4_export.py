@@ -36,13 +36,13 @@ import re
 
 import numpy as np
 
-from ..errors import PyafxError
-from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import values_equal
-from ..scene.node import NODE_TYPES, Node, nodes_equal
-from ..scene.nodes import mpeg4_generated as _mpeg4
-from ..scene.scene import Descriptor, Route, Scene
-from ..scene.timeline import TrackBinding, WeightTrack
+from pyafx.base.errors import PyafxError
+from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
+from pyafx.scene.fields import values_equal
+from pyafx.scene.node import NODE_TYPES, Node, nodes_equal
+from pyafx.scene.nodes import mpeg4_generated as _mpeg4
+from pyafx.scene.scene import Descriptor, Route, Scene
+from pyafx.scene.timeline import TrackBinding, WeightTrack
 
 #: DEF name of the Group that holds several roots in one top node.
 ROOTS_DEF = "PYAFX_ROOTS"

@@ -26,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..drawables import Surfels
-from ..geometry import quaternion_from_matrix  # noqa: F401  (re-exported: ply's old home)
-from ..errors import FormatError
-from ..io import atomic_write
+from pyafx.drawables import Surfels
+from pyafx.base.geometry import quaternion_from_matrix  # noqa: F401  (re-exported: ply's old home)
+from pyafx.base.errors import FormatError
+from pyafx.base.io import atomic_write
 
 #: SH band-0 constant 1/(2·sqrt(pi)).
 SH_C0 = 0.28209479177387814
@@ -270,7 +270,7 @@ def loads_vertices(data: bytes) -> dict[str, np.ndarray]:
 
 def load_vertices(path: Path | str) -> dict[str, np.ndarray]:
     """:func:`loads_vertices` of a file."""
-    from ..io import read_bytes
+    from pyafx.base.io import read_bytes
 
     return loads_vertices(read_bytes(path))
 
@@ -301,7 +301,7 @@ def load_surfels(path: Path | str) -> Surfels:
 
 def _scene_surfels(scene, *, allow_outside: bool, where) -> Surfels:
     """The scene's DIBR samples at t = 0 (FormatError when there are none)."""
-    from ..dibr import decode
+    from pyafx.dibr import decode
 
     surfels = decode(scene, 0.0, base_dir=scene.base_dir, allow_outside=allow_outside)
     if not len(surfels):
@@ -315,7 +315,7 @@ def dumps(scene, format: str | None = None, *, allow_outside: bool = False, layo
     """The scene's DIBR samples at t = 0 as PLY bytes (a Surfels argument is the
     deprecated spelling of :func:`dumps_surfels`)."""
     if isinstance(scene, Surfels):
-        from ..deprecation import warn
+        from pyafx.deprecation import warn
 
         warn("ply.dumps(surfels) is deprecated; use ply.dumps_surfels")
         return dumps_surfels(scene, format if format in ("plain", "3dgs") else layout)
@@ -327,7 +327,7 @@ def dump(scene, path: Path | str, format: str | None = None, *, allow_outside: b
     """``pyafx convert scene.bt out.ply``: the scene's DIBR samples at t = 0 as PLY (a
     Surfels argument is the deprecated spelling of :func:`dump_surfels`)."""
     if isinstance(scene, Surfels):
-        from ..deprecation import warn
+        from pyafx.deprecation import warn
 
         warn("ply.dump(surfels, ...) is deprecated; use ply.dump_surfels")
         return dump_surfels(scene, path, format if format in ("plain", "3dgs") else layout)
@@ -335,7 +335,7 @@ def dump(scene, path: Path | str, format: str | None = None, *, allow_outside: b
 
 
 def _old_reader(new):
-    from ..deprecation import alias
+    from pyafx.deprecation import alias
 
     return alias(new, new.__name__.replace("_vertices", ""))
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from ..errors import FormatError
+from pyafx.base.errors import FormatError
 
 __all__ = ["Codec", "CODECS", "codec", "codec_for_path", "reader", "writer", "extensions"]
 
@@ -89,7 +89,7 @@ def codec(name: str) -> Codec:
 def codec_for_path(path: Path | str) -> Codec:
     """The codec for a file name, from its extension (case-insensitive; ``.wrl.gz``,
     ``.wrz``, ``.x3dv.gz`` name gzip-compressed text scenes)."""
-    from .scene_text import plain_suffix
+    from pyafx.formats.scene_text import plain_suffix
 
     ext = plain_suffix(path)
     try:

@@ -8,7 +8,7 @@ import codecs
 import zlib
 from pathlib import Path
 
-from ..errors import FormatError
+from pyafx.base.errors import FormatError
 
 #: Largest decompressed size accepted from a gzip scene file.
 MAX_GUNZIP_BYTES = 1 << 30

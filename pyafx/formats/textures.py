@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError
-from .images import DEFAULT_MAX_PIXELS, first_existing, load_image
-from .video import movie_frame
+from pyafx.base.errors import FormatError
+from pyafx.media.images import DEFAULT_MAX_PIXELS, first_existing, load_image
+from pyafx.media.video import movie_frame
 
 __all__ = ["texture_node_pixels", "texture_problem"]
 
@@ -95,8 +95,8 @@ def texture_problem(node, base_dir: Path | str, *, allow_outside: bool = False,
     >>> texture_problem(pyafx.Node("PixelTexture"), ".") is None
     True
     """
-    from ..errors import PyafxError
-    from .images import read_image_size
+    from pyafx.base.errors import PyafxError
+    from pyafx.media.images import read_image_size
 
     kind = node.decl.name
     if kind not in ("ImageTexture", "MovieTexture"):

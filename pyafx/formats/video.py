@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import AccessError, FormatError, PyafxError, ResourceError
-from .images import DEFAULT_MAX_PIXELS, load_image, resolve_url
+from pyafx.base.errors import AccessError, FormatError, PyafxError, ResourceError
+from pyafx.media.images import DEFAULT_MAX_PIXELS, load_image, resolve_url
 
 #: Frame rate of an image sequence whose url has no ``#fps=N``.
 DEFAULT_SEQUENCE_FPS = 25.0
@@ -213,12 +213,12 @@ def movie_frame(node, base_dir: Path | str, time_s: float, *, grey: bool,
     Returns
     -------
     (H, W, C) uint8 or uint16
-        VRML order (row 0 = bottom), like :func:`pyafx.formats.images.load_image`.
+        VRML order (row 0 = bottom), like :func:`pyafx.media.images.load_image`.
 
     Examples
     --------
     >>> import tempfile, numpy as np, pyafx
-    >>> from pyafx.formats.images import save_image
+    >>> from pyafx.media.images import save_image
     >>> d = tempfile.mkdtemp()
     >>> for k in range(3):
     ...     save_image(f"{d}/f_{k:02d}.png", np.full((1, 1, 1), 10 * k, np.uint8))

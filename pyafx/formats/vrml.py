@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import Location, ParseError, PyafxError
-from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
-from ..scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
-from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
-from .mpeg4_export import restore
-from .vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
+from pyafx.base.errors import Location, ParseError, PyafxError
+from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
+from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
+from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
+from pyafx.scene.scene import Command, CommandBlock, Descriptor, Route, Scene
+from pyafx.formats.mpeg4_export import restore
+from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 
 #: Node nesting deeper than this is refused (real scenes stay far below it).
 MAX_NESTING = 200
@@ -652,7 +652,7 @@ class Parser:
             self.scene.protos.append(lex.text[start:lex.pos])
 
     def _resolve_externproto(self, name: str, interface, urls: list[str], pos: int) -> ProtoDecl:
-        from .images import resolve_url  # the security rules live with URL resolution
+        from pyafx.media.images import resolve_url  # the security rules live with URL resolution
 
         tried = []
         for url in urls:
@@ -1296,8 +1296,8 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
 def load(path, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
     """Read a ``.bt`` / ``.wrl`` / ``.x3dv`` file into a Scene: gzip-compressed or not, with
     a UTF-8/UTF-16 byte order mark or none (then UTF-8, else Latin-1); see :mod:`.scene_text`."""
-    from ..io import read_bytes
-    from .scene_text import decode_scene_bytes
+    from pyafx.base.io import read_bytes
+    from pyafx.formats.scene_text import decode_scene_bytes
 
     path = Path(path)
     text = decode_scene_bytes(read_bytes(path), str(path))
@@ -1308,7 +1308,7 @@ def load(path, *, format: str | None = None, allow_outside: bool = False, **opti
 
 def parse(text: str, filename: str | None = None, format: str | None = None, **options) -> Scene:
     """Deprecated: :func:`loads` (``parse(text, filename, format)``)."""
-    from ..deprecation import warn
+    from pyafx.deprecation import warn
 
     warn("pyafx.formats.vrml.parse is deprecated; use pyafx.formats.vrml.loads")
     return loads(text, format=format, filename=filename, **options)

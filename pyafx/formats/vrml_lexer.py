@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import Location, ParseError
+from pyafx.base.errors import Location, ParseError
 
 # Whitespace, commas (whitespace in VRML) and comments between tokens.
 _SKIP = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*)*")

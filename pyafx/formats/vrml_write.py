@@ -13,15 +13,15 @@ import warnings
 
 import numpy as np
 
-from ..errors import FormatError
-from ..scene.fields import ACCESS_X3D, FieldType, format_floats, quote_string, values_equal
-from ..scene.node import FieldDecl, Node, walk
-from ..scene.scene import Command, Descriptor, Scene
+from pyafx.base.errors import FormatError
+from pyafx.scene.fields import ACCESS_X3D, FieldType, format_floats, quote_string, values_equal
+from pyafx.scene.node import FieldDecl, Node, walk
+from pyafx.scene.scene import Command, Descriptor, Scene
 
 _ROW_WRAP = 8       # tuples per line in long MF lists
 _INT_WRAP = 24      # integers per line
 
-from .mpeg4_export import DEFAULT_IOD, prepare  # noqa: E402  (DEFAULT_IOD re-exported)
+from pyafx.formats.mpeg4_export import DEFAULT_IOD, prepare  # noqa: E402  (DEFAULT_IOD re-exported)
 
 
 class Writer:
@@ -445,7 +445,7 @@ def dump(scene: Scene, path, *, format: str | None = None, allow_outside: bool =
 
     ``allow_outside`` is accepted for the codec contract; writing text reads no files.
     """
-    from ..io import atomic_write
+    from pyafx.base.io import atomic_write
 
     text = dumps(scene, format, lossy=lossy)
     with atomic_write(path) as f:

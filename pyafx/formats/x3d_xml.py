@@ -22,13 +22,13 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from ..errors import ParseError
-from ..io import atomic_write, read_bytes
-from ..scene.scene import Scene
-from .vrml import _recursion_room
-from .vrml_write import assign_names
-from .xml_nodes import NodeReader, NodeWriter, _Scope, attr
-from .xml_safe import Element, parse_xml
+from pyafx.base.errors import ParseError
+from pyafx.base.io import atomic_write, read_bytes
+from pyafx.scene.scene import Scene
+from pyafx.formats.vrml import _recursion_room
+from pyafx.formats.vrml_write import assign_names
+from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr
+from pyafx.formats.xml_safe import Element, parse_xml
 
 #: Namespaces an ``<X3D>`` root may declare (X3D 4 defines one; older files have none).
 X3D_NAMESPACES = {"http://www.web3d.org/specifications/x3d", "http://www.web3d.org/specifications/x3d-namespace"}

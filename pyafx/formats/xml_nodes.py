@@ -25,14 +25,14 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ..errors import FormatError, ParseError
-from ..scene import nodes as _nodes  # noqa: F401  (registers the node tables)
-from ..scene.fields import (ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string,
+from pyafx.base.errors import FormatError, ParseError
+from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
+from pyafx.scene.fields import (ACCESS_ALIASES, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
-from ..scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
-from ..scene.scene import Route
-from .vrml import event_field
-from .xml_safe import Element
+from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, node_data_type_ok
+from pyafx.scene.scene import Route
+from pyafx.formats.vrml import event_field
+from pyafx.formats.xml_safe import Element
 
 #: Attributes that are not fields.
 _META_ATTRS = {"DEF", "USE", "containerField", "class", "id", "style"}

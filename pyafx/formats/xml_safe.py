@@ -4,7 +4,7 @@ Scene files come from anywhere, so the parser is Python's expat driven through
 `defusedxml <https://pypi.org/project/defusedxml/>`_: entity declarations (the
 "billion laughs" family) and external entities are refused, no DTD or other URL is
 ever fetched, and element nesting is limited. Every refusal and every syntax error
-is a :class:`~pyafx.errors.ParseError` naming ``file:line:col``.
+is a :class:`~pyafx.base.errors.ParseError` naming ``file:line:col``.
 
 The result is a small tree of :class:`Element` (tag, attributes in file order,
 children, line and column), which is all the scene readers need.
@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from defusedxml import DefusedXmlException, ExternalReferenceForbidden
 from defusedxml.expatreader import DefusedExpatParser
 
-from ..errors import Location, ParseError
+from pyafx.base.errors import Location, ParseError
 
 #: Elements nested deeper than this are refused (scenes stay far below it).
 MAX_DEPTH = 400
@@ -156,7 +156,7 @@ def parse_xml(data: bytes | str, filename: str | None = None, *, max_depth: int 
     >>> parse_xml(b'<!DOCTYPE a [<!ENTITY e "x">]><a>&e;</a>', "bad.xml")
     Traceback (most recent call last):
     ...
-    pyafx.errors.ParseError: bad.xml:1:25: XML entity declarations are refused (entity 'e'): ...
+    pyafx.base.errors.ParseError: bad.xml:1:25: XML entity declarations are refused (entity 'e'): ...
     """
     if isinstance(data, str):
         data = data.encode("utf-8")

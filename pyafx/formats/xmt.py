@@ -37,16 +37,16 @@ import warnings
 from decimal import Decimal
 from pathlib import Path
 
-from ..errors import ParseError
-from ..io import atomic_write, read_bytes
-from ..scene.fields import coerce
-from ..scene.node import Node
-from ..scene.scene import Command, CommandBlock, Descriptor, Route, Scene
-from .vrml import _recursion_room
-from .mpeg4_export import DEFAULT_IOD, prepare, restore
-from .vrml_write import assign_names
-from .xml_nodes import NodeReader, NodeWriter, _Scope, attr, format_field_text, parse_field_text
-from .xml_safe import Element, parse_xml
+from pyafx.base.errors import ParseError
+from pyafx.base.io import atomic_write, read_bytes
+from pyafx.scene.fields import coerce
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Command, CommandBlock, Descriptor, Route, Scene
+from pyafx.formats.vrml import _recursion_room
+from pyafx.formats.mpeg4_export import DEFAULT_IOD, prepare, restore
+from pyafx.formats.vrml_write import assign_names
+from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr, format_field_text, parse_field_text
+from pyafx.formats.xml_safe import Element, parse_xml
 
 XMT_NAMESPACE = "urn:mpeg:mpeg4:xmta:schema:2002"
 

@@ -1,5 +1,5 @@
-"""Slow, obvious twins of :func:`pyafx.render.capture.ortho_fragments` and
-:func:`pyafx.render.capture.surface_samples`.
+"""Slow, obvious twins of :func:`pyafx.draw.capture.ortho_fragments` and
+:func:`pyafx.draw.capture.surface_samples`.
 
 ``ortho_fragments``:
 For every triangle and every pixel centre: the barycentric coordinates of the
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..render.camera import Camera
+from pyafx.draw.camera import Camera
 
 
 def ortho_fragments(positions: np.ndarray, camera: Camera):

@@ -1,4 +1,4 @@
-"""Slow twins of :mod:`pyafx.render.mesh_draw`'s ``_interp_kernel`` and
+"""Slow twins of :mod:`pyafx.draw.mesh_draw`'s ``_interp_kernel`` and
 ``_interp_deriv_kernel``: a per-corner attribute at pixels, and its screen derivatives.
 
 Pixel ``m`` lies in triangle ``tri[m]`` with barycentric weights ``(1 − b1 − b2, b1, b2)``

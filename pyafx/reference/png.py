@@ -1,4 +1,4 @@
-"""Slow twin of :func:`pyafx.formats._png._unfilter`: undo PNG's per-row filters.
+"""Slow twin of :func:`pyafx.media.png._unfilter`: undo PNG's per-row filters.
 
 PNG (ISO/IEC 15948 §9): every scanline starts with a filter-type byte; byte ``x``
 is reconstructed from the raw byte and its neighbours a (left, ``bpp`` bytes back),

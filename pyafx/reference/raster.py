@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..render.camera import Camera
+from pyafx.draw.camera import Camera
 
 SUB = 256
 GUARD_PX = float(1 << 20)

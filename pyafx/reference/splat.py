@@ -1,4 +1,4 @@
-"""Slow, obvious twin of :mod:`pyafx.render.splat` (numpy, one Python loop per surfel).
+"""Slow, obvious twin of :mod:`pyafx.draw.splat` (numpy, one Python loop per surfel).
 
 The same maths written plainly — full ray/tangent-plane intersection with explicit
 ray origins and directions, 3×3 solves for the tangent coordinates, matrices for the
@@ -14,16 +14,16 @@ from typing import Callable
 
 import numpy as np
 
-from ..drawables import Surfels
-from ..render.camera import Camera
-from ..render.framebuffer import Framebuffer
+from pyafx.drawables import Surfels
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
 
 #: The kernel's Gaussian σ relative to the splat radius: the same value as
-#: :data:`pyafx.render.splat.KERNEL_SIGMA_REL` (a test checks), written again here
+#: :data:`pyafx.draw.splat.KERNEL_SIGMA_REL` (a test checks), written again here
 #: so that the twin imports nothing from the fast module.
 KERNEL_SIGMA_REL = 0.5
 #: The view-quality exponent, the coverage rule and the default low-pass of
-#: :mod:`pyafx.render.splat` (VIEW_WEIGHT_POWER, EDGE_*, DEFAULT_LOWPASS_*), written
+#: :mod:`pyafx.draw.splat` (VIEW_WEIGHT_POWER, EDGE_*, DEFAULT_LOWPASS_*), written
 #: again here for the same reason (tests/dibr/test_make.py checks they agree).
 VIEW_WEIGHT_POWER = 2.0
 EDGE_SLOPE = 2.0
@@ -36,7 +36,7 @@ DEFAULT_LOWPASS_VAR_PX2 = 0.15
 @dataclass
 class SplatStats:
     """What one :func:`splat_reference` call did (the counting fields of
-    :class:`pyafx.render.splat.SplatStats`; the twin keeps no timings)."""
+    :class:`pyafx.draw.splat.SplatStats`; the twin keeps no timings)."""
 
     n_splats: int = 0
     n_culled: int = 0
@@ -188,7 +188,7 @@ def _ewa_fragments(terms: dict, camera: Camera, sigma_rel: float):
 
 def _coverage(cov: np.ndarray, near2: np.ndarray, sigma_rel: float) -> np.ndarray:
     """Coverage ``(H, W)`` from the plain kernel weight and the nearest fragment's r²
-    (see :data:`pyafx.render.splat.EDGE_SOLID_RHO` for the rule)."""
+    (see :data:`pyafx.draw.splat.EDGE_SOLID_RHO` for the rule)."""
     s2 = sigma_rel ** 2
     # weight rule: ½ where the weight is half that of a surface sampled once per
     # cutoff radius, W0 = ∫ exp(-r²/2) over the cutoff (kernel units, σ = σ_rel)
@@ -216,7 +216,7 @@ def splat_reference(surfels: Surfels, camera: Camera, fb: Framebuffer, *,
                     kernel_sigma_rel: float = KERNEL_SIGMA_REL, lowpass_mode: str = DEFAULT_LOWPASS_MODE,
                     weight_out: np.ndarray | None = None, view_weight: float = VIEW_WEIGHT_POWER,
                     edge_alpha: bool = True) -> SplatStats:
-    """Slow twin of :func:`pyafx.render.splat.splat`; same arguments and result.
+    """Slow twin of :func:`pyafx.draw.splat.splat`; same arguments and result.
 
     Examples
     --------

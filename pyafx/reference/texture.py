@@ -1,4 +1,4 @@
-"""Slow twin of :func:`pyafx.texture._sample_kernel` (bilinear / trilinear sampling).
+"""Slow twin of :func:`pyafx.drawables.texture._sample_kernel` (bilinear / trilinear sampling).
 
 Sampling by the book: the level of detail from the larger screen-space footprint
 ``lod = log2(max(|∂(sW, tH)/∂x|, |∂(sW, tH)/∂y|))`` (clamped to the pyramid),
@@ -39,7 +39,7 @@ def sample_reference(levels: list[np.ndarray], uv, duv=None, *, repeat_s: bool =
     Parameters
     ----------
     levels : list of (H_k, W_k, 4) float32
-        The pyramid, level 0 first (:attr:`pyafx.texture.Texture.levels`).
+        The pyramid, level 0 first (:attr:`pyafx.drawables.texture.Texture.levels`).
     uv : (M, 2) float
         ``(s, t)``; non-finite coordinates give transparent black.
     duv : (M, 4) float, optional

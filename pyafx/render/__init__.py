@@ -1,10 +1,10 @@
 """The renderer: cameras, framebuffer, triangle rasteriser, EWA splatting, shading.
 
-Drawing only: drawables in, pixels out (:func:`pyafx.render.frame.draw_frame`);
+Drawing only: drawables in, pixels out (:func:`pyafx.draw.frame.draw_frame`);
 nothing here reads a node. ``pyafx.render`` is both this package and a function:
-``pyafx.render(scene, ...)`` calls :func:`pyafx.render_scene.render` (the scene-level
+``pyafx.render(scene, ...)`` calls :func:`pyafx.pipeline.render_scene.render` (the scene-level
 entry point, one layer up; the package module is callable), so the short spelling
-works while ``pyafx.render.camera`` and friends stay importable.
+works while ``pyafx.draw.camera`` and friends stay importable.
 ``help(pyafx.render)`` and ``inspect.signature(pyafx.render)`` show the function's.
 """
 
@@ -18,7 +18,7 @@ _PACKAGE_DOC = __doc__
 
 class _CallableModule(types.ModuleType):
     def __call__(self, *args, **kwargs):
-        from ..render_scene import render   # imported on call: nothing above render at import time
+        from pyafx.pipeline.render_scene import render   # imported on call: nothing above render at import time
 
         return render(*args, **kwargs)
 
@@ -28,7 +28,7 @@ class _CallableModule(types.ModuleType):
     def __signature__(self):
         import inspect
 
-        from ..render_scene import render
+        from pyafx.pipeline.render_scene import render
 
         return inspect.signature(render)
 
@@ -36,7 +36,7 @@ class _CallableModule(types.ModuleType):
     def __doc__(self):
         import inspect
 
-        from ..render_scene import render
+        from pyafx.pipeline.render_scene import render
 
         return (f"pyafx.render{inspect.signature(render)}\n\n{inspect.getdoc(render)}\n\n"
                 f"Package\n-------\n{_PACKAGE_DOC}")

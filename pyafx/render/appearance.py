@@ -2,7 +2,7 @@
 
 import warnings
 
-from ..shapes.appearance import *  # noqa: F401,F403
-from ..shapes.appearance import __all__  # noqa: F401
+from pyafx.shapes.appearance import *  # noqa: F401,F403
+from pyafx.shapes.appearance import __all__  # noqa: F401
 
-warnings.warn("pyafx.render.appearance moved to pyafx.shapes.appearance", DeprecationWarning, stacklevel=2)
+warnings.warn("pyafx.shapes.appearance moved to pyafx.shapes.appearance", DeprecationWarning, stacklevel=2)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .camera import Camera
+from pyafx.draw.camera import Camera
 
 #: Panorama faces as (name, major axis, sign): the VRML97 front face is at −Z.
 FACES = (("front", 2, -1), ("back", 2, 1), ("left", 0, -1), ("right", 0, 1), ("top", 1, 1), ("bottom", 1, -1))

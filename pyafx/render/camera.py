@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import rotation_matrix
+from pyafx.base.geometry import rotation_matrix
 
 
 @dataclass

@@ -4,7 +4,7 @@ Two kinds of capture, both sampling exactly at pixel centres (so a captured samp
 is the surface point the DepthImageV2 pixel ray hits):
 
 * :func:`capture_view`: the nearest surface per pixel, with the project's own
-  rasteriser (:func:`~pyafx.render.raster.rasterize_triangles`, shared z-buffer
+  rasteriser (:func:`~pyafx.draw.raster.rasterize_triangles`, shared z-buffer
   over all meshes) — distance along the view axis, albedo RGBA and the world
   normal per pixel.
 * :func:`capture_layers`: *every* surface along each orthographic ray (a layered
@@ -28,12 +28,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from ..numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
-from ..drawables import TriangleMesh
-from .camera import Camera
-from .mesh_draw import shade_fragments
-from .raster import rasterize_triangles
+from pyafx.drawables import TriangleMesh
+from pyafx.draw.camera import Camera
+from pyafx.draw.mesh_draw import shade_fragments
+from pyafx.draw.raster import rasterize_triangles
 
 
 @dataclass
@@ -85,7 +85,7 @@ def _albedo(mesh: TriangleMesh, t, b, camera: Camera, time_s: float) -> np.ndarr
     """RGBA of fragments drawn unlit with the mesh's diffuse colour: the Material is
     removed and its diffuse colour (and transparency) kept as the base colour, which
     textures then replace or modulate exactly as when lit."""
-    from .multitexture import as_spec
+    from pyafx.draw.multitexture import as_spec
 
     mat = mesh.material
     if mat is None:
@@ -95,7 +95,7 @@ def _albedo(mesh: TriangleMesh, t, b, camera: Camera, time_s: float) -> np.ndarr
     if mesh.colors is None and single:
         # white base, tinted afterwards: no per-corner colour array for the whole mesh
         rgba = shade_fragments(replace(mesh, material=None), t, b, None, camera, (), time_s=time_s)
-        from .mesh_draw import _stage_texture
+        from pyafx.draw.mesh_draw import _stage_texture
 
         # as shade_fragments reads VRML97 Table 4.5: a missing texture counts as RGBA
         tex = _stage_texture(spec.stages[0], time_s) if spec is not None else None

@@ -1,6 +1,6 @@
 """Background colours for renders: the scene's Background, a colour name, or transparent.
 
-Every output file (``pyafx render``, ``pyafx animate``, :func:`pyafx.render.animate.animate`)
+Every output file (``pyafx render``, ``pyafx animate``, :func:`pyafx.pipeline.animation.animate`)
 shows the scene's ``Background`` (its first sky colour); a scene without one gets
 VRML's default, **opaque black** — what any VRML/MPEG-4 browser shows. That is the
 value ``"scene"``. A caller may ask for another colour by name (CSS colour names and
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from ..errors import RenderError
+from pyafx.base.errors import RenderError
 
 __all__ = ["DEFAULT_BACKGROUND", "parse_color", "resolve_background"]
 
@@ -31,7 +31,7 @@ DEFAULT_BACKGROUND = (0.0, 0.0, 0.0, 1.0)
 
 def parse_color(value: str | Sequence[float]) -> tuple[float, float, float, float]:
     """RGBA in 0..1 from a name (``"grey"``, ``"transparent"``), ``"#RRGGBB[AA]"``,
-    ``"r g b [a]"`` (0..1) or a 3/4-tuple; a :class:`~pyafx.errors.RenderError` otherwise."""
+    ``"r g b [a]"`` (0..1) or a 3/4-tuple; a :class:`~pyafx.base.errors.RenderError` otherwise."""
     if not isinstance(value, str):
         vals = [float(v) for v in value]
     else:

@@ -2,7 +2,7 @@
 
 import warnings
 
-from ..shapes.drawables_from_nodes import *  # noqa: F401,F403
-from ..shapes.drawables_from_nodes import __all__  # noqa: F401
+from pyafx.shapes.drawables_from_nodes import *  # noqa: F401,F403
+from pyafx.shapes.drawables_from_nodes import __all__  # noqa: F401
 
-warnings.warn("pyafx.render.drawables_from_nodes moved to pyafx.shapes.drawables_from_nodes", DeprecationWarning, stacklevel=2)
+warnings.warn("pyafx.shapes.drawables_from_nodes moved to pyafx.shapes.drawables_from_nodes", DeprecationWarning, stacklevel=2)

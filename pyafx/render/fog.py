@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .camera import Camera
+from pyafx.draw.camera import Camera
 
 
 def fog_factor(distance: np.ndarray, visibility_range: float, fog_type: str = "LINEAR") -> np.ndarray:

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import shading
-from .camera import Camera
-from .framebuffer import DEFAULT_MAX_PIXELS, Framebuffer
+from pyafx.draw import shading
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import DEFAULT_MAX_PIXELS, Framebuffer
 
 __all__ = ["draw_frame"]
 
@@ -30,7 +30,7 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
     camera : Camera
         Its ``width_px × height_px`` is the image size.
     meshes, lines, points, surfels : sequences of TriangleMesh, LineSet, PointCloud, Surfels
-    lights : sequence of :mod:`~pyafx.render.shading` lights
+    lights : sequence of :mod:`~pyafx.draw.shading` lights
     mesh_groups : sequence of (lights, meshes), optional
         Meshes grouped by the lights that reach them (scoped lights); default: all
         ``meshes`` lit by all ``lights``.
@@ -38,7 +38,7 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
         Add a headlight at the camera (it lights every group).
     background : RGBA tuple
         The fill colour.
-    background_spec : :class:`~pyafx.render.background.BackgroundSpec`, optional
+    background_spec : :class:`~pyafx.draw.background.BackgroundSpec`, optional
         Sky / ground gradients and panorama, painted instead of the fill.
     fog : (rgb, visibility_range, fog_type), optional
         VRML Fog applied to the finished frame by depth.
@@ -46,7 +46,7 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
         DIBR rendering: EWA surface splatting, or the standard's basic rendering.
     dibr_lighting : bool
         Light the surfels too (they are shown as captured by default).
-    budget : pyafx.budget.Budget, optional
+    budget : pyafx.base.budget.Budget, optional
         The splatting buffers are checked against it (on top of ``held_bytes``).
 
     Returns
@@ -65,12 +65,12 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
     >>> img.shape, float(img[8, 8, 3]), float(img[0, 0, 3])
     ((16, 16, 4), 1.0, 0.0)
     """
-    from .mesh_draw import draw_lines, draw_meshes, draw_points, mesh_is_transparent
-    from .splat import splat
+    from pyafx.draw.mesh_draw import draw_lines, draw_meshes, draw_points, mesh_is_transparent
+    from pyafx.draw.splat import splat
 
     fb = Framebuffer.create(camera.width_px, camera.height_px, background=background, max_pixels=max_pixels)
     if background_spec is not None:
-        from .background import paint_background
+        from pyafx.draw.background import paint_background
 
         fb.color[...] = paint_background(background_spec, camera)
     head = [shading.headlight(camera)] if headlight else []
@@ -84,7 +84,7 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
         draw_points(ps.positions, camera, fb, ps.colors)
     shade = shading.make_point_shader(list(lights) + head, camera.position) if dibr_lighting else None
     if surfels and budget is not None:
-        from ..budget import samples_bytes, splat_bytes
+        from pyafx.base.budget import samples_bytes, splat_bytes
 
         held = held_bytes + sum(samples_bytes(len(s)) for s in surfels)
         budget.require(f"splatting {sum(len(s) for s in surfels)} DIBR samples at "
@@ -100,7 +100,7 @@ def draw_frame(camera: Camera, *, meshes=(), lines=(), points=(), surfels=(), li
         if transparent:
             draw_meshes(transparent, camera, fb, group_lights, time_s=time_s)
     if fog is not None:
-        from .fog import apply_fog
+        from pyafx.draw.fog import apply_fog
 
         rgb, visibility_range, fog_type = fog
         apply_fog(fb.color, fb.depth, camera, rgb, float(visibility_range), str(fog_type))

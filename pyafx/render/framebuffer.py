@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import RenderError
+from pyafx.base.errors import RenderError
 
 #: Refuse images with more pixels than this unless the caller raises the limit.
 DEFAULT_MAX_PIXELS = 8192 * 8192

@@ -39,16 +39,16 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from ..numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
-from ..drawables import Material, TriangleMesh
-from .camera import Camera
-from .framebuffer import Framebuffer
-from .multitexture import MultiTextureSpec, as_spec, run_stages
-from .raster import GBuffer, rasterize_lines, rasterize_points, rasterize_triangles
-from .shading import Light, light_vrml97, view_vectors
-from ..texture import apply_texture_transform, transform_derivatives
-from ..deprecation import renamed_keyword
+from pyafx.drawables import Material, TriangleMesh
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.multitexture import MultiTextureSpec, as_spec, run_stages
+from pyafx.draw.raster import GBuffer, rasterize_lines, rasterize_points, rasterize_triangles
+from pyafx.draw.shading import Light, light_vrml97, view_vectors
+from pyafx.drawables.texture import apply_texture_transform, transform_derivatives
+from pyafx.deprecation import renamed_keyword
 
 #: Alpha at or above this counts as opaque (writes depth).
 OPAQUE_ALPHA = 1.0 - 1.0 / 512.0
@@ -329,7 +329,7 @@ def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Seque
     fb : Framebuffer
         Colour and the shared depth buffer are updated in place.
     lights : sequence of lights
-        World space; add :func:`~pyafx.render.shading.headlight` if it is on.
+        World space; add :func:`~pyafx.draw.shading.headlight` if it is on.
     time_s : float
         Seconds; forwarded to time-dependent textures (``frame(time)``); ``time=`` is deprecated.
     lod_bias : float

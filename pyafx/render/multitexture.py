@@ -15,7 +15,7 @@ Codes (docs/standard.md §3 decision — the X3D table order, 0-based):
 * functions: 0 ``""``, 1 COMPLEMENT, 2 ALPHAREPLICATE.
 
 The stage description (:class:`MultiTextureSpec`, :class:`TextureStage`, the
-code helpers) is data in :mod:`pyafx.multitexture_spec`, re-exported here.
+code helpers) is data in :mod:`pyafx.drawables.multitexture_spec`, re-exported here.
 
 Every mode is one row of :data:`_MODES` — an RGB formula and, where the alpha
 column of the SPEC table differs, an alpha formula — evaluated by the single
@@ -29,19 +29,19 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..errors import ValidationError
+from pyafx.base.errors import ValidationError
 
 # The codes are data declared once in a neutral module (docs/standard.md §3) that the node
 # tables read too; this module re-exports them under its historical names.
-from ..multitexture_codes import FUNCTION_CODEC, FUNCTION_NAMES, MODE_NAMES, SOURCE_CODEC, SOURCE_NAMES, join_mode, split_mode
+from pyafx.drawables.multitexture_codes import FUNCTION_CODEC, FUNCTION_NAMES, MODE_NAMES, SOURCE_CODEC, SOURCE_NAMES, join_mode, split_mode
 # the stage description (data, read by the node adapters too) lives one layer down
-from ..multitexture_spec import *  # noqa: F401,F403  (historical home of these names)
-from ..multitexture_spec import (DOTPRODUCT3, FUNCTION_ALPHAREPLICATE, FUNCTION_COMPLEMENT, FUNCTION_NONE,
+from pyafx.drawables.multitexture_spec import *  # noqa: F401,F403  (historical home of these names)
+from pyafx.drawables.multitexture_spec import (DOTPRODUCT3, FUNCTION_ALPHAREPLICATE, FUNCTION_COMPLEMENT, FUNCTION_NONE,
                                  MODE, MODULATE, OFF, SOURCE_DIFFUSE, SOURCE_FACTOR, SOURCE_PREVIOUS,
                                  SOURCE_SPECULAR, MultiTextureSpec, TextureStage, as_spec, decode_mode,
                                  encode_mode, parse_function_string, parse_mode_string,
                                  parse_source_string)
-from ..texture import Texture  # noqa: F401
+from pyafx.drawables.texture import Texture  # noqa: F401
 
 
 # Each formula gets (x1, x2, e, c): x1/x2 are Arg1/Arg2 restricted to the channel

@@ -32,9 +32,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from ..numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
-from .camera import Camera
+from pyafx.draw.camera import Camera
 
 #: Screen coordinates are snapped to 1/2**SUBPIXEL_BITS of a pixel.
 SUBPIXEL_BITS = 8
@@ -482,7 +482,7 @@ def rasterize_triangles(positions: np.ndarray, camera: Camera, depth: np.ndarray
     Examples
     --------
     >>> import numpy as np
-    >>> from pyafx.render.camera import Camera
+    >>> from pyafx.draw.camera import Camera
     >>> tri = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], np.float32)
     >>> g = rasterize_triangles(tri, Camera(position=(0, 0, 5), width_px=16, height_px=16))
     >>> int(g.prim[8, 8]), round(float(g.depth[8, 8]), 3)

@@ -1,8 +1,8 @@
 """Deprecated home of the scene-level rendering names (they read nodes, and the
 renderer must not): ``render``, ``save_png`` and ``RenderedImage`` live in
-:mod:`pyafx.render_scene`; ``choose_camera``, ``collect``, ``lights_for``,
+:mod:`pyafx.pipeline.render_scene`; ``choose_camera``, ``collect``, ``lights_for``,
 ``parse_camera``, ``framing_camera``, ``viewpoint_camera``, ``scene_bounds`` and
-``Collected`` in :mod:`pyafx.prepare`.
+``Collected`` in :mod:`pyafx.pipeline.prepare`.
 
 Each old name still works for a release, with a ``DeprecationWarning``; it is
 resolved on first use, so importing this module imports nothing above the renderer.
@@ -10,10 +10,10 @@ resolved on first use, so importing this module imports nothing above the render
 
 from __future__ import annotations
 
-from ..deprecation import warn
+from pyafx.deprecation import warn
 
-_MOVED = {**{n: "pyafx.render_scene" for n in ("render", "save_png", "RenderedImage")},
-          **{n: "pyafx.prepare" for n in ("choose_camera", "collect", "Collected", "lights_for", "parse_camera",
+_MOVED = {**{n: "pyafx.pipeline.render_scene" for n in ("render", "save_png", "RenderedImage")},
+          **{n: "pyafx.pipeline.prepare" for n in ("choose_camera", "collect", "Collected", "lights_for", "parse_camera",
                                           "framing_camera", "viewpoint_camera", "scene_bounds")}}
 
 
@@ -22,8 +22,8 @@ def __getattr__(name: str):
     if home is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     warn(f"pyafx.render.scene.{name} is deprecated; use {home}.{name}")
-    if home == "pyafx.render_scene":
-        from .. import render_scene as module
+    if home == "pyafx.pipeline.render_scene":
+        from pyafx.pipeline import render_scene as module
     else:
-        from .. import prepare as module
+        from pyafx.pipeline import prepare as module
     return getattr(module, name)

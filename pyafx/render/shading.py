@@ -29,8 +29,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..drawables import Material
-from .camera import Camera
+from pyafx.drawables import Material
+from pyafx.draw.camera import Camera
 
 
 @dataclass

@@ -55,12 +55,12 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from ..numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
-from ..drawables import Surfels
-from ..errors import RenderError
-from .camera import Camera
-from .framebuffer import Framebuffer
+from pyafx.drawables import Surfels
+from pyafx.base.errors import RenderError
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
 
 #: Side of the square screen tiles that the threads own (pixels), a power of two.
 TILE_PX = 32
@@ -747,8 +747,8 @@ def _shade_in_place(acc: np.ndarray, z_front: np.ndarray, camera: Camera,
 
 
 def pixel_points_world(camera: Camera, xs: np.ndarray, ys: np.ndarray, depth: np.ndarray) -> np.ndarray:
-    """Deprecated: :meth:`pyafx.render.camera.Camera.unproject`."""
-    from ..deprecation import warn
+    """Deprecated: :meth:`pyafx.draw.camera.Camera.unproject`."""
+    from pyafx.deprecation import warn
 
     warn("splat.pixel_points_world is deprecated; use Camera.unproject")
     return camera.unproject(xs, ys, depth)
@@ -781,7 +781,7 @@ def _check_fragments(budget, held_bytes: int, box: np.ndarray, offsets: np.ndarr
     """Refuse a splat whose fragment caches would not fit: each thread caches, for its
     tile, one fragment per pixel of every splat box touching the tile (the bound the
     kernel allocates), so the tiles in flight need the largest such sums at once."""
-    from ..budget import fragment_bytes
+    from pyafx.base.budget import fragment_bytes
 
     area = ((box[:, 1] - box[:, 0] + 1).astype(np.int64) * (box[:, 3] - box[:, 2] + 1))
     per_item = area[items]
@@ -852,7 +852,7 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
         (:data:`EDGE_W0`), instead of opaque wherever any low-pass fringe reaches.
         Meant for surfaces sampled about once per splat radius (DIBR); isolated
         splats come out smaller and softer.
-    budget : pyafx.budget.Budget, optional
+    budget : pyafx.base.budget.Budget, optional
         When given, the fragment caches of the tiles processed at once are estimated
         after binning (from the splats' screen boxes) and refused over the budget,
         on top of ``held_bytes`` already in use.
@@ -865,8 +865,8 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     --------
     >>> import numpy as np
     >>> from pyafx.drawables import Surfels
-    >>> from pyafx.render.camera import Camera
-    >>> from pyafx.render.framebuffer import Framebuffer
+    >>> from pyafx.draw.camera import Camera
+    >>> from pyafx.draw.framebuffer import Framebuffer
     >>> g = np.stack(np.meshgrid(np.arange(-4, 5), np.arange(-4, 5)), -1).reshape(-1, 2) * 0.1
     >>> n = len(g)                                   # a 9 × 9 patch, spacing 0.1 = radius
     >>> s = Surfels(positions=np.c_[g, np.zeros(n)], colors=np.tile([1, 0, 0, 1], (n, 1)),

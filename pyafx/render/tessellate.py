@@ -2,8 +2,8 @@
 
 import warnings
 
-from ..shapes.tessellate import *  # noqa: F401,F403
-from ..shapes.tessellate import __all__  # noqa: F401
-from ..drawables import LineSet, PointCloud  # noqa: F401
+from pyafx.shapes.tessellate import *  # noqa: F401,F403
+from pyafx.shapes.tessellate import __all__  # noqa: F401
+from pyafx.drawables import LineSet, PointCloud  # noqa: F401
 
-warnings.warn("pyafx.render.tessellate moved to pyafx.shapes.tessellate", DeprecationWarning, stacklevel=2)
+warnings.warn("pyafx.shapes.tessellate moved to pyafx.shapes.tessellate", DeprecationWarning, stacklevel=2)

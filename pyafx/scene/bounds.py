@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import apply
-from .node import Node
-from .scene import Scene
-from .traverse import GROUPING_NODES, walk_transformed
+from pyafx.base.geometry import apply
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
+from pyafx.scene.traverse import GROUPING_NODES, walk_transformed
 
 __all__ = ["scene_bounds"]
 

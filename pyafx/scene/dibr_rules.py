@@ -3,7 +3,7 @@
 They read only arrays and numbers, so they sit in the scene layer:
 :func:`depth_max` (largest depth value of a bit depth), the PointTextureV2
 layout (:func:`check_layout`, :func:`split_layout`) and
-:func:`depth_value_problem`. :mod:`pyafx.dibr.layout`, :mod:`pyafx.dibr.camera`
+:func:`depth_value_problem`. :mod:`pyafx.scene.dibr_rules`, :mod:`pyafx.dibr.camera`
 and :mod:`pyafx.dibr.point` re-export them under their historical names.
 
 The layered depth layout of PointTextureV2 (4.5.4.4):
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sys
 
-from ..numba_cache import njit  # numba itself: on first call
+from pyafx.base.numba_cache import njit  # numba itself: on first call
 import numpy as np
 
 __all__ = ["DEFAULT_MAX_PIXELS", "LayoutError", "check_layout", "split_layout", "depth_max",

@@ -21,8 +21,8 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from ..errors import Location
-from .fields import (ACCESS_ALIASES, FIELD_TYPES, FieldType, bind_node_type, coerce, empty_value, field_type,
+from pyafx.base.errors import Location
+from pyafx.scene.fields import (ACCESS_ALIASES, FIELD_TYPES, FieldType, bind_node_type, coerce, empty_value, field_type,
                      values_equal)
 
 

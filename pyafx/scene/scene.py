@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
 
-from ..errors import Location
-from .fields import bind_commands_equal, coerce, values_equal
-from .node import Node, nodes_equal, walk
+from pyafx.base.errors import Location
+from pyafx.scene.fields import bind_commands_equal, coerce, values_equal
+from pyafx.scene.node import Node, nodes_equal, walk
 
 
 @dataclass

@@ -30,11 +30,11 @@ from typing import Iterable
 
 import numpy as np
 
-from ..deprecation import renamed_keyword
-from ..errors import ValidationError
-from .node import Node
-from .scene import Command, Route, Scene
-from .valuator import valuator_outputs
+from pyafx.deprecation import renamed_keyword
+from pyafx.base.errors import ValidationError
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Command, Route, Scene
+from pyafx.scene.valuator import valuator_outputs
 
 INTERPOLATIONS = ("linear", "step", "cubicspline")
 
@@ -448,7 +448,7 @@ def _cascade(ov: _Overlay, routes: list[Route], t_s: float, warnings: list[str],
                 warnings.append(f"ROUTE to {dst.label()}.{r.to_field} is not evaluated by scene_at")
                 continue
             try:
-                from .fields import coerce
+                from pyafx.scene.fields import coerce
 
                 ov.writable(dst).values[r.to_field] = coerce(fd.type, value)
             except (TypeError, ValueError) as e:
@@ -551,8 +551,8 @@ def __getattr__(name: str):
     # morph_at evaluates a MorphShape, which is the morph layer's job (above the scene);
     # the old name resolves lazily so importing this module imports nothing above it
     if name == "morph_at":
-        from ..deprecation import warn
-        from ..morph import morph_at
+        from pyafx.deprecation import warn
+        from pyafx.morph import morph_at
 
         warn("pyafx.scene.timeline.morph_at is deprecated; use pyafx.morph.morph_at")
         return morph_at

@@ -23,8 +23,8 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from ..geometry import rotation_matrix, transform_matrix
-from .node import Node
+from pyafx.base.geometry import rotation_matrix, transform_matrix
+from pyafx.scene.node import Node
 
 #: Nodes whose children (per :func:`children_of`) are drawn.
 GROUPING_NODES = ("Group", "OrderedGroup", "Transform", "Collision", "Anchor", "StaticGroup",

@@ -1,7 +1,7 @@
 """Every "must" of docs/standard.md that can be checked without rendering.
 
 :func:`check` returns all problems; :func:`validate` raises them together as
-:class:`~pyafx.errors.ValidationErrors`. Each problem names the file:line:col
+:class:`~pyafx.base.errors.ValidationErrors`. Each problem names the file:line:col
 (when parsed from text), the node path with DEF names
 (``Group.children[0]/MorphShape 'FACE'.weights``) and the rule broken.
 """
@@ -13,11 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PyafxError, ValidationError, ValidationErrors
-from .fields import values_equal
-from .node import Node, field_location, node_data_type_ok
-from .nodes.texture import MODE_NAMES, split_mode
-from .scene import Scene
+from pyafx.base.errors import PyafxError, ValidationError, ValidationErrors
+from pyafx.scene.fields import values_equal
+from pyafx.scene.node import Node, field_location, node_data_type_ok
+from pyafx.scene.nodes.texture import MODE_NAMES, split_mode
+from pyafx.scene.scene import Scene
 
 
 @dataclass
@@ -65,7 +65,7 @@ class _Checker:
     def check_budget(self, budget) -> None:
         """Warn when the scene's DIBR views, decoded together as a render does, would not
         fit ``budget`` (estimated from the image headers and PointTexture sizes)."""
-        from ..budget import format_bytes
+        from pyafx.base.budget import format_bytes
 
         total = sum(n for _, n in self.decode_bytes)
         if self.decode_bytes and not budget.fits(total):
@@ -215,7 +215,7 @@ def _simple_texture(ck: _Checker, node: Node, path: str) -> None:
 
 
 def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
-    from ..formats.images import first_existing, read_image_size
+    from pyafx.media.images import first_existing, read_image_size
 
     sizes = {}
     for fname in ("texture", "depth", "normal", "splatU", "splatV"):
@@ -241,14 +241,14 @@ def _simple_texture_sizes(ck: _Checker, node: Node, path: str) -> None:
         desc = ", ".join(f"{k} {w}x{h}" for k, (w, h) in sizes.items())
         ck.error(node, path, None, f"images must all have the same size: {desc}")
     elif sizes:
-        from ..budget import simple_texture_bytes
+        from pyafx.base.budget import simple_texture_bytes
 
         w, h = next(iter(sizes.values()))
         ck.decode_bytes.append((path, simple_texture_bytes(w, h, len(sizes))))
 
 
 def _point_texture(ck: _Checker, node: Node, path: str) -> None:
-    from .dibr_rules import LayoutError, check_layout
+    from pyafx.scene.dibr_rules import LayoutError, check_layout
 
     w, h, bits = node.get("width"), node.get("height"), node.get("depthNbBits")
     if not 0 <= bits <= 31 or w < 1 or h < 1:
@@ -259,9 +259,9 @@ def _point_texture(ck: _Checker, node: Node, path: str) -> None:
     except LayoutError as e:
         ck.error(node, path, "depth", str(e))
         return
-    from .dibr_rules import depth_max, depth_value_problem, split_layout
+    from pyafx.scene.dibr_rules import depth_max, depth_value_problem, split_layout
 
-    from ..budget import samples_bytes
+    from pyafx.base.budget import samples_bytes
 
     ck.decode_bytes.append((path, samples_bytes(total) + 24 * total))
     problem = depth_value_problem(*split_layout(depth, w, h, ck.max_pixels), w, depth_max(bits + 1))
@@ -286,7 +286,7 @@ def _appearance(ck: _Checker, node: Node, path: str) -> None:
     the shape is still drawn, without that texture."""
     if not ck.check_files:
         return
-    from ..formats.textures import texture_problem
+    from pyafx.media.textures import texture_problem
 
     tex = node.get("texture")
     stages = list(tex.get("texture")) if tex is not None and tex.decl.name == "MultiTexture" else [tex]
@@ -437,7 +437,7 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
         inside that tree).
     max_memory : int, str or Budget, optional
         The memory budget a decode would get (default: a share of the available
-        memory, :mod:`pyafx.budget`); a scene whose DIBR views would not fit it gets
+        memory, :mod:`pyafx.base.budget`); a scene whose DIBR views would not fit it gets
         a warning.
 
     Examples
@@ -448,9 +448,9 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
     ...     print(e)
     <string>:1:33: Group.children[0]/MorphShape.weights: has 1 weight(s) for 0 target shape(s); there must be one weight per target
     """
-    from .dibr_rules import DEFAULT_MAX_PIXELS
+    from pyafx.scene.dibr_rules import DEFAULT_MAX_PIXELS
 
-    from ..budget import Budget
+    from pyafx.base.budget import Budget
 
     ck = _Checker(scene, check_files, max_pixels or DEFAULT_MAX_PIXELS, allow_outside)
     report = ck.run()
@@ -459,7 +459,7 @@ def check(scene: Scene, *, check_files: bool = True, max_pixels: int | None = No
 
 
 def validate(scene: Scene, **options) -> Report:
-    """Raise :class:`~pyafx.errors.ValidationErrors` listing every problem; return the report if none."""
+    """Raise :class:`~pyafx.base.errors.ValidationErrors` listing every problem; return the report if none."""
     rep = check(scene, **options)
     if rep.errors:
         raise ValidationErrors(rep.errors)

@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fields import coerce
-from .node import Node
+from pyafx.scene.fields import coerce
+from pyafx.scene.node import Node
 
 #: Input types whose elements fill x, y, z (q stays 0); 4-wide ones fill all four.
 _WIDTHS = {"Vec2f": 2, "Vec3f": 3, "Color": 3, "Rotation": 4, "Vec4f": 4}

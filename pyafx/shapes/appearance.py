@@ -6,10 +6,10 @@ Rules and decisions (details in ``docs/decisions/rendering-nodes.md``):
 
 * No Material node ⇒ ``None`` (unlit, VRML97 §4.14.3).
 * ImageTexture: the first url that exists inside the scene tree
-  (:func:`~pyafx.formats.images.first_existing`), decoded at full depth (16-bit
+  (:func:`~pyafx.media.images.first_existing`), decoded at full depth (16-bit
   images become float through :meth:`Texture.from_array`). PixelTexture: its
   SFImage. MovieTexture: the frame at the scene time (VRML97 startTime / stopTime /
-  speed / loop) via :func:`pyafx.formats.video.movie_frame` (PyAV for video files).
+  speed / loop) via :func:`pyafx.media.video.movie_frame` (PyAV for video files).
 * **A texture that cannot be loaded** (missing file, outside the scene tree, not
   an image, no video decoder) gives a warning naming the url and the reason, and
   the shape is drawn as if that texture were absent: a single texture ⇒
@@ -38,11 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..drawables import Material
-from ..errors import FormatError, PyafxError
-from ..multitexture_spec import MultiTextureSpec
-from .tessellate import TessellationLevels
-from ..texture import Texture, texture_transform_matrix
+from pyafx.drawables import Material
+from pyafx.base.errors import FormatError, PyafxError
+from pyafx.drawables.multitexture_spec import MultiTextureSpec
+from pyafx.shapes.tessellate import TessellationLevels
+from pyafx.drawables.texture import Texture, texture_transform_matrix
 
 __all__ = ["ShapeContext", "ResolvedAppearance", "resolve_appearance", "material_from_node",
            "load_texture", "transform_from_node"]
@@ -70,7 +70,7 @@ class ShapeContext:
     texture_cache : dict
         The one texture cache, shared between frames and with the DIBR decoder:
         ``(id(node), time) → (node, Texture or None)`` here, and the decoded files
-        and movie frames of :func:`pyafx.formats.textures.texture_node_pixels`.
+        and movie frames of :func:`pyafx.media.textures.texture_node_pixels`.
     warnings : list of str
         Problems met (each once), e.g. textures that failed to load.
     """
@@ -161,7 +161,7 @@ def transform_from_node(node) -> np.ndarray | None:
 def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
     """Image array (VRML order) of a texture node, None for an empty PixelTexture;
     raises PyafxError on failure."""
-    from ..formats.textures import texture_node_pixels
+    from pyafx.media.textures import texture_node_pixels
 
     if node.type_name == "PixelTexture" and not node.get("image").size:
         return None
@@ -170,8 +170,8 @@ def _load_pixels(node, ctx: ShapeContext) -> np.ndarray | None:
 
 
 def _texture_problem(node, ctx: ShapeContext) -> str | None:
-    """The check ``validate`` reports too (:func:`pyafx.formats.textures.texture_problem`)."""
-    from ..formats.textures import texture_problem
+    """The check ``validate`` reports too (:func:`pyafx.media.textures.texture_problem`)."""
+    from pyafx.media.textures import texture_problem
 
     return texture_problem(node, ctx.base_dir, allow_outside=ctx.allow_outside)
 

@@ -13,10 +13,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..drawables import LineSet, PointCloud, TriangleMesh
-from ..errors import ValidationError
-from .appearance import ShapeContext, resolve_appearance
-from .tessellate import tessellate
+from pyafx.drawables import LineSet, PointCloud, TriangleMesh
+from pyafx.base.errors import ValidationError
+from pyafx.shapes.appearance import ShapeContext, resolve_appearance
+from pyafx.shapes.tessellate import tessellate
 
 __all__ = ["ShapeContext", "shape_drawables"]
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ValidationError
-from ..geometry import rotation_matrix
-from ..scene.node import Node
+from pyafx.base.errors import ValidationError
+from pyafx.base.geometry import rotation_matrix
+from pyafx.scene.node import Node
 
 
 def elevation_grid_ifs(node: Node) -> Node:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scene.node import Node
+from pyafx.scene.node import Node
 
 #: Geometry node types this module turns into flat shapes.
 GEOMETRY_2D = ("Rectangle", "Circle", "IndexedFaceSet2D", "IndexedLineSet2D", "PointSet2D", "Curve2D",
@@ -112,7 +112,7 @@ def _split(index) -> list[list[int]]:
 
 
 def _check(runs, n: int, node: Node, name: str) -> None:
-    from ..errors import ValidationError
+    from pyafx.base.errors import ValidationError
 
     for r in runs:
         for i in r:
@@ -264,7 +264,7 @@ def _curve(node: Node) -> Flat2D:
 
 
 def _text(node: Node) -> Flat2D:
-    from .text import text_mesh
+    from pyafx.shapes.text import text_mesh
 
     pos = text_mesh(node).positions
     return Flat2D(triangles=np.asarray(pos[:, :2], np.float64).reshape(-1, 3, 2))

@@ -2,7 +2,7 @@
 
 A scene whose top level is 2D (Transform2D, Layer2D, Background2D, Shapes with 2D
 geometry or Material2D, under plain Group / OrderedGroup nodes) is drawn flat in
-front of an orthographic camera (``pyafx.prepare``). This module decides
+front of an orthographic camera (``pyafx.pipeline.prepare``). This module decides
 whether a scene is such a scene (:func:`is_2d_scene`), how big it is
 (:func:`scene_size_2d`, from the BIFSConfig) and turns it into unlit
 :class:`~pyafx.drawables.TriangleMesh` / :class:`~pyafx.drawables.PointCloud`
@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..drawables import PointCloud, TriangleMesh
-from ..scene.node import Node
-from ..scene.scene import Descriptor, Scene
-from .appearance import ShapeContext, resolve_appearance
-from .nodes2d import GEOMETRY_2D, Flat2D, affine_2d, flat_geometry
+from pyafx.drawables import PointCloud, TriangleMesh
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Descriptor, Scene
+from pyafx.shapes.appearance import ShapeContext, resolve_appearance
+from pyafx.shapes.nodes2d import GEOMETRY_2D, Flat2D, affine_2d, flat_geometry
 
 #: Top-level node types that make a scene 2D.
 _2D_TOP = {"Transform2D", "TransformMatrix2D", "Layer2D", "Background2D", "Form", "Layout", "PathLayout"}
@@ -117,7 +117,7 @@ def view_2d(scene: Scene, width_px: int, height_px: int) -> tuple[float, float]:
     """``(ortho_size, units_per_scene_px)`` showing a 2D scene in a ``width_px × height_px`` image.
 
     ``ortho_size`` is the world extent across the image's shorter side (what an
-    orthographic :class:`~pyafx.render.camera.Camera` takes) such that the scene's own
+    orthographic :class:`~pyafx.draw.camera.Camera` takes) such that the scene's own
     rectangle (its declared size in pixels with ``pixelMetric``, else 2 units across the
     width) fits the image, aspect kept, centred; ``units_per_scene_px`` converts line
     widths (in the scene's pixels) to scene units.

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..drawables import LineSet, PointCloud, TriangleMesh, apply_points as _apply_points
-from ..errors import ValidationError
+from pyafx.drawables import LineSet, PointCloud, TriangleMesh, apply_points as _apply_points
+from pyafx.base.errors import ValidationError
 
 __all__ = [
     "TessellationLevels", "tessellate", "transform_mesh",
@@ -768,17 +768,17 @@ def _cone(geom, levels, world_matrix, view_matrix):
 
 
 def _elevation_grid(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
-    from .grids import elevation_grid_ifs
+    from pyafx.shapes.grids import elevation_grid_ifs
     return _ifs(elevation_grid_ifs(geom), levels, world_matrix, view_matrix)
 
 
 def _extrusion(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
-    from .grids import extrusion_ifs
+    from pyafx.shapes.grids import extrusion_ifs
     return _ifs(extrusion_ifs(geom), levels, world_matrix, view_matrix)
 
 
 def _text(geom, levels, world_matrix, view_matrix) -> TriangleMesh:
-    from .text import text_mesh
+    from pyafx.shapes.text import text_mesh
     return text_mesh(geom)
 
 

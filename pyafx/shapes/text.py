@@ -17,8 +17,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..drawables import TriangleMesh
-from ..scene.node import Node
+from pyafx.drawables import TriangleMesh
+from pyafx.scene.node import Node
 
 #: Raster resolution of a glyph: pixels per ``FontStyle.size``.
 PX_PER_EM = 64

@@ -8,7 +8,7 @@ with the same lighting, MultiTexture and EWA splatting maths as :mod:`pyafx.rend
 
 from __future__ import annotations
 
-from ..scene.scene import Scene
+from pyafx.scene.scene import Scene
 
 __all__ = ["view", "repr_html"]
 
@@ -49,7 +49,7 @@ def view(scene: Scene, *, port: int = 0, open_browser: bool = True, time_s: floa
     """
     import webbrowser
 
-    from .server import ViewServer
+    from pyafx.view.server import ViewServer
 
     srv = ViewServer(scene, port, allow_outside=allow_outside, time_s=time_s)
     srv.frame(time_s)            # the first frame is ready when the page asks for it
@@ -81,7 +81,7 @@ def repr_html(scene: Scene, width_px: int = 640, height_px: int = 400) -> str:
     import base64
     import html as _html
 
-    from ..render_scene import RenderedImage, render
+    from pyafx.pipeline.render_scene import RenderedImage, render
 
     try:
         png = render(scene, size=(width_px // 2, height_px // 2)).view(RenderedImage)._repr_png_()

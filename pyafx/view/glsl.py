@@ -7,12 +7,12 @@ the SPEC table's alpha column differs, the alpha formula, written over ``x1, x2`
 ``f`` (factor alpha), ``pa`` (previous alpha), ``P`` (the previous result's channel)
 and ``dt`` (DOTPRODUCT3's value). The same maths as ``render/multitexture.py``'s
 ``_MODES``; ``tests/view/test_glsl.py`` runs every mode in the browser against
-:func:`pyafx.render.multitexture.combine_stage`.
+:func:`pyafx.draw.multitexture.combine_stage`.
 """
 
 from __future__ import annotations
 
-from ..scene.nodes.texture import FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES
+from pyafx.scene.nodes.texture import FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES
 
 #: mode name → (rgb formula, alpha formula or None for "the same formula")
 MODE_GLSL: dict[str, tuple[str, str | None]] = {

@@ -10,7 +10,7 @@ length], "dtype": "f32"|"u8", "shape": [...]}`` pointing into the binary part
 JSON numbers.
 
 The drawables come from the renderer's own scene → drawables path (one function,
-:func:`_prepare`, so that the switch to ``pyafx.prepare`` is one edit), which keeps
+:func:`_prepare`, so that the switch to ``pyafx.pipeline.prepare`` is one edit), which keeps
 the browser's picture and ``pyafx render``'s picture built from the same arrays.
 """
 
@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..drawables import Surfels, TriangleMesh
-from ..render.framebuffer import DEFAULT_MAX_PIXELS
-from ..scene.node import Node
-from ..scene.scene import Scene
+from pyafx.drawables import Surfels, TriangleMesh
+from pyafx.draw.framebuffer import DEFAULT_MAX_PIXELS
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Scene
 
 MAGIC = b"PYAFXV1\0"
 
@@ -84,10 +84,10 @@ def _prepare(scene: Scene, time_s: float, *, allow_outside: bool = False,
     ``weights`` maps a MorphShape's DEF name (or ``#k``, its order of appearance) to
     weights that replace the scene's at t (the client's sliders, server-blended).
     """
-    from ..morph import evaluate
-    from .. import prepare as rs
-    from ..scene.timeline import scene_at
-    from ..scene.traverse import walk
+    from pyafx.morph import evaluate
+    from pyafx.pipeline import prepare as rs
+    from pyafx.scene.timeline import scene_at
+    from pyafx.scene.traverse import walk
 
     state = scene_at(scene, float(time_s))
     W, H = size
@@ -151,7 +151,7 @@ def _fit(values, n: int) -> np.ndarray:
 
 
 def _shape_drawables(shape: Node, m: np.ndarray, ctx_args: dict, pose):
-    from ..prepare import Collected, _shape_drawables
+    from pyafx.pipeline.prepare import Collected, _shape_drawables
 
     return _shape_drawables(Collected(shapes=[(shape, m)]), ctx_args, pose)
 
@@ -191,7 +191,7 @@ def _camera_json(cam) -> dict:
 
 
 def _light_json(light) -> dict:
-    from ..render import shading
+    from pyafx.draw import shading
 
     d = {"type": type(light).__name__, "color": list(map(float, light.color)),
          "intensity": float(light.intensity), "ambient": float(light.ambient_intensity)}
@@ -223,8 +223,8 @@ def _texture_json(tex, buf: _Buffer, cache: dict, time_s: float):
 
 
 def _mesh_json(mesh: TriangleMesh, buf: _Buffer, tex_cache: dict, time_s: float) -> dict:
-    from ..render.mesh_draw import face_normals, mesh_is_transparent
-    from ..render.multitexture import as_spec
+    from pyafx.draw.mesh_draw import face_normals, mesh_is_transparent
+    from pyafx.draw.multitexture import as_spec
 
     normals = mesh.normals if mesh.normals is not None else face_normals(mesh.positions)
     d = {"positions": buf.add(mesh.positions), "normals": buf.add(normals),
@@ -290,9 +290,9 @@ def frame_payload(scene: Scene, time_s: float = 0.0, *, allow_outside: bool = Fa
 def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -> bytes:
     """Encode prepared drawables (:class:`Prepared`) as the binary frame; ``scene`` gives
     the timeline length and warnings (benchmarks pass synthetic drawables without one)."""
-    from ..animation import animation_length_s
+    from pyafx.pipeline.animation import animation_length_s
 
-    from ..render.mesh_draw import face_normals
+    from pyafx.draw.mesh_draw import face_normals
 
     buf = _Buffer()
     tex_cache: dict = {}
@@ -359,12 +359,12 @@ def encode_frame(p: Prepared, time_s: float = 0.0, scene: Scene | None = None) -
 
 def _animated(scene: Scene) -> bool:
     """Does anything change with time (timed commands, weight tracks, ROUTEs)?"""
-    from ..scene.timeline import tracks
+    from pyafx.scene.timeline import tracks
 
     return bool(scene.commands or scene.routes or tracks(scene))
 
 
-#: The keywords of :func:`pyafx.render.splat.splat` whose defaults the client's EWA
+#: The keywords of :func:`pyafx.draw.splat.splat` whose defaults the client's EWA
 #: shaders use (``frame.splat_presets.default``).
 SPLAT_KEYWORDS = ("lowpass_mode", "lowpass_var_px2", "kernel_sigma_rel", "depth_tolerance",
                   "view_weight", "edge_alpha")
@@ -375,20 +375,20 @@ LEGACY_SPLAT = {"lowpass_mode": "convolve", "lowpass_var_px2": 1.0, "view_weight
 
 
 def splat_presets() -> dict:
-    """The EWA settings the browser uses, read from :func:`pyafx.render.splat.splat`'s own
+    """The EWA settings the browser uses, read from :func:`pyafx.draw.splat.splat`'s own
     defaults and constants (so the viewer follows the CPU renderer): ``default`` and the
     old rules as ``legacy``.
 
     Examples
     --------
-    >>> from pyafx.render import splat
+    >>> from pyafx.draw import splat
     >>> p = splat_presets()
     >>> p["default"]["lowpass_mode"] == splat.DEFAULT_LOWPASS_MODE, p["legacy"]["edge_alpha"]
     (True, False)
     """
     import inspect
 
-    from ..render import splat as sp
+    from pyafx.draw import splat as sp
 
     params = inspect.signature(sp.splat).parameters
     default = {k: params[k].default for k in SPLAT_KEYWORDS}
@@ -428,7 +428,7 @@ def _gradient_json(angles, colors) -> tuple[list, list]:
 
 
 def _background_json(spec, buf: _Buffer) -> dict | None:
-    """A :class:`~pyafx.render.background.BackgroundSpec` for ``environment.js``: gradient
+    """A :class:`~pyafx.draw.background.BackgroundSpec` for ``environment.js``: gradient
     tables, the Background's frame (row-major) and the panorama faces as RGBA8 images
     (row 0 at the top)."""
     if spec is None:
@@ -446,9 +446,9 @@ def _background_json(spec, buf: _Buffer) -> dict | None:
 def _dibr_lighting_json(scene: Scene | None) -> dict | None:
     """How the DIBR samples are lit, as ``pyafx render`` does by default: only objects
     that ``dibr make`` marked as storing albedo (``lighting_of`` = LIT), with
-    :data:`pyafx.render.shading.POINT_MATERIAL`; None: shown as captured."""
-    from ..dibr.encode import LIT, lighting_of
-    from ..render.shading import POINT_MATERIAL as m
+    :data:`pyafx.draw.shading.POINT_MATERIAL`; None: shown as captured."""
+    from pyafx.dibr.encode import LIT, lighting_of
+    from pyafx.draw.shading import POINT_MATERIAL as m
 
     if scene is None or lighting_of(scene.roots) != LIT:
         return None

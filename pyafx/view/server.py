@@ -28,8 +28,8 @@ from collections import OrderedDict
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
-from ..errors import PyafxError
-from ..scene.scene import Scene
+from pyafx.base.errors import PyafxError
+from pyafx.scene.scene import Scene
 
 CLIENT_DIR = Path(__file__).resolve().parent / "client"
 
@@ -105,7 +105,7 @@ class ViewServer:
 
     def frame(self, time_s: float, weights: dict | None = None) -> bytes:
         """The binary frame at ``time_s`` (cached)."""
-        from .payload import frame_payload
+        from pyafx.view.payload import frame_payload
 
         key = (round(float(time_s), 6), json.dumps(weights, sort_keys=True) if weights else "")
         with self._lock:
@@ -191,7 +191,7 @@ class _Handler(BaseHTTPRequestHandler):
                 weights = json.loads(query["weights"][0]) if "weights" in query else None
                 return self._send(200, v.frame(t, weights), "application/octet-stream")
             if rest == "api/multitexture.glsl":
-                from .glsl import multitexture_glsl
+                from pyafx.view.glsl import multitexture_glsl
 
                 return self._send(200, multitexture_glsl().encode(), "text/plain; charset=utf-8")
             if rest == "api/info":
@@ -210,7 +210,7 @@ def _index_html() -> bytes:
 
 
 def _info(scene: Scene) -> dict:
-    from ..commands.summary import summarize
+    from pyafx.cli.commands.summary import summarize
 
     try:
         s = summarize(scene)

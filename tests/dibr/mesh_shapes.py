@@ -88,7 +88,7 @@ def torus(n_u: int = 720, n_v: int = 360, R: float = 0.8, r: float = 0.35,
 
 def textured_box(folder: Path, n_px: int = 64) -> Scene:
     """A 2 × 1.4 × 1 box, lit (Material), with a smooth RGB ImageTexture on every face."""
-    from pyafx.formats.images import save_image
+    from pyafx.media.images import save_image
 
     s = (np.arange(n_px) + 0.5) / n_px
     S, T = np.meshgrid(s, s)

@@ -9,8 +9,8 @@ import pytest
 
 import pyafx
 import pyafx.dibr
-from pyafx.errors import ValidationError
-from pyafx.formats.images import save_image
+from pyafx.base.errors import ValidationError
+from pyafx.media.images import save_image
 
 from .analytic import Cam, encode_depth, hit_sphere
 

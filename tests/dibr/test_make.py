@@ -1,4 +1,4 @@
-"""DIBR authoring (issue 14): encoding maths, captures, ``pyafx.dibr.make`` and ``dibr make``.
+"""DIBR authoring (issue 14): encoding maths, captures, ``pyafx.make_dibr`` and ``dibr make``.
 
 Known answers come from closed forms (the camera arithmetic written out, a sphere's
 radius, the generators in mesh_shapes.py), from the decoder (an independent
@@ -19,7 +19,7 @@ import pyafx
 from pyafx.dibr.camera import DepthCamera
 from pyafx.dibr.encode import (LIT, UNLIT, box_cameras, lighting_of, point_texture,
                                quantise_depth)
-from pyafx.render.camera import Camera
+from pyafx.draw.camera import Camera
 
 from . import mesh_shapes as ms
 
@@ -30,7 +30,7 @@ REPO = Path(__file__).resolve().parents[2]
 def _cli(*args, cwd):
     # run from a scratch folder, so put this checkout first on the path
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    return subprocess.run([sys.executable, "-m", "pyafx.cli", *map(str, args)], cwd=cwd, env=env,
+    return subprocess.run([sys.executable, "-m", "pyafx.cli.main", *map(str, args)], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=600)
 
 
@@ -94,7 +94,7 @@ def test_point_texture_layout_is_what_the_decoder_reads():
 # ------------------------------------------------------------------ captures
 
 def test_all_fragment_scan_matches_its_twin():
-    from pyafx.render.capture import ortho_fragments
+    from pyafx.draw.capture import ortho_fragments
     from pyafx.reference.capture import ortho_fragments as twin
 
     rng = np.random.default_rng(3)
@@ -112,8 +112,8 @@ def test_all_fragment_scan_matches_its_twin():
 
 
 def test_capture_view_is_the_sphere_seen_at_pixel_centres():
-    from pyafx.render.capture import capture_view
-    from pyafx.authoring import _scene_meshes
+    from pyafx.draw.capture import capture_view
+    from pyafx.pipeline.authoring import _scene_meshes
 
     meshes = _scene_meshes(ms.sphere(256, 128), 0.0)
     cam = Camera(position=(0, 0, 3), orthographic=True, ortho_size=2.4, width_px=48, height_px=48)
@@ -138,7 +138,7 @@ def test_capture_view_is_the_sphere_seen_at_pixel_centres():
 def sphere_made(tmp_path_factory):
     folder = tmp_path_factory.mktemp("sphere")
     src = ms.sphere(192, 96)
-    return src, pyafx.dibr.make(src, folder, layout="box", resolution=256)
+    return src, pyafx.make_dibr(src, folder, layout="box", resolution=256)
 
 
 def test_made_sphere_decodes_onto_the_sphere_with_its_colours(sphere_made):
@@ -175,8 +175,8 @@ def test_point_layout_sees_into_the_cavity_that_the_box_misses(tmp_path):
     from dibr_quality import camera_towards, compare
 
     src = ms.cavity_block(16)
-    box = pyafx.dibr.make(src, tmp_path / "b", layout="box", resolution=96)
-    pt = pyafx.dibr.make(src, tmp_path / "p", layout="point", resolution=96)
+    box = pyafx.make_dibr(src, tmp_path / "b", layout="box", resolution=96)
+    pt = pyafx.make_dibr(src, tmp_path / "p", layout="point", resolution=96)
     kinds = [n.get("diTexture").decl.name for n in pt.roots[1].get("children")]
     assert kinds == ["PointTextureV2"] * 3
     # looking down into the well
@@ -192,7 +192,7 @@ def test_lit_source_is_made_lit_and_renders_like_the_mesh(tmp_path):
     from dibr_quality import compare, novel_cameras
 
     src = ms.textured_box(tmp_path / "src", 32)
-    made = pyafx.dibr.make(src, tmp_path / "out", resolution=96)
+    made = pyafx.make_dibr(src, tmp_path / "out", resolution=96)
     assert lighting_of(made.roots) == LIT
     cam = novel_cameras((-1, -.7, -.5), (1, .7, .5), 2, 96)[1]
     ref = pyafx.render(src, camera=cam, supersample=4)
@@ -204,14 +204,14 @@ def test_lit_source_is_made_lit_and_renders_like_the_mesh(tmp_path):
 def test_lit_material_colour_is_the_stored_albedo(tmp_path):
     scene = pyafx.loads('#VRML V2.0 utf8\nDEF B Shape { appearance Appearance { material Material '
                         '{ diffuseColor 0.2 0.6 0.3 } } geometry Box { } }')
-    made = pyafx.dibr.make(scene, tmp_path, resolution=32)
+    made = pyafx.make_dibr(scene, tmp_path, resolution=32)
     assert lighting_of(made.roots) == LIT
     s = pyafx.dibr.decode(made)
     assert np.abs(s.colors - [0.2, 0.6, 0.3, 1.0]).max() <= 0.5 / 255 + 1e-6
 
 
 def test_orbit_layout_writes_perspective_views(tmp_path):
-    made = pyafx.dibr.make(ms.sphere(64, 32), tmp_path, layout="orbit:3", resolution=32,
+    made = pyafx.make_dibr(ms.sphere(64, 32), tmp_path, layout="orbit:3", resolution=32,
                            depth_bits=8, maps=("color", "depth", "splat"))
     views = made.roots[1].get("children")
     assert [v.get("orthographic") for v in views] == [False] * 3
@@ -225,7 +225,7 @@ def test_orbit_layout_writes_perspective_views(tmp_path):
 # ------------------------------------------------------------------ point clouds
 
 def test_point_cloud_normals_and_3dgs_colours(tmp_path):
-    from pyafx.authoring import estimate_normals
+    from pyafx.pipeline.authoring import estimate_normals
     from pyafx.drawables import Surfels
     from pyafx.formats import ply
 
@@ -237,7 +237,7 @@ def test_point_cloud_normals_and_3dgs_colours(tmp_path):
     col = np.concatenate([rng.uniform(0, 1, (3000, 3)), np.ones((3000, 1))], 1)
     s = Surfels(p, col, np.tile([0.05, 0, 0], (3000, 1)), np.tile([0, 0.05, 0], (3000, 1)), n)
     ply.dump_surfels(s, tmp_path / "g.ply", "3dgs")
-    made = pyafx.dibr.make(tmp_path / "g.ply", tmp_path, layout="point:1", depth_bits=20)
+    made = pyafx.make_dibr(tmp_path / "g.ply", tmp_path, layout="point:1", depth_bits=20)
     assert lighting_of(made.roots) == UNLIT
     d = pyafx.dibr.decode(made)
     from scipy.spatial import cKDTree
@@ -284,7 +284,7 @@ def test_cli_refuses_bad_arguments_in_one_line(tmp_path):
 
 def test_render_lowpass_option(tmp_path):
     src = tmp_path / "s.bt"
-    pyafx.dump(pyafx.dibr.make(ms.sphere(32, 16), tmp_path, resolution=32), src)
+    pyafx.dump(pyafx.make_dibr(ms.sphere(32, 16), tmp_path, resolution=32), src)
     ok = _cli("render", src, "-o", "a.png", "--size", "32x32", "--lowpass", "convolve:1", cwd=tmp_path)
     assert ok.returncode == 0, ok.stderr
     bad = _cli("render", src, "-o", "b.png", "--lowpass", "gauss", cwd=tmp_path)
@@ -293,7 +293,7 @@ def test_render_lowpass_option(tmp_path):
 
 def test_twin_constants_agree_with_the_fast_splatter():
     import pyafx.reference.splat as twin
-    import pyafx.render.splat as fast
+    import pyafx.draw.splat as fast
 
     names = ("VIEW_WEIGHT_POWER", "EDGE_SLOPE", "EDGE_SOLID_RHO", "EDGE_SOLID_MAG",
              "DEFAULT_LOWPASS_MODE", "DEFAULT_LOWPASS_VAR_PX2")
@@ -308,7 +308,7 @@ def test_scattered_point_cloud_renders_closed_like_its_surface():
     centroid sign rule would turn the inner ring's samples away."""
     from scipy.ndimage import binary_erosion
 
-    from pyafx.authoring import PointSamples, make
+    from pyafx.pipeline.authoring import PointSamples, make
 
     rng = np.random.default_rng(3)
     R, r, n = 0.8, 0.35, 30_000
@@ -332,7 +332,7 @@ def test_scattered_point_cloud_renders_closed_like_its_surface():
 def test_make_keeps_the_sources_lights_and_viewpoints_and_names_what_it_leaves_out(tmp_path):
     import warnings
 
-    from pyafx.authoring import make
+    from pyafx.pipeline.authoring import make
 
     src = pyafx.load(Path(pyafx.__file__).parent / "examples" / "mixed_mesh_dibr.bt")
     with warnings.catch_warnings(record=True) as caught:

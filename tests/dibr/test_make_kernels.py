@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pyafx.render.camera import Camera
+from pyafx.draw.camera import Camera
 
 
 @pytest.mark.parametrize("ortho", [True, False])
 @pytest.mark.parametrize("with_normals", [True, False])
 def test_surface_samples_match_their_twin(ortho, with_normals):
-    from pyafx.render.capture import surface_samples
+    from pyafx.draw.capture import surface_samples
     from pyafx.reference.capture import surface_samples as twin
 
     rng = np.random.default_rng(5)
@@ -69,7 +69,7 @@ def test_knn_normals_are_the_twin_on_a_cloud():
     twin fed by a plain cKDTree query, on a noisy torus."""
     from scipy.spatial import cKDTree
 
-    from pyafx.authoring import estimate_normals
+    from pyafx.pipeline.authoring import estimate_normals
     from pyafx.reference.normals import pca_normals as twin
 
     rng = np.random.default_rng(2)

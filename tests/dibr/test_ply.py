@@ -10,7 +10,7 @@ import pyafx
 import pyafx.dibr
 from pyafx.drawables import Surfels
 from pyafx.formats import ply
-from pyafx.formats.images import save_image
+from pyafx.media.images import save_image
 
 from .analytic import Cam, encode_depth, encode_normals, hit_sphere
 
@@ -87,7 +87,7 @@ def test_3dgs_layout_reconstructs_the_kernel():
 
 
 def test_ply_reader_errors():
-    from pyafx.errors import FormatError
+    from pyafx.base.errors import FormatError
 
     with pytest.raises(FormatError, match="magic"):
         ply.loads_vertices(b"nope")
@@ -97,7 +97,7 @@ def test_ply_reader_errors():
 
 
 def test_cli_points_plain_and_3dgs(tmp_path):
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     scene = sphere_scene(tmp_path)
     want = pyafx.dibr.decode(pyafx.load(scene))
@@ -115,7 +115,7 @@ def test_cli_points_plain_and_3dgs(tmp_path):
 
 
 def test_cli_error_is_one_line_and_writes_nothing(tmp_path):
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     scene = sphere_scene(tmp_path)
     (tmp_path / "n.png").unlink()
@@ -126,7 +126,7 @@ def test_cli_error_is_one_line_and_writes_nothing(tmp_path):
 
 
 def test_info_reports_depth_images(tmp_path):
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     r = CliRunner().invoke(main, ["info", "--json", str(sphere_scene(tmp_path))])
     assert r.exit_code == 0, r.output

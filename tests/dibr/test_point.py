@@ -7,7 +7,7 @@ import pytest
 
 import pyafx
 import pyafx.dibr
-from pyafx.errors import ValidationError
+from pyafx.base.errors import ValidationError
 
 from .analytic import Cam, hit_sphere
 

@@ -7,7 +7,7 @@ import pytest
 
 import pyafx
 import pyafx.dibr
-from pyafx.errors import PyafxError, ValidationError
+from pyafx.base.errors import PyafxError, ValidationError
 
 from .analytic import Cam, encode_depth, encode_normals, hit_box, hit_plane, hit_sphere, rot
 
@@ -40,7 +40,7 @@ ORTHO = Cam((0.1, 0.2, 5.0), (1, 0, 0.3), -0.2, (2.6, 2.2), 2.0, 8.0, True, 60, 
 @pytest.mark.parametrize("bits", [8, 16])
 def test_sphere_points_within_one_quantum(cam, bits, tmp_path):
     t, n, depth = sphere_views(cam, bits)
-    from pyafx.formats.images import save_image
+    from pyafx.media.images import save_image
 
     save_image(tmp_path / "depth.png", depth)               # 8- or 16-bit grey PNG
     save_image(tmp_path / "normal.png", encode_normals(n, np.uint16))
@@ -120,7 +120,7 @@ def box_texture(shape: str, size_px=40):
 
 @pytest.mark.parametrize("shape", ["sphere", "box"])
 def test_box_texture_six_orientations(shape, tmp_path):
-    from pyafx.formats.images import save_image
+    from pyafx.media.images import save_image
 
     views, truth = box_texture(shape)
     children = []
@@ -342,7 +342,7 @@ def test_missing_and_outside_files(tmp_path):
 
 
 def test_image_over_the_pixel_limit(tmp_path):
-    from pyafx.formats.images import save_image
+    from pyafx.media.images import save_image
 
     save_image(tmp_path / "d.png", np.ones((64, 64, 1), np.uint8))
     di = base(depth=N("ImageTexture", url=["d.png"]))

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 
 from ..conftest import TESTDATA
 

@@ -237,7 +237,7 @@ def test_cli_info_validate_convert(tmp_path):
     mp4 = DATA / "example_morph_anim.mp4"
     from click.testing import CliRunner
 
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     def run(*a):
         return CliRunner().invoke(main, list(map(str, a)))

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import pyafx
-from pyafx.errors import FormatError, PyafxError
+from pyafx.base.errors import FormatError, PyafxError
 from pyafx.formats import mp4
 from pyafx.formats.bifs import loads_mp4
 from pyafx.formats.bifs.bits import BitReader, unpack_run

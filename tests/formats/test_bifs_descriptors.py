@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from pyafx.errors import FormatError
+from pyafx.base.errors import FormatError
 from pyafx.formats.bifs.descriptors import (bifs_config, bt_iod, parse_es_descriptor, parse_iod,
                                             parse_od_commands)
 

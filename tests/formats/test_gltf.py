@@ -22,7 +22,7 @@ from click.testing import CliRunner
 import pyafx
 import pyafx.formats.gltf as gltf
 from pyafx import morph
-from pyafx.errors import AccessError, FormatError
+from pyafx.base.errors import AccessError, FormatError
 from pyafx.scene.timeline import scene_at, tracks
 
 from ..conftest import TESTDATA, needs_testdata, require_data
@@ -396,7 +396,7 @@ def test_buffer_uris_obey_the_scene_url_rule(tmp_path):
 # ------------------------------------------------------------------- CLI
 @needs_testdata
 def test_cli_convert_and_morph(tmp_path):
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     run = CliRunner().invoke
     res = run(main, ["convert", str(BT / "morph_anim.bt"), str(tmp_path / "a.glb")])

@@ -33,7 +33,7 @@ def cli(*args):
     """``pyafx ARGS`` in this process: (exit code, stdout, stderr)."""
     from click.testing import CliRunner
 
-    from pyafx.cli import main
+    from pyafx.cli.main import main
 
     r = CliRunner().invoke(main, [str(a) for a in args])
     return r.exit_code, r.stdout, r.stderr

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from pyafx.errors import AccessError, FormatError, ResourceError
-from pyafx.formats.images import first_existing, load_image, resolve_url, save_image
+from pyafx.base.errors import AccessError, FormatError, ResourceError
+from pyafx.media.images import first_existing, load_image, resolve_url, save_image
 
 
 def _png_raw(img16: np.ndarray) -> bytes:

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 from pyafx.scene.node import nodes_equal
 
 from ..conftest import CORPUS, TESTDATA

@@ -81,7 +81,7 @@ def test_parts_without_mpeg4_form_are_refused_with_a_list_unless_lossy(tmp_path)
     assert any("alphaMode 'MASK'" in w for w in warns) and any("dropped" in w for w in warns)
     src = tmp_path / "s.x3dv"
     pyafx.dump(s, src)
-    cmd = [sys.executable, "-m", "pyafx.cli", "convert", str(src), str(tmp_path / "o.bt")]
+    cmd = [sys.executable, "-m", "pyafx.cli.main", "convert", str(src), str(tmp_path / "o.bt")]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 1 and "Traceback" not in r.stderr and "--lossy" in r.stderr and "Box.solid" in r.stderr
     r = subprocess.run(cmd + ["--lossy"], capture_output=True, text=True)

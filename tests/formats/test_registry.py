@@ -3,7 +3,7 @@
 import pytest
 
 import pyafx
-from pyafx.errors import FormatError
+from pyafx.base.errors import FormatError
 
 SCENE = "#VRML V2.0 utf8\nDEF B Shape { geometry Box { size 1 2 3 } }"
 

@@ -7,8 +7,8 @@ import pytest
 
 import pyafx
 import pyafx.dibr
-from pyafx.formats.video import movie_position_s
-from pyafx.formats.images import save_image
+from pyafx.media.video import movie_position_s
+from pyafx.media.images import save_image
 
 N = pyafx.Node
 W, H, FPS, FRAMES = 8, 6, 10, 5

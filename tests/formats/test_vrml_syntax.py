@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 
 
 def test_header_detection():

@@ -3,7 +3,7 @@
 import pytest
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 from pyafx.formats import x3d_xml, xmt
 from pyafx.formats.xml_safe import parse_xml
 
@@ -65,6 +65,6 @@ def test_cli_prints_one_line_for_a_hostile_file(tmp_path):
 
     path = tmp_path / "bomb.xmt"
     path.write_text('<?xml version="1.0"?>\n<!DOCTYPE XMT-A [<!ENTITY a "x">]>\n<XMT-A/>')
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "validate", str(path)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", "validate", str(path)], capture_output=True, text=True)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert f"{path}:2:" in r.stderr and "entity" in r.stderr

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ParseError
+from pyafx.base.errors import ParseError
 from pyafx.formats import x3d_xml, xmt
 from tests.conftest import TESTDATA
 
@@ -117,7 +117,7 @@ def test_xml_formats_load_validate_convert_and_render(tmp_path):
 
 
 def test_characters_xml_cannot_hold_are_refused_naming_the_field(tmp_path):
-    from pyafx.errors import FormatError
+    from pyafx.base.errors import FormatError
     from pyafx.scene.node import Node
     from pyafx.scene.scene import Scene
 

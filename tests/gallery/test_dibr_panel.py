@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image
 
-from pyafx.commands.gallery_dibr import MODEL_CANDIDATES, dibr_made_panel, find_model
+from pyafx.cli.commands.gallery_dibr import MODEL_CANDIDATES, dibr_made_panel, find_model
 
 
 def test_panel_shows_the_textured_model_and_dibr_versions_that_look_like_it(tmp_path):

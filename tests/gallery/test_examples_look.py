@@ -60,8 +60,8 @@ def test_pointtexture_sphere_is_centred_and_shaded():
 
 
 def test_morph_blob_is_a_smooth_mesh_with_a_weight_track():
-    from pyafx.commands.gallery import MORPH_FPS
-    from pyafx.animation import animation_length_s
+    from pyafx.cli.commands.gallery import MORPH_FPS
+    from pyafx.pipeline.animation import animation_length_s
     from pyafx.scene.timeline import tracks
 
     s = pyafx.load(EXAMPLES / "morph_blob.glb")
@@ -110,7 +110,7 @@ def _colour_tables(gif: bytes) -> list[bytes]:
 def test_morph_gif_holds_every_frame_with_its_own_palette(tmp_path):
     from PIL import Image
 
-    from pyafx.commands.gallery import morph_gif
+    from pyafx.cli.commands.gallery import morph_gif
 
     out = tmp_path / "m.gif"
     n = morph_gif(out, size=(48, 48), fps=4, supersample=1)
@@ -132,7 +132,7 @@ def test_gif_frames_are_dithered_not_banded():
     # undithered 256-colour palette leaves steps of several levels
     from scipy.ndimage import uniform_filter
 
-    from pyafx.formats.gif import quantize_frame
+    from pyafx.media.gif import quantize_frame
 
     y, x = np.mgrid[0:96, 0:384]
     ramp = np.stack([x * 255 // 383, y * 255 // 95, 255 - x * 255 // 383], -1).astype(np.uint8)

@@ -17,7 +17,7 @@ from pyafx.reference.texture import sample_reference
 
 @pytest.mark.parametrize("repeat", [(True, True), (False, True), (False, False)])
 def test_texture_sample_kernel_matches_its_twin(repeat):
-    from pyafx.texture import Texture
+    from pyafx.drawables.texture import Texture
 
     rng = np.random.default_rng(3)
     tex = Texture.from_array(rng.integers(0, 256, (7, 12, 4), dtype=np.uint8), *repeat)
@@ -34,7 +34,7 @@ def test_texture_sample_kernel_matches_its_twin(repeat):
 
 
 def test_mesh_interp_kernels_match_their_twins():
-    from pyafx.render.mesh_draw import _interp_deriv_kernel, _interp_kernel
+    from pyafx.draw.mesh_draw import _interp_deriv_kernel, _interp_kernel
 
     rng = np.random.default_rng(4)
     attr = rng.normal(size=(3 * 9, 5)).astype(np.float32)
@@ -83,7 +83,7 @@ def test_point_texture_layout_kernels_match_their_twins():
 
 @pytest.mark.parametrize("bpp", [1, 3, 8])
 def test_png_unfilter_kernel_matches_its_twin(bpp):
-    from pyafx.formats._png import _unfilter
+    from pyafx.media.png import _unfilter
 
     rng = np.random.default_rng(6 + bpp)
     height, stride = 9, 4 * bpp
@@ -105,6 +105,6 @@ def test_png_twin_inverts_the_filters_as_written():
 
 def test_splat_twin_uses_the_kernels_sigma():
     from pyafx.reference import splat as twin
-    from pyafx.render import splat
+    from pyafx.draw import splat
 
     assert twin.KERNEL_SIGMA_REL == splat.KERNEL_SIGMA_REL

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pyafx.formats.images import save_image
-from pyafx.geometry import rotation_matrix
+from pyafx.media.images import save_image
+from pyafx.base.geometry import rotation_matrix
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Scene
 

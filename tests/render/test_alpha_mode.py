@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.render.camera import Camera
-from pyafx.render.mesh_draw import mesh_is_transparent
+from pyafx.draw.camera import Camera
+from pyafx.draw.mesh_draw import mesh_is_transparent
 
 from ..conftest import require_data
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.render.camera import Camera
+from pyafx.draw.camera import Camera
 from pyafx.scene.node import Node
 from pyafx.shapes.grids import elevation_grid_ifs, extrusion_ifs
 from pyafx.shapes.tessellate import tessellate
@@ -271,7 +271,7 @@ def test_inline_draws_the_file_and_refuses_loops(tmp_path):
     assert img[24, 24, :3].tolist() == pytest.approx((0, 1, 0))
     (tmp_path / "a.wrl").write_text(HEAD + 'Inline { url "b.wrl" }')
     (tmp_path / "b.wrl").write_text(HEAD + 'Inline { url "a.wrl" }')
-    with pytest.raises(pyafx.errors.ResourceError, match="Inline loop: a.wrl -> b.wrl -> a.wrl"):
+    with pytest.raises(pyafx.base.errors.ResourceError, match="Inline loop: a.wrl -> b.wrl -> a.wrl"):
         render('Inline { url "a.wrl" }', tmp_path=tmp_path)
 
 

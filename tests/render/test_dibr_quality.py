@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.render.camera import Camera
-from pyafx.geometry import rotation_from_matrix
+from pyafx.draw.camera import Camera
+from pyafx.base.geometry import rotation_from_matrix
 
-from pyafx.geometry import rotation_matrix
+from pyafx.base.geometry import rotation_matrix
 
 from pyafx.dibr.samples import FOOTPRINT_CAP
 
@@ -100,8 +100,8 @@ def _captured(cam, pixels, min_cos=0.1):
 def test_depth_of_a_dibr_sphere_matches_the_analytic_depth(tmp_path):
     """Rendered depth within one depth quantum of the analytic sphere (8-bit depth maps)."""
     from pyafx.dibr import decode_objects
-    from pyafx.render.framebuffer import Framebuffer
-    from pyafx.render.splat import splat
+    from pyafx.draw.framebuffer import Framebuffer
+    from pyafx.draw.splat import splat
 
     scene = make_boxtexture(tmp_path, "sphere", bits=8)
     quantum = (FAR - NEAR) / 254

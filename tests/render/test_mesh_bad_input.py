@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import ValidationError
-from pyafx.render.camera import Camera
+from pyafx.base.errors import ValidationError
+from pyafx.draw.camera import Camera
 from pyafx.scene.node import Node
 
 from .independent import polygon_area

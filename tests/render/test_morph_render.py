@@ -18,8 +18,8 @@ from click.testing import CliRunner
 from PIL import Image
 
 import pyafx
-from pyafx.cli import main
-from pyafx.render.camera import Camera
+from pyafx.cli.main import main
+from pyafx.draw.camera import Camera
 
 from ..conftest import TESTDATA
 from .independent import TinyGltf, drawn_box, morph, polygon_area, quaternion_matrix

@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 
 from pyafx.drawables import Material, TriangleMesh
-from pyafx.errors import ValidationError
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_mesh
-from pyafx.render.multitexture import (MODE, MODE_NAMES, MultiTextureSpec, TextureStage, as_spec,
+from pyafx.base.errors import ValidationError
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_mesh
+from pyafx.draw.multitexture import (MODE, MODE_NAMES, MultiTextureSpec, TextureStage, as_spec,
                                        combine_stage, decode_mode, encode_mode, parse_function_string,
                                        parse_mode_string, parse_source_string, run_stages)
-from pyafx.render.texture import (Texture, apply_texture_transform, build_mip_pyramid,
+from pyafx.drawables.texture import (Texture, apply_texture_transform, build_mip_pyramid,
                                   texture_transform_matrix)
 
 RNG = np.random.default_rng(42)
@@ -232,7 +232,7 @@ def centre_colour(mesh, lights=()):
 
 def test_vrml97_texture_material_rules():
     mat = Material(diffuse=(0.5, 1.0, 0.5), ambient_intensity=0.0)
-    hl = [__import__("pyafx.render.shading", fromlist=["x"]).DirectionalLight(direction=(0, 0, -1))]
+    hl = [__import__("pyafx.draw.shading", fromlist=["x"]).DirectionalLight(direction=(0, 0, -1))]
     rgb = Texture.from_array(np.full((2, 2, 3), [0.2, 0.4, 0.6], np.float32))
     grey = Texture.from_array(np.full((2, 2), 0.5, np.float32))
     grey_a = Texture.from_array(np.full((2, 2, 2), [0.5, 0.25], np.float32))

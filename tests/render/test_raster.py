@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from pyafx.drawables import Material, TriangleMesh
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_lines, draw_mesh, draw_meshes, draw_points, interpolate
-from pyafx.render.raster import (downsample_box, rasterize_lines, rasterize_points,
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_lines, draw_mesh, draw_meshes, draw_points, interpolate
+from pyafx.draw.raster import (downsample_box, rasterize_lines, rasterize_points,
                                  rasterize_triangles)
 from pyafx.reference.raster import rasterize_triangles_ref
 
@@ -274,8 +274,8 @@ def test_guard_band_clipping_of_huge_triangles():
 
 
 def test_time_dependent_texture_frame():
-    from pyafx.render.multitexture import MultiTextureSpec
-    from pyafx.render.texture import Texture
+    from pyafx.draw.multitexture import MultiTextureSpec
+    from pyafx.drawables.texture import Texture
 
     class Movie:  # MovieTexture-like: a frame per time
         def frame(self, time):

@@ -10,14 +10,14 @@ import pytest
 from click.testing import CliRunner
 
 import pyafx
-from pyafx.cli import main
+from pyafx.cli.main import main
 from pyafx.drawables import Surfels
-from pyafx.errors import RenderError
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
+from pyafx.base.errors import RenderError
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
 from pyafx.reference.splat import splat_reference
-from pyafx.render_scene import render
-from pyafx.render.splat import splat
+from pyafx.pipeline.render_scene import render
+from pyafx.draw.splat import splat
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "pyafx" / "examples"
 BG = (0.25, 0.5, 0.75, 1.0)

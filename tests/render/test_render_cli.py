@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 from PIL import Image
 
-from pyafx.cli import main
+from pyafx.cli.main import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "pyafx" / "examples"
 

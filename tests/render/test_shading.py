@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from pyafx.drawables import Material, TriangleMesh
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_mesh
-from pyafx.render.shading import (DirectionalLight, PointLight, SpotLight, headlight,
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_mesh
+from pyafx.draw.shading import (DirectionalLight, PointLight, SpotLight, headlight,
                                   light_vrml97, make_point_shader, shade_points, view_vectors)
 
 MAT = Material(diffuse=(0.8, 0.6, 0.4), ambient_intensity=0.25, specular=(0.5, 0.4, 0.3),

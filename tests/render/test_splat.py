@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from pyafx.drawables import Surfels
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
 from pyafx.reference.splat import splat_reference
-from pyafx.render.splat import splat
+from pyafx.draw.splat import splat
 
 BG = (0.1, 0.2, 0.3, 1.0)
 
@@ -131,7 +131,7 @@ def test_single_splat_weight_is_gaussian_with_lowpass_variance(sigma_px, lowpass
 
 
 def test_unknown_lowpass_mode_is_refused():
-    from pyafx.errors import RenderError
+    from pyafx.base.errors import RenderError
     with pytest.raises(RenderError, match="lowpass_mode"):
         render(plane((-1, 1), (-1, 1), 0, 0.1, (1, 1, 1, 1)), top_camera(), lowpass_mode="sum")
 

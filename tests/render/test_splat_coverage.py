@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.commands.gallery import look_at
+from pyafx.cli.commands.gallery import look_at
 from pyafx.examples import EXAMPLES_DIR
 from pyafx.reference.splat import splat_reference
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.splat import EDGE_SLOPE, EDGE_SOLID_RHO, splat
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.splat import EDGE_SLOPE, EDGE_SOLID_RHO, splat
 
 from .test_splat import plane
 

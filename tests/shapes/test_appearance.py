@@ -6,11 +6,11 @@ import pytest
 
 import pyafx
 from pyafx.shapes.appearance import ShapeContext, load_texture, resolve_appearance
-from pyafx.render.camera import Camera
+from pyafx.draw.camera import Camera
 from pyafx.shapes.drawables_from_nodes import shape_drawables
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_mesh
-from pyafx.render.multitexture import SOURCE_FACTOR, decode_mode
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_mesh
+from pyafx.draw.multitexture import SOURCE_FACTOR, decode_mode
 from pyafx.drawables import LineSet
 from pyafx.scene.node import Node
 
@@ -161,7 +161,7 @@ def test_movie_texture_frame_at_time():
 
 def test_castle_scene_resolves_every_texture():
     scene = pyafx.load(DATA / "transform_and_coordinates_faces.x3dv")
-    from pyafx.prepare import collect
+    from pyafx.pipeline.prepare import collect
     ctx = ShapeContext(base_dir=scene.base_dir, x3d=True)
     meshes = [d for s, m in collect(scene).shapes for d in shape_drawables(s, m, ctx)]
     assert len(meshes) == 5 and not ctx.warnings

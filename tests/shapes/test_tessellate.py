@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from pyafx.drawables import TriangleMesh
-from pyafx.geometry import transform_matrix
-from pyafx.render.camera import Camera
-from pyafx.render.framebuffer import Framebuffer
-from pyafx.render.mesh_draw import draw_mesh
+from pyafx.base.geometry import transform_matrix
+from pyafx.draw.camera import Camera
+from pyafx.draw.framebuffer import Framebuffer
+from pyafx.draw.mesh_draw import draw_mesh
 from pyafx.drawables import LineSet, PointCloud
 from pyafx.shapes.tessellate import (cone_mesh, cylinder_mesh, default_texcoords,
                                      sphere_mesh, tessellate, transform_mesh, triangulate_faces)

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import RenderError
-from pyafx.animation import orbit_camera
-from pyafx.prepare import choose_camera
+from pyafx.base.errors import RenderError
+from pyafx.pipeline.animation import orbit_camera
+from pyafx.pipeline.prepare import choose_camera
 from pyafx.view.server import ViewServer
 
 from .conftest import Page, psnr, quantise
@@ -321,7 +321,7 @@ def test_orbit_drag_then_matches_cpu_at_the_new_camera(pages):
     CPU renderer's at the camera the page reports."""
     from selenium.webdriver.common.action_chains import ActionChains
 
-    from pyafx.render.camera import Camera
+    from pyafx.draw.camera import Camera
 
     scene = pyafx.load(EXAMPLES / "mixed_mesh_dibr.bt")
     page = pages(scene)
@@ -494,7 +494,7 @@ def test_every_testdata_file_in_the_viewer(pages):
     that ``pyafx render`` refuses is refused with render's own error, which the page
     shows. Files whose frames are byte-equal (a BT, its GPAC rewrite and its MP4
     encoding) are shown once."""
-    from pyafx.errors import PyafxError
+    from pyafx.base.errors import PyafxError
     from pyafx.view.payload import frame_payload
 
     from ..conftest import TESTDATA

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pyafx.render.multitexture import combine_stage, encode_mode
+from pyafx.draw.multitexture import combine_stage, encode_mode
 from pyafx.scene.nodes.texture import FUNCTION_NAMES, MODE_NAMES
 from pyafx.view.glsl import MODE_GLSL, multitexture_glsl
 

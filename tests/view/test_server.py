@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import pyafx
-from pyafx.errors import PyafxError
+from pyafx.base.errors import PyafxError
 from pyafx.view.payload import decode_payload, frame_payload
 from pyafx.view.server import STATIC_FILES, ViewServer
 
@@ -112,7 +112,7 @@ def test_frame_is_binary_and_holds_the_box(server):
 def test_frame_textures_are_pyafx_mip_levels():
     from PIL import Image
 
-    from pyafx.render.texture import build_mip_pyramid
+    from pyafx.drawables.texture import build_mip_pyramid
 
     scene = pyafx.load(EXAMPLES / "mixed_mesh_dibr.bt")
     head, _ = decode_payload(frame_payload(scene))
@@ -156,7 +156,7 @@ def test_morph_deltas_reproduce_morph_evaluate():
 
 
 def test_view_command_serves_and_stops_on_ctrl_c():
-    proc = subprocess.Popen([sys.executable, "-m", "pyafx.cli", "view", str(EXAMPLES / "ifs.bt"),
+    proc = subprocess.Popen([sys.executable, "-m", "pyafx.cli.main", "view", str(EXAMPLES / "ifs.bt"),
                              "--no-browser"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=Path(__file__).resolve().parents[2])
     try:
@@ -180,11 +180,11 @@ def test_view_command_serves_and_stops_on_ctrl_c():
 def test_view_command_bad_input_is_one_line(tmp_path):
     bad = tmp_path / "bad.wrl"
     bad.write_text("#VRML V2.0 utf8\nShape { geometry Box { size 1 } }")
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "view", str(bad), "--no-browser"],
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", "view", str(bad), "--no-browser"],
                        capture_output=True, text=True, timeout=60, cwd=Path(__file__).resolve().parents[2])
     assert r.returncode == 1
     assert len(r.stderr.strip().splitlines()) == 1 and "bad.wrl" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "pyafx.cli", "view", str(EXAMPLES / "ifs.bt"), "--no-browser",
+    r = subprocess.run([sys.executable, "-m", "pyafx.cli.main", "view", str(EXAMPLES / "ifs.bt"), "--no-browser",
                         "--time", "nan"], capture_output=True, text=True, timeout=60,
                        cwd=Path(__file__).resolve().parents[2])
     assert r.returncode == 1 and "--time" in r.stderr

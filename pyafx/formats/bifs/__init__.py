@@ -20,14 +20,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ...errors import FormatError
-from ...io import read_bytes
-from ...scene.scene import Command, CommandBlock, Scene
-from ..mp4 import Movie, Track, loads_movie
-from .decoder import BifsDecoder
-from .descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_iod, bt_od,
+from pyafx.base.errors import FormatError
+from pyafx.base.io import read_bytes
+from pyafx.scene.scene import Command, CommandBlock, Scene
+from pyafx.formats.mp4 import Movie, Track, loads_movie
+from pyafx.formats.bifs.decoder import BifsDecoder
+from pyafx.formats.bifs.descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_iod, bt_od,
                           parse_es_descriptor, parse_iod, parse_od_commands)
-from .tables import coding
+from pyafx.formats.bifs.tables import coding
 
 SCENE_STREAM, OD_STREAM = 3, 1
 
@@ -176,7 +176,7 @@ def _resolve_od_urls(scene: Scene, ods: dict[int, ObjectDescriptor]) -> None:
 
 
 def _mpeg4_names():
-    from ...scene.nodes import mpeg4_generated
+    from pyafx.scene.nodes import mpeg4_generated
     return frozenset(mpeg4_generated.NODES)
 
 

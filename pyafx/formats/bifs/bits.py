@@ -19,9 +19,9 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from ...numba_cache import njit  # numba itself: on first call
+from pyafx.base.numba_cache import njit  # numba itself: on first call
 
-from ...errors import FormatError
+from pyafx.base.errors import FormatError
 
 
 @njit(cache=True)

@@ -19,13 +19,13 @@ import struct
 
 import numpy as np
 
-from ...errors import FormatError
-from ...scene.fields import coerce
-from ...scene.node import NODE_TYPES, Node
-from ...scene.scene import Command, Route
-from .bits import BitReader
-from .descriptors import BifsConfig
-from .tables import LAST_VERSION, coding, ndt_bits, ndt_size, node_name
+from pyafx.base.errors import FormatError
+from pyafx.scene.fields import coerce
+from pyafx.scene.node import NODE_TYPES, Node
+from pyafx.scene.scene import Command, Route
+from pyafx.formats.bifs.bits import BitReader
+from pyafx.formats.bifs.descriptors import BifsConfig
+from pyafx.formats.bifs.tables import LAST_VERSION, coding, ndt_bits, ndt_size, node_name
 
 #: Deepest node nesting accepted (as the text reader's limit).
 MAX_NESTING = 200

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ...errors import FormatError
-from ...scene.scene import Descriptor
-from .bits import BitReader
+from pyafx.base.errors import FormatError
+from pyafx.scene.scene import Descriptor
+from pyafx.formats.bifs.bits import BitReader
 
 # Descriptor tags (14496-1 Table 1).
 OD_TAG, IOD_TAG, ES_TAG, DECCONFIG_TAG, DSI_TAG, SLCONFIG_TAG = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06

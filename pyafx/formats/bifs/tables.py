@@ -28,8 +28,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
-from ...scene.nodes import mpeg4_generated as gen
-from ...scene.nodes import node_codes
+from pyafx.scene.nodes import mpeg4_generated as gen
+from pyafx.scene.nodes import node_codes
 
 #: The last BIFS version whose tables exist (a code-0 escape past it is an error).
 LAST_VERSION = max(n.version for n in gen.NODES.values())

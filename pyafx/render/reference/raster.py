@@ -5,10 +5,10 @@ from __future__ import annotations
 
 
 def __getattr__(name: str):
-    from ...deprecation import warn
-    from ...reference import raster as twin
+    from pyafx.deprecation import warn
+    from pyafx.reference import raster as twin
 
     if name.startswith("__") or not hasattr(twin, name):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    warn(f"pyafx.render.reference.raster is deprecated; use pyafx.reference.raster")
+    warn(f"pyafx.reference.raster is deprecated; use pyafx.reference.raster")
     return getattr(twin, name)

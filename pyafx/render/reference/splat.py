@@ -5,10 +5,10 @@ from __future__ import annotations
 
 
 def __getattr__(name: str):
-    from ...deprecation import warn
-    from ...reference import splat as twin
+    from pyafx.deprecation import warn
+    from pyafx.reference import splat as twin
 
     if name.startswith("__") or not hasattr(twin, name):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    warn(f"pyafx.render.reference.splat is deprecated; use pyafx.reference.splat")
+    warn(f"pyafx.reference.splat is deprecated; use pyafx.reference.splat")
     return getattr(twin, name)

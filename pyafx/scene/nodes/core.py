@@ -1,6 +1,6 @@
 """Grouping, bindable, light, sensor and interpolator nodes (VRML97 / MPEG-4 BIFS)."""
 
-from ..node import declare
+from pyafx.scene.node import declare
 
 _GROUP = """
   eventIn      MF3DNode    addChildren

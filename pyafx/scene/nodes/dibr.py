@@ -4,7 +4,7 @@ Defaults are the standard's (docs/standard.md §2.1), not GPAC's; ``fieldOfView`
 ``splatMinMax`` are always written so no reader's defaults change a file's meaning.
 """
 
-from ..node import declare
+from pyafx.scene.node import declare
 
 TABLE = """
 NODE DepthImageV2 : SF3DNode SFDepthImageNode

@@ -1,6 +1,6 @@
 """Shape, geometry and geometry-property nodes (VRML97 / MPEG-4 BIFS)."""
 
-from ..node import declare
+from pyafx.scene.node import declare
 
 TABLE = """
 NODE Shape : SF3DNode SF2DNode SFShapeNode

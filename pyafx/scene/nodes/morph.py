@@ -4,7 +4,7 @@
 so morphs can nest.
 """
 
-from ..node import declare
+from pyafx.scene.node import declare
 
 TABLE = """
 NODE MorphShape : SF3DNode SF2DNode SFShapeNode

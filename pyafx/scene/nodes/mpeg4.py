@@ -19,9 +19,9 @@ import re
 
 import numpy as np
 
-from ..fields import field_type
-from ..node import NODE_TYPES, FieldDecl, NodeDecl, Range, parse_default
-from . import mpeg4_generated as gen
+from pyafx.scene.fields import field_type
+from pyafx.scene.node import NODE_TYPES, FieldDecl, NodeDecl, Range, parse_default
+from pyafx.scene.nodes import mpeg4_generated as gen
 
 #: Template types with no text representation in pyafx (their fields are left out).
 UNSUPPORTED_TYPES: frozenset[str] = frozenset()

@@ -18,7 +18,7 @@ node-code rules (``node_code``, ``ndt_bits`` ...) in :mod:`pyafx.scene.nodes.nod
 
 from __future__ import annotations
 
-from .templates import Bounds, FieldTemplate, NodeTemplate
+from pyafx.scene.nodes.templates import Bounds, FieldTemplate, NodeTemplate
 
 _INF = float("inf")
 _N = NodeTemplate

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from .mpeg4_generated import NDT_NODES
+from pyafx.scene.nodes.mpeg4_generated import NDT_NODES
 
 
 def reserved_codes(version: int) -> int:

@@ -2,14 +2,14 @@
 
 MultiTexture's ``mode``, ``source`` and ``function`` are MFInt32 in MPEG-4 and
 MFString in X3D. The codes (docs/standard.md §3, X3D table order, 0-based) are declared
-once in :mod:`pyafx.multitexture_codes`; the X3D strings are decoded to them on reading and encoded back when
+once in :mod:`pyafx.drawables.multitexture_codes`; the X3D strings are decoded to them on reading and encoded back when
 writing X3D.
 """
 
-from ..node import ENUMS, EnumCodec, declare
+from pyafx.scene.node import ENUMS, EnumCodec, declare
 
 # The codes live in one neutral module read by both the node tables and the renderer.
-from ...multitexture_codes import (  # noqa: E402,F401  (re-exported)
+from pyafx.drawables.multitexture_codes import (  # noqa: E402,F401  (re-exported)
     FUNCTION_NAMES, MODE_NAMES, SOURCE_NAMES, FUNCTION_CODEC, SOURCE_CODEC, decode_mode, encode_mode, join_mode,
     split_mode)
 

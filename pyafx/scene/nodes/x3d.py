@@ -3,7 +3,7 @@
 The other X3D nodes MPEG-4 lacks are in :mod:`.x3d_components`.
 """
 
-from ..node import declare
+from pyafx.scene.node import declare
 
 TABLE = """
 NODE MultiTextureCoordinate : SFTextureCoordinateNode [x3d]

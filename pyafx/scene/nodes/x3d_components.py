@@ -11,7 +11,7 @@ Nodes MPEG-4 also has keep their MPEG-4 interface and gain X3D's extra fields
 ``ImageTexture.textureProperties``, ...).
 """
 
-from ..node import NODE_TYPES, declare
+from pyafx.scene.node import NODE_TYPES, declare
 
 _META = "\n  exposedField SFMetadataNode metadata NULL\n"
 

@@ -1,6 +1,6 @@
 // The VRML97 environment of the picture: the Background (sky and ground gradients and the
-// panorama cube, pyafx/render/background.py) painted behind everything, and Fog
-// (pyafx/render/fog.py) applied to what was drawn, by eye distance from the depth buffer.
+// panorama cube, pyafx/draw/background.py) painted behind everything, and Fog
+// (pyafx/draw/fog.py) applied to what was drawn, by eye distance from the depth buffer.
 // The same maths as the CPU renderer, per pixel: the ray through the pixel centre, the
 // gradient tables interpolated linearly over the angle from the zenith / nadir, the
 // panorama's nearest texel, VRML's LINEAR / EXPONENTIAL fog factor.

@@ -1,5 +1,5 @@
 // GLSL of the pyafx viewer's meshes: the VRML97 lighting equation and texturing rules of
-// pyafx/render/shading.py and pyafx/render/mesh_draw.py, line by line, so that the
+// pyafx/draw/shading.py and pyafx/draw/mesh_draw.py, line by line, so that the
 // browser's picture and `pyafx render`'s agree. The MultiTexture combiner comes from
 // the server (api/multitexture.glsl, generated from pyafx/view/glsl.py's table).
 

@@ -1,6 +1,6 @@
 // EWA surface splatting on the GPU (Botsch, Hornung, Zwicker & Kobbelt 2005), with the
 // kernel, low-pass filter, view-quality weighting, coverage alpha, depth tolerance and
-// passes of pyafx/render/splat.py. Its constants arrive with the frame (`frame.splat`,
+// passes of pyafx/draw/splat.py. Its constants arrive with the frame (`frame.splat`,
 // from pyafx/view/payload.py SPLAT_PRESETS, which reads render/splat.py):
 //   pass 1 (visibility): nearest depth of kernel cores and of any fragment, MAX-blended
 //          as q = 1/(1+z) into an RG32F target (cleared to 0 = infinitely far);
@@ -377,7 +377,7 @@ export class Splatter {
     this.objScene = new THREE.Scene();
   }
 
-  // The splatting constants of pyafx.render.splat (payload.py splat_presets), and whether
+  // The splatting constants of pyafx.draw.splat (payload.py splat_presets), and whether
   // the samples are lit (render's dibr_lighting) with which material (shading.POINT_MATERIAL).
   setParams(p, lighting) {
     const u = this.uniforms;

@@ -311,7 +311,7 @@ function draw() {
   if (!state.background) environment.drawBackground(target, camera, fpx);   // the scene's sky / panorama
   renderer.setRenderTarget(target);
   renderer.render(opaqueScene, camera);
-  // the EWA rules of pyafx.render.splat (payload.py SPLAT_PRESETS); 'ewa-legacy': those before issue 14
+  // the EWA rules of pyafx.draw.splat (payload.py SPLAT_PRESETS); 'ewa-legacy': those before issue 14
   splatter.setParams(f.splat_presets[state.quality === 'ewa-legacy' ? 'legacy' : 'default'], f.dibr_lighting);
   const splatQuality = state.quality === 'basic' ? 'basic' : 'ewa';
   for (const s of f.splatObjects) splatter.draw(s, camera, target, fpx, splatQuality, target.depthTexture);

@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
 from pyafx.drawables import Surfels
 from pyafx.dibr.camera import DepthCamera

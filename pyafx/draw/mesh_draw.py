@@ -39,7 +39,7 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from numba import njit, prange
+from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
 from pyafx.drawables import Material, TriangleMesh
 from pyafx.draw.camera import Camera

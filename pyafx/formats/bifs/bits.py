@@ -19,7 +19,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from numba import njit
+from pyafx.base.numba_cache import njit  # numba itself: on first call
 
 from pyafx.base.errors import FormatError
 

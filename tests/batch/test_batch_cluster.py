@@ -276,9 +276,11 @@ def test_dibr_make_and_validate_through_the_api(cluster, inputs, tmp_path):
     ref = tmp_path / "ref"
     ref.mkdir()
     # the serial command first (it also puts the capture kernels in the cache)
-    _serial("dibr", "make", str(inputs / "ifs.bt"), "-o", str(ref / "ifs.bt"), "--resolution", "16")
+    # (the box layout: a .bt and its PNG maps, so the file set is compared too)
+    _serial("dibr", "make", str(inputs / "ifs.bt"), "-o", str(ref / "ifs.bt"), "--resolution", "16",
+            "--layout", "box")
     out = tmp_path / "out"
-    res = run("dibr-make", str(inputs / "ifs.bt"), out, options={"resolution": 16},
+    res = run("dibr-make", str(inputs / "ifs.bt"), out, options={"resolution": 16, "layout": "box"},
               scheduler=cluster.address)
     assert res.counts == {"ok": 1}
     made = sorted(p.name for p in out.iterdir() if p.name != "pyafx-batch.jsonl")

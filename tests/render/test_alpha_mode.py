@@ -32,7 +32,9 @@ def scene(mode: str, cutoff: float = 0.5):
     return pyafx.loads(
         "#X3D V4.0 utf8\nShape { appearance Appearance {\n"
         f' alphaMode "{mode}" alphaCutoff {cutoff}\n'
-        " texture PixelTexture { image 2 1 4 0xFF000040 0x00FF00C0 repeatS FALSE repeatT FALSE } }\n"
+        " texture PixelTexture { image 2 1 4 0xFF000040 0x00FF00C0 repeatS FALSE repeatT FALSE\n"
+        # bilinear asked for: a texture this small is magnified nearest by default (decisions.md)
+        "  textureProperties TextureProperties { magnificationFilter \"AVG_PIXEL\" } } }\n"
         " geometry IndexedFaceSet { coord Coordinate { point [-2 -2 0, 2 -2 0, 2 2 0, -2 2 0] }\n"
         "  texCoord TextureCoordinate { point [0 0, 1 0, 1 1, 0 1] } coordIndex [0 1 2 3] } }\n")
 

@@ -19,11 +19,8 @@ def register(main: click.Group) -> None:
         """Summarise FILE: format, node counts, DEF names, bounds, AFX nodes."""
         from pyafx.cli.commands.summary import summarize
 
-        from pyafx.cli.commands.compile_notice import compile_notice, kernel_modules
-
         scene = load_scene(file, allow_outside)
-        with compile_notice(kernel_modules(scene, render=False)):     # DIBR and morph bounds
-            summary = summarize(scene)
+        summary = summarize(scene)     # runs no kernel: DIBR and morph bounds come without one
         if as_json:
             click.echo(json.dumps(summary, indent=2))
             return

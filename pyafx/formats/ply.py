@@ -195,8 +195,9 @@ def dump_surfels(surfels: Surfels, path: Path | str, layout: str = "plain") -> N
 
 
 # ------------------------------------------------------------------- reading
-def loads_vertices(data: bytes) -> dict[str, np.ndarray]:
-    """The ``vertex`` properties of a PLY file: name → (N,) array.
+def loads_vertices(data: bytes, where: str = "<bytes>") -> dict[str, np.ndarray]:
+    """The ``vertex`` properties of a PLY file: name → (N,) array. Errors start with
+    ``where`` (the file name) and say the header line or the body's byte offset.
 
     Raises
     ------
@@ -208,7 +209,19 @@ def loads_vertices(data: bytes) -> dict[str, np.ndarray]:
     --------
     >>> loads_vertices(b"ply\\nformat ascii 1.0\\nelement vertex 2\\nproperty float x\\nend_header\\n1\\n2\\n")
     {'x': array([1., 2.], dtype=float32)}
+    >>> loads_vertices(b"ply\\nformat ascii 1.0\\nelement vertex two\\nend_header\\n", "a.ply")
+    Traceback (most recent call last):
+    pyafx.base.errors.FormatError: a.ply: header line 3: cannot read 'element vertex two'
     """
+    try:
+        return _vertices(data, where)
+    except FormatError as e:
+        if e.message.startswith(f"{where}:"):
+            raise
+        raise FormatError(f"{where}: {e.message}") from None
+
+
+def _vertices(data: bytes, where: str) -> dict[str, np.ndarray]:
     if not data.startswith(b"ply"):
         raise FormatError("not a PLY file (no 'ply' magic)")
     end = data.find(b"end_header")
@@ -217,23 +230,26 @@ def loads_vertices(data: bytes) -> dict[str, np.ndarray]:
     body_at = data.index(b"\n", end) + 1
     fmt = None
     elements: list[tuple[str, int, list[tuple[str, str]]]] = []
-    for raw in data[:end].decode("ascii", "replace").splitlines()[1:]:
+    for line_no, raw in enumerate(data[:end].decode("ascii", "replace").splitlines()[1:], start=2):
         w = raw.split()
         if not w or w[0] in ("comment", "obj_info"):
             continue
-        if w[0] == "format":
-            fmt = w[1]
-        elif w[0] == "element":
-            elements.append((w[1], int(w[2]), []))
-        elif w[0] == "property":
-            if not elements:
-                raise FormatError("PLY property before any element")
-            if w[1] == "list":
-                elements[-1][2].append(("list", w[-1]))
-            elif w[1] in _PLY_TYPES:
-                elements[-1][2].append((w[2], _PLY_TYPES[w[1]]))
-            else:
-                raise FormatError(f"unknown PLY property type {w[1]!r}")
+        try:
+            if w[0] == "format":
+                fmt = w[1]
+            elif w[0] == "element":
+                elements.append((w[1], int(w[2]), []))
+            elif w[0] == "property":
+                if not elements:
+                    raise FormatError(f"header line {line_no}: PLY property before any element")
+                if w[1] == "list":
+                    elements[-1][2].append(("list", w[-1]))
+                elif w[1] in _PLY_TYPES:
+                    elements[-1][2].append((w[2], _PLY_TYPES[w[1]]))
+                else:
+                    raise FormatError(f"header line {line_no}: unknown PLY property type {w[1]!r}")
+        except (IndexError, ValueError):
+            raise FormatError(f"header line {line_no}: cannot read {raw.strip()!r}") from None
     if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
         raise FormatError(f"unknown PLY format {fmt!r}")
     offset, lines = body_at, None
@@ -251,15 +267,19 @@ def loads_vertices(data: bytes) -> dict[str, np.ndarray]:
             lines = lines[count:]
             if len(rows) < count:
                 raise FormatError(f"PLY body has {len(rows)} rows for {count} {name} elements")
-            table = np.array([r.split() for r in rows], dtype=np.float64).reshape(count, len(props))
+            try:
+                table = np.array([r.split() for r in rows], dtype=np.float64).reshape(count, len(props))
+            except ValueError:
+                raise FormatError(f"ascii body from byte {body_at}: the {name} rows are not "
+                                  f"{len(props)} numbers each") from None
             cols = {p: table[:, k].astype(t) for k, (p, t) in enumerate(props)}
         else:
             order = "<" if fmt == "binary_little_endian" else ">"
             dt = np.dtype([(p, order + t) for p, t in props])
             need = count * dt.itemsize
             if offset + need > len(data):
-                raise FormatError(f"PLY body ends early: {count} {name} elements need {need} bytes, "
-                                  f"{len(data) - offset} are left")
+                raise FormatError(f"PLY body ends early at byte offset {offset}: {count} {name} elements "
+                                  f"need {need} bytes, {len(data) - offset} are left")
             arr = np.frombuffer(data, dt, count, offset)
             offset += need
             cols = {p: arr[p].astype(arr[p].dtype.newbyteorder("=")) for p, _ in props}
@@ -272,7 +292,7 @@ def load_vertices(path: Path | str) -> dict[str, np.ndarray]:
     """:func:`loads_vertices` of a file."""
     from pyafx.base.io import read_bytes
 
-    return loads_vertices(read_bytes(path))
+    return loads_vertices(read_bytes(path), str(path))
 
 
 def load_surfels(path: Path | str) -> Surfels:

@@ -250,6 +250,10 @@ def _vertices(data: bytes, where: str) -> dict[str, np.ndarray]:
                     raise FormatError(f"header line {line_no}: unknown PLY property type {w[1]!r}")
         except (IndexError, ValueError):
             raise FormatError(f"header line {line_no}: cannot read {raw.strip()!r}") from None
+    for name, _, props in elements:
+        names = [p for p, _ in props]
+        if dup := sorted({p for p in names if names.count(p) > 1}):
+            raise FormatError(f"element {name!r} declares property {dup[0]!r} more than once")
     if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
         raise FormatError(f"unknown PLY format {fmt!r}")
     offset, lines = body_at, None

@@ -192,7 +192,7 @@ def parse_xml(data: bytes | str, filename: str | None = None, *, max_depth: int 
         else:
             msg = f"XML construct refused: {e}"
         raise ParseError(msg, Location(filename, line, col)) from None
-    except ValueError as e:  # e.g. an unknown encoding name in the XML declaration
+    except (ValueError, LookupError) as e:  # an unknown or impossible encoding name in the XML declaration
         raise ParseError(f"malformed XML: {e}", Location(filename, 1, 1)) from None
     if builder.root is None:
         raise ParseError("empty XML document", Location(filename, 1, 1))

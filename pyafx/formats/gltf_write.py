@@ -593,7 +593,9 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
     w = _Writer(scene.base_dir, allow_outside, scene.is_x3d, inline, viewer)
     # the still scene is what pyafx draws at t = 0: commands AT 0, interpolators fed by
     # TimeSensors, weight tracks (changed nodes are new objects: see _alias_morphs)
-    state = scene_at(scene, 0.0) if (scene.commands or scene.routes or tracks(scene)) else scene
+    # (and without the nodes of unknown types, which scene_at leaves out)
+    liberal = any(n.decl.unknown for n in scene.nodes())
+    state = scene_at(scene, 0.0) if (scene.commands or scene.routes or tracks(scene) or liberal) else scene
     if state is not scene:
         w.static_weights = {n.def_name: n.get("weights") for n in scene.nodes()
                             if n.decl.name == "MorphShape" and n.def_name}

@@ -1019,16 +1019,14 @@ class Parser(UnknownReading):
                         raise
                     raise lex.error(f"{type_name}.{tok}: {e}", s) from None
                 # a value of another shape than pyafx's table has (MPEG-4 and X3D declare
-                # Layout.size, NurbsCurve2D.controlPoint differently): kept as written, unused
+                # Layout.size, NurbsCurve2D.controlPoint differently): skipped, the field
+                # keeps its default (every reader of the field can rely on its type)
                 lex.pos, lex._peeked = value_at, None
-                ft_, raw = self._skip_value(scope, depth, s)
-                with_unknown_field(node, tok, ft_ or FIELD_TYPES["Opaque"])
-                node.values[tok] = raw
-                node.field_locations[tok] = lex.location(s)
+                self._skip_value(scope, depth, s)
+                node.values.pop(tok, None)
                 why = e.message if isinstance(e, ParseError) else str(e)
                 self._warn(f"value {type_name}.{tok}", f"{self._where(s)}: {type_name}.{tok}: {why}; the value "
-                           f"is kept as written and not used")
-                decl = node.decl
+                           f"is not read and the field keeps its default")
 
     def _typed_name(self):
         """``SFFloat name`` of an interface row → (field type, its NDT, the name, the name's offset)."""

@@ -357,12 +357,10 @@ class NodeReader:
                 if self.strict:
                     raise self.error(el, f"{decl.name}.{key}: {e}") from None
                 # a value of another shape than pyafx's table has (MPEG-4 and X3D declare
-                # Layout.size, NurbsCurve2D.controlPoint differently): kept as written, unused
+                # Layout.size, NurbsCurve2D.controlPoint differently): the field keeps its
+                # default (every reader of the field can rely on its type), the file loads
                 self._warn(f"value {decl.name}.{key}", f"{self._where(el)}: {decl.name}.{key}: {e}; the value "
-                           f"is kept as written and not used")
-                with_unknown_field(node, key, FIELD_TYPES["Opaque"])
-                node.values[key] = RawValue(text, "xml")
-                node.field_locations[key] = el.location(self.filename)
+                           f"is not read and the field keeps its default")
         kids: dict[str, list[Node]] = {}
         if node.def_name:
             # known from its start tag on: a Script's field may hold the node's ancestors

@@ -518,6 +518,13 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
             last[(id(n), f)] = (n, f, v)
         _cascade(ov, all_routes, time_s, warnings, list(last.values()))
     roots = [r for r in (ov.resolve(n) for n in ov.roots) if r is not None]
+    # nodes of a type read liberally (kept as text) take no part in the scene at t: a known
+    # node's field that holds one reads as empty, so whatever evaluates or draws the scene
+    # sees only nodes of known types (the file's scene keeps them, for writing back)
+    pruned = _Overlay(roots)
+    if _prune_unknown(pruned, roots):
+        roots = [r for r in (pruned.resolve(n) for n in roots) if r is not None]
+    roots = [r for r in roots if not r.decl.unknown]
     # od:N URLs name the files the OD commands up to t give (media kept beside the scene)
     ods = _Overlay(roots)
     if _resolve_od_urls(ods, roots, od_table(scene, time_s), warnings):
@@ -525,6 +532,7 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
 
     def remap(n: Node) -> Node:
         n = ov.resolve(n) or n
+        n = pruned.resolve(n) or n
         return ods.resolve(n) or n
 
     new_routes = [Route(remap(r.from_node), r.from_field, remap(r.to_node), r.to_field, r.location)
@@ -535,6 +543,26 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
                 warnings=list(scene.warnings) + warnings)
     out.weight_tracks = []
     return out
+
+
+def _prune_unknown(ov: _Overlay, roots: list[Node]) -> bool:
+    """Empty every node field that holds a node of an unknown (liberally read) type;
+    True when anything changed."""
+    changed = False
+    for n in walk(roots):
+        if n.decl.unknown:
+            continue
+        for fname, v in list(n.values.items()):
+            fd = n.decl.fields.get(fname)
+            if fd is None or fd.type.kind != "node":
+                continue
+            if isinstance(v, Node) and v.decl.unknown:
+                ov.writable(n).values[fname] = None
+                changed = True
+            elif isinstance(v, (list, tuple)) and any(isinstance(c, Node) and c.decl.unknown for c in v):
+                ov.writable(n).values[fname] = [c for c in v if not (isinstance(c, Node) and c.decl.unknown)]
+                changed = True
+    return changed
 
 
 def _resolve_od_urls(ov: _Overlay, roots: list[Node], table: dict, warnings: list[str]) -> bool:

@@ -111,7 +111,7 @@ class _Checker:
         self.generic(node, path)
         rule = _RULES.get(node.decl.name)
         if rule is not None:
-            rule(self, node, path)
+            rule(self, _without_unknown(node), path)
         for fname, idx, child in node.children_nodes():
             fd = node.decl.fields[fname]
             cpath = f"{path}.{fname}{'' if idx is None else f'[{idx}]'}/{child.label()}"
@@ -126,7 +126,10 @@ class _Checker:
     def generic(self, node: Node, path: str) -> None:
         """Table-driven rules: ranges and finiteness of every numeric field."""
         for fname, v in node.values.items():
-            fd = node.decl.fields[fname]
+            fd = node.decl.fields.get(fname)
+            if fd is None:            # a value whose declaration a copy of the node lost
+                self.error(node, path, fname, f"{node.decl.name} has no field {fname!r}")
+                continue
             ft = fd.type
             if ft.kind == "float":
                 a = np.asarray(v, dtype=np.float64)
@@ -353,18 +356,50 @@ def _multitexture(ck: _Checker, node: Node, path: str) -> None:
                                             f"rgb + 256*(alpha+1) for separate alpha)")
 
 
+def _without_unknown(node: Node, depth: int = 2) -> Node:
+    """``node`` as the rules read it: node fields holding nodes of a type read liberally
+    (kept as text, reported on their own) read as empty, ``depth`` levels down. The node
+    itself when it holds none (the usual case: no copy)."""
+    changed = {}
+    for fname, v in node.values.items():
+        fd = node.decl.fields.get(fname)
+        if fd is None or fd.type.kind != "node":
+            continue
+        if isinstance(v, Node):
+            new = None if v.decl.unknown else (_without_unknown(v, depth - 1) if depth > 1 else v)
+            if new is not v:
+                changed[fname] = new
+        elif isinstance(v, (list, tuple)):
+            new = [_without_unknown(c, depth - 1) if depth > 1 else c
+                   for c in v if not (isinstance(c, Node) and c.decl.unknown)]
+            if len(new) != len(v) or any(a is not b for a, b in zip(new, v)):
+                changed[fname] = new
+    if not changed:
+        return node
+    copy = Node(node.decl, node.def_name)
+    copy.values = {**node.values, **changed}
+    copy.field_locations = node.field_locations
+    copy.location = node.location
+    return copy
+
+
+def _known(node: Node | None) -> Node | None:
+    """``node`` unless it is of a type read liberally (its fields are kept as text)."""
+    return node if node is not None and not node.decl.unknown else None
+
+
 def _indexed(ck: _Checker, node: Node, path: str) -> None:
     """Index fields must point inside their arrays (a morph target's come from its base)."""
     if ck.in_target:
         return
-    coord = node.get("coord")
+    coord = _known(node.get("coord"))
     n_pts = len(coord.get("point")) if coord is not None else 0
     pairs = [("coordIndex", n_pts, True)]
     for prop, arr_field, idx_field in (("color", "color", "colorIndex"), ("normal", "vector", "normalIndex"),
                                        ("texCoord", "point", "texCoordIndex")):
         if prop not in node.decl.fields or idx_field not in node.decl.fields:
             continue
-        pn = node.get(prop)
+        pn = _known(node.get(prop))
         if pn is None or arr_field not in pn.decl.fields:
             continue
         pairs.append((idx_field, len(pn.get(arr_field)), False))

@@ -74,7 +74,9 @@ def scene_files(folders: list[Path], every: int = 1) -> list[Path]:
             continue
         for p in d.rglob("*"):
             n = p.name.lower()
-            if p.is_file() and n.endswith(SUFFIXES) and ".gpac-written" not in n:
+            # (a bad/ folder holds deliberately broken inputs, as tests/data/bad does)
+            if p.is_file() and n.endswith(SUFFIXES) and ".gpac-written" not in n \
+                    and "bad" not in p.relative_to(d).parts:
                 out.append(p)
     files = sorted({p.resolve() for p in out})
     return files[::every] if every > 1 else files

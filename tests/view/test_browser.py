@@ -511,7 +511,7 @@ def test_every_testdata_file_in_the_viewer(pages):
     # lower quads' top edge of per_face.wrl lies 0.01 px from row 38's centre, which the GPU
     # and the CPU round to opposite sides: one row of 46 saturated pixels, 21.8 dB)
     files = sorted(p for p in TESTDATA.rglob("*") if p.suffix.lower() in SCENE_SUFFIXES and p not in compared
-                   and "vrml1" not in p.parts)
+                   and "vrml1" not in p.parts and "bad" not in p.relative_to(TESTDATA).parts)
     assert sum(p.suffix == ".mp4" for p in files) >= 30 and any(p.suffix == ".x3d" for p in files)
     size = (48, 48)
     shown, refused_pages, unreadable, messages = {}, 0, [], set()

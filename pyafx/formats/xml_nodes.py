@@ -920,6 +920,8 @@ class NodeWriter:
         for fd in node.decl.data_fields():
             # every value, default or not: an ExternProtoDeclare states no defaults
             v = node.get(fd.name)
+            if v is None and fd.type.kind != "node":
+                continue          # a field the instance never gave (an interface without defaults)
             if fd.type.kind != "node":
                 o.append(f"{pad}{self.indent}<fieldValue name={attr(fd.name)} "
                          f"value={attr(format_field_text(fd.type, fd, v))}/>\n")
@@ -948,7 +950,8 @@ class NodeWriter:
                 access = ACCESS_X3D[fd.access] if self.style == "x3d" else fd.access
                 row = (f"{pad}{self.indent}<field name={attr(fd.name)} type={attr(fd.type.name)} "
                        f"{'accessType' if self.style == 'x3d' else 'vrml97Hint'}={attr(access)}")
-                if self.style == "xmt" and not fd.is_event and fd.type.kind not in ("node", "commands"):
+                if self.style == "xmt" and not fd.is_event and fd.type.kind not in ("node", "commands") \
+                        and fd.default is not None:
                     row += f" value={attr(format_field_text(fd.type, fd, fd.default))}"
                 if self.style == "xmt" and not fd.is_event and fd.type.kind == "node":
                     # MP4Box needs the empty value stated

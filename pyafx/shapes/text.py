@@ -135,7 +135,8 @@ def text_mesh(node: Node) -> TriangleMesh:
     True
     """
     style = node.get("fontStyle")
-    get = (lambda f, d: style.get(f)) if style is not None else (lambda f, d: d)
+    # (a ScreenFontStyle, or an unknown style node, lacks some fields: their defaults then)
+    get = (lambda f, d: style.get(f) if f in style.decl.fields else d) if style is not None else (lambda f, d: d)
     size = float(get("size", 1.0))
     spacing = float(get("spacing", 1.0))
     look = TextStyle.parse(get("style", "PLAIN"))

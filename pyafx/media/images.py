@@ -169,19 +169,25 @@ def load_image(path: Path | str, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.
     (dtype('uint16'), (1, 2, 1), 65535)
     """
     path = Path(path)
+    return _read(path, path, str(path), max_pixels)
+
+
+def _read(source, path: Path, where: str, max_pixels: int) -> np.ndarray:
+    """Open ``source`` (a path or a file object), check its size before decoding, and
+    decode it in VRML order; errors start with ``where``."""
     try:
-        im = _open_image(path)
+        im = _open_image(source)
     except Exception as e:
-        raise FormatError(f"{path}: not a readable image ({e})") from None
+        raise FormatError(f"{where}: not a readable image ({e})") from None
     with im:
         w, h = im.size
         if w * h > max_pixels:
-            raise ResourceError(f"{path}: image claims {w}x{h} = {w * h} pixels, over the limit "
+            raise ResourceError(f"{where}: image claims {w}x{h} = {w * h} pixels, over the limit "
                                 f"of {max_pixels}")
         try:
             arr = _decode(im, path)
         except (OSError, ValueError, SyntaxError) as e:
-            raise FormatError(f"{path}: cannot decode image ({e})") from None
+            raise FormatError(f"{where}: cannot decode image ({e})") from None
     return np.ascontiguousarray(arr[::-1])
 
 
@@ -202,20 +208,7 @@ def decode_image_bytes(data: bytes, *, max_pixels: int = DEFAULT_MAX_PIXELS,
     """
     import io
 
-    try:
-        im = _open_image(io.BytesIO(data))
-    except Exception as e:
-        raise FormatError(f"{name}: not a readable image ({e})") from None
-    with im:
-        w, h = im.size
-        if w * h > max_pixels:
-            raise ResourceError(f"{name}: image claims {w}x{h} = {w * h} pixels, over the limit "
-                                f"of {max_pixels}")
-        try:
-            arr = _decode(im, Path(name))
-        except (OSError, ValueError, SyntaxError) as e:
-            raise FormatError(f"{name}: cannot decode image ({e})") from None
-    return np.ascontiguousarray(arr[::-1])
+    return _read(io.BytesIO(data), Path(name), name, max_pixels)
 
 
 def _decode(im, path: Path) -> np.ndarray:

@@ -3,6 +3,7 @@ located PyafxError (issue 26: each crash becomes a regression file and a test)."
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -19,6 +20,19 @@ BAD = Path(__file__).resolve().parent / "data" / "bad" / "fuzz"
 CASES = [
     ("ply_duplicate_property.ply", "ply", FormatError, r"fuzz\.ply: element 'vertex' declares property 'x' more than once"),
     ("xmt_unknown_encoding.xmt", "xmt", ParseError, r"fuzz\.xmt:1:1: malformed XML"),
+    ("gltf_wrong_json_type.gltf", "gltf", FormatError,
+     r"fuzz\.gltf: malformed glTF: a property holds a value of a JSON type the glTF 2\.0 schema does not allow"),
+]
+
+#: Inputs that load (liberal reading) and then crashed a later stage: the validator, a
+#: writer or the render. Now every stage runs, and the scene's warnings or ``check``'s
+#: report say what was wrong (the pattern).
+LOADED = [
+    ("wrong_node_type_coord.wrl", "vrml", r"a Appearance node cannot be a value of coord \(needs SFCoordinateNode\)"),
+    ("url_nul_byte.wrl", "vrml", None),
+    ("descriptor_bare_token.bt", "bt", None),
+    ("gltf_extras_bad_field.gltf", "gltf", r"materials\[0\]\.extras\.pyafx\.Material: Material has no field 'tranpsarency'; "
+                                           r"ignored.*Material\.shininess cannot hold 'shiny'"),
 ]
 
 
@@ -33,5 +47,34 @@ def test_fuzz_find_gets_a_located_error(name, harness, error, message):
     assert h.run((BAD / name).read_bytes(), render=False) == "refused"
 
 
+@pytest.mark.parametrize("name, harness, said", LOADED, ids=[c[0] for c in LOADED])
+def test_fuzz_find_loads_and_goes_through_every_stage(name, harness, said):
+    data = (BAD / name).read_bytes()
+    h = HARNESSES[harness]
+    assert h.run(data, render=True) == "loaded"      # check, every writer, the render: no crash
+    if said is not None:
+        scene = pyafx.load(h.path())
+        text = " ".join(scene.warnings + [str(e) for e in pyafx.check(scene).errors])
+        assert re.search(said, text), text
+
+
+def test_a_nul_in_a_url_is_refused_by_name():
+    from pyafx.base.errors import AccessError
+    from pyafx.media.images import resolve_url
+
+    with pytest.raises(AccessError, match="holds a NUL character"):
+        resolve_url("a\0b.png", BAD)
+
+
+def test_a_bare_token_in_a_descriptor_list_is_left_out_of_xmt():
+    scene = pyafx.load(BAD / "descriptor_bare_token.bt")
+    xmt = pyafx.dumps(scene, "xmt")
+    assert "<ES_Descriptor" in xmt and ">X<" not in xmt
+    es = pyafx.loads(xmt, "xmt").iod.get("esDescr")
+    es = es if isinstance(es, list) else [es]
+    assert [d.get("ES_ID") for d in es] == ["1"]      # the descriptor itself is kept
+
+
 def test_every_regression_file_has_a_case():
-    assert sorted(p.name for p in BAD.iterdir() if p.name != "README.md") == sorted(c[0] for c in CASES)
+    assert sorted(p.name for p in BAD.iterdir() if p.name != "README.md") == \
+        sorted(c[0] for c in CASES + LOADED)

@@ -57,10 +57,46 @@ def _limit_memory() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
 
 
-def worker(name: str, libfuzzer_args: list[str], render: bool) -> None:
-    """The process atheris runs in: instrument the readers, then fuzz one harness."""
+def signature(err: BaseException) -> str:
+    """What makes two crashes the same bug: the exception's type and the innermost pyafx
+    line it came from (for a refusal without a place, the line that raised the refusal).
+
+    Examples
+    --------
+    >>> try:
+    ...     int("x")
+    ... except ValueError as e:
+    ...     signature(e)
+    'ValueError at (outside pyafx)'
+    """
+    import traceback
+
+    from fuzz_harnesses import NoPlace
+
+    kind = type(err).__name__
+    if isinstance(err, NoPlace) and err.__cause__ is not None:
+        kind, err = f"NoPlace({type(err.__cause__).__name__})", err.__cause__
+    where = "(outside pyafx)"
+    for fr in traceback.extract_tb(err.__traceback__):
+        f = fr.filename.replace("\\", "/")
+        if "/pyafx/" in f:
+            where = f"{f[f.rindex('/pyafx/') + 1:]}:{fr.lineno}"
+    return f"{kind} at {where}"
+
+
+def worker(name: str, libfuzzer_args: list[str], render: bool, sample: int, crash_dir: Path | None) -> None:
+    """The process atheris runs in: instrument the readers, then fuzz one harness.
+
+    With ``crash_dir`` the fuzzer keeps going past a crash: the first input of each
+    distinct :func:`signature` is saved there (``crash-SHA1`` and ``crash-SHA1.txt`` with
+    the traceback); without it the first crash ends the run (libFuzzer saves and
+    minimises it). Loaded inputs go on through the writers and the render when
+    ``crc32(input) % sample == 0`` (every one for ``sample`` 1)."""
+    import hashlib
     import importlib
     import pkgutil
+    import traceback
+    import zlib
 
     import atheris
 
@@ -78,15 +114,43 @@ def worker(name: str, libfuzzer_args: list[str], render: bool) -> None:
         for name_ in mods + fast:
             importlib.import_module(name_)
     harness = HARNESSES[name]
+    seen = set()
+    if crash_dir is not None:
+        seen = {t.read_text(errors="replace").split("\n", 1)[0] for t in crash_dir.glob("crash-*.txt")}
 
     def one(data: bytes) -> None:
-        harness.run(data, render=render)
+        down = sample <= 1 or zlib.crc32(data) % sample == 0
+        if crash_dir is None:
+            harness.run(data, render=render, downstream=down)
+            return
+        try:
+            harness.run(data, render=render, downstream=down)
+        except Exception as e:       # noqa: BLE001 - every kind of crash is what this records
+            sig = signature(e)
+            if sig in seen:
+                return
+            seen.add(sig)
+            h = hashlib.sha1(data).hexdigest()
+            (crash_dir / f"crash-{h}").write_bytes(data)
+            (crash_dir / f"crash-{h}.txt").write_text(sig + "\n\n" + "".join(traceback.format_exception(e)))
+            print(f"PYAFX-CRASH {sig}", flush=True)
 
     atheris.Setup([sys.argv[0], *libfuzzer_args], one)
     atheris.Fuzz()
 
 
-def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None, render: bool) -> dict:
+def _executions(text: str) -> int:
+    """Executions of one libFuzzer run: its final stats, or its last progress line when
+    it was ended by a hang or the memory limit before printing them."""
+    stats = re.findall(r"stat::number_of_executed_units:\s*(\d+)", text)
+    if stats:
+        return int(stats[-1])
+    progress = re.findall(r"^#(\d+)\s", text, re.M)
+    return int(progress[-1]) if progress else 0
+
+
+def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None, render: bool,
+                  sample: int = 1, replay_corpus: bool = True) -> dict:
     from fuzz_harnesses import HARNESSES
 
     h = HARNESSES[name]
@@ -98,53 +162,116 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
     seeds.mkdir(exist_ok=True)
     for i, data in enumerate(h.seed_inputs()):
         (seeds / f"seed{i:03d}{Path(h.filename).suffix}").write_bytes(data)
-    args = [str(corpus), str(seeds), f"-timeout={HANG_S}", f"-rss_limit_mb={MEMORY_MB}",
-            f"-artifact_prefix={crashes}/", "-print_final_stats=1", "-max_len=262144"]
+    base = [f"-timeout={HANG_S}", f"-rss_limit_mb={MEMORY_MB}", f"-artifact_prefix={crashes}/",
+            "-print_final_stats=1", f"-max_len={h.max_len}"]
     if (dic := _dict_file(h.tokens, d / "tokens.dict")) is not None:
-        args.append(f"-dict={dic}")
-    if seconds:
-        args.append(f"-max_total_time={int(seconds)}")
-    if runs:
-        args.append(f"-runs={runs}")
-    cmd = [sys.executable, __file__, "--worker", name, *(["--render"] if render else []), "--", *args]
+        base.append(f"-dict={dic}")
     t0 = time.time()
+    total, cov, restarts = 0, [], 0
     log = d / "fuzz.log"
-    with open(log, "w") as f:
-        subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, preexec_fn=_limit_memory, cwd=REPO)
-    text = log.read_text(errors="replace")
-    execs = [int(x) for x in re.findall(r"stat::number_of_executed_units:\s*(\d+)", text)]
-    cov = [int(x) for x in re.findall(r"\bcov: (\d+)", text)]
-    found = sorted(p.name for p in crashes.iterdir() if p.name.startswith(("crash-", "timeout-", "oom-")))
-    for c in found:                      # minimise each in place (best effort, bounded)
-        subprocess.run([sys.executable, __file__, "--worker", name, "--", "-minimize_crash=1", "-runs=2000",
-                        f"-exact_artifact_path={crashes / ('min-' + c)}", str(crashes / c)],
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600, cwd=REPO)
-    return {"harness": name, "executions": execs[-1] if execs else 0, "edges": max(cov) if cov else 0,
-            "seconds": round(time.time() - t0, 1), "crashes": found, "corpus": len(list(corpus.iterdir()))}
+    log.write_text("")
+    # A hang or the memory limit ends libFuzzer's process (it saves the input); the
+    # campaign goes on in a new one, from the corpus so far, until the budget is spent.
+    while restarts < 40:
+        left_s = None if seconds is None else seconds - (time.time() - t0)
+        left_runs = None if runs is None else runs - total
+        if (left_s is not None and left_s < 1) or (left_runs is not None and left_runs <= 0):
+            break
+        args = [str(corpus), str(seeds), *base]
+        if left_s is not None:
+            args.append(f"-max_total_time={int(left_s)}")
+        if left_runs is not None:
+            args.append(f"-runs={left_runs}")
+        cmd = [sys.executable, __file__, "--worker", name, *(["--render"] if render else []),
+               f"--sample={sample}", f"--keep-going={crashes}", "--", *args]
+        with open(d / "run.log", "w") as f:
+            rc = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, preexec_fn=_limit_memory, cwd=REPO).returncode
+        text = (d / "run.log").read_text(errors="replace")
+        with open(log, "a") as f:
+            f.write(text)
+        total += _executions(text)
+        cov += [int(x) for x in re.findall(r"\bcov: (\d+)", text)]
+        if rc == 0:
+            break
+        restarts += 1
+    found = sorted(p.name for p in crashes.iterdir()
+                   if p.name.startswith(("crash-", "timeout-", "oom-")) and p.suffix != ".txt")
+    for c in found:                      # minimise what libFuzzer itself caught (hangs, memory)
+        if c.startswith(("timeout-", "oom-")) and not (crashes / f"min-{c}").exists():
+            subprocess.run([sys.executable, __file__, "--worker", name, "--", "-minimize_crash=1",
+                            "-max_total_time=120", f"-timeout={HANG_S}",
+                            f"-exact_artifact_path={crashes / ('min-' + c)}", str(crashes / c)],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600, cwd=REPO)
+    row = {"harness": name, "executions": total, "edges": max(cov) if cov else 0, "restarts": restarts,
+           "seconds": round(time.time() - t0, 1), "crashes": found, "corpus": len(list(corpus.iterdir())),
+           "signatures": sorted({(crashes / f"{c}.txt").read_text(errors="replace").split("\n", 1)[0]
+                                 for c in found if (crashes / f"{c}.txt").exists()})}
+    if replay_corpus:
+        row.update(_replay_corpus(name, corpus, d))
+    return row
 
 
-def replay(name: str, files: list[str], render: bool = True) -> int:
-    """Run saved inputs through a harness without atheris; non-zero if any crashes."""
+def _replay_corpus(name: str, corpus: Path, d: Path) -> dict:
+    """The final corpus (every input that reached new coverage) through the whole pipeline
+    -- load, check, every writer, the render -- under coverage.py: the lines of pyafx the
+    campaign reached, and any crash in the stages the sampled inputs skipped."""
+    files = sorted(str(p) for p in corpus.iterdir() if p.is_file())
+    lst = d / "corpus-files.txt"
+    lst.write_text("\n".join(files))
+    data_file = d / ".coverage"
+    env = {**os.environ, "COVERAGE_FILE": str(data_file)}
+    subprocess.run([sys.executable, "-m", "coverage", "run", "--source=pyafx", __file__, "--replay-list", name,
+                    str(lst), str(d / "replay.txt")], cwd=REPO, env=env, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL, timeout=3600)
+    rep = subprocess.run([sys.executable, "-m", "coverage", "json", "-q", "-o", str(d / "coverage.json")],
+                         cwd=REPO, env=env, capture_output=True, text=True)
+    lines = 0
+    if rep.returncode == 0 and (d / "coverage.json").exists():
+        lines = json.loads((d / "coverage.json").read_text())["totals"]["covered_lines"]
+    bad = (d / "replay.txt").read_text().splitlines() if (d / "replay.txt").exists() else ["replay did not finish"]
+    return {"replayed": len(files), "lines": lines, "replay_crashes": bad}
+
+
+def replay(name: str, files: list[str], render: bool = True, log: Path | None = None) -> int:
+    """Run saved inputs through a harness without atheris (each under a hang alarm);
+    non-zero if any crashes. With ``log``, one line per distinct crash signature goes there."""
+    import signal
+
     from fuzz_harnesses import HARNESSES
 
-    bad = 0
+    class Hang(Exception):
+        pass
+
+    def alarm(*_):
+        raise Hang(f"over {HANG_S * 2} s")
+
+    signal.signal(signal.SIGALRM, alarm)
+    bad, sigs = 0, {}
     for f in files:
+        signal.alarm(HANG_S * 2)
         try:
             HARNESSES[name].run(Path(f).read_bytes(), render=render)
         except Exception as e:       # noqa: BLE001 - a replay reports every kind of crash
             bad += 1
+            sigs.setdefault(signature(e), f)
             print(f"{f}: {type(e).__name__}: {e}")
+        finally:
+            signal.alarm(0)
+    if log is not None:
+        log.write_text("".join(f"{s}: {f}\n" for s, f in sigs.items()))
     return 1 if bad else 0
 
 
 def report(rows: list[dict], out: Path) -> None:
     (out / "report.json").write_text(json.dumps(rows, indent=1))
-    md = ["| harness | executions | edges | seconds | corpus | crashes |", "|---|---|---|---|---|---|"]
+    md = ["| harness | executions | edges | lines of pyafx (corpus replay) | seconds | corpus | crashes "
+          "(distinct) | replay crashes |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        md.append(f"| {r['harness']} | {r['executions']:,} | {r['edges']} | {r['seconds']} | {r['corpus']} | "
-                  f"{', '.join(r['crashes']) or 0} |")
-    md.append(f"| **all** | {sum(r['executions'] for r in rows):,} | | | | "
-              f"{sum(len(r['crashes']) for r in rows)} |")
+        sigs = "; ".join(r.get("signatures", [])) or ", ".join(r["crashes"]) or "0"
+        md.append(f"| {r['harness']} | {r['executions']:,} | {r['edges']} | {r.get('lines', '')} | {r['seconds']} | "
+                  f"{r['corpus']} | {sigs} | {'; '.join(r.get('replay_crashes', [])) or 0} |")
+    md.append(f"| **all** | {sum(r['executions'] for r in rows):,} | | | | | "
+              f"{sum(len(r['crashes']) for r in rows)} | {sum(len(r.get('replay_crashes', [])) for r in rows)} |")
     (out / "report.md").write_text("\n".join(md) + "\n")
     print("\n".join(md))
 
@@ -152,12 +279,15 @@ def report(rows: list[dict], out: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--worker"]:
-        rest = argv[1:]
-        render = "--render" in rest
-        rest = [a for a in rest if a != "--render"]
-        name, lf = rest[0], rest[rest.index("--") + 1:] if "--" in rest else []
-        worker(name, lf, render)
+        own = argv[1:argv.index("--")] if "--" in argv else argv[1:]
+        lf = argv[argv.index("--") + 1:] if "--" in argv else []
+        opts = dict(a[2:].split("=", 1) for a in own if a.startswith("--") and "=" in a)
+        worker(own[0], lf, "--render" in own, int(opts.get("sample", 1)),
+               Path(opts["keep-going"]) if "keep-going" in opts else None)
         return 0
+    if argv[:1] == ["--replay-list"]:
+        name, lst, log = argv[1:4]
+        return replay(name, Path(lst).read_text().split("\n") if Path(lst).read_text() else [], log=Path(log))
     from fuzz_harnesses import HARNESSES
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -167,6 +297,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default=str(REPO / "fuzz-out"))
     ap.add_argument("--no-render", action="store_true", help="skip the 32x24 render of loaded scenes")
+    ap.add_argument("--sample", type=int, default=1,
+                    help="send 1 in N loaded inputs on through the writers and the render (default every one); "
+                         "the final corpus is always replayed through all of them")
+    ap.add_argument("--no-replay", action="store_true", help="skip the corpus replay (coverage, full pipeline)")
     ap.add_argument("--replay", nargs="+", metavar=("NAME", "FILE"))
     a = ap.parse_args(argv)
     if a.replay:
@@ -177,9 +311,10 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     names = a.harness or sorted(HARNESSES)
     with ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        rows = list(pool.map(lambda n: _campaign_one(n, out, a.seconds, a.runs, not a.no_render), names))
+        rows = list(pool.map(lambda n: _campaign_one(n, out, a.seconds, a.runs, not a.no_render, a.sample,
+                                                        not a.no_replay), names))
     report(rows, out)
-    return 1 if any(r["crashes"] for r in rows) else 0
+    return 1 if any(r["crashes"] or r.get("replay_crashes") for r in rows) else 0
 
 
 if __name__ == "__main__":

@@ -74,6 +74,7 @@ class Harness:
     encode: Callable[[bytes], bytes] = staticmethod(lambda b: b)   # e.g. gzip
     load: Callable[[Path], object] | None = None   #: None: pyafx.load (a scene)
     seed_bytes: Callable[[Path], bytes] = staticmethod(lambda p: p.read_bytes())   #: a seed file's input
+    max_len: int = 65536                     #: longest input (bytes); longer seeds are left out
     _dir: Path | None = field(default=None, repr=False)
 
     def seeds(self) -> list[Path]:
@@ -84,17 +85,31 @@ class Harness:
 
     def seed_inputs(self, limit: int | None = None) -> list[bytes]:
         """The seeds as inputs (a glTF with its buffers embedded: the input is one file)."""
-        return [self.seed_bytes(p) for p in self.seeds()[:limit]]
+        out = []
+        for p in self.seeds():
+            if limit is not None and len(out) >= limit:
+                break
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    data = self.seed_bytes(p)
+            except Exception:        # noqa: BLE001 - a seed pyafx cannot convert is no seed
+                continue
+            if len(data) <= self.max_len:
+                out.append(data)
+        return out
 
     def path(self) -> Path:
         if self._dir is None:
             self._dir = Path(tempfile.mkdtemp(prefix=f"pyafx-fuzz-{self.name}-"))
         return self._dir / self.filename
 
-    def run(self, data: bytes, *, render: bool = True) -> str:
+    def run(self, data: bytes, *, render: bool = True, downstream: bool = True) -> str:
         """Feed ``data``; ``'loaded'`` or ``'refused'`` (a located PyafxError). Any other
         exception propagates: that is what the fuzzer reports. :class:`NoPlace` is raised
-        for a refusal that names no place."""
+        for a refusal that names no place. ``downstream=False`` stops after the load and
+        ``check`` (the campaign's sampled inputs, docs/reliability.md); ``render=False``
+        skips only the render."""
         import pyafx
         from pyafx.base.errors import PyafxError
 
@@ -114,6 +129,8 @@ class Harness:
                 pyafx.check(scene)
             except PyafxError:
                 pass
+            if not downstream:
+                return "loaded"
             for fmt in WRITERS:
                 try:
                     pyafx.dumps(scene, fmt)
@@ -144,6 +161,13 @@ def _as(fmt: str, **options):
             out = pyafx.dumps(pyafx.load(p), fmt, **options)
         return out if isinstance(out, bytes) else out.encode("utf-8")
     return staticmethod(make)
+
+
+def _glb(p: Path) -> bytes:
+    """A ``.glb`` as it is, or a bundled scene written as one (small seeds run fast)."""
+    import pyafx
+
+    return p.read_bytes() if p.suffix == ".glb" else pyafx.dumps(pyafx.load(p), "glb")
 
 
 def _ply_3dgs(p: Path) -> bytes:
@@ -197,15 +221,17 @@ HARNESSES: dict[str, Harness] = {h.name: h for h in (
             encode=staticmethod(lambda b: gzip.compress(b, mtime=0))),
     Harness("x3d-xml", "fuzz.x3d", ("tests/data/**/*.x3d",), _XML_TOKENS),
     Harness("xmt", "fuzz.xmt", ("tests/data/**/*.xmt",), _XML_TOKENS),
-    Harness("gltf", "fuzz.gltf", ("tests/data/gltf-morph/**/*.gltf",), _JSON_TOKENS,
+    Harness("gltf", "fuzz.gltf", ("tests/data/gltf-morph/**/*.gltf", "pyafx/examples/*.bt"), _JSON_TOKENS,
             seed_bytes=staticmethod(_self_contained_gltf)),
-    Harness("glb", "fuzz.glb", ("tests/data/**/*.glb", "pyafx/examples/*.glb")),
+    Harness("glb", "fuzz.glb", ("tests/data/**/*.glb", "pyafx/examples/*.glb", "pyafx/examples/*.bt"),
+            seed_bytes=staticmethod(_glb)),
     Harness("ply", "fuzz.ply", ("pyafx/examples/dibr_point_sphere.bt",), _PLY_TOKENS, load=staticmethod(_load_ply),
-            seed_bytes=_as("ply")),
+            seed_bytes=_as("ply"), max_len=262144),
     Harness("ply-3dgs", "fuzz.ply", ("pyafx/examples/dibr_simple_sphere.bt",), _PLY_TOKENS,
-            load=staticmethod(_load_ply), seed_bytes=staticmethod(_ply_3dgs)),
+            load=staticmethod(_load_ply), seed_bytes=staticmethod(_ply_3dgs), max_len=262144),
     Harness("mp4", "fuzz.mp4", ("tests/data/bifs/*.mp4", "pyafx/examples/*.mp4")),
-    Harness("png", "fuzz.png", ("tests/data/**/*.png", "pyafx/examples/*.png"), load=staticmethod(_load_image)),
+    Harness("png", "fuzz.png", ("tests/data/**/*.png", "pyafx/examples/*.png"), load=staticmethod(_load_image),
+            max_len=262144),
     Harness("jpeg", "fuzz.jpg", ("tests/data/**/*.jpg",), load=staticmethod(_load_image)),
 )}
 

@@ -360,7 +360,7 @@ class _Importer:
                       geometry=tgeo)
             at = app_targets[ti] if ti < len(app_targets) else None
             if at:
-                ts.set("appearance", self.appearance_from_extras(at))
+                ts.set("appearance", self.appearance_from_extras(at, f"{path}.extras.pyafx.appearanceTargets[{ti}]"))
             tshapes.append(ts)
         morph.set("baseShape", base_shape)
         morph.set("targetShapes", tshapes)
@@ -463,7 +463,7 @@ class _Importer:
         px = (m.get("extras") or {}).get("pyafx")
         if px:
             # written by pyafx: the exact VRML values (gltf_write_look.py)
-            app = self.appearance_from_extras(px)
+            app = self.appearance_from_extras(px, f"materials[{mat_i}].extras.pyafx")
             if px.get("alphaMode") in ("OPAQUE", "MASK", "BLEND"):
                 app.set("alphaMode", px["alphaMode"])
                 if "alphaCutoff" in px:
@@ -550,13 +550,13 @@ class _Importer:
         stages = [(self.texture(ti) if isinstance(ti, int) else None) or Node("ImageTexture")
                   for ti in multi.get("textures", [])]
         mt = Node("MultiTexture", texture=stages, transparent=bool(multi.get("transparent", False)))
-        for k in ("mode", "source", "function", "color", "alpha", "cameraVector"):
-            if k in multi:
-                mt.set(k, multi[k])
+        keys = ("mode", "source", "function", "color", "alpha", "cameraVector")
+        self.set_extras(mt, {k: multi[k] for k in keys if k in multi}, path + ".multi")
         per = multi.get("transforms") or []
-        if per:
+        if isinstance(per, list) and per:
             app.set("textureTransform", Node("MultiTextureTransform", textureTransform=[
-                Node("TextureTransform", **(t or {})) for t in per]))
+                self.set_extras(Node("TextureTransform"), t or {}, f"{path}.multi.transforms[{i}]")
+                for i, t in enumerate(per)]))
         return mt
 
     def embedded_image(self, img: dict, path: str) -> np.ndarray:
@@ -579,15 +579,37 @@ class _Importer:
         except PyafxError as e:
             self.d.fail(path, e.message)
 
-    @staticmethod
-    def appearance_from_extras(px: dict) -> Node:
+    def appearance_from_extras(self, px, path: str) -> Node:
         app = Node("Appearance")
+        if not isinstance(px, dict):
+            self.warnings.append(f"{self.d.where}: {path}: not an object; ignored")
+            return app
         for ntype, field_name in (("Material", "material"), ("Material2D", "material"),
                                   ("TextureTransform", "textureTransform")):
             vals = px.get(ntype)
             if vals:
-                app.set(field_name, Node(ntype, **vals))
+                app.set(field_name, self.set_extras(Node(ntype), vals, f"{path}.{ntype}"))
         return app
+
+    def set_extras(self, node: Node, vals, path: str, skip: tuple[str, ...] = ()) -> Node:
+        """Set the fields a pyafx-written file keeps in ``extras.pyafx`` (the exact VRML
+        values). A name the node has not, or a value its field cannot hold, keeps the
+        field's default with a warning: extras may come from anywhere."""
+        if not isinstance(vals, dict):
+            self.warnings.append(f"{self.d.where}: {path}: not an object; ignored")
+            return node
+        for k, v in vals.items():
+            if k in skip:
+                continue
+            if k not in node.decl.fields:
+                self.warnings.append(f"{self.d.where}: {path}: {node.decl.name} has no field {k!r}; ignored")
+                continue
+            try:
+                node.set(k, v)
+            except (ValueError, TypeError, OverflowError, PyafxError) as e:
+                self.warnings.append(f"{self.d.where}: {path}.{k}: {node.decl.name}.{k} cannot hold {v!r} "
+                                     f"({e}); default kept")
+        return node
 
     # ------------------------------------------------------------- nodes
     def node(self, ni: int, stack: tuple) -> list[Node]:
@@ -644,9 +666,8 @@ class _Importer:
         vp = Node("Viewpoint", position=[0.0, 0.0, 0.0], fieldOfView=float((cam.get("perspective") or {}).get("yfov", 0.785398)))
         if cam.get("name"):
             vp.set("description", str(cam["name"]))
-        for k, v in px.items():
-            if k in vp.decl.fields:
-                vp.set(k, v)
+        self.set_extras(vp, {k: v for k, v in px.items() if k in vp.decl.fields} if isinstance(px, dict) else px,
+                        f"cameras[{ci}].extras.pyafx")
         return vp
 
     def light(self, li, path: str, m: np.ndarray) -> Node:
@@ -674,9 +695,9 @@ class _Importer:
             spot = lt.get("spot") or {}
             node.set("cutOffAngle", float(spot.get("outerConeAngle", np.pi / 4)))
             node.set("beamWidth", float(spot.get("innerConeAngle", 0.0)))
-        for k, v in ((lt.get("extras") or {}).get("pyafx") or {}).items():
-            if k in node.decl.fields and k not in ("location", "direction"):
-                node.set(k, v)
+        px = (lt.get("extras") or {}).get("pyafx") or {}
+        self.set_extras(node, {k: v for k, v in px.items() if k in node.decl.fields} if isinstance(px, dict) else px,
+                        f"{path}.extras.pyafx", skip=("location", "direction"))
         return node
 
     def environment(self, px: dict) -> list[Node]:
@@ -686,9 +707,8 @@ class _Importer:
             vals = px.get(kind)
             if isinstance(vals, dict):
                 node = Node(kind)
-                for k, v in vals.items():
-                    if k in node.decl.fields:
-                        node.set(k, v)
+                self.set_extras(node, {k: v for k, v in vals.items() if k in node.decl.fields},
+                                f"scenes.extras.pyafx.{kind}")
                 out.append(node)
         return out
 
@@ -803,6 +823,16 @@ def loads(data: bytes, *, format: str | None = None, filename: str | None = None
     where = filename or "<glTF>"
     doc, bin_chunk = _parse_container(data, where)
     base = Path(base_dir) if base_dir is not None else (Path(filename).parent if filename else Path.cwd())
+    try:
+        return _import(doc, bin_chunk, where, base, filename, allow_outside)
+    except (TypeError, AttributeError, KeyError, IndexError, ValueError) as e:
+        # the importer reads the document as the glTF schema types it; a property of another
+        # JSON type (a string where an object belongs) ends here, named by file and cause
+        raise FormatError(f"malformed glTF: a property holds a value of a JSON type the glTF 2.0 "
+                          f"schema does not allow ({type(e).__name__}: {e})", Location(where)) from None
+
+
+def _import(doc: dict, bin_chunk, where: str, base: Path, filename, allow_outside: bool) -> Scene:
     for ext in doc.get("extensionsRequired", []):
         raise FormatError(f"requires the extension {ext}, which pyafx does not support", Location(where),
                           "extensionsRequired")

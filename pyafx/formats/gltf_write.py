@@ -32,7 +32,7 @@ from pyafx.base.geometry import quaternion_from_axis_angle, transform_matrix
 from pyafx.drawables import LineSet, PointCloud, TriangleMesh
 from pyafx.base.errors import FormatError
 from pyafx.base.io import atomic_write
-from pyafx.scene.node import Node
+from pyafx.scene.node import Node, any_out_of_place
 from pyafx.scene.scene import Scene
 from pyafx.scene.timeline import WeightTrack, tracks
 from pyafx.scene.traverse import GROUPING_NODES, children_of, transform_of
@@ -593,8 +593,8 @@ def encode(scene: Scene, *, binary: bool = False, bin_name: str | None = None,
     w = _Writer(scene.base_dir, allow_outside, scene.is_x3d, inline, viewer)
     # the still scene is what pyafx draws at t = 0: commands AT 0, interpolators fed by
     # TimeSensors, weight tracks (changed nodes are new objects: see _alias_morphs)
-    # (and without the nodes of unknown types, which scene_at leaves out)
-    liberal = any(n.decl.unknown for n in scene.nodes())
+    # (and without out-of-place nodes -- unknown types, wrong node types -- which scene_at leaves out)
+    liberal = any_out_of_place(scene.roots)
     state = scene_at(scene, 0.0) if (scene.commands or scene.routes or tracks(scene) or liberal) else scene
     if state is not scene:
         w.static_weights = {n.def_name: n.get("weights") for n in scene.nodes()

@@ -607,7 +607,8 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
             outer, wrap = _LIST_WRAPPERS[k.lower()]
             o.append(f"{pad} <{outer}>\n{pad}  <{wrap}>\n")
             for x in v:
-                _write_descriptor(x, level + 3, o)
+                if isinstance(x, Descriptor):    # a bare token in a descriptor list has no XMT form
+                    _write_descriptor(x, level + 3, o)
             o.append(f"{pad}  </{wrap}>\n{pad} </{outer}>\n")
         elif k.lower() == "muxinfo" and isinstance(v, Descriptor) and v.get("fileName") is not None:
             o.append(f"{pad} <StreamSource url={attr(_unquote(v.get('fileName')))}/>\n")

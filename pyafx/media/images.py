@@ -70,6 +70,8 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | 
     else:
         tree = Path(os.path.realpath(allow_outside))
     raw = url.strip()
+    if "\0" in raw:
+        raise AccessError(f"URL {url!r} holds a NUL character, which no file name can")
     if _SCHEME.match(raw) and not re.match(r"^[A-Za-z]:[\\/]", raw):
         parsed = urlparse(raw)
         if parsed.scheme.lower() == "od":

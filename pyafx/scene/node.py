@@ -449,8 +449,34 @@ def node_data_type_ok(fd: FieldDecl, child: Node) -> bool:
     return fd.ndt is None or fd.ndt in child.decl.ndts
 
 
+def out_of_place(fd: FieldDecl, child: Node) -> bool:
+    """Is ``child`` a value of ``fd`` that takes no part in evaluating or drawing: a node of
+    a type read liberally (kept as text), or of a type the field does not allow (an
+    Appearance as a ``coord``)? Readers keep both, for writing back, with a warning.
+
+    Examples
+    --------
+    >>> shape = Node(NODE_TYPES["Shape"])
+    >>> out_of_place(shape.decl.fields["geometry"], Node(NODE_TYPES["Box"]))
+    False
+    >>> out_of_place(shape.decl.fields["geometry"], Node(NODE_TYPES["Appearance"]))
+    True
+    """
+    return child.decl.unknown or not node_data_type_ok(fd, child)
+
+
+def any_out_of_place(roots) -> bool:
+    """Whether a node under ``roots`` holds an :func:`out_of_place` child."""
+    for n in walk(roots):
+        for fname, _idx, child in n.children_nodes():
+            fd = n.decl.fields.get(fname)
+            if fd is not None and out_of_place(fd, child):
+                return True
+    return False
+
+
 bind_node_type(Node, nodes_equal)
 
 __all__ = ["Node", "field_location", "NodeDecl", "FieldDecl", "ProtoInstance", "Range", "EnumCodec",
            "NODE_TYPES", "ENUMS",
-           "declare", "nodes_equal", "walk", "node_data_type_ok", "FIELD_TYPES"]
+           "declare", "nodes_equal", "walk", "node_data_type_ok", "out_of_place", "any_out_of_place", "FIELD_TYPES"]

@@ -30,7 +30,7 @@ from typing import Iterable
 
 import numpy as np
 from pyafx.base.errors import ValidationError
-from pyafx.scene.node import Node, walk
+from pyafx.scene.node import Node, out_of_place, walk
 from pyafx.scene.od import od_ref, od_table, resolve_od_url
 from pyafx.scene.scene import Command, Route, Scene
 from pyafx.scene.valuator import valuator_outputs
@@ -518,8 +518,8 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
             last[(id(n), f)] = (n, f, v)
         _cascade(ov, all_routes, time_s, warnings, list(last.values()))
     roots = [r for r in (ov.resolve(n) for n in ov.roots) if r is not None]
-    # nodes of a type read liberally (kept as text) take no part in the scene at t: a known
-    # node's field that holds one reads as empty, so whatever evaluates or draws the scene
+    # nodes of a type read liberally (kept as text), or of a type their field does not allow,
+    # take no part in the scene at t: a known node's field that holds one reads as empty, so whatever evaluates or draws the scene
     # sees only nodes of known types (the file's scene keeps them, for writing back)
     pruned = _Overlay(roots)
     if _prune_unknown(pruned, roots):
@@ -546,8 +546,8 @@ def scene_at(scene: Scene, time_s: float | None = None, *, animation: str | None
 
 
 def _prune_unknown(ov: _Overlay, roots: list[Node]) -> bool:
-    """Empty every node field that holds a node of an unknown (liberally read) type;
-    True when anything changed."""
+    """Empty every node field that holds an out-of-place node (of an unknown, liberally
+    read type, or of a type the field does not allow); True when anything changed."""
     changed = False
     for n in walk(roots):
         if n.decl.unknown:
@@ -556,11 +556,11 @@ def _prune_unknown(ov: _Overlay, roots: list[Node]) -> bool:
             fd = n.decl.fields.get(fname)
             if fd is None or fd.type.kind != "node":
                 continue
-            if isinstance(v, Node) and v.decl.unknown:
+            if isinstance(v, Node) and out_of_place(fd, v):
                 ov.writable(n).values[fname] = None
                 changed = True
-            elif isinstance(v, (list, tuple)) and any(isinstance(c, Node) and c.decl.unknown for c in v):
-                ov.writable(n).values[fname] = [c for c in v if not (isinstance(c, Node) and c.decl.unknown)]
+            elif isinstance(v, (list, tuple)) and any(isinstance(c, Node) and out_of_place(fd, c) for c in v):
+                ov.writable(n).values[fname] = [c for c in v if not (isinstance(c, Node) and out_of_place(fd, c))]
                 changed = True
     return changed
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from pyafx.base.errors import PyafxError, ValidationError, ValidationErrors
 from pyafx.scene.fields import values_equal
-from pyafx.scene.node import Node, field_location, node_data_type_ok
+from pyafx.scene.node import Node, field_location, node_data_type_ok, out_of_place
 from pyafx.scene.nodes.texture import MODE_NAMES, split_mode
 from pyafx.scene.od import od_table, resolve_od_url
 from pyafx.scene.scene import Scene
@@ -358,20 +358,20 @@ def _multitexture(ck: _Checker, node: Node, path: str) -> None:
 
 def _without_unknown(node: Node, depth: int = 2) -> Node:
     """``node`` as the rules read it: node fields holding nodes of a type read liberally
-    (kept as text, reported on their own) read as empty, ``depth`` levels down. The node
-    itself when it holds none (the usual case: no copy)."""
+    or of a type the field does not allow (:func:`~pyafx.scene.node.out_of_place`) read as empty, ``depth`` levels
+    down. The node itself when it holds none (the usual case: no copy)."""
     changed = {}
     for fname, v in node.values.items():
         fd = node.decl.fields.get(fname)
         if fd is None or fd.type.kind != "node":
             continue
         if isinstance(v, Node):
-            new = None if v.decl.unknown else (_without_unknown(v, depth - 1) if depth > 1 else v)
+            new = None if out_of_place(fd, v) else (_without_unknown(v, depth - 1) if depth > 1 else v)
             if new is not v:
                 changed[fname] = new
         elif isinstance(v, (list, tuple)):
             new = [_without_unknown(c, depth - 1) if depth > 1 else c
-                   for c in v if not (isinstance(c, Node) and c.decl.unknown)]
+                   for c in v if not (isinstance(c, Node) and out_of_place(fd, c))]
             if len(new) != len(v) or any(a is not b for a, b in zip(new, v)):
                 changed[fname] = new
     if not changed:

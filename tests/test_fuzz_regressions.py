@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import pyafx
-from pyafx.base.errors import FormatError, ParseError
+from pyafx.base.errors import AccessError, FormatError, ParseError
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 from fuzz_harnesses import HARNESSES, has_place  # noqa: E402
@@ -22,6 +22,10 @@ CASES = [
     ("xmt_unknown_encoding.xmt", "xmt", ParseError, r"fuzz\.xmt:1:1: malformed XML"),
     ("gltf_wrong_json_type.gltf", "gltf", FormatError,
      r"fuzz\.gltf: malformed glTF: a property holds a value of a JSON type the glTF 2\.0 schema does not allow"),
+    ("gltf_extensions_required_number.gltf", "gltf", FormatError,
+     r"fuzz\.gltf: malformed glTF: .*TypeError: 'int' object is not iterable"),
+    ("gltf_buffer_scheme.gltf", "gltf", AccessError,
+     r"fuzz\.gltf: buffers\[0\]\.uri: URL 'tata:application/octet-stream;base64,AAAA' uses the 'tata' scheme"),
 ]
 
 #: Inputs that load (liberal reading) and then crashed a later stage: the validator, a

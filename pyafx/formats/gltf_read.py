@@ -42,7 +42,7 @@ from urllib.parse import unquote
 
 import numpy as np
 
-from pyafx.base.errors import FormatError, Location, PyafxError
+from pyafx.base.errors import AccessError, FormatError, Location, PyafxError
 from pyafx.base.geometry import decompose_matrix, axis_angle_from_quaternion
 from pyafx.base.io import read_bytes
 from pyafx.scene.node import Node
@@ -160,7 +160,10 @@ def _read_buffers(doc: dict, bin_chunk: bytes | None, base_dir: Path, where: str
             except ValueError as e:
                 raise FormatError(f"bad base64 data ({e})", Location(where), f"buffers[{i}].uri") from None
         else:
-            p = resolve_url(unquote(uri), base_dir, allow_outside=allow_outside)
+            try:
+                p = resolve_url(unquote(uri), base_dir, allow_outside=allow_outside)
+            except AccessError as e:
+                raise AccessError(e.message, Location(where), f"buffers[{i}].uri") from None
             try:
                 data = p.read_bytes()
             except OSError as e:

@@ -38,6 +38,11 @@ def _outside_hint(target: Path, base: Path) -> str:
     return f"{root}--allow-outside (allow_outside=True) allows any folder"
 
 
+def _shown(url: str, limit: int = 120) -> str:
+    """A URL as an error message quotes it: a data: URI or a fuzzed name can be megabytes."""
+    return repr(url) if len(url) <= limit else repr(url[:limit]) + f"... ({len(url)} characters)"
+
+
 def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | str = False) -> Path:
     """The local path a scene URL names, after the security checks.
 
@@ -71,23 +76,23 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | 
         tree = Path(os.path.realpath(allow_outside))
     raw = url.strip()
     if "\0" in raw:
-        raise AccessError(f"URL {url!r} holds a NUL character, which no file name can")
+        raise AccessError(f"URL {_shown(url)} holds a NUL character, which no file name can")
     if _SCHEME.match(raw) and not re.match(r"^[A-Za-z]:[\\/]", raw):
         parsed = urlparse(raw)
         if parsed.scheme.lower() == "od":
             # an MPEG-4 object descriptor, no network: scene_at replaces it with the file
             # the scene's OD commands name (pyafx.scene.od); one left here names none
-            raise AccessError(f"URL {url!r} names an MPEG-4 object descriptor that the scene "
+            raise AccessError(f"URL {_shown(url)} names an MPEG-4 object descriptor that the scene "
                               f"gives no file (no OD command with a muxInfo fileName for it)")
         if parsed.scheme.lower() != "file":
-            raise AccessError(f"URL {url!r} uses the {parsed.scheme!r} scheme; scenes may not "
+            raise AccessError(f"URL {_shown(url)} uses the {parsed.scheme!r} scheme; scenes may not "
                               f"access the network (only local files)")
         if parsed.netloc.lower() not in ("", "localhost"):
-            raise AccessError(f"URL {url!r} names the host {parsed.netloc!r}; scenes may not "
+            raise AccessError(f"URL {_shown(url)} names the host {parsed.netloc!r}; scenes may not "
                               f"access the network (only local files)")
         raw = unquote(parsed.path)
     if not raw:
-        raise AccessError(f"empty URL {url!r}")
+        raise AccessError(f"empty URL {_shown(url)}")
     p = Path(raw)
     target = (base / p) if not p.is_absolute() else p
     real = Path(os.path.realpath(target))
@@ -97,7 +102,7 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | 
         except ValueError:
             where = f"the scene's folder {base}" if tree == base else f"the allowed tree {tree}"
             what = "is an absolute path outside" if p.is_absolute() else "points outside"
-            raise AccessError(f"URL {url!r} {what} {where}; {_outside_hint(real, tree)}") from None
+            raise AccessError(f"URL {_shown(url)} {what} {where}; {_outside_hint(real, tree)}") from None
     return real
 
 

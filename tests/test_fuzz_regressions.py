@@ -24,6 +24,8 @@ CASES = [
      r"fuzz\.gltf: malformed glTF: a property holds a value of a JSON type the glTF 2\.0 schema does not allow"),
     ("gltf_extensions_required_number.gltf", "gltf", FormatError,
      r"fuzz\.gltf: malformed glTF: .*TypeError: 'int' object is not iterable"),
+    ("ply_header_without_newline.ply", "ply", FormatError,
+     r"fuzz\.ply: byte 55: end_header is the file's last line \(no newline, no data\)"),
     ("gltf_buffer_scheme.gltf", "gltf", AccessError,
      r"fuzz\.gltf: buffers\[0\]\.uri: URL 'tata:application/octet-stream;base64,AAAA' uses the 'tata' scheme"),
 ]

@@ -139,6 +139,56 @@ def worker(name: str, libfuzzer_args: list[str], render: bool, sample: int, cras
     atheris.Fuzz()
 
 
+def minimise(name: str, data: bytes, sig: str, budget_s: float = 60.0) -> bytes:
+    """The smallest input found (delta debugging: drop chunks, halving their size) that
+    still crashes with signature ``sig``, in at most ``budget_s`` seconds.
+
+    Examples
+    --------
+    >>> minimise("vrml", b"#VRML V2.0 utf8\\nShape { }", "nothing")   # no crash: returned as it is
+    b'#VRML V2.0 utf8\\nShape { }'
+    """
+    from fuzz_harnesses import HARNESSES
+
+    h = HARNESSES[name]
+
+    def crashes(d: bytes) -> bool:
+        try:
+            h.run(d, render=True)
+        except Exception as e:       # noqa: BLE001 - any crash may be the one looked for
+            return signature(e) == sig
+        return False
+
+    if not crashes(data):
+        return data
+    t0, chunk = time.time(), max(1, len(data) // 2)
+    while chunk >= 1 and time.time() - t0 < budget_s:
+        i, smaller = 0, False
+        while i < len(data) and time.time() - t0 < budget_s:
+            cand = data[:i] + data[i + chunk:]
+            if cand and crashes(cand):
+                data, smaller = cand, True
+            else:
+                i += chunk
+        if not smaller:
+            chunk //= 2
+    return data
+
+
+def _minimise_saved(name: str, crashes: Path) -> None:
+    """Write ``min-crash-SHA1`` beside every crash the keep-going worker saved."""
+    import warnings
+
+    for c in sorted(crashes.glob("crash-*.txt")):
+        out = crashes / f"min-{c.stem}"
+        if out.exists() or not (crashes / c.stem).exists():
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sig = c.read_text(errors="replace").split("\n", 1)[0]
+            out.write_bytes(minimise(name, (crashes / c.stem).read_bytes(), sig))
+
+
 def _executions(text: str) -> int:
     """Executions of one libFuzzer run: its final stats, or its last progress line when
     it was ended by a hang or the memory limit before printing them."""
@@ -202,6 +252,8 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
                             "-max_total_time=120", f"-timeout={HANG_S}",
                             f"-exact_artifact_path={crashes / ('min-' + c)}", str(crashes / c)],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600, cwd=REPO)
+    subprocess.run([sys.executable, __file__, "--minimise", name, str(crashes)], cwd=REPO,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=3600)
     row = {"harness": name, "executions": total, "edges": max(cov) if cov else 0, "restarts": restarts,
            "seconds": round(time.time() - t0, 1), "crashes": found, "corpus": len(list(corpus.iterdir())),
            "signatures": sorted({(crashes / f"{c}.txt").read_text(errors="replace").split("\n", 1)[0]
@@ -284,6 +336,9 @@ def main(argv: list[str] | None = None) -> int:
         opts = dict(a[2:].split("=", 1) for a in own if a.startswith("--") and "=" in a)
         worker(own[0], lf, "--render" in own, int(opts.get("sample", 1)),
                Path(opts["keep-going"]) if "keep-going" in opts else None)
+        return 0
+    if argv[:1] == ["--minimise"]:
+        _minimise_saved(argv[1], Path(argv[2]))
         return 0
     if argv[:1] == ["--replay-list"]:
         name, lst, log = argv[1:4]

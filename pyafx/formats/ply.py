@@ -227,7 +227,10 @@ def _vertices(data: bytes, where: str) -> dict[str, np.ndarray]:
     end = data.find(b"end_header")
     if end < 0:
         raise FormatError("PLY header has no end_header")
-    body_at = data.index(b"\n", end) + 1
+    nl = data.find(b"\n", end)
+    if nl < 0:
+        raise FormatError(f"byte {end}: end_header is the file's last line (no newline, no data)")
+    body_at = nl + 1
     fmt = None
     elements: list[tuple[str, int, list[tuple[str, str]]]] = []
     for line_no, raw in enumerate(data[:end].decode("ascii", "replace").splitlines()[1:], start=2):

@@ -26,6 +26,7 @@ CASES = [
      r"fuzz\.gltf: malformed glTF: .*TypeError: 'int' object is not iterable"),
     ("ply_header_without_newline.ply", "ply", FormatError,
      r"fuzz\.ply: byte 55: end_header is the file's last line \(no newline, no data\)"),
+    ("vrml1_bad_character.wrl", "vrml", ParseError, r"fuzz\.wrl:4:3: unexpected character '\\x01'"),
     ("gltf_buffer_scheme.gltf", "gltf", AccessError,
      r"fuzz\.gltf: buffers\[0\]\.uri: URL 'tata:application/octet-stream;base64,AAAA' uses the 'tata' scheme"),
 ]

@@ -77,6 +77,7 @@ class _Reader:
     def __init__(self, text: str, filename: str | None):
         self.text, self.filename = text, filename
         self.toks: list[tuple[str, str, int]] = []
+        self._nl = [m.start() for m in re.finditer("\n", text)]   # before the first error's loc()
         pos = 0
         n = len(text)
         while True:
@@ -89,7 +90,6 @@ class _Reader:
             self.toks.append((m.lastgroup, m.group(), pos))
             pos = m.end()
         self.i = 0
-        self._nl = [m.start() for m in re.finditer("\n", text)]
 
     def loc(self, pos: int) -> Location:
         line = bisect.bisect_left(self._nl, pos)

@@ -37,6 +37,9 @@ sys.path.insert(0, str(REPO))
 
 HANG_S = 5
 MEMORY_MB = 4096
+#: One numba thread per worker: the campaign runs a worker per core, and a parallel
+#: kernel's threads on a loaded machine turn a 32x24 render of 0.2 s into 4 s (a false hang).
+_ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
 
 
 def _dict_file(tokens, path: Path) -> Path | None:
@@ -235,7 +238,8 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
         cmd = [sys.executable, __file__, "--worker", name, *(["--render"] if render else []),
                f"--sample={sample}", f"--keep-going={crashes}", "--", *args]
         with open(d / "run.log", "w") as f:
-            rc = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, preexec_fn=_limit_memory, cwd=REPO).returncode
+            rc = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, preexec_fn=_limit_memory, cwd=REPO,
+                                env=_ENV).returncode
         text = (d / "run.log").read_text(errors="replace")
         with open(log, "a") as f:
             f.write(text)
@@ -251,8 +255,8 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
             subprocess.run([sys.executable, __file__, "--worker", name, "--", "-minimize_crash=1",
                             "-max_total_time=120", f"-timeout={HANG_S}",
                             f"-exact_artifact_path={crashes / ('min-' + c)}", str(crashes / c)],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600, cwd=REPO)
-    subprocess.run([sys.executable, __file__, "--minimise", name, str(crashes)], cwd=REPO,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600, cwd=REPO, env=_ENV)
+    subprocess.run([sys.executable, __file__, "--minimise", name, str(crashes)], cwd=REPO, env=_ENV,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=3600)
     row = {"harness": name, "executions": total, "edges": max(cov) if cov else 0, "restarts": restarts,
            "seconds": round(time.time() - t0, 1), "crashes": found, "corpus": len(list(corpus.iterdir())),
@@ -271,7 +275,7 @@ def _replay_corpus(name: str, corpus: Path, d: Path) -> dict:
     lst = d / "corpus-files.txt"
     lst.write_text("\n".join(files))
     data_file = d / ".coverage"
-    env = {**os.environ, "COVERAGE_FILE": str(data_file)}
+    env = {**_ENV, "COVERAGE_FILE": str(data_file)}
     subprocess.run([sys.executable, "-m", "coverage", "run", "--source=pyafx", __file__, "--replay-list", name,
                     str(lst), str(d / "replay.txt")], cwd=REPO, env=env, stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL, timeout=3600)

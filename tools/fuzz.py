@@ -219,6 +219,12 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
             "-print_final_stats=1", f"-max_len={h.max_len}"]
     if (dic := _dict_file(h.tokens, d / "tokens.dict")) is not None:
         base.append(f"-dict={dic}")
+    # the seeds once without atheris: numba compiles (and caches) the kernels they reach,
+    # which would otherwise count against the first inputs' hang limit
+    seed_list = d / "seed-files.txt"
+    seed_list.write_text("\n".join(str(p) for p in sorted(seeds.iterdir())))
+    subprocess.run([sys.executable, __file__, "--replay-list", name, str(seed_list), str(d / "seed-replay.txt")],
+                   cwd=REPO, env=_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=3600)
     t0 = time.time()
     total, cov, restarts = 0, [], 0
     log = d / "fuzz.log"

@@ -223,7 +223,8 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
     # which would otherwise count against the first inputs' hang limit
     seed_list = d / "seed-files.txt"
     seed_list.write_text("\n".join(str(p) for p in sorted(seeds.iterdir())))
-    subprocess.run([sys.executable, __file__, "--replay-list", name, str(seed_list), str(d / "seed-replay.txt")],
+    subprocess.run([sys.executable, __file__, "--replay-list", name, str(seed_list), str(d / "seed-replay.txt"),
+                    "--no-alarm"],
                    cwd=REPO, env=_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=3600)
     t0 = time.time()
     total, cov, restarts = 0, [], 0
@@ -294,9 +295,11 @@ def _replay_corpus(name: str, corpus: Path, d: Path) -> dict:
     return {"replayed": len(files), "lines": lines, "replay_crashes": bad}
 
 
-def replay(name: str, files: list[str], render: bool = True, log: Path | None = None) -> int:
-    """Run saved inputs through a harness without atheris (each under a hang alarm);
-    non-zero if any crashes. With ``log``, one line per distinct crash signature goes there."""
+def replay(name: str, files: list[str], render: bool = True, log: Path | None = None,
+           hang_s: int | None = HANG_S * 2) -> int:
+    """Run saved inputs through a harness without atheris (each under a ``hang_s`` alarm,
+    none for None); non-zero if any crashes. With ``log``, one line per distinct crash
+    signature goes there."""
     import signal
 
     from fuzz_harnesses import HARNESSES
@@ -310,7 +313,7 @@ def replay(name: str, files: list[str], render: bool = True, log: Path | None = 
     signal.signal(signal.SIGALRM, alarm)
     bad, sigs = 0, {}
     for f in files:
-        signal.alarm(HANG_S * 2)
+        signal.alarm(hang_s or 0)
         try:
             HARNESSES[name].run(Path(f).read_bytes(), render=render)
         except Exception as e:       # noqa: BLE001 - a replay reports every kind of crash
@@ -352,7 +355,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if argv[:1] == ["--replay-list"]:
         name, lst, log = argv[1:4]
-        return replay(name, Path(lst).read_text().split("\n") if Path(lst).read_text() else [], log=Path(log))
+        return replay(name, Path(lst).read_text().split("\n") if Path(lst).read_text() else [], log=Path(log),
+                      hang_s=None if "--no-alarm" in argv else HANG_S * 2)
     from fuzz_harnesses import HARNESSES
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

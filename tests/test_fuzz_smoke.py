@@ -64,3 +64,35 @@ def test_the_place_check_tells_located_from_unlocated_errors():
 def test_mutations_are_deterministic():
     h = HARNESSES["bt"]
     assert _inputs(h) == _inputs(h)
+
+
+def test_the_campaign_minimises_a_crash_to_what_triggers_it(monkeypatch):
+    import fuzz
+    from fuzz_harnesses import Harness
+
+    def load(path):
+        if b"BOOM" in path.read_bytes():
+            raise KeyError("boom")           # an internal error, as a crash looks
+        return "not a scene"
+
+    monkeypatch.setitem(HARNESSES, "boom", Harness("boom", "x.txt", (), load=load))
+    data = b"#VRML V2.0 utf8\nShape { } BOOM Group { children [ ] }"
+    with pytest.raises(KeyError) as e:
+        HARNESSES["boom"].run(data)
+    sig = fuzz.signature(e.value)
+    assert sig.startswith("KeyError at ")
+    assert fuzz.minimise("boom", data, sig, budget_s=30) == b"BOOM"
+    assert fuzz.minimise("boom", b"harmless", sig) == b"harmless"
+
+
+def test_a_refusal_without_a_place_has_the_raising_line_as_its_signature():
+    import fuzz
+    from pyafx.base.errors import FormatError
+
+    try:
+        try:
+            raise FormatError("no place")
+        except FormatError as inner:
+            raise NoPlace("x") from inner
+    except NoPlace as e:
+        assert fuzz.signature(e).startswith("NoPlace(FormatError) at ")

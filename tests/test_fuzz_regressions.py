@@ -38,6 +38,7 @@ LOADED = [
     ("wrong_node_type_coord.wrl", "vrml", r"a Appearance node cannot be a value of coord \(needs SFCoordinateNode\)"),
     ("url_nul_byte.wrl", "vrml", None),
     ("descriptor_bare_token.bt", "bt", None),
+    ("descriptor_nul_in_value.bt", "bt", None),
     ("gltf_extras_bad_field.gltf", "gltf", r"materials\[0\]\.extras\.pyafx\.Material: Material has no field 'tranpsarency'; "
                                            r"ignored.*Material\.shininess cannot hold 'shiny'"),
 ]
@@ -85,3 +86,10 @@ def test_a_bare_token_in_a_descriptor_list_is_left_out_of_xmt():
 def test_every_regression_file_has_a_case():
     assert sorted(p.name for p in BAD.iterdir() if p.name != "README.md") == \
         sorted(c[0] for c in CASES + LOADED)
+
+
+def test_a_character_xml_cannot_hold_in_a_descriptor_is_a_writer_refusal():
+    scene = pyafx.load(BAD / "descriptor_nul_in_value.bt")
+    with pytest.raises(FormatError, match=r"character U\+0000 cannot be written in XML \(use \.bt, \.wrl or \.x3dv\)"):
+        pyafx.dumps(scene, "xmt")
+    assert '"a\x00.png"' in pyafx.dumps(scene, "bt")       # BT carries it

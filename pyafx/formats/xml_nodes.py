@@ -804,11 +804,21 @@ _NOT_XML = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
 def attr(text: str) -> str:
     """XML attribute value text, double-quoted (newlines and tabs kept as character refs).
 
-    ``ValueError`` for characters XML 1.0 cannot hold at all (controls, U+FFFE ...).
+    A :class:`~pyafx.base.errors.FormatError` for characters XML 1.0 cannot hold at all
+    (controls, U+FFFE ...): a writer refuses the scene, naming the format that can.
+
+    Examples
+    --------
+    >>> attr('a "b"')
+    '"a &quot;b&quot;"'
+    >>> attr("a\\x00b")
+    Traceback (most recent call last):
+    ...
+    pyafx.base.errors.FormatError: character U+0000 cannot be written in XML (use .bt, .wrl or .x3dv)
     """
     bad = _NOT_XML.search(text)
     if bad:
-        raise ValueError(f"character U+{ord(bad.group()):04X} cannot be written in XML")
+        raise FormatError(f"character U+{ord(bad.group()):04X} cannot be written in XML (use .bt, .wrl or .x3dv)")
     return '"' + escape(text, {'"': "&quot;", "\n": "&#10;", "\r": "&#13;", "\t": "&#9;"}) + '"'
 
 
@@ -881,8 +891,8 @@ class NodeWriter:
                 self.empty_fields.append(f"{node.label()}.{fd.name}")
             try:
                 attrs.append(f" {fd.name}={attr(text)}")
-            except ValueError as e:
-                raise FormatError(f"{e} (use .bt, .wrl or .x3dv)", path=f"{node.label()}.{fd.name}") from None
+            except FormatError as e:
+                raise FormatError(e.message, path=f"{node.label()}.{fd.name}") from None
         if not kids:
             o.append(head + "".join(attrs) + "/>\n")
             return

@@ -27,6 +27,8 @@ CASES = [
     ("ply_header_without_newline.ply", "ply", FormatError,
      r"fuzz\.ply: byte 55: end_header is the file's last line \(no newline, no data\)"),
     ("vrml1_bad_character.wrl", "vrml", ParseError, r"fuzz\.wrl:4:3: unexpected character '\\x01'"),
+    ("gltf_asset_not_object.gltf", "gltf", FormatError, r"fuzz\.gltf: not a glTF 2\.0 file"),
+    ("gltf_deep_nesting.gltf", "gltf", FormatError, r"fuzz\.gltf: not glTF JSON \(nested deeper"),
     ("gltf_buffer_scheme.gltf", "gltf", AccessError,
      r"fuzz\.gltf: buffers\[0\]\.uri: URL 'tata:application/octet-stream;base64,AAAA' uses the 'tata' scheme"),
 ]

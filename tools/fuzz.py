@@ -138,7 +138,16 @@ def worker(name: str, libfuzzer_args: list[str], render: bool, sample: int, cras
             (crash_dir / f"crash-{h}.txt").write_text(sig + "\n\n" + "".join(traceback.format_exception(e)))
             print(f"PYAFX-CRASH {sig}", flush=True)
 
-    atheris.Setup([sys.argv[0], *libfuzzer_args], one)
+    extra = {}
+    if harness.mutator is not None:
+        def mutate(data: bytes, max_size: int, seed: int) -> bytes:
+            # half the time the format's own edit (boxes, descriptors, JSON), else libFuzzer's
+            out = harness.mutator(data, seed) if seed % 2 else None
+            if out is None or len(out) > max_size:
+                out = atheris.Mutate(data, max_size)
+            return out
+        extra["custom_mutator"] = mutate
+    atheris.Setup([sys.argv[0], *libfuzzer_args], one, **extra)
     atheris.Fuzz()
 
 

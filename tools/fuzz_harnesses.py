@@ -16,7 +16,7 @@ Examples
 >>> h = HARNESSES["vrml"]
 >>> h.run(b"#VRML V2.0 utf8\\nShape { geometry Box { } }", render=False)
 'loaded'
->>> h.run(b"#VRML V2.0 utf8\\nShape { geometry Bx { } }", render=False)
+>>> h.run(b"#VRML V2.0 utf8\\nShape { geometry Box { } ", render=False)    # unclosed
 'refused'
 """
 
@@ -75,6 +75,9 @@ class Harness:
     load: Callable[[Path], object] | None = None   #: None: pyafx.load (a scene)
     seed_bytes: Callable[[Path], bytes] = staticmethod(lambda p: p.read_bytes())   #: a seed file's input
     max_len: int = 65536                     #: longest input (bytes); longer seeds are left out
+    #: a structure-aware mutation ``(data, seed) -> bytes | None`` (None: it has no hold on
+    #: this input); the campaign alternates it with libFuzzer's own byte mutations
+    mutator: Callable[[bytes, int], bytes | None] | None = None
     _dir: Path | None = field(default=None, repr=False)
 
     def seeds(self) -> list[Path]:
@@ -213,6 +216,150 @@ _JSON_TOKENS = (b"{", b"}", b"[", b"]", b"\"accessors\"", b"\"bufferViews\"", b"
 _PLY_TOKENS = (b"ply\n", b"format ascii 1.0\n", b"format binary_little_endian 1.0\n", b"element vertex ",
                b"property float ", b"property uchar ", b"end_header\n", b"f_dc_0", b"scale_0", b"rot_0", b"opacity")
 
+_MP4_CONTAINERS = {b"moov", b"trak", b"mdia", b"minf", b"stbl", b"dinf", b"edts", b"udta", b"mvex", b"tref"}
+_MP4_TYPES = (b"moov", b"trak", b"mdia", b"minf", b"stbl", b"stsd", b"stsz", b"stco", b"co64", b"stsc", b"stts",
+              b"stss", b"ctts", b"esds", b"iods", b"mdat", b"tkhd", b"mdhd", b"hdlr", b"tref", b"mpod", b"free")
+_EDGES32 = (0, 1, 7, 8, 0x7FFFFFFF, 0x80000000, 0xFFFFFFFF)
+
+
+def _boxes(data: bytes, start: int = 0, end: int | None = None, depth: int = 0) -> list[tuple[int, int, bytes]]:
+    """Every ISOBMFF box ``(offset, size, type)`` in ``data[start:end]``, containers opened."""
+    end = len(data) if end is None else end
+    out, at = [], start
+    while at + 8 <= end and depth < 8:
+        size = int.from_bytes(data[at:at + 4], "big")
+        kind = data[at + 4:at + 8]
+        if size < 8 or at + size > end:
+            break
+        out.append((at, size, kind))
+        if kind in _MP4_CONTAINERS:
+            out += _boxes(data, at + 8, at + size, depth + 1)
+        at += size
+    return out
+
+
+def mutate_mp4(data: bytes, seed: int) -> bytes | None:
+    """A box or descriptor edit: a box's size set to an edge value, the box deleted,
+    duplicated, swapped with another, retyped; or, inside ``esds`` / ``iods`` (the
+    descriptors), a tag's length byte set to an edge.
+
+    Examples
+    --------
+    >>> box = lambda t, body: (8 + len(body)).to_bytes(4, "big") + t + body
+    >>> mp4 = box(b"ftyp", b"isom") + box(b"moov", box(b"iods", b"\\x00" * 4 + b"\\x10\\x07" + b"\\x00" * 7))
+    >>> len({mutate_mp4(mp4, s) for s in range(40)}) > 10     # many different edits
+    True
+    """
+    import random
+
+    rng = random.Random(seed)
+    boxes = _boxes(data)
+    if not boxes:
+        return None
+    at, size, kind = rng.choice(boxes)
+    b = bytearray(data)
+    op = rng.randrange(6)
+    if op == 0:
+        b[at:at + 4] = rng.choice(_EDGES32 + (size - 1, size + 1, len(data) - at + 1)).to_bytes(4, "big", signed=False) \
+            if size + 1 < 2**32 else b"\\xff\\xff\\xff\\xff"
+    elif op == 1:
+        del b[at:at + size]
+    elif op == 2:
+        b[at:at] = data[at:at + size]
+    elif op == 3:
+        at2, size2, _ = rng.choice(boxes)
+        if at2 >= at + size or at2 + size2 <= at:          # two boxes that do not nest
+            first, second = sorted([(at, size), (at2, size2)])
+            b = bytearray(data[:first[0]] + data[second[0]:second[0] + second[1]]
+                          + data[first[0] + first[1]:second[0]] + data[first[0]:first[0] + first[1]]
+                          + data[second[0] + second[1]:])
+    elif op == 4:
+        b[at + 4:at + 8] = rng.choice(_MP4_TYPES)
+    else:
+        descr = [x for x in boxes if x[2] in (b"esds", b"iods")]
+        if not descr:
+            return None
+        at, size, _ = rng.choice(descr)
+        tags = [i for i in range(at + 12, at + size - 1) if 0x01 <= data[i] <= 0x1F]
+        if not tags:
+            return None
+        b[rng.choice(tags) + 1] = rng.choice((0x00, 0x01, 0x7F, 0x80, 0xFF))
+    return bytes(b)
+
+
+_JSON_VALUES = (0, -1, 1, 2**31, -2**63, 1e308, -0.0, 0.5, "", "x", "data:,", [], {}, None, True, [0, 0, 0],
+                [1e9] * 16, {"uri": "x.bin"})
+
+
+def mutate_json(data: bytes, seed: int) -> bytes | None:
+    """A JSON edit of a glTF document (or a ``.glb``'s JSON chunk, re-packed with right or
+    wrong lengths): a value replaced by an edge value of any JSON type or by another value
+    of the document, a key deleted, a list item duplicated.
+
+    Examples
+    --------
+    >>> import json
+    >>> doc = b'{"asset": {"version": "2.0"}, "nodes": [{"mesh": 0}], "meshes": [{"primitives": []}]}'
+    >>> outs = {mutate_json(doc, s) for s in range(30)}
+    >>> all(isinstance(json.loads(o), dict) for o in outs) and len(outs) > 5
+    True
+    """
+    import json
+    import random
+    import struct
+
+    rng = random.Random(seed)
+    glb = data[:4] == b"glTF" and len(data) >= 20
+    if glb:
+        n = struct.unpack_from("<I", data, 12)[0]
+        text, rest = data[20:20 + n], data[20 + n:]
+    else:
+        text, rest = data, b""
+    try:
+        doc = json.loads(text)
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        return None
+    spots, stack = [], [doc]
+    while stack and len(spots) < 5000:
+        c = stack.pop()
+        for k in (range(len(c)) if isinstance(c, list) else list(c) if isinstance(c, dict) else ()):
+            v = c[k]
+            if isinstance(v, str) and len(v) > 200:         # a data: URI: keep, editing it is byte fuzzing
+                continue
+            spots.append((c, k))
+            if isinstance(v, (list, dict)):
+                stack.append(v)
+    if not spots:
+        return None
+    c, k = rng.choice(spots)
+    op = rng.randrange(4)
+    if op == 0:
+        c[k] = rng.choice(_JSON_VALUES)
+    elif op == 1:
+        oc, ok = rng.choice(spots)
+        c[k] = oc[ok]
+    elif op == 2:
+        if isinstance(c, dict):
+            del c[k]
+        else:
+            c.pop(k)
+    else:
+        if isinstance(c, list):
+            c.insert(k, c[k])
+        else:
+            c[k] = [c[k]]
+    try:
+        out = json.dumps(doc).encode()
+    except (ValueError, RecursionError):              # the same object twice inside itself
+        return None
+    if not glb:
+        return out
+    out += b" " * (-len(out) % 4)
+    n = len(out) if rng.random() < 0.8 else rng.choice((0, len(out) + 4, 0xFFFFFFFF))
+    total = 20 + len(out) + len(rest)
+    return data[:8] + struct.pack("<I", total) + struct.pack("<I", n) + b"JSON" + out + rest
+
+
 HARNESSES: dict[str, Harness] = {h.name: h for h in (
     Harness("bt", "fuzz.bt", ("tests/data/gpac-bt/*.bt", "pyafx/examples/*.bt"), _BT_TOKENS),
     Harness("vrml", "fuzz.wrl", ("pyafx/examples/*.bt",), _VRML_TOKENS, seed_bytes=_as("wrl")),
@@ -222,14 +369,14 @@ HARNESSES: dict[str, Harness] = {h.name: h for h in (
     Harness("x3d-xml", "fuzz.x3d", ("tests/data/**/*.x3d",), _XML_TOKENS),
     Harness("xmt", "fuzz.xmt", ("tests/data/**/*.xmt",), _XML_TOKENS),
     Harness("gltf", "fuzz.gltf", ("tests/data/gltf-morph/**/*.gltf", "pyafx/examples/*.bt"), _JSON_TOKENS,
-            seed_bytes=staticmethod(_self_contained_gltf)),
+            seed_bytes=staticmethod(_self_contained_gltf), mutator=mutate_json),
     Harness("glb", "fuzz.glb", ("tests/data/**/*.glb", "pyafx/examples/*.glb", "pyafx/examples/*.bt"),
-            seed_bytes=staticmethod(_glb)),
+            seed_bytes=staticmethod(_glb), mutator=mutate_json),
     Harness("ply", "fuzz.ply", ("pyafx/examples/dibr_point_sphere.bt",), _PLY_TOKENS, load=staticmethod(_load_ply),
             seed_bytes=_as("ply"), max_len=262144),
     Harness("ply-3dgs", "fuzz.ply", ("pyafx/examples/dibr_simple_sphere.bt",), _PLY_TOKENS,
             load=staticmethod(_load_ply), seed_bytes=staticmethod(_ply_3dgs), max_len=262144),
-    Harness("mp4", "fuzz.mp4", ("tests/data/bifs/*.mp4", "pyafx/examples/*.mp4")),
+    Harness("mp4", "fuzz.mp4", ("tests/data/bifs/*.mp4", "pyafx/examples/*.mp4"), mutator=mutate_mp4),
     Harness("png", "fuzz.png", ("tests/data/**/*.png", "pyafx/examples/*.png"), load=staticmethod(_load_image),
             max_len=262144),
     Harness("jpeg", "fuzz.jpg", ("tests/data/**/*.jpg",), load=staticmethod(_load_image)),

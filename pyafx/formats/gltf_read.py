@@ -205,7 +205,10 @@ def _json(data: bytes, where: str) -> dict:
         doc = json.loads(data.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as e:
         raise FormatError(f"not glTF JSON ({e})", Location(where)) from None
-    if not isinstance(doc, dict) or not str(doc.get("asset", {}).get("version", "")).startswith("2"):
+    except RecursionError:
+        raise FormatError("not glTF JSON (nested deeper than Python's JSON reader goes)", Location(where)) from None
+    asset = doc.get("asset") if isinstance(doc, dict) else None
+    if not isinstance(asset, dict) or not str(asset.get("version", "")).startswith("2"):
         raise FormatError("not a glTF 2.0 file (asset.version must be \"2.0\")", Location(where))
     return doc
 

@@ -201,6 +201,29 @@ def _minimise_saved(name: str, crashes: Path) -> None:
             out.write_bytes(minimise(name, (crashes / c.stem).read_bytes(), sig))
 
 
+def _triage_hangs(name: str, crashes: Path) -> None:
+    """Tell hangs from first compiles: each ``timeout-*`` input runs twice in a fresh
+    process (one numba thread); when the second run is under the hang limit, the time went
+    to numba compiling a kernel for a signature not seen before (once per machine, then
+    cached), and the input is renamed ``compile-stall-*`` with the two times beside it."""
+    for t in sorted(crashes.glob("timeout-*")):
+        code = (f"import sys, time, warnings; sys.path.insert(0, {str(HERE)!r}); warnings.simplefilter('ignore')\n"
+                f"from fuzz_harnesses import HARNESSES\nh = HARNESSES[{name!r}]\n"
+                f"d = open({str(t)!r}, 'rb').read()\nts = []\n"
+                "for _ in range(2):\n    t0 = time.time()\n    h.run(d)\n    ts.append(time.time() - t0)\n"
+                "print(' '.join(f'{x:.2f}' for x in ts))\n")
+        try:
+            r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=_ENV, capture_output=True, text=True,
+                               timeout=600)
+            times = [float(x) for x in r.stdout.split()] if r.returncode == 0 else []
+        except (subprocess.TimeoutExpired, ValueError):
+            times = []
+        if len(times) == 2 and times[1] < HANG_S:
+            stall = crashes / ("compile-stall-" + t.name[len("timeout-"):])
+            t.rename(stall)
+            stall.with_suffix(".txt").write_text(f"first run {times[0]:.2f} s (compiling), second {times[1]:.2f} s\n")
+
+
 def _executions(text: str) -> int:
     """Executions of one libFuzzer run: its final stats, or its last progress line when
     it was ended by a hang or the memory limit before printing them."""
@@ -264,6 +287,7 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
         if rc == 0:
             break
         restarts += 1
+    _triage_hangs(name, crashes)
     found = sorted(p.name for p in crashes.iterdir()
                    if p.name.startswith(("crash-", "timeout-", "oom-")) and p.suffix != ".txt")
     for c in found:                      # minimise what libFuzzer itself caught (hangs, memory)
@@ -275,6 +299,7 @@ def _campaign_one(name: str, out: Path, seconds: float | None, runs: int | None,
     subprocess.run([sys.executable, __file__, "--minimise", name, str(crashes)], cwd=REPO, env=_ENV,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=3600)
     row = {"harness": name, "executions": total, "edges": max(cov) if cov else 0, "restarts": restarts,
+           "compile_stalls": len([p for p in crashes.glob("compile-stall-*") if p.suffix != ".txt"]),
            "seconds": round(time.time() - t0, 1), "crashes": found, "corpus": len(list(corpus.iterdir())),
            "signatures": sorted({(crashes / f"{c}.txt").read_text(errors="replace").split("\n", 1)[0]
                                  for c in found if (crashes / f"{c}.txt").exists()})}

@@ -25,10 +25,12 @@ def _inputs(h):
     seeds = h.seed_inputs(SEEDS_PER_HARNESS)
     rng = random.Random(f"pyafx-fuzz-{h.name}")
     out = list(seeds)
-    for _ in range(MUTATIONS_PER_HARNESS if seeds else 0):
+    for i in range(MUTATIONS_PER_HARNESS if seeds else 0):
         data = rng.choice(seeds)
         for _ in range(rng.randrange(1, 4)):
-            data = mutate(data, rng, h.tokens)
+            # every other input through the format's own edits (boxes, descriptors, JSON) where it has them
+            edited = h.mutator(data, rng.randrange(2**32)) if h.mutator is not None and i % 2 else None
+            data = edited if edited is not None else mutate(data, rng, h.tokens)
         out.append(data)
     return out
 

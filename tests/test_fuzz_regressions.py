@@ -39,6 +39,7 @@ CASES = [
 LOADED = [
     ("wrong_node_type_coord.wrl", "vrml", r"a Appearance node cannot be a value of coord \(needs SFCoordinateNode\)"),
     ("url_nul_byte.wrl", "vrml", None),
+    ("url_name_too_long.wrl", "vrml", None),
     ("descriptor_bare_token.bt", "bt", None),
     ("descriptor_nul_in_value.bt", "bt", None),
     ("gltf_extras_bad_field.gltf", "gltf", r"materials\[0\]\.extras\.pyafx\.Material: Material has no field 'tranpsarency'; "
@@ -74,6 +75,8 @@ def test_a_nul_in_a_url_is_refused_by_name():
 
     with pytest.raises(AccessError, match="holds a NUL character"):
         resolve_url("a\0b.png", BAD)
+    with pytest.raises(AccessError, match=r"cannot name a file \(a name over 255 bytes"):
+        resolve_url("m" * 300 + ".png", BAD)
 
 
 def test_a_bare_token_in_a_descriptor_list_is_left_out_of_xmt():

@@ -95,6 +95,8 @@ def resolve_url(url: str, base_dir: Path | str, *, allow_outside: bool | Path | 
         raise AccessError(f"empty URL {_shown(url)}")
     p = Path(raw)
     target = (base / p) if not p.is_absolute() else p
+    if any(len(os.fsencode(part)) > 255 for part in p.parts) or len(os.fsencode(str(target))) > 4095:
+        raise AccessError(f"URL {_shown(url)} cannot name a file (a name over 255 bytes or a path over 4095)")
     real = Path(os.path.realpath(target))
     if tree is not None:
         try:
@@ -115,9 +117,13 @@ def first_existing(urls: list[str], base_dir: Path | str, *, allow_outside: bool
         except AccessError as e:
             problems.append(e.message)
             continue
-        if p.is_file():
-            return p
-        problems.append(f"{url!r}: no such file in {base_dir}")
+        try:
+            if p.is_file():
+                return p
+        except OSError as e:                  # a folder without permission, and the like
+            problems.append(f"{_shown(url)}: {e.strerror}")
+            continue
+        problems.append(f"{_shown(url)}: no such file in {base_dir}")
     if not urls:
         raise FormatError("the url field is empty")
     raise FormatError("cannot load any URL: " + "; ".join(problems))

@@ -29,6 +29,10 @@ CASES = [
     ("vrml1_bad_character.wrl", "vrml", ParseError, r"fuzz\.wrl:4:3: unexpected character '\\x01'"),
     ("gltf_asset_not_object.gltf", "gltf", FormatError, r"fuzz\.gltf: not a glTF 2\.0 file"),
     ("gltf_deep_nesting.gltf", "gltf", FormatError, r"fuzz\.gltf: not glTF JSON \(nested deeper"),
+    ("bifs_normal_zero_bits.mp4", "mp4", FormatError,
+     r"fuzz\.mp4: track 1 AU 0 \(at 0 ms\): bit 1163: a normal quantised with 0 bits"),
+    ("bifs_script_mfimage_field.mp4", "mp4", FormatError,
+     r"fuzz\.mp4: track 1 AU 0 \(at 0 ms\): bit 407: Script 'N2'\.on_changed: field type MFImage \(code 41\)"),
     ("gltf_buffer_scheme.gltf", "gltf", AccessError,
      r"fuzz\.gltf: buffers\[0\]\.uri: URL 'tata:application/octet-stream;base64,AAAA' uses the 'tata' scheme"),
 ]

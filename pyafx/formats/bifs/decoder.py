@@ -1140,6 +1140,9 @@ class BifsDecoder:
     def _unit_sphere(self, nbits: int, ncomp: int) -> list[float]:
         """A point on the unit sphere coded as a cube face and ``ncomp`` tangents (§8.8.3.6)."""
         r = self.r
+        if nbits < 1:
+            raise self.error(f"a {'normal' if ncomp == 2 else 'rotation'} quantised with {nbits} bits "
+                             f"(the QuantizationParameter must give at least 1)", r.pos)
         direction = 1 - 2 * r.read(1, "normal direction") if ncomp == 2 else 1
         pos = r.pos
         orient = r.read(2, "orientation")

@@ -54,6 +54,8 @@ class ProtoField:
         self.bounds = None
         stored = {"SFURL": "SFString", "MFURL": "MFString", "SFScript": "SFString",
                   "MFScript": "MFString"}.get(t, t)
+        if stored not in FIELD_TYPES:           # MFImage: in the code table, in no node's interface
+            raise ValueError(f"field type {t} (code {code}) is not a type an interface field can have")
         self.decl = FieldDecl(access, FIELD_TYPES[stored], name, default,
                               "SFWorldNode" if self.is_node else None, url=t in ("SFURL", "MFURL"))
 

@@ -53,20 +53,20 @@ def load(path: Path | str, format: str | None = None, *, allow_outside: bool = F
 
 
 #: Formats written in MPEG-4 form (:mod:`.mpeg4_export`), which take ``lossy``.
-MPEG4_FORMATS = ("bt", "xmt")
+MPEG4_FORMATS = ("bt", "xmt", "mp4")
 
 
-def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False):
+def dumps(scene: Scene, format: str | None = None, *, lossy: bool = False, **options):
     """Scene → text (bytes for binary formats) in ``format`` (default: the format it was
     read from, else BT). ``'bt'``/``'xmt'`` refuse parts with no MPEG-4 form unless
     ``lossy`` (then they are dropped with warnings)."""
     fmt = registry.codec(format or scene.format or "bt").name
     extra = {"lossy": lossy} if fmt in MPEG4_FORMATS else {}
-    return registry.writer(fmt).dumps(scene, format=fmt, **extra)
+    return registry.writer(fmt).dumps(scene, format=fmt, **extra, **options)
 
 
 def dump(scene: Scene, path: Path | str, format: str | None = None, *,
-         allow_outside: bool = False, lossy: bool = False) -> None:
+         allow_outside: bool = False, lossy: bool = False, **options) -> None:
     """Write a scene to ``path`` atomically (temporary file, then rename).
 
     ``allow_outside`` matters only to writers that read the scene's files (``.ply``
@@ -74,4 +74,4 @@ def dump(scene: Scene, path: Path | str, format: str | None = None, *,
     """
     fmt = registry.codec(format).name if format else format_from_path(path)
     extra = {"lossy": lossy} if fmt in MPEG4_FORMATS else {}
-    registry.writer(fmt, path).dump(scene, path, format=fmt, allow_outside=allow_outside, **extra)
+    registry.writer(fmt, path).dump(scene, path, format=fmt, allow_outside=allow_outside, **extra, **options)

@@ -54,7 +54,7 @@ CODECS: tuple[Codec, ...] = (
     Codec("gltf", (".gltf",), "gltf_read", "gltf_write"),
     Codec("glb", (".glb",), "gltf_read", "gltf_write"),
     Codec("ply", (".ply",), None, "ply"),
-    Codec("mp4", (".mp4",), "bifs", None),
+    Codec("mp4", (".mp4",), "bifs", "bifs_write"),
 )
 
 _BY_NAME = {c.name: c for c in CODECS}

@@ -136,3 +136,90 @@ def ndt_size(ndt: str, version: int) -> int:
 
 def is_mpeg4_node(name: str) -> bool:
     return name in gen.NODES
+
+
+#: Quantisation category → (QP on-flag, min, max, bit-count fields of QuantizationParameter)
+#: (14496-11 §8.8.3.2, Table 28); categories 9 and 10 (normals, rotations) have no bounds.
+QP_FIELDS = {
+    1: ("position3DQuant", "position3DMin", "position3DMax", "position3DNbBits"),
+    2: ("position2DQuant", "position2DMin", "position2DMax", "position2DNbBits"),
+    3: ("drawOrderQuant", "drawOrderMin", "drawOrderMax", "drawOrderNbBits"),
+    4: ("colorQuant", "colorMin", "colorMax", "colorNbBits"),
+    5: ("textureCoordinateQuant", "textureCoordinateMin", "textureCoordinateMax", "textureCoordinateNbBits"),
+    6: ("angleQuant", "angleMin", "angleMax", "angleNbBits"),
+    7: ("scaleQuant", "scaleMin", "scaleMax", "scaleNbBits"),
+    8: ("keyQuant", "keyMin", "keyMax", "keyNbBits"),
+    9: ("normalQuant", None, None, "normalNbBits"),
+    10: ("normalQuant", None, None, "normalNbBits"),
+    11: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
+    12: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
+}
+
+
+def quantize_linear(values, lo, hi, nbits: int):
+    """Linear quantisation, the inverse of the decoder's ``dequantize``:
+    ``round((v − lo)·(2^nbits − 1)/(hi − lo))`` per column (14496-11 §8.8.3.4).
+
+    Returns ``(codes as uint64, None)``, or ``(None, flat index of the first value
+    outside [lo, hi])``; values within float32 rounding of a bound are clamped to it.
+
+    Examples
+    --------
+    >>> quantize_linear([[0.0], [0.5], [1.0]], [0.0], [1.0], 2)[0].ravel().tolist()
+    [0, 2, 3]
+    >>> quantize_linear([[2.0]], [0.0], [1.0], 2)[1]
+    0
+    """
+    import numpy as np
+
+    v = np.asarray(values, np.float64)
+    lo = np.asarray(lo, np.float64)
+    hi = np.asarray(hi, np.float64)
+    top = (1 << nbits) - 1
+    span = hi - lo
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return None, 0
+    slack = np.maximum(np.abs(span), np.maximum(np.abs(lo), np.abs(hi))) * 1e-6 + 1e-30
+    bad = (v < lo - slack) | (v > hi + slack) | ~np.isfinite(v)
+    if bad.any():
+        return None, int(np.flatnonzero(bad.reshape(-1))[0])
+    if top == 0:
+        return np.zeros(v.shape, np.uint64), None
+    safe = np.where(span > 0, span, 1.0)
+    q = np.floor((v - lo) * top / safe + 0.5)
+    q = np.where(span > 0, q, 0.0)
+    return np.clip(q, 0, top).astype(np.uint64), None
+
+
+def unit_sphere_codes(rows, nbits: int, ncomp: int):
+    """Unit vectors (normals: ``ncomp`` 2; quaternions: 3) as the cube-face code of
+    §8.8.3.6: per row ``(direction, orientation, [component codes])``, the inverse of the
+    decoder's ``_unit_sphere``: the largest component picks the face, the others are
+    coded as ``atan(c / c_face)·4/π`` in ``nbits`` bits with the sign around the middle code.
+
+    Examples
+    --------
+    >>> list(unit_sphere_codes([[0.0, 0.0, 1.0]], 8, 2))
+    [(1, 2, [128, 128])]
+    """
+    import math
+
+    import numpy as np
+
+    a = np.asarray(rows, np.float64).reshape(-1, ncomp + 1)
+    half = 1 << (nbits - 1) if nbits else 0
+    top = (1 << (nbits - 1)) - 1 if nbits else 0
+    for v in a:
+        norm = math.sqrt(float(v @ v))
+        v = v / norm if norm > 0 else np.eye(ncomp + 1)[-1]
+        orient = int(np.argmax(np.abs(v)))
+        direction = 1 if v[orient] >= 0 else -1
+        if ncomp == 3 and direction < 0:
+            v, direction = -v, 1        # q and −q are one rotation
+        codes = []
+        for i in range(ncomp):
+            t = v[(orient + i + 1) % (ncomp + 1)] / v[orient]
+            m = math.atan(t) * 4 / math.pi
+            mag = min(top, int(math.floor(abs(m) * top + 0.5)))
+            codes.append(half + (mag if m >= 0 else -mag))
+        yield direction, orient, codes

@@ -1,0 +1,773 @@
+"""The BIFS command encoder (ISO/IEC 14496-11 §8.6–8.8): commands → access units.
+
+The inverse of :class:`~pyafx.formats.bifs.decoder.BifsDecoder`, bit for bit: the
+same field tables (:func:`~pyafx.formats.bifs.tables.coding`), node codes per NDT and
+version (:mod:`pyafx.scene.nodes.node_codes`; a node first listed in version *v* is
+written as *v − 1* escapes, then its code), and the same QuantizationParameter state
+(the decoder's rules, followed step by step: a QP in a node list applies to its
+following siblings, ``isLocal`` to the next one only; ``GLOBALQP``; the coordinate
+count that sizes category-14 indices).
+
+Choices where the syntax leaves one (each the shorter):
+
+- a node's fields as a mask (one bit per DEF field) or a list (index per field set);
+- MF values and node lists as a counted vector or a terminated list;
+- ROUTE lists counted or terminated.
+
+Fields equal to their default are not written (the decoder gives the default).
+PROTO instances are written as their expansion (the scene graph's form; the
+decoder reads an equal graph back) and Script code cannot be written yet: either
+is a clear :class:`EncodeError` where it matters, as is any node a field's NDT does
+not allow, a value outside its quantiser's range and an id space overflow.
+
+Examples
+--------
+>>> from pyafx.scene.node import Node
+>>> from pyafx.scene.scene import Command
+>>> from pyafx.formats.bifs.descriptors import BifsConfig
+>>> from pyafx.formats.bifs.decoder import BifsDecoder
+>>> scene = Node("Group", children=[Node("Shape", geometry=Node("Box", size=[1, 2, 3]))])
+>>> au = BifsEncoder(BifsConfig(), {}, {}).encode([Command("replace_scene", value=[scene])], [])
+>>> len(au), BifsDecoder(BifsConfig(), "demo").decode(au, 0.0, "AU 0")[0].value[0].children[0].geometry.size
+(18, array([1., 2., 3.], dtype=float32))
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from functools import lru_cache
+
+import numpy as np
+
+from pyafx.base.errors import FormatError
+from pyafx.scene.fields import values_equal
+from pyafx.scene.node import Node
+from pyafx.scene.nodes import mpeg4_generated as gen
+from pyafx.scene.nodes.node_codes import node_code
+from pyafx.scene.scene import Command, Route
+from pyafx.formats.bifs.bitwriter import BitWriter
+from pyafx.formats.bifs.descriptors import BifsConfig
+from pyafx.formats.bifs.tables import (LAST_VERSION, QP_FIELDS, bit_size, coding, ndt_bits,
+                                       quantize_linear, unit_sphere_codes)
+
+_F32 = np.float32
+_FLOAT_WIDTH = {"SFFloat": 1, "SFVec2f": 2, "SFVec3f": 3, "SFVec4f": 4, "SFColor": 3, "SFRotation": 4}
+_QUANT_TYPES = {"SFInt32", "SFFloat", "SFRotation", "SFVec2f", "SFVec3f", "SFColor"}
+
+
+class EncodeError(FormatError):
+    """A scene part BIFS cannot code: the message names the node path and the rule."""
+
+
+@lru_cache(maxsize=None)
+def node_version_code(ndt: str, name: str) -> tuple[int, int] | None:
+    """``(version, code)`` of node ``name`` in the first version of ``ndt``'s table that
+    lists it (None: the NDT does not allow it).
+
+    >>> node_version_code("SFGeometryNode", "Box"), node_version_code("SFGeometryNode", "Group")
+    ((1, 2), None)
+    """
+    for v in range(1, LAST_VERSION + 1):
+        if name in gen.NDT_NODES.get((ndt, v), ()):
+            return v, node_code(ndt, v, name)
+    return None
+
+
+@lru_cache(maxsize=None)
+def _field_index(type_name: str, mode: str) -> dict[str, int]:
+    c = coding(type_name)
+    rows = {"def": c.def_fields, "in": c.in_fields, "out": c.out_fields}[mode]
+    return {f.name: i for i, f in enumerate(rows)}
+
+
+def _where(where) -> str:
+    """A node path from ``(parent where, node label, field, index)`` tuples, formatted on error."""
+    if isinstance(where, str):
+        return where
+    parent, label, fname, index = where
+    head = _where(parent) if parent is not None else ""
+    here = f"{label}.{fname}" + (f"[{index}]" if index is not None else "")
+    return f"{head}/{here}" if head else here
+
+
+def efficient_float_bits(x: float) -> list[tuple[int, int]]:
+    """The ``useEfficientCoding`` code of a float (§8.8.3.3): ``(value, bits)`` pieces.
+
+    The code keeps 14 mantissa bits and an exponent within ±127 of the bias; the
+    mantissa is rounded to them (the decoder's inverse reads it back).
+
+    >>> efficient_float_bits(0.0), efficient_float_bits(1.0)
+    ([(0, 4)], [(1, 4), (0, 3), (0, 1), (0, 0)])
+    """
+    word = struct.unpack(">I", struct.pack(">f", float(x)))[0]
+    sign, exp, frac = word >> 31, (word >> 23) & 0xFF, word & 0x7FFFFF
+    if exp == 0:
+        return [(0, 4)]     # zero (and denormals, below the code's range)
+    m = (frac + (1 << 8)) >> 9
+    if m >> 14:             # the rounding carried into the exponent
+        m, exp = 0, exp + 1
+    mant_len = bit_size(m) + 1
+    out = [(mant_len, 4)]
+    d = exp - 127
+    exp_len = bit_size(abs(d))
+    out.append((exp_len, 3))
+    out.append((sign, 1))
+    out.append((m, mant_len - 1))
+    if exp_len:
+        out.append((1 if d < 0 else 0, 1))
+        out.append((abs(d) - (1 << (exp_len - 1)), exp_len - 1))
+    return out
+
+
+class BifsEncoder:
+    """Encodes the access units of one BIFS stream.
+
+    Parameters
+    ----------
+    config : BifsConfig
+        Node/route id bits, version.
+    ids : dict
+        ``id(node)`` → node id, for every node that is DEFined (named, shared, or named
+        by a command or ROUTE).
+    names : dict
+        ``id(node)`` → DEF name written when ``use_names``.
+    route_ids : dict
+        ROUTE name → route id.
+    use_names : bool
+        Code DEF and ROUTE names (the SceneReplace's ``useNames``).
+    """
+
+    def __init__(self, config: BifsConfig, ids: dict[int, int], names: dict[int, str],
+                 route_ids: dict[str, int] | None = None, use_names: bool = False, name: str = "BIFS"):
+        self.cfg = config
+        self.ids = ids
+        self.names = names
+        self.route_ids = route_ids or {}
+        self.use_names = use_names
+        self.name = name
+        self.w = BitWriter()
+        self.defined: set[int] = set()
+        self.main_nodes: set[int] | None = None     # nodes of the AU outside command buffers
+        self.in_buffer = 0
+        self.qp: Node | None = None
+        self.global_qp: Node | None = None
+        self.qp_stack: list[Node] = []
+        self.storing_coord = False
+        self.coord_stored = False
+        self.num_coord = 0
+        self.warnings: list[str] = []
+        self.max_version = 1        # the highest node table version used (BIFSConfig v2 if > 1)
+
+    def error(self, where, message: str) -> EncodeError:
+        return EncodeError(f"{self.name}: {_where(where)}: {message}")
+
+    # ----------------------------------------------------------------- AUs
+    def encode(self, commands: list[Command], routes: list[Route], au_name: str = "AU") -> bytes:
+        """One access unit: ``commands`` as a command frame (``routes`` go with a
+        ``replace_scene`` command, the scene's ROUTEs)."""
+        self.w = BitWriter()
+        self.qp = self.global_qp
+        self.qp_stack = []
+        self.main_nodes = _main_nodes(commands)
+        self._frame(commands, routes, au_name)
+        return self.w.getvalue()
+
+    def _frame(self, commands: list[Command], routes: list[Route], where: str) -> None:
+        w = self.w
+        if not commands:
+            raise self.error(where, "an access unit needs at least one command")
+        for i, c in enumerate(commands):
+            self._command(c, routes, f"{where} command {i} ({c.kind})")
+            w.bit(i + 1 < len(commands))
+
+    def _command(self, c: Command, routes: list[Route], where: str) -> None:
+        w = self.w
+        k = c.kind
+        if k == "replace_scene":
+            w.write(3, 2)
+            self._scene_replace(c.value or [], routes, where)
+        elif k == "insert":
+            w.write(0, 2)
+            target = c.target
+            cf = coding(target.type_name).child_field() if c.field == "children" else None
+            if cf is not None and (isinstance(c.value, Node) or c.value is None):
+                w.write(0, 2)
+                self._node_id(target, where)
+                self._position(c.index, False, where)
+                self._node(c.value, cf.ndt, (where, target.label(), "children", c.index))
+            else:
+                w.write(2, 2)
+                self._node_id(target, where)
+                f = self._field_ref(target, c.field, "in", where)
+                self._position(c.index, True, where)
+                self._sf_value(target, f, c.value, (where, target.label(), c.field, c.index))
+        elif k == "insert_route":
+            w.write(0, 2)
+            w.write(3, 2)
+            self._route(c.value, where)
+        elif k == "delete":
+            w.write(1, 2)
+            w.write(0, 2)
+            self._node_id(c.target, where)
+        elif k == "delete_indexed":
+            w.write(1, 2)
+            w.write(2, 2)
+            self._node_id(c.target, where)
+            self._field_ref(c.target, c.field, "in", where)
+            self._position(c.index, True, where)
+        elif k == "delete_route":
+            w.write(1, 2)
+            w.write(3, 2)
+            w.write(self._route_id(c.route_name, where), self.cfg.route_id_bits)
+        elif k == "replace_node":
+            w.write(2, 2)
+            w.write(0, 2)
+            self._node_id(c.target, where)
+            self._node(c.value, "SFWorldNode", (where, c.target.label(), "(node)", None))
+        elif k == "replace_field":
+            w.write(2, 2)
+            w.write(1, 2)
+            self._node_id(c.target, where)
+            f = self._field_ref(c.target, c.field, "in", where)
+            self._field(c.target, f, c.value, (where, c.target.label(), c.field, None))
+        elif k == "replace_indexed":
+            w.write(2, 2)
+            w.write(2, 2)
+            self._node_id(c.target, where)
+            f = self._field_ref(c.target, c.field, "in", where)
+            self._position(c.index, True, where)
+            self._sf_value(c.target, f, c.value, (where, c.target.label(), c.field, c.index))
+        elif k == "replace_route":
+            w.write(2, 2)
+            w.write(3, 2)
+            w.write(self._route_id(c.route_name, where), self.cfg.route_id_bits)
+            self._route_ends(c.value, where)
+        elif k == "global_qp":
+            w.write(0, 2)
+            w.write(1, 2)
+            w.write(5, 8)
+            qp = c.value
+            if qp is not None and qp.type_name != "QuantizationParameter":
+                raise self.error(where, f"a global quantizer must be a QuantizationParameter, not {qp.type_name}")
+            self._node(qp, "SFWorldNode", (where, "GLOBALQP", "node", None))
+            self.global_qp = self.qp = qp
+            self.qp_stack = []
+        elif k == "delete_ex":
+            w.write(0, 2)
+            w.write(1, 2)
+            w.write(6, 8)
+            self._node_id(c.target, where)
+        else:
+            raise self.error(where, f"command {k!r} cannot be coded in BIFS by pyafx")
+
+    def _scene_replace(self, roots: list[Node], routes: list[Route], where: str) -> None:
+        w = self.w
+        w.write(0, 6)
+        w.bit(self.use_names)
+        self.defined = set()
+        w.bit(0)                    # no PROTO declarations (instances are written expanded)
+        if len(roots) > 1:
+            raise self.error(where, f"a BIFS scene has one top node, this one has {len(roots)} roots "
+                             "(pyafx's writers wrap them in a Group first)")
+        self._node(roots[0] if roots else None, "SFTopNode", (None, "scene", "root", None))
+        w.bit(bool(routes))
+        if routes:
+            n = len(routes)
+            listed = n + 1 <= 5 + bit_size(n)
+            w.bit(listed)
+            if not listed:
+                w.write(bit_size(n), 5)
+                w.write(n, bit_size(n))
+            for i, r in enumerate(routes):
+                self._route(r, f"{where} ROUTE {i}")
+                if listed:
+                    w.bit(i + 1 < n)
+
+    # -------------------------------------------------------------- parts
+    def _node_id(self, node: Node, where) -> None:
+        nid = self.ids.get(id(node))
+        if nid is None:
+            raise self.error(where, f"{node.label()} has no node id (a command names a node that is "
+                             "not DEFined in the stream)")
+        self.w.write(nid, self.cfg.node_id_bits)
+
+    def _position(self, index: int | None, wide: bool, where) -> None:
+        w = self.w
+        if index == 0:
+            w.write(2, 2)
+        elif index is None or index < 0:
+            w.write(3, 2)
+        else:
+            top = (1 << (16 if wide else 8)) - 1
+            if index > top:
+                raise self.error(where, f"position {index} does not fit the {16 if wide else 8}-bit field")
+            w.write(0, 2)
+            w.write(index, 16 if wide else 8)
+
+    def _field_ref(self, node: Node, fname: str, mode: str, where):
+        c = coding(node.type_name)
+        idx = _field_index(node.type_name, mode)
+        for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                     fname[:-8] if fname.endswith("_changed") else None):
+            if cand in idx:
+                i = idx[cand]
+                self.w.write(i, {"def": c.def_bits, "in": c.in_bits, "out": c.out_bits}[mode])
+                return {"def": c.def_fields, "in": c.in_fields, "out": c.out_fields}[mode][i]
+        raise self.error(where, f"{node.label()} has no {mode.upper()} field {fname!r} in its BIFS table")
+
+    def _route_id(self, name: str | None, where) -> int:
+        rid = self.route_ids.get(name) if name is not None else None
+        if rid is None:
+            raise self.error(where, f"ROUTE {name!r} has no route id (it is not a named ROUTE)")
+        return rid
+
+    def _route(self, r: Route, where) -> None:
+        w = self.w
+        rid = self.route_ids.get(r.name) if r.name is not None else None
+        w.bit(rid is not None)
+        if rid is not None:
+            w.write(rid, self.cfg.route_id_bits)
+            if self.use_names:
+                self._cstring(r.name)
+        self._route_ends(r, where)
+
+    def _route_ends(self, r: Route, where) -> None:
+        if not isinstance(r.from_node, Node) or not isinstance(r.to_node, Node):
+            raise self.error(where, "a ROUTE end names no node")
+        self._node_id(r.from_node, where)
+        self._field_ref(r.from_node, r.from_field, "out", where)
+        self._node_id(r.to_node, where)
+        self._field_ref(r.to_node, r.to_field, "in", where)
+
+    def _cstring(self, s: str) -> None:
+        b = s.encode("utf-8")
+        if b"\0" in b:
+            raise EncodeError(f"{self.name}: name {s!r} holds a NUL character")
+        self.w.raw_bytes(b + b"\0")
+
+    # --------------------------------------------------------------- nodes
+    def _is_defined(self, key: int) -> bool:
+        if key in self.defined:
+            return True
+        # Command buffers are decoded after their access unit: the AU's nodes are known there.
+        return bool(self.in_buffer) and self.main_nodes is not None and key in self.main_nodes and key in self.ids
+
+    def _node(self, node: Node | None, ndt: str, where) -> None:
+        w = self.w
+        bits = self.cfg.node_id_bits
+        if node is None:
+            w.bit(1)
+            w.write((1 << bits) - 1, bits)
+            return
+        key = id(node)
+        if self._is_defined(key):
+            w.bit(1)
+            w.write(self.ids[key], bits)
+            if node.type_name in ("Coordinate", "Coordinate2D") and self.qp is not None:
+                self._qp14_enter(True)
+                self._qp14_length(len(node.get("point")))
+                self._qp14_enter(False)
+            return
+        w.bit(0)
+        name = node.type_name
+        if node.decl.name not in gen.NODES or gen.NODES[name] is None:
+            raise self.error(where, f"{node.label()} is not an MPEG-4 node: BIFS has no code for it")
+        vc = node_version_code(ndt, name)
+        if vc is None:
+            raise self.error(where, f"{node.label()} is not allowed here: the field takes {ndt} nodes "
+                             f"(BIFS versions 1–{LAST_VERSION} list none called {name})")
+        version, code = vc
+        if version > self.max_version:
+            self.max_version = version
+        for v in range(1, version):
+            w.write(0, ndt_bits(ndt, v))
+        w.write(code, ndt_bits(ndt, version))
+        nid = self.ids.get(key)
+        w.bit(nid is not None)
+        if nid is not None:
+            w.write(nid, bits)
+            if self.use_names:
+                self._cstring(self.names.get(key) or f"N{nid}")
+        if name == "Script":
+            raise self.error(where, f"{node.label()}: Script code cannot be encoded by pyafx yet")
+        c = coding(name)
+        values = node.values
+        decl = node.decl.fields
+        todo = []
+        for i, f in enumerate(c.def_fields):
+            v = values.get(f.name, _MISSING)
+            if v is _MISSING:
+                continue
+            fd = decl.get(f.name)
+            if fd is None:
+                continue
+            if f.is_node:
+                if (v is None) if not f.multi else (len(v) == 0):
+                    continue
+            elif _is_default(fd, v):
+                continue
+            todo.append((i, f, v))
+        for fname, v in values.items():
+            if fname not in _field_index(name, "def"):
+                fd = decl.get(fname)
+                if fd is not None and not fd.is_event and not _is_default(fd, v):
+                    raise self.error(where, f"{node.label()}.{fname} is not a BIFS field of {name}")
+        reset_qp14 = not self.coord_stored
+        if name in ("Coordinate", "Coordinate2D"):
+            self._qp14_enter(True)
+        mask_cost = len(c.def_fields)
+        list_cost = len(todo) * (1 + c.def_bits) + 1
+        use_mask = mask_cost < list_cost
+        w.bit(use_mask)
+        if use_mask:
+            j = 0
+            for i, f in enumerate(c.def_fields):
+                if j < len(todo) and todo[j][0] == i:
+                    w.bit(1)
+                    self._field(node, f, todo[j][2], (where, node.label(), f.name, None))
+                    j += 1
+                else:
+                    w.bit(0)
+        else:
+            for i, f, v in todo:
+                w.bit(0)
+                w.write(i, c.def_bits)
+                self._field(node, f, v, (where, node.label(), f.name, None))
+            w.bit(1)
+        if self.coord_stored and reset_qp14:
+            self._qp14_reset()
+        if name in ("Coordinate", "Coordinate2D"):
+            self._qp14_enter(False)
+        if nid is not None:
+            self.defined.add(key)
+
+    # -------------------------------------------------------------- fields
+    def _field(self, node: Node, f, value, where) -> None:
+        if not f.multi:
+            self._sf_value(node, f, value, where)
+            return
+        w = self.w
+        if self.cfg.use_predictive_mf:
+            w.bit(0)
+        w.bit(0)        # the MF "reserved" bit: a value follows
+        if f.is_node:
+            self._mf_nodes(node, f, list(value), where)
+            return
+        rows = _rows(f.sf, value, True)
+        n = len(rows)
+        listed = n + 1 < 5 + bit_size(n)
+        w.bit(listed)
+        if listed:
+            for i in range(n):
+                w.bit(0)
+                self._values(node, f, rows[i:i + 1], where)
+            w.bit(1)
+            self._qp14_length(n)
+        else:
+            w.write(bit_size(n), 5)
+            w.write(n, bit_size(n))
+            if self.qp is not None:
+                self._qp14_length(n)
+            self._values(node, f, rows, where)
+
+    def _sf_value(self, node: Node, f, value, where) -> None:
+        if f.is_node:
+            self._node(value, f.ndt, where)
+            return
+        self._values(node, f, _rows(f.sf, value, False), where)
+
+    def _mf_nodes(self, node: Node, f, nodes: list, where) -> None:
+        w = self.w
+        n = len(nodes)
+        listed = n + 1 <= 5 + bit_size(n)
+        entry_qp = self.qp is not None
+        qp_on = False
+        qp_local = 0
+        w.bit(listed)
+        if not listed:
+            w.write(bit_size(n), 5)
+            w.write(n, bit_size(n))
+            if self.qp is not None:
+                self._qp14_length(n)
+        for i, child in enumerate(nodes):
+            if child is None:
+                raise self.error((where, node.label(), f.name, i), "NULL node in a node list")
+            if listed:
+                w.bit(0)
+            self._node(child, f.ndt, (where[0], where[1], where[2], i) if isinstance(where, tuple) else where)
+            if child.type_name == "QuantizationParameter":
+                qp_local = 2 if child.get("isLocal") else 0
+                if qp_on:
+                    self._qp_remove(False)
+                self._qp_set(child)
+                qp_on = True
+            if qp_on and qp_local:
+                if qp_local == 2:
+                    qp_local = 1
+                else:
+                    self._qp_remove(entry_qp)
+                    qp_local = 0
+                    qp_on = False
+        if listed:
+            w.bit(1)
+        if qp_on:
+            self._qp_remove(entry_qp if listed else True)
+        if listed:
+            self._qp14_length(n)
+
+    # ---------------------------------------------------------- QP state
+    def _qp_set(self, qp: Node) -> None:
+        if self.qp is not None and self.qp is not self.global_qp:
+            self.qp_stack.insert(0, self.qp)
+        self.qp = qp
+
+    def _qp_remove(self, activate_previous: bool) -> None:
+        self.qp = None
+        if not activate_previous:
+            return
+        if self.qp_stack:
+            self.qp = self.qp_stack.pop(0)
+        elif self.global_qp is not None:
+            self.qp = self.global_qp
+
+    def _qp14_enter(self, enter: bool) -> None:
+        if self.qp is None:
+            return
+        if enter:
+            self.storing_coord = True
+        else:
+            if self.storing_coord:
+                self.coord_stored = True
+            self.storing_coord = False
+
+    def _qp14_reset(self) -> None:
+        self.coord_stored = self.storing_coord = False
+        self.num_coord = 0
+
+    def _qp14_length(self, n: int) -> None:
+        if self.qp is None or not self.storing_coord or self.coord_stored:
+            return
+        self.num_coord = n
+
+    def _quant(self, f, sf: str, where):
+        """How ``f`` is coded under the active QP (the decoder's rule): None (plain) or
+        ``(category, nbits, lo, hi)``."""
+        qp = self.qp
+        if qp is None or not f.quant or sf not in _QUANT_TYPES:
+            return None
+        cat = f.quant
+        b = f.bounds
+        lo = b.lo if b is not None else -np.inf
+        hi = b.hi if b is not None else np.inf
+        if cat == 13:
+            return (13, f.quant_bits, lo, hi)
+        if cat == 14:
+            nbits = math.ceil(math.log2(self.num_coord + 1)) if self.coord_stored else 0
+            if not nbits:
+                raise self.error(where, "index quantisation needs the coordinates first")
+            return (14, nbits, lo, hi)
+        if cat == 15:
+            raise self.error(where, "quantisation category 15 is reserved")
+        on, mn, mx, nb = QP_FIELDS[cat]
+        if not qp.get(on):
+            return None
+        nbits = int(qp.get(nb))
+        if not 0 <= nbits <= 31:
+            raise self.error(where, f"QuantizationParameter.{nb} {nbits} is outside [0, 31]")
+        if cat in (9, 10):
+            return (cat, nbits, 0.0, 1.0)
+        qmin = np.asarray(qp.get(mn), np.float64)
+        qmax = np.asarray(qp.get(mx), np.float64)
+        if cat not in (1, 2, 8):
+            qmin, qmax = qmin.reshape(-1)[:1], qmax.reshape(-1)[:1]
+        return (cat, nbits, np.maximum(lo, qmin).astype(_F32), np.minimum(hi, qmax).astype(_F32))
+
+    # ------------------------------------------------------------- values
+    def _values(self, node: Node, f, rows, where) -> None:
+        """The values of ``rows`` (an array ``(n,)``/``(n, k)`` or a list) in ``f``'s SF type."""
+        w = self.w
+        sf = f.sf
+        n = len(rows)
+        if sf == "SFURL":
+            for u in rows:
+                if isinstance(u, str) and u.startswith("od:") and u[3:].isdigit():
+                    w.bit(1)
+                    od = int(u[3:])
+                    if od >= 1 << 10:
+                        raise self.error(where, f"OD id {od} does not fit 10 bits")
+                    w.write(od, 10)
+                else:
+                    w.bit(0)
+                    self._string(str(u))
+            return
+        if sf == "SFString":
+            for s in rows:
+                self._string(str(s))
+            return
+        if sf == "SFBool":
+            w.run(np.asarray(rows, bool).astype(np.uint64), 1)
+            return
+        if sf == "SFTime":
+            for t in np.asarray(rows, np.float64).reshape(-1).tolist():
+                w.float64(t)
+            return
+        if sf == "SFImage":
+            for img in rows:
+                self._image(np.asarray(img, np.uint8), where)
+            return
+        if sf == "SFCommandBuffer":
+            for cmds in rows:
+                self._buffer(cmds or [], where)
+            return
+        if sf == "SFScript":
+            raise self.error(where, "Script code cannot be encoded by pyafx yet")
+        if sf == "SFAttrRef":
+            raise self.error(where, "SFAttrRef values cannot be encoded by pyafx yet")
+        q = self._quant(f, sf, where)
+        if sf == "SFInt32":
+            v = np.asarray(rows, np.int64).reshape(-1)
+            if q is not None:
+                if q[0] not in (13, 14):
+                    raise self.error(where, f"SFInt32 in quantisation category {q[0]}")
+                codes = v - int(q[2])
+                if n and (codes.min() < 0 or codes.max() >= 1 << q[1]):
+                    bad = v[(codes < 0) | (codes >= 1 << q[1])][0]
+                    raise self.error(where, f"value {bad} is outside its quantiser's range "
+                                     f"[{int(q[2])}, {int(q[2]) + (1 << q[1]) - 1}] ({q[1]} bits, category {q[0]})")
+                w.run(codes.astype(np.uint64), q[1])
+                return
+            w.run(v.astype(np.int32).view(np.uint32), 32)
+            return
+        k = _FLOAT_WIDTH.get(sf)
+        if k is None:
+            raise self.error(where, f"field type {f.type} cannot be encoded")
+        a = np.asarray(rows, _F32).reshape(n, k)
+        if q is not None:
+            cat, nbits = q[0], q[1]
+            if cat == 9:
+                if sf != "SFVec3f":
+                    raise self.error(where, f"normal quantisation of a {sf}")
+                self._sphere(a, nbits, 2)
+                return
+            if cat == 10:
+                if sf != "SFRotation":
+                    raise self.error(where, f"rotation quantisation of a {sf}")
+                self._sphere(_quaternions(a), nbits, 3)
+                return
+            if cat in (13, 14) or sf == "SFRotation":
+                raise self.error(where, f"{sf} in quantisation category {cat}")
+            lo = np.broadcast_to(q[2], (k,)) if q[2].size in (1, k) else q[2][:k]
+            hi = np.broadcast_to(q[3], (k,)) if q[3].size in (1, k) else q[3][:k]
+            codes, bad = quantize_linear(a, lo[:k], hi[:k], nbits)
+            if bad is not None:
+                raise self.error(where, f"value {a.reshape(-1)[bad]:g} is outside its quantiser's range "
+                                 f"[{lo.min():g}, {hi.max():g}] ({nbits} bits, category {cat})")
+            w.run(codes.reshape(-1), nbits)
+            return
+        if self.qp is not None and self.qp.get("useEfficientCoding"):
+            for x in a.reshape(-1).tolist():
+                for val, nb in efficient_float_bits(x):
+                    w.write(val, nb)
+            return
+        w.run(a.reshape(-1).view(np.uint32), 32)
+
+    def _sphere(self, a: np.ndarray, nbits: int, ncomp: int) -> None:
+        w = self.w
+        for direction, orient, codes in unit_sphere_codes(a, nbits, ncomp):
+            if ncomp == 2:
+                w.bit(direction < 0)
+            w.write(orient, 2)
+            for cval in codes:
+                w.write(cval, nbits)
+
+    def _string(self, s: str) -> None:
+        b = s.encode("utf-8")
+        self.w.write(bit_size(len(b)), 5)
+        self.w.write(len(b), bit_size(len(b)))
+        self.w.raw_bytes(b)
+
+    def _image(self, img: np.ndarray, where) -> None:
+        w = self.w
+        if img.ndim != 3 or not 1 <= img.shape[2] <= 4:
+            raise self.error(where, "SFImage must be an (H, W, C) array")
+        h, wd, c = img.shape
+        if wd >= 1 << 12 or h >= 1 << 12:
+            raise self.error(where, f"SFImage {wd}×{h} does not fit the 12-bit sizes")
+        w.write(wd, 12)
+        w.write(h, 12)
+        w.write(c - 1, 2)
+        w.raw_bytes(np.ascontiguousarray(img).tobytes())
+
+    def _buffer(self, cmds: list[Command], where) -> None:
+        outer, saved_qp = self.w, (self.qp, list(self.qp_stack))
+        self.w = BitWriter()
+        self.in_buffer += 1
+        if self.main_nodes is not None:
+            self.qp, self.qp_stack = self.global_qp, []
+        try:
+            if cmds:
+                self._frame(cmds, [], f"{_where(where)} (command buffer)")
+            data = self.w.getvalue()
+        finally:
+            self.in_buffer -= 1
+            self.w = outer
+            self.qp, self.qp_stack = saved_qp
+        self.w.write(bit_size(len(data)), 5)
+        self.w.write(len(data), bit_size(len(data)))
+        self.w.raw_bytes(data)
+
+
+_MISSING = object()
+
+
+def _is_default(fd, v) -> bool:
+    try:
+        return values_equal(fd.type, v, fd.default)
+    except Exception:
+        return False
+
+
+def _rows(sf: str, value, multi: bool):
+    """A field value as rows of SF values (a list for strings, URLs, images and buffers)."""
+    if sf in ("SFString", "SFURL", "SFImage", "SFScript", "SFAttrRef"):
+        if multi:
+            return list(value)
+        return [value]
+    if sf == "SFCommandBuffer":
+        return [value]
+    if multi:
+        return np.asarray(value)
+    return np.asarray(value)[None]
+
+
+def _quaternions(rot: np.ndarray) -> np.ndarray:
+    """Axis–angle rows → unit quaternions ``(cos a/2, axis·sin a/2)``."""
+    axis = rot[:, :3].astype(np.float64)
+    norm = np.linalg.norm(axis, axis=1, keepdims=True)
+    axis = np.where(norm > 0, axis / np.where(norm > 0, norm, 1), np.array([0, 0, 1.0]))
+    half = rot[:, 3].astype(np.float64) / 2
+    return np.concatenate([np.cos(half)[:, None], axis * np.sin(half)[:, None]], axis=1)
+
+
+def _main_nodes(commands: list[Command]) -> set[int]:
+    """``id`` of every node the commands hold outside command buffers."""
+    out: set[int] = set()
+    stack: list = []
+    for c in commands:
+        v = c.value
+        if isinstance(v, Node):
+            stack.append(v)
+        elif isinstance(v, list):
+            stack.extend(x for x in v if isinstance(x, Node))
+    while stack:
+        n = stack.pop()
+        if id(n) in out:
+            continue
+        out.add(id(n))
+        for _, _, ch in n.children_nodes():
+            stack.append(ch)
+    return out
+
+
+__all__ = ["BifsEncoder", "EncodeError", "efficient_float_bits", "node_version_code"]

@@ -1,0 +1,437 @@
+"""Scenes → MP4 files with a BIFS scene stream (``pyafx convert scene.bt scene.mp4``).
+
+The scene is first put in the form MPEG-4 takes (:func:`~pyafx.formats.mpeg4_export.prepare`:
+one top node, X3D-only parts converted), then:
+
+1. **Ids.** Every node that is DEFined, shared, or named by a command or ROUTE gets a
+   node id. When every such name is MP4Box's ``N<id>`` (a scene decoded from an MP4
+   without names) the ids are those numbers and no names are coded; otherwise ids
+   follow the scene order and ``useNames`` codes the names. ROUTE names alike (``R<id>``).
+2. **Access units.** The SceneReplace (with the scene's ROUTEs) is the first AU, a
+   random access point; each command block (``AT t { ... }``) is an AU at its time,
+   a RAP when the block is one (``RAP AT``). OD commands (``UPDATE OD``) go to the
+   object-descriptor stream at their block's time.
+3. **BIFSConfig** version 1, or 2 when a node needs a version-2+ table (the AFX
+   nodes); node/route id bits from the ids; pixel metric and size from the scene's IOD.
+4. **Media.** An ES_Descriptor whose ``muxInfo`` names a JPEG/PNG file, or a track of
+   an MP4 file (``file.mp4#ID``, as a decoded MP4 names its own media), becomes a
+   track of the output, referenced from the OD by ``ES_ID_Ref`` (``mpod``).
+5. **The file** (:mod:`pyafx.formats.mp4_write`): IOD, BIFS track, OD track, media tracks.
+
+Examples
+--------
+>>> import pyafx
+>>> s = pyafx.loads("Group { children [ Shape { geometry Box { size 1 2 3 } } ] }")
+>>> back = pyafx.formats.bifs.loads(dumps(s))
+>>> back == s, back.roots[0].children[0].geometry.size.tolist()
+(True, [1.0, 2.0, 3.0])
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pyafx.base.errors import FormatError
+from pyafx.base.io import atomic_write
+from pyafx.scene.node import Node
+from pyafx.scene.scene import Command, Descriptor, Route, Scene
+from pyafx.formats.bifs.descriptors import MP4_OD_TAG, OD_TAG, BifsConfig, EsDescriptor, ObjectDescriptor
+from pyafx.formats.bifs.descriptors_write import (bifs_config_bytes, es_descriptor_bytes, iod_bytes,
+                                                  od_remove_bytes, od_update_bytes)
+from pyafx.formats.bifs.encoder import BifsEncoder, EncodeError
+from pyafx.formats.bifs.tables import bit_size
+from pyafx.formats.mp4_write import OutSample, OutTrack, dumps_movie, mp4s_entry, visual_entry
+
+_OD_KINDS = ("od_update", "od_remove", "esd_update", "esd_remove")
+_IMAGE_OTI = {".jpg": 0x6C, ".jpeg": 0x6C, ".png": 0x6D}
+
+
+@dataclass
+class _Plan:
+    ids: dict[int, int] = field(default_factory=dict)
+    names: dict[int, str] = field(default_factory=dict)
+    route_ids: dict[str, int] = field(default_factory=dict)
+    use_names: bool = False
+    node_bits: int = 0
+    route_bits: int = 0
+
+
+def _text(v) -> str:
+    s = str(v).strip()
+    return s[1:-1] if len(s) >= 2 and s[0] == s[-1] == '"' else s
+
+
+def _int(v, default: int = 0) -> int:
+    try:
+        return int(str(v).strip().strip('"'), 0)
+    except (TypeError, ValueError):
+        return default
+
+
+def _walk_commands(commands: list[Command], visit_node, visit_route) -> None:
+    for c in commands:
+        if c.target is not None:
+            visit_node(c.target, True)
+        v = c.value
+        if isinstance(v, Node):
+            visit_node(v, False)
+        elif isinstance(v, Route):
+            visit_route(v)
+        elif isinstance(v, list):
+            for x in v:
+                if isinstance(x, Node):
+                    visit_node(x, False)
+
+
+def plan_ids(scene: Scene, use_names: bool | None = None) -> _Plan:
+    """Node and route ids (and whether names are coded) for the scene's stream."""
+    seen: dict[int, Node] = {}
+    order: list[Node] = []
+    need: set[int] = set()
+    routes: list[Route] = list(scene.routes)
+    route_names: list[str] = []
+
+    def visit(node: Node, named: bool) -> None:
+        stack = [node]
+        if named:
+            need.add(id(node))
+        while stack:
+            n = stack.pop()
+            key = id(n)
+            if key in seen:
+                need.add(key)
+                continue
+            seen[key] = n
+            order.append(n)
+            if n.def_name:
+                need.add(key)
+            kids = []
+            for fname, v in n.values.items():
+                fd = n.decl.fields.get(fname)
+                if fd is None:
+                    continue
+                if fd.type.kind == "node":
+                    kids.extend(v if fd.type.multi else ([v] if v is not None else []))
+                elif fd.type.kind == "commands" and isinstance(v, list):
+                    _walk_commands([c for c in v if isinstance(c, Command)], visit, visit_route)
+            stack.extend(reversed(kids))
+
+    def visit_route(r: Route) -> None:
+        routes.append(r)
+
+    for root in scene.roots:
+        visit(root, False)
+    for b in scene.commands:
+        _walk_commands(b.commands, visit, visit_route)
+        for c in b.commands:
+            if c.route_name and c.kind in ("delete_route", "replace_route"):
+                route_names.append(c.route_name)
+    for r in routes:
+        for end in (r.from_node, r.to_node):
+            if isinstance(end, Node):
+                need.add(id(end))
+                if id(end) not in seen:
+                    visit(end, True)
+        if r.name:
+            route_names.append(r.name)
+    plan = _Plan()
+    needed = [n for n in order if id(n) in need]
+    nums = [re.fullmatch(r"N(\d+)", n.def_name or "") for n in needed]
+    numbered = all(m is not None for m in nums) and len({int(m.group(1)) for m in nums}) == len(needed)
+    rnames = list(dict.fromkeys(route_names))
+    rnums = [re.fullmatch(r"R(\d+)", n) for n in rnames]
+    rnumbered = all(rnums) and len({int(m.group(1)) for m in rnums}) == len(rnames)
+    plan.use_names = (not (numbered and rnumbered)) if use_names is None else bool(use_names)
+    if numbered:
+        plan.ids = {id(n): int(m.group(1)) for n, m in zip(needed, nums)}
+    else:
+        plan.ids = {id(n): i for i, n in enumerate(needed)}
+    plan.names = {id(n): n.def_name for n in needed if n.def_name}
+    plan.route_ids = ({n: int(m.group(1)) for n, m in zip(rnames, rnums)} if rnumbered
+                      else {n: i for i, n in enumerate(rnames)})
+    top = max(plan.ids.values(), default=-1)
+    plan.node_bits = bit_size(top + 1) if plan.ids else 0
+    if plan.node_bits > 31:
+        raise EncodeError(f"DEF id space overflow: node id {top} needs {plan.node_bits} bits, "
+                          "BIFSConfig's nodeIDbits holds at most 31")
+    rtop = max(plan.route_ids.values(), default=0)
+    plan.route_bits = bit_size(rtop)
+    if plan.route_bits > 31:
+        raise EncodeError(f"ROUTE id space overflow: route id {rtop} needs more than 31 bits")
+    return plan
+
+
+def _iod_config(scene: Scene) -> tuple[dict[str, int], Descriptor | None, int, int]:
+    """Profiles, the BIFSConfig descriptor and the BIFS / OD ES ids of the scene's IOD."""
+    profiles = {"OD": 0xFE, "scene": 0xFE, "audio": 0xFF, "visual": 0xFF, "graphics": 0xFE}
+    keys = {"odprofilelevelindication": "OD", "sceneprofilelevelindication": "scene",
+            "audioprofilelevelindication": "audio", "visualprofilelevelindication": "visual",
+            "graphicsprofilelevelindication": "graphics"}
+    cfg, bifs_id, od_id = None, 1, 2
+    iod = scene.iod
+    if iod is None:
+        return profiles, cfg, bifs_id, od_id
+    for k, v in iod.items:
+        if k.lower() in keys:
+            profiles[keys[k.lower()]] = _int(v, 0xFE) & 0xFF
+    esds = iod.get("esDescr") or []
+    for es in esds if isinstance(esds, list) else [esds]:
+        if not isinstance(es, Descriptor):
+            continue
+        dec = es.get("decConfigDescr")
+        st = _int(dec.get("streamType")) if isinstance(dec, Descriptor) else 0
+        esid = _int(es.get("ES_ID"), 0)
+        if st == 3:
+            bifs_id = esid or bifs_id
+            dsi = dec.get("decSpecificInfo")
+            if isinstance(dsi, Descriptor):
+                cfg = dsi
+        elif st == 1:
+            od_id = esid or od_id
+    if od_id == bifs_id:
+        od_id = bifs_id + 1
+    return profiles, cfg, bifs_id, od_id
+
+
+def _timescale(times_ms: list[float]) -> int:
+    return 1000 if all(float(t).is_integer() for t in times_ms) else 1_000_000
+
+
+class _Media:
+    """The media tracks the OD stream's ES descriptors import (muxInfo)."""
+
+    def __init__(self, scene: Scene, taken: set[int], warnings: list[str], allow_outside: bool):
+        self.scene = scene
+        self.taken = taken
+        self.tracks: list[OutTrack] = []
+        self.by_es: dict[int, int] = {}        # ES_ID → mpod index (1-based)
+        self.warnings = warnings
+        self.allow_outside = allow_outside
+        self._movies: dict[Path, object] = {}
+
+    def _resolve(self, name: str) -> Path | None:
+        p = Path(name)
+        if not p.is_absolute():
+            p = self.scene.base_dir / p
+        return p if p.is_file() else None
+
+    def track_for(self, es: Descriptor) -> int | None:
+        """The mpod index of the track ``es`` imports (None: nothing to import)."""
+        esid = _int(es.get("ES_ID"), 0)
+        if esid in self.by_es:
+            return self.by_es[esid]
+        mux = es.get("muxInfo")
+        if not isinstance(mux, Descriptor) or not mux.get("fileName"):
+            return None
+        fname = _text(mux.get("fileName"))
+        base, _, num = fname.partition("#")
+        path = self._resolve(base)
+        if path is None:
+            self.warnings.append(f"muxInfo {fname!r}: no such file beside the scene; its stream is not imported")
+            return None
+        dec = es.get("decConfigDescr")
+        dec = dec if isinstance(dec, Descriptor) else Descriptor("DecoderConfigDescriptor")
+        if esid == 0 or esid in self.taken:
+            esid = max(self.taken) + 1
+        track = self._from_mp4(path, num, esid, dec) if path.suffix.lower() == ".mp4" else \
+            self._from_image(path, esid, dec)
+        if track is None:
+            return None
+        self.taken.add(esid)
+        self.tracks.append(track)
+        self.by_es[_int(es.get("ES_ID"), esid)] = len(self.tracks)
+        return len(self.tracks)
+
+    def _es(self, esid: int, dec: Descriptor, oti: int, st: int, sizes: list[int], dur_s: float,
+            dsi: bytes = b"") -> bytes:
+        info = dec.get("decSpecificInfo")
+        if isinstance(info, Descriptor) and info.get("info"):
+            dsi = bytes(int(h, 16) for h in _text(info.get("info")).split("%") if h)
+        total = sum(sizes)
+        rate = int(total * 8 / dur_s) if dur_s > 0 else total * 8
+        es = EsDescriptor(0, object_type=_int(dec.get("objectTypeIndication"), oti) or oti,
+                          stream_type=_int(dec.get("streamType"), st) or st,
+                          buffer_size=_int(dec.get("bufferSizeDB"), max(sizes, default=0)),
+                          max_bitrate=_int(dec.get("maxBitrate"), rate),
+                          avg_bitrate=_int(dec.get("avgBitrate"), rate), decoder_specific=dsi)
+        return es_descriptor_bytes(es)
+
+    def _from_image(self, path: Path, esid: int, dec: Descriptor) -> OutTrack | None:
+        oti = _IMAGE_OTI.get(path.suffix.lower())
+        if oti is None:
+            self.warnings.append(f"{path.name}: only JPEG and PNG files are imported as tracks")
+            return None
+        data = path.read_bytes()
+        width = height = 0
+        try:
+            from PIL import Image
+            with Image.open(path) as im:
+                width, height = im.size
+        except Exception:   # the size is informative only
+            pass
+        es = self._es(esid, dec, oti, 4, [len(data)], 1.0)
+        return OutTrack(esid, "vide", 1000, visual_entry(es, width, height), [OutSample(data, 0)],
+                        media="vmhd", name=f"*{path.name}", width=width, height=height)
+
+    def _from_mp4(self, path: Path, num: str, esid: int, dec: Descriptor) -> OutTrack | None:
+        from pyafx.formats.mp4 import load_movie
+        movie = self._movies.get(path) or load_movie(path)
+        self._movies[path] = movie
+        t = movie.track(int(num)) if num.isdigit() else None
+        if t is None or t.es_descriptor is None:
+            self.warnings.append(f"{path.name}#{num}: no such track with an MPEG-4 ES descriptor; not imported")
+            return None
+        from pyafx.formats.bifs.descriptors import parse_es_descriptor
+        src = parse_es_descriptor(t.es_descriptor, f"{path.name}#{num}")
+        src.es_id = 0
+        es = es_descriptor_bytes(src)
+        kind = {"vide": "vmhd", "soun": "smhd"}.get(t.handler, "nmhd")
+        entry = visual_entry(es, t.tk_width, t.tk_height) if kind == "vmhd" else \
+            mp4s_entry(es, "mp4a" if kind == "smhd" else "mp4s")
+        if kind == "smhd":
+            entry = _audio_entry(es)
+        samples = [OutSample(s.data, round(s.dts_s * t.timescale), s.sync) for s in t.samples]
+        return OutTrack(esid, t.handler, t.timescale, entry, samples, media=kind, name=f"*{path.name}#{num}",
+                        width=t.tk_width, height=t.tk_height)
+
+
+def _audio_entry(es: bytes) -> bytes:
+    import struct
+
+    from pyafx.formats.mp4_write import box, full_box
+    body = bytes(6) + struct.pack(">H", 1) + bytes(8) + struct.pack(">HHHHI", 2, 16, 0, 0, 44100 << 16)
+    return box("mp4a", body, full_box("esds", 0, 0, es))
+
+
+def _od(d: Descriptor, media: _Media) -> ObjectDescriptor:
+    od = ObjectDescriptor(_int(d.get("objectDescriptorID"), 0),
+                          tag=MP4_OD_TAG if d.type_name == "MP4ObjectDescriptor" else OD_TAG)
+    url = d.get("URLstring")
+    if url is not None:
+        od.url = _text(url)
+        return od
+    od.tag = MP4_OD_TAG
+    esds = d.get("esDescr") or []
+    for es in esds if isinstance(esds, list) else [esds]:
+        if not isinstance(es, Descriptor):
+            continue
+        ref = media.track_for(es)
+        if ref is not None:
+            od.streams.append(EsDescriptor(0, ref_index=ref))
+            continue
+        dec = es.get("decConfigDescr")
+        dec = dec if isinstance(dec, Descriptor) else Descriptor("DecoderConfigDescriptor")
+        e = EsDescriptor(_int(es.get("ES_ID"), 0), object_type=_int(dec.get("objectTypeIndication")),
+                         stream_type=_int(dec.get("streamType")),
+                         buffer_size=_int(dec.get("bufferSizeDB")), max_bitrate=_int(dec.get("maxBitrate")),
+                         avg_bitrate=_int(dec.get("avgBitrate")))
+        url = es.get("URLstring") or es.get("URL")
+        if url is not None:
+            e.url = _text(url)
+        od.streams.append(e)
+    return od
+
+
+def _od_au(commands: list[Command], media: _Media, where: str) -> bytes:
+    out = b""
+    for c in commands:
+        if c.kind == "od_update":
+            out += od_update_bytes([_od(d, media) for d in c.value if isinstance(d, Descriptor)])
+        elif c.kind == "od_remove":
+            out += od_remove_bytes([_int(v) for v in c.value])
+        else:
+            raise EncodeError(f"{where}: OD command {c.kind} cannot be written by pyafx yet")
+    return out
+
+
+def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = False, lossy: bool = False,
+          use_names: bool | None = None, quantize: str = "none", max_error: float | None = None) -> bytes:
+    """The MP4 file of ``scene`` as bytes (see the module docs).
+
+    Parameters
+    ----------
+    use_names : bool or None
+        Code DEF / ROUTE names; None: when the scene's names are not MP4Box's ``N<id>``.
+    quantize : {'none', 'auto'}
+        ``'auto'``: add QuantizationParameter nodes so that every decoded value is within
+        ``max_error`` (:mod:`pyafx.formats.bifs.quantize`); ``'none'`` keeps the scene's own.
+    """
+    from pyafx.formats.mpeg4_export import prepare
+
+    source = scene
+    scene, warnings = prepare(scene, lossy=lossy, fmt="MP4")
+    if quantize == "auto":
+        from pyafx.formats.bifs.quantize import auto_quantize
+        auto_quantize(scene, 1e-4 if max_error is None else float(max_error))
+    elif quantize != "none":
+        raise FormatError(f"quantize must be 'none' or 'auto', not {quantize!r}")
+    plan = plan_ids(scene, use_names)
+    profiles, cfg_desc, bifs_id, od_id = _iod_config(scene)
+    cfg = BifsConfig(version=1, node_id_bits=plan.node_bits, route_id_bits=plan.route_bits,
+                     is_command_stream=True)
+    if cfg_desc is not None:
+        cfg.pixel_metric = _text(cfg_desc.get("pixelMetric", "false")).lower() == "true"
+        if cfg_desc.get("pixelWidth") is not None and cfg_desc.get("pixelHeight") is not None:
+            cfg.pixel_width = _int(cfg_desc.get("pixelWidth"))
+            cfg.pixel_height = _int(cfg_desc.get("pixelHeight"))
+    name = str(scene.path.name) if scene.path is not None else "scene"
+    enc = BifsEncoder(cfg, plan.ids, plan.names, plan.route_ids, plan.use_names, name)
+
+    blocks = sorted(scene.commands, key=lambda b: b.time_ms)
+    first = [Command("replace_scene", value=list(scene.roots))]
+    rest = blocks
+    if blocks and blocks[0].time_ms == 0 and not blocks[0].rap and \
+            not any(c.kind in _OD_KINDS for c in blocks[0].commands):
+        first += blocks[0].commands
+        rest = blocks[1:]
+    bifs_aus = [(0.0, enc.encode(first, list(scene.routes), f"{name}: AU 0 (at 0 ms)"), True)]
+    od_blocks = []
+    for b in rest:
+        if b.stream_id is not None and b.stream_id != bifs_id:
+            warnings.append(f"AT {b.time_ms:g} IN {b.stream_id}: written to the main scene stream")
+        scene_cmds = [c for c in b.commands if c.kind not in _OD_KINDS]
+        od_cmds = [c for c in b.commands if c.kind in _OD_KINDS]
+        if od_cmds:
+            od_blocks.append((b.time_ms, od_cmds, b.rap))
+        if scene_cmds:
+            au_name = f"{name}: AU {len(bifs_aus)} (at {b.time_ms:g} ms)"
+            bifs_aus.append((b.time_ms, enc.encode(scene_cmds, [], au_name), b.rap))
+    cfg.version = 2 if enc.max_version > 1 else 1
+    media = _Media(scene, {bifs_id, od_id}, warnings, allow_outside)
+    od_aus = [(t, _od_au(cmds, media, f"{name}: OD AU at {t:g} ms"), rap) for t, cmds, rap in od_blocks]
+
+    ts = _timescale([t for t, _, _ in bifs_aus])
+    sizes = [len(a) for _, a, _ in bifs_aus]
+    dur = max(bifs_aus[-1][0] / 1000, 1.0)
+    bifs_es = EsDescriptor(0, object_type=cfg.version, stream_type=3, buffer_size=max(sizes),
+                           max_bitrate=int(sum(sizes) * 8 / dur), avg_bitrate=int(sum(sizes) * 8 / dur),
+                           decoder_specific=bifs_config_bytes(cfg))
+    tracks = [OutTrack(bifs_id, "sdsm", ts, mp4s_entry(es_descriptor_bytes(bifs_es)),
+                       [OutSample(a, round(t * ts / 1000), s) for t, a, s in bifs_aus],
+                       name="pyafx MPEG-4 Scene Description")]
+    if od_aus:
+        ots = _timescale([t for t, _, _ in od_aus])
+        osz = [len(a) for _, a, _ in od_aus]
+        od_es = EsDescriptor(0, object_type=1, stream_type=1, buffer_size=max(osz),
+                             max_bitrate=int(sum(osz) * 8 / dur), avg_bitrate=int(sum(osz) * 8 / dur))
+        tref = {"mpod": [t.track_id for t in media.tracks]} if media.tracks else {}
+        tracks.append(OutTrack(od_id, "odsm", ots, mp4s_entry(es_descriptor_bytes(od_es)),
+                               [OutSample(a, round(t * ots / 1000), s or i == 0) for i, (t, a, s) in
+                                enumerate(od_aus)], tref=tref, name="pyafx MPEG-4 OD Stream"))
+        tracks += media.tracks
+    iod = iod_bytes(1, profiles, [t.track_id for t in tracks[:2]])
+    source.warnings.extend(w for w in warnings if w not in source.warnings)
+    return dumps_movie(tracks, iod)
+
+
+def dump(scene: Scene, path: Path | str, format: str | None = None, *, allow_outside: bool = False,
+         lossy: bool = False, **options) -> None:
+    """``pyafx convert scene.bt scene.mp4``: write the MP4 file atomically (see :func:`dumps`)."""
+    data = dumps(scene, format, allow_outside=allow_outside, lossy=lossy, **options)
+    with atomic_write(path, "wb", encoding=None) as f:
+        f.write(data)
+
+
+__all__ = ["dump", "dumps", "plan_ids"]

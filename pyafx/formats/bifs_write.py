@@ -361,7 +361,7 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
     from pyafx.formats.mpeg4_export import prepare
 
     source = scene
-    scene, warnings = prepare(scene, lossy=lossy, fmt="MP4")
+    scene, warnings = prepare(scene, lossy=lossy, fmt="BIFS")
     if quantize == "auto":
         from pyafx.formats.bifs.quantize import auto_quantize
         auto_quantize(scene, 1e-4 if max_error is None else float(max_error))
@@ -421,7 +421,7 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
                                [OutSample(a, round(t * ots / 1000), s or i == 0) for i, (t, a, s) in
                                 enumerate(od_aus)], tref=tref, name="pyafx MPEG-4 OD Stream"))
         tracks += media.tracks
-    iod = iod_bytes(1, profiles, [t.track_id for t in tracks[:2]])
+    iod = iod_bytes(1, profiles, [bifs_id])     # the scene stream only, as MP4Box lists it
     source.warnings.extend(w for w in warnings if w not in source.warnings)
     return dumps_movie(tracks, iod)
 

@@ -29,6 +29,7 @@ from pyafx.scene.scene import Descriptor
 from pyafx.formats.bifs.descriptors import (BifsConfig, EsDescriptor, ObjectDescriptor, bifs_config, bt_dsi, bt_iod, bt_od,
                           parse_es_descriptor, parse_iod, parse_od_commands)
 from pyafx.formats.bifs.tables import coding
+from pyafx.formats.mpeg4_export import restore    # pyafx's own files: one top node, weight tracks
 
 SCENE_STREAM, OD_STREAM = 3, 1
 
@@ -353,7 +354,7 @@ def loads(data: bytes, *, format: str | None = None, filename: str | None = None
     contract of :mod:`pyafx.formats.registry`; decoding reads no other file)."""
     mp4 = loads_mp4(bytes(data), filename)
     mp4.scene.container = container_summary(mp4)
-    return mp4.scene
+    return restore(mp4.scene)
 
 
 def load(path: Path | str, *, format: str | None = None, allow_outside: bool = False, **options) -> Scene:
@@ -369,7 +370,7 @@ def load(path: Path | str, *, format: str | None = None, allow_outside: bool = F
     scene = mp4.scene
     scene.path = path
     scene.container = container_summary(mp4)
-    return scene
+    return restore(scene)
 
 
 #: Stream types (14496-1 Table 6) and the object types pyafx names.

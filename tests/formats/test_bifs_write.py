@@ -1,0 +1,258 @@
+"""BIFS writing (``pyafx convert x.bt x.mp4``): pyafx's MP4 files read back equal to their
+source by pyafx's own decoder (runs everywhere) and, with MP4Box, pass ``MP4Box -info``
+and decode with ``MP4Box -bt`` to the source again.
+
+Sources: every bundled example and every scene of ``tests/data/bifs`` (MP4Box-made MP4
+files and MP4Box's BT decodes of them) that pyafx reads.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pyafx
+from pyafx.examples import EXAMPLES_DIR
+from pyafx.formats import bifs, bifs_write
+from pyafx.formats.bifs.bits import BitReader
+from pyafx.formats.bifs.bitwriter import BitWriter, pack_run, pack_run_plain
+from pyafx.formats.bifs.encoder import EncodeError, efficient_float_bits
+from pyafx.formats.bifs.tables import coding
+from pyafx.scene.nodes import mpeg4_generated as gen
+from pyafx.scene.fields import values_equal
+from pyafx.scene.node import Node, walk
+from tests.conftest import TESTDATA
+from tests.formats.test_mp4box import mp4box  # noqa: F401  (the fixture)
+
+BIFS_DATA = TESTDATA / "bifs"
+#: What pyafx cannot encode yet, with the reason its error gives.
+NOT_YET = {"script": "Script code cannot be encoded", "proto": "insert_proto"}
+SOURCES = (sorted(EXAMPLES_DIR.glob("*.bt")) + sorted(EXAMPLES_DIR.glob("*.mp4"))
+           + sorted(EXAMPLES_DIR.glob("*.x3dv")) + sorted(BIFS_DATA.glob("*.mp4"))
+           + [p for p in sorted(BIFS_DATA.glob("*.gpac.bt")) if p.name != "od_url.gpac.bt"])
+# (od_url.gpac.bt is MP4Box's broken dump of od_url.mp4, see GPAC_DUMP_BROKEN: no scene to read)
+
+
+def _stem(p: Path) -> str:
+    return p.name.split(".")[0]
+
+
+def _qp_bits(p: Path) -> int | None:
+    """The QuantizationParameter bits of the corpus's quantised scenes (``qp_8``, ``qp2d_4`` ...)."""
+    m = re.fullmatch(r"qp(?:2d|local)?_(\d+)", _stem(p))
+    return int(m.group(1)) if m else None
+
+
+def _close(a: pyafx.Scene, b: pyafx.Scene, nbits: int, sphere: bool = True) -> bool:
+    """Same graph with every float within two quantisation steps of a unit range
+    (the corpus's normals and rotations; its other quantised values are on the grid).
+    ``sphere=False``: normals and rotations (quantisation categories 9, 10) not compared."""
+    tol = 2 * 2.0 / ((1 << (nbits - 1)) - 1) if nbits > 1 else 2.0
+    na, nb = list(walk(a.roots)), list(walk(b.roots))
+    if [n.type_name for n in na] != [n.type_name for n in nb]:
+        return False
+    for x, y in zip(na, nb):
+        quant = {f.name: f.quant for f in coding(x.type_name).fields} if x.type_name in gen.NODES else {}
+        for name, fd in x.decl.fields.items():
+            if fd.is_event or fd.type.kind == "node" or (not sphere and quant.get(name) in (9, 10)):
+                continue
+            va, vb = x.get(name), y.get(name)
+            if values_equal(fd.type, va, vb):
+                continue
+            if not (isinstance(va, np.ndarray) and va.dtype.kind == "f" and va.shape == np.shape(vb)
+                    and np.allclose(va, vb, atol=tol)):
+                return False
+    return True
+
+
+def _same(src: Path, a: pyafx.Scene, b: pyafx.Scene) -> bool:
+    if a == b:
+        return True
+    n = _qp_bits(src)
+    return n is not None and src.name.endswith(".gpac.bt") and _close(a, b, n)
+
+
+def _write(scene: pyafx.Scene, out: Path, **options) -> Path:
+    bifs_write.dump(scene, out, **options)
+    return out
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
+def test_written_mp4_reads_back_equal(src, tmp_path):
+    scene = pyafx.load(src)
+    out = tmp_path / f"{_stem(src)}.mp4"       # the muxInfo of decoded media names this file
+    if _stem(src) in NOT_YET:
+        with pytest.raises(EncodeError, match=NOT_YET[_stem(src)]):
+            _write(scene, out)
+        return
+    back = bifs.load(_write(scene, out))
+    assert _same(src, back, scene)
+
+
+def test_quantised_values_re_encode_to_the_same_codes(tmp_path):
+    # MP4Box's quantised files, decoded by pyafx and written again: the same bits
+    # for the scene stream (pyafx's quantiser is the decoder's exact inverse on its grid).
+    for n in (4, 8, 12, 16):
+        src = BIFS_DATA / f"qp_{n}.mp4"
+        scene = pyafx.load(src)
+        first = bifs_write.dumps(scene)
+        again = bifs_write.dumps(bifs.loads(first))
+        assert first == again
+        assert bifs.loads(first) == scene
+
+
+def test_cli_convert_bt_to_mp4(tmp_path):
+    from click.testing import CliRunner
+
+    from pyafx.cli.main import main
+    out = tmp_path / "ifs.mp4"
+    r = CliRunner().invoke(main, ["convert", str(EXAMPLES_DIR / "ifs.bt"), str(out)])
+    assert r.exit_code == 0, r.output
+    assert bifs.load(out) == pyafx.load(EXAMPLES_DIR / "ifs.bt")
+
+
+def test_names_coded_only_when_not_mp4box_numbering():
+    named = pyafx.loads("Group { children [ DEF BOX Shape { geometry Box {} } ] }")
+    numbered = pyafx.loads("Group { children [ DEF N0 Shape { geometry Box {} } ] }")
+    assert bifs.loads(bifs_write.dumps(named)).roots[0].children[0].def_name == "BOX"
+    assert bifs_write.plan_ids(numbered).use_names is False
+    assert bifs.loads(bifs_write.dumps(numbered)).roots[0].children[0].def_name == "N0"
+    # names off on request: the graph survives, the name becomes the id's
+    assert bifs.loads(bifs_write.dumps(named, use_names=False)).roots[0].children[0].def_name == "N0"
+
+
+def test_version_2_config_only_for_version_2_nodes():
+    v1 = bifs.loads_mp4(bifs_write.dumps(pyafx.load(EXAMPLES_DIR / "ifs.bt")))
+    v2 = bifs.loads_mp4(bifs_write.dumps(pyafx.load(EXAMPLES_DIR / "dibr_point_sphere.bt")))
+    assert v1.streams[0].config.version == 1
+    assert v2.streams[0].config.version == 2
+
+
+def test_field_coding_picks_the_shorter_of_mask_and_list():
+    # One field of Transform's many: a list (index + flags) beats a 1-bit-per-field mask;
+    # every field set: the mask wins. Both decode to the same node.
+    few = pyafx.loads("Transform { translation 1 2 3 }")
+    many = pyafx.loads("Transform { translation 1 2 3 rotation 0 1 0 1 scale 2 2 2 "
+                       "center 1 1 1 scaleOrientation 1 0 0 1 children [ Shape {} ] }")
+    for s in (few, many):
+        assert bifs.loads(bifs_write.dumps(s)) == s
+
+
+# ------------------------------------------------------------------ bad input
+def test_node_not_allowed_in_its_ndt():
+    s = pyafx.Scene(roots=[Node("Group", children=[Node("Shape", geometry=Node("Material"))])])
+    with pytest.raises(EncodeError, match=r"Group\.children\[0\]/Shape\.geometry: Material is not allowed "
+                                          r"here: the field takes SFGeometryNode"):
+        bifs_write.dumps(s)
+
+
+def test_value_outside_the_quantiser_range():
+    s = pyafx.loads("Group { children [ QuantizationParameter { position3DQuant TRUE position3DMin 0 0 0 "
+                    "position3DMax 1 1 1 position3DNbBits 8 } Transform { translation 0.5 2 0 } ] }")
+    with pytest.raises(EncodeError, match=r"Transform\.translation: value 2 is outside its quantiser's range "
+                                          r"\[0, 1\] \(8 bits, category 1\)"):
+        bifs_write.dumps(s)
+
+
+def test_def_id_space_overflow():
+    s = pyafx.loads("Group { children [ DEF N2147483647 Shape {} ] }")
+    with pytest.raises(EncodeError, match="DEF id space overflow: node id 2147483647 needs 32 bits"):
+        bifs_write.dumps(s)
+
+
+def test_cli_error_is_one_line(tmp_path):
+    from click.testing import CliRunner
+
+    from pyafx.cli.main import main
+    bad = tmp_path / "bad.bt"
+    bad.write_text("Group { children [ Shape { geometry Material {} } ] }")
+    r = CliRunner().invoke(main, ["convert", str(bad), str(tmp_path / "bad.mp4")])
+    assert r.exit_code != 0
+    assert "Material is not allowed here" in r.output and "Traceback" not in r.output
+    assert not (tmp_path / "bad.mp4").exists()
+
+
+# ---------------------------------------------------------------- bit writing
+@pytest.mark.parametrize("width", [1, 3, 7, 8, 12, 16, 21, 32, 45])
+def test_pack_run_matches_its_plain_twin(width):
+    rng = np.random.default_rng(width)
+    for lead_bits in (0, 3, 7):
+        v = rng.integers(0, 1 << width, 257, dtype=np.uint64) if width < 64 else None
+        lead = int(rng.integers(0, 1 << lead_bits)) if lead_bits else 0
+        assert pack_run(v, width, lead, lead_bits) == pack_run_plain(v, width, lead, lead_bits)
+
+
+def test_bit_writer_reads_back_with_the_bit_reader():
+    rng = np.random.default_rng(1)
+    w = BitWriter()
+    expect = []
+    for _ in range(300):
+        if rng.random() < 0.2:
+            width = int(rng.integers(1, 33))
+            run = rng.integers(0, 1 << width, int(rng.integers(0, 40)), dtype=np.uint64)
+            w.run(run, width)
+            expect.append(("run", width, run))
+        else:
+            n = int(rng.integers(0, 40))
+            v = int(rng.integers(0, 1 << n)) if n else 0
+            w.write(v, n)
+            expect.append(("one", n, v))
+    r = BitReader(w.getvalue())
+    for kind, n, v in expect:
+        if kind == "run":
+            assert r.run(len(v), n).tolist() == v.tolist()
+        else:
+            assert r.read(n) == v
+    assert r.remaining < 8
+
+
+def test_efficient_floats_round_to_14_mantissa_bits():
+    from pyafx.formats.bifs.decoder import BifsDecoder
+    from pyafx.formats.bifs.descriptors import BifsConfig
+    rng = np.random.default_rng(3)
+    xs = np.concatenate([rng.normal(0, 100, 200), [0.0, 1.0, -2.5, 1e-30, 3e30]]).astype(np.float32)
+    w = BitWriter()
+    for x in xs:
+        for val, n in efficient_float_bits(float(x)):
+            w.write(val, n)
+    dec = BifsDecoder(BifsConfig(), "test")
+    dec.r = BitReader(w.getvalue())
+    got = np.array([dec._efficient_float() for _ in xs], np.float32)
+    # an independent rounding: the float32 word's mantissa rounded to its top 14 bits
+    words = xs.view(np.uint32).astype(np.int64)
+    frac = ((words & 0x7FFFFF) + (1 << 8)) >> 9 << 9
+    want = ((words & ~0x7FFFFF) + frac).astype(np.uint32).view(np.float32)
+    want = np.where(np.abs(xs) < 2.0 ** -126, 0, want)
+    assert np.array_equal(got, want)
+
+
+# ------------------------------------------------------------------- MP4Box
+#: MP4Box's BT dump of its own file is not BT pyafx (or MP4Box) reads back: an OD update
+#: at 0 ms before the SceneReplace loses its closing brace (GPAC's dumper).
+GPAC_DUMP_BROKEN = {"od_url"}
+
+
+@pytest.mark.parametrize("src", [p for p in SOURCES if _stem(p) not in NOT_YET], ids=lambda p: p.name)
+def test_mp4box_reads_what_pyafx_writes(src, tmp_path, mp4box):  # noqa: F811
+    scene = pyafx.load(src)
+    out = _write(scene, tmp_path / f"{_stem(src)}.mp4")
+    info = subprocess.run([mp4box, "-info", out.name], cwd=tmp_path, capture_output=True, text=True)
+    assert info.returncode == 0 and "rror" not in info.stdout + info.stderr, info.stdout + info.stderr
+    dec = tmp_path / "dec"
+    dec.mkdir()
+    shutil.copy(out, dec / out.name)
+    r = subprocess.run([mp4box, "-bt", out.name], cwd=dec, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    if _stem(src) in GPAC_DUMP_BROKEN:
+        return
+    gpac = pyafx.load(dec / f"{_stem(src)}.bt")
+    if _qp_bits(src) is not None:
+        # MP4Box decodes normals and rotations its own way (tests/data/bifs/README.md)
+        assert _close(gpac, scene, _qp_bits(src), sphere=False)
+    else:
+        assert gpac == scene

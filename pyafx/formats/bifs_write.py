@@ -38,8 +38,8 @@ from pyafx.base.io import atomic_write
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Command, Descriptor, Route, Scene
 from pyafx.formats.bifs.descriptors import MP4_OD_TAG, OD_TAG, BifsConfig, EsDescriptor, ObjectDescriptor
-from pyafx.formats.bifs.descriptors_write import (bifs_config_bytes, es_descriptor_bytes, iod_bytes,
-                                                  od_remove_bytes, od_update_bytes)
+from pyafx.formats.bifs.descriptors_write import (bifs_config_bytes, es_descriptor_bytes, esd_remove_bytes,
+                                                  esd_update_bytes, iod_bytes, od_remove_bytes, od_update_bytes)
 from pyafx.formats.bifs.encoder import BifsEncoder, EncodeError
 from pyafx.formats.bifs.tables import bit_size
 from pyafx.formats.mp4_write import OutSample, OutTrack, dumps_movie, mp4s_entry, visual_entry
@@ -305,21 +305,15 @@ def _audio_entry(es: bytes) -> bytes:
     return box("mp4a", body, full_box("esds", 0, 0, es))
 
 
-def _od(d: Descriptor, media: _Media) -> ObjectDescriptor:
-    od = ObjectDescriptor(_int(d.get("objectDescriptorID"), 0),
-                          tag=MP4_OD_TAG if d.type_name == "MP4ObjectDescriptor" else OD_TAG)
-    url = d.get("URLstring")
-    if url is not None:
-        od.url = _text(url)
-        return od
-    od.tag = MP4_OD_TAG
-    esds = d.get("esDescr") or []
+def _es_list(esds, media: "_Media") -> list[EsDescriptor]:
+    """ES_Descriptors as BT has them → ES_ID_Refs to imported tracks, else full descriptors."""
+    out = []
     for es in esds if isinstance(esds, list) else [esds]:
         if not isinstance(es, Descriptor):
             continue
         ref = media.track_for(es)
         if ref is not None:
-            od.streams.append(EsDescriptor(0, ref_index=ref))
+            out.append(EsDescriptor(0, ref_index=ref))
             continue
         dec = es.get("decConfigDescr")
         dec = dec if isinstance(dec, Descriptor) else Descriptor("DecoderConfigDescriptor")
@@ -330,7 +324,19 @@ def _od(d: Descriptor, media: _Media) -> ObjectDescriptor:
         url = es.get("URLstring") or es.get("URL")
         if url is not None:
             e.url = _text(url)
-        od.streams.append(e)
+        out.append(e)
+    return out
+
+
+def _od(d: Descriptor, media: _Media) -> ObjectDescriptor:
+    od = ObjectDescriptor(_int(d.get("objectDescriptorID"), 0),
+                          tag=MP4_OD_TAG if d.type_name == "MP4ObjectDescriptor" else OD_TAG)
+    url = d.get("URLstring")
+    if url is not None:
+        od.url = _text(url)
+        return od
+    od.tag = MP4_OD_TAG
+    od.streams = _es_list(d.get("esDescr") or [], media)
     return od
 
 
@@ -341,13 +347,22 @@ def _od_au(commands: list[Command], media: _Media, where: str) -> bytes:
             out += od_update_bytes([_od(d, media) for d in c.value if isinstance(d, Descriptor)])
         elif c.kind == "od_remove":
             out += od_remove_bytes([_int(v) for v in c.value])
+        elif c.kind == "esd_update":
+            out += esd_update_bytes(_int(c.route_name), _es_list(c.value or [], media))
+        elif c.kind == "esd_remove":
+            ids = [_int(v) for v in c.value]
+            if ids and all(i in media.by_es for i in ids):
+                out += esd_remove_bytes(_int(c.route_name), [media.by_es[i] for i in ids], True)
+            else:
+                out += esd_remove_bytes(_int(c.route_name), ids, False)
         else:
             raise EncodeError(f"{where}: OD command {c.kind} cannot be written by pyafx yet")
     return out
 
 
 def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = False, lossy: bool = False,
-          use_names: bool | None = None, quantize: str = "none", max_error: float | None = None) -> bytes:
+          use_names: bool | None = None, quantize: str = "none", max_error: float | None = None,
+          report: list | None = None) -> bytes:
     """The MP4 file of ``scene`` as bytes (see the module docs).
 
     Parameters
@@ -356,17 +371,62 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
         Code DEF / ROUTE names; None: when the scene's names are not MP4Box's ``N<id>``.
     quantize : {'none', 'auto'}
         ``'auto'``: add QuantizationParameter nodes so that every decoded value is within
-        ``max_error`` (:mod:`pyafx.formats.bifs.quantize`); ``'none'`` keeps the scene's own.
+        ``max_error`` (relative, default 1e-4; :mod:`pyafx.formats.bifs.quantize`), checked
+        by decoding the file; ``'none'`` keeps the scene's own.
+    report : list, optional
+        Receives the :class:`~pyafx.formats.bifs.quantize.QuantPlan` of ``'auto'`` (bits, errors).
     """
     from pyafx.formats.mpeg4_export import prepare
 
     source = scene
     scene, warnings = prepare(scene, lossy=lossy, fmt="BIFS")
-    if quantize == "auto":
-        from pyafx.formats.bifs.quantize import auto_quantize
-        auto_quantize(scene, 1e-4 if max_error is None else float(max_error))
-    elif quantize != "none":
+    if quantize == "none":
+        data = _encode(scene, warnings, use_names, allow_outside)
+    elif quantize == "auto":
+        data = _encode_quantised(scene, warnings, use_names, allow_outside,
+                                 1e-4 if max_error is None else float(max_error), report)
+    else:
         raise FormatError(f"quantize must be 'none' or 'auto', not {quantize!r}")
+    source.warnings.extend(w for w in warnings if w not in source.warnings)
+    return data
+
+
+#: Tries of --quantize auto (each adds a bit to the categories over their bound).
+QUANT_TRIES = 8
+
+
+def _encode_quantised(scene: Scene, warnings: list[str], use_names, allow_outside: bool, max_error: float,
+                      report: list | None) -> bytes:
+    """Encode with the QuantizationParameters of a :class:`~.bifs.quantize.QuantPlan`, decode the
+    file and check every value against ``max_error``; add bits and encode again until it holds."""
+    from pyafx.formats.bifs import loads_mp4
+    from pyafx.formats.bifs.quantize import QuantPlan
+
+    plan = QuantPlan(scene, max_error)
+    for _ in range(QUANT_TRIES):
+        plan.apply()
+        data = _encode(scene, warnings, use_names, allow_outside)
+        over = plan.check(loads_mp4(data).scene)
+        if not over:
+            warnings.extend(plan.warnings)
+            if report is not None:
+                report.append(plan)
+            return data
+        plan.bump(over)
+    raise EncodeError(f"--quantize auto: the error bound {max_error:g} still fails after {QUANT_TRIES} tries "
+                      f"({plan.summary()})")
+
+
+def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -> bytes:
+    """The MP4 file of a scene already in MPEG-4 form."""
+    from pyafx.scene.node import walk
+    graph = {id(n) for n in walk(scene.roots)}
+    kept = [r for r in scene.routes if id(r.from_node) in graph and id(r.to_node) in graph]
+    if len(kept) < len(scene.routes):
+        # (the BT reader keeps the ROUTEs of PROTO bodies whose other body nodes the graph lacks)
+        warnings.append(f"{len(scene.routes) - len(kept)} ROUTE(s) to nodes outside the scene graph "
+                        "(inside PROTO bodies) not written")
+        scene.routes = kept
     plan = plan_ids(scene, use_names)
     profiles, cfg_desc, bifs_id, od_id = _iod_config(scene)
     cfg = BifsConfig(version=1, node_id_bits=plan.node_bits, route_id_bits=plan.route_bits,
@@ -378,6 +438,7 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
             cfg.pixel_height = _int(cfg_desc.get("pixelHeight"))
     name = str(scene.path.name) if scene.path is not None else "scene"
     enc = BifsEncoder(cfg, plan.ids, plan.names, plan.route_ids, plan.use_names, name)
+    enc.defs = {n.def_name: n for n in walk(scene.roots) if n.def_name}
 
     blocks = sorted(scene.commands, key=lambda b: b.time_ms)
     first = [Command("replace_scene", value=list(scene.roots))]
@@ -422,7 +483,6 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
                                 enumerate(od_aus)], tref=tref, name="pyafx MPEG-4 OD Stream"))
         tracks += media.tracks
     iod = iod_bytes(1, profiles, [bifs_id])     # the scene stream only, as MP4Box lists it
-    source.warnings.extend(w for w in warnings if w not in source.warnings)
     return dumps_movie(tracks, iod)
 
 

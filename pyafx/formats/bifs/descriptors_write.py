@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from pyafx.formats.bifs.bitwriter import BitWriter
 from pyafx.formats.bifs.descriptors import (DECCONFIG_TAG, DSI_TAG, ES_ID_INC_TAG, ES_ID_REF_TAG, ES_TAG,
-                                            MP4_IOD_TAG, MP4_OD_TAG, OD_REMOVE, OD_UPDATE, SLCONFIG_TAG,
+                                            ESD_REMOVE, ESD_REMOVE_REF, ESD_UPDATE, MP4_IOD_TAG, MP4_OD_TAG, OD_REMOVE, OD_UPDATE, SLCONFIG_TAG,
                                             BifsConfig, EsDescriptor, ObjectDescriptor)
 
 
@@ -109,6 +109,26 @@ def od_update_bytes(ods: list[ObjectDescriptor]) -> bytes:
     return descriptor(OD_UPDATE, b"".join(od_bytes(od) for od in ods))
 
 
+def esd_update_bytes(od_id: int, streams: list[EsDescriptor]) -> bytes:
+    """An ES_DescriptorUpdate: the OD id in 10 bits, then the ES descriptors (ES_ID_Ref by
+    ``ref_index``, else full) from bit 10 on, not byte-aligned (as GPAC writes and reads it)."""
+    w = BitWriter()
+    w.write(od_id, 10)
+    for es in streams:
+        if es.ref_index is not None:
+            w.raw_bytes(descriptor(ES_ID_REF_TAG, es.ref_index.to_bytes(2, "big")))
+        else:
+            w.raw_bytes(es_descriptor_bytes(es))
+    return descriptor(ESD_UPDATE, w.getvalue())
+
+
+def esd_remove_bytes(od_id: int, ids: list[int], refs: bool) -> bytes:
+    """An ES_DescriptorRemove: the OD id (10 bits, 6 reserved), then 16-bit ES ids, or in
+    MP4 files (``refs``) indexes into the OD track's ``mpod`` references (tag 0x07)."""
+    body = ((od_id & 0x3FF) << 6).to_bytes(2, "big") + b"".join(i.to_bytes(2, "big") for i in ids)
+    return descriptor(ESD_REMOVE_REF if refs else ESD_REMOVE, body)
+
+
 def od_remove_bytes(ids: list[int]) -> bytes:
     """An ObjectDescriptorRemove command (10-bit ids, zero-padded to a byte)."""
     w = BitWriter()
@@ -118,4 +138,4 @@ def od_remove_bytes(ids: list[int]) -> bytes:
 
 
 __all__ = ["descriptor", "bifs_config_bytes", "es_descriptor_bytes", "iod_bytes", "od_bytes",
-           "od_update_bytes", "od_remove_bytes"]
+           "od_update_bytes", "od_remove_bytes", "esd_update_bytes", "esd_remove_bytes"]

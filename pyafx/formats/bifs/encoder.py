@@ -158,6 +158,8 @@ class BifsEncoder:
         self.num_coord = 0
         self.warnings: list[str] = []
         self.max_version = 1        # the highest node table version used (BIFSConfig v2 if > 1)
+        #: DEF name → node, for SFAttrRef values
+        self.defs: dict[str, Node] = {}
 
     def error(self, where, message: str) -> EncodeError:
         return EncodeError(f"{self.name}: {_where(where)}: {message}")
@@ -623,7 +625,9 @@ class BifsEncoder:
         if sf == "SFScript":
             raise self.error(where, "Script code cannot be encoded by pyafx yet")
         if sf == "SFAttrRef":
-            raise self.error(where, "SFAttrRef values cannot be encoded by pyafx yet")
+            for ref in rows:
+                self._attr_ref(str(ref), where)
+            return
         q = self._quant(f, sf, where)
         if sf == "SFInt32":
             v = np.asarray(rows, np.int64).reshape(-1)
@@ -671,6 +675,15 @@ class BifsEncoder:
                     w.write(val, nb)
             return
         w.run(a.reshape(-1).view(np.uint32), 32)
+
+    def _attr_ref(self, ref: str, where) -> None:
+        """SFAttrRef (``'DEFNAME.field'``): the node's id and the field's DEF index."""
+        def_name, _, fname = ref.rpartition(".")
+        target = self.defs.get(def_name)
+        if target is None:
+            raise self.error(where, f"{ref!r} names no DEFined node")
+        self._node_id(target, where)
+        self._field_ref(target, fname, "def", where)
 
     def _sphere(self, a: np.ndarray, nbits: int, ncomp: int) -> None:
         w = self.w

@@ -3,8 +3,8 @@ file with a 512×512 PointTextureV2 and a 200k-point IndexedFaceSet) as binary B
 
 With MP4Box (``PYAFX_MP4BOX`` or PATH) the scene is encoded by ``MP4Box -mp4`` and
 ``MP4Box -bt`` (GPAC's decode + BT dump) is timed on the same file in the same run;
-without it, the benchmark writes the same scene's BIFS access unit itself (plain
-vector-mode fields, as MP4Box does) and compares with our own BT parse of the scene.
+without it, pyafx's own BIFS encoder writes the scene's access unit and the decode is
+compared with our own BT parse of the scene.
 Prints MB/s of BIFS (target ≥ 20) and the ratio to the baseline (target: faster
 than MP4Box's decode + dump).
 """
@@ -23,86 +23,13 @@ from benchmarks.bench_parse import make_file
 from benchmarks.common import best_of
 
 
-def _bits(pieces) -> bytes:
-    """Pack ``(value, nbits)`` pairs and ``(uint32 array, 32)`` runs MSB first."""
-    parts = []
-    for v, n in pieces:
-        if isinstance(v, np.ndarray):
-            parts.append(np.unpackbits(v.astype(">u4").view(np.uint8)).astype(bool))
-        elif n:
-            parts.append(np.array([(v >> (n - 1 - i)) & 1 for i in range(n)], bool))
-    return np.packbits(np.concatenate(parts)).tobytes()
-
-
 def encode_au(scene) -> bytes:
-    """The SceneReplace access unit of the benchmark scene (nodeIDbits 0, list coding)."""
-    from pyafx.formats.bifs.tables import coding, ndt_bits
-    from pyafx.scene.nodes.node_codes import node_code
+    """The SceneReplace access unit of the benchmark scene, written by pyafx's BIFS encoder."""
+    from pyafx.formats import bifs_write
+    from pyafx.formats.mp4 import loads_movie
 
-    out: list = [(3, 2), (0, 6), (0, 1), (0, 1)]
-
-    def node(ndt, name):
-        version = next(v for v in range(1, 11) if name in _ndt_names(ndt, v))
-        out.append((0, 1))
-        for v in range(1, version):
-            out.append((0, ndt_bits(ndt, v)))
-        out.extend([(node_code(ndt, version, name), ndt_bits(ndt, version)), (0, 1), (0, 1)])
-
-    def field(owner, name):
-        c = coding(owner)
-        i = [f.name for f in c.def_fields].index(name)
-        out.extend([(0, 1), (i, c.def_bits)])
-
-    def mf(values: np.ndarray):
-        """Vector mode: count of SF values, then every number as 32 bits."""
-        out.extend([(0, 1), (0, 1), (31, 5), (len(values), 31),
-                    (np.ascontiguousarray(values).reshape(-1).view(np.uint32), 32)])
-
-    def end():
-        out.append((1, 1))
-
-    group = scene.roots[0]
-    di, shape = group.children
-    pt = di.diTexture
-    ifs = shape.geometry
-    node("SFTopNode", "Group")
-    field("Group", "children")
-    out.extend([(0, 1), (1, 1)])                     # MF children, list mode
-    out.append((0, 1))
-    node("SF3DNode", "DepthImageV2")
-    field("DepthImageV2", "diTexture")
-    node("SFDepthTextureNode", "PointTextureV2")
-    for name in ("width", "height", "depthNbBits"):
-        field("PointTextureV2", name)
-        out.append((int(pt.get(name)) & 0xFFFFFFFF, 32))
-    field("PointTextureV2", "depth")
-    mf(pt.depth.astype(np.int32))
-    field("PointTextureV2", "color")
-    mf(pt.color.astype(np.float32))
-    end()
-    end()
-    out.append((0, 1))
-    node("SF3DNode", "Shape")
-    field("Shape", "geometry")
-    node("SFGeometryNode", "IndexedFaceSet")
-    field("IndexedFaceSet", "coord")
-    node("SFCoordinateNode", "Coordinate")
-    field("Coordinate", "point")
-    mf(ifs.coord.point.astype(np.float32))
-    end()
-    field("IndexedFaceSet", "coordIndex")
-    mf(ifs.coordIndex.astype(np.int32))
-    end()
-    end()
-    out.append((1, 1))                               # end of children
-    end()                                            # end of Group's fields
-    out.extend([(0, 1), (0, 1)])                     # no ROUTEs, no more commands
-    return _bits(out)
-
-
-def _ndt_names(ndt, version):
-    from pyafx.scene.nodes.mpeg4_generated import NDT_NODES
-    return NDT_NODES.get((ndt, version), ())
+    movie = loads_movie(bifs_write.dumps(scene))
+    return movie.tracks[0].samples[0].data
 
 
 def node_heavy_bt(path: Path, n: int = 5000, seed: int = 0) -> None:
@@ -153,7 +80,7 @@ def main() -> None:
             scene = pyafx.Scene(roots=ours()[0].value)
             t_base = best_of(lambda: pyafx.load(bt), repeat=3)
             base = "pyafx BT parse of the same scene"
-            print(f"file: {size_mb:.1f} MB BIFS access unit written by this benchmark (MP4Box not found)")
+            print(f"file: {size_mb:.1f} MB BIFS access unit written by pyafx's encoder (MP4Box not found)")
         print(f"pyafx BIFS decode: {t_ours * 1e3:8.1f} ms = {size_mb / t_ours:6.1f} MB/s  (target >= 20)")
         print(f"{base}: {t_base * 1e3:8.1f} ms")
         print(f"ratio baseline/ours: {t_base / t_ours:6.2f}x faster  (target > 1)")

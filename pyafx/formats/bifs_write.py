@@ -30,12 +30,14 @@ Examples
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from pyafx.base.errors import FormatError
 from pyafx.base.io import atomic_write
 from pyafx.scene.node import Node
+from pyafx.scene.nodes import mpeg4_generated as gen
 from pyafx.scene.scene import Command, Descriptor, Route, Scene
 from pyafx.formats.bifs.descriptors import MP4_OD_TAG, OD_TAG, BifsConfig, EsDescriptor, ObjectDescriptor
 from pyafx.formats.bifs.descriptors_write import (bifs_config_bytes, es_descriptor_bytes, esd_remove_bytes,
@@ -56,6 +58,9 @@ class _Plan:
     use_names: bool = False
     node_bits: int = 0
     route_bits: int = 0
+    routes: list[Route] = field(default_factory=list)     # the scene's ROUTEs written
+    dropped_routes: int = 0
+    defs: dict[str, Node] = field(default_factory=dict)   # DEF name → node (SFAttrRef)
 
 
 def _text(v) -> str:
@@ -85,12 +90,13 @@ def _walk_commands(commands: list[Command], visit_node, visit_route) -> None:
                     visit_node(x, False)
 
 
-def plan_ids(scene: Scene, use_names: bool | None = None) -> _Plan:
-    """Node and route ids (and whether names are coded) for the scene's stream."""
+def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | None = None) -> _Plan:
+    """Node and route ids (and whether names are coded) for the scene's stream
+    (``routes``: the scene's ROUTEs to write, default all)."""
     seen: dict[int, Node] = {}
     order: list[Node] = []
     need: set[int] = set()
-    routes: list[Route] = list(scene.routes)
+    routes = list(scene.routes if routes is None else routes)
     route_names: list[str] = []
 
     def visit(node: Node, named: bool) -> None:
@@ -123,6 +129,10 @@ def plan_ids(scene: Scene, use_names: bool | None = None) -> _Plan:
 
     for root in scene.roots:
         visit(root, False)
+    graph = set(seen)
+    kept = [r for r in routes if id(r.from_node) in graph and id(r.to_node) in graph]
+    dropped = len(routes) - len(kept)
+    routes = list(kept)
     for b in scene.commands:
         _walk_commands(b.commands, visit, visit_route)
         for c in b.commands:
@@ -136,7 +146,8 @@ def plan_ids(scene: Scene, use_names: bool | None = None) -> _Plan:
                     visit(end, True)
         if r.name:
             route_names.append(r.name)
-    plan = _Plan()
+    plan = _Plan(routes=kept, dropped_routes=dropped)
+    plan.defs = {n.def_name: n for n in order if n.def_name}
     needed = [n for n in order if id(n) in need]
     nums = [re.fullmatch(r"N(\d+)", n.def_name or "") for n in needed]
     numbered = all(m is not None for m in nums) and len({int(m.group(1)) for m in nums}) == len(needed)
@@ -379,7 +390,10 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
     from pyafx.formats.mpeg4_export import prepare
 
     source = scene
-    scene, warnings = prepare(scene, lossy=lossy, fmt="BIFS")
+    if quantize == "none" and mpeg4_ready(scene):
+        warnings: list[str] = []        # already in MPEG-4 form: no copy (a copy of 25k nodes costs seconds)
+    else:
+        scene, warnings = prepare(scene, lossy=lossy, fmt="BIFS")
     if quantize == "none":
         data = _encode(scene, warnings, use_names, allow_outside)
     elif quantize == "auto":
@@ -389,6 +403,48 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
         raise FormatError(f"quantize must be 'none' or 'auto', not {quantize!r}")
     source.warnings.extend(w for w in warnings if w not in source.warnings)
     return data
+
+
+@lru_cache(maxsize=None)
+def _template_fields(type_name: str) -> frozenset[str]:
+    t = gen.NODES.get(type_name)
+    return frozenset(f.name for f in t.fields) if t is not None else frozenset()
+
+
+def mpeg4_ready(scene: Scene) -> bool:
+    """Is ``scene`` already what :func:`~pyafx.formats.mpeg4_export.prepare` would make of it
+    (one top node, MPEG-4 nodes and fields only, no weight tracks)? Then it is encoded as it is.
+
+    >>> import pyafx
+    >>> mpeg4_ready(pyafx.loads("Group { children [ Shape {} ] }")), mpeg4_ready(pyafx.loads("Shape {}"))
+    (True, False)
+    """
+    from pyafx.formats.mpeg4_export import TOP_NODES
+
+    if len(scene.roots) != 1 or scene.roots[0].type_name not in TOP_NODES or scene.weight_tracks:
+        return False
+    stack = [c.value for b in scene.commands for c in b.commands if isinstance(c.value, Node)]
+    stack += [x for b in scene.commands for c in b.commands if isinstance(c.value, list)
+              for x in c.value if isinstance(x, Node)]
+    stack += scene.roots
+    seen: set[int] = set()
+    while stack:
+        n = stack.pop()
+        if id(n) in seen:
+            continue
+        seen.add(id(n))
+        names = _template_fields(n.type_name)
+        if not names or not names.issuperset(n.values):
+            return False
+        fields = n.decl.fields
+        for k, v in n.values.items():
+            t = fields[k].type
+            if t.kind == "node":
+                if t.multi:
+                    stack.extend(v)
+                elif v is not None:
+                    stack.append(v)
+    return True
 
 
 #: Tries of --quantize auto (each adds a bit to the categories over their bound).
@@ -411,6 +467,14 @@ def _encode_quantised(scene: Scene, warnings: list[str], use_names, allow_outsid
             warnings.extend(plan.warnings)
             if report is not None:
                 report.append(plan)
+            plan.remove()
+            plain = _encode(scene, warnings, use_names, allow_outside)
+            if len(plain) <= len(data):
+                # A QuantizationParameter costs more than it saves (few values): exact floats
+                # hold any bound.
+                plan.chosen = False
+                return plain
+            plan.apply()
             return data
         plan.bump(over)
     raise EncodeError(f"--quantize auto: the error bound {max_error:g} still fails after {QUANT_TRIES} tries "
@@ -419,15 +483,12 @@ def _encode_quantised(scene: Scene, warnings: list[str], use_names, allow_outsid
 
 def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -> bytes:
     """The MP4 file of a scene already in MPEG-4 form."""
-    from pyafx.scene.node import walk
-    graph = {id(n) for n in walk(scene.roots)}
-    kept = [r for r in scene.routes if id(r.from_node) in graph and id(r.to_node) in graph]
-    if len(kept) < len(scene.routes):
-        # (the BT reader keeps the ROUTEs of PROTO bodies whose other body nodes the graph lacks)
-        warnings.append(f"{len(scene.routes) - len(kept)} ROUTE(s) to nodes outside the scene graph "
-                        "(inside PROTO bodies) not written")
-        scene.routes = kept
     plan = plan_ids(scene, use_names)
+    routes = plan.routes
+    if plan.dropped_routes:
+        # (the BT reader keeps the ROUTEs of PROTO bodies whose other body nodes the graph lacks)
+        warnings.append(f"{plan.dropped_routes} ROUTE(s) to nodes outside the scene graph "
+                        "(inside PROTO bodies) not written")
     profiles, cfg_desc, bifs_id, od_id = _iod_config(scene)
     cfg = BifsConfig(version=1, node_id_bits=plan.node_bits, route_id_bits=plan.route_bits,
                      is_command_stream=True)
@@ -438,7 +499,7 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
             cfg.pixel_height = _int(cfg_desc.get("pixelHeight"))
     name = str(scene.path.name) if scene.path is not None else "scene"
     enc = BifsEncoder(cfg, plan.ids, plan.names, plan.route_ids, plan.use_names, name)
-    enc.defs = {n.def_name: n for n in walk(scene.roots) if n.def_name}
+    enc.defs = plan.defs
 
     blocks = sorted(scene.commands, key=lambda b: b.time_ms)
     first = [Command("replace_scene", value=list(scene.roots))]
@@ -447,7 +508,7 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
             not any(c.kind in _OD_KINDS for c in blocks[0].commands):
         first += blocks[0].commands
         rest = blocks[1:]
-    bifs_aus = [(0.0, enc.encode(first, list(scene.routes), f"{name}: AU 0 (at 0 ms)"), True)]
+    bifs_aus = [(0.0, enc.encode(first, routes, f"{name}: AU 0 (at 0 ms)"), True)]
     od_blocks = []
     for b in rest:
         if b.stream_id is not None and b.stream_id != bifs_id:

@@ -148,7 +148,8 @@ class BifsEncoder:
         self.name = name
         self.w = BitWriter()
         self.defined: set[int] = set()
-        self.main_nodes: set[int] | None = None     # nodes of the AU outside command buffers
+        self.main_nodes: set[int] | None = None     # nodes of the AU outside command buffers (lazy)
+        self._au: list[Command] = []
         self.in_buffer = 0
         self.qp: Node | None = None
         self.global_qp: Node | None = None
@@ -171,7 +172,8 @@ class BifsEncoder:
         self.w = BitWriter()
         self.qp = self.global_qp
         self.qp_stack = []
-        self.main_nodes = _main_nodes(commands)
+        self.main_nodes = None
+        self._au = commands
         self._frame(commands, routes, au_name)
         return self.w.getvalue()
 
@@ -352,8 +354,12 @@ class BifsEncoder:
     def _is_defined(self, key: int) -> bool:
         if key in self.defined:
             return True
+        if not self.in_buffer:
+            return False
         # Command buffers are decoded after their access unit: the AU's nodes are known there.
-        return bool(self.in_buffer) and self.main_nodes is not None and key in self.main_nodes and key in self.ids
+        if self.main_nodes is None:
+            self.main_nodes = _main_nodes(self._au)
+        return key in self.main_nodes and key in self.ids
 
     def _node(self, node: Node | None, ndt: str, where) -> None:
         w = self.w
@@ -716,7 +722,7 @@ class BifsEncoder:
         outer, saved_qp = self.w, (self.qp, list(self.qp_stack))
         self.w = BitWriter()
         self.in_buffer += 1
-        if self.main_nodes is not None:
+        if self.in_buffer == 1:     # (a buffer inside a node: decoded after the AU, under the global QP)
             self.qp, self.qp_stack = self.global_qp, []
         try:
             if cmds:

@@ -120,6 +120,7 @@ class QuantPlan:
     warnings: list[str] = field(default_factory=list)
     inserted: list[Node] = field(default_factory=list)
     extra: dict[int, int] = field(default_factory=dict)      # bits added by check → bump
+    chosen: bool = True     # False: the unquantised file was no larger, and was written
 
     def __post_init__(self):
         if not (self.max_error > 0 and math.isfinite(self.max_error)):

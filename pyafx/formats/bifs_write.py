@@ -346,8 +346,14 @@ def _od(d: Descriptor, media: _Media) -> ObjectDescriptor:
     if url is not None:
         od.url = _text(url)
         return od
+    streams = _es_list(d.get("esDescr") or [], media)
+    # MP4 ODs hold ES_ID_Refs only (GPAC refuses an ES_Descriptor in them): a stream that is
+    # not a track of the file is left out (warned), the OD stays.
+    od.streams = [e for e in streams if e.ref_index is not None]
+    if len(od.streams) < len(streams):
+        media.warnings.append(f"OD {od.od_id}: {len(streams) - len(od.streams)} stream(s) not imported as "
+                              "tracks are left out of it (an MP4 file's OD names its streams by track)")
     od.tag = MP4_OD_TAG
-    od.streams = _es_list(d.get("esDescr") or [], media)
     return od
 
 

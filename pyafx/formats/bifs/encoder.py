@@ -45,6 +45,7 @@ from pyafx.scene.fields import values_equal
 from pyafx.scene.node import Node
 from pyafx.scene.nodes import mpeg4_generated as gen
 from pyafx.scene.nodes.node_codes import node_code
+from pyafx.scene.od import od_ref
 from pyafx.scene.scene import Command, Route
 from pyafx.formats.bifs.bitwriter import BitWriter
 from pyafx.formats.bifs.descriptors import BifsConfig
@@ -413,6 +414,9 @@ class BifsEncoder:
             if f.is_node:
                 if (v is None) if not f.multi else (len(v) == 0):
                     continue
+            elif f.multi and len(v):
+                pass        # a set MF value is written even when it is the table's default: GPAC's
+                # nodes start some MF fields empty where the table has a default (Viewport.alignment)
             elif _is_default(fd, v):
                 continue
             todo.append((i, f, v))
@@ -599,9 +603,11 @@ class BifsEncoder:
         n = len(rows)
         if sf == "SFURL":
             for u in rows:
-                if isinstance(u, str) and u.startswith("od:") and u[3:].isdigit():
+                ref = od_ref(u) if isinstance(u, str) else None
+                if ref is not None and not ref[1]:
+                    # od:N, or a bare number (BT's other spelling of an OD id, as MP4Box reads it)
                     w.bit(1)
-                    od = int(u[3:])
+                    od = ref[0]
                     if od >= 1 << 10:
                         raise self.error(where, f"OD id {od} does not fit 10 bits")
                     w.write(od, 10)

@@ -256,3 +256,84 @@ def test_mp4box_reads_what_pyafx_writes(src, tmp_path, mp4box):  # noqa: F811
         assert _close(gpac, scene, _qp_bits(src), sphere=False)
     else:
         assert gpac == scene
+
+
+# -------------------------------------------------------------- quantisation
+QUANT_EXAMPLES = ["ifs.bt", "morph_anim.bt", "dibr_point_sphere.bt", "multitexture_modes.bt",
+                  "dibr_boxtexture_torus.bt"]
+
+
+def _without_qp(roots: list) -> list:
+    out = [r for r in roots if r.type_name != "QuantizationParameter"]
+    for n in walk(out):
+        for name, fd in n.decl.fields.items():
+            if fd.type.kind == "node" and fd.type.multi and name in n.values:
+                n.values[name] = [k for k in n.values[name] if k.type_name != "QuantizationParameter"]
+    return out
+
+
+def _quantised_values(roots) -> list[tuple[int, np.ndarray]]:
+    """(category, values) of every set float field with a quantisation category, in graph order."""
+    out = []
+    for n in walk(roots):
+        if n.type_name not in gen.NODES:
+            continue
+        for f in coding(n.type_name).def_fields:
+            if f.quant and f.sf in ("SFFloat", "SFVec2f", "SFVec3f", "SFColor", "SFRotation") and f.name in n.values:
+                out.append((f.quant, np.asarray(n.values[f.name], np.float64)))
+    return out
+
+
+@pytest.mark.parametrize("name", QUANT_EXAMPLES)
+@pytest.mark.parametrize("max_error", [1e-3, 1e-4, 1e-5])
+def test_auto_quantisation_holds_its_error_bound(name, max_error):
+    src = pyafx.load(EXAMPLES_DIR / name)
+    data = bifs_write.dumps(src, quantize="auto", max_error=max_error)
+    back = bifs.loads(data)
+    got = _quantised_values(_without_qp(back.roots))
+    want = _quantised_values(src.roots)
+    assert [c for c, _ in got] == [c for c, _ in want]
+    # the bound's scale, worked out here from the source alone
+    pos = [v.reshape(-1, 3) for c, v in want if c == 1]
+    extent = (float(np.ptp(np.concatenate(pos), axis=0).max()) if pos else 0.0) or 1.0
+    for (c, a), (_, b) in zip(want, got):
+        if c == 10:
+            from pyafx.formats.bifs.quantize import rotation_matrices
+            err, scale = np.abs(rotation_matrices(a.reshape(-1, 4)) - rotation_matrices(b.reshape(-1, 4))).max(), 1.0
+        elif c == 9:
+            a = a.reshape(-1, 3)
+            err, scale = np.abs(a / np.linalg.norm(a, axis=1, keepdims=True) - b.reshape(-1, 3)).max(), 1.0
+        else:
+            cat_vals = np.concatenate([v.ravel() for cc, v in want if cc == c])
+            scale = extent if c in (1, 2, 11, 12) else 1.0 if c == 4 else max(np.ptp(cat_vals), np.abs(cat_vals).max())
+            err = np.abs(a - b).max() if a.size else 0.0
+        assert err <= max_error * scale * (1 + 1e-6), (c, err, max_error * scale)
+
+
+@pytest.mark.parametrize("name", ["ifs.bt", "morph_anim.bt", "dibr_point_sphere.bt"])
+def test_auto_quantised_files_are_smaller(name):
+    src = pyafx.load(EXAMPLES_DIR / name)
+    plain = len(bifs_write.dumps(src))
+    assert all(len(bifs_write.dumps(src, quantize="auto", max_error=e)) < plain for e in (1e-3, 1e-4, 1e-5))
+
+
+def test_none_keeps_the_scenes_own_quantisation_parameters():
+    scene = pyafx.load(BIFS_DATA / "qp_8.mp4")
+    back = bifs.loads(bifs_write.dumps(scene, quantize="none"))
+    qps = [n for n in walk(back.roots) if n.type_name == "QuantizationParameter"]
+    assert len(qps) == 1 and qps[0].get("position3DNbBits") == 8
+    assert back == scene
+
+
+def test_auto_quantised_files_pass_mp4box_and_beat_its_unquantised_size(tmp_path, mp4box):  # noqa: F811
+    for name in ("ifs.bt", "morph_anim.bt", "dibr_point_sphere.bt"):
+        src = EXAMPLES_DIR / name
+        shutil.copy(src, tmp_path / name)
+        subprocess.run([mp4box, "-mp4", name], cwd=tmp_path, capture_output=True, check=True)
+        gpac_size = (tmp_path / f"{_stem(src)}.mp4").stat().st_size
+        out = tmp_path / "q" / f"{_stem(src)}.mp4"
+        out.parent.mkdir(exist_ok=True)
+        bifs_write.dump(pyafx.load(src), out, quantize="auto", max_error=1e-5)
+        info = subprocess.run([mp4box, "-info", out.name], cwd=out.parent, capture_output=True, text=True)
+        assert info.returncode == 0 and "rror" not in info.stdout + info.stderr
+        assert out.stat().st_size < gpac_size

@@ -21,10 +21,19 @@ def register(main: click.Group) -> None:
     @click.option("--lossy", is_flag=True,
                   help="MPEG-4 outputs (.bt .xmt): drop, with a warning each, what has no MPEG-4 "
                        "form instead of refusing the scene.")
+    @click.option("--quantize", type=click.Choice(["none", "auto"]), default="none", show_default=True,
+                  help=".mp4 output: 'auto' chooses QuantizationParameter bits per value category so "
+                       "that every decoded value is within --max-error (checked by decoding); 'none' "
+                       "keeps the scene's own QuantizationParameter nodes.")
+    @click.option("--max-error", type=float, default=1e-4, show_default=True,
+                  help="--quantize auto: the largest error, relative to the scene's bounding box "
+                       "(positions, sizes), to the field's range (colours, normals, rotations) or to the "
+                       "values' range (texture coordinates, angles, scales, keys).")
     def convert(input: str, output: str, allow_outside, parents: bool, copy_media: bool, lossy: bool,
-                max_memory) -> None:
+                max_memory, quantize: str, max_error: float) -> None:
         """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
-        .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb, and .ply (output only)."""
+        .mp4 (MPEG-4 BIFS; also input), .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb,
+        and .ply (output only)."""
         from pyafx import dump
         from pyafx.formats import format_from_path
 
@@ -38,11 +47,20 @@ def register(main: click.Group) -> None:
         with reported_warnings(also=lambda: scene.warnings):
             if format_from_path(output) in ("gltf", "glb"):
                 _dump_gltf(scene, output, allow_outside)
+            elif format_from_path(output) == "mp4":
+                report: list = []
+                dump(scene, output, allow_outside=allow_outside, lossy=lossy, quantize=quantize,
+                     max_error=max_error, report=report)
+                if report:
+                    plan = report[0]
+                    click.echo(f"quantised for max error {max_error:g}: {plan.summary()}" if plan.chosen else
+                               "not quantised: a QuantizationParameter would cost more than it saves")
             else:
                 dump(scene, output, allow_outside=allow_outside, lossy=lossy)
         click.echo(f"wrote {output}")
-        if format_from_path(output) in ("ply", "gltf", "glb"):
-            return                      # no URLs left: points, or glTF with its images embedded
+        if format_from_path(output) in ("ply", "gltf", "glb", "mp4"):
+            return                      # no URLs left: points, glTF with its images embedded, or MP4
+            # (whose muxInfo media are tracks; plain URLs stay relative to the output)
         out_dir = Path(output).parent
         lost = media.missing_beside(media.relative_media(scene, allow_outside=allow_outside), out_dir)
         if lost and copy_media:

@@ -54,7 +54,7 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
         summary = summarize(scene)
         afx = ", ".join(sorted({a["type"] for a in summary["afx"]})) or "-"
         written = []
-        for fmt, ext in (("bt", ".bt"), ("wrl", ".wrl"), ("x3dv", ".x3dv")):
+        for fmt, ext in (("bt", ".bt"), ("wrl", ".wrl"), ("x3dv", ".x3dv"), ("mp4", ".mp4")):
             # binary examples get their own names: morph_anim.mp4 must not overwrite
             # what morph_anim.bt wrote
             stem = path.stem if path.suffix in (".bt", ".wrl", ".x3dv") else f"{path.stem}_{path.suffix[1:]}"
@@ -62,11 +62,12 @@ def run_demo(out_dir: Path, gallery: bool = True) -> list[dict]:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 dump(scene, target, fmt)
-            again = loads(target.read_text(), fmt, filename=str(target))
+            # (MP4: pyafx's BIFS writer, read back by its BIFS decoder)
+            again = load(target) if fmt == "mp4" else loads(target.read_text(), fmt, filename=str(target))
             # VRML and X3D cannot hold timed commands or glTF weight tracks (the writer
             # warns): there the graph must come back, not the animation
             timed = scene.commands or scene.weight_tracks
-            same = again == scene if not (timed and fmt != "bt") else _same_graph(again, scene)
+            same = again == scene if not (timed and fmt not in ("bt", "mp4")) else _same_graph(again, scene)
             written.append(f"{ext} {'=' if same else '≠'}{' (not animated)' if caught else ''}")
             if not same:
                 raise RuntimeError(f"round trip of {path.name} through {fmt} changed values")

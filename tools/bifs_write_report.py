@@ -119,10 +119,23 @@ def one(exe: str, src: Path, work: Path) -> dict:
     try:
         o = pyafx.load(dec_o / f"{name}.bt")
         row["same"] = o == g
+        if not row["same"]:
+            row["same_but_od"] = _without_od(o) == _without_od(g)
     except Exception as e:     # noqa: BLE001 - reported
         row["same"] = False
         row["error"] = f"GPAC's decode of pyafx's file does not load: {e}"
     return row
+
+
+def _without_od(scene):
+    """The scene with its OD commands left out (the object descriptors' ES details: decoder
+    configs, bit rates, the media tracks pyafx does not import)."""
+    from pyafx.scene.scene import CommandBlock
+    s = scene
+    s.commands = [CommandBlock(b.time_ms, [c for c in b.commands if not c.kind.startswith(("od_", "esd_"))],
+                               stream_id=b.stream_id, rap=b.rap) for b in s.commands]
+    s.commands = [b for b in s.commands if b.commands]
+    return s
 
 
 def sources(which: str | None) -> list[tuple[str, Path]]:
@@ -170,12 +183,14 @@ def main() -> None:
         info = [r for r in ours if r.get("info_ok")]
         same = [r for r in ours if r.get("same") is True]
         dump_bug = [r for r in ours if r.get("same") == "gpac-dump"]
+        od_only = [r for r in ours if r.get("same_but_od")]
         le = [r for r in ours if r["ours"] <= r["gpac"]]
         ratio = sum(r["ours"] for r in ours) / max(1, sum(r["gpac"] for r in ours))
         why = collections.Counter((r.get("error") or "").split(": ")[-1][:70] for r in enc if not r.get("ours"))
         print(f"{group}: {len(g)} scenes, MP4Box encodes {len(enc)}, pyafx encodes {len(ours)}; "
               f"MP4Box -info clean {len(info)}; GPAC decodes equal {len(same)} "
-              f"(+{len(dump_bug)} whose MP4Box-made file GPAC cannot dump either); "
+              f"(+{len(dump_bug)} whose MP4Box-made file GPAC cannot dump either; +{len(od_only)} equal but "
+              f"for their OD commands' ES descriptors); "
               f"pyafx ≤ MP4Box size {len(le)}/{len(ours)}, total size ratio {ratio:.3f}")
         for k, v in why.most_common():
             print(f"    not encoded ({v}): {k}")

@@ -174,16 +174,17 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
     return plan
 
 
-def _iod_config(scene: Scene) -> tuple[dict[str, int], Descriptor | None, int, int]:
-    """Profiles, the BIFSConfig descriptor and the BIFS / OD ES ids of the scene's IOD."""
+def _iod_config(scene: Scene) -> tuple[dict[str, int], Descriptor | None, int, int, bool]:
+    """Profiles, the BIFSConfig descriptor, the BIFS / OD ES ids of the scene's IOD and
+    whether it lists the OD stream."""
     profiles = {"OD": 0xFE, "scene": 0xFE, "audio": 0xFF, "visual": 0xFF, "graphics": 0xFE}
     keys = {"odprofilelevelindication": "OD", "sceneprofilelevelindication": "scene",
             "audioprofilelevelindication": "audio", "visualprofilelevelindication": "visual",
             "graphicsprofilelevelindication": "graphics"}
-    cfg, bifs_id, od_id = None, 1, 2
+    cfg, bifs_id, od_id, od_listed = None, 1, 2, False
     iod = scene.iod
     if iod is None:
-        return profiles, cfg, bifs_id, od_id
+        return profiles, cfg, bifs_id, od_id, od_listed
     for k, v in iod.items:
         if k.lower() in keys:
             profiles[keys[k.lower()]] = _int(v, 0xFE) & 0xFF
@@ -201,9 +202,10 @@ def _iod_config(scene: Scene) -> tuple[dict[str, int], Descriptor | None, int, i
                 cfg = dsi
         elif st == 1:
             od_id = esid or od_id
+            od_listed = True
     if od_id == bifs_id:
         od_id = bifs_id + 1
-    return profiles, cfg, bifs_id, od_id
+    return profiles, cfg, bifs_id, od_id, od_listed
 
 
 def _timescale(times_ms: list[float]) -> int:
@@ -213,8 +215,10 @@ def _timescale(times_ms: list[float]) -> int:
 class _Media:
     """The media tracks the OD stream's ES descriptors import (muxInfo)."""
 
-    def __init__(self, scene: Scene, taken: set[int], warnings: list[str], allow_outside: bool):
+    def __init__(self, scene: Scene, taken: set[int], warnings: list[str], allow_outside: bool,
+                 bifs_id: int = 1):
         self.scene = scene
+        self.bifs_id = bifs_id
         self.taken = taken
         self.tracks: list[OutTrack] = []
         self.by_es: dict[int, int] = {}        # ES_ID → mpod index (1-based)
@@ -246,10 +250,27 @@ class _Media:
         dec = dec if isinstance(dec, Descriptor) else Descriptor("DecoderConfigDescriptor")
         if esid == 0 or esid in self.taken:
             esid = max(self.taken) + 1
-        track = self._from_mp4(path, num, esid, dec) if path.suffix.lower() == ".mp4" else \
-            self._from_image(path, esid, dec)
+        suffix = path.suffix.lower()
+        if suffix in _IMAGE_OTI:
+            track = self._from_image(path, esid, dec)
+        elif suffix in (".mp4", ".m4a", ".m4v", ".3gp"):
+            track = self._from_movie(self._movie(path), num, esid, f"{path.name}#{num}")
+        else:
+            from pyafx.base.errors import ResourceError
+            from pyafx.formats.mp4 import loads_movie
+            from pyafx.media.remux import remux_to_mp4
+            try:
+                movie = loads_movie(remux_to_mp4(path), f"{path.name} (remuxed)")
+            except (ResourceError, FormatError) as e:
+                self.warnings.append(f"muxInfo {fname!r}: {e}; its stream is not imported")
+                return None
+            track = self._from_movie(movie, "", esid, path.name)
         if track is None:
             return None
+        ocr = _int(es.get("OCR_ES_ID"), 0)
+        if ocr and ocr != self.bifs_id:
+            # a clock other than the scene's (often the stream's own): the track's 'sync' reference
+            track.tref["sync"] = [esid if ocr == _int(es.get("ES_ID"), 0) else ocr]
         self.taken.add(esid)
         self.tracks.append(track)
         self.by_es[_int(es.get("ES_ID"), esid)] = len(self.tracks)
@@ -286,34 +307,26 @@ class _Media:
         return OutTrack(esid, "vide", 1000, visual_entry(es, width, height), [OutSample(data, 0)],
                         media="vmhd", name=f"*{path.name}", width=width, height=height)
 
-    def _from_mp4(self, path: Path, num: str, esid: int, dec: Descriptor) -> OutTrack | None:
+    def _movie(self, path: Path):
         from pyafx.formats.mp4 import load_movie
-        movie = self._movies.get(path) or load_movie(path)
-        self._movies[path] = movie
-        t = movie.track(int(num)) if num.isdigit() else None
-        if t is None or t.es_descriptor is None:
-            self.warnings.append(f"{path.name}#{num}: no such track with an MPEG-4 ES descriptor; not imported")
+        if path not in self._movies:
+            self._movies[path] = load_movie(path)
+        return self._movies[path]
+
+    def _from_movie(self, movie, num: str, esid: int, label: str) -> OutTrack | None:
+        """Track ``num`` of a parsed movie (its first media track when ``num`` is empty),
+        copied: the sample entry as stored, the samples with their times and sync flags."""
+        if num.isdigit():
+            t = movie.track(int(num))
+        else:
+            t = next((x for x in movie.tracks if x.handler in ("vide", "soun", "text", "sbtl")), None)
+        if t is None or not t.entry_raw:
+            self.warnings.append(f"{label}: no such media track; not imported")
             return None
-        from pyafx.formats.bifs.descriptors import parse_es_descriptor
-        src = parse_es_descriptor(t.es_descriptor, f"{path.name}#{num}")
-        src.es_id = 0
-        es = es_descriptor_bytes(src)
         kind = {"vide": "vmhd", "soun": "smhd"}.get(t.handler, "nmhd")
-        entry = visual_entry(es, t.tk_width, t.tk_height) if kind == "vmhd" else \
-            mp4s_entry(es, "mp4a" if kind == "smhd" else "mp4s")
-        if kind == "smhd":
-            entry = _audio_entry(es)
         samples = [OutSample(s.data, round(s.dts_s * t.timescale), s.sync) for s in t.samples]
-        return OutTrack(esid, t.handler, t.timescale, entry, samples, media=kind, name=f"*{path.name}#{num}",
-                        width=t.tk_width, height=t.tk_height)
-
-
-def _audio_entry(es: bytes) -> bytes:
-    import struct
-
-    from pyafx.formats.mp4_write import box, full_box
-    body = bytes(6) + struct.pack(">H", 1) + bytes(8) + struct.pack(">HHHHI", 2, 16, 0, 0, 44100 << 16)
-    return box("mp4a", body, full_box("esds", 0, 0, es))
+        return OutTrack(esid, t.handler, t.timescale, t.entry_raw, samples, media=kind, name=f"*{label}",
+                        width=t.tk_width or t.width, height=t.tk_height or t.height)
 
 
 def _es_list(esds, media: "_Media") -> list[EsDescriptor]:
@@ -357,6 +370,66 @@ def _od(d: Descriptor, media: _Media) -> ObjectDescriptor:
     return od
 
 
+#: Nodes whose plain file URL ``embed_media`` turns into a track of the file.
+EMBED_NODES = ("ImageTexture", "MovieTexture")
+
+
+def embed_files(scene: Scene) -> int:
+    """``--embed-media``: each ImageTexture / MovieTexture URL naming a local file becomes an
+    object descriptor (``od:N``) whose stream imports the file as a track, through an
+    ``UPDATE OD`` at 0 ms (in place, on the writer's copy). Returns how many were embedded.
+
+    >>> import pyafx, tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()); (d / "t.png").write_bytes(b"png")
+    3
+    >>> s = pyafx.loads('Shape { appearance Appearance { texture ImageTexture { url "t.png" } } }')
+    >>> s.path = d / "s.bt"
+    >>> embed_files(s), s.roots[0].appearance.texture.url, s.commands[0].commands[0].kind
+    (1, ['od:1'], 'od_update')
+    """
+    from pyafx.scene.od import od_ref
+    from pyafx.scene.scene import CommandBlock
+    used = {_int(d.get("objectDescriptorID"), 0) for b in scene.commands for c in b.commands
+            if c.kind == "od_update" for d in (c.value or []) if isinstance(d, Descriptor)}
+    nodes = [n for n in _all_nodes(scene) if n.type_name in EMBED_NODES and n.is_set("url")]
+    for n in nodes:
+        for u in n.get("url"):
+            ref = od_ref(u)
+            if ref:
+                used.add(ref[0])
+    ods: list[Descriptor] = []
+    by_file: dict[Path, int] = {}
+    next_id = max(used, default=0) + 1
+    for n in nodes:
+        urls = list(n.get("url"))
+        for i, u in enumerate(urls):
+            if od_ref(u) or "://" in u or u.startswith(("urn:", "data:")):
+                continue
+            p = Path(u) if Path(u).is_absolute() else scene.base_dir / u
+            if not p.is_file():
+                continue
+            key = p.resolve()
+            if key not in by_file:
+                by_file[key] = next_id
+                ods.append(Descriptor("ObjectDescriptor", [
+                    ("objectDescriptorID", str(next_id)),
+                    ("esDescr", [Descriptor("ES_Descriptor", [
+                        ("muxInfo", Descriptor("MuxInfo", [("fileName", '"' + str(p) + '"')]))])])]))
+                next_id += 1
+            urls[i] = f"od:{by_file[key]}"
+            n.set("url", urls)
+            break
+    if ods:
+        scene.commands.insert(0, CommandBlock(0.0, [Command("od_update", value=ods)], rap=True))
+    return len(ods)
+
+
+def _all_nodes(scene: Scene) -> list[Node]:
+    from pyafx.scene.node import walk
+    extra = [c.value for b in scene.commands for c in b.commands if isinstance(c.value, Node)]
+    return list(walk(list(scene.roots) + extra))
+
+
 def _od_au(commands: list[Command], media: _Media, where: str) -> bytes:
     out = b""
     for c in commands:
@@ -379,7 +452,7 @@ def _od_au(commands: list[Command], media: _Media, where: str) -> bytes:
 
 def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = False, lossy: bool = False,
           use_names: bool | None = None, quantize: str = "none", max_error: float | None = None,
-          report: list | None = None) -> bytes:
+          report: list | None = None, embed_media: bool = False) -> bytes:
     """The MP4 file of ``scene`` as bytes (see the module docs).
 
     Parameters
@@ -392,14 +465,19 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
         by decoding the file; ``'none'`` keeps the scene's own.
     report : list, optional
         Receives the :class:`~pyafx.formats.bifs.quantize.QuantPlan` of ``'auto'`` (bits, errors).
+    embed_media : bool
+        Plain-URL ImageTexture / MovieTexture files become tracks of the file (:func:`embed_files`).
     """
+    embed = embed_media
     from pyafx.formats.mpeg4_export import prepare
 
     source = scene
-    if quantize == "none" and mpeg4_ready(scene):
+    if quantize == "none" and not embed and mpeg4_ready(scene):
         warnings: list[str] = []        # already in MPEG-4 form: no copy (a copy of 25k nodes costs seconds)
     else:
         scene, warnings = prepare(scene, lossy=lossy, fmt="BIFS")
+    if embed:
+        embed_files(scene)
     if quantize == "none":
         data = _encode(scene, warnings, use_names, allow_outside)
     elif quantize == "auto":
@@ -495,7 +573,7 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
         # (the BT reader keeps the ROUTEs of PROTO bodies whose other body nodes the graph lacks)
         warnings.append(f"{plan.dropped_routes} ROUTE(s) to nodes outside the scene graph "
                         "(inside PROTO bodies) not written")
-    profiles, cfg_desc, bifs_id, od_id = _iod_config(scene)
+    profiles, cfg_desc, bifs_id, od_id, od_listed = _iod_config(scene)
     cfg = BifsConfig(version=1, node_id_bits=plan.node_bits, route_id_bits=plan.route_bits,
                      is_command_stream=True)
     if cfg_desc is not None:
@@ -527,7 +605,7 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
             au_name = f"{name}: AU {len(bifs_aus)} (at {b.time_ms:g} ms)"
             bifs_aus.append((b.time_ms, enc.encode(scene_cmds, [], au_name), b.rap))
     cfg.version = 2 if enc.max_version > 1 else 1
-    media = _Media(scene, {bifs_id, od_id}, warnings, allow_outside)
+    media = _Media(scene, {bifs_id, od_id}, warnings, allow_outside, bifs_id)
     od_aus = [(t, _od_au(cmds, media, f"{name}: OD AU at {t:g} ms"), rap) for t, cmds, rap in od_blocks]
 
     ts = _timescale([t for t, _, _ in bifs_aus])
@@ -549,7 +627,8 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
                                [OutSample(a, round(t * ots / 1000), s or i == 0) for i, (t, a, s) in
                                 enumerate(od_aus)], tref=tref, name="pyafx MPEG-4 OD Stream"))
         tracks += media.tracks
-    iod = iod_bytes(1, profiles, [bifs_id])     # the scene stream only, as MP4Box lists it
+    # the scene stream, and the OD stream where the scene's IOD lists it (as MP4Box does)
+    iod = iod_bytes(1, profiles, [bifs_id] + ([od_id] if od_listed and od_aus else []))
     return dumps_movie(tracks, iod)
 
 
@@ -561,4 +640,4 @@ def dump(scene: Scene, path: Path | str, format: str | None = None, *, allow_out
         f.write(data)
 
 
-__all__ = ["dump", "dumps", "plan_ids"]
+__all__ = ["dump", "dumps", "plan_ids", "embed_files", "mpeg4_ready"]

@@ -337,3 +337,47 @@ def test_auto_quantised_files_pass_mp4box_and_beat_its_unquantised_size(tmp_path
         info = subprocess.run([mp4box, "-info", out.name], cwd=out.parent, capture_output=True, text=True)
         assert info.returncode == 0 and "rror" not in info.stdout + info.stderr
         assert out.stat().st_size < gpac_size
+
+
+# ---------------------------------------------------------------------- media
+def test_embed_media_makes_the_images_tracks(tmp_path):
+    src = EXAMPLES_DIR / "multitexture_modes.bt"
+    scene = pyafx.load(src)
+    out = tmp_path / "mt.mp4"
+    bifs_write.dump(scene, out, embed_media=True)
+    mp4 = bifs.loads_mp4(out.read_bytes(), str(out))
+    images = [s for s in mp4.streams if s.object_type == 0x6D]
+    assert len(images) == 2
+    from pyafx.formats.mp4 import load_movie
+    movie = load_movie(out)
+    files = {(EXAMPLES_DIR / n).read_bytes() for n in ("mt_checker.png", "mt_gradient.png")}
+    assert {movie.track(s.track_id).samples[0].data for s in images} == files
+    urls = {u for n in walk(mp4.scene.roots) if n.type_name == "ImageTexture" for u in n.get("url")}
+    assert urls and all(u.startswith("od:") for u in urls)
+
+
+def test_muxinfo_video_is_remuxed_not_reencoded(tmp_path):
+    import av
+    clip = tmp_path / "clip.avi"
+    with av.open(str(clip), "w") as c:
+        st = c.add_stream("mpeg4", rate=10)
+        st.width, st.height, st.pix_fmt = 32, 16, "yuv420p"
+        packets = []
+        for k in range(5):
+            img = np.full((16, 32, 3), 40 * k, np.uint8)
+            for p in st.encode(av.VideoFrame.from_ndarray(img, format="rgb24")):
+                packets.append(bytes(p))
+                c.mux(p)
+        for p in st.encode():
+            packets.append(bytes(p))
+            c.mux(p)
+    bt = tmp_path / "v.bt"
+    bt.write_text('Group { children [ Shape { appearance Appearance { texture MovieTexture { url "od:5" } } '
+                  'geometry Box {} } ] }\nRAP AT 0 { UPDATE OD [ ObjectDescriptor { objectDescriptorID 5 '
+                  'esDescr [ ES_Descriptor { ES_ID 30 muxInfo MuxInfo { fileName "clip.avi" } } ] } ] }\n')
+    out = tmp_path / "v.mp4"
+    bifs_write.dump(pyafx.load(bt), out)
+    from pyafx.formats.mp4 import load_movie
+    t = load_movie(out).track(30)
+    assert t is not None and t.handler == "vide"
+    assert [s.data for s in t.samples] == packets      # the coded frames, byte for byte

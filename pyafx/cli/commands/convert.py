@@ -29,8 +29,11 @@ def register(main: click.Group) -> None:
                   help="--quantize auto: the largest error, relative to the scene's bounding box "
                        "(positions, sizes), to the field's range (colours, normals, rotations) or to the "
                        "values' range (texture coordinates, angles, scales, keys).")
+    @click.option("--embed-media", is_flag=True,
+                  help=".mp4 output: ImageTexture and MovieTexture files named by plain URLs become "
+                       "tracks of the file (JPEG/PNG as they are, video and audio remuxed).")
     def convert(input: str, output: str, allow_outside, parents: bool, copy_media: bool, lossy: bool,
-                max_memory, quantize: str, max_error: float) -> None:
+                max_memory, quantize: str, max_error: float, embed_media: bool) -> None:
         """Convert INPUT to OUTPUT; formats from the extensions: .bt .xmt (MPEG-4 BT, XMT-A),
         .mp4 (MPEG-4 BIFS; also input), .wrl (VRML97), .x3dv .x3d (X3D classic, XML), .gltf .glb,
         and .ply (output only)."""
@@ -50,7 +53,7 @@ def register(main: click.Group) -> None:
             elif format_from_path(output) == "mp4":
                 report: list = []
                 dump(scene, output, allow_outside=allow_outside, lossy=lossy, quantize=quantize,
-                     max_error=max_error, report=report)
+                     max_error=max_error, report=report, embed_media=embed_media)
                 if report:
                     plan = report[0]
                     click.echo(f"quantised for max error {max_error:g}: {plan.summary()}" if plan.chosen else

@@ -545,7 +545,17 @@ def _encode_quantised(scene: Scene, warnings: list[str], use_names, allow_outsid
     plan = QuantPlan(scene, max_error)
     for _ in range(QUANT_TRIES):
         plan.apply()
-        data = _encode(scene, warnings, use_names, allow_outside)
+        try:
+            data = _encode(scene, warnings, use_names, allow_outside)
+        except EncodeError as e:
+            # e.g. a value outside its field's range under a QP the scene's commands bring:
+            # exact floats hold any bound
+            plan.remove()
+            plan.chosen = False
+            warnings.append(f"--quantize auto: not quantised ({e})")
+            if report is not None:
+                report.append(plan)
+            return _encode(scene, warnings, use_names, allow_outside)
         over = plan.check(loads_mp4(data).scene)
         if not over:
             warnings.extend(plan.warnings)

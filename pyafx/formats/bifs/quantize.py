@@ -34,7 +34,7 @@ Examples
 ...                 "point [0 0 0, 10 0 0, 0 5 0] } coordIndex [0 1 2 -1] } } ] }")
 >>> plan = QuantPlan(s, 1e-3)
 >>> plan.bits[1], round(plan.tolerance[1], 6)
-(13, 0.01)
+(10, 0.01)
 """
 
 from __future__ import annotations
@@ -67,9 +67,10 @@ def _quant_fields(type_name: str):
     return tuple(f for f in coding(type_name).def_fields if f.quant in CATEGORIES and f.sf in _QUANT_TYPES)
 
 
-def gather(roots) -> dict[int, np.ndarray]:
+def gather(roots, bad: set | None = None) -> dict[int, np.ndarray]:
     """Category → every value the nodes under ``roots`` hold in it, ``(n, k)`` float64
-    (k = the category's vector width; normals and rotations as stored)."""
+    (k = the category's vector width; normals and rotations as stored). ``bad`` receives
+    the categories with a value outside its field's declared range."""
     out: dict[int, list[np.ndarray]] = {}
     for node in walk(roots):
         for f in _quant_fields(node.type_name):
@@ -78,6 +79,11 @@ def gather(roots) -> dict[int, np.ndarray]:
             v = np.asarray(node.values[f.name], np.float64)
             if v.size == 0:
                 continue
+            b = f.bounds
+            if b is not None and (np.any(v < b.lo) or np.any(v > b.hi)):
+                # outside the field's own range: no quantiser holds it (the category stays float32)
+                if bad is not None:
+                    bad.add(f.quant)
             out.setdefault(f.quant, []).append(v.reshape(-1, _WIDTH[f.sf]))
     res = {}
     for c, parts in out.items():
@@ -102,7 +108,7 @@ def sphere_bits(tol: float) -> int:
     coded value ``m = atan(t)·4/π`` has step ``1/(2ⁿ⁻¹ − 1)``, and ``|dt/dm| ≤ π/2``.
 
     >>> sphere_bits(1e-3)
-    12
+    11
     """
     return max(2, math.ceil(math.log2(math.pi / 2 / (2 * tol) + 1)) + 1)
 
@@ -125,7 +131,8 @@ class QuantPlan:
     def __post_init__(self):
         if not (self.max_error > 0 and math.isfinite(self.max_error)):
             raise ValueError(f"max_error must be a positive number, not {self.max_error!r}")
-        self.values = gather(self.scene.roots)
+        self.outside: set[int] = set()
+        self.values = gather(self.scene.roots, self.outside)
         pos = self.values.get(1)
         pos2 = self.values.get(2)
         extent = 0.0
@@ -147,11 +154,20 @@ class QuantPlan:
             self.bits[c] = self.bits_for(c, v)
 
     def bits_for(self, c: int, v: np.ndarray) -> int:
-        """Bits of category ``c`` for the values ``v`` (0.9: room for float32 rounding)."""
+        if c in self.outside:
+            return MAX_BITS + 1     # a value outside the field's range: this category stays float32
+        return self._bits_for(c, v)
+
+    def _bits_for(self, c: int, v: np.ndarray) -> int:
+        """Bits of category ``c`` for the values ``v`` (0.9: room for float32 rounding; the span
+        of the values' own range, or for categories sharing a QP range with another, of both)."""
         tol = 0.9 * self.tolerance[c]
         if c in (9, 10):
             return sphere_bits(tol) + self.extra.get(c, 0)
-        span = float(np.max(v.max(axis=0) - v.min(axis=0)))
+        group = [v] + [self.values[k] for k in self.values if k != c and QP_FIELDS[k][0] == QP_FIELDS[c][0]
+                       and k not in (1, 2)] if c not in (1, 2) else [v]
+        span = max(float(g.max()) for g in group) - min(float(g.min()) for g in group) if c not in (1, 2) else \
+            float(np.max(v.max(axis=0) - v.min(axis=0)))
         return linear_bits(span, tol) + self.extra.get(c, 0)
 
     # --------------------------------------------------------------- nodes
@@ -161,19 +177,27 @@ class QuantPlan:
         if local:
             qp.set("isLocal", True)
         normal_bits = 0
+        done: set[str] = set()
         for c, v in values.items():
-            n = self.bits_for(c, v)
-            if n > MAX_BITS or n <= 0:
-                continue
             on, mn, mx, nb = QP_FIELDS[c]
             if c in (9, 10):
-                normal_bits = max(normal_bits, n)
+                n = self.bits_for(c, v)
+                if n <= MAX_BITS:
+                    normal_bits = max(normal_bits, n)
                 continue
-            lo, hi = v.min(axis=0), v.max(axis=0)
-            if c not in (1, 2):
-                lo, hi = lo.min(), hi.max()
+            if on in done:
+                continue
+            # categories sharing the QP's fields (11 and 12: sizeMin/Max): one range, the most bits
+            group = [k for k in values if QP_FIELDS[k][0] == on]
+            done.add(on)
+            n = max(self.bits_for(k, values[k]) for k in group)
+            if n > MAX_BITS or n <= 0:
+                continue
+            if c in (1, 2):
+                lo, hi = v.min(axis=0)[:3 if c == 1 else 2], v.max(axis=0)[:3 if c == 1 else 2]
             else:
-                lo, hi = lo[:3 if c == 1 else 2], hi[:3 if c == 1 else 2]
+                lo = min(float(values[k].min()) for k in group)
+                hi = max(float(values[k].max()) for k in group)
             qp.set(on, True)
             qp.set(mn, lo.astype(np.float32) if np.ndim(lo) else float(np.float32(lo)))
             qp.set(mx, hi.astype(np.float32) if np.ndim(hi) else float(np.float32(hi)))

@@ -93,6 +93,10 @@ def test_demo(tmp_path):
             "gallery_dibr_made_khronos.png"} <= written
     # the binary examples too, under their own names (morph_anim.mp4 beside morph_anim.bt)
     assert {"morph_anim_mp4.bt", "morph_blob_glb.x3dv"} <= written
+    # every example written as MP4 by pyafx's BIFS writer too, and read back equal
+    assert {"morph_anim.mp4", "morph_anim_mp4.mp4", "dibr_point_sphere.mp4", "morph_blob_glb.mp4"} <= written
+    from pyafx.examples import EXAMPLES_DIR
+    assert pyafx.load(tmp_path / "d" / "morph_anim.mp4") == pyafx.load(EXAMPLES_DIR / "morph_anim.bt")
     assert pyafx.load(tmp_path / "d" / "morph_anim_mp4.bt") == pyafx.load(tmp_path / "d" / "morph_anim.bt")
     # a log (not a terminal) gets every example's full name
     assert "multitexture_modes_x3d.x3dv" in out and "morph_blob.glb" in out

@@ -32,10 +32,22 @@ from tests.formats.test_mp4box import mp4box  # noqa: F401  (the fixture)
 BIFS_DATA = TESTDATA / "bifs"
 #: What pyafx cannot encode yet, with the reason its error gives.
 NOT_YET = {"script": "Script code cannot be encoded", "proto": "insert_proto"}
+_SCENE_TYPES = (".bt", ".wrl", ".x3d", ".x3dv", ".gltf", ".glb", ".xmt", ".mp4")
 SOURCES = (sorted(EXAMPLES_DIR.glob("*.bt")) + sorted(EXAMPLES_DIR.glob("*.mp4"))
-           + sorted(EXAMPLES_DIR.glob("*.x3dv")) + sorted(BIFS_DATA.glob("*.mp4"))
-           + [p for p in sorted(BIFS_DATA.glob("*.gpac.bt")) if p.name != "od_url.gpac.bt"])
+           + sorted(EXAMPLES_DIR.glob("*.x3dv")) + sorted(EXAMPLES_DIR.glob("*.glb"))
+           + sorted(BIFS_DATA.glob("*.mp4"))
+           + [p for p in sorted(BIFS_DATA.glob("*.gpac.bt")) if p.name != "od_url.gpac.bt"]
+           # the rest of tests/data: VRML97, VRML 1.0, X3D, glTF, GPAC's BT (not the broken inputs)
+           + sorted(p for p in TESTDATA.rglob("*") if p.suffix in _SCENE_TYPES and p.is_file()
+                    and not p.is_relative_to(BIFS_DATA) and not p.is_relative_to(TESTDATA / "bad")))
 # (od_url.gpac.bt is MP4Box's broken dump of od_url.mp4, see GPAC_DUMP_BROKEN: no scene to read)
+
+
+def _mpeg4_form(scene: pyafx.Scene) -> pyafx.Scene:
+    """The scene as MPEG-4 takes it (X3D-only parts converted or dropped, as the BT writer
+    does), read back as the readers give it: what an MP4 of it must decode to."""
+    from pyafx.formats.mpeg4_export import prepare, restore
+    return restore(prepare(scene, lossy=True)[0])
 
 
 def _stem(p: Path) -> str:
@@ -82,16 +94,21 @@ def _write(scene: pyafx.Scene, out: Path, **options) -> Path:
     return out
 
 
-@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
+def _id(p: Path) -> str:
+    return str(p.relative_to(TESTDATA)) if p.is_relative_to(TESTDATA) else p.name
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize("src", SOURCES, ids=_id)
 def test_written_mp4_reads_back_equal(src, tmp_path):
     scene = pyafx.load(src)
     out = tmp_path / f"{_stem(src)}.mp4"       # the muxInfo of decoded media names this file
-    if _stem(src) in NOT_YET:
+    if _stem(src) in NOT_YET and src.is_relative_to(BIFS_DATA):
         with pytest.raises(EncodeError, match=NOT_YET[_stem(src)]):
             _write(scene, out)
         return
-    back = bifs.load(_write(scene, out))
-    assert _same(src, back, scene)
+    back = bifs.load(_write(scene, out, lossy=True))
+    assert _same(src, back, _mpeg4_form(scene))
 
 
 def test_quantised_values_re_encode_to_the_same_codes(tmp_path):
@@ -237,10 +254,13 @@ def test_efficient_floats_round_to_14_mantissa_bits():
 GPAC_DUMP_BROKEN = {"od_url"}
 
 
-@pytest.mark.parametrize("src", [p for p in SOURCES if _stem(p) not in NOT_YET], ids=lambda p: p.name)
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize("src", [p for p in SOURCES if not (_stem(p) in NOT_YET and p.is_relative_to(BIFS_DATA))],
+                         ids=_id)
 def test_mp4box_reads_what_pyafx_writes(src, tmp_path, mp4box):  # noqa: F811
     scene = pyafx.load(src)
-    out = _write(scene, tmp_path / f"{_stem(src)}.mp4")
+    out = _write(scene, tmp_path / f"{_stem(src)}.mp4", lossy=True)
+    scene = _mpeg4_form(scene)
     info = subprocess.run([mp4box, "-info", out.name], cwd=tmp_path, capture_output=True, text=True)
     assert info.returncode == 0 and "rror" not in info.stdout + info.stderr, info.stdout + info.stderr
     dec = tmp_path / "dec"

@@ -401,3 +401,17 @@ def test_muxinfo_video_is_remuxed_not_reencoded(tmp_path):
     t = load_movie(out).track(30)
     assert t is not None and t.handler == "vide"
     assert [s.data for s in t.samples] == packets      # the coded frames, byte for byte
+
+
+def test_field_replacements_in_table_order_share_one_multiple_replace():
+    from pyafx.formats.mp4 import loads_movie
+    src = ("Group { children [ Shape { appearance Appearance { material DEF M Material {} } geometry Box {} } ] }\n"
+           "AT 100 { REPLACE M.diffuseColor BY 1 0 0 REPLACE M.emissiveColor BY 0 1 0 "
+           "REPLACE M.transparency BY 0.5 }\n"
+           "AT 200 { REPLACE M.transparency BY 0.5 REPLACE M.emissiveColor BY 0 1 0 "
+           "REPLACE M.diffuseColor BY 1 0 0 }\n")
+    scene = pyafx.loads(src)
+    data = bifs_write.dumps(scene)
+    assert bifs.loads(data) == scene            # the same three commands, in their order
+    _, in_order, reverse = (len(s.data) for s in loads_movie(data).tracks[0].samples)
+    assert in_order < reverse                   # one MULTIPLEREPLACE against three REPLACEs

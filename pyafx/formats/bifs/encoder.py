@@ -182,9 +182,69 @@ class BifsEncoder:
         w = self.w
         if not commands:
             raise self.error(where, "an access unit needs at least one command")
-        for i, c in enumerate(commands):
-            self._command(c, routes, f"{where} command {i} ({c.kind})")
-            w.bit(i + 1 < len(commands))
+        groups = self._groups(commands)
+        for gi, (i, group) in enumerate(groups):
+            c = group[0]
+            if len(group) > 1:
+                self._multiple_replace(group, f"{where} commands {i}–{i + len(group) - 1} (multiple replace)")
+            else:
+                self._command(c, routes, f"{where} command {i} ({c.kind})")
+            w.bit(gi + 1 < len(groups))
+
+    def _groups(self, commands: list[Command]) -> list[tuple[int, list[Command]]]:
+        """Runs of field replacements on one node, fields in its DEF order, that are shorter as
+        one multiple replacement (extended update 4: the decoder gives the same commands back)."""
+        out: list[tuple[int, list[Command]]] = []
+        i = 0
+        while i < len(commands):
+            c = commands[i]
+            j = i + 1
+            if c.kind == "replace_field" and c.target is not None and c.target_alias is None and \
+                    c.target.type_name in gen.NODES:
+                idx = _field_index(c.target.type_name, "def")
+                last = idx.get(c.field, -1)
+                while last >= 0 and j < len(commands):
+                    d = commands[j]
+                    k = idx.get(d.field, -1) if d.kind == "replace_field" and d.target is c.target \
+                        and d.target_alias is None else -1
+                    if k <= last:
+                        break
+                    last = k
+                    j += 1
+                if j - i > 1:
+                    co = coding(c.target.type_name)
+                    n = j - i
+                    apart = n * (4 + self.cfg.node_id_bits + co.in_bits + 1)
+                    together = 12 + self.cfg.node_id_bits + 1 + min(len(co.def_fields), n * (1 + co.def_bits) + 1) + 1
+                    if together >= apart:
+                        j = i + 1
+            out.append((i, commands[i:j]))
+            i = j
+        return out
+
+    def _multiple_replace(self, group: list[Command], where: str) -> None:
+        w = self.w
+        target = group[0].target
+        co = coding(target.type_name)
+        idx = _field_index(target.type_name, "def")
+        w.write(0, 2)
+        w.write(1, 2)
+        w.write(4, 8)
+        self._node_id(target, where)
+        by_index = {idx[c.field]: c for c in group}
+        use_mask = len(co.def_fields) < len(group) * (1 + co.def_bits) + 1
+        w.bit(use_mask)
+        for i, f in enumerate(co.def_fields):
+            c = by_index.get(i)
+            if use_mask:
+                w.bit(c is not None)
+            elif c is not None:
+                w.bit(0)
+                w.write(i, co.def_bits)
+            if c is not None:
+                self._field(target, f, c.value, (where, target.label(), f.name, None))
+        if not use_mask:
+            w.bit(1)
 
     def _command(self, c: Command, routes: list[Route], where: str) -> None:
         w = self.w

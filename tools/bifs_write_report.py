@@ -92,7 +92,7 @@ def one(exe: str, src: Path, work: Path) -> dict:
     ours.mkdir(exist_ok=True)
     out = ours / f"{name}.mp4"
     try:
-        bifs_write.dump(scene, out, use_names=False)
+        bifs_write.dump(scene, out, use_names=False, allow_outside=True)   # ../auxiliary_files
     except Exception as e:      # noqa: BLE001 - reported
         row["error"] = str(e)
         return row
@@ -101,7 +101,8 @@ def one(exe: str, src: Path, work: Path) -> dict:
     row["info_ok"] = info.returncode == 0 and "rror" not in info.stdout + info.stderr
     for e in ERRORS:
         try:
-            row[e] = len(bifs_write.dumps(bare if nqp else scene, quantize="auto", max_error=e, use_names=False))
+            row[e] = len(bifs_write.dumps(bare if nqp else scene, quantize="auto", max_error=e, use_names=False,
+                                          allow_outside=True))
         except Exception as ex:     # noqa: BLE001 - reported
             row[e] = None
             row.setdefault("quant_error", str(ex)[:200])

@@ -227,9 +227,14 @@ class _Media:
         self._movies: dict[Path, object] = {}
 
     def _resolve(self, name: str) -> Path | None:
-        p = Path(name)
-        if not p.is_absolute():
-            p = self.scene.base_dir / p
+        """The media file ``name`` names, inside the scene's folder unless ``allow_outside``."""
+        from pyafx.base.errors import AccessError
+        from pyafx.media.images import resolve_url
+        try:
+            p = resolve_url(name, self.scene.base_dir, allow_outside=self.allow_outside)
+        except AccessError as e:
+            self.warnings.append(f"muxInfo: {e}; its stream is not imported")
+            return None
         return p if p.is_file() else None
 
     def track_for(self, es: Descriptor) -> int | None:
@@ -244,7 +249,8 @@ class _Media:
         base, _, num = fname.partition("#")
         path = self._resolve(base)
         if path is None:
-            self.warnings.append(f"muxInfo {fname!r}: no such file beside the scene; its stream is not imported")
+            if not any(fname in w or base in w for w in self.warnings):
+                self.warnings.append(f"muxInfo {fname!r}: no such file beside the scene; its stream is not imported")
             return None
         dec = es.get("decConfigDescr")
         dec = dec if isinstance(dec, Descriptor) else Descriptor("DecoderConfigDescriptor")
@@ -374,7 +380,7 @@ def _od(d: Descriptor, media: _Media) -> ObjectDescriptor:
 EMBED_NODES = ("ImageTexture", "MovieTexture")
 
 
-def embed_files(scene: Scene) -> int:
+def embed_files(scene: Scene, allow_outside: bool = False) -> int:
     """``--embed-media``: each ImageTexture / MovieTexture URL naming a local file becomes an
     object descriptor (``od:N``) whose stream imports the file as a track, through an
     ``UPDATE OD`` at 0 ms (in place, on the writer's copy). Returns how many were embedded.
@@ -387,6 +393,8 @@ def embed_files(scene: Scene) -> int:
     >>> embed_files(s), s.roots[0].appearance.texture.url, s.commands[0].commands[0].kind
     (1, ['od:1'], 'od_update')
     """
+    from pyafx.base.errors import AccessError
+    from pyafx.media.images import resolve_url
     from pyafx.scene.od import od_ref
     from pyafx.scene.scene import CommandBlock
     used = {_int(d.get("objectDescriptorID"), 0) for b in scene.commands for c in b.commands
@@ -405,7 +413,10 @@ def embed_files(scene: Scene) -> int:
         for i, u in enumerate(urls):
             if od_ref(u) or "://" in u or u.startswith(("urn:", "data:")):
                 continue
-            p = Path(u) if Path(u).is_absolute() else scene.base_dir / u
+            try:
+                p = resolve_url(u, scene.base_dir, allow_outside=allow_outside)
+            except AccessError:
+                continue        # (the writer's media import says so for muxInfo files; a plain URL stays)
             if not p.is_file():
                 continue
             key = p.resolve()
@@ -477,7 +488,7 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
     else:
         scene, warnings = prepare(scene, lossy=lossy, fmt="BIFS")
     if embed:
-        embed_files(scene)
+        embed_files(scene, allow_outside)
     if quantize == "none":
         data = _encode(scene, warnings, use_names, allow_outside)
     elif quantize == "auto":

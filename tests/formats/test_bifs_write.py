@@ -415,3 +415,18 @@ def test_field_replacements_in_table_order_share_one_multiple_replace():
     assert bifs.loads(data) == scene            # the same three commands, in their order
     _, in_order, reverse = (len(s.data) for s in loads_movie(data).tracks[0].samples)
     assert in_order < reverse                   # one MULTIPLEREPLACE against three REPLACEs
+
+
+def test_media_outside_the_scene_folder_needs_allow_outside(tmp_path):
+    shutil.copy(EXAMPLES_DIR / "mt_checker.png", tmp_path / "tex.png")
+    (tmp_path / "s").mkdir()
+    bt = tmp_path / "s" / "scene.bt"
+    bt.write_text('Group { children [ Shape { appearance Appearance { texture ImageTexture { url "od:3" } } '
+                  'geometry Box {} } ] }\nRAP AT 0 { UPDATE OD [ ObjectDescriptor { objectDescriptorID 3 '
+                  'esDescr [ ES_Descriptor { ES_ID 9 muxInfo MuxInfo { fileName "../tex.png" } } ] } ] }\n')
+    scene = pyafx.load(bt)
+    refused = bifs.loads_mp4(bifs_write.dumps(scene))
+    assert not [s for s in refused.streams if s.object_type == 0x6D]
+    assert any("outside the scene's folder" in w for w in scene.warnings)
+    allowed = bifs.loads_mp4(bifs_write.dumps(scene, allow_outside=True))
+    assert [s.track_id for s in allowed.streams if s.object_type == 0x6D] == [9]

@@ -607,24 +607,27 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
     enc.defs = plan.defs
 
     blocks = sorted(scene.commands, key=lambda b: b.time_ms)
-    first = [Command("replace_scene", value=list(scene.roots))]
-    rest = blocks
-    if blocks and blocks[0].time_ms == 0 and not blocks[0].rap and \
-            not any(c.kind in _OD_KINDS for c in blocks[0].commands):
-        first += blocks[0].commands
-        rest = blocks[1:]
-    bifs_aus = [(0.0, enc.encode(first, routes, f"{name}: AU 0 (at 0 ms)"), True)]
-    od_blocks = []
-    for b in rest:
+    scene_blocks: list[tuple[float, list[Command], bool]] = [(0.0, [Command("replace_scene",
+                                                                         value=list(scene.roots))], True)]
+    od_blocks: list[tuple[float, list[Command], bool]] = []
+    for b in blocks:
         if b.stream_id is not None and b.stream_id != bifs_id:
             warnings.append(f"AT {b.time_ms:g} IN {b.stream_id}: written to the main scene stream")
-        scene_cmds = [c for c in b.commands if c.kind not in _OD_KINDS]
-        od_cmds = [c for c in b.commands if c.kind in _OD_KINDS]
-        if od_cmds:
-            od_blocks.append((b.time_ms, od_cmds, b.rap))
-        if scene_cmds:
-            au_name = f"{name}: AU {len(bifs_aus)} (at {b.time_ms:g} ms)"
-            bifs_aus.append((b.time_ms, enc.encode(scene_cmds, [], au_name), b.rap))
+        for kind_blocks, cmds in ((scene_blocks, [c for c in b.commands if c.kind not in _OD_KINDS]),
+                                  (od_blocks, [c for c in b.commands if c.kind in _OD_KINDS])):
+            if not cmds:
+                continue
+            if kind_blocks and kind_blocks[-1][0] == b.time_ms:
+                # Two access units of one track cannot share a decoding time (GPAC refuses the
+                # file): blocks of one instant become one access unit.
+                t, prev, rap = kind_blocks[-1]
+                kind_blocks[-1] = (t, prev + cmds, rap or b.rap)
+            else:
+                kind_blocks.append((b.time_ms, cmds, b.rap))
+    bifs_aus = []
+    for t, cmds, rap in scene_blocks:
+        au_name = f"{name}: AU {len(bifs_aus)} (at {t:g} ms)"
+        bifs_aus.append((t, enc.encode(cmds, routes if not bifs_aus else [], au_name), rap))
     cfg.version = 2 if enc.max_version > 1 else 1
     media = _Media(scene, {bifs_id, od_id}, warnings, allow_outside, bifs_id)
     od_aus = [(t, _od_au(cmds, media, f"{name}: OD AU at {t:g} ms"), rap) for t, cmds, rap in od_blocks]

@@ -226,6 +226,11 @@ class _Media:
         self.allow_outside = allow_outside
         self._movies: dict[Path, object] = {}
 
+    def add_stream(self, es_id: int, track: OutTrack) -> None:
+        """A stream pyafx writes itself (a second scene stream): ODs naming ``es_id`` reference it."""
+        self.tracks.append(track)
+        self.by_es[es_id] = len(self.tracks)
+
     def _resolve(self, name: str) -> Path | None:
         """The media file ``name`` names, inside the scene's folder unless ``allow_outside``."""
         from pyafx.base.errors import AccessError
@@ -607,13 +612,16 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
     enc.defs = plan.defs
 
     blocks = sorted(scene.commands, key=lambda b: b.time_ms)
-    scene_blocks: list[tuple[float, list[Command], bool]] = [(0.0, [Command("replace_scene",
-                                                                         value=list(scene.roots))], True)]
+    # Scene streams: the main one, and one per other ES id the blocks name (``AT t IN 5``:
+    # AnimationStreams, command streams), each a track of its own.
+    streams: dict[int, list[tuple[float, list[Command], bool]]] = {
+        bifs_id: [(0.0, [Command("replace_scene", value=list(scene.roots))], True)]}
     od_blocks: list[tuple[float, list[Command], bool]] = []
     for b in blocks:
-        if b.stream_id is not None and b.stream_id != bifs_id:
-            warnings.append(f"AT {b.time_ms:g} IN {b.stream_id}: written to the main scene stream")
-        for kind_blocks, cmds in ((scene_blocks, [c for c in b.commands if c.kind not in _OD_KINDS]),
+        sid = bifs_id if b.stream_id is None else b.stream_id
+        if sid == od_id:
+            raise EncodeError(f"{name}: AT {b.time_ms:g} IN {sid}: ES id {sid} is the OD stream's")
+        for kind_blocks, cmds in ((streams.setdefault(sid, []), [c for c in b.commands if c.kind not in _OD_KINDS]),
                                   (od_blocks, [c for c in b.commands if c.kind in _OD_KINDS])):
             if not cmds:
                 continue
@@ -624,23 +632,36 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
                 kind_blocks[-1] = (t, prev + cmds, rap or b.rap)
             else:
                 kind_blocks.append((b.time_ms, cmds, b.rap))
-    bifs_aus = []
-    for t, cmds, rap in scene_blocks:
-        au_name = f"{name}: AU {len(bifs_aus)} (at {t:g} ms)"
-        bifs_aus.append((t, enc.encode(cmds, routes if not bifs_aus else [], au_name), rap))
+    streams = {k: v for k, v in streams.items() if v}
+    order = [bifs_id] + sorted(k for k in streams if k != bifs_id)
+    # One encoder for every stream, in the decoder's order (time, then the main stream first):
+    # node ids and DEFs are shared by the streams of one scene.
+    encoded: dict[int, list[tuple[float, bytes, bool]]] = {k: [] for k in order}
+    for t, k, i in sorted((blk[0], order.index(sid), i) for sid in order for i, blk in enumerate(streams[sid])):
+        sid = order[k]
+        _, cmds, rap = streams[sid][i]
+        au_name = f"{name}: track {sid} AU {i} (at {t:g} ms)"
+        encoded[sid].append((t, enc.encode(cmds, routes if (k, i) == (0, 0) else [], au_name), rap))
     cfg.version = 2 if enc.max_version > 1 else 1
-    media = _Media(scene, {bifs_id, od_id}, warnings, allow_outside, bifs_id)
+    media = _Media(scene, {bifs_id, od_id, *order}, warnings, allow_outside, bifs_id)
+    dur = max(max(aus[-1][0] for aus in encoded.values()) / 1000, 1.0)
+    tracks = []
+    for sid in order:
+        aus = encoded[sid]
+        ts = _timescale([t for t, _, _ in aus])
+        sizes = [len(a) for _, a, _ in aus]
+        es = EsDescriptor(0, object_type=cfg.version, stream_type=3, buffer_size=max(sizes),
+                          max_bitrate=int(sum(sizes) * 8 / dur), avg_bitrate=int(sum(sizes) * 8 / dur),
+                          decoder_specific=bifs_config_bytes(cfg))
+        track = OutTrack(sid, "sdsm", ts, mp4s_entry(es_descriptor_bytes(es)),
+                         [OutSample(a, round(t * ts / 1000), s) for t, a, s in aus],
+                         name="pyafx MPEG-4 Scene Description")
+        if sid != bifs_id:
+            track.tref["dpnd"] = [bifs_id]
+            media.add_stream(sid, track)     # its OD names it by ES_ID_Ref, as a media track
+        else:
+            tracks.append(track)
     od_aus = [(t, _od_au(cmds, media, f"{name}: OD AU at {t:g} ms"), rap) for t, cmds, rap in od_blocks]
-
-    ts = _timescale([t for t, _, _ in bifs_aus])
-    sizes = [len(a) for _, a, _ in bifs_aus]
-    dur = max(bifs_aus[-1][0] / 1000, 1.0)
-    bifs_es = EsDescriptor(0, object_type=cfg.version, stream_type=3, buffer_size=max(sizes),
-                           max_bitrate=int(sum(sizes) * 8 / dur), avg_bitrate=int(sum(sizes) * 8 / dur),
-                           decoder_specific=bifs_config_bytes(cfg))
-    tracks = [OutTrack(bifs_id, "sdsm", ts, mp4s_entry(es_descriptor_bytes(bifs_es)),
-                       [OutSample(a, round(t * ts / 1000), s) for t, a, s in bifs_aus],
-                       name="pyafx MPEG-4 Scene Description")]
     if od_aus:
         ots = _timescale([t for t, _, _ in od_aus])
         osz = [len(a) for _, a, _ in od_aus]
@@ -650,7 +671,7 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
         tracks.append(OutTrack(od_id, "odsm", ots, mp4s_entry(es_descriptor_bytes(od_es)),
                                [OutSample(a, round(t * ots / 1000), s or i == 0) for i, (t, a, s) in
                                 enumerate(od_aus)], tref=tref, name="pyafx MPEG-4 OD Stream"))
-        tracks += media.tracks
+    tracks += media.tracks
     # the scene stream, and the OD stream where the scene's IOD lists it (as MP4Box does)
     iod = iod_bytes(1, profiles, [bifs_id] + ([od_id] if od_listed and od_aus else []))
     return dumps_movie(tracks, iod)

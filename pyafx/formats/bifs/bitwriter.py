@@ -144,9 +144,12 @@ class BitWriter:
             self._parts.append(np.asarray(values).astype(dt).tobytes())
             self._done += n * width
             return
-        if n * width <= 64:
+        if n * width <= 256:
+            # a short run (an SF vector): one Python integer beats a kernel call
+            acc = 0
             for v in np.asarray(values, np.uint64).tolist():
-                self.write(v, width)
+                acc = (acc << width) | v
+            self.write(acc, n * width)
             return
         data, nbits = pack_run(values, width, self._acc, self._n)
         full = nbits >> 3

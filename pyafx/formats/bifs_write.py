@@ -124,8 +124,10 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
                     _walk_commands([c for c in v if isinstance(c, Command)], visit, visit_route)
             stack.extend(reversed(kids))
 
+    command_routes: list[Route] = []    # (ROUTEs that commands insert or replace: ids, not scene ROUTEs)
+
     def visit_route(r: Route) -> None:
-        routes.append(r)
+        command_routes.append(r)
 
     for root in scene.roots:
         visit(root, False)
@@ -133,12 +135,13 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
     kept = [r for r in routes if id(r.from_node) in graph and id(r.to_node) in graph]
     dropped = len(routes) - len(kept)
     routes = list(kept)
+    # (the loop over routes below runs after the commands' walk: its ROUTEs are in command_routes)
     for b in scene.commands:
         _walk_commands(b.commands, visit, visit_route)
         for c in b.commands:
             if c.route_name and c.kind in ("delete_route", "replace_route"):
                 route_names.append(c.route_name)
-    for r in routes:
+    for r in routes + command_routes:
         for end in (r.from_node, r.to_node):
             if isinstance(end, Node):
                 need.add(id(end))

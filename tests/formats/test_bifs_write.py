@@ -430,3 +430,14 @@ def test_media_outside_the_scene_folder_needs_allow_outside(tmp_path):
     assert any("outside the scene's folder" in w for w in scene.warnings)
     allowed = bifs.loads_mp4(bifs_write.dumps(scene, allow_outside=True))
     assert [s.track_id for s in allowed.streams if s.object_type == 0x6D] == [9]
+
+
+def test_routes_inside_command_buffers_stay_there():
+    # (a ROUTE a Conditional's buffer replaces is no ROUTE of the scene: GPAC's testsuite
+    # bifs-3D-viewpoint-bind has two)
+    src = ("Group { children [ DEF T TouchSensor {} DEF A Conditional { buffer { REPLACE ROUTE R BY "
+           "T.isActive TO B.activate } } DEF B Conditional { buffer { REPLACE ROUTE R BY T.isActive TO "
+           "A.activate } } ] }\nDEF R ROUTE T.isActive TO A.activate\n")
+    scene = pyafx.loads(src)
+    back = bifs.loads(bifs_write.dumps(scene))
+    assert len(back.routes) == 1 and back == scene

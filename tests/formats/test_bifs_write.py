@@ -20,7 +20,8 @@ import pyafx
 from pyafx.examples import EXAMPLES_DIR
 from pyafx.formats import bifs, bifs_write
 from pyafx.formats.bifs.bits import BitReader
-from pyafx.formats.bifs.bitwriter import BitWriter, pack_run, pack_run_plain
+from pyafx.formats.bifs.bitwriter import BitWriter, pack_run
+from pyafx.reference.bits import pack_run as pack_run_plain
 from pyafx.formats.bifs.encoder import EncodeError, efficient_float_bits
 from pyafx.formats.bifs.tables import coding
 from pyafx.scene.nodes import mpeg4_generated as gen

@@ -4,7 +4,7 @@
 to bytes every few hundred bits, so no quadratic big-int growth) and whole runs of
 fixed-width values (:meth:`BitWriter.run`) in one pass: byte-aligned 8/16/32-bit
 runs as a big-endian array, every other run through one numba kernel
-(:func:`pack_run`; its plain twin :func:`pack_run_plain` is compared in the tests).
+(:func:`pack_run`; its plain twin :func:`pyafx.reference.bits.pack_run` is compared in the tests).
 
 Examples
 --------
@@ -52,7 +52,7 @@ def pack_run(values: np.ndarray, width: int, lead: int = 0, lead_bits: int = 0) 
     """``lead_bits`` bits of ``lead`` then every value of ``values`` in ``width`` bits:
     ``(bytes, bit count)``, the last byte zero-padded.
 
-    Plain twin: :func:`pack_run_plain`.
+    Plain twin: :func:`pyafx.reference.bits.pack_run`.
 
     Examples
     --------
@@ -64,16 +64,6 @@ def pack_run(values: np.ndarray, width: int, lead: int = 0, lead_bits: int = 0) 
     v = np.ascontiguousarray(values, np.uint64)
     n = _pack_run(v, int(width), np.uint64(lead), int(lead_bits), out)
     return out[:(n + 7) // 8].tobytes(), n
-
-
-def pack_run_plain(values: np.ndarray, width: int, lead: int = 0, lead_bits: int = 0) -> tuple[bytes, int]:
-    """The obviously-correct twin of :func:`pack_run` (one bit array, then packbits)."""
-    v = np.asarray(values, np.uint64).reshape(-1, 1)
-    shifts = np.arange(width - 1, -1, -1, dtype=np.uint64)
-    bits = ((v >> shifts) & np.uint64(1)).astype(np.uint8).reshape(-1)
-    head = np.array([(lead >> (lead_bits - 1 - k)) & 1 for k in range(lead_bits)], np.uint8)
-    allbits = np.concatenate([head, bits])
-    return np.packbits(allbits).tobytes(), len(allbits)
 
 
 class BitWriter:
@@ -167,4 +157,4 @@ class BitWriter:
         return b"".join(self._parts) + tail
 
 
-__all__ = ["BitWriter", "pack_run", "pack_run_plain"]
+__all__ = ["BitWriter", "pack_run"]

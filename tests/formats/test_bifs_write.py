@@ -442,3 +442,62 @@ def test_routes_inside_command_buffers_stay_there():
     scene = pyafx.loads(src)
     back = bifs.loads(bifs_write.dumps(scene))
     assert len(back.routes) == 1 and back == scene
+
+
+# --------------------------------------------------------- GPAC's testsuite
+#: Why pyafx does not encode a testsuite scene (tools/bifs_write_report.py, docs/bifs.md).
+NOT_ENCODED = ("Script code cannot be encoded", "is not an MPEG-4 node", "'insert_proto'", "'delete_proto'")
+
+
+@pytest.mark.corpus
+def test_gpac_testsuite_sample_encodes_as_mp4box_does(tmp_path, mp4box):  # noqa: F811
+    """Every 5th scene of GPAC's testsuite that MP4Box encodes: pyafx encodes it (or says
+    which documented limit it meets), MP4Box -info takes pyafx's file, and GPAC's decodes
+    of both files agree but for the OD commands' ES descriptors (docs/bifs.md)."""
+    from tests.conftest import CORPUS
+    from tools.bifs_write_report import _without_od
+
+    folder = CORPUS / "bifs"
+    if not folder.is_dir():
+        pytest.skip(f"{folder} is not there (an optional corpus)")
+    (tmp_path / "auxiliary_files").symlink_to(CORPUS / "auxiliary_files")
+    agree, compared, failures = 0, 0, []
+    for src in sorted(folder.glob("*.bt"))[::5]:
+        name = src.stem
+        d = tmp_path / name
+        (d / "ours").mkdir(parents=True)
+        shutil.copy(src, d / src.name)
+        subprocess.run([mp4box, "-mp4", src.name], cwd=d, capture_output=True, timeout=120)
+        if not (d / f"{name}.mp4").exists():
+            continue                # MP4Box does not encode it either
+        try:
+            scene = pyafx.load(src)
+        except pyafx.PyafxError:
+            continue                # pyafx's BT reader refuses it (docs/bifs.md)
+        out = d / "ours" / f"{name}.mp4"
+        try:
+            bifs_write.dump(scene, out, use_names=False, allow_outside=True)
+        except EncodeError as e:
+            if not any(k in str(e) for k in NOT_ENCODED):
+                failures.append(f"{name}: {e}")
+            continue
+        info = subprocess.run([mp4box, "-info", out.name], cwd=out.parent, capture_output=True, text=True)
+        if info.returncode or "rror" in info.stdout + info.stderr:
+            failures.append(f"{name}: MP4Box -info: {info.stdout + info.stderr}")
+            continue
+        decodes = []
+        for f in (d / f"{name}.mp4", out):
+            dd = f.parent / "dec"
+            dd.mkdir()
+            shutil.copy(f, dd / f.name)
+            subprocess.run([mp4box, "-bt", f.name], cwd=dd, capture_output=True, timeout=120)
+            try:
+                decodes.append(pyafx.load(dd / f"{name}.bt"))
+            except pyafx.PyafxError:
+                decodes.append(None)
+        if decodes[0] is None:
+            continue                # GPAC's dump of its own file is not readable BT
+        compared += 1
+        agree += decodes[1] is not None and _without_od(decodes[0]) == _without_od(decodes[1])
+    assert failures == []
+    assert compared and agree >= 0.9 * compared, f"GPAC's decodes agree for {agree} of {compared}"

@@ -16,7 +16,9 @@ these tables; there is no per-node code.
 from __future__ import annotations
 
 import re
+from collections import deque
 from dataclasses import dataclass, field
+from itertools import repeat
 from typing import Any, Callable, Iterator
 
 import numpy as np
@@ -335,6 +337,11 @@ class Node:
     def __getattr__(self, name: str):
         if name.startswith("__"):
             raise AttributeError(name)
+        if name in _LAZY_SLOTS:
+            # A slot :func:`trusted_nodes` left unset: its default, kept from now on.
+            v = {} if name in ("values", "field_locations") else None
+            object.__setattr__(self, name, v)
+            return v
         return self.get(name)
 
     def __setattr__(self, name: str, value) -> None:
@@ -380,6 +387,40 @@ class Node:
 
 
 _MISSING = object()
+#: Slots that :func:`trusted_nodes` leaves unset (``Node.__getattr__`` gives their defaults).
+_LAZY_SLOTS = frozenset({"values", "def_name", "location", "field_locations", "proto_name", "proto"})
+_SLOT = {name: Node.__dict__[name].__set__ for name in ("decl", "values", "def_name")}
+
+
+def trusted_nodes(decls: list[NodeDecl], def_names: dict[int, str] | None = None) -> list[Node]:
+    """Nodes built in bulk for decoders that make many thousands of small ones (BIFS).
+
+    ``Node(...)`` sets seven slots and converts every value; this sets the type only,
+    and the DEF names ``def_names`` gives (node index → name). The other slots read as
+    their defaults until first set (``values``: a new empty dict); give the nodes their
+    fields with :func:`trusted_values`.
+
+    Examples
+    --------
+    >>> import pyafx.scene.nodes  # registers the node tables
+    >>> a, b = trusted_nodes([NODE_TYPES["Sphere"]] * 2, {0: "B"})
+    >>> trusted_values([b], [{"radius": 2.0}])
+    >>> a.def_name, a.location, a.values, b.type_name, b.radius, b.def_name
+    ('B', None, {}, 'Sphere', 2.0, None)
+    """
+    nodes = list(map(object.__new__, repeat(Node, len(decls))))
+    deque(map(_SLOT["decl"], nodes, decls), 0)
+    if def_names:
+        set_name = _SLOT["def_name"]
+        for i, name in def_names.items():
+            set_name(nodes[i], name)
+    return nodes
+
+
+def trusted_values(nodes: list[Node], values: list[dict]) -> None:
+    """Give each node its field dict, values already in canonical form (no ``coerce``,
+    not copied): the second half of :func:`trusted_nodes`."""
+    deque(map(_SLOT["values"], nodes, values), 0)
 
 
 def nodes_equal(a: Node | None, b: Node | None, _memo: set | None = None) -> bool:
@@ -453,4 +494,4 @@ bind_node_type(Node, nodes_equal)
 
 __all__ = ["Node", "field_location", "NodeDecl", "FieldDecl", "ProtoInstance", "Range", "EnumCodec",
            "NODE_TYPES", "ENUMS",
-           "declare", "nodes_equal", "walk", "node_data_type_ok", "FIELD_TYPES"]
+           "declare", "nodes_equal", "trusted_nodes", "trusted_values", "walk", "node_data_type_ok", "FIELD_TYPES"]

@@ -26,6 +26,7 @@ from pyafx.scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance
 from pyafx.scene.scene import Command, Route
 from pyafx.formats.bifs.bits import BitReader
 from pyafx.formats.bifs.descriptors import BifsConfig
+from pyafx.formats.bifs.node_tape import SLOW, fast_node
 from pyafx.formats.bifs.protos import PROTO_ACCESS, SCRIPT_ACCESS, BifsProto, ProtoField, mode_fields
 from pyafx.formats.bifs.script import script_text
 from pyafx.formats.bifs.tables import LAST_VERSION, bit_size, coding, ndt_bits, ndt_size, node_name
@@ -104,6 +105,10 @@ class BifsDecoder:
     warnings : list of str
         Receives things decoded but dropped.
     """
+
+    #: Decode node trees with the compiled walk of :mod:`.node_tape` where it can (False:
+    #: the Python path only, the slow twin the tests compare with).
+    fast_nodes = True
 
     def __init__(self, config: BifsConfig, name: str, warnings: list[str] | None = None):
         self.cfg = config
@@ -699,6 +704,10 @@ class BifsDecoder:
     def _node(self, ndt: str, where) -> Node | None:
         """One SFNode of data type ``ndt``; ``where`` (a string, or ``(parent node, field,
         index)`` formatted only for an error) names its place."""
+        if self.fast_nodes and self.qp is None and self.cur_proto is None:
+            got = fast_node(self, ndt, MAX_NESTING - self.depth)
+            if got is not SLOW:
+                return got
         r = self.r
         start = r.pos
         if r.bit("isReused"):

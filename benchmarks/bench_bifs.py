@@ -6,7 +6,10 @@ With MP4Box (``PYAFX_MP4BOX`` or PATH) the scene is encoded by ``MP4Box -mp4`` a
 without it, the benchmark writes the same scene's BIFS access unit itself (plain
 vector-mode fields, as MP4Box does) and compares with our own BT parse of the scene.
 Prints MB/s of BIFS (target ≥ 20) and the ratio to the baseline (target: faster
-than MP4Box's decode + dump).
+than MP4Box's decode + dump). With MP4Box it also times a node-heavy scene (25k small
+nodes) against ``MP4Box -bt`` and against pyafx's Python path alone (the slow twin of
+the compiled node walk), with the stages of our load. Medians of alternating rounds
+(:func:`benchmarks.common.alternate`), load average printed.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.bench_parse import make_file
-from benchmarks.common import best_of
+from benchmarks.common import ROUNDS, alternate, print_load, record
 
 
 def _bits(pieces) -> bytes:
@@ -114,12 +117,47 @@ def node_heavy_bt(path: Path, n: int = 5000, seed: int = 0) -> None:
     path.write_text("Group { children [\n" + "\n".join(parts) + "\n] }\n")
 
 
+def _stages(path: Path) -> dict[str, float]:
+    """Median milliseconds of the node-heavy load's stages (the kernel walk, building
+    the nodes, everything else), from 7 instrumented loads."""
+    import time
+
+    from pyafx.formats import bifs
+    from pyafx.formats.bifs import node_tape
+
+    got: dict[str, list[float]] = {"walk": [], "build": []}
+    walk, build = node_tape._walk, node_tape.build
+
+    def timed(name, fn):
+        def run(*args):
+            t = time.perf_counter()
+            out = fn(*args)
+            got[name].append(time.perf_counter() - t)
+            return out
+        return run
+
+    totals = []
+    node_tape._walk, node_tape.build = timed("walk", walk), timed("build", build)
+    try:
+        for _ in range(7):
+            got["walk"].clear()
+            got["build"].clear()
+            t = time.perf_counter()
+            bifs.load(path)
+            totals.append((time.perf_counter() - t, sum(got["walk"]), sum(got["build"])))
+    finally:
+        node_tape._walk, node_tape.build = walk, build
+    total, w, b = (float(np.median([x[i] for x in totals])) * 1e3 for i in range(3))
+    return {"walk_ms": w, "build_ms": b, "rest_ms": total - w - b, "total_ms": total}
+
+
 def main() -> None:
     import pyafx
     from pyafx.formats import bifs
     from pyafx.formats.bifs.decoder import BifsDecoder
     from pyafx.formats.bifs.descriptors import BifsConfig
 
+    print_load("start")
     exe = os.environ.get("PYAFX_MP4BOX") or shutil.which("MP4Box")
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
@@ -129,15 +167,14 @@ def main() -> None:
             subprocess.run([exe, "-mp4", "big.bt"], cwd=d, capture_output=True, check=True)
             mp4 = d / "big.mp4"
             size_mb = mp4.stat().st_size / 1e6
-            t_ours = best_of(lambda: bifs.load(mp4), repeat=3)
-            scene = bifs.load(mp4)
             dec = d / "dec"
             dec.mkdir()
             shutil.copy(mp4, dec / "big.mp4")
 
             def gpac():
                 subprocess.run([exe, "-bt", "big.mp4"], cwd=dec, capture_output=True, check=True)
-            t_base = best_of(gpac, repeat=3, warm_up=False)
+            m = alternate({"ours": lambda: bifs.load(mp4), "base": gpac})
+            scene = bifs.load(mp4)
             base = "MP4Box -bt (decode + BT dump)"
             print(f"file: {size_mb:.1f} MB of BIFS in MP4 (from {bt.stat().st_size / 1e6:.1f} MB of BT, "
                   "encoded by MP4Box)")
@@ -149,29 +186,45 @@ def main() -> None:
 
             def ours():
                 return BifsDecoder(cfg, "bench").decode(au, 0.0, "AU 0")
-            t_ours = best_of(ours, repeat=3)
+            m = alternate({"ours": ours, "base": lambda: pyafx.load(bt)}, 3)
             scene = pyafx.Scene(roots=ours()[0].value)
-            t_base = best_of(lambda: pyafx.load(bt), repeat=3)
             base = "pyafx BT parse of the same scene"
             print(f"file: {size_mb:.1f} MB BIFS access unit written by this benchmark (MP4Box not found)")
+        t_ours, t_base = m["ours"], m["base"]
         print(f"pyafx BIFS decode: {t_ours * 1e3:8.1f} ms = {size_mb / t_ours:6.1f} MB/s  (target >= 20)")
         print(f"{base}: {t_base * 1e3:8.1f} ms")
         print(f"ratio baseline/ours: {t_base / t_ours:6.2f}x faster  (target > 1)")
         same = scene == pyafx.load(bt)
         print(f"decoded scene equals the BT source: {same}")
+        record("bifs", mb_per_s=size_mb / t_ours, ms=t_ours * 1e3, baseline_ms=t_base * 1e3,
+               ratio=t_base / t_ours, baseline=base)
         if exe:
             nh = d / "nodes.bt"
             node_heavy_bt(nh)
             subprocess.run([exe, "-mp4", "nodes.bt"], cwd=d, capture_output=True, check=True)
             nmp4 = d / "nodes.mp4"
-            t_nodes = best_of(lambda: bifs.load(nmp4), repeat=3)
             shutil.copy(nmp4, dec / "nodes.mp4")
-            t_gpac = best_of(lambda: subprocess.run([exe, "-bt", "nodes.mp4"], cwd=dec, capture_output=True,
-                                                    check=True), repeat=3, warm_up=False)
+
+            def python_path():
+                BifsDecoder.fast_nodes = False
+                try:
+                    return bifs.load(nmp4)
+                finally:
+                    BifsDecoder.fast_nodes = True
+            m = alternate({"ours": lambda: bifs.load(nmp4), "python": python_path,
+                           "gpac": lambda: subprocess.run([exe, "-bt", "nodes.mp4"], cwd=dec,
+                                                          capture_output=True, check=True)})
             kb = nmp4.stat().st_size / 1e3
-            print(f"node-heavy scene (25k small nodes, {kb:.0f} kB of BIFS): pyafx {t_nodes * 1e3:.0f} ms "
-                  f"= {kb / 1e3 / t_nodes:.2f} MB/s, MP4Box -bt {t_gpac * 1e3:.0f} ms "
-                  f"(ratio MP4Box/ours {t_gpac / t_nodes:.2f})")
+            st = _stages(nmp4)
+            print(f"node-heavy scene (25k small nodes, {kb:.0f} kB of BIFS), medians of {ROUNDS} alternating "
+                  f"rounds: pyafx {m['ours'] * 1e3:.0f} ms = {kb / 1e3 / m['ours']:.2f} MB/s "
+                  f"(Python path alone {m['python'] * 1e3:.0f} ms), MP4Box -bt {m['gpac'] * 1e3:.0f} ms "
+                  f"(ratio MP4Box/ours {m['gpac'] / m['ours']:.2f}, target >= 1)")
+            print(f"  stages of the pyafx load: kernel walk {st['walk_ms']:.1f} ms, building nodes "
+                  f"{st['build_ms']:.1f} ms, the rest (MP4, descriptors) {st['rest_ms']:.1f} ms")
+            record("bifs", nodes_ms=m["ours"] * 1e3, nodes_python_ms=m["python"] * 1e3,
+                   nodes_mp4box_ms=m["gpac"] * 1e3, nodes_ratio=m["gpac"] / m["ours"], **st)
+    print_load("end")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ from pyafx.scene.scene import Route
 from tests import conftest
 
 ROOT = Path(__file__).resolve().parents[2]
-FILES = sorted((ROOT / "tests" / "data" / "bifs").glob("*.mp4")) + sorted((ROOT / "examples").glob("*.mp4"))
+FILES = sorted((ROOT / "tests" / "data" / "bifs").glob("*.mp4")) + sorted((ROOT / "pyafx" / "examples").glob("*.mp4"))
 
 
 def _load(path: Path, fast: bool, monkeypatch):
@@ -123,7 +123,7 @@ def test_tape_arrays_that_fill_up_are_grown(name, monkeypatch):
     and again, and the scene comes out the same."""
     path = ROOT / "tests" / "data" / "bifs" / name
     want = _load(path, True, monkeypatch)
-    monkeypatch.setattr(node_tape, "_POOLS", tuple((n, dt, cols, 0) for n, dt, cols, _ in node_tape._POOLS))
+    monkeypatch.setattr(node_tape, "_start_rows", lambda bits: [0] * len(node_tape._POOLS))
     _same_scene(want, _load(path, True, monkeypatch))
 
 

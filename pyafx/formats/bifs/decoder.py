@@ -144,6 +144,7 @@ class BifsDecoder:
         self.script_fields: dict[int, list[ProtoField]] = {}   # id(Script node) → its declared fields
         self.scripts = 0
         self.scene_protos: list[BifsProto] = []
+        self.tape: dict[str, np.ndarray] = {}     # node_tape's work arrays, kept between calls
 
     # ----------------------------------------------------------------- AUs
     def decode(self, data: bytes, time_s: float, au_name: str) -> list[Command]:

@@ -129,6 +129,12 @@ def tables() -> Tables:
 
 # ----------------------------------------------------------------------- kernel
 @njit(cache=True)
+def _bit(buf, pos):  # pragma: no cover - compiled
+    """The bit at ``pos`` (the caller checked the end)."""
+    return (np.int64(buf[pos >> 3]) >> (7 - (pos & 7))) & 1
+
+
+@njit(cache=True)
 def _read(buf, pos, n):  # pragma: no cover - compiled
     """``n`` ≤ 57 bits at ``pos`` (the caller checked the end)."""
     if n == 0:
@@ -142,25 +148,28 @@ def _read(buf, pos, n):  # pragma: no cover - compiled
     return acc & ((1 << n) - 1)
 
 
-#: The tape arrays, in the order :func:`_walk` takes them: name, dtype, columns, rows
-#: per 1000 bits of payload to start with (the kernel asks for more when it needs them).
-_POOLS = (("nod", np.int64, 4, 16), ("rec", np.int64, 4, 24), ("w32", np.uint32, 0, 32),
-          ("w64", np.uint64, 0, 1), ("b8", np.uint8, 0, 4), ("by", np.uint8, 0, 4),
-          ("srec", np.int64, 2, 2), ("ch", np.int64, 0, 8), ("use", np.int64, 2, 2),
-          ("defs", np.int64, 0, 2), ("cst", np.int64, 0, 8))
+#: The tape arrays, in the order :func:`_walk` takes them: name, dtype, columns, and
+#: whether the decoder keeps it for its next call (the others hold values the nodes
+#: keep views of: they are new each call).
+_POOLS = (("nod", np.int64, 4, True), ("rec", np.int64, 4, True), ("w32", np.uint32, 0, False),
+          ("w64", np.uint64, 0, False), ("b8", np.uint8, 0, False), ("by", np.uint8, 0, True),
+          ("srec", np.int64, 2, True), ("ch", np.int64, 0, True), ("use", np.int64, 2, True),
+          ("defs", np.int64, 0, True), ("cst", np.int64, 0, True))
+
+
+def _start_rows(bits: int) -> list[int]:
+    """Rows of each tape array to start with for a payload of ``bits`` bits: the words
+    and bytes have their exact bounds (32/64 bits per word, 8 per byte; untouched
+    memory is not used), the rest a guess, capped (the kernel asks for more when full)."""
+    cap = 1 << 16
+    return [min(bits // 48, cap), min(bits // 32, cap), bits // 32, bits // 64, min(bits, cap),
+            bits // 8, min(bits // 64, cap), min(bits // 64, cap), min(bits // 256, cap),
+            min(bits // 256, cap), min(bits // 64, cap)]
+
+
 #: The table arrays packed into one (their offsets follow the settings in ``cfg``).
 _TABLES = ("ndt_bits", "code_base", "code_tab", "t_ok", "t_ndef", "t_bits", "t_base", "f_kind", "f_width",
            "f_multi", "f_ndt")
-
-
-@njit(cache=True)
-def _stop(status, pool, need):  # pragma: no cover - compiled
-    """The kernel's answer when it stops early (give up, or a tape array is full)."""
-    out = np.zeros(15, np.int64)
-    out[0] = status
-    out[3] = pool
-    out[4] = need
-    return out
 
 
 @njit(cache=True)
@@ -185,25 +194,27 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
     depth = 0
     want = root
     result = -1
+    res = np.zeros(15, np.int64)        # the answer (status 0: give up)
     while True:
         ref = -3        # a node value to hand to the top frame (-3: none yet)
         if want >= 0:
             ndt = want
             want = -1
             if pos >= end:
-                return _stop(0, 0, 0)
-            reused = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                return res
+            reused = _bit(buf, pos)
             pos += 1
             if reused:
                 if pos + id_bits > end:
-                    return _stop(0, 0, 0)
+                    return res
                 nid = 1 + _read(buf, pos, id_bits)
                 pos += id_bits
                 if nid == 1 << id_bits:
                     ref = -1
                 else:
                     if nu + 1 > use.shape[0]:
-                        return _stop(2, 8, nu + 1)
+                        res[0], res[3], res[4] = 2, 8, nu + 1
+                        return res
                     use[nu, 0] = nid
                     use[nu, 1] = nd
                     ref = -2 - nu
@@ -214,53 +225,55 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 while True:
                     nb = tab[o_nb + ndt * nv + v]
                     if pos + nb > end:
-                        return _stop(0, 0, 0)
+                        return res
                     code = _read(buf, pos, nb)
                     pos += nb
                     if code:
                         break
                     v += 1
                     if v > last_v:
-                        return _stop(0, 0, 0)
+                        return res
                 if v == 2 and code == 1:
-                    return _stop(0, 0, 0)                 # a PROTO instance
+                    return res                 # a PROTO instance
                 t = tab[o_ct + tab[o_cb + ndt * nv + v] + code]
                 if t < 0 or t == refused or not tab[o_ok + t] or pos >= end:
-                    return _stop(0, 0, 0)
+                    return res
                 nid = 0
                 noff = nlen = 0
-                upd = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                upd = _bit(buf, pos)
                 pos += 1
                 if upd:
                     if id_bits == 0 or pos + id_bits > end:
-                        return _stop(0, 0, 0)
+                        return res
                     nid = 1 + _read(buf, pos, id_bits)
                     pos += id_bits
                     if use_names:
                         noff = nby
                         while True:
                             if pos + 8 > end:
-                                return _stop(0, 0, 0)
+                                return res
                             c = _read(buf, pos, 8)
                             pos += 8
                             if c == 0:
                                 break
                             if nby + 1 > by.shape[0]:
-                                return _stop(2, 5, nby + 1)
+                                res[0], res[3], res[4] = 2, 5, nby + 1
+                                return res
                             by[nby] = c
                             nby += 1
                         nlen = nby - noff
                 if depth >= max_depth or pos >= end:
-                    return _stop(0, 0, 0)
+                    return res
                 if nn + 1 > nod.shape[0]:
-                    return _stop(2, 0, nn + 1)
+                    res[0], res[3], res[4] = 2, 0, nn + 1
+                    return res
                 nod[nn, 0] = t
                 nod[nn, 1] = nid
                 nod[nn, 2] = noff
                 nod[nn, 3] = nlen
                 fr[sp, 0] = 0
                 fr[sp, 1] = nn
-                fr[sp, 2] = buf[pos >> 3] >> (7 - (pos & 7)) & 1      # MaskAccess
+                fr[sp, 2] = _bit(buf, pos)      # MaskAccess
                 fr[sp, 3] = 0
                 fr[sp, 4] = -1
                 pos += 1
@@ -275,8 +288,8 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
             if fr[top, 0] == 1:         # a node list: the next child, or its end
                 if fr[top, 2] < 0:
                     if pos >= end:
-                        return _stop(0, 0, 0)
-                    stop = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                        return res
+                    stop = _bit(buf, pos)
                     pos += 1
                 else:
                     stop = 1 if fr[top, 3] == fr[top, 2] else 0
@@ -286,7 +299,8 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 r = fr[top, 4]
                 cnt = ncs - fr[top, 5]
                 if nch + cnt > ch.shape[0]:
-                    return _stop(2, 7, nch + cnt)
+                    res[0], res[3], res[4] = 2, 7, nch + cnt
+                    return res
                 ch[nch:nch + cnt] = cst[fr[top, 5]:ncs]
                 rec[r, 2] = nch
                 rec[r, 3] = cnt
@@ -302,8 +316,8 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 i = fr[top, 3]
                 while i < nf:
                     if pos >= end:
-                        return _stop(0, 0, 0)
-                    b = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                        return res
+                    b = _bit(buf, pos)
                     pos += 1
                     i += 1
                     if b:
@@ -312,23 +326,24 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 fr[top, 3] = i
             else:
                 if pos >= end:
-                    return _stop(0, 0, 0)
-                b = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                    return res
+                b = _bit(buf, pos)
                 pos += 1
                 if not b:
                     nb = tab[o_tb + t]
                     if pos + nb > end:
-                        return _stop(0, 0, 0)
+                        return res
                     fi = _read(buf, pos, nb)
                     pos += nb
                     if fi >= nf:
-                        return _stop(0, 0, 0)
+                        return res
             if fi < 0:                  # the node is complete
                 sp -= 1
                 depth -= 1
                 if nod[k, 1]:
                     if nd + 1 > defs.shape[0]:
-                        return _stop(2, 9, nd + 1)
+                        res[0], res[3], res[4] = 2, 9, nd + 1
+                        return res
                     defs[nd] = k
                     nd += 1
                 ref = k
@@ -336,9 +351,10 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 g = tab[o_base + t] + fi
                 kind = tab[o_kind + g]
                 if kind == 0:
-                    return _stop(0, 0, 0)
+                    return res
                 if nr + 1 > rec.shape[0]:
-                    return _stop(2, 1, nr + 1)
+                    res[0], res[3], res[4] = 2, 1, nr + 1
+                    return res
                 r = nr
                 rec[r, 0] = k
                 rec[r, 1] = g
@@ -350,31 +366,31 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 if tab[o_multi + g]:
                     if pred:
                         if pos >= end:
-                            return _stop(0, 0, 0)
-                        if buf[pos >> 3] >> (7 - (pos & 7)) & 1:
-                            return _stop(0, 0, 0)         # predictive MF coding
+                            return res
+                        if _bit(buf, pos):
+                            return res         # predictive MF coding
                         pos += 1
                     if pos + 2 > end:
-                        return _stop(0, 0, 0)
-                    if buf[pos >> 3] >> (7 - (pos & 7)) & 1:      # reserved bit: no value
+                        return res
+                    if _bit(buf, pos):      # reserved bit: no value
                         pos += 1
                         nr -= 1
                         continue
                     pos += 1
-                    listed = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                    listed = _bit(buf, pos)
                     pos += 1
                     count = -1
                     if not listed:
                         if pos + 5 > end:
-                            return _stop(0, 0, 0)
+                            return res
                         cb = _read(buf, pos, 5)
                         pos += 5
                         if pos + cb > end:
-                            return _stop(0, 0, 0)
+                            return res
                         count = _read(buf, pos, cb)
                         pos += cb
                         if kind != K_NODE and count > end - pos:
-                            return _stop(0, 0, 0)
+                            return res
                     if kind == K_NODE:
                         fr[sp, 0] = 1
                         fr[sp, 1] = tab[o_ndt + g]
@@ -400,15 +416,16 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                     rec[r, 2] = ns
                 if count > 0 and (kind == K_FLOAT or kind == K_INT):
                     if pos + 32 * width * count > end:
-                        return _stop(0, 0, 0)
+                        return res
                     if n32 + width * count > w32.shape[0]:
-                        return _stop(2, 2, n32 + width * count)
+                        res[0], res[3], res[4] = 2, 2, n32 + width * count
+                        return res
                 n = 0
                 while True:
                     if count < 0:
                         if pos >= end:
-                            return _stop(0, 0, 0)
-                        stop = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                            return res
+                        stop = _bit(buf, pos)
                         pos += 1
                         if stop:
                             break
@@ -417,58 +434,63 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                     if kind == K_FLOAT or kind == K_INT:
                         if count < 0:
                             if pos + 32 * width > end:
-                                return _stop(0, 0, 0)
+                                return res
                             if n32 + width > w32.shape[0]:
-                                return _stop(2, 2, n32 + width)
+                                res[0], res[3], res[4] = 2, 2, n32 + width
+                                return res
                         for _ in range(width):
                             w32[n32] = _read(buf, pos, 32)
                             pos += 32
                             n32 += 1
                     elif kind == K_BOOL:
                         if pos >= end:
-                            return _stop(0, 0, 0)
+                            return res
                         if nb8 + 1 > b8.shape[0]:
-                            return _stop(2, 4, nb8 + 1)
-                        b8[nb8] = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                            res[0], res[3], res[4] = 2, 4, nb8 + 1
+                            return res
+                        b8[nb8] = _bit(buf, pos)
                         pos += 1
                         nb8 += 1
                     elif kind == K_TIME:
                         if pos + 64 > end:
-                            return _stop(0, 0, 0)
+                            return res
                         if n64 + 1 > w64.shape[0]:
-                            return _stop(2, 3, n64 + 1)
+                            res[0], res[3], res[4] = 2, 3, n64 + 1
+                            return res
                         w64[n64] = (np.uint64(_read(buf, pos, 32)) << np.uint64(32)) | np.uint64(
                             _read(buf, pos + 32, 32))
                         pos += 64
                         n64 += 1
                     else:                               # a string, or a URL
                         if ns + 1 > srec.shape[0]:
-                            return _stop(2, 6, ns + 1)
+                            res[0], res[3], res[4] = 2, 6, ns + 1
+                            return res
                         od = 0
                         if kind == K_URL:
                             if pos >= end:
-                                return _stop(0, 0, 0)
-                            od = buf[pos >> 3] >> (7 - (pos & 7)) & 1
+                                return res
+                            od = _bit(buf, pos)
                             pos += 1
                         if od:
                             if pos + 10 > end:
-                                return _stop(0, 0, 0)
+                                return res
                             srec[ns, 0] = _read(buf, pos, 10)
                             srec[ns, 1] = -1
                             pos += 10
                         else:
                             if pos + 5 > end:
-                                return _stop(0, 0, 0)
+                                return res
                             lb = _read(buf, pos, 5)
                             pos += 5
                             if pos + lb > end:
-                                return _stop(0, 0, 0)
+                                return res
                             ln = _read(buf, pos, lb)
                             pos += lb
                             if pos + 8 * ln > end:
-                                return _stop(0, 0, 0)
+                                return res
                             if nby + ln > by.shape[0]:
-                                return _stop(2, 5, nby + ln)
+                                res[0], res[3], res[4] = 2, 5, nby + ln
+                                return res
                             for j in range(ln):
                                 by[nby + j] = _read(buf, pos, 8)
                                 pos += 8
@@ -488,14 +510,16 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
             rec[fr[top, 4], 2] = ref
         else:
             if ref == -1 and fr[top, 2] >= 0:
-                return _stop(0, 0, 0)                 # NULL in a counted node list
+                return res                 # NULL in a counted node list
             if ref != -1:
                 if ncs + 1 > cst.shape[0]:
-                    return _stop(2, 10, ncs + 1)
+                    res[0], res[3], res[4] = 2, 10, ncs + 1
+                    return res
                 cst[ncs] = ref
                 ncs += 1
             fr[top, 3] += 1
-    return np.array([1, pos, result, 0, 0, nn, nr, n32, n64, nb8, nby, ns, nch, nu, nd], np.int64)
+    res[:] = (1, pos, result, 0, 0, nn, nr, n32, n64, nb8, nby, ns, nch, nu, nd)
+    return res
 
 
 # ---------------------------------------------------------------------- Python
@@ -515,9 +539,13 @@ def fast_node(dec, ndt: str, depth: int):
     cfg = np.array([dec.cfg.node_id_bits, dec.use_names, dec.cfg.use_predictive_mf, depth,
                     tb.mesh_type if dec.cfg.use_3d_mesh_coding else -1, LAST_VERSION, *tb.offsets], np.int64)
     buf = np.frombuffer(r.data, np.uint8)
-    kbits = (r.end - r.pos) // 1000 + 1
-    pools = [np.empty((rows * kbits + 16, cols) if cols else rows * kbits + 16, dt)
-             for _, dt, cols, rows in _POOLS]
+    kept = dec.tape      # the decoder's arrays from its last call, reused
+    pools = []
+    for (name, dt, cols, keep), rows in zip(_POOLS, _start_rows(r.end - r.pos)):
+        a = kept.get(name) if keep else None
+        if a is None:
+            a = np.empty((rows + 16, cols) if cols else rows + 16, dt)
+        pools.append(a)
     frames = np.empty((2 * depth + 4, 6), np.int64)
     while True:
         out = _walk(buf, r.pos, r.end, root, cfg, tb.tab, *pools, frames)
@@ -526,6 +554,9 @@ def fast_node(dec, ndt: str, depth: int):
         i, need = int(out[3]), int(out[4])      # a tape array is full: again with more room
         old = pools[i]
         pools[i] = np.empty((max(2 * len(old), need),) + old.shape[1:], old.dtype)
+    for (name, _, _, keep), a in zip(_POOLS, pools):
+        if keep:
+            kept[name] = a
     if not out[0]:
         return SLOW
     # Building makes tens of thousands of objects at once: without the collector's passes
@@ -582,6 +613,9 @@ def build(dec, tb: Tables, root: int, pools: list, counts: list):
     nod, rec, w32, w64, b8, by, srec, ch, use, defs, _ = pools
     nn, nr, n32, n64, nb8, nby, ns, nch, nu, nd = counts
     nod, rec = nod[:nn], rec[:nr]
+    # The nodes keep views of these: copy what was used where that is a small part (a
+    # subtree deep in a big access unit), so that the rest is freed.
+    w32, w64, b8 = (a[:n].copy() if n < len(a) // 2 else a for a, n in ((w32, n32), (w64, n64), (b8, nb8)))
     names: dict[int, str] = {}
     for k in np.flatnonzero(nod[:, 1]).tolist():
         nid, off, ln = nod[k, 1:].tolist()

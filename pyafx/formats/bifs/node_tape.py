@@ -301,7 +301,9 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 if nch + cnt > ch.shape[0]:
                     res[0], res[3], res[4] = 2, 7, nch + cnt
                     return res
-                ch[nch:nch + cnt] = cst[fr[top, 5]:ncs]
+                base = fr[top, 5]
+                for j in range(cnt):        # (a slice assignment costs seconds of compile)
+                    ch[nch + j] = cst[base + j]
                 rec[r, 2] = nch
                 rec[r, 3] = cnt
                 nch += cnt
@@ -518,7 +520,9 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 cst[ncs] = ref
                 ncs += 1
             fr[top, 3] += 1
-    res[:] = (1, pos, result, 0, 0, nn, nr, n32, n64, nb8, nby, ns, nch, nu, nd)
+    res[0], res[1], res[2] = 1, pos, result
+    res[5], res[6], res[7], res[8], res[9] = nn, nr, n32, n64, nb8
+    res[10], res[11], res[12], res[13], res[14] = nby, ns, nch, nu, nd
     return res
 
 

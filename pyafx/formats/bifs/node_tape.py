@@ -151,10 +151,10 @@ def _read(buf, pos, n):  # pragma: no cover - compiled
 #: The tape arrays, in the order :func:`_walk` takes them: name, dtype, columns, and
 #: whether the decoder keeps it for its next call (the others hold values the nodes
 #: keep views of: they are new each call).
-_POOLS = (("nod", np.int64, 4, True), ("rec", np.int64, 4, True), ("w32", np.uint32, 0, False),
+_POOLS = (("nod", np.int64, 6, True), ("rec", np.int64, 4, True), ("w32", np.uint32, 0, False),
           ("w64", np.uint64, 0, False), ("b8", np.uint8, 0, False), ("by", np.uint8, 0, True),
           ("srec", np.int64, 2, True), ("ch", np.int64, 0, True), ("use", np.int64, 2, True),
-          ("defs", np.int64, 0, True), ("cst", np.int64, 0, True))
+          ("defs", np.int64, 0, True), ("cst", np.int64, 0, True), ("orec", np.int64, 4, True))
 
 
 def _start_rows(bits: int) -> list[int]:
@@ -164,7 +164,7 @@ def _start_rows(bits: int) -> list[int]:
     cap = 1 << 16
     return [min(bits // 48, cap), min(bits // 32, cap), bits // 32, bits // 64, min(bits, cap),
             bits // 8, min(bits // 64, cap), min(bits // 64, cap), min(bits // 256, cap),
-            min(bits // 256, cap), min(bits // 64, cap)]
+            min(bits // 256, cap), min(bits // 64, cap), min(bits // 32, cap)]
 
 
 #: The table arrays packed into one (their offsets follow the settings in ``cfg``).
@@ -173,7 +173,7 @@ _TABLES = ("ndt_bits", "code_base", "code_tab", "t_ok", "t_ndef", "t_bits", "t_b
 
 
 @njit(cache=True)
-def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, use, defs, cst,
+def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, use, defs, cst, orec,
           fr):  # pragma: no cover - compiled
     """Decode one node of NDT ``root`` at bit ``pos`` into the tape arrays (see
     :func:`fast_node`).
@@ -181,14 +181,15 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
     ``cfg``: node id bits, useNames, predictive MF, nesting left, the node type that
     is refused (IndexedFaceSet under 3D mesh coding, else -1), the last BIFS version,
     then the offsets in ``tab`` of the tables (:data:`_TABLES`). Returns
-    ``[status, pos, root ref, pool, rows needed, counts...]``: status 1 done, 0 give
+    ``[status, pos, root ref, pool, rows needed, counts...]`` (the record count is that
+    of ``orec``, each node's records together in the order the nodes end): status 1 done, 0 give
     up, 2 the tape array ``pool`` (:data:`_POOLS`) needs ``rows needed`` rows.
     """
     id_bits, use_names, pred, max_depth, refused, last_v = cfg[0], cfg[1], cfg[2], cfg[3], cfg[4], cfg[5]
     o_nb, o_cb, o_ct, o_ok, o_nf, o_tb, o_base, o_kind, o_width, o_multi, o_ndt = (
         cfg[6], cfg[7], cfg[8], cfg[9], cfg[10], cfg[11], cfg[12], cfg[13], cfg[14], cfg[15], cfg[16])
     nv = last_v + 1
-    nn = nr = n32 = n64 = nb8 = nby = ns = nch = nu = nd = 0
+    nn = nr = n32 = n64 = nb8 = nby = ns = nch = nu = nd = no = 0
     ncs = 0
     sp = 0
     depth = 0
@@ -276,6 +277,7 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 fr[sp, 2] = _bit(buf, pos)      # MaskAccess
                 fr[sp, 3] = 0
                 fr[sp, 4] = -1
+                fr[sp, 5] = nr          # its records start here on the record stack
                 pos += 1
                 sp += 1
                 depth += 1
@@ -339,7 +341,19 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                     pos += nb
                     if fi >= nf:
                         return res
-            if fi < 0:                  # the node is complete
+            if fi < 0:                  # the node is complete: its records, together, to the tape
+                base = fr[top, 5]
+                cnt = nr - base
+                if no + cnt > orec.shape[0]:
+                    res[0], res[3], res[4] = 2, 11, no + cnt
+                    return res
+                for j in range(cnt):
+                    for c in range(4):
+                        orec[no + j, c] = rec[base + j, c]
+                nod[k, 4] = no
+                nod[k, 5] = cnt
+                no += cnt
+                nr = base
                 sp -= 1
                 depth -= 1
                 if nod[k, 1]:
@@ -523,6 +537,7 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
     res[0], res[1], res[2] = 1, pos, result
     res[5], res[6], res[7], res[8], res[9] = nn, nr, n32, n64, nb8
     res[10], res[11], res[12], res[13], res[14] = nby, ns, nch, nu, nd
+    res[6] = no
     return res
 
 
@@ -584,17 +599,19 @@ def _text(b: bytes) -> str:
         return b.decode("latin-1")
 
 
-def _give_values(nodes: list, owner: np.ndarray, names: np.ndarray, values: np.ndarray) -> None:
-    """Record ``i`` sets ``names[i]`` of node ``owner[i]`` to ``values[i]``, in record order.
+def _give_values(nodes: list, first: np.ndarray, count: np.ndarray, names: np.ndarray,
+                 values: np.ndarray) -> None:
+    """Node ``k`` sets ``names[i]`` to ``values[i]`` for its records ``i`` in
+    ``first[k] : first[k] + count[k]``, in that order.
 
     The dicts are made whole, one comprehension per number of fields a node sets (a
-    dict display costs a fraction of one insertion per call)."""
-    order = np.argsort(owner, kind="stable")        # each node's records together, in order
-    owner, names, values = owner[order], names[order], values[order]
-    first = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
-    count = np.diff(np.r_[first, len(owner)])
+    dict display costs a fraction of one insertion per call); nodes that set no field
+    keep the default (a new empty dict on first use)."""
     for c in np.unique(count).tolist():
-        at = first[count == c]
+        if c == 0:
+            continue
+        ks = np.flatnonzero(count == c)
+        at = first[ks]
         keys = [names[at + j].tolist() for j in range(c)]
         vals = [values[at + j].tolist() for j in range(c)]
         if c == 1:
@@ -603,7 +620,7 @@ def _give_values(nodes: list, owner: np.ndarray, names: np.ndarray, values: np.n
             dicts = [{k1: v1, k2: v2} for k1, v1, k2, v2 in zip(keys[0], vals[0], keys[1], vals[1])]
         else:       # a repeated field keeps its first place and its last value, as dict updates do
             dicts = [dict(zip(k, v)) for k, v in zip(zip(*keys), zip(*vals))]
-        trusted_values(list(map(nodes.__getitem__, owner[at].tolist())), dicts)
+        trusted_values(list(map(nodes.__getitem__, ks.tolist())), dicts)
 
 
 def build(dec, tb: Tables, root: int, pools: list, counts: list):
@@ -614,7 +631,7 @@ def build(dec, tb: Tables, root: int, pools: list, counts: list):
     Values are made per kind in bulk (one numpy call and one list per kind) and put in
     the nodes' dicts in tape order, which is the order the Python path sets them in.
     """
-    nod, rec, w32, w64, b8, by, srec, ch, use, defs, _ = pools
+    nod, _, w32, w64, b8, by, srec, ch, use, defs, _, rec = pools
     nn, nr, n32, n64, nb8, nby, ns, nch, nu, nd = counts
     nod, rec = nod[:nn], rec[:nr]
     # The nodes keep views of these: copy what was used where that is a small part (a
@@ -622,7 +639,7 @@ def build(dec, tb: Tables, root: int, pools: list, counts: list):
     w32, w64, b8 = (a[:n].copy() if n < len(a) // 2 else a for a, n in ((w32, n32), (w64, n64), (b8, nb8)))
     names: dict[int, str] = {}
     for k in np.flatnonzero(nod[:, 1]).tolist():
-        nid, off, ln = nod[k, 1:].tolist()
+        nid, off, ln = nod[k, 1:4].tolist()
         names[k] = (by[off:off + ln].tobytes().decode("utf-8", "replace") if dec.use_names else f"N{nid - 1}")
     # USEs see the DEFs completed before them (the Python path registers a DEF at its end)
     used: list = []
@@ -714,7 +731,7 @@ def build(dec, tb: Tables, root: int, pools: list, counts: list):
             put(m, out)
         perm = np.empty(nr, np.int64)
         perm[np.concatenate(where)] = np.arange(nr)
-        _give_values(nodes, rec[:, 0], tb.f_names[g], np.fromiter(objs, object, nr)[perm])
+        _give_values(nodes, nod[:, 4], nod[:, 5], tb.f_names[g], np.fromiter(objs, object, nr)[perm])
     ids = dec.ids
     for k in defs[:nd].tolist():
         ids[int(nod[k, 1])] = nodes[k]

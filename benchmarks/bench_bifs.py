@@ -151,6 +151,19 @@ def _stages(path: Path) -> dict[str, float]:
     return {"walk_ms": w, "build_ms": b, "rest_ms": total - w - b, "total_ms": total}
 
 
+def _python_path(fn):
+    """``fn`` run with the decoder's Python path only (the compiled node walk off)."""
+    from pyafx.formats.bifs.decoder import BifsDecoder
+
+    def run():
+        BifsDecoder.fast_nodes = False
+        try:
+            return fn()
+        finally:
+            BifsDecoder.fast_nodes = True
+    return run
+
+
 def main() -> None:
     import pyafx
     from pyafx.formats import bifs
@@ -173,7 +186,8 @@ def main() -> None:
 
             def gpac():
                 subprocess.run([exe, "-bt", "big.mp4"], cwd=dec, capture_output=True, check=True)
-            m = alternate({"ours": lambda: bifs.load(mp4), "base": gpac})
+            m = alternate({"ours": lambda: bifs.load(mp4), "base": gpac,
+                           "python": _python_path(lambda: bifs.load(mp4))})
             scene = bifs.load(mp4)
             base = "MP4Box -bt (decode + BT dump)"
             print(f"file: {size_mb:.1f} MB of BIFS in MP4 (from {bt.stat().st_size / 1e6:.1f} MB of BT, "
@@ -186,17 +200,19 @@ def main() -> None:
 
             def ours():
                 return BifsDecoder(cfg, "bench").decode(au, 0.0, "AU 0")
-            m = alternate({"ours": ours, "base": lambda: pyafx.load(bt)}, 3)
+            m = alternate({"ours": ours, "base": lambda: pyafx.load(bt), "python": _python_path(ours)}, 3)
             scene = pyafx.Scene(roots=ours()[0].value)
             base = "pyafx BT parse of the same scene"
             print(f"file: {size_mb:.1f} MB BIFS access unit written by this benchmark (MP4Box not found)")
         t_ours, t_base = m["ours"], m["base"]
         print(f"pyafx BIFS decode: {t_ours * 1e3:8.1f} ms = {size_mb / t_ours:6.1f} MB/s  (target >= 20)")
-        print(f"{base}: {t_base * 1e3:8.1f} ms")
+        print(f"{base}: {t_base * 1e3:8.1f} ms; pyafx's Python path alone (no compiled node walk): "
+              f"{m['python'] * 1e3:.1f} ms")
         print(f"ratio baseline/ours: {t_base / t_ours:6.2f}x faster  (target > 1)")
         same = scene == pyafx.load(bt)
         print(f"decoded scene equals the BT source: {same}")
         record("bifs", mb_per_s=size_mb / t_ours, ms=t_ours * 1e3, baseline_ms=t_base * 1e3,
+               python_path_ms=m["python"] * 1e3,
                ratio=t_base / t_ours, baseline=base)
         if exe:
             nh = d / "nodes.bt"
@@ -205,13 +221,7 @@ def main() -> None:
             nmp4 = d / "nodes.mp4"
             shutil.copy(nmp4, dec / "nodes.mp4")
 
-            def python_path():
-                BifsDecoder.fast_nodes = False
-                try:
-                    return bifs.load(nmp4)
-                finally:
-                    BifsDecoder.fast_nodes = True
-            m = alternate({"ours": lambda: bifs.load(nmp4), "python": python_path,
+            m = alternate({"ours": lambda: bifs.load(nmp4), "python": _python_path(lambda: bifs.load(nmp4)),
                            "gpac": lambda: subprocess.run([exe, "-bt", "nodes.mp4"], cwd=dec,
                                                           capture_output=True, check=True)})
             kb = nmp4.stat().st_size / 1e3

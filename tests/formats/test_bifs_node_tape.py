@@ -5,6 +5,7 @@ or fails with the same message."""
 
 from __future__ import annotations
 
+import math
 import random
 from pathlib import Path
 
@@ -14,9 +15,8 @@ import pytest
 import pyafx
 from pyafx.base.errors import PyafxError
 from pyafx.formats import bifs
-from pyafx.formats.bifs import node_tape
+from pyafx.formats.bifs import loads_mp4, node_tape
 from pyafx.formats.bifs.decoder import BifsDecoder
-from pyafx.formats.bifs import loads_mp4
 from pyafx.scene.node import Node, trusted_nodes, trusted_values, walk
 from pyafx.scene.scene import Route
 from tests import conftest
@@ -51,7 +51,7 @@ def _same_value(a, b, pairs: dict) -> None:
         _same_node(a.from_node, b.from_node, pairs)
         _same_node(a.to_node, b.to_node, pairs)
     else:
-        assert a == b or (a != a and b != b), (a, b)         # NaN equals NaN here
+        assert a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b)), (a, b)
 
 
 def _same_node(a: Node, b: Node, pairs: dict) -> None:
@@ -211,7 +211,7 @@ def test_access_units_cut_short_fail_alike(monkeypatch):
 
 
 def test_trusted_nodes_read_like_constructed_ones():
-    import pyafx.scene.nodes  # noqa: F401 - registers the node tables
+    import pyafx.scene.nodes  # registers the node tables
 
     a, b = trusted_nodes([pyafx.scene.node.NODE_TYPES["Transform"]] * 2, {1: "T"})
     trusted_values([a], [{"translation": np.array([1, 2, 3], np.float32)}])

@@ -20,6 +20,7 @@ kernel only with no QuantizationParameter active and outside PROTO bodies.
 Examples
 --------
 >>> from pyafx.formats.bifs.descriptors import BifsConfig
+>>> from pyafx.formats.bifs.bits import BitReader
 >>> from pyafx.formats.bifs.decoder import BifsDecoder
 >>> d = BifsDecoder(BifsConfig(), "demo")
 >>> d.r = BitReader(bytes([0b00001000, 0b10000000]), "demo")  # a Box, no field coded
@@ -30,13 +31,11 @@ Examples
 from __future__ import annotations
 
 import gc
-from collections import deque
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
 from pyafx.base.numba_cache import njit
-from pyafx.formats.bifs.bits import BitReader
 from pyafx.formats.bifs.tables import LAST_VERSION, coding, ndt_bits, node_name
 from pyafx.scene.node import NODE_TYPES, trusted_nodes, trusted_values
 from pyafx.scene.nodes import mpeg4_generated as gen
@@ -74,7 +73,7 @@ class Tables:
                 self.code_base[di * nv + v] = len(codes)
                 for code in range(1 << b):
                     n = node_name(d, v, code) if code else None
-                    codes.append(self.type_id[n] if n in self.type_id else -1)
+                    codes.append(self.type_id.get(n, -1))
         self.code_tab = np.array(codes, np.int64)
         self.decls = [NODE_TYPES.get(n) for n in names]
         t_ok, t_ndef, t_bits, t_base = [], [], [], []
@@ -121,7 +120,7 @@ def gen_width(sf: str) -> int:
     return {"SFVec2f": 2, "SFVec3f": 3, "SFVec4f": 4, "SFColor": 3, "SFRotation": 4}.get(sf, 1)
 
 
-@lru_cache(maxsize=None)
+@cache
 def tables() -> Tables:
     """The tables, built once per process."""
     return Tables()
@@ -632,7 +631,7 @@ def build(dec, tb: Tables, root: int, pools: list, counts: list):
     the nodes' dicts in tape order, which is the order the Python path sets them in.
     """
     nod, _, w32, w64, b8, by, srec, ch, use, defs, _, rec = pools
-    nn, nr, n32, n64, nb8, nby, ns, nch, nu, nd = counts
+    nn, nr, n32, n64, nb8, _, ns, nch, nu, nd = counts
     nod, rec = nod[:nn], rec[:nr]
     # The nodes keep views of these: copy what was used where that is a small part (a
     # subtree deep in a big access unit), so that the rest is freed.
@@ -738,4 +737,4 @@ def build(dec, tb: Tables, root: int, pools: list, counts: list):
     return table[root if root >= 0 else nn - 1 - root]
 
 
-__all__ = ["fast_node", "build", "tables", "Tables", "SLOW"]
+__all__ = ["SLOW", "Tables", "build", "fast_node", "tables"]

@@ -222,3 +222,33 @@ def test_trusted_nodes_read_like_constructed_ones():
     b.set("scale", [2, 2, 2])
     assert b.values["scale"].dtype == np.float32 and b.field_locations == {}
     assert pyafx.scene.node.nodes_equal(a, ref)
+
+
+@pytest.mark.parametrize("id_bits", range(1, 9))
+def test_vector_runs_at_every_bit_offset(id_bits, monkeypatch):
+    """An MFFloat vector run starting at each bit offset within a byte (a DEF id of
+    1-8 bits shifts it): the numbers written come back, both ways."""
+    from pyafx.formats.bifs.descriptors import BifsConfig
+
+    values = np.array([0.5, -2.25, 3.0e7, 1e-3, 7.0, -0.0, 42.0], np.float32)
+    bits = "".join([
+        "11", "000000", "0", "0",                  # SceneReplace, reserved, useNames 0, no PROTOs
+        "0", "100",                                # not a USE, SFTopNode v1 code 4: OrderedGroup
+        "1", "0" * id_bits,                        # DEF, node id 0
+        "0", "0", "1",                             # list coding; a field; index 1 (order)
+        "0", "0", "00011", "111",                  # not reserved, vector mode, 3 count bits, 7 values
+        *(format(int(w), "032b") for w in values.view(np.uint32)),
+        "1", "0", "0"])                            # end of fields, no ROUTEs, no more commands
+    bits += "0" * (-len(bits) % 8)
+    au = int(bits, 2).to_bytes(len(bits) // 8, "big")
+    got, built = [], []
+    real = node_tape.build
+    monkeypatch.setattr(node_tape, "build", lambda *a: built.append(1) or real(*a))
+    for fast in (False, True):
+        monkeypatch.setattr(BifsDecoder, "fast_nodes", fast)
+        (cmd,) = BifsDecoder(BifsConfig(node_id_bits=id_bits), "t").decode(au, 0.0, "AU 0")
+        got.append(cmd.value[0])
+    assert built == [1]                            # the second decode was the kernel's
+    for node in got:
+        assert node.type_name == "OrderedGroup" and node.def_name == "N0"
+        assert node.order.dtype == np.float32 and node.order.tobytes() == values.tobytes()

@@ -435,6 +435,20 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                     if n32 + width * count > w32.shape[0]:
                         res[0], res[3], res[4] = 2, 2, n32 + width * count
                         return res
+                    # a vector run: one tight loop over its words (big arrays are these)
+                    i = pos >> 3
+                    sh = pos & 7
+                    for j in range(width * count):
+                        acc = ((np.int64(buf[i]) << 24) | (np.int64(buf[i + 1]) << 16)
+                               | (np.int64(buf[i + 2]) << 8) | np.int64(buf[i + 3]))
+                        if sh:      # byte i + 4 holds the word's last bits (it lies before ``end``)
+                            acc = ((acc << sh) | (np.int64(buf[i + 4]) >> (8 - sh))) & 0xFFFFFFFF
+                        w32[n32 + j] = acc
+                        i += 4
+                    n32 += width * count
+                    pos += 32 * width * count
+                    rec[r, 3] = count
+                    continue
                 n = 0
                 while True:
                     if count < 0:

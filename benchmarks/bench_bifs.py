@@ -206,13 +206,14 @@ def main() -> None:
             print(f"file: {size_mb:.1f} MB BIFS access unit written by this benchmark (MP4Box not found)")
         t_ours, t_base = m["ours"], m["base"]
         print(f"pyafx BIFS decode: {t_ours * 1e3:8.1f} ms = {size_mb / t_ours:6.1f} MB/s  (target >= 20)")
-        print(f"{base}: {t_base * 1e3:8.1f} ms; pyafx's Python path alone (no compiled node walk): "
-              f"{m['python'] * 1e3:.1f} ms")
+        print(f"{base}: {t_base * 1e3:8.1f} ms")
+        print(f"pyafx's Python path alone (no compiled node walk): {m['python'] * 1e3:.1f} ms; CPU "
+              f"{m.cpu['python'] * 1e3:.1f} ms against {m.cpu['ours'] * 1e3:.1f} ms with the walk")
         print(f"ratio baseline/ours: {t_base / t_ours:6.2f}x faster  (target > 1)")
         same = scene == pyafx.load(bt)
         print(f"decoded scene equals the BT source: {same}")
         record("bifs", mb_per_s=size_mb / t_ours, ms=t_ours * 1e3, baseline_ms=t_base * 1e3,
-               python_path_ms=m["python"] * 1e3,
+               python_path_ms=m["python"] * 1e3, cpu_ms=m.cpu["ours"] * 1e3, python_path_cpu_ms=m.cpu["python"] * 1e3,
                ratio=t_base / t_ours, baseline=base)
         if exe:
             nh = d / "nodes.bt"
@@ -228,7 +229,8 @@ def main() -> None:
             st = _stages(nmp4)
             print(f"node-heavy scene (25k small nodes, {kb:.0f} kB of BIFS), medians of {ROUNDS} alternating "
                   f"rounds: pyafx {m['ours'] * 1e3:.0f} ms = {kb / 1e3 / m['ours']:.2f} MB/s "
-                  f"(Python path alone {m['python'] * 1e3:.0f} ms), MP4Box -bt {m['gpac'] * 1e3:.0f} ms "
+                  f"(CPU {m.cpu['ours'] * 1e3:.0f} ms; Python path alone {m['python'] * 1e3:.0f} ms), "
+                  f"MP4Box -bt {m['gpac'] * 1e3:.0f} ms "
                   f"(ratio MP4Box/ours {m['gpac'] / m['ours']:.2f}, target >= 1)")
             print(f"  stages of the pyafx load: kernel walk {st['walk_ms']:.1f} ms, building nodes "
                   f"{st['build_ms']:.1f} ms, the rest (MP4, descriptors) {st['rest_ms']:.1f} ms")

@@ -419,7 +419,16 @@ def trusted_nodes(decls: list[NodeDecl], def_names: dict[int, str] | None = None
 
 def trusted_values(nodes: list[Node], values: list[dict]) -> None:
     """Give each node its field dict, values already in canonical form (no ``coerce``,
-    not copied): the second half of :func:`trusted_nodes`."""
+    not copied): the second half of :func:`trusted_nodes`.
+
+    Examples
+    --------
+    >>> import pyafx.scene.nodes  # registers the node tables
+    >>> (m,) = trusted_nodes([NODE_TYPES["Material"]])
+    >>> trusted_values([m], [{"shininess": 0.5}])
+    >>> m.shininess, m.transparency
+    (0.5, 0.0)
+    """
     deque(map(_SLOT["values"], nodes, values), 0)
 
 

@@ -122,7 +122,15 @@ def gen_width(sf: str) -> int:
 
 @cache
 def tables() -> Tables:
-    """The tables, built once per process."""
+    """The tables, built once per process.
+
+    Examples
+    --------
+    >>> tb = tables()
+    >>> box = tb.type_id["Box"]
+    >>> int(tb.t_ndef[box]), tb.f_name[tb.t_base[box]]
+    (1, 'size')
+    """
     return Tables()
 
 
@@ -561,6 +569,19 @@ def fast_node(dec, ndt: str, depth: int):
     ``depth``: how many more levels of nodes may nest. Returns the node (or None for
     NULL) with the reader moved past it and its DEFs registered, or :data:`SLOW` with
     nothing changed when the Python path must decode it.
+
+    Examples
+    --------
+    >>> from pyafx.formats.bifs.bits import BitReader
+    >>> from pyafx.formats.bifs.decoder import BifsDecoder
+    >>> from pyafx.formats.bifs.descriptors import BifsConfig
+    >>> d = BifsDecoder(BifsConfig(), "demo")
+    >>> d.r = BitReader(bytes([0b00001000, 0b10000000]), "demo")   # a Box, no field coded
+    >>> fast_node(d, "SFGeometryNode", 200).type_name, d.r.pos
+    ('Box', 9)
+    >>> d.r.pos = 0
+    >>> fast_node(d, "SFGeometryNode", 0) is SLOW      # no nesting left: the Python path's error
+    True
     """
     tb = tables()
     root = tb.ndt_id.get(ndt)
@@ -751,4 +772,4 @@ def build(dec, tb: Tables, root: int, pools: list, counts: list):
     return table[root if root >= 0 else nn - 1 - root]
 
 
-__all__ = ["SLOW", "Tables", "build", "fast_node", "tables"]
+__all__ = ["SLOW", "Tables", "fast_node", "tables"]

@@ -165,13 +165,19 @@ _POOLS = (("nod", np.int64, 6, True), ("rec", np.int64, 4, True), ("w32", np.uin
 
 
 def _start_rows(bits: int) -> list[int]:
-    """Rows of each tape array to start with for a payload of ``bits`` bits: the words
-    and bytes have their exact bounds (32/64 bits per word, 8 per byte; untouched
-    memory is not used), the rest a guess, capped (the kernel asks for more when full)."""
+    """Rows of each tape array to start with for a payload of ``bits`` bits: a guess
+    from the payload's size, capped (the kernel asks for more when an array is full)."""
     cap = 1 << 16
-    return [min(bits // 48, cap), min(bits // 32, cap), bits // 32, bits // 64, min(bits, cap),
-            bits // 8, min(bits // 64, cap), min(bits // 64, cap), min(bits // 256, cap),
-            min(bits // 256, cap), min(bits // 64, cap), min(bits // 32, cap)]
+    return [min(n, cap) for n in (bits // 48, bits // 32, bits // 32, bits // 64, bits, bits // 8,
+                                  bits // 64, bits // 64, bits // 256, bits // 256, bits // 64, bits // 32)]
+
+
+def _bound_rows(bits: int) -> list[int | None]:
+    """The most rows each tape array can need for ``bits`` bits where that is known:
+    a 32/64-bit word per 32/64 bits, a byte per 8, a flag per bit. A full word or byte
+    array grows to it at once (a retry re-walks what was decoded: one is enough)."""
+    return [None, None, bits // 32 + 1, bits // 64 + 1, bits + 1, bits // 8 + 1, None, None, None, None, None,
+            None]
 
 
 #: The table arrays packed into one (their offsets follow the settings in ``cfg``).
@@ -606,7 +612,8 @@ def fast_node(dec, ndt: str, depth: int):
             break
         i, need = int(out[3]), int(out[4])      # a tape array is full: again with more room
         old = pools[i]
-        pools[i] = np.empty((max(2 * len(old), need),) + old.shape[1:], old.dtype)
+        rows = max(2 * len(old), need, _bound_rows(r.end - r.pos)[i] or 0)
+        pools[i] = np.empty((rows,) + old.shape[1:], old.dtype)
     for (name, _, _, keep), a in zip(_POOLS, pools):
         if keep:
             kept[name] = a

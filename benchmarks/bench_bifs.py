@@ -15,6 +15,7 @@ the compiled node walk), with the stages of our load. Medians of alternating rou
 from __future__ import annotations
 
 import os
+import resource
 import shutil
 import subprocess
 import tempfile
@@ -222,20 +223,31 @@ def main() -> None:
             nmp4 = d / "nodes.mp4"
             shutil.copy(nmp4, dec / "nodes.mp4")
 
+            gpac_cpu: list[float] = []
+
+            def gpac_nodes():
+                # the child's CPU (user + system) as well: under load, wall time is mostly waiting
+                before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                subprocess.run([exe, "-bt", "nodes.mp4"], cwd=dec, capture_output=True, check=True)
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                gpac_cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
             m = alternate({"ours": lambda: bifs.load(nmp4), "python": _python_path(lambda: bifs.load(nmp4)),
-                           "gpac": lambda: subprocess.run([exe, "-bt", "nodes.mp4"], cwd=dec,
-                                                          capture_output=True, check=True)})
+                           "gpac": gpac_nodes})
+            cpu_gpac = float(np.median(gpac_cpu[1:]))          # (the first was the warm-up)
             kb = nmp4.stat().st_size / 1e3
             st = _stages(nmp4)
             print(f"node-heavy scene (25k small nodes, {kb:.0f} kB of BIFS), medians of {ROUNDS} alternating "
                   f"rounds: pyafx {m['ours'] * 1e3:.0f} ms = {kb / 1e3 / m['ours']:.2f} MB/s "
                   f"(CPU {m.cpu['ours'] * 1e3:.0f} ms; Python path alone {m['python'] * 1e3:.0f} ms), "
-                  f"MP4Box -bt {m['gpac'] * 1e3:.0f} ms "
-                  f"(ratio MP4Box/ours {m['gpac'] / m['ours']:.2f}, target >= 1)")
+                  f"MP4Box -bt {m['gpac'] * 1e3:.0f} ms (CPU {cpu_gpac * 1e3:.0f} ms): "
+                  f"ratio MP4Box/ours {m['gpac'] / m['ours']:.2f} wall, {cpu_gpac / m.cpu['ours']:.2f} CPU "
+                  "(target >= 1)")
             print(f"  stages of the pyafx load: kernel walk {st['walk_ms']:.1f} ms, building nodes "
                   f"{st['build_ms']:.1f} ms, the rest (MP4, descriptors) {st['rest_ms']:.1f} ms")
             record("bifs", nodes_ms=m["ours"] * 1e3, nodes_python_ms=m["python"] * 1e3,
-                   nodes_mp4box_ms=m["gpac"] * 1e3, nodes_ratio=m["gpac"] / m["ours"], **st)
+                   nodes_mp4box_ms=m["gpac"] * 1e3, nodes_ratio=m["gpac"] / m["ours"],
+                   nodes_cpu_ms=m.cpu["ours"] * 1e3, nodes_mp4box_cpu_ms=cpu_gpac * 1e3,
+                   nodes_cpu_ratio=cpu_gpac / m.cpu["ours"], **st)
     print_load("end")
 
 

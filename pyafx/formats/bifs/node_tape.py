@@ -37,6 +37,7 @@ import numpy as np
 
 from pyafx.base.numba_cache import njit
 from pyafx.formats.bifs.tables import LAST_VERSION, coding, ndt_bits, node_name
+from pyafx.scene.fields import FIELD_TYPES
 from pyafx.scene.node import NODE_TYPES, trusted_nodes, trusted_values
 from pyafx.scene.nodes import mpeg4_generated as gen
 
@@ -96,7 +97,7 @@ class Tables:
                     kind = _KIND.get(f.sf, 0)
                 ok = ok and not fd.is_event
                 f_kind.append(kind if ok else 0)
-                f_width.append(gen_width(f.sf))
+                f_width.append(FIELD_TYPES[f.sf].width if f.sf in FIELD_TYPES else 1)   # numbers per value
                 f_multi.append(f.multi)
                 f_ndt.append(self.ndt_id[f.ndt] if f.is_node else -1)
                 self.f_name.append(f.name)
@@ -113,11 +114,6 @@ class Tables:
         self.offsets = np.cumsum([0] + [len(x) for x in parts[:-1]]).tolist()
         self.tab = np.concatenate(parts).astype(np.int64)
         self.f_names = np.array(self.f_name, object)
-
-
-def gen_width(sf: str) -> int:
-    """Numbers per value of a float SF type (1 for every other type)."""
-    return {"SFVec2f": 2, "SFVec3f": 3, "SFVec4f": 4, "SFColor": 3, "SFRotation": 4}.get(sf, 1)
 
 
 @cache
@@ -390,7 +386,6 @@ def _walk(buf, pos, end, root, cfg, tab, nod, rec, w32, w64, b8, by, srec, ch, u
                 rec[r, 2] = -1
                 rec[r, 3] = 1
                 nr += 1
-                listed = 1
                 count = 1
                 if tab[o_multi + g]:
                     if pred:

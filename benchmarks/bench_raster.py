@@ -23,14 +23,58 @@ import numpy as np
 from pyafx.drawables import Material, TriangleMesh
 from pyafx.draw.camera import Camera
 from pyafx.draw.framebuffer import Framebuffer
-from pyafx.draw.mesh_draw import draw_mesh
+from pyafx.draw import raster as raster_mod
+from pyafx.draw.fragment_shader import shade_fused
+from pyafx.draw.mesh_draw import _fused_arguments, apply_alpha_mode, composite, draw_mesh
 from pyafx.drawables.multitexture_spec import MultiTextureSpec
 from pyafx.draw.raster import rasterize_triangles
 from pyafx.reference.raster import rasterize_triangles_ref
 from pyafx.draw.shading import PointLight, headlight
 from pyafx.drawables.texture import Texture
 
-from .common import alternate, best_of, print_load, record
+from .common import alternate, best_of, median_of, print_load, record
+
+
+def stage_breakdown(mesh: TriangleMesh, cam: Camera, lights, rounds: int) -> dict:
+    """Median seconds of each stage of one lit, textured ``draw_mesh`` frame, run
+    stage by stage as ``rasterize_triangles`` and ``draw_mesh`` run them."""
+    size = cam.width_px
+    pos = np.ascontiguousarray(mesh.positions, np.float32)
+    view, params = raster_mod.camera_params(cam)
+    W = H = size
+    n_bands = (H + raster_mod.BAND_ROWS - 1) // raster_mod.BAND_ROWS
+    st: dict[str, float] = {}
+    st["framebuffer clear (colour + depth)"] = median_of(lambda: Framebuffer.create(size, size), rounds)
+    fb = Framebuffer.create(size, size)
+
+    def buffers():
+        return (np.array(fb.depth, np.float32, copy=True, order="C"), np.full((H, W), -1, np.int32),
+                np.zeros((H, W, 2), np.float32), np.zeros((H, W, 4), np.float32))
+    st["raster: G-buffer allocation"] = median_of(buffers, rounds)
+    setup = raster_mod._setup_all(pos, view, params, True, W, H)
+    st["raster: triangle set-up (parallel)"] = median_of(
+        lambda: raster_mod._setup_all(pos, view, params, True, W, H), rounds)
+    st["raster: binning into 16-row bands (serial)"] = median_of(
+        lambda: raster_mod._bin(setup[4], n_bands, raster_mod.BAND_ROWS), rounds)
+    counts, items = raster_mod._bin(setup[4], n_bands, raster_mod.BAND_ROWS)
+    order = raster_mod._band_order(n_bands)
+
+    def raster_bands():
+        z, prim, bary, dbary = buffers()
+        raster_mod._raster_all(order, counts, items, raster_mod.BAND_ROWS, *setup, params[0] > 0.5,
+                               params[5], z, prim, bary, dbary, True)
+    st["raster: bands (parallel; includes the allocation)"] = median_of(raster_bands, rounds)
+    g = rasterize_triangles(pos, cam, fb.depth, cull_back=True, derivatives=True)
+    st["shade: visible-pixel list (flatnonzero)"] = median_of(lambda: np.flatnonzero(g.prim.ravel() >= 0), rounds)
+    idx = np.flatnonzero(g.prim.ravel() >= 0)
+    kw = _fused_arguments(mesh, cam, lights, 0.0, 0.0)
+    planes = (g.prim.ravel(), g.bary.reshape(-1, 2), g.dbary.reshape(-1, 4))
+    st["shade: fused fragment shader (interpolate + trilinear + 2 lights)"] = median_of(
+        lambda: apply_alpha_mode(shade_fused(idx, *planes, **kw), "AUTO"), rounds)
+    rgba = shade_fused(idx, *planes, **kw)
+    depth = g.depth.ravel()[idx]
+    st["composite"] = median_of(lambda: composite(fb, idx, rgba.copy(), depth), rounds)
+    return st
 
 
 def uv_sphere(nu: int, nv: int, radius: float = 1.0):
@@ -202,6 +246,11 @@ def main(argv=None) -> dict:
               f"draw_mesh / llvmpipe = {t_f / t_gl_lit:.2f} [target <= 1.5]")
         res.update(llvmpipe=gl_info, llvmpipe_depth_s=t_gl, llvmpipe_lit_s=t_gl_lit,
                    raster_vs_llvmpipe=t_r / t_gl, full_vs_llvmpipe_lit=t_f / t_gl_lit)
+    st = stage_breakdown(mesh, cam, lights, rounds)
+    print(f"stages of the lit, textured frame (medians of {rounds}; run one by one):")
+    for name, t in st.items():
+        print(f"  {name:<68s} {t * 1e3:7.1f} ms")
+    res["stages_ms"] = {k: round(v * 1e3, 2) for k, v in st.items()}
     res.update(load_average_start=la0, load_average_end=print_load("end"))
     return record("bench_raster", **res)
 

@@ -1,8 +1,9 @@
 """Draw TriangleMeshes (and line / point sets) into a Framebuffer.
 
-raster → interpolate per-corner attributes (numpy, over the pixels won) →
-light (VRML97) → texture (VRML97 Table 4.5 single texture, or MultiTexture
-stages) → composite.
+raster → shade the pixels won: lit meshes with at most one VRML97 texture in one
+fused pass per fragment (:mod:`pyafx.draw.fragment_shader`: interpolate, texture,
+light), the rest in stages (interpolate per-corner attributes → light (VRML97) →
+texture (VRML97 Table 4.5 single texture, or MultiTexture stages)) → composite.
 
 Texturing and lighting rules implemented (ISO/IEC 14772-1 §4.14.3, Table 4.5
 lit / Table 4.6 unlit; ``C`` = vertex colour, ``OD`` = the diffuse colour fed to
@@ -43,6 +44,7 @@ from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
 
 from pyafx.drawables import Material, TriangleMesh
 from pyafx.draw.camera import Camera
+from pyafx.draw.fragment_shader import shade_fused
 from pyafx.draw.framebuffer import Framebuffer
 from pyafx.draw.multitexture import MultiTextureSpec, as_spec, run_stages
 from pyafx.draw.raster import GBuffer, rasterize_lines, rasterize_points, rasterize_triangles
@@ -177,10 +179,70 @@ def _sample_stages(mesh: TriangleMesh, spec: MultiTextureSpec, tri, bary, dbary,
     return out, [_stage_texture(s, time) for s in spec.stages]
 
 
+def _fused_arguments(mesh: TriangleMesh, camera: Camera, lights: Sequence[Light], time: float,
+                     lod_bias: float) -> dict | None:
+    """Keyword arguments of :func:`~pyafx.draw.fragment_shader.shade_fused` for ``mesh``, or
+    None where the fused shader does not apply (unlit, MultiTexture, an empty texture
+    slot, a texture without coordinates): the staged path shades those."""
+    mat = mesh.material
+    spec = as_spec(mesh.textures)
+    if mat is None or (spec is not None and not spec.vrml97):
+        return None
+    texture = texcoords = transform = None
+    if spec is not None:
+        stage = spec.stages[0]
+        texture = _stage_texture(stage, time)
+        if texture is None or not mesh.texcoords:
+            return None
+        texcoords = mesh.texcoords[min(stage.texcoord_index, len(mesh.texcoords) - 1)]
+        transform = stage.transform
+    return dict(positions=mesh.positions,
+                normals=mesh.normals if mesh.normals is not None else face_normals(mesh.positions),
+                colors=mesh.colors, texcoords=texcoords, texture=texture, transform=transform,
+                material=mat, lights=lights, eye=camera.position,
+                view_dir=(camera.rotation @ np.array([0.0, 0.0, -1.0])) if camera.orthographic else None,
+                two_sided=not mesh.solid, lod_bias=lod_bias)
+
+
 def shade_fragments(mesh: TriangleMesh, tri: np.ndarray, bary: np.ndarray,
                     dbary: np.ndarray | None, camera: Camera, lights: Sequence[Light], *,
                     time_s: float = 0.0, lod_bias: float = 0.0) -> np.ndarray:
     """Colour of M fragments of ``mesh``: lighting + texturing, straight RGBA.
+
+    Lit meshes with no texture or one VRML97 texture go through the fused fragment
+    shader (:mod:`pyafx.draw.fragment_shader`, one pass per fragment); the rest
+    through :func:`shade_fragments_staged`, which is also the fused shader's slow twin.
+    Parameters and result as :func:`shade_fragments_staged`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pyafx.drawables import Material, TriangleMesh
+    >>> mesh = TriangleMesh(np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], np.float32),
+    ...                     material=Material(diffuse=(1, 0, 0)))
+    >>> cam = Camera(position=(0, 0, 5), width_px=16, height_px=16)
+    >>> from pyafx.draw.shading import headlight
+    >>> shade_fragments(mesh, np.array([0]), np.float32([[0.3, 0.3]]), None, cam,
+    ...                 [headlight(cam)]).round(3).tolist()
+    [[1.0, 0.0, 0.0, 1.0]]
+    """
+    kw = _fused_arguments(mesh, camera, lights, time_s, lod_bias)
+    if kw is None:
+        return shade_fragments_staged(mesh, tri, bary, dbary, camera, lights, time_s=time_s,
+                                      lod_bias=lod_bias)
+    rgba = shade_fused(np.arange(len(tri)), tri, bary, dbary, **kw)
+    return apply_alpha_mode(rgba, mesh.alpha_mode, mesh.alpha_cutoff)
+
+
+def shade_fragments_staged(mesh: TriangleMesh, tri: np.ndarray, bary: np.ndarray,
+                           dbary: np.ndarray | None, camera: Camera, lights: Sequence[Light], *,
+                           time_s: float = 0.0, lod_bias: float = 0.0) -> np.ndarray:
+    """Colour of M fragments of ``mesh``, one pass over all fragments per step.
+
+    Interpolation, texture sampling, the lighting equation
+    (:func:`~pyafx.draw.shading.light_vrml97`, numpy) and the MultiTexture stages each
+    run over every fragment in turn. The general path (MultiTexture, unlit meshes) and
+    the slow twin of the fused fragment shader.
 
     Parameters
     ----------
@@ -268,6 +330,11 @@ def apply_alpha_mode(rgba: np.ndarray, alpha_mode: str, cutoff: float = 0.5) -> 
     return rgba
 
 
+def _rows(a: np.ndarray) -> np.ndarray:
+    """``(n, 4) float32`` C-contiguous → a ``(n,)`` view of 16-byte records."""
+    return a.view(np.dtype((np.void, 16))).reshape(-1)
+
+
 def composite(fb: Framebuffer, idx: np.ndarray, rgba: np.ndarray, depth: np.ndarray) -> None:
     """Write fragments into ``fb``: opaque ones overwrite colour and depth, the rest blend "over".
 
@@ -296,7 +363,9 @@ def composite(fb: Framebuffer, idx: np.ndarray, rgba: np.ndarray, depth: np.ndar
     op = a >= OPAQUE_ALPHA
     if np.all(op):
         rgba[:, 3] = 1.0
-        color[idx] = rgba
+        # one 16-byte record per pixel: a 1-D scatter is 7x faster than numpy's
+        # row-wise 2-D fancy assignment (2 ms against 16 ms for 600k pixels)
+        _rows(color)[idx] = _rows(np.ascontiguousarray(rgba, np.float32))
         zbuf[idx] = depth
         return
     if np.any(op):
@@ -362,10 +431,17 @@ def draw_mesh(mesh: TriangleMesh, camera: Camera, fb: Framebuffer, lights: Seque
     idx = np.flatnonzero(g.prim.ravel() >= 0)
     if len(idx) == 0:
         return 0
-    tri = g.prim.ravel()[idx]
-    bary = g.bary.reshape(-1, 2)[idx]
-    dbary = g.dbary.reshape(-1, 4)[idx] if g.dbary is not None else None
-    rgba = shade_fragments(mesh, tri, bary, dbary, camera, lights, time_s=time, lod_bias=lod_bias)
+    kw = _fused_arguments(mesh, camera, lights, time, lod_bias)
+    if kw is not None:      # the fused shader reads the G-buffer planes at idx itself
+        rgba = apply_alpha_mode(shade_fused(idx, g.prim.ravel(), g.bary.reshape(-1, 2),
+                                            None if g.dbary is None else g.dbary.reshape(-1, 4), **kw),
+                                mesh.alpha_mode, mesh.alpha_cutoff)
+    else:
+        tri = g.prim.ravel()[idx]
+        bary = g.bary.reshape(-1, 2)[idx]
+        dbary = g.dbary.reshape(-1, 4)[idx] if g.dbary is not None else None
+        rgba = shade_fragments_staged(mesh, tri, bary, dbary, camera, lights, time_s=time,
+                                      lod_bias=lod_bias)
     composite(fb, idx, rgba, g.depth.ravel()[idx])
     return len(idx)
 

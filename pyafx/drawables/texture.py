@@ -90,23 +90,31 @@ def build_mip_pyramid(image: np.ndarray) -> list[np.ndarray]:
     return levels
 
 
-@njit(cache=True)
-def _wrap(i, n, repeat):
+@njit(cache=True, inline="always")
+def _wrap_pair(i, n, repeat):
+    """Texel indices ``(i, i + 1)`` wrapped (repeat) or clamped to ``[0, n)``.
+
+    One integer division per pair, not two: the second index of a wrapped pair
+    only ever steps over the last texel (a division costs more than the rest of
+    the index arithmetic)."""
     if repeat:
-        i = i % n
-        return i + n if i < 0 else i
-    return min(max(i, 0), n - 1)
+        i0 = i % n
+        if i0 < 0:
+            i0 += n
+        i1 = i0 + 1
+        return i0, (0 if i1 == n else i1)
+    return min(max(i, 0), n - 1), min(max(i + 1, 0), n - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _bilinear(flat, off, w, h, s, t, rs, rt, out, m, weight):
     # continuous texel position; texel centres sit at integer + 0.5
     x = s * w - 0.5
     y = t * h - 0.5
     fx = np.floor(x); fy = np.floor(y)
     ax = x - fx; ay = y - fy
-    i0 = _wrap(np.int64(fx), w, rs); i1 = _wrap(np.int64(fx) + 1, w, rs)
-    j0 = _wrap(np.int64(fy), h, rt); j1 = _wrap(np.int64(fy) + 1, h, rt)
+    i0, i1 = _wrap_pair(np.int64(fx), w, rs)
+    j0, j1 = _wrap_pair(np.int64(fy), h, rt)
     w00 = (1 - ax) * (1 - ay) * weight; w10 = ax * (1 - ay) * weight
     w01 = (1 - ax) * ay * weight; w11 = ax * ay * weight
     r00 = off + j0 * w + i0; r10 = off + j0 * w + i1
@@ -116,33 +124,46 @@ def _bilinear(flat, off, w, h, s, t, rs, rt, out, m, weight):
                       + w01 * flat[r01, c] + w11 * flat[r11, c])
 
 
+@njit(cache=True, inline="always")
+def _sample_one(flat, offs, widths, heights, s, t, d0, d1, d2, d3, use_lod, rs, rt, lod_bias,
+                out, m):
+    """Add the (tri)linear sample at ``(s, t)`` to ``out[m]`` (which starts at zero);
+    ``d0..d3`` = ``(ds/dx, dt/dx, ds/dy, dt/dy)``. Shared by :func:`_sample_kernel`
+    and the fused fragment shader (``pyafx.draw.fragment_shader``)."""
+    if not (np.isfinite(s) and np.isfinite(t)):
+        return
+    if not rs:
+        s = min(max(s, 0.0), 1.0)
+    if not rt:
+        t = min(max(t, 0.0), 1.0)
+    n_lv = offs.shape[0]
+    lod = 0.0
+    if use_lod:
+        W0 = widths[0]; H0 = heights[0]
+        ax = d0 * W0; ay = d1 * H0
+        bx = d2 * W0; by = d3 * H0
+        rho2 = max(ax * ax + ay * ay, bx * bx + by * by)
+        if rho2 > 1.0 and np.isfinite(rho2):
+            lod = 0.5 * np.log2(rho2) + lod_bias
+        lod = min(max(lod, 0.0), n_lv - 1.0)
+    l0 = int(np.floor(lod))
+    fr = lod - l0
+    _bilinear(flat, offs[l0], widths[l0], heights[l0], s, t, rs, rt, out, m, 1.0 - fr)
+    if fr > 0.0 and l0 + 1 < n_lv:
+        _bilinear(flat, offs[l0 + 1], widths[l0 + 1], heights[l0 + 1], s, t, rs, rt, out, m, fr)
+
+
 @njit(cache=True, parallel=True)
 def _sample_kernel(flat, offs, widths, heights, uv, duv, use_lod, rs, rt, lod_bias):
     M = uv.shape[0]
     out = np.zeros((M, 4), np.float32)
-    n_lv = offs.shape[0]
-    W0 = widths[0]; H0 = heights[0]
     for m in prange(M):
-        s = np.float64(uv[m, 0]); t = np.float64(uv[m, 1])
-        if not (np.isfinite(s) and np.isfinite(t)):
-            continue
-        if not rs:
-            s = min(max(s, 0.0), 1.0)
-        if not rt:
-            t = min(max(t, 0.0), 1.0)
-        lod = 0.0
-        if use_lod:
-            ax = duv[m, 0] * W0; ay = duv[m, 1] * H0
-            bx = duv[m, 2] * W0; by = duv[m, 3] * H0
-            rho2 = max(ax * ax + ay * ay, bx * bx + by * by)
-            if rho2 > 1.0 and np.isfinite(rho2):
-                lod = 0.5 * np.log2(rho2) + lod_bias
-            lod = min(max(lod, 0.0), n_lv - 1.0)
-        l0 = int(np.floor(lod))
-        fr = lod - l0
-        _bilinear(flat, offs[l0], widths[l0], heights[l0], s, t, rs, rt, out, m, 1.0 - fr)
-        if fr > 0.0 and l0 + 1 < n_lv:
-            _bilinear(flat, offs[l0 + 1], widths[l0 + 1], heights[l0 + 1], s, t, rs, rt, out, m, fr)
+        d0 = d1 = d2 = d3 = 0.0
+        if use_lod:      # duv is a (1, 4) placeholder otherwise
+            d0 = np.float64(duv[m, 0]); d1 = np.float64(duv[m, 1])
+            d2 = np.float64(duv[m, 2]); d3 = np.float64(duv[m, 3])
+        _sample_one(flat, offs, widths, heights, np.float64(uv[m, 0]), np.float64(uv[m, 1]),
+                    d0, d1, d2, d3, use_lod, rs, rt, lod_bias, out, m)
     return out
 
 

@@ -11,7 +11,8 @@ kernel                                      twin
 top-left rule, lines, points)
 ``render.splat`` (setup, bins, EWA, basic,  :func:`pyafx.reference.splat.splat_reference`
 resolve)
-``texture._sample_kernel`` (+ ``_wrap``,    :func:`pyafx.reference.texture.sample_reference`
+``texture._sample_kernel`` (+              :func:`pyafx.reference.texture.sample_reference`
+``_sample_one``, ``_wrap_pair``,
 ``_bilinear``)
 ``render.mesh_draw._interp_kernel``,        :func:`pyafx.reference.mesh_draw.interpolate_reference`,
 ``_interp_deriv_kernel``                    :func:`~pyafx.reference.mesh_draw.interpolate_derivatives_reference`

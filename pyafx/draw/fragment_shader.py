@@ -118,7 +118,7 @@ def _shade_kernel(sel, prim, bary, dbary, pos, nrm, cols, uvs, flat, offs, width
     two_sided = flags[6] != 0
     ortho = flags[7] != 0
     want_spec = mat[12] != 0.0
-    exponent = mat[10]
+    exponent32 = np.float32(mat[10])
     for m in prange(sel.shape[0]):
         p = sel[m]
         i = 3 * np.int64(prim[p])
@@ -196,7 +196,8 @@ def _shade_kernel(sel, prim, bary, dbary, pos, nrm, cols, uvs, flat, offs, width
             if want_spec and nl > 0.0:
                 hx, hy, hz = _unit3(lx + vx, ly + vy, lz + vz)
                 nh = max(nx * hx + ny * hy + nz * hz, 0.0)
-                sp = nh ** exponent * lights[k, 4] * factor
+                # float32 pow (powf) costs half of float64's; the staged path is float32 too
+                sp = np.float64(np.float32(nh) ** exponent32) * lights[k, 4] * factor
                 sr += sp * mat[6] * lights[k, 1]; sg += sp * mat[7] * lights[k, 2]
                 sb += sp * mat[8] * lights[k, 3]
         out[m, 0] = min(max(dr + sr, 0.0), 1.0)

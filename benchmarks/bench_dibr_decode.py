@@ -115,6 +115,35 @@ def _open3d_timer(depth: np.ndarray, fov: float, far: float, repeat: int):
     return _best(run, repeat), f"Open3D {o3d.__version__}, {len(pts[0].points)} points"
 
 
+def decode_stages(scene, loader, rounds: int, n_samples: int) -> dict[str, float]:
+    """Seconds per decode by stage, from cProfile's own-time over ``rounds`` decodes,
+    with the memory floor of the outputs (fresh arrays written once) beside them."""
+    import cProfile
+    import pstats
+
+    pr = cProfile.Profile()
+    pr.enable()
+    for _ in range(rounds):
+        pyafx.dibr.decode(scene, loader=loader)
+    pr.disable()
+    own = {}
+    for (file, _line, fn), row in pstats.Stats(pr).stats.items():
+        own[fn] = own.get(fn, 0.0) + row[2]
+    total = sum(own.values())
+    st = {"surfel kernel (samples._build: camera maths, colour, normal decode, splat axes)": own.get("_build", 0.0),
+          "visible-pixel list (numpy nonzero)": own.get("<method 'nonzero' of 'numpy.ndarray' objects>", 0.0),
+          "8-bit images widened to 16 bits (_flat_u16)": own.get("_flat_u16", 0.0)}
+    st["everything else (node checks, paths, allocation)"] = total - sum(st.values())
+    st = {k: v / rounds for k, v in st.items()}
+
+    def write_outputs():       # what any decoder of these six attributes must write
+        for cols, dt in ((3, np.float32), (4, np.float32), (3, np.float32), (3, np.float32),
+                         (3, np.float32), (3, np.int32)):
+            np.empty((n_samples, cols), dt).fill(1)
+    st["memory floor: six fresh output arrays written once (76 B/sample)"] = median_of(write_outputs, rounds)
+    return st
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024)
@@ -149,6 +178,10 @@ def main(argv=None) -> dict:
         print(f"  same view, depth only: {t_depth * 1e3:.1f} ms")
         print(f"  plain numpy back-projection (positions only): {t_np * 1e3:.1f} ms -> "
               f"ratio ours/numpy {t_ours / t_np:.2f} (full), {t_depth / t_np:.2f} (depth only)")
+        st = decode_stages(scene, loader, max(7, rep), len(s))
+        print(f"  stages of the full decode (cProfile own time, mean of {max(7, rep)} decodes):")
+        for name, t in st.items():
+            print(f"    {name:<84s} {t * 1e3:6.1f} ms")
         t_o3d, note = _open3d_timer(depth, 0.9, 5.0, rep)
         if t_o3d is None:
             print(f"  {note}: skipped the Open3D comparison")
@@ -173,6 +206,7 @@ def main(argv=None) -> dict:
     return record("bench_dibr_decode", view_full_s=t_ours, view_depth_only_s=t_depth, numpy_anchor_s=t_np,
                   full_vs_numpy=t_ours / t_np, open3d_s=t_o3d, open3d_note=note,
                   boxtexture_s=t_box, boxtexture_surfels=len(sb),
+                  view_stages_ms={k: round(v * 1e3, 2) for k, v in st.items()},
                   load_average_start=la0, load_average_end=print_load("end"))
 
 

@@ -430,7 +430,13 @@ def _bin_kernel(box, status, tiles_x, tiles_y):
                     t = ty * tiles_x + tx
                     items[fill[t]] = k
                     fill[t] += 1
-    return offsets, items, n_status.sum(axis=0)
+    # a loop, not n_status.sum(axis=0): numba's axis sum brings its bounds check's
+    # string formatting along, 2.3 s of the first run's compile (bench_cold_start)
+    totals = np.zeros(3, np.int64)
+    for ch in range(_BIN_CHUNKS):
+        for q in range(3):
+            totals[q] += n_status[ch, q]
+    return offsets, items, totals
 
 
 # ------------------------------------------------------------------ passes 1 and 2

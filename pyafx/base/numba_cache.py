@@ -19,10 +19,12 @@ True
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Mapping
 
-__all__ = ["configure", "choose_cache_dir", "user_cache_dir", "njit", "prange", "LazyKernel"]
+__all__ = ["configure", "choose_cache_dir", "user_cache_dir", "njit", "prange", "LazyKernel",
+           "parallel_chunks"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -153,3 +155,28 @@ def njit(*args, **options):
     if args:
         raise TypeError("pyafx's lazy njit takes keyword options only")
     return lambda fn: LazyKernel(fn, options)
+
+
+@contextmanager
+def parallel_chunks(size: int):
+    """Parallel loops started inside hand out ``size`` iterations at a time, to whichever
+    thread is free (numba's default gives each thread one fixed share up front).
+
+    On a shared machine a thread that loses its core holds up a fixed-share loop until
+    it gets one back; with chunks the other threads take over its work (issue 25: the
+    fused fragment shader at load 6: 322 → 235 ms a frame in one run, 268 → 258 in
+    another, for the same CPU time; the rasteriser's loops gained nothing and keep the default).
+    numba is imported here, so use it only around kernel calls.
+
+    Examples
+    --------
+    >>> with parallel_chunks(4096):
+    ...     pass
+    """
+    import numba
+
+    old = numba.set_parallel_chunksize(int(size))
+    try:
+        yield
+    finally:
+        numba.set_parallel_chunksize(old)

@@ -24,7 +24,7 @@ from typing import Sequence
 
 import numpy as np
 
-from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, parallel_chunks, prange  # numba itself: on first call
 from pyafx.draw.shading import DirectionalLight, Light, SpotLight
 from pyafx.drawables import Material
 from pyafx.drawables.texture import Texture, _sample_one
@@ -277,8 +277,9 @@ def shade_fused(sel: np.ndarray, prim: np.ndarray, bary: np.ndarray, dbary: np.n
     else:
         vd = np.zeros(3)
     out = np.empty((len(sel), 4), np.float32)
-    _shade_kernel(sel, prim, bary, dbary, f32(positions, 3), f32(normals, 3), cols, uvs, flat, offs,
-                  widths, heights, np.ascontiguousarray(tt), flags, float(lod_bias),
-                  pack_material(material), pack_lights(lights), np.asarray(eye, np.float64).reshape(3),
-                  vd, out)
+    args = (sel, prim, bary, dbary, f32(positions, 3), f32(normals, 3), cols, uvs, flat, offs,
+            widths, heights, np.ascontiguousarray(tt), flags, float(lod_bias), pack_material(material),
+            pack_lights(lights), np.asarray(eye, np.float64).reshape(3), vd, out)
+    with parallel_chunks(4096):     # fragments cost unevenly; a loaded machine too
+        _shade_kernel(*args)
     return out

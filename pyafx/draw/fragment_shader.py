@@ -100,8 +100,9 @@ def _lerp(attr, i, c, b1, b2):
 
 @njit(cache=True, inline="always")
 def _unit3(x, y, z):
-    n = max(np.sqrt(x * x + y * y + z * z), 1e-30)
-    return x / n, y / n, z / n
+    # one division and three products, not three divisions (within 1 ulp of x / n)
+    inv = 1.0 / max(np.sqrt(x * x + y * y + z * z), 1e-30)
+    return x * inv, y * inv, z * inv
 
 
 @njit(cache=True, parallel=True)

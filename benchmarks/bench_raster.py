@@ -9,7 +9,10 @@ same thread count; ``pip install moderngl``) when it is installed: a depth-only 
 against our raster-only time, and a frame with the same two lights (Blinn-Phong) and
 a trilinear-filtered (mip-mapped) texture against our full ``draw_mesh``. Each pair
 alternates for ``--rounds`` (≥ 7) rounds; figures are medians.
-Targets (issue 25): raster ≤ 0.8× llvmpipe; lit textured frame ≤ 1.5× llvmpipe.
+The lit frame is also drawn the staged way (the fused fragment shader's slow twin, as
+``draw_mesh`` shaded before it) in the same rounds, and each stage of the frame is
+timed on its own. Targets (issue 25): raster ≤ 0.8× llvmpipe; lit textured frame ≤ 1.5×
+llvmpipe.
 """
 
 from __future__ import annotations
@@ -25,7 +28,8 @@ from pyafx.draw.camera import Camera
 from pyafx.draw.framebuffer import Framebuffer
 from pyafx.draw import raster as raster_mod
 from pyafx.draw.fragment_shader import shade_fused
-from pyafx.draw.mesh_draw import _fused_arguments, apply_alpha_mode, composite, draw_mesh
+from pyafx.draw.mesh_draw import (_fused_arguments, apply_alpha_mode, composite, draw_mesh,
+                                  shade_fragments_staged)
 from pyafx.drawables.multitexture_spec import MultiTextureSpec
 from pyafx.draw.raster import rasterize_triangles
 from pyafx.reference.raster import rasterize_triangles_ref
@@ -211,7 +215,15 @@ def main(argv=None) -> dict:
     med_r = alternate(pair, rounds)
     t_r = med_r["raster"]
     t_r0 = best_of(lambda: rasterize_triangles(P, cam, cull_back=True), rounds, warm_up=False)
-    pair = {"full": full}
+    def staged():       # draw_mesh as it was before the fused shader: the slow twin's passes
+        fb = Framebuffer.create(size, size)
+        g = rasterize_triangles(P, cam, fb.depth, cull_back=True, derivatives=True)
+        idx = np.flatnonzero(g.prim.ravel() >= 0)
+        rgba = shade_fragments_staged(mesh, g.prim.ravel()[idx], g.bary.reshape(-1, 2)[idx],
+                                      g.dbary.reshape(-1, 4)[idx], cam, lights)
+        composite(fb, idx, rgba, g.depth.ravel()[idx])
+
+    pair = {"full": full, "staged": staged}
     if gl_lit is not None:
         pair["llvmpipe lit"] = gl_lit
     med_f = alternate(pair, rounds)
@@ -222,7 +234,10 @@ def main(argv=None) -> dict:
     print(f"raster only (no derivatives)        : {t_r0 * 1e3:8.1f} ms/frame  {T / t_r0 / 1e6:6.2f} M triangles/s")
     print(f"full draw_mesh (lit, trilinear tex) : {t_f * 1e3:8.1f} ms/frame  {T / t_f / 1e6:6.2f} M triangles/s  "
           f"{frags / t_f / 1e6:6.2f} M fragments/s")
+    print(f"  the same frame shaded in stages (the fused shader's slow twin, draw_mesh before it): "
+          f"{med_f['staged'] * 1e3:.1f} ms -> fused / staged = {t_f / med_f['staged']:.2f}")
     res = dict(triangles=T, raster_s=t_r, raster_no_derivatives_s=t_r0, full_frame_s=t_f,
+               staged_frame_s=med_f["staged"],
                raster_cpu_s=med_r.cpu["raster"], full_frame_cpu_s=med_f.cpu["full"])
 
     # slow twin on a contiguous subset (a band of the sphere facing the camera)

@@ -27,5 +27,8 @@ resolve)
                                             per-pixel camera maths the kernel inlines)
 ==========================================  ==========================================
 
-The list is kept in ``docs/architecture.md`` too.
+The list is kept in ``docs/architecture.md`` too. One twin lives outside this package:
+the fused fragment shader's (``draw.fragment_shader._shade_kernel``) is
+:func:`pyafx.draw.mesh_draw.shade_fragments_staged`, the staged passes that stay the
+production path for MultiTexture and unlit meshes (tests/render/test_fragment_shader.py).
 """

@@ -259,8 +259,17 @@ def main(argv=None) -> dict:
               f"depth-only {t_gl * 1e3:.1f} ms/frame → our raster-only / llvmpipe = {t_r / t_gl:.2f} "
               f"[target <= 0.8]; lit + trilinear textured {t_gl_lit * 1e3:.1f} ms/frame → our full "
               f"draw_mesh / llvmpipe = {t_f / t_gl_lit:.2f} [target <= 1.5]")
+        # llvmpipe's threads run in this process, so process CPU counts its work as it
+        # counts ours: the ratio that holds when the load takes cores away from either
+        c_r, c_gl = med_r.cpu["raster"], med_r.cpu["llvmpipe depth"]
+        c_f, c_gl_lit = med_f.cpu["full"], med_f.cpu["llvmpipe lit"]
+        print(f"  process CPU per frame: raster-only {c_r * 1e3:.1f} vs llvmpipe depth-only "
+              f"{c_gl * 1e3:.1f} ms = {c_r / c_gl:.2f}; lit frame {c_f * 1e3:.1f} vs llvmpipe lit "
+              f"{c_gl_lit * 1e3:.1f} ms = {c_f / c_gl_lit:.2f}")
         res.update(llvmpipe=gl_info, llvmpipe_depth_s=t_gl, llvmpipe_lit_s=t_gl_lit,
-                   raster_vs_llvmpipe=t_r / t_gl, full_vs_llvmpipe_lit=t_f / t_gl_lit)
+                   raster_vs_llvmpipe=t_r / t_gl, full_vs_llvmpipe_lit=t_f / t_gl_lit,
+                   llvmpipe_depth_cpu_s=c_gl, llvmpipe_lit_cpu_s=c_gl_lit,
+                   raster_vs_llvmpipe_cpu=c_r / c_gl, full_vs_llvmpipe_lit_cpu=c_f / c_gl_lit)
     st = stage_breakdown(mesh, cam, lights, rounds)
     print(f"stages of the lit, textured frame (medians of {rounds}; run one by one):")
     for name, t in st.items():

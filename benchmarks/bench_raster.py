@@ -9,7 +9,10 @@ same thread count; ``pip install moderngl``) when it is installed: a depth-only 
 against our raster-only time, and a frame with the same two lights (Blinn-Phong) and
 a trilinear-filtered (mip-mapped) texture against our full ``draw_mesh``. Each pair
 alternates for ``--rounds`` (≥ 7) rounds; figures are medians.
-Targets (issue 25): raster ≤ 0.8× llvmpipe; lit textured frame ≤ 1.5× llvmpipe.
+The lit frame is also drawn the staged way (the fused fragment shader's slow twin, as
+``draw_mesh`` shaded before it) in the same rounds, and each stage of the frame is
+timed on its own. Targets (issue 25): raster ≤ 0.8× llvmpipe; lit textured frame ≤ 1.5×
+llvmpipe.
 """
 
 from __future__ import annotations
@@ -23,14 +26,59 @@ import numpy as np
 from pyafx.drawables import Material, TriangleMesh
 from pyafx.draw.camera import Camera
 from pyafx.draw.framebuffer import Framebuffer
-from pyafx.draw.mesh_draw import draw_mesh
+from pyafx.draw import raster as raster_mod
+from pyafx.draw.fragment_shader import shade_fused
+from pyafx.draw.mesh_draw import (_fused_arguments, apply_alpha_mode, composite, draw_mesh,
+                                  shade_fragments_staged)
 from pyafx.drawables.multitexture_spec import MultiTextureSpec
 from pyafx.draw.raster import rasterize_triangles
 from pyafx.reference.raster import rasterize_triangles_ref
 from pyafx.draw.shading import PointLight, headlight
 from pyafx.drawables.texture import Texture
 
-from .common import alternate, best_of, print_load, record
+from .common import alternate, best_of, median_of, print_load, record
+
+
+def stage_breakdown(mesh: TriangleMesh, cam: Camera, lights, rounds: int) -> dict:
+    """Median seconds of each stage of one lit, textured ``draw_mesh`` frame, run
+    stage by stage as ``rasterize_triangles`` and ``draw_mesh`` run them."""
+    size = cam.width_px
+    pos = np.ascontiguousarray(mesh.positions, np.float32)
+    view, params = raster_mod.camera_params(cam)
+    W = H = size
+    n_bands = (H + raster_mod.BAND_ROWS - 1) // raster_mod.BAND_ROWS
+    st: dict[str, float] = {}
+    st["framebuffer clear (colour + depth)"] = median_of(lambda: Framebuffer.create(size, size), rounds)
+    fb = Framebuffer.create(size, size)
+
+    def buffers():
+        return (np.array(fb.depth, np.float32, copy=True, order="C"), np.full((H, W), -1, np.int32),
+                np.zeros((H, W, 2), np.float32), np.zeros((H, W, 4), np.float32))
+    st["raster: G-buffer allocation"] = median_of(buffers, rounds)
+    setup = raster_mod._setup_all(pos, view, params, True, W, H)
+    st["raster: triangle set-up (parallel)"] = median_of(
+        lambda: raster_mod._setup_all(pos, view, params, True, W, H), rounds)
+    st["raster: binning into 16-row bands (serial)"] = median_of(
+        lambda: raster_mod._bin(setup[4], n_bands, raster_mod.BAND_ROWS), rounds)
+    counts, items = raster_mod._bin(setup[4], n_bands, raster_mod.BAND_ROWS)
+    order = raster_mod._band_order(n_bands)
+
+    def raster_bands():
+        z, prim, bary, dbary = buffers()
+        raster_mod._raster_all(order, counts, items, raster_mod.BAND_ROWS, *setup, params[0] > 0.5,
+                               params[5], z, prim, bary, dbary, True)
+    st["raster: bands (parallel; includes the allocation)"] = median_of(raster_bands, rounds)
+    g = rasterize_triangles(pos, cam, fb.depth, cull_back=True, derivatives=True)
+    st["shade: visible-pixel list (flatnonzero)"] = median_of(lambda: np.flatnonzero(g.prim.ravel() >= 0), rounds)
+    idx = np.flatnonzero(g.prim.ravel() >= 0)
+    kw = _fused_arguments(mesh, cam, lights, 0.0, 0.0)
+    planes = (g.prim.ravel(), g.bary.reshape(-1, 2), g.dbary.reshape(-1, 4))
+    st["shade: fused fragment shader (interpolate + trilinear + 2 lights)"] = median_of(
+        lambda: apply_alpha_mode(shade_fused(idx, *planes, **kw), "AUTO"), rounds)
+    rgba = shade_fused(idx, *planes, **kw)
+    depth = g.depth.ravel()[idx]
+    st["composite"] = median_of(lambda: composite(fb, idx, rgba.copy(), depth), rounds)
+    return st
 
 
 def uv_sphere(nu: int, nv: int, radius: float = 1.0):
@@ -167,7 +215,15 @@ def main(argv=None) -> dict:
     med_r = alternate(pair, rounds)
     t_r = med_r["raster"]
     t_r0 = best_of(lambda: rasterize_triangles(P, cam, cull_back=True), rounds, warm_up=False)
-    pair = {"full": full}
+    def staged():       # draw_mesh as it was before the fused shader: the slow twin's passes
+        fb = Framebuffer.create(size, size)
+        g = rasterize_triangles(P, cam, fb.depth, cull_back=True, derivatives=True)
+        idx = np.flatnonzero(g.prim.ravel() >= 0)
+        rgba = shade_fragments_staged(mesh, g.prim.ravel()[idx], g.bary.reshape(-1, 2)[idx],
+                                      g.dbary.reshape(-1, 4)[idx], cam, lights)
+        composite(fb, idx, rgba, g.depth.ravel()[idx])
+
+    pair = {"full": full, "staged": staged}
     if gl_lit is not None:
         pair["llvmpipe lit"] = gl_lit
     med_f = alternate(pair, rounds)
@@ -178,7 +234,10 @@ def main(argv=None) -> dict:
     print(f"raster only (no derivatives)        : {t_r0 * 1e3:8.1f} ms/frame  {T / t_r0 / 1e6:6.2f} M triangles/s")
     print(f"full draw_mesh (lit, trilinear tex) : {t_f * 1e3:8.1f} ms/frame  {T / t_f / 1e6:6.2f} M triangles/s  "
           f"{frags / t_f / 1e6:6.2f} M fragments/s")
+    print(f"  the same frame shaded in stages (the fused shader's slow twin, draw_mesh before it): "
+          f"{med_f['staged'] * 1e3:.1f} ms -> fused / staged = {t_f / med_f['staged']:.2f}")
     res = dict(triangles=T, raster_s=t_r, raster_no_derivatives_s=t_r0, full_frame_s=t_f,
+               staged_frame_s=med_f["staged"],
                raster_cpu_s=med_r.cpu["raster"], full_frame_cpu_s=med_f.cpu["full"])
 
     # slow twin on a contiguous subset (a band of the sphere facing the camera)
@@ -200,8 +259,22 @@ def main(argv=None) -> dict:
               f"depth-only {t_gl * 1e3:.1f} ms/frame → our raster-only / llvmpipe = {t_r / t_gl:.2f} "
               f"[target <= 0.8]; lit + trilinear textured {t_gl_lit * 1e3:.1f} ms/frame → our full "
               f"draw_mesh / llvmpipe = {t_f / t_gl_lit:.2f} [target <= 1.5]")
+        # llvmpipe's threads run in this process, so process CPU counts its work as it
+        # counts ours: the ratio that holds when the load takes cores away from either
+        c_r, c_gl = med_r.cpu["raster"], med_r.cpu["llvmpipe depth"]
+        c_f, c_gl_lit = med_f.cpu["full"], med_f.cpu["llvmpipe lit"]
+        print(f"  process CPU per frame: raster-only {c_r * 1e3:.1f} vs llvmpipe depth-only "
+              f"{c_gl * 1e3:.1f} ms = {c_r / c_gl:.2f}; lit frame {c_f * 1e3:.1f} vs llvmpipe lit "
+              f"{c_gl_lit * 1e3:.1f} ms = {c_f / c_gl_lit:.2f}")
         res.update(llvmpipe=gl_info, llvmpipe_depth_s=t_gl, llvmpipe_lit_s=t_gl_lit,
-                   raster_vs_llvmpipe=t_r / t_gl, full_vs_llvmpipe_lit=t_f / t_gl_lit)
+                   raster_vs_llvmpipe=t_r / t_gl, full_vs_llvmpipe_lit=t_f / t_gl_lit,
+                   llvmpipe_depth_cpu_s=c_gl, llvmpipe_lit_cpu_s=c_gl_lit,
+                   raster_vs_llvmpipe_cpu=c_r / c_gl, full_vs_llvmpipe_lit_cpu=c_f / c_gl_lit)
+    st = stage_breakdown(mesh, cam, lights, rounds)
+    print(f"stages of the lit, textured frame (medians of {rounds}; run one by one):")
+    for name, t in st.items():
+        print(f"  {name:<68s} {t * 1e3:7.1f} ms")
+    res["stages_ms"] = {k: round(v * 1e3, 2) for k, v in st.items()}
     res.update(load_average_start=la0, load_average_end=print_load("end"))
     return record("bench_raster", **res)
 

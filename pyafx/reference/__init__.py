@@ -11,7 +11,8 @@ kernel                                      twin
 top-left rule, lines, points)
 ``render.splat`` (setup, bins, EWA, basic,  :func:`pyafx.reference.splat.splat_reference`
 resolve)
-``texture._sample_kernel`` (+ ``_wrap``,    :func:`pyafx.reference.texture.sample_reference`
+``texture._sample_kernel`` (+              :func:`pyafx.reference.texture.sample_reference`
+``_sample_one``, ``_wrap_pair``,
 ``_bilinear``)
 ``render.mesh_draw._interp_kernel``,        :func:`pyafx.reference.mesh_draw.interpolate_reference`,
 ``_interp_deriv_kernel``                    :func:`~pyafx.reference.mesh_draw.interpolate_derivatives_reference`
@@ -26,5 +27,8 @@ resolve)
                                             per-pixel camera maths the kernel inlines)
 ==========================================  ==========================================
 
-The list is kept in ``docs/architecture.md`` too.
+The list is kept in ``docs/architecture.md`` too. One twin lives outside this package:
+the fused fragment shader's (``draw.fragment_shader._shade_kernel``) is
+:func:`pyafx.draw.mesh_draw.shade_fragments_staged`, the staged passes that stay the
+production path for MultiTexture and unlit meshes (tests/render/test_fragment_shader.py).
 """

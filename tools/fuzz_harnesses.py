@@ -33,7 +33,7 @@ from typing import Callable
 REPO = Path(__file__).resolve().parent.parent
 
 #: Writers every loaded scene is sent through (a refusal with a reason is fine).
-WRITERS = ("bt", "wrl", "x3dv", "x3d", "xmt", "glb", "ply")
+WRITERS = ("bt", "wrl", "x3dv", "x3d", "xmt", "glb", "ply", "mp4")
 #: The render every loaded scene gets.
 RENDER_SIZE = (32, 24)
 #: Memory budget for one input's render (bytes): over it pyafx must refuse, not grow.

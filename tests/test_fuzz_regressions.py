@@ -46,6 +46,7 @@ LOADED = [
     ("url_name_too_long.wrl", "vrml", None),
     ("descriptor_bare_token.bt", "bt", None),
     ("descriptor_nul_in_value.bt", "bt", None),
+    ("descriptor_list_without_brackets.bt", "bt", None),
     ("gltf_extras_bad_field.gltf", "gltf", r"materials\[0\]\.extras\.pyafx\.Material: Material has no field 'tranpsarency'; "
                                            r"ignored.*Material\.shininess cannot hold 'shiny'"),
 ]
@@ -102,3 +103,9 @@ def test_a_character_xml_cannot_hold_in_a_descriptor_is_a_writer_refusal():
     with pytest.raises(FormatError, match=r"character U\+0000 cannot be written in XML \(use \.bt, \.wrl or \.x3dv\)"):
         pyafx.dumps(scene, "xmt")
     assert '"a\x00.png"' in pyafx.dumps(scene, "bt")       # BT carries it
+
+
+def test_a_descriptor_list_of_one_without_brackets_is_written_to_xmt():
+    scene = pyafx.load(BAD / "descriptor_list_without_brackets.bt")
+    back = pyafx.loads(pyafx.dumps(scene, "xmt"), "xmt")
+    assert [d.get("ES_ID") for d in back.iod.get("esDescr")] == ["1"]

@@ -606,7 +606,7 @@ def _write_descriptor(d: Descriptor, level: int, o: list[str]) -> None:
         if k.lower() in _LIST_WRAPPERS:
             outer, wrap = _LIST_WRAPPERS[k.lower()]
             o.append(f"{pad} <{outer}>\n{pad}  <{wrap}>\n")
-            for x in v:
+            for x in (v if isinstance(v, list) else [v]):     # BT allows one descriptor without [ ]
                 if isinstance(x, Descriptor):    # a bare token in a descriptor list has no XMT form
                     _write_descriptor(x, level + 3, o)
             o.append(f"{pad}  </{wrap}>\n{pad} </{outer}>\n")

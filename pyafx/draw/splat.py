@@ -172,15 +172,6 @@ class SplatStats:
 # --------------------------------------------------------------------------- setup
 
 @njit(cache=True)
-def _finite_row(a, k):
-    # x·0 is NaN exactly when x is NaN or ±inf: one test per row, no branches
-    acc = 0.0
-    for j in range(a.shape[1]):
-        acc += a[k, j] * 0.0
-    return acc == 0.0
-
-
-@njit(cache=True)
 def _max_with_isotropic(k00, k01, k11, lam):
     """Covariance with the eigenvectors of ``K`` and eigenvalues ``max(e_i, lam)``.
 
@@ -204,29 +195,44 @@ def _max_with_isotropic(k00, k01, k11, lam):
 @njit(cache=True, parallel=True, fastmath=_FAST)
 def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
                   width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
-                  depth_tolerance, two_sided, basic, lowpass_max, view_power):
-    """Per-surfel coefficients ``(N, _NCOEF) COEF_DTYPE``, pixel boxes ``(N, 4) i32`` and status."""
+                  depth_tolerance, two_sided, basic, lowpass_max, view_power,
+                  coef, box, status):
+    """Fill the per-surfel coefficients ``coef (N, _NCOEF) COEF_DTYPE``, pixel boxes
+    ``box (N, 4) i32`` (x0, x1, y0, y1 inclusive) and ``status (N,) i8``.
+
+    The caller allocates the outputs with numpy (``_setup_outputs``); rows of culled
+    surfels stay unset.
+    """
     n = pos.shape[0]
-    coef = np.empty((n, _NCOEF), COEF_DTYPE)   # rows of culled surfels stay unset
-    box = np.empty((n, 4), np.int32)           # x0, x1, y0, y1 inclusive
-    status = np.full(n, STATUS_CULLED, np.int8)
     sig2 = sigma_rel * sigma_rel
     cut2 = 1.0 / sig2
+    # the view matrix in locals: the stores into coef could alias it for all the
+    # compiler knows, which would reload its entries for every surfel
+    v00, v01, v02, v03 = view[0, 0], view[0, 1], view[0, 2], view[0, 3]
+    v10, v11, v12, v13 = view[1, 0], view[1, 1], view[1, 2], view[1, 3]
+    v20, v21, v22, v23 = view[2, 0], view[2, 1], view[2, 2], view[2, 3]
     for k in prange(n):
-        if not (_finite_row(pos, k) and _finite_row(au, k) and _finite_row(av, k)
-                and _finite_row(col, k) and (not has_nrm or _finite_row(nrm, k))):
+        status[k] = STATUS_CULLED
+        # x·0 is NaN exactly when x is NaN or ±inf: one test per surfel, no branches
+        probe = (pos[k, 0] * 0.0 + pos[k, 1] * 0.0 + pos[k, 2] * 0.0
+             + au[k, 0] * 0.0 + au[k, 1] * 0.0 + au[k, 2] * 0.0
+             + av[k, 0] * 0.0 + av[k, 1] * 0.0 + av[k, 2] * 0.0
+             + col[k, 0] * 0.0 + col[k, 1] * 0.0 + col[k, 2] * 0.0 + col[k, 3] * 0.0)
+        if has_nrm:
+            probe += nrm[k, 0] * 0.0 + nrm[k, 1] * 0.0 + nrm[k, 2] * 0.0
+        if not probe == 0.0:
             status[k] = STATUS_INVALID
             continue
         # world -> camera
-        px = view[0, 0] * pos[k, 0] + view[0, 1] * pos[k, 1] + view[0, 2] * pos[k, 2] + view[0, 3]
-        py = view[1, 0] * pos[k, 0] + view[1, 1] * pos[k, 1] + view[1, 2] * pos[k, 2] + view[1, 3]
-        pz = view[2, 0] * pos[k, 0] + view[2, 1] * pos[k, 1] + view[2, 2] * pos[k, 2] + view[2, 3]
-        ux = view[0, 0] * au[k, 0] + view[0, 1] * au[k, 1] + view[0, 2] * au[k, 2]
-        uy = view[1, 0] * au[k, 0] + view[1, 1] * au[k, 1] + view[1, 2] * au[k, 2]
-        uz = view[2, 0] * au[k, 0] + view[2, 1] * au[k, 1] + view[2, 2] * au[k, 2]
-        vx = view[0, 0] * av[k, 0] + view[0, 1] * av[k, 1] + view[0, 2] * av[k, 2]
-        vy = view[1, 0] * av[k, 0] + view[1, 1] * av[k, 1] + view[1, 2] * av[k, 2]
-        vz = view[2, 0] * av[k, 0] + view[2, 1] * av[k, 1] + view[2, 2] * av[k, 2]
+        px = v00 * pos[k, 0] + v01 * pos[k, 1] + v02 * pos[k, 2] + v03
+        py = v10 * pos[k, 0] + v11 * pos[k, 1] + v12 * pos[k, 2] + v13
+        pz = v20 * pos[k, 0] + v21 * pos[k, 1] + v22 * pos[k, 2] + v23
+        ux = v00 * au[k, 0] + v01 * au[k, 1] + v02 * au[k, 2]
+        uy = v10 * au[k, 0] + v11 * au[k, 1] + v12 * au[k, 2]
+        uz = v20 * au[k, 0] + v21 * au[k, 1] + v22 * au[k, 2]
+        vx = v00 * av[k, 0] + v01 * av[k, 1] + v02 * av[k, 2]
+        vy = v10 * av[k, 0] + v11 * av[k, 1] + v12 * av[k, 2]
+        vz = v20 * av[k, 0] + v21 * av[k, 1] + v22 * av[k, 2]
         nx = uy * vz - uz * vy
         ny = uz * vx - ux * vz
         nz = ux * vy - uy * vx
@@ -246,9 +252,9 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
         else:
             ex, ey, ez = -px, -py, -pz
         if has_nrm:
-            fx = view[0, 0] * nrm[k, 0] + view[0, 1] * nrm[k, 1] + view[0, 2] * nrm[k, 2]
-            fy = view[1, 0] * nrm[k, 0] + view[1, 1] * nrm[k, 1] + view[1, 2] * nrm[k, 2]
-            fz = view[2, 0] * nrm[k, 0] + view[2, 1] * nrm[k, 1] + view[2, 2] * nrm[k, 2]
+            fx = v00 * nrm[k, 0] + v01 * nrm[k, 1] + v02 * nrm[k, 2]
+            fy = v10 * nrm[k, 0] + v11 * nrm[k, 1] + v12 * nrm[k, 2]
+            fz = v20 * nrm[k, 0] + v21 * nrm[k, 1] + v22 * nrm[k, 2]
         else:
             fx, fy, fz = nx, ny, nz
         facing = fx * ex + fy * ey + fz * ez
@@ -384,7 +390,18 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
             continue                                   # off-screen
         box[k, 0], box[k, 1], box[k, 2], box[k, 3] = x0, x1, y0, y1
         status[k] = STATUS_DRAWN
-    return coef, box, status
+
+
+def _setup_outputs(n: int):
+    """Empty ``coef, box, status`` for :func:`_setup_kernel`, allocated by numpy.
+
+    Numpy asks the kernel for transparent huge pages on large arrays (madvise); numba's
+    allocator does not, so its 97 MB for a million surfels took one page fault per
+    4 KiB on every frame: 65 vs 17 ms of CPU to allocate and fill them once
+    (docs/speed.md, EWA splatting).
+    """
+    return (np.empty((n, _NCOEF), COEF_DTYPE), np.empty((n, 4), np.int32),
+            np.empty(n, np.int8))
 
 
 #: Surfels are binned in this many contiguous chunks in parallel; a fixed number,
@@ -890,12 +907,14 @@ def splat(surfels: Surfels, camera: Camera, fb: Framebuffer, *, quality: str = "
     shaded = has_nrm and shade is not None        # normals are only needed to shade
     basic = quality == "basic"
     view = np.ascontiguousarray(camera.view_matrix()[:3, :4])
-    coef, box, status = _setup_kernel(
+    coef, box, status = _setup_outputs(n)
+    _setup_kernel(
         surfels.positions, surfels.colors, surfels.axis_u, surfels.axis_v, nrm, has_nrm,
         view, bool(camera.orthographic), float(camera.focal_px), float(camera.px_per_unit),
         0.5 * w, 0.5 * h, w, h, float(camera.near), float(camera.far),
         float(lowpass_var_px2), float(kernel_sigma_rel), float(depth_tolerance),
-        bool(two_sided), basic, lowpass_mode == "max", float(view_weight))
+        bool(two_sided), basic, lowpass_mode == "max", float(view_weight),
+        coef, box, status)
     tb = time.perf_counter()
     tiles_x, tiles_y = -(-w // TILE_PX), -(-h // TILE_PX)
     offsets, items, counts = _bin_kernel(box, status, tiles_x, tiles_y)

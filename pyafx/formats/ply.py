@@ -241,7 +241,11 @@ def _vertices(data: bytes, where: str) -> dict[str, np.ndarray]:
             if w[0] == "format":
                 fmt = w[1]
             elif w[0] == "element":
-                elements.append((w[1], int(w[2]), []))
+                n = int(w[2])
+                if n > len(data):               # every element takes at least one byte of the body
+                    raise FormatError(f"header line {line_no}: element {w[1]!r} declares {n} items in a "
+                                      f"{len(data)}-byte file")
+                elements.append((w[1], n, []))
             elif w[0] == "property":
                 if not elements:
                     raise FormatError(f"header line {line_no}: PLY property before any element")

@@ -27,7 +27,7 @@ CASES = [
     ("ply_header_without_newline.ply", "ply", FormatError,
      r"fuzz\.ply: byte 55: end_header is the file's last line \(no newline, no data\)"),
     ("ply_huge_count.ply", "ply", FormatError,
-     r"fuzz\.ply: header line 3: element 'vertex' declares 99999999999999999999999 items in a 90-byte file"),
+     r"fuzz\.ply: header line 3: element 'vertex' declares 99999999999999999999999 items, more than any file holds"),
     ("vrml1_bad_character.wrl", "vrml", ParseError, r"fuzz\.wrl:4:3: unexpected character '\\x01'"),
     ("gltf_asset_not_object.gltf", "gltf", FormatError, r"fuzz\.gltf: not a glTF 2\.0 file"),
     ("gltf_deep_nesting.gltf", "gltf", FormatError, r"fuzz\.gltf: not glTF JSON \(nested deeper"),

@@ -242,9 +242,9 @@ def _vertices(data: bytes, where: str) -> dict[str, np.ndarray]:
                 fmt = w[1]
             elif w[0] == "element":
                 n = int(w[2])
-                if n > len(data):               # every element takes at least one byte of the body
-                    raise FormatError(f"header line {line_no}: element {w[1]!r} declares {n} items in a "
-                                      f"{len(data)}-byte file")
+                if n > 2**48:                   # past any file; the body checks say "ends early" below it
+                    raise FormatError(f"header line {line_no}: element {w[1]!r} declares {n} items, more "
+                                      f"than any file holds")
                 elements.append((w[1], n, []))
             elif w[0] == "property":
                 if not elements:

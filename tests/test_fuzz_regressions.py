@@ -49,6 +49,7 @@ LOADED = [
     ("descriptor_bare_token.bt", "bt", None),
     ("descriptor_nul_in_value.bt", "bt", None),
     ("descriptor_list_without_brackets.bt", "bt", None),
+    ("xmt_empty_node_field.xmt", "xmt", None),
     ("gltf_extras_bad_field.gltf", "gltf", r"materials\[0\]\.extras\.pyafx\.Material: Material has no field 'tranpsarency'; "
                                            r"ignored.*Material\.shininess cannot hold 'shiny'"),
 ]
@@ -111,3 +112,8 @@ def test_a_descriptor_list_of_one_without_brackets_is_written_to_xmt():
     scene = pyafx.load(BAD / "descriptor_list_without_brackets.bt")
     back = pyafx.loads(pyafx.dumps(scene, "xmt"), "xmt")
     assert [d.get("ES_ID") for d in back.iod.get("esDescr")] == ["1"]
+
+
+def test_an_empty_node_field_wrapper_in_xmt_is_null():
+    scene = pyafx.load(BAD / "xmt_empty_node_field.xmt")
+    assert scene.roots[0].children[0].geometry is None

@@ -377,7 +377,8 @@ class NodeReader:
         decl = node.decl      # (with the Script's own fields)
         for fname, items in kids.items():
             fd = decl.fields[fname]
-            node.set(fname, items if fd.type.multi or fd.type.kind == "commands" else items[-1])
+            # an SF node field's wrapper with no node in it (<geometry></geometry>) holds NULL
+            node.set(fname, items if fd.type.multi or fd.type.kind == "commands" else (items[-1] if items else None))
         return node
 
     def _child(self, node: Node, el: Element, scope: _Scope, kids: dict) -> None:

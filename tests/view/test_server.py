@@ -156,9 +156,9 @@ def test_morph_deltas_reproduce_morph_evaluate():
 
 
 def test_view_command_serves_and_stops_on_ctrl_c():
-    proc = subprocess.Popen([sys.executable, "-m", "pyafx.cli.main", "view", str(EXAMPLES / "ifs.bt"),
-                             "--no-browser"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=Path(__file__).resolve().parents[2])
+    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "pyafx.cli.main", "view",
+                             str(EXAMPLES / "ifs.bt"), "--no-browser"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=Path(__file__).resolve().parents[2])
     try:
         line = proc.stdout.readline()
         assert line.startswith("pyafx view: http://127.0.0.1:"), line
@@ -167,7 +167,12 @@ def test_view_command_serves_and_stops_on_ctrl_c():
         status, data = _get(url + "api/frame?t=0")
         assert status == 200 and data[:7] == b"PYAFXV1"
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
+        try:
+            out, err = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGABRT)         # faulthandler: every thread's stack to stderr
+            out, err = proc.communicate(timeout=30)
+            raise AssertionError(f"pyafx view did not stop on SIGINT; its threads:\n{err[-6000:]}") from None
     finally:
         if proc.poll() is None:
             proc.kill()

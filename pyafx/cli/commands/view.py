@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-import time
+import signal
+import threading
 
 import click
 
@@ -41,16 +42,30 @@ def register(main: click.Group) -> None:
         click.echo(f"pyafx view: {srv.url}  (Ctrl-C stops)")
         if not no_browser:
             webbrowser.open(srv.url)
+        # Ctrl-C sets an event instead of raising KeyboardInterrupt wherever the main thread
+        # happens to be (inside a library that catches it, the stop would be lost); the first
+        # frame is decoded in a helper thread while the browser loads the client (the page's
+        # request for it waits for this one: the server's frame cache holds it)
+        stop = threading.Event()
+        previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
+
+        failed: list[BaseException] = []
+
+        def first_frame() -> None:
+            try:
+                with reported_warnings(also=lambda: scene.warnings):
+                    srv.frame(time_s)
+            except Exception as e:       # noqa: BLE001 - handed to the main thread, which reports it
+                failed.append(e)
+                stop.set()
+
+        threading.Thread(target=first_frame, daemon=True, name="pyafx-view-first-frame").start()
         try:
-            # the first frame is decoded while the browser loads the client; the page's
-            # request for it waits for this one (the server's frame cache holds it)
-            with reported_warnings(also=lambda: scene.warnings):
-                srv.frame(time_s)
-            while True:
-                # short naps: a Ctrl-C that the kernel hands to a server thread only
-                # sets Python's flag, which the main thread sees when it next wakes
-                time.sleep(0.1)
-        except KeyboardInterrupt:
+            while not stop.wait(0.1):
+                pass
+            if failed:
+                raise failed[0]          # the CLI's one-line error, as for a scene that cannot load
             click.echo("pyafx view: stopped")
         finally:
+            signal.signal(signal.SIGINT, previous)
             srv.stop()

@@ -29,7 +29,8 @@ from pyafx.formats.bifs.descriptors import BifsConfig
 from pyafx.formats.bifs.node_tape import SLOW, fast_node
 from pyafx.formats.bifs.protos import PROTO_ACCESS, SCRIPT_ACCESS, BifsProto, ProtoField, mode_fields
 from pyafx.formats.bifs.script import script_text
-from pyafx.formats.bifs.tables import LAST_VERSION, bit_size, coding, ndt_bits, ndt_size, node_name
+from pyafx.formats.bifs.qp_state import QpState
+from pyafx.formats.bifs.tables import LAST_VERSION, QP_FIELDS, bit_size, coding, ndt_bits, ndt_size, node_name
 
 #: Deepest node nesting accepted (as the text reader's limit).
 MAX_NESTING = 200
@@ -38,21 +39,6 @@ _F32 = np.float32
 # SF type → numbers per value for the float kinds.
 _FLOAT_WIDTH = {"SFFloat": 1, "SFVec2f": 2, "SFVec3f": 3, "SFVec4f": 4, "SFColor": 3, "SFRotation": 4}
 _QUANT_TYPES = {"SFInt32", "SFFloat", "SFRotation", "SFVec2f", "SFVec3f", "SFColor"}
-# Quantisation category → (QP on-flag, min, max, bit-count fields of QuantizationParameter).
-_QP_FIELDS = {
-    1: ("position3DQuant", "position3DMin", "position3DMax", "position3DNbBits"),
-    2: ("position2DQuant", "position2DMin", "position2DMax", "position2DNbBits"),
-    3: ("drawOrderQuant", "drawOrderMin", "drawOrderMax", "drawOrderNbBits"),
-    4: ("colorQuant", "colorMin", "colorMax", "colorNbBits"),
-    5: ("textureCoordinateQuant", "textureCoordinateMin", "textureCoordinateMax", "textureCoordinateNbBits"),
-    6: ("angleQuant", "angleMin", "angleMax", "angleNbBits"),
-    7: ("scaleQuant", "scaleMin", "scaleMax", "scaleNbBits"),
-    8: ("keyQuant", "keyMin", "keyMax", "keyNbBits"),
-    9: ("normalQuant", None, None, "normalNbBits"),
-    10: ("normalQuant", None, None, "normalNbBits"),
-    11: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
-    12: ("sizeQuant", "sizeMin", "sizeMax", "sizeNbBits"),
-}
 _UNSET = object()
 #: Any node data type: an unresolved EXTERNPROTO's instances may stand anywhere.
 _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d.ndts)})
@@ -93,7 +79,7 @@ def dequantize(q: np.ndarray, lo, hi, nbits: int) -> np.ndarray:
     return np.where(q == top, hi, out).astype(_F32)
 
 
-class BifsDecoder:
+class BifsDecoder(QpState):
     """Decodes the access units of one BIFS stream, keeping the node and route ids
     that later commands refer to.
 
@@ -920,39 +906,6 @@ class BifsDecoder:
             self._qp14_length(i)
         return out
 
-    # ---------------------------------------------------------- QP state
-    def _qp_set(self, qp: Node) -> None:
-        if self.qp is not None and self.qp is not self.global_qp:
-            self.qp_stack.insert(0, self.qp)
-        self.qp = qp
-
-    def _qp_remove(self, activate_previous: bool) -> None:
-        self.qp = None
-        if not activate_previous:
-            return
-        if self.qp_stack:
-            self.qp = self.qp_stack.pop(0)
-        elif self.global_qp is not None:
-            self.qp = self.global_qp
-
-    def _qp14_enter(self, enter: bool) -> None:
-        if self.qp is None:
-            return
-        if enter:
-            self.storing_coord = True
-        else:
-            if self.storing_coord:
-                self.coord_stored = True
-            self.storing_coord = False
-
-    def _qp14_reset(self) -> None:
-        self.coord_stored = self.storing_coord = False
-        self.num_coord = 0
-
-    def _qp14_length(self, n: int) -> None:
-        if self.qp is None or not self.storing_coord or self.coord_stored:
-            return
-        self.num_coord = n
 
     def _quant(self, f, sf: str):
         """How ``f`` is coded under the active QP: None (plain) or
@@ -974,7 +927,7 @@ class BifsDecoder:
             return (14, nbits, lo, hi)
         if cat == 15:
             raise self.error(f"{f.name}: quantisation category 15 is reserved")
-        on, mn, mx, nb = _QP_FIELDS[cat]
+        on, mn, mx, nb = QP_FIELDS[cat]
         if not qp.get(on):
             return None
         nbits = int(qp.get(nb))

@@ -49,6 +49,7 @@ from pyafx.scene.od import od_ref
 from pyafx.scene.scene import Command, Route
 from pyafx.formats.bifs.bitwriter import BitWriter
 from pyafx.formats.bifs.descriptors import BifsConfig
+from pyafx.formats.bifs.qp_state import QpState
 from pyafx.formats.bifs.tables import (LAST_VERSION, QP_FIELDS, bit_size, coding, ndt_bits,
                                        quantize_linear, unit_sphere_codes)
 
@@ -121,7 +122,7 @@ def efficient_float_bits(x: float) -> list[tuple[int, int]]:
     return out
 
 
-class BifsEncoder:
+class BifsEncoder(QpState):
     """Encodes the access units of one BIFS stream.
 
     Parameters
@@ -588,39 +589,6 @@ class BifsEncoder:
         if listed:
             self._qp14_length(n)
 
-    # ---------------------------------------------------------- QP state
-    def _qp_set(self, qp: Node) -> None:
-        if self.qp is not None and self.qp is not self.global_qp:
-            self.qp_stack.insert(0, self.qp)
-        self.qp = qp
-
-    def _qp_remove(self, activate_previous: bool) -> None:
-        self.qp = None
-        if not activate_previous:
-            return
-        if self.qp_stack:
-            self.qp = self.qp_stack.pop(0)
-        elif self.global_qp is not None:
-            self.qp = self.global_qp
-
-    def _qp14_enter(self, enter: bool) -> None:
-        if self.qp is None:
-            return
-        if enter:
-            self.storing_coord = True
-        else:
-            if self.storing_coord:
-                self.coord_stored = True
-            self.storing_coord = False
-
-    def _qp14_reset(self) -> None:
-        self.coord_stored = self.storing_coord = False
-        self.num_coord = 0
-
-    def _qp14_length(self, n: int) -> None:
-        if self.qp is None or not self.storing_coord or self.coord_stored:
-            return
-        self.num_coord = n
 
     def _quant(self, f, sf: str, where):
         """How ``f`` is coded under the active QP (the decoder's rule): None (plain) or

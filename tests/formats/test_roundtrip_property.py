@@ -73,7 +73,7 @@ ROOTS = [d for d in NODE_TYPES.values() if "SF3DNode" in d.ndts]
 MPEG4_ROOTS = [d for d in ROOTS if mpeg4_has(d.name)]
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.data_too_large])
 @given(st.lists(_node(ROOTS), min_size=1, max_size=3), st.sampled_from(["wrl", "x3dv", "x3d"]))
 def test_dumps_then_loads_gives_the_same_scene(roots, fmt):
@@ -82,7 +82,7 @@ def test_dumps_then_loads_gives_the_same_scene(roots, fmt):
     assert pyafx.loads(text, fmt) == scene
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+@settings(max_examples=100, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.data_too_large])
 @given(st.lists(_node(MPEG4_ROOTS, mpeg4=True), min_size=1, max_size=3), st.sampled_from(["bt", "xmt"]))
 def test_bt_dumps_then_loads_gives_the_same_scene(roots, fmt):

@@ -29,8 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "pyafx" / "scene" / "nodes" / "x3d4_generated.py"
 #: The ``x3d`` version the committed module was generated from (tests compare with it).
 PINNED_VERSION = "4.0.65.7"
-#: x3d.py's own bookkeeping fields, not X3D fields.
-_SKIP = {"DEF", "USE", "IS", "class_", "id_", "style_", "_parentNode", "_containerField"}
+#: x3d.py's own bookkeeping fields, not X3D fields. ``field`` is its list of a Script's or a
+#: shader's ``<field>`` declarations: the interface itself (pyafx declares those per
+#: instance), not a field holding nodes.
+_SKIP = {"DEF", "USE", "IS", "class_", "id_", "style_", "_parentNode", "_containerField", "field"}
 _ACCEPTS = re.compile(r"isinstance\(\s*(\w+)\s*,\s*\(([^)]*)\)\s*\)")
 
 

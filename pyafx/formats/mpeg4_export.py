@@ -39,7 +39,7 @@ import numpy as np
 from pyafx.base.errors import PyafxError
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import values_equal
-from pyafx.scene.node import NODE_TYPES, Node, nodes_equal
+from pyafx.scene.node import Node, nodes_equal
 from pyafx.scene.nodes import mpeg4_generated as _mpeg4
 from pyafx.scene.scene import Descriptor, Route, Scene
 from pyafx.scene.timeline import TrackBinding, WeightTrack
@@ -131,7 +131,7 @@ def prepare(scene: Scene, *, lossy: bool = False, fmt: str = "BT") -> tuple[Scen
     (['Group'], 'PYAFX_ROOTS', 2, [])
     """
     # node types are shared, never copied (equality compares them by identity)
-    scene = copy.deepcopy(scene, {id(d): d for d in NODE_TYPES.values()})
+    scene = copy.deepcopy(scene)   # registered node types are not copied (NodeDecl.__deepcopy__)
     warnings: list[str] = []
     problems: list[str] = []
     _Converter(scene, warnings, problems, lossy).run()
@@ -298,7 +298,9 @@ def _has_field(node: Node, fname: str) -> bool:
     """MPEG-4 has this field of this node, or the file declared it (a Script's interface,
     an EXTERNPROTO's)."""
     d = node.decl
-    declared = d.dynamic and fname in d.fields and (d.base is None or fname not in d.base.fields)
+    f = d.fields.get(fname)
+    # told apart by identity: a file's row may reuse a name the table has ('field')
+    declared = f is not None and d.dynamic and (d.base is None or d.base.fields.get(fname) is not f)
     return declared or mpeg4_has(node.type_name, fname)
 
 

@@ -21,7 +21,7 @@ from pyafx.base.errors import Location, ParseError, PyafxError
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from pyafx.scene.nodes.x3d4 import RENAMED
-from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
+from pyafx.scene.node import EXTENSIBLE, NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
@@ -45,9 +45,6 @@ _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d
 _COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
                   "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
 _SPACED_DOT = re.compile(r"\s*\.\s*([A-Za-z_][\w-]*)")
-#: Nodes whose instances declare fields of their own.
-_EXTENSIBLE = {"Script", "ComposedShader", "PackagedShader", "ShaderProgram"}
-_EXTENSIBLE = {"Script"}
 #: Proto library files being read for an EXTERNPROTO (one chain at a time per thread of
 #: parsing): a file met again is a cycle, refused by name instead of recursing forever.
 _RESOLVING: set[str] = set()
@@ -982,7 +979,7 @@ class Parser(UnknownReading):
                 lex.pos = s
                 self._statement(scope, [])
                 continue
-            if tok in _ACCESS_WORDS and (type_name in _EXTENSIBLE or decl.unknown):
+            if tok in _ACCESS_WORDS and (type_name in EXTENSIBLE or decl.unknown):
                 # a Script's interface; an unknown node with one (ComposedShader's uniforms)
                 decl = self._declared_field(node, decl, tok, scope, depth, s)
                 continue
@@ -1056,6 +1053,7 @@ class Parser(UnknownReading):
         access = ACCESS_ALIASES.get(acc, acc)
         fd = FieldDecl(access, ft, fname, None if access in ("eventIn", "eventOut") else
                        zero_value(ft), ndt)
+        decl.fields.pop(fname, None)   # the file's order, also for a table name redeclared
         decl.fields[fname] = fd
         if fd.is_event:
             if lex.at("IS"):

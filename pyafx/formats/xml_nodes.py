@@ -30,7 +30,7 @@ from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node table
 from pyafx.scene.fields import (ACCESS_ALIASES, ACCESS_X3D, FIELD_TYPES, FieldType, coerce, field_type, format_floats, quote_string,
                             values_equal, zero_value)
 from pyafx.scene.fields import RawValue
-from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
+from pyafx.scene.node import EXTENSIBLE, NODE_TYPES, FieldDecl, Node, NodeDecl, node_data_type_ok
 from pyafx.scene.nodes.x3d4 import CONTAINER_FIELD, RENAMED
 from pyafx.scene.scene import KeptRoute, Route
 from pyafx.formats.vrml import _ANY_NDT, event_field
@@ -39,8 +39,6 @@ from pyafx.formats.vrml_unknown import opaque_node_decl, with_unknown_field
 ANY_NDT = _ANY_NDT
 from pyafx.formats.xml_safe import Element
 
-#: Node types whose elements may declare more fields (``<field>``).
-_EXTENSIBLE = {"Script"}
 #: GPAC's XMT field type names (``type="Float"``) → the VRML ones.
 _XMT_TYPES = {"Boolean": "SFBool", "Integer": "SFInt32", "Color": "SFColor", "Vector2": "SFVec2f",
               "Image": "SFImage", "Time": "SFTime", "Float": "SFFloat", "Vector3": "SFVec3f",
@@ -368,7 +366,7 @@ class NodeReader:
         self._open.add(id(node))
         try:
             for child in el.children:
-                if child.tag == "field" and decl.name in _EXTENSIBLE:
+                if child.tag == "field" and decl.name in EXTENSIBLE:
                     self._script_field(node, child, scope)
                     continue
                 self._child(node, child, scope, kids)
@@ -457,11 +455,15 @@ class NodeReader:
         """A Script's ``<field>``: a new row of its interface, with its value or nodes."""
         fd0 = self._field_decl(f, ("accessType", "vrml97Hint"))
         decl = node.decl
-        if fd0.name in decl.fields:
+        # a file may declare a name its table also has (X3D 3 scripts declare 'metadata';
+        # an interface field may be called 'field'): only its own second row is refused
+        table = decl.base.fields if decl.base is not None else decl.fields
+        if fd0.name in decl.fields and decl.fields[fd0.name] is not table.get(fd0.name):
             raise self.error(f, f"{decl.name} already has a field {fd0.name!r}")
         if decl.base is None:
             decl = NodeDecl(decl.name, decl.ndts, dict(decl.fields), family=decl.family, base=decl)
             object.__setattr__(node, "decl", decl)
+        decl.fields.pop(fd0.name, None)   # the file's order, also for a table name redeclared
         if fd0.is_event:
             decl.fields[fd0.name] = fd0
             return
@@ -868,7 +870,7 @@ class NodeWriter:
         head = f"{pad}<{node.decl.name}" + (f" DEF={attr(name)}" if name else "") + cf
         attrs, kids = [], []
         own = {f.name for f in node.decl.declared_fields()} if node.decl.base is not None \
-            and node.decl.base.name in _EXTENSIBLE else set()
+            and node.decl.base.name in EXTENSIBLE else set()
         if own:
             kids.append((None, [f for f in node.decl.fields.values() if f.name in own]))
         for fd in node.decl.data_fields():

@@ -15,6 +15,7 @@ these tables; there is no per-node code.
 
 from __future__ import annotations
 
+import copy
 import re
 from collections import deque
 from dataclasses import dataclass, field
@@ -60,7 +61,10 @@ class EnumCodec:
 
 @dataclass(frozen=True)
 class FieldDecl:
-    """One row of a node interface table."""
+    """One row of a node interface table (immutable: copies of a scene share it)."""
+
+    def __deepcopy__(self, memo):
+        return self
 
     access: str          # 'field' | 'exposedField' | 'eventIn' | 'eventOut'
     type: FieldType
@@ -97,6 +101,26 @@ class NodeDecl:
     #: EXTERNPROTO: the registered declaration it extends (None: a registered type).
     base: "NodeDecl | None" = None
 
+    # A registered type is one object for the whole process: copies and pickles of a
+    # scene refer to it, so that ``dynamic`` and the identity of its rows (which tells a
+    # file's declared fields from the table's) survive them.
+    def __deepcopy__(self, memo):
+        if not self.dynamic:
+            return self
+        new = copy.copy(self)
+        new.fields = dict(self.fields)   # the rows themselves are immutable: shared
+        memo[id(self)] = new
+        return new
+
+    def __reduce__(self):
+        if not self.dynamic:
+            return _registered_decl, (self.name,)
+        # rows shared with the base are pickled by name, to be shared again when loaded
+        base = self.base.fields if self.base is not None else {}
+        rows = [f.name if base.get(f.name) is f else f for f in self.fields.values()]
+        attrs = {k: v for k, v in vars(self).items() if k != "fields"}
+        return _rebuilt_decl, (attrs, rows)
+
     @property
     def dynamic(self) -> bool:
         """Declared by the file it was read from, not registered in NODE_TYPES."""
@@ -112,13 +136,38 @@ class NodeDecl:
         return (f for f in self.fields.values() if f.unknown)
 
     def declared_fields(self) -> Iterator["FieldDecl"]:
-        """Fields the file itself declared (a Script's interface), in order."""
+        """Fields the file itself declared (a Script's interface), in order.
+
+        A declaration may reuse a name the table also has (X3D 3 scripts declare the
+        ``metadata`` X3D 4 gave Script; an interface field may be called ``field``): the
+        file's row replaces the table's, so it is told apart by identity, not by name.
+        """
         base = self.base.fields if self.base is not None else {}
-        return (f for f in self.fields.values() if f.name not in base)
+        return (f for f in self.fields.values() if base.get(f.name) is not f)
 
     def data_fields(self) -> Iterator[FieldDecl]:
         """Fields that hold data (not pure events), in table order."""
         return (f for f in self.fields.values() if not f.is_event)
+
+
+#: Node types whose instances declare fields of their own (``field SFFloat x 1`` in the
+#: classic encodings, ``<field>`` in XML): a Script's interface, an X3D shader's uniforms.
+EXTENSIBLE = frozenset({"Script", "ComposedShader", "PackagedShader", "ShaderProgram"})
+
+def _registered_decl(name: str) -> "NodeDecl":
+    """The process's registered declaration of ``name`` (what a pickled one becomes)."""
+    import pyafx.scene.nodes  # noqa: F401  (fills NODE_TYPES in a fresh process)
+    return NODE_TYPES[name]
+
+
+def _rebuilt_decl(attrs: dict, rows: list) -> "NodeDecl":
+    """A pickled file-declared type: ``rows`` holds its own rows and, by name, its base's."""
+    base = attrs["base"].fields if attrs.get("base") is not None else {}
+    fields = {}
+    for r in rows:
+        f = base[r] if isinstance(r, str) else r
+        fields[f.name] = f
+    return NodeDecl(fields=fields, **attrs)
 
 
 #: Every known node type by name (filled by :mod:`pyafx.scene.nodes`).

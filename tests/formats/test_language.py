@@ -102,6 +102,37 @@ def test_script_interface_fields_round_trip_in_every_dialect():
     assert "inputOnly SFBool set_left" in pyafx.dumps(s, "x3dv")
 
 
+def test_interface_field_named_like_a_table_field_is_declared_when_written():
+    # found by the round-trip property test: an interface field called 'field' (the name
+    # x3d.py uses for a Script's <field> list) was written as a plain 'field [...]' row,
+    # which every classic reader takes for a declaration keyword
+    src = ('DEF S Script { field MFNode field [ Group {} ] field SFString metadata "m" '
+           'url ["javascript:"] }')
+    s = pyafx.loads(src, "bt")
+    assert [f.name for f in s.roots[0].decl.declared_fields()] == ["field", "metadata"]
+    for fmt in ("bt", "wrl", "x3dv", "x3d", "xmt"):
+        again = pyafx.loads(pyafx.dumps(s, fmt), fmt)
+        sc = again.roots[0]
+        assert [f.name for f in sc.decl.declared_fields()] == ["field", "metadata"], fmt
+        assert [c.type_name for c in sc.field] == ["Group"] and sc.metadata == "m", fmt
+
+
+def test_x3d_shader_nodes_declare_fields_like_script():
+    xml = ('<X3D version="3.3"><Scene><Shape><Appearance><ComposedShader DEF="CS" language="GLSL">'
+           '<field name="scale" type="SFFloat" accessType="inputOutput" value="0.5"/>'
+           '<field name="tex" type="SFNode" accessType="initializeOnly"><ImageTexture/></field>'
+           '</ComposedShader></Appearance><Box/></Shape></Scene></X3D>')
+    s = pyafx.loads(xml, "x3d")
+    assert not s.warnings
+    cs = s.roots[0].appearance.shaders[0]
+    assert cs.scale == 0.5 and cs.tex.type_name == "ImageTexture"
+    classic = pyafx.dumps(s, "x3dv")
+    assert "inputOutput SFFloat scale 0.5" in classic and "initializeOnly SFNode tex" in classic
+    for fmt, text in (("x3dv", classic), ("x3d", pyafx.dumps(s, "x3d"))):
+        again = pyafx.loads(text, fmt).roots[0].appearance.shaders[0]
+        assert again.scale == 0.5 and again.tex.type_name == "ImageTexture", fmt
+
+
 def test_externproto_defaults_and_unresolvable_od_url():
     s = pyafx.loads('EXTERNPROTO LOGO [ exposedField SFVec2f translation 0 0 exposedField SFFloat r 3 ] '
                     '""od:20""\nLOGO { translation 1 2 }', "bt")

@@ -92,3 +92,24 @@ def test_structural_equality_ignores_def_names_but_not_values():
 def test_repr_is_short_for_big_arrays():
     n = Node("Coordinate", point=np.zeros((1000, 3)))
     assert "array (1000, 3)" in repr(n)
+
+
+def test_copies_and_pickles_of_a_scene_equal_it():
+    # registered node types are one object per process (NodeDecl.__deepcopy__/__reduce__):
+    # before, a copy's Transform was a different, "dynamic" type and the scenes differed
+    import copy
+    import pickle
+
+    import pyafx
+    s = pyafx.loads('DEF T Transform { translation 1 2 3 } DEF SC Script { eventIn SFBool set_left '
+                    'field SFFloat wheel 0.5 field SFNode t USE T url ["javascript:"] }', "bt")
+    for again in (copy.deepcopy(s), pickle.loads(pickle.dumps(s))):
+        assert again == s
+        assert again.roots[0].decl is s.roots[0].decl and not again.roots[0].decl.dynamic
+        sc = again.roots[1]
+        assert [f.name for f in sc.decl.declared_fields()] == ["set_left", "wheel", "t"]
+        assert sc.t is again.roots[0] and sc.wheel == 0.5
+    # a copy is a copy: changing it leaves the source alone
+    c = copy.deepcopy(s)
+    c.roots[0].translation = [0, 0, 0]
+    assert s.roots[0].translation.tolist() == [1, 2, 3]

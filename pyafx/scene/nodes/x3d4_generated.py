@@ -422,7 +422,6 @@ NODES = {
     )),
     'ComposedShader': (('X3DShaderNode', 'X3DAppearanceChildNode', 'X3DNode'), 'shaders', (
         ('language', 'SFString', 'initializeOnly', '""', 'X3DShaderNode', ()),
-        ('field', 'MFNode', 'inputOutput', '[]', 'ComposedShader', ()),
         ('parts', 'MFNode', 'inputOutput', '[]', 'ComposedShader', ()),
         ('metadata', 'SFNode', 'inputOutput', 'NULL', 'ComposedShader', ('MetadataBoolean', 'MetadataInteger', 'MetadataFloat', 'MetadataDouble', 'MetadataString', 'MetadataSet')),
     )),
@@ -1757,7 +1756,6 @@ NODES = {
         ('language', 'SFString', 'initializeOnly', '""', 'X3DShaderNode', ()),
         ('load', 'SFBool', 'inputOutput', 'TRUE', 'X3DUrlObject', ()),
         ('url', 'MFString', 'inputOutput', '[]', 'X3DUrlObject', ()),
-        ('field', 'MFNode', 'inputOutput', '[]', 'PackagedShader', ()),
         ('metadata', 'SFNode', 'inputOutput', 'NULL', 'PackagedShader', ('MetadataBoolean', 'MetadataInteger', 'MetadataFloat', 'MetadataDouble', 'MetadataString', 'MetadataSet')),
     )),
     'ParticleSystem': (('X3DShapeNode', 'X3DChildNode', 'X3DNode'), 'children', (
@@ -2148,7 +2146,6 @@ NODES = {
         ('mustEvaluate', 'SFBool', 'initializeOnly', 'FALSE', 'Script', ()),
         ('sourceCode', 'SFString', 'inputOutput', '""', 'Script', ()),
         ('url', 'MFString', 'inputOutput', '[]', 'X3DScriptNode', ()),
-        ('field', 'MFNode', 'inputOutput', '[]', 'Script', ()),
         ('metadata', 'SFNode', 'inputOutput', 'NULL', 'X3DNode', ('MetadataBoolean', 'MetadataInteger', 'MetadataFloat', 'MetadataDouble', 'MetadataString', 'MetadataSet')),
     )),
     'SegmentedVolumeData': (('X3DVolumeDataNode', 'X3DChildNode', 'X3DNode'), 'children', (
@@ -2190,7 +2187,6 @@ NODES = {
         ('sourceCode', 'SFString', 'inputOutput', '""', 'ShaderProgram', ()),
         ('type', 'SFString', 'initializeOnly', '"VERTEX"', 'ShaderProgram', ()),
         ('url', 'MFString', 'inputOutput', '[]', 'X3DUrlObject', ()),
-        ('field', 'MFNode', 'inputOutput', '[]', 'ShaderProgram', ()),
         ('metadata', 'SFNode', 'inputOutput', 'NULL', 'X3DNode', ('MetadataBoolean', 'MetadataInteger', 'MetadataFloat', 'MetadataDouble', 'MetadataString', 'MetadataSet')),
     )),
     'Shape': (('X3DShapeNode', 'X3DChildNode', 'X3DNode'), 'children', (

@@ -54,12 +54,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
+
+from reasons import construct, reason  # noqa: E402
 
 SUFFIXES = (".bt", ".wrl", ".wrl.gz", ".wrz", ".x3dv", ".x3dv.gz", ".x3dvz", ".x3d", ".xmt",
             ".gltf", ".glb")
 #: Writer columns: (column, format name, read back and compare?).
 WRITERS = (("bt", "bt", True), ("wrl", "wrl", True), ("x3dv", "x3dv", True),
-           ("x3d", "x3d", True), ("xmt", "xmt", True), ("glb", "glb", False),
+           ("x3d", "x3d", True), ("xmt", "xmt", True), ("mp4", "mp4", True), ("glb", "glb", False),
            ("ply", "ply", False))
 OUTCOMES = ("equal", "warned", "refused", "converted", "differs", "unreadable", "internal")
 MEMORY_LIMIT_BYTES = 3 * 1024**3
@@ -82,9 +85,6 @@ def scene_files(folders: list[Path], every: int = 1) -> list[Path]:
     return files[::every] if every > 1 else files
 
 
-def _reason(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-    return f"{type(exc).__name__}: {text}"[:300]
 
 
 def _values_differ(fd, va, vb) -> bool:
@@ -215,7 +215,7 @@ def write_cell(scene, column: str, fmt: str, compare: bool, source: Path) -> dic
                 diff = scene_difference(scene, again, graph_only=graph_only)
                 if diff is None:
                     cell["outcome"] = "warned" if caught else "equal"
-                elif fmt in ("bt", "xmt") and scene_difference(_mpeg4_form(scene), again) is None:
+                elif fmt in ("bt", "xmt", "mp4") and scene_difference(_mpeg4_form(scene), again) is None:
                     # the documented X3D → MPEG-4 conversions (docs/mpeg4-export.md), nothing else
                     cell["outcome"] = "warned"
                     cell["reason"] = f"X3D → MPEG-4 conversion: {diff}"
@@ -225,11 +225,11 @@ def write_cell(scene, column: str, fmt: str, compare: bool, source: Path) -> dic
         except Exception as exc:  # noqa: BLE001 -- each failure is a cell
             if not _is_pyafx(exc):
                 cell["outcome"] = "internal"
-                cell["reason"] = f"{stage}: {_reason(exc)}"
+                cell["reason"] = f"{stage}: {reason(exc)}"
                 cell["traceback"] = traceback.format_exc(limit=8)
             else:
                 cell["outcome"] = "refused" if stage == "write" else "unreadable"
-                cell["reason"] = _reason(exc)
+                cell["reason"] = reason(exc)
         if caught:
             cell["warnings"] = sorted({str(w.message).splitlines()[0][:200] for w in caught})
             if cell["outcome"] == "differs":
@@ -259,7 +259,7 @@ def mp4box_cell(scene, fmt: str, exe: str, source: Path) -> str:
             try:
                 Path(d, f"s.{f}").write_text(pyafx.dumps(scene, f), encoding="utf-8")
             except Exception as exc:  # noqa: BLE001 -- the writer's own cell says it
-                return f"not written: {_reason(exc)}"
+                return f"not written: {reason(exc)}"
             try:
                 # (no -quiet: it silences the error lines too)
                 r = subprocess.run([exe, "-mp4", f"s.{f}"], cwd=d, capture_output=True,
@@ -292,7 +292,7 @@ def run_one(path: Path, writers=WRITERS, mp4box: str | None = None) -> dict:
         try:
             scene = pyafx.load(path)
         except Exception as exc:  # noqa: BLE001
-            row["load"] = _reason(exc)
+            row["load"] = reason(exc)
             if not _is_pyafx(exc):
                 row["internal"] = True
                 row["traceback"] = traceback.format_exc(limit=8)
@@ -363,28 +363,6 @@ class Runner:
             self.proc.join(5)
 
 
-def construct(reason: str) -> str:
-    """A reason with its places and numbers taken out, to count alike ones.
-
-    Examples
-    --------
-    >>> construct("ParseError: a.bt:3:4: unknown node type 'Foo'")
-    "ParseError: unknown node type 'Foo'"
-    >>> construct("root[0]/Group.children[3]/Shape.geometry: 2 nodes != 3")
-    'Group.children/Shape.geometry: N nodes != N'
-    >>> construct("ConversionError: 2 part(s) have no MPEG-4 BT form: Transform 'C'.children/Disk2D")
-    'ConversionError: N part(s) have no MPEG-4 BT form: Transform.children/Disk2D'
-    """
-    msg = re.sub(r"(?:\S*?:\d+:\d+:\s*)+", "", reason)
-    msg = re.sub(r"(?<=: )[^:]*?\.(?:wrl|x3dv|x3d|bt|glb|gltf|xmt)(?:\.gz)?: ", "", msg)   # a file name
-    msg = re.sub(r"(?:(?<=[\s'])|^)/\S+/", "…/", msg)                     # folders
-    msg = re.sub(r"root\[\d+\]/", "", msg)
-    msg = re.sub(r"\[\d+\]", "", msg)
-    msg = re.sub(r"(\b[A-Z]\w*) '[^']*'", r"\1", msg)                    # a node's DEF name
-    msg = re.sub(r"(?<![\w-])\d+(\.\d+)?(e[-+]?\d+)?\b", "N", msg)
-    msg = re.sub(r"\[[^\]]*\] != \[[^\]]*\]", "[…] != […]", msg)
-    return msg[:160]
-
 
 def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
@@ -404,7 +382,7 @@ def report(rows: list[dict], name: str, *, details: bool = True, roots: list[Pat
     n = len(rows)
     loaded = [r for r in rows if r.get("load") == "ok"]
     lines = [f"### {name}", "", f"{n} scene files, {len(loaded)} loaded"
-             + (f" ({n - len(loaded)} not: " + "; ".join(sorted({construct(r['load']) for r in rows if r.get('load') != 'ok'}))[:400] + ")"
+             + (f" ({n - len(loaded)} not: " + "; ".join(sorted({construct(r['load'], keep_path=True) for r in rows if r.get('load') != 'ok'}))[:400] + ")"
                 if len(loaded) < n else "") + ".", "",
              "| writer | " + " | ".join(OUTCOMES) + " |", "|---|" + "---|" * len(OUTCOMES)]
     for col, c in counts(rows).items():
@@ -425,10 +403,10 @@ def report(rows: list[dict], name: str, *, details: bool = True, roots: list[Pat
     for row in rows:
         for col, cell in row["cells"].items():
             if cell["outcome"] not in ("equal", "converted"):
-                reasons[(col, cell["outcome"], construct(cell.get("reason", "")))] += 1
+                reasons[(col, cell["outcome"], construct(cell.get("reason", ""), keep_path=True))] += 1
             elif cell["outcome"] == "converted" and cell.get("warnings"):
                 for w in cell["warnings"]:
-                    reasons[(col, "converted, warned", construct(w))] += 1
+                    reasons[(col, "converted, warned", construct(w, keep_path=True))] += 1
     if reasons:
         lines += ["| writer | outcome | files | reason |", "|---|---|---|---|"]
         lines += [f"| {c} | {o} | {k} | {_cell(r)} |" for (c, o, r), k in

@@ -32,7 +32,6 @@ import argparse
 import json
 import multiprocessing as mp
 import os
-import re
 import resource
 import shlex
 import sys
@@ -45,6 +44,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
+
+from reasons import construct, reason  # noqa: E402
 
 SUFFIXES = (".bt", ".wrl", ".wrl.gz", ".wrz", ".x3dv", ".x3dv.gz", ".x3dvz", ".x3d", ".xmt")
 STAGES = ("load", "validate", "roundtrip", "render")
@@ -65,31 +67,7 @@ def scene_files(folders: list[Path]) -> list[Path]:
     return sorted({p.resolve() for p in out})
 
 
-def _reason(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-    return f"{type(exc).__name__}: {text}"[:400]
 
-
-def construct(reason: str) -> str:
-    """A failure reason with its places and values taken out, to count alike failures.
-
-    Examples
-    --------
-    >>> construct("ParseError: a.bt:3:4: unknown node type 'Foo'")
-    "ParseError: unknown node type 'Foo'"
-    >>> construct("ValidationError: x.wrl:10:2: Group.children[3]/IndexedFaceSet 'A'.coordIndex: 7 >= 4")
-    'ValidationError: IndexedFaceSet.coordIndex: N >= N'
-    """
-    kind, _, msg = reason.partition(": ")
-    msg = re.sub(r"^(?:[^:\n]*?:\d+:\d+:\s*)+", "", msg)           # file:line:col (paths may hold blanks)
-    msg = re.sub(r"^\S+\.(?:bt|wrl|x3dv|x3d|xmt|gz|wrz)\b:?\s*", "", msg)   # a bare file name
-    head, sep, rest = msg.partition(": ")
-    if sep and "." in head and re.fullmatch(r"[\w\[\]/' .-]+", head):
-        # a node path: keep its last node type and the field
-        msg = re.sub(r" '[^']*'", "", head.split("/")[-1]) + ": " + rest
-    msg = re.sub(r"\b\d+(\.\d+)?(e[-+]?\d+)?\b", "N", msg)
-    msg = re.sub(r"got '[^']*'", "got '…'", msg)
-    return f"{kind}: {msg}"[:160]
 
 
 def _graph_equal(a, b) -> bool:
@@ -119,7 +97,7 @@ def run_one(path: Path, render: bool = True, roundtrip: bool = True) -> dict:
         try:
             scene = pyafx.load(path)
         except Exception as exc:  # noqa: BLE001 -- the report lists it
-            row["stages"]["load"] = _reason(exc)
+            row["stages"]["load"] = reason(exc)
             row["crash"] = not isinstance(exc, pyafx.PyafxError)
             if row["crash"]:
                 row["traceback"] = traceback.format_exc(limit=6)
@@ -132,7 +110,7 @@ def run_one(path: Path, render: bool = True, roundtrip: bool = True) -> dict:
             row["stages"]["validate"] = "ok" if not rep.errors else \
                 f"ValidationError: {rep.errors[0]}" + (f" (+{len(rep.errors) - 1} more)" if len(rep.errors) > 1 else "")
         except Exception as exc:  # noqa: BLE001
-            row["stages"]["validate"] = _reason(exc)
+            row["stages"]["validate"] = reason(exc)
             row["crash"] = True
             row["traceback"] = traceback.format_exc(limit=6)
         trips = {}
@@ -148,7 +126,7 @@ def run_one(path: Path, render: bool = True, roundtrip: bool = True) -> dict:
                 same = again == scene if fmt == own else _graph_equal(again, scene)
                 trips[fmt] = "ok" if same else "values differ after the round trip"
             except Exception as exc:  # noqa: BLE001
-                trips[fmt] = _reason(exc)
+                trips[fmt] = reason(exc)
                 if not isinstance(exc, pyafx.PyafxError):
                     row["crash"] = True
                     row["traceback"] = traceback.format_exc(limit=6)
@@ -161,7 +139,7 @@ def run_one(path: Path, render: bool = True, roundtrip: bool = True) -> dict:
                 img = pyafx.render(scene, size=RENDER_SIZE)
                 row["stages"]["render"] = "ok" if img.shape[:2] == RENDER_SIZE[::-1] else "wrong size"
             except Exception as exc:  # noqa: BLE001
-                row["stages"]["render"] = _reason(exc)
+                row["stages"]["render"] = reason(exc)
                 if not isinstance(exc, pyafx.PyafxError):
                     row["crash"] = True
                     row["traceback"] = traceback.format_exc(limit=6)

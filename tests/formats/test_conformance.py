@@ -85,7 +85,7 @@ def test_matrix_classifies_known_cases(tmp_path):
     wrl.write_text("#VRML V2.0 utf8\nDEF T Transform { translation 1 2 3 children Shape { geometry Box {} } }\n")
     row = conformance.run_one(wrl)
     assert {c: x["outcome"] for c, x in row["cells"].items() if c != "glb"} == \
-        {"bt": "equal", "wrl": "equal", "x3dv": "equal", "x3d": "equal", "xmt": "equal"}
+        {"bt": "equal", "wrl": "equal", "x3dv": "equal", "x3d": "equal", "xmt": "equal", "mp4": "equal"}
     x3d = tmp_path / "b.x3dv"
     x3d.write_text("#X3D V3.0 utf8\nPROFILE Full\nShape { geometry Disk2D { outerRadius 2 } }\n")
     row = conformance.run_one(x3d)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Callable, Mapping
 
 __all__ = ["configure", "choose_cache_dir", "user_cache_dir", "njit", "prange", "LazyKernel",
-           "parallel_chunks"]
+           "parallel_chunks", "numba_loaded"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -70,6 +70,14 @@ def configure() -> Path | None:
 
 
 # --------------------------------------------------------------- lazy kernels
+def numba_loaded() -> bool:
+    """Whether this process has imported numba already (its import and CPU target cost
+    about a second: a small job that can be done in numpy should not pay them)."""
+    import sys
+
+    return "numba" in sys.modules
+
+
 def _python_prange(*args):
     """``range`` until a kernel of the module is first called (then numba's prange)."""
     return range(*args)

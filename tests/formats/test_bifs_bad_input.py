@@ -16,7 +16,7 @@ import pyafx
 from pyafx.base.errors import FormatError, PyafxError
 from pyafx.formats import mp4
 from pyafx.formats.bifs import loads_mp4
-from pyafx.formats.bifs.bits import BitReader, unpack_run
+from pyafx.formats.bifs.bits import BitReader, _unpack_run_numpy, unpack_run
 from pyafx.formats.bifs.decoder import BifsDecoder, dequantize
 from pyafx.formats.bifs.descriptors import BifsConfig
 from pyafx.formats.bifs.tables import coding, ndt_bits, node_name
@@ -50,7 +50,12 @@ def test_run_kernel_matches_plain_twin(data, width, draw):
     total = 8 * len(data)
     count = draw.draw(st.integers(0, total // width))
     start = draw.draw(st.integers(0, total - count * width))
-    np.testing.assert_array_equal(unpack_run(data, start, count, width), unpack_run_ref(data, start, count, width))
+    want = unpack_run_ref(data, start, count, width)
+    np.testing.assert_array_equal(unpack_run(data, start, count, width), want)
+    if count:   # the numpy path small runs take while numba is not loaded
+        got = _unpack_run_numpy(np.frombuffer(data, np.uint8), start, count, width)
+        assert got.dtype == np.uint64
+        np.testing.assert_array_equal(got, want)
 
 
 @settings(max_examples=40, deadline=None)

@@ -25,6 +25,28 @@ ROOT = Path(__file__).resolve().parents[2]
 FILES = sorted((ROOT / "tests" / "data" / "bifs").glob("*.mp4")) + sorted((ROOT / "pyafx" / "examples").glob("*.mp4"))
 
 
+@pytest.fixture(autouse=True)
+def _numba_loaded():
+    """The compiled walk runs where numba is loaded (small payloads are walked in Python
+    until it is: test_small_mp4_decodes_without_numba)."""
+    import numba  # noqa: F401
+
+
+def test_small_mp4_decodes_without_numba():
+    # a small MP4 (pyafx info) decodes through the Python walk and numpy bit runs, never
+    # paying numba's import; the scene is the one the compiled walk gives
+    import subprocess
+    import sys
+
+    path = ROOT / "pyafx" / "examples" / "morph_anim.mp4"
+    code = ("import sys, pickle, pyafx; s = pyafx.load(sys.argv[1]); "
+            "assert 'numba' not in sys.modules, 'numba imported'; "
+            "sys.stdout.buffer.write(pickle.dumps(s))")
+    out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, check=True)
+    import pickle
+    assert pickle.loads(out.stdout) == pyafx.load(path)
+
+
 def _load(path: Path, fast: bool, monkeypatch):
     monkeypatch.setattr(BifsDecoder, "fast_nodes", fast)
     try:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from pyafx.base.numba_cache import njit  # numba itself: on first call
+from pyafx.base.numba_cache import njit, numba_loaded  # numba itself: on first call
 
 from pyafx.base.errors import FormatError
 
@@ -59,7 +59,23 @@ def unpack_run(data, start_bit: int, count: int, width: int) -> np.ndarray:
         dt = {8: ">u1", 16: ">u2", 32: ">u4"}[width]
         return np.frombuffer(data, dt, count, start_bit // 8).astype(np.uint64)
     buf = np.frombuffer(data, np.uint8)
+    if count * width <= SMALL_RUN_BITS and not numba_loaded():
+        return _unpack_run_numpy(buf, start_bit, count, width)
     return _unpack_run(buf, start_bit, count, width)
+
+
+#: Runs up to this many bits are unpacked in numpy when numba is not loaded yet: a
+#: small MP4 (``pyafx info``) then decodes without paying numba's import (~1 s).
+SMALL_RUN_BITS = 1 << 20
+
+
+def _unpack_run_numpy(buf: np.ndarray, start_bit: int, count: int, width: int) -> np.ndarray:
+    """:func:`unpack_run` through one bit per byte (8× the run's size in memory)."""
+    first = start_bit >> 3
+    skip = start_bit - 8 * first
+    bits = np.unpackbits(buf[first:(start_bit + count * width + 7) >> 3])[skip:skip + count * width]
+    weights = np.left_shift(np.uint64(1), np.arange(width - 1, -1, -1, dtype=np.uint64))
+    return (bits.reshape(count, width).astype(np.uint64) * weights).sum(axis=1, dtype=np.uint64)
 
 
 class BitReader:

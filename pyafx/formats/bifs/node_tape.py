@@ -15,10 +15,12 @@ PROTO instance, a Script or QuantizationParameter node, a quantised or exotic fi
 nesting past the limit, or any coding error — makes it give up, and the decoder's
 Python path (the slow twin, :meth:`BifsDecoder._node`) decodes that node from the same
 bit position, trying the kernel again on each node it holds. The decoder calls the
-kernel only with no QuantizationParameter active and outside PROTO bodies.
+kernel only with no QuantizationParameter active and outside PROTO bodies, and, while
+numba is not loaded yet, only for payloads of :data:`SMALL_WALK_BITS` or more.
 
 Examples
 --------
+>>> import numba  # (a payload this small is walked in Python until numba is loaded)
 >>> from pyafx.formats.bifs.descriptors import BifsConfig
 >>> from pyafx.formats.bifs.bits import BitReader
 >>> from pyafx.formats.bifs.decoder import BifsDecoder
@@ -35,7 +37,7 @@ from functools import cache
 
 import numpy as np
 
-from pyafx.base.numba_cache import njit
+from pyafx.base.numba_cache import njit, numba_loaded
 from pyafx.formats.bifs.tables import LAST_VERSION, coding, ndt_bits, node_name
 from pyafx.scene.fields import FIELD_TYPES
 from pyafx.scene.node import NODE_TYPES, trusted_nodes, trusted_values
@@ -43,6 +45,10 @@ from pyafx.scene.nodes import mpeg4_generated as gen
 
 #: What :func:`fast_node` returns when the kernel gave up (the Python path decodes).
 SLOW = object()
+#: Node trees in fewer bits than this are walked in Python while numba is not loaded yet:
+#: the Python walk takes ~2 µs a byte, importing numba and loading the kernel ~1 s, so
+#: a small MP4 (``pyafx info``) decodes in a fraction of that second.
+SMALL_WALK_BITS = 8 * 64 * 1024
 
 # Value kinds of the tables (0: not handled, the kernel gives up on such a field).
 K_BOOL, K_INT, K_FLOAT, K_TIME, K_STRING, K_URL, K_NODE = 1, 2, 3, 4, 5, 6, 7
@@ -573,6 +579,7 @@ def fast_node(dec, ndt: str, depth: int):
 
     Examples
     --------
+    >>> import numba  # (a payload this small is walked in Python until numba is loaded)
     >>> from pyafx.formats.bifs.bits import BitReader
     >>> from pyafx.formats.bifs.decoder import BifsDecoder
     >>> from pyafx.formats.bifs.descriptors import BifsConfig
@@ -584,11 +591,13 @@ def fast_node(dec, ndt: str, depth: int):
     >>> fast_node(d, "SFGeometryNode", 0) is SLOW      # no nesting left: the Python path's error
     True
     """
+    r = dec.r
+    if r.end - r.pos < SMALL_WALK_BITS and not numba_loaded():
+        return SLOW     # the Python walk is quicker than importing numba for it
     tb = tables()
     root = tb.ndt_id.get(ndt)
     if root is None:
         return SLOW
-    r = dec.r
     depth = max(0, depth)
     cfg = np.array([dec.cfg.node_id_bits, dec.use_names, dec.cfg.use_predictive_mf, depth,
                     tb.mesh_type if dec.cfg.use_3d_mesh_coding else -1, LAST_VERSION, *tb.offsets], np.int64)

@@ -101,7 +101,8 @@ print("numba" in sys.modules)
 
 @pytest.mark.parametrize("name", ["ifs.bt", "dibr_boxtexture_torus.bt", "dibr_point_sphere.bt",
                                   "dibr_simple_sphere.bt", "mixed_mesh_dibr.bt", "morph_anim.bt",
-                                  "morph_blob.glb", "multitexture_modes.bt"])
+                                  "morph_blob.glb", "multitexture_modes.bt", "morph_anim.mp4",
+                                  "multitexture_modes_x3d.x3dv"])
 def test_info_imports_no_numba(name):
     r = subprocess.run([sys.executable, "-c", _NO_NUMBA, str(EXAMPLES / name)], cwd=REPO,
                        capture_output=True, text=True, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})

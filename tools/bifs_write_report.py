@@ -14,7 +14,7 @@ For every BT scene it runs, in a work folder mirroring the testsuite layout (so
 Prints the pass counts and a Markdown size table (``--table``: examples and every scene
 with a QuantizationParameter, or with more than ``--min-bytes`` of BIFS).
 
-Usage: ``python tools/bifs_write_report.py [--mp4box PATH] [--only examples|corpus|testsuite] [--table]``
+Usage: ``python tools/bifs_write_report.py [--mp4box PATH] [--only examples|corpus|testsuite] [--grep TEXT] [--table]``
 """
 
 from __future__ import annotations
@@ -139,7 +139,8 @@ def _without_od(scene):
     return s
 
 
-def sources(which: str | None) -> list[tuple[str, Path]]:
+def sources(which: str | None, grep: str | None = None) -> list[tuple[str, Path]]:
+    """The BT sources of each group (``grep``: only those whose text holds that string)."""
     from pyafx.examples import EXAMPLES_DIR
     out = []
     if which in (None, "examples"):
@@ -149,6 +150,8 @@ def sources(which: str | None) -> list[tuple[str, Path]]:
     if which in (None, "testsuite"):
         ts = ROOT.parent / "shared/testdata/gpac-testsuite/bifs"
         out += [("testsuite", p) for p in sorted(ts.glob("*.bt"))]
+    if grep:
+        out = [(g, p) for g, p in out if grep in p.read_text(errors="replace")]
     return out
 
 
@@ -158,6 +161,7 @@ def main() -> None:
     ap.add_argument("--only", choices=("examples", "corpus", "testsuite"))
     ap.add_argument("--table", action="store_true")
     ap.add_argument("--min-bytes", type=int, default=5000)
+    ap.add_argument("--grep", help="only the scenes whose BT text holds this string (e.g. Script)")
     a = ap.parse_args()
     if not a.mp4box:
         sys.exit("MP4Box not found (--mp4box or PYAFX_MP4BOX)")
@@ -168,7 +172,7 @@ def main() -> None:
         (work / "testsuite" / "x").mkdir(parents=True)
         if (ts / "auxiliary_files").is_dir():     # NAME/NAME.bt's ../auxiliary_files
             (work / "testsuite" / "x" / "auxiliary_files").symlink_to(ts / "auxiliary_files")
-        for group, src in sources(a.only):
+        for group, src in sources(a.only, a.grep):
             base = work / group / "x" if group == "testsuite" else work / group
             row = one(a.mp4box, src, base)
             row["group"] = group

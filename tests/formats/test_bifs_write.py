@@ -32,7 +32,7 @@ from tests.formats.test_mp4box import mp4box  # noqa: F401  (the fixture)
 
 BIFS_DATA = TESTDATA / "bifs"
 #: What pyafx cannot encode yet, with the reason its error gives.
-NOT_YET = {"script": "Script code cannot be encoded", "proto": "insert_proto"}
+NOT_YET = {"proto": "insert_proto"}
 _SCENE_TYPES = (".bt", ".wrl", ".x3d", ".x3dv", ".gltf", ".glb", ".xmt", ".mp4")
 SOURCES = (sorted(EXAMPLES_DIR.glob("*.bt")) + sorted(EXAMPLES_DIR.glob("*.mp4"))
            + sorted(EXAMPLES_DIR.glob("*.x3dv")) + sorted(EXAMPLES_DIR.glob("*.glb"))

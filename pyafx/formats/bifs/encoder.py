@@ -16,9 +16,11 @@ Choices where the syntax leaves one (each the shorter):
 
 Fields equal to their default are not written (the decoder gives the default).
 PROTO instances are written as their expansion (the scene graph's form; the
-decoder reads an equal graph back) and Script code cannot be written yet: either
-is a clear :class:`EncodeError` where it matters, as is any node a field's NDT does
-not allow, a value outside its quantiser's range and an id space overflow.
+decoder reads an equal graph back). A Script's interface (its declared fields, with
+their defaults) and its code are written in its ``url`` (SFScript,
+:mod:`~pyafx.formats.bifs.script_write`). Script text the coding cannot express, any
+node a field's NDT does not allow, a value outside its quantiser's range and an id
+space overflow are each a clear :class:`EncodeError` naming the node path.
 
 Examples
 --------
@@ -41,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from pyafx.base.errors import FormatError
-from pyafx.scene.fields import values_equal
+from pyafx.scene.fields import values_equal, zero_value
 from pyafx.scene.node import Node
 from pyafx.scene.nodes import mpeg4_generated as gen
 from pyafx.scene.nodes.node_codes import node_code
@@ -49,7 +51,9 @@ from pyafx.scene.od import od_ref
 from pyafx.scene.scene import Command, Route
 from pyafx.formats.bifs.bitwriter import BitWriter
 from pyafx.formats.bifs.descriptors import BifsConfig
+from pyafx.formats.bifs.protos import FIELD_TYPE_CODES, SCRIPT_ACCESS, ProtoField
 from pyafx.formats.bifs.qp_state import QpState
+from pyafx.formats.bifs.script_write import ScriptSyntaxError, script_bits
 from pyafx.formats.bifs.tables import (LAST_VERSION, QP_FIELDS, bit_size, coding, ndt_bits,
                                        quantize_linear, unit_sphere_codes)
 
@@ -163,6 +167,8 @@ class BifsEncoder(QpState):
         self.max_version = 1        # the highest node table version used (BIFSConfig v2 if > 1)
         #: DEF name → node, for SFAttrRef values
         self.defs: dict[str, Node] = {}
+        #: In a field replacement, a Script's url carries no field declarations (GPAC's rule)
+        self.script_fields_off = False
 
     def error(self, where, message: str) -> EncodeError:
         return EncodeError(f"{self.name}: {_where(where)}: {message}")
@@ -296,7 +302,11 @@ class BifsEncoder(QpState):
             w.write(1, 2)
             self._node_id(c.target, where)
             f = self._field_ref(c.target, c.field, "in", where)
-            self._field(c.target, f, c.value, (where, c.target.label(), c.field, None))
+            self.script_fields_off = f.sf == "SFScript"
+            try:
+                self._field(c.target, f, c.value, (where, c.target.label(), c.field, None))
+            finally:
+                self.script_fields_off = False
         elif k == "replace_indexed":
             w.write(2, 2)
             w.write(2, 2)
@@ -374,6 +384,20 @@ class BifsEncoder(QpState):
     def _field_ref(self, node: Node, fname: str, mode: str, where):
         c = coding(node.type_name)
         idx = _field_index(node.type_name, mode)
+        declared = _script_rows(node) if node.type_name == "Script" else []
+        if declared:        # a Script: its own rows, then the declared ones of the mode (as the decoder)
+            kind = {"in": "eventIn", "out": "eventOut", "def": "field"}[mode]
+            rows = list({"def": c.def_fields, "in": c.in_fields, "out": c.out_fields}[mode])
+            rows += [f for f in declared if f.kind == kind]
+            names = [f.name for f in rows]
+            for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                         fname[:-8] if fname.endswith("_changed") else None):
+                if cand in names:
+                    i = names.index(cand)
+                    self.w.write(i, bit_size(len(rows) - 1))
+                    return rows[i]
+            raise self.error(where, f"{node.label()} has no {mode.upper()} field {fname!r} (Script rows: "
+                             f"{', '.join(names)})")
         for cand in (fname, fname[4:] if fname.startswith("set_") else None,
                      fname[:-8] if fname.endswith("_changed") else None):
             if cand in idx:
@@ -459,8 +483,6 @@ class BifsEncoder(QpState):
             w.write(nid, bits)
             if self.use_names:
                 self._cstring(self.names.get(key) or f"N{nid}")
-        if name == "Script":
-            raise self.error(where, f"{node.label()}: Script code cannot be encoded by pyafx yet")
         c = coding(name)
         values = node.values
         decl = node.decl.fields
@@ -481,8 +503,12 @@ class BifsEncoder(QpState):
             elif _is_default(fd, v):
                 continue
             todo.append((i, f, v))
+        declared = _script_rows(node) if name == "Script" else []
+        if declared and not values.get("url"):
+            raise self.error(where, f"{node.label()}: a Script's interface is coded in its url's script, "
+                             "and its url is empty")
         for fname, v in values.items():
-            if fname not in _field_index(name, "def"):
+            if fname not in _field_index(name, "def") and not any(f.name == fname for f in declared):
                 fd = decl.get(fname)
                 if fd is not None and not fd.is_event and not _is_default(fd, v):
                     raise self.error(where, f"{node.label()}.{fname} is not a BIFS field of {name}")
@@ -663,7 +689,11 @@ class BifsEncoder(QpState):
                 self._buffer(cmds or [], where)
             return
         if sf == "SFScript":
-            raise self.error(where, "Script code cannot be encoded by pyafx yet")
+            if node.type_name != "Script":
+                raise self.error(where, f"script code outside a Script node ({node.label()})")
+            for i, text in enumerate(rows):
+                self._script(node, str(text), (*where[:3], i) if isinstance(where, tuple) else where)
+            return
         if sf == "SFAttrRef":
             for ref in rows:
                 self._attr_ref(str(ref), where)
@@ -715,6 +745,36 @@ class BifsEncoder(QpState):
                     w.write(val, nb)
             return
         w.run(a.reshape(-1).view(np.uint32), 32)
+
+    def _script(self, node: Node, text: str, where) -> None:
+        """One SFScript: the Script's field declarations (kind, type, name, default), then
+        its functions (the field names are the code's first identifiers)."""
+        w = self.w
+        rows = [] if self.script_fields_off else _script_rows(node)
+        n = len(rows)
+        listed = n + 1 <= 4 + bit_size(n)
+        w.bit(listed)
+        if not listed:
+            w.write(bit_size(n), 4)
+            w.write(n, bit_size(n))
+        for pf in rows:
+            if listed:
+                w.bit(0)
+            w.write(SCRIPT_ACCESS.index(pf.kind), 2)
+            w.write(FIELD_TYPE_CODES[pf.type], 6)
+            self._cstring(pf.name)
+            if pf.kind == "field":
+                w.bit(1)        # the initial value (GPAC always codes one)
+                fd = node.decl.fields[pf.name]
+                v = node.values.get(pf.name, fd.default)
+                self._field(node, pf, zero_value(fd.type) if v is None and not pf.is_node else v,
+                            (where, node.label(), pf.name, None))
+        if listed:
+            w.bit(1)
+        try:
+            script_bits(w, text, [pf.name for pf in rows])
+        except ScriptSyntaxError as e:
+            raise self.error(where, str(e)) from None
 
     def _attr_ref(self, ref: str, where) -> None:
         """SFAttrRef (``'DEFNAME.field'``): the node's id and the field's DEF index."""
@@ -772,6 +832,23 @@ class BifsEncoder(QpState):
 
 
 _MISSING = object()
+
+
+def _script_rows(node: Node) -> list[ProtoField]:
+    """A Script's declared fields as interface rows (kind, type code, name), in order."""
+    rows: list[ProtoField] = []
+    if node.decl.base is None:      # the registered Script type: nothing declared
+        return rows
+    for fd in node.decl.declared_fields():
+        if fd.access not in SCRIPT_ACCESS:
+            raise EncodeError(f"{node.label()}.{fd.name}: a Script field is a field, eventIn or eventOut "
+                              f"in BIFS, not an {fd.access}")
+        t = ("SF" if not fd.type.multi else "MF") + "URL" if fd.url else fd.type.name
+        code = FIELD_TYPE_CODES.get(t)
+        if code is None:
+            raise EncodeError(f"{node.label()}.{fd.name}: field type {t} has no BIFS code")
+        rows.append(ProtoField(fd.access, code, fd.name))
+    return rows
 
 
 def _is_default(fd, v) -> bool:

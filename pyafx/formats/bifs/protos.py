@@ -29,6 +29,8 @@ FIELD_CODES = {0: "SFBool", 1: "SFFloat", 2: "SFTime", 3: "SFInt32", 4: "SFStrin
                12: "SFURL", 13: "SFScript", 14: "SFCommandBuffer", 45: "SFAttrRef", 46: "MFAttrRef",
                50: "MFURL", 51: "MFScript"}
 FIELD_CODES.update({32 + k: "MF" + v[2:] for k, v in list(FIELD_CODES.items()) if k <= 11})
+#: Field type name → its 6-bit code (the inverse of ``FIELD_CODES``, for the encoder).
+FIELD_TYPE_CODES = {t: code for code, t in FIELD_CODES.items()}
 #: PROTO interface event types (2 bits) and Script field kinds (2 bits).
 PROTO_ACCESS = ("field", "exposedField", "eventIn", "eventOut")
 SCRIPT_ACCESS = ("field", "eventIn", "eventOut")
@@ -111,4 +113,4 @@ class BifsProto:
         return {f.name: f.decl for f in self.fields}
 
 
-__all__ = ["ProtoField", "BifsProto", "FIELD_CODES", "PROTO_ACCESS", "SCRIPT_ACCESS", "mode_fields"]
+__all__ = ["ProtoField", "BifsProto", "FIELD_CODES", "FIELD_TYPE_CODES", "PROTO_ACCESS", "SCRIPT_ACCESS", "mode_fields"]

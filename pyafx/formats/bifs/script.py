@@ -20,19 +20,12 @@ Examples
 from __future__ import annotations
 
 from pyafx.formats.bifs.bits import BitReader
+from pyafx.formats.bifs.script_codes import (BINARY, BOOLEAN, CALL, CONDTEST, CURVED, DIGIT_END, DIGITS,
+                                             EXPR_BITS, FUNCTION, IDENTIFIER, INDEX, MEMBER, METHOD, NEW,
+                                             NUMBER, POSTFIX, PREFIX, STATEMENT_BITS, STATEMENT_CODES,
+                                             STRING, VAR)
 from pyafx.formats.bifs.tables import bit_size
 
-_STATEMENT_BITS, _EXPR_BITS = 3, 6
-#: Binary operators (expression type → the operator), written ``a<op>b``.
-_BINARY = {17: "=", 18: "+=", 19: "-=", 20: "*=", 21: "/=", 22: "%=", 23: "&=", 24: "|=", 25: "^=",
-           26: "<<=", 27: ">>=", 28: ">>>=", 29: "==", 30: "!=", 31: "<", 32: "<=", 33: ">", 34: ">=",
-           35: "+", 36: "-", 37: "*", 38: "/", 39: "%", 40: "&&", 41: "||", 42: "&", 43: "|", 44: "^",
-           45: "<<", 46: ">>", 47: ">>>"}
-#: Prefix and postfix unary operators.
-_PREFIX = {1: "-", 2: "!", 3: "~", 4: "++", 5: "--"}
-_POSTFIX = {6: "++", 7: "--"}
-#: Real-number digits (4 bits each, 15 ends the number).
-_DIGITS = "0123456789.E-"
 MAX_DEPTH = 400
 
 
@@ -111,8 +104,8 @@ class _Script:
         self.depth += 1
         if self.depth > MAX_DEPTH:
             raise r.error(f"script statements nested deeper than {MAX_DEPTH}")
-        t = r.read(_STATEMENT_BITS, "statement type")
-        if t == 0:      # if
+        t = r.read(STATEMENT_BITS, "statement type")
+        if t == STATEMENT_CODES["if"]:
             self.add("if (")
             self.compound()
             self.add(") ")
@@ -122,7 +115,7 @@ class _Script:
                 self.pad()
                 self.add("else ")
                 self.block(False)
-        elif t == 1:    # for
+        elif t == STATEMENT_CODES["for"]:
             self.add("for (")
             self.optional()
             self.add(";")
@@ -131,24 +124,24 @@ class _Script:
             self.optional()
             self.add(")")
             self.block(False)
-        elif t == 2:    # while
+        elif t == STATEMENT_CODES["while"]:
             self.add("while (")
             self.compound()
             self.add(")")
             self.block(False)
-        elif t == 3:    # return
+        elif t == STATEMENT_CODES["return"]:
             self.add("return")
             if r.bit("has return value"):
                 self.add(" ")
                 self.compound()
             self.add(";")
             self.line()
-        elif t == 4:
+        elif t == STATEMENT_CODES["expression"]:
             self.compound()
             self.add(";")
-        elif t == 5:
+        elif t == STATEMENT_CODES["break"]:
             self.add("break;")
-        elif t == 6:
+        elif t == STATEMENT_CODES["continue"]:
             self.add("continue;")
         else:           # switch
             self.add("switch (")
@@ -199,68 +192,68 @@ class _Script:
         if self.depth > MAX_DEPTH:
             raise r.error(f"script expressions nested deeper than {MAX_DEPTH}")
         pos = r.pos
-        t = r.read(_EXPR_BITS, "expression type")
-        if t in _BINARY:
+        t = r.read(EXPR_BITS, "expression type")
+        if t in BINARY:
             self.expression()
-            self.add(_BINARY[t])
+            self.add(BINARY[t])
             self.expression()
-        elif t in _PREFIX:
-            self.add(_PREFIX[t])
+        elif t in PREFIX:
+            self.add(PREFIX[t])
             self.expression()
-        elif t in _POSTFIX:
+        elif t in POSTFIX:
             self.expression()
-            self.add(_POSTFIX[t])
-        elif t == 0:
+            self.add(POSTFIX[t])
+        elif t == CURVED:
             self.add("(")
             self.compound()
             self.add(")")
-        elif t == 8:
+        elif t == CONDTEST:
             self.expression()
             self.add(" ? ")
             self.expression()
             self.add(" : ")
             self.expression()
-        elif t == 9:
+        elif t == STRING:
             self.add("'")
             self.add(self.name("string"))
             self.add("'")
-        elif t == 10:
+        elif t == NUMBER:
             self.number()
-        elif t == 11:
+        elif t == IDENTIFIER:
             self.identifier()
-        elif t == 12:       # function call
+        elif t == CALL:       # function call
             self.identifier()
             self.add("(")
             self.params()
             self.add(")")
-        elif t == 13:       # new
+        elif t == NEW:       # new
             self.add("new ")
             self.identifier()
             self.add("(")
             self.params()
             self.add(") ")
-        elif t == 14:       # member access
+        elif t == MEMBER:       # member access
             self.expression()
             self.add(".")
             self.identifier()
-        elif t == 15:       # method call
+        elif t == METHOD:       # method call
             self.expression()
             self.add(".")
             self.identifier()
             self.add("(")
             self.params()
             self.add(")")
-        elif t == 16:       # array dereference
+        elif t == INDEX:       # array dereference
             self.expression()
             self.add("[")
             self.compound()
             self.add("]")
-        elif t == 48:
+        elif t == BOOLEAN:
             self.add("true" if r.bit("boolean") else "false")
-        elif t == 49:
+        elif t == VAR:
             self.add("var ")
             self.arguments(True)
-        elif t == 50:
+        elif t == FUNCTION:
             self.add("function ")
             self.arguments(False)
             self.block(True)
@@ -275,10 +268,10 @@ class _Script:
             return
         while True:
             d = r.read(4, "digit")
-            if d == 15:
+            if d == DIGIT_END:
                 return
-            if d < len(_DIGITS):
-                self.add(_DIGITS[d])
+            if d < len(DIGITS):
+                self.add(DIGITS[d])
 
 
 def script_text(r: BitReader, identifiers: list[str]) -> str:

@@ -10,7 +10,7 @@ import subprocess
 import pytest
 
 import pyafx
-from pyafx.formats import bifs_write
+from pyafx.formats import bifs, bifs_write
 from pyafx.formats.bifs.bits import BitReader
 from pyafx.formats.bifs.bitwriter import BitWriter
 from pyafx.formats.bifs.encoder import EncodeError
@@ -177,3 +177,23 @@ def test_a_script_url_is_refused():
 def test_syntax_error_places_are_lines_and_columns_of_the_url_text():
     with pytest.raises(ScriptSyntaxError, match="script line 3 col 3 "):
         script_bits(BitWriter(), "javascript:\nfunction f() {\n x=;\n}", [])
+
+
+def test_every_url_value_is_a_script_with_the_interface():
+    # GPAC codes the field declarations in each SFScript value; the decoder takes the
+    # repeated declarations of a later value as the same fields
+    src = ('Group { children [ DEF T TimeSensor {} DEF S Script { eventIn SFFloat f field SFInt32 k 4 '
+           'url ["javascript: function f(v) { k = v; }" "vrmlscript: function f(v) { k = 2 * v; }"] } ] }\n'
+           'ROUTE T.fraction_changed TO S.f\n')
+    scene = pyafx.loads(src)
+    back = bifs.loads(bifs_write.dumps(scene))
+    s = back.find("S")
+    assert s.get("k") == 4 and len(back.routes) == 1
+    assert s.get("url") == ["javascript:\nfunction f(v) {\n k=v;\n}\n\n",
+                            "javascript:\nfunction f(v) {\n k=2*v;\n}\n\n"]
+
+
+def test_a_script_with_fields_needs_a_url():
+    scene = pyafx.loads("Group { children [ DEF S Script { field SFInt32 k 4 } ] }\n")
+    with pytest.raises(EncodeError, match="Script 'S': a Script's interface is coded in its url"):
+        bifs_write.dumps(scene)

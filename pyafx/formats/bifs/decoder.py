@@ -1020,16 +1020,17 @@ class BifsDecoder(QpState):
         """One SFScript: the Script's field declarations, then its functions as text."""
         r = self.r
         declared = self.script_fields[id(node)]
+        known = len(declared)       # declared by an earlier value of the url
         names: list[str] = []
         if r.bit("script field list mode"):
             while not r.bit("end flag"):
-                names.append(self._script_field(node, declared))
+                names.append(self._script_field(node, declared, known))
         else:
             for _ in range(r.read(r.read(4, "script field count bits"), "script field count")):
-                names.append(self._script_field(node, declared))
+                names.append(self._script_field(node, declared, known))
         return script_text(r, names)
 
-    def _script_field(self, node: Node, declared: list) -> str:
+    def _script_field(self, node: Node, declared: list, known: int) -> str:
         r = self.r
         pos = r.pos
         kind = r.read(2, "script field kind")
@@ -1041,12 +1042,17 @@ class BifsDecoder(QpState):
             pf = ProtoField(SCRIPT_ACCESS[kind], code, name)
         except ValueError as e:
             raise self.error(f"{node.label()}.{name}: {e}", pos) from None
-        if name in node.decl.fields:
+        again = next((d for d in declared[:known] if d.name == name), None)
+        if again is not None and (again.kind, again.type) == (pf.kind, pf.type):
+            # a later value of the url declares the interface again (GPAC's encoder codes it per value)
+            pf = again
+        elif name in node.decl.fields:
             raise self.error(f"{node.label()} declares a field {name!r} twice (or one of its own)", pos)
-        pf.decl = dataclasses.replace(pf.decl, ndt=None,
-                                      default=None if pf.is_event else zero_value(pf.decl.type))
-        node.decl.fields[name] = pf.decl
-        declared.append(pf)
+        if pf is not again:
+            pf.decl = dataclasses.replace(pf.decl, ndt=None,
+                                          default=None if pf.is_event else zero_value(pf.decl.type))
+            node.decl.fields[name] = pf.decl
+            declared.append(pf)
         if self.cur_proto is not None and r.bit("IS flag"):
             self._node_is(node, pf, pos)
         elif pf.kind == "field" and r.bit("has default"):

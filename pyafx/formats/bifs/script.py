@@ -221,29 +221,29 @@ class _Script:
             self.number()
         elif t == IDENTIFIER:
             self.identifier()
-        elif t == CALL:       # function call
+        elif t == CALL:
             self.identifier()
             self.add("(")
             self.params()
             self.add(")")
-        elif t == NEW:       # new
+        elif t == NEW:
             self.add("new ")
             self.identifier()
             self.add("(")
             self.params()
             self.add(") ")
-        elif t == MEMBER:       # member access
+        elif t == MEMBER:
             self.expression()
             self.add(".")
             self.identifier()
-        elif t == METHOD:       # method call
+        elif t == METHOD:
             self.expression()
             self.add(".")
             self.identifier()
             self.add("(")
             self.params()
             self.add(")")
-        elif t == INDEX:       # array dereference
+        elif t == INDEX:
             self.expression()
             self.add("[")
             self.compound()

@@ -228,7 +228,7 @@ class _Parser:
             end = self.match[i]
             return self.statements(i + 1, end), end + 1
         if tok.kind == "name" and tok.text in _NOT_CODED:
-            raise self.error(i, f"{_NOT_CODED[tok.text]} are not in the SFScript coding")
+            raise self.error(i, f"{_NOT_CODED[tok.text]}: not in the SFScript coding")
         if tok.kind != "keyword" or tok.text in ("new", "var"):
             e, i = self.compound(i, (";",))
             return [("expression", e)], self.end_statement(i)
@@ -391,7 +391,7 @@ class _Parser:
             operand = False
             if tok.kind == "name":
                 if tok.text in _NOT_CODED:
-                    raise self.error(n, f"{_NOT_CODED[tok.text]} is not in the SFScript coding")
+                    raise self.error(n, f"{_NOT_CODED[tok.text]}: not in the SFScript coding")
                 code, operand = IDENTIFIER, True
             elif tok.kind in ("number", "string", "bool"):
                 code, operand = {"number": NUMBER, "string": STRING, "bool": BOOLEAN}[tok.kind], True

@@ -88,10 +88,10 @@ def test_expressions_split_as_gpac_does(expr, tree):
 
 SCRIPTS = [
     "javascript:\nfunction f(a,b) {\n var x,y;\n x=a*b+0.25;\n return (x==2) ? true : false;\n\n}\n\n",
-    "javascript:\nfunction s(v) {\n switch (v){\n case 0:\n {\n  v=1;\n  break;\n }\n case 17:\n {\n"
-    "  v=2;\n }\ndefault:\n{\n  v=3;\n }}\n}\n\n",
-    "javascript:\nfunction h() {\n for (i=0;i<10;i++){\n  a[i]=i%2;\n }\n while (i>0)i--;\n"
-    " x=Math.sin(t)&7|1^2<<1>>1>>>1;\n g=function (p){\n  return p;\n\n };\n}\n\n",
+    ("javascript:\nfunction s(v) {\n switch (v){\n case 0:\n {\n  v=1;\n  break;\n }\n case 17:\n {\n"
+     "  v=2;\n }\ndefault:\n{\n  v=3;\n }}\n}\n\n"),
+    ("javascript:\nfunction h() {\n for (i=0;i<10;i++){\n  a[i]=i%2;\n }\n while (i>0)i--;\n"
+     " x=Math.sin(t)&7|1^2<<1>>1>>>1;\n g=function (p){\n  return p;\n\n };\n}\n\n"),
 ]
 
 
@@ -134,8 +134,8 @@ MP4BOX_SCRIPTS = [
     "function b(v) { if (v >= 2) { v -= 1; v *= 2; v /= 3; v %= 4; } else v += 1; return; }",
     r"function c(v) { v <<= 1; v >>= 1; v >>>= 1; v &= 1; v |= 2; v ^= 3; s = 'a' + \"b\"; }",  # (BT's \")
     "function d(v) { var i; for (i = 0; i < v; ++i) { o.f = o.g(i, 2)[1]; --i; i++; } while (false) continue; }",
-    "function e(v) { switch (v) { case 1: v = 2; break; case 300: { v = 3; } default: v = 0; } "
-    "n = new SFColor(1, 0.5, 0); f = 1e-3; h = 0x10; }",
+    ("function e(v) { switch (v) { case 1: v = 2; break; case 300: { v = 3; } default: v = 0; } "
+     "n = new SFColor(1, 0.5, 0); f = 1e-3; h = 0x10; }"),
 ]
 
 
@@ -145,7 +145,8 @@ def test_mp4box_encodes_the_same_bits(code, tmp_path, mp4box):  # noqa: F811
     src.write_text('Group { children [ Script { eventIn SFFloat go field SFInt32 k 3 '
                    f'url ["javascript: {code}"] }} ] }}\n')
     # (no initialised var: GPAC codes var i = 0 as the names i and 0, pyafx as var i,i=0)
-    r = subprocess.run([mp4box, "-mp4", src.name], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    r = subprocess.run([mp4box, "-mp4", src.name], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                       check=False)
     assert r.returncode == 0, r.stdout + r.stderr
     ours = _scene_aus(bifs_write.dumps(pyafx.load(src), use_names=False))
     assert ours == _scene_aus((tmp_path / "s.mp4").read_bytes())
@@ -197,3 +198,13 @@ def test_a_script_with_fields_needs_a_url():
     scene = pyafx.loads("Group { children [ DEF S Script { field SFInt32 k 4 } ] }\n")
     with pytest.raises(EncodeError, match="Script 'S': a Script's interface is coded in its url"):
         bifs_write.dumps(scene)
+
+
+@pytest.mark.parametrize("code, text", [
+    ("function f() { ;; x = 4294967296 + 0x1E; ; }", " x=4294967296+30;\n"),   # stray ;, 33 bits, hex with E
+    ("function f() { x = true - 1; }", " x=true-1;\n"),                          # binary after a boolean
+    ("function f() { for (var i = 0, j; i < 2; i++) j = i; }", " for (var i,j,i=0;i<2;i++)j=i;\n"),
+])
+def test_where_gpac_breaks_pyafx_codes_the_meaning(code, text):
+    back = script_text(BitReader(_bytes("javascript:" + code)), [])
+    assert back == "javascript:\nfunction f() {\n" + text + "}\n\n"

@@ -63,6 +63,19 @@ RIGHT_RANKS = frozenset({2, 14})
 #: Script text prefixes (case-insensitive) that mark inline code.
 SCRIPT_PREFIXES = ("javascript:", "vrmlscript:", "ecmascript:", "mpeg4script:")
 
-__all__ = ["STATEMENT_BITS", "EXPR_BITS", "STATEMENT_CODES", "BINARY", "PREFIX", "POSTFIX",
-           "ASSIGNMENTS", "OPERATOR_CODES", "PREFIX_CODES", "DIGITS", "DIGIT_END", "RANK",
-           "RIGHT_RANKS", "SCRIPT_PREFIXES"]
+__all__ = [
+                   "ASSIGNMENTS",
+                   "BINARY",
+                   "DIGITS",
+                   "DIGIT_END",
+                   "EXPR_BITS",
+                   "OPERATOR_CODES",
+                   "POSTFIX",
+                   "PREFIX",
+                   "PREFIX_CODES",
+                   "RANK",
+                   "RIGHT_RANKS",
+                   "SCRIPT_PREFIXES",
+                   "STATEMENT_BITS",
+                   "STATEMENT_CODES",
+]

@@ -208,3 +208,15 @@ def test_a_script_with_fields_needs_a_url():
 def test_where_gpac_breaks_pyafx_codes_the_meaning(code, text):
     back = script_text(BitReader(_bytes("javascript:" + code)), [])
     assert back == "javascript:\nfunction f() {\n" + text + "}\n\n"
+
+
+def test_nesting_is_bounded_with_a_clear_error():
+    chain = "+".join(["1"] * 150)
+    back = script_text(BitReader(_bytes(f"javascript: function f() {{ x = {chain}; }}")), [])
+    assert f" x={chain};" in back
+    with pytest.raises(ScriptSyntaxError, match="nested deeper than 200"):
+        _bytes("javascript: function f() { x = " + "+".join(["1"] * 260) + "; }")
+    with pytest.raises(ScriptSyntaxError, match="nested deeper than 200"):
+        _bytes("javascript: function f() { x = " + "(" * 300 + "1" + ")" * 300 + "; }")
+    with pytest.raises(ScriptSyntaxError, match="line 1 col 28: an unclosed comment"):
+        _bytes("javascript: function f() { /* x = 1; }")

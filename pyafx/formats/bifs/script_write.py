@@ -71,7 +71,9 @@ _TOKEN = re.compile(r"""
   | (?P<op>""" + "|".join(re.escape(o) for o in _OPS) + r""")
 """, re.VERBOSE | re.DOTALL)
 _CLOSE = {"(": ")", "[": "]", "{": "}"}
-MAX_DEPTH = 400
+#: Statements and expressions nest at most this deep (each level is a few Python frames
+#: in the parser and the writer; a chain ``a+b+c...`` nests one level per operator).
+MAX_DEPTH = 200
 
 
 def tokenize(text: str, line: int = 1, col: int = 1) -> list[Token]:
@@ -83,10 +85,11 @@ def tokenize(text: str, line: int = 1, col: int = 1) -> list[Token]:
     out: list[Token] = []
     i = 0
     while i < len(text):
+        if text.startswith("/*", i) and text.find("*/", i + 2) < 0:
+            raise ScriptSyntaxError(f"script line {line} col {col}: an unclosed comment")
         m = _TOKEN.match(text, i)
-        if m is None or (m.lastgroup == "comment" and text.startswith("/*", i) and not m.group().endswith("*/")):
-            what = "an unclosed comment" if text.startswith("/*", i) else \
-                "an unclosed string" if text[i] in "'\"" else f"the character {text[i]!r}"
+        if m is None:
+            what = "an unclosed string" if text[i] in "'\"" else f"the character {text[i]!r}"
             raise ScriptSyntaxError(f"script line {line} col {col}: {what} is not in the SFScript coding")
         kind, s = m.lastgroup, m.group()
         if kind == "name":
@@ -368,11 +371,12 @@ class _Parser:
     def expression(self, s: int, e: int) -> tuple:
         self.enter(s)
         try:
-            return self._expression(s, e)
+            return self.build(*self.root(s, e))
         finally:
             self.depth -= 1
 
-    def _expression(self, s: int, e: int) -> tuple:
+    def root(self, s: int, e: int) -> tuple[int, int, int, int]:
+        """``(code, operator index, s, e)`` of the expression over ``[s, e)``."""
         # GPAC's split: scan the top level, each token (a bracketed group counts as one) has
         # an expression type and a rank; the loosest rank is the root, the last of its rank
         # (the first for the right-grouping ranks).
@@ -454,7 +458,7 @@ class _Parser:
             n += 1
         if best is None:
             raise self.error(s, "an operand expected")
-        return self.build(best, at, s, e)
+        return best, at, s, e
 
     def function_end(self, n: int) -> int:
         """The index after ``function (args) { body }`` starting at ``n``."""

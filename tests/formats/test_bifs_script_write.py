@@ -220,3 +220,37 @@ def test_nesting_is_bounded_with_a_clear_error():
         _bytes("javascript: function f() { x = " + "(" * 300 + "1" + ")" * 300 + "; }")
     with pytest.raises(ScriptSyntaxError, match="line 1 col 28: an unclosed comment"):
         _bytes("javascript: function f() { /* x = 1; }")
+
+
+@pytest.mark.corpus
+def test_gpac_testsuite_scripts_decode_as_mp4box_encodes_them(tmp_path, mp4box):  # noqa: F811
+    """Every GPAC testsuite scene with a Script that MP4Box and pyafx's BT reader take:
+    pyafx encodes it, and its Scripts decode (by pyafx) to the texts of MP4Box's file."""
+    import shutil
+
+    from pyafx.formats.bifs import loads_mp4
+    from pyafx.scene.node import walk
+    from tests.conftest import require_corpus
+
+    folder = require_corpus() / "bifs"
+    (tmp_path / "auxiliary_files").symlink_to(folder.parent / "auxiliary_files")
+    compared = 0
+    for src in sorted(folder.glob("*.bt")):
+        if "Script" not in src.read_text(errors="replace"):
+            continue
+        d = tmp_path / src.stem
+        d.mkdir()
+        shutil.copy(src, d / src.name)
+        subprocess.run([mp4box, "-mp4", src.name], cwd=d, capture_output=True, timeout=120, check=False)
+        if not (d / f"{src.stem}.mp4").exists():
+            continue            # MP4Box does not encode it
+        try:
+            scene = pyafx.load(d / src.name)
+        except pyafx.PyafxError:
+            continue            # pyafx's BT reader refuses it (docs/bifs.md)
+        ours = loads_mp4(bifs_write.dumps(scene, use_names=False, allow_outside=True))
+        theirs = loads_mp4((d / f"{src.stem}.mp4").read_bytes())
+        texts = [[n.get("url") for n in walk(s.scene.roots) if n.type_name == "Script"] for s in (ours, theirs)]
+        assert texts[0] == texts[1], src.name
+        compared += 1
+    assert compared >= 28

@@ -135,9 +135,6 @@ class _Parser:
         last = self.t[-1] if self.t else Token("op", "", 1, 1)
         return ScriptSyntaxError(f"script line {last.line} col {last.col + len(last.text)} (at the end): {message}")
 
-    def text(self, i: int) -> str:
-        return self.t[i].text if i < len(self.t) else ""
-
     def is_op(self, i: int, op: str) -> bool:
         return i < len(self.t) and self.t[i].kind == "op" and self.t[i].text == op
 

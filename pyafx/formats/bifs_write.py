@@ -443,6 +443,64 @@ def embed_files(scene: Scene, allow_outside: bool = False) -> int:
     return len(ods)
 
 
+#: The largest script file :func:`inline_script_files` reads into a Script.
+MAX_SCRIPT_FILE_BYTES = 4 * 1024 * 1024
+
+
+def _inline_code(url: str) -> bool:
+    from pyafx.formats.bifs.script_codes import SCRIPT_PREFIXES
+    return url.lstrip()[:12].lower().startswith(SCRIPT_PREFIXES)
+
+
+def scripts_by_url(scene: Scene) -> list[Node]:
+    """The Scripts whose ``url`` holds a value that is not inline code (``"move.js"``)."""
+    return [n for n in _all_nodes(scene) if n.type_name == "Script"
+            and any(not _inline_code(u) for u in n.get("url"))]
+
+
+def inline_script_files(scene: Scene, warnings: list[str], allow_outside: bool = False) -> None:
+    """SFScript carries script code, not a script URL: a Script whose ``url`` names a local
+    file (inside the scene's folder unless ``allow_outside``) is written with that file's
+    code (``javascript:`` + its text), in place on the writer's copy, with a warning. A
+    Script that also has inline code keeps only its code values. A URL naming no readable
+    file is left, and the encoder refuses it by node path.
+
+    >>> import pyafx, tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()); (d / "m.js").write_text("function f() { }")
+    16
+    >>> s = pyafx.loads('DEF S Script { url "m.js" }'); s.path = d / "s.bt"
+    >>> notes = []; inline_script_files(s, notes); s.roots[0].url, len(notes)
+    (['javascript:function f() { }'], 1)
+    """
+    from pyafx.base.errors import AccessError
+    from pyafx.media.images import resolve_url
+    for n in scripts_by_url(scene):
+        urls = list(n.get("url"))
+        code = [u for u in urls if _inline_code(u)]
+        if code:
+            n.set("url", code)
+            warnings.append(f"{n.label()}: url {[u for u in urls if not _inline_code(u)]!r} dropped: "
+                            "SFScript holds script code, and the Script has its code inline")
+            continue
+        for u in urls:
+            if "://" in u or u.startswith(("urn:", "data:")):
+                continue
+            try:
+                p = resolve_url(u, scene.base_dir, allow_outside=allow_outside)
+            except AccessError:
+                continue
+            if not p.is_file() or p.stat().st_size > MAX_SCRIPT_FILE_BYTES:
+                continue
+            try:
+                text = p.read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError):
+                continue
+            n.set("url", ["javascript:" + text])
+            warnings.append(f"{n.label()}: script file {u!r} written as its code "
+                            "(SFScript holds script code, not a URL)")
+            break
+
+
 def _all_nodes(scene: Scene) -> list[Node]:
     from pyafx.scene.node import walk
     extra = [c.value for b in scene.commands for c in b.commands if isinstance(c.value, Node)]
@@ -491,12 +549,13 @@ def dumps(scene: Scene, format: str | None = None, *, allow_outside: bool = Fals
     from pyafx.formats.mpeg4_export import prepare
 
     source = scene
-    if quantize == "none" and not embed and mpeg4_ready(scene):
+    if quantize == "none" and not embed and not scripts_by_url(scene) and mpeg4_ready(scene):
         warnings: list[str] = []        # already in MPEG-4 form: no copy (a copy of 25k nodes costs seconds)
     else:
         scene, warnings = prepare(scene, lossy=lossy, fmt="BIFS")
     if embed:
         embed_files(scene, allow_outside)
+    inline_script_files(scene, warnings, allow_outside)
     if quantize == "none":
         data = _encode(scene, warnings, use_names, allow_outside)
     elif quantize == "auto":

@@ -169,10 +169,33 @@ def test_code_the_coding_cannot_express_is_refused(code, why):
     assert why in str(e.value) and "Group.children[0]/Script 'S'.url[0]: script line 1" in str(e.value)
 
 
-def test_a_script_url_is_refused():
-    scene = pyafx.loads('Group { children [ DEF S Script { url ["move.js"] } ] }\n')
-    with pytest.raises(EncodeError, match="'move.js' is not inline script code"):
+def test_a_script_url_naming_no_file_is_refused(tmp_path):
+    (tmp_path / "outside.js").write_text("function f() { }")
+    inner = tmp_path / "scene"
+    inner.mkdir()
+    src = inner / "s.bt"
+    src.write_text('Group { children [ DEF S Script { url ["move.js" "../outside.js"] } ] }\n')
+    scene = pyafx.load(src)
+    with pytest.raises(EncodeError, match="'move.js' is not inline script code .* names no readable script file"):
         bifs_write.dumps(scene)
+
+
+def test_a_script_file_is_written_as_its_code(tmp_path):
+    # SFScript carries code only: the file a Script names is read (inside the scene's
+    # folder) and coded as its text; a Script with inline code drops its URL values
+    (tmp_path / "m.js").write_text("function initialize() {\n  x = 1;\n}\n")
+    src = tmp_path / "s.bt"
+    src.write_text('Group { children [ DEF S Script { field SFInt32 x 0 url ["m.js"] }\n'
+                   'DEF T Script { url ["other.js" "javascript:function f() { }"] } ] }\n')
+    scene = pyafx.load(src)
+    data = bifs_write.dumps(scene)
+    assert scene.roots[0].children[0].url == ["m.js"]          # the caller's scene is untouched
+    assert any("'m.js' written as its code" in w for w in scene.warnings)
+    assert any("['other.js'] dropped" in w for w in scene.warnings)
+    back = pyafx.loads(data, "mp4", filename=str(tmp_path / "back.mp4"))
+    s, t = back.roots[0].children
+    assert s.url[0].startswith("javascript:") and "x=1" in s.url[0].replace(" ", "")
+    assert len(t.url) == 1 and "function f" in t.url[0]
 
 
 def test_syntax_error_places_are_lines_and_columns_of_the_url_text():

@@ -709,7 +709,8 @@ def script_bits(w: BitWriter, text: str, identifiers: list[str]) -> None:
     prefix = next((p for p in SCRIPT_PREFIXES if low.startswith(p)), None)
     if prefix is None:
         raise ScriptSyntaxError(f"{text[lead:lead + 40]!r} is not inline script code (javascript:, vrmlscript:, "
-                                "ECMAScript:, mpeg4script:): SFScript codes script text only, not a script URL")
+                                "ECMAScript:, mpeg4script:) and names no readable script file inside the scene's folder: "
+                                "SFScript codes script text only, not a script URL")
     start = lead + len(prefix)
     line = 1 + text.count("\n", 0, start)
     col = start - (text.rfind("\n", 0, start) + 1) + 1

@@ -155,8 +155,9 @@ class NodeDecl:
 EXTENSIBLE = frozenset({"Script", "ComposedShader", "PackagedShader", "ShaderProgram"})
 
 def _registered_decl(name: str) -> "NodeDecl":
-    """The process's registered declaration of ``name`` (what a pickled one becomes)."""
-    import pyafx.scene.nodes  # noqa: F401  (fills NODE_TYPES in a fresh process)
+    """The process's registered declaration of ``name`` (what a pickled one becomes; in a
+    fresh process, importing this module imports the ``pyafx`` package first, which fills
+    :data:`NODE_TYPES`)."""
     return NODE_TYPES[name]
 
 

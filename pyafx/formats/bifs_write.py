@@ -43,6 +43,8 @@ from pyafx.formats.bifs.descriptors import MP4_OD_TAG, OD_TAG, BifsConfig, EsDes
 from pyafx.formats.bifs.descriptors_write import (bifs_config_bytes, es_descriptor_bytes, esd_remove_bytes,
                                                   esd_update_bytes, iod_bytes, od_remove_bytes, od_update_bytes)
 from pyafx.formats.bifs.encoder import BifsEncoder, EncodeError
+from pyafx.formats.bifs.proto_encode import (ProtoEncodeError, ProtoPlan, coded_children, command_target,
+                                             instance_values, plan_protos, route_ends)
 from pyafx.formats.bifs.tables import bit_size
 from pyafx.formats.mp4_write import OutSample, OutTrack, dumps_movie, mp4s_entry, visual_entry
 
@@ -75,10 +77,11 @@ def _int(v, default: int = 0) -> int:
         return default
 
 
-def _walk_commands(commands: list[Command], visit_node, visit_route) -> None:
+def _walk_commands(commands: list[Command], visit_node, visit_route, visible=None) -> None:
     for c in commands:
-        if c.target is not None:
-            visit_node(c.target, True)
+        target = command_target(c, visible)[0] if visible else c.target
+        if target is not None:
+            visit_node(target, True)
         v = c.value
         if isinstance(v, Node):
             visit_node(v, False)
@@ -90,9 +93,12 @@ def _walk_commands(commands: list[Command], visit_node, visit_route) -> None:
                     visit_node(x, False)
 
 
-def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | None = None) -> _Plan:
+def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | None = None,
+             protos: ProtoPlan | None = None) -> _Plan:
     """Node and route ids (and whether names are coded) for the scene's stream
-    (``routes``: the scene's ROUTEs to write, default all)."""
+    (``routes``: the scene's ROUTEs to write, default all; ``protos``: the scene's PROTOs,
+    whose instances are coded by their field values, not their expansion)."""
+    visible = protos.names if protos is not None else {}
     seen: dict[int, Node] = {}
     order: list[Node] = []
     need: set[int] = set()
@@ -114,6 +120,9 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
             if n.def_name:
                 need.add(key)
             kids = []
+            if visible and instance_values(n, visible) is not None:
+                stack.extend(reversed(coded_children(n, visible)))
+                continue
             for fname, v in n.values.items():
                 fd = n.decl.fields.get(fname)
                 if fd is None:
@@ -121,7 +130,7 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
                 if fd.type.kind == "node":
                     kids.extend(v if fd.type.multi else ([v] if v is not None else []))
                 elif fd.type.kind == "commands" and isinstance(v, list):
-                    _walk_commands([c for c in v if isinstance(c, Command)], visit, visit_route)
+                    _walk_commands([c for c in v if isinstance(c, Command)], visit, visit_route, visible)
             stack.extend(reversed(kids))
 
     command_routes: list[Route] = []    # (ROUTEs that commands insert or replace: ids, not scene ROUTEs)
@@ -131,13 +140,16 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
 
     for root in scene.roots:
         visit(root, False)
+    if visible:     # ROUTEs on an instance's own field are coded on the instance
+        routes = [Route(*(route_ends(r, visible)[0] + route_ends(r, visible)[1]), name=r.name)
+                  for r in routes]
     graph = set(seen)
     kept = [r for r in routes if id(r.from_node) in graph and id(r.to_node) in graph]
     dropped = len(routes) - len(kept)
     routes = list(kept)
     # (the loop over routes below runs after the commands' walk: its ROUTEs are in command_routes)
     for b in scene.commands:
-        _walk_commands(b.commands, visit, visit_route)
+        _walk_commands(b.commands, visit, visit_route, visible)
         for c in b.commands:
             if c.route_name and c.kind in ("delete_route", "replace_route"):
                 route_names.append(c.route_name)
@@ -596,22 +608,27 @@ def _encode_quantised(scene: Scene, warnings: list[str], use_names, allow_outsid
 
 def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -> bytes:
     """The MP4 file of a scene already in MPEG-4 form."""
-    plan = plan_ids(scene, use_names)
+    try:
+        protos = plan_protos(scene)
+    except ProtoEncodeError as e:
+        raise EncodeError(e.message) from None
+    plan = plan_ids(scene, use_names, protos=protos)
     routes = plan.routes
     if plan.dropped_routes:
         # (the BT reader keeps the ROUTEs of PROTO bodies whose other body nodes the graph lacks)
         warnings.append(f"{plan.dropped_routes} ROUTE(s) to nodes outside the scene graph "
                         "(inside PROTO bodies) not written")
     profiles, cfg_desc, bifs_id, od_id, od_listed = _iod_config(scene)
-    cfg = BifsConfig(version=1, node_id_bits=plan.node_bits, route_id_bits=plan.route_bits,
-                     is_command_stream=True)
+    cfg = BifsConfig(version=1, node_id_bits=max(plan.node_bits, protos.node_bits if protos else 0),
+                     route_id_bits=plan.route_bits, is_command_stream=True,
+                     proto_id_bits=protos.id_bits if protos else 0)
     if cfg_desc is not None:
         cfg.pixel_metric = _text(cfg_desc.get("pixelMetric", "false")).lower() == "true"
         if cfg_desc.get("pixelWidth") is not None and cfg_desc.get("pixelHeight") is not None:
             cfg.pixel_width = _int(cfg_desc.get("pixelWidth"))
             cfg.pixel_height = _int(cfg_desc.get("pixelHeight"))
     name = str(scene.path.name) if scene.path is not None else "scene"
-    enc = BifsEncoder(cfg, plan.ids, plan.names, plan.route_ids, plan.use_names, name)
+    enc = BifsEncoder(cfg, plan.ids, plan.names, plan.route_ids, plan.use_names, name, protos)
     enc.defs = plan.defs
 
     blocks = sorted(scene.commands, key=lambda b: b.time_ms)
@@ -645,7 +662,7 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
         _, cmds, rap = streams[sid][i]
         au_name = f"{name}: track {sid} AU {i} (at {t:g} ms)"
         encoded[sid].append((t, enc.encode(cmds, routes if (k, i) == (0, 0) else [], au_name), rap))
-    cfg.version = 2 if enc.max_version > 1 else 1
+    cfg.version = 2 if enc.max_version > 1 or protos is not None else 1
     media = _Media(scene, {bifs_id, od_id, *order}, warnings, allow_outside, bifs_id)
     dur = max(max(aus[-1][0] for aus in encoded.values()) / 1000, 1.0)
     tracks = []

@@ -8,6 +8,7 @@ instance re-parses the PROTO body with the instance's field values bound to
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import sys
 import warnings
@@ -85,6 +86,40 @@ class ProtoDecl:
     protos: dict[str, "ProtoDecl"] = field(default_factory=dict)   # visible inside the body
     builtin: str | None = None   # EXTERNPROTO aliasing a built-in node (urn:mpeg:...)
     unresolved: NodeDecl | None = None   # an EXTERNPROTO none of whose URLs could be read
+    urls: list[str] | None = None        # an EXTERNPROTO's URLs, as declared
+    extern_interface: dict[str, FieldDecl] | None = None   # ... and its interface (BIFS codes it)
+
+
+@dataclass
+class ProtoStructure:
+    """A PROTO or EXTERNPROTO declaration as the BIFS writer codes it (14496-11 §8.6.3):
+    the interface in order, then the URLs of an EXTERNPROTO or the body: its sub-PROTOs,
+    nodes (parsed with the interface defaults) and ROUTEs, and which body fields are IS
+    bound to which interface field.
+
+    Attributes
+    ----------
+    name : str
+    interface : dict of FieldDecl
+    urls : list of str or None
+        An EXTERNPROTO's URLs (None: a PROTO with a body).
+    protos : list of ProtoStructure
+        The body's own PROTO declarations.
+    body : list of Node
+    routes : list of Route
+        The body's ROUTEs (ends on a nested instance's field keep it as their alias).
+    is_map : dict
+        Interface field → ``[(body node, field), ...]``; a nested instance's field is
+        named on its root node.
+    """
+
+    name: str
+    interface: dict[str, FieldDecl]
+    urls: list[str] | None = None
+    protos: list["ProtoStructure"] = field(default_factory=list)
+    body: list[Node] = field(default_factory=list)
+    routes: list = field(default_factory=list)
+    is_map: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -176,6 +211,7 @@ class Parser(UnknownReading):
         self._filled: set[int] = set()           # ids of such nodes, once their DEF is read
         self._target_alias: tuple | None = None  # a command's PROTO-instance target, as written
         self.depth_offset = 0   # nesting depth of the PROTO instance being expanded
+        self._last_declared = ""    # the name of the last PROTO / EXTERNPROTO read
 
     # ================================================================ entry
     def parse(self) -> Scene:
@@ -720,6 +756,7 @@ class Parser(UnknownReading):
         if not body:
             raise lex.error(f"PROTO {name} has an empty body", body_open)
         scope.protos[name] = decl
+        self._last_declared = name
         if scope.route_sink is self.scene.routes:   # the file's top level
             self.scene.protos.append(lex.text[start:lex.pos])
 
@@ -737,7 +774,10 @@ class Parser(UnknownReading):
             if lex.peek()[0] == STRING and lex.peek()[2] == lex.pos:
                 lex.next()
             urls = [t3]
-        scope.protos[name] = self._resolve_externproto(name, interface, urls, start)
+        decl = self._resolve_externproto(name, interface, urls, start)
+        # instances are named for this declaration (a library's PROTO may be declared twice)
+        scope.protos[name] = dataclasses.replace(decl, name=name, urls=list(urls), extern_interface=interface)
+        self._last_declared = name
         if scope.route_sink is self.scene.routes:
             self.scene.protos.append(lex.text[start:lex.pos])
 
@@ -802,13 +842,48 @@ class Parser(UnknownReading):
         decl = NodeDecl(name, _ANY_NDT, dict(interface), family="externproto")
         return ProtoDecl(name, interface, None, builtin=None, unresolved=decl)
 
+    def _structures(self, scope: _Scope, end: int) -> list[ProtoStructure]:
+        """The PROTO / EXTERNPROTO statements up to ``end`` as structures (other statements
+        are parsed as usual: a PROTO body's nodes and ROUTEs)."""
+        lex = self.lex
+        out: list[ProtoStructure] = []
+        while lex.peek()[0] != EOF and lex.peek()[2] < end:
+            tok = lex.peek()[1]
+            if tok not in ("PROTO", "EXTERNPROTO"):
+                raise lex.error(f"expected PROTO or EXTERNPROTO, found {tok!r}", lex.peek()[2])
+            self._statement(scope, [])
+            out.append(self._structure(scope.protos[self._last_declared]))
+        return out
+
+    def _structure(self, decl: ProtoDecl) -> ProtoStructure:
+        """A declaration's structure: an EXTERNPROTO's URLs, or the body parsed with the
+        interface defaults, recording its IS bindings."""
+        if decl.urls is not None:
+            return ProtoStructure(decl.name, decl.extern_interface or decl.interface, list(decl.urls))
+        env = {k: fd.default for k, fd in decl.interface.items()}
+        sub = Parser.__new__(Parser)
+        sub.__dict__.update(self.__dict__)
+        sub.lex = Lexer(decl.lexer.text, decl.lexer.filename, decl.lexer.gpac_strings)
+        sub.lex.pos = decl.body_start
+        inner = _Scope({}, dict(decl.protos), is_env=env, route_sink=[], is_map={}, is_fields=decl.interface)
+        st = ProtoStructure(decl.name, decl.interface, None)
+        while sub.lex.pos < decl.body_end and sub.lex.peek()[2] < decl.body_end:
+            tok = sub.lex.peek()[1]
+            if tok in ("PROTO", "EXTERNPROTO"):
+                sub._statement(inner, [])
+                st.protos.append(sub._structure(inner.protos[sub._last_declared]))
+            else:
+                sub._statement(inner, st.body)
+        st.routes, st.is_map = inner.route_sink, inner.is_map
+        return st
+
     def _instantiate(self, proto: ProtoDecl, scope: _Scope, def_name: str | None,
                      depth: int, start: int) -> Node:
         """Parse a PROTO instance's fields, then re-parse the body with them bound to IS."""
         lex = self.lex
         values: dict[str, object] = {}
         extra: dict[str, tuple] = {}   # fields the declaration lacks (an unloaded EXTERNPROTO's)
-        bound_events: list[tuple[str, str]] = []    # (outer PROTO field, this instance's event)
+        bound_events: list[tuple[str, str]] = []    # (outer PROTO field, this instance's field)
         lex.expect("{", f"after {proto.name}")
         while True:
             k, tok, s = lex.next()
@@ -846,6 +921,7 @@ class Parser(UnknownReading):
                     raise lex.error(f"IS {outer}: the PROTO has no field {outer!r}", s3)
                 if scope.is_env[outer] is not None:
                     values[tok] = scope.is_env[outer]
+                bound_events.append((outer, tok))     # (the BIFS writer codes the IS)
                 continue
             values[tok] = self._field_value(fd, scope, depth, s)
         if proto.unresolved is not None:
@@ -856,14 +932,15 @@ class Parser(UnknownReading):
             for k_, (ft_, v) in extra.items():
                 with_unknown_field(node, k_, ft_)
                 node.values[k_] = v
-            return node
+            return self._bound(scope, node, bound_events)
         if proto.builtin is not None:
             node = Node(proto.builtin, def_name)
+            node.proto_name = proto.name      # an EXTERNPROTO's instance (the BIFS writer codes it so)
             node.location = lex.location(start)
             for k_, v in values.items():
                 if k_ in node.decl.fields:
                     node.set(k_, v)
-            return node
+            return self._bound(scope, node, bound_events)
         env = {k_: (values[k_] if k_ in values else fd.default) for k_, fd in proto.interface.items()}
         sub = Parser.__new__(Parser)
         sub.__dict__.update(self.__dict__)
@@ -885,12 +962,18 @@ class Parser(UnknownReading):
         node = body[0]
         node.proto_name = proto.name
         node.proto = ProtoInstance(proto.name, proto.interface, values, inner.is_map)
-        if scope.is_map is not None:
-            for outer, ev in bound_events:
-                scope.is_map.setdefault(outer, []).append((node, ev))
+        self._bound(scope, node, bound_events)
         node.location = lex.location(start)
         if def_name:
             node.def_name = def_name
+        return node
+
+    @staticmethod
+    def _bound(scope: _Scope, node: Node, bound: list[tuple[str, str]]) -> Node:
+        """Record a nested instance's fields IS bound to the enclosing PROTO's."""
+        if scope.is_map is not None:
+            for outer, name in bound:
+                scope.is_map.setdefault(outer, []).append((node, name))
         return node
 
     # ----------------------------------------------------------------- nodes
@@ -1405,6 +1488,29 @@ def event_field(node: Node, fname: str, out: bool) -> str:
         raise ValueError(f"{node.label()}.{c} is a '{fd.access}', it cannot be a ROUTE "
                          f"{'source' if out else 'destination'}")
     raise ValueError(f"{node.label()} has no field or event {fname!r}")
+
+
+def proto_structures(chunks: list[str], filename: str | None = None, base_dir=None,
+                     allow_outside: bool = False) -> list[list[ProtoStructure]]:
+    """The PROTO / EXTERNPROTO declarations of BT texts as :class:`ProtoStructure` (for the
+    BIFS writer), one list per text; later texts see the earlier ones' PROTOs (a scene's
+    declarations, then its ``INSERTPROTO`` commands in order).
+
+    Examples
+    --------
+    >>> s = proto_structures(["PROTO P [ exposedField SFFloat r 1 ] { Sphere { radius IS r } }"])[0][0]
+    >>> s.name, list(s.interface), s.body[0].type_name, [(n.type_name, f) for n, f in s.is_map["r"]]
+    ('P', ['r'], 'Sphere', [('Sphere', 'radius')])
+    """
+    if base_dir is None and filename:
+        base_dir = Path(filename).parent
+    scope = _Scope(defs={}, protos={}, route_sink=[])
+    out: list[list[ProtoStructure]] = []
+    with _recursion_room(MAX_NESTING * 8 + 2000):
+        for text in chunks:
+            p = Parser(text, filename, "bt", base_dir=base_dir, allow_outside=allow_outside)
+            out.append(p._structures(scope, len(text)))
+    return out
 
 
 _NO_VALUE = object()   # an IS binding to an interface event: the field is not set

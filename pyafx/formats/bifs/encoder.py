@@ -49,6 +49,8 @@ from pyafx.scene.od import od_ref
 from pyafx.scene.scene import Command, Route
 from pyafx.formats.bifs.bitwriter import BitWriter
 from pyafx.formats.bifs.descriptors import BifsConfig
+from pyafx.formats.bifs.proto_encode import (ProtoCoding, ProtoPlan, command_target, route_ends)
+from pyafx.formats.bifs.protos import ProtoField
 from pyafx.formats.bifs.qp_state import QpState
 from pyafx.formats.bifs.tables import (LAST_VERSION, QP_FIELDS, bit_size, coding, ndt_bits,
                                        quantize_linear, unit_sphere_codes)
@@ -122,7 +124,7 @@ def efficient_float_bits(x: float) -> list[tuple[int, int]]:
     return out
 
 
-class BifsEncoder(QpState):
+class BifsEncoder(ProtoCoding, QpState):
     """Encodes the access units of one BIFS stream.
 
     Parameters
@@ -138,10 +140,13 @@ class BifsEncoder(QpState):
         ROUTE name → route id.
     use_names : bool
         Code DEF and ROUTE names (the SceneReplace's ``useNames``).
+    protos : ProtoPlan, optional
+        The scene's PROTO declarations (:func:`~pyafx.formats.bifs.proto_encode.plan_protos`).
     """
 
     def __init__(self, config: BifsConfig, ids: dict[int, int], names: dict[int, str],
-                 route_ids: dict[str, int] | None = None, use_names: bool = False, name: str = "BIFS"):
+                 route_ids: dict[str, int] | None = None, use_names: bool = False, name: str = "BIFS",
+                 protos: ProtoPlan | None = None):
         self.cfg = config
         self.ids = ids
         self.names = names
@@ -163,6 +168,10 @@ class BifsEncoder(QpState):
         self.max_version = 1        # the highest node table version used (BIFSConfig v2 if > 1)
         #: DEF name → node, for SFAttrRef values
         self.defs: dict[str, Node] = {}
+        self.proto_plan = protos
+        # the PROTOs instances may name: the scene's (INSERTPROTO adds), then each body's
+        self.graphs: list[dict] = [dict((p.name, p) for p in protos.top)] if protos is not None else []
+        self.cur_proto = None
 
     def error(self, where, message: str) -> EncodeError:
         return EncodeError(f"{self.name}: {_where(where)}: {message}")
@@ -201,7 +210,7 @@ class BifsEncoder(QpState):
             c = commands[i]
             j = i + 1
             if c.kind == "replace_field" and c.target is not None and c.target_alias is None and \
-                    c.target.type_name in gen.NODES:
+                    c.target.type_name in gen.NODES and self._instance(c.target) is None:
                 idx = _field_index(c.target.type_name, "def")
                 last = idx.get(c.field, -1)
                 while last >= 0 and j < len(commands):
@@ -250,6 +259,13 @@ class BifsEncoder(QpState):
     def _command(self, c: Command, routes: list[Route], where: str) -> None:
         w = self.w
         k = c.kind
+        if c.target_alias and self.graphs:
+            target, fname = command_target(c, self.visible)
+            if target is c.target_alias[0] and fname == c.target_alias[1]:   # an instance's own field
+                c = Command(c.kind, target, fname, c.index, c.value, c.location, c.route_name)
+        if k in ("insert_proto", "delete_proto"):
+            self._proto_command(c, where)
+            return
         if k == "replace_scene":
             w.write(3, 2)
             self._scene_replace(c.value or [], routes, where)
@@ -332,23 +348,32 @@ class BifsEncoder(QpState):
         w.write(0, 6)
         w.bit(self.use_names)
         self.defined = set()
-        w.bit(0)                    # no PROTO declarations (instances are written expanded)
+        if self.proto_plan is not None:
+            self.graphs[0] = {p.name: p for p in self.proto_plan.top}
+            self._proto_list(self.proto_plan.top, where)
+        else:
+            w.bit(0)                # no PROTO declarations
         if len(roots) > 1:
             raise self.error(where, f"a BIFS scene has one top node, this one has {len(roots)} roots "
                              "(pyafx's writers wrap them in a Group first)")
         self._node(roots[0] if roots else None, "SFTopNode", (None, "scene", "root", None))
         w.bit(bool(routes))
         if routes:
-            n = len(routes)
-            listed = n + 1 <= 5 + bit_size(n)
-            w.bit(listed)
-            if not listed:
-                w.write(bit_size(n), 5)
-                w.write(n, bit_size(n))
-            for i, r in enumerate(routes):
-                self._route(r, f"{where} ROUTE {i}")
-                if listed:
-                    w.bit(i + 1 < n)
+            self._route_list(routes, where)
+
+    def _route_list(self, routes: list[Route], where: str) -> None:
+        """ROUTEs, terminated or counted (whichever is shorter)."""
+        w = self.w
+        n = len(routes)
+        listed = n + 1 <= 5 + bit_size(n)
+        w.bit(listed)
+        if not listed:
+            w.write(bit_size(n), 5)
+            w.write(n, bit_size(n))
+        for i, r in enumerate(routes):
+            self._route(r, f"{where} ROUTE {i}")
+            if listed:
+                w.bit(i + 1 < n)
 
     # -------------------------------------------------------------- parts
     def _node_id(self, node: Node, where) -> None:
@@ -372,6 +397,9 @@ class BifsEncoder(QpState):
             w.write(index, 16 if wide else 8)
 
     def _field_ref(self, node: Node, fname: str, mode: str, where):
+        inst = self._instance(node)
+        if inst is not None:
+            return self._instance_field_ref(node, inst, fname, mode, where)
         c = coding(node.type_name)
         idx = _field_index(node.type_name, mode)
         for cand in (fname, fname[4:] if fname.startswith("set_") else None,
@@ -401,10 +429,12 @@ class BifsEncoder(QpState):
     def _route_ends(self, r: Route, where) -> None:
         if not isinstance(r.from_node, Node) or not isinstance(r.to_node, Node):
             raise self.error(where, "a ROUTE end names no node")
-        self._node_id(r.from_node, where)
-        self._field_ref(r.from_node, r.from_field, "out", where)
-        self._node_id(r.to_node, where)
-        self._field_ref(r.to_node, r.to_field, "in", where)
+        (a, fa), (b, fb) = route_ends(r, self.visible) if self.graphs else ((r.from_node, r.from_field),
+                                                                             (r.to_node, r.to_field))
+        self._node_id(a, where)
+        self._field_ref(a, fa, "out", where)
+        self._node_id(b, where)
+        self._field_ref(b, fb, "in", where)
 
     def _cstring(self, s: str) -> None:
         b = s.encode("utf-8")
@@ -440,6 +470,10 @@ class BifsEncoder(QpState):
                 self._qp14_enter(False)
             return
         w.bit(0)
+        inst = self._instance(node)
+        if inst is not None:
+            self._write_instance(node, inst, ndt, where)
+            return
         name = node.type_name
         if node.decl.name not in gen.NODES or gen.NODES[name] is None:
             raise self.error(where, f"{node.label()} is not an MPEG-4 node: BIFS has no code for it")
@@ -489,6 +523,20 @@ class BifsEncoder(QpState):
         reset_qp14 = not self.coord_stored
         if name in ("Coordinate", "Coordinate2D"):
             self._qp14_enter(True)
+        if self.cur_proto is not None:
+            self._body_fields(node, c, todo, where)
+        else:
+            self._node_fields(node, c, todo, where)
+        if self.coord_stored and reset_qp14:
+            self._qp14_reset()
+        if name in ("Coordinate", "Coordinate2D"):
+            self._qp14_enter(False)
+        if nid is not None:
+            self.defined.add(key)
+
+    def _node_fields(self, node: Node, c, todo: list, where) -> None:
+        """A node's fields, as a mask over the DEF fields or a list of DEF indices."""
+        w = self.w
         mask_cost = len(c.def_fields)
         list_cost = len(todo) * (1 + c.def_bits) + 1
         use_mask = mask_cost < list_cost
@@ -508,12 +556,51 @@ class BifsEncoder(QpState):
                 w.write(i, c.def_bits)
                 self._field(node, f, v, (where, node.label(), f.name, None))
             w.bit(1)
-        if self.coord_stored and reset_qp14:
-            self._qp14_reset()
-        if name in ("Coordinate", "Coordinate2D"):
-            self._qp14_enter(False)
-        if nid is not None:
-            self.defined.add(key)
+
+    def _body_fields(self, node: Node, c, todo: list, where) -> None:
+        """A PROTO body node's fields (§8.7.2): the mask runs over every field (ALL mode),
+        the list names IS fields by their ALL index; each IS field names its interface row."""
+        w = self.w
+        proto = self.cur_proto
+        key = id(node)
+        values = {f.name: v for _, f, v in todo}
+        def_index = {f.name: i for i, f in enumerate(c.def_fields)}
+        entries = []        # (ALL index, field, interface row or None, value)
+        for i, f in enumerate(c.fields):
+            k = proto.is_rev.get((key, f.name))
+            if k is not None:
+                entries.append((i, f, k, None))
+            elif f.name in values:
+                entries.append((i, f, None, values[f.name]))
+        pb = bit_size(len(proto.rows) - 1)
+        ab = bit_size(len(c.fields) - 1)
+        mask_cost = len(c.fields) + len(entries)
+        list_cost = sum(2 + (ab if k is not None else c.def_bits) for _, _, k, _ in entries) + 1
+        use_mask = mask_cost < list_cost
+        w.bit(use_mask)
+        if use_mask:
+            by = {i: (k, v) for i, _, k, v in entries}
+            for i, f in enumerate(c.fields):
+                e = by.get(i)
+                w.bit(e is not None)
+                if e is None:
+                    continue
+                w.bit(e[0] is not None)
+                if e[0] is not None:
+                    w.write(e[0], pb)
+                else:
+                    self._field(node, f, e[1], (where, node.label(), f.name, None))
+        else:
+            for i, f, k, v in entries:
+                w.bit(0)
+                w.bit(k is not None)
+                if k is not None:
+                    w.write(i, ab)
+                    w.write(k, pb)
+                else:
+                    w.write(def_index[f.name], c.def_bits)
+                    self._field(node, f, v, (where, node.label(), f.name, None))
+            w.bit(1)
 
     # -------------------------------------------------------------- fields
     def _field(self, node: Node, f, value, where) -> None:

@@ -34,6 +34,26 @@ PROTO_ACCESS = ("field", "exposedField", "eventIn", "eventOut")
 SCRIPT_ACCESS = ("field", "eventIn", "eventOut")
 
 
+_TYPE_CODES = {v: k for k, v in FIELD_CODES.items()}
+
+
+def field_code(decl: FieldDecl) -> int:
+    """The 6-bit field type code of an interface field (the inverse of :data:`FIELD_CODES`;
+    a URL-typed MFString is MFURL, 50, as GPAC codes it).
+
+    >>> from pyafx.scene.fields import FIELD_TYPES
+    >>> field_code(FieldDecl("field", FIELD_TYPES["MFVec3f"], "p")), field_code(FieldDecl("field", FIELD_TYPES["MFString"], "u", url=True))
+    (37, 50)
+    """
+    name = decl.type.name
+    if getattr(decl, "url", False) and name in ("SFString", "MFString"):
+        name = "SFURL" if name == "SFString" else "MFURL"
+    code = _TYPE_CODES.get(name)
+    if code is None:
+        raise ValueError(f"field type {name} has no BIFS interface code")
+    return code
+
+
 class ProtoField:
     """An interface row, with the attributes the field decoder asks of a template field
     (:class:`~pyafx.formats.bifs.tables.FieldCoding`): no quantisation, SFWorldNode for nodes."""
@@ -111,4 +131,4 @@ class BifsProto:
         return {f.name: f.decl for f in self.fields}
 
 
-__all__ = ["ProtoField", "BifsProto", "FIELD_CODES", "PROTO_ACCESS", "SCRIPT_ACCESS", "mode_fields"]
+__all__ = ["field_code", "ProtoField", "BifsProto", "FIELD_CODES", "PROTO_ACCESS", "SCRIPT_ACCESS", "mode_fields"]

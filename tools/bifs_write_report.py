@@ -14,7 +14,7 @@ For every BT scene it runs, in a work folder mirroring the testsuite layout (so
 Prints the pass counts and a Markdown size table (``--table``: examples and every scene
 with a QuantizationParameter, or with more than ``--min-bytes`` of BIFS).
 
-Usage: ``python tools/bifs_write_report.py [--mp4box PATH] [--only examples|corpus|testsuite] [--table]``
+Usage: ``python tools/bifs_write_report.py [--mp4box PATH] [--only examples|corpus|testsuite] [--match TEXT] [--table]``
 """
 
 from __future__ import annotations
@@ -158,6 +158,7 @@ def main() -> None:
     ap.add_argument("--only", choices=("examples", "corpus", "testsuite"))
     ap.add_argument("--table", action="store_true")
     ap.add_argument("--min-bytes", type=int, default=5000)
+    ap.add_argument("--match", help="only scenes whose file name holds this text (e.g. proto)")
     a = ap.parse_args()
     if not a.mp4box:
         sys.exit("MP4Box not found (--mp4box or PYAFX_MP4BOX)")
@@ -169,6 +170,8 @@ def main() -> None:
         if (ts / "auxiliary_files").is_dir():     # NAME/NAME.bt's ../auxiliary_files
             (work / "testsuite" / "x" / "auxiliary_files").symlink_to(ts / "auxiliary_files")
         for group, src in sources(a.only):
+            if a.match and a.match not in src.name:
+                continue
             base = work / group / "x" if group == "testsuite" else work / group
             row = one(a.mp4box, src, base)
             row["group"] = group

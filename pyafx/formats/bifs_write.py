@@ -620,7 +620,7 @@ def _encode(scene: Scene, warnings: list[str], use_names, allow_outside: bool) -
                         "(inside PROTO bodies) not written")
     profiles, cfg_desc, bifs_id, od_id, od_listed = _iod_config(scene)
     cfg = BifsConfig(version=1, node_id_bits=max(plan.node_bits, protos.node_bits if protos else 0),
-                     route_id_bits=plan.route_bits, is_command_stream=True,
+                     route_id_bits=max(plan.route_bits, protos.route_bits if protos else 0), is_command_stream=True,
                      proto_id_bits=protos.id_bits if protos else 0)
     if cfg_desc is not None:
         cfg.pixel_metric = _text(cfg_desc.get("pixelMetric", "false")).lower() == "true"

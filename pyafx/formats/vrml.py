@@ -892,6 +892,10 @@ class Parser(UnknownReading):
             if k != IDENT:
                 raise lex.error(f"expected a field of {proto.name}, found {self._describe(k, tok)}", s)
             fd = proto.interface.get(tok)
+            if fd is None and proto.extern_interface:
+                # an EXTERNPROTO's field that the library's PROTO lacks: kept on the instance
+                # (the BIFS writer codes the declared interface), not bound in the body
+                fd = proto.extern_interface.get(tok)
             if fd is None and not self.strict:
                 # read liberally: an unloaded EXTERNPROTO's node keeps it as an unknown field;
                 # an expanded instance skips it (its body cannot use it)

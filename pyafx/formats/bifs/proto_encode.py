@@ -52,6 +52,7 @@ class EncProto:
     names: dict[int, str] = field(default_factory=dict)
     is_rev: dict[tuple[int, str], int] = field(default_factory=dict)   # (id(node), field) → row
     routes: list[Route] = field(default_factory=list)
+    route_ids: dict[str, int] = field(default_factory=dict)      # the body's named ROUTEs
     visible: dict[str, "EncProto"] = field(default_factory=dict)     # names instances may use
 
     @property
@@ -69,6 +70,7 @@ class ProtoPlan:
     inserts: dict[int, list[EncProto]] = field(default_factory=dict)   # id(INSERTPROTO command) → PROTOs
     id_bits: int = 0
     node_bits: int = 0          # what the bodies' node ids need
+    route_bits: int = 0         # ... and their ROUTE ids
     names: dict[str, EncProto] = field(default_factory=dict)   # every top-level PROTO by name
 
 
@@ -114,10 +116,21 @@ def coded_children(node: Node, visible: dict[str, EncProto]) -> list[Node]:
 
 
 def route_ends(r: Route, visible: dict[str, EncProto]) -> tuple[tuple[Node, str], tuple[Node, str]]:
-    """A ROUTE's ends as coded: an instance's own field where the ROUTE named one."""
-    a = r.from_alias if r.from_alias and instance_values(r.from_alias[0], visible) else (r.from_node, r.from_field)
-    b = r.to_alias if r.to_alias and instance_values(r.to_alias[0], visible) else (r.to_node, r.to_field)
-    return a, b
+    """A ROUTE's ends as coded: an instance's own field where the ROUTE named one (also where
+    the reader took it to the root's own field IS'd to it, the root being the instance)."""
+    return (_end(r.from_node, r.from_field, r.from_alias, visible),
+            _end(r.to_node, r.to_field, r.to_alias, visible))
+
+
+def _end(node: Node, fname: str, alias, visible) -> tuple[Node, str]:
+    if alias and instance_values(alias[0], visible):
+        return alias
+    inst = instance_values(node, visible) if isinstance(node, Node) else None
+    if inst is not None and node.proto is not None and all(f.name != fname for f in inst[0].rows):
+        for pname, binds in node.proto.is_map.items():
+            if any(n is node and f == fname for n, f in binds):
+                return node, pname
+    return node, fname
 
 
 def command_target(c: Command, visible: dict[str, EncProto]) -> tuple[Node | None, str | None]:
@@ -176,7 +189,9 @@ def _body(p: EncProto, outer: dict[str, EncProto], where: str) -> int:
                 raise ProtoEncodeError(f"{where}: PROTO {st.name}: a ROUTE of its body ends at "
                                        f"{end.label()}, which is not a node of the body")
             need.add(id(end))
-        p.routes.append(Route(a, fa, b, fb))
+        p.routes.append(Route(a, fa, b, fb, name=r.name))
+        if r.name and r.name not in p.route_ids:
+            p.route_ids[r.name] = len(p.route_ids)
     for i, n in enumerate(x for x in order if id(x) in need):
         p.ids[id(n)] = i
         if n.def_name:
@@ -238,7 +253,17 @@ def plan_protos(scene: Scene) -> ProtoPlan | None:
     sub_ids = _sub_ids(plan.top + [p for g in plan.inserts.values() for p in g])
     plan.id_bits = max(bit_size(biggest), bit_size(sub_ids), 1)
     plan.node_bits = bit_size(top_node + 1) if top_node >= 0 else 0
+    plan.route_bits = bit_size(max([len(p.route_ids) - 1 for p in _all(plan)] + [0]))
     return plan
+
+
+def _all(plan: ProtoPlan) -> list[EncProto]:
+    out, stack = [], plan.top + [p for g in plan.inserts.values() for p in g]
+    while stack:
+        p = stack.pop()
+        out.append(p)
+        stack.extend(p.subs)
+    return out
 
 
 def _sub_ids(protos: list[EncProto]) -> int:
@@ -298,7 +323,7 @@ class ProtoCoding:
         saved = (self.ids, self.names, self.defined, self.cur_proto, self.qp, list(self.qp_stack),
                  self.route_ids)
         self.ids, self.names, self.defined = p.ids, p.names, set()
-        self.route_ids = {}
+        self.route_ids = p.route_ids
         self.graphs.append(p.visible)
         try:
             self._proto_list(p.subs, where)

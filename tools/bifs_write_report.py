@@ -177,7 +177,7 @@ def main() -> None:
             row["group"] = group
             rows.append(row)
             if row.get("gpac") and (row.get("error") or row.get("same") is False or not row.get("info_ok", True)):
-                print(f"  {group}/{src.name}: {row.get('error') or ('-info error' if not row.get('info_ok') else 'GPAC decodes differ')}")
+                print(f"  {group}/{src.name}: {row.get('error') or ('-info error' if not row.get('info_ok') else 'GPAC decodes differ' + (' (OD descriptors only)' if row.get('same_but_od') else ''))}")
     for group in ("examples", "corpus", "testsuite"):
         g = [r for r in rows if r["group"] == group]
         if not g:

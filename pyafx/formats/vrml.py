@@ -22,7 +22,8 @@ from pyafx.base.errors import Location, ParseError, PyafxError
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from pyafx.scene.nodes.x3d4 import RENAMED
-from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
+from pyafx.scene.node import (NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, ProtoStructure,
+                              node_data_type_ok, walk)
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
@@ -88,38 +89,6 @@ class ProtoDecl:
     unresolved: NodeDecl | None = None   # an EXTERNPROTO none of whose URLs could be read
     urls: list[str] | None = None        # an EXTERNPROTO's URLs, as declared
     extern_interface: dict[str, FieldDecl] | None = None   # ... and its interface (BIFS codes it)
-
-
-@dataclass
-class ProtoStructure:
-    """A PROTO or EXTERNPROTO declaration as the BIFS writer codes it (14496-11 §8.6.3):
-    the interface in order, then the URLs of an EXTERNPROTO or the body: its sub-PROTOs,
-    nodes (parsed with the interface defaults) and ROUTEs, and which body fields are IS
-    bound to which interface field.
-
-    Attributes
-    ----------
-    name : str
-    interface : dict of FieldDecl
-    urls : list of str or None
-        An EXTERNPROTO's URLs (None: a PROTO with a body).
-    protos : list of ProtoStructure
-        The body's own PROTO declarations.
-    body : list of Node
-    routes : list of Route
-        The body's ROUTEs (ends on a nested instance's field keep it as their alias).
-    is_map : dict
-        Interface field → ``[(body node, field), ...]``; a nested instance's field is
-        named on its root node.
-    """
-
-    name: str
-    interface: dict[str, FieldDecl]
-    urls: list[str] | None = None
-    protos: list["ProtoStructure"] = field(default_factory=list)
-    body: list[Node] = field(default_factory=list)
-    routes: list = field(default_factory=list)
-    is_map: dict = field(default_factory=dict)
 
 
 @dataclass

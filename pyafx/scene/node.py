@@ -251,6 +251,47 @@ class ProtoInstance:
     is_map: dict
 
 
+@dataclass
+class ProtoStructure:
+    """A PROTO or EXTERNPROTO declaration as the BIFS writer codes it (14496-11 §8.6.3):
+    the interface in order, then the URLs of an EXTERNPROTO or the body: its sub-PROTOs,
+    nodes (parsed with the interface defaults) and ROUTEs, and which body fields are IS
+    bound to which interface field.
+
+    Attributes
+    ----------
+    name : str
+    interface : dict of FieldDecl
+    urls : list of str or None
+        An EXTERNPROTO's URLs (None: a PROTO with a body).
+    protos : list of ProtoStructure
+        The body's own PROTO declarations.
+    body : list of Node
+    routes : list of Route
+        The body's ROUTEs (ends on a nested instance's field keep it as their alias).
+    is_map : dict
+        Interface field → ``[(body node, field), ...]``; a nested instance's field is
+        named on its root node.
+    """
+
+    name: str
+    interface: dict
+    urls: list[str] | None = None
+    protos: list["ProtoStructure"] = field(default_factory=list)
+    body: list[Node] = field(default_factory=list)
+    routes: list = field(default_factory=list)
+    is_map: dict = field(default_factory=dict)
+
+
+class ProtoNames(list):
+    """An ``INSERTPROTO`` command's value as a binary scene's reader gives it: the names of
+    the PROTOs it declares, with their :class:`ProtoStructure` (``structures``) for writers."""
+
+    def __init__(self, names=(), structures=()):
+        super().__init__(names)
+        self.structures = list(structures)
+
+
 def _copy_default(v):
     if isinstance(v, np.ndarray):
         return v.copy()
@@ -527,7 +568,7 @@ def any_out_of_place(roots) -> bool:
 
 bind_node_type(Node, nodes_equal)
 
-__all__ = ["Node", "field_location", "NodeDecl", "FieldDecl", "ProtoInstance", "Range", "EnumCodec",
+__all__ = ["Node", "field_location", "NodeDecl", "FieldDecl", "ProtoInstance", "ProtoStructure", "ProtoNames", "Range", "EnumCodec",
            "NODE_TYPES", "ENUMS",
            "declare", "nodes_equal", "trusted_nodes", "trusted_values", "walk", "node_data_type_ok",
            "out_of_place", "any_out_of_place", "FIELD_TYPES"]

@@ -150,6 +150,9 @@ class Scene:
     protos : list of str
         The file's top-level PROTO and EXTERNPROTO declarations, as written (written back
         before the nodes, so instances read back the same).
+    proto_structures : list of ProtoStructure
+        The top-level declarations a binary scene (MP4) codes, decoded (interface, body,
+        IS bindings): what the BIFS writer codes when there is no text.
     weight_tracks : list
         Keyframed MorphShape weights (:mod:`pyafx.scene.timeline` bindings), e.g. from glTF.
     container : dict or None
@@ -170,6 +173,7 @@ class Scene:
     warnings: list[str] = field(default_factory=list)
     weight_tracks: list = field(default_factory=list)
     protos: list[str] = field(default_factory=list)
+    proto_structures: list = field(default_factory=list)
     container: dict | None = None
     #: ROUTEs naming unknown events, read liberally (kept, written back, not run).
     kept_routes: list = field(default_factory=list)

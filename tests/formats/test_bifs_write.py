@@ -31,10 +31,8 @@ from tests.conftest import TESTDATA
 from tests.formats.test_mp4box import mp4box  # noqa: F401  (the fixture)
 
 BIFS_DATA = TESTDATA / "bifs"
-#: What pyafx cannot encode yet, with the reason its error gives (proto.mp4: the MP4 reader
-#: keeps an INSERTPROTO's PROTO names, not its declarations; proto.gpac.bt round-trips).
-NOT_YET = {"script.mp4": "Script code cannot be encoded", "script.gpac.bt": "Script code cannot be encoded",
-           "proto.mp4": "INSERTPROTO Late: the declarations are not known as text"}
+#: What pyafx cannot encode yet, with the reason its error gives.
+NOT_YET = {"script.mp4": "Script code cannot be encoded", "script.gpac.bt": "Script code cannot be encoded"}
 _SCENE_TYPES = (".bt", ".wrl", ".x3d", ".x3dv", ".gltf", ".glb", ".xmt", ".mp4")
 SOURCES = (sorted(EXAMPLES_DIR.glob("*.bt")) + sorted(EXAMPLES_DIR.glob("*.mp4"))
            + sorted(EXAMPLES_DIR.glob("*.x3dv")) + sorted(EXAMPLES_DIR.glob("*.glb"))

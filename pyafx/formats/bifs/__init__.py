@@ -251,6 +251,7 @@ def decode_movie(movie: Movie, name: str) -> Mp4Scene:
         if k == 0 and i == 0 and cmds and cmds[0].kind == "replace_scene":
             scene.roots = list(cmds[0].value)
             scene.routes = list(dec.scene_routes)
+            scene.proto_structures = [pr.structure for pr in dec.scene_protos]
             cmds = cmds[1:]
         elif k == 0 and i == 0:
             raise FormatError(f"{name}: track {t.track_id} AU 0: the stream does not start with "

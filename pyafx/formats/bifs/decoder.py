@@ -22,7 +22,7 @@ import numpy as np
 
 from pyafx.base.errors import FormatError
 from pyafx.scene.fields import coerce, zero_value
-from pyafx.scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance
+from pyafx.scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance, ProtoNames, ProtoStructure
 from pyafx.scene.scene import Command, Route
 from pyafx.formats.bifs.bits import BitReader
 from pyafx.formats.bifs.descriptors import BifsConfig
@@ -299,7 +299,8 @@ class BifsDecoder(QpState):
         if t == 6:      # XDELETE: the node everywhere it is used
             return Command("delete_ex", target=self._node_id("node deletion"))
         if t == 0:      # PROTO insertion: more declarations in the scene's graph
-            return Command("insert_proto", value=[p.name for p in self._proto_list()])
+            protos = self._proto_list()
+            return Command("insert_proto", value=ProtoNames([p.name for p in protos], [p.structure for p in protos]))
         if t == 1:      # PROTO deletion, by id
             ids = []
             if r.bit("PROTO id list mode"):
@@ -483,10 +484,15 @@ class BifsDecoder(QpState):
                 if r.bit("externProto"):
                     urls = self._field(owner, ProtoField("field", 50, "url"))
                     proto.urls = [] if urls is _UNSET else list(urls)
+                    proto.structure = ProtoStructure(name, proto.interface, list(proto.urls))
                 else:
                     proto.data, proto.body_bit, proto.au_name = r.data, r.pos, r.name
                     proto.use_names = self.use_names
-                    self._proto_body(proto, None)     # decoded again for each instance
+                    # decoded again for each instance; here with the defaults, for writers
+                    env = {pf.name: pf.decl.default for pf in proto.fields}
+                    proto.structure = ProtoStructure(name, proto.interface)
+                    st = proto.structure
+                    st.body, st.is_map, st.routes, st.protos = self._proto_body(proto, env, structure=True)
             finally:
                 self.ids = outer_ids
             self._proto_coding_info(proto)
@@ -523,10 +529,10 @@ class BifsDecoder(QpState):
                 if r.bit("has animation type"):
                     r.read(4, "animation type")
 
-    def _proto_body(self, proto: BifsProto, env: dict | None):
+    def _proto_body(self, proto: BifsProto, env: dict | None, structure: bool = False):
         """Decode a PROTO body from the reader's position: sub-PROTOs, nodes, ROUTEs.
-        ``env`` (interface field → value) gives the IS fields their values; None when
-        the body is only skipped at its declaration. Returns (nodes, IS bindings)."""
+        ``env`` (interface field → value) gives the IS fields their values. Returns (nodes,
+        IS bindings), and with ``structure`` also the ROUTEs and the sub-PROTOs' structures."""
         r = self.r
         saved = (self.ids, self.route_names, self.proto_graph, self.cur_proto, self.env, self.is_map,
                  self.use_names, self.qp, list(self.qp_stack))
@@ -537,8 +543,9 @@ class BifsDecoder(QpState):
         self.is_map = {} if env is not None else None
         self.use_names = proto.use_names
         outer_buffers, self.buffers = self.buffers, []
+        routes: list[Route] = []
         try:
-            self._proto_list()
+            subs = self._proto_list()
             body: list[Node] = []
             while True:
                 node = self._node("SFWorldNode", f"PROTO {proto.name}")
@@ -549,12 +556,12 @@ class BifsDecoder(QpState):
             if r.bit("body routes flag"):
                 if r.bit("route list mode"):
                     while True:
-                        self._route()
+                        routes.append(self._route())
                         if not r.bit("more routes"):
                             break
                 else:
                     for _ in range(r.read(r.read(5, "route count bits"), "route count")):
-                        self._route()
+                        routes.append(self._route())
             # Command buffers of the body name the body's nodes: decode them in its namespace.
             self._decode_buffers(r.name)
             is_map = self.is_map
@@ -563,6 +570,8 @@ class BifsDecoder(QpState):
             self.graph_stack.pop()
             (self.ids, self.route_names, self.proto_graph, self.cur_proto, self.env, self.is_map,
              self.use_names, self.qp, self.qp_stack) = saved
+        if structure:
+            return body, is_map, routes, [p.structure for p in subs]
         return body, is_map
 
     def _node_is(self, node: Node, f, pos: int) -> None:
@@ -595,9 +604,8 @@ class BifsDecoder(QpState):
                 raise self.error(f"{owner.label()}.{pf.name} IS field {k}: PROTO {outer.name} has "
                                  f"{len(outer.fields)} fields", pos)
             opf = outer.fields[k]
-            if pf.is_event:
-                bound.append((opf.name, pf.name))
-            elif self.env is not None and self.env.get(opf.name) is not None:
+            bound.append((opf.name, pf.name))       # (writers code the IS)
+            if not pf.is_event and self.env is not None and self.env.get(opf.name) is not None:
                 values[pf.name] = self.env[opf.name]
 
         if r.bit("MaskAccess"):
@@ -662,6 +670,7 @@ class BifsDecoder(QpState):
                 for cand in (url.rsplit(":", 1)[-1], proto.name):
                     if cand in NODE_TYPES:
                         node = Node(cand, def_name)
+                        node.proto_name = proto.name    # an EXTERNPROTO's instance (writers code it so)
                         for k, v in values.items():
                             if k in node.decl.fields:
                                 node.set(k, v)

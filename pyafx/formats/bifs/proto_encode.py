@@ -213,23 +213,28 @@ def plan_protos(scene: Scene) -> ProtoPlan | None:
 
     inserts = [c for b in sorted(scene.commands, key=lambda b: b.time_ms) for c in b.commands
                if c.kind == "insert_proto"]
-    if not scene.protos and not inserts:
+    if not scene.protos and not scene.proto_structures and not inserts:
         return None
     where = str(scene.path.name) if scene.path is not None else "scene"
+    texts = [c.value for c in inserts if isinstance(c.value, str)]
     for c in inserts:
-        if not isinstance(c.value, str):
-            raise ProtoEncodeError(f"{where}: INSERTPROTO {', '.join(map(str, c.value or []))}: the "
-                                   "declarations are not known as text (a scene read from an MP4 file "
-                                   "keeps only their names), so they cannot be coded")
-    # (the BT reader also lists an INSERTPROTO's declarations among the scene's)
-    top_texts = [t for t in scene.protos if not any(t in c.value for c in inserts)]
-    try:
-        chunks = proto_structures(["\n".join(top_texts)] + [c.value for c in inserts],
-                                  str(scene.path) if scene.path is not None else None,
-                                  allow_outside=True)
-    except FormatError as e:
-        raise ProtoEncodeError(f"{where}: the PROTO declarations cannot be read back for coding: "
-                               f"{e.message}") from None
+        if not isinstance(c.value, str) and getattr(c.value, "structures", None) is None:
+            raise ProtoEncodeError(f"{where}: INSERTPROTO {', '.join(map(str, c.value or []))}: its "
+                                   "declarations are not known (only their names), so they cannot be coded")
+    if scene.protos or texts:
+        # (the BT reader also lists an INSERTPROTO's declarations among the scene's)
+        top_texts = [t for t in scene.protos if not any(t in x for x in texts)]
+        try:
+            parsed = iter(proto_structures(["\n".join(top_texts)] + texts,
+                                           str(scene.path) if scene.path is not None else None,
+                                           allow_outside=True))
+        except FormatError as e:
+            raise ProtoEncodeError(f"{where}: the PROTO declarations cannot be read back for coding: "
+                                   f"{e.message}") from None
+        chunks = [next(parsed)]
+        chunks += [next(parsed) if isinstance(c.value, str) else list(c.value.structures) for c in inserts]
+    else:       # decoded from a binary scene
+        chunks = [list(scene.proto_structures)] + [list(c.value.structures) for c in inserts]
     plan = ProtoPlan()
     pid = 0
     top_node = -1

@@ -125,6 +125,7 @@ class BifsProto:
     body_bit: int = 0
     au_name: str = ""
     use_names: bool = False
+    structure: object = None        # the ProtoStructure writers code (pyafx.scene.node)
 
     @property
     def interface(self) -> dict[str, FieldDecl]:

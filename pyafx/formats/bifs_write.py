@@ -587,7 +587,17 @@ def _encode_quantised(scene: Scene, warnings: list[str], use_names, allow_outsid
             if report is not None:
                 report.append(plan)
             return _encode(scene, warnings, use_names, allow_outside)
-        over = plan.check(loads_mp4(data).scene)
+        try:
+            over = plan.check(loads_mp4(data).scene)
+        except ValueError as e:
+            # the file decodes to another graph than the source's: instances of EXTERNPROTOs
+            # whose library the text reader loaded (the MP4 reader keeps them as declared)
+            plan.remove()
+            plan.chosen = False
+            warnings.append(f"--quantize auto: not quantised, the error could not be checked ({e})")
+            if report is not None:
+                report.append(plan)
+            return _encode(scene, warnings, use_names, allow_outside)
         if not over:
             warnings.extend(plan.warnings)
             if report is not None:

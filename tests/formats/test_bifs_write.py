@@ -26,7 +26,7 @@ from pyafx.formats.bifs.encoder import EncodeError, efficient_float_bits
 from pyafx.formats.bifs.tables import coding
 from pyafx.scene.nodes import mpeg4_generated as gen
 from pyafx.scene.fields import values_equal
-from pyafx.scene.node import Node, walk
+from pyafx.scene.node import Node, nodes_equal, walk
 from tests.conftest import TESTDATA
 from tests.formats.test_mp4box import mp4box  # noqa: F401  (the fixture)
 
@@ -531,3 +531,53 @@ def test_gpac_testsuite_sample_encodes_as_mp4box_does(tmp_path, mp4box):  # noqa
         agree += decodes[1] is not None and _without_od(decodes[0]) == _without_od(decodes[1])
     assert failures == []
     assert compared and agree >= 0.9 * compared, f"GPAC's decodes agree for {agree} of {compared}"
+
+
+# ------------------------------------------------------------------ PROTOs
+_PROTO_SCENE = """PROTO Ring [ exposedField SFColor c 1 0 0 field SFFloat r 1 eventIn SFBool on ] {
+  Transform { children [ Shape { appearance Appearance { material Material { diffuseColor IS c } }
+                                  geometry Sphere { radius IS r } }
+                          DEF TS TouchSensor { enabled IS on } ] } }
+EXTERNPROTO Far [ exposedField SFFloat size 0 ] "od:20"
+Group { children [
+""" + "\n".join(f"  Ring {{ c 0 {i / 20:g} 1 r {i + 1} }}" for i in range(20)) + """
+  DEF F Far { size 3 }
+] }
+"""
+
+
+def test_proto_instances_are_coded_by_their_proto():
+    scene = pyafx.loads(_PROTO_SCENE)
+    data = bifs_write.dumps(scene)
+    back = bifs.loads(data)
+    assert back == scene
+    rings = back.roots[0].children[:20]
+    assert all(r.proto is not None and r.proto.name == "Ring" for r in rings)
+    assert rings[7].children[0].geometry.radius == 8
+    far = back.roots[0].children[20]
+    assert far.decl.family == "externproto" and far.decl.name == "Far" and far.size == 3
+    # Written expanded (the declarations dropped, the instances plain nodes) the file is larger.
+    expanded = pyafx.loads(_PROTO_SCENE.replace("DEF F Far { size 3 }", ""))
+    expanded.protos = []
+    for r in expanded.roots[0].children:
+        object.__setattr__(r, "proto", None)
+    plain, coded = bifs_write.dumps(expanded, use_names=False), bifs_write.dumps(scene, use_names=False)
+    assert len(plain) > len(coded) + 50, (len(plain), len(coded))
+
+
+def test_proto_command_that_names_no_proto_is_an_error():
+    scene = pyafx.loads("PROTO A [] { Group {} }\nGroup { children [ A {} ] }\nAT 10 { DELETEPROTO [B] }")
+    with pytest.raises(EncodeError, match=r"AT 10|DELETEPROTO B: no PROTO of that name"):
+        bifs_write.dumps(scene)
+
+
+def test_mp4box_decodes_pyafx_protos(tmp_path, mp4box):  # noqa: F811
+    scene = pyafx.loads(_PROTO_SCENE)
+    out = _write(scene, tmp_path / "p.mp4")
+    info = subprocess.run([mp4box, "-info", out.name], cwd=tmp_path, capture_output=True, text=True)
+    assert info.returncode == 0 and "rror" not in info.stdout + info.stderr
+    subprocess.run([mp4box, "-bt", out.name], cwd=tmp_path, capture_output=True, text=True, check=True)
+    text = (tmp_path / "p.bt").read_text()
+    assert "PROTO Ring [" in text and "EXTERNPROTO Far [" in text and text.count("Ring {") == 20
+    gpac = pyafx.load(tmp_path / "p.bt")
+    assert nodes_equal(gpac.roots[0], scene.roots[0])

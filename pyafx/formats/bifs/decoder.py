@@ -488,6 +488,8 @@ class BifsDecoder(QpState):
                 else:
                     proto.data, proto.body_bit, proto.au_name = r.data, r.pos, r.name
                     proto.use_names = self.use_names
+                    # the body is quantised as where it is declared (GPAC decodes it once, there)
+                    proto.qp_state = (self.qp, list(self.qp_stack))
                     # decoded again for each instance; here with the defaults, for writers
                     env = {pf.name: pf.decl.default for pf in proto.fields}
                     proto.structure = ProtoStructure(name, proto.interface)
@@ -637,14 +639,16 @@ class BifsDecoder(QpState):
             if self.depth >= MAX_NESTING:
                 raise self.error(f"{_where(where)}: PROTO instances nested deeper than {MAX_NESTING} levels",
                                  start)
-            outer_r = self.r
+            outer_r, outer_qp = self.r, (self.qp, self.qp_stack)
             self.r = BitReader(proto.data, f"{proto.au_name}: body of PROTO {proto.name}")
             self.r.pos = proto.body_bit
+            self.qp, self.qp_stack = proto.qp_state[0], list(proto.qp_state[1])
             self.depth += 1
             try:
                 body, is_map = self._proto_body(proto, env)
             finally:
                 self.r = outer_r
+                self.qp, self.qp_stack = outer_qp
                 self.depth -= 1
             if not body:
                 raise self.error(f"{_where(where)}: PROTO {proto.name} has an empty body", start)

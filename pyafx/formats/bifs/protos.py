@@ -126,6 +126,7 @@ class BifsProto:
     au_name: str = ""
     use_names: bool = False
     structure: object = None        # the ProtoStructure writers code (pyafx.scene.node)
+    qp_state: tuple = (None, [])    # the QuantizationParameter state where it is declared
 
     @property
     def interface(self) -> dict[str, FieldDecl]:

@@ -350,7 +350,7 @@ class BifsEncoder(ProtoCoding, QpState):
         self.defined = set()
         if self.proto_plan is not None:
             self.graphs[0] = {p.name: p for p in self.proto_plan.top}
-            self._proto_list(self.proto_plan.top, where)
+            self._proto_list(self.proto_plan.top, "scene")
         else:
             w.bit(0)                # no PROTO declarations
         if len(roots) > 1:

@@ -29,8 +29,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pyafx.base.errors import FormatError
-from pyafx.scene.fields import zero_value
+from pyafx.scene.fields import values_equal, zero_value
 from pyafx.scene.node import Node
+from pyafx.scene.nodes import mpeg4_generated as gen
 from pyafx.scene.scene import Command, Route, Scene
 from pyafx.formats.bifs.protos import PROTO_ACCESS, ProtoField, field_code, mode_fields
 from pyafx.formats.bifs.tables import bit_size, coding, ndt_bits
@@ -142,7 +143,7 @@ def command_target(c: Command, visible: dict[str, EncProto]) -> tuple[Node | Non
 
 def _field_name(node: Node, fname: str, visible) -> str:
     """``set_x`` / ``x_changed`` → ``x`` where the node's table has ``x`` (IS binds the field)."""
-    if instance_values(node, visible) is not None or node.type_name not in _TABLES:
+    if instance_values(node, visible) is not None or node.type_name not in gen.NODES:
         return fname
     names = {f.name for f in coding(node.type_name).fields}
     for cand in (fname, fname[4:] if fname.startswith("set_") else None,
@@ -492,12 +493,11 @@ def _same(f: ProtoField, v, default) -> bool:
         return v is None if not f.multi else not v
     if default is None:
         return False
-    from pyafx.formats.bifs.encoder import _is_default
-    return _is_default(f.decl, v)
+    try:
+        return values_equal(f.decl.type, v, default)
+    except (TypeError, ValueError):
+        return False
 
-
-from pyafx.scene.nodes import mpeg4_generated as _gen   # noqa: E402  (the BIFS node tables)
-_TABLES = _gen.NODES
 
 __all__ = ["ProtoCoding", "ProtoPlan", "EncProto", "ProtoEncodeError", "plan_protos", "instance_values",
            "coded_children", "route_ends", "command_target"]

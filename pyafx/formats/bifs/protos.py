@@ -42,7 +42,8 @@ def field_code(decl: FieldDecl) -> int:
     a URL-typed MFString is MFURL, 50, as GPAC codes it).
 
     >>> from pyafx.scene.fields import FIELD_TYPES
-    >>> field_code(FieldDecl("field", FIELD_TYPES["MFVec3f"], "p")), field_code(FieldDecl("field", FIELD_TYPES["MFString"], "u", url=True))
+    >>> mf, url = FIELD_TYPES["MFVec3f"], FIELD_TYPES["MFString"]
+    >>> field_code(FieldDecl("field", mf, "p", None)), field_code(FieldDecl("field", url, "u", None, url=True))
     (37, 50)
     """
     name = decl.type.name

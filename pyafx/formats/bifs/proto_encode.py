@@ -216,6 +216,10 @@ def plan_protos(scene: Scene) -> ProtoPlan | None:
                if c.kind == "insert_proto"]
     if not scene.protos and not scene.proto_structures and not inserts:
         return None
+    if scene.is_x3d:
+        # X3D bodies may hold X3D-only nodes: the MPEG-4 conversion rewrites them in the
+        # instances' expansions, which are written instead (as before PROTOs were coded)
+        return None
     where = str(scene.path.name) if scene.path is not None else "scene"
     texts = [c.value for c in inserts if isinstance(c.value, str)]
     for c in inserts:

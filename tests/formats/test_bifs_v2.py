@@ -177,3 +177,15 @@ def test_errors_name_file_track_au_and_bit(tmp_path):
         pyafx.load(bad)
     msg = str(e.value)
     assert str(bad) in msg and "track 1 AU 0" in msg and "bit " in msg, msg
+
+
+def test_proto_body_is_quantised_where_it_is_declared():
+    """src/proto_qp.bt: the PROTO is declared before a 3-bit scale / 4-bit position QP and
+    instanced under it; MP4Box codes the body as where it is declared (unquantised), as its
+    own decode shows. pyafx decoded the body under the instance's QP before (and failed)."""
+    s = pyafx.load(DATA / "proto_qp.mp4")
+    t = s.roots[0].children[1]
+    assert t.proto is not None and t.translation.tolist() == [0.5, 0.5, 0.5]
+    assert np.allclose(t.scale, [1.234567, 2.345678, 3.456789], rtol=0, atol=1e-6)
+    assert nodes_equal(s.roots[0], pyafx.load(DATA / "proto_qp.gpac.bt").roots[0])
+    assert nodes_equal(s.roots[0], pyafx.load(DATA / "src" / "proto_qp.bt").roots[0])

@@ -581,3 +581,16 @@ def test_mp4box_decodes_pyafx_protos(tmp_path, mp4box):  # noqa: F811
     assert "PROTO Ring [" in text and "EXTERNPROTO Far [" in text and text.count("Ring {") == 20
     gpac = pyafx.load(tmp_path / "p.bt")
     assert nodes_equal(gpac.roots[0], scene.roots[0])
+
+
+def test_proto_body_command_buffer_names_the_body_nodes():
+    src = ("PROTO P [ eventIn SFBool go ] { Group { children [\n"
+           "  DEF T Transform { children [ Shape { geometry Box {} } ] }\n"
+           "  DEF C Conditional { activate IS go buffer { REPLACE T.translation BY 1 2 3 } } ] } }\n"
+           "Group { children [ P {} P {} ] }")
+    scene = pyafx.loads(src)
+    back = bifs.loads(bifs_write.dumps(scene))
+    assert back == scene
+    for inst in back.roots[0].children:       # each instance's buffer names its own Transform
+        t, c = inst.children
+        assert c.buffer[0].target is t and c.buffer[0].value.tolist() == [1, 2, 3]

@@ -331,9 +331,12 @@ class ProtoCoding:
         """A body: sub-PROTOs, nodes (IS bindings coded), ROUTEs; in its own id space."""
         w = self.w
         saved = (self.ids, self.names, self.defined, self.cur_proto, self.qp, list(self.qp_stack),
-                 self.route_ids)
+                 self.route_ids, self.main_nodes)
         self.ids, self.names, self.defined = p.ids, p.names, set()
         self.route_ids = p.route_ids
+        # a command buffer of the body is decoded after the body, in its id space: it may
+        # name any body node
+        self.main_nodes = set(p.ids)
         self.graphs.append(p.visible)
         try:
             self._proto_list(p.subs, where)
@@ -349,7 +352,7 @@ class ProtoCoding:
         finally:
             self.graphs.pop()
             (self.ids, self.names, self.defined, self.cur_proto, self.qp, self.qp_stack,
-             self.route_ids) = saved
+             self.route_ids, self.main_nodes) = saved
 
     # ---------------------------------------------------------- instances
     def _write_instance(self, node: Node, inst: tuple[EncProto, dict], ndt: str, where) -> None:

@@ -476,7 +476,7 @@ def test_routes_inside_command_buffers_stay_there():
 
 # --------------------------------------------------------- GPAC's testsuite
 #: Why pyafx does not encode a testsuite scene (tools/bifs_write_report.py, docs/bifs.md).
-NOT_ENCODED = ("Script code cannot be encoded", "is not an MPEG-4 node", "'insert_proto'", "'delete_proto'")
+NOT_ENCODED = ("Script code cannot be encoded", "is not an MPEG-4 node")
 
 
 @pytest.mark.corpus

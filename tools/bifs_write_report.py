@@ -14,7 +14,7 @@ For every BT scene it runs, in a work folder mirroring the testsuite layout (so
 Prints the pass counts and a Markdown size table (``--table``: examples and every scene
 with a QuantizationParameter, or with more than ``--min-bytes`` of BIFS).
 
-Usage: ``python tools/bifs_write_report.py [--mp4box PATH] [--only examples|corpus|testsuite] [--grep TEXT] [--table]``
+Usage: ``python tools/bifs_write_report.py [--mp4box PATH] [--only examples|corpus|testsuite] [--grep TEXT] [--match TEXT] [--table]``
 """
 
 from __future__ import annotations
@@ -162,6 +162,7 @@ def main() -> None:
     ap.add_argument("--table", action="store_true")
     ap.add_argument("--min-bytes", type=int, default=5000)
     ap.add_argument("--grep", help="only the scenes whose BT text holds this string (e.g. Script)")
+    ap.add_argument("--match", help="only scenes whose file name holds this text (e.g. proto)")
     a = ap.parse_args()
     if not a.mp4box:
         sys.exit("MP4Box not found (--mp4box or PYAFX_MP4BOX)")
@@ -173,12 +174,14 @@ def main() -> None:
         if (ts / "auxiliary_files").is_dir():     # NAME/NAME.bt's ../auxiliary_files
             (work / "testsuite" / "x" / "auxiliary_files").symlink_to(ts / "auxiliary_files")
         for group, src in sources(a.only, a.grep):
+            if a.match and a.match not in src.name:
+                continue
             base = work / group / "x" if group == "testsuite" else work / group
             row = one(a.mp4box, src, base)
             row["group"] = group
             rows.append(row)
             if row.get("gpac") and (row.get("error") or row.get("same") is False or not row.get("info_ok", True)):
-                print(f"  {group}/{src.name}: {row.get('error') or ('-info error' if not row.get('info_ok') else 'GPAC decodes differ')}")
+                print(f"  {group}/{src.name}: {row.get('error') or ('-info error' if not row.get('info_ok') else 'GPAC decodes differ' + (' (OD descriptors only)' if row.get('same_but_od') else ''))}")
     for group in ("examples", "corpus", "testsuite"):
         g = [r for r in rows if r["group"] == group]
         if not g:

@@ -26,13 +26,13 @@ from pyafx.formats.bifs.encoder import EncodeError, efficient_float_bits
 from pyafx.formats.bifs.tables import coding
 from pyafx.scene.nodes import mpeg4_generated as gen
 from pyafx.scene.fields import values_equal
-from pyafx.scene.node import Node, walk
+from pyafx.scene.node import Node, nodes_equal, walk
 from tests.conftest import TESTDATA
 from tests.formats.test_mp4box import mp4box  # noqa: F401  (the fixture)
 
 BIFS_DATA = TESTDATA / "bifs"
 #: What pyafx cannot encode yet, with the reason its error gives.
-NOT_YET = {"proto": "insert_proto"}
+NOT_YET: dict = {}
 _SCENE_TYPES = (".bt", ".wrl", ".x3d", ".x3dv", ".gltf", ".glb", ".xmt", ".mp4")
 SOURCES = (sorted(EXAMPLES_DIR.glob("*.bt")) + sorted(EXAMPLES_DIR.glob("*.mp4"))
            + sorted(EXAMPLES_DIR.glob("*.x3dv")) + sorted(EXAMPLES_DIR.glob("*.glb"))
@@ -83,7 +83,37 @@ def _close(a: pyafx.Scene, b: pyafx.Scene, nbits: int, sphere: bool = True) -> b
     return True
 
 
+def _top_proto_names(text: str) -> list[str]:
+    """The names of the PROTO / EXTERNPROTO declarations at the top of a BT text (brackets counted)."""
+    out, depth = [], 0
+    for m in re.finditer(r"[\[\]{}]|\b(?:EXTERN)?PROTO\s+(\w+)", text):
+        t = m.group(0)
+        if t in "[{":
+            depth += 1
+        elif t in "]}":
+            depth -= 1
+        elif depth == 0:
+            out.append(m.group(1))
+    return out
+
+
+def _proto_names(scene: pyafx.Scene) -> pyafx.Scene:
+    """INSERTPROTO commands by the names they declare (the BT reader keeps the text, the MP4
+    reader the names)."""
+    for b in scene.commands:
+        for c in b.commands:
+            if c.kind == "insert_proto" and isinstance(c.value, str):
+                c.value = _top_proto_names(c.value)
+    return scene
+
+
+def test_top_proto_names():
+    assert _top_proto_names("PROTO A [ field SFNode n NULL ] { Group { children [ PROTO B [] { Box {} } ] } }"
+                            " EXTERNPROTO C [] \"x\"") == ["A", "C"]
+
+
 def _same(src: Path, a: pyafx.Scene, b: pyafx.Scene) -> bool:
+    a, b = _proto_names(a), _proto_names(b)
     if a == b:
         return True
     n = _qp_bits(src)
@@ -104,8 +134,8 @@ def _id(p: Path) -> str:
 def test_written_mp4_reads_back_equal(src, tmp_path):
     scene = pyafx.load(src)
     out = tmp_path / f"{_stem(src)}.mp4"       # the muxInfo of decoded media names this file
-    if _stem(src) in NOT_YET and src.is_relative_to(BIFS_DATA):
-        with pytest.raises(EncodeError, match=NOT_YET[_stem(src)]):
+    if src.name in NOT_YET and src.is_relative_to(BIFS_DATA):
+        with pytest.raises(EncodeError, match=NOT_YET[src.name]):
             _write(scene, out)
         return
     back = bifs.load(_write(scene, out, lossy=True))
@@ -256,7 +286,7 @@ GPAC_DUMP_BROKEN = {"od_url"}
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
-@pytest.mark.parametrize("src", [p for p in SOURCES if not (_stem(p) in NOT_YET and p.is_relative_to(BIFS_DATA))],
+@pytest.mark.parametrize("src", [p for p in SOURCES if not (p.name in NOT_YET and p.is_relative_to(BIFS_DATA))],
                          ids=_id)
 def test_mp4box_reads_what_pyafx_writes(src, tmp_path, mp4box):  # noqa: F811
     scene = pyafx.load(src)
@@ -276,7 +306,7 @@ def test_mp4box_reads_what_pyafx_writes(src, tmp_path, mp4box):  # noqa: F811
         # MP4Box decodes normals and rotations its own way (tests/data/bifs/README.md)
         assert _close(gpac, scene, _qp_bits(src), sphere=False)
     else:
-        assert gpac == scene
+        assert _proto_names(gpac) == _proto_names(scene)
 
 
 # -------------------------------------------------------------- quantisation
@@ -446,7 +476,7 @@ def test_routes_inside_command_buffers_stay_there():
 
 # --------------------------------------------------------- GPAC's testsuite
 #: Why pyafx does not encode a testsuite scene (tools/bifs_write_report.py, docs/bifs.md).
-NOT_ENCODED = ("is not an MPEG-4 node", "'insert_proto'", "'delete_proto'")
+NOT_ENCODED = ("is not an MPEG-4 node",)
 
 
 @pytest.mark.corpus
@@ -501,3 +531,66 @@ def test_gpac_testsuite_sample_encodes_as_mp4box_does(tmp_path, mp4box):  # noqa
         agree += decodes[1] is not None and _without_od(decodes[0]) == _without_od(decodes[1])
     assert failures == []
     assert compared and agree >= 0.9 * compared, f"GPAC's decodes agree for {agree} of {compared}"
+
+
+# ------------------------------------------------------------------ PROTOs
+_PROTO_SCENE = """PROTO Ring [ exposedField SFColor c 1 0 0 field SFFloat r 1 eventIn SFBool on ] {
+  Transform { children [ Shape { appearance Appearance { material Material { diffuseColor IS c } }
+                                  geometry Sphere { radius IS r } }
+                          DEF TS TouchSensor { enabled IS on } ] } }
+EXTERNPROTO Far [ exposedField SFFloat size 0 ] "od:20"
+Group { children [
+""" + "\n".join(f"  Ring {{ c 0 {i / 20:g} 1 r {i + 1} }}" for i in range(20)) + """
+  DEF F Far { size 3 }
+] }
+"""
+
+
+def test_proto_instances_are_coded_by_their_proto():
+    scene = pyafx.loads(_PROTO_SCENE)
+    data = bifs_write.dumps(scene)
+    back = bifs.loads(data)
+    assert back == scene
+    rings = back.roots[0].children[:20]
+    assert all(r.proto is not None and r.proto.name == "Ring" for r in rings)
+    assert rings[7].children[0].geometry.radius == 8
+    far = back.roots[0].children[20]
+    assert far.decl.family == "externproto" and far.decl.name == "Far" and far.size == 3
+    # Written expanded (the declarations dropped, the instances plain nodes) the file is larger.
+    expanded = pyafx.loads(_PROTO_SCENE.replace("DEF F Far { size 3 }", ""))
+    expanded.protos = []
+    for r in expanded.roots[0].children:
+        object.__setattr__(r, "proto", None)
+    plain, coded = bifs_write.dumps(expanded, use_names=False), bifs_write.dumps(scene, use_names=False)
+    assert len(plain) > len(coded) + 50, (len(plain), len(coded))
+
+
+def test_proto_command_that_names_no_proto_is_an_error():
+    scene = pyafx.loads("PROTO A [] { Group {} }\nGroup { children [ A {} ] }\nAT 10 { DELETEPROTO [B] }")
+    with pytest.raises(EncodeError, match=r"AT 10|DELETEPROTO B: no PROTO of that name"):
+        bifs_write.dumps(scene)
+
+
+def test_mp4box_decodes_pyafx_protos(tmp_path, mp4box):  # noqa: F811
+    scene = pyafx.loads(_PROTO_SCENE)
+    out = _write(scene, tmp_path / "p.mp4")
+    info = subprocess.run([mp4box, "-info", out.name], cwd=tmp_path, capture_output=True, text=True)
+    assert info.returncode == 0 and "rror" not in info.stdout + info.stderr
+    subprocess.run([mp4box, "-bt", out.name], cwd=tmp_path, capture_output=True, text=True, check=True)
+    text = (tmp_path / "p.bt").read_text()
+    assert "PROTO Ring [" in text and "EXTERNPROTO Far [" in text and text.count("Ring {") == 20
+    gpac = pyafx.load(tmp_path / "p.bt")
+    assert nodes_equal(gpac.roots[0], scene.roots[0])
+
+
+def test_proto_body_command_buffer_names_the_body_nodes():
+    src = ("PROTO P [ eventIn SFBool go ] { Group { children [\n"
+           "  DEF T Transform { children [ Shape { geometry Box {} } ] }\n"
+           "  DEF C Conditional { activate IS go buffer { REPLACE T.translation BY 1 2 3 } } ] } }\n"
+           "Group { children [ P {} P {} ] }")
+    scene = pyafx.loads(src)
+    back = bifs.loads(bifs_write.dumps(scene))
+    assert back == scene
+    for inst in back.roots[0].children:       # each instance's buffer names its own Transform
+        t, c = inst.children
+        assert c.buffer[0].target is t and c.buffer[0].value.tolist() == [1, 2, 3]

@@ -36,6 +36,25 @@ PROTO_ACCESS = ("field", "exposedField", "eventIn", "eventOut")
 SCRIPT_ACCESS = ("field", "eventIn", "eventOut")
 
 
+
+def field_code(decl: FieldDecl) -> int:
+    """The 6-bit field type code of an interface field (the inverse of :data:`FIELD_CODES`;
+    a URL-typed MFString is MFURL, 50, as GPAC codes it).
+
+    >>> from pyafx.scene.fields import FIELD_TYPES
+    >>> mf, url = FIELD_TYPES["MFVec3f"], FIELD_TYPES["MFString"]
+    >>> field_code(FieldDecl("field", mf, "p", None)), field_code(FieldDecl("field", url, "u", None, url=True))
+    (37, 50)
+    """
+    name = decl.type.name
+    if getattr(decl, "url", False) and name in ("SFString", "MFString"):
+        name = "SFURL" if name == "SFString" else "MFURL"
+    code = FIELD_TYPE_CODES.get(name)
+    if code is None:
+        raise ValueError(f"field type {name} has no BIFS interface code")
+    return code
+
+
 class ProtoField:
     """An interface row, with the attributes the field decoder asks of a template field
     (:class:`~pyafx.formats.bifs.tables.FieldCoding`): no quantisation, SFWorldNode for nodes."""
@@ -107,10 +126,13 @@ class BifsProto:
     body_bit: int = 0
     au_name: str = ""
     use_names: bool = False
+    structure: object = None        # the ProtoStructure writers code (pyafx.scene.node)
+    qp_state: tuple = (None, [])    # the QuantizationParameter state where it is declared
 
     @property
     def interface(self) -> dict[str, FieldDecl]:
         return {f.name: f.decl for f in self.fields}
 
 
-__all__ = ["ProtoField", "BifsProto", "FIELD_CODES", "FIELD_TYPE_CODES", "PROTO_ACCESS", "SCRIPT_ACCESS", "mode_fields"]
+__all__ = ["field_code", "ProtoField", "BifsProto", "FIELD_CODES", "FIELD_TYPE_CODES", "PROTO_ACCESS", "SCRIPT_ACCESS",
+           "mode_fields"]

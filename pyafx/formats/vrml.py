@@ -26,6 +26,8 @@ from pyafx.scene.node import (EXTENSIBLE, NODE_TYPES, FieldDecl, Node, NodeDecl,
                               node_data_type_ok, walk)
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
+from pyafx.formats.bt_preprocess import has_directives
+from pyafx.formats.bt_preprocess import preprocess as preprocess_bt
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 from pyafx.formats.vrml_unknown import UnknownReading, with_unknown_field
 
@@ -1513,8 +1515,12 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
         return loads_vrml1(text, filename=filename, allow_outside=allow_outside)
     if base_dir is None and filename:
         base_dir = Path(filename).parent
+    notes: list[str] = []
+    if format in (None, "bt") and not text.lstrip()[:5] in ("#VRML", "#X3D ") and has_directives(text):
+        text, notes = preprocess_bt(text, filename)     # GPAC's #define / #if (to VRML, comments)
     p = Parser(text, filename, format, base_dir=base_dir, allow_outside=allow_outside, **options)
     scene = p.parse()
+    scene.warnings.extend(notes)
     if scene.format == "bt" and not (scene.roots or scene.commands or scene.iod or scene.protos
                                      or scene.routes or scene.kept_routes):
         # VRML and X3D have a header line that makes an empty scene a scene; BT has none

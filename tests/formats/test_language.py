@@ -385,3 +385,26 @@ def test_an_mpeg4_2d_material_renders_as_its_unlit_colour():
 
     m = material_from_node(s.roots[0].appearance.material)
     assert m.emissive == (0.0, 1.0, 0.0) and m.diffuse == (0.0, 0.0, 0.0)
+
+
+def test_gpac_preprocessor_directives_in_bt():
+    # MP4Box's BT loader obeys #define / #if / #ifdef / #ifndef / #else / #endif (GPAC's
+    # testsuite uses them: bifs-all, bifs-script-proto); left-out lines keep line numbers
+    src = ('#define SENSOR TouchSensor\n#define ON 1\n'
+           'Group { children [\n'
+           '#if 0\n  Box {}\n#else\n  SENSOR {}\n#endif\n'
+           '#ifdef ON\n#if ON\n  WorldInfo { title "SENSOR ON" }\n#endif\n#endif\n'
+           '#ifndef ON\n  Sphere {}\n#endif\n'
+           '] }\n')
+    s = pyafx.loads(src, "bt")
+    kids = s.roots[0].children
+    assert [k.type_name for k in kids] == ["TouchSensor", "WorldInfo"]
+    assert kids[1].title == "SENSOR ON"            # not substituted inside a string
+    bad = src.replace("] }\n", "] }\nBox { size x }\n")
+    with pytest.raises(pyafx.PyafxError, match=r":18:\d+:"):
+        pyafx.loads(bad, "bt")
+    s = pyafx.loads("#if UNKNOWN\nBox {}\n#endif\nSphere {}\n", "bt")
+    assert [r.type_name for r in s.roots] == ["Sphere"] and any("#if UNKNOWN" in w for w in s.warnings)
+    # to VRML97 a '#if' line is a comment
+    wrl = pyafx.loads("#VRML V2.0 utf8\n#if 0\nBox {}\n#endif\n", "wrl")
+    assert [r.type_name for r in wrl.roots] == ["Box"]

@@ -849,6 +849,12 @@ class BifsEncoder(ProtoCoding, QpState):
             w.write(SCRIPT_ACCESS.index(pf.kind), 2)
             w.write(FIELD_TYPE_CODES[pf.type], 6)
             self._cstring(pf.name)
+            if self.cur_proto is not None:      # in a PROTO body each row may be IS bound
+                k = self.cur_proto.is_rev.get((id(node), pf.name))
+                w.bit(k is not None)
+                if k is not None:
+                    w.write(k, bit_size(len(self.cur_proto.rows) - 1))
+                    continue
             if pf.kind == "field":
                 w.bit(1)        # the initial value (GPAC always codes one)
                 fd = node.decl.fields[pf.name]

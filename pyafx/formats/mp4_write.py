@@ -98,8 +98,12 @@ def _stbl(t: OutTrack, chunk_offset: int) -> bytes:
         parts.append(full_box("stss", 0, 0, struct.pack(">I", len(sync)), struct.pack(f">{len(sync)}I", *sync)))
     parts.append(full_box("stsc", 0, 0, struct.pack(">I", 1 if s else 0),
                           struct.pack(">III", 1, len(s), 1) if s else b""))
-    parts.append(full_box("stsz", 0, 0, struct.pack(">II", 0, len(s)),
-                          struct.pack(f">{len(s)}I", *(len(x.data) for x in s))))
+    sizes = [len(x.data) for x in s]
+    if len(sizes) > 1 and min(sizes) == max(sizes):
+        # one size for every sample (constant-bit-rate audio): no table, as MP4Box writes it
+        parts.append(full_box("stsz", 0, 0, struct.pack(">II", sizes[0], len(sizes))))
+    else:
+        parts.append(full_box("stsz", 0, 0, struct.pack(">II", 0, len(s)), struct.pack(f">{len(s)}I", *sizes)))
     parts.append(full_box("stco", 0, 0, struct.pack(">I", 1 if s else 0),
                           struct.pack(">I", chunk_offset) if s else b""))
     return box("stbl", *parts)

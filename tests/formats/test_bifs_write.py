@@ -594,3 +594,23 @@ def test_proto_body_command_buffer_names_the_body_nodes():
     for inst in back.roots[0].children:       # each instance's buffer names its own Transform
         t, c = inst.children
         assert c.buffer[0].target is t and c.buffer[0].value.tolist() == [1, 2, 3]
+
+
+def test_samples_of_one_size_need_no_size_table():
+    # constant-bit-rate audio: stsz gives one sample_size and no table (as MP4Box writes it);
+    # the reader gives every sample back, and a mixed track keeps its table
+    import struct
+
+    from pyafx.formats.mp4 import loads_movie
+    from pyafx.formats.mp4_write import OutSample, OutTrack, dumps_movie, mp4s_entry
+    same = OutTrack(1, "sdsm", 1000, mp4s_entry(b"\x03\x00"), [OutSample(bytes([i]) * 5, 10 * i) for i in range(4)])
+    mixed = OutTrack(2, "sdsm", 1000, mp4s_entry(b"\x03\x00"), [OutSample(b"a", 0), OutSample(b"bcd", 10)])
+    data = dumps_movie([same, mixed])
+    at = [i for i in range(len(data)) if data[i:i + 4] == b"stsz"]
+    assert len(at) == 2
+    size, count = struct.unpack(">II", data[at[0] + 8:at[0] + 16])
+    assert (size, count) == (5, 4) and struct.unpack(">I", data[at[0] - 4:at[0]])[0] == 20
+    assert struct.unpack(">II", data[at[1] + 8:at[1] + 16]) == (0, 2)
+    m = loads_movie(data)
+    assert [s.data for s in m.tracks[0].samples] == [bytes([i]) * 5 for i in range(4)]
+    assert [s.data for s in m.tracks[1].samples] == [b"a", b"bcd"]

@@ -27,6 +27,22 @@ class Location:
         return ":".join(parts)
 
 
+def text_location(file: str | None, line: int, col: int, _new=object.__new__) -> Location:
+    """``Location(file, line, col)`` at a third of the cost: a text reader makes one per
+    node and per field, and a frozen dataclass's ``__init__`` routes each of its three
+    assignments through ``object.__setattr__``. The same object, equal and hashing alike.
+
+    Examples
+    --------
+    >>> text_location("a.bt", 3, 4) == Location("a.bt", 3, 4), str(text_location(None, 1, 2))
+    (True, '<string>:1:2')
+    """
+    loc = _new(Location)
+    d = loc.__dict__
+    d["file"], d["line"], d["col"] = file, line, col
+    return loc
+
+
 class PyafxError(Exception):
     """Base class of every error pyafx raises on purpose.
 

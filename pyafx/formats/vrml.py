@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from pyafx.base.errors import Location, ParseError, PyafxError
+from pyafx.base.gc_pause import collector_paused
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from pyafx.scene.nodes.x3d4 import RENAMED
@@ -181,7 +182,8 @@ class Parser(UnknownReading):
     def parse(self) -> Scene:
         self._header()
         scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
-        with _recursion_room(MAX_NESTING * 8 + 2000):
+        # (a scene of many small nodes: the collector's passes over them were a third of the time)
+        with _recursion_room(MAX_NESTING * 8 + 2000), collector_paused():
             try:
                 while True:
                     kind, tok, start = self.lex.peek()
@@ -1010,7 +1012,9 @@ class Parser(UnknownReading):
                 value = self._field_value(fd, scope, depth, s, node)
                 if value is _NO_VALUE:
                     continue
-                node.set(tok, value, lex.location(s))
+                # (node.set's checks, done above: fd is node.decl's own, not an event)
+                node.values[tok] = coerce(fd.type, value)
+                node.field_locations[tok] = lex.location(s)
             except (TypeError, ValueError, ParseError) as e:
                 # (X3D files only: where MPEG-4's table and X3D's disagree on a field; BT and
                 # VRML97 values are read by their own tables, strictly)
@@ -1280,7 +1284,7 @@ class Parser(UnknownReading):
             if kind != NUMBER:
                 what = f"{ft.name} needs {ft.width} number{'s' if ft.width > 1 else ''}"
                 raise lex.error(f"{what}, found {self._describe(kind, tok)}", s)
-            vals.append(float(int(tok, 16)) if tok.lower().lstrip("+-").startswith("0x") else float(tok))
+            vals.append(float(int(tok, 16)) if "x" in tok or "X" in tok else float(tok))
         if ft.width == 1 and not ft.multi:
             return vals[0]
         return vals if ft.width > 1 else vals[0]
@@ -1366,15 +1370,16 @@ class Parser(UnknownReading):
         return child
 
     def _check_ndt(self, fd: FieldDecl | None, child: Node, pos: int) -> None:
-        if fd is not None and not node_data_type_ok(fd, child) and not self.strict:
+        if fd is None or node_data_type_ok(fd, child):
+            return
+        if not self.strict:
             # read liberally: kept where the file put it (validate reports it; drawing skips it)
             self._warn(f"ndt {fd.name} {child.decl.name}",
                        f"{self._where(pos)}: a {child.decl.name} node cannot be the value of {fd.name} "
                        f"(needs a {fd.ndt[2:-4] if fd.ndt else ''} node): kept, and not used")
             return
-        if fd is not None and not node_data_type_ok(fd, child):
-            raise self.lex.error(f"a {child.decl.name} node cannot be the value of "
-                                 f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)", pos)
+        raise self.lex.error(f"a {child.decl.name} node cannot be the value of "
+                             f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)", pos)
 
     # --------------------------------------------------------------- helpers
     def _warn(self, key: str, message: str) -> None:

@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from pyafx.base.errors import Location, ParseError
+from pyafx.base.errors import Location, ParseError, text_location
 
 # Whitespace, commas (whitespace in VRML) and comments between tokens.
 _SKIP = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*)*")
@@ -29,9 +29,23 @@ _TOKEN = re.compile(r"""
 # only \" is an escape (backslashes stay: scripts keep their "\n").
 _TOKEN_BT = re.compile(_TOKEN.pattern.replace(r'"(?:[^"\\]|\\.)*"', r'"(?:\\"|[^"])*"'), re.X)
 _UNESCAPE_BT = re.compile(r'\\(")')
+
+
+def _skip_then_token(skip: re.Pattern, token: re.Pattern) -> re.Pattern:
+    """One pattern for the gap and the token after it (one ``match`` call per token).
+
+    The gap is matched inside a lookahead and consumed by a backreference, so it is
+    taken whole, as ``skip.match`` alone takes it: a bare ``(?:gap)*`` followed by the
+    token would backtrack into a trailing comment when no token follows it and read
+    its last letters as one. (Atomic groups would say the same; they need Python 3.11.)
+    """
+    return re.compile(rf"(?=({skip.pattern}))\1(?:{token.pattern})", re.X)
 # Text that np.fromstring can read as whitespace-separated numbers (no comments, no hex).
 _PLAIN_NUMBERS = re.compile(r"[0-9eE.+\-\s,]*")
 _UNESCAPE = re.compile(r"\\(.)", re.S)
+
+_NEXT = _skip_then_token(re.compile(_SKIP.pattern.replace("#", r"\#")), _TOKEN)
+_NEXT_BT = _skip_then_token(re.compile(_SKIP_BT.pattern.replace("#", r"\#")), _TOKEN_BT)
 
 PUNCT, STRING, NUMBER, IDENT, EOF = "punct", "string", "number", "ident", "eof"
 
@@ -54,6 +68,7 @@ class Lexer:
         self.gpac_strings = gpac_strings
         self._token = _TOKEN_BT if gpac_strings else _TOKEN
         self._skip = _SKIP_BT if gpac_strings else _SKIP
+        self._next = _NEXT_BT if gpac_strings else _NEXT
         self.pos = 0
         self._newlines: list[int] | None = None
         self._peeked: tuple[str, str, int, int] | None = None
@@ -61,11 +76,11 @@ class Lexer:
     # ------------------------------------------------------------- locations
     def location(self, pos: int) -> Location:
         """1-based line and column of character offset ``pos``."""
-        if self._newlines is None:
-            self._newlines = [m.start() for m in re.finditer("\n", self.text)]
-        line = bisect.bisect_left(self._newlines, pos)
-        start = self._newlines[line - 1] + 1 if line > 0 else 0
-        return Location(self.filename, line + 1, pos - start + 1)
+        nl = self._newlines
+        if nl is None:
+            nl = self._newlines = [m.start() for m in re.finditer("\n", self.text)]
+        line = bisect.bisect_left(nl, pos)
+        return text_location(self.filename, line + 1, pos - (nl[line - 1] + 1 if line else 0) + 1)
 
     def error(self, message: str, pos: int | None = None) -> ParseError:
         return ParseError(message, self.location(self.pos if pos is None else pos))
@@ -80,12 +95,24 @@ class Lexer:
 
     def next(self) -> tuple[str, str, int]:
         """Consume and return the next token."""
-        tok = self._peeked if self._peeked is not None else self._scan()
+        tok = self._peeked
+        if tok is None:
+            m = self._next.match(self.text, self.pos)
+            if m is not None:       # (the common case, inlined: the parser's hottest call)
+                kind = m.lastgroup
+                self.pos = m.end()
+                return kind, m.group(kind), m.start(kind)
+            tok = self._scan()
         self._peeked = None
         self.pos = tok[3]
         return tok[0], tok[1], tok[2]
 
     def _scan(self) -> tuple[str, str, int, int]:
+        m = self._next.match(self.text, self.pos)
+        if m is not None:
+            kind = m.lastgroup
+            return kind, m.group(kind), m.start(kind), m.end()
+        # no token: the end of the text, or a character no token starts with
         p = self._skip.match(self.text, self.pos).end()
         if p >= len(self.text):
             return EOF, "", p, p

@@ -30,11 +30,11 @@ Examples
 
 from __future__ import annotations
 
-import gc
 from functools import cache
 
 import numpy as np
 
+from pyafx.base.gc_pause import collector_paused
 from pyafx.base.numba_cache import njit
 from pyafx.formats.bifs.tables import LAST_VERSION, coding, ndt_bits, node_name
 from pyafx.scene.fields import FIELD_TYPES
@@ -616,13 +616,8 @@ def fast_node(dec, ndt: str, depth: int):
         return SLOW
     # Building makes tens of thousands of objects at once: without the collector's passes
     # over the whole heap they would trigger (half the time of a 25k-node scene).
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
+    with collector_paused():
         node = build(dec, tb, int(out[2]), pools, out[5:].tolist())
-    finally:
-        if collecting:
-            gc.enable()
     if node is not SLOW:
         r.pos = int(out[1])
     return node

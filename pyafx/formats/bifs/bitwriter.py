@@ -23,6 +23,8 @@ import numpy as np
 from pyafx.base.numba_cache import njit
 
 _FLUSH = 512
+#: Widths a run is written in as a big-endian array (its bytes are the bits).
+_BIG_ENDIAN = {8: ">u1", 16: ">u2", 32: ">u4"}
 
 
 @njit(cache=True)
@@ -128,18 +130,21 @@ class BitWriter:
         n = len(values)
         if n == 0 or width == 0:
             return
-        self._flush()
-        if self._n == 0 and width in (8, 16, 32):
-            dt = {8: ">u1", 16: ">u2", 32: ">u4"}[width]
-            self._parts.append(np.asarray(values).astype(dt).tobytes())
-            self._done += n * width
-            return
         if n * width <= 256:
             # a short run (an SF vector): one Python integer beats a kernel call
+            dt = _BIG_ENDIAN.get(width)
+            if dt is not None:      # the bytes of the big-endian array are that integer
+                self.write(int.from_bytes(np.asarray(values).astype(dt).tobytes(), "big"), n * width)
+                return
             acc = 0
             for v in np.asarray(values, np.uint64).tolist():
                 acc = (acc << width) | v
             self.write(acc, n * width)
+            return
+        self._flush()
+        if self._n == 0 and width in _BIG_ENDIAN:
+            self._parts.append(np.asarray(values).astype(_BIG_ENDIAN[width]).tobytes())
+            self._done += n * width
             return
         data, nbits = pack_run(values, width, self._acc, self._n)
         full = nbits >> 3

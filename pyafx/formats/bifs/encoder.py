@@ -63,6 +63,7 @@ class EncodeError(FormatError):
 
 
 @lru_cache(maxsize=None)
+@lru_cache(maxsize=None)
 def node_version_code(ndt: str, name: str) -> tuple[int, int] | None:
     """``(version, code)`` of node ``name`` in the first version of ``ndt``'s table that
     lists it (None: the NDT does not allow it).
@@ -74,6 +75,95 @@ def node_version_code(ndt: str, name: str) -> tuple[int, int] | None:
         if name in gen.NDT_NODES.get((ndt, v), ()):
             return v, node_code(ndt, v, name)
     return None
+
+
+@lru_cache(maxsize=None)
+def node_prefix(ndt: str, name: str) -> tuple[int, int, int] | None:
+    """``(version, code, bits)``: node ``name`` in ``ndt`` is written as its code in
+    ``bits`` bits, the version escapes (code 0 in each earlier table) included; None
+    where the NDT does not allow it.
+
+    >>> node_prefix("SFGeometryNode", "Box"), node_prefix("SFDepthImageNode", "DepthImageV2")
+    ((1, 2, 5), (7, 1, 3))
+    """
+    vc = node_version_code(ndt, name)
+    if vc is None:
+        return None
+    version, code = vc
+    return version, code, sum(ndt_bits(ndt, v) for v in range(1, version + 1))
+
+
+class _NodePlan:
+    """What writing a node asks of its type, worked out once per node declaration:
+    the DEF field rows (index, coding row, name, declaration, how "is it the default"
+    is told), the DEF field names, the mask's length and a list entry's index bits.
+
+    ``rows`` kinds: 0 an SF node (skipped when NULL), 1 an MF node (skipped when
+    empty), 2 another MF field (written when not empty), 3 a scalar or string (``==``
+    its default), 4 a float or int vector (its numbers against the default's),
+    5 anything else (:func:`_is_default`).
+    """
+
+    __slots__ = ("name", "mpeg4", "rows", "def_names", "n_def", "def_bits")
+
+    def __init__(self, decl):
+        self.name = decl.name
+        self.mpeg4 = decl.name in gen.NODES and gen.NODES[decl.name] is not None
+        self.rows: list[tuple] = []
+        self.def_names: frozenset[str] = frozenset()
+        self.n_def = self.def_bits = 0
+        if not self.mpeg4:
+            return
+        c = coding(decl.name)
+        self.def_names = frozenset(_field_index(decl.name, "def"))
+        self.n_def, self.def_bits = len(c.def_fields), c.def_bits
+        for i, f in enumerate(c.def_fields):
+            fd = decl.fields.get(f.name)
+            if fd is None:
+                continue
+            ft, default = fd.type, None
+            if f.is_node:
+                kind = 1 if f.multi else 0
+            elif f.multi:
+                kind = 2
+            elif ft.kind == "string" or (ft.numeric and ft.width == 1 and not ft.multi):
+                kind, default = 3, fd.default
+            elif ft.numeric and ft.kind in ("float", "int") and isinstance(fd.default, np.ndarray):
+                kind, default = 4, (fd.default.shape, fd.default.tolist())
+            else:
+                kind = 5
+            self.rows.append((i, f, f.name, fd, kind, default))
+
+    def todo(self, values: dict) -> list[tuple]:
+        """``(index, coding row, value)`` of the DEF fields ``values`` sets to something
+        to write (the rule of the decoder: a default is not written)."""
+        out = []
+        for i, f, fname, fd, kind, default in self.rows:
+            v = values.get(fname, _MISSING)
+            if v is _MISSING:
+                continue
+            if kind == 0:
+                if v is None:
+                    continue
+            elif kind == 1:
+                if len(v) == 0:
+                    continue
+            elif kind == 2:
+                # a set MF value is written even when it is the table's default: GPAC's
+                # nodes start some MF fields empty where the table has a default (Viewport.alignment)
+                if not len(v) and _is_default(fd, v):
+                    continue
+            elif kind == 3:
+                if v == default:
+                    continue
+            elif kind == 4 and type(v) is np.ndarray:
+                # (what np.array_equal says of the two arrays, without its call overhead)
+                if v.shape == default[0] and v.tolist() == default[1]:
+                    continue
+            elif _is_default(fd, v):
+                continue
+            out.append((i, f, v))
+        return out
 
 
 @lru_cache(maxsize=None)
@@ -163,6 +253,8 @@ class BifsEncoder(QpState):
         self.max_version = 1        # the highest node table version used (BIFSConfig v2 if > 1)
         #: DEF name → node, for SFAttrRef values
         self.defs: dict[str, Node] = {}
+        #: id(node declaration) → its _NodePlan (the declarations live as long as the scene)
+        self._plans: dict[int, _NodePlan] = {}
 
     def error(self, where, message: str) -> EncodeError:
         return EncodeError(f"{self.name}: {_where(where)}: {message}")
@@ -439,74 +531,56 @@ class BifsEncoder(QpState):
                 self._qp14_length(len(node.get("point")))
                 self._qp14_enter(False)
             return
-        w.bit(0)
-        name = node.type_name
-        if node.decl.name not in gen.NODES or gen.NODES[name] is None:
+        plan = self._plans.get(id(node.decl))
+        if plan is None:
+            plan = self._plans[id(node.decl)] = _NodePlan(node.decl)
+        name = plan.name
+        if not plan.mpeg4:
             raise self.error(where, f"{node.label()} is not an MPEG-4 node: BIFS has no code for it")
-        vc = node_version_code(ndt, name)
+        vc = node_prefix(ndt, name)
         if vc is None:
             raise self.error(where, f"{node.label()} is not allowed here: the field takes {ndt} nodes "
                              f"(BIFS versions 1–{LAST_VERSION} list none called {name})")
-        version, code = vc
+        version, code, code_bits = vc
         if version > self.max_version:
             self.max_version = version
-        for v in range(1, version):
-            w.write(0, ndt_bits(ndt, v))
-        w.write(code, ndt_bits(ndt, version))
+        # one write: the 0 (not a USE), the version escapes and the code, the DEF flag (and id)
         nid = self.ids.get(key)
-        w.bit(nid is not None)
-        if nid is not None:
-            w.write(nid, bits)
+        if nid is None:
+            w.write(code << 1, code_bits + 2)
+        else:
+            w.write((((code << 1) | 1) << bits) | (nid & ((1 << bits) - 1)), code_bits + 2 + bits)
             if self.use_names:
                 self._cstring(self.names.get(key) or f"N{nid}")
         if name == "Script":
             raise self.error(where, f"{node.label()}: Script code cannot be encoded by pyafx yet")
-        c = coding(name)
         values = node.values
-        decl = node.decl.fields
-        todo = []
-        for i, f in enumerate(c.def_fields):
-            v = values.get(f.name, _MISSING)
-            if v is _MISSING:
-                continue
-            fd = decl.get(f.name)
-            if fd is None:
-                continue
-            if f.is_node:
-                if (v is None) if not f.multi else (len(v) == 0):
-                    continue
-            elif f.multi and len(v):
-                pass        # a set MF value is written even when it is the table's default: GPAC's
-                # nodes start some MF fields empty where the table has a default (Viewport.alignment)
-            elif _is_default(fd, v):
-                continue
-            todo.append((i, f, v))
-        for fname, v in values.items():
-            if fname not in _field_index(name, "def"):
-                fd = decl.get(fname)
-                if fd is not None and not fd.is_event and not _is_default(fd, v):
-                    raise self.error(where, f"{node.label()}.{fname} is not a BIFS field of {name}")
+        todo = plan.todo(values)
+        if not plan.def_names.issuperset(values):
+            decl = node.decl.fields
+            for fname, v in values.items():
+                if fname not in plan.def_names:
+                    fd = decl.get(fname)
+                    if fd is not None and not fd.is_event and not _is_default(fd, v):
+                        raise self.error(where, f"{node.label()}.{fname} is not a BIFS field of {name}")
         reset_qp14 = not self.coord_stored
         if name in ("Coordinate", "Coordinate2D"):
             self._qp14_enter(True)
-        mask_cost = len(c.def_fields)
-        list_cost = len(todo) * (1 + c.def_bits) + 1
-        use_mask = mask_cost < list_cost
+        label = node.label()
+        use_mask = plan.n_def < len(todo) * (1 + plan.def_bits) + 1
         w.bit(use_mask)
         if use_mask:
-            j = 0
-            for i, f in enumerate(c.def_fields):
-                if j < len(todo) and todo[j][0] == i:
-                    w.bit(1)
-                    self._field(node, f, todo[j][2], (where, node.label(), f.name, None))
-                    j += 1
-                else:
-                    w.bit(0)
-        else:
+            last = -1
             for i, f, v in todo:
-                w.bit(0)
-                w.write(i, c.def_bits)
-                self._field(node, f, v, (where, node.label(), f.name, None))
+                w.write(1, i - last)     # the mask bits of the fields before it (0), its own (1)
+                self._field(node, f, v, (where, label, f.name, None))
+                last = i
+            w.write(0, plan.n_def - 1 - last)
+        else:
+            entry = plan.def_bits + 1
+            for i, f, v in todo:
+                w.write(i, entry)        # 0 (not the end), the field's index
+                self._field(node, f, v, (where, label, f.name, None))
             w.bit(1)
         if self.coord_stored and reset_qp14:
             self._qp14_reset()

@@ -229,6 +229,56 @@ def test_bit_writer_reads_back_with_the_bit_reader():
     assert r.remaining < 8
 
 
+@pytest.mark.parametrize("width", [8, 16, 32])
+def test_short_byte_width_runs_match_the_plain_packer(width):
+    # (runs of up to 256 bits in 8/16/32-bit values are written as one big-endian integer)
+    rng = np.random.default_rng(width)
+    for lead_bits in range(8):
+        for n in range(1, 256 // width + 1):
+            v = rng.integers(0, 1 << width, n, dtype=np.uint64)
+            lead = int(rng.integers(0, 1 << lead_bits)) if lead_bits else 0
+            w = BitWriter()
+            w.write(lead, lead_bits)
+            w.run(v, width)
+            assert (w.getvalue(), w.pos) == pack_run_plain(v, width, lead, lead_bits)
+
+
+def _todo_plain(node: Node) -> list:
+    """The DEF fields a node writes, by the rule in words: every field its declaration and
+    BIFS table share that is set, less NULL/empty node fields and values equal to their
+    default (an MF value is written whenever it is not empty)."""
+    from pyafx.scene.fields import values_equal
+    out = []
+    for i, f in enumerate(coding(node.type_name).def_fields):
+        fd = node.decl.fields.get(f.name)
+        if fd is None or f.name not in node.values:
+            continue
+        v = node.values[f.name]
+        if f.is_node:
+            if v is None or (f.multi and not len(v)):
+                continue
+        elif not (f.multi and len(v)) and values_equal(fd.type, v, fd.default):
+            continue
+        out.append((i, f.name))
+    return out
+
+
+def test_node_plans_pick_the_fields_the_plain_rule_picks():
+    from pyafx.formats.bifs.encoder import _NodePlan
+    checked = 0
+    for src in SOURCES:
+        if not src.is_relative_to(BIFS_DATA) and not src.is_relative_to(EXAMPLES_DIR):
+            continue
+        plans: dict = {}
+        for node in walk(pyafx.load(src).roots):
+            if node.type_name not in gen.NODES or gen.NODES[node.type_name] is None:
+                continue
+            plan = plans.setdefault(id(node.decl), _NodePlan(node.decl))
+            assert [(i, f.name) for i, f, _ in plan.todo(node.values)] == _todo_plain(node), node.label()
+            checked += 1
+    assert checked > 1000
+
+
 def test_efficient_floats_round_to_14_mantissa_bits():
     from pyafx.formats.bifs.decoder import BifsDecoder
     from pyafx.formats.bifs.descriptors import BifsConfig

@@ -90,12 +90,25 @@ def _walk_commands(commands: list[Command], visit_node, visit_route) -> None:
                     visit_node(x, False)
 
 
+def _linking_fields(decl, rows: dict[int, dict]) -> dict[str, str]:
+    """``name → "sf" | "mf" | "commands"`` of ``decl``'s node-valued and command-buffer
+    fields: what a walk of the graph follows (``rows``: the walk's cache, id(declaration)
+    → its fields; the declarations outlive the walk)."""
+    got = rows.get(id(decl))
+    if got is None:
+        got = rows[id(decl)] = {
+            name: ("mf" if fd.type.multi else "sf") if fd.type.kind == "node" else "commands"
+            for name, fd in decl.fields.items() if fd.type.kind in ("node", "commands")}
+    return got
+
+
 def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | None = None) -> _Plan:
     """Node and route ids (and whether names are coded) for the scene's stream
     (``routes``: the scene's ROUTEs to write, default all)."""
     seen: dict[int, Node] = {}
     order: list[Node] = []
     need: set[int] = set()
+    decl_rows: dict[int, dict] = {}
     routes = list(scene.routes if routes is None else routes)
     route_names: list[str] = []
 
@@ -114,13 +127,17 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
             if n.def_name:
                 need.add(key)
             kids = []
-            for fname, v in n.values.items():
-                fd = n.decl.fields.get(fname)
-                if fd is None:
+            links = _linking_fields(n.decl, decl_rows)
+            for fname, v in (n.values.items() if links else ()):   # (in the order they were set)
+                kind = links.get(fname)
+                if kind is None:
                     continue
-                if fd.type.kind == "node":
-                    kids.extend(v if fd.type.multi else ([v] if v is not None else []))
-                elif fd.type.kind == "commands" and isinstance(v, list):
+                if kind == "mf":
+                    kids.extend(v)
+                elif kind == "sf":
+                    if v is not None:
+                        kids.append(v)
+                elif isinstance(v, list):
                     _walk_commands([c for c in v if isinstance(c, Command)], visit, visit_route)
             stack.extend(reversed(kids))
 
@@ -531,6 +548,7 @@ def mpeg4_ready(scene: Scene) -> bool:
               for x in c.value if isinstance(x, Node)]
     stack += scene.roots
     seen: set[int] = set()
+    decl_rows: dict[int, dict] = {}
     while stack:
         n = stack.pop()
         if id(n) in seen:
@@ -539,14 +557,13 @@ def mpeg4_ready(scene: Scene) -> bool:
         names = _template_fields(n.type_name)
         if not names or not names.issuperset(n.values):
             return False
-        fields = n.decl.fields
-        for k, v in n.values.items():
-            t = fields[k].type
-            if t.kind == "node":
-                if t.multi:
-                    stack.extend(v)
-                elif v is not None:
-                    stack.append(v)
+        links = _linking_fields(n.decl, decl_rows)
+        for k, v in (n.values.items() if links else ()):
+            kind = links.get(k)
+            if kind == "mf":
+                stack.extend(v)
+            elif kind == "sf" and v is not None:
+                stack.append(v)
     return True
 
 

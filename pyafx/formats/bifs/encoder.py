@@ -622,6 +622,12 @@ class BifsEncoder(QpState):
         if f.is_node:
             self._node(value, f.ndt, where)
             return
+        if self.qp is None and type(value) is np.ndarray and value.dtype == _F32 and value.ndim == 1 \
+                and 1 < len(value) == _FLOAT_WIDTH.get(f.sf, 0):
+            # an unquantised float vector (most of a scene of small nodes): its float32 words,
+            # as :meth:`_values` writes them
+            self.w.write(int.from_bytes(value.astype(">f4").tobytes(), "big"), 32 * len(value))
+            return
         self._values(node, f, _rows(f.sf, value, False), where)
 
     def _mf_nodes(self, node: Node, f, nodes: list, where) -> None:

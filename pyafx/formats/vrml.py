@@ -1013,7 +1013,7 @@ class Parser(UnknownReading):
                 if value is _NO_VALUE:
                     continue
                 # (node.set's checks, done above: fd is node.decl's own, not an event)
-                node.values[tok] = coerce(fd.type, value)
+                node.values[tok] = _canonical(fd.type, value)
                 node.field_locations[tok] = lex.location(s)
             except (TypeError, ValueError, ParseError) as e:
                 # (X3D files only: where MPEG-4's table and X3D's disagree on a field; BT and
@@ -1390,6 +1390,19 @@ class Parser(UnknownReading):
     @staticmethod
     def _describe(kind: str, tok: str) -> str:
         return "end of file" if kind == EOF else repr(tok)
+
+
+def _canonical(ft: FieldType, value):
+    """``coerce(ft, value)`` for a value as the parser reads it: an SF float vector comes
+    as a list of Python floats, made the field's array in one call (the same numbers:
+    ``coerce`` goes through float64, which holds them exactly); anything else by ``coerce``.
+
+    >>> _canonical(FIELD_TYPES["SFVec3f"], [0.1, 2.0, 3.0])
+    array([0.1, 2. , 3. ], dtype=float32)
+    """
+    if type(value) is list and ft.kind == "float" and not ft.multi and 1 < ft.width == len(value):
+        return np.array(value, ft.dtype)
+    return coerce(ft, value)
 
 
 def event_field(node: Node, fname: str, out: bool) -> str:

@@ -180,3 +180,20 @@ def test_dump_is_atomic(tmp_path):
         w.Writer.dumps = orig
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.bt"]
+
+
+def test_sf_float_vectors_stored_as_coerce_stores_them():
+    # the reader's one-call conversion of SF float vectors against coerce, the general rule
+    from pyafx.formats.vrml import _canonical
+    from pyafx.scene.fields import FIELD_TYPES, coerce
+    rng = np.random.default_rng(5)
+    for name in ("SFVec2f", "SFVec3f", "SFColor", "SFRotation", "SFVec4f", "SFVec3d", "SFVec2d", "SFColorRGBA"):
+        ft = FIELD_TYPES.get(name)
+        if ft is None:
+            continue
+        for scale in (1e-40, 1e-3, 1.0, 1e5, 3.5e38, 1e300):
+            v = (rng.standard_normal(ft.width) * scale).tolist()
+            with np.errstate(over="ignore"):     # (both warn alike where float32 overflows)
+                got, want = _canonical(ft, v), coerce(ft, v)
+            assert got.dtype == want.dtype and got.shape == want.shape
+            assert np.array_equal(got.view(np.uint8), want.view(np.uint8)), (name, v)

@@ -1272,6 +1272,10 @@ class Parser(UnknownReading):
                     raise lex.error(str(e), s) from None
             return self._int(kind, tok, s)
         # float vectors
+        if ft.width > 1:
+            vals = lex.numbers(ft.width)     # (the common case: plain numbers, one regex match)
+            if vals is not None:
+                return vals
         if ft.name in ("SFColor", "SFColorRGBA") and self.dialect.commands and lex.peek()[1].startswith("$"):
             kind, tok, s = lex.next()     # GPAC's BT colour notation: $RRGGBB (or $RRGGBBAA)
             digits = 2 * ft.width

@@ -19,10 +19,12 @@ from pyafx.base.errors import Location, ParseError, text_location
 _SKIP = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*)*")
 # GPAC's BT also takes // to the end of the line as a comment.
 _SKIP_BT = re.compile(r"(?:[ \t\r\n,]+|#[^\n\r]*|//[^\n\r]*)*")
+# A number token: hex or decimal (one definition, for the token pattern and SF vectors').
+_NUMBER = r"[+-]?(?:0[xX][0-9a-fA-F]+|(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
 _TOKEN = re.compile(r"""
    (?P<punct>[\[\]{}])
   |(?P<string>"(?:[^"\\]|\\.)*")
-  |(?P<number>[+-]?(?:0[xX][0-9a-fA-F]+|(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?))
+  |(?P<number>""" + _NUMBER + r""")
   |(?P<ident>[^\x00-\x20"'\#,.\[\]{}\\+\-0-9][^\x00-\x20"'\#,\[\]{}\\]*)
 """, re.X)
 # GPAC's BT strings: a string ends at the first '"' not preceded by a backslash, and
@@ -43,6 +45,12 @@ def _skip_then_token(skip: re.Pattern, token: re.Pattern) -> re.Pattern:
 # Text that np.fromstring can read as whitespace-separated numbers (no comments, no hex).
 _PLAIN_NUMBERS = re.compile(r"[0-9eE.+\-\s,]*")
 _UNESCAPE = re.compile(r"\\(.)", re.S)
+
+def _numbers_pattern(skip: re.Pattern, k: int) -> str:
+    """``k`` (gap, number) pairs, each part matched whole: groups 2, 4 ... are the numbers."""
+    gap = skip.pattern.replace("#", r"\#")
+    return "".join(rf"(?=({gap}))\{2 * i + 1}(?=({_NUMBER}))\{2 * i + 2}" for i in range(k))
+
 
 _NEXT = _skip_then_token(re.compile(_SKIP.pattern.replace("#", r"\#")), _TOKEN)
 _NEXT_BT = _skip_then_token(re.compile(_SKIP_BT.pattern.replace("#", r"\#")), _TOKEN_BT)
@@ -69,6 +77,7 @@ class Lexer:
         self._token = _TOKEN_BT if gpac_strings else _TOKEN
         self._skip = _SKIP_BT if gpac_strings else _SKIP
         self._next = _NEXT_BT if gpac_strings else _NEXT
+        self._numbers: dict[int, re.Pattern] = {}
         self.pos = 0
         self._newlines: list[int] | None = None
         self._peeked: tuple[str, str, int, int] | None = None
@@ -138,6 +147,28 @@ class Lexer:
         return (_UNESCAPE_BT if self.gpac_strings else _UNESCAPE).sub(r"\1", token[1:-1])
 
     # --------------------------------------------------------- bulk numbers
+    def numbers(self, k: int) -> list[float] | None:
+        """The next ``k`` tokens as floats when all are numbers, in one regex match (an SF
+        vector); None (nothing consumed) lets the caller read them token by token.
+
+        The same tokens as :meth:`next` gives: each gap and each number is matched whole
+        (lookahead and backreference, as in the one-token pattern), so no number is cut
+        short to let a later one match.
+
+        >>> lex = Lexer("1 -2.5e1, 0x10 ]")
+        >>> lex.numbers(3), lex.next()
+        ([1.0, -25.0, 16.0], ('punct', ']', 15))
+        """
+        rx = self._numbers.get(k)
+        if rx is None:
+            rx = self._numbers[k] = re.compile(_numbers_pattern(self._skip, k), re.X)
+        m = rx.match(self.text, self.pos)
+        if m is None:
+            return None
+        self._peeked = None
+        self.pos = m.end()
+        return [float(int(t, 16)) if "x" in t or "X" in t else float(t) for t in m.groups()[1::2]]
+
     def bulk_numbers(self, dtype) -> np.ndarray | None:
         """Read ``[ n n n ... ]`` in one numpy call, or return None to let the caller go slow.
 

@@ -197,3 +197,32 @@ def test_sf_float_vectors_stored_as_coerce_stores_them():
                 got, want = _canonical(ft, v), coerce(ft, v)
             assert got.dtype == want.dtype and got.shape == want.shape
             assert np.array_equal(got.view(np.uint8), want.view(np.uint8)), (name, v)
+
+
+@pytest.mark.parametrize("gpac", [False, True])
+def test_sf_vector_numbers_read_as_the_tokens_give_them(gpac):
+    # Lexer.numbers (one regex match for an SF vector) against next(), token by token, on
+    # random runs of numbers, gaps, comments and near-numbers
+    from pyafx.formats.vrml_lexer import NUMBER, Lexer
+    rng = np.random.default_rng(11 + gpac)
+    parts = ["1", "-2.5", "+.5", "3.", "1e5", "1e", "2E-3", "0x1F", "-0X0a", "0x", "1.2.3", "12", "007",
+             " ", ",", "\n", "# c\n", "// d\n", "#", "abc", "]", "[", "}", "\"s\"", "e5", ".", "+", "$FF"]
+    for _ in range(3000):
+        text = "".join(rng.choice(parts, int(rng.integers(1, 9))))
+        k = int(rng.integers(2, 5))
+        fast = Lexer(text, gpac_strings=gpac)
+        got = fast.numbers(k)
+        slow = Lexer(text, gpac_strings=gpac)
+        want = []
+        try:
+            for _ in range(k):
+                kind, tok, _ = slow.next()
+                if kind != NUMBER:
+                    break
+                want.append(float(int(tok, 16)) if "x" in tok.lower() else float(tok))
+        except Exception:
+            pass
+        if len(want) == k:
+            assert got == want and fast.pos == slow.pos, text
+        else:
+            assert got is None and fast.pos == 0, text

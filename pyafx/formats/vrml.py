@@ -22,7 +22,7 @@ from pyafx.base.gc_pause import collector_paused
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from pyafx.scene.nodes.x3d4 import RENAMED
-from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
+from pyafx.scene.node import NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, reader_node, walk
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
@@ -966,8 +966,10 @@ class Parser(UnknownReading):
         if node is not None and node.decl is not decl:
             raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
                             f"{node.type_name}", start)
-        node = node or Node(decl, def_name)
-        node.location = lex.location(start)
+        if node is None:
+            node = reader_node(decl, def_name, lex.location(start))
+        else:
+            node.location = lex.location(start)
         if def_name:
             self._open_nodes[def_name] = node   # a Script inside may hold it in a field
         lex.expect("{", f"after {type_name}")

@@ -389,7 +389,36 @@ class Node:
 _MISSING = object()
 #: Slots that :func:`trusted_nodes` leaves unset (``Node.__getattr__`` gives their defaults).
 _LAZY_SLOTS = frozenset({"values", "def_name", "location", "field_locations", "proto_name", "proto"})
-_SLOT = {name: Node.__dict__[name].__set__ for name in ("decl", "values", "def_name")}
+_SLOT = {name: Node.__dict__[name].__set__ for name in Node.__slots__ if name != "__weakref__"}
+
+
+def reader_node(decl: NodeDecl, def_name: str | None, location: Location | None) -> Node:
+    """``Node(decl, def_name)`` with its location, every slot set, for text readers that
+    make one per node of a file (``Node()`` routes each slot through ``object.__setattr__``
+    and checks its type argument; here ``decl`` is a declaration already).
+
+    Examples
+    --------
+    >>> import pyafx.scene.nodes  # registers the node tables
+    >>> n = reader_node(NODE_TYPES["Box"], "B", None)
+    >>> n.def_name, n.values, n.field_locations, n.proto, nodes_equal(n, Node("Box"))
+    ('B', {}, {}, None, True)
+    """
+    n = _new_node(Node)
+    _set_decl(n, decl)
+    _set_values(n, {})
+    _set_def_name(n, def_name)
+    _set_location(n, location)
+    _set_field_locations(n, {})
+    _set_proto_name(n, None)
+    _set_proto(n, None)
+    return n
+
+
+_new_node = object.__new__
+(_set_decl, _set_values, _set_def_name, _set_location, _set_field_locations, _set_proto_name,
+ _set_proto) = (_SLOT[k] for k in ("decl", "values", "def_name", "location", "field_locations", "proto_name",
+                                   "proto"))
 
 
 def trusted_nodes(decls: list[NodeDecl], def_names: dict[int, str] | None = None) -> list[Node]:

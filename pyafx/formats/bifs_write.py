@@ -127,7 +127,9 @@ def plan_ids(scene: Scene, use_names: bool | None = None, routes: list[Route] | 
             if n.def_name:
                 need.add(key)
             kids = []
-            links = _linking_fields(n.decl, decl_rows)
+            links = decl_rows.get(id(n.decl))
+            if links is None:
+                links = _linking_fields(n.decl, decl_rows)
             for fname, v in (n.values.items() if links else ()):   # (in the order they were set)
                 kind = links.get(fname)
                 if kind is None:
@@ -549,15 +551,19 @@ def mpeg4_ready(scene: Scene) -> bool:
     stack += scene.roots
     seen: set[int] = set()
     decl_rows: dict[int, dict] = {}
+    checks: dict[int, tuple] = {}    # id(declaration) → (its template's field names, its links)
     while stack:
         n = stack.pop()
-        if id(n) in seen:
+        key = id(n)
+        if key in seen:
             continue
-        seen.add(id(n))
-        names = _template_fields(n.type_name)
+        seen.add(key)
+        check = checks.get(id(n.decl))
+        if check is None:
+            check = checks[id(n.decl)] = (_template_fields(n.type_name), _linking_fields(n.decl, decl_rows))
+        names, links = check
         if not names or not names.issuperset(n.values):
             return False
-        links = _linking_fields(n.decl, decl_rows)
         for k, v in (n.values.items() if links else ()):
             kind = links.get(k)
             if kind == "mf":

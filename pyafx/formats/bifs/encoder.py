@@ -523,7 +523,7 @@ class BifsEncoder(QpState):
             w.write((1 << bits) - 1, bits)
             return
         key = id(node)
-        if self._is_defined(key):
+        if key in self.defined or (self.in_buffer and self._is_defined(key)):
             w.bit(1)
             w.write(self.ids[key], bits)
             if node.type_name in ("Coordinate", "Coordinate2D") and self.qp is not None:
@@ -569,18 +569,19 @@ class BifsEncoder(QpState):
         label = node.label()
         use_mask = plan.n_def < len(todo) * (1 + plan.def_bits) + 1
         w.bit(use_mask)
+        field, sf_value = self._field, self._sf_value     # (an SF value skips _field's test)
         if use_mask:
             last = -1
             for i, f, v in todo:
                 w.write(1, i - last)     # the mask bits of the fields before it (0), its own (1)
-                self._field(node, f, v, (where, label, f.name, None))
+                (field if f.multi else sf_value)(node, f, v, (where, label, f.name, None))
                 last = i
             w.write(0, plan.n_def - 1 - last)
         else:
             entry = plan.def_bits + 1
             for i, f, v in todo:
                 w.write(i, entry)        # 0 (not the end), the field's index
-                self._field(node, f, v, (where, label, f.name, None))
+                (field if f.multi else sf_value)(node, f, v, (where, label, f.name, None))
             w.bit(1)
         if self.coord_stored and reset_qp14:
             self._qp14_reset()

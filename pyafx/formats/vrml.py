@@ -1089,6 +1089,11 @@ class Parser(UnknownReading):
 
     def _field_value(self, fd: FieldDecl, scope: _Scope, depth: int, pos: int, node: Node | None = None):
         lex = self.lex
+        ft = fd.type
+        if ft.kind == "float" and not ft.multi and ft.width > 1:
+            vals = lex.numbers(ft.width)    # numbers: no IS (what _single reads, without the peek)
+            if vals is not None:
+                return vals
         if lex.at("IS"):
             lex.next()
             k, name, s = lex.next()

@@ -54,6 +54,7 @@ from pyafx.formats.bifs.tables import (LAST_VERSION, QP_FIELDS, bit_size, coding
                                        quantize_linear, unit_sphere_codes)
 
 _F32 = np.float32
+_F32_DTYPE = np.dtype(np.float32)     # (the native one: an ``is`` test, other byte orders go the long way)
 _FLOAT_WIDTH = {"SFFloat": 1, "SFVec2f": 2, "SFVec3f": 3, "SFVec4f": 4, "SFColor": 3, "SFRotation": 4}
 _QUANT_TYPES = {"SFInt32", "SFFloat", "SFRotation", "SFVec2f", "SFVec3f", "SFColor"}
 
@@ -623,7 +624,7 @@ class BifsEncoder(QpState):
         if f.is_node:
             self._node(value, f.ndt, where)
             return
-        if self.qp is None and type(value) is np.ndarray and value.dtype == _F32 and value.ndim == 1 \
+        if self.qp is None and type(value) is np.ndarray and value.dtype is _F32_DTYPE and value.ndim == 1 \
                 and 1 < len(value) == _FLOAT_WIDTH.get(f.sf, 0):
             # an unquantised float vector (most of a scene of small nodes): its float32 words,
             # as :meth:`_values` writes them

@@ -1366,7 +1366,8 @@ class Parser(UnknownReading):
                         continue
                     child = self._node_statement(scope, depth + 1)
                     if child is not None:
-                        self._check_ndt(fd, child, s)
+                        if fd is not None and not node_data_type_ok(fd, child):   # (the common case inline)
+                            self._check_ndt(fd, child, s)
                         out.append(child)
             kind, tok, s = lex.peek()
             child = self._node_statement(scope, depth + 1)

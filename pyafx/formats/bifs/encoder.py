@@ -651,7 +651,7 @@ class BifsEncoder(QpState):
             if listed:
                 w.bit(0)
             self._node(child, f.ndt, (where[0], where[1], where[2], i) if isinstance(where, tuple) else where)
-            if child.type_name == "QuantizationParameter":
+            if child.decl.name == "QuantizationParameter":
                 qp_local = 2 if child.get("isLocal") else 0
                 if qp_on:
                     self._qp_remove(False)

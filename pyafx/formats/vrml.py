@@ -19,11 +19,12 @@ from pathlib import Path
 import numpy as np
 
 from pyafx.base.errors import Location, ParseError, PyafxError
+from pyafx.base.gc_pause import collector_paused
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from pyafx.scene.nodes.x3d4 import RENAMED
 from pyafx.scene.node import (EXTENSIBLE, NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, ProtoStructure,
-                              node_data_type_ok, walk)
+                              node_data_type_ok, reader_node, walk)
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
 from pyafx.formats.bt_preprocess import has_directives
@@ -185,7 +186,8 @@ class Parser(UnknownReading):
     def parse(self) -> Scene:
         self._header()
         scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
-        with _recursion_room(MAX_NESTING * 8 + 2000):
+        # (a scene of many small nodes: the collector's passes over them were a third of the time)
+        with _recursion_room(MAX_NESTING * 8 + 2000), collector_paused():
             try:
                 while True:
                     kind, tok, start = self.lex.peek()
@@ -1019,8 +1021,10 @@ class Parser(UnknownReading):
         if node is not None and node.decl is not decl:
             raise lex.error(f"DEF {def_name} {type_name}: an earlier USE {def_name} took it for a "
                             f"{node.type_name}", start)
-        node = node or Node(decl, def_name)
-        node.location = lex.location(start)
+        if node is None:
+            node = reader_node(decl, def_name, lex.location(start))
+        else:
+            node.location = lex.location(start)
         if def_name:
             self._open_nodes[def_name] = node   # a Script inside may hold it in a field
         lex.expect("{", f"after {type_name}")
@@ -1065,7 +1069,9 @@ class Parser(UnknownReading):
                 value = self._field_value(fd, scope, depth, s, node)
                 if value is _NO_VALUE:
                     continue
-                node.set(tok, value, lex.location(s))
+                # (node.set's checks, done above: fd is node.decl's own, not an event)
+                node.values[tok] = _canonical(fd.type, value)
+                node.field_locations[tok] = lex.location(s)
             except (TypeError, ValueError, ParseError) as e:
                 # (X3D files only: where MPEG-4's table and X3D's disagree on a field; BT and
                 # VRML97 values are read by their own tables, strictly)
@@ -1139,6 +1145,11 @@ class Parser(UnknownReading):
 
     def _field_value(self, fd: FieldDecl, scope: _Scope, depth: int, pos: int, node: Node | None = None):
         lex = self.lex
+        ft = fd.type
+        if ft.kind == "float" and not ft.multi and ft.width > 1:
+            vals = lex.numbers(ft.width)    # numbers: no IS (what _single reads, without the peek)
+            if vals is not None:
+                return vals
         if lex.at("IS"):
             lex.next()
             k, name, s = lex.next()
@@ -1324,6 +1335,10 @@ class Parser(UnknownReading):
                     raise lex.error(str(e), s) from None
             return self._int(kind, tok, s)
         # float vectors
+        if ft.width > 1:
+            vals = lex.numbers(ft.width)     # (the common case: plain numbers, one regex match)
+            if vals is not None:
+                return vals
         if ft.name in ("SFColor", "SFColorRGBA") and self.dialect.commands and lex.peek()[1].startswith("$"):
             kind, tok, s = lex.next()     # GPAC's BT colour notation: $RRGGBB (or $RRGGBBAA)
             digits = 2 * ft.width
@@ -1336,7 +1351,7 @@ class Parser(UnknownReading):
             if kind != NUMBER:
                 what = f"{ft.name} needs {ft.width} number{'s' if ft.width > 1 else ''}"
                 raise lex.error(f"{what}, found {self._describe(kind, tok)}", s)
-            vals.append(float(int(tok, 16)) if tok.lower().lstrip("+-").startswith("0x") else float(tok))
+            vals.append(float(int(tok, 16)) if "x" in tok or "X" in tok else float(tok))
         if ft.width == 1 and not ft.multi:
             return vals[0]
         return vals if ft.width > 1 else vals[0]
@@ -1407,7 +1422,8 @@ class Parser(UnknownReading):
                         continue
                     child = self._node_statement(scope, depth + 1)
                     if child is not None:
-                        self._check_ndt(fd, child, s)
+                        if fd is not None and not node_data_type_ok(fd, child):   # (the common case inline)
+                            self._check_ndt(fd, child, s)
                         out.append(child)
             kind, tok, s = lex.peek()
             child = self._node_statement(scope, depth + 1)
@@ -1422,15 +1438,16 @@ class Parser(UnknownReading):
         return child
 
     def _check_ndt(self, fd: FieldDecl | None, child: Node, pos: int) -> None:
-        if fd is not None and not node_data_type_ok(fd, child) and not self.strict:
+        if fd is None or node_data_type_ok(fd, child):
+            return
+        if not self.strict:
             # read liberally: kept where the file put it (validate reports it; drawing skips it)
             self._warn(f"ndt {fd.name} {child.decl.name}",
                        f"{self._where(pos)}: a {child.decl.name} node cannot be the value of {fd.name} "
                        f"(needs a {fd.ndt[2:-4] if fd.ndt else ''} node): kept, and not used")
             return
-        if fd is not None and not node_data_type_ok(fd, child):
-            raise self.lex.error(f"a {child.decl.name} node cannot be the value of "
-                                 f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)", pos)
+        raise self.lex.error(f"a {child.decl.name} node cannot be the value of "
+                             f"{fd.name} (needs a {fd.ndt[2:-4] if fd.ndt else ''} node)", pos)
 
     # --------------------------------------------------------------- helpers
     def _warn(self, key: str, message: str) -> None:
@@ -1441,6 +1458,19 @@ class Parser(UnknownReading):
     @staticmethod
     def _describe(kind: str, tok: str) -> str:
         return "end of file" if kind == EOF else repr(tok)
+
+
+def _canonical(ft: FieldType, value):
+    """``coerce(ft, value)`` for a value as the parser reads it: an SF float vector comes
+    as a list of Python floats, made the field's array in one call (the same numbers:
+    ``coerce`` goes through float64, which holds them exactly); anything else by ``coerce``.
+
+    >>> _canonical(FIELD_TYPES["SFVec3f"], [0.1, 2.0, 3.0])
+    array([0.1, 2. , 3. ], dtype=float32)
+    """
+    if type(value) is list and ft.kind == "float" and not ft.multi and 1 < ft.width == len(value):
+        return np.array(value, ft.dtype)
+    return coerce(ft, value)
 
 
 def event_field(node: Node, fname: str, out: bool) -> str:

@@ -59,6 +59,7 @@ from pyafx.formats.bifs.tables import (LAST_VERSION, QP_FIELDS, bit_size, coding
                                        quantize_linear, unit_sphere_codes)
 
 _F32 = np.float32
+_F32_DTYPE = np.dtype(np.float32)     # (the native one: an ``is`` test, other byte orders go the long way)
 _FLOAT_WIDTH = {"SFFloat": 1, "SFVec2f": 2, "SFVec3f": 3, "SFVec4f": 4, "SFColor": 3, "SFRotation": 4}
 _QUANT_TYPES = {"SFInt32", "SFFloat", "SFRotation", "SFVec2f", "SFVec3f", "SFColor"}
 
@@ -67,6 +68,7 @@ class EncodeError(FormatError):
     """A scene part BIFS cannot code: the message names the node path and the rule."""
 
 
+@lru_cache(maxsize=None)
 @lru_cache(maxsize=None)
 def node_version_code(ndt: str, name: str) -> tuple[int, int] | None:
     """``(version, code)`` of node ``name`` in the first version of ``ndt``'s table that
@@ -79,6 +81,95 @@ def node_version_code(ndt: str, name: str) -> tuple[int, int] | None:
         if name in gen.NDT_NODES.get((ndt, v), ()):
             return v, node_code(ndt, v, name)
     return None
+
+
+@lru_cache(maxsize=None)
+def node_prefix(ndt: str, name: str) -> tuple[int, int, int] | None:
+    """``(version, code, bits)``: node ``name`` in ``ndt`` is written as its code in
+    ``bits`` bits, the version escapes (code 0 in each earlier table) included; None
+    where the NDT does not allow it.
+
+    >>> node_prefix("SFGeometryNode", "Box"), node_prefix("SFDepthImageNode", "DepthImageV2")
+    ((1, 2, 5), (7, 1, 3))
+    """
+    vc = node_version_code(ndt, name)
+    if vc is None:
+        return None
+    version, code = vc
+    return version, code, sum(ndt_bits(ndt, v) for v in range(1, version + 1))
+
+
+class _NodePlan:
+    """What writing a node asks of its type, worked out once per node declaration:
+    the DEF field rows (index, coding row, name, declaration, how "is it the default"
+    is told), the DEF field names, the mask's length and a list entry's index bits.
+
+    ``rows`` kinds: 0 an SF node (skipped when NULL), 1 an MF node (skipped when
+    empty), 2 another MF field (written when not empty), 3 a scalar or string (``==``
+    its default), 4 a float or int vector (its numbers against the default's),
+    5 anything else (:func:`_is_default`).
+    """
+
+    __slots__ = ("name", "mpeg4", "rows", "def_names", "n_def", "def_bits")
+
+    def __init__(self, decl):
+        self.name = decl.name
+        self.mpeg4 = decl.name in gen.NODES and gen.NODES[decl.name] is not None
+        self.rows: list[tuple] = []
+        self.def_names: frozenset[str] = frozenset()
+        self.n_def = self.def_bits = 0
+        if not self.mpeg4:
+            return
+        c = coding(decl.name)
+        self.def_names = frozenset(_field_index(decl.name, "def"))
+        self.n_def, self.def_bits = len(c.def_fields), c.def_bits
+        for i, f in enumerate(c.def_fields):
+            fd = decl.fields.get(f.name)
+            if fd is None:
+                continue
+            ft, default = fd.type, None
+            if f.is_node:
+                kind = 1 if f.multi else 0
+            elif f.multi:
+                kind = 2
+            elif ft.kind == "string" or (ft.numeric and ft.width == 1 and not ft.multi):
+                kind, default = 3, fd.default
+            elif ft.numeric and ft.kind in ("float", "int") and isinstance(fd.default, np.ndarray):
+                kind, default = 4, (fd.default.shape, fd.default.tolist())
+            else:
+                kind = 5
+            self.rows.append((i, f, f.name, fd, kind, default))
+
+    def todo(self, values: dict) -> list[tuple]:
+        """``(index, coding row, value)`` of the DEF fields ``values`` sets to something
+        to write (the rule of the decoder: a default is not written)."""
+        out = []
+        for i, f, fname, fd, kind, default in self.rows:
+            v = values.get(fname, _MISSING)
+            if v is _MISSING:
+                continue
+            if kind == 0:
+                if v is None:
+                    continue
+            elif kind == 1:
+                if len(v) == 0:
+                    continue
+            elif kind == 2:
+                # a set MF value is written even when it is the table's default: GPAC's
+                # nodes start some MF fields empty where the table has a default (Viewport.alignment)
+                if not len(v) and _is_default(fd, v):
+                    continue
+            elif kind == 3:
+                if v == default:
+                    continue
+            elif kind == 4 and type(v) is np.ndarray:
+                # (what np.array_equal says of the two arrays, without its call overhead)
+                if v.shape == default[0] and v.tolist() == default[1]:
+                    continue
+            elif _is_default(fd, v):
+                continue
+            out.append((i, f, v))
+        return out
 
 
 @lru_cache(maxsize=None)
@@ -177,6 +268,8 @@ class BifsEncoder(ProtoCoding, QpState):
         # the PROTOs instances may name: the scene's (INSERTPROTO adds), then each body's
         self.graphs: list[dict] = [dict((p.name, p) for p in protos.top)] if protos is not None else []
         self.cur_proto = None
+        #: id(node declaration) → its _NodePlan (the declarations live as long as the scene)
+        self._plans: dict[int, _NodePlan] = {}
 
     def error(self, where, message: str) -> EncodeError:
         return EncodeError(f"{self.name}: {_where(where)}: {message}")
@@ -484,7 +577,7 @@ class BifsEncoder(ProtoCoding, QpState):
             w.write((1 << bits) - 1, bits)
             return
         key = id(node)
-        if self._is_defined(key):
+        if key in self.defined or (self.in_buffer and self._is_defined(key)):
             w.bit(1)
             w.write(self.ids[key], bits)
             if node.type_name in ("Coordinate", "Coordinate2D") and self.qp is not None:
@@ -492,66 +585,53 @@ class BifsEncoder(ProtoCoding, QpState):
                 self._qp14_length(len(node.get("point")))
                 self._qp14_enter(False)
             return
-        w.bit(0)
         inst = self._instance(node)
         if inst is not None:
+            w.bit(0)
             self._write_instance(node, inst, ndt, where)
             return
-        name = node.type_name
-        if node.decl.name not in gen.NODES or gen.NODES[name] is None:
+        plan = self._plans.get(id(node.decl))
+        if plan is None:
+            plan = self._plans[id(node.decl)] = _NodePlan(node.decl)
+        name = plan.name
+        if not plan.mpeg4:
             raise self.error(where, f"{node.label()} is not an MPEG-4 node: BIFS has no code for it")
-        vc = node_version_code(ndt, name)
+        vc = node_prefix(ndt, name)
         if vc is None:
             raise self.error(where, f"{node.label()} is not allowed here: the field takes {ndt} nodes "
                              f"(BIFS versions 1–{LAST_VERSION} list none called {name})")
-        version, code = vc
+        version, code, code_bits = vc
         if version > self.max_version:
             self.max_version = version
-        for v in range(1, version):
-            w.write(0, ndt_bits(ndt, v))
-        w.write(code, ndt_bits(ndt, version))
+        # one write: the 0 (not a USE), the version escapes and the code, the DEF flag (and id)
         nid = self.ids.get(key)
-        w.bit(nid is not None)
-        if nid is not None:
-            w.write(nid, bits)
+        if nid is None:
+            w.write(code << 1, code_bits + 2)
+        else:
+            w.write((((code << 1) | 1) << bits) | (nid & ((1 << bits) - 1)), code_bits + 2 + bits)
             if self.use_names:
                 self._cstring(self.names.get(key) or f"N{nid}")
-        c = coding(name)
         values = node.values
-        decl = node.decl.fields
-        todo = []
-        for i, f in enumerate(c.def_fields):
-            v = values.get(f.name, _MISSING)
-            if v is _MISSING:
-                continue
-            fd = decl.get(f.name)
-            if fd is None:
-                continue
-            if f.is_node:
-                if (v is None) if not f.multi else (len(v) == 0):
-                    continue
-            elif f.multi and len(v):
-                pass        # a set MF value is written even when it is the table's default: GPAC's
-                # nodes start some MF fields empty where the table has a default (Viewport.alignment)
-            elif _is_default(fd, v):
-                continue
-            todo.append((i, f, v))
+        todo = plan.todo(values)
         declared = _script_rows(node) if name == "Script" else []
         if declared and not values.get("url"):
             raise self.error(where, f"{node.label()}: a Script's interface is coded in its url's script, "
                              "and its url is empty")
-        for fname, v in values.items():
-            if fname not in _field_index(name, "def") and not any(f.name == fname for f in declared):
-                fd = decl.get(fname)
-                if fd is not None and not fd.is_event and not _is_default(fd, v):
-                    raise self.error(where, f"{node.label()}.{fname} is not a BIFS field of {name}")
+        if not plan.def_names.issuperset(values):
+            decl = node.decl.fields
+            own = {f.name for f in declared}
+            for fname, v in values.items():
+                if fname not in plan.def_names and fname not in own:
+                    fd = decl.get(fname)
+                    if fd is not None and not fd.is_event and not _is_default(fd, v):
+                        raise self.error(where, f"{node.label()}.{fname} is not a BIFS field of {name}")
         reset_qp14 = not self.coord_stored
         if name in ("Coordinate", "Coordinate2D"):
             self._qp14_enter(True)
         if self.cur_proto is not None:
-            self._body_fields(node, c, todo, where)
+            self._body_fields(node, coding(name), todo, where)
         else:
-            self._node_fields(node, c, todo, where)
+            self._node_fields(node, plan, todo, where)
         if self.coord_stored and reset_qp14:
             self._qp14_reset()
         if name in ("Coordinate", "Coordinate2D"):
@@ -559,27 +639,25 @@ class BifsEncoder(ProtoCoding, QpState):
         if nid is not None:
             self.defined.add(key)
 
-    def _node_fields(self, node: Node, c, todo: list, where) -> None:
+    def _node_fields(self, node: Node, plan: "_NodePlan", todo: list, where) -> None:
         """A node's fields, as a mask over the DEF fields or a list of DEF indices."""
         w = self.w
-        mask_cost = len(c.def_fields)
-        list_cost = len(todo) * (1 + c.def_bits) + 1
-        use_mask = mask_cost < list_cost
+        label = node.label()
+        use_mask = plan.n_def < len(todo) * (1 + plan.def_bits) + 1
         w.bit(use_mask)
+        field, sf_value = self._field, self._sf_value     # (an SF value skips _field's test)
         if use_mask:
-            j = 0
-            for i, f in enumerate(c.def_fields):
-                if j < len(todo) and todo[j][0] == i:
-                    w.bit(1)
-                    self._field(node, f, todo[j][2], (where, node.label(), f.name, None))
-                    j += 1
-                else:
-                    w.bit(0)
-        else:
+            last = -1
             for i, f, v in todo:
-                w.bit(0)
-                w.write(i, c.def_bits)
-                self._field(node, f, v, (where, node.label(), f.name, None))
+                w.write(1, i - last)     # the mask bits of the fields before it (0), its own (1)
+                (field if f.multi else sf_value)(node, f, v, (where, label, f.name, None))
+                last = i
+            w.write(0, plan.n_def - 1 - last)
+        else:
+            entry = plan.def_bits + 1
+            for i, f, v in todo:
+                w.write(i, entry)        # 0 (not the end), the field's index
+                (field if f.multi else sf_value)(node, f, v, (where, label, f.name, None))
             w.bit(1)
 
     def _body_fields(self, node: Node, c, todo: list, where) -> None:
@@ -660,6 +738,12 @@ class BifsEncoder(ProtoCoding, QpState):
         if f.is_node:
             self._node(value, f.ndt, where)
             return
+        if self.qp is None and type(value) is np.ndarray and value.dtype is _F32_DTYPE and value.ndim == 1 \
+                and 1 < len(value) == _FLOAT_WIDTH.get(f.sf, 0):
+            # an unquantised float vector (most of a scene of small nodes): its float32 words,
+            # as :meth:`_values` writes them
+            self.w.write(int.from_bytes(value.astype(">f4").tobytes(), "big"), 32 * len(value))
+            return
         self._values(node, f, _rows(f.sf, value, False), where)
 
     def _mf_nodes(self, node: Node, f, nodes: list, where) -> None:
@@ -681,7 +765,7 @@ class BifsEncoder(ProtoCoding, QpState):
             if listed:
                 w.bit(0)
             self._node(child, f.ndt, (where[0], where[1], where[2], i) if isinstance(where, tuple) else where)
-            if child.type_name == "QuantizationParameter":
+            if child.decl.name == "QuantizationParameter":
                 qp_local = 2 if child.get("isLocal") else 0
                 if qp_on:
                     self._qp_remove(False)

@@ -19,12 +19,13 @@ True
 from __future__ import annotations
 
 import os
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Mapping
 
 __all__ = ["configure", "choose_cache_dir", "user_cache_dir", "njit", "prange", "LazyKernel",
-           "parallel_chunks"]
+           "parallel_chunks", "run_ranges"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -180,3 +181,69 @@ def parallel_chunks(size: int):
         yield
     finally:
         numba.set_parallel_chunksize(old)
+
+
+# ------------------------------------------------- parallel ranges, no parfor
+_POOL = None
+_POOL_SIZE = 0
+_POOL_LOCK = threading.Lock()
+
+
+def _pool(workers: int):
+    global _POOL, _POOL_SIZE
+    with _POOL_LOCK:
+        if _POOL is None or _POOL_SIZE < workers:
+            from concurrent.futures import ThreadPoolExecutor
+
+            if _POOL is not None:
+                _POOL.shutdown(wait=False)
+            _POOL = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="pyafx-kernel")
+            _POOL_SIZE = workers
+        return _POOL
+
+
+def run_ranges(kernel, n: int, *args, per_thread: int = 4) -> None:
+    """Call ``kernel(lo, hi, *args)`` over contiguous chunks of ``range(n)``, on
+    numba's number of threads (``numba.get_num_threads()``).
+
+    The parallel loop without a parfor: ``kernel`` is a serial ``njit(nogil=True)``
+    function that does items ``lo..hi-1`` and writes only their outputs, and Python
+    threads run its chunks (``per_thread`` chunks a thread, handed to whichever
+    thread is free; the calling thread is one of them). numba's ``prange`` types and lowers a loop body twice and runs
+    its parfor passes over it: each parallel kernel cost 1–2 s of the first run's
+    compile even with a body that only called a serial function (issue 25,
+    docs/speed.md). The chunks are fixed by ``n`` and the thread count, and each
+    writes its own outputs, so the result does not depend on the schedule.
+    numba is imported here, so use it only around kernel calls.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> @njit(cache=False, nogil=True)
+    ... def square(lo, hi, a):
+    ...     for i in range(lo, hi):
+    ...         a[i] = i * i
+    >>> a = np.zeros(10, np.int64)
+    >>> run_ranges(square, len(a), a)
+    >>> a.tolist()
+    [0, 1, 4, 9, 16, 25, 36, 49, 64, 81]
+    """
+    import numba
+
+    threads = max(1, numba.get_num_threads())
+    n_ch = max(1, min(int(n), threads * per_thread if threads > 1 else 1))
+    bounds = [(c * n // n_ch, (c + 1) * n // n_ch) for c in range(n_ch)]
+    if threads == 1 or n_ch == 1:
+        for lo, hi in bounds:
+            kernel(lo, hi, *args)
+        return
+    pool = _pool(threads - 1)
+    chunks = iter(bounds)                # next() on it is atomic under the GIL
+
+    def work():
+        for lo, hi in chunks:
+            kernel(lo, hi, *args)
+    futures = [pool.submit(work) for _ in range(min(threads, n_ch) - 1)]
+    work()                               # the calling thread is one of the threads
+    for f in futures:
+        f.result()                       # re-raises a kernel's exception here

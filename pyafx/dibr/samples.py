@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, run_ranges  # numba itself: on first call
 
 from pyafx.drawables import Surfels
 from pyafx.dibr.camera import DepthCamera
@@ -103,17 +103,32 @@ def _cross(ax, ay, az, bx, by, bz):  # pragma: no cover - numba
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-# error_model="numpy": no zero-division checks in the hot loop (no divisor can be 0 here);
-# fastmath without nnan/ninf: reassociation and reciprocals, NaN tests stay meaningful.
-@njit(parallel=True, cache=True, error_model="numpy",
-      fastmath={"contract", "arcp", "nsz", "reassoc"})
-def _build(pix, image_indexed, layer, has_layer, node_index,  # pragma: no cover - numba
+def _build(pix, image_indexed, layer, has_layer, node_index,
            depth, dch, cam, R, C,
            color, has_color, color_scale, alpha_is_depth,
            normal, normal_mode, normal_scale,
            su, sv, splat_mode, s_off, s_scale,
            L, T, NM, want_normals,
            out_pos, out_col, out_u, out_v, out_nrm, out_src):
+    """Fill the output rows of every sample: :func:`_build_range` over chunks of
+    samples on numba's threads (``run_ranges``: no parfor to compile, issue 25)."""
+    run_ranges(_build_range, pix.shape[0], pix, image_indexed, layer, has_layer, node_index,
+               depth, dch, cam, R, C, color, has_color, color_scale, alpha_is_depth,
+               normal, normal_mode, normal_scale, su, sv, splat_mode, s_off, s_scale,
+               L, T, NM, want_normals, out_pos, out_col, out_u, out_v, out_nrm, out_src)
+
+
+# error_model="numpy": no zero-division checks in the hot loop (no divisor can be 0 here);
+# fastmath without nnan/ninf: reassociation and reciprocals, NaN tests stay meaningful.
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _build_range(lo, hi, pix, image_indexed, layer, has_layer, node_index,  # pragma: no cover - numba
+                 depth, dch, cam, R, C,
+                 color, has_color, color_scale, alpha_is_depth,
+                 normal, normal_mode, normal_scale,
+                 su, sv, splat_mode, s_off, s_scale,
+                 L, T, NM, want_normals,
+                 out_pos, out_col, out_u, out_v, out_nrm, out_src):
+    """Samples ``lo..hi-1`` of :func:`_build`, serially."""
     ortho = cam[0] != 0.0
     W = np.int32(cam[1])      # 32-bit division: pixel indices are below 2^31 (max_pixels)
     inv_w = 1.0 / cam[1]
@@ -123,7 +138,7 @@ def _build(pix, image_indexed, layer, has_layer, node_index,  # pragma: no cover
     inv_dm1 = 1.0 / dm1
     inv_cap = 1.0 / cam[8]
     n_color = color.shape[1]
-    for k in prange(pix.shape[0]):
+    for k in range(np.uint64(lo), np.uint64(hi)):   # unsigned: no wrap-around tests
         p = np.int64(pix[k])
         src = p if image_indexed else np.int64(k)
         p32 = np.int32(p)

@@ -173,78 +173,15 @@ def _emit(x0, y0, x1, y1, x2, y2, z0, z1, z2, cull, W, H, write, j, tid,
     return True
 
 
-@njit(cache=True)
-def _setup_clipped(t, V, need, persp, s, cx, cy, near, cull, W, H, write, j0, c0,
-                   o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B):
-    # Sutherland–Hodgman in camera space; each vertex carries its barycentrics
-    # with respect to the original corners, so attributes stay exact.
-    poly = np.zeros((12, 6))
-    tmp = np.zeros((12, 6))
-    n = 3
-    for k in range(3):
-        poly[k, 0] = V[k, 0]; poly[k, 1] = V[k, 1]; poly[k, 2] = V[k, 2]
-        poly[k, 3 + k] = 1.0
-    for k in range(5):
-        if not (need >> k) & 1:
-            continue
-        m = 0
-        for a in range(n):
-            b = (a + 1) % n
-            va = _plane_value(k, poly[a, 0], poly[a, 1], poly[a, 2], persp, s, near)
-            vb = _plane_value(k, poly[b, 0], poly[b, 1], poly[b, 2], persp, s, near)
-            if va >= 0.0:
-                for q in range(6):      # scalar copies: slice assignment costs seconds of compile
-                    tmp[m, q] = poly[a, q]
-                m += 1
-            if (va >= 0.0) != (vb >= 0.0):
-                u = va / (va - vb)
-                for q in range(6):
-                    tmp[m, q] = poly[a, q] + u * (poly[b, q] - poly[a, q])
-                m += 1
-        n = m
-        for a in range(n):
-            for q in range(6):
-                poly[a, q] = tmp[a, q]
-        if n < 3:
-            return 0
-    PX = np.empty(12, np.int32)
-    PY = np.empty(12, np.int32)
-    PZ = np.empty(12)
-    for a in range(n):
-        x, y, z = _project(poly[a, 0], poly[a, 1], poly[a, 2], persp, s, cx, cy)
-        PX[a] = _snap(x); PY[a] = _snap(y); PZ[a] = z
-    kept_n = 0
-    for f in range(1, n - 1):  # fan (0, f, f+1) keeps the winding
-        g = f + 1
-        kept = _emit(PX[0], PY[0], PX[f], PY[f], PX[g], PY[g], PZ[0], PZ[f], PZ[g],
-                     cull, W, H, write, j0 + kept_n, t, o_tid, o_fx, o_fy, o_z, o_bbox)
-        if kept:
-            if write:
-                j = j0 + kept_n
-                c = c0 + kept_n
-                o_cidx[j] = c
-                for q in range(3):
-                    o_B[c, 0, q] = poly[0, 3 + q]
-                    o_B[c, 1, q] = poly[f, 3 + q]
-                    o_B[c, 2, q] = poly[g, 3 + q]
-            kept_n += 1
-    return kept_n
-
-
 @njit(cache=True, inline="always")
-def _setup_one(t, pos, view, params, cull, W, H, write, j0, c0,
-               o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B):
-    """Set up triangle t; returns (#triangles kept, #clip slots used)."""
-    persp = params[0] > 0.5
-    s = params[1]; cx = params[2]; cy = params[3]; near = params[4]
-    # Camera-space X, Y and depth D of the corners (scalars: no allocation on
-    # the hot path).
+def _camera_corners(t, pos, view):
+    """Camera-space ``X, Y`` and depth ``D`` of triangle t's corners, and whether all
+    are finite (scalars: no allocation on the hot path)."""
     r = 3 * t
     ax = np.float64(pos[r, 0]); ay = np.float64(pos[r, 1]); az = np.float64(pos[r, 2])
     bx = np.float64(pos[r + 1, 0]); by = np.float64(pos[r + 1, 1]); bz = np.float64(pos[r + 1, 2])
     qx = np.float64(pos[r + 2, 0]); qy = np.float64(pos[r + 2, 1]); qz = np.float64(pos[r + 2, 2])
-    if not (np.isfinite(ax + ay + az) and np.isfinite(bx + by + bz) and np.isfinite(qx + qy + qz)):
-        return 0, 0
+    ok = np.isfinite(ax + ay + az) and np.isfinite(bx + by + bz) and np.isfinite(qx + qy + qz)
     X0 = view[0, 0] * ax + view[0, 1] * ay + view[0, 2] * az + view[0, 3]
     Y0 = view[1, 0] * ax + view[1, 1] * ay + view[1, 2] * az + view[1, 3]
     D0 = -(view[2, 0] * ax + view[2, 1] * ay + view[2, 2] * az + view[2, 3])
@@ -254,6 +191,20 @@ def _setup_one(t, pos, view, params, cull, W, H, write, j0, c0,
     X2 = view[0, 0] * qx + view[0, 1] * qy + view[0, 2] * qz + view[0, 3]
     Y2 = view[1, 0] * qx + view[1, 1] * qy + view[1, 2] * qz + view[1, 3]
     D2 = -(view[2, 0] * qx + view[2, 1] * qy + view[2, 2] * qz + view[2, 3])
+    return ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2
+
+
+@njit(cache=True, inline="always")
+def _setup_one(t, pos, view, params, cull, W, H, write, j0,
+               o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx):
+    """Set up triangle t: 1 if kept (written to slot j0 when ``write``), 0 if dropped,
+    ``-need`` (the bit mask of the planes it crosses) if it must be clipped first,
+    which :func:`_clip_triangles` does."""
+    persp = params[0] > 0.5
+    s = params[1]; cx = params[2]; cy = params[3]; near = params[4]
+    ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2 = _camera_corners(t, pos, view)
+    if not ok:
+        return 0
     # Which planes does the triangle cross? All corners outside one plane ⇒ invisible.
     need = 0
     for k in range(5):
@@ -261,46 +212,65 @@ def _setup_one(t, pos, view, params, cull, W, H, write, j0, c0,
         o1 = _plane_value(k, X1, Y1, D1, persp, s, near) < 0.0
         o2 = _plane_value(k, X2, Y2, D2, persp, s, near) < 0.0
         if o0 and o1 and o2:
-            return 0, 0
+            return 0
         if o0 or o1 or o2:
             need |= 1 << k
-    if need == 0:
-        x0, y0, z0 = _project(X0, Y0, D0, persp, s, cx, cy)
-        x1, y1, z1 = _project(X1, Y1, D1, persp, s, cx, cy)
-        x2, y2, z2 = _project(X2, Y2, D2, persp, s, cx, cy)
-        kept = _emit(_snap(x0), _snap(y0), _snap(x1), _snap(y1), _snap(x2), _snap(y2),
-                     z0, z1, z2, cull, W, H, write, j0, t, o_tid, o_fx, o_fy, o_z, o_bbox)
-        if kept and write:
-            o_cidx[j0] = -1
-        return (1, 0) if kept else (0, 0)
-    V = np.empty((3, 3))
-    V[0, 0] = X0; V[0, 1] = Y0; V[0, 2] = D0
-    V[1, 0] = X1; V[1, 1] = Y1; V[1, 2] = D1
-    V[2, 0] = X2; V[2, 1] = Y2; V[2, 2] = D2
-    k = _setup_clipped(t, V, need, persp, s, cx, cy, near, cull, W, H, write, j0, c0,
-                       o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B)
-    return k, k
+    if need != 0:
+        return -need
+    x0, y0, z0 = _project(X0, Y0, D0, persp, s, cx, cy)
+    x1, y1, z1 = _project(X1, Y1, D1, persp, s, cx, cy)
+    x2, y2, z2 = _project(X2, Y2, D2, persp, s, cx, cy)
+    kept = _emit(_snap(x0), _snap(y0), _snap(x1), _snap(y1), _snap(x2), _snap(y2),
+                 z0, z1, z2, cull, W, H, write, j0, t, o_tid, o_fx, o_fy, o_z, o_bbox)
+    if kept and write:
+        o_cidx[j0] = -1
+    return 1 if kept else 0
+
+
+@njit(cache=True)
+def _setup_range(lo, hi, pos, view, params, cull, W, H, write, off, cnt,
+                 o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx):
+    """Triangles ``lo..hi-1``, serially: count (``cnt[t]``, see :func:`_setup_one`) or,
+    with ``write``, write the kept ones at ``off[t]``.
+
+    The serial body is compiled once and the parallel driver only calls it: numba
+    types and lowers a parfor's body twice (and ran its parfor passes over it), so
+    the set-up inlined into two prange loops cost 10 s of the first run (issue 25).
+    """
+    for t in range(np.uint64(lo), np.uint64(hi)):   # unsigned: no wrap-around tests
+        if write and cnt[t] <= 0:
+            continue
+        k = _setup_one(t, pos, view, params, cull, W, H, write, off[t] if write else 0,
+                       o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx)
+        if not write:
+            cnt[t] = k
+
+
+#: Triangles are set up in this many contiguous chunks (the parallel work items).
+_SETUP_CHUNKS = 256
 
 
 @njit(cache=True, parallel=True)
-def _setup_all(pos, view, params, cull, W, H):
+def _setup_kernel(pos, view, params, cull, W, H):
+    """The triangles that need no clipping, set up in input order, plus ``cnt`` (per
+    triangle: kept, dropped or ``-need``) and the number to clip."""
     T = pos.shape[0] // 3
+    n_ch = min(T, _SETUP_CHUNKS)
     cnt = np.zeros(T, np.int64)
-    ccnt = np.zeros(T, np.int64)
-    d_tid = np.empty(1, np.int32); d_i32 = np.empty((1, 3), np.int32)
-    d_z = np.empty((1, 3)); d_bb = np.empty((1, 4), np.int32); d_B = np.empty((1, 3, 3))
-    for t in prange(T):
-        a, b = _setup_one(t, pos, view, params, cull, W, H, False, 0, 0,
-                          d_tid, d_i32, d_i32, d_z, d_bb, d_tid, d_B)
-        cnt[t] = a
-        ccnt[t] = b
     off = np.empty(T + 1, np.int64)
-    coff = np.empty(T + 1, np.int64)
+    d_tid = np.empty(1, np.int32); d_i32 = np.empty((1, 3), np.int32)
+    d_z = np.empty((1, 3)); d_bb = np.empty((1, 4), np.int32)
+    # np.bool_: a literal False / True would make two signatures, two compiles
+    for c in prange(n_ch):
+        _setup_range(np.int64(c) * T // n_ch, (np.int64(c) + 1) * T // n_ch, pos, view, params,
+                     cull, W, H, np.bool_(False), off, cnt, d_tid, d_i32, d_i32, d_z, d_bb, d_tid)
     off[0] = 0
-    coff[0] = 0
+    n_clip = 0
     for t in range(T):
-        off[t + 1] = off[t] + cnt[t]
-        coff[t + 1] = coff[t] + ccnt[t]
+        k = cnt[t]
+        off[t + 1] = off[t] + max(k, 0)
+        if k < 0:
+            n_clip += 1
     n = off[T]
     o_tid = np.empty(n, np.int32)
     o_fx = np.empty((n, 3), np.int32)
@@ -308,12 +278,118 @@ def _setup_all(pos, view, params, cull, W, H):
     o_z = np.empty((n, 3))
     o_bbox = np.empty((n, 4), np.int32)
     o_cidx = np.empty(n, np.int32)
-    o_B = np.empty((coff[T], 3, 3))
-    for t in prange(T):
-        if cnt[t] > 0:
-            _setup_one(t, pos, view, params, cull, W, H, True, off[t], coff[t],
-                       o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B)
-    return o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B
+    for c in prange(n_ch):
+        _setup_range(np.int64(c) * T // n_ch, (np.int64(c) + 1) * T // n_ch, pos, view, params,
+                     cull, W, H, np.bool_(True), off, cnt, o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx)
+    return o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, cnt, n_clip
+
+
+#: A triangle clipped by the near plane and four guard planes has at most 8 corners,
+#: i.e. a fan of 6 triangles.
+_MAX_FAN = 6
+
+
+@njit(cache=True)
+def _clip_triangles(ids, codes, pos, view, params, cull, W, H):
+    """Set up the triangles ``ids`` that cross the planes ``codes`` (see
+    :func:`_setup_one`), in order: Sutherland–Hodgman in camera space, each vertex
+    carrying its barycentrics with respect to the original corners, so attributes
+    stay exact; then a fan per clipped polygon. Returns ``(n, tid, fx, fy, z, bbox,
+    B)``, the first ``n`` rows valid, ``B[j]`` the fan triangle j's corners'
+    barycentrics.
+
+    A kernel of its own, compiled on first need: few scenes have triangles crossing
+    the near plane or the guard band, and inlined into the set-up this path was 9 s
+    of every first run's compile (issue 25).
+    """
+    persp = params[0] > 0.5
+    s = params[1]; cx = params[2]; cy = params[3]; near = params[4]
+    cap = ids.shape[0] * _MAX_FAN
+    o_tid = np.empty(cap, np.int32)
+    o_fx = np.empty((cap, 3), np.int32)
+    o_fy = np.empty((cap, 3), np.int32)
+    o_z = np.empty((cap, 3))
+    o_bbox = np.empty((cap, 4), np.int32)
+    o_B = np.empty((cap, 3, 3))
+    poly = np.zeros((12, 6))
+    tmp = np.zeros((12, 6))
+    PX = np.empty(12, np.int32)
+    PY = np.empty(12, np.int32)
+    PZ = np.empty(12)
+    j = 0
+    for i in range(ids.shape[0]):
+        t = ids[i]
+        need = codes[i]
+        ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2 = _camera_corners(t, pos, view)
+        for a in range(3):
+            for q in range(3):
+                poly[a, 3 + q] = 1.0 if q == a else 0.0
+        poly[0, 0] = X0; poly[0, 1] = Y0; poly[0, 2] = D0
+        poly[1, 0] = X1; poly[1, 1] = Y1; poly[1, 2] = D1
+        poly[2, 0] = X2; poly[2, 1] = Y2; poly[2, 2] = D2
+        n = 3
+        for k in range(5):
+            if not (need >> k) & 1:
+                continue
+            m = 0
+            for a in range(n):
+                b = (a + 1) % n
+                va = _plane_value(k, poly[a, 0], poly[a, 1], poly[a, 2], persp, s, near)
+                vb = _plane_value(k, poly[b, 0], poly[b, 1], poly[b, 2], persp, s, near)
+                if va >= 0.0:
+                    for q in range(6):      # scalar copies: slice assignment costs seconds of compile
+                        tmp[m, q] = poly[a, q]
+                    m += 1
+                if (va >= 0.0) != (vb >= 0.0):
+                    u = va / (va - vb)
+                    for q in range(6):
+                        tmp[m, q] = poly[a, q] + u * (poly[b, q] - poly[a, q])
+                    m += 1
+            n = m
+            for a in range(n):
+                for q in range(6):
+                    poly[a, q] = tmp[a, q]
+            if n < 3:
+                break
+        if n < 3:
+            continue
+        for a in range(n):
+            x, y, z = _project(poly[a, 0], poly[a, 1], poly[a, 2], persp, s, cx, cy)
+            PX[a] = _snap(x); PY[a] = _snap(y); PZ[a] = z
+        for f in range(1, n - 1):  # fan (0, f, f+1) keeps the winding
+            g = f + 1
+            if _emit(PX[0], PY[0], PX[f], PY[f], PX[g], PY[g], PZ[0], PZ[f], PZ[g],
+                     cull, W, H, True, j, t, o_tid, o_fx, o_fy, o_z, o_bbox):
+                for q in range(3):
+                    o_B[j, 0, q] = poly[0, 3 + q]
+                    o_B[j, 1, q] = poly[f, 3 + q]
+                    o_B[j, 2, q] = poly[g, 3 + q]
+                j += 1
+    return j, o_tid, o_fx, o_fy, o_z, o_bbox, o_B
+
+
+def _setup_all(pos: np.ndarray, view: np.ndarray, params: np.ndarray, cull: bool, W: int, H: int):
+    """Set up every triangle: ``(tid, fx, fy, z, bbox, cidx, B)`` of the kept ones in
+    input order (a clipped triangle's fan in fan order), ``cidx[j]`` the row of ``B``
+    of a clipped one, -1 otherwise."""
+    o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, cnt, n_clip = _setup_kernel(pos, view, params, cull, W, H)
+    if n_clip == 0:
+        return o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, np.empty((0, 3, 3))
+    ids = np.flatnonzero(cnt < 0)
+    k, c_tid, c_fx, c_fy, c_z, c_bbox, c_B = _clip_triangles(ids, -cnt[ids], pos, view, params, cull, W, H)
+    # merge the two lists, each in input order, by triangle id (no id is in both)
+    c_tid = c_tid[:k]
+    at_u = np.arange(len(o_tid)) + np.searchsorted(c_tid, o_tid)
+    at_c = np.arange(k) + np.searchsorted(o_tid, c_tid)
+    merged = []
+    for u, c in ((o_tid, c_tid), (o_fx, c_fx), (o_fy, c_fy), (o_z, c_z), (o_bbox, c_bbox)):
+        out = np.empty((len(u) + k,) + u.shape[1:], u.dtype)
+        out[at_u] = u
+        out[at_c] = c[:k]
+        merged.append(out)
+    cidx = np.full(len(o_tid) + k, -1, np.int32)
+    cidx[at_c] = np.arange(k, dtype=np.int32)
+    return (*merged, cidx, np.ascontiguousarray(c_B[:k]))
 
 
 @njit(cache=True)

@@ -55,7 +55,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange, run_ranges  # numba itself: on first call
 
 from pyafx.drawables import Surfels
 from pyafx.base.errors import RenderError
@@ -192,7 +192,6 @@ def _max_with_isotropic(k00, k01, k11, lam):
     return small + g * (k00 - e2), g * k01, small + g * (k11 - e2)
 
 
-@njit(cache=True, parallel=True, fastmath=_FAST)
 def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
                   width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
                   depth_tolerance, two_sided, basic, lowpass_max, view_power,
@@ -201,9 +200,20 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
     ``box (N, 4) i32`` (x0, x1, y0, y1 inclusive) and ``status (N,) i8``.
 
     The caller allocates the outputs with numpy (``_setup_outputs``); rows of culled
-    surfels stay unset.
+    surfels stay unset. :func:`_setup_range` does the work over chunks of surfels on
+    numba's threads (``run_ranges``: no parfor to compile, issue 25).
     """
-    n = pos.shape[0]
+    run_ranges(_setup_range, pos.shape[0], pos, col, au, av, nrm, has_nrm, view, ortho, f_px,
+               s_px, cx, cy, width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
+               depth_tolerance, two_sided, basic, lowpass_max, view_power, coef, box, status)
+
+
+@njit(cache=True, nogil=True, fastmath=_FAST)
+def _setup_range(lo, hi, pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
+                 width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
+                 depth_tolerance, two_sided, basic, lowpass_max, view_power,
+                 coef, box, status):
+    """Surfels ``lo..hi-1`` of :func:`_setup_kernel`, serially."""
     sig2 = sigma_rel * sigma_rel
     cut2 = 1.0 / sig2
     # the view matrix in locals: the stores into coef could alias it for all the
@@ -211,7 +221,7 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
     v00, v01, v02, v03 = view[0, 0], view[0, 1], view[0, 2], view[0, 3]
     v10, v11, v12, v13 = view[1, 0], view[1, 1], view[1, 2], view[1, 3]
     v20, v21, v22, v23 = view[2, 0], view[2, 1], view[2, 2], view[2, 3]
-    for k in prange(n):
+    for k in range(np.uint64(lo), np.uint64(hi)):   # unsigned: no wrap-around tests
         status[k] = STATUS_CULLED
         # x·0 is NaN exactly when x is NaN or ±inf: one test per surfel, no branches
         probe = (pos[k, 0] * 0.0 + pos[k, 1] * 0.0 + pos[k, 2] * 0.0
@@ -409,51 +419,51 @@ def _setup_outputs(n: int):
 _BIN_CHUNKS = 16
 
 
-@njit(cache=True, parallel=True)
-def _bin_kernel(box, status, tiles_x, tiles_y):
-    """Tile lists in input order: ``offsets (T+1,) i64``, ``items (sum,) i32``, and the
-    number of surfels of each status ``(3,) i64``."""
+@njit(cache=True, nogil=True)
+def _bin_chunks(lo, hi, box, status, tiles_x, fill, count, n_status, items):
+    """Chunks ``lo..hi-1`` of :func:`_bin_kernel`'s surfels, serially: count each
+    status and each tile's surfels of chunk ch into ``count[ch]``, or (``fill``)
+    write them to ``items`` at the positions ``count[ch]`` holds, advancing them."""
     n = box.shape[0]
-    n_tiles = tiles_x * tiles_y
-    count = np.zeros((_BIN_CHUNKS, n_tiles), np.int64)
-    n_status = np.zeros((_BIN_CHUNKS, 3), np.int64)
-    for ch in prange(_BIN_CHUNKS):
+    for ch in range(lo, hi):
+        cnt = count[ch]
         for k in range(ch * n // _BIN_CHUNKS, (ch + 1) * n // _BIN_CHUNKS):
-            n_status[ch, status[k]] += 1
+            if not fill:
+                n_status[ch, status[k]] += 1
             if status[k] != STATUS_DRAWN:
                 continue
             # box corners are >= 0: shifts are the floor divisions
             for ty in range(box[k, 2] >> _TILE_SHIFT, (box[k, 3] >> _TILE_SHIFT) + 1):
                 for tx in range(box[k, 0] >> _TILE_SHIFT, (box[k, 1] >> _TILE_SHIFT) + 1):
-                    count[ch, ty * tiles_x + tx] += 1
-    # chunk ch of tile t starts after all earlier tiles and the earlier chunks of t
-    offsets = np.zeros(n_tiles + 1, np.int64)
-    start = np.empty((_BIN_CHUNKS, n_tiles), np.int64)
-    pos = 0
-    for t in range(n_tiles):
-        offsets[t] = pos
-        for ch in range(_BIN_CHUNKS):
-            start[ch, t] = pos
-            pos += count[ch, t]
-    offsets[n_tiles] = pos
-    items = np.empty(pos, np.int32)
-    for ch in prange(_BIN_CHUNKS):
-        fill = start[ch]
-        for k in range(ch * n // _BIN_CHUNKS, (ch + 1) * n // _BIN_CHUNKS):
-            if status[k] != STATUS_DRAWN:
-                continue
-            for ty in range(box[k, 2] >> _TILE_SHIFT, (box[k, 3] >> _TILE_SHIFT) + 1):
-                for tx in range(box[k, 0] >> _TILE_SHIFT, (box[k, 1] >> _TILE_SHIFT) + 1):
                     t = ty * tiles_x + tx
-                    items[fill[t]] = k
-                    fill[t] += 1
-    # a loop, not n_status.sum(axis=0): numba's axis sum brings its bounds check's
-    # string formatting along, 2.3 s of the first run's compile (bench_cold_start)
-    totals = np.zeros(3, np.int64)
-    for ch in range(_BIN_CHUNKS):
-        for q in range(3):
-            totals[q] += n_status[ch, q]
-    return offsets, items, totals
+                    if fill:
+                        items[cnt[t]] = k
+                    cnt[t] += 1
+
+
+def _bin_kernel(box: np.ndarray, status: np.ndarray, tiles_x: int, tiles_y: int):
+    """Tile lists in input order: ``offsets (T+1,) i64``, ``items (sum,) i32``, and the
+    number of surfels of each status ``(3,) i64``.
+
+    :data:`_BIN_CHUNKS` chunks of surfels are counted in parallel (``run_ranges``),
+    the tile lists laid out in numpy (chunk ch of tile t after all earlier tiles and
+    the earlier chunks of t), then filled in parallel.
+    """
+    n_tiles = tiles_x * tiles_y
+    count = np.zeros((_BIN_CHUNKS, n_tiles), np.int64)
+    n_status = np.zeros((_BIN_CHUNKS, 3), np.int64)
+    run_ranges(_bin_chunks, _BIN_CHUNKS, box, status, tiles_x, False, count, n_status,
+               np.empty(1, np.int32), per_thread=_BIN_CHUNKS)
+    sizes = count.T.ravel()                      # tile-major, chunk-minor
+    ends = np.cumsum(sizes)
+    start = np.ascontiguousarray((ends - sizes).reshape(n_tiles, _BIN_CHUNKS).T)
+    offsets = np.empty(n_tiles + 1, np.int64)
+    offsets[:-1] = start[0]
+    offsets[-1] = ends[-1] if len(ends) else 0
+    items = np.empty(offsets[-1], np.int32)
+    run_ranges(_bin_chunks, _BIN_CHUNKS, box, status, tiles_x, True, start, n_status, items,
+               per_thread=_BIN_CHUNKS)
+    return offsets, items, n_status.sum(axis=0)
 
 
 # ------------------------------------------------------------------ passes 1 and 2
@@ -481,7 +491,6 @@ _ACC_W, _ACC_RGBA, _ACC_DZ, _ACC_WC, _ACC_COV, _ACC_GEO, _ACC_NRM = 0, 1, 5, 6, 
 _CORE_FLAG = TILE_PX * TILE_PX
 
 
-@njit(cache=True, parallel=True, fastmath=_FAST)
 def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
                 z_prior, z_front, z_any, acc, col, nrm, has_nrm):
     """Passes 1 and 2 of the EWA splatting, fused per tile.
@@ -501,135 +510,154 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
     ray/plane intersection again nor visits box pixels outside the cutoff, and reads
     the cache while it is still in the core's caches. Returns the fragment count
     of each tile.
+
+    :func:`_ewa_tiles` does the work over chunks of tiles on numba's threads
+    (``run_ranges``: no parfor to compile, issue 25).
     """
-    n_tiles = offsets.shape[0] - 1
+    frags = np.zeros(offsets.shape[0] - 1, np.int64)
+    run_ranges(_ewa_tiles, len(frags), coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
+               lut, z_prior, z_front, z_any, acc, col, nrm, has_nrm, frags, per_thread=16)
+    return frags
+
+
+@njit(cache=True, nogil=True, fastmath=_FAST)
+def _ewa_tiles(lo, hi, coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
+               z_prior, z_front, z_any, acc, col, nrm, has_nrm, frags):
+    """Tiles ``lo..hi-1`` of :func:`_ewa_kernel`, serially."""
+    for t in range(lo, hi):
+        frags[t] = _ewa_tile(t, coef, box, offsets, items, tiles_x, ortho, near, sigma_rel,
+                             lut, z_prior, z_front, z_any, acc, col, nrm, has_nrm)
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _ewa_tile(t, coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
+              z_prior, z_front, z_any, acc, col, nrm, has_nrm):
+    """Tile t of :func:`_ewa_kernel`: passes 1 and 2 over its list; returns its
+    fragment count."""
     height, width = z_front.shape
     cut2 = 1.0 / (sigma_rel * sigma_rel)
     lut_step = (lut.shape[0] - 2) / cut2
     kappa = 0.0 if ortho else 1.0
-    frags = np.zeros(n_tiles, np.int64)
-    for t in prange(n_tiles):
-        tx0 = (t % tiles_x) * TILE_PX
-        ty0 = (t // tiles_x) * TILE_PX
-        first, last = offsets[t], offsets[t + 1]
-        cap = 0                                    # box pixels: a bound on the fragments
-        for idx in range(first, last):
-            k = items[idx]
-            cap += (min(box[k, 1], tx0 + TILE_PX - 1) - max(box[k, 0], tx0) + 1) * \
-                (min(box[k, 3], ty0 + TILE_PX - 1) - max(box[k, 2], ty0) + 1)
-        f_pix = np.empty(cap, np.int32)
-        f_r2 = np.empty(cap, np.float64)
-        f_z = np.empty(cap, np.float64)
-        f_end = np.empty(last - first, np.int64)   # end of each item's fragments
-        nfr = 0
-        # ---- pass 1: visibility, and the fragment cache
-        for idx in range(first, last):
-            k = items[idx]
-            x0 = max(box[k, 0], tx0)
-            x1 = min(box[k, 1], tx0 + TILE_PX - 1)
-            y0 = max(box[k, 2], ty0)
-            y1 = min(box[k, 3], ty0 + TILE_PX - 1)
-            c = coef[k]
-            mx, my, tc = np.float64(c[_MX]), np.float64(c[_MY]), np.float64(c[_TC])
-            nx, ny, den0 = np.float64(c[_NX]), np.float64(c[_NY]), np.float64(c[_DEN0])
-            udx, udy, ca = np.float64(c[_UDX]), np.float64(c[_UDY]), np.float64(c[_CA])
-            vdx, vdy, cb = np.float64(c[_VDX]), np.float64(c[_VDY]), np.float64(c[_CB])
-            m00, m01, m11 = np.float64(c[_M00]), np.float64(c[_M01]), np.float64(c[_M11])
-            zlo, zhi = np.float64(c[_ZLO]), np.float64(c[_ZHI])
-            cz = -1.0 if ortho else tc         # depth term: z = tc - s·cz
-            # relative ray/plane solve: offsets from the centre's own ray, so that
-            # nothing cancels when the splat is tiny compared with its distance
-            tiny = 1e-12 * abs(den0)
-            for y in range(y0, y1 + 1):
-                dy = y + 0.5 - my
-                ua_y = dy * udy
-                vb_y = dy * vdy
-                dn_y = dy * ny
-                row = (y - ty0) * TILE_PX - tx0
-                for x in range(x0, x1 + 1):
-                    dx = x + 0.5 - mx
-                    ua = ua_y + dx * udx
-                    vb = vb_y + dx * vdx
-                    dn = dn_y + dx * nx
-                    den = den0 + kappa * dn
-                    if abs(den) <= tiny:
-                        continue                       # ray parallel to the plane
-                    s = dn / den
-                    a = ua - s * (kappa * ua + ca)
-                    b = vb - s * (kappa * vb + cb)
-                    r2 = m00 * a * a + 2.0 * m01 * a * b + m11 * b * b
-                    if r2 > cut2:
-                        continue
-                    z = tc - s * cz
-                    if z < near:
-                        continue                       # near-plane clip, per pixel
-                    z = min(max(z, zlo), zhi)
-                    core = a * a + b * b <= 1.0
-                    if z < z_any[y, x]:
-                        z_any[y, x] = z
-                    if core and z < z_front[y, x]:
-                        z_front[y, x] = z
-                    f_pix[nfr] = row + x + (_CORE_FLAG if core else 0)
-                    f_r2[nfr] = r2
-                    f_z[nfr] = z
-                    nfr += 1
-            f_end[idx - first] = nfr
-        frags[t] = nfr
-        for y in range(ty0, min(ty0 + TILE_PX, height)):
-            for x in range(tx0, min(tx0 + TILE_PX, width)):
-                if not z_front[y, x] < z_prior[y, x]:
-                    z_front[y, x] = z_any[y, x]
-        # ---- pass 2: accumulation over the cached fragments, into a tile-local
-        # buffer (contiguous, cache-resident) written out once at the end
-        tacc = np.zeros((TILE_PX, TILE_PX, acc.shape[2]), np.float32)
-        f = 0
-        for idx in range(first, last):
-            k = items[idx]
-            tol, amp_signed = np.float64(coef[k, _TOL]), np.float64(coef[k, _AMP])
-            amp = abs(amp_signed)
-            qw = np.float64(coef[k, _QW])
-            nsign = 1.0 if amp_signed >= 0.0 else -1.0
-            # locals: acc may alias col/nrm for all the compiler knows
-            c0, c1, c2, c3 = col[k, 0], col[k, 1], col[k, 2], col[k, 3]
-            n0 = n1 = n2 = 0.0
-            if has_nrm:
-                n0, n1, n2 = nsign * nrm[k, 0], nsign * nrm[k, 1], nsign * nrm[k, 2]
-            for f in range(f, f_end[idx - first]):
-                pix = f_pix[f]
-                local = pix & (_CORE_FLAG - 1)
-                ly = local >> _TILE_SHIFT
-                lx = local & (TILE_PX - 1)
-                z = f_z[f]
-                zf = z_front[ty0 + ly, tx0 + lx]
-                if not (z <= zf + tol and z < z_prior[ty0 + ly, tx0 + lx]):
+    tx0 = (t % tiles_x) * TILE_PX
+    ty0 = (t // tiles_x) * TILE_PX
+    first, last = offsets[t], offsets[t + 1]
+    cap = 0                                    # box pixels: a bound on the fragments
+    for idx in range(first, last):
+        k = items[idx]
+        cap += (min(box[k, 1], tx0 + TILE_PX - 1) - max(box[k, 0], tx0) + 1) * \
+            (min(box[k, 3], ty0 + TILE_PX - 1) - max(box[k, 2], ty0) + 1)
+    f_pix = np.empty(cap, np.int32)
+    f_r2 = np.empty(cap, np.float64)
+    f_z = np.empty(cap, np.float64)
+    f_end = np.empty(last - first, np.int64)   # end of each item's fragments
+    nfr = 0
+    # ---- pass 1: visibility, and the fragment cache
+    for idx in range(first, last):
+        k = items[idx]
+        x0 = max(box[k, 0], tx0)
+        x1 = min(box[k, 1], tx0 + TILE_PX - 1)
+        y0 = max(box[k, 2], ty0)
+        y1 = min(box[k, 3], ty0 + TILE_PX - 1)
+        c = coef[k]
+        mx, my, tc = np.float64(c[_MX]), np.float64(c[_MY]), np.float64(c[_TC])
+        nx, ny, den0 = np.float64(c[_NX]), np.float64(c[_NY]), np.float64(c[_DEN0])
+        udx, udy, ca = np.float64(c[_UDX]), np.float64(c[_UDY]), np.float64(c[_CA])
+        vdx, vdy, cb = np.float64(c[_VDX]), np.float64(c[_VDY]), np.float64(c[_CB])
+        m00, m01, m11 = np.float64(c[_M00]), np.float64(c[_M01]), np.float64(c[_M11])
+        zlo, zhi = np.float64(c[_ZLO]), np.float64(c[_ZHI])
+        cz = -1.0 if ortho else tc         # depth term: z = tc - s·cz
+        # relative ray/plane solve: offsets from the centre's own ray, so that
+        # nothing cancels when the splat is tiny compared with its distance
+        tiny = 1e-12 * abs(den0)
+        for y in range(y0, y1 + 1):
+            dy = y + 0.5 - my
+            ua_y = dy * udy
+            vb_y = dy * vdy
+            dn_y = dy * ny
+            row = (y - ty0) * TILE_PX - tx0
+            for x in range(x0, x1 + 1):
+                dx = x + 0.5 - mx
+                ua = ua_y + dx * udx
+                vb = vb_y + dx * vdx
+                dn = dn_y + dx * nx
+                den = den0 + kappa * dn
+                if abs(den) <= tiny:
+                    continue                       # ray parallel to the plane
+                s = dn / den
+                a = ua - s * (kappa * ua + ca)
+                b = vb - s * (kappa * vb + cb)
+                r2 = m00 * a * a + 2.0 * m01 * a * b + m11 * b * b
+                if r2 > cut2:
                     continue
-                fi = f_r2[f] * lut_step
-                i = int(fi)
-                w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
-                tacc[ly, lx, _ACC_COV] += w
-                gm = cut2 - f_r2[f]
-                if gm > tacc[ly, lx, _ACC_GEO]:
-                    tacc[ly, lx, _ACC_GEO] = gm
-                w *= qw
-                tacc[ly, lx, _ACC_W] += w
-                tacc[ly, lx, _ACC_RGBA] += w * c0
-                tacc[ly, lx, _ACC_RGBA + 1] += w * c1
-                tacc[ly, lx, _ACC_RGBA + 2] += w * c2
-                tacc[ly, lx, _ACC_RGBA + 3] += w * c3
-                if pix >= _CORE_FLAG:
-                    # depth only from cores: the fringe's depth is clamped, not the plane's
-                    tacc[ly, lx, _ACC_DZ] += w * (z - zf)   # relative: float32 keeps it exact
-                    tacc[ly, lx, _ACC_WC] += w
-                if has_nrm:
-                    tacc[ly, lx, _ACC_NRM] += w * n0
-                    tacc[ly, lx, _ACC_NRM + 1] += w * n1
-                    tacc[ly, lx, _ACC_NRM + 2] += w * n2
-            f = f_end[idx - first]
-        for y in range(ty0, min(ty0 + TILE_PX, height)):
-            for x in range(tx0, min(tx0 + TILE_PX, width)):
-                for j in range(acc.shape[2]):
-                    acc[y, x, j] = tacc[y - ty0, x - tx0, j]
-    return frags
+                z = tc - s * cz
+                if z < near:
+                    continue                       # near-plane clip, per pixel
+                z = min(max(z, zlo), zhi)
+                core = a * a + b * b <= 1.0
+                if z < z_any[y, x]:
+                    z_any[y, x] = z
+                if core and z < z_front[y, x]:
+                    z_front[y, x] = z
+                f_pix[nfr] = row + x + (_CORE_FLAG if core else 0)
+                f_r2[nfr] = r2
+                f_z[nfr] = z
+                nfr += 1
+        f_end[idx - first] = nfr
+    for y in range(ty0, min(ty0 + TILE_PX, height)):
+        for x in range(tx0, min(tx0 + TILE_PX, width)):
+            if not z_front[y, x] < z_prior[y, x]:
+                z_front[y, x] = z_any[y, x]
+    # ---- pass 2: accumulation over the cached fragments, into a tile-local
+    # buffer (contiguous, cache-resident) written out once at the end
+    tacc = np.zeros((TILE_PX, TILE_PX, acc.shape[2]), np.float32)
+    f = 0
+    for idx in range(first, last):
+        k = items[idx]
+        tol, amp_signed = np.float64(coef[k, _TOL]), np.float64(coef[k, _AMP])
+        amp = abs(amp_signed)
+        qw = np.float64(coef[k, _QW])
+        nsign = 1.0 if amp_signed >= 0.0 else -1.0
+        # locals: acc may alias col/nrm for all the compiler knows
+        c0, c1, c2, c3 = col[k, 0], col[k, 1], col[k, 2], col[k, 3]
+        n0 = n1 = n2 = 0.0
+        if has_nrm:
+            n0, n1, n2 = nsign * nrm[k, 0], nsign * nrm[k, 1], nsign * nrm[k, 2]
+        for f in range(f, f_end[idx - first]):
+            pix = f_pix[f]
+            local = pix & (_CORE_FLAG - 1)
+            ly = local >> _TILE_SHIFT
+            lx = local & (TILE_PX - 1)
+            z = f_z[f]
+            zf = z_front[ty0 + ly, tx0 + lx]
+            if not (z <= zf + tol and z < z_prior[ty0 + ly, tx0 + lx]):
+                continue
+            fi = f_r2[f] * lut_step
+            i = int(fi)
+            w = amp * (lut[i] + (fi - i) * (lut[i + 1] - lut[i]))
+            tacc[ly, lx, _ACC_COV] += w
+            gm = cut2 - f_r2[f]
+            if gm > tacc[ly, lx, _ACC_GEO]:
+                tacc[ly, lx, _ACC_GEO] = gm
+            w *= qw
+            tacc[ly, lx, _ACC_W] += w
+            tacc[ly, lx, _ACC_RGBA] += w * c0
+            tacc[ly, lx, _ACC_RGBA + 1] += w * c1
+            tacc[ly, lx, _ACC_RGBA + 2] += w * c2
+            tacc[ly, lx, _ACC_RGBA + 3] += w * c3
+            if pix >= _CORE_FLAG:
+                # depth only from cores: the fringe's depth is clamped, not the plane's
+                tacc[ly, lx, _ACC_DZ] += w * (z - zf)   # relative: float32 keeps it exact
+                tacc[ly, lx, _ACC_WC] += w
+            if has_nrm:
+                tacc[ly, lx, _ACC_NRM] += w * n0
+                tacc[ly, lx, _ACC_NRM + 1] += w * n1
+                tacc[ly, lx, _ACC_NRM + 2] += w * n2
+        f = f_end[idx - first]
+    for y in range(ty0, min(ty0 + TILE_PX, height)):
+        for x in range(tx0, min(tx0 + TILE_PX, width)):
+            for j in range(acc.shape[2]):
+                acc[y, x, j] = tacc[y - ty0, x - tx0, j]
+    return nfr
 
 
 @njit(cache=True, parallel=True)
@@ -728,14 +756,21 @@ def _edge_coverage(acc, y, x, edge_w0, edge_slope, sig2, solid_rho, mag0, mag1):
     return c
 
 
-@njit(cache=True, parallel=True)
 def _resolve_kernel(acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope, sig2, solid_rho, mag0, mag1):
     """Normalise ``acc`` and composite it (straight-alpha "over") into the framebuffer.
 
     With ``edge_alpha`` the alpha is multiplied by the pixel's coverage (see
-    :data:`EDGE_W0`).
+    :data:`EDGE_W0`). Rows in parallel (``run_ranges``).
     """
-    for y in prange(acc.shape[0]):
+    run_ranges(_resolve_rows, acc.shape[0], acc, z_front, color, depth, edge_alpha, edge_w0,
+               edge_slope, sig2, solid_rho, mag0, mag1)
+
+
+@njit(cache=True, nogil=True)
+def _resolve_rows(lo, hi, acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope, sig2,
+                  solid_rho, mag0, mag1):
+    """Rows ``lo..hi-1`` of :func:`_resolve_kernel`, serially."""
+    for y in range(lo, hi):
         for x in range(acc.shape[1]):
             w = acc[y, x, 0]
             if not w > 0.0:

@@ -23,7 +23,8 @@ Conventions (shared with ``camera.py`` and the slow twin ``reference/raster.py``
   a ``ccw FALSE`` mesh is the caller's to flip.
 
 Parallelism: triangle set-up runs ``prange`` over triangles (count, prefix sum,
-write); rasterisation runs ``prange`` over horizontal bands of rows, each band
+write); rasterisation runs over horizontal bands of rows (``run_ranges``: a serial
+kernel over chunks, on numba's threads), each band
 visiting its triangles in input order, so no two threads ever touch one pixel.
 """
 
@@ -32,7 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pyafx.base.numba_cache import njit, prange  # numba itself: on first call
+from pyafx.base.numba_cache import njit, prange, run_ranges  # numba itself: on first call
 
 from pyafx.draw.camera import Camera
 
@@ -174,35 +175,44 @@ def _emit(x0, y0, x1, y1, x2, y2, z0, z1, z2, cull, W, H, write, j, tid,
 
 
 @njit(cache=True, inline="always")
-def _camera_corners(t, pos, view):
+def _view_rows(view):
+    """The view matrix's top three rows as a tuple of scalars: loaded once per
+    kernel call, not per triangle (stores into the outputs could alias the matrix
+    for all LLVM knows, so it would reload every entry per triangle)."""
+    return (view[0, 0], view[0, 1], view[0, 2], view[0, 3], view[1, 0], view[1, 1],
+            view[1, 2], view[1, 3], view[2, 0], view[2, 1], view[2, 2], view[2, 3])
+
+
+@njit(cache=True, inline="always")
+def _camera_corners(t, pos, v):
     """Camera-space ``X, Y`` and depth ``D`` of triangle t's corners, and whether all
-    are finite (scalars: no allocation on the hot path)."""
+    are finite (scalars: no allocation on the hot path); ``v`` is :func:`_view_rows`."""
     r = 3 * t
     ax = np.float64(pos[r, 0]); ay = np.float64(pos[r, 1]); az = np.float64(pos[r, 2])
     bx = np.float64(pos[r + 1, 0]); by = np.float64(pos[r + 1, 1]); bz = np.float64(pos[r + 1, 2])
     qx = np.float64(pos[r + 2, 0]); qy = np.float64(pos[r + 2, 1]); qz = np.float64(pos[r + 2, 2])
-    ok = np.isfinite(ax + ay + az) and np.isfinite(bx + by + bz) and np.isfinite(qx + qy + qz)
-    X0 = view[0, 0] * ax + view[0, 1] * ay + view[0, 2] * az + view[0, 3]
-    Y0 = view[1, 0] * ax + view[1, 1] * ay + view[1, 2] * az + view[1, 3]
-    D0 = -(view[2, 0] * ax + view[2, 1] * ay + view[2, 2] * az + view[2, 3])
-    X1 = view[0, 0] * bx + view[0, 1] * by + view[0, 2] * bz + view[0, 3]
-    Y1 = view[1, 0] * bx + view[1, 1] * by + view[1, 2] * bz + view[1, 3]
-    D1 = -(view[2, 0] * bx + view[2, 1] * by + view[2, 2] * bz + view[2, 3])
-    X2 = view[0, 0] * qx + view[0, 1] * qy + view[0, 2] * qz + view[0, 3]
-    Y2 = view[1, 0] * qx + view[1, 1] * qy + view[1, 2] * qz + view[1, 3]
-    D2 = -(view[2, 0] * qx + view[2, 1] * qy + view[2, 2] * qz + view[2, 3])
-    return ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2
+    if not (np.isfinite(ax + ay + az) and np.isfinite(bx + by + bz) and np.isfinite(qx + qy + qz)):
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    X0 = v[0] * ax + v[1] * ay + v[2] * az + v[3]
+    Y0 = v[4] * ax + v[5] * ay + v[6] * az + v[7]
+    D0 = -(v[8] * ax + v[9] * ay + v[10] * az + v[11])
+    X1 = v[0] * bx + v[1] * by + v[2] * bz + v[3]
+    Y1 = v[4] * bx + v[5] * by + v[6] * bz + v[7]
+    D1 = -(v[8] * bx + v[9] * by + v[10] * bz + v[11])
+    X2 = v[0] * qx + v[1] * qy + v[2] * qz + v[3]
+    Y2 = v[4] * qx + v[5] * qy + v[6] * qz + v[7]
+    D2 = -(v[8] * qx + v[9] * qy + v[10] * qz + v[11])
+    return True, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2
 
 
 @njit(cache=True, inline="always")
-def _setup_one(t, pos, view, params, cull, W, H, write, j0,
+def _setup_one(t, pos, v, persp, s, cx, cy, near, cull, W, H, write, j0,
                o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx):
     """Set up triangle t: 1 if kept (written to slot j0 when ``write``), 0 if dropped,
     ``-need`` (the bit mask of the planes it crosses) if it must be clipped first,
-    which :func:`_clip_triangles` does."""
-    persp = params[0] > 0.5
-    s = params[1]; cx = params[2]; cy = params[3]; near = params[4]
-    ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2 = _camera_corners(t, pos, view)
+    which :func:`_clip_triangles` does. ``v``: :func:`_view_rows`; ``persp, s, cx, cy,
+    near``: the camera parameters (:func:`camera_params`)."""
+    ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2 = _camera_corners(t, pos, v)
     if not ok:
         return 0
     # Which planes does the triangle cross? All corners outside one plane ⇒ invisible.
@@ -227,43 +237,28 @@ def _setup_one(t, pos, view, params, cull, W, H, write, j0,
     return 1 if kept else 0
 
 
-@njit(cache=True)
-def _setup_range(lo, hi, pos, view, params, cull, W, H, write, off, cnt,
-                 o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx):
-    """Triangles ``lo..hi-1``, serially: count (``cnt[t]``, see :func:`_setup_one`) or,
-    with ``write``, write the kept ones at ``off[t]``.
-
-    The serial body is compiled once and the parallel driver only calls it: numba
-    types and lowers a parfor's body twice (and ran its parfor passes over it), so
-    the set-up inlined into two prange loops cost 10 s of the first run (issue 25).
-    """
-    for t in range(np.uint64(lo), np.uint64(hi)):   # unsigned: no wrap-around tests
-        if write and cnt[t] <= 0:
-            continue
-        k = _setup_one(t, pos, view, params, cull, W, H, write, off[t] if write else 0,
-                       o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx)
-        if not write:
-            cnt[t] = k
-
-
-#: Triangles are set up in this many contiguous chunks (the parallel work items).
-_SETUP_CHUNKS = 256
-
-
 @njit(cache=True, parallel=True)
 def _setup_kernel(pos, view, params, cull, W, H):
     """The triangles that need no clipping, set up in input order, plus ``cnt`` (per
-    triangle: kept, dropped or ``-need``) and the number to clip."""
+    triangle: kept, dropped or ``-need``, see :func:`_setup_one`) and the number to
+    clip. Two parallel passes: count, then write at the prefix sums.
+
+    A parfor, unlike the other kernels' ``run_ranges``: the same serial loops called
+    from Python took 33 % more CPU (47 against 63 ms a frame on one thread, 1M
+    triangles: the parfor's body is compiled with ``noalias`` array arguments,
+    which numba's jit options do not offer), so this one keeps paying its compile.
+    """
     T = pos.shape[0] // 3
-    n_ch = min(T, _SETUP_CHUNKS)
     cnt = np.zeros(T, np.int64)
-    off = np.empty(T + 1, np.int64)
+    v = _view_rows(view)
+    persp = params[0] > 0.5
+    s = params[1]; cx = params[2]; cy = params[3]; near = params[4]
     d_tid = np.empty(1, np.int32); d_i32 = np.empty((1, 3), np.int32)
     d_z = np.empty((1, 3)); d_bb = np.empty((1, 4), np.int32)
-    # np.bool_: a literal False / True would make two signatures, two compiles
-    for c in prange(n_ch):
-        _setup_range(np.int64(c) * T // n_ch, (np.int64(c) + 1) * T // n_ch, pos, view, params,
-                     cull, W, H, np.bool_(False), off, cnt, d_tid, d_i32, d_i32, d_z, d_bb, d_tid)
+    for t in prange(T):
+        cnt[t] = _setup_one(t, pos, v, persp, s, cx, cy, near, cull, W, H, False, 0,
+                            d_tid, d_i32, d_i32, d_z, d_bb, d_tid)
+    off = np.empty(T + 1, np.int64)
     off[0] = 0
     n_clip = 0
     for t in range(T):
@@ -278,9 +273,10 @@ def _setup_kernel(pos, view, params, cull, W, H):
     o_z = np.empty((n, 3))
     o_bbox = np.empty((n, 4), np.int32)
     o_cidx = np.empty(n, np.int32)
-    for c in prange(n_ch):
-        _setup_range(np.int64(c) * T // n_ch, (np.int64(c) + 1) * T // n_ch, pos, view, params,
-                     cull, W, H, np.bool_(True), off, cnt, o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx)
+    for t in prange(T):
+        if cnt[t] > 0:
+            _setup_one(t, pos, v, persp, s, cx, cy, near, cull, W, H, True, off[t],
+                       o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx)
     return o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, cnt, n_clip
 
 
@@ -316,11 +312,12 @@ def _clip_triangles(ids, codes, pos, view, params, cull, W, H):
     PX = np.empty(12, np.int32)
     PY = np.empty(12, np.int32)
     PZ = np.empty(12)
+    v = _view_rows(view)
     j = 0
     for i in range(ids.shape[0]):
         t = ids[i]
         need = codes[i]
-        ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2 = _camera_corners(t, pos, view)
+        ok, X0, Y0, D0, X1, Y1, D1, X2, Y2, D2 = _camera_corners(t, pos, v)
         for a in range(3):
             for q in range(3):
                 poly[a, 3 + q] = 1.0 if q == a else 0.0
@@ -510,11 +507,21 @@ def _raster_tri(j, row0, row1, o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B,
             e2 += step2
 
 
-@njit(cache=True, parallel=True)
 def _raster_all(order, counts, items, band_rows, o_tid, o_fx, o_fy, o_z, o_bbox, o_cidx, o_B,
                 persp, far, zbuf, prim, bary, dbary, want_d):
+    """Rasterise the bands ``order`` lists, in parallel (``run_ranges``): each band
+    visits its triangles in input order and owns its rows."""
+    run_ranges(_raster_bands, len(order), order, counts, items, band_rows, o_tid, o_fx, o_fy,
+               o_z, o_bbox, o_cidx, o_B, bool(persp), float(far), zbuf, prim, bary, dbary,
+               bool(want_d))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _raster_bands(lo, hi, order, counts, items, band_rows, o_tid, o_fx, o_fy, o_z, o_bbox,
+                  o_cidx, o_B, persp, far, zbuf, prim, bary, dbary, want_d):
+    """Bands ``order[lo:hi]`` of :func:`_raster_all`, serially."""
     H = zbuf.shape[0]
-    for i in prange(order.shape[0]):
+    for i in range(np.uint64(lo), np.uint64(hi)):   # unsigned: no wrap-around tests
         b = order[i]
         row0 = b * band_rows
         row1 = min(H, row0 + band_rows)
@@ -524,7 +531,7 @@ def _raster_all(order, counts, items, band_rows, o_tid, o_fx, o_fy, o_z, o_bbox,
 
 
 def _band_order(n_bands: int) -> np.ndarray:
-    # prange hands each thread a contiguous chunk; interleaving the bands gives
+    # run_ranges hands out contiguous chunks of this order; interleaving the bands gives
     # every thread a share of the top, middle and bottom of the image.
     import numba  # already imported by the kernels this runs with
 

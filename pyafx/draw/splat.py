@@ -208,7 +208,7 @@ def _setup_kernel(pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, c
                depth_tolerance, two_sided, basic, lowpass_max, view_power, coef, box, status)
 
 
-@njit(cache=True, nogil=True, fastmath=_FAST)
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def _setup_range(lo, hi, pos, col, au, av, nrm, has_nrm, view, ortho, f_px, s_px, cx, cy,
                  width_px, height_px, near, far, lowpass_var_px2, sigma_rel,
                  depth_tolerance, two_sided, basic, lowpass_max, view_power,
@@ -419,7 +419,7 @@ def _setup_outputs(n: int):
 _BIN_CHUNKS = 16
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _bin_chunks(lo, hi, box, status, tiles_x, fill, count, n_status, items):
     """Chunks ``lo..hi-1`` of :func:`_bin_kernel`'s surfels, serially: count each
     status and each tile's surfels of chunk ch into ``count[ch]``, or (``fill``)
@@ -520,7 +520,7 @@ def _ewa_kernel(coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
     return frags
 
 
-@njit(cache=True, nogil=True, fastmath=_FAST)
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def _ewa_tiles(lo, hi, coef, box, offsets, items, tiles_x, ortho, near, sigma_rel, lut,
                z_prior, z_front, z_any, acc, col, nrm, has_nrm, frags):
     """Tiles ``lo..hi-1`` of :func:`_ewa_kernel`, serially."""
@@ -766,7 +766,7 @@ def _resolve_kernel(acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope,
                edge_slope, sig2, solid_rho, mag0, mag1)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _resolve_rows(lo, hi, acc, z_front, color, depth, edge_alpha, edge_w0, edge_slope, sig2,
                   solid_rho, mag0, mag1):
     """Rows ``lo..hi-1`` of :func:`_resolve_kernel`, serially."""

@@ -126,11 +126,14 @@ def decode_stages(scene, loader, rounds: int, n_samples: int) -> dict[str, float
     for _ in range(rounds):
         pyafx.dibr.decode(scene, loader=loader)
     pr.disable()
-    own = {}
+    own, cum = {}, {}
     for (file, _line, fn), row in pstats.Stats(pr).stats.items():
         own[fn] = own.get(fn, 0.0) + row[2]
+        cum[fn] = cum.get(fn, 0.0) + row[3]
     total = sum(own.values())
-    st = {"surfel kernel (samples._build: camera maths, colour, normal decode, splat axes)": own.get("_build", 0.0),
+    # cumulative for the kernel: its chunks run under run_ranges (threads, and the
+    # calling thread's share inside run_ranges' closure), not as _build's own time
+    st = {"surfel kernel (samples._build: camera maths, colour, normal decode, splat axes)": cum.get("_build", 0.0),
           "visible-pixel list (numpy nonzero)": own.get("<method 'nonzero' of 'numpy.ndarray' objects>", 0.0),
           "8-bit images widened to 16 bits (_flat_u16)": own.get("_flat_u16", 0.0)}
     st["everything else (node checks, paths, allocation)"] = total - sum(st.values())

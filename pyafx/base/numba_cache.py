@@ -231,7 +231,7 @@ def run_ranges(kernel, n: int, *args, per_thread: int = 4) -> None:
     import numba
 
     threads = max(1, numba.get_num_threads())
-    n_ch = max(1, min(int(n), threads * per_thread if threads > 1 else 1))
+    n_ch = 1 if threads == 1 else max(1, min(int(n), threads * per_thread))
     bounds = [(c * n // n_ch, (c + 1) * n // n_ch) for c in range(n_ch)]
     if threads == 1 or n_ch == 1:
         for lo, hi in bounds:

@@ -21,14 +21,15 @@ __all__ = ["MESSAGE", "COMPILE_SECONDS", "kernel_modules", "uncached_kernels", "
 MESSAGE = "compiling renderer kernels (first run only"
 
 #: CPU seconds numba takes to compile each kernel module on its first use, with an
-#: empty cache: a mesh render's three modules 24 s and a DIBR render's two 24 s on
-#: the quiet 2-core machine (README "Cold and warm start"; 28 s and 35 s measured
-#: again under load for issue 27), split by the modules' kernel counts; a PointTexture
-#: render adds 8 s and a morph 0.3 s (issue 27); dibr make's capture is estimated
-#: from its kernels. A module not listed counts 5 s.
+#: empty cache: the rasteriser 10 s, the splatter 8 s and the DIBR sample builder 3 s
+#: since the parallel kernels stopped being parfors (issue 25 third session,
+#: docs/speed.md: cold mesh / DIBR render 13 / 12 s of process CPU at load 2–3); the
+#: mesh shading module as measured before (the lit, textured fused shader alone is
+#: 14 s); a PointTexture render adds 8 s and a morph 0.3 s (issue 27); dibr make's
+#: capture is estimated from its kernels. A module not listed counts 5 s.
 COMPILE_SECONDS = {
-    "pyafx.draw.raster": 11, "pyafx.draw.mesh_draw": 9, "pyafx.drawables.texture": 4,
-    "pyafx.dibr.samples": 9, "pyafx.draw.splat": 15,
+    "pyafx.draw.raster": 10, "pyafx.draw.mesh_draw": 9, "pyafx.drawables.texture": 4,
+    "pyafx.dibr.samples": 3, "pyafx.draw.splat": 8,
     "pyafx.scene.dibr_rules": 6, "pyafx.morph": 1,
     "pyafx.draw.capture": 8, "pyafx.drawables.texture": 5, "pyafx.dibr.normals": 6,
 }
@@ -92,7 +93,7 @@ def notice_text(modules: Iterable[str]) -> str:
     Examples
     --------
     >>> notice_text(["pyafx.draw.raster", "pyafx.draw.splat"])
-    'compiling renderer kernels (first run only, about 30 s)'
+    'compiling renderer kernels (first run only, about 20 s)'
     """
     total = sum(COMPILE_SECONDS.get(m, 5) for m in modules)
     return f"{MESSAGE}, about {max(5, -(-total // 5) * 5)} s)"

@@ -289,3 +289,23 @@ def test_time_dependent_texture_frame():
         fb = Framebuffer.create(16, 16)
         draw_mesh(mesh, cam, fb, time_s=t)
         assert fb.color[9, 8, 0] == v
+
+
+def test_setup_keeps_input_order_with_clipped_triangles():
+    # Triangles crossing the near plane or the guard band are set up by their own kernel
+    # (_clip_triangles) and merged back by triangle id: the slots must stay in input
+    # order (the strict z-test makes the first drawn win), a fan's triangles together.
+    from pyafx.draw import raster
+
+    cam = Camera(position=(0.2, -0.1, 3.0), orientation=(0.3, 1, 0, 0.4), width_px=48, height_px=40,
+                 near=0.3)
+    pos = random_triangles(200, seed=4)
+    view, params = raster.camera_params(cam)
+    tid, fx, fy, z, bbox, cidx, B = raster._setup_all(pos, view, params, False, 48, 40)
+    clipped = cidx >= 0
+    assert clipped.any() and (~clipped).any()
+    assert np.all(np.diff(tid) >= 0)
+    assert np.array_equal(cidx[clipped], np.arange(len(B)))
+    # a clipped triangle's fan corners are convex combinations of its three corners
+    np.testing.assert_allclose(B.sum(axis=2), 1.0, atol=1e-12)
+    assert (B >= -1e-12).all()

@@ -32,3 +32,31 @@ def test_a_chunk_error_reaches_the_caller():
             raise ValueError(f"bad chunk {lo}..{hi}")
     with pytest.raises(ValueError, match="bad chunk"):
         run_ranges(kernel, 100, 100)
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
+def test_works_in_a_forked_child_after_the_parent_used_its_threads():
+    import os
+
+    seen = np.zeros(1000, np.int64)
+    run_ranges(_count_visits, len(seen), seen)          # the parent's pool exists now
+    pid = os.fork()
+    if pid == 0:                                         # child: a hang here fails by timeout
+        ok = False
+        try:
+            child = np.zeros(1000, np.int64)
+            run_ranges(_count_visits, len(child), child)
+            ok = bool((child == 1).all())
+        finally:
+            os._exit(0 if ok else 1)
+    deadline = __import__("time").monotonic() + 60
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        if __import__("time").monotonic() > deadline:
+            os.kill(pid, 9)
+            os.waitpid(pid, 0)
+            pytest.fail("run_ranges hung in a forked child")
+        __import__("time").sleep(0.05)
+    assert os.waitstatus_to_exitcode(status) == 0

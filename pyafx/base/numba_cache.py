@@ -186,19 +186,24 @@ def parallel_chunks(size: int):
 # ------------------------------------------------- parallel ranges, no parfor
 _POOL = None
 _POOL_SIZE = 0
+_POOL_PID = 0
 _POOL_LOCK = threading.Lock()
 
 
 def _pool(workers: int):
-    global _POOL, _POOL_SIZE
+    """The worker threads (at least ``workers``), made anew in a forked child: its
+    parent's threads do not exist there, and a pool that believes it has them would
+    never run a task."""
+    global _POOL, _POOL_SIZE, _POOL_PID
     with _POOL_LOCK:
-        if _POOL is None or _POOL_SIZE < workers:
+        if _POOL is None or _POOL_SIZE < workers or _POOL_PID != os.getpid():
             from concurrent.futures import ThreadPoolExecutor
 
-            if _POOL is not None:
+            if _POOL is not None and _POOL_PID == os.getpid():
                 _POOL.shutdown(wait=False)
             _POOL = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="pyafx-kernel")
             _POOL_SIZE = workers
+            _POOL_PID = os.getpid()
         return _POOL
 
 

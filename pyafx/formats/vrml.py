@@ -1027,6 +1027,14 @@ class Parser(UnknownReading):
             node.location = lex.location(start)
         if def_name:
             self._open_nodes[def_name] = node   # a Script inside may hold it in a field
+        if not self.strict and self.dialect.name == "bt" and not lex.at("{"):
+            # GPAC's BT loader takes a node type with no braces for an empty node
+            # (bifs-3D-positioning-gravity: 'USE B Shape ]')
+            kind, tok, s = lex.peek()
+            if kind == PUNCT or kind == EOF:
+                self._warn(f"no braces {type_name}", f"{self._where(s)}: {type_name} has no '{{ }}': read "
+                           f"as an empty {type_name}, as GPAC reads it")
+                return node
         lex.expect("{", f"after {type_name}")
         while True:
             kind, tok, s = lex.next()

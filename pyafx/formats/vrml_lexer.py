@@ -29,7 +29,9 @@ _TOKEN = re.compile(r"""
 """, re.X)
 # GPAC's BT strings: a string ends at the first '"' not preceded by a backslash, and
 # only \" is an escape (backslashes stay: scripts keep their "\n").
-_TOKEN_BT = re.compile(_TOKEN.pattern.replace(r'"(?:[^"\\]|\\.)*"', r'"(?:\\"|[^"])*"'), re.X)
+# GPAC's test files also write a URL between doubled quotes, ""od:20"" (or ""url" with
+# one closing quote, which MP4Box reads the same): one string token, its value the URL.
+_TOKEN_BT = re.compile(_TOKEN.pattern.replace(r'"(?:[^"\\]|\\.)*"', r'""[^"\s\\]+""?|"(?:\\"|[^"])*"'), re.X)
 _UNESCAPE_BT = re.compile(r'\\(")')
 
 
@@ -144,6 +146,8 @@ class Lexer:
 
     def unquote(self, token: str) -> str:
         """The value of a string token (quotes removed, ``\\x`` → ``x``; BT: only ``\\"``)."""
+        if self.gpac_strings and token[:2] == '""' and len(token) > 2 and token[2] != '"':
+            return token[2:].rstrip('"')        # GPAC's ""url"" form
         return (_UNESCAPE_BT if self.gpac_strings else _UNESCAPE).sub(r"\1", token[1:-1])
 
     # --------------------------------------------------------- bulk numbers

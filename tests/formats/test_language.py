@@ -408,3 +408,21 @@ def test_gpac_preprocessor_directives_in_bt():
     # to VRML97 a '#if' line is a comment
     wrl = pyafx.loads("#VRML V2.0 utf8\n#if 0\nBox {}\n#endif\n", "wrl")
     assert [r.type_name for r in wrl.roots] == ["Box"]
+
+
+def test_gpac_bt_liberties_mp4box_reads():
+    # bifs-3D-positioning-gravity: 'USE B Shape ]' is USE B and an empty Shape to MP4Box
+    s = pyafx.loads("Group { children [ DEF B Shape { geometry Box {} } ] }\n"
+                    "Transform { children [ USE B Shape ] }", "bt")
+    kids = s.roots[1].children
+    assert kids[0] is s.roots[0].children[0] and kids[1].type_name == "Shape" and not kids[1].values
+    assert any("Shape has no '{ }'" in w for w in s.warnings)
+    with pytest.raises(pyafx.PyafxError, match="expected '{' after Shape"):
+        pyafx.loads("Transform { children [ Shape ] }", "bt", strict=True)
+    with pytest.raises(pyafx.PyafxError, match="expected '{' after Shape"):
+        pyafx.loads("#VRML V2.0 utf8\nTransform { children [ Shape ] }", "wrl")
+    # bifs-timeline-mediacontrol-http: a URL between doubled quotes, closed by one or two
+    for text in ('""http://a.b/c.mp4""', '""http://a.b/c.mp4"', '""od:20""'):
+        s = pyafx.loads(f"Inline {{ url {text}\n}}", "bt")
+        assert s.roots[0].url == [text.strip('"')]
+    assert pyafx.loads('WorldInfo { info ["" "a"] title "" }', "bt").roots[0].info == ["", "a"]

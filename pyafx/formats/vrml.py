@@ -22,6 +22,7 @@ from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node table
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from pyafx.scene.nodes.x3d4 import RENAMED
 from pyafx.scene.node import EXTENSIBLE, NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
+from pyafx.scene import xreplace
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
@@ -42,8 +43,8 @@ _ACCESS_WORDS = {"field", "exposedField", "eventIn", "eventOut", *ACCESS_ALIASES
 _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d.ndts),
                       *(f.ndt for d in NODE_TYPES.values() for f in d.fields.values() if f.ndt)})
 #: BT command verbs (a top-level one outside AT applies at time 0, as GPAC reads it).
-_COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
-                  "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
+_COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "XREPLACE", "UPDATE", "REMOVE",
+                  "GLOBALQP", "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
 _SPACED_DOT = re.compile(r"\s*\.\s*([A-Za-z_][\w-]*)")
 #: Proto library files being read for an EXTERNPROTO (one chain at a time per thread of
 #: parsing): a file met again is a cycle, refused by name instead of recursing forever.
@@ -480,6 +481,8 @@ class Parser(UnknownReading):
             else:
                 value = self._value(fd.type.sf, fd, scope, 0, s)
             return Command("insert", node, fname, index, value, loc)
+        if verb == "XREPLACE":
+            return self._xreplace(scope, loc)
         if verb == "XDELETE":   # GPAC's extended delete: the node and every use of it
             k, t, s = lex.next()
             node, fname, index = self._target(scope, t, s, index_ok=False)
@@ -514,8 +517,75 @@ class Parser(UnknownReading):
                 lex.next()
                 return Command("delete_proto", value=["ALL"], location=loc)
             return Command("delete_proto", value=self._descriptor_value(), location=loc)
-        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, UPDATE, REMOVE, "
+        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, XREPLACE, UPDATE, REMOVE, "
                         f"MULTIPLEREPLACE, MULTIPLEINDREPLACE, GLOBALQP, INSERTPROTO, DELETEPROTO)", start)
+
+    def _xreplace(self, scope: _Scope, loc) -> Command:
+        """GPAC's ``XREPLACE N.f[i].g BY value`` (see :mod:`pyafx.scene.xreplace`): the
+        index is a number, ``first``, ``LAST`` or ``M.g``; ``.g`` names a field of the MFNode
+        child at the index; the value is a field value or ``M.g``. As GPAC's loader, the
+        child is the one at the index when the file is read."""
+        lex = self.lex
+        k, t, s = lex.next()
+        node, fname, _ = self._target(scope, t, s, index_ok=False)
+        if fname is None:
+            raise lex.error("XREPLACE needs N.field", s)
+        fd = node.decl.fields[fname]
+        cmd = Command("xreplace", node, fname, location=loc)
+        if lex.at("["):
+            if not fd.type.multi:
+                raise lex.error(f"{node.label()}.{fname} is an {fd.type.name}: it has no index", s)
+            lex.next()
+            k, t, ts = lex.next()
+            if k == NUMBER:
+                cmd.index = self._int(k, t, ts)
+            elif t in ("first", "LAST"):    # GPAC's spellings (lower-case first, upper-case LAST)
+                cmd.index = 0 if t == "first" else -1
+            elif k == IDENT:
+                cmd.index_from = self._node_field(scope, t, ts, "XREPLACE index")
+            else:
+                raise lex.error(f"expected an index, found {self._describe(k, t)}", ts)
+            lex.expect("]")
+            if lex.text.startswith(".", lex.pos):   # N.children[i].g: a field of that child
+                lex.pos += 1
+                k, g, gs = lex.next()
+                if fd.type.name != "MFNode":
+                    raise lex.error(f"{node.label()}.{fname} is an {fd.type.name}: only an MFNode "
+                                    f"child has fields", gs)
+                kid = xreplace.child(cmd)
+                if kid is None:
+                    raise lex.error(f"{node.label()}.{fname} has no child at index "
+                                    f"{xreplace.position(cmd)}", gs)
+                if g not in kid.decl.fields:
+                    raise lex.error(f"{kid.label()} (child of {node.label()}.{fname}) has no field {g!r}", gs)
+                cmd.child_field = g
+                self._check_settable(kid, kid.decl.fields[g], gs)
+        if cmd.child_field is None:
+            self._check_settable(node, fd, s)
+        lex.expect("BY")
+        ft = xreplace.value_type(cmd)
+        vk, vt, vs = lex.peek()
+        if vk == IDENT and vt.split(".")[0] in scope.defs:      # BY M.g: GPAC tries a DEF name first
+            lex.next()
+            cmd.value_from = self._node_field(scope, vt, vs, "XREPLACE value")
+            src = cmd.value_from[0].decl.fields[cmd.value_from[1]].type
+            if src.name != ft.name:
+                raise lex.error(f"XREPLACE value {vt} is an {src.name}, the field replaced an {ft.name}", vs)
+            return cmd
+        vfd = cmd.target.decl.fields[fname] if cmd.child_field is None else \
+            xreplace.child(cmd).decl.fields[cmd.child_field]
+        cmd.value = self._command_value(ft, vfd, scope, vs)
+        return cmd
+
+    def _node_field(self, scope: _Scope, text: str, pos: int, what: str) -> tuple[Node, str]:
+        """``M.g`` naming a DEF'd node's field → ``(node, field)``."""
+        name, _, fname = text.partition(".")
+        node = scope.defs.get(name)
+        if node is None:
+            raise self.lex.error(f"{what}: {name!r} is no DEF name", pos)
+        if not fname or fname not in node.decl.fields:
+            raise self.lex.error(f"{what}: {node.label()} has no field {fname!r}", pos)
+        return node, fname
 
     def _command_value(self, ft: FieldType, fd: FieldDecl, scope: _Scope, pos: int):
         """A command's field value, in the canonical form a node would hold it in."""

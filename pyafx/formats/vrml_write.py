@@ -15,6 +15,7 @@ import numpy as np
 
 from pyafx.base.errors import FormatError
 from pyafx.scene.fields import ACCESS_X3D, FieldType, format_floats, quote_string, values_equal
+from pyafx.scene import xreplace
 from pyafx.scene.node import FieldDecl, Node, walk
 from pyafx.scene.scene import Command, Descriptor, Scene
 
@@ -303,6 +304,27 @@ class Writer:
         return "[" + _wrap(rows, _ROW_WRAP, ", ") + "]"
 
     # ------------------------------------------------------------- commands
+    def _xreplace(self, c: Command, pad: str, level: int) -> None:
+        """GPAC's ``XREPLACE N.f[i].g BY value`` (index ``M.g``, ``LAST``; value ``M.g``)."""
+        o = self.out
+        head = f"{pad}XREPLACE {self._name(c.target)}.{c.field}"
+        if c.index_from is not None:
+            head += f"[{self._name(c.index_from[0])}.{c.index_from[1]}]"
+        elif c.index is not None:
+            head += "[LAST]" if c.index < 0 else f"[{c.index}]"
+        if c.child_field is not None:
+            head += f".{c.child_field}"
+        o.append(head + " BY ")
+        if c.value_from is not None:
+            o.append(f"{self._name(c.value_from[0])}.{c.value_from[1]}")
+            return
+        ft = xreplace.value_type(c)
+        if c.child_field is not None:
+            fd = xreplace.child(c).decl.fields[c.child_field]
+        else:
+            fd = c.target.decl.fields[c.field]
+        self._value(ft, fd, c.value, level)
+
     def _command(self, c: Command, level: int) -> None:
         o = self.out
         pad = self.indent * level
@@ -336,6 +358,8 @@ class Writer:
             o.append(f"{pad}DELETE {tgt}")
         elif c.kind == "delete_ex":
             o.append(f"{pad}XDELETE {tgt}")
+        elif c.kind == "xreplace":
+            self._xreplace(c, pad, level)
         elif c.kind == "delete_indexed":
             idx = "END" if c.index is None or c.index < 0 else str(c.index)
             o.append(f"{pad}DELETE {tgt}.{fname}[{idx}]")

@@ -57,7 +57,9 @@ class Command:
         (``REPLACE N.f[i] BY value``), ``'replace_node'`` (``REPLACE N BY node``),
         ``'insert'`` (``INSERT AT N.f[i] node``; index -1 appends, as ``APPEND TO``),
         ``'delete'`` (``DELETE N``), ``'delete_indexed'`` (``DELETE N.f[i]``),
-        ``'insert_route'`` / ``'delete_route'``, ``'replace_scene'``.
+        ``'insert_route'`` / ``'delete_route'``, ``'replace_scene'``, ``'xreplace'``
+        (GPAC's extended replace ``XREPLACE N.f[i].g BY value``: see :mod:`pyafx.scene.xreplace`;
+        ``index`` None replaces the whole field, -1 its last value).
     target : Node or None
         The node named by the command.
     field : str or None
@@ -76,6 +78,13 @@ class Command:
     #: ``(PROTO instance, its field)`` as the file wrote a target that the parser took
     #: through the instance to the body field IS'd to it (writers write this back).
     target_alias: tuple | None = None
+    #: ``'xreplace'``: ``(node, field)`` whose value at run time is the index (``N.f[M.g]``)
+    index_from: tuple | None = None
+    #: ``'xreplace'``: the field of the MFNode child at the index that is replaced (``N.f[i].g``)
+    child_field: str | None = None
+    #: ``'xreplace'``: ``(node, field)`` whose value at run time is the new value (``BY M.g``);
+    #: ``value`` is then None
+    value_from: tuple | None = None
 
 
 @dataclass
@@ -271,9 +280,30 @@ def _canonical_value(v):
 
 def commands_equal(a: Command, b: Command) -> bool:
     """Same kind, field, index, target (structurally) and value."""
-    if (a.kind, a.field, a.index) != (b.kind, b.field, b.index):
+    if (a.kind, a.field, a.index, a.child_field) != (b.kind, b.field, b.index, b.child_field):
         return False
+    for x, y in ((a.index_from, b.index_from), (a.value_from, b.value_from)):
+        if (x is None) != (y is None) or x is not None and (x[1] != y[1] or not nodes_equal(x[0], y[0])):
+            return False
+    if a.kind == "xreplace":
+        return nodes_equal(a.target, b.target) and _xreplace_values_equal(a, b)
     return nodes_equal(a.target, b.target) and _command_values_equal(a, b)
+
+
+def _xreplace_values_equal(a: Command, b: Command) -> bool:
+    from pyafx.scene.xreplace import value_type   # the scene layer's own helper (no cycle at import)
+    va, vb = a.value, b.value
+    if va is None or vb is None:
+        return va is vb
+    ft = value_type(a)
+    if ft.kind == "node":
+        if ft.multi:
+            return len(va) == len(vb) and all(nodes_equal(x, y) for x, y in zip(va, vb))
+        return nodes_equal(va, vb)
+    try:
+        return values_equal(ft, coerce(ft, va), coerce(ft, vb))
+    except Exception:
+        return False
 
 
 def _command_values_equal(a: Command, b: Command) -> bool:

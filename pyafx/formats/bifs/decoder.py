@@ -23,7 +23,9 @@ import numpy as np
 from pyafx.base.errors import FormatError
 from pyafx.scene.fields import coerce, zero_value
 from pyafx.scene.node import NODE_TYPES, Node, NodeDecl, ProtoInstance
+from pyafx.scene import xreplace
 from pyafx.scene.scene import Command, Route
+from pyafx.formats.bifs import xreplace_coding
 from pyafx.formats.bifs.bits import BitReader
 from pyafx.formats.bifs.descriptors import BifsConfig
 from pyafx.formats.bifs.node_tape import SLOW, fast_node
@@ -298,6 +300,8 @@ class BifsDecoder(QpState):
             return Command("global_qp", value=qp)
         if t == 6:      # XDELETE: the node everywhere it is used
             return Command("delete_ex", target=self._node_id("node deletion"))
+        if t == xreplace_coding.XREPLACE_TYPE:
+            return self._xreplace(pos)
         if t == 0:      # PROTO insertion: more declarations in the scene's graph
             return Command("insert_proto", value=[p.name for p in self._proto_list()])
         if t == 1:      # PROTO deletion, by id
@@ -314,6 +318,18 @@ class BifsDecoder(QpState):
         if t == 2:      # every PROTO
             return Command("delete_proto", value=["ALL"])
         raise self.error(f"extended update type {t} is not supported by pyafx", pos)
+
+    def _xreplace(self, pos: int) -> Command:
+        """GPAC's extended replace (``XREPLACE``), read by :func:`xreplace_coding.code`."""
+        c = xreplace_coding.code(_XReplaceReader(self), None)
+        if c.value_from is None:
+            ft = xreplace.value_type(c)
+            if c.value is _UNSET:
+                kid = xreplace.child(c) if c.child_field is not None else None
+                c.value = (kid or c.target).decl.fields[c.child_field or c.field].default
+            elif ft.kind != "node":
+                c.value = coerce(ft, c.value)
+        return c
 
     def _delete(self) -> Command | None:
         r = self.r
@@ -1170,3 +1186,28 @@ def _concat(items: list):
 
 
 __all__ = ["BifsDecoder", "dequantize", "MAX_NESTING"]
+
+
+class _XReplaceReader:
+    """:class:`xreplace_coding.Coder` reading, through the decoder's own field readers."""
+
+    def __init__(self, dec: "BifsDecoder"):
+        self.d = dec
+
+    def flag(self, what: str, value: bool) -> bool:
+        return self.d.r.bit(what)
+
+    def node(self, what: str, node) -> Node:
+        return self.d._node_id(what)
+
+    def field(self, node: Node, name, mode: str, what: str):
+        return self.d._field_ref(node, mode)
+
+    def position(self, index, what: str) -> int:
+        return self.d._position(True, what)
+
+    def value(self, node: Node, row, value, whole: bool, what: str):
+        return self.d._field(node, row) if whole else self.d._sf_value(node, row)
+
+    def error(self, message: str) -> Exception:
+        return self.d.error(message)

@@ -49,6 +49,7 @@ from pyafx.scene.nodes import mpeg4_generated as gen
 from pyafx.scene.nodes.node_codes import node_code
 from pyafx.scene.od import od_ref
 from pyafx.scene.scene import Command, Route
+from pyafx.formats.bifs import xreplace_coding
 from pyafx.formats.bifs.bitwriter import BitWriter
 from pyafx.formats.bifs.descriptors import BifsConfig
 from pyafx.formats.bifs.protos import FIELD_TYPE_CODES, SCRIPT_ACCESS, ProtoField
@@ -334,6 +335,13 @@ class BifsEncoder(QpState):
             w.write(1, 2)
             w.write(6, 8)
             self._node_id(c.target, where)
+        elif k == "xreplace":
+            w.write(0, 2)
+            w.write(1, 2)
+            w.write(xreplace_coding.XREPLACE_TYPE, 8)
+            if c.target_alias is not None:
+                raise self.error(where, "XREPLACE of a PROTO instance's field is not coded by pyafx")
+            xreplace_coding.code(_XReplaceWriter(self, where), c)
         else:
             raise self.error(where, f"command {k!r} cannot be coded in BIFS by pyafx")
 
@@ -901,3 +909,36 @@ def _main_nodes(commands: list[Command]) -> set[int]:
 
 
 __all__ = ["BifsEncoder", "EncodeError", "efficient_float_bits", "node_version_code"]
+
+
+class _XReplaceWriter:
+    """:class:`xreplace_coding.Coder` writing, through the encoder's own field writers."""
+
+    def __init__(self, enc: BifsEncoder, where):
+        self.e, self.where = enc, where
+
+    def flag(self, what: str, value: bool) -> bool:
+        self.e.w.bit(value)
+        return value
+
+    def node(self, what: str, node) -> Node:
+        self.e._node_id(node, self.where)
+        return node
+
+    def field(self, node: Node, name, mode: str, what: str):
+        return self.e._field_ref(node, name, mode, self.where)
+
+    def position(self, index, what: str) -> int:
+        self.e._position(index, True, self.where)
+        return index
+
+    def value(self, node: Node, row, value, whole: bool, what: str):
+        where = (self.where, node.label(), row.name, None)
+        if whole:
+            self.e._field(node, row, value, where)
+        else:
+            self.e._sf_value(node, row, value, where)
+        return value
+
+    def error(self, message: str) -> Exception:
+        return self.e.error(self.where, message)

@@ -23,6 +23,7 @@ from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, f
 from pyafx.scene.nodes.x3d4 import RENAMED
 from pyafx.scene.node import EXTENSIBLE, NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, node_data_type_ok, walk
 from pyafx.scene import xreplace
+from pyafx.formats import bt_preprocess
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
@@ -160,6 +161,8 @@ class Parser(UnknownReading):
         if self.format not in DIALECTS:
             raise ValueError(f"unknown text format {self.format!r} (bt, wrl, x3dv)")
         self.dialect = DIALECTS[self.format]
+        if self.format == "bt":     # GPAC's #define / #if lines (a text without them is kept as is)
+            self.text = bt_preprocess.preprocess(self.text)
         self.lex = Lexer(self.text, filename, gpac_strings=self.format == "bt")
         self.base_dir = base_dir
         self.allow_outside = allow_outside
@@ -167,6 +170,7 @@ class Parser(UnknownReading):
         self.scene = Scene(format=self.format, path=Path(filename) if filename else None)
         self._warned: set[str] = set()
         self._deferred: list = []   # command buffers to read at the end (forward DEF names)
+        self._defer_scope = None    # the scope those buffers are read in
         self._loose: CommandBlock | None = None   # top-level commands outside AT blocks
         self._script_field = False   # reading a Script's own field value
         self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
@@ -179,6 +183,7 @@ class Parser(UnknownReading):
     def parse(self) -> Scene:
         self._header()
         scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
+        self._defer_scope = scope
         with _recursion_room(MAX_NESTING * 8 + 2000):
             try:
                 while True:
@@ -336,6 +341,8 @@ class Parser(UnknownReading):
                 raise lex.error(f"expected AT or RT after RAP, found {self._describe(kind, tok)}", start)
         relative = tok == "RT"
         k, t, s = lex.next()
+        if k == IDENT and re.fullmatch(r"D\d+(?:\.\d*)?", t):     # GPAC: AT D200 = 200 ms after the last
+            k, t, relative = NUMBER, t[1:], True
         if k != NUMBER:
             raise lex.error(f"{tok} needs a time in milliseconds, found {self._describe(k, t)}", s)
         time_ms = float(t)
@@ -436,7 +443,10 @@ class Parser(UnknownReading):
             if t == "SCENE":
                 lex.expect("BY")
                 body: list[Node] = []
+                while lex.peek()[1] in ("PROTO", "EXTERNPROTO"):    # GPAC: the new scene's PROTOs first
+                    self._statement(scope, body)
                 self._statement(scope, body)
+                self._scene_routes(scope)
                 return Command("replace_scene", value=body, location=loc)
             if t == "ROUTE":
                 k2, name, s2 = lex.next()
@@ -519,6 +529,24 @@ class Parser(UnknownReading):
             return Command("delete_proto", value=self._descriptor_value(), location=loc)
         raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, XREPLACE, UPDATE, REMOVE, "
                         f"MULTIPLEREPLACE, MULTIPLEINDREPLACE, GLOBALQP, INSERTPROTO, DELETEPROTO)", start)
+
+    def _scene_routes(self, scope: _Scope) -> None:
+        """GPAC's ``REPLACE SCENE BY node ROUTE ... DEF R ROUTE ...``: the ROUTEs after the new
+        scene's node belong to that scene; they join the file's ROUTEs."""
+        lex = self.lex
+        while True:
+            k, t, s = lex.peek()
+            if t == "ROUTE":
+                self._statement(scope, [])
+                continue
+            if t != "DEF" or not re.match(r"DEF\s+\S+\s+ROUTE\b", lex.text[s:s + 300]):
+                return
+            lex.next()
+            _, name, _ = lex.next()
+            _, _, rs = lex.next()
+            route = self._route_body(scope, rs)
+            route.name = name
+            self._sink_route(scope, route)
 
     def _xreplace(self, scope: _Scope, loc) -> Command:
         """GPAC's ``XREPLACE N.f[i].g BY value`` (see :mod:`pyafx.scene.xreplace`): the
@@ -778,10 +806,18 @@ class Parser(UnknownReading):
         # to find where it ends.
         inner = _Scope({}, decl.protos, is_env=None, in_proto_decl=True, route_sink=[])
         body: list[Node] = []
-        while not lex.at("}"):
-            if lex.peek()[0] == EOF:
-                raise lex.error(f"unterminated body of PROTO {name}", body_open)
-            self._statement(inner, body)
+        outer = self._deferred, self._defer_scope
+        self._deferred, self._defer_scope = [], inner   # buffers naming later DEFs of the body
+        try:
+            while not lex.at("}"):
+                if lex.peek()[0] == EOF:
+                    raise lex.error(f"unterminated body of PROTO {name}", body_open)
+                self._statement(inner, body)
+            end = lex.pos, lex._peeked
+            self._deferred_buffers(inner)
+            lex.pos, lex._peeked = end
+        finally:
+            self._deferred, self._defer_scope = outer
         decl.body_end = lex.peek()[2]
         lex.next()
         if not body:
@@ -940,12 +976,15 @@ class Parser(UnknownReading):
         sub.lex._newlines = proto.lexer._newlines
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
+        sub._deferred = []      # buffers naming later DEFs of this body: read at its end, in its scope
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
                        route_sink=[], is_map={}, is_fields=proto.interface)
+        sub._defer_scope = inner
         body: list[Node] = []
         try:
             while sub.lex.pos < proto.body_end and sub.lex.peek()[2] < proto.body_end:
                 sub._statement(inner, body, top=False)
+            sub._deferred_buffers(inner)
         except ParseError as e:
             raise ParseError(f"in instance of PROTO {proto.name} at {lex.location(start)}: {e.message}",
                              e.location) from None
@@ -1216,8 +1255,8 @@ class Parser(UnknownReading):
                     raise lex.error("unterminated command buffer", start)
                 out.extend(self._commands(scope))
         except ParseError as e:
-            if "which no DEF" not in e.message or self.depth_offset or scope.is_env is not None:
-                raise
+            if "which no DEF" not in e.message or scope is not self._defer_scope:
+                raise       # (only the scope whose buffers are read at its end can wait)
             lex._peeked = None
             lex.pos = begin
             self._skip_block(start)
@@ -1339,6 +1378,8 @@ class Parser(UnknownReading):
         if ft.name in ("SFColor", "SFColorRGBA") and self.dialect.commands and lex.peek()[1].startswith("$"):
             kind, tok, s = lex.next()     # GPAC's BT colour notation: $RRGGBB (or $RRGGBBAA)
             digits = 2 * ft.width
+            if ft.width == 3 and re.fullmatch(r"\$[0-9A-Fa-f]{8}", tok):
+                tok = "$" + tok[3:]     # GPAC reads $RRGGBBAA into an SFColor as its low 24 bits
             if not re.fullmatch(rf"\$[0-9A-Fa-f]{{{digits}}}", tok):
                 raise lex.error(f"{ft.name} in $ notation needs {digits} hex digits, found {tok!r}", s)
             return [int(tok[1 + 2 * i:3 + 2 * i], 16) / 255.0 for i in range(ft.width)]

@@ -40,6 +40,7 @@ from pathlib import Path
 from pyafx.base.errors import ParseError
 from pyafx.base.io import atomic_write, read_bytes
 from pyafx.scene.fields import coerce
+from pyafx.scene import xreplace
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, Route, Scene
 from pyafx.formats.vrml import _recursion_room
@@ -222,6 +223,53 @@ class _Reader:
         except (TypeError, ValueError) as e:
             raise self.error(el, f"{fd.name}: {e}") from None
 
+    def _xreplace(self, el: Element, loc) -> Command:
+        """GPAC's extended replace (BT ``XREPLACE``): ``<Replace atNode atField`` with
+        ``atIndexNode``/``atIndexField`` (a run-time index) or ``position``, ``atChildField``
+        (a field of the MFNode child there), ``fromNode``/``fromField`` (a run-time value)."""
+        node, fd = self._target(el)
+        if fd is None:
+            raise self.error(el, "<Replace atIndexNode / atChildField / fromNode> needs atField")
+        c = Command("xreplace", node, fd.name, location=loc)
+        if "atIndexNode" in el.attrib or "position" in el.attrib:
+            if not fd.type.multi:
+                raise self.error(el, f"{node.label()}.{fd.name} is an {fd.type.name}: it has no index")
+            if "atIndexNode" in el.attrib:
+                c.index_from = self._node_field(el, "atIndexNode", "atIndexField")
+            else:
+                c.index = self._position(el, None)
+        if "atChildField" in el.attrib:
+            kid = xreplace.child(c) if fd.type.name == "MFNode" else None
+            g = el.attrib["atChildField"]
+            if kid is None:
+                raise self.error(el, f"atChildField: {node.label()}.{fd.name} has no child at the index")
+            if g not in kid.decl.fields:
+                raise self.error(el, f"atChildField: {kid.label()} has no field {g!r}")
+            c.child_field = g
+        ft = xreplace.value_type(c)
+        if "fromNode" in el.attrib:
+            c.value_from = self._node_field(el, "fromNode", "fromField")
+            src = c.value_from[0].decl.fields[c.value_from[1]].type
+            if src.name != ft.name:
+                raise self.error(el, f"fromField is an {src.name}, the field replaced an {ft.name}")
+            return c
+        vfd = xreplace.child(c).decl.fields[c.child_field] if c.child_field else fd
+        if ft.kind == "node":
+            nodes = self._nodes(el)
+            c.value = nodes if ft.multi else (nodes[0] if nodes else None)
+        else:
+            c.value = self._value(el, ft, vfd)
+        return c
+
+    def _node_field(self, el: Element, node_key: str, field_key: str) -> tuple[Node, str]:
+        name, fname = el.attrib[node_key], el.attrib.get(field_key)
+        node = self.scope.defs.get(name)
+        if node is None:
+            raise self.error(el, f"{node_key}: {name!r} is no DEF name")
+        if fname not in node.decl.fields:
+            raise self.error(el, f"{field_key}: {node.label()} has no field {fname!r}")
+        return node, fname
+
     def _ids(self, el: Element, key: str) -> list[str]:
         return [_id_number(v) for v in el.attrib.get(key, "").split()]
 
@@ -255,6 +303,8 @@ class _Reader:
             return [Command("delete_proto", value=["ALL"], location=loc)]
         if ext is not None:
             raise self.error(el, f"<{el.tag} extended={ext!r}> is not read (globalQuant, deleteOrder, allProtos)")
+        if el.tag == "Replace" and any(k in el.attrib for k in ("atIndexNode", "atChildField", "fromNode")):
+            return [self._xreplace(el, loc)]
         if el.tag == "Replace" and "atNode" in el.attrib and "atField" not in el.attrib and \
                 not kids and el.text.strip() == "NULL":
             node, _ = self._target(el)
@@ -483,6 +533,30 @@ def _write_command(w: NodeWriter, c: Command, level: int) -> None:
         else:
             ft = fd.type if c.kind == "replace_field" else fd.type.sf
             o.append(f"{pad}<{tag} {head} value={attr(format_field_text(ft, fd, c.value))}/>\n")
+    elif c.kind == "xreplace":
+        # (an XREPLACE with a fixed index and a value has no XMT-A spelling of its own: it is
+        # written as the Replace it acts as)
+        head = f"{tgt} atField={attr(c.field)}"
+        if c.index_from is not None:
+            head += f" atIndexNode={attr(w.name(c.index_from[0]))} atIndexField={attr(c.index_from[1])}"
+        elif c.index is not None:
+            head += f" position={attr(pos(c.index))}"
+        if c.child_field is not None:
+            head += f" atChildField={attr(c.child_field)}"
+        if c.value_from is not None:
+            o.append(f"{pad}<Replace {head} fromNode={attr(w.name(c.value_from[0]))} "
+                     f"fromField={attr(c.value_from[1])}/>\n")
+            return
+        ft = xreplace.value_type(c)
+        fd = xreplace.child(c).decl.fields[c.child_field] if c.child_field else c.target.decl.fields[c.field]
+        if ft.kind == "node":
+            nodes = c.value if isinstance(c.value, list) else ([c.value] if c.value is not None else [])
+            if nodes:
+                with_nodes(head, nodes, "Replace")
+            else:
+                o.append(f"{pad}<Replace {head}>NULL</Replace>\n")
+        else:
+            o.append(f"{pad}<Replace {head} value={attr(format_field_text(ft, fd, c.value))}/>\n")
     elif c.kind == "replace_node" and c.value is None:
         o.append(f"{pad}<Replace {tgt}>NULL</Replace>\n")     # GPAC's spelling of BY NULL
     elif c.kind == "replace_node":

@@ -32,6 +32,7 @@ import numpy as np
 from pyafx.base.errors import ValidationError
 from pyafx.scene.node import Node, out_of_place, walk
 from pyafx.scene.od import od_ref, od_table, resolve_od_url
+from pyafx.scene import xreplace
 from pyafx.scene.scene import Command, Route, Scene
 from pyafx.scene.valuator import valuator_outputs
 
@@ -319,6 +320,8 @@ def _apply(ov: _Overlay, c: Command, scene: Scene, warnings: list[str], seeds: l
                     w.values[c.field] = _edit_mf(old, c.index, c.value, insert=True)
             else:
                 w.values[c.field] = _edit_mf(old, c.index, delete=True)
+        elif c.kind == "xreplace":
+            _xreplace(ov, c, seeds)
         elif c.kind == "replace_node":
             ov.replaced[id(ov.current(c.target))] = c.value
             ov.replaced.setdefault(id(c.target), c.value)
@@ -334,6 +337,37 @@ def _apply(ov: _Overlay, c: Command, scene: Scene, warnings: list[str], seeds: l
     except IndexError:
         warnings.append(f"{where}{c.kind} {c.target.label() if c.target else ''}.{c.field}"
                         f"[{c.index}] is out of range; ignored")
+
+
+def _xreplace(ov: _Overlay, c: Command, seeds: list) -> None:
+    """GPAC's extended replace as ``gf_sg_command_apply`` runs it: the index and the value
+    read now (from the nodes as the earlier commands left them); a child field replaces
+    that field of the child; an index past the end (or -1) is the last value, and a value
+    into an empty list is its first."""
+    cur = ov.current
+    node, fname = c.target, c.field
+    pos = xreplace.position(c, cur) if node.decl.fields[fname].type.multi else None
+    if c.value_from is not None:
+        value = cur(c.value_from[0]).get(c.value_from[1])
+        value = value.copy() if isinstance(value, np.ndarray) else value
+    else:
+        value = c.value
+    if c.child_field is not None and pos is not None:
+        kid = xreplace.child(c, cur)
+        if kid is None:
+            raise IndexError(pos)
+        node, fname, pos = kid, c.child_field, None
+    w = ov.writable(node)
+    if pos is None:
+        w.values[fname] = value
+        seeds.append((node, fname, value))
+        return
+    old = w.get(fname)
+    n = len(old)
+    if n == 0:
+        w.values[fname] = _edit_mf(old, -1, value, insert=True)
+    else:
+        w.values[fname] = _edit_mf(old, pos if 0 <= pos < n else n - 1, value)
 
 
 # ================================================================ routes

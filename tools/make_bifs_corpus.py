@@ -251,7 +251,8 @@ def main() -> None:
         # PROTO names coded (-def): without them MP4Box's decode names every PROTO
         # "Proto0" and cannot be read back unambiguously (docs/bifs.md).
         extra = ["-def"] if src.stem == "proto" else []
-        encode(exe, src, src.stem, extra, gpac_decode=not src.stem.startswith("qplocal"))
+        # (nor xreplace: GPAC's decoder reads most XREPLACE forms of its encoder wrong)
+        encode(exe, src, src.stem, extra, gpac_decode=not src.stem.startswith(("qplocal", "xreplace")))
     encode(exe, SRC / "defs.bt", "defs_names", ["-def"])
 
 

@@ -27,10 +27,12 @@ QUANTISED = [n for n in CORPUS if n.startswith(("qp_", "qp2d_"))]
 #: efficient_floats.bt: useEfficientCoding floats are lossy by design (test_efficient_floats).
 #: qplocal_8.bt: an isLocal QP (test_local_qp_applies_to_the_next_node_only).
 #: extended.bt: MULTIPLEREPLACE's order is not kept by the coding (test_extended_updates).
+#: xreplace: GPAC cannot decode it (no .gpac.bt; tests/formats/test_bifs_xreplace.py).
 #: proto, script, od_image: compared with MP4Box's decode (tests/formats/test_bifs_v2.py):
 #: the coding rewrites PROTO names, Script text layout and the OD descriptors.
 PLAIN = [n for n in CORPUS if n not in QUANTISED
-         and n not in ("od_url", "efficient_floats", "qplocal_8", "extended", "proto", "script", "od_image")]
+         and n not in ("od_url", "efficient_floats", "qplocal_8", "extended", "proto", "script", "od_image",
+                       "xreplace")]
 
 
 def source_of(name: str) -> Path:

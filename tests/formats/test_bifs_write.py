@@ -253,6 +253,8 @@ def test_efficient_floats_round_to_14_mantissa_bits():
 #: MP4Box's BT dump of its own file is not BT pyafx (or MP4Box) reads back: an OD update
 #: at 0 ms before the SceneReplace loses its closing brace (GPAC's dumper).
 GPAC_DUMP_BROKEN = {"od_url"}
+#: What GPAC's decoder cannot read back at all (most XREPLACE forms: docs/bifs.md)
+GPAC_CANNOT_DECODE = {"xreplace"}
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
@@ -264,6 +266,8 @@ def test_mp4box_reads_what_pyafx_writes(src, tmp_path, mp4box):  # noqa: F811
     scene = _mpeg4_form(scene)
     info = subprocess.run([mp4box, "-info", out.name], cwd=tmp_path, capture_output=True, text=True)
     assert info.returncode == 0 and "rror" not in info.stdout + info.stderr, info.stdout + info.stderr
+    if _stem(src) in GPAC_CANNOT_DECODE:
+        return
     dec = tmp_path / "dec"
     dec.mkdir()
     shutil.copy(out, dec / out.name)

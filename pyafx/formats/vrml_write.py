@@ -17,12 +17,12 @@ from pyafx.base.errors import FormatError
 from pyafx.scene.fields import ACCESS_X3D, FieldType, format_floats, quote_string, values_equal
 from pyafx.scene import xreplace
 from pyafx.scene.node import FieldDecl, Node, walk
-from pyafx.scene.scene import Command, Descriptor, Scene
+from pyafx.scene.scene import Command, Descriptor, Route, Scene
 
 _ROW_WRAP = 8       # tuples per line in long MF lists
 _INT_WRAP = 24      # integers per line
 
-from pyafx.formats.mpeg4_export import DEFAULT_IOD, prepare  # noqa: E402  (DEFAULT_IOD re-exported)
+from pyafx.formats.mpeg4_export import DEFAULT_IOD, ROOTS_DEF, prepare  # noqa: E402  (DEFAULT_IOD re-exported)
 
 
 class Writer:
@@ -77,11 +77,14 @@ class Writer:
             o.append("\n")
         for text in scene.import_export:
             o.append(text + "\n")
-        for r in scene.routes:
-            if r.name and self.format == "bt":
-                o.append(f"DEF {r.name} ")
-            (fn, ff), (tn, tf) = self._route_ends(r)
-            o.append(f"ROUTE {self._name(fn)}.{ff} TO {self._name(tn)}.{tf}\n")
+        # A scene made by its first command (``RAP AT 0 { REPLACE SCENE BY ... ROUTE ... }``, GPAC's
+        # bifs-all.bt): its ROUTEs are written after that command, where the reader took them
+        bare = not scene.roots or (len(scene.roots) == 1 and scene.roots[0].def_name == ROOTS_DEF
+                                   and not scene.roots[0].get("children"))   # (prepare's empty top node)
+        in_replace = self.format == "bt" and bare and bool(scene.commands) and \
+            bool(scene.commands[0].commands) and scene.commands[0].commands[0].kind == "replace_scene"
+        if not in_replace:
+            self._routes(scene.routes, "")
         for r in scene.kept_routes:   # read liberally: given back as the file wrote them
             ends = [n if isinstance(n, str) else self._name(n) for n in (r.from_node, r.to_node)]
             o.append(f"ROUTE {ends[0]}.{r.from_field} TO {ends[1]}.{r.to_field}\n")
@@ -97,12 +100,23 @@ class Writer:
                     o.append(f"\n{rap}AT {_fmt_time(block.time_ms)}{sid} {{\n")
                     for c in block.commands:
                         self._command(c, 1)
+                        if in_replace and c is scene.commands[0].commands[0]:
+                            o.append("\n")
+                            self._routes(scene.routes, self.indent)
                     o.append("}\n")
             else:
                 n = sum(len(b.commands) for b in scene.commands)
                 warnings.warn(f"{n} timed BIFS command(s) cannot be expressed in "
                               f"{self.format.upper()} and were not written", stacklevel=3)
         return "".join(o)
+
+    def _routes(self, routes: list, pad: str) -> None:
+        for r in routes:
+            self.out.append(pad)
+            if r.name and self.format == "bt":
+                self.out.append(f"DEF {r.name} ")
+            (fn, ff), (tn, tf) = self._route_ends(r)
+            self.out.append(f"ROUTE {self._name(fn)}.{ff} TO {self._name(tn)}.{tf}\n")
 
     def _as_instance(self, node: Node | None) -> bool:
         """Is ``node`` the root of a PROTO instance written as ``Name { ... }``?"""
@@ -131,8 +145,7 @@ class Writer:
         counts: dict[int, int] = {}
         nodes: dict[int, Node] = {}
         buffered: list[Command] = []
-        stack = list(scene.roots) + [c.value for b in scene.commands for c in b.commands
-                                      if isinstance(c.value, Node)]
+        stack = list(scene.roots) + [n for b in scene.commands for c in b.commands for n in _value_nodes(c)]
         while stack:
             n = stack.pop()
             if n is None:
@@ -145,7 +158,7 @@ class Writer:
                     continue
                 for buf in _command_buffers(n):   # Conditional: its commands name nodes
                     buffered.extend(buf)
-                    stack.extend(c.value for c in buf if isinstance(c.value, Node))
+                    stack.extend(n for c in buf for n in _value_nodes(c))
         need = {i for i, c in counts.items() if c > 1}
         need |= {id(end[0]) for r in scene.routes for end in self._route_ends(r)}
         need |= {id(n) for r in scene.kept_routes for n in (r.from_node, r.to_node) if not isinstance(n, str)}
@@ -153,6 +166,10 @@ class Writer:
         need |= {id(c.target) for c in buffered if c.target is not None}
         need |= {id(c.target_alias[0]) for b in scene.commands for c in b.commands if c.target_alias}
         need |= {id(c.target_alias[0]) for c in buffered if c.target_alias}
+        need |= {id(ref[0]) for c in [*buffered, *(c for b in scene.commands for c in b.commands)]
+                 for ref in (c.index_from, c.value_from) if ref is not None}     # XREPLACE's other nodes
+        need |= {id(end[0]) for c in [*buffered, *(c for b in scene.commands for c in b.commands)]
+                 if isinstance(c.value, Route) for end in self._route_ends(c.value)}
         used = {n.def_name for n in nodes.values() if n.def_name}
         taken: set[str] = set()
         k = 0
@@ -374,8 +391,8 @@ class Writer:
             head = "INSERT ROUTE" if c.kind == "insert_route" else f"REPLACE ROUTE {c.route_name} BY"
             if c.kind == "insert_route" and r.name:
                 head += f" DEF {r.name}"
-            o.append(f"{pad}{head} {self._name(r.from_node)}.{r.from_field} TO "
-                     f"{self._name(r.to_node)}.{r.to_field}")
+            (fn, ff), (tn, tf) = self._route_ends(r)      # an instance's own field where the file had one
+            o.append(f"{pad}{head} {self._name(fn)}.{ff} TO {self._name(tn)}.{tf}")
         elif c.kind == "delete_route":
             o.append(f"{pad}DELETE ROUTE {c.route_name}")
         elif c.kind in ("od_update", "od_remove", "esd_update", "esd_remove", "delete_proto"):
@@ -515,6 +532,12 @@ def _quote_bt(s: str) -> str:
                           f"(GPAC's strings end at a quote not preceded by a backslash); "
                           f"write VRML97 or X3D instead")
     return '"' + s.replace('"', '\\"') + '"'
+
+
+def _value_nodes(c: Command) -> list[Node]:
+    """The nodes a command's value holds (one, or a list: REPLACE SCENE, an MFNode value)."""
+    v = c.value
+    return [n for n in (v if isinstance(v, list) else [v]) if isinstance(n, Node)]
 
 
 def _command_buffers(node: Node):

@@ -181,6 +181,9 @@ AT D200 { REPLACE TS.enabled BY TRUE }
     roots = s.commands[0].commands[0].value
     bg = next(n for n in walk(roots) if n.type_name == "Background2D")
     np.testing.assert_allclose(bg.get("backColor"), [0xAA / 255, 0, 1], rtol=1e-6)   # the low 24 bits
+    text = pyafx.dumps(s, format="bt")          # the ROUTEs written back inside the REPLACE SCENE block
+    assert text.index("DEF R1 ROUTE TS.isActive TO CO.reverseActivate") > text.index("REPLACE SCENE BY")
+    assert pyafx.loads(text, format="bt") == s
 
 
 def test_buffer_in_a_proto_body_names_a_later_def():
@@ -205,6 +208,7 @@ def test_gpac_testsuite_bifs_all_reads_and_its_xreplaces_decode(tmp_path, mp4box
     (tmp_path / "auxiliary_files").symlink_to(CORPUS / "auxiliary_files")
     shutil.copy(folder / "bifs-all.bt", d)
     src = pyafx.load(d / "bifs-all.bt", allow_outside=True)
+    assert pyafx.loads(pyafx.dumps(src, format="bt"), format="bt") == src
     assert pyafx.load(folder / "bifs-all-utf16.bt").commands
     subprocess.run([mp4box, "-mp4", "bifs-all.bt"], cwd=d, capture_output=True, timeout=300)
     mp4 = pyafx.load(d / "bifs-all.mp4", allow_outside=True)

@@ -53,12 +53,30 @@ def index_value(node: Node, field: str) -> int:
 
 
 def is_indexed(c) -> bool:
-    """Whether the command names one value of its MF field (a fixed or a run-time index)."""
+    """Whether the command names one value of its MF field (a fixed or a run-time index).
+
+    Examples
+    --------
+    >>> import pyafx.scene.nodes  # registers the node tables
+    >>> from pyafx.scene.scene import Command
+    >>> is_indexed(Command("xreplace", Node("Coordinate2D"), "point")), \\
+    ...     is_indexed(Command("xreplace", Node("Coordinate2D"), "point", -1))
+    (False, True)
+    """
     return c.index is not None or c.index_from is not None
 
 
 def position(c, current: Current = _same) -> int | None:
-    """The index the command acts at (-1: the last), None for the whole field."""
+    """The index the command acts at (-1: the last), None for the whole field.
+
+    Examples
+    --------
+    >>> import pyafx.scene.nodes  # registers the node tables
+    >>> from pyafx.scene.scene import Command
+    >>> sw = Node("Switch", whichChoice=3)
+    >>> position(Command("xreplace", Node("Coordinate2D"), "point", index_from=(sw, "whichChoice")))
+    3
+    """
     if c.index_from is not None:
         node, field = c.index_from
         return index_value(current(node), field)
@@ -67,7 +85,16 @@ def position(c, current: Current = _same) -> int | None:
 
 def child(c, current: Current = _same) -> Node | None:
     """The MFNode child whose ``child_field`` the command replaces (GPAC: a negative
-    position is the last child), None when there is none at that position."""
+    position is the last child), None when there is none at that position.
+
+    Examples
+    --------
+    >>> import pyafx.scene.nodes  # registers the node tables
+    >>> from pyafx.scene.scene import Command
+    >>> g = Node("OrderedGroup", children=[Node("TouchSensor"), Node("Transform2D")])
+    >>> child(Command("xreplace", g, "children", -1, child_field="translation")).type_name
+    'Transform2D'
+    """
     kids = current(c.target).get(c.field) or []
     pos = position(c, current)
     if not kids or pos is None:

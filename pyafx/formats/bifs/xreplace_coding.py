@@ -53,8 +53,19 @@ def code(io: Coder, c: Command | None) -> Command:
 
     Examples
     --------
-    Written and read back through the BIFS coder in ``tests/formats/test_bifs_xreplace.py``;
-    the bit layout is the module docstring's.
+    ``XREPLACE S.whichChoice BY 2`` with 1-bit node ids: insertion 00, extended update 01,
+    type 7 (8 bits), node id 0, IN field 1 (whichChoice), no value from a node (0), the
+    SFInt32 2 (32 bits), then the frame's continue bit 0:
+
+    >>> import pyafx
+    >>> from pyafx.formats.bifs.encoder import BifsEncoder
+    >>> from pyafx.formats.bifs.descriptors import BifsConfig
+    >>> s = pyafx.loads("DEF S Switch { whichChoice 1 } AT 0 { XREPLACE S.whichChoice BY 2 }", format="bt")
+    >>> c = s.commands[0].commands[0]
+    >>> au = BifsEncoder(BifsConfig(node_id_bits=1), {id(c.target): 0}, {}).encode([c], [])
+    >>> bits = "".join(f"{b:08b}" for b in au)
+    >>> bits[:12], bits[12:15], int(bits[15:47], 2), bits[47:]
+    ('000100000111', '010', 2, '0')
     """
     given = c if c is not None else Command("xreplace")
     target = io.node("XREPLACE target node", given.target)

@@ -230,3 +230,20 @@ def test_mp4box_reads_back_the_forms_its_decoder_handles(tmp_path, mp4box):  # n
     assert "XREPLACE P.point[1] BY 5 5" in dump and "XREPLACE P.point[0] BY 3 3" in dump
     back = pyafx.load(tmp_path / "x.bt")
     assert all(commands_equal(x, y) for x, y in zip(_xr(pyafx.loads(text, format="bt")), _xr(back)))
+
+
+def test_encoder_refuses_what_it_cannot_code():
+    from pyafx.formats.bifs.encoder import EncodeError
+
+    s = pyafx.load(SRC)
+    d = _defs(s.roots)
+    s.commands[0].commands = [Command("xreplace", d["TR"], "children", 7, child_field="enabled", value=False)]
+    with pytest.raises(EncodeError, match=r"command 0 \(xreplace\).*no child at index 7"):
+        bifs_write.dumps(s)
+    proto = pyafx.loads(HEAD.split("OrderedGroup")[0] + """
+PROTO P [ exposedField SFBool on TRUE ] { TouchSensor { enabled IS on } }
+OrderedGroup { children [ DEF I P { } ] }
+AT 10 { XREPLACE I.on BY FALSE }
+""", format="bt")
+    with pytest.raises(EncodeError, match="PROTO instance's field is not coded"):
+        bifs_write.dumps(proto)

@@ -79,6 +79,9 @@ def _walk_commands(commands: list[Command], visit_node, visit_route) -> None:
     for c in commands:
         if c.target is not None:
             visit_node(c.target, True)
+        for ref in (c.index_from, c.value_from):     # XREPLACE names these by node id too
+            if ref is not None:
+                visit_node(ref[0], True)
         v = c.value
         if isinstance(v, Node):
             visit_node(v, False)

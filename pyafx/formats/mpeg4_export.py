@@ -181,6 +181,10 @@ class _Converter:
                                    f"{'.' + c.field if c.field else ''}", "its target has no MPEG-4 form")
                         continue
                     c.target = target
+                for ref in ("index_from", "value_from"):     # XREPLACE's other nodes
+                    r = getattr(c, ref)
+                    if r is not None and self.done.get(id(r[0]), r[0]) is not None:
+                        setattr(c, ref, (self.done.get(id(r[0]), r[0]), r[1]))
                 kept_commands.append(c)
             block.commands = kept_commands
         # drop the blocks that lost every command here; an empty block as written stays

@@ -10,6 +10,7 @@ from typing import Any, Iterator
 
 from pyafx.base.errors import Location
 from pyafx.scene.fields import bind_commands_equal, coerce, values_equal
+from pyafx.scene import xreplace
 from pyafx.scene.node import Node, nodes_equal, walk
 
 
@@ -291,11 +292,10 @@ def commands_equal(a: Command, b: Command) -> bool:
 
 
 def _xreplace_values_equal(a: Command, b: Command) -> bool:
-    from pyafx.scene.xreplace import value_type   # the scene layer's own helper (no cycle at import)
     va, vb = a.value, b.value
     if va is None or vb is None:
         return va is vb
-    ft = value_type(a)
+    ft = xreplace.value_type(a)
     if ft.kind == "node":
         if ft.multi:
             return len(va) == len(vb) and all(nodes_equal(x, y) for x, y in zip(va, vb))

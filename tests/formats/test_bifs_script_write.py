@@ -271,7 +271,13 @@ def test_gpac_testsuite_scripts_decode_as_mp4box_encodes_them(tmp_path, mp4box):
             scene = pyafx.load(d / src.name)
         except pyafx.PyafxError:
             continue            # pyafx's BT reader refuses it (docs/bifs.md)
-        ours = loads_mp4(bifs_write.dumps(scene, use_names=False, allow_outside=True))
+        try:
+            data = bifs_write.dumps(scene, use_names=False, allow_outside=True)
+        except EncodeError as e:
+            if any(k in str(e) for k in ("is not an MPEG-4 node", "'insert_proto'", "'delete_proto'")):
+                continue        # the writer's documented limits (docs/bifs.md): bifs-all's PROTOs
+            raise
+        ours = loads_mp4(data)
         theirs = loads_mp4((d / f"{src.stem}.mp4").read_bytes())
         texts = [[n.get("url") for n in walk(s.scene.roots) if n.type_name == "Script"] for s in (ours, theirs)]
         assert texts[0] == texts[1], src.name

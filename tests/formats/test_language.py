@@ -272,17 +272,14 @@ def test_complete_attributes_pass_check_and_render():
     "bifs-animationstream.bt",                          # RAP AT 0 IN 5
     "bifs-2D-background-background2D-bind.bt",          # $FFFFFF
     "bifs-misc-non-linear-parsing-conditional.bt",      # buffer names a later DEF
-    "bifs-all-utf16.bt",                                # UTF-16 with a BOM
+    "bifs-all-utf16.bt",                                # UTF-16 with a BOM, XREPLACE, #if
+    "bifs-all.bt",                                      # the same in UTF-8
 ])
 def test_gpac_testsuite_file_loads_and_round_trips(name):
     path = GPAC / name
     if not path.is_file():
         pytest.skip(f"GPAC testsuite not found at {GPAC} (an optional corpus)")
-    if name == "bifs-all-utf16.bt":
-        with pytest.raises(ParseError, match="bifs-all-utf16.bt:48:3: unknown command 'PROTO'"):
-            pyafx.load(path)   # decoded; fails where bifs-all.bt itself does (PROTO in a command block)
-        return
-    _round_trips(pyafx.load(path))
+    _round_trips(pyafx.load(path))     # (bifs-all-utf16: #define / #if, XREPLACE, PROTOs in REPLACE SCENE)
 
 
 def test_protos_are_written_as_protos_with_their_instances():

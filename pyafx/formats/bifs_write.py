@@ -82,6 +82,9 @@ def _walk_commands(commands: list[Command], visit_node, visit_route, visible=Non
         target = command_target(c, visible)[0] if visible else c.target
         if target is not None:
             visit_node(target, True)
+        for ref in (c.index_from, c.value_from):     # XREPLACE names these by node id too
+            if ref is not None:
+                visit_node(ref[0], True)
         v = c.value
         if isinstance(v, Node):
             visit_node(v, False)

@@ -25,10 +25,10 @@ from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, f
 from pyafx.scene.nodes.x3d4 import RENAMED
 from pyafx.scene.node import (EXTENSIBLE, NODE_TYPES, FieldDecl, Node, NodeDecl, ProtoInstance, ProtoStructure,
                               node_data_type_ok, reader_node, walk)
+from pyafx.scene import xreplace
+from pyafx.formats import bt_preprocess
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, KeptRoute, Route, Scene
 from pyafx.formats.mpeg4_export import restore
-from pyafx.formats.bt_preprocess import has_directives
-from pyafx.formats.bt_preprocess import preprocess as preprocess_bt
 from pyafx.formats.vrml_lexer import EOF, IDENT, NUMBER, PUNCT, STRING, Lexer
 from pyafx.formats.vrml_unknown import UnknownReading, with_unknown_field
 
@@ -47,8 +47,8 @@ _ACCESS_WORDS = {"field", "exposedField", "eventIn", "eventOut", *ACCESS_ALIASES
 _ANY_NDT = frozenset({"SFWorldNode", *(n for d in NODE_TYPES.values() for n in d.ndts),
                       *(f.ndt for d in NODE_TYPES.values() for f in d.fields.values() if f.ndt)})
 #: BT command verbs (a top-level one outside AT applies at time 0, as GPAC reads it).
-_COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "UPDATE", "REMOVE", "GLOBALQP",
-                  "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
+_COMMAND_VERBS = {"REPLACE", "INSERT", "APPEND", "DELETE", "XDELETE", "XREPLACE", "UPDATE", "REMOVE",
+                  "GLOBALQP", "INSERTPROTO", "DELETEPROTO", "MULTIPLEREPLACE", "MULTIPLEINDREPLACE"}
 _SPACED_DOT = re.compile(r"\s*\.\s*([A-Za-z_][\w-]*)")
 #: Proto library files being read for an EXTERNPROTO (one chain at a time per thread of
 #: parsing): a file met again is a cycle, refused by name instead of recursing forever.
@@ -166,6 +166,8 @@ class Parser(UnknownReading):
         if self.format not in DIALECTS:
             raise ValueError(f"unknown text format {self.format!r} (bt, wrl, x3dv)")
         self.dialect = DIALECTS[self.format]
+        if self.format == "bt":     # GPAC's #define / #if lines (a text without them is kept as is)
+            self.text = bt_preprocess.preprocess(self.text)
         self.lex = Lexer(self.text, filename, gpac_strings=self.format == "bt")
         self.base_dir = base_dir
         self.allow_outside = allow_outside
@@ -173,6 +175,7 @@ class Parser(UnknownReading):
         self.scene = Scene(format=self.format, path=Path(filename) if filename else None)
         self._warned: set[str] = set()
         self._deferred: list = []   # command buffers to read at the end (forward DEF names)
+        self._defer_scope = None    # the scope those buffers are read in
         self._loose: CommandBlock | None = None   # top-level commands outside AT blocks
         self._script_field = False   # reading a Script's own field value
         self._open_nodes: dict[str, Node] = {}   # DEF name → node whose body is being read
@@ -186,6 +189,7 @@ class Parser(UnknownReading):
     def parse(self) -> Scene:
         self._header()
         scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
+        self._defer_scope = scope
         # (a scene of many small nodes: the collector's passes over them were a third of the time)
         with _recursion_room(MAX_NESTING * 8 + 2000), collector_paused():
             try:
@@ -344,6 +348,8 @@ class Parser(UnknownReading):
                 raise lex.error(f"expected AT or RT after RAP, found {self._describe(kind, tok)}", start)
         relative = tok == "RT"
         k, t, s = lex.next()
+        if k == IDENT and re.fullmatch(r"D\d+(?:\.\d*)?", t):     # GPAC: AT D200 = 200 ms after the last
+            k, t, relative = NUMBER, t[1:], True
         if k != NUMBER:
             raise lex.error(f"{tok} needs a time in milliseconds, found {self._describe(k, t)}", s)
         time_ms = float(t)
@@ -444,7 +450,10 @@ class Parser(UnknownReading):
             if t == "SCENE":
                 lex.expect("BY")
                 body: list[Node] = []
+                while lex.peek()[1] in ("PROTO", "EXTERNPROTO"):    # GPAC: the new scene's PROTOs first
+                    self._statement(scope, body)
                 self._statement(scope, body)
+                self._scene_routes(scope)
                 return Command("replace_scene", value=body, location=loc)
             if t == "ROUTE":
                 k2, name, s2 = lex.next()
@@ -489,6 +498,8 @@ class Parser(UnknownReading):
             else:
                 value = self._value(fd.type.sf, fd, scope, 0, s)
             return Command("insert", node, fname, index, value, loc)
+        if verb == "XREPLACE":
+            return self._xreplace(scope, loc)
         if verb == "XDELETE":   # GPAC's extended delete: the node and every use of it
             k, t, s = lex.next()
             node, fname, index = self._target(scope, t, s, index_ok=False)
@@ -523,8 +534,93 @@ class Parser(UnknownReading):
                 lex.next()
                 return Command("delete_proto", value=["ALL"], location=loc)
             return Command("delete_proto", value=self._descriptor_value(), location=loc)
-        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, UPDATE, REMOVE, "
+        raise lex.error(f"unknown command {verb!r} (REPLACE, INSERT, APPEND, DELETE, XDELETE, XREPLACE, UPDATE, REMOVE, "
                         f"MULTIPLEREPLACE, MULTIPLEINDREPLACE, GLOBALQP, INSERTPROTO, DELETEPROTO)", start)
+
+    def _scene_routes(self, scope: _Scope) -> None:
+        """GPAC's ``REPLACE SCENE BY node ROUTE ... DEF R ROUTE ...``: the ROUTEs after the new
+        scene's node belong to that scene; they join the file's ROUTEs."""
+        lex = self.lex
+        while True:
+            k, t, s = lex.peek()
+            if t == "ROUTE":
+                self._statement(scope, [])
+                continue
+            if t != "DEF" or not re.match(r"DEF\s+\S+\s+ROUTE\b", lex.text[s:s + 300]):
+                return
+            lex.next()
+            _, name, _ = lex.next()
+            _, _, rs = lex.next()
+            route = self._route_body(scope, rs)
+            route.name = name
+            self._sink_route(scope, route)
+
+    def _xreplace(self, scope: _Scope, loc) -> Command:
+        """GPAC's ``XREPLACE N.f[i].g BY value`` (see :mod:`pyafx.scene.xreplace`): the
+        index is a number, ``first``, ``LAST`` or ``M.g``; ``.g`` names a field of the MFNode
+        child at the index; the value is a field value or ``M.g``. As GPAC's loader, the
+        child is the one at the index when the file is read."""
+        lex = self.lex
+        k, t, s = lex.next()
+        node, fname, _ = self._target(scope, t, s, index_ok=False)
+        if fname is None:
+            raise lex.error("XREPLACE needs N.field", s)
+        fd = node.decl.fields[fname]
+        cmd = Command("xreplace", node, fname, location=loc)
+        if lex.at("["):
+            if not fd.type.multi:
+                raise lex.error(f"{node.label()}.{fname} is an {fd.type.name}: it has no index", s)
+            lex.next()
+            k, t, ts = lex.next()
+            if k == NUMBER:
+                cmd.index = self._int(k, t, ts)
+            elif t in ("first", "LAST"):    # GPAC's spellings (lower-case first, upper-case LAST)
+                cmd.index = 0 if t == "first" else -1
+            elif k == IDENT:
+                cmd.index_from = self._node_field(scope, t, ts, "XREPLACE index")
+            else:
+                raise lex.error(f"expected an index, found {self._describe(k, t)}", ts)
+            lex.expect("]")
+            if lex.text.startswith(".", lex.pos):   # N.children[i].g: a field of that child
+                lex.pos += 1
+                k, g, gs = lex.next()
+                if fd.type.name != "MFNode":
+                    raise lex.error(f"{node.label()}.{fname} is an {fd.type.name}: only an MFNode "
+                                    f"child has fields", gs)
+                kid = xreplace.child(cmd)
+                if kid is None:
+                    raise lex.error(f"{node.label()}.{fname} has no child at index "
+                                    f"{xreplace.position(cmd)}", gs)
+                if g not in kid.decl.fields:
+                    raise lex.error(f"{kid.label()} (child of {node.label()}.{fname}) has no field {g!r}", gs)
+                cmd.child_field = g
+                self._check_settable(kid, kid.decl.fields[g], gs)
+        if cmd.child_field is None:
+            self._check_settable(node, fd, s)
+        lex.expect("BY")
+        ft = xreplace.value_type(cmd)
+        vk, vt, vs = lex.peek()
+        if vk == IDENT and vt.split(".")[0] in scope.defs:      # BY M.g: GPAC tries a DEF name first
+            lex.next()
+            cmd.value_from = self._node_field(scope, vt, vs, "XREPLACE value")
+            src = cmd.value_from[0].decl.fields[cmd.value_from[1]].type
+            if src.name != ft.name:
+                raise lex.error(f"XREPLACE value {vt} is an {src.name}, the field replaced an {ft.name}", vs)
+            return cmd
+        vfd = cmd.target.decl.fields[fname] if cmd.child_field is None else \
+            xreplace.child(cmd).decl.fields[cmd.child_field]
+        cmd.value = self._command_value(ft, vfd, scope, vs)
+        return cmd
+
+    def _node_field(self, scope: _Scope, text: str, pos: int, what: str) -> tuple[Node, str]:
+        """``M.g`` naming a DEF'd node's field → ``(node, field)``."""
+        name, _, fname = text.partition(".")
+        node = scope.defs.get(name)
+        if node is None:
+            raise self.lex.error(f"{what}: {name!r} is no DEF name", pos)
+        if not fname or fname not in node.decl.fields:
+            raise self.lex.error(f"{what}: {node.label()} has no field {fname!r}", pos)
+        return node, fname
 
     def _command_value(self, ft: FieldType, fd: FieldDecl, scope: _Scope, pos: int):
         """A command's field value, in the canonical form a node would hold it in."""
@@ -717,10 +813,18 @@ class Parser(UnknownReading):
         # to find where it ends.
         inner = _Scope({}, decl.protos, is_env=None, in_proto_decl=True, route_sink=[])
         body: list[Node] = []
-        while not lex.at("}"):
-            if lex.peek()[0] == EOF:
-                raise lex.error(f"unterminated body of PROTO {name}", body_open)
-            self._statement(inner, body)
+        outer = self._deferred, self._defer_scope
+        self._deferred, self._defer_scope = [], inner   # buffers naming later DEFs of the body
+        try:
+            while not lex.at("}"):
+                if lex.peek()[0] == EOF:
+                    raise lex.error(f"unterminated body of PROTO {name}", body_open)
+                self._statement(inner, body)
+            end = lex.pos, lex._peeked
+            self._deferred_buffers(inner)
+            lex.pos, lex._peeked = end
+        finally:
+            self._deferred, self._defer_scope = outer
         decl.body_end = lex.peek()[2]
         lex.next()
         if not body:
@@ -924,12 +1028,15 @@ class Parser(UnknownReading):
         sub.lex._newlines = proto.lexer._newlines
         sub.lex.pos = proto.body_start
         sub.depth_offset = self.depth_offset + depth + 1
+        sub._deferred = []      # buffers naming later DEFs of this body: read at its end, in its scope
         inner = _Scope({}, proto.protos, is_env=env, in_proto_decl=scope.in_proto_decl,
                        route_sink=[], is_map={}, is_fields=proto.interface)
+        sub._defer_scope = inner
         body: list[Node] = []
         try:
             while sub.lex.pos < proto.body_end and sub.lex.peek()[2] < proto.body_end:
                 sub._statement(inner, body, top=False)
+            sub._deferred_buffers(inner)
         except ParseError as e:
             raise ParseError(f"in instance of PROTO {proto.name} at {lex.location(start)}: {e.message}",
                              e.location) from None
@@ -1223,8 +1330,8 @@ class Parser(UnknownReading):
                     raise lex.error("unterminated command buffer", start)
                 out.extend(self._commands(scope))
         except ParseError as e:
-            if "which no DEF" not in e.message or self.depth_offset or scope.is_env is not None:
-                raise
+            if "which no DEF" not in e.message or scope is not self._defer_scope:
+                raise       # (only the scope whose buffers are read at its end can wait)
             lex._peeked = None
             lex.pos = begin
             self._skip_block(start)
@@ -1350,6 +1457,8 @@ class Parser(UnknownReading):
         if ft.name in ("SFColor", "SFColorRGBA") and self.dialect.commands and lex.peek()[1].startswith("$"):
             kind, tok, s = lex.next()     # GPAC's BT colour notation: $RRGGBB (or $RRGGBBAA)
             digits = 2 * ft.width
+            if ft.width == 3 and re.fullmatch(r"\$[0-9A-Fa-f]{8}", tok):
+                tok = "$" + tok[3:]     # GPAC reads $RRGGBBAA into an SFColor as its low 24 bits
             if not re.fullmatch(rf"\$[0-9A-Fa-f]{{{digits}}}", tok):
                 raise lex.error(f"{ft.name} in $ notation needs {digits} hex digits, found {tok!r}", s)
             return [int(tok[1 + 2 * i:3 + 2 * i], 16) / 255.0 for i in range(ft.width)]
@@ -1553,12 +1662,8 @@ def loads(text: str, *, format: str | None = None, filename: str | None = None,
         return loads_vrml1(text, filename=filename, allow_outside=allow_outside)
     if base_dir is None and filename:
         base_dir = Path(filename).parent
-    notes: list[str] = []
-    if format in (None, "bt") and not text.lstrip()[:5] in ("#VRML", "#X3D ") and has_directives(text):
-        text, notes = preprocess_bt(text, filename)     # GPAC's #define / #if (to VRML, comments)
     p = Parser(text, filename, format, base_dir=base_dir, allow_outside=allow_outside, **options)
     scene = p.parse()
-    scene.warnings.extend(notes)
     if scene.format == "bt" and not (scene.roots or scene.commands or scene.iod or scene.protos
                                      or scene.routes or scene.kept_routes):
         # VRML and X3D have a header line that makes an empty scene a scene; BT has none

@@ -272,17 +272,14 @@ def test_complete_attributes_pass_check_and_render():
     "bifs-animationstream.bt",                          # RAP AT 0 IN 5
     "bifs-2D-background-background2D-bind.bt",          # $FFFFFF
     "bifs-misc-non-linear-parsing-conditional.bt",      # buffer names a later DEF
-    "bifs-all-utf16.bt",                                # UTF-16 with a BOM
+    "bifs-all-utf16.bt",                                # UTF-16 with a BOM, XREPLACE, #if
+    "bifs-all.bt",                                      # the same in UTF-8
 ])
 def test_gpac_testsuite_file_loads_and_round_trips(name):
     path = GPAC / name
     if not path.is_file():
         pytest.skip(f"GPAC testsuite not found at {GPAC} (an optional corpus)")
-    if name == "bifs-all-utf16.bt":
-        with pytest.raises(ParseError, match="bifs-all-utf16.bt:48:3: unknown command 'PROTO'"):
-            pyafx.load(path)   # decoded; fails where bifs-all.bt itself does (PROTO in a command block)
-        return
-    _round_trips(pyafx.load(path))
+    _round_trips(pyafx.load(path))     # (bifs-all-utf16: #define / #if, XREPLACE, PROTOs in REPLACE SCENE)
 
 
 def test_protos_are_written_as_protos_with_their_instances():
@@ -387,24 +384,17 @@ def test_an_mpeg4_2d_material_renders_as_its_unlit_colour():
     assert m.emissive == (0.0, 1.0, 0.0) and m.diffuse == (0.0, 0.0, 0.0)
 
 
-def test_gpac_preprocessor_directives_in_bt():
-    # MP4Box's BT loader obeys #define / #if / #ifdef / #ifndef / #else / #endif (GPAC's
-    # testsuite uses them: bifs-all, bifs-script-proto); left-out lines keep line numbers
-    src = ('#define SENSOR TouchSensor\n#define ON 1\n'
+def test_gpac_preprocessor_keeps_line_numbers_and_leaves_vrml_alone():
+    # GPAC's line-based #define / #if (pyafx/formats/bt_preprocess.py): left-out lines stay
+    # as empty lines, so an error after a skipped block names the file's own line
+    src = ('#define SENSOR TouchSensor\n'
            'Group { children [\n'
            '#if 0\n  Box {}\n#else\n  SENSOR {}\n#endif\n'
-           '#ifdef ON\n#if ON\n  WorldInfo { title "SENSOR ON" }\n#endif\n#endif\n'
-           '#ifndef ON\n  Sphere {}\n#endif\n'
            '] }\n')
     s = pyafx.loads(src, "bt")
-    kids = s.roots[0].children
-    assert [k.type_name for k in kids] == ["TouchSensor", "WorldInfo"]
-    assert kids[1].title == "SENSOR ON"            # not substituted inside a string
-    bad = src.replace("] }\n", "] }\nBox { size x }\n")
-    with pytest.raises(pyafx.PyafxError, match=r":18:\d+:"):
-        pyafx.loads(bad, "bt")
-    s = pyafx.loads("#if UNKNOWN\nBox {}\n#endif\nSphere {}\n", "bt")
-    assert [r.type_name for r in s.roots] == ["Sphere"] and any("#if UNKNOWN" in w for w in s.warnings)
+    assert [k.type_name for k in s.roots[0].children] == ["TouchSensor"]
+    with pytest.raises(pyafx.PyafxError, match=r":9:\d+:"):
+        pyafx.loads(src + "Box { size x }\n", "bt")
     # to VRML97 a '#if' line is a comment
     wrl = pyafx.loads("#VRML V2.0 utf8\n#if 0\nBox {}\n#endif\n", "wrl")
     assert [r.type_name for r in wrl.roots] == ["Box"]

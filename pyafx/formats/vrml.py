@@ -514,6 +514,9 @@ class Parser(UnknownReading):
                 return Command("delete", target=node, location=loc)
             fd = node.decl.fields[fname]
             self._check_settable(node, fd, s)
+            if index is None and fd.type.name == "SFNode":
+                # DELETE N.sfnode: MP4Box codes it as a replacement by NULL (bifs-all)
+                return Command("replace_field", node, fname, None, None, loc)
             return Command("delete_indexed", node, fname, -1 if index is None else index, None, loc)
         if verb in ("UPDATE", "REMOVE"):
             return self._od_command(verb, loc, start)
@@ -940,6 +943,7 @@ class Parser(UnknownReading):
         sub.lex = Lexer(decl.lexer.text, decl.lexer.filename, decl.lexer.gpac_strings)
         sub.lex.pos = decl.body_start
         inner = _Scope({}, dict(decl.protos), is_env=env, route_sink=[], is_map={}, is_fields=decl.interface)
+        sub._deferred, sub._defer_scope = [], inner     # buffers naming later DEFs of the body
         st = ProtoStructure(decl.name, decl.interface, None)
         while sub.lex.pos < decl.body_end and sub.lex.peek()[2] < decl.body_end:
             tok = sub.lex.peek()[1]
@@ -948,6 +952,7 @@ class Parser(UnknownReading):
                 st.protos.append(sub._structure(inner.protos[sub._last_declared]))
             else:
                 sub._statement(inner, st.body)
+        sub._deferred_buffers(inner)
         st.routes, st.is_map = inner.route_sink, inner.is_map
         return st
 

@@ -246,6 +246,16 @@ def test_nesting_is_bounded_with_a_clear_error():
 
 
 @pytest.mark.corpus
+def _command_nodes(scene) -> list:
+    """The scene's roots and every node a command carries (a REPLACE SCENE's too)."""
+    from pyafx.scene.node import Node
+    out = list(scene.roots)
+    for b in scene.commands:
+        for c in b.commands:
+            out.extend(x for x in (c.value if isinstance(c.value, list) else [c.value]) if isinstance(x, Node))
+    return out
+
+
 def test_gpac_testsuite_scripts_decode_as_mp4box_encodes_them(tmp_path, mp4box):  # noqa: F811
     """Every GPAC testsuite scene with a Script that MP4Box and pyafx's BT reader take:
     pyafx encodes it, and its Scripts decode (by pyafx) to the texts of MP4Box's file."""
@@ -271,15 +281,12 @@ def test_gpac_testsuite_scripts_decode_as_mp4box_encodes_them(tmp_path, mp4box):
             scene = pyafx.load(d / src.name)
         except pyafx.PyafxError:
             continue            # pyafx's BT reader refuses it (docs/bifs.md)
-        try:
-            data = bifs_write.dumps(scene, use_names=False, allow_outside=True)
-        except EncodeError as e:
-            if any(k in str(e) for k in ("is not an MPEG-4 node", "'insert_proto'", "'delete_proto'")):
-                continue        # the writer's documented limits (docs/bifs.md): bifs-all's PROTOs
-            raise
+        data = bifs_write.dumps(scene, use_names=False, allow_outside=True)
         ours = loads_mp4(data)
         theirs = loads_mp4((d / f"{src.stem}.mp4").read_bytes())
-        texts = [[n.get("url") for n in walk(s.scene.roots) if n.type_name == "Script"] for s in (ours, theirs)]
+        # (the graph and the nodes of commands: bifs-all builds its scene with REPLACE SCENE)
+        texts = [[n.get("url") for n in walk(_command_nodes(s.scene)) if n.type_name == "Script"]
+                 for s in (ours, theirs)]
         assert texts[0] == texts[1], src.name
         compared += 1
     assert compared >= 28

@@ -24,7 +24,8 @@ H = "#VRML V2.0 utf8\n"
 
 def _round_trips(scene, fmt=None):
     fmt = fmt or scene.format
-    again = pyafx.loads(pyafx.dumps(scene, fmt), fmt)
+    # (read back beside the source: its EXTERNPROTO libraries resolve the same way)
+    again = pyafx.loads(pyafx.dumps(scene, fmt), fmt, filename=str(scene.path) if scene.path else None)
     assert again == scene
     return again
 
@@ -416,3 +417,7 @@ def test_gpac_bt_liberties_mp4box_reads():
         s = pyafx.loads(f"Inline {{ url {text}\n}}", "bt")
         assert s.roots[0].url == [text.strip('"')]
     assert pyafx.loads('WorldInfo { info ["" "a"] title "" }', "bt").roots[0].info == ["", "a"]
+    # bifs-all: DELETE of an SFNode field is MP4Box's replacement by NULL
+    s = pyafx.loads("DEF M Material2D { lineProps LineProperties {} }\nAT 10 { DELETE M.lineProps }", "bt")
+    c = s.commands[0].commands[0]
+    assert (c.kind, c.field, c.value) == ("replace_field", "lineProps", None)

@@ -8,11 +8,12 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 _LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
+_CODE = re.compile(r"`[^`\n]*`")     # inline code is not a link (`Literal[bool](False)`)
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_relative_links_resolve(page):
-    missing = [t for t in _LINK.findall(page.read_text(encoding="utf-8"))
+    missing = [t for t in _LINK.findall(_CODE.sub("", page.read_text(encoding="utf-8")))
                if "://" not in t and not (page.parent / t).exists()]
     assert not missing, f"{page.name} links to missing files: {missing}"
 

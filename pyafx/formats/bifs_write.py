@@ -315,6 +315,9 @@ class _Media:
             track = self._from_movie(movie, "", esid, path.name)
         if track is None:
             return None
+        limit_ms = _int(mux.get("duration"), 0)
+        if limit_ms > 0 and len(track.samples) > 1 and suffix not in _IMAGE_OTI:
+            track.samples = _first_ms(track.samples, limit_ms * track.timescale / 1000)
         ocr = _int(es.get("OCR_ES_ID"), 0)
         if ocr and ocr != self.bifs_id:
             # a clock other than the scene's (often the stream's own): the track's 'sync' reference
@@ -375,6 +378,17 @@ class _Media:
         samples = [OutSample(s.data, round(s.dts_s * t.timescale), s.sync) for s in t.samples]
         return OutTrack(esid, t.handler, t.timescale, t.entry_raw, samples, media=kind, name=f"*{label}",
                         width=t.tk_width or t.width, height=t.tk_height or t.height)
+
+
+def _first_ms(samples: list[OutSample], limit_ticks: float) -> list[OutSample]:
+    """MuxInfo ``duration``: the samples that end by ``limit_ticks`` (as MP4Box imports
+    them; a sample ends where the next one starts, the last one a step after it).
+
+    >>> [s.dts for s in _first_ms([OutSample(b"", 40 * i) for i in range(10)], 130)]
+    [0, 40, 80]
+    """
+    ends = [b.dts for b in samples[1:]] + [2 * samples[-1].dts - samples[-2].dts]
+    return [x for x, e in zip(samples, ends) if e <= limit_ticks] or samples[:1]
 
 
 def _es_list(esds, media: "_Media") -> list[EsDescriptor]:

@@ -668,3 +668,21 @@ def test_samples_of_one_size_need_no_size_table():
     m = loads_movie(data)
     assert [s.data for s in m.tracks[0].samples] == [bytes([i]) * 5 for i in range(4)]
     assert [s.data for s in m.tracks[1].samples] == [b"a", b"bcd"]
+
+
+def test_muxinfo_duration_imports_that_much_of_the_media(tmp_path):
+    # MuxInfo { duration 130 } (ms): the samples that end by then, as MP4Box imports them
+    from pyafx.formats.mp4 import loads_movie
+    from pyafx.formats.mp4_write import OutSample, OutTrack, dumps_movie, mp4s_entry
+    clip = OutTrack(1, "vide", 1000, mp4s_entry(b"\x03\x00"), [OutSample(bytes([i]) * 3, 40 * i) for i in range(10)],
+                    media="vmhd")
+    (tmp_path / "clip.mp4").write_bytes(dumps_movie([clip]))
+    od = ('AT 0 { UPDATE OD [ ObjectDescriptor { objectDescriptorID 5 esDescr [ ES_Descriptor { ES_ID 7 '
+          'muxInfo MuxInfo { fileName "clip.mp4" %s } } ] } ] }\n')
+    for extra, want in (("duration 130", 3), ("", 10)):
+        src = tmp_path / "s.bt"
+        src.write_text("Shape { appearance Appearance { texture MovieTexture { url \"od:5\" } } geometry Box {} }\n"
+                       + od % extra)
+        m = loads_movie(bifs_write.dumps(pyafx.load(src)))
+        vide = [t for t in m.tracks if t.handler == "vide"]
+        assert len(vide) == 1 and [s.data for s in vide[0].samples] == [bytes([i]) * 3 for i in range(want)]

@@ -202,6 +202,9 @@ def main() -> None:
               f"pyafx ≤ MP4Box size {len(le)}/{len(ours)}, total size ratio {ratio:.3f}")
         for k, v in why.most_common():
             print(f"    not encoded ({v}): {k}")
+        for r in ours:
+            if r["ours"] > r["gpac"]:
+                print(f"    larger than MP4Box's: {r['name']} ({r['ours']} against {r['gpac']} bytes)")
     if a.table:
         print()
         print("| scene | MP4Box unquantised | MP4Box own QP | pyafx (none) | pyafx auto 1e-3 | 1e-4 | 1e-5 |")

@@ -31,8 +31,6 @@ from tests.conftest import TESTDATA
 from tests.formats.test_mp4box import mp4box  # noqa: F401  (the fixture)
 
 BIFS_DATA = TESTDATA / "bifs"
-#: What pyafx cannot encode yet, with the reason its error gives.
-NOT_YET: dict = {}
 _SCENE_TYPES = (".bt", ".wrl", ".x3d", ".x3dv", ".gltf", ".glb", ".xmt", ".mp4")
 SOURCES = (sorted(EXAMPLES_DIR.glob("*.bt")) + sorted(EXAMPLES_DIR.glob("*.mp4"))
            + sorted(EXAMPLES_DIR.glob("*.x3dv")) + sorted(EXAMPLES_DIR.glob("*.glb"))
@@ -134,10 +132,6 @@ def _id(p: Path) -> str:
 def test_written_mp4_reads_back_equal(src, tmp_path):
     scene = pyafx.load(src)
     out = tmp_path / f"{_stem(src)}.mp4"       # the muxInfo of decoded media names this file
-    if src.name in NOT_YET and src.is_relative_to(BIFS_DATA):
-        with pytest.raises(EncodeError, match=NOT_YET[src.name]):
-            _write(scene, out)
-        return
     back = bifs.load(_write(scene, out, lossy=True))
     assert _same(src, back, _mpeg4_form(scene))
 
@@ -338,8 +332,7 @@ GPAC_CANNOT_DECODE = {"xreplace"}
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
-@pytest.mark.parametrize("src", [p for p in SOURCES if not (p.name in NOT_YET and p.is_relative_to(BIFS_DATA))],
-                         ids=_id)
+@pytest.mark.parametrize("src", SOURCES, ids=_id)
 def test_mp4box_reads_what_pyafx_writes(src, tmp_path, mp4box):  # noqa: F811
     scene = pyafx.load(src)
     out = _write(scene, tmp_path / f"{_stem(src)}.mp4", lossy=True)

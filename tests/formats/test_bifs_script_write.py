@@ -290,3 +290,14 @@ def test_gpac_testsuite_scripts_decode_as_mp4box_encodes_them(tmp_path, mp4box):
         assert texts[0] == texts[1], src.name
         compared += 1
     assert compared >= 28
+
+
+def test_a_script_field_may_hold_an_ancestor(tmp_path):
+    # GPAC's counter-auto: 'field SFNode root USE ROOT' inside ROOT. A node is known from its
+    # DEF on, in the encoder and the decoder (before, the encoder recursed without end)
+    scene = pyafx.loads('DEF ROOT OrderedGroup { children [ DEF SC Script { field SFNode root USE ROOT '
+                        'url ["javascript: function initialize() { root.children.length; }"] } ] }', "bt")
+    back = pyafx.loads(bifs_write.dumps(scene), "mp4")
+    root = back.roots[0]
+    sc = root.children[0]
+    assert sc.type_name == "Script" and sc.root is root and "root.children.length" in sc.url[0]

@@ -789,6 +789,10 @@ class BifsDecoder(QpState):
             self.keep.append(node)
             self.scripts += 1
         label = name
+        if nid:
+            # known from its DEF on: a Script inside may hold it in a field (USE of an
+            # ancestor, as GPAC codes and decodes it: bifs counter-auto)
+            self.ids[nid] = node
         reset_qp14 = not self.coord_stored
         if name in ("Coordinate", "Coordinate2D"):
             self._qp14_enter(True)
@@ -828,8 +832,6 @@ class BifsDecoder(QpState):
             self._qp14_reset()
         if name in ("Coordinate", "Coordinate2D"):
             self._qp14_enter(False)
-        if nid:
-            self.ids[nid] = node
         return node
 
     def _set(self, node: Node, f, value) -> None:

@@ -619,6 +619,8 @@ class BifsEncoder(ProtoCoding, QpState):
             w.write((((code << 1) | 1) << bits) | (nid & ((1 << bits) - 1)), code_bits + 2 + bits)
             if self.use_names:
                 self._cstring(self.names.get(key) or f"N{nid}")
+            # a USE from inside it (a Script's field holding an ancestor) refers to it
+            self.defined.add(key)
         values = node.values
         todo = plan.todo(values)
         declared = _script_rows(node) if name == "Script" else []
@@ -644,8 +646,6 @@ class BifsEncoder(ProtoCoding, QpState):
             self._qp14_reset()
         if name in ("Coordinate", "Coordinate2D"):
             self._qp14_enter(False)
-        if nid is not None:
-            self.defined.add(key)
 
     def _node_fields(self, node: Node, plan: "_NodePlan", todo: list, where) -> None:
         """A node's fields, as a mask over the DEF fields or a list of DEF indices."""

@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import sys
 import warnings
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,6 +18,7 @@ import numpy as np
 
 from pyafx.base.errors import Location, ParseError, PyafxError
 from pyafx.base.gc_pause import collector_paused
+from pyafx.base.recursion import recursion_room
 from pyafx.scene import nodes as _nodes  # noqa: F401  (registers the node tables)
 from pyafx.scene.fields import ACCESS_ALIASES, FIELD_TYPES, FieldType, coerce, field_type, zero_value
 from pyafx.scene.nodes.x3d4 import RENAMED
@@ -103,17 +102,6 @@ class _Scope:
     is_fields: dict[str, FieldDecl] | None = None   # the PROTO interface (types of IS values)
 
 
-@contextmanager
-def _recursion_room(limit: int):
-    old = sys.getrecursionlimit()
-    if old < limit:
-        sys.setrecursionlimit(limit)
-    try:
-        yield
-    finally:
-        sys.setrecursionlimit(old)
-
-
 def detect_format(text: str, filename: str | None = None) -> str:
     """``'bt'``, ``'wrl'`` (VRML97) or ``'x3dv'`` (X3D classic) from the header line (or the file extension)."""
     head = text.lstrip("\ufeff")[:64]
@@ -191,7 +179,7 @@ class Parser(UnknownReading):
         scope = _Scope(defs={}, protos={}, route_sink=self.scene.routes)
         self._defer_scope = scope
         # (a scene of many small nodes: the collector's passes over them were a third of the time)
-        with _recursion_room(MAX_NESTING * 8 + 2000), collector_paused():
+        with recursion_room(MAX_NESTING * 8 + 2000), collector_paused():
             try:
                 while True:
                     kind, tok, start = self.lex.peek()
@@ -896,7 +884,7 @@ class Parser(UnknownReading):
             subscope = _Scope({}, {}, route_sink=[])
             _RESOLVING.add(key)
             try:
-                with _recursion_room(MAX_NESTING * 8 + 2000):
+                with recursion_room(MAX_NESTING * 8 + 2000):
                     while sub.lex.peek()[0] != EOF:
                         sub._statement(subscope, [], top=True)
             finally:
@@ -1631,7 +1619,7 @@ def proto_structures(chunks: list[str], filename: str | None = None, base_dir=No
         base_dir = Path(filename).parent
     scope = _Scope(defs={}, protos={}, route_sink=[])
     out: list[list[ProtoStructure]] = []
-    with _recursion_room(MAX_NESTING * 8 + 2000):
+    with recursion_room(MAX_NESTING * 8 + 2000):
         for text in chunks:
             p = Parser(text, filename, "bt", base_dir=base_dir, allow_outside=allow_outside)
             out.append(p._structures(scope, len(text)))

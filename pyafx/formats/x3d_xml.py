@@ -26,7 +26,7 @@ from pyafx.base.errors import ParseError
 from pyafx.base.io import atomic_write, read_bytes
 from pyafx.scene.node import NODE_TYPES
 from pyafx.scene.scene import Scene
-from pyafx.formats.vrml import _recursion_room
+from pyafx.base.recursion import recursion_room
 from pyafx.formats.vrml_write import assign_names
 from pyafx.formats.scene_text import gunzip
 from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr, extern_urls
@@ -67,7 +67,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
             raise ParseError(f"<X3D> holds <head> and <Scene>, found <{part.tag}>", part.location(filename))
     if body is None:
         raise ParseError("<X3D> has no <Scene>", root.location(filename))
-    with _recursion_room(4000):
+    with recursion_room(4000):
         for el in body.children:
             _scene_child(reader, el, scope, scene)
     scene.routes = reader.resolve_routes(scope, scene.kept_routes)

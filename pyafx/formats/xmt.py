@@ -43,7 +43,7 @@ from pyafx.scene.fields import coerce
 from pyafx.scene import xreplace
 from pyafx.scene.node import Node
 from pyafx.scene.scene import Command, CommandBlock, Descriptor, Route, Scene
-from pyafx.formats.vrml import _recursion_room
+from pyafx.base.recursion import recursion_room
 from pyafx.formats.mpeg4_export import DEFAULT_IOD, prepare, restore
 from pyafx.formats.vrml_write import assign_names
 from pyafx.formats.xml_nodes import NodeReader, NodeWriter, _Scope, attr, extern_urls, format_field_text, parse_field_text
@@ -83,7 +83,7 @@ def loads(text: str | bytes, *, format: str | None = None, filename: str | None 
         raise ParseError(f"<XMT-A> in namespace {ns!r}, not {XMT_NAMESPACE!r}", root.location(filename))
     scene = Scene(format="xmt", path=Path(filename) if filename else None)
     r = _Reader(filename, scene, strict)
-    with _recursion_room(4000):
+    with recursion_room(4000):
         for part in root.children:
             if part.tag == "Header":
                 for h in part.children:

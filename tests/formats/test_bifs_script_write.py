@@ -234,13 +234,14 @@ def test_where_gpac_breaks_pyafx_codes_the_meaning(code, text):
 
 
 def test_nesting_is_bounded_with_a_clear_error():
-    chain = "+".join(["1"] * 150)
+    # as deep as the decoder reads (400): Titania's mfactory.wrl has a 235-term string chain
+    chain = "+".join(["1"] * 380)
     back = script_text(BitReader(_bytes(f"javascript: function f() {{ x = {chain}; }}")), [])
     assert f" x={chain};" in back
-    with pytest.raises(ScriptSyntaxError, match="nested deeper than 200"):
-        _bytes("javascript: function f() { x = " + "+".join(["1"] * 260) + "; }")
-    with pytest.raises(ScriptSyntaxError, match="nested deeper than 200"):
-        _bytes("javascript: function f() { x = " + "(" * 300 + "1" + ")" * 300 + "; }")
+    with pytest.raises(ScriptSyntaxError, match="nested deeper than 400"):
+        _bytes("javascript: function f() { x = " + "+".join(["1"] * 460) + "; }")
+    with pytest.raises(ScriptSyntaxError, match="nested deeper than 400"):
+        _bytes("javascript: function f() { x = " + "(" * 500 + "1" + ")" * 500 + "; }")
     with pytest.raises(ScriptSyntaxError, match="line 1 col 28: an unclosed comment"):
         _bytes("javascript: function f() { /* x = 1; }")
 

@@ -17,6 +17,7 @@ skipped; an integer past 31 bits is written as a real; a stray ``;`` is dropped.
 Examples
 --------
 >>> from pyafx.formats.bifs.bitwriter import BitWriter
+from pyafx.formats.bifs.script import MAX_DEPTH as DECODE_DEPTH
 >>> from pyafx.formats.bifs.bits import BitReader
 >>> from pyafx.formats.bifs.script import script_text
 >>> w = BitWriter()
@@ -31,7 +32,9 @@ import re
 from dataclasses import dataclass
 
 from pyafx.base.errors import PyafxError
+from pyafx.base.recursion import recursion_room
 from pyafx.formats.bifs.bitwriter import BitWriter
+from pyafx.formats.bifs.script import MAX_DEPTH as DECODE_DEPTH
 from pyafx.formats.bifs.script_codes import (ASSIGNMENTS, BINARY, BOOLEAN, CALL, CONDTEST, CURVED, DECREMENT,
                                              DIGIT_END, DIGITS, EXPR_BITS, FUNCTION, IDENTIFIER, INCREMENT,
                                              INDEX, MEMBER, METHOD, NEGATIVE, NEW, NUMBER, OPERATOR_CODES,
@@ -71,9 +74,10 @@ _TOKEN = re.compile(r"""
   | (?P<op>""" + "|".join(re.escape(o) for o in _OPS) + r""")
 """, re.VERBOSE | re.DOTALL)
 _CLOSE = {"(": ")", "[": "]", "{": "}"}
-#: Statements and expressions nest at most this deep (each level is a few Python frames
-#: in the parser and the writer; a chain ``a+b+c...`` nests one level per operator).
-MAX_DEPTH = 200
+#: Statements and expressions nest at most as deep as the decoder reads them (a chain
+#: ``a+b+c...`` nests one level per operator; each level is a few Python frames in the
+#: parser and the writer, given room by :func:`script_bits`).
+MAX_DEPTH = DECODE_DEPTH
 
 
 def tokenize(text: str, line: int = 1, col: int = 1) -> list[Token]:
@@ -714,14 +718,15 @@ def script_bits(w: BitWriter, text: str, identifiers: list[str]) -> None:
     start = lead + len(prefix)
     line = 1 + text.count("\n", 0, start)
     col = start - (text.rfind("\n", 0, start) + 1) + 1
-    funcs = _Parser(tokenize(text[start:], line, col)).script()
-    out = _Emitter(w, identifiers)
-    w.bit(1)        # reserved
-    for name, args, body in funcs:
-        w.bit(1)
-        out.ident(name)
-        out.names(args)
-        out.block(body)
+    with recursion_room(MAX_DEPTH * 12 + 2000):
+        funcs = _Parser(tokenize(text[start:], line, col)).script()
+        out = _Emitter(w, identifiers)
+        w.bit(1)        # reserved
+        for name, args, body in funcs:
+            w.bit(1)
+            out.ident(name)
+            out.names(args)
+            out.block(body)
     w.bit(0)
 
 

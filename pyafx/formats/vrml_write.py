@@ -70,8 +70,13 @@ class Writer:
             self._descriptor(scene.iod or DEFAULT_IOD, 0)
             o.append("\n\n")
         for text in scene.protos:
-            # GPAC's BT reads an MFNode value inside a PROTO body only in brackets
-            o.append((bracket_mfnodes(text) if self.format == "bt" else text) + "\n\n")
+            # GPAC's BT reads an MFNode value inside a PROTO body only in brackets; BT's own
+            # spellings (true, ""url"") become VRML's in a .wrl / .x3dv
+            if self.format == "bt":
+                text = bracket_mfnodes(text)
+            elif scene.format == "bt":
+                text = vrml_spellings(text)
+            o.append(text + "\n\n")
         for root in scene.roots:
             self._node(root, 0)
             o.append("\n")
@@ -437,6 +442,37 @@ class Writer:
             o.append(self.indent * level + "]")
         else:
             o.append(str(v))
+
+
+def vrml_spellings(text: str) -> str:
+    """BT declaration text with BT's spellings VRML97 and X3D classic refuse rewritten:
+    lower-case booleans as ``TRUE`` / ``FALSE`` and GPAC's ``""url""`` as ``"url"``
+    (strings and comments otherwise kept as written).
+
+    Examples
+    --------
+    >>> vrml_spellings('EXTERNPROTO P [ field SFBool on true ] ""lib.bt#P""')
+    'EXTERNPROTO P [ field SFBool on TRUE ] "lib.bt#P"'
+    >>> vrml_spellings('PROTO Q [] { Script { url "javascript: x = true;" } }')
+    'PROTO Q [] { Script { url "javascript: x = true;" } }'
+    """
+    from pyafx.formats.vrml_lexer import EOF, IDENT, STRING, Lexer
+
+    lex = Lexer(text, gpac_strings=True)
+    out, last = [], 0
+    while True:
+        k, t, start = lex.next()
+        if k == EOF:
+            break
+        new = None
+        if k == IDENT and t in ("true", "false"):
+            new = t.upper()
+        elif k == STRING and t[:2] == '""' and len(t) > 2 and t[2] != '"':
+            new = quote_string(lex.unquote(t))
+        if new is not None:
+            out += [text[last:start], new]
+            last = lex.pos
+    return "".join(out) + text[last:]
 
 
 def bracket_mfnodes(text: str) -> str:

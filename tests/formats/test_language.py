@@ -421,3 +421,13 @@ def test_gpac_bt_liberties_mp4box_reads():
     s = pyafx.loads("DEF M Material2D { lineProps LineProperties {} }\nAT 10 { DELETE M.lineProps }", "bt")
     c = s.commands[0].commands[0]
     assert (c.kind, c.field, c.value) == ("replace_field", "lineProps", None)
+
+
+def test_bt_declarations_written_to_vrml_use_vrml_spellings():
+    # bifs-all: a BT EXTERNPROTO kept as written (true, ""url"") is rewritten for .wrl/.x3dv
+    s = pyafx.loads('EXTERNPROTO P [ exposedField SFBool on true ] ""lib.bt#P""\nP { on false }', "bt")
+    for fmt in ("wrl", "x3dv"):
+        text = pyafx.dumps(s, fmt)
+        assert "SFBool on TRUE" in text and '"lib.bt#P"' in text
+        again = pyafx.loads(text, fmt)
+        assert again.roots[0].type_name == "P" and again.roots[0].on is False

@@ -690,6 +690,7 @@ class Parser(UnknownReading):
         aliases: list = []
         written_ends = []
         kept = None
+        inert = False       # an end on a PROTO field its body binds to nothing: valid, not run
         for tok, pos, out in ((a, s1, True), (b, s2, False)):
             if "." not in tok:
                 raise lex.error(f"ROUTE end {tok!r} must be NodeName.fieldName", pos)
@@ -703,6 +704,10 @@ class Parser(UnknownReading):
                 continue
             written = (node, fname)
             node, fname = self._through_proto(node, fname, out)
+            unbound = _unbound_interface_field(node, fname)
+            if unbound is not None:
+                kept, inert = (unbound, pos), True
+                continue
             try:
                 fname = event_field(node, fname, out)
             except ValueError as e:
@@ -711,9 +716,13 @@ class Parser(UnknownReading):
             ends.append((node, fname))
             aliases.append(written if node is not written[0] else None)
         if kept is not None:
-            self._unknown_route(f"ROUTE {a} TO {b}", kept[0], kept[1])
+            if inert:
+                self._warn(f"route {a} {b}", f"{self._where(kept[1])}: ROUTE {a} TO {b}: {kept[0]}: pyafx "
+                           "runs events through a PROTO only where its body binds them; the ROUTE is kept as written")
+            else:
+                self._unknown_route(f"ROUTE {a} TO {b}", kept[0], kept[1])
             (n1, f1), (n2, f2) = written_ends
-            return KeptRoute(n1, f1, n2, f2, lex.location(start), reason=kept[0])
+            return KeptRoute(n1, f1, n2, f2, lex.location(start), reason=kept[0], inert=inert)
         (n1, f1), (n2, f2) = ends
         t1, t2 = n1.decl.fields[f1].type, n2.decl.fields[f2].type
         if t1 is not t2 and not (t1.kind == "opaque" or t2.kind == "opaque"):
@@ -1581,6 +1590,19 @@ def _canonical(ft: FieldType, value):
     if type(value) is list and ft.kind == "float" and not ft.multi and 1 < ft.width == len(value):
         return np.array(value, ft.dtype)
     return coerce(ft, value)
+
+
+def _unbound_interface_field(node: Node, fname: str) -> str | None:
+    """Why a ROUTE end on this PROTO instance's field reaches no node (its body binds the
+    field to nothing, and the root has no field of that name), or None."""
+    p = node.proto
+    if p is None:
+        return None
+    for cand in (fname, fname[4:] if fname.startswith("set_") else None,
+                 fname[:-8] if fname.endswith("_changed") else None):
+        if cand and cand in p.interface and not p.is_map.get(cand) and cand not in node.decl.fields:
+            return f"{p.name}.{cand} is bound to nothing in the PROTO's body"
+    return None
 
 
 def event_field(node: Node, fname: str, out: bool) -> str:

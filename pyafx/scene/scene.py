@@ -45,6 +45,9 @@ class KeptRoute:
     location: Location | None = None
     name: str | None = None
     reason: str = ""
+    #: Valid but not run by pyafx (an end on a PROTO field its body binds to nothing, an
+    #: event relay the expansion has no node for): validation warns, not errs.
+    inert: bool = False
 
 
 @dataclass

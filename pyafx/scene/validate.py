@@ -76,9 +76,13 @@ class _Checker:
                 self.command(b, c)
         for r in self.scene.kept_routes:   # read liberally: the file names events no table has
             ends = [n if isinstance(n, str) else n.label() for n in (r.from_node, r.to_node)]
-            self.report.errors.append(ValidationError(
+            problem = ValidationError(
                 f"{r.reason or 'an end is an unknown node or field'}; the ROUTE is not run", r.location,
-                f"ROUTE {ends[0]}.{r.from_field} TO {ends[1]}.{r.to_field}"))
+                f"ROUTE {ends[0]}.{r.from_field} TO {ends[1]}.{r.to_field}")
+            if getattr(r, "inert", False):
+                self.report.warnings.append(str(problem))
+            else:
+                self.report.errors.append(problem)
         for i, more in self.texture_problems.values():
             if more:
                 self.report.warnings[i] += f" (and {more} more use(s) of it)"

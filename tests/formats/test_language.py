@@ -431,3 +431,21 @@ def test_bt_declarations_written_to_vrml_use_vrml_spellings():
         assert "SFBool on TRUE" in text and '"lib.bt#P"' in text
         again = pyafx.loads(text, fmt)
         assert again.roots[0].type_name == "P" and again.roots[0].on is False
+
+
+def test_route_to_a_proto_field_its_body_binds_to_nothing_is_valid():
+    # Titania's Delay.wrl: a nested instance's interface field with no IS in its body
+    src = H + """PROTO Data [ exposedField SFTime startTime 0 ] { Group {} }
+PROTO Delay [ exposedField SFTime startTime 0 ] {
+  DEF S Script { eventIn SFTime set_startTime field SFNode data DEF D Data { startTime IS startTime } url "javascript:" }
+  ROUTE D.startTime_changed TO S.set_startTime
+}
+DEF T TouchSensor {}
+DEF X Delay {}
+ROUTE T.touchTime TO X.set_startTime"""
+    s = pyafx.loads(src)
+    report = pyafx.check(s)
+    assert not report.errors and any("bound to nothing" in w for w in report.warnings)
+    assert len(s.kept_routes) == 1 and s.kept_routes[0].inert
+    again = pyafx.loads(pyafx.dumps(s, "wrl"))
+    assert len(again.kept_routes) == 1 and "ROUTE T.touchTime TO X.set_startTime" in pyafx.dumps(s, "wrl")

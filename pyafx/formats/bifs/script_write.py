@@ -17,7 +17,6 @@ skipped; an integer past 31 bits is written as a real; a stray ``;`` is dropped.
 Examples
 --------
 >>> from pyafx.formats.bifs.bitwriter import BitWriter
-from pyafx.formats.bifs.script import MAX_DEPTH as DECODE_DEPTH
 >>> from pyafx.formats.bifs.bits import BitReader
 >>> from pyafx.formats.bifs.script import script_text
 >>> w = BitWriter()

@@ -673,30 +673,29 @@ def _encode_quantised(scene: Scene, warnings: list[str], use_names, allow_outsid
     from pyafx.formats.bifs.quantize import QuantPlan
 
     plan = QuantPlan(scene, max_error)
+
+    def exact(why: str) -> bytes:
+        """The file with exact floats (they hold any bound), ``why`` warned."""
+        plan.remove()
+        plan.chosen = False
+        warnings.append(f"--quantize auto: not quantised{why}")
+        if report is not None:
+            report.append(plan)
+        return _encode(scene, warnings, use_names, allow_outside)
+
     for _ in range(QUANT_TRIES):
         plan.apply()
         try:
             data = _encode(scene, warnings, use_names, allow_outside)
         except EncodeError as e:
-            # e.g. a value outside its field's range under a QP the scene's commands bring:
-            # exact floats hold any bound
-            plan.remove()
-            plan.chosen = False
-            warnings.append(f"--quantize auto: not quantised ({e})")
-            if report is not None:
-                report.append(plan)
-            return _encode(scene, warnings, use_names, allow_outside)
+            # e.g. a value outside its field's range under a QP the scene's commands bring
+            return exact(f" ({e})")
         try:
             over = plan.check(loads_mp4(data).scene)
         except ValueError as e:
             # the file decodes to another graph than the source's: instances of EXTERNPROTOs
             # whose library the text reader loaded (the MP4 reader keeps them as declared)
-            plan.remove()
-            plan.chosen = False
-            warnings.append(f"--quantize auto: not quantised, the error could not be checked ({e})")
-            if report is not None:
-                report.append(plan)
-            return _encode(scene, warnings, use_names, allow_outside)
+            return exact(f", the error could not be checked ({e})")
         if not over:
             warnings.extend(plan.warnings)
             if report is not None:

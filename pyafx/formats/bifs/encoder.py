@@ -471,15 +471,23 @@ class BifsEncoder(ProtoCoding, QpState):
         if routes:
             self._route_list(routes, where)
 
+    def _list_or_count(self, n: int, len_bits: int, tie_lists: bool = True) -> bool:
+        """Code ``n`` entries as a list (a flag per entry) or counted (``len_bits`` for the
+        count's width, then the count), whichever is shorter; writes the choice and the count.
+        ``tie_lists``: a list when both cost the same (GPAC's choice, but for MF values)."""
+        list_bits, count_bits = n + 1, len_bits + bit_size(n)
+        listed = list_bits <= count_bits if tie_lists else list_bits < count_bits
+        self.w.bit(listed)
+        if not listed:
+            self.w.write(bit_size(n), len_bits)
+            self.w.write(n, bit_size(n))
+        return listed
+
     def _route_list(self, routes: list[Route], where: str) -> None:
         """ROUTEs, terminated or counted (whichever is shorter)."""
         w = self.w
         n = len(routes)
-        listed = n + 1 <= 5 + bit_size(n)
-        w.bit(listed)
-        if not listed:
-            w.write(bit_size(n), 5)
-            w.write(n, bit_size(n))
+        listed = self._list_or_count(n, 5)
         for i, r in enumerate(routes):
             self._route(r, f"{where} ROUTE {i}")
             if listed:
@@ -727,17 +735,12 @@ class BifsEncoder(ProtoCoding, QpState):
             return
         rows = _rows(f.sf, value, True)
         n = len(rows)
-        listed = n + 1 < 5 + bit_size(n)
-        w.bit(listed)
-        if listed:
+        if self._list_or_count(n, 5, tie_lists=False):
             for i in range(n):
                 w.bit(0)
                 self._values(node, f, rows[i:i + 1], where)
             w.bit(1)
             self._qp14_length(n)
-        else:
-            w.write(bit_size(n), 5)
-            w.write(n, bit_size(n))
             if self.qp is not None:
                 self._qp14_length(n)
             self._values(node, f, rows, where)
@@ -757,16 +760,12 @@ class BifsEncoder(ProtoCoding, QpState):
     def _mf_nodes(self, node: Node, f, nodes: list, where) -> None:
         w = self.w
         n = len(nodes)
-        listed = n + 1 <= 5 + bit_size(n)
         entry_qp = self.qp is not None
         qp_on = False
         qp_local = 0
-        w.bit(listed)
-        if not listed:
-            w.write(bit_size(n), 5)
-            w.write(n, bit_size(n))
-            if self.qp is not None:
-                self._qp14_length(n)
+        listed = self._list_or_count(n, 5)
+        if not listed and self.qp is not None:
+            self._qp14_length(n)
         for i, child in enumerate(nodes):
             if child is None:
                 raise self.error((where, node.label(), f.name, i), "NULL node in a node list")
@@ -929,12 +928,7 @@ class BifsEncoder(ProtoCoding, QpState):
         its functions (the field names are the code's first identifiers)."""
         w = self.w
         rows = [] if self.script_fields_off else _script_rows(node)
-        n = len(rows)
-        listed = n + 1 <= 4 + bit_size(n)
-        w.bit(listed)
-        if not listed:
-            w.write(bit_size(n), 4)
-            w.write(n, bit_size(n))
+        listed = self._list_or_count(len(rows), 4)
         for pf in rows:
             if listed:
                 w.bit(0)

@@ -741,6 +741,7 @@ class BifsEncoder(ProtoCoding, QpState):
                 self._values(node, f, rows[i:i + 1], where)
             w.bit(1)
             self._qp14_length(n)
+        else:
             if self.qp is not None:
                 self._qp14_length(n)
             self._values(node, f, rows, where)
